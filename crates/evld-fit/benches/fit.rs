@@ -1,1 +1,2 @@
-fn main(){}
+//! Fit benchmarks (filled in with the fit crate).
+fn main() {}

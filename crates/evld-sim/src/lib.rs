@@ -1,1 +1,64 @@
-//! placeholder
+//! # evld-sim — longitudinal EV simulation after the thesis's EVLD_Program
+//!
+//! The vehicle (Politecnico di Torino thesis, 2019, sections 2.4 and 3.1.2) obeys
+//!
+//! m_tot·dv/dt = F − F_res(v),  F_res(v) = C_0 + C_1·v + C_2·v²,
+//!
+//! with m_tot = m + (n_w·J_w + n_m·(J_m·i² + J_t))/r² and the speed ratio τ = i/r, so the
+//! shaft speed is ω = τ·v and the wheel force of a shaft torque T is T·τ·η_trans.
+//!
+//! A PID driver follows the reference speed: u = Kp·e + Ki·∫e + Kd·ė with e = v_ref − v.
+//! EV Model 1 ([`DriverModel::Pedal`]) reads u as a pedal in ±100 % of the envelope torque,
+//! F = (u/100)·T_full(ω)·τ·η + FF; EV Model 2 ([`DriverModel::Force`]) reads it as a force,
+//! F = u + FF. Both add the road-load feed-forward FF = F_res(v), saturate F at what the
+//! motor can give and flag the step ([`Limit`]).
+//!
+//! The motor is evaluated with the loss model ([`LossModel`])
+//!
+//! P_loss = P_base + K_T·T² + K_I·ω^i + K_W·ω³ (the thesis: 300 W, 0.35, 1.5, 0, i = 1),
+//!
+//! efficiency η = P_mech/(P_mech + P_loss) motoring and (|P_mech| − P_loss)/|P_mech|
+//! generating, battery power P_batt = P_mech + P_loss and a constant-voltage,
+//! internal-resistance battery for the state of charge.
+//!
+//! Everything is SI: m/s, rad/s, N, N·m, W, J. Unit conversion happens in `evld-io`.
+//!
+//! ```
+//! use evld_sim::*;
+//! let vehicle = Vehicle::new(thesis_city_car()).unwrap();
+//! let envelope = MotorEnvelope::new(vec![0.0, 300.0, 1300.0], vec![80.0, 80.0, 18.0]).unwrap();
+//! let motor = Motor { envelope, losses: LossModel::THESIS };
+//! let time: Vec<f64> = (0..60).map(f64::from).collect();
+//! let speed: Vec<f64> = time.iter().map(|t| (t / 4.0).min(10.0)).collect();
+//! let cycle = DriveCycle::new("ramp", time, speed).unwrap();
+//! let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default()).unwrap();
+//! let summary = summarize(&trace, &vehicle);
+//! assert!((summary.max_speed_mps - 10.0).abs() < 0.3);
+//! ```
+#![warn(missing_docs)]
+#![deny(clippy::float_cmp)]
+#![forbid(unsafe_code)]
+
+mod battery;
+mod cycle;
+mod efficiency_map;
+mod envelope;
+mod error;
+mod losses;
+mod pid;
+mod simulate;
+mod summary;
+mod trace;
+mod vehicle;
+
+pub use battery::{BatteryDraw, battery_current};
+pub use cycle::{DriveCycle, MAX_CYCLE_SAMPLES};
+pub use efficiency_map::{EfficiencyMap, MAX_MAP_POINTS, MapPoint};
+pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
+pub use error::SimError;
+pub use losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
+pub use pid::{Pid, PidGains, PidTerms};
+pub use simulate::{DriverModel, Mode, Motor, SimSettings, THESIS_MAX_SPEED_MPS, coast_down, simulate};
+pub use summary::{Summary, summarize};
+pub use trace::{Limit, SimTrace, StepRecord};
+pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};

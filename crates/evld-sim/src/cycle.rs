@@ -1,0 +1,135 @@
+//! Driving cycles: a reference speed against time.
+
+use crate::error::SimError;
+
+/// Largest cycle accepted, in samples (a 10⁷-sample cycle is 116 days at 1 Hz).
+pub const MAX_CYCLE_SAMPLES: usize = 10_000_000;
+
+/// A validated driving cycle: strictly increasing times, finite non-negative speeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveCycle {
+    name: String,
+    time_s: Vec<f64>,
+    speed_mps: Vec<f64>,
+}
+
+impl DriveCycle {
+    /// Validate and build a cycle. Needs at least 2 samples.
+    pub fn new(name: impl Into<String>, time_s: Vec<f64>, speed_mps: Vec<f64>) -> Result<Self, SimError> {
+        const SERIES: &str = "driving cycle";
+        if time_s.len() != speed_mps.len() {
+            return Err(SimError::BadLength {
+                series: SERIES,
+                count: time_s.len(),
+                rule: format!("times but {} speeds", speed_mps.len()),
+            });
+        }
+        if time_s.len() < 2 {
+            return Err(SimError::BadLength {
+                series: SERIES,
+                count: time_s.len(),
+                rule: "at least 2 are needed".to_owned(),
+            });
+        }
+        if time_s.len() > MAX_CYCLE_SAMPLES {
+            return Err(SimError::BadLength {
+                series: SERIES,
+                count: time_s.len(),
+                rule: format!("at most {MAX_CYCLE_SAMPLES} are accepted"),
+            });
+        }
+        let mut previous = f64::NEG_INFINITY;
+        for (index, (&t, &v)) in time_s.iter().zip(&speed_mps).enumerate() {
+            let bad = |quantity, value, unit, rule| SimError::BadSample {
+                series: SERIES,
+                index,
+                quantity,
+                value,
+                unit,
+                rule,
+            };
+            if !t.is_finite() {
+                return Err(bad("time", t, "s", "must be a finite number"));
+            }
+            if t <= previous {
+                return Err(bad("time", t, "s", "must be strictly greater than the previous sample's time"));
+            }
+            previous = t;
+            if !v.is_finite() {
+                return Err(bad("speed", v, "m/s", "must be a finite number"));
+            }
+            if v < 0.0 {
+                return Err(bad("speed", v, "m/s", "must not be negative"));
+            }
+        }
+        Ok(Self { name: name.into(), time_s, speed_mps })
+    }
+
+    /// Name of the cycle (for reports), usually the file stem.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Sample times [s].
+    pub fn time_s(&self) -> &[f64] {
+        &self.time_s
+    }
+
+    /// Reference speeds [m/s].
+    pub fn speed_mps(&self) -> &[f64] {
+        &self.speed_mps
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    /// Always false: a cycle has at least two samples.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Highest reference speed [m/s].
+    pub fn max_speed_mps(&self) -> f64 {
+        self.speed_mps.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Duration from first to last sample [s].
+    pub fn duration_s(&self) -> f64 {
+        self.time_s[self.time_s.len() - 1] - self.time_s[0]
+    }
+
+    /// Distance of the reference, trapezoid rule [m].
+    pub fn distance_m(&self) -> f64 {
+        self.time_s
+            .windows(2)
+            .zip(self.speed_mps.windows(2))
+            .map(|(t, v)| 0.5 * (v[0] + v[1]) * (t[1] - t[0]))
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_time_not_increasing_and_negative_speed() {
+        let e = DriveCycle::new("c", vec![0.0, 1.0, 1.0], vec![0.0, 1.0, 2.0]).unwrap_err();
+        assert!(e.to_string().contains("sample 2 (time = 1 s): must be strictly greater"), "{e}");
+        let e = DriveCycle::new("c", vec![0.0, 1.0], vec![0.0, -1.0]).unwrap_err();
+        assert!(e.to_string().contains("must not be negative"), "{e}");
+        let e = DriveCycle::new("c", vec![0.0], vec![0.0]).unwrap_err();
+        assert!(e.to_string().contains("at least 2"), "{e}");
+        let e = DriveCycle::new("c", vec![0.0, f64::NAN], vec![0.0, 0.0]).unwrap_err();
+        assert!(e.to_string().contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn distance_is_trapezoidal() {
+        let c = DriveCycle::new("c", vec![0.0, 10.0, 20.0], vec![0.0, 10.0, 10.0]).unwrap();
+        assert!((c.distance_m() - 150.0).abs() < 1e-12);
+        assert!((c.duration_s() - 20.0).abs() < 1e-12);
+    }
+}

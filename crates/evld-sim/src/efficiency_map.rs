@@ -1,0 +1,141 @@
+//! A motor efficiency map: scattered (speed, torque, efficiency) points.
+
+use crate::error::SimError;
+use serde::{Deserialize, Serialize};
+
+/// Largest map accepted, in points.
+pub const MAX_MAP_POINTS: usize = 10_000_000;
+
+/// One measured (or datasheet) operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MapPoint {
+    /// Shaft speed ω [rad/s], ≥ 0.
+    pub shaft_speed_radps: f64,
+    /// Shaft torque T [N·m]; negative in the generating quadrant.
+    pub torque_nm: f64,
+    /// Efficiency η [fraction], in (0, 1): P_mech/P_elec motoring, P_elec/|P_mech| generating.
+    pub efficiency_frac: f64,
+}
+
+/// A validated efficiency map.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EfficiencyMap {
+    points: Vec<MapPoint>,
+}
+
+impl EfficiencyMap {
+    /// Validate: finite values, speed ≥ 0, 0 < η < 1, and no two points at the same
+    /// (speed, torque) with different efficiencies. Exact repeats are kept (they are
+    /// legitimate repeated measurements).
+    pub fn new(points: Vec<MapPoint>) -> Result<Self, SimError> {
+        const SERIES: &str = "efficiency map";
+        if points.is_empty() {
+            return Err(SimError::BadLength {
+                series: SERIES,
+                count: 0,
+                rule: "at least 1 point is needed".to_owned(),
+            });
+        }
+        if points.len() > MAX_MAP_POINTS {
+            return Err(SimError::BadLength {
+                series: SERIES,
+                count: points.len(),
+                rule: format!("at most {MAX_MAP_POINTS} are accepted"),
+            });
+        }
+        for (index, p) in points.iter().enumerate() {
+            let bad = |quantity, value, unit, rule| SimError::BadSample {
+                series: SERIES,
+                index,
+                quantity,
+                value,
+                unit,
+                rule,
+            };
+            if !p.shaft_speed_radps.is_finite() || p.shaft_speed_radps < 0.0 {
+                return Err(bad(
+                    "speed",
+                    p.shaft_speed_radps,
+                    "rad/s",
+                    "must be a finite number, 0 or above",
+                ));
+            }
+            if !p.torque_nm.is_finite() {
+                return Err(bad("torque", p.torque_nm, "N·m", "must be a finite number"));
+            }
+            if !p.efficiency_frac.is_finite() || p.efficiency_frac <= 0.0 || p.efficiency_frac >= 1.0 {
+                return Err(bad(
+                    "efficiency",
+                    p.efficiency_frac * 100.0,
+                    "%",
+                    "must lie strictly between 0 % and 100 %",
+                ));
+            }
+        }
+        let mut order: Vec<usize> = (0..points.len()).collect();
+        order.sort_by(|&a, &b| {
+            let (pa, pb) = (&points[a], &points[b]);
+            pa.shaft_speed_radps
+                .total_cmp(&pb.shaft_speed_radps)
+                .then(pa.torque_nm.total_cmp(&pb.torque_nm))
+                .then(a.cmp(&b))
+        });
+        for pair in order.windows(2) {
+            let (a, b) = (points[pair[0]], points[pair[1]]);
+            let same_point = a.shaft_speed_radps.total_cmp(&b.shaft_speed_radps).is_eq()
+                && a.torque_nm.total_cmp(&b.torque_nm).is_eq();
+            if same_point && a.efficiency_frac.total_cmp(&b.efficiency_frac).is_ne() {
+                return Err(SimError::DuplicatePoint {
+                    first: pair[0],
+                    second: pair[1],
+                    speed_radps: a.shaft_speed_radps,
+                    torque_nm: a.torque_nm,
+                    first_efficiency_pct: a.efficiency_frac * 100.0,
+                    second_efficiency_pct: b.efficiency_frac * 100.0,
+                });
+            }
+        }
+        Ok(Self { points })
+    }
+
+    /// The points, in input order.
+    pub fn points(&self) -> &[MapPoint] {
+        &self.points
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Always false: a map has at least one point.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// True when some point has negative torque (the generating quadrant).
+    pub fn has_generating_points(&self) -> bool {
+        self.points.iter().any(|p| p.torque_nm < 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(w: f64, t: f64, e: f64) -> MapPoint {
+        MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: e }
+    }
+
+    #[test]
+    fn rejects_out_of_range_efficiency_and_conflicting_duplicates() {
+        let e = EfficiencyMap::new(vec![p(100.0, 10.0, 1.0)]).unwrap_err();
+        assert!(e.to_string().contains("strictly between 0 % and 100 %"), "{e}");
+        let e = EfficiencyMap::new(vec![p(100.0, 10.0, 0.9), p(50.0, 1.0, 0.8), p(100.0, 10.0, 0.91)])
+            .unwrap_err();
+        assert!(e.to_string().contains("samples 0 and 2"), "{e}");
+        assert!(EfficiencyMap::new(vec![p(100.0, 10.0, 0.9), p(100.0, 10.0, 0.9)]).is_ok());
+        let e = EfficiencyMap::new(vec![p(-1.0, 10.0, 0.9)]).unwrap_err();
+        assert!(e.to_string().contains("speed"), "{e}");
+    }
+}

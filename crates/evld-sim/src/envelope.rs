@@ -1,0 +1,277 @@
+//! The motor's maximum-torque envelope and the limit lines derived from it.
+
+use crate::error::SimError;
+use serde::{Deserialize, Serialize};
+
+/// How to read the envelope between its points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// Piecewise-linear between points (the default).
+    #[default]
+    Linear,
+    /// The nearest point's value, as Octave's `interp1(..., 'nearest')` in the thesis.
+    Nearest,
+}
+
+/// A validated maximum-torque envelope: strictly increasing speeds from 0 rad/s,
+/// torques ≥ 0 and non-increasing with speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MotorEnvelope {
+    shaft_speed_radps: Vec<f64>,
+    max_torque_nm: Vec<f64>,
+    /// Slope of each segment [N·m/(rad/s)], `len() - 1` entries.
+    #[serde(skip)]
+    slope_nm_per_radps: Vec<f64>,
+    max_power_w: f64,
+    peak_torque_nm: f64,
+}
+
+impl MotorEnvelope {
+    /// Validate and build the envelope.
+    pub fn new(shaft_speed_radps: Vec<f64>, max_torque_nm: Vec<f64>) -> Result<Self, SimError> {
+        const SERIES: &str = "motor envelope";
+        if shaft_speed_radps.len() != max_torque_nm.len() || shaft_speed_radps.len() < 2 {
+            return Err(SimError::BadLength {
+                series: SERIES,
+                count: shaft_speed_radps.len(),
+                rule: format!(
+                    "speeds and {} torques; at least 2 equal-length columns are needed",
+                    max_torque_nm.len()
+                ),
+            });
+        }
+        let mut previous_speed = f64::NEG_INFINITY;
+        let mut previous_torque = f64::INFINITY;
+        for (index, (&w, &t)) in shaft_speed_radps.iter().zip(&max_torque_nm).enumerate() {
+            let bad = |quantity, value, unit, rule| SimError::BadSample {
+                series: SERIES,
+                index,
+                quantity,
+                value,
+                unit,
+                rule,
+            };
+            if !w.is_finite() || w < 0.0 {
+                return Err(bad("speed", w, "rad/s", "must be a finite number, 0 or above"));
+            }
+            if w <= previous_speed {
+                return Err(bad(
+                    "speed",
+                    w,
+                    "rad/s",
+                    "must be strictly greater than the previous point's speed",
+                ));
+            }
+            if !t.is_finite() || t < 0.0 {
+                return Err(bad("max torque", t, "N·m", "must be a finite number, 0 or above"));
+            }
+            if t > previous_torque {
+                return Err(bad(
+                    "max torque",
+                    t,
+                    "N·m",
+                    "must not rise with speed (an envelope is non-increasing)",
+                ));
+            }
+            previous_speed = w;
+            previous_torque = t;
+        }
+        if shaft_speed_radps[0] > 0.0 {
+            return Err(SimError::BadSample {
+                series: SERIES,
+                index: 0,
+                quantity: "speed",
+                value: shaft_speed_radps[0],
+                unit: "rad/s",
+                rule: "the envelope must start at standstill (0 rad/s)",
+            });
+        }
+        let peak_torque_nm = max_torque_nm[0];
+        if peak_torque_nm <= 0.0 {
+            return Err(SimError::BadSample {
+                series: SERIES,
+                index: 0,
+                quantity: "max torque",
+                value: peak_torque_nm,
+                unit: "N·m",
+                rule: "the peak torque must be above 0, or the base speed is undefined",
+            });
+        }
+        let max_power_w =
+            shaft_speed_radps.iter().zip(&max_torque_nm).map(|(w, t)| w * t).fold(0.0, f64::max);
+        let slope_nm_per_radps = shaft_speed_radps
+            .windows(2)
+            .zip(max_torque_nm.windows(2))
+            .map(|(w, t)| (t[1] - t[0]) / (w[1] - w[0]))
+            .collect();
+        Ok(Self { shaft_speed_radps, max_torque_nm, slope_nm_per_radps, max_power_w, peak_torque_nm })
+    }
+
+    /// Envelope speeds [rad/s].
+    pub fn shaft_speed_radps(&self) -> &[f64] {
+        &self.shaft_speed_radps
+    }
+
+    /// Envelope torques [N·m].
+    pub fn max_torque_nm(&self) -> &[f64] {
+        &self.max_torque_nm
+    }
+
+    /// Peak torque T_max (at low speed) [N·m].
+    pub fn peak_torque_nm(&self) -> f64 {
+        self.peak_torque_nm
+    }
+
+    /// Peak mechanical power P_max = max(T·ω) over the points [W].
+    pub fn max_power_w(&self) -> f64 {
+        self.max_power_w
+    }
+
+    /// Base speed ω_base = P_max / T_max [rad/s].
+    pub fn base_speed_radps(&self) -> f64 {
+        self.max_power_w / self.peak_torque_nm
+    }
+
+    /// Highest speed of the envelope [rad/s].
+    pub fn max_speed_radps(&self) -> f64 {
+        self.shaft_speed_radps[self.shaft_speed_radps.len() - 1]
+    }
+
+    /// Maximum torque at `shaft_speed_radps` [N·m]: 0 above the envelope's last speed.
+    pub fn torque_at(&self, shaft_speed_radps: f64, interpolation: Interpolation) -> f64 {
+        let mut segment = 0;
+        self.torque_at_from(shaft_speed_radps, interpolation, &mut segment)
+    }
+
+    /// As [`Self::torque_at`], starting the search from `segment` (the last call's answer),
+    /// which makes a slowly varying sequence of lookups O(1) each.
+    #[inline]
+    pub fn torque_at_from(
+        &self,
+        shaft_speed_radps: f64,
+        interpolation: Interpolation,
+        segment: &mut usize,
+    ) -> f64 {
+        let w = shaft_speed_radps.max(0.0);
+        let speeds = &self.shaft_speed_radps;
+        let last_segment = speeds.len() - 2;
+        if w > speeds[last_segment + 1] {
+            return 0.0;
+        }
+        let mut i = (*segment).min(last_segment);
+        while i > 0 && w < speeds[i] {
+            i -= 1;
+        }
+        while i < last_segment && w > speeds[i + 1] {
+            i += 1;
+        }
+        *segment = i;
+        let (w0, w1) = (speeds[i], speeds[i + 1]);
+        match interpolation {
+            Interpolation::Linear => self.max_torque_nm[i] + self.slope_nm_per_radps[i] * (w - w0),
+            // interp1 'nearest' rounds ties up, to the higher-speed point.
+            Interpolation::Nearest => {
+                if w - w0 < w1 - w {
+                    self.max_torque_nm[i]
+                } else {
+                    self.max_torque_nm[i + 1]
+                }
+            }
+        }
+    }
+
+    /// The idealised limit lines at `shaft_speed_radps`: torque T_max up to the base speed,
+    /// constant power P_max above it, zero above the maximum speed. Returns (torque [N·m], power [W]).
+    pub fn limit_lines(&self, shaft_speed_radps: f64) -> (f64, f64) {
+        LimitLines::from_envelope(self).at(shaft_speed_radps)
+    }
+}
+
+/// Constant-torque / constant-power limit lines.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LimitLines {
+    /// Torque of the constant-torque line [N·m].
+    pub torque_nm: f64,
+    /// Power of the constant-power line [W].
+    pub power_w: f64,
+    /// Speed beyond which both lines are zero [rad/s].
+    pub max_speed_radps: f64,
+}
+
+impl LimitLines {
+    /// The lines of a motor envelope.
+    pub fn from_envelope(envelope: &MotorEnvelope) -> Self {
+        Self {
+            torque_nm: envelope.peak_torque_nm(),
+            power_w: envelope.max_power_w(),
+            max_speed_radps: envelope.max_speed_radps(),
+        }
+    }
+
+    /// Base speed P/T [rad/s].
+    pub fn base_speed_radps(&self) -> f64 {
+        if self.torque_nm > 0.0 { self.power_w / self.torque_nm } else { 0.0 }
+    }
+
+    /// (torque [N·m], power [W]) on the lines at `shaft_speed_radps`.
+    #[inline]
+    pub fn at(&self, shaft_speed_radps: f64) -> (f64, f64) {
+        let w = shaft_speed_radps.max(0.0);
+        if w > self.max_speed_radps {
+            return (0.0, 0.0);
+        }
+        let torque = if w * self.torque_nm <= self.power_w { self.torque_nm } else { self.power_w / w };
+        (torque, (torque * w).min(self.power_w))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn envelope() -> MotorEnvelope {
+        MotorEnvelope::new(vec![0.0, 100.0, 200.0, 400.0], vec![80.0, 80.0, 60.0, 30.0]).unwrap()
+    }
+
+    #[test]
+    fn linear_and_nearest_lookup() {
+        let e = envelope();
+        assert_relative_eq!(e.torque_at(150.0, Interpolation::Linear), 70.0);
+        assert_relative_eq!(e.torque_at(140.0, Interpolation::Nearest), 80.0);
+        assert_relative_eq!(e.torque_at(150.0, Interpolation::Nearest), 60.0);
+        assert_relative_eq!(e.torque_at(0.0, Interpolation::Linear), 80.0);
+        assert_relative_eq!(e.torque_at(400.0, Interpolation::Linear), 30.0);
+        assert_relative_eq!(e.torque_at(400.1, Interpolation::Linear), 0.0);
+        // Cursor search agrees with a fresh search in any order.
+        let mut segment = 2;
+        for w in [399.0, 10.0, 150.0, 100.0, 250.0, 0.0, 400.0] {
+            assert_relative_eq!(
+                e.torque_at_from(w, Interpolation::Linear, &mut segment),
+                e.torque_at(w, Interpolation::Linear)
+            );
+        }
+    }
+
+    #[test]
+    fn base_speed_and_limit_lines() {
+        let e = envelope();
+        assert_relative_eq!(e.max_power_w(), 12_000.0);
+        assert_relative_eq!(e.base_speed_radps(), 150.0);
+        let (t, p) = e.limit_lines(300.0);
+        assert_relative_eq!(t, 40.0);
+        assert_relative_eq!(p, 12_000.0);
+        assert_eq!(e.limit_lines(500.0), (0.0, 0.0));
+    }
+
+    #[test]
+    fn rejects_rising_or_unsorted_envelopes() {
+        let e = MotorEnvelope::new(vec![0.0, 100.0], vec![80.0, 90.0]).unwrap_err();
+        assert!(e.to_string().contains("must not rise"), "{e}");
+        let e = MotorEnvelope::new(vec![0.0, 100.0, 100.0], vec![80.0, 80.0, 70.0]).unwrap_err();
+        assert!(e.to_string().contains("strictly greater"), "{e}");
+        let e = MotorEnvelope::new(vec![10.0, 100.0], vec![80.0, 70.0]).unwrap_err();
+        assert!(e.to_string().contains("start at standstill"), "{e}");
+    }
+}

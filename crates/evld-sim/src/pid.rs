@@ -1,0 +1,108 @@
+//! The driver: a discrete PID controller in the thesis's parallel form.
+
+use crate::error::SimError;
+use serde::{Deserialize, Serialize};
+
+/// Parallel PID gains: u = Kp·e + Ki·∫e dt + Kd·de/dt.
+///
+/// The thesis writes the same law as Kp·(e + ∫e/Ti + Td·ė), so Ti = Kp/Ki and Td = Kd/Kp.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PidGains {
+    /// Proportional gain [command unit per m/s].
+    pub kp: f64,
+    /// Integral gain [command unit per m].
+    pub ki: f64,
+    /// Derivative gain [command unit per m/s²].
+    pub kd: f64,
+}
+
+impl PidGains {
+    /// Check that every gain is finite and not negative.
+    pub fn validate(&self, which: &'static str) -> Result<(), SimError> {
+        for (name, value) in [("kp", self.kp), ("ki", self.ki), ("kd", self.kd)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(SimError::BadParameter {
+                    name: match (which, name) {
+                        ("pedal", "kp") => "driver.pedal.kp",
+                        ("pedal", "ki") => "driver.pedal.ki",
+                        ("pedal", _) => "driver.pedal.kd",
+                        (_, "kp") => "driver.force.kp",
+                        (_, "ki") => "driver.force.ki",
+                        _ => "driver.force.kd",
+                    },
+                    value,
+                    unit: "-",
+                    rule: "must be a finite number, 0 or above",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The three terms of one PID evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidTerms {
+    /// Proportional term Kp·e.
+    pub proportional: f64,
+    /// Integral term Ki·∫e.
+    pub integral: f64,
+    /// Derivative term Kd·ė.
+    pub derivative: f64,
+}
+
+impl PidTerms {
+    /// The command u = P + I + D.
+    #[inline]
+    pub fn command(&self) -> f64 {
+        self.proportional + self.integral + self.derivative
+    }
+}
+
+/// State of the discrete PID: backward-difference derivative, rectangle-rule integral.
+#[derive(Debug, Clone, Copy)]
+pub struct Pid {
+    gains: PidGains,
+    inverse_ki: f64,
+    error_integral: f64,
+    previous_error: f64,
+}
+
+impl Pid {
+    /// A controller at rest: zero integral, zero previous error.
+    pub fn new(gains: PidGains) -> Self {
+        let inverse_ki = if gains.ki > 0.0 { 1.0 / gains.ki } else { 0.0 };
+        Self { gains, inverse_ki, error_integral: 0.0, previous_error: 0.0 }
+    }
+
+    /// Advance by one sample: ∫e += e·dt, ė = (e − e_prev)/dt (0 when dt = 0).
+    /// `inverse_dt_per_s` is 1/dt (0 for the first sample), passed in so that the division
+    /// stays off the speed feedback path.
+    #[inline]
+    pub fn update(&mut self, error: f64, dt_s: f64, inverse_dt_per_s: f64) -> PidTerms {
+        self.error_integral += error * dt_s;
+        let derivative = (error - self.previous_error) * inverse_dt_per_s;
+        self.previous_error = error;
+        PidTerms {
+            proportional: self.gains.kp * error,
+            integral: self.gains.ki * self.error_integral,
+            derivative: self.gains.kd * derivative,
+        }
+    }
+
+    /// Hold the controller (no wind-up) while recording the current error for the derivative.
+    #[inline]
+    pub fn hold(&mut self, error: f64) {
+        self.previous_error = error;
+    }
+
+    /// Back-calculate the integral so that P + I + D equals `command` (anti-windup).
+    ///
+    /// With Ki = 0 there is no integral to correct and nothing changes.
+    #[inline]
+    pub fn back_calculate(&mut self, terms: &PidTerms, command: f64) {
+        if self.gains.ki > 0.0 {
+            self.error_integral = (command - terms.proportional - terms.derivative) * self.inverse_ki;
+        }
+    }
+}

@@ -1,0 +1,102 @@
+//! The per-step record of a simulation.
+
+use crate::losses::LossBreakdown;
+use crate::simulate::SimSettings;
+use serde::Serialize;
+
+/// Whether, and on which side, the motor could not give the demanded force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Limit {
+    /// The demanded force was within the motor's reach.
+    None,
+    /// The demand exceeded the traction limit: the vehicle cannot follow the cycle.
+    Traction,
+    /// The demand exceeded the regenerative braking limit.
+    Braking,
+}
+
+impl Limit {
+    /// +1 traction, −1 braking, 0 none: the `limit_flag` column of trace.csv.
+    pub fn flag(self) -> i8 {
+        match self {
+            Self::None => 0,
+            Self::Traction => 1,
+            Self::Braking => -1,
+        }
+    }
+}
+
+/// Everything known about one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepRecord {
+    /// Time [s].
+    pub time_s: f64,
+    /// Reference speed [m/s].
+    pub reference_speed_mps: f64,
+    /// Vehicle speed [m/s].
+    pub speed_mps: f64,
+    /// Tracking error v_ref − v [m/s].
+    pub speed_error_mps: f64,
+    /// Proportional term Kp·e [command unit].
+    pub proportional: f64,
+    /// Integral term Ki·∫e [command unit].
+    pub integral: f64,
+    /// Derivative term Kd·ė [command unit].
+    pub derivative: f64,
+    /// Driver command: pedal [%] (Model 1) or force feedback [N] (Model 2).
+    pub command: f64,
+    /// Motor shaft speed [rad/s].
+    pub shaft_speed_radps: f64,
+    /// Road load F_res(v) [N]: both the driver's feed-forward and the resistance.
+    pub road_load_n: f64,
+    /// Largest tractive force the motor can give at this speed [N].
+    pub traction_limit_n: f64,
+    /// Largest braking force the motor can take at this speed [N] (magnitude).
+    pub braking_limit_n: f64,
+    /// Force the driver asked for [N].
+    pub demanded_force_n: f64,
+    /// Force applied at the wheels after saturation [N].
+    pub applied_force_n: f64,
+    /// Envelope torque at this speed [N·m].
+    pub available_torque_nm: f64,
+    /// Motor torque [N·m].
+    pub torque_nm: f64,
+    /// Saturation flag.
+    pub limit: Limit,
+    /// Torque limit line at this speed [N·m].
+    pub torque_limit_line_nm: f64,
+    /// Power limit line at this speed [W].
+    pub power_limit_line_w: f64,
+    /// Motor losses [W].
+    pub losses: LossBreakdown,
+    /// Motor efficiency [fraction]; `None` when no power flows.
+    pub efficiency_frac: Option<f64>,
+    /// Mechanical power T·ω [W].
+    pub mechanical_power_w: f64,
+    /// Battery (electrical) power P_mech + P_loss [W].
+    pub battery_power_w: f64,
+    /// Battery current [A].
+    pub battery_current_a: f64,
+    /// False when the battery could not deliver the power.
+    pub battery_deliverable: bool,
+    /// State of charge at this sample [fraction].
+    pub soc_frac: f64,
+}
+
+/// The result of [`crate::simulate`]: one record per cycle sample.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimTrace {
+    /// The settings the trace was made with.
+    pub settings: SimSettings,
+    /// One record per sample.
+    pub steps: Vec<StepRecord>,
+}
+
+impl SimTrace {
+    /// Time weight of each sample for rectangle-rule energy sums: t_{k+1} − t_k, 0 for the last.
+    pub fn step_durations_s(&self) -> impl Iterator<Item = f64> + '_ {
+        let n = self.steps.len();
+        (0..n).map(move |k| if k + 1 < n { self.steps[k + 1].time_s - self.steps[k].time_s } else { 0.0 })
+    }
+}
