@@ -108,6 +108,42 @@ impl MotorEnvelope {
         Ok(Self { shaft_speed_radps, max_torque_nm, slope_nm_per_radps, max_power_w, peak_torque_nm })
     }
 
+    /// The upper hull of a map's motoring points, for maps that come without an envelope:
+    /// at each distinct map speed the largest torque at that speed or any higher one
+    /// (so the hull is non-increasing and covers every point), extended flat to 0 rad/s.
+    pub fn upper_hull(map: &crate::EfficiencyMap) -> Result<Self, SimError> {
+        let mut motoring: Vec<(f64, f64)> = map
+            .points()
+            .iter()
+            .filter(|p| p.torque_nm > 0.0)
+            .map(|p| (p.shaft_speed_radps, p.torque_nm))
+            .collect();
+        motoring.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut speeds: Vec<f64> = Vec::new();
+        let mut torques: Vec<f64> = Vec::new();
+        for (w, t) in motoring {
+            match speeds.last() {
+                Some(&last) if (w - last).abs() <= 1e-9 * w.max(1.0) => {
+                    if let Some(tl) = torques.last_mut() {
+                        *tl = tl.max(t);
+                    }
+                }
+                _ => {
+                    speeds.push(w);
+                    torques.push(t);
+                }
+            }
+        }
+        for i in (0..torques.len().saturating_sub(1)).rev() {
+            torques[i] = torques[i].max(torques[i + 1]);
+        }
+        if speeds.first().is_some_and(|&w| w > 0.0) {
+            speeds.insert(0, 0.0);
+            torques.insert(0, torques[0]);
+        }
+        Self::new(speeds, torques)
+    }
+
     /// Envelope speeds [rad/s].
     pub fn shaft_speed_radps(&self) -> &[f64] {
         &self.shaft_speed_radps
@@ -263,6 +299,23 @@ mod tests {
         assert_relative_eq!(t, 40.0);
         assert_relative_eq!(p, 12_000.0);
         assert_eq!(e.limit_lines(500.0), (0.0, 0.0));
+    }
+
+    #[test]
+    fn upper_hull_covers_every_point_and_does_not_rise() {
+        use crate::{EfficiencyMap, MapPoint};
+        let p = |w, t| MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: 0.9 };
+        let map = EfficiencyMap::new(vec![
+            p(100.0, 40.0),
+            p(100.0, 80.0),
+            p(200.0, 60.0),
+            p(300.0, 65.0),
+            p(300.0, -65.0),
+        ])
+        .unwrap();
+        let hull = MotorEnvelope::upper_hull(&map).unwrap();
+        assert_eq!(hull.shaft_speed_radps(), &[0.0, 100.0, 200.0, 300.0]);
+        assert_eq!(hull.max_torque_nm(), &[80.0, 80.0, 65.0, 65.0]);
     }
 
     #[test]

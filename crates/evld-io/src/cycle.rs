@@ -1,0 +1,127 @@
+//! Driving-cycle readers: CSV `time_s,speed_kmh` (or `speed_mps`, `speed_mph`) and workbooks.
+
+use crate::error::IoError;
+use crate::table::{Columns, Header, SheetChoice, read_columns};
+use crate::units::{kmh_to_mps, mph_to_mps};
+use evld_sim::{DriveCycle, MAX_CYCLE_SAMPLES, SimError};
+use std::path::Path;
+
+#[derive(Clone, Copy)]
+enum SpeedUnit {
+    Kmh,
+    Mps,
+    Mph,
+}
+
+fn choose(header: &Header) -> Result<(Vec<usize>, SpeedUnit), String> {
+    let time = header.find(&["time_s", "t_s"]).ok_or_else(|| {
+        if header.find(&["time", "t"]).is_some() {
+            "the time column has no unit: name it time_s (seconds)".to_owned()
+        } else {
+            "no time column: expected time_s".to_owned()
+        }
+    })?;
+    let speed = header.find(&["speed_kmh", "speed_mps", "speed_mph", "v_kmh", "v_mps", "v_mph"]).ok_or_else(
+        || {
+            if header.find(&["speed", "v", "velocity"]).is_some() {
+                "the speed column has no unit: name it speed_kmh, speed_mps or speed_mph".to_owned()
+            } else {
+                "no speed column: expected speed_kmh, speed_mps or speed_mph".to_owned()
+            }
+        },
+    )?;
+    let unit = match speed.1 {
+        "speed_kmh" | "v_kmh" => SpeedUnit::Kmh,
+        "speed_mph" | "v_mph" => SpeedUnit::Mph,
+        _ => SpeedUnit::Mps,
+    };
+    Ok((vec![time.0, speed.0], unit))
+}
+
+/// Read a driving cycle. The speed unit comes from the header; values convert to m/s here.
+///
+/// Errors name the file, sheet, row and column of the first bad value.
+pub fn read_cycle(path: &Path) -> Result<DriveCycle, IoError> {
+    let unit = std::cell::Cell::new(SpeedUnit::Kmh);
+    let chooser = |h: &Header| {
+        choose(h).map(|(columns, u)| {
+            unit.set(u);
+            columns
+        })
+    };
+    let columns =
+        read_columns(path, SheetChoice::FirstMatching, &chooser, MAX_CYCLE_SAMPLES, "cycle samples")?;
+    let convert: fn(f64) -> f64 = match unit.get() {
+        SpeedUnit::Kmh => kmh_to_mps,
+        SpeedUnit::Mps => |v| v,
+        SpeedUnit::Mph => mph_to_mps,
+    };
+    let mut values = columns.values.clone();
+    let speed: Vec<f64> = values.pop().unwrap_or_default().into_iter().map(convert).collect();
+    let time = values.pop().unwrap_or_default();
+    let name = path.file_stem().map_or_else(|| "cycle".to_owned(), |s| s.to_string_lossy().into_owned());
+    DriveCycle::new(name, time, speed).map_err(|e| locate(&columns, e))
+}
+
+/// Turn a model error on sample k into a cell error at the sample's row.
+pub(crate) fn locate(columns: &Columns, error: SimError) -> IoError {
+    match &error {
+        SimError::BadSample { index, quantity, rule, .. } => {
+            let column = match *quantity {
+                "speed" if columns.indices.len() == 2 => 1,
+                "torque" | "max torque" => 1,
+                "efficiency" => 2,
+                _ => 0,
+            };
+            let value = columns.values.get(column).and_then(|c| c.get(*index)).copied().unwrap_or(f64::NAN);
+            columns.bad(*index, column, format!("{quantity} {value}: {rule}"))
+        }
+        _ => IoError::Model { path: columns.path.clone(), source: error },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::io::Write;
+
+    fn write(text: &str) -> tempfile::NamedTempFile {
+        let mut f = tempfile::Builder::new().suffix(".csv").tempfile().unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+        f
+    }
+
+    #[test]
+    fn reads_each_speed_unit_exactly() {
+        for (header, factor) in [("speed_kmh", 1.0 / 3.6), ("speed_mps", 1.0), ("speed_mph", 0.447_04)] {
+            let f = write(&format!("time_s,{header}\n0,0\n1,36\n"));
+            let c = read_cycle(f.path()).unwrap();
+            assert_relative_eq!(c.speed_mps()[1], 36.0 * factor, max_relative = 1e-15);
+        }
+    }
+
+    #[test]
+    fn errors_name_row_and_column() {
+        let f = write("time_s,speed_kmh\n0,0\n1,abc\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("row 3, column 2 (speed_kmh): speed_kmh \"abc\" is not a number"), "{e}");
+        let f = write("time_s,speed_kmh\n0,0\n1,5\n1,6\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("row 4, column 1 (time_s)") && e.contains("strictly greater"), "{e}");
+        let f = write("time_s,speed_kmh\n0,0\n1,-5\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("row 3, column 2 (speed_kmh)") && e.contains("negative"), "{e}");
+        let f = write("time,speed\n0,0\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("no unit"), "{e}");
+        let f = write("time_s,speed_kmh\n0,0\n1,NaN\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("not a finite number"), "{e}");
+        let f = write("time_s,speed_kmh\n0,0\n1,\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("empty cell"), "{e}");
+        let e = read_cycle(Path::new("/nonexistent/cycle.csv")).unwrap_err().to_string();
+        assert!(e.contains("/nonexistent/cycle.csv: cannot read the file"), "{e}");
+    }
+}

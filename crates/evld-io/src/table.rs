@@ -1,0 +1,398 @@
+//! Reading numeric columns from CSV files and worksheets, with locations for every value.
+
+use crate::error::{IoError, Location, column_letters};
+use calamine::{Data, Reader, open_workbook_auto};
+use std::path::{Path, PathBuf};
+
+/// Normalise a header cell so that "Speed [km/h]", "speed_kmh" and "SPEED (km/h)" compare equal.
+///
+/// Lower-case; units with slashes become one word (km/h → kmh, m/s → mps, rad/s → radps,
+/// N·m → nm, % → pct); every run of other characters becomes one `_`.
+pub fn normalize_header(cell: &str) -> String {
+    let lowered = cell.trim().to_lowercase();
+    let mut s = lowered
+        .replace("km/h", "kmh")
+        .replace("rad/s", "radps")
+        .replace("m/s", "mps")
+        .replace("n·m", "nm")
+        .replace("n.m", "nm")
+        .replace("n*m", "nm")
+        .replace('%', "pct");
+    s = s.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+    let mut out = String::with_capacity(s.len());
+    for part in s.split('_').filter(|p| !p.is_empty()) {
+        if !out.is_empty() {
+            out.push('_');
+        }
+        out.push_str(part);
+    }
+    out
+}
+
+/// Which worksheet of a workbook to read.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum SheetChoice<'a> {
+    /// The sheet with this name (case-insensitive).
+    Named(&'a str),
+    /// The first sheet whose header satisfies the column choice.
+    FirstMatching,
+}
+
+/// Whether a path names a workbook (by extension).
+pub(crate) fn is_workbook(path: &Path) -> bool {
+    matches!(
+        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+        Some("xlsx" | "xlsm" | "xls" | "xlsb" | "ods")
+    )
+}
+
+/// The header of a table: the cells as written and normalised.
+#[derive(Debug, Clone)]
+pub(crate) struct Header {
+    pub written: Vec<String>,
+    pub normalized: Vec<String>,
+}
+
+impl Header {
+    fn new(written: Vec<String>) -> Self {
+        let normalized = written.iter().map(|h| normalize_header(h)).collect();
+        Self { written, normalized }
+    }
+
+    /// Index of the first column whose normalised name is one of `names`, with the name matched.
+    pub fn find(&self, names: &[&'static str]) -> Option<(usize, &'static str)> {
+        self.normalized.iter().enumerate().find_map(|(i, h)| names.iter().find(|n| **n == h).map(|n| (i, *n)))
+    }
+}
+
+/// Numeric columns read from a table, one row per record, with the source row numbers.
+#[derive(Debug, Clone)]
+pub(crate) struct Columns {
+    pub path: PathBuf,
+    pub sheet: Option<String>,
+    pub header: Header,
+    /// The chosen column indices (0-based, in the file).
+    pub indices: Vec<usize>,
+    /// `values[c][r]`: chosen column c, record r.
+    pub values: Vec<Vec<f64>>,
+    /// 1-based file row of each record.
+    pub rows: Vec<usize>,
+}
+
+impl Columns {
+    /// Location of record `record` in chosen column `column`.
+    pub fn location(&self, record: usize, column: usize) -> Location {
+        let file_column = self.indices.get(column).copied().unwrap_or(0);
+        Location {
+            path: self.path.clone(),
+            sheet: self.sheet.clone(),
+            row: self.rows.get(record).copied().unwrap_or(0),
+            column: self.column_name(file_column),
+        }
+    }
+
+    fn column_name(&self, file_column: usize) -> String {
+        column_label(self.sheet.is_some(), file_column, &self.header)
+    }
+
+    /// A cell error at `record`, chosen `column`.
+    pub fn bad(&self, record: usize, column: usize, reason: impl Into<String>) -> IoError {
+        IoError::BadCell { location: self.location(record, column), reason: reason.into() }
+    }
+}
+
+fn column_label(workbook: bool, file_column: usize, header: &Header) -> String {
+    let name = header.written.get(file_column).map_or("", String::as_str);
+    if workbook {
+        format!("{} ({name})", column_letters(file_column))
+    } else {
+        format!("{} ({name})", file_column + 1)
+    }
+}
+
+/// A column chooser: from the header, the file columns to read (in order), or why it cannot.
+pub(crate) type Chooser<'a> = &'a dyn Fn(&Header) -> Result<Vec<usize>, String>;
+
+/// One raw cell, before it is known to be a number.
+enum Raw<'a> {
+    Number(f64),
+    Text(&'a str),
+    Empty,
+    Other(String),
+}
+
+fn parse_cell(raw: Raw<'_>, quantity: &str) -> Result<Option<f64>, String> {
+    let value = match raw {
+        Raw::Empty => return Ok(None),
+        Raw::Number(x) => x,
+        Raw::Text(t) => {
+            let t = t.trim();
+            if t.is_empty() {
+                return Ok(None);
+            }
+            t.parse::<f64>().map_err(|_| format!("{quantity} \"{t}\" is not a number"))?
+        }
+        Raw::Other(what) => return Err(format!("{quantity}: the cell holds {what}, not a number")),
+    };
+    if value.is_finite() {
+        Ok(Some(value))
+    } else {
+        Err(format!("{quantity} {value} is not a finite number"))
+    }
+}
+
+/// Push one record: all chosen cells empty → skipped (a blank row); some empty → error.
+fn push_record(
+    cells: Vec<Result<Option<f64>, String>>,
+    row: usize,
+    out: &mut Columns,
+    max_records: usize,
+    what: &str,
+) -> Result<(), IoError> {
+    if cells.iter().all(|c| matches!(c, Ok(None))) {
+        return Ok(());
+    }
+    if out.rows.len() >= max_records {
+        return Err(IoError::Format {
+            path: out.path.clone(),
+            reason: format!("more than {max_records} {what}: evld refuses inputs above this limit"),
+        });
+    }
+    let record = out.rows.len();
+    out.rows.push(row);
+    for (c, cell) in cells.into_iter().enumerate() {
+        match cell {
+            Ok(Some(v)) => out.values[c].push(v),
+            Ok(None) => {
+                return Err(out.bad(
+                    record,
+                    c,
+                    "empty cell (blank, or part of a merged cell) where a number is needed",
+                ));
+            }
+            Err(reason) => return Err(out.bad(record, c, reason)),
+        }
+    }
+    Ok(())
+}
+
+/// Read the chosen numeric columns of a CSV file (header in the first row).
+pub(crate) fn read_csv(
+    path: &Path,
+    choose: Chooser<'_>,
+    max_records: usize,
+    what: &str,
+) -> Result<Columns, IoError> {
+    let file = std::fs::File::open(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
+    let mut record = csv::StringRecord::new();
+    let csv_error = |e: csv::Error| IoError::Format {
+        path: path.to_owned(),
+        reason: format!("not a readable CSV file: {e}"),
+    };
+    if !reader.read_record(&mut record).map_err(csv_error)? {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: "the file is empty: a header row is needed".to_owned(),
+        });
+    }
+    let header = Header::new(record.iter().map(|s| s.trim_start_matches('\u{feff}').to_owned()).collect());
+    let indices = choose(&header).map_err(|reason| IoError::Header {
+        path: path.to_owned(),
+        sheet: None,
+        reason,
+        found: header.written.clone(),
+    })?;
+    let mut out = Columns {
+        path: path.to_owned(),
+        sheet: None,
+        header,
+        values: vec![Vec::new(); indices.len()],
+        indices,
+        rows: Vec::new(),
+    };
+    let names: Vec<String> =
+        out.indices.iter().map(|&i| out.header.written.get(i).cloned().unwrap_or_default()).collect();
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(csv_error(e)),
+        }
+        let row = record.position().map_or(0, |p| p.line() as usize);
+        let cells = out
+            .indices
+            .iter()
+            .zip(&names)
+            .map(|(&i, name)| parse_cell(record.get(i).map_or(Raw::Empty, Raw::Text), name))
+            .collect();
+        push_record(cells, row, &mut out, max_records, what)?;
+    }
+    Ok(out)
+}
+
+/// Open a workbook, with errors that say what the file is not.
+pub(crate) fn open_workbook(
+    path: &Path,
+) -> Result<calamine::Sheets<std::io::BufReader<std::fs::File>>, IoError> {
+    if let Err(source) = std::fs::metadata(path) {
+        return Err(IoError::Open { path: path.to_owned(), source });
+    }
+    open_workbook_auto(path).map_err(|e| IoError::Format {
+        path: path.to_owned(),
+        reason: format!("not a readable spreadsheet (xlsx, xlsm, xls, xlsb or ods): {e}"),
+    })
+}
+
+/// Read the chosen numeric columns of a worksheet (header in its first used row).
+pub(crate) fn read_sheet(
+    path: &Path,
+    sheet: SheetChoice<'_>,
+    choose: Chooser<'_>,
+    max_records: usize,
+    what: &str,
+) -> Result<Columns, IoError> {
+    let mut workbook = open_workbook(path)?;
+    let names = workbook.sheet_names();
+    let candidates: Vec<String> = match sheet {
+        SheetChoice::Named(wanted) => {
+            let found = names.iter().find(|n| n.trim().eq_ignore_ascii_case(wanted.trim()));
+            match found {
+                Some(n) => vec![n.clone()],
+                None => {
+                    return Err(IoError::MissingSheet {
+                        path: path.to_owned(),
+                        sheet: wanted.to_owned(),
+                        available: names,
+                    });
+                }
+            }
+        }
+        SheetChoice::FirstMatching => names.clone(),
+    };
+    let mut first_problem: Option<IoError> = None;
+    for name in &candidates {
+        let range = workbook.worksheet_range(name).map_err(|e| IoError::Format {
+            path: path.to_owned(),
+            reason: format!("sheet '{name}' cannot be read: {e}"),
+        })?;
+        let Some((start_row, start_col)) = range.start() else {
+            first_problem.get_or_insert(IoError::Format {
+                path: path.to_owned(),
+                reason: format!("sheet '{name}' is empty: a header row and data are needed"),
+            });
+            continue;
+        };
+        let (height, width) = range.get_size();
+        if height.saturating_sub(1) > max_records {
+            return Err(IoError::Format {
+                path: path.to_owned(),
+                reason: format!(
+                    "sheet '{name}' has {} rows, more than the {max_records} {what} evld accepts",
+                    height - 1
+                ),
+            });
+        }
+        let mut rows = range.rows();
+        let header_cells: Vec<String> = rows
+            .next()
+            .map(|r| {
+                r.iter()
+                    .map(|c| match c {
+                        Data::Empty => String::new(),
+                        other => other.to_string(),
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        // Header indices are relative to the range; file columns add start_col.
+        let mut padded = vec![String::new(); start_col as usize];
+        padded.extend(header_cells);
+        padded.resize(start_col as usize + width, String::new());
+        let header = Header::new(padded);
+        let indices = match choose(&header) {
+            Ok(i) => i,
+            Err(reason) => {
+                first_problem.get_or_insert(IoError::Header {
+                    path: path.to_owned(),
+                    sheet: Some(name.clone()),
+                    reason,
+                    found: header.written.iter().filter(|h| !h.is_empty()).cloned().collect(),
+                });
+                continue;
+            }
+        };
+        let mut out = Columns {
+            path: path.to_owned(),
+            sheet: Some(name.clone()),
+            header,
+            values: vec![Vec::new(); indices.len()],
+            indices,
+            rows: Vec::new(),
+        };
+        let column_names: Vec<String> =
+            out.indices.iter().map(|&i| out.header.written.get(i).cloned().unwrap_or_default()).collect();
+        for (offset, row) in rows.enumerate() {
+            let file_row = start_row as usize + offset + 2;
+            let cells = out
+                .indices
+                .iter()
+                .zip(&column_names)
+                .map(|(&i, quantity)| {
+                    let raw = match i.checked_sub(start_col as usize).and_then(|j| row.get(j)) {
+                        None | Some(Data::Empty) => Raw::Empty,
+                        Some(Data::Float(x)) => Raw::Number(*x),
+                        Some(Data::Int(x)) => Raw::Number(*x as f64),
+                        Some(Data::String(s)) => Raw::Text(s.as_str()),
+                        Some(Data::Error(e)) => Raw::Other(format!("the formula error {e}")),
+                        Some(Data::Bool(b)) => Raw::Other(format!("the logical value {b}")),
+                        Some(other) => Raw::Other(format!("a date or duration ({other})")),
+                    };
+                    parse_cell(raw, quantity)
+                })
+                .collect();
+            push_record(cells, file_row, &mut out, max_records, what)?;
+        }
+        return Ok(out);
+    }
+    Err(first_problem.unwrap_or(IoError::Format {
+        path: path.to_owned(),
+        reason: "the workbook has no sheets".to_owned(),
+    }))
+}
+
+/// Read from a CSV file or, for workbooks, from a sheet.
+pub(crate) fn read_columns(
+    path: &Path,
+    sheet: SheetChoice<'_>,
+    choose: Chooser<'_>,
+    max_records: usize,
+    what: &str,
+) -> Result<Columns, IoError> {
+    if is_workbook(path) {
+        read_sheet(path, sheet, choose, max_records, what)
+    } else {
+        read_csv(path, choose, max_records, what)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn headers_normalise_units() {
+        assert_eq!(normalize_header("Speed [km/h]"), "speed_kmh");
+        assert_eq!(normalize_header(" time (s) "), "time_s");
+        assert_eq!(normalize_header("Torque [N·m]"), "torque_nm");
+        assert_eq!(normalize_header("Efficiency [%]"), "efficiency_pct");
+        assert_eq!(normalize_header("speed_rpm"), "speed_rpm");
+        assert_eq!(normalize_header("Max Torque [Nm]"), "max_torque_nm");
+        assert_eq!(normalize_header("speed [m/s]"), "speed_mps");
+        assert_eq!(normalize_header("Speed [rad/s]"), "speed_radps");
+    }
+}

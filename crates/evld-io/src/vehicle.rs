@@ -1,0 +1,236 @@
+//! Vehicle files (TOML). Unknown keys are errors, so a typo is never silently ignored.
+
+use crate::error::IoError;
+use crate::units::{kmh_to_mps, pct_to_frac};
+use evld_sim::{BatteryParams, PidGains, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams};
+use serde::Deserialize;
+use std::path::Path;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VehicleFile {
+    name: String,
+    mass: MassSection,
+    wheels: WheelSection,
+    motor: MotorSection,
+    transmission: TransmissionSection,
+    road_load: RoadLoadSection,
+    driver: DriverSection,
+    #[serde(default)]
+    battery: Option<BatterySection>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MassSection {
+    vehicle_kg: f64,
+    #[serde(default)]
+    payload_kg: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WheelSection {
+    count: u32,
+    radius_m: f64,
+    inertia_kgm2: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MotorSection {
+    #[serde(default = "one")]
+    count: u32,
+    inertia_kgm2: f64,
+}
+
+fn one() -> u32 {
+    1
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TransmissionSection {
+    gear_ratio: f64,
+    #[serde(default)]
+    inertia_kgm2: f64,
+    efficiency_pct: f64,
+}
+
+/// Either coast-down coefficients, or the thesis's physical description.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RoadLoadSection {
+    c0_n: Option<f64>,
+    c1_n_per_mps: Option<f64>,
+    c2_n_per_mps2: Option<f64>,
+    rolling_f0: Option<f64>,
+    rolling_f_ref: Option<f64>,
+    rolling_ref_speed_kmh: Option<f64>,
+    rolling_f2_s2pm2: Option<f64>,
+    drag_coefficient: Option<f64>,
+    frontal_area_m2: Option<f64>,
+    air_density_kgpm3: Option<f64>,
+    gravity_mps2: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DriverSection {
+    pedal: GainsSection,
+    force: GainsSection,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GainsSection {
+    kp: f64,
+    ki: f64,
+    kd: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BatterySection {
+    capacity_ah: f64,
+    open_circuit_voltage_v: f64,
+    internal_resistance_ohm: f64,
+    initial_soc_pct: f64,
+}
+
+fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String> {
+    let s = section;
+    let coefficients = s.c0_n.is_some() || s.c1_n_per_mps.is_some() || s.c2_n_per_mps2.is_some();
+    let physics = [s.rolling_f0, s.rolling_f_ref, s.rolling_f2_s2pm2, s.drag_coefficient, s.frontal_area_m2]
+        .iter()
+        .any(Option::is_some);
+    match (coefficients, physics) {
+        (true, true) => Err("[road_load] gives both coast-down coefficients (c0_n, c1_n_per_mps, c2_n_per_mps2) and a physical description (rolling_*, drag_coefficient, ...): give one".to_owned()),
+        (true, false) => Ok(RoadLoad {
+            c0_n: s.c0_n.ok_or("[road_load] c0_n is missing")?,
+            c1_n_per_mps: s.c1_n_per_mps.unwrap_or(0.0),
+            c2_n_per_mps2: s.c2_n_per_mps2.ok_or("[road_load] c2_n_per_mps2 is missing")?,
+        }),
+        (false, _) => {
+            let need = |v: Option<f64>, name: &str| v.ok_or_else(|| format!("[road_load] {name} is missing"));
+            let rolling_f2_s2pm2 = s.rolling_f2_s2pm2.unwrap_or(0.0);
+            let rolling_f0 = match (s.rolling_f0, s.rolling_f_ref, s.rolling_ref_speed_kmh) {
+                (Some(f0), None, None) => f0,
+                (None, Some(f), Some(v_kmh)) => f - rolling_f2_s2pm2 * kmh_to_mps(v_kmh).powi(2),
+                _ => {
+                    return Err("[road_load] give rolling_f0, or rolling_f_ref with rolling_ref_speed_kmh (f0 = f_ref − f2·v_ref²), or c0_n/c2_n_per_mps2".to_owned());
+                }
+            };
+            let physics = RoadLoadPhysics {
+                rolling_f0,
+                rolling_f2_s2pm2,
+                drag_coefficient: need(s.drag_coefficient, "drag_coefficient")?,
+                frontal_area_m2: need(s.frontal_area_m2, "frontal_area_m2")?,
+                air_density_kgpm3: s.air_density_kgpm3.unwrap_or(1.184),
+                gravity_mps2: s.gravity_mps2.unwrap_or(9.81),
+            };
+            Ok(RoadLoad::from_physics(&physics, mass_kg))
+        }
+    }
+}
+
+/// Parse a vehicle file's text; `path` is for messages.
+pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
+    let parameter = |reason: String| IoError::Parameter { path: path.to_owned(), reason };
+    let file: VehicleFile =
+        toml::from_str(text).map_err(|e| parameter(e.to_string().trim_end().replace('\n', " ")))?;
+    let mass_kg = file.mass.vehicle_kg + file.mass.payload_kg;
+    let road_load = road_load(&file.road_load, mass_kg).map_err(parameter)?;
+    let battery = file.battery.map_or_else(BatteryParams::default, |b| BatteryParams {
+        capacity_ah: b.capacity_ah,
+        open_circuit_voltage_v: b.open_circuit_voltage_v,
+        internal_resistance_ohm: b.internal_resistance_ohm,
+        initial_soc_frac: pct_to_frac(b.initial_soc_pct),
+    });
+    let gains = |g: &GainsSection| PidGains { kp: g.kp, ki: g.ki, kd: g.kd };
+    let params = VehicleParams {
+        name: file.name,
+        mass_kg,
+        wheel_radius_m: file.wheels.radius_m,
+        wheel_count: file.wheels.count,
+        wheel_inertia_kgm2: file.wheels.inertia_kgm2,
+        motor_count: file.motor.count,
+        motor_inertia_kgm2: file.motor.inertia_kgm2,
+        transmission_inertia_kgm2: file.transmission.inertia_kgm2,
+        gear_ratio: file.transmission.gear_ratio,
+        transmission_efficiency_frac: pct_to_frac(file.transmission.efficiency_pct),
+        road_load,
+        pedal_gains: gains(&file.driver.pedal),
+        force_gains: gains(&file.driver.force),
+        battery,
+    };
+    Vehicle::new(params).map_err(|e| parameter(e.to_string()))
+}
+
+/// Read a vehicle file.
+pub fn read_vehicle(path: &Path) -> Result<Vehicle, IoError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    parse_vehicle(&text, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use evld_sim::thesis_city_car;
+
+    const BUNDLED: &str = include_str!("../../../data/vehicles/thesis_city_car.toml");
+
+    #[test]
+    fn bundled_file_is_the_thesis_car() {
+        let v = parse_vehicle(BUNDLED, Path::new("thesis_city_car.toml")).unwrap();
+        let expected = Vehicle::new(thesis_city_car()).unwrap();
+        let (a, b) = (v.params(), expected.params());
+        assert_relative_eq!(a.mass_kg, b.mass_kg, max_relative = 1e-15);
+        assert_relative_eq!(a.wheel_radius_m, b.wheel_radius_m, max_relative = 1e-15);
+        assert_relative_eq!(v.rotating_mass_kg(), expected.rotating_mass_kg(), max_relative = 1e-12);
+        assert_relative_eq!(v.tau_per_m(), expected.tau_per_m(), max_relative = 1e-12);
+        assert_relative_eq!(a.road_load.c0_n, b.road_load.c0_n, max_relative = 1e-12);
+        assert_relative_eq!(a.road_load.c2_n_per_mps2, b.road_load.c2_n_per_mps2, max_relative = 1e-12);
+        assert_relative_eq!(a.transmission_efficiency_frac, 0.98, max_relative = 1e-15);
+        assert_relative_eq!(a.force_gains.kp, b.force_gains.kp, max_relative = 1e-5);
+        assert_relative_eq!(a.force_gains.ki, b.force_gains.ki, max_relative = 1e-5);
+        assert_relative_eq!(a.force_gains.kd, b.force_gains.kd, max_relative = 1e-5);
+        assert_eq!(a.pedal_gains, b.pedal_gains);
+        assert_eq!(a.battery, b.battery);
+    }
+
+    #[test]
+    fn typo_is_an_error_not_ignored() {
+        let text = BUNDLED.replace("gear_ratio", "gear_raito");
+        let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.starts_with("car.toml: ") && e.contains("gear_raito"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_and_wrong_type() {
+        let text = BUNDLED.replace("vehicle_kg = 700.0", "vehicle_kg = -1000.0");
+        let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.contains("mass_kg") && e.contains("above 0"), "{e}");
+        let text = BUNDLED.replace("efficiency_pct = 98.0", "efficiency_pct = 120.0");
+        let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.contains("transmission_efficiency") && e.contains("(0, 1]"), "{e}");
+        let text = BUNDLED.replace("gear_ratio = 8.67", "gear_ratio = \"eight\"");
+        let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.contains("gear_ratio") || e.contains("invalid type"), "{e}");
+    }
+
+    #[test]
+    fn coast_down_coefficients_directly() {
+        let start = BUNDLED.find("[road_load]").unwrap();
+        let end = BUNDLED[start..].find("\n\n").map_or(BUNDLED.len(), |e| start + e);
+        let text = format!(
+            "{}[road_load]\nc0_n = 150.0\nc1_n_per_mps = 1.0\nc2_n_per_mps2 = 0.45\n{}",
+            &BUNDLED[..start],
+            &BUNDLED[end..]
+        );
+        let v = parse_vehicle(&text, Path::new("car.toml")).unwrap();
+        assert_relative_eq!(v.road_load().c1_n_per_mps, 1.0);
+    }
+}

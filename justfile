@@ -1,0 +1,21 @@
+# Convenience recipes; each is one plain cargo command (see the README).
+
+# Calibrate a motor map (default: the bundled stand-in).
+calibrate map="data/motors/s3m3_standin.xlsx" *args="":
+    cargo run --release -- calibrate {{map}} {{args}}
+
+# Simulate EV Model 1 or 2 on a cycle (default: WLTC class 3b).
+simulate *args="":
+    cargo run --release -- simulate {{args}}
+
+# Regenerate the bundled stand-in motor files (byte-for-byte reproducible).
+standin:
+    cargo run --release -- standin
+
+# Everything CI runs.
+ci:
+    .ci/run
+
+# Benchmarks (medians printed by criterion).
+bench:
+    cargo bench --workspace

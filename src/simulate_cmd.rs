@@ -1,0 +1,220 @@
+//! `evld simulate`: run EV Model 1 or 2 over a cycle, print Table 5, write trace and summary.
+
+use crate::cli::{ModelArg, SimulateArgs};
+use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
+use crate::text_table::TextTable;
+use anyhow::{Context, Result};
+use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
+use evld_io::{OutputSet, read_cycle, read_envelope, read_motor_map, read_vehicle, trace_csv};
+use evld_sim::{
+    DriveCycle, DriverModel, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Summary, Vehicle, simulate,
+    summarize,
+};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+/// Everything a simulation needs, loaded and validated.
+pub struct SimInputs {
+    pub vehicle: Vehicle,
+    pub motor: Motor,
+    pub cycle: DriveCycle,
+    pub settings: SimSettings,
+    pub cycle_path: PathBuf,
+    pub vehicle_path: PathBuf,
+    pub motor_path: PathBuf,
+    pub envelope_source: String,
+}
+
+impl SimInputs {
+    /// Validate the parsed arguments into the simulation's inputs.
+    pub fn load(args: &SimulateArgs) -> Result<Self> {
+        let cycle_path = or_bundled(args.cycle.as_deref(), WLTC_3B);
+        let vehicle_path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
+        let motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
+        let cycle = read_cycle(&cycle_path).context("reading the driving cycle")?;
+        let vehicle = read_vehicle(&vehicle_path).context("reading the vehicle")?;
+        let (envelope, envelope_source) = load_envelope(&motor_path, args.envelope.as_deref())?;
+        let losses = loss_model(&args.losses)?;
+        let settings = SimSettings {
+            driver: match args.model {
+                ModelArg::One => DriverModel::Pedal,
+                ModelArg::Two => DriverModel::Force,
+            },
+            mode: if args.thesis { Mode::Thesis } else { Mode::Physics },
+        };
+        Ok(Self {
+            vehicle,
+            motor: Motor { envelope, losses },
+            cycle,
+            settings,
+            cycle_path,
+            vehicle_path,
+            motor_path,
+            envelope_source,
+        })
+    }
+}
+
+/// The envelope: `--envelope`, else the motor file's own, else the upper hull of its map.
+pub fn load_envelope(motor_path: &Path, envelope: Option<&Path>) -> Result<(MotorEnvelope, String)> {
+    if let Some(path) = envelope {
+        let e = read_envelope(path).context("reading the torque envelope")?;
+        return Ok((e, path.display().to_string()));
+    }
+    let map = read_motor_map(motor_path).context("reading the motor map")?;
+    for w in &map.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(e) = map.envelope {
+        return Ok((e, format!("{} (sheet '{}')", motor_path.display(), evld_io::ENVELOPE_SHEET)));
+    }
+    eprintln!(
+        "note: {} has no envelope; using the upper hull of its map points (give --envelope to set one)",
+        motor_path.display()
+    );
+    let e = MotorEnvelope::upper_hull(&map.map)
+        .with_context(|| format!("{}: the map's points give no usable envelope", motor_path.display()))?;
+    Ok((e, format!("upper hull of {}", motor_path.display())))
+}
+
+fn loss_model(values: &[f64]) -> Result<LossModel> {
+    let [p_base_w, k_t, k_i, k_w] = values else {
+        anyhow::bail!("--losses takes four numbers: P_BASE,K_T,K_I,K_W");
+    };
+    for (name, v) in [("P_BASE", p_base_w), ("K_T", k_t), ("K_I", k_i), ("K_W", k_w)] {
+        if !(v.is_finite() && *v >= 0.0) {
+            anyhow::bail!("--losses {name} = {v}: must be a finite number, 0 or above");
+        }
+    }
+    Ok(LossModel { p_base_w: *p_base_w, k_t: *k_t, k_i: *k_i, k_w: *k_w, iron_exponent: 1.0 })
+}
+
+/// The thesis's Table 5 figures that evld can be compared with, by summary key.
+pub fn thesis_table_5(driver: DriverModel) -> &'static [(&'static str, f64)] {
+    match driver {
+        DriverModel::Pedal => &[
+            ("max_vehicle_speed_kmh", 117.1),
+            ("max_pid_error_mps", 3.96),
+            ("max_tractive_force_n", 2448.9),
+            ("max_tractive_torque_nm", 80.874),
+            ("max_battery_power_w", 30_700.0),
+            ("max_motor_power_w", 28_000.0),
+            ("max_copper_loss_w", 2289.2),
+            ("max_iron_loss_w", 1508.6),
+            ("max_total_loss_w", 2984.0),
+        ],
+        DriverModel::Force => &[("max_total_loss_w", 2864.7)],
+    }
+}
+
+/// The summary in output units, keyed as summary.json.
+pub fn summary_rows(s: &Summary) -> Vec<(&'static str, &'static str, f64)> {
+    vec![
+        ("max_vehicle_speed_kmh", "max vehicle speed [km/h]", mps_to_kmh(s.max_speed_mps)),
+        ("max_pid_error_mps", "max PID error v_ref − v [m/s]", s.max_pid_error_mps),
+        ("rms_error_unlimited_mps", "RMS error, unlimited steps [m/s]", s.rms_error_unlimited_mps),
+        ("max_efficiency_pct", "max motor efficiency [%]", frac_to_pct(s.max_efficiency_frac)),
+        ("max_tractive_force_n", "max tractive force [N]", s.max_tractive_force_n),
+        ("max_tractive_torque_nm", "max tractive torque [N·m]", s.max_tractive_torque_nm),
+        ("max_battery_power_w", "max battery power [W]", s.max_battery_power_w),
+        ("max_motor_power_w", "max motor power [W]", s.max_motor_power_w),
+        ("max_copper_loss_w", "max copper loss [W]", s.max_copper_loss_w),
+        ("max_iron_loss_w", "max iron loss [W]", s.max_iron_loss_w),
+        ("max_windage_loss_w", "max windage loss [W]", s.max_windage_loss_w),
+        ("max_total_loss_w", "max total loss [W]", s.max_total_loss_w),
+        ("battery_energy_wh", "battery energy [Wh]", j_to_wh(s.battery_energy_j)),
+        ("regenerated_energy_wh", "regenerated energy [Wh]", j_to_wh(s.regenerated_energy_j)),
+        ("distance_km", "distance [km]", s.distance_m / 1000.0),
+        ("consumption_wh_per_km", "consumption [Wh/km]", j_to_wh(s.consumption_j_per_m) * 1000.0),
+        ("final_soc_pct", "final state of charge [%]", frac_to_pct(s.final_soc_frac)),
+    ]
+}
+
+fn format_value(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1000.0 {
+        format!("{v:.1}")
+    } else if a >= 10.0 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// Print the summary table beside the thesis's Table 5.
+pub fn print_table(s: &Summary, driver: DriverModel) {
+    let reference = thesis_table_5(driver);
+    let mut t = TextTable::new(&["quantity", "evld", "thesis Table 5", "difference"]);
+    for (key, label, value) in summary_rows(s) {
+        let thesis = reference.iter().find(|(k, _)| *k == key).map(|(_, v)| *v);
+        t.row(vec![
+            label.to_owned(),
+            format_value(value),
+            thesis.map(format_value).unwrap_or_default(),
+            thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default(),
+        ]);
+    }
+    t.row(vec![
+        "limited steps (traction/braking)".into(),
+        format!("{}/{}", s.traction_limited_steps, s.braking_limited_steps),
+        String::new(),
+        String::new(),
+    ]);
+    if let Some(t0) = s.first_traction_limit_s {
+        t.row(vec!["first traction limit [s]".into(), format!("{t0}"), String::new(), String::new()]);
+    }
+    crate::say!("{}", t.render().trim_end());
+}
+
+/// summary.json.
+pub fn summary_json(inputs: &SimInputs, s: &Summary) -> Value {
+    let mut map = serde_json::Map::new();
+    map.insert("evld_version".into(), json!(env!("CARGO_PKG_VERSION")));
+    for (key, _, value) in summary_rows(s) {
+        map.insert(key.into(), json!(value));
+    }
+    map.insert("limited_steps".into(), json!(s.limited_steps));
+    map.insert("traction_limited_steps".into(), json!(s.traction_limited_steps));
+    map.insert("braking_limited_steps".into(), json!(s.braking_limited_steps));
+    map.insert("first_traction_limit_s".into(), json!(s.first_traction_limit_s));
+    map.insert("range_km".into(), json!(s.range_m.map(|r| r / 1000.0)));
+    let l = &inputs.motor.losses;
+    map.insert(
+        "settings".into(),
+        json!({
+            "model": inputs.settings.driver.number(),
+            "mode": match inputs.settings.mode { Mode::Physics => "physics", Mode::Thesis => "thesis" },
+            "cycle": inputs.cycle_path.display().to_string(),
+            "vehicle": inputs.vehicle_path.display().to_string(),
+            "motor": inputs.motor_path.display().to_string(),
+            "envelope": inputs.envelope_source,
+            "losses": { "p_base_w": l.p_base_w, "k_t": l.k_t, "k_i": l.k_i, "k_w": l.k_w },
+        }),
+    );
+    Value::Object(map)
+}
+
+pub fn run(args: &SimulateArgs) -> Result<()> {
+    let inputs = SimInputs::load(args)?;
+    let trace = simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
+        .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
+    let summary = summarize(&trace, &inputs.vehicle);
+    crate::say!(
+        "EV Model {} ({}) on {}: {} samples, {:.0} s",
+        inputs.settings.driver.number(),
+        if args.thesis { "printed thesis program" } else { "physics" },
+        inputs.cycle.name(),
+        inputs.cycle.len(),
+        inputs.cycle.duration_s()
+    );
+    print_table(&summary, inputs.settings.driver);
+    let mut out = OutputSet::new();
+    out.add(args.out.join("trace.csv"), trace_csv(&trace));
+    let mut json = serde_json::to_vec_pretty(&summary_json(&inputs, &summary))?;
+    json.push(b'\n');
+    out.add(args.out.join("summary.json"), json);
+    for path in out.commit()? {
+        crate::say!("wrote {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,161 @@
+//! End-to-end: `evld simulate` and `evld standin`.
+
+mod common;
+
+use common::{assert_fails_with, data, evld, stdout, write};
+
+#[test]
+fn simulate_on_bundled_data_writes_trace_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    for model in ["1", "2"] {
+        for thesis in [false, true] {
+            let out = dir.path().join(format!("m{model}{thesis}"));
+            let out_s = out.display().to_string();
+            let mut args = vec!["simulate", "--model", model, "--out", &out_s];
+            if thesis {
+                args.push("--thesis");
+            }
+            // Run from the repository root, as a user of a fresh clone would.
+            let o = evld(&common::root(), &args);
+            assert!(o.status.success(), "{}", common::stderr(&o));
+            let text = stdout(&o);
+            assert!(text.contains("thesis Table 5") && text.contains("max tractive torque"), "{text}");
+            let summary: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+            for key in [
+                "max_vehicle_speed_kmh",
+                "max_pid_error_mps",
+                "max_efficiency_pct",
+                "max_tractive_force_n",
+                "max_tractive_torque_nm",
+                "max_battery_power_w",
+                "max_motor_power_w",
+                "max_copper_loss_w",
+                "max_iron_loss_w",
+                "max_total_loss_w",
+                "battery_energy_wh",
+                "distance_km",
+                "consumption_wh_per_km",
+                "limited_steps",
+                "settings",
+            ] {
+                assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+            }
+            let torque = summary["max_tractive_torque_nm"].as_f64().unwrap();
+            assert!((torque - 80.874).abs() < 0.2, "{torque}");
+            let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+            assert_eq!(trace.lines().count(), 1802, "header + 1801 samples");
+            assert!(trace.lines().next().unwrap().starts_with("time_s,reference_speed_mps,speed_mps"));
+            if thesis && model == "1" {
+                let v = summary["max_vehicle_speed_kmh"].as_f64().unwrap();
+                assert!((v - 117.1).abs() < 1.2, "{v}");
+            }
+        }
+    }
+}
+
+#[test]
+fn every_bundled_cycle_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    for cycle in ["wltc_class3b", "wltc_class3a", "nedc", "udds", "hwfet", "us06"] {
+        let path = data(&format!("data/cycles/{cycle}.csv")).display().to_string();
+        let out = dir.path().join(cycle).display().to_string();
+        let o = evld(dir.path(), &["simulate", "--cycle", &path, "--out", &out]);
+        assert!(o.status.success(), "{cycle}: {}", common::stderr(&o));
+    }
+}
+
+#[test]
+fn standin_generator_reproduces_the_committed_files_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().display().to_string();
+    let o = evld(dir.path(), &["standin", "--out", &out]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    for name in ["s3m3_standin.xlsx", "s3m3_standin_map.csv", "s3m3_standin_envelope.csv"] {
+        let fresh = std::fs::read(dir.path().join(name)).unwrap();
+        let committed = std::fs::read(data(&format!("data/motors/{name}"))).unwrap();
+        assert!(
+            fresh == committed,
+            "{name} differs from the committed file: run `cargo run --release -- standin`"
+        );
+    }
+}
+
+#[test]
+fn bad_inputs_exit_2_with_location_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = d.join("out");
+    let out_s = out.display().to_string();
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (
+            vec!["--cycle".into(), d.join("missing.csv").display().to_string()],
+            vec!["missing.csv: cannot read the file"],
+        ),
+        (
+            vec!["--cycle".into(), write(d, "text.csv", "time_s,speed_kmh\n0,0\n1,fast\n")],
+            vec!["text.csv, row 3, column 2 (speed_kmh)", "\"fast\" is not a number"],
+        ),
+        (
+            vec!["--cycle".into(), write(d, "back.csv", "time_s,speed_kmh\n0,0\n2,1\n1,1\n")],
+            vec!["back.csv, row 4, column 1 (time_s)", "strictly greater"],
+        ),
+        (
+            vec!["--cycle".into(), write(d, "neg.csv", "time_s,speed_kmh\n0,0\n1,-3\n")],
+            vec!["neg.csv, row 3", "negative"],
+        ),
+        (
+            vec!["--cycle".into(), write(d, "inf.csv", "time_s,speed_kmh\n0,0\n1,inf\n")],
+            vec!["inf.csv, row 3", "finite"],
+        ),
+        (
+            vec!["--cycle".into(), write(d, "fast.csv", "time_s,speed_kmh\n0,0\n100,200\n")],
+            vec!["envelope ends at", "cycle needs"],
+        ),
+        (
+            vec!["--envelope".into(), write(d, "env.csv", "speed_rpm,max_torque_nm\n0,80\n1000,90\n")],
+            vec!["env.csv, row 3, column 2 (max_torque_nm)", "must not rise"],
+        ),
+        (
+            vec![
+                "--vehicle".into(),
+                write(
+                    d,
+                    "car.toml",
+                    &std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml"))
+                        .unwrap()
+                        .replace("vehicle_kg = 700.0", "vehicle_kg = 0.0\nvehicle_kg2 = 1.0"),
+                ),
+            ],
+            vec!["car.toml", "vehicle_kg2"],
+        ),
+        (
+            vec![
+                "--vehicle".into(),
+                write(
+                    d,
+                    "car2.toml",
+                    &std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml"))
+                        .unwrap()
+                        .replace("vehicle_kg = 700.0", "vehicle_kg = -700.0"),
+                ),
+            ],
+            vec!["car2.toml", "mass_kg", "above 0"],
+        ),
+        (
+            vec![
+                "--motor".into(),
+                write(d, "map.csv", "speed_rpm,torque_nm,efficiency_pct\n1000,10,104.2\n"),
+            ],
+            vec!["map.csv, row 2, column 3 (efficiency_pct)", "104.2 %"],
+        ),
+    ];
+    for (extra, needles) in cases {
+        let mut args: Vec<&str> = vec!["simulate", "--out", &out_s];
+        args.extend(extra.iter().map(String::as_str));
+        let o = evld(&common::root(), &args);
+        let err = assert_fails_with(&o, &needles);
+        assert!(!out.exists(), "an output was written despite: {err}");
+        assert_eq!(err.lines().filter(|l| l.starts_with("error:")).count(), 1, "{err}");
+    }
+}
