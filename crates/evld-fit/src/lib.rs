@@ -1,1 +1,55 @@
-//! placeholder
+//! # evld-fit — motor loss-model calibration by constrained least squares
+//!
+//! From an efficiency map (ω, T, η) the single-efficiency-measurement (SEM) loss map is
+//! P_mech = T·ω and
+//!
+//! P_loss = P_mech·(1/η − 1) motoring (T > 0),  P_loss = |P_mech|·(1 − η) generating (T < 0).
+//!
+//! The loss model is a list of basis terms ([`LossBasis`]); the thesis's is
+//! P_loss = P_base + K_T·T² + K_I·ω^i + K_W·ω³ (i = 1). The calibration minimises
+//! Σ_k w_k·(φ_kᵀc − P_loss,k)² subject to c ≥ 0 and, for two regions split at ω_base, the
+//! continuity equalities that make both regions' losses agree along ω = ω_base. The weighted
+//! design is reduced by QR (faer) chunk by chunk, its columns scaled to unit norm, and the QP
+//! solved by clarabel, then polished on its active set. An independent Lawson–Hanson
+//! active-set solver cross-checks it.
+//!
+//! ```
+//! use evld_fit::*;
+//! use evld_sim::{EfficiencyMap, MapPoint};
+//! let mut points = Vec::new();
+//! for n in 1..=10 {
+//!     for l in 1..=10 {
+//!         let (w, t) = (f64::from(n) * 100.0, f64::from(l) * 8.0);
+//!         let loss = 300.0 + 0.35 * t * t + 1.5 * w;
+//!         points.push(MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: t * w / (t * w + loss) });
+//!     }
+//! }
+//! let loss_map = LossMap::from_map(&EfficiencyMap::new(points).unwrap(), Quadrants::Both);
+//! let fit = calibrate(&loss_map, &LossBasis::thesis(1.0), &FitSettings::default()).unwrap();
+//! let c = &fit.regions[0].coefficients;
+//! assert!((c[0] - 300.0).abs() < 1e-6 && (c[1] - 0.35).abs() < 1e-12 && (c[2] - 1.5).abs() < 1e-10);
+//! ```
+#![warn(missing_docs)]
+#![deny(clippy::float_cmp)]
+#![forbid(unsafe_code)]
+
+mod active_set;
+mod basis;
+mod calibrate;
+mod dwell;
+mod error;
+mod linalg;
+mod problem;
+mod qp;
+mod sem;
+mod stats;
+
+pub use basis::{LossBasis, Term};
+pub use calibrate::{
+    Calibration, Diagnostics, FitSettings, FittedPoint, RegionFit, RegionKind, Regions, Weighting, calibrate,
+    cross_check_objectives,
+};
+pub use dwell::cycle_dwell_weights;
+pub use error::FitError;
+pub use sem::{LeftOut, LossMap, LossPoint, Quadrants, efficiency_from_loss, sem_loss_w};
+pub use stats::student_t_975;

@@ -1,0 +1,51 @@
+//! The one error type of the fit crate.
+
+/// Everything that can make a calibration impossible.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    /// After leaving out zero-speed and zero-torque points, too few remain.
+    #[error(
+        "{region}: {points} usable points for {unknowns} unknown coefficients; at least as many points as unknowns are needed"
+    )]
+    TooFewPoints {
+        /// Which region ("all", "constant_torque", "constant_power").
+        region: &'static str,
+        /// Usable points.
+        points: usize,
+        /// Coefficients to identify.
+        unknowns: usize,
+    },
+    /// The points of a region cannot tell the model's terms apart.
+    #[error("{region}: the model is unidentifiable from these points: {reason}")]
+    Unidentifiable {
+        /// Which region.
+        region: &'static str,
+        /// Why (distinct speeds and torques against speed and torque terms, rank).
+        reason: String,
+    },
+    /// A setting is out of range.
+    #[error("fit setting `{name}` = {value}: {rule}")]
+    BadSetting {
+        /// Setting name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule broken.
+        rule: &'static str,
+    },
+    /// The QP solver did not reach `Solved`.
+    #[error("the QP solver (clarabel) stopped with status {status} after {iterations} iterations")]
+    Solver {
+        /// Clarabel's status, e.g. "MaxIterations", "PrimalInfeasible".
+        status: String,
+        /// Iterations run.
+        iterations: u32,
+    },
+    /// The QP could not be set up (dimension or settings rejected by clarabel).
+    #[error("the QP could not be set up: {0}")]
+    Setup(String),
+    /// A linear-algebra step failed (singular KKT system, SVD not converging).
+    #[error("linear algebra: {0}")]
+    LinearAlgebra(String),
+}

@@ -1,0 +1,212 @@
+//! Dense linear algebra on faer: incremental QR reduction of the design, equality-constrained
+//! least squares, singular values.
+
+use crate::error::FitError;
+use faer::Mat;
+use faer::prelude::SolveLstsq;
+
+/// Rows per QR chunk: large enough to amortise, small enough to stay in cache.
+const CHUNK_ROWS: usize = 4096;
+
+/// The least-squares problem ‖A·x − b‖² reduced by QR to ‖R·x − z‖² + ρ² (R is m×m upper
+/// triangular), accumulated chunk by chunk so that a million-row design never exists whole.
+#[derive(Debug, Clone)]
+pub struct QrReduction {
+    columns: usize,
+    /// Triangular factor of [A | b] so far, (m+1)×(m+1) (fewer rows until enough data).
+    r_aug: Mat<f64>,
+    pending: Vec<f64>,
+    pending_rows: usize,
+}
+
+impl QrReduction {
+    /// An empty reduction for `columns` unknowns.
+    pub fn new(columns: usize) -> Self {
+        Self { columns, r_aug: Mat::zeros(0, columns + 1), pending: Vec::new(), pending_rows: 0 }
+    }
+
+    /// Add one row a (length m) with right-hand side b.
+    pub fn push_row(&mut self, a: &[f64], b: f64) {
+        self.pending.extend_from_slice(a);
+        self.pending.push(b);
+        self.pending_rows += 1;
+        if self.pending_rows == CHUNK_ROWS {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        if self.pending_rows == 0 {
+            return;
+        }
+        let width = self.columns + 1;
+        let existing = self.r_aug.nrows();
+        let stacked = Mat::from_fn(existing + self.pending_rows, width, |i, j| {
+            if i < existing { self.r_aug[(i, j)] } else { self.pending[(i - existing) * width + j] }
+        });
+        let qr = stacked.qr();
+        let r = qr.thin_R();
+        self.r_aug = Mat::from_fn(r.nrows(), width, |i, j| if j >= i { r[(i, j)] } else { 0.0 });
+        self.pending.clear();
+        self.pending_rows = 0;
+    }
+
+    /// Finish: (R m×m, z, ρ²). Missing rows (fewer data rows than m) are zero.
+    pub fn finish(mut self) -> (Mat<f64>, Vec<f64>, f64) {
+        self.flush();
+        let m = self.columns;
+        let rows = self.r_aug.nrows();
+        let r = Mat::from_fn(m, m, |i, j| if i < rows { self.r_aug[(i, j)] } else { 0.0 });
+        let z = (0..m).map(|i| if i < rows { self.r_aug[(i, m)] } else { 0.0 }).collect();
+        let rho = if rows > m { self.r_aug[(m, m)] } else { 0.0 };
+        (r, z, rho * rho)
+    }
+}
+
+/// Singular values of a small matrix, largest first.
+pub fn singular_values(a: &Mat<f64>) -> Result<Vec<f64>, FitError> {
+    if a.nrows() == 0 || a.ncols() == 0 {
+        return Ok(Vec::new());
+    }
+    let mut s =
+        a.singular_values().map_err(|e| FitError::LinearAlgebra(format!("SVD did not converge: {e:?}")))?;
+    s.sort_by(|x, y| y.total_cmp(x));
+    Ok(s)
+}
+
+/// Numerical rank from singular values (relative threshold `tol`).
+pub fn rank(singular: &[f64], tol: f64) -> usize {
+    let max = singular.first().copied().unwrap_or(0.0);
+    singular.iter().filter(|&&s| s > tol * max).count()
+}
+
+/// Solve min ‖R_F·x_F − z‖² subject to E_F·x_F = 0 over the columns `free` (other x are 0).
+///
+/// Equalities are eliminated through the null space of E_F (from its SVD), and the reduced
+/// least-squares problem is solved by QR: no normal equations, so no squared condition number.
+/// Returns (x over all columns, multipliers λ of E with min norm).
+pub fn equality_constrained_lstsq(
+    r: &Mat<f64>,
+    z: &[f64],
+    e: &Mat<f64>,
+    free: &[usize],
+) -> Result<(Vec<f64>, Vec<f64>), FitError> {
+    let m = r.ncols();
+    let k = e.nrows();
+    let f = free.len();
+    let mut x = vec![0.0; m];
+    if f == 0 {
+        return Ok((x, vec![0.0; k]));
+    }
+    let e_f = Mat::from_fn(k, f, |i, j| e[(i, free[j])]);
+    // Null space N of E_F (f × (f − rank)) and its SVD for the multipliers.
+    let (null, svd) = if k == 0 {
+        (Mat::from_fn(f, f, |i, j| if i == j { 1.0 } else { 0.0 }), None)
+    } else {
+        let svd = e_f
+            .svd()
+            .map_err(|e| FitError::LinearAlgebra(format!("SVD of the constraints failed: {e:?}")))?;
+        let s = svd.S().column_vector();
+        let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0, f64::max);
+        let r_e = (0..s.nrows()).filter(|&i| s[i] > 1e-12 * smax.max(1e-300)).count();
+        let v = svd.V();
+        (Mat::from_fn(f, f - r_e, |i, j| v[(i, r_e + j)]), Some((svd, r_e)))
+    };
+    if null.ncols() > 0 {
+        let a = Mat::from_fn(r.nrows(), null.ncols(), |i, j| {
+            (0..f).map(|c| r[(i, free[c])] * null[(c, j)]).sum::<f64>()
+        });
+        let rhs = Mat::from_fn(z.len(), 1, |i, _| z[i]);
+        let y = a.qr().solve_lstsq(&rhs);
+        for (c, &col) in free.iter().enumerate() {
+            x[col] = (0..null.ncols()).map(|j| null[(c, j)] * y[(j, 0)]).sum();
+        }
+    }
+    // λ: E_Fᵀλ = −g_F with g = Rᵀ(Rx − z), min-norm via the SVD.
+    let mut lambda = vec![0.0; k];
+    if let Some((svd, r_e)) = svd {
+        let residual: Vec<f64> =
+            (0..r.nrows()).map(|i| (0..m).map(|j| r[(i, j)] * x[j]).sum::<f64>() - z[i]).collect();
+        let g_f: Vec<f64> =
+            free.iter().map(|&col| (0..r.nrows()).map(|i| r[(i, col)] * residual[i]).sum()).collect();
+        let (u, v, s) = (svd.U(), svd.V(), svd.S().column_vector());
+        for idx in 0..r_e {
+            let vtg: f64 = (0..f).map(|c| v[(c, idx)] * g_f[c]).sum();
+            let coef = -vtg / s[idx];
+            for (row, l) in lambda.iter_mut().enumerate() {
+                *l += u[(row, idx)] * coef;
+            }
+        }
+    }
+    Ok((x, lambda))
+}
+
+/// Orthonormal basis of the null space of `e` (k×f), as f×(f − rank) columns.
+pub fn null_space(e: &Mat<f64>) -> Result<Mat<f64>, FitError> {
+    let f = e.ncols();
+    if e.nrows() == 0 || f == 0 {
+        return Ok(Mat::from_fn(f, f, |i, j| if i == j { 1.0 } else { 0.0 }));
+    }
+    let svd =
+        e.svd().map_err(|err| FitError::LinearAlgebra(format!("SVD of the constraints failed: {err:?}")))?;
+    let s = svd.S().column_vector();
+    let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0, f64::max);
+    let r_e = (0..s.nrows()).filter(|&i| s[i] > 1e-12 * smax.max(1e-300)).count();
+    let v = svd.V();
+    Ok(Mat::from_fn(f, f - r_e, |i, j| v[(i, r_e + j)]))
+}
+
+/// (Nᵀ·AᵀA·N)⁻¹ sandwiched back: N·(NᵀAᵀAN)⁻¹·Nᵀ, through the SVD of A·N (no normal equations).
+/// `None` when A·N is rank-deficient.
+pub fn constrained_inverse_gram(a: &Mat<f64>, null: &Mat<f64>) -> Result<Option<Mat<f64>>, FitError> {
+    let f = null.nrows();
+    let q = null.ncols();
+    if q == 0 {
+        return Ok(Some(Mat::zeros(f, f)));
+    }
+    let an = a * null;
+    let svd = an.thin_svd().map_err(|e| FitError::LinearAlgebra(format!("SVD failed: {e:?}")))?;
+    let s = svd.S().column_vector();
+    let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0, f64::max);
+    if (0..s.nrows()).any(|i| s[i] <= 1e-13 * smax) || s.nrows() < q {
+        return Ok(None);
+    }
+    let v = svd.V();
+    // (AN)ᵀ(AN) = V S² Vᵀ → inverse V S⁻² Vᵀ.
+    let w = Mat::from_fn(q, q, |i, j| (0..q).map(|l| v[(i, l)] * v[(j, l)] / (s[l] * s[l])).sum::<f64>());
+    Ok(Some(null * &w * null.transpose()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn chunked_reduction_matches_a_direct_solve() {
+        // y = 1 + 2x + 3x², exact, 10 000 rows (three chunks).
+        let mut q = QrReduction::new(3);
+        for i in 0..10_000 {
+            let x = f64::from(i) / 1000.0;
+            q.push_row(&[1.0, x, x * x], 1.0 + 2.0 * x + 3.0 * x * x);
+        }
+        let (r, z, rho2) = q.finish();
+        let (x, _) = equality_constrained_lstsq(&r, &z, &Mat::zeros(0, 3), &[0, 1, 2]).unwrap();
+        assert_relative_eq!(x[0], 1.0, max_relative = 1e-10);
+        assert_relative_eq!(x[1], 2.0, max_relative = 1e-10);
+        assert_relative_eq!(x[2], 3.0, max_relative = 1e-10);
+        assert!(rho2 < 1e-12);
+    }
+
+    #[test]
+    fn equality_constraint_is_honoured() {
+        // min (x0 − 1)² + (x1 − 3)² s.t. x0 − x1 = 0  →  x0 = x1 = 2, λ = 2 (gradient sign per Rᵀ(Rx−z)).
+        let r = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else { 0.0 });
+        let e = Mat::from_fn(1, 2, |_, j| if j == 0 { 1.0 } else { -1.0 });
+        let (x, lambda) = equality_constrained_lstsq(&r, &[1.0, 3.0], &e, &[0, 1]).unwrap();
+        assert_relative_eq!(x[0], 2.0, max_relative = 1e-12);
+        assert_relative_eq!(x[1], 2.0, max_relative = 1e-12);
+        // g = x − z = (1, −1); Eᵀλ = −g → λ = −1.
+        assert_relative_eq!(lambda[0], -1.0, max_relative = 1e-12);
+    }
+}

@@ -1,0 +1,147 @@
+//! The single-efficiency-measurement (SEM) loss map: losses derived from an efficiency map.
+
+use evld_sim::EfficiencyMap;
+use serde::{Deserialize, Serialize};
+
+/// Which quadrants of the map to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quadrants {
+    /// Motoring and generating points (the default).
+    #[default]
+    Both,
+    /// Motoring (T > 0) only.
+    Motoring,
+    /// Generating (T < 0) only.
+    Generating,
+}
+
+/// One point of the loss map.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LossPoint {
+    /// Index of the point in the efficiency map.
+    pub map_index: usize,
+    /// Shaft speed ω [rad/s].
+    pub shaft_speed_radps: f64,
+    /// Torque T [N·m] (negative generating).
+    pub torque_nm: f64,
+    /// Map efficiency [fraction].
+    pub efficiency_frac: f64,
+    /// Mechanical power T·ω [W].
+    pub mechanical_power_w: f64,
+    /// SEM loss [W].
+    pub loss_w: f64,
+}
+
+/// Points left out of the loss map, by reason.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct LeftOut {
+    /// At zero speed: no mechanical power, so no efficiency information.
+    pub zero_speed: usize,
+    /// At zero torque: likewise.
+    pub zero_torque: usize,
+    /// In a quadrant the settings exclude.
+    pub other_quadrant: usize,
+}
+
+impl LeftOut {
+    /// Total left out.
+    pub fn total(&self) -> usize {
+        self.zero_speed + self.zero_torque + self.other_quadrant
+    }
+}
+
+/// The SEM loss map.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LossMap {
+    /// Usable points, in map order.
+    pub points: Vec<LossPoint>,
+    /// What was left out and why.
+    pub left_out: LeftOut,
+}
+
+/// SEM loss of one point: P_mech·(1/η − 1) motoring, |P_mech|·(1 − η) generating [W].
+#[inline]
+pub fn sem_loss_w(mechanical_power_w: f64, efficiency_frac: f64) -> f64 {
+    if mechanical_power_w > 0.0 {
+        mechanical_power_w * (1.0 / efficiency_frac - 1.0)
+    } else {
+        -mechanical_power_w * (1.0 - efficiency_frac)
+    }
+}
+
+/// Efficiency of a (power, loss) pair, the inverse of [`sem_loss_w`] [fraction].
+#[inline]
+pub fn efficiency_from_loss(mechanical_power_w: f64, loss_w: f64) -> f64 {
+    if mechanical_power_w > 0.0 {
+        mechanical_power_w / (mechanical_power_w + loss_w)
+    } else {
+        let p = -mechanical_power_w;
+        (p - loss_w) / p
+    }
+}
+
+impl LossMap {
+    /// Derive the loss map from an efficiency map.
+    pub fn from_map(map: &EfficiencyMap, quadrants: Quadrants) -> Self {
+        let mut left_out = LeftOut::default();
+        let mut points = Vec::with_capacity(map.len());
+        for (map_index, p) in map.points().iter().enumerate() {
+            if p.shaft_speed_radps <= 0.0 {
+                left_out.zero_speed += 1;
+                continue;
+            }
+            if p.torque_nm.abs() <= 0.0 {
+                left_out.zero_torque += 1;
+                continue;
+            }
+            let keep = match quadrants {
+                Quadrants::Both => true,
+                Quadrants::Motoring => p.torque_nm > 0.0,
+                Quadrants::Generating => p.torque_nm < 0.0,
+            };
+            if !keep {
+                left_out.other_quadrant += 1;
+                continue;
+            }
+            let mechanical_power_w = p.torque_nm * p.shaft_speed_radps;
+            points.push(LossPoint {
+                map_index,
+                shaft_speed_radps: p.shaft_speed_radps,
+                torque_nm: p.torque_nm,
+                efficiency_frac: p.efficiency_frac,
+                mechanical_power_w,
+                loss_w: sem_loss_w(mechanical_power_w, p.efficiency_frac),
+            });
+        }
+        Self { points, left_out }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use evld_sim::MapPoint;
+
+    #[test]
+    fn sem_in_both_quadrants_and_left_out_points() {
+        let p = |w, t, e| MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: e };
+        let map = EfficiencyMap::new(vec![
+            p(100.0, 10.0, 0.8),
+            p(100.0, -10.0, 0.8),
+            p(0.0, 10.0, 0.5),
+            p(50.0, 0.0, 0.5),
+        ])
+        .unwrap();
+        let lm = LossMap::from_map(&map, Quadrants::Both);
+        assert_eq!(lm.points.len(), 2);
+        assert_relative_eq!(lm.points[0].loss_w, 1000.0 * 0.25, max_relative = 1e-15);
+        assert_relative_eq!(lm.points[1].loss_w, 1000.0 * 0.2, max_relative = 1e-15);
+        assert_eq!((lm.left_out.zero_speed, lm.left_out.zero_torque), (1, 1));
+        let motoring = LossMap::from_map(&map, Quadrants::Motoring);
+        assert_eq!((motoring.points.len(), motoring.left_out.other_quadrant), (1, 1));
+        assert_relative_eq!(efficiency_from_loss(1000.0, 250.0), 0.8);
+        assert_relative_eq!(efficiency_from_loss(-1000.0, 200.0), 0.8);
+    }
+}

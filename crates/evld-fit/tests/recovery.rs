@@ -1,0 +1,236 @@
+//! Coefficient recovery on generated maps, solver agreement, and rejected inputs.
+
+use approx::assert_relative_eq;
+use evld_fit::{
+    FitError, FitSettings, LossBasis, LossMap, Quadrants, Regions, Weighting, calibrate,
+    cross_check_objectives,
+};
+use evld_sim::{EfficiencyMap, MapPoint};
+use proptest::prelude::*;
+
+/// Envelope of a traction motor like the stand-in: 80 N·m up to 28 kW, 1250 rad/s top.
+fn max_torque_nm(w: f64) -> f64 {
+    80.0_f64.min(28_000.0 / w)
+}
+
+/// A map on 12 speeds × 10 loads per quadrant from a loss function; efficiencies optionally
+/// rounded to `round_pct` percentage points, optionally multiplied by (1 + noise).
+fn generate(
+    loss: impl Fn(f64, f64) -> f64,
+    quadrants: &[f64],
+    round_pct: Option<f64>,
+    mut noise: impl FnMut() -> f64,
+) -> EfficiencyMap {
+    let mut points = Vec::new();
+    for &sign in quadrants {
+        for i in 1..=12 {
+            let w = 1250.0 * f64::from(i) / 12.0;
+            for l in 1..=10 {
+                let t = sign * max_torque_nm(w) * f64::from(l) / 10.0;
+                let p = (t * w).abs();
+                let mut loss_w = loss(t.abs(), w) * (1.0 + noise());
+                if sign < 0.0 {
+                    loss_w = loss_w.min(0.9 * p);
+                }
+                let mut eta = if sign > 0.0 { p / (p + loss_w) } else { (p - loss_w) / p };
+                if let Some(step) = round_pct {
+                    eta = (eta * 100.0 / step).round() * step / 100.0;
+                }
+                if eta > 0.0 && eta < 1.0 {
+                    points.push(MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: eta });
+                }
+            }
+        }
+    }
+    EfficiencyMap::new(points).unwrap()
+}
+
+fn thesis_loss(t: f64, w: f64) -> f64 {
+    300.0 + 0.35 * t * t + 1.5 * w
+}
+
+/// A seeded normal generator (xorshift64* + Box–Muller), so tests are reproducible.
+struct Normal(u64);
+impl Normal {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn sample(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+fn two_regions(continuity: bool) -> FitSettings {
+    FitSettings {
+        regions: Regions::Two { base_speed_radps: 350.0, continuity },
+        weighting: Weighting::Uniform,
+    }
+}
+
+fn assert_objectives_agree(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) {
+    let (polished, _clarabel, active) = cross_check_objectives(loss_map, basis, settings).unwrap();
+    // Objectives are sums of squared W; compare relative to the data's scale where the fit is exact.
+    let scale: f64 = loss_map.points.iter().map(|p| p.loss_w * p.loss_w).sum();
+    assert!(
+        (polished - active).abs() <= 1e-8 * polished.max(active) + 1e-18 * scale,
+        "clarabel (polished) {polished} vs active set {active}"
+    );
+}
+
+#[test]
+fn exact_data_is_recovered_to_1e9_in_every_mode() {
+    for quadrants in [&[1.0][..], &[1.0, -1.0][..]] {
+        let map = generate(thesis_loss, quadrants, None, || 0.0);
+        let loss_map = LossMap::from_map(&map, Quadrants::Both);
+        let basis = LossBasis::thesis(1.0);
+        for settings in [FitSettings::default(), two_regions(true), two_regions(false)] {
+            let fit = calibrate(&loss_map, &basis, &settings).unwrap();
+            for region in &fit.regions {
+                let c = &region.coefficients;
+                assert_relative_eq!(c[0], 300.0, max_relative = 1e-9);
+                assert_relative_eq!(c[1], 0.35, max_relative = 1e-9);
+                assert_relative_eq!(c[2], 1.5, max_relative = 1e-9);
+                assert!(c[3].abs() < 1e-15, "K_W = {}", c[3]);
+                assert!(region.rmse_w < 1e-6);
+            }
+            assert!(fit.diagnostics.polished);
+            assert_objectives_agree(&loss_map, &basis, &settings);
+        }
+    }
+}
+
+#[test]
+fn one_percent_noise_recovers_within_one_percent() {
+    let mut rng = Normal(0x5EED_1234_ABCD_0001);
+    let map = generate(thesis_loss, &[1.0, -1.0], None, || 0.01 * rng.sample());
+    let loss_map = LossMap::from_map(&map, Quadrants::Both);
+    let basis = LossBasis::thesis(1.0);
+    let fit = calibrate(&loss_map, &basis, &FitSettings::default()).unwrap();
+    let c = &fit.regions[0].coefficients;
+    assert_relative_eq!(c[0], 300.0, max_relative = 0.01);
+    assert_relative_eq!(c[1], 0.35, max_relative = 0.01);
+    assert_relative_eq!(c[2], 1.5, max_relative = 0.01);
+    // The truth lies inside the 95 % intervals.
+    let ci = &fit.regions[0].ci95;
+    for (j, truth) in [300.0, 0.35, 1.5].iter().enumerate() {
+        let half = ci[j].unwrap();
+        assert!((c[j] - truth).abs() <= half, "coefficient {j}: {} ± {half} misses {truth}", c[j]);
+    }
+    assert_objectives_agree(&loss_map, &basis, &FitSettings::default());
+    assert_objectives_agree(&loss_map, &basis, &two_regions(true));
+}
+
+#[test]
+fn two_region_truth_needs_two_regions() {
+    // Constant-power region: K_I = 1.0, K_W = 2e-7, P_base chosen for continuity at 350 rad/s.
+    let wb: f64 = 350.0;
+    let p2 = 300.0 + 1.5 * wb - 1.0 * wb - 2e-7 * wb.powi(3);
+    let loss = move |t: f64, w: f64| {
+        if w <= wb { thesis_loss(t, w) } else { p2 + 0.35 * t * t + w + 2e-7 * w.powi(3) }
+    };
+    let map = generate(loss, &[1.0, -1.0], Some(0.01), || 0.0);
+    let loss_map = LossMap::from_map(&map, Quadrants::Both);
+    let basis = LossBasis::thesis(1.0);
+    let two = calibrate(&loss_map, &basis, &two_regions(true)).unwrap();
+    let (ct, cp) = (&two.regions[0].coefficients, &two.regions[1].coefficients);
+    for (got, want) in ct.iter().zip([300.0, 0.35, 1.5]) {
+        assert_relative_eq!(*got, want, max_relative = 0.01);
+    }
+    for (got, want) in cp.iter().zip([p2, 0.35, 1.0, 2e-7]) {
+        assert_relative_eq!(*got, want, max_relative = 0.01);
+    }
+    assert!(two.diagnostics.continuity_max_gap_w.unwrap() < 1e-6);
+    let one = calibrate(&loss_map, &basis, &FitSettings::default()).unwrap();
+    let rmse_two = (two.regions.iter().map(|r| r.rmse_w.powi(2) * r.points as f64).sum::<f64>()
+        / loss_map.points.len() as f64)
+        .sqrt();
+    assert!(one.regions[0].rmse_w >= 3.0 * rmse_two, "one {} vs two {rmse_two}", one.regions[0].rmse_w);
+    assert_objectives_agree(&loss_map, &basis, &two_regions(true));
+    assert_objectives_agree(&loss_map, &basis, &two_regions(false));
+    assert_objectives_agree(&loss_map, &basis, &FitSettings::default());
+}
+
+#[test]
+fn relative_weighting_recovers_exact_data() {
+    let map = generate(thesis_loss, &[1.0], None, || 0.0);
+    let loss_map = LossMap::from_map(&map, Quadrants::Both);
+    let settings = FitSettings { regions: Regions::One, weighting: Weighting::Relative };
+    let fit = calibrate(&loss_map, &LossBasis::thesis(1.0), &settings).unwrap();
+    assert_relative_eq!(fit.regions[0].coefficients[0], 300.0, max_relative = 1e-9);
+    assert_objectives_agree(&loss_map, &LossBasis::thesis(1.0), &settings);
+}
+
+#[test]
+fn unidentifiable_and_too_small_problems_are_errors() {
+    let basis = LossBasis::thesis(1.0);
+    let p = |w, t| MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: 0.9 };
+    // All at one speed: the constant, ω and ω³ cannot be told apart.
+    let map = EfficiencyMap::new((1..=10).map(|l| p(300.0, f64::from(l) * 5.0)).collect()).unwrap();
+    let e =
+        calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &FitSettings::default()).unwrap_err();
+    assert!(matches!(e, FitError::Unidentifiable { .. }), "{e}");
+    assert!(
+        e.to_string().contains("1 distinct speeds")
+            && e.to_string().contains("need at least 3 distinct speeds"),
+        "{e}"
+    );
+    // Fewer points than unknowns.
+    let map = EfficiencyMap::new(vec![p(100.0, 10.0), p(200.0, 20.0), p(0.0, 5.0)]).unwrap();
+    let e =
+        calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &FitSettings::default()).unwrap_err();
+    assert!(e.to_string().contains("2 usable points for 4 unknown"), "{e}");
+    // A region with no points.
+    let map = generate(thesis_loss, &[1.0], None, || 0.0);
+    let settings = FitSettings {
+        regions: Regions::Two { base_speed_radps: 5000.0, continuity: true },
+        weighting: Weighting::Uniform,
+    };
+    let e = calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &settings).unwrap_err();
+    assert!(e.to_string().starts_with("constant_power: 0 usable points"), "{e}");
+    let settings = FitSettings {
+        regions: Regions::Two { base_speed_radps: f64::NAN, continuity: true },
+        weighting: Weighting::Uniform,
+    };
+    assert!(calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &settings).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn random_coefficients_are_recovered_and_scale(
+        p_base in 10.0..2000.0_f64,
+        k_t in 0.01..2.0_f64,
+        k_i in 0.0..5.0_f64,
+        k_w in 0.0..5e-7_f64,
+        s in 0.1..10.0_f64,
+    ) {
+        let truth = [p_base, k_t, k_i, k_w];
+        let loss = |t: f64, w: f64| p_base + k_t * t * t + k_i * w + k_w * w.powi(3);
+        let map = generate(loss, &[1.0], None, || 0.0);
+        let loss_map = LossMap::from_map(&map, Quadrants::Both);
+        let basis = LossBasis::thesis(1.0);
+        let fit = calibrate(&loss_map, &basis, &FitSettings::default()).unwrap();
+        for (got, want) in fit.regions[0].coefficients.iter().zip(truth) {
+            prop_assert!((got - want).abs() <= 1e-7 * want.abs() + 1e-9 * p_base / 1250.0_f64.powi(3) * 1e3, "{got} vs {want}");
+        }
+        // Scaling every loss by s scales every coefficient by s.
+        let mut scaled = loss_map.clone();
+        for p in &mut scaled.points { p.loss_w *= s; }
+        let fit_s = calibrate(&scaled, &basis, &FitSettings::default()).unwrap();
+        for (a, b) in fit_s.regions[0].coefficients.iter().zip(&fit.regions[0].coefficients) {
+            prop_assert!((a - s * b).abs() <= 1e-8 * (s * b).abs() + 1e-12, "{a} vs {}", s * b);
+        }
+        // Point order does not matter.
+        let mut reversed = loss_map.clone();
+        reversed.points.reverse();
+        let fit_r = calibrate(&reversed, &basis, &FitSettings::default()).unwrap();
+        for (a, b) in fit_r.regions[0].coefficients.iter().zip(&fit.regions[0].coefficients) {
+            prop_assert!((a - b).abs() <= 1e-9 * b.abs() + 1e-15, "{a} vs {b}");
+        }
+    }
+}
