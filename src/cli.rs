@@ -18,8 +18,93 @@ pub struct Cli {
 pub enum Command {
     /// Simulate EV Model 1 or 2 over a driving cycle and print the thesis's Table 5.
     Simulate(SimulateArgs),
+    /// Fit the loss model P_base + K_T·T² + K_I·ω^i + K_W·ω³ to a motor efficiency map.
+    Calibrate(CalibrateArgs),
     /// Regenerate the bundled stand-in motor map (data/motors/s3m3_standin*).
     Standin(StandinArgs),
+}
+
+/// One loss model or one per region.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RegionsArg {
+    /// One set of coefficients for the whole map.
+    #[value(name = "1")]
+    One,
+    /// Constant-torque and constant-power regions, split at the base speed.
+    #[value(name = "2")]
+    Two,
+}
+
+/// Point weighting of the least squares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WeightsArg {
+    /// Every point alike (absolute loss error in W).
+    Uniform,
+    /// 1/P_loss²: every point's relative loss error alike.
+    Relative,
+    /// By how long a simulated cycle dwells near each point.
+    Cycle,
+}
+
+/// Map quadrants to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum QuadrantsArg {
+    /// Motoring and generating.
+    Both,
+    /// Motoring (T > 0) only.
+    Motoring,
+    /// Generating (T < 0) only.
+    Generating,
+}
+
+/// `evld calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Motor map: thesis workbook (.xlsx/.ods), CSV long or CSV grid [default: bundled stand-in].
+    pub map: Option<PathBuf>,
+    /// Torque envelope (CSV speed_rpm,max_torque_nm or a workbook) [default: the map's own, else its upper hull].
+    #[arg(long)]
+    pub envelope: Option<PathBuf>,
+    /// One loss model, or one per region (constant torque / constant power).
+    #[arg(long, value_enum, default_value = "1")]
+    pub regions: RegionsArg,
+    /// With --regions 2: make both regions' losses agree at the base speed (the default).
+    #[arg(long, overrides_with = "no_continuity")]
+    pub continuity: bool,
+    /// With --regions 2: fit the regions independently.
+    #[arg(long, overrides_with = "continuity")]
+    pub no_continuity: bool,
+    /// Region boundary [rpm] [default: P_max/T_max of the envelope].
+    #[arg(long)]
+    pub base_speed_rpm: Option<f64>,
+    /// Point weighting.
+    #[arg(long, value_enum, default_value = "uniform")]
+    pub weights: WeightsArg,
+    /// Cycle for --weights cycle [default: bundled WLTC class 3b].
+    #[arg(long)]
+    pub cycle: Option<PathBuf>,
+    /// Vehicle for --weights cycle [default: bundled thesis city car].
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Which quadrants of the map to fit.
+    #[arg(long, value_enum, default_value = "both")]
+    pub quadrants: QuadrantsArg,
+    /// Iron-loss speed exponent i in K_I·ω^i.
+    #[arg(long, default_value_t = 1.0)]
+    pub iron_exponent: f64,
+    /// Output folder [default: reports/<map file stem>/].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Skip the HTML/PNG report.
+    #[arg(long)]
+    pub no_report: bool,
+}
+
+impl CalibrateArgs {
+    /// True when the user asked for both quadrants explicitly or by default.
+    pub fn quadrants_given_both(&self) -> bool {
+        self.quadrants == QuadrantsArg::Both
+    }
 }
 
 /// Which of the thesis's EV models.

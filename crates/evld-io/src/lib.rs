@@ -39,3 +39,49 @@ pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {
         s
     }))
 }
+
+/// A fitted model on a regular grid, as the thesis's `Motor_Efficiency_map` and
+/// `Power_loss_map` datasheets: speeds down the first column, torques across the first row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridDatasheet {
+    /// Sheet name.
+    pub sheet: String,
+    /// Top-left cell, saying what the cells are (e.g. "efficiency [%]").
+    pub corner: String,
+    /// Row speeds [rpm].
+    pub speeds_rpm: Vec<f64>,
+    /// Column torques [N·m].
+    pub torques_nm: Vec<f64>,
+    /// `cells[row][column]`; `None` outside the envelope.
+    pub cells: Vec<Vec<Option<f64>>>,
+}
+
+/// Serialise grid datasheets as one workbook (one sheet each); `path` is for messages.
+pub fn grid_xlsx(path: &std::path::Path, sheets: &[GridDatasheet]) -> Result<Vec<u8>, IoError> {
+    use rust_xlsxwriter::{DocProperties, ExcelDateTime, Format, Workbook};
+    let err =
+        |e: rust_xlsxwriter::XlsxError| IoError::Workbook { path: path.to_owned(), reason: e.to_string() };
+    let mut workbook = Workbook::new();
+    let created = ExcelDateTime::from_ymd(2019, 10, 1).map_err(err)?;
+    workbook
+        .set_properties(&DocProperties::new().set_creation_datetime(&created).set_comment("written by evld"));
+    let bold = Format::new().set_bold();
+    for grid in sheets {
+        let sheet = workbook.add_worksheet();
+        sheet.set_name(&grid.sheet).map_err(err)?;
+        sheet.write_string_with_format(0, 0, &grid.corner, &bold).map_err(err)?;
+        for (c, t) in grid.torques_nm.iter().enumerate() {
+            sheet.write_number_with_format(0, c as u16 + 1, *t, &bold).map_err(err)?;
+        }
+        for (r, (speed, row)) in grid.speeds_rpm.iter().zip(&grid.cells).enumerate() {
+            let xr = r as u32 + 1;
+            sheet.write_number_with_format(xr, 0, *speed, &bold).map_err(err)?;
+            for (c, cell) in row.iter().enumerate() {
+                if let Some(v) = cell {
+                    sheet.write_number(xr, c as u16 + 1, *v).map_err(err)?;
+                }
+            }
+        }
+    }
+    workbook.save_to_buffer().map_err(err)
+}

@@ -1,0 +1,410 @@
+//! `evld calibrate`: fit a loss model to a motor efficiency map.
+
+use crate::cli::{CalibrateArgs, QuadrantsArg, RegionsArg, WeightsArg};
+use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
+use crate::text_table::TextTable;
+use anyhow::{Context, Result, bail};
+use evld_fit::{
+    Calibration, FitSettings, LossBasis, LossMap, Quadrants, Regions, Weighting, calibrate,
+    cycle_dwell_weights,
+};
+use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
+use evld_io::{
+    GridDatasheet, MotorMapInput, OutputSet, grid_xlsx, read_cycle, read_envelope, read_motor_map,
+    read_vehicle, sha256_hex,
+};
+use evld_sim::{LossModel, Motor, MotorEnvelope, SimSettings, simulate};
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Everything `calibrate` read and decided before fitting.
+pub struct CalibrationRun {
+    pub map_path: PathBuf,
+    pub map: MotorMapInput,
+    pub envelope: MotorEnvelope,
+    pub envelope_source: String,
+    pub loss_map: LossMap,
+    pub basis: LossBasis,
+    pub settings: FitSettings,
+    pub quadrants: Quadrants,
+    pub iron_exponent: f64,
+    pub cycle_path: Option<PathBuf>,
+    pub warnings: Vec<String>,
+    pub out: PathBuf,
+}
+
+impl CalibrationRun {
+    /// Read the inputs and turn the arguments into fit settings.
+    pub fn load(args: &CalibrateArgs) -> Result<Self> {
+        let map_path = or_bundled(args.map.as_deref(), STANDIN_MAP);
+        let map = read_motor_map(&map_path).context("reading the motor map")?;
+        let mut warnings = map.warnings.clone();
+        let (envelope, envelope_source) = if let Some(path) = &args.envelope {
+            (read_envelope(path).context("reading the torque envelope")?, path.display().to_string())
+        } else if let Some(e) = &map.envelope {
+            (e.clone(), format!("{} (sheet '{}')", map_path.display(), evld_io::ENVELOPE_SHEET))
+        } else {
+            let e = MotorEnvelope::upper_hull(&map.map).with_context(|| {
+                format!("{}: the map's points give no usable envelope", map_path.display())
+            })?;
+            warnings.push(format!(
+                "{} has no envelope: using the upper hull of its map points (give --envelope to set one)",
+                map_path.display()
+            ));
+            (e, format!("upper hull of {}", map_path.display()))
+        };
+        check_points_against_envelope(&map, &envelope, &mut warnings);
+        let quadrants = match args.quadrants {
+            QuadrantsArg::Both => Quadrants::Both,
+            QuadrantsArg::Motoring => Quadrants::Motoring,
+            QuadrantsArg::Generating => Quadrants::Generating,
+        };
+        if quadrants == Quadrants::Generating && !map.map.has_generating_points() {
+            bail!(
+                "{}: --quadrants generating, but the map has no generating (negative-torque) points",
+                map_path.display()
+            );
+        }
+        if args.quadrants_given_both() && !map.map.has_generating_points() {
+            warnings.push(format!(
+                "{}: --quadrants both, but the map has no generating quadrant",
+                map_path.display()
+            ));
+        }
+        let loss_map = LossMap::from_map(&map.map, quadrants);
+        if !(args.iron_exponent.is_finite() && args.iron_exponent > 0.0) {
+            bail!("--iron-exponent {}: must be a finite number above 0", args.iron_exponent);
+        }
+        let basis = LossBasis::thesis(args.iron_exponent);
+        let regions = match args.regions {
+            RegionsArg::One => {
+                if args.base_speed_rpm.is_some() {
+                    warnings.push("--base-speed-rpm has no effect with --regions 1".to_owned());
+                }
+                Regions::One
+            }
+            RegionsArg::Two => {
+                let base_speed_radps = match args.base_speed_rpm {
+                    Some(rpm) if rpm.is_finite() && rpm > 0.0 => rpm_to_radps(rpm),
+                    Some(rpm) => bail!("--base-speed-rpm {rpm}: must be a finite speed above 0"),
+                    None => envelope.base_speed_radps(),
+                };
+                Regions::Two { base_speed_radps, continuity: !args.no_continuity }
+            }
+        };
+        let mut cycle_path = None;
+        let weighting = match args.weights {
+            WeightsArg::Uniform => Weighting::Uniform,
+            WeightsArg::Relative => Weighting::Relative,
+            WeightsArg::Cycle => {
+                let path = or_bundled(args.cycle.as_deref(), WLTC_3B);
+                let cycle = read_cycle(&path).context("reading the driving cycle for --weights cycle")?;
+                let vehicle_path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
+                let vehicle =
+                    read_vehicle(&vehicle_path).context("reading the vehicle for --weights cycle")?;
+                // The operating points do not depend on the loss model, only on the envelope.
+                let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS };
+                let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default())
+                    .with_context(|| format!("simulating {} for --weights cycle", path.display()))?;
+                cycle_path = Some(path);
+                Weighting::Cycle(cycle_dwell_weights(&loss_map, &trace))
+            }
+        };
+        let out = args.out.clone().unwrap_or_else(|| {
+            let stem =
+                map_path.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned());
+            Path::new("reports").join(stem)
+        });
+        Ok(Self {
+            map_path,
+            map,
+            envelope,
+            envelope_source,
+            loss_map,
+            basis,
+            settings: FitSettings { regions, weighting },
+            quadrants,
+            iron_exponent: args.iron_exponent,
+            cycle_path,
+            warnings,
+            out,
+        })
+    }
+}
+
+/// Warn about map points well above the envelope (more than 2 % over its torque).
+fn check_points_against_envelope(map: &MotorMapInput, envelope: &MotorEnvelope, warnings: &mut Vec<String>) {
+    let above: Vec<usize> = map
+        .map
+        .points()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| {
+            let limit = envelope.torque_at(p.shaft_speed_radps, evld_sim::Interpolation::Linear);
+            p.torque_nm.abs() > 1.02 * limit + 1e-9
+        })
+        .map(|(i, _)| i)
+        .collect();
+    if let Some(&first) = above.first() {
+        let at = map.locations.get(first).map_or_else(String::new, |l| format!(" (first: {l})"));
+        warnings.push(format!("{} map points lie more than 2 % above the envelope{at}", above.len()));
+    }
+}
+
+/// fit.json.
+pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str) -> Value {
+    let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
+    let regions: Vec<Value> = fit
+        .regions
+        .iter()
+        .map(|r| {
+            let coefficients: serde_json::Map<String, Value> =
+                names.iter().zip(&r.coefficients).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
+            let ci: serde_json::Map<String, Value> =
+                names.iter().zip(&r.ci95).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
+            let unconstrained: serde_json::Map<String, Value> =
+                names.iter().zip(&r.unconstrained).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
+            let active: Vec<&str> =
+                names.iter().zip(&r.at_bound).filter(|(_, b)| **b).map(|(n, _)| *n).collect();
+            json!({
+                "region": r.region.as_str(),
+                "points": r.points,
+                "coefficients": coefficients,
+                "ci95": ci,
+                "active_bounds": active,
+                "rmse_w": r.rmse_w,
+                "r_squared": r.r_squared,
+                "max_abs_residual_w": r.max_abs_residual_w,
+                "efficiency_rmse_pct_points": r.efficiency_rmse_pct_points,
+                "efficiency_max_abs_error_pct_points": r.efficiency_max_abs_error_pct_points,
+                "unconstrained_coefficients": unconstrained,
+                "rank": r.rank,
+                "condition_number": r.condition_number,
+                "distinct_speeds": r.distinct_speeds,
+                "distinct_torques": r.distinct_torques,
+            })
+        })
+        .collect();
+    let (regions_setting, continuity) = match fit.regions_setting {
+        Regions::One => (1, Value::Null),
+        Regions::Two { continuity, .. } => (2, json!(continuity)),
+    };
+    let left = &run.loss_map.left_out;
+    json!({
+        "evld_version": env!("CARGO_PKG_VERSION"),
+        "input": { "path": run.map_path.display().to_string(), "sha256": sha256 },
+        "settings": {
+            "model": fit.basis.name,
+            "iron_exponent": run.iron_exponent,
+            "regions": regions_setting,
+            "continuity": continuity,
+            "weights": fit.weighting,
+            "cycle": run.cycle_path.as_ref().map(|p| p.display().to_string()),
+            "quadrants": match run.quadrants { Quadrants::Both => "both", Quadrants::Motoring => "motoring", Quadrants::Generating => "generating" },
+            "envelope": run.envelope_source,
+        },
+        "regions": regions,
+        "base_speed_rpm": fit.base_speed_radps().map(radps_to_rpm),
+        "diagnostics": {
+            "map_points": run.map.map.len(),
+            "points_used": run.loss_map.points.len(),
+            "left_out": { "zero_speed": left.zero_speed, "zero_torque": left.zero_torque, "other_quadrant": left.other_quadrant },
+            "envelope_base_speed_rpm": radps_to_rpm(run.envelope.base_speed_radps()),
+            "envelope_max_power_w": run.envelope.max_power_w(),
+            "envelope_peak_torque_nm": run.envelope.peak_torque_nm(),
+            "solver": "clarabel",
+            "solver_iterations": fit.diagnostics.solver_iterations,
+            "objective_w2": fit.diagnostics.objective,
+            "polished": fit.diagnostics.polished,
+            "continuity_constraints": fit.diagnostics.continuity_constraints,
+            "continuity_max_gap_w": fit.diagnostics.continuity_max_gap_w,
+            "warnings": run.warnings,
+        },
+    })
+}
+
+/// loss_map.csv: one row per used point.
+pub fn loss_map_csv(run: &CalibrationRun, fit: &Calibration) -> Vec<u8> {
+    let mut s = String::from(
+        "speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n",
+    );
+    for (p, f) in run.loss_map.points.iter().zip(&fit.points) {
+        let _ = writeln!(
+            s,
+            "{:.4},{:.4},{:.4},{},{:.4},{:.4},{:.4},{:.4}",
+            radps_to_rpm(p.shaft_speed_radps),
+            p.torque_nm,
+            frac_to_pct(p.efficiency_frac),
+            f.region.as_str(),
+            p.loss_w,
+            f.fitted_loss_w,
+            f.residual_w,
+            frac_to_pct(f.fitted_efficiency_frac)
+        );
+    }
+    s.into_bytes()
+}
+
+/// The fitted model on a regular grid inside the envelope: (efficiency sheet, loss sheet).
+pub fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, GridDatasheet) {
+    let max_rpm = radps_to_rpm(run.envelope.max_speed_radps());
+    let speed_step = nice_step(max_rpm / 24.0);
+    let peak = run.envelope.peak_torque_nm();
+    let torque_step = nice_step(peak / 20.0);
+    let speed_count = (max_rpm / speed_step + 1e-9).floor() as u32;
+    let speeds_rpm: Vec<f64> = (1..=speed_count).map(|i| f64::from(i) * speed_step).collect();
+    let generating = run.loss_map.points.iter().any(|p| p.torque_nm < 0.0);
+    let top = (peak / torque_step).floor() as i32;
+    let bottom = if generating { -top } else { 1 };
+    let torques_nm: Vec<f64> =
+        (bottom..=top).filter(|&i| i != 0).map(|i| f64::from(i) * torque_step).collect();
+    let mut efficiency = Vec::with_capacity(speeds_rpm.len());
+    let mut loss = Vec::with_capacity(speeds_rpm.len());
+    for &n in &speeds_rpm {
+        let w = rpm_to_radps(n);
+        let limit = run.envelope.torque_at(w, evld_sim::Interpolation::Linear);
+        let mut e_row = Vec::with_capacity(torques_nm.len());
+        let mut l_row = Vec::with_capacity(torques_nm.len());
+        for &t in &torques_nm {
+            if t.abs() > limit + 1e-9 {
+                e_row.push(None);
+                l_row.push(None);
+                continue;
+            }
+            let l = fit.loss_w(t, w);
+            let eta = evld_fit::efficiency_from_loss(t * w, l);
+            e_row.push((eta > 0.0).then(|| (frac_to_pct(eta) * 100.0).round() / 100.0));
+            l_row.push(Some((l * 10.0).round() / 10.0));
+        }
+        efficiency.push(e_row);
+        loss.push(l_row);
+    }
+    (
+        GridDatasheet {
+            sheet: "Motor_Efficiency_map".into(),
+            corner: "efficiency [%] | speed [rpm] \\ torque [Nm]".into(),
+            speeds_rpm: speeds_rpm.clone(),
+            torques_nm: torques_nm.clone(),
+            cells: efficiency,
+        },
+        GridDatasheet {
+            sheet: "Power_loss_map".into(),
+            corner: "loss [W] | speed [rpm] \\ torque [Nm]".into(),
+            speeds_rpm,
+            torques_nm,
+            cells: loss,
+        },
+    )
+}
+
+/// A round step (1, 2, 2.5 or 5 × 10^k) near `raw`.
+fn nice_step(raw: f64) -> f64 {
+    let exp = raw.log10().floor();
+    let base = 10f64.powf(exp);
+    let f = raw / base;
+    let nice = if f <= 1.0 {
+        1.0
+    } else if f <= 2.0 {
+        2.0
+    } else if f <= 2.5 {
+        2.5
+    } else if f <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    nice * base
+}
+
+fn format_coefficient(v: f64) -> String {
+    if v.abs() >= 1e-3 && v.abs() < 1e5 || v.abs() <= 0.0 { format!("{v:.6}") } else { format!("{v:.4e}") }
+}
+
+/// Print the coefficient table and fit statistics.
+pub fn print_fit(run: &CalibrationRun, fit: &Calibration) {
+    let left = &run.loss_map.left_out;
+    crate::say!(
+        "map: {} ({} points; {} used; left out: {} at zero speed, {} at zero torque, {} in the other quadrant)",
+        run.map_path.display(),
+        run.map.map.len(),
+        run.loss_map.points.len(),
+        left.zero_speed,
+        left.zero_torque,
+        left.other_quadrant
+    );
+    crate::say!("envelope: {}", run.envelope_source);
+    if let Some(wb) = fit.base_speed_radps() {
+        crate::say!("base speed: {:.1} rpm ({:.2} rad/s)", radps_to_rpm(wb), wb);
+    }
+    crate::say!(
+        "model: {} ({}), weights: {}",
+        fit.basis.name,
+        "P_base + K_T·T² + K_I·ω^i + K_W·ω³",
+        fit.weighting
+    );
+    let mut t = TextTable::new(&["region", "coefficient", "value", "± 95 % CI", "bound"]);
+    for r in &fit.regions {
+        for (j, term) in fit.basis.terms.iter().enumerate() {
+            t.row(vec![
+                r.region.as_str().to_owned(),
+                term.name.clone(),
+                format_coefficient(r.coefficients[j]),
+                r.ci95[j].map_or_else(|| "—".into(), format_coefficient),
+                if r.at_bound[j] { "active (= 0)".into() } else { String::new() },
+            ]);
+        }
+    }
+    crate::say!("{}", t.render().trim_end());
+    let mut s = TextTable::new(&[
+        "region",
+        "points",
+        "RMSE [W]",
+        "R²",
+        "max |res| [W]",
+        "η RMSE [pp]",
+        "η max [pp]",
+        "cond",
+    ]);
+    for r in &fit.regions {
+        s.row(vec![
+            r.region.as_str().to_owned(),
+            r.points.to_string(),
+            format!("{:.3}", r.rmse_w),
+            format!("{:.6}", r.r_squared),
+            format!("{:.3}", r.max_abs_residual_w),
+            format!("{:.4}", r.efficiency_rmse_pct_points),
+            format!("{:.4}", r.efficiency_max_abs_error_pct_points),
+            format!("{:.3e}", r.condition_number),
+        ]);
+    }
+    crate::say!("{}", s.render().trim_end());
+    if let Some(gap) = fit.diagnostics.continuity_max_gap_w {
+        crate::say!("continuity at the base speed: largest loss gap {gap:.3e} W");
+    }
+}
+
+pub fn run(args: &CalibrateArgs) -> Result<()> {
+    let run = CalibrationRun::load(args)?;
+    for w in &run.warnings {
+        eprintln!("warning: {w}");
+    }
+    let fit = calibrate(&run.loss_map, &run.basis, &run.settings)
+        .with_context(|| format!("calibrating {}", run.map_path.display()))?;
+    print_fit(&run, &fit);
+    let sha = sha256_hex(&run.map_path)?;
+    let mut out = OutputSet::new();
+    let mut json = serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha))?;
+    json.push(b'\n');
+    out.add(run.out.join("fit.json"), json);
+    out.add(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));
+    let (efficiency, loss) = datasheets(&run, &fit);
+    let e_path = run.out.join("efficiency_map.xlsx");
+    out.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);
+    let l_path = run.out.join("loss_map.xlsx");
+    out.add(&l_path, grid_xlsx(&l_path, &[loss])?);
+    for path in out.commit()? {
+        crate::say!("wrote {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,189 @@
+//! End-to-end: `evld calibrate` — the CI check that the stand-in map gives back the thesis's
+//! coefficients, the outputs, and rejected inputs.
+
+mod common;
+
+use common::{assert_fails_with, data, evld, write};
+use serde_json::Value;
+use std::path::Path;
+
+fn calibrate(dir: &Path, extra: &[&str]) -> Value {
+    let out = dir.join("out");
+    let out_s = out.display().to_string();
+    let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
+    let mut args = vec!["calibrate", &map, "--out", &out_s, "--no-report"];
+    args.extend_from_slice(extra);
+    let o = evld(dir, &args);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap()
+}
+
+fn coefficient(region: &Value, key: &str) -> f64 {
+    region["coefficients"][key].as_f64().unwrap()
+}
+
+fn within(value: f64, truth: f64, relative: f64) -> bool {
+    (value - truth).abs() <= relative * truth.abs()
+}
+
+/// The user's acceptance check: the fitted coefficients reproduce the thesis's 300 / 0.35 / 1.5.
+#[test]
+fn standin_reproduces_thesis_coefficients_one_region() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = calibrate(dir.path(), &[]);
+    let regions = fit["regions"].as_array().unwrap();
+    assert_eq!(regions.len(), 1);
+    let r = &regions[0];
+    assert_eq!(r["region"], "all");
+    for (key, truth) in [("p_base_w", 300.0), ("k_t", 0.35), ("k_i", 1.5)] {
+        let v = coefficient(r, key);
+        assert!(within(v, truth, 0.001), "{key} = {v}, not within 0.1 % of {truth}");
+    }
+    let omega_max = 12_000.0 * std::f64::consts::PI / 30.0;
+    let windage_at_top = coefficient(r, "k_w") * omega_max.powi(3);
+    assert!(windage_at_top < 1.0, "K_W·ω_max³ = {windage_at_top} W");
+    assert_eq!(r["points"], 245);
+    assert!(r["rmse_w"].as_f64().unwrap() < 1.0);
+    assert!(r["efficiency_max_abs_error_pct_points"].as_f64().unwrap() < 0.01);
+    assert_eq!(fit["input"]["sha256"].as_str().unwrap().len(), 64);
+    for key in ["evld_version", "settings", "base_speed_rpm", "diagnostics"] {
+        assert!(fit.get(key).is_some(), "fit.json lacks {key}");
+    }
+}
+
+#[test]
+fn standin_reproduces_thesis_coefficients_two_regions_with_continuity() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = calibrate(dir.path(), &["--regions", "2"]);
+    let regions = fit["regions"].as_array().unwrap();
+    assert_eq!(regions.len(), 2);
+    assert_eq!(regions[0]["region"], "constant_torque");
+    assert_eq!(regions[1]["region"], "constant_power");
+    for r in regions {
+        for (key, truth) in [("p_base_w", 300.0), ("k_t", 0.35), ("k_i", 1.5)] {
+            let v = coefficient(r, key);
+            assert!(within(v, truth, 0.005), "{}: {key} = {v}, not within 0.5 % of {truth}", r["region"]);
+        }
+    }
+    assert_eq!(fit["settings"]["continuity"], true);
+    let base = fit["base_speed_rpm"].as_f64().unwrap();
+    assert!((base - 3220.3).abs() < 1.0, "{base}");
+    assert!(fit["diagnostics"]["continuity_max_gap_w"].as_f64().unwrap() < 1e-6);
+}
+
+#[test]
+fn outputs_are_written_and_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let _ = calibrate(dir.path(), &["--regions", "2", "--no-continuity", "--weights", "relative"]);
+    let out = dir.path().join("out");
+    let first: Vec<Vec<u8>> = ["fit.json", "loss_map.csv", "efficiency_map.xlsx", "loss_map.xlsx"]
+        .iter()
+        .map(|f| std::fs::read(out.join(f)).unwrap())
+        .collect();
+    let csv = String::from_utf8(first[1].clone()).unwrap();
+    assert!(csv.starts_with("speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n"));
+    assert_eq!(csv.lines().count(), 246);
+    let _ = calibrate(dir.path(), &["--regions", "2", "--no-continuity", "--weights", "relative"]);
+    for (f, before) in ["fit.json", "loss_map.csv", "efficiency_map.xlsx", "loss_map.xlsx"].iter().zip(&first)
+    {
+        assert!(&std::fs::read(out.join(f)).unwrap() == before, "{f} differs between two identical runs");
+    }
+    assert!(
+        first[2].starts_with(b"PK") && first[3].starts_with(b"PK"),
+        "datasheets are not xlsx (zip) files"
+    );
+}
+
+#[test]
+fn cycle_weighting_and_csv_inputs_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = calibrate(dir.path(), &["--weights", "cycle"]);
+    assert_eq!(fit["settings"]["weights"], "cycle");
+    assert!(fit["settings"]["cycle"].as_str().unwrap().ends_with("wltc_class3b.csv"));
+    let r = &fit["regions"][0];
+    assert!(within(coefficient(r, "k_t"), 0.35, 0.01));
+    let out = dir.path().join("csv").display().to_string();
+    let map = data("data/motors/s3m3_standin_map.csv").display().to_string();
+    let env = data("data/motors/s3m3_standin_envelope.csv").display().to_string();
+    let o = evld(dir.path(), &["calibrate", &map, "--envelope", &env, "--out", &out, "--no-report"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+}
+
+#[test]
+fn bad_maps_exit_2_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = d.join("out");
+    let out_s = out.display().to_string();
+    let one_speed: String = (1..=10).fold(String::new(), |acc, l| acc + &format!("3000,{},90\n", l * 5));
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (d.join("missing.xlsx").display().to_string(), vec!["missing.xlsx: cannot read the file"]),
+        (
+            write(d, "few.csv", "speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n2000,10,91\n"),
+            vec!["2 usable points for 4 unknown"],
+        ),
+        (
+            write(d, "one_speed.csv", &format!("speed_rpm,torque_nm,efficiency_pct\n{one_speed}")),
+            vec!["unidentifiable", "1 distinct speeds"],
+        ),
+        (
+            write(d, "hundred.csv", "speed_rpm,torque_nm,efficiency_pct\n1000,10,100\n"),
+            vec!["hundred.csv, row 2, column 3 (efficiency_pct)", "strictly between 0 % and 100 %"],
+        ),
+        (
+            write(d, "zero.csv", "speed_rpm,torque_nm,efficiency_pct\n1000,10,0\n"),
+            vec!["zero.csv, row 2, column 3"],
+        ),
+        (
+            write(d, "frac.csv", "speed_rpm,torque_nm,efficiency\n1000,10,91\n"),
+            vec!["above 1 but the header declares a fraction"],
+        ),
+        (
+            write(d, "dup.csv", "speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n2000,10,91\n1000,10,92\n"),
+            vec!["dup.csv, row 4", "duplicated point", "row 2"],
+        ),
+        (write(d, "nounit.csv", "speed,torque,efficiency\n1000,10,90\n"), vec!["no unit"]),
+        (write(d, "empty.csv", ""), vec!["empty"]),
+        (write(d, "fake.xlsx", "this is not a zip"), vec!["fake.xlsx", "not a readable spreadsheet"]),
+    ];
+    for (map, needles) in cases {
+        let o = evld(d, &["calibrate", &map, "--out", &out_s, "--no-report"]);
+        let err = assert_fails_with(&o, &needles);
+        assert!(!out.exists(), "output written despite: {err}");
+    }
+    // A region with no points: base speed above the map's top speed.
+    let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
+    let o = evld(d, &["calibrate", &map, "--regions", "2", "--base-speed-rpm", "20000", "--out", &out_s]);
+    assert_fails_with(&o, &["constant_power: 0 usable points"]);
+    let o = evld(d, &["calibrate", &map, "--regions", "2", "--base-speed-rpm=-5", "--out", &out_s]);
+    assert_fails_with(&o, &["--base-speed-rpm -5"]);
+    assert!(!out.exists());
+}
+
+#[test]
+fn failed_run_leaves_the_previous_report_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let _ = calibrate(dir.path(), &[]);
+    let out = dir.path().join("out");
+    let before: Vec<Vec<u8>> =
+        ["fit.json", "loss_map.csv"].iter().map(|f| std::fs::read(out.join(f)).unwrap()).collect();
+    // Inject a failure after the first staged file of a run with different settings.
+    let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
+    let out_s = out.display().to_string();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_evld"))
+        .args(["calibrate", &map, "--regions", "2", "--out", &out_s, "--no-report"])
+        .env("EVLD_FAIL_AFTER_FILES", "1")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_fails_with(&o, &["injected failure"]);
+    for (f, b) in ["fit.json", "loss_map.csv"].iter().zip(&before) {
+        assert!(&std::fs::read(out.join(f)).unwrap() == b, "{f} changed by a failed run");
+    }
+    let stray: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(stray.is_empty());
+}
