@@ -181,8 +181,6 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str) -> Value 
                 "unconstrained_coefficients": unconstrained,
                 "rank": r.rank,
                 "condition_number": r.condition_number,
-                "distinct_speeds": r.distinct_speeds,
-                "distinct_torques": r.distinct_torques,
             })
         })
         .collect();

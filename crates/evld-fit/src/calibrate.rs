@@ -130,10 +130,6 @@ pub struct RegionFit {
     pub region: RegionKind,
     /// Points in the region.
     pub points: usize,
-    /// Distinct speeds among them.
-    pub distinct_speeds: usize,
-    /// Distinct torque magnitudes among them.
-    pub distinct_torques: usize,
     /// Fitted coefficients, in basis order (SI: W, W/(N·m)², ...).
     pub coefficients: Vec<f64>,
     /// Half-width of the 95 % confidence interval; `None` for coefficients held at a bound.
@@ -227,6 +223,41 @@ impl Calibration {
     }
 }
 
+/// Running sums for one region's fit statistics.
+#[derive(Debug, Clone, Default)]
+struct RegionAccumulator {
+    count: usize,
+    /// First loss seen: a shift that keeps Σ(y − shift)² free of cancellation.
+    shift: Option<f64>,
+    loss_sum: f64,
+    loss_sq: f64,
+    residual_sq: f64,
+    residual_max: f64,
+    efficiency_sq: f64,
+    efficiency_max: f64,
+}
+
+impl RegionAccumulator {
+    fn add(&mut self, loss_w: f64, residual_w: f64, efficiency_error_pp: f64) {
+        let shift = *self.shift.get_or_insert(loss_w);
+        let y = loss_w - shift;
+        self.count += 1;
+        self.loss_sum += y;
+        self.loss_sq += y * y;
+        self.residual_sq += residual_w * residual_w;
+        self.residual_max = self.residual_max.max(residual_w.abs());
+        self.efficiency_sq += efficiency_error_pp * efficiency_error_pp;
+        self.efficiency_max = self.efficiency_max.max(efficiency_error_pp.abs());
+    }
+
+    /// 1 − SSE/SST, NaN when every loss is equal.
+    fn r_squared(&self) -> f64 {
+        let n = self.count as f64;
+        let sst = self.loss_sq - self.loss_sum * self.loss_sum / n;
+        if sst > 0.0 { 1.0 - self.residual_sq / sst } else { f64::NAN }
+    }
+}
+
 fn region_of(regions: Regions, shaft_speed_radps: f64) -> usize {
     match regions {
         Regions::Two { base_speed_radps, .. } if shaft_speed_radps > base_speed_radps => 1,
@@ -249,8 +280,8 @@ struct Assembled {
     kinds: &'static [RegionKind],
     /// Loss-map indices per region.
     members: Vec<Vec<usize>>,
-    /// (rank, condition number, distinct speeds, distinct torques) per region.
-    region_rank: Vec<(usize, f64, usize, usize)>,
+    /// (rank, condition number) per region.
+    region_rank: Vec<(usize, f64)>,
     base_speed: Option<f64>,
 }
 
@@ -301,8 +332,6 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
         let (r, z, rh) = reduction.finish();
         let norms: Vec<f64> =
             (0..p).map(|j| (0..p).map(|i| r[(i, j)] * r[(i, j)]).sum::<f64>().sqrt()).collect();
-        let speeds = distinct(members[ri].iter().map(|&k| loss_map.points[k].shaft_speed_radps).collect());
-        let torques = distinct(members[ri].iter().map(|&k| loss_map.points[k].torque_nm.abs()).collect());
         let scaled = Mat::from_fn(p, p, |i, j| if norms[j] > 0.0 { r[(i, j)] / norms[j] } else { 0.0 });
         let sv = singular_values(&scaled)?;
         let rk = rank(&sv, 1e-10);
@@ -311,6 +340,9 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
             _ => f64::INFINITY,
         };
         if rk < p || norms.iter().any(|&v| v <= 0.0) {
+            // Counting distinct values sorts the region: done only to explain a failure.
+            let speeds = distinct(members[ri].iter().map(|&k| loss_map.points[k].shaft_speed_radps).collect());
+            let torques = distinct(members[ri].iter().map(|&k| loss_map.points[k].torque_nm.abs()).collect());
             let (speed_terms, torque_terms) = basis.speed_and_torque_terms();
             let speed_only = basis.terms.iter().filter(|t| t.torque_exponent.abs() <= 0.0).count();
             let torque_only = basis.terms.iter().filter(|t| t.speed_exponent.abs() <= 0.0).count();
@@ -331,7 +363,7 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
             }
             return Err(FitError::Unidentifiable { region: name, reason });
         }
-        region_rank.push((rk, cond, speeds, torques));
+        region_rank.push((rk, cond));
         for i in 0..p {
             for j in 0..p {
                 r_full[(ri * p + i, ri * p + j)] = scaled[(i, j)];
@@ -410,18 +442,17 @@ pub fn calibrate(
     }
     let coefficients: Vec<f64> = solution.x.iter().zip(&scale).map(|(x, d)| x * d).collect();
 
-    // Residuals and efficiencies per point.
+    // Residuals, efficiencies and the region statistics, in one pass over the points.
     let mut points = Vec::with_capacity(loss_map.points.len());
+    let mut acc = vec![RegionAccumulator::default(); n_regions];
     for pt in &loss_map.points {
         let r = region_of(settings.regions, pt.shaft_speed_radps);
         let fitted_loss_w =
             basis.loss_w(&coefficients[r * p..(r + 1) * p], pt.torque_nm, pt.shaft_speed_radps);
-        points.push(FittedPoint {
-            region: kinds[r],
-            fitted_loss_w,
-            residual_w: pt.loss_w - fitted_loss_w,
-            fitted_efficiency_frac: efficiency_from_loss(pt.mechanical_power_w, fitted_loss_w),
-        });
+        let fitted_efficiency_frac = efficiency_from_loss(pt.mechanical_power_w, fitted_loss_w);
+        let residual_w = pt.loss_w - fitted_loss_w;
+        acc[r].add(pt.loss_w, residual_w, (fitted_efficiency_frac - pt.efficiency_frac) * 100.0);
+        points.push(FittedPoint { region: kinds[r], fitted_loss_w, residual_w, fitted_efficiency_frac });
     }
 
     // Covariance of the free coefficients, σ²·N(NᵀRᵀRN)⁻¹Nᵀ in scaled space.
@@ -444,46 +475,32 @@ pub fn calibrate(
 
     let mut regions = Vec::with_capacity(n_regions);
     for (ri, kind) in kinds.iter().enumerate() {
-        let idx = &members[ri];
-        let n = idx.len();
-        let mean_loss = idx.iter().map(|&k| loss_map.points[k].loss_w).sum::<f64>() / n as f64;
-        let (mut sse, mut sst, mut max_res, mut eff_sse, mut eff_max) = (0.0, 0.0, 0.0_f64, 0.0, 0.0_f64);
-        for &kk in idx {
-            let res = points[kk].residual_w;
-            sse += res * res;
-            sst += (loss_map.points[kk].loss_w - mean_loss).powi(2);
-            max_res = max_res.max(res.abs());
-            let de = (points[kk].fitted_efficiency_frac - loss_map.points[kk].efficiency_frac) * 100.0;
-            eff_sse += de * de;
-            eff_max = eff_max.max(de.abs());
-        }
-        let (rk, cond, speeds, torques) = region_rank[ri];
+        let a = &acc[ri];
+        let n = a.count as f64;
+        let (rk, cond) = region_rank[ri];
         regions.push(RegionFit {
             region: *kind,
-            points: n,
-            distinct_speeds: speeds,
-            distinct_torques: torques,
+            points: a.count,
             coefficients: coefficients[ri * p..(ri + 1) * p].to_vec(),
             ci95: ci[ri * p..(ri + 1) * p].to_vec(),
             at_bound: solution.at_bound[ri * p..(ri + 1) * p].to_vec(),
             unconstrained: unconstrained[ri * p..(ri + 1) * p].to_vec(),
             rank: rk,
             condition_number: cond,
-            rmse_w: (sse / n as f64).sqrt(),
-            r_squared: if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN },
-            max_abs_residual_w: max_res,
-            efficiency_rmse_pct_points: (eff_sse / n as f64).sqrt(),
-            efficiency_max_abs_error_pct_points: eff_max,
+            rmse_w: (a.residual_sq / n).sqrt(),
+            r_squared: a.r_squared(),
+            max_abs_residual_w: a.residual_max,
+            efficiency_rmse_pct_points: (a.efficiency_sq / n).sqrt(),
+            efficiency_max_abs_error_pct_points: a.efficiency_max,
         });
     }
+    // Continuity gap along ω = ω_base over the map's torque range (101 torques).
     let continuity_max_gap_w = base_speed.map(|wb| {
-        loss_map
-            .points
-            .iter()
-            .map(|pt| {
-                let a = basis.loss_w(&coefficients[..p], pt.torque_nm, wb);
-                let b = basis.loss_w(&coefficients[p..], pt.torque_nm, wb);
-                (a - b).abs()
+        let t_max = loss_map.points.iter().map(|pt| pt.torque_nm.abs()).fold(0.0, f64::max);
+        (0..=100)
+            .map(|i| {
+                let t = t_max * f64::from(i) / 100.0;
+                (basis.loss_w(&coefficients[..p], t, wb) - basis.loss_w(&coefficients[p..], t, wb)).abs()
             })
             .fold(0.0, f64::max)
     });

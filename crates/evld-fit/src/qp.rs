@@ -7,52 +7,42 @@ use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverSt
 
 /// Solve the reduced problem with clarabel.
 ///
-/// Variables v = [x (m), r (m)]. The QP is
+/// With x' = x/s (s = ‖z‖, so data and unknowns are O(1)) the QP is
 ///
-/// minimise ½·rᵀr  subject to  R·x − r = z  (zero cone),  E·x = 0  (zero cone),
-/// x_j ≥ 0 for bounded j and G·x ≥ 0  (non-negative cone),
+/// minimise ½·x'ᵀ(RᵀR)x' − (Rᵀz/s)ᵀx'  subject to  E·x' = 0 (zero cone),
+/// x'_j ≥ 0 for bounded j and G·x' ≥ 0 (non-negative cone),
 ///
-/// i.e. P = [[0, 0], [0, I]], q = 0, and A·v + s = b with s in the cones. Keeping the
-/// residual r as a variable, rather than forming RᵀR, avoids squaring the condition number.
+/// i.e. P = RᵀR (upper triangle), q = −Rᵀz/s, and A·x' + s_c = b with b = 0. R has unit-norm
+/// columns, so RᵀR is well scaled; forming it squares R's (small) condition number, which only
+/// affects the interior-point iterates: the active-set polish re-solves on R itself.
 pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     let m = problem.unknowns();
     let k = problem.equalities.nrows();
     let g = problem.inequalities.nrows();
     let bounded: Vec<usize> = (0..m).filter(|&j| problem.bounded[j]).collect();
-    let n_vars = 2 * m;
-    // Solve for x' = x/s with s = ‖z‖, so that both the data and the unknowns are O(1)
-    // (R already has unit-norm columns): tolerances are then relative.
-    let scale =
-        problem.z.iter().map(|v| v * v).sum::<f64>().sqrt().max(problem.rho2.sqrt()).max(f64::MIN_POSITIVE);
-    let p = CscMatrix::new_from_triplets(
-        n_vars,
-        n_vars,
-        (m..n_vars).collect(),
-        (m..n_vars).collect(),
-        vec![1.0; m],
-    );
-    let q = vec![0.0; n_vars];
-    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-    let mut b = Vec::with_capacity(m + k + bounded.len() + g);
-    for i in 0..m {
-        for j in i..m {
-            let v = problem.r[(i, j)];
+    let n_vars = m;
+    let scale = problem.z.iter().map(|v| v * v).sum::<f64>().sqrt().max(problem.rho2.sqrt()).max(f64::MIN_POSITIVE);
+    let (mut p_rows, mut p_cols, mut p_vals) = (Vec::new(), Vec::new(), Vec::new());
+    let mut q = vec![0.0; m];
+    for (j, qj) in q.iter_mut().enumerate() {
+        for i in 0..=j {
+            let v: f64 = (0..=i.min(j)).map(|l| problem.r[(l, i)] * problem.r[(l, j)]).sum();
             if v.abs() > 0.0 {
-                rows.push(i);
-                cols.push(j);
-                vals.push(v);
+                p_rows.push(i);
+                p_cols.push(j);
+                p_vals.push(v);
             }
         }
-        rows.push(i);
-        cols.push(m + i);
-        vals.push(-1.0);
-        b.push(problem.z[i] / scale);
+        *qj = -(0..=j).map(|l| problem.r[(l, j)] * problem.z[l]).sum::<f64>() / scale;
     }
+    let p = CscMatrix::new_from_triplets(n_vars, n_vars, p_rows, p_cols, p_vals);
+    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+    let mut b = Vec::with_capacity(k + bounded.len() + g);
     for i in 0..k {
         for j in 0..m {
             let v = problem.equalities[(i, j)];
             if v.abs() > 0.0 {
-                rows.push(m + i);
+                rows.push(i);
                 cols.push(j);
                 vals.push(v);
             }
@@ -60,7 +50,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
         b.push(0.0);
     }
     for (i, &j) in bounded.iter().enumerate() {
-        rows.push(m + k + i);
+        rows.push(k + i);
         cols.push(j);
         vals.push(-1.0);
         b.push(0.0);
@@ -69,7 +59,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
         for j in 0..m {
             let v = problem.inequalities[(i, j)];
             if v.abs() > 0.0 {
-                rows.push(m + k + bounded.len() + i);
+                rows.push(k + bounded.len() + i);
                 cols.push(j);
                 vals.push(-v);
             }
@@ -77,18 +67,23 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
         b.push(0.0);
     }
     let a = CscMatrix::new_from_triplets(b.len(), n_vars, rows, cols, vals);
-    let mut cones = vec![SupportedConeT::ZeroConeT(m + k)];
+    let mut cones = Vec::with_capacity(2);
+    if k > 0 {
+        cones.push(SupportedConeT::ZeroConeT(k));
+    }
     if bounded.len() + g > 0 {
         cones.push(SupportedConeT::NonnegativeConeT(bounded.len() + g));
     }
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
-        // Tight but reachable in double precision on a unit-scaled problem whose optimum may
-        // be exactly 0 (exact data); the active-set polish then recovers the last digits.
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        // Clarabel's default accuracy (1e-8) on a unit-scaled problem is enough to identify
+        // the active set; the polish on that set then recovers the digits to rounding.
+        .tol_gap_abs(1e-9)
+        .tol_gap_rel(1e-9)
+        .tol_feas(1e-9)
+        // The problem is already equilibrated: unit-norm columns, ‖z‖ = 1.
+        .equilibrate_enable(false)
         .presolve_enable(false)
         .build()
         .map_err(|e| FitError::Setup(e.to_string()))?;
@@ -106,7 +101,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     // A bounded coefficient is at its bound when it is (numerically) zero and its multiplier is positive.
     let mut at_bound = vec![false; m];
     for (i, &j) in bounded.iter().enumerate() {
-        let dual = solution.z.get(m + k + i).copied().unwrap_or(0.0);
+        let dual = solution.z.get(k + i).copied().unwrap_or(0.0);
         at_bound[j] = x[j] <= 1e-9 * scale && dual > 1e-12;
     }
     Ok(Solution { objective: problem.objective(&x), x, iterations: solution.iterations, at_bound })
