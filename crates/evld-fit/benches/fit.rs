@@ -23,7 +23,11 @@ fn map(n: usize) -> EfficiencyMap {
             let p = t * w;
             let loss = 300.0 + 0.35 * t * t + 1.5 * w;
             let eta = ((p / (p + loss)) * 10_000.0).round() / 10_000.0;
-            points.push(MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: eta.clamp(1e-4, 0.9999) });
+            points.push(MapPoint {
+                shaft_speed_radps: w,
+                torque_nm: t,
+                efficiency_frac: eta.clamp(1e-4, 0.9999),
+            });
         }
     }
     EfficiencyMap::new(points).unwrap()
@@ -31,7 +35,10 @@ fn map(n: usize) -> EfficiencyMap {
 
 fn bench(c: &mut Criterion) {
     let basis = LossBasis::thesis(1.0);
-    let settings = FitSettings { regions: Regions::Two { base_speed_radps: 337.23, continuity: true }, weighting: Weighting::Uniform };
+    let settings = FitSettings {
+        regions: Regions::Two { base_speed_radps: 337.23, continuity: true },
+        weighting: Weighting::Uniform,
+    };
     let mut group = c.benchmark_group("fit_two_regions_continuity");
     for n in [123_usize, 10_000, 1_000_000] {
         let loss_map = LossMap::from_map(&map(n), Quadrants::Both);

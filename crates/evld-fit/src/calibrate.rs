@@ -341,7 +341,8 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
         };
         if rk < p || norms.iter().any(|&v| v <= 0.0) {
             // Counting distinct values sorts the region: done only to explain a failure.
-            let speeds = distinct(members[ri].iter().map(|&k| loss_map.points[k].shaft_speed_radps).collect());
+            let speeds =
+                distinct(members[ri].iter().map(|&k| loss_map.points[k].shaft_speed_radps).collect());
             let torques = distinct(members[ri].iter().map(|&k| loss_map.points[k].torque_nm.abs()).collect());
             let (speed_terms, torque_terms) = basis.speed_and_torque_terms();
             let speed_only = basis.terms.iter().filter(|t| t.torque_exponent.abs() <= 0.0).count();

@@ -21,7 +21,8 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     let g = problem.inequalities.nrows();
     let bounded: Vec<usize> = (0..m).filter(|&j| problem.bounded[j]).collect();
     let n_vars = m;
-    let scale = problem.z.iter().map(|v| v * v).sum::<f64>().sqrt().max(problem.rho2.sqrt()).max(f64::MIN_POSITIVE);
+    let scale =
+        problem.z.iter().map(|v| v * v).sum::<f64>().sqrt().max(problem.rho2.sqrt()).max(f64::MIN_POSITIVE);
     let (mut p_rows, mut p_cols, mut p_vals) = (Vec::new(), Vec::new(), Vec::new());
     let mut q = vec![0.0; m];
     for (j, qj) in q.iter_mut().enumerate() {
