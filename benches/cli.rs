@@ -26,7 +26,11 @@ fn bench(c: &mut Criterion) {
     group.sample_size(30);
     group.bench_function("simulate_wltc3b_model1", |b| b.iter(|| run(&["simulate", "--out", &sim])));
     group.bench_function("calibrate_standin_no_report", |b| {
-        b.iter(|| run(&["calibrate", "--no-report", "--out", &cal]))
+        b.iter(|| run(&["calibrate", "--no-report", "--out", &cal]));
+    });
+    group.bench_function("calibrate_standin_with_report", |b| b.iter(|| run(&["calibrate", "--out", &cal])));
+    group.bench_function("simulate_wltc3b_no_report", |b| {
+        b.iter(|| run(&["simulate", "--no-report", "--out", &sim]));
     });
     group.bench_function("calibrate_standin_two_regions_no_report", |b| {
         b.iter(|| run(&["calibrate", "--regions", "2", "--no-report", "--out", &cal]));

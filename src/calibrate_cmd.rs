@@ -13,6 +13,7 @@ use evld_io::{
     GridDatasheet, MotorMapInput, OutputSet, grid_xlsx, read_cycle, read_envelope, read_motor_map,
     read_vehicle, sha256_hex,
 };
+use evld_report::ModelGrid;
 use evld_sim::{LossModel, Motor, MotorEnvelope, SimSettings, simulate};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -244,12 +245,19 @@ pub fn loss_map_csv(run: &CalibrationRun, fit: &Calibration) -> Vec<u8> {
     s.into_bytes()
 }
 
-/// The fitted model on a regular grid inside the envelope: (efficiency sheet, loss sheet).
-pub fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, GridDatasheet) {
+/// The fitted model on a regular grid inside the envelope, about `speed_divisions` speeds by
+/// `torque_divisions` torques per quadrant, at round steps (display units; rounded as a
+/// datasheet: 0.01 % and 0.1 W).
+pub fn model_grid(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    speed_divisions: f64,
+    torque_divisions: f64,
+) -> ModelGrid {
     let max_rpm = radps_to_rpm(run.envelope.max_speed_radps());
-    let speed_step = nice_step(max_rpm / 24.0);
+    let speed_step = nice_step(max_rpm / speed_divisions);
     let peak = run.envelope.peak_torque_nm();
-    let torque_step = nice_step(peak / 20.0);
+    let torque_step = nice_step(peak / torque_divisions);
     let speed_count = (max_rpm / speed_step + 1e-9).floor() as u32;
     let speeds_rpm: Vec<f64> = (1..=speed_count).map(|i| f64::from(i) * speed_step).collect();
     let generating = run.loss_map.points.iter().any(|p| p.torque_nm < 0.0);
@@ -257,8 +265,8 @@ pub fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, Gr
     let bottom = if generating { -top } else { 1 };
     let torques_nm: Vec<f64> =
         (bottom..=top).filter(|&i| i != 0).map(|i| f64::from(i) * torque_step).collect();
-    let mut efficiency = Vec::with_capacity(speeds_rpm.len());
-    let mut loss = Vec::with_capacity(speeds_rpm.len());
+    let mut efficiency_pct = Vec::with_capacity(speeds_rpm.len());
+    let mut loss_w = Vec::with_capacity(speeds_rpm.len());
     for &n in &speeds_rpm {
         let w = rpm_to_radps(n);
         let limit = run.envelope.torque_at(w, evld_sim::Interpolation::Linear);
@@ -275,23 +283,29 @@ pub fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, Gr
             e_row.push((eta > 0.0).then(|| (frac_to_pct(eta) * 100.0).round() / 100.0));
             l_row.push(Some((l * 10.0).round() / 10.0));
         }
-        efficiency.push(e_row);
-        loss.push(l_row);
+        efficiency_pct.push(e_row);
+        loss_w.push(l_row);
     }
+    ModelGrid { speeds_rpm, torques_nm, loss_w, efficiency_pct }
+}
+
+/// The thesis's two datasheets of the fitted model: (efficiency sheet, loss sheet).
+pub fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, GridDatasheet) {
+    let g = model_grid(run, fit, 24.0, 20.0);
     (
         GridDatasheet {
             sheet: "Motor_Efficiency_map".into(),
             corner: "efficiency [%] | speed [rpm] \\ torque [Nm]".into(),
-            speeds_rpm: speeds_rpm.clone(),
-            torques_nm: torques_nm.clone(),
-            cells: efficiency,
+            speeds_rpm: g.speeds_rpm.clone(),
+            torques_nm: g.torques_nm.clone(),
+            cells: g.efficiency_pct,
         },
         GridDatasheet {
             sheet: "Power_loss_map".into(),
             corner: "loss [W] | speed [rpm] \\ torque [Nm]".into(),
-            speeds_rpm,
-            torques_nm,
-            cells: loss,
+            speeds_rpm: g.speeds_rpm,
+            torques_nm: g.torques_nm,
+            cells: g.loss_w,
         },
     )
 }
@@ -401,8 +415,19 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     out.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);
     let l_path = run.out.join("loss_map.xlsx");
     out.add(&l_path, grid_xlsx(&l_path, &[loss])?);
-    for path in out.commit()? {
+    if !args.no_report {
+        let report =
+            crate::calibrate_report::build(&run, &fit, &sha, args.cycle.as_deref(), args.vehicle.as_deref())?;
+        for (name, bytes) in evld_report::calibrate_report(&report).context("drawing the report")? {
+            out.add(run.out.join(name), bytes);
+        }
+    }
+    let written = out.commit()?;
+    for path in &written {
         crate::say!("wrote {}", path.display());
+    }
+    if let Some(index) = written.iter().find(|p| p.ends_with("index.html")) {
+        crate::say!("report: {}", index.display());
     }
     Ok(())
 }

@@ -142,9 +142,12 @@ pub struct SimulateArgs {
     /// Reproduce the printed thesis program exactly (see the README's table of differences).
     #[arg(long)]
     pub thesis: bool,
-    /// Output folder for trace.csv and summary.json.
+    /// Output folder for trace.csv, summary.json and the report.
     #[arg(long, default_value = "reports/simulate")]
     pub out: PathBuf,
+    /// Skip the HTML/PNG report.
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// `evld standin`.

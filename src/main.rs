@@ -4,6 +4,7 @@
 #![forbid(unsafe_code)]
 
 mod calibrate_cmd;
+mod calibrate_report;
 mod cli;
 mod data;
 mod simulate_cmd;

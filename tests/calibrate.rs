@@ -187,3 +187,40 @@ fn failed_run_leaves_the_previous_report_intact() {
         .collect();
     assert!(stray.is_empty());
 }
+
+/// The report: every file written, byte-identical across two runs, no absolute paths inside.
+#[test]
+fn report_is_complete_reproducible_and_relative() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let out_s = out.display().to_string();
+    let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
+    let names = [
+        "index.html",
+        "loss_maps.png",
+        "residual_map.png",
+        "parity.png",
+        "efficiency_map.png",
+        "efficiency_error_map.png",
+        "residual_histogram.png",
+    ];
+    let mut runs = Vec::new();
+    for _ in 0..2 {
+        let o = evld(dir.path(), &["calibrate", &map, "--regions", "2", "--out", &out_s]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        assert!(common::stdout(&o).contains("report: "), "no report path printed");
+        runs.push(names.iter().map(|n| std::fs::read(out.join(n)).unwrap()).collect::<Vec<_>>());
+    }
+    for (name, (a, b)) in names.iter().zip(runs[0].iter().zip(&runs[1])) {
+        assert!(a == b, "{name} differs between two identical runs");
+    }
+    let html = String::from_utf8(runs[0][0].clone()).unwrap();
+    let root = common::root().display().to_string();
+    assert!(
+        !html.contains(&root) && !html.contains(&dir.path().display().to_string()),
+        "absolute path in index.html"
+    );
+    assert!(
+        html.contains("Cycle check") && html.contains("s3m3_standin.xlsx") && html.contains("constant_power")
+    );
+}

@@ -159,3 +159,41 @@ fn bad_inputs_exit_2_with_location_and_write_nothing() {
         assert_eq!(err.lines().filter(|l| l.starts_with("error:")).count(), 1, "{err}");
     }
 }
+
+#[test]
+fn simulate_report_is_written_and_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let out_s = out.display().to_string();
+    let mut first = None;
+    for _ in 0..2 {
+        let o = evld(&common::root(), &["simulate", "--model", "2", "--out", &out_s]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let files: Vec<(String, Vec<u8>)> = {
+            let mut v: Vec<_> = std::fs::read_dir(&out)
+                .unwrap()
+                .map(|e| e.unwrap())
+                .map(|e| (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap()))
+                .collect();
+            v.sort();
+            v
+        };
+        assert_eq!(
+            files
+                .iter()
+                .filter(|(n, _)| std::path::Path::new(n).extension().is_some_and(|e| e == "png"))
+                .count(),
+            9
+        );
+        if let Some(prev) = &first {
+            assert!(prev == &files, "the simulate outputs differ between two identical runs");
+        }
+        first = Some(files);
+    }
+    let o = evld(
+        &common::root(),
+        &["simulate", "--no-report", "--out", &dir.path().join("n").display().to_string()],
+    );
+    assert!(o.status.success());
+    assert!(!dir.path().join("n").join("index.html").exists());
+}

@@ -38,6 +38,7 @@ mod basis;
 mod calibrate;
 mod dwell;
 mod error;
+mod interpolate;
 mod linalg;
 mod problem;
 mod qp;
@@ -51,5 +52,6 @@ pub use calibrate::{
 };
 pub use dwell::cycle_dwell_weights;
 pub use error::FitError;
+pub use interpolate::LossInterpolator;
 pub use sem::{LeftOut, LossMap, LossPoint, Quadrants, efficiency_from_loss, sem_loss_w};
 pub use stats::student_t_975;

@@ -129,3 +129,19 @@ pub fn summarize(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
     }
     s
 }
+
+/// Battery energy of a trace re-evaluated with another loss function `loss_w(T, ω)` [J]:
+/// Σ (P_mech + P_loss)·Δt, with no loss where the machine neither turns nor carries torque.
+/// The dynamics do not depend on the losses, so one trace serves any loss model.
+pub fn battery_energy_with(trace: &SimTrace, loss_w: impl Fn(f64, f64) -> f64) -> f64 {
+    trace
+        .steps
+        .iter()
+        .zip(trace.step_durations_s())
+        .map(|(s, dt)| {
+            let turning = s.shaft_speed_radps > 0.0 || s.torque_nm.abs() > 0.0;
+            let loss = if turning { loss_w(s.torque_nm, s.shaft_speed_radps) } else { 0.0 };
+            (s.mechanical_power_w + loss) * dt
+        })
+        .sum()
+}

@@ -1,0 +1,112 @@
+//! Loss looked up in the map itself (no model), for comparing "map" and "model" consumption.
+
+use crate::sem::LossMap;
+
+/// One speed line of a datasheet map: the SEM losses at increasing |torque|.
+#[derive(Debug, Clone, PartialEq)]
+struct SpeedLine {
+    speed_radps: f64,
+    torque_nm: Vec<f64>,
+    loss_w: Vec<f64>,
+}
+
+impl SpeedLine {
+    /// Linear in |T| between points, linear extrapolation beyond the ends (floored at 0).
+    fn loss_at(&self, torque_abs_nm: f64) -> f64 {
+        let (t, l) = (&self.torque_nm, &self.loss_w);
+        if t.len() == 1 {
+            return l[0];
+        }
+        let i = t.partition_point(|&x| x < torque_abs_nm).clamp(1, t.len() - 1);
+        let (t0, t1, l0, l1) = (t[i - 1], t[i], l[i - 1], l[i]);
+        (l0 + (l1 - l0) * (torque_abs_nm - t0) / (t1 - t0)).max(0.0)
+    }
+}
+
+/// Interpolates the SEM losses of a map laid out on speed lines (a datasheet): linearly in
+/// torque along the two speed lines around ω, then linearly between them; clamped to the
+/// first/last speed line outside the map's speed range. Motoring and generating quadrants
+/// are interpolated separately (a map without generating points serves both with |T|).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LossInterpolator {
+    quadrants: [Vec<SpeedLine>; 2],
+}
+
+impl LossInterpolator {
+    /// Build from a loss map. `None` when the map is not laid out on speed lines (fewer
+    /// than 80 % of its points share their speed with another point, or under 2 lines).
+    pub fn new(loss_map: &LossMap) -> Option<Self> {
+        let mut quadrants: [Vec<SpeedLine>; 2] = [Vec::new(), Vec::new()];
+        for (q, lines) in quadrants.iter_mut().enumerate() {
+            let mut pts: Vec<(f64, f64, f64)> = loss_map
+                .points
+                .iter()
+                .filter(|p| (p.torque_nm < 0.0) == (q == 1))
+                .map(|p| (p.shaft_speed_radps, p.torque_nm.abs(), p.loss_w))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            for (w, t, l) in pts {
+                match lines.last_mut() {
+                    Some(line) if (line.speed_radps - w).abs() <= 1e-9 * w.max(1.0) => {
+                        if line.torque_nm.last().is_some_and(|&last| (last - t).abs() <= 1e-12) {
+                            continue;
+                        }
+                        line.torque_nm.push(t);
+                        line.loss_w.push(l);
+                    }
+                    _ => lines.push(SpeedLine { speed_radps: w, torque_nm: vec![t], loss_w: vec![l] }),
+                }
+            }
+        }
+        let total: usize = quadrants.iter().flatten().map(|l| l.torque_nm.len()).sum();
+        let on_lines: usize =
+            quadrants.iter().flatten().filter(|l| l.torque_nm.len() >= 2).map(|l| l.torque_nm.len()).sum();
+        if quadrants[0].len() < 2 || (on_lines as f64) < 0.8 * total as f64 {
+            return None;
+        }
+        Some(Self { quadrants })
+    }
+
+    /// Interpolated loss at (T, ω) [W].
+    pub fn loss_w(&self, torque_nm: f64, shaft_speed_radps: f64) -> f64 {
+        let generating = torque_nm < 0.0 && !self.quadrants[1].is_empty();
+        let lines = &self.quadrants[usize::from(generating)];
+        let t = torque_nm.abs();
+        let i = lines.partition_point(|l| l.speed_radps < shaft_speed_radps);
+        if i == 0 {
+            return lines[0].loss_at(t);
+        }
+        if i == lines.len() {
+            return lines[lines.len() - 1].loss_at(t);
+        }
+        let (a, b) = (&lines[i - 1], &lines[i]);
+        let f = (shaft_speed_radps - a.speed_radps) / (b.speed_radps - a.speed_radps);
+        a.loss_at(t) * (1.0 - f) + b.loss_at(t) * f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sem::Quadrants;
+    use evld_sim::{EfficiencyMap, MapPoint};
+
+    #[test]
+    fn reproduces_a_bilinear_loss_exactly() {
+        // loss = 100 + 2·T + 0.5·ω is bilinear: the interpolation is exact inside the map.
+        let mut points = Vec::new();
+        for w in [100.0, 200.0, 300.0] {
+            for t in [10.0, 20.0, 40.0] {
+                let loss: f64 = 100.0 + 2.0 * t + 0.5 * w;
+                let p = t * w;
+                points.push(MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: p / (p + loss) });
+            }
+        }
+        let lm = LossMap::from_map(&EfficiencyMap::new(points).unwrap(), Quadrants::Both);
+        let i = LossInterpolator::new(&lm).unwrap();
+        for (t, w) in [(15.0, 150.0), (30.0, 250.0), (10.0, 100.0), (40.0, 300.0)] {
+            let want = 100.0 + 2.0 * t + 0.5 * w;
+            assert!((i.loss_w(t, w) - want).abs() < 1e-9 * want, "({t}, {w}): {} vs {want}", i.loss_w(t, w));
+        }
+    }
+}

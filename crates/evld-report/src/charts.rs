@@ -1,0 +1,374 @@
+//! Chart building blocks, generic over the plotters backend (SVG in tests, PNG for users).
+
+use crate::style::{AXIS, FAMILY, LABEL, LIMIT, SERIES, Scale, TITLE};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Result of drawing: plotters' error rendered as text (the backend's error type differs).
+pub type DrawResult = Result<(), String>;
+
+/// Turn any plotters drawing error into text.
+pub fn err<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// Title, axis descriptions and ranges of a chart.
+#[derive(Debug, Clone)]
+pub struct Axes {
+    /// Chart title.
+    pub title: String,
+    /// x-axis quantity and unit.
+    pub x_label: String,
+    /// y-axis quantity and unit.
+    pub y_label: String,
+    /// x range.
+    pub x: (f64, f64),
+    /// y range.
+    pub y: (f64, f64),
+    /// Where the legend goes.
+    pub legend: LegendAt,
+}
+
+/// Legend corner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LegendAt {
+    /// Upper right (default).
+    #[default]
+    UpperRight,
+    /// Upper left.
+    UpperLeft,
+    /// Lower right.
+    LowerRight,
+}
+
+impl LegendAt {
+    fn position(self) -> SeriesLabelPosition {
+        match self {
+            Self::UpperRight => SeriesLabelPosition::UpperRight,
+            Self::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Self::LowerRight => SeriesLabelPosition::LowerRight,
+        }
+    }
+}
+
+/// min..max of finite values with a 4 % margin (or ±0.5 around a single value).
+pub fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi <= lo {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let m = 0.04 * (hi - lo);
+    (lo - m, hi + m)
+}
+
+/// A polyline or point cloud in a chart, with its legend label.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+    /// Drawing style.
+    pub style: SeriesStyle,
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeriesStyle {
+    /// A solid line of this width [px].
+    Line(u32),
+    /// A dashed line.
+    Dashed,
+    /// Filled circles of this radius [px].
+    Points(u32),
+}
+
+/// A regular grid of filled cells: `values[i][j]` at (`xs[i]`, `ys[j]`).
+#[derive(Debug, Clone)]
+pub struct Cells {
+    /// Cell centres along x.
+    pub xs: Vec<f64>,
+    /// Cell centres along y.
+    pub ys: Vec<f64>,
+    /// Values; `None` draws nothing.
+    pub values: Vec<Vec<Option<f64>>>,
+}
+
+/// What a map panel shows: optional filled cells, colour-coded points, plain series.
+#[derive(Debug, Clone)]
+pub struct MapLayer<'a> {
+    /// Filled cells (the model on a grid).
+    pub cells: Option<&'a Cells>,
+    /// Points coloured by value: (x, y, value).
+    pub points: &'a [(f64, f64, f64)],
+    /// Radius of those points [px].
+    pub point_radius: u32,
+    /// Colour scale.
+    pub scale: Scale,
+    /// Range of the colour scale.
+    pub range: (f64, f64),
+    /// Overlays (envelope, base speed, map points).
+    pub overlays: &'a [Series],
+}
+
+/// Tick labels with as many decimals as the axis span needs (no "12000.0" pile-ups).
+pub fn tick_format(range: (f64, f64)) -> impl Fn(&f64) -> String {
+    let span = (range.1 - range.0).abs();
+    let decimals = if span >= 50.0 {
+        0
+    } else if span >= 5.0 {
+        1
+    } else if span >= 0.5 {
+        2
+    } else {
+        4
+    };
+    move |v: &f64| {
+        let text = format!("{v:.decimals$}");
+        // Avoid "-0".
+        if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+            text.trim_start_matches('-').to_owned()
+        } else {
+            text
+        }
+    }
+}
+
+fn step(v: &[f64]) -> f64 {
+    v.windows(2).map(|w| (w[1] - w[0]).abs()).fold(f64::INFINITY, f64::min).min(f64::MAX)
+}
+
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    series: &[Series],
+    at: LegendAt,
+) -> DrawResult {
+    for s in series {
+        let color = s.color;
+        let anno = match s.style {
+            SeriesStyle::Line(width) => chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(width)))
+                .map_err(err)?,
+            SeriesStyle::Dashed => chart
+                .draw_series(DashedLineSeries::new(s.points.iter().copied(), 12, 8, color.stroke_width(3)))
+                .map_err(err)?,
+            SeriesStyle::Points(r) => {
+                chart.draw_series(s.points.iter().map(|&p| Circle::new(p, r, color.filled()))).map_err(err)?
+            }
+        };
+        if !s.label.is_empty() {
+            anno.label(s.label.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 24, y + 4)], color.filled()));
+        }
+    }
+    if series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .position(at.position())
+            .label_font((FAMILY, LABEL))
+            .background_style(WHITE.mix(0.85))
+            .border_style(LIMIT)
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// A map over a plane (usually speed × torque) with a colour bar on the right.
+pub fn map_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    axes: &Axes,
+    layer: &MapLayer<'_>,
+    bar_label: &str,
+) -> DrawResult {
+    let (w, _) = area.dim_in_pixel();
+    let (plot, bar) = area.split_horizontally(w.saturating_sub(170));
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(&axes.title, (FAMILY, TITLE))
+        .margin(18)
+        .x_label_area_size(70)
+        .y_label_area_size(100)
+        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
+        .map_err(err)?;
+    let (fx, fy) = (tick_format(axes.x), tick_format(axes.y));
+    chart
+        .configure_mesh()
+        .x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .x_labels(8)
+        .y_labels(10)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .axis_desc_style((FAMILY, AXIS))
+        .label_style((FAMILY, LABEL))
+        .light_line_style(RGBColor(238, 238, 238))
+        .draw()
+        .map_err(err)?;
+    let (lo, hi) = layer.range;
+    if let Some(cells) = layer.cells {
+        let (dx, dy) = (step(&cells.xs) / 2.0, step(&cells.ys) / 2.0);
+        let rects = cells.xs.iter().zip(&cells.values).flat_map(|(&x, row)| {
+            cells.ys.iter().zip(row).filter_map(move |(&y, v)| {
+                v.map(|v| {
+                    Rectangle::new(
+                        [(x - dx, y - dy), (x + dx, y + dy)],
+                        layer.scale.color(v, lo, hi).filled(),
+                    )
+                })
+            })
+        });
+        chart.draw_series(rects).map_err(err)?;
+    }
+    chart
+        .draw_series(layer.points.iter().map(|&(x, y, v)| {
+            EmptyElement::at((x, y))
+                + Circle::new((0, 0), layer.point_radius, layer.scale.color(v, lo, hi).filled())
+                + Circle::new((0, 0), layer.point_radius, RGBColor(60, 60, 60).stroke_width(1))
+        }))
+        .map_err(err)?;
+    legend(&mut chart, layer.overlays, axes.legend)?;
+    colorbar(&bar, layer.scale, layer.range, bar_label)
+}
+
+/// A vertical colour bar for `range` with its quantity and unit.
+pub fn colorbar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scale: Scale,
+    range: (f64, f64),
+    label: &str,
+) -> DrawResult {
+    let (lo, hi) = range;
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(70)
+        .margin_bottom(88)
+        .margin_right(10)
+        .y_label_area_size(110)
+        .set_label_area_size(LabelAreaPosition::Left, 0)
+        .set_label_area_size(LabelAreaPosition::Right, 110)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(err)?;
+    let fy = tick_format(range);
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .disable_y_mesh()
+        .disable_x_axis()
+        .y_label_formatter(&fy)
+        .y_desc(label)
+        .axis_desc_style((FAMILY, LABEL))
+        .label_style((FAMILY, LABEL - 2))
+        .draw()
+        .map_err(err)?;
+    let n = 200;
+    chart
+        .draw_series((0..n).map(|i| {
+            let a = lo + (hi - lo) * f64::from(i) / f64::from(n);
+            let b = lo + (hi - lo) * f64::from(i + 1) / f64::from(n);
+            Rectangle::new([(0.0, a), (1.0, b)], scale.color(0.5 * (a + b), lo, hi).filled())
+        }))
+        .map_err(err)?;
+    Ok(())
+}
+
+/// Lines and point clouds against shared axes.
+pub fn line_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    axes: &Axes,
+    series: &[Series],
+) -> DrawResult {
+    let mut chart = ChartBuilder::on(area)
+        .caption(&axes.title, (FAMILY, TITLE))
+        .margin(18)
+        .x_label_area_size(70)
+        .y_label_area_size(110)
+        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
+        .map_err(err)?;
+    let (fx, fy) = (tick_format(axes.x), tick_format(axes.y));
+    chart
+        .configure_mesh()
+        .x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .x_labels(8)
+        .y_labels(10)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .axis_desc_style((FAMILY, AXIS))
+        .label_style((FAMILY, LABEL))
+        .light_line_style(RGBColor(238, 238, 238))
+        .draw()
+        .map_err(err)?;
+    legend(&mut chart, series, axes.legend)
+}
+
+/// A histogram of `values` in `bins` equal bins.
+pub fn histogram<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    values: &[f64],
+    bins: usize,
+) -> DrawResult {
+    let (lo, hi) = padded(values.iter().copied());
+    let width = (hi - lo) / bins as f64;
+    let mut counts = vec![0_usize; bins];
+    for v in values.iter().filter(|v| v.is_finite()) {
+        let i = (((v - lo) / width) as usize).min(bins - 1);
+        counts[i] += 1;
+    }
+    let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.08;
+    let axes = Axes {
+        title: title.to_owned(),
+        x_label: x_label.to_owned(),
+        y_label: "points [-]".to_owned(),
+        x: (lo, hi),
+        y: (0.0, top),
+        legend: LegendAt::default(),
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(&axes.title, (FAMILY, TITLE))
+        .margin(18)
+        .x_label_area_size(70)
+        .y_label_area_size(110)
+        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
+        .map_err(err)?;
+    let (fx, fy) = (tick_format(axes.x), tick_format(axes.y));
+    chart
+        .configure_mesh()
+        .x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .x_labels(8)
+        .y_labels(10)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .axis_desc_style((FAMILY, AXIS))
+        .label_style((FAMILY, LABEL))
+        .light_line_style(RGBColor(238, 238, 238))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            let x0 = lo + width * i as f64;
+            Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], SERIES[0].mix(0.85).filled())
+        }))
+        .map_err(err)?;
+    chart
+        .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            let x0 = lo + width * i as f64;
+            Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], WHITE.stroke_width(1))
+        }))
+        .map_err(err)?;
+    Ok(())
+}

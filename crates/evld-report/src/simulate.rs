@@ -1,0 +1,390 @@
+//! The simulate report: the thesis's figures 18–35 for one run.
+
+use crate::charts::{
+    Axes, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, line_chart, map_panel, padded,
+};
+use crate::style::{FLAG, LIMIT, SERIES, Scale};
+use crate::table::Table;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// One run's series, in display units (one entry per sample).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SimSeries {
+    /// Time [s].
+    pub time_s: Vec<f64>,
+    /// Reference speed [km/h].
+    pub reference_kmh: Vec<f64>,
+    /// Vehicle speed [km/h].
+    pub speed_kmh: Vec<f64>,
+    /// +1 traction limit, −1 braking limit, 0 none.
+    pub limit_flag: Vec<i8>,
+    /// Applied tractive force [N].
+    pub applied_force_n: Vec<f64>,
+    /// Traction limit [N].
+    pub traction_limit_n: Vec<f64>,
+    /// Braking limit (magnitude) [N].
+    pub braking_limit_n: Vec<f64>,
+    /// Shaft speed [rpm].
+    pub shaft_rpm: Vec<f64>,
+    /// Motor torque [N·m].
+    pub torque_nm: Vec<f64>,
+    /// Motor (mechanical) power [kW].
+    pub motor_power_kw: Vec<f64>,
+    /// Battery power [kW].
+    pub battery_power_kw: Vec<f64>,
+    /// Motor efficiency [%]; `None` when no power flows.
+    pub efficiency_pct: Vec<Option<f64>>,
+    /// Copper loss [W].
+    pub copper_loss_w: Vec<f64>,
+    /// Iron loss [W].
+    pub iron_loss_w: Vec<f64>,
+    /// Total loss [W].
+    pub total_loss_w: Vec<f64>,
+}
+
+/// Everything the simulate report shows.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SimulateReport {
+    /// Page title.
+    pub title: String,
+    /// Inputs and settings.
+    pub header: Table,
+    /// Table 5 beside the thesis's values.
+    pub summary: Table,
+    /// The series.
+    pub series: SimSeries,
+    /// Torque limit line (speed [rpm], torque [N·m]).
+    pub torque_limit: Vec<(f64, f64)>,
+    /// Power limit line (speed [rpm], power [kW]).
+    pub power_limit: Vec<(f64, f64)>,
+    /// The motor's envelope (speed [rpm], max torque [N·m]).
+    pub envelope: Vec<(f64, f64)>,
+}
+
+/// The simulate figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimulateFigure {
+    /// Reference and vehicle speed, limited steps marked.
+    Speed,
+    /// Applied force against the achievable force.
+    Force,
+    /// Operating points on the torque–speed plane with the limit line.
+    TorqueSpeed,
+    /// Battery and motor power against time.
+    PowerTime,
+    /// Operating points on the power–speed plane with the limit line.
+    PowerSpeed,
+    /// Efficiency against time.
+    EfficiencyTime,
+    /// Operating points coloured by efficiency.
+    EfficiencyPoints,
+    /// Copper and iron losses against time.
+    LossesTime,
+    /// Operating points coloured by total loss.
+    LossPoints,
+}
+
+impl SimulateFigure {
+    /// All figures, in report order.
+    pub const ALL: [Self; 9] = [
+        Self::Speed,
+        Self::Force,
+        Self::TorqueSpeed,
+        Self::PowerTime,
+        Self::PowerSpeed,
+        Self::EfficiencyTime,
+        Self::EfficiencyPoints,
+        Self::LossesTime,
+        Self::LossPoints,
+    ];
+
+    /// File name.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            Self::Speed => "speed.png",
+            Self::Force => "force.png",
+            Self::TorqueSpeed => "torque_speed.png",
+            Self::PowerTime => "power_time.png",
+            Self::PowerSpeed => "power_speed.png",
+            Self::EfficiencyTime => "efficiency_time.png",
+            Self::EfficiencyPoints => "efficiency_points.png",
+            Self::LossesTime => "losses_time.png",
+            Self::LossPoints => "loss_points.png",
+        }
+    }
+
+    /// Caption.
+    pub fn caption(self) -> &'static str {
+        match self {
+            Self::Speed => {
+                "Speed tracking; red marks are steps where the motor could not give the demanded force."
+            }
+            Self::Force => "Applied tractive force and what the motor can give at the current speed.",
+            Self::TorqueSpeed => "Operating points on the torque–speed plane with the limit line.",
+            Self::PowerTime => "Battery power (motor power plus losses) and motor mechanical power.",
+            Self::PowerSpeed => "Operating points on the power–speed plane with the power limit line.",
+            Self::EfficiencyTime => "Motor efficiency against time (where power flows).",
+            Self::EfficiencyPoints => "Operating points coloured by motor efficiency.",
+            Self::LossesTime => "Copper and iron losses against time.",
+            Self::LossPoints => "Operating points coloured by total motor loss.",
+        }
+    }
+
+    /// Draw on any backend.
+    pub fn draw<DB: DrawingBackend>(self, root: &DrawingArea<DB, Shift>, r: &SimulateReport) -> DrawResult {
+        root.fill(&WHITE).map_err(err)?;
+        let s = &r.series;
+        let t = &s.time_s;
+        let time_axes = |title: &str, y_label: &str, ys: &[&[f64]]| Axes {
+            title: title.to_owned(),
+            x_label: "time [s]".to_owned(),
+            y_label: y_label.to_owned(),
+            x: (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0)),
+            y: padded(ys.iter().flat_map(|v| v.iter().copied())),
+            legend: LegendAt::UpperLeft,
+        };
+        let line = |label: &str, ys: &[f64], color: RGBColor, width: u32| Series {
+            label: label.to_owned(),
+            points: t.iter().copied().zip(ys.iter().copied()).collect(),
+            color,
+            style: SeriesStyle::Line(width),
+        };
+        match self {
+            Self::Speed => {
+                let axes = time_axes("Speed tracking", "speed [km/h]", &[&s.reference_kmh, &s.speed_kmh]);
+                let flagged: Vec<(f64, f64)> = t
+                    .iter()
+                    .zip(&s.speed_kmh)
+                    .zip(&s.limit_flag)
+                    .filter(|(_, f)| **f != 0)
+                    .map(|((&x, &v), _)| (x, v))
+                    .collect();
+                line_chart(
+                    root,
+                    &axes,
+                    &[
+                        line("reference", &s.reference_kmh, SERIES[0], 3),
+                        line("vehicle", &s.speed_kmh, SERIES[1], 2),
+                        Series {
+                            label: "motor at its limit".into(),
+                            points: flagged,
+                            color: FLAG,
+                            style: SeriesStyle::Points(4),
+                        },
+                    ],
+                )
+            }
+            Self::Force => {
+                let braking: Vec<f64> = s.braking_limit_n.iter().map(|b| -b).collect();
+                let axes = time_axes(
+                    "Tractive force",
+                    "force [N]",
+                    &[&s.applied_force_n, &s.traction_limit_n, &braking],
+                );
+                line_chart(
+                    root,
+                    &axes,
+                    &[
+                        line("traction limit", &s.traction_limit_n, LIMIT, 2),
+                        line("braking limit", &braking, RGBColor(120, 120, 120), 2),
+                        line("applied", &s.applied_force_n, SERIES[0], 2),
+                    ],
+                )
+            }
+            Self::TorqueSpeed => {
+                let axes = Axes {
+                    title: "Operating points: torque–speed".into(),
+                    x_label: "shaft speed [rpm]".into(),
+                    y_label: "torque [N·m]".into(),
+                    x: padded(s.shaft_rpm.iter().copied().chain(r.torque_limit.iter().map(|p| p.0))),
+                    y: padded(
+                        s.torque_nm.iter().copied().chain(r.torque_limit.iter().flat_map(|p| [p.1, -p.1])),
+                    ),
+                    legend: LegendAt::UpperRight,
+                };
+                let mirrored: Vec<(f64, f64)> = r.torque_limit.iter().map(|&(n, tq)| (n, -tq)).collect();
+                line_chart(
+                    root,
+                    &axes,
+                    &[
+                        Series {
+                            label: "limit line".into(),
+                            points: r.torque_limit.clone(),
+                            color: LIMIT,
+                            style: SeriesStyle::Line(3),
+                        },
+                        Series {
+                            label: String::new(),
+                            points: mirrored,
+                            color: LIMIT,
+                            style: SeriesStyle::Line(3),
+                        },
+                        Series {
+                            label: "envelope".into(),
+                            points: r.envelope.clone(),
+                            color: SERIES[1],
+                            style: SeriesStyle::Dashed,
+                        },
+                        Series {
+                            label: "operating points".into(),
+                            points: s.shaft_rpm.iter().copied().zip(s.torque_nm.iter().copied()).collect(),
+                            color: SERIES[0],
+                            style: SeriesStyle::Points(4),
+                        },
+                    ],
+                )
+            }
+            Self::PowerTime => {
+                let axes = time_axes("Power", "power [kW]", &[&s.battery_power_kw, &s.motor_power_kw]);
+                line_chart(
+                    root,
+                    &axes,
+                    &[
+                        line("battery", &s.battery_power_kw, SERIES[1], 2),
+                        line("motor (mechanical)", &s.motor_power_kw, SERIES[0], 2),
+                    ],
+                )
+            }
+            Self::PowerSpeed => {
+                let axes = Axes {
+                    title: "Operating points: power–speed".into(),
+                    x_label: "shaft speed [rpm]".into(),
+                    y_label: "motor power [kW]".into(),
+                    x: padded(s.shaft_rpm.iter().copied().chain(r.power_limit.iter().map(|p| p.0))),
+                    y: padded(
+                        s.motor_power_kw
+                            .iter()
+                            .copied()
+                            .chain(r.power_limit.iter().flat_map(|p| [p.1, -p.1])),
+                    ),
+                    legend: LegendAt::UpperRight,
+                };
+                let mirrored: Vec<(f64, f64)> = r.power_limit.iter().map(|&(n, p)| (n, -p)).collect();
+                line_chart(
+                    root,
+                    &axes,
+                    &[
+                        Series {
+                            label: "limit line".into(),
+                            points: r.power_limit.clone(),
+                            color: LIMIT,
+                            style: SeriesStyle::Line(3),
+                        },
+                        Series {
+                            label: String::new(),
+                            points: mirrored,
+                            color: LIMIT,
+                            style: SeriesStyle::Line(3),
+                        },
+                        Series {
+                            label: "operating points".into(),
+                            points: s
+                                .shaft_rpm
+                                .iter()
+                                .copied()
+                                .zip(s.motor_power_kw.iter().copied())
+                                .collect(),
+                            color: SERIES[0],
+                            style: SeriesStyle::Points(4),
+                        },
+                    ],
+                )
+            }
+            Self::EfficiencyTime => {
+                let pts: Vec<(f64, f64)> =
+                    t.iter().zip(&s.efficiency_pct).filter_map(|(&x, e)| e.map(|e| (x, e))).collect();
+                let axes = Axes {
+                    title: "Motor efficiency".into(),
+                    x_label: "time [s]".into(),
+                    y_label: "efficiency [%]".into(),
+                    x: (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0)),
+                    y: (0.0, 100.0),
+                    legend: LegendAt::LowerRight,
+                };
+                line_chart(
+                    root,
+                    &axes,
+                    &[Series {
+                        label: "efficiency".into(),
+                        points: pts,
+                        color: SERIES[2],
+                        style: SeriesStyle::Points(3),
+                    }],
+                )
+            }
+            Self::EfficiencyPoints => {
+                let pts: Vec<(f64, f64, f64)> = s
+                    .shaft_rpm
+                    .iter()
+                    .zip(&s.torque_nm)
+                    .zip(&s.efficiency_pct)
+                    .filter_map(|((&n, &tq), e)| e.map(|e| (n, tq, e)))
+                    .collect();
+                operating_map(root, r, "Efficiency at the operating points", &pts, "efficiency [%]")
+            }
+            Self::LossesTime => {
+                let axes = time_axes(
+                    "Motor losses",
+                    "loss [W]",
+                    &[&s.copper_loss_w, &s.iron_loss_w, &s.total_loss_w],
+                );
+                line_chart(
+                    root,
+                    &axes,
+                    &[
+                        line("total", &s.total_loss_w, LIMIT, 1),
+                        line("copper K_T·T²", &s.copper_loss_w, SERIES[1], 2),
+                        line("iron K_I·ω", &s.iron_loss_w, SERIES[0], 2),
+                    ],
+                )
+            }
+            Self::LossPoints => {
+                let pts: Vec<(f64, f64, f64)> = s
+                    .shaft_rpm
+                    .iter()
+                    .zip(&s.torque_nm)
+                    .zip(&s.total_loss_w)
+                    .map(|((&n, &tq), &l)| (n, tq, l))
+                    .collect();
+                operating_map(root, r, "Total loss at the operating points", &pts, "loss [W]")
+            }
+        }
+    }
+}
+
+fn operating_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    r: &SimulateReport,
+    title: &str,
+    pts: &[(f64, f64, f64)],
+    bar: &str,
+) -> DrawResult {
+    let axes = Axes {
+        title: title.to_owned(),
+        x_label: "shaft speed [rpm]".into(),
+        y_label: "torque [N·m]".into(),
+        x: padded(pts.iter().map(|p| p.0).chain(r.torque_limit.iter().map(|p| p.0))),
+        y: padded(pts.iter().map(|p| p.1).chain(r.torque_limit.iter().flat_map(|p| [p.1, -p.1]))),
+        legend: LegendAt::UpperRight,
+    };
+    let mirrored: Vec<(f64, f64)> = r.torque_limit.iter().map(|&(n, tq)| (n, -tq)).collect();
+    let ov = [
+        Series {
+            label: "limit line".into(),
+            points: r.torque_limit.clone(),
+            color: LIMIT,
+            style: SeriesStyle::Line(3),
+        },
+        Series { label: String::new(), points: mirrored, color: LIMIT, style: SeriesStyle::Line(3) },
+    ];
+    let layer = MapLayer {
+        cells: None,
+        points: pts,
+        point_radius: 5,
+        scale: Scale::Sequential,
+        range: Scale::Sequential.range(pts.iter().map(|p| p.2)),
+        overlays: &ov,
+    };
+    map_panel(root, &axes, &layer, bar)
+}

@@ -1,0 +1,231 @@
+//! Build the calibrate report's content (tables in display units, figures' data) from the
+//! calibration; the report crate only lays it out.
+
+use crate::calibrate_cmd::{CalibrationRun, model_grid};
+use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
+use anyhow::{Context, Result};
+use evld_fit::{Calibration, LossInterpolator, Quadrants, Regions};
+use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
+use evld_io::{read_cycle, read_vehicle};
+use evld_report::{CalibrateReport, FitPoint, Table};
+use evld_sim::{LossModel, Motor, SimSettings, battery_energy_with, simulate, summarize};
+use std::path::Path;
+
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+fn sig(v: f64) -> String {
+    if v.abs() >= 1e-3 && v.abs() < 1e5 || v.abs() <= 0.0 { format!("{v:.6}") } else { format!("{v:.4e}") }
+}
+
+/// Energy on the cycle with the map's own (interpolated) losses and with the fitted model.
+fn cycle_check(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    cycle: Option<&Path>,
+    vehicle: Option<&Path>,
+) -> Result<Table> {
+    let cycle_path = or_bundled(cycle, WLTC_3B);
+    let cycle = read_cycle(&cycle_path).context("reading the cycle for the report's cycle check")?;
+    let vehicle = read_vehicle(&or_bundled(vehicle, THESIS_CAR))
+        .context("reading the vehicle for the report's cycle check")?;
+    let motor = Motor { envelope: run.envelope.clone(), losses: LossModel::THESIS };
+    let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default())
+        .with_context(|| format!("simulating {} for the report's cycle check", cycle_path.display()))?;
+    let summary = summarize(&trace, &vehicle);
+    let km = summary.distance_m / 1000.0;
+    let model_j = battery_energy_with(&trace, |t, w| fit.loss_w(t, w));
+    let mut table = Table::new(
+        format!(
+            "Cycle check: {} with EV Model 1 ({:.3} km), battery energy with the map's losses and with the fitted model",
+            file_name(&cycle_path),
+            km
+        ),
+        &["quantity", "map (interpolated)", "fitted model", "difference"],
+    );
+    if let Some(interp) = LossInterpolator::new(&run.loss_map) {
+        let map_j = battery_energy_with(&trace, |t, w| interp.loss_w(t, w));
+        let diff = format!("{:+.3} %", (model_j - map_j) / map_j * 100.0);
+        table.row(vec![
+            "battery energy [Wh]".into(),
+            format!("{:.2}", j_to_wh(map_j)),
+            format!("{:.2}", j_to_wh(model_j)),
+            diff.clone(),
+        ]);
+        table.row(vec![
+            "consumption [Wh/km]".into(),
+            format!("{:.3}", j_to_wh(map_j) / km),
+            format!("{:.3}", j_to_wh(model_j) / km),
+            diff,
+        ]);
+    } else {
+        table.row(vec![
+            "battery energy [Wh]".into(),
+            "— (map not on speed lines)".into(),
+            format!("{:.2}", j_to_wh(model_j)),
+            String::new(),
+        ]);
+        table.row(vec![
+            "consumption [Wh/km]".into(),
+            "—".into(),
+            format!("{:.3}", j_to_wh(model_j) / km),
+            String::new(),
+        ]);
+    }
+    Ok(table)
+}
+
+/// The calibrate report's content.
+pub fn build(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    sha256: &str,
+    cycle: Option<&Path>,
+    vehicle: Option<&Path>,
+) -> Result<CalibrateReport> {
+    let mut header = Table::new("Input and settings", &["item", "value"]);
+    let regions = match fit.regions_setting {
+        Regions::One => "1".to_owned(),
+        Regions::Two { base_speed_radps, continuity } => format!(
+            "2, split at {:.1} rpm, {}",
+            radps_to_rpm(base_speed_radps),
+            if continuity { "continuous at the base speed" } else { "independent" }
+        ),
+    };
+    for (k, v) in [
+        ("motor map", file_name(&run.map_path)),
+        ("SHA-256", sha256.to_owned()),
+        ("evld version", env!("CARGO_PKG_VERSION").to_owned()),
+        (
+            "envelope",
+            if run.envelope_source.contains("upper hull") {
+                "upper hull of the map's points".to_owned()
+            } else {
+                "from the input".to_owned()
+            },
+        ),
+        ("model", format!("{}: P_base + K_T·T² + K_I·ω^{} + K_W·ω³", fit.basis.name, run.iron_exponent)),
+        ("regions", regions),
+        ("weights", fit.weighting.to_owned()),
+        (
+            "quadrants",
+            match run.quadrants {
+                Quadrants::Both => "both",
+                Quadrants::Motoring => "motoring",
+                Quadrants::Generating => "generating",
+            }
+            .to_owned(),
+        ),
+        (
+            "solver",
+            format!(
+                "clarabel, {} iterations, polished on its active set: {}",
+                fit.diagnostics.solver_iterations, fit.diagnostics.polished
+            ),
+        ),
+    ] {
+        header.row(vec![k.to_owned(), v]);
+    }
+    let left = &run.loss_map.left_out;
+    let mut counts = Table::new("Points", &["points", "count"]);
+    counts.row(vec!["in the map".into(), run.map.map.len().to_string()]);
+    counts.row(vec!["used".into(), run.loss_map.points.len().to_string()]);
+    counts.row(vec!["left out: zero speed (no efficiency information)".into(), left.zero_speed.to_string()]);
+    counts
+        .row(vec!["left out: zero torque (no efficiency information)".into(), left.zero_torque.to_string()]);
+    counts.row(vec!["left out: quadrant not fitted".into(), left.other_quadrant.to_string()]);
+
+    let mut coefficients = Table::new(
+        "Coefficients (SI: W, W/(N·m)², W/(rad/s)^i, W/(rad/s)³)",
+        &["region", "coefficient", "value", "± 95 % CI", "bound", "unconstrained LS"],
+    );
+    let mut statistics = Table::new(
+        "Fit statistics",
+        &[
+            "region",
+            "points",
+            "RMSE [W]",
+            "R²",
+            "max |residual| [W]",
+            "efficiency RMSE [pp]",
+            "efficiency max error [pp]",
+        ],
+    );
+    let mut diagnostics = Table::new("Diagnostics", &["region", "rank", "condition number (scaled design)"]);
+    let mut region_notes = Vec::new();
+    for r in &fit.regions {
+        for (j, term) in fit.basis.terms.iter().enumerate() {
+            coefficients.row(vec![
+                r.region.as_str().into(),
+                term.name.clone(),
+                sig(r.coefficients[j]),
+                r.ci95[j].map_or_else(|| "—".into(), sig),
+                if r.at_bound[j] { "active (= 0)".into() } else { String::new() },
+                sig(r.unconstrained[j]),
+            ]);
+        }
+        statistics.row(vec![
+            r.region.as_str().into(),
+            r.points.to_string(),
+            format!("{:.3}", r.rmse_w),
+            format!("{:.6}", r.r_squared),
+            format!("{:.3}", r.max_abs_residual_w),
+            format!("{:.4}", r.efficiency_rmse_pct_points),
+            format!("{:.4}", r.efficiency_max_abs_error_pct_points),
+        ]);
+        diagnostics.row(vec![
+            r.region.as_str().into(),
+            r.rank.to_string(),
+            format!("{:.3e}", r.condition_number),
+        ]);
+        let c = &r.coefficients;
+        let names: Vec<String> =
+            fit.basis.terms.iter().zip(c).map(|(t, v)| format!("{} = {}", t.name, sig(*v))).collect();
+        region_notes.push(format!("{}: {}", r.region.as_str().replace('_', " "), names.join(", ")));
+    }
+    if let Some(gap) = fit.diagnostics.continuity_max_gap_w {
+        diagnostics.row(vec![
+            "continuity".into(),
+            fit.diagnostics.continuity_constraints.to_string(),
+            format!("largest loss gap at the base speed {gap:.3e} W"),
+        ]);
+    }
+    let points = run
+        .loss_map
+        .points
+        .iter()
+        .zip(&fit.points)
+        .map(|(p, f)| FitPoint {
+            speed_rpm: radps_to_rpm(p.shaft_speed_radps),
+            torque_nm: p.torque_nm,
+            sem_loss_w: p.loss_w,
+            fitted_loss_w: f.fitted_loss_w,
+            efficiency_pct: frac_to_pct(p.efficiency_frac),
+            fitted_efficiency_pct: frac_to_pct(f.fitted_efficiency_frac),
+        })
+        .collect();
+    let envelope = run
+        .envelope
+        .shaft_speed_radps()
+        .iter()
+        .zip(run.envelope.max_torque_nm())
+        .map(|(&w, &t)| (radps_to_rpm(w), t))
+        .collect();
+    Ok(CalibrateReport {
+        title: file_name(&run.map_path),
+        header,
+        counts,
+        coefficients,
+        statistics,
+        diagnostics,
+        cycle_check: Some(cycle_check(run, fit, cycle, vehicle)?),
+        warnings: run.warnings.clone(),
+        points,
+        grid: model_grid(run, fit, 80.0, 40.0),
+        envelope,
+        generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
+        base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
+        region_notes,
+    })
+}
