@@ -19,3 +19,8 @@ ci:
 # Benchmarks (medians printed by criterion).
 bench:
     cargo bench --workspace
+
+# Regenerate the README's figure (docs/calibrate_loss_maps.png) from the bundled map.
+docs-figure:
+    cargo run --release -- calibrate --regions 2 --out target/docs-figure
+    cp target/docs-figure/loss_maps.png docs/calibrate_loss_maps.png
