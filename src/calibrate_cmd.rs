@@ -57,9 +57,9 @@ impl CalibrationRun {
         };
         check_points_against_envelope(&map, &envelope, &mut warnings);
         let quadrants = match args.quadrants {
-            QuadrantsArg::Both => Quadrants::Both,
-            QuadrantsArg::Motoring => Quadrants::Motoring,
-            QuadrantsArg::Generating => Quadrants::Generating,
+            None | Some(QuadrantsArg::Both) => Quadrants::Both,
+            Some(QuadrantsArg::Motoring) => Quadrants::Motoring,
+            Some(QuadrantsArg::Generating) => Quadrants::Generating,
         };
         if quadrants == Quadrants::Generating && !map.map.has_generating_points() {
             bail!(
@@ -67,7 +67,7 @@ impl CalibrationRun {
                 map_path.display()
             );
         }
-        if args.quadrants_given_both() && !map.map.has_generating_points() {
+        if args.quadrants == Some(QuadrantsArg::Both) && !map.map.has_generating_points() {
             warnings.push(format!(
                 "{}: --quadrants both, but the map has no generating quadrant",
                 map_path.display()

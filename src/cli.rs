@@ -86,9 +86,9 @@ pub struct CalibrateArgs {
     /// Vehicle for --weights cycle [default: bundled thesis city car].
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
-    /// Which quadrants of the map to fit.
-    #[arg(long, value_enum, default_value = "both")]
-    pub quadrants: QuadrantsArg,
+    /// Which quadrants of the map to fit [default: both].
+    #[arg(long, value_enum)]
+    pub quadrants: Option<QuadrantsArg>,
     /// Iron-loss speed exponent i in K_I·ω^i.
     #[arg(long, default_value_t = 1.0)]
     pub iron_exponent: f64,
@@ -98,13 +98,6 @@ pub struct CalibrateArgs {
     /// Skip the HTML/PNG report.
     #[arg(long)]
     pub no_report: bool,
-}
-
-impl CalibrateArgs {
-    /// True when the user asked for both quadrants explicitly or by default.
-    pub fn quadrants_given_both(&self) -> bool {
-        self.quadrants == QuadrantsArg::Both
-    }
 }
 
 /// Which of the thesis's EV models.

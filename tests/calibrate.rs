@@ -154,7 +154,7 @@ fn bad_maps_exit_2_and_write_nothing() {
     // A region with no points: base speed above the map's top speed.
     let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
     let o = evld(d, &["calibrate", &map, "--regions", "2", "--base-speed-rpm", "20000", "--out", &out_s]);
-    assert_fails_with(&o, &["constant_power: 0 usable points"]);
+    assert_fails_with(&o, &["region 'constant_power': 0 usable points"]);
     let o = evld(d, &["calibrate", &map, "--regions", "2", "--base-speed-rpm=-5", "--out", &out_s]);
     assert_fails_with(&o, &["--base-speed-rpm -5"]);
     assert!(!out.exists());

@@ -140,7 +140,7 @@ fn bad_inputs_exit_2_with_location_and_write_nothing() {
                         .replace("vehicle_kg = 700.0", "vehicle_kg = -700.0"),
                 ),
             ],
-            vec!["car2.toml", "mass_kg", "above 0"],
+            vec!["car2.toml", "[mass] vehicle_kg = -700 kg", "above 0"],
         ),
         (
             vec![

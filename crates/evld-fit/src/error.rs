@@ -6,7 +6,7 @@
 pub enum FitError {
     /// After leaving out zero-speed and zero-torque points, too few remain.
     #[error(
-        "{region}: {points} usable points for {unknowns} unknown coefficients; at least as many points as unknowns are needed"
+        "region '{region}': {points} usable points for {unknowns} unknown coefficients; at least as many points as unknowns are needed"
     )]
     TooFewPoints {
         /// Which region ("all", "constant_torque", "constant_power").
@@ -17,7 +17,7 @@ pub enum FitError {
         unknowns: usize,
     },
     /// The points of a region cannot tell the model's terms apart.
-    #[error("{region}: the model is unidentifiable from these points: {reason}")]
+    #[error("region '{region}': the model is unidentifiable from these points: {reason}")]
     Unidentifiable {
         /// Which region.
         region: &'static str,

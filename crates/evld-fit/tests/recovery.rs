@@ -190,7 +190,7 @@ fn unidentifiable_and_too_small_problems_are_errors() {
         weighting: Weighting::Uniform,
     };
     let e = calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &settings).unwrap_err();
-    assert!(e.to_string().starts_with("constant_power: 0 usable points"), "{e}");
+    assert!(e.to_string().starts_with("region 'constant_power': 0 usable points"), "{e}");
     let settings = FitSettings {
         regions: Regions::Two { base_speed_radps: f64::NAN, continuity: true },
         weighting: Weighting::Uniform,

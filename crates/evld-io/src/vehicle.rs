@@ -137,8 +137,27 @@ fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String
 /// Parse a vehicle file's text; `path` is for messages.
 pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
     let parameter = |reason: String| IoError::Parameter { path: path.to_owned(), reason };
-    let file: VehicleFile =
-        toml::from_str(text).map_err(|e| parameter(e.to_string().trim_end().replace('\n', " ")))?;
+    let file: VehicleFile = toml::from_str(text).map_err(|e| {
+        let at = e.span().map(|span| {
+            let before = text.get(..span.start).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {column}: ")
+        });
+        parameter(format!("{}{}", at.unwrap_or_default(), e.message().trim_end()))
+    })?;
+    if !(file.mass.vehicle_kg.is_finite() && file.mass.vehicle_kg > 0.0) {
+        return Err(parameter(format!(
+            "[mass] vehicle_kg = {} kg: must be a finite number above 0",
+            file.mass.vehicle_kg
+        )));
+    }
+    if !(file.mass.payload_kg.is_finite() && file.mass.payload_kg >= 0.0) {
+        return Err(parameter(format!(
+            "[mass] payload_kg = {} kg: must be a finite number, 0 or above",
+            file.mass.payload_kg
+        )));
+    }
     let mass_kg = file.mass.vehicle_kg + file.mass.payload_kg;
     let road_load = road_load(&file.road_load, mass_kg).map_err(parameter)?;
     let battery = file.battery.map_or_else(BatteryParams::default, |b| BatteryParams {
@@ -205,14 +224,14 @@ mod tests {
     fn typo_is_an_error_not_ignored() {
         let text = BUNDLED.replace("gear_ratio", "gear_raito");
         let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
-        assert!(e.starts_with("car.toml: ") && e.contains("gear_raito"), "{e}");
+        assert!(e.starts_with("car.toml: line ") && e.contains("unknown field `gear_raito`"), "{e}");
     }
 
     #[test]
     fn out_of_range_and_wrong_type() {
         let text = BUNDLED.replace("vehicle_kg = 700.0", "vehicle_kg = -1000.0");
         let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
-        assert!(e.contains("mass_kg") && e.contains("above 0"), "{e}");
+        assert!(e.contains("[mass] vehicle_kg = -1000 kg") && e.contains("above 0"), "{e}");
         let text = BUNDLED.replace("efficiency_pct = 98.0", "efficiency_pct = 120.0");
         let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
         assert!(e.contains("transmission_efficiency") && e.contains("(0, 1]"), "{e}");

@@ -38,6 +38,7 @@
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
 #![forbid(unsafe_code)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 mod battery;
 mod cycle;

@@ -1,0 +1,235 @@
+//! The catalogue of bad inputs (README, "Bad input"): one test per class, each checking the
+//! message names where the problem is and what rule it breaks.
+
+use evld_io::{read_cycle, read_envelope, read_motor_map, read_vehicle};
+use rust_xlsxwriter::{Format, Formula, Workbook};
+use std::path::{Path, PathBuf};
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn map_workbook(dir: &Path, name: &str, edit: impl FnOnce(&mut rust_xlsxwriter::Worksheet)) -> PathBuf {
+    let p = dir.join(name);
+    let mut wb = Workbook::new();
+    let s = wb.add_worksheet();
+    s.set_name("map").unwrap();
+    for (c, h) in ["speed [rpm]", "torque [Nm]", "efficiency [%]"].iter().enumerate() {
+        s.write_string(0, c as u16, *h).unwrap();
+    }
+    for r in 1..=20_u32 {
+        s.write_number(r, 0, f64::from(1 + (r - 1) / 5) * 1000.0).unwrap();
+        s.write_number(r, 1, f64::from((r - 1) % 5 + 1) * 10.0).unwrap();
+        s.write_number(r, 2, 80.0 + f64::from(r) / 2.0).unwrap();
+    }
+    edit(s);
+    wb.save(&p).unwrap();
+    p
+}
+
+fn message(result: Result<impl std::fmt::Debug, evld_io::IoError>) -> String {
+    result.unwrap_err().to_string()
+}
+
+fn assert_has(msg: &str, needles: &[&str]) {
+    for n in needles {
+        assert!(msg.contains(n), "message lacks {n:?}: {msg}");
+    }
+}
+
+#[test]
+fn file_missing() {
+    assert_has(
+        &message(read_motor_map(Path::new("/no/such/map.csv"))),
+        &["/no/such/map.csv: cannot read the file"],
+    );
+    assert_has(
+        &message(read_motor_map(Path::new("/no/such/map.xlsx"))),
+        &["/no/such/map.xlsx: cannot read the file"],
+    );
+}
+
+#[test]
+fn not_a_spreadsheet_png_renamed_and_truncated() {
+    let d = tempfile::tempdir().unwrap();
+    let png = write(d.path(), "image.xlsx", b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR");
+    assert_has(&message(read_motor_map(&png)), &["image.xlsx", "not a readable spreadsheet"]);
+    let good = map_workbook(d.path(), "good.xlsx", |_| {});
+    let bytes = std::fs::read(&good).unwrap();
+    let cut = write(d.path(), "cut.xlsx", &bytes[..bytes.len() / 2]);
+    assert_has(&message(read_motor_map(&cut)), &["cut.xlsx", "not a readable spreadsheet"]);
+    let binary = write(d.path(), "binary.csv", &[0xff, 0xfe, 0x00, 0x41, 0x00, 0x0a, 0xc3]);
+    let msg = message(read_motor_map(&binary));
+    assert!(msg.contains("binary.csv"), "{msg}");
+}
+
+#[test]
+fn sheet_missing_and_empty_sheet() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("nosheet.xlsx");
+    let mut wb = Workbook::new();
+    wb.add_worksheet().set_name("Sheet1").unwrap();
+    wb.save(&p).unwrap();
+    assert_has(&message(read_motor_map(&p)), &["no sheet named 'map'", "Sheet1"]);
+    let p = d.path().join("empty.xlsx");
+    let mut wb = Workbook::new();
+    wb.add_worksheet().set_name("map").unwrap();
+    wb.save(&p).unwrap();
+    assert_has(&message(read_motor_map(&p)), &["sheet 'map' is empty"]);
+    let empty_csv = write(d.path(), "empty.csv", b"");
+    assert_has(&message(read_cycle(&empty_csv)), &["empty.csv", "empty"]);
+}
+
+#[test]
+fn header_missing_or_unknown_unit() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(d.path(), "nohdr.csv", b"1000,10,90\n2000,10,91\n");
+    assert_has(
+        &message(read_motor_map(&p)),
+        &["nohdr.csv", "no speed column", "the header has: 1000, 10, 90"],
+    );
+    let p = write(d.path(), "unit.csv", b"speed_rps,torque_nm,efficiency_pct\n10,10,90\n");
+    assert_has(&message(read_motor_map(&p)), &["no speed column: expected speed_rpm"]);
+    let p = write(d.path(), "cycle.csv", b"time_s,speed_furlongs\n0,0\n");
+    assert_has(&message(read_cycle(&p)), &["no speed column: expected speed_kmh, speed_mps or speed_mph"]);
+}
+
+#[test]
+fn text_blank_merged_and_formula_error_cells() {
+    let d = tempfile::tempdir().unwrap();
+    let p = map_workbook(d.path(), "text.xlsx", |s| {
+        s.write_string(7, 1, "ten").unwrap();
+    });
+    assert_has(
+        &message(read_motor_map(&p)),
+        &["text.xlsx, sheet 'map', row 8, column B (torque [Nm])", "\"ten\" is not a number"],
+    );
+    let p = map_workbook(d.path(), "blank.xlsx", |s| {
+        s.clear_cell(5, 2);
+    });
+    assert_has(&message(read_motor_map(&p)), &["sheet 'map', row 6, column C", "empty cell"]);
+    let p = map_workbook(d.path(), "merged.xlsx", |s| {
+        s.merge_range(9, 1, 10, 1, "20", &Format::new()).unwrap();
+    });
+    assert_has(&message(read_motor_map(&p)), &["sheet 'map', row 1", "merged"]);
+    let p = map_workbook(d.path(), "formula.xlsx", |s| {
+        s.write_formula(3, 2, Formula::new("=1/0").set_result("#DIV/0!")).unwrap();
+    });
+    assert_has(&message(read_motor_map(&p)), &["sheet 'map', row 4, column C", "#DIV/0!"]);
+}
+
+#[test]
+fn nan_inf_negative_speed_out_of_range_efficiency() {
+    let d = tempfile::tempdir().unwrap();
+    let cases: [(&str, &[u8], &[&str]); 6] = [
+        (
+            "nan.csv",
+            b"speed_rpm,torque_nm,efficiency_pct\n1000,NaN,90\n",
+            &["row 2, column 2 (torque_nm)", "not a finite number"],
+        ),
+        (
+            "inf.csv",
+            b"speed_rpm,torque_nm,efficiency_pct\n1000,10,inf\n",
+            &["row 2, column 3", "not a finite number"],
+        ),
+        (
+            "neg.csv",
+            b"speed_rpm,torque_nm,efficiency_pct\n-1000,10,90\n",
+            &["row 2, column 1 (speed_rpm)", "negative"],
+        ),
+        (
+            "zero.csv",
+            b"speed_rpm,torque_nm,efficiency_pct\n1000,10,0\n",
+            &["row 2, column 3", "strictly between 0 % and 100 %"],
+        ),
+        ("hundred.csv", b"speed_rpm,torque_nm,efficiency_pct\n1000,10,100\n", &["row 2, column 3", "100 %"]),
+        (
+            "frac.csv",
+            b"speed_rpm,torque_nm,efficiency\n1000,10,93\n",
+            &["row 2, column 3", "above 1 but the header declares a fraction"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let p = write(d.path(), name, text);
+        assert_has(&message(read_motor_map(&p)), needles);
+    }
+}
+
+#[test]
+fn duplicated_points_conflict() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(
+        d.path(),
+        "dup.csv",
+        b"speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n2000,10,91\n1000,10,92\n",
+    );
+    assert_has(
+        &message(read_motor_map(&p)),
+        &["dup.csv, row 4", "duplicated point", "as row 2", "92.0000 % against 90.0000 %"],
+    );
+    // An exact repeat is a repeated measurement, not a conflict.
+    let p = write(d.path(), "rep.csv", b"speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n1000,10,90\n");
+    assert!(read_motor_map(&p).is_ok());
+}
+
+#[test]
+fn suspicious_but_legal_input_warns() {
+    let d = tempfile::tempdir().unwrap();
+    let p =
+        write(d.path(), "fractions.csv", b"speed_rpm,torque_nm,efficiency_pct\n1000,10,0.9\n8000,10,0.91\n");
+    let m = read_motor_map(&p).unwrap();
+    assert!(m.warnings.iter().any(|w| w.contains("are these fractions?")), "{:?}", m.warnings);
+    let p = write(d.path(), "radps.csv", b"speed_rpm,torque_nm,efficiency_pct\n100,10,90\n1200,10,91\n");
+    let m = read_motor_map(&p).unwrap();
+    assert!(m.warnings.iter().any(|w| w.contains("are these rad/s?")), "{:?}", m.warnings);
+}
+
+#[test]
+fn cycle_time_not_increasing() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(d.path(), "c.csv", b"time_s,speed_kmh\n0,0\n1,2\n1,3\n");
+    assert_has(
+        &message(read_cycle(&p)),
+        &["c.csv, row 4, column 1 (time_s)", "strictly greater than the previous"],
+    );
+}
+
+#[test]
+fn envelope_not_monotone_or_without_a_corner() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(d.path(), "rise.csv", b"speed_rpm,max_torque_nm\n0,80\n1000,80\n2000,85\n");
+    assert_has(&message(read_envelope(&p)), &["rise.csv, row 4, column 2 (max_torque_nm)", "must not rise"]);
+    let p = write(d.path(), "zero.csv", b"speed_rpm,max_torque_nm\n0,0\n1000,0\n");
+    assert_has(&message(read_envelope(&p)), &["base speed is undefined"]);
+    let p = write(d.path(), "start.csv", b"speed_rpm,max_torque_nm\n500,80\n1000,80\n");
+    assert_has(&message(read_envelope(&p)), &["row 2", "standstill"]);
+}
+
+#[test]
+fn vehicle_unknown_keys_ranges_and_types() {
+    let d = tempfile::tempdir().unwrap();
+    let bundled = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/vehicles/thesis_city_car.toml"),
+    )
+    .unwrap();
+    let cases: [(&str, String, &[&str]); 4] = [
+        (
+            "typo.toml",
+            bundled.replace("frontal_area_m2", "frontal_aera_m2"),
+            &["typo.toml", "frontal_aera_m2"],
+        ),
+        (
+            "eta.toml",
+            bundled.replace("efficiency_pct = 98.0", "efficiency_pct = 0.0"),
+            &["transmission_efficiency", "(0, 1]"],
+        ),
+        ("type.toml", bundled.replace("count = 4", "count = \"four\""), &["type.toml", "invalid type"]),
+        ("missing.toml", bundled.replace("[wheels]", "[wheelz]"), &["missing.toml"]),
+    ];
+    for (name, text, needles) in cases {
+        let p = write(d.path(), name, text.as_bytes());
+        assert_has(&message(read_vehicle(&p)), needles);
+    }
+}
