@@ -24,3 +24,11 @@ bench:
 docs-figure:
     cargo run --release -- calibrate --regions 2 --out target/docs-figure
     cp target/docs-figure/loss_maps.png docs/calibrate_loss_maps.png
+
+# Fuzz every target for SECONDS each (needs cargo-fuzz; uses RUSTC_BOOTSTRAP=1 on stable).
+fuzz seconds="60":
+    fuzz/run.sh {{seconds}}
+
+# Licences, bans and sources of every dependency (cargo-deny; advisories need GitHub access).
+audit:
+    cargo deny check licenses bans sources

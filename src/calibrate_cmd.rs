@@ -401,8 +401,20 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     for w in &run.warnings {
         eprintln!("warning: {w}");
     }
-    let fit = calibrate(&run.loss_map, &run.basis, &run.settings)
-        .with_context(|| format!("calibrating {}", run.map_path.display()))?;
+    let fit = calibrate(&run.loss_map, &run.basis, &run.settings).map_err(|e| {
+        // Point errors name the map index: give the file location instead.
+        let at = match &e {
+            evld_fit::FitError::NonFinite { map_index, .. } => {
+                run.map.locations.get(*map_index).map(ToString::to_string)
+            }
+            _ => None,
+        };
+        anyhow::Error::new(e).context(format!(
+            "calibrating {}{}",
+            run.map_path.display(),
+            at.unwrap_or_default()
+        ))
+    })?;
     print_fit(&run, &fit);
     let sha = sha256_hex(&run.map_path)?;
     let mut out = OutputSet::new();

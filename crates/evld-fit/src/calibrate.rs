@@ -311,8 +311,26 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
         let r = region_of(settings.regions, pt.shaft_speed_radps);
         members[r].push(k);
         let sw = weights[k].sqrt();
+        let non_finite = |quantity: String, value: f64| FitError::NonFinite {
+            map_index: pt.map_index,
+            speed_radps: pt.shaft_speed_radps,
+            torque_nm: pt.torque_nm,
+            quantity,
+            value,
+        };
+        // Least squares squares every value: beyond ~1e150 that overflows double precision.
+        const LIMIT: f64 = 1e150;
+        if !((pt.loss_w * sw).abs() < LIMIT) {
+            return Err(non_finite(
+                format!("the weighted SEM loss (efficiency {:e})", pt.efficiency_frac),
+                pt.loss_w * sw,
+            ));
+        }
         for (v, term) in row.iter_mut().zip(&basis.terms) {
             *v = sw * term.value(pt.torque_nm, pt.shaft_speed_radps);
+            if !(v.abs() < LIMIT) {
+                return Err(non_finite(format!("the model term of {}", term.name), *v));
+            }
         }
         reductions[r].push_row(&row, sw * pt.loss_w);
     }
@@ -330,6 +348,14 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
             return Err(FitError::TooFewPoints { region: name, points: positive, unknowns: p });
         }
         let (r, z, rh) = reduction.finish();
+        if !(rh.is_finite()
+            && z.iter().all(|v| v.is_finite())
+            && (0..p).all(|j| (0..p).all(|i| r[(i, j)].is_finite())))
+        {
+            return Err(FitError::NonFiniteSolution(format!(
+                "region '{name}': the weighted design overflows double precision (losses or terms near 1e150 or more)"
+            )));
+        }
         let norms: Vec<f64> =
             (0..p).map(|j| (0..p).map(|i| r[(i, j)] * r[(i, j)]).sum::<f64>().sqrt()).collect();
         let scaled = Mat::from_fn(p, p, |i, j| if norms[j] > 0.0 { r[(i, j)] / norms[j] } else { 0.0 });
@@ -442,6 +468,9 @@ pub fn calibrate(
         }
     }
     let coefficients: Vec<f64> = solution.x.iter().zip(&scale).map(|(x, d)| x * d).collect();
+    if let Some(bad) = coefficients.iter().find(|c| !c.is_finite()) {
+        return Err(FitError::NonFiniteSolution(format!("{bad}")));
+    }
 
     // Residuals, efficiencies and the region statistics, in one pass over the points.
     let mut points = Vec::with_capacity(loss_map.points.len());

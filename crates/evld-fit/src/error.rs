@@ -45,6 +45,26 @@ pub enum FitError {
     /// The QP could not be set up (dimension or settings rejected by clarabel).
     #[error("the QP could not be set up: {0}")]
     Setup(String),
+    /// A point's loss or model terms are too large to square in double precision (overflow,
+    /// or an efficiency so close to 0 that P·(1/η − 1) explodes).
+    #[error(
+        "map point {map_index} (ω = {speed_radps} rad/s, T = {torque_nm} N·m): {quantity} = {value:e} is beyond what double-precision least squares can square (limit 1e150)"
+    )]
+    NonFinite {
+        /// Index of the point in the efficiency map.
+        map_index: usize,
+        /// Its speed [rad/s].
+        speed_radps: f64,
+        /// Its torque [N·m].
+        torque_nm: f64,
+        /// What overflowed ("the SEM loss", "model term k_w").
+        quantity: String,
+        /// The value.
+        value: f64,
+    },
+    /// The solution is not finite: the data are too extreme to fit in double precision.
+    #[error("the fitted coefficients are not finite ({0}); the map's values are too extreme to fit")]
+    NonFiniteSolution(String),
     /// A linear-algebra step failed (singular KKT system, SVD not converging).
     #[error("linear algebra: {0}")]
     LinearAlgebra(String),
