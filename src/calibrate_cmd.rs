@@ -409,11 +409,8 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             }
             _ => None,
         };
-        anyhow::Error::new(e).context(format!(
-            "calibrating {}{}",
-            run.map_path.display(),
-            at.unwrap_or_default()
-        ))
+        let at = at.unwrap_or_else(|| run.map_path.display().to_string());
+        anyhow::Error::new(e).context(format!("calibrating {at}"))
     })?;
     print_fit(&run, &fit);
     let sha = sha256_hex(&run.map_path)?;

@@ -130,7 +130,14 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub envelope: Option<PathBuf>,
     /// Loss model coefficients P_base [W], K_T [W/(N·m)²], K_I [W/(rad/s)], K_W [W/(rad/s)³].
-    #[arg(long, value_delimiter = ',', num_args = 4, value_names = ["P_BASE", "K_T", "K_I", "K_W"], default_values = ["300", "0.35", "1.5", "0"])]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 1,
+        allow_negative_numbers = true,
+        value_name = "P_BASE,K_T,K_I,K_W",
+        default_value = "300,0.35,1.5,0"
+    )]
     pub losses: Vec<f64>,
     /// Reproduce the printed thesis program exactly (see the README's table of differences).
     #[arg(long)]
