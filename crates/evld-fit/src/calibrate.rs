@@ -258,6 +258,11 @@ impl RegionAccumulator {
     }
 }
 
+/// Least squares squares every value: beyond ~1e150 that overflows double precision.
+fn squarable(value: f64) -> bool {
+    value.is_finite() && value.abs() < 1e150
+}
+
 fn region_of(regions: Regions, shaft_speed_radps: f64) -> usize {
     match regions {
         Regions::Two { base_speed_radps, .. } if shaft_speed_radps > base_speed_radps => 1,
@@ -318,9 +323,7 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
             quantity,
             value,
         };
-        // Least squares squares every value: beyond ~1e150 that overflows double precision.
-        const LIMIT: f64 = 1e150;
-        if !((pt.loss_w * sw).abs() < LIMIT) {
+        if !squarable(pt.loss_w * sw) {
             return Err(non_finite(
                 format!("the weighted SEM loss (efficiency {:e})", pt.efficiency_frac),
                 pt.loss_w * sw,
@@ -328,7 +331,7 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
         }
         for (v, term) in row.iter_mut().zip(&basis.terms) {
             *v = sw * term.value(pt.torque_nm, pt.shaft_speed_radps);
-            if !(v.abs() < LIMIT) {
+            if !squarable(*v) {
                 return Err(non_finite(format!("the model term of {}", term.name), *v));
             }
         }
