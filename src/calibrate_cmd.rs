@@ -124,7 +124,7 @@ impl CalibrationRun {
             envelope_source,
             loss_map,
             basis,
-            settings: FitSettings { regions, weighting },
+            settings: FitSettings { regions, weighting, ..FitSettings::default() },
             quadrants,
             iron_exponent: args.iron_exponent,
             cycle_path,

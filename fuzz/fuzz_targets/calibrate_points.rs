@@ -20,7 +20,7 @@ fuzz_target!(|data: &[u8]| {
         Regions::One
     };
     let weighting = if mode.is_sign_negative() { Weighting::Relative } else { Weighting::Uniform };
-    if let Ok(fit) = calibrate(&loss_map, &LossBasis::thesis(1.0), &FitSettings { regions, weighting }) {
+    if let Ok(fit) = calibrate(&loss_map, &LossBasis::thesis(1.0), &FitSettings { regions, weighting, ..FitSettings::default() }) {
         for r in &fit.regions {
             for c in &r.coefficients {
                 assert!(c.is_finite() && *c >= 0.0, "coefficient {c}");

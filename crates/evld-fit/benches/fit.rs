@@ -38,6 +38,7 @@ fn bench(c: &mut Criterion) {
     let settings = FitSettings {
         regions: Regions::Two { base_speed_radps: 337.23, continuity: true },
         weighting: Weighting::Uniform,
+        ..FitSettings::default()
     };
     let mut group = c.benchmark_group("fit_two_regions_continuity");
     for n in [123_usize, 10_000, 1_000_000] {

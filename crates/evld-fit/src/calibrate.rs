@@ -83,11 +83,15 @@ pub struct FitSettings {
     pub regions: Regions,
     /// Point weighting.
     pub weighting: Weighting,
+    /// Extra (torque [N·m], speed [rad/s]) points where a free-sign basis must give a loss
+    /// ≥ 0, besides the map's own points (typically a grid inside the envelope).
+    #[serde(default)]
+    pub positivity_points: Vec<(f64, f64)>,
 }
 
 impl Default for FitSettings {
     fn default() -> Self {
-        Self { regions: Regions::One, weighting: Weighting::Uniform }
+        Self { regions: Regions::One, weighting: Weighting::Uniform, positivity_points: Vec::new() }
     }
 }
 
@@ -374,8 +378,8 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
                 distinct(members[ri].iter().map(|&k| loss_map.points[k].shaft_speed_radps).collect());
             let torques = distinct(members[ri].iter().map(|&k| loss_map.points[k].torque_nm.abs()).collect());
             let (speed_terms, torque_terms) = basis.speed_and_torque_terms();
-            let speed_only = basis.terms.iter().filter(|t| t.torque_exponent.abs() <= 0.0).count();
-            let torque_only = basis.terms.iter().filter(|t| t.speed_exponent.abs() <= 0.0).count();
+            let speed_only = basis.terms.iter().filter(|t| t.speed_only()).count();
+            let torque_only = basis.terms.iter().filter(|t| t.torque_only()).count();
             let mut reason = format!(
                 "{n} points at {speeds} distinct speeds and {torques} distinct torques; the scaled design has rank {rk} < {p} terms (condition number {cond:.3e})"
             );
@@ -404,18 +408,19 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
         rho2 += rh;
     }
 
-    // Continuity: for every torque exponent a, Σ_j c_j·ω_b^{b_j} agrees across the regions.
+    // Continuity: for every torque dependence, Σ_j c_j·ω_b^{b_j} agrees across the regions.
     let mut equality_rows: Vec<Vec<f64>> = Vec::new();
     let mut base_speed = None;
     if let Regions::Two { base_speed_radps, continuity: true } = settings.regions {
         base_speed = Some(base_speed_radps);
-        let mut exponents: Vec<f64> = basis.terms.iter().map(|t| t.torque_exponent).collect();
-        exponents.sort_by(f64::total_cmp);
-        exponents.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
-        for a in exponents {
+        let mut keys: Vec<(u64, bool, u64)> =
+            basis.terms.iter().map(super::basis::Term::torque_key).collect();
+        keys.sort_unstable();
+        keys.dedup();
+        for key in keys {
             let mut e = vec![0.0; m];
             for (j, t) in basis.terms.iter().enumerate() {
-                if (t.torque_exponent - a).abs() < 1e-12 {
+                if t.torque_key() == key {
                     let v = t.value(1.0, base_speed_radps);
                     e[j] = v * scale[j];
                     e[p + j] = -v * scale[p + j];
@@ -428,13 +433,32 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
         }
     }
     let k = equality_rows.len();
+    // Loss ≥ 0 at every map point and every extra positivity point, for free-sign bases.
+    let mut positivity_rows: Vec<Vec<f64>> = Vec::new();
+    if basis.positive_loss {
+        let extra = settings.positivity_points.iter().copied();
+        for (torque_nm, speed_radps) in
+            loss_map.points.iter().map(|pt| (pt.torque_nm, pt.shaft_speed_radps)).chain(extra)
+        {
+            let r = region_of(settings.regions, speed_radps);
+            let mut g = vec![0.0; m];
+            for (j, t) in basis.terms.iter().enumerate() {
+                g[r * p + j] = t.value(torque_nm, speed_radps) * scale[r * p + j];
+            }
+            let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm.is_finite() && norm > 0.0 {
+                positivity_rows.push(g.iter().map(|v| v / norm).collect());
+            }
+        }
+    }
+    let g_rows = positivity_rows.len();
     let problem = ReducedProblem {
         r: r_full,
         z: z_full,
         rho2,
         equalities: Mat::from_fn(k, m, |i, j| equality_rows[i][j]),
         bounded: (0..n_regions).flat_map(|_| basis.terms.iter().map(|t| t.non_negative)).collect(),
-        inequalities: Mat::zeros(0, m),
+        inequalities: Mat::from_fn(g_rows, m, |i, j| positivity_rows[i][j]),
     };
     Ok(Assembled { problem, scale, kinds, members, region_rank, base_speed })
 }

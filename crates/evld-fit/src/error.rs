@@ -65,6 +65,14 @@ pub enum FitError {
     /// The solution is not finite: the data are too extreme to fit in double precision.
     #[error("the fitted coefficients are not finite ({0}); the map's values are too extreme to fit")]
     NonFiniteSolution(String),
+    /// A model term is malformed.
+    #[error("model term '{term}': {reason}")]
+    BadTerm {
+        /// The term as written.
+        term: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A linear-algebra step failed (singular KKT system, SVD not converging).
     #[error("linear algebra: {0}")]
     LinearAlgebra(String),

@@ -39,20 +39,24 @@ mod basis;
 mod calibrate;
 mod dwell;
 mod error;
+mod exponent;
 mod interpolate;
 mod linalg;
 mod problem;
 mod qp;
+mod select;
 mod sem;
 mod stats;
 
-pub use basis::{LossBasis, Term};
+pub use basis::{Family, LossBasis, Term};
 pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedPoint, RegionFit, RegionKind, Regions, Weighting, calibrate,
     cross_check_objectives,
 };
 pub use dwell::cycle_dwell_weights;
 pub use error::FitError;
+pub use exponent::{fit_base_speed, fit_iron_exponent};
 pub use interpolate::LossInterpolator;
+pub use select::{Candidate, CandidateScore, SelectionSettings, select};
 pub use sem::{LeftOut, LossMap, LossPoint, Quadrants, efficiency_from_loss, sem_loss_w};
 pub use stats::student_t_975;

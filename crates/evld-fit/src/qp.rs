@@ -98,7 +98,25 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
             iterations: solution.iterations,
         });
     }
-    let x: Vec<f64> = solution.x[..m].iter().map(|v| v * scale).collect();
+    let mut x: Vec<f64> = solution.x[..m].iter().map(|v| v * scale).collect();
+    // An interior-point solution meets the bounds only to its tolerance: project values that
+    // are negative by less than it onto the bound, and refuse anything worse.
+    let xmax = x.iter().map(|v| v.abs()).fold(scale, f64::max);
+    for &j in &bounded {
+        if x[j] < 0.0 {
+            if -x[j] <= 1e-6 * xmax {
+                x[j] = 0.0;
+            } else {
+                return Err(FitError::Solver {
+                    status: format!(
+                        "Solved, but coefficient {j} = {:e} violates its bound ≥ 0 beyond tolerance",
+                        x[j]
+                    ),
+                    iterations: solution.iterations,
+                });
+            }
+        }
+    }
     // A bounded coefficient is at its bound when it is (numerically) zero and its multiplier is positive.
     let mut at_bound = vec![false; m];
     for (i, &j) in bounded.iter().enumerate() {

@@ -21,7 +21,7 @@ fn run(bytes: &[u8]) -> Result<Vec<f64>, FitError> {
     let fit = calibrate(
         &LossMap::from_map(&map, Quadrants::Both),
         &LossBasis::thesis(1.0),
-        &FitSettings { regions, weighting: Weighting::Uniform },
+        &FitSettings { regions, weighting: Weighting::Uniform, ..FitSettings::default() },
     )?;
     Ok(fit.regions.iter().flat_map(|r| r.coefficients.clone()).collect())
 }
@@ -55,4 +55,18 @@ fn losses_near_f64_max_are_refused_not_fitted() {
     )
     .unwrap_err();
     assert!(matches!(e, FitError::NonFinite { .. } | FitError::NonFiniteSolution(_)), "{e}");
+}
+
+/// Torques of 3·10⁶ N·m with η = 1.4e-5 (losses ~1e14 W beside ~1e3 W): clarabel met the
+/// bound only to its tolerance and returned K = −3.5e-5. Found as "coefficient -0.0000347".
+#[test]
+fn crash_a1a12fce_bound_met_only_to_solver_tolerance() {
+    match run(include_bytes!("crash-a1a12fce.bin")) {
+        Ok(coefficients) => {
+            for c in coefficients {
+                assert!(c.is_finite() && c >= 0.0, "coefficient {c}");
+            }
+        }
+        Err(e) => assert!(!e.to_string().is_empty()),
+    }
 }

@@ -68,6 +68,7 @@ fn two_regions(continuity: bool) -> FitSettings {
     FitSettings {
         regions: Regions::Two { base_speed_radps: 350.0, continuity },
         weighting: Weighting::Uniform,
+        ..FitSettings::default()
     }
 }
 
@@ -158,7 +159,8 @@ fn two_region_truth_needs_two_regions() {
 fn relative_weighting_recovers_exact_data() {
     let map = generate(thesis_loss, &[1.0], None, || 0.0);
     let loss_map = LossMap::from_map(&map, Quadrants::Both);
-    let settings = FitSettings { regions: Regions::One, weighting: Weighting::Relative };
+    let settings =
+        FitSettings { regions: Regions::One, weighting: Weighting::Relative, ..FitSettings::default() };
     let fit = calibrate(&loss_map, &LossBasis::thesis(1.0), &settings).unwrap();
     assert_relative_eq!(fit.regions[0].coefficients[0], 300.0, max_relative = 1e-9);
     assert_objectives_agree(&loss_map, &LossBasis::thesis(1.0), &settings);
@@ -188,12 +190,14 @@ fn unidentifiable_and_too_small_problems_are_errors() {
     let settings = FitSettings {
         regions: Regions::Two { base_speed_radps: 5000.0, continuity: true },
         weighting: Weighting::Uniform,
+        ..FitSettings::default()
     };
     let e = calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &settings).unwrap_err();
     assert!(e.to_string().starts_with("region 'constant_power': 0 usable points"), "{e}");
     let settings = FitSettings {
         regions: Regions::Two { base_speed_radps: f64::NAN, continuity: true },
         weighting: Weighting::Uniform,
+        ..FitSettings::default()
     };
     assert!(calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &settings).is_err());
 }

@@ -1,0 +1,210 @@
+//! Model selection: k-fold and leave-one-speed-out cross-validation, AIC and BIC, across
+//! loss-model families and region counts.
+
+use crate::basis::LossBasis;
+use crate::calibrate::{Calibration, FitSettings, Weighting, calibrate};
+use crate::error::FitError;
+use crate::sem::LossMap;
+use serde::Serialize;
+
+/// How candidates are compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SelectionSettings {
+    /// Folds of the k-fold cross-validation.
+    pub folds: usize,
+    /// Seed of the fold shuffle.
+    pub seed: u64,
+}
+
+impl Default for SelectionSettings {
+    fn default() -> Self {
+        Self { folds: 5, seed: 0x0E71_D5EE_D000_0001 }
+    }
+}
+
+/// One candidate's scores.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CandidateScore {
+    /// Family name.
+    pub model: String,
+    /// Region count.
+    pub regions: usize,
+    /// Effective parameters: coefficients minus equality constraints.
+    pub parameters: usize,
+    /// RMS loss residual of the fit on all points [W].
+    pub rmse_w: Option<f64>,
+    /// k-fold cross-validated RMS prediction error [W].
+    pub cv_rmse_w: Option<f64>,
+    /// Leave-one-speed-out cross-validated RMS prediction error [W].
+    pub loso_rmse_w: Option<f64>,
+    /// Akaike information criterion n·ln(SSE/n) + 2k.
+    pub aic: Option<f64>,
+    /// Bayesian information criterion n·ln(SSE/n) + k·ln(n).
+    pub bic: Option<f64>,
+    /// Why the candidate could not be fitted, if it could not.
+    pub error: Option<String>,
+}
+
+/// A candidate: a basis and its settings.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// The basis.
+    pub basis: LossBasis,
+    /// Its settings (regions, weights, positivity points).
+    pub settings: FitSettings,
+}
+
+fn subset(loss_map: &LossMap, settings: &FitSettings, keep: &[bool]) -> (LossMap, FitSettings) {
+    let points = loss_map.points.iter().zip(keep).filter(|(_, k)| **k).map(|(p, _)| *p).collect();
+    let mut s = settings.clone();
+    if let Weighting::Cycle(w) = &settings.weighting {
+        s.weighting = Weighting::Cycle(w.iter().zip(keep).filter(|(_, k)| **k).map(|(w, _)| *w).collect());
+    }
+    (LossMap { points, left_out: loss_map.left_out }, s)
+}
+
+/// Cross-validated RMS prediction error over the held-out points of `groups` (each group is
+/// held out once). `None` if any training fit fails.
+fn cross_validate(loss_map: &LossMap, candidate: &Candidate, groups: &[Vec<usize>]) -> Option<f64> {
+    let n = loss_map.points.len();
+    let (mut sse, mut count) = (0.0, 0_usize);
+    for group in groups {
+        let mut keep = vec![true; n];
+        for &i in group {
+            keep[i] = false;
+        }
+        let (train, settings) = subset(loss_map, &candidate.settings, &keep);
+        let fit = calibrate(&train, &candidate.basis, &settings).ok()?;
+        for &i in group {
+            let p = &loss_map.points[i];
+            let r = p.loss_w - fit.loss_w(p.torque_nm, p.shaft_speed_radps);
+            sse += r * r;
+            count += 1;
+        }
+    }
+    (count > 0).then(|| (sse / count as f64).sqrt())
+}
+
+/// Seeded shuffle (xorshift64*) into `folds` groups.
+fn k_folds(n: usize, folds: usize, seed: u64) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    for i in (1..n).rev() {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        let j = (state.wrapping_mul(0x2545_F491_4F6C_DD1D) % (i as u64 + 1)) as usize;
+        order.swap(i, j);
+    }
+    let folds = folds.clamp(2, n.max(2));
+    (0..folds).map(|f| order.iter().copied().skip(f).step_by(folds).collect()).collect()
+}
+
+/// Points grouped by speed (one group per distinct speed).
+fn speed_groups(loss_map: &LossMap) -> Vec<Vec<usize>> {
+    let mut idx: Vec<usize> = (0..loss_map.points.len()).collect();
+    idx.sort_by(|&a, &b| {
+        loss_map.points[a].shaft_speed_radps.total_cmp(&loss_map.points[b].shaft_speed_radps)
+    });
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in idx {
+        let w = loss_map.points[i].shaft_speed_radps;
+        match groups.last_mut() {
+            Some(g) if (loss_map.points[g[0]].shaft_speed_radps - w).abs() <= 1e-9 * w.max(1.0) => g.push(i),
+            _ => groups.push(vec![i]),
+        }
+    }
+    groups
+}
+
+/// Score every candidate and pick one: the lowest k-fold CV RMSE; candidates within 1 % of
+/// it count as tied and the one with fewer parameters wins. Returns the scores, the chosen
+/// index and its calibration on all points.
+pub fn select(
+    loss_map: &LossMap,
+    candidates: &[Candidate],
+    selection: &SelectionSettings,
+) -> Result<(Vec<CandidateScore>, usize, Calibration), FitError> {
+    let n = loss_map.points.len();
+    let folds = k_folds(n, selection.folds, selection.seed);
+    let speeds = speed_groups(loss_map);
+    let mut scores = Vec::with_capacity(candidates.len());
+    let mut fits: Vec<Option<Calibration>> = Vec::with_capacity(candidates.len());
+    for c in candidates {
+        let regions = match c.settings.regions {
+            crate::Regions::One => 1,
+            crate::Regions::Two { .. } => 2,
+        };
+        match calibrate(loss_map, &c.basis, &c.settings) {
+            Ok(fit) => {
+                let k = (c.basis.len() * regions).saturating_sub(fit.diagnostics.continuity_constraints);
+                let sse: f64 = fit.points.iter().map(|p| p.residual_w * p.residual_w).sum();
+                let nf = n as f64;
+                let ll = nf * (sse.max(f64::MIN_POSITIVE) / nf).ln();
+                scores.push(CandidateScore {
+                    model: c.basis.name.clone(),
+                    regions,
+                    parameters: k,
+                    rmse_w: Some((sse / nf).sqrt()),
+                    cv_rmse_w: cross_validate(loss_map, c, &folds),
+                    loso_rmse_w: cross_validate(loss_map, c, &speeds),
+                    aic: Some(ll + 2.0 * k as f64),
+                    bic: Some(ll + k as f64 * nf.ln()),
+                    error: None,
+                });
+                fits.push(Some(fit));
+            }
+            Err(e) => {
+                scores.push(CandidateScore {
+                    model: c.basis.name.clone(),
+                    regions,
+                    parameters: c.basis.len() * regions,
+                    rmse_w: None,
+                    cv_rmse_w: None,
+                    loso_rmse_w: None,
+                    aic: None,
+                    bic: None,
+                    error: Some(e.to_string()),
+                });
+                fits.push(None);
+            }
+        }
+    }
+    let best = scores.iter().filter_map(|s| s.cv_rmse_w).fold(f64::INFINITY, f64::min);
+    if !best.is_finite() {
+        let reasons: Vec<String> = scores.iter().filter_map(|s| s.error.clone()).collect();
+        return Err(FitError::Unidentifiable {
+            region: "all",
+            reason: format!("no candidate model could be cross-validated ({})", reasons.join("; ")),
+        });
+    }
+    let chosen = scores
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.cv_rmse_w.is_some_and(|v| v <= best * 1.01))
+        .min_by(|a, b| {
+            a.1.parameters.cmp(&b.1.parameters).then(
+                a.1.cv_rmse_w.unwrap_or(f64::INFINITY).total_cmp(&b.1.cv_rmse_w.unwrap_or(f64::INFINITY)),
+            )
+        })
+        .map_or(0, |(i, _)| i);
+    let fit = fits
+        .swap_remove(chosen)
+        .ok_or_else(|| FitError::LinearAlgebra("the chosen model has no fit".to_owned()))?;
+    Ok((scores, chosen, fit))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folds_partition_the_points() {
+        let f = k_folds(23, 5, 42);
+        let mut all: Vec<usize> = f.iter().flatten().copied().collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..23).collect::<Vec<_>>());
+        assert_eq!(f, k_folds(23, 5, 42));
+        assert_ne!(f, k_folds(23, 5, 43));
+    }
+}
