@@ -1,12 +1,12 @@
 //! `evld calibrate`: fit a loss model to a motor efficiency map.
 
-use crate::cli::{CalibrateArgs, QuadrantsArg, RegionsArg, WeightsArg};
+use crate::cli::{CalibrateArgs, ModelFamilyArg, QuadrantsArg, RegionsArg, WeightsArg};
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use crate::text_table::TextTable;
 use anyhow::{Context, Result, bail};
 use evld_fit::{
-    Calibration, FitSettings, LossBasis, LossMap, Quadrants, Regions, Weighting, calibrate,
-    cycle_dwell_weights,
+    Calibration, Candidate, CandidateScore, Family, FitSettings, LossBasis, LossMap, Quadrants, Regions,
+    SelectionSettings, Weighting, calibrate, cycle_dwell_weights, fit_base_speed, fit_iron_exponent, select,
 };
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{
@@ -30,6 +30,7 @@ pub struct CalibrationRun {
     pub settings: FitSettings,
     pub quadrants: Quadrants,
     pub iron_exponent: f64,
+    pub model: ModelFamilyArg,
     pub cycle_path: Option<PathBuf>,
     pub warnings: Vec<String>,
     pub out: PathBuf,
@@ -77,7 +78,41 @@ impl CalibrationRun {
         if !(args.iron_exponent.is_finite() && args.iron_exponent > 0.0) {
             bail!("--iron-exponent {}: must be a finite number above 0", args.iron_exponent);
         }
-        let basis = LossBasis::thesis(args.iron_exponent);
+        let peak_torque_nm = envelope.peak_torque_nm();
+        let top_speed_radps = envelope.max_speed_radps();
+        let basis = match args.model {
+            ModelFamilyArg::Custom => {
+                let Some(terms) = &args.terms else {
+                    bail!("--model custom needs --terms, e.g. --terms \"1, T^2, w, w^3\"");
+                };
+                LossBasis::custom(terms).context("reading --terms")?
+            }
+            other => {
+                if args.terms.is_some() {
+                    warnings.push("--terms has effect only with --model custom".to_owned());
+                }
+                family_of(other).basis(args.iron_exponent, peak_torque_nm, top_speed_radps)
+            }
+        };
+        if args.fit_iron_exponent && !matches!(args.model, ModelFamilyArg::Thesis | ModelFamilyArg::ThesisFw)
+        {
+            bail!("--fit-iron-exponent works with --model thesis or thesis+fw (the families with K_I·ω^i)");
+        }
+        if args.model == ModelFamilyArg::Auto && (args.fit_iron_exponent || args.fit_base_speed) {
+            bail!("--model auto does not combine with --fit-iron-exponent or --fit-base-speed");
+        }
+        if args.fit_base_speed && args.regions == RegionsArg::One {
+            bail!("--fit-base-speed needs --regions 2");
+        }
+        if args.fit_iron_exponent && args.fit_base_speed {
+            bail!("--fit-iron-exponent and --fit-base-speed search one parameter at a time: give one");
+        }
+        // Free-sign families are kept non-negative on a grid inside the envelope too.
+        let positivity_points = if matches!(args.model, ModelFamilyArg::Poly3 | ModelFamilyArg::Auto) {
+            positivity_grid(&envelope, map.map.has_generating_points() && quadrants != Quadrants::Motoring)
+        } else {
+            Vec::new()
+        };
         let regions = match args.regions {
             RegionsArg::One => {
                 if args.base_speed_rpm.is_some() {
@@ -124,14 +159,45 @@ impl CalibrationRun {
             envelope_source,
             loss_map,
             basis,
-            settings: FitSettings { regions, weighting, ..FitSettings::default() },
+            settings: FitSettings { regions, weighting, positivity_points },
             quadrants,
             iron_exponent: args.iron_exponent,
+            model: args.model,
             cycle_path,
             warnings,
             out,
         })
     }
+}
+
+/// The shipped family of a command-line choice (custom and auto have none: thesis stands in).
+fn family_of(model: ModelFamilyArg) -> Family {
+    match model {
+        ModelFamilyArg::Auckland => Family::Auckland,
+        ModelFamilyArg::Polito => Family::Polito,
+        ModelFamilyArg::ThesisFw => Family::ThesisFw,
+        ModelFamilyArg::Poly3 => Family::Poly3,
+        ModelFamilyArg::Thesis | ModelFamilyArg::Custom | ModelFamilyArg::Auto => Family::Thesis,
+    }
+}
+
+/// A 40 × 21 (per quadrant) grid inside the envelope where free-sign models must give a
+/// loss ≥ 0: (torque [N·m], speed [rad/s]).
+fn positivity_grid(envelope: &MotorEnvelope, generating: bool) -> Vec<(f64, f64)> {
+    let top = envelope.max_speed_radps();
+    let mut points = Vec::new();
+    for i in 1..=40 {
+        let w = top * f64::from(i) / 40.0;
+        let t_max = envelope.torque_at(w, evld_sim::Interpolation::Linear);
+        for j in 0..=20 {
+            let t = t_max * f64::from(j) / 20.0;
+            points.push((t, w));
+            if generating && j > 0 {
+                points.push((-t, w));
+            }
+        }
+    }
+    points
 }
 
 /// Warn about map points well above the envelope (more than 2 % over its torque).
@@ -154,7 +220,7 @@ fn check_points_against_envelope(map: &MotorMapInput, envelope: &MotorEnvelope, 
 }
 
 /// fit.json.
-pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str) -> Value {
+pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches: &Searches) -> Value {
     let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
     let regions: Vec<Value> = fit
         .regions
@@ -194,7 +260,9 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str) -> Value 
         "evld_version": env!("CARGO_PKG_VERSION"),
         "input": { "path": run.map_path.display().to_string(), "sha256": sha256 },
         "settings": {
-            "model": fit.basis.name,
+            "model": if run.model == ModelFamilyArg::Auto { "auto".to_owned() } else { fit.basis.name.clone() },
+            "chosen_model": fit.basis.name,
+            "formula": fit.basis.formula(),
             "iron_exponent": run.iron_exponent,
             "regions": regions_setting,
             "continuity": continuity,
@@ -219,7 +287,22 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str) -> Value 
             "continuity_constraints": fit.diagnostics.continuity_constraints,
             "continuity_max_gap_w": fit.diagnostics.continuity_max_gap_w,
             "warnings": run.warnings,
+            "fitted_iron_exponent": searches.iron_exponent,
+            "fitted_base_speed_rpm": searches.base_speed_radps.map(radps_to_rpm),
         },
+        "model_selection": searches.selection.as_ref().map(|(scores, chosen)| {
+            scores
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    let mut v = serde_json::to_value(s).unwrap_or(Value::Null);
+                    if let Value::Object(m) = &mut v {
+                        m.insert("chosen".into(), json!(i == *chosen));
+                    }
+                    v
+                })
+                .collect::<Vec<_>>()
+        }),
     })
 }
 
@@ -349,12 +432,7 @@ pub fn print_fit(run: &CalibrationRun, fit: &Calibration) {
     if let Some(wb) = fit.base_speed_radps() {
         crate::say!("base speed: {:.1} rpm ({:.2} rad/s)", radps_to_rpm(wb), wb);
     }
-    crate::say!(
-        "model: {} ({}), weights: {}",
-        fit.basis.name,
-        "P_base + K_T·T² + K_I·ω^i + K_W·ω³",
-        fit.weighting
-    );
+    crate::say!("model: {}: P_loss = {}; weights: {}", fit.basis.name, fit.basis.formula(), fit.weighting);
     let mut t = TextTable::new(&["region", "coefficient", "value", "± 95 % CI", "bound"]);
     for r in &fit.regions {
         for (j, term) in fit.basis.terms.iter().enumerate() {
@@ -396,12 +474,140 @@ pub fn print_fit(run: &CalibrationRun, fit: &Calibration) {
     }
 }
 
+/// What the searches around the convex fit found.
+#[derive(Debug, Default)]
+pub struct Searches {
+    /// `--model auto`: every candidate's scores and the chosen index.
+    pub selection: Option<(Vec<CandidateScore>, usize)>,
+    /// `--fit-iron-exponent`: the exponent found.
+    pub iron_exponent: Option<f64>,
+    /// `--fit-base-speed`: the boundary found [rad/s].
+    pub base_speed_radps: Option<f64>,
+}
+
+/// Fit the chosen model, running the selection or searches the arguments ask for.
+fn fit_model(
+    run: &CalibrationRun,
+    args: &CalibrateArgs,
+) -> Result<(Calibration, Searches), evld_fit::FitError> {
+    let mut searches = Searches::default();
+    if run.model == ModelFamilyArg::Auto {
+        let two = match run.settings.regions {
+            Regions::Two { .. } => run.settings.regions,
+            Regions::One => Regions::Two {
+                base_speed_radps: run.envelope.base_speed_radps(),
+                continuity: !args.no_continuity,
+            },
+        };
+        let mut candidates = Vec::new();
+        for family in Family::ALL {
+            for regions in [Regions::One, two] {
+                let basis = family.basis(
+                    run.iron_exponent,
+                    run.envelope.peak_torque_nm(),
+                    run.envelope.max_speed_radps(),
+                );
+                let settings = FitSettings { regions, ..run.settings.clone() };
+                candidates.push(Candidate { basis, settings });
+            }
+        }
+        let selection = SelectionSettings { folds: args.folds, ..SelectionSettings::default() };
+        let (scores, chosen, fit) = select(&run.loss_map, &candidates, &selection)?;
+        searches.selection = Some((scores, chosen));
+        return Ok((fit, searches));
+    }
+    if args.fit_iron_exponent {
+        let family = family_of(run.model);
+        let (i, fit) = fit_iron_exponent(&run.loss_map, family, &run.settings, (1.0, 2.0))?;
+        searches.iron_exponent = Some(i);
+        return Ok((fit, searches));
+    }
+    if args.fit_base_speed {
+        let nominal = match run.settings.regions {
+            Regions::Two { base_speed_radps, .. } => base_speed_radps,
+            Regions::One => run.envelope.base_speed_radps(),
+        };
+        let (wb, fit) =
+            fit_base_speed(&run.loss_map, &run.basis, &run.settings, (0.5 * nominal, 2.0 * nominal))?;
+        searches.base_speed_radps = Some(wb);
+        return Ok((fit, searches));
+    }
+    Ok((calibrate(&run.loss_map, &run.basis, &run.settings)?, searches))
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "—".to_owned(), |x| format!("{x:.decimals$}"))
+}
+
+/// The model-selection table (text cells), when there was a selection.
+pub fn selection_table(searches: &Searches) -> Option<evld_report::Table> {
+    let (scores, chosen) = searches.selection.as_ref()?;
+    let mut t = evld_report::Table::new(
+        "Model selection (lowest k-fold CV RMSE wins; within 1 % the simpler model)",
+        &[
+            "model",
+            "regions",
+            "parameters",
+            "RMSE [W]",
+            "CV RMSE [W]",
+            "leave-one-speed-out RMSE [W]",
+            "AIC",
+            "BIC",
+            "chosen",
+        ],
+    );
+    for (i, s) in scores.iter().enumerate() {
+        t.row(vec![
+            s.model.clone(),
+            s.regions.to_string(),
+            s.parameters.to_string(),
+            opt(s.rmse_w, 3),
+            opt(s.cv_rmse_w, 3),
+            opt(s.loso_rmse_w, 3),
+            opt(s.aic, 1),
+            opt(s.bic, 1),
+            if i == *chosen {
+                "✔".into()
+            } else {
+                s.error.clone().map(|e| format!("failed: {e}")).unwrap_or_default()
+            },
+        ]);
+    }
+    Some(t)
+}
+
+fn print_searches(searches: &Searches) {
+    if let Some(t) = selection_table(searches) {
+        let mut text = TextTable::new(&t.header.iter().map(String::as_str).collect::<Vec<_>>());
+        for row in t.rows {
+            text.row(
+                row.into_iter()
+                    .map(|c| {
+                        if c.len() > 60 {
+                            format!("{}…", &c[..c.char_indices().nth(57).map_or(c.len(), |(i, _)| i)])
+                        } else {
+                            c
+                        }
+                    })
+                    .collect(),
+            );
+        }
+        crate::say!("{}", text.render().trim_end());
+    }
+    if let Some(i) = searches.iron_exponent {
+        crate::say!("fitted iron exponent i = {i:.4} (Brent's method on [1, 2])");
+    }
+    if let Some(wb) = searches.base_speed_radps {
+        crate::say!("fitted base speed {:.1} rpm ({wb:.2} rad/s, Brent's method)", radps_to_rpm(wb));
+    }
+}
+
 pub fn run(args: &CalibrateArgs) -> Result<()> {
     let run = CalibrationRun::load(args)?;
     for w in &run.warnings {
         eprintln!("warning: {w}");
     }
-    let fit = calibrate(&run.loss_map, &run.basis, &run.settings).map_err(|e| {
+    let (fit, searches) = fit_model(&run, args).map_err(|e| {
         // Point errors name the map index: give the file location instead.
         let at = match &e {
             evld_fit::FitError::NonFinite { map_index, .. } => {
@@ -412,10 +618,11 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         let at = at.unwrap_or_else(|| run.map_path.display().to_string());
         anyhow::Error::new(e).context(format!("calibrating {at}"))
     })?;
+    print_searches(&searches);
     print_fit(&run, &fit);
     let sha = sha256_hex(&run.map_path)?;
     let mut out = OutputSet::new();
-    let mut json = serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha))?;
+    let mut json = serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches))?;
     json.push(b'\n');
     out.add(run.out.join("fit.json"), json);
     out.add(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));
@@ -425,8 +632,9 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     let l_path = run.out.join("loss_map.xlsx");
     out.add(&l_path, grid_xlsx(&l_path, &[loss])?);
     if !args.no_report {
-        let report =
+        let mut report =
             crate::calibrate_report::build(&run, &fit, &sha, args.cycle.as_deref(), args.vehicle.as_deref())?;
+        report.selection = selection_table(&searches);
         for (name, bytes) in evld_report::calibrate_report(&report).context("drawing the report")? {
             out.add(run.out.join(name), bytes);
         }

@@ -105,7 +105,7 @@ pub fn build(
                 "from the input".to_owned()
             },
         ),
-        ("model", format!("{}: P_base + K_T·T² + K_I·ω^{} + K_W·ω³", fit.basis.name, run.iron_exponent)),
+        ("model", format!("{}: P_loss = {}", fit.basis.name, fit.basis.formula())),
         ("regions", regions),
         ("weights", fit.weighting.to_owned()),
         (
@@ -227,5 +227,6 @@ pub fn build(
         generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
         base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
         region_notes,
+        selection: None,
     })
 }

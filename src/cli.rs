@@ -46,6 +46,26 @@ pub enum WeightsArg {
     Cycle,
 }
 
+/// Loss-model family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModelFamilyArg {
+    /// P_base + K_T·T² + K_I·ω^i + K_W·ω³ (the thesis).
+    Thesis,
+    /// P_base + K_T·T² + K_I·ω + K_E·ω^1.5.
+    Auckland,
+    /// P_base + K_T·T² + K_2·ω² + K_TW·(T·ω)² + K_W·ω³.
+    Polito,
+    /// The thesis plus K_FW·(T·ω)² (field-weakening copper loss).
+    #[value(name = "thesis+fw")]
+    ThesisFw,
+    /// The full cubic in T/T_max and ω/ω_max, free signs, loss ≥ 0 imposed.
+    Poly3,
+    /// The terms given with --terms.
+    Custom,
+    /// Every family with one and two regions; the lowest cross-validated RMSE wins.
+    Auto,
+}
+
 /// Map quadrants to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum QuadrantsArg {
@@ -92,6 +112,21 @@ pub struct CalibrateArgs {
     /// Iron-loss speed exponent i in K_I·ω^i.
     #[arg(long, default_value_t = 1.0)]
     pub iron_exponent: f64,
+    /// Loss-model family.
+    #[arg(long, value_enum, default_value = "thesis")]
+    pub model: ModelFamilyArg,
+    /// Terms of --model custom, e.g. "1, T^2, w, w^1.5, T^2*w^2" (a leading ~ frees a sign).
+    #[arg(long)]
+    pub terms: Option<String>,
+    /// Fit the iron exponent i in [1, 2] (Brent's method around the convex fit).
+    #[arg(long)]
+    pub fit_iron_exponent: bool,
+    /// Fit the region boundary (with --regions 2) in [0.5, 2]·ω_base (Brent's method).
+    #[arg(long)]
+    pub fit_base_speed: bool,
+    /// Folds of the cross-validation of --model auto.
+    #[arg(long, default_value_t = 5)]
+    pub folds: usize,
     /// Output folder [default: reports/<map file stem>/].
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -224,3 +224,54 @@ fn report_is_complete_reproducible_and_relative() {
         html.contains("Cycle check") && html.contains("s3m3_standin.xlsx") && html.contains("constant_power")
     );
 }
+
+#[test]
+fn model_families_selection_and_searches_from_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = calibrate(dir.path(), &["--model", "auto"]);
+    let table = fit["model_selection"].as_array().unwrap();
+    assert_eq!(table.len(), 10, "5 families × 2 region counts");
+    let chosen: Vec<&Value> = table.iter().filter(|c| c["chosen"] == true).collect();
+    assert_eq!(chosen.len(), 1);
+    // The stand-in was made with the thesis's model: the simplest family that fits it wins.
+    assert_eq!(chosen[0]["model"], "thesis");
+    assert_eq!(fit["settings"]["model"], "auto");
+    for c in table {
+        for key in ["cv_rmse_w", "aic", "bic", "parameters"] {
+            assert!(c.get(key).is_some(), "{key} missing");
+        }
+    }
+    let fit = calibrate(dir.path(), &["--model", "custom", "--terms", "1, T^2, w, T^2*w^2"]);
+    let r = &fit["regions"][0];
+    assert!(within(r["coefficients"]["c_t2_w0"].as_f64().unwrap(), 0.35, 0.001));
+    let fit = calibrate(dir.path(), &["--model", "thesis+fw", "--regions", "2"]);
+    assert!(fit["regions"][1]["coefficients"].get("k_fw").is_some());
+    let fit = calibrate(dir.path(), &["--fit-iron-exponent"]);
+    let i = fit["diagnostics"]["fitted_iron_exponent"].as_f64().unwrap();
+    assert!((i - 1.0).abs() < 0.01, "{i}");
+    let o = evld(
+        dir.path(),
+        &[
+            "calibrate",
+            &data("data/motors/s3m3_standin.xlsx").display().to_string(),
+            "--model",
+            "custom",
+            "--out",
+            &dir.path().join("x").display().to_string(),
+        ],
+    );
+    assert_fails_with(&o, &["--model custom needs --terms"]);
+    let o = evld(
+        dir.path(),
+        &[
+            "calibrate",
+            "--model",
+            "custom",
+            "--terms",
+            "1, T^2, q",
+            "--out",
+            &dir.path().join("x").display().to_string(),
+        ],
+    );
+    assert_fails_with(&o, &["model term '", "unknown symbol \"q\""]);
+}

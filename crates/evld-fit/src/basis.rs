@@ -263,6 +263,45 @@ impl LossBasis {
         Ok(())
     }
 
+    /// The model as a formula, e.g. "p_base_w + k_t·T² + k_i·ω + k_w·ω³".
+    pub fn formula(&self) -> String {
+        fn factor(symbol: &str, e: f64, scale: f64, scale_name: &str) -> String {
+            if e.abs() <= 0.0 {
+                return String::new();
+            }
+            let base = if (scale - 1.0).abs() > 0.0 {
+                format!("({symbol}/{scale_name})")
+            } else {
+                symbol.to_owned()
+            };
+            let power = match e.to_bits() {
+                b if b == 1.0_f64.to_bits() => String::new(),
+                b if b == 2.0_f64.to_bits() => "²".to_owned(),
+                b if b == 3.0_f64.to_bits() => "³".to_owned(),
+                _ => {
+                    let text = format!("{e:.4}");
+                    format!("^{}", text.trim_end_matches('0').trim_end_matches('.'))
+                }
+            };
+            format!("·{base}{power}")
+        }
+        let terms: Vec<String> = self
+            .terms
+            .iter()
+            .map(|t| {
+                let tq = if t.signed_torque { "T" } else { "|T|" };
+                let tq = if t.torque_exponent.rem_euclid(2.0).abs() <= 0.0 { "T" } else { tq };
+                format!(
+                    "{}{}{}",
+                    t.name,
+                    factor(tq, t.torque_exponent, t.torque_scale_nm, "T_max"),
+                    factor("ω", t.speed_exponent, t.speed_scale_radps, "ω_max")
+                )
+            })
+            .collect();
+        terms.join(" + ")
+    }
+
     /// Number of terms.
     pub fn len(&self) -> usize {
         self.terms.len()

@@ -118,7 +118,7 @@ fn speed_groups(loss_map: &LossMap) -> Vec<Vec<usize>> {
 }
 
 /// Score every candidate and pick one: the lowest k-fold CV RMSE; candidates within 1 % of
-/// it count as tied and the one with fewer parameters wins. Returns the scores, the chosen
+/// it count as tied and the one with fewer parameters wins (then the one listed first). Returns the scores, the chosen
 /// index and its calibration on all points.
 pub fn select(
     loss_map: &LossMap,
@@ -182,11 +182,7 @@ pub fn select(
         .iter()
         .enumerate()
         .filter(|(_, s)| s.cv_rmse_w.is_some_and(|v| v <= best * 1.01))
-        .min_by(|a, b| {
-            a.1.parameters.cmp(&b.1.parameters).then(
-                a.1.cv_rmse_w.unwrap_or(f64::INFINITY).total_cmp(&b.1.cv_rmse_w.unwrap_or(f64::INFINITY)),
-            )
-        })
+        .min_by(|a, b| a.1.parameters.cmp(&b.1.parameters).then(a.0.cmp(&b.0)))
         .map_or(0, |(i, _)| i);
     let fit = fits
         .swap_remove(chosen)

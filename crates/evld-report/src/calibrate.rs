@@ -70,6 +70,8 @@ pub struct CalibrateReport {
     pub base_speed_rpm: Option<f64>,
     /// One line per region summarising its coefficients, for the figure legends.
     pub region_notes: Vec<String>,
+    /// Model-selection table, when the model was chosen automatically.
+    pub selection: Option<Table>,
 }
 
 /// The calibrate figures, each a PNG of the report.

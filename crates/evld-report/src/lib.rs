@@ -51,6 +51,10 @@ pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportE
     for w in &report.warnings {
         page.paragraph(&format!("Warning: {w}"), Some("warn"));
     }
+    if let Some(selection) = &report.selection {
+        page.heading("Model selection");
+        page.table(selection);
+    }
     page.heading("Coefficients");
     page.table(&report.coefficients);
     page.table(&report.statistics);
