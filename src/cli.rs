@@ -79,6 +79,7 @@ pub enum QuadrantsArg {
 
 /// `evld calibrate`.
 #[derive(Debug, Args)]
+#[allow(clippy::struct_excessive_bools, reason = "each bool is one command-line flag")]
 pub struct CalibrateArgs {
     /// Motor map: thesis workbook (.xlsx/.ods), CSV long or CSV grid [default: bundled stand-in].
     pub map: Option<PathBuf>,
