@@ -20,8 +20,39 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Fit the loss model P_base + K_T·T² + K_I·ω^i + K_W·ω³ to a motor efficiency map.
     Calibrate(CalibrateArgs),
+    /// Tune the PID gains of EV Model 1 or 2 on a cycle (Nelder–Mead).
+    Tune(TuneArgs),
     /// Regenerate the bundled stand-in motor map (data/motors/s3m3_standin*).
     Standin(StandinArgs),
+}
+
+/// `evld tune`.
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    /// EV model: 1 (pedal) or 2 (force).
+    #[arg(long, value_enum, default_value = "1")]
+    pub model: ModelArg,
+    /// Driving cycle [default: bundled WLTC class 3b].
+    #[arg(long)]
+    pub cycle: Option<PathBuf>,
+    /// Vehicle file; its gains are the starting point [default: bundled thesis city car].
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Motor map whose envelope is used [default: bundled stand-in].
+    #[arg(long)]
+    pub motor: Option<PathBuf>,
+    /// Torque envelope, overriding the motor file's.
+    #[arg(long)]
+    pub envelope: Option<PathBuf>,
+    /// Weight of the command-oscillation penalty in the objective.
+    #[arg(long, default_value_t = 1.0)]
+    pub oscillation_weight: f64,
+    /// Tune the printed thesis program's behaviour instead of evld's physics mode.
+    #[arg(long)]
+    pub thesis: bool,
+    /// Where to write the tuned gains as a vehicle-file fragment [default: reports/tune/driver_<pedal|force>.toml].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// One loss model or one per region.
@@ -147,15 +178,29 @@ pub enum ModelArg {
     Two,
 }
 
+/// Where motor losses come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EfficiencySourceArg {
+    /// The loss model (--losses).
+    Model,
+    /// The motor map's own efficiencies, interpolated along its speed lines.
+    Map,
+}
+
 /// `evld simulate`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct SimulateArgs {
     /// EV model: 1 (pedal) or 2 (force).
     #[arg(long, value_enum, default_value = "1")]
     pub model: ModelArg,
-    /// Driving cycle (CSV time_s,speed_kmh|speed_mps|speed_mph, or a workbook) [default: bundled WLTC class 3b].
+    /// Driving cycle (CSV time_s,speed_kmh|speed_mps|speed_mph, or a workbook), or `all` for
+    /// every bundled cycle [default: bundled WLTC class 3b].
     #[arg(long)]
     pub cycle: Option<PathBuf>,
+    /// Motor losses from the loss model (`model`, default) or interpolated in the motor map
+    /// itself (`map`); with --cycle all both are shown.
+    #[arg(long, value_enum, default_value = "model")]
+    pub efficiency_from: EfficiencySourceArg,
     /// Vehicle file (TOML) [default: bundled thesis city car].
     #[arg(long)]
     pub vehicle: Option<PathBuf>,

@@ -10,6 +10,7 @@ mod data;
 mod simulate_cmd;
 mod standin_cmd;
 mod text_table;
+mod tune_cmd;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -19,6 +20,7 @@ fn main() -> ExitCode {
     let result = match args.command {
         cli::Command::Simulate(a) => simulate_cmd::run(&a),
         cli::Command::Calibrate(a) => calibrate_cmd::run(&a),
+        cli::Command::Tune(a) => tune_cmd::run(&a),
         cli::Command::Standin(a) => standin_cmd::run(&a),
     };
     match result {

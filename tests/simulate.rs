@@ -3,6 +3,7 @@
 mod common;
 
 use common::{assert_fails_with, data, evld, stdout, write};
+use std::path::Path;
 
 #[test]
 fn simulate_on_bundled_data_writes_trace_and_summary() {
@@ -196,4 +197,54 @@ fn simulate_report_is_written_and_reproducible() {
     );
     assert!(o.status.success());
     assert!(!dir.path().join("n").join("index.html").exists());
+}
+
+#[test]
+fn tune_writes_a_fragment_that_improves_tracking() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pedal.toml");
+    let out_s = out.display().to_string();
+    let o = evld(&common::root(), &["tune", "--model", "1", "--out", &out_s]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let fragment = std::fs::read_to_string(&out).unwrap();
+    assert!(fragment.contains("[driver.pedal]") && fragment.contains("kp = "));
+    // Pasted over the bundled vehicle's section, it is a valid vehicle file.
+    let bundled = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    let start = bundled.find("[driver.pedal]").unwrap();
+    let end = start + bundled[start..].find("\n\n").unwrap();
+    let body: String = fragment.lines().filter(|l| !l.starts_with('#')).collect::<Vec<_>>().join("\n");
+    let tuned_car = format!("{}{}{}", &bundled[..start], body, &bundled[end..]);
+    let car = write(dir.path(), "tuned.toml", &tuned_car);
+    let sim = |vehicle: &str| {
+        let out = dir.path().join(format!("s{}", vehicle.len())).display().to_string();
+        let o = evld(&common::root(), &["simulate", "--vehicle", vehicle, "--no-report", "--out", &out]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(Path::new(&out).join("summary.json")).unwrap()).unwrap();
+        s["rms_error_unlimited_mps"].as_f64().unwrap()
+    };
+    let thesis = sim(&data("data/vehicles/thesis_city_car.toml").display().to_string());
+    let tuned = sim(&car);
+    assert!(tuned < thesis, "tuned gains track worse: {tuned} vs {thesis}");
+}
+
+#[test]
+fn cycle_all_prints_a_consumption_table_for_every_bundled_cycle() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("all");
+    let o = evld(dir.path(), &["simulate", "--cycle", "all", "--out", &out.display().to_string()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = stdout(&o);
+    for cycle in ["wltc_class3b", "wltc_class3a", "nedc", "udds", "hwfet", "us06"] {
+        assert!(text.contains(cycle), "{cycle} missing: {text}");
+    }
+    let csv = std::fs::read_to_string(out.join("consumption.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    // The map's own losses and the loss model that generated it agree within 0.5 %.
+    for line in csv.lines().skip(1) {
+        let cells: Vec<f64> = line.split(',').skip(1).map(|c| c.parse().unwrap()).collect();
+        let (model, map) = (cells[2], cells[3]);
+        assert!((model - map).abs() < 0.005 * model, "{line}");
+        assert!(cells[0] > 5.0 && model > 50.0 && model < 300.0, "{line}");
+    }
 }

@@ -63,6 +63,9 @@ pub enum SimError {
         /// Efficiency of the second point [%].
         second_efficiency_pct: f64,
     },
+    /// The PID tuner failed.
+    #[error("PID tuning: {0}")]
+    Tuning(String),
     /// The motor cannot turn as fast as the cycle needs.
     #[error(
         "the motor envelope ends at {envelope_max_radps:.1} rad/s but the cycle needs {cycle_max_radps:.1} rad/s at its top speed {cycle_max_speed_mps:.2} m/s (gear ratio / wheel radius = {tau_per_m:.3} 1/m)"

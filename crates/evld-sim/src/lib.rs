@@ -50,6 +50,7 @@ mod pid;
 mod simulate;
 mod summary;
 mod trace;
+mod tune;
 mod vehicle;
 
 pub use battery::{BatteryDraw, battery_current};
@@ -62,4 +63,5 @@ pub use pid::{Pid, PidGains, PidTerms};
 pub use simulate::{DriverModel, Mode, Motor, SimSettings, THESIS_MAX_SPEED_MPS, coast_down, simulate};
 pub use summary::{Summary, battery_energy_with, summarize};
 pub use trace::{Limit, SimTrace, StepRecord};
+pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};
 pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};

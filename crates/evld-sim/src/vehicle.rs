@@ -198,6 +198,16 @@ impl Vehicle {
         Ok(Self { rotating_mass_kg: rotating_inertia_kgm2 / (r * r), tau_per_m: i / r, params })
     }
 
+    /// The same vehicle with other PID gains for `driver`.
+    pub fn with_gains(&self, driver: crate::DriverModel, gains: PidGains) -> Result<Self, SimError> {
+        let mut params = self.params.clone();
+        match driver {
+            crate::DriverModel::Pedal => params.pedal_gains = gains,
+            crate::DriverModel::Force => params.force_gains = gains,
+        }
+        Self::new(params)
+    }
+
     /// The validated parameters.
     pub fn params(&self) -> &VehicleParams {
         &self.params
