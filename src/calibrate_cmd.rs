@@ -38,8 +38,8 @@ pub struct CalibrationRun {
 
 impl CalibrationRun {
     /// Read the inputs and turn the arguments into fit settings.
-    pub fn load(args: &CalibrateArgs) -> Result<Self> {
-        let map_path = or_bundled(args.map.as_deref(), STANDIN_MAP);
+    pub fn load(args: &CalibrateArgs, map_path: &Path, out: PathBuf) -> Result<Self> {
+        let map_path = map_path.to_owned();
         let map = read_motor_map(&map_path).context("reading the motor map")?;
         let mut warnings = map.warnings.clone();
         let (envelope, envelope_source) = if let Some(path) = &args.envelope {
@@ -147,11 +147,6 @@ impl CalibrationRun {
                 Weighting::Cycle(cycle_dwell_weights(&loss_map, &trace))
             }
         };
-        let out = args.out.clone().unwrap_or_else(|| {
-            let stem =
-                map_path.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned());
-            Path::new("reports").join(stem)
-        });
         Ok(Self {
             map_path,
             map,
@@ -602,8 +597,175 @@ fn print_searches(searches: &Searches) {
     }
 }
 
+/// One region's headline figures: (region, coefficients, RMSE [W], R², efficiency RMSE [pp]).
+type RegionLine = (String, String, f64, f64, f64);
+/// A calibration's headline: (model, one line per region).
+type Headline = (String, Vec<RegionLine>);
+
+/// One map's line in the multi-map summary.
+pub struct MapSummary {
+    /// The map file.
+    pub map: PathBuf,
+    /// Outcome: the calibration's headline figures, or the error.
+    pub outcome: Result<Headline, String>,
+}
+
+fn map_stem(path: &Path) -> String {
+    path.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Expand folders into the map files they hold (sorted), keep files as given.
+fn expand_maps(given: &[PathBuf]) -> Result<(Vec<PathBuf>, bool)> {
+    if given.is_empty() {
+        return Ok((vec![crate::data::bundled(STANDIN_MAP)], false));
+    }
+    let mut maps = Vec::new();
+    let mut any_dir = false;
+    for p in given {
+        if p.is_dir() {
+            any_dir = true;
+            let entries =
+                std::fs::read_dir(p).with_context(|| format!("{}: cannot list the folder", p.display()))?;
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|f| {
+                    f.is_file()
+                        && f.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                            matches!(
+                                e.to_ascii_lowercase().as_str(),
+                                "csv" | "xlsx" | "xlsm" | "xls" | "xlsb" | "ods"
+                            )
+                        })
+                        && !f.file_name().is_some_and(|n| n.to_string_lossy().contains("envelope"))
+                })
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                bail!(
+                    "{}: the folder holds no motor maps (.csv, .xlsx, .xlsm, .xls, .xlsb, .ods)",
+                    p.display()
+                );
+            }
+            maps.extend(found);
+        } else {
+            maps.push(p.clone());
+        }
+    }
+    Ok((maps, any_dir))
+}
+
 pub fn run(args: &CalibrateArgs) -> Result<()> {
-    let run = CalibrationRun::load(args)?;
+    use rayon::prelude::*;
+    let (maps, any_dir) = expand_maps(&args.maps)?;
+    if maps.len() == 1 && !any_dir {
+        let map = &maps[0];
+        let out = args.out.clone().unwrap_or_else(|| Path::new("reports").join(map_stem(map)));
+        return calibrate_one(args, map, out, false).map(|_| ());
+    }
+    let base = args.out.clone().unwrap_or_else(|| PathBuf::from("reports"));
+    let mut stems: Vec<String> = maps.iter().map(|m| map_stem(m)).collect();
+    // Two maps with one stem (a.csv, a.xlsx) get the extension in their folder name.
+    for i in 0..stems.len() {
+        if stems.iter().filter(|s| **s == stems[i]).count() > 1 {
+            let ext = maps[i].extension().map_or_else(String::new, |e| format!("_{}", e.to_string_lossy()));
+            stems[i] = format!("{}{ext}", stems[i]);
+        }
+    }
+    let summaries: Vec<MapSummary> = maps
+        .par_iter()
+        .zip(stems.par_iter())
+        .map(|(map, stem)| {
+            let outcome = calibrate_one(args, map, base.join(stem), true).map_err(|e| format!("{e:#}"));
+            MapSummary { map: map.clone(), outcome }
+        })
+        .collect();
+    write_summary(&base, &summaries)
+}
+
+/// The multi-map summary: a table on stdout, summary.csv and summary.html under `base`.
+fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
+    let mut table =
+        TextTable::new(&["map", "model", "region", "coefficients", "RMSE [W]", "R²", "η RMSE [pp]"]);
+    let mut csv =
+        String::from("map,model,region,coefficients,rmse_w,r_squared,efficiency_rmse_pct_points,error\n");
+    let mut html = evld_report::Table::new(
+        "Calibration of every map",
+        &["map", "model", "region", "coefficients", "RMSE [W]", "R²", "efficiency RMSE [pp]", "report"],
+    );
+    let mut failed = 0;
+    for s in summaries {
+        let name = s
+            .map
+            .file_name()
+            .map_or_else(|| s.map.display().to_string(), |n| n.to_string_lossy().into_owned());
+        match &s.outcome {
+            Ok((model, regions)) => {
+                for (region, coefficients, rmse, r2, eff) in regions {
+                    table.row(vec![
+                        name.clone(),
+                        model.clone(),
+                        region.clone(),
+                        coefficients.clone(),
+                        format!("{rmse:.3}"),
+                        format!("{r2:.6}"),
+                        format!("{eff:.4}"),
+                    ]);
+                    let _ = writeln!(csv, "{name},{model},{region},\"{coefficients}\",{rmse},{r2},{eff},");
+                    html.row(vec![
+                        name.clone(),
+                        model.clone(),
+                        region.clone(),
+                        coefficients.clone(),
+                        format!("{rmse:.3}"),
+                        format!("{r2:.6}"),
+                        format!("{eff:.4}"),
+                        format!("{}/index.html", map_stem(&s.map)),
+                    ]);
+                }
+            }
+            Err(e) => {
+                failed += 1;
+                let first = e.lines().next().unwrap_or("").to_owned();
+                table.row(vec![
+                    name.clone(),
+                    "—".into(),
+                    "—".into(),
+                    format!("failed: {first}"),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                ]);
+                let _ = writeln!(csv, "{name},,,,,,,\"{}\"", e.replace('"', "'").replace('\n', " "));
+                html.row(vec![
+                    name.clone(),
+                    "—".into(),
+                    "—".into(),
+                    format!("failed: {e}"),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                ]);
+            }
+        }
+    }
+    crate::say!("{}", table.render().trim_end());
+    let mut out = OutputSet::new();
+    out.add(base.join("summary.csv"), csv.into_bytes());
+    out.add(base.join("summary.html"), evld_report::summary_page("Calibration summary", &html).into_bytes());
+    for p in out.commit()? {
+        crate::say!("wrote {}", p.display());
+    }
+    if failed > 0 {
+        bail!("{failed} of {} maps could not be calibrated (see the table)", summaries.len());
+    }
+    Ok(())
+}
+
+/// Calibrate one map into `out`; `quiet` leaves the console to the multi-map summary.
+fn calibrate_one(args: &CalibrateArgs, map: &Path, out: PathBuf, quiet: bool) -> Result<Headline> {
+    let run = CalibrationRun::load(args, map, out)?;
     for w in &run.warnings {
         eprintln!("warning: {w}");
     }
@@ -618,8 +780,10 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         let at = at.unwrap_or_else(|| run.map_path.display().to_string());
         anyhow::Error::new(e).context(format!("calibrating {at}"))
     })?;
-    print_searches(&searches);
-    print_fit(&run, &fit);
+    if !quiet {
+        print_searches(&searches);
+        print_fit(&run, &fit);
+    }
     let sha = sha256_hex(&run.map_path)?;
     let mut out = OutputSet::new();
     let mut json = serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches))?;
@@ -640,11 +804,26 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         }
     }
     let written = out.commit()?;
-    for path in &written {
-        crate::say!("wrote {}", path.display());
+    if !quiet {
+        for path in &written {
+            crate::say!("wrote {}", path.display());
+        }
+        if let Some(index) = written.iter().find(|p| p.ends_with("index.html")) {
+            crate::say!("report: {}", index.display());
+        }
     }
-    if let Some(index) = written.iter().find(|p| p.ends_with("index.html")) {
-        crate::say!("report: {}", index.display());
-    }
-    Ok(())
+    let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
+    let regions = fit
+        .regions
+        .iter()
+        .map(|r| {
+            let c: Vec<String> = names
+                .iter()
+                .zip(&r.coefficients)
+                .map(|(n, v)| format!("{n}={}", format_coefficient(*v)))
+                .collect();
+            (r.region.as_str().to_owned(), c.join(" "), r.rmse_w, r.r_squared, r.efficiency_rmse_pct_points)
+        })
+        .collect();
+    Ok((fit.basis.name.clone(), regions))
 }

@@ -112,8 +112,9 @@ pub enum QuadrantsArg {
 #[derive(Debug, Args)]
 #[allow(clippy::struct_excessive_bools, reason = "each bool is one command-line flag")]
 pub struct CalibrateArgs {
-    /// Motor map: thesis workbook (.xlsx/.ods), CSV long or CSV grid [default: bundled stand-in].
-    pub map: Option<PathBuf>,
+    /// Motor maps: thesis workbooks (.xlsx/.ods), CSV long or CSV grid, or folders of them
+    /// (several are calibrated in parallel, with a summary) [default: bundled stand-in].
+    pub maps: Vec<PathBuf>,
     /// Torque envelope (CSV speed_rpm,max_torque_nm or a workbook) [default: the map's own, else its upper hull].
     #[arg(long)]
     pub envelope: Option<PathBuf>,
@@ -159,7 +160,8 @@ pub struct CalibrateArgs {
     /// Folds of the cross-validation of --model auto.
     #[arg(long, default_value_t = 5)]
     pub folds: usize,
-    /// Output folder [default: reports/<map file stem>/].
+    /// Output folder [default: reports/<map file stem>/; with several maps, the parent of
+    /// one folder per map, default reports/].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Skip the HTML/PNG report.

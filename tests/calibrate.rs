@@ -275,3 +275,26 @@ fn model_families_selection_and_searches_from_the_cli() {
     );
     assert_fails_with(&o, &["model term '", "unknown symbol \"q\""]);
 }
+
+#[test]
+fn a_folder_of_maps_is_calibrated_in_parallel_with_a_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = dir.path().join("maps");
+    std::fs::create_dir(&maps).unwrap();
+    std::fs::copy(data("data/motors/s3m3_standin.xlsx"), maps.join("a.xlsx")).unwrap();
+    std::fs::copy(data("data/motors/s3m3_standin_map.csv"), maps.join("b.csv")).unwrap();
+    std::fs::write(maps.join("c.csv"), "speed_rpm,torque_nm,efficiency_pct\n1000,10,100\n").unwrap();
+    let out = dir.path().join("out");
+    let o = evld(
+        dir.path(),
+        &["calibrate", &maps.display().to_string(), "--out", &out.display().to_string(), "--no-report"],
+    );
+    // One bad map: the others are still calibrated, the run exits 2 and says how many failed.
+    assert_fails_with(&o, &["1 of 3 maps could not be calibrated"]);
+    assert!(out.join("a").join("fit.json").exists() && out.join("b").join("fit.json").exists());
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 4, "{summary}");
+    assert!(summary.contains("c.csv") && summary.contains("strictly between 0 % and 100 %"), "{summary}");
+    assert!(summary.lines().filter(|l| l.contains("p_base_w=300.0")).count() == 2, "{summary}");
+    assert!(std::fs::read_to_string(out.join("summary.html")).unwrap().contains("a.xlsx"));
+}

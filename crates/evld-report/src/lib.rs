@@ -89,3 +89,10 @@ pub fn simulate_report(report: &SimulateReport) -> Result<ReportFiles, ReportErr
     files.push(("index.html".to_owned(), page.finish().into_bytes()));
     Ok(files)
 }
+
+/// A one-table page (the multi-map calibration summary).
+pub fn summary_page(title: &str, table: &Table) -> String {
+    let mut page = html::Page::new(title);
+    page.table(table);
+    page.finish()
+}
