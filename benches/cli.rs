@@ -18,8 +18,29 @@ fn run(args: &[&str]) {
     assert!(status.success());
 }
 
+/// A 1000-point CSV map (40 speeds × 25 loads) made with the thesis's loss model.
+fn map_1000(dir: &Path) -> String {
+    use std::fmt::Write as _;
+    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\n");
+    for i in 1..=40 {
+        let n = 300.0 * f64::from(i);
+        let w = n * std::f64::consts::PI / 30.0;
+        let t_max = 80.874_f64.min(27_273.0 / w);
+        for l in 1..=25 {
+            let t = t_max * f64::from(l) / 25.0;
+            let p = t * w;
+            let eta = 100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w);
+            let _ = writeln!(text, "{n},{t:.4},{eta:.2}");
+        }
+    }
+    let path = dir.join("map1000.csv");
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
 fn bench(c: &mut Criterion) {
     let out = std::env::temp_dir().join("evld-bench");
+    std::fs::create_dir_all(&out).unwrap();
     let sim = out.join("simulate").display().to_string();
     let cal = out.join("calibrate").display().to_string();
     let mut group = c.benchmark_group("process");
@@ -35,6 +56,13 @@ fn bench(c: &mut Criterion) {
     group.bench_function("calibrate_standin_two_regions_no_report", |b| {
         b.iter(|| run(&["calibrate", "--regions", "2", "--no-report", "--out", &cal]));
     });
+    let map = map_1000(&out);
+    let auto = out.join("auto").display().to_string();
+    group.bench_function("calibrate_auto_1000_points_no_report", |b| {
+        b.iter(|| run(&["calibrate", &map, "--model", "auto", "--no-report", "--out", &auto]));
+    });
+    let tune = out.join("tune.toml").display().to_string();
+    group.bench_function("tune_model1_wltc3b", |b| b.iter(|| run(&["tune", "--out", &tune])));
     group.finish();
 }
 

@@ -481,8 +481,7 @@ pub fn calibrate(
     let n_regions = kinds.len();
     let m = p * n_regions;
     let k = problem.equalities.nrows();
-    let clarabel = qp::solve(&problem)?;
-    let (solution, polished) = polish(&problem, clarabel)?;
+    let (solution, polished) = solve_with_constraint_generation(&problem)?;
 
     // Unconstrained cross-check per region (no bounds, no continuity).
     let mut unconstrained = vec![0.0; m];
@@ -575,6 +574,42 @@ pub fn calibrate(
             continuity_max_gap_w,
         },
     })
+}
+
+/// Solve with clarabel and polish; for problems with inequalities (loss ≥ 0 at many points),
+/// by constraint generation: solve with the constraints violated so far, add the ones the
+/// solution violates, repeat. When no constraint is violated, the solution of the relaxed
+/// problem is feasible for the full one and therefore optimal for it; most calibrations need
+/// no inequality at all, and then the QP stays small.
+fn solve_with_constraint_generation(problem: &ReducedProblem) -> Result<(Solution, bool), FitError> {
+    let g = problem.inequalities.nrows();
+    if g == 0 {
+        let clarabel = qp::solve(problem)?;
+        return polish(problem, clarabel);
+    }
+    let m = problem.unknowns();
+    let mut active: Vec<usize> = Vec::new();
+    for _ in 0..20 {
+        let sub = ReducedProblem {
+            inequalities: Mat::from_fn(active.len(), m, |i, j| problem.inequalities[(active[i], j)]),
+            ..problem.clone()
+        };
+        let clarabel = qp::solve(&sub)?;
+        let (solution, polished) = polish(&sub, clarabel)?;
+        let xmax = solution.x.iter().map(|v| v.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let violated: Vec<usize> = (0..g)
+            .filter(|i| !active.contains(i))
+            .filter(|&i| {
+                (0..m).map(|j| problem.inequalities[(i, j)] * solution.x[j]).sum::<f64>() < -1e-9 * xmax
+            })
+            .collect();
+        if violated.is_empty() {
+            return Ok((solution, polished));
+        }
+        active.extend(violated);
+    }
+    let clarabel = qp::solve(problem)?;
+    polish(problem, clarabel)
 }
 
 /// Re-solve exactly on clarabel's active set: the interior-point solution is accurate to its

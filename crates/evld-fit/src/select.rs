@@ -5,6 +5,7 @@ use crate::basis::LossBasis;
 use crate::calibrate::{Calibration, FitSettings, Weighting, calibrate};
 use crate::error::FitError;
 use crate::sem::LossMap;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// How candidates are compared.
@@ -128,48 +129,51 @@ pub fn select(
     let n = loss_map.points.len();
     let folds = k_folds(n, selection.folds, selection.seed);
     let speeds = speed_groups(loss_map);
-    let mut scores = Vec::with_capacity(candidates.len());
-    let mut fits: Vec<Option<Calibration>> = Vec::with_capacity(candidates.len());
-    for c in candidates {
-        let regions = match c.settings.regions {
-            crate::Regions::One => 1,
-            crate::Regions::Two { .. } => 2,
-        };
-        match calibrate(loss_map, &c.basis, &c.settings) {
-            Ok(fit) => {
-                let k = (c.basis.len() * regions).saturating_sub(fit.diagnostics.continuity_constraints);
-                let sse: f64 = fit.points.iter().map(|p| p.residual_w * p.residual_w).sum();
-                let nf = n as f64;
-                let ll = nf * (sse.max(f64::MIN_POSITIVE) / nf).ln();
-                scores.push(CandidateScore {
-                    model: c.basis.name.clone(),
-                    regions,
-                    parameters: k,
-                    rmse_w: Some((sse / nf).sqrt()),
-                    cv_rmse_w: cross_validate(loss_map, c, &folds),
-                    loso_rmse_w: cross_validate(loss_map, c, &speeds),
-                    aic: Some(ll + 2.0 * k as f64),
-                    bic: Some(ll + k as f64 * nf.ln()),
-                    error: None,
-                });
-                fits.push(Some(fit));
+    // Candidates are independent: score them in parallel (results keep the input order).
+    let scored: Vec<(CandidateScore, Option<Calibration>)> = candidates
+        .par_iter()
+        .map(|c| {
+            let regions = match c.settings.regions {
+                crate::Regions::One => 1,
+                crate::Regions::Two { .. } => 2,
+            };
+            match calibrate(loss_map, &c.basis, &c.settings) {
+                Ok(fit) => {
+                    let k = (c.basis.len() * regions).saturating_sub(fit.diagnostics.continuity_constraints);
+                    let sse: f64 = fit.points.iter().map(|p| p.residual_w * p.residual_w).sum();
+                    let nf = n as f64;
+                    let ll = nf * (sse.max(f64::MIN_POSITIVE) / nf).ln();
+                    let score = CandidateScore {
+                        model: c.basis.name.clone(),
+                        regions,
+                        parameters: k,
+                        rmse_w: Some((sse / nf).sqrt()),
+                        cv_rmse_w: cross_validate(loss_map, c, &folds),
+                        loso_rmse_w: cross_validate(loss_map, c, &speeds),
+                        aic: Some(ll + 2.0 * k as f64),
+                        bic: Some(ll + k as f64 * nf.ln()),
+                        error: None,
+                    };
+                    (score, Some(fit))
+                }
+                Err(e) => {
+                    let score = CandidateScore {
+                        model: c.basis.name.clone(),
+                        regions,
+                        parameters: c.basis.len() * regions,
+                        rmse_w: None,
+                        cv_rmse_w: None,
+                        loso_rmse_w: None,
+                        aic: None,
+                        bic: None,
+                        error: Some(e.to_string()),
+                    };
+                    (score, None)
+                }
             }
-            Err(e) => {
-                scores.push(CandidateScore {
-                    model: c.basis.name.clone(),
-                    regions,
-                    parameters: c.basis.len() * regions,
-                    rmse_w: None,
-                    cv_rmse_w: None,
-                    loso_rmse_w: None,
-                    aic: None,
-                    bic: None,
-                    error: Some(e.to_string()),
-                });
-                fits.push(None);
-            }
-        }
-    }
+        })
+        .collect();
+    let (scores, mut fits): (Vec<CandidateScore>, Vec<Option<Calibration>>) = scored.into_iter().unzip();
     let best = scores.iter().filter_map(|s| s.cv_rmse_w).fold(f64::INFINITY, f64::min);
     if !best.is_finite() {
         let reasons: Vec<String> = scores.iter().filter_map(|s| s.error.clone()).collect();
