@@ -672,14 +672,18 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             stems[i] = format!("{}{ext}", stems[i]);
         }
     }
+    // Progress on stderr; indicatif draws nothing when stderr is not a terminal.
+    let progress = indicatif::ProgressBar::new(maps.len() as u64).with_message("calibrating");
     let summaries: Vec<MapSummary> = maps
         .par_iter()
         .zip(stems.par_iter())
         .map(|(map, stem)| {
             let outcome = calibrate_one(args, map, base.join(stem), true).map_err(|e| format!("{e:#}"));
+            progress.inc(1);
             MapSummary { map: map.clone(), outcome }
         })
         .collect();
+    progress.finish_and_clear();
     write_summary(&base, &summaries)
 }
 
