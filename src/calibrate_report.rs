@@ -15,9 +15,7 @@ fn file_name(path: &Path) -> String {
     path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
 }
 
-fn sig(v: f64) -> String {
-    if v.abs() >= 1e-3 && v.abs() < 1e5 || v.abs() <= 0.0 { format!("{v:.6}") } else { format!("{v:.4e}") }
-}
+use crate::calibrate_cmd::format_coefficient as sig;
 
 /// Energy on the cycle with the map's own (interpolated) losses and with the fitted model.
 fn cycle_check(

@@ -187,20 +187,18 @@ fn legend<'a, DB: DrawingBackend + 'a>(
     Ok(())
 }
 
-/// A map over a plane (usually speed × torque) with a colour bar on the right.
-pub fn map_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
+/// A chart with the house style: title, labelled axes with unit, light grid, tick labels
+/// with the decimals the span needs. `y_label_px` is the width left for the y labels.
+fn cartesian<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
     axes: &Axes,
-    layer: &MapLayer<'_>,
-    bar_label: &str,
-) -> DrawResult {
-    let (w, _) = area.dim_in_pixel();
-    let (plot, bar) = area.split_horizontally(w.saturating_sub(170));
-    let mut chart = ChartBuilder::on(&plot)
+    y_label_px: u32,
+) -> Result<Plane<'a, DB>, String> {
+    let mut chart = ChartBuilder::on(area)
         .caption(&axes.title, (FAMILY, TITLE))
         .margin(18)
         .x_label_area_size(70)
-        .y_label_area_size(100)
+        .y_label_area_size(y_label_px)
         .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
         .map_err(err)?;
     let (fx, fy) = (tick_format(axes.x), tick_format(axes.y));
@@ -217,6 +215,26 @@ pub fn map_panel<DB: DrawingBackend>(
         .light_line_style(RGBColor(238, 238, 238))
         .draw()
         .map_err(err)?;
+    Ok(chart)
+}
+
+/// A chart on f64 × f64 axes.
+type Plane<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A map over a plane (usually speed × torque) with a colour bar on the right.
+pub fn map_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    axes: &Axes,
+    layer: &MapLayer<'_>,
+    bar_label: &str,
+) -> DrawResult {
+    let (w, _) = area.dim_in_pixel();
+    let (plot, bar) = area.split_horizontally(w.saturating_sub(170));
+    let mut chart = cartesian(&plot, axes, 100)?;
     let (lo, hi) = layer.range;
     if let Some(cells) = layer.cells {
         let (dx, dy) = (step(&cells.xs) / 2.0, step(&cells.ys) / 2.0);
@@ -289,27 +307,7 @@ pub fn line_chart<DB: DrawingBackend>(
     axes: &Axes,
     series: &[Series],
 ) -> DrawResult {
-    let mut chart = ChartBuilder::on(area)
-        .caption(&axes.title, (FAMILY, TITLE))
-        .margin(18)
-        .x_label_area_size(70)
-        .y_label_area_size(110)
-        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
-        .map_err(err)?;
-    let (fx, fy) = (tick_format(axes.x), tick_format(axes.y));
-    chart
-        .configure_mesh()
-        .x_desc(&axes.x_label)
-        .y_desc(&axes.y_label)
-        .x_labels(8)
-        .y_labels(10)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .axis_desc_style((FAMILY, AXIS))
-        .label_style((FAMILY, LABEL))
-        .light_line_style(RGBColor(238, 238, 238))
-        .draw()
-        .map_err(err)?;
+    let mut chart = cartesian(area, axes, 110)?;
     legend(&mut chart, series, axes.legend)
 }
 
@@ -337,27 +335,7 @@ pub fn histogram<DB: DrawingBackend>(
         y: (0.0, top),
         legend: LegendAt::default(),
     };
-    let mut chart = ChartBuilder::on(area)
-        .caption(&axes.title, (FAMILY, TITLE))
-        .margin(18)
-        .x_label_area_size(70)
-        .y_label_area_size(110)
-        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
-        .map_err(err)?;
-    let (fx, fy) = (tick_format(axes.x), tick_format(axes.y));
-    chart
-        .configure_mesh()
-        .x_desc(&axes.x_label)
-        .y_desc(&axes.y_label)
-        .x_labels(8)
-        .y_labels(10)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .axis_desc_style((FAMILY, AXIS))
-        .label_style((FAMILY, LABEL))
-        .light_line_style(RGBColor(238, 238, 238))
-        .draw()
-        .map_err(err)?;
+    let mut chart = cartesian(area, &axes, 110)?;
     chart
         .draw_series(counts.iter().enumerate().map(|(i, &c)| {
             let x0 = lo + width * i as f64;
