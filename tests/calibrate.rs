@@ -298,3 +298,32 @@ fn a_folder_of_maps_is_calibrated_in_parallel_with_a_summary() {
     assert!(summary.lines().filter(|l| l.contains("p_base_w=300.0")).count() == 2, "{summary}");
     assert!(std::fs::read_to_string(out.join("summary.html")).unwrap().contains("a.xlsx"));
 }
+
+/// Two runs at the same time, writing to different folders, do not interfere.
+#[test]
+fn parallel_runs_into_different_folders_do_not_interfere() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
+    let outs: Vec<String> = (0..2).map(|i| dir.path().join(format!("run{i}")).display().to_string()).collect();
+    let children: Vec<std::process::Child> = outs
+        .iter()
+        .map(|out| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_evld"))
+                .args(["calibrate", &map, "--regions", "2", "--out", out])
+                .current_dir(dir.path())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for child in children {
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for name in ["fit.json", "loss_map.csv", "efficiency_map.xlsx", "index.html", "loss_maps.png"] {
+        let a = std::fs::read(Path::new(&outs[0]).join(name)).unwrap();
+        let b = std::fs::read(Path::new(&outs[1]).join(name)).unwrap();
+        assert!(a == b, "{name} differs between the two parallel runs");
+    }
+}
