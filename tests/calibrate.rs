@@ -304,7 +304,8 @@ fn a_folder_of_maps_is_calibrated_in_parallel_with_a_summary() {
 fn parallel_runs_into_different_folders_do_not_interfere() {
     let dir = tempfile::tempdir().unwrap();
     let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
-    let outs: Vec<String> = (0..2).map(|i| dir.path().join(format!("run{i}")).display().to_string()).collect();
+    let outs: Vec<String> =
+        (0..2).map(|i| dir.path().join(format!("run{i}")).display().to_string()).collect();
     let children: Vec<std::process::Child> = outs
         .iter()
         .map(|out| {
