@@ -233,3 +233,57 @@ fn vehicle_unknown_keys_ranges_and_types() {
         assert_has(&message(read_vehicle(&p)), needles);
     }
 }
+
+/// A workbook-shaped zip whose sheet is 64 MiB of zeros compressed to a few kilobytes, and
+/// an OLE (encrypted-workbook) container: refused with a message, quickly, without panicking.
+#[test]
+fn zip_bomb_and_encrypted_container_are_refused() {
+    use std::io::Write;
+    let d = tempfile::tempdir().unwrap();
+    let good = map_workbook(d.path(), "good.xlsx", |_| {});
+    // Re-pack the good workbook with its sheet replaced by a bomb.
+    let mut archive = zip_entries(&good);
+    let zeros = vec![0_u8; 64 << 20];
+    for (name, bytes) in &mut archive {
+        if name.starts_with("xl/worksheets/") {
+            bytes.clone_from(&zeros);
+        }
+    }
+    let bomb = d.path().join("bomb.xlsx");
+    write_zip(&bomb, &archive);
+    assert!(std::fs::metadata(&bomb).unwrap().len() < 1 << 20, "the bomb should be small on disk");
+    let start = std::time::Instant::now();
+    let msg = message(read_motor_map(&bomb));
+    assert!(msg.contains("bomb.xlsx"), "{msg}");
+    assert!(start.elapsed().as_secs() < 30);
+    // An OLE compound file, as an encrypted .xlsx is, with nothing readable inside.
+    let mut ole = vec![0xD0, 0xCF, 0x11, 0xE0, 0xA1, 0xB1, 0x1A, 0xE1];
+    ole.extend(std::iter::repeat_n(0_u8, 4096));
+    let p = d.path().join("locked.xlsx");
+    std::fs::File::create(&p).unwrap().write_all(&ole).unwrap();
+    assert_has(&message(read_motor_map(&p)), &["locked.xlsx", "not a readable spreadsheet"]);
+}
+
+fn zip_entries(path: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut z = zip::ZipArchive::new(std::fs::File::open(path).unwrap()).unwrap();
+    (0..z.len())
+        .map(|i| {
+            let mut f = z.by_index(i).unwrap();
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut f, &mut bytes).unwrap();
+            (f.name().unwrap().to_string(), bytes)
+        })
+        .collect()
+}
+
+fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) {
+    use std::io::Write;
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    let options =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    for (name, bytes) in entries {
+        z.start_file(name.as_str(), options).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap();
+}
