@@ -85,7 +85,14 @@ impl CalibrationRun {
                 let Some(terms) = &args.terms else {
                     bail!("--model custom needs --terms, e.g. --terms \"1, T^2, w, w^3\"");
                 };
-                LossBasis::custom(terms).context("reading --terms")?
+                // A .toml file holds the terms as `terms = [...]`.
+                let is_file = Path::new(terms).extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+                let spec = if is_file {
+                    evld_io::read_terms_toml(Path::new(terms)).context("reading --terms")?
+                } else {
+                    terms.clone()
+                };
+                LossBasis::custom(&spec).context("reading --terms")?
             }
             other => {
                 if args.terms.is_some() {

@@ -60,7 +60,7 @@ fn cycle_check(
     } else {
         table.row(vec![
             "battery energy [Wh]".into(),
-            "— (map not on speed lines)".into(),
+            "— (too few points to interpolate)".into(),
             format!("{:.2}", j_to_wh(model_j)),
             String::new(),
         ]);

@@ -148,7 +148,8 @@ pub struct CalibrateArgs {
     /// Loss-model family.
     #[arg(long, value_enum, default_value = "thesis")]
     pub model: ModelFamilyArg,
-    /// Terms of --model custom, e.g. "1, T^2, w, w^1.5, T^2*w^2" (a leading ~ frees a sign).
+    /// Terms of --model custom, e.g. "1, T^2, w, w^1.5, T^2*w^2" (a leading ~ frees a sign),
+    /// or a .toml file with `terms = ["1", "T^2", ...]`.
     #[arg(long)]
     pub terms: Option<String>,
     /// Fit the iron exponent i in [1, 2] (Brent's method around the convex fit).

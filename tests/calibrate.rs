@@ -328,3 +328,25 @@ fn parallel_runs_into_different_folders_do_not_interfere() {
         assert!(a == b, "{name} differs between the two parallel runs");
     }
 }
+
+#[test]
+fn custom_terms_from_a_toml_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let terms = write(dir.path(), "model.toml", "terms = [\"1\", \"T^2\", \"w\", \"w^3\"]\n");
+    let fit = calibrate(dir.path(), &["--model", "custom", "--terms", &terms]);
+    assert!(within(fit["regions"][0]["coefficients"]["c_t0_w1"].as_f64().unwrap(), 1.5, 0.001));
+    let bad = write(dir.path(), "bad.toml", "termz = [\"1\"]\n");
+    let o = evld(
+        dir.path(),
+        &[
+            "calibrate",
+            "--model",
+            "custom",
+            "--terms",
+            &bad,
+            "--out",
+            &dir.path().join("x").display().to_string(),
+        ],
+    );
+    assert_fails_with(&o, &["bad.toml", "termz"]);
+}

@@ -1,10 +1,11 @@
 //! Loss looked up in the map itself (no model), for comparing "map" and "model" consumption.
 
+use crate::delaunay::Triangulation;
 use crate::sem::LossMap;
 
 /// One speed line of a datasheet map: the SEM losses at increasing |torque|.
 #[derive(Debug, Clone, PartialEq)]
-struct SpeedLine {
+pub struct SpeedLine {
     speed_radps: f64,
     torque_nm: Vec<f64>,
     loss_w: Vec<f64>,
@@ -23,19 +24,59 @@ impl SpeedLine {
     }
 }
 
-/// Interpolates the SEM losses of a map laid out on speed lines (a datasheet): linearly in
-/// torque along the two speed lines around ω, then linearly between them; clamped to the
-/// first/last speed line outside the map's speed range. Motoring and generating quadrants
-/// are interpolated separately (a map without generating points serves both with |T|).
+/// Interpolates the SEM losses of a map. A map laid out on speed lines (a datasheet) is
+/// interpolated linearly in torque along the two speed lines around ω, then linearly between
+/// them, clamped to the first/last speed line outside the map's speed range (bilinear on a
+/// grid). Scattered maps are triangulated (Delaunay, in speed and torque normalised by their
+/// ranges) and interpolated linearly, with the nearest point's value outside the hull.
+/// Motoring and generating quadrants are interpolated separately (a map without generating
+/// points serves both with |T|).
 #[derive(Debug, Clone, PartialEq)]
-pub struct LossInterpolator {
-    quadrants: [Vec<SpeedLine>; 2],
+pub enum LossInterpolator {
+    /// Along speed lines.
+    SpeedLines {
+        /// Motoring, generating.
+        quadrants: [Vec<SpeedLine>; 2],
+    },
+    /// On a Delaunay triangulation.
+    Scattered {
+        /// Motoring, generating (`None` when the quadrant has too few points).
+        quadrants: [Option<Triangulation>; 2],
+        /// Normalisation (speed [rad/s], |torque| [N·m]).
+        scale: (f64, f64),
+    },
 }
 
 impl LossInterpolator {
-    /// Build from a loss map. `None` when the map is not laid out on speed lines (fewer
-    /// than 80 % of its points share their speed with another point, or under 2 lines).
+    /// Build from a loss map: along speed lines when at least 80 % of the points share their
+    /// speed with another point, else by triangulation. `None` when neither works (fewer
+    /// than 3 points, or all on one line).
     pub fn new(loss_map: &LossMap) -> Option<Self> {
+        Self::on_speed_lines(loss_map).or_else(|| Self::scattered(loss_map))
+    }
+
+    /// The triangulated interpolator, whatever the layout.
+    pub fn scattered(loss_map: &LossMap) -> Option<Self> {
+        let w_max = loss_map.points.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max).max(1e-12);
+        let t_max = loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(0.0, f64::max).max(1e-12);
+        let build = |generating: bool| {
+            let mut pts: Vec<(f64, f64, f64)> = loss_map
+                .points
+                .iter()
+                .filter(|p| (p.torque_nm < 0.0) == generating)
+                .map(|p| (p.shaft_speed_radps / w_max, p.torque_nm.abs() / t_max, p.loss_w))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            pts.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12);
+            let (xy, v): (Vec<(f64, f64)>, Vec<f64>) = pts.into_iter().map(|(x, y, l)| ((x, y), l)).unzip();
+            Triangulation::new(xy, v)
+        };
+        let quadrants = [build(false), build(true)];
+        quadrants[0].as_ref()?;
+        Some(Self::Scattered { quadrants, scale: (w_max, t_max) })
+    }
+
+    fn on_speed_lines(loss_map: &LossMap) -> Option<Self> {
         let mut quadrants: [Vec<SpeedLine>; 2] = [Vec::new(), Vec::new()];
         for (q, lines) in quadrants.iter_mut().enumerate() {
             let mut pts: Vec<(f64, f64, f64)> = loss_map
@@ -64,13 +105,25 @@ impl LossInterpolator {
         if quadrants[0].len() < 2 || (on_lines as f64) < 0.8 * total as f64 {
             return None;
         }
-        Some(Self { quadrants })
+        Some(Self::SpeedLines { quadrants })
     }
 
     /// Interpolated loss at (T, ω) [W].
     pub fn loss_w(&self, torque_nm: f64, shaft_speed_radps: f64) -> f64 {
-        let generating = torque_nm < 0.0 && !self.quadrants[1].is_empty();
-        let lines = &self.quadrants[usize::from(generating)];
+        let quadrants = match self {
+            Self::SpeedLines { quadrants } => quadrants,
+            Self::Scattered { quadrants, scale } => {
+                let tri = match (&quadrants[0], &quadrants[1]) {
+                    (_, Some(g)) if torque_nm < 0.0 => g,
+                    (Some(m), _) => m,
+                    (None, Some(g)) => g,
+                    (None, None) => return 0.0,
+                };
+                return tri.value_at((shaft_speed_radps / scale.0, torque_nm.abs() / scale.1));
+            }
+        };
+        let generating = torque_nm < 0.0 && !quadrants[1].is_empty();
+        let lines = &quadrants[usize::from(generating)];
         let t = torque_nm.abs();
         let i = lines.partition_point(|l| l.speed_radps < shaft_speed_radps);
         if i == 0 {
@@ -104,9 +157,16 @@ mod tests {
         }
         let lm = LossMap::from_map(&EfficiencyMap::new(points).unwrap(), Quadrants::Both);
         let i = LossInterpolator::new(&lm).unwrap();
+        assert!(matches!(i, LossInterpolator::SpeedLines { .. }));
         for (t, w) in [(15.0, 150.0), (30.0, 250.0), (10.0, 100.0), (40.0, 300.0)] {
             let want = 100.0 + 2.0 * t + 0.5 * w;
             assert!((i.loss_w(t, w) - want).abs() < 1e-9 * want, "({t}, {w}): {} vs {want}", i.loss_w(t, w));
+        }
+        // The triangulated interpolator reproduces a linear loss too.
+        let d = LossInterpolator::scattered(&lm).unwrap();
+        for (t, w) in [(15.0, 150.0), (30.0, 250.0), (12.0, 280.0)] {
+            let want = 100.0 + 2.0 * t + 0.5 * w;
+            assert!((d.loss_w(t, w) - want).abs() < 1e-9 * want, "({t}, {w}): {} vs {want}", d.loss_w(t, w));
         }
     }
 }

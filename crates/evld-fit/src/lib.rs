@@ -37,6 +37,7 @@
 mod active_set;
 mod basis;
 mod calibrate;
+mod delaunay;
 mod dwell;
 mod error;
 mod exponent;

@@ -27,7 +27,7 @@ pub use motor::{
 };
 pub use output::{OutputSet, trace_csv};
 pub use table::normalize_header;
-pub use vehicle::{parse_vehicle, read_vehicle};
+pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 
 /// SHA-256 of a file, hex.
 pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {

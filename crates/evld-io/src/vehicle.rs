@@ -253,3 +253,32 @@ mod tests {
         assert_relative_eq!(v.road_load().c1_n_per_mps, 1.0);
     }
 }
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TermsFile {
+    /// The terms, as `--terms` writes them: a list, or one comma-separated string.
+    terms: TermsList,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum TermsList {
+    List(Vec<String>),
+    One(String),
+}
+
+/// Read a custom loss model from a TOML file: `terms = ["1", "T^2", "w", "T^2*w^2"]` (or one
+/// string `"1, T^2, w"`); returns the comma-separated list `--terms` takes.
+pub fn read_terms_toml(path: &Path) -> Result<String, IoError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let file: TermsFile = toml::from_str(&text).map_err(|e| IoError::Parameter {
+        path: path.to_owned(),
+        reason: e.message().trim_end().to_owned(),
+    })?;
+    Ok(match file.terms {
+        TermsList::List(v) => v.join(", "),
+        TermsList::One(s) => s,
+    })
+}
