@@ -10,8 +10,8 @@ use evld_fit::{
 };
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{
-    GridDatasheet, MotorMapInput, OutputSet, grid_xlsx, read_cycle, read_envelope, read_motor_map,
-    read_vehicle, sha256_hex,
+    GridDatasheet, MotorMapInput, OutputSet, grid_xlsx, push_fixed, read_cycle, read_envelope,
+    read_motor_map, read_vehicle, sha256_hex,
 };
 use evld_report::ModelGrid;
 use evld_sim::{LossModel, Motor, MotorEnvelope, SimSettings, simulate};
@@ -216,7 +216,7 @@ fn check_points_against_envelope(map: &MotorMapInput, envelope: &MotorEnvelope, 
         .map(|(i, _)| i)
         .collect();
     if let Some(&first) = above.first() {
-        let at = map.locations.get(first).map_or_else(String::new, |l| format!(" (first: {l})"));
+        let at = map.sources.get(first).map_or_else(String::new, |l| format!(" (first: {l})"));
         warnings.push(format!("{} map points lie more than 2 % above the envelope{at}", above.len()));
     }
 }
@@ -308,26 +308,37 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches:
     })
 }
 
-/// loss_map.csv: one row per used point.
-pub fn loss_map_csv(run: &CalibrationRun, fit: &Calibration) -> Vec<u8> {
-    let mut s = String::from(
-        "speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n",
-    );
-    for (p, f) in run.loss_map.points.iter().zip(&fit.points) {
-        let _ = writeln!(
-            s,
-            "{:.4},{:.4},{:.4},{},{:.4},{:.4},{:.4},{:.4}",
-            radps_to_rpm(p.shaft_speed_radps),
-            p.torque_nm,
-            frac_to_pct(p.efficiency_frac),
-            f.region.as_str(),
-            p.loss_w,
-            f.fitted_loss_w,
-            f.residual_w,
-            frac_to_pct(f.fitted_efficiency_frac)
-        );
+/// loss_map.csv: one row per used point, written straight to its file by the returned
+/// function (a million-point map makes a ~70 MB table: it is never held in memory).
+pub fn loss_map_csv<'a>(
+    run: &'a CalibrationRun,
+    fit: &'a Calibration,
+) -> impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a {
+    move |w| {
+        w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n")?;
+        let mut line = String::with_capacity(128);
+        for (p, f) in run.loss_map.points.iter().zip(&fit.points) {
+            line.clear();
+            for (i, v) in [radps_to_rpm(p.shaft_speed_radps), p.torque_nm, frac_to_pct(p.efficiency_frac)]
+                .into_iter()
+                .enumerate()
+            {
+                if i > 0 {
+                    line.push(',');
+                }
+                push_fixed(&mut line, v, 4);
+            }
+            line.push(',');
+            line.push_str(f.region.as_str());
+            for v in [p.loss_w, f.fitted_loss_w, f.residual_w, frac_to_pct(f.fitted_efficiency_frac)] {
+                line.push(',');
+                push_fixed(&mut line, v, 4);
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+        }
+        Ok(())
     }
-    s.into_bytes()
 }
 
 /// The fitted model on a regular grid inside the envelope, about `speed_divisions` speeds by
@@ -785,7 +796,7 @@ fn calibrate_one(args: &CalibrateArgs, map: &Path, out: PathBuf, quiet: bool) ->
         // Point errors name the map index: give the file location instead.
         let at = match &e {
             evld_fit::FitError::NonFinite { map_index, .. } => {
-                run.map.locations.get(*map_index).map(ToString::to_string)
+                run.map.sources.get(*map_index).map(|l| l.to_string())
             }
             _ => None,
         };
@@ -801,7 +812,7 @@ fn calibrate_one(args: &CalibrateArgs, map: &Path, out: PathBuf, quiet: bool) ->
     let mut json = serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches))?;
     json.push(b'\n');
     out.add(run.out.join("fit.json"), json);
-    out.add(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));
+    out.add_stream(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));
     let (efficiency, loss) = datasheets(&run, &fit);
     let e_path = run.out.join("efficiency_map.xlsx");
     out.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);

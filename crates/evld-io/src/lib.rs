@@ -23,9 +23,10 @@ mod vehicle;
 pub use cycle::read_cycle;
 pub use error::{IoError, Location, column_letters};
 pub use motor::{
-    ENVELOPE_SHEET, GENERATING_SHEET, MAP_SHEET, MapLayout, MotorMapInput, read_envelope, read_motor_map,
+    ENVELOPE_SHEET, GENERATING_SHEET, MAP_SHEET, MapLayout, MotorMapInput, PointSources, read_envelope,
+    read_motor_map,
 };
-pub use output::{OutputSet, trace_csv};
+pub use output::{OutputSet, push_fixed, trace_csv};
 pub use table::normalize_header;
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 

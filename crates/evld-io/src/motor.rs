@@ -34,10 +34,55 @@ pub struct MotorMapInput {
     pub envelope: Option<MotorEnvelope>,
     /// Layout detected.
     pub layout: MapLayout,
-    /// Source location of each point (same order as the map), for later diagnostics.
-    pub locations: Vec<Location>,
+    /// Where each point came from (same order as the map), for later diagnostics.
+    pub sources: PointSources,
     /// Suspicious but legal findings, one line each.
     pub warnings: Vec<String>,
+}
+
+/// Where each map point came from, kept compact (8 bytes a point, the file and sheet names
+/// once), so that a million-point map does not carry a million path copies.
+#[derive(Debug, Clone, Default)]
+pub struct PointSources {
+    path: std::path::PathBuf,
+    /// Sheet (workbooks) and written header of each part read.
+    parts: Vec<(Option<String>, Vec<String>)>,
+    /// (1-based row, 0-based column, part) per point.
+    entries: Vec<(u32, u16, u16)>,
+}
+
+impl PointSources {
+    fn new(path: &Path) -> Self {
+        Self { path: path.to_owned(), parts: Vec::new(), entries: Vec::new() }
+    }
+
+    fn add_part(&mut self, sheet: Option<String>, header: Vec<String>) -> u16 {
+        self.parts.push((sheet, header));
+        (self.parts.len() - 1) as u16
+    }
+
+    /// Number of points recorded.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// True when no point is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The location of point `index`: file, sheet, row, column.
+    pub fn get(&self, index: usize) -> Option<Location> {
+        let &(row, column, part) = self.entries.get(index)?;
+        let (sheet, header) = self.parts.get(usize::from(part))?;
+        let column = usize::from(column);
+        let label = match (sheet.is_some(), header.get(column)) {
+            (true, Some(name)) => format!("{} ({name})", crate::error::column_letters(column)),
+            (false, Some(name)) => format!("{} ({name})", column + 1),
+            (_, None) => (column + 1).to_string(),
+        };
+        Some(Location { path: self.path.clone(), sheet: sheet.clone(), row: row as usize, column: label })
+    }
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -84,9 +129,11 @@ fn points_from(
     speed_unit: SpeedUnit,
     efficiency_unit: EfficiencyUnit,
     points: &mut Vec<MapPoint>,
-    locations: &mut Vec<Location>,
+    sources: &mut PointSources,
     warnings: &mut Vec<String>,
 ) -> Result<(), IoError> {
+    let part = sources.add_part(columns.sheet.clone(), columns.header.written.clone());
+    let speed_column = columns.indices.first().copied().unwrap_or(0) as u16;
     let [speeds, torques, efficiencies] = columns.values.as_slice() else {
         return Err(IoError::Format {
             path: columns.path.clone(),
@@ -131,7 +178,7 @@ fn points_from(
             SpeedUnit::Radps => n,
         };
         points.push(MapPoint { shaft_speed_radps, torque_nm: t, efficiency_frac });
-        locations.push(columns.location(r, 0));
+        sources.entries.push((columns.rows.get(r).copied().unwrap_or(0) as u32, speed_column, part));
     }
     let sheet = columns.sheet.as_ref().map(|s| format!(", sheet '{s}'")).unwrap_or_default();
     if efficiency_unit == EfficiencyUnit::Percent && all_at_most_one && !speeds.is_empty() {
@@ -152,7 +199,7 @@ fn points_from(
 /// Read a motor efficiency map in any of the three layouts (see [`MapLayout`]).
 pub fn read_motor_map(path: &Path) -> Result<MotorMapInput, IoError> {
     let mut points = Vec::new();
-    let mut locations = Vec::new();
+    let mut sources = PointSources::new(path);
     let mut warnings = Vec::new();
     let (layout, envelope) = if is_workbook(path) {
         for sheet in [MAP_SHEET, GENERATING_SHEET] {
@@ -166,7 +213,7 @@ pub fn read_motor_map(path: &Path) -> Result<MotorMapInput, IoError> {
             match read_sheet(path, SheetChoice::Named(sheet), &chooser, MAX_MAP_POINTS, "map points") {
                 Ok(columns) => {
                     let (s, e) = units.get();
-                    points_from(&columns, s, e, &mut points, &mut locations, &mut warnings)?;
+                    points_from(&columns, s, e, &mut points, &mut sources, &mut warnings)?;
                 }
                 Err(IoError::MissingSheet { .. }) if sheet == GENERATING_SHEET => {}
                 Err(e) => return Err(e),
@@ -179,7 +226,7 @@ pub fn read_motor_map(path: &Path) -> Result<MotorMapInput, IoError> {
         };
         (MapLayout::ThesisWorkbook, envelope)
     } else if csv_is_grid(path)? {
-        read_grid(path, &mut points, &mut locations, &mut warnings)?;
+        read_grid(path, &mut points, &mut sources, &mut warnings)?;
         (MapLayout::CsvGrid, None)
     } else {
         let units = std::cell::Cell::new((SpeedUnit::Rpm, EfficiencyUnit::Percent));
@@ -191,17 +238,17 @@ pub fn read_motor_map(path: &Path) -> Result<MotorMapInput, IoError> {
         };
         let columns = read_columns(path, SheetChoice::FirstMatching, &chooser, MAX_MAP_POINTS, "map points")?;
         let (s, e) = units.get();
-        points_from(&columns, s, e, &mut points, &mut locations, &mut warnings)?;
+        points_from(&columns, s, e, &mut points, &mut sources, &mut warnings)?;
         (MapLayout::CsvLong, None)
     };
     if points.is_empty() {
         return Err(IoError::Format { path: path.to_owned(), reason: "the map has no points".to_owned() });
     }
-    let map = EfficiencyMap::new(points).map_err(|e| map_error(path, &locations, e))?;
-    Ok(MotorMapInput { map, envelope, layout, locations, warnings })
+    let map = EfficiencyMap::new(points).map_err(|e| map_error(path, &sources, e))?;
+    Ok(MotorMapInput { map, envelope, layout, sources, warnings })
 }
 
-fn map_error(path: &Path, locations: &[Location], error: SimError) -> IoError {
+fn map_error(path: &Path, sources: &PointSources, error: SimError) -> IoError {
     match error {
         SimError::DuplicatePoint {
             first,
@@ -211,10 +258,9 @@ fn map_error(path: &Path, locations: &[Location], error: SimError) -> IoError {
             torque_nm,
             ..
         } => {
-            let at = |i: usize| {
-                locations.get(i).map_or_else(|| format!("point {i}"), |l| format!("row {}", l.row))
-            };
-            let location = locations.get(second).cloned().unwrap_or(Location {
+            let at =
+                |i: usize| sources.get(i).map_or_else(|| format!("point {i}"), |l| format!("row {}", l.row));
+            let location = sources.get(second).unwrap_or(Location {
                 path: path.to_owned(),
                 sheet: None,
                 row: 0,
@@ -250,7 +296,7 @@ fn csv_is_grid(path: &Path) -> Result<bool, IoError> {
 fn read_grid(
     path: &Path,
     points: &mut Vec<MapPoint>,
-    locations: &mut Vec<Location>,
+    sources: &mut PointSources,
     warnings: &mut Vec<String>,
 ) -> Result<(), IoError> {
     let file = std::fs::File::open(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
@@ -342,8 +388,8 @@ fn read_grid(
         values: vec![speed_col, torque_col, efficiency_col],
         rows: rows.clone(),
     };
-    let before = points.len();
-    points_from(&columns, SpeedUnit::Rpm, unit, points, locations, warnings).map_err(|e| match e {
+    let before = sources.entries.len();
+    points_from(&columns, SpeedUnit::Rpm, unit, points, sources, warnings).map_err(|e| match e {
         IoError::BadCell { location, reason } => {
             // Point the error at the grid cell rather than the synthetic column.
             let index = rows.iter().position(|&r| r == location.row).unwrap_or(0);
@@ -352,8 +398,12 @@ fn read_grid(
         }
         other => other,
     })?;
-    for (loc, &c) in locations.iter_mut().skip(before).zip(&cols) {
-        loc.column = (c + 1).to_string();
+    // Grid points sit in the cell's own column; the part has no header names.
+    if let Some(last) = sources.parts.last_mut() {
+        last.1.clear();
+    }
+    for (entry, &c) in sources.entries.iter_mut().skip(before).zip(&cols) {
+        entry.1 = c as u16;
     }
     Ok(())
 }

@@ -9,11 +9,30 @@ use std::path::{Path, PathBuf};
 
 /// A set of files to write together.
 #[derive(Debug, Default)]
-pub struct OutputSet {
-    files: Vec<(PathBuf, Vec<u8>)>,
+pub struct OutputSet<'a> {
+    files: Vec<(PathBuf, Content<'a>)>,
 }
 
-impl OutputSet {
+/// A staged file's content: bytes, or a function that streams them (for outputs too large
+/// to hold twice in memory).
+enum Content<'a> {
+    Bytes(Vec<u8>),
+    Stream(Streamer<'a>),
+}
+
+/// Writes a file's content at commit time.
+type Streamer<'a> = Box<dyn FnOnce(&mut dyn Write) -> std::io::Result<()> + 'a>;
+
+impl std::fmt::Debug for Content<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Bytes(b) => write!(f, "{} bytes", b.len()),
+            Self::Stream(_) => f.write_str("stream"),
+        }
+    }
+}
+
+impl<'a> OutputSet<'a> {
     /// An empty set.
     pub fn new() -> Self {
         Self::default()
@@ -21,7 +40,17 @@ impl OutputSet {
 
     /// Stage `bytes` for `path`.
     pub fn add(&mut self, path: impl Into<PathBuf>, bytes: Vec<u8>) {
-        self.files.push((path.into(), bytes));
+        self.files.push((path.into(), Content::Bytes(bytes)));
+    }
+
+    /// Stage a file whose content `write` streams at commit time (into the temporary file,
+    /// through a buffer).
+    pub fn add_stream(
+        &mut self,
+        path: impl Into<PathBuf>,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()> + 'a,
+    ) {
+        self.files.push((path.into(), Content::Stream(Box::new(write))));
     }
 
     /// The staged paths, in order.
@@ -35,7 +64,7 @@ impl OutputSet {
     /// `fail_after` is a test hook: stop with an error after that many temporary files.
     pub fn commit_with(self, fail_after: Option<usize>) -> Result<Vec<PathBuf>, IoError> {
         let mut staged = Vec::with_capacity(self.files.len());
-        for (i, (path, bytes)) in self.files.into_iter().enumerate() {
+        for (i, (path, content)) in self.files.into_iter().enumerate() {
             if fail_after == Some(i) {
                 return Err(IoError::Write {
                     path,
@@ -55,7 +84,14 @@ impl OutputSet {
             }
             let mut tmp =
                 builder.tempfile_in(dir).map_err(|source| IoError::Write { path: path.clone(), source })?;
-            tmp.write_all(&bytes)
+            let result = match content {
+                Content::Bytes(bytes) => tmp.write_all(&bytes),
+                Content::Stream(write) => {
+                    let mut buffered = std::io::BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
+                    write(&mut buffered).and_then(|()| buffered.flush())
+                }
+            };
+            result
                 .and_then(|()| tmp.as_file().sync_data())
                 .map_err(|source| IoError::Write { path: path.clone(), source })?;
             staged.push((path, tmp));
@@ -72,6 +108,51 @@ impl OutputSet {
     pub fn commit(self) -> Result<Vec<PathBuf>, IoError> {
         let fail_after = std::env::var("EVLD_FAIL_AFTER_FILES").ok().and_then(|v| v.parse().ok());
         self.commit_with(fail_after)
+    }
+}
+
+/// Append `value` with `decimals` decimals, as `format!("{value:.decimals$}")` would (except
+/// that exact binary ties round away from zero), but by integer arithmetic: std's exact float formatting falls back to a slow big-number path for
+/// many values, which dominated writing million-row outputs.
+pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
+    use std::fmt::Write as _;
+    let scale = 10_f64.powi(i32::try_from(decimals).unwrap_or(i32::MAX));
+    let scaled = (value * scale).round();
+    if decimals > 15 || !scaled.is_finite() || scaled.abs() >= 9.0e15 {
+        let _ = write!(out, "{value:.prec$}", prec = decimals as usize);
+        return;
+    }
+    let n = scaled as i64;
+    let unit = 10_i64.pow(decimals);
+    if n < 0 {
+        out.push('-');
+    }
+    let m = n.unsigned_abs();
+    let (int, frac) = (m / unit as u64, m % unit as u64);
+    push_digits(out, int, 0);
+    if decimals > 0 {
+        out.push('.');
+        push_digits(out, frac, decimals as usize);
+    }
+}
+
+/// Decimal digits of `n`, left-padded with zeros to `width`.
+fn push_digits(out: &mut String, mut n: u64, width: usize) {
+    let mut buf = [0_u8; 20];
+    let mut i = buf.len();
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    for _ in (buf.len() - i)..width {
+        out.push('0');
+    }
+    for &d in &buf[i..] {
+        out.push(char::from(d));
     }
 }
 
@@ -134,6 +215,29 @@ soc_frac,battery_energy_wh\n",
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fixed_formatting_matches_std() {
+        for v in [0.0, 1.5, -1.5, 123.456_789, -0.000_04, 2.5e-7, 1e10 / 3.0, -7.0, 0.1, 299.999_95, 80.874] {
+            for d in [0_u32, 2, 4] {
+                let mut s = String::new();
+                push_fixed(&mut s, v, d);
+                let want = format!("{v:.prec$}", prec = d as usize);
+                // std rounds half to even on the exact binary value; both agree away from ties,
+                // and "-0.0000" is printed as "0.0000".
+                let want = if want.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+                    want.trim_start_matches('-').to_owned()
+                } else {
+                    want
+                };
+                assert_eq!(s, want, "{v} with {d} decimals");
+            }
+        }
+        // Exact binary ties round away from zero (std rounds them to even).
+        let mut s = String::new();
+        push_fixed(&mut s, 0.125, 2);
+        assert_eq!(s, "0.13");
+    }
 
     #[test]
     fn failed_commit_leaves_targets_untouched() {

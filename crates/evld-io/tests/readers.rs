@@ -27,8 +27,10 @@ fn standin_workbook_and_csv_hold_the_same_points() {
         500.0 * std::f64::consts::PI / 30.0,
         max_relative = 1e-15
     );
-    assert_eq!(xlsx.locations[0].row, 2);
-    assert_eq!(xlsx.locations[0].sheet.as_deref(), Some("map"));
+    let first = xlsx.sources.get(0).unwrap();
+    assert_eq!(first.row, 2);
+    assert_eq!(first.sheet.as_deref(), Some("map"));
+    assert_eq!(first.column, "A (speed [rpm])");
     let envelope = xlsx.envelope.unwrap();
     let from_csv = read_envelope(&data("data/motors/s3m3_standin_envelope.csv")).unwrap();
     assert_eq!(envelope.max_torque_nm(), from_csv.max_torque_nm());
@@ -50,7 +52,8 @@ fn grid_layout_reads_cells_and_skips_blanks() {
     assert_eq!(m.map.len(), 5);
     assert_relative_eq!(m.map.points()[4].efficiency_frac, 0.93, max_relative = 1e-15);
     assert_relative_eq!(m.map.points()[4].torque_nm, 40.0);
-    assert_eq!((m.locations[4].row, m.locations[4].column.as_str()), (3, "4"));
+    let fifth = m.sources.get(4).unwrap();
+    assert_eq!((fifth.row, fifth.column.as_str()), (3, "4"));
     std::fs::write(&p, "efficiency_pct,10,20\n1000,85.5,x\n").unwrap();
     let e = read_motor_map(&p).unwrap_err().to_string();
     assert!(e.contains("row 2, column 3") && e.contains("\"x\" is not a number"), "{e}");

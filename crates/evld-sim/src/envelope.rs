@@ -176,7 +176,9 @@ impl MotorEnvelope {
 
     /// Maximum torque at `shaft_speed_radps` [N·m]: 0 above the envelope's last speed.
     pub fn torque_at(&self, shaft_speed_radps: f64, interpolation: Interpolation) -> f64 {
-        let mut segment = 0;
+        // Start the cursor at the right segment by bisection: O(log n) for a lone lookup.
+        let mut segment =
+            self.shaft_speed_radps.partition_point(|&w| w < shaft_speed_radps).saturating_sub(1);
         self.torque_at_from(shaft_speed_radps, interpolation, &mut segment)
     }
 
