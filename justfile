@@ -32,3 +32,8 @@ fuzz seconds="60":
 # Licences, bans and sources of every dependency (cargo-deny; advisories need GitHub access).
 audit:
     cargo deny check licenses bans sources
+
+# Whole process on a 1 000 000-point CSV map: time and peak memory (GNU time).
+bench-large:
+    cargo run --release --example large_map -- target/map_1m.csv
+    /usr/bin/time -f "%e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m.csv --no-report --out target/bench-large
