@@ -425,6 +425,24 @@ fn nice_step(raw: f64) -> f64 {
     nice * base
 }
 
+/// One row per region and coefficient: region, name, value, ± 95 % CI, bound, unconstrained.
+pub fn coefficient_rows(fit: &Calibration) -> Vec<Vec<String>> {
+    let mut rows = Vec::new();
+    for r in &fit.regions {
+        for (j, term) in fit.basis.terms.iter().enumerate() {
+            rows.push(vec![
+                r.region.as_str().to_owned(),
+                term.name.clone(),
+                format_coefficient(r.coefficients[j]),
+                r.ci95[j].map_or_else(|| "—".into(), format_coefficient),
+                if r.at_bound[j] { "active (= 0)".into() } else { String::new() },
+                format_coefficient(r.unconstrained[j]),
+            ]);
+        }
+    }
+    rows
+}
+
 /// A coefficient for people: fixed notation in 1e-3..1e5, scientific outside.
 pub fn format_coefficient(v: f64) -> String {
     if v.abs() >= 1e-3 && v.abs() < 1e5 || v.abs() <= 0.0 { format!("{v:.6}") } else { format!("{v:.4e}") }
@@ -448,16 +466,9 @@ pub fn print_fit(run: &CalibrationRun, fit: &Calibration) {
     }
     crate::say!("model: {}: P_loss = {}; weights: {}", fit.basis.name, fit.basis.formula(), fit.weighting);
     let mut t = TextTable::new(&["region", "coefficient", "value", "± 95 % CI", "bound"]);
-    for r in &fit.regions {
-        for (j, term) in fit.basis.terms.iter().enumerate() {
-            t.row(vec![
-                r.region.as_str().to_owned(),
-                term.name.clone(),
-                format_coefficient(r.coefficients[j]),
-                r.ci95[j].map_or_else(|| "—".into(), format_coefficient),
-                if r.at_bound[j] { "active (= 0)".into() } else { String::new() },
-            ]);
-        }
+    for mut row in coefficient_rows(fit) {
+        row.truncate(5);
+        t.row(row);
     }
     crate::say!("{}", t.render().trim_end());
     let mut s = TextTable::new(&[

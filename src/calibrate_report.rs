@@ -151,18 +151,11 @@ pub fn build(
         ],
     );
     let mut diagnostics = Table::new("Diagnostics", &["region", "rank", "condition number (scaled design)"]);
+    for row in crate::calibrate_cmd::coefficient_rows(fit) {
+        coefficients.row(row);
+    }
     let mut region_notes = Vec::new();
     for r in &fit.regions {
-        for (j, term) in fit.basis.terms.iter().enumerate() {
-            coefficients.row(vec![
-                r.region.as_str().into(),
-                term.name.clone(),
-                sig(r.coefficients[j]),
-                r.ci95[j].map_or_else(|| "—".into(), sig),
-                if r.at_bound[j] { "active (= 0)".into() } else { String::new() },
-                sig(r.unconstrained[j]),
-            ]);
-        }
         statistics.row(vec![
             r.region.as_str().into(),
             r.points.to_string(),
