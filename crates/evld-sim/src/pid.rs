@@ -90,6 +90,18 @@ impl Pid {
         }
     }
 
+    /// The command this sample will give, as u = c·e + K with c = Kp + Ki·dt + Kd/dt and
+    /// K = Ki·∫e_prev − Kd·e_prev/dt: both computable before the error is known, which takes
+    /// the PID's arithmetic off the simulation's speed feedback path. Equal to
+    /// [`Self::update`]'s P + I + D up to rounding.
+    #[inline]
+    pub fn command_for(&self, error: f64, dt_s: f64, inverse_dt_per_s: f64) -> f64 {
+        let g = &self.gains;
+        let c = g.kp + g.ki * dt_s + g.kd * inverse_dt_per_s;
+        let k = g.ki * self.error_integral - g.kd * inverse_dt_per_s * self.previous_error;
+        c * error + k
+    }
+
     /// Hold the controller (no wind-up) while recording the current error for the derivative.
     #[inline]
     pub fn hold(&mut self, error: f64) {

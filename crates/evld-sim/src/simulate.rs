@@ -119,6 +119,10 @@ pub fn simulate(
     let eta_over_tau = eta / tau;
     let inverse_charge_per_as = 1.0 / battery_charge_as;
     let mut segment = 0;
+    // Physics mode reads the traction limit straight off the vehicle speed: the envelope's
+    // segments become force-against-speed lines F = a + b·v (one multiply-add on the
+    // feedback path instead of ω = τ·v, the torque interpolation and T·τ·η).
+    let force_lines = (!thesis).then(|| ForceEnvelope::new(envelope, tau, tau_eta));
     let mut pid = Pid::new(gains);
     let mut speed_mps = reference[0];
     let mut steps = Vec::with_capacity(n);
@@ -133,9 +137,12 @@ pub fn simulate(
         if thesis {
             shaft_speed_radps = shaft_speed_radps.clamp(0.0, max_shaft_radps);
         }
-        let available_torque_nm = envelope.torque_at_from(shaft_speed_radps, interpolation, &mut segment);
+        let traction_limit_n = match &force_lines {
+            Some(lines) => lines.force_at(speed_mps, &mut segment),
+            None => envelope.torque_at_from(shaft_speed_radps, interpolation, &mut segment) * tau_eta,
+        };
+        let available_torque_nm = traction_limit_n * inverse_tau_eta;
         let road_load_n = road.c0_n + (c1 + road.c2_n_per_mps2 * speed_mps) * speed_mps;
-        let traction_limit_n = available_torque_nm * tau_eta;
         let braking_limit_n = available_torque_nm * braking_tau;
 
         let at_rest = !thesis && speed_mps <= 0.0 && reference_speed_mps <= 0.0;
@@ -143,8 +150,8 @@ pub fn simulate(
             pid.hold(speed_error_mps);
             (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
         } else {
+            let u = pid.command_for(speed_error_mps, dt_back_s, inverse_dt_back);
             let terms = pid.update(speed_error_mps, dt_back_s, inverse_dt_back);
-            let u = terms.command();
             match settings.driver {
                 DriverModel::Pedal => {
                     let pedal = u.clamp(-100.0, 100.0);
@@ -247,6 +254,47 @@ pub fn simulate(
         apply_thesis_limit_lines(&mut steps);
     }
     Ok(SimTrace { settings: *settings, steps })
+}
+
+/// The envelope as traction force against vehicle speed: on segment i,
+/// F(v) = force_n[i] + slope[i]·(v − speed_mps[i]), zero beyond the last point.
+struct ForceEnvelope {
+    speed_mps: Vec<f64>,
+    force_n: Vec<f64>,
+    slope_n_per_mps: Vec<f64>,
+}
+
+impl ForceEnvelope {
+    fn new(envelope: &MotorEnvelope, tau_per_m: f64, tau_eta: f64) -> Self {
+        let speed_mps: Vec<f64> = envelope.shaft_speed_radps().iter().map(|w| w / tau_per_m).collect();
+        let force_n: Vec<f64> = envelope.max_torque_nm().iter().map(|t| t * tau_eta).collect();
+        let slope_n_per_mps = speed_mps
+            .windows(2)
+            .zip(force_n.windows(2))
+            .map(|(v, f)| (f[1] - f[0]) / (v[1] - v[0]))
+            .collect();
+        Self { speed_mps, force_n, slope_n_per_mps }
+    }
+
+    /// Traction limit at `speed_mps` [N], searching from `segment` (the previous answer).
+    #[inline]
+    fn force_at(&self, speed_mps: f64, segment: &mut usize) -> f64 {
+        let v = speed_mps.max(0.0);
+        let speeds = &self.speed_mps;
+        let last_segment = speeds.len() - 2;
+        if v > speeds[last_segment + 1] {
+            return 0.0;
+        }
+        let mut i = (*segment).min(last_segment);
+        while i > 0 && v < speeds[i] {
+            i -= 1;
+        }
+        while i < last_segment && v > speeds[i + 1] {
+            i += 1;
+        }
+        *segment = i;
+        self.slope_n_per_mps[i] * (v - speeds[i]) + self.force_n[i]
+    }
 }
 
 /// The thesis builds its limit lines from the cycle's own maxima: T_max = max T,
