@@ -221,11 +221,17 @@ const BUNDLED_CYCLES: [&str; 6] = [
 ];
 
 /// Battery energy with the motor map's own losses (interpolated), when the map allows it [J].
-fn map_energy_j(inputs: &SimInputs, trace: &SimTrace) -> Result<Option<f64>> {
+/// The motor map's own losses, interpolated; `None` when the map has too few points.
+fn map_losses(inputs: &SimInputs) -> Result<Option<evld_fit::LossInterpolator>> {
     let map = evld_io::read_motor_map(&inputs.motor_path)
         .context("reading the motor map for --efficiency-from map")?;
     let loss_map = evld_fit::LossMap::from_map(&map.map, evld_fit::Quadrants::Both);
-    Ok(evld_fit::LossInterpolator::new(&loss_map).map(|i| battery_energy_with(trace, |t, w| i.loss_w(t, w))))
+    Ok(evld_fit::LossInterpolator::new(&loss_map))
+}
+
+/// Battery energy of `trace` with the map's own losses [J].
+fn map_energy_j(losses: Option<&evld_fit::LossInterpolator>, trace: &SimTrace) -> Option<f64> {
+    losses.map(|i| battery_energy_with(trace, |t, w| i.loss_w(t, w)))
 }
 
 /// `--cycle all`: every bundled cycle, one consumption row each.
@@ -244,17 +250,20 @@ fn run_all(args: &SimulateArgs) -> Result<()> {
     let mut csv = String::from(
         "cycle,distance_km,battery_energy_wh,consumption_wh_per_km,map_consumption_wh_per_km,regenerated_energy_wh,time_at_limit_s,final_soc_pct,range_km\n",
     );
-    let mut capacity_kwh = 0.0;
+    // Vehicle, motor and map losses are read once; only the cycle changes.
+    let mut first = args.clone();
+    first.cycle = Some(crate::data::bundled(BUNDLED_CYCLES[0]));
+    let mut inputs = SimInputs::load(&first)?;
+    let losses = map_losses(&inputs)?;
+    let capacity_kwh = inputs.vehicle.battery().capacity_j() / 3.6e6;
     for relative in BUNDLED_CYCLES {
-        let mut one = args.clone();
-        one.cycle = Some(crate::data::bundled(relative));
-        let inputs = SimInputs::load(&one)?;
+        inputs.cycle_path = crate::data::bundled(relative);
+        inputs.cycle = read_cycle(&inputs.cycle_path).context("reading the driving cycle")?;
         let trace = simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
             .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
         let s = summarize(&trace, &inputs.vehicle);
-        capacity_kwh = inputs.vehicle.battery().capacity_j() / 3.6e6;
         let km = s.distance_m / 1000.0;
-        let map_wh_km = map_energy_j(&inputs, &trace)?.map(|j| j_to_wh(j) / km);
+        let map_wh_km = map_energy_j(losses.as_ref(), &trace).map(|j| j_to_wh(j) / km);
         let at_limit_s: f64 = trace
             .steps
             .iter()
@@ -320,7 +329,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     );
     print_table(&summary, inputs.settings.driver);
     let map_energy = if args.efficiency_from == EfficiencySourceArg::Map {
-        let e = map_energy_j(&inputs, &trace)?;
+        let e = map_energy_j(map_losses(&inputs)?.as_ref(), &trace);
         match e {
             Some(j) => crate::say!(
                 "with the motor map's own losses: battery energy {:.1} Wh, {:.2} Wh/km",
