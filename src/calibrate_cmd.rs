@@ -443,6 +443,24 @@ pub fn coefficient_rows(fit: &Calibration) -> Vec<Vec<String>> {
     rows
 }
 
+/// One row per region: region, points, RMSE, R², max |residual|, efficiency RMSE and max.
+pub fn statistics_rows(fit: &Calibration) -> Vec<Vec<String>> {
+    fit.regions
+        .iter()
+        .map(|r| {
+            vec![
+                r.region.as_str().to_owned(),
+                r.points.to_string(),
+                format!("{:.3}", r.rmse_w),
+                format!("{:.6}", r.r_squared),
+                format!("{:.3}", r.max_abs_residual_w),
+                format!("{:.4}", r.efficiency_rmse_pct_points),
+                format!("{:.4}", r.efficiency_max_abs_error_pct_points),
+            ]
+        })
+        .collect()
+}
+
 /// A coefficient for people: fixed notation in 1e-3..1e5, scientific outside.
 pub fn format_coefficient(v: f64) -> String {
     if v.abs() >= 1e-3 && v.abs() < 1e5 || v.abs() <= 0.0 { format!("{v:.6}") } else { format!("{v:.4e}") }
@@ -481,17 +499,9 @@ pub fn print_fit(run: &CalibrationRun, fit: &Calibration) {
         "η max [pp]",
         "cond",
     ]);
-    for r in &fit.regions {
-        s.row(vec![
-            r.region.as_str().to_owned(),
-            r.points.to_string(),
-            format!("{:.3}", r.rmse_w),
-            format!("{:.6}", r.r_squared),
-            format!("{:.3}", r.max_abs_residual_w),
-            format!("{:.4}", r.efficiency_rmse_pct_points),
-            format!("{:.4}", r.efficiency_max_abs_error_pct_points),
-            format!("{:.3e}", r.condition_number),
-        ]);
+    for (mut row, r) in statistics_rows(fit).into_iter().zip(&fit.regions) {
+        row.push(format!("{:.3e}", r.condition_number));
+        s.row(row);
     }
     crate::say!("{}", s.render().trim_end());
     if let Some(gap) = fit.diagnostics.continuity_max_gap_w {
@@ -736,7 +746,7 @@ fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
         match &s.outcome {
             Ok((model, regions)) => {
                 for (region, coefficients, rmse, r2, eff) in regions {
-                    table.row(vec![
+                    let row = vec![
                         name.clone(),
                         model.clone(),
                         region.clone(),
@@ -744,18 +754,12 @@ fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
                         format!("{rmse:.3}"),
                         format!("{r2:.6}"),
                         format!("{eff:.4}"),
-                    ]);
+                    ];
                     let _ = writeln!(csv, "{name},{model},{region},\"{coefficients}\",{rmse},{r2},{eff},");
-                    html.row(vec![
-                        name.clone(),
-                        model.clone(),
-                        region.clone(),
-                        coefficients.clone(),
-                        format!("{rmse:.3}"),
-                        format!("{r2:.6}"),
-                        format!("{eff:.4}"),
-                        format!("{}/index.html", map_stem(&s.map)),
-                    ]);
+                    let mut html_row = row.clone();
+                    html_row.push(format!("{}/index.html", map_stem(&s.map)));
+                    table.row(row);
+                    html.row(html_row);
                 }
             }
             Err(e) => {

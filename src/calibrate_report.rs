@@ -154,17 +154,11 @@ pub fn build(
     for row in crate::calibrate_cmd::coefficient_rows(fit) {
         coefficients.row(row);
     }
+    for row in crate::calibrate_cmd::statistics_rows(fit) {
+        statistics.row(row);
+    }
     let mut region_notes = Vec::new();
     for r in &fit.regions {
-        statistics.row(vec![
-            r.region.as_str().into(),
-            r.points.to_string(),
-            format!("{:.3}", r.rmse_w),
-            format!("{:.6}", r.r_squared),
-            format!("{:.3}", r.max_abs_residual_w),
-            format!("{:.4}", r.efficiency_rmse_pct_points),
-            format!("{:.4}", r.efficiency_max_abs_error_pct_points),
-        ]);
         diagnostics.row(vec![
             r.region.as_str().into(),
             r.rank.to_string(),
