@@ -61,12 +61,11 @@ fn losses_near_f64_max_are_refused_not_fitted() {
 /// bound only to its tolerance and returned K = −3.5e-5. Found as "coefficient -0.0000347".
 #[test]
 fn crash_a1a12fce_bound_met_only_to_solver_tolerance() {
-    match run(include_bytes!("crash-a1a12fce.bin")) {
-        Ok(coefficients) => {
-            for c in coefficients {
-                assert!(c.is_finite() && c >= 0.0, "coefficient {c}");
-            }
-        }
-        Err(e) => assert!(!e.to_string().is_empty()),
+    // The violation is within clarabel's tolerance: it is projected onto the bound, so the
+    // fit succeeds and every coefficient is finite and ≥ 0.
+    let coefficients = run(include_bytes!("crash-a1a12fce.bin")).unwrap();
+    assert_eq!(coefficients.len(), 8);
+    for c in coefficients {
+        assert!(c.is_finite() && c >= 0.0, "coefficient {c}");
     }
 }
