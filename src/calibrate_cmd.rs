@@ -1,12 +1,13 @@
 //! `evld calibrate`: fit a loss model to a motor efficiency map.
 
-use crate::cli::{CalibrateArgs, ModelFamilyArg, QuadrantsArg, RegionsArg, WeightsArg};
+use crate::cli::{CalibrateArgs, ModelFamilyArg, QuadrantsArg, RegionsArg, SolverArg, WeightsArg};
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use crate::text_table::TextTable;
 use anyhow::{Context, Result, bail};
 use evld_fit::{
     Calibration, Candidate, CandidateScore, Family, FitSettings, LossBasis, LossMap, Quadrants, Regions,
-    SelectionSettings, Weighting, calibrate, cycle_dwell_weights, fit_base_speed, fit_iron_exponent, select,
+    SelectionSettings, Solver, Weighting, calibrate, cycle_dwell_weights, fit_base_speed, fit_iron_exponent,
+    select,
 };
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{
@@ -161,7 +162,15 @@ impl CalibrationRun {
             envelope_source,
             loss_map,
             basis,
-            settings: FitSettings { regions, weighting, positivity_points },
+            settings: FitSettings {
+                regions,
+                weighting,
+                positivity_points,
+                solver: match args.solver {
+                    SolverArg::Auto => Solver::Auto,
+                    SolverArg::Clarabel => Solver::Clarabel,
+                },
+            },
             quadrants,
             iron_exponent: args.iron_exponent,
             model: args.model,
@@ -282,7 +291,9 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches:
             "envelope_base_speed_rpm": radps_to_rpm(run.envelope.base_speed_radps()),
             "envelope_max_power_w": run.envelope.max_power_w(),
             "envelope_peak_torque_nm": run.envelope.peak_torque_nm(),
-            "solver": "clarabel",
+            "solver": fit.diagnostics.solver,
+            "settings_solver": run.settings.solver,
+            "reduction": fit.diagnostics.reduction,
             "solver_iterations": fit.diagnostics.solver_iterations,
             "objective_w2": fit.diagnostics.objective,
             "polished": fit.diagnostics.polished,
@@ -317,7 +328,8 @@ pub fn loss_map_csv<'a>(
     move |w| {
         w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n")?;
         let mut line = String::with_capacity(128);
-        for (p, f) in run.loss_map.points.iter().zip(&fit.points) {
+        for p in &run.loss_map.points {
+            let f = fit.fitted_point(p);
             line.clear();
             for (i, v) in [radps_to_rpm(p.shaft_speed_radps), p.torque_nm, frac_to_pct(p.efficiency_frac)]
                 .into_iter()

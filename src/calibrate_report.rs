@@ -115,13 +115,7 @@ pub fn build(
             }
             .to_owned(),
         ),
-        (
-            "solver",
-            format!(
-                "clarabel, {} iterations, polished on its active set: {}",
-                fit.diagnostics.solver_iterations, fit.diagnostics.polished
-            ),
-        ),
+        ("solver", solver_description(&fit.diagnostics)),
     ] {
         header.row(vec![k.to_owned(), v]);
     }
@@ -180,7 +174,7 @@ pub fn build(
         .loss_map
         .points
         .iter()
-        .zip(&fit.points)
+        .map(|p| (p, fit.fitted_point(p)))
         .map(|(p, f)| FitPoint {
             speed_rpm: radps_to_rpm(p.shaft_speed_radps),
             torque_nm: p.torque_nm,
@@ -214,4 +208,22 @@ pub fn build(
         region_notes,
         selection: None,
     })
+}
+
+/// One line on how the QP was solved and the design reduced.
+pub fn solver_description(d: &evld_fit::Diagnostics) -> String {
+    let reduction = match d.reduction {
+        "gram" => "design reduced through its Gram matrix (condition number ≤ 1e3)",
+        _ => "design reduced by Householder QR",
+    };
+    if d.solver == "clarabel" {
+        format!(
+            "clarabel, {} iterations, polished on its active set: {}; {reduction}",
+            d.solver_iterations, d.polished
+        )
+    } else {
+        format!(
+            "least-squares candidate certified optimal by the KKT conditions (clarabel not needed); {reduction}"
+        )
+    }
 }

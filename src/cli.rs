@@ -77,6 +77,16 @@ pub enum WeightsArg {
     Cycle,
 }
 
+/// How the calibration QP is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    /// Least-squares candidates checked against the KKT conditions; clarabel when none
+    /// certifies itself (when a bound or inequality decides the answer).
+    Auto,
+    /// Always clarabel, polished on its active set.
+    Clarabel,
+}
+
 /// Loss-model family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ModelFamilyArg {
@@ -158,6 +168,9 @@ pub struct CalibrateArgs {
     /// Fit the region boundary (with --regions 2) in [0.5, 2]·ω_base (Brent's method).
     #[arg(long)]
     pub fit_base_speed: bool,
+    /// QP solver path.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub solver: SolverArg,
     /// Folds of the cross-validation of --model auto.
     #[arg(long, default_value_t = 5)]
     pub folds: usize,

@@ -1,16 +1,25 @@
 //! Calibration: assemble the weighted least-squares problem per region, solve it under the
 //! bounds and continuity constraints, and measure the fit.
 
+// The passes over the points are `#[inline(always)]` on purpose: they are compiled inside
+// pulp's runtime SIMD dispatch, and only inlined code gets the wider instruction set.
+#![allow(clippy::inline_always)]
+// The lane loops index several arrays by the same lane: plain indices read best.
+#![allow(clippy::needless_range_loop)]
+
 use crate::basis::LossBasis;
+use crate::design::{BLOCK, Block, Column, max_abs};
 use crate::error::FitError;
 use crate::linalg::{
-    QrReduction, constrained_inverse_gram, equality_constrained_lstsq, null_space, rank, singular_values,
+    GramReduction, QrReduction, ScaledReduction, back_substitute, constrained_inverse_gram,
+    equality_constrained_lstsq, null_space, rank, singular_values,
 };
 use crate::problem::{ReducedProblem, Solution};
-use crate::sem::{LossMap, efficiency_from_loss};
+use crate::sem::{LossMap, LossPoint, efficiency_from_loss};
 use crate::stats::student_t_975;
 use crate::{active_set, qp};
 use faer::Mat;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -87,11 +96,32 @@ pub struct FitSettings {
     /// ≥ 0, besides the map's own points (typically a grid inside the envelope).
     #[serde(default)]
     pub positivity_points: Vec<(f64, f64)>,
+    /// How the QP is solved.
+    #[serde(default)]
+    pub solver: Solver,
+}
+
+/// How the calibration QP is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// First the least-squares solution on the equalities, then on the bounds it violates;
+    /// a candidate that meets the KKT conditions (primal and dual feasible) is the QP's
+    /// optimum and is returned; otherwise clarabel solves the QP. The default.
+    #[default]
+    Auto,
+    /// Always clarabel (then polished on its active set).
+    Clarabel,
 }
 
 impl Default for FitSettings {
     fn default() -> Self {
-        Self { regions: Regions::One, weighting: Weighting::Uniform, positivity_points: Vec::new() }
+        Self {
+            regions: Regions::One,
+            weighting: Weighting::Uniform,
+            positivity_points: Vec::new(),
+            solver: Solver::Auto,
+        }
     }
 }
 
@@ -174,10 +204,16 @@ pub struct FittedPoint {
 /// Solver-level diagnostics.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diagnostics {
-    /// Clarabel iterations.
+    /// Which path found the solution: `clarabel` or `kkt_certified` (a least-squares
+    /// candidate that meets the KKT conditions, so clarabel had nothing to add).
+    pub solver: &'static str,
+    /// Clarabel iterations (0 when clarabel was not needed).
     pub solver_iterations: u32,
-    /// Weighted sum of squared residuals at the solution [W²].
+    /// Weighted sum of squared residuals at the solution, summed over the points [W²].
     pub objective: f64,
+    /// How the design was reduced: `gram` (one pass, well-conditioned designs) or `qr`
+    /// (Householder, when the scaled design's condition number exceeds 1e3).
+    pub reduction: &'static str,
     /// Whether the clarabel solution was polished on its active set.
     pub polished: bool,
     /// Continuity equalities imposed.
@@ -197,8 +233,6 @@ pub struct Calibration {
     pub weighting: &'static str,
     /// The fit per region.
     pub regions: Vec<RegionFit>,
-    /// The fit per loss-map point, in loss-map order.
-    pub points: Vec<FittedPoint>,
     /// Solver diagnostics.
     pub diagnostics: Diagnostics,
 }
@@ -225,33 +259,90 @@ impl Calibration {
     pub fn loss_w(&self, torque_nm: f64, shaft_speed_radps: f64) -> f64 {
         self.basis.loss_w(&self.region_at(shaft_speed_radps).coefficients, torque_nm, shaft_speed_radps)
     }
+
+    /// The fit at one point of the loss map (computed on demand: a million-point map keeps
+    /// no second per-point table).
+    pub fn fitted_point(&self, point: &LossPoint) -> FittedPoint {
+        let region = self.region_at(point.shaft_speed_radps);
+        let fitted_loss_w = self.basis.loss_w(&region.coefficients, point.torque_nm, point.shaft_speed_radps);
+        FittedPoint {
+            region: region.region,
+            fitted_loss_w,
+            residual_w: point.loss_w - fitted_loss_w,
+            fitted_efficiency_frac: efficiency_from_loss(point.mechanical_power_w, fitted_loss_w),
+        }
+    }
 }
 
 /// Running sums for one region's fit statistics.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Copy, Default)]
 struct RegionAccumulator {
     count: usize,
-    /// First loss seen: a shift that keeps Σ(y − shift)² free of cancellation.
-    shift: Option<f64>,
+    /// The region's first loss: a shift that keeps Σ(y − shift)² free of cancellation.
+    shift: f64,
     loss_sum: f64,
     loss_sq: f64,
     residual_sq: f64,
+    weighted_residual_sq: f64,
     residual_max: f64,
     efficiency_sq: f64,
     efficiency_max: f64,
 }
 
 impl RegionAccumulator {
-    fn add(&mut self, loss_w: f64, residual_w: f64, efficiency_error_pp: f64) {
-        let shift = *self.shift.get_or_insert(loss_w);
-        let y = loss_w - shift;
-        self.count += 1;
-        self.loss_sum += y;
-        self.loss_sq += y * y;
-        self.residual_sq += residual_w * residual_w;
-        self.residual_max = self.residual_max.max(residual_w.abs());
-        self.efficiency_sq += efficiency_error_pp * efficiency_error_pp;
-        self.efficiency_max = self.efficiency_max.max(efficiency_error_pp.abs());
+    /// Add the points of a block where `mask` is 1, with their fitted losses, summed in
+    /// four lanes (vectorised).
+    #[inline(always)]
+    fn add_block(&mut self, block: &Block, fitted: &Column, mask: &Column) {
+        const LANES: usize = 4;
+        let mut lanes = [[0.0_f64; LANES]; 8];
+        for c in 0..BLOCK / LANES {
+            for l in 0..LANES {
+                let i = c * LANES + l;
+                let m = mask[i];
+                let (p, f) = (block.mechanical_power_w[i], fitted[i]);
+                let r = block.loss_w[i] - f;
+                // efficiency_from_loss without the branch: P/(P + L) motoring, (P + L)/P generating.
+                let (numerator, denominator) = if p > 0.0 { (p, p + f) } else { (p + f, p) };
+                let efficiency = numerator / denominator;
+                let e = (efficiency - block.efficiency_frac[i]) * 100.0;
+                // Selected, not multiplied: outside the mask e may be NaN (P = 0).
+                let (y, r, e) = if m > 0.0 { (block.loss_w[i] - self.shift, r, e) } else { (0.0, 0.0, 0.0) };
+                lanes[0][l] += m;
+                lanes[1][l] += y;
+                lanes[2][l] += y * y;
+                lanes[3][l] += r * r;
+                lanes[4][l] += block.weight[i] * r * r;
+                lanes[5][l] = lanes[5][l].max(r.abs());
+                lanes[6][l] += e * e;
+                lanes[7][l] = lanes[7][l].max(e.abs());
+            }
+        }
+        let sum = |l: &[f64; LANES]| (l[0] + l[2]) + (l[1] + l[3]);
+        let max = |l: &[f64; LANES]| l.iter().fold(0.0_f64, |m, v| m.max(*v));
+        // The count is a sum of at most 64 ones: exact.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let count = sum(&lanes[0]) as usize;
+        self.count += count;
+        self.loss_sum += sum(&lanes[1]);
+        self.loss_sq += sum(&lanes[2]);
+        self.residual_sq += sum(&lanes[3]);
+        self.weighted_residual_sq += sum(&lanes[4]);
+        self.residual_max = self.residual_max.max(max(&lanes[5]));
+        self.efficiency_sq += sum(&lanes[6]);
+        self.efficiency_max = self.efficiency_max.max(max(&lanes[7]));
+    }
+
+    /// Add the sums of another part of the same region (same shift).
+    fn merge(&mut self, other: &Self) {
+        self.count += other.count;
+        self.loss_sum += other.loss_sum;
+        self.loss_sq += other.loss_sq;
+        self.residual_sq += other.residual_sq;
+        self.weighted_residual_sq += other.weighted_residual_sq;
+        self.residual_max = self.residual_max.max(other.residual_max);
+        self.efficiency_sq += other.efficiency_sq;
+        self.efficiency_max = self.efficiency_max.max(other.efficiency_max);
     }
 
     /// 1 − SSE/SST, NaN when every loss is equal.
@@ -280,6 +371,20 @@ fn distinct(mut values: Vec<f64>) -> usize {
     values.len()
 }
 
+/// A scaled design whose condition number is at most this is reduced through its Gram
+/// matrix (error ≈ κ²·ε ≤ 1e-10 relative); above it, by Householder QR (≈ κ·ε).
+const GRAM_MAX_CONDITION: f64 = 1e3;
+
+/// The weight of loss point `k`.
+#[inline]
+fn weight_of(weighting: &Weighting, k: usize, loss_w: f64) -> f64 {
+    match weighting {
+        Weighting::Uniform => 1.0,
+        Weighting::Relative => 1.0 / (loss_w * loss_w).max(f64::MIN_POSITIVE),
+        Weighting::Cycle(w) => w[k],
+    }
+}
+
 /// The weighted, reduced, scaled problem of a calibration and what is needed to read its
 /// solution back.
 struct Assembled {
@@ -287,39 +392,38 @@ struct Assembled {
     /// c = scale ⊙ x.
     scale: Vec<f64>,
     kinds: &'static [RegionKind],
-    /// Loss-map indices per region.
-    members: Vec<Vec<usize>>,
+    /// Points per region.
+    region_points: Vec<usize>,
+    /// The loss of each region's first point (a shift for cancellation-free sums).
+    region_first_loss: Vec<f64>,
+    /// Largest |T| of the map [N·m].
+    max_abs_torque_nm: f64,
     /// (rank, condition number) per region.
     region_rank: Vec<(usize, f64)>,
     base_speed: Option<f64>,
+    /// `gram` or `qr`.
+    reduction: &'static str,
 }
 
-fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Result<Assembled, FitError> {
-    let p = basis.len();
-    let kinds: &'static [RegionKind] = match settings.regions {
-        Regions::One => &[RegionKind::All],
-        Regions::Two { .. } => &[RegionKind::ConstantTorque, RegionKind::ConstantPower],
-    };
-    let n_regions = kinds.len();
-    let weights: Vec<f64> = loss_map
-        .points
-        .iter()
-        .enumerate()
-        .map(|(k, pt)| match &settings.weighting {
-            Weighting::Uniform => 1.0,
-            Weighting::Relative => 1.0 / (pt.loss_w * pt.loss_w).max(f64::MIN_POSITIVE),
-            Weighting::Cycle(w) => w[k],
-        })
-        .collect();
-
-    // Reduce each region's weighted design by QR; check identifiability.
-    let mut reductions: Vec<QrReduction> = (0..n_regions).map(|_| QrReduction::new(p)).collect();
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); n_regions];
-    let mut row = vec![0.0; p];
+/// Stream every point's weighted design row into `sink(region, row, rhs)`, checking that
+/// each value can be squared. Returns (points, points with positive weight) per region.
+fn stream_rows(
+    loss_map: &LossMap,
+    basis: &LossBasis,
+    settings: &FitSettings,
+    n_regions: usize,
+    mut sink: impl FnMut(usize, &[f64], f64),
+) -> Result<Vec<(usize, usize)>, FitError> {
+    let mut counts = vec![(0_usize, 0_usize); n_regions];
+    let mut row = vec![0.0; basis.len()];
     for (k, pt) in loss_map.points.iter().enumerate() {
         let r = region_of(settings.regions, pt.shaft_speed_radps);
-        members[r].push(k);
-        let sw = weights[k].sqrt();
+        let w = weight_of(&settings.weighting, k, pt.loss_w);
+        counts[r].0 += 1;
+        if w > 0.0 {
+            counts[r].1 += 1;
+        }
+        let sw = w.sqrt();
         let non_finite = |quantity: String, value: f64| FitError::NonFinite {
             map_index: pt.map_index,
             speed_radps: pt.shaft_speed_radps,
@@ -339,73 +443,345 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
                 return Err(non_finite(format!("the model term of {}", term.name), *v));
             }
         }
-        reductions[r].push_row(&row, sw * pt.loss_w);
+        sink(r, &row, sw * pt.loss_w);
     }
+    Ok(counts)
+}
+
+/// Maps with more points than this are reduced and evaluated in parallel, in chunks of
+/// [`PARALLEL_CHUNK`] points merged in order: the result does not depend on the thread count.
+const PARALLEL_MIN_POINTS: usize = 100_000;
+const PARALLEL_CHUNK: usize = 65_536;
+
+/// `part(start, end)` over consecutive ranges of `n` points, in parallel for large `n`;
+/// results in range order.
+fn chunked<T: Send>(n: usize, part: impl Fn(usize, usize) -> T + Sync) -> Vec<T> {
+    if n <= PARALLEL_MIN_POINTS {
+        return vec![part(0, n)];
+    }
+    (0..n.div_ceil(PARALLEL_CHUNK))
+        .into_par_iter()
+        .map(|c| part(c * PARALLEL_CHUNK, ((c + 1) * PARALLEL_CHUNK).min(n)))
+        .collect()
+}
+
+/// The Gram pass over a range of points, compiled for the CPU's widest SIMD: pulp's runtime
+/// dispatch inlines `with_simd` (and the `inline(always)` functions it calls) into a
+/// function with the target features enabled.
+struct GramSimd<'a> {
+    loss_map: &'a LossMap,
+    range: (usize, usize),
+    basis: &'a LossBasis,
+    settings: &'a FitSettings,
+    n_regions: usize,
+}
+
+/// What the Gram pass finds in a range of points, per region.
+struct GramPart {
+    grams: Vec<GramReduction>,
+    /// (points, points with positive weight).
+    counts: Vec<(usize, usize)>,
+    /// No value too large to square.
+    squarable: bool,
+    /// The loss of the first point.
+    first_loss: Vec<Option<f64>>,
+    /// Largest |T| of all points [N·m].
+    max_abs_torque_nm: f64,
+}
+
+impl pulp::WithSimd for GramSimd<'_> {
+    type Output = GramPart;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        gram_part(self.loss_map, self.range, self.basis, self.settings, self.n_regions)
+    }
+}
+
+/// The residual pass over a range of points, dispatched like [`GramSimd`].
+struct ResidualSimd<'a> {
+    loss_map: &'a LossMap,
+    range: (usize, usize),
+    basis: &'a LossBasis,
+    settings: &'a FitSettings,
+    coefficients: &'a [f64],
+    shifts: &'a [f64],
+}
+
+impl pulp::WithSimd for ResidualSimd<'_> {
+    type Output = Vec<RegionAccumulator>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        residual_part(self.loss_map, self.range, self.basis, self.settings, self.coefficients, self.shifts)
+    }
+}
+
+/// The Gram reductions, point counts and squarability of the points in `start..end`,
+/// [`BLOCK`] consecutive points at a time (each region's rows selected by a mask).
+#[inline(always)]
+fn gram_part(
+    loss_map: &LossMap,
+    (start, end): (usize, usize),
+    basis: &LossBasis,
+    settings: &FitSettings,
+    n_regions: usize,
+) -> GramPart {
+    let p = basis.len();
+    let mut grams: Vec<GramReduction> = (0..n_regions).map(|_| GramReduction::new(p)).collect();
+    let mut first_loss = vec![None; n_regions];
+    let mut counts = vec![(0_usize, 0_usize); n_regions];
+    let mut squarable_so_far = true;
+    let mut max_abs_torque_nm = 0.0_f64;
+    let uniform = matches!(settings.weighting, Weighting::Uniform);
+    let mut block = Block::default();
+    let mut columns = vec![[0.0; BLOCK]; p];
+    let mut rhs = [0.0; BLOCK];
+    for (c, points) in loss_map.points[start..end].chunks(BLOCK).enumerate() {
+        let first = start + c * BLOCK;
+        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt.loss_w));
+        if uniform {
+            block.unweighted();
+        } else {
+            block.weighted();
+        }
+        for ((y, f), l) in rhs.iter_mut().zip(&block.factor).zip(&block.loss_w) {
+            *y = f * l;
+        }
+        block.columns(basis, &mut columns);
+        let mut largest = max_abs(&rhs);
+        for column in &columns {
+            largest = largest.max(max_abs(column));
+        }
+        squarable_so_far &= squarable(largest);
+        max_abs_torque_nm = max_abs_torque_nm.max(max_abs(&block.torque_nm));
+        let region_of_speed = |w: f64| region_of(settings.regions, w);
+        let positive = |i: &usize| block.weight[*i] > 0.0;
+        if let Some(r) = block.single_region(region_of_speed) {
+            first_loss[r] = first_loss[r].or(Some(block.loss_w[0]));
+            grams[r].add_block(&columns, &rhs, None);
+            counts[r].0 += block.len;
+            counts[r].1 += (0..block.len).filter(positive).count();
+        } else {
+            for (r, gram) in grams.iter_mut().enumerate() {
+                let mask = block.mask(r, region_of_speed);
+                if let Some(i) = (0..block.len).find(|&i| mask[i] > 0.0) {
+                    first_loss[r] = first_loss[r].or(Some(block.loss_w[i]));
+                }
+                gram.add_block(&columns, &rhs, Some(&mask));
+                let members = (0..block.len).filter(|&i| mask[i] > 0.0);
+                counts[r].0 += members.clone().count();
+                counts[r].1 += members.filter(positive).count();
+            }
+        }
+    }
+    GramPart { grams, counts, squarable: squarable_so_far, first_loss, max_abs_torque_nm }
+}
+
+/// Reduce every region's weighted design through its Gram matrix, in one pass over the
+/// points. Returns the reductions, (points, points with positive weight) and the first
+/// point's loss, per region.
+fn gram_pass(
+    loss_map: &LossMap,
+    basis: &LossBasis,
+    settings: &FitSettings,
+    n_regions: usize,
+) -> Result<GramSums, FitError> {
+    let p = basis.len();
+    // Compiled for the widest SIMD the CPU has (runtime dispatch); plain multiplies and
+    // adds in a fixed lane order give the same bits on every CPU.
+    let parts = chunked(loss_map.points.len(), |start, end| {
+        pulp::Arch::new().dispatch(GramSimd { loss_map, range: (start, end), basis, settings, n_regions })
+    });
+    let mut grams: Vec<GramReduction> = (0..n_regions).map(|_| GramReduction::new(p)).collect();
+    let mut counts = vec![(0_usize, 0_usize); n_regions];
+    let mut squarable = true;
+    let mut first_loss = vec![None; n_regions];
+    let mut max_abs_torque_nm = 0.0_f64;
+    for part in &parts {
+        max_abs_torque_nm = max_abs_torque_nm.max(part.max_abs_torque_nm);
+        for r in 0..n_regions {
+            grams[r].merge(&part.grams[r]);
+            counts[r].0 += part.counts[r].0;
+            counts[r].1 += part.counts[r].1;
+            first_loss[r] = first_loss[r].or(part.first_loss[r]);
+        }
+        squarable &= part.squarable;
+    }
+    if !(squarable && grams.iter().all(GramReduction::is_finite)) {
+        // Find and name the first offending point, as the row-by-row pass does.
+        stream_rows(loss_map, basis, settings, n_regions, |_, _, _| {})?;
+        return Err(FitError::NonFiniteSolution(
+            "the weighted design overflows double precision (losses or terms near 1e150 or more)".to_owned(),
+        ));
+    }
+    let first_loss = first_loss.into_iter().map(|v| v.unwrap_or(0.0)).collect();
+    Ok(GramSums { grams, counts, first_loss, max_abs_torque_nm })
+}
+
+/// The merged Gram pass.
+struct GramSums {
+    grams: Vec<GramReduction>,
+    counts: Vec<(usize, usize)>,
+    first_loss: Vec<f64>,
+    max_abs_torque_nm: f64,
+}
+
+/// Residual statistics per region of the points in `start..end`, [`BLOCK`] consecutive
+/// points at a time.
+#[inline(always)]
+fn residual_part(
+    loss_map: &LossMap,
+    (start, end): (usize, usize),
+    basis: &LossBasis,
+    settings: &FitSettings,
+    coefficients: &[f64],
+    shifts: &[f64],
+) -> Vec<RegionAccumulator> {
+    let p = basis.len();
+    let mut acc: Vec<RegionAccumulator> =
+        shifts.iter().map(|&shift| RegionAccumulator { shift, ..RegionAccumulator::default() }).collect();
+    let mut block = Block::default();
+    let mut columns = vec![[0.0; BLOCK]; p];
+    for (c, points) in loss_map.points[start..end].chunks(BLOCK).enumerate() {
+        let first = start + c * BLOCK;
+        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt.loss_w));
+        block.unweighted();
+        block.columns(basis, &mut columns);
+        let fitted_by = |r: usize| {
+            let mut fitted = [0.0; BLOCK];
+            for (column, c) in columns.iter().zip(&coefficients[r * p..(r + 1) * p]) {
+                for (f, v) in fitted.iter_mut().zip(column) {
+                    *f += c * v;
+                }
+            }
+            fitted
+        };
+        if let Some(r) = block.single_region(|w| region_of(settings.regions, w)) {
+            acc[r].add_block(&block, &fitted_by(r), &block.factor);
+        } else {
+            for (r, a) in acc.iter_mut().enumerate() {
+                a.add_block(&block, &fitted_by(r), &block.mask(r, |w| region_of(settings.regions, w)));
+            }
+        }
+    }
+    acc
+}
+
+/// Why region `ri` cannot identify the basis: distinct speeds and torques against the terms.
+fn unidentifiable(
+    loss_map: &LossMap,
+    basis: &LossBasis,
+    settings: &FitSettings,
+    ri: usize,
+    kind: RegionKind,
+    rk: usize,
+    cond: f64,
+) -> FitError {
+    let p = basis.len();
+    let member = |pt: &&LossPoint| region_of(settings.regions, pt.shaft_speed_radps) == ri;
+    // Counting distinct values sorts the region: done only to explain a failure.
+    let n = loss_map.points.iter().filter(member).count();
+    let speeds = distinct(loss_map.points.iter().filter(member).map(|pt| pt.shaft_speed_radps).collect());
+    let torques = distinct(loss_map.points.iter().filter(member).map(|pt| pt.torque_nm.abs()).collect());
+    let (speed_terms, torque_terms) = basis.speed_and_torque_terms();
+    let speed_only = basis.terms.iter().filter(|t| t.speed_only()).count();
+    let torque_only = basis.terms.iter().filter(|t| t.torque_only()).count();
+    let mut reason = format!(
+        "{n} points at {speeds} distinct speeds and {torques} distinct torques; the scaled design has rank {rk} < {p} terms (condition number {cond:.3e})"
+    );
+    if speeds < speed_only {
+        let _ = write!(
+            reason,
+            "; {speed_only} terms vary with speed alone ({speed_terms} with speed in all) and need at least {speed_only} distinct speeds"
+        );
+    }
+    if torques < torque_only {
+        let _ = write!(
+            reason,
+            "; {torque_only} terms vary with torque alone ({torque_terms} with torque in all) and need at least {torque_only} distinct torques"
+        );
+    }
+    FitError::Unidentifiable { region: kind.as_str(), reason }
+}
+
+/// Rank and condition number of a scaled triangular factor.
+fn rank_and_condition(r: &Mat<f64>) -> Result<(usize, f64), FitError> {
+    let sv = singular_values(r)?;
+    let cond = match (sv.first(), sv.last()) {
+        (Some(&hi), Some(&lo)) if lo > 0.0 => hi / lo,
+        _ => f64::INFINITY,
+    };
+    Ok((rank(&sv, 1e-10), cond))
+}
+
+fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Result<Assembled, FitError> {
+    let p = basis.len();
+    let kinds: &'static [RegionKind] = match settings.regions {
+        Regions::One => &[RegionKind::All],
+        Regions::Two { .. } => &[RegionKind::ConstantTorque, RegionKind::ConstantPower],
+    };
+    let n_regions = kinds.len();
+
+    // One pass through the Gram matrix; a second, by QR, only when that is not accurate.
+    let GramSums { grams, counts, first_loss, max_abs_torque_nm } =
+        gram_pass(loss_map, basis, settings, n_regions)?;
+    for (ri, &(_, positive)) in counts.iter().enumerate() {
+        if positive < p {
+            return Err(FitError::TooFewPoints { region: kinds[ri].as_str(), points: positive, unknowns: p });
+        }
+    }
+    let mut reduction = "gram";
+    let mut reduced = Vec::with_capacity(n_regions);
+    let mut region_rank = Vec::with_capacity(n_regions);
+    for gram in grams {
+        let Some(red) = gram.finish() else { break };
+        let (rk, cond) = rank_and_condition(&red.r)?;
+        if rk < p || cond > GRAM_MAX_CONDITION {
+            break;
+        }
+        reduced.push(red);
+        region_rank.push((rk, cond));
+    }
+    if reduced.len() < n_regions {
+        reduction = "qr";
+        let mut qrs: Vec<QrReduction> = (0..n_regions).map(|_| QrReduction::new(p)).collect();
+        stream_rows(loss_map, basis, settings, n_regions, |r, row, b| qrs[r].push_row(row, b))?;
+        reduced = qrs.into_iter().map(QrReduction::finish_scaled).collect::<Vec<ScaledReduction>>();
+        region_rank.clear();
+        for red in &reduced {
+            region_rank.push(rank_and_condition(&red.r)?);
+        }
+    }
+
     let m = p * n_regions;
     let mut r_full = Mat::<f64>::zeros(m, m);
     let mut z_full = vec![0.0; m];
     let mut rho2 = 0.0;
     let mut scale = vec![1.0; m];
-    let mut region_rank = Vec::with_capacity(n_regions);
-    for (ri, reduction) in reductions.into_iter().enumerate() {
+    for (ri, red) in reduced.iter().enumerate() {
         let name = kinds[ri].as_str();
-        let n = members[ri].len();
-        let positive = members[ri].iter().filter(|&&k| weights[k] > 0.0).count();
-        if positive < p {
-            return Err(FitError::TooFewPoints { region: name, points: positive, unknowns: p });
-        }
-        let (r, z, rh) = reduction.finish();
-        if !(rh.is_finite()
-            && z.iter().all(|v| v.is_finite())
-            && (0..p).all(|j| (0..p).all(|i| r[(i, j)].is_finite())))
+        if !(red.rho2.is_finite()
+            && red.z.iter().all(|v| v.is_finite())
+            && red.norms.iter().all(|v| v.is_finite())
+            && (0..p).all(|j| (0..p).all(|i| red.r[(i, j)].is_finite())))
         {
             return Err(FitError::NonFiniteSolution(format!(
                 "region '{name}': the weighted design overflows double precision (losses or terms near 1e150 or more)"
             )));
         }
-        let norms: Vec<f64> =
-            (0..p).map(|j| (0..p).map(|i| r[(i, j)] * r[(i, j)]).sum::<f64>().sqrt()).collect();
-        let scaled = Mat::from_fn(p, p, |i, j| if norms[j] > 0.0 { r[(i, j)] / norms[j] } else { 0.0 });
-        let sv = singular_values(&scaled)?;
-        let rk = rank(&sv, 1e-10);
-        let cond = match (sv.first(), sv.last()) {
-            (Some(&hi), Some(&lo)) if lo > 0.0 => hi / lo,
-            _ => f64::INFINITY,
-        };
-        if rk < p || norms.iter().any(|&v| v <= 0.0) {
-            // Counting distinct values sorts the region: done only to explain a failure.
-            let speeds =
-                distinct(members[ri].iter().map(|&k| loss_map.points[k].shaft_speed_radps).collect());
-            let torques = distinct(members[ri].iter().map(|&k| loss_map.points[k].torque_nm.abs()).collect());
-            let (speed_terms, torque_terms) = basis.speed_and_torque_terms();
-            let speed_only = basis.terms.iter().filter(|t| t.speed_only()).count();
-            let torque_only = basis.terms.iter().filter(|t| t.torque_only()).count();
-            let mut reason = format!(
-                "{n} points at {speeds} distinct speeds and {torques} distinct torques; the scaled design has rank {rk} < {p} terms (condition number {cond:.3e})"
-            );
-            if speeds < speed_only {
-                let _ = write!(
-                    reason,
-                    "; {speed_only} terms vary with speed alone ({speed_terms} with speed in all) and need at least {speed_only} distinct speeds"
-                );
-            }
-            if torques < torque_only {
-                let _ = write!(
-                    reason,
-                    "; {torque_only} terms vary with torque alone ({torque_terms} with torque in all) and need at least {torque_only} distinct torques"
-                );
-            }
-            return Err(FitError::Unidentifiable { region: name, reason });
+        let (rk, cond) = region_rank[ri];
+        if rk < p || red.norms.iter().any(|&v| v <= 0.0) {
+            return Err(unidentifiable(loss_map, basis, settings, ri, kinds[ri], rk, cond));
         }
-        region_rank.push((rk, cond));
         for i in 0..p {
             for j in 0..p {
-                r_full[(ri * p + i, ri * p + j)] = scaled[(i, j)];
+                r_full[(ri * p + i, ri * p + j)] = red.r[(i, j)];
             }
-            z_full[ri * p + i] = z[i];
-            scale[ri * p + i] = 1.0 / norms[i];
+            z_full[ri * p + i] = red.z[i];
+            scale[ri * p + i] = 1.0 / red.norms[i];
         }
-        rho2 += rh;
+        rho2 += red.rho2;
     }
 
     // Continuity: for every torque dependence, Σ_j c_j·ω_b^{b_j} agrees across the regions.
@@ -460,7 +836,17 @@ fn assemble(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) -> Re
         bounded: (0..n_regions).flat_map(|_| basis.terms.iter().map(|t| t.non_negative)).collect(),
         inequalities: Mat::from_fn(g_rows, m, |i, j| positivity_rows[i][j]),
     };
-    Ok(Assembled { problem, scale, kinds, members, region_rank, base_speed })
+    Ok(Assembled {
+        problem,
+        scale,
+        kinds,
+        region_points: counts.iter().map(|c| c.0).collect(),
+        region_first_loss: first_loss,
+        max_abs_torque_nm,
+        region_rank,
+        base_speed,
+        reduction,
+    })
 }
 
 /// Calibrate `basis` against `loss_map`.
@@ -476,19 +862,36 @@ pub fn calibrate(
 ) -> Result<Calibration, FitError> {
     settings.validate(loss_map)?;
     let p = basis.len();
-    let Assembled { problem, scale, kinds, members, region_rank, base_speed } =
-        assemble(loss_map, basis, settings)?;
+    let Assembled {
+        problem,
+        scale,
+        kinds,
+        region_points,
+        region_first_loss: shifts,
+        max_abs_torque_nm,
+        region_rank,
+        base_speed,
+        reduction,
+    } = assemble(loss_map, basis, settings)?;
     let n_regions = kinds.len();
     let m = p * n_regions;
     let k = problem.equalities.nrows();
-    let (solution, polished) = solve_with_constraint_generation(&problem)?;
+    let certified = match settings.solver {
+        Solver::Auto => certified_from(&problem, vec![false; m])?,
+        Solver::Clarabel => None,
+    };
+    let (solution, polished, solver) = if let Some(solution) = certified {
+        (solution, false, "kkt_certified")
+    } else {
+        let (solution, polished) = solve_with_constraint_generation(&problem)?;
+        (solution, polished, "clarabel")
+    };
 
-    // Unconstrained cross-check per region (no bounds, no continuity).
+    // Unconstrained cross-check per region (no bounds, no continuity): R_block·x = z_block.
     let mut unconstrained = vec![0.0; m];
     for ri in 0..n_regions {
         let block = Mat::from_fn(p, p, |i, j| problem.r[(ri * p + i, ri * p + j)]);
-        let zb: Vec<f64> = (0..p).map(|i| problem.z[ri * p + i]).collect();
-        let (x, _) = equality_constrained_lstsq(&block, &zb, &Mat::zeros(0, p), &(0..p).collect::<Vec<_>>())?;
+        let x = back_substitute(&block, &problem.z[ri * p..(ri + 1) * p]);
         for j in 0..p {
             unconstrained[ri * p + j] = x[j] * scale[ri * p + j];
         }
@@ -499,17 +902,25 @@ pub fn calibrate(
     }
 
     // Residuals, efficiencies and the region statistics, in one pass over the points.
-    let mut points = Vec::with_capacity(loss_map.points.len());
-    let mut acc = vec![RegionAccumulator::default(); n_regions];
-    for pt in &loss_map.points {
-        let r = region_of(settings.regions, pt.shaft_speed_radps);
-        let fitted_loss_w =
-            basis.loss_w(&coefficients[r * p..(r + 1) * p], pt.torque_nm, pt.shaft_speed_radps);
-        let fitted_efficiency_frac = efficiency_from_loss(pt.mechanical_power_w, fitted_loss_w);
-        let residual_w = pt.loss_w - fitted_loss_w;
-        acc[r].add(pt.loss_w, residual_w, (fitted_efficiency_frac - pt.efficiency_frac) * 100.0);
-        points.push(FittedPoint { region: kinds[r], fitted_loss_w, residual_w, fitted_efficiency_frac });
+    let parts = chunked(loss_map.points.len(), |start, end| {
+        pulp::Arch::new().dispatch(ResidualSimd {
+            loss_map,
+            range: (start, end),
+            basis,
+            settings,
+            coefficients: &coefficients,
+            shifts: &shifts,
+        })
+    });
+    let mut acc = parts[0].clone();
+    for part in &parts[1..] {
+        for (a, b) in acc.iter_mut().zip(part) {
+            a.merge(b);
+        }
     }
+    // The objective summed from the points themselves (the reduced problem's constant ρ² is
+    // only accurate to rounding of ‖√W·y‖²).
+    let objective: f64 = acc.iter().map(|a| a.weighted_residual_sq).sum();
 
     // Covariance of the free coefficients, σ²·N(NᵀRᵀRN)⁻¹Nᵀ in scaled space.
     let free: Vec<usize> = (0..m).filter(|&j| !solution.at_bound[j]).collect();
@@ -517,9 +928,9 @@ pub fn calibrate(
     let null = null_space(&e_free)?;
     let r_free = Mat::from_fn(m, free.len(), |i, j| problem.r[(i, free[j])]);
     let inverse = constrained_inverse_gram(&r_free, &null)?;
-    let n_total: usize = members.iter().map(Vec::len).sum();
+    let n_total: usize = region_points.iter().sum();
     let dof = n_total.saturating_sub(null.ncols());
-    let sigma2 = if dof > 0 { solution.objective / dof as f64 } else { f64::NAN };
+    let sigma2 = if dof > 0 { objective / dof as f64 } else { f64::NAN };
     let t = student_t_975(dof);
     let mut ci = vec![None; m];
     if let Some(inv) = inverse {
@@ -552,7 +963,7 @@ pub fn calibrate(
     }
     // Continuity gap along ω = ω_base over the map's torque range (101 torques).
     let continuity_max_gap_w = base_speed.map(|wb| {
-        let t_max = loss_map.points.iter().map(|pt| pt.torque_nm.abs()).fold(0.0, f64::max);
+        let t_max = max_abs_torque_nm;
         (0..=100)
             .map(|i| {
                 let t = t_max * f64::from(i) / 100.0;
@@ -565,15 +976,70 @@ pub fn calibrate(
         regions_setting: settings.regions,
         weighting: settings.weighting.name(),
         regions,
-        points,
         diagnostics: Diagnostics {
+            solver,
             solver_iterations: solution.iterations,
-            objective: solution.objective,
+            objective,
+            reduction,
             polished,
             continuity_constraints: k,
             continuity_max_gap_w,
         },
     })
+}
+
+/// The QP's optimum, certified by the KKT conditions, from an active-set iteration that
+/// starts by holding the coefficients `held` at their bounds; `None` when the iteration
+/// does not certify a solution (then clarabel, or its result, stands).
+///
+/// Each step solves the least squares under the equalities with the held coefficients at 0.
+/// A free bounded coefficient that comes out negative is held; when none does, the
+/// multipliers μ_j = (∇f + Eᵀλ)_j of the held ones are computed, and the most negative is
+/// released. A point that is primal feasible with every μ_j ≥ 0 (to rounding) is optimal:
+/// the QP is convex, so the KKT conditions are sufficient. Problems with general
+/// inequalities (G·x ≥ 0), non-unique multipliers, or more than 2m + 2 steps are left to
+/// clarabel.
+fn certified_from(problem: &ReducedProblem, mut held: Vec<bool>) -> Result<Option<Solution>, FitError> {
+    if problem.inequalities.nrows() > 0 {
+        return Ok(None);
+    }
+    let m = problem.unknowns();
+    let k = problem.equalities.nrows();
+    let tolerance = 1e-9 * problem.z.iter().map(|v| v.abs()).fold(problem.rho2.sqrt(), f64::max).max(1e-300);
+    for _ in 0..2 * m + 2 {
+        let free: Vec<usize> = (0..m).filter(|&j| !held[j]).collect();
+        let (x, lambda) = equality_constrained_lstsq(&problem.r, &problem.z, &problem.equalities, &free)?;
+        let negative: Vec<usize> =
+            free.iter().copied().filter(|&j| problem.bounded[j] && x[j] < 0.0).collect();
+        if !negative.is_empty() {
+            for j in negative {
+                held[j] = true;
+            }
+            continue;
+        }
+        // g = Rᵀ(R·x − z), the gradient of ½‖R·x − z‖²; stationarity g + Eᵀλ must vanish on
+        // the free coefficients (else λ is not unique) and is μ on the held ones.
+        let residual: Vec<f64> =
+            (0..m).map(|i| (0..m).map(|j| problem.r[(i, j)] * x[j]).sum::<f64>() - problem.z[i]).collect();
+        let stationarity: Vec<f64> = (0..m)
+            .map(|j| {
+                (0..m).map(|i| problem.r[(i, j)] * residual[i]).sum::<f64>()
+                    + (0..k).map(|i| problem.equalities[(i, j)] * lambda[i]).sum::<f64>()
+            })
+            .collect();
+        if !free.iter().all(|&j| stationarity[j].abs() <= tolerance) {
+            return Ok(None);
+        }
+        let worst = (0..m).filter(|&j| held[j]).min_by(|&a, &b| stationarity[a].total_cmp(&stationarity[b]));
+        match worst {
+            Some(j) if stationarity[j] < -tolerance => held[j] = false,
+            _ => {
+                let objective = problem.objective(&x);
+                return Ok(Some(Solution { x, objective, iterations: 0, at_bound: held }));
+            }
+        }
+    }
+    Ok(None)
 }
 
 /// Solve with clarabel and polish; for problems with inequalities (loss ≥ 0 at many points),
@@ -623,6 +1089,12 @@ fn polish(problem: &ReducedProblem, clarabel: Solution) -> Result<(Solution, boo
     for threshold in [1e-3, 1e-5, 1e-7, 1e-9] {
         let at_bound: Vec<bool> =
             (0..m).map(|j| problem.bounded[j] && clarabel.x[j] <= threshold * xmax).collect();
+        // Clarabel meets its gap tolerance relative to ‖z‖², which on near-exact data can
+        // leave a degenerate bound unidentified: an active-set iteration from its guess,
+        // certified by the KKT conditions, settles it exactly.
+        if let Some(certified) = certified_from(problem, at_bound.clone())? {
+            return Ok((Solution { iterations: clarabel.iterations, ..certified }, true));
+        }
         let free: Vec<usize> = (0..m).filter(|&j| !at_bound[j]).collect();
         let (x, _) = equality_constrained_lstsq(&problem.r, &problem.z, &problem.equalities, &free)?;
         let feasible = (0..m).all(|j| !problem.bounded[j] || x[j] >= 0.0)
@@ -637,16 +1109,39 @@ fn polish(problem: &ReducedProblem, clarabel: Solution) -> Result<(Solution, boo
     Ok(best.map_or((clarabel, false), |b| (b, true)))
 }
 
-/// Solve the same calibration problem with the independent active-set solver and return the
-/// objective of both solvers: (clarabel polished, active set). For tests and diagnostics.
+/// Σ w_k·(φ_kᵀc − P_loss,k)² over the loss map for coefficients `c` (all regions, basis order).
+fn objective_on_map(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings, c: &[f64]) -> f64 {
+    let p = basis.len();
+    loss_map
+        .points
+        .iter()
+        .enumerate()
+        .map(|(k, pt)| {
+            let r = region_of(settings.regions, pt.shaft_speed_radps);
+            let residual =
+                pt.loss_w - basis.loss_w(&c[r * p..(r + 1) * p], pt.torque_nm, pt.shaft_speed_radps);
+            weight_of(&settings.weighting, k, pt.loss_w) * residual * residual
+        })
+        .sum()
+}
+
+/// Solve the same calibration problem three ways and return each objective, summed over the
+/// map's points: (the settings' solver, clarabel polished on its active set, the independent
+/// active-set solver). For tests and diagnostics.
 pub fn cross_check_objectives(
     loss_map: &LossMap,
     basis: &LossBasis,
     settings: &FitSettings,
 ) -> Result<(f64, f64, f64), FitError> {
     let calibration = calibrate(loss_map, basis, settings)?;
-    let problem = assemble(loss_map, basis, settings)?.problem;
-    let clarabel = qp::solve(&problem)?;
-    let active = active_set::solve(&problem)?;
-    Ok((calibration.diagnostics.objective, clarabel.objective, active.objective))
+    let forced = FitSettings { solver: Solver::Clarabel, ..settings.clone() };
+    let clarabel = calibrate(loss_map, basis, &forced)?;
+    let assembled = assemble(loss_map, basis, settings)?;
+    let active = active_set::solve(&assembled.problem)?;
+    let c: Vec<f64> = active.x.iter().zip(&assembled.scale).map(|(x, d)| x * d).collect();
+    Ok((
+        calibration.diagnostics.objective,
+        clarabel.diagnostics.objective,
+        objective_on_map(loss_map, basis, settings, &c),
+    ))
 }

@@ -38,6 +38,7 @@ mod active_set;
 mod basis;
 mod calibrate;
 mod delaunay;
+mod design;
 mod dwell;
 mod error;
 mod exponent;
@@ -51,8 +52,8 @@ mod stats;
 
 pub use basis::{Family, LossBasis, Term};
 pub use calibrate::{
-    Calibration, Diagnostics, FitSettings, FittedPoint, RegionFit, RegionKind, Regions, Weighting, calibrate,
-    cross_check_objectives,
+    Calibration, Diagnostics, FitSettings, FittedPoint, RegionFit, RegionKind, Regions, Solver, Weighting,
+    calibrate, cross_check_objectives,
 };
 pub use dwell::cycle_dwell_weights;
 pub use error::FitError;

@@ -1,6 +1,12 @@
-//! Dense linear algebra on faer: incremental QR reduction of the design, equality-constrained
+//! Dense linear algebra on faer: incremental Gram and QR reductions of the design, equality-constrained
 //! least squares, singular values.
 
+// The Gram block update is `#[inline(always)]`: it runs inside pulp's SIMD dispatch.
+#![allow(clippy::inline_always)]
+// The fixed-width Gram kernel indexes rows and lanes by the same counters.
+#![allow(clippy::needless_range_loop)]
+
+use crate::design::{BLOCK, Column, dot};
 use crate::error::FitError;
 use faer::Mat;
 use faer::prelude::SolveLstsq;
@@ -61,6 +67,223 @@ impl QrReduction {
         let rho = if rows > m { self.r_aug[(m, m)] } else { 0.0 };
         (r, z, rho * rho)
     }
+
+    /// Finish and scale the columns of R to unit norm.
+    pub fn finish_scaled(self) -> ScaledReduction {
+        let (r, z, rho2) = self.finish();
+        ScaledReduction::from_unscaled(&r, z, rho2)
+    }
+}
+
+/// A design reduced to a scaled triangular least-squares problem: minimise ‖R·x − z‖² + ρ²
+/// over x, with c_j = x_j / norms_j the unscaled coefficients and every column of R of unit
+/// norm.
+#[derive(Debug, Clone)]
+pub struct ScaledReduction {
+    /// Upper triangular, m×m, unit-norm columns.
+    pub r: Mat<f64>,
+    /// Right-hand side, length m.
+    pub z: Vec<f64>,
+    /// Residual no coefficients can explain [W²].
+    pub rho2: f64,
+    /// Column norms of the weighted design.
+    pub norms: Vec<f64>,
+}
+
+impl ScaledReduction {
+    /// Scale a (non-scaled) triangular reduction: R·diag(1/norms). `None` if a column is zero.
+    fn from_unscaled(r: &Mat<f64>, z: Vec<f64>, rho2: f64) -> Self {
+        let m = r.ncols();
+        let norms: Vec<f64> =
+            (0..m).map(|j| (0..r.nrows()).map(|i| r[(i, j)] * r[(i, j)]).sum::<f64>().sqrt()).collect();
+        let r = Mat::from_fn(m, m, |i, j| if norms[j] > 0.0 { r[(i, j)] / norms[j] } else { 0.0 });
+        Self { r, z, rho2, norms }
+    }
+}
+
+/// The least-squares problem reduced through the augmented Gram matrix [A b]ᵀ[A b] in one
+/// pass: (m+1)(m+2)/2 multiply-adds per row and no storage of the design.
+///
+/// Forming the Gram matrix squares the condition number, so the result is only used when the
+/// scaled design is well conditioned (the caller checks κ and falls back to [`QrReduction`]);
+/// the columns are scaled before the Cholesky factorisation, which is what keeps terms of
+/// very different magnitude (1 and ω³) from spoiling it.
+#[derive(Debug, Clone)]
+pub struct GramReduction {
+    columns: usize,
+    /// Packed upper triangle of the augmented Gram matrix, all rows so far.
+    total: Vec<f64>,
+    /// Kahan compensation of `total`: each block's sums are added compensated, so the
+    /// rounding error does not grow with the number of blocks.
+    compensation: Vec<f64>,
+    /// Scratch for masked columns.
+    masked: Vec<Column>,
+}
+
+impl GramReduction {
+    /// An empty reduction for `columns` unknowns.
+    pub fn new(columns: usize) -> Self {
+        let packed = (columns + 1) * (columns + 2) / 2;
+        Self { columns, total: vec![0.0; packed], compensation: vec![0.0; packed], masked: Vec::new() }
+    }
+
+    /// Add another reduction's sums (of other rows), compensated.
+    pub fn merge(&mut self, other: &Self) {
+        for k in 0..self.total.len() {
+            let y = (other.total[k] - other.compensation[k]) - self.compensation[k];
+            let t = self.total[k] + y;
+            self.compensation[k] = (t - self.total[k]) - y;
+            self.total[k] = t;
+        }
+    }
+
+    /// Whether every sum is finite (a NaN or infinite value in any row makes it false).
+    pub fn is_finite(&self) -> bool {
+        self.total.iter().all(|v| v.is_finite())
+    }
+
+    /// Add a block of rows: the design's columns and the right-hand side (entries beyond the
+    /// block's rows must be 0), only the rows where `mask` is 1 when a mask is given.
+    #[inline(always)]
+    pub fn add_block(&mut self, design: &[Column], rhs: &Column, mask: Option<&Column>) {
+        let w = self.columns + 1;
+        let mut scratch = std::mem::take(&mut self.masked);
+        if let Some(m) = mask {
+            scratch.resize(w, [0.0; BLOCK]);
+            for (i, out) in scratch.iter_mut().enumerate() {
+                let c = if i < self.columns { &design[i] } else { rhs };
+                for k in 0..BLOCK {
+                    out[k] = c[k] * m[k];
+                }
+            }
+        }
+        let column = |i: usize| match mask {
+            Some(_) => &scratch[i],
+            None if i < self.columns => &design[i],
+            None => rhs,
+        };
+        if w <= MAX_FIXED_WIDTH {
+            let refs: [&Column; MAX_FIXED_WIDTH] = std::array::from_fn(|i| column(i.min(w - 1)));
+            let sums = block_gram(&refs, w);
+            self.add_sums(&sums[..w * (w + 1) / 2]);
+        } else {
+            let mut sums = Vec::with_capacity(w * (w + 1) / 2);
+            for i in 0..w {
+                for j in i..w {
+                    sums.push(dot(column(i), column(j)));
+                }
+            }
+            self.add_sums(&sums);
+        }
+        self.masked = scratch;
+    }
+
+    /// Add a block's packed sums, compensated.
+    #[inline(always)]
+    fn add_sums(&mut self, sums: &[f64]) {
+        for (k, &sum) in sums.iter().enumerate() {
+            let y = sum - self.compensation[k];
+            let t = self.total[k] + y;
+            self.compensation[k] = (t - self.total[k]) - y;
+            self.total[k] = t;
+        }
+    }
+
+    /// Finish: the scaled reduction, or `None` when a column is zero or the scaled Gram
+    /// matrix is not numerically positive definite (then reduce by QR instead).
+    pub fn finish(self) -> Option<ScaledReduction> {
+        let m = self.columns;
+        let w = m + 1;
+        // Packed index of (i, j), i ≤ j.
+        let at = |i: usize, j: usize| i * w - i * (i + 1) / 2 + j;
+        let norms: Vec<f64> = (0..m).map(|j| self.total[at(j, j)].sqrt()).collect();
+        if norms.iter().any(|n| !(n.is_finite() && *n > 0.0)) {
+            return None;
+        }
+        let g = |i: usize, j: usize| {
+            let (i, j) = if i <= j { (i, j) } else { (j, i) };
+            self.total[at(i, j)] / (norms[i] * norms[j])
+        };
+        // Cholesky G = RᵀR of the scaled (unit-diagonal) Gram matrix.
+        let mut r = Mat::<f64>::zeros(m, m);
+        for j in 0..m {
+            let d = g(j, j) - (0..j).map(|k| r[(k, j)] * r[(k, j)]).sum::<f64>();
+            // A pivot this small means κ > 1e6: the caller would refuse it anyway.
+            if d.is_nan() || d <= 1e-12 {
+                return None;
+            }
+            let rjj = d.sqrt();
+            r[(j, j)] = rjj;
+            for i in j + 1..m {
+                r[(j, i)] = (g(j, i) - (0..j).map(|k| r[(k, j)] * r[(k, i)]).sum::<f64>()) / rjj;
+            }
+        }
+        // z = R⁻ᵀ·(D·Aᵀb) by forward substitution; ρ² = bᵀb − ‖z‖².
+        let mut z = vec![0.0; m];
+        for i in 0..m {
+            let h = self.total[at(i, m)] / norms[i];
+            z[i] = (h - (0..i).map(|k| r[(k, i)] * z[k]).sum::<f64>()) / r[(i, i)];
+        }
+        let rho2 = (self.total[at(m, m)] - z.iter().map(|v| v * v).sum::<f64>()).max(0.0);
+        Some(ScaledReduction { r, z, rho2, norms })
+    }
+}
+
+/// Widest augmented design (terms + 1) with a register-blocked Gram update.
+const MAX_FIXED_WIDTH: usize = 8;
+
+/// Packed upper triangle of CᵀC for a block's first `w` columns C (w ≤ 8).
+#[inline(always)]
+fn block_gram(columns: &[&Column; MAX_FIXED_WIDTH], w: usize) -> [f64; 36] {
+    match w {
+        1 => fixed_gram::<1>(columns),
+        2 => fixed_gram::<2>(columns),
+        3 => fixed_gram::<3>(columns),
+        4 => fixed_gram::<4>(columns),
+        5 => fixed_gram::<5>(columns),
+        6 => fixed_gram::<6>(columns),
+        7 => fixed_gram::<7>(columns),
+        _ => fixed_gram::<8>(columns),
+    }
+}
+
+/// The Gram update for a fixed width: four rows at a time, every product of the row group
+/// accumulated at once (one load per value instead of two per product), four lanes per sum.
+#[inline(always)]
+fn fixed_gram<const W: usize>(columns: &[&Column; MAX_FIXED_WIDTH]) -> [f64; 36] {
+    const LANES: usize = 4;
+    let mut acc = [[[0.0_f64; LANES]; W]; W];
+    for group in 0..BLOCK / LANES {
+        let v: [[f64; LANES]; W] =
+            std::array::from_fn(|i| std::array::from_fn(|l| columns[i][group * LANES + l]));
+        for i in 0..W {
+            for j in i..W {
+                for l in 0..LANES {
+                    acc[i][j][l] += v[i][l] * v[j][l];
+                }
+            }
+        }
+    }
+    let mut sums = [0.0; 36];
+    let mut k = 0;
+    for i in 0..W {
+        for j in i..W {
+            let a = acc[i][j];
+            sums[k] = (a[0] + a[2]) + (a[1] + a[3]);
+            k += 1;
+        }
+    }
+    sums
+}
+
+/// Solve the upper-triangular system R·x = z by back substitution.
+pub fn back_substitute(r: &Mat<f64>, z: &[f64]) -> Vec<f64> {
+    let m = r.ncols();
+    let mut x = vec![0.0; m];
+    for i in (0..m).rev() {
+        x[i] = (z[i] - (i + 1..m).map(|j| r[(i, j)] * x[j]).sum::<f64>()) / r[(i, i)];
+    }
+    x
 }
 
 /// Singular values of a small matrix, largest first.

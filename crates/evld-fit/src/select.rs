@@ -140,7 +140,7 @@ pub fn select(
             match calibrate(loss_map, &c.basis, &c.settings) {
                 Ok(fit) => {
                     let k = (c.basis.len() * regions).saturating_sub(fit.diagnostics.continuity_constraints);
-                    let sse: f64 = fit.points.iter().map(|p| p.residual_w * p.residual_w).sum();
+                    let sse: f64 = fit.regions.iter().map(|r| r.rmse_w * r.rmse_w * r.points as f64).sum();
                     let nf = n as f64;
                     let ll = nf * (sse.max(f64::MIN_POSITIVE) / nf).ln();
                     let score = CandidateScore {

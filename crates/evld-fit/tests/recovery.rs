@@ -2,7 +2,7 @@
 
 use approx::assert_relative_eq;
 use evld_fit::{
-    FitError, FitSettings, LossBasis, LossMap, Quadrants, Regions, Weighting, calibrate,
+    FitError, FitSettings, LossBasis, LossMap, Quadrants, Regions, Solver, Weighting, calibrate,
     cross_check_objectives,
 };
 use evld_sim::{EfficiencyMap, MapPoint};
@@ -73,13 +73,15 @@ fn two_regions(continuity: bool) -> FitSettings {
 }
 
 fn assert_objectives_agree(loss_map: &LossMap, basis: &LossBasis, settings: &FitSettings) {
-    let (polished, _clarabel, active) = cross_check_objectives(loss_map, basis, settings).unwrap();
+    let (auto, polished, active) = cross_check_objectives(loss_map, basis, settings).unwrap();
     // Objectives are sums of squared W; compare relative to the data's scale where the fit is exact.
     let scale: f64 = loss_map.points.iter().map(|p| p.loss_w * p.loss_w).sum();
-    assert!(
-        (polished - active).abs() <= 1e-8 * polished.max(active) + 1e-18 * scale,
-        "clarabel (polished) {polished} vs active set {active}"
-    );
+    for (name, value) in [("clarabel (polished)", polished), ("the default solver path", auto)] {
+        assert!(
+            (value - active).abs() <= 1e-8 * value.max(active) + 1e-18 * scale,
+            "{name} {value} vs active set {active}"
+        );
+    }
 }
 
 #[test]
@@ -88,18 +90,29 @@ fn exact_data_is_recovered_to_1e9_in_every_mode() {
         let map = generate(thesis_loss, quadrants, None, || 0.0);
         let loss_map = LossMap::from_map(&map, Quadrants::Both);
         let basis = LossBasis::thesis(1.0);
-        for settings in [FitSettings::default(), two_regions(true), two_regions(false)] {
-            let fit = calibrate(&loss_map, &basis, &settings).unwrap();
-            for region in &fit.regions {
-                let c = &region.coefficients;
-                assert_relative_eq!(c[0], 300.0, max_relative = 1e-9);
-                assert_relative_eq!(c[1], 0.35, max_relative = 1e-9);
-                assert_relative_eq!(c[2], 1.5, max_relative = 1e-9);
-                assert!(c[3].abs() < 1e-15, "K_W = {}", c[3]);
-                assert!(region.rmse_w < 1e-6);
+        for base in [FitSettings::default(), two_regions(true), two_regions(false)] {
+            // Both solver paths: the KKT-certified least squares (K_W lands on its bound
+            // exactly) and clarabel polished on its active set.
+            for solver in [Solver::Auto, Solver::Clarabel] {
+                let settings = FitSettings { solver, ..base.clone() };
+                let fit = calibrate(&loss_map, &basis, &settings).unwrap();
+                for region in &fit.regions {
+                    let c = &region.coefficients;
+                    assert_relative_eq!(c[0], 300.0, max_relative = 1e-9);
+                    assert_relative_eq!(c[1], 0.35, max_relative = 1e-9);
+                    assert_relative_eq!(c[2], 1.5, max_relative = 1e-9);
+                    assert!(c[3].abs() < 1e-15, "K_W = {}", c[3]);
+                    assert!(region.rmse_w < 1e-6);
+                }
+                match solver {
+                    Solver::Auto => assert_eq!(fit.diagnostics.solver, "kkt_certified"),
+                    Solver::Clarabel => {
+                        assert!(fit.diagnostics.solver == "clarabel" && fit.diagnostics.polished);
+                    }
+                }
+                assert_eq!(fit.diagnostics.reduction, "gram");
+                assert_objectives_agree(&loss_map, &basis, &settings);
             }
-            assert!(fit.diagnostics.polished);
-            assert_objectives_agree(&loss_map, &basis, &settings);
         }
     }
 }
@@ -200,6 +213,117 @@ fn unidentifiable_and_too_small_problems_are_errors() {
         ..FitSettings::default()
     };
     assert!(calibrate(&LossMap::from_map(&map, Quadrants::Both), &basis, &settings).is_err());
+}
+
+/// A dense map of `side` × `side` exact points (thesis losses), for the large-map paths.
+fn dense_map(side: u32) -> LossMap {
+    let mut points = Vec::new();
+    for i in 1..=side {
+        let w = 1250.0 * f64::from(i) / f64::from(side);
+        for l in 1..=side {
+            let t = max_torque_nm(w) * f64::from(l) / f64::from(side);
+            let p = t * w;
+            points.push(MapPoint {
+                shaft_speed_radps: w,
+                torque_nm: t,
+                efficiency_frac: p / (p + thesis_loss(t, w)),
+            });
+        }
+    }
+    LossMap::from_map(&EfficiencyMap::new(points).unwrap(), Quadrants::Both)
+}
+
+#[test]
+fn an_ill_conditioned_design_is_reduced_by_qr_and_still_recovered() {
+    // ω, ω^1.25 and ω^1.5 are nearly collinear over the map's speeds: the scaled design's
+    // condition number is far above the 1e3 up to which the one-pass Gram reduction is used.
+    let truth = [300.0, 0.35, 1.5, 0.2, 0.02];
+    let loss = |t: f64, w: f64| {
+        truth[0] + truth[1] * t * t + truth[2] * w + truth[3] * w.powf(1.25) + truth[4] * w.powf(1.5)
+    };
+    let map = generate(loss, &[1.0], None, || 0.0);
+    let loss_map = LossMap::from_map(&map, Quadrants::Both);
+    let basis = LossBasis::custom("1, T^2, w, w^1.25, w^1.5").unwrap();
+    let fit = calibrate(&loss_map, &basis, &FitSettings::default()).unwrap();
+    assert_eq!(fit.diagnostics.reduction, "qr", "condition {}", fit.regions[0].condition_number);
+    assert!(fit.regions[0].condition_number > 1e3);
+    for (got, want) in fit.regions[0].coefficients.iter().zip(truth) {
+        assert_relative_eq!(*got, want, max_relative = 1e-6);
+    }
+}
+
+#[test]
+fn shuffled_points_mix_regions_within_blocks_and_change_nothing() {
+    // Sorted by speed, almost every block of 64 points lies in one region; shuffled, every
+    // block mixes both, and the masked path must give the same fit.
+    let sorted = dense_map(60);
+    let mut shuffled = sorted.clone();
+    let mut rng = Normal(0xB10C_5EED);
+    for i in (1..shuffled.points.len()).rev() {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let j = (rng.uniform() * (i + 1) as f64) as usize;
+        shuffled.points.swap(i, j.min(i));
+    }
+    let basis = LossBasis::thesis(1.0);
+    let settings = two_regions(true);
+    let a = calibrate(&sorted, &basis, &settings).unwrap();
+    let b = calibrate(&shuffled, &basis, &settings).unwrap();
+    for (ra, rb) in a.regions.iter().zip(&b.regions) {
+        assert_eq!(ra.points, rb.points);
+        for (x, y) in ra.coefficients.iter().zip(&rb.coefficients) {
+            // K_W is 0 in truth: compare at the scale of its loss, K_W·ω_max³ < 1e-9 W.
+            assert!((x - y).abs() <= 1e-10 * x.abs() + 1e-18, "{x} vs {y}");
+        }
+        assert_relative_eq!(ra.rmse_w, rb.rmse_w, epsilon = 1e-9);
+    }
+}
+
+#[test]
+fn a_large_map_is_reduced_in_parallel_chunks_and_recovered_exactly() {
+    // 400² = 160 000 points: above the parallel threshold, three chunks merged in order.
+    let loss_map = dense_map(400);
+    let basis = LossBasis::thesis(1.0);
+    for settings in [FitSettings::default(), two_regions(true)] {
+        let fit = calibrate(&loss_map, &basis, &settings).unwrap();
+        let total: usize = fit.regions.iter().map(|r| r.points).sum();
+        assert_eq!(total, 160_000);
+        for region in &fit.regions {
+            let c = &region.coefficients;
+            assert_relative_eq!(c[0], 300.0, max_relative = 1e-9);
+            assert_relative_eq!(c[1], 0.35, max_relative = 1e-9);
+            assert_relative_eq!(c[2], 1.5, max_relative = 1e-9);
+            assert!(region.rmse_w < 1e-6 && region.max_abs_residual_w < 1e-5);
+        }
+        // Twice the same input, the same bits (the chunks are fixed, not per thread).
+        let again = calibrate(&loss_map, &basis, &settings).unwrap();
+        assert_eq!(fit.regions, again.regions);
+    }
+}
+
+#[test]
+fn kkt_certified_and_clarabel_agree_where_a_bound_is_active() {
+    // Rounded to 0.01 pp like a datasheet: K_W's unconstrained estimate is negative, so the
+    // certified path must hold it at 0 and match clarabel.
+    let map = generate(thesis_loss, &[1.0, -1.0], Some(0.01), || 0.0);
+    let loss_map = LossMap::from_map(&map, Quadrants::Both);
+    let basis = LossBasis::thesis(1.0);
+    let mut bound_active = false;
+    for base in [FitSettings::default(), two_regions(true), two_regions(false)] {
+        let auto = calibrate(&loss_map, &basis, &base).unwrap();
+        let forced =
+            calibrate(&loss_map, &basis, &FitSettings { solver: Solver::Clarabel, ..base.clone() }).unwrap();
+        assert_eq!(forced.diagnostics.solver, "clarabel");
+        bound_active |= auto.regions.iter().any(|r| r.at_bound.iter().any(|b| *b));
+        for (ra, rc) in auto.regions.iter().zip(&forced.regions) {
+            // Coefficients agree to 1e-9 of their contribution at the top speed (K_W sits at
+            // a degenerate bound: clarabel may leave it at 1e-18 instead of 0).
+            for (x, y) in ra.coefficients.iter().zip(&rc.coefficients) {
+                assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-15, "{x} vs {y}");
+            }
+        }
+        assert_relative_eq!(auto.diagnostics.objective, forced.diagnostics.objective, max_relative = 1e-9);
+    }
+    assert!(bound_active, "no setting had an active bound: the test would not test the certificate");
 }
 
 proptest! {
