@@ -2,7 +2,10 @@
 
 use crate::cycle::locate;
 use crate::error::{IoError, Location};
-use crate::table::{Columns, Header, SheetChoice, is_workbook, normalize_header, read_columns, read_sheet};
+use crate::table::{
+    Columns, Header, LineCounter, SheetChoice, is_workbook, line_end_of, normalize_header, read_columns,
+    read_sheet,
+};
 use crate::units::{pct_to_frac, rpm_to_radps};
 use evld_sim::{EfficiencyMap, MAX_MAP_POINTS, MapPoint, MotorEnvelope, SimError};
 use std::path::Path;
@@ -299,9 +302,13 @@ fn read_grid(
     sources: &mut PointSources,
     warnings: &mut Vec<String>,
 ) -> Result<(), IoError> {
-    let file = std::fs::File::open(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
-    let mut reader =
-        csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(file);
+    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let mut lines = LineCounter::new(&bytes, 1, line_end_of(&bytes));
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(bytes.as_slice());
     let mut records = reader.records();
     let csv_error = |e: csv::Error| IoError::Format {
         path: path.to_owned(),
@@ -345,7 +352,7 @@ fn read_grid(
     let mut cols = Vec::new();
     for record in records {
         let record = record.map_err(csv_error)?;
-        let row = record.position().map_or(0, |p| p.line() as usize);
+        let row = lines.line_of(record.position().map_or(0, csv::Position::byte));
         if record.iter().all(str::is_empty) {
             continue;
         }

@@ -2,6 +2,7 @@
 
 use approx::assert_relative_eq;
 use evld_io::{MapLayout, read_envelope, read_motor_map};
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 fn data(relative: &str) -> PathBuf {
@@ -92,4 +93,63 @@ fn workbook_cells_are_located_by_sheet_row_and_letter() {
     std::fs::write(&p, b"\x89PNG\r\n\x1a\nnot a workbook").unwrap();
     let e = read_motor_map(&p).unwrap_err().to_string();
     assert!(e.contains("not a readable spreadsheet"), "{e}");
+}
+
+/// A long-format CSV of `rows` distinct points, about 30 bytes a row, with CRLF line ends.
+fn large_csv(rows: usize) -> String {
+    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\r\n");
+    for k in 0..rows {
+        let speed = 100 + k / 500;
+        let torque = 1 + k % 500;
+        writeln!(text, "{speed},{torque}.25,{}.5\r", 50 + k % 40).unwrap();
+    }
+    text
+}
+
+#[test]
+fn a_large_csv_is_read_in_parallel_parts_like_a_serial_read() {
+    // 250 000 rows ≈ 6.5 MB: above the 4 MB from which the data are split at line ends.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("large.csv");
+    let rows = 250_000;
+    std::fs::write(&path, large_csv(rows)).unwrap();
+    let map = read_motor_map(&path).unwrap();
+    assert_eq!(map.map.len(), rows);
+    // Every point kept its file row (header on line 1), in file order.
+    for k in [0, 1, 124_999, 125_000, 249_999] {
+        assert_eq!(map.sources.get(k).unwrap().row, k + 2, "point {k}");
+    }
+    let last =
+        map.map.points().iter().find(|p| (p.torque_nm - 500.25).abs() < 1e-9 && p.shaft_speed_radps > 60.0);
+    assert!(last.is_some());
+
+    // A bad cell late in the file is reported at its own line, as a serial read would.
+    let mut text = large_csv(rows);
+    let line = 231_234; // file line of data row 231 233
+    let start = text.match_indices("\r\n").nth(line - 2).unwrap().0 + 2;
+    let end = start + text[start..].find(',').unwrap();
+    text.replace_range(start..end, "fast");
+    std::fs::write(&path, text).unwrap();
+    let message = read_motor_map(&path).unwrap_err().to_string();
+    assert!(message.contains(&format!("row {line}, column 1 (speed_rpm)")), "{message}");
+    assert!(message.contains("\"fast\" is not a number"), "{message}");
+}
+
+#[test]
+fn csv_rows_are_numbered_by_file_line_for_lf_crlf_and_cr_line_ends_and_blank_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, end) in [("lf.csv", "\n"), ("crlf.csv", "\r\n"), ("cr.csv", "\r")] {
+        let path = dir.path().join(name);
+        let text = ["speed_rpm,torque_nm,efficiency_pct", "1000,10,90", "", "2000,x,90", ""].join(end);
+        std::fs::write(&path, text).unwrap();
+        let message = read_motor_map(&path).unwrap_err().to_string();
+        // Line 4: header, one point, a blank line, then the bad torque.
+        assert!(message.contains("row 4, column 2 (torque_nm)"), "{name}: {message}");
+        // The grid layout likewise: torques across line 1, a speed row, a blank line, a bad cell.
+        let grid = dir.path().join(format!("grid_{name}"));
+        let text = ["efficiency_pct,10,20", "1000,90,91", "", "2000,92,ninety", ""].join(end);
+        std::fs::write(&grid, text).unwrap();
+        let message = read_motor_map(&grid).unwrap_err().to_string();
+        assert!(message.contains("row 4, column 3"), "grid {name}: {message}");
+    }
 }
