@@ -320,36 +320,64 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches:
 }
 
 /// loss_map.csv: one row per used point, written straight to its file by the returned
-/// function (a million-point map makes a ~70 MB table: it is never held in memory).
+/// function (a million-point map makes a ~65 MB table: it is never held in memory). A second
+/// thread formats blocks of rows while this one writes the previous block.
 pub fn loss_map_csv<'a>(
     run: &'a CalibrationRun,
     fit: &'a Calibration,
 ) -> impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a {
-    move |w| {
-        w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n")?;
-        let mut line = String::with_capacity(128);
-        for p in &run.loss_map.points {
+    /// Rows per formatted block (about 1 MB).
+    const BLOCK_ROWS: usize = 16_384;
+    let format_block = move |points: &[evld_fit::LossPoint]| {
+        let mut text = String::with_capacity(points.len() * 72);
+        for p in points {
             let f = fit.fitted_point(p);
-            line.clear();
             for (i, v) in [radps_to_rpm(p.shaft_speed_radps), p.torque_nm, frac_to_pct(p.efficiency_frac)]
                 .into_iter()
                 .enumerate()
             {
                 if i > 0 {
-                    line.push(',');
+                    text.push(',');
                 }
-                push_fixed(&mut line, v, 4);
+                push_fixed(&mut text, v, 4);
             }
-            line.push(',');
-            line.push_str(f.region.as_str());
+            text.push(',');
+            text.push_str(f.region.as_str());
             for v in [p.loss_w, f.fitted_loss_w, f.residual_w, frac_to_pct(f.fitted_efficiency_frac)] {
-                line.push(',');
-                push_fixed(&mut line, v, 4);
+                text.push(',');
+                push_fixed(&mut text, v, 4);
             }
-            line.push('\n');
-            w.write_all(line.as_bytes())?;
+            text.push('\n');
         }
-        Ok(())
+        text
+    };
+    move |w| {
+        w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n")?;
+        let points = &run.loss_map.points;
+        if points.len() <= BLOCK_ROWS {
+            return w.write_all(format_block(points).as_bytes());
+        }
+        std::thread::scope(|scope| {
+            // Blocks are formatted in parallel a window at a time on a second thread while
+            // this one writes; at most two windows wait, so memory stays a few MB.
+            let (sender, receiver) = std::sync::mpsc::sync_channel::<Vec<String>>(2);
+            scope.spawn(move || {
+                use rayon::prelude::*;
+                let blocks: Vec<&[evld_fit::LossPoint]> = points.chunks(BLOCK_ROWS).collect();
+                for window in blocks.chunks(4) {
+                    let texts = window.par_iter().map(|b| format_block(b)).collect();
+                    if sender.send(texts).is_err() {
+                        break; // the writer stopped on an error
+                    }
+                }
+            });
+            for texts in receiver {
+                for text in texts {
+                    w.write_all(text.as_bytes())?;
+                }
+            }
+            Ok(())
+        })
     }
 }
 
@@ -815,6 +843,12 @@ fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
 
 /// Calibrate one map into `out`; `quiet` leaves the console to the multi-map summary.
 fn calibrate_one(args: &CalibrateArgs, map: &Path, out: PathBuf, quiet: bool) -> Result<Headline> {
+    // The input's SHA-256 (for fit.json and the report) is computed while the map is read
+    // and fitted.
+    let hashing = {
+        let path = map.to_owned();
+        std::thread::spawn(move || sha256_hex(&path))
+    };
     let run = CalibrationRun::load(args, map, out)?;
     for w in &run.warnings {
         eprintln!("warning: {w}");
@@ -834,7 +868,7 @@ fn calibrate_one(args: &CalibrateArgs, map: &Path, out: PathBuf, quiet: bool) ->
         print_searches(&searches);
         print_fit(&run, &fit);
     }
-    let sha = sha256_hex(&run.map_path)?;
+    let sha = hashing.join().map_err(|_| anyhow::anyhow!("hashing {} failed", run.map_path.display()))??;
     let mut out = OutputSet::new();
     let mut json = serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches))?;
     json.push(b'\n');

@@ -111,49 +111,84 @@ impl<'a> OutputSet<'a> {
     }
 }
 
-/// Append `value` with `decimals` decimals, as `format!("{value:.decimals$}")` would (except
-/// that exact binary ties round away from zero), but by integer arithmetic: std's exact float formatting falls back to a slow big-number path for
-/// many values, which dominated writing million-row outputs.
+/// The two-digit strings 00, 01, …, 99, for writing numbers two digits at a time.
+const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
+2021222324252627282930313233343536373839\
+4041424344454647484950515253545556575859\
+6061626364656667686970717273747576777879\
+8081828384858687888990919293949596979899";
+
+/// Append `value` with `decimals` decimals, as `format!("{value:.decimals$}")` would, but by
+/// integer arithmetic: std's exact float formatting falls back to a slow big-number path for
+/// many values, which dominated writing million-row outputs. The one difference: a value
+/// within a rounding error of a tie (…5 in the first dropped digit) rounds away from zero,
+/// where std rounds the exact binary value (half to even).
 pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
     use std::fmt::Write as _;
-    let scale = 10_f64.powi(i32::try_from(decimals).unwrap_or(i32::MAX));
-    let scaled = (value * scale).round();
-    if decimals > 15 || !scaled.is_finite() || scaled.abs() >= 9.0e15 {
+    const POWERS: [f64; 16] =
+        [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
+    let Some(&scale) = POWERS.get(decimals as usize) else {
+        let _ = write!(out, "{value:.prec$}", prec = decimals as usize);
+        return;
+    };
+    let scaled = value * scale;
+    if !scaled.is_finite() || scaled.abs() >= 9.0e15 {
         let _ = write!(out, "{value:.prec$}", prec = decimals as usize);
         return;
     }
-    let n = scaled as i64;
-    let unit = 10_i64.pow(decimals);
-    if n < 0 {
-        out.push('-');
-    }
-    let m = n.unsigned_abs();
-    let (int, frac) = (m / unit as u64, m % unit as u64);
-    push_digits(out, int, 0);
-    if decimals > 0 {
-        out.push('.');
-        push_digits(out, frac, decimals as usize);
-    }
-}
-
-/// Decimal digits of `n`, left-padded with zeros to `width`.
-fn push_digits(out: &mut String, mut n: u64, width: usize) {
-    let mut buf = [0_u8; 20];
+    // Round half away from zero without a libm call: |scaled| < 9e15 < 2^53, so the integer
+    // part truncates exactly and the fraction |scaled| − trunc is exact.
+    let magnitude = scaled.abs();
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let truncated = magnitude as u64;
+    #[allow(clippy::cast_precision_loss)]
+    let mut m = truncated + u64::from(magnitude - truncated as f64 >= 0.5);
+    let negative = scaled < 0.0 && m > 0;
+    // Digits from the right into one buffer, two at a time, then a single push: sign,
+    // integer part, point, zero-padded fraction.
+    let mut buf = [0_u8; 24];
     let mut i = buf.len();
-    loop {
+    let mut left = decimals;
+    while left >= 2 {
+        let pair = (m % 100) as usize * 2;
+        m /= 100;
+        i -= 2;
+        buf[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+        left -= 2;
+    }
+    if left == 1 {
         i -= 1;
-        buf[i] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 {
+        buf[i] = b'0' + (m % 10) as u8;
+        m /= 10;
+    }
+    if decimals > 0 {
+        i -= 1;
+        buf[i] = b'.';
+    }
+    loop {
+        if m >= 10 {
+            let pair = (m % 100) as usize * 2;
+            m /= 100;
+            i -= 2;
+            buf[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+            if m == 0 {
+                // A leading zero of the last pair (e.g. 05): drop it.
+                if buf[i] == b'0' {
+                    i += 1;
+                }
+                break;
+            }
+        } else {
+            i -= 1;
+            buf[i] = b'0' + m as u8;
             break;
         }
     }
-    for _ in (buf.len() - i)..width {
-        out.push('0');
+    if negative {
+        i -= 1;
+        buf[i] = b'-';
     }
-    for &d in &buf[i..] {
-        out.push(char::from(d));
-    }
+    out.push_str(std::str::from_utf8(&buf[i..]).unwrap_or_default());
 }
 
 /// trace.csv: one row per sample, SI units in the header names (plus km/h and rpm columns for
@@ -231,6 +266,30 @@ mod tests {
                     want
                 };
                 assert_eq!(s, want, "{v} with {d} decimals");
+            }
+        }
+        // Pseudo-random values of every magnitude, away from ties: the same text as std.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        for _ in 0..20_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let mantissa = (state >> 11) as f64 / (1_u64 << 53) as f64 - 0.5;
+            let v = mantissa * 10_f64.powi((state % 17) as i32 - 6);
+            for d in [0_u32, 1, 3, 4, 6] {
+                let scaled = v * 10_f64.powi(i32::try_from(d).unwrap());
+                if (scaled.abs().fract() - 0.5).abs() < 1e-6 {
+                    continue;
+                }
+                let mut s = String::new();
+                push_fixed(&mut s, v, d);
+                let want = format!("{v:.prec$}", prec = d as usize);
+                let want = if want.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+                    want.trim_start_matches('-').to_owned()
+                } else {
+                    want
+                };
+                assert_eq!(s, want, "{v:e} with {d} decimals");
             }
         }
         // Exact binary ties round away from zero (std rounds them to even).
