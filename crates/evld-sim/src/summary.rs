@@ -85,18 +85,25 @@ pub fn summarize(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
     };
     let mut squared_error = 0.0;
     let mut unlimited = 0_usize;
+    // A trace holds finite numbers: a plain comparison is the maximum (one instruction,
+    // where f64::max also handles NaN).
+    let raise = |m: &mut f64, x: f64| {
+        if x > *m {
+            *m = x;
+        }
+    };
     for (k, (step, dt_s)) in steps.iter().zip(trace.step_durations_s()).enumerate() {
-        s.max_speed_mps = s.max_speed_mps.max(step.speed_mps);
-        s.max_pid_error_mps = s.max_pid_error_mps.max(step.speed_error_mps);
-        s.max_efficiency_frac = s.max_efficiency_frac.max(step.efficiency_frac.unwrap_or(0.0));
-        s.max_tractive_force_n = s.max_tractive_force_n.max(step.applied_force_n);
-        s.max_tractive_torque_nm = s.max_tractive_torque_nm.max(step.torque_nm);
-        s.max_battery_power_w = s.max_battery_power_w.max(step.battery_power_w);
-        s.max_motor_power_w = s.max_motor_power_w.max(step.mechanical_power_w);
-        s.max_copper_loss_w = s.max_copper_loss_w.max(step.losses.copper_w);
-        s.max_iron_loss_w = s.max_iron_loss_w.max(step.losses.iron_w);
-        s.max_windage_loss_w = s.max_windage_loss_w.max(step.losses.windage_w);
-        s.max_total_loss_w = s.max_total_loss_w.max(step.losses.total_w);
+        raise(&mut s.max_speed_mps, step.speed_mps);
+        raise(&mut s.max_pid_error_mps, step.speed_error_mps);
+        raise(&mut s.max_efficiency_frac, step.efficiency_frac.unwrap_or(0.0));
+        raise(&mut s.max_tractive_force_n, step.applied_force_n);
+        raise(&mut s.max_tractive_torque_nm, step.torque_nm);
+        raise(&mut s.max_battery_power_w, step.battery_power_w);
+        raise(&mut s.max_motor_power_w, step.mechanical_power_w);
+        raise(&mut s.max_copper_loss_w, step.losses.copper_w);
+        raise(&mut s.max_iron_loss_w, step.losses.iron_w);
+        raise(&mut s.max_windage_loss_w, step.losses.windage_w);
+        raise(&mut s.max_total_loss_w, step.losses.total_w);
         s.battery_energy_j += step.battery_power_w * dt_s;
         s.regenerated_energy_j -= step.battery_power_w.min(0.0) * dt_s;
         s.loss_energy_j += step.losses.total_w * dt_s;
@@ -114,8 +121,11 @@ pub fn summarize(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
             }
             Limit::Braking => s.braking_limited_steps += 1,
         }
-        s.final_soc_frac =
-            step.soc_frac - step.battery_current_a * dt_s / (vehicle.battery().capacity_ah * 3600.0);
+    }
+    // Each step records the state of charge at its start, and the last step has no
+    // duration: the final state of charge is the last step's.
+    if let Some(last) = steps.last() {
+        s.final_soc_frac = last.soc_frac;
     }
     s.limited_steps = s.traction_limited_steps + s.braking_limited_steps;
     if unlimited > 0 {
