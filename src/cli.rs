@@ -194,6 +194,15 @@ pub enum ModelArg {
     Two,
 }
 
+/// The driver's feed-forward.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FeedForwardArg {
+    /// C_0 + C_1·v + C_2·v² at the current speed (the thesis).
+    RoadLoad,
+    /// The road load plus m_tot·(v_ref,k+1 − v_ref,k)/Δt (not in the thesis).
+    RoadLoadInertia,
+}
+
 /// Where motor losses come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum EfficiencySourceArg {
@@ -239,6 +248,10 @@ pub struct SimulateArgs {
     /// Reproduce the printed thesis program exactly (see the README's table of differences).
     #[arg(long)]
     pub thesis: bool,
+    /// The driver's feed-forward: the road load (the thesis), or the road load plus the
+    /// inertial force of the reference's next acceleration (tracks within 1 km/h).
+    #[arg(long, value_enum, default_value = "road-load")]
+    pub feed_forward: FeedForwardArg,
     /// Output folder for trace.csv, summary.json and the report.
     #[arg(long, default_value = "reports/simulate")]
     pub out: PathBuf,

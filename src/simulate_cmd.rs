@@ -1,6 +1,6 @@
 //! `evld simulate`: run EV Model 1 or 2 over a cycle, print Table 5, write trace and summary.
 
-use crate::cli::{EfficiencySourceArg, ModelArg, SimulateArgs};
+use crate::cli::{EfficiencySourceArg, FeedForwardArg, ModelArg, SimulateArgs};
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use crate::text_table::TextTable;
 use anyhow::{Context, Result};
@@ -9,8 +9,8 @@ use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
 use evld_io::{OutputSet, read_cycle, read_envelope, read_motor_map, read_vehicle, trace_csv};
 use evld_report::{SimSeries, SimulateReport, Table};
 use evld_sim::{
-    DriveCycle, DriverModel, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Summary, Vehicle, simulate,
-    summarize,
+    DriveCycle, DriverModel, FeedForward, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Summary,
+    Vehicle, simulate, summarize,
 };
 use evld_sim::{SimTrace, battery_energy_with};
 use serde_json::{Value, json};
@@ -45,6 +45,10 @@ impl SimInputs {
                 ModelArg::Two => DriverModel::Force,
             },
             mode: if args.thesis { Mode::Thesis } else { Mode::Physics },
+            feed_forward: match args.feed_forward {
+                FeedForwardArg::RoadLoad => FeedForward::RoadLoad,
+                FeedForwardArg::RoadLoadInertia => FeedForward::RoadLoadAndInertia,
+            },
         };
         Ok(Self {
             vehicle,
@@ -200,6 +204,7 @@ pub fn summary_json(inputs: &SimInputs, s: &Summary) -> Value {
         json!({
             "model": inputs.settings.driver.number(),
             "mode": match inputs.settings.mode { Mode::Physics => "physics", Mode::Thesis => "thesis" },
+            "feed_forward": inputs.settings.feed_forward,
             "cycle": inputs.cycle_path.display().to_string(),
             "vehicle": inputs.vehicle_path.display().to_string(),
             "motor": inputs.motor_path.display().to_string(),
@@ -392,6 +397,15 @@ fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) -> SimulateRe
             match inputs.settings.mode {
                 Mode::Physics => "physics (evld's default)".to_owned(),
                 Mode::Thesis => "the printed thesis program (--thesis)".to_owned(),
+            },
+        ),
+        (
+            "feed-forward",
+            match inputs.settings.feed_forward {
+                FeedForward::RoadLoad => "road load C0 + C1·v + C2·v² (the thesis)".to_owned(),
+                FeedForward::RoadLoadAndInertia => {
+                    "road load + m_tot·Δv_ref/Δt (--feed-forward road-load-inertia)".to_owned()
+                }
             },
         ),
         (

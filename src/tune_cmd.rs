@@ -25,7 +25,11 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         ModelArg::Two => DriverModel::Force,
     };
     let settings = TuneSettings {
-        sim: SimSettings { driver, mode: if args.thesis { Mode::Thesis } else { Mode::Physics } },
+        sim: SimSettings {
+            driver,
+            mode: if args.thesis { Mode::Thesis } else { Mode::Physics },
+            ..SimSettings::default()
+        },
         oscillation_weight: args.oscillation_weight,
         ..TuneSettings::default()
     };

@@ -248,3 +248,24 @@ fn cycle_all_prints_a_consumption_table_for_every_bundled_cycle() {
         assert!(cells[0] > 5.0 && model > 50.0 && model < 300.0, "{line}");
     }
 }
+
+#[test]
+fn the_inertial_feed_forward_is_a_command_line_choice_recorded_in_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rms = Vec::new();
+    for ff in ["road-load", "road-load-inertia"] {
+        let out = dir.path().join(ff).display().to_string();
+        let o = evld(
+            &common::root(),
+            &["simulate", "--model", "2", "--feed-forward", ff, "--no-report", "--out", &out],
+        );
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join(ff).join("summary.json")).unwrap())
+                .unwrap();
+        let recorded = summary["settings"]["feed_forward"].as_str().unwrap().to_owned();
+        assert_eq!(recorded, if ff == "road-load" { "road_load" } else { "road_load_and_inertia" });
+        rms.push(summary["rms_error_unlimited_mps"].as_f64().unwrap());
+    }
+    assert!(rms[1] < 0.25 * rms[0], "{rms:?}");
+}

@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
     let motor = Motor { envelope: MotorEnvelope::new(w, tq).unwrap(), losses: LossModel::THESIS };
     let vehicle = Vehicle::new(thesis_city_car()).unwrap();
     for (name, driver) in [("model1_pedal", DriverModel::Pedal), ("model2_force", DriverModel::Force)] {
-        let settings = SimSettings { driver, mode: Mode::Physics };
+        let settings = SimSettings { driver, mode: Mode::Physics, ..SimSettings::default() };
         c.bench_function(&format!("dynamics_only_{name}"), |b| {
             b.iter(|| simulate(&vehicle, &motor, black_box(&cycle), &settings).unwrap());
         });

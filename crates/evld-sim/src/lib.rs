@@ -60,7 +60,9 @@ pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use error::SimError;
 pub use losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
 pub use pid::{Pid, PidGains, PidTerms};
-pub use simulate::{DriverModel, Mode, Motor, SimSettings, THESIS_MAX_SPEED_MPS, coast_down, simulate};
+pub use simulate::{
+    DriverModel, FeedForward, Mode, Motor, SimSettings, THESIS_MAX_SPEED_MPS, coast_down, simulate,
+};
 pub use summary::{Summary, battery_energy_with, summarize};
 pub use trace::{Limit, SimTrace, StepRecord};
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};

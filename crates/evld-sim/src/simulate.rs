@@ -46,6 +46,19 @@ pub enum Mode {
     Thesis,
 }
 
+/// What the driver adds to the PID output before the force saturation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeedForward {
+    /// The road load C_0 + C_1·v + C_2·v² at the current speed (the thesis).
+    #[default]
+    RoadLoad,
+    /// The road load plus the force that gives the reference's next acceleration,
+    /// m_tot·(v_ref,k+1 − v_ref,k)/Δt_k: a driver who reads the speed trace ahead, as on a
+    /// chassis dynamometer's driver aid. Not in the thesis.
+    RoadLoadAndInertia,
+}
+
 /// Settings of one simulation run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct SimSettings {
@@ -53,6 +66,9 @@ pub struct SimSettings {
     pub driver: DriverModel,
     /// Physics or printed-thesis behaviour.
     pub mode: Mode,
+    /// The driver's feed-forward.
+    #[serde(default)]
+    pub feed_forward: FeedForward,
 }
 
 /// The electric machine: its torque envelope and its loss model.
@@ -68,7 +84,8 @@ pub struct Motor {
 ///
 /// Per sample k (time t_k, reference v_ref,k, actual v_k):
 /// e = v_ref − v; the PID gives u; ω = v·τ; T_full = envelope(ω);
-/// Model 1: F = (u/100)·F_ach + FF, Model 2: F = u + FF, with FF = C_0 + C_1·v + C_2·v²;
+/// Model 1: F = (u/100)·F_ach + FF, Model 2: F = u + FF, with FF = C_0 + C_1·v + C_2·v²
+/// (plus m_tot·Δv_ref/Δt with [`FeedForward::RoadLoadAndInertia`]);
 /// F is saturated to the achievable force and the step flagged; T follows from F through
 /// the transmission; v_{k+1} = max(0, v_k + (F − F_res(v_k))/m_tot·(t_{k+1} − t_k)).
 /// Then the loss model, efficiency, battery power and state of charge at every sample.
@@ -94,6 +111,7 @@ pub fn simulate(
         });
     }
     let thesis = settings.mode == Mode::Thesis;
+    let inertia_feed_forward = settings.feed_forward == FeedForward::RoadLoadAndInertia;
     let eta = vehicle.transmission_efficiency_frac();
     let mass_kg = vehicle.equivalent_mass_kg();
     let road = *vehicle.road_load();
@@ -143,9 +161,17 @@ pub fn simulate(
         };
         let available_torque_nm = traction_limit_n * inverse_tau_eta;
         let road_load_n = road.c0_n + (c1 + road.c2_n_per_mps2 * speed_mps) * speed_mps;
+        let feed_forward_n = if inertia_feed_forward && k + 1 < n && dt_s > 0.0 {
+            road_load_n + mass_kg * (reference[k + 1] - reference_speed_mps) / dt_s
+        } else {
+            road_load_n
+        };
         let braking_limit_n = available_torque_nm * braking_tau;
 
-        let at_rest = !thesis && speed_mps <= 0.0 && reference_speed_mps <= 0.0;
+        // Standing still with nothing to do. A driver who reads the trace ahead (inertial
+        // feed-forward) already pushes in the sample before the launch.
+        let launching = inertia_feed_forward && k + 1 < n && reference[k + 1] > 0.0;
+        let at_rest = !thesis && speed_mps <= 0.0 && reference_speed_mps <= 0.0 && !launching;
         let (terms, command, demanded_force_n) = if at_rest {
             pid.hold(speed_error_mps);
             (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
@@ -159,9 +185,9 @@ pub fn simulate(
                         pid.back_calculate(&terms, pedal);
                     }
                     let scale_n = if pedal >= 0.0 { traction_limit_n } else { braking_limit_n };
-                    (terms, pedal, pedal * 0.01 * scale_n + road_load_n)
+                    (terms, pedal, pedal * 0.01 * scale_n + feed_forward_n)
                 }
-                DriverModel::Force => (terms, u, u + road_load_n),
+                DriverModel::Force => (terms, u, u + feed_forward_n),
             }
         };
         let (applied_force_n, limit) = if demanded_force_n > traction_limit_n {
@@ -174,11 +200,11 @@ pub fn simulate(
         if limit != Limit::None {
             // Anti-windup at the force limit. The thesis does it for Model 2 only.
             match (settings.driver, thesis) {
-                (DriverModel::Force, _) => pid.back_calculate(&terms, applied_force_n - road_load_n),
+                (DriverModel::Force, _) => pid.back_calculate(&terms, applied_force_n - feed_forward_n),
                 (DriverModel::Pedal, false) => {
                     let scale_n = if limit == Limit::Traction { traction_limit_n } else { braking_limit_n };
                     if scale_n > 0.0 {
-                        pid.back_calculate(&terms, (applied_force_n - road_load_n) / scale_n * 100.0);
+                        pid.back_calculate(&terms, (applied_force_n - feed_forward_n) / scale_n * 100.0);
                     }
                 }
                 (DriverModel::Pedal, true) => {}

@@ -3,7 +3,7 @@
 
 mod common;
 
-use evld_sim::{DriveCycle, DriverModel, Mode, SimSettings, Vehicle, simulate, thesis_city_car};
+use evld_sim::{DriveCycle, DriverModel, FeedForward, Mode, SimSettings, Vehicle, simulate, thesis_city_car};
 use proptest::prelude::*;
 
 proptest! {
@@ -18,6 +18,7 @@ proptest! {
         eta in 0.5..1.0_f64,
         force_model in any::<bool>(),
         thesis in any::<bool>(),
+        inertia in any::<bool>(),
     ) {
         let mut t = 0.0;
         let (mut time, mut speed) = (vec![0.0], vec![0.0]);
@@ -45,6 +46,7 @@ proptest! {
         let settings = SimSettings {
             driver: if force_model { DriverModel::Force } else { DriverModel::Pedal },
             mode: if thesis { Mode::Thesis } else { Mode::Physics },
+            feed_forward: if inertia { FeedForward::RoadLoadAndInertia } else { FeedForward::RoadLoad },
         };
         let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
         let (mut battery, mut motor_side, mut wheel, mut road, mut clamped) = (0.0, 0.0, 0.0, 0.0, false);

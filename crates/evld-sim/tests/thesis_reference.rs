@@ -5,11 +5,12 @@ mod common;
 
 use approx::assert_relative_eq;
 use evld_sim::{
-    DriverModel, Limit, Mode, SimSettings, Vehicle, coast_down, simulate, summarize, thesis_city_car,
+    DriverModel, FeedForward, Limit, Mode, SimSettings, Vehicle, coast_down, simulate, summarize,
+    thesis_city_car,
 };
 
 fn settings(driver: DriverModel, mode: Mode) -> SimSettings {
-    SimSettings { driver, mode }
+    SimSettings { driver, mode, ..SimSettings::default() }
 }
 
 /// The thesis's Table 5 (EV Model 1, WLTC class 3b) and its Model 2 total loss, reproduced
@@ -96,6 +97,47 @@ fn tracking_error_where_the_motor_is_not_limited() {
                 );
             }
         }
+    }
+}
+
+/// The criterion, "within 1 km/h of the reference wherever no limit is flagged", is
+/// met by a driver who also feeds forward the reference's next acceleration (not in the
+/// thesis). Model 2 meets it at every sample except the first after a limit releases (a
+/// speed deficit cannot vanish in one sample); Model 1 wherever the motor has not been
+/// limited yet (the first 1477 s of WLTC 3b): after the extra-high phase's limits its pedal
+/// authority, Kp·F_ach/100 with F_ach falling as 1/v, recovers in seconds, not one sample.
+#[test]
+fn an_inertial_feed_forward_tracks_within_1_kmh_where_no_limit_is_flagged() {
+    let vehicle = Vehicle::new(thesis_city_car()).unwrap();
+    let motor = common::standin_motor();
+    let cycle = common::cycle("wltc_class3b");
+    let kmh = 1.0 / 3.6;
+    for driver in [DriverModel::Pedal, DriverModel::Force] {
+        let with =
+            SimSettings { feed_forward: FeedForward::RoadLoadAndInertia, ..settings(driver, Mode::Physics) };
+        let trace = simulate(&vehicle, &motor, &cycle, &with).unwrap();
+        let first_limit_s =
+            trace.steps.iter().find(|r| r.limit != Limit::None).map_or(f64::INFINITY, |r| r.time_s);
+        assert!(first_limit_s > 1400.0, "{driver:?}: first limit at {first_limit_s} s");
+        for (k, r) in trace.steps.iter().enumerate() {
+            let after_limit = k > 0 && trace.steps[k - 1].limit != Limit::None;
+            let checked = match driver {
+                DriverModel::Force => r.limit == Limit::None && !after_limit,
+                DriverModel::Pedal => r.time_s < first_limit_s,
+            };
+            if checked {
+                assert!(
+                    r.speed_error_mps.abs() <= kmh,
+                    "{driver:?} at {} s: {} km/h",
+                    r.time_s,
+                    r.speed_error_mps * 3.6
+                );
+            }
+        }
+        // And it is far better than the thesis's road-load-only driver overall.
+        let without = simulate(&vehicle, &motor, &cycle, &settings(driver, Mode::Physics)).unwrap();
+        let (a, b) = (summarize(&trace, &vehicle), summarize(&without, &vehicle));
+        assert!(a.rms_error_unlimited_mps < 0.25 * b.rms_error_unlimited_mps, "{driver:?}: {a:?} vs {b:?}");
     }
 }
 

@@ -13,8 +13,10 @@ fn tuned_gains_beat_the_thesis_gains_on_wltc_and_us06_for_both_models() {
     for name in ["wltc_class3b", "us06"] {
         let cycles = [common::cycle(name)];
         for driver in [DriverModel::Pedal, DriverModel::Force] {
-            let settings =
-                TuneSettings { sim: SimSettings { driver, mode: Mode::Physics }, ..TuneSettings::default() };
+            let settings = TuneSettings {
+                sim: SimSettings { driver, mode: Mode::Physics, ..SimSettings::default() },
+                ..TuneSettings::default()
+            };
             let result = tune_pid(&vehicle, &motor, &cycles, &settings).unwrap();
             let (s, t) = (&result.start_score, &result.tuned_score);
             println!(
