@@ -99,6 +99,24 @@ pub fn simulate(
     cycle: &DriveCycle,
     settings: &SimSettings,
 ) -> Result<SimTrace, SimError> {
+    // One compiled loop per (mode, model): with the choices known at compile time the loop
+    // carries fewer live values and branches (same arithmetic, same results).
+    match (settings.mode, settings.driver) {
+        (Mode::Physics, DriverModel::Pedal) => simulate_as::<false, true>(vehicle, motor, cycle, *settings),
+        (Mode::Physics, DriverModel::Force) => simulate_as::<false, false>(vehicle, motor, cycle, *settings),
+        (Mode::Thesis, DriverModel::Pedal) => simulate_as::<true, true>(vehicle, motor, cycle, *settings),
+        (Mode::Thesis, DriverModel::Force) => simulate_as::<true, false>(vehicle, motor, cycle, *settings),
+    }
+}
+
+/// [`simulate`] for one mode (`THESIS`) and model (`PEDAL`: Model 1).
+fn simulate_as<const THESIS: bool, const PEDAL: bool>(
+    vehicle: &Vehicle,
+    motor: &Motor,
+    cycle: &DriveCycle,
+    settings: SimSettings,
+) -> Result<SimTrace, SimError> {
+    let driver = if PEDAL { DriverModel::Pedal } else { DriverModel::Force };
     let tau = vehicle.tau_per_m();
     let envelope = &motor.envelope;
     let cycle_max_radps = cycle.max_speed_mps() * tau;
@@ -110,7 +128,7 @@ pub fn simulate(
             tau_per_m: tau,
         });
     }
-    let thesis = settings.mode == Mode::Thesis;
+    let thesis = THESIS;
     let inertia_feed_forward = settings.feed_forward == FeedForward::RoadLoadAndInertia;
     let eta = vehicle.transmission_efficiency_frac();
     let mass_kg = vehicle.equivalent_mass_kg();
@@ -118,7 +136,7 @@ pub fn simulate(
     let c1 = if thesis { 0.0 } else { road.c1_n_per_mps };
     let battery = *vehicle.battery();
     let battery_charge_as = battery.capacity_ah * 3600.0;
-    let gains = match settings.driver {
+    let gains = match driver {
         DriverModel::Pedal => vehicle.params().pedal_gains,
         DriverModel::Force => vehicle.params().force_gains,
     };
@@ -178,7 +196,7 @@ pub fn simulate(
         } else {
             let u = pid.command_for(speed_error_mps, dt_back_s, inverse_dt_back);
             let terms = pid.update(speed_error_mps, dt_back_s, inverse_dt_back);
-            match settings.driver {
+            match driver {
                 DriverModel::Pedal => {
                     let pedal = u.clamp(-100.0, 100.0);
                     if pedal.total_cmp(&u).is_ne() {
@@ -199,7 +217,7 @@ pub fn simulate(
         };
         if limit != Limit::None {
             // Anti-windup at the force limit. The thesis does it for Model 2 only.
-            match (settings.driver, thesis) {
+            match (driver, thesis) {
                 (DriverModel::Force, _) => pid.back_calculate(&terms, applied_force_n - feed_forward_n),
                 (DriverModel::Pedal, false) => {
                     let scale_n = if limit == Limit::Traction { traction_limit_n } else { braking_limit_n };
@@ -279,7 +297,7 @@ pub fn simulate(
     if thesis {
         apply_thesis_limit_lines(&mut steps);
     }
-    Ok(SimTrace { settings: *settings, steps })
+    Ok(SimTrace { settings, steps })
 }
 
 /// The envelope as traction force against vehicle speed: on segment i,
