@@ -84,7 +84,9 @@ pub struct ScaledReduction {
     pub r: Mat<f64>,
     /// Right-hand side, length m.
     pub z: Vec<f64>,
-    /// Residual no coefficients can explain [W²].
+    /// Residual no coefficients can explain [W²]. From the Gram reduction it is
+    /// bᵀb − ‖z‖², accurate only to a few ε·bᵀb: use it for scaling and for comparing
+    /// candidates (where it cancels), not as the objective.
     pub rho2: f64,
     /// Column norms of the weighted design.
     pub norms: Vec<f64>,
@@ -419,6 +421,47 @@ mod tests {
         assert_relative_eq!(x[1], 2.0, max_relative = 1e-10);
         assert_relative_eq!(x[2], 3.0, max_relative = 1e-10);
         assert!(rho2 < 1e-12);
+    }
+
+    #[test]
+    fn gram_and_qr_reductions_give_the_same_least_squares() {
+        // 1000 rows of a 4-term design with terms of very different size (1, x², x, x³ with
+        // x up to 1000) and a noisy right-hand side, fed to the Gram reduction in blocks.
+        let rows: Vec<([f64; 4], f64)> = (0..1000)
+            .map(|i| {
+                let x = 1.0 + f64::from(i) * 0.999;
+                let noise = f64::from((i * 7919) % 101) / 101.0 - 0.5;
+                ([1.0, x * x, x, x * x * x], 300.0 + 0.35 * x * x + 1.5 * x + 1e-6 * x * x * x + noise)
+            })
+            .collect();
+        let mut qr = QrReduction::new(4);
+        let mut gram = GramReduction::new(4);
+        for chunk in rows.chunks(BLOCK) {
+            let mut design = vec![[0.0; BLOCK]; 4];
+            let mut rhs = [0.0; BLOCK];
+            for (k, (a, b)) in chunk.iter().enumerate() {
+                qr.push_row(a, *b);
+                for j in 0..4 {
+                    design[j][k] = a[j];
+                }
+                rhs[k] = *b;
+            }
+            gram.add_block(&design, &rhs, None);
+        }
+        let (q, g) = (qr.finish_scaled(), gram.finish().unwrap());
+        let (xq, xg) = (back_substitute(&q.r, &q.z), back_substitute(&g.r, &g.z));
+        for j in 0..4 {
+            assert_relative_eq!(q.norms[j], g.norms[j], max_relative = 1e-13);
+            assert_relative_eq!(xq[j] / q.norms[j], xg[j] / g.norms[j], max_relative = 1e-9);
+        }
+        // ρ² = bᵀb − ‖z‖² from the Gram matrix cancels: accurate to a few ε·bᵀb only (which
+        // is why the reported objective is summed from the points).
+        let btb: f64 = rows.iter().map(|(_, b)| b * b).sum();
+        assert!((q.rho2 - g.rho2).abs() <= 1e-13 * btb, "{} vs {} (bᵀb {btb:e})", q.rho2, g.rho2);
+        // A zero column is refused (the caller then reduces by QR and reports the rank).
+        let mut empty = GramReduction::new(2);
+        empty.add_block(&[[1.0; BLOCK], [0.0; BLOCK]], &[1.0; BLOCK], None);
+        assert!(empty.finish().is_none());
     }
 
     #[test]
