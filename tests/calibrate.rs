@@ -69,6 +69,17 @@ fn standin_reproduces_thesis_coefficients_two_regions_with_continuity() {
     let base = fit["base_speed_rpm"].as_f64().unwrap();
     assert!((base - 3220.3).abs() < 1.0, "{base}");
     assert!(fit["diagnostics"]["continuity_max_gap_w"].as_f64().unwrap() < 1e-6);
+    // Clarabel, forced, reaches the same optimum as the default KKT-certified path.
+    assert_eq!(fit["settings"]["solver"], "auto");
+    assert_eq!(fit["diagnostics"]["solver"], "kkt_certified");
+    let forced = calibrate(dir.path(), &["--regions", "2", "--solver", "clarabel"]);
+    assert_eq!(forced["diagnostics"]["solver"], "clarabel");
+    for (a, b) in regions.iter().zip(forced["regions"].as_array().unwrap()) {
+        for key in ["p_base_w", "k_t", "k_i", "k_w"] {
+            let (x, y) = (coefficient(a, key), coefficient(b, key));
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-15, "{key}: {x} vs {y}");
+        }
+    }
 }
 
 #[test]
