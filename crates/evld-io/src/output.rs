@@ -251,21 +251,24 @@ soc_frac,battery_energy_wh\n",
 mod tests {
     use super::*;
 
+    /// std's fixed formatting, with "-0.0000" printed as "0.0000" as push_fixed does (std
+    /// rounds half to even on the exact binary value; both agree away from ties).
+    fn std_fixed(v: f64, d: u32) -> String {
+        let text = format!("{v:.prec$}", prec = d as usize);
+        if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+            text.trim_start_matches('-').to_owned()
+        } else {
+            text
+        }
+    }
+
     #[test]
     fn fixed_formatting_matches_std() {
         for v in [0.0, 1.5, -1.5, 123.456_789, -0.000_04, 2.5e-7, 1e10 / 3.0, -7.0, 0.1, 299.999_95, 80.874] {
             for d in [0_u32, 2, 4] {
                 let mut s = String::new();
                 push_fixed(&mut s, v, d);
-                let want = format!("{v:.prec$}", prec = d as usize);
-                // std rounds half to even on the exact binary value; both agree away from ties,
-                // and "-0.0000" is printed as "0.0000".
-                let want = if want.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
-                    want.trim_start_matches('-').to_owned()
-                } else {
-                    want
-                };
-                assert_eq!(s, want, "{v} with {d} decimals");
+                assert_eq!(s, std_fixed(v, d), "{v} with {d} decimals");
             }
         }
         // Pseudo-random values of every magnitude, away from ties: the same text as std.
@@ -283,13 +286,7 @@ mod tests {
                 }
                 let mut s = String::new();
                 push_fixed(&mut s, v, d);
-                let want = format!("{v:.prec$}", prec = d as usize);
-                let want = if want.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
-                    want.trim_start_matches('-').to_owned()
-                } else {
-                    want
-                };
-                assert_eq!(s, want, "{v:e} with {d} decimals");
+                assert_eq!(s, std_fixed(v, d), "{v:e} with {d} decimals");
             }
         }
         // Exact binary ties round away from zero (std rounds them to even).
