@@ -1,10 +1,10 @@
-//! One calibration, two regions with continuity, on maps of 123, 10 000 and 1 000 000 points;
-//! and the SEM loss-map assembly.
+//! One calibration, two regions with continuity, on maps of 123, 10 000 and 1 000 000 points
+//! (and 123 points forced through clarabel); and the SEM loss-map assembly.
 //!
 //! `cargo bench -p evld-fit --bench fit`
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use evld_fit::{FitSettings, LossBasis, LossMap, Quadrants, Regions, Weighting, calibrate};
+use evld_fit::{FitSettings, LossBasis, LossMap, Quadrants, Regions, Solver, Weighting, calibrate};
 use evld_sim::{EfficiencyMap, MapPoint};
 use std::hint::black_box;
 
@@ -51,6 +51,12 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+    // The same small fit forced through clarabel (then polished), for comparison.
+    let forced = FitSettings { solver: Solver::Clarabel, ..settings.clone() };
+    let small = LossMap::from_map(&map(123), Quadrants::Both);
+    c.bench_function("fit_two_regions_continuity_clarabel/123", |b| {
+        b.iter(|| calibrate(black_box(&small), &basis, &forced).unwrap());
+    });
     let m = map(10_000);
     c.bench_function("sem_loss_map_10000", |b| b.iter(|| LossMap::from_map(black_box(&m), Quadrants::Both)));
 }
