@@ -131,12 +131,8 @@ impl GramReduction {
 
     /// Add another reduction's sums (of other rows), compensated.
     pub fn merge(&mut self, other: &Self) {
-        for k in 0..self.total.len() {
-            let y = (other.total[k] - other.compensation[k]) - self.compensation[k];
-            let t = self.total[k] + y;
-            self.compensation[k] = (t - self.total[k]) - y;
-            self.total[k] = t;
-        }
+        let sums: Vec<f64> = other.total.iter().zip(&other.compensation).map(|(t, c)| t - c).collect();
+        self.add_sums(&sums);
     }
 
     /// Whether every sum is finite (a NaN or infinite value in any row makes it false).

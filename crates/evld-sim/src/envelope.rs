@@ -193,18 +193,9 @@ impl MotorEnvelope {
     ) -> f64 {
         let w = shaft_speed_radps.max(0.0);
         let speeds = &self.shaft_speed_radps;
-        let last_segment = speeds.len() - 2;
-        if w > speeds[last_segment + 1] {
+        let Some(i) = segment_from(speeds, w, segment) else {
             return 0.0;
-        }
-        let mut i = (*segment).min(last_segment);
-        while i > 0 && w < speeds[i] {
-            i -= 1;
-        }
-        while i < last_segment && w > speeds[i + 1] {
-            i += 1;
-        }
-        *segment = i;
+        };
         let (w0, w1) = (speeds[i], speeds[i + 1]);
         match interpolation {
             Interpolation::Linear => self.max_torque_nm[i] + self.slope_nm_per_radps[i] * (w - w0),
@@ -262,6 +253,27 @@ impl LimitLines {
         let torque = if w * self.torque_nm <= self.power_w { self.torque_nm } else { self.power_w / w };
         (torque, (torque * w).min(self.power_w))
     }
+}
+
+/// The segment [x_i, x_{i+1}] of the increasing breakpoints `xs` (at least two) that holds
+/// `x` ≥ 0, searched from `segment` (the previous answer, updated), or `None` beyond the
+/// last breakpoint. Consecutive samples of a drive cycle move at most a segment or two, so
+/// the cursor search is a few comparisons.
+#[inline]
+pub(crate) fn segment_from(xs: &[f64], x: f64, segment: &mut usize) -> Option<usize> {
+    let last_segment = xs.len() - 2;
+    if x > xs[last_segment + 1] {
+        return None;
+    }
+    let mut i = (*segment).min(last_segment);
+    while i > 0 && x < xs[i] {
+        i -= 1;
+    }
+    while i < last_segment && x > xs[i + 1] {
+        i += 1;
+    }
+    *segment = i;
+    Some(i)
 }
 
 #[cfg(test)]

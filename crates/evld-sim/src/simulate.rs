@@ -2,7 +2,7 @@
 
 use crate::battery::battery_current;
 use crate::cycle::DriveCycle;
-use crate::envelope::{Interpolation, LimitLines, MotorEnvelope};
+use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
 use crate::error::SimError;
 use crate::losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
 use crate::pid::{Pid, PidTerms};
@@ -324,20 +324,10 @@ impl ForceEnvelope {
     #[inline]
     fn force_at(&self, speed_mps: f64, segment: &mut usize) -> f64 {
         let v = speed_mps.max(0.0);
-        let speeds = &self.speed_mps;
-        let last_segment = speeds.len() - 2;
-        if v > speeds[last_segment + 1] {
+        let Some(i) = segment_from(&self.speed_mps, v, segment) else {
             return 0.0;
-        }
-        let mut i = (*segment).min(last_segment);
-        while i > 0 && v < speeds[i] {
-            i -= 1;
-        }
-        while i < last_segment && v > speeds[i + 1] {
-            i += 1;
-        }
-        *segment = i;
-        self.slope_n_per_mps[i] * (v - speeds[i]) + self.force_n[i]
+        };
+        self.slope_n_per_mps[i] * (v - self.speed_mps[i]) + self.force_n[i]
     }
 }
 
