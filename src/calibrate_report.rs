@@ -8,7 +8,7 @@ use evld_fit::{Calibration, LossInterpolator, Quadrants, Regions};
 use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
 use evld_io::{read_cycle, read_vehicle};
 use evld_report::{CalibrateReport, FitPoint, Table};
-use evld_sim::{LossModel, Motor, SimSettings, battery_energy_with, simulate, summarize};
+use evld_sim::{LossModel, Motor, SimSettings, battery_energy_with, simulate};
 use std::path::Path;
 
 fn file_name(path: &Path) -> String {
@@ -31,7 +31,7 @@ fn cycle_check(
     let motor = Motor { envelope: run.envelope.clone(), losses: LossModel::THESIS };
     let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default())
         .with_context(|| format!("simulating {} for the report's cycle check", cycle_path.display()))?;
-    let summary = summarize(&trace, &vehicle);
+    let summary = trace.summary();
     let km = summary.distance_m / 1000.0;
     let model_j = battery_energy_with(&trace, |t, w| fit.loss_w(t, w));
     let mut table = Table::new(

@@ -9,8 +9,8 @@ use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
 use evld_io::{OutputSet, read_cycle, read_envelope, read_motor_map, read_vehicle, trace_csv};
 use evld_report::{SimSeries, SimulateReport, Table};
 use evld_sim::{
-    DriveCycle, DriverModel, FeedForward, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Summary,
-    Vehicle, simulate, summarize,
+    DriveCycle, DriverModel, FeedForward, LossModel, Mode, Motor, MotorEnvelope, SimSettings, StepRecord,
+    Summary, Vehicle, simulate,
 };
 use evld_sim::{SimTrace, battery_energy_with};
 use serde_json::{Value, json};
@@ -266,14 +266,13 @@ fn run_all(args: &SimulateArgs) -> Result<()> {
         inputs.cycle = read_cycle(&inputs.cycle_path).context("reading the driving cycle")?;
         let trace = simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
             .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
-        let s = summarize(&trace, &inputs.vehicle);
+        let s = *trace.summary();
         let km = s.distance_m / 1000.0;
         let map_wh_km = map_energy_j(losses.as_ref(), &trace).map(|j| j_to_wh(j) / km);
         let at_limit_s: f64 = trace
-            .steps
-            .iter()
+            .limits()
             .zip(trace.step_durations_s())
-            .filter(|(r, _)| r.limit.flag() != 0)
+            .filter(|(limit, _)| limit.flag() != 0)
             .map(|(_, dt)| dt)
             .sum();
         let consumption = j_to_wh(s.consumption_j_per_m) * 1000.0;
@@ -323,7 +322,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let inputs = SimInputs::load(args)?;
     let trace = simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
         .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
-    let summary = summarize(&trace, &inputs.vehicle);
+    let summary = *trace.summary();
     crate::say!(
         "EV Model {} ({}) on {}: {} samples, {:.0} s",
         inputs.settings.driver.number(),
@@ -443,7 +442,7 @@ fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) -> SimulateRe
         String::new(),
         String::new(),
     ]);
-    let steps = &trace.steps;
+    let steps: Vec<StepRecord> = trace.steps().collect();
     let series = SimSeries {
         time_s: steps.iter().map(|s| s.time_s).collect(),
         reference_kmh: steps.iter().map(|s| mps_to_kmh(s.reference_speed_mps)).collect(),

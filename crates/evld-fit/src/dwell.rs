@@ -16,7 +16,7 @@ pub fn cycle_dwell_weights(loss_map: &LossMap, trace: &SimTrace) -> Vec<f64> {
     }
     let w_range = loss_map.points.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max).max(1e-9);
     let t_range = loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(0.0, f64::max).max(1e-9);
-    for (step, dt) in trace.steps.iter().zip(trace.step_durations_s()) {
+    for (step, dt) in trace.steps().zip(trace.step_durations_s()) {
         if step.torque_nm.abs() <= 0.0 || dt <= 0.0 {
             continue;
         }

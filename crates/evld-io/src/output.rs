@@ -195,7 +195,7 @@ pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
 /// reading by eye).
 pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
     use std::fmt::Write as _;
-    let mut out = String::with_capacity(trace.steps.len() * 400);
+    let mut out = String::with_capacity(trace.len() * 400);
     out.push_str(
         "time_s,reference_speed_mps,speed_mps,speed_kmh,speed_error_mps,proportional,integral,derivative,command,\
 shaft_speed_radps,shaft_speed_rpm,road_load_n,traction_limit_n,braking_limit_n,demanded_force_n,applied_force_n,\
@@ -204,7 +204,7 @@ iron_loss_w,windage_loss_w,total_loss_w,efficiency_frac,mechanical_power_w,batte
 soc_frac,battery_energy_wh\n",
     );
     let mut energy_j = 0.0;
-    for (s, dt) in trace.steps.iter().zip(trace.step_durations_s()) {
+    for (s, dt) in trace.steps().zip(trace.step_durations_s()) {
         let efficiency = s.efficiency_frac.map(|e| format!("{e:.6}")).unwrap_or_default();
         let _ = writeln!(
             out,

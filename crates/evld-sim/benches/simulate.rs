@@ -1,11 +1,14 @@
-//! One WLTC class 3b run (1801 samples) of each EV model with post-processing.
+//! One WLTC class 3b run (1801 samples) of each EV model with post-processing (motor,
+//! battery, state of charge and the summary, all computed by `simulate`), and the same run
+//! with every per-sample record rebuilt from the trace afterwards (what trace.csv and the
+//! report read).
 //!
 //! `cargo bench -p evld-sim --bench simulate`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use evld_sim::{
     DriveCycle, DriverModel, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Vehicle, simulate,
-    summarize, thesis_city_car,
+    thesis_city_car,
 };
 use std::hint::black_box;
 
@@ -33,13 +36,16 @@ fn bench(c: &mut Criterion) {
     let vehicle = Vehicle::new(thesis_city_car()).unwrap();
     for (name, driver) in [("model1_pedal", DriverModel::Pedal), ("model2_force", DriverModel::Force)] {
         let settings = SimSettings { driver, mode: Mode::Physics, ..SimSettings::default() };
-        c.bench_function(&format!("dynamics_only_{name}"), |b| {
-            b.iter(|| simulate(&vehicle, &motor, black_box(&cycle), &settings).unwrap());
-        });
         c.bench_function(&format!("wltc3b_{name}"), |b| {
             b.iter(|| {
                 let trace = simulate(&vehicle, &motor, black_box(&cycle), &settings).unwrap();
-                black_box(summarize(&trace, &vehicle))
+                black_box(*trace.summary())
+            });
+        });
+        c.bench_function(&format!("wltc3b_{name}_with_records"), |b| {
+            b.iter(|| {
+                let trace = simulate(&vehicle, &motor, black_box(&cycle), &settings).unwrap();
+                black_box(trace.steps().map(|r| r.battery_current_a).sum::<f64>())
             });
         });
     }

@@ -32,7 +32,7 @@
 //! let speed: Vec<f64> = time.iter().map(|t| (t / 4.0).min(10.0)).collect();
 //! let cycle = DriveCycle::new("ramp", time, speed).unwrap();
 //! let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default()).unwrap();
-//! let summary = summarize(&trace, &vehicle);
+//! let summary = trace.summary();
 //! assert!((summary.max_speed_mps - 10.0).abs() < 0.3);
 //! ```
 #![warn(missing_docs)]
@@ -45,8 +45,10 @@ mod cycle;
 mod efficiency_map;
 mod envelope;
 mod error;
+mod evaluation;
 mod losses;
 mod pid;
+mod powertrain;
 mod simulate;
 mod summary;
 mod trace;
@@ -60,10 +62,11 @@ pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use error::SimError;
 pub use losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
 pub use pid::{Pid, PidGains, PidTerms};
+pub use powertrain::STANDSTILL_SPEED_MPS;
 pub use simulate::{
     DriverModel, FeedForward, Mode, Motor, SimSettings, THESIS_MAX_SPEED_MPS, coast_down, simulate,
 };
-pub use summary::{Summary, battery_energy_with, summarize};
-pub use trace::{Limit, SimTrace, StepRecord};
+pub use summary::{Summary, battery_energy_with};
+pub use trace::{Limit, SimTrace, StepRecord, Steps};
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};
 pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};

@@ -1,12 +1,16 @@
 //! The thesis's EV Model 1 (pedal) and EV Model 2 (force), and the motor evaluation after them.
 
-use crate::battery::battery_current;
+// One sample's step is inlined into the loops it is peeled into.
+#![allow(clippy::inline_always)]
+
 use crate::cycle::DriveCycle;
-use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
+use crate::envelope::{LimitLines, MotorEnvelope};
 use crate::error::SimError;
-use crate::losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
+use crate::evaluation::motor_and_battery;
+use crate::losses::LossModel;
 use crate::pid::{Pid, PidTerms};
-use crate::trace::{Limit, SimTrace, StepRecord};
+use crate::powertrain::{Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
+use crate::trace::{AT_REST, Limit, SimTrace, TraceColumns};
 use crate::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
 
@@ -102,21 +106,29 @@ pub fn simulate(
     // One compiled loop per (mode, model): with the choices known at compile time the loop
     // carries fewer live values and branches (same arithmetic, same results).
     match (settings.mode, settings.driver) {
-        (Mode::Physics, DriverModel::Pedal) => simulate_as::<false, true>(vehicle, motor, cycle, *settings),
-        (Mode::Physics, DriverModel::Force) => simulate_as::<false, false>(vehicle, motor, cycle, *settings),
-        (Mode::Thesis, DriverModel::Pedal) => simulate_as::<true, true>(vehicle, motor, cycle, *settings),
-        (Mode::Thesis, DriverModel::Force) => simulate_as::<true, false>(vehicle, motor, cycle, *settings),
+        (Mode::Physics, DriverModel::Pedal) => {
+            simulate_as::<false, true, false>(vehicle, motor, cycle, *settings)
+        }
+        (Mode::Physics, DriverModel::Force) => {
+            simulate_as::<false, false, false>(vehicle, motor, cycle, *settings)
+        }
+        (Mode::Thesis, DriverModel::Pedal) => {
+            simulate_as::<true, true, false>(vehicle, motor, cycle, *settings)
+        }
+        (Mode::Thesis, DriverModel::Force) => {
+            simulate_as::<true, false, false>(vehicle, motor, cycle, *settings)
+        }
     }
 }
 
-/// [`simulate`] for one mode (`THESIS`) and model (`PEDAL`: Model 1).
-fn simulate_as<const THESIS: bool, const PEDAL: bool>(
+/// [`simulate`] for one mode (`THESIS`) and model (`PEDAL`: Model 1); `EXACT` sends every
+/// sample through the exact step (for the tests that compare the two paths).
+fn simulate_as<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
     vehicle: &Vehicle,
     motor: &Motor,
     cycle: &DriveCycle,
     settings: SimSettings,
 ) -> Result<SimTrace, SimError> {
-    let driver = if PEDAL { DriverModel::Pedal } else { DriverModel::Force };
     let tau = vehicle.tau_per_m();
     let envelope = &motor.envelope;
     let cycle_max_radps = cycle.max_speed_mps() * tau;
@@ -128,226 +140,284 @@ fn simulate_as<const THESIS: bool, const PEDAL: bool>(
             tau_per_m: tau,
         });
     }
-    let thesis = THESIS;
-    let inertia_feed_forward = settings.feed_forward == FeedForward::RoadLoadAndInertia;
-    let eta = vehicle.transmission_efficiency_frac();
-    let mass_kg = vehicle.equivalent_mass_kg();
-    let road = *vehicle.road_load();
-    let c1 = if thesis { 0.0 } else { road.c1_n_per_mps };
-    let battery = *vehicle.battery();
-    let battery_charge_as = battery.capacity_ah * 3600.0;
-    let gains = match driver {
-        DriverModel::Pedal => vehicle.params().pedal_gains,
-        DriverModel::Force => vehicle.params().force_gains,
-    };
-    let interpolation = if thesis { Interpolation::Nearest } else { Interpolation::Linear };
-    let envelope_lines = LimitLines::from_envelope(envelope);
-    let max_shaft_radps = envelope.max_speed_radps();
+    let mut pt = Powertrain::new(vehicle, motor, settings);
     let time = cycle.time_s();
     let reference = cycle.speed_mps();
     let n = cycle.len();
-
-    let inverse_mass_per_kg = 1.0 / mass_kg;
-    let tau_eta = tau * eta;
-    // The thesis divides by η_trans in both directions; physics multiplies when braking.
-    let braking_tau = if thesis { tau_eta } else { tau / eta };
-    let inverse_tau_eta = 1.0 / tau_eta;
-    let eta_over_tau = eta / tau;
-    let inverse_charge_per_as = 1.0 / battery_charge_as;
-    let mut segment = 0;
-    // Physics mode reads the traction limit straight off the vehicle speed: the envelope's
-    // segments become force-against-speed lines F = a + b·v (one multiply-add on the
-    // feedback path instead of ω = τ·v, the torque interpolation and T·τ·η).
-    let force_lines = (!thesis).then(|| ForceEnvelope::new(envelope, tau, tau_eta));
-    let mut pid = Pid::new(gains);
-    let mut speed_mps = reference[0];
-    let mut steps = Vec::with_capacity(n);
-    for k in 0..n {
-        let time_s = time[k];
-        let reference_speed_mps = reference[k];
-        let dt_back_s = if k > 0 { time_s - time[k - 1] } else { 0.0 };
-        let inverse_dt_back = if k > 0 { 1.0 / dt_back_s } else { 0.0 };
-        let dt_s = if k + 1 < n { time[k + 1] - time_s } else { 0.0 };
-        let speed_error_mps = reference_speed_mps - speed_mps;
-        let mut shaft_speed_radps = speed_mps * tau;
-        if thesis {
-            shaft_speed_radps = shaft_speed_radps.clamp(0.0, max_shaft_radps);
-        }
-        let traction_limit_n = match &force_lines {
-            Some(lines) => lines.force_at(speed_mps, &mut segment),
-            None => envelope.torque_at_from(shaft_speed_radps, interpolation, &mut segment) * tau_eta,
+    let mut columns = TraceColumns::zeroed(n);
+    dynamics::<THESIS, PEDAL, EXACT>(&pt, time, reference, &mut columns);
+    let summary = motor_and_battery(&pt, time, reference, &mut columns);
+    let top_speed_sample = if THESIS {
+        // The thesis builds its limit lines from the cycle's own maxima: T_max = max T,
+        // P_max = max P_mech, constant torque up to P_max/T_max, constant power above, and
+        // both zero at the top-speed sample (the first, if several).
+        pt.lines = LimitLines {
+            torque_nm: summary.max_tractive_torque_nm,
+            power_w: summary.max_motor_power_w,
+            max_speed_radps: f64::INFINITY,
         };
-        let available_torque_nm = traction_limit_n * inverse_tau_eta;
-        let road_load_n = road.c0_n + (c1 + road.c2_n_per_mps2 * speed_mps) * speed_mps;
-        let feed_forward_n = if inertia_feed_forward && k + 1 < n && dt_s > 0.0 {
-            road_load_n + mass_kg * (reference[k + 1] - reference_speed_mps) / dt_s
-        } else {
-            road_load_n
-        };
-        let braking_limit_n = available_torque_nm * braking_tau;
-
-        // Standing still with nothing to do. A driver who reads the trace ahead (inertial
-        // feed-forward) already pushes in the sample before the launch.
-        let launching = inertia_feed_forward && k + 1 < n && reference[k + 1] > 0.0;
-        let at_rest = !thesis && speed_mps <= 0.0 && reference_speed_mps <= 0.0 && !launching;
-        let (terms, command, demanded_force_n) = if at_rest {
-            pid.hold(speed_error_mps);
-            (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
-        } else {
-            let u = pid.command_for(speed_error_mps, dt_back_s, inverse_dt_back);
-            let terms = pid.update(speed_error_mps, dt_back_s, inverse_dt_back);
-            match driver {
-                DriverModel::Pedal => {
-                    let pedal = u.clamp(-100.0, 100.0);
-                    if pedal.total_cmp(&u).is_ne() {
-                        pid.back_calculate(&terms, pedal);
-                    }
-                    let scale_n = if pedal >= 0.0 { traction_limit_n } else { braking_limit_n };
-                    (terms, pedal, pedal * 0.01 * scale_n + feed_forward_n)
-                }
-                DriverModel::Force => (terms, u, u + feed_forward_n),
-            }
-        };
-        let (applied_force_n, limit) = if demanded_force_n > traction_limit_n {
-            (traction_limit_n, Limit::Traction)
-        } else if demanded_force_n < -braking_limit_n {
-            (-braking_limit_n, Limit::Braking)
-        } else {
-            (demanded_force_n, Limit::None)
-        };
-        if limit != Limit::None {
-            // Anti-windup at the force limit. The thesis does it for Model 2 only.
-            match (driver, thesis) {
-                (DriverModel::Force, _) => pid.back_calculate(&terms, applied_force_n - feed_forward_n),
-                (DriverModel::Pedal, false) => {
-                    let scale_n = if limit == Limit::Traction { traction_limit_n } else { braking_limit_n };
-                    if scale_n > 0.0 {
-                        pid.back_calculate(&terms, (applied_force_n - feed_forward_n) / scale_n * 100.0);
-                    }
-                }
-                (DriverModel::Pedal, true) => {}
+        let mut top = (f64::NEG_INFINITY, 0);
+        for (k, &v) in columns.speed_mps.iter().enumerate() {
+            let w = pt.shaft_speed_radps(v);
+            if w > top.0 {
+                top = (w, k);
             }
         }
-        let torque_nm = if thesis || applied_force_n >= 0.0 {
-            applied_force_n * inverse_tau_eta
-        } else {
-            applied_force_n * eta_over_tau
-        };
+        Some(top.1)
+    } else {
+        None
+    };
+    Ok(SimTrace::new(settings, pt, time, reference, columns, top_speed_sample, summary))
+}
 
-        steps.push(StepRecord {
-            time_s,
-            reference_speed_mps,
-            speed_mps,
-            speed_error_mps,
-            proportional: terms.proportional,
-            integral: terms.integral,
-            derivative: terms.derivative,
+/// The driver and the vehicle: speed, command, integral term, applied force and flags of
+/// every sample.
+fn dynamics<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
+    pt: &Powertrain,
+    time: &[f64],
+    reference: &[f64],
+    columns: &mut TraceColumns,
+) {
+    if pt.inertia_feed_forward() {
+        dynamics_as::<THESIS, PEDAL, true, EXACT>(pt, time, reference, columns);
+    } else {
+        dynamics_as::<THESIS, PEDAL, false, EXACT>(pt, time, reference, columns);
+    }
+}
+
+/// The state the driver and the vehicle carry from sample to sample.
+struct DriveState {
+    pid: Pid,
+    cursor: TractionCursor,
+    speed_mps: f64,
+}
+
+/// The cycle around one sample.
+#[derive(Clone, Copy)]
+struct SampleTimes {
+    reference_mps: f64,
+    next_reference_mps: Option<f64>,
+    /// t_k − t_{k−1} (0 for the first sample) and its inverse (0 for the first sample).
+    dt_back_s: f64,
+    inverse_dt_back: f64,
+    /// t_{k+1} − t_k (0 for the last sample).
+    dt_s: f64,
+}
+
+/// [`dynamics`] with the feed-forward known at compile time. The first and last samples
+/// are peeled off, so that the loop over the others tests nothing about its position.
+fn dynamics_as<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, const EXACT: bool>(
+    pt: &Powertrain,
+    time: &[f64],
+    reference: &[f64],
+    columns: &mut TraceColumns,
+) {
+    let n = time.len().min(reference.len()).min(columns.speed_mps.len());
+    if n < 2 {
+        return;
+    }
+    let mut state =
+        DriveState { pid: Pid::new(pt.gains), cursor: TractionCursor::new(), speed_mps: reference[0] };
+    let first = SampleTimes {
+        reference_mps: reference[0],
+        next_reference_mps: Some(reference[1]),
+        dt_back_s: 0.0,
+        inverse_dt_back: 0.0,
+        dt_s: time[1] - time[0],
+    };
+    drive_sample::<THESIS, PEDAL, INERTIA, EXACT>(pt, &mut state, first, columns, 0);
+    for k in 1..n - 1 {
+        let dt_back_s = time[k] - time[k - 1];
+        let times = SampleTimes {
+            reference_mps: reference[k],
+            next_reference_mps: Some(reference[k + 1]),
+            dt_back_s,
+            inverse_dt_back: 1.0 / dt_back_s,
+            dt_s: time[k + 1] - time[k],
+        };
+        drive_sample::<THESIS, PEDAL, INERTIA, EXACT>(pt, &mut state, times, columns, k);
+    }
+    let dt_back_s = time[n - 1] - time[n - 2];
+    let last = SampleTimes {
+        reference_mps: reference[n - 1],
+        next_reference_mps: None,
+        dt_back_s,
+        inverse_dt_back: 1.0 / dt_back_s,
+        dt_s: 0.0,
+    };
+    drive_sample::<THESIS, PEDAL, INERTIA, EXACT>(pt, &mut state, last, columns, n - 1);
+}
+
+/// One sample of the driver and the vehicle, written to `columns` at `k`.
+#[inline(always)]
+fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, const EXACT: bool>(
+    pt: &Powertrain,
+    state: &mut DriveState,
+    x: SampleTimes,
+    columns: &mut TraceColumns,
+    k: usize,
+) {
+    let speed_mps = state.speed_mps;
+    let speed_error_mps = x.reference_mps - speed_mps;
+    let shaft_speed_radps = pt.shaft_speed_radps(speed_mps);
+    let traction_limit_n = pt.traction_limit_n(speed_mps, shaft_speed_radps, &mut state.cursor);
+    let (_, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
+    let road_load_n = pt.road_load_n(speed_mps);
+    let inertia_force_n = pt.inertia_force_n(INERTIA, x.reference_mps, x.next_reference_mps, x.dt_s);
+    let feed_forward_n = Powertrain::feed_forward_n(road_load_n, inertia_force_n);
+    let at_rest = pt.at_rest(INERTIA, speed_mps, x.reference_mps, x.next_reference_mps);
+    let u = state.pid.command_for(speed_error_mps, x.dt_back_s, x.inverse_dt_back);
+
+    // The usual sample: the pedal inside ±100 %, the force inside the motor's reach and the
+    // vehicle moving on. Then v_{k+1} = v_k + (F − F_res)/m_tot·Δt with F − F_res =
+    // (u/100)·F_scale + F_inertia (Model 1) or u + F_inertia (Model 2), re-associated so that
+    // the speed feedback path is two operations after the PID (multiply, add) instead of
+    // nine; everything else goes through the exact step.
+    let fast = if THESIS || EXACT || at_rest {
+        None
+    } else {
+        let demanded_force_n = pt.demanded_force_n(u, traction_limit_n, braking_limit_n, feed_forward_n);
+        let step_gain = pt.inverse_mass_per_kg * x.dt_s;
+        let drift_mps = inertia_force_n.map_or(0.0, |f| f * step_gain);
+        let du = if PEDAL {
+            let scale_n = if u >= 0.0 { traction_limit_n } else { braking_limit_n };
+            u * (scale_n * 0.01 * step_gain)
+        } else {
+            u * step_gain
+        };
+        let next_speed_mps = (speed_mps + drift_mps) + du;
+        let pedal_inside = !PEDAL || (-100.0..=100.0).contains(&u);
+        let force_inside = demanded_force_n <= traction_limit_n && demanded_force_n >= -braking_limit_n;
+        (pedal_inside && force_inside && next_speed_mps > STANDSTILL_SPEED_MPS)
+            .then_some((demanded_force_n, next_speed_mps))
+    };
+    let (step, next_speed_mps) = match fast {
+        Some((applied_force_n, next_speed_mps)) => {
+            let terms = state.pid.update(speed_error_mps, x.dt_back_s, x.inverse_dt_back);
+            (
+                ExactStep { command: u, integral: terms.integral, applied_force_n, limit: Limit::None },
+                next_speed_mps,
+            )
+        }
+        None => exact_step::<THESIS, PEDAL>(
+            pt,
+            &mut state.pid,
+            ExactInputs {
+                speed_mps,
+                speed_error_mps,
+                u,
+                dt_back_s: x.dt_back_s,
+                inverse_dt_back: x.inverse_dt_back,
+                dt_s: x.dt_s,
+                traction_limit_n,
+                braking_limit_n,
+                road_load_n,
+                feed_forward_n,
+                at_rest,
+            },
+        ),
+    };
+    if let (Some(v), Some(c), Some(i), Some(a), Some(f)) = (
+        columns.speed_mps.get_mut(k),
+        columns.command.get_mut(k),
+        columns.integral.get_mut(k),
+        columns.applied_force_n.get_mut(k),
+        columns.flags.get_mut(k),
+    ) {
+        *v = speed_mps;
+        *c = step.command;
+        *i = step.integral;
+        *a = step.applied_force_n;
+        *f = step.limit.bits() | if at_rest { AT_REST } else { 0 };
+    }
+    state.speed_mps = next_speed_mps;
+}
+
+/// What the exact step reads of a sample.
+#[derive(Clone, Copy)]
+struct ExactInputs {
+    speed_mps: f64,
+    speed_error_mps: f64,
+    u: f64,
+    dt_back_s: f64,
+    inverse_dt_back: f64,
+    dt_s: f64,
+    traction_limit_n: f64,
+    braking_limit_n: f64,
+    road_load_n: f64,
+    feed_forward_n: f64,
+    at_rest: bool,
+}
+
+/// The driver's part of one sample.
+struct ExactStep {
+    command: f64,
+    /// The integral term before any back-calculation.
+    integral: f64,
+    applied_force_n: f64,
+    limit: Limit,
+}
+
+/// One sample as the equations read, step for step: standstill, the pedal clamp with its
+/// back-calculation, the force saturation and its anti-windup, v_{k+1} = max(0, v_k +
+/// (F − F_res)/m_tot·Δt), and the thesis's speed clamp. Every thesis-mode sample and every
+/// unusual physics-mode sample goes here; out of line, so that the usual sample's loop
+/// stays short.
+#[cold]
+#[inline(never)]
+fn exact_step<const THESIS: bool, const PEDAL: bool>(
+    pt: &Powertrain,
+    pid: &mut Pid,
+    x: ExactInputs,
+) -> (ExactStep, f64) {
+    let (terms, command, demanded_force_n) = if x.at_rest {
+        pid.hold(x.speed_error_mps);
+        (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
+    } else {
+        let terms = pid.update(x.speed_error_mps, x.dt_back_s, x.inverse_dt_back);
+        let command = if PEDAL {
+            let pedal = x.u.clamp(-100.0, 100.0);
+            if pedal.total_cmp(&x.u).is_ne() {
+                pid.back_calculate(&terms, pedal);
+            }
+            pedal
+        } else {
+            x.u
+        };
+        (
+            terms,
             command,
-            shaft_speed_radps,
-            road_load_n,
-            traction_limit_n,
-            braking_limit_n,
-            demanded_force_n,
-            applied_force_n,
-            available_torque_nm,
-            torque_nm,
-            limit,
-            torque_limit_line_nm: 0.0,
-            power_limit_line_w: 0.0,
-            losses: LossBreakdown::default(),
-            efficiency_frac: None,
-            mechanical_power_w: 0.0,
-            battery_power_w: 0.0,
-            battery_current_a: 0.0,
-            battery_deliverable: true,
-            soc_frac: 0.0,
-        });
-
-        speed_mps += (applied_force_n - road_load_n) * inverse_mass_per_kg * dt_s;
-        speed_mps = speed_mps.max(0.0);
-        if thesis {
-            speed_mps = speed_mps.min(THESIS_MAX_SPEED_MPS);
+            pt.demanded_force_n(command, x.traction_limit_n, x.braking_limit_n, x.feed_forward_n),
+        )
+    };
+    let (applied_force_n, limit) = if demanded_force_n > x.traction_limit_n {
+        (x.traction_limit_n, Limit::Traction)
+    } else if demanded_force_n < -x.braking_limit_n {
+        (-x.braking_limit_n, Limit::Braking)
+    } else {
+        (demanded_force_n, Limit::None)
+    };
+    if limit != Limit::None {
+        // Anti-windup at the force limit. The thesis does it for Model 2 only.
+        if !PEDAL {
+            pid.back_calculate(&terms, applied_force_n - x.feed_forward_n);
+        } else if !THESIS {
+            let scale_n = if limit == Limit::Traction { x.traction_limit_n } else { x.braking_limit_n };
+            if scale_n > 0.0 {
+                pid.back_calculate(&terms, (applied_force_n - x.feed_forward_n) / scale_n * 100.0);
+            }
         }
     }
-    // The motor evaluation reads the dynamics but never feeds back into them: a second pass
-    // keeps its long-latency square roots and divisions off the speed feedback path.
-    let mut soc_frac = battery.initial_soc_frac;
-    for k in 0..n {
-        let dt_s = if k + 1 < n { time[k + 1] - time[k] } else { 0.0 };
-        let s = &mut steps[k];
-        let (w, torque_nm) = (s.shaft_speed_radps, s.torque_nm);
-        let turning = if thesis { s.speed_mps > 0.0 } else { w > 0.0 || torque_nm.abs() > 0.0 };
-        if turning {
-            s.losses = motor.losses.breakdown(torque_nm, w);
-        }
-        s.mechanical_power_w = torque_nm * w;
-        s.efficiency_frac = if thesis {
-            thesis_efficiency_frac(s.mechanical_power_w, s.losses.total_w)
-        } else {
-            motor_efficiency_frac(s.mechanical_power_w, s.losses.total_w)
-        };
-        s.battery_power_w = s.mechanical_power_w + s.losses.total_w;
-        let draw = battery_current(&battery, s.battery_power_w);
-        s.battery_current_a = draw.current_a;
-        s.battery_deliverable = draw.deliverable;
-        s.soc_frac = soc_frac;
-        soc_frac -= draw.current_a * dt_s * inverse_charge_per_as;
-        (s.torque_limit_line_nm, s.power_limit_line_w) = envelope_lines.at(w);
+    let mut next_speed_mps =
+        (x.speed_mps + (applied_force_n - x.road_load_n) * pt.inverse_mass_per_kg * x.dt_s).max(0.0);
+    // Physics: a speed below the standstill speed is the rounding of a stop.
+    if x.at_rest || (!THESIS && next_speed_mps <= STANDSTILL_SPEED_MPS) {
+        next_speed_mps = 0.0;
     }
-    if thesis {
-        apply_thesis_limit_lines(&mut steps);
+    if THESIS {
+        next_speed_mps = next_speed_mps.min(THESIS_MAX_SPEED_MPS);
     }
-    Ok(SimTrace { settings, steps })
-}
-
-/// The envelope as traction force against vehicle speed: on segment i,
-/// F(v) = force_n[i] + slope[i]·(v − speed_mps[i]), zero beyond the last point.
-struct ForceEnvelope {
-    speed_mps: Vec<f64>,
-    force_n: Vec<f64>,
-    slope_n_per_mps: Vec<f64>,
-}
-
-impl ForceEnvelope {
-    fn new(envelope: &MotorEnvelope, tau_per_m: f64, tau_eta: f64) -> Self {
-        let speed_mps: Vec<f64> = envelope.shaft_speed_radps().iter().map(|w| w / tau_per_m).collect();
-        let force_n: Vec<f64> = envelope.max_torque_nm().iter().map(|t| t * tau_eta).collect();
-        let slope_n_per_mps = speed_mps
-            .windows(2)
-            .zip(force_n.windows(2))
-            .map(|(v, f)| (f[1] - f[0]) / (v[1] - v[0]))
-            .collect();
-        Self { speed_mps, force_n, slope_n_per_mps }
-    }
-
-    /// Traction limit at `speed_mps` [N], searching from `segment` (the previous answer).
-    #[inline]
-    fn force_at(&self, speed_mps: f64, segment: &mut usize) -> f64 {
-        let v = speed_mps.max(0.0);
-        let Some(i) = segment_from(&self.speed_mps, v, segment) else {
-            return 0.0;
-        };
-        self.slope_n_per_mps[i] * (v - self.speed_mps[i]) + self.force_n[i]
-    }
-}
-
-/// The thesis builds its limit lines from the cycle's own maxima: T_max = max T,
-/// P_max = max P_mech, constant torque up to P_max/T_max, constant power above, and both
-/// zero at the top-speed sample.
-fn apply_thesis_limit_lines(steps: &mut [StepRecord]) {
-    let torque_max_nm = steps.iter().map(|s| s.torque_nm).fold(0.0, f64::max);
-    let power_max_w = steps.iter().map(|s| s.mechanical_power_w).fold(0.0, f64::max);
-    let top = steps
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.shaft_speed_radps.total_cmp(&b.1.shaft_speed_radps).then(b.0.cmp(&a.0)))
-        .map_or(0, |(i, _)| i);
-    let lines = LimitLines { torque_nm: torque_max_nm, power_w: power_max_w, max_speed_radps: f64::INFINITY };
-    for (i, s) in steps.iter_mut().enumerate() {
-        let (t, p) = if i == top { (0.0, 0.0) } else { lines.at(s.shaft_speed_radps) };
-        s.torque_limit_line_nm = t;
-        s.power_limit_line_w = p;
-    }
+    (ExactStep { command, integral: terms.integral, applied_force_n, limit }, next_speed_mps)
 }
 
 /// Coast down from `initial_speed_mps` with no traction, by the same explicit integration
@@ -364,4 +434,69 @@ pub fn coast_down(vehicle: &Vehicle, initial_speed_mps: f64, dt_s: f64, duration
         out.push(speed_mps);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::thesis_city_car;
+
+    fn rows(text: &str) -> Vec<(f64, f64)> {
+        text.lines()
+            .skip(1)
+            .filter_map(|l| {
+                let (a, b) = l.split_once(',')?;
+                Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+            })
+            .collect()
+    }
+
+    /// The re-associated speed update of the usual sample against the exact step on every
+    /// sample: the same trajectory to rounding, on every bundled cycle, both models, both
+    /// feed-forwards.
+    #[test]
+    fn the_usual_sample_path_follows_the_exact_step() {
+        let (w, t): (Vec<f64>, Vec<f64>) =
+            rows(include_str!("../../../data/motors/s3m3_standin_envelope.csv"))
+                .into_iter()
+                .map(|(n, t)| (n * std::f64::consts::PI / 30.0, t))
+                .unzip();
+        let motor = Motor { envelope: MotorEnvelope::new(w, t).unwrap(), losses: LossModel::THESIS };
+        let vehicle = Vehicle::new(thesis_city_car()).unwrap();
+        let cycles = [
+            include_str!("../../../data/cycles/wltc_class3b.csv"),
+            include_str!("../../../data/cycles/udds.csv"),
+            include_str!("../../../data/cycles/us06.csv"),
+            include_str!("../../../data/cycles/nedc.csv"),
+        ];
+        for text in cycles {
+            let (t, v): (Vec<f64>, Vec<f64>) = rows(text).into_iter().map(|(t, v)| (t, v / 3.6)).unzip();
+            let cycle = DriveCycle::new("c", t, v).unwrap();
+            for feed_forward in [FeedForward::RoadLoad, FeedForward::RoadLoadAndInertia] {
+                for pedal in [true, false] {
+                    let driver = if pedal { DriverModel::Pedal } else { DriverModel::Force };
+                    let settings = SimSettings { driver, mode: Mode::Physics, feed_forward };
+                    let (usual, exact) = if pedal {
+                        (
+                            simulate_as::<false, true, false>(&vehicle, &motor, &cycle, settings).unwrap(),
+                            simulate_as::<false, true, true>(&vehicle, &motor, &cycle, settings).unwrap(),
+                        )
+                    } else {
+                        (
+                            simulate_as::<false, false, false>(&vehicle, &motor, &cycle, settings).unwrap(),
+                            simulate_as::<false, false, true>(&vehicle, &motor, &cycle, settings).unwrap(),
+                        )
+                    };
+                    let context = format!("{driver:?} {feed_forward:?}");
+                    let limits = |t: &SimTrace| t.limits().collect::<Vec<_>>();
+                    assert_eq!(limits(&usual), limits(&exact), "{context}");
+                    for (a, b) in usual.speed_mps().iter().zip(exact.speed_mps()) {
+                        assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{context}: {a} vs {b}");
+                    }
+                    let (a, b) = (usual.summary().battery_energy_j, exact.summary().battery_energy_j);
+                    assert!((a - b).abs() <= 1e-9 * a.abs(), "{context}: {a} vs {b}");
+                }
+            }
+        }
+    }
 }

@@ -76,15 +76,16 @@ pub fn tracking_score(
     let (mut sq, mut n_free, mut tv, mut n, mut limited) = (0.0, 0_usize, 0.0, 0_usize, 0_usize);
     for cycle in cycles {
         let trace = simulate(&vehicle, motor, cycle, &settings.sim)?;
-        for (i, s) in trace.steps.iter().enumerate() {
-            if s.limit == Limit::None {
-                sq += s.speed_error_mps * s.speed_error_mps;
+        let errors = trace.reference_speed_mps().iter().zip(trace.speed_mps()).map(|(r, v)| r - v);
+        for (i, (error, limit)) in errors.zip(trace.limits()).enumerate() {
+            if limit == Limit::None {
+                sq += error * error;
                 n_free += 1;
             } else {
                 limited += 1;
             }
             if i > 0 {
-                tv += (s.command - trace.steps[i - 1].command).abs();
+                tv += (trace.command()[i] - trace.command()[i - 1]).abs();
             }
             n += 1;
         }

@@ -49,8 +49,9 @@ proptest! {
             feed_forward: if inertia { FeedForward::RoadLoadAndInertia } else { FeedForward::RoadLoad },
         };
         let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
+        let steps: Vec<_> = trace.steps().collect();
         let (mut battery, mut motor_side, mut wheel, mut road, mut clamped) = (0.0, 0.0, 0.0, 0.0, false);
-        for (w, dt) in trace.steps.windows(2).zip(trace.step_durations_s()) {
+        for (w, dt) in steps.windows(2).zip(trace.step_durations_s()) {
             let (r, next) = (&w[0], &w[1]);
             battery += r.battery_power_w * dt;
             motor_side += (r.mechanical_power_w + r.losses.total_w) * dt;
@@ -62,10 +63,10 @@ proptest! {
             clamped |= (predicted - next.speed_mps).abs() > 1e-9;
         }
         prop_assert!((battery - motor_side).abs() <= 1e-9 * battery.abs().max(motor_side.abs()).max(1.0));
-        prop_assert!(!clamped || thesis || trace.steps.iter().any(|r| r.speed_mps <= 0.0), "clamped without reason");
+        prop_assert!(!clamped || thesis || steps.iter().any(|r| r.speed_mps <= 0.0), "clamped without reason");
         if !clamped {
             let m = vehicle.equivalent_mass_kg();
-            let (v0, v1) = (trace.steps[0].speed_mps, trace.steps[trace.steps.len() - 1].speed_mps);
+            let (v0, v1) = (steps[0].speed_mps, steps[steps.len() - 1].speed_mps);
             let kinetic = 0.5 * m * (v1 * v1 - v0 * v0);
             let scale = wheel.abs().max(road.abs()).max(kinetic.abs()).max(1.0);
             prop_assert!((wheel - kinetic - road).abs() <= 1e-6 * scale, "wheel {wheel}, kinetic {kinetic}, road {road}");

@@ -5,8 +5,7 @@ mod common;
 
 use approx::assert_relative_eq;
 use evld_sim::{
-    DriverModel, FeedForward, Limit, Mode, SimSettings, Vehicle, coast_down, simulate, summarize,
-    thesis_city_car,
+    DriverModel, FeedForward, Limit, Mode, SimSettings, Vehicle, coast_down, simulate, thesis_city_car,
 };
 
 fn settings(driver: DriverModel, mode: Mode) -> SimSettings {
@@ -20,20 +19,16 @@ fn thesis_mode_reproduces_table_5() {
     let vehicle = Vehicle::new(thesis_city_car()).unwrap();
     let motor = common::standin_motor();
     let cycle = common::cycle("wltc_class3b");
-    let pedal = summarize(
-        &simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Pedal, Mode::Thesis)).unwrap(),
-        &vehicle,
-    );
+    let pedal =
+        *simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Pedal, Mode::Thesis)).unwrap().summary();
     assert_relative_eq!(pedal.max_speed_mps * 3.6, 117.1, max_relative = 0.01);
     assert_relative_eq!(pedal.max_pid_error_mps, 3.96, max_relative = 0.01);
     assert_relative_eq!(pedal.max_battery_power_w, 30_700.0, max_relative = 0.01);
     assert_relative_eq!(pedal.max_motor_power_w, 28_000.0, max_relative = 0.01);
     assert_relative_eq!(pedal.max_total_loss_w, 2984.0, max_relative = 0.01);
     assert_relative_eq!(pedal.max_iron_loss_w, 1508.6, max_relative = 0.01);
-    let force = summarize(
-        &simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Force, Mode::Thesis)).unwrap(),
-        &vehicle,
-    );
+    let force =
+        *simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Force, Mode::Thesis)).unwrap().summary();
     assert_relative_eq!(force.max_total_loss_w, 2864.7, max_relative = 0.01);
 }
 
@@ -46,7 +41,8 @@ fn wltc_saturates_at_the_envelope_in_the_extra_high_phase() {
     for mode in [Mode::Physics, Mode::Thesis] {
         for driver in [DriverModel::Pedal, DriverModel::Force] {
             let trace = simulate(&vehicle, &motor, &cycle, &settings(driver, mode)).unwrap();
-            let s = summarize(&trace, &vehicle);
+            let steps: Vec<_> = trace.steps().collect();
+            let s = *trace.summary();
             let context = format!("{mode:?} {driver:?}");
             // The envelope's peak torque is reached, and with it the peak copper loss and force.
             assert_relative_eq!(s.max_tractive_torque_nm, 80.874, max_relative = 0.002);
@@ -55,7 +51,7 @@ fn wltc_saturates_at_the_envelope_in_the_extra_high_phase() {
             assert!((s.max_tractive_force_n - 2448.9).abs() < 5.0, "{context}: {}", s.max_tractive_force_n);
             // The motor cannot follow the extra-high phase (1477–1800 s).
             let extra_high_limited =
-                trace.steps.iter().filter(|r| r.time_s > 1477.0 && r.limit == Limit::Traction).count();
+                steps.iter().filter(|r| r.time_s > 1477.0 && r.limit == Limit::Traction).count();
             assert!(extra_high_limited >= 60, "{context}: {extra_high_limited} limited steps after 1477 s");
             // and so tops out below the cycle's 131.3 km/h, near the thesis's 117.1 km/h.
             assert!(s.max_speed_mps * 3.6 < 120.0 && s.max_speed_mps * 3.6 > 115.0, "{context}");
@@ -75,9 +71,9 @@ fn tracking_error_where_the_motor_is_not_limited() {
         [(DriverModel::Pedal, 0.60, 2.6), (DriverModel::Force, 0.35, 1.75)]
     {
         let trace = simulate(&vehicle, &motor, &cycle, &settings(driver, Mode::Physics)).unwrap();
-        let s = summarize(&trace, &vehicle);
-        let max_error = trace
-            .steps
+        let steps: Vec<_> = trace.steps().collect();
+        let s = *trace.summary();
+        let max_error = steps
             .iter()
             .filter(|r| r.limit == Limit::None)
             .map(|r| r.speed_error_mps.abs())
@@ -86,7 +82,7 @@ fn tracking_error_where_the_motor_is_not_limited() {
         assert!(max_error < max_bound_mps, "{driver:?}: max {max_error}");
         // Cruising: where the reference has been constant for 5 s, within 1 km/h.
         let speeds = cycle.speed_mps();
-        for (k, r) in trace.steps.iter().enumerate().skip(5) {
+        for (k, r) in steps.iter().enumerate().skip(5) {
             let steady = speeds[k - 5..=k].windows(2).all(|w| (w[1] - w[0]).abs() < 1e-9);
             if steady && r.limit == Limit::None && r.reference_speed_mps > 0.0 {
                 assert!(
@@ -116,11 +112,11 @@ fn an_inertial_feed_forward_tracks_within_1_kmh_where_no_limit_is_flagged() {
         let with =
             SimSettings { feed_forward: FeedForward::RoadLoadAndInertia, ..settings(driver, Mode::Physics) };
         let trace = simulate(&vehicle, &motor, &cycle, &with).unwrap();
-        let first_limit_s =
-            trace.steps.iter().find(|r| r.limit != Limit::None).map_or(f64::INFINITY, |r| r.time_s);
+        let steps: Vec<_> = trace.steps().collect();
+        let first_limit_s = steps.iter().find(|r| r.limit != Limit::None).map_or(f64::INFINITY, |r| r.time_s);
         assert!(first_limit_s > 1400.0, "{driver:?}: first limit at {first_limit_s} s");
-        for (k, r) in trace.steps.iter().enumerate() {
-            let after_limit = k > 0 && trace.steps[k - 1].limit != Limit::None;
+        for (k, r) in steps.iter().enumerate() {
+            let after_limit = k > 0 && steps[k - 1].limit != Limit::None;
             let checked = match driver {
                 DriverModel::Force => r.limit == Limit::None && !after_limit,
                 DriverModel::Pedal => r.time_s < first_limit_s,
@@ -136,7 +132,7 @@ fn an_inertial_feed_forward_tracks_within_1_kmh_where_no_limit_is_flagged() {
         }
         // And it is far better than the thesis's road-load-only driver overall.
         let without = simulate(&vehicle, &motor, &cycle, &settings(driver, Mode::Physics)).unwrap();
-        let (a, b) = (summarize(&trace, &vehicle), summarize(&without, &vehicle));
+        let (a, b) = (*trace.summary(), *without.summary());
         assert!(a.rms_error_unlimited_mps < 0.25 * b.rms_error_unlimited_mps, "{driver:?}: {a:?} vs {b:?}");
     }
 }
@@ -172,9 +168,10 @@ fn energy_balance_on_every_cycle() {
         for mode in [Mode::Physics, Mode::Thesis] {
             for driver in [DriverModel::Pedal, DriverModel::Force] {
                 let trace = simulate(&vehicle, &motor, &cycle, &settings(driver, mode)).unwrap();
-                assert_eq!(trace.steps.len(), cycle.len());
+                let steps: Vec<_> = trace.steps().collect();
+                assert_eq!(steps.len(), cycle.len());
                 let (mut battery_j, mut motor_j, mut wheel_j, mut road_j) = (0.0, 0.0, 0.0, 0.0);
-                for (w, dt) in trace.steps.windows(2).zip(trace.step_durations_s()) {
+                for (w, dt) in steps.windows(2).zip(trace.step_durations_s()) {
                     let (r, next) = (&w[0], &w[1]);
                     battery_j += r.battery_power_w * dt;
                     motor_j += (r.mechanical_power_w + r.losses.total_w) * dt;
@@ -184,8 +181,8 @@ fn energy_balance_on_every_cycle() {
                     road_j += r.road_load_n * mean_speed * dt;
                 }
                 assert_relative_eq!(battery_j, motor_j, max_relative = 1e-9);
-                let first = trace.steps[0].speed_mps;
-                let last = trace.steps[trace.steps.len() - 1].speed_mps;
+                let first = steps[0].speed_mps;
+                let last = steps[steps.len() - 1].speed_mps;
                 let kinetic_j = 0.5 * m * (last * last - first * first);
                 assert_relative_eq!(wheel_j, kinetic_j + road_j, max_relative = 0.01);
                 assert!(wheel_j.is_finite() && road_j > 0.0, "{name} {mode:?} {driver:?}");
@@ -200,8 +197,9 @@ fn physics_mode_does_not_creep_at_standstill() {
     let motor = common::standin_motor();
     let cycle = common::cycle("wltc_class3b");
     let trace = simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Pedal, Mode::Physics)).unwrap();
+    let steps: Vec<_> = trace.steps().collect();
     // WLTC 3b idles for the first 11 s.
-    for r in &trace.steps[..11] {
+    for r in &steps[..11] {
         assert!(r.speed_mps.abs() < 1e-12 && r.torque_nm.abs() < 1e-12 && r.losses.total_w.abs() < 1e-12);
     }
 }

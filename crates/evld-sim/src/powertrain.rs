@@ -1,0 +1,345 @@
+//! The per-sample relations of vehicle, driver and motor, in one place for the simulation
+//! loop and for the trace's record reconstruction: a record re-derived from a trace repeats
+//! the loop's arithmetic operation for operation, so it holds the loop's values bit for bit.
+// The relations are inlined into the simulation loop, where their constants stay in registers.
+#![allow(clippy::inline_always)]
+
+use crate::battery::{BatteryDraw, battery_current};
+use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
+use crate::losses::{LossBreakdown, LossModel};
+use crate::pid::PidGains;
+use crate::simulate::{DriverModel, FeedForward, Mode, Motor, SimSettings};
+use crate::vehicle::{BatteryParams, RoadLoad, Vehicle};
+
+/// Below this speed a vehicle whose reference is zero counts as standing still [m/s]: far
+/// above the rounding a stop leaves in the speed (~1e-14 m/s), far below anything physical.
+/// Without it, a stop that the speed update ends at +1e-16 m/s instead of 0 lets the
+/// road-load feed-forward hold the car "rolling" against C_0 at standstill, motor losses on.
+pub const STANDSTILL_SPEED_MPS: f64 = 1e-9;
+
+/// Where the traction limit comes from.
+#[derive(Debug, Clone, PartialEq)]
+enum TractionSource {
+    /// Physics mode: the envelope's segments as force-against-vehicle-speed lines
+    /// F = a + b·v (one multiply-add on the feedback path instead of ω = τ·v, the torque
+    /// interpolation and T·τ·η).
+    Force(ForceEnvelope),
+    /// Thesis mode: the torque envelope read at the clamped shaft speed, nearest point.
+    Torque(MotorEnvelope),
+}
+
+/// The constants of one run and the relations between a sample's quantities.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Powertrain {
+    pub(crate) thesis: bool,
+    pub(crate) driver: DriverModel,
+    inertia_feed_forward: bool,
+    pub(crate) tau_per_m: f64,
+    pub(crate) max_shaft_radps: f64,
+    pub(crate) mass_kg: f64,
+    pub(crate) inverse_mass_per_kg: f64,
+    road: RoadLoad,
+    pub(crate) gains: PidGains,
+    traction: TractionSource,
+    tau_eta: f64,
+    pub(crate) inverse_tau_eta: f64,
+    /// Available torque to braking force: τ·η (thesis, dividing by η both ways) or τ/η.
+    pub(crate) braking_tau: f64,
+    pub(crate) eta_over_tau: f64,
+    pub(crate) losses: LossModel,
+    pub(crate) battery: BatteryParams,
+    pub(crate) inverse_charge_per_as: f64,
+    /// The limit lines of the records: the envelope's, or (thesis) the cycle's maxima.
+    pub(crate) lines: LimitLines,
+}
+
+/// The motor and battery at one sample, from torque and shaft speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MotorState {
+    pub(crate) losses: LossBreakdown,
+    pub(crate) mechanical_power_w: f64,
+    pub(crate) efficiency_frac: Option<f64>,
+    pub(crate) battery_power_w: f64,
+    pub(crate) draw: BatteryDraw,
+}
+
+impl Powertrain {
+    pub(crate) fn new(vehicle: &Vehicle, motor: &Motor, settings: SimSettings) -> Self {
+        let thesis = settings.mode == Mode::Thesis;
+        let tau = vehicle.tau_per_m();
+        let eta = vehicle.transmission_efficiency_frac();
+        let tau_eta = tau * eta;
+        let mut road = *vehicle.road_load();
+        if thesis {
+            road.c1_n_per_mps = 0.0;
+        }
+        let battery = *vehicle.battery();
+        let envelope = &motor.envelope;
+        Self {
+            thesis,
+            driver: settings.driver,
+            inertia_feed_forward: settings.feed_forward == FeedForward::RoadLoadAndInertia,
+            tau_per_m: tau,
+            max_shaft_radps: envelope.max_speed_radps(),
+            mass_kg: vehicle.equivalent_mass_kg(),
+            inverse_mass_per_kg: 1.0 / vehicle.equivalent_mass_kg(),
+            road,
+            gains: match settings.driver {
+                DriverModel::Pedal => vehicle.params().pedal_gains,
+                DriverModel::Force => vehicle.params().force_gains,
+            },
+            traction: if thesis {
+                TractionSource::Torque(envelope.clone())
+            } else {
+                TractionSource::Force(ForceEnvelope::new(envelope, tau, tau_eta))
+            },
+            tau_eta,
+            inverse_tau_eta: 1.0 / tau_eta,
+            braking_tau: if thesis { tau_eta } else { tau / eta },
+            eta_over_tau: eta / tau,
+            losses: motor.losses,
+            battery,
+            inverse_charge_per_as: 1.0 / (battery.capacity_ah * 3600.0),
+            lines: LimitLines::from_envelope(envelope),
+        }
+    }
+
+    /// ω = τ·v, clamped to [0, ω_max] by the printed thesis.
+    #[inline(always)]
+    pub(crate) fn shaft_speed_radps(&self, speed_mps: f64) -> f64 {
+        let w = speed_mps * self.tau_per_m;
+        if self.thesis { w.clamp(0.0, self.max_shaft_radps) } else { w }
+    }
+
+    /// The largest wheel force the motor gives at `speed_mps` (shaft speed `shaft_radps`),
+    /// searching the envelope from `cursor` (the previous sample's segment, updated) [N].
+    #[inline(always)]
+    pub(crate) fn traction_limit_n(
+        &self,
+        speed_mps: f64,
+        shaft_radps: f64,
+        cursor: &mut TractionCursor,
+    ) -> f64 {
+        match &self.traction {
+            TractionSource::Force(lines) => lines.force_at(speed_mps, cursor),
+            TractionSource::Torque(envelope) => {
+                envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
+                    * self.tau_eta
+            }
+        }
+    }
+
+    /// (available torque [N·m], braking limit [N]) for a traction limit.
+    #[inline(always)]
+    pub(crate) fn torque_and_braking_limit(&self, traction_limit_n: f64) -> (f64, f64) {
+        let available_torque_nm = traction_limit_n * self.inverse_tau_eta;
+        (available_torque_nm, available_torque_nm * self.braking_tau)
+    }
+
+    /// F_res = C_0 + (C_1 + C_2·v)·v [N] (C_1 = 0 in the thesis).
+    #[inline(always)]
+    pub(crate) fn road_load_n(&self, speed_mps: f64) -> f64 {
+        let r = &self.road;
+        r.c0_n + (r.c1_n_per_mps + r.c2_n_per_mps2 * speed_mps) * speed_mps
+    }
+
+    /// Whether the driver adds the inertial feed-forward ([`FeedForward::RoadLoadAndInertia`]).
+    pub(crate) fn inertia_feed_forward(&self) -> bool {
+        self.inertia_feed_forward
+    }
+
+    /// The inertial feed-forward m_tot·(v_ref,k+1 − v_ref,k)/Δt, when it applies: with
+    /// `inertia_feed_forward` (the run's setting, passed as a constant by the loop), a next
+    /// sample and Δt > 0.
+    #[inline(always)]
+    pub(crate) fn inertia_force_n(
+        &self,
+        inertia_feed_forward: bool,
+        reference_mps: f64,
+        next_reference_mps: Option<f64>,
+        dt_s: f64,
+    ) -> Option<f64> {
+        match next_reference_mps {
+            Some(next) if inertia_feed_forward && dt_s > 0.0 => {
+                Some(self.mass_kg * (next - reference_mps) / dt_s)
+            }
+            _ => None,
+        }
+    }
+
+    /// The driver's feed-forward: the road load, plus the inertial term when it applies [N].
+    #[inline(always)]
+    pub(crate) fn feed_forward_n(road_load_n: f64, inertia_force_n: Option<f64>) -> f64 {
+        match inertia_force_n {
+            Some(f) => road_load_n + f,
+            None => road_load_n,
+        }
+    }
+
+    /// Standing still with nothing to do (physics mode: v ≤ [`STANDSTILL_SPEED_MPS`] and
+    /// v_ref = 0): no traction, no wind-up, and the next speed is 0. A driver
+    /// who reads the trace ahead (inertial feed-forward) already pushes in the sample before
+    /// the launch.
+    #[inline(always)]
+    pub(crate) fn at_rest(
+        &self,
+        inertia_feed_forward: bool,
+        speed_mps: f64,
+        reference_mps: f64,
+        next_reference_mps: Option<f64>,
+    ) -> bool {
+        let launching = inertia_feed_forward && next_reference_mps.is_some_and(|r| r > 0.0);
+        !self.thesis && speed_mps <= STANDSTILL_SPEED_MPS && reference_mps <= 0.0 && !launching
+    }
+
+    /// The force the driver's (saturated-pedal or force) command asks for [N].
+    #[inline(always)]
+    pub(crate) fn demanded_force_n(
+        &self,
+        command: f64,
+        traction_limit_n: f64,
+        braking_limit_n: f64,
+        feed_forward_n: f64,
+    ) -> f64 {
+        match self.driver {
+            DriverModel::Pedal => {
+                let scale_n = if command >= 0.0 { traction_limit_n } else { braking_limit_n };
+                command * 0.01 * scale_n + feed_forward_n
+            }
+            DriverModel::Force => command + feed_forward_n,
+        }
+    }
+
+    /// Motor torque of a wheel force: through the transmission, η_trans dividing when
+    /// motoring and multiplying when braking (the thesis divides both ways) [N·m].
+    #[inline(always)]
+    pub(crate) fn torque_nm(&self, applied_force_n: f64) -> f64 {
+        if self.thesis || applied_force_n >= 0.0 {
+            applied_force_n * self.inverse_tau_eta
+        } else {
+            applied_force_n * self.eta_over_tau
+        }
+    }
+
+    /// Losses, power, efficiency and battery draw at (torque, shaft speed). Physics counts
+    /// losses whenever the machine turns or carries torque; the thesis wherever v ≠ 0.
+    #[inline(always)]
+    pub(crate) fn motor_state(&self, speed_mps: f64, shaft_radps: f64, torque_nm: f64) -> MotorState {
+        let turning = if self.thesis { speed_mps > 0.0 } else { shaft_radps > 0.0 || torque_nm.abs() > 0.0 };
+        let losses =
+            if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
+        let mechanical_power_w = torque_nm * shaft_radps;
+        let efficiency_frac = efficiency_frac(self.thesis, mechanical_power_w, losses.total_w);
+        let battery_power_w = mechanical_power_w + losses.total_w;
+        MotorState {
+            losses,
+            mechanical_power_w,
+            efficiency_frac,
+            battery_power_w,
+            draw: battery_current(&self.battery, battery_power_w),
+        }
+    }
+}
+
+/// Motor efficiency with one division: evld's definition (see
+/// [`crate::motor_efficiency_frac`]) or the printed thesis's |P|/(|P| + P_loss)
+/// ([`crate::thesis_efficiency_frac`]); the same values as those functions, bit for bit.
+#[inline(always)]
+fn efficiency_frac(thesis: bool, mechanical_power_w: f64, loss_w: f64) -> Option<f64> {
+    let p = mechanical_power_w.abs();
+    if p > 0.0 {
+        let generating = !thesis && mechanical_power_w < 0.0;
+        let (numerator, denominator) = if generating { (p - loss_w, p) } else { (p, p + loss_w) };
+        let q = numerator / denominator;
+        Some(if generating { q.max(0.0) } else { q })
+    } else {
+        None
+    }
+}
+
+/// The envelope as traction force against vehicle speed: on segment i,
+/// F(v) = force_n[i] + slope[i]·(v − speed_mps[i]), zero beyond the last point.
+#[derive(Debug, Clone, PartialEq)]
+struct ForceEnvelope {
+    speed_mps: Vec<f64>,
+    force_n: Vec<f64>,
+    slope_n_per_mps: Vec<f64>,
+}
+
+impl ForceEnvelope {
+    fn new(envelope: &MotorEnvelope, tau_per_m: f64, tau_eta: f64) -> Self {
+        let speed_mps: Vec<f64> = envelope.shaft_speed_radps().iter().map(|w| w / tau_per_m).collect();
+        let force_n: Vec<f64> = envelope.max_torque_nm().iter().map(|t| t * tau_eta).collect();
+        let slope_n_per_mps = speed_mps
+            .windows(2)
+            .zip(force_n.windows(2))
+            .map(|(v, f)| (f[1] - f[0]) / (v[1] - v[0]))
+            .collect();
+        Self { speed_mps, force_n, slope_n_per_mps }
+    }
+
+    /// Traction limit at `speed_mps` [N], searching from the cursor (the previous answer).
+    /// Inside the cursor's segment it is one multiply-add; the search (the same as
+    /// [`segment_from`] from the cursor's segment) runs only when the speed leaves it.
+    #[inline(always)]
+    fn force_at(&self, speed_mps: f64, cursor: &mut TractionCursor) -> f64 {
+        let v = speed_mps.max(0.0);
+        if v >= cursor.low_mps && v <= cursor.high_mps {
+            return cursor.slope_n_per_mps * (v - cursor.low_mps) + cursor.force_n;
+        }
+        self.force_at_searching(v, cursor)
+    }
+
+    #[inline(never)]
+    fn force_at_searching(&self, v: f64, cursor: &mut TractionCursor) -> f64 {
+        let Some(i) = segment_from(&self.speed_mps, v, &mut cursor.segment) else {
+            return 0.0;
+        };
+        cursor.low_mps = self.speed_mps[i];
+        cursor.high_mps = self.speed_mps[i + 1];
+        cursor.slope_n_per_mps = self.slope_n_per_mps[i];
+        cursor.force_n = self.force_n[i];
+        cursor.slope_n_per_mps * (v - cursor.low_mps) + cursor.force_n
+    }
+}
+
+/// Where the last traction-limit lookup ended: its segment, and (physics mode) that
+/// segment's line, so that the next lookup at a nearby speed needs no search.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TractionCursor {
+    segment: usize,
+    low_mps: f64,
+    high_mps: f64,
+    slope_n_per_mps: f64,
+    force_n: f64,
+}
+
+impl TractionCursor {
+    /// A cursor at the first segment, with an empty cached segment (the first lookup searches).
+    pub(crate) fn new() -> Self {
+        Self {
+            segment: 0,
+            low_mps: f64::INFINITY,
+            high_mps: f64::NEG_INFINITY,
+            slope_n_per_mps: 0.0,
+            force_n: 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::losses::{motor_efficiency_frac, thesis_efficiency_frac};
+
+    #[test]
+    fn one_division_efficiency_equals_both_definitions_bit_for_bit() {
+        for p in [-30_000.0, -700.0, -300.0, -1e-3, 0.0, 1e-3, 250.0, 45_000.0] {
+            for loss in [0.0, 10.0, 300.0, 2_500.0] {
+                let bits = |x: Option<f64>| x.map(f64::to_bits);
+                assert_eq!(bits(efficiency_frac(false, p, loss)), bits(motor_efficiency_frac(p, loss)));
+                assert_eq!(bits(efficiency_frac(true, p, loss)), bits(thesis_efficiency_frac(p, loss)));
+            }
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! The trace stores the simulation's state and rebuilds every record on demand; the summary
+//! is accumulated during the run. These tests recount the summary from the rebuilt records
+//! with the straightforward definitions, so a record that differs from what the run used,
+//! or a summary that differs from its records, fails here.
+
+// Exact agreement is what these tests check.
+#![allow(clippy::float_cmp)]
+
+mod common;
+
+use evld_sim::{
+    DriveCycle, DriverModel, FeedForward, Limit, LossModel, Mode, Motor, STANDSTILL_SPEED_MPS, SimSettings,
+    SimTrace, Summary, Vehicle, simulate, thesis_city_car,
+};
+
+/// The summary's definitions, sample by sample over the records.
+fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
+    let steps: Vec<_> = trace.steps().collect();
+    let dts: Vec<f64> = trace.step_durations_s().collect();
+    let max =
+        |f: &dyn Fn(&evld_sim::StepRecord) -> f64, start: f64| steps.iter().map(f).fold(start, f64::max);
+    let sum = |f: &dyn Fn(&evld_sim::StepRecord) -> f64| {
+        steps.iter().zip(&dts).map(|(s, dt)| f(s) * dt).sum::<f64>()
+    };
+    let unlimited: Vec<_> = steps.iter().filter(|s| s.limit == Limit::None).collect();
+    let distance_m: f64 =
+        steps.windows(2).zip(&dts).map(|(w, dt)| 0.5 * (w[0].speed_mps + w[1].speed_mps) * dt).sum();
+    let battery_energy_j = sum(&|s| s.battery_power_w);
+    let traction = steps.iter().filter(|s| s.limit == Limit::Traction).count();
+    let braking = steps.iter().filter(|s| s.limit == Limit::Braking).count();
+    let consumption_j_per_m = battery_energy_j / distance_m;
+    Summary {
+        max_speed_mps: max(&|s| s.speed_mps, 0.0),
+        max_pid_error_mps: max(&|s| s.speed_error_mps, f64::NEG_INFINITY),
+        rms_error_unlimited_mps: (unlimited.iter().map(|s| s.speed_error_mps.powi(2)).sum::<f64>()
+            / unlimited.len() as f64)
+            .sqrt(),
+        max_efficiency_frac: max(&|s| s.efficiency_frac.unwrap_or(0.0), 0.0),
+        max_tractive_force_n: max(&|s| s.applied_force_n, 0.0),
+        max_tractive_torque_nm: max(&|s| s.torque_nm, 0.0),
+        max_battery_power_w: max(&|s| s.battery_power_w, 0.0),
+        max_motor_power_w: max(&|s| s.mechanical_power_w, 0.0),
+        max_copper_loss_w: max(&|s| s.losses.copper_w, 0.0),
+        max_iron_loss_w: max(&|s| s.losses.iron_w, 0.0),
+        max_windage_loss_w: max(&|s| s.losses.windage_w, 0.0),
+        max_total_loss_w: max(&|s| s.losses.total_w, 0.0),
+        battery_energy_j,
+        regenerated_energy_j: -sum(&|s| s.battery_power_w.min(0.0)),
+        loss_energy_j: sum(&|s| s.losses.total_w),
+        distance_m,
+        consumption_j_per_m,
+        limited_steps: traction + braking,
+        traction_limited_steps: traction,
+        braking_limited_steps: braking,
+        first_traction_limit_s: steps.iter().find(|s| s.limit == Limit::Traction).map(|s| s.time_s),
+        final_soc_frac: steps.last().map_or(0.0, |s| s.soc_frac),
+        range_m: (consumption_j_per_m > 0.0).then(|| vehicle.battery().capacity_j() / consumption_j_per_m),
+    }
+}
+
+/// Maxima, counts and the state of charge agree exactly (the same values, compared);
+/// sums to 1e-12 (the run adds them in four lanes, the recount in sample order).
+fn assert_agree(run: &Summary, recount: &Summary, context: &str) {
+    let exact = [
+        ("max_speed_mps", run.max_speed_mps, recount.max_speed_mps),
+        ("max_pid_error_mps", run.max_pid_error_mps, recount.max_pid_error_mps),
+        ("max_efficiency_frac", run.max_efficiency_frac, recount.max_efficiency_frac),
+        ("max_tractive_force_n", run.max_tractive_force_n, recount.max_tractive_force_n),
+        ("max_tractive_torque_nm", run.max_tractive_torque_nm, recount.max_tractive_torque_nm),
+        ("max_battery_power_w", run.max_battery_power_w, recount.max_battery_power_w),
+        ("max_motor_power_w", run.max_motor_power_w, recount.max_motor_power_w),
+        ("max_copper_loss_w", run.max_copper_loss_w, recount.max_copper_loss_w),
+        ("max_iron_loss_w", run.max_iron_loss_w, recount.max_iron_loss_w),
+        ("max_windage_loss_w", run.max_windage_loss_w, recount.max_windage_loss_w),
+        ("max_total_loss_w", run.max_total_loss_w, recount.max_total_loss_w),
+        ("final_soc_frac", run.final_soc_frac, recount.final_soc_frac),
+    ];
+    for (name, a, b) in exact {
+        assert!(a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0), "{context}: {name} {a} vs {b}");
+    }
+    let close = [
+        ("battery_energy_j", run.battery_energy_j, recount.battery_energy_j),
+        ("regenerated_energy_j", run.regenerated_energy_j, recount.regenerated_energy_j),
+        ("loss_energy_j", run.loss_energy_j, recount.loss_energy_j),
+        ("distance_m", run.distance_m, recount.distance_m),
+        ("consumption_j_per_m", run.consumption_j_per_m, recount.consumption_j_per_m),
+        ("rms_error_unlimited_mps", run.rms_error_unlimited_mps, recount.rms_error_unlimited_mps),
+        ("range_m", run.range_m.unwrap_or(0.0), recount.range_m.unwrap_or(0.0)),
+    ];
+    for (name, a, b) in close {
+        assert!((a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0), "{context}: {name} {a} vs {b}");
+    }
+    assert_eq!(run.limited_steps, recount.limited_steps, "{context}");
+    assert_eq!(run.traction_limited_steps, recount.traction_limited_steps, "{context}");
+    assert_eq!(run.braking_limited_steps, recount.braking_limited_steps, "{context}");
+    assert_eq!(run.first_traction_limit_s, recount.first_traction_limit_s, "{context}");
+}
+
+fn every_setting() -> Vec<SimSettings> {
+    let mut all = Vec::new();
+    for mode in [Mode::Physics, Mode::Thesis] {
+        for driver in [DriverModel::Pedal, DriverModel::Force] {
+            for feed_forward in [FeedForward::RoadLoad, FeedForward::RoadLoadAndInertia] {
+                all.push(SimSettings { driver, mode, feed_forward });
+            }
+        }
+    }
+    all
+}
+
+#[test]
+fn the_summary_is_the_recount_of_its_records_on_every_bundled_cycle() {
+    let vehicle = Vehicle::new(thesis_city_car()).unwrap();
+    let motor = common::standin_motor();
+    for name in common::CYCLES {
+        let cycle = common::cycle(name);
+        for settings in every_setting() {
+            let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
+            assert_agree(trace.summary(), &recount(&trace, &vehicle), &format!("{name} {settings:?}"));
+        }
+    }
+}
+
+/// The two other evaluation paths: an iron exponent ≠ 1 and a battery without internal
+/// resistance go sample by sample instead of in lanes.
+#[test]
+fn the_summary_is_the_recount_of_its_records_off_the_lane_path() {
+    let mut params = thesis_city_car();
+    params.battery.internal_resistance_ohm = 0.0;
+    let ideal_battery = Vehicle::new(params).unwrap();
+    let vehicle = Vehicle::new(thesis_city_car()).unwrap();
+    let standin = common::standin_motor();
+    let iron_1_5 = Motor {
+        losses: LossModel { iron_exponent: 1.5, k_i: 0.1, k_w: 1e-7, ..LossModel::THESIS },
+        ..standin.clone()
+    };
+    let cycle = common::cycle("wltc_class3b");
+    for (vehicle, motor, what) in
+        [(&ideal_battery, &standin, "R = 0"), (&vehicle, &iron_1_5, "i = 1.5"), (&vehicle, &standin, "lanes")]
+    {
+        for settings in every_setting() {
+            let trace = simulate(vehicle, motor, &cycle, &settings).unwrap();
+            assert_agree(trace.summary(), &recount(&trace, vehicle), &format!("{what} {settings:?}"));
+        }
+    }
+}
+
+/// The trace's columns are its records' fields.
+#[test]
+fn columns_and_records_agree() {
+    let vehicle = Vehicle::new(thesis_city_car()).unwrap();
+    let motor = common::standin_motor();
+    let cycle = common::cycle("us06");
+    for settings in every_setting() {
+        let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
+        assert_eq!(trace.len(), cycle.len());
+        assert_eq!(trace.steps().len(), cycle.len());
+        for (k, (r, limit)) in trace.steps().zip(trace.limits()).enumerate() {
+            assert_eq!(r.time_s, trace.time_s()[k]);
+            assert_eq!(r.reference_speed_mps, trace.reference_speed_mps()[k]);
+            assert_eq!(r.speed_mps, trace.speed_mps()[k]);
+            assert_eq!(r.command, trace.command()[k]);
+            assert_eq!(r.applied_force_n, trace.applied_force_n()[k]);
+            assert_eq!(r.limit, limit);
+            // The records' own relations.
+            assert_eq!(r.speed_error_mps, r.reference_speed_mps - r.speed_mps);
+            assert_eq!(r.battery_power_w, r.mechanical_power_w + r.losses.total_w);
+            let saturated = match r.limit {
+                Limit::None => r.applied_force_n == r.demanded_force_n,
+                Limit::Traction => {
+                    r.applied_force_n == r.traction_limit_n && r.demanded_force_n > r.traction_limit_n
+                }
+                Limit::Braking => {
+                    r.applied_force_n == -r.braking_limit_n && r.demanded_force_n < -r.braking_limit_n
+                }
+            };
+            assert!(saturated, "{settings:?} at {} s: {r:?}", r.time_s);
+        }
+    }
+}
+
+/// Stopped with a stopped reference, the car stands: no traction, no losses, speed 0, in
+/// physics mode with either feed-forward on every bundled cycle. (The inertial feed-forward
+/// used to end stops at +1e-16 m/s, where the road-load feed-forward then held the car
+/// "rolling" against C_0 with the motor's base loss on: 150 samples over the bundled cycles.)
+#[test]
+fn a_stopped_car_stands_still() {
+    let vehicle = Vehicle::new(thesis_city_car()).unwrap();
+    let motor = common::standin_motor();
+    for name in common::CYCLES {
+        let cycle: DriveCycle = common::cycle(name);
+        for settings in every_setting().into_iter().filter(|s| s.mode == Mode::Physics) {
+            let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
+            let steps: Vec<_> = trace.steps().collect();
+            for w in steps.windows(2) {
+                let (r, next) = (&w[0], &w[1]);
+                assert!(
+                    r.speed_mps == 0.0 || r.speed_mps > STANDSTILL_SPEED_MPS,
+                    "{name} {settings:?}: {r:?}"
+                );
+                if r.speed_mps <= STANDSTILL_SPEED_MPS
+                    && r.reference_speed_mps == 0.0
+                    && next.reference_speed_mps == 0.0
+                {
+                    assert!(
+                        r.applied_force_n == 0.0 && r.losses.total_w == 0.0 && next.speed_mps == 0.0,
+                        "{name} {settings:?} at {} s: {r:?}",
+                        r.time_s
+                    );
+                }
+            }
+        }
+    }
+}
