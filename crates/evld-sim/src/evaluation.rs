@@ -33,16 +33,17 @@ pub(crate) fn motor_and_battery(
 /// [`motor_and_battery`] one sample at a time.
 fn sample_by_sample(pt: &Powertrain, time: &[f64], reference: &[f64], columns: &mut TraceColumns) -> Summary {
     let n = time.len().min(reference.len()).min(columns.speed_mps.len());
+    let c = pt.choices();
     let mut summary = SummaryBuilder::new(&pt.battery);
     let mut soc_frac = pt.battery.initial_soc_frac;
     for k in 0..n {
         let speed_mps = columns.speed_mps[k];
         let has_next = k + 1 < n;
         let dt_s = if has_next { time[k + 1] - time[k] } else { 0.0 };
-        let shaft_speed_radps = pt.shaft_speed_radps(speed_mps);
+        let shaft_speed_radps = pt.shaft_speed_radps(c, speed_mps);
         let applied_force_n = columns.applied_force_n[k];
-        let torque_nm = pt.torque_nm(applied_force_n);
-        let motor_state = pt.motor_state(speed_mps, shaft_speed_radps, torque_nm);
+        let torque_nm = pt.torque_nm(c, applied_force_n);
+        let motor_state = pt.motor_state(c, speed_mps, shaft_speed_radps, torque_nm);
         columns.soc_frac[k] = soc_frac;
         summary.add(
             &SampleFacts {
@@ -109,7 +110,7 @@ struct Lanes {
 }
 
 const MAXIMA: usize = 11;
-const SUMS: usize = 4;
+const SUMS: usize = 6;
 // Indices into `Lanes::max` and `Lanes::sum`.
 const SPEED: usize = 0;
 const PID_ERROR: usize = 1;
@@ -126,6 +127,8 @@ const BATTERY_ENERGY: usize = 0;
 const NEGATIVE_REGEN: usize = 1;
 const LOSS_ENERGY: usize = 2;
 const DISTANCE: usize = 3;
+const SQUARED_ERROR: usize = 4;
+const UNLIMITED: usize = 5;
 
 impl Lanes {
     /// A block of samples into the lanes (the first `len` lanes of it), with the summary's
@@ -151,6 +154,8 @@ impl Lanes {
             lanes(|l| x.battery_power_w[l].min(0.0) * x.dt_s[l]),
             lanes(|l| x.total_w[l] * x.dt_s[l]),
             x.distance_m,
+            lanes(|l| if x.unlimited[l] { x.speed_error_mps[l] * x.speed_error_mps[l] } else { 0.0 }),
+            lanes(|l| if x.unlimited[l] { 1.0 } else { 0.0 }),
         ];
         if len >= LANES {
             for (m, value) in self.max.iter_mut().zip(values) {
@@ -208,6 +213,8 @@ struct Block {
     efficiency_frac: Lane,
     battery_power_w: Lane,
     soc_decrement_frac: Lane,
+    /// No limit flagged: the sample counts in the RMS tracking error.
+    unlimited: [bool; LANES],
 }
 
 /// The powertrain's [`Powertrain::shaft_speed_radps`], [`Powertrain::torque_nm`] and
@@ -222,6 +229,7 @@ fn block<const THESIS: bool>(
     applied_force_n: &Lane,
     dt_s: &Lane,
     reference_mps: &Lane,
+    flags: &[u8; LANES],
 ) -> Block {
     let w = lanes(|l| speed_mps[l] * c.tau_per_m);
     let w = if THESIS { lanes(|l| w[l].clamp(0.0, c.max_shaft_radps)) } else { w };
@@ -278,6 +286,7 @@ fn block<const THESIS: bool>(
         efficiency_frac,
         battery_power_w,
         soc_decrement_frac: lanes(|l| current_a[l] * dt_s[l] * c.inverse_charge_per_as),
+        unlimited: std::array::from_fn(|l| Limit::from_bits(flags[l]) == Limit::None),
     }
 }
 
@@ -309,31 +318,34 @@ fn lane_pass<const THESIS: bool>(
     };
     let speed = &columns.speed_mps[..n];
     let force = &columns.applied_force_n[..n];
-    let decrement = &mut columns.soc_frac[..n];
+    let soc_col = &mut columns.soc_frac[..n];
     let time = &time[..n];
     let reference = &reference[..n];
     let mut acc = Lanes { max: [[0.0; LANES]; MAXIMA], sum: [[0.0; LANES]; SUMS] };
     acc.max[PID_ERROR] = [f64::NEG_INFINITY; LANES];
     // Whole blocks of samples that all have a next sample.
     let blocks = n.saturating_sub(1) / LANES;
+    let flags = &columns.flags[..n];
     for b in 0..blocks {
         let k0 = b * LANES;
-        let (Some(v0), Some(v1), Some(f), Some(t0), Some(t1), Some(rf), Some(d)) = (
+        let (Some(v0), Some(v1), Some(f), Some(t0), Some(t1), Some(rf), Some(fl), Some(soc)) = (
             speed.get(k0..k0 + LANES),
             speed.get(k0 + 1..k0 + 1 + LANES),
             force.get(k0..k0 + LANES),
             time.get(k0..k0 + LANES),
             time.get(k0 + 1..k0 + 1 + LANES),
             reference.get(k0..k0 + LANES),
-            decrement.get_mut(k0..k0 + LANES),
+            flags.get(k0..k0 + LANES),
+            soc_col.get_mut(k0..k0 + LANES),
         ) else {
             break;
         };
         let lane = |x: &[f64]| lanes(|l| x[l]);
         let dt = lanes(|l| t1[l] - t0[l]);
-        let x = block::<THESIS>(&c, &lane(v0), &lane(v1), &lane(f), &dt, &lane(rf));
+        let fl: [u8; LANES] = std::array::from_fn(|l| fl[l]);
+        let x = block::<THESIS>(&c, &lane(v0), &lane(v1), &lane(f), &dt, &lane(rf), &fl);
         acc.add(&x, LANES);
-        d.copy_from_slice(&x.soc_decrement_frac);
+        soc.copy_from_slice(&x.soc_decrement_frac);
     }
     // The rest (at most LANES samples, the last one without a next sample or a duration),
     // in lanes 0, 1, … in order.
@@ -346,20 +358,21 @@ fn lane_pass<const THESIS: bool>(
     let dt = lanes(|l| if has_next(l) { pick(start + l + 1, time) - pick(start + l, time) } else { 0.0 });
     let f = lanes(|l| pick(start + l, force));
     let rf = lanes(|l| pick(start + l, reference));
-    let x = block::<THESIS>(&c, &v0, &v1, &f, &dt, &rf);
+    let fl: [u8; LANES] = std::array::from_fn(|l| flags.get(start + l).copied().unwrap_or(0));
+    let x = block::<THESIS>(&c, &v0, &v1, &f, &dt, &rf, &fl);
     acc.add(&x, len);
-    for (slot, &d) in decrement.iter_mut().skip(start).zip(&x.soc_decrement_frac) {
+    for (slot, d) in soc_col.iter_mut().skip(start).zip(x.soc_decrement_frac) {
         *slot = d;
     }
     // The state of charge at the start of each sample: a running sum, in sample order.
     let mut soc_frac = battery.initial_soc_frac;
-    for slot in decrement.iter_mut() {
+    for slot in soc_col.iter_mut() {
         let d = *slot;
         *slot = soc_frac;
         soc_frac -= d;
     }
     let mut summary = SummaryBuilder::new(battery);
-    summary.count_limits(time, reference, speed, &columns.flags[..n]);
+    summary.set_limits(time, flags, acc.sum_of(SQUARED_ERROR), acc.sum_of(UNLIMITED) as usize);
     summary.set_from_lanes(
         [
             acc.max_of(SPEED, 0.0),
@@ -380,7 +393,7 @@ fn lane_pass<const THESIS: bool>(
             acc.sum_of(LOSS_ENERGY),
             acc.sum_of(DISTANCE),
         ],
-        columns.soc_frac.last().copied(),
+        soc_col.last().copied(),
     );
     summary.finish()
 }

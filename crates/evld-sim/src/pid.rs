@@ -102,6 +102,22 @@ impl Pid {
         c * error + k
     }
 
+    /// [`Self::command_for`] with e = v_ref − v, re-associated as u = (c·v_ref + K) − c·v, so
+    /// that the speed enters through one multiply and one subtract. Equal up to rounding.
+    #[inline]
+    pub(crate) fn command_at(
+        &self,
+        reference_mps: f64,
+        speed_mps: f64,
+        dt_s: f64,
+        inverse_dt_per_s: f64,
+    ) -> f64 {
+        let g = &self.gains;
+        let c = g.kp + g.ki * dt_s + g.kd * inverse_dt_per_s;
+        let k = g.ki * self.error_integral - g.kd * inverse_dt_per_s * self.previous_error;
+        (c * reference_mps + k) - c * speed_mps
+    }
+
     /// Hold the controller (no wind-up) while recording the current error for the derivative.
     #[inline]
     pub fn hold(&mut self, error: f64) {

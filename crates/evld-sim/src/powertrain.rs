@@ -17,34 +17,41 @@ use crate::vehicle::{BatteryParams, RoadLoad, Vehicle};
 /// road-load feed-forward hold the car "rolling" against C_0 at standstill, motor losses on.
 pub const STANDSTILL_SPEED_MPS: f64 = 1e-9;
 
-/// Where the traction limit comes from.
-#[derive(Debug, Clone, PartialEq)]
-enum TractionSource {
-    /// Physics mode: the envelope's segments as force-against-vehicle-speed lines
-    /// F = a + b·v (one multiply-add on the feedback path instead of ω = τ·v, the torque
-    /// interpolation and T·τ·η).
-    Force(ForceEnvelope),
-    /// Thesis mode: the torque envelope read at the clamped shaft speed, nearest point.
-    Torque(MotorEnvelope),
+/// The run's modelling choices, as the loop knows them at compile time and the record
+/// rebuild reads them from the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Choices {
+    /// The printed thesis's behaviour.
+    pub(crate) thesis: bool,
+    /// EV Model 1 (pedal); otherwise Model 2 (force).
+    pub(crate) pedal: bool,
+    /// The inertial feed-forward.
+    pub(crate) inertia: bool,
 }
 
 /// The constants of one run and the relations between a sample's quantities.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Powertrain {
     pub(crate) thesis: bool,
-    pub(crate) driver: DriverModel,
-    inertia_feed_forward: bool,
+    choices: Choices,
     pub(crate) tau_per_m: f64,
     pub(crate) max_shaft_radps: f64,
     pub(crate) mass_kg: f64,
     pub(crate) inverse_mass_per_kg: f64,
     road: RoadLoad,
     pub(crate) gains: PidGains,
-    traction: TractionSource,
+    /// Physics mode's traction limit: the envelope's segments as force-against-vehicle-speed
+    /// lines F = a + b·v (one multiply-add on the feedback path instead of ω = τ·v, the
+    /// torque interpolation and T·τ·η).
+    force_lines: ForceEnvelope,
+    /// Thesis mode's: the torque envelope read at the clamped shaft speed, nearest point.
+    envelope: MotorEnvelope,
     tau_eta: f64,
     pub(crate) inverse_tau_eta: f64,
     /// Available torque to braking force: τ·η (thesis, dividing by η both ways) or τ/η.
     pub(crate) braking_tau: f64,
+    /// Braking limit per traction limit, (1/(τ·η))·braking_tau.
+    pub(crate) braking_per_traction: f64,
     pub(crate) eta_over_tau: f64,
     pub(crate) losses: LossModel,
     pub(crate) battery: BatteryParams,
@@ -77,8 +84,11 @@ impl Powertrain {
         let envelope = &motor.envelope;
         Self {
             thesis,
-            driver: settings.driver,
-            inertia_feed_forward: settings.feed_forward == FeedForward::RoadLoadAndInertia,
+            choices: Choices {
+                thesis,
+                pedal: settings.driver == DriverModel::Pedal,
+                inertia: settings.feed_forward == FeedForward::RoadLoadAndInertia,
+            },
             tau_per_m: tau,
             max_shaft_radps: envelope.max_speed_radps(),
             mass_kg: vehicle.equivalent_mass_kg(),
@@ -88,14 +98,12 @@ impl Powertrain {
                 DriverModel::Pedal => vehicle.params().pedal_gains,
                 DriverModel::Force => vehicle.params().force_gains,
             },
-            traction: if thesis {
-                TractionSource::Torque(envelope.clone())
-            } else {
-                TractionSource::Force(ForceEnvelope::new(envelope, tau, tau_eta))
-            },
+            force_lines: ForceEnvelope::new(envelope, tau, tau_eta),
+            envelope: envelope.clone(),
             tau_eta,
             inverse_tau_eta: 1.0 / tau_eta,
             braking_tau: if thesis { tau_eta } else { tau / eta },
+            braking_per_traction: (1.0 / tau_eta) * if thesis { tau_eta } else { tau / eta },
             eta_over_tau: eta / tau,
             losses: motor.losses,
             battery,
@@ -106,9 +114,14 @@ impl Powertrain {
 
     /// ω = τ·v, clamped to [0, ω_max] by the printed thesis.
     #[inline(always)]
-    pub(crate) fn shaft_speed_radps(&self, speed_mps: f64) -> f64 {
+    pub(crate) fn shaft_speed_radps(&self, c: Choices, speed_mps: f64) -> f64 {
         let w = speed_mps * self.tau_per_m;
-        if self.thesis { w.clamp(0.0, self.max_shaft_radps) } else { w }
+        if c.thesis { w.clamp(0.0, self.max_shaft_radps) } else { w }
+    }
+
+    /// The run's modelling choices.
+    pub(crate) fn choices(&self) -> Choices {
+        self.choices
     }
 
     /// The largest wheel force the motor gives at `speed_mps` (shaft speed `shaft_radps`),
@@ -116,16 +129,16 @@ impl Powertrain {
     #[inline(always)]
     pub(crate) fn traction_limit_n(
         &self,
+        c: Choices,
         speed_mps: f64,
         shaft_radps: f64,
         cursor: &mut TractionCursor,
     ) -> f64 {
-        match &self.traction {
-            TractionSource::Force(lines) => lines.force_at(speed_mps, cursor),
-            TractionSource::Torque(envelope) => {
-                envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
-                    * self.tau_eta
-            }
+        if c.thesis {
+            self.envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
+                * self.tau_eta
+        } else {
+            self.force_lines.force_at(speed_mps, cursor)
         }
     }
 
@@ -143,26 +156,19 @@ impl Powertrain {
         r.c0_n + (r.c1_n_per_mps + r.c2_n_per_mps2 * speed_mps) * speed_mps
     }
 
-    /// Whether the driver adds the inertial feed-forward ([`FeedForward::RoadLoadAndInertia`]).
-    pub(crate) fn inertia_feed_forward(&self) -> bool {
-        self.inertia_feed_forward
-    }
-
     /// The inertial feed-forward m_tot·(v_ref,k+1 − v_ref,k)/Δt, when it applies: with
     /// `inertia_feed_forward` (the run's setting, passed as a constant by the loop), a next
     /// sample and Δt > 0.
     #[inline(always)]
     pub(crate) fn inertia_force_n(
         &self,
-        inertia_feed_forward: bool,
+        c: Choices,
         reference_mps: f64,
         next_reference_mps: Option<f64>,
         dt_s: f64,
     ) -> Option<f64> {
         match next_reference_mps {
-            Some(next) if inertia_feed_forward && dt_s > 0.0 => {
-                Some(self.mass_kg * (next - reference_mps) / dt_s)
-            }
+            Some(next) if c.inertia && dt_s > 0.0 => Some(self.mass_kg * (next - reference_mps) / dt_s),
             _ => None,
         }
     }
@@ -182,39 +188,44 @@ impl Powertrain {
     /// the launch.
     #[inline(always)]
     pub(crate) fn at_rest(
-        &self,
-        inertia_feed_forward: bool,
+        c: Choices,
         speed_mps: f64,
         reference_mps: f64,
         next_reference_mps: Option<f64>,
     ) -> bool {
-        let launching = inertia_feed_forward && next_reference_mps.is_some_and(|r| r > 0.0);
-        !self.thesis && speed_mps <= STANDSTILL_SPEED_MPS && reference_mps <= 0.0 && !launching
+        let launching = c.inertia && next_reference_mps.is_some_and(|r| r > 0.0);
+        !c.thesis && speed_mps <= STANDSTILL_SPEED_MPS && reference_mps <= 0.0 && !launching
     }
 
     /// The force the driver's (saturated-pedal or force) command asks for [N].
     #[inline(always)]
     pub(crate) fn demanded_force_n(
-        &self,
+        c: Choices,
         command: f64,
         traction_limit_n: f64,
         braking_limit_n: f64,
         feed_forward_n: f64,
     ) -> f64 {
-        match self.driver {
-            DriverModel::Pedal => {
-                let scale_n = if command >= 0.0 { traction_limit_n } else { braking_limit_n };
-                command * 0.01 * scale_n + feed_forward_n
-            }
-            DriverModel::Force => command + feed_forward_n,
+        if c.pedal {
+            let scale_n = if command >= 0.0 { traction_limit_n } else { braking_limit_n };
+            Self::pedal_force_n(command, scale_n, feed_forward_n)
+        } else {
+            command + feed_forward_n
         }
+    }
+
+    /// Model 1's demand: pedal [%] of the force scale (traction or braking limit), plus the
+    /// feed-forward [N].
+    #[inline(always)]
+    pub(crate) fn pedal_force_n(pedal: f64, scale_n: f64, feed_forward_n: f64) -> f64 {
+        pedal * 0.01 * scale_n + feed_forward_n
     }
 
     /// Motor torque of a wheel force: through the transmission, η_trans dividing when
     /// motoring and multiplying when braking (the thesis divides both ways) [N·m].
     #[inline(always)]
-    pub(crate) fn torque_nm(&self, applied_force_n: f64) -> f64 {
-        if self.thesis || applied_force_n >= 0.0 {
+    pub(crate) fn torque_nm(&self, c: Choices, applied_force_n: f64) -> f64 {
+        if c.thesis || applied_force_n >= 0.0 {
             applied_force_n * self.inverse_tau_eta
         } else {
             applied_force_n * self.eta_over_tau
@@ -224,12 +235,18 @@ impl Powertrain {
     /// Losses, power, efficiency and battery draw at (torque, shaft speed). Physics counts
     /// losses whenever the machine turns or carries torque; the thesis wherever v ≠ 0.
     #[inline(always)]
-    pub(crate) fn motor_state(&self, speed_mps: f64, shaft_radps: f64, torque_nm: f64) -> MotorState {
-        let turning = if self.thesis { speed_mps > 0.0 } else { shaft_radps > 0.0 || torque_nm.abs() > 0.0 };
+    pub(crate) fn motor_state(
+        &self,
+        c: Choices,
+        speed_mps: f64,
+        shaft_radps: f64,
+        torque_nm: f64,
+    ) -> MotorState {
+        let turning = if c.thesis { speed_mps > 0.0 } else { shaft_radps > 0.0 || torque_nm.abs() > 0.0 };
         let losses =
             if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
         let mechanical_power_w = torque_nm * shaft_radps;
-        let efficiency_frac = efficiency_frac(self.thesis, mechanical_power_w, losses.total_w);
+        let efficiency_frac = efficiency_frac(c.thesis, mechanical_power_w, losses.total_w);
         let battery_power_w = mechanical_power_w + losses.total_w;
         MotorState {
             losses,
@@ -268,8 +285,24 @@ struct ForceEnvelope {
 
 impl ForceEnvelope {
     fn new(envelope: &MotorEnvelope, tau_per_m: f64, tau_eta: f64) -> Self {
-        let speed_mps: Vec<f64> = envelope.shaft_speed_radps().iter().map(|w| w / tau_per_m).collect();
-        let force_n: Vec<f64> = envelope.max_torque_nm().iter().map(|t| t * tau_eta).collect();
+        let all_speeds: Vec<f64> = envelope.shaft_speed_radps().iter().map(|w| w / tau_per_m).collect();
+        let all_forces: Vec<f64> = envelope.max_torque_nm().iter().map(|t| t * tau_eta).collect();
+        // A point inside a flat run (the same force on both sides) changes no value: on a
+        // flat segment F(v) = force_n[i] exactly. Leaving it out means fewer segments to
+        // cross (the constant-torque region of a typical envelope is one segment), so the
+        // cursor leaves its segment less often.
+        let (mut speed_mps, mut force_n) =
+            (Vec::with_capacity(all_speeds.len()), Vec::with_capacity(all_speeds.len()));
+        for (i, (&v, &f)) in all_speeds.iter().zip(&all_forces).enumerate() {
+            let inside_flat_run = i > 0
+                && i + 1 < all_forces.len()
+                && all_forces[i - 1].to_bits() == f.to_bits()
+                && all_forces[i + 1].to_bits() == f.to_bits();
+            if !inside_flat_run {
+                speed_mps.push(v);
+                force_n.push(f);
+            }
+        }
         let slope_n_per_mps = speed_mps
             .windows(2)
             .zip(force_n.windows(2))
@@ -305,6 +338,9 @@ impl ForceEnvelope {
 
 /// Where the last traction-limit lookup ended: its segment, and (physics mode) that
 /// segment's line, so that the next lookup at a nearby speed needs no search.
+///
+/// The simulation loop also reads the line itself ([`TractionCursor::scaled_line`]) to
+/// compute the speed change of the usual sample without waiting for the traction limit.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TractionCursor {
     segment: usize,
@@ -315,6 +351,20 @@ pub(crate) struct TractionCursor {
 }
 
 impl TractionCursor {
+    /// Whether `speed_mps` lies on the cursor's segment (physics mode).
+    #[inline(always)]
+    pub(crate) fn holds(&self, speed_mps: f64) -> bool {
+        speed_mps >= self.low_mps && speed_mps <= self.high_mps
+    }
+
+    /// The cursor's segment line times `scale`, evaluated at `speed_mps`:
+    /// (slope·scale)·(v − v_low) + force·scale. The traction limit times `scale` up to
+    /// rounding, with the scaling off the path from the speed.
+    #[inline(always)]
+    pub(crate) fn scaled_line(&self, speed_mps: f64, scale: f64) -> f64 {
+        (self.slope_n_per_mps * scale) * (speed_mps - self.low_mps) + self.force_n * scale
+    }
+
     /// A cursor at the first segment, with an empty cached segment (the first lookup searches).
     pub(crate) fn new() -> Self {
         Self {

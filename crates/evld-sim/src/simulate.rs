@@ -9,7 +9,7 @@ use crate::error::SimError;
 use crate::evaluation::motor_and_battery;
 use crate::losses::LossModel;
 use crate::pid::{Pid, PidTerms};
-use crate::powertrain::{Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
+use crate::powertrain::{Choices, Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
 use crate::trace::{AT_REST, Limit, SimTrace, TraceColumns};
 use crate::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
@@ -158,7 +158,7 @@ fn simulate_as<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
         };
         let mut top = (f64::NEG_INFINITY, 0);
         for (k, &v) in columns.speed_mps.iter().enumerate() {
-            let w = pt.shaft_speed_radps(v);
+            let w = pt.shaft_speed_radps(pt.choices(), v);
             if w > top.0 {
                 top = (w, k);
             }
@@ -178,10 +178,33 @@ fn dynamics<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
     reference: &[f64],
     columns: &mut TraceColumns,
 ) {
-    if pt.inertia_feed_forward() {
-        dynamics_as::<THESIS, PEDAL, true, EXACT>(pt, time, reference, columns);
-    } else {
-        dynamics_as::<THESIS, PEDAL, false, EXACT>(pt, time, reference, columns);
+    // Compiled for the CPU's instruction set by pulp's runtime dispatch: three-operand
+    // encodings and blends make the loop shorter; no fused multiply-add is used, so the
+    // arithmetic (and every result) is the same on every CPU.
+    pulp::Arch::new().dispatch(DynamicsPass::<THESIS, PEDAL, EXACT> { pt, time, reference, columns });
+}
+
+/// [`dynamics`] as a pulp dispatch target.
+struct DynamicsPass<'a, const THESIS: bool, const PEDAL: bool, const EXACT: bool> {
+    pt: &'a Powertrain,
+    time: &'a [f64],
+    reference: &'a [f64],
+    columns: &'a mut TraceColumns,
+}
+
+impl<const THESIS: bool, const PEDAL: bool, const EXACT: bool> pulp::WithSimd
+    for DynamicsPass<'_, THESIS, PEDAL, EXACT>
+{
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Self { pt, time, reference, columns } = self;
+        if pt.choices().inertia {
+            dynamics_as::<THESIS, PEDAL, true, EXACT>(pt, time, reference, columns);
+        } else {
+            dynamics_as::<THESIS, PEDAL, false, EXACT>(pt, time, reference, columns);
+        }
     }
 }
 
@@ -206,6 +229,7 @@ struct SampleTimes {
 
 /// [`dynamics`] with the feed-forward known at compile time. The first and last samples
 /// are peeled off, so that the loop over the others tests nothing about its position.
+#[inline(always)]
 fn dynamics_as<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, const EXACT: bool>(
     pt: &Powertrain,
     time: &[f64],
@@ -257,42 +281,61 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
     columns: &mut TraceColumns,
     k: usize,
 ) {
+    let c = Choices { thesis: THESIS, pedal: PEDAL, inertia: INERTIA };
     let speed_mps = state.speed_mps;
     let speed_error_mps = x.reference_mps - speed_mps;
-    let shaft_speed_radps = pt.shaft_speed_radps(speed_mps);
-    let traction_limit_n = pt.traction_limit_n(speed_mps, shaft_speed_radps, &mut state.cursor);
+    let shaft_speed_radps = pt.shaft_speed_radps(c, speed_mps);
+    let traction_limit_n = pt.traction_limit_n(c, speed_mps, shaft_speed_radps, &mut state.cursor);
     let (_, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
     let road_load_n = pt.road_load_n(speed_mps);
-    let inertia_force_n = pt.inertia_force_n(INERTIA, x.reference_mps, x.next_reference_mps, x.dt_s);
+    let inertia_force_n = pt.inertia_force_n(c, x.reference_mps, x.next_reference_mps, x.dt_s);
     let feed_forward_n = Powertrain::feed_forward_n(road_load_n, inertia_force_n);
-    let at_rest = pt.at_rest(INERTIA, speed_mps, x.reference_mps, x.next_reference_mps);
-    let u = state.pid.command_for(speed_error_mps, x.dt_back_s, x.inverse_dt_back);
+    let at_rest = Powertrain::at_rest(c, speed_mps, x.reference_mps, x.next_reference_mps);
 
     // The usual sample: the pedal inside ±100 %, the force inside the motor's reach and the
     // vehicle moving on. Then v_{k+1} = v_k + (F − F_res)/m_tot·Δt with F − F_res =
     // (u/100)·F_scale + F_inertia (Model 1) or u + F_inertia (Model 2), re-associated so that
-    // the speed feedback path is two operations after the PID (multiply, add) instead of
-    // nine; everything else goes through the exact step.
+    // the speed feedback path is the PID's multiply and subtract, one multiply, a select and
+    // an add, instead of about twelve operations; everything else goes through the exact step.
     let fast = if THESIS || EXACT || at_rest {
         None
     } else {
-        let demanded_force_n = pt.demanded_force_n(u, traction_limit_n, braking_limit_n, feed_forward_n);
+        let u = state.pid.command_at(x.reference_mps, speed_mps, x.dt_back_s, x.inverse_dt_back);
         let step_gain = pt.inverse_mass_per_kg * x.dt_s;
-        let drift_mps = inertia_force_n.map_or(0.0, |f| f * step_gain);
-        let du = if PEDAL {
+        let (demanded_force_n, du, on_line) = if PEDAL {
+            // The pedal's speed change per percent, from the cursor's envelope line with
+            // 0.01·Δt/m_tot folded into its coefficients: v → line → u·gain, without the
+            // traction limit's own multiplies on the path. The sign of u picks traction or
+            // braking.
+            let pedal_gain = 0.01 * step_gain;
+            let traction_gain = state.cursor.scaled_line(speed_mps, pedal_gain);
+            let braking_gain = state.cursor.scaled_line(speed_mps, pedal_gain * pt.braking_per_traction);
+            let (du_traction, du_braking) = (u * traction_gain, u * braking_gain);
+            let du = if u >= 0.0 { du_traction } else { du_braking };
             let scale_n = if u >= 0.0 { traction_limit_n } else { braking_limit_n };
-            u * (scale_n * 0.01 * step_gain)
+            (Powertrain::pedal_force_n(u, scale_n, feed_forward_n), du, state.cursor.holds(speed_mps))
         } else {
-            u * step_gain
+            (u + feed_forward_n, u * step_gain, true)
         };
-        let next_speed_mps = (speed_mps + drift_mps) + du;
+        let next_speed_mps = match inertia_force_n {
+            Some(f) if INERTIA => (speed_mps + f * step_gain) + du,
+            _ => speed_mps + du,
+        };
         let pedal_inside = !PEDAL || (-100.0..=100.0).contains(&u);
         let force_inside = demanded_force_n <= traction_limit_n && demanded_force_n >= -braking_limit_n;
-        (pedal_inside && force_inside && next_speed_mps > STANDSTILL_SPEED_MPS)
-            .then_some((demanded_force_n, next_speed_mps))
+        (on_line && pedal_inside && force_inside && next_speed_mps > STANDSTILL_SPEED_MPS).then_some((
+            u,
+            demanded_force_n,
+            next_speed_mps,
+        ))
     };
     let (step, next_speed_mps) = match fast {
-        Some((applied_force_n, next_speed_mps)) => {
+        // Standing still (physics): the exact step's answer, without its arithmetic.
+        None if !THESIS && !EXACT && at_rest => {
+            state.pid.hold(speed_error_mps);
+            (ExactStep { command: 0.0, integral: 0.0, applied_force_n: 0.0, limit: Limit::None }, 0.0)
+        }
+        Some((u, applied_force_n, next_speed_mps)) => {
             let terms = state.pid.update(speed_error_mps, x.dt_back_s, x.inverse_dt_back);
             (
                 ExactStep { command: u, integral: terms.integral, applied_force_n, limit: Limit::None },
@@ -305,7 +348,6 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
             ExactInputs {
                 speed_mps,
                 speed_error_mps,
-                u,
                 dt_back_s: x.dt_back_s,
                 inverse_dt_back: x.inverse_dt_back,
                 dt_s: x.dt_s,
@@ -338,7 +380,6 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
 struct ExactInputs {
     speed_mps: f64,
     speed_error_mps: f64,
-    u: f64,
     dt_back_s: f64,
     inverse_dt_back: f64,
     dt_s: f64,
@@ -361,10 +402,9 @@ struct ExactStep {
 /// One sample as the equations read, step for step: standstill, the pedal clamp with its
 /// back-calculation, the force saturation and its anti-windup, v_{k+1} = max(0, v_k +
 /// (F − F_res)/m_tot·Δt), and the thesis's speed clamp. Every thesis-mode sample and every
-/// unusual physics-mode sample goes here; out of line, so that the usual sample's loop
-/// stays short.
-#[cold]
-#[inline(never)]
+/// unusual physics-mode sample goes here. Inlined: a call would take the controller's
+/// address and keep its state in memory for every sample (measured 3 µs slower a run).
+#[inline(always)]
 fn exact_step<const THESIS: bool, const PEDAL: bool>(
     pt: &Powertrain,
     pid: &mut Pid,
@@ -374,20 +414,27 @@ fn exact_step<const THESIS: bool, const PEDAL: bool>(
         pid.hold(x.speed_error_mps);
         (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
     } else {
+        let u = pid.command_for(x.speed_error_mps, x.dt_back_s, x.inverse_dt_back);
         let terms = pid.update(x.speed_error_mps, x.dt_back_s, x.inverse_dt_back);
         let command = if PEDAL {
-            let pedal = x.u.clamp(-100.0, 100.0);
-            if pedal.total_cmp(&x.u).is_ne() {
+            let pedal = u.clamp(-100.0, 100.0);
+            if pedal.total_cmp(&u).is_ne() {
                 pid.back_calculate(&terms, pedal);
             }
             pedal
         } else {
-            x.u
+            u
         };
         (
             terms,
             command,
-            pt.demanded_force_n(command, x.traction_limit_n, x.braking_limit_n, x.feed_forward_n),
+            Powertrain::demanded_force_n(
+                Choices { thesis: THESIS, pedal: PEDAL, inertia: false },
+                command,
+                x.traction_limit_n,
+                x.braking_limit_n,
+                x.feed_forward_n,
+            ),
         )
     };
     let (applied_force_n, limit) = if demanded_force_n > x.traction_limit_n {

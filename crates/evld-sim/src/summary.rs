@@ -160,24 +160,18 @@ impl SummaryBuilder {
         s.final_soc_frac = f.soc_frac;
     }
 
-    /// The limit counts, first traction limit and RMS error of unlimited samples, read off
-    /// the flags (the lane pass's part of [`Self::add`]).
-    pub(crate) fn count_limits(&mut self, time: &[f64], reference: &[f64], speed: &[f64], flags: &[u8]) {
+    /// The limit counts and the first traction limit, read off the flags, and the squared
+    /// error and count of the unlimited samples (the lane pass's parts of [`Self::add`]).
+    pub(crate) fn set_limits(&mut self, time: &[f64], flags: &[u8], squared_error: f64, unlimited: usize) {
         let s = &mut self.s;
-        for (((&t, &r), &v), &f) in time.iter().zip(reference).zip(speed).zip(flags) {
-            match Limit::from_bits(f) {
-                Limit::None => {
-                    let e = r - v;
-                    self.squared_error += e * e;
-                    self.unlimited += 1;
-                }
-                Limit::Traction => {
-                    s.traction_limited_steps += 1;
-                    s.first_traction_limit_s.get_or_insert(t);
-                }
-                Limit::Braking => s.braking_limited_steps += 1,
-            }
-        }
+        s.traction_limited_steps = flags.iter().filter(|&&f| Limit::from_bits(f) == Limit::Traction).count();
+        s.braking_limited_steps = flags.iter().filter(|&&f| Limit::from_bits(f) == Limit::Braking).count();
+        s.first_traction_limit_s = flags
+            .iter()
+            .position(|&f| Limit::from_bits(f) == Limit::Traction)
+            .and_then(|k| time.get(k).copied());
+        self.squared_error = squared_error;
+        self.unlimited = unlimited;
     }
 
     /// The maxima (in [`Summary`] field order, max_speed_mps … max_total_loss_w), the

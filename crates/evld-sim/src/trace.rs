@@ -252,6 +252,7 @@ impl SimTrace {
     /// The record of sample `k`, searching the envelope from `cursor`.
     fn record(&self, k: usize, cursor: &mut TractionCursor) -> StepRecord {
         let pt = &self.powertrain;
+        let c = pt.choices();
         let n = self.len();
         let time_s = self.time_s[k];
         let reference_speed_mps = self.reference_speed_mps[k];
@@ -274,22 +275,22 @@ impl SimTrace {
                 pt.gains.kd * ((speed_error_mps - previous_error) * inverse_dt_back),
             )
         };
-        let shaft_speed_radps = pt.shaft_speed_radps(speed_mps);
-        let traction_limit_n = pt.traction_limit_n(speed_mps, shaft_speed_radps, cursor);
+        let shaft_speed_radps = pt.shaft_speed_radps(c, speed_mps);
+        let traction_limit_n = pt.traction_limit_n(c, speed_mps, shaft_speed_radps, cursor);
         let (available_torque_nm, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
         let road_load_n = pt.road_load_n(speed_mps);
         let feed_forward_n = Powertrain::feed_forward_n(
             road_load_n,
-            pt.inertia_force_n(pt.inertia_feed_forward(), reference_speed_mps, next_reference_mps, dt_s),
+            pt.inertia_force_n(c, reference_speed_mps, next_reference_mps, dt_s),
         );
         let demanded_force_n = if flags & AT_REST != 0 {
             0.0
         } else {
-            pt.demanded_force_n(command, traction_limit_n, braking_limit_n, feed_forward_n)
+            Powertrain::demanded_force_n(c, command, traction_limit_n, braking_limit_n, feed_forward_n)
         };
         let applied_force_n = self.applied_force_n[k];
-        let torque_nm = pt.torque_nm(applied_force_n);
-        let motor = pt.motor_state(speed_mps, shaft_speed_radps, torque_nm);
+        let torque_nm = pt.torque_nm(c, applied_force_n);
+        let motor = pt.motor_state(c, speed_mps, shaft_speed_radps, torque_nm);
         let (torque_limit_line_nm, power_limit_line_w) = match self.top_speed_sample {
             Some(top) if top == k => (0.0, 0.0),
             _ => pt.lines.at(shaft_speed_radps),
