@@ -364,9 +364,20 @@ fn lane_pass<const THESIS: bool>(
     for (slot, d) in soc_col.iter_mut().skip(start).zip(x.soc_decrement_frac) {
         *slot = d;
     }
-    // The state of charge at the start of each sample: a running sum, in sample order.
+    // The state of charge at the start of each sample, from the decrements: per block of
+    // LANES samples, the block's partial sums (independent of the blocks before) taken
+    // from the running value, so that the running sum is one subtraction a block.
     let mut soc_frac = battery.initial_soc_frac;
-    for slot in soc_col.iter_mut() {
+    let mut blocks_of_soc = soc_col.chunks_exact_mut(LANES);
+    for chunk in &mut blocks_of_soc {
+        let d: Lane = lanes(|l| chunk[l]);
+        let before = [0.0, d[0], d[0] + d[1], (d[0] + d[1]) + d[2]];
+        for (slot, b) in chunk.iter_mut().zip(before) {
+            *slot = soc_frac - b;
+        }
+        soc_frac -= before[3] + d[3];
+    }
+    for slot in blocks_of_soc.into_remainder() {
         let d = *slot;
         *slot = soc_frac;
         soc_frac -= d;

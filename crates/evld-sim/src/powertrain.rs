@@ -44,8 +44,9 @@ pub(crate) struct Powertrain {
     /// lines F = a + b·v (one multiply-add on the feedback path instead of ω = τ·v, the
     /// torque interpolation and T·τ·η).
     force_lines: ForceEnvelope,
-    /// Thesis mode's: the torque envelope read at the clamped shaft speed, nearest point.
-    envelope: MotorEnvelope,
+    /// Thesis mode's: the torque envelope read at the clamped shaft speed, nearest point
+    /// (copied for thesis runs only).
+    envelope: Option<MotorEnvelope>,
     tau_eta: f64,
     pub(crate) inverse_tau_eta: f64,
     /// Available torque to braking force: τ·η (thesis, dividing by η both ways) or τ/η.
@@ -99,7 +100,7 @@ impl Powertrain {
                 DriverModel::Force => vehicle.params().force_gains,
             },
             force_lines: ForceEnvelope::new(envelope, tau, tau_eta),
-            envelope: envelope.clone(),
+            envelope: thesis.then(|| envelope.clone()),
             tau_eta,
             inverse_tau_eta: 1.0 / tau_eta,
             braking_tau: if thesis { tau_eta } else { tau / eta },
@@ -134,11 +135,12 @@ impl Powertrain {
         shaft_radps: f64,
         cursor: &mut TractionCursor,
     ) -> f64 {
-        if c.thesis {
-            self.envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
-                * self.tau_eta
-        } else {
-            self.force_lines.force_at(speed_mps, cursor)
+        match &self.envelope {
+            Some(envelope) if c.thesis => {
+                envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
+                    * self.tau_eta
+            }
+            _ => self.force_lines.force_at(speed_mps, cursor),
         }
     }
 
