@@ -1,7 +1,8 @@
 //! One WLTC class 3b run (1801 samples) of each EV model with post-processing (motor,
 //! battery, state of charge and the summary, all computed by `simulate`), and the same run
 //! with every per-sample record rebuilt from the trace afterwards (what trace.csv and the
-//! report read).
+//! report read), and the driver-and-vehicle pass alone (`…_dynamics_only`; the motor and
+//! battery pass is the difference).
 //!
 //! `cargo bench -p evld-sim --bench simulate`
 
@@ -41,6 +42,9 @@ fn bench(c: &mut Criterion) {
                 let trace = simulate(&vehicle, &motor, black_box(&cycle), &settings).unwrap();
                 black_box(*trace.summary())
             });
+        });
+        c.bench_function(&format!("wltc3b_{name}_dynamics_only"), |b| {
+            b.iter(|| evld_sim::simulate_dynamics_only(&vehicle, &motor, black_box(&cycle), &settings));
         });
         c.bench_function(&format!("wltc3b_{name}_with_records"), |b| {
             b.iter(|| {

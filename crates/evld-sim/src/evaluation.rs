@@ -134,8 +134,11 @@ impl Lanes {
     /// A block of samples into the lanes (the first `len` lanes of it), with the summary's
     /// own operations: a plain comparison for each maximum (a trace holds finite numbers),
     /// x·Δt for each energy.
+    ///
+    /// By value: the accumulators then stay values in the loop (a read-compare-write through
+    /// a reference is compiled to masked stores, whose reloads stall on store forwarding).
     #[inline(always)]
-    fn add(&mut self, x: &Block, len: usize) {
+    fn with(mut self, x: &Block, len: usize) -> Self {
         let values = [
             &x.speed_mps,
             &x.speed_error_mps,
@@ -176,6 +179,7 @@ impl Lanes {
                 }
             }
         }
+        self
     }
 
     fn max_of(&self, which: usize, start: f64) -> f64 {
@@ -344,7 +348,7 @@ fn lane_pass<const THESIS: bool>(
         let dt = lanes(|l| t1[l] - t0[l]);
         let fl: [u8; LANES] = std::array::from_fn(|l| fl[l]);
         let x = block::<THESIS>(&c, &lane(v0), &lane(v1), &lane(f), &dt, &lane(rf), &fl);
-        acc.add(&x, LANES);
+        acc = acc.with(&x, LANES);
         soc.copy_from_slice(&x.soc_decrement_frac);
     }
     // The rest (at most LANES samples, the last one without a next sample or a duration),
@@ -360,7 +364,7 @@ fn lane_pass<const THESIS: bool>(
     let rf = lanes(|l| pick(start + l, reference));
     let fl: [u8; LANES] = std::array::from_fn(|l| flags.get(start + l).copied().unwrap_or(0));
     let x = block::<THESIS>(&c, &v0, &v1, &f, &dt, &rf, &fl);
-    acc.add(&x, len);
+    acc = acc.with(&x, len);
     for (slot, d) in soc_col.iter_mut().skip(start).zip(x.soc_decrement_frac) {
         *slot = d;
     }

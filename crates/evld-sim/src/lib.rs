@@ -65,6 +65,7 @@ pub use pid::{Pid, PidGains, PidTerms};
 pub use powertrain::STANDSTILL_SPEED_MPS;
 pub use simulate::{
     DriverModel, FeedForward, Mode, Motor, SimSettings, THESIS_MAX_SPEED_MPS, coast_down, simulate,
+    simulate_dynamics_only,
 };
 pub use summary::{Summary, battery_energy_with};
 pub use trace::{Limit, SimTrace, StepRecord, Steps};

@@ -121,6 +121,36 @@ pub fn simulate(
     }
 }
 
+/// The driver-and-vehicle pass of [`simulate`] alone (no motor, battery or summary), for
+/// the benchmark that splits a run's time between the two passes. Returns the last
+/// sample's speed [m/s]. Not part of the supported API.
+#[doc(hidden)]
+pub fn simulate_dynamics_only(
+    vehicle: &Vehicle,
+    motor: &Motor,
+    cycle: &DriveCycle,
+    settings: &SimSettings,
+) -> f64 {
+    let pt = Powertrain::new(vehicle, motor, *settings);
+    let mut columns = TraceColumns::zeroed(cycle.len());
+    let (time, reference) = (cycle.time_s(), cycle.speed_mps());
+    match (settings.mode, settings.driver) {
+        (Mode::Physics, DriverModel::Pedal) => {
+            dynamics::<false, true, false>(&pt, time, reference, &mut columns);
+        }
+        (Mode::Physics, DriverModel::Force) => {
+            dynamics::<false, false, false>(&pt, time, reference, &mut columns);
+        }
+        (Mode::Thesis, DriverModel::Pedal) => {
+            dynamics::<true, true, false>(&pt, time, reference, &mut columns);
+        }
+        (Mode::Thesis, DriverModel::Force) => {
+            dynamics::<true, false, false>(&pt, time, reference, &mut columns);
+        }
+    }
+    columns.speed_mps.last().copied().unwrap_or(0.0)
+}
+
 /// [`simulate`] for one mode (`THESIS`) and model (`PEDAL`: Model 1); `EXACT` sends every
 /// sample through the exact step (for the tests that compare the two paths).
 fn simulate_as<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
