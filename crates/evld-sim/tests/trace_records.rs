@@ -28,13 +28,17 @@ fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
     let battery_energy_j = sum(&|s| s.battery_power_w);
     let traction = steps.iter().filter(|s| s.limit == Limit::Traction).count();
     let braking = steps.iter().filter(|s| s.limit == Limit::Braking).count();
-    let consumption_j_per_m = battery_energy_j / distance_m;
+    // Defined as 0 (and no range) for a cycle that goes nowhere.
+    let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
     Summary {
         max_speed_mps: max(&|s| s.speed_mps, 0.0),
         max_pid_error_mps: max(&|s| s.speed_error_mps, f64::NEG_INFINITY),
-        rms_error_unlimited_mps: (unlimited.iter().map(|s| s.speed_error_mps.powi(2)).sum::<f64>()
-            / unlimited.len() as f64)
-            .sqrt(),
+        // Defined as 0 when every sample is limited.
+        rms_error_unlimited_mps: if unlimited.is_empty() {
+            0.0
+        } else {
+            (unlimited.iter().map(|s| s.speed_error_mps.powi(2)).sum::<f64>() / unlimited.len() as f64).sqrt()
+        },
         max_efficiency_frac: max(&|s| s.efficiency_frac.unwrap_or(0.0), 0.0),
         max_tractive_force_n: max(&|s| s.applied_force_n, 0.0),
         max_tractive_torque_nm: max(&|s| s.torque_nm, 0.0),
@@ -209,6 +213,34 @@ fn a_stopped_car_stands_still() {
                     );
                 }
             }
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Any valid cycle, short ones too (the lane pass's last block holds 1 to 4 samples),
+    /// with stops, any step: the summary is the recount of the records, in every setting.
+    #[test]
+    fn the_summary_is_the_recount_of_its_records_on_any_cycle(
+        samples in proptest::collection::vec((0.05..3.0_f64, 0.0..25.0_f64, proptest::bool::weighted(0.2)), 1..80),
+        c0 in 0.0..300.0_f64,
+    ) {
+        let (mut t, mut time, mut speed) = (0.0, vec![0.0], vec![0.0]);
+        for (dt, v, stop) in samples {
+            t += dt;
+            time.push(t);
+            speed.push(if stop { 0.0 } else { v });
+        }
+        let cycle = DriveCycle::new("random", time, speed).unwrap();
+        let mut p = thesis_city_car();
+        p.road_load.c0_n = c0;
+        let vehicle = Vehicle::new(p).unwrap();
+        let motor = common::standin_motor();
+        for settings in every_setting() {
+            let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
+            assert_agree(trace.summary(), &recount(&trace, &vehicle), &format!("{settings:?}"));
         }
     }
 }
