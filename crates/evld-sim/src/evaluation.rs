@@ -77,7 +77,7 @@ impl pulp::WithSimd for LanePass<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Summary {
-        if self.pt.thesis {
+        if self.pt.choices().thesis {
             lane_pass::<true>(self.pt, self.time, self.reference, self.columns)
         } else {
             lane_pass::<false>(self.pt, self.time, self.reference, self.columns)

@@ -32,7 +32,6 @@ pub(crate) struct Choices {
 /// The constants of one run and the relations between a sample's quantities.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Powertrain {
-    pub(crate) thesis: bool,
     choices: Choices,
     pub(crate) tau_per_m: f64,
     pub(crate) max_shaft_radps: f64,
@@ -84,7 +83,6 @@ impl Powertrain {
         let battery = *vehicle.battery();
         let envelope = &motor.envelope;
         Self {
-            thesis,
             choices: Choices {
                 thesis,
                 pedal: settings.driver == DriverModel::Pedal,

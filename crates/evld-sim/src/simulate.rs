@@ -91,8 +91,11 @@ pub struct Motor {
 /// Model 1: F = (u/100)·F_ach + FF, Model 2: F = u + FF, with FF = C_0 + C_1·v + C_2·v²
 /// (plus m_tot·Δv_ref/Δt with [`FeedForward::RoadLoadAndInertia`]);
 /// F is saturated to the achievable force and the step flagged; T follows from F through
-/// the transmission; v_{k+1} = max(0, v_k + (F − F_res(v_k))/m_tot·(t_{k+1} − t_k)).
-/// Then the loss model, efficiency, battery power and state of charge at every sample.
+/// the transmission; v_{k+1} = max(0, v_k + (F − F_res(v_k))/m_tot·(t_{k+1} − t_k)), a
+/// speed at or below [`crate::STANDSTILL_SPEED_MPS`] counting as 0 in physics mode (in the
+/// usual physics sample the same update is evaluated re-associated: equal up to rounding).
+/// Then the loss model, efficiency, battery power and state of charge at every sample, and
+/// the run's summary ([`SimTrace::summary`]).
 ///
 /// # Errors
 /// [`SimError::EnvelopeTooShort`] when the motor cannot reach the shaft speed of the
