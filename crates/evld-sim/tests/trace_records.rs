@@ -186,7 +186,7 @@ fn columns_and_records_agree() {
 /// Stopped with a stopped reference, the car stands: no traction, no losses, speed 0, in
 /// physics mode with either feed-forward on every bundled cycle. (The inertial feed-forward
 /// used to end stops at +1e-16 m/s, where the road-load feed-forward then held the car
-/// "rolling" against C_0 with the motor's base loss on: 150 samples over the bundled cycles.)
+/// "rolling" against C_0 with the motor's base loss on.)
 #[test]
 fn a_stopped_car_stands_still() {
     let vehicle = Vehicle::new(thesis_city_car()).unwrap();
