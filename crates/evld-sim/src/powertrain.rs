@@ -157,7 +157,7 @@ impl Powertrain {
     }
 
     /// The inertial feed-forward m_tot·(v_ref,k+1 − v_ref,k)/Δt, when it applies: with
-    /// `inertia_feed_forward` (the run's setting, passed as a constant by the loop), a next
+    /// [`FeedForward::RoadLoadAndInertia`] (`c.inertia`, a constant in the loop), a next
     /// sample and Δt > 0.
     #[inline(always)]
     pub(crate) fn inertia_force_n(
