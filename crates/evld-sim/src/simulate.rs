@@ -241,6 +241,33 @@ impl<const THESIS: bool, const PEDAL: bool, const EXACT: bool> pulp::WithSimd
     }
 }
 
+/// The columns the dynamics fill, cut to the run's length `n`, so that an index below `n`
+/// needs no bounds check in the loop.
+struct ColumnsOf<'a> {
+    speed_mps: &'a mut [f64],
+    command: &'a mut [f64],
+    integral: &'a mut [f64],
+    applied_force_n: &'a mut [f64],
+    flags: &'a mut [u8],
+}
+
+impl<'a> ColumnsOf<'a> {
+    fn new(columns: &'a mut TraceColumns, n: usize) -> Self {
+        let cut = |x: &'a mut [f64]| {
+            let len = x.len().min(n);
+            &mut x[..len]
+        };
+        let flags_len = columns.flags.len().min(n);
+        Self {
+            speed_mps: cut(&mut columns.speed_mps),
+            command: cut(&mut columns.command),
+            integral: cut(&mut columns.integral),
+            applied_force_n: cut(&mut columns.applied_force_n),
+            flags: &mut columns.flags[..flags_len],
+        }
+    }
+}
+
 /// The state the driver and the vehicle carry from sample to sample.
 struct DriveState {
     pid: Pid,
@@ -273,6 +300,7 @@ fn dynamics_as<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, const
     if n < 2 {
         return;
     }
+    let columns = &mut ColumnsOf::new(columns, n);
     let mut state =
         DriveState { pid: Pid::new(pt.gains), cursor: TractionCursor::new(), speed_mps: reference[0] };
     let first = SampleTimes {
@@ -311,7 +339,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
     pt: &Powertrain,
     state: &mut DriveState,
     x: SampleTimes,
-    columns: &mut TraceColumns,
+    columns: &mut ColumnsOf<'_>,
     k: usize,
 ) {
     let c = Choices { thesis: THESIS, pedal: PEDAL, inertia: INERTIA };
@@ -399,6 +427,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
         columns.applied_force_n.get_mut(k),
         columns.flags.get_mut(k),
     ) {
+        // (Slices of the run's length: the bounds checks fold away in the loop.)
         *v = speed_mps;
         *c = step.command;
         *i = step.integral;
