@@ -96,10 +96,18 @@ impl Pid {
     /// [`Self::update`]'s P + I + D up to rounding.
     #[inline]
     pub fn command_for(&self, error: f64, dt_s: f64, inverse_dt_per_s: f64) -> f64 {
+        let (c, k) = self.gain_and_offset(dt_s, inverse_dt_per_s);
+        c * error + k
+    }
+
+    /// c = Kp + Ki·dt + Kd/dt and K = Ki·∫e_prev − Kd·e_prev/dt, the two parts of the
+    /// command u = c·e + K.
+    #[inline]
+    fn gain_and_offset(&self, dt_s: f64, inverse_dt_per_s: f64) -> (f64, f64) {
         let g = &self.gains;
         let c = g.kp + g.ki * dt_s + g.kd * inverse_dt_per_s;
         let k = g.ki * self.error_integral - g.kd * inverse_dt_per_s * self.previous_error;
-        c * error + k
+        (c, k)
     }
 
     /// [`Self::command_for`] with e = v_ref − v, re-associated as u = (c·v_ref + K) − c·v, so
@@ -112,9 +120,7 @@ impl Pid {
         dt_s: f64,
         inverse_dt_per_s: f64,
     ) -> f64 {
-        let g = &self.gains;
-        let c = g.kp + g.ki * dt_s + g.kd * inverse_dt_per_s;
-        let k = g.ki * self.error_integral - g.kd * inverse_dt_per_s * self.previous_error;
+        let (c, k) = self.gain_and_offset(dt_s, inverse_dt_per_s);
         (c * reference_mps + k) - c * speed_mps
     }
 

@@ -317,7 +317,7 @@ impl ForceEnvelope {
     #[inline(always)]
     fn force_at(&self, speed_mps: f64, cursor: &mut TractionCursor) -> f64 {
         let v = speed_mps.max(0.0);
-        if v >= cursor.low_mps && v <= cursor.high_mps {
+        if cursor.holds(v) {
             return cursor.slope_n_per_mps * (v - cursor.low_mps) + cursor.force_n;
         }
         self.force_at_searching(v, cursor)

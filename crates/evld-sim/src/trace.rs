@@ -1,6 +1,5 @@
 //! The per-step record of a simulation.
 
-use crate::envelope::LimitLines;
 use crate::losses::LossBreakdown;
 use crate::powertrain::{Powertrain, TractionCursor};
 use crate::simulate::SimSettings;
@@ -135,7 +134,7 @@ pub struct SimTrace {
 }
 
 /// The stored columns of a trace, filled by the simulation loop.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct TraceColumns {
     pub(crate) speed_mps: Vec<f64>,
     pub(crate) command: Vec<f64>,
@@ -323,11 +322,6 @@ impl SimTrace {
             battery_deliverable: motor.draw.deliverable,
             soc_frac: self.soc_frac[k],
         }
-    }
-
-    /// The limit lines the records use.
-    pub fn limit_lines(&self) -> LimitLines {
-        self.powertrain.lines
     }
 }
 
