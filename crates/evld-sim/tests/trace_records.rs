@@ -13,8 +13,16 @@ use evld_sim::{
     SimTrace, Summary, Vehicle, simulate, thesis_city_car,
 };
 
+/// The summary recounted, with the size of the one sum whose terms change sign.
+struct Recount {
+    summary: Summary,
+    /// Σ |P_batt|·Δt: the battery energy's rounding error is relative to this, not to the
+    /// result (a short cycle that regenerates about what it spends sums to nearly zero).
+    battery_energy_magnitude_j: f64,
+}
+
 /// The summary's definitions, sample by sample over the records.
-fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
+fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Recount {
     let steps: Vec<_> = trace.steps().collect();
     let dts: Vec<f64> = trace.step_durations_s().collect();
     let max =
@@ -30,7 +38,7 @@ fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
     let braking = steps.iter().filter(|s| s.limit == Limit::Braking).count();
     // Defined as 0 (and no range) for a cycle that goes nowhere.
     let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
-    Summary {
+    let summary = Summary {
         max_speed_mps: max(&|s| s.speed_mps, 0.0),
         max_pid_error_mps: max(&|s| s.speed_error_mps, f64::NEG_INFINITY),
         // Defined as 0 when every sample is limited.
@@ -59,45 +67,68 @@ fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Summary {
         first_traction_limit_s: steps.iter().find(|s| s.limit == Limit::Traction).map(|s| s.time_s),
         final_soc_frac: steps.last().map_or(0.0, |s| s.soc_frac),
         range_m: (consumption_j_per_m > 0.0).then(|| vehicle.battery().capacity_j() / consumption_j_per_m),
-    }
+    };
+    Recount { summary, battery_energy_magnitude_j: sum(&|s| s.battery_power_w.abs()) }
 }
 
-/// Maxima, counts and the state of charge agree exactly (the same values, compared);
-/// sums to 1e-12 (the run adds them in four lanes, the recount in sample order).
-fn assert_agree(run: &Summary, recount: &Summary, context: &str) {
+/// Maxima, counts and the state of charge agree exactly (the same values, compared). Sums
+/// agree to 1e-12 of the size of their terms: the run adds them in four lanes, the recount
+/// in sample order, so they differ by rounding, which for the battery energy (terms of both
+/// signs) is relative to Σ |P_batt|·Δt. Consumption and range follow from it.
+fn assert_agree(run: &Summary, recount: &Recount, vehicle: &Vehicle, context: &str) {
+    let (count, magnitude_j) = (&recount.summary, recount.battery_energy_magnitude_j);
     let exact = [
-        ("max_speed_mps", run.max_speed_mps, recount.max_speed_mps),
-        ("max_pid_error_mps", run.max_pid_error_mps, recount.max_pid_error_mps),
-        ("max_efficiency_frac", run.max_efficiency_frac, recount.max_efficiency_frac),
-        ("max_tractive_force_n", run.max_tractive_force_n, recount.max_tractive_force_n),
-        ("max_tractive_torque_nm", run.max_tractive_torque_nm, recount.max_tractive_torque_nm),
-        ("max_battery_power_w", run.max_battery_power_w, recount.max_battery_power_w),
-        ("max_motor_power_w", run.max_motor_power_w, recount.max_motor_power_w),
-        ("max_copper_loss_w", run.max_copper_loss_w, recount.max_copper_loss_w),
-        ("max_iron_loss_w", run.max_iron_loss_w, recount.max_iron_loss_w),
-        ("max_windage_loss_w", run.max_windage_loss_w, recount.max_windage_loss_w),
-        ("max_total_loss_w", run.max_total_loss_w, recount.max_total_loss_w),
-        ("final_soc_frac", run.final_soc_frac, recount.final_soc_frac),
+        ("max_speed_mps", run.max_speed_mps, count.max_speed_mps),
+        ("max_pid_error_mps", run.max_pid_error_mps, count.max_pid_error_mps),
+        ("max_efficiency_frac", run.max_efficiency_frac, count.max_efficiency_frac),
+        ("max_tractive_force_n", run.max_tractive_force_n, count.max_tractive_force_n),
+        ("max_tractive_torque_nm", run.max_tractive_torque_nm, count.max_tractive_torque_nm),
+        ("max_battery_power_w", run.max_battery_power_w, count.max_battery_power_w),
+        ("max_motor_power_w", run.max_motor_power_w, count.max_motor_power_w),
+        ("max_copper_loss_w", run.max_copper_loss_w, count.max_copper_loss_w),
+        ("max_iron_loss_w", run.max_iron_loss_w, count.max_iron_loss_w),
+        ("max_windage_loss_w", run.max_windage_loss_w, count.max_windage_loss_w),
+        ("max_total_loss_w", run.max_total_loss_w, count.max_total_loss_w),
+        ("final_soc_frac", run.final_soc_frac, count.final_soc_frac),
     ];
     for (name, a, b) in exact {
         assert!(a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0), "{context}: {name} {a} vs {b}");
     }
+    let distance_m = count.distance_m.max(f64::MIN_POSITIVE);
+    let consumption_scale = (magnitude_j / distance_m).max(count.consumption_j_per_m.abs());
+    // The range as the consumption it implies (none: not positive), so that a consumption
+    // that rounds to either side of zero compares as the small number it is.
+    let capacity_j = vehicle.battery().capacity_j();
+    let implied = |s: &Summary| s.range_m.map_or(0.0, |r| capacity_j / r);
     let close = [
-        ("battery_energy_j", run.battery_energy_j, recount.battery_energy_j),
-        ("regenerated_energy_j", run.regenerated_energy_j, recount.regenerated_energy_j),
-        ("loss_energy_j", run.loss_energy_j, recount.loss_energy_j),
-        ("distance_m", run.distance_m, recount.distance_m),
-        ("consumption_j_per_m", run.consumption_j_per_m, recount.consumption_j_per_m),
-        ("rms_error_unlimited_mps", run.rms_error_unlimited_mps, recount.rms_error_unlimited_mps),
-        ("range_m", run.range_m.unwrap_or(0.0), recount.range_m.unwrap_or(0.0)),
+        ("battery_energy_j", run.battery_energy_j, count.battery_energy_j, magnitude_j),
+        (
+            "regenerated_energy_j",
+            run.regenerated_energy_j,
+            count.regenerated_energy_j,
+            count.regenerated_energy_j,
+        ),
+        ("loss_energy_j", run.loss_energy_j, count.loss_energy_j, count.loss_energy_j),
+        ("distance_m", run.distance_m, count.distance_m, count.distance_m),
+        ("consumption_j_per_m", run.consumption_j_per_m, count.consumption_j_per_m, consumption_scale),
+        (
+            "rms_error_unlimited_mps",
+            run.rms_error_unlimited_mps,
+            count.rms_error_unlimited_mps,
+            count.rms_error_unlimited_mps,
+        ),
+        ("range as consumption", implied(run), implied(count), consumption_scale),
     ];
-    for (name, a, b) in close {
-        assert!((a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0), "{context}: {name} {a} vs {b}");
+    for (name, a, b, scale) in close {
+        assert!(
+            (a - b).abs() <= 1e-12 * scale.max(1.0),
+            "{context}: {name} {a} vs {b} (terms of size {scale})"
+        );
     }
-    assert_eq!(run.limited_steps, recount.limited_steps, "{context}");
-    assert_eq!(run.traction_limited_steps, recount.traction_limited_steps, "{context}");
-    assert_eq!(run.braking_limited_steps, recount.braking_limited_steps, "{context}");
-    assert_eq!(run.first_traction_limit_s, recount.first_traction_limit_s, "{context}");
+    assert_eq!(run.limited_steps, count.limited_steps, "{context}");
+    assert_eq!(run.traction_limited_steps, count.traction_limited_steps, "{context}");
+    assert_eq!(run.braking_limited_steps, count.braking_limited_steps, "{context}");
+    assert_eq!(run.first_traction_limit_s, count.first_traction_limit_s, "{context}");
 }
 
 fn every_setting() -> Vec<SimSettings> {
@@ -120,7 +151,12 @@ fn the_summary_is_the_recount_of_its_records_on_every_bundled_cycle() {
         let cycle = common::cycle(name);
         for settings in every_setting() {
             let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
-            assert_agree(trace.summary(), &recount(&trace, &vehicle), &format!("{name} {settings:?}"));
+            assert_agree(
+                trace.summary(),
+                &recount(&trace, &vehicle),
+                &vehicle,
+                &format!("{name} {settings:?}"),
+            );
         }
     }
 }
@@ -144,7 +180,12 @@ fn the_summary_is_the_recount_of_its_records_off_the_lane_path() {
     {
         for settings in every_setting() {
             let trace = simulate(vehicle, motor, &cycle, &settings).unwrap();
-            assert_agree(trace.summary(), &recount(&trace, vehicle), &format!("{what} {settings:?}"));
+            assert_agree(
+                trace.summary(),
+                &recount(&trace, vehicle),
+                vehicle,
+                &format!("{what} {settings:?}"),
+            );
         }
     }
 }
@@ -240,7 +281,7 @@ proptest::proptest! {
         let motor = common::standin_motor();
         for settings in every_setting() {
             let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
-            assert_agree(trace.summary(), &recount(&trace, &vehicle), &format!("{settings:?}"));
+            assert_agree(trace.summary(), &recount(&trace, &vehicle), &vehicle, &format!("{settings:?}"));
         }
     }
 }
