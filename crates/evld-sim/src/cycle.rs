@@ -1,6 +1,7 @@
 //! Driving cycles: a reference speed against time.
 
 use crate::error::SimError;
+use std::sync::Arc;
 
 /// Largest cycle accepted, in samples (a 10⁷-sample cycle is 116 days at 1 Hz).
 pub const MAX_CYCLE_SAMPLES: usize = 10_000_000;
@@ -9,8 +10,14 @@ pub const MAX_CYCLE_SAMPLES: usize = 10_000_000;
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveCycle {
     name: String,
-    time_s: Vec<f64>,
-    speed_mps: Vec<f64>,
+    /// Shared with the traces simulated on the cycle (a trace keeps its cycle's samples
+    /// without copying them).
+    time_s: Arc<[f64]>,
+    speed_mps: Arc<[f64]>,
+    /// Highest reference speed, found while validating [m/s].
+    max_speed_mps: f64,
+    /// The time step, when every step of the cycle is the same number [s].
+    uniform_step_s: Option<f64>,
 }
 
 impl DriveCycle {
@@ -39,6 +46,7 @@ impl DriveCycle {
             });
         }
         let mut previous = f64::NEG_INFINITY;
+        let mut max_speed_mps = 0.0;
         for (index, (&t, &v)) in time_s.iter().zip(&speed_mps).enumerate() {
             let bad = |quantity, value, unit, rule| SimError::BadSample {
                 series: SERIES,
@@ -61,8 +69,22 @@ impl DriveCycle {
             if v < 0.0 {
                 return Err(bad("speed", v, "m/s", "must not be negative"));
             }
+            if v > max_speed_mps {
+                max_speed_mps = v;
+            }
         }
-        Ok(Self { name: name.into(), time_s, speed_mps })
+        let first_step_s = time_s[1] - time_s[0];
+        let uniform_step_s = time_s
+            .windows(2)
+            .all(|t| (t[1] - t[0]).to_bits() == first_step_s.to_bits())
+            .then_some(first_step_s);
+        Ok(Self {
+            name: name.into(),
+            time_s: time_s.into(),
+            speed_mps: speed_mps.into(),
+            max_speed_mps,
+            uniform_step_s,
+        })
     }
 
     /// Name of the cycle (for reports), usually the file stem.
@@ -92,7 +114,19 @@ impl DriveCycle {
 
     /// Highest reference speed [m/s].
     pub fn max_speed_mps(&self) -> f64 {
-        self.speed_mps.iter().copied().fold(0.0, f64::max)
+        self.max_speed_mps
+    }
+
+    /// The time step t_{k+1} − t_k [s] when it is the same number at every sample (as the
+    /// difference of the stored times, to the bit, as in a cycle sampled at 1 Hz); `None`
+    /// when the steps vary. The simulation then treats the step as a constant of its loop.
+    pub fn uniform_step_s(&self) -> Option<f64> {
+        self.uniform_step_s
+    }
+
+    /// The sample times and reference speeds, shared.
+    pub(crate) fn shared_samples(&self) -> (Arc<[f64]>, Arc<[f64]>) {
+        (Arc::clone(&self.time_s), Arc::clone(&self.speed_mps))
     }
 
     /// Duration from first to last sample [s].
@@ -131,5 +165,17 @@ mod tests {
         let c = DriveCycle::new("c", vec![0.0, 10.0, 20.0], vec![0.0, 10.0, 10.0]).unwrap();
         assert!((c.distance_m() - 150.0).abs() < 1e-12);
         assert!((c.duration_s() - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_step_is_uniform_only_when_every_step_is_the_same_number() {
+        let seconds = |n: usize| (0..n).map(|k| k as f64).collect::<Vec<_>>();
+        let c = DriveCycle::new("c", seconds(1801), vec![0.0; 1801]).unwrap();
+        assert_eq!(c.uniform_step_s(), Some(1.0));
+        let mut t = seconds(5);
+        t[3] = f64::from_bits(3.0_f64.to_bits() + 1);
+        assert_eq!(DriveCycle::new("c", t, vec![0.0; 5]).unwrap().uniform_step_s(), None);
+        let c = DriveCycle::new("c", vec![0.0, 10.0, 20.0], vec![0.0; 3]).unwrap();
+        assert_eq!(c.uniform_step_s(), Some(10.0));
     }
 }

@@ -40,6 +40,25 @@ impl PidGains {
     }
 }
 
+/// The parts of the command law that depend on the step alone: c = Kp + Ki·dt + Kd/dt and
+/// Kd/dt (constants of the loop when the cycle's step is).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StepGain {
+    c: f64,
+    kd_per_dt: f64,
+}
+
+impl PidGains {
+    /// The step's part of the command law, for a step `dt_s` and its inverse.
+    #[inline]
+    pub(crate) fn step_gain(&self, dt_s: f64, inverse_dt_per_s: f64) -> StepGain {
+        StepGain {
+            c: self.kp + self.ki * dt_s + self.kd * inverse_dt_per_s,
+            kd_per_dt: self.kd * inverse_dt_per_s,
+        }
+    }
+}
+
 /// The three terms of one PID evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PidTerms {
@@ -96,32 +115,23 @@ impl Pid {
     /// [`Self::update`]'s P + I + D up to rounding.
     #[inline]
     pub fn command_for(&self, error: f64, dt_s: f64, inverse_dt_per_s: f64) -> f64 {
-        let (c, k) = self.gain_and_offset(dt_s, inverse_dt_per_s);
-        c * error + k
+        let step = self.gains.step_gain(dt_s, inverse_dt_per_s);
+        step.c * error + self.offset(step)
     }
 
-    /// c = Kp + Ki·dt + Kd/dt and K = Ki·∫e_prev − Kd·e_prev/dt, the two parts of the
-    /// command u = c·e + K.
+    /// K = Ki·∫e_prev − Kd·e_prev/dt, the part of the command u = c·e + K that the state
+    /// gives.
     #[inline]
-    fn gain_and_offset(&self, dt_s: f64, inverse_dt_per_s: f64) -> (f64, f64) {
-        let g = &self.gains;
-        let c = g.kp + g.ki * dt_s + g.kd * inverse_dt_per_s;
-        let k = g.ki * self.error_integral - g.kd * inverse_dt_per_s * self.previous_error;
-        (c, k)
+    fn offset(&self, step: StepGain) -> f64 {
+        self.gains.ki * self.error_integral - step.kd_per_dt * self.previous_error
     }
 
-    /// [`Self::command_for`] with e = v_ref − v, re-associated as u = (c·v_ref + K) − c·v, so
+    /// [`Self::command_for`] with e = v_ref − v and the step's part of the law given
+    /// ([`PidGains::step_gain`]), re-associated as u = (c·v_ref + K) − c·v, so
     /// that the speed enters through one multiply and one subtract. Equal up to rounding.
     #[inline]
-    pub(crate) fn command_at(
-        &self,
-        reference_mps: f64,
-        speed_mps: f64,
-        dt_s: f64,
-        inverse_dt_per_s: f64,
-    ) -> f64 {
-        let (c, k) = self.gain_and_offset(dt_s, inverse_dt_per_s);
-        (c * reference_mps + k) - c * speed_mps
+    pub(crate) fn command_at(&self, reference_mps: f64, speed_mps: f64, step: StepGain) -> f64 {
+        (step.c * reference_mps + self.offset(step)) - step.c * speed_mps
     }
 
     /// Hold the controller (no wind-up) while recording the current error for the derivative.

@@ -8,7 +8,7 @@ use crate::envelope::{LimitLines, MotorEnvelope};
 use crate::error::SimError;
 use crate::evaluation::motor_and_battery;
 use crate::losses::LossModel;
-use crate::pid::{Pid, PidTerms};
+use crate::pid::{Pid, PidTerms, StepGain};
 use crate::powertrain::{Choices, Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
 use crate::trace::{AT_REST, Limit, SimTrace, TraceColumns};
 use crate::vehicle::Vehicle;
@@ -136,20 +136,11 @@ pub fn simulate_dynamics_only(
 ) -> f64 {
     let pt = Powertrain::new(vehicle, motor, *settings);
     let mut columns = TraceColumns::zeroed(cycle.len());
-    let (time, reference) = (cycle.time_s(), cycle.speed_mps());
     match (settings.mode, settings.driver) {
-        (Mode::Physics, DriverModel::Pedal) => {
-            dynamics::<false, true, false>(&pt, time, reference, &mut columns);
-        }
-        (Mode::Physics, DriverModel::Force) => {
-            dynamics::<false, false, false>(&pt, time, reference, &mut columns);
-        }
-        (Mode::Thesis, DriverModel::Pedal) => {
-            dynamics::<true, true, false>(&pt, time, reference, &mut columns);
-        }
-        (Mode::Thesis, DriverModel::Force) => {
-            dynamics::<true, false, false>(&pt, time, reference, &mut columns);
-        }
+        (Mode::Physics, DriverModel::Pedal) => dynamics::<false, true, false>(&pt, cycle, &mut columns),
+        (Mode::Physics, DriverModel::Force) => dynamics::<false, false, false>(&pt, cycle, &mut columns),
+        (Mode::Thesis, DriverModel::Pedal) => dynamics::<true, true, false>(&pt, cycle, &mut columns),
+        (Mode::Thesis, DriverModel::Force) => dynamics::<true, false, false>(&pt, cycle, &mut columns),
     }
     columns.speed_mps.last().copied().unwrap_or(0.0)
 }
@@ -178,7 +169,7 @@ fn simulate_as<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
     let reference = cycle.speed_mps();
     let n = cycle.len();
     let mut columns = TraceColumns::zeroed(n);
-    dynamics::<THESIS, PEDAL, EXACT>(&pt, time, reference, &mut columns);
+    dynamics::<THESIS, PEDAL, EXACT>(&pt, cycle, &mut columns);
     let summary = motor_and_battery(&pt, time, reference, &mut columns);
     let top_speed_sample = if THESIS {
         // The thesis builds its limit lines from the cycle's own maxima: T_max = max T,
@@ -200,28 +191,26 @@ fn simulate_as<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
     } else {
         None
     };
-    Ok(SimTrace::new(settings, pt, time, reference, columns, top_speed_sample, summary))
+    Ok(SimTrace::new(settings, pt, cycle.shared_samples(), columns, top_speed_sample, summary))
 }
 
 /// The driver and the vehicle: speed, command, integral term, applied force and flags of
 /// every sample.
 fn dynamics<const THESIS: bool, const PEDAL: bool, const EXACT: bool>(
     pt: &Powertrain,
-    time: &[f64],
-    reference: &[f64],
+    cycle: &DriveCycle,
     columns: &mut TraceColumns,
 ) {
     // Compiled for the CPU's instruction set by pulp's runtime dispatch: three-operand
     // encodings and blends make the loop shorter; no fused multiply-add is used, so the
     // arithmetic (and every result) is the same on every CPU.
-    pulp::Arch::new().dispatch(DynamicsPass::<THESIS, PEDAL, EXACT> { pt, time, reference, columns });
+    pulp::Arch::new().dispatch(DynamicsPass::<THESIS, PEDAL, EXACT> { pt, cycle, columns });
 }
 
 /// [`dynamics`] as a pulp dispatch target.
 struct DynamicsPass<'a, const THESIS: bool, const PEDAL: bool, const EXACT: bool> {
     pt: &'a Powertrain,
-    time: &'a [f64],
-    reference: &'a [f64],
+    cycle: &'a DriveCycle,
     columns: &'a mut TraceColumns,
 }
 
@@ -232,12 +221,90 @@ impl<const THESIS: bool, const PEDAL: bool, const EXACT: bool> pulp::WithSimd
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        let Self { pt, time, reference, columns } = self;
-        if pt.choices().inertia {
-            dynamics_as::<THESIS, PEDAL, true, EXACT>(pt, time, reference, columns);
-        } else {
-            dynamics_as::<THESIS, PEDAL, false, EXACT>(pt, time, reference, columns);
+        let Self { pt, cycle, columns } = self;
+        let (time, reference) = (cycle.time_s(), cycle.speed_mps());
+        // A fixed step (every bundled cycle) makes the step, its inverse, the PID's
+        // per-step gain and the speed update's gain constants of the loop; the same
+        // numbers as computed from the times, so the same results. The printed thesis's
+        // loop takes the exact step at every sample and is not specialised.
+        let uniform = cycle
+            .uniform_step_s()
+            .filter(|_| !THESIS)
+            .map(|step_s| UniformSteps(Step::new(pt, step_s, 1.0 / step_s, step_s)));
+        match (pt.choices().inertia, uniform) {
+            (true, Some(steps)) => {
+                dynamics_as::<THESIS, PEDAL, true, EXACT, _>(pt, steps, time, reference, columns);
+            }
+            (false, Some(steps)) => {
+                dynamics_as::<THESIS, PEDAL, false, EXACT, _>(pt, steps, time, reference, columns);
+            }
+            (true, None) => {
+                dynamics_as::<THESIS, PEDAL, true, EXACT, _>(pt, StepsOf(pt), time, reference, columns);
+            }
+            (false, None) => {
+                dynamics_as::<THESIS, PEDAL, false, EXACT, _>(pt, StepsOf(pt), time, reference, columns);
+            }
         }
+    }
+}
+
+/// The time steps around one sample and what the loop makes of them alone.
+#[derive(Clone, Copy)]
+struct Step {
+    /// t_k − t_{k−1} (0 for the first sample) and its inverse (0 for the first sample).
+    dt_back_s: f64,
+    inverse_dt_back: f64,
+    /// t_{k+1} − t_k (0 for the last sample).
+    dt_s: f64,
+    /// The PID's c = Kp + Ki·dt + Kd/dt and Kd/dt over the step back.
+    pid: StepGain,
+    /// Δt/m_tot: the speed change per newton over the step ahead [m/s/N].
+    speed_gain: f64,
+    /// 0.01·Δt/m_tot: the same per percent of pedal per newton of full force.
+    pedal_gain: f64,
+}
+
+impl Step {
+    #[inline(always)]
+    fn new(pt: &Powertrain, dt_back_s: f64, inverse_dt_back: f64, dt_s: f64) -> Self {
+        let speed_gain = pt.inverse_mass_per_kg * dt_s;
+        Self {
+            dt_back_s,
+            inverse_dt_back,
+            dt_s,
+            pid: pt.gains.step_gain(dt_back_s, inverse_dt_back),
+            speed_gain,
+            pedal_gain: 0.01 * speed_gain,
+        }
+    }
+}
+
+/// The steps around an inner sample (0 < k < n − 1) of a run.
+trait InnerSteps: Copy {
+    fn around(self, time: &[f64], k: usize) -> Step;
+}
+
+/// The steps as the differences of the cycle's times.
+#[derive(Clone, Copy)]
+struct StepsOf<'a>(&'a Powertrain);
+
+impl InnerSteps for StepsOf<'_> {
+    #[inline(always)]
+    fn around(self, time: &[f64], k: usize) -> Step {
+        let dt_back_s = time[k] - time[k - 1];
+        Step::new(self.0, dt_back_s, 1.0 / dt_back_s, time[k + 1] - time[k])
+    }
+}
+
+/// The steps of a cycle whose every step is the same number ([`DriveCycle::uniform_step_s`]):
+/// one [`Step`] for every inner sample, the same numbers as [`StepsOf`] computes.
+#[derive(Clone, Copy)]
+struct UniformSteps(Step);
+
+impl InnerSteps for UniformSteps {
+    #[inline(always)]
+    fn around(self, _time: &[f64], _k: usize) -> Step {
+        self.0
     }
 }
 
@@ -280,18 +347,21 @@ struct DriveState {
 struct SampleTimes {
     reference_mps: f64,
     next_reference_mps: Option<f64>,
-    /// t_k − t_{k−1} (0 for the first sample) and its inverse (0 for the first sample).
-    dt_back_s: f64,
-    inverse_dt_back: f64,
-    /// t_{k+1} − t_k (0 for the last sample).
-    dt_s: f64,
+    step: Step,
 }
 
 /// [`dynamics`] with the feed-forward known at compile time. The first and last samples
 /// are peeled off, so that the loop over the others tests nothing about its position.
 #[inline(always)]
-fn dynamics_as<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, const EXACT: bool>(
+fn dynamics_as<
+    const THESIS: bool,
+    const PEDAL: bool,
+    const INERTIA: bool,
+    const EXACT: bool,
+    S: InnerSteps,
+>(
     pt: &Powertrain,
+    steps: S,
     time: &[f64],
     reference: &[f64],
     columns: &mut TraceColumns,
@@ -306,19 +376,14 @@ fn dynamics_as<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, const
     let first = SampleTimes {
         reference_mps: reference[0],
         next_reference_mps: Some(reference[1]),
-        dt_back_s: 0.0,
-        inverse_dt_back: 0.0,
-        dt_s: time[1] - time[0],
+        step: Step::new(pt, 0.0, 0.0, time[1] - time[0]),
     };
     drive_sample::<THESIS, PEDAL, INERTIA, EXACT>(pt, &mut state, first, columns, 0);
     for k in 1..n - 1 {
-        let dt_back_s = time[k] - time[k - 1];
         let times = SampleTimes {
             reference_mps: reference[k],
             next_reference_mps: Some(reference[k + 1]),
-            dt_back_s,
-            inverse_dt_back: 1.0 / dt_back_s,
-            dt_s: time[k + 1] - time[k],
+            step: steps.around(time, k),
         };
         drive_sample::<THESIS, PEDAL, INERTIA, EXACT>(pt, &mut state, times, columns, k);
     }
@@ -326,9 +391,7 @@ fn dynamics_as<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, const
     let last = SampleTimes {
         reference_mps: reference[n - 1],
         next_reference_mps: None,
-        dt_back_s,
-        inverse_dt_back: 1.0 / dt_back_s,
-        dt_s: 0.0,
+        step: Step::new(pt, dt_back_s, 1.0 / dt_back_s, 0.0),
     };
     drive_sample::<THESIS, PEDAL, INERTIA, EXACT>(pt, &mut state, last, columns, n - 1);
 }
@@ -349,7 +412,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
     let traction_limit_n = pt.traction_limit_n(c, speed_mps, shaft_speed_radps, &mut state.cursor);
     let (_, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
     let road_load_n = pt.road_load_n(speed_mps);
-    let inertia_force_n = pt.inertia_force_n(c, x.reference_mps, x.next_reference_mps, x.dt_s);
+    let inertia_force_n = pt.inertia_force_n(c, x.reference_mps, x.next_reference_mps, x.step.dt_s);
     let feed_forward_n = Powertrain::feed_forward_n(road_load_n, inertia_force_n);
     let at_rest = Powertrain::at_rest(c, speed_mps, x.reference_mps, x.next_reference_mps);
 
@@ -361,14 +424,14 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
     let fast = if THESIS || EXACT || at_rest {
         None
     } else {
-        let u = state.pid.command_at(x.reference_mps, speed_mps, x.dt_back_s, x.inverse_dt_back);
-        let step_gain = pt.inverse_mass_per_kg * x.dt_s;
+        let u = state.pid.command_at(x.reference_mps, speed_mps, x.step.pid);
+        let step_gain = x.step.speed_gain;
         let (demanded_force_n, du, on_line) = if PEDAL {
             // The pedal's speed change per percent, from the cursor's envelope line with
             // 0.01·Δt/m_tot folded into its coefficients: v → line → u·gain, without the
             // traction limit's own multiplies on the path. The sign of u picks traction or
             // braking.
-            let pedal_gain = 0.01 * step_gain;
+            let pedal_gain = x.step.pedal_gain;
             let traction_gain = state.cursor.scaled_line(speed_mps, pedal_gain);
             let braking_gain = state.cursor.scaled_line(speed_mps, pedal_gain * pt.braking_per_traction);
             let (du_traction, du_braking) = (u * traction_gain, u * braking_gain);
@@ -397,7 +460,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
             (ExactStep { command: 0.0, integral: 0.0, applied_force_n: 0.0, limit: Limit::None }, 0.0)
         }
         Some((u, applied_force_n, next_speed_mps)) => {
-            let terms = state.pid.update(speed_error_mps, x.dt_back_s, x.inverse_dt_back);
+            let terms = state.pid.update(speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
             (
                 ExactStep { command: u, integral: terms.integral, applied_force_n, limit: Limit::None },
                 next_speed_mps,
@@ -409,9 +472,9 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
             ExactInputs {
                 speed_mps,
                 speed_error_mps,
-                dt_back_s: x.dt_back_s,
-                inverse_dt_back: x.inverse_dt_back,
-                dt_s: x.dt_s,
+                dt_back_s: x.step.dt_back_s,
+                inverse_dt_back: x.step.inverse_dt_back,
+                dt_s: x.step.dt_s,
                 traction_limit_n,
                 braking_limit_n,
                 road_load_n,
@@ -560,11 +623,8 @@ mod tests {
             .collect()
     }
 
-    /// The re-associated speed update of the usual sample against the exact step on every
-    /// sample: the same trajectory to rounding, on every bundled cycle, both models, both
-    /// feed-forwards.
-    #[test]
-    fn the_usual_sample_path_follows_the_exact_step() {
+    /// The stand-in motor, the thesis car and four bundled cycles.
+    fn fixtures() -> (Motor, Vehicle, Vec<DriveCycle>) {
         let (w, t): (Vec<f64>, Vec<f64>) =
             rows(include_str!("../../../data/motors/s3m3_standin_envelope.csv"))
                 .into_iter()
@@ -577,23 +637,92 @@ mod tests {
             include_str!("../../../data/cycles/udds.csv"),
             include_str!("../../../data/cycles/us06.csv"),
             include_str!("../../../data/cycles/nedc.csv"),
-        ];
-        for text in cycles {
+        ]
+        .into_iter()
+        .map(|text| {
             let (t, v): (Vec<f64>, Vec<f64>) = rows(text).into_iter().map(|(t, v)| (t, v / 3.6)).unzip();
-            let cycle = DriveCycle::new("c", t, v).unwrap();
+            DriveCycle::new("c", t, v).unwrap()
+        })
+        .collect();
+        (motor, vehicle, cycles)
+    }
+
+    /// The columns of the physics loop for one model and feed-forward, with the steps
+    /// given as the cycle's fixed step or read from its times, as bits.
+    fn loop_columns<const PEDAL: bool, const INERTIA: bool>(
+        pt: &Powertrain,
+        cycle: &DriveCycle,
+        fixed_step: bool,
+    ) -> (Vec<Vec<u64>>, Vec<u8>) {
+        let mut columns = TraceColumns::zeroed(cycle.len());
+        let (time, reference) = (cycle.time_s(), cycle.speed_mps());
+        match cycle.uniform_step_s().filter(|_| fixed_step) {
+            Some(step_s) => {
+                let steps = UniformSteps(Step::new(pt, step_s, 1.0 / step_s, step_s));
+                dynamics_as::<false, PEDAL, INERTIA, false, _>(pt, steps, time, reference, &mut columns);
+            }
+            None => {
+                dynamics_as::<false, PEDAL, INERTIA, false, _>(
+                    pt,
+                    StepsOf(pt),
+                    time,
+                    reference,
+                    &mut columns,
+                );
+            }
+        }
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let c = &columns;
+        (
+            vec![bits(&c.speed_mps), bits(&c.command), bits(&c.integral), bits(&c.applied_force_n)],
+            columns.flags,
+        )
+    }
+
+    /// The loop specialised for a fixed step against the loop that reads every step from
+    /// the times: the same columns, bit for bit, on every fixed-step bundled cycle, both
+    /// models, both feed-forwards.
+    #[test]
+    fn the_fixed_step_loop_is_the_general_loop_bit_for_bit() {
+        let (motor, vehicle, cycles) = fixtures();
+        for cycle in &cycles {
+            assert_eq!(cycle.uniform_step_s(), Some(1.0), "the bundled cycles are sampled at 1 Hz");
+            for feed_forward in [FeedForward::RoadLoad, FeedForward::RoadLoadAndInertia] {
+                for driver in [DriverModel::Pedal, DriverModel::Force] {
+                    let settings = SimSettings { driver, mode: Mode::Physics, feed_forward };
+                    let pt = Powertrain::new(&vehicle, &motor, settings);
+                    let run = match (driver, feed_forward) {
+                        (DriverModel::Pedal, FeedForward::RoadLoad) => loop_columns::<true, false>,
+                        (DriverModel::Pedal, FeedForward::RoadLoadAndInertia) => loop_columns::<true, true>,
+                        (DriverModel::Force, FeedForward::RoadLoad) => loop_columns::<false, false>,
+                        (DriverModel::Force, FeedForward::RoadLoadAndInertia) => loop_columns::<false, true>,
+                    };
+                    assert!(run(&pt, cycle, true) == run(&pt, cycle, false), "{settings:?}");
+                }
+            }
+        }
+    }
+
+    /// The re-associated speed update of the usual sample against the exact step on every
+    /// sample: the same trajectory to rounding, on every bundled cycle, both models, both
+    /// feed-forwards.
+    #[test]
+    fn the_usual_sample_path_follows_the_exact_step() {
+        let (motor, vehicle, cycles) = fixtures();
+        for cycle in &cycles {
             for feed_forward in [FeedForward::RoadLoad, FeedForward::RoadLoadAndInertia] {
                 for pedal in [true, false] {
                     let driver = if pedal { DriverModel::Pedal } else { DriverModel::Force };
                     let settings = SimSettings { driver, mode: Mode::Physics, feed_forward };
                     let (usual, exact) = if pedal {
                         (
-                            simulate_as::<false, true, false>(&vehicle, &motor, &cycle, settings).unwrap(),
-                            simulate_as::<false, true, true>(&vehicle, &motor, &cycle, settings).unwrap(),
+                            simulate_as::<false, true, false>(&vehicle, &motor, cycle, settings).unwrap(),
+                            simulate_as::<false, true, true>(&vehicle, &motor, cycle, settings).unwrap(),
                         )
                     } else {
                         (
-                            simulate_as::<false, false, false>(&vehicle, &motor, &cycle, settings).unwrap(),
-                            simulate_as::<false, false, true>(&vehicle, &motor, &cycle, settings).unwrap(),
+                            simulate_as::<false, false, false>(&vehicle, &motor, cycle, settings).unwrap(),
+                            simulate_as::<false, false, true>(&vehicle, &motor, cycle, settings).unwrap(),
                         )
                     };
                     let context = format!("{driver:?} {feed_forward:?}");

@@ -5,6 +5,7 @@ use crate::powertrain::{Powertrain, TractionCursor};
 use crate::simulate::SimSettings;
 use crate::summary::Summary;
 use serde::Serialize;
+use std::sync::Arc;
 
 /// Whether, and on which side, the motor could not give the demanded force.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -120,8 +121,9 @@ pub(crate) const AT_REST: u8 = 0b100;
 pub struct SimTrace {
     settings: SimSettings,
     powertrain: Powertrain,
-    time_s: Vec<f64>,
-    reference_speed_mps: Vec<f64>,
+    /// The cycle's own samples, shared with it.
+    time_s: Arc<[f64]>,
+    reference_speed_mps: Arc<[f64]>,
     speed_mps: Vec<f64>,
     command: Vec<f64>,
     integral: Vec<f64>,
@@ -163,8 +165,7 @@ impl SimTrace {
     pub(crate) fn new(
         settings: SimSettings,
         powertrain: Powertrain,
-        time_s: &[f64],
-        reference_speed_mps: &[f64],
+        (time_s, reference_speed_mps): (Arc<[f64]>, Arc<[f64]>),
         columns: TraceColumns,
         top_speed_sample: Option<usize>,
         summary: Summary,
@@ -173,8 +174,8 @@ impl SimTrace {
         Self {
             settings,
             powertrain,
-            time_s: time_s.to_vec(),
-            reference_speed_mps: reference_speed_mps.to_vec(),
+            time_s,
+            reference_speed_mps,
             speed_mps,
             command,
             integral,
