@@ -326,6 +326,12 @@ impl ForceEnvelope {
     #[inline(never)]
     fn force_at_searching(&self, v: f64, cursor: &mut TractionCursor) -> f64 {
         let Some(i) = segment_from(&self.speed_mps, v, &mut cursor.segment) else {
+            // Beyond the last point the motor gives nothing: the cursor holds the zero line
+            // from there up, so that its line is the traction limit at every speed.
+            cursor.low_mps = self.speed_mps.last().copied().unwrap_or(0.0);
+            cursor.high_mps = f64::INFINITY;
+            cursor.slope_n_per_mps = 0.0;
+            cursor.force_n = 0.0;
             return 0.0;
         };
         cursor.low_mps = self.speed_mps[i];
@@ -337,7 +343,9 @@ impl ForceEnvelope {
 }
 
 /// Where the last traction-limit lookup ended: its segment, and (physics mode) that
-/// segment's line, so that the next lookup at a nearby speed needs no search.
+/// segment's line, so that the next lookup at a nearby speed needs no search. After a
+/// physics-mode lookup the cursor holds the speed looked up (beyond the envelope's last
+/// point, on the zero line), so its line is the traction limit there.
 ///
 /// The simulation loop also reads the line itself ([`TractionCursor::scaled_line`]) to
 /// compute the speed change of the usual sample without waiting for the traction limit.
@@ -381,6 +389,23 @@ impl TractionCursor {
 mod tests {
     use super::*;
     use crate::losses::{motor_efficiency_frac, thesis_efficiency_frac};
+
+    /// Beyond the last point the cursor holds the zero line; back inside, the segment's.
+    #[test]
+    fn the_cursor_line_is_the_traction_limit_inside_and_beyond_the_envelope() {
+        let envelope =
+            MotorEnvelope::new(vec![0.0, 100.0, 200.0, 400.0], vec![80.0, 80.0, 60.0, 30.0]).unwrap();
+        let (tau, tau_eta) = (10.0, 9.0);
+        let lines = ForceEnvelope::new(&envelope, tau, tau_eta);
+        let mut cursor = TractionCursor::new();
+        for v in [5.0, 15.0, 40.0, 40.5, 55.0, 39.0, 25.0, 0.0, 41.0, 12.0] {
+            let f = lines.force_at(v, &mut cursor);
+            let expected = envelope.torque_at(v * tau, Interpolation::Linear) * tau_eta;
+            assert!((f - expected).abs() <= 1e-9 * expected.max(1.0), "{v}: {f} vs {expected}");
+            assert!(cursor.holds(v), "{v}");
+            assert_eq!(cursor.scaled_line(v, 1.0).to_bits(), f.to_bits(), "{v}");
+        }
+    }
 
     #[test]
     fn one_division_efficiency_equals_both_definitions_bit_for_bit() {

@@ -426,7 +426,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
     } else {
         let u = state.pid.command_at(x.reference_mps, speed_mps, x.step.pid);
         let step_gain = x.step.speed_gain;
-        let (demanded_force_n, du, on_line) = if PEDAL {
+        let (demanded_force_n, du) = if PEDAL {
             // The pedal's speed change per percent, from the cursor's envelope line with
             // 0.01·Δt/m_tot folded into its coefficients: v → line → u·gain, without the
             // traction limit's own multiplies on the path. The sign of u picks traction or
@@ -437,9 +437,9 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
             let (du_traction, du_braking) = (u * traction_gain, u * braking_gain);
             let du = if u >= 0.0 { du_traction } else { du_braking };
             let scale_n = if u >= 0.0 { traction_limit_n } else { braking_limit_n };
-            (Powertrain::pedal_force_n(u, scale_n, feed_forward_n), du, state.cursor.holds(speed_mps))
+            (Powertrain::pedal_force_n(u, scale_n, feed_forward_n), du)
         } else {
-            (u + feed_forward_n, u * step_gain, true)
+            (u + feed_forward_n, u * step_gain)
         };
         let next_speed_mps = match inertia_force_n {
             Some(f) if INERTIA => (speed_mps + f * step_gain) + du,
@@ -447,7 +447,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
         };
         let pedal_inside = !PEDAL || (-100.0..=100.0).contains(&u);
         let force_inside = demanded_force_n <= traction_limit_n && demanded_force_n >= -braking_limit_n;
-        (on_line && pedal_inside && force_inside && next_speed_mps > STANDSTILL_SPEED_MPS).then_some((
+        (pedal_inside && force_inside && next_speed_mps > STANDSTILL_SPEED_MPS).then_some((
             u,
             demanded_force_n,
             next_speed_mps,
