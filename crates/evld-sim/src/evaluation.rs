@@ -110,7 +110,7 @@ struct Lanes {
 }
 
 const MAXIMA: usize = 11;
-const SUMS: usize = 6;
+const SUMS: usize = 5;
 // Indices into `Lanes::max` and `Lanes::sum`.
 const SPEED: usize = 0;
 const PID_ERROR: usize = 1;
@@ -128,7 +128,6 @@ const NEGATIVE_REGEN: usize = 1;
 const LOSS_ENERGY: usize = 2;
 const DISTANCE: usize = 3;
 const SQUARED_ERROR: usize = 4;
-const UNLIMITED: usize = 5;
 
 impl Lanes {
     /// A block of samples into the lanes (the first `len` lanes of it), with the summary's
@@ -158,7 +157,6 @@ impl Lanes {
             lanes(|l| x.total_w[l] * x.dt_s[l]),
             x.distance_m,
             lanes(|l| if x.unlimited[l] { x.speed_error_mps[l] * x.speed_error_mps[l] } else { 0.0 }),
-            lanes(|l| if x.unlimited[l] { 1.0 } else { 0.0 }),
         ];
         if len >= LANES {
             for (m, value) in self.max.iter_mut().zip(values) {
@@ -387,7 +385,7 @@ fn lane_pass<const THESIS: bool>(
         soc_frac -= d;
     }
     let mut summary = SummaryBuilder::new(battery);
-    summary.set_limits(time, flags, acc.sum_of(SQUARED_ERROR), acc.sum_of(UNLIMITED) as usize);
+    summary.set_limits(time, flags, acc.sum_of(SQUARED_ERROR));
     summary.set_from_lanes(
         [
             acc.max_of(SPEED, 0.0),

@@ -160,9 +160,10 @@ impl SummaryBuilder {
         s.final_soc_frac = f.soc_frac;
     }
 
-    /// The limit counts and the first traction limit, read off the flags, and the squared
-    /// error and count of the unlimited samples (the lane pass's parts of [`Self::add`]).
-    pub(crate) fn set_limits(&mut self, time: &[f64], flags: &[u8], squared_error: f64, unlimited: usize) {
+    /// The limit counts, the count of unlimited samples and the first traction limit, read
+    /// off the flags, and the unlimited samples' squared error (the lane pass's parts of
+    /// [`Self::add`]).
+    pub(crate) fn set_limits(&mut self, time: &[f64], flags: &[u8], squared_error: f64) {
         let s = &mut self.s;
         s.traction_limited_steps = flags.iter().filter(|&&f| Limit::from_bits(f) == Limit::Traction).count();
         s.braking_limited_steps = flags.iter().filter(|&&f| Limit::from_bits(f) == Limit::Braking).count();
@@ -171,7 +172,8 @@ impl SummaryBuilder {
             .position(|&f| Limit::from_bits(f) == Limit::Traction)
             .and_then(|k| time.get(k).copied());
         self.squared_error = squared_error;
-        self.unlimited = unlimited;
+        // Every sample is unlimited, traction-limited or braking-limited.
+        self.unlimited = flags.len() - s.traction_limited_steps - s.braking_limited_steps;
     }
 
     /// The maxima (in [`Summary`] field order, max_speed_mps … max_total_loss_w), the
