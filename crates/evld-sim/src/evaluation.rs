@@ -21,11 +21,13 @@ pub(crate) fn motor_and_battery(
     columns: &mut TraceColumns,
 ) -> Summary {
     let unit_iron_exponent = pt.losses.iron_exponent.to_bits() == 1.0_f64.to_bits();
-    if unit_iron_exponent && pt.battery.internal_resistance_ohm > 0.0 {
+    let losses_grow_with_speed = pt.losses.k_i >= 0.0 && pt.losses.k_w >= 0.0;
+    if unit_iron_exponent && losses_grow_with_speed && pt.battery.internal_resistance_ohm > 0.0 {
         pulp::Arch::new().dispatch(LanePass { pt, time, reference, columns })
     } else {
-        // ω^i with i ≠ 1 is a libm call per sample and R = 0 a different battery formula:
-        // one sample at a time through the powertrain's own functions.
+        // ω^i with i ≠ 1 is a libm call per sample, R = 0 a different battery formula, and
+        // a negative K_I or K_W puts the largest iron or windage loss elsewhere than at the
+        // top speed: one sample at a time through the powertrain's own functions.
         sample_by_sample(pt, time, reference, columns)
     }
 }
@@ -103,26 +105,25 @@ struct Constants {
     inverse_charge_per_as: f64,
 }
 
-/// The maxima and sums of the summary, one of each per lane.
+/// The maxima and sums of the summary, one of each per lane. The largest torque, iron loss
+/// and windage loss are not among them: each is a non-decreasing function of a maximum that
+/// is (the force, the speed), so it is that function of the maximum, to the bit.
 struct Lanes {
     max: [[f64; LANES]; MAXIMA],
     sum: [[f64; LANES]; SUMS],
 }
 
-const MAXIMA: usize = 11;
+const MAXIMA: usize = 8;
 const SUMS: usize = 5;
 // Indices into `Lanes::max` and `Lanes::sum`.
 const SPEED: usize = 0;
 const PID_ERROR: usize = 1;
 const EFFICIENCY: usize = 2;
 const FORCE: usize = 3;
-const TORQUE: usize = 4;
-const BATTERY_POWER: usize = 5;
-const MOTOR_POWER: usize = 6;
-const COPPER: usize = 7;
-const IRON: usize = 8;
-const WINDAGE: usize = 9;
-const TOTAL_LOSS: usize = 10;
+const BATTERY_POWER: usize = 4;
+const MOTOR_POWER: usize = 5;
+const COPPER: usize = 6;
+const TOTAL_LOSS: usize = 7;
 const BATTERY_ENERGY: usize = 0;
 const NEGATIVE_REGEN: usize = 1;
 const LOSS_ENERGY: usize = 2;
@@ -143,12 +144,9 @@ impl Lanes {
             &x.speed_error_mps,
             &x.efficiency_frac,
             &x.applied_force_n,
-            &x.torque_nm,
             &x.battery_power_w,
             &x.mechanical_power_w,
             &x.copper_w,
-            &x.iron_w,
-            &x.windage_w,
             &x.total_w,
         ];
         let terms = [
@@ -205,11 +203,8 @@ struct Block {
     applied_force_n: Lane,
     dt_s: Lane,
     distance_m: Lane,
-    torque_nm: Lane,
     mechanical_power_w: Lane,
     copper_w: Lane,
-    iron_w: Lane,
-    windage_w: Lane,
     total_w: Lane,
     /// 0 where no power flows (the summary's reading of "no efficiency").
     efficiency_frac: Lane,
@@ -220,7 +215,7 @@ struct Block {
 }
 
 /// The powertrain's [`Powertrain::shaft_speed_radps`], [`Powertrain::torque_nm`] and
-/// [`Powertrain::motor_state`] for i = 1 and R > 0 on a block of samples, one array
+/// [`Powertrain::motor_state`] for i = 1, K_I, K_W ≥ 0 and R > 0 on a block of samples, one array
 /// operation per step so that the lanes vectorise: the same operations in the same order
 /// as the powertrain's, so the same bits.
 #[inline(always)]
@@ -251,8 +246,6 @@ fn block<const THESIS: bool>(
     let windage = lanes(|l| c.k_w * aw[l] * aw[l] * aw[l]);
     let total = lanes(|l| c.p_base_w + copper[l] + iron[l] + windage[l]);
     let copper_w = lanes(|l| if turning[l] { copper[l] } else { 0.0 });
-    let iron_w = lanes(|l| if turning[l] { iron[l] } else { 0.0 });
-    let windage_w = lanes(|l| if turning[l] { windage[l] } else { 0.0 });
     let total_w = lanes(|l| if turning[l] { total[l] } else { 0.0 });
     let mechanical_power_w = lanes(|l| torque_nm[l] * w[l]);
     let p = lanes(|l| mechanical_power_w[l].abs());
@@ -279,11 +272,8 @@ fn block<const THESIS: bool>(
         applied_force_n: *applied_force_n,
         dt_s: *dt_s,
         distance_m: lanes(|l| 0.5 * (speed_mps[l] + next_speed_mps[l]) * dt_s[l]),
-        torque_nm,
         mechanical_power_w,
         copper_w,
-        iron_w,
-        windage_w,
         total_w,
         efficiency_frac,
         battery_power_w,
@@ -384,20 +374,26 @@ fn lane_pass<const THESIS: bool>(
         *slot = soc_frac;
         soc_frac -= d;
     }
+    // The torque T(F) = F/(τ·η) for F ≥ 0 and the losses K_I·ω and K_W·ω³ (K ≥ 0) are
+    // non-decreasing, as is their rounding, and ω(v) with them; a sample that does not turn
+    // has none, and the top speed's sample turns unless every speed is 0.
+    let c = pt.choices();
+    let (max_speed_mps, max_force_n) = (acc.max_of(SPEED, 0.0), acc.max_of(FORCE, 0.0));
+    let top = pt.losses.breakdown(0.0, pt.shaft_speed_radps(c, max_speed_mps));
     let mut summary = SummaryBuilder::new(battery);
     summary.set_limits(time, flags, acc.sum_of(SQUARED_ERROR));
     summary.set_from_lanes(
         [
-            acc.max_of(SPEED, 0.0),
+            max_speed_mps,
             acc.max_of(PID_ERROR, f64::NEG_INFINITY),
             acc.max_of(EFFICIENCY, 0.0),
-            acc.max_of(FORCE, 0.0),
-            acc.max_of(TORQUE, 0.0),
+            max_force_n,
+            pt.torque_nm(c, max_force_n),
             acc.max_of(BATTERY_POWER, 0.0),
             acc.max_of(MOTOR_POWER, 0.0),
             acc.max_of(COPPER, 0.0),
-            acc.max_of(IRON, 0.0),
-            acc.max_of(WINDAGE, 0.0),
+            top.iron_w,
+            top.windage_w,
             acc.max_of(TOTAL_LOSS, 0.0),
         ],
         [

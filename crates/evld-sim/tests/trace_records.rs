@@ -161,8 +161,9 @@ fn the_summary_is_the_recount_of_its_records_on_every_bundled_cycle() {
     }
 }
 
-/// The two other evaluation paths: an iron exponent ≠ 1 and a battery without internal
-/// resistance go sample by sample instead of in lanes.
+/// The other evaluation paths: an iron exponent ≠ 1, a negative K_I or K_W and a battery
+/// without internal resistance go sample by sample instead of in lanes; and the lanes with
+/// a windage loss (whose maximum, as the iron loss's, the lane pass takes at the top speed).
 #[test]
 fn the_summary_is_the_recount_of_its_records_off_the_lane_path() {
     let mut params = thesis_city_car();
@@ -174,10 +175,19 @@ fn the_summary_is_the_recount_of_its_records_off_the_lane_path() {
         losses: LossModel { iron_exponent: 1.5, k_i: 0.1, k_w: 1e-7, ..LossModel::THESIS },
         ..standin.clone()
     };
+    // Not physical, but a loss model the types accept: its largest iron and windage losses
+    // are not at the top speed.
+    let falling =
+        Motor { losses: LossModel { k_i: -0.5, k_w: -1e-6, ..LossModel::THESIS }, ..standin.clone() };
+    let windage = Motor { losses: LossModel { k_w: 2e-7, ..LossModel::THESIS }, ..standin.clone() };
     let cycle = common::cycle("wltc_class3b");
-    for (vehicle, motor, what) in
-        [(&ideal_battery, &standin, "R = 0"), (&vehicle, &iron_1_5, "i = 1.5"), (&vehicle, &standin, "lanes")]
-    {
+    for (vehicle, motor, what) in [
+        (&ideal_battery, &standin, "R = 0"),
+        (&vehicle, &iron_1_5, "i = 1.5"),
+        (&vehicle, &falling, "K_I, K_W < 0"),
+        (&vehicle, &standin, "lanes"),
+        (&vehicle, &windage, "lanes, K_W > 0"),
+    ] {
         for settings in every_setting() {
             let trace = simulate(vehicle, motor, &cycle, &settings).unwrap();
             assert_agree(
