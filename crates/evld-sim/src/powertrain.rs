@@ -323,7 +323,10 @@ impl ForceEnvelope {
         self.force_at_searching(v, cursor)
     }
 
-    #[inline(never)]
+    /// The search and the cursor's new segment. Inlined into the loop: as a call it made
+    /// every segment change save and restore the loop's values (measured about 0.4 µs a
+    /// WLTC run slower).
+    #[inline(always)]
     fn force_at_searching(&self, v: f64, cursor: &mut TractionCursor) -> f64 {
         let Some(i) = segment_from(&self.speed_mps, v, &mut cursor.segment) else {
             // Beyond the last point the motor gives nothing: the cursor holds the zero line
