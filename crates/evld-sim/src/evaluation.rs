@@ -6,7 +6,7 @@
 
 use crate::powertrain::Powertrain;
 use crate::summary::{SampleFacts, Summary, SummaryBuilder};
-use crate::trace::{Limit, TraceColumns};
+use crate::trace::{LIMIT_BITS, Limit, TraceColumns};
 
 /// Samples per lane block. The lane arrays, not the machine's vector width, fix the order
 /// of every sum, so the summary has the same bits on every CPU.
@@ -278,7 +278,7 @@ fn block<const THESIS: bool>(
         efficiency_frac,
         battery_power_w,
         soc_decrement_frac: lanes(|l| current_a[l] * dt_s[l] * c.inverse_charge_per_as),
-        unlimited: std::array::from_fn(|l| Limit::from_bits(flags[l]) == Limit::None),
+        unlimited: std::array::from_fn(|l| flags[l] & LIMIT_BITS == 0),
     }
 }
 

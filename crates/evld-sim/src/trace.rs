@@ -23,7 +23,7 @@ impl Limit {
     /// The limit stored in a sample's flag byte (bits 0–1).
     #[inline]
     pub(crate) fn from_bits(flags: u8) -> Self {
-        match flags & 0b11 {
+        match flags & LIMIT_BITS {
             1 => Self::Traction,
             2 => Self::Braking,
             _ => Self::None,
@@ -106,6 +106,9 @@ pub struct StepRecord {
     /// State of charge at this sample [fraction].
     pub soc_frac: f64,
 }
+
+/// The flag byte's limit bits ([`Limit::bits`]): 0 when no limit was flagged.
+pub(crate) const LIMIT_BITS: u8 = 0b11;
 
 /// Flag bit: the sample stood still with nothing to do (no traction, PID held).
 pub(crate) const AT_REST: u8 = 0b100;
