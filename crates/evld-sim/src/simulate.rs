@@ -434,8 +434,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
             let pedal_gain = x.step.pedal_gain;
             let traction_gain = state.cursor.scaled_line(speed_mps, pedal_gain);
             let braking_gain = state.cursor.scaled_line(speed_mps, pedal_gain * pt.braking_per_traction);
-            let (du_traction, du_braking) = (u * traction_gain, u * braking_gain);
-            let du = if u >= 0.0 { du_traction } else { du_braking };
+            let du = u * if u >= 0.0 { traction_gain } else { braking_gain };
             let scale_n = if u >= 0.0 { traction_limit_n } else { braking_limit_n };
             (Powertrain::pedal_force_n(u, scale_n, feed_forward_n), du)
         } else {
