@@ -281,6 +281,7 @@ impl Step {
 
 /// The steps around an inner sample (0 < k < n − 1) of a run.
 trait InnerSteps: Copy {
+    /// The step around sample `k` of the cycle whose times are `time`.
     fn around(self, time: &[f64], k: usize) -> Step;
 }
 
