@@ -106,8 +106,9 @@ struct Constants {
 }
 
 /// The maxima and sums of the summary, one of each per lane. The largest torque, iron loss
-/// and windage loss are not among them: each is a non-decreasing function of a maximum that
-/// is (the force, the speed), so it is that function of the maximum, to the bit.
+/// and windage loss are not among them: each is a non-decreasing function of a maximum the
+/// lanes keep (the force's or the speed's), so it is that function of that maximum, to the
+/// bit.
 struct Lanes {
     max: [[f64; LANES]; MAXIMA],
     sum: [[f64; LANES]; SUMS],
@@ -215,9 +216,9 @@ struct Block {
 }
 
 /// The powertrain's [`Powertrain::shaft_speed_radps`], [`Powertrain::torque_nm`] and
-/// [`Powertrain::motor_state`] for i = 1, K_I, K_W ≥ 0 and R > 0 on a block of samples, one array
-/// operation per step so that the lanes vectorise: the same operations in the same order
-/// as the powertrain's, so the same bits.
+/// [`Powertrain::motor_state`] for i = 1, K_I, K_W ≥ 0 and R > 0 on a block of samples, one
+/// array operation per step so that the lanes vectorise: the same operations in the same
+/// order as the powertrain's, so the same bits.
 #[inline(always)]
 fn block<const THESIS: bool>(
     c: &Constants,
