@@ -115,7 +115,12 @@ impl Pid {
     /// [`Self::update`]'s P + I + D up to rounding.
     #[inline]
     pub fn command_for(&self, error: f64, dt_s: f64, inverse_dt_per_s: f64) -> f64 {
-        let step = self.gains.step_gain(dt_s, inverse_dt_per_s);
+        self.command_with(error, self.gains.step_gain(dt_s, inverse_dt_per_s))
+    }
+
+    /// [`Self::command_for`] with the step's part of the law given ([`PidGains::step_gain`]).
+    #[inline]
+    pub(crate) fn command_with(&self, error: f64, step: StepGain) -> f64 {
         step.c * error + self.offset(step)
     }
 

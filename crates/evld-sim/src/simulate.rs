@@ -472,9 +472,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
             ExactInputs {
                 speed_mps,
                 speed_error_mps,
-                dt_back_s: x.step.dt_back_s,
-                inverse_dt_back: x.step.inverse_dt_back,
-                dt_s: x.step.dt_s,
+                step: x.step,
                 traction_limit_n,
                 braking_limit_n,
                 road_load_n,
@@ -505,9 +503,7 @@ fn drive_sample<const THESIS: bool, const PEDAL: bool, const INERTIA: bool, cons
 struct ExactInputs {
     speed_mps: f64,
     speed_error_mps: f64,
-    dt_back_s: f64,
-    inverse_dt_back: f64,
-    dt_s: f64,
+    step: Step,
     traction_limit_n: f64,
     braking_limit_n: f64,
     road_load_n: f64,
@@ -539,8 +535,8 @@ fn exact_step<const THESIS: bool, const PEDAL: bool>(
         pid.hold(x.speed_error_mps);
         (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
     } else {
-        let u = pid.command_for(x.speed_error_mps, x.dt_back_s, x.inverse_dt_back);
-        let terms = pid.update(x.speed_error_mps, x.dt_back_s, x.inverse_dt_back);
+        let u = pid.command_with(x.speed_error_mps, x.step.pid);
+        let terms = pid.update(x.speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
         let command = if PEDAL {
             let pedal = u.clamp(-100.0, 100.0);
             if pedal.total_cmp(&u).is_ne() {
@@ -581,7 +577,7 @@ fn exact_step<const THESIS: bool, const PEDAL: bool>(
         }
     }
     let mut next_speed_mps =
-        (x.speed_mps + (applied_force_n - x.road_load_n) * pt.inverse_mass_per_kg * x.dt_s).max(0.0);
+        (x.speed_mps + (applied_force_n - x.road_load_n) * pt.inverse_mass_per_kg * x.step.dt_s).max(0.0);
     // Physics: a speed below the standstill speed is the rounding of a stop.
     if x.at_rest || (!THESIS && next_speed_mps <= STANDSTILL_SPEED_MPS) {
         next_speed_mps = 0.0;
