@@ -1,6 +1,8 @@
 //! `evld calibrate`: fit a loss model to a motor efficiency map.
 
-use crate::cli::{CalibrateArgs, ModelFamilyArg, QuadrantsArg, RegionsArg, SolverArg, WeightsArg};
+use crate::cli::{
+    CalibrateArgs, DuplicatesArg, ModelFamilyArg, QuadrantsArg, RegionsArg, SolverArg, WeightsArg,
+};
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use crate::text_table::TextTable;
 use anyhow::{Context, Result, bail};
@@ -11,8 +13,8 @@ use evld_fit::{
 };
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{
-    GridDatasheet, MotorMapInput, OutputSet, grid_xlsx, push_fixed, read_cycle, read_envelope,
-    read_motor_map, read_vehicle, sha256_hex,
+    Duplicates, GridDatasheet, MapReadOptions, MotorMapInput, OutputSet, grid_xlsx, push_fixed, read_cycle,
+    read_envelope_with, read_motor_map_with, read_vehicle, sha256_hex,
 };
 use evld_report::ModelGrid;
 use evld_sim::{LossModel, Motor, MotorEnvelope, SimSettings, simulate};
@@ -41,10 +43,14 @@ impl CalibrationRun {
     /// Read the inputs and turn the arguments into fit settings.
     pub fn load(args: &CalibrateArgs, map_path: &Path, out: PathBuf) -> Result<Self> {
         let map_path = map_path.to_owned();
-        let map = read_motor_map(&map_path).context("reading the motor map")?;
+        let read_options = map_read_options(args)?;
+        let map = read_motor_map_with(&map_path, &read_options).context("reading the motor map")?;
         let mut warnings = map.warnings.clone();
         let (envelope, envelope_source) = if let Some(path) = &args.envelope {
-            (read_envelope(path).context("reading the torque envelope")?, path.display().to_string())
+            (
+                read_envelope_with(path, &read_options).context("reading the torque envelope")?,
+                path.display().to_string(),
+            )
         } else if let Some(e) = &map.envelope {
             (e.clone(), format!("{} (sheet '{}')", map_path.display(), evld_io::ENVELOPE_SHEET))
         } else {
@@ -179,6 +185,25 @@ impl CalibrationRun {
             out,
         })
     }
+}
+
+/// The map reader's options from the command line.
+fn map_read_options(args: &CalibrateArgs) -> Result<MapReadOptions> {
+    Ok(MapReadOptions {
+        sheet: args.sheet.clone(),
+        columns: match &args.columns {
+            Some(spec) => MapReadOptions::parse_columns(spec).map_err(anyhow::Error::msg)?,
+            None => Vec::new(),
+        },
+        units: match &args.units {
+            Some(spec) => MapReadOptions::parse_units(spec).map_err(anyhow::Error::msg)?,
+            None => Vec::new(),
+        },
+        duplicates: match args.duplicates {
+            DuplicatesArg::Error => Duplicates::Error,
+            DuplicatesArg::Mean => Duplicates::Mean,
+        },
+    })
 }
 
 /// The shipped family of a command-line choice (custom and auto have none: thesis stands in).
@@ -850,6 +875,9 @@ fn calibrate_one(args: &CalibrateArgs, map: &Path, out: PathBuf, quiet: bool) ->
         std::thread::spawn(move || sha256_hex(&path))
     };
     let run = CalibrationRun::load(args, map, out)?;
+    for n in &run.map.notes {
+        eprintln!("note: {n}");
+    }
     for w in &run.warnings {
         eprintln!("warning: {w}");
     }

@@ -23,14 +23,24 @@ fn cycle_check(
     fit: &Calibration,
     cycle: Option<&Path>,
     vehicle: Option<&Path>,
-) -> Result<Table> {
+) -> Result<(Table, Option<String>)> {
     let cycle_path = or_bundled(cycle, WLTC_3B);
     let cycle = read_cycle(&cycle_path).context("reading the cycle for the report's cycle check")?;
     let vehicle = read_vehicle(&or_bundled(vehicle, THESIS_CAR))
         .context("reading the vehicle for the report's cycle check")?;
     let motor = Motor { envelope: run.envelope.clone(), losses: LossModel::THESIS };
-    let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default())
-        .with_context(|| format!("simulating {} for the report's cycle check", cycle_path.display()))?;
+    let trace = match simulate(&vehicle, &motor, &cycle, &SimSettings::default()) {
+        Ok(trace) => trace,
+        Err(e) => {
+            // The fit stands on its own: a cycle this motor cannot drive skips the check only.
+            let reason = format!("cycle check on {} skipped: {e}", file_name(&cycle_path));
+            eprintln!("warning: {reason}");
+            let mut table =
+                Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
+            table.row(vec![reason]);
+            return Ok((table, Some(format!("{e}"))));
+        }
+    };
     let summary = trace.summary();
     let km = summary.distance_m / 1000.0;
     let model_j = battery_energy_with(&trace, |t, w| fit.loss_w(t, w));
@@ -71,7 +81,7 @@ fn cycle_check(
             String::new(),
         ]);
     }
-    Ok(table)
+    Ok((table, None))
 }
 
 /// The calibrate report's content.
@@ -191,6 +201,9 @@ pub fn build(
         .zip(run.envelope.max_torque_nm())
         .map(|(&w, &t)| (radps_to_rpm(w), t))
         .collect();
+    let (check, skipped) = cycle_check(run, fit, cycle, vehicle)?;
+    let mut warnings = run.warnings.clone();
+    warnings.extend(skipped.map(|why| format!("the cycle check was skipped: {why}")));
     Ok(CalibrateReport {
         title: file_name(&run.map_path),
         header,
@@ -198,8 +211,8 @@ pub fn build(
         coefficients,
         statistics,
         diagnostics,
-        cycle_check: Some(cycle_check(run, fit, cycle, vehicle)?),
-        warnings: run.warnings.clone(),
+        cycle_check: Some(check),
+        warnings,
         points,
         grid: model_grid(run, fit, 80.0, 40.0),
         envelope,

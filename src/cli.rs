@@ -66,6 +66,15 @@ pub enum RegionsArg {
     Two,
 }
 
+/// Repeated map points with different efficiencies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DuplicatesArg {
+    /// An error naming both rows (exact repeats are merged either way).
+    Error,
+    /// Average the repeats' efficiencies.
+    Mean,
+}
+
 /// Point weighting of the least squares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum WeightsArg {
@@ -128,6 +137,19 @@ pub struct CalibrateArgs {
     /// Torque envelope (CSV speed_rpm,max_torque_nm or a workbook) [default: the map's own, else its upper hull].
     #[arg(long)]
     pub envelope: Option<PathBuf>,
+    /// Worksheet of a workbook map [default: the thesis layout's `map`, else the only sheet].
+    #[arg(long)]
+    pub sheet: Option<String>,
+    /// Columns of a long map by their header as written, for files with many columns:
+    /// "speed=SO_N_HM [1/min],torque=M_HMmess [Nm],efficiency=Eff_Motor_PA [%]".
+    #[arg(long)]
+    pub columns: Option<String>,
+    /// Units of columns or grid axes whose header gives none: "speed=rpm,torque=Nm,efficiency=%".
+    #[arg(long)]
+    pub units: Option<String>,
+    /// Repeated (speed, torque) points with different efficiencies: an error, or their mean.
+    #[arg(long, value_enum, default_value = "error")]
+    pub duplicates: DuplicatesArg,
     /// One loss model, or one per region (constant torque / constant power).
     #[arg(long, value_enum, default_value = "1")]
     pub regions: RegionsArg,

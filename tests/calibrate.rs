@@ -146,7 +146,7 @@ fn bad_maps_exit_2_and_write_nothing() {
             vec!["zero.csv, row 2, column 3"],
         ),
         (
-            write(d, "frac.csv", "speed_rpm,torque_nm,efficiency\n1000,10,91\n"),
+            write(d, "frac.csv", "speed_rpm,torque_nm,efficiency [-]\n1000,10,91\n"),
             vec!["above 1 but the header declares a fraction"],
         ),
         (

@@ -11,20 +11,27 @@
 #![forbid(unsafe_code)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
+mod cells;
 mod cycle;
+mod dialect;
 mod error;
+mod grid;
+mod long_table;
+mod map_columns;
 mod motor;
 mod output;
 pub mod standin;
 mod table;
 pub mod units;
 mod vehicle;
+pub mod vocabulary;
 
 pub use cycle::read_cycle;
 pub use error::{IoError, Location, column_letters};
+pub use map_columns::{Duplicates, MapReadOptions};
 pub use motor::{
-    ENVELOPE_SHEET, GENERATING_SHEET, MAP_SHEET, MapLayout, MotorMapInput, PointSources, read_envelope,
-    read_motor_map,
+    ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput, NO_LOAD_TORQUE_FRACTION,
+    PointSources, read_envelope, read_envelope_with, read_motor_map, read_motor_map_with,
 };
 pub use output::{OutputSet, push_fixed, trace_csv};
 pub use table::normalize_header;

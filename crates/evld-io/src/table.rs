@@ -31,9 +31,7 @@ pub fn normalize_header(cell: &str) -> String {
 
 /// Which worksheet of a workbook to read.
 #[derive(Debug, Clone, Copy)]
-pub(crate) enum SheetChoice<'a> {
-    /// The sheet with this name (case-insensitive).
-    Named(&'a str),
+pub(crate) enum SheetChoice {
     /// The first sheet whose header satisfies the column choice.
     FirstMatching,
 }
@@ -392,7 +390,7 @@ pub(crate) fn open_workbook(
 /// Read the chosen numeric columns of a worksheet (header in its first used row).
 pub(crate) fn read_sheet(
     path: &Path,
-    sheet: SheetChoice<'_>,
+    sheet: SheetChoice,
     choose: Chooser<'_>,
     max_records: usize,
     what: &str,
@@ -400,19 +398,6 @@ pub(crate) fn read_sheet(
     let mut workbook = open_workbook(path)?;
     let names = workbook.sheet_names();
     let candidates: Vec<String> = match sheet {
-        SheetChoice::Named(wanted) => {
-            let found = names.iter().find(|n| n.trim().eq_ignore_ascii_case(wanted.trim()));
-            match found {
-                Some(n) => vec![n.clone()],
-                None => {
-                    return Err(IoError::MissingSheet {
-                        path: path.to_owned(),
-                        sheet: wanted.to_owned(),
-                        available: names,
-                    });
-                }
-            }
-        }
         SheetChoice::FirstMatching => names.clone(),
     };
     let mut first_problem: Option<IoError> = None;
@@ -509,7 +494,7 @@ pub(crate) fn read_sheet(
 /// Read from a CSV file or, for workbooks, from a sheet.
 pub(crate) fn read_columns(
     path: &Path,
-    sheet: SheetChoice<'_>,
+    sheet: SheetChoice,
     choose: Chooser<'_>,
     max_records: usize,
     what: &str,

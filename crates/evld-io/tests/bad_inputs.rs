@@ -71,8 +71,12 @@ fn sheet_missing_and_empty_sheet() {
     let p = d.path().join("nosheet.xlsx");
     let mut wb = Workbook::new();
     wb.add_worksheet().set_name("Sheet1").unwrap();
+    wb.add_worksheet().set_name("Sheet2").unwrap();
     wb.save(&p).unwrap();
-    assert_has(&message(read_motor_map(&p)), &["no sheet named 'map'", "Sheet1"]);
+    assert_has(
+        &message(read_motor_map(&p)),
+        &["2 sheets and none is named 'map'", "--sheet", "Sheet1, Sheet2"],
+    );
     let p = d.path().join("empty.xlsx");
     let mut wb = Workbook::new();
     wb.add_worksheet().set_name("map").unwrap();
@@ -91,7 +95,10 @@ fn header_missing_or_unknown_unit() {
         &["nohdr.csv", "no speed column", "the header has: 1000, 10, 90"],
     );
     let p = write(d.path(), "unit.csv", b"speed_rps,torque_nm,efficiency_pct\n10,10,90\n");
-    assert_has(&message(read_motor_map(&p)), &["no speed column: expected speed_rpm"]);
+    assert_has(
+        &message(read_motor_map(&p)),
+        &["speed column 'speed_rps' is in 'rps', not a unit evld reads", "1/min"],
+    );
     let p = write(d.path(), "cycle.csv", b"time_s,speed_furlongs\n0,0\n");
     assert_has(&message(read_cycle(&p)), &["no speed column: expected speed_kmh, speed_mps or speed_mph"]);
 }
@@ -147,7 +154,7 @@ fn nan_inf_negative_speed_out_of_range_efficiency() {
         ("hundred.csv", b"speed_rpm,torque_nm,efficiency_pct\n1000,10,100\n", &["row 2, column 3", "100 %"]),
         (
             "frac.csv",
-            b"speed_rpm,torque_nm,efficiency\n1000,10,93\n",
+            b"speed_rpm,torque_nm,efficiency [-]\n1000,10,93\n",
             &["row 2, column 3", "above 1 but the header declares a fraction"],
         ),
     ];
@@ -179,8 +186,10 @@ fn suspicious_but_legal_input_warns() {
     let d = tempfile::tempdir().unwrap();
     let p =
         write(d.path(), "fractions.csv", b"speed_rpm,torque_nm,efficiency_pct\n1000,10,0.9\n8000,10,0.91\n");
-    let m = read_motor_map(&p).unwrap();
-    assert!(m.warnings.iter().any(|w| w.contains("are these fractions?")), "{:?}", m.warnings);
+    assert_has(
+        &message(read_motor_map(&p)),
+        &["fractions.csv", "look like fractions under a percent header", "largest 0.91"],
+    );
     let p = write(d.path(), "radps.csv", b"speed_rpm,torque_nm,efficiency_pct\n100,10,90\n1200,10,91\n");
     let m = read_motor_map(&p).unwrap();
     assert!(m.warnings.iter().any(|w| w.contains("are these rad/s?")), "{:?}", m.warnings);

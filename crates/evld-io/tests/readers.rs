@@ -31,7 +31,7 @@ fn standin_workbook_and_csv_hold_the_same_points() {
     let first = xlsx.sources.get(0).unwrap();
     assert_eq!(first.row, 2);
     assert_eq!(first.sheet.as_deref(), Some("map"));
-    assert_eq!(first.column, "A (speed [rpm])");
+    assert_eq!(first.column, "C (efficiency [%])");
     let envelope = xlsx.envelope.unwrap();
     let from_csv = read_envelope(&data("data/motors/s3m3_standin_envelope.csv")).unwrap();
     assert_eq!(envelope.max_torque_nm(), from_csv.max_torque_nm());
@@ -54,7 +54,7 @@ fn grid_layout_reads_cells_and_skips_blanks() {
     assert_relative_eq!(m.map.points()[4].efficiency_frac, 0.93, max_relative = 1e-15);
     assert_relative_eq!(m.map.points()[4].torque_nm, 40.0);
     let fifth = m.sources.get(4).unwrap();
-    assert_eq!((fifth.row, fifth.column.as_str()), (3, "4"));
+    assert_eq!((fifth.row, fifth.column.as_str()), (3, "4 (torque 40 N·m)"));
     std::fs::write(&p, "efficiency_pct,10,20\n1000,85.5,x\n").unwrap();
     let e = read_motor_map(&p).unwrap_err().to_string();
     assert!(e.contains("row 2, column 3") && e.contains("\"x\" is not a number"), "{e}");
@@ -86,9 +86,10 @@ fn workbook_cells_are_located_by_sheet_row_and_letter() {
 
     let mut wb = Workbook::new();
     wb.add_worksheet().set_name("other").unwrap();
+    wb.add_worksheet().set_name("more").unwrap();
     wb.save(&p).unwrap();
     let e = read_motor_map(&p).unwrap_err().to_string();
-    assert!(e.contains("no sheet named 'map'") && e.contains("other"), "{e}");
+    assert!(e.contains("none is named 'map'") && e.contains("other, more"), "{e}");
 
     std::fs::write(&p, b"\x89PNG\r\n\x1a\nnot a workbook").unwrap();
     let e = read_motor_map(&p).unwrap_err().to_string();

@@ -1,0 +1,364 @@
+//! The CSV dialect of a text table: its encoding, delimiter, decimal mark, and where the
+//! header, an optional units row and the data begin.
+//!
+//! Excel writes `;` and a decimal comma in Italian or German locales, tab-separated text as
+//! "Unicode text" (UTF-16 with a byte-order mark), and Latin-1/Windows-1252 where a header
+//! holds `°` or `µ`; dynamometer and Motor-CAD exports put `#` comments or title lines above
+//! the header and a row of units under it. All of that is detected here from the first lines,
+//! and said in a note when it is not plain UTF-8 comma-separated text.
+
+use crate::error::IoError;
+use crate::vocabulary::Unit;
+use std::borrow::Cow;
+use std::path::Path;
+
+/// How the cells of a text table are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Dialect {
+    /// Field delimiter: `,`, `;` or tab.
+    pub delimiter: u8,
+    /// True when numbers are written with a decimal comma (`93,2`).
+    pub decimal_comma: bool,
+}
+
+/// The text of a file, decoded, with a note when the encoding was not plain UTF-8.
+pub(crate) struct Decoded<'a> {
+    pub text: Cow<'a, str>,
+    pub note: Option<String>,
+}
+
+/// Decode a text file: UTF-8 with or without BOM, UTF-16 with BOM, else Windows-1252
+/// (a superset of Latin-1 on its printable range) when the bytes are not UTF-8.
+pub(crate) fn decode<'a>(path: &Path, bytes: &'a [u8]) -> Result<Decoded<'a>, IoError> {
+    let not_text = |why: &str| IoError::Format {
+        path: path.to_owned(),
+        reason: format!("not a text (CSV) file: {why}"),
+    };
+    if let Some((encoding, bom)) = encoding_rs::Encoding::for_bom(bytes) {
+        let body = &bytes[bom..];
+        if encoding == encoding_rs::UTF_8 {
+            let text = std::str::from_utf8(body)
+                .map_err(|e| not_text(&format!("it starts with a UTF-8 byte-order mark but {e}")))?;
+            return Ok(Decoded { text: Cow::Borrowed(text), note: None });
+        }
+        let text = encoding.decode_without_bom_handling_and_without_replacement(body).ok_or_else(|| {
+            not_text(&format!(
+                "it starts with a {} byte-order mark but is not valid {}",
+                encoding.name(),
+                encoding.name()
+            ))
+        })?;
+        return Ok(Decoded {
+            text: Cow::Owned(text.into_owned()),
+            note: Some(format!("{}: read as {} (byte-order mark)", path.display(), encoding.name())),
+        });
+    }
+    if bytes.contains(&0) {
+        return Err(not_text("it holds NUL bytes (a binary file, or UTF-16 without a byte-order mark)"));
+    }
+    if let Ok(text) = std::str::from_utf8(bytes) {
+        Ok(Decoded { text: Cow::Borrowed(text), note: None })
+    } else {
+        {
+            let (text, _) = encoding_rs::WINDOWS_1252.decode_without_bom_handling(bytes);
+            Ok(Decoded {
+                text: Cow::Owned(text.into_owned()),
+                note: Some(format!(
+                    "{}: not UTF-8: read as Windows-1252 (Latin-1); save it as UTF-8 to be sure of its symbols",
+                    path.display()
+                )),
+            })
+        }
+    }
+}
+
+/// One line of the text: its 1-based line number, its byte range and its text (no line end).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Line<'a> {
+    pub number: usize,
+    pub start: usize,
+    pub end: usize,
+    pub text: &'a str,
+}
+
+/// The line-end byte: LF (or CRLF); a text without any LF ends lines in bare CR.
+pub(crate) fn line_end_of(text: &str) -> u8 {
+    if text.as_bytes().contains(&b'\n') { b'\n' } else { b'\r' }
+}
+
+/// The lines of `text` from byte `from`, numbered from `first_number`.
+pub(crate) fn lines_from(text: &str, from: usize, first_number: usize) -> impl Iterator<Item = Line<'_>> {
+    let end_byte = line_end_of(text);
+    let bytes = text.as_bytes();
+    let mut at = from.min(bytes.len());
+    let mut number = first_number;
+    std::iter::from_fn(move || {
+        if at >= bytes.len() {
+            return None;
+        }
+        let start = at;
+        let stop = memchr::memchr(end_byte, &bytes[at..]).map_or(bytes.len(), |i| at + i);
+        at = stop + 1;
+        let mut line_end = stop;
+        if line_end > start && bytes[line_end - 1] == b'\r' {
+            line_end -= 1;
+        }
+        let line = Line { number, start, end: at.min(bytes.len()), text: &text[start..line_end] };
+        number += 1;
+        Some(line)
+    })
+}
+
+/// Split one line into fields at `delimiter`, honouring `"` quotes (a doubled `""` is a quote).
+pub(crate) fn split_fields(line: &str, delimiter: u8) -> Vec<Cow<'_, str>> {
+    if !line.contains('"') {
+        return line.split(char::from(delimiter)).map(|f| Cow::Borrowed(f.trim())).collect();
+    }
+    let mut fields = Vec::new();
+    let mut current = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                current.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            c if !quoted && c == char::from(delimiter) => {
+                fields.push(Cow::Owned(current.trim().to_owned()));
+                current.clear();
+            }
+            c => current.push(c),
+        }
+    }
+    fields.push(Cow::Owned(current.trim().to_owned()));
+    fields
+}
+
+/// A number as a cell writes it: `93.2`, `93,2` (decimal comma), `87.76%`, `1e3`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct WrittenNumber {
+    /// The value as written (for `87.76%`: 87.76).
+    pub value: f64,
+    /// True when the cell ends in `%`.
+    pub percent: bool,
+}
+
+/// Read a cell as a number in the dialect, or `None` when it is not one. A cell with both a
+/// `.` and the decimal comma is not a number (a thousands separator evld does not guess at).
+pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<WrittenNumber> {
+    let cell = cell.trim();
+    let (body, percent) = match cell.strip_suffix('%') {
+        Some(b) => (b.trim_end(), true),
+        None => (cell, false),
+    };
+    if body.is_empty() {
+        return None;
+    }
+    let bytes = body.as_bytes();
+    let value = if decimal_comma && bytes.contains(&b',') {
+        if bytes.contains(&b'.') || bytes.len() > 64 {
+            return None;
+        }
+        let mut buffer = [0u8; 64];
+        let copy = &mut buffer[..bytes.len()];
+        copy.copy_from_slice(bytes);
+        for b in copy.iter_mut() {
+            if *b == b',' {
+                *b = b'.';
+            }
+        }
+        fast_float2::parse::<f64, _>(&*copy).ok()?
+    } else {
+        fast_float2::parse::<f64, _>(bytes).ok()?
+    };
+    Some(WrittenNumber { value, percent })
+}
+
+/// Where a text table's parts are.
+#[derive(Debug, Clone)]
+pub(crate) struct Prelude {
+    pub dialect: Dialect,
+    /// The header cells, with a units row's units appended as ` [unit]`.
+    pub header: Vec<String>,
+    /// Byte offset of the first data line, and its 1-based line number.
+    pub data_start: usize,
+    pub data_line: usize,
+    /// What was detected that a user should know (delimiter, decimal comma, skipped lines).
+    pub notes: Vec<String>,
+}
+
+/// How many lines are looked at to find the header and the dialect.
+const SAMPLE_LINES: usize = 64;
+/// How many lines after a header candidate must agree with its field count.
+const AGREEING_LINES: usize = 3;
+
+fn is_skippable(line: &str) -> bool {
+    let t = line.trim();
+    t.is_empty() || t.starts_with('#')
+}
+
+fn is_units_row(fields: &[Cow<'_, str>]) -> bool {
+    fields.iter().any(|f| !f.is_empty())
+        && fields.iter().all(|f| {
+            let f = f.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
+            f.is_empty() || Unit::parse(f).is_some()
+        })
+}
+
+/// Find the dialect and the header of a text table.
+pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
+    let sample: Vec<Line<'_>> = lines_from(text, 0, 1).take(SAMPLE_LINES).collect();
+    let content: Vec<&Line<'_>> = sample.iter().filter(|l| !is_skippable(l.text)).collect();
+    if content.is_empty() {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: "the file is empty: a header row and data are needed".to_owned(),
+        });
+    }
+    // For each delimiter, the first line whose field count (≥ 2) the next lines share.
+    let mut best: Option<(usize, usize, u8)> = None; // (field count, header index in content, delimiter)
+    for delimiter in [b'\t', b';', b','] {
+        let counts: Vec<usize> = content.iter().map(|l| split_fields(l.text, delimiter).len()).collect();
+        let found = (0..counts.len()).find(|&i| {
+            counts[i] >= 2 && counts[i + 1..].iter().take(AGREEING_LINES).all(|&c| c == counts[i])
+        });
+        if let Some(i) = found {
+            let better = match best {
+                None => true,
+                Some((count, at, _)) => i < at || (i == at && counts[i] > count),
+            };
+            if better {
+                best = Some((counts[i], i, delimiter));
+            }
+        }
+    }
+    let Some((_, header_index, delimiter)) = best else {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: "no table found: no line and the lines after it split into the same number (2 or more) of fields at ',', ';' or tab".to_owned(),
+        });
+    };
+    let header_line = content[header_index];
+    let mut header: Vec<String> = split_fields(header_line.text, delimiter)
+        .iter()
+        .map(|f| f.trim_start_matches('\u{feff}').to_owned())
+        .collect();
+    let mut notes = Vec::new();
+    let skipped = content[..header_index].len();
+    if skipped > 0 {
+        notes.push(format!(
+            "{}: {skipped} title line(s) above the header on line {} skipped",
+            path.display(),
+            header_line.number
+        ));
+    }
+    // A units row directly under the header.
+    let mut data_index = header_index + 1;
+    if let Some(next) = content.get(header_index + 1) {
+        let fields = split_fields(next.text, delimiter);
+        if is_units_row(&fields) {
+            for (name, unit) in header.iter_mut().zip(&fields) {
+                let unit = unit.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
+                if !unit.is_empty() {
+                    *name = format!("{name} [{unit}]");
+                }
+            }
+            data_index += 1;
+            notes.push(format!(
+                "{}: units read from the row under the header (line {})",
+                path.display(),
+                next.number
+            ));
+        }
+    }
+    // Decimal comma: only where the delimiter is not a comma, and some number has one.
+    let decimal_comma = delimiter != b','
+        && content[data_index.min(content.len())..].iter().take(SAMPLE_LINES).any(|l| {
+            split_fields(l.text, delimiter).iter().any(|f| {
+                let f = f.trim().trim_end_matches('%');
+                f.contains(',') && !f.contains('.') && parse_number(f, true).is_some()
+            })
+        });
+    let delimiter_name = match delimiter {
+        b'\t' => "tab",
+        b';' => "';'",
+        _ => "','",
+    };
+    if delimiter != b',' || decimal_comma {
+        notes.push(format!(
+            "{}: fields separated by {delimiter_name}{}",
+            path.display(),
+            if decimal_comma { ", decimal comma" } else { "" }
+        ));
+    }
+    let (data_start, data_line) = match content.get(data_index) {
+        Some(l) => (l.start, l.number),
+        // Only a header (and units) in the sample: data, if any, after the last sampled line.
+        None => sample.last().map_or((text.len(), 1), |l| {
+            let after_units = content.get(data_index - 1).map_or(l.end, |u| u.end);
+            (after_units, content.get(data_index - 1).map_or(l.number, |u| u.number) + 1)
+        }),
+    };
+    Ok(Prelude { dialect: Dialect { delimiter, decimal_comma }, header, data_start, data_line, notes })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pre(text: &str) -> Prelude {
+        prelude(Path::new("t.csv"), text).unwrap()
+    }
+
+    #[test]
+    fn each_delimiter_and_the_decimal_comma_are_found() {
+        let p = pre("speed_rpm,torque_nm,efficiency_pct\n1000,10.5,93.2\n2000,10,94\n");
+        assert_eq!(p.dialect, Dialect { delimiter: b',', decimal_comma: false });
+        let p = pre("speed_rpm;torque_nm;efficiency_pct\n1000;10,5;93,2\n2000;10;94\n");
+        assert_eq!(p.dialect, Dialect { delimiter: b';', decimal_comma: true });
+        let p = pre("speed_rpm\ttorque_nm\tefficiency_pct\r\n1000\t10,5\t93,2\r\n");
+        assert_eq!(p.dialect, Dialect { delimiter: b'\t', decimal_comma: true });
+        let p = pre("speed_rpm;torque_nm;efficiency_pct\n1000;10.5;93.2\n");
+        assert_eq!(p.dialect, Dialect { delimiter: b';', decimal_comma: false });
+        assert_eq!(p.header, ["speed_rpm", "torque_nm", "efficiency_pct"]);
+    }
+
+    #[test]
+    fn comments_titles_and_a_units_row_are_read_around_the_header() {
+        let p = pre(
+            "# exported by a dyno\nMotor map, test 4\n\nspeed,torque,eff\nrpm,Nm,%\n1000,10,90\n2000,10,91\n",
+        );
+        assert_eq!(p.header, ["speed [rpm]", "torque [Nm]", "eff [%]"]);
+        assert_eq!(p.data_line, 6);
+        assert!(p.notes.iter().any(|n| n.contains("title line")), "{:?}", p.notes);
+    }
+
+    #[test]
+    fn numbers_are_read_in_the_dialect() {
+        assert_eq!(parse_number("93,2", true), Some(WrittenNumber { value: 93.2, percent: false }));
+        assert_eq!(parse_number(" 87.76% ", false), Some(WrittenNumber { value: 87.76, percent: true }));
+        assert_eq!(parse_number("1.234,5", true), None);
+        assert_eq!(parse_number("abc", false), None);
+        assert_eq!(parse_number("", false), None);
+        assert_eq!(parse_number("-1e3", false).map(|n| n.value), Some(-1000.0));
+    }
+
+    #[test]
+    fn encodings_are_decoded_and_said() {
+        let latin1 = b"speed [min\xb9],torque [N\xb7m]\n";
+        let d = decode(Path::new("l.csv"), latin1).unwrap();
+        assert!(d.text.contains("N·m") && d.note.unwrap().contains("Windows-1252"));
+        let mut utf16 = vec![0xff, 0xfe];
+        for u in "a,b\n1,2\n".encode_utf16() {
+            utf16.extend_from_slice(&u.to_le_bytes());
+        }
+        let d = decode(Path::new("u.csv"), &utf16).unwrap();
+        assert_eq!(d.text, "a,b\n1,2\n");
+        let d = decode(Path::new("b.csv"), b"\xef\xbb\xbfa,b\n").unwrap();
+        assert_eq!(d.text, "a,b\n");
+        assert!(d.note.is_none());
+        assert!(decode(Path::new("p.csv"), b"\x89PNG\0\0").is_err());
+    }
+}

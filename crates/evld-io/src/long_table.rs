@@ -1,0 +1,298 @@
+//! Chosen numeric columns of a long table (one point a row), from text in any dialect or from a
+//! worksheet's cells, with each value's file row.
+//!
+//! Text is where a big map's reading time goes: a file above 4 MB without quotes is split at
+//! line ends into parts parsed in parallel, cells are split without allocating and numbers
+//! parsed by `fast-float2`; results and errors are those of a serial read (rows in file order,
+//! the first bad row of the file reported).
+
+use crate::cells::{Cell, CellTable};
+use crate::dialect::{Dialect, parse_number, split_fields};
+use crate::error::{IoError, Location};
+use std::path::Path;
+
+/// What a percentage cell (`87.76%`, or a percent-formatted worksheet cell) means in a column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PercentCells {
+    /// The column is in percent: the shown number (87.76).
+    Percent,
+    /// The column is a fraction: the fraction (0.8776).
+    Fraction,
+    /// The column is not an efficiency: a percentage is an error.
+    Refused,
+}
+
+/// One column to read.
+#[derive(Debug, Clone)]
+pub(crate) struct ColumnSpec {
+    /// 0-based file column.
+    pub index: usize,
+    /// The header as written, for messages.
+    pub name: String,
+    pub percent: PercentCells,
+}
+
+/// The values read, in each column's own unit.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LongColumns {
+    /// `values[c][r]`: spec c, record r.
+    pub values: Vec<Vec<f64>>,
+    /// 1-based file row of each record.
+    pub rows: Vec<u32>,
+    /// Per spec: how many of its cells were percentages (text `%` or a percent format).
+    pub percent_cells: Vec<usize>,
+}
+
+impl LongColumns {
+    fn new(columns: usize) -> Self {
+        Self { values: vec![Vec::new(); columns], rows: Vec::new(), percent_cells: vec![0; columns] }
+    }
+
+    fn append(&mut self, other: LongColumns) {
+        self.rows.extend(other.rows);
+        for (mine, theirs) in self.values.iter_mut().zip(other.values) {
+            mine.extend(theirs);
+        }
+        for (mine, theirs) in self.percent_cells.iter_mut().zip(other.percent_cells) {
+            *mine += theirs;
+        }
+    }
+}
+
+/// Where the records come from, for messages.
+pub(crate) struct Origin<'a> {
+    pub path: &'a Path,
+    pub sheet: Option<&'a str>,
+}
+
+impl Origin<'_> {
+    fn bad(&self, row: usize, column_label: &str, spec: &ColumnSpec, reason: String) -> IoError {
+        IoError::BadCell {
+            location: Location {
+                path: self.path.to_owned(),
+                sheet: self.sheet.map(str::to_owned),
+                row,
+                column: format!("{column_label} ({})", spec.name),
+            },
+            reason,
+        }
+    }
+
+    fn label(&self, index: usize) -> String {
+        if self.sheet.is_some() { crate::error::column_letters(index) } else { (index + 1).to_string() }
+    }
+}
+
+/// A cell's value in its column's unit, `None` for a blank, or why it is not usable.
+fn value_of(
+    number: Option<(f64, bool)>,
+    text: &str,
+    spec: &ColumnSpec,
+) -> Result<Option<(f64, bool)>, String> {
+    let Some((value, percent)) = number else {
+        return if text.trim().is_empty() {
+            Ok(None)
+        } else {
+            Err(format!("{} \"{}\" is not a number", spec.name, text.trim()))
+        };
+    };
+    if !value.is_finite() {
+        return Err(format!("{} {value} is not a finite number", spec.name));
+    }
+    if !percent {
+        return Ok(Some((value, false)));
+    }
+    match spec.percent {
+        PercentCells::Percent => Ok(Some((value * 100.0, true))),
+        PercentCells::Fraction => Ok(Some((value, true))),
+        PercentCells::Refused => Err(format!(
+            "{} {}% is a percentage, but the column is not an efficiency",
+            spec.name,
+            value * 100.0
+        )),
+    }
+}
+
+/// Push one record; all cells blank: a blank row, skipped; some blank: an error.
+fn push(
+    out: &mut LongColumns,
+    cells: &[Option<(f64, bool)>],
+    row: usize,
+    origin: &Origin<'_>,
+    specs: &[ColumnSpec],
+    max: usize,
+    what: &str,
+) -> Result<(), IoError> {
+    if cells.iter().all(Option::is_none) {
+        return Ok(());
+    }
+    if out.rows.len() >= max {
+        return Err(too_many(origin.path, max, what));
+    }
+    for (c, (cell, spec)) in cells.iter().zip(specs).enumerate() {
+        let Some((value, percent)) = *cell else {
+            return Err(origin.bad(
+                row,
+                &origin.label(spec.index),
+                spec,
+                "empty cell (blank, or part of a merged cell) where a number is needed".to_owned(),
+            ));
+        };
+        out.values[c].push(value);
+        out.percent_cells[c] += usize::from(percent);
+    }
+    out.rows.push(row as u32);
+    Ok(())
+}
+
+pub(crate) fn too_many(path: &Path, max: usize, what: &str) -> IoError {
+    IoError::Format {
+        path: path.to_owned(),
+        reason: format!("more than {max} {what}: evld refuses inputs above this limit"),
+    }
+}
+
+/// Files whose data exceed this many bytes are parsed in parallel parts.
+const PARALLEL_BYTES: usize = 4 << 20;
+
+/// Read `specs` from the data lines of `text` (from byte `data_start`, file line `data_line`).
+pub(crate) fn read_text(
+    origin: &Origin<'_>,
+    text: &str,
+    (data_start, data_line): (usize, usize),
+    dialect: Dialect,
+    specs: &[ColumnSpec],
+    (max, what): (usize, &str),
+) -> Result<LongColumns, IoError> {
+    let data = &text[data_start.min(text.len())..];
+    let line_end = crate::dialect::line_end_of(text);
+    let mut bounds = vec![0];
+    if data.len() > PARALLEL_BYTES && !data.as_bytes().contains(&b'"') {
+        let parts = rayon::current_num_threads().clamp(1, 8) * 2;
+        for k in 1..parts {
+            let from = (k * data.len() / parts).max(*bounds.last().unwrap_or(&0));
+            if let Some(offset) = memchr::memchr(line_end, &data.as_bytes()[from..]) {
+                bounds.push(from + offset + 1);
+            }
+        }
+    }
+    bounds.push(data.len());
+    bounds.dedup();
+    let mut first_lines = vec![data_line];
+    for w in bounds.windows(2).take(bounds.len().saturating_sub(2)) {
+        let count = memchr::memchr_iter(line_end, &data.as_bytes()[w[0]..w[1]]).count();
+        first_lines.push(first_lines.last().copied().unwrap_or(data_line) + count);
+    }
+    let parts: Vec<Result<LongColumns, IoError>> = {
+        use rayon::prelude::*;
+        bounds
+            .par_windows(2)
+            .zip(first_lines.par_iter())
+            .map(|(w, &line)| {
+                read_part(origin, &data[w[0]..w[1]], line, line_end, dialect, specs, (max, what))
+            })
+            .collect()
+    };
+    let mut out = LongColumns::new(specs.len());
+    for part in parts {
+        let part = part?;
+        if out.rows.len() + part.rows.len() > max {
+            return Err(too_many(origin.path, max, what));
+        }
+        out.append(part);
+    }
+    Ok(out)
+}
+
+fn read_part(
+    origin: &Origin<'_>,
+    data: &str,
+    first_line: usize,
+    line_end: u8,
+    dialect: Dialect,
+    specs: &[ColumnSpec],
+    (max, what): (usize, &str),
+) -> Result<LongColumns, IoError> {
+    let mut out = LongColumns::new(specs.len());
+    let expected_rows = data.len() / 40;
+    out.rows.reserve(expected_rows);
+    for v in &mut out.values {
+        v.reserve(expected_rows);
+    }
+    let widest = specs.iter().map(|s| s.index).max().unwrap_or(0);
+    // Which spec (if any) reads each field up to the widest chosen one.
+    let mut spec_of_field = vec![usize::MAX; widest + 1];
+    for (k, s) in specs.iter().enumerate() {
+        spec_of_field[s.index] = k;
+    }
+    let mut cells: Vec<Option<(f64, bool)>> = vec![None; specs.len()];
+    let bytes = data.as_bytes();
+    let mut at = 0;
+    let mut line = first_line;
+    while at < bytes.len() {
+        let stop = memchr::memchr(line_end, &bytes[at..]).map_or(bytes.len(), |i| at + i);
+        let mut end = stop;
+        if end > at && bytes[end - 1] == b'\r' {
+            end -= 1;
+        }
+        let text = &data[at..end];
+        at = stop + 1;
+        let this_line = line;
+        line += 1;
+        let trimmed = text.trim_start();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        cells.fill(None);
+        let mut read_cell = |field: usize, cell: &str| -> Result<(), IoError> {
+            if let Some(&k) = spec_of_field.get(field)
+                && k != usize::MAX
+            {
+                let number = parse_number(cell, dialect.decimal_comma).map(|n| {
+                    if n.percent { (crate::units::pct_to_frac(n.value), true) } else { (n.value, false) }
+                });
+                cells[k] = value_of(number, cell, &specs[k]).map_err(|reason| {
+                    origin.bad(this_line, &origin.label(specs[k].index), &specs[k], reason)
+                })?;
+            }
+            Ok(())
+        };
+        if text.contains('"') {
+            for (field, cell) in split_fields(text, dialect.delimiter).iter().enumerate().take(widest + 1) {
+                read_cell(field, cell)?;
+            }
+        } else {
+            for (field, cell) in text.split(char::from(dialect.delimiter)).enumerate().take(widest + 1) {
+                read_cell(field, cell)?;
+            }
+        }
+        push(&mut out, &cells, this_line, origin, specs, max, what)?;
+    }
+    Ok(out)
+}
+
+/// Read `specs` from the rows of a cell table after the header (index `data_from` on).
+pub(crate) fn read_cells(
+    table: &CellTable,
+    data_from: usize,
+    specs: &[ColumnSpec],
+    (max, what): (usize, &str),
+) -> Result<LongColumns, IoError> {
+    let origin = Origin { path: &table.path, sheet: table.sheet.as_deref() };
+    let mut out = LongColumns::new(specs.len());
+    let mut cells: Vec<Option<(f64, bool)>> = vec![None; specs.len()];
+    for (row, row_cells) in table.rows.iter().skip(data_from) {
+        for (k, spec) in specs.iter().enumerate() {
+            let cell = row_cells.get(spec.index).unwrap_or(&Cell::Empty);
+            let read = match cell {
+                Cell::Empty => Ok(None),
+                Cell::Number { value, percent } => value_of(Some((*value, *percent)), "", spec),
+                Cell::Text(t) => value_of(None, t, spec),
+                Cell::Other(what) => Err(format!("{}: the cell holds {what}, not a number", spec.name)),
+            };
+            cells[k] = read.map_err(|reason| origin.bad(*row, &origin.label(spec.index), spec, reason))?;
+        }
+        push(&mut out, &cells, *row, &origin, specs, max, what)?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,246 @@
+//! Which columns of a long table are the speed, torque and efficiency (or loss), from the
+//! header vocabulary or from the user's `--columns` and `--units`.
+
+use crate::vocabulary::{HeaderMeaning, Quantity, Unit, read_header_cell, unit_of_named_column};
+
+/// How repeated (speed, torque) points with different efficiencies are treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Duplicates {
+    /// An error naming both rows (exact repeats are merged either way).
+    #[default]
+    Error,
+    /// Average the efficiencies of the repeats (counted in a note).
+    Mean,
+}
+
+/// How to read a motor map: what the user chose where evld cannot tell.
+#[derive(Debug, Clone, Default)]
+pub struct MapReadOptions {
+    /// The worksheet to read (workbooks).
+    pub sheet: Option<String>,
+    /// Columns chosen by their header as written (`speed=SO_N_HM [1/min]`).
+    pub columns: Vec<(Quantity, String)>,
+    /// Units of columns (or grid axes) whose header gives none.
+    pub units: Vec<(Quantity, Unit)>,
+    /// Repeated points with different efficiencies.
+    pub duplicates: Duplicates,
+}
+
+impl MapReadOptions {
+    /// Parse `--columns "speed=NAME,torque=NAME,efficiency=NAME"`.
+    pub fn parse_columns(spec: &str) -> Result<Vec<(Quantity, String)>, String> {
+        spec.split(',')
+            .filter(|p| !p.trim().is_empty())
+            .map(|part| {
+                let (key, name) = part.split_once('=').ok_or_else(|| {
+                    format!("--columns: '{}' is not QUANTITY=COLUMN (e.g. speed=\"n [1/min]\")", part.trim())
+                })?;
+                let quantity = Quantity::from_key(key).ok_or_else(|| {
+                    format!("--columns: '{}' is not a quantity: use speed, torque, efficiency, loss, power, max_torque", key.trim())
+                })?;
+                Ok((quantity, name.trim().trim_matches('"').trim().to_owned()))
+            })
+            .collect()
+    }
+
+    /// Parse `--units "speed=rpm,torque=Nm,efficiency=%"`.
+    pub fn parse_units(spec: &str) -> Result<Vec<(Quantity, Unit)>, String> {
+        spec.split(',')
+            .filter(|p| !p.trim().is_empty())
+            .map(|part| {
+                let (key, unit) = part
+                    .split_once('=')
+                    .ok_or_else(|| format!("--units: '{}' is not QUANTITY=UNIT (e.g. speed=rpm)", part.trim()))?;
+                let quantity = Quantity::from_key(key).ok_or_else(|| {
+                    format!("--units: '{}' is not a quantity: use speed, torque, efficiency, loss, power, max_torque", key.trim())
+                })?;
+                let unit = Unit::for_quantity(quantity, unit.trim()).map_err(|e| format!("--units: {e}"))?;
+                Ok((quantity, unit))
+            })
+            .collect()
+    }
+
+    fn unit_given(&self, quantity: Quantity) -> Option<Unit> {
+        self.units.iter().find(|(q, _)| *q == quantity).map(|&(_, u)| u)
+    }
+}
+
+/// A chosen column: its 0-based index, its unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Chosen {
+    pub index: usize,
+    pub unit: Unit,
+}
+
+/// Compare header names as a user would type them: case and runs of spaces aside.
+fn same_name(a: &str, b: &str) -> bool {
+    let fold = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ").to_lowercase();
+    fold(a) == fold(b)
+}
+
+/// Choose the column of `quantity` (alternatives: `also`, read when no column of `quantity`
+/// is found, e.g. torque for an envelope's max torque). `Ok(None)`: no such column.
+pub(crate) fn choose_column(
+    header: &[String],
+    quantity: Quantity,
+    also: &[Quantity],
+    options: &MapReadOptions,
+) -> Result<Option<Chosen>, String> {
+    if let Some((_, name)) = options.columns.iter().find(|(q, _)| *q == quantity) {
+        let index = header.iter().position(|h| same_name(h, name)).ok_or_else(|| {
+            format!("--columns names '{name}' for the {quantity}, but no header cell is '{name}'")
+        })?;
+        let written = unit_of_named_column(quantity, &header[index])?;
+        let unit = resolve_unit(quantity, &header[index], written, options)?;
+        return Ok(Some(Chosen { index, unit }));
+    }
+    for &q in std::iter::once(&quantity).chain(also) {
+        let meanings: Vec<(usize, HeaderMeaning)> = header
+            .iter()
+            .enumerate()
+            .map(|(i, h)| (i, read_header_cell(h)))
+            .filter(|(_, m)| match m {
+                HeaderMeaning::Known(k, _) | HeaderMeaning::NoUnit(k) | HeaderMeaning::UnknownUnit(k, _) => {
+                    *k == q
+                }
+                HeaderMeaning::Other => false,
+            })
+            .collect();
+        match meanings.as_slice() {
+            [] => {}
+            [(index, meaning)] => {
+                let written = match meaning {
+                    HeaderMeaning::Known(_, u) => Some(*u),
+                    HeaderMeaning::UnknownUnit(_, text) => {
+                        return Err(format!(
+                            "the {q} column '{}' is in '{text}', not a unit evld reads: write one of {}",
+                            header[*index],
+                            q.unit_spellings()
+                        ));
+                    }
+                    _ => None,
+                };
+                let unit = resolve_unit(q, &header[*index], written, options)?;
+                return Ok(Some(Chosen { index: *index, unit }));
+            }
+            several => {
+                let names: Vec<String> = several.iter().map(|(i, _)| format!("'{}'", header[*i])).collect();
+                return Err(format!(
+                    "{} columns could be the {q}: {}; choose one with --columns \"{}={}\"",
+                    several.len(),
+                    names.join(", "),
+                    quantity.name(),
+                    header[several[0].0]
+                ));
+            }
+        }
+    }
+    Ok(None)
+}
+
+fn resolve_unit(
+    quantity: Quantity,
+    column: &str,
+    written: Option<Unit>,
+    options: &MapReadOptions,
+) -> Result<Unit, String> {
+    match (written, options.unit_given(quantity)) {
+        (Some(w), Some(g)) if w != g => {
+            Err(format!("--units says the {quantity} is in {g}, but its column '{column}' says {w}"))
+        }
+        (Some(u), _) | (None, Some(u)) => Ok(u),
+        (None, None) => Err(format!(
+            "the {quantity} column '{column}' has no unit: write it as '{column} [unit]' ({}) or give --units {}=UNIT",
+            quantity.unit_spellings(),
+            quantity.name()
+        )),
+    }
+}
+
+/// The columns of a long motor map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct LongChoice {
+    pub speed: Chosen,
+    pub torque: Chosen,
+    /// Efficiency, or loss when the map gives no efficiency.
+    pub value: Chosen,
+    pub value_quantity: Quantity,
+}
+
+/// Choose a long map's columns; the error lists what is needed.
+pub(crate) fn choose_map_columns(header: &[String], options: &MapReadOptions) -> Result<LongChoice, String> {
+    let speed = choose_column(header, Quantity::Speed, &[], options)?
+        .ok_or("no speed column: expected a header such as 'speed [rpm]', 'n [1/min]', 'speed_radps' (or choose one with --columns speed=NAME)")?;
+    let torque = choose_column(header, Quantity::Torque, &[], options)?
+        .ok_or("no torque column: expected a header such as 'torque [Nm]', 'M [Nm]', 'torque_nm' (or choose one with --columns torque=NAME)")?;
+    let (value, value_quantity) = match choose_column(header, Quantity::Efficiency, &[], options)? {
+        Some(c) => (c, Quantity::Efficiency),
+        None => match choose_column(header, Quantity::Loss, &[], options)? {
+            Some(c) => (c, Quantity::Loss),
+            None => {
+                return Err("no efficiency column (nor a loss column): expected a header such as 'efficiency [%]', 'eta [-]', 'Eff (%)' or 'loss [W]' (or choose one with --columns efficiency=NAME)".to_owned());
+            }
+        },
+    };
+    Ok(LongChoice { speed, torque, value, value_quantity })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(cells: &[&str]) -> Vec<String> {
+        cells.iter().map(|s| (*s).to_owned()).collect()
+    }
+
+    #[test]
+    fn columns_are_chosen_by_vocabulary_or_by_name() {
+        let h = header(&[
+            "t [s]",
+            "SO_N_HM [1/min]",
+            "M_HMmess [Nm]",
+            "Eff_Motor_PA [%]",
+            "n [1/min]",
+            "M [Nm]",
+            "eta [%]",
+        ]);
+        let c = choose_map_columns(&h, &MapReadOptions::default()).unwrap();
+        assert_eq!((c.speed.index, c.torque.index, c.value.index), (4, 5, 6));
+        let options = MapReadOptions {
+            columns: MapReadOptions::parse_columns(
+                "speed=SO_N_HM [1/min],torque=M_HMmess [Nm],efficiency=Eff_Motor_PA [%]",
+            )
+            .unwrap(),
+            ..MapReadOptions::default()
+        };
+        let c = choose_map_columns(&h, &options).unwrap();
+        assert_eq!((c.speed.index, c.torque.index, c.value.index), (1, 2, 3));
+        assert_eq!(c.speed.unit, Unit::Rpm);
+    }
+
+    #[test]
+    fn ambiguity_and_missing_units_are_errors_that_say_what_to_write() {
+        let h = header(&["speed [rpm]", "motor speed [rpm]", "torque [Nm]", "efficiency [%]"]);
+        let e = choose_map_columns(&h, &MapReadOptions::default()).unwrap_err();
+        assert!(
+            e.contains("2 columns could be the speed") && e.contains("--columns \"speed=speed [rpm]\""),
+            "{e}"
+        );
+        let h = header(&["speed", "torque [Nm]", "efficiency [%]"]);
+        let e = choose_map_columns(&h, &MapReadOptions::default()).unwrap_err();
+        assert!(e.contains("has no unit") && e.contains("--units speed=UNIT"), "{e}");
+        let options = MapReadOptions {
+            units: MapReadOptions::parse_units("speed=rad/s").unwrap(),
+            ..MapReadOptions::default()
+        };
+        assert_eq!(choose_map_columns(&h, &options).unwrap().speed.unit, Unit::Radps);
+        let h = header(&["speed [rps]", "torque [Nm]", "efficiency [%]"]);
+        let e = choose_map_columns(&h, &MapReadOptions::default()).unwrap_err();
+        assert!(e.contains("'rps', not a unit") && e.contains("1/min"), "{e}");
+        let h = header(&["speed [rpm]", "torque [Nm]", "loss [kW]"]);
+        let c = choose_map_columns(&h, &MapReadOptions::default()).unwrap();
+        assert_eq!((c.value_quantity, c.value.unit), (Quantity::Loss, Unit::KW));
+        assert!(MapReadOptions::parse_units("torque=rpm").unwrap_err().contains("not a unit of torque"));
+        assert!(MapReadOptions::parse_columns("velocity=v").unwrap_err().contains("not a quantity"));
+    }
+}
