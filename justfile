@@ -37,3 +37,8 @@ audit:
 bench-large:
     cargo run --release --example large_map -- target/map_1m.csv
     /usr/bin/time -f "%e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m.csv --no-report --out target/bench-large
+
+# The same with 17 significant digits a number (about 55 MB, as numpy's savetxt writes) and two regions.
+bench-large-full:
+    cargo run --release --example large_map -- target/map_1m_full.csv 1000 1000 full
+    /usr/bin/time -f "%e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m_full.csv --regions 2 --no-report --out target/bench-large-full

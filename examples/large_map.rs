@@ -1,6 +1,7 @@
 //! Write a large synthetic CSV motor map (thesis losses, 4-decimal efficiencies) for the
-//! large-input benchmarks: `cargo run --release --example large_map -- OUT.csv [SPEEDS] [LOADS]`
-//! (default 1000 × 1000 = 1 000 000 points).
+//! large-input benchmarks: `cargo run --release --example large_map -- OUT.csv [SPEEDS] [LOADS] [full]`
+//! (default 1000 × 1000 = 1 000 000 points; `full`: every number with 17 significant digits,
+//! as numpy's `savetxt` writes them, about 55 MB).
 
 use std::io::Write;
 
@@ -9,6 +10,7 @@ fn main() -> std::io::Result<()> {
     let out = args.get(1).map_or("target/map_1m.csv", String::as_str);
     let speeds: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let loads: u32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let full = args.get(4).is_some_and(|s| s == "full");
     let mut f = std::io::BufWriter::new(std::fs::File::create(out)?);
     writeln!(f, "speed_rpm,torque_nm,efficiency_pct")?;
     for i in 1..=speeds {
@@ -19,7 +21,11 @@ fn main() -> std::io::Result<()> {
             let t = t_max * f64::from(l) / f64::from(loads);
             let p = t * w;
             let eta = 100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w);
-            writeln!(f, "{n},{t:.5},{eta:.4}")?;
+            if full {
+                writeln!(f, "{n:.16e},{t:.16e},{eta:.16e}")?;
+            } else {
+                writeln!(f, "{n},{t:.5},{eta:.4}")?;
+            }
         }
     }
     f.flush()

@@ -44,7 +44,7 @@ impl CalibrationRun {
     pub fn load(args: &CalibrateArgs, map_path: &Path, out: PathBuf) -> Result<Self> {
         let map_path = map_path.to_owned();
         let read_options = map_read_options(args)?;
-        let map = read_motor_map_with(&map_path, &read_options).context("reading the motor map")?;
+        let mut map = read_motor_map_with(&map_path, &read_options).context("reading the motor map")?;
         let mut warnings = map.warnings.clone();
         let (envelope, envelope_source) = if let Some(path) = &args.envelope {
             (
@@ -63,6 +63,13 @@ impl CalibrationRun {
             ));
             (e, format!("upper hull of {}", map_path.display()))
         };
+        if let Some(first_radps) = envelope.held_below_radps() {
+            map.notes.push(format!(
+                "the envelope starts at {:.0} rpm: below that it holds its first torque, {:.1} N·m",
+                radps_to_rpm(first_radps),
+                envelope.max_torque_nm()[0]
+            ));
+        }
         check_points_against_envelope(&map, &envelope, &mut warnings);
         let quadrants = match args.quadrants {
             None | Some(QuadrantsArg::Both) => Quadrants::Both,

@@ -361,3 +361,88 @@ fn custom_terms_from_a_toml_file() {
     );
     assert_fails_with(&o, &["bad.toml", "termz"]);
 }
+
+/// Every public real map in `data/motors/public/` (ADVISOR grids in rad/s with filler, long
+/// CSVs in engineer spellings, an xlsx on `Sheet1`) calibrates with its defaults and a full
+/// report, exit 0, finite coefficients.
+#[test]
+fn every_public_real_map_calibrates_with_its_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = data("data/motors/public");
+    let mut maps: Vec<_> = std::fs::read_dir(&folder)
+        .unwrap()
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            let extension = p.extension().map(|e| e.to_string_lossy().to_lowercase());
+            matches!(extension.as_deref(), Some("csv" | "xlsx")) && !name.contains("envelope")
+        })
+        .collect();
+    maps.sort();
+    assert!(maps.len() >= 9, "{maps:?}");
+    for map in maps {
+        let out = dir.path().join(map.file_stem().unwrap());
+        let (map_s, out_s) = (map.display().to_string(), out.display().to_string());
+        let o = evld(dir.path(), &["calibrate", &map_s, "--out", &out_s]);
+        assert!(o.status.success(), "{map_s}: {}", common::stderr(&o));
+        assert!(out.join("index.html").exists(), "{map_s}: no report");
+        let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
+        for (key, value) in fit["regions"][0]["coefficients"].as_object().unwrap() {
+            assert!(value.as_f64().is_some_and(f64::is_finite), "{map_s}: {key} = {value}");
+        }
+        // R² is left to the fit-stage issue (filler above the envelope is fitted today).
+        let r2 = fit["regions"][0]["r_squared"].as_f64().unwrap();
+        assert!(r2 > 0.0 && r2 <= 1.0, "{map_s}: R² = {r2}");
+    }
+}
+
+/// evld reads back its own datasheet: the fitted model on a grid gives the same model.
+#[test]
+fn the_efficiency_datasheet_reads_back_as_a_map_with_the_same_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = calibrate(dir.path(), &[]);
+    let sheet = dir.path().join("out").join("efficiency_map.xlsx");
+    let again = dir.path().join("again");
+    let (sheet_s, again_s) = (sheet.display().to_string(), again.display().to_string());
+    let o = evld(dir.path(), &["calibrate", &sheet_s, "--out", &again_s, "--no-report"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let second: Value = serde_json::from_slice(&std::fs::read(again.join("fit.json")).unwrap()).unwrap();
+    for key in ["p_base_w", "k_t", "k_i"] {
+        let (a, b) = (coefficient(&first["regions"][0], key), coefficient(&second["regions"][0], key));
+        assert!(within(b, a, 0.01), "{key}: {a} fitted, {b} from the datasheet read back");
+    }
+}
+
+/// A semicolon, decimal-comma map with a wide header, read through --columns from the CLI.
+#[test]
+fn chosen_columns_and_units_from_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let csv = std::fs::read_to_string(data("data/motors/s3m3_standin_map.csv")).unwrap();
+    let mut text = String::from("Zeit [s];SO_N_HM [1/min];M_HMmess [Nm];Eff_Motor_PA [%];n [1/min]\n");
+    for (i, line) in csv.lines().skip(1).enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        text.push_str(&format!("{i};{};{};{};{}\n", f[0], f[1], f[2], f[0]).replace('.', ","));
+    }
+    let map = write(d, "dyno.csv", &text);
+    let out = d.join("out").display().to_string();
+    let o = evld(d, &["calibrate", &map, "--out", &out, "--no-report"]);
+    assert_fails_with(&o, &["no torque column", "M_HMmess [Nm]"]);
+    let o = evld(
+        d,
+        &[
+            "calibrate",
+            &map,
+            "--columns",
+            "speed=SO_N_HM [1/min],torque=M_HMmess [Nm],efficiency=Eff_Motor_PA [%]",
+            "--out",
+            &out,
+            "--no-report",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("decimal comma"), "{}", common::stderr(&o));
+    let fit: Value = serde_json::from_slice(&std::fs::read(d.join("out").join("fit.json")).unwrap()).unwrap();
+    assert!(within(coefficient(&fit["regions"][0], "p_base_w"), 300.0, 0.001));
+}

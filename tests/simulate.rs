@@ -114,8 +114,11 @@ fn bad_inputs_exit_2_with_location_and_write_nothing() {
             vec!["envelope ends at", "cycle needs"],
         ),
         (
-            vec!["--envelope".into(), write(d, "env.csv", "speed_rpm,max_torque_nm\n0,80\n1000,90\n")],
-            vec!["env.csv, row 3, column 2 (max_torque_nm)", "must not rise"],
+            vec![
+                "--envelope".into(),
+                write(d, "env.csv", "speed_rpm,max_torque_nm\n0,80\n1000,90\n1000,70\n"),
+            ],
+            vec!["env.csv, row 4, column 1 (speed_rpm): speed 1000 rpm", "strictly greater"],
         ),
         (
             vec![

@@ -148,6 +148,10 @@ pub(crate) struct WrittenNumber {
 /// Read a cell as a number in the dialect, or `None` when it is not one. A cell with both a
 /// `.` and the decimal comma is not a number (a thousands separator evld does not guess at).
 pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<WrittenNumber> {
+    // The usual cell, a plain number without spaces: one parse, nothing else looked at.
+    if let Ok(value) = fast_float2::parse::<f64, _>(cell.as_bytes()) {
+        return Some(WrittenNumber { value, percent: false });
+    }
     let cell = cell.trim();
     let (body, percent) = match cell.strip_suffix('%') {
         Some(b) => (b.trim_end(), true),

@@ -214,7 +214,8 @@ fn read_part(
     (max, what): (usize, &str),
 ) -> Result<LongColumns, IoError> {
     let mut out = LongColumns::new(specs.len());
-    let expected_rows = data.len() / 40;
+    let expected_rows = memchr::memchr_iter(line_end, data.as_bytes()).count() + 1;
+    let quoted = memchr::memchr(b'"', data.as_bytes()).is_some();
     out.rows.reserve(expected_rows);
     for v in &mut out.values {
         v.reserve(expected_rows);
@@ -257,13 +258,22 @@ fn read_part(
             }
             Ok(())
         };
-        if text.contains('"') {
+        if quoted && text.contains('"') {
             for (field, cell) in split_fields(text, dialect.delimiter).iter().enumerate().take(widest + 1) {
                 read_cell(field, cell)?;
             }
         } else {
-            for (field, cell) in text.split(char::from(dialect.delimiter)).enumerate().take(widest + 1) {
-                read_cell(field, cell)?;
+            // Fields end at the delimiter byte (ASCII, so every cut is at a char boundary).
+            let line_bytes = text.as_bytes();
+            let mut from = 0;
+            for field in 0..=widest {
+                let to = memchr::memchr(dialect.delimiter, &line_bytes[from..])
+                    .map_or(line_bytes.len(), |i| from + i);
+                read_cell(field, &text[from..to])?;
+                if to >= line_bytes.len() {
+                    break;
+                }
+                from = to + 1;
             }
         }
         push(&mut out, &cells, this_line, origin, specs, max, what)?;

@@ -426,7 +426,7 @@ fn assemble(
     };
     let peak_torque_nm = parts
         .iter()
-        .flat_map(|p| p.torque.iter().map(|t| (t * p.units[1].to_si()).abs()))
+        .flat_map(|p| p.torque.iter().map(|&t| p.units[1].value_to_si(t).abs()))
         .fold(0.0, f64::max);
     let has = |negative: bool| {
         parts.iter().any(|p| p.torque.iter().any(|&t| if negative { t < 0.0 } else { t > 0.0 }))
@@ -436,8 +436,8 @@ fn assemble(
         left_out.blank_cells += part.blank_cells;
         sources.parts.push((part.sheet.clone(), part.labels.clone()));
         let [speed_unit, torque_unit, value_unit] = part.units;
-        let (speed_si, torque_si, value_si) = (speed_unit.to_si(), torque_unit.to_si(), value_unit.to_si());
         let is_efficiency = part.value_quantity == Quantity::Efficiency;
+        let unit_text = if value_unit == Unit::Fraction { String::new() } else { format!(" {value_unit}") };
         let mut max_value = f64::NEG_INFINITY;
         let mut max_speed = 0.0_f64;
         for i in 0..part.value.len() {
@@ -447,15 +447,13 @@ fn assemble(
             }
             max_speed = max_speed.max(n);
             max_value = max_value.max(v);
-            let shaft_speed_radps = n * speed_si;
-            let torque_nm = t * torque_si;
-            let unit_text =
-                if value_unit == Unit::Fraction { String::new() } else { format!(" {value_unit}") };
+            let shaft_speed_radps = speed_unit.value_to_si(n);
+            let torque_nm = torque_unit.value_to_si(t);
             let exact_zero = n.abs() <= 0.0 || t.abs() <= 0.0;
             let no_load =
                 exact_zero || (both_quadrants && torque_nm.abs() < NO_LOAD_TORQUE_FRACTION * peak_torque_nm);
             let efficiency_frac = if is_efficiency {
-                let frac = v * value_si;
+                let frac = value_unit.value_to_si(v);
                 if !(0.0..=1.0).contains(&frac) {
                     let reason = if value_unit == Unit::Fraction && v > 1.0 && v < 100.0 {
                         format!(
@@ -479,7 +477,7 @@ fn assemble(
                 }
                 frac
             } else {
-                let loss_w = v * value_si;
+                let loss_w = value_unit.value_to_si(v);
                 if loss_w.is_nan() || loss_w < 0.0 {
                     return Err(part.bad(i, Which::Value, format!("loss {v}{unit_text} is negative: a loss map holds P_elec − P_mech motoring and |P_mech| − |P_elec| generating, both ≥ 0")));
                 }
@@ -512,8 +510,8 @@ fn assemble(
             return Err(IoError::Format {
                 path: path.to_owned(),
                 reason: format!(
-                    "{}: every efficiency under the percent header '{}' is at most 1.5 (largest {max_value}): the cells look like fractions under a percent header; write the header as efficiency [-] (or the values in percent)",
-                    part.where_(),
+                    "{}every efficiency under the percent header '{}' is at most 1.5 (largest {max_value}): the cells look like fractions under a percent header; write the header as efficiency [-] (or the values in percent)",
+                    part.sheet.as_ref().map(|s| format!("sheet '{s}': ")).unwrap_or_default(),
                     part.value_name
                 ),
             });
@@ -685,8 +683,8 @@ fn envelope_from(
         },
     ];
     let columns = read(&specs)?;
-    let speeds: Vec<f64> = columns.values[0].iter().map(|n| n * speed.unit.to_si()).collect();
-    let torques: Vec<f64> = columns.values[1].iter().map(|t| t * torque.unit.to_si()).collect();
+    let speeds: Vec<f64> = columns.values[0].iter().map(|&n| speed.unit.value_to_si(n)).collect();
+    let torques: Vec<f64> = columns.values[1].iter().map(|&t| torque.unit.value_to_si(t)).collect();
     MotorEnvelope::new(speeds, torques).map_err(|e| match e {
         SimError::BadSample { index, quantity, rule, .. } => {
             let (column, written) = if quantity == "speed" {

@@ -188,6 +188,17 @@ impl Unit {
         }
     }
 
+    /// A value in this unit, in SI, by the one conversion of [`crate::units`] where there is
+    /// one (`rpm_to_radps`, `pct_to_frac`), so every reader converts to the same bits.
+    pub fn value_to_si(self, value: f64) -> f64 {
+        match self {
+            Unit::Rpm => crate::units::rpm_to_radps(value),
+            Unit::Percent => crate::units::pct_to_frac(value),
+            Unit::Radps | Unit::Nm | Unit::Fraction | Unit::W => value,
+            Unit::KNm | Unit::KW | Unit::LbfFt | Unit::LbfIn => value * self.to_si(),
+        }
+    }
+
     /// The symbol messages use.
     pub fn symbol(self) -> &'static str {
         match self {

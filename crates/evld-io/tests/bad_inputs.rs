@@ -206,14 +206,27 @@ fn cycle_time_not_increasing() {
 }
 
 #[test]
-fn envelope_not_monotone_or_without_a_corner() {
+fn envelope_with_a_repeated_speed_or_without_a_corner() {
     let d = tempfile::tempdir().unwrap();
-    let p = write(d.path(), "rise.csv", b"speed_rpm,max_torque_nm\n0,80\n1000,80\n2000,85\n");
-    assert_has(&message(read_envelope(&p)), &["rise.csv, row 4, column 2 (max_torque_nm)", "must not rise"]);
+    let p = write(d.path(), "again.csv", b"speed_rpm,max_torque_nm\n0,80\n1000,80\n1000,85\n");
+    assert_has(
+        &message(read_envelope(&p)),
+        &["again.csv, row 4, column 1 (speed_rpm): speed 1000 rpm", "strictly greater"],
+    );
     let p = write(d.path(), "zero.csv", b"speed_rpm,max_torque_nm\n0,0\n1000,0\n");
     assert_has(&message(read_envelope(&p)), &["base speed is undefined"]);
-    let p = write(d.path(), "start.csv", b"speed_rpm,max_torque_nm\n500,80\n1000,80\n");
-    assert_has(&message(read_envelope(&p)), &["row 2", "standstill"]);
+    // Real shapes are valid: rising at low speed, wobbling, starting above 0 rpm.
+    let p = write(
+        d.path(),
+        "real.csv",
+        b"speed_rpm,max_torque_nm\n500,340\n750,403\n1000,322.5\n1500,322.97\n3000,150\n",
+    );
+    let envelope = read_envelope(&p).unwrap();
+    assert!((envelope.peak_torque_nm() - 403.0).abs() < 1e-12);
+    assert!(
+        envelope.held_below_radps().is_some_and(|w| (w - 500.0 * std::f64::consts::PI / 30.0).abs() < 1e-12)
+    );
+    assert!((envelope.torque_at(10.0, evld_sim::Interpolation::Linear) - 340.0).abs() < 1e-12);
 }
 
 #[test]

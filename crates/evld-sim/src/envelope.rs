@@ -14,8 +14,10 @@ pub enum Interpolation {
     Nearest,
 }
 
-/// A validated maximum-torque envelope: strictly increasing speeds from 0 rad/s,
-/// torques ≥ 0 and non-increasing with speed.
+/// A validated maximum-torque envelope: strictly increasing speeds, torques ≥ 0 of any shape
+/// (real envelopes rise at low speed and wobble where they were measured). An envelope that
+/// starts above 0 rad/s holds its first torque down to standstill (a point at 0 rad/s is
+/// added; [`MotorEnvelope::held_below_radps`] says from where).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MotorEnvelope {
     shaft_speed_radps: Vec<f64>,
@@ -25,11 +27,14 @@ pub struct MotorEnvelope {
     slope_nm_per_radps: Vec<f64>,
     max_power_w: f64,
     peak_torque_nm: f64,
+    /// The first speed given, when it was above 0 rad/s.
+    #[serde(skip)]
+    held_below_radps: Option<f64>,
 }
 
 impl MotorEnvelope {
     /// Validate and build the envelope.
-    pub fn new(shaft_speed_radps: Vec<f64>, max_torque_nm: Vec<f64>) -> Result<Self, SimError> {
+    pub fn new(mut shaft_speed_radps: Vec<f64>, mut max_torque_nm: Vec<f64>) -> Result<Self, SimError> {
         const SERIES: &str = "motor envelope";
         if shaft_speed_radps.len() != max_torque_nm.len() || shaft_speed_radps.len() < 2 {
             return Err(SimError::BadLength {
@@ -42,7 +47,6 @@ impl MotorEnvelope {
             });
         }
         let mut previous_speed = f64::NEG_INFINITY;
-        let mut previous_torque = f64::INFINITY;
         for (index, (&w, &t)) in shaft_speed_radps.iter().zip(&max_torque_nm).enumerate() {
             let bad = |quantity, value, unit, rule| SimError::BadSample {
                 series: SERIES,
@@ -66,37 +70,28 @@ impl MotorEnvelope {
             if !t.is_finite() || t < 0.0 {
                 return Err(bad("max torque", t, "N·m", "must be a finite number, 0 or above"));
             }
-            if t > previous_torque {
-                return Err(bad(
-                    "max torque",
-                    t,
-                    "N·m",
-                    "must not rise with speed (an envelope is non-increasing)",
-                ));
-            }
             previous_speed = w;
-            previous_torque = t;
         }
-        if shaft_speed_radps[0] > 0.0 {
-            return Err(SimError::BadSample {
-                series: SERIES,
-                index: 0,
-                quantity: "speed",
-                value: shaft_speed_radps[0],
-                unit: "rad/s",
-                rule: "the envelope must start at standstill (0 rad/s)",
-            });
-        }
-        let peak_torque_nm = max_torque_nm[0];
+        let (peak_index, peak_torque_nm) = max_torque_nm
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |a, (i, t)| if t > a.1 { (i, t) } else { a });
         if peak_torque_nm <= 0.0 {
             return Err(SimError::BadSample {
                 series: SERIES,
-                index: 0,
+                index: peak_index,
                 quantity: "max torque",
                 value: peak_torque_nm,
                 unit: "N·m",
                 rule: "the peak torque must be above 0, or the base speed is undefined",
             });
+        }
+        // Below its first point the envelope holds the first torque, down to standstill.
+        let held_below_radps = (shaft_speed_radps[0] > 0.0).then_some(shaft_speed_radps[0]);
+        if held_below_radps.is_some() {
+            shaft_speed_radps.insert(0, 0.0);
+            max_torque_nm.insert(0, max_torque_nm[0]);
         }
         let max_power_w =
             shaft_speed_radps.iter().zip(&max_torque_nm).map(|(w, t)| w * t).fold(0.0, f64::max);
@@ -105,7 +100,20 @@ impl MotorEnvelope {
             .zip(max_torque_nm.windows(2))
             .map(|(w, t)| (t[1] - t[0]) / (w[1] - w[0]))
             .collect();
-        Ok(Self { shaft_speed_radps, max_torque_nm, slope_nm_per_radps, max_power_w, peak_torque_nm })
+        Ok(Self {
+            shaft_speed_radps,
+            max_torque_nm,
+            slope_nm_per_radps,
+            max_power_w,
+            peak_torque_nm,
+            held_below_radps,
+        })
+    }
+
+    /// The first speed the envelope was given at, when that was above 0 rad/s (below it the
+    /// envelope holds its first torque).
+    pub fn held_below_radps(&self) -> Option<f64> {
+        self.held_below_radps
     }
 
     /// The upper hull of a map's motoring points, for maps that come without an envelope:
@@ -154,7 +162,7 @@ impl MotorEnvelope {
         &self.max_torque_nm
     }
 
-    /// Peak torque T_max (at low speed) [N·m].
+    /// Peak torque T_max, the envelope's largest torque [N·m].
     pub fn peak_torque_nm(&self) -> f64 {
         self.peak_torque_nm
     }
@@ -333,12 +341,17 @@ mod tests {
     }
 
     #[test]
-    fn rejects_rising_or_unsorted_envelopes() {
-        let e = MotorEnvelope::new(vec![0.0, 100.0], vec![80.0, 90.0]).unwrap_err();
-        assert!(e.to_string().contains("must not rise"), "{e}");
+    fn takes_real_shapes_and_rejects_unsorted_speeds() {
+        // Rising at low speed: the peak is the largest torque, the base speed P_max/T_max.
+        let e = MotorEnvelope::new(vec![0.0, 100.0, 200.0], vec![80.0, 90.0, 45.0]).unwrap();
+        assert!((e.peak_torque_nm() - 90.0).abs() < 1e-12);
+        assert!((e.base_speed_radps() - 100.0).abs() < 1e-12);
         let e = MotorEnvelope::new(vec![0.0, 100.0, 100.0], vec![80.0, 80.0, 70.0]).unwrap_err();
         assert!(e.to_string().contains("strictly greater"), "{e}");
-        let e = MotorEnvelope::new(vec![10.0, 100.0], vec![80.0, 70.0]).unwrap_err();
-        assert!(e.to_string().contains("start at standstill"), "{e}");
+        // Starting above standstill: the first torque holds down to 0 rad/s.
+        let e = MotorEnvelope::new(vec![10.0, 100.0], vec![80.0, 70.0]).unwrap();
+        assert_eq!(e.held_below_radps(), Some(10.0));
+        assert_eq!(e.shaft_speed_radps(), &[0.0, 10.0, 100.0]);
+        assert!((e.torque_at(5.0, Interpolation::Linear) - 80.0).abs() < 1e-12);
     }
 }
