@@ -37,6 +37,9 @@ pub struct CalibrationRun {
     pub cycle_path: Option<PathBuf>,
     pub warnings: Vec<String>,
     pub out: PathBuf,
+    /// The envelope tolerance [%] points above which are left out; `None` with
+    /// `--keep-off-envelope`.
+    pub envelope_tolerance_pct: Option<f64>,
 }
 
 impl CalibrationRun {
@@ -70,7 +73,12 @@ impl CalibrationRun {
                 envelope.max_torque_nm()[0]
             ));
         }
-        check_points_against_envelope(&map, &envelope, &mut warnings);
+        if !(args.envelope_tolerance.is_finite() && args.envelope_tolerance >= 0.0) {
+            bail!(
+                "--envelope-tolerance {}: must be a finite percentage, 0 or above",
+                args.envelope_tolerance
+            );
+        }
         let quadrants = match args.quadrants {
             None | Some(QuadrantsArg::Both) => Quadrants::Both,
             Some(QuadrantsArg::Motoring) => Quadrants::Motoring,
@@ -88,7 +96,8 @@ impl CalibrationRun {
                 map_path.display()
             ));
         }
-        let loss_map = LossMap::from_map(&map.map, quadrants);
+        let mut loss_map = LossMap::from_map(&map.map, quadrants);
+        leave_out_off_envelope(&mut loss_map, &map, &envelope, args, &mut warnings);
         if !(args.iron_exponent.is_finite() && args.iron_exponent > 0.0) {
             bail!("--iron-exponent {}: must be a finite number above 0", args.iron_exponent);
         }
@@ -190,6 +199,7 @@ impl CalibrationRun {
             cycle_path,
             warnings,
             out,
+            envelope_tolerance_pct: (!args.keep_off_envelope).then_some(args.envelope_tolerance),
         })
     }
 }
@@ -243,22 +253,31 @@ fn positivity_grid(envelope: &MotorEnvelope, generating: bool) -> Vec<(f64, f64)
     points
 }
 
-/// Warn about map points well above the envelope (more than 2 % over its torque).
-fn check_points_against_envelope(map: &MotorMapInput, envelope: &MotorEnvelope, warnings: &mut Vec<String>) {
-    let above: Vec<usize> = map
-        .map
-        .points()
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| {
-            let limit = envelope.torque_at(p.shaft_speed_radps, evld_sim::Interpolation::Linear);
-            p.torque_nm.abs() > 1.02 * limit + 1e-9
-        })
-        .map(|(i, _)| i)
-        .collect();
+/// Leave the map points well above the envelope out of the fit (or, with
+/// `--keep-off-envelope`, keep them with a warning).
+fn leave_out_off_envelope(
+    loss_map: &mut LossMap,
+    map: &MotorMapInput,
+    envelope: &MotorEnvelope,
+    args: &CalibrateArgs,
+    warnings: &mut Vec<String>,
+) {
+    let tolerance_frac = args.envelope_tolerance / 100.0;
+    let limit = |w: f64| envelope.torque_at(w, evld_sim::Interpolation::Linear);
+    let above: Vec<usize> = if args.keep_off_envelope {
+        let mut probe = loss_map.clone();
+        probe.leave_out_above(tolerance_frac, limit)
+    } else {
+        loss_map.leave_out_above(tolerance_frac, limit)
+    };
     if let Some(&first) = above.first() {
         let at = map.sources.get(first).map_or_else(String::new, |l| format!(" (first: {l})"));
-        warnings.push(format!("{} map points lie more than 2 % above the envelope{at}", above.len()));
+        let tolerance = args.envelope_tolerance;
+        warnings.push(if args.keep_off_envelope {
+            format!("{} map points lie more than {tolerance} % above the envelope and are fitted (--keep-off-envelope){at}", above.len())
+        } else {
+            format!("left out {} map points more than {tolerance} % above the envelope, as filler{at}; --keep-off-envelope fits them", above.len())
+        });
     }
 }
 
@@ -320,7 +339,8 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches:
         "diagnostics": {
             "map_points": run.map.map.len(),
             "points_used": run.loss_map.points.len(),
-            "left_out": { "zero_speed": left.zero_speed, "zero_torque": left.zero_torque, "other_quadrant": left.other_quadrant },
+            "left_out": { "zero_speed": left.zero_speed, "zero_torque": left.zero_torque, "other_quadrant": left.other_quadrant, "above_envelope": left.above_envelope },
+            "envelope_tolerance_pct": run.envelope_tolerance_pct,
             "envelope_base_speed_rpm": radps_to_rpm(run.envelope.base_speed_radps()),
             "envelope_max_power_w": run.envelope.max_power_w(),
             "envelope_peak_torque_nm": run.envelope.peak_torque_nm(),
@@ -542,13 +562,14 @@ pub fn format_coefficient(v: f64) -> String {
 pub fn print_fit(run: &CalibrationRun, fit: &Calibration) {
     let left = &run.loss_map.left_out;
     crate::say!(
-        "map: {} ({} points; {} used; left out: {} at zero speed, {} at zero torque, {} in the other quadrant)",
+        "map: {} ({} points; {} used; left out: {} at zero speed, {} at zero torque, {} in the other quadrant, {} above the envelope)",
         run.map_path.display(),
         run.map.map.len(),
         run.loss_map.points.len(),
         left.zero_speed,
         left.zero_torque,
-        left.other_quadrant
+        left.other_quadrant,
+        left.above_envelope
     );
     crate::say!("envelope: {}", run.envelope_source);
     if let Some(wb) = fit.base_speed_radps() {

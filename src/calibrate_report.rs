@@ -137,6 +137,12 @@ pub fn build(
     counts
         .row(vec!["left out: zero torque (no efficiency information)".into(), left.zero_torque.to_string()]);
     counts.row(vec!["left out: quadrant not fitted".into(), left.other_quadrant.to_string()]);
+    if let Some(t) = run.envelope_tolerance_pct {
+        counts.row(vec![
+            format!("left out: more than {t} % above the envelope (filler)"),
+            left.above_envelope.to_string(),
+        ]);
+    }
 
     let mut coefficients = Table::new(
         "Coefficients (SI: W, W/(N·m)², W/(rad/s)^i, W/(rad/s)³)",

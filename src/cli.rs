@@ -137,6 +137,13 @@ pub struct CalibrateArgs {
     /// Torque envelope (CSV speed_rpm,max_torque_nm or a workbook) [default: the map's own, else its upper hull].
     #[arg(long)]
     pub envelope: Option<PathBuf>,
+    /// Map points more than this many percent above the envelope at their speed are left out
+    /// of the fit (filler cells of a grid).
+    #[arg(long, default_value_t = 2.0)]
+    pub envelope_tolerance: f64,
+    /// Fit the points above the envelope too.
+    #[arg(long)]
+    pub keep_off_envelope: bool,
     /// Worksheet of a workbook map [default: the thesis layout's `map`, else the only sheet].
     #[arg(long)]
     pub sheet: Option<String>,

@@ -446,3 +446,64 @@ fn chosen_columns_and_units_from_the_cli() {
     let fit: Value = serde_json::from_slice(&std::fs::read(d.join("out").join("fit.json")).unwrap()).unwrap();
     assert!(within(coefficient(&fit["regions"][0], "p_base_w"), 300.0, 0.001));
 }
+
+/// Filler above the envelope is left out: a grid with placeholder cells above the envelope
+/// gives the coefficients of the same grid with those cells blank (to 1e-9), and
+/// `--keep-off-envelope` fits them (different coefficients).
+#[test]
+fn filler_above_the_envelope_is_left_out_of_the_fit() {
+    use std::fmt::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let envelope = write(d, "envelope.csv", "speed_rpm,max_torque_nm\n0,100\n3000,100\n6000,50\n");
+    let limit = |n: f64| if n <= 3000.0 { 100.0 } else { 100.0 - 50.0 * (n - 3000.0) / 3000.0 };
+    let grid = |filler: bool| {
+        let torques: Vec<f64> = (1..=12).map(|k| 10.0 * f64::from(k)).collect();
+        let mut text = String::from("efficiency [%]");
+        for t in &torques {
+            let _ = write!(text, ",{t}");
+        }
+        text.push('\n');
+        for n in (1..=12).map(|k| 500.0 * f64::from(k)) {
+            let w = n * std::f64::consts::PI / 30.0;
+            let _ = write!(text, "{n}");
+            for &t in &torques {
+                let p = t * w;
+                let eta = 100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w);
+                if t <= limit(n) {
+                    let _ = write!(text, ",{eta:.6}");
+                } else if filler {
+                    text.push_str(",84");
+                } else {
+                    text.push(',');
+                }
+            }
+            text.push('\n');
+        }
+        text
+    };
+    let fit_of = |name: &str, text: &str, extra: &[&str]| {
+        let map = write(d, name, text);
+        let out = d.join(format!("out_{name}"));
+        let out_s = out.display().to_string();
+        let mut args = vec!["calibrate", &map, "--envelope", &envelope, "--out", &out_s, "--no-report"];
+        args.extend_from_slice(extra);
+        let o = evld(d, &args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
+        (fit, common::stderr(&o))
+    };
+    let (filled, stderr) = fit_of("filled.csv", &grid(true), &[]);
+    let (clean, _) = fit_of("clean.csv", &grid(false), &[]);
+    assert!(stderr.contains("left out 44 map points more than 2 % above the envelope"), "{stderr}");
+    assert_eq!(filled["diagnostics"]["left_out"]["above_envelope"], 44);
+    for key in ["p_base_w", "k_t", "k_i", "k_w"] {
+        let (a, b) = (coefficient(&filled["regions"][0], key), coefficient(&clean["regions"][0], key));
+        assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-9), "{key}: {a} with filler, {b} without");
+    }
+    let (kept, _) = fit_of("kept.csv", &grid(true), &["--keep-off-envelope"]);
+    assert!(
+        (coefficient(&kept["regions"][0], "p_base_w") - coefficient(&clean["regions"][0], "p_base_w")).abs()
+            > 1.0
+    );
+}

@@ -42,12 +42,15 @@ pub struct LeftOut {
     pub zero_torque: usize,
     /// In a quadrant the settings exclude.
     pub other_quadrant: usize,
+    /// More than the tolerance above the envelope at their speed: filler cells of a grid
+    /// (ADVISOR fills the cells above the envelope with placeholder efficiencies).
+    pub above_envelope: usize,
 }
 
 impl LeftOut {
     /// Total left out.
     pub fn total(&self) -> usize {
-        self.zero_speed + self.zero_torque + self.other_quadrant
+        self.zero_speed + self.zero_torque + self.other_quadrant + self.above_envelope
     }
 }
 
@@ -116,6 +119,21 @@ impl LossMap {
         }
         Self { points, left_out }
     }
+
+    /// Leave out the points whose |T| lies more than `tolerance_frac` above `limit_nm(ω)`, the
+    /// envelope's torque at their speed; returns the map indices left out, in map order.
+    pub fn leave_out_above(&mut self, tolerance_frac: f64, limit_nm: impl Fn(f64) -> f64) -> Vec<usize> {
+        let mut left = Vec::new();
+        self.points.retain(|p| {
+            let above = p.torque_nm.abs() > (1.0 + tolerance_frac) * limit_nm(p.shaft_speed_radps) + 1e-9;
+            if above {
+                left.push(p.map_index);
+            }
+            !above
+        });
+        self.left_out.above_envelope += left.len();
+        left
+    }
 }
 
 #[cfg(test)]
@@ -141,6 +159,11 @@ mod tests {
         assert_eq!((lm.left_out.zero_speed, lm.left_out.zero_torque), (1, 1));
         let motoring = LossMap::from_map(&map, Quadrants::Motoring);
         assert_eq!((motoring.points.len(), motoring.left_out.other_quadrant), (1, 1));
+        let mut clipped = LossMap::from_map(&map, Quadrants::Both);
+        assert_eq!(clipped.leave_out_above(0.02, |_| 9.9), vec![0, 1]);
+        assert_eq!((clipped.points.len(), clipped.left_out.above_envelope), (0, 2));
+        let mut kept = LossMap::from_map(&map, Quadrants::Both);
+        assert!(kept.leave_out_above(0.02, |_| 9.81).is_empty());
         assert_relative_eq!(efficiency_from_loss(1000.0, 250.0), 0.8);
         assert_relative_eq!(efficiency_from_loss(-1000.0, 200.0), 0.8);
     }
