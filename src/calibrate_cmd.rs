@@ -44,12 +44,19 @@ pub struct CalibrationRun {
 
 impl CalibrationRun {
     /// Read the inputs and turn the arguments into fit settings.
-    pub fn load(args: &CalibrateArgs, map_path: &Path, out: PathBuf) -> Result<Self> {
+    /// `envelope`: the map's own envelope file (paired in a folder), used when `--envelope`
+    /// is not given.
+    pub fn load(
+        args: &CalibrateArgs,
+        map_path: &Path,
+        envelope: Option<&Path>,
+        out: PathBuf,
+    ) -> Result<Self> {
         let map_path = map_path.to_owned();
         let read_options = map_read_options(args)?;
         let mut map = read_motor_map_with(&map_path, &read_options).context("reading the motor map")?;
         let mut warnings = map.warnings.clone();
-        let (envelope, envelope_source) = if let Some(path) = &args.envelope {
+        let (envelope, envelope_source) = if let Some(path) = args.envelope.as_deref().or(envelope) {
             (
                 read_envelope_with(path, &read_options).context("reading the torque envelope")?,
                 path.display().to_string(),
@@ -739,6 +746,8 @@ type Headline = (String, Vec<RegionLine>);
 pub struct MapSummary {
     /// The map file.
     pub map: PathBuf,
+    /// Its output folder's name under the batch's base (distinct for every map).
+    pub folder: String,
     /// Outcome: the calibration's headline figures, or the error.
     pub outcome: Result<Headline, String>,
 }
@@ -747,10 +756,70 @@ fn map_stem(path: &Path) -> String {
     path.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned())
 }
 
-/// Expand folders into the map files they hold (sorted), keep files as given.
-fn expand_maps(given: &[PathBuf]) -> Result<(Vec<PathBuf>, bool)> {
+/// A map to calibrate, with the envelope file found beside it (folders only).
+pub struct MapFile {
+    /// The map.
+    pub path: PathBuf,
+    /// `NAME_envelope.csv` or `NAME.envelope.csv` beside `NAME.csv` (also beside
+    /// `NAME_grid.csv`, `NAME_long.csv`, `NAME_map.csv`), when the map came from a folder.
+    pub envelope: Option<PathBuf>,
+}
+
+/// The envelope file that belongs to a map in a folder, if there is one.
+fn paired_envelope(map: &Path) -> Option<PathBuf> {
+    let folder = map.parent()?;
+    let stem = map_stem(map);
+    let mut stems = vec![stem.clone()];
+    for suffix in ["_grid", "_long", "_map", "_efficiency", "_eff"] {
+        if let Some(base) = stem.strip_suffix(suffix) {
+            stems.push(base.to_owned());
+        }
+    }
+    stems
+        .iter()
+        .flat_map(|s| {
+            ["csv", "xlsx"]
+                .into_iter()
+                .flat_map(move |ext| [format!("{s}_envelope.{ext}"), format!("{s}.envelope.{ext}")])
+        })
+        .map(|name| folder.join(name))
+        .find(|p| p.is_file())
+}
+
+/// Distinct output folder names: the file stem; where stems repeat, the parent folder's name
+/// before it when the parents differ (`a_map`, `b_map`), else the extension (`map_csv`), else
+/// a number (`map_1`).
+fn distinct_folders(maps: &[MapFile]) -> Vec<String> {
+    let stems: Vec<String> = maps.iter().map(|m| map_stem(&m.path)).collect();
+    let part = |p: Option<&std::ffi::OsStr>| p.map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut names = stems.clone();
+    for (i, stem) in stems.iter().enumerate() {
+        let group: Vec<usize> = (0..stems.len()).filter(|&j| stems[j] == *stem).collect();
+        if group.len() < 2 {
+            continue;
+        }
+        let distinct = |key: &dyn Fn(&MapFile) -> String| {
+            let keys: std::collections::BTreeSet<String> = group.iter().map(|&j| key(&maps[j])).collect();
+            keys.len() == group.len()
+        };
+        let parent = |m: &MapFile| part(m.path.parent().and_then(Path::file_name));
+        let extension = |m: &MapFile| part(m.path.extension());
+        names[i] = if distinct(&parent) {
+            format!("{}_{stem}", parent(&maps[i]))
+        } else if distinct(&extension) {
+            format!("{stem}_{}", extension(&maps[i]))
+        } else {
+            format!("{stem}_{}", group.iter().position(|&j| j == i).unwrap_or(0) + 1)
+        };
+    }
+    names
+}
+
+/// Expand folders into the map files they hold (sorted, each with its paired envelope), keep
+/// files as given.
+fn expand_maps(given: &[PathBuf]) -> Result<(Vec<MapFile>, bool)> {
     if given.is_empty() {
-        return Ok((vec![crate::data::bundled(STANDIN_MAP)], false));
+        return Ok((vec![MapFile { path: crate::data::bundled(STANDIN_MAP), envelope: None }], false));
     }
     let mut maps = Vec::new();
     let mut any_dir = false;
@@ -780,9 +849,9 @@ fn expand_maps(given: &[PathBuf]) -> Result<(Vec<PathBuf>, bool)> {
                     p.display()
                 );
             }
-            maps.extend(found);
+            maps.extend(found.into_iter().map(|path| MapFile { envelope: paired_envelope(&path), path }));
         } else {
-            maps.push(p.clone());
+            maps.push(MapFile { path: p.clone(), envelope: None });
         }
     }
     Ok((maps, any_dir))
@@ -793,18 +862,11 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     let (maps, any_dir) = expand_maps(&args.maps)?;
     if maps.len() == 1 && !any_dir {
         let map = &maps[0];
-        let out = args.out.clone().unwrap_or_else(|| Path::new("reports").join(map_stem(map)));
+        let out = args.out.clone().unwrap_or_else(|| Path::new("reports").join(map_stem(&map.path)));
         return calibrate_one(args, map, out, false).map(|_| ());
     }
     let base = args.out.clone().unwrap_or_else(|| PathBuf::from("reports"));
-    let mut stems: Vec<String> = maps.iter().map(|m| map_stem(m)).collect();
-    // Two maps with one stem (a.csv, a.xlsx) get the extension in their folder name.
-    for i in 0..stems.len() {
-        if stems.iter().filter(|s| **s == stems[i]).count() > 1 {
-            let ext = maps[i].extension().map_or_else(String::new, |e| format!("_{}", e.to_string_lossy()));
-            stems[i] = format!("{}{ext}", stems[i]);
-        }
-    }
+    let stems = distinct_folders(&maps);
     // Progress on stderr; indicatif draws nothing when stderr is not a terminal.
     let progress = indicatif::ProgressBar::new(maps.len() as u64).with_message("calibrating");
     let summaries: Vec<MapSummary> = maps
@@ -813,7 +875,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         .map(|(map, stem)| {
             let outcome = calibrate_one(args, map, base.join(stem), true).map_err(|e| format!("{e:#}"));
             progress.inc(1);
-            MapSummary { map: map.clone(), outcome }
+            MapSummary { map: map.path.clone(), folder: stem.clone(), outcome }
         })
         .collect();
     progress.finish_and_clear();
@@ -832,10 +894,13 @@ fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
     );
     let mut failed = 0;
     for s in summaries {
-        let name = s
+        // The map's own name where it is unique, else its output folder's (a_map.csv, b_map.csv).
+        let file_name = s
             .map
             .file_name()
             .map_or_else(|| s.map.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let unique = summaries.iter().filter(|o| o.map.file_name() == s.map.file_name()).count() == 1;
+        let name = if unique { file_name } else { format!("{} ({})", s.map.display(), s.folder) };
         match &s.outcome {
             Ok((model, regions)) => {
                 for (region, coefficients, rmse, r2, eff) in regions {
@@ -850,7 +915,7 @@ fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
                     ];
                     let _ = writeln!(csv, "{name},{model},{region},\"{coefficients}\",{rmse},{r2},{eff},");
                     let mut html_row = row.clone();
-                    html_row.push(format!("{}/index.html", map_stem(&s.map)));
+                    html_row.push(format!("{}/index.html", s.folder));
                     table.row(row);
                     html.row(html_row);
                 }
@@ -895,14 +960,15 @@ fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
 }
 
 /// Calibrate one map into `out`; `quiet` leaves the console to the multi-map summary.
-fn calibrate_one(args: &CalibrateArgs, map: &Path, out: PathBuf, quiet: bool) -> Result<Headline> {
+fn calibrate_one(args: &CalibrateArgs, map: &MapFile, out: PathBuf, quiet: bool) -> Result<Headline> {
+    let (envelope, map) = (map.envelope.as_deref(), map.path.as_path());
     // The input's SHA-256 (for fit.json and the report) is computed while the map is read
     // and fitted.
     let hashing = {
         let path = map.to_owned();
         std::thread::spawn(move || sha256_hex(&path))
     };
-    let run = CalibrationRun::load(args, map, out)?;
+    let run = CalibrationRun::load(args, map, envelope, out)?;
     for n in &run.map.notes {
         eprintln!("note: {n}");
     }

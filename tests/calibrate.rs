@@ -507,3 +507,41 @@ fn filler_above_the_envelope_is_left_out_of_the_fit() {
             > 1.0
     );
 }
+
+/// `calibrate DIR` pairs `NAME_envelope.csv` with `NAME.csv` (and `NAME_grid.csv`), and two
+/// `map.csv` in different folders get distinct output folders, labels and links.
+#[test]
+fn batches_pair_envelopes_and_keep_same_stem_maps_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let maps = d.join("maps");
+    for sub in ["a", "b"] {
+        std::fs::create_dir_all(maps.join(sub)).unwrap();
+        std::fs::copy(data("data/motors/s3m3_standin_map.csv"), maps.join(sub).join("map.csv")).unwrap();
+    }
+    std::fs::copy(data("data/motors/s3m3_standin_envelope.csv"), maps.join("a").join("map_envelope.csv"))
+        .unwrap();
+    let public = data("data/motors/public");
+    std::fs::copy(public.join("advisor_mc_pm25_grid.csv"), maps.join("b").join("pm25_grid.csv")).unwrap();
+    std::fs::copy(public.join("advisor_mc_pm25_envelope.csv"), maps.join("b").join("pm25_envelope.csv"))
+        .unwrap();
+    let out = d.join("out");
+    let (a, b, out_s) = (
+        maps.join("a").display().to_string(),
+        maps.join("b").display().to_string(),
+        out.display().to_string(),
+    );
+    let o = evld(d, &["calibrate", &a, &b, "--out", &out_s, "--no-report"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let fit = |folder: &str| -> Value {
+        serde_json::from_slice(&std::fs::read(out.join(folder).join("fit.json")).unwrap()).unwrap()
+    };
+    assert!(fit("a_map")["settings"]["envelope"].as_str().unwrap().ends_with("map_envelope.csv"));
+    assert!(fit("b_map")["settings"]["envelope"].as_str().unwrap().starts_with("upper hull"));
+    assert!(fit("pm25_grid")["settings"]["envelope"].as_str().unwrap().ends_with("pm25_envelope.csv"));
+    assert!(fit("pm25_grid")["diagnostics"]["left_out"]["above_envelope"].as_u64().unwrap() > 0);
+    let html = std::fs::read_to_string(out.join("summary.html")).unwrap();
+    assert!(html.contains("a_map/index.html") && html.contains("b_map/index.html"), "{html}");
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(csv.contains("(a_map)") && csv.contains("(b_map)"), "{csv}");
+}
