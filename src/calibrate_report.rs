@@ -17,6 +17,12 @@ fn file_name(path: &Path) -> String {
 
 use crate::calibrate_cmd::format_coefficient as sig;
 
+/// The cycle check's run must follow the cycle within this RMS speed error where the motor is
+/// not at a limit [m/s] (the thesis car with the stand-in: 0.56 m/s).
+const MAX_CHECK_RMS_ERROR_MPS: f64 = 1.0;
+/// … and within this fraction of the cycle's distance.
+const MAX_CHECK_DISTANCE_ERROR: f64 = 0.02;
+
 /// Energy on the cycle with the map's own (interpolated) losses and with the fitted model.
 fn cycle_check(
     run: &CalibrationRun,
@@ -26,8 +32,28 @@ fn cycle_check(
 ) -> Result<(Table, Option<String>)> {
     let cycle_path = or_bundled(cycle, WLTC_3B);
     let cycle = read_cycle(&cycle_path).context("reading the cycle for the report's cycle check")?;
-    let vehicle = read_vehicle(&or_bundled(vehicle, THESIS_CAR))
+    let user_vehicle = vehicle.is_some();
+    let mut vehicle = read_vehicle(&or_bundled(vehicle, THESIS_CAR))
         .context("reading the vehicle for the report's cycle check")?;
+    // The bundled car gets a gear ratio that lets this motor reach the cycle's top speed with
+    // a 5 % margin, when its own ratio cannot; a user's car is used as it is.
+    let mut gear_note = None;
+    let needed_radps = 1.05 * vehicle.tau_per_m() * cycle.max_speed_mps();
+    let top_radps = run.envelope.max_speed_radps();
+    if !user_vehicle && needed_radps > top_radps && cycle.max_speed_mps() > 0.0 {
+        let mut params = vehicle.params().clone();
+        let old_ratio = params.gear_ratio;
+        params.gear_ratio = old_ratio * top_radps / needed_radps;
+        let note = format!(
+            "cycle check: gear ratio {old_ratio:.2} → {:.2} so that {:.0} rpm covers {:.1} km/h with a 5 % margin",
+            params.gear_ratio,
+            radps_to_rpm(top_radps),
+            cycle.max_speed_mps() * 3.6
+        );
+        vehicle = evld_sim::Vehicle::new(params).context("the check vehicle with an adapted gear ratio")?;
+        eprintln!("note: {note}");
+        gear_note = Some(note);
+    }
     let motor = Motor { envelope: run.envelope.clone(), losses: LossModel::THESIS };
     let trace = match simulate(&vehicle, &motor, &cycle, &SimSettings::default()) {
         Ok(trace) => trace,
@@ -44,11 +70,31 @@ fn cycle_check(
     let summary = trace.summary();
     let km = summary.distance_m / 1000.0;
     let model_j = battery_energy_with(&trace, |t, w| fit.loss_w(t, w));
+    // A run whose battery gains energy over the cycle, or that does not follow the cycle (a
+    // driver oscillating with this motor at the cycle's step), is never printed as a result.
+    let distance_error = (summary.distance_m - cycle.distance_m()).abs() / cycle.distance_m().max(1.0);
+    let follows = summary.rms_error_unlimited_mps <= MAX_CHECK_RMS_ERROR_MPS
+        && distance_error <= MAX_CHECK_DISTANCE_ERROR;
+    if model_j.is_nan() || model_j <= 0.0 || !follows {
+        let reason = format!(
+            "cycle check on {} skipped: the simulated run does not follow the cycle (RMS speed error {:.2} m/s where the motor is not at a limit, distance off by {:.1} %, battery energy {:.1} Wh): the thesis car's driver does not suit this motor; give --vehicle with gains for it (evld tune)",
+            file_name(&cycle_path),
+            summary.rms_error_unlimited_mps,
+            distance_error * 100.0,
+            j_to_wh(model_j)
+        );
+        eprintln!("warning: {reason}");
+        let mut table = Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
+        table.row(vec![reason.clone()]);
+        return Ok((table, Some(reason)));
+    }
     let mut table = Table::new(
         format!(
-            "Cycle check: {} with EV Model 1 ({:.3} km), battery energy with the map's losses and with the fitted model",
+            "Cycle check: {} with EV Model 1 ({:.3} km, {}{}), battery energy with the map's losses and with the fitted model",
             file_name(&cycle_path),
-            km
+            km,
+            vehicle.params().name,
+            gear_note.map(|n| format!("; {}", n.trim_start_matches("cycle check: "))).unwrap_or_default()
         ),
         &["quantity", "map (interpolated)", "fitted model", "difference"],
     );

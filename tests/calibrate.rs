@@ -545,3 +545,33 @@ fn batches_pair_envelopes_and_keep_same_stem_maps_apart() {
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert!(csv.contains("(a_map)") && csv.contains("(b_map)"), "{csv}");
 }
+
+/// The report's cycle check fits the motor: a low top speed gets the thesis car a gear ratio
+/// that reaches the cycle's top speed (said so); a run that cannot follow the cycle is skipped
+/// with a warning, every output written, exit 0.
+#[test]
+fn the_cycle_check_adapts_the_gear_ratio_or_is_skipped_never_fatal() {
+    let dir = tempfile::tempdir().unwrap();
+    let public = data("data/motors/public");
+    let run = |map: &str, envelope: &str, out: &str| {
+        let (m, e) = (public.join(map).display().to_string(), public.join(envelope).display().to_string());
+        let out = dir.path().join(out);
+        let o = evld(dir.path(), &["calibrate", &m, "--envelope", &e, "--out", &out.display().to_string()]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        (common::stderr(&o), std::fs::read_to_string(out.join("index.html")).unwrap())
+    };
+    let (stderr, html) = run("advisor_mc_pm25_grid.csv", "advisor_mc_pm25_envelope.csv", "pm25");
+    assert!(
+        stderr.contains("note: cycle check: gear ratio 8.67 → 4.60 so that 6000 rpm covers 131.3 km/h"),
+        "{stderr}"
+    );
+    assert!(html.contains("gear ratio 8.67 → 4.60") && html.contains("battery energy [Wh]"), "{html}");
+    let (stderr, html) = run("advisor_mc_pm100_uqm_grid.csv", "advisor_mc_pm100_uqm_envelope.csv", "pm100");
+    assert!(
+        stderr.contains(
+            "warning: cycle check on wltc_class3b.csv skipped: the simulated run does not follow the cycle"
+        ),
+        "{stderr}"
+    );
+    assert!(html.contains("(skipped)") && !html.contains("battery energy [Wh]"), "{html}");
+}
