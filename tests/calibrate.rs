@@ -364,7 +364,7 @@ fn custom_terms_from_a_toml_file() {
 
 /// Every public real map in `data/motors/public/` (ADVISOR grids in rad/s with filler, long
 /// CSVs in engineer spellings, an xlsx on `Sheet1`) calibrates with its defaults and a full
-/// report, exit 0, finite coefficients.
+/// report, and every grid with its own envelope too: exit 0, finite coefficients.
 #[test]
 fn every_public_real_map_calibrates_with_its_defaults() {
     let dir = tempfile::tempdir().unwrap();
@@ -381,10 +381,21 @@ fn every_public_real_map_calibrates_with_its_defaults() {
         .collect();
     maps.sort();
     assert!(maps.len() >= 9, "{maps:?}");
-    for map in maps {
-        let out = dir.path().join(map.file_stem().unwrap());
+    // Each map alone, and each grid with its envelope file.
+    let runs = maps.iter().flat_map(|map| {
+        let name = map.file_name().unwrap().to_string_lossy().into_owned();
+        let envelope = name.strip_suffix("_grid.csv").map(|base| folder.join(format!("{base}_envelope.csv")));
+        std::iter::once((map.clone(), None)).chain(envelope.map(|e| (map.clone(), Some(e))))
+    });
+    for (k, (map, envelope)) in runs.enumerate() {
+        let out = dir.path().join(format!("{k}"));
         let (map_s, out_s) = (map.display().to_string(), out.display().to_string());
-        let o = evld(dir.path(), &["calibrate", &map_s, "--out", &out_s]);
+        let mut args = vec!["calibrate".to_owned(), map_s.clone(), "--out".to_owned(), out_s];
+        if let Some(e) = &envelope {
+            args.extend(["--envelope".to_owned(), e.display().to_string()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = evld(dir.path(), &args);
         assert!(o.status.success(), "{map_s}: {}", common::stderr(&o));
         assert!(out.join("index.html").exists(), "{map_s}: no report");
         let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
@@ -397,20 +408,22 @@ fn every_public_real_map_calibrates_with_its_defaults() {
     }
 }
 
-/// evld reads back its own datasheet: the fitted model on a grid gives the same model.
+/// evld reads back its own datasheets: the fitted model on a grid gives the same model.
 #[test]
-fn the_efficiency_datasheet_reads_back_as_a_map_with_the_same_model() {
+fn the_datasheets_read_back_as_maps_with_the_same_model() {
     let dir = tempfile::tempdir().unwrap();
     let first = calibrate(dir.path(), &[]);
-    let sheet = dir.path().join("out").join("efficiency_map.xlsx");
-    let again = dir.path().join("again");
-    let (sheet_s, again_s) = (sheet.display().to_string(), again.display().to_string());
-    let o = evld(dir.path(), &["calibrate", &sheet_s, "--out", &again_s, "--no-report"]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let second: Value = serde_json::from_slice(&std::fs::read(again.join("fit.json")).unwrap()).unwrap();
-    for key in ["p_base_w", "k_t", "k_i"] {
-        let (a, b) = (coefficient(&first["regions"][0], key), coefficient(&second["regions"][0], key));
-        assert!(within(b, a, 0.01), "{key}: {a} fitted, {b} from the datasheet read back");
+    for sheet in ["efficiency_map.xlsx", "loss_map.xlsx"] {
+        let path = dir.path().join("out").join(sheet);
+        let again = dir.path().join(format!("again_{sheet}"));
+        let (sheet_s, again_s) = (path.display().to_string(), again.display().to_string());
+        let o = evld(dir.path(), &["calibrate", &sheet_s, "--out", &again_s, "--no-report"]);
+        assert!(o.status.success(), "{sheet}: {}", common::stderr(&o));
+        let second: Value = serde_json::from_slice(&std::fs::read(again.join("fit.json")).unwrap()).unwrap();
+        for key in ["p_base_w", "k_t", "k_i"] {
+            let (a, b) = (coefficient(&first["regions"][0], key), coefficient(&second["regions"][0], key));
+            assert!(within(b, a, 0.01), "{sheet}, {key}: {a} fitted, {b} from the datasheet read back");
+        }
     }
 }
 

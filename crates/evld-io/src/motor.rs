@@ -50,6 +50,9 @@ pub struct LeftOut {
     pub duplicates_merged: usize,
     /// Repeats with different efficiencies, averaged (`Duplicates::Mean`).
     pub duplicates_averaged: usize,
+    /// Generating points of a loss map whose loss is at least |P_mech| (the machine draws
+    /// power while braking): no efficiency in (0, 1) expresses them.
+    pub loss_above_power: usize,
 }
 
 /// A motor map as read, with where each point came from.
@@ -492,8 +495,9 @@ fn assemble(
                 } else {
                     1.0 - loss_w / mechanical_w
                 };
-                if !(frac > 0.0 && frac < 1.0) {
-                    return Err(part.bad(i, Which::Value, format!("loss {v}{unit_text} is at least the mechanical power {mechanical_w:.1} W at this generating point: no energy would be returned")));
+                if frac <= 0.0 {
+                    left_out.loss_above_power += 1;
+                    continue;
                 }
                 frac
             };
@@ -543,6 +547,13 @@ fn assemble(
             path.display(),
             left_out.no_load,
             NO_LOAD_TORQUE_FRACTION * 100.0
+        ));
+    }
+    if left_out.loss_above_power > 0 {
+        notes.push(format!(
+            "{}: left out {} generating points whose loss is at least their mechanical power (no efficiency expresses them)",
+            path.display(),
+            left_out.loss_above_power
         ));
     }
     if left_out.duplicates_merged > 0 {
