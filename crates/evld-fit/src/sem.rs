@@ -160,7 +160,7 @@ mod tests {
         let motoring = LossMap::from_map(&map, Quadrants::Motoring);
         assert_eq!((motoring.points.len(), motoring.left_out.other_quadrant), (1, 1));
         let mut clipped = LossMap::from_map(&map, Quadrants::Both);
-        assert_eq!(clipped.leave_out_above(0.02, |_| 9.9), vec![0, 1]);
+        assert_eq!(clipped.leave_out_above(0.02, |_| 9.0), vec![0, 1]);
         assert_eq!((clipped.points.len(), clipped.left_out.above_envelope), (0, 2));
         let mut kept = LossMap::from_map(&map, Quadrants::Both);
         assert!(kept.leave_out_above(0.02, |_| 9.81).is_empty());
