@@ -138,7 +138,7 @@ impl CalibrationRun {
         if args.model == ModelFamilyArg::Auto && (args.fit_iron_exponent || args.fit_base_speed) {
             bail!("--model auto does not combine with --fit-iron-exponent or --fit-base-speed");
         }
-        if args.fit_base_speed && args.regions == RegionsArg::One {
+        if args.fit_base_speed && args.regions != Some(RegionsArg::Two) {
             bail!("--fit-base-speed needs --regions 2");
         }
         if args.fit_iron_exponent && args.fit_base_speed {
@@ -150,9 +150,22 @@ impl CalibrationRun {
         } else {
             Vec::new()
         };
-        let regions = match args.regions {
+        match args.folds {
+            Some(k) if k < 2 => bail!("--folds {k}: a cross-validation needs at least 2 folds"),
+            Some(_) if args.model != ModelFamilyArg::Auto => {
+                warnings.push("--folds has effect only with --model auto (ignored)".to_owned());
+            }
+            _ => {}
+        }
+        let two_regions = args.regions == Some(RegionsArg::Two)
+            || (args.model == ModelFamilyArg::Auto && args.regions.is_none());
+        if !two_regions && (args.no_continuity || args.continuity) {
+            warnings
+                .push("--continuity/--no-continuity have effect only with two regions (ignored)".to_owned());
+        }
+        let regions = match args.regions.unwrap_or(RegionsArg::One) {
             RegionsArg::One => {
-                if args.base_speed_rpm.is_some() {
+                if args.base_speed_rpm.is_some() && !two_regions {
                     warnings.push("--base-speed-rpm has no effect with --regions 1".to_owned());
                 }
                 Regions::One
@@ -358,10 +371,12 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches:
             "polished": fit.diagnostics.polished,
             "continuity_constraints": fit.diagnostics.continuity_constraints,
             "continuity_max_gap_w": fit.diagnostics.continuity_max_gap_w,
-            "warnings": run.warnings,
+            "warnings": run.warnings.iter().chain(&searches.caveats).collect::<Vec<_>>(),
             "fitted_iron_exponent": searches.iron_exponent,
             "fitted_base_speed_rpm": searches.base_speed_radps.map(radps_to_rpm),
         },
+        "selection_folds": searches.folds,
+        "basis_terms": fit.basis.terms,
         "model_selection": searches.selection.as_ref().map(|(scores, chosen)| {
             scores
                 .iter()
@@ -614,6 +629,10 @@ pub fn print_fit(run: &CalibrationRun, fit: &Calibration) {
 pub struct Searches {
     /// `--model auto`: every candidate's scores and the chosen index.
     pub selection: Option<(Vec<CandidateScore>, usize)>,
+    /// `--model auto`: the folds of its cross-validation.
+    pub folds: Option<usize>,
+    /// Caveats on the chosen model (free signs), one line each.
+    pub caveats: Vec<String>,
     /// `--fit-iron-exponent`: the exponent found.
     pub iron_exponent: Option<f64>,
     /// `--fit-base-speed`: the boundary found [rad/s].
@@ -634,9 +653,15 @@ fn fit_model(
                 continuity: !args.no_continuity,
             },
         };
+        // --regions, when given, limits the candidates to that many regions.
+        let region_counts: Vec<Regions> = match args.regions {
+            Some(RegionsArg::One) => vec![Regions::One],
+            Some(RegionsArg::Two) => vec![two],
+            None => vec![Regions::One, two],
+        };
         let mut candidates = Vec::new();
         for family in Family::ALL {
-            for regions in [Regions::One, two] {
+            for &regions in &region_counts {
                 let basis = family.basis(
                     run.iron_exponent,
                     run.envelope.peak_torque_nm(),
@@ -646,9 +671,11 @@ fn fit_model(
                 candidates.push(Candidate { basis, settings });
             }
         }
-        let selection = SelectionSettings { folds: args.folds, ..SelectionSettings::default() };
+        let selection = SelectionSettings { folds: args.folds.unwrap_or(5), ..SelectionSettings::default() };
         let (scores, chosen, fit) = select(&run.loss_map, &candidates, &selection)?;
+        searches.caveats = model_caveats(run, &fit, Some((&scores, chosen)));
         searches.selection = Some((scores, chosen));
+        searches.folds = Some(selection.folds);
         return Ok((fit, searches));
     }
     if args.fit_iron_exponent {
@@ -667,7 +694,70 @@ fn fit_model(
         searches.base_speed_radps = Some(wb);
         return Ok((fit, searches));
     }
-    Ok((calibrate(&run.loss_map, &run.basis, &run.settings)?, searches))
+    let fit = calibrate(&run.loss_map, &run.basis, &run.settings)?;
+    searches.caveats = model_caveats(run, &fit, None);
+    Ok((fit, searches))
+}
+
+/// Caveats on a model with free-signed coefficients (poly3, custom `~` terms): the best
+/// physically signed candidate of a selection, coefficients whose 95 % interval contains 0,
+/// and negative predicted losses inside the envelope (on the 40 × 21 positivity grid).
+fn model_caveats(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    selection: Option<(&[CandidateScore], usize)>,
+) -> Vec<String> {
+    let mut caveats = Vec::new();
+    if fit.basis.terms.iter().all(|t| t.non_negative) {
+        return caveats;
+    }
+    if let Some((scores, chosen)) = selection {
+        let best_signed =
+            scores.iter().filter(|s| s.physically_signed && s.cv_rmse_w.is_some()).min_by(|a, b| {
+                a.cv_rmse_w.unwrap_or(f64::INFINITY).total_cmp(&b.cv_rmse_w.unwrap_or(f64::INFINITY))
+            });
+        let chosen = &scores[chosen];
+        if let Some(best) = best_signed {
+            caveats.push(format!(
+                "auto chose {} ({} region(s)), whose coefficients have free signs (CV RMSE {:.3} W); the best physically signed candidate is {} ({} region(s)), CV RMSE {:.3} W",
+                chosen.model,
+                chosen.regions,
+                chosen.cv_rmse_w.unwrap_or(f64::NAN),
+                best.model,
+                best.regions,
+                best.cv_rmse_w.unwrap_or(f64::NAN)
+            ));
+        }
+    }
+    for region in &fit.regions {
+        for ((term, value), half) in fit.basis.terms.iter().zip(&region.coefficients).zip(&region.ci95) {
+            if let Some(h) = half
+                && value.abs() <= *h
+            {
+                caveats.push(format!(
+                    "region '{}': {} = {} ± {}: its 95 % interval contains 0",
+                    region.region.as_str(),
+                    term.name,
+                    format_coefficient(*value),
+                    format_coefficient(*h)
+                ));
+            }
+        }
+    }
+    let generating = run.map.map.has_generating_points() && run.quadrants != Quadrants::Motoring;
+    let lowest = positivity_grid(&run.envelope, generating)
+        .into_iter()
+        .map(|(t, w)| (fit.loss_w(t, w), t, w))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some((loss, t, w)) = lowest
+        && loss < 0.0
+    {
+        caveats.push(format!(
+            "the fitted model predicts a negative loss inside the envelope: {loss:.1} W at {t:.1} N·m, {:.0} rpm (lowest on the 40 × 21 grid)",
+            radps_to_rpm(w)
+        ));
+    }
+    caveats
 }
 
 fn opt(v: Option<f64>, decimals: usize) -> String {
@@ -986,6 +1076,9 @@ fn calibrate_one(args: &CalibrateArgs, map: &MapFile, out: PathBuf, quiet: bool)
         let at = at.unwrap_or_else(|| run.map_path.display().to_string());
         anyhow::Error::new(e).context(format!("calibrating {at}"))
     })?;
+    for c in &searches.caveats {
+        eprintln!("warning: {c}");
+    }
     if !quiet {
         print_searches(&searches);
         print_fit(&run, &fit);
@@ -1005,6 +1098,7 @@ fn calibrate_one(args: &CalibrateArgs, map: &MapFile, out: PathBuf, quiet: bool)
         let mut report =
             crate::calibrate_report::build(&run, &fit, &sha, args.cycle.as_deref(), args.vehicle.as_deref())?;
         report.selection = selection_table(&searches);
+        report.warnings.extend(searches.caveats.iter().cloned());
         for (name, bytes) in evld_report::calibrate_report(&report).context("drawing the report")? {
             out.add(run.out.join(name), bytes);
         }

@@ -157,9 +157,10 @@ pub struct CalibrateArgs {
     /// Repeated (speed, torque) points with different efficiencies: an error, or their mean.
     #[arg(long, value_enum, default_value = "error")]
     pub duplicates: DuplicatesArg,
-    /// One loss model, or one per region (constant torque / constant power).
-    #[arg(long, value_enum, default_value = "1")]
-    pub regions: RegionsArg,
+    /// One loss model, or one per region (constant torque / constant power) [default: 1; with
+    /// --model auto: both are candidates unless given].
+    #[arg(long, value_enum)]
+    pub regions: Option<RegionsArg>,
     /// With --regions 2: make both regions' losses agree at the base speed (the default).
     #[arg(long, overrides_with = "no_continuity")]
     pub continuity: bool,
@@ -172,10 +173,12 @@ pub struct CalibrateArgs {
     /// Point weighting.
     #[arg(long, value_enum, default_value = "uniform")]
     pub weights: WeightsArg,
-    /// Cycle for --weights cycle [default: bundled WLTC class 3b].
+    /// Cycle of --weights cycle and of the report's cycle check [default: bundled WLTC class 3b].
     #[arg(long)]
     pub cycle: Option<PathBuf>,
-    /// Vehicle for --weights cycle [default: bundled thesis city car].
+    /// Vehicle of --weights cycle and of the report's cycle check, used as it is [default: the
+    /// bundled thesis city car, its gear ratio lowered for the check when the motor's top speed
+    /// needs it].
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Which quadrants of the map to fit [default: both].
@@ -200,9 +203,9 @@ pub struct CalibrateArgs {
     /// QP solver path.
     #[arg(long, value_enum, default_value = "auto")]
     pub solver: SolverArg,
-    /// Folds of the cross-validation of --model auto.
-    #[arg(long, default_value_t = 5)]
-    pub folds: usize,
+    /// Folds of the cross-validation of --model auto (at least 2) [default: 5].
+    #[arg(long)]
+    pub folds: Option<usize>,
     /// Output folder [default: reports/<map file stem>/; with several maps, the parent of
     /// one folder per map, default reports/].
     #[arg(long)]

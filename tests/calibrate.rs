@@ -588,3 +588,103 @@ fn the_cycle_check_adapts_the_gear_ratio_or_is_skipped_never_fatal() {
     );
     assert!(html.contains("(skipped)") && !html.contains("battery energy [Wh]"), "{html}");
 }
+
+/// fit.json states the model completely: evaluating its `basis_terms` (exponents, signed
+/// torque, poly3's T_max and ω_max scales) with each region's coefficients outside evld
+/// reproduces the fitted losses of loss_map.csv, for poly3 with one and two regions.
+#[test]
+fn a_normalised_model_in_fit_json_evaluates_outside_evld() {
+    let dir = tempfile::tempdir().unwrap();
+    let points: Vec<(f64, f64)> = std::fs::read_to_string(data("data/motors/s3m3_standin_map.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (f[0] * std::f64::consts::PI / 30.0, f[1])
+        })
+        .collect();
+    for regions in ["1", "2"] {
+        let out = dir.path().join(format!("poly3_{regions}"));
+        let map = data("data/motors/s3m3_standin_map.csv").display().to_string();
+        let envelope = data("data/motors/s3m3_standin_envelope.csv").display().to_string();
+        let o = evld(
+            dir.path(),
+            &[
+                "calibrate",
+                &map,
+                "--envelope",
+                &envelope,
+                "--model",
+                "poly3",
+                "--regions",
+                regions,
+                "--out",
+                &out.display().to_string(),
+                "--no-report",
+            ],
+        );
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
+        let terms = fit["basis_terms"].as_array().unwrap();
+        assert!(terms.iter().any(|t| t["torque_scale_nm"].as_f64().unwrap() > 1.0), "{terms:?}");
+        let csv = std::fs::read_to_string(out.join("loss_map.csv")).unwrap();
+        let rows: Vec<Vec<String>> =
+            csv.lines().skip(1).map(|l| l.split(',').map(str::to_owned).collect()).collect();
+        assert_eq!(rows.len(), points.len());
+        for ((w, t), row) in points.iter().zip(&rows) {
+            let region = fit["regions"].as_array().unwrap().iter().find(|r| r["region"] == row[3]).unwrap();
+            let loss: f64 = terms
+                .iter()
+                .map(|term| {
+                    let name = term["name"].as_str().unwrap();
+                    let c = region["coefficients"][name].as_f64().unwrap();
+                    let signed = term["signed_torque"].as_bool().unwrap();
+                    let torque =
+                        if signed { *t } else { t.abs() } / term["torque_scale_nm"].as_f64().unwrap();
+                    let speed = w / term["speed_scale_radps"].as_f64().unwrap();
+                    c * torque.powf(term["torque_exponent"].as_f64().unwrap())
+                        * speed.powf(term["speed_exponent"].as_f64().unwrap())
+                })
+                .sum();
+            let fitted: f64 = row[5].parse().unwrap();
+            assert!(
+                (loss - fitted).abs() <= 1e-4 + 1e-9 * fitted.abs(),
+                "{regions} regions at ({w}, {t}): {loss} vs {fitted}"
+            );
+        }
+    }
+}
+
+/// `--model auto` honours `--regions`, refuses `--folds 1`, warns where a setting is ignored,
+/// and stores the folds and each candidate's sign class.
+#[test]
+fn auto_honours_regions_and_says_what_it_ignores() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = calibrate(dir.path(), &["--model", "auto", "--regions", "2", "--folds", "3"]);
+    let table = fit["model_selection"].as_array().unwrap();
+    assert!(table.iter().all(|c| c["regions"] == 2), "{table:?}");
+    assert!(
+        table.iter().any(|c| c["physically_signed"] == false)
+            && table.iter().any(|c| c["physically_signed"] == true)
+    );
+    assert_eq!(fit["selection_folds"], 3);
+    let out = dir.path().join("x").display().to_string();
+    let map = data("data/motors/s3m3_standin.xlsx").display().to_string();
+    let o = evld(
+        dir.path(),
+        &["calibrate", &map, "--model", "auto", "--folds", "1", "--out", &out, "--no-report"],
+    );
+    assert_fails_with(&o, &["--folds 1: a cross-validation needs at least 2 folds"]);
+    let o = evld(
+        dir.path(),
+        &["calibrate", &map, "--folds", "4", "--no-continuity", "--out", &out, "--no-report"],
+    );
+    assert!(o.status.success());
+    let err = common::stderr(&o);
+    assert!(
+        err.contains("--folds has effect only with --model auto")
+            && err.contains("have effect only with two regions"),
+        "{err}"
+    );
+}

@@ -32,6 +32,9 @@ pub struct CandidateScore {
     pub regions: usize,
     /// Effective parameters: coefficients minus equality constraints.
     pub parameters: usize,
+    /// Every coefficient ≥ 0 by physics (thesis, auckland, polito, thesis+fw); false for
+    /// free-signed bases (poly3, custom with `~`).
+    pub physically_signed: bool,
     /// RMS loss residual of the fit on all points [W].
     pub rmse_w: Option<f64>,
     /// k-fold cross-validated RMS prediction error [W].
@@ -147,6 +150,7 @@ pub fn select(
                         model: c.basis.name.clone(),
                         regions,
                         parameters: k,
+                        physically_signed: c.basis.terms.iter().all(|t| t.non_negative),
                         rmse_w: Some((sse / nf).sqrt()),
                         cv_rmse_w: cross_validate(loss_map, c, &folds),
                         loso_rmse_w: cross_validate(loss_map, c, &speeds),
@@ -161,6 +165,7 @@ pub fn select(
                         model: c.basis.name.clone(),
                         regions,
                         parameters: c.basis.len() * regions,
+                        physically_signed: c.basis.terms.iter().all(|t| t.non_negative),
                         rmse_w: None,
                         cv_rmse_w: None,
                         loso_rmse_w: None,
