@@ -80,6 +80,13 @@ impl CalibrationRun {
                 envelope.max_torque_nm()[0]
             ));
         }
+        for (name, step) in [("--grid-step-rpm", args.grid_step_rpm), ("--grid-step-nm", args.grid_step_nm)] {
+            if let Some(s) = step
+                && !(s.is_finite() && s > 0.0)
+            {
+                bail!("{name} {s}: must be a finite step above 0");
+            }
+        }
         if !(args.envelope_tolerance.is_finite() && args.envelope_tolerance >= 0.0) {
             bail!(
                 "--envelope-tolerance {}: must be a finite percentage, 0 or above",
@@ -475,6 +482,65 @@ pub fn model_grid(
     let bottom = if generating { -top } else { 1 };
     let torques_nm: Vec<f64> =
         (bottom..=top).filter(|&i| i != 0).map(|i| f64::from(i) * torque_step).collect();
+    model_on(run, fit, speeds_rpm, torques_nm)
+}
+
+/// Round steps from `from` to `to` (both included: the ends are added when they are not on
+/// the steps), `step` apart.
+fn steps_covering(from: f64, to: f64, step: f64) -> Vec<f64> {
+    let mut values = Vec::new();
+    let first = (from / step + 1e-9).ceil() as i64;
+    if from < first as f64 * step - 1e-9 * step {
+        values.push(from);
+    }
+    let mut k = first;
+    while (k as f64) * step <= to + 1e-9 * step {
+        values.push(k as f64 * step);
+        k += 1;
+    }
+    if values.last().is_none_or(|&v| v < to - 1e-9 * step) {
+        values.push(to);
+    }
+    values
+}
+
+/// The datasheets' grid: speeds [rpm] from the map's lowest to its highest speed (or the
+/// envelope's top speed, whichever is higher), torques [N·m] up to the envelope's peak (and
+/// down to minus it with a generating quadrant), `speed_step_rpm` and `torque_step_nm` apart
+/// (default: round steps of about 1/24 and 1/20 of the ranges); the exact ends are rows and
+/// columns of their own.
+pub fn datasheet_grid(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    speed_step_rpm: Option<f64>,
+    torque_step_nm: Option<f64>,
+) -> ModelGrid {
+    let speeds = run.loss_map.points.iter().map(|p| radps_to_rpm(p.shaft_speed_radps));
+    let lowest_rpm = speeds.clone().fold(f64::INFINITY, f64::min);
+    let highest_rpm = speeds.fold(radps_to_rpm(run.envelope.max_speed_radps()), f64::max);
+    let lowest_rpm = if lowest_rpm.is_finite() { lowest_rpm } else { 0.0 };
+    let speed_step = speed_step_rpm.unwrap_or_else(|| nice_step(highest_rpm / 24.0));
+    let peak =
+        run.loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(run.envelope.peak_torque_nm(), f64::max);
+    let torque_step = torque_step_nm.unwrap_or_else(|| nice_step(peak / 20.0));
+    let speeds_rpm: Vec<f64> =
+        steps_covering(lowest_rpm, highest_rpm, speed_step).into_iter().filter(|&n| n > 0.0).collect();
+    let positive: Vec<f64> =
+        steps_covering(torque_step.min(peak), peak, torque_step).into_iter().filter(|&t| t > 0.0).collect();
+    let generating = run.loss_map.points.iter().any(|p| p.torque_nm < 0.0);
+    let mut torques_nm: Vec<f64> =
+        if generating { positive.iter().rev().map(|t| -t).collect() } else { Vec::new() };
+    torques_nm.extend(&positive);
+    model_on(run, fit, speeds_rpm, torques_nm)
+}
+
+/// The fitted model on a grid of speeds [rpm] and torques [N·m], blank above the envelope.
+fn model_on(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    speeds_rpm: Vec<f64>,
+    torques_nm: Vec<f64>,
+) -> ModelGrid {
     let mut efficiency_pct = Vec::with_capacity(speeds_rpm.len());
     let mut loss_w = Vec::with_capacity(speeds_rpm.len());
     for &n in &speeds_rpm {
@@ -500,8 +566,12 @@ pub fn model_grid(
 }
 
 /// The thesis's two datasheets of the fitted model: (efficiency sheet, loss sheet).
-pub fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, GridDatasheet) {
-    let g = model_grid(run, fit, 24.0, 20.0);
+pub fn datasheets(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    args: &CalibrateArgs,
+) -> (GridDatasheet, GridDatasheet) {
+    let g = datasheet_grid(run, fit, args.grid_step_rpm, args.grid_step_nm);
     (
         GridDatasheet {
             sheet: "Motor_Efficiency_map".into(),
@@ -1089,7 +1159,7 @@ fn calibrate_one(args: &CalibrateArgs, map: &MapFile, out: PathBuf, quiet: bool)
     json.push(b'\n');
     out.add(run.out.join("fit.json"), json);
     out.add_stream(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));
-    let (efficiency, loss) = datasheets(&run, &fit);
+    let (efficiency, loss) = datasheets(&run, &fit, args);
     let e_path = run.out.join("efficiency_map.xlsx");
     out.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);
     let l_path = run.out.join("loss_map.xlsx");

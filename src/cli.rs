@@ -141,6 +141,13 @@ pub struct CalibrateArgs {
     /// of the fit (filler cells of a grid).
     #[arg(long, default_value_t = 2.0)]
     pub envelope_tolerance: f64,
+    /// Speed step of the datasheets (efficiency_map.xlsx, loss_map.xlsx) [rpm] [default: a
+    /// round step near 1/24 of the top speed].
+    #[arg(long)]
+    pub grid_step_rpm: Option<f64>,
+    /// Torque step of the datasheets [N·m] [default: a round step near 1/20 of the peak].
+    #[arg(long)]
+    pub grid_step_nm: Option<f64>,
     /// Fit the points above the envelope too.
     #[arg(long)]
     pub keep_off_envelope: bool,

@@ -688,3 +688,49 @@ fn auto_honours_regions_and_says_what_it_ignores() {
         "{err}"
     );
 }
+
+/// The datasheets span the map's full speed and torque range (a 500–12 997 rpm map from
+/// 500 rpm to 12 997 rpm), with --grid-step-rpm and --grid-step-nm.
+#[test]
+fn the_datasheets_cover_the_map() {
+    use std::fmt::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\n");
+    let speeds: Vec<f64> =
+        (1..=25).map(|k| 500.0 * f64::from(k)).filter(|&n| n < 12_900.0).chain([12_997.0]).collect();
+    for &n in &speeds {
+        let w = n * std::f64::consts::PI / 30.0;
+        for k in 1..=8 {
+            let t = 60.0_f64.min(20_000.0 / w) * f64::from(k) / 8.0;
+            let p = t * w;
+            let _ = writeln!(text, "{n},{t},{}", 100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w));
+        }
+    }
+    let map = write(d, "wide.csv", &text);
+    let check = |extra: &[&str], rows: Option<usize>| {
+        let out = d.join("out");
+        let out_s = out.display().to_string();
+        let mut args = vec!["calibrate", &map, "--out", &out_s, "--no-report"];
+        args.extend_from_slice(extra);
+        let o = evld(d, &args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let sheet = evld_io::read_motor_map(&out.join("efficiency_map.xlsx")).unwrap();
+        let rpm: Vec<f64> =
+            sheet.map.points().iter().map(|p| p.shaft_speed_radps * 30.0 / std::f64::consts::PI).collect();
+        let (lo, hi) = rpm.iter().fold((f64::INFINITY, 0.0_f64), |(a, b), &n| (a.min(n), b.max(n)));
+        assert!((lo - 500.0).abs() < 1e-6 && (hi - 12_997.0).abs() < 1e-6, "{lo}..{hi}");
+        if let Some(rows) = rows {
+            let mut distinct = rpm.clone();
+            distinct.sort_by(f64::total_cmp);
+            distinct.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+            assert_eq!(distinct.len(), rows, "{distinct:?}");
+        }
+    };
+    check(&[], None);
+    // 500, 2500, …, 12 500 and the top speed 12 997.
+    check(&["--grid-step-rpm", "2500", "--grid-step-nm", "10"], Some(7));
+    let out = d.join("bad").display().to_string();
+    let o = evld(d, &["calibrate", &map, "--grid-step-rpm", "0", "--out", &out, "--no-report"]);
+    assert_fails_with(&o, &["--grid-step-rpm 0: must be a finite step above 0"]);
+}
