@@ -183,8 +183,32 @@ impl CalibrationRun {
                     Some(rpm) => bail!("--base-speed-rpm {rpm}: must be a finite speed above 0"),
                     None => envelope.base_speed_radps(),
                 };
+
                 Regions::Two { base_speed_radps, continuity: !args.no_continuity }
             }
+        };
+        // With the envelope's own boundary, a side of it without enough points for the model
+        // (a coarse map whose base speed is its top speed) is fitted as one region, said so;
+        // a boundary the user gave stays as asked (and fails with the region named).
+        let regions = match regions {
+            Regions::Two { base_speed_radps, .. }
+                if args.base_speed_rpm.is_none() && !args.fit_base_speed =>
+            {
+                let below =
+                    loss_map.points.iter().filter(|p| p.shaft_speed_radps <= base_speed_radps).count();
+                let above = loss_map.points.len() - below;
+                let needed = basis.len();
+                if below < needed || above < needed {
+                    warnings.push(format!(
+                        "--regions 2: the base speed {:.0} rpm leaves {below} points below it and {above} above, fewer than the model's {needed} coefficients on one side: fitted as one region",
+                        radps_to_rpm(base_speed_radps)
+                    ));
+                    Regions::One
+                } else {
+                    regions
+                }
+            }
+            other => other,
         };
         let mut cycle_path = None;
         let weighting = match args.weights {
@@ -194,8 +218,14 @@ impl CalibrationRun {
                 let path = or_bundled(args.cycle.as_deref(), WLTC_3B);
                 let cycle = read_cycle(&path).context("reading the driving cycle for --weights cycle")?;
                 let vehicle_path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
-                let vehicle =
+                let mut vehicle =
                     read_vehicle(&vehicle_path).context("reading the vehicle for --weights cycle")?;
+                if args.vehicle.is_none()
+                    && let Some((adapted, note)) = geared_for(&vehicle, &cycle, &envelope)?
+                {
+                    vehicle = adapted;
+                    map.notes.push(format!("--weights cycle: {note}"));
+                }
                 // The operating points do not depend on the loss model, only on the envelope.
                 let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS };
                 let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default())
@@ -229,6 +259,31 @@ impl CalibrationRun {
             envelope_tolerance_pct: (!args.keep_off_envelope).then_some(args.envelope_tolerance),
         })
     }
+}
+
+/// The bundled car with a gear ratio that lets `envelope`'s top speed cover the cycle's top
+/// speed with a 5 % margin, and a line saying so; `None` when its own ratio already does.
+pub fn geared_for(
+    vehicle: &evld_sim::Vehicle,
+    cycle: &evld_sim::DriveCycle,
+    envelope: &MotorEnvelope,
+) -> Result<Option<(evld_sim::Vehicle, String)>> {
+    let needed_radps = 1.05 * vehicle.tau_per_m() * cycle.max_speed_mps();
+    let top_radps = envelope.max_speed_radps();
+    if needed_radps <= top_radps || cycle.max_speed_mps() <= 0.0 {
+        return Ok(None);
+    }
+    let mut params = vehicle.params().clone();
+    let old_ratio = params.gear_ratio;
+    params.gear_ratio = old_ratio * top_radps / needed_radps;
+    let note = format!(
+        "gear ratio {old_ratio:.2} → {:.2} so that {:.0} rpm covers {:.1} km/h with a 5 % margin",
+        params.gear_ratio,
+        radps_to_rpm(top_radps),
+        cycle.max_speed_mps() * 3.6
+    );
+    let adapted = evld_sim::Vehicle::new(params).context("the bundled car with an adapted gear ratio")?;
+    Ok(Some((adapted, note)))
 }
 
 /// The map reader's options from the command line.
@@ -309,7 +364,13 @@ fn leave_out_off_envelope(
 }
 
 /// fit.json.
-pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches: &Searches) -> Value {
+pub fn fit_json(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    sha256: &str,
+    searches: &Searches,
+    cycle_check: Option<&crate::calibrate_report::CycleCheckRecord>,
+) -> Value {
     let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
     let regions: Vec<Value> = fit
         .regions
@@ -383,6 +444,7 @@ pub fn fit_json(run: &CalibrationRun, fit: &Calibration, sha256: &str, searches:
             "fitted_base_speed_rpm": searches.base_speed_radps.map(radps_to_rpm),
         },
         "selection_folds": searches.folds,
+        "cycle_check": cycle_check,
         "basis_terms": fit.basis.terms,
         "model_selection": searches.selection.as_ref().map(|(scores, chosen)| {
             scores
@@ -726,6 +788,7 @@ fn fit_model(
         // --regions, when given, limits the candidates to that many regions.
         let region_counts: Vec<Regions> = match args.regions {
             Some(RegionsArg::One) => vec![Regions::One],
+            Some(RegionsArg::Two) if run.settings.regions == Regions::One => vec![Regions::One],
             Some(RegionsArg::Two) => vec![two],
             None => vec![Regions::One, two],
         };
@@ -764,8 +827,19 @@ fn fit_model(
         searches.base_speed_radps = Some(wb);
         return Ok((fit, searches));
     }
-    let fit = calibrate(&run.loss_map, &run.basis, &run.settings)?;
-    searches.caveats = model_caveats(run, &fit, None);
+    let fit = match calibrate(&run.loss_map, &run.basis, &run.settings) {
+        Ok(fit) => fit,
+        // The envelope's own boundary leaves a region the data cannot fit (a coarse map): one
+        // region, said so. A boundary the user gave stays as asked.
+        Err(e @ (evld_fit::FitError::TooFewPoints { .. } | evld_fit::FitError::Unidentifiable { .. }))
+            if matches!(run.settings.regions, Regions::Two { .. }) && args.base_speed_rpm.is_none() =>
+        {
+            searches.caveats.push(format!("--regions 2 cannot be fitted on this map ({e}): fitted as one region"));
+            calibrate(&run.loss_map, &run.basis, &FitSettings { regions: Regions::One, ..run.settings.clone() })?
+        }
+        Err(e) => return Err(e),
+    };
+    searches.caveats.extend(model_caveats(run, &fit, None));
     Ok((fit, searches))
 }
 
@@ -1155,7 +1229,18 @@ fn calibrate_one(args: &CalibrateArgs, map: &MapFile, out: PathBuf, quiet: bool)
     }
     let sha = hashing.join().map_err(|_| anyhow::anyhow!("hashing {} failed", run.map_path.display()))??;
     let mut out = OutputSet::new();
-    let mut json = serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches))?;
+    // The report first: its cycle check is recorded in fit.json.
+    let report = if args.no_report {
+        None
+    } else {
+        let (mut report, check) =
+            crate::calibrate_report::build(&run, &fit, &sha, args.cycle.as_deref(), args.vehicle.as_deref())?;
+        report.selection = selection_table(&searches);
+        report.warnings.extend(searches.caveats.iter().cloned());
+        Some((report, check))
+    };
+    let mut json =
+        serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches, report.as_ref().map(|(_, c)| c)))?;
     json.push(b'\n');
     out.add(run.out.join("fit.json"), json);
     out.add_stream(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));
@@ -1164,12 +1249,8 @@ fn calibrate_one(args: &CalibrateArgs, map: &MapFile, out: PathBuf, quiet: bool)
     out.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);
     let l_path = run.out.join("loss_map.xlsx");
     out.add(&l_path, grid_xlsx(&l_path, &[loss])?);
-    if !args.no_report {
-        let mut report =
-            crate::calibrate_report::build(&run, &fit, &sha, args.cycle.as_deref(), args.vehicle.as_deref())?;
-        report.selection = selection_table(&searches);
-        report.warnings.extend(searches.caveats.iter().cloned());
-        for (name, bytes) in evld_report::calibrate_report(&report).context("drawing the report")? {
+    if let Some((report, _)) = &report {
+        for (name, bytes) in evld_report::calibrate_report(report).context("drawing the report")? {
             out.add(run.out.join(name), bytes);
         }
     }

@@ -17,6 +17,21 @@ fn file_name(path: &Path) -> String {
 
 use crate::calibrate_cmd::format_coefficient as sig;
 
+/// What the cycle check ran on, for fit.json.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CycleCheckRecord {
+    /// The cycle's file name.
+    pub cycle: String,
+    /// The vehicle: the bundled thesis car, or the `--vehicle` file's name.
+    pub vehicle: String,
+    /// The gear ratio simulated (lowered for the bundled car when the motor needs it).
+    pub gear_ratio: f64,
+    /// The vehicle's own gear ratio.
+    pub gear_ratio_of_vehicle: f64,
+    /// Why the check was skipped, if it was.
+    pub skipped: Option<String>,
+}
+
 /// The cycle check's run must follow the cycle within this RMS speed error where the motor is
 /// not at a limit [m/s] (the thesis car with the stand-in: 0.56 m/s).
 const MAX_CHECK_RMS_ERROR_MPS: f64 = 1.0;
@@ -29,30 +44,31 @@ fn cycle_check(
     fit: &Calibration,
     cycle: Option<&Path>,
     vehicle: Option<&Path>,
-) -> Result<(Table, Option<String>)> {
+) -> Result<(Table, CycleCheckRecord)> {
     let cycle_path = or_bundled(cycle, WLTC_3B);
     let cycle = read_cycle(&cycle_path).context("reading the cycle for the report's cycle check")?;
     let user_vehicle = vehicle.is_some();
+    let vehicle_name = vehicle.map_or_else(|| "thesis city car (bundled)".to_owned(), file_name);
     let mut vehicle = read_vehicle(&or_bundled(vehicle, THESIS_CAR))
         .context("reading the vehicle for the report's cycle check")?;
     // The bundled car gets a gear ratio that lets this motor reach the cycle's top speed with
     // a 5 % margin, when its own ratio cannot; a user's car is used as it is.
     let mut gear_note = None;
-    let needed_radps = 1.05 * vehicle.tau_per_m() * cycle.max_speed_mps();
-    let top_radps = run.envelope.max_speed_radps();
-    if !user_vehicle && needed_radps > top_radps && cycle.max_speed_mps() > 0.0 {
-        let mut params = vehicle.params().clone();
-        let old_ratio = params.gear_ratio;
-        params.gear_ratio = old_ratio * top_radps / needed_radps;
-        let note = format!(
-            "cycle check: gear ratio {old_ratio:.2} → {:.2} so that {:.0} rpm covers {:.1} km/h with a 5 % margin",
-            params.gear_ratio,
-            radps_to_rpm(top_radps),
-            cycle.max_speed_mps() * 3.6
-        );
-        vehicle = evld_sim::Vehicle::new(params).context("the check vehicle with an adapted gear ratio")?;
+    let mut record = CycleCheckRecord {
+        cycle: file_name(&cycle_path),
+        vehicle: vehicle_name,
+        gear_ratio: vehicle.params().gear_ratio,
+        gear_ratio_of_vehicle: vehicle.params().gear_ratio,
+        skipped: None,
+    };
+    if !user_vehicle
+        && let Some((adapted, note)) = crate::calibrate_cmd::geared_for(&vehicle, &cycle, &run.envelope)?
+    {
+        vehicle = adapted;
+        let note = format!("cycle check: {note}");
         eprintln!("note: {note}");
         gear_note = Some(note);
+        record.gear_ratio = vehicle.params().gear_ratio;
     }
     let motor = Motor { envelope: run.envelope.clone(), losses: LossModel::THESIS };
     let trace = match simulate(&vehicle, &motor, &cycle, &SimSettings::default()) {
@@ -64,7 +80,8 @@ fn cycle_check(
             let mut table =
                 Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
             table.row(vec![reason]);
-            return Ok((table, Some(format!("{e}"))));
+            record.skipped = Some(e.to_string());
+            return Ok((table, record));
         }
     };
     let summary = trace.summary();
@@ -86,7 +103,8 @@ fn cycle_check(
         eprintln!("warning: {reason}");
         let mut table = Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
         table.row(vec![reason.clone()]);
-        return Ok((table, Some(reason)));
+        record.skipped = Some(reason);
+        return Ok((table, record));
     }
     let mut table = Table::new(
         format!(
@@ -127,7 +145,7 @@ fn cycle_check(
             String::new(),
         ]);
     }
-    Ok((table, None))
+    Ok((table, record))
 }
 
 /// The calibrate report's content.
@@ -137,7 +155,7 @@ pub fn build(
     sha256: &str,
     cycle: Option<&Path>,
     vehicle: Option<&Path>,
-) -> Result<CalibrateReport> {
+) -> Result<(CalibrateReport, CycleCheckRecord)> {
     let mut header = Table::new("Input and settings", &["item", "value"]);
     let regions = match fit.regions_setting {
         Regions::One => "1".to_owned(),
@@ -174,6 +192,13 @@ pub fn build(
         ("solver", solver_description(&fit.diagnostics)),
     ] {
         header.row(vec![k.to_owned(), v]);
+    }
+    // The fitted formula with its numbers, per region, so a reader can evaluate it by hand.
+    for region in &fit.regions {
+        header.row(vec![
+            format!("fitted P_loss [W], region {} (T [N·m], ω [rad/s])", region.region.as_str()),
+            fit.basis.formula_with(&region.coefficients),
+        ]);
     }
     let left = &run.loss_map.left_out;
     let mut counts = Table::new("Points", &["points", "count"]);
@@ -253,26 +278,30 @@ pub fn build(
         .zip(run.envelope.max_torque_nm())
         .map(|(&w, &t)| (radps_to_rpm(w), t))
         .collect();
-    let (check, skipped) = cycle_check(run, fit, cycle, vehicle)?;
+    let (check, record) = cycle_check(run, fit, cycle, vehicle)?;
+    let skipped = record.skipped.clone();
     let mut warnings = run.warnings.clone();
     warnings.extend(skipped.map(|why| format!("the cycle check was skipped: {why}")));
-    Ok(CalibrateReport {
-        title: file_name(&run.map_path),
-        header,
-        counts,
-        coefficients,
-        statistics,
-        diagnostics,
-        cycle_check: Some(check),
-        warnings,
-        points,
-        grid: model_grid(run, fit, 80.0, 40.0),
-        envelope,
-        generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
-        base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
-        region_notes,
-        selection: None,
-    })
+    Ok((
+        CalibrateReport {
+            title: file_name(&run.map_path),
+            header,
+            counts,
+            coefficients,
+            statistics,
+            diagnostics,
+            cycle_check: Some(check),
+            warnings,
+            points,
+            grid: model_grid(run, fit, 80.0, 40.0),
+            envelope,
+            generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
+            base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
+            region_notes,
+            selection: None,
+        },
+        record,
+    ))
 }
 
 /// One line on how the QP was solved and the design reduced.

@@ -364,7 +364,8 @@ fn custom_terms_from_a_toml_file() {
 
 /// Every public real map in `data/motors/public/` (ADVISOR grids in rad/s with filler, long
 /// CSVs in engineer spellings, an xlsx on `Sheet1`) calibrates with its defaults and a full
-/// report, and every grid with its own envelope too: exit 0, finite coefficients.
+/// report, and every grid with its own envelope too, each also with `--regions 2`,
+/// `--model auto` and `--weights cycle`: exit 0, finite coefficients.
 #[test]
 fn every_public_real_map_calibrates_with_its_defaults() {
     let dir = tempfile::tempdir().unwrap();
@@ -381,22 +382,27 @@ fn every_public_real_map_calibrates_with_its_defaults() {
         .collect();
     maps.sort();
     assert!(maps.len() >= 9, "{maps:?}");
-    // Each map alone, and each grid with its envelope file.
+    // Each map alone, each grid with its envelope file; each with the defaults, two regions,
+    // model selection and cycle weights.
     let runs = maps.iter().flat_map(|map| {
         let name = map.file_name().unwrap().to_string_lossy().into_owned();
         let envelope = name.strip_suffix("_grid.csv").map(|base| folder.join(format!("{base}_envelope.csv")));
         std::iter::once((map.clone(), None)).chain(envelope.map(|e| (map.clone(), Some(e))))
     });
-    for (k, (map, envelope)) in runs.enumerate() {
+    let variants: [&[&str]; 4] = [&[], &["--regions", "2"], &["--model", "auto"], &["--weights", "cycle"]];
+    let runs =
+        runs.flat_map(|(map, envelope)| variants.iter().map(move |v| (map.clone(), envelope.clone(), *v)));
+    for (k, (map, envelope, variant)) in runs.enumerate() {
         let out = dir.path().join(format!("{k}"));
         let (map_s, out_s) = (map.display().to_string(), out.display().to_string());
         let mut args = vec!["calibrate".to_owned(), map_s.clone(), "--out".to_owned(), out_s];
+        args.extend(variant.iter().map(|a| (*a).to_owned()));
         if let Some(e) = &envelope {
             args.extend(["--envelope".to_owned(), e.display().to_string()]);
         }
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let o = evld(dir.path(), &args);
-        assert!(o.status.success(), "{map_s}: {}", common::stderr(&o));
+        assert!(o.status.success(), "{map_s} {variant:?}: {}", common::stderr(&o));
         assert!(out.join("index.html").exists(), "{map_s}: no report");
         let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
         for (key, value) in fit["regions"][0]["coefficients"].as_object().unwrap() {

@@ -265,12 +265,36 @@ impl LossBasis {
 
     /// The model as a formula, e.g. "p_base_w + k_t·T² + k_i·ω + k_w·ω³".
     pub fn formula(&self) -> String {
-        fn factor(symbol: &str, e: f64, scale: f64, scale_name: &str) -> String {
+        self.formula_of(|t| t.name.clone(), false)
+    }
+
+    /// The fitted model with its numbers, to evaluate by hand: each coefficient in place of
+    /// its name and the normalisations as numbers, e.g.
+    /// "300.03 + 0.35·T² + 1.4998·ω + 8.3e-11·ω³" (T [N·m], ω [rad/s], P_loss [W]).
+    pub fn formula_with(&self, coefficients: &[f64]) -> String {
+        let mut values = coefficients.iter();
+        self.formula_of(
+            |_| {
+                values.next().map_or_else(
+                    || "?".to_owned(),
+                    |&c| if c.abs() > 0.0 { format!("{c:.6e}") } else { "0".to_owned() },
+                )
+            },
+            true,
+        )
+    }
+
+    fn formula_of(&self, mut coefficient: impl FnMut(&Term) -> String, numeric_scales: bool) -> String {
+        let factor = |symbol: &str, e: f64, scale: f64, scale_name: &str| -> String {
             if e.abs() <= 0.0 {
                 return String::new();
             }
             let base = if (scale - 1.0).abs() > 0.0 {
-                format!("({symbol}/{scale_name})")
+                if numeric_scales {
+                    format!("({symbol}/{scale})")
+                } else {
+                    format!("({symbol}/{scale_name})")
+                }
             } else {
                 symbol.to_owned()
             };
@@ -284,7 +308,7 @@ impl LossBasis {
                 }
             };
             format!("·{base}{power}")
-        }
+        };
         let terms: Vec<String> = self
             .terms
             .iter()
@@ -293,7 +317,7 @@ impl LossBasis {
                 let tq = if t.torque_exponent.rem_euclid(2.0).abs() <= 0.0 { "T" } else { tq };
                 format!(
                     "{}{}{}",
-                    t.name,
+                    coefficient(t),
                     factor(tq, t.torque_exponent, t.torque_scale_nm, "T_max"),
                     factor("ω", t.speed_exponent, t.speed_scale_radps, "ω_max")
                 )
