@@ -834,8 +834,14 @@ fn fit_model(
         Err(e @ (evld_fit::FitError::TooFewPoints { .. } | evld_fit::FitError::Unidentifiable { .. }))
             if matches!(run.settings.regions, Regions::Two { .. }) && args.base_speed_rpm.is_none() =>
         {
-            searches.caveats.push(format!("--regions 2 cannot be fitted on this map ({e}): fitted as one region"));
-            calibrate(&run.loss_map, &run.basis, &FitSettings { regions: Regions::One, ..run.settings.clone() })?
+            searches
+                .caveats
+                .push(format!("--regions 2 cannot be fitted on this map ({e}): fitted as one region"));
+            calibrate(
+                &run.loss_map,
+                &run.basis,
+                &FitSettings { regions: Regions::One, ..run.settings.clone() },
+            )?
         }
         Err(e) => return Err(e),
     };
