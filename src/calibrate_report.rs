@@ -35,7 +35,8 @@ pub struct CycleCheckRecord {
 /// The cycle check's run must follow the cycle within this RMS speed error where the motor is
 /// not at a limit [m/s] (the thesis car with the stand-in: 0.56 m/s).
 const MAX_CHECK_RMS_ERROR_MPS: f64 = 1.0;
-/// … and within this fraction of the cycle's distance.
+/// … and, where the motor never reached a limit, within this fraction of the cycle's
+/// distance (a shortfall at the motor's limits is the motor's, a physical result).
 const MAX_CHECK_DISTANCE_ERROR: f64 = 0.02;
 
 /// Energy on the cycle with the map's own (interpolated) losses and with the fitted model.
@@ -91,7 +92,14 @@ fn cycle_check(
     // driver oscillating with this motor at the cycle's step), is never printed as a result.
     let distance_error = (summary.distance_m - cycle.distance_m()).abs() / cycle.distance_m().max(1.0);
     let follows = summary.rms_error_unlimited_mps <= MAX_CHECK_RMS_ERROR_MPS
-        && distance_error <= MAX_CHECK_DISTANCE_ERROR;
+        && (distance_error <= MAX_CHECK_DISTANCE_ERROR || summary.limited_steps > 0);
+    let shortfall = (distance_error > MAX_CHECK_DISTANCE_ERROR).then(|| {
+        format!(
+            "; the car falls {:.1} % short of the cycle's distance in {} steps at the motor's limit",
+            distance_error * 100.0,
+            summary.limited_steps
+        )
+    });
     if model_j.is_nan() || model_j <= 0.0 || !follows {
         let reason = format!(
             "cycle check on {} skipped: the simulated run does not follow the cycle (RMS speed error {:.2} m/s where the motor is not at a limit, distance off by {:.1} %, battery energy {:.1} Wh): the thesis car's driver does not suit this motor; give --vehicle with gains for it (evld tune)",
@@ -113,6 +121,7 @@ fn cycle_check(
             km,
             vehicle.params().name,
             gear_note.map(|n| format!("; {}", n.trim_start_matches("cycle check: "))).unwrap_or_default()
+                + &shortfall.unwrap_or_default()
         ),
         &["quantity", "map (interpolated)", "fitted model", "difference"],
     );
