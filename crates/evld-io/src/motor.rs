@@ -534,41 +534,39 @@ fn assemble(
         });
     }
     let (points, sources) = merge_duplicates(points, sources, options.duplicates, &mut left_out)?;
-    if left_out.blank_cells > 0 {
-        notes.push(format!(
-            "{}: {} blank grid cells (no data) left out",
-            path.display(),
-            left_out.blank_cells
-        ));
-    }
-    if left_out.no_load > 0 {
-        notes.push(format!(
-            "{}: left out {} no-load points (zero speed or torque with efficiency 0 or 100 %, or |T| below {} % of the peak {peak_torque_nm:.1} N·m in a map with both quadrants)",
-            path.display(),
+    let said = [
+        (left_out.blank_cells, format!("{} blank grid cells (no data) left out", left_out.blank_cells)),
+        (
             left_out.no_load,
-            NO_LOAD_TORQUE_FRACTION * 100.0
-        ));
-    }
-    if left_out.loss_above_power > 0 {
-        notes.push(format!(
-            "{}: left out {} generating points whose loss is at least their mechanical power (no efficiency expresses them)",
-            path.display(),
-            left_out.loss_above_power
-        ));
-    }
-    if left_out.duplicates_merged > 0 {
-        notes.push(format!(
-            "{}: merged {} duplicate rows (exact repeats)",
-            path.display(),
-            left_out.duplicates_merged
-        ));
-    }
-    if left_out.duplicates_averaged > 0 {
-        notes.push(format!(
-            "{}: averaged {} repeated points with different efficiencies (--duplicates mean)",
-            path.display(),
-            left_out.duplicates_averaged
-        ));
+            format!(
+                "left out {} no-load points (zero speed or torque with efficiency 0 or 100 %, or |T| below {} % of the peak {peak_torque_nm:.1} N·m in a map with both quadrants)",
+                left_out.no_load,
+                NO_LOAD_TORQUE_FRACTION * 100.0
+            ),
+        ),
+        (
+            left_out.loss_above_power,
+            format!(
+                "left out {} generating points whose loss is at least their mechanical power (no efficiency expresses them)",
+                left_out.loss_above_power
+            ),
+        ),
+        (
+            left_out.duplicates_merged,
+            format!("merged {} duplicate rows (exact repeats)", left_out.duplicates_merged),
+        ),
+        (
+            left_out.duplicates_averaged,
+            format!(
+                "averaged {} repeated points with different efficiencies (--duplicates mean)",
+                left_out.duplicates_averaged
+            ),
+        ),
+    ];
+    for (count, what) in said {
+        if count > 0 {
+            notes.push(format!("{}: {what}", path.display()));
+        }
     }
     Ok((points, sources, left_out))
 }
