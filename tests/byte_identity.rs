@@ -1,0 +1,224 @@
+//! Byte identity of every bundled run's outputs.
+//!
+//! Runs the built `evld` over every bundled case — `simulate` on each bundled cycle with both
+//! models, both modes and both feed-forwards (trace.csv, summary.json), the default run with
+//! its report, `--cycle all`, `--efficiency-from map`; `calibrate` on the stand-in and two
+//! public maps with one and two regions, `--model auto` and `--weights cycle` (fit.json,
+//! loss_map.csv, the datasheets, the report); `tune` for both models — and compares the SHA-256
+//! of every output file with `tests/byte_identity.sha256`.
+//!
+//! A change that is meant to change no output (a restructuring) must pass it unchanged. A
+//! change that is meant to change outputs re-records the manifest in the same commit, so that
+//! the diff of the manifest shows which outputs changed:
+//!
+//! ```text
+//! EVLD_RECORD_OUTPUTS=1 cargo test --test byte_identity
+//! ```
+//!
+//! `EVLD_KEEP_OUTPUTS=DIR` keeps the outputs in DIR for comparing them file by file (the
+//! manifest is in `sha256sum` format: `cd DIR && sha256sum -c …/tests/byte_identity.sha256`).
+
+mod common;
+
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One run of evld: a name (its output folder) and its arguments; `OUT` stands for the
+/// output path.
+struct Case {
+    name: String,
+    args: Vec<String>,
+}
+
+fn case(name: &str, args: &[&str]) -> Case {
+    Case { name: name.to_owned(), args: args.iter().map(|&a| a.to_owned()).collect() }
+}
+
+fn cases() -> Vec<Case> {
+    let mut all = Vec::new();
+    for cycle in ["wltc_class3b", "wltc_class3a", "udds", "hwfet", "us06", "nedc"] {
+        for model in ["1", "2"] {
+            for thesis in [false, true] {
+                for feed_forward in ["road-load", "road-load-inertia"] {
+                    let mode = if thesis { "thesis" } else { "physics" };
+                    let cycle_path = format!("data/cycles/{cycle}.csv");
+                    let mut args = vec![
+                        "simulate",
+                        "--cycle",
+                        &cycle_path,
+                        "--model",
+                        model,
+                        "--feed-forward",
+                        feed_forward,
+                        "--out",
+                        "OUT",
+                        "--no-report",
+                    ];
+                    if thesis {
+                        args.push("--thesis");
+                    }
+                    all.push(case(&format!("simulate-{cycle}-m{model}-{mode}-{feed_forward}"), &args));
+                }
+            }
+        }
+    }
+    all.push(case("simulate-default-report", &["simulate", "--out", "OUT"]));
+    all.push(case("simulate-all", &["simulate", "--cycle", "all", "--out", "OUT", "--no-report"]));
+    all.push(case(
+        "simulate-efficiency-from-map",
+        &["simulate", "--efficiency-from", "map", "--model", "2", "--out", "OUT", "--no-report"],
+    ));
+    let maps: [(&str, &[&str]); 4] = [
+        ("standin-xlsx", &["data/motors/s3m3_standin.xlsx"]),
+        (
+            "standin-csv",
+            &["data/motors/s3m3_standin_map.csv", "--envelope", "data/motors/s3m3_standin_envelope.csv"],
+        ),
+        (
+            "pm25-grid",
+            &[
+                "data/motors/public/advisor_mc_pm25_grid.csv",
+                "--envelope",
+                "data/motors/public/advisor_mc_pm25_envelope.csv",
+            ],
+        ),
+        ("prius-long", &["data/motors/public/advisor_mc_prius_jpn_long.csv"]),
+    ];
+    let variants: [(&str, &[&str]); 4] = [
+        ("default", &[]),
+        ("regions2", &["--regions", "2"]),
+        ("auto", &["--model", "auto"]),
+        ("weights-cycle", &["--weights", "cycle"]),
+    ];
+    for (map, map_args) in maps {
+        for (variant, variant_args) in variants {
+            let mut args = vec!["calibrate"];
+            args.extend_from_slice(map_args);
+            args.extend_from_slice(variant_args);
+            args.extend_from_slice(&["--out", "OUT"]);
+            all.push(case(&format!("calibrate-{map}-{variant}"), &args));
+        }
+    }
+    all.push(case("tune-m1", &["tune", "--model", "1", "--out", "OUT/driver.toml"]));
+    all.push(case("tune-m2", &["tune", "--model", "2", "--out", "OUT/driver.toml"]));
+    all
+}
+
+/// Every file under `dir`, as paths relative to `base` with `/` separators.
+fn files_under(dir: &Path, base: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            files_under(&path, base, out);
+        } else if let Ok(relative) = path.strip_prefix(base) {
+            out.push(relative.to_path_buf());
+        }
+    }
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().fold(String::with_capacity(64), |mut s, b| {
+        use std::fmt::Write as _;
+        let _ = write!(s, "{b:02x}");
+        s
+    })
+}
+
+/// Run every case into `outputs` and return (relative path → SHA-256).
+fn run_all(outputs: &Path) -> BTreeMap<String, String> {
+    let cases = cases();
+    // Two at a time: the machine has two cores, and each run is one process.
+    std::thread::scope(|scope| {
+        for half in cases.chunks(cases.len().div_ceil(2)) {
+            scope.spawn(move || {
+                for c in half {
+                    let out = outputs.join(&c.name);
+                    let out_s = out.display().to_string();
+                    let args: Vec<String> = c.args.iter().map(|a| a.replace("OUT", &out_s)).collect();
+                    let o = Command::new(env!("CARGO_BIN_EXE_evld"))
+                        .args(&args)
+                        .current_dir(common::root())
+                        .output()
+                        .expect("evld runs");
+                    assert!(
+                        o.status.success(),
+                        "{}: evld {} failed: {}",
+                        c.name,
+                        args.join(" "),
+                        common::stderr(&o)
+                    );
+                }
+            });
+        }
+    });
+    let mut files = Vec::new();
+    files_under(outputs, outputs, &mut files);
+    files
+        .into_iter()
+        .map(|relative| {
+            let bytes = std::fs::read(outputs.join(&relative)).expect("output readable");
+            let name =
+                relative.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
+            (name, sha256_hex(&bytes))
+        })
+        .collect()
+}
+
+fn manifest_path() -> PathBuf {
+    common::root().join("tests/byte_identity.sha256")
+}
+
+fn render(hashes: &BTreeMap<String, String>) -> String {
+    use std::fmt::Write as _;
+    hashes.iter().fold(String::new(), |mut s, (name, hash)| {
+        let _ = writeln!(s, "{hash}  {name}");
+        s
+    })
+}
+
+fn parse(text: &str) -> BTreeMap<String, String> {
+    text.lines()
+        .filter_map(|l| l.split_once("  "))
+        .map(|(hash, name)| (name.to_owned(), hash.to_owned()))
+        .collect()
+}
+
+#[test]
+fn every_bundled_run_gives_the_recorded_bytes() {
+    let temp = tempfile::tempdir().unwrap();
+    let keep = std::env::var_os("EVLD_KEEP_OUTPUTS").map(PathBuf::from);
+    let outputs = keep.clone().unwrap_or_else(|| temp.path().to_path_buf());
+    if keep.is_some() {
+        let _ = std::fs::remove_dir_all(&outputs);
+        std::fs::create_dir_all(&outputs).unwrap();
+    }
+    let hashes = run_all(&outputs);
+    assert!(hashes.len() > 150, "only {} outputs", hashes.len());
+    if std::env::var_os("EVLD_RECORD_OUTPUTS").is_some() {
+        std::fs::write(manifest_path(), render(&hashes)).unwrap();
+        return;
+    }
+    let recorded = parse(&std::fs::read_to_string(manifest_path()).expect("tests/byte_identity.sha256"));
+    let mut differences = Vec::new();
+    for (name, hash) in &hashes {
+        match recorded.get(name) {
+            Some(r) if r == hash => {}
+            Some(_) => differences.push(format!("changed: {name}")),
+            None => differences.push(format!("new:     {name}")),
+        }
+    }
+    for name in recorded.keys().filter(|n| !hashes.contains_key(*n)) {
+        differences.push(format!("missing: {name}"));
+    }
+    assert!(
+        differences.is_empty(),
+        "{} of {} outputs differ from tests/byte_identity.sha256 (re-record with \
+         EVLD_RECORD_OUTPUTS=1 only when the change is meant to change them):\n{}",
+        differences.len(),
+        hashes.len(),
+        differences.join("\n")
+    );
+}
