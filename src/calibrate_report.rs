@@ -8,7 +8,7 @@ use evld_fit::{Calibration, LossInterpolator, Quadrants, Regions};
 use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
 use evld_io::{read_cycle, read_vehicle};
 use evld_report::{CalibrateReport, FitPoint, Table};
-use evld_sim::{LossModel, Motor, SimSettings, battery_energy_with, simulate};
+use evld_sim::{LossModel, Motor, SimSettings, Summary, battery_energy_with, simulate};
 use std::path::Path;
 
 fn file_name(path: &Path) -> String {
@@ -85,7 +85,7 @@ fn cycle_check(
             return Ok((table, record));
         }
     };
-    let summary = trace.summary();
+    let summary = Summary::of(&trace);
     let km = summary.distance_m / 1000.0;
     let model_j = battery_energy_with(&trace, |t, w| fit.loss_w(t, w));
     // A run whose battery gains energy over the cycle, or that does not follow the cycle (a

@@ -266,7 +266,7 @@ fn run_all(args: &SimulateArgs) -> Result<()> {
         inputs.cycle = read_cycle(&inputs.cycle_path).context("reading the driving cycle")?;
         let trace = simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
             .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
-        let s = *trace.summary();
+        let s = Summary::of(&trace);
         let km = s.distance_m / 1000.0;
         let map_wh_km = map_energy_j(losses.as_ref(), &trace).map(|j| j_to_wh(j) / km);
         let at_limit_s: f64 = trace
@@ -322,7 +322,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let inputs = SimInputs::load(args)?;
     let trace = simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
         .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
-    let summary = *trace.summary();
+    let summary = Summary::of(&trace);
     crate::say!(
         "EV Model {} ({}) on {}: {} samples, {:.0} s",
         inputs.settings.driver.number(),

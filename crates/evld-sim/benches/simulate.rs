@@ -1,14 +1,12 @@
-//! One WLTC class 3b run (1801 samples) of each EV model with post-processing (motor,
-//! battery, state of charge and the summary, all computed by `simulate`), and the same run
-//! with every per-sample record rebuilt from the trace afterwards (what trace.csv and the
-//! report read), and the driver-and-vehicle pass alone (`…_dynamics_only`; the motor and
-//! battery pass is the difference).
+//! One WLTC class 3b run (1801 samples) of each EV model: `simulate`, whose trace holds every
+//! sample's record (trace.csv's rows: driver, forces, motor, battery, state of charge), and
+//! the same run with its summary (`…_with_summary`, what `evld simulate` computes).
 //!
 //! `cargo bench -p evld-sim --bench simulate`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use evld_sim::{
-    DriveCycle, DriverModel, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Vehicle, simulate,
+    DriveCycle, DriverModel, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Summary, Vehicle, simulate,
     thesis_city_car,
 };
 use std::hint::black_box;
@@ -40,16 +38,13 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("wltc3b_{name}"), |b| {
             b.iter(|| {
                 let trace = simulate(&vehicle, &motor, black_box(&cycle), &settings).unwrap();
-                black_box(*trace.summary())
+                black_box(trace.records().len())
             });
         });
-        c.bench_function(&format!("wltc3b_{name}_dynamics_only"), |b| {
-            b.iter(|| evld_sim::simulate_dynamics_only(&vehicle, &motor, black_box(&cycle), &settings));
-        });
-        c.bench_function(&format!("wltc3b_{name}_with_records"), |b| {
+        c.bench_function(&format!("wltc3b_{name}_with_summary"), |b| {
             b.iter(|| {
                 let trace = simulate(&vehicle, &motor, black_box(&cycle), &settings).unwrap();
-                black_box(trace.steps().map(|r| r.battery_current_a).sum::<f64>())
+                black_box(Summary::of(&trace))
             });
         });
     }

@@ -30,6 +30,29 @@ pub fn battery_current(params: &BatteryParams, terminal_power_w: f64) -> Battery
     BatteryDraw { current_a: 2.0 * terminal_power_w / (v + discriminant.sqrt()), deliverable: true }
 }
 
+/// The state of charge at the start of each sample, from the charge each sample draws
+/// (I·Δt/Q, as a fraction of the capacity): SOC_{k+1} = SOC_k − I_k·Δt_k/Q.
+///
+/// The draws are summed four samples at a time (within a block, the partial sums of its
+/// draws; the running value takes one subtraction a block), so the rounding grows a quarter
+/// as fast as with one subtraction a sample.
+pub(crate) fn state_of_charge_frac(initial_soc_frac: f64, draws_frac: impl Iterator<Item = f64>) -> Vec<f64> {
+    let draws: Vec<f64> = draws_frac.collect();
+    let mut soc = Vec::with_capacity(draws.len());
+    let mut soc_frac = initial_soc_frac;
+    let mut blocks = draws.chunks_exact(4);
+    for d in &mut blocks {
+        let before = [0.0, d[0], d[0] + d[1], (d[0] + d[1]) + d[2]];
+        soc.extend(before.iter().map(|b| soc_frac - b));
+        soc_frac -= before[3] + d[3];
+    }
+    for d in blocks.remainder() {
+        soc.push(soc_frac);
+        soc_frac -= d;
+    }
+    soc
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

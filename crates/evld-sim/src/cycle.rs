@@ -119,14 +119,9 @@ impl DriveCycle {
 
     /// The time step t_{k+1} − t_k [s] when it is the same number at every sample (as the
     /// difference of the stored times, to the bit, as in a cycle sampled at 1 Hz); `None`
-    /// when the steps vary. The simulation then treats the step as a constant of its loop.
+    /// when the steps vary.
     pub fn uniform_step_s(&self) -> Option<f64> {
         self.uniform_step_s
-    }
-
-    /// The sample times and reference speeds, shared.
-    pub(crate) fn shared_samples(&self) -> (Arc<[f64]>, Arc<[f64]>) {
-        (Arc::clone(&self.time_s), Arc::clone(&self.speed_mps))
     }
 
     /// Duration from first to last sample [s].

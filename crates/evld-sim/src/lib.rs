@@ -32,7 +32,7 @@
 //! let speed: Vec<f64> = time.iter().map(|t| (t / 4.0).min(10.0)).collect();
 //! let cycle = DriveCycle::new("ramp", time, speed).unwrap();
 //! let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default()).unwrap();
-//! let summary = trace.summary();
+//! let summary = Summary::of(&trace);
 //! assert!((summary.max_speed_mps - 10.0).abs() < 0.3);
 //! ```
 #![warn(missing_docs)]
@@ -40,16 +40,20 @@
 #![forbid(unsafe_code)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
+// In dependency order: each module uses only those above it.
 mod battery;
 mod cycle;
 mod efficiency_map;
 mod envelope;
 mod error;
-mod evaluation;
+mod limit;
 mod losses;
+mod motor;
 mod pid;
 mod powertrain;
+mod settings;
 mod simulate;
+mod step;
 mod summary;
 mod trace;
 mod tune;
@@ -60,14 +64,14 @@ pub use cycle::{DriveCycle, MAX_CYCLE_SAMPLES};
 pub use efficiency_map::{EfficiencyMap, MAX_MAP_POINTS, MapPoint};
 pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use error::SimError;
+pub use limit::Limit;
 pub use losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
+pub use motor::Motor;
 pub use pid::{Pid, PidGains, PidTerms};
 pub use powertrain::STANDSTILL_SPEED_MPS;
-pub use simulate::{
-    DriverModel, FeedForward, Mode, Motor, SimSettings, THESIS_MAX_SPEED_MPS, coast_down, simulate,
-    simulate_dynamics_only,
-};
+pub use settings::{DriverModel, FeedForward, Mode, ModeChoices, SimSettings, THESIS_MAX_SPEED_MPS};
+pub use simulate::{coast_down, simulate};
 pub use summary::{Summary, battery_energy_with};
-pub use trace::{Limit, SimTrace, StepRecord, Steps};
+pub use trace::{SimTrace, StepRecord};
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};
 pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};

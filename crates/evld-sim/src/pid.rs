@@ -70,14 +70,6 @@ pub struct PidTerms {
     pub derivative: f64,
 }
 
-impl PidTerms {
-    /// The command u = P + I + D.
-    #[inline]
-    pub fn command(&self) -> f64 {
-        self.proportional + self.integral + self.derivative
-    }
-}
-
 /// State of the discrete PID: backward-difference derivative, rectangle-rule integral.
 #[derive(Debug, Clone, Copy)]
 pub struct Pid {
@@ -109,16 +101,10 @@ impl Pid {
         }
     }
 
-    /// The command this sample will give, as u = c·e + K with c = Kp + Ki·dt + Kd/dt and
-    /// K = Ki·∫e_prev − Kd·e_prev/dt: both computable before the error is known, which takes
-    /// the PID's arithmetic off the simulation's speed feedback path. Equal to
-    /// [`Self::update`]'s P + I + D up to rounding.
-    #[inline]
-    pub fn command_for(&self, error: f64, dt_s: f64, inverse_dt_per_s: f64) -> f64 {
-        self.command_with(error, self.gains.step_gain(dt_s, inverse_dt_per_s))
-    }
-
-    /// [`Self::command_for`] with the step's part of the law given ([`PidGains::step_gain`]).
+    /// The command this sample will give, as u = c·e + K with c = Kp + Ki·dt + Kd/dt (the
+    /// step's part of the law, [`PidGains::step_gain`]) and K = Ki·∫e_prev − Kd·e_prev/dt:
+    /// both computable before the error is known, which takes the PID's arithmetic off the
+    /// simulation's speed feedback path. Equal to [`Self::update`]'s P + I + D up to rounding.
     #[inline]
     pub(crate) fn command_with(&self, error: f64, step: StepGain) -> f64 {
         step.c * error + self.offset(step)
@@ -131,8 +117,7 @@ impl Pid {
         self.gains.ki * self.error_integral - step.kd_per_dt * self.previous_error
     }
 
-    /// [`Self::command_for`] with e = v_ref − v and the step's part of the law given
-    /// ([`PidGains::step_gain`]), re-associated as u = (c·v_ref + K) − c·v, so
+    /// [`Self::command_with`] with e = v_ref − v, re-associated as u = (c·v_ref + K) − c·v, so
     /// that the speed enters through one multiply and one subtract. Equal up to rounding.
     #[inline]
     pub(crate) fn command_at(&self, reference_mps: f64, speed_mps: f64, step: StepGain) -> f64 {
@@ -152,6 +137,81 @@ impl Pid {
     pub fn back_calculate(&mut self, terms: &PidTerms, command: f64) {
         if self.gains.ki > 0.0 {
             self.error_integral = (command - terms.proportional - terms.derivative) * self.inverse_ki;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GAINS: PidGains = PidGains { kp: 20.0, ki: 4.0, kd: 2.0 };
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1.0)
+    }
+
+    /// Two samples by hand: dt = 0.5 s, e = 1 then 3 m/s.
+    #[test]
+    fn update_is_the_rectangle_rule_integral_and_the_backward_difference() {
+        let mut pid = Pid::new(GAINS);
+        let first = pid.update(1.0, 0.0, 0.0);
+        // The first sample has no step back: no integral, no derivative.
+        assert!(
+            close(first.proportional, 20.0) && close(first.integral, 0.0) && close(first.derivative, 0.0)
+        );
+        let second = pid.update(3.0, 0.5, 2.0);
+        assert!(close(second.proportional, 60.0), "{second:?}");
+        // ∫e = 3·0.5 = 1.5 m, Ki·∫e = 6; ė = (3 − 1)/0.5 = 4 m/s², Kd·ė = 8.
+        assert!(close(second.integral, 6.0), "{second:?}");
+        assert!(close(second.derivative, 8.0), "{second:?}");
+    }
+
+    /// The folded forms give P + I + D of the same sample, before the state is advanced.
+    #[test]
+    fn the_folded_command_forms_equal_p_plus_i_plus_d() {
+        let mut pid = Pid::new(GAINS);
+        pid.update(1.0, 0.0, 0.0);
+        let step = GAINS.step_gain(0.5, 2.0);
+        // c = 20 + 4·0.5 + 2·2 = 26; K = Ki·0 − Kd·1/0.5 = −4: u(e = 3) = 74 = 60 + 6 + 8.
+        assert!(close(pid.command_with(3.0, step), 74.0));
+        assert!(close(pid.command_at(10.0, 7.0, step), 74.0));
+        let terms = pid.update(3.0, 0.5, 2.0);
+        assert!(close(terms.proportional + terms.integral + terms.derivative, 74.0));
+    }
+
+    /// Back-calculation sets the integral so that the next P + I + D is the clamped command,
+    /// and hold records the error without integrating.
+    #[test]
+    fn back_calculation_and_hold() {
+        let mut pid = Pid::new(GAINS);
+        pid.update(1.0, 0.0, 0.0);
+        let terms = pid.update(3.0, 0.5, 2.0);
+        pid.back_calculate(&terms, 70.0);
+        // ∫e = (70 − 60 − 8)/Ki = 0.5 m: the next sample's integral term starts from Ki·0.5 = 2.
+        let next = pid.update(0.0, 0.5, 2.0);
+        assert!(close(next.integral, 2.0), "{next:?}");
+        pid.hold(5.0);
+        let after_hold = pid.update(5.0, 0.5, 2.0);
+        assert!(close(after_hold.derivative, 0.0), "{after_hold:?}");
+        assert!(close(after_hold.integral, 4.0 * (0.5 + 2.5)), "{after_hold:?}");
+        // Without an integral gain there is nothing to correct.
+        let mut pd = Pid::new(PidGains { ki: 0.0, ..GAINS });
+        let terms = pd.update(3.0, 0.5, 2.0);
+        pd.back_calculate(&terms, 0.0);
+        assert!(close(pd.update(3.0, 0.5, 2.0).integral, 0.0));
+    }
+
+    #[test]
+    fn gains_must_be_finite_and_not_negative() {
+        assert!(GAINS.validate("pedal").is_ok());
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            for gains in
+                [PidGains { kp: bad, ..GAINS }, PidGains { ki: bad, ..GAINS }, PidGains { kd: bad, ..GAINS }]
+            {
+                let err = gains.validate("force").unwrap_err().to_string();
+                assert!(err.contains("driver.force."), "{err}");
+            }
         }
     }
 }

@@ -1,14 +1,15 @@
-//! The per-sample relations of vehicle, driver and motor, in one place for the simulation
-//! loop and for the trace's record reconstruction: a record re-derived from a trace repeats
-//! the loop's arithmetic operation for operation, so it holds the loop's values bit for bit.
+//! The constants of one run and the relations between a sample's quantities: shaft speed,
+//! traction and braking limits, road load, feed-forward, the demanded force, the motor torque
+//! and the motor and battery state. [`crate::step`] composes them into one sample.
 // The relations are inlined into the simulation loop, where their constants stay in registers.
 #![allow(clippy::inline_always)]
 
 use crate::battery::{BatteryDraw, battery_current};
 use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
 use crate::losses::{LossBreakdown, LossModel};
+use crate::motor::Motor;
 use crate::pid::PidGains;
-use crate::simulate::{DriverModel, FeedForward, Mode, Motor, SimSettings};
+use crate::settings::{DriverModel, FeedForward, ModeChoices, SimSettings};
 use crate::vehicle::{BatteryParams, RoadLoad, Vehicle};
 
 /// Below this speed a vehicle whose reference is zero counts as standing still [m/s]: far
@@ -17,46 +18,38 @@ use crate::vehicle::{BatteryParams, RoadLoad, Vehicle};
 /// road-load feed-forward hold the car "rolling" against C_0 at standstill, motor losses on.
 pub const STANDSTILL_SPEED_MPS: f64 = 1e-9;
 
-/// The run's modelling choices, as the loop knows them at compile time and the record
-/// rebuild reads them from the run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Choices {
-    /// The printed thesis's behaviour.
-    pub(crate) thesis: bool,
+/// The constants of one run and the relations between a sample's quantities.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Powertrain {
+    /// The mode's modelling choices.
+    pub(crate) choices: ModeChoices,
     /// EV Model 1 (pedal); otherwise Model 2 (force).
     pub(crate) pedal: bool,
     /// The inertial feed-forward.
     pub(crate) inertia: bool,
-}
-
-/// The constants of one run and the relations between a sample's quantities.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Powertrain {
-    choices: Choices,
     pub(crate) tau_per_m: f64,
     pub(crate) max_shaft_radps: f64,
     pub(crate) mass_kg: f64,
     pub(crate) inverse_mass_per_kg: f64,
     road: RoadLoad,
     pub(crate) gains: PidGains,
-    /// Physics mode's traction limit: the envelope's segments as force-against-vehicle-speed
-    /// lines F = a + b·v (one multiply-add on the feedback path instead of ω = τ·v, the
-    /// torque interpolation and T·τ·η).
+    /// The linear envelope as force-against-vehicle-speed lines F = a + b·v (one
+    /// multiply-add on the feedback path instead of ω = τ·v, the torque interpolation and
+    /// T·τ·η).
     force_lines: ForceEnvelope,
-    /// Thesis mode's: the torque envelope read at the clamped shaft speed, nearest point
-    /// (copied for thesis runs only).
-    envelope: Option<MotorEnvelope>,
+    /// The torque envelope, read at the (clamped) shaft speed for the nearest-point lookup.
+    envelope: MotorEnvelope,
     tau_eta: f64,
     pub(crate) inverse_tau_eta: f64,
-    /// Available torque to braking force: τ·η (thesis, dividing by η both ways) or τ/η.
-    pub(crate) braking_tau: f64,
+    /// Available torque to braking force: τ·η (dividing by η both ways) or τ/η.
+    braking_tau: f64,
     /// Braking limit per traction limit, (1/(τ·η))·braking_tau.
     pub(crate) braking_per_traction: f64,
-    pub(crate) eta_over_tau: f64,
-    pub(crate) losses: LossModel,
+    eta_over_tau: f64,
+    losses: LossModel,
     pub(crate) battery: BatteryParams,
     pub(crate) inverse_charge_per_as: f64,
-    /// The limit lines of the records: the envelope's, or (thesis) the cycle's maxima.
+    /// The envelope's limit lines.
     pub(crate) lines: LimitLines,
 }
 
@@ -72,22 +65,21 @@ pub(crate) struct MotorState {
 
 impl Powertrain {
     pub(crate) fn new(vehicle: &Vehicle, motor: &Motor, settings: SimSettings) -> Self {
-        let thesis = settings.mode == Mode::Thesis;
+        let choices = settings.mode.choices();
         let tau = vehicle.tau_per_m();
         let eta = vehicle.transmission_efficiency_frac();
         let tau_eta = tau * eta;
         let mut road = *vehicle.road_load();
-        if thesis {
+        if choices.ignore_c1 {
             road.c1_n_per_mps = 0.0;
         }
+        let braking_tau = if choices.transmission_divides_both_ways { tau_eta } else { tau / eta };
         let battery = *vehicle.battery();
         let envelope = &motor.envelope;
         Self {
-            choices: Choices {
-                thesis,
-                pedal: settings.driver == DriverModel::Pedal,
-                inertia: settings.feed_forward == FeedForward::RoadLoadAndInertia,
-            },
+            choices,
+            pedal: settings.driver == DriverModel::Pedal,
+            inertia: settings.feed_forward == FeedForward::RoadLoadAndInertia,
             tau_per_m: tau,
             max_shaft_radps: envelope.max_speed_radps(),
             mass_kg: vehicle.equivalent_mass_kg(),
@@ -98,11 +90,11 @@ impl Powertrain {
                 DriverModel::Force => vehicle.params().force_gains,
             },
             force_lines: ForceEnvelope::new(envelope, tau, tau_eta),
-            envelope: thesis.then(|| envelope.clone()),
+            envelope: envelope.clone(),
             tau_eta,
             inverse_tau_eta: 1.0 / tau_eta,
-            braking_tau: if thesis { tau_eta } else { tau / eta },
-            braking_per_traction: (1.0 / tau_eta) * if thesis { tau_eta } else { tau / eta },
+            braking_tau,
+            braking_per_traction: (1.0 / tau_eta) * braking_tau,
             eta_over_tau: eta / tau,
             losses: motor.losses,
             battery,
@@ -111,16 +103,11 @@ impl Powertrain {
         }
     }
 
-    /// ω = τ·v, clamped to [0, ω_max] by the printed thesis.
+    /// ω = τ·v, clamped to [0, ω_max] where the mode clamps speeds.
     #[inline(always)]
-    pub(crate) fn shaft_speed_radps(&self, c: Choices, speed_mps: f64) -> f64 {
+    pub(crate) fn shaft_speed_radps(&self, speed_mps: f64) -> f64 {
         let w = speed_mps * self.tau_per_m;
-        if c.thesis { w.clamp(0.0, self.max_shaft_radps) } else { w }
-    }
-
-    /// The run's modelling choices.
-    pub(crate) fn choices(&self) -> Choices {
-        self.choices
+        if self.choices.clamp_speeds { w.clamp(0.0, self.max_shaft_radps) } else { w }
     }
 
     /// The largest wheel force the motor gives at `speed_mps` (shaft speed `shaft_radps`),
@@ -128,17 +115,16 @@ impl Powertrain {
     #[inline(always)]
     pub(crate) fn traction_limit_n(
         &self,
-        c: Choices,
         speed_mps: f64,
         shaft_radps: f64,
         cursor: &mut TractionCursor,
     ) -> f64 {
-        match &self.envelope {
-            Some(envelope) if c.thesis => {
-                envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
+        match self.choices.envelope_interpolation {
+            Interpolation::Nearest => {
+                self.envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
                     * self.tau_eta
             }
-            _ => self.force_lines.force_at(speed_mps, cursor),
+            Interpolation::Linear => self.force_lines.force_at(speed_mps, cursor),
         }
     }
 
@@ -149,7 +135,7 @@ impl Powertrain {
         (available_torque_nm, available_torque_nm * self.braking_tau)
     }
 
-    /// F_res = C_0 + (C_1 + C_2·v)·v [N] (C_1 = 0 in the thesis).
+    /// F_res = C_0 + (C_1 + C_2·v)·v [N].
     #[inline(always)]
     pub(crate) fn road_load_n(&self, speed_mps: f64) -> f64 {
         let r = &self.road;
@@ -157,18 +143,16 @@ impl Powertrain {
     }
 
     /// The inertial feed-forward m_tot·(v_ref,k+1 − v_ref,k)/Δt, when it applies: with
-    /// [`FeedForward::RoadLoadAndInertia`] (`c.inertia`, a constant in the loop), a next
-    /// sample and Δt > 0.
+    /// [`FeedForward::RoadLoadAndInertia`], a next sample and Δt > 0.
     #[inline(always)]
     pub(crate) fn inertia_force_n(
         &self,
-        c: Choices,
         reference_mps: f64,
         next_reference_mps: Option<f64>,
         dt_s: f64,
     ) -> Option<f64> {
         match next_reference_mps {
-            Some(next) if c.inertia && dt_s > 0.0 => Some(self.mass_kg * (next - reference_mps) / dt_s),
+            Some(next) if self.inertia && dt_s > 0.0 => Some(self.mass_kg * (next - reference_mps) / dt_s),
             _ => None,
         }
     }
@@ -182,31 +166,34 @@ impl Powertrain {
         }
     }
 
-    /// Standing still with nothing to do (physics mode: v ≤ [`STANDSTILL_SPEED_MPS`] and
-    /// v_ref = 0): no traction, no wind-up, and the next speed is 0. A driver
-    /// who reads the trace ahead (inertial feed-forward) already pushes in the sample before
-    /// the launch.
+    /// Standing still with nothing to do (where the mode holds the car at standstill:
+    /// v ≤ [`STANDSTILL_SPEED_MPS`] and v_ref = 0): no traction, no wind-up, and the next
+    /// speed is 0. A driver who reads the trace ahead (inertial feed-forward) already pushes
+    /// in the sample before the launch.
     #[inline(always)]
     pub(crate) fn at_rest(
-        c: Choices,
+        &self,
         speed_mps: f64,
         reference_mps: f64,
         next_reference_mps: Option<f64>,
     ) -> bool {
-        let launching = c.inertia && next_reference_mps.is_some_and(|r| r > 0.0);
-        !c.thesis && speed_mps <= STANDSTILL_SPEED_MPS && reference_mps <= 0.0 && !launching
+        let launching = self.inertia && next_reference_mps.is_some_and(|r| r > 0.0);
+        self.choices.hold_at_standstill
+            && speed_mps <= STANDSTILL_SPEED_MPS
+            && reference_mps <= 0.0
+            && !launching
     }
 
     /// The force the driver's (saturated-pedal or force) command asks for [N].
     #[inline(always)]
     pub(crate) fn demanded_force_n(
-        c: Choices,
+        &self,
         command: f64,
         traction_limit_n: f64,
         braking_limit_n: f64,
         feed_forward_n: f64,
     ) -> f64 {
-        if c.pedal {
+        if self.pedal {
             let scale_n = if command >= 0.0 { traction_limit_n } else { braking_limit_n };
             Self::pedal_force_n(command, scale_n, feed_forward_n)
         } else {
@@ -222,31 +209,30 @@ impl Powertrain {
     }
 
     /// Motor torque of a wheel force: through the transmission, η_trans dividing when
-    /// motoring and multiplying when braking (the thesis divides both ways) [N·m].
+    /// motoring and multiplying when braking (or dividing both ways) [N·m].
     #[inline(always)]
-    pub(crate) fn torque_nm(&self, c: Choices, applied_force_n: f64) -> f64 {
-        if c.thesis || applied_force_n >= 0.0 {
+    pub(crate) fn torque_nm(&self, applied_force_n: f64) -> f64 {
+        if self.choices.transmission_divides_both_ways || applied_force_n >= 0.0 {
             applied_force_n * self.inverse_tau_eta
         } else {
             applied_force_n * self.eta_over_tau
         }
     }
 
-    /// Losses, power, efficiency and battery draw at (torque, shaft speed). Physics counts
-    /// losses whenever the machine turns or carries torque; the thesis wherever v ≠ 0.
+    /// Losses, power, efficiency and battery draw at (torque, shaft speed): losses whenever
+    /// the machine turns or carries torque (or, where the mode says so, wherever v > 0).
     #[inline(always)]
-    pub(crate) fn motor_state(
-        &self,
-        c: Choices,
-        speed_mps: f64,
-        shaft_radps: f64,
-        torque_nm: f64,
-    ) -> MotorState {
-        let turning = if c.thesis { speed_mps > 0.0 } else { shaft_radps > 0.0 || torque_nm.abs() > 0.0 };
+    pub(crate) fn motor_state(&self, speed_mps: f64, shaft_radps: f64, torque_nm: f64) -> MotorState {
+        let turning = if self.choices.losses_only_when_moving {
+            speed_mps > 0.0
+        } else {
+            shaft_radps > 0.0 || torque_nm.abs() > 0.0
+        };
         let losses =
             if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
         let mechanical_power_w = torque_nm * shaft_radps;
-        let efficiency_frac = efficiency_frac(c.thesis, mechanical_power_w, losses.total_w);
+        let efficiency_frac =
+            efficiency_frac(self.choices.thesis_generator_efficiency, mechanical_power_w, losses.total_w);
         let battery_power_w = mechanical_power_w + losses.total_w;
         MotorState {
             losses,
@@ -262,10 +248,10 @@ impl Powertrain {
 /// [`crate::motor_efficiency_frac`]) or the printed thesis's |P|/(|P| + P_loss)
 /// ([`crate::thesis_efficiency_frac`]); the same values as those functions, bit for bit.
 #[inline(always)]
-fn efficiency_frac(thesis: bool, mechanical_power_w: f64, loss_w: f64) -> Option<f64> {
+fn efficiency_frac(thesis_generator: bool, mechanical_power_w: f64, loss_w: f64) -> Option<f64> {
     let p = mechanical_power_w.abs();
     if p > 0.0 {
-        let generating = !thesis && mechanical_power_w < 0.0;
+        let generating = !thesis_generator && mechanical_power_w < 0.0;
         let (numerator, denominator) = if generating { (p - loss_w, p) } else { (p, p + loss_w) };
         let q = numerator / denominator;
         Some(if generating { q.max(0.0) } else { q })

@@ -1,8 +1,7 @@
-//! The thesis's Table 5 and consumption figures, as pure functions of a trace.
+//! The thesis's Table 5 and consumption figures, as a pure function of a trace.
 
-use crate::powertrain::MotorState;
-use crate::trace::{Limit, SimTrace};
-use crate::vehicle::BatteryParams;
+use crate::limit::Limit;
+use crate::trace::{SimTrace, StepRecord};
 use serde::Serialize;
 
 /// Maxima and totals of one run (SI units).
@@ -56,165 +55,97 @@ pub struct Summary {
     pub range_m: Option<f64>,
 }
 
-/// The summary of a run, accumulated sample by sample (by the simulation loop, and by the
-/// tests that recount a trace's records).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct SummaryBuilder {
-    s: Summary,
-    squared_error: f64,
-    unlimited: usize,
-    capacity_j: f64,
-}
-
-/// What the summary reads of one sample.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct SampleFacts {
-    pub(crate) time_s: f64,
-    pub(crate) speed_mps: f64,
-    /// The next sample's speed, `None` for the last sample.
-    pub(crate) next_speed_mps: Option<f64>,
-    pub(crate) dt_s: f64,
-    pub(crate) speed_error_mps: f64,
-    pub(crate) applied_force_n: f64,
-    pub(crate) torque_nm: f64,
-    pub(crate) limit: Limit,
-    pub(crate) soc_frac: f64,
-}
-
-impl SummaryBuilder {
-    pub(crate) fn new(battery: &BatteryParams) -> Self {
+impl Summary {
+    /// The maxima and totals of a run's records.
+    ///
+    /// Maxima start at 0 (the PID error's at −∞); energies are rectangle-rule sums
+    /// Σ x_k·(t_{k+1} − t_k), the distance the trapezoid rule; the RMS error is over the
+    /// samples without a limit flag (0 when there are none). Every maximum and sum runs over
+    /// four interleaved lanes (sample k in lane k mod 4, lanes combined as
+    /// (l_0 + l_1) + (l_2 + l_3)): the order the simulation's results were first recorded
+    /// in, kept so that they stay the same numbers to the bit.
+    pub fn of(trace: &SimTrace) -> Self {
+        let r = trace.records();
+        let n = r.len();
+        let dt_s = |k: usize| if k + 1 < n { r[k + 1].time_s - r[k].time_s } else { 0.0 };
+        let max = |start: f64, f: fn(&StepRecord) -> f64| lane_max(r, start, |_, x| f(x));
+        let energy = |f: fn(&StepRecord) -> f64| lane_sum(r, |k, x| f(x) * dt_s(k));
+        let traction_limited_steps = r.iter().filter(|x| x.limit == Limit::Traction).count();
+        let braking_limited_steps = r.iter().filter(|x| x.limit == Limit::Braking).count();
+        let limited_steps = traction_limited_steps + braking_limited_steps;
+        let unlimited = n - limited_steps;
+        let squared_error =
+            lane_sum(
+                r,
+                |_, x| {
+                    if x.limit == Limit::None { x.speed_error_mps * x.speed_error_mps } else { 0.0 }
+                },
+            );
+        let distance_m =
+            lane_sum(
+                r,
+                |k, x| if k + 1 < n { 0.5 * (x.speed_mps + r[k + 1].speed_mps) * dt_s(k) } else { 0.0 },
+            );
+        let battery_energy_j = energy(|x| x.battery_power_w);
+        let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
+        let capacity_j = trace.battery().capacity_j();
         Self {
-            s: Summary {
-                max_speed_mps: 0.0,
-                max_pid_error_mps: f64::NEG_INFINITY,
-                rms_error_unlimited_mps: 0.0,
-                max_efficiency_frac: 0.0,
-                max_tractive_force_n: 0.0,
-                max_tractive_torque_nm: 0.0,
-                max_battery_power_w: 0.0,
-                max_motor_power_w: 0.0,
-                max_copper_loss_w: 0.0,
-                max_iron_loss_w: 0.0,
-                max_windage_loss_w: 0.0,
-                max_total_loss_w: 0.0,
-                battery_energy_j: 0.0,
-                regenerated_energy_j: 0.0,
-                loss_energy_j: 0.0,
-                distance_m: 0.0,
-                consumption_j_per_m: 0.0,
-                limited_steps: 0,
-                traction_limited_steps: 0,
-                braking_limited_steps: 0,
-                first_traction_limit_s: None,
-                final_soc_frac: battery.initial_soc_frac,
-                range_m: None,
+            max_speed_mps: max(0.0, |x| x.speed_mps),
+            max_pid_error_mps: max(f64::NEG_INFINITY, |x| x.speed_error_mps),
+            rms_error_unlimited_mps: if unlimited > 0 {
+                (squared_error / unlimited as f64).sqrt()
+            } else {
+                0.0
             },
-            squared_error: 0.0,
-            unlimited: 0,
-            capacity_j: battery.capacity_j(),
+            max_efficiency_frac: max(0.0, |x| x.efficiency_frac.unwrap_or(0.0)),
+            max_tractive_force_n: max(0.0, |x| x.applied_force_n),
+            max_tractive_torque_nm: max(0.0, |x| x.torque_nm),
+            max_battery_power_w: max(0.0, |x| x.battery_power_w),
+            max_motor_power_w: max(0.0, |x| x.mechanical_power_w),
+            max_copper_loss_w: max(0.0, |x| x.losses.copper_w),
+            max_iron_loss_w: max(0.0, |x| x.losses.iron_w),
+            max_windage_loss_w: max(0.0, |x| x.losses.windage_w),
+            max_total_loss_w: max(0.0, |x| x.losses.total_w),
+            battery_energy_j,
+            regenerated_energy_j: -energy(|x| x.battery_power_w.min(0.0)),
+            loss_energy_j: energy(|x| x.losses.total_w),
+            distance_m,
+            consumption_j_per_m,
+            limited_steps,
+            traction_limited_steps,
+            braking_limited_steps,
+            first_traction_limit_s: r.iter().find(|x| x.limit == Limit::Traction).map(|x| x.time_s),
+            // Each sample records the state of charge at its start, and the last sample has
+            // no duration: the final state of charge is the last sample's.
+            final_soc_frac: r.last().map_or(trace.battery().initial_soc_frac, |x| x.soc_frac),
+            range_m: (consumption_j_per_m > 0.0).then(|| capacity_j / consumption_j_per_m),
         }
     }
+}
 
-    /// Add one sample.
-    #[inline]
-    pub(crate) fn add(&mut self, f: &SampleFacts, motor: &MotorState) {
-        // A trace holds finite numbers: a plain comparison is the maximum (one instruction,
-        // where f64::max also handles NaN).
-        let raise = |m: &mut f64, x: f64| {
-            if x > *m {
-                *m = x;
-            }
-        };
-        let s = &mut self.s;
-        let dt_s = f.dt_s;
-        raise(&mut s.max_speed_mps, f.speed_mps);
-        raise(&mut s.max_pid_error_mps, f.speed_error_mps);
-        raise(&mut s.max_efficiency_frac, motor.efficiency_frac.unwrap_or(0.0));
-        raise(&mut s.max_tractive_force_n, f.applied_force_n);
-        raise(&mut s.max_tractive_torque_nm, f.torque_nm);
-        raise(&mut s.max_battery_power_w, motor.battery_power_w);
-        raise(&mut s.max_motor_power_w, motor.mechanical_power_w);
-        raise(&mut s.max_copper_loss_w, motor.losses.copper_w);
-        raise(&mut s.max_iron_loss_w, motor.losses.iron_w);
-        raise(&mut s.max_windage_loss_w, motor.losses.windage_w);
-        raise(&mut s.max_total_loss_w, motor.losses.total_w);
-        s.battery_energy_j += motor.battery_power_w * dt_s;
-        s.regenerated_energy_j -= motor.battery_power_w.min(0.0) * dt_s;
-        s.loss_energy_j += motor.losses.total_w * dt_s;
-        if let Some(next) = f.next_speed_mps {
-            s.distance_m += 0.5 * (f.speed_mps + next) * dt_s;
-        }
-        match f.limit {
-            Limit::None => {
-                self.squared_error += f.speed_error_mps * f.speed_error_mps;
-                self.unlimited += 1;
-            }
-            Limit::Traction => {
-                s.traction_limited_steps += 1;
-                s.first_traction_limit_s.get_or_insert(f.time_s);
-            }
-            Limit::Braking => s.braking_limited_steps += 1,
-        }
-        // Each sample records the state of charge at its start, and the last sample has no
-        // duration: the final state of charge is the last sample's.
-        s.final_soc_frac = f.soc_frac;
-    }
+/// Lanes of the interleaved reductions.
+const LANES: usize = 4;
 
-    /// The limit counts, the count of unlimited samples and the first traction limit, read
-    /// off the flags, and the unlimited samples' squared error (the lane pass's parts of
-    /// [`Self::add`]).
-    pub(crate) fn set_limits(&mut self, time: &[f64], flags: &[u8], squared_error: f64) {
-        let s = &mut self.s;
-        s.traction_limited_steps = flags.iter().filter(|&&f| Limit::from_bits(f) == Limit::Traction).count();
-        s.braking_limited_steps = flags.iter().filter(|&&f| Limit::from_bits(f) == Limit::Braking).count();
-        s.first_traction_limit_s = flags
-            .iter()
-            .position(|&f| Limit::from_bits(f) == Limit::Traction)
-            .and_then(|k| time.get(k).copied());
-        self.squared_error = squared_error;
-        // Every sample is unlimited, traction-limited or braking-limited.
-        self.unlimited = flags.len() - s.traction_limited_steps - s.braking_limited_steps;
+/// max over the samples of `f(k, record)`, from `start`, over [`LANES`] interleaved lanes. A
+/// trace holds finite numbers: a plain comparison is the maximum.
+fn lane_max(records: &[StepRecord], start: f64, f: impl Fn(usize, &StepRecord) -> f64) -> f64 {
+    let mut lanes = [start; LANES];
+    for (k, record) in records.iter().enumerate() {
+        let (x, m) = (f(k, record), &mut lanes[k % LANES]);
+        if x > *m {
+            *m = x;
+        }
     }
+    lanes.iter().fold(start, |m, &x| if x > m { x } else { m })
+}
 
-    /// The maxima (in [`Summary`] field order, max_speed_mps … max_total_loss_w), the
-    /// energies and distance (battery, regenerated, loss, distance) and the final state of
-    /// charge, reduced by the lane pass.
-    pub(crate) fn set_from_lanes(&mut self, maxima: [f64; 11], sums: [f64; 4], final_soc_frac: Option<f64>) {
-        let s = &mut self.s;
-        [
-            s.max_speed_mps,
-            s.max_pid_error_mps,
-            s.max_efficiency_frac,
-            s.max_tractive_force_n,
-            s.max_tractive_torque_nm,
-            s.max_battery_power_w,
-            s.max_motor_power_w,
-            s.max_copper_loss_w,
-            s.max_iron_loss_w,
-            s.max_windage_loss_w,
-            s.max_total_loss_w,
-        ] = maxima;
-        [s.battery_energy_j, s.regenerated_energy_j, s.loss_energy_j, s.distance_m] = sums;
-        if let Some(soc) = final_soc_frac {
-            s.final_soc_frac = soc;
-        }
+/// Σ over the samples of `f(k, record)`, over [`LANES`] interleaved lanes.
+fn lane_sum(records: &[StepRecord], f: impl Fn(usize, &StepRecord) -> f64) -> f64 {
+    let mut lanes = [0.0; LANES];
+    for (k, record) in records.iter().enumerate() {
+        lanes[k % LANES] += f(k, record);
     }
-
-    /// The summary of the samples added.
-    pub(crate) fn finish(self) -> Summary {
-        let mut s = self.s;
-        s.limited_steps = s.traction_limited_steps + s.braking_limited_steps;
-        if self.unlimited > 0 {
-            s.rms_error_unlimited_mps = (self.squared_error / self.unlimited as f64).sqrt();
-        }
-        if s.distance_m > 0.0 {
-            s.consumption_j_per_m = s.battery_energy_j / s.distance_m;
-            if s.consumption_j_per_m > 0.0 {
-                s.range_m = Some(self.capacity_j / s.consumption_j_per_m);
-            }
-        }
-        s
-    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
 
 /// Battery energy of a trace re-evaluated with another loss function `loss_w(T, ω)` [J]:

@@ -2,9 +2,11 @@
 
 use crate::cycle::DriveCycle;
 use crate::error::SimError;
+use crate::limit::Limit;
+use crate::motor::Motor;
 use crate::pid::PidGains;
-use crate::simulate::{DriverModel, Motor, SimSettings, simulate};
-use crate::trace::Limit;
+use crate::settings::{DriverModel, SimSettings};
+use crate::simulate::simulate;
 use crate::vehicle::Vehicle;
 use argmin::core::{CostFunction, Error, Executor, State};
 use argmin::solver::neldermead::NelderMead;
@@ -76,16 +78,17 @@ pub fn tracking_score(
     let (mut sq, mut n_free, mut tv, mut n, mut limited) = (0.0, 0_usize, 0.0, 0_usize, 0_usize);
     for cycle in cycles {
         let trace = simulate(&vehicle, motor, cycle, &settings.sim)?;
-        let errors = trace.reference_speed_mps().iter().zip(trace.speed_mps()).map(|(r, v)| r - v);
-        for (i, (error, limit)) in errors.zip(trace.limits()).enumerate() {
-            if limit == Limit::None {
+        let records = trace.records();
+        for (i, record) in records.iter().enumerate() {
+            let error = record.speed_error_mps;
+            if record.limit == Limit::None {
                 sq += error * error;
                 n_free += 1;
             } else {
                 limited += 1;
             }
             if i > 0 {
-                tv += (trace.command()[i] - trace.command()[i - 1]).abs();
+                tv += (record.command - records[i - 1].command).abs();
             }
             n += 1;
         }

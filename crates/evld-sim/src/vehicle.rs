@@ -2,6 +2,7 @@
 
 use crate::error::SimError;
 use crate::pid::PidGains;
+use crate::settings::DriverModel;
 use serde::{Deserialize, Serialize};
 
 /// Coast-down road-load coefficients: F_res(v) = C_0 + C_1·v + C_2·v² [N].
@@ -199,11 +200,11 @@ impl Vehicle {
     }
 
     /// The same vehicle with other PID gains for `driver`.
-    pub fn with_gains(&self, driver: crate::DriverModel, gains: PidGains) -> Result<Self, SimError> {
+    pub fn with_gains(&self, driver: DriverModel, gains: PidGains) -> Result<Self, SimError> {
         let mut params = self.params.clone();
         match driver {
-            crate::DriverModel::Pedal => params.pedal_gains = gains,
-            crate::DriverModel::Force => params.force_gains = gains,
+            DriverModel::Pedal => params.pedal_gains = gains,
+            DriverModel::Force => params.force_gains = gains,
         }
         Self::new(params)
     }

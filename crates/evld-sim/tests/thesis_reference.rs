@@ -5,7 +5,8 @@ mod common;
 
 use approx::assert_relative_eq;
 use evld_sim::{
-    DriverModel, FeedForward, Limit, Mode, SimSettings, Vehicle, coast_down, simulate, thesis_city_car,
+    DriverModel, FeedForward, Limit, Mode, SimSettings, Summary, Vehicle, coast_down, simulate,
+    thesis_city_car,
 };
 
 fn settings(driver: DriverModel, mode: Mode) -> SimSettings {
@@ -19,16 +20,18 @@ fn thesis_mode_reproduces_table_5() {
     let vehicle = Vehicle::new(thesis_city_car()).unwrap();
     let motor = common::standin_motor();
     let cycle = common::cycle("wltc_class3b");
-    let pedal =
-        *simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Pedal, Mode::Thesis)).unwrap().summary();
+    let pedal = Summary::of(
+        &simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Pedal, Mode::Thesis)).unwrap(),
+    );
     assert_relative_eq!(pedal.max_speed_mps * 3.6, 117.1, max_relative = 0.01);
     assert_relative_eq!(pedal.max_pid_error_mps, 3.96, max_relative = 0.01);
     assert_relative_eq!(pedal.max_battery_power_w, 30_700.0, max_relative = 0.01);
     assert_relative_eq!(pedal.max_motor_power_w, 28_000.0, max_relative = 0.01);
     assert_relative_eq!(pedal.max_total_loss_w, 2984.0, max_relative = 0.01);
     assert_relative_eq!(pedal.max_iron_loss_w, 1508.6, max_relative = 0.01);
-    let force =
-        *simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Force, Mode::Thesis)).unwrap().summary();
+    let force = Summary::of(
+        &simulate(&vehicle, &motor, &cycle, &settings(DriverModel::Force, Mode::Thesis)).unwrap(),
+    );
     assert_relative_eq!(force.max_total_loss_w, 2864.7, max_relative = 0.01);
 }
 
@@ -42,7 +45,7 @@ fn wltc_saturates_at_the_envelope_in_the_extra_high_phase() {
         for driver in [DriverModel::Pedal, DriverModel::Force] {
             let trace = simulate(&vehicle, &motor, &cycle, &settings(driver, mode)).unwrap();
             let steps: Vec<_> = trace.steps().collect();
-            let s = *trace.summary();
+            let s = Summary::of(&trace);
             let context = format!("{mode:?} {driver:?}");
             // The envelope's peak torque is reached, and with it the peak copper loss and force.
             assert_relative_eq!(s.max_tractive_torque_nm, 80.874, max_relative = 0.002);
@@ -72,7 +75,7 @@ fn tracking_error_where_the_motor_is_not_limited() {
     {
         let trace = simulate(&vehicle, &motor, &cycle, &settings(driver, Mode::Physics)).unwrap();
         let steps: Vec<_> = trace.steps().collect();
-        let s = *trace.summary();
+        let s = Summary::of(&trace);
         let max_error = steps
             .iter()
             .filter(|r| r.limit == Limit::None)
@@ -132,7 +135,7 @@ fn an_inertial_feed_forward_tracks_within_1_kmh_where_no_limit_is_flagged() {
         }
         // And it is far better than the thesis's road-load-only driver overall.
         let without = simulate(&vehicle, &motor, &cycle, &settings(driver, Mode::Physics)).unwrap();
-        let (a, b) = (*trace.summary(), *without.summary());
+        let (a, b) = (Summary::of(&trace), Summary::of(&without));
         assert!(a.rms_error_unlimited_mps < 0.25 * b.rms_error_unlimited_mps, "{driver:?}: {a:?} vs {b:?}");
     }
 }

@@ -1,7 +1,7 @@
-//! The trace stores the simulation's state and rebuilds every record on demand; the summary
-//! is accumulated during the run. These tests recount the summary from the rebuilt records
-//! with the straightforward definitions, so a record that differs from what the run used,
-//! or a summary that differs from its records, fails here.
+//! The trace holds every sample's record as the run computed it, and the summary is a function
+//! of the records in four interleaved lanes. These tests recount the summary from the records
+//! with the straightforward definitions (sequential sums), so a summary that differs from its
+//! records beyond rounding fails here.
 
 // Exact agreement is what these tests check.
 #![allow(clippy::float_cmp)]
@@ -152,7 +152,7 @@ fn the_summary_is_the_recount_of_its_records_on_every_bundled_cycle() {
         for settings in every_setting() {
             let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
             assert_agree(
-                trace.summary(),
+                &Summary::of(&trace),
                 &recount(&trace, &vehicle),
                 &vehicle,
                 &format!("{name} {settings:?}"),
@@ -191,7 +191,7 @@ fn the_summary_is_the_recount_of_its_records_off_the_lane_path() {
         for settings in every_setting() {
             let trace = simulate(vehicle, motor, &cycle, &settings).unwrap();
             assert_agree(
-                trace.summary(),
+                &Summary::of(&trace),
                 &recount(&trace, vehicle),
                 vehicle,
                 &format!("{what} {settings:?}"),
@@ -200,9 +200,9 @@ fn the_summary_is_the_recount_of_its_records_off_the_lane_path() {
     }
 }
 
-/// The trace's columns are its records' fields.
+/// A record per cycle sample, on the cycle's own times and speeds, and the records' own relations.
 #[test]
-fn columns_and_records_agree() {
+fn records_follow_the_cycle_and_their_relations() {
     let vehicle = Vehicle::new(thesis_city_car()).unwrap();
     let motor = common::standin_motor();
     let cycle = common::cycle("us06");
@@ -211,11 +211,8 @@ fn columns_and_records_agree() {
         assert_eq!(trace.len(), cycle.len());
         assert_eq!(trace.steps().len(), cycle.len());
         for (k, (r, limit)) in trace.steps().zip(trace.limits()).enumerate() {
-            assert_eq!(r.time_s, trace.time_s()[k]);
-            assert_eq!(r.reference_speed_mps, trace.reference_speed_mps()[k]);
-            assert_eq!(r.speed_mps, trace.speed_mps()[k]);
-            assert_eq!(r.command, trace.command()[k]);
-            assert_eq!(r.applied_force_n, trace.applied_force_n()[k]);
+            assert_eq!(r.time_s, cycle.time_s()[k]);
+            assert_eq!(r.reference_speed_mps, cycle.speed_mps()[k]);
             assert_eq!(r.limit, limit);
             // The records' own relations.
             assert_eq!(r.speed_error_mps, r.reference_speed_mps - r.speed_mps);
@@ -291,7 +288,7 @@ proptest::proptest! {
         let motor = common::standin_motor();
         for settings in every_setting() {
             let trace = simulate(&vehicle, &motor, &cycle, &settings).unwrap();
-            assert_agree(trace.summary(), &recount(&trace, &vehicle), &vehicle, &format!("{settings:?}"));
+            assert_agree(&Summary::of(&trace), &recount(&trace, &vehicle), &vehicle, &format!("{settings:?}"));
         }
     }
 }

@@ -1,0 +1,250 @@
+//! One sample of the simulation, as the thesis's equations read: the driver (PID on
+//! e = v_ref − v), the force it asks for (pedal or force, plus the feed-forward), the
+//! saturation at what the motor can give, the speed update, and the motor's state at the
+//! sample. Every run, in either mode and model, goes through [`sample`].
+// One sample is inlined into the simulation loop, where the run's constants stay in registers.
+#![allow(clippy::inline_always)]
+
+use crate::limit::Limit;
+use crate::pid::{Pid, PidTerms, StepGain};
+use crate::powertrain::{Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
+use crate::settings::THESIS_MAX_SPEED_MPS;
+use crate::trace::StepRecord;
+
+/// The time steps around one sample and what the loop makes of them alone.
+#[derive(Clone, Copy)]
+pub(crate) struct Step {
+    /// t_k − t_{k−1} (0 for the first sample) and its inverse (0 for the first sample).
+    dt_back_s: f64,
+    inverse_dt_back: f64,
+    /// t_{k+1} − t_k (0 for the last sample).
+    dt_s: f64,
+    /// The PID's c = Kp + Ki·dt + Kd/dt and Kd/dt over the step back.
+    pid: StepGain,
+}
+
+impl Step {
+    /// The steps around sample `k` of a cycle whose times are `time`.
+    #[inline(always)]
+    pub(crate) fn around(pt: &Powertrain, time: &[f64], k: usize) -> Self {
+        let (dt_back_s, inverse_dt_back) = if k > 0 {
+            let dt = time[k] - time[k - 1];
+            (dt, 1.0 / dt)
+        } else {
+            (0.0, 0.0)
+        };
+        let dt_s = if k + 1 < time.len() { time[k + 1] - time[k] } else { 0.0 };
+        Self { dt_back_s, inverse_dt_back, dt_s, pid: pt.gains.step_gain(dt_back_s, inverse_dt_back) }
+    }
+}
+
+/// The state the driver and the vehicle carry from sample to sample.
+pub(crate) struct DriveState {
+    pub(crate) pid: Pid,
+    pub(crate) cursor: TractionCursor,
+    pub(crate) speed_mps: f64,
+}
+
+impl DriveState {
+    /// At the start of a run: the PID at rest, the vehicle at the cycle's first speed.
+    pub(crate) fn new(pt: &Powertrain, initial_speed_mps: f64) -> Self {
+        Self { pid: Pid::new(pt.gains), cursor: TractionCursor::new(), speed_mps: initial_speed_mps }
+    }
+}
+
+/// The cycle at one sample.
+#[derive(Clone, Copy)]
+pub(crate) struct SampleTimes {
+    pub(crate) time_s: f64,
+    pub(crate) reference_mps: f64,
+    pub(crate) next_reference_mps: Option<f64>,
+    pub(crate) step: Step,
+}
+
+/// What the driver did in one sample.
+struct Drive {
+    terms: PidTerms,
+    command: f64,
+    demanded_force_n: f64,
+    applied_force_n: f64,
+    limit: Limit,
+}
+
+/// One sample: its record (state of charge and limit lines filled in by the run) and the
+/// next sample's speed. `step_for_step` sends a usual sample through the step-for-step
+/// arithmetic even where the mode re-associates it (for the test that compares the two).
+#[inline(always)]
+pub(crate) fn sample(
+    pt: &Powertrain,
+    state: &mut DriveState,
+    x: SampleTimes,
+    step_for_step: bool,
+) -> (StepRecord, f64) {
+    let speed_mps = state.speed_mps;
+    let speed_error_mps = x.reference_mps - speed_mps;
+    let shaft_speed_radps = pt.shaft_speed_radps(speed_mps);
+    let traction_limit_n = pt.traction_limit_n(speed_mps, shaft_speed_radps, &mut state.cursor);
+    let (available_torque_nm, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
+    let road_load_n = pt.road_load_n(speed_mps);
+    let inertia_force_n = pt.inertia_force_n(x.reference_mps, x.next_reference_mps, x.step.dt_s);
+    let feed_forward_n = Powertrain::feed_forward_n(road_load_n, inertia_force_n);
+    let at_rest = pt.at_rest(speed_mps, x.reference_mps, x.next_reference_mps);
+    let forces = Forces { traction_limit_n, braking_limit_n, road_load_n, feed_forward_n, inertia_force_n };
+    let usual = if pt.choices.reassociated_usual_sample && !step_for_step && !at_rest {
+        usual_sample(pt, state, x, &forces)
+    } else {
+        None
+    };
+    let (drive, next_speed_mps) = match usual {
+        Some(done) => done,
+        None => exact_sample(pt, state, x, &forces, at_rest),
+    };
+    let torque_nm = pt.torque_nm(drive.applied_force_n);
+    let motor = pt.motor_state(speed_mps, shaft_speed_radps, torque_nm);
+    let record = StepRecord {
+        time_s: x.time_s,
+        reference_speed_mps: x.reference_mps,
+        speed_mps,
+        speed_error_mps,
+        proportional: drive.terms.proportional,
+        integral: drive.terms.integral,
+        derivative: drive.terms.derivative,
+        command: drive.command,
+        shaft_speed_radps,
+        road_load_n,
+        traction_limit_n,
+        braking_limit_n,
+        demanded_force_n: drive.demanded_force_n,
+        applied_force_n: drive.applied_force_n,
+        available_torque_nm,
+        torque_nm,
+        limit: drive.limit,
+        torque_limit_line_nm: 0.0,
+        power_limit_line_w: 0.0,
+        losses: motor.losses,
+        efficiency_frac: motor.efficiency_frac,
+        mechanical_power_w: motor.mechanical_power_w,
+        battery_power_w: motor.battery_power_w,
+        battery_current_a: motor.draw.current_a,
+        battery_deliverable: motor.draw.deliverable,
+        soc_frac: 0.0,
+    };
+    (record, next_speed_mps)
+}
+
+/// The forces at the sample's speed [N] (the unit is the fields' common suffix).
+#[allow(clippy::struct_field_names, reason = "the suffix is the unit")]
+struct Forces {
+    traction_limit_n: f64,
+    braking_limit_n: f64,
+    road_load_n: f64,
+    feed_forward_n: f64,
+    inertia_force_n: Option<f64>,
+}
+
+/// The usual sample (physics): the pedal inside ±100 %, the force inside the motor's reach
+/// and the vehicle moving on, or `None`. Then v_{k+1} = v_k + (F − F_res)/m_tot·Δt with
+/// F − F_res = (u/100)·F_scale + F_inertia (Model 1) or u + F_inertia (Model 2),
+/// re-associated so that the speed feedback path is the PID's multiply and subtract, one
+/// multiply, a select and an add, instead of about twelve operations: the same equation as
+/// [`exact_sample`], different rounding (`the_usual_sample_path_follows_the_exact_step`).
+#[inline(always)]
+fn usual_sample(pt: &Powertrain, state: &mut DriveState, x: SampleTimes, f: &Forces) -> Option<(Drive, f64)> {
+    let speed_mps = state.speed_mps;
+    let u = state.pid.command_at(x.reference_mps, speed_mps, x.step.pid);
+    let speed_gain = pt.inverse_mass_per_kg * x.step.dt_s;
+    let (demanded_force_n, du) = if pt.pedal {
+        // The pedal's speed change per percent, from the cursor's envelope line with
+        // 0.01·Δt/m_tot folded into its coefficients: v → line → u·gain, without the
+        // traction limit's own multiplies on the path. The sign of u picks traction or
+        // braking.
+        let pedal_gain = 0.01 * speed_gain;
+        let traction_gain = state.cursor.scaled_line(speed_mps, pedal_gain);
+        let braking_gain = state.cursor.scaled_line(speed_mps, pedal_gain * pt.braking_per_traction);
+        let du = u * if u >= 0.0 { traction_gain } else { braking_gain };
+        let scale_n = if u >= 0.0 { f.traction_limit_n } else { f.braking_limit_n };
+        (Powertrain::pedal_force_n(u, scale_n, f.feed_forward_n), du)
+    } else {
+        (u + f.feed_forward_n, u * speed_gain)
+    };
+    let next_speed_mps = match f.inertia_force_n {
+        Some(inertia_n) => (speed_mps + inertia_n * speed_gain) + du,
+        None => speed_mps + du,
+    };
+    let pedal_inside = !pt.pedal || (-100.0..=100.0).contains(&u);
+    let force_inside = demanded_force_n <= f.traction_limit_n && demanded_force_n >= -f.braking_limit_n;
+    if !(pedal_inside && force_inside && next_speed_mps > STANDSTILL_SPEED_MPS) {
+        return None;
+    }
+    let speed_error_mps = x.reference_mps - speed_mps;
+    let terms = state.pid.update(speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
+    Some((
+        Drive { terms, command: u, demanded_force_n, applied_force_n: demanded_force_n, limit: Limit::None },
+        next_speed_mps,
+    ))
+}
+
+/// One sample as the equations read, step for step: standstill, the pedal clamp with its
+/// back-calculation, the force saturation and its anti-windup, v_{k+1} = max(0, v_k +
+/// (F − F_res)/m_tot·Δt), and the mode's speed clamp.
+#[inline(always)]
+fn exact_sample(
+    pt: &Powertrain,
+    state: &mut DriveState,
+    x: SampleTimes,
+    f: &Forces,
+    at_rest: bool,
+) -> (Drive, f64) {
+    let speed_mps = state.speed_mps;
+    let speed_error_mps = x.reference_mps - speed_mps;
+    let pid = &mut state.pid;
+    let (terms, command, demanded_force_n) = if at_rest {
+        pid.hold(speed_error_mps);
+        (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
+    } else {
+        let u = pid.command_with(speed_error_mps, x.step.pid);
+        let terms = pid.update(speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
+        let command = if pt.pedal {
+            let pedal = u.clamp(-100.0, 100.0);
+            if pedal.total_cmp(&u).is_ne() {
+                pid.back_calculate(&terms, pedal);
+            }
+            pedal
+        } else {
+            u
+        };
+        (
+            terms,
+            command,
+            pt.demanded_force_n(command, f.traction_limit_n, f.braking_limit_n, f.feed_forward_n),
+        )
+    };
+    let (applied_force_n, limit) = if demanded_force_n > f.traction_limit_n {
+        (f.traction_limit_n, Limit::Traction)
+    } else if demanded_force_n < -f.braking_limit_n {
+        (-f.braking_limit_n, Limit::Braking)
+    } else {
+        (demanded_force_n, Limit::None)
+    };
+    if limit != Limit::None {
+        // Anti-windup at the force limit.
+        if !pt.pedal {
+            pid.back_calculate(&terms, applied_force_n - f.feed_forward_n);
+        } else if pt.choices.pedal_anti_windup_at_force_limit {
+            let scale_n = if limit == Limit::Traction { f.traction_limit_n } else { f.braking_limit_n };
+            if scale_n > 0.0 {
+                pid.back_calculate(&terms, (applied_force_n - f.feed_forward_n) / scale_n * 100.0);
+            }
+        }
+    }
+    let mut next_speed_mps =
+        (speed_mps + (applied_force_n - f.road_load_n) * pt.inverse_mass_per_kg * x.step.dt_s).max(0.0);
+    // A speed below the standstill speed is the rounding of a stop.
+    if at_rest || (pt.choices.hold_at_standstill && next_speed_mps <= STANDSTILL_SPEED_MPS) {
+        next_speed_mps = 0.0;
+    }
+    if pt.choices.clamp_speeds {
+        next_speed_mps = next_speed_mps.min(THESIS_MAX_SPEED_MPS);
+    }
+    (Drive { terms, command, demanded_force_n, applied_force_n, limit }, next_speed_mps)
+}
