@@ -1,7 +1,7 @@
 //! The thesis's Table 5 and consumption figures, as a pure function of a trace.
 
 use crate::limit::Limit;
-use crate::trace::{SimTrace, StepRecord};
+use crate::trace::SimTrace;
 use serde::Serialize;
 
 /// Maxima and totals of one run (SI units).
@@ -67,48 +67,76 @@ impl Summary {
     pub fn of(trace: &SimTrace) -> Self {
         let r = trace.records();
         let n = r.len();
-        let dt_s = |k: usize| if k + 1 < n { r[k + 1].time_s - r[k].time_s } else { 0.0 };
-        let max = |start: f64, f: fn(&StepRecord) -> f64| lane_max(r, start, |_, x| f(x));
-        let energy = |f: fn(&StepRecord) -> f64| lane_sum(r, |k, x| f(x) * dt_s(k));
-        let traction_limited_steps = r.iter().filter(|x| x.limit == Limit::Traction).count();
-        let braking_limited_steps = r.iter().filter(|x| x.limit == Limit::Braking).count();
+        let mut max_speed = Lanes::new(0.0);
+        let mut max_error = Lanes::new(f64::NEG_INFINITY);
+        let mut max_efficiency = Lanes::new(0.0);
+        let mut max_force = Lanes::new(0.0);
+        let mut max_torque = Lanes::new(0.0);
+        let mut max_battery_power = Lanes::new(0.0);
+        let mut max_motor_power = Lanes::new(0.0);
+        let mut max_copper = Lanes::new(0.0);
+        let mut max_iron = Lanes::new(0.0);
+        let mut max_windage = Lanes::new(0.0);
+        let mut max_loss = Lanes::new(0.0);
+        let mut battery_energy = Lanes::new(0.0);
+        let mut negative_battery_energy = Lanes::new(0.0);
+        let mut loss_energy = Lanes::new(0.0);
+        let mut distance = Lanes::new(0.0);
+        let mut squared_error = Lanes::new(0.0);
+        let (mut traction_limited_steps, mut braking_limited_steps) = (0, 0);
+        for (k, x) in r.iter().enumerate() {
+            let lane = k % LANES;
+            max_speed.raise(lane, x.speed_mps);
+            max_error.raise(lane, x.speed_error_mps);
+            max_efficiency.raise(lane, x.efficiency_frac.unwrap_or(0.0));
+            max_force.raise(lane, x.applied_force_n);
+            max_torque.raise(lane, x.torque_nm);
+            max_battery_power.raise(lane, x.battery_power_w);
+            max_motor_power.raise(lane, x.mechanical_power_w);
+            max_copper.raise(lane, x.losses.copper_w);
+            max_iron.raise(lane, x.losses.iron_w);
+            max_windage.raise(lane, x.losses.windage_w);
+            max_loss.raise(lane, x.losses.total_w);
+            let (dt_s, next_speed_mps) = match r.get(k + 1) {
+                Some(next) => (next.time_s - x.time_s, next.speed_mps),
+                None => (0.0, x.speed_mps),
+            };
+            battery_energy.add(lane, x.battery_power_w * dt_s);
+            negative_battery_energy.add(lane, x.battery_power_w.min(0.0) * dt_s);
+            loss_energy.add(lane, x.losses.total_w * dt_s);
+            distance.add(lane, 0.5 * (x.speed_mps + next_speed_mps) * dt_s);
+            match x.limit {
+                Limit::None => squared_error.add(lane, x.speed_error_mps * x.speed_error_mps),
+                Limit::Traction => traction_limited_steps += 1,
+                Limit::Braking => braking_limited_steps += 1,
+            }
+        }
         let limited_steps = traction_limited_steps + braking_limited_steps;
         let unlimited = n - limited_steps;
-        let squared_error =
-            lane_sum(
-                r,
-                |_, x| {
-                    if x.limit == Limit::None { x.speed_error_mps * x.speed_error_mps } else { 0.0 }
-                },
-            );
-        let distance_m =
-            lane_sum(
-                r,
-                |k, x| if k + 1 < n { 0.5 * (x.speed_mps + r[k + 1].speed_mps) * dt_s(k) } else { 0.0 },
-            );
-        let battery_energy_j = energy(|x| x.battery_power_w);
+        let distance_m = distance.sum();
+        let battery_energy_j = battery_energy.sum();
         let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
         let capacity_j = trace.battery().capacity_j();
         Self {
-            max_speed_mps: max(0.0, |x| x.speed_mps),
-            max_pid_error_mps: max(f64::NEG_INFINITY, |x| x.speed_error_mps),
+            max_speed_mps: max_speed.max(),
+            max_pid_error_mps: max_error.max(),
             rms_error_unlimited_mps: if unlimited > 0 {
-                (squared_error / unlimited as f64).sqrt()
+                (squared_error.sum() / unlimited as f64).sqrt()
             } else {
                 0.0
             },
-            max_efficiency_frac: max(0.0, |x| x.efficiency_frac.unwrap_or(0.0)),
-            max_tractive_force_n: max(0.0, |x| x.applied_force_n),
-            max_tractive_torque_nm: max(0.0, |x| x.torque_nm),
-            max_battery_power_w: max(0.0, |x| x.battery_power_w),
-            max_motor_power_w: max(0.0, |x| x.mechanical_power_w),
-            max_copper_loss_w: max(0.0, |x| x.losses.copper_w),
-            max_iron_loss_w: max(0.0, |x| x.losses.iron_w),
-            max_windage_loss_w: max(0.0, |x| x.losses.windage_w),
-            max_total_loss_w: max(0.0, |x| x.losses.total_w),
+            max_efficiency_frac: max_efficiency.max(),
+            max_tractive_force_n: max_force.max(),
+            max_tractive_torque_nm: max_torque.max(),
+            max_battery_power_w: max_battery_power.max(),
+            max_motor_power_w: max_motor_power.max(),
+            max_copper_loss_w: max_copper.max(),
+            max_iron_loss_w: max_iron.max(),
+            max_windage_loss_w: max_windage.max(),
+            max_total_loss_w: max_loss.max(),
             battery_energy_j,
-            regenerated_energy_j: -energy(|x| x.battery_power_w.min(0.0)),
-            loss_energy_j: energy(|x| x.losses.total_w),
+            regenerated_energy_j: -negative_battery_energy.sum(),
+            loss_energy_j: loss_energy.sum(),
             distance_m,
             consumption_j_per_m,
             limited_steps,
@@ -126,26 +154,40 @@ impl Summary {
 /// Lanes of the interleaved reductions.
 const LANES: usize = 4;
 
-/// max over the samples of `f(k, record)`, from `start`, over [`LANES`] interleaved lanes. A
-/// trace holds finite numbers: a plain comparison is the maximum.
-fn lane_max(records: &[StepRecord], start: f64, f: impl Fn(usize, &StepRecord) -> f64) -> f64 {
-    let mut lanes = [start; LANES];
-    for (k, record) in records.iter().enumerate() {
-        let (x, m) = (f(k, record), &mut lanes[k % LANES]);
-        if x > *m {
-            *m = x;
-        }
-    }
-    lanes.iter().fold(start, |m, &x| if x > m { x } else { m })
+/// One maximum or sum over [`LANES`] interleaved lanes (sample k in lane k mod 4).
+struct Lanes {
+    start: f64,
+    lanes: [f64; LANES],
 }
 
-/// Σ over the samples of `f(k, record)`, over [`LANES`] interleaved lanes.
-fn lane_sum(records: &[StepRecord], f: impl Fn(usize, &StepRecord) -> f64) -> f64 {
-    let mut lanes = [0.0; LANES];
-    for (k, record) in records.iter().enumerate() {
-        lanes[k % LANES] += f(k, record);
+impl Lanes {
+    fn new(start: f64) -> Self {
+        Self { start, lanes: [start; LANES] }
     }
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+
+    /// A trace holds finite numbers: a plain comparison is the maximum.
+    #[inline]
+    fn raise(&mut self, lane: usize, x: f64) {
+        if x > self.lanes[lane] {
+            self.lanes[lane] = x;
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, lane: usize, x: f64) {
+        self.lanes[lane] += x;
+    }
+
+    /// The lanes' maximum, from the start value.
+    fn max(&self) -> f64 {
+        self.lanes.iter().fold(self.start, |m, &x| if x > m { x } else { m })
+    }
+
+    /// The lanes' sum, as (l_0 + l_1) + (l_2 + l_3).
+    fn sum(&self) -> f64 {
+        let l = &self.lanes;
+        (l[0] + l[1]) + (l[2] + l[3])
+    }
 }
 
 /// Battery energy of a trace re-evaluated with another loss function `loss_w(T, ω)` [J]:
