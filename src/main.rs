@@ -3,8 +3,7 @@
 //! `main` is thin: parse, run, print the error chain, exit 2 on error.
 #![forbid(unsafe_code)]
 
-mod calibrate_cmd;
-mod calibrate_report;
+mod calibrate;
 mod cli;
 mod data;
 mod simulate_cmd;
@@ -19,7 +18,7 @@ fn main() -> ExitCode {
     let args = cli::Cli::parse();
     let result = match args.command {
         cli::Command::Simulate(a) => simulate_cmd::run(&a),
-        cli::Command::Calibrate(a) => calibrate_cmd::run(&a),
+        cli::Command::Calibrate(a) => calibrate::run(&a),
         cli::Command::Tune(a) => tune_cmd::run(&a),
         cli::Command::Standin(a) => standin_cmd::run(&a),
     };

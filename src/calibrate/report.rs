@@ -1,7 +1,8 @@
 //! Build the calibrate report's content (tables in display units, figures' data) from the
 //! calibration; the report crate only lays it out.
 
-use crate::calibrate_cmd::{CalibrationRun, model_grid};
+use super::outputs::{CycleCheckRecord, model_grid};
+use super::run::CalibrationRun;
 use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result};
 use evld_fit::{Calibration, LossInterpolator, Quadrants, Regions};
@@ -11,36 +12,21 @@ use evld_report::{CalibrateReport, FitPoint, Table};
 use evld_sim::{LossModel, Motor, SimSettings, Summary, battery_energy_with, simulate};
 use std::path::Path;
 
-fn file_name(path: &Path) -> String {
+pub(crate) fn file_name(path: &Path) -> String {
     path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
 }
 
-use crate::calibrate_cmd::format_coefficient as sig;
-
-/// What the cycle check ran on, for fit.json.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct CycleCheckRecord {
-    /// The cycle's file name.
-    pub cycle: String,
-    /// The vehicle: the bundled thesis car, or the `--vehicle` file's name.
-    pub vehicle: String,
-    /// The gear ratio simulated (lowered for the bundled car when the motor needs it).
-    pub gear_ratio: f64,
-    /// The vehicle's own gear ratio.
-    pub gear_ratio_of_vehicle: f64,
-    /// Why the check was skipped, if it was.
-    pub skipped: Option<String>,
-}
+use crate::text_table::format_coefficient as sig;
 
 /// The cycle check's run must follow the cycle within this RMS speed error where the motor is
 /// not at a limit [m/s] (the thesis car with the stand-in: 0.56 m/s).
-const MAX_CHECK_RMS_ERROR_MPS: f64 = 1.0;
+pub(crate) const MAX_CHECK_RMS_ERROR_MPS: f64 = 1.0;
 /// … and, where the motor never reached a limit, within this fraction of the cycle's
 /// distance (a shortfall at the motor's limits is the motor's, a physical result).
-const MAX_CHECK_DISTANCE_ERROR: f64 = 0.02;
+pub(crate) const MAX_CHECK_DISTANCE_ERROR: f64 = 0.02;
 
 /// Energy on the cycle with the map's own (interpolated) losses and with the fitted model.
-fn cycle_check(
+pub(crate) fn cycle_check(
     run: &CalibrationRun,
     fit: &Calibration,
     cycle: Option<&Path>,
@@ -62,9 +48,7 @@ fn cycle_check(
         gear_ratio_of_vehicle: vehicle.params().gear_ratio,
         skipped: None,
     };
-    if !user_vehicle
-        && let Some((adapted, note)) = crate::calibrate_cmd::geared_for(&vehicle, &cycle, &run.envelope)?
-    {
+    if !user_vehicle && let Some((adapted, note)) = super::run::geared_for(&vehicle, &cycle, &run.envelope)? {
         vehicle = adapted;
         let note = format!("cycle check: {note}");
         eprintln!("note: {note}");
@@ -158,7 +142,7 @@ fn cycle_check(
 }
 
 /// The calibrate report's content.
-pub fn build(
+pub(crate) fn build(
     run: &CalibrationRun,
     fit: &Calibration,
     sha256: &str,
@@ -241,10 +225,10 @@ pub fn build(
         ],
     );
     let mut diagnostics = Table::new("Diagnostics", &["region", "rank", "condition number (scaled design)"]);
-    for row in crate::calibrate_cmd::coefficient_rows(fit) {
+    for row in super::console::coefficient_rows(fit) {
         coefficients.row(row);
     }
-    for row in crate::calibrate_cmd::statistics_rows(fit) {
+    for row in super::console::statistics_rows(fit) {
         statistics.row(row);
     }
     let mut region_notes = Vec::new();
@@ -314,7 +298,7 @@ pub fn build(
 }
 
 /// One line on how the QP was solved and the design reduced.
-pub fn solver_description(d: &evld_fit::Diagnostics) -> String {
+pub(crate) fn solver_description(d: &evld_fit::Diagnostics) -> String {
     let reduction = match d.reduction {
         "gram" => "design reduced through its Gram matrix (condition number ≤ 1e3)",
         _ => "design reduced by Householder QR",

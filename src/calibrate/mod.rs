@@ -1,0 +1,332 @@
+//! `evld calibrate`: fit a loss model to a motor efficiency map.
+
+mod console;
+mod model;
+mod outputs;
+mod report;
+mod run;
+
+use crate::cli::CalibrateArgs;
+use crate::data::STANDIN_MAP;
+use crate::text_table::TextTable;
+use crate::text_table::format_coefficient;
+use anyhow::{Context, Result, bail};
+use console::{print_fit, print_searches, selection_table};
+use evld_io::{OutputSet, grid_xlsx, sha256_hex};
+use model::fit_model;
+use outputs::{datasheets, fit_json, loss_map_csv};
+use run::CalibrationRun;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+/// One region's headline figures: (region, coefficients, RMSE [W], R², efficiency RMSE [pp]).
+pub(crate) type RegionLine = (String, String, f64, f64, f64);
+/// A calibration's headline: (model, one line per region).
+pub(crate) type Headline = (String, Vec<RegionLine>);
+
+/// One map's line in the multi-map summary.
+pub(crate) struct MapSummary {
+    /// The map file.
+    pub map: PathBuf,
+    /// Its output folder's name under the batch's base (distinct for every map).
+    pub folder: String,
+    /// Outcome: the calibration's headline figures, or the error.
+    pub outcome: Result<Headline, String>,
+}
+
+pub(crate) fn map_stem(path: &Path) -> String {
+    path.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// A map to calibrate, with the envelope file found beside it (folders only).
+pub(crate) struct MapFile {
+    /// The map.
+    pub path: PathBuf,
+    /// `NAME_envelope.csv` or `NAME.envelope.csv` beside `NAME.csv` (also beside
+    /// `NAME_grid.csv`, `NAME_long.csv`, `NAME_map.csv`), when the map came from a folder.
+    pub envelope: Option<PathBuf>,
+}
+
+/// The envelope file that belongs to a map in a folder, if there is one.
+pub(crate) fn paired_envelope(map: &Path) -> Option<PathBuf> {
+    let folder = map.parent()?;
+    let stem = map_stem(map);
+    let mut stems = vec![stem.clone()];
+    for suffix in ["_grid", "_long", "_map", "_efficiency", "_eff"] {
+        if let Some(base) = stem.strip_suffix(suffix) {
+            stems.push(base.to_owned());
+        }
+    }
+    stems
+        .iter()
+        .flat_map(|s| {
+            ["csv", "xlsx"]
+                .into_iter()
+                .flat_map(move |ext| [format!("{s}_envelope.{ext}"), format!("{s}.envelope.{ext}")])
+        })
+        .map(|name| folder.join(name))
+        .find(|p| p.is_file())
+}
+
+/// Distinct output folder names: the file stem; where stems repeat, the parent folder's name
+/// before it when the parents differ (`a_map`, `b_map`), else the extension (`map_csv`), else
+/// a number (`map_1`).
+pub(crate) fn distinct_folders(maps: &[MapFile]) -> Vec<String> {
+    let stems: Vec<String> = maps.iter().map(|m| map_stem(&m.path)).collect();
+    let part = |p: Option<&std::ffi::OsStr>| p.map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut names = stems.clone();
+    for (i, stem) in stems.iter().enumerate() {
+        let group: Vec<usize> = (0..stems.len()).filter(|&j| stems[j] == *stem).collect();
+        if group.len() < 2 {
+            continue;
+        }
+        let distinct = |key: &dyn Fn(&MapFile) -> String| {
+            let keys: std::collections::BTreeSet<String> = group.iter().map(|&j| key(&maps[j])).collect();
+            keys.len() == group.len()
+        };
+        let parent = |m: &MapFile| part(m.path.parent().and_then(Path::file_name));
+        let extension = |m: &MapFile| part(m.path.extension());
+        names[i] = if distinct(&parent) {
+            format!("{}_{stem}", parent(&maps[i]))
+        } else if distinct(&extension) {
+            format!("{stem}_{}", extension(&maps[i]))
+        } else {
+            format!("{stem}_{}", group.iter().position(|&j| j == i).unwrap_or(0) + 1)
+        };
+    }
+    names
+}
+
+/// Expand folders into the map files they hold (sorted, each with its paired envelope), keep
+/// files as given.
+pub(crate) fn expand_maps(given: &[PathBuf]) -> Result<(Vec<MapFile>, bool)> {
+    if given.is_empty() {
+        return Ok((vec![MapFile { path: crate::data::bundled(STANDIN_MAP), envelope: None }], false));
+    }
+    let mut maps = Vec::new();
+    let mut any_dir = false;
+    for p in given {
+        if p.is_dir() {
+            any_dir = true;
+            let entries =
+                std::fs::read_dir(p).with_context(|| format!("{}: cannot list the folder", p.display()))?;
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|f| {
+                    f.is_file()
+                        && f.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                            matches!(
+                                e.to_ascii_lowercase().as_str(),
+                                "csv" | "xlsx" | "xlsm" | "xls" | "xlsb" | "ods"
+                            )
+                        })
+                        && !f.file_name().is_some_and(|n| n.to_string_lossy().contains("envelope"))
+                })
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                bail!(
+                    "{}: the folder holds no motor maps (.csv, .xlsx, .xlsm, .xls, .xlsb, .ods)",
+                    p.display()
+                );
+            }
+            maps.extend(found.into_iter().map(|path| MapFile { envelope: paired_envelope(&path), path }));
+        } else {
+            maps.push(MapFile { path: p.clone(), envelope: None });
+        }
+    }
+    Ok((maps, any_dir))
+}
+
+pub(crate) fn run(args: &CalibrateArgs) -> Result<()> {
+    use rayon::prelude::*;
+    let (maps, any_dir) = expand_maps(&args.maps)?;
+    if maps.len() == 1 && !any_dir {
+        let map = &maps[0];
+        let out = args.out.clone().unwrap_or_else(|| Path::new("reports").join(map_stem(&map.path)));
+        return calibrate_one(args, map, out, false).map(|_| ());
+    }
+    let base = args.out.clone().unwrap_or_else(|| PathBuf::from("reports"));
+    let stems = distinct_folders(&maps);
+    // Progress on stderr; indicatif draws nothing when stderr is not a terminal.
+    let progress = indicatif::ProgressBar::new(maps.len() as u64).with_message("calibrating");
+    let summaries: Vec<MapSummary> = maps
+        .par_iter()
+        .zip(stems.par_iter())
+        .map(|(map, stem)| {
+            let outcome = calibrate_one(args, map, base.join(stem), true).map_err(|e| format!("{e:#}"));
+            progress.inc(1);
+            MapSummary { map: map.path.clone(), folder: stem.clone(), outcome }
+        })
+        .collect();
+    progress.finish_and_clear();
+    write_summary(&base, &summaries)
+}
+
+/// The multi-map summary: a table on stdout, summary.csv and summary.html under `base`.
+pub(crate) fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
+    let mut table =
+        TextTable::new(&["map", "model", "region", "coefficients", "RMSE [W]", "R²", "η RMSE [pp]"]);
+    let mut csv =
+        String::from("map,model,region,coefficients,rmse_w,r_squared,efficiency_rmse_pct_points,error\n");
+    let mut html = evld_report::Table::new(
+        "Calibration of every map",
+        &["map", "model", "region", "coefficients", "RMSE [W]", "R²", "efficiency RMSE [pp]", "report"],
+    );
+    let mut failed = 0;
+    for s in summaries {
+        // The map's own name where it is unique, else its output folder's (a_map.csv, b_map.csv).
+        let file_name = s
+            .map
+            .file_name()
+            .map_or_else(|| s.map.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let unique = summaries.iter().filter(|o| o.map.file_name() == s.map.file_name()).count() == 1;
+        let name = if unique { file_name } else { format!("{} ({})", s.map.display(), s.folder) };
+        match &s.outcome {
+            Ok((model, regions)) => {
+                for (region, coefficients, rmse, r2, eff) in regions {
+                    let row = vec![
+                        name.clone(),
+                        model.clone(),
+                        region.clone(),
+                        coefficients.clone(),
+                        format!("{rmse:.3}"),
+                        format!("{r2:.6}"),
+                        format!("{eff:.4}"),
+                    ];
+                    let _ = writeln!(csv, "{name},{model},{region},\"{coefficients}\",{rmse},{r2},{eff},");
+                    let mut html_row = row.clone();
+                    html_row.push(format!("{}/index.html", s.folder));
+                    table.row(row);
+                    html.row(html_row);
+                }
+            }
+            Err(e) => {
+                failed += 1;
+                let first = e.lines().next().unwrap_or("").to_owned();
+                table.row(vec![
+                    name.clone(),
+                    "—".into(),
+                    "—".into(),
+                    format!("failed: {first}"),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                ]);
+                let _ = writeln!(csv, "{name},,,,,,,\"{}\"", e.replace('"', "'").replace('\n', " "));
+                html.row(vec![
+                    name.clone(),
+                    "—".into(),
+                    "—".into(),
+                    format!("failed: {e}"),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                ]);
+            }
+        }
+    }
+    crate::say!("{}", table.render().trim_end());
+    let mut out = OutputSet::new();
+    out.add(base.join("summary.csv"), csv.into_bytes());
+    out.add(base.join("summary.html"), evld_report::summary_page("Calibration summary", &html).into_bytes());
+    for p in out.commit()? {
+        crate::say!("wrote {}", p.display());
+    }
+    if failed > 0 {
+        bail!("{failed} of {} maps could not be calibrated (see the table)", summaries.len());
+    }
+    Ok(())
+}
+
+/// Calibrate one map into `out`; `quiet` leaves the console to the multi-map summary.
+pub(crate) fn calibrate_one(
+    args: &CalibrateArgs,
+    map: &MapFile,
+    out: PathBuf,
+    quiet: bool,
+) -> Result<Headline> {
+    let (envelope, map) = (map.envelope.as_deref(), map.path.as_path());
+    // The input's SHA-256 (for fit.json and the report) is computed while the map is read
+    // and fitted.
+    let hashing = {
+        let path = map.to_owned();
+        std::thread::spawn(move || sha256_hex(&path))
+    };
+    let run = CalibrationRun::load(args, map, envelope, out)?;
+    for n in &run.map.notes {
+        eprintln!("note: {n}");
+    }
+    for w in &run.warnings {
+        eprintln!("warning: {w}");
+    }
+    let (fit, searches) = fit_model(&run, args).map_err(|e| {
+        // Point errors name the map index: give the file location instead.
+        let at = match &e {
+            evld_fit::FitError::NonFinite { map_index, .. } => {
+                run.map.sources.get(*map_index).map(|l| l.to_string())
+            }
+            _ => None,
+        };
+        let at = at.unwrap_or_else(|| run.map_path.display().to_string());
+        anyhow::Error::new(e).context(format!("calibrating {at}"))
+    })?;
+    for c in &searches.caveats {
+        eprintln!("warning: {c}");
+    }
+    if !quiet {
+        print_searches(&searches);
+        print_fit(&run, &fit);
+    }
+    let sha = hashing.join().map_err(|_| anyhow::anyhow!("hashing {} failed", run.map_path.display()))??;
+    let mut out = OutputSet::new();
+    // The report first: its cycle check is recorded in fit.json.
+    let report = if args.no_report {
+        None
+    } else {
+        let (mut report, check) =
+            report::build(&run, &fit, &sha, args.cycle.as_deref(), args.vehicle.as_deref())?;
+        report.selection = selection_table(&searches);
+        report.warnings.extend(searches.caveats.iter().cloned());
+        Some((report, check))
+    };
+    let mut json =
+        serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches, report.as_ref().map(|(_, c)| c)))?;
+    json.push(b'\n');
+    out.add(run.out.join("fit.json"), json);
+    out.add_stream(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));
+    let (efficiency, loss) = datasheets(&run, &fit, args);
+    let e_path = run.out.join("efficiency_map.xlsx");
+    out.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);
+    let l_path = run.out.join("loss_map.xlsx");
+    out.add(&l_path, grid_xlsx(&l_path, &[loss])?);
+    if let Some((report, _)) = &report {
+        for (name, bytes) in evld_report::calibrate_report(report).context("drawing the report")? {
+            out.add(run.out.join(name), bytes);
+        }
+    }
+    let written = out.commit()?;
+    if !quiet {
+        for path in &written {
+            crate::say!("wrote {}", path.display());
+        }
+        if let Some(index) = written.iter().find(|p| p.ends_with("index.html")) {
+            crate::say!("report: {}", index.display());
+        }
+    }
+    let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
+    let regions = fit
+        .regions
+        .iter()
+        .map(|r| {
+            let c: Vec<String> = names
+                .iter()
+                .zip(&r.coefficients)
+                .map(|(n, v)| format!("{n}={}", format_coefficient(*v)))
+                .collect();
+            (r.region.as_str().to_owned(), c.join(" "), r.rmse_w, r.r_squared, r.efficiency_rmse_pct_points)
+        })
+        .collect();
+    Ok((fit.basis.name.clone(), regions))
+}

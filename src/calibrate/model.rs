@@ -1,0 +1,165 @@
+//! Fit the chosen model: one family, or `--model auto`'s selection, and the searches around
+//! the convex fit; the caveats on free-signed models.
+
+use super::run::{CalibrationRun, family_of, positivity_grid};
+use crate::cli::{CalibrateArgs, ModelFamilyArg, RegionsArg};
+use crate::text_table::format_coefficient;
+use anyhow::Result;
+use evld_fit::{
+    Calibration, Candidate, CandidateScore, Family, FitSettings, Quadrants, Regions, SelectionSettings,
+    calibrate, fit_base_speed, fit_iron_exponent, select,
+};
+use evld_io::units::radps_to_rpm;
+/// What the searches around the convex fit found.
+#[derive(Debug, Default)]
+pub(crate) struct Searches {
+    /// `--model auto`: every candidate's scores and the chosen index.
+    pub selection: Option<(Vec<CandidateScore>, usize)>,
+    /// `--model auto`: the folds of its cross-validation.
+    pub folds: Option<usize>,
+    /// Caveats on the chosen model (free signs), one line each.
+    pub caveats: Vec<String>,
+    /// `--fit-iron-exponent`: the exponent found.
+    pub iron_exponent: Option<f64>,
+    /// `--fit-base-speed`: the boundary found [rad/s].
+    pub base_speed_radps: Option<f64>,
+}
+
+/// Fit the chosen model, running the selection or searches the arguments ask for.
+pub(crate) fn fit_model(
+    run: &CalibrationRun,
+    args: &CalibrateArgs,
+) -> Result<(Calibration, Searches), evld_fit::FitError> {
+    let mut searches = Searches::default();
+    if run.model == ModelFamilyArg::Auto {
+        let two = match run.settings.regions {
+            Regions::Two { .. } => run.settings.regions,
+            Regions::One => Regions::Two {
+                base_speed_radps: run.envelope.base_speed_radps(),
+                continuity: !args.no_continuity,
+            },
+        };
+        // --regions, when given, limits the candidates to that many regions.
+        let region_counts: Vec<Regions> = match args.regions {
+            Some(RegionsArg::One) => vec![Regions::One],
+            Some(RegionsArg::Two) if run.settings.regions == Regions::One => vec![Regions::One],
+            Some(RegionsArg::Two) => vec![two],
+            None => vec![Regions::One, two],
+        };
+        let mut candidates = Vec::new();
+        for family in Family::ALL {
+            for &regions in &region_counts {
+                let basis = family.basis(
+                    run.iron_exponent,
+                    run.envelope.peak_torque_nm(),
+                    run.envelope.max_speed_radps(),
+                );
+                let settings = FitSettings { regions, ..run.settings.clone() };
+                candidates.push(Candidate { basis, settings });
+            }
+        }
+        let selection = SelectionSettings { folds: args.folds.unwrap_or(5), ..SelectionSettings::default() };
+        let (scores, chosen, fit) = select(&run.loss_map, &candidates, &selection)?;
+        searches.caveats = model_caveats(run, &fit, Some((&scores, chosen)));
+        searches.selection = Some((scores, chosen));
+        searches.folds = Some(selection.folds);
+        return Ok((fit, searches));
+    }
+    if args.fit_iron_exponent {
+        let family = family_of(run.model);
+        let (i, fit) = fit_iron_exponent(&run.loss_map, family, &run.settings, (1.0, 2.0))?;
+        searches.iron_exponent = Some(i);
+        return Ok((fit, searches));
+    }
+    if args.fit_base_speed {
+        let nominal = match run.settings.regions {
+            Regions::Two { base_speed_radps, .. } => base_speed_radps,
+            Regions::One => run.envelope.base_speed_radps(),
+        };
+        let (wb, fit) =
+            fit_base_speed(&run.loss_map, &run.basis, &run.settings, (0.5 * nominal, 2.0 * nominal))?;
+        searches.base_speed_radps = Some(wb);
+        return Ok((fit, searches));
+    }
+    let fit = match calibrate(&run.loss_map, &run.basis, &run.settings) {
+        Ok(fit) => fit,
+        // The envelope's own boundary leaves a region the data cannot fit (a coarse map): one
+        // region, said so. A boundary the user gave stays as asked.
+        Err(e @ (evld_fit::FitError::TooFewPoints { .. } | evld_fit::FitError::Unidentifiable { .. }))
+            if matches!(run.settings.regions, Regions::Two { .. }) && args.base_speed_rpm.is_none() =>
+        {
+            searches
+                .caveats
+                .push(format!("--regions 2 cannot be fitted on this map ({e}): fitted as one region"));
+            calibrate(
+                &run.loss_map,
+                &run.basis,
+                &FitSettings { regions: Regions::One, ..run.settings.clone() },
+            )?
+        }
+        Err(e) => return Err(e),
+    };
+    searches.caveats.extend(model_caveats(run, &fit, None));
+    Ok((fit, searches))
+}
+
+/// Caveats on a model with free-signed coefficients (poly3, custom `~` terms): the best
+/// physically signed candidate of a selection, coefficients whose 95 % interval contains 0,
+/// and negative predicted losses inside the envelope (on the 40 × 21 positivity grid).
+pub(crate) fn model_caveats(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    selection: Option<(&[CandidateScore], usize)>,
+) -> Vec<String> {
+    let mut caveats = Vec::new();
+    if fit.basis.terms.iter().all(|t| t.non_negative) {
+        return caveats;
+    }
+    if let Some((scores, chosen)) = selection {
+        let best_signed =
+            scores.iter().filter(|s| s.physically_signed && s.cv_rmse_w.is_some()).min_by(|a, b| {
+                a.cv_rmse_w.unwrap_or(f64::INFINITY).total_cmp(&b.cv_rmse_w.unwrap_or(f64::INFINITY))
+            });
+        let chosen = &scores[chosen];
+        if let Some(best) = best_signed {
+            caveats.push(format!(
+                "auto chose {} ({} region(s)), whose coefficients have free signs (CV RMSE {:.3} W); the best physically signed candidate is {} ({} region(s)), CV RMSE {:.3} W",
+                chosen.model,
+                chosen.regions,
+                chosen.cv_rmse_w.unwrap_or(f64::NAN),
+                best.model,
+                best.regions,
+                best.cv_rmse_w.unwrap_or(f64::NAN)
+            ));
+        }
+    }
+    for region in &fit.regions {
+        for ((term, value), half) in fit.basis.terms.iter().zip(&region.coefficients).zip(&region.ci95) {
+            if let Some(h) = half
+                && value.abs() <= *h
+            {
+                caveats.push(format!(
+                    "region '{}': {} = {} ± {}: its 95 % interval contains 0",
+                    region.region.as_str(),
+                    term.name,
+                    format_coefficient(*value),
+                    format_coefficient(*h)
+                ));
+            }
+        }
+    }
+    let generating = run.map.map.has_generating_points() && run.quadrants != Quadrants::Motoring;
+    let lowest = positivity_grid(&run.envelope, generating)
+        .into_iter()
+        .map(|(t, w)| (fit.loss_w(t, w), t, w))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some((loss, t, w)) = lowest
+        && loss < 0.0
+    {
+        caveats.push(format!(
+            "the fitted model predicts a negative loss inside the envelope: {loss:.1} W at {t:.1} N·m, {:.0} rpm (lowest on the 40 × 21 grid)",
+            radps_to_rpm(w)
+        ));
+    }
+    caveats
+}

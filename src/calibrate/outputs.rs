@@ -1,0 +1,332 @@
+//! The calibration's files: fit.json, loss_map.csv, the datasheets and the fitted-model grid.
+
+use super::model::Searches;
+use super::run::CalibrationRun;
+use crate::cli::{CalibrateArgs, ModelFamilyArg};
+use evld_fit::{Calibration, Quadrants, Regions};
+use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
+use evld_io::{GridDatasheet, push_fixed};
+use evld_report::ModelGrid;
+use serde_json::{Value, json};
+/// fit.json.
+pub(crate) fn fit_json(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    sha256: &str,
+    searches: &Searches,
+    cycle_check: Option<&CycleCheckRecord>,
+) -> Value {
+    let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
+    let regions: Vec<Value> = fit
+        .regions
+        .iter()
+        .map(|r| {
+            let coefficients: serde_json::Map<String, Value> =
+                names.iter().zip(&r.coefficients).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
+            let ci: serde_json::Map<String, Value> =
+                names.iter().zip(&r.ci95).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
+            let unconstrained: serde_json::Map<String, Value> =
+                names.iter().zip(&r.unconstrained).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
+            let active: Vec<&str> =
+                names.iter().zip(&r.at_bound).filter(|(_, b)| **b).map(|(n, _)| *n).collect();
+            json!({
+                "region": r.region.as_str(),
+                "points": r.points,
+                "coefficients": coefficients,
+                "ci95": ci,
+                "active_bounds": active,
+                "rmse_w": r.rmse_w,
+                "r_squared": r.r_squared,
+                "max_abs_residual_w": r.max_abs_residual_w,
+                "efficiency_rmse_pct_points": r.efficiency_rmse_pct_points,
+                "efficiency_max_abs_error_pct_points": r.efficiency_max_abs_error_pct_points,
+                "unconstrained_coefficients": unconstrained,
+                "rank": r.rank,
+                "condition_number": r.condition_number,
+            })
+        })
+        .collect();
+    let (regions_setting, continuity) = match fit.regions_setting {
+        Regions::One => (1, Value::Null),
+        Regions::Two { continuity, .. } => (2, json!(continuity)),
+    };
+    let left = &run.loss_map.left_out;
+    json!({
+        "evld_version": env!("CARGO_PKG_VERSION"),
+        "input": { "path": run.map_path.display().to_string(), "sha256": sha256 },
+        "settings": {
+            "model": if run.model == ModelFamilyArg::Auto { "auto".to_owned() } else { fit.basis.name.clone() },
+            "chosen_model": fit.basis.name,
+            "formula": fit.basis.formula(),
+            "iron_exponent": run.iron_exponent,
+            "regions": regions_setting,
+            "continuity": continuity,
+            "weights": fit.weighting,
+            "cycle": run.cycle_path.as_ref().map(|p| p.display().to_string()),
+            "quadrants": match run.quadrants { Quadrants::Both => "both", Quadrants::Motoring => "motoring", Quadrants::Generating => "generating" },
+            "envelope": run.envelope_source,
+            "solver": run.settings.solver,
+        },
+        "regions": regions,
+        "base_speed_rpm": fit.base_speed_radps().map(radps_to_rpm),
+        "diagnostics": {
+            "map_points": run.map.map.len(),
+            "points_used": run.loss_map.points.len(),
+            "left_out": { "zero_speed": left.zero_speed, "zero_torque": left.zero_torque, "other_quadrant": left.other_quadrant, "above_envelope": left.above_envelope },
+            "envelope_tolerance_pct": run.envelope_tolerance_pct,
+            "envelope_base_speed_rpm": radps_to_rpm(run.envelope.base_speed_radps()),
+            "envelope_max_power_w": run.envelope.max_power_w(),
+            "envelope_peak_torque_nm": run.envelope.peak_torque_nm(),
+            "solver": fit.diagnostics.solver,
+            "reduction": fit.diagnostics.reduction,
+            "solver_iterations": fit.diagnostics.solver_iterations,
+            "objective_w2": fit.diagnostics.objective,
+            "polished": fit.diagnostics.polished,
+            "continuity_constraints": fit.diagnostics.continuity_constraints,
+            "continuity_max_gap_w": fit.diagnostics.continuity_max_gap_w,
+            "warnings": run.warnings.iter().chain(&searches.caveats).collect::<Vec<_>>(),
+            "fitted_iron_exponent": searches.iron_exponent,
+            "fitted_base_speed_rpm": searches.base_speed_radps.map(radps_to_rpm),
+        },
+        "selection_folds": searches.folds,
+        "cycle_check": cycle_check,
+        "basis_terms": fit.basis.terms,
+        "model_selection": searches.selection.as_ref().map(|(scores, chosen)| {
+            scores
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    let mut v = serde_json::to_value(s).unwrap_or(Value::Null);
+                    if let Value::Object(m) = &mut v {
+                        m.insert("chosen".into(), json!(i == *chosen));
+                    }
+                    v
+                })
+                .collect::<Vec<_>>()
+        }),
+    })
+}
+
+/// loss_map.csv: one row per used point, written straight to its file by the returned
+/// function (a million-point map makes a ~65 MB table: it is never held in memory). A second
+/// thread formats blocks of rows while this one writes the previous block.
+pub(crate) fn loss_map_csv<'a>(
+    run: &'a CalibrationRun,
+    fit: &'a Calibration,
+) -> impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a {
+    /// Rows per formatted block (about 1 MB).
+    const BLOCK_ROWS: usize = 16_384;
+    let format_block = move |points: &[evld_fit::LossPoint]| {
+        let mut text = String::with_capacity(points.len() * 72);
+        for p in points {
+            let f = fit.fitted_point(p);
+            for (i, v) in [radps_to_rpm(p.shaft_speed_radps), p.torque_nm, frac_to_pct(p.efficiency_frac)]
+                .into_iter()
+                .enumerate()
+            {
+                if i > 0 {
+                    text.push(',');
+                }
+                push_fixed(&mut text, v, 4);
+            }
+            text.push(',');
+            text.push_str(f.region.as_str());
+            for v in [p.loss_w, f.fitted_loss_w, f.residual_w, frac_to_pct(f.fitted_efficiency_frac)] {
+                text.push(',');
+                push_fixed(&mut text, v, 4);
+            }
+            text.push('\n');
+        }
+        text
+    };
+    move |w| {
+        w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n")?;
+        let points = &run.loss_map.points;
+        if points.len() <= BLOCK_ROWS {
+            return w.write_all(format_block(points).as_bytes());
+        }
+        std::thread::scope(|scope| {
+            // Blocks are formatted in parallel a window at a time on a second thread while
+            // this one writes; at most two windows wait, so memory stays a few MB.
+            let (sender, receiver) = std::sync::mpsc::sync_channel::<Vec<String>>(2);
+            scope.spawn(move || {
+                use rayon::prelude::*;
+                let blocks: Vec<&[evld_fit::LossPoint]> = points.chunks(BLOCK_ROWS).collect();
+                for window in blocks.chunks(4) {
+                    let texts = window.par_iter().map(|b| format_block(b)).collect();
+                    if sender.send(texts).is_err() {
+                        break; // the writer stopped on an error
+                    }
+                }
+            });
+            for texts in receiver {
+                for text in texts {
+                    w.write_all(text.as_bytes())?;
+                }
+            }
+            Ok(())
+        })
+    }
+}
+
+/// The fitted model on a regular grid inside the envelope, about `speed_divisions` speeds by
+/// `torque_divisions` torques per quadrant, at round steps (display units; rounded as a
+/// datasheet: 0.01 % and 0.1 W).
+pub(crate) fn model_grid(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    speed_divisions: f64,
+    torque_divisions: f64,
+) -> ModelGrid {
+    let max_rpm = radps_to_rpm(run.envelope.max_speed_radps());
+    let speed_step = nice_step(max_rpm / speed_divisions);
+    let peak = run.envelope.peak_torque_nm();
+    let torque_step = nice_step(peak / torque_divisions);
+    let speed_count = (max_rpm / speed_step + 1e-9).floor() as u32;
+    let speeds_rpm: Vec<f64> = (1..=speed_count).map(|i| f64::from(i) * speed_step).collect();
+    let generating = run.loss_map.points.iter().any(|p| p.torque_nm < 0.0);
+    let top = (peak / torque_step).floor() as i32;
+    let bottom = if generating { -top } else { 1 };
+    let torques_nm: Vec<f64> =
+        (bottom..=top).filter(|&i| i != 0).map(|i| f64::from(i) * torque_step).collect();
+    model_on(run, fit, speeds_rpm, torques_nm)
+}
+
+/// Round steps from `from` to `to` (both included: the ends are added when they are not on
+/// the steps), `step` apart.
+pub(crate) fn steps_covering(from: f64, to: f64, step: f64) -> Vec<f64> {
+    let mut values = Vec::new();
+    let first = (from / step + 1e-9).ceil() as i64;
+    if from < first as f64 * step - 1e-9 * step {
+        values.push(from);
+    }
+    let mut k = first;
+    while (k as f64) * step <= to + 1e-9 * step {
+        values.push(k as f64 * step);
+        k += 1;
+    }
+    if values.last().is_none_or(|&v| v < to - 1e-9 * step) {
+        values.push(to);
+    }
+    values
+}
+
+/// The datasheets' grid: speeds [rpm] from the map's lowest to its highest speed (or the
+/// envelope's top speed, whichever is higher), torques [N·m] up to the envelope's peak (and
+/// down to minus it with a generating quadrant), `speed_step_rpm` and `torque_step_nm` apart
+/// (default: round steps of about 1/24 and 1/20 of the ranges); the exact ends are rows and
+/// columns of their own.
+pub(crate) fn datasheet_grid(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    speed_step_rpm: Option<f64>,
+    torque_step_nm: Option<f64>,
+) -> ModelGrid {
+    let speeds = run.loss_map.points.iter().map(|p| radps_to_rpm(p.shaft_speed_radps));
+    let lowest_rpm = speeds.clone().fold(f64::INFINITY, f64::min);
+    let highest_rpm = speeds.fold(radps_to_rpm(run.envelope.max_speed_radps()), f64::max);
+    let lowest_rpm = if lowest_rpm.is_finite() { lowest_rpm } else { 0.0 };
+    let speed_step = speed_step_rpm.unwrap_or_else(|| nice_step(highest_rpm / 24.0));
+    let peak =
+        run.loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(run.envelope.peak_torque_nm(), f64::max);
+    let torque_step = torque_step_nm.unwrap_or_else(|| nice_step(peak / 20.0));
+    let speeds_rpm: Vec<f64> =
+        steps_covering(lowest_rpm, highest_rpm, speed_step).into_iter().filter(|&n| n > 0.0).collect();
+    let positive: Vec<f64> =
+        steps_covering(torque_step.min(peak), peak, torque_step).into_iter().filter(|&t| t > 0.0).collect();
+    let generating = run.loss_map.points.iter().any(|p| p.torque_nm < 0.0);
+    let mut torques_nm: Vec<f64> =
+        if generating { positive.iter().rev().map(|t| -t).collect() } else { Vec::new() };
+    torques_nm.extend(&positive);
+    model_on(run, fit, speeds_rpm, torques_nm)
+}
+
+/// The fitted model on a grid of speeds [rpm] and torques [N·m], blank above the envelope.
+pub(crate) fn model_on(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    speeds_rpm: Vec<f64>,
+    torques_nm: Vec<f64>,
+) -> ModelGrid {
+    let mut efficiency_pct = Vec::with_capacity(speeds_rpm.len());
+    let mut loss_w = Vec::with_capacity(speeds_rpm.len());
+    for &n in &speeds_rpm {
+        let w = rpm_to_radps(n);
+        let limit = run.envelope.torque_at(w, evld_sim::Interpolation::Linear);
+        let mut e_row = Vec::with_capacity(torques_nm.len());
+        let mut l_row = Vec::with_capacity(torques_nm.len());
+        for &t in &torques_nm {
+            if t.abs() > limit + 1e-9 {
+                e_row.push(None);
+                l_row.push(None);
+                continue;
+            }
+            let l = fit.loss_w(t, w);
+            let eta = evld_fit::efficiency_from_loss(t * w, l);
+            e_row.push((eta > 0.0).then(|| (frac_to_pct(eta) * 100.0).round() / 100.0));
+            l_row.push(Some((l * 10.0).round() / 10.0));
+        }
+        efficiency_pct.push(e_row);
+        loss_w.push(l_row);
+    }
+    ModelGrid { speeds_rpm, torques_nm, loss_w, efficiency_pct }
+}
+
+/// The thesis's two datasheets of the fitted model: (efficiency sheet, loss sheet).
+pub(crate) fn datasheets(
+    run: &CalibrationRun,
+    fit: &Calibration,
+    args: &CalibrateArgs,
+) -> (GridDatasheet, GridDatasheet) {
+    let g = datasheet_grid(run, fit, args.grid_step_rpm, args.grid_step_nm);
+    (
+        GridDatasheet {
+            sheet: "Motor_Efficiency_map".into(),
+            corner: "efficiency [%] | speed [rpm] \\ torque [Nm]".into(),
+            speeds_rpm: g.speeds_rpm.clone(),
+            torques_nm: g.torques_nm.clone(),
+            cells: g.efficiency_pct,
+        },
+        GridDatasheet {
+            sheet: "Power_loss_map".into(),
+            corner: "loss [W] | speed [rpm] \\ torque [Nm]".into(),
+            speeds_rpm: g.speeds_rpm,
+            torques_nm: g.torques_nm,
+            cells: g.loss_w,
+        },
+    )
+}
+
+/// A round step (1, 2, 2.5 or 5 × 10^k) near `raw`.
+pub(crate) fn nice_step(raw: f64) -> f64 {
+    let exp = raw.log10().floor();
+    let base = 10f64.powf(exp);
+    let f = raw / base;
+    let nice = if f <= 1.0 {
+        1.0
+    } else if f <= 2.0 {
+        2.0
+    } else if f <= 2.5 {
+        2.5
+    } else if f <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    nice * base
+}
+
+/// What the cycle check ran on, for fit.json.
+#[derive(Debug, Clone, serde::Serialize)]
+pub(crate) struct CycleCheckRecord {
+    /// The cycle's file name.
+    pub cycle: String,
+    /// The vehicle: the bundled thesis car, or the `--vehicle` file's name.
+    pub vehicle: String,
+    /// The gear ratio simulated (lowered for the bundled car when the motor needs it).
+    pub gear_ratio: f64,
+    /// The vehicle's own gear ratio.
+    pub gear_ratio_of_vehicle: f64,
+    /// Why the check was skipped, if it was.
+    pub skipped: Option<String>,
+}

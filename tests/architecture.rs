@@ -1,0 +1,196 @@
+//! Checks of the code's shape that anyone can run: no module cycle in any crate, and no
+//! source file over its size limit (400 lines in the binary, 600 in a library).
+//!
+//! A module's dependencies are the `crate::NAME` paths in its code (comments and tests
+//! excluded: what follows its first `#[cfg(test)]`); a NAME that is not a module is looked up in the
+//! crate root's `pub use module::{…}` re-exports.
+
+mod common;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Files over their limit today, each with the length it may not exceed until it is split
+/// (the list only shrinks: a file that comes under its limit must leave it).
+const OVER_THE_LIMIT: &[(&str, usize)] = &[
+    ("src/simulate_cmd.rs", 486),
+    ("crates/evld-fit/src/calibrate.rs", 1147),
+    ("crates/evld-io/src/motor.rs", 793),
+];
+
+/// The crates' source folders and their root files.
+fn crates() -> Vec<(PathBuf, &'static str)> {
+    let root = common::root();
+    let mut all = vec![(root.join("src"), "main.rs")];
+    for name in ["evld-sim", "evld-fit", "evld-io", "evld-report"] {
+        all.push((root.join("crates").join(name).join("src"), "lib.rs"));
+    }
+    all
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// The top-level module a file belongs to (`a.rs`, `a/mod.rs` and `a/b.rs` are all `a`).
+fn module_of(src: &Path, file: &Path) -> String {
+    let relative = file.strip_prefix(src).unwrap();
+    let first = relative.components().next().unwrap().as_os_str().to_string_lossy().into_owned();
+    first.trim_end_matches(".rs").to_owned()
+}
+
+/// The code of a file without its tests and comments (a doc link is not a dependency).
+fn code_of(text: &str) -> String {
+    let code = text.find("#[cfg(test)]").map_or(text, |i| &text[..i]);
+    code.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n")
+}
+
+/// The identifiers that follow `crate::` in `code`.
+fn crate_paths(code: &str) -> Vec<String> {
+    code.match_indices("crate::")
+        .filter(|(i, _)| {
+            // `evld_sim::crate::` does not occur; exclude identifiers ending in `crate`.
+            !code[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_')
+        })
+        .map(|(i, m)| code[i + m.len()..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect())
+        .collect()
+}
+
+/// `pub use module::{A, B};` and `pub use module::A;` of a crate root: name → module.
+fn re_exports(root_code: &str) -> BTreeMap<String, String> {
+    let mut names = BTreeMap::new();
+    for statement in root_code.split(';') {
+        let Some(i) = statement.find("pub use ") else { continue };
+        let path = statement[i + "pub use ".len()..].trim();
+        let Some((module, rest)) = path.split_once("::") else { continue };
+        let rest = rest.trim().trim_start_matches('{').trim_end_matches('}');
+        for name in rest.split(',') {
+            let name = name.trim().rsplit("::").next().unwrap_or_default().trim();
+            if !name.is_empty() {
+                names.insert(name.to_owned(), module.trim().to_owned());
+            }
+        }
+    }
+    names
+}
+
+/// module → the modules it uses.
+fn graph(src: &Path, root_file: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let mut files = Vec::new();
+    rust_files(src, &mut files);
+    let root_code = std::fs::read_to_string(src.join(root_file)).unwrap();
+    let exports = re_exports(&root_code);
+    let modules: BTreeSet<String> =
+        files.iter().map(|f| module_of(src, f)).filter(|m| format!("{m}.rs") != root_file).collect();
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for file in &files {
+        let module = module_of(src, file);
+        if !modules.contains(&module) {
+            continue;
+        }
+        let text = std::fs::read_to_string(file).unwrap();
+        for name in crate_paths(&code_of(&text)) {
+            let target = if modules.contains(&name) { Some(name) } else { exports.get(&name).cloned() };
+            if let Some(target) = target.filter(|t| *t != module) {
+                edges.entry(module.clone()).or_default().insert(target);
+            }
+        }
+    }
+    edges
+}
+
+/// A cycle of the graph, if there is one.
+fn find_cycle(edges: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        node: &str,
+        edges: &BTreeMap<String, BTreeSet<String>>,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(start) = path.iter().position(|p| p == node) {
+            let mut cycle = path[start..].to_vec();
+            cycle.push(node.to_owned());
+            return Some(cycle);
+        }
+        if done.contains(node) {
+            return None;
+        }
+        path.push(node.to_owned());
+        for next in edges.get(node).into_iter().flatten() {
+            if let Some(cycle) = visit(next, edges, path, done) {
+                return Some(cycle);
+            }
+        }
+        path.pop();
+        done.insert(node.to_owned());
+        None
+    }
+    let mut done = BTreeSet::new();
+    edges.keys().find_map(|node| visit(node, edges, &mut Vec::new(), &mut done))
+}
+
+#[test]
+fn the_cycle_finder_finds_a_cycle() {
+    let edges = |pairs: &[(&str, &str)]| {
+        let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (a, b) in pairs {
+            g.entry((*a).to_owned()).or_default().insert((*b).to_owned());
+        }
+        g
+    };
+    assert_eq!(find_cycle(&edges(&[("a", "b"), ("b", "c")])), None);
+    assert_eq!(
+        find_cycle(&edges(&[("a", "b"), ("b", "c"), ("c", "a")])).map(|c| c.join(" → ")),
+        Some("a → b → c → a".to_owned())
+    );
+    let exports = re_exports("pub use trace::{SimTrace, StepRecord};\npub use limit::Limit;");
+    assert_eq!(exports.get("StepRecord").map(String::as_str), Some("trace"));
+    assert_eq!(exports.get("Limit").map(String::as_str), Some("limit"));
+    assert_eq!(crate_paths("use crate::trace::X; let y = crate::Limit::None;"), ["trace", "Limit"]);
+}
+
+#[test]
+fn no_crate_has_a_module_cycle() {
+    let mut cycles = Vec::new();
+    for (src, root_file) in crates() {
+        let edges = graph(&src, root_file);
+        assert!(!edges.is_empty(), "no module dependencies found under {}", src.display());
+        if let Some(cycle) = find_cycle(&edges) {
+            cycles.push(format!("{}: {}", src.display(), cycle.join(" → ")));
+        }
+    }
+    assert!(cycles.is_empty(), "module cycles:\n{}", cycles.join("\n"));
+}
+
+#[test]
+fn no_file_is_over_its_size_limit() {
+    let root = common::root();
+    let mut over = Vec::new();
+    for (src, _) in crates() {
+        let limit = if src.ends_with("src") && src.parent() == Some(root.as_path()) { 400 } else { 600 };
+        let mut files = Vec::new();
+        rust_files(&src, &mut files);
+        for file in files {
+            let lines = std::fs::read_to_string(&file).unwrap().lines().count();
+            let name = file.strip_prefix(&root).unwrap().to_string_lossy().replace('\\', "/");
+            match OVER_THE_LIMIT.iter().find(|(n, _)| *n == name) {
+                Some((_, allowed)) if lines > *allowed => {
+                    over.push(format!("{name}: {lines} lines, more than the {allowed} it had"));
+                }
+                Some(_) if lines <= limit => {
+                    over.push(format!("{name}: {lines} lines, within {limit}: take it off OVER_THE_LIMIT"));
+                }
+                None if lines > limit => over.push(format!("{name}: {lines} lines, over {limit}")),
+                Some(_) | None => {}
+            }
+        }
+    }
+    assert!(over.is_empty(), "{}", over.join("\n"));
+}
