@@ -5,6 +5,7 @@
 
 mod calibrate;
 mod cli;
+mod commit;
 mod data;
 mod simulate_cmd;
 mod standin_cmd;

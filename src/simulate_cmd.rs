@@ -309,7 +309,7 @@ fn run_all(args: &SimulateArgs) -> Result<()> {
     crate::say!("{}", table.render().trim_end());
     let mut out = OutputSet::new();
     out.add(args.out.join("consumption.csv"), csv.into_bytes());
-    for p in out.commit()? {
+    for p in crate::commit::commit(out)? {
         crate::say!("wrote {}", p.display());
     }
     Ok(())
@@ -361,7 +361,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             out.add(args.out.join(name), bytes);
         }
     }
-    let written = out.commit()?;
+    let written = crate::commit::commit(out)?;
     for path in &written {
         crate::say!("wrote {}", path.display());
     }

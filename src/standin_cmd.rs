@@ -10,7 +10,7 @@ pub fn run(args: &StandinArgs) -> Result<()> {
     set.add(&xlsx, standin::standin_xlsx(&xlsx)?);
     set.add(args.out.join("s3m3_standin_map.csv"), standin::map_csv());
     set.add(args.out.join("s3m3_standin_envelope.csv"), standin::envelope_csv());
-    for path in set.commit()? {
+    for path in crate::commit::commit(set)? {
         crate::say!("wrote {}", path.display());
     }
     Ok(())

@@ -85,7 +85,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     );
     let mut set = OutputSet::new();
     set.add(&out, fragment.into_bytes());
-    for p in set.commit()? {
+    for p in crate::commit::commit(set)? {
         crate::say!("wrote {}", p.display());
     }
     Ok(())

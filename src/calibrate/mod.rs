@@ -231,7 +231,7 @@ pub(crate) fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()>
     let mut out = OutputSet::new();
     out.add(base.join("summary.csv"), csv.into_bytes());
     out.add(base.join("summary.html"), evld_report::summary_page("Calibration summary", &html).into_bytes());
-    for p in out.commit()? {
+    for p in crate::commit::commit(out)? {
         crate::say!("wrote {}", p.display());
     }
     if failed > 0 {
@@ -306,7 +306,7 @@ pub(crate) fn calibrate_one(
             out.add(run.out.join(name), bytes);
         }
     }
-    let written = out.commit()?;
+    let written = crate::commit::commit(out)?;
     if !quiet {
         for path in &written {
             crate::say!("wrote {}", path.display());

@@ -61,14 +61,15 @@ impl<'a> OutputSet<'a> {
     /// Write every file: first all to temporary files in their target folders, then rename
     /// each into place. If any write fails, no target is touched.
     ///
-    /// `fail_after` is a test hook: stop with an error after that many temporary files.
+    /// `fail_after` injects a failure for tests: stop with an error after that many temporary
+    /// files.
     pub fn commit_with(self, fail_after: Option<usize>) -> Result<Vec<PathBuf>, IoError> {
         let mut staged = Vec::with_capacity(self.files.len());
         for (i, (path, content)) in self.files.into_iter().enumerate() {
             if fail_after == Some(i) {
                 return Err(IoError::Write {
                     path,
-                    source: std::io::Error::other("injected failure (test hook EVLD_FAIL_AFTER_FILES)"),
+                    source: std::io::Error::other("injected failure (test)"),
                 });
             }
             let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -106,8 +107,7 @@ impl<'a> OutputSet<'a> {
 
     /// Write every file (see [`Self::commit_with`]).
     pub fn commit(self) -> Result<Vec<PathBuf>, IoError> {
-        let fail_after = std::env::var("EVLD_FAIL_AFTER_FILES").ok().and_then(|v| v.parse().ok());
-        self.commit_with(fail_after)
+        self.commit_with(None)
     }
 }
 
