@@ -7,7 +7,7 @@ mod calibrate;
 mod cli;
 mod commit;
 mod data;
-mod simulate_cmd;
+mod simulate;
 mod standin_cmd;
 mod text_table;
 mod tune_cmd;
@@ -18,7 +18,7 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
     let result = match args.command {
-        cli::Command::Simulate(a) => simulate_cmd::run(&a),
+        cli::Command::Simulate(a) => simulate::run(&a),
         cli::Command::Calibrate(a) => calibrate::run(&a),
         cli::Command::Tune(a) => tune_cmd::run(&a),
         cli::Command::Standin(a) => standin_cmd::run(&a),

@@ -2,7 +2,7 @@
 
 use crate::cli::{ModelArg, TuneArgs};
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
-use crate::simulate_cmd::load_envelope;
+use crate::simulate::load_envelope;
 use crate::text_table::TextTable;
 use anyhow::{Context, Result, bail};
 use evld_io::{OutputSet, read_cycle, read_vehicle};

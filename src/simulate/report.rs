@@ -1,0 +1,124 @@
+//! The simulate report's content (tables in display units, figures' data).
+
+use super::inputs::SimInputs;
+use super::summary::{format_value, summary_with_thesis};
+use evld_io::units::radps_to_rpm;
+use evld_io::units::{frac_to_pct, mps_to_kmh};
+use evld_report::{SimSeries, SimulateReport, Table};
+use evld_sim::SimTrace;
+use evld_sim::{DriverModel, FeedForward, Mode, StepRecord, Summary};
+use std::path::Path;
+
+pub(crate) fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The simulate report's content, in display units.
+pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) -> SimulateReport {
+    let mut header = Table::new("Inputs and settings", &["item", "value"]);
+    let l = &inputs.motor.losses;
+    for (k, v) in [
+        (
+            "model",
+            format!(
+                "EV Model {} ({})",
+                inputs.settings.driver.number(),
+                match inputs.settings.driver {
+                    DriverModel::Pedal => "PID output is a pedal in % of full torque",
+                    DriverModel::Force => "PID output is the tractive force",
+                }
+            ),
+        ),
+        (
+            "mode",
+            match inputs.settings.mode {
+                Mode::Physics => "physics (evld's default)".to_owned(),
+                Mode::Thesis => "the printed thesis program (--thesis)".to_owned(),
+            },
+        ),
+        (
+            "feed-forward",
+            match inputs.settings.feed_forward {
+                FeedForward::RoadLoad => "road load C0 + C1·v + C2·v² (the thesis)".to_owned(),
+                FeedForward::RoadLoadAndInertia => {
+                    "road load + m_tot·Δv_ref/Δt (--feed-forward road-load-inertia)".to_owned()
+                }
+            },
+        ),
+        (
+            "cycle",
+            format!(
+                "{} ({} samples, {:.0} s)",
+                file_name(&inputs.cycle_path),
+                inputs.cycle.len(),
+                inputs.cycle.duration_s()
+            ),
+        ),
+        ("vehicle", file_name(&inputs.vehicle_path)),
+        ("motor", file_name(&inputs.motor_path)),
+        ("losses", format!("P_base = {} W, K_T = {}, K_I = {}, K_W = {}", l.p_base_w, l.k_t, l.k_i, l.k_w)),
+        ("evld version", env!("CARGO_PKG_VERSION").to_owned()),
+    ] {
+        header.row(vec![k.to_owned(), v]);
+    }
+    let mut table = Table::new(
+        "Summary beside the thesis's Table 5",
+        &["quantity", "evld", "thesis Table 5", "difference"],
+    );
+    for (key, label, value, thesis) in summary_with_thesis(summary, inputs.settings.driver) {
+        let _ = key;
+        table.row(vec![
+            label.to_owned(),
+            format_value(value),
+            thesis.map(format_value).unwrap_or_default(),
+            thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default(),
+        ]);
+    }
+    table.row(vec![
+        "limited steps (traction/braking)".into(),
+        format!("{}/{}", summary.traction_limited_steps, summary.braking_limited_steps),
+        String::new(),
+        String::new(),
+    ]);
+    let steps: Vec<StepRecord> = trace.steps().collect();
+    let series = SimSeries {
+        time_s: steps.iter().map(|s| s.time_s).collect(),
+        reference_kmh: steps.iter().map(|s| mps_to_kmh(s.reference_speed_mps)).collect(),
+        speed_kmh: steps.iter().map(|s| mps_to_kmh(s.speed_mps)).collect(),
+        limit_flag: steps.iter().map(|s| s.limit.flag()).collect(),
+        applied_force_n: steps.iter().map(|s| s.applied_force_n).collect(),
+        traction_limit_n: steps.iter().map(|s| s.traction_limit_n).collect(),
+        braking_limit_n: steps.iter().map(|s| s.braking_limit_n).collect(),
+        shaft_rpm: steps.iter().map(|s| radps_to_rpm(s.shaft_speed_radps)).collect(),
+        torque_nm: steps.iter().map(|s| s.torque_nm).collect(),
+        motor_power_kw: steps.iter().map(|s| s.mechanical_power_w / 1000.0).collect(),
+        battery_power_kw: steps.iter().map(|s| s.battery_power_w / 1000.0).collect(),
+        efficiency_pct: steps.iter().map(|s| s.efficiency_frac.map(frac_to_pct)).collect(),
+        copper_loss_w: steps.iter().map(|s| s.losses.copper_w).collect(),
+        iron_loss_w: steps.iter().map(|s| s.losses.iron_w).collect(),
+        total_loss_w: steps.iter().map(|s| s.losses.total_w).collect(),
+    };
+    // The limit lines as drawn: the trace's own (they are the thesis's in --thesis mode).
+    let mut lines: Vec<(f64, f64, f64)> = steps
+        .iter()
+        .map(|s| (radps_to_rpm(s.shaft_speed_radps), s.torque_limit_line_nm, s.power_limit_line_w / 1000.0))
+        .collect();
+    lines.sort_by(|a, b| a.0.total_cmp(&b.0));
+    lines.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+    SimulateReport {
+        title: format!("EV Model {} on {}", inputs.settings.driver.number(), inputs.cycle.name()),
+        header,
+        summary: table,
+        series,
+        torque_limit: lines.iter().map(|l| (l.0, l.1)).collect(),
+        power_limit: lines.iter().map(|l| (l.0, l.2)).collect(),
+        envelope: inputs
+            .motor
+            .envelope
+            .shaft_speed_radps()
+            .iter()
+            .zip(inputs.motor.envelope.max_torque_nm())
+            .map(|(&w, &t)| (radps_to_rpm(w), t))
+            .collect(),
+    }
+}

@@ -1,0 +1,126 @@
+//! The run's summary in output units: the console table beside the thesis's Table 5, and
+//! summary.json.
+
+use super::inputs::SimInputs;
+use crate::text_table::TextTable;
+use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
+use evld_sim::{DriverModel, Mode, Summary};
+use serde_json::{Value, json};
+
+/// The thesis's Table 5 figures that evld can be compared with, by summary key.
+pub(crate) fn thesis_table_5(driver: DriverModel) -> &'static [(&'static str, f64)] {
+    match driver {
+        DriverModel::Pedal => &[
+            ("max_vehicle_speed_kmh", 117.1),
+            ("max_pid_error_mps", 3.96),
+            ("max_tractive_force_n", 2448.9),
+            ("max_tractive_torque_nm", 80.874),
+            ("max_battery_power_w", 30_700.0),
+            ("max_motor_power_w", 28_000.0),
+            ("max_copper_loss_w", 2289.2),
+            ("max_iron_loss_w", 1508.6),
+            ("max_total_loss_w", 2984.0),
+        ],
+        DriverModel::Force => &[("max_total_loss_w", 2864.7)],
+    }
+}
+
+/// The summary in output units, keyed as summary.json.
+pub(crate) fn summary_rows(s: &Summary) -> Vec<(&'static str, &'static str, f64)> {
+    vec![
+        ("max_vehicle_speed_kmh", "max vehicle speed [km/h]", mps_to_kmh(s.max_speed_mps)),
+        ("max_pid_error_mps", "max PID error v_ref − v [m/s]", s.max_pid_error_mps),
+        ("rms_error_unlimited_mps", "RMS error, unlimited steps [m/s]", s.rms_error_unlimited_mps),
+        ("max_efficiency_pct", "max motor efficiency [%]", frac_to_pct(s.max_efficiency_frac)),
+        ("max_tractive_force_n", "max tractive force [N]", s.max_tractive_force_n),
+        ("max_tractive_torque_nm", "max tractive torque [N·m]", s.max_tractive_torque_nm),
+        ("max_battery_power_w", "max battery power [W]", s.max_battery_power_w),
+        ("max_motor_power_w", "max motor power [W]", s.max_motor_power_w),
+        ("max_copper_loss_w", "max copper loss [W]", s.max_copper_loss_w),
+        ("max_iron_loss_w", "max iron loss [W]", s.max_iron_loss_w),
+        ("max_windage_loss_w", "max windage loss [W]", s.max_windage_loss_w),
+        ("max_total_loss_w", "max total loss [W]", s.max_total_loss_w),
+        ("battery_energy_wh", "battery energy [Wh]", j_to_wh(s.battery_energy_j)),
+        ("regenerated_energy_wh", "regenerated energy [Wh]", j_to_wh(s.regenerated_energy_j)),
+        ("distance_km", "distance [km]", s.distance_m / 1000.0),
+        ("consumption_wh_per_km", "consumption [Wh/km]", j_to_wh(s.consumption_j_per_m) * 1000.0),
+        ("final_soc_pct", "final state of charge [%]", frac_to_pct(s.final_soc_frac)),
+    ]
+}
+
+pub(crate) fn format_value(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1000.0 {
+        format!("{v:.1}")
+    } else if a >= 10.0 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// The summary rows with the thesis's value where Table 5 gives one.
+pub(crate) fn summary_with_thesis(
+    s: &Summary,
+    driver: DriverModel,
+) -> Vec<(&'static str, &'static str, f64, Option<f64>)> {
+    let reference = thesis_table_5(driver);
+    summary_rows(s)
+        .into_iter()
+        .map(|(key, label, value)| {
+            (key, label, value, reference.iter().find(|(k, _)| *k == key).map(|(_, v)| *v))
+        })
+        .collect()
+}
+
+/// Print the summary table beside the thesis's Table 5.
+pub(crate) fn print_table(s: &Summary, driver: DriverModel) {
+    let mut t = TextTable::new(&["quantity", "evld", "thesis Table 5", "difference"]);
+    for (_, label, value, thesis) in summary_with_thesis(s, driver) {
+        t.row(vec![
+            label.to_owned(),
+            format_value(value),
+            thesis.map(format_value).unwrap_or_default(),
+            thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default(),
+        ]);
+    }
+    t.row(vec![
+        "limited steps (traction/braking)".into(),
+        format!("{}/{}", s.traction_limited_steps, s.braking_limited_steps),
+        String::new(),
+        String::new(),
+    ]);
+    if let Some(t0) = s.first_traction_limit_s {
+        t.row(vec!["first traction limit [s]".into(), format!("{t0}"), String::new(), String::new()]);
+    }
+    crate::say!("{}", t.render().trim_end());
+}
+
+/// summary.json.
+pub(crate) fn summary_json(inputs: &SimInputs, s: &Summary) -> Value {
+    let mut map = serde_json::Map::new();
+    map.insert("evld_version".into(), json!(env!("CARGO_PKG_VERSION")));
+    for (key, _, value) in summary_rows(s) {
+        map.insert(key.into(), json!(value));
+    }
+    map.insert("limited_steps".into(), json!(s.limited_steps));
+    map.insert("traction_limited_steps".into(), json!(s.traction_limited_steps));
+    map.insert("braking_limited_steps".into(), json!(s.braking_limited_steps));
+    map.insert("first_traction_limit_s".into(), json!(s.first_traction_limit_s));
+    map.insert("range_km".into(), json!(s.range_m.map(|r| r / 1000.0)));
+    let l = &inputs.motor.losses;
+    map.insert(
+        "settings".into(),
+        json!({
+            "model": inputs.settings.driver.number(),
+            "mode": match inputs.settings.mode { Mode::Physics => "physics", Mode::Thesis => "thesis" },
+            "feed_forward": inputs.settings.feed_forward,
+            "cycle": inputs.cycle_path.display().to_string(),
+            "vehicle": inputs.vehicle_path.display().to_string(),
+            "motor": inputs.motor_path.display().to_string(),
+            "envelope": inputs.envelope_source,
+            "losses": { "p_base_w": l.p_base_w, "k_t": l.k_t, "k_i": l.k_i, "k_w": l.k_w },
+        }),
+    );
+    Value::Object(map)
+}
