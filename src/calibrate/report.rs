@@ -5,7 +5,7 @@ use super::outputs::{CycleCheckRecord, model_grid};
 use super::run::CalibrationRun;
 use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result};
-use evld_fit::{Calibration, LossInterpolator, Quadrants, Regions};
+use evld_fit::{Calibration, LossInterpolator, Quadrants, Reduction, Regions, SolvePath};
 use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
 use evld_io::{read_cycle, read_vehicle};
 use evld_report::{CalibrateReport, FitPoint, Table};
@@ -300,17 +300,15 @@ pub(crate) fn build(
 /// One line on how the QP was solved and the design reduced.
 pub(crate) fn solver_description(d: &evld_fit::Diagnostics) -> String {
     let reduction = match d.reduction {
-        "gram" => "design reduced through its Gram matrix (condition number ≤ 1e3)",
-        _ => "design reduced by Householder QR",
+        Reduction::Gram => "design reduced through its Gram matrix (condition number ≤ 1e3)",
+        Reduction::Qr => "design reduced by Householder QR",
     };
-    if d.solver == "clarabel" {
-        format!(
-            "clarabel, {} iterations, polished on its active set: {}; {reduction}",
-            d.solver_iterations, d.polished
-        )
-    } else {
-        format!(
+    match d.path {
+        SolvePath::Clarabel { iterations, polished } => {
+            format!("clarabel, {iterations} iterations, polished on its active set: {polished}; {reduction}")
+        }
+        SolvePath::KktCertified => format!(
             "least-squares candidate certified optimal by the KKT conditions (clarabel not needed); {reduction}"
-        )
+        ),
     }
 }

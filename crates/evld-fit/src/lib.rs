@@ -9,9 +9,10 @@
 //! P_loss = P_base + K_T·T² + K_I·ω^i + K_W·ω³ (i = 1). The calibration minimises
 //! Σ_k w_k·(φ_kᵀc − P_loss,k)² subject to c ≥ 0 and, for two regions split at ω_base, the
 //! continuity equalities that make both regions' losses agree along ω = ω_base. The weighted
-//! design is reduced by QR (faer) chunk by chunk, its columns scaled to unit norm, and the QP
-//! solved by clarabel, then polished on its active set. An independent Lawson–Hanson
-//! active-set solver cross-checks it.
+//! design, its columns scaled to unit norm, is reduced through its Gram matrix in SIMD blocks
+//! (by Householder QR on faer when its condition number exceeds 1e3); the QP is settled by a
+//! least-squares candidate that the KKT conditions certify, else by clarabel polished on its
+//! active set. An independent Lawson–Hanson active-set solver cross-checks it in the tests.
 //!
 //! ```
 //! use evld_fit::*;
@@ -34,7 +35,6 @@
 #![forbid(unsafe_code)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
-mod active_set;
 mod basis;
 mod calibrate;
 mod delaunay;
@@ -44,16 +44,15 @@ mod error;
 mod exponent;
 mod interpolate;
 mod linalg;
-mod problem;
-mod qp;
 mod select;
 mod sem;
+mod solve;
 mod stats;
 
 pub use basis::{Family, LossBasis, Term};
 pub use calibrate::{
-    Calibration, Diagnostics, FitSettings, FittedPoint, RegionFit, RegionKind, Regions, Solver, Weighting,
-    calibrate, cross_check_objectives,
+    Calibration, Diagnostics, FitSettings, FittedPoint, Reduction, RegionFit, RegionKind, Regions, SolvePath,
+    Solver, Weighting, calibrate, cross_check_objectives,
 };
 pub use dwell::cycle_dwell_weights;
 pub use error::FitError;

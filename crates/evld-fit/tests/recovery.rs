@@ -2,8 +2,8 @@
 
 use approx::assert_relative_eq;
 use evld_fit::{
-    FitError, FitSettings, LossBasis, LossMap, Quadrants, Regions, Solver, Weighting, calibrate,
-    cross_check_objectives,
+    FitError, FitSettings, LossBasis, LossMap, Quadrants, Reduction, Regions, SolvePath, Solver, Weighting,
+    calibrate, cross_check_objectives,
 };
 use evld_sim::{EfficiencyMap, MapPoint};
 use proptest::prelude::*;
@@ -105,12 +105,12 @@ fn exact_data_is_recovered_to_1e9_in_every_mode() {
                     assert!(region.rmse_w < 1e-6);
                 }
                 match solver {
-                    Solver::Auto => assert_eq!(fit.diagnostics.solver, "kkt_certified"),
+                    Solver::Auto => assert_eq!(fit.diagnostics.path, SolvePath::KktCertified),
                     Solver::Clarabel => {
-                        assert!(fit.diagnostics.solver == "clarabel" && fit.diagnostics.polished);
+                        assert!(matches!(fit.diagnostics.path, SolvePath::Clarabel { polished: true, .. }));
                     }
                 }
-                assert_eq!(fit.diagnostics.reduction, "gram");
+                assert_eq!(fit.diagnostics.reduction, Reduction::Gram);
                 assert_objectives_agree(&loss_map, &basis, &settings);
             }
         }
@@ -245,7 +245,7 @@ fn an_ill_conditioned_design_is_reduced_by_qr_and_still_recovered() {
     let loss_map = LossMap::from_map(&map, Quadrants::Both);
     let basis = LossBasis::custom("1, T^2, w, w^1.25, w^1.5").unwrap();
     let fit = calibrate(&loss_map, &basis, &FitSettings::default()).unwrap();
-    assert_eq!(fit.diagnostics.reduction, "qr", "condition {}", fit.regions[0].condition_number);
+    assert_eq!(fit.diagnostics.reduction, Reduction::Qr, "condition {}", fit.regions[0].condition_number);
     assert!(fit.regions[0].condition_number > 1e3);
     for (got, want) in fit.regions[0].coefficients.iter().zip(truth) {
         assert_relative_eq!(*got, want, max_relative = 1e-6);
@@ -312,7 +312,7 @@ fn kkt_certified_and_clarabel_agree_where_a_bound_is_active() {
         let auto = calibrate(&loss_map, &basis, &base).unwrap();
         let forced =
             calibrate(&loss_map, &basis, &FitSettings { solver: Solver::Clarabel, ..base.clone() }).unwrap();
-        assert_eq!(forced.diagnostics.solver, "clarabel");
+        assert!(matches!(forced.diagnostics.path, SolvePath::Clarabel { .. }));
         bound_active |= auto.regions.iter().any(|r| r.at_bound.iter().any(|b| *b));
         for (ra, rc) in auto.regions.iter().zip(&forced.regions) {
             // Coefficients agree to 1e-9 of their contribution at the top speed (K_W sits at

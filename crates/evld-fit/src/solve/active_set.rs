@@ -5,9 +5,9 @@
 //! the problem stays a plain bound-constrained least squares. Each subproblem is solved by QR.
 //! It handles bounds and equalities, not general inequalities (G·x ≥ 0).
 
+use super::problem::{ReducedProblem, Solution};
 use crate::error::FitError;
 use crate::linalg::equality_constrained_lstsq;
-use crate::problem::{ReducedProblem, Solution};
 use faer::Mat;
 
 /// Weight of the equality rows relative to R's unit-norm columns.

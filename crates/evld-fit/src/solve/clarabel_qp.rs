@@ -1,7 +1,7 @@
 //! The convex QP, solved by clarabel. The only module that sees clarabel's P, q, A, b.
 
+use super::problem::{ReducedProblem, Solution};
 use crate::error::FitError;
-use crate::problem::{ReducedProblem, Solution};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 

@@ -1,0 +1,203 @@
+//! Calibration: assemble the weighted least-squares problem per region, solve it under the
+//! bounds and continuity constraints ([`crate::solve`]), and measure the fit.
+
+mod assembly;
+mod result;
+mod settings;
+mod statistics;
+
+pub use result::{Calibration, Diagnostics, FittedPoint, Reduction, RegionFit, SolvePath};
+pub use settings::{FitSettings, RegionKind, Regions, Solver, Weighting};
+
+use crate::basis::LossBasis;
+use crate::error::FitError;
+use crate::linalg::{back_substitute, constrained_inverse_gram, null_space};
+use crate::sem::LossMap;
+use crate::solve::active_set;
+use crate::solve::kkt::{certified_from, solve_with_constraint_generation};
+use crate::stats::student_t_975;
+use assembly::{Assembled, ResidualSimd, assemble, chunked, weight_of};
+use faer::Mat;
+use statistics::region_of;
+
+/// Calibrate `basis` against `loss_map`.
+///
+/// Minimises Σ w_k·(φ_kᵀc − P_loss,k)² with φ the basis terms at each point, subject to
+/// c_j ≥ 0 where the basis says so and, with two regions and continuity, equal losses of
+/// both regions along ω = ω_base. The design's columns are scaled to unit norm and the design
+/// reduced through its Gram matrix (Householder QR when its condition number exceeds 1e3);
+/// the QP is settled by a least-squares candidate the KKT conditions certify, else by
+/// clarabel polished on its active set ([`SolvePath`]).
+pub fn calibrate(
+    loss_map: &LossMap,
+    basis: &LossBasis,
+    settings: &FitSettings,
+) -> Result<Calibration, FitError> {
+    settings.validate(loss_map)?;
+    let p = basis.len();
+    let Assembled {
+        problem,
+        scale,
+        kinds,
+        region_points,
+        region_first_loss: shifts,
+        max_abs_torque_nm,
+        region_rank,
+        base_speed,
+        reduction,
+    } = assemble(loss_map, basis, settings)?;
+    let n_regions = kinds.len();
+    let m = p * n_regions;
+    let k = problem.equalities.nrows();
+    let certified = match settings.solver {
+        Solver::Auto => certified_from(&problem, vec![false; m])?,
+        Solver::Clarabel => None,
+    };
+    let (solution, path) = if let Some(solution) = certified {
+        (solution, SolvePath::KktCertified)
+    } else {
+        let (solution, polished) = solve_with_constraint_generation(&problem)?;
+        let iterations = solution.iterations;
+        (solution, SolvePath::Clarabel { iterations, polished })
+    };
+
+    // Unconstrained cross-check per region (no bounds, no continuity): R_block·x = z_block.
+    let mut unconstrained = vec![0.0; m];
+    for ri in 0..n_regions {
+        let block = Mat::from_fn(p, p, |i, j| problem.r[(ri * p + i, ri * p + j)]);
+        let x = back_substitute(&block, &problem.z[ri * p..(ri + 1) * p]);
+        for j in 0..p {
+            unconstrained[ri * p + j] = x[j] * scale[ri * p + j];
+        }
+    }
+    let coefficients: Vec<f64> = solution.x.iter().zip(&scale).map(|(x, d)| x * d).collect();
+    if let Some(bad) = coefficients.iter().find(|c| !c.is_finite()) {
+        return Err(FitError::NonFiniteSolution(format!("{bad}")));
+    }
+
+    // Residuals, efficiencies and the region statistics, in one pass over the points.
+    let parts = chunked(loss_map.points.len(), |start, end| {
+        pulp::Arch::new().dispatch(ResidualSimd {
+            loss_map,
+            range: (start, end),
+            basis,
+            settings,
+            coefficients: &coefficients,
+            shifts: &shifts,
+        })
+    });
+    let mut acc = parts[0].clone();
+    for part in &parts[1..] {
+        for (a, b) in acc.iter_mut().zip(part) {
+            a.merge(b);
+        }
+    }
+    // The objective summed from the points themselves (the reduced problem's constant ρ² is
+    // only accurate to rounding of ‖√W·y‖²).
+    let objective: f64 = acc.iter().map(|a| a.weighted_residual_sq).sum();
+
+    // Covariance of the free coefficients, σ²·N(NᵀRᵀRN)⁻¹Nᵀ in scaled space.
+    let free: Vec<usize> = (0..m).filter(|&j| !solution.at_bound[j]).collect();
+    let e_free = Mat::from_fn(k, free.len(), |i, j| problem.equalities[(i, free[j])]);
+    let null = null_space(&e_free)?;
+    let r_free = Mat::from_fn(m, free.len(), |i, j| problem.r[(i, free[j])]);
+    let inverse = constrained_inverse_gram(&r_free, &null)?;
+    let n_total: usize = region_points.iter().sum();
+    let dof = n_total.saturating_sub(null.ncols());
+    let sigma2 = if dof > 0 { objective / dof as f64 } else { f64::NAN };
+    let t = student_t_975(dof);
+    let mut ci = vec![None; m];
+    if let Some(inv) = inverse {
+        for (a, &j) in free.iter().enumerate() {
+            let var = sigma2 * inv[(a, a)] * scale[j] * scale[j];
+            ci[j] = Some(t * var.max(0.0).sqrt());
+        }
+    }
+
+    let mut regions = Vec::with_capacity(n_regions);
+    for (ri, kind) in kinds.iter().enumerate() {
+        let a = &acc[ri];
+        let n = a.count as f64;
+        let (rk, cond) = region_rank[ri];
+        regions.push(RegionFit {
+            region: *kind,
+            points: a.count,
+            coefficients: coefficients[ri * p..(ri + 1) * p].to_vec(),
+            ci95: ci[ri * p..(ri + 1) * p].to_vec(),
+            at_bound: solution.at_bound[ri * p..(ri + 1) * p].to_vec(),
+            unconstrained: unconstrained[ri * p..(ri + 1) * p].to_vec(),
+            rank: rk,
+            condition_number: cond,
+            rmse_w: (a.residual_sq / n).sqrt(),
+            r_squared: a.r_squared(),
+            max_abs_residual_w: a.residual_max,
+            efficiency_rmse_pct_points: (a.efficiency_sq / n).sqrt(),
+            efficiency_max_abs_error_pct_points: a.efficiency_max,
+        });
+    }
+    // Continuity gap along ω = ω_base over the map's torque range (101 torques).
+    let continuity_max_gap_w = base_speed.map(|wb| {
+        let t_max = max_abs_torque_nm;
+        (0..=100)
+            .map(|i| {
+                let t = t_max * f64::from(i) / 100.0;
+                (basis.loss_w(&coefficients[..p], t, wb) - basis.loss_w(&coefficients[p..], t, wb)).abs()
+            })
+            .fold(0.0, f64::max)
+    });
+    Ok(Calibration {
+        basis: basis.clone(),
+        regions_setting: settings.regions,
+        weighting: settings.weighting.name(),
+        regions,
+        diagnostics: Diagnostics {
+            path,
+            objective,
+            reduction,
+            continuity_constraints: k,
+            continuity_max_gap_w,
+        },
+    })
+}
+
+/// Σ w_k·(φ_kᵀc − P_loss,k)² over the loss map for coefficients `c` (all regions, basis order).
+pub(crate) fn objective_on_map(
+    loss_map: &LossMap,
+    basis: &LossBasis,
+    settings: &FitSettings,
+    c: &[f64],
+) -> f64 {
+    let p = basis.len();
+    loss_map
+        .points
+        .iter()
+        .enumerate()
+        .map(|(k, pt)| {
+            let r = region_of(settings.regions, pt.shaft_speed_radps);
+            let residual =
+                pt.loss_w - basis.loss_w(&c[r * p..(r + 1) * p], pt.torque_nm, pt.shaft_speed_radps);
+            weight_of(&settings.weighting, k, pt.loss_w) * residual * residual
+        })
+        .sum()
+}
+
+/// Solve the same calibration problem three ways and return each objective, summed over the
+/// map's points: (the settings' solver, clarabel polished on its active set, the independent
+/// active-set solver). For tests and diagnostics.
+pub fn cross_check_objectives(
+    loss_map: &LossMap,
+    basis: &LossBasis,
+    settings: &FitSettings,
+) -> Result<(f64, f64, f64), FitError> {
+    let calibration = calibrate(loss_map, basis, settings)?;
+    let forced = FitSettings { solver: Solver::Clarabel, ..settings.clone() };
+    let clarabel = calibrate(loss_map, basis, &forced)?;
+    let assembled = assemble(loss_map, basis, settings)?;
+    let active = active_set::solve(&assembled.problem)?;
+    let c: Vec<f64> = active.x.iter().zip(&assembled.scale).map(|(x, d)| x * d).collect();
+    Ok((
+        calibration.diagnostics.objective,
+        clarabel.diagnostics.objective,
+        objective_on_map(loss_map, basis, settings, &c),
+    ))
+}
