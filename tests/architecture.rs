@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 /// Files over their limit today, each with the length it may not exceed until it is split
 /// (the list only shrinks: a file that comes under its limit must leave it).
-const OVER_THE_LIMIT: &[(&str, usize)] = &[("crates/evld-io/src/motor.rs", 793)];
+const OVER_THE_LIMIT: &[(&str, usize)] = &[];
 
 /// The crates' source folders and their root files.
 fn crates() -> Vec<(PathBuf, &'static str)> {

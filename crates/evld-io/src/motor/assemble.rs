@@ -1,0 +1,255 @@
+//! A map's rules applied to its parts: units to SI, efficiency from loss, no-load points,
+//! unit mistakes, duplicates.
+
+use super::parts::{RawPart, Which};
+use super::{LeftOut, NO_LOAD_TORQUE_FRACTION, PointSources};
+use crate::error::{IoError, Location};
+use crate::map_columns::{Duplicates, MapReadOptions};
+use crate::vocabulary::{Quantity, Unit};
+use evld_sim::MapPoint;
+use std::path::Path;
+
+/// Apply the map's rules to every part: units to SI, efficiency from loss, no-load points
+/// left out, unit mistakes refused, duplicates merged.
+pub(crate) fn assemble(
+    path: &Path,
+    parts: &[RawPart],
+    options: &MapReadOptions,
+    warnings: &mut Vec<String>,
+    notes: &mut Vec<String>,
+) -> Result<(Vec<MapPoint>, PointSources, LeftOut), IoError> {
+    let mut left_out = LeftOut::default();
+    let mut points = Vec::with_capacity(parts.iter().map(|p| p.value.len()).sum());
+    let mut sources = PointSources {
+        path: path.to_owned(),
+        parts: Vec::new(),
+        entries: Vec::with_capacity(points.capacity()),
+    };
+    let peak_torque_nm = parts
+        .iter()
+        .flat_map(|p| p.torque.iter().map(|&t| p.units[1].value_to_si(t).abs()))
+        .fold(0.0, f64::max);
+    let has = |negative: bool| {
+        parts.iter().any(|p| p.torque.iter().any(|&t| if negative { t < 0.0 } else { t > 0.0 }))
+    };
+    let both_quadrants = has(true) && has(false);
+    for (k, part) in parts.iter().enumerate() {
+        left_out.blank_cells += part.blank_cells;
+        sources.parts.push((part.sheet.clone(), part.labels.clone()));
+        let [speed_unit, torque_unit, value_unit] = part.units;
+        let is_efficiency = part.value_quantity == Quantity::Efficiency;
+        let unit_text = if value_unit == Unit::Fraction { String::new() } else { format!(" {value_unit}") };
+        let mut max_value = f64::NEG_INFINITY;
+        let mut max_speed = 0.0_f64;
+        for i in 0..part.value.len() {
+            let (n, t, v) = (part.speed[i], part.torque[i], part.value[i]);
+            if n < 0.0 {
+                return Err(part.bad(i, Which::Speed, format!("speed {n} is negative: give motor speed as a magnitude, and generating points as negative torque")));
+            }
+            max_speed = max_speed.max(n);
+            max_value = max_value.max(v);
+            let shaft_speed_radps = speed_unit.value_to_si(n);
+            let torque_nm = torque_unit.value_to_si(t);
+            let exact_zero = n.abs() <= 0.0 || t.abs() <= 0.0;
+            let no_load =
+                exact_zero || (both_quadrants && torque_nm.abs() < NO_LOAD_TORQUE_FRACTION * peak_torque_nm);
+            let efficiency_frac = if is_efficiency {
+                let frac = value_unit.value_to_si(v);
+                if !(0.0..=1.0).contains(&frac) {
+                    let reason = if value_unit == Unit::Fraction && v > 1.0 && v < 100.0 {
+                        format!(
+                            "efficiency {v} is above 1 but the header declares a fraction: write the header as efficiency [%] if the values are percent"
+                        )
+                    } else {
+                        format!(
+                            "efficiency {v}{unit_text} must lie strictly between 0{unit_text} and {}{unit_text} (a unit mistake?)",
+                            if value_unit == Unit::Fraction { "1" } else { "100" }
+                        )
+                    };
+                    return Err(part.bad(i, Which::Value, reason));
+                }
+                let usable = frac > 0.0 && frac < 1.0;
+                if no_load && (!exact_zero || !usable) {
+                    left_out.no_load += 1;
+                    continue;
+                }
+                if !usable {
+                    return Err(part.bad(i, Which::Value, format!("efficiency {v}{unit_text} must lie strictly between 0{unit_text} and {}{unit_text}", if value_unit == Unit::Fraction { "1" } else { "100" })));
+                }
+                frac
+            } else {
+                let loss_w = value_unit.value_to_si(v);
+                if loss_w.is_nan() || loss_w < 0.0 {
+                    return Err(part.bad(i, Which::Value, format!("loss {v}{unit_text} is negative: a loss map holds P_elec − P_mech motoring and |P_mech| − |P_elec| generating, both ≥ 0")));
+                }
+                if no_load {
+                    left_out.no_load += 1;
+                    continue;
+                }
+                let mechanical_w = (torque_nm * shaft_speed_radps).abs();
+                // Inverse of SEM: P_loss = P_mech·(1/η − 1) motoring, |P_mech|·(1 − η) generating.
+                let frac = if torque_nm > 0.0 {
+                    mechanical_w / (mechanical_w + loss_w)
+                } else {
+                    1.0 - loss_w / mechanical_w
+                };
+                if frac <= 0.0 {
+                    left_out.loss_above_power += 1;
+                    continue;
+                }
+                frac
+            };
+            points.push(MapPoint { shaft_speed_radps, torque_nm, efficiency_frac });
+            let (row, column) = part.cells[i];
+            sources.entries.push((row, column, k as u16));
+        }
+        if is_efficiency
+            && value_unit == Unit::Percent
+            && part.percent_cells == 0
+            && !part.value.is_empty()
+            && max_value <= 1.5
+        {
+            return Err(IoError::Format {
+                path: path.to_owned(),
+                reason: format!(
+                    "{}every efficiency under the percent header '{}' is at most 1.5 (largest {max_value}): the cells look like fractions under a percent header; write the header as efficiency [-] (or the values in percent)",
+                    part.sheet.as_ref().map(|s| format!("sheet '{s}': ")).unwrap_or_default(),
+                    part.value_name
+                ),
+            });
+        }
+        if speed_unit == Unit::Rpm && max_speed > 0.0 && max_speed < 2000.0 {
+            warnings.push(format!(
+                "{}: the highest speed is {max_speed} rpm, low for a traction motor: are these rad/s? (write the speed's unit as [rad/s])",
+                part.where_()
+            ));
+        }
+    }
+    if points.is_empty() {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: "the map has no usable points (every point is blank or at no load)".to_owned(),
+        });
+    }
+    let (points, sources) = merge_duplicates(points, sources, options.duplicates, &mut left_out)?;
+    let said = [
+        (left_out.blank_cells, format!("{} blank grid cells (no data) left out", left_out.blank_cells)),
+        (
+            left_out.no_load,
+            format!(
+                "left out {} no-load points (zero speed or torque with efficiency 0 or 100 %, or |T| below {} % of the peak {peak_torque_nm:.1} N·m in a map with both quadrants)",
+                left_out.no_load,
+                NO_LOAD_TORQUE_FRACTION * 100.0
+            ),
+        ),
+        (
+            left_out.loss_above_power,
+            format!(
+                "left out {} generating points whose loss is at least their mechanical power (no efficiency expresses them)",
+                left_out.loss_above_power
+            ),
+        ),
+        (
+            left_out.duplicates_merged,
+            format!("merged {} duplicate rows (exact repeats)", left_out.duplicates_merged),
+        ),
+        (
+            left_out.duplicates_averaged,
+            format!(
+                "averaged {} repeated points with different efficiencies (--duplicates mean)",
+                left_out.duplicates_averaged
+            ),
+        ),
+    ];
+    for (count, what) in said {
+        if count > 0 {
+            notes.push(format!("{}: {what}", path.display()));
+        }
+    }
+    Ok((points, sources, left_out))
+}
+
+/// Merge exact repeats of a (speed, torque, efficiency) point; repeats with different
+/// efficiencies are an error naming both rows, or averaged with `Duplicates::Mean`.
+pub(crate) fn merge_duplicates(
+    points: Vec<MapPoint>,
+    sources: PointSources,
+    mode: Duplicates,
+    left_out: &mut LeftOut,
+) -> Result<(Vec<MapPoint>, PointSources), IoError> {
+    let key = |p: &MapPoint| (p.shaft_speed_radps, p.torque_nm);
+    let order_of = |a: &MapPoint, b: &MapPoint| {
+        a.shaft_speed_radps.total_cmp(&b.shaft_speed_radps).then(a.torque_nm.total_cmp(&b.torque_nm))
+    };
+    let sorted = points.windows(2).all(|w| order_of(&w[0], &w[1]).is_lt());
+    if sorted {
+        return Ok((points, sources));
+    }
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| order_of(&points[a], &points[b]).then(a.cmp(&b)));
+    // For each point: the first point of its group (same speed and torque), and the group's sum.
+    let mut keep = vec![true; points.len()];
+    let mut merged = points.clone();
+    let mut start = 0;
+    while start < order.len() {
+        let first = order[start];
+        let mut end = start + 1;
+        while end < order.len() && order_of(&points[order[end]], &points[first]).is_eq() {
+            end += 1;
+        }
+        if end - start > 1 {
+            let mut sum = 0.0;
+            let mut differing = false;
+            for &j in &order[start..end] {
+                sum += points[j].efficiency_frac;
+                differing |= points[j].efficiency_frac.total_cmp(&points[first].efficiency_frac).is_ne();
+            }
+            for &j in &order[start + 1..end] {
+                keep[j] = false;
+            }
+            if differing {
+                if mode == Duplicates::Error {
+                    let second = order[start + 1..end]
+                        .iter()
+                        .copied()
+                        .find(|&j| {
+                            points[j].efficiency_frac.total_cmp(&points[first].efficiency_frac).is_ne()
+                        })
+                        .unwrap_or(order[start + 1]);
+                    let (w, t) = key(&points[first]);
+                    let row = |i: usize| {
+                        sources.get(i).map_or_else(|| format!("point {i}"), |l| format!("row {}", l.row))
+                    };
+                    let location = sources.get(second).unwrap_or(Location {
+                        path: sources.path.clone(),
+                        sheet: None,
+                        row: 0,
+                        column: String::new(),
+                    });
+                    return Err(IoError::BadCell {
+                        location,
+                        reason: format!(
+                            "duplicated point: same speed ({:.6} rad/s) and torque ({t} N·m) as {}, but efficiency {:.4} % against {:.4} % (give --duplicates mean to average repeats)",
+                            w,
+                            row(first),
+                            points[second].efficiency_frac * 100.0,
+                            points[first].efficiency_frac * 100.0
+                        ),
+                    });
+                }
+                merged[first].efficiency_frac = sum / (end - start) as f64;
+                left_out.duplicates_averaged += end - start - 1;
+            } else {
+                left_out.duplicates_merged += end - start - 1;
+            }
+        }
+        start = end;
+    }
+    if keep.iter().all(|&k| k) {
+        return Ok((points, sources));
+    }
+    let PointSources { path, parts, entries } = sources;
+    let (points, entries): (Vec<MapPoint>, Vec<(u32, u16, u16)>) =
+        merged.into_iter().zip(entries).zip(&keep).filter(|(_, k)| **k).map(|(pe, _)| pe).unzip();
+    Ok((points, PointSources { path, parts, entries }))
+}

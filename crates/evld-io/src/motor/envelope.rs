@@ -1,0 +1,152 @@
+//! Torque envelopes: a CSV or a worksheet's speed and maximum-torque columns.
+
+use super::ENVELOPE_SHEET;
+use super::parts::header_error;
+use crate::cells::{Cell, CellTable, sheet_cells, sheet_names};
+use crate::dialect::{decode, prelude};
+use crate::error::{IoError, Location};
+use crate::long_table::{ColumnSpec, LongColumns, Origin, PercentCells, read_cells, read_text};
+use crate::map_columns::{MapReadOptions, choose_column};
+use crate::table::is_workbook;
+use crate::vocabulary::Quantity;
+use evld_sim::{MAX_MAP_POINTS, MotorEnvelope, SimError};
+use std::path::Path;
+
+/// An envelope from a table's header and columns.
+pub(crate) fn envelope_from(
+    path: &Path,
+    sheet: Option<&str>,
+    header: &[String],
+    read: &dyn Fn(&[ColumnSpec]) -> Result<LongColumns, IoError>,
+    options: &MapReadOptions,
+) -> Result<MotorEnvelope, IoError> {
+    let choose = |q: Quantity, also: &[Quantity]| {
+        choose_column(header, q, also, options).map_err(|r| header_error(path, sheet, header, r))
+    };
+    let speed = choose(Quantity::Speed, &[])?.ok_or_else(|| {
+        header_error(
+            path,
+            sheet,
+            header,
+            "no speed column: expected a header such as 'speed [rpm]' or 'speed_radps'".to_owned(),
+        )
+    })?;
+    let torque = choose(Quantity::MaxTorque, &[Quantity::Torque])?.ok_or_else(|| {
+        header_error(
+            path,
+            sheet,
+            header,
+            "no max torque column: expected a header such as 'max torque [Nm]' or 'max_torque_nm'".to_owned(),
+        )
+    })?;
+    let specs = [
+        ColumnSpec { index: speed.index, name: header[speed.index].clone(), percent: PercentCells::Refused },
+        ColumnSpec {
+            index: torque.index,
+            name: header[torque.index].clone(),
+            percent: PercentCells::Refused,
+        },
+    ];
+    let columns = read(&specs)?;
+    let speeds: Vec<f64> = columns.values[0].iter().map(|&n| speed.unit.value_to_si(n)).collect();
+    let torques: Vec<f64> = columns.values[1].iter().map(|&t| torque.unit.value_to_si(t)).collect();
+    MotorEnvelope::new(speeds, torques).map_err(|e| match e {
+        SimError::BadSample { index, quantity, rule, .. } => {
+            let (column, written) = if quantity == "speed" {
+                (
+                    0,
+                    format!(
+                        "speed {} {}",
+                        columns.values[0].get(index).copied().unwrap_or(f64::NAN),
+                        speed.unit
+                    ),
+                )
+            } else {
+                (
+                    1,
+                    format!(
+                        "max torque {} {}",
+                        columns.values[1].get(index).copied().unwrap_or(f64::NAN),
+                        torque.unit
+                    ),
+                )
+            };
+            let spec = &specs[column];
+            let letter = if sheet.is_some() {
+                crate::error::column_letters(spec.index)
+            } else {
+                (spec.index + 1).to_string()
+            };
+            IoError::BadCell {
+                location: Location {
+                    path: path.to_owned(),
+                    sheet: sheet.map(str::to_owned),
+                    row: columns.rows.get(index).map_or(0, |&r| r as usize),
+                    column: format!("{letter} ({})", spec.name),
+                },
+                reason: format!("{written}: {rule}"),
+            }
+        }
+        other => IoError::Model { path: path.to_owned(), source: other },
+    })
+}
+
+pub(crate) fn envelope_from_cells(
+    table: &CellTable,
+    options: &MapReadOptions,
+) -> Result<MotorEnvelope, IoError> {
+    let header_index = table.header_index().ok_or_else(|| IoError::Format {
+        path: table.path.clone(),
+        reason: "no header row found: a row of column names followed by numbers is needed".to_owned(),
+    })?;
+    let header: Vec<String> = table.rows[header_index].1.iter().map(Cell::label).collect();
+    let read = |specs: &[ColumnSpec]| {
+        read_cells(table, header_index + 1, specs, (MAX_MAP_POINTS, "envelope points"))
+    };
+    envelope_from(&table.path, table.sheet.as_deref(), &header, &read, options)
+}
+
+pub(crate) fn read_envelope_sheet(path: &Path, options: &MapReadOptions) -> Result<MotorEnvelope, IoError> {
+    let names = sheet_names(path)?;
+    let sheet = names
+        .iter()
+        .find(|n| n.trim().eq_ignore_ascii_case(ENVELOPE_SHEET))
+        .or(if let [only] = names.as_slice() { Some(only) } else { None })
+        .ok_or_else(|| IoError::MissingSheet {
+            path: path.to_owned(),
+            sheet: ENVELOPE_SHEET.to_owned(),
+            available: names.clone(),
+        })?;
+    envelope_from_cells(&sheet_cells(path, sheet, MAX_MAP_POINTS)?, options)
+}
+
+/// Read a torque envelope: a workbook's `mechanical behaviour` sheet (or its only sheet), or a
+/// CSV with a speed and a max-torque column in any dialect (`speed_rpm,max_torque_nm`,
+/// `speed [rad/s];max torque [Nm]`, …).
+pub fn read_envelope(path: &Path) -> Result<MotorEnvelope, IoError> {
+    read_envelope_with(path, &MapReadOptions::default())
+}
+
+/// [`read_envelope`] with the options' units.
+pub fn read_envelope_with(path: &Path, options: &MapReadOptions) -> Result<MotorEnvelope, IoError> {
+    let options = MapReadOptions { columns: Vec::new(), sheet: None, ..options.clone() };
+    if is_workbook(path) {
+        return read_envelope_sheet(path, &options);
+    }
+    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let decoded = decode(path, &bytes)?;
+    let text = decoded.text.as_ref();
+    let pre = prelude(path, text)?;
+    let origin = Origin { path, sheet: None };
+    let read = |specs: &[ColumnSpec]| {
+        read_text(
+            &origin,
+            text,
+            (pre.data_start, pre.data_line),
+            pre.dialect,
+            specs,
+            (MAX_MAP_POINTS, "envelope points"),
+        )
+    };
+    envelope_from(path, None, &pre.header, &read, &options)
+}

@@ -1,0 +1,185 @@
+//! Motor inputs: efficiency (or loss) maps in long or grid layout, from CSV in any dialect or
+//! from any worksheet (the thesis workbook among them), and torque envelopes.
+
+mod assemble;
+mod envelope;
+mod parts;
+
+pub use envelope::{read_envelope, read_envelope_with};
+
+use crate::cells::{sheet_cells, sheet_names};
+use crate::error::{IoError, Location};
+use crate::map_columns::MapReadOptions;
+use crate::table::is_workbook;
+use assemble::assemble;
+use envelope::read_envelope_sheet;
+use evld_sim::{EfficiencyMap, MAX_MAP_POINTS, MotorEnvelope};
+use parts::{part_from_cells, part_from_csv};
+use std::path::{Path, PathBuf};
+
+/// Worksheet of the thesis layout with the motoring map.
+pub const MAP_SHEET: &str = "map";
+/// Worksheet of the thesis layout with the envelope.
+pub const ENVELOPE_SHEET: &str = "mechanical behaviour";
+/// Worksheet with the generating quadrant (an evld addition to the thesis layout).
+pub const GENERATING_SHEET: &str = "map generating";
+
+/// Points with |T| below this fraction of the peak torque, in a map with both quadrants, are
+/// no-load points: left out and counted.
+pub const NO_LOAD_TORQUE_FRACTION: f64 = 0.005;
+
+/// How a map file was laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapLayout {
+    /// Workbook with sheets `map`, `mechanical behaviour` and optionally `map generating`.
+    ThesisWorkbook,
+    /// CSV with one point per row.
+    CsvLong,
+    /// CSV grid: one axis across, the other down, values in the cells.
+    CsvGrid,
+    /// A worksheet with one point per row.
+    WorkbookLong,
+    /// A worksheet grid.
+    WorkbookGrid,
+}
+
+/// Points the reader left out, by reason.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LeftOut {
+    /// Blank grid cells (no data).
+    pub blank_cells: usize,
+    /// No-load points with an efficiency of exactly 0 or 100 % (zero speed or torque), or
+    /// with |T| below 0.5 % of the peak torque in a map with both quadrants.
+    pub no_load: usize,
+    /// Exact repeats of another row, merged.
+    pub duplicates_merged: usize,
+    /// Repeats with different efficiencies, averaged (`Duplicates::Mean`).
+    pub duplicates_averaged: usize,
+    /// Generating points of a loss map whose loss is at least |P_mech| (the machine draws
+    /// power while braking): no efficiency in (0, 1) expresses them.
+    pub loss_above_power: usize,
+}
+
+/// A motor map as read, with where each point came from.
+#[derive(Debug, Clone)]
+pub struct MotorMapInput {
+    /// The validated points, SI.
+    pub map: EfficiencyMap,
+    /// The envelope found in the same file (`mechanical behaviour` sheet), if any.
+    pub envelope: Option<MotorEnvelope>,
+    /// Layout detected.
+    pub layout: MapLayout,
+    /// Where each point came from (same order as the map), for later diagnostics.
+    pub sources: PointSources,
+    /// Suspicious but legal findings, one line each.
+    pub warnings: Vec<String>,
+    /// What the reader detected or did (dialect, encoding, skipped lines, left-out points).
+    pub notes: Vec<String>,
+    /// Points left out, by reason.
+    pub left_out: LeftOut,
+}
+
+/// Where each map point came from, kept compact (8 bytes a point, the file and sheet names
+/// once), so that a million-point map does not carry a million path copies.
+#[derive(Debug, Clone, Default)]
+pub struct PointSources {
+    path: PathBuf,
+    /// Sheet (workbooks) and the label of each column of each part read.
+    parts: Vec<(Option<String>, Vec<String>)>,
+    /// (1-based row, 0-based column, part) per point.
+    entries: Vec<(u32, u16, u16)>,
+}
+
+impl PointSources {
+    /// Number of points recorded.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// True when no point is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The location of point `index`: file, sheet, row, column of its efficiency (or loss) cell.
+    pub fn get(&self, index: usize) -> Option<Location> {
+        let &(row, column, part) = self.entries.get(index)?;
+        let (sheet, labels) = self.parts.get(usize::from(part))?;
+        let column = usize::from(column);
+        let letter =
+            if sheet.is_some() { crate::error::column_letters(column) } else { (column + 1).to_string() };
+        let label = match labels.get(column).filter(|n| !n.is_empty()) {
+            Some(name) => format!("{letter} ({name})"),
+            None => letter,
+        };
+        Some(Location { path: self.path.clone(), sheet: sheet.clone(), row: row as usize, column: label })
+    }
+}
+
+/// Read a motor map with the default options (see [`read_motor_map_with`]).
+pub fn read_motor_map(path: &Path) -> Result<MotorMapInput, IoError> {
+    read_motor_map_with(path, &MapReadOptions::default())
+}
+
+/// Read a motor efficiency (or loss) map: CSV in any dialect, long or grid; a workbook's
+/// `--sheet`, else the thesis layout (sheets `map`, `map generating`, `mechanical behaviour`)
+/// when its `map` sheet is there, else the workbook's only sheet.
+pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<MotorMapInput, IoError> {
+    let mut notes = Vec::new();
+    let mut parts = Vec::new();
+    let mut envelope = None;
+    let layout = if is_workbook(path) {
+        let names = sheet_names(path)?;
+        let find =
+            |wanted: &str| names.iter().find(|n| n.trim().eq_ignore_ascii_case(wanted.trim())).cloned();
+        if let Some(wanted) = &options.sheet {
+            let sheet = find(wanted).ok_or_else(|| IoError::MissingSheet {
+                path: path.to_owned(),
+                sheet: wanted.clone(),
+                available: names.clone(),
+            })?;
+            let (part, grid) = part_from_cells(&sheet_cells(path, &sheet, MAX_MAP_POINTS)?, options)?;
+            parts.push(part);
+            if grid { MapLayout::WorkbookGrid } else { MapLayout::WorkbookLong }
+        } else if let Some(map_sheet) = find(MAP_SHEET) {
+            parts.push(part_from_cells(&sheet_cells(path, &map_sheet, MAX_MAP_POINTS)?, options)?.0);
+            if let Some(generating) = find(GENERATING_SHEET) {
+                let (mut part, _) =
+                    part_from_cells(&sheet_cells(path, &generating, MAX_MAP_POINTS)?, options)?;
+                if !part.torque.is_empty() && part.torque.iter().all(|&t| t > 0.0) {
+                    part.torque.iter_mut().for_each(|t| *t = -*t);
+                    notes.push(format!(
+                        "{}: every torque is positive: read as magnitudes of generating torque (negated)",
+                        part.where_()
+                    ));
+                }
+                parts.push(part);
+            }
+            if find(ENVELOPE_SHEET).is_some() {
+                envelope = Some(read_envelope_sheet(path, options)?);
+            }
+            MapLayout::ThesisWorkbook
+        } else if let [only] = names.as_slice() {
+            let (part, grid) = part_from_cells(&sheet_cells(path, only, MAX_MAP_POINTS)?, options)?;
+            parts.push(part);
+            if grid { MapLayout::WorkbookGrid } else { MapLayout::WorkbookLong }
+        } else {
+            return Err(IoError::Format {
+                path: path.to_owned(),
+                reason: format!(
+                    "the workbook has {} sheets and none is named '{MAP_SHEET}': choose one with --sheet NAME (sheets: {})",
+                    names.len(),
+                    names.join(", ")
+                ),
+            });
+        }
+    } else {
+        let (part, grid) = part_from_csv(path, options, &mut notes)?;
+        parts.push(part);
+        if grid { MapLayout::CsvGrid } else { MapLayout::CsvLong }
+    };
+    let mut warnings = Vec::new();
+    let (points, sources, left_out) = assemble(path, &parts, options, &mut warnings, &mut notes)?;
+    let map = EfficiencyMap::new(points).map_err(|e| IoError::Model { path: path.to_owned(), source: e })?;
+    Ok(MotorMapInput { map, envelope, layout, sources, warnings, notes, left_out })
+}
