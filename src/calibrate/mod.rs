@@ -1,6 +1,7 @@
 //! `evld calibrate`: fit a loss model to a motor efficiency map.
 
 mod console;
+mod fit_json;
 mod model;
 mod outputs;
 mod report;
@@ -13,8 +14,9 @@ use crate::text_table::format_coefficient;
 use anyhow::{Context, Result, bail};
 use console::{print_fit, print_searches, selection_table};
 use evld_io::{OutputSet, grid_xlsx, sha256_hex};
+use fit_json::FitJson;
 use model::fit_model;
-use outputs::{datasheets, fit_json, loss_map_csv};
+use outputs::{datasheets, loss_map_csv};
 use run::CalibrationRun;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -292,7 +294,7 @@ pub(crate) fn calibrate_one(
         Some((report, check))
     };
     let mut json =
-        serde_json::to_vec_pretty(&fit_json(&run, &fit, &sha, &searches, report.as_ref().map(|(_, c)| c)))?;
+        FitJson::new(&run, &fit, &sha, &searches, report.as_ref().map(|(_, c)| c)).to_vec_pretty()?;
     json.push(b'\n');
     out.add(run.out.join("fit.json"), json);
     out.add_stream(run.out.join("loss_map.csv"), loss_map_csv(&run, &fit));

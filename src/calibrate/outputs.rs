@@ -1,112 +1,11 @@
 //! The calibration's files: fit.json, loss_map.csv, the datasheets and the fitted-model grid.
 
-use super::model::Searches;
 use super::run::CalibrationRun;
-use crate::cli::{CalibrateArgs, ModelFamilyArg};
-use evld_fit::{Calibration, Quadrants, Regions};
+use crate::cli::CalibrateArgs;
+use evld_fit::Calibration;
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{GridDatasheet, push_fixed};
 use evld_report::ModelGrid;
-use serde_json::{Value, json};
-/// fit.json.
-pub(crate) fn fit_json(
-    run: &CalibrationRun,
-    fit: &Calibration,
-    sha256: &str,
-    searches: &Searches,
-    cycle_check: Option<&CycleCheckRecord>,
-) -> Value {
-    let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
-    let regions: Vec<Value> = fit
-        .regions
-        .iter()
-        .map(|r| {
-            let coefficients: serde_json::Map<String, Value> =
-                names.iter().zip(&r.coefficients).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
-            let ci: serde_json::Map<String, Value> =
-                names.iter().zip(&r.ci95).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
-            let unconstrained: serde_json::Map<String, Value> =
-                names.iter().zip(&r.unconstrained).map(|(n, c)| ((*n).to_owned(), json!(c))).collect();
-            let active: Vec<&str> =
-                names.iter().zip(&r.at_bound).filter(|(_, b)| **b).map(|(n, _)| *n).collect();
-            json!({
-                "region": r.region.as_str(),
-                "points": r.points,
-                "coefficients": coefficients,
-                "ci95": ci,
-                "active_bounds": active,
-                "rmse_w": r.rmse_w,
-                "r_squared": r.r_squared,
-                "max_abs_residual_w": r.max_abs_residual_w,
-                "efficiency_rmse_pct_points": r.efficiency_rmse_pct_points,
-                "efficiency_max_abs_error_pct_points": r.efficiency_max_abs_error_pct_points,
-                "unconstrained_coefficients": unconstrained,
-                "rank": r.rank,
-                "condition_number": r.condition_number,
-            })
-        })
-        .collect();
-    let (regions_setting, continuity) = match fit.regions_setting {
-        Regions::One => (1, Value::Null),
-        Regions::Two { continuity, .. } => (2, json!(continuity)),
-    };
-    let left = &run.loss_map.left_out;
-    json!({
-        "evld_version": env!("CARGO_PKG_VERSION"),
-        "input": { "path": run.map_path.display().to_string(), "sha256": sha256 },
-        "settings": {
-            "model": if run.model == ModelFamilyArg::Auto { "auto".to_owned() } else { fit.basis.name.clone() },
-            "chosen_model": fit.basis.name,
-            "formula": fit.basis.formula(),
-            "iron_exponent": run.iron_exponent,
-            "regions": regions_setting,
-            "continuity": continuity,
-            "weights": fit.weighting,
-            "cycle": run.cycle_path.as_ref().map(|p| p.display().to_string()),
-            "quadrants": match run.quadrants { Quadrants::Both => "both", Quadrants::Motoring => "motoring", Quadrants::Generating => "generating" },
-            "envelope": run.envelope_source,
-            "solver": run.settings.solver,
-        },
-        "regions": regions,
-        "base_speed_rpm": fit.base_speed_radps().map(radps_to_rpm),
-        "diagnostics": {
-            "map_points": run.map.map.len(),
-            "points_used": run.loss_map.points.len(),
-            "left_out": { "zero_speed": left.zero_speed, "zero_torque": left.zero_torque, "other_quadrant": left.other_quadrant, "above_envelope": left.above_envelope },
-            "envelope_tolerance_pct": run.envelope_tolerance_pct,
-            "envelope_base_speed_rpm": radps_to_rpm(run.envelope.base_speed_radps()),
-            "envelope_max_power_w": run.envelope.max_power_w(),
-            "envelope_peak_torque_nm": run.envelope.peak_torque_nm(),
-            "solver": fit.diagnostics.path.name(),
-            "reduction": fit.diagnostics.reduction.name(),
-            "solver_iterations": fit.diagnostics.path.iterations(),
-            "objective_w2": fit.diagnostics.objective,
-            "polished": fit.diagnostics.path.polished(),
-            "continuity_constraints": fit.diagnostics.continuity_constraints,
-            "continuity_max_gap_w": fit.diagnostics.continuity_max_gap_w,
-            "warnings": run.warnings.iter().chain(&searches.caveats).collect::<Vec<_>>(),
-            "fitted_iron_exponent": searches.iron_exponent,
-            "fitted_base_speed_rpm": searches.base_speed_radps.map(radps_to_rpm),
-        },
-        "selection_folds": searches.folds,
-        "cycle_check": cycle_check,
-        "basis_terms": fit.basis.terms,
-        "model_selection": searches.selection.as_ref().map(|(scores, chosen)| {
-            scores
-                .iter()
-                .enumerate()
-                .map(|(i, s)| {
-                    let mut v = serde_json::to_value(s).unwrap_or(Value::Null);
-                    if let Value::Object(m) = &mut v {
-                        m.insert("chosen".into(), json!(i == *chosen));
-                    }
-                    v
-                })
-                .collect::<Vec<_>>()
-        }),
-    })
-}
-
 /// loss_map.csv: one row per used point, written straight to its file by the returned
 /// function (a million-point map makes a ~65 MB table: it is never held in memory). A second
 /// thread formats blocks of rows while this one writes the previous block.
@@ -314,19 +213,4 @@ pub(crate) fn nice_step(raw: f64) -> f64 {
         10.0
     };
     nice * base
-}
-
-/// What the cycle check ran on, for fit.json.
-#[derive(Debug, Clone, serde::Serialize)]
-pub(crate) struct CycleCheckRecord {
-    /// The cycle's file name.
-    pub cycle: String,
-    /// The vehicle: the bundled thesis car, or the `--vehicle` file's name.
-    pub vehicle: String,
-    /// The gear ratio simulated (lowered for the bundled car when the motor needs it).
-    pub gear_ratio: f64,
-    /// The vehicle's own gear ratio.
-    pub gear_ratio_of_vehicle: f64,
-    /// Why the check was skipped, if it was.
-    pub skipped: Option<String>,
 }

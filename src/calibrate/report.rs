@@ -1,7 +1,8 @@
 //! Build the calibrate report's content (tables in display units, figures' data) from the
 //! calibration; the report crate only lays it out.
 
-use super::outputs::{CycleCheckRecord, model_grid};
+use super::fit_json::CycleCheckRecord;
+use super::outputs::model_grid;
 use super::run::CalibrationRun;
 use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result};

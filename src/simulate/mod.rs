@@ -15,9 +15,8 @@ use evld_sim::{SimTrace, battery_energy_with};
 use evld_sim::{Summary, simulate};
 use inputs::SimInputs;
 use report::report;
-use serde_json::{Value, json};
 use std::fmt::Write as _;
-use summary::{print_table, summary_json};
+use summary::{SummaryJson, print_table};
 
 /// The bundled cycles, for `--cycle all`.
 pub(crate) const BUNDLED_CYCLES: [&str; 6] = [
@@ -152,13 +151,7 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     };
     let mut out = OutputSet::new();
     out.add(args.out.join("trace.csv"), trace_csv(&trace));
-    let mut summary_value = summary_json(&inputs, &summary);
-    if let (Some(j), Value::Object(m)) = (map_energy, &mut summary_value) {
-        m.insert("battery_energy_map_wh".into(), json!(j_to_wh(j)));
-    }
-    let mut json = serde_json::to_vec_pretty(&summary_value)?;
-    json.push(b'\n');
-    out.add(args.out.join("summary.json"), json);
+    out.add(args.out.join("summary.json"), SummaryJson::new(&inputs, &summary, map_energy).to_vec_pretty()?);
     if !args.no_report {
         let report = report(&inputs, &trace, &summary);
         for (name, bytes) in evld_report::simulate_report(&report).context("drawing the report")? {

@@ -4,8 +4,9 @@
 use super::inputs::SimInputs;
 use crate::text_table::TextTable;
 use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
-use evld_sim::{DriverModel, Mode, Summary};
-use serde_json::{Value, json};
+use evld_sim::{DriverModel, FeedForward, Mode, Summary};
+use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// The thesis's Table 5 figures that evld can be compared with, by summary key.
 pub(crate) fn thesis_table_5(driver: DriverModel) -> &'static [(&'static str, f64)] {
@@ -96,31 +97,79 @@ pub(crate) fn print_table(s: &Summary, driver: DriverModel) {
     crate::say!("{}", t.render().trim_end());
 }
 
-/// summary.json.
-pub(crate) fn summary_json(inputs: &SimInputs, s: &Summary) -> Value {
-    let mut map = serde_json::Map::new();
-    map.insert("evld_version".into(), json!(env!("CARGO_PKG_VERSION")));
-    for (key, _, value) in summary_rows(s) {
-        map.insert(key.into(), json!(value));
+/// summary.json: the summary in output units (the console table's keys), the limit counts,
+/// and the run's settings.
+#[derive(Debug, Serialize)]
+pub(crate) struct SummaryJson<'a> {
+    evld_version: &'static str,
+    #[serde(flatten)]
+    figures: BTreeMap<&'static str, f64>,
+    limited_steps: usize,
+    traction_limited_steps: usize,
+    braking_limited_steps: usize,
+    first_traction_limit_s: Option<f64>,
+    range_km: Option<f64>,
+    settings: RunSettings<'a>,
+    /// `--efficiency-from map`: the battery energy with the map's own losses [Wh].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    battery_energy_map_wh: Option<f64>,
+}
+
+/// What the run was asked to do.
+#[derive(Debug, Serialize)]
+struct RunSettings<'a> {
+    model: u8,
+    mode: &'static str,
+    feed_forward: FeedForward,
+    cycle: String,
+    vehicle: String,
+    motor: String,
+    envelope: &'a str,
+    losses: Losses,
+}
+
+/// The loss model's coefficients.
+#[derive(Debug, Serialize)]
+struct Losses {
+    p_base_w: f64,
+    k_t: f64,
+    k_i: f64,
+    k_w: f64,
+}
+
+impl<'a> SummaryJson<'a> {
+    /// summary.json's content; `battery_energy_map_j` with `--efficiency-from map`.
+    pub(crate) fn new(inputs: &'a SimInputs, s: &Summary, battery_energy_map_j: Option<f64>) -> Self {
+        let l = &inputs.motor.losses;
+        Self {
+            evld_version: env!("CARGO_PKG_VERSION"),
+            figures: summary_rows(s).into_iter().map(|(key, _, value)| (key, value)).collect(),
+            limited_steps: s.limited_steps,
+            traction_limited_steps: s.traction_limited_steps,
+            braking_limited_steps: s.braking_limited_steps,
+            first_traction_limit_s: s.first_traction_limit_s,
+            range_km: s.range_m.map(|r| r / 1000.0),
+            settings: RunSettings {
+                model: inputs.settings.driver.number(),
+                mode: match inputs.settings.mode {
+                    Mode::Physics => "physics",
+                    Mode::Thesis => "thesis",
+                },
+                feed_forward: inputs.settings.feed_forward,
+                cycle: inputs.cycle_path.display().to_string(),
+                vehicle: inputs.vehicle_path.display().to_string(),
+                motor: inputs.motor_path.display().to_string(),
+                envelope: &inputs.envelope_source,
+                losses: Losses { p_base_w: l.p_base_w, k_t: l.k_t, k_i: l.k_i, k_w: l.k_w },
+            },
+            battery_energy_map_wh: battery_energy_map_j.map(j_to_wh),
+        }
     }
-    map.insert("limited_steps".into(), json!(s.limited_steps));
-    map.insert("traction_limited_steps".into(), json!(s.traction_limited_steps));
-    map.insert("braking_limited_steps".into(), json!(s.braking_limited_steps));
-    map.insert("first_traction_limit_s".into(), json!(s.first_traction_limit_s));
-    map.insert("range_km".into(), json!(s.range_m.map(|r| r / 1000.0)));
-    let l = &inputs.motor.losses;
-    map.insert(
-        "settings".into(),
-        json!({
-            "model": inputs.settings.driver.number(),
-            "mode": match inputs.settings.mode { Mode::Physics => "physics", Mode::Thesis => "thesis" },
-            "feed_forward": inputs.settings.feed_forward,
-            "cycle": inputs.cycle_path.display().to_string(),
-            "vehicle": inputs.vehicle_path.display().to_string(),
-            "motor": inputs.motor_path.display().to_string(),
-            "envelope": inputs.envelope_source,
-            "losses": { "p_base_w": l.p_base_w, "k_t": l.k_t, "k_i": l.k_i, "k_w": l.k_w },
-        }),
-    );
-    Value::Object(map)
+
+    /// The file's bytes: pretty-printed, keys sorted at every level, a final newline.
+    pub(crate) fn to_vec_pretty(&self) -> serde_json::Result<Vec<u8>> {
+        let mut bytes = serde_json::to_vec_pretty(&serde_json::to_value(self)?)?;
+        bytes.push(b'\n');
+        Ok(bytes)
+    }
 }

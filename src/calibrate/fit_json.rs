@@ -1,0 +1,228 @@
+//! fit.json: the calibration's record, as a type (serialised through a `serde_json::Value`,
+//! so that its keys are sorted at every level).
+
+use super::model::Searches;
+use super::run::CalibrationRun;
+use crate::cli::ModelFamilyArg;
+use evld_fit::{Calibration, CandidateScore, Quadrants, Regions, Solver, Term};
+use evld_io::units::radps_to_rpm;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// What the cycle check ran on, for fit.json.
+#[derive(Debug, Clone, serde::Serialize)]
+pub(crate) struct CycleCheckRecord {
+    /// The cycle's file name.
+    pub cycle: String,
+    /// The vehicle: the bundled thesis car, or the `--vehicle` file's name.
+    pub vehicle: String,
+    /// The gear ratio simulated (lowered for the bundled car when the motor needs it).
+    pub gear_ratio: f64,
+    /// The vehicle's own gear ratio.
+    pub gear_ratio_of_vehicle: f64,
+    /// Why the check was skipped, if it was.
+    pub skipped: Option<String>,
+}
+
+/// The whole of fit.json.
+#[derive(Debug, Serialize)]
+pub(crate) struct FitJson<'a> {
+    evld_version: &'static str,
+    input: Input<'a>,
+    settings: Settings<'a>,
+    regions: Vec<RegionRecord<'a>>,
+    base_speed_rpm: Option<f64>,
+    diagnostics: Diagnostics<'a>,
+    selection_folds: Option<usize>,
+    cycle_check: Option<&'a CycleCheckRecord>,
+    basis_terms: &'a [Term],
+    model_selection: Option<Vec<SelectionRow<'a>>>,
+}
+
+/// The map fitted.
+#[derive(Debug, Serialize)]
+struct Input<'a> {
+    path: String,
+    sha256: &'a str,
+}
+
+/// What the calibration was asked to do.
+#[derive(Debug, Serialize)]
+struct Settings<'a> {
+    /// The `--model` given (`auto`, or the family).
+    model: String,
+    chosen_model: &'a str,
+    formula: String,
+    iron_exponent: f64,
+    regions: u8,
+    /// With two regions: whether continuity was imposed.
+    continuity: Option<bool>,
+    weights: &'static str,
+    cycle: Option<String>,
+    quadrants: &'static str,
+    envelope: &'a str,
+    solver: Solver,
+}
+
+/// One region's fit, its coefficients keyed by term name.
+#[derive(Debug, Serialize)]
+struct RegionRecord<'a> {
+    region: &'static str,
+    points: usize,
+    coefficients: BTreeMap<&'a str, f64>,
+    ci95: BTreeMap<&'a str, Option<f64>>,
+    active_bounds: Vec<&'a str>,
+    rmse_w: f64,
+    r_squared: f64,
+    max_abs_residual_w: f64,
+    efficiency_rmse_pct_points: f64,
+    efficiency_max_abs_error_pct_points: f64,
+    unconstrained_coefficients: BTreeMap<&'a str, f64>,
+    rank: usize,
+    condition_number: f64,
+}
+
+/// The points left out of the fit, by reason.
+#[derive(Debug, Serialize)]
+struct LeftOut {
+    zero_speed: usize,
+    zero_torque: usize,
+    other_quadrant: usize,
+    above_envelope: usize,
+}
+
+/// How the map was read and the problem solved.
+#[derive(Debug, Serialize)]
+struct Diagnostics<'a> {
+    map_points: usize,
+    points_used: usize,
+    left_out: LeftOut,
+    envelope_tolerance_pct: Option<f64>,
+    envelope_base_speed_rpm: f64,
+    envelope_max_power_w: f64,
+    envelope_peak_torque_nm: f64,
+    solver: &'static str,
+    reduction: &'static str,
+    solver_iterations: u32,
+    objective_w2: f64,
+    polished: bool,
+    continuity_constraints: usize,
+    continuity_max_gap_w: Option<f64>,
+    warnings: Vec<&'a String>,
+    fitted_iron_exponent: Option<f64>,
+    fitted_base_speed_rpm: Option<f64>,
+}
+
+/// One candidate of `--model auto`, with whether it was chosen.
+#[derive(Debug, Serialize)]
+struct SelectionRow<'a> {
+    #[serde(flatten)]
+    score: &'a CandidateScore,
+    chosen: bool,
+}
+
+impl<'a> FitJson<'a> {
+    /// fit.json's content for a calibration.
+    pub(crate) fn new(
+        run: &'a CalibrationRun,
+        fit: &'a Calibration,
+        sha256: &'a str,
+        searches: &'a Searches,
+        cycle_check: Option<&'a CycleCheckRecord>,
+    ) -> Self {
+        let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
+        let keyed = |values: &[f64]| names.iter().copied().zip(values.iter().copied()).collect();
+        let keyed_ci = |values: &[Option<f64>]| names.iter().copied().zip(values.iter().copied()).collect();
+        let regions = fit
+            .regions
+            .iter()
+            .map(|r| RegionRecord {
+                region: r.region.as_str(),
+                points: r.points,
+                coefficients: keyed(&r.coefficients),
+                ci95: keyed_ci(&r.ci95),
+                active_bounds: names.iter().zip(&r.at_bound).filter(|(_, b)| **b).map(|(n, _)| *n).collect(),
+                rmse_w: r.rmse_w,
+                r_squared: r.r_squared,
+                max_abs_residual_w: r.max_abs_residual_w,
+                efficiency_rmse_pct_points: r.efficiency_rmse_pct_points,
+                efficiency_max_abs_error_pct_points: r.efficiency_max_abs_error_pct_points,
+                unconstrained_coefficients: keyed(&r.unconstrained),
+                rank: r.rank,
+                condition_number: r.condition_number,
+            })
+            .collect();
+        let (regions_setting, continuity) = match fit.regions_setting {
+            Regions::One => (1, None),
+            Regions::Two { continuity, .. } => (2, Some(continuity)),
+        };
+        let left = &run.loss_map.left_out;
+        let d = &fit.diagnostics;
+        Self {
+            evld_version: env!("CARGO_PKG_VERSION"),
+            input: Input { path: run.map_path.display().to_string(), sha256 },
+            settings: Settings {
+                model: if run.model == ModelFamilyArg::Auto {
+                    "auto".to_owned()
+                } else {
+                    fit.basis.name.clone()
+                },
+                chosen_model: &fit.basis.name,
+                formula: fit.basis.formula(),
+                iron_exponent: run.iron_exponent,
+                regions: regions_setting,
+                continuity,
+                weights: fit.weighting,
+                cycle: run.cycle_path.as_ref().map(|p| p.display().to_string()),
+                quadrants: match run.quadrants {
+                    Quadrants::Both => "both",
+                    Quadrants::Motoring => "motoring",
+                    Quadrants::Generating => "generating",
+                },
+                envelope: &run.envelope_source,
+                solver: run.settings.solver,
+            },
+            regions,
+            base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
+            diagnostics: Diagnostics {
+                map_points: run.map.map.len(),
+                points_used: run.loss_map.points.len(),
+                left_out: LeftOut {
+                    zero_speed: left.zero_speed,
+                    zero_torque: left.zero_torque,
+                    other_quadrant: left.other_quadrant,
+                    above_envelope: left.above_envelope,
+                },
+                envelope_tolerance_pct: run.envelope_tolerance_pct,
+                envelope_base_speed_rpm: radps_to_rpm(run.envelope.base_speed_radps()),
+                envelope_max_power_w: run.envelope.max_power_w(),
+                envelope_peak_torque_nm: run.envelope.peak_torque_nm(),
+                solver: d.path.name(),
+                reduction: d.reduction.name(),
+                solver_iterations: d.path.iterations(),
+                objective_w2: d.objective,
+                polished: d.path.polished(),
+                continuity_constraints: d.continuity_constraints,
+                continuity_max_gap_w: d.continuity_max_gap_w,
+                warnings: run.warnings.iter().chain(&searches.caveats).collect(),
+                fitted_iron_exponent: searches.iron_exponent,
+                fitted_base_speed_rpm: searches.base_speed_radps.map(radps_to_rpm),
+            },
+            selection_folds: searches.folds,
+            cycle_check,
+            basis_terms: &fit.basis.terms,
+            model_selection: searches.selection.as_ref().map(|(scores, chosen)| {
+                scores
+                    .iter()
+                    .enumerate()
+                    .map(|(i, score)| SelectionRow { score, chosen: i == *chosen })
+                    .collect()
+            }),
+        }
+    }
+
+    /// The file's bytes: pretty-printed, keys sorted at every level.
+    pub(crate) fn to_vec_pretty(&self) -> serde_json::Result<Vec<u8>> {
+        serde_json::to_vec_pretty(&serde_json::to_value(self)?)
+    }
+}
