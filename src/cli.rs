@@ -306,3 +306,68 @@ pub struct StandinArgs {
     #[arg(long, default_value = "data/motors")]
     pub out: PathBuf,
 }
+
+// The command line's choices as the libraries' settings, in one place.
+
+impl From<ModelArg> for evld_sim::DriverModel {
+    fn from(model: ModelArg) -> Self {
+        match model {
+            ModelArg::One => Self::Pedal,
+            ModelArg::Two => Self::Force,
+        }
+    }
+}
+
+impl From<FeedForwardArg> for evld_sim::FeedForward {
+    fn from(feed_forward: FeedForwardArg) -> Self {
+        match feed_forward {
+            FeedForwardArg::RoadLoad => Self::RoadLoad,
+            FeedForwardArg::RoadLoadInertia => Self::RoadLoadAndInertia,
+        }
+    }
+}
+
+/// `--thesis` as the simulation mode.
+fn mode_of(thesis: bool) -> evld_sim::Mode {
+    if thesis { evld_sim::Mode::Thesis } else { evld_sim::Mode::Physics }
+}
+
+impl From<&SimulateArgs> for evld_sim::SimSettings {
+    fn from(args: &SimulateArgs) -> Self {
+        Self { driver: args.model.into(), mode: mode_of(args.thesis), feed_forward: args.feed_forward.into() }
+    }
+}
+
+impl From<&TuneArgs> for evld_sim::SimSettings {
+    fn from(args: &TuneArgs) -> Self {
+        Self { driver: args.model.into(), mode: mode_of(args.thesis), ..Self::default() }
+    }
+}
+
+impl From<SolverArg> for evld_fit::Solver {
+    fn from(solver: SolverArg) -> Self {
+        match solver {
+            SolverArg::Auto => Self::Auto,
+            SolverArg::Clarabel => Self::Clarabel,
+        }
+    }
+}
+
+impl From<QuadrantsArg> for evld_fit::Quadrants {
+    fn from(quadrants: QuadrantsArg) -> Self {
+        match quadrants {
+            QuadrantsArg::Both => Self::Both,
+            QuadrantsArg::Motoring => Self::Motoring,
+            QuadrantsArg::Generating => Self::Generating,
+        }
+    }
+}
+
+impl From<DuplicatesArg> for evld_io::Duplicates {
+    fn from(duplicates: DuplicatesArg) -> Self {
+        match duplicates {
+            DuplicatesArg::Error => Self::Error,
+            DuplicatesArg::Mean => Self::Mean,
+        }
+    }
+}

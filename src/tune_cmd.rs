@@ -1,12 +1,12 @@
 //! `evld tune`: PID gains by Nelder–Mead on tracking error and command oscillation.
 
-use crate::cli::{ModelArg, TuneArgs};
+use crate::cli::TuneArgs;
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use crate::simulate::load_envelope;
 use crate::text_table::TextTable;
 use anyhow::{Context, Result, bail};
 use evld_io::{OutputSet, read_cycle, read_vehicle};
-use evld_sim::{DriverModel, LossModel, Mode, Motor, SimSettings, TuneSettings, tune_pid};
+use evld_sim::{DriverModel, LossModel, Motor, SimSettings, TuneSettings, tune_pid};
 use std::path::Path;
 
 pub fn run(args: &TuneArgs) -> Result<()> {
@@ -20,19 +20,10 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     let (envelope, _) =
         load_envelope(&or_bundled(args.motor.as_deref(), STANDIN_MAP), args.envelope.as_deref())?;
     let motor = Motor { envelope, losses: LossModel::THESIS };
-    let driver = match args.model {
-        ModelArg::One => DriverModel::Pedal,
-        ModelArg::Two => DriverModel::Force,
-    };
-    let settings = TuneSettings {
-        sim: SimSettings {
-            driver,
-            mode: if args.thesis { Mode::Thesis } else { Mode::Physics },
-            ..SimSettings::default()
-        },
-        oscillation_weight: args.oscillation_weight,
-        ..TuneSettings::default()
-    };
+    let sim = SimSettings::from(args);
+    let driver = sim.driver;
+    let settings =
+        TuneSettings { sim, oscillation_weight: args.oscillation_weight, ..TuneSettings::default() };
     let result = tune_pid(&vehicle, &motor, std::slice::from_ref(&cycle), &settings)
         .with_context(|| format!("tuning on {}", cycle_path.display()))?;
     crate::say!(

@@ -1,18 +1,13 @@
 //! What `calibrate` reads and decides before fitting: the map, the envelope, the points left
 //! out, the reader's and the fit's settings from the command line.
 
-use crate::cli::{
-    CalibrateArgs, DuplicatesArg, ModelFamilyArg, QuadrantsArg, RegionsArg, SolverArg, WeightsArg,
-};
+use crate::cli::{CalibrateArgs, ModelFamilyArg, QuadrantsArg, RegionsArg, WeightsArg};
 use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result, bail};
-use evld_fit::{
-    Family, FitSettings, LossBasis, LossMap, Quadrants, Regions, Solver, Weighting, cycle_dwell_weights,
-};
+use evld_fit::{Family, FitSettings, LossBasis, LossMap, Quadrants, Regions, Weighting, cycle_dwell_weights};
 use evld_io::units::{radps_to_rpm, rpm_to_radps};
 use evld_io::{
-    Duplicates, MapReadOptions, MotorMapInput, read_cycle, read_envelope_with, read_motor_map_with,
-    read_vehicle,
+    MapReadOptions, MotorMapInput, read_cycle, read_envelope_with, read_motor_map_with, read_vehicle,
 };
 use evld_sim::{LossModel, Motor, MotorEnvelope, SimSettings, simulate};
 use std::path::{Path, PathBuf};
@@ -87,11 +82,7 @@ impl CalibrationRun {
                 args.envelope_tolerance
             );
         }
-        let quadrants = match args.quadrants {
-            None | Some(QuadrantsArg::Both) => Quadrants::Both,
-            Some(QuadrantsArg::Motoring) => Quadrants::Motoring,
-            Some(QuadrantsArg::Generating) => Quadrants::Generating,
-        };
+        let quadrants = args.quadrants.map_or(Quadrants::Both, Quadrants::from);
         if quadrants == Quadrants::Generating && !map.map.has_generating_points() {
             bail!(
                 "{}: --quadrants generating, but the map has no generating (negative-torque) points",
@@ -235,15 +226,7 @@ impl CalibrationRun {
             envelope_source,
             loss_map,
             basis,
-            settings: FitSettings {
-                regions,
-                weighting,
-                positivity_points,
-                solver: match args.solver {
-                    SolverArg::Auto => Solver::Auto,
-                    SolverArg::Clarabel => Solver::Clarabel,
-                },
-            },
+            settings: FitSettings { regions, weighting, positivity_points, solver: args.solver.into() },
             quadrants,
             iron_exponent: args.iron_exponent,
             model: args.model,
@@ -292,10 +275,7 @@ pub(crate) fn map_read_options(args: &CalibrateArgs) -> Result<MapReadOptions> {
             Some(spec) => MapReadOptions::parse_units(spec).map_err(anyhow::Error::msg)?,
             None => Vec::new(),
         },
-        duplicates: match args.duplicates {
-            DuplicatesArg::Error => Duplicates::Error,
-            DuplicatesArg::Mean => Duplicates::Mean,
-        },
+        duplicates: args.duplicates.into(),
     })
 }
 

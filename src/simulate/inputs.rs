@@ -1,12 +1,10 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
-use crate::cli::{FeedForwardArg, ModelArg, SimulateArgs};
+use crate::cli::SimulateArgs;
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result};
 use evld_io::{read_cycle, read_envelope, read_motor_map, read_vehicle};
-use evld_sim::{
-    DriveCycle, DriverModel, FeedForward, LossModel, Mode, Motor, MotorEnvelope, SimSettings, Vehicle,
-};
+use evld_sim::{DriveCycle, LossModel, Motor, MotorEnvelope, SimSettings, Vehicle};
 use std::path::{Path, PathBuf};
 
 /// Everything a simulation needs, loaded and validated.
@@ -31,17 +29,7 @@ impl SimInputs {
         let vehicle = read_vehicle(&vehicle_path).context("reading the vehicle")?;
         let (envelope, envelope_source) = load_envelope(&motor_path, args.envelope.as_deref())?;
         let losses = loss_model(&args.losses)?;
-        let settings = SimSettings {
-            driver: match args.model {
-                ModelArg::One => DriverModel::Pedal,
-                ModelArg::Two => DriverModel::Force,
-            },
-            mode: if args.thesis { Mode::Thesis } else { Mode::Physics },
-            feed_forward: match args.feed_forward {
-                FeedForwardArg::RoadLoad => FeedForward::RoadLoad,
-                FeedForwardArg::RoadLoadInertia => FeedForward::RoadLoadAndInertia,
-            },
-        };
+        let settings = SimSettings::from(args);
         Ok(Self {
             vehicle,
             motor: Motor { envelope, losses },

@@ -6,7 +6,7 @@ mod summary;
 
 pub(crate) use inputs::load_envelope;
 
-use crate::cli::{EfficiencySourceArg, ModelArg, SimulateArgs};
+use crate::cli::{EfficiencySourceArg, SimulateArgs};
 use crate::text_table::TextTable;
 use anyhow::{Context, Result};
 use evld_io::units::{frac_to_pct, j_to_wh};
@@ -104,10 +104,7 @@ pub(crate) fn run_all(args: &SimulateArgs) -> Result<()> {
     }
     crate::say!(
         "EV Model {} on every bundled cycle (range for the {capacity_kwh:.1} kWh pack of the vehicle file)",
-        match args.model {
-            ModelArg::One => 1,
-            ModelArg::Two => 2,
-        }
+        evld_sim::DriverModel::from(args.model).number()
     );
     crate::say!("{}", table.render().trim_end());
     let mut out = OutputSet::new();
