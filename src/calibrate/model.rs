@@ -1,13 +1,13 @@
 //! Fit the chosen model: one family, or `--model auto`'s selection, and the searches around
 //! the convex fit; the caveats on free-signed models.
 
-use super::run::{CalibrationRun, family_of, positivity_grid};
+use super::run::{CalibrationRun, family_of};
 use crate::cli::{CalibrateArgs, ModelFamilyArg, RegionsArg};
 use crate::text_table::format_coefficient;
 use anyhow::Result;
 use evld_fit::{
-    Calibration, Candidate, CandidateScore, Family, FitSettings, Quadrants, Regions, SelectionSettings,
-    calibrate, fit_base_speed, fit_iron_exponent, select,
+    Calibration, CandidateScore, FitSettings, Quadrants, Regions, SelectionSettings, calibrate,
+    fit_base_speed, fit_iron_exponent, select,
 };
 use evld_io::units::radps_to_rpm;
 /// What the searches around the convex fit found.
@@ -46,18 +46,8 @@ pub(crate) fn fit_model(
             Some(RegionsArg::Two) => vec![two],
             None => vec![Regions::One, two],
         };
-        let mut candidates = Vec::new();
-        for family in Family::ALL {
-            for &regions in &region_counts {
-                let basis = family.basis(
-                    run.iron_exponent,
-                    run.envelope.peak_torque_nm(),
-                    run.envelope.max_speed_radps(),
-                );
-                let settings = FitSettings { regions, ..run.settings.clone() };
-                candidates.push(Candidate { basis, settings });
-            }
-        }
+        let candidates =
+            evld_fit::auto_candidates(&region_counts, run.iron_exponent, &run.envelope, &run.settings);
         let selection = SelectionSettings { folds: args.folds.unwrap_or(5), ..SelectionSettings::default() };
         let (scores, chosen, fit) = select(&run.loss_map, &candidates, &selection)?;
         searches.caveats = model_caveats(run, &fit, Some((&scores, chosen)));
@@ -149,7 +139,7 @@ pub(crate) fn model_caveats(
         }
     }
     let generating = run.map.map.has_generating_points() && run.quadrants != Quadrants::Motoring;
-    let lowest = positivity_grid(&run.envelope, generating)
+    let lowest = evld_fit::positivity_grid(&run.envelope, generating)
         .into_iter()
         .map(|(t, w)| (fit.loss_w(t, w), t, w))
         .min_by(|a, b| a.0.total_cmp(&b.0));

@@ -138,7 +138,10 @@ impl CalibrationRun {
         }
         // Free-sign families are kept non-negative on a grid inside the envelope too.
         let positivity_points = if matches!(args.model, ModelFamilyArg::Poly3 | ModelFamilyArg::Auto) {
-            positivity_grid(&envelope, map.map.has_generating_points() && quadrants != Quadrants::Motoring)
+            evld_fit::positivity_grid(
+                &envelope,
+                map.map.has_generating_points() && quadrants != Quadrants::Motoring,
+            )
         } else {
             Vec::new()
         };
@@ -288,25 +291,6 @@ pub(crate) fn family_of(model: ModelFamilyArg) -> Family {
         ModelFamilyArg::Poly3 => Family::Poly3,
         ModelFamilyArg::Thesis | ModelFamilyArg::Custom | ModelFamilyArg::Auto => Family::Thesis,
     }
-}
-
-/// A 40 × 21 (per quadrant) grid inside the envelope where free-sign models must give a
-/// loss ≥ 0: (torque [N·m], speed [rad/s]).
-pub(crate) fn positivity_grid(envelope: &MotorEnvelope, generating: bool) -> Vec<(f64, f64)> {
-    let top = envelope.max_speed_radps();
-    let mut points = Vec::new();
-    for i in 1..=40 {
-        let w = top * f64::from(i) / 40.0;
-        let t_max = envelope.torque_at(w, evld_sim::Interpolation::Linear);
-        for j in 0..=20 {
-            let t = t_max * f64::from(j) / 20.0;
-            points.push((t, w));
-            if generating && j > 0 {
-                points.push((-t, w));
-            }
-        }
-    }
-    points
 }
 
 /// Leave the map points well above the envelope out of the fit (or, with

@@ -48,6 +48,7 @@ mod select;
 mod sem;
 mod solve;
 mod stats;
+mod strategy;
 
 pub use basis::{Family, LossBasis, Term};
 pub use calibrate::{
@@ -61,3 +62,4 @@ pub use interpolate::LossInterpolator;
 pub use select::{Candidate, CandidateScore, SelectionSettings, select};
 pub use sem::{LeftOut, LossMap, LossPoint, Quadrants, efficiency_from_loss, sem_loss_w};
 pub use stats::student_t_975;
+pub use strategy::{auto_candidates, positivity_grid};
