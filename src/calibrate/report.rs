@@ -6,11 +6,10 @@ use super::outputs::model_grid;
 use super::run::CalibrationRun;
 use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result};
-use evld_fit::{Calibration, LossInterpolator, Quadrants, Reduction, Regions, SolvePath};
+use evld_fit::{Calibration, CycleEnergyCheck, Quadrants, Reduction, Regions, SolvePath, cycle_energy_check};
 use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
 use evld_io::{read_cycle, read_vehicle};
 use evld_report::{CalibrateReport, FitPoint, Table};
-use evld_sim::{LossModel, Motor, SimSettings, Summary, battery_energy_with, simulate};
 use std::path::Path;
 
 pub(crate) fn file_name(path: &Path) -> String {
@@ -19,14 +18,8 @@ pub(crate) fn file_name(path: &Path) -> String {
 
 use crate::text_table::format_coefficient as sig;
 
-/// The cycle check's run must follow the cycle within this RMS speed error where the motor is
-/// not at a limit [m/s] (the thesis car with the stand-in: 0.56 m/s).
-pub(crate) const MAX_CHECK_RMS_ERROR_MPS: f64 = 1.0;
-/// … and, where the motor never reached a limit, within this fraction of the cycle's
-/// distance (a shortfall at the motor's limits is the motor's, a physical result).
-pub(crate) const MAX_CHECK_DISTANCE_ERROR: f64 = 0.02;
-
-/// Energy on the cycle with the map's own (interpolated) losses and with the fitted model.
+/// Energy on the cycle with the map's own (interpolated) losses and with the fitted model
+/// ([`evld_fit::cycle_energy_check`]), as a table and fit.json's record.
 pub(crate) fn cycle_check(
     run: &CalibrationRun,
     fit: &Calibration,
@@ -56,49 +49,42 @@ pub(crate) fn cycle_check(
         gear_note = Some(note);
         record.gear_ratio = vehicle.params().gear_ratio;
     }
-    let motor = Motor { envelope: run.envelope.clone(), losses: LossModel::THESIS };
-    let trace = match simulate(&vehicle, &motor, &cycle, &SimSettings::default()) {
-        Ok(trace) => trace,
-        Err(e) => {
+    let skipped_table = |reason: &str| {
+        let mut table = Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
+        table.row(vec![reason.to_owned()]);
+        table
+    };
+    let checked = match cycle_energy_check(&vehicle, &run.envelope, &cycle, fit, &run.loss_map) {
+        CycleEnergyCheck::Done(checked) => checked,
+        CycleEnergyCheck::NotSimulated(e) => {
             // The fit stands on its own: a cycle this motor cannot drive skips the check only.
             let reason = format!("cycle check on {} skipped: {e}", file_name(&cycle_path));
             eprintln!("warning: {reason}");
-            let mut table =
-                Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
-            table.row(vec![reason]);
             record.skipped = Some(e.to_string());
-            return Ok((table, record));
+            return Ok((skipped_table(&reason), record));
+        }
+        CycleEnergyCheck::DoesNotFollow(r) => {
+            let reason = format!(
+                "cycle check on {} skipped: the simulated run does not follow the cycle (RMS speed error {:.2} m/s where the motor is not at a limit, distance off by {:.1} %, battery energy {:.1} Wh): the thesis car's driver does not suit this motor; give --vehicle with gains for it (evld tune)",
+                file_name(&cycle_path),
+                r.rms_error_unlimited_mps,
+                r.distance_error_frac * 100.0,
+                j_to_wh(r.model_energy_j)
+            );
+            eprintln!("warning: {reason}");
+            record.skipped = Some(reason.clone());
+            return Ok((skipped_table(&reason), record));
         }
     };
-    let summary = Summary::of(&trace);
-    let km = summary.distance_m / 1000.0;
-    let model_j = battery_energy_with(&trace, |t, w| fit.loss_w(t, w));
-    // A run whose battery gains energy over the cycle, or that does not follow the cycle (a
-    // driver oscillating with this motor at the cycle's step), is never printed as a result.
-    let distance_error = (summary.distance_m - cycle.distance_m()).abs() / cycle.distance_m().max(1.0);
-    let follows = summary.rms_error_unlimited_mps <= MAX_CHECK_RMS_ERROR_MPS
-        && (distance_error <= MAX_CHECK_DISTANCE_ERROR || summary.limited_steps > 0);
-    let shortfall = (distance_error > MAX_CHECK_DISTANCE_ERROR).then(|| {
+    let km = checked.distance_m / 1000.0;
+    let model_j = checked.model_energy_j;
+    let shortfall = checked.falls_short().then(|| {
         format!(
             "; the car falls {:.1} % short of the cycle's distance in {} steps at the motor's limit",
-            distance_error * 100.0,
-            summary.limited_steps
+            checked.distance_error_frac * 100.0,
+            checked.limited_steps
         )
     });
-    if model_j.is_nan() || model_j <= 0.0 || !follows {
-        let reason = format!(
-            "cycle check on {} skipped: the simulated run does not follow the cycle (RMS speed error {:.2} m/s where the motor is not at a limit, distance off by {:.1} %, battery energy {:.1} Wh): the thesis car's driver does not suit this motor; give --vehicle with gains for it (evld tune)",
-            file_name(&cycle_path),
-            summary.rms_error_unlimited_mps,
-            distance_error * 100.0,
-            j_to_wh(model_j)
-        );
-        eprintln!("warning: {reason}");
-        let mut table = Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
-        table.row(vec![reason.clone()]);
-        record.skipped = Some(reason);
-        return Ok((table, record));
-    }
     let mut table = Table::new(
         format!(
             "Cycle check: {} with EV Model 1 ({:.3} km, {}{}), battery energy with the map's losses and with the fitted model",
@@ -110,8 +96,7 @@ pub(crate) fn cycle_check(
         ),
         &["quantity", "map (interpolated)", "fitted model", "difference"],
     );
-    if let Some(interp) = LossInterpolator::new(&run.loss_map) {
-        let map_j = battery_energy_with(&trace, |t, w| interp.loss_w(t, w));
+    if let Some(map_j) = checked.map_energy_j {
         let diff = format!("{:+.3} %", (model_j - map_j) / map_j * 100.0);
         table.row(vec![
             "battery energy [Wh]".into(),

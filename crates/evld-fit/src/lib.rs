@@ -37,6 +37,7 @@
 
 mod basis;
 mod calibrate;
+mod cycle_check;
 mod delaunay;
 mod design;
 mod dwell;
@@ -54,6 +55,9 @@ pub use basis::{Family, LossBasis, Term};
 pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedPoint, Reduction, RegionFit, RegionKind, Regions, SolvePath,
     Solver, Weighting, calibrate, cross_check_objectives,
+};
+pub use cycle_check::{
+    CycleEnergyCheck, CycleRun, MAX_CHECK_DISTANCE_ERROR, MAX_CHECK_RMS_ERROR_MPS, cycle_energy_check,
 };
 pub use dwell::cycle_dwell_weights;
 pub use error::FitError;
