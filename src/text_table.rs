@@ -55,5 +55,9 @@ impl TextTable {
 
 /// A coefficient for people: fixed notation in 1e-3..1e5, scientific outside.
 pub fn format_coefficient(v: f64) -> String {
-    if v.abs() >= 1e-3 && v.abs() < 1e5 || v.abs() <= 0.0 { format!("{v:.6}") } else { format!("{v:.4e}") }
+    if v.abs() >= 1e-3 && v.abs() < 1e5 || evld_sim::exact::is_zero(v) {
+        format!("{v:.6}")
+    } else {
+        format!("{v:.4e}")
+    }
 }

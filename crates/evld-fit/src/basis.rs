@@ -1,6 +1,7 @@
 //! Loss-model families as lists of basis terms c·T^a·ω^b.
 
 use crate::error::FitError;
+use evld_sim::exact::{is_nonzero, is_zero, same_bits};
 use serde::{Deserialize, Serialize};
 
 fn one() -> f64 {
@@ -53,12 +54,12 @@ impl Term {
 
     /// True when the term does not depend on torque.
     pub fn speed_only(&self) -> bool {
-        self.torque_exponent.abs() <= 0.0
+        is_zero(self.torque_exponent)
     }
 
     /// True when the term does not depend on speed.
     pub fn torque_only(&self) -> bool {
-        self.speed_exponent.abs() <= 0.0
+        is_zero(self.speed_exponent)
     }
 
     /// The torque dependence as a key: terms with the same key add along ω = const.
@@ -250,8 +251,8 @@ impl LossBasis {
                 });
             }
             if self.terms[..i].iter().any(|u| {
-                u.torque_exponent.to_bits() == t.torque_exponent.to_bits()
-                    && u.speed_exponent.to_bits() == t.speed_exponent.to_bits()
+                same_bits(u.torque_exponent, t.torque_exponent)
+                    && same_bits(u.speed_exponent, t.speed_exponent)
                     && u.signed_torque == t.signed_torque
             }) {
                 return Err(FitError::BadTerm {
@@ -277,7 +278,7 @@ impl LossBasis {
             |_| {
                 values.next().map_or_else(
                     || "?".to_owned(),
-                    |&c| if c.abs() > 0.0 { format!("{c:.6e}") } else { "0".to_owned() },
+                    |&c| if is_nonzero(c) { format!("{c:.6e}") } else { "0".to_owned() },
                 )
             },
             true,
@@ -286,10 +287,10 @@ impl LossBasis {
 
     fn formula_of(&self, mut coefficient: impl FnMut(&Term) -> String, numeric_scales: bool) -> String {
         let factor = |symbol: &str, e: f64, scale: f64, scale_name: &str| -> String {
-            if e.abs() <= 0.0 {
+            if is_zero(e) {
                 return String::new();
             }
-            let base = if (scale - 1.0).abs() > 0.0 {
+            let base = if is_nonzero(scale - 1.0) {
                 if numeric_scales {
                     format!("({symbol}/{scale})")
                 } else {
@@ -314,7 +315,7 @@ impl LossBasis {
             .iter()
             .map(|t| {
                 let tq = if t.signed_torque { "T" } else { "|T|" };
-                let tq = if t.torque_exponent.rem_euclid(2.0).abs() <= 0.0 { "T" } else { tq };
+                let tq = if is_zero(t.torque_exponent.rem_euclid(2.0)) { "T" } else { tq };
                 format!(
                     "{}{}{}",
                     coefficient(t),

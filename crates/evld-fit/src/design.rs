@@ -11,6 +11,7 @@
 
 use crate::basis::{LossBasis, Term};
 use crate::sem::LossPoint;
+use evld_sim::exact::same_bits;
 
 /// Points per block.
 pub const BLOCK: usize = 64;
@@ -113,10 +114,9 @@ impl Block {
     #[inline(always)]
     pub fn columns(&self, basis: &LossBasis, columns: &mut [Column]) {
         let abs_torque = self.torque_nm.map(f64::abs);
-        let unit = 1.0_f64.to_bits();
         for (column, term) in columns.iter_mut().zip(&basis.terms) {
             let torque = if term.signed_torque { &self.torque_nm } else { &abs_torque };
-            if term.torque_scale_nm.to_bits() == unit && term.speed_scale_radps.to_bits() == unit {
+            if same_bits(term.torque_scale_nm, 1.0) && same_bits(term.speed_scale_radps, 1.0) {
                 column_of(term, &self.factor, torque, &self.speed_radps, column);
             } else {
                 let x = torque.map(|t| t / term.torque_scale_nm);

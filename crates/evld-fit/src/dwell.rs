@@ -2,6 +2,7 @@
 
 use crate::sem::LossMap;
 use evld_sim::SimTrace;
+use evld_sim::exact::is_zero;
 
 /// Weight per loss-map point: (time the trace spends nearest to the point [s] + one step) /
 /// total, with nearness measured in speed and torque normalised by the map's ranges. Points
@@ -17,7 +18,7 @@ pub fn cycle_dwell_weights(loss_map: &LossMap, trace: &SimTrace) -> Vec<f64> {
     let w_range = loss_map.points.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max).max(1e-9);
     let t_range = loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(0.0, f64::max).max(1e-9);
     for (step, dt) in trace.steps().zip(trace.step_durations_s()) {
-        if step.torque_nm.abs() <= 0.0 || dt <= 0.0 {
+        if is_zero(step.torque_nm) || dt <= 0.0 {
             continue;
         }
         let (w, t) = (step.shaft_speed_radps / w_range, step.torque_nm / t_range);

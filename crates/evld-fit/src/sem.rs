@@ -1,6 +1,7 @@
 //! The single-efficiency-measurement (SEM) loss map: losses derived from an efficiency map.
 
 use evld_sim::EfficiencyMap;
+use evld_sim::exact::is_zero;
 use serde::{Deserialize, Serialize};
 
 /// Which quadrants of the map to use.
@@ -94,7 +95,7 @@ impl LossMap {
                 left_out.zero_speed += 1;
                 continue;
             }
-            if p.torque_nm.abs() <= 0.0 {
+            if is_zero(p.torque_nm) {
                 left_out.zero_torque += 1;
                 continue;
             }

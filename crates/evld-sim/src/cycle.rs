@@ -1,6 +1,7 @@
 //! Driving cycles: a reference speed against time.
 
 use crate::error::SimError;
+use crate::exact::same_bits;
 use std::sync::Arc;
 
 /// Largest cycle accepted, in samples (a 10⁷-sample cycle is 116 days at 1 Hz).
@@ -74,10 +75,8 @@ impl DriveCycle {
             }
         }
         let first_step_s = time_s[1] - time_s[0];
-        let uniform_step_s = time_s
-            .windows(2)
-            .all(|t| (t[1] - t[0]).to_bits() == first_step_s.to_bits())
-            .then_some(first_step_s);
+        let uniform_step_s =
+            time_s.windows(2).all(|t| same_bits(t[1] - t[0], first_step_s)).then_some(first_step_s);
         Ok(Self {
             name: name.into(),
             time_s: time_s.into(),

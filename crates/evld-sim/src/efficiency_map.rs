@@ -1,6 +1,7 @@
 //! A motor efficiency map: scattered (speed, torque, efficiency) points.
 
 use crate::error::SimError;
+use crate::exact::same_bits;
 use serde::{Deserialize, Serialize};
 
 /// Largest map accepted, in points.
@@ -83,9 +84,9 @@ impl EfficiencyMap {
         }
         for pair in order.windows(2) {
             let (a, b) = (points[pair[0]], points[pair[1]]);
-            let same_point = a.shaft_speed_radps.total_cmp(&b.shaft_speed_radps).is_eq()
-                && a.torque_nm.total_cmp(&b.torque_nm).is_eq();
-            if same_point && a.efficiency_frac.total_cmp(&b.efficiency_frac).is_ne() {
+            let same_point =
+                same_bits(a.shaft_speed_radps, b.shaft_speed_radps) && same_bits(a.torque_nm, b.torque_nm);
+            if same_point && !same_bits(a.efficiency_frac, b.efficiency_frac) {
                 return Err(SimError::DuplicatePoint {
                     first: pair[0],
                     second: pair[1],

@@ -40,12 +40,13 @@
 #![forbid(unsafe_code)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
-// In dependency order: each module uses only those above it.
+// Modules in dependency order: see the README's architecture section.
 mod battery;
 mod cycle;
 mod efficiency_map;
 mod envelope;
 mod error;
+pub mod exact;
 mod limit;
 mod losses;
 mod motor;

@@ -1,5 +1,6 @@
 //! The thesis's motor loss model and motor efficiency.
 
+use crate::exact::same_bits;
 use serde::{Deserialize, Serialize};
 
 /// P_loss(T, ω) = P_base + K_T·T² + K_I·ω^i + K_W·ω³, with i = 1 in the thesis.
@@ -26,7 +27,7 @@ impl LossModel {
     pub fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown {
         let w = shaft_speed_radps.abs();
         // Exactly 1 (the thesis) skips the costly powf.
-        let iron_w = if self.iron_exponent.to_bits() == 1.0_f64.to_bits() {
+        let iron_w = if same_bits(self.iron_exponent, 1.0) {
             self.k_i * w
         } else {
             self.k_i * w.powf(self.iron_exponent)

@@ -6,6 +6,7 @@
 
 use crate::battery::{BatteryDraw, battery_current};
 use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
+use crate::exact::{is_nonzero, same_bits};
 use crate::losses::{LossBreakdown, LossModel};
 use crate::motor::Motor;
 use crate::pid::PidGains;
@@ -226,7 +227,7 @@ impl Powertrain {
         let turning = if self.choices.losses_only_when_moving {
             speed_mps > 0.0
         } else {
-            shaft_radps > 0.0 || torque_nm.abs() > 0.0
+            shaft_radps > 0.0 || is_nonzero(torque_nm)
         };
         let losses =
             if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
@@ -282,8 +283,8 @@ impl ForceEnvelope {
         for (i, (&v, &f)) in all_speeds.iter().zip(&all_forces).enumerate() {
             let inside_flat_run = i > 0
                 && i + 1 < all_forces.len()
-                && all_forces[i - 1].to_bits() == f.to_bits()
-                && all_forces[i + 1].to_bits() == f.to_bits();
+                && same_bits(all_forces[i - 1], f)
+                && same_bits(all_forces[i + 1], f);
             if !inside_flat_run {
                 speed_mps.push(v);
                 force_n.push(f);

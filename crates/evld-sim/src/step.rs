@@ -5,6 +5,7 @@
 // One sample is inlined into the simulation loop, where the run's constants stay in registers.
 #![allow(clippy::inline_always)]
 
+use crate::exact::same_bits;
 use crate::limit::Limit;
 use crate::pid::{Pid, PidTerms, StepGain};
 use crate::powertrain::{Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
@@ -206,7 +207,7 @@ fn exact_sample(
         let terms = pid.update(speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
         let command = if pt.pedal {
             let pedal = u.clamp(-100.0, 100.0);
-            if pedal.total_cmp(&u).is_ne() {
+            if !same_bits(pedal, u) {
                 pid.back_calculate(&terms, pedal);
             }
             pedal

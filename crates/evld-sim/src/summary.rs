@@ -1,5 +1,6 @@
 //! The thesis's Table 5 and consumption figures, as a pure function of a trace.
 
+use crate::exact::is_nonzero;
 use crate::limit::Limit;
 use crate::trace::SimTrace;
 use serde::Serialize;
@@ -198,7 +199,7 @@ pub fn battery_energy_with(trace: &SimTrace, loss_w: impl Fn(f64, f64) -> f64) -
         .steps()
         .zip(trace.step_durations_s())
         .map(|(s, dt)| {
-            let turning = s.shaft_speed_radps > 0.0 || s.torque_nm.abs() > 0.0;
+            let turning = s.shaft_speed_radps > 0.0 || is_nonzero(s.torque_nm);
             let loss = if turning { loss_w(s.torque_nm, s.shaft_speed_radps) } else { 0.0 };
             (s.mechanical_power_w + loss) * dt
         })

@@ -4,6 +4,7 @@ use super::problem::{ReducedProblem, Solution};
 use crate::error::FitError;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use evld_sim::exact::is_nonzero;
 
 /// Solve the reduced problem with clarabel.
 ///
@@ -28,7 +29,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     for (j, qj) in q.iter_mut().enumerate() {
         for i in 0..=j {
             let v: f64 = (0..=i.min(j)).map(|l| problem.r[(l, i)] * problem.r[(l, j)]).sum();
-            if v.abs() > 0.0 {
+            if is_nonzero(v) {
                 p_rows.push(i);
                 p_cols.push(j);
                 p_vals.push(v);
@@ -42,7 +43,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     for i in 0..k {
         for j in 0..m {
             let v = problem.equalities[(i, j)];
-            if v.abs() > 0.0 {
+            if is_nonzero(v) {
                 rows.push(i);
                 cols.push(j);
                 vals.push(v);
@@ -59,7 +60,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     for i in 0..g {
         for j in 0..m {
             let v = problem.inequalities[(i, j)];
-            if v.abs() > 0.0 {
+            if is_nonzero(v) {
                 rows.push(k + bounded.len() + i);
                 cols.push(j);
                 vals.push(-v);

@@ -7,6 +7,7 @@ use crate::error::{IoError, Location};
 use crate::map_columns::{Duplicates, MapReadOptions};
 use crate::vocabulary::{Quantity, Unit};
 use evld_sim::MapPoint;
+use evld_sim::exact::{is_zero, same_bits};
 use std::path::Path;
 
 /// Apply the map's rules to every part: units to SI, efficiency from loss, no-load points
@@ -50,7 +51,7 @@ pub(crate) fn assemble(
             max_value = max_value.max(v);
             let shaft_speed_radps = speed_unit.value_to_si(n);
             let torque_nm = torque_unit.value_to_si(t);
-            let exact_zero = n.abs() <= 0.0 || t.abs() <= 0.0;
+            let exact_zero = is_zero(n) || is_zero(t);
             let no_load =
                 exact_zero || (both_quadrants && torque_nm.abs() < NO_LOAD_TORQUE_FRACTION * peak_torque_nm);
             let efficiency_frac = if is_efficiency {
@@ -202,7 +203,7 @@ pub(crate) fn merge_duplicates(
             let mut differing = false;
             for &j in &order[start..end] {
                 sum += points[j].efficiency_frac;
-                differing |= points[j].efficiency_frac.total_cmp(&points[first].efficiency_frac).is_ne();
+                differing |= !same_bits(points[j].efficiency_frac, points[first].efficiency_frac);
             }
             for &j in &order[start + 1..end] {
                 keep[j] = false;
@@ -212,9 +213,7 @@ pub(crate) fn merge_duplicates(
                     let second = order[start + 1..end]
                         .iter()
                         .copied()
-                        .find(|&j| {
-                            points[j].efficiency_frac.total_cmp(&points[first].efficiency_frac).is_ne()
-                        })
+                        .find(|&j| !same_bits(points[j].efficiency_frac, points[first].efficiency_frac))
                         .unwrap_or(order[start + 1]);
                     let (w, t) = key(&points[first]);
                     let row = |i: usize| {
