@@ -40,6 +40,10 @@
 #![forbid(unsafe_code)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
+// The unit tests share the integration tests' fixtures, which name the crate.
+#[cfg(test)]
+extern crate self as evld_sim;
+
 // Modules in dependency order: see the README's architecture section.
 mod battery;
 mod cycle;

@@ -131,47 +131,23 @@ pub fn coast_down(vehicle: &Vehicle, initial_speed_mps: f64, dt_s: f64, duration
     out
 }
 
+// The integration tests' bundled-data fixtures.
+#[cfg(test)]
+#[path = "../tests/common.rs"]
+mod common;
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::envelope::MotorEnvelope;
-    use crate::losses::LossModel;
     use crate::settings::{DriverModel, FeedForward, Mode};
     use crate::summary::Summary;
     use crate::vehicle::thesis_city_car;
 
-    fn rows(text: &str) -> Vec<(f64, f64)> {
-        text.lines()
-            .skip(1)
-            .filter_map(|l| {
-                let (a, b) = l.split_once(',')?;
-                Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
-            })
-            .collect()
-    }
-
     /// The stand-in motor, the thesis car and four bundled cycles.
     fn fixtures() -> (Motor, Vehicle, Vec<DriveCycle>) {
-        let (w, t): (Vec<f64>, Vec<f64>) =
-            rows(include_str!("../../../data/motors/s3m3_standin_envelope.csv"))
-                .into_iter()
-                .map(|(n, t)| (n * std::f64::consts::PI / 30.0, t))
-                .unzip();
-        let motor = Motor { envelope: MotorEnvelope::new(w, t).unwrap(), losses: LossModel::THESIS };
         let vehicle = Vehicle::new(thesis_city_car()).unwrap();
-        let cycles = [
-            include_str!("../../../data/cycles/wltc_class3b.csv"),
-            include_str!("../../../data/cycles/udds.csv"),
-            include_str!("../../../data/cycles/us06.csv"),
-            include_str!("../../../data/cycles/nedc.csv"),
-        ]
-        .into_iter()
-        .map(|text| {
-            let (t, v): (Vec<f64>, Vec<f64>) = rows(text).into_iter().map(|(t, v)| (t, v / 3.6)).unzip();
-            DriveCycle::new("c", t, v).unwrap()
-        })
-        .collect();
-        (motor, vehicle, cycles)
+        let cycles = ["wltc_class3b", "udds", "us06", "nedc"].into_iter().map(common::cycle).collect();
+        (common::standin_motor(), vehicle, cycles)
     }
 
     /// The re-associated speed update of the usual sample against the exact step on every
