@@ -217,12 +217,6 @@ impl MotorEnvelope {
             }
         }
     }
-
-    /// The idealised limit lines at `shaft_speed_radps`: torque T_max up to the base speed,
-    /// constant power P_max above it, zero above the maximum speed. Returns (torque [N·m], power [W]).
-    pub fn limit_lines(&self, shaft_speed_radps: f64) -> (f64, f64) {
-        LimitLines::from_envelope(self).at(shaft_speed_radps)
-    }
 }
 
 /// Constant-torque / constant-power limit lines.
@@ -244,11 +238,6 @@ impl LimitLines {
             power_w: envelope.max_power_w(),
             max_speed_radps: envelope.max_speed_radps(),
         }
-    }
-
-    /// Base speed P/T [rad/s].
-    pub fn base_speed_radps(&self) -> f64 {
-        if self.torque_nm > 0.0 { self.power_w / self.torque_nm } else { 0.0 }
     }
 
     /// (torque [N·m], power [W]) on the lines at `shaft_speed_radps`.
@@ -317,10 +306,10 @@ mod tests {
         let e = envelope();
         assert_relative_eq!(e.max_power_w(), 12_000.0);
         assert_relative_eq!(e.base_speed_radps(), 150.0);
-        let (t, p) = e.limit_lines(300.0);
+        let (t, p) = LimitLines::from_envelope(&e).at(300.0);
         assert_relative_eq!(t, 40.0);
         assert_relative_eq!(p, 12_000.0);
-        assert_eq!(e.limit_lines(500.0), (0.0, 0.0));
+        assert_eq!(LimitLines::from_envelope(&e).at(500.0), (0.0, 0.0));
     }
 
     #[test]
