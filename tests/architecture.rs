@@ -165,6 +165,60 @@ fn no_crate_has_a_module_cycle() {
     assert!(cycles.is_empty(), "module cycles:\n{}", cycles.join("\n"));
 }
 
+/// The identifiers that follow `prefix` in `code` (`super::` → the sibling modules used).
+fn paths_after(code: &str, prefix: &str) -> Vec<String> {
+    code.match_indices(prefix)
+        .map(|(i, m)| code[i + m.len()..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect())
+        .collect()
+}
+
+/// For every folder module (`a/mod.rs` with `a/b.rs`, …): its children → the siblings they use.
+fn child_graphs(src: &Path) -> Vec<(String, BTreeMap<String, BTreeSet<String>>)> {
+    let mut graphs = Vec::new();
+    for entry in std::fs::read_dir(src).unwrap().flatten() {
+        let dir = entry.path();
+        if !dir.is_dir() {
+            continue;
+        }
+        let parent = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let children: BTreeMap<String, PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|e| e == "rs") && !p.ends_with("mod.rs"))
+            .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), p))
+            .collect();
+        let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (child, path) in &children {
+            let code = code_of(&std::fs::read_to_string(path).unwrap());
+            let used = paths_after(&code, "super::")
+                .into_iter()
+                .chain(paths_after(&code, &format!("crate::{parent}::")));
+            for name in used.filter(|n| children.contains_key(n) && n != child) {
+                edges.entry(child.clone()).or_default().insert(name);
+            }
+        }
+        graphs.push((parent, edges));
+    }
+    graphs
+}
+
+#[test]
+fn no_folder_module_has_a_cycle_among_its_children() {
+    let mut cycles = Vec::new();
+    let mut folders = 0;
+    for (src, _) in crates() {
+        for (parent, edges) in child_graphs(&src) {
+            folders += 1;
+            if let Some(cycle) = find_cycle(&edges) {
+                cycles.push(format!("{}/{parent}: {}", src.display(), cycle.join(" → ")));
+            }
+        }
+    }
+    assert!(folders >= 5, "only {folders} folder modules found");
+    assert!(cycles.is_empty(), "module cycles:\n{}", cycles.join("\n"));
+}
+
 #[test]
 fn no_file_is_over_its_size_limit() {
     let root = common::root();
