@@ -147,27 +147,16 @@ pub(crate) fn model_on(
     speeds_rpm: Vec<f64>,
     torques_nm: Vec<f64>,
 ) -> ModelGrid {
-    let mut efficiency_pct = Vec::with_capacity(speeds_rpm.len());
-    let mut loss_w = Vec::with_capacity(speeds_rpm.len());
-    for &n in &speeds_rpm {
-        let w = rpm_to_radps(n);
-        let limit = run.envelope.torque_at(w, evld_sim::Interpolation::Linear);
-        let mut e_row = Vec::with_capacity(torques_nm.len());
-        let mut l_row = Vec::with_capacity(torques_nm.len());
-        for &t in &torques_nm {
-            if t.abs() > limit + 1e-9 {
-                e_row.push(None);
-                l_row.push(None);
-                continue;
-            }
-            let l = fit.loss_w(t, w);
-            let eta = evld_fit::efficiency_from_loss(t * w, l);
-            e_row.push((eta > 0.0).then(|| (frac_to_pct(eta) * 100.0).round() / 100.0));
-            l_row.push(Some((l * 10.0).round() / 10.0));
-        }
-        efficiency_pct.push(e_row);
-        loss_w.push(l_row);
-    }
+    let speeds_radps = speeds_rpm.iter().map(|&n| rpm_to_radps(n)).collect();
+    let grid = fit.grid(&run.envelope, speeds_radps, torques_nm);
+    // Rounded as a datasheet: 0.01 % and 0.1 W; no efficiency where the loss exceeds the power.
+    let rows = |cells: &[Vec<Option<f64>>], f: &dyn Fn(f64) -> Option<f64>| -> Vec<Vec<Option<f64>>> {
+        cells.iter().map(|row| row.iter().map(|c| c.and_then(f)).collect()).collect()
+    };
+    let efficiency_pct =
+        rows(&grid.efficiency_frac, &|eta| (eta > 0.0).then(|| (frac_to_pct(eta) * 100.0).round() / 100.0));
+    let loss_w = rows(&grid.loss_w, &|l| Some((l * 10.0).round() / 10.0));
+    let torques_nm = grid.torque_nm;
     ModelGrid { speeds_rpm, torques_nm, loss_w, efficiency_pct }
 }
 

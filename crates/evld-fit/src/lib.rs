@@ -53,8 +53,8 @@ mod strategy;
 
 pub use basis::{Family, LossBasis, Term};
 pub use calibrate::{
-    Calibration, Diagnostics, FitSettings, FittedPoint, Reduction, RegionFit, RegionKind, Regions, SolvePath,
-    Solver, Weighting, calibrate, cross_check_objectives,
+    Calibration, Diagnostics, FitSettings, FittedGrid, FittedPoint, Reduction, RegionFit, RegionKind,
+    Regions, SolvePath, Solver, Weighting, calibrate, cross_check_objectives,
 };
 pub use cycle_check::{
     CycleEnergyCheck, CycleRun, MAX_CHECK_DISTANCE_ERROR, MAX_CHECK_RMS_ERROR_MPS, cycle_energy_check,

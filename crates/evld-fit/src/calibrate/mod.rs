@@ -2,10 +2,12 @@
 //! bounds and continuity constraints ([`crate::solve`]), and measure the fit.
 
 mod assembly;
+mod grid;
 mod result;
 mod settings;
 mod statistics;
 
+pub use grid::FittedGrid;
 pub use result::{Calibration, Diagnostics, FittedPoint, Reduction, RegionFit, SolvePath};
 pub use settings::{FitSettings, RegionKind, Regions, Solver, Weighting};
 
