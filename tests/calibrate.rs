@@ -740,3 +740,41 @@ fn the_datasheets_cover_the_map() {
     let o = evld(d, &["calibrate", &map, "--grid-step-rpm", "0", "--out", &out, "--no-report"]);
     assert_fails_with(&o, &["--grid-step-rpm 0: must be a finite step above 0"]);
 }
+
+/// A free-signed model (auto picks poly3 on the pm25 map) is reported with its caveats: the
+/// best physically signed candidate and the coefficients whose 95 % interval contains 0; a
+/// physically signed model gets none.
+#[test]
+fn free_signed_models_carry_their_caveats() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
+    let envelope = data("data/motors/public/advisor_mc_pm25_envelope.csv").display().to_string();
+    let warnings = |extra: &[&str]| -> Vec<String> {
+        let out = dir.path().join(extra.join("_"));
+        let out_s = out.display().to_string();
+        let mut args = vec!["calibrate", &map, "--envelope", &envelope, "--out", &out_s, "--no-report"];
+        args.extend_from_slice(extra);
+        let o = evld(dir.path(), &args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
+        fit["diagnostics"]["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap().to_owned())
+            .collect()
+    };
+    let auto = warnings(&["--model", "auto"]);
+    assert!(
+        auto.iter()
+            .any(|w| w.starts_with("auto chose poly3")
+                && w.contains("the best physically signed candidate is")),
+        "{auto:?}"
+    );
+    assert!(auto.iter().any(|w| w.contains("its 95 % interval contains 0")), "{auto:?}");
+    let thesis = warnings(&["--model", "thesis"]);
+    assert!(
+        !thesis.iter().any(|w| w.contains("free signs") || w.contains("interval contains 0")),
+        "{thesis:?}"
+    );
+}
