@@ -93,7 +93,8 @@ pub struct ScaledReduction {
 }
 
 impl ScaledReduction {
-    /// Scale a (non-scaled) triangular reduction: R·diag(1/norms). `None` if a column is zero.
+    /// Scale a (non-scaled) triangular reduction: R·diag(1/norms); a zero column (norm 0)
+    /// stays zero, for the rank check to find.
     fn from_unscaled(r: &Mat<f64>, z: Vec<f64>, rho2: f64) -> Self {
         let m = r.ncols();
         let norms: Vec<f64> =
