@@ -17,6 +17,11 @@
 //!
 //! `EVLD_KEEP_OUTPUTS=DIR` keeps the outputs in DIR for comparing them file by file (the
 //! manifest is in `sha256sum` format: `cd DIR && sha256sum -c …/tests/byte_identity.sha256`).
+//!
+//! The comparison holds on the instruction-set level it was recorded on (the manifest's first
+//! line, `# recorded on x86-64-v4`): faer's factorisations and singular values take other SIMD
+//! paths, with other last bits, on another level. Elsewhere the test runs every case, checks
+//! that each succeeds, and says that the bytes were not compared.
 
 mod common;
 
@@ -167,13 +172,45 @@ fn run_all(outputs: &Path) -> BTreeMap<String, String> {
         .collect()
 }
 
+/// The x86-64 microarchitecture level of this CPU, as faer's and pulp's dispatch sees it.
+fn instruction_set_level() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        macro_rules! has {
+            ($feature:tt) => {
+                std::is_x86_feature_detected!($feature)
+            };
+        }
+        let v3 =
+            has!("avx2") && has!("fma") && has!("bmi1") && has!("bmi2") && has!("lzcnt") && has!("movbe");
+        let v4 = v3
+            && has!("avx512f")
+            && has!("avx512bw")
+            && has!("avx512cd")
+            && has!("avx512dq")
+            && has!("avx512vl");
+        if v4 {
+            "x86-64-v4"
+        } else if v3 {
+            "x86-64-v3"
+        } else {
+            "x86-64"
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        std::env::consts::ARCH
+    }
+}
+
 fn manifest_path() -> PathBuf {
     common::root().join("tests/byte_identity.sha256")
 }
 
 fn render(hashes: &BTreeMap<String, String>) -> String {
     use std::fmt::Write as _;
-    hashes.iter().fold(String::new(), |mut s, (name, hash)| {
+    let header = format!("# recorded on {}\n", instruction_set_level());
+    hashes.iter().fold(header, |mut s, (name, hash)| {
         let _ = writeln!(s, "{hash}  {name}");
         s
     })
@@ -181,6 +218,7 @@ fn render(hashes: &BTreeMap<String, String>) -> String {
 
 fn parse(text: &str) -> BTreeMap<String, String> {
     text.lines()
+        .filter(|l| !l.starts_with('#'))
         .filter_map(|l| l.split_once("  "))
         .map(|(hash, name)| (name.to_owned(), hash.to_owned()))
         .collect()
@@ -201,7 +239,17 @@ fn every_bundled_run_gives_the_recorded_bytes() {
         std::fs::write(manifest_path(), render(&hashes)).unwrap();
         return;
     }
-    let recorded = parse(&std::fs::read_to_string(manifest_path()).expect("tests/byte_identity.sha256"));
+    let manifest = std::fs::read_to_string(manifest_path()).expect("tests/byte_identity.sha256");
+    let level = instruction_set_level();
+    let recorded_on = manifest.lines().next().and_then(|l| l.strip_prefix("# recorded on ")).unwrap_or("?");
+    if recorded_on != level {
+        eprintln!(
+            "note: tests/byte_identity.sha256 was recorded on {recorded_on}, this CPU is {level}: every \
+             case ran and succeeded, the bytes were not compared"
+        );
+        return;
+    }
+    let recorded = parse(&manifest);
     let mut differences = Vec::new();
     for (name, hash) in &hashes {
         match recorded.get(name) {
