@@ -1,7 +1,7 @@
 //! The simulate report's content (tables in display units, figures' data).
 
 use super::inputs::SimInputs;
-use super::summary::{format_value, summary_with_thesis};
+use super::summary::{TABLE_5_COLUMNS, table_5_rows};
 use evld_io::units::radps_to_rpm;
 use evld_io::units::{frac_to_pct, mps_to_kmh};
 use evld_report::{SimSeries, SimulateReport, Table};
@@ -61,25 +61,10 @@ pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) ->
     ] {
         header.row(vec![k.to_owned(), v]);
     }
-    let mut table = Table::new(
-        "Summary beside the thesis's Table 5",
-        &["quantity", "evld", "thesis Table 5", "difference"],
-    );
-    for (key, label, value, thesis) in summary_with_thesis(summary, inputs.settings.driver) {
-        let _ = key;
-        table.row(vec![
-            label.to_owned(),
-            format_value(value),
-            thesis.map(format_value).unwrap_or_default(),
-            thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default(),
-        ]);
+    let mut table = Table::new("Summary beside the thesis's Table 5", &TABLE_5_COLUMNS);
+    for row in table_5_rows(summary, inputs.settings.driver) {
+        table.row(row);
     }
-    table.row(vec![
-        "limited steps (traction/braking)".into(),
-        format!("{}/{}", summary.traction_limited_steps, summary.braking_limited_steps),
-        String::new(),
-        String::new(),
-    ]);
     let steps: Vec<StepRecord> = trace.steps().collect();
     let series = SimSeries {
         time_s: steps.iter().map(|s| s.time_s).collect(),

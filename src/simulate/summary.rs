@@ -76,25 +76,40 @@ pub(crate) fn summary_with_thesis(
 
 /// Print the summary table beside the thesis's Table 5.
 pub(crate) fn print_table(s: &Summary, driver: DriverModel) {
-    let mut t = TextTable::new(&["quantity", "evld", "thesis Table 5", "difference"]);
-    for (_, label, value, thesis) in summary_with_thesis(s, driver) {
-        t.row(vec![
-            label.to_owned(),
-            format_value(value),
-            thesis.map(format_value).unwrap_or_default(),
-            thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default(),
-        ]);
+    let mut t = TextTable::new(&TABLE_5_COLUMNS);
+    for row in table_5_rows(s, driver) {
+        t.row(row);
     }
-    t.row(vec![
+    if let Some(t0) = s.first_traction_limit_s {
+        t.row(vec!["first traction limit [s]".into(), format!("{t0}"), String::new(), String::new()]);
+    }
+    crate::say!("{}", t.render().trim_end());
+}
+
+/// The columns of the comparison with the thesis's Table 5.
+pub(crate) const TABLE_5_COLUMNS: [&str; 4] = ["quantity", "evld", "thesis Table 5", "difference"];
+
+/// The summary beside the thesis's Table 5, one row a quantity, and the limited steps: the
+/// console's table and the report's.
+pub(crate) fn table_5_rows(s: &Summary, driver: DriverModel) -> Vec<Vec<String>> {
+    let mut rows: Vec<Vec<String>> = summary_with_thesis(s, driver)
+        .into_iter()
+        .map(|(_, label, value, thesis)| {
+            vec![
+                label.to_owned(),
+                format_value(value),
+                thesis.map(format_value).unwrap_or_default(),
+                thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default(),
+            ]
+        })
+        .collect();
+    rows.push(vec![
         "limited steps (traction/braking)".into(),
         format!("{}/{}", s.traction_limited_steps, s.braking_limited_steps),
         String::new(),
         String::new(),
     ]);
-    if let Some(t0) = s.first_traction_limit_s {
-        t.row(vec!["first traction limit [s]".into(), format!("{t0}"), String::new(), String::new()]);
-    }
-    crate::say!("{}", t.render().trim_end());
+    rows
 }
 
 /// summary.json: the summary in output units (the console table's keys), the limit counts,
