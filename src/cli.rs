@@ -291,12 +291,39 @@ pub struct SimulateArgs {
     /// inertial force of the reference's next acceleration (tracks within 1 km/h).
     #[arg(long, value_enum, default_value = "road-load")]
     pub feed_forward: FeedForwardArg,
+    /// The driver's PID gains: the vehicle file's, else evld's default driver for the car
+    /// and motor (`vehicle`), or tuned on the cycle first (`tune`, as `evld tune`).
+    #[arg(long, value_enum, default_value = "vehicle")]
+    pub gains: GainsArg,
+    /// What a run that misses the cycle's trace does: warn (default), error (exit 2, no
+    /// outputs) or ignore.
+    #[arg(long, value_enum, default_value = "warn")]
+    pub on_trace_miss: TraceMissArg,
     /// Output folder for trace.csv, summary.json and the report.
     #[arg(long, default_value = "reports/simulate")]
     pub out: PathBuf,
     /// Skip the HTML/PNG report.
     #[arg(long)]
     pub no_report: bool,
+}
+
+/// Where the driver's gains come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GainsArg {
+    /// The vehicle file's `[driver.*]`, else evld's default driver for the car and motor.
+    Vehicle,
+    /// Tuned on the cycle by Nelder–Mead first (as `evld tune`).
+    Tune,
+}
+
+/// What a run that misses its trace does: a warning naming the tolerances broken, an error
+/// (exit 2, nothing written), or nothing (the figures are still in summary.json).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[allow(missing_docs, reason = "the enum's comment says each")]
+pub enum TraceMissArg {
+    Warn,
+    Error,
+    Ignore,
 }
 
 /// `evld standin`.

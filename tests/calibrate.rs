@@ -585,14 +585,12 @@ fn the_cycle_check_adapts_the_gear_ratio_or_is_skipped_never_fatal() {
         "{stderr}"
     );
     assert!(html.contains("gear ratio 8.67 → 4.60") && html.contains("battery energy [Wh]"), "{html}");
+    // A 550 N·m motor in the 1 t car: the thesis's pedal gains would make the driver oscillate
+    // (g·Kp 3.2 times the thesis's); the default driver keeps the thesis's loop, so the run
+    // follows the cycle and is compared.
     let (stderr, html) = run("advisor_mc_pm100_uqm_grid.csv", "advisor_mc_pm100_uqm_envelope.csv", "pm100");
-    assert!(
-        stderr.contains(
-            "warning: cycle check on wltc_class3b.csv skipped: the simulated run does not follow the cycle"
-        ),
-        "{stderr}"
-    );
-    assert!(html.contains("(skipped)") && !html.contains("battery energy [Wh]"), "{html}");
+    assert!(!stderr.contains("skipped"), "{stderr}");
+    assert!(html.contains("battery energy [Wh]") && !html.contains("(skipped)"), "{html}");
 }
 
 /// fit.json states the model completely: evaluating its `basis_terms` (exponents, signed

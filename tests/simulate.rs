@@ -211,12 +211,11 @@ fn tune_writes_a_fragment_that_improves_tracking() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     let fragment = std::fs::read_to_string(&out).unwrap();
     assert!(fragment.contains("[driver.pedal]") && fragment.contains("kp = "));
-    // Pasted over the bundled vehicle's section, it is a valid vehicle file.
+    // Appended to the bundled vehicle (which leaves its gains to the default driver), it is
+    // a valid vehicle file.
     let bundled = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
-    let start = bundled.find("[driver.pedal]").unwrap();
-    let end = start + bundled[start..].find("\n\n").unwrap();
-    let body: String = fragment.lines().filter(|l| !l.starts_with('#')).collect::<Vec<_>>().join("\n");
-    let tuned_car = format!("{}{}{}", &bundled[..start], body, &bundled[end..]);
+    assert!(!bundled.lines().any(|l| l.starts_with("[driver")), "{bundled}");
+    let tuned_car = format!("{bundled}\n{fragment}");
     let car = write(dir.path(), "tuned.toml", &tuned_car);
     let sim = |vehicle: &str| {
         let out = dir.path().join(format!("s{}", vehicle.len())).display().to_string();
@@ -271,4 +270,118 @@ fn the_inertial_feed_forward_is_a_command_line_choice_recorded_in_the_summary() 
         rms.push(summary["rms_error_unlimited_mps"].as_f64().unwrap());
     }
     assert!(rms[1] < 0.25 * rms[0], "{rms:?}");
+}
+
+/// The stand-in cannot follow US06 in the thesis car (it tops out near 118 km/h against the
+/// cycle's 129 km/h): the run says so, and with `--on-trace-miss error` it exits 2 and writes
+/// nothing. The thesis's Table 5 column appears only for the thesis's own setup.
+#[test]
+fn simulate_warns_when_the_car_cannot_follow_the_cycle() {
+    let dir = tempfile::tempdir().unwrap();
+    let us06 = data("data/cycles/us06.csv").display().to_string();
+    let out = dir.path().join("warn");
+    let o =
+        evld(dir.path(), &["simulate", "--cycle", &us06, "--no-report", "--out", &out.display().to_string()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let stderr = common::stderr(&o);
+    assert!(stderr.contains("warning: the run misses the cycle's trace: drove 12.670 km of the cycle's 12.888 km (-1.69 %, tolerance ±1.0 %)"), "{stderr}");
+    assert!(!stdout(&o).contains("thesis Table 5"), "{}", stdout(&o));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["trace_check"]["misses"][0], "distance", "{s}");
+    assert_eq!(s["thesis_setup"], false);
+    let refused = dir.path().join("refused");
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--cycle",
+            &us06,
+            "--no-report",
+            "--on-trace-miss",
+            "error",
+            "--out",
+            &refused.display().to_string(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(common::stderr(&o).contains("error: the run misses the cycle's trace"), "{}", common::stderr(&o));
+    assert!(!refused.exists());
+    let quiet = dir.path().join("quiet");
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--cycle",
+            &us06,
+            "--no-report",
+            "--on-trace-miss",
+            "ignore",
+            "--out",
+            &quiet.display().to_string(),
+        ],
+    );
+    assert!(o.status.success() && !common::stderr(&o).contains("misses"), "{}", common::stderr(&o));
+    // The bundled setup, even with its files named explicitly, is the thesis's.
+    let wltc = data("data/cycles/wltc_class3b.csv").display().to_string();
+    let car = data("data/vehicles/thesis_city_car.toml").display().to_string();
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--cycle",
+            &wltc,
+            "--vehicle",
+            &car,
+            "--no-report",
+            "--out",
+            &quiet.display().to_string(),
+        ],
+    );
+    assert!(stdout(&o).contains("thesis Table 5"), "{}", stdout(&o));
+}
+
+/// `--gains tune` tunes on the cycle first and drives with the tuned gains; an unstable
+/// driver from the vehicle file is refused before the run, naming its loop gains.
+#[test]
+fn gains_tune_and_an_unstable_driver() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tuned");
+    let o = evld(
+        dir.path(),
+        &["simulate", "--gains", "tune", "--no-report", "--out", &out.display().to_string()],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("note: --gains tune: RMS speed error over unlimited steps 0.5577 →"),
+        "{}",
+        common::stderr(&o)
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert!(s["rms_error_unlimited_mps"].as_f64().unwrap() < 0.4, "{s}");
+    assert!(!stdout(&o).contains("thesis Table 5"));
+    let bundled = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    let car = write(
+        dir.path(),
+        "hot.toml",
+        &format!("{bundled}\n[driver.pedal]\nkp = 90.0\nki = 20.0\nkd = 2.0\n"),
+    );
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--vehicle",
+            &car,
+            "--no-report",
+            "--out",
+            &dir.path().join("hot").display().to_string(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = common::stderr(&o);
+    assert!(
+        stderr.contains("EV Model 1's driver is unstable at Δt = 1 s") && stderr.contains("g·Kp = 2.208 1/s"),
+        "{stderr}"
+    );
 }

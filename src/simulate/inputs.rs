@@ -1,10 +1,13 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
-use crate::cli::SimulateArgs;
-use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
+use crate::cli::{GainsArg, SimulateArgs};
+use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use anyhow::{Context, Result};
 use evld_io::{read_cycle, read_envelope, read_motor_map, read_vehicle};
-use evld_sim::{DriveCycle, LossModel, Motor, MotorEnvelope, SimSettings, Vehicle};
+use evld_sim::{
+    DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, SimSettings,
+    TuneSettings, Vehicle, driver_gains, tune_pid,
+};
 use std::path::{Path, PathBuf};
 
 /// Everything a simulation needs, loaded and validated.
@@ -17,6 +20,10 @@ pub(crate) struct SimInputs {
     pub vehicle_path: PathBuf,
     pub motor_path: PathBuf,
     pub envelope_source: String,
+    /// The driver's gains and where they come from.
+    pub gains: DriverGains,
+    /// The thesis's setup: its Table 5 applies.
+    pub thesis_setup: bool,
 }
 
 impl SimInputs {
@@ -30,17 +37,104 @@ impl SimInputs {
         let (envelope, envelope_source) = load_envelope(&motor_path, args.envelope.as_deref())?;
         let losses = loss_model(&args.losses)?;
         let settings = SimSettings::from(args);
+        let motor = Motor { envelope, losses };
+        let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
+        let (vehicle, gains) = match args.gains {
+            GainsArg::Vehicle => {
+                let gains = driver_gains(&vehicle, &motor.envelope, settings.driver, settings.mode);
+                (vehicle, gains)
+            }
+            GainsArg::Tune => tuned(&vehicle, &motor, &cycle, settings)?,
+        };
         Ok(Self {
             vehicle,
-            motor: Motor { envelope, losses },
+            motor,
             cycle,
             settings,
             cycle_path,
             vehicle_path,
             motor_path,
             envelope_source,
+            gains,
+            thesis_setup,
         })
     }
+
+    /// One line saying which gains drive the run.
+    pub fn gains_line(&self) -> String {
+        let (g, n) = (self.gains.gains, self.gains.normalised());
+        let source = match self.gains.source {
+            GainSource::VehicleFile => "from the vehicle file",
+            GainSource::Default if self.settings.mode == Mode::Thesis => "the printed thesis program's",
+            GainSource::Default => "evld's default driver for this car and motor",
+        };
+        let unit = match self.settings.driver {
+            DriverModel::Pedal => "%",
+            DriverModel::Force => "N",
+        };
+        format!(
+            "driver: gains {source}: Kp {:.4}, Ki {:.4}, Kd {:.4} ({unit} per m/s, m, m/s²); per unit of acceleration authority g·Kp {:.4} 1/s, g·Ki {:.4} 1/s², g·Kd {:.4}",
+            g.kp, g.ki, g.kd, n.kp, n.ki, n.kd
+        )
+    }
+}
+
+/// The vehicle with gains tuned on `cycle` (`--gains tune`), and those gains.
+fn tuned(
+    vehicle: &Vehicle,
+    motor: &Motor,
+    cycle: &DriveCycle,
+    sim: SimSettings,
+) -> Result<(Vehicle, DriverGains)> {
+    let start = driver_gains(vehicle, &motor.envelope, sim.driver, sim.mode);
+    let settings = TuneSettings { sim, ..TuneSettings::default() };
+    let result = tune_pid(vehicle, motor, std::slice::from_ref(cycle), &settings)
+        .with_context(|| format!("--gains tune: tuning on {}", cycle.name()))?;
+    eprintln!(
+        "note: --gains tune: RMS speed error over unlimited steps {:.4} → {:.4} m/s ({} Nelder–Mead iterations)",
+        result.start_score.rms_error_mps, result.tuned_score.rms_error_mps, result.iterations
+    );
+    let vehicle = vehicle.with_gains(sim.driver, result.tuned).context("the tuned gains")?;
+    Ok((vehicle, DriverGains { gains: result.tuned, source: GainSource::VehicleFile, ..start }))
+}
+
+/// Whether the run is the thesis's setup (the bundled car, the stand-in motor with the
+/// thesis's losses, WLTC 3b), where its Table 5 applies. Files given explicitly count when
+/// their content is the bundled one.
+fn is_thesis_setup(
+    args: &SimulateArgs,
+    vehicle: &Vehicle,
+    motor: &Motor,
+    cycle: &DriveCycle,
+) -> Result<bool> {
+    if motor.losses != LossModel::THESIS || args.gains == GainsArg::Tune {
+        return Ok(false);
+    }
+    if args.vehicle.is_some() {
+        let bundled = read_vehicle(&bundled(THESIS_CAR)).context("reading the bundled vehicle")?;
+        let same = |a: &Vehicle, b: &Vehicle| {
+            let (mut a, mut b) = (a.params().clone(), b.params().clone());
+            a.name.clear();
+            b.name.clear();
+            a == b
+        };
+        if !same(vehicle, &bundled) {
+            return Ok(false);
+        }
+    }
+    if args.cycle.is_some() {
+        let bundled = read_cycle(&bundled(WLTC_3B)).context("reading the bundled cycle")?;
+        if bundled.time_s() != cycle.time_s() || bundled.speed_mps() != cycle.speed_mps() {
+            return Ok(false);
+        }
+    }
+    if args.motor.is_some() || args.envelope.is_some() {
+        let (standin, _) = load_envelope(&bundled(STANDIN_MAP), None)?;
+        if standin != motor.envelope {
+            return Ok(false);
+        }
+    }
+    Ok(true)
 }
 
 /// The envelope: `--envelope`, else the motor file's own, else the upper hull of its map.

@@ -6,13 +6,13 @@ mod summary;
 
 pub(crate) use inputs::load_envelope;
 
-use crate::cli::{EfficiencySourceArg, SimulateArgs};
+use crate::cli::{EfficiencySourceArg, SimulateArgs, TraceMissArg};
 use crate::text_table::TextTable;
 use anyhow::{Context, Result};
 use evld_io::units::{frac_to_pct, j_to_wh};
 use evld_io::{OutputSet, read_cycle, trace_csv};
 use evld_sim::{SimTrace, battery_energy_with};
-use evld_sim::{Summary, simulate};
+use evld_sim::{Summary, TraceCheck, TraceTolerances, simulate};
 use inputs::SimInputs;
 use report::report;
 use std::fmt::Write as _;
@@ -115,6 +115,26 @@ pub(crate) fn run_all(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// Warn about (or, with `--on-trace-miss error`, refuse) a run that misses its trace; a
+/// battery that runs empty is always a warning.
+fn trace_verdict(check: &TraceCheck, policy: TraceMissArg) -> Result<()> {
+    if let Some(t) = check.battery_empty_at_s {
+        eprintln!(
+            "warning: battery empty at t = {t:.0} s: the state of charge falls below 0 % (the figures after it assume a battery that cannot be)"
+        );
+    }
+    let misses: Vec<String> = check.misses().into_iter().map(|m| check.describe(m)).collect();
+    if misses.is_empty() || policy == TraceMissArg::Ignore {
+        return Ok(());
+    }
+    let text = format!("the run misses the cycle's trace: {}", misses.join("; "));
+    if policy == TraceMissArg::Error {
+        anyhow::bail!("{text} (--on-trace-miss error; nothing written)");
+    }
+    eprintln!("warning: {text}");
+    Ok(())
+}
+
 pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     if args.cycle.as_deref().is_some_and(|c| c.as_os_str() == "all") {
         return run_all(args);
@@ -131,7 +151,10 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         inputs.cycle.len(),
         inputs.cycle.duration_s()
     );
-    print_table(&summary, inputs.settings.driver);
+    crate::say!("{}", inputs.gains_line());
+    print_table(&summary, inputs.settings.driver, inputs.thesis_setup);
+    let check = TraceCheck::of(&trace, TraceTolerances::default());
+    trace_verdict(&check, args.on_trace_miss)?;
     let map_energy = if args.efficiency_from == EfficiencySourceArg::Map {
         let e = map_energy_j(map_losses(&inputs)?.as_ref(), &trace);
         match e {
@@ -148,7 +171,10 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     };
     let mut out = OutputSet::new();
     out.add(args.out.join("trace.csv"), trace_csv(&trace));
-    out.add(args.out.join("summary.json"), SummaryJson::new(&inputs, &summary, map_energy).to_vec_pretty()?);
+    out.add(
+        args.out.join("summary.json"),
+        SummaryJson::new(&inputs, &summary, &check, map_energy).to_vec_pretty()?,
+    );
     if !args.no_report {
         let report = report(&inputs, &trace, &summary);
         for (name, bytes) in evld_report::simulate_report(&report).context("drawing the report")? {

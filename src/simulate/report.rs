@@ -1,7 +1,7 @@
 //! The simulate report's content (tables in display units, figures' data).
 
 use super::inputs::SimInputs;
-use super::summary::{TABLE_5_COLUMNS, table_5_rows};
+use super::summary::{summary_columns, table_5_rows};
 use evld_io::units::radps_to_rpm;
 use evld_io::units::{frac_to_pct, mps_to_kmh};
 use evld_report::{SimSeries, SimulateReport, Table};
@@ -61,8 +61,9 @@ pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) ->
     ] {
         header.row(vec![k.to_owned(), v]);
     }
-    let mut table = Table::new("Summary beside the thesis's Table 5", &TABLE_5_COLUMNS);
-    for row in table_5_rows(summary, inputs.settings.driver) {
+    let title = if inputs.thesis_setup { "Summary beside the thesis's Table 5" } else { "Summary" };
+    let mut table = Table::new(title, summary_columns(inputs.thesis_setup));
+    for row in table_5_rows(summary, inputs.settings.driver, inputs.thesis_setup) {
         table.row(row);
     }
     let steps: Vec<StepRecord> = trace.steps().collect();

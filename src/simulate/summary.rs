@@ -4,7 +4,7 @@
 use super::inputs::SimInputs;
 use crate::text_table::TextTable;
 use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
-use evld_sim::{DriverModel, FeedForward, Mode, Summary};
+use evld_sim::{DriverModel, FeedForward, GainSource, Mode, Summary, TraceCheck, TraceMiss};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -74,41 +74,49 @@ pub(crate) fn summary_with_thesis(
         .collect()
 }
 
-/// Print the summary table beside the thesis's Table 5.
-pub(crate) fn print_table(s: &Summary, driver: DriverModel) {
-    let mut t = TextTable::new(&TABLE_5_COLUMNS);
-    for row in table_5_rows(s, driver) {
+/// Print the summary table, beside the thesis's Table 5 where the run is the thesis's setup.
+pub(crate) fn print_table(s: &Summary, driver: DriverModel, thesis_setup: bool) {
+    let mut t = TextTable::new(summary_columns(thesis_setup));
+    for row in table_5_rows(s, driver, thesis_setup) {
         t.row(row);
     }
     if let Some(t0) = s.first_traction_limit_s {
-        t.row(vec!["first traction limit [s]".into(), format!("{t0}"), String::new(), String::new()]);
+        let mut row = vec!["first traction limit [s]".into(), format!("{t0}")];
+        if thesis_setup {
+            row.extend([String::new(), String::new()]);
+        }
+        t.row(row);
     }
     crate::say!("{}", t.render().trim_end());
 }
 
-/// The columns of the comparison with the thesis's Table 5.
-pub(crate) const TABLE_5_COLUMNS: [&str; 4] = ["quantity", "evld", "thesis Table 5", "difference"];
+/// The columns of the summary table: with the thesis's Table 5 where it applies.
+pub(crate) fn summary_columns(thesis_setup: bool) -> &'static [&'static str] {
+    if thesis_setup { &["quantity", "evld", "thesis Table 5", "difference"] } else { &["quantity", "evld"] }
+}
 
-/// The summary beside the thesis's Table 5, one row a quantity, and the limited steps: the
-/// console's table and the report's.
-pub(crate) fn table_5_rows(s: &Summary, driver: DriverModel) -> Vec<Vec<String>> {
+/// The summary, one row a quantity, beside the thesis's Table 5 where the run is the
+/// thesis's setup, and the limited steps: the console's table and the report's.
+pub(crate) fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool) -> Vec<Vec<String>> {
     let mut rows: Vec<Vec<String>> = summary_with_thesis(s, driver)
         .into_iter()
         .map(|(_, label, value, thesis)| {
-            vec![
-                label.to_owned(),
-                format_value(value),
-                thesis.map(format_value).unwrap_or_default(),
-                thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default(),
-            ]
+            let mut row = vec![label.to_owned(), format_value(value)];
+            if thesis_setup {
+                row.push(thesis.map(format_value).unwrap_or_default());
+                row.push(thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default());
+            }
+            row
         })
         .collect();
-    rows.push(vec![
+    let mut limited = vec![
         "limited steps (traction/braking)".into(),
         format!("{}/{}", s.traction_limited_steps, s.braking_limited_steps),
-        String::new(),
-        String::new(),
-    ]);
+    ];
+    if thesis_setup {
+        limited.extend([String::new(), String::new()]);
+    }
+    rows.push(limited);
     rows
 }
 
@@ -128,6 +136,42 @@ pub(crate) struct SummaryJson<'a> {
     /// `--efficiency-from map`: the battery energy with the map's own losses [Wh].
     #[serde(skip_serializing_if = "Option::is_none")]
     battery_energy_map_wh: Option<f64>,
+    /// Did the run drive the cycle?
+    trace_check: TraceCheckJson,
+    /// The driver's gains.
+    driver: DriverJson,
+    /// Whether the run is the thesis's setup (its Table 5 applies).
+    thesis_setup: bool,
+}
+
+/// The trace-miss figures in output units.
+#[derive(Debug, Serialize)]
+struct TraceCheckJson {
+    cycle_distance_km: f64,
+    distance_km: f64,
+    distance_error_pct: f64,
+    max_speed_error_mps: f64,
+    time_off_trace_s: f64,
+    time_off_trace_pct: f64,
+    unlimited_time_s: f64,
+    misses: Vec<TraceMiss>,
+    battery_empty_at_s: Option<f64>,
+    tolerance_distance_pct: f64,
+    tolerance_speed_kmh: f64,
+    tolerance_time_off_pct: f64,
+}
+
+/// The gains as used, and in vehicle-independent form.
+#[derive(Debug, Serialize)]
+struct DriverJson {
+    source: &'static str,
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    acceleration_per_command: f64,
+    kp_per_s: f64,
+    ki_per_s2: f64,
+    kd_normalised: f64,
 }
 
 /// What the run was asked to do.
@@ -154,8 +198,14 @@ struct Losses {
 
 impl<'a> SummaryJson<'a> {
     /// summary.json's content; `battery_energy_map_j` with `--efficiency-from map`.
-    pub(crate) fn new(inputs: &'a SimInputs, s: &Summary, battery_energy_map_j: Option<f64>) -> Self {
+    pub(crate) fn new(
+        inputs: &'a SimInputs,
+        s: &Summary,
+        check: &TraceCheck,
+        battery_energy_map_j: Option<f64>,
+    ) -> Self {
         let l = &inputs.motor.losses;
+        let (g, n) = (inputs.gains.gains, inputs.gains.normalised());
         Self {
             evld_version: env!("CARGO_PKG_VERSION"),
             figures: summary_rows(s).into_iter().map(|(key, _, value)| (key, value)).collect(),
@@ -178,6 +228,34 @@ impl<'a> SummaryJson<'a> {
                 losses: Losses { p_base_w: l.p_base_w, k_t: l.k_t, k_i: l.k_i, k_w: l.k_w },
             },
             battery_energy_map_wh: battery_energy_map_j.map(j_to_wh),
+            trace_check: TraceCheckJson {
+                cycle_distance_km: check.cycle_distance_m / 1000.0,
+                distance_km: check.distance_m / 1000.0,
+                distance_error_pct: frac_to_pct(check.distance_error_frac),
+                max_speed_error_mps: check.max_speed_error_mps,
+                time_off_trace_s: check.time_off_trace_s,
+                time_off_trace_pct: frac_to_pct(check.time_off_trace_frac()),
+                unlimited_time_s: check.unlimited_time_s,
+                misses: check.misses(),
+                battery_empty_at_s: check.battery_empty_at_s,
+                tolerance_distance_pct: frac_to_pct(check.tolerances.distance_frac),
+                tolerance_speed_kmh: mps_to_kmh(check.tolerances.speed_mps),
+                tolerance_time_off_pct: frac_to_pct(check.tolerances.time_off_frac),
+            },
+            driver: DriverJson {
+                source: match inputs.gains.source {
+                    GainSource::VehicleFile => "vehicle_file",
+                    GainSource::Default => "default",
+                },
+                kp: g.kp,
+                ki: g.ki,
+                kd: g.kd,
+                acceleration_per_command: inputs.gains.acceleration_per_command,
+                kp_per_s: n.kp,
+                ki_per_s2: n.ki,
+                kd_normalised: n.kd,
+            },
+            thesis_setup: inputs.thesis_setup,
         }
     }
 

@@ -15,6 +15,7 @@ struct VehicleFile {
     motor: MotorSection,
     transmission: TransmissionSection,
     road_load: RoadLoadSection,
+    #[serde(default)]
     driver: DriverSection,
     #[serde(default)]
     battery: Option<BatterySection>,
@@ -74,11 +75,12 @@ struct RoadLoadSection {
     gravity_mps2: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
+/// Optional: a model without gains gets evld's default driver for the car and motor.
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DriverSection {
-    pedal: GainsSection,
-    force: GainsSection,
+    pedal: Option<GainsSection>,
+    force: Option<GainsSection>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -179,8 +181,8 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         gear_ratio: file.transmission.gear_ratio,
         transmission_efficiency_frac: pct_to_frac(file.transmission.efficiency_pct),
         road_load,
-        pedal_gains: gains(&file.driver.pedal),
-        force_gains: gains(&file.driver.force),
+        pedal_gains: file.driver.pedal.as_ref().map(gains),
+        force_gains: file.driver.force.as_ref().map(gains),
         battery,
     };
     Vehicle::new(params).map_err(|e| parameter(e.to_string()))
@@ -213,11 +215,21 @@ mod tests {
         assert_relative_eq!(a.road_load.c0_n, b.road_load.c0_n, max_relative = 1e-12);
         assert_relative_eq!(a.road_load.c2_n_per_mps2, b.road_load.c2_n_per_mps2, max_relative = 1e-12);
         assert_relative_eq!(a.transmission_efficiency_frac, 0.98, max_relative = 1e-15);
-        assert_relative_eq!(a.force_gains.kp, b.force_gains.kp, max_relative = 1e-5);
-        assert_relative_eq!(a.force_gains.ki, b.force_gains.ki, max_relative = 1e-5);
-        assert_relative_eq!(a.force_gains.kd, b.force_gains.kd, max_relative = 1e-5);
-        assert_eq!(a.pedal_gains, b.pedal_gains);
+        // Both leave the gains to the default driver.
+        assert_eq!((a.pedal_gains, a.force_gains), (None, None));
+        assert_eq!((b.pedal_gains, b.force_gains), (None, None));
         assert_eq!(a.battery, b.battery);
+    }
+
+    #[test]
+    fn gains_given_in_the_file_are_the_drivers() {
+        let text = format!("{BUNDLED}\n[driver.pedal]\nkp = 5.0\nki = 4.0\nkd = 0.5\n");
+        let v = parse_vehicle(&text, Path::new("car.toml")).unwrap();
+        assert_eq!(v.params().pedal_gains, Some(PidGains { kp: 5.0, ki: 4.0, kd: 0.5 }));
+        assert_eq!(v.params().force_gains, None);
+        let text = format!("{BUNDLED}\n[driver.pedal]\nkp = 5.0\nki = 4.0\n");
+        let e = parse_vehicle(&text, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.contains("missing field `kd`"), "{e}");
     }
 
     #[test]

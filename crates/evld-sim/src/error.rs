@@ -66,6 +66,34 @@ pub enum SimError {
     /// The PID tuner failed.
     #[error("PID tuning: {0}")]
     Tuning(String),
+    /// The driver's discrete PID loop is unstable at the cycle's step with this car.
+    #[error(
+        "EV Model {model}'s driver is unstable at Δt = {dt_s} s with this car and motor: its loop gains are g·Kp = {kp_per_s:.3} 1/s, g·Ki = {ki_per_s2:.3} 1/s², g·Kd = {kd:.3} (g: acceleration per unit of command; the thesis's drivers have 0.471, 0.471, 0.047 (Model 1) and 0.892, 0.595, 0.030 (Model 2)). Lower the vehicle file's [driver] gains, leave them out for evld's default driver, or pass --gains tune"
+    )]
+    UnstableDriver {
+        /// EV model number (1 or 2).
+        model: u8,
+        /// The step where the loop is unstable [s].
+        dt_s: f64,
+        /// g·Kp [1/s].
+        kp_per_s: f64,
+        /// g·Ki [1/s²].
+        ki_per_s2: f64,
+        /// g·Kd [-].
+        kd: f64,
+    },
+    /// The run's energy books do not close: a bug in evld, never a result.
+    #[error(
+        "internal error: the run's energy books do not close (wheel work {wheel_work_j:.6e} J against kinetic energy change {kinetic_energy_j:.6e} J plus road-load work {road_load_work_j:.6e} J); please report this with the inputs"
+    )]
+    EnergyBalance {
+        /// Σ F·v̄·Δt [J].
+        wheel_work_j: f64,
+        /// ½·m_tot·(v_end² − v_start²) [J].
+        kinetic_energy_j: f64,
+        /// Σ F_res·v̄·Δt [J].
+        road_load_work_j: f64,
+    },
     /// The motor cannot turn as fast as the cycle needs.
     #[error(
         "the motor envelope ends at {envelope_max_radps:.1} rad/s but the cycle needs {cycle_max_radps:.1} rad/s at its top speed {cycle_max_speed_mps:.2} m/s (gear ratio / wheel radius = {tau_per_m:.3} 1/m)"

@@ -47,6 +47,7 @@ extern crate self as evld_sim;
 // Modules in dependency order: see the README's architecture section.
 mod battery;
 mod cycle;
+mod driver;
 mod efficiency_map;
 mod envelope;
 mod error;
@@ -61,11 +62,16 @@ mod simulate;
 mod step;
 mod summary;
 mod trace;
+mod trace_check;
 mod tune;
 mod vehicle;
 
 pub use battery::{BatteryDraw, battery_current};
 pub use cycle::{DriveCycle, MAX_CYCLE_SAMPLES};
+pub use driver::{
+    DriverGains, GainSource, STANDIN_PEAK_TORQUE_NM, THESIS_FORCE_GAINS_PER_TAU, THESIS_PEDAL_GAINS,
+    acceleration_per_command, check_loop_stability, driver_gains,
+};
 pub use efficiency_map::{EfficiencyMap, MAX_MAP_POINTS, MapPoint};
 pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use error::SimError;
@@ -78,5 +84,6 @@ pub use settings::{DriverModel, FeedForward, Mode, ModeChoices, SimSettings, THE
 pub use simulate::{coast_down, simulate};
 pub use summary::{Summary, battery_energy_with};
 pub use trace::{SimTrace, StepRecord};
+pub use trace_check::{TraceCheck, TraceMiss, TraceTolerances};
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};
 pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};

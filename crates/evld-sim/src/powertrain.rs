@@ -5,6 +5,7 @@
 #![allow(clippy::inline_always)]
 
 use crate::battery::{BatteryDraw, battery_current};
+use crate::driver::driver_gains;
 use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
 use crate::exact::{is_nonzero, same_bits};
 use crate::losses::{LossBreakdown, LossModel};
@@ -86,10 +87,7 @@ impl Powertrain {
             mass_kg: vehicle.equivalent_mass_kg(),
             inverse_mass_per_kg: 1.0 / vehicle.equivalent_mass_kg(),
             road,
-            gains: match settings.driver {
-                DriverModel::Pedal => vehicle.params().pedal_gains,
-                DriverModel::Force => vehicle.params().force_gains,
-            },
+            gains: driver_gains(vehicle, envelope, settings.driver, settings.mode).gains,
             force_lines: ForceEnvelope::new(envelope, tau, tau_eta),
             envelope: envelope.clone(),
             tau_eta,

@@ -82,6 +82,11 @@ pub struct ModeChoices {
     /// The usual sample's speed update is evaluated re-associated (same equation, different
     /// rounding), instead of step for step as printed.
     pub reassociated_usual_sample: bool,
+    /// The motor's state of a step (shaft speed, losses, power, battery) is evaluated at the
+    /// step's mean speed, distance/Δt, so that the wheel work F·v̄·Δt closes the energy books
+    /// with the speed update exactly; otherwise at the speed at the start of the step
+    /// (explicit Euler, the thesis).
+    pub motor_at_step_mean: bool,
 }
 
 impl ModeChoices {
@@ -97,6 +102,7 @@ impl ModeChoices {
         thesis_generator_efficiency: false,
         ignore_c1: false,
         reassociated_usual_sample: true,
+        motor_at_step_mean: true,
     };
 
     /// The printed thesis program.
@@ -111,6 +117,7 @@ impl ModeChoices {
         thesis_generator_efficiency: true,
         ignore_c1: true,
         reassociated_usual_sample: false,
+        motor_at_step_mean: false,
     };
 }
 

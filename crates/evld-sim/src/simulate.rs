@@ -3,11 +3,12 @@
 
 use crate::battery::state_of_charge_frac;
 use crate::cycle::DriveCycle;
+use crate::driver::{acceleration_per_command, check_loop_stability};
 use crate::envelope::LimitLines;
 use crate::error::SimError;
 use crate::motor::Motor;
 use crate::powertrain::Powertrain;
-use crate::settings::SimSettings;
+use crate::settings::{DriverModel, SimSettings};
 use crate::step::{DriveState, SampleTimes, Step, sample};
 use crate::trace::{SimTrace, StepRecord};
 use crate::vehicle::Vehicle;
@@ -27,7 +28,8 @@ use crate::vehicle::Vehicle;
 ///
 /// # Errors
 /// [`SimError::EnvelopeTooShort`] when the motor cannot reach the shaft speed of the
-/// cycle's top speed.
+/// cycle's top speed; [`SimError::UnstableDriver`] when the driver's loop is unstable at one
+/// of the cycle's steps ([`crate::check_loop_stability`]).
 pub fn simulate(
     vehicle: &Vehicle,
     motor: &Motor,
@@ -58,6 +60,7 @@ fn simulate_with(
         });
     }
     let pt = Powertrain::new(vehicle, motor, settings);
+    check_driver(vehicle, motor, cycle, settings, &pt)?;
     let (time, reference) = (cycle.time_s(), cycle.speed_mps());
     let n = time.len().min(reference.len());
     let mut records = Vec::with_capacity(n);
@@ -84,7 +87,55 @@ fn simulate_with(
         record.soc_frac = soc_frac;
     }
     set_limit_lines(&pt, &mut records);
+    if pt.choices.motor_at_step_mean {
+        check_energy_books(&pt, &records)?;
+    }
     Ok(SimTrace::new(settings, *vehicle.battery(), records))
+}
+
+/// Physics: the wheel work Σ F·v̄·Δt is the change of kinetic energy plus the road-load
+/// work Σ F_res·v̄·Δt (to rounding, 1e-9 of the work done); anything else is a bug.
+fn check_energy_books(pt: &Powertrain, records: &[StepRecord]) -> Result<(), SimError> {
+    let (mut wheel_work_j, mut road_load_work_j, mut work_scale_j) = (0.0, 0.0, 0.0);
+    for (k, r) in records.iter().enumerate() {
+        let dt_s = records.get(k + 1).map_or(0.0, |next| next.time_s - r.time_s);
+        let wheel = r.applied_force_n * r.step_mean_speed_mps * dt_s;
+        let road = r.road_load_n * r.step_mean_speed_mps * dt_s;
+        wheel_work_j += wheel;
+        road_load_work_j += road;
+        work_scale_j += wheel.abs() + road.abs();
+    }
+    let (first, last) = match (records.first(), records.last()) {
+        (Some(first), Some(last)) => (first.speed_mps, last.speed_mps),
+        _ => return Ok(()),
+    };
+    let kinetic_energy_j = 0.5 * pt.mass_kg * (last * last - first * first);
+    let imbalance_j = wheel_work_j - kinetic_energy_j - road_load_work_j;
+    // NaN fails the comparison too.
+    if imbalance_j.abs() <= 1e-9 * work_scale_j.max(1.0) {
+        Ok(())
+    } else {
+        Err(SimError::EnergyBalance { wheel_work_j, kinetic_energy_j, road_load_work_j })
+    }
+}
+
+/// The driver's loop must be stable at every step of the cycle, with the car's largest
+/// acceleration per command (Model 1 brakes with τ/η where it drives with τ·η).
+fn check_driver(
+    vehicle: &Vehicle,
+    motor: &Motor,
+    cycle: &DriveCycle,
+    settings: SimSettings,
+    pt: &Powertrain,
+) -> Result<(), SimError> {
+    let mut g = acceleration_per_command(vehicle, motor.envelope.peak_torque_nm(), settings.driver);
+    if settings.driver == DriverModel::Pedal {
+        g *= pt.braking_per_traction.max(1.0);
+    }
+    let mut steps: Vec<f64> = cycle.time_s().windows(2).map(|t| t[1] - t[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    steps.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+    check_loop_stability(&pt.gains, g, steps, settings.driver)
 }
 
 /// The torque and power limit lines of every record: the envelope's or (where the mode

@@ -85,7 +85,7 @@ pub(crate) fn sample(
     let speed_error_mps = x.reference_mps - speed_mps;
     let shaft_speed_radps = pt.shaft_speed_radps(speed_mps);
     let traction_limit_n = pt.traction_limit_n(speed_mps, shaft_speed_radps, &mut state.cursor);
-    let (available_torque_nm, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
+    let (_, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
     let road_load_n = pt.road_load_n(speed_mps);
     let inertia_force_n = pt.inertia_force_n(x.reference_mps, x.next_reference_mps, x.step.dt_s);
     let feed_forward_n = Powertrain::feed_forward_n(road_load_n, inertia_force_n);
@@ -96,22 +96,41 @@ pub(crate) fn sample(
     } else {
         None
     };
-    let (drive, next_speed_mps) = match usual {
+    let (mut drive, mut update) = match usual {
         Some(done) => done,
         None => exact_sample(pt, state, x, &forces, at_rest),
     };
+    let mut traction_limit_n = forces.traction_limit_n;
+    if pt.choices.motor_at_step_mean && drive.limit == Limit::Traction && x.step.dt_s > 0.0 {
+        (traction_limit_n, update) =
+            traction_limit_over_the_step(pt, state, x, &forces, drive.demanded_force_n);
+        // A rising envelope can give the demand at the mean speed after all.
+        drive.applied_force_n = traction_limit_n.min(drive.demanded_force_n);
+        if drive.demanded_force_n <= traction_limit_n {
+            drive.limit = Limit::None;
+        }
+    }
+    let available_torque_nm = traction_limit_n * pt.inverse_tau_eta;
+    let step_mean_speed_mps =
+        update.step_mean_speed_mps(speed_mps, x.step.dt_s, pt.choices.motor_at_step_mean);
     let torque_nm = pt.torque_nm(drive.applied_force_n);
-    let motor = pt.motor_state(speed_mps, shaft_speed_radps, torque_nm);
+    let (motor_speed_mps, motor_shaft_radps) = if pt.choices.motor_at_step_mean {
+        (step_mean_speed_mps, pt.shaft_speed_radps(step_mean_speed_mps))
+    } else {
+        (speed_mps, shaft_speed_radps)
+    };
+    let motor = pt.motor_state(motor_speed_mps, motor_shaft_radps, torque_nm);
     let record = StepRecord {
         time_s: x.time_s,
         reference_speed_mps: x.reference_mps,
         speed_mps,
         speed_error_mps,
+        step_mean_speed_mps,
         proportional: drive.terms.proportional,
         integral: drive.terms.integral,
         derivative: drive.terms.derivative,
         command: drive.command,
-        shaft_speed_radps,
+        shaft_speed_radps: motor_shaft_radps,
         road_load_n,
         traction_limit_n,
         braking_limit_n,
@@ -130,7 +149,77 @@ pub(crate) fn sample(
         battery_deliverable: motor.draw.deliverable,
         soc_frac: 0.0,
     };
-    (record, next_speed_mps)
+    (record, update.next_speed_mps)
+}
+
+/// A traction-limited step's limit at its mean speed (physics), and the step's update with
+/// the force it allows (at most the demand): the force the motor gives at v̄ moves the car to v_{k+1}, whose mean with v_k is v̄. Solved by fixed-point iteration from
+/// the start speed's limit; it contracts by (dF_lim/dv)·Δt/(2·m_tot), about 0.15 at 1 Hz in
+/// the thesis car's constant-power region, so a few iterations reach the rounding. Without
+/// it, an accelerating step's torque would exceed the envelope at its mean speed by up to
+/// 8 % on the bundled cycles.
+#[inline(never)]
+fn traction_limit_over_the_step(
+    pt: &Powertrain,
+    state: &mut DriveState,
+    x: SampleTimes,
+    f: &Forces,
+    demanded_force_n: f64,
+) -> (f64, SpeedUpdate) {
+    const MAX_ITERATIONS: usize = 30;
+    let speed_mps = state.speed_mps;
+    let update_with = |force_n: f64| {
+        let free_speed_mps = speed_mps + (force_n - f.road_load_n) * pt.inverse_mass_per_kg * x.step.dt_s;
+        let mut next_speed_mps = free_speed_mps.max(0.0);
+        if next_speed_mps <= STANDSTILL_SPEED_MPS {
+            next_speed_mps = 0.0;
+        }
+        SpeedUpdate { next_speed_mps, free_speed_mps }
+    };
+    let mut force_n = f.traction_limit_n;
+    let mut update = update_with(force_n.min(demanded_force_n));
+    for _ in 0..MAX_ITERATIONS {
+        let mean_mps = update.step_mean_speed_mps(speed_mps, x.step.dt_s, true);
+        let at_mean_n = pt.traction_limit_n(mean_mps, pt.shaft_speed_radps(mean_mps), &mut state.cursor);
+        let converged = (at_mean_n - force_n).abs() <= 1e-12 * force_n.abs().max(1.0);
+        force_n = at_mean_n;
+        update = update_with(force_n.min(demanded_force_n));
+        if converged {
+            break;
+        }
+    }
+    (force_n, update)
+}
+
+/// The speed update of one step: the next sample's speed, and the update before the stop
+/// (v_k + (F − F_res)/m_tot·Δt, below 0 when the car stops inside the step).
+#[derive(Clone, Copy)]
+struct SpeedUpdate {
+    next_speed_mps: f64,
+    free_speed_mps: f64,
+}
+
+impl SpeedUpdate {
+    /// The mean speed over the step, distance/Δt [m/s]. Under the constant net force of a
+    /// step the speed is linear in time, so the distance is (v_k + v_free)/2·Δt; when the
+    /// free update ends below 0 the car stops at t* = v_k/(v_k − v_free)·Δt and covers
+    /// v_k·t*/2, so v̄ = v_k²/(2·(v_k − v_free)). Either way (F − F_res)·v̄·Δt is the step's
+    /// change of kinetic energy: the books close (`exact_stop`, physics mode; a free update
+    /// inside the standstill speed, which the mode rounds to a stop, changes the kinetic
+    /// energy by under 1e-15 J). Otherwise (the thesis) the trapezoid of the sample speeds,
+    /// (v_k + v_{k+1})/2. The last sample, with no step after it, has its own speed.
+    #[inline(always)]
+    fn step_mean_speed_mps(self, speed_mps: f64, dt_s: f64, exact_stop: bool) -> f64 {
+        if dt_s <= 0.0 {
+            speed_mps
+        } else if !exact_stop {
+            0.5 * (speed_mps + self.next_speed_mps)
+        } else if self.free_speed_mps < 0.0 {
+            speed_mps * speed_mps / (2.0 * (speed_mps - self.free_speed_mps))
+        } else {
+            0.5 * (speed_mps + self.free_speed_mps)
+        }
+    }
 }
 
 /// The forces at the sample's speed [N] (the unit is the fields' common suffix).
@@ -150,7 +239,12 @@ struct Forces {
 /// multiply, a select and an add, instead of about twelve operations: the same equation as
 /// [`exact_sample`], different rounding (`the_usual_sample_path_follows_the_exact_step`).
 #[inline(always)]
-fn usual_sample(pt: &Powertrain, state: &mut DriveState, x: SampleTimes, f: &Forces) -> Option<(Drive, f64)> {
+fn usual_sample(
+    pt: &Powertrain,
+    state: &mut DriveState,
+    x: SampleTimes,
+    f: &Forces,
+) -> Option<(Drive, SpeedUpdate)> {
     let speed_mps = state.speed_mps;
     let u = state.pid.command_at(x.reference_mps, speed_mps, x.step.pid);
     let speed_gain = pt.inverse_mass_per_kg * x.step.dt_s;
@@ -181,7 +275,7 @@ fn usual_sample(pt: &Powertrain, state: &mut DriveState, x: SampleTimes, f: &For
     let terms = state.pid.update(speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
     Some((
         Drive { terms, command: u, demanded_force_n, applied_force_n: demanded_force_n, limit: Limit::None },
-        next_speed_mps,
+        SpeedUpdate { next_speed_mps, free_speed_mps: next_speed_mps },
     ))
 }
 
@@ -195,7 +289,7 @@ fn exact_sample(
     x: SampleTimes,
     f: &Forces,
     at_rest: bool,
-) -> (Drive, f64) {
+) -> (Drive, SpeedUpdate) {
     let speed_mps = state.speed_mps;
     let speed_error_mps = x.reference_mps - speed_mps;
     let pid = &mut state.pid;
@@ -238,8 +332,8 @@ fn exact_sample(
             }
         }
     }
-    let mut next_speed_mps =
-        (speed_mps + (applied_force_n - f.road_load_n) * pt.inverse_mass_per_kg * x.step.dt_s).max(0.0);
+    let free_speed_mps = speed_mps + (applied_force_n - f.road_load_n) * pt.inverse_mass_per_kg * x.step.dt_s;
+    let mut next_speed_mps = free_speed_mps.max(0.0);
     // A speed below the standstill speed is the rounding of a stop.
     if at_rest || (pt.choices.hold_at_standstill && next_speed_mps <= STANDSTILL_SPEED_MPS) {
         next_speed_mps = 0.0;
@@ -247,5 +341,8 @@ fn exact_sample(
     if pt.choices.clamp_speeds {
         next_speed_mps = next_speed_mps.min(THESIS_MAX_SPEED_MPS);
     }
-    (Drive { terms, command, demanded_force_n, applied_force_n, limit }, next_speed_mps)
+    (
+        Drive { terms, command, demanded_force_n, applied_force_n, limit },
+        SpeedUpdate { next_speed_mps, free_speed_mps },
+    )
 }

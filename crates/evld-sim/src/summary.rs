@@ -38,7 +38,7 @@ pub struct Summary {
     pub regenerated_energy_j: f64,
     /// Motor loss energy Σ P_loss·dt [J].
     pub loss_energy_j: f64,
-    /// Distance driven, trapezoid rule [m].
+    /// Distance driven, Σ v̄·Δt with each step's mean speed [m].
     pub distance_m: f64,
     /// Net battery energy per distance [J/m].
     pub consumption_j_per_m: f64,
@@ -60,7 +60,7 @@ impl Summary {
     /// The maxima and totals of a run's records.
     ///
     /// Maxima start at 0 (the PID error's at −∞); energies are rectangle-rule sums
-    /// Σ x_k·(t_{k+1} − t_k), the distance the trapezoid rule; the RMS error is over the
+    /// Σ x_k·(t_{k+1} − t_k), the distance Σ v̄_k·(t_{k+1} − t_k) with each step's mean speed; the RMS error is over the
     /// samples without a limit flag (0 when there are none). Every maximum and sum runs over
     /// four interleaved lanes (sample k in lane k mod 4, lanes combined as
     /// (l_0 + l_1) + (l_2 + l_3)): the order the simulation's results were first recorded
@@ -98,14 +98,14 @@ impl Summary {
             max_iron.raise(lane, x.losses.iron_w);
             max_windage.raise(lane, x.losses.windage_w);
             max_loss.raise(lane, x.losses.total_w);
-            let (dt_s, next_speed_mps) = match r.get(k + 1) {
-                Some(next) => (next.time_s - x.time_s, next.speed_mps),
-                None => (0.0, x.speed_mps),
+            let dt_s = match r.get(k + 1) {
+                Some(next) => next.time_s - x.time_s,
+                None => 0.0,
             };
             battery_energy.add(lane, x.battery_power_w * dt_s);
             negative_battery_energy.add(lane, x.battery_power_w.min(0.0) * dt_s);
             loss_energy.add(lane, x.losses.total_w * dt_s);
-            distance.add(lane, 0.5 * (x.speed_mps + next_speed_mps) * dt_s);
+            distance.add(lane, x.step_mean_speed_mps * dt_s);
             match x.limit {
                 Limit::None => squared_error.add(lane, x.speed_error_mps * x.speed_error_mps),
                 Limit::Traction => traction_limited_steps += 1,

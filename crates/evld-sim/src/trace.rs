@@ -17,6 +17,10 @@ pub struct StepRecord {
     pub speed_mps: f64,
     /// Tracking error v_ref − v [m/s].
     pub speed_error_mps: f64,
+    /// Mean speed over the step to the next sample, distance/Δt [m/s]: (v_k + v_{k+1})/2, or
+    /// in a step that ends in a stop, the stopping distance over Δt. The last sample's (no
+    /// step follows) is its own speed.
+    pub step_mean_speed_mps: f64,
     /// Proportional term Kp·e [command unit].
     pub proportional: f64,
     /// Integral term Ki·∫e [command unit].
@@ -25,7 +29,9 @@ pub struct StepRecord {
     pub derivative: f64,
     /// Driver command: pedal [%] (Model 1) or force feedback [N] (Model 2).
     pub command: f64,
-    /// Motor shaft speed [rad/s].
+    /// Motor shaft speed [rad/s] that the motor's state (losses, power, efficiency, battery)
+    /// is evaluated at: τ·v̄ at the step's mean speed in physics mode, τ·v_k at the sample's
+    /// speed with `--thesis`.
     pub shaft_speed_radps: f64,
     /// Road load F_res(v) [N]: both the driver's feed-forward and the resistance.
     pub road_load_n: f64,

@@ -134,7 +134,12 @@ impl CostFunction for Problem<'_> {
         if excess > 0.0 {
             return Ok(1e6 * (1.0 + excess));
         }
-        let score = tracking_score(self.vehicle, self.motor, self.cycles, self.settings, self.gains(x))?;
+        // Gains whose loop is unstable at the cycle's step are outside the search space.
+        let score = match tracking_score(self.vehicle, self.motor, self.cycles, self.settings, self.gains(x))
+        {
+            Err(SimError::UnstableDriver { .. }) => return Ok(1e6),
+            other => other?,
+        };
         Ok(if score.cost.is_finite() { score.cost } else { 1e6 })
     }
 }
@@ -146,10 +151,8 @@ pub fn tune_pid(
     cycles: &[DriveCycle],
     settings: &TuneSettings,
 ) -> Result<TuneResult, SimError> {
-    let start = match settings.sim.driver {
-        DriverModel::Pedal => vehicle.params().pedal_gains,
-        DriverModel::Force => vehicle.params().force_gains,
-    };
+    let start =
+        crate::driver::driver_gains(vehicle, &motor.envelope, settings.sim.driver, settings.sim.mode).gains;
     let start_score = tracking_score(vehicle, motor, cycles, settings, start)?;
     // Nelder–Mead from the starting gains, then restarted once from its best point with a
     // fresh simplex (a stalled simplex is the method's usual failure).

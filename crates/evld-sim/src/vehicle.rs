@@ -113,10 +113,11 @@ pub struct VehicleParams {
     pub transmission_efficiency_frac: f64,
     /// Road-load coefficients.
     pub road_load: RoadLoad,
-    /// PID gains of EV Model 1 (command in % of full torque).
-    pub pedal_gains: PidGains,
-    /// PID gains of EV Model 2 (command in N).
-    pub force_gains: PidGains,
+    /// PID gains of EV Model 1 (command in % of full torque); `None`: evld's default driver
+    /// for the car and motor ([`crate::driver_gains`]).
+    pub pedal_gains: Option<PidGains>,
+    /// PID gains of EV Model 2 (command in N); `None`: the default driver.
+    pub force_gains: Option<PidGains>,
     /// Battery pack.
     pub battery: BatteryParams,
 }
@@ -177,7 +178,9 @@ impl Vehicle {
         non_negative("c1_n_per_mps", params.road_load.c1_n_per_mps, "N/(m/s)")?;
         non_negative("c2_n_per_mps2", params.road_load.c2_n_per_mps2, "N/(m/s)²")?;
         for (name, gains) in [("pedal", &params.pedal_gains), ("force", &params.force_gains)] {
-            gains.validate(name)?;
+            if let Some(gains) = gains {
+                gains.validate(name)?;
+            }
         }
         let b = &params.battery;
         positive("battery.capacity_ah", b.capacity_ah, "A·h")?;
@@ -203,8 +206,8 @@ impl Vehicle {
     pub fn with_gains(&self, driver: DriverModel, gains: PidGains) -> Result<Self, SimError> {
         let mut params = self.params.clone();
         match driver {
-            DriverModel::Pedal => params.pedal_gains = gains,
-            DriverModel::Force => params.force_gains = gains,
+            DriverModel::Pedal => params.pedal_gains = Some(gains),
+            DriverModel::Force => params.force_gains = Some(gains),
         }
         Self::new(params)
     }
@@ -251,7 +254,8 @@ impl Vehicle {
     }
 }
 
-/// The thesis's city car (Table 3 and `veh_variables`), with the default battery.
+/// The thesis's city car (Table 3 and `veh_variables`), with the default battery and the
+/// default driver (the thesis's gains on this car with the stand-in motor).
 ///
 /// This is also the content of `data/vehicles/thesis_city_car.toml`; a test keeps them equal.
 pub fn thesis_city_car() -> VehicleParams {
@@ -265,7 +269,6 @@ pub fn thesis_city_car() -> VehicleParams {
         air_density_kgpm3: 1.184,
         gravity_mps2: 9.81,
     };
-    let tau = 8.67 / (6.5 * 0.0254 + 0.165 * 0.7);
     VehicleParams {
         name: "thesis city car".to_owned(),
         mass_kg,
@@ -278,8 +281,9 @@ pub fn thesis_city_car() -> VehicleParams {
         gear_ratio: 8.67,
         transmission_efficiency_frac: 0.98,
         road_load: RoadLoad::from_physics(&physics, mass_kg),
-        pedal_gains: PidGains { kp: 20.0, ki: 20.0, kd: 2.0 },
-        force_gains: PidGains { kp: 30.0 * tau, ki: 20.0 * tau, kd: tau },
+        // The default driver: on this car with the stand-in motor, the thesis's gains.
+        pedal_gains: None,
+        force_gains: None,
         battery: BatteryParams::default(),
     }
 }

@@ -31,8 +31,9 @@ fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Recount {
         steps.iter().zip(&dts).map(|(s, dt)| f(s) * dt).sum::<f64>()
     };
     let unlimited: Vec<_> = steps.iter().filter(|s| s.limit == Limit::None).collect();
-    let distance_m: f64 =
-        steps.windows(2).zip(&dts).map(|(w, dt)| 0.5 * (w[0].speed_mps + w[1].speed_mps) * dt).sum();
+    // Each step's mean speed times its duration (the trapezoid of the samples, except in a
+    // step that ends in a stop, where it is the stopping distance).
+    let distance_m = sum(&|s| s.step_mean_speed_mps);
     let battery_energy_j = sum(&|s| s.battery_power_w);
     let traction = steps.iter().filter(|s| s.limit == Limit::Traction).count();
     let braking = steps.iter().filter(|s| s.limit == Limit::Braking).count();
@@ -284,6 +285,9 @@ proptest::proptest! {
         let cycle = DriveCycle::new("random", time, speed).unwrap();
         let mut p = thesis_city_car();
         p.road_load.c0_n = c0;
+        // Gains whose loop is stable up to the longest step here (3 s).
+        p.pedal_gains = Some(evld_sim::PidGains { kp: 5.0, ki: 2.0, kd: 0.5 });
+        p.force_gains = Some(evld_sim::PidGains { kp: 200.0, ki: 80.0, kd: 5.0 });
         let vehicle = Vehicle::new(p).unwrap();
         let motor = common::standin_motor();
         for settings in every_setting() {
