@@ -274,16 +274,11 @@ pub struct SimulateArgs {
     /// Torque envelope (CSV speed_rpm,max_torque_nm, or a workbook's `mechanical behaviour` sheet).
     #[arg(long)]
     pub envelope: Option<PathBuf>,
-    /// Loss model coefficients P_base [W], K_T [W/(N·m)²], K_I [W/(rad/s)], K_W [W/(rad/s)³].
-    #[arg(
-        long,
-        value_delimiter = ',',
-        num_args = 1,
-        allow_negative_numbers = true,
-        value_name = "P_BASE,K_T,K_I,K_W",
-        default_value = "300,0.35,1.5,0"
-    )]
-    pub losses: Vec<f64>,
+    /// Motor losses: a calibration's fit.json (any family, one or two regions), `map` (the
+    /// motor map's own, interpolated), or P_BASE,K_T,K_I,K_W (W, W/(N·m)², W/(rad/s), W/(rad/s)³)
+    /// [default: the --motor map's own; without --motor the thesis's 300,0.35,1.5,0].
+    #[arg(long, allow_hyphen_values = true, value_name = "FIT.json|map|P_BASE,K_T,K_I,K_W")]
+    pub losses: Option<String>,
     /// Reproduce the printed thesis program exactly (see the README's table of differences).
     #[arg(long)]
     pub thesis: bool,

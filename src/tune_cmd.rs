@@ -19,7 +19,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         read_vehicle(&or_bundled(args.vehicle.as_deref(), THESIS_CAR)).context("reading the vehicle")?;
     let (envelope, _) =
         load_envelope(&or_bundled(args.motor.as_deref(), STANDIN_MAP), args.envelope.as_deref())?;
-    let motor = Motor { envelope, losses: LossModel::THESIS };
+    let motor = Motor { envelope, losses: LossModel::THESIS.into() };
     let sim = SimSettings::from(args);
     let driver = sim.driver;
     let settings =

@@ -52,7 +52,7 @@ fn the_default_driver_follows_wltc_with_every_public_motor_in_every_car() {
     let (mut failures, mut followed) = (Vec::new(), 0);
     for path in &envelopes {
         let envelope = evld_io::read_envelope(path).unwrap();
-        let motor = Motor { envelope: envelope.clone(), losses: evld_sim::LossModel::THESIS };
+        let motor = Motor { envelope: envelope.clone(), losses: evld_sim::LossModel::THESIS.into() };
         for (car_name, params) in cars() {
             let vehicle = geared(params, &envelope, cycle.max_speed_mps());
             for driver in [DriverModel::Pedal, DriverModel::Force] {

@@ -32,6 +32,8 @@ pub(crate) struct FitJson<'a> {
     settings: Settings<'a>,
     regions: Vec<RegionRecord<'a>>,
     base_speed_rpm: Option<f64>,
+    /// The same base speed at full precision: the boundary `simulate --losses` reads.
+    base_speed_radps: Option<f64>,
     diagnostics: Diagnostics<'a>,
     selection_folds: Option<usize>,
     cycle_check: Option<&'a CycleCheckRecord>,
@@ -184,6 +186,7 @@ impl<'a> FitJson<'a> {
             },
             regions,
             base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
+            base_speed_radps: fit.base_speed_radps(),
             diagnostics: Diagnostics {
                 map_points: run.map.map.len(),
                 points_used: run.loss_map.points.len(),

@@ -215,7 +215,7 @@ impl CalibrationRun {
                     map.notes.push(format!("--weights cycle: {note}"));
                 }
                 // The operating points do not depend on the loss model, only on the envelope.
-                let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS };
+                let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS.into() };
                 let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default())
                     .with_context(|| format!("simulating {} for --weights cycle", path.display()))?;
                 cycle_path = Some(path);

@@ -3,12 +3,14 @@
 use crate::cli::{GainsArg, SimulateArgs};
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use anyhow::{Context, Result};
-use evld_io::{read_cycle, read_envelope, read_motor_map, read_vehicle};
+use evld_fit::InterpolatedLosses;
+use evld_io::{read_cycle, read_envelope, read_fit_json, read_motor_map, read_vehicle};
 use evld_sim::{
-    DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, SimSettings,
-    TuneSettings, Vehicle, driver_gains, tune_pid,
+    DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, MotorLosses,
+    SimSettings, TuneSettings, Vehicle, driver_gains, tune_pid,
 };
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Everything a simulation needs, loaded and validated.
 pub(crate) struct SimInputs {
@@ -24,6 +26,8 @@ pub(crate) struct SimInputs {
     pub gains: DriverGains,
     /// The thesis's setup: its Table 5 applies.
     pub thesis_setup: bool,
+    /// Where the losses come from: `coefficients`, `fit.json` or `map`.
+    pub losses_source: &'static str,
 }
 
 impl SimInputs {
@@ -35,7 +39,7 @@ impl SimInputs {
         let cycle = read_cycle(&cycle_path).context("reading the driving cycle")?;
         let vehicle = read_vehicle(&vehicle_path).context("reading the vehicle")?;
         let (envelope, envelope_source) = load_envelope(&motor_path, args.envelope.as_deref())?;
-        let losses = loss_model(&args.losses)?;
+        let (losses, losses_source) = motor_losses(args, &motor_path)?;
         let settings = SimSettings::from(args);
         let motor = Motor { envelope, losses };
         let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
@@ -57,6 +61,7 @@ impl SimInputs {
             envelope_source,
             gains,
             thesis_setup,
+            losses_source,
         })
     }
 
@@ -107,7 +112,7 @@ fn is_thesis_setup(
     motor: &Motor,
     cycle: &DriveCycle,
 ) -> Result<bool> {
-    if motor.losses != LossModel::THESIS || args.gains == GainsArg::Tune {
+    if motor.losses != MotorLosses::THESIS || args.gains == GainsArg::Tune {
         return Ok(false);
     }
     if args.vehicle.is_some() {
@@ -159,14 +164,51 @@ pub(crate) fn load_envelope(motor_path: &Path, envelope: Option<&Path>) -> Resul
     Ok((e, format!("upper hull of {}", motor_path.display())))
 }
 
-pub(crate) fn loss_model(values: &[f64]) -> Result<LossModel> {
-    let [p_base_w, k_t, k_i, k_w] = values else {
-        anyhow::bail!("--losses takes four numbers: P_BASE,K_T,K_I,K_W");
+/// The losses `--losses` names (a fit.json, `map`, four coefficients), or by default the
+/// `--motor` map's own (the thesis's model without `--motor`), and which source that is.
+fn motor_losses(args: &SimulateArgs, motor_path: &Path) -> Result<(MotorLosses, &'static str)> {
+    let spec = match (&args.losses, &args.motor) {
+        (Some(spec), _) => spec.trim().to_owned(),
+        (None, Some(_)) => "map".to_owned(),
+        (None, None) => return Ok((LossModel::THESIS.into(), "coefficients")),
+    };
+    if spec == "map" {
+        let map = read_motor_map(motor_path).context("reading the motor map for its own losses")?;
+        let loss_map = evld_fit::LossMap::from_map(&map.map, evld_fit::Quadrants::Both);
+        let interpolator = evld_fit::LossInterpolator::new(&loss_map).with_context(|| {
+            format!("{}: too few map points to interpolate its losses (give --losses)", motor_path.display())
+        })?;
+        let label = format!("{} (map losses, interpolated)", file_name(motor_path));
+        return Ok((MotorLosses::Function(Arc::new(InterpolatedLosses::new(interpolator, label))), "map"));
+    }
+    let looks_like_file = spec.to_ascii_lowercase().ends_with(".json") || Path::new(&spec).is_file();
+    if looks_like_file {
+        let fitted = read_fit_json(Path::new(&spec)).context("reading the fitted loss model (--losses)")?;
+        return Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"));
+    }
+    Ok((loss_model(&spec)?.into(), "coefficients"))
+}
+
+/// The thesis family from `P_BASE,K_T,K_I,K_W`.
+pub(crate) fn loss_model(spec: &str) -> Result<LossModel> {
+    let values: Vec<f64> =
+        spec.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| {
+            anyhow::anyhow!(
+                "--losses {spec}: give a fit.json file, `map`, or four numbers P_BASE,K_T,K_I,K_W"
+            )
+        })?;
+    let [p_base_w, k_t, k_i, k_w] = values[..] else {
+        anyhow::bail!("--losses {spec}: four numbers P_BASE,K_T,K_I,K_W (or a fit.json file, or `map`)");
     };
     for (name, v) in [("P_BASE", p_base_w), ("K_T", k_t), ("K_I", k_i), ("K_W", k_w)] {
-        if !(v.is_finite() && *v >= 0.0) {
+        if !(v.is_finite() && v >= 0.0) {
             anyhow::bail!("--losses {name} = {v}: must be a finite number, 0 or above");
         }
     }
-    Ok(LossModel { p_base_w: *p_base_w, k_t: *k_t, k_i: *k_i, k_w: *k_w, iron_exponent: 1.0 })
+    Ok(LossModel { p_base_w, k_t, k_i, k_w, iron_exponent: 1.0 })
+}
+
+/// A path's file name, for labels.
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
 }

@@ -152,6 +152,7 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         inputs.cycle.duration_s()
     );
     crate::say!("{}", inputs.gains_line());
+    crate::say!("losses: {} (source: {})", inputs.motor.losses.describe(), inputs.losses_source);
     print_table(&summary, inputs.settings.driver, inputs.thesis_setup);
     let check = TraceCheck::of(&trace, TraceTolerances::default());
     trace_verdict(&check, args.on_trace_miss)?;

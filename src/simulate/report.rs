@@ -56,7 +56,7 @@ pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) ->
         ),
         ("vehicle", file_name(&inputs.vehicle_path)),
         ("motor", file_name(&inputs.motor_path)),
-        ("losses", format!("P_base = {} W, K_T = {}, K_I = {}, K_W = {}", l.p_base_w, l.k_t, l.k_i, l.k_w)),
+        ("losses", l.describe()),
         ("evld version", env!("CARGO_PKG_VERSION").to_owned()),
     ] {
         header.row(vec![k.to_owned(), v]);

@@ -187,13 +187,12 @@ struct RunSettings<'a> {
     losses: Losses,
 }
 
-/// The loss model's coefficients.
+/// The losses: the thesis family's coefficients, or the fitted model or map used.
 #[derive(Debug, Serialize)]
-struct Losses {
-    p_base_w: f64,
-    k_t: f64,
-    k_i: f64,
-    k_w: f64,
+#[serde(untagged)]
+enum Losses {
+    Coefficients { p_base_w: f64, k_t: f64, k_i: f64, k_w: f64 },
+    Function { source: &'static str, description: String },
 }
 
 impl<'a> SummaryJson<'a> {
@@ -225,7 +224,12 @@ impl<'a> SummaryJson<'a> {
                 vehicle: inputs.vehicle_path.display().to_string(),
                 motor: inputs.motor_path.display().to_string(),
                 envelope: &inputs.envelope_source,
-                losses: Losses { p_base_w: l.p_base_w, k_t: l.k_t, k_i: l.k_i, k_w: l.k_w },
+                losses: match l.model() {
+                    Some(m) => {
+                        Losses::Coefficients { p_base_w: m.p_base_w, k_t: m.k_t, k_i: m.k_i, k_w: m.k_w }
+                    }
+                    None => Losses::Function { source: inputs.losses_source, description: l.describe() },
+                },
             },
             battery_energy_map_wh: battery_energy_map_j.map(j_to_wh),
             trace_check: TraceCheckJson {

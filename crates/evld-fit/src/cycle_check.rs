@@ -64,7 +64,7 @@ pub fn cycle_energy_check(
     fit: &Calibration,
     loss_map: &LossMap,
 ) -> CycleEnergyCheck {
-    let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS };
+    let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS.into() };
     let trace = match simulate(vehicle, &motor, cycle, &SimSettings::default()) {
         Ok(trace) => trace,
         Err(e) => return CycleEnergyCheck::NotSimulated(e),

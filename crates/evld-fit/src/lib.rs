@@ -43,6 +43,7 @@ mod design;
 mod dwell;
 mod error;
 mod exponent;
+mod fitted;
 mod interpolate;
 mod linalg;
 mod select;
@@ -62,6 +63,7 @@ pub use cycle_check::{
 pub use dwell::cycle_dwell_weights;
 pub use error::FitError;
 pub use exponent::{fit_base_speed, fit_iron_exponent};
+pub use fitted::{FittedLosses, FittedLossesError, InterpolatedLosses};
 pub use interpolate::LossInterpolator;
 pub use select::{Candidate, CandidateScore, SelectionSettings, select};
 pub use sem::{LeftOut, LossMap, LossPoint, Quadrants, efficiency_from_loss, sem_loss_w};

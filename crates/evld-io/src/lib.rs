@@ -15,6 +15,7 @@ mod cells;
 mod cycle;
 mod dialect;
 mod error;
+mod fit_json;
 mod grid;
 mod long_table;
 mod map_columns;
@@ -28,6 +29,7 @@ pub mod vocabulary;
 
 pub use cycle::read_cycle;
 pub use error::{IoError, Location, column_letters};
+pub use fit_json::{parse_fit_json, read_fit_json};
 pub use map_columns::{Duplicates, MapReadOptions};
 pub use motor::{
     ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput, NO_LOAD_TORQUE_FRACTION,

@@ -201,14 +201,14 @@ pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
 shaft_speed_radps,shaft_speed_rpm,road_load_n,traction_limit_n,braking_limit_n,demanded_force_n,applied_force_n,\
 available_torque_nm,torque_nm,limit_flag,torque_limit_line_nm,power_limit_line_w,base_loss_w,copper_loss_w,\
 iron_loss_w,windage_loss_w,total_loss_w,efficiency_frac,mechanical_power_w,battery_power_w,battery_current_a,\
-soc_frac,battery_energy_wh,step_mean_speed_mps\n",
+soc_frac,battery_energy_wh,step_mean_speed_mps,other_loss_w\n",
     );
     let mut energy_j = 0.0;
     for (s, dt) in trace.steps().zip(trace.step_durations_s()) {
         let efficiency = s.efficiency_frac.map(|e| format!("{e:.6}")).unwrap_or_default();
         let _ = writeln!(
             out,
-            "{},{:.6},{:.6},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.2},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{:.4},{:.8},{:.6},{:.6}",
+            "{},{:.6},{:.6},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.2},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{:.4},{:.8},{:.6},{:.6},{:.3}",
             s.time_s,
             s.reference_speed_mps,
             s.speed_mps,
@@ -242,6 +242,7 @@ soc_frac,battery_energy_wh,step_mean_speed_mps\n",
             s.soc_frac,
             j_to_wh(energy_j),
             s.step_mean_speed_mps,
+            s.losses.other_w,
         );
         energy_j += s.battery_power_w * dt;
     }

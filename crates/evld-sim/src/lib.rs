@@ -27,7 +27,7 @@
 //! use evld_sim::*;
 //! let vehicle = Vehicle::new(thesis_city_car()).unwrap();
 //! let envelope = MotorEnvelope::new(vec![0.0, 300.0, 1300.0], vec![80.0, 80.0, 18.0]).unwrap();
-//! let motor = Motor { envelope, losses: LossModel::THESIS };
+//! let motor = Motor { envelope, losses: LossModel::THESIS.into() };
 //! let time: Vec<f64> = (0..60).map(f64::from).collect();
 //! let speed: Vec<f64> = time.iter().map(|t| (t / 4.0).min(10.0)).collect();
 //! let cycle = DriveCycle::new("ramp", time, speed).unwrap();
@@ -77,7 +77,7 @@ pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use error::SimError;
 pub use limit::Limit;
 pub use losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
-pub use motor::Motor;
+pub use motor::{LossFunction, Motor, MotorLosses};
 pub use pid::{Pid, PidGains, PidTerms};
 pub use powertrain::STANDSTILL_SPEED_MPS;
 pub use settings::{DriverModel, FeedForward, Mode, ModeChoices, SimSettings, THESIS_MAX_SPEED_MPS};

@@ -39,6 +39,7 @@ impl LossModel {
             copper_w,
             iron_w,
             windage_w,
+            other_w: 0.0,
             total_w: self.p_base_w + copper_w + iron_w + windage_w,
         }
     }
@@ -67,6 +68,8 @@ pub struct LossBreakdown {
     pub iron_w: f64,
     /// Windage loss K_W·ω³ [W].
     pub windage_w: f64,
+    /// Loss not split into those terms (a family's mixed terms, an interpolated map) [W].
+    pub other_w: f64,
     /// Total loss [W].
     pub total_w: f64,
 }

@@ -1,14 +1,108 @@
-//! The electric machine as the simulation sees it: its torque envelope and its loss model.
+//! The electric machine as the simulation sees it: its torque envelope and its losses.
 
 use crate::envelope::MotorEnvelope;
-use crate::losses::LossModel;
-use serde::Serialize;
+use crate::losses::{LossBreakdown, LossModel};
+use serde::{Serialize, Serializer};
+use std::fmt::Debug;
+use std::sync::Arc;
 
-/// The electric machine: its torque envelope and its loss model.
+/// The electric machine: its torque envelope and its losses.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Motor {
     /// Maximum-torque envelope.
     pub envelope: MotorEnvelope,
-    /// Loss model used for efficiency and battery power.
-    pub losses: LossModel,
+    /// Where the losses (efficiency, battery power) come from.
+    pub losses: MotorLosses,
+}
+
+/// A loss function of torque and shaft speed other than the thesis's four-term model: a
+/// fitted model of another family or with two regions, the motor map interpolated.
+pub trait LossFunction: Debug + Send + Sync {
+    /// The loss at (torque [N·m], shaft speed [rad/s]), split into the thesis's terms where
+    /// the function has them (the rest in [`LossBreakdown::other_w`]) [W].
+    fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown;
+    /// What the losses are, for outputs (e.g. `fit.json: thesis, 2 regions`).
+    fn describe(&self) -> String;
+}
+
+/// The losses of a motor.
+#[derive(Debug, Clone)]
+pub enum MotorLosses {
+    /// The thesis's P_base + K_T·T² + K_I·ω^i + K_W·ω³.
+    Model(LossModel),
+    /// Any other loss function.
+    Function(Arc<dyn LossFunction>),
+}
+
+impl MotorLosses {
+    /// The thesis's graphical fit.
+    pub const THESIS: Self = Self::Model(LossModel::THESIS);
+
+    /// Each loss term at (torque [N·m], shaft speed [rad/s]).
+    #[inline]
+    pub fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown {
+        match self {
+            Self::Model(model) => model.breakdown(torque_nm, shaft_speed_radps),
+            Self::Function(function) => function.breakdown(torque_nm, shaft_speed_radps),
+        }
+    }
+
+    /// Total loss [W].
+    #[inline]
+    pub fn total_w(&self, torque_nm: f64, shaft_speed_radps: f64) -> f64 {
+        self.breakdown(torque_nm, shaft_speed_radps).total_w
+    }
+
+    /// The thesis-family model, when the losses are one.
+    pub fn model(&self) -> Option<&LossModel> {
+        match self {
+            Self::Model(model) => Some(model),
+            Self::Function(_) => None,
+        }
+    }
+
+    /// What the losses are, for outputs.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Model(m) => format!(
+                "P_base = {} W, K_T = {}, K_I = {}, K_W = {}{}",
+                m.p_base_w,
+                m.k_t,
+                m.k_i,
+                m.k_w,
+                if crate::exact::same_bits(m.iron_exponent, 1.0) {
+                    String::new()
+                } else {
+                    format!(", iron exponent {}", m.iron_exponent)
+                }
+            ),
+            Self::Function(f) => f.describe(),
+        }
+    }
+}
+
+impl From<LossModel> for MotorLosses {
+    fn from(model: LossModel) -> Self {
+        Self::Model(model)
+    }
+}
+
+/// Two loss functions are the same when they are the same object.
+impl PartialEq for MotorLosses {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Self::Model(a), Self::Model(b)) => a == b,
+            (Self::Function(a), Self::Function(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+}
+
+impl Serialize for MotorLosses {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Model(model) => model.serialize(serializer),
+            Self::Function(f) => serializer.serialize_str(&f.describe()),
+        }
+    }
 }

@@ -8,8 +8,9 @@ use crate::battery::{BatteryDraw, battery_current};
 use crate::driver::driver_gains;
 use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
 use crate::exact::{is_nonzero, same_bits};
-use crate::losses::{LossBreakdown, LossModel};
+use crate::losses::LossBreakdown;
 use crate::motor::Motor;
+use crate::motor::MotorLosses;
 use crate::pid::PidGains;
 use crate::settings::{DriverModel, FeedForward, ModeChoices, SimSettings};
 use crate::vehicle::{BatteryParams, RoadLoad, Vehicle};
@@ -48,7 +49,7 @@ pub(crate) struct Powertrain {
     /// Braking limit per traction limit, (1/(τ·η))·braking_tau.
     pub(crate) braking_per_traction: f64,
     eta_over_tau: f64,
-    losses: LossModel,
+    losses: MotorLosses,
     pub(crate) battery: BatteryParams,
     pub(crate) inverse_charge_per_as: f64,
     /// The envelope's limit lines.
@@ -95,7 +96,7 @@ impl Powertrain {
             braking_tau,
             braking_per_traction: (1.0 / tau_eta) * braking_tau,
             eta_over_tau: eta / tau,
-            losses: motor.losses,
+            losses: motor.losses.clone(),
             battery,
             inverse_charge_per_as: 1.0 / (battery.capacity_ah * 3600.0),
             lines: LimitLines::from_envelope(envelope),

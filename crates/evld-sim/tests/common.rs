@@ -20,7 +20,7 @@ pub fn cycle(name: &str) -> DriveCycle {
 pub fn standin_motor() -> Motor {
     let text = include_str!("../../../data/motors/s3m3_standin_envelope.csv");
     let (w, t): (Vec<f64>, Vec<f64>) = rows(text).map(|(n, t)| (n * std::f64::consts::PI / 30.0, t)).unzip();
-    Motor { envelope: MotorEnvelope::new(w, t).unwrap(), losses: LossModel::THESIS }
+    Motor { envelope: MotorEnvelope::new(w, t).unwrap(), losses: LossModel::THESIS.into() }
 }
 
 pub const CYCLES: [&str; 6] = ["wltc_class3b", "wltc_class3a", "nedc", "udds", "hwfet", "us06"];
@@ -37,7 +37,7 @@ pub fn ct_cp_motor(peak_torque_nm: f64, power_w: f64, top_rpm: f64) -> Motor {
         w.push(x);
         t.push(power_w / x);
     }
-    Motor { envelope: MotorEnvelope::new(w, t).unwrap(), losses: LossModel::THESIS }
+    Motor { envelope: MotorEnvelope::new(w, t).unwrap(), losses: LossModel::THESIS.into() }
 }
 
 /// The thesis car with another mass, gear ratio and wheel, its road load scaled with the

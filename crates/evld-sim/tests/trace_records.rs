@@ -173,14 +173,14 @@ fn the_summary_is_the_recount_of_its_records_off_the_lane_path() {
     let vehicle = Vehicle::new(thesis_city_car()).unwrap();
     let standin = common::standin_motor();
     let iron_1_5 = Motor {
-        losses: LossModel { iron_exponent: 1.5, k_i: 0.1, k_w: 1e-7, ..LossModel::THESIS },
+        losses: LossModel { iron_exponent: 1.5, k_i: 0.1, k_w: 1e-7, ..LossModel::THESIS }.into(),
         ..standin.clone()
     };
     // Not physical, but a loss model the types accept: its largest iron and windage losses
     // are not at the top speed.
     let falling =
-        Motor { losses: LossModel { k_i: -0.5, k_w: -1e-6, ..LossModel::THESIS }, ..standin.clone() };
-    let windage = Motor { losses: LossModel { k_w: 2e-7, ..LossModel::THESIS }, ..standin.clone() };
+        Motor { losses: LossModel { k_i: -0.5, k_w: -1e-6, ..LossModel::THESIS }.into(), ..standin.clone() };
+    let windage = Motor { losses: LossModel { k_w: 2e-7, ..LossModel::THESIS }.into(), ..standin.clone() };
     let cycle = common::cycle("wltc_class3b");
     for (vehicle, motor, what) in [
         (&ideal_battery, &standin, "R = 0"),

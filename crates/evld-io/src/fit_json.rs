@@ -1,0 +1,107 @@
+//! Reading a calibration's fit.json back as the loss model it states (for `simulate
+//! --losses FIT.json`): its basis terms with their exponents and normalisations, each
+//! region's coefficients by term name, and the base speed between two regions.
+
+use crate::error::IoError;
+use evld_fit::{FittedLosses, LossBasis, Term};
+use serde_json::Value;
+use std::path::Path;
+
+/// The loss model of the fit.json at `path`.
+///
+/// # Errors
+/// [`IoError::Open`] when the file cannot be read, [`IoError::Format`] naming the key when
+/// it is not a fit.json evld wrote (or one of its numbers is not finite).
+pub fn read_fit_json(path: &Path) -> Result<FittedLosses, IoError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    parse_fit_json(&text, path)
+}
+
+/// [`read_fit_json`] of the text `text`, which `path` names in errors.
+///
+/// # Errors
+/// As [`read_fit_json`].
+pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> {
+    let format = |reason: String| IoError::Format { path: path.to_owned(), reason };
+    let root: Value = serde_json::from_str(text)
+        .map_err(|e| format(format!("not JSON ({e}); expected a fit.json written by `evld calibrate`")))?;
+    let terms: Vec<Term> = root
+        .get("basis_terms")
+        .cloned()
+        .ok_or_else(|| format("no `basis_terms`: not a fit.json written by `evld calibrate`".into()))
+        .and_then(|v| serde_json::from_value(v).map_err(|e| format(format!("`basis_terms`: {e}"))))?;
+    let family =
+        root.pointer("/settings/chosen_model").and_then(Value::as_str).unwrap_or("fitted").to_owned();
+    let regions =
+        root.get("regions").and_then(Value::as_array).ok_or_else(|| format("no `regions` list".into()))?;
+    let mut coefficients = Vec::with_capacity(regions.len());
+    for (i, region) in regions.iter().enumerate() {
+        let values = region
+            .get("coefficients")
+            .and_then(Value::as_object)
+            .ok_or_else(|| format(format!("`regions[{i}]` has no `coefficients`")))?;
+        let row = terms
+            .iter()
+            .map(|t| {
+                values.get(&t.name).and_then(Value::as_f64).ok_or_else(|| {
+                    format(format!("`regions[{i}].coefficients` has no number for the term `{}`", t.name))
+                })
+            })
+            .collect::<Result<Vec<f64>, IoError>>()?;
+        coefficients.push(row);
+    }
+    let base_speed_radps = match (root.get("base_speed_radps").and_then(Value::as_f64), regions.len()) {
+        (_, 1) => None,
+        (Some(w), _) => Some(w),
+        // fit.json before it carried the base speed in rad/s.
+        (None, _) => root.get("base_speed_rpm").and_then(Value::as_f64).map(crate::units::rpm_to_radps),
+    };
+    let label = format!(
+        "{}: {family}, {} region{}",
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned()),
+        regions.len(),
+        if regions.len() == 1 { "" } else { "s" }
+    );
+    let basis = LossBasis { name: family, terms, positive_loss: false };
+    FittedLosses::new(basis, coefficients, base_speed_radps, label).map_err(|e| format(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A two-region model with awkward numbers: read back to the bit, the regions split at
+    /// the base speed (the constant-torque region holds it), the keys named in errors.
+    #[test]
+    fn a_fit_json_reads_back_to_the_bit() {
+        let terms = vec![
+            Term::physical("p_base_w", 0.0, 0.0),
+            Term::physical("k_t", 2.0, 0.0),
+            Term::physical("k_i", 0.0, 1.37),
+        ];
+        let (ct, cp) =
+            ([0.1 + 0.2, 0.349_999_597_574_471_3, 1e-300], [300.032_824_417_516_7, 2.0 / 3.0, 1.5]);
+        let json = serde_json::json!({
+            "basis_terms": terms,
+            "settings": { "chosen_model": "thesis" },
+            "regions": [
+                { "coefficients": { "p_base_w": ct[0], "k_t": ct[1], "k_i": ct[2] } },
+                { "coefficients": { "p_base_w": cp[0], "k_t": cp[1], "k_i": cp[2] } }
+            ],
+            "base_speed_rpm": 3000.0,
+            "base_speed_radps": 314.159_265_358_979_3
+        });
+        let text = serde_json::to_string_pretty(&json).unwrap();
+        let fitted = parse_fit_json(&text, Path::new("fit.json")).unwrap();
+        let basis = fitted.basis().clone();
+        for (t, w, c) in [(50.0, 100.0, &ct), (50.0, 314.159_265_358_979_3, &ct), (-20.0, 400.0, &cp)] {
+            assert_eq!(fitted.loss_w(t, w).to_bits(), basis.loss_w(c, t, w).to_bits(), "{t} {w}");
+        }
+        let e =
+            parse_fit_json(&text.replace("\"k_i\": 1.5", "\"k_j\": 1.5"), Path::new("fit.json")).unwrap_err();
+        assert!(e.to_string().contains("`regions[1].coefficients` has no number for the term `k_i`"), "{e}");
+        let e = parse_fit_json("[1, 2]", Path::new("x.json")).unwrap_err();
+        assert!(e.to_string().starts_with("x.json: no `basis_terms`"), "{e}");
+    }
+}
