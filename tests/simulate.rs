@@ -194,6 +194,16 @@ fn simulate_report_is_written_and_reproducible() {
         }
         first = Some(files);
     }
+    // The page carries the trace-miss checks, the driver and the loss source.
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for needle in [
+        "Did the run drive the cycle?",
+        "distance driven against the cycle&#39;s [km]",
+        "evld&#39;s default driver for this car and motor",
+        "(source: coefficients)",
+    ] {
+        assert!(html.contains(needle) || html.contains(&needle.replace("&#39;", "'")), "{needle}: {html}");
+    }
     let o = evld(
         &common::root(),
         &["simulate", "--no-report", "--out", &dir.path().join("n").display().to_string()],
@@ -244,7 +254,11 @@ fn cycle_all_prints_a_consumption_table_for_every_bundled_cycle() {
     assert_eq!(csv.lines().count(), 7);
     // The map's own losses and the loss model that generated it agree within 0.5 %.
     for line in csv.lines().skip(1) {
-        let cells: Vec<f64> = line.split(',').skip(1).map(|c| c.parse().unwrap()).collect();
+        let fields: Vec<&str> = line.split(',').collect();
+        // The last column names the trace-miss checks the run broke.
+        let (numbers, misses) = fields.split_at(fields.len() - 1);
+        assert!(["", "distance", "time_off", "distance;time_off"].contains(&misses[0]), "{line}");
+        let cells: Vec<f64> = numbers.iter().skip(1).map(|c| c.parse().unwrap()).collect();
         let (model, map) = (cells[2], cells[3]);
         assert!((model - map).abs() < 0.005 * model, "{line}");
         assert!(cells[0] > 5.0 && model > 50.0 && model < 300.0, "{line}");

@@ -12,7 +12,7 @@ use anyhow::{Context, Result};
 use evld_io::units::{frac_to_pct, j_to_wh};
 use evld_io::{OutputSet, read_cycle, trace_csv};
 use evld_sim::{SimTrace, battery_energy_with};
-use evld_sim::{Summary, TraceCheck, TraceTolerances, simulate};
+use evld_sim::{Summary, TraceCheck, TraceMiss, TraceTolerances, simulate};
 use inputs::SimInputs;
 use report::report;
 use std::fmt::Write as _;
@@ -54,9 +54,10 @@ pub(crate) fn run_all(args: &SimulateArgs) -> Result<()> {
         "at limit [s]",
         "final SOC [%]",
         "range [km]",
+        "trace",
     ]);
     let mut csv = String::from(
-        "cycle,distance_km,battery_energy_wh,consumption_wh_per_km,map_consumption_wh_per_km,regenerated_energy_wh,time_at_limit_s,final_soc_pct,range_km\n",
+        "cycle,distance_km,battery_energy_wh,consumption_wh_per_km,map_consumption_wh_per_km,regenerated_energy_wh,time_at_limit_s,final_soc_pct,range_km,trace_misses\n",
     );
     // Vehicle, motor and map losses are read once; only the cycle changes.
     let mut first = args.clone();
@@ -70,6 +71,14 @@ pub(crate) fn run_all(args: &SimulateArgs) -> Result<()> {
         let trace = simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
             .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
         let s = Summary::of(&trace);
+        let misses: Vec<&str> = TraceCheck::of(&trace, TraceTolerances::default())
+            .misses()
+            .into_iter()
+            .map(|m| match m {
+                TraceMiss::Distance => "distance",
+                TraceMiss::TimeOffTrace => "time_off",
+            })
+            .collect();
         let km = s.distance_m / 1000.0;
         let map_wh_km = map_energy_j(losses.as_ref(), &trace).map(|j| j_to_wh(j) / km);
         let at_limit_s: f64 = trace
@@ -77,7 +86,8 @@ pub(crate) fn run_all(args: &SimulateArgs) -> Result<()> {
             .zip(trace.step_durations_s())
             .filter(|(limit, _)| limit.flag() != 0)
             .map(|(_, dt)| dt)
-            .sum();
+            // From +0 (an empty f64 sum is −0, printed "-0").
+            .fold(0.0, |total, dt| total + dt);
         let consumption = j_to_wh(s.consumption_j_per_m) * 1000.0;
         let range = s.range_m.map(|r| r / 1000.0);
         table.row(vec![
@@ -90,16 +100,22 @@ pub(crate) fn run_all(args: &SimulateArgs) -> Result<()> {
             format!("{at_limit_s:.0}"),
             format!("{:.2}", frac_to_pct(s.final_soc_frac)),
             range.map_or_else(|| "—".into(), |r| format!("{r:.1}")),
+            if misses.is_empty() {
+                "followed".into()
+            } else {
+                format!("missed: {}", misses.join(", ").replace('_', " "))
+            },
         ]);
         let _ = writeln!(
             csv,
-            "{},{km:.6},{:.4},{consumption:.4},{},{:.4},{at_limit_s},{:.4},{}",
+            "{},{km:.6},{:.4},{consumption:.4},{},{:.4},{at_limit_s},{:.4},{},{}",
             inputs.cycle.name(),
             j_to_wh(s.battery_energy_j),
             map_wh_km.map_or_else(String::new, |v| format!("{v:.4}")),
             j_to_wh(s.regenerated_energy_j),
             frac_to_pct(s.final_soc_frac),
-            range.map_or_else(String::new, |r| format!("{r:.4}"))
+            range.map_or_else(String::new, |r| format!("{r:.4}")),
+            misses.join(";")
         );
     }
     crate::say!(
@@ -177,7 +193,7 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         SummaryJson::new(&inputs, &summary, &check, map_energy).to_vec_pretty()?,
     );
     if !args.no_report {
-        let report = report(&inputs, &trace, &summary);
+        let report = report(&inputs, &trace, &summary, &check);
         for (name, bytes) in evld_report::simulate_report(&report).context("drawing the report")? {
             out.add(args.out.join(name), bytes);
         }

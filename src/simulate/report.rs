@@ -6,7 +6,7 @@ use evld_io::units::radps_to_rpm;
 use evld_io::units::{frac_to_pct, mps_to_kmh};
 use evld_report::{SimSeries, SimulateReport, Table};
 use evld_sim::SimTrace;
-use evld_sim::{DriverModel, FeedForward, Mode, StepRecord, Summary};
+use evld_sim::{DriverModel, FeedForward, Mode, StepRecord, Summary, TraceCheck, TraceMiss};
 use std::path::Path;
 
 pub(crate) fn file_name(path: &Path) -> String {
@@ -14,7 +14,12 @@ pub(crate) fn file_name(path: &Path) -> String {
 }
 
 /// The simulate report's content, in display units.
-pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) -> SimulateReport {
+pub(crate) fn report(
+    inputs: &SimInputs,
+    trace: &SimTrace,
+    summary: &Summary,
+    check: &TraceCheck,
+) -> SimulateReport {
     let mut header = Table::new("Inputs and settings", &["item", "value"]);
     let l = &inputs.motor.losses;
     for (k, v) in [
@@ -56,7 +61,8 @@ pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) ->
         ),
         ("vehicle", file_name(&inputs.vehicle_path)),
         ("motor", file_name(&inputs.motor_path)),
-        ("losses", l.describe()),
+        ("losses", format!("{} (source: {})", l.describe(), inputs.losses_source)),
+        ("driver", inputs.gains_line().trim_start_matches("driver: ").to_owned()),
         ("evld version", env!("CARGO_PKG_VERSION").to_owned()),
     ] {
         header.row(vec![k.to_owned(), v]);
@@ -92,6 +98,7 @@ pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) ->
     lines.sort_by(|a, b| a.0.total_cmp(&b.0));
     lines.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
     SimulateReport {
+        trace: trace_table(check),
         title: format!("EV Model {} on {}", inputs.settings.driver.number(), inputs.cycle.name()),
         header,
         summary: table,
@@ -107,4 +114,50 @@ pub(crate) fn report(inputs: &SimInputs, trace: &SimTrace, summary: &Summary) ->
             .map(|(&w, &t)| (radps_to_rpm(w), t))
             .collect(),
     }
+}
+
+/// The trace-miss figures against their tolerances.
+fn trace_table(c: &TraceCheck) -> Table {
+    let t = &c.tolerances;
+    let misses = c.misses();
+    let verdict = |miss: TraceMiss| if misses.contains(&miss) { "missed" } else { "within" };
+    let mut table = Table::new(
+        "Trace-miss checks (distance, and time off the reference outside limited steps)",
+        &["check", "value", "tolerance", "verdict"],
+    );
+    table.row(vec![
+        "distance driven against the cycle's [km]".into(),
+        format!(
+            "{:.3} of {:.3} ({:+.2} %)",
+            c.distance_m / 1000.0,
+            c.cycle_distance_m / 1000.0,
+            100.0 * c.distance_error_frac
+        ),
+        format!("±{:.1} %", 100.0 * t.distance_frac),
+        verdict(TraceMiss::Distance).into(),
+    ]);
+    table.row(vec![
+        format!("time more than {:.1} km/h off, outside limits [s]", t.speed_mps * 3.6),
+        format!(
+            "{:.0} of {:.0} ({:.1} %)",
+            c.time_off_trace_s,
+            c.unlimited_time_s,
+            100.0 * c.time_off_trace_frac()
+        ),
+        format!("{:.1} %", 100.0 * t.time_off_frac),
+        verdict(TraceMiss::TimeOffTrace).into(),
+    ]);
+    table.row(vec![
+        "largest speed error [m/s]".into(),
+        format!("{:.2}", c.max_speed_error_mps),
+        String::new(),
+        String::new(),
+    ]);
+    table.row(vec![
+        "battery".into(),
+        c.battery_empty_at_s.map_or_else(|| "never empty".to_owned(), |s| format!("empty at t = {s:.0} s")),
+        String::new(),
+        String::new(),
+    ]);
+    table
 }

@@ -80,8 +80,10 @@ pub fn simulate_report(report: &SimulateReport) -> Result<ReportFiles, ReportErr
     }
     let mut page = html::Page::new(&report.title);
     page.table(&report.header);
-    page.heading("Summary (the thesis's Table 5)");
+    page.heading("Summary");
     page.table(&report.summary);
+    page.heading("Did the run drive the cycle?");
+    page.table(&report.trace);
     page.heading("Figures");
     for figure in SimulateFigure::ALL {
         page.figure(figure.file_name(), figure.caption());

@@ -50,8 +50,10 @@ pub struct SimulateReport {
     pub title: String,
     /// Inputs and settings.
     pub header: Table,
-    /// Table 5 beside the thesis's values.
+    /// The summary (beside the thesis's Table 5 where it applies).
     pub summary: Table,
+    /// The trace-miss figures: did the run drive the cycle?
+    pub trace: Table,
     /// The series.
     pub series: SimSeries,
     /// Torque limit line (speed [rpm], torque [N·m]).

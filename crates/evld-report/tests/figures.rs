@@ -89,6 +89,7 @@ fn simulate_data() -> SimulateReport {
         title: "EV Model 1 on test".into(),
         header: Table::new("Inputs", &["item", "value"]),
         summary: Table::new("Summary", &["quantity", "evld"]),
+        trace: Table::new("Trace", &["check", "value", "tolerance"]),
         series: s,
         torque_limit: (0..=100)
             .map(|i| f64::from(i) * 50.0)
