@@ -6,6 +6,7 @@ use super::run::CalibrationRun;
 use crate::cli::ModelFamilyArg;
 use evld_fit::{Calibration, CandidateScore, Quadrants, Regions, Solver, Term};
 use evld_io::units::radps_to_rpm;
+use evld_io::{FIT_SCHEMA_VERSION, FitModel};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -27,7 +28,11 @@ pub(crate) struct CycleCheckRecord {
 /// The whole of fit.json.
 #[derive(Debug, Serialize)]
 pub(crate) struct FitJson<'a> {
+    /// The schema version (docs/fit.schema.json).
+    schema_version: u32,
     evld_version: &'static str,
+    /// The fitted model, stated completely.
+    model: FitModel,
     input: Input<'a>,
     settings: Settings<'a>,
     regions: Vec<RegionRecord<'a>>,
@@ -160,8 +165,15 @@ impl<'a> FitJson<'a> {
         };
         let left = &run.loss_map.left_out;
         let d = &fit.diagnostics;
+        let quadrants = match run.quadrants {
+            Quadrants::Both => "both",
+            Quadrants::Motoring => "motoring",
+            Quadrants::Generating => "generating",
+        };
         Self {
+            schema_version: FIT_SCHEMA_VERSION,
             evld_version: env!("CARGO_PKG_VERSION"),
+            model: FitModel::of(fit, &run.envelope, &run.loss_map.points, quadrants),
             input: Input { path: run.map_path.display().to_string(), sha256 },
             settings: Settings {
                 model: if run.model == ModelFamilyArg::Auto {
@@ -176,11 +188,7 @@ impl<'a> FitJson<'a> {
                 continuity,
                 weights: fit.weighting,
                 cycle: run.cycle_path.as_ref().map(|p| p.display().to_string()),
-                quadrants: match run.quadrants {
-                    Quadrants::Both => "both",
-                    Quadrants::Motoring => "motoring",
-                    Quadrants::Generating => "generating",
-                },
+                quadrants,
                 envelope: &run.envelope_source,
                 solver: run.settings.solver,
             },

@@ -24,6 +24,13 @@ pub struct FittedLosses {
 #[error("{0}")]
 pub struct FittedLossesError(String);
 
+impl FittedLossesError {
+    /// An error saying `why`.
+    pub fn new(why: impl Into<String>) -> Self {
+        Self(why.into())
+    }
+}
+
 impl FittedLosses {
     /// A model of `basis` with one coefficient vector per region (one region, or two with
     /// `base_speed_radps`); `label` says where it comes from in outputs.

@@ -3,9 +3,59 @@
 //! region's coefficients by term name, and the base speed between two regions.
 
 use crate::error::IoError;
+use crate::fit_model::{FIT_SCHEMA_VERSION, FitModel};
 use evld_fit::{FittedLosses, LossBasis, Term};
 use serde_json::Value;
 use std::path::Path;
+
+/// A fit.json of schema version 1 or later: the model and what it was fitted from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitFile {
+    /// fit.json's `schema_version`.
+    pub schema_version: u32,
+    /// The evld version that wrote it.
+    pub evld_version: String,
+    /// The map fitted, as given.
+    pub input_path: String,
+    /// SHA-256 of the map's bytes.
+    pub input_sha256: String,
+    /// The fit's settings (fit.json's `settings` object).
+    pub settings: Value,
+    /// The model.
+    pub model: FitModel,
+}
+
+/// The fit.json at `path`, with its `model` (schema version 1 or later).
+///
+/// # Errors
+/// [`IoError::Open`] when the file cannot be read; [`IoError::Format`] naming the key when it
+/// is not a fit.json evld wrote, has no `model` (written before schema version 1: calibrate
+/// again), or its model is not valid.
+pub fn read_fit_file(path: &Path) -> Result<FitFile, IoError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let format = |reason: String| IoError::Format { path: path.to_owned(), reason };
+    let root = parse_root(&text, path)?;
+    let schema_version = root.get("schema_version").and_then(Value::as_u64).unwrap_or(0);
+    let Some(model) = root.get("model") else {
+        return Err(format(format!(
+            "no `model` (schema version {schema_version}; fit.json files carry it from version {FIT_SCHEMA_VERSION}): calibrate again with this evld"
+        )));
+    };
+    let model: FitModel =
+        serde_json::from_value(model.clone()).map_err(|e| format(format!("`model`: {e}")))?;
+    model.losses("").map_err(|e| format(format!("`model`: {e}")))?;
+    let text_at =
+        |pointer: &str| root.pointer(pointer).and_then(Value::as_str).unwrap_or_default().to_owned();
+    Ok(FitFile {
+        schema_version: u32::try_from(schema_version).unwrap_or(u32::MAX),
+        evld_version: text_at("/evld_version"),
+        input_path: text_at("/input/path"),
+        input_sha256: text_at("/input/sha256"),
+        settings: root.get("settings").cloned().unwrap_or(Value::Null),
+        model,
+    })
+}
 
 /// The loss model of the fit.json at `path`.
 ///
@@ -18,14 +68,32 @@ pub fn read_fit_json(path: &Path) -> Result<FittedLosses, IoError> {
     parse_fit_json(&text, path)
 }
 
-/// [`read_fit_json`] of the text `text`, which `path` names in errors.
+fn parse_root(text: &str, path: &Path) -> Result<Value, IoError> {
+    serde_json::from_str(text).map_err(|e| IoError::Format {
+        path: path.to_owned(),
+        reason: format!("not JSON ({e}); expected a fit.json written by `evld calibrate`"),
+    })
+}
+
+/// [`read_fit_json`] of the text `text`, which `path` names in errors: its `model` (schema
+/// version 1), or the top-level `basis_terms` and `regions` of earlier files.
 ///
 /// # Errors
 /// As [`read_fit_json`].
 pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> {
     let format = |reason: String| IoError::Format { path: path.to_owned(), reason };
-    let root: Value = serde_json::from_str(text)
-        .map_err(|e| format(format!("not JSON ({e}); expected a fit.json written by `evld calibrate`")))?;
+    let root = parse_root(text, path)?;
+    let file_name =
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let label = |family: &str, regions: usize| {
+        format!("{file_name}: {family}, {regions} region{}", if regions == 1 { "" } else { "s" })
+    };
+    if let Some(model) = root.get("model") {
+        let model: FitModel =
+            serde_json::from_value(model.clone()).map_err(|e| format(format!("`model`: {e}")))?;
+        let name = label(&model.family, model.regions.len());
+        return model.losses(name).map_err(|e| format(format!("`model`: {e}")));
+    }
     let terms: Vec<Term> = root
         .get("basis_terms")
         .cloned()
@@ -57,14 +125,9 @@ pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> 
         // fit.json before it carried the base speed in rad/s.
         (None, _) => root.get("base_speed_rpm").and_then(Value::as_f64).map(crate::units::rpm_to_radps),
     };
-    let label = format!(
-        "{}: {family}, {} region{}",
-        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned()),
-        regions.len(),
-        if regions.len() == 1 { "" } else { "s" }
-    );
+    let name = label(&family, regions.len());
     let basis = LossBasis { name: family, terms, positive_loss: false };
-    FittedLosses::new(basis, coefficients, base_speed_radps, label).map_err(|e| format(e.to_string()))
+    FittedLosses::new(basis, coefficients, base_speed_radps, name).map_err(|e| format(e.to_string()))
 }
 
 #[cfg(test)]

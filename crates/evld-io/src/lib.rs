@@ -16,6 +16,7 @@ mod cycle;
 mod dialect;
 mod error;
 mod fit_json;
+pub mod fit_model;
 mod grid;
 mod long_table;
 mod map_columns;
@@ -29,7 +30,8 @@ pub mod vocabulary;
 
 pub use cycle::read_cycle;
 pub use error::{IoError, Location, column_letters};
-pub use fit_json::{parse_fit_json, read_fit_json};
+pub use fit_json::{FitFile, parse_fit_json, read_fit_file, read_fit_json};
+pub use fit_model::{FIT_SCHEMA_VERSION, FitModel};
 pub use map_columns::{Duplicates, MapReadOptions};
 pub use motor::{
     ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput, NO_LOAD_TORQUE_FRACTION,

@@ -1,0 +1,223 @@
+//! fit.json's `model` object (schema version 1): the fitted loss model stated completely —
+//! family, terms with exponents, normalisations and units, regions with their speed ranges
+//! and coefficients, the boundary, the envelope used and the range of the points fitted — so
+//! that it can be evaluated outside evld (`evld export`, `simulate --losses FIT.json`).
+//! `docs/fit.schema.json` is its JSON Schema; the tests validate every fit.json against it.
+
+use evld_fit::{Calibration, FittedLosses, FittedLossesError, LossBasis, LossPoint, Term};
+use evld_sim::MotorEnvelope;
+use evld_sim::exact::is_zero;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The fit.json schema version this evld writes.
+pub const FIT_SCHEMA_VERSION: u32 = 1;
+
+/// The fitted model, as fit.json's `model`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitModel {
+    /// Family name (`thesis`, `thesis+fw`, `poly3`, …).
+    pub family: String,
+    /// The formula with the coefficient names.
+    pub formula: String,
+    /// P_loss = Σ c_j·t_j(T, ω), t_j = (T'/T_s)^a·(ω/ω_s)^b with T' = |T| (or T, signed).
+    pub terms: Vec<ModelTerm>,
+    /// One region, or the constant-torque region up to and including the base speed and the
+    /// constant-power region above it.
+    pub regions: Vec<ModelRegion>,
+    /// The boundary between two regions [rad/s].
+    pub base_speed_radps: Option<f64>,
+    /// The torque envelope used [rad/s, N·m].
+    pub envelope: ModelEnvelope,
+    /// The range of the points fitted: the model is valid inside it and under the envelope.
+    pub valid_range: ValidRange,
+    /// The map's quadrants fitted (`both`, `motoring`, `generating`).
+    pub quadrants: String,
+}
+
+/// One term of the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelTerm {
+    /// Coefficient name.
+    pub name: String,
+    /// Torque exponent a.
+    pub torque_exponent: f64,
+    /// Speed exponent b.
+    pub speed_exponent: f64,
+    /// The signed torque (odd powers tell motoring from generating) instead of |T|.
+    pub signed_torque: bool,
+    /// Torque normalisation T_s [N·m].
+    pub torque_scale_nm: f64,
+    /// Speed normalisation ω_s [rad/s].
+    pub speed_scale_radps: f64,
+    /// Whether the coefficient was held ≥ 0.
+    pub non_negative: bool,
+    /// The coefficient's unit.
+    pub coefficient_unit: String,
+}
+
+/// One region's coefficients and speed range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelRegion {
+    /// `all`, `constant_torque` or `constant_power`.
+    pub name: String,
+    /// Lowest shaft speed of the region [rad/s] (exclusive above a boundary).
+    pub speed_from_radps: f64,
+    /// Highest shaft speed of the region [rad/s] (inclusive), `null` for no limit.
+    pub speed_to_radps: Option<f64>,
+    /// Coefficients by term name, SI.
+    pub coefficients: BTreeMap<String, f64>,
+}
+
+/// An envelope as two arrays.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelEnvelope {
+    /// Shaft speeds [rad/s], increasing.
+    pub speed_radps: Vec<f64>,
+    /// Maximum torque at each speed [N·m].
+    pub max_torque_nm: Vec<f64>,
+}
+
+/// The range of the fitted points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidRange {
+    /// [lowest, highest] shaft speed [rad/s].
+    pub speed_radps: [f64; 2],
+    /// [lowest, highest] torque [N·m] (negative generating).
+    pub torque_nm: [f64; 2],
+}
+
+/// A coefficient's unit for a term (T/T_s)^a·(ω/ω_s)^b: W over (N·m)^a·(rad/s)^b, or W
+/// when the term is normalised.
+fn coefficient_unit(term: &Term) -> String {
+    let power = |e: f64| -> String {
+        match e {
+            e if (e - 2.0).abs() < 1e-15 => "²".into(),
+            e if (e - 3.0).abs() < 1e-15 => "³".into(),
+            e if (e - 1.0).abs() < 1e-15 => String::new(),
+            e => format!("^{e}"),
+        }
+    };
+    let normalised = (term.torque_scale_nm - 1.0).abs() > 0.0 || (term.speed_scale_radps - 1.0).abs() > 0.0;
+    let mut parts = Vec::new();
+    if !normalised && !is_zero(term.torque_exponent) {
+        parts.push(format!("(N·m){}", power(term.torque_exponent)));
+    }
+    if !normalised && !is_zero(term.speed_exponent) {
+        parts.push(format!("(rad/s){}", power(term.speed_exponent)));
+    }
+    match parts.len() {
+        0 => "W".into(),
+        1 => format!("W/{}", parts[0]),
+        _ => format!("W/({})", parts.join("·")),
+    }
+}
+
+impl FitModel {
+    /// The model of `fit`, fitted on `points` inside `envelope`.
+    pub fn of(fit: &Calibration, envelope: &MotorEnvelope, points: &[LossPoint], quadrants: &str) -> Self {
+        let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
+        let base = fit.base_speed_radps().filter(|_| fit.regions.len() == 2);
+        let regions = fit
+            .regions
+            .iter()
+            .enumerate()
+            .map(|(i, r)| ModelRegion {
+                name: r.region.as_str().to_owned(),
+                speed_from_radps: if i == 0 { 0.0 } else { base.unwrap_or(0.0) },
+                speed_to_radps: if i == 0 { base } else { None },
+                coefficients: names
+                    .iter()
+                    .map(|n| (*n).to_owned())
+                    .zip(r.coefficients.iter().copied())
+                    .collect(),
+            })
+            .collect();
+        let range = |f: &dyn Fn(&LossPoint) -> f64| {
+            points
+                .iter()
+                .map(f)
+                .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], x| [lo.min(x), hi.max(x)])
+        };
+        Self {
+            family: fit.basis.name.clone(),
+            formula: fit.basis.formula(),
+            terms: fit
+                .basis
+                .terms
+                .iter()
+                .map(|t| ModelTerm {
+                    name: t.name.clone(),
+                    torque_exponent: t.torque_exponent,
+                    speed_exponent: t.speed_exponent,
+                    signed_torque: t.signed_torque,
+                    torque_scale_nm: t.torque_scale_nm,
+                    speed_scale_radps: t.speed_scale_radps,
+                    non_negative: t.non_negative,
+                    coefficient_unit: coefficient_unit(t),
+                })
+                .collect(),
+            regions,
+            base_speed_radps: base,
+            envelope: ModelEnvelope {
+                speed_radps: envelope.shaft_speed_radps().to_vec(),
+                max_torque_nm: envelope.max_torque_nm().to_vec(),
+            },
+            valid_range: ValidRange {
+                speed_radps: range(&|p| p.shaft_speed_radps),
+                torque_nm: range(&|p| p.torque_nm),
+            },
+            quadrants: quadrants.to_owned(),
+        }
+    }
+
+    /// The model as the loss function the simulation and the exports evaluate; `label`
+    /// names it in outputs.
+    ///
+    /// # Errors
+    /// When a region lacks a term's coefficient, or the numbers are not a valid model.
+    pub fn losses(&self, label: impl Into<String>) -> Result<FittedLosses, FittedLossesError> {
+        let terms: Vec<Term> = self
+            .terms
+            .iter()
+            .map(|t| Term {
+                name: t.name.clone(),
+                torque_exponent: t.torque_exponent,
+                speed_exponent: t.speed_exponent,
+                non_negative: t.non_negative,
+                signed_torque: t.signed_torque,
+                torque_scale_nm: t.torque_scale_nm,
+                speed_scale_radps: t.speed_scale_radps,
+            })
+            .collect();
+        let mut regions = Vec::with_capacity(self.regions.len());
+        for region in &self.regions {
+            let row =
+                terms.iter().map(|t| region.coefficients.get(&t.name).copied()).collect::<Option<Vec<f64>>>();
+            let Some(row) = row else {
+                return Err(missing(&region.name));
+            };
+            regions.push(row);
+        }
+        let basis = LossBasis { name: self.family.clone(), terms, positive_loss: false };
+        FittedLosses::new(basis, regions, self.base_speed_radps, label)
+    }
+
+    /// The envelope as the simulation's type.
+    ///
+    /// # Errors
+    /// When the arrays are not a valid envelope.
+    pub fn motor_envelope(&self) -> Result<MotorEnvelope, evld_sim::SimError> {
+        MotorEnvelope::new(self.envelope.speed_radps.clone(), self.envelope.max_torque_nm.clone())
+    }
+}
+
+/// The error of a region without every term's coefficient.
+fn missing(region: &str) -> FittedLossesError {
+    FittedLossesError::new(format!("region `{region}` lacks a coefficient of one of the terms"))
+}
