@@ -24,6 +24,8 @@ pub enum Command {
     Tune(TuneArgs),
     /// Regenerate the bundled stand-in motor map (data/motors/s3m3_standin*).
     Standin(StandinArgs),
+    /// Write a fitted model (fit.json) for MATLAB/Octave, Python, Simulink, FASTSim or JSON.
+    Export(crate::export_cmd::ExportArgs),
 }
 
 /// `evld tune`.

@@ -7,6 +7,7 @@ mod calibrate;
 mod cli;
 mod commit;
 mod data;
+mod export_cmd;
 mod simulate;
 mod standin_cmd;
 mod text_table;
@@ -22,6 +23,7 @@ fn main() -> ExitCode {
         cli::Command::Calibrate(a) => calibrate::run(&a),
         cli::Command::Tune(a) => tune_cmd::run(&a),
         cli::Command::Standin(a) => standin_cmd::run(&a),
+        cli::Command::Export(a) => export_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

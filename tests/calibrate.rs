@@ -306,7 +306,29 @@ fn a_folder_of_maps_is_calibrated_in_parallel_with_a_summary() {
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert_eq!(summary.lines().count(), 4, "{summary}");
     assert!(summary.contains("c.csv") && summary.contains("strictly between 0 % and 100 %"), "{summary}");
-    assert!(summary.lines().filter(|l| l.contains("p_base_w=300.0")).count() == 2, "{summary}");
+    // One column per coefficient, at 17 significant digits; every row has the header's fields.
+    let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    assert_eq!(&header[..7], ["map", "model", "region", "p_base_w", "k_t", "k_i", "k_w"], "{summary}");
+    let p_base = header.iter().position(|h| *h == "p_base_w").unwrap();
+    let fitted: Vec<f64> = summary
+        .lines()
+        .skip(1)
+        .filter(|l| !l.contains("c.csv"))
+        .map(|l| l.split(',').nth(p_base).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(fitted.len(), 2);
+    assert!(fitted.iter().all(|p| (p - 300.0).abs() < 0.1), "{summary}");
+    assert!(
+        summary.lines().skip(1).filter(|l| !l.contains("c.csv")).all(|l| l
+            .split(',')
+            .nth(p_base)
+            .unwrap()
+            .contains('e'))
+    );
+    assert!(
+        summary.lines().filter(|l| !l.contains("c.csv")).all(|l| l.split(',').count() == header.len()),
+        "{summary}"
+    );
     assert!(std::fs::read_to_string(out.join("summary.html")).unwrap().contains("a.xlsx"));
 }
 

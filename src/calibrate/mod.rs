@@ -20,8 +20,9 @@ use outputs::{datasheets, loss_map_csv};
 use run::CalibrationRun;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-/// One region's headline figures: (region, coefficients, RMSE [W], R², efficiency RMSE [pp]).
-pub(crate) type RegionLine = (String, String, f64, f64, f64);
+/// One region's headline figures: (region, coefficients by name, RMSE [W], R², efficiency
+/// RMSE [pp]).
+pub(crate) type RegionLine = (String, Vec<(String, f64)>, f64, f64, f64);
 /// A calibration's headline: (model, one line per region).
 pub(crate) type Headline = (String, Vec<RegionLine>);
 
@@ -169,8 +170,22 @@ pub(crate) fn run(args: &CalibrateArgs) -> Result<()> {
 pub(crate) fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
     let mut table =
         TextTable::new(&["map", "model", "region", "coefficients", "RMSE [W]", "R²", "η RMSE [pp]"]);
-    let mut csv =
-        String::from("map,model,region,coefficients,rmse_w,r_squared,efficiency_rmse_pct_points,error\n");
+    // One column per coefficient name of any map (first seen first), at 17 significant digits.
+    let mut names: Vec<&str> = Vec::new();
+    for (_, regions) in summaries.iter().filter_map(|s| s.outcome.as_ref().ok()) {
+        for (_, coefficients, ..) in regions {
+            for (n, _) in coefficients {
+                if !names.contains(&n.as_str()) {
+                    names.push(n);
+                }
+            }
+        }
+    }
+    let mut csv = format!(
+        "map,model,region,{}rmse_w,r_squared,efficiency_rmse_pct_points,error\n",
+        names.iter().flat_map(|n| [*n, ","]).collect::<String>()
+    );
+    let empty_coefficients = ",".repeat(names.len());
     let mut html = evld_report::Table::new(
         "Calibration of every map",
         &["map", "model", "region", "coefficients", "RMSE [W]", "R²", "efficiency RMSE [pp]", "report"],
@@ -187,16 +202,25 @@ pub(crate) fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()>
         match &s.outcome {
             Ok((model, regions)) => {
                 for (region, coefficients, rmse, r2, eff) in regions {
+                    let text: Vec<String> =
+                        coefficients.iter().map(|(n, v)| format!("{n}={}", format_coefficient(*v))).collect();
+                    let mut columns = String::new();
+                    for n in &names {
+                        if let Some((_, v)) = coefficients.iter().find(|(m, _)| m == n) {
+                            let _ = write!(columns, "{v:.16e}");
+                        }
+                        columns.push(',');
+                    }
                     let row = vec![
                         name.clone(),
                         model.clone(),
                         region.clone(),
-                        coefficients.clone(),
+                        text.join(" "),
                         format!("{rmse:.3}"),
                         format!("{r2:.6}"),
                         format!("{eff:.4}"),
                     ];
-                    let _ = writeln!(csv, "{name},{model},{region},\"{coefficients}\",{rmse},{r2},{eff},");
+                    let _ = writeln!(csv, "{name},{model},{region},{columns}{rmse},{r2},{eff},");
                     let mut html_row = row.clone();
                     html_row.push(format!("{}/index.html", s.folder));
                     table.row(row);
@@ -215,7 +239,11 @@ pub(crate) fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()>
                     String::new(),
                     String::new(),
                 ]);
-                let _ = writeln!(csv, "{name},,,,,,,\"{}\"", e.replace('"', "'").replace('\n', " "));
+                let _ = writeln!(
+                    csv,
+                    "{name},,,{empty_coefficients},,,\"{}\"",
+                    e.replace('"', "'").replace('\n', " ")
+                );
                 html.row(vec![
                     name.clone(),
                     "—".into(),
@@ -322,12 +350,9 @@ pub(crate) fn calibrate_one(
         .regions
         .iter()
         .map(|r| {
-            let c: Vec<String> = names
-                .iter()
-                .zip(&r.coefficients)
-                .map(|(n, v)| format!("{n}={}", format_coefficient(*v)))
-                .collect();
-            (r.region.as_str().to_owned(), c.join(" "), r.rmse_w, r.r_squared, r.efficiency_rmse_pct_points)
+            let c: Vec<(String, f64)> =
+                names.iter().map(|n| (*n).to_owned()).zip(r.coefficients.iter().copied()).collect();
+            (r.region.as_str().to_owned(), c, r.rmse_w, r.r_squared, r.efficiency_rmse_pct_points)
         })
         .collect();
     Ok((fit.basis.name.clone(), regions))

@@ -15,6 +15,7 @@ mod cells;
 mod cycle;
 mod dialect;
 mod error;
+pub mod export;
 mod fit_json;
 pub mod fit_model;
 mod grid;

@@ -1,0 +1,229 @@
+//! The fitted model as a Simulink 2-D Lookup Table: torque [N·m] × speed [rad/s]
+//! breakpoints over the envelope's whole range in both quadrants, table data of loss [W] and
+//! efficiency, and the envelope as its own 1-D table (so that a model can saturate at it);
+//! as CSV files or one xlsx workbook.
+
+use super::ExportHeader;
+use crate::error::IoError;
+use crate::fit_model::FitModel;
+use crate::units::radps_to_rpm;
+use evld_fit::FittedLosses;
+use evld_sim::motor_efficiency_frac;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The grid's steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LutGrid {
+    /// Speed step [rad/s].
+    pub speed_step_radps: f64,
+    /// Torque step [N·m].
+    pub torque_step_nm: f64,
+}
+
+/// The lookup table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LookupTable {
+    /// Speed breakpoints [rad/s]: 0, step, …, the envelope's top speed.
+    pub speed_radps: Vec<f64>,
+    /// Torque breakpoints [N·m]: −T_peak … 0 … T_peak.
+    pub torque_nm: Vec<f64>,
+    /// Loss [W], `loss_w[torque][speed]`.
+    pub loss_w: Vec<Vec<f64>>,
+    /// Efficiency [fraction] (0 where no power flows), `efficiency[torque][speed]`.
+    pub efficiency: Vec<Vec<f64>>,
+    /// The envelope: (speed [rad/s], max torque [N·m]).
+    pub envelope: Vec<(f64, f64)>,
+}
+
+/// Breakpoints from 0 to `top` by `step`, `top` included (the last step shorter).
+fn breakpoints(top: f64, step: f64) -> Vec<f64> {
+    let n = (top / step).ceil() as usize;
+    (0..=n).map(|i| (i as f64 * step).min(top)).fold(Vec::new(), |mut v, x| {
+        if v.last().is_none_or(|&last| x > last) {
+            v.push(x);
+        }
+        v
+    })
+}
+
+impl LookupTable {
+    /// The table of `model` (evaluated through `losses`) on `grid`.
+    ///
+    /// # Errors
+    /// When a step is not a finite number above 0 or the grid would exceed 10⁶ cells.
+    pub fn new(model: &FitModel, losses: &FittedLosses, grid: LutGrid) -> Result<Self, String> {
+        for (name, step) in [("speed", grid.speed_step_radps), ("torque", grid.torque_step_nm)] {
+            if !(step.is_finite() && step > 0.0) {
+                return Err(format!("the {name} step {step} must be a finite number above 0"));
+            }
+        }
+        let top_speed = model.envelope.speed_radps.iter().copied().fold(0.0, f64::max);
+        let peak_torque = model.envelope.max_torque_nm.iter().copied().fold(0.0, f64::max);
+        let speed_radps = breakpoints(top_speed, grid.speed_step_radps);
+        let positive = breakpoints(peak_torque, grid.torque_step_nm);
+        if speed_radps.len().saturating_mul(2 * positive.len()) > 1_000_000 {
+            return Err(format!(
+                "{} speeds × {} torques is over 10⁶ cells: take larger steps",
+                speed_radps.len(),
+                2 * positive.len() - 1
+            ));
+        }
+        let torque_nm: Vec<f64> =
+            positive.iter().rev().skip(1).map(|t| -t).chain(positive.iter().copied()).collect();
+        let loss_w: Vec<Vec<f64>> =
+            torque_nm.iter().map(|&t| speed_radps.iter().map(|&w| losses.loss_w(t, w)).collect()).collect();
+        let efficiency = torque_nm
+            .iter()
+            .zip(&loss_w)
+            .map(|(&t, row)| {
+                speed_radps
+                    .iter()
+                    .zip(row)
+                    .map(|(&w, &l)| motor_efficiency_frac(t * w, l).unwrap_or(0.0))
+                    .collect()
+            })
+            .collect();
+        let envelope = model
+            .envelope
+            .speed_radps
+            .iter()
+            .copied()
+            .zip(model.envelope.max_torque_nm.iter().copied())
+            .collect();
+        Ok(Self { speed_radps, torque_nm, loss_w, efficiency, envelope })
+    }
+}
+
+fn comment_block(header: &ExportHeader, what: &str) -> String {
+    let mut s = format!("# {what}\n");
+    for line in header.lines() {
+        let _ = writeln!(s, "# {line}");
+    }
+    s
+}
+
+fn matrix_csv(table: &LookupTable, cells: &[Vec<f64>], header: &ExportHeader, what: &str) -> String {
+    let mut s = comment_block(header, what);
+    s.push_str("torque_nm\\speed_radps");
+    for w in &table.speed_radps {
+        let _ = write!(s, ",{}", super::number(*w));
+    }
+    s.push('\n');
+    for (t, row) in table.torque_nm.iter().zip(cells) {
+        s.push_str(&super::number(*t));
+        for v in row {
+            let _ = write!(s, ",{}", super::number(*v));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The CSV files of the table, by file name: `loss_w.csv` and `efficiency.csv` (rows torque,
+/// columns speed, the breakpoints in the first row and column), `speed_breakpoints.csv`
+/// (rad/s and rpm), `torque_breakpoints.csv`, `envelope.csv`.
+pub fn lut_csv_files(table: &LookupTable, header: &ExportHeader) -> Vec<(String, String)> {
+    let mut speeds = comment_block(header, "Speed breakpoints of the lookup table.");
+    speeds.push_str("speed_radps,speed_rpm\n");
+    for w in &table.speed_radps {
+        let _ = writeln!(speeds, "{},{}", super::number(*w), super::number(radps_to_rpm(*w)));
+    }
+    let mut torques = comment_block(header, "Torque breakpoints of the lookup table (negative generating).");
+    torques.push_str("torque_nm\n");
+    for t in &table.torque_nm {
+        let _ = writeln!(torques, "{}", super::number(*t));
+    }
+    let mut envelope = comment_block(header, "The torque envelope: saturate the torque at it.");
+    envelope.push_str("speed_radps,speed_rpm,max_torque_nm\n");
+    for (w, t) in &table.envelope {
+        let _ = writeln!(
+            envelope,
+            "{},{},{}",
+            super::number(*w),
+            super::number(radps_to_rpm(*w)),
+            super::number(*t)
+        );
+    }
+    vec![
+        (
+            "loss_w.csv".into(),
+            matrix_csv(table, &table.loss_w, header, "Motor loss [W] of the fitted model."),
+        ),
+        (
+            "efficiency.csv".into(),
+            matrix_csv(
+                table,
+                &table.efficiency,
+                header,
+                "Motor efficiency [fraction] of the fitted model; 0 where no power flows.",
+            ),
+        ),
+        ("speed_breakpoints.csv".into(), speeds),
+        ("torque_breakpoints.csv".into(), torques),
+        ("envelope.csv".into(), envelope),
+    ]
+}
+
+/// The table as one workbook: sheets `about`, `loss_w`, `efficiency`, `breakpoints`,
+/// `envelope`; `path` names it in errors.
+///
+/// # Errors
+/// [`IoError::Workbook`] when the workbook cannot be built.
+pub fn lut_xlsx(table: &LookupTable, header: &ExportHeader, path: &Path) -> Result<Vec<u8>, IoError> {
+    use rust_xlsxwriter::{DocProperties, ExcelDateTime, Format, Workbook};
+    let err =
+        |e: rust_xlsxwriter::XlsxError| IoError::Workbook { path: path.to_owned(), reason: e.to_string() };
+    let mut workbook = Workbook::new();
+    // A fixed date: the same inputs give the same bytes.
+    let created = ExcelDateTime::from_ymd(2019, 10, 1).map_err(err)?;
+    workbook
+        .set_properties(&DocProperties::new().set_creation_datetime(&created).set_comment("written by evld"));
+    let bold = Format::new().set_bold();
+    let about = workbook.add_worksheet();
+    about.set_name("about").map_err(err)?;
+    let mut lines = vec![
+        "Simulink 2-D Lookup Table of the fitted motor model: loss_w and efficiency, rows torque [N·m] (Breakpoints 1), columns speed [rad/s] (Breakpoints 2); envelope: a 1-D table to saturate the torque.".to_owned(),
+    ];
+    lines.extend(header.lines());
+    for (r, line) in lines.iter().enumerate() {
+        about.write_string(r as u32, 0, line).map_err(err)?;
+    }
+    for (name, cells) in [("loss_w", &table.loss_w), ("efficiency", &table.efficiency)] {
+        let sheet = workbook.add_worksheet();
+        sheet.set_name(name).map_err(err)?;
+        sheet.write_string_with_format(0, 0, "torque_nm\\speed_radps", &bold).map_err(err)?;
+        for (c, w) in table.speed_radps.iter().enumerate() {
+            sheet.write_number_with_format(0, c as u16 + 1, *w, &bold).map_err(err)?;
+        }
+        for (r, (t, row)) in table.torque_nm.iter().zip(cells.iter()).enumerate() {
+            sheet.write_number_with_format(r as u32 + 1, 0, *t, &bold).map_err(err)?;
+            for (c, v) in row.iter().enumerate() {
+                sheet.write_number(r as u32 + 1, c as u16 + 1, *v).map_err(err)?;
+            }
+        }
+    }
+    let sheet = workbook.add_worksheet();
+    sheet.set_name("breakpoints").map_err(err)?;
+    for (c, h) in ["speed_radps", "speed_rpm", "torque_nm"].iter().enumerate() {
+        sheet.write_string_with_format(0, c as u16, *h, &bold).map_err(err)?;
+    }
+    for (r, w) in table.speed_radps.iter().enumerate() {
+        sheet.write_number(r as u32 + 1, 0, *w).map_err(err)?;
+        sheet.write_number(r as u32 + 1, 1, radps_to_rpm(*w)).map_err(err)?;
+    }
+    for (r, t) in table.torque_nm.iter().enumerate() {
+        sheet.write_number(r as u32 + 1, 2, *t).map_err(err)?;
+    }
+    let sheet = workbook.add_worksheet();
+    sheet.set_name("envelope").map_err(err)?;
+    for (c, h) in ["speed_radps", "speed_rpm", "max_torque_nm"].iter().enumerate() {
+        sheet.write_string_with_format(0, c as u16, *h, &bold).map_err(err)?;
+    }
+    for (r, (w, t)) in table.envelope.iter().enumerate() {
+        sheet.write_number(r as u32 + 1, 0, *w).map_err(err)?;
+        sheet.write_number(r as u32 + 1, 1, radps_to_rpm(*w)).map_err(err)?;
+        sheet.write_number(r as u32 + 1, 2, *t).map_err(err)?;
+    }
+    workbook.save_to_buffer().map_err(err)
+}

@@ -1,0 +1,215 @@
+//! `evld export`: every format, for the stand-in (two regions) and a real public map (poly3),
+//! read back outside evld's code path and compared with fit.json's model at every map point
+//! (1e-9 relative): the MATLAB and Python sources by parsing their numbers and evaluating
+//! them here (and the Python module by python3 itself where it is installed), the lookup
+//! table by reading it back at its breakpoints.
+
+mod common;
+
+use calamine::Reader as _;
+use common::{data, evld};
+use evld_fit::FittedLosses;
+use std::path::{Path, PathBuf};
+
+/// (shaft speed [rad/s], torque [N·m]) of loss_map.csv's rows.
+fn map_points(out: &Path) -> Vec<(f64, f64)> {
+    let text = std::fs::read_to_string(out.join("loss_map.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').take(2).map(|x| x.parse().unwrap()).collect();
+            (f[0] * std::f64::consts::PI / 30.0, f[1])
+        })
+        .collect()
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * b.abs().max(1e-6)
+}
+
+/// The numbers inside `[` … `]` after `start`, row by row (rows end at `;` or `]`/newline).
+fn rows_after(text: &str, start: &str, end: &str) -> Vec<Vec<f64>> {
+    let from = text.find(start).unwrap_or_else(|| panic!("no {start:?}")) + start.len();
+    let body = &text[from..from + text[from..].find(end).unwrap()];
+    body.lines()
+        .map(|l| {
+            l.split(|c: char| {
+                c == ' ' || c == ',' || c == '[' || c == ']' || c == ';' || c == '(' || c == ')'
+            })
+            .filter_map(|x| match x.trim() {
+                "True" => Some(1.0),
+                "False" => Some(0.0),
+                x => x.parse::<f64>().ok(),
+            })
+            .collect::<Vec<f64>>()
+        })
+        .filter(|r| !r.is_empty())
+        .collect()
+}
+
+/// The loss the exported tables state, evaluated as the generated code does.
+fn evaluate(terms: &[Vec<f64>], coefficients: &[Vec<f64>], base: Option<f64>, t: f64, w: f64) -> f64 {
+    let region = usize::from(base.is_some_and(|b| w > b) && coefficients.len() > 1);
+    terms
+        .iter()
+        .zip(&coefficients[region])
+        .map(|(term, c)| {
+            let torque = if term[4] > 0.5 { t } else { t.abs() };
+            c * (torque / term[2]).powf(term[0]) * (w / term[3]).powf(term[1])
+        })
+        .sum()
+}
+
+fn calibrate(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let mut all = vec!["calibrate"];
+    all.extend(args);
+    let out_s = out.display().to_string();
+    all.extend(["--no-report", "--out", &out_s]);
+    let o = evld(dir, &all);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    out
+}
+
+#[test]
+fn every_export_reproduces_the_fitted_losses() {
+    let dir = tempfile::tempdir().unwrap();
+    let standin = data("data/motors/s3m3_standin.xlsx").display().to_string();
+    let pm25 = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
+    let pm25_envelope = data("data/motors/public/advisor_mc_pm25_envelope.csv").display().to_string();
+    let fits = [
+        calibrate(dir.path(), "standin", &[&standin, "--regions", "2"]),
+        calibrate(dir.path(), "pm25", &[&pm25, "--envelope", &pm25_envelope, "--model", "poly3"]),
+    ];
+    let python =
+        std::process::Command::new("python3").arg("--version").output().is_ok_and(|o| o.status.success());
+    for out in &fits {
+        let fit_json = out.join("fit.json");
+        let fitted: FittedLosses = evld_io::read_fit_json(&fit_json).unwrap();
+        let points = map_points(out);
+        assert!(points.len() > 50, "{}", points.len());
+        let fit_s = fit_json.display().to_string();
+        for format in ["matlab", "python", "lut-csv", "lut-xlsx", "fastsim", "json"] {
+            let o = evld(dir.path(), &["export", &fit_s, "--to", format]);
+            assert!(o.status.success(), "{format}: {}", common::stderr(&o));
+        }
+        // MATLAB and Python: the numbers they state, evaluated here.
+        let m = std::fs::read_to_string(out.join("motor_loss.m")).unwrap();
+        assert!(m.starts_with("function [loss_w, efficiency] = motor_loss(T_nm, w_radps)"));
+        assert!(m.contains("SHA-256 ") && m.contains("Exported by evld "));
+        let p = std::fs::read_to_string(out.join("motor_loss.py")).unwrap();
+        for (text, terms_at, coefficients_at, base_at, end) in [
+            (&m, "terms = [", "coefficients = [", "base_speed_radps = ", "];"),
+            (&p, "TERMS = [", "COEFFICIENTS = [", "BASE_SPEED_RADPS = ", "\n]"),
+        ] {
+            let terms = rows_after(text, terms_at, end);
+            let coefficients = rows_after(text, coefficients_at, end);
+            let base_line = &text[text.find(base_at).unwrap() + base_at.len()..];
+            let base = base_line
+                .split([';', '\n'])
+                .next()
+                .unwrap()
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|b| b.is_finite());
+            assert_eq!(base, fitted.base_speed_radps());
+            assert_eq!(terms.len(), fitted.basis().terms.len());
+            for &(w, t) in &points {
+                let (a, b) = (evaluate(&terms, &coefficients, base, t, w), fitted.loss_w(t, w));
+                assert!(close(a, b), "{terms_at} at {w}, {t}: {a} against {b}");
+            }
+        }
+        if python {
+            let script = format!(
+                "import sys; sys.path.insert(0, {:?}); import motor_loss as m\nfor w, t in {:?}: print(repr(m.motor_loss(t, w)[0]))",
+                out.display().to_string(),
+                points
+            );
+            let o = std::process::Command::new("python3").args(["-c", &script]).output().unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let values: Vec<f64> =
+                String::from_utf8_lossy(&o.stdout).lines().map(|l| l.parse().unwrap()).collect();
+            assert_eq!(values.len(), points.len());
+            for (&(w, t), v) in points.iter().zip(values) {
+                assert!(close(v, fitted.loss_w(t, w)), "python at {w}, {t}: {v}");
+            }
+        }
+        // The lookup table, read back at its breakpoints.
+        let loss_csv = std::fs::read_to_string(out.join("lut/loss_w.csv")).unwrap();
+        let mut lines = loss_csv.lines().filter(|l| !l.starts_with('#'));
+        let speeds: Vec<f64> = lines.next().unwrap().split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+        let mut rows = 0;
+        for line in lines {
+            let cells: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            for (w, v) in speeds.iter().zip(&cells[1..]) {
+                assert!(close(*v, fitted.loss_w(cells[0], *w)), "LUT at {w}, {}", cells[0]);
+            }
+            rows += 1;
+        }
+        assert!(rows > 10 && speeds.len() > 10, "{rows} × {}", speeds.len());
+        let envelope = std::fs::read_to_string(out.join("lut/envelope.csv")).unwrap();
+        assert!(envelope.contains("speed_radps,speed_rpm,max_torque_nm"));
+        let mut book: calamine::Xlsx<_> = calamine::open_workbook(out.join("motor_loss_lut.xlsx")).unwrap();
+        let sheet = book.worksheet_range("loss_w").unwrap();
+        let (height, width) = sheet.get_size();
+        assert_eq!((height - 1, width - 1), (rows, speeds.len()));
+        for r in 1..height {
+            let t = sheet.get((r, 0)).and_then(calamine::DataType::as_f64).unwrap();
+            for c in 1..width {
+                let w = sheet.get((0, c)).and_then(calamine::DataType::as_f64).unwrap();
+                let v = sheet.get((r, c)).and_then(calamine::DataType::as_f64).unwrap();
+                assert!(close(v, fitted.loss_w(t, w)), "xlsx at {w}, {t}");
+            }
+        }
+        assert!(book.worksheet_range("envelope").is_ok() && book.worksheet_range("about").is_ok());
+        // FASTSim: eleven efficiencies at its power fractions, each a fraction.
+        let yaml = std::fs::read_to_string(out.join("fastsim_mc.yaml")).unwrap();
+        let eff = rows_after(&yaml, "mc_eff_map:", "\n");
+        assert_eq!(eff[0].len(), 11, "{yaml}");
+        assert!(eff[0].iter().all(|e| *e > 0.0 && *e < 1.0), "{yaml}");
+        assert!(
+            yaml.contains("mc_pwr_out_perc: [0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0]")
+        );
+        // json: fit.json's model object.
+        let model: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("model.json")).unwrap()).unwrap();
+        let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(&fit_json).unwrap()).unwrap();
+        assert_eq!(model, fit["model"]);
+    }
+    // Exports of the same fit are byte-identical.
+    let first = std::fs::read(fits[0].join("motor_loss_lut.xlsx")).unwrap();
+    let o =
+        evld(dir.path(), &["export", &fits[0].join("fit.json").display().to_string(), "--to", "lut-xlsx"]);
+    assert!(o.status.success());
+    assert!(first == std::fs::read(fits[0].join("motor_loss_lut.xlsx")).unwrap());
+}
+
+/// A fit.json without its model, a MATLAB file not named after its function and a bad grid
+/// step are refused, naming the file or option.
+#[test]
+fn bad_exports_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = common::write(dir.path(), "old.json", "{\"basis_terms\": [], \"regions\": []}");
+    let o = evld(dir.path(), &["export", &old, "--to", "matlab"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(common::stderr(&o).contains("old.json: no `model` (schema version 0"), "{}", common::stderr(&o));
+    let out = calibrate(dir.path(), "fit", &[]);
+    let fit = out.join("fit.json").display().to_string();
+    let o = evld(
+        dir.path(),
+        &["export", &fit, "--to", "matlab", "--out", &dir.path().join("loss.m").display().to_string()],
+    );
+    assert!(
+        common::stderr(&o).contains("must be named after its function: motor_loss.m"),
+        "{}",
+        common::stderr(&o)
+    );
+    let o = evld(dir.path(), &["export", &fit, "--to", "lut-csv", "--grid-step-nm", "0"]);
+    assert!(
+        common::stderr(&o).contains("the torque step 0 must be a finite number above 0"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert!(!out.join("lut").exists());
+}
