@@ -70,15 +70,23 @@ pub struct GridDatasheet {
     pub cells: Vec<Vec<Option<f64>>>,
 }
 
-/// Serialise grid datasheets as one workbook (one sheet each); `path` is for messages.
-pub fn grid_xlsx(path: &std::path::Path, sheets: &[GridDatasheet]) -> Result<Vec<u8>, IoError> {
-    use rust_xlsxwriter::{DocProperties, ExcelDateTime, Format, Workbook};
-    let err =
-        |e: rust_xlsxwriter::XlsxError| IoError::Workbook { path: path.to_owned(), reason: e.to_string() };
+/// A workbook whose properties carry a fixed date, so that the same content gives the same
+/// bytes.
+pub(crate) fn reproducible_workbook() -> Result<rust_xlsxwriter::Workbook, rust_xlsxwriter::XlsxError> {
+    use rust_xlsxwriter::{DocProperties, ExcelDateTime, Workbook};
     let mut workbook = Workbook::new();
-    let created = ExcelDateTime::from_ymd(2019, 10, 1).map_err(err)?;
+    let created = ExcelDateTime::from_ymd(2019, 10, 1)?;
     workbook
         .set_properties(&DocProperties::new().set_creation_datetime(&created).set_comment("written by evld"));
+    Ok(workbook)
+}
+
+/// Serialise grid datasheets as one workbook (one sheet each); `path` is for messages.
+pub fn grid_xlsx(path: &std::path::Path, sheets: &[GridDatasheet]) -> Result<Vec<u8>, IoError> {
+    use rust_xlsxwriter::Format;
+    let err =
+        |e: rust_xlsxwriter::XlsxError| IoError::Workbook { path: path.to_owned(), reason: e.to_string() };
+    let mut workbook = reproducible_workbook().map_err(err)?;
     let bold = Format::new().set_bold();
     for grid in sheets {
         let sheet = workbook.add_worksheet();

@@ -171,14 +171,10 @@ pub fn lut_csv_files(table: &LookupTable, header: &ExportHeader) -> Vec<(String,
 /// # Errors
 /// [`IoError::Workbook`] when the workbook cannot be built.
 pub fn lut_xlsx(table: &LookupTable, header: &ExportHeader, path: &Path) -> Result<Vec<u8>, IoError> {
-    use rust_xlsxwriter::{DocProperties, ExcelDateTime, Format, Workbook};
+    use rust_xlsxwriter::Format;
     let err =
         |e: rust_xlsxwriter::XlsxError| IoError::Workbook { path: path.to_owned(), reason: e.to_string() };
-    let mut workbook = Workbook::new();
-    // A fixed date: the same inputs give the same bytes.
-    let created = ExcelDateTime::from_ymd(2019, 10, 1).map_err(err)?;
-    workbook
-        .set_properties(&DocProperties::new().set_creation_datetime(&created).set_comment("written by evld"));
+    let mut workbook = crate::reproducible_workbook().map_err(err)?;
     let bold = Format::new().set_bold();
     let about = workbook.add_worksheet();
     about.set_name("about").map_err(err)?;
