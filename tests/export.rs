@@ -1,7 +1,7 @@
 //! `evld export`: every format, for the stand-in (two regions) and a real public map (poly3),
 //! read back outside evld's code path and compared with fit.json's model at every map point
 //! (1e-9 relative): the MATLAB and Python sources by parsing their numbers and evaluating
-//! them here (and the Python module by python3 itself where it is installed), the lookup
+//! them here (and by python3 and GNU Octave themselves where they are installed), the lookup
 //! table by reading it back at its breakpoints.
 
 mod common;
@@ -81,8 +81,10 @@ fn every_export_reproduces_the_fitted_losses() {
         calibrate(dir.path(), "standin", &[&standin, "--regions", "2"]),
         calibrate(dir.path(), "pm25", &[&pm25, "--envelope", &pm25_envelope, "--model", "poly3"]),
     ];
-    let python =
-        std::process::Command::new("python3").arg("--version").output().is_ok_and(|o| o.status.success());
+    let runs = |program: &str| {
+        std::process::Command::new(program).arg("--version").output().is_ok_and(|o| o.status.success())
+    };
+    let (python, octave) = (runs("python3"), runs("octave"));
     for out in &fits {
         let fit_json = out.join("fit.json");
         let fitted: FittedLosses = evld_io::read_fit_json(&fit_json).unwrap();
@@ -133,6 +135,27 @@ fn every_export_reproduces_the_fitted_losses() {
             assert_eq!(values.len(), points.len());
             for (&(w, t), v) in points.iter().zip(values) {
                 assert!(close(v, fitted.loss_w(t, w)), "python at {w}, {t}: {v}");
+            }
+        }
+        if octave {
+            // GNU Octave runs the MATLAB file itself, on every map point at once.
+            let (ws, ts): (Vec<String>, Vec<String>) =
+                points.iter().map(|(w, t)| (format!("{w:?}"), format!("{t:?}"))).unzip();
+            let script = format!(
+                "cd('{}'); l = motor_loss([{}], [{}]); printf('%.17g\\n', l);",
+                out.display(),
+                ts.join(" "),
+                ws.join(" ")
+            );
+            let o = std::process::Command::new("octave")
+                .args(["--no-gui", "--quiet", "--eval", &script])
+                .output()
+                .unwrap();
+            let values: Vec<f64> =
+                String::from_utf8_lossy(&o.stdout).lines().filter_map(|l| l.trim().parse().ok()).collect();
+            assert_eq!(values.len(), points.len(), "{}", String::from_utf8_lossy(&o.stderr));
+            for (&(w, t), v) in points.iter().zip(values) {
+                assert!(close(v, fitted.loss_w(t, w)), "octave at {w}, {t}: {v}");
             }
         }
         // The lookup table, read back at its breakpoints.
