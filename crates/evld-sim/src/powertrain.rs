@@ -6,7 +6,7 @@
 
 use crate::battery::{BatteryDraw, battery_current};
 use crate::driver::driver_gains;
-use crate::envelope::{Interpolation, LimitLines, MotorEnvelope, segment_from};
+use crate::envelope::{Interpolation, MotorEnvelope, segment_from};
 use crate::exact::{is_nonzero, same_bits};
 use crate::losses::LossBreakdown;
 use crate::motor::Motor;
@@ -52,8 +52,6 @@ pub(crate) struct Powertrain {
     losses: MotorLosses,
     pub(crate) battery: BatteryParams,
     pub(crate) inverse_charge_per_as: f64,
-    /// The envelope's limit lines.
-    pub(crate) lines: LimitLines,
 }
 
 /// The motor and battery at one sample, from torque and shaft speed.
@@ -99,7 +97,6 @@ impl Powertrain {
             losses: motor.losses.clone(),
             battery,
             inverse_charge_per_as: 1.0 / (battery.capacity_ah * 3600.0),
-            lines: LimitLines::from_envelope(envelope),
         }
     }
 
@@ -126,6 +123,12 @@ impl Powertrain {
             }
             Interpolation::Linear => self.force_lines.force_at(speed_mps, cursor),
         }
+    }
+
+    /// The envelope's torque at `shaft_radps` with the mode's interpolation (0 beyond its
+    /// top speed), searching from `segment` [N·m].
+    pub(crate) fn envelope_torque_nm(&self, shaft_radps: f64, segment: &mut usize) -> f64 {
+        self.envelope.torque_at_from(shaft_radps.max(0.0), self.choices.envelope_interpolation, segment)
     }
 
     /// (available torque [N·m], braking limit [N]) for a traction limit.

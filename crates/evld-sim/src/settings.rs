@@ -70,7 +70,7 @@ pub struct ModeChoices {
     /// is a stop.
     pub hold_at_standstill: bool,
     /// The limit lines come from the cycle's own maxima (T_max = max T, P_max = max P_mech,
-    /// both zero at the top-speed sample) instead of the envelope.
+    /// both zero at the top-speed sample) instead of following the envelope itself.
     pub limit_lines_from_cycle: bool,
     /// Losses counted only where v > 0, instead of wherever the machine turns or carries
     /// torque.

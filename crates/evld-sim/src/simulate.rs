@@ -138,31 +138,36 @@ fn check_driver(
     check_loop_stability(&pt.gains, g, steps, settings.driver)
 }
 
-/// The torque and power limit lines of every record: the envelope's or (where the mode
-/// says so, as the thesis does) the cycle's maxima — T_max = max T, P_max = max P_mech,
-/// constant torque up to P_max/T_max, constant power above — with both lines zero at the
-/// top-speed sample (the first, if several).
+/// The torque and power limit lines of every record: the envelope itself at the record's
+/// shaft speed (torque T_env(ω), power T_env(ω)·ω, zero beyond the top speed), or (where
+/// the mode says so, as the thesis does) the cycle's maxima — T_max = max T, P_max = max
+/// P_mech, constant torque up to P_max/T_max, constant power above — with both lines zero at
+/// the top-speed sample (the first, if several).
 fn set_limit_lines(pt: &Powertrain, records: &mut [StepRecord]) {
-    let raise = |m: f64, x: f64| if x > m { x } else { m };
-    let (lines, top_speed_sample) = if pt.choices.limit_lines_from_cycle {
-        let lines = LimitLines {
-            torque_nm: records.iter().fold(0.0, |m, r| raise(m, r.torque_nm)),
-            power_w: records.iter().fold(0.0, |m, r| raise(m, r.mechanical_power_w)),
-            max_speed_radps: f64::INFINITY,
-        };
-        let mut top = (f64::NEG_INFINITY, 0);
-        for (k, r) in records.iter().enumerate() {
-            if r.shaft_speed_radps > top.0 {
-                top = (r.shaft_speed_radps, k);
-            }
+    if !pt.choices.limit_lines_from_cycle {
+        let mut segment = 0;
+        for r in records.iter_mut() {
+            let torque_nm = pt.envelope_torque_nm(r.shaft_speed_radps, &mut segment);
+            r.torque_limit_line_nm = torque_nm;
+            r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
         }
-        (lines, Some(top.1))
-    } else {
-        (pt.lines, None)
+        return;
+    }
+    let raise = |m: f64, x: f64| if x > m { x } else { m };
+    let lines = LimitLines {
+        torque_nm: records.iter().fold(0.0, |m, r| raise(m, r.torque_nm)),
+        power_w: records.iter().fold(0.0, |m, r| raise(m, r.mechanical_power_w)),
+        max_speed_radps: f64::INFINITY,
     };
+    let mut top = (f64::NEG_INFINITY, 0);
+    for (k, r) in records.iter().enumerate() {
+        if r.shaft_speed_radps > top.0 {
+            top = (r.shaft_speed_radps, k);
+        }
+    }
     for (k, r) in records.iter_mut().enumerate() {
         (r.torque_limit_line_nm, r.power_limit_line_w) =
-            if top_speed_sample == Some(k) { (0.0, 0.0) } else { lines.at(r.shaft_speed_radps) };
+            if k == top.1 { (0.0, 0.0) } else { lines.at(r.shaft_speed_radps) };
     }
 }
 
@@ -199,6 +204,29 @@ mod tests {
         let vehicle = Vehicle::new(thesis_city_car()).unwrap();
         let cycles = ["wltc_class3b", "udds", "us06", "nedc"].into_iter().map(common::cycle).collect();
         (common::standin_motor(), vehicle, cycles)
+    }
+
+    /// Physics: the limit lines are the envelope itself — a rising, wobbling envelope too —
+    /// torque T_env(ω) and power T_env(ω)·ω at every record's shaft speed.
+    #[test]
+    fn the_limit_lines_follow_the_envelope() {
+        let (_, vehicle, cycles) = fixtures();
+        let rpm = std::f64::consts::PI / 30.0;
+        let envelope = crate::envelope::MotorEnvelope::new(
+            [0.0, 750.0, 3000.0, 3100.0, 6000.0, 12_000.0].iter().map(|n| n * rpm).collect(),
+            vec![70.0, 82.0, 80.0, 80.5, 40.0, 19.0],
+        )
+        .unwrap();
+        let motor = Motor { envelope: envelope.clone(), losses: crate::losses::LossModel::THESIS.into() };
+        let trace = simulate(&vehicle, &motor, &cycles[0], &SimSettings::default()).unwrap();
+        for r in trace.steps() {
+            let t = envelope.torque_at(r.shaft_speed_radps, crate::envelope::Interpolation::Linear);
+            assert_eq!(r.torque_limit_line_nm.to_bits(), t.to_bits(), "{}", r.shaft_speed_radps);
+            assert!(
+                (r.power_limit_line_w - t * r.shaft_speed_radps).abs()
+                    <= 1e-9 * r.power_limit_line_w.max(1.0)
+            );
+        }
     }
 
     /// The re-associated speed update of the usual sample against the exact step on every
