@@ -399,3 +399,31 @@ fn gains_tune_and_an_unstable_driver() {
         "{stderr}"
     );
 }
+
+/// A battery that runs empty is a warning with the time it happens, and summary.json says so.
+#[test]
+fn a_battery_that_runs_empty_is_a_warning_with_its_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let bundled = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    let start = bundled.find("[battery]").unwrap();
+    let small = format!(
+        "{}[battery]\ncapacity_ah = 2.0\nopen_circuit_voltage_v = 350.0\ninternal_resistance_ohm = 0.1\ninitial_soc_pct = 50.0\n",
+        &bundled[..start]
+    );
+    let car = write(dir.path(), "small.toml", &small);
+    let out = dir.path().join("empty");
+    let o = evld(
+        dir.path(),
+        &["simulate", "--vehicle", &car, "--no-report", "--out", &out.display().to_string()],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let stderr = common::stderr(&o);
+    assert!(stderr.contains("warning: battery empty at t = "), "{stderr}");
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let t = s["trace_check"]["battery_empty_at_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1800.0 && stderr.contains(&format!("t = {t:.0} s")), "{t}: {stderr}");
+    // A state of charge below 0 % is never printed as a result.
+    assert!(s["final_soc_pct"].is_null(), "{s}");
+    assert!(stdout(&o).contains("empty (below 0 %)"), "{}", stdout(&o));
+}

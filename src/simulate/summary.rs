@@ -100,8 +100,15 @@ pub(crate) fn summary_columns(thesis_setup: bool) -> &'static [&'static str] {
 pub(crate) fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool) -> Vec<Vec<String>> {
     let mut rows: Vec<Vec<String>> = summary_with_thesis(s, driver)
         .into_iter()
-        .map(|(_, label, value, thesis)| {
-            let mut row = vec![label.to_owned(), format_value(value)];
+        .map(|(key, label, value, thesis)| {
+            // A state of charge below 0 % is not a result: the battery ran empty (the
+            // warning says when).
+            let shown = if key == "final_soc_pct" && value < 0.0 {
+                "empty (below 0 %)".to_owned()
+            } else {
+                format_value(value)
+            };
+            let mut row = vec![label.to_owned(), shown];
             if thesis_setup {
                 row.push(thesis.map(format_value).unwrap_or_default());
                 row.push(thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default());
@@ -265,7 +272,13 @@ impl<'a> SummaryJson<'a> {
 
     /// The file's bytes: pretty-printed, keys sorted at every level, a final newline.
     pub(crate) fn to_vec_pretty(&self) -> serde_json::Result<Vec<u8>> {
-        let mut bytes = serde_json::to_vec_pretty(&serde_json::to_value(self)?)?;
+        let mut value = serde_json::to_value(self)?;
+        // A battery that ran empty has no final state of charge to report (null), only the
+        // time it ran empty (trace_check.battery_empty_at_s).
+        if self.trace_check.battery_empty_at_s.is_some() {
+            value["final_soc_pct"] = serde_json::Value::Null;
+        }
+        let mut bytes = serde_json::to_vec_pretty(&value)?;
         bytes.push(b'\n');
         Ok(bytes)
     }

@@ -206,6 +206,24 @@ mod tests {
         (common::standin_motor(), vehicle, cycles)
     }
 
+    /// Books that do not close are an error, never a result: one record's force changed
+    /// after the run breaks them.
+    #[test]
+    fn broken_energy_books_are_an_error() {
+        let (motor, vehicle, cycles) = fixtures();
+        let settings = SimSettings::default();
+        let trace = simulate(&vehicle, &motor, &cycles[0], &settings).unwrap();
+        let pt = Powertrain::new(&vehicle, &motor, settings);
+        let mut records = trace.records().to_vec();
+        assert!(check_energy_books(&pt, &records).is_ok());
+        records[300].applied_force_n += 50.0;
+        let e = check_energy_books(&pt, &records).unwrap_err();
+        assert!(
+            matches!(e, SimError::EnergyBalance { .. }) && e.to_string().contains("internal error"),
+            "{e}"
+        );
+    }
+
     /// Physics: the limit lines are the envelope itself — a rising, wobbling envelope too —
     /// torque T_env(ω) and power T_env(ω)·ω at every record's shaft speed.
     #[test]
