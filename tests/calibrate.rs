@@ -214,6 +214,9 @@ fn report_is_complete_reproducible_and_relative() {
         "efficiency_map.png",
         "efficiency_error_map.png",
         "residual_histogram.png",
+        "loss_maps.svg",
+        "efficiency_map.svg",
+        "residual_histogram.svg",
     ];
     let mut runs = Vec::new();
     for _ in 0..2 {
@@ -234,6 +237,7 @@ fn report_is_complete_reproducible_and_relative() {
     assert!(
         html.contains("Cycle check") && html.contains("s3m3_standin.xlsx") && html.contains("constant_power")
     );
+    common::assert_report_page(&out);
 }
 
 #[test]

@@ -194,12 +194,13 @@ fn simulate_report_is_written_and_reproducible() {
         }
         first = Some(files);
     }
+    common::assert_report_page(&out);
     // The page carries the trace-miss checks, the driver and the loss source.
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     for needle in [
         "Did the run drive the cycle?",
         "distance driven against the cycle&#39;s [km]",
-        "evld&#39;s default driver for this car and motor",
+        "evld&#39;s default driver for this car and motor, Kp",
         "(source: coefficients)",
     ] {
         assert!(html.contains(needle) || html.contains(&needle.replace("&#39;", "'")), "{needle}: {html}");

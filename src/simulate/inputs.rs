@@ -69,8 +69,8 @@ impl SimInputs {
     pub fn gains_line(&self) -> String {
         let (g, n) = (self.gains.gains, self.gains.normalised());
         let source = match self.gains.source {
-            GainSource::VehicleFile => "from the vehicle file",
-            GainSource::Default if self.settings.mode == Mode::Thesis => "the printed thesis program's",
+            GainSource::VehicleFile => "the vehicle file's gains",
+            GainSource::Default if self.settings.mode == Mode::Thesis => "the printed thesis program's gains",
             GainSource::Default => "evld's default driver for this car and motor",
         };
         let unit = match self.settings.driver {
@@ -78,7 +78,7 @@ impl SimInputs {
             DriverModel::Force => "N",
         };
         format!(
-            "driver: gains {source}: Kp {:.4}, Ki {:.4}, Kd {:.4} ({unit} per m/s, m, m/s²); per unit of acceleration authority g·Kp {:.4} 1/s, g·Ki {:.4} 1/s², g·Kd {:.4}",
+            "driver: {source}, Kp {:.4}, Ki {:.4}, Kd {:.4} ({unit} per m/s, m, m/s²); per unit of acceleration authority g·Kp {:.4} 1/s, g·Ki {:.4} 1/s², g·Kd {:.4}",
             g.kp, g.ki, g.kd, n.kp, n.ki, n.kd
         )
     }

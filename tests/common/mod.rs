@@ -46,3 +46,37 @@ pub fn write(dir: &Path, name: &str, text: &str) -> String {
     std::fs::write(&p, text).unwrap();
     p.display().to_string()
 }
+
+/// A report page is self-contained and fit for a phone and for print: the viewport meta, the
+/// bundled font beside it by `@font-face`, print rules, every `src`/`href` a relative file
+/// that exists beside it, and an SVG beside every PNG.
+pub fn assert_report_page(dir: &Path) {
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    for needle in [
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">",
+        "@font-face{font-family:'DejaVu Sans';src:url('DejaVuSans.ttf')",
+        "@media print{",
+        "break-inside:avoid",
+        "<div class=\"scroll\"><table>",
+        "<h2>Abbreviations</h2>",
+    ] {
+        assert!(html.contains(needle), "{needle} missing from {}", dir.display());
+    }
+    assert!(dir.join("DejaVuSans.ttf").exists() && dir.join("LICENSE-DejaVu.txt").exists());
+    for attr in ["src=\"", "href=\""] {
+        for piece in html.split(attr).skip(1) {
+            let target = &piece[..piece.find('"').unwrap()];
+            assert!(!target.starts_with('/') && !target.contains("://"), "{target}: not relative");
+            assert!(dir.join(target).exists(), "{target} does not exist beside the page");
+        }
+    }
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "png") {
+            let svg = path.with_extension("svg");
+            let text =
+                std::fs::read_to_string(&svg).unwrap_or_else(|_| panic!("{} has no SVG", path.display()));
+            assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"), "{}", svg.display());
+        }
+    }
+}

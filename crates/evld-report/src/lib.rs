@@ -40,11 +40,13 @@ pub type ReportFiles = Vec<(String, Vec<u8>)>;
 
 /// The calibrate report: `index.html` and one PNG per [`CalibrateFigure`].
 pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportError> {
-    let mut files = Vec::with_capacity(CalibrateFigure::ALL.len() + 1);
+    let mut files = Vec::with_capacity(2 * CalibrateFigure::ALL.len() + 3);
     for figure in CalibrateFigure::ALL {
-        let bytes = render::png(figure.file_name(), |root| figure.draw(root, report))?;
-        files.push((figure.file_name().to_owned(), bytes));
+        let name = figure.file_name();
+        files.push((name.to_owned(), render::png(name, |root| figure.draw(root, report))?));
+        files.push((svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()));
     }
+    push_font(&mut files);
     let mut page = html::Page::new(&format!("Loss-model calibration: {}", report.title));
     page.table(&report.header);
     page.table(&report.counts);
@@ -65,19 +67,22 @@ pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportE
     }
     page.heading("Figures");
     for figure in CalibrateFigure::ALL {
-        page.figure(figure.file_name(), figure.caption());
+        page.figure(figure.file_name(), &svg_name(figure.file_name()), figure.caption());
     }
+    page.glossary(CALIBRATE_TERMS);
     files.push(("index.html".to_owned(), page.finish().into_bytes()));
     Ok(files)
 }
 
 /// The simulate report: `index.html` and one PNG per [`SimulateFigure`].
 pub fn simulate_report(report: &SimulateReport) -> Result<ReportFiles, ReportError> {
-    let mut files = Vec::with_capacity(SimulateFigure::ALL.len() + 1);
+    let mut files = Vec::with_capacity(2 * SimulateFigure::ALL.len() + 3);
     for figure in SimulateFigure::ALL {
-        let bytes = render::png(figure.file_name(), |root| figure.draw(root, report))?;
-        files.push((figure.file_name().to_owned(), bytes));
+        let name = figure.file_name();
+        files.push((name.to_owned(), render::png(name, |root| figure.draw(root, report))?));
+        files.push((svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()));
     }
+    push_font(&mut files);
     let mut page = html::Page::new(&report.title);
     page.table(&report.header);
     page.heading("Summary");
@@ -86,15 +91,59 @@ pub fn simulate_report(report: &SimulateReport) -> Result<ReportFiles, ReportErr
     page.table(&report.trace);
     page.heading("Figures");
     for figure in SimulateFigure::ALL {
-        page.figure(figure.file_name(), figure.caption());
+        page.figure(figure.file_name(), &svg_name(figure.file_name()), figure.caption());
     }
+    page.glossary(SIMULATE_TERMS);
     files.push(("index.html".to_owned(), page.finish().into_bytes()));
     Ok(files)
 }
 
+/// The vector copy's name of a PNG figure.
+fn svg_name(png: &str) -> String {
+    format!("{}.svg", png.strip_suffix(".png").unwrap_or(png))
+}
+
+/// The page's font and its licence, beside the page (the page's `@font-face`).
+fn push_font(files: &mut ReportFiles) {
+    files.push((style::FONT_FILE.to_owned(), style::FONT.to_vec()));
+    files.push((style::FONT_LICENSE_FILE.to_owned(), style::FONT_LICENSE.to_vec()));
+}
+
+/// The abbreviations of a calibrate report, each defined once.
+const CALIBRATE_TERMS: &[(&str, &str)] = &[
+    (
+        "SEM",
+        "single efficiency measurement: the loss derived from one efficiency point, P_mech·(1/η − 1) motoring, |P_mech|·(1 − η) generating",
+    ),
+    (
+        "CT / CP",
+        "the constant-torque region (up to and including the base speed) and the constant-power region above it",
+    ),
+    ("RMSE", "root-mean-square error of the fitted loss against the SEM loss"),
+    ("R²", "coefficient of determination of the fitted loss"),
+    ("CV", "cross-validation: the RMSE on points left out of the fit (k-fold and leave-one-speed-out)"),
+    ("AIC / BIC", "Akaike / Bayesian information criteria of a candidate model (lower is better)"),
+    ("CI 95 %", "half-width of the coefficient's 95 % confidence interval"),
+    ("pp", "percentage points (differences of efficiencies in %)"),
+    (
+        "—",
+        "no value applies: a coefficient held at its bound has no confidence interval; a row without that quantity",
+    ),
+];
+
+/// The abbreviations of a simulate report.
+const SIMULATE_TERMS: &[(&str, &str)] = &[
+    ("PID", "the driver: a proportional–integral–derivative controller on the speed error"),
+    ("EV Model 1 / 2", "the PID's output is a pedal in % of the full torque (1) or the tractive force (2)"),
+    ("SOC", "the battery's state of charge"),
+    ("CT / CP", "constant torque / constant power (the motor's limit lines)"),
+    ("RMS", "root mean square"),
+    ("—", "no value applies (e.g. a quantity the thesis's Table 5 does not give)"),
+];
+
 /// A one-table page (the multi-map calibration summary).
 pub fn summary_page(title: &str, table: &Table) -> String {
-    let mut page = html::Page::new(title);
+    let mut page = html::Page::without_font(title);
     page.table(table);
     page.finish()
 }

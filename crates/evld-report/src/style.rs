@@ -5,7 +5,13 @@ use std::sync::Once;
 
 /// DejaVu Sans (Bitstream Vera licence, see fonts/LICENSE-DejaVu.txt), compiled in so that
 /// text renders on a machine without system fonts.
-const FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+pub(crate) const FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+/// The font's file name beside a report page.
+pub(crate) const FONT_FILE: &str = "DejaVuSans.ttf";
+/// The font's licence, which travels with it.
+pub(crate) const FONT_LICENSE: &[u8] = include_bytes!("../fonts/LICENSE-DejaVu.txt");
+/// The licence's file name beside a report page.
+pub(crate) const FONT_LICENSE_FILE: &str = "LICENSE-DejaVu.txt";
 
 /// The family name figures use.
 pub const FAMILY: &str = "sans-serif";

@@ -170,7 +170,12 @@ fn reports_are_reproducible_and_self_contained() {
     assert!(!html.contains("<script") && !html.contains("http://") && !html.contains("https://"));
     let s = simulate_report(&simulate_data()).unwrap();
     assert_eq!(s, simulate_report(&simulate_data()).unwrap());
-    assert_eq!(s.len(), SimulateFigure::ALL.len() + 1);
+    // A PNG and an SVG per figure, the font and its licence, the page.
+    assert_eq!(s.len(), 2 * SimulateFigure::ALL.len() + 3);
+    for figure in SimulateFigure::ALL {
+        let svg = figure.file_name().replace(".png", ".svg");
+        assert!(s.iter().any(|(n, _)| *n == svg), "{svg} missing");
+    }
 }
 
 #[test]
