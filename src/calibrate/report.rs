@@ -264,6 +264,13 @@ pub(crate) fn build(
     Ok((
         CalibrateReport {
             title: file_name(&run.map_path),
+            subject: format!(
+                "{}, {}, {} region{}",
+                file_name(&run.map_path),
+                fit.basis.name,
+                fit.regions.len(),
+                if fit.regions.len() == 1 { "" } else { "s" }
+            ),
             header,
             counts,
             coefficients,

@@ -44,6 +44,8 @@ pub struct ModelGrid {
 pub struct CalibrateReport {
     /// Page title (the map's file name).
     pub title: String,
+    /// What the figures' titles name: the map and the model (`pm25.csv, thesis, 2 regions`).
+    pub subject: String,
     /// Inputs, versions and settings.
     pub header: Table,
     /// Point counts and what was left out.
@@ -79,7 +81,7 @@ pub struct CalibrateReport {
 pub enum CalibrateFigure {
     /// SEM loss map and fitted loss model, side by side.
     LossMaps,
-    /// Residual (SEM − fitted) at each point.
+    /// Loss error (fitted − SEM) at each point.
     ResidualMap,
     /// SEM against fitted loss.
     Parity,
@@ -118,17 +120,21 @@ impl CalibrateFigure {
     pub fn caption(self) -> &'static str {
         match self {
             Self::LossMaps => {
-                "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left) and from the fitted model (right), on one colour scale."
+                "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left) and from the fitted model (right), on one colour scale; the page's title names the map and the model."
             }
-            Self::ResidualMap => "Residual SEM − fitted loss at each map point.",
+            Self::ResidualMap => {
+                "Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured)."
+            }
             Self::Parity => "SEM loss against fitted loss; points on the diagonal are fitted exactly.",
             Self::EfficiencyMap => {
                 "Efficiency of the fitted model inside the envelope, with the map's points and the base speed."
             }
             Self::EfficiencyErrorMap => {
-                "Efficiency error of the fitted model against the map, in percentage points."
+                "Efficiency error at each map point: fitted − map efficiency, in percentage points (pp)."
             }
-            Self::ResidualHistogram => "Distribution of the loss residuals.",
+            Self::ResidualHistogram => {
+                "Distribution of the loss errors, fitted − SEM; the counts are points."
+            }
         }
     }
 
@@ -141,9 +147,16 @@ impl CalibrateFigure {
                 let pts: Vec<(f64, f64, f64)> = r
                     .points
                     .iter()
-                    .map(|p| (p.speed_rpm, p.torque_nm, p.sem_loss_w - p.fitted_loss_w))
+                    .map(|p| (p.speed_rpm, p.torque_nm, p.fitted_loss_w - p.sem_loss_w))
                     .collect();
-                point_map(root, r, "Loss residual (SEM − fitted)", &pts, Scale::Diverging, "residual [W]")
+                point_map(
+                    root,
+                    r,
+                    "Loss error (fitted − SEM)",
+                    &pts,
+                    Scale::Diverging,
+                    "fitted − SEM loss [W]",
+                )
             }
             Self::Parity => parity(root, r),
             Self::EfficiencyMap => efficiency_map(root, r),
@@ -159,15 +172,20 @@ impl CalibrateFigure {
                     "Efficiency error (fitted − map)",
                     &pts,
                     Scale::Diverging,
-                    "error [percentage points]",
+                    "fitted − map efficiency [pp]",
                 )
             }
             Self::ResidualHistogram => {
-                let res: Vec<f64> = r.points.iter().map(|p| p.sem_loss_w - p.fitted_loss_w).collect();
-                histogram(root, "Loss residuals", "residual SEM − fitted [W]", &res, 30)
+                let res: Vec<f64> = r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w).collect();
+                histogram(root, &titled("Loss errors", r), "fitted − SEM loss [W]", &res, 30)
             }
         }
     }
+}
+
+/// A figure's title naming the map and the model: `Loss maps — pm25.csv, thesis, 2 regions`.
+fn titled(title: &str, r: &CalibrateReport) -> String {
+    if r.subject.is_empty() { title.to_owned() } else { format!("{title} — {}", r.subject) }
 }
 
 fn plane_axes(r: &CalibrateReport, title: &str) -> Axes {
@@ -183,6 +201,7 @@ fn plane_axes(r: &CalibrateReport, title: &str) -> Axes {
         x: (0.0, 1.03 * x_max.max(1.0)),
         y: (y_lo, 1.06 * t_max.max(1.0)),
         legend: LegendAt::UpperRight,
+        y_counts: false,
     }
 }
 
@@ -221,7 +240,7 @@ fn point_map<DB: DrawingBackend>(
     scale: Scale,
     bar: &str,
 ) -> DrawResult {
-    let axes = plane_axes(r, title);
+    let axes = plane_axes(r, &titled(title, r));
     let ov = overlays(r, &axes);
     let layer = MapLayer {
         cells: None,
@@ -284,7 +303,7 @@ fn efficiency_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Calibra
     // Show the informative top of the scale: low-load, low-efficiency cells saturate.
     let hi = values.iter().copied().fold(0.0, f64::max);
     let lo = (hi - 30.0).max(values.iter().copied().fold(f64::INFINITY, f64::min)).min(hi - 1.0);
-    let axes = plane_axes(r, "Efficiency of the fitted model");
+    let axes = plane_axes(r, &titled("Efficiency of the fitted model", r));
     let mut ov = overlays(r, &axes);
     ov.push(Series {
         label: "map points".into(),
@@ -324,12 +343,13 @@ fn region_notes<DB: DrawingBackend>(strip: &DrawingArea<DB, Shift>, r: &Calibrat
 fn parity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
     let (lo, hi) = padded(r.points.iter().flat_map(|p| [p.sem_loss_w, p.fitted_loss_w]));
     let axes = Axes {
-        title: "Parity: SEM against fitted loss".into(),
+        title: titled("Parity: SEM against fitted loss", r),
         x_label: "SEM loss from the map [W]".into(),
         y_label: "fitted loss [W]".into(),
         x: (lo, hi),
         y: (lo, hi),
         legend: LegendAt::UpperLeft,
+        y_counts: false,
     };
     let series = [
         Series {

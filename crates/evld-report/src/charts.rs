@@ -27,6 +27,8 @@ pub struct Axes {
     pub y: (f64, f64),
     /// Where the legend goes.
     pub legend: LegendAt,
+    /// The y axis counts things: integer tick labels.
+    pub y_counts: bool,
 }
 
 /// Legend corner.
@@ -197,11 +199,14 @@ fn cartesian<'a, DB: DrawingBackend + 'a>(
     let mut chart = ChartBuilder::on(area)
         .caption(&axes.title, (FAMILY, TITLE))
         .margin(18)
-        .x_label_area_size(70)
+        .x_label_area_size(84)
         .y_label_area_size(y_label_px)
         .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
         .map_err(err)?;
-    let (fx, fy) = (tick_format(axes.x), tick_format(axes.y));
+    let fx = tick_format(axes.x);
+    let real_y = tick_format(axes.y);
+    let counts = axes.y_counts;
+    let fy = move |v: &f64| if counts { format!("{v:.0}") } else { real_y(v) };
     chart
         .configure_mesh()
         .x_desc(&axes.x_label)
@@ -234,7 +239,7 @@ pub fn map_panel<DB: DrawingBackend>(
 ) -> DrawResult {
     let (w, _) = area.dim_in_pixel();
     let (plot, bar) = area.split_horizontally(w.saturating_sub(170));
-    let mut chart = cartesian(&plot, axes, 100)?;
+    let mut chart = cartesian(&plot, axes, 125)?;
     let (lo, hi) = layer.range;
     if let Some(cells) = layer.cells {
         let (dx, dy) = (step(&cells.xs) / 2.0, step(&cells.ys) / 2.0);
@@ -273,9 +278,9 @@ pub fn colorbar<DB: DrawingBackend>(
         .margin_top(70)
         .margin_bottom(88)
         .margin_right(10)
-        .y_label_area_size(110)
+        .y_label_area_size(130)
         .set_label_area_size(LabelAreaPosition::Left, 0)
-        .set_label_area_size(LabelAreaPosition::Right, 110)
+        .set_label_area_size(LabelAreaPosition::Right, 130)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
     let fy = tick_format(range);
@@ -307,7 +312,7 @@ pub fn line_chart<DB: DrawingBackend>(
     axes: &Axes,
     series: &[Series],
 ) -> DrawResult {
-    let mut chart = cartesian(area, axes, 110)?;
+    let mut chart = cartesian(area, axes, 130)?;
     legend(&mut chart, series, axes.legend)
 }
 
@@ -330,12 +335,13 @@ pub fn histogram<DB: DrawingBackend>(
     let axes = Axes {
         title: title.to_owned(),
         x_label: x_label.to_owned(),
-        y_label: "points [-]".to_owned(),
+        y_label: "points".to_owned(),
         x: (lo, hi),
         y: (0.0, top),
         legend: LegendAt::default(),
+        y_counts: true,
     };
-    let mut chart = cartesian(area, &axes, 110)?;
+    let mut chart = cartesian(area, &axes, 130)?;
     chart
         .draw_series(counts.iter().enumerate().map(|(i, &c)| {
             let x0 = lo + width * i as f64;

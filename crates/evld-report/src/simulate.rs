@@ -145,6 +145,7 @@ impl SimulateFigure {
             x: (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0)),
             y: padded(ys.iter().flat_map(|v| v.iter().copied())),
             legend: LegendAt::UpperLeft,
+            y_counts: false,
         };
         let line = |label: &str, ys: &[f64], color: RGBColor, width: u32| Series {
             label: label.to_owned(),
@@ -204,6 +205,7 @@ impl SimulateFigure {
                         s.torque_nm.iter().copied().chain(r.torque_limit.iter().flat_map(|p| [p.1, -p.1])),
                     ),
                     legend: LegendAt::UpperRight,
+                    y_counts: false,
                 };
                 let mirrored: Vec<(f64, f64)> = r.torque_limit.iter().map(|&(n, tq)| (n, -tq)).collect();
                 line_chart(
@@ -261,6 +263,7 @@ impl SimulateFigure {
                             .chain(r.power_limit.iter().flat_map(|p| [p.1, -p.1])),
                     ),
                     legend: LegendAt::UpperRight,
+                    y_counts: false,
                 };
                 let mirrored: Vec<(f64, f64)> = r.power_limit.iter().map(|&(n, p)| (n, -p)).collect();
                 line_chart(
@@ -303,6 +306,7 @@ impl SimulateFigure {
                     x: (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0)),
                     y: (0.0, 100.0),
                     legend: LegendAt::LowerRight,
+                    y_counts: false,
                 };
                 line_chart(
                     root,
@@ -369,6 +373,7 @@ fn operating_map<DB: DrawingBackend>(
         x: padded(pts.iter().map(|p| p.0).chain(r.torque_limit.iter().map(|p| p.0))),
         y: padded(pts.iter().map(|p| p.1).chain(r.torque_limit.iter().flat_map(|p| [p.1, -p.1]))),
         legend: LegendAt::UpperRight,
+        y_counts: false,
     };
     let mirrored: Vec<(f64, f64)> = r.torque_limit.iter().map(|&(n, tq)| (n, -tq)).collect();
     let ov = [

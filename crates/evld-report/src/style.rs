@@ -21,9 +21,9 @@ pub const SIZE: (u32, u32) = (1600, 1000);
 /// Title font size [px].
 pub const TITLE: u32 = 34;
 /// Axis-description font size [px].
-pub const AXIS: u32 = 26;
-/// Tick-label font size [px].
-pub const LABEL: u32 = 22;
+pub const AXIS: u32 = 30;
+/// Tick-label font size [px]: 8 pt when the 1600 px figure is pasted 16 cm wide.
+pub const LABEL: u32 = 26;
 
 /// Series colours (a colour-blind-safe cycle).
 pub const SERIES: [RGBColor; 6] = [

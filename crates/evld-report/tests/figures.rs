@@ -51,6 +51,7 @@ fn calibrate_data() -> CalibrateReport {
         100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w)
     });
     CalibrateReport {
+        subject: "test map, thesis, 1 region".into(),
         title: "test_map.xlsx".into(),
         header: Table::new("Input", &["item", "value"]),
         coefficients: Table::new("Coefficients", &["region", "coefficient"]),
@@ -129,7 +130,12 @@ fn every_calibrate_figure_renders() {
         assert!(svg.starts_with("<svg") && svg.contains("</svg>"), "{}", figure.file_name());
         let labels: &[&str] = match figure {
             CalibrateFigure::Parity => &["SEM loss from the map [W]", "fitted loss [W]"],
-            CalibrateFigure::ResidualHistogram => &["residual SEM − fitted [W]", "points [-]"],
+            CalibrateFigure::ResidualHistogram => {
+                &["fitted − SEM loss [W]", "points", "test map, thesis, 1 region"]
+            }
+            CalibrateFigure::ResidualMap => {
+                &["speed [rpm]", "fitted − SEM loss [W]", "Loss error (fitted − SEM) — test map"]
+            }
             CalibrateFigure::EfficiencyMap => {
                 &["speed [rpm]", "torque [N·m]", "efficiency [%]", "base speed 3250 rpm"]
             }
