@@ -156,7 +156,19 @@ pub(crate) fn build(
                 "from the input".to_owned()
             },
         ),
-        ("model", format!("{}: P_loss = {}", fit.basis.name, fit.basis.formula())),
+        (
+            "model",
+            if run.model == crate::cli::ModelFamilyArg::Auto {
+                // What was asked for and what was used, when they differ.
+                format!(
+                    "auto requested → {} chosen by cross-validation: P_loss = {}",
+                    fit.basis.name,
+                    fit.basis.formula()
+                )
+            } else {
+                format!("{}: P_loss = {}", fit.basis.name, fit.basis.formula())
+            },
+        ),
         ("regions", regions),
         ("weights", fit.weighting.to_owned()),
         (
