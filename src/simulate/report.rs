@@ -3,7 +3,7 @@
 use super::inputs::SimInputs;
 use super::summary::{summary_columns, table_5_rows};
 use evld_io::units::radps_to_rpm;
-use evld_io::units::{frac_to_pct, mps_to_kmh};
+use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
 use evld_report::{SimSeries, SimulateReport, Table};
 use evld_sim::SimTrace;
 use evld_sim::{DriverModel, FeedForward, Mode, StepRecord, Summary, TraceCheck, TraceMiss};
@@ -89,6 +89,18 @@ pub(crate) fn report(
         copper_loss_w: steps.iter().map(|s| s.losses.copper_w).collect(),
         iron_loss_w: steps.iter().map(|s| s.losses.iron_w).collect(),
         total_loss_w: steps.iter().map(|s| s.losses.total_w).collect(),
+        speed_error_kmh: steps.iter().map(|s| mps_to_kmh(s.speed_error_mps)).collect(),
+        soc_pct: steps.iter().map(|s| frac_to_pct(s.soc_frac)).collect(),
+        // The energy drawn before each sample (trace.csv's battery_energy_wh).
+        battery_energy_wh: steps
+            .iter()
+            .zip(trace.step_durations_s())
+            .scan(0.0, |energy_j, (s, dt)| {
+                let before = *energy_j;
+                *energy_j += s.battery_power_w * dt;
+                Some(j_to_wh(before))
+            })
+            .collect(),
     };
     // The limit lines as drawn: the trace's own (they are the thesis's in --thesis mode).
     let mut lines: Vec<(f64, f64, f64)> = steps

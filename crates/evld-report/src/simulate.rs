@@ -41,6 +41,12 @@ pub struct SimSeries {
     pub iron_loss_w: Vec<f64>,
     /// Total loss [W].
     pub total_loss_w: Vec<f64>,
+    /// Speed error v_ref − v [km/h].
+    pub speed_error_kmh: Vec<f64>,
+    /// Battery state of charge [%].
+    pub soc_pct: Vec<f64>,
+    /// Battery energy drawn since the start [Wh].
+    pub battery_energy_wh: Vec<f64>,
 }
 
 /// Everything the simulate report shows.
@@ -67,8 +73,10 @@ pub struct SimulateReport {
 /// The simulate figures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SimulateFigure {
-    /// Reference and vehicle speed, limited steps marked.
+    /// Reference and vehicle speed, limited steps marked, with the speed error below.
     Speed,
+    /// State of charge and battery energy against time.
+    Battery,
     /// Applied force against the achievable force.
     Force,
     /// Operating points on the torque–speed plane with the limit line.
@@ -89,8 +97,9 @@ pub enum SimulateFigure {
 
 impl SimulateFigure {
     /// All figures, in report order.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::Speed,
+        Self::Battery,
         Self::Force,
         Self::TorqueSpeed,
         Self::PowerTime,
@@ -105,6 +114,7 @@ impl SimulateFigure {
     pub fn file_name(self) -> &'static str {
         match self {
             Self::Speed => "speed.png",
+            Self::Battery => "battery.png",
             Self::Force => "force.png",
             Self::TorqueSpeed => "torque_speed.png",
             Self::PowerTime => "power_time.png",
@@ -120,7 +130,10 @@ impl SimulateFigure {
     pub fn caption(self) -> &'static str {
         match self {
             Self::Speed => {
-                "Speed tracking; red marks are steps where the motor could not give the demanded force."
+                "Speed tracking; red marks are steps where the motor could not give the demanded force. Below: the speed error v_ref − v with the ±2 km/h trace-miss band."
+            }
+            Self::Battery => {
+                "The battery's state of charge and the energy drawn from it since the start (negative: regenerated more than drawn)."
             }
             Self::Force => "Applied tractive force and what the motor can give at the current speed.",
             Self::TorqueSpeed => "Operating points on the torque–speed plane with the limit line.",
@@ -163,8 +176,10 @@ impl SimulateFigure {
                     .filter(|(_, f)| **f != 0)
                     .map(|((&x, &v), _)| (x, v))
                     .collect();
+                let (_, h) = root.dim_in_pixel();
+                let (top, bottom) = root.split_vertically(h * 64 / 100);
                 line_chart(
-                    root,
+                    &top,
                     &axes,
                     &[
                         line("reference", &s.reference_kmh, SERIES[0], 3),
@@ -176,6 +191,36 @@ impl SimulateFigure {
                             style: SeriesStyle::Points(4),
                         },
                     ],
+                )?;
+                let band: Vec<f64> = vec![2.0; t.len()];
+                let minus_band: Vec<f64> = vec![-2.0; t.len()];
+                let error_axes = Axes {
+                    title: "Speed error".to_owned(),
+                    legend: LegendAt::LowerRight,
+                    ..time_axes("", "v_ref − v [km/h]", &[&s.speed_error_kmh, &band, &minus_band])
+                };
+                line_chart(
+                    &bottom,
+                    &error_axes,
+                    &[
+                        line("±2 km/h", &band, LIMIT, 1),
+                        line("", &minus_band, LIMIT, 1),
+                        line("v_ref − v", &s.speed_error_kmh, SERIES[2], 2),
+                    ],
+                )
+            }
+            Self::Battery => {
+                let (_, h) = root.dim_in_pixel();
+                let (top, bottom) = root.split_vertically(h / 2);
+                line_chart(
+                    &top,
+                    &time_axes("State of charge", "state of charge [%]", &[&s.soc_pct]),
+                    &[line("state of charge", &s.soc_pct, SERIES[0], 3)],
+                )?;
+                line_chart(
+                    &bottom,
+                    &time_axes("Battery energy", "energy drawn [Wh]", &[&s.battery_energy_wh]),
+                    &[line("battery energy", &s.battery_energy_wh, SERIES[1], 3)],
                 )
             }
             Self::Force => {

@@ -84,6 +84,9 @@ fn simulate_data() -> SimulateReport {
         copper_loss_w: v.iter().map(|x| 0.35 * (x - 30.0) * (x - 30.0)).collect(),
         iron_loss_w: v.iter().map(|x| 1.5 * x * 8.0).collect(),
         total_loss_w: v.iter().map(|x| 300.0 + 0.35 * (x - 30.0) * (x - 30.0) + 12.0 * x).collect(),
+        speed_error_kmh: v.iter().map(|x| (x * 0.1).sin() * 3.0).collect(),
+        soc_pct: (0..n).map(|i| 90.0 - f64::from(i) * 0.01).collect(),
+        battery_energy_wh: (0..n).map(|i| f64::from(i) * 1.5).collect(),
         time_s: t,
     };
     SimulateReport {
