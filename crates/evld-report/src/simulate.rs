@@ -136,7 +136,9 @@ impl SimulateFigure {
                 "The battery's state of charge and the energy drawn from it since the start (negative: regenerated more than drawn)."
             }
             Self::Force => "Applied tractive force and what the motor can give at the current speed.",
-            Self::TorqueSpeed => "Operating points on the torque–speed plane with the limit line.",
+            Self::TorqueSpeed => {
+                "Operating points on the torque–speed plane with the limit lines and the envelope in both quadrants (motoring above, braking below)."
+            }
             Self::PowerTime => "Battery power (motor power plus losses) and motor mechanical power.",
             Self::PowerSpeed => "Operating points on the power–speed plane with the power limit line.",
             Self::EfficiencyTime => "Motor efficiency against time (where power flows).",
@@ -245,9 +247,20 @@ impl SimulateFigure {
                     title: "Operating points: torque–speed".into(),
                     x_label: "shaft speed [rpm]".into(),
                     y_label: "torque [N·m]".into(),
-                    x: padded(s.shaft_rpm.iter().copied().chain(r.torque_limit.iter().map(|p| p.0))),
+                    // The whole envelope is in the frame, both quadrants.
+                    x: padded(
+                        s.shaft_rpm
+                            .iter()
+                            .copied()
+                            .chain(r.torque_limit.iter().map(|p| p.0))
+                            .chain(r.envelope.iter().map(|p| p.0)),
+                    ),
                     y: padded(
-                        s.torque_nm.iter().copied().chain(r.torque_limit.iter().flat_map(|p| [p.1, -p.1])),
+                        s.torque_nm
+                            .iter()
+                            .copied()
+                            .chain(r.torque_limit.iter().flat_map(|p| [p.1, -p.1]))
+                            .chain(r.envelope.iter().flat_map(|p| [p.1, -p.1])),
                     ),
                     legend: LegendAt::UpperRight,
                     y_counts: false,
@@ -270,8 +283,14 @@ impl SimulateFigure {
                             style: SeriesStyle::Line(3),
                         },
                         Series {
-                            label: "envelope".into(),
+                            label: "envelope (both quadrants)".into(),
                             points: r.envelope.clone(),
+                            color: SERIES[1],
+                            style: SeriesStyle::Dashed,
+                        },
+                        Series {
+                            label: String::new(),
+                            points: r.envelope.iter().map(|&(n, tq)| (n, -tq)).collect(),
                             color: SERIES[1],
                             style: SeriesStyle::Dashed,
                         },
