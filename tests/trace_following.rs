@@ -75,18 +75,15 @@ fn the_default_driver_follows_wltc_with_every_public_motor_in_every_car() {
                     println!("{line}");
                     let misses = check.misses();
                     // A motor with the power the cycle needs (at a limit under 2 % of the
-                    // time) follows it: its distance within 1 %; the thesis's driver
-                    // (road-load feed-forward) lags the reference by about a sample, RMS ≤ 0.6
-                    // m/s with Model 2 and ≤ 0.9 with Model 1 (whose pedal authority falls with
-                    // the envelope above its base speed); a driver who reads the trace ahead
-                    // stays within 2 km/h outside the limits. (A motor without it falls short
-                    // of the cycle at its limits: a physical result, which the trace check
-                    // reports; `simulate_warns_when_the_car_cannot_follow_the_cycle`.)
+                    // time) follows it: its distance within 1 % and an RMS speed error over the
+                    // unlimited steps of at most 0.6 m/s (the thesis car's own level is 0.56:
+                    // the thesis's driver, road-load feed-forward, lags the reference by about a
+                    // sample); a driver who reads the trace ahead also stays within 2 km/h
+                    // outside the limits. (A motor without the power falls short of the cycle
+                    // at its limits: a physical result, which the trace check reports;
+                    // `simulate_warns_when_the_car_cannot_follow_the_cycle`.)
                     let powerful = (s.limited_steps as f64) < 0.02 * trace.len() as f64;
-                    let rms_limit = match (driver, feed_forward) {
-                        (DriverModel::Pedal, FeedForward::RoadLoad) => 0.9,
-                        _ => 0.6,
-                    };
+                    let rms_limit = 0.6;
                     let ok = if powerful {
                         followed += 1;
                         check.distance_error_frac.abs() <= 0.01
