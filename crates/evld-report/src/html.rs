@@ -26,8 +26,8 @@ const STYLE: &str = "body{font-family:'DejaVu Sans',sans-serif;margin:2em auto;m
 h1{font-size:1.6em}h2{font-size:1.25em;margin-top:1.6em;border-bottom:1px solid #ccc}\
 .scroll{overflow-x:auto;max-width:100%}\
 table{border-collapse:collapse;margin:.6em 0 1.2em}caption{text-align:left;font-weight:bold;padding:.3em 0}\
-td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left;overflow-wrap:anywhere}td.n{text-align:right;white-space:nowrap;overflow-wrap:normal}\
-th{background:#f2f2f2;overflow-wrap:normal}figure{margin:1.2em 0}img{max-width:100%;height:auto;border:1px solid #ddd}\
+td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left}td.n{text-align:right;white-space:nowrap}td.w{overflow-wrap:anywhere}\
+th{background:#f2f2f2}figure{margin:1.2em 0}img{max-width:100%;height:auto;border:1px solid #ddd}\
 figcaption{color:#555;margin-top:.3em}.warn{color:#8a4b00}dt{font-weight:bold;float:left;clear:left;width:9em}dd{margin-left:10em}\
 @media print{@page{size:auto;margin:15mm}body{max-width:none;margin:0;padding:0}\
 figure,table,.scroll,dl{break-inside:avoid;page-break-inside:avoid}h2{break-after:avoid;page-break-after:avoid}\
@@ -92,7 +92,15 @@ impl Page {
             self.body.push_str("<tr>");
             for c in row {
                 // Numbers align right and never wrap ("4.8190e-5" stays whole); text wraps.
-                let class = if is_number_like(c) { " class=\"n\"" } else { "" };
+                // A long unbroken token (a SHA-256, a path) may break anywhere, so that the
+                // table fits a phone; other text wraps at spaces.
+                let class = if is_number_like(c) {
+                    " class=\"n\""
+                } else if c.split_whitespace().any(|w| w.chars().count() > 24) {
+                    " class=\"w\""
+                } else {
+                    ""
+                };
                 let _ = write!(self.body, "<td{class}>{}</td>", escape(c));
             }
             self.body.push_str("</tr>\n");
