@@ -131,6 +131,12 @@ impl Powertrain {
         self.envelope.torque_at_from(shaft_radps.max(0.0), self.choices.envelope_interpolation, segment)
     }
 
+    /// Newton's law over one step, before the v ≥ 0 clamp: v_k + (F − F_res)/m_tot·Δt [m/s].
+    #[inline(always)]
+    pub(crate) fn free_speed_mps(&self, speed_mps: f64, force_n: f64, road_load_n: f64, dt_s: f64) -> f64 {
+        speed_mps + (force_n - road_load_n) * self.inverse_mass_per_kg * dt_s
+    }
+
     /// (available torque [N·m], braking limit [N]) for a traction limit.
     #[inline(always)]
     pub(crate) fn torque_and_braking_limit(&self, traction_limit_n: f64) -> (f64, f64) {

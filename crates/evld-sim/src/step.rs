@@ -169,7 +169,7 @@ fn traction_limit_over_the_step(
     const MAX_ITERATIONS: usize = 30;
     let speed_mps = state.speed_mps;
     let update_with = |force_n: f64| {
-        let free_speed_mps = speed_mps + (force_n - f.road_load_n) * pt.inverse_mass_per_kg * x.step.dt_s;
+        let free_speed_mps = pt.free_speed_mps(speed_mps, force_n, f.road_load_n, x.step.dt_s);
         let mut next_speed_mps = free_speed_mps.max(0.0);
         if next_speed_mps <= STANDSTILL_SPEED_MPS {
             next_speed_mps = 0.0;
@@ -332,7 +332,7 @@ fn exact_sample(
             }
         }
     }
-    let free_speed_mps = speed_mps + (applied_force_n - f.road_load_n) * pt.inverse_mass_per_kg * x.step.dt_s;
+    let free_speed_mps = pt.free_speed_mps(speed_mps, applied_force_n, f.road_load_n, x.step.dt_s);
     let mut next_speed_mps = free_speed_mps.max(0.0);
     // A speed below the standstill speed is the rounding of a stop.
     if at_rest || (pt.choices.hold_at_standstill && next_speed_mps <= STANDSTILL_SPEED_MPS) {
