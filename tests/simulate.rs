@@ -305,6 +305,28 @@ fn simulate_warns_when_the_car_cannot_follow_the_cycle() {
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["trace_check"]["misses"][0], "distance", "{s}");
     assert_eq!(s["thesis_setup"], false);
+    assert!(stderr.contains("lags the reference by about a sample"), "{stderr}");
+    // A driver who reads the trace ahead still falls short at the motor's limits, and the
+    // warning does not blame the feed-forward it does not use.
+    let ahead = dir.path().join("ahead").display().to_string();
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--cycle",
+            &us06,
+            "--feed-forward",
+            "road-load-inertia",
+            "--no-report",
+            "--out",
+            &ahead,
+        ],
+    );
+    let ahead_stderr = common::stderr(&o);
+    assert!(
+        ahead_stderr.contains("misses the cycle's trace") && !ahead_stderr.contains("lags the reference"),
+        "{ahead_stderr}"
+    );
     let refused = dir.path().join("refused");
     let o = evld(
         dir.path(),

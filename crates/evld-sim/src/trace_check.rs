@@ -3,6 +3,7 @@
 //! off the reference where the motor was not at a limit; and when the battery ran empty.
 
 use crate::limit::Limit;
+use crate::settings::FeedForward;
 use crate::trace::SimTrace;
 use serde::Serialize;
 
@@ -43,6 +44,8 @@ pub struct TraceCheck {
     pub time_off_trace_s: f64,
     /// The first sample whose state of charge is below 0 [s], if any.
     pub battery_empty_at_s: Option<f64>,
+    /// Whether the driver's feed-forward was the road load alone (the lag the hint explains).
+    pub road_load_feed_forward: bool,
 }
 
 /// What went wrong with a run's trace, one item per tolerance broken.
@@ -87,6 +90,7 @@ impl TraceCheck {
             unlimited_time_s,
             time_off_trace_s,
             battery_empty_at_s: r.iter().find(|x| x.soc_frac < 0.0).map(|x| x.time_s),
+            road_load_feed_forward: trace.settings().feed_forward == FeedForward::RoadLoad,
         }
     }
 
@@ -119,13 +123,18 @@ impl TraceCheck {
                 100.0 * t.distance_frac
             ),
             TraceMiss::TimeOffTrace => format!(
-                "more than {:.1} km/h off the reference for {:.0} s, {:.1} % of the {:.0} s outside the motor's limits (tolerance {:.1} %); largest speed error {:.2} m/s (a PID with the road-load feed-forward lags the reference by about a sample when it accelerates: --feed-forward road-load-inertia or --gains tune follows closer)",
+                "more than {:.1} km/h off the reference for {:.0} s, {:.1} % of the {:.0} s outside the motor's limits (tolerance {:.1} %); largest speed error {:.2} m/s{}",
                 t.speed_mps * 3.6,
                 self.time_off_trace_s,
                 100.0 * self.time_off_trace_frac(),
                 self.unlimited_time_s,
                 100.0 * t.time_off_frac,
-                self.max_speed_error_mps
+                self.max_speed_error_mps,
+                if self.road_load_feed_forward {
+                    " (a PID with the road-load feed-forward lags the reference by about a sample when it accelerates: --feed-forward road-load-inertia or --gains tune follows closer)"
+                } else {
+                    ""
+                }
             ),
         }
     }
