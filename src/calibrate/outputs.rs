@@ -5,7 +5,7 @@ use crate::cli::CalibrateArgs;
 use evld_fit::Calibration;
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{GridDatasheet, push_fixed};
-use evld_report::ModelGrid;
+use evld_report::{Field, ModelGrid};
 /// loss_map.csv: one row per used point, written straight to its file by the returned
 /// function (a million-point map makes a ~65 MB table: it is never held in memory). A second
 /// thread formats blocks of rows while this one writes the previous block.
@@ -68,27 +68,31 @@ pub(crate) fn loss_map_csv<'a>(
     }
 }
 
-/// The fitted model on a regular grid inside the envelope, about `speed_divisions` speeds by
-/// `torque_divisions` torques per quadrant, at round steps (display units; rounded as a
-/// datasheet: 0.01 % and 0.1 W).
-pub(crate) fn model_grid(
-    run: &CalibrationRun,
-    fit: &Calibration,
-    speed_divisions: f64,
-    torque_divisions: f64,
-) -> ModelGrid {
+/// The fitted model's efficiency [%] and loss [W] on a fine regular grid over the
+/// envelope's rectangle (201 speeds from 0 to the top speed, 151 torques a quadrant up to the
+/// peak): the report's iso-line maps. Evaluated beyond the envelope too (drawing masks it
+/// there), so bands end exactly on the envelope; below 0 % (a loss above the braking power)
+/// reads as 0 %.
+pub(crate) fn fitted_fields(run: &CalibrationRun, fit: &Calibration) -> (Field, Field) {
+    const SPEEDS: u32 = 200;
+    const TORQUES: i32 = 150;
     let max_rpm = radps_to_rpm(run.envelope.max_speed_radps());
-    let speed_step = nice_step(max_rpm / speed_divisions);
-    let peak = run.envelope.peak_torque_nm();
-    let torque_step = nice_step(peak / torque_divisions);
-    let speed_count = (max_rpm / speed_step + 1e-9).floor() as u32;
-    let speeds_rpm: Vec<f64> = (1..=speed_count).map(|i| f64::from(i) * speed_step).collect();
+    let peak_nm = run.envelope.peak_torque_nm();
     let generating = run.loss_map.points.iter().any(|p| p.torque_nm < 0.0);
-    let top = (peak / torque_step).floor() as i32;
-    let bottom = if generating { -top } else { 1 };
+    let speeds_rpm: Vec<f64> = (0..=SPEEDS).map(|i| max_rpm * f64::from(i) / f64::from(SPEEDS)).collect();
+    let first = if generating { -TORQUES } else { 0 };
     let torques_nm: Vec<f64> =
-        (bottom..=top).filter(|&i| i != 0).map(|i| f64::from(i) * torque_step).collect();
-    model_on(run, fit, speeds_rpm, torques_nm)
+        (first..=TORQUES).map(|j| peak_nm * f64::from(j) / f64::from(TORQUES)).collect();
+    let nodes = || torques_nm.iter().flat_map(|&t| speeds_rpm.iter().map(move |&n| (t, rpm_to_radps(n))));
+    let efficiency = nodes().map(|(t, w)| frac_to_pct(fit.efficiency_frac(t, w)).max(0.0)).collect();
+    let loss = nodes().map(|(t, w)| fit.loss_w(t, w)).collect();
+    let field = |values| Field {
+        speeds_rpm: speeds_rpm.clone(),
+        torques_nm: torques_nm.clone(),
+        values,
+        outlines: Vec::new(),
+    };
+    (field(efficiency), field(loss))
 }
 
 /// Round steps from `from` to `to` (both included: the ends are added when they are not on

@@ -2,7 +2,7 @@
 //! calibration; the report crate only lays it out.
 
 use super::fit_json::CycleCheckRecord;
-use super::outputs::model_grid;
+use super::outputs::fitted_fields;
 use super::run::CalibrationRun;
 use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result};
@@ -270,6 +270,7 @@ pub(crate) fn build(
         .map(|(&w, &t)| (radps_to_rpm(w), t))
         .collect();
     let (check, record) = cycle_check(run, fit, cycle, vehicle)?;
+    let (efficiency_field, loss_field) = fitted_fields(run, fit);
     let skipped = record.skipped.clone();
     let mut warnings = run.warnings.clone();
     warnings.extend(skipped.map(|why| format!("the cycle check was skipped: {why}")));
@@ -291,7 +292,8 @@ pub(crate) fn build(
             cycle_check: Some(check),
             warnings,
             points,
-            grid: model_grid(run, fit, 80.0, 40.0),
+            efficiency_field,
+            loss_field,
             envelope,
             generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
             base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),

@@ -1,9 +1,11 @@
 //! The calibrate report: the figures that replace the thesis's graphical fit.
 
 use crate::charts::{
-    Axes, Cells, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, histogram, line_chart, map_panel,
+    Axes, BAR_PX, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, histogram, line_chart, map_panel,
     padded,
 };
+use crate::field::Field;
+use crate::iso_map::{Bands, IsoLayer, band_bar, envelope_torque, iso_panel, iso_plot, level_text};
 use crate::style::{LIMIT, SERIES, Scale};
 use crate::table::Table;
 use plotters::coord::Shift;
@@ -62,8 +64,12 @@ pub struct CalibrateReport {
     pub warnings: Vec<String>,
     /// The map points.
     pub points: Vec<FitPoint>,
-    /// The fitted model on a grid.
-    pub grid: ModelGrid,
+    /// The fitted model's efficiency [%] on a fine regular grid over the envelope's
+    /// rectangle (both quadrants when the map has both), beyond the envelope too (drawing
+    /// masks it there): the iso-efficiency maps.
+    pub efficiency_field: Field,
+    /// The fitted loss [W] on the same grid.
+    pub loss_field: Field,
     /// Envelope (speed [rpm], max torque [N·m]).
     pub envelope: Vec<(f64, f64)>,
     /// Whether the map has generating points (draw the envelope mirrored).
@@ -85,9 +91,11 @@ pub enum CalibrateFigure {
     ResidualMap,
     /// SEM against fitted loss.
     Parity,
-    /// The fitted model's efficiency over the plane, with the map's points.
+    /// The measured efficiency map: iso-efficiency bands over a triangulation of its points.
+    MeasuredEfficiencyMap,
+    /// The fitted model's iso-efficiency map, on the measured map's bands.
     EfficiencyMap,
-    /// Fitted − map efficiency at each point.
+    /// Fitted − measured efficiency over the plane, in percentage points.
     EfficiencyErrorMap,
     /// Distribution of residuals.
     ResidualHistogram,
@@ -95,10 +103,11 @@ pub enum CalibrateFigure {
 
 impl CalibrateFigure {
     /// All figures, in report order.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 7] = [
         Self::LossMaps,
         Self::ResidualMap,
         Self::Parity,
+        Self::MeasuredEfficiencyMap,
         Self::EfficiencyMap,
         Self::EfficiencyErrorMap,
         Self::ResidualHistogram,
@@ -110,31 +119,32 @@ impl CalibrateFigure {
             Self::LossMaps => "loss_maps.png",
             Self::ResidualMap => "residual_map.png",
             Self::Parity => "parity.png",
+            Self::MeasuredEfficiencyMap => "measured_efficiency_map.png",
             Self::EfficiencyMap => "efficiency_map.png",
             Self::EfficiencyErrorMap => "efficiency_error_map.png",
             Self::ResidualHistogram => "residual_histogram.png",
         }
     }
 
-    /// Caption in the report.
-    pub fn caption(self) -> &'static str {
+    /// Caption in the report (with the scales' ranges, which depend on the data).
+    pub fn caption(self, r: &CalibrateReport) -> String {
         match self {
-            Self::LossMaps => {
-                "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left) and from the fitted model (right), on one colour scale; the page's title names the map and the model."
-            }
+            Self::LossMaps => "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left) and from the fitted model (right), on one colour scale (one bar); the figure's title names the map and the model.".to_owned(),
             Self::ResidualMap => {
-                "Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured)."
+                let m = max_abs(r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w));
+                format!("Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured); the diverging scale is centred at 0 and spans ±{} W, the largest error.", level_text(round_up(m)))
             }
-            Self::Parity => "SEM loss against fitted loss; points on the diagonal are fitted exactly.",
-            Self::EfficiencyMap => {
-                "Efficiency of the fitted model inside the envelope, with the map's points and the base speed."
-            }
+            Self::Parity => "SEM loss against fitted loss; points on the diagonal are fitted exactly.".to_owned(),
+            Self::MeasuredEfficiencyMap => "The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots), each quadrant on its own, inside the envelope; blank where the map has no points. The colour bar's ends are the lowest and highest efficiency shown.".to_owned(),
+            Self::EfficiencyMap => format!(
+                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the cross marks the peak. The colour bar's ends are the lowest and highest efficiency shown.",
+                if r.base_speed_rpm.is_some() { ", with the base speed between the regions" } else { "" }
+            ),
             Self::EfficiencyErrorMap => {
-                "Efficiency error at each map point: fitted − map efficiency, in percentage points (pp)."
+                let m = max_abs(efficiency_maps(r).difference.values.iter().copied());
+                format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map; the diverging bands are symmetric about 0 and span ±{} pp, the largest difference.", level_text(round_up(m)))
             }
-            Self::ResidualHistogram => {
-                "Distribution of the loss errors, fitted − SEM; the counts are points."
-            }
+            Self::ResidualHistogram => "Distribution of the loss errors, fitted − SEM; the counts are points.".to_owned(),
         }
     }
 
@@ -159,21 +169,8 @@ impl CalibrateFigure {
                 )
             }
             Self::Parity => parity(root, r),
-            Self::EfficiencyMap => efficiency_map(root, r),
-            Self::EfficiencyErrorMap => {
-                let pts: Vec<(f64, f64, f64)> = r
-                    .points
-                    .iter()
-                    .map(|p| (p.speed_rpm, p.torque_nm, p.fitted_efficiency_pct - p.efficiency_pct))
-                    .collect();
-                point_map(
-                    root,
-                    r,
-                    "Efficiency error (fitted − map)",
-                    &pts,
-                    Scale::Diverging,
-                    "fitted − map efficiency [pp]",
-                )
+            Self::MeasuredEfficiencyMap | Self::EfficiencyMap | Self::EfficiencyErrorMap => {
+                efficiency_map(root, r, self)
             }
             Self::ResidualHistogram => {
                 let res: Vec<f64> = r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w).collect();
@@ -243,7 +240,6 @@ fn point_map<DB: DrawingBackend>(
     let axes = plane_axes(r, &titled(title, r));
     let ov = overlays(r, &axes);
     let layer = MapLayer {
-        cells: None,
         points: pts,
         point_radius: 9,
         scale,
@@ -253,82 +249,175 @@ fn point_map<DB: DrawingBackend>(
     map_panel(root, &axes, &layer, bar)
 }
 
-fn grid_cells(grid: &ModelGrid, values: &[Vec<Option<f64>>]) -> Cells {
-    Cells { xs: grid.speeds_rpm.clone(), ys: grid.torques_nm.clone(), values: values.to_vec() }
-}
-
 fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
-    let (left, right) = root.split_horizontally(root.dim_in_pixel().0 / 2);
-    let range = Scale::Sequential.range(
-        r.points.iter().map(|p| p.sem_loss_w).chain(r.grid.loss_w.iter().flatten().filter_map(|v| *v)),
-    );
-    let sem: Vec<(f64, f64, f64)> =
-        r.points.iter().map(|p| (p.speed_rpm, p.torque_nm, p.sem_loss_w)).collect();
+    let (w, _) = root.dim_in_pixel();
+    let (maps, bar) = root.split_horizontally(w.saturating_sub(BAR_PX));
+    let (left, right) = maps.split_horizontally(maps.dim_in_pixel().0 / 2);
+    // One scale: the SEM losses and the fitted model's inside the envelope.
+    let f = &r.loss_field;
+    let nx = f.speeds_rpm.len().max(1);
+    let fitted_inside = f.values.iter().enumerate().filter_map(|(k, &v)| {
+        let (n, t) = (f.speeds_rpm[k % nx], f.torques_nm[k / nx]);
+        inside_envelope(r, n, t).then_some(v)
+    });
+    let (lo, hi) = Scale::Sequential.range(r.points.iter().map(|p| p.sem_loss_w).chain(fitted_inside));
+    let bands = Bands::sequential(lo, hi, 10);
     let axes = plane_axes(r, "SEM loss from the map");
     let ov = overlays(r, &axes);
-    map_panel(
-        &left,
-        &axes,
-        &MapLayer {
-            cells: None,
-            points: &sem,
-            point_radius: 8,
-            scale: Scale::Sequential,
-            range,
-            overlays: &ov,
-        },
-        "loss [W]",
-    )?;
-    let cells = grid_cells(&r.grid, &r.grid.loss_w);
+    let mut chart = crate::charts::cartesian(&left, &axes, 125)?;
+    chart
+        .draw_series(r.points.iter().map(|p| {
+            let color = bands.color_of(p.sem_loss_w).unwrap_or(LIMIT);
+            EmptyElement::at((p.speed_rpm, p.torque_nm))
+                + Circle::new((0, 0), 8, color.filled())
+                + Circle::new((0, 0), 8, RGBColor(60, 60, 60).stroke_width(1))
+        }))
+        .map_err(err)?;
+    crate::charts::legend(&mut chart, &ov, axes.legend)?;
     let axes = plane_axes(r, "Fitted loss model");
     let ov = overlays(r, &axes);
-    map_panel(
-        &right,
-        &axes,
-        &MapLayer {
-            cells: Some(&cells),
-            points: &[],
-            point_radius: 0,
-            scale: Scale::Sequential,
-            range,
-            overlays: &ov,
-        },
-        "loss [W]",
-    )
-}
-
-fn efficiency_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
-    let cells = grid_cells(&r.grid, &r.grid.efficiency_pct);
-    let values: Vec<f64> = r.grid.efficiency_pct.iter().flatten().filter_map(|v| *v).collect();
-    // Show the informative top of the scale: low-load, low-efficiency cells saturate.
-    let hi = values.iter().copied().fold(0.0, f64::max);
-    let lo = (hi - 30.0).max(values.iter().copied().fold(f64::INFINITY, f64::min)).min(hi - 1.0);
-    let axes = plane_axes(r, &titled("Efficiency of the fitted model", r));
-    let mut ov = overlays(r, &axes);
-    ov.push(Series {
-        label: "map points".into(),
-        points: r.points.iter().map(|p| (p.speed_rpm, p.torque_nm)).collect(),
-        color: RGBColor(20, 20, 20),
-        style: SeriesStyle::Points(4),
-    });
-    let layer = MapLayer {
-        cells: Some(&cells),
+    let layer = IsoLayer {
+        field: &r.loss_field,
+        bands: &bands,
+        labels: true,
+        envelope: &r.envelope,
+        generating: r.generating,
         points: &[],
-        point_radius: 0,
-        scale: Scale::Sequential,
-        range: (lo, hi),
+        mark: None,
         overlays: &ov,
     };
+    iso_plot(&right, &axes, &layer)?;
+    band_bar(&bar, &bands, "loss [W]")
+}
+
+/// Whether (n [rpm], T [N·m]) lies within the envelope.
+fn inside_envelope(r: &CalibrateReport, n: f64, t: f64) -> bool {
+    let n_top = r.envelope.last().map_or(f64::INFINITY, |e| e.0);
+    n <= n_top * (1.0 + 1e-12) && t.abs() <= envelope_torque(&r.envelope, n) + 1e-9
+}
+
+/// The largest magnitude of finite values (0 when none).
+fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
+    values.filter(|v| v.is_finite()).fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// `x` rounded up to two significant digits (a scale's end as a caption states it; within
+/// 1e-9 of a step is that step, not the next).
+fn round_up(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 0.0;
+    }
+    let p = 10f64.powf(x.log10().floor() - 1.0);
+    (x / p - 1e-9).ceil() * p
+}
+
+/// The three efficiency maps' data: the fitted and the measured field on one grid, their
+/// difference, the shared bands and the fitted model's peak inside the envelope.
+struct EfficiencyMaps {
+    fitted: Field,
+    measured: Field,
+    difference: Field,
+    bands: Bands,
+    peak: Option<(f64, f64, f64)>,
+}
+
+fn efficiency_maps(r: &CalibrateReport) -> EfficiencyMaps {
+    let f = &r.efficiency_field;
+    let measured = f.triangulated(
+        &r.points.iter().map(|p| (p.speed_rpm, p.torque_nm, p.efficiency_pct)).collect::<Vec<_>>(),
+    );
+    let inside = |n: f64, t: f64| inside_envelope(r, n, t);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut peak: Option<(f64, f64, f64)> = None;
+    let nx = f.speeds_rpm.len();
+    // The fit's error is known exactly at the points: interpolated between them like the
+    // measured map (the fitted field minus the interpolated map would show the
+    // interpolation's error, several pp where efficiency bends near zero torque).
+    let mut difference = f.triangulated(
+        &r.points
+            .iter()
+            .map(|p| (p.speed_rpm, p.torque_nm, p.fitted_efficiency_pct - p.efficiency_pct))
+            .collect::<Vec<_>>(),
+    );
+    for (k, &v) in f.values.iter().enumerate() {
+        let (n, t) = (f.speeds_rpm[k % nx], f.torques_nm[k / nx]);
+        if !inside(n, t) {
+            difference.values[k] = f64::NAN;
+            continue;
+        }
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+            if peak.is_none_or(|p| v > p.2) {
+                peak = Some((n, t, v));
+            }
+        }
+    }
+    for p in r.points.iter().map(|p| p.efficiency_pct).filter(|v| v.is_finite()) {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 100.0);
+    }
+    EfficiencyMaps { fitted: f.clone(), measured, difference, bands: Bands::efficiency(lo, hi), peak }
+}
+
+fn efficiency_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    r: &CalibrateReport,
+    figure: CalibrateFigure,
+) -> DrawResult {
+    let maps = efficiency_maps(r);
+    let map_points: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed_rpm, p.torque_nm)).collect();
+    let diverging;
+    let (title, field, bands, points, bar) = match figure {
+        CalibrateFigure::MeasuredEfficiencyMap => {
+            ("Measured efficiency map", &maps.measured, &maps.bands, &map_points[..], "efficiency [%]")
+        }
+        CalibrateFigure::EfficiencyErrorMap => {
+            diverging = Bands::diverging(round_up(max_abs(maps.difference.values.iter().copied())));
+            (
+                "Efficiency error (fitted − measured)",
+                &maps.difference,
+                &diverging,
+                &map_points[..],
+                "fitted − measured [pp]",
+            )
+        }
+        _ => ("Efficiency of the fitted model", &maps.fitted, &maps.bands, &[][..], "efficiency [%]"),
+    };
+    let axes = plane_axes(r, &titled(title, r));
+    let ov = overlays(r, &axes);
+    let mark = match figure {
+        CalibrateFigure::EfficiencyMap => {
+            maps.peak.map(|(n, t, v)| ((n, t), format!("peak {v:.1} % at {n:.0} rpm, {t:.0} N·m")))
+        }
+        _ => None,
+    };
+    let layer = IsoLayer {
+        field,
+        bands,
+        labels: true,
+        envelope: &r.envelope,
+        generating: r.generating,
+        points,
+        mark,
+        overlays: &ov,
+    };
+    if figure != CalibrateFigure::EfficiencyMap {
+        return iso_panel(root, &axes, &layer, bar);
+    }
     let (_, h) = root.dim_in_pixel();
-    let strip = 34 * r.region_notes.len() as u32 + 10;
+    let strip = 42 * r.region_notes.len() as u32 + 12;
     let (plot, notes) = root.split_vertically(h.saturating_sub(strip));
-    map_panel(&plot, &axes, &layer, "efficiency [%]")?;
+    iso_panel(&plot, &axes, &layer, bar)?;
     region_notes(&notes, r)
 }
 
 /// Each region's coefficients, in a strip under the figure.
 fn region_notes<DB: DrawingBackend>(strip: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
-    for (note, y) in r.region_notes.iter().zip((4..).step_by(34)) {
+    for (note, y) in r.region_notes.iter().zip((4..).step_by(42)) {
         strip
             .draw(&Text::new(
                 note.clone(),

@@ -94,22 +94,9 @@ pub enum SeriesStyle {
     Points(u32),
 }
 
-/// A regular grid of filled cells: `values[i][j]` at (`xs[i]`, `ys[j]`).
-#[derive(Debug, Clone)]
-pub struct Cells {
-    /// Cell centres along x.
-    pub xs: Vec<f64>,
-    /// Cell centres along y.
-    pub ys: Vec<f64>,
-    /// Values; `None` draws nothing.
-    pub values: Vec<Vec<Option<f64>>>,
-}
-
-/// What a map panel shows: optional filled cells, colour-coded points, plain series.
+/// What a map panel shows: colour-coded points and plain series.
 #[derive(Debug, Clone)]
 pub struct MapLayer<'a> {
-    /// Filled cells (the model on a grid).
-    pub cells: Option<&'a Cells>,
     /// Points coloured by value: (x, y, value).
     pub points: &'a [(f64, f64, f64)],
     /// Radius of those points [px].
@@ -145,11 +132,7 @@ pub fn tick_format(range: (f64, f64)) -> impl Fn(&f64) -> String {
     }
 }
 
-fn step(v: &[f64]) -> f64 {
-    v.windows(2).map(|w| (w[1] - w[0]).abs()).fold(f64::INFINITY, f64::min).min(f64::MAX)
-}
-
-fn legend<'a, DB: DrawingBackend + 'a>(
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<
         'a,
         DB,
@@ -191,13 +174,14 @@ fn legend<'a, DB: DrawingBackend + 'a>(
 
 /// A chart with the house style: title, labelled axes with unit, light grid, tick labels
 /// with the decimals the span needs. `y_label_px` is the width left for the y labels.
-fn cartesian<'a, DB: DrawingBackend + 'a>(
+pub(crate) fn cartesian<'a, DB: DrawingBackend + 'a>(
     area: &'a DrawingArea<DB, Shift>,
     axes: &Axes,
     y_label_px: u32,
 ) -> Result<Plane<'a, DB>, String> {
+    let (title, title_size) = fitted_title(&axes.title, area.dim_in_pixel().0);
     let mut chart = ChartBuilder::on(area)
-        .caption(&axes.title, (FAMILY, TITLE))
+        .caption(&title, (FAMILY, title_size))
         .margin(18)
         .x_label_area_size(84)
         .y_label_area_size(y_label_px)
@@ -223,8 +207,25 @@ fn cartesian<'a, DB: DrawingBackend + 'a>(
     Ok(chart)
 }
 
+/// A title and its size that fit `width_px`: the house size, smaller down to the tick
+/// labels' for long titles (a long file name), then shortened in the middle with "…".
+/// DejaVu Sans averages about half its size a character.
+pub(crate) fn fitted_title(title: &str, width_px: u32) -> (String, u32) {
+    let room = f64::from(width_px) * 0.94;
+    let chars = title.chars().count().max(1) as f64;
+    let size = (room / (0.5 * chars)).floor().clamp(f64::from(LABEL), f64::from(TITLE)) as u32;
+    let fits = (room / (0.5 * f64::from(size))).floor() as usize;
+    if title.chars().count() <= fits {
+        return (title.to_owned(), size);
+    }
+    let keep = fits.saturating_sub(1) / 2;
+    let head: String = title.chars().take(keep).collect();
+    let tail: String = title.chars().skip(title.chars().count() - keep).collect();
+    (format!("{head}…{tail}"), size)
+}
+
 /// A chart on f64 × f64 axes.
-type Plane<'a, DB> = ChartContext<
+pub(crate) type Plane<'a, DB> = ChartContext<
     'a,
     DB,
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
@@ -238,23 +239,22 @@ pub fn map_panel<DB: DrawingBackend>(
     bar_label: &str,
 ) -> DrawResult {
     let (w, _) = area.dim_in_pixel();
-    let (plot, bar) = area.split_horizontally(w.saturating_sub(170));
-    let mut chart = cartesian(&plot, axes, 125)?;
+    let (plot, bar) = area.split_horizontally(w.saturating_sub(BAR_PX));
+    map_plot(&plot, axes, layer)?;
+    colorbar(&bar, layer.scale, layer.range, bar_label)
+}
+
+/// Width of a colour bar beside its map [px].
+pub const BAR_PX: u32 = 190;
+
+/// A map over a plane without its colour bar.
+fn map_plot<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    axes: &Axes,
+    layer: &MapLayer<'_>,
+) -> DrawResult {
+    let mut chart = cartesian(area, axes, 125)?;
     let (lo, hi) = layer.range;
-    if let Some(cells) = layer.cells {
-        let (dx, dy) = (step(&cells.xs) / 2.0, step(&cells.ys) / 2.0);
-        let rects = cells.xs.iter().zip(&cells.values).flat_map(|(&x, row)| {
-            cells.ys.iter().zip(row).filter_map(move |(&y, v)| {
-                v.map(|v| {
-                    Rectangle::new(
-                        [(x - dx, y - dy), (x + dx, y + dy)],
-                        layer.scale.color(v, lo, hi).filled(),
-                    )
-                })
-            })
-        });
-        chart.draw_series(rects).map_err(err)?;
-    }
     chart
         .draw_series(layer.points.iter().map(|&(x, y, v)| {
             EmptyElement::at((x, y))
@@ -262,8 +262,7 @@ pub fn map_panel<DB: DrawingBackend>(
                 + Circle::new((0, 0), layer.point_radius, RGBColor(60, 60, 60).stroke_width(1))
         }))
         .map_err(err)?;
-    legend(&mut chart, layer.overlays, axes.legend)?;
-    colorbar(&bar, layer.scale, layer.range, bar_label)
+    legend(&mut chart, layer.overlays, axes.legend)
 }
 
 /// A vertical colour bar for `range` with its quantity and unit.
@@ -292,7 +291,7 @@ pub fn colorbar<DB: DrawingBackend>(
         .y_label_formatter(&fy)
         .y_desc(label)
         .axis_desc_style((FAMILY, LABEL))
-        .label_style((FAMILY, LABEL - 2))
+        .label_style((FAMILY, LABEL))
         .draw()
         .map_err(err)?;
     let n = 200;
@@ -355,4 +354,22 @@ pub fn histogram<DB: DrawingBackend>(
         }))
         .map_err(err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_titles_shrink_then_shorten_to_fit() {
+        assert_eq!(fitted_title("Power", 1600), ("Power".to_owned(), TITLE));
+        let long = format!("Efficiency of the fitted model — {}.csv, thesis, 2 regions", "x".repeat(30));
+        let (text, size) = fitted_title(&long, 1600);
+        assert!((LABEL..TITLE).contains(&size) && text == long, "{size} {text}");
+        let very_long = format!("Efficiency — {}.csv", "y".repeat(200));
+        let (text, size) = fitted_title(&very_long, 1600);
+        assert_eq!(size, LABEL);
+        assert!(text.contains('…') && text.starts_with("Efficiency") && text.ends_with("yyy.csv"), "{text}");
+        assert!(f64::from(size) * 0.5 * text.chars().count() as f64 <= 1600.0 * 0.94);
+    }
 }

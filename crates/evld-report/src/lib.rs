@@ -24,7 +24,9 @@
 mod calibrate;
 mod charts;
 mod error;
+mod field;
 mod html;
+mod iso_map;
 pub mod render;
 mod simulate;
 mod style;
@@ -32,7 +34,9 @@ mod table;
 
 pub use calibrate::{CalibrateFigure, CalibrateReport, FitPoint, ModelGrid};
 pub use error::ReportError;
+pub use field::Field;
 pub use simulate::{SimSeries, SimulateFigure, SimulateReport};
+pub use style::MIN_FONT_SIZE_PX;
 pub use table::Table;
 
 /// A report's files: (file name, bytes), `index.html` last.
@@ -67,7 +71,7 @@ pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportE
     }
     page.heading("Figures");
     for figure in CalibrateFigure::ALL {
-        page.figure(figure.file_name(), &svg_name(figure.file_name()), figure.caption());
+        page.figure(figure.file_name(), &svg_name(figure.file_name()), &figure.caption(report));
     }
     page.glossary(CALIBRATE_TERMS);
     files.push(("index.html".to_owned(), page.finish().into_bytes()));

@@ -450,7 +450,6 @@ fn operating_map<DB: DrawingBackend>(
         Series { label: String::new(), points: mirrored, color: LIMIT, style: SeriesStyle::Line(3) },
     ];
     let layer = MapLayer {
-        cells: None,
         points: pts,
         point_radius: 5,
         scale: Scale::Sequential,

@@ -19,11 +19,15 @@ pub const FAMILY: &str = "sans-serif";
 /// Figure size [px].
 pub const SIZE: (u32, u32) = (1600, 1000);
 /// Title font size [px].
-pub const TITLE: u32 = 34;
+pub const TITLE: u32 = 42;
 /// Axis-description font size [px].
-pub const AXIS: u32 = 30;
-/// Tick-label font size [px]: 8 pt when the 1600 px figure is pasted 16 cm wide.
-pub const LABEL: u32 = 26;
+pub const AXIS: u32 = 37;
+/// Tick-label font size [px], the smallest text in a figure. Plotters' size is the line
+/// height; the em (the SVG's `font-size`) is this / 1.24 = 26.6 px: 8 pt when the 1600 px
+/// figure is pasted 16 cm wide.
+pub const LABEL: u32 = 33;
+/// The smallest `font-size` a figure's SVG may carry [px] (tests hold every text to it).
+pub const MIN_FONT_SIZE_PX: f64 = 26.0;
 
 /// Series colours (a colour-blind-safe cycle).
 pub const SERIES: [RGBColor; 6] = [
@@ -82,6 +86,11 @@ fn interpolate(stops: &[(u8, u8, u8)], t: f64) -> RGBColor {
     let lerp = |a: u8, b: u8| (f64::from(a) + (f64::from(b) - f64::from(a)) * f).round() as u8;
     let (a, b) = (stops[i], stops[i + 1]);
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+}
+
+/// Viridis at `t` in [0, 1].
+pub fn viridis(t: f64) -> RGBColor {
+    interpolate(&VIRIDIS, t)
 }
 
 impl Scale {

@@ -2,7 +2,7 @@
 //! and is not blank.
 
 use evld_report::{
-    CalibrateFigure, CalibrateReport, FitPoint, ModelGrid, SimSeries, SimulateFigure, SimulateReport, Table,
+    CalibrateFigure, CalibrateReport, Field, FitPoint, SimSeries, SimulateFigure, SimulateReport, Table,
     calibrate_report, render, simulate_report,
 };
 
@@ -31,24 +31,19 @@ fn calibrate_data() -> CalibrateReport {
             }
         }
     }
-    let speeds_rpm: Vec<f64> = (1..=24).map(|i| f64::from(i) * 500.0).collect();
-    let torques_nm: Vec<f64> = (-16..=16).filter(|&i| i != 0).map(|i| f64::from(i) * 5.0).collect();
-    let cells = |f: &dyn Fn(f64, f64) -> f64| -> Vec<Vec<Option<f64>>> {
-        speeds_rpm
-            .iter()
-            .map(|&n| {
-                torques_nm
-                    .iter()
-                    .map(|&t| (t.abs() <= 80.0_f64.min(260_000.0 / n)).then(|| f(n, t)))
-                    .collect()
-            })
-            .collect()
+    let speeds_rpm: Vec<f64> = (0..=120).map(|i| f64::from(i) * 100.0).collect();
+    let torques_nm: Vec<f64> = (-80..=80).map(f64::from).collect();
+    let field = |f: &dyn Fn(f64, f64) -> f64| Field {
+        values: torques_nm.iter().flat_map(|&t| speeds_rpm.iter().map(move |&n| f(n, t))).collect(),
+        speeds_rpm: speeds_rpm.clone(),
+        torques_nm: torques_nm.clone(),
+        outlines: Vec::new(),
     };
-    let loss_w = cells(&|n, t| 300.0 + 0.35 * t * t + 1.5 * n * std::f64::consts::PI / 30.0);
-    let efficiency_pct = cells(&|n, t| {
+    let loss_field = field(&|n, t| 300.0 + 0.35 * t * t + 1.5 * n * std::f64::consts::PI / 30.0);
+    let efficiency_field = field(&|n, t| {
         let w = n * std::f64::consts::PI / 30.0;
         let p = (t * w).abs();
-        100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w)
+        if p > 0.0 { (100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w)).max(0.0) } else { 0.0 }
     });
     CalibrateReport {
         subject: "test map, thesis, 1 region".into(),
@@ -56,7 +51,8 @@ fn calibrate_data() -> CalibrateReport {
         header: Table::new("Input", &["item", "value"]),
         coefficients: Table::new("Coefficients", &["region", "coefficient"]),
         points,
-        grid: ModelGrid { speeds_rpm, torques_nm, loss_w, efficiency_pct },
+        efficiency_field,
+        loss_field,
         envelope,
         generating: true,
         base_speed_rpm: Some(3250.0),
@@ -194,4 +190,176 @@ fn html_escapes_user_text() {
     let files = calibrate_report(&data).unwrap();
     let html = String::from_utf8(files.last().unwrap().1.clone()).unwrap();
     assert!(!html.contains("<script>") && html.contains("&lt;script&gt;"));
+}
+
+/// The opening tags `<name …>` of an SVG.
+fn tags<'a>(svg: &'a str, name: &str) -> Vec<&'a str> {
+    svg.match_indices(&format!("<{name} "))
+        .map(|(i, _)| &svg[i..i + svg[i..].find('>').unwrap_or(svg.len() - i)])
+        .collect()
+}
+
+/// An attribute of a tag.
+fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let start = tag.find(&key)? + key.len();
+    Some(&tag[start..start + tag[start..].find('"')?])
+}
+
+fn num(tag: &str, name: &str) -> f64 {
+    attr(tag, name).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN)
+}
+
+/// Each chart's plot rectangle (x0, x1, y0, y1) [px]: the extent of its grid lines, which
+/// span the plot area (plotters draws them at opacity 0.2 or in the light grey).
+fn plot_frames(svg: &str) -> Vec<(f64, f64, f64, f64)> {
+    let grid: Vec<(f64, f64, f64, f64)> = tags(svg, "line")
+        .into_iter()
+        .filter(|t| attr(t, "stroke") == Some("#EEEEEE") || attr(t, "opacity") == Some("0.2"))
+        .map(|t| (num(t, "x1"), num(t, "x2"), num(t, "y1"), num(t, "y2")))
+        .collect();
+    let mut frames = Vec::new();
+    for v in grid.iter().filter(|l| (l.0 - l.1).abs() < 0.5) {
+        let (y0, y1) = (v.2.min(v.3), v.2.max(v.3));
+        for h in grid.iter().filter(|l| (l.2 - l.3).abs() < 0.5) {
+            let (x0, x1) = (h.0.min(h.1), h.0.max(h.1));
+            if v.0 >= x0 - 0.5 && v.0 <= x1 + 0.5 && h.2 >= y0 - 0.5 && h.2 <= y1 + 0.5 {
+                let frame = (x0, x1, y0, y1);
+                if !frames.contains(&frame) {
+                    frames.push(frame);
+                }
+            }
+        }
+    }
+    frames
+}
+
+/// Every point of every drawn series (polylines, polygons, circles; not plotters' own black
+/// axis lines and ticks) lies inside one plot rectangle, within 2 px of rounding.
+fn assert_inside_frames(name: &str, svg: &str) {
+    let frames = plot_frames(svg);
+    assert!(!frames.is_empty(), "{name}: no plot frame found");
+    let inside = |x: f64, y: f64| {
+        frames.iter().any(|f| x >= f.0 - 2.0 && x <= f.1 + 2.0 && y >= f.2 - 2.0 && y <= f.3 + 2.0)
+    };
+    let mut points = Vec::new();
+    for kind in ["polyline", "polygon"] {
+        for t in tags(svg, kind).into_iter().filter(|t| attr(t, "stroke") != Some("#000000")) {
+            for pair in attr(t, "points").unwrap_or("").split_whitespace() {
+                let (x, y) = pair.split_once(',').expect("x,y");
+                points.push((kind, x.parse::<f64>().unwrap(), y.parse::<f64>().unwrap()));
+            }
+        }
+    }
+    points.extend(tags(svg, "circle").into_iter().map(|t| ("circle", num(t, "cx"), num(t, "cy"))));
+    assert!(!points.is_empty() || svg.contains("<rect"), "{name}: nothing drawn");
+    for (kind, x, y) in points {
+        assert!(inside(x, y), "{name}: a {kind} point ({x}, {y}) lies outside every plot frame {frames:?}");
+    }
+}
+
+/// Every text of the SVG is at least the house minimum (8 pt at a 16 cm column).
+fn assert_text_sizes(name: &str, svg: &str) {
+    let texts = tags(svg, "text");
+    assert!(!texts.is_empty(), "{name}: no text");
+    for t in texts {
+        let size = num(t, "font-size");
+        assert!(size >= evld_report::MIN_FONT_SIZE_PX, "{name}: text of font-size {size} px: {t}");
+    }
+}
+
+#[test]
+fn every_figure_keeps_its_lines_in_their_frame_and_its_text_readable() {
+    let data = calibrate_data();
+    for figure in CalibrateFigure::ALL {
+        let svg = render::svg(figure.file_name(), |root| figure.draw(root, &data)).unwrap();
+        assert_inside_frames(figure.file_name(), &svg);
+        assert_text_sizes(figure.file_name(), &svg);
+    }
+    let mut data = simulate_data();
+    // Lines that would leave a frame: a spike far above the rest, a dip below zero.
+    data.series.speed_kmh[300] = 500.0;
+    data.series.copper_loss_w[200] = -1e6;
+    for figure in SimulateFigure::ALL {
+        let svg = render::svg(figure.file_name(), |root| figure.draw(root, &data)).unwrap();
+        assert_inside_frames(figure.file_name(), &svg);
+        assert_text_sizes(figure.file_name(), &svg);
+    }
+}
+
+/// The texts inside a frame, and those right of it (the colour bar's), parsed as numbers.
+fn numbers(svg: &str, frame: (f64, f64, f64, f64)) -> (Vec<f64>, Vec<f64>) {
+    let (mut inside, mut right) = (Vec::new(), Vec::new());
+    for (i, _) in svg.match_indices("<text ") {
+        let tag = &svg[i..i + svg[i..].find('>').unwrap()];
+        let body_start = i + tag.len() + 1;
+        let body = &svg[body_start..body_start + svg[body_start..].find("</text>").unwrap()];
+        let Ok(v) = body.trim().parse::<f64>() else { continue };
+        let (x, y) = (num(tag, "x"), num(tag, "y"));
+        if x > frame.0 && x < frame.1 && y > frame.2 && y < frame.3 {
+            inside.push(v);
+        } else if x > frame.1 + 10.0 {
+            right.push(v);
+        }
+    }
+    (inside, right)
+}
+
+#[test]
+fn iso_efficiency_maps_label_their_levels_and_their_bars_cover_the_data() {
+    let data = calibrate_data();
+    let in_envelope = |n: f64, t: f64| t.abs() <= 80.0_f64.min(260_000.0 / n.max(1.0)) + 1e-9;
+    let f = &data.efficiency_field;
+    let nx = f.speeds_rpm.len();
+    let field_inside =
+        f.values.iter().enumerate().filter(|(k, _)| in_envelope(f.speeds_rpm[k % nx], f.torques_nm[k / nx]));
+    let all: Vec<f64> =
+        field_inside.map(|(_, &v)| v).chain(data.points.iter().map(|p| p.efficiency_pct)).collect();
+    let (lo, hi) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    for figure in [CalibrateFigure::MeasuredEfficiencyMap, CalibrateFigure::EfficiencyMap] {
+        let svg = render::svg(figure.file_name(), |root| figure.draw(root, &data)).unwrap();
+        let frame = plot_frames(&svg)[0];
+        let (labels, bar) = numbers(&svg, frame);
+        // Contour lines drawn, and at least five levels labelled on them, each a round level.
+        assert!(
+            svg.matches("stroke=\"#323232\"").count() >= 10,
+            "{}: too few contour lines",
+            figure.file_name()
+        );
+        assert!(labels.len() >= 5, "{}: contour labels {labels:?}", figure.file_name());
+        assert!(labels.iter().all(|l| l.fract().abs() < 1e-9 && *l > 0.0 && *l < 100.0), "{labels:?}");
+        // The bar's end labels are the data's extremes (as printed: 3 significant digits).
+        let (bar_lo, bar_hi) =
+            bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(
+            bar_lo <= lo + 0.05 && bar_hi >= hi - 0.05,
+            "{}: bar {bar_lo}..{bar_hi}, data {lo}..{hi}",
+            figure.file_name()
+        );
+    }
+    // The difference map: symmetric about zero, ends at ± the largest difference.
+    let svg = render::svg("e", |root| CalibrateFigure::EfficiencyErrorMap.draw(root, &data)).unwrap();
+    let (_, bar) = numbers(&svg, plot_frames(&svg)[0]);
+    let (bar_lo, bar_hi) =
+        bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!((bar_lo + bar_hi).abs() < 1e-12 && bar_hi >= 0.01, "difference bar {bar_lo}..{bar_hi}");
+    assert!(
+        CalibrateFigure::EfficiencyErrorMap.caption(&data).contains("±0.01 pp"),
+        "{}",
+        CalibrateFigure::EfficiencyErrorMap.caption(&data)
+    );
+}
+
+#[test]
+fn the_svg_checks_catch_a_line_out_of_its_frame_and_small_text() {
+    let frame = concat!(
+        r##"<line opacity="0.2" stroke="#000000" x1="100" y1="900" x2="100" y2="50"/>"##,
+        r##"<line opacity="0.2" stroke="#000000" x1="100" y1="900" x2="1400" y2="900"/>"##,
+    );
+    let inside = format!(r##"<svg>{frame}<polyline stroke="#0072B2" points="100,50 1400,900 "/></svg>"##);
+    assert_inside_frames("inside", &inside);
+    let outside = format!(r##"<svg>{frame}<polyline stroke="#0072B2" points="100,50 1400,990 "/></svg>"##);
+    assert!(std::panic::catch_unwind(|| assert_inside_frames("outside", &outside)).is_err());
+    let small = r#"<svg><text x="1" y="1" font-size="20.97">5</text></svg>"#;
+    assert!(std::panic::catch_unwind(|| assert_text_sizes("small", small)).is_err());
 }
