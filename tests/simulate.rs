@@ -187,7 +187,7 @@ fn simulate_report_is_written_and_reproducible() {
                 .iter()
                 .filter(|(n, _)| std::path::Path::new(n).extension().is_some_and(|e| e == "png"))
                 .count(),
-            10
+            11
         );
         if let Some(prev) = &first {
             assert!(prev == &files, "the simulate outputs differ between two identical runs");

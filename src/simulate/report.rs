@@ -3,10 +3,13 @@
 use super::inputs::SimInputs;
 use super::summary::{summary_columns, table_5_rows};
 use evld_io::units::radps_to_rpm;
+use evld_io::units::rpm_to_radps;
 use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
-use evld_report::{SimSeries, SimulateReport, Table};
-use evld_sim::SimTrace;
-use evld_sim::{DriverModel, FeedForward, Mode, StepRecord, Summary, TraceCheck, TraceMiss};
+use evld_report::{EnergyBudget, Field, SimSeries, SimulateReport, Table};
+use evld_sim::{
+    DriverModel, EnergyBreakdown, FeedForward, Mode, SimTrace, StepRecord, Summary, TraceCheck, TraceMiss,
+    motor_efficiency_frac, thesis_efficiency_frac,
+};
 use std::path::Path;
 
 pub(crate) fn file_name(path: &Path) -> String {
@@ -125,6 +128,44 @@ pub(crate) fn report(
             .zip(inputs.motor.envelope.max_torque_nm())
             .map(|(&w, &t)| (radps_to_rpm(w), t))
             .collect(),
+        efficiency_field: efficiency_field(inputs),
+        energy: energy_budget(&EnergyBreakdown::of(trace)),
+    }
+}
+
+/// The motor's efficiency [%] with the run's losses and the mode's definition, on 201 speeds
+/// from 0 to the envelope's top by 301 torques from −peak to +peak (0 where no power flows).
+fn efficiency_field(inputs: &SimInputs) -> Field {
+    let envelope = &inputs.motor.envelope;
+    let max_rpm = radps_to_rpm(envelope.max_speed_radps());
+    let peak_nm = envelope.peak_torque_nm();
+    let speeds_rpm: Vec<f64> = (0..=200).map(|i| max_rpm * f64::from(i) / 200.0).collect();
+    let torques_nm: Vec<f64> = (-150..=150).map(|j| peak_nm * f64::from(j) / 150.0).collect();
+    let efficiency = match inputs.settings.mode {
+        Mode::Physics => motor_efficiency_frac,
+        Mode::Thesis => thesis_efficiency_frac,
+    };
+    let values = torques_nm
+        .iter()
+        .flat_map(|&t| speeds_rpm.iter().map(move |&n| (t, rpm_to_radps(n))))
+        .map(|(t, w)| efficiency(t * w, inputs.motor.losses.total_w(t, w)).map_or(0.0, frac_to_pct))
+        .collect();
+    Field { speeds_rpm, torques_nm, values, outlines: Vec::new() }
+}
+
+/// The library's energy breakdown in Wh.
+fn energy_budget(e: &EnergyBreakdown) -> EnergyBudget {
+    EnergyBudget {
+        wheel_traction_wh: j_to_wh(e.wheel_traction_j),
+        wheel_braking_wh: j_to_wh(e.wheel_braking_j),
+        shaft_work_wh: j_to_wh(e.shaft_work_j),
+        base_loss_wh: j_to_wh(e.base_loss_j),
+        copper_loss_wh: j_to_wh(e.copper_loss_j),
+        iron_loss_wh: j_to_wh(e.iron_loss_j),
+        windage_loss_wh: j_to_wh(e.windage_loss_j),
+        other_loss_wh: j_to_wh(e.other_loss_j),
+        battery_drawn_wh: j_to_wh(e.battery_drawn_j),
+        battery_regenerated_wh: j_to_wh(e.battery_regenerated_j),
     }
 }
 

@@ -145,7 +145,7 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
         let color = s.color;
         let anno = match s.style {
             SeriesStyle::Line(width) => chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(width)))
+                .draw_series(LineSeries::new(decimated(&s.points, DRAWN_COLUMNS), color.stroke_width(width)))
                 .map_err(err)?,
             SeriesStyle::Dashed => chart
                 .draw_series(DashedLineSeries::new(s.points.iter().copied(), 12, 8, color.stroke_width(3)))
@@ -155,8 +155,25 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
             }
         };
         if !s.label.is_empty() {
-            anno.label(s.label.clone())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 24, y + 4)], color.filled()));
+            // Each entry drawn as its series is: a line as a line, points as a point.
+            let anno = anno.label(s.label.clone());
+            match s.style {
+                SeriesStyle::Points(r) => {
+                    let r = i32::try_from(r.clamp(4, 9)).unwrap_or(4);
+                    anno.legend(move |(x, y)| Circle::new((x + 12, y), r, color.filled()));
+                }
+                SeriesStyle::Line(width) => {
+                    let w = i32::try_from(width.clamp(4, 8) / 2).unwrap_or(2);
+                    anno.legend(move |(x, y)| Rectangle::new([(x, y - w), (x + 28, y + w)], color.filled()));
+                }
+                SeriesStyle::Dashed => {
+                    anno.legend(move |(x, y)| {
+                        EmptyElement::at((x, y))
+                            + Rectangle::new([(0, -1), (10, 1)], color.filled())
+                            + Rectangle::new([(16, -1), (28, 1)], color.filled())
+                    });
+                }
+            }
         }
     }
     if series.iter().any(|s| !s.label.is_empty()) {
@@ -196,7 +213,8 @@ pub(crate) fn cartesian<'a, DB: DrawingBackend + 'a>(
         .x_desc(&axes.x_label)
         .y_desc(&axes.y_label)
         .x_labels(8)
-        .y_labels(10)
+        // As many y labels as fit the panel's height without crowding.
+        .y_labels((area.dim_in_pixel().1 / 90).clamp(3, 10) as usize)
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
         .axis_desc_style((FAMILY, AXIS))
@@ -205,6 +223,41 @@ pub(crate) fn cartesian<'a, DB: DrawingBackend + 'a>(
         .draw()
         .map_err(err)?;
     Ok(chart)
+}
+
+/// Columns a long line is reduced to for drawing (about one a pixel of a 1600 px figure).
+const DRAWN_COLUMNS: usize = 1600;
+
+/// A line of many points reduced for drawing only: in each of `columns` equal slices of its
+/// x range, the first, lowest, highest and last point in their order, so that every peak and
+/// trough stays (a line of at most 4·`columns` points is drawn as it is).
+pub(crate) fn decimated(points: &[(f64, f64)], columns: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 4 * columns {
+        return points.to_vec();
+    }
+    let (x0, x1) =
+        points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let width = (x1 - x0) / columns as f64;
+    let column = |x: f64| if width > 0.0 { (((x - x0) / width) as usize).min(columns - 1) } else { 0 };
+    let mut out = Vec::with_capacity(4 * columns);
+    let mut start = 0;
+    while start < points.len() {
+        let c = column(points[start].0);
+        let mut end = start + 1;
+        while end < points.len() && column(points[end].0) == c {
+            end += 1;
+        }
+        let slice = &points[start..end];
+        let (lo, hi) = (0..slice.len()).fold((0, 0), |(lo, hi), i| {
+            (if slice[i].1 < slice[lo].1 { i } else { lo }, if slice[i].1 > slice[hi].1 { i } else { hi })
+        });
+        let mut keep = vec![0, lo, hi, slice.len() - 1];
+        keep.sort_unstable();
+        keep.dedup();
+        out.extend(keep.into_iter().map(|i| slice[i]));
+        start = end;
+    }
+    out
 }
 
 /// A title and its size that fit `width_px`: the house size, smaller down to the tick
@@ -359,6 +412,20 @@ pub fn histogram<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decimation_keeps_every_peak_and_both_ends() {
+        let points: Vec<(f64, f64)> = (0..100_000).map(|i| (f64::from(i), f64::from(i % 97))).collect();
+        let mut spiky = points.clone();
+        spiky[54_321].1 = 1e6;
+        spiky[12_345].1 = -1e6;
+        let d = decimated(&spiky, 1600);
+        assert!(d.len() <= 4 * 1600, "{}", d.len());
+        assert!(d.contains(&(54_321.0, 1e6)) && d.contains(&(12_345.0, -1e6)));
+        assert_eq!((d[0], d[d.len() - 1]), (spiky[0], spiky[spiky.len() - 1]));
+        assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "in order");
+        assert_eq!(decimated(&points[..100], 1600), points[..100].to_vec());
+    }
 
     #[test]
     fn long_titles_shrink_then_shorten_to_fit() {

@@ -176,12 +176,13 @@ pub fn iso_panel<DB: DrawingBackend>(
     band_bar(&bar, layer.bands, bar_label)
 }
 
-/// An iso-line map without its colour bar (maps that share one).
-pub fn iso_plot<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
+/// An iso-line map without its colour bar (maps that share one); the chart is returned to
+/// draw more over the map.
+pub fn iso_plot<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
     axes: &Axes,
     layer: &IsoLayer<'_>,
-) -> DrawResult {
+) -> Result<crate::charts::Plane<'a, DB>, String> {
     let mut chart = cartesian(area, axes, 125)?;
     if layer.field.is_drawable() {
         let grid = ContourGrid::new(layer.field, &layer.bands.edges);
@@ -223,7 +224,7 @@ pub fn iso_plot<DB: DrawingBackend>(
             ))
             .map_err(err)?;
     }
-    Ok(())
+    Ok(chart)
 }
 
 /// The field prepared for marching squares: no-value points below every band, the grid

@@ -29,13 +29,16 @@ mod html;
 mod iso_map;
 pub mod render;
 mod simulate;
+mod simulate_data;
+mod simulate_extra;
 mod style;
 mod table;
 
 pub use calibrate::{CalibrateFigure, CalibrateReport, FitPoint, ModelGrid};
 pub use error::ReportError;
 pub use field::Field;
-pub use simulate::{SimSeries, SimulateFigure, SimulateReport};
+pub use simulate::SimulateFigure;
+pub use simulate_data::{EnergyBudget, SimSeries, SimulateReport};
 pub use style::MIN_FONT_SIZE_PX;
 pub use table::Table;
 
@@ -142,6 +145,7 @@ const SIMULATE_TERMS: &[(&str, &str)] = &[
     ("SOC", "the battery's state of charge"),
     ("CT / CP", "constant torque / constant power (the motor's limit lines)"),
     ("RMS", "root mean square"),
+    ("Wh", "watt-hour, 3600 J"),
     ("—", "no value applies (e.g. a quantity the thesis's Table 5 does not give)"),
 ];
 

@@ -3,72 +3,10 @@
 use crate::charts::{
     Axes, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, line_chart, map_panel, padded,
 };
+use crate::simulate_data::SimulateReport;
 use crate::style::{FLAG, LIMIT, SERIES, Scale};
-use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-
-/// One run's series, in display units (one entry per sample).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct SimSeries {
-    /// Time [s].
-    pub time_s: Vec<f64>,
-    /// Reference speed [km/h].
-    pub reference_kmh: Vec<f64>,
-    /// Vehicle speed [km/h].
-    pub speed_kmh: Vec<f64>,
-    /// +1 traction limit, −1 braking limit, 0 none.
-    pub limit_flag: Vec<i8>,
-    /// Applied tractive force [N].
-    pub applied_force_n: Vec<f64>,
-    /// Traction limit [N].
-    pub traction_limit_n: Vec<f64>,
-    /// Braking limit (magnitude) [N].
-    pub braking_limit_n: Vec<f64>,
-    /// Shaft speed [rpm].
-    pub shaft_rpm: Vec<f64>,
-    /// Motor torque [N·m].
-    pub torque_nm: Vec<f64>,
-    /// Motor (mechanical) power [kW].
-    pub motor_power_kw: Vec<f64>,
-    /// Battery power [kW].
-    pub battery_power_kw: Vec<f64>,
-    /// Motor efficiency [%]; `None` when no power flows.
-    pub efficiency_pct: Vec<Option<f64>>,
-    /// Copper loss [W].
-    pub copper_loss_w: Vec<f64>,
-    /// Iron loss [W].
-    pub iron_loss_w: Vec<f64>,
-    /// Total loss [W].
-    pub total_loss_w: Vec<f64>,
-    /// Speed error v_ref − v [km/h].
-    pub speed_error_kmh: Vec<f64>,
-    /// Battery state of charge [%].
-    pub soc_pct: Vec<f64>,
-    /// Battery energy drawn since the start [Wh].
-    pub battery_energy_wh: Vec<f64>,
-}
-
-/// Everything the simulate report shows.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct SimulateReport {
-    /// Page title.
-    pub title: String,
-    /// Inputs and settings.
-    pub header: Table,
-    /// The summary (beside the thesis's Table 5 where it applies).
-    pub summary: Table,
-    /// The trace-miss figures: did the run drive the cycle?
-    pub trace: Table,
-    /// The series.
-    pub series: SimSeries,
-    /// Torque limit line (speed [rpm], torque [N·m]).
-    pub torque_limit: Vec<(f64, f64)>,
-    /// Power limit line (speed [rpm], power [kW]).
-    pub power_limit: Vec<(f64, f64)>,
-    /// The motor's envelope (speed [rpm], max torque [N·m]).
-    pub envelope: Vec<(f64, f64)>,
-}
 
 /// The simulate figures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,6 +15,8 @@ pub enum SimulateFigure {
     Speed,
     /// State of charge and battery energy against time.
     Battery,
+    /// Where the cycle's energy went: battery, shaft work, each loss term, wheels.
+    Energy,
     /// Applied force against the achievable force.
     Force,
     /// Operating points on the torque–speed plane with the limit line.
@@ -97,9 +37,10 @@ pub enum SimulateFigure {
 
 impl SimulateFigure {
     /// All figures, in report order.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 11] = [
         Self::Speed,
         Self::Battery,
+        Self::Energy,
         Self::Force,
         Self::TorqueSpeed,
         Self::PowerTime,
@@ -115,6 +56,7 @@ impl SimulateFigure {
         match self {
             Self::Speed => "speed.png",
             Self::Battery => "battery.png",
+            Self::Energy => "energy.png",
             Self::Force => "force.png",
             Self::TorqueSpeed => "torque_speed.png",
             Self::PowerTime => "power_time.png",
@@ -135,11 +77,16 @@ impl SimulateFigure {
             Self::Battery => {
                 "The battery's state of charge and the energy drawn from it since the start (negative: regenerated more than drawn)."
             }
+            Self::Energy => {
+                "Where the cycle's energy went: the energy drawn from the battery is the net plus what braking returned; the net is the shaft work plus each loss term; the wheels' work while driving and braking below (sums over the trace, values in the legend)."
+            }
             Self::Force => "Applied tractive force and what the motor can give at the current speed.",
             Self::TorqueSpeed => {
-                "Operating points on the torque–speed plane with the limit lines and the envelope in both quadrants (motoring above, braking below)."
+                "Operating points over the motor's iso-efficiency map (the losses the run used), inside the envelope in both quadrants (motoring above, braking below), with the limit lines; each dot's area is the time spent near it; red: steps where the motor could not give the demanded force."
             }
-            Self::PowerTime => "Battery power (motor power plus losses) and motor mechanical power.",
+            Self::PowerTime => {
+                "Battery power (motor power plus losses) drawn over the motor's mechanical power; below, their difference: the motor's losses."
+            }
             Self::PowerSpeed => "Operating points on the power–speed plane with the power limit line.",
             Self::EfficiencyTime => "Motor efficiency against time (where power flows).",
             Self::EfficiencyPoints => "Operating points coloured by motor efficiency.",
@@ -265,6 +212,9 @@ impl SimulateFigure {
                     legend: LegendAt::UpperRight,
                     y_counts: false,
                 };
+                if r.efficiency_field.is_drawable() {
+                    return crate::simulate_extra::torque_speed_map(root, r, &axes);
+                }
                 let mirrored: Vec<(f64, f64)> = r.torque_limit.iter().map(|&(n, tq)| (n, -tq)).collect();
                 line_chart(
                     root,
@@ -305,15 +255,24 @@ impl SimulateFigure {
             }
             Self::PowerTime => {
                 let axes = time_axes("Power", "power [kW]", &[&s.battery_power_kw, &s.motor_power_kw]);
+                let (_, h) = root.dim_in_pixel();
+                let (top, bottom) = root.split_vertically(h * 64 / 100);
                 line_chart(
-                    root,
+                    &top,
                     &axes,
                     &[
+                        line("motor (mechanical)", &s.motor_power_kw, SERIES[0], 3),
                         line("battery", &s.battery_power_kw, SERIES[1], 2),
-                        line("motor (mechanical)", &s.motor_power_kw, SERIES[0], 2),
                     ],
+                )?;
+                let loss_kw: Vec<f64> = s.total_loss_w.iter().map(|w| w / 1000.0).collect();
+                line_chart(
+                    &bottom,
+                    &Axes { title: "Motor losses".into(), ..time_axes("", "loss [kW]", &[&loss_kw]) },
+                    &[line("battery − motor = losses", &loss_kw, SERIES[2], 2)],
                 )
             }
+            Self::Energy => crate::simulate_extra::energy_chart(root, r),
             Self::PowerSpeed => {
                 let axes = Axes {
                     title: "Operating points: power–speed".into(),

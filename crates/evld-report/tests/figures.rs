@@ -2,8 +2,8 @@
 //! and is not blank.
 
 use evld_report::{
-    CalibrateFigure, CalibrateReport, Field, FitPoint, SimSeries, SimulateFigure, SimulateReport, Table,
-    calibrate_report, render, simulate_report,
+    CalibrateFigure, CalibrateReport, EnergyBudget, Field, FitPoint, SimSeries, SimulateFigure,
+    SimulateReport, Table, calibrate_report, render, simulate_report,
 };
 
 fn calibrate_data() -> CalibrateReport {
@@ -97,6 +97,28 @@ fn simulate_data() -> SimulateReport {
             .collect(),
         power_limit: (0..=100).map(|i| f64::from(i) * 50.0).map(|n| (n, 27.0_f64.min(n * 0.00847))).collect(),
         envelope: vec![(0.0, 80.0), (3000.0, 80.0), (5000.0, 40.0)],
+        efficiency_field: Field {
+            speeds_rpm: (0..=50).map(|i| f64::from(i) * 100.0).collect(),
+            torques_nm: (-40..=40).map(|j| f64::from(j) * 2.0).collect(),
+            values: (-40..=40)
+                .flat_map(|j| (0..=50).map(move |i| (f64::from(i), f64::from(j))))
+                .map(|(i, j)| {
+                    if i > 0.0 && j.abs() > 0.0 { 95.0 - 30.0 / i - 10.0 / j.abs() } else { 0.0 }.max(0.0)
+                })
+                .collect(),
+            outlines: Vec::new(),
+        },
+        energy: EnergyBudget {
+            wheel_traction_wh: 900.0,
+            wheel_braking_wh: 200.0,
+            shaft_work_wh: 720.0,
+            base_loss_wh: 30.0,
+            copper_loss_wh: 25.0,
+            iron_loss_wh: 60.0,
+            battery_drawn_wh: 1000.0,
+            battery_regenerated_wh: 165.0,
+            ..EnergyBudget::default()
+        },
     }
 }
 
@@ -154,6 +176,22 @@ fn every_simulate_figure_renders() {
         check_png(figure.file_name(), &png);
         let svg = render::svg(figure.file_name(), |root| figure.draw(root, &data)).unwrap();
         assert!(svg.contains("</svg>"));
+        let texts: &[&str] = match figure {
+            SimulateFigure::Energy => &[
+                "copper loss 25.0 Wh",
+                "iron loss 60.0 Wh",
+                "shaft work (net) 720.0 Wh",
+                "drawn 1000.0 Wh = net 835.0 Wh + regenerated 165.0 Wh",
+                "driving 900.0 Wh = net 700.0 Wh + braking 200.0 Wh",
+            ],
+            SimulateFigure::TorqueSpeed => {
+                &["motor efficiency [%]", "time spent (area ∝ s", "motor at its limit"]
+            }
+            _ => &[],
+        };
+        for text in texts {
+            assert!(svg.contains(text), "{}: SVG lacks {text:?}", figure.file_name());
+        }
     }
 }
 
@@ -219,6 +257,15 @@ fn plot_frames(svg: &str) -> Vec<(f64, f64, f64, f64)> {
         .map(|t| (num(t, "x1"), num(t, "x2"), num(t, "y1"), num(t, "y2")))
         .collect();
     let mut frames = Vec::new();
+    // A chart with vertical grid lines only (a bar chart): the lines' own extent.
+    let verticals: Vec<_> = grid.iter().filter(|l| (l.0 - l.1).abs() < 0.5).collect();
+    if !verticals.is_empty() && grid.iter().all(|l| (l.0 - l.1).abs() < 0.5) {
+        let x0 = verticals.iter().map(|l| l.0).fold(f64::INFINITY, f64::min);
+        let x1 = verticals.iter().map(|l| l.0).fold(f64::NEG_INFINITY, f64::max);
+        let y0 = verticals.iter().map(|l| l.2.min(l.3)).fold(f64::INFINITY, f64::min);
+        let y1 = verticals.iter().map(|l| l.2.max(l.3)).fold(f64::NEG_INFINITY, f64::max);
+        frames.push((x0, x1, y0, y1));
+    }
     for v in grid.iter().filter(|l| (l.0 - l.1).abs() < 0.5) {
         let (y0, y1) = (v.2.min(v.3), v.2.max(v.3));
         for h in grid.iter().filter(|l| (l.2 - l.3).abs() < 0.5) {

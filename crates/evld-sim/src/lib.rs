@@ -49,6 +49,7 @@ mod battery;
 mod cycle;
 mod driver;
 mod efficiency_map;
+mod energy_breakdown;
 mod envelope;
 mod error;
 pub mod exact;
@@ -73,6 +74,7 @@ pub use driver::{
     acceleration_per_command, check_loop_stability, driver_gains,
 };
 pub use efficiency_map::{EfficiencyMap, MAX_MAP_POINTS, MapPoint};
+pub use energy_breakdown::EnergyBreakdown;
 pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use error::SimError;
 pub use limit::Limit;

@@ -6,7 +6,8 @@
 mod common;
 
 use evld_sim::{
-    DriveCycle, DriverModel, FeedForward, Mode, SimSettings, SimTrace, Summary, Vehicle, simulate,
+    DriveCycle, DriverModel, EnergyBreakdown, FeedForward, Mode, SimSettings, SimTrace, Summary, Vehicle,
+    simulate,
 };
 
 /// (wheel work, change of kinetic energy, road-load work) of a trace [J].
@@ -49,6 +50,25 @@ fn wheel_work_is_kinetic_energy_plus_road_load_work_on_every_cycle_and_vehicle()
                         .map(|(r, dt)| r.mechanical_power_w * dt)
                         .sum();
                     assert!(shaft > 0.0 && shaft < s.battery_energy_j, "{context}: shaft {shaft} J");
+                    // The report's energy breakdown is the same books.
+                    let e = EnergyBreakdown::of(&trace);
+                    let scale = e.battery_drawn_j;
+                    assert!(
+                        (e.battery_net_j() - s.battery_energy_j).abs() <= 1e-9 * scale,
+                        "{context}: {e:?}"
+                    );
+                    assert!((e.shaft_work_j - shaft).abs() <= 1e-9 * scale, "{context}: {e:?}");
+                    assert!(
+                        (e.wheel_traction_j - e.wheel_braking_j - wheel).abs() <= 1e-9 * scale,
+                        "{context}"
+                    );
+                    assert!(
+                        (e.battery_net_j() - e.shaft_work_j - e.loss_j()).abs() <= 1e-9 * scale,
+                        "{context}: battery {} J against shaft {} J + losses {} J",
+                        e.battery_net_j(),
+                        e.shaft_work_j,
+                        e.loss_j()
+                    );
                 }
             }
         }

@@ -1,0 +1,232 @@
+//! The simulate report's two composite figures: the operating points over the motor's
+//! iso-efficiency map (ADVISOR style, sized by the time spent), and where the cycle's energy
+//! went (stacked bars).
+
+use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err, legend, padded};
+use crate::iso_map::{Bands, IsoLayer, band_bar, envelope_torque, iso_plot};
+use crate::simulate_data::SimulateReport;
+use crate::style::{FAMILY, FLAG, LABEL, LIMIT, SERIES};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// Operating points over the motor's iso-efficiency bands, within the envelope in both
+/// quadrants, with the limit lines; each point sized by the time spent near it (the plane in
+/// 48 × 32 cells, area ∝ seconds); limited steps marked.
+pub fn torque_speed_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    r: &SimulateReport,
+    axes: &Axes,
+) -> DrawResult {
+    let s = &r.series;
+    let field = &r.efficiency_field;
+    let nx = field.speeds_rpm.len().max(1);
+    let n_top = r.envelope.last().map_or(0.0, |e| e.0);
+    let inside = |n: f64, t: f64| n <= n_top && t.abs() <= envelope_torque(&r.envelope, n) + 1e-9;
+    let (lo, hi) = field
+        .values
+        .iter()
+        .enumerate()
+        .filter(|&(k, v)| v.is_finite() && inside(field.speeds_rpm[k % nx], field.torques_nm[k / nx]))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (_, &v)| (a.min(v), b.max(v)));
+    let bands = Bands::efficiency(lo, hi);
+    let (w, _) = root.dim_in_pixel();
+    let (plot, bar) = root.split_horizontally(w.saturating_sub(crate::charts::BAR_PX));
+    let limit = |sign: f64| Series {
+        label: if sign > 0.0 { "limit line".into() } else { String::new() },
+        points: r.torque_limit.iter().map(|&(n, t)| (n, sign * t)).collect(),
+        color: LIMIT,
+        style: SeriesStyle::Dashed,
+    };
+    let envelope = |sign: f64| Series {
+        label: if sign > 0.0 { "envelope (both quadrants)".into() } else { String::new() },
+        points: r.envelope.iter().map(|&(n, t)| (n, sign * t)).collect(),
+        color: LIMIT,
+        style: SeriesStyle::Line(3),
+    };
+    let flagged: Vec<(f64, f64)> = s
+        .shaft_rpm
+        .iter()
+        .zip(&s.torque_nm)
+        .zip(&s.limit_flag)
+        .filter(|(_, f)| **f != 0)
+        .map(|((&n, &t), _)| (n, t))
+        .collect();
+    let overlays = [
+        envelope(1.0),
+        envelope(-1.0),
+        limit(1.0),
+        limit(-1.0),
+        Series {
+            label: "motor at its limit".into(),
+            points: flagged,
+            color: FLAG,
+            style: SeriesStyle::Points(5),
+        },
+    ];
+    let layer = IsoLayer {
+        field,
+        bands: &bands,
+        labels: true,
+        envelope: &r.envelope,
+        generating: true,
+        points: &[],
+        mark: None,
+        overlays: &[],
+    };
+    let mut chart = iso_plot(&plot, axes, &layer)?;
+    let dwell = dwell_cells(r, axes);
+    let most = dwell.iter().map(|d| d.2).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    chart
+        .draw_series(dwell.iter().map(|&(n, t, seconds)| {
+            let radius = (3.0 + 15.0 * (seconds / most).sqrt()).round() as i32;
+            EmptyElement::at((n, t))
+                + Circle::new((0, 0), radius, DWELL.filled())
+                + Circle::new((0, 0), radius, WHITE.stroke_width(1))
+        }))
+        .map_err(err)?;
+    let mut overlays = overlays.to_vec();
+    overlays.push(Series {
+        label: format!("time spent (area ∝ s, largest {most:.0} s)"),
+        points: Vec::new(),
+        color: DWELL,
+        style: SeriesStyle::Points(8),
+    });
+    legend(&mut chart, &overlays, LegendAt::UpperRight)?;
+    band_bar(&bar, &bands, "motor efficiency [%]")
+}
+
+/// The time-spent dots' colour.
+const DWELL: RGBColor = RGBColor(80, 80, 80);
+
+/// (cell centre speed, cell centre torque, seconds spent) of the cells the run visits.
+fn dwell_cells(r: &SimulateReport, axes: &Axes) -> Vec<(f64, f64, f64)> {
+    const NX: usize = 48;
+    const NY: usize = 32;
+    let s = &r.series;
+    let (dx, dy) = ((axes.x.1 - axes.x.0) / NX as f64, (axes.y.1 - axes.y.0) / NY as f64);
+    let mut seconds = vec![0.0; NX * NY];
+    for k in 0..s.time_s.len() {
+        let dt = s.time_s.get(k + 1).map_or(0.0, |next| next - s.time_s[k]);
+        let (n, t) = (s.shaft_rpm[k], s.torque_nm[k]);
+        if !(n.is_finite() && t.is_finite()) || dt <= 0.0 {
+            continue;
+        }
+        let i = (((n - axes.x.0) / dx).floor().max(0.0) as usize).min(NX - 1);
+        let j = (((t - axes.y.0) / dy).floor().max(0.0) as usize).min(NY - 1);
+        seconds[j * NX + i] += dt;
+    }
+    (0..NX * NY)
+        .filter(|&k| seconds[k] > 0.0)
+        .map(|k| {
+            let (i, j) = (k % NX, k / NX);
+            (axes.x.0 + (i as f64 + 0.5) * dx, axes.y.0 + (j as f64 + 0.5) * dy, seconds[k])
+        })
+        .collect()
+}
+
+/// A bar's segment: (energy [Wh], colour, legend name).
+type Segment<'a> = (f64, RGBColor, &'a str);
+
+/// Where the cycle's energy went: the battery's (drawn = net + regenerated), the net
+/// split into shaft work and each loss term, and the wheel work, as stacked horizontal
+/// bars with their values in the legend.
+pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &SimulateReport) -> DrawResult {
+    let e = &r.energy;
+    let net = e.battery_drawn_wh - e.battery_regenerated_wh;
+    // (row, label, segments (value, colour, legend)); rows bottom to top.
+    let losses = [
+        (e.base_loss_wh, SERIES[4], "base loss"),
+        (e.copper_loss_wh, SERIES[1], "copper loss"),
+        (e.iron_loss_wh, SERIES[2], "iron loss"),
+        (e.windage_loss_wh, SERIES[3], "windage loss"),
+        (e.other_loss_wh, SERIES[5], "other loss"),
+    ];
+    let mut motor = vec![(e.shaft_work_wh, SERIES[0], "shaft work (net)")];
+    motor.extend(losses.iter().copied().filter(|l| l.0.abs() > 1e-9));
+    let rows: Vec<(String, Vec<Segment<'_>>)> = vec![
+        (
+            format!(
+                "wheels: driving {:.1} Wh = net {:.1} Wh + braking {:.1} Wh",
+                e.wheel_traction_wh,
+                e.wheel_traction_wh - e.wheel_braking_wh,
+                e.wheel_braking_wh
+            ),
+            vec![
+                (e.wheel_traction_wh - e.wheel_braking_wh, RGBColor(110, 110, 110), "wheel work, net"),
+                (e.wheel_braking_wh, RGBColor(200, 200, 200), "wheel work, braking"),
+            ],
+        ),
+        (format!("motor: shaft work + losses = {:.1} Wh", motor.iter().map(|m| m.0).sum::<f64>()), motor),
+        (
+            format!(
+                "battery: drawn {:.1} Wh = net {net:.1} Wh + regenerated {:.1} Wh",
+                e.battery_drawn_wh, e.battery_regenerated_wh
+            ),
+            vec![
+                (net, RGBColor(40, 40, 40), "battery, net"),
+                (e.battery_regenerated_wh, RGBColor(150, 210, 190), "regenerated"),
+            ],
+        ),
+    ];
+    let total =
+        rows.iter().map(|(_, segs)| segs.iter().map(|s| s.0.max(0.0)).sum::<f64>()).fold(0.0, f64::max);
+    let axes = Axes {
+        title: "Energy over the cycle".into(),
+        x_label: "energy [Wh]".into(),
+        y_label: String::new(),
+        // Room on the right for the legend.
+        x: (0.0, padded([0.0, total].into_iter()).1.max(1.0) * 1.7),
+        y: (0.0, rows.len() as f64),
+        legend: LegendAt::UpperRight,
+        y_counts: false,
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(&axes.title, (FAMILY, crate::style::TITLE))
+        .margin(18)
+        .x_label_area_size(84)
+        .y_label_area_size(10)
+        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
+        .map_err(err)?;
+    let fx = crate::charts::tick_format(axes.x);
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(0)
+        .x_desc(&axes.x_label)
+        .x_labels(8)
+        .x_label_formatter(&fx)
+        .axis_desc_style((FAMILY, crate::style::AXIS))
+        .label_style((FAMILY, LABEL))
+        .light_line_style(RGBColor(238, 238, 238))
+        .draw()
+        .map_err(err)?;
+    let label_font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(HPos::Left, VPos::Bottom));
+    let mut legend_entries: Vec<Series> = Vec::new();
+    for (row, (label, segments)) in rows.iter().enumerate() {
+        let y = row as f64;
+        let mut x = 0.0;
+        for &(value, color, name) in segments {
+            let width = value.max(0.0);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x, y + 0.08), (x + width, y + 0.66)],
+                    color.filled(),
+                )))
+                .map_err(err)?;
+            x += width;
+            if !legend_entries.iter().any(|s| s.label.starts_with(name)) {
+                legend_entries.push(Series {
+                    label: format!("{name} {value:.1} Wh"),
+                    points: Vec::new(),
+                    color,
+                    style: SeriesStyle::Line(8),
+                });
+            }
+        }
+        chart
+            .draw_series(std::iter::once(Text::new(label.clone(), (0.0, y + 0.9), label_font.clone())))
+            .map_err(err)?;
+    }
+    legend(&mut chart, &legend_entries, LegendAt::UpperRight)
+}

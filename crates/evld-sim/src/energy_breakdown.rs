@@ -1,0 +1,61 @@
+//! Where a run's energy went over the cycle: the battery's, the motor shaft's and each loss
+//! term's, as sums of the trace's records.
+
+use crate::trace::SimTrace;
+
+/// A run's energies [J], each Σ x_k·(t_{k+1} − t_k) over the trace's records (the
+/// summary's rectangle rule).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EnergyBreakdown {
+    /// Wheel work while driving, Σ max(F·v̄, 0)·Δt [J].
+    pub wheel_traction_j: f64,
+    /// Wheel work while braking, Σ −min(F·v̄, 0)·Δt (a magnitude) [J].
+    pub wheel_braking_j: f64,
+    /// Net mechanical work at the motor shaft, Σ T·ω·Δt [J].
+    pub shaft_work_j: f64,
+    /// Base loss [J].
+    pub base_loss_j: f64,
+    /// Copper loss [J].
+    pub copper_loss_j: f64,
+    /// Iron loss [J].
+    pub iron_loss_j: f64,
+    /// Windage loss [J].
+    pub windage_loss_j: f64,
+    /// Loss not split into those terms [J].
+    pub other_loss_j: f64,
+    /// Energy drawn from the battery, Σ max(P_batt, 0)·Δt [J].
+    pub battery_drawn_j: f64,
+    /// Energy returned to the battery, Σ −min(P_batt, 0)·Δt (a magnitude) [J].
+    pub battery_regenerated_j: f64,
+}
+
+impl EnergyBreakdown {
+    /// The breakdown of `trace`.
+    pub fn of(trace: &SimTrace) -> Self {
+        let mut e = Self::default();
+        for (r, dt_s) in trace.records().iter().zip(trace.step_durations_s()) {
+            let wheel_w = r.applied_force_n * r.step_mean_speed_mps;
+            e.wheel_traction_j += wheel_w.max(0.0) * dt_s;
+            e.wheel_braking_j -= wheel_w.min(0.0) * dt_s;
+            e.shaft_work_j += r.mechanical_power_w * dt_s;
+            e.base_loss_j += r.losses.base_w * dt_s;
+            e.copper_loss_j += r.losses.copper_w * dt_s;
+            e.iron_loss_j += r.losses.iron_w * dt_s;
+            e.windage_loss_j += r.losses.windage_w * dt_s;
+            e.other_loss_j += r.losses.other_w * dt_s;
+            e.battery_drawn_j += r.battery_power_w.max(0.0) * dt_s;
+            e.battery_regenerated_j -= r.battery_power_w.min(0.0) * dt_s;
+        }
+        e
+    }
+
+    /// The net battery energy, drawn − regenerated [J].
+    pub fn battery_net_j(&self) -> f64 {
+        self.battery_drawn_j - self.battery_regenerated_j
+    }
+
+    /// The motor's losses, all terms [J].
+    pub fn loss_j(&self) -> f64 {
+        self.base_loss_j + self.copper_loss_j + self.iron_loss_j + self.windage_loss_j + self.other_loss_j
+    }
+}
