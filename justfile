@@ -20,10 +20,9 @@ ci:
 bench:
     cargo bench --workspace
 
-# Regenerate the README's figure (docs/calibrate_loss_maps.png) from the bundled map.
+# Regenerate the README's figures (docs/*.png) from the bundled stand-in and the public pm25 map; the byte-identity test holds them to the outputs.
 docs-figure:
-    cargo run --release -- calibrate --regions 2 --out target/docs-figure
-    cp target/docs-figure/loss_maps.png docs/calibrate_loss_maps.png
+    EVLD_RECORD_DOCS=1 cargo test --test byte_identity
 
 # Fuzz every target for SECONDS each (needs cargo-fuzz; uses RUSTC_BOOTSTRAP=1 on stable).
 fuzz seconds="60":

@@ -224,6 +224,16 @@ fn parse(text: &str) -> BTreeMap<String, String> {
         .collect()
 }
 
+/// The README's figures: (a case's output, its copy under docs/). `just docs-figure`
+/// (`EVLD_RECORD_DOCS=1 cargo test --test byte_identity`) copies them; the test holds the
+/// copies to the outputs, byte for byte.
+const DOCS_FIGURES: [(&str, &str); 4] = [
+    ("calibrate-standin-xlsx-regions2/loss_maps.png", "docs/calibrate_loss_maps.png"),
+    ("calibrate-standin-xlsx-regions2/efficiency_map.png", "docs/standin_efficiency_map.png"),
+    ("calibrate-pm25-grid-regions2/measured_efficiency_map.png", "docs/pm25_measured_efficiency_map.png"),
+    ("calibrate-pm25-grid-regions2/efficiency_map.png", "docs/pm25_efficiency_map.png"),
+];
+
 #[test]
 fn every_bundled_run_gives_the_recorded_bytes() {
     let temp = tempfile::tempdir().unwrap();
@@ -235,6 +245,12 @@ fn every_bundled_run_gives_the_recorded_bytes() {
     }
     let hashes = run_all(&outputs);
     assert!(hashes.len() > 150, "only {} outputs", hashes.len());
+    if std::env::var_os("EVLD_RECORD_DOCS").is_some() {
+        for (output, doc) in DOCS_FIGURES {
+            std::fs::copy(outputs.join(output), common::root().join(doc)).unwrap();
+        }
+        return;
+    }
     if std::env::var_os("EVLD_RECORD_OUTPUTS").is_some() {
         std::fs::write(manifest_path(), render(&hashes)).unwrap();
         return;
@@ -251,6 +267,14 @@ fn every_bundled_run_gives_the_recorded_bytes() {
     }
     let recorded = parse(&manifest);
     let mut differences = Vec::new();
+    for (output, doc) in DOCS_FIGURES {
+        let made = std::fs::read(outputs.join(output)).unwrap();
+        if std::fs::read(common::root().join(doc)).ok().as_ref() != Some(&made) {
+            differences.push(format!(
+                "{doc} is not {output}: regenerate the README's figures with `just docs-figure`"
+            ));
+        }
+    }
     for (name, hash) in &hashes {
         match recorded.get(name) {
             Some(r) if r == hash => {}

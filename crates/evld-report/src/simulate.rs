@@ -88,7 +88,9 @@ impl SimulateFigure {
                 "Battery power (motor power plus losses) drawn over the motor's mechanical power; below, their difference: the motor's losses."
             }
             Self::PowerSpeed => "Operating points on the power–speed plane with the power limit line.",
-            Self::EfficiencyTime => "Motor efficiency against time (where power flows).",
+            Self::EfficiencyTime => {
+                "Motor efficiency against time where power flows; grey at 0 %: braking steps whose loss exceeds the braking power, so nothing reaches the battery."
+            }
             Self::EfficiencyPoints => "Operating points coloured by motor efficiency.",
             Self::LossesTime => "Copper and iron losses against time.",
             Self::LossPoints => "Operating points coloured by total motor loss.",
@@ -174,11 +176,14 @@ impl SimulateFigure {
             }
             Self::Force => {
                 let braking: Vec<f64> = s.braking_limit_n.iter().map(|b| -b).collect();
-                let axes = time_axes(
+                let mut axes = time_axes(
                     "Tractive force",
                     "force [N]",
                     &[&s.applied_force_n, &s.traction_limit_n, &braking],
                 );
+                // Headroom above the traction limit for the legend.
+                axes.y.1 += 0.3 * (axes.y.1 - axes.y.0);
+                axes.legend = LegendAt::UpperRight;
                 line_chart(
                     root,
                     &axes,
@@ -322,6 +327,10 @@ impl SimulateFigure {
             Self::EfficiencyTime => {
                 let pts: Vec<(f64, f64)> =
                     t.iter().zip(&s.efficiency_pct).filter_map(|(&x, e)| e.map(|e| (x, e))).collect();
+                // Exactly 0 %: braking where the loss exceeds the braking power, so nothing
+                // reaches the battery — shown apart, with its reason.
+                let zero: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.1 <= 0.0).collect();
+                let pts: Vec<(f64, f64)> = pts.into_iter().filter(|p| p.1 > 0.0).collect();
                 let axes = Axes {
                     title: "Motor efficiency".into(),
                     x_label: "time [s]".into(),
@@ -334,12 +343,24 @@ impl SimulateFigure {
                 line_chart(
                     root,
                     &axes,
-                    &[Series {
-                        label: "efficiency".into(),
-                        points: pts,
-                        color: SERIES[2],
-                        style: SeriesStyle::Points(3),
-                    }],
+                    &[
+                        Series {
+                            label: "efficiency".into(),
+                            points: pts,
+                            color: SERIES[2],
+                            style: SeriesStyle::Points(3),
+                        },
+                        Series {
+                            label: if zero.is_empty() {
+                                String::new()
+                            } else {
+                                format!("0 %: the loss ate the braking power ({} steps)", zero.len())
+                            },
+                            points: zero,
+                            color: RGBColor(150, 150, 150),
+                            style: SeriesStyle::Points(3),
+                        },
+                    ],
                 )
             }
             Self::EfficiencyPoints => {
