@@ -59,6 +59,8 @@ pub fn assert_report_page(dir: &Path) {
         "break-inside:avoid",
         "<div class=\"scroll\"><table>",
         "<h2>Abbreviations</h2>",
+        // A long path in a warning wraps instead of widening a phone's page.
+        "p,h1,h2,figcaption,dd{overflow-wrap:break-word}",
     ] {
         assert!(html.contains(needle), "{needle} missing from {}", dir.display());
     }

@@ -28,7 +28,7 @@ h1{font-size:1.6em}h2{font-size:1.25em;margin-top:1.6em;border-bottom:1px solid 
 table{border-collapse:collapse;margin:.6em 0 1.2em}caption{text-align:left;font-weight:bold;padding:.3em 0}\
 td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left}td.n{text-align:right;white-space:nowrap}td.w{overflow-wrap:anywhere}\
 th{background:#f2f2f2}figure{margin:1.2em 0}img{max-width:100%;height:auto;border:1px solid #ddd}\
-figcaption{color:#555;margin-top:.3em}.warn{color:#8a4b00}dt{font-weight:bold;float:left;clear:left;width:9em}dd{margin-left:10em}\
+figcaption{color:#555;margin-top:.3em}.warn{color:#8a4b00}p,h1,h2,figcaption,dd{overflow-wrap:break-word}dt{font-weight:bold;float:left;clear:left;width:9em}dd{margin-left:10em}\
 @media print{@page{size:auto;margin:15mm}body{max-width:none;margin:0;padding:0}\
 figure,table,.scroll,dl{break-inside:avoid;page-break-inside:avoid}h2{break-after:avoid;page-break-after:avoid}\
 figcaption,caption{break-before:avoid}.scroll{overflow:visible}a[href$='.svg']{display:none}}";
