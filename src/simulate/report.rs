@@ -114,7 +114,12 @@ pub(crate) fn report(
     lines.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
     SimulateReport {
         trace: trace_table(check),
-        title: format!("EV Model {} on {}", inputs.settings.driver.number(), inputs.cycle.name()),
+        title: format!(
+            "EV Model {} on {}, {}",
+            inputs.settings.driver.number(),
+            inputs.cycle.name(),
+            file_name(&inputs.motor_path)
+        ),
         header,
         summary: table,
         series,

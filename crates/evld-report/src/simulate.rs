@@ -3,7 +3,7 @@
 use crate::charts::{
     Axes, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, line_chart, map_panel, padded,
 };
-use crate::simulate_data::SimulateReport;
+use crate::simulate_data::{SimulateReport, titled};
 use crate::style::{FLAG, LIMIT, SERIES, Scale};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -119,7 +119,11 @@ impl SimulateFigure {
         };
         match self {
             Self::Speed => {
-                let axes = time_axes("Speed tracking", "speed [km/h]", &[&s.reference_kmh, &s.speed_kmh]);
+                let axes = time_axes(
+                    &titled("Speed tracking", r),
+                    "speed [km/h]",
+                    &[&s.reference_kmh, &s.speed_kmh],
+                );
                 let flagged: Vec<(f64, f64)> = t
                     .iter()
                     .zip(&s.speed_kmh)
@@ -165,7 +169,7 @@ impl SimulateFigure {
                 let (top, bottom) = root.split_vertically(h / 2);
                 line_chart(
                     &top,
-                    &time_axes("State of charge", "state of charge [%]", &[&s.soc_pct]),
+                    &time_axes(&titled("State of charge", r), "state of charge [%]", &[&s.soc_pct]),
                     &[line("state of charge", &s.soc_pct, SERIES[0], 3)],
                 )?;
                 line_chart(
@@ -177,7 +181,7 @@ impl SimulateFigure {
             Self::Force => {
                 let braking: Vec<f64> = s.braking_limit_n.iter().map(|b| -b).collect();
                 let mut axes = time_axes(
-                    "Tractive force",
+                    &titled("Tractive force", r),
                     "force [N]",
                     &[&s.applied_force_n, &s.traction_limit_n, &braking],
                 );
@@ -196,7 +200,7 @@ impl SimulateFigure {
             }
             Self::TorqueSpeed => {
                 let axes = Axes {
-                    title: "Operating points: torque–speed".into(),
+                    title: titled("Operating points: torque–speed", r),
                     x_label: "shaft speed [rpm]".into(),
                     y_label: "torque [N·m]".into(),
                     // The whole envelope is in the frame, both quadrants.
@@ -259,7 +263,8 @@ impl SimulateFigure {
                 )
             }
             Self::PowerTime => {
-                let axes = time_axes("Power", "power [kW]", &[&s.battery_power_kw, &s.motor_power_kw]);
+                let axes =
+                    time_axes(&titled("Power", r), "power [kW]", &[&s.battery_power_kw, &s.motor_power_kw]);
                 let (_, h) = root.dim_in_pixel();
                 let (top, bottom) = root.split_vertically(h * 64 / 100);
                 line_chart(
@@ -280,7 +285,7 @@ impl SimulateFigure {
             Self::Energy => crate::simulate_extra::energy_chart(root, r),
             Self::PowerSpeed => {
                 let axes = Axes {
-                    title: "Operating points: power–speed".into(),
+                    title: titled("Operating points: power–speed", r),
                     x_label: "shaft speed [rpm]".into(),
                     y_label: "motor power [kW]".into(),
                     x: padded(s.shaft_rpm.iter().copied().chain(r.power_limit.iter().map(|p| p.0))),
@@ -332,7 +337,7 @@ impl SimulateFigure {
                 let zero: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.1 <= 0.0).collect();
                 let pts: Vec<(f64, f64)> = pts.into_iter().filter(|p| p.1 > 0.0).collect();
                 let axes = Axes {
-                    title: "Motor efficiency".into(),
+                    title: titled("Motor efficiency", r),
                     x_label: "time [s]".into(),
                     y_label: "efficiency [%]".into(),
                     x: (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0)),
@@ -375,7 +380,7 @@ impl SimulateFigure {
             }
             Self::LossesTime => {
                 let axes = time_axes(
-                    "Motor losses",
+                    &titled("Motor losses", r),
                     "loss [W]",
                     &[&s.copper_loss_w, &s.iron_loss_w, &s.total_loss_w],
                 );
@@ -411,7 +416,7 @@ fn operating_map<DB: DrawingBackend>(
     bar: &str,
 ) -> DrawResult {
     let axes = Axes {
-        title: title.to_owned(),
+        title: titled(title, r),
         x_label: "shaft speed [rpm]".into(),
         y_label: "torque [N·m]".into(),
         x: padded(pts.iter().map(|p| p.0).chain(r.torque_limit.iter().map(|p| p.0))),

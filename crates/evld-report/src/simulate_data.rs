@@ -95,3 +95,8 @@ pub struct EnergyBudget {
     /// Returned to the battery (a magnitude) [Wh].
     pub battery_regenerated_wh: f64,
 }
+
+/// A figure's title naming the run: `Power — EV Model 1 on WLTC class 3b, s3m3_standin.xlsx`.
+pub(crate) fn titled(title: &str, r: &SimulateReport) -> String {
+    if r.title.is_empty() { title.to_owned() } else { format!("{title} — {}", r.title) }
+}

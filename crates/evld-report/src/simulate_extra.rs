@@ -172,7 +172,7 @@ pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Simul
     let total =
         rows.iter().map(|(_, segs)| segs.iter().map(|s| s.0.max(0.0)).sum::<f64>()).fold(0.0, f64::max);
     let axes = Axes {
-        title: "Energy over the cycle".into(),
+        title: crate::simulate_data::titled("Energy over the cycle", r),
         x_label: "energy [Wh]".into(),
         y_label: String::new(),
         // Room on the right for the legend.
