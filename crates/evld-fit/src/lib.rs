@@ -53,9 +53,11 @@ mod stats;
 mod strategy;
 
 pub use basis::{Family, LossBasis, Term};
+#[cfg(any(test, feature = "test-support"))]
+pub use calibrate::cross_check_objectives;
 pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedGrid, FittedPoint, Reduction, RegionFit, RegionKind,
-    Regions, SolvePath, Solver, Weighting, calibrate, cross_check_objectives,
+    Regions, SolvePath, Solver, Weighting, calibrate,
 };
 pub use cycle_check::{
     CycleEnergyCheck, CycleRun, MAX_CHECK_DISTANCE_ERROR, MAX_CHECK_RMS_ERROR_MPS, cycle_energy_check,

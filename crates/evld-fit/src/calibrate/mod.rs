@@ -2,11 +2,15 @@
 //! bounds and continuity constraints ([`crate::solve`]), and measure the fit.
 
 mod assembly;
+#[cfg(any(test, feature = "test-support"))]
+mod cross_check;
 mod grid;
 mod result;
 mod settings;
 mod statistics;
 
+#[cfg(any(test, feature = "test-support"))]
+pub use cross_check::cross_check_objectives;
 pub use grid::FittedGrid;
 pub use result::{Calibration, Diagnostics, FittedPoint, Reduction, RegionFit, SolvePath};
 pub use settings::{FitSettings, RegionKind, Regions, Solver, Weighting};
@@ -15,12 +19,10 @@ use crate::basis::LossBasis;
 use crate::error::FitError;
 use crate::linalg::{back_substitute, constrained_inverse_gram, null_space};
 use crate::sem::LossMap;
-use crate::solve::active_set;
 use crate::solve::kkt::{certified_from, solve_with_constraint_generation};
 use crate::stats::student_t_975;
-use assembly::{Assembled, ResidualSimd, assemble, chunked, weight_of};
+use assembly::{Assembled, ResidualSimd, assemble, chunked};
 use faer::Mat;
-use statistics::region_of;
 
 /// Calibrate `basis` against `loss_map`.
 ///
@@ -160,46 +162,4 @@ pub fn calibrate(
             continuity_max_gap_w,
         },
     })
-}
-
-/// Σ w_k·(φ_kᵀc − P_loss,k)² over the loss map for coefficients `c` (all regions, basis order).
-pub(crate) fn objective_on_map(
-    loss_map: &LossMap,
-    basis: &LossBasis,
-    settings: &FitSettings,
-    c: &[f64],
-) -> f64 {
-    let p = basis.len();
-    loss_map
-        .points
-        .iter()
-        .enumerate()
-        .map(|(k, pt)| {
-            let r = region_of(settings.regions, pt.shaft_speed_radps);
-            let residual =
-                pt.loss_w - basis.loss_w(&c[r * p..(r + 1) * p], pt.torque_nm, pt.shaft_speed_radps);
-            weight_of(&settings.weighting, k, pt.loss_w) * residual * residual
-        })
-        .sum()
-}
-
-/// Solve the same calibration problem three ways and return each objective, summed over the
-/// map's points: (the settings' solver, clarabel polished on its active set, the independent
-/// active-set solver). For tests and diagnostics.
-pub fn cross_check_objectives(
-    loss_map: &LossMap,
-    basis: &LossBasis,
-    settings: &FitSettings,
-) -> Result<(f64, f64, f64), FitError> {
-    let calibration = calibrate(loss_map, basis, settings)?;
-    let forced = FitSettings { solver: Solver::Clarabel, ..settings.clone() };
-    let clarabel = calibrate(loss_map, basis, &forced)?;
-    let assembled = assemble(loss_map, basis, settings)?;
-    let active = active_set::solve(&assembled.problem)?;
-    let c: Vec<f64> = active.x.iter().zip(&assembled.scale).map(|(x, d)| x * d).collect();
-    Ok((
-        calibration.diagnostics.objective,
-        clarabel.diagnostics.objective,
-        objective_on_map(loss_map, basis, settings, &c),
-    ))
 }
