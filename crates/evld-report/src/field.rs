@@ -48,37 +48,46 @@ impl Field {
     pub(crate) fn extended(&self) -> Vec<f64> {
         let (nx, ny) = (self.speeds_rpm.len(), self.torques_nm.len());
         let mut values = self.values.clone();
-        if values.iter().all(|v| !v.is_finite()) {
+        let mut known: Vec<bool> = values.iter().map(|v| v.is_finite()).collect();
+        if known.iter().all(|&k| k) || !known.iter().any(|&k| k) {
             return values;
         }
-        loop {
-            let mut next = values.clone();
-            let mut missing = 0;
-            for j in 0..ny {
-                for i in 0..nx {
-                    if values[j * nx + i].is_finite() {
-                        continue;
-                    }
-                    let neighbours = [
-                        (i > 0).then(|| values[j * nx + i - 1]),
-                        (i + 1 < nx).then(|| values[j * nx + i + 1]),
-                        (j > 0).then(|| values[(j - 1) * nx + i]),
-                        (j + 1 < ny).then(|| values[(j + 1) * nx + i]),
-                    ];
-                    let known: Vec<f64> =
-                        neighbours.into_iter().flatten().filter(|v| v.is_finite()).collect();
-                    if known.is_empty() {
-                        missing += 1;
-                    } else {
-                        next[j * nx + i] = known.iter().sum::<f64>() / known.len() as f64;
-                    }
-                }
+        let neighbours = move |k: usize| {
+            let (i, j) = (k % nx, k / nx);
+            [
+                (i > 0).then(|| k - 1),
+                (i + 1 < nx).then(|| k + 1),
+                (j > 0).then(|| k - nx),
+                (j + 1 < ny).then(|| k + nx),
+            ]
+            .into_iter()
+            .flatten()
+        };
+        // Layer by layer: the points next to the known ones take the mean of their known
+        // neighbours, then count as known.
+        let mut frontier: Vec<usize> =
+            (0..values.len()).filter(|&k| !known[k] && neighbours(k).any(|n| known[n])).collect();
+        while !frontier.is_empty() {
+            let layer: Vec<(usize, f64)> = frontier
+                .iter()
+                .map(|&k| {
+                    let (sum, count) = neighbours(k)
+                        .filter(|&n| known[n])
+                        .fold((0.0, 0.0), |(s, c), n| (s + values[n], c + 1.0));
+                    (k, sum / count)
+                })
+                .collect();
+            for &(k, v) in &layer {
+                values[k] = v;
+                known[k] = true;
             }
-            values = next;
-            if missing == 0 {
-                return values;
-            }
+            let mut next: Vec<usize> =
+                layer.iter().flat_map(|&(k, _)| neighbours(k)).filter(|&n| !known[n]).collect();
+            next.sort_unstable();
+            next.dedup();
+            frontier = next;
         }
+        values
     }
 
     /// Scattered points `(speed [rpm], torque [N·m], value)` interpolated linearly on this

@@ -195,17 +195,18 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
                 .draw_series(outlines.into_iter().map(|ring| PathElement::new(ring, color.stroke_width(2))))
                 .map_err(err)?;
         }
-        for &level in layer.bands.levels() {
-            for line in grid.lines(level)? {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(line, LINE.stroke_width(1))))
-                    .map_err(err)?;
-            }
+        // Each level's lines, traced once for drawing and labelling.
+        let level_lines =
+            layer.bands.levels().iter().map(|&level| grid.lines(level)).collect::<Result<Vec<_>, _>>()?;
+        for line in level_lines.iter().flatten() {
+            chart
+                .draw_series(std::iter::once(PathElement::new(line.clone(), LINE.stroke_width(1))))
+                .map_err(err)?;
         }
         mask_outside(&mut chart, axes, &layer.field.outlines)?;
         mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
         if layer.labels {
-            label_levels(&mut chart, &grid, layer)?;
+            label_levels(&mut chart, &grid, layer, &level_lines)?;
         }
     } else {
         mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
@@ -446,6 +447,7 @@ fn label_levels<DB: DrawingBackend>(
     chart: &mut crate::charts::Plane<'_, DB>,
     grid: &ContourGrid,
     layer: &IsoLayer<'_>,
+    level_lines: &[Vec<Ring>],
 ) -> DrawResult {
     let (x_lo, x_hi, _, _) = grid.rect;
     let t_peak = layer.envelope.iter().map(|e| e.1).fold(0.0, f64::max);
@@ -462,9 +464,11 @@ fn label_levels<DB: DrawingBackend>(
     let font = (FAMILY, LABEL).into_font().color(&LINE).pos(Pos::new(HPos::Center, VPos::Center));
     let quadrants: &[f64] = if layer.generating { &[1.0, -1.0] } else { &[1.0] };
     let levels = layer.bands.levels();
-    for (&sign, &level) in quadrants.iter().flat_map(|s| std::iter::repeat(s).zip(levels)) {
+    for (&sign, (&level, lines)) in
+        quadrants.iter().flat_map(|s| std::iter::repeat(s).zip(levels.iter().zip(level_lines)))
+    {
         let inside = inside(sign);
-        let mut lines = grid.lines(level)?;
+        let mut lines: Vec<&Ring> = lines.iter().collect();
         lines.sort_by_key(|l| std::cmp::Reverse(l.len()));
         let mut chosen = None;
         'lines: for line in &lines {
