@@ -31,26 +31,55 @@ pub fn battery_current(params: &BatteryParams, terminal_power_w: f64) -> Battery
 }
 
 /// The state of charge at the start of each sample, from the charge each sample draws
-/// (I·Δt/Q, as a fraction of the capacity): SOC_{k+1} = SOC_k − I_k·Δt_k/Q.
+/// (I·Δt/Q, as a fraction of the capacity): SOC_{k+1} = SOC_k − I_k·Δt_k/Q, carried sample
+/// by sample through the run.
 ///
-/// The draws are summed four samples at a time (within a block, the partial sums of its
-/// draws; the running value takes one subtraction a block), so the rounding grows a quarter
-/// as fast as with one subtraction a sample.
-pub(crate) fn state_of_charge_frac(initial_soc_frac: f64, draws_frac: impl Iterator<Item = f64>) -> Vec<f64> {
-    let draws: Vec<f64> = draws_frac.collect();
-    let mut soc = Vec::with_capacity(draws.len());
-    let mut soc_frac = initial_soc_frac;
-    let mut blocks = draws.chunks_exact(4);
-    for d in &mut blocks {
-        let before = [0.0, d[0], d[0] + d[1], (d[0] + d[1]) + d[2]];
-        soc.extend(before.iter().map(|b| soc_frac - b));
-        soc_frac -= before[3] + d[3];
+/// The draws are summed four samples at a time (within a block, SOC = the block's start
+/// value − the partial sum of the block's draws so far; the running value takes one
+/// subtraction a block), so the rounding grows a quarter as fast as with one subtraction a
+/// sample. The last `len mod 4` samples of a run of `len`, with no whole block left, take
+/// one subtraction each.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StateOfCharge {
+    /// The value at the start of the current block.
+    block_start_frac: f64,
+    /// The block's draws so far.
+    block_draws_frac: f64,
+    /// Samples into the run.
+    sample: usize,
+    /// Where the last whole block of the run ends.
+    blocks_end: usize,
+}
+
+impl StateOfCharge {
+    /// At the start of a run of `len` samples, at `initial_soc_frac`.
+    pub(crate) fn new(initial_soc_frac: f64, len: usize) -> Self {
+        Self {
+            block_start_frac: initial_soc_frac,
+            block_draws_frac: 0.0,
+            sample: 0,
+            blocks_end: len - len % 4,
+        }
     }
-    for d in blocks.remainder() {
-        soc.push(soc_frac);
-        soc_frac -= d;
+
+    /// The state of charge at the start of this sample, which then draws `draw_frac`.
+    #[inline]
+    pub(crate) fn next(&mut self, draw_frac: f64) -> f64 {
+        let k = self.sample;
+        self.sample += 1;
+        if k >= self.blocks_end {
+            let soc_frac = self.block_start_frac;
+            self.block_start_frac -= draw_frac;
+            return soc_frac;
+        }
+        let soc_frac =
+            if k % 4 == 0 { self.block_start_frac } else { self.block_start_frac - self.block_draws_frac };
+        self.block_draws_frac = if k % 4 == 0 { draw_frac } else { self.block_draws_frac + draw_frac };
+        if k % 4 == 3 {
+            self.block_start_frac -= self.block_draws_frac;
+        }
+        soc_frac
     }
-    soc
 }
 
 #[cfg(test)]
@@ -69,5 +98,31 @@ mod tests {
             assert_relative_eq!(p_back, p, epsilon = 1e-9, max_relative = 1e-12);
         }
         assert!(!battery_current(&b, 1.0e6).deliverable);
+    }
+
+    /// The running state of charge is the block formula, bit for bit, for every run length
+    /// (whole blocks and the 1–3 samples after them): within a block of draws d₀…d₃ the
+    /// values are S, S − d₀, S − (d₀ + d₁), S − ((d₀ + d₁) + d₂), and the next block starts
+    /// at S − (((d₀ + d₁) + d₂) + d₃); after the last whole block, one subtraction a sample.
+    #[test]
+    fn state_of_charge_sums_the_draws_four_samples_at_a_time() {
+        let draws: Vec<f64> = (0..23).map(|k| 1e-5 * (f64::from(k) * 0.7).sin() + 3.1e-6).collect();
+        for len in 0..draws.len() {
+            let d = &draws[..len];
+            let mut expected = Vec::new();
+            let mut start = 0.9;
+            let whole = len - len % 4;
+            for b in d[..whole].chunks_exact(4) {
+                expected.extend([start, start - b[0], start - (b[0] + b[1]), start - ((b[0] + b[1]) + b[2])]);
+                start -= ((b[0] + b[1]) + b[2]) + b[3];
+            }
+            for x in &d[whole..] {
+                expected.push(start);
+                start -= x;
+            }
+            let mut soc = StateOfCharge::new(0.9, len);
+            let got: Vec<u64> = d.iter().map(|&x| soc.next(x).to_bits()).collect();
+            assert_eq!(got, expected.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "{len} samples");
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! The thesis's EV Model 1 (pedal) and EV Model 2 (force) over a drive cycle: the sample
 //! step ([`crate::step`]) at every sample, then the state of charge and the limit lines.
 
-use crate::battery::state_of_charge_frac;
+use crate::battery::StateOfCharge;
 use crate::cycle::DriveCycle;
 use crate::driver::{acceleration_per_command, check_loop_stability};
 use crate::envelope::LimitLines;
@@ -65,57 +65,88 @@ fn simulate_with(
     let n = time.len().min(reference.len());
     let mut records = Vec::with_capacity(n);
     let mut state = DriveState::new(&pt, reference.first().copied().unwrap_or(0.0));
+    let mut soc = StateOfCharge::new(pt.battery.initial_soc_frac, n);
+    let mut books = EnergyBooks::default();
+    let mut limit_segment = 0;
     for k in 0..n {
+        let step = Step::around(&pt, time, k);
         let x = SampleTimes {
             time_s: time[k],
             reference_mps: reference[k],
             next_reference_mps: reference.get(k + 1).copied(),
-            step: Step::around(&pt, time, k),
+            step,
         };
-        let (record, next_speed_mps) = sample(&pt, &mut state, x, step_for_step);
+        let (mut record, next_speed_mps) = sample(&pt, &mut state, x, step_for_step);
+        let dt_s = step.dt_s();
+        record.soc_frac = soc.next(record.battery_current_a * dt_s * pt.inverse_charge_per_as);
+        if !pt.choices.limit_lines_from_cycle {
+            let torque_nm = pt.envelope_torque_nm(record.shaft_speed_radps, &mut limit_segment);
+            record.torque_limit_line_nm = torque_nm;
+            record.power_limit_line_w = torque_nm * record.shaft_speed_radps.max(0.0);
+        }
+        books.add(&record, dt_s);
         records.push(record);
         state.speed_mps = next_speed_mps;
     }
-    let soc = state_of_charge_frac(
-        pt.battery.initial_soc_frac,
-        records.iter().enumerate().map(|(k, r)| {
-            let dt_s = if k + 1 < n { time[k + 1] - time[k] } else { 0.0 };
-            r.battery_current_a * dt_s * pt.inverse_charge_per_as
-        }),
-    );
-    for (record, soc_frac) in records.iter_mut().zip(soc) {
-        record.soc_frac = soc_frac;
+    if pt.choices.limit_lines_from_cycle {
+        set_limit_lines_from_cycle(&mut records);
     }
-    set_limit_lines(&pt, &mut records);
     if pt.choices.motor_at_step_mean {
-        check_energy_books(&pt, &records)?;
+        books.check(&pt, &records)?;
     }
     Ok(SimTrace::new(settings, *vehicle.battery(), records))
 }
 
-/// Physics: the wheel work Σ F·v̄·Δt is the change of kinetic energy plus the road-load
-/// work Σ F_res·v̄·Δt (to rounding, 1e-9 of the work done); anything else is a bug.
-fn check_energy_books(pt: &Powertrain, records: &[StepRecord]) -> Result<(), SimError> {
-    let (mut wheel_work_j, mut road_load_work_j, mut work_scale_j) = (0.0, 0.0, 0.0);
-    for (k, r) in records.iter().enumerate() {
-        let dt_s = records.get(k + 1).map_or(0.0, |next| next.time_s - r.time_s);
+/// The wheel work Σ F·v̄·Δt and the road-load work Σ F_res·v̄·Δt of a run, summed sample by
+/// sample, and the scale of the work done (Σ of their magnitudes).
+#[derive(Debug, Clone, Copy, Default)]
+#[allow(clippy::struct_field_names, reason = "the suffix is the unit")]
+struct EnergyBooks {
+    wheel_work_j: f64,
+    road_load_work_j: f64,
+    work_scale_j: f64,
+}
+
+impl EnergyBooks {
+    /// One sample's record, over its step `dt_s` (0 for the last).
+    #[inline]
+    fn add(&mut self, r: &StepRecord, dt_s: f64) {
         let wheel = r.applied_force_n * r.step_mean_speed_mps * dt_s;
         let road = r.road_load_n * r.step_mean_speed_mps * dt_s;
-        wheel_work_j += wheel;
-        road_load_work_j += road;
-        work_scale_j += wheel.abs() + road.abs();
+        self.wheel_work_j += wheel;
+        self.road_load_work_j += road;
+        self.work_scale_j += wheel.abs() + road.abs();
     }
-    let (first, last) = match (records.first(), records.last()) {
-        (Some(first), Some(last)) => (first.speed_mps, last.speed_mps),
-        _ => return Ok(()),
-    };
-    let kinetic_energy_j = 0.5 * pt.mass_kg * (last * last - first * first);
-    let imbalance_j = wheel_work_j - kinetic_energy_j - road_load_work_j;
-    // NaN fails the comparison too.
-    if imbalance_j.abs() <= 1e-9 * work_scale_j.max(1.0) {
-        Ok(())
-    } else {
-        Err(SimError::EnergyBalance { wheel_work_j, kinetic_energy_j, road_load_work_j })
+
+    /// Physics: the wheel work is the change of kinetic energy plus the road-load work (to
+    /// rounding, 1e-9 of the work done); anything else is a bug.
+    fn check(&self, pt: &Powertrain, records: &[StepRecord]) -> Result<(), SimError> {
+        let (first, last) = match (records.first(), records.last()) {
+            (Some(first), Some(last)) => (first.speed_mps, last.speed_mps),
+            _ => return Ok(()),
+        };
+        let kinetic_energy_j = 0.5 * pt.mass_kg * (last * last - first * first);
+        let imbalance_j = self.wheel_work_j - kinetic_energy_j - self.road_load_work_j;
+        // NaN fails the comparison too.
+        if imbalance_j.abs() <= 1e-9 * self.work_scale_j.max(1.0) {
+            Ok(())
+        } else {
+            Err(SimError::EnergyBalance {
+                wheel_work_j: self.wheel_work_j,
+                kinetic_energy_j,
+                road_load_work_j: self.road_load_work_j,
+            })
+        }
+    }
+
+    /// The books of a whole run's records.
+    #[cfg(test)]
+    fn of(records: &[StepRecord]) -> Self {
+        let mut books = Self::default();
+        for (k, r) in records.iter().enumerate() {
+            books.add(r, records.get(k + 1).map_or(0.0, |next| next.time_s - r.time_s));
+        }
+        books
     }
 }
 
@@ -132,27 +163,26 @@ fn check_driver(
     if settings.driver == DriverModel::Pedal {
         g *= pt.braking_per_traction.max(1.0);
     }
-    let mut steps: Vec<f64> = cycle.time_s().windows(2).map(|t| t[1] - t[0]).collect();
+    // The cycle's distinct steps: a run of equal steps (most cycles are one) counts once
+    // before the sort.
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    let mut steps: Vec<f64> = Vec::new();
+    for dt_s in cycle.time_s().windows(2).map(|t| t[1] - t[0]) {
+        if !steps.last().is_some_and(|&last| same(dt_s, last)) {
+            steps.push(dt_s);
+        }
+    }
     steps.sort_by(f64::total_cmp);
-    steps.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+    steps.dedup_by(|a, b| same(*a, *b));
     check_loop_stability(&pt.gains, g, steps, settings.driver)
 }
 
-/// The torque and power limit lines of every record: the envelope itself at the record's
-/// shaft speed (torque T_env(ω), power T_env(ω)·ω, zero beyond the top speed), or (where
-/// the mode says so, as the thesis does) the cycle's maxima — T_max = max T, P_max = max
-/// P_mech, constant torque up to P_max/T_max, constant power above — with both lines zero at
-/// the top-speed sample (the first, if several).
-fn set_limit_lines(pt: &Powertrain, records: &mut [StepRecord]) {
-    if !pt.choices.limit_lines_from_cycle {
-        let mut segment = 0;
-        for r in records.iter_mut() {
-            let torque_nm = pt.envelope_torque_nm(r.shaft_speed_radps, &mut segment);
-            r.torque_limit_line_nm = torque_nm;
-            r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
-        }
-        return;
-    }
+/// The limit lines the thesis draws, from the cycle's maxima: T_max = max T, P_max = max
+/// P_mech, constant torque up to P_max/T_max, constant power above, with both lines zero at
+/// the top-speed sample (the first, if several). (Otherwise each record's lines are the
+/// envelope itself at its shaft speed: torque T_env(ω), power T_env(ω)·ω, zero beyond the top
+/// speed, set as the run goes.)
+fn set_limit_lines_from_cycle(records: &mut [StepRecord]) {
     let raise = |m: f64, x: f64| if x > m { x } else { m };
     let lines = LimitLines {
         torque_nm: records.iter().fold(0.0, |m, r| raise(m, r.torque_nm)),
@@ -215,9 +245,9 @@ mod tests {
         let trace = simulate(&vehicle, &motor, &cycles[0], &settings).unwrap();
         let pt = Powertrain::new(&vehicle, &motor, settings);
         let mut records = trace.records().to_vec();
-        assert!(check_energy_books(&pt, &records).is_ok());
+        assert!(EnergyBooks::of(&records).check(&pt, &records).is_ok());
         records[300].applied_force_n += 50.0;
-        let e = check_energy_books(&pt, &records).unwrap_err();
+        let e = EnergyBooks::of(&records).check(&pt, &records).unwrap_err();
         assert!(
             matches!(e, SimError::EnergyBalance { .. }) && e.to_string().contains("internal error"),
             "{e}"

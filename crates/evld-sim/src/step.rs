@@ -37,6 +37,12 @@ impl Step {
         let dt_s = if k + 1 < time.len() { time[k + 1] - time[k] } else { 0.0 };
         Self { dt_back_s, inverse_dt_back, dt_s, pid: pt.gains.step_gain(dt_back_s, inverse_dt_back) }
     }
+
+    /// t_{k+1} − t_k, the step this sample is held over (0 for the last sample) [s].
+    #[inline(always)]
+    pub(crate) fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
 }
 
 /// The state the driver and the vehicle carry from sample to sample.
