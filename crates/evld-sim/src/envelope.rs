@@ -192,7 +192,8 @@ impl MotorEnvelope {
 
     /// As [`Self::torque_at`], starting the search from `segment` (the last call's answer),
     /// which makes a slowly varying sequence of lookups O(1) each.
-    #[inline]
+    #[inline(always)]
+    #[allow(clippy::inline_always, reason = "a handful of instructions, run once a sample by the simulation")]
     pub fn torque_at_from(
         &self,
         shaft_speed_radps: f64,

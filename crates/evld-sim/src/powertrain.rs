@@ -4,7 +4,7 @@
 // The relations are inlined into the simulation loop, where their constants stay in registers.
 #![allow(clippy::inline_always)]
 
-use crate::battery::{BatteryDraw, battery_current};
+use crate::battery::battery_current;
 use crate::driver::driver_gains;
 use crate::envelope::{Interpolation, MotorEnvelope, segment_from};
 use crate::exact::{is_nonzero, same_bits};
@@ -12,8 +12,10 @@ use crate::losses::LossBreakdown;
 use crate::motor::Motor;
 use crate::motor::MotorLosses;
 use crate::pid::PidGains;
-use crate::settings::{DriverModel, FeedForward, ModeChoices, SimSettings};
+use crate::settings::{Choices, DriverModel, FeedForward, ModeChoices, SimSettings};
+use crate::trace::StepRecord;
 use crate::vehicle::{BatteryParams, RoadLoad, Vehicle};
+use std::marker::PhantomData;
 
 /// Below this speed a vehicle whose reference is zero counts as standing still [m/s]: far
 /// above the rounding a stop leaves in the speed (~1e-14 m/s), far below anything physical.
@@ -23,9 +25,9 @@ pub const STANDSTILL_SPEED_MPS: f64 = 1e-9;
 
 /// The constants of one run and the relations between a sample's quantities.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Powertrain {
-    /// The mode's modelling choices.
-    pub(crate) choices: ModeChoices,
+pub(crate) struct Powertrain<C: Choices> {
+    /// The mode, whose modelling choices are [`Self::choices`].
+    mode: PhantomData<C>,
     /// EV Model 1 (pedal); otherwise Model 2 (force).
     pub(crate) pedal: bool,
     /// The inertial feed-forward.
@@ -54,19 +56,20 @@ pub(crate) struct Powertrain {
     pub(crate) inverse_charge_per_as: f64,
 }
 
-/// The motor and battery at one sample, from torque and shaft speed.
+/// The motor at one sample, from torque and shaft speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct MotorState {
     pub(crate) losses: LossBreakdown,
     pub(crate) mechanical_power_w: f64,
     pub(crate) efficiency_frac: Option<f64>,
     pub(crate) battery_power_w: f64,
-    pub(crate) draw: BatteryDraw,
 }
 
-impl Powertrain {
+impl<C: Choices> Powertrain<C> {
+    /// The run's constants, in `settings.mode`, whose choices `C` must be.
     pub(crate) fn new(vehicle: &Vehicle, motor: &Motor, settings: SimSettings) -> Self {
         let choices = settings.mode.choices();
+        debug_assert_eq!(choices, C::CHOICES, "Powertrain<C> built for another mode");
         let tau = vehicle.tau_per_m();
         let eta = vehicle.transmission_efficiency_frac();
         let tau_eta = tau * eta;
@@ -78,7 +81,7 @@ impl Powertrain {
         let battery = *vehicle.battery();
         let envelope = &motor.envelope;
         Self {
-            choices,
+            mode: PhantomData,
             pedal: settings.driver == DriverModel::Pedal,
             inertia: settings.feed_forward == FeedForward::RoadLoadAndInertia,
             tau_per_m: tau,
@@ -100,11 +103,18 @@ impl Powertrain {
         }
     }
 
+    /// The mode's modelling choices (constants of the compiled loop).
+    #[inline(always)]
+    #[allow(clippy::unused_self, reason = "read as pt.choices(), like the field it replaces")]
+    pub(crate) const fn choices(&self) -> ModeChoices {
+        C::CHOICES
+    }
+
     /// ω = τ·v, clamped to [0, ω_max] where the mode clamps speeds.
     #[inline(always)]
     pub(crate) fn shaft_speed_radps(&self, speed_mps: f64) -> f64 {
         let w = speed_mps * self.tau_per_m;
-        if self.choices.clamp_speeds { w.clamp(0.0, self.max_shaft_radps) } else { w }
+        if self.choices().clamp_speeds { w.clamp(0.0, self.max_shaft_radps) } else { w }
     }
 
     /// The largest wheel force the motor gives at `speed_mps` (shaft speed `shaft_radps`),
@@ -116,7 +126,7 @@ impl Powertrain {
         shaft_radps: f64,
         cursor: &mut TractionCursor,
     ) -> f64 {
-        match self.choices.envelope_interpolation {
+        match self.choices().envelope_interpolation {
             Interpolation::Nearest => {
                 self.envelope.torque_at_from(shaft_radps, Interpolation::Nearest, &mut cursor.segment)
                     * self.tau_eta
@@ -128,7 +138,7 @@ impl Powertrain {
     /// The envelope's torque at `shaft_radps` with the mode's interpolation (0 beyond its
     /// top speed), searching from `segment` [N·m].
     pub(crate) fn envelope_torque_nm(&self, shaft_radps: f64, segment: &mut usize) -> f64 {
-        self.envelope.torque_at_from(shaft_radps.max(0.0), self.choices.envelope_interpolation, segment)
+        self.envelope.torque_at_from(shaft_radps.max(0.0), self.choices().envelope_interpolation, segment)
     }
 
     /// Newton's law over one step, before the v ≥ 0 clamp: v_k + (F − F_res)/m_tot·Δt [m/s].
@@ -187,7 +197,7 @@ impl Powertrain {
         next_reference_mps: Option<f64>,
     ) -> bool {
         let launching = self.inertia && next_reference_mps.is_some_and(|r| r > 0.0);
-        self.choices.hold_at_standstill
+        self.choices().hold_at_standstill
             && speed_mps <= STANDSTILL_SPEED_MPS
             && reference_mps <= 0.0
             && !launching
@@ -221,18 +231,41 @@ impl Powertrain {
     /// motoring and multiplying when braking (or dividing both ways) [N·m].
     #[inline(always)]
     pub(crate) fn torque_nm(&self, applied_force_n: f64) -> f64 {
-        if self.choices.transmission_divides_both_ways || applied_force_n >= 0.0 {
+        if self.choices().transmission_divides_both_ways || applied_force_n >= 0.0 {
             applied_force_n * self.inverse_tau_eta
         } else {
             applied_force_n * self.eta_over_tau
         }
     }
 
-    /// Losses, power, efficiency and battery draw at (torque, shaft speed): losses whenever
-    /// the machine turns or carries torque (or, where the mode says so, wherever v > 0).
+    /// A record's motor state, from its torque and shaft speed (and, where the mode says so,
+    /// the speed the motor runs at: the step's mean, or the sample's): losses, mechanical
+    /// power, efficiency and the battery's terminal power.
+    #[inline(always)]
+    pub(crate) fn motor_at(&self, r: &mut StepRecord) {
+        let motor_speed_mps =
+            if self.choices().motor_at_step_mean { r.step_mean_speed_mps } else { r.speed_mps };
+        let motor = self.motor_state(motor_speed_mps, r.shaft_speed_radps, r.torque_nm);
+        r.losses = motor.losses;
+        r.efficiency_frac = motor.efficiency_frac;
+        r.mechanical_power_w = motor.mechanical_power_w;
+        r.battery_power_w = motor.battery_power_w;
+    }
+
+    /// A record's battery draw, from its terminal power ([`Self::motor_at`]).
+    #[inline(always)]
+    pub(crate) fn battery_at(&self, r: &mut StepRecord) {
+        let draw = battery_current(&self.battery, r.battery_power_w);
+        r.battery_current_a = draw.current_a;
+        r.battery_deliverable = draw.deliverable;
+    }
+
+    /// Losses, power, efficiency and battery terminal power at (torque, shaft speed): losses
+    /// whenever the machine turns or carries torque (or, where the mode says so, wherever
+    /// v > 0).
     #[inline(always)]
     pub(crate) fn motor_state(&self, speed_mps: f64, shaft_radps: f64, torque_nm: f64) -> MotorState {
-        let turning = if self.choices.losses_only_when_moving {
+        let turning = if self.choices().losses_only_when_moving {
             speed_mps > 0.0
         } else {
             shaft_radps > 0.0 || is_nonzero(torque_nm)
@@ -241,14 +274,12 @@ impl Powertrain {
             if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
         let mechanical_power_w = torque_nm * shaft_radps;
         let efficiency_frac =
-            efficiency_frac(self.choices.thesis_generator_efficiency, mechanical_power_w, losses.total_w);
-        let battery_power_w = mechanical_power_w + losses.total_w;
+            efficiency_frac(self.choices().thesis_generator_efficiency, mechanical_power_w, losses.total_w);
         MotorState {
             losses,
             mechanical_power_w,
             efficiency_frac,
-            battery_power_w,
-            draw: battery_current(&self.battery, battery_power_w),
+            battery_power_w: mechanical_power_w + losses.total_w,
         }
     }
 }

@@ -121,6 +121,30 @@ impl ModeChoices {
     };
 }
 
+/// A mode's choices as a type, so that the simulation loop is compiled once per mode with
+/// its choices as constants: every `if choices.…` folds away, and the run's values stay in
+/// registers instead of sharing them with the other mode's branches.
+pub(crate) trait Choices {
+    /// The mode's choices.
+    const CHOICES: ModeChoices;
+}
+
+/// [`ModeChoices::PHYSICS`] as a type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct PhysicsChoices;
+
+impl Choices for PhysicsChoices {
+    const CHOICES: ModeChoices = ModeChoices::PHYSICS;
+}
+
+/// [`ModeChoices::THESIS`] as a type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct ThesisChoices;
+
+impl Choices for ThesisChoices {
+    const CHOICES: ModeChoices = ModeChoices::THESIS;
+}
+
 /// What the driver adds to the PID output before the force saturation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -8,7 +8,7 @@ use crate::envelope::LimitLines;
 use crate::error::SimError;
 use crate::motor::Motor;
 use crate::powertrain::Powertrain;
-use crate::settings::{DriverModel, SimSettings};
+use crate::settings::{Choices, DriverModel, Mode, PhysicsChoices, SimSettings, ThesisChoices};
 use crate::step::{DriveState, SampleTimes, Step, sample};
 use crate::trace::{SimTrace, StepRecord};
 use crate::vehicle::Vehicle;
@@ -39,9 +39,24 @@ pub fn simulate(
     simulate_with(vehicle, motor, cycle, *settings, false)
 }
 
-/// [`simulate`], with every sample through the step-for-step arithmetic when
-/// `step_for_step` (for the test that compares it with the re-associated usual sample).
+/// [`simulate`], compiled for the mode's choices; with every sample through the
+/// step-for-step arithmetic when `step_for_step` (for the test that compares it with the
+/// re-associated usual sample).
 fn simulate_with(
+    vehicle: &Vehicle,
+    motor: &Motor,
+    cycle: &DriveCycle,
+    settings: SimSettings,
+    step_for_step: bool,
+) -> Result<SimTrace, SimError> {
+    match settings.mode {
+        Mode::Physics => simulate_in::<PhysicsChoices>(vehicle, motor, cycle, settings, step_for_step),
+        Mode::Thesis => simulate_in::<ThesisChoices>(vehicle, motor, cycle, settings, step_for_step),
+    }
+}
+
+/// [`simulate_with`] in the mode whose choices are `C`.
+fn simulate_in<C: Choices>(
     vehicle: &Vehicle,
     motor: &Motor,
     cycle: &DriveCycle,
@@ -59,42 +74,94 @@ fn simulate_with(
             tau_per_m: tau,
         });
     }
-    let pt = Powertrain::new(vehicle, motor, settings);
+    let pt = Powertrain::<C>::new(vehicle, motor, settings);
     check_driver(vehicle, motor, cycle, settings, &pt)?;
     let (time, reference) = (cycle.time_s(), cycle.speed_mps());
     let n = time.len().min(reference.len());
     let mut records = Vec::with_capacity(n);
     let mut state = DriveState::new(&pt, reference.first().copied().unwrap_or(0.0));
-    let mut soc = StateOfCharge::new(pt.battery.initial_soc_frac, n);
-    let mut books = EnergyBooks::default();
-    let mut limit_segment = 0;
+    let mut motor_pass = MotorPass::new(&pt, n);
+    let mut evaluated = 0;
+    let mut step = None;
     for k in 0..n {
-        let step = Step::around(&pt, time, k);
         let x = SampleTimes {
             time_s: time[k],
             reference_mps: reference[k],
             next_reference_mps: reference.get(k + 1).copied(),
-            step,
+            step: Step::around(&pt, time, k, step),
         };
-        let (mut record, next_speed_mps) = sample(&pt, &mut state, x, step_for_step);
-        let dt_s = step.dt_s();
-        record.soc_frac = soc.next(record.battery_current_a * dt_s * pt.inverse_charge_per_as);
-        if !pt.choices.limit_lines_from_cycle {
-            let torque_nm = pt.envelope_torque_nm(record.shaft_speed_radps, &mut limit_segment);
-            record.torque_limit_line_nm = torque_nm;
-            record.power_limit_line_w = torque_nm * record.shaft_speed_radps.max(0.0);
-        }
-        books.add(&record, dt_s);
+        step = Some(x.step);
+        let (record, next_speed_mps) = sample(&pt, &mut state, x, step_for_step);
         records.push(record);
         state.speed_mps = next_speed_mps;
+        if records.len() - evaluated == MOTOR_BLOCK || k + 1 == n {
+            motor_pass.evaluate(&pt, &mut records[evaluated..], &time[evaluated..], n - evaluated);
+            evaluated = records.len();
+        }
     }
-    if pt.choices.limit_lines_from_cycle {
+    if pt.choices().limit_lines_from_cycle {
         set_limit_lines_from_cycle(&mut records);
     }
-    if pt.choices.motor_at_step_mean {
-        books.check(&pt, &records)?;
+    if pt.choices().motor_at_step_mean {
+        motor_pass.books.check(&pt, &records)?;
     }
     Ok(SimTrace::new(settings, *vehicle.battery(), records))
+}
+
+/// Samples whose motor is evaluated together, after their dynamics: the motor and battery
+/// state feed nothing back into the driver or the vehicle, and with a block's divisions and
+/// square roots independent of each other the processor overlaps them (one sample at a
+/// time, each waited for the next). 64 records are 18 KiB, in the L1 cache still.
+const MOTOR_BLOCK: usize = 64;
+
+/// What the run computes from each sample's dynamics: the motor and battery state
+/// ([`Powertrain::motor_at`]), the state of charge, the limit lines (physics: the envelope
+/// at the sample's shaft speed) and the energy books.
+struct MotorPass {
+    soc: StateOfCharge,
+    books: EnergyBooks,
+    limit_segment: usize,
+}
+
+impl MotorPass {
+    fn new<C: Choices>(pt: &Powertrain<C>, len: usize) -> Self {
+        Self {
+            soc: StateOfCharge::new(pt.battery.initial_soc_frac, len),
+            books: EnergyBooks::default(),
+            limit_segment: 0,
+        }
+    }
+
+    /// Complete the records of a block of samples in run order, whose times are the first
+    /// of `time` (which goes on to the run's end: `samples_left` samples from the block's
+    /// first). Stage by stage — the motor of every record, then the battery's, then the state
+    /// of charge, limit lines and books — so that each stage's divisions and square roots
+    /// are independent of each other and the processor overlaps them.
+    #[inline]
+    fn evaluate<C: Choices>(
+        &mut self,
+        pt: &Powertrain<C>,
+        block: &mut [StepRecord],
+        time: &[f64],
+        samples_left: usize,
+    ) {
+        for r in block.iter_mut() {
+            pt.motor_at(r);
+        }
+        for r in block.iter_mut() {
+            pt.battery_at(r);
+        }
+        for (j, r) in block.iter_mut().enumerate() {
+            let dt_s = if j + 1 < samples_left { time[j + 1] - time[j] } else { 0.0 };
+            r.soc_frac = self.soc.next(r.battery_current_a * dt_s * pt.inverse_charge_per_as);
+            if !pt.choices().limit_lines_from_cycle {
+                let torque_nm = pt.envelope_torque_nm(r.shaft_speed_radps, &mut self.limit_segment);
+                r.torque_limit_line_nm = torque_nm;
+                r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
+            }
+            self.books.add(r, dt_s);
+        }
+    }
 }
 
 /// The wheel work Σ F·v̄·Δt and the road-load work Σ F_res·v̄·Δt of a run, summed sample by
@@ -120,7 +187,7 @@ impl EnergyBooks {
 
     /// Physics: the wheel work is the change of kinetic energy plus the road-load work (to
     /// rounding, 1e-9 of the work done); anything else is a bug.
-    fn check(&self, pt: &Powertrain, records: &[StepRecord]) -> Result<(), SimError> {
+    fn check<C: Choices>(&self, pt: &Powertrain<C>, records: &[StepRecord]) -> Result<(), SimError> {
         let (first, last) = match (records.first(), records.last()) {
             (Some(first), Some(last)) => (first.speed_mps, last.speed_mps),
             _ => return Ok(()),
@@ -152,12 +219,12 @@ impl EnergyBooks {
 
 /// The driver's loop must be stable at every step of the cycle, with the car's largest
 /// acceleration per command (Model 1 brakes with τ/η where it drives with τ·η).
-fn check_driver(
+fn check_driver<C: Choices>(
     vehicle: &Vehicle,
     motor: &Motor,
     cycle: &DriveCycle,
     settings: SimSettings,
-    pt: &Powertrain,
+    pt: &Powertrain<C>,
 ) -> Result<(), SimError> {
     let mut g = acceleration_per_command(vehicle, motor.envelope.peak_torque_nm(), settings.driver);
     if settings.driver == DriverModel::Pedal {
@@ -243,7 +310,7 @@ mod tests {
         let (motor, vehicle, cycles) = fixtures();
         let settings = SimSettings::default();
         let trace = simulate(&vehicle, &motor, &cycles[0], &settings).unwrap();
-        let pt = Powertrain::new(&vehicle, &motor, settings);
+        let pt = Powertrain::<PhysicsChoices>::new(&vehicle, &motor, settings);
         let mut records = trace.records().to_vec();
         assert!(EnergyBooks::of(&records).check(&pt, &records).is_ok());
         records[300].applied_force_n += 50.0;

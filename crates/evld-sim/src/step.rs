@@ -7,9 +7,10 @@
 
 use crate::exact::same_bits;
 use crate::limit::Limit;
+use crate::losses::LossBreakdown;
 use crate::pid::{Pid, PidTerms, StepGain};
 use crate::powertrain::{Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
-use crate::settings::THESIS_MAX_SPEED_MPS;
+use crate::settings::{Choices, THESIS_MAX_SPEED_MPS};
 use crate::trace::StepRecord;
 
 /// The time steps around one sample and what the loop makes of them alone.
@@ -25,23 +26,29 @@ pub(crate) struct Step {
 }
 
 impl Step {
-    /// The steps around sample `k` of a cycle whose times are `time`.
+    /// The steps around sample `k` of a cycle whose times are `time`, given the steps
+    /// around sample k − 1 (`previous`): where the step back is the previous sample's
+    /// (bit for bit, as on a cycle of one step) its inverse and PID gain are the previous
+    /// sample's, not computed again.
     #[inline(always)]
-    pub(crate) fn around(pt: &Powertrain, time: &[f64], k: usize) -> Self {
-        let (dt_back_s, inverse_dt_back) = if k > 0 {
-            let dt = time[k] - time[k - 1];
-            (dt, 1.0 / dt)
-        } else {
-            (0.0, 0.0)
-        };
+    pub(crate) fn around<C: Choices>(
+        pt: &Powertrain<C>,
+        time: &[f64],
+        k: usize,
+        previous: Option<Self>,
+    ) -> Self {
         let dt_s = if k + 1 < time.len() { time[k + 1] - time[k] } else { 0.0 };
-        Self { dt_back_s, inverse_dt_back, dt_s, pid: pt.gains.step_gain(dt_back_s, inverse_dt_back) }
-    }
-
-    /// t_{k+1} − t_k, the step this sample is held over (0 for the last sample) [s].
-    #[inline(always)]
-    pub(crate) fn dt_s(&self) -> f64 {
-        self.dt_s
+        if k == 0 {
+            return Self { dt_back_s: 0.0, inverse_dt_back: 0.0, dt_s, pid: pt.gains.step_gain(0.0, 0.0) };
+        }
+        let dt_back_s = time[k] - time[k - 1];
+        match previous {
+            Some(p) if same_bits(p.dt_back_s, dt_back_s) => Self { dt_s, ..p },
+            _ => {
+                let inverse_dt_back = 1.0 / dt_back_s;
+                Self { dt_back_s, inverse_dt_back, dt_s, pid: pt.gains.step_gain(dt_back_s, inverse_dt_back) }
+            }
+        }
     }
 }
 
@@ -54,7 +61,7 @@ pub(crate) struct DriveState {
 
 impl DriveState {
     /// At the start of a run: the PID at rest, the vehicle at the cycle's first speed.
-    pub(crate) fn new(pt: &Powertrain, initial_speed_mps: f64) -> Self {
+    pub(crate) fn new<C: Choices>(pt: &Powertrain<C>, initial_speed_mps: f64) -> Self {
         Self { pid: Pid::new(pt.gains), cursor: TractionCursor::new(), speed_mps: initial_speed_mps }
     }
 }
@@ -77,12 +84,13 @@ struct Drive {
     limit: Limit,
 }
 
-/// One sample: its record (state of charge and limit lines filled in by the run) and the
-/// next sample's speed. `step_for_step` sends a usual sample through the step-for-step
+/// One sample's dynamics: its record (the motor and battery state, the state of charge and
+/// the limit lines filled in by the run, [`Powertrain::motor_at`]) and the next sample's
+/// speed. `step_for_step` sends a usual sample through the step-for-step
 /// arithmetic even where the mode re-associates it (for the test that compares the two).
 #[inline(always)]
-pub(crate) fn sample(
-    pt: &Powertrain,
+pub(crate) fn sample<C: Choices>(
+    pt: &Powertrain<C>,
     state: &mut DriveState,
     x: SampleTimes,
     step_for_step: bool,
@@ -94,10 +102,10 @@ pub(crate) fn sample(
     let (_, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
     let road_load_n = pt.road_load_n(speed_mps);
     let inertia_force_n = pt.inertia_force_n(x.reference_mps, x.next_reference_mps, x.step.dt_s);
-    let feed_forward_n = Powertrain::feed_forward_n(road_load_n, inertia_force_n);
+    let feed_forward_n = Powertrain::<C>::feed_forward_n(road_load_n, inertia_force_n);
     let at_rest = pt.at_rest(speed_mps, x.reference_mps, x.next_reference_mps);
     let forces = Forces { traction_limit_n, braking_limit_n, road_load_n, feed_forward_n, inertia_force_n };
-    let usual = if pt.choices.reassociated_usual_sample && !step_for_step && !at_rest {
+    let usual = if pt.choices().reassociated_usual_sample && !step_for_step && !at_rest {
         usual_sample(pt, state, x, &forces)
     } else {
         None
@@ -107,7 +115,7 @@ pub(crate) fn sample(
         None => exact_sample(pt, state, x, &forces, at_rest),
     };
     let mut traction_limit_n = forces.traction_limit_n;
-    if pt.choices.motor_at_step_mean && drive.limit == Limit::Traction && x.step.dt_s > 0.0 {
+    if pt.choices().motor_at_step_mean && drive.limit == Limit::Traction && x.step.dt_s > 0.0 {
         (traction_limit_n, update) =
             traction_limit_over_the_step(pt, state, x, &forces, drive.demanded_force_n);
         // A rising envelope can give the demand at the mean speed after all.
@@ -118,14 +126,13 @@ pub(crate) fn sample(
     }
     let available_torque_nm = traction_limit_n * pt.inverse_tau_eta;
     let step_mean_speed_mps =
-        update.step_mean_speed_mps(speed_mps, x.step.dt_s, pt.choices.motor_at_step_mean);
+        update.step_mean_speed_mps(speed_mps, x.step.dt_s, pt.choices().motor_at_step_mean);
     let torque_nm = pt.torque_nm(drive.applied_force_n);
-    let (motor_speed_mps, motor_shaft_radps) = if pt.choices.motor_at_step_mean {
-        (step_mean_speed_mps, pt.shaft_speed_radps(step_mean_speed_mps))
+    let motor_shaft_radps = if pt.choices().motor_at_step_mean {
+        pt.shaft_speed_radps(step_mean_speed_mps)
     } else {
-        (speed_mps, shaft_speed_radps)
+        shaft_speed_radps
     };
-    let motor = pt.motor_state(motor_speed_mps, motor_shaft_radps, torque_nm);
     let record = StepRecord {
         time_s: x.time_s,
         reference_speed_mps: x.reference_mps,
@@ -147,12 +154,12 @@ pub(crate) fn sample(
         limit: drive.limit,
         torque_limit_line_nm: 0.0,
         power_limit_line_w: 0.0,
-        losses: motor.losses,
-        efficiency_frac: motor.efficiency_frac,
-        mechanical_power_w: motor.mechanical_power_w,
-        battery_power_w: motor.battery_power_w,
-        battery_current_a: motor.draw.current_a,
-        battery_deliverable: motor.draw.deliverable,
+        losses: LossBreakdown::default(),
+        efficiency_frac: None,
+        mechanical_power_w: 0.0,
+        battery_power_w: 0.0,
+        battery_current_a: 0.0,
+        battery_deliverable: true,
         soc_frac: 0.0,
     };
     (record, update.next_speed_mps)
@@ -165,8 +172,8 @@ pub(crate) fn sample(
 /// it, an accelerating step's torque would exceed the envelope at its mean speed by up to
 /// 8 % on the bundled cycles.
 #[inline(never)]
-fn traction_limit_over_the_step(
-    pt: &Powertrain,
+fn traction_limit_over_the_step<C: Choices>(
+    pt: &Powertrain<C>,
     state: &mut DriveState,
     x: SampleTimes,
     f: &Forces,
@@ -245,8 +252,8 @@ struct Forces {
 /// multiply, a select and an add, instead of about twelve operations: the same equation as
 /// [`exact_sample`], different rounding (`the_usual_sample_path_follows_the_exact_step`).
 #[inline(always)]
-fn usual_sample(
-    pt: &Powertrain,
+fn usual_sample<C: Choices>(
+    pt: &Powertrain<C>,
     state: &mut DriveState,
     x: SampleTimes,
     f: &Forces,
@@ -264,7 +271,7 @@ fn usual_sample(
         let braking_gain = state.cursor.scaled_line(speed_mps, pedal_gain * pt.braking_per_traction);
         let du = u * if u >= 0.0 { traction_gain } else { braking_gain };
         let scale_n = if u >= 0.0 { f.traction_limit_n } else { f.braking_limit_n };
-        (Powertrain::pedal_force_n(u, scale_n, f.feed_forward_n), du)
+        (Powertrain::<C>::pedal_force_n(u, scale_n, f.feed_forward_n), du)
     } else {
         (u + f.feed_forward_n, u * speed_gain)
     };
@@ -289,8 +296,8 @@ fn usual_sample(
 /// back-calculation, the force saturation and its anti-windup, v_{k+1} = max(0, v_k +
 /// (F − F_res)/m_tot·Δt), and the mode's speed clamp.
 #[inline(always)]
-fn exact_sample(
-    pt: &Powertrain,
+fn exact_sample<C: Choices>(
+    pt: &Powertrain<C>,
     state: &mut DriveState,
     x: SampleTimes,
     f: &Forces,
@@ -331,7 +338,7 @@ fn exact_sample(
         // Anti-windup at the force limit.
         if !pt.pedal {
             pid.back_calculate(&terms, applied_force_n - f.feed_forward_n);
-        } else if pt.choices.pedal_anti_windup_at_force_limit {
+        } else if pt.choices().pedal_anti_windup_at_force_limit {
             let scale_n = if limit == Limit::Traction { f.traction_limit_n } else { f.braking_limit_n };
             if scale_n > 0.0 {
                 pid.back_calculate(&terms, (applied_force_n - f.feed_forward_n) / scale_n * 100.0);
@@ -341,10 +348,10 @@ fn exact_sample(
     let free_speed_mps = pt.free_speed_mps(speed_mps, applied_force_n, f.road_load_n, x.step.dt_s);
     let mut next_speed_mps = free_speed_mps.max(0.0);
     // A speed below the standstill speed is the rounding of a stop.
-    if at_rest || (pt.choices.hold_at_standstill && next_speed_mps <= STANDSTILL_SPEED_MPS) {
+    if at_rest || (pt.choices().hold_at_standstill && next_speed_mps <= STANDSTILL_SPEED_MPS) {
         next_speed_mps = 0.0;
     }
-    if pt.choices.clamp_speeds {
+    if pt.choices().clamp_speeds {
         next_speed_mps = next_speed_mps.min(THESIS_MAX_SPEED_MPS);
     }
     (
