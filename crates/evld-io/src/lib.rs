@@ -38,7 +38,7 @@ pub use motor::{
     ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput, NO_LOAD_TORQUE_FRACTION,
     PointSources, read_envelope, read_envelope_with, read_motor_map, read_motor_map_with,
 };
-pub use output::{OutputSet, push_fixed, trace_csv};
+pub use output::{OutputSet, push_fixed, push_fixed_as_std, trace_csv};
 pub use table::normalize_header;
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 

@@ -120,10 +120,33 @@ const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
 
 /// Append `value` with `decimals` decimals, as `format!("{value:.decimals$}")` would, but by
 /// integer arithmetic: std's exact float formatting falls back to a slow big-number path for
-/// many values, which dominated writing million-row outputs. The one difference: a value
+/// many values, which dominated writing million-row outputs. The differences: a value
 /// within a rounding error of a tie (…5 in the first dropped digit) rounds away from zero,
-/// where std rounds the exact binary value (half to even).
+/// where std rounds the exact binary value (half to even); a negative value that rounds to
+/// zero prints unsigned ("0.00", where std prints "-0.00"). [`push_fixed_as_std`] prints
+/// std's text exactly.
 pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
+    push_fixed_with(out, value, decimals, Ties::AwayFromZero);
+}
+
+/// Append `value` with `decimals` decimals, byte for byte as `format!("{value:.decimals$}")`
+/// prints it, by [`push_fixed`]'s integer arithmetic wherever the rounding is decided by the
+/// computed value (its scaled fraction farther than its rounding error from ½) and by std's
+/// exact path elsewhere; the sign as std prints it (also of a value that rounds to zero).
+pub fn push_fixed_as_std(out: &mut String, value: f64, decimals: u32) {
+    push_fixed_with(out, value, decimals, Ties::AsStd);
+}
+
+/// What a fixed-decimal text does at a tie and with a negative value that rounds to zero.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Ties {
+    /// Away from zero within a rounding error of a tie; zero unsigned.
+    AwayFromZero,
+    /// As std: the exact binary value decides (half to even); the sign always printed.
+    AsStd,
+}
+
+fn push_fixed_with(out: &mut String, value: f64, decimals: u32, ties: Ties) {
     use std::fmt::Write as _;
     const POWERS: [f64; 16] =
         [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
@@ -142,8 +165,19 @@ pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let truncated = magnitude as u64;
     #[allow(clippy::cast_precision_loss)]
-    let mut m = truncated + u64::from(magnitude - truncated as f64 >= 0.5);
-    let negative = scaled < 0.0 && m > 0;
+    let fraction = magnitude - truncated as f64;
+    // `scaled` is value·10^d rounded once (10^d is exact), so it is within half an ulp,
+    // |scaled|·2⁻⁵³, of the exact product: a fraction farther than that from ½ rounds the
+    // same way as the exact value. Closer, only the exact value can say.
+    if ties == Ties::AsStd && (fraction - 0.5).abs() <= magnitude * f64::EPSILON {
+        let _ = write!(out, "{value:.prec$}", prec = decimals as usize);
+        return;
+    }
+    let mut m = truncated + u64::from(fraction >= 0.5);
+    let negative = match ties {
+        Ties::AwayFromZero => scaled < 0.0 && m > 0,
+        Ties::AsStd => value.is_sign_negative(),
+    };
     // Digits from the right into one buffer, two at a time, then a single push: sign,
     // integer part, point, zero-padded fraction.
     let mut buf = [0_u8; 24];
@@ -205,45 +239,60 @@ soc_frac,battery_energy_wh,step_mean_speed_mps,other_loss_w\n",
     );
     let mut energy_j = 0.0;
     for (s, dt) in trace.steps().zip(trace.step_durations_s()) {
-        let efficiency = s.efficiency_frac.map(|e| format!("{e:.6}")).unwrap_or_default();
-        let _ = writeln!(
-            out,
-            "{},{:.6},{:.6},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.2},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{:.4},{:.8},{:.6},{:.6},{:.3}",
-            s.time_s,
-            s.reference_speed_mps,
-            s.speed_mps,
-            mps_to_kmh(s.speed_mps),
-            s.speed_error_mps,
-            s.proportional,
-            s.integral,
-            s.derivative,
-            s.command,
-            s.shaft_speed_radps,
-            radps_to_rpm(s.shaft_speed_radps),
-            s.road_load_n,
-            s.traction_limit_n,
-            s.braking_limit_n,
-            s.demanded_force_n,
-            s.applied_force_n,
-            s.available_torque_nm,
-            s.torque_nm,
-            s.limit.flag(),
-            s.torque_limit_line_nm,
-            s.power_limit_line_w,
-            s.losses.base_w,
-            s.losses.copper_w,
-            s.losses.iron_w,
-            s.losses.windage_w,
-            s.losses.total_w,
-            efficiency,
-            s.mechanical_power_w,
-            s.battery_power_w,
-            s.battery_current_a,
-            s.soc_frac,
-            j_to_wh(energy_j),
-            s.step_mean_speed_mps,
-            s.losses.other_w,
-        );
+        let _ = write!(out, "{},", s.time_s);
+        let fixed = |out: &mut String, value: f64, decimals: u32| {
+            push_fixed_as_std(out, value, decimals);
+            out.push(',');
+        };
+        for (value, decimals) in [
+            (s.reference_speed_mps, 6),
+            (s.speed_mps, 6),
+            (mps_to_kmh(s.speed_mps), 4),
+            (s.speed_error_mps, 6),
+            (s.proportional, 6),
+            (s.integral, 6),
+            (s.derivative, 6),
+            (s.command, 6),
+            (s.shaft_speed_radps, 4),
+            (radps_to_rpm(s.shaft_speed_radps), 2),
+            (s.road_load_n, 4),
+            (s.traction_limit_n, 4),
+            (s.braking_limit_n, 4),
+            (s.demanded_force_n, 4),
+            (s.applied_force_n, 4),
+            (s.available_torque_nm, 4),
+            (s.torque_nm, 4),
+        ] {
+            fixed(&mut out, value, decimals);
+        }
+        let _ = write!(out, "{},", s.limit.flag());
+        for (value, decimals) in [
+            (s.torque_limit_line_nm, 4),
+            (s.power_limit_line_w, 3),
+            (s.losses.base_w, 3),
+            (s.losses.copper_w, 3),
+            (s.losses.iron_w, 3),
+            (s.losses.windage_w, 3),
+            (s.losses.total_w, 3),
+        ] {
+            fixed(&mut out, value, decimals);
+        }
+        if let Some(efficiency_frac) = s.efficiency_frac {
+            push_fixed_as_std(&mut out, efficiency_frac, 6);
+        }
+        out.push(',');
+        for (value, decimals) in [
+            (s.mechanical_power_w, 3),
+            (s.battery_power_w, 3),
+            (s.battery_current_a, 4),
+            (s.soc_frac, 8),
+            (j_to_wh(energy_j), 6),
+            (s.step_mean_speed_mps, 6),
+        ] {
+            fixed(&mut out, value, decimals);
+        }
+        push_fixed_as_std(&mut out, s.losses.other_w, 3);
+        out.push('\n');
         energy_j += s.battery_power_w * dt;
     }
     out.into_bytes()
@@ -295,6 +344,39 @@ mod tests {
         let mut s = String::new();
         push_fixed(&mut s, 0.125, 2);
         assert_eq!(s, "0.13");
+    }
+
+    /// push_fixed_as_std prints std's text, byte for byte: on pseudo-random values of every
+    /// magnitude and sign, on exact binary ties (0.125, 2.5, −0.375), on the doubles next to
+    /// them, on zeros and negative values that round to zero, and beyond the fast path.
+    #[test]
+    fn fixed_formatting_as_std_is_std() {
+        let mut values = vec![0.0, -0.0, -1e-9, -0.000_04, 1e300, f64::NAN, f64::INFINITY, -9.1e15, 80.874];
+        for tie in [0.125_f64, 2.5, -0.375, 1.5, 0.5, 1_234.567_812_5, 0.000_012_5] {
+            values.extend([tie, f64::from_bits(tie.to_bits() + 1), f64::from_bits(tie.to_bits() - 1)]);
+        }
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        for _ in 0..20_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let mantissa = (state >> 11) as f64 / (1_u64 << 53) as f64 - 0.5;
+            values.push(mantissa * 10_f64.powi((state % 19) as i32 - 8));
+        }
+        // Values one rounding away from a tie at 3 and 6 decimals.
+        for k in 0..2_000 {
+            let tie = (f64::from(k) + 0.5) / 1e3;
+            values.extend([tie, f64::from_bits(tie.to_bits() + 1), f64::from_bits(tie.to_bits() - 1)]);
+            let tie = (f64::from(k) * 7.0 + 0.5) / 1e6;
+            values.extend([tie, -tie]);
+        }
+        for v in values {
+            for d in [0_u32, 1, 2, 3, 4, 6, 8] {
+                let mut s = String::new();
+                push_fixed_as_std(&mut s, v, d);
+                assert_eq!(s, format!("{v:.prec$}", prec = d as usize), "{v:e} with {d} decimals");
+            }
+        }
     }
 
     #[test]
