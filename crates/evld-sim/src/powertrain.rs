@@ -238,14 +238,33 @@ impl<C: Choices> Powertrain<C> {
         }
     }
 
-    /// A record's motor state, from its torque and shaft speed (and, where the mode says so,
-    /// the speed the motor runs at: the step's mean, or the sample's): losses, mechanical
-    /// power, efficiency and the battery's terminal power.
+    /// The motor state of every record of `block` ([`Self::motor_at`]), the loss model
+    /// resolved once for the block, not once a sample.
     #[inline(always)]
-    pub(crate) fn motor_at(&self, r: &mut StepRecord) {
+    pub(crate) fn motor_over(&self, block: &mut [StepRecord]) {
+        match &self.losses {
+            MotorLosses::Model(model) => {
+                for r in block {
+                    self.motor_at(r, |t, w| model.breakdown(t, w));
+                }
+            }
+            MotorLosses::Function(function) => {
+                for r in block {
+                    self.motor_at(r, |t, w| function.breakdown(t, w));
+                }
+            }
+        }
+    }
+
+    /// A record's motor state, from its torque and shaft speed (and, where the mode says so,
+    /// the speed the motor runs at: the step's mean, or the sample's) with the motor's
+    /// losses `breakdown(T, ω)`: losses, mechanical power, efficiency and the battery's
+    /// terminal power.
+    #[inline(always)]
+    fn motor_at(&self, r: &mut StepRecord, breakdown: impl Fn(f64, f64) -> LossBreakdown) {
         let motor_speed_mps =
             if self.choices().motor_at_step_mean { r.step_mean_speed_mps } else { r.speed_mps };
-        let motor = self.motor_state(motor_speed_mps, r.shaft_speed_radps, r.torque_nm);
+        let motor = self.motor_state(motor_speed_mps, r.shaft_speed_radps, r.torque_nm, breakdown);
         r.losses = motor.losses;
         r.efficiency_frac = motor.efficiency_frac;
         r.mechanical_power_w = motor.mechanical_power_w;
@@ -264,14 +283,19 @@ impl<C: Choices> Powertrain<C> {
     /// whenever the machine turns or carries torque (or, where the mode says so, wherever
     /// v > 0).
     #[inline(always)]
-    pub(crate) fn motor_state(&self, speed_mps: f64, shaft_radps: f64, torque_nm: f64) -> MotorState {
+    fn motor_state(
+        &self,
+        speed_mps: f64,
+        shaft_radps: f64,
+        torque_nm: f64,
+        breakdown: impl Fn(f64, f64) -> LossBreakdown,
+    ) -> MotorState {
         let turning = if self.choices().losses_only_when_moving {
             speed_mps > 0.0
         } else {
             shaft_radps > 0.0 || is_nonzero(torque_nm)
         };
-        let losses =
-            if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
+        let losses = if turning { breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
         let mechanical_power_w = torque_nm * shaft_radps;
         let efficiency_frac =
             efficiency_frac(self.choices().thesis_generator_efficiency, mechanical_power_w, losses.total_w);

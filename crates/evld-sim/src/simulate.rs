@@ -115,7 +115,7 @@ fn simulate_in<C: Choices>(
 const MOTOR_BLOCK: usize = 64;
 
 /// What the run computes from each sample's dynamics: the motor and battery state
-/// ([`Powertrain::motor_at`]), the state of charge, the limit lines (physics: the envelope
+/// ([`Powertrain::motor_over`]), the state of charge, the limit lines (physics: the envelope
 /// at the sample's shaft speed) and the energy books.
 struct MotorPass {
     soc: StateOfCharge,
@@ -145,9 +145,7 @@ impl MotorPass {
         time: &[f64],
         samples_left: usize,
     ) {
-        for r in block.iter_mut() {
-            pt.motor_at(r);
-        }
+        pt.motor_over(block);
         for r in block.iter_mut() {
             pt.battery_at(r);
         }

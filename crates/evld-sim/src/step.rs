@@ -85,7 +85,7 @@ struct Drive {
 }
 
 /// One sample's dynamics: its record (the motor and battery state, the state of charge and
-/// the limit lines filled in by the run, [`Powertrain::motor_at`]) and the next sample's
+/// the limit lines filled in by the run, [`Powertrain::motor_over`]) and the next sample's
 /// speed. `step_for_step` sends a usual sample through the step-for-step
 /// arithmetic even where the mode re-associates it (for the test that compares the two).
 #[inline(always)]
