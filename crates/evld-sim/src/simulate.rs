@@ -111,7 +111,7 @@ fn simulate_in<C: Choices>(
 /// Samples whose motor is evaluated together, after their dynamics: the motor and battery
 /// state feed nothing back into the driver or the vehicle, and with a block's divisions and
 /// square roots independent of each other the processor overlaps them (one sample at a
-/// time, each waited for the next). 64 records are 18 KiB, in the L1 cache still.
+/// time, each waited for the next). 64 records are 16 KiB, in the L1 cache still.
 const MOTOR_BLOCK: usize = 64;
 
 /// What the run computes from each sample's dynamics: the motor and battery state
