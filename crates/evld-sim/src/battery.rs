@@ -31,53 +31,42 @@ pub fn battery_current(params: &BatteryParams, terminal_power_w: f64) -> Battery
 }
 
 /// The state of charge at the start of each sample, from the charge each sample draws
-/// (I·Δt/Q, as a fraction of the capacity): SOC_{k+1} = SOC_k − I_k·Δt_k/Q, carried sample
-/// by sample through the run.
+/// (I·Δt/Q, as a fraction of the capacity): SOC_{k+1} = SOC_k − I_k·Δt_k/Q, carried through
+/// the run.
 ///
-/// The draws are summed four samples at a time (within a block, SOC = the block's start
-/// value − the partial sum of the block's draws so far; the running value takes one
-/// subtraction a block), so the rounding grows a quarter as fast as with one subtraction a
-/// sample. The last `len mod 4` samples of a run of `len`, with no whole block left, take
-/// one subtraction each.
+/// The draws are summed four samples at a time: a run's samples in blocks of four from its
+/// first ([`Self::four`]: within a block, the start value − the partial sum of the block's
+/// draws so far; the running value takes one subtraction a block), so the rounding grows a
+/// quarter as fast as with one subtraction a sample; the 1–3 samples after the last whole
+/// block one at a time ([`Self::one`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct StateOfCharge {
-    /// The value at the start of the current block.
-    block_start_frac: f64,
-    /// The block's draws so far.
-    block_draws_frac: f64,
-    /// Samples into the run.
-    sample: usize,
-    /// Where the last whole block of the run ends.
-    blocks_end: usize,
+    /// At the start of the next block [fraction].
+    soc_frac: f64,
 }
 
 impl StateOfCharge {
-    /// At the start of a run of `len` samples, at `initial_soc_frac`.
-    pub(crate) fn new(initial_soc_frac: f64, len: usize) -> Self {
-        Self {
-            block_start_frac: initial_soc_frac,
-            block_draws_frac: 0.0,
-            sample: 0,
-            blocks_end: len - len % 4,
-        }
+    /// At the start of a run, at `initial_soc_frac`.
+    pub(crate) fn new(initial_soc_frac: f64) -> Self {
+        Self { soc_frac: initial_soc_frac }
     }
 
-    /// The state of charge at the start of this sample, which then draws `draw_frac`.
+    /// The state of charge at the start of each of a block's four samples, which draw
+    /// `draws_frac`.
     #[inline]
-    pub(crate) fn next(&mut self, draw_frac: f64) -> f64 {
-        let k = self.sample;
-        self.sample += 1;
-        if k >= self.blocks_end {
-            let soc_frac = self.block_start_frac;
-            self.block_start_frac -= draw_frac;
-            return soc_frac;
-        }
-        let soc_frac =
-            if k % 4 == 0 { self.block_start_frac } else { self.block_start_frac - self.block_draws_frac };
-        self.block_draws_frac = if k % 4 == 0 { draw_frac } else { self.block_draws_frac + draw_frac };
-        if k % 4 == 3 {
-            self.block_start_frac -= self.block_draws_frac;
-        }
+    pub(crate) fn four(&mut self, d: [f64; 4]) -> [f64; 4] {
+        let s = self.soc_frac;
+        let before = [d[0], d[0] + d[1], (d[0] + d[1]) + d[2]];
+        self.soc_frac -= before[2] + d[3];
+        [s, s - before[0], s - before[1], s - before[2]]
+    }
+
+    /// The state of charge at the start of one sample after the last whole block, which
+    /// draws `draw_frac`.
+    #[inline]
+    pub(crate) fn one(&mut self, draw_frac: f64) -> f64 {
+        let soc_frac = self.soc_frac;
+        self.soc_frac -= draw_frac;
         soc_frac
     }
 }
@@ -120,8 +109,15 @@ mod tests {
                 expected.push(start);
                 start -= x;
             }
-            let mut soc = StateOfCharge::new(0.9, len);
-            let got: Vec<u64> = d.iter().map(|&x| soc.next(x).to_bits()).collect();
+            let mut soc = StateOfCharge::new(0.9);
+            let mut got = Vec::new();
+            for block in d.chunks(4) {
+                if let &[a, b, c, e] = block {
+                    got.extend(soc.four([a, b, c, e]).map(f64::to_bits));
+                } else {
+                    got.extend(block.iter().map(|&x| soc.one(x).to_bits()));
+                }
+            }
             assert_eq!(got, expected.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "{len} samples");
         }
     }

@@ -6,8 +6,8 @@
 
 use crate::battery::battery_current;
 use crate::driver::driver_gains;
-use crate::envelope::{Interpolation, MotorEnvelope, segment_from};
-use crate::exact::{is_nonzero, same_bits};
+use crate::envelope::{Interpolation, MotorEnvelope, inside_flat_run, segment_from};
+use crate::exact::is_nonzero;
 use crate::losses::LossBreakdown;
 use crate::motor::Motor;
 use crate::motor::MotorLosses;
@@ -44,6 +44,9 @@ pub(crate) struct Powertrain<C: Choices> {
     force_lines: ForceEnvelope,
     /// The torque envelope, read at the (clamped) shaft speed for the nearest-point lookup.
     envelope: MotorEnvelope,
+    /// The envelope the limit lines read: for linear lookups without the points inside
+    /// flat runs ([`MotorEnvelope::without_flat_runs`], the same values).
+    limit_envelope: MotorEnvelope,
     tau_eta: f64,
     pub(crate) inverse_tau_eta: f64,
     /// Available torque to braking force: τ·η (dividing by η both ways) or τ/η.
@@ -92,6 +95,10 @@ impl<C: Choices> Powertrain<C> {
             gains: driver_gains(vehicle, envelope, settings.driver, settings.mode).gains,
             force_lines: ForceEnvelope::new(envelope, tau, tau_eta),
             envelope: envelope.clone(),
+            limit_envelope: match choices.envelope_interpolation {
+                Interpolation::Linear => envelope.without_flat_runs(),
+                Interpolation::Nearest => envelope.clone(),
+            },
             tau_eta,
             inverse_tau_eta: 1.0 / tau_eta,
             braking_tau,
@@ -138,7 +145,11 @@ impl<C: Choices> Powertrain<C> {
     /// The envelope's torque at `shaft_radps` with the mode's interpolation (0 beyond its
     /// top speed), searching from `segment` [N·m].
     pub(crate) fn envelope_torque_nm(&self, shaft_radps: f64, segment: &mut usize) -> f64 {
-        self.envelope.torque_at_from(shaft_radps.max(0.0), self.choices().envelope_interpolation, segment)
+        self.limit_envelope.torque_at_from(
+            shaft_radps.max(0.0),
+            self.choices().envelope_interpolation,
+            segment,
+        )
     }
 
     /// Newton's law over one step, before the v ≥ 0 clamp: v_k + (F − F_res)/m_tot·Δt [m/s].
@@ -344,11 +355,7 @@ impl ForceEnvelope {
         let (mut speed_mps, mut force_n) =
             (Vec::with_capacity(all_speeds.len()), Vec::with_capacity(all_speeds.len()));
         for (i, (&v, &f)) in all_speeds.iter().zip(&all_forces).enumerate() {
-            let inside_flat_run = i > 0
-                && i + 1 < all_forces.len()
-                && same_bits(all_forces[i - 1], f)
-                && same_bits(all_forces[i + 1], f);
-            if !inside_flat_run {
+            if !inside_flat_run(&all_forces, i) {
                 speed_mps.push(v);
                 force_n.push(f);
             }

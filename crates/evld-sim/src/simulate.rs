@@ -80,7 +80,7 @@ fn simulate_in<C: Choices>(
     let n = time.len().min(reference.len());
     let mut records = Vec::with_capacity(n);
     let mut state = DriveState::new(&pt, reference.first().copied().unwrap_or(0.0));
-    let mut motor_pass = MotorPass::new(&pt, n);
+    let mut motor_pass = MotorPass::new(&pt);
     let mut evaluated = 0;
     let mut step = None;
     for k in 0..n {
@@ -124,9 +124,9 @@ struct MotorPass {
 }
 
 impl MotorPass {
-    fn new<C: Choices>(pt: &Powertrain<C>, len: usize) -> Self {
+    fn new<C: Choices>(pt: &Powertrain<C>) -> Self {
         Self {
-            soc: StateOfCharge::new(pt.battery.initial_soc_frac, len),
+            soc: StateOfCharge::new(pt.battery.initial_soc_frac),
             books: EnergyBooks::default(),
             limit_segment: 0,
         }
@@ -149,15 +149,28 @@ impl MotorPass {
         for r in block.iter_mut() {
             pt.battery_at(r);
         }
-        for (j, r) in block.iter_mut().enumerate() {
-            let dt_s = if j + 1 < samples_left { time[j + 1] - time[j] } else { 0.0 };
-            r.soc_frac = self.soc.next(r.battery_current_a * dt_s * pt.inverse_charge_per_as);
-            if !pt.choices().limit_lines_from_cycle {
-                let torque_nm = pt.envelope_torque_nm(r.shaft_speed_radps, &mut self.limit_segment);
-                r.torque_limit_line_nm = torque_nm;
-                r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
+        // Blocks start at multiples of MOTOR_BLOCK, so these fours are the run's from its first
+        // sample, and a shorter one is the run's last 1–3 samples.
+        for (c, four) in block.chunks_mut(4).enumerate() {
+            let mut draws_frac = [0.0; 4];
+            for (i, r) in four.iter_mut().enumerate() {
+                let j = 4 * c + i;
+                let dt_s = if j + 1 < samples_left { time[j + 1] - time[j] } else { 0.0 };
+                draws_frac[i] = r.battery_current_a * dt_s * pt.inverse_charge_per_as;
+                if !pt.choices().limit_lines_from_cycle {
+                    let torque_nm = pt.envelope_torque_nm(r.shaft_speed_radps, &mut self.limit_segment);
+                    r.torque_limit_line_nm = torque_nm;
+                    r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
+                }
+                self.books.add(r, dt_s);
             }
-            self.books.add(r, dt_s);
+            if let [a, b, c, d] = four {
+                [a.soc_frac, b.soc_frac, c.soc_frac, d.soc_frac] = self.soc.four(draws_frac);
+            } else {
+                for (r, &draw_frac) in four.iter_mut().zip(&draws_frac) {
+                    r.soc_frac = self.soc.one(draw_frac);
+                }
+            }
         }
     }
 }
