@@ -18,10 +18,19 @@
 //! `EVLD_KEEP_OUTPUTS=DIR` keeps the outputs in DIR for comparing them file by file (the
 //! manifest is in `sha256sum` format: `cd DIR && sha256sum -c …/tests/byte_identity.sha256`).
 //!
-//! The comparison holds on the instruction-set level it was recorded on (the manifest's first
-//! line, `# recorded on x86-64-v4`): faer's factorisations and singular values take other SIMD
-//! paths, with other last bits, on another level. Elsewhere the test runs every case, checks
-//! that each succeeds, and says that the bytes were not compared.
+//! A manifest holds on the instruction-set levels it was recorded on (its first line, `# recorded
+//! on x86-64-v4, x86-64-v3`): faer's factorisations and singular values can take other SIMD
+//! paths, with other last bits, on another level. `tests/byte_identity.sha256` is the manifest
+//! of the levels it names; `tests/byte_identity.<level>.sha256` would hold a level whose bytes
+//! differ. On a level with no manifest the test runs every case, checks that each succeeds,
+//! and says that the bytes were not compared.
+//!
+//! `EVLD_RECORD_OUTPUTS=1` (outputs changed on purpose) writes `tests/byte_identity.sha256` for
+//! this level alone and deletes any other level's manifest, which no longer holds.
+//! `EVLD_RECORD_OUTPUTS=level` adds this level, for outputs shown to be those of a commit whose
+//! manifest passes (`EVLD_KEEP_OUTPUTS` of both commits on this level, compared with
+//! `diff -r`): to the main manifest's first line when the bytes are the same, else as its own
+//! file.
 
 mod common;
 
@@ -203,13 +212,37 @@ fn instruction_set_level() -> &'static str {
     }
 }
 
+/// The main manifest (of the levels its first line names).
 fn manifest_path() -> PathBuf {
     common::root().join("tests/byte_identity.sha256")
 }
 
-fn render(hashes: &BTreeMap<String, String>) -> String {
+/// The manifest of `level` when its bytes differ from the main one's.
+fn level_manifest_path(level: &str) -> PathBuf {
+    common::root().join(format!("tests/byte_identity.{level}.sha256"))
+}
+
+/// The levels a manifest's first line names.
+fn recorded_on(manifest: &str) -> Vec<&str> {
+    manifest
+        .lines()
+        .next()
+        .and_then(|l| l.strip_prefix("# recorded on "))
+        .map(|levels| levels.split(", ").collect())
+        .unwrap_or_default()
+}
+
+/// The manifest recorded on `level`, if any: the main one, or the level's own.
+fn manifest_for(level: &str) -> Option<String> {
+    [manifest_path(), level_manifest_path(level)]
+        .into_iter()
+        .filter_map(|path| std::fs::read_to_string(path).ok())
+        .find(|text| recorded_on(text).contains(&level))
+}
+
+fn render(levels: &[&str], hashes: &BTreeMap<String, String>) -> String {
     use std::fmt::Write as _;
-    let header = format!("# recorded on {}\n", instruction_set_level());
+    let header = format!("# recorded on {}\n", levels.join(", "));
     hashes.iter().fold(header, |mut s, (name, hash)| {
         let _ = writeln!(s, "{hash}  {name}");
         s
@@ -222,6 +255,32 @@ fn parse(text: &str) -> BTreeMap<String, String> {
         .filter_map(|l| l.split_once("  "))
         .map(|(hash, name)| (name.to_owned(), hash.to_owned()))
         .collect()
+}
+
+/// `EVLD_RECORD_OUTPUTS=level`: this level's outputs join the main manifest when they are its
+/// bytes, or get their own file.
+fn add_level(level: &str, hashes: &BTreeMap<String, String>) {
+    let main = std::fs::read_to_string(manifest_path()).unwrap_or_default();
+    let mut levels = recorded_on(&main);
+    if parse(&main) == *hashes {
+        if !levels.contains(&level) {
+            levels.push(level);
+        }
+        std::fs::write(manifest_path(), render(&levels, hashes)).unwrap();
+    } else {
+        std::fs::write(level_manifest_path(level), render(&[level], hashes)).unwrap();
+    }
+}
+
+/// `EVLD_RECORD_OUTPUTS=1`: the outputs changed; the main manifest holds this level's alone.
+fn record(level: &str, hashes: &BTreeMap<String, String>) {
+    for entry in std::fs::read_dir(common::root().join("tests")).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.starts_with("byte_identity.") && name.ends_with(".sha256") && name != "byte_identity.sha256" {
+            std::fs::remove_file(common::root().join("tests").join(name)).unwrap();
+        }
+    }
+    std::fs::write(manifest_path(), render(&[level], hashes)).unwrap();
 }
 
 /// The README's figures: (a case's output, its copy under docs/). `just docs-figure`
@@ -251,20 +310,19 @@ fn every_bundled_run_gives_the_recorded_bytes() {
         }
         return;
     }
-    if std::env::var_os("EVLD_RECORD_OUTPUTS").is_some() {
-        std::fs::write(manifest_path(), render(&hashes)).unwrap();
-        return;
-    }
-    let manifest = std::fs::read_to_string(manifest_path()).expect("tests/byte_identity.sha256");
     let level = instruction_set_level();
-    let recorded_on = manifest.lines().next().and_then(|l| l.strip_prefix("# recorded on ")).unwrap_or("?");
-    if recorded_on != level {
+    match std::env::var("EVLD_RECORD_OUTPUTS").as_deref() {
+        Ok("level") => return add_level(level, &hashes),
+        Ok(_) => return record(level, &hashes),
+        Err(_) => {}
+    }
+    let Some(manifest) = manifest_for(level) else {
         eprintln!(
-            "note: tests/byte_identity.sha256 was recorded on {recorded_on}, this CPU is {level}: every \
-             case ran and succeeded, the bytes were not compared"
+            "note: no manifest in tests/ was recorded on {level}, this CPU's level: every case ran and \
+             succeeded, the bytes were not compared"
         );
         return;
-    }
+    };
     let recorded = parse(&manifest);
     let mut differences = Vec::new();
     for (output, doc) in DOCS_FIGURES {
@@ -287,7 +345,7 @@ fn every_bundled_run_gives_the_recorded_bytes() {
     }
     assert!(
         differences.is_empty(),
-        "{} of {} outputs differ from tests/byte_identity.sha256 (re-record with \
+        "{} of {} outputs differ from the {level} manifest in tests/ (re-record with \
          EVLD_RECORD_OUTPUTS=1 only when the change is meant to change them):\n{}",
         differences.len(),
         hashes.len(),
