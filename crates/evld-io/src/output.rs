@@ -238,12 +238,12 @@ iron_loss_w,windage_loss_w,total_loss_w,efficiency_frac,mechanical_power_w,batte
 soc_frac,battery_energy_wh,step_mean_speed_mps,other_loss_w\n",
     );
     let mut energy_j = 0.0;
+    let fixed = |out: &mut String, value: f64, decimals: u32| {
+        push_fixed_as_std(out, value, decimals);
+        out.push(',');
+    };
     for (s, dt) in trace.steps().zip(trace.step_durations_s()) {
         let _ = write!(out, "{},", s.time_s);
-        let fixed = |out: &mut String, value: f64, decimals: u32| {
-            push_fixed_as_std(out, value, decimals);
-            out.push(',');
-        };
         for (value, decimals) in [
             (s.reference_speed_mps, 6),
             (s.speed_mps, 6),

@@ -59,15 +59,6 @@ pub(crate) struct Powertrain<C: Choices> {
     pub(crate) inverse_charge_per_as: f64,
 }
 
-/// The motor at one sample, from torque and shaft speed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct MotorState {
-    pub(crate) losses: LossBreakdown,
-    pub(crate) mechanical_power_w: f64,
-    pub(crate) efficiency_frac: Option<f64>,
-    pub(crate) battery_power_w: f64,
-}
-
 impl<C: Choices> Powertrain<C> {
     /// The run's constants, in `settings.mode`, whose choices `C` must be.
     pub(crate) fn new(vehicle: &Vehicle, motor: &Motor, settings: SimSettings) -> Self {
@@ -267,19 +258,27 @@ impl<C: Choices> Powertrain<C> {
         }
     }
 
-    /// A record's motor state, from its torque and shaft speed (and, where the mode says so,
-    /// the speed the motor runs at: the step's mean, or the sample's) with the motor's
-    /// losses `breakdown(T, ω)`: losses, mechanical power, efficiency and the battery's
-    /// terminal power.
+    /// A record's motor state, from its torque and shaft speed with the motor's losses
+    /// `breakdown(T, ω)`: losses, mechanical power, efficiency and the battery's terminal
+    /// power. Losses whenever the machine turns or carries torque (or, where the mode says so,
+    /// wherever the motor's speed is above 0: the step's mean speed, or the sample's).
     #[inline(always)]
     fn motor_at(&self, r: &mut StepRecord, breakdown: impl Fn(f64, f64) -> LossBreakdown) {
-        let motor_speed_mps =
-            if self.choices().motor_at_step_mean { r.step_mean_speed_mps } else { r.speed_mps };
-        let motor = self.motor_state(motor_speed_mps, r.shaft_speed_radps, r.torque_nm, breakdown);
-        r.losses = motor.losses;
-        r.efficiency_frac = motor.efficiency_frac;
-        r.mechanical_power_w = motor.mechanical_power_w;
-        r.battery_power_w = motor.battery_power_w;
+        let (shaft_radps, torque_nm) = (r.shaft_speed_radps, r.torque_nm);
+        let turning = if self.choices().losses_only_when_moving {
+            let motor_speed_mps =
+                if self.choices().motor_at_step_mean { r.step_mean_speed_mps } else { r.speed_mps };
+            motor_speed_mps > 0.0
+        } else {
+            shaft_radps > 0.0 || is_nonzero(torque_nm)
+        };
+        let losses = if turning { breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
+        let mechanical_power_w = torque_nm * shaft_radps;
+        r.efficiency_frac =
+            efficiency_frac(self.choices().thesis_generator_efficiency, mechanical_power_w, losses.total_w);
+        r.mechanical_power_w = mechanical_power_w;
+        r.battery_power_w = mechanical_power_w + losses.total_w;
+        r.losses = losses;
     }
 
     /// A record's battery draw, from its terminal power ([`Self::motor_at`]).
@@ -288,34 +287,6 @@ impl<C: Choices> Powertrain<C> {
         let draw = battery_current(&self.battery, r.battery_power_w);
         r.battery_current_a = draw.current_a;
         r.battery_deliverable = draw.deliverable;
-    }
-
-    /// Losses, power, efficiency and battery terminal power at (torque, shaft speed): losses
-    /// whenever the machine turns or carries torque (or, where the mode says so, wherever
-    /// v > 0).
-    #[inline(always)]
-    fn motor_state(
-        &self,
-        speed_mps: f64,
-        shaft_radps: f64,
-        torque_nm: f64,
-        breakdown: impl Fn(f64, f64) -> LossBreakdown,
-    ) -> MotorState {
-        let turning = if self.choices().losses_only_when_moving {
-            speed_mps > 0.0
-        } else {
-            shaft_radps > 0.0 || is_nonzero(torque_nm)
-        };
-        let losses = if turning { breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
-        let mechanical_power_w = torque_nm * shaft_radps;
-        let efficiency_frac =
-            efficiency_frac(self.choices().thesis_generator_efficiency, mechanical_power_w, losses.total_w);
-        MotorState {
-            losses,
-            mechanical_power_w,
-            efficiency_frac,
-            battery_power_w: mechanical_power_w + losses.total_w,
-        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! The thesis's EV Model 1 (pedal) and EV Model 2 (force) over a drive cycle: the sample
-//! step ([`crate::step`]) at every sample, then the state of charge and the limit lines.
+//! step ([`crate::step`]) at every sample and, a block of samples at a time, their motor and
+//! battery state, state of charge, limit lines and energy books.
 
 use crate::battery::StateOfCharge;
 use crate::cycle::DriveCycle;
