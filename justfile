@@ -20,9 +20,9 @@ ci:
 bench:
     cargo bench --workspace
 
-# Regenerate the README's figures (docs/*.png) from the bundled stand-in and the public pm25 map; the byte-identity test holds them to the outputs.
+# Regenerate the README's figures (docs/*.png) from the bundled stand-in and the public pm25 map; copied from the report runs of tests/outputs.rs.
 docs-figure:
-    EVLD_RECORD_DOCS=1 cargo test --test byte_identity
+    EVLD_RECORD_DOCS=1 cargo test --test outputs
 
 # Fuzz every target for SECONDS each (needs cargo-fuzz; uses RUSTC_BOOTSTRAP=1 on stable).
 fuzz seconds="60":

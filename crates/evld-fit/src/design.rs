@@ -4,10 +4,7 @@
 //! power to take. Here each term's power is chosen once per block of [`BLOCK`] points and
 //! applied in a tight loop over contiguous arrays, which the compiler vectorises; the Gram
 //! update is then a set of fixed-length dot products.
-//!
-//! Everything here is `#[inline(always)]` on purpose: the passes are compiled inside pulp's
-//! runtime SIMD dispatch, and only code inlined into it gets the wider instruction set.
-#![allow(clippy::inline_always, clippy::needless_range_loop)]
+#![allow(clippy::needless_range_loop)]
 
 use crate::basis::{LossBasis, Term};
 use crate::sem::LossPoint;
@@ -58,7 +55,7 @@ impl Default for Block {
 
 impl Block {
     /// Load up to [`BLOCK`] points, with `weight(k)` the weight of the k-th of them.
-    #[inline(always)]
+    #[inline]
     pub fn load(&mut self, points: &[LossPoint], weight: impl Fn(usize, &LossPoint) -> f64) {
         if points.len() < BLOCK {
             *self = Self::default();
@@ -75,7 +72,7 @@ impl Block {
     }
 
     /// Set the column factor to √w (the weighted design).
-    #[inline(always)]
+    #[inline]
     pub fn weighted(&mut self) {
         for (f, w) in self.factor.iter_mut().zip(&self.weight) {
             *f = w.sqrt();
@@ -83,14 +80,14 @@ impl Block {
     }
 
     /// Set the column factor to 1 for the points held (plain term values).
-    #[inline(always)]
+    #[inline]
     pub fn unweighted(&mut self) {
         self.factor[..self.len].fill(1.0);
         self.factor[self.len..].fill(0.0);
     }
 
     /// The region of every point held when they all share one (`region_of(speed)`).
-    #[inline(always)]
+    #[inline]
     pub fn single_region(&self, region_of: impl Fn(f64) -> usize) -> Option<usize> {
         if self.len == 0 {
             return None;
@@ -101,7 +98,7 @@ impl Block {
 
     /// 1 for the points held whose speed puts them in region `region` (of
     /// `region_of(speed)`), else 0.
-    #[inline(always)]
+    #[inline]
     pub fn mask(&self, region: usize, region_of: impl Fn(f64) -> usize) -> Column {
         let mut mask = [0.0; BLOCK];
         for (i, m) in mask.iter_mut().enumerate().take(self.len) {
@@ -111,7 +108,7 @@ impl Block {
     }
 
     /// factor ⊙ term(T, ω) for every term of `basis`, into `columns` (one per term).
-    #[inline(always)]
+    #[inline]
     pub fn columns(&self, basis: &LossBasis, columns: &mut [Column]) {
         let abs_torque = self.torque_nm.map(f64::abs);
         for (column, term) in columns.iter_mut().zip(&basis.terms) {
@@ -129,7 +126,7 @@ impl Block {
 
 /// out = f·(x^a·y^b), evaluated as `f * term.value(T, ω)` (bit for bit): one loop per
 /// combination of powers, so that no power is chosen inside a loop.
-#[inline(always)]
+#[inline]
 fn column_of(term: &Term, f: &Column, x: &Column, y: &Column, out: &mut Column) {
     match Power::of(term.torque_exponent) {
         Power::Zero => with_speed_power(P0, term.speed_exponent, f, x, y, out),
@@ -140,7 +137,7 @@ fn column_of(term: &Term, f: &Column, x: &Column, y: &Column, out: &mut Column) 
     }
 }
 
-#[inline(always)]
+#[inline]
 fn with_speed_power<A: Pow>(a: A, speed_exponent: f64, f: &Column, x: &Column, y: &Column, out: &mut Column) {
     match Power::of(speed_exponent) {
         Power::Zero => fill(a, P0, f, x, y, out),
@@ -151,7 +148,7 @@ fn with_speed_power<A: Pow>(a: A, speed_exponent: f64, f: &Column, x: &Column, y
     }
 }
 
-#[inline(always)]
+#[inline]
 fn fill<A: Pow, B: Pow>(a: A, b: B, f: &Column, x: &Column, y: &Column, out: &mut Column) {
     for i in 0..BLOCK {
         out[i] = f[i] * (a.pow(x[i]) * b.pow(y[i]));
@@ -169,7 +166,7 @@ enum Power {
 }
 
 impl Power {
-    #[inline(always)]
+    #[inline]
     fn of(e: f64) -> Self {
         match e.to_bits() {
             b if b == 0.0_f64.to_bits() => Self::Zero,
@@ -198,38 +195,38 @@ struct P3;
 struct PReal(f64);
 
 impl Pow for P0 {
-    #[inline(always)]
+    #[inline]
     fn pow(self, _: f64) -> f64 {
         1.0
     }
 }
 impl Pow for P1 {
-    #[inline(always)]
+    #[inline]
     fn pow(self, x: f64) -> f64 {
         x
     }
 }
 impl Pow for P2 {
-    #[inline(always)]
+    #[inline]
     fn pow(self, x: f64) -> f64 {
         x * x
     }
 }
 impl Pow for P3 {
-    #[inline(always)]
+    #[inline]
     fn pow(self, x: f64) -> f64 {
         x * x * x
     }
 }
 impl Pow for PReal {
-    #[inline(always)]
+    #[inline]
     fn pow(self, x: f64) -> f64 {
         x.powf(self.0)
     }
 }
 
 /// Σ a_i·b_i over a block, in eight lanes.
-#[inline(always)]
+#[inline]
 pub fn dot(a: &Column, b: &Column) -> f64 {
     let mut lanes = [0.0; 8];
     for (a, b) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
@@ -241,7 +238,7 @@ pub fn dot(a: &Column, b: &Column) -> f64 {
 }
 
 /// Largest |value| of a column, ignoring NaN (a NaN shows in the dot products instead).
-#[inline(always)]
+#[inline]
 pub fn max_abs(a: &Column) -> f64 {
     let mut lanes = [0.0_f64; 8];
     for chunk in a.chunks_exact(8) {

@@ -9,7 +9,7 @@
 //! P_loss = P_base + K_T·T² + K_I·ω^i + K_W·ω³ (i = 1). The calibration minimises
 //! Σ_k w_k·(φ_kᵀc − P_loss,k)² subject to c ≥ 0 and, for two regions split at ω_base, the
 //! continuity equalities that make both regions' losses agree along ω = ω_base. The weighted
-//! design, its columns scaled to unit norm, is reduced through its Gram matrix in SIMD blocks
+//! design, its columns scaled to unit norm, is reduced through its Gram matrix in blocks of points
 //! (by Householder QR on faer when its condition number exceeds 1e3); the QP is settled by a
 //! least-squares candidate that the KKT conditions certify, else by clarabel polished on its
 //! active set. An independent Lawson–Hanson active-set solver cross-checks it in the tests.

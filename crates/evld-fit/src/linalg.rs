@@ -1,8 +1,6 @@
 //! Dense linear algebra on faer: incremental Gram and QR reductions of the design, equality-constrained
 //! least squares, singular values.
 
-// The Gram block update is `#[inline(always)]`: it runs inside pulp's SIMD dispatch.
-#![allow(clippy::inline_always)]
 // The fixed-width Gram kernel indexes rows and lanes by the same counters.
 #![allow(clippy::needless_range_loop)]
 
@@ -143,7 +141,7 @@ impl GramReduction {
 
     /// Add a block of rows: the design's columns and the right-hand side (entries beyond the
     /// block's rows must be 0), only the rows where `mask` is 1 when a mask is given.
-    #[inline(always)]
+    #[inline]
     pub fn add_block(&mut self, design: &[Column], rhs: &Column, mask: Option<&Column>) {
         let w = self.columns + 1;
         let mut scratch = std::mem::take(&mut self.masked);
@@ -178,7 +176,7 @@ impl GramReduction {
     }
 
     /// Add a block's packed sums, compensated.
-    #[inline(always)]
+    #[inline]
     fn add_sums(&mut self, sums: &[f64]) {
         for (k, &sum) in sums.iter().enumerate() {
             let y = sum - self.compensation[k];
@@ -232,7 +230,7 @@ impl GramReduction {
 const MAX_FIXED_WIDTH: usize = 8;
 
 /// Packed upper triangle of CᵀC for a block's first `w` columns C (w ≤ 8).
-#[inline(always)]
+#[inline]
 fn block_gram(columns: &[&Column; MAX_FIXED_WIDTH], w: usize) -> [f64; 36] {
     match w {
         1 => fixed_gram::<1>(columns),
@@ -248,7 +246,7 @@ fn block_gram(columns: &[&Column; MAX_FIXED_WIDTH], w: usize) -> [f64; 36] {
 
 /// The Gram update for a fixed width: four rows at a time, every product of the row group
 /// accumulated at once (one load per value instead of two per product), four lanes per sum.
-#[inline(always)]
+#[inline]
 fn fixed_gram<const W: usize>(columns: &[&Column; MAX_FIXED_WIDTH]) -> [f64; 36] {
     const LANES: usize = 4;
     let mut acc = [[[0.0_f64; LANES]; W]; W];

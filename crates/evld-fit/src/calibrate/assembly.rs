@@ -1,9 +1,6 @@
 //! The weighted least-squares problem of each region: the design reduced through its Gram
-//! matrix in SIMD blocks (or by Householder QR when ill-conditioned), and the constraint rows.
+//! matrix in blocks of points (or by Householder QR when ill-conditioned), and the constraint rows.
 
-// The passes over the points are `#[inline(always)]` on purpose: they are compiled inside
-// pulp's runtime SIMD dispatch, and only inlined code gets the wider instruction set.
-#![allow(clippy::inline_always)]
 // The lane loops index several arrays by the same lane: plain indices read best.
 #![allow(clippy::needless_range_loop)]
 
@@ -114,17 +111,6 @@ pub(crate) fn chunked<T: Send>(n: usize, part: impl Fn(usize, usize) -> T + Sync
         .collect()
 }
 
-/// The Gram pass over a range of points, compiled for the CPU's widest SIMD: pulp's runtime
-/// dispatch inlines `with_simd` (and the `inline(always)` functions it calls) into a
-/// function with the target features enabled.
-pub(crate) struct GramSimd<'a> {
-    pub(crate) loss_map: &'a LossMap,
-    pub(crate) range: (usize, usize),
-    pub(crate) basis: &'a LossBasis,
-    pub(crate) settings: &'a FitSettings,
-    pub(crate) n_regions: usize,
-}
-
 /// What the Gram pass finds in a range of points, per region.
 pub(crate) struct GramPart {
     pub(crate) grams: Vec<GramReduction>,
@@ -138,37 +124,8 @@ pub(crate) struct GramPart {
     pub(crate) max_abs_torque_nm: f64,
 }
 
-impl pulp::WithSimd for GramSimd<'_> {
-    type Output = GramPart;
-
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        gram_part(self.loss_map, self.range, self.basis, self.settings, self.n_regions)
-    }
-}
-
-/// The residual pass over a range of points, dispatched like [`GramSimd`].
-pub(crate) struct ResidualSimd<'a> {
-    pub(crate) loss_map: &'a LossMap,
-    pub(crate) range: (usize, usize),
-    pub(crate) basis: &'a LossBasis,
-    pub(crate) settings: &'a FitSettings,
-    pub(crate) coefficients: &'a [f64],
-    pub(crate) shifts: &'a [f64],
-}
-
-impl pulp::WithSimd for ResidualSimd<'_> {
-    type Output = Vec<RegionAccumulator>;
-
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        residual_part(self.loss_map, self.range, self.basis, self.settings, self.coefficients, self.shifts)
-    }
-}
-
 /// The Gram reductions, point counts and squarability of the points in `start..end`,
 /// [`BLOCK`] consecutive points at a time (each region's rows selected by a mask).
-#[inline(always)]
 pub(crate) fn gram_part(
     loss_map: &LossMap,
     (start, end): (usize, usize),
@@ -237,10 +194,10 @@ pub(crate) fn gram_pass(
     n_regions: usize,
 ) -> Result<GramSums, FitError> {
     let p = basis.len();
-    // Compiled for the widest SIMD the CPU has (runtime dispatch); plain multiplies and
-    // adds in a fixed lane order give the same bits on every CPU.
+    // Plain multiplies and adds in a fixed lane order, no run-time instruction-set dispatch:
+    // the same bits on every CPU.
     let parts = chunked(loss_map.points.len(), |start, end| {
-        pulp::Arch::new().dispatch(GramSimd { loss_map, range: (start, end), basis, settings, n_regions })
+        gram_part(loss_map, (start, end), basis, settings, n_regions)
     });
     let mut grams: Vec<GramReduction> = (0..n_regions).map(|_| GramReduction::new(p)).collect();
     let mut counts = vec![(0_usize, 0_usize); n_regions];
@@ -278,7 +235,6 @@ pub(crate) struct GramSums {
 
 /// Residual statistics per region of the points in `start..end`, [`BLOCK`] consecutive
 /// points at a time.
-#[inline(always)]
 pub(crate) fn residual_part(
     loss_map: &LossMap,
     (start, end): (usize, usize),

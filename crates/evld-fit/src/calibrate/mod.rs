@@ -21,7 +21,7 @@ use crate::linalg::{back_substitute, constrained_inverse_gram, null_space};
 use crate::sem::LossMap;
 use crate::solve::kkt::{certified_from, solve_with_constraint_generation};
 use crate::stats::student_t_975;
-use assembly::{Assembled, ResidualSimd, assemble, chunked};
+use assembly::{Assembled, assemble, chunked, residual_part};
 use faer::Mat;
 
 /// Calibrate `basis` against `loss_map`.
@@ -81,14 +81,7 @@ pub fn calibrate(
 
     // Residuals, efficiencies and the region statistics, in one pass over the points.
     let parts = chunked(loss_map.points.len(), |start, end| {
-        pulp::Arch::new().dispatch(ResidualSimd {
-            loss_map,
-            range: (start, end),
-            basis,
-            settings,
-            coefficients: &coefficients,
-            shifts: &shifts,
-        })
+        residual_part(loss_map, (start, end), basis, settings, &coefficients, &shifts)
     });
     let mut acc = parts[0].clone();
     for part in &parts[1..] {

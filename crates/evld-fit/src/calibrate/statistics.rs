@@ -24,7 +24,7 @@ pub(crate) struct RegionAccumulator {
 impl RegionAccumulator {
     /// Add the points of a block where `mask` is 1, with their fitted losses, summed in
     /// four lanes (vectorised).
-    #[inline(always)]
+    #[inline]
     pub(crate) fn add_block(&mut self, block: &Block, fitted: &Column, mask: &Column) {
         const LANES: usize = 4;
         let mut lanes = [[0.0_f64; LANES]; 8];
