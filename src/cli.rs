@@ -84,8 +84,21 @@ pub enum WeightsArg {
     Uniform,
     /// 1/P_loss²: every point's relative loss error alike.
     Relative,
+    /// (∂η/∂P_loss)²: every point's efficiency error alike (to first order).
+    Efficiency,
     /// By how long a simulated cycle dwells near each point.
     Cycle,
+}
+
+/// What the fitted loss must be under the envelope, in the quadrants it will be used in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ShapeArg {
+    /// Nothing beyond the coefficients' sign bounds.
+    None,
+    /// Loss ≥ 0.
+    Nonnegative,
+    /// Loss ≥ 0 and non-decreasing in |T| and in speed.
+    Monotone,
 }
 
 /// How the calibration QP is solved.
@@ -209,6 +222,9 @@ pub struct CalibrateArgs {
     /// Fit the region boundary (with --regions 2) in [0.5, 2]·ω_base (Brent's method).
     #[arg(long)]
     pub fit_base_speed: bool,
+    /// Shape the fitted loss must have on a grid under the envelope (checked on one 4× finer).
+    #[arg(long, value_enum, default_value = "monotone")]
+    pub shape: ShapeArg,
     /// QP solver path.
     #[arg(long, value_enum, default_value = "auto")]
     pub solver: SolverArg,
@@ -329,69 +345,4 @@ pub struct StandinArgs {
     /// Output folder.
     #[arg(long, default_value = "data/motors")]
     pub out: PathBuf,
-}
-
-// The command line's choices as the libraries' settings, in one place.
-
-impl From<ModelArg> for evld_sim::DriverModel {
-    fn from(model: ModelArg) -> Self {
-        match model {
-            ModelArg::One => Self::Pedal,
-            ModelArg::Two => Self::Force,
-        }
-    }
-}
-
-impl From<FeedForwardArg> for evld_sim::FeedForward {
-    fn from(feed_forward: FeedForwardArg) -> Self {
-        match feed_forward {
-            FeedForwardArg::RoadLoad => Self::RoadLoad,
-            FeedForwardArg::RoadLoadInertia => Self::RoadLoadAndInertia,
-        }
-    }
-}
-
-/// `--thesis` as the simulation mode.
-fn mode_of(thesis: bool) -> evld_sim::Mode {
-    if thesis { evld_sim::Mode::Thesis } else { evld_sim::Mode::Physics }
-}
-
-impl From<&SimulateArgs> for evld_sim::SimSettings {
-    fn from(args: &SimulateArgs) -> Self {
-        Self { driver: args.model.into(), mode: mode_of(args.thesis), feed_forward: args.feed_forward.into() }
-    }
-}
-
-impl From<&TuneArgs> for evld_sim::SimSettings {
-    fn from(args: &TuneArgs) -> Self {
-        Self { driver: args.model.into(), mode: mode_of(args.thesis), ..Self::default() }
-    }
-}
-
-impl From<SolverArg> for evld_fit::Solver {
-    fn from(solver: SolverArg) -> Self {
-        match solver {
-            SolverArg::Auto => Self::Auto,
-            SolverArg::Clarabel => Self::Clarabel,
-        }
-    }
-}
-
-impl From<QuadrantsArg> for evld_fit::Quadrants {
-    fn from(quadrants: QuadrantsArg) -> Self {
-        match quadrants {
-            QuadrantsArg::Both => Self::Both,
-            QuadrantsArg::Motoring => Self::Motoring,
-            QuadrantsArg::Generating => Self::Generating,
-        }
-    }
-}
-
-impl From<DuplicatesArg> for evld_io::Duplicates {
-    fn from(duplicates: DuplicatesArg) -> Self {
-        match duplicates {
-            DuplicatesArg::Error => Self::Error,
-            DuplicatesArg::Mean => Self::Mean,
-        }
-    }
 }

@@ -5,6 +5,7 @@
 
 mod calibrate;
 mod cli;
+mod cli_settings;
 mod commit;
 mod data;
 mod export_cmd;

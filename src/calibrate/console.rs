@@ -94,34 +94,45 @@ pub(crate) fn opt(v: Option<f64>, decimals: usize) -> String {
 pub(crate) fn selection_table(searches: &Searches) -> Option<evld_report::Table> {
     let (scores, chosen) = searches.selection.as_ref()?;
     let mut t = evld_report::Table::new(
-        "Model selection (lowest k-fold CV RMSE wins; within 1 % the simpler model)",
+        "Model selection (among the models physical under the envelope, the lowest k-fold CV efficiency RMSE wins; ties to 1e-9 go to fewer parameters, then the name)",
         &[
             "model",
             "regions",
             "parameters",
             "RMSE [W]",
             "CV RMSE [W]",
-            "leave-one-speed-out RMSE [W]",
+            "η RMSE [pp]",
+            "CV η RMSE [pp]",
+            "min loss [W]",
             "AIC",
             "BIC",
             "chosen",
         ],
     );
     for (i, s) in scores.iter().enumerate() {
+        let verdict = if i == *chosen {
+            if s.tied { "✔ (tie)".into() } else { "✔".into() }
+        } else if let Some(e) = &s.error {
+            format!("failed: {e}")
+        } else if !s.valid {
+            "not physical".into()
+        } else if s.tied {
+            "tie".into()
+        } else {
+            String::new()
+        };
         t.row(vec![
             s.model.clone(),
             s.regions.to_string(),
             s.parameters.to_string(),
             opt(s.rmse_w, 3),
             opt(s.cv_rmse_w, 3),
-            opt(s.loso_rmse_w, 3),
+            opt(s.efficiency_rmse_pct_points, 4),
+            opt(s.cv_efficiency_rmse_pct_points, 4),
+            opt(s.min_loss_w, 1),
             opt(s.aic, 1),
             opt(s.bic, 1),
-            if i == *chosen {
-                "✔".into()
-            } else {
-                s.error.clone().map(|e| format!("failed: {e}")).unwrap_or_default()
-            },
+            verdict,
         ]);
     }
     Some(t)

@@ -4,7 +4,7 @@
 use super::model::Searches;
 use super::run::CalibrationRun;
 use crate::cli::ModelFamilyArg;
-use evld_fit::{Calibration, CandidateScore, Quadrants, Regions, Solver, Term};
+use evld_fit::{Calibration, CandidateScore, Quadrants, Regions, ShapeCertificate, Solver, Term};
 use evld_io::units::radps_to_rpm;
 use evld_io::{FIT_SCHEMA_VERSION, FitModel};
 use serde::Serialize;
@@ -67,6 +67,8 @@ struct Settings<'a> {
     weights: &'static str,
     cycle: Option<String>,
     quadrants: &'static str,
+    /// The shape required of the model (`--shape`).
+    shape: &'static str,
     envelope: &'a str,
     solver: Solver,
 }
@@ -115,6 +117,8 @@ struct Diagnostics<'a> {
     polished: bool,
     continuity_constraints: usize,
     continuity_max_gap_w: Option<f64>,
+    /// What the shape constraints certified.
+    shape: &'a ShapeCertificate,
     warnings: Vec<&'a String>,
     fitted_iron_exponent: Option<f64>,
     fitted_base_speed_rpm: Option<f64>,
@@ -173,7 +177,7 @@ impl<'a> FitJson<'a> {
         Self {
             schema_version: FIT_SCHEMA_VERSION,
             evld_version: env!("CARGO_PKG_VERSION"),
-            model: FitModel::of(fit, &run.envelope, &run.loss_map.points, quadrants),
+            model: FitModel::of(fit, &run.envelope, &run.loss_map.points),
             input: Input { path: run.map_path.display().to_string(), sha256 },
             settings: Settings {
                 model: if run.model == ModelFamilyArg::Auto {
@@ -189,6 +193,7 @@ impl<'a> FitJson<'a> {
                 weights: fit.weighting,
                 cycle: run.cycle_path.as_ref().map(|p| p.display().to_string()),
                 quadrants,
+                shape: run.settings.shape.name(),
                 envelope: &run.envelope_source,
                 solver: run.settings.solver,
             },
@@ -215,6 +220,7 @@ impl<'a> FitJson<'a> {
                 polished: d.path.polished(),
                 continuity_constraints: d.continuity_constraints,
                 continuity_max_gap_w: d.continuity_max_gap_w,
+                shape: &d.shape,
                 warnings: run.warnings.iter().chain(&searches.caveats).collect(),
                 fitted_iron_exponent: searches.iron_exponent,
                 fitted_base_speed_rpm: searches.base_speed_radps.map(radps_to_rpm),

@@ -6,8 +6,8 @@ use crate::cli::{CalibrateArgs, ModelFamilyArg, RegionsArg};
 use crate::text_table::format_coefficient;
 use anyhow::Result;
 use evld_fit::{
-    Calibration, CandidateScore, FitSettings, Quadrants, Regions, SelectionSettings, calibrate,
-    fit_base_speed, fit_iron_exponent, select,
+    Calibration, CandidateScore, FitSettings, Regions, SelectionSettings, calibrate, fit_base_speed,
+    fit_iron_exponent, select,
 };
 use evld_io::units::radps_to_rpm;
 /// What the searches around the convex fit found.
@@ -50,7 +50,7 @@ pub(crate) fn fit_model(
             evld_fit::auto_candidates(&region_counts, run.iron_exponent, &run.envelope, &run.settings);
         let selection = SelectionSettings { folds: args.folds.unwrap_or(5), ..SelectionSettings::default() };
         let (scores, chosen, fit) = select(&run.loss_map, &candidates, &selection)?;
-        searches.caveats = model_caveats(run, &fit, Some((&scores, chosen)));
+        searches.caveats = model_caveats(&fit, Some((&scores, chosen)));
         searches.selection = Some((scores, chosen));
         searches.folds = Some(selection.folds);
         return Ok((fit, searches));
@@ -89,37 +89,70 @@ pub(crate) fn fit_model(
         }
         Err(e) => return Err(e),
     };
-    searches.caveats.extend(model_caveats(run, &fit, None));
+    searches.caveats.extend(model_caveats(&fit, None));
     Ok((fit, searches))
 }
 
 /// Caveats on a model with free-signed coefficients (poly3, custom `~` terms): the best
 /// physically signed candidate of a selection, coefficients whose 95 % interval contains 0,
-/// and negative predicted losses inside the envelope (on the 40 × 21 positivity grid).
-pub(crate) fn model_caveats(
-    run: &CalibrationRun,
-    fit: &Calibration,
-    selection: Option<(&[CandidateScore], usize)>,
-) -> Vec<String> {
+/// and a shape the constraints could not certify under the envelope.
+pub(crate) fn model_caveats(fit: &Calibration, selection: Option<(&[CandidateScore], usize)>) -> Vec<String> {
     let mut caveats = Vec::new();
+    let shape = &fit.diagnostics.shape;
+    if !shape.holds {
+        let (t, w) = shape.min_loss_at;
+        caveats.push(format!(
+            "the fitted model is not {} under the envelope after {} cutting-plane rounds: lowest loss {:.1} W at {t:.1} N·m, {:.0} rpm; largest fall {:.1} W in |T|, {:.1} W in speed (check grid {} × {})",
+            shape.shape.name(),
+            shape.rounds,
+            shape.min_loss_w,
+            radps_to_rpm(w),
+            shape.max_fall_in_torque_w,
+            shape.max_fall_in_speed_w,
+            shape.check_grid[0],
+            shape.check_grid[1]
+        ));
+    }
+    if let Some((scores, chosen_index)) = selection {
+        let chosen = &scores[chosen_index];
+        if chosen.tied {
+            let others: Vec<String> = scores
+                .iter()
+                .enumerate()
+                .filter(|(i, s)| s.tied && *i != chosen_index)
+                .map(|(_, s)| format!("{} ({} region(s))", s.model, s.regions))
+                .collect();
+            caveats.push(format!(
+                "auto: {} ({} region(s)) ties with {} on CV η RMSE {:.6} pp (equal to 1e-9): chosen for fewer parameters, then by name",
+                chosen.model,
+                chosen.regions,
+                others.join(", "),
+                chosen.cv_efficiency_rmse_pct_points.unwrap_or(f64::NAN)
+            ));
+        }
+    }
     if fit.basis.terms.iter().all(|t| t.non_negative) {
         return caveats;
     }
     if let Some((scores, chosen)) = selection {
-        let best_signed =
-            scores.iter().filter(|s| s.physically_signed && s.cv_rmse_w.is_some()).min_by(|a, b| {
-                a.cv_rmse_w.unwrap_or(f64::INFINITY).total_cmp(&b.cv_rmse_w.unwrap_or(f64::INFINITY))
-            });
-        let chosen = &scores[chosen];
+        let by_score = |a: &&CandidateScore, b: &&CandidateScore| {
+            let score = |s: &CandidateScore| s.cv_efficiency_rmse_pct_points.unwrap_or(f64::INFINITY);
+            score(a).total_cmp(&score(b))
+        };
+        let best_signed = scores
+            .iter()
+            .filter(|s| s.physically_signed && s.valid && s.cv_efficiency_rmse_pct_points.is_some())
+            .min_by(by_score);
+        let chosen_score = &scores[chosen];
         if let Some(best) = best_signed {
             caveats.push(format!(
-                "auto chose {} ({} region(s)), whose coefficients have free signs (CV RMSE {:.3} W); the best physically signed candidate is {} ({} region(s)), CV RMSE {:.3} W",
-                chosen.model,
-                chosen.regions,
-                chosen.cv_rmse_w.unwrap_or(f64::NAN),
+                "auto chose {} ({} region(s)), whose coefficients have free signs (CV η RMSE {:.4} pp, held physical by the shape constraints); the best physically signed candidate is {} ({} region(s)), CV η RMSE {:.4} pp",
+                chosen_score.model,
+                chosen_score.regions,
+                chosen_score.cv_efficiency_rmse_pct_points.unwrap_or(f64::NAN),
                 best.model,
                 best.regions,
-                best.cv_rmse_w.unwrap_or(f64::NAN)
+                best.cv_efficiency_rmse_pct_points.unwrap_or(f64::NAN)
             ));
         }
     }
@@ -137,19 +170,6 @@ pub(crate) fn model_caveats(
                 ));
             }
         }
-    }
-    let generating = run.map.map.has_generating_points() && run.quadrants != Quadrants::Motoring;
-    let lowest = evld_fit::positivity_grid(&run.envelope, generating)
-        .into_iter()
-        .map(|(t, w)| (fit.loss_w(t, w), t, w))
-        .min_by(|a, b| a.0.total_cmp(&b.0));
-    if let Some((loss, t, w)) = lowest
-        && loss < 0.0
-    {
-        caveats.push(format!(
-            "the fitted model predicts a negative loss inside the envelope: {loss:.1} W at {t:.1} N·m, {:.0} rpm (lowest on the 40 × 21 grid)",
-            radps_to_rpm(w)
-        ));
     }
     caveats
 }

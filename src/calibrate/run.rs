@@ -4,7 +4,9 @@
 use crate::cli::{CalibrateArgs, ModelFamilyArg, QuadrantsArg, RegionsArg, WeightsArg};
 use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
 use anyhow::{Context, Result, bail};
-use evld_fit::{Family, FitSettings, LossBasis, LossMap, Quadrants, Regions, Weighting, cycle_dwell_weights};
+use evld_fit::{
+    Family, FitSettings, LossBasis, LossMap, Quadrants, Regions, ShapeDomain, Weighting, cycle_dwell_weights,
+};
 use evld_io::units::{radps_to_rpm, rpm_to_radps};
 use evld_io::{
     MapReadOptions, MotorMapInput, read_cycle, read_envelope_with, read_motor_map_with, read_vehicle,
@@ -136,15 +138,8 @@ impl CalibrationRun {
         if args.fit_iron_exponent && args.fit_base_speed {
             bail!("--fit-iron-exponent and --fit-base-speed search one parameter at a time: give one");
         }
-        // Free-sign families are kept non-negative on a grid inside the envelope too.
-        let positivity_points = if matches!(args.model, ModelFamilyArg::Poly3 | ModelFamilyArg::Auto) {
-            evld_fit::positivity_grid(
-                &envelope,
-                map.map.has_generating_points() && quadrants != Quadrants::Motoring,
-            )
-        } else {
-            Vec::new()
-        };
+        // The model must be physical under the envelope in the quadrants it will be used in.
+        let shape_domain = Some(ShapeDomain::new(envelope.clone(), quadrants != Quadrants::Motoring));
         match args.folds {
             Some(k) if k < 2 => bail!("--folds {k}: a cross-validation needs at least 2 folds"),
             Some(_) if args.model != ModelFamilyArg::Auto => {
@@ -202,6 +197,7 @@ impl CalibrationRun {
         let weighting = match args.weights {
             WeightsArg::Uniform => Weighting::Uniform,
             WeightsArg::Relative => Weighting::Relative,
+            WeightsArg::Efficiency => Weighting::Efficiency,
             WeightsArg::Cycle => {
                 let path = or_bundled(args.cycle.as_deref(), WLTC_3B);
                 let cycle = read_cycle(&path).context("reading the driving cycle for --weights cycle")?;
@@ -229,7 +225,13 @@ impl CalibrationRun {
             envelope_source,
             loss_map,
             basis,
-            settings: FitSettings { regions, weighting, positivity_points, solver: args.solver.into() },
+            settings: FitSettings {
+                regions,
+                weighting,
+                shape: args.shape.into(),
+                shape_domain,
+                solver: args.solver.into(),
+            },
             quadrants,
             iron_exponent: args.iron_exponent,
             model: args.model,

@@ -93,7 +93,8 @@ pub enum Family {
     Polito,
     /// The thesis plus K_FW·(T·ω)², field-weakening copper loss that grows with power.
     ThesisFw,
-    /// The full cubic in T/T_max and ω/ω_max (10 terms, free signs, loss ≥ 0 imposed).
+    /// The full cubic in T/T_max and ω/ω_max (10 terms, free signs; held physical by the
+    /// shape constraints).
     Poly3,
 }
 
@@ -161,7 +162,7 @@ impl Family {
                 terms
             }
         };
-        LossBasis { name: self.name().to_owned(), terms, positive_loss: self == Self::Poly3 }
+        LossBasis { name: self.name().to_owned(), terms }
     }
 }
 
@@ -172,10 +173,6 @@ pub struct LossBasis {
     pub name: String,
     /// The terms.
     pub terms: Vec<Term>,
-    /// Impose P_loss ≥ 0 at every map point and on a grid inside the envelope (for bases
-    /// with free signs).
-    #[serde(default)]
-    pub positive_loss: bool,
 }
 
 impl LossBasis {
@@ -222,7 +219,7 @@ impl LossBasis {
             term.non_negative = !free;
             terms.push(term);
         }
-        let basis = Self { name: "custom".to_owned(), terms, positive_loss: false };
+        let basis = Self { name: "custom".to_owned(), terms };
         basis.validate()?;
         Ok(basis)
     }

@@ -201,12 +201,8 @@ mod tests {
         for family in [Family::Thesis, Family::ThesisFw, Family::Polito, Family::Poly3] {
             for regions in [Regions::One, Regions::Two { base_speed_radps: 600.0, continuity: true }] {
                 let basis = family.basis(1.0, 100.0, 1200.0);
-                let settings = FitSettings {
-                    regions,
-                    weighting: Weighting::Uniform,
-                    positivity_points: Vec::new(),
-                    solver: crate::calibrate::Solver::Auto,
-                };
+                let settings =
+                    FitSettings { regions, weighting: Weighting::Uniform, ..FitSettings::default() };
                 let fit = calibrate(&loss_map, &basis, &settings).unwrap();
                 let fitted = FittedLosses::from_calibration(&fit, "test");
                 for p in &loss_map.points {

@@ -46,8 +46,10 @@ mod exponent;
 mod fitted;
 mod interpolate;
 mod linalg;
+mod regions;
 mod select;
 mod sem;
+pub mod shape;
 mod solve;
 mod stats;
 mod strategy;
@@ -57,7 +59,7 @@ pub use basis::{Family, LossBasis, Term};
 pub use calibrate::cross_check_objectives;
 pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedGrid, FittedPoint, Reduction, RegionFit, RegionKind,
-    Regions, SolvePath, Solver, Weighting, calibrate,
+    SolvePath, Solver, Weighting, calibrate,
 };
 pub use cycle_check::{
     CycleEnergyCheck, CycleRun, MAX_CHECK_DISTANCE_ERROR, MAX_CHECK_RMS_ERROR_MPS, cycle_energy_check,
@@ -67,7 +69,9 @@ pub use error::FitError;
 pub use exponent::{fit_base_speed, fit_iron_exponent};
 pub use fitted::{FittedLosses, FittedLossesError, InterpolatedLosses};
 pub use interpolate::LossInterpolator;
+pub use regions::Regions;
 pub use select::{Candidate, CandidateScore, SelectionSettings, select};
 pub use sem::{LeftOut, LossMap, LossPoint, Quadrants, efficiency_from_loss, sem_loss_w};
+pub use shape::{Shape, ShapeCertificate, ShapeDomain};
 pub use stats::student_t_975;
-pub use strategy::{auto_candidates, positivity_grid};
+pub use strategy::auto_candidates;

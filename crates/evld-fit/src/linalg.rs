@@ -361,6 +361,61 @@ pub fn equality_constrained_lstsq(
     Ok((x, lambda))
 }
 
+/// min ‖R_F·x_F − z‖ over the coefficients `free` (the others 0) subject to E_F·x_F = rhs:
+/// x = x_p + N·y with x_p the minimum-norm solution of the constraints (by the SVD of E_F)
+/// and N its null space, y the least squares of R_F·N·y = z − R_F·x_p (Householder QR).
+pub fn affine_constrained_lstsq(
+    r: &Mat<f64>,
+    z: &[f64],
+    e: &Mat<f64>,
+    rhs: &[f64],
+    free: &[usize],
+) -> Result<Vec<f64>, FitError> {
+    let m = r.ncols();
+    let k = e.nrows();
+    let f = free.len();
+    let mut x = vec![0.0; m];
+    if f == 0 {
+        return Ok(x);
+    }
+    let mut particular = vec![0.0; f];
+    let null = if k == 0 {
+        Mat::from_fn(f, f, |i, j| if i == j { 1.0 } else { 0.0 })
+    } else {
+        let e_f = Mat::from_fn(k, f, |i, j| e[(i, free[j])]);
+        let svd = e_f
+            .svd()
+            .map_err(|e| FitError::LinearAlgebra(format!("SVD of the constraints failed: {e:?}")))?;
+        let s = svd.S().column_vector();
+        let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0, f64::max);
+        let r_e = (0..s.nrows()).filter(|&i| s[i] > 1e-12 * smax.max(1e-300)).count();
+        let (u, v) = (svd.U(), svd.V());
+        for i in 0..r_e {
+            let c = (0..k).map(|l| u[(l, i)] * rhs[l]).sum::<f64>() / s[i];
+            for (row, p) in particular.iter_mut().enumerate() {
+                *p += v[(row, i)] * c;
+            }
+        }
+        Mat::from_fn(f, f - r_e, |i, j| v[(i, r_e + j)])
+    };
+    for (c, &col) in free.iter().enumerate() {
+        x[col] = particular[c];
+    }
+    if null.ncols() > 0 {
+        let a = Mat::from_fn(r.nrows(), null.ncols(), |i, j| {
+            (0..f).map(|c| r[(i, free[c])] * null[(c, j)]).sum::<f64>()
+        });
+        let target = Mat::from_fn(z.len(), 1, |i, _| {
+            z[i] - (0..f).map(|c| r[(i, free[c])] * particular[c]).sum::<f64>()
+        });
+        let y = a.qr().solve_lstsq(&target);
+        for (c, &col) in free.iter().enumerate() {
+            x[col] += (0..null.ncols()).map(|j| null[(c, j)] * y[(j, 0)]).sum::<f64>();
+        }
+    }
+    Ok(x)
+}
+
 /// Orthonormal basis of the null space of `e` (k×f), as f×(f − rank) columns.
 pub fn null_space(e: &Mat<f64>) -> Result<Mat<f64>, FitError> {
     let f = e.ncols();

@@ -4,7 +4,7 @@
 use crate::basis::LossBasis;
 use crate::calibrate::{Calibration, FitSettings, Weighting, calibrate};
 use crate::error::FitError;
-use crate::sem::LossMap;
+use crate::sem::{LossMap, efficiency_from_loss};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -39,6 +39,18 @@ pub struct CandidateScore {
     pub rmse_w: Option<f64>,
     /// k-fold cross-validated RMS prediction error [W].
     pub cv_rmse_w: Option<f64>,
+    /// k-fold cross-validated RMS efficiency error [percentage points]: the selection's score.
+    pub cv_efficiency_rmse_pct_points: Option<f64>,
+    /// RMS efficiency error of the fit on all points [percentage points].
+    pub efficiency_rmse_pct_points: Option<f64>,
+    /// Lowest predicted loss on the shape check grid under the envelope [W].
+    pub min_loss_w: Option<f64>,
+    /// The fit meets its shape ([`crate::Shape`]) on the check grid: only such a candidate
+    /// can be chosen.
+    pub valid: bool,
+    /// Its CV efficiency RMSE equals the chosen one's within 1e-9 (relative): a tie, resolved
+    /// by fewer parameters, then by name.
+    pub tied: bool,
     /// Leave-one-speed-out cross-validated RMS prediction error [W].
     pub loso_rmse_w: Option<f64>,
     /// Akaike information criterion n·ln(SSE/n) + 2k.
@@ -67,11 +79,12 @@ fn subset(loss_map: &LossMap, settings: &FitSettings, keep: &[bool]) -> (LossMap
     (LossMap { points, left_out: loss_map.left_out }, s)
 }
 
-/// Cross-validated RMS prediction error over the held-out points of `groups` (each group is
-/// held out once). `None` if any training fit fails.
-fn cross_validate(loss_map: &LossMap, candidate: &Candidate, groups: &[Vec<usize>]) -> Option<f64> {
+/// Cross-validated RMS prediction errors over the held-out points of `groups` (each group is
+/// held out once): of the loss [W] and of the efficiency [percentage points]. `None` if any
+/// training fit fails.
+fn cross_validate(loss_map: &LossMap, candidate: &Candidate, groups: &[Vec<usize>]) -> Option<(f64, f64)> {
     let n = loss_map.points.len();
-    let (mut sse, mut count) = (0.0, 0_usize);
+    let (mut sse, mut efficiency_sse, mut count) = (0.0, 0.0, 0_usize);
     for group in groups {
         let mut keep = vec![true; n];
         for &i in group {
@@ -81,12 +94,15 @@ fn cross_validate(loss_map: &LossMap, candidate: &Candidate, groups: &[Vec<usize
         let fit = calibrate(&train, &candidate.basis, &settings).ok()?;
         for &i in group {
             let p = &loss_map.points[i];
-            let r = p.loss_w - fit.loss_w(p.torque_nm, p.shaft_speed_radps);
+            let fitted = fit.loss_w(p.torque_nm, p.shaft_speed_radps);
+            let r = p.loss_w - fitted;
+            let e = 100.0 * (efficiency_from_loss(p.mechanical_power_w, fitted) - p.efficiency_frac);
             sse += r * r;
+            efficiency_sse += e * e;
             count += 1;
         }
     }
-    (count > 0).then(|| (sse / count as f64).sqrt())
+    (count > 0).then(|| ((sse / count as f64).sqrt(), (efficiency_sse / count as f64).sqrt()))
 }
 
 /// Seeded shuffle (xorshift64*) into `folds` groups.
@@ -121,9 +137,11 @@ fn speed_groups(loss_map: &LossMap) -> Vec<Vec<usize>> {
     groups
 }
 
-/// Score every candidate and pick one: the lowest k-fold CV RMSE; candidates within 1 % of
-/// it count as tied and the one with fewer parameters wins (then the one listed first). Returns the scores, the chosen
-/// index and its calibration on all points.
+/// Score every candidate and pick one: among the candidates whose fit meets its shape on the
+/// check grid, the lowest k-fold cross-validated efficiency RMSE; candidates equal to it within
+/// 1e-9 (relative) are tied, said so in [`CandidateScore::tied`], and the one with fewer
+/// parameters wins (then the name, then fewer regions). Returns the scores, the chosen index
+/// and its calibration on all points.
 pub fn select(
     loss_map: &LossMap,
     candidates: &[Candidate],
@@ -146,14 +164,26 @@ pub fn select(
                     let sse: f64 = fit.regions.iter().map(|r| r.rmse_w * r.rmse_w * r.points as f64).sum();
                     let nf = n as f64;
                     let ll = nf * (sse.max(f64::MIN_POSITIVE) / nf).ln();
+                    let efficiency_sse: f64 = fit
+                        .regions
+                        .iter()
+                        .map(|r| r.efficiency_rmse_pct_points.powi(2) * r.points as f64)
+                        .sum();
+                    let cv = cross_validate(loss_map, c, &folds);
+                    let shape = &fit.diagnostics.shape;
                     let score = CandidateScore {
                         model: c.basis.name.clone(),
                         regions,
                         parameters: k,
                         physically_signed: c.basis.terms.iter().all(|t| t.non_negative),
                         rmse_w: Some((sse / nf).sqrt()),
-                        cv_rmse_w: cross_validate(loss_map, c, &folds),
-                        loso_rmse_w: cross_validate(loss_map, c, &speeds),
+                        cv_rmse_w: cv.map(|v| v.0),
+                        cv_efficiency_rmse_pct_points: cv.map(|v| v.1),
+                        efficiency_rmse_pct_points: Some((efficiency_sse / nf).sqrt()),
+                        min_loss_w: shape.min_loss_w.is_finite().then_some(shape.min_loss_w),
+                        valid: shape.holds,
+                        tied: false,
+                        loso_rmse_w: cross_validate(loss_map, c, &speeds).map(|v| v.0),
                         aic: Some(ll + 2.0 * k as f64),
                         bic: Some(ll + k as f64 * nf.ln()),
                         error: None,
@@ -168,6 +198,11 @@ pub fn select(
                         physically_signed: c.basis.terms.iter().all(|t| t.non_negative),
                         rmse_w: None,
                         cv_rmse_w: None,
+                        cv_efficiency_rmse_pct_points: None,
+                        efficiency_rmse_pct_points: None,
+                        min_loss_w: None,
+                        valid: false,
+                        tied: false,
                         loso_rmse_w: None,
                         aic: None,
                         bic: None,
@@ -178,21 +213,45 @@ pub fn select(
             }
         })
         .collect();
-    let (scores, mut fits): (Vec<CandidateScore>, Vec<Option<Calibration>>) = scored.into_iter().unzip();
-    let best = scores.iter().filter_map(|s| s.cv_rmse_w).fold(f64::INFINITY, f64::min);
+    let (mut scores, mut fits): (Vec<CandidateScore>, Vec<Option<Calibration>>) = scored.into_iter().unzip();
+    let score_of = |s: &CandidateScore| s.cv_efficiency_rmse_pct_points.filter(|_| s.valid);
+    let best = scores.iter().filter_map(score_of).fold(f64::INFINITY, f64::min);
     if !best.is_finite() {
-        let reasons: Vec<String> = scores.iter().filter_map(|s| s.error.clone()).collect();
+        let reasons: Vec<String> = scores
+            .iter()
+            .map(|s| match &s.error {
+                Some(e) => format!("{} ({} region(s)): {e}", s.model, s.regions),
+                None => format!("{} ({} region(s)): not physical under the envelope", s.model, s.regions),
+            })
+            .collect();
         return Err(FitError::Unidentifiable {
             region: "all",
-            reason: format!("no candidate model could be cross-validated ({})", reasons.join("; ")),
+            reason: format!(
+                "no candidate model is physical and could be cross-validated ({})",
+                reasons.join("; ")
+            ),
         });
     }
-    let chosen = scores
+    // Ties: equal scores to 1e-9 (relative), resolved by fewer parameters, then by name, then
+    // by fewer regions: the same choice on every run.
+    let tied: Vec<usize> = (0..scores.len())
+        .filter(|&i| {
+            score_of(&scores[i]).is_some_and(|v| v <= best + 1e-9 * best.abs().max(f64::MIN_POSITIVE))
+        })
+        .collect();
+    let chosen = tied
         .iter()
-        .enumerate()
-        .filter(|(_, s)| s.cv_rmse_w.is_some_and(|v| v <= best * 1.01))
-        .min_by(|a, b| a.1.parameters.cmp(&b.1.parameters).then(a.0.cmp(&b.0)))
-        .map_or(0, |(i, _)| i);
+        .copied()
+        .min_by(|&a, &b| {
+            let (x, y) = (&scores[a], &scores[b]);
+            x.parameters.cmp(&y.parameters).then(x.model.cmp(&y.model)).then(x.regions.cmp(&y.regions))
+        })
+        .unwrap_or(0);
+    if tied.len() > 1 {
+        for &i in &tied {
+            scores[i].tied = true;
+        }
+    }
     let fit = fits
         .swap_remove(chosen)
         .ok_or_else(|| FitError::LinearAlgebra("the chosen model has no fit".to_owned()))?;

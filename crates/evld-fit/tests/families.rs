@@ -50,9 +50,12 @@ fn every_family_fits_with_one_and_two_regions_and_every_weighting() {
             Regions::Two { base_speed_radps: 450.0, continuity: true },
             Regions::Two { base_speed_radps: 450.0, continuity: false },
         ] {
-            for weighting in
-                [Weighting::Uniform, Weighting::Relative, Weighting::Cycle(vec![1.0 / n as f64; n])]
-            {
+            for weighting in [
+                Weighting::Uniform,
+                Weighting::Relative,
+                Weighting::Efficiency,
+                Weighting::Cycle(vec![1.0 / n as f64; n]),
+            ] {
                 let settings = FitSettings { regions, weighting, ..FitSettings::default() };
                 let fit =
                     calibrate(&lm, &basis, &settings).unwrap_or_else(|e| panic!("{}: {e}", family.name()));
@@ -68,23 +71,6 @@ fn every_family_fits_with_one_and_two_regions_and_every_weighting() {
                 }
             }
         }
-    }
-}
-
-#[test]
-fn poly3_losses_stay_non_negative_where_imposed() {
-    let lm = LossMap::from_map(&map(|t, w| 300.0 + 0.35 * t * t + 1.5 * w), Quadrants::Both);
-    let grid: Vec<(f64, f64)> = (0..=40)
-        .flat_map(|i| {
-            (-10..=10).map(move |j| {
-                (f64::from(j) / 10.0 * max_torque_nm(1.0 + 31.25 * f64::from(i)), 31.25 * f64::from(i))
-            })
-        })
-        .collect();
-    let settings = FitSettings { positivity_points: grid.clone(), ..FitSettings::default() };
-    let fit = calibrate(&lm, &Family::Poly3.basis(1.0, 80.0, 1250.0), &settings).unwrap();
-    for (t, w) in grid {
-        assert!(fit.loss_w(t, w) >= -1e-6, "loss {} at ({t}, {w})", fit.loss_w(t, w));
     }
 }
 

@@ -126,7 +126,7 @@ pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> 
         (None, _) => root.get("base_speed_rpm").and_then(Value::as_f64).map(crate::units::rpm_to_radps),
     };
     let name = label(&family, regions.len());
-    let basis = LossBasis { name: family, terms, positive_loss: false };
+    let basis = LossBasis { name: family, terms };
     FittedLosses::new(basis, coefficients, base_speed_radps, name).map_err(|e| format(e.to_string()))
 }
 

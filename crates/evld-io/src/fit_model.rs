@@ -32,8 +32,35 @@ pub struct FitModel {
     pub envelope: ModelEnvelope,
     /// The range of the points fitted: the model is valid inside it and under the envelope.
     pub valid_range: ValidRange,
-    /// The map's quadrants fitted (`both`, `motoring`, `generating`).
+    /// The quadrants of the points fitted (`both`, `motoring`, `generating`): a model of
+    /// one quadrant's points says nothing measured about the other.
     pub quadrants: String,
+    /// Where the model was certified physical (fit.json of evld before this field: none).
+    #[serde(default)]
+    pub certified: Option<ModelCertificate>,
+}
+
+/// What the fit's shape constraints certified: the model's shape on a grid under the
+/// envelope, checked on a grid 4× finer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelCertificate {
+    /// `none`, `nonnegative` (loss ≥ 0) or `monotone` (also non-decreasing in |T| and ω).
+    pub shape: String,
+    /// Quadrants certified: `both` or `motoring`.
+    pub quadrants: String,
+    /// Speeds certified: 0 to this [rad/s].
+    pub max_speed_radps: f64,
+    /// |T| certified up to the envelope's torque, at most this [N·m].
+    pub peak_torque_nm: f64,
+    /// Constraint grid: speeds × torques per quadrant.
+    pub grid: [usize; 2],
+    /// Check grid: speeds × torques per quadrant.
+    pub check_grid: [usize; 2],
+    /// Lowest predicted loss on the check grid [W].
+    pub min_loss_w: Option<f64>,
+    /// Every requirement of the shape met on the check grid.
+    pub holds: bool,
 }
 
 /// One term of the model.
@@ -120,7 +147,15 @@ fn coefficient_unit(term: &Term) -> String {
 
 impl FitModel {
     /// The model of `fit`, fitted on `points` inside `envelope`.
-    pub fn of(fit: &Calibration, envelope: &MotorEnvelope, points: &[LossPoint], quadrants: &str) -> Self {
+    pub fn of(fit: &Calibration, envelope: &MotorEnvelope, points: &[LossPoint]) -> Self {
+        let motoring = points.iter().any(|p| p.torque_nm > 0.0);
+        let generating = points.iter().any(|p| p.torque_nm < 0.0);
+        let quadrants = match (motoring, generating) {
+            (true, false) => "motoring",
+            (false, true) => "generating",
+            _ => "both",
+        };
+        let shape = &fit.diagnostics.shape;
         let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
         let base = fit.base_speed_radps().filter(|_| fit.regions.len() == 2);
         let regions = fit
@@ -173,6 +208,16 @@ impl FitModel {
                 torque_nm: range(&|p| p.torque_nm),
             },
             quadrants: quadrants.to_owned(),
+            certified: Some(ModelCertificate {
+                shape: shape.shape.name().to_owned(),
+                quadrants: shape.quadrants.to_owned(),
+                max_speed_radps: shape.max_speed_radps,
+                peak_torque_nm: shape.peak_torque_nm,
+                grid: shape.grid,
+                check_grid: shape.check_grid,
+                min_loss_w: shape.min_loss_w.is_finite().then_some(shape.min_loss_w),
+                holds: shape.holds,
+            }),
         }
     }
 
@@ -204,7 +249,7 @@ impl FitModel {
             };
             regions.push(row);
         }
-        let basis = LossBasis { name: self.family.clone(), terms, positive_loss: false };
+        let basis = LossBasis { name: self.family.clone(), terms };
         FittedLosses::new(basis, regions, self.base_speed_radps, label)
     }
 

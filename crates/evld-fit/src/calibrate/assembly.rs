@@ -5,12 +5,13 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::result::Reduction;
-use super::settings::{FitSettings, RegionKind, Regions, Weighting};
-use super::statistics::{RegionAccumulator, distinct, region_of, squarable};
+use super::settings::{FitSettings, RegionKind, Weighting};
+use super::statistics::{RegionAccumulator, distinct, squarable};
 use crate::basis::LossBasis;
 use crate::design::{BLOCK, Block, max_abs};
 use crate::error::FitError;
 use crate::linalg::{GramReduction, QrReduction, ScaledReduction, rank, singular_values};
+use crate::regions::{Regions, region_of};
 use crate::sem::{LossMap, LossPoint};
 use crate::solve::ReducedProblem;
 use faer::Mat;
@@ -23,11 +24,28 @@ pub(crate) const GRAM_MAX_CONDITION: f64 = 1e3;
 
 /// The weight of loss point `k`.
 #[inline]
-pub(crate) fn weight_of(weighting: &Weighting, k: usize, loss_w: f64) -> f64 {
+pub(crate) fn weight_of(weighting: &Weighting, k: usize, point: &LossPoint) -> f64 {
+    let loss_w = point.loss_w;
     match weighting {
         Weighting::Uniform => 1.0,
         Weighting::Relative => 1.0 / (loss_w * loss_w).max(f64::MIN_POSITIVE),
+        Weighting::Efficiency => {
+            let sensitivity = efficiency_sensitivity(point.mechanical_power_w, loss_w);
+            sensitivity * sensitivity
+        }
         Weighting::Cycle(w) => w[k],
+    }
+}
+
+/// |∂η/∂P_loss| at mechanical power `power_w` and loss `loss_w` [1/W]: P/(P + L)² motoring
+/// (η = P/(P + L)), 1/|P| generating (η = (|P| − L)/|P|).
+#[inline]
+pub(crate) fn efficiency_sensitivity(power_w: f64, loss_w: f64) -> f64 {
+    if power_w >= 0.0 {
+        let input = (power_w + loss_w).max(f64::MIN_POSITIVE);
+        power_w / (input * input)
+    } else {
+        1.0 / power_w.abs()
     }
 }
 
@@ -64,7 +82,7 @@ pub(crate) fn stream_rows(
     let mut row = vec![0.0; basis.len()];
     for (k, pt) in loss_map.points.iter().enumerate() {
         let r = region_of(settings.regions, pt.shaft_speed_radps);
-        let w = weight_of(&settings.weighting, k, pt.loss_w);
+        let w = weight_of(&settings.weighting, k, pt);
         counts[r].0 += 1;
         if w > 0.0 {
             counts[r].1 += 1;
@@ -145,7 +163,7 @@ pub(crate) fn gram_part(
     let mut rhs = [0.0; BLOCK];
     for (c, points) in loss_map.points[start..end].chunks(BLOCK).enumerate() {
         let first = start + c * BLOCK;
-        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt.loss_w));
+        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt));
         if uniform {
             block.unweighted();
         } else {
@@ -250,7 +268,7 @@ pub(crate) fn residual_part(
     let mut columns = vec![[0.0; BLOCK]; p];
     for (c, points) in loss_map.points[start..end].chunks(BLOCK).enumerate() {
         let first = start + c * BLOCK;
-        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt.loss_w));
+        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt));
         block.unweighted();
         block.columns(basis, &mut columns);
         let fitted_by = |r: usize| {
@@ -418,32 +436,14 @@ pub(crate) fn assemble(
         }
     }
     let k = equality_rows.len();
-    // Loss ≥ 0 at every map point and every extra positivity point, for free-sign bases.
-    let mut positivity_rows: Vec<Vec<f64>> = Vec::new();
-    if basis.positive_loss {
-        let extra = settings.positivity_points.iter().copied();
-        for (torque_nm, speed_radps) in
-            loss_map.points.iter().map(|pt| (pt.torque_nm, pt.shaft_speed_radps)).chain(extra)
-        {
-            let r = region_of(settings.regions, speed_radps);
-            let mut g = vec![0.0; m];
-            for (j, t) in basis.terms.iter().enumerate() {
-                g[r * p + j] = t.value(torque_nm, speed_radps) * scale[r * p + j];
-            }
-            let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm.is_finite() && norm > 0.0 {
-                positivity_rows.push(g.iter().map(|v| v / norm).collect());
-            }
-        }
-    }
-    let g_rows = positivity_rows.len();
     let problem = ReducedProblem {
         r: r_full,
         z: z_full,
         rho2,
         equalities: Mat::from_fn(k, m, |i, j| equality_rows[i][j]),
         bounded: (0..n_regions).flat_map(|_| basis.terms.iter().map(|t| t.non_negative)).collect(),
-        inequalities: Mat::from_fn(g_rows, m, |i, j| positivity_rows[i][j]),
+        inequalities: Mat::zeros(0, m),
+        inequality_rhs: Vec::new(),
     };
     Ok(Assembled {
         problem,

@@ -2,10 +2,10 @@
 //! same problem solved by Lawson–Hanson, its objective recomputed on the map.
 
 use super::assembly::{assemble, weight_of};
-use super::statistics::region_of;
 use super::{FitSettings, Solver, calibrate};
 use crate::basis::LossBasis;
 use crate::error::FitError;
+use crate::regions::region_of;
 use crate::sem::LossMap;
 use crate::solve::active_set;
 
@@ -20,7 +20,7 @@ fn objective_on_map(loss_map: &LossMap, basis: &LossBasis, settings: &FitSetting
             let r = region_of(settings.regions, pt.shaft_speed_radps);
             let residual =
                 pt.loss_w - basis.loss_w(&c[r * p..(r + 1) * p], pt.torque_nm, pt.shaft_speed_radps);
-            weight_of(&settings.weighting, k, pt.loss_w) * residual * residual
+            weight_of(&settings.weighting, k, pt) * residual * residual
         })
         .sum()
 }

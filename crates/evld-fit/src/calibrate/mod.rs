@@ -9,17 +9,22 @@ mod result;
 mod settings;
 mod statistics;
 
+pub use crate::regions::Regions;
 #[cfg(any(test, feature = "test-support"))]
 pub use cross_check::cross_check_objectives;
 pub use grid::FittedGrid;
 pub use result::{Calibration, Diagnostics, FittedPoint, Reduction, RegionFit, SolvePath};
-pub use settings::{FitSettings, RegionKind, Regions, Solver, Weighting};
+pub use settings::{FitSettings, RegionKind, Solver, Weighting};
 
 use crate::basis::LossBasis;
 use crate::error::FitError;
 use crate::linalg::{back_substitute, constrained_inverse_gram, null_space};
 use crate::sem::LossMap;
-use crate::solve::kkt::{certified_from, solve_with_constraint_generation};
+use crate::shape::{
+    self, FREE_SIGN_MARGIN, GRID_SPEEDS, GRID_TORQUES, MAX_ROUNDS, Requirement, ShapeCertificate, ShapeDomain,
+};
+use crate::solve::ReducedProblem;
+use crate::solve::kkt::{certified_from, solve_with_clarabel};
 use crate::stats::student_t_975;
 use assembly::{Assembled, assemble, chunked, residual_part};
 use faer::Mat;
@@ -53,18 +58,56 @@ pub fn calibrate(
     let n_regions = kinds.len();
     let m = p * n_regions;
     let k = problem.equalities.nrows();
-    let certified = match settings.solver {
-        Solver::Auto => certified_from(&problem, vec![false; m])?,
-        Solver::Clarabel => None,
+    let n_regions_m = p * kinds.len();
+    let domain = settings.shape_domain.clone().or_else(|| ShapeDomain::of_points(loss_map));
+    let largest_loss_w = loss_map.points.iter().map(|pt| pt.loss_w.abs()).fold(0.0, f64::max);
+    // A free-signed model keeps a margin above 0 so that rounding cannot reach 0; a physically
+    // signed one is ≥ 0 by construction and gets none (its fit is unchanged).
+    let free_signed = basis.terms.iter().any(|t| !t.non_negative);
+    let margin_w = if free_signed { FREE_SIGN_MARGIN * largest_loss_w } else { 0.0 };
+    let tolerance_w = 1e-9 * largest_loss_w.max(f64::MIN_POSITIVE);
+    let grid = domain
+        .as_ref()
+        .map(|d| shape::requirements(settings.shape, d, settings.regions, GRID_SPEEDS, GRID_TORQUES))
+        .unwrap_or_default();
+    let fails = |req: &Requirement, c: &[f64]| {
+        let v = shape::requirement_value(req, basis, settings.regions, c);
+        match req {
+            Requirement::NonNegative(_) => v < margin_w - tolerance_w,
+            Requirement::NonDecreasing { .. } => v < -tolerance_w,
+        }
     };
-    let (solution, path) = if let Some(solution) = certified {
-        (solution, SolvePath::KktCertified)
-    } else {
-        let (solution, polished) = solve_with_constraint_generation(&problem)?;
-        let iterations = solution.iterations;
-        (solution, SolvePath::Clarabel { iterations, polished })
+    // The cutting-plane loop: solve, find the requirements the solution breaks on the
+    // constraint grid (or, when it meets them all, on the check grid), add them, solve again.
+    let mut active: Vec<Requirement> = Vec::new();
+    let mut rounds = 1;
+    let (solution, path, problem) = loop {
+        let problem = with_requirements(problem.clone(), &active, basis, settings.regions, &scale, margin_w);
+        let certified = match settings.solver {
+            Solver::Auto => certified_from(&problem, vec![false; n_regions_m])?,
+            Solver::Clarabel => None,
+        };
+        let (solution, path) = if let Some(solution) = certified {
+            (solution, SolvePath::KktCertified)
+        } else {
+            let (solution, polished) = solve_with_clarabel(&problem)?;
+            let iterations = solution.iterations;
+            (solution, SolvePath::Clarabel { iterations, polished })
+        };
+        let c: Vec<f64> = solution.x.iter().zip(&scale).map(|(x, d)| x * d).collect();
+        let mut broken: Vec<Requirement> = grid.iter().filter(|r| fails(r, &c)).copied().collect();
+        if broken.is_empty()
+            && let Some(d) = &domain
+        {
+            broken = shape::check(settings.shape, d, basis, settings.regions, &c, tolerance_w, margin_w).1;
+        }
+        broken.retain(|r| !active.contains(r));
+        if broken.is_empty() || rounds == MAX_ROUNDS {
+            break (solution, path, problem);
+        }
+        active.extend(broken);
+        rounds += 1;
     };
-
     // Unconstrained cross-check per region (no bounds, no continuity): R_block·x = z_block.
     let mut unconstrained = vec![0.0; m];
     for ri in 0..n_regions {
@@ -94,8 +137,14 @@ pub fn calibrate(
     let objective: f64 = acc.iter().map(|a| a.weighted_residual_sq).sum();
 
     // Covariance of the free coefficients, σ²·N(NᵀRᵀRN)⁻¹Nᵀ in scaled space.
+    // Shape constraints active at the solution hold the coefficients like equalities.
     let free: Vec<usize> = (0..m).filter(|&j| !solution.at_bound[j]).collect();
-    let e_free = Mat::from_fn(k, free.len(), |i, j| problem.equalities[(i, free[j])]);
+    let xmax = solution.x.iter().map(|v| v.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let binding: Vec<usize> =
+        (0..problem.inequalities.nrows()).filter(|&i| problem.slack(i, &solution.x) <= 1e-9 * xmax).collect();
+    let e_free = Mat::from_fn(k + binding.len(), free.len(), |i, j| {
+        if i < k { problem.equalities[(i, free[j])] } else { problem.inequalities[(binding[i - k], free[j])] }
+    });
     let null = null_space(&e_free)?;
     let r_free = Mat::from_fn(m, free.len(), |i, j| problem.r[(i, free[j])]);
     let inverse = constrained_inverse_gram(&r_free, &null)?;
@@ -132,6 +181,36 @@ pub fn calibrate(
             efficiency_max_abs_error_pct_points: a.efficiency_max,
         });
     }
+    let certificate = match &domain {
+        Some(d) => {
+            let (measured, failing) = shape::check(
+                settings.shape,
+                d,
+                basis,
+                settings.regions,
+                &coefficients,
+                tolerance_w,
+                margin_w,
+            );
+            let refined = |n: usize| (n - 1) * shape::CHECK_REFINEMENT + 1;
+            ShapeCertificate {
+                shape: settings.shape,
+                quadrants: d.quadrants(),
+                max_speed_radps: d.envelope().max_speed_radps(),
+                peak_torque_nm: d.envelope().peak_torque_nm(),
+                grid: [GRID_SPEEDS, GRID_TORQUES],
+                check_grid: [refined(GRID_SPEEDS), refined(GRID_TORQUES)],
+                min_loss_w: measured.min_loss_w,
+                min_loss_at: measured.min_loss_at,
+                max_fall_in_torque_w: measured.max_fall_in_torque_w,
+                max_fall_in_speed_w: measured.max_fall_in_speed_w,
+                active_constraints: binding.len(),
+                rounds,
+                holds: failing.is_empty(),
+            }
+        }
+        None => ShapeCertificate::none(settings.shape),
+    };
     // Continuity gap along ω = ω_base over the map's torque range (101 torques).
     let continuity_max_gap_w = base_speed.map(|wb| {
         let t_max = max_abs_torque_nm;
@@ -153,6 +232,35 @@ pub fn calibrate(
             reduction,
             continuity_constraints: k,
             continuity_max_gap_w,
+            shape: certificate,
         },
     })
+}
+
+/// `problem` with one inequality row per requirement: g̃·x ≥ h̃, the requirement's row in
+/// the scaled coefficients x (c = scale ⊙ x) divided by its norm, h̃ the margin (for a loss
+/// ≥ 0) divided by the same norm.
+fn with_requirements(
+    mut problem: ReducedProblem,
+    requirements: &[Requirement],
+    basis: &LossBasis,
+    regions: Regions,
+    scale: &[f64],
+    margin_w: f64,
+) -> ReducedProblem {
+    let m = problem.unknowns();
+    let mut rows = Vec::with_capacity(requirements.len());
+    let mut rhs = Vec::with_capacity(requirements.len());
+    for req in requirements {
+        let row: Vec<f64> =
+            shape::requirement_row(req, basis, regions).iter().zip(scale).map(|(g, d)| g * d).collect();
+        let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm.is_finite() && norm > 0.0 {
+            rows.push(row.iter().map(|v| v / norm).collect::<Vec<f64>>());
+            rhs.push(if matches!(req, Requirement::NonNegative(_)) { margin_w / norm } else { 0.0 });
+        }
+    }
+    problem.inequalities = Mat::from_fn(rows.len(), m, |i, j| rows[i][j]);
+    problem.inequality_rhs = rhs;
+    problem
 }

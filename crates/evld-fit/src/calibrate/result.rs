@@ -1,8 +1,10 @@
 //! What a calibration gives: the fit of each region, its points, the diagnostics.
 
-use super::settings::{RegionKind, Regions};
+use super::settings::RegionKind;
 use crate::basis::LossBasis;
+use crate::regions::Regions;
 use crate::sem::{LossPoint, efficiency_from_loss};
+use crate::shape::ShapeCertificate;
 use serde::Serialize;
 
 /// The fit of one region.
@@ -125,6 +127,8 @@ pub struct Diagnostics {
     pub continuity_constraints: usize,
     /// Largest continuity violation at ω_base over the map's torques [W].
     pub continuity_max_gap_w: Option<f64>,
+    /// What the shape constraints certified ([`crate::shape`]).
+    pub shape: ShapeCertificate,
 }
 
 /// A calibrated loss model.

@@ -1,24 +1,10 @@
 //! What a calibration is asked to do: regions, weights, the solver path, and their checks.
 
 use crate::error::FitError;
+use crate::regions::Regions;
 use crate::sem::LossMap;
+use crate::shape::{Shape, ShapeDomain};
 use serde::{Deserialize, Serialize};
-
-/// One loss model for the whole map, or one per region.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Regions {
-    /// One set of coefficients.
-    One,
-    /// Constant-torque (ω ≤ ω_base) and constant-power (ω > ω_base) regions, fitted as one
-    /// problem.
-    Two {
-        /// Boundary ω_base [rad/s].
-        base_speed_radps: f64,
-        /// Make both regions' losses equal along ω = ω_base for every torque.
-        continuity: bool,
-    },
-}
 
 /// How map points are weighted.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,6 +14,9 @@ pub enum Weighting {
     Uniform,
     /// w = 1/P_loss²: every point's relative loss error counts alike.
     Relative,
+    /// w = (∂η/∂P_loss)²: P/(P + L)² motoring, 1/|P| generating, squared, so that the
+    /// objective is the sum of squared efficiency errors to first order.
+    Efficiency,
     /// Weights given per loss point (e.g. cycle dwell from [`crate::cycle_dwell_weights`]).
     Cycle(Vec<f64>),
 }
@@ -38,6 +27,7 @@ impl Weighting {
         match self {
             Self::Uniform => "uniform",
             Self::Relative => "relative",
+            Self::Efficiency => "efficiency",
             Self::Cycle(_) => "cycle",
         }
     }
@@ -67,18 +57,19 @@ impl RegionKind {
 }
 
 /// Settings of one calibration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FitSettings {
     /// One or two regions.
     pub regions: Regions,
     /// Point weighting.
     pub weighting: Weighting,
-    /// Extra (torque [N·m], speed [rad/s]) points where a free-sign basis must give a loss
-    /// ≥ 0, besides the map's own points (typically a grid inside the envelope).
-    #[serde(default)]
-    pub positivity_points: Vec<(f64, f64)>,
+    /// What the fitted loss must be on [`FitSettings::shape_domain`] (default: ≥ 0 and
+    /// non-decreasing in |T| and ω, see [`crate::shape`]).
+    pub shape: Shape,
+    /// Where the shape is required: the motor's envelope in the quadrants the model will be
+    /// used in; `None`: the box of the map's points, both quadrants.
+    pub shape_domain: Option<ShapeDomain>,
     /// How the QP is solved.
-    #[serde(default)]
     pub solver: Solver,
 }
 
@@ -100,7 +91,8 @@ impl Default for FitSettings {
         Self {
             regions: Regions::One,
             weighting: Weighting::Uniform,
-            positivity_points: Vec::new(),
+            shape: Shape::default(),
+            shape_domain: None,
             solver: Solver::Auto,
         }
     }

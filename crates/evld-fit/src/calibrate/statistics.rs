@@ -3,7 +3,6 @@
 // The lane loops index several arrays by the same lane: plain indices read best.
 #![allow(clippy::needless_range_loop)]
 
-use super::settings::Regions;
 use crate::design::{BLOCK, Block, Column};
 
 /// Running sums for one region's fit statistics.
@@ -88,13 +87,6 @@ impl RegionAccumulator {
 /// Least squares squares every value: beyond ~1e150 that overflows double precision.
 pub(crate) fn squarable(value: f64) -> bool {
     value.is_finite() && value.abs() < 1e150
-}
-
-pub(crate) fn region_of(regions: Regions, shaft_speed_radps: f64) -> usize {
-    match regions {
-        Regions::Two { base_speed_radps, .. } if shaft_speed_radps > base_speed_radps => 1,
-        _ => 0,
-    }
 }
 
 pub(crate) fn distinct(mut values: Vec<f64>) -> usize {

@@ -11,9 +11,10 @@ use evld_sim::exact::is_nonzero;
 /// With x' = x/s (s = ‖z‖, so data and unknowns are O(1)) the QP is
 ///
 /// minimise ½·x'ᵀ(RᵀR)x' − (Rᵀz/s)ᵀx'  subject to  E·x' = 0 (zero cone),
-/// x'_j ≥ 0 for bounded j and G·x' ≥ 0 (non-negative cone),
+/// x'_j ≥ 0 for bounded j and G·x' ≥ h/s (non-negative cone),
 ///
-/// i.e. P = RᵀR (upper triangle), q = −Rᵀz/s, and A·x' + s_c = b with b = 0. R has unit-norm
+/// i.e. P = RᵀR (upper triangle), q = −Rᵀz/s, and A·x' + s_c = b with b = 0 on the
+/// equalities and bounds, b = −h/s on the inequalities. R has unit-norm
 /// columns, so RᵀR is well scaled; forming it squares R's (small) condition number, which only
 /// affects the interior-point iterates: the active-set polish re-solves on R itself.
 pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
@@ -66,7 +67,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
                 vals.push(-v);
             }
         }
-        b.push(0.0);
+        b.push(-problem.inequality_rhs[i] / scale);
     }
     let a = CscMatrix::new_from_triplets(b.len(), n_vars, rows, cols, vals);
     let mut cones = Vec::with_capacity(2);
@@ -145,6 +146,7 @@ mod tests {
             equalities: Mat::zeros(0, 3),
             bounded: vec![true, true, true],
             inequalities: Mat::zeros(0, 3),
+            inequality_rhs: Vec::new(),
         };
         let s = solve(&problem).unwrap();
         assert!(s.objective < 1e-12, "{s:?}");

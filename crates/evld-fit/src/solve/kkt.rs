@@ -1,10 +1,10 @@
 //! The QP's optimum: a least-squares candidate certified by the KKT conditions, or clarabel
-//! (with constraint generation), polished on its active set.
+//! polished on its active set.
 
 use super::clarabel_qp;
 use super::problem::{ReducedProblem, Solution};
 use crate::error::FitError;
-use crate::linalg::equality_constrained_lstsq;
+use crate::linalg::{affine_constrained_lstsq, equality_constrained_lstsq};
 use faer::Mat;
 
 /// The QP's optimum, certified by the KKT conditions, from an active-set iteration that
@@ -64,50 +64,21 @@ pub(crate) fn certified_from(
     Ok(None)
 }
 
-/// Solve with clarabel and polish; for problems with inequalities (loss ≥ 0 at many points),
-/// by constraint generation: solve with the constraints violated so far, add the ones the
-/// solution violates, repeat. When no constraint is violated, the solution of the relaxed
-/// problem is feasible for the full one and therefore optimal for it; most calibrations need
-/// no inequality at all, and then the QP stays small.
-pub(crate) fn solve_with_constraint_generation(
-    problem: &ReducedProblem,
-) -> Result<(Solution, bool), FitError> {
-    let g = problem.inequalities.nrows();
-    if g == 0 {
-        let clarabel = clarabel_qp::solve(problem)?;
-        return polish(problem, clarabel);
-    }
-    let m = problem.unknowns();
-    let mut active: Vec<usize> = Vec::new();
-    for _ in 0..20 {
-        let sub = ReducedProblem {
-            inequalities: Mat::from_fn(active.len(), m, |i, j| problem.inequalities[(active[i], j)]),
-            ..problem.clone()
-        };
-        let clarabel = clarabel_qp::solve(&sub)?;
-        let (solution, polished) = polish(&sub, clarabel)?;
-        let xmax = solution.x.iter().map(|v| v.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        let violated: Vec<usize> = (0..g)
-            .filter(|i| !active.contains(i))
-            .filter(|&i| {
-                (0..m).map(|j| problem.inequalities[(i, j)] * solution.x[j]).sum::<f64>() < -1e-9 * xmax
-            })
-            .collect();
-        if violated.is_empty() {
-            return Ok((solution, polished));
-        }
-        active.extend(violated);
-    }
+/// Solve with clarabel and polish the result on its active set.
+pub(crate) fn solve_with_clarabel(problem: &ReducedProblem) -> Result<(Solution, bool), FitError> {
     let clarabel = clarabel_qp::solve(problem)?;
     polish(problem, clarabel)
 }
 
 /// Re-solve exactly on clarabel's active set: the interior-point solution is accurate to its
-/// tolerances (and approaches a degenerate bound only slowly); the equality-constrained least
-/// squares on the same active set is accurate to rounding. The active set is read at a ladder
-/// of thresholds; a candidate is kept only if it is feasible and no worse than clarabel's.
+/// tolerances (and approaches a degenerate bound only slowly); the least squares under the
+/// equalities, with the active bounds at 0 and the active inequalities met as equalities
+/// (G_a·x = h_a), is accurate to rounding. The active set is read at a ladder of thresholds;
+/// a candidate is kept only if it is feasible and no worse than clarabel's.
 pub(crate) fn polish(problem: &ReducedProblem, clarabel: Solution) -> Result<(Solution, bool), FitError> {
     let m = problem.unknowns();
+    let k = problem.equalities.nrows();
+    let g = problem.inequalities.nrows();
     let xmax = clarabel.x.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
     let mut best: Option<Solution> = None;
     for threshold in [1e-3, 1e-5, 1e-7, 1e-9] {
@@ -120,10 +91,23 @@ pub(crate) fn polish(problem: &ReducedProblem, clarabel: Solution) -> Result<(So
             return Ok((Solution { iterations: clarabel.iterations, ..certified }, true));
         }
         let free: Vec<usize> = (0..m).filter(|&j| !at_bound[j]).collect();
-        let (x, _) = equality_constrained_lstsq(&problem.r, &problem.z, &problem.equalities, &free)?;
+        let active: Vec<usize> =
+            (0..g).filter(|&i| problem.slack(i, &clarabel.x) <= threshold * xmax).collect();
+        let x = if active.is_empty() {
+            equality_constrained_lstsq(&problem.r, &problem.z, &problem.equalities, &free)?.0
+        } else {
+            let e = Mat::from_fn(k + active.len(), m, |i, j| {
+                if i < k { problem.equalities[(i, j)] } else { problem.inequalities[(active[i - k], j)] }
+            });
+            let rhs: Vec<f64> =
+                (0..k).map(|_| 0.0).chain(active.iter().map(|&i| problem.inequality_rhs[i])).collect();
+            affine_constrained_lstsq(&problem.r, &problem.z, &e, &rhs, &free)?
+        };
         let feasible = (0..m).all(|j| !problem.bounded[j] || x[j] >= 0.0)
-            && (0..problem.inequalities.nrows())
-                .all(|i| (0..m).map(|j| problem.inequalities[(i, j)] * x[j]).sum::<f64>() >= -1e-12 * xmax);
+            && (0..g).all(|i| problem.slack(i, &x) >= -1e-12 * xmax)
+            && (0..k).all(|i| {
+                (0..m).map(|j| problem.equalities[(i, j)] * x[j]).sum::<f64>().abs() <= 1e-10 * xmax
+            });
         let objective = problem.objective(&x);
         let bound = best.as_ref().map_or(clarabel.objective * (1.0 + 1e-9) + 1e-300, |b| b.objective);
         if feasible && objective <= bound {

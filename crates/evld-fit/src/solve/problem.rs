@@ -2,7 +2,7 @@
 
 use faer::Mat;
 
-/// minimise ‖R·x − z‖² + ρ²  subject to  E·x = 0,  x_j ≥ 0 (j bounded),  G·x ≥ 0.
+/// minimise ‖R·x − z‖² + ρ²  subject to  E·x = 0,  x_j ≥ 0 (j bounded),  G·x ≥ h.
 ///
 /// x are the *scaled* coefficients: c_j = d_j·x_j with d_j = 1/‖column j of √W·Φ‖, so every
 /// column of R has unit norm and the solver sees a well-scaled problem.
@@ -18,14 +18,21 @@ pub struct ReducedProblem {
     pub equalities: Mat<f64>,
     /// Which coefficients must be ≥ 0.
     pub bounded: Vec<bool>,
-    /// Homogeneous inequality constraints G·x ≥ 0, g×m (may have no rows).
+    /// Inequality constraints G·x ≥ h, g×m (may have no rows).
     pub inequalities: Mat<f64>,
+    /// Their right-hand sides h, length g.
+    pub inequality_rhs: Vec<f64>,
 }
 
 impl ReducedProblem {
     /// Number of unknowns.
     pub fn unknowns(&self) -> usize {
         self.r.ncols()
+    }
+
+    /// The slack (G·x − h)_i of inequality `i` at `x` (≥ 0 when met).
+    pub fn slack(&self, i: usize, x: &[f64]) -> f64 {
+        (0..self.unknowns()).map(|j| self.inequalities[(i, j)] * x[j]).sum::<f64>() - self.inequality_rhs[i]
     }
 
     /// Objective ‖R·x − z‖² + ρ² at `x`.
