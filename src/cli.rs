@@ -90,6 +90,15 @@ pub enum WeightsArg {
     Cycle,
 }
 
+/// What simulate does with a model fitted on one quadrant's points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MissingQuadrantArg {
+    /// Mirror the measured quadrant into the other, with a note.
+    Mirror,
+    /// Refuse the model.
+    Error,
+}
+
 /// What the fitted loss must be under the envelope, in the quadrants it will be used in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ShapeArg {
@@ -297,6 +306,10 @@ pub struct SimulateArgs {
     /// [default: the --motor map's own; without --motor the thesis's 300,0.35,1.5,0].
     #[arg(long, allow_hyphen_values = true, value_name = "FIT.json|map|P_BASE,K_T,K_I,K_W")]
     pub losses: Option<String>,
+    /// A fit.json fitted on one quadrant's points: mirror it into the other (the generating
+    /// loss at −T is the motoring loss at T, ADVISOR's convention), or refuse.
+    #[arg(long, value_enum, default_value = "mirror")]
+    pub on_missing_quadrant: MissingQuadrantArg,
     /// Reproduce the printed thesis program exactly (see the README's table of differences).
     #[arg(long)]
     pub thesis: bool,

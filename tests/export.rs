@@ -163,10 +163,14 @@ fn every_export_reproduces_the_fitted_losses() {
         let mut lines = loss_csv.lines().filter(|l| !l.starts_with('#'));
         let speeds: Vec<f64> = lines.next().unwrap().split(',').skip(1).map(|x| x.parse().unwrap()).collect();
         let mut rows = 0;
+        let envelope_model = evld_io::read_fit_file(&fit_json).unwrap().model.motor_envelope().unwrap();
         for line in lines {
             let cells: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
             for (w, v) in speeds.iter().zip(&cells[1..]) {
-                assert!(close(*v, fitted.loss_w(cells[0], *w)), "LUT at {w}, {}", cells[0]);
+                // Beyond the envelope, the value at the envelope's torque at that speed.
+                let limit = envelope_model.torque_at(*w, evld_sim::Interpolation::Linear);
+                let t = cells[0].clamp(-limit, limit);
+                assert!(close(*v, fitted.loss_w(t, *w)), "LUT at {w}, {}", cells[0]);
             }
             rows += 1;
         }
@@ -182,7 +186,8 @@ fn every_export_reproduces_the_fitted_losses() {
             for c in 1..width {
                 let w = sheet.get((0, c)).and_then(calamine::DataType::as_f64).unwrap();
                 let v = sheet.get((r, c)).and_then(calamine::DataType::as_f64).unwrap();
-                assert!(close(v, fitted.loss_w(t, w)), "xlsx at {w}, {t}");
+                let limit = envelope_model.torque_at(w, evld_sim::Interpolation::Linear);
+                assert!(close(v, fitted.loss_w(t.clamp(-limit, limit), w)), "xlsx at {w}, {t}");
             }
         }
         assert!(book.worksheet_range("envelope").is_ok() && book.worksheet_range("about").is_ok());

@@ -1,6 +1,6 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
-use crate::cli::{GainsArg, SimulateArgs};
+use crate::cli::{GainsArg, MissingQuadrantArg, SimulateArgs};
 use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use anyhow::{Context, Result};
 use evld_fit::InterpolatedLosses;
@@ -184,6 +184,21 @@ fn motor_losses(args: &SimulateArgs, motor_path: &Path) -> Result<(MotorLosses, 
     let looks_like_file = spec.to_ascii_lowercase().ends_with(".json") || Path::new(&spec).is_file();
     if looks_like_file {
         let fitted = read_fit_json(Path::new(&spec)).context("reading the fitted loss model (--losses)")?;
+        let measured = fitted.measured();
+        if measured != evld_fit::Quadrants::Both {
+            let (fitted_on, other) = match measured {
+                evld_fit::Quadrants::Generating => ("generating", "motoring"),
+                _ => ("motoring", "generating"),
+            };
+            if args.on_missing_quadrant == MissingQuadrantArg::Error {
+                anyhow::bail!(
+                    "--losses {spec}: the model was fitted on {fitted_on} points only and says nothing measured about {other}; refit with both quadrants, or give --on-missing-quadrant mirror to take the {other} loss at −T as the {fitted_on} loss at T"
+                );
+            }
+            eprintln!(
+                "warning: --losses {spec} was fitted on {fitted_on} points only: the {other} losses are its mirror image (loss at −T = loss at T, ADVISOR's convention; --on-missing-quadrant error refuses)"
+            );
+        }
         return Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"));
     }
     Ok((loss_model(&spec)?.into(), "coefficients"))

@@ -169,6 +169,10 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     );
     crate::say!("{}", inputs.gains_line());
     crate::say!("losses: {} (source: {})", inputs.motor.losses.describe(), inputs.losses_source);
+    let coverage = trace.loss_coverage(&inputs.motor.losses);
+    if coverage.outside_s > 0.0 {
+        crate::say!("{}", coverage_line(&coverage));
+    }
     print_table(&summary, inputs.settings.driver, inputs.thesis_setup);
     let check = TraceCheck::of(&trace, TraceTolerances::default());
     trace_verdict(&check, args.on_trace_miss)?;
@@ -190,10 +194,10 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     out.add(args.out.join("trace.csv"), trace_csv(&trace));
     out.add(
         args.out.join("summary.json"),
-        SummaryJson::new(&inputs, &summary, &check, map_energy).to_vec_pretty()?,
+        SummaryJson::new(&inputs, &summary, &check, map_energy, &coverage).to_vec_pretty()?,
     );
     if !args.no_report {
-        let report = report(&inputs, &trace, &summary, &check);
+        let report = report(&inputs, &trace, &summary, &check, &coverage);
         for (name, bytes) in evld_report::simulate_report(&report).context("drawing the report")? {
             out.add(args.out.join(name), bytes);
         }
@@ -206,4 +210,13 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         crate::say!("report: {}", index.display());
     }
     Ok(())
+}
+
+/// The console's and the report's line on time spent outside the loss map's points.
+pub(crate) fn coverage_line(coverage: &evld_sim::LossCoverage) -> String {
+    format!(
+        "time outside the map's points: {:.0} s, {:.1} % of the time with torque (there the loss is held at the nearest measured torque or speed line, never 0 W)",
+        coverage.outside_s,
+        100.0 * coverage.outside_frac()
+    )
 }

@@ -22,6 +22,7 @@ pub(crate) fn report(
     trace: &SimTrace,
     summary: &Summary,
     check: &TraceCheck,
+    coverage: &evld_sim::LossCoverage,
 ) -> SimulateReport {
     let mut header = Table::new("Inputs and settings", &["item", "value"]);
     let l = &inputs.motor.losses;
@@ -65,6 +66,16 @@ pub(crate) fn report(
         ("vehicle", file_name(&inputs.vehicle_path)),
         ("motor", file_name(&inputs.motor_path)),
         ("losses", format!("{} (source: {})", l.describe(), inputs.losses_source)),
+        (
+            "losses outside the map's points",
+            if coverage.outside_s > 0.0 {
+                super::coverage_line(coverage)
+                    .trim_start_matches("time outside the map's points: ")
+                    .to_owned()
+            } else {
+                "none".to_owned()
+            },
+        ),
         ("driver", inputs.gains_line().trim_start_matches("driver: ").to_owned()),
         ("evld version", env!("CARGO_PKG_VERSION").to_owned()),
     ] {

@@ -149,6 +149,20 @@ pub(crate) struct SummaryJson<'a> {
     driver: DriverJson,
     /// Whether the run is the thesis's setup (its Table 5 applies).
     thesis_setup: bool,
+    /// Time with torque outside the points the losses were made from (a map's measured
+    /// points; a formula covers everywhere).
+    losses_outside_points: CoverageJson,
+}
+
+/// summary.json's `losses_outside_points`.
+#[derive(Debug, Serialize)]
+struct CoverageJson {
+    /// Time with torque outside the points [s].
+    time_s: f64,
+    /// Its share of the time with torque [%].
+    share_pct: f64,
+    /// Time with torque [s].
+    with_torque_s: f64,
 }
 
 /// The trace-miss figures in output units.
@@ -209,6 +223,7 @@ impl<'a> SummaryJson<'a> {
         s: &Summary,
         check: &TraceCheck,
         battery_energy_map_j: Option<f64>,
+        coverage: &evld_sim::LossCoverage,
     ) -> Self {
         let l = &inputs.motor.losses;
         let (g, n) = (inputs.gains.gains, inputs.gains.normalised());
@@ -267,6 +282,11 @@ impl<'a> SummaryJson<'a> {
                 kd_normalised: n.kd,
             },
             thesis_setup: inputs.thesis_setup,
+            losses_outside_points: CoverageJson {
+                time_s: coverage.outside_s,
+                share_pct: frac_to_pct(coverage.outside_frac()),
+                with_torque_s: coverage.with_torque_s,
+            },
         }
     }
 

@@ -79,6 +79,17 @@ impl Triangulation {
         Some(Self { points, values, triangles })
     }
 
+    /// Whether `p` lies in one of the triangles (inside the points' hull).
+    pub fn contains(&self, p: (f64, f64)) -> bool {
+        self.triangles.iter().any(|t| {
+            let (a, b, c) = (self.points[t[0]], self.points[t[1]], self.points[t[2]]);
+            let area = orient(a, b, c);
+            let wa = orient(b, c, p) / area;
+            let wb = orient(c, a, p) / area;
+            wa >= -1e-12 && wb >= -1e-12 && 1.0 - wa - wb >= -1e-12
+        })
+    }
+
     /// Linear interpolation inside the triangle holding `p`; outside the convex hull, the
     /// nearest vertex's value.
     pub fn value_at(&self, p: (f64, f64)) -> f64 {

@@ -5,6 +5,7 @@
 use crate::basis::LossBasis;
 use crate::calibrate::Calibration;
 use crate::interpolate::LossInterpolator;
+use crate::sem::Quadrants;
 use evld_sim::exact::{is_nonzero, is_zero, same_bits};
 use evld_sim::{LossBreakdown, LossFunction};
 
@@ -17,6 +18,7 @@ pub struct FittedLosses {
     regions: Vec<Vec<f64>>,
     base_speed_radps: Option<f64>,
     label: String,
+    measured: Quadrants,
 }
 
 /// Why a fitted model cannot be assembled.
@@ -79,7 +81,31 @@ impl FittedLosses {
                 ));
             }
         }
-        Ok(Self { basis, regions, base_speed_radps, label: label.into() })
+        Ok(Self { basis, regions, base_speed_radps, label: label.into(), measured: Quadrants::Both })
+    }
+
+    /// The same model fitted on the points of `measured` only: the other quadrant is its
+    /// mirror image (ADVISOR's convention: the generating loss at −T is the motoring loss at
+    /// T, and the other way round), said so in its label.
+    #[must_use]
+    pub fn measured_in(mut self, measured: Quadrants) -> Self {
+        self.measured = measured;
+        self
+    }
+
+    /// The quadrants the model's points covered.
+    pub fn measured(&self) -> Quadrants {
+        self.measured
+    }
+
+    /// The torque at which the model is evaluated for `torque_nm`: itself in a measured
+    /// quadrant, its mirror image in the other.
+    fn measured_torque_nm(&self, torque_nm: f64) -> f64 {
+        match self.measured {
+            Quadrants::Both => torque_nm,
+            Quadrants::Motoring => torque_nm.abs(),
+            Quadrants::Generating => -torque_nm.abs(),
+        }
     }
 
     /// The model a calibration fitted.
@@ -89,6 +115,7 @@ impl FittedLosses {
             regions: calibration.regions.iter().map(|r| r.coefficients.clone()).collect(),
             base_speed_radps: calibration.base_speed_radps().filter(|_| calibration.regions.len() == 2),
             label: label.into(),
+            measured: calibration.quadrants,
         }
     }
 
@@ -103,6 +130,7 @@ impl FittedLosses {
 
     /// Loss at (T, ω) [W].
     pub fn loss_w(&self, torque_nm: f64, shaft_speed_radps: f64) -> f64 {
+        let torque_nm = self.measured_torque_nm(torque_nm);
         self.basis.loss_w(self.coefficients_at(shaft_speed_radps), torque_nm, shaft_speed_radps)
     }
 
@@ -122,6 +150,7 @@ impl LossFunction for FittedLosses {
     /// iron (ω³ windage), mixed terms other.
     fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown {
         let mut b = LossBreakdown::default();
+        let torque_nm = self.measured_torque_nm(torque_nm);
         for (term, c) in self.basis.terms.iter().zip(self.coefficients_at(shaft_speed_radps)) {
             let w = c * term.value(torque_nm, shaft_speed_radps);
             let (a, e) = (term.torque_exponent, term.speed_exponent);
@@ -138,7 +167,17 @@ impl LossFunction for FittedLosses {
     }
 
     fn describe(&self) -> String {
-        self.label.clone()
+        match self.measured {
+            Quadrants::Both => self.label.clone(),
+            Quadrants::Motoring => format!(
+                "{}; fitted on motoring points only: generating loss at −T taken as the motoring loss at T (mirrored, ADVISOR's convention)",
+                self.label
+            ),
+            Quadrants::Generating => format!(
+                "{}; fitted on generating points only: motoring loss at T taken as the generating loss at −T (mirrored)",
+                self.label
+            ),
+        }
     }
 }
 
@@ -167,6 +206,10 @@ impl LossFunction for InterpolatedLosses {
 
     fn describe(&self) -> String {
         self.label.clone()
+    }
+
+    fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+        self.interpolator.covers(torque_nm, shaft_speed_radps)
     }
 }
 

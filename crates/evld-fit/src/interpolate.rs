@@ -12,23 +12,39 @@ pub struct SpeedLine {
 }
 
 impl SpeedLine {
-    /// Linear in |T| between points, linear extrapolation beyond the ends (floored at 0).
+    /// Linear in |T| between points. Below the lowest measured torque the loss is held at
+    /// that point's (a loss does not fall as the torque falls to 0 faster than the map shows,
+    /// and is never 0 there: the map's no-load losses are in it); above the highest, linear
+    /// along the last two points but never below the last point's loss.
     fn loss_at(&self, torque_abs_nm: f64) -> f64 {
         let (t, l) = (&self.torque_nm, &self.loss_w);
-        if t.len() == 1 {
-            return l[0];
+        let last = t.len() - 1;
+        if torque_abs_nm <= t[0] || t.len() == 1 {
+            return if torque_abs_nm <= t[0] { l[0] } else { l[last] };
         }
-        let i = t.partition_point(|&x| x < torque_abs_nm).clamp(1, t.len() - 1);
+        if torque_abs_nm >= t[last] {
+            let slope = (l[last] - l[last - 1]) / (t[last] - t[last - 1]);
+            return l[last] + slope.max(0.0) * (torque_abs_nm - t[last]);
+        }
+        let i = t.partition_point(|&x| x < torque_abs_nm).clamp(1, last);
         let (t0, t1, l0, l1) = (t[i - 1], t[i], l[i - 1], l[i]);
-        (l0 + (l1 - l0) * (torque_abs_nm - t0) / (t1 - t0)).max(0.0)
+        l0 + (l1 - l0) * (torque_abs_nm - t0) / (t1 - t0)
+    }
+
+    /// Whether |T| lies within the line's measured torques.
+    fn covers(&self, torque_abs_nm: f64) -> bool {
+        torque_abs_nm >= self.torque_nm[0] && torque_abs_nm <= self.torque_nm[self.torque_nm.len() - 1]
     }
 }
 
 /// Interpolates the SEM losses of a map. A map laid out on speed lines (a datasheet) is
 /// interpolated linearly in torque along the two speed lines around ω, then linearly between
 /// them, clamped to the first/last speed line outside the map's speed range (bilinear on a
-/// grid). Scattered maps are triangulated (Delaunay, in speed and torque normalised by their
-/// ranges) and interpolated linearly, with the nearest point's value outside the hull.
+/// grid); below a line's lowest measured torque its lowest point's loss holds, above its
+/// highest the last two points' slope (never falling). Scattered maps are triangulated
+/// (Delaunay, in speed and torque normalised by their ranges) and interpolated linearly,
+/// with the nearest point's value outside the hull. No rule gives 0 W where the map's losses
+/// are not 0; [`LossInterpolator::covers`] says where the map has points.
 /// Motoring and generating quadrants are interpolated separately (a map without generating
 /// points serves both with |T|).
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +122,35 @@ impl LossInterpolator {
             return None;
         }
         Some(Self::SpeedLines { quadrants })
+    }
+
+    /// Whether (T, ω) lies among the map's measured points: between two speed lines and
+    /// within both lines' measured torques (or on a line), or inside the triangulation's hull,
+    /// in T's quadrant.
+    pub fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+        match self {
+            Self::SpeedLines { quadrants } => {
+                let generating = torque_nm < 0.0 && !quadrants[1].is_empty();
+                let lines = &quadrants[usize::from(generating)];
+                let t = torque_nm.abs();
+                let i = lines.partition_point(|l| l.speed_radps < shaft_speed_radps);
+                if i < lines.len()
+                    && (lines[i].speed_radps - shaft_speed_radps).abs() <= 1e-9 * shaft_speed_radps.max(1.0)
+                {
+                    return lines[i].covers(t);
+                }
+                i > 0 && i < lines.len() && lines[i - 1].covers(t) && lines[i].covers(t)
+            }
+            Self::Scattered { quadrants, scale } => {
+                let tri = match (&quadrants[0], &quadrants[1]) {
+                    (_, Some(g)) if torque_nm < 0.0 => g,
+                    (Some(m), _) => m,
+                    (None, Some(g)) => g,
+                    (None, None) => return false,
+                };
+                tri.contains((shaft_speed_radps / scale.0, torque_nm.abs() / scale.1))
+            }
+        }
     }
 
     /// Interpolated loss at (T, ω) [W].

@@ -17,6 +17,27 @@ pub enum Quadrants {
     Generating,
 }
 
+impl Quadrants {
+    /// The name in fit.json and outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Both => "both",
+            Self::Motoring => "motoring",
+            Self::Generating => "generating",
+        }
+    }
+
+    /// The quadrants of a name written by [`Quadrants::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "both" => Some(Self::Both),
+            "motoring" => Some(Self::Motoring),
+            "generating" => Some(Self::Generating),
+            _ => None,
+        }
+    }
+}
+
 /// One point of the loss map.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LossPoint {
@@ -86,6 +107,17 @@ pub fn efficiency_from_loss(mechanical_power_w: f64, loss_w: f64) -> f64 {
 }
 
 impl LossMap {
+    /// The quadrants its points cover (`Both` when it has none of either, or both).
+    pub fn quadrants(&self) -> Quadrants {
+        let motoring = self.points.iter().any(|p| p.torque_nm > 0.0);
+        let generating = self.points.iter().any(|p| p.torque_nm < 0.0);
+        match (motoring, generating) {
+            (true, false) => Quadrants::Motoring,
+            (false, true) => Quadrants::Generating,
+            _ => Quadrants::Both,
+        }
+    }
+
     /// Derive the loss map from an efficiency map.
     pub fn from_map(map: &EfficiencyMap, quadrants: Quadrants) -> Self {
         let mut left_out = LeftOut::default();

@@ -4,7 +4,7 @@
 //! that it can be evaluated outside evld (`evld export`, `simulate --losses FIT.json`).
 //! `docs/fit.schema.json` is its JSON Schema; the tests validate every fit.json against it.
 
-use evld_fit::{Calibration, FittedLosses, FittedLossesError, LossBasis, LossPoint, Term};
+use evld_fit::{Calibration, FittedLosses, FittedLossesError, LossBasis, LossPoint, Quadrants, Term};
 use evld_sim::MotorEnvelope;
 use evld_sim::exact::is_zero;
 use serde::{Deserialize, Serialize};
@@ -148,13 +148,7 @@ fn coefficient_unit(term: &Term) -> String {
 impl FitModel {
     /// The model of `fit`, fitted on `points` inside `envelope`.
     pub fn of(fit: &Calibration, envelope: &MotorEnvelope, points: &[LossPoint]) -> Self {
-        let motoring = points.iter().any(|p| p.torque_nm > 0.0);
-        let generating = points.iter().any(|p| p.torque_nm < 0.0);
-        let quadrants = match (motoring, generating) {
-            (true, false) => "motoring",
-            (false, true) => "generating",
-            _ => "both",
-        };
+        let quadrants = fit.quadrants.name();
         let shape = &fit.diagnostics.shape;
         let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
         let base = fit.base_speed_radps().filter(|_| fit.regions.len() == 2);
@@ -250,7 +244,13 @@ impl FitModel {
             regions.push(row);
         }
         let basis = LossBasis { name: self.family.clone(), terms };
-        FittedLosses::new(basis, regions, self.base_speed_radps, label)
+        let measured = Quadrants::from_name(&self.quadrants).ok_or_else(|| {
+            FittedLossesError::new(format!(
+                "quadrants `{}`: expected `both`, `motoring` or `generating`",
+                self.quadrants
+            ))
+        })?;
+        Ok(FittedLosses::new(basis, regions, self.base_speed_radps, label)?.measured_in(measured))
     }
 
     /// The envelope as the simulation's type.

@@ -85,7 +85,7 @@ pub use powertrain::STANDSTILL_SPEED_MPS;
 pub use settings::{DriverModel, FeedForward, Mode, ModeChoices, SimSettings, THESIS_MAX_SPEED_MPS};
 pub use simulate::{coast_down, simulate};
 pub use summary::{Summary, battery_energy_with};
-pub use trace::{SimTrace, StepRecord};
+pub use trace::{LossCoverage, SimTrace, StepRecord};
 pub use trace_check::{TraceCheck, TraceMiss, TraceTolerances};
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};
 pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};

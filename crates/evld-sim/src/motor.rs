@@ -23,6 +23,13 @@ pub trait LossFunction: Debug + Send + Sync {
     fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown;
     /// What the losses are, for outputs (e.g. `fit.json: thesis, 2 regions`).
     fn describe(&self) -> String;
+    /// Whether (torque [N·m], shaft speed [rad/s]) lies among the points the function was
+    /// made from (a map's measured points); outside, its value comes from a stated rule. A
+    /// model evaluated by its formula covers everywhere (the default).
+    fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+        let _ = (torque_nm, shaft_speed_radps);
+        true
+    }
 }
 
 /// The losses of a motor.
@@ -58,6 +65,14 @@ impl MotorLosses {
         match self {
             Self::Model(model) => Some(model),
             Self::Function(_) => None,
+        }
+    }
+
+    /// Whether (T, ω) lies among the points the losses were made from (a formula: always).
+    pub fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+        match self {
+            Self::Model(_) => true,
+            Self::Function(f) => f.covers(torque_nm, shaft_speed_radps),
         }
     }
 

@@ -119,10 +119,44 @@ impl SimTrace {
         self.records.iter().map(|r| r.limit)
     }
 
+    /// How long the motor ran with torque, and how long of that outside the points its
+    /// `losses` were made from ([`crate::LossFunction::covers`]), by the samples' time
+    /// weights.
+    pub fn loss_coverage(&self, losses: &crate::MotorLosses) -> LossCoverage {
+        let mut coverage = LossCoverage { with_torque_s: 0.0, outside_s: 0.0 };
+        for (r, dt) in self.records.iter().zip(self.step_durations_s()) {
+            if r.torque_nm.abs() > 0.0 {
+                coverage.with_torque_s += dt;
+                if !losses.covers(r.torque_nm, r.shaft_speed_radps) {
+                    coverage.outside_s += dt;
+                }
+            }
+        }
+        coverage
+    }
+
     /// Time weight of each sample for rectangle-rule energy sums: t_{k+1} − t_k, 0 for the last.
     pub fn step_durations_s(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
         let r = &self.records;
         let n = r.len();
         (0..n).map(move |k| if k + 1 < n { r[k + 1].time_s - r[k].time_s } else { 0.0 })
+    }
+}
+
+/// Where a run's losses came from: how long the motor ran with torque, and how long of that
+/// outside the points its losses were made from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LossCoverage {
+    /// Time with torque [s].
+    pub with_torque_s: f64,
+    /// Of it, time outside the loss function's points [s].
+    pub outside_s: f64,
+}
+
+impl LossCoverage {
+    /// The share of the time with torque spent outside the points [fraction] (0 without
+    /// torque).
+    pub fn outside_frac(&self) -> f64 {
+        if self.with_torque_s > 0.0 { self.outside_s / self.with_torque_s } else { 0.0 }
     }
 }

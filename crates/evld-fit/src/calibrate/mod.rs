@@ -226,6 +226,7 @@ pub fn calibrate(
         regions_setting: settings.regions,
         weighting: settings.weighting.name(),
         regions,
+        quadrants: loss_map.quadrants(),
         diagnostics: Diagnostics {
             path,
             objective,

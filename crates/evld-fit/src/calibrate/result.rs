@@ -3,6 +3,7 @@
 use super::settings::RegionKind;
 use crate::basis::LossBasis;
 use crate::regions::Regions;
+use crate::sem::Quadrants;
 use crate::sem::{LossPoint, efficiency_from_loss};
 use crate::shape::ShapeCertificate;
 use serde::Serialize;
@@ -142,6 +143,9 @@ pub struct Calibration {
     pub weighting: &'static str,
     /// The fit per region.
     pub regions: Vec<RegionFit>,
+    /// The quadrants of the points fitted: a model of one quadrant's points says nothing
+    /// measured about the other.
+    pub quadrants: Quadrants,
     /// Solver diagnostics.
     pub diagnostics: Diagnostics,
 }

@@ -28,7 +28,14 @@ fn tables(model: &FitModel) -> Tables {
                     number(t.speed_exponent),
                     number(t.torque_scale_nm),
                     number(t.speed_scale_radps),
-                    u8::from(t.signed_torque).to_string(),
+                    // 1: T; 0: |T|; −1: −|T|. A model fitted on one quadrant's points is its
+                    // mirror image in the other (as `simulate` evaluates it).
+                    match (t.signed_torque, model.quadrants.as_str()) {
+                        (false, _) | (true, "motoring") => "0",
+                        (true, "generating") => "-1",
+                        (true, _) => "1",
+                    }
+                    .to_owned(),
                 ]
             })
             .collect(),
@@ -56,14 +63,14 @@ pub fn matlab(model: &FitModel, header: &ExportHeader) -> String {
     s.push_str("% MOTOR_LOSS  Motor loss [W] and efficiency of the loss model fitted by evld.\n");
     s.push_str("%   [loss_w, efficiency] = motor_loss(T_nm, w_radps): torque T [N·m] (negative\n");
     s.push_str("%   generating) and shaft speed w [rad/s], arrays of one size or scalars.\n");
-    s.push_str("%   loss = sum_j c_j*(T'/Ts_j)^a_j*(w/ws_j)^b_j, T' = |T| (T where signed), with the\n");
+    s.push_str("%   loss = sum_j c_j*(T'/Ts_j)^a_j*(w/ws_j)^b_j, T' = |T| (T or -|T| where the table says), with the\n");
     s.push_str("%   coefficients of the region that holds w (constant torque up to and including the\n");
     s.push_str("%   base speed). Efficiency: P/(P+loss) motoring, (|P|-loss)/|P| generating (>= 0),\n");
     s.push_str("%   NaN where P = T*w = 0.\n");
     for line in header.lines() {
         let _ = writeln!(s, "%   {line}");
     }
-    s.push_str("% Columns: torque exponent, speed exponent, torque scale [N·m], speed scale [rad/s], signed torque.\n");
+    s.push_str("% Columns: torque exponent, speed exponent, torque scale [N·m], speed scale [rad/s], torque used (1: T, 0: |T|, -1: -|T|).\n");
     let _ = writeln!(s, "% Terms: {}", t.names.join(", "));
     s.push_str("terms = [\n");
     for row in &t.terms {
@@ -82,8 +89,10 @@ pub fn matlab(model: &FitModel, header: &ExportHeader) -> String {
 region = 1 + (w_radps > base_speed_radps & size(coefficients, 1) > 1);
 loss_w = zeros(size(T_nm));
 for j = 1:size(terms, 1)
-    if terms(j, 5)
+    if terms(j, 5) > 0
         torque = T_nm;
+    elseif terms(j, 5) < 0
+        torque = -abs(T_nm);
     else
         torque = abs(T_nm);
     end
@@ -113,7 +122,7 @@ pub fn python(model: &FitModel, header: &ExportHeader) -> String {
         "and shaft speed w [rad/s], floats or numpy arrays. loss = sum_j c_j*(T'/Ts_j)**a_j*(w/ws_j)**b_j,\n",
     );
     s.push_str(
-        "T' = |T| (T where signed), with the coefficients of the region that holds w (constant torque up\n",
+        "T' = |T| (T or -|T| where the table says), with the coefficients of the region that holds w (constant torque up\n",
     );
     s.push_str(
         "to and including the base speed). Efficiency: P/(P+loss) motoring, (|P|-loss)/|P| generating\n",
@@ -124,7 +133,7 @@ pub fn python(model: &FitModel, header: &ExportHeader) -> String {
     }
     s.push_str("\"\"\"\n\nimport math\n\ntry:\n    import numpy as _np\nexcept ImportError:  # numpy is optional\n    _np = None\n\n");
     s.push_str(
-        "# (name, torque exponent, speed exponent, torque scale [N·m], speed scale [rad/s], signed torque)\n",
+        "# (name, torque exponent, speed exponent, torque scale [N·m], speed scale [rad/s], torque used: 1 T, 0 |T|, -1 -|T|)\n",
     );
     s.push_str("TERMS = [\n");
     for (name, row) in t.names.iter().zip(&t.terms) {
@@ -152,7 +161,7 @@ def _loss_one(T, w):
     row = COEFFICIENTS[1 if BASE_SPEED_RADPS is not None and len(COEFFICIENTS) > 1 and w > BASE_SPEED_RADPS else 0]
     total = 0.0
     for (_, a, b, ts, ws, signed), c in zip(TERMS, row):
-        torque = T if signed else abs(T)
+        torque = T if signed > 0 else (-abs(T) if signed < 0 else abs(T))
         total += c * (torque / ts) ** a * (w / ws) ** b
     return total
 

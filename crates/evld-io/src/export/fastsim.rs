@@ -28,7 +28,8 @@ pub struct FastsimMotor {
 
 /// The envelope-weighted efficiency of `losses` at each of FASTSim's power fractions f:
 /// with P = f·P_max, η(f) = P/(P + mean_k L(P/ω_k, ω_k)) over the speeds ω_k = k·ω_max/200
-/// (k = 1…200) at which the envelope can give P (P/ω_k ≤ T_env(ω_k)), each alike; at f = 0,
+/// (k = 1…200) and the envelope's own speeds at which the envelope can give P
+/// (P/ω_k ≤ T_env(ω_k)), each alike (full power at the envelope points that reach it); at f = 0,
 /// where the efficiency of no output is 0 and FASTSim would divide by it, the value at
 /// f = 0.01.
 ///
@@ -43,26 +44,33 @@ pub fn fastsim(model: &FitModel, losses: &FittedLosses) -> Result<FastsimMotor, 
         .zip(envelope.max_torque_nm())
         .map(|(w, t)| w * t)
         .fold(0.0, f64::max);
+    // The sampled speeds and the envelope's own points, so that full power, reached at an
+    // envelope point, is among them.
+    let mut speeds: Vec<f64> = (1..=SPEEDS).map(|k| top * f64::from(k) / f64::from(SPEEDS)).collect();
+    speeds.extend(envelope.shaft_speed_radps().iter().copied().filter(|&w| w > 0.0));
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
     let efficiency_at = |fraction: f64| {
         let power_w = fraction * peak_w;
         let (mut sum, mut n) = (0.0, 0_u32);
-        for k in 1..=SPEEDS {
-            let w = top * f64::from(k) / f64::from(SPEEDS);
+        for &w in &speeds {
             let torque = power_w / w;
             if torque <= envelope.torque_at(w, Interpolation::Linear) * (1.0 + 1e-12) {
                 sum += losses.loss_w(torque, w);
                 n += 1;
             }
         }
-        if n == 0 { 0.0 } else { power_w / (power_w + sum / f64::from(n)) }
+        if n == 0 { f64::NAN } else { power_w / (power_w + sum / f64::from(n)) }
     };
+    let mc_eff_map: Vec<f64> =
+        FASTSIM_POWER_FRACTIONS.iter().map(|&f| efficiency_at(if f > 0.0 { f } else { 0.01 })).collect();
+    if let Some(bad) = mc_eff_map.iter().find(|e| !(e.is_finite() && **e > 0.0 && **e <= 1.0)) {
+        return Err(format!("an efficiency of the FASTSim curve is {bad}, not in (0, 1]"));
+    }
     Ok(FastsimMotor {
         mc_max_kw: peak_w / 1000.0,
         mc_pwr_out_perc: FASTSIM_POWER_FRACTIONS.to_vec(),
-        mc_eff_map: FASTSIM_POWER_FRACTIONS
-            .iter()
-            .map(|&f| efficiency_at(if f > 0.0 { f } else { 0.01 }))
-            .collect(),
+        mc_eff_map,
     })
 }
 

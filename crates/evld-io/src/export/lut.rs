@@ -8,7 +8,7 @@ use crate::error::IoError;
 use crate::fit_model::FitModel;
 use crate::units::radps_to_rpm;
 use evld_fit::FittedLosses;
-use evld_sim::motor_efficiency_frac;
+use evld_sim::{Interpolation, motor_efficiency_frac};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -28,9 +28,11 @@ pub struct LookupTable {
     pub speed_radps: Vec<f64>,
     /// Torque breakpoints [N·m]: −T_peak … 0 … T_peak.
     pub torque_nm: Vec<f64>,
-    /// Loss [W], `loss_w[torque][speed]`.
+    /// Loss [W], `loss_w[torque][speed]`; beyond the envelope, the loss at the envelope's
+    /// torque at that speed.
     pub loss_w: Vec<Vec<f64>>,
-    /// Efficiency [fraction] (0 where no power flows), `efficiency[torque][speed]`.
+    /// Efficiency [fraction] (0 where no power flows), `efficiency[torque][speed]`; beyond
+    /// the envelope, the efficiency at the envelope's torque at that speed.
     pub efficiency: Vec<Vec<f64>>,
     /// The envelope: (speed [rad/s], max torque [N·m]).
     pub envelope: Vec<(f64, f64)>,
@@ -71,8 +73,17 @@ impl LookupTable {
         }
         let torque_nm: Vec<f64> =
             positive.iter().rev().skip(1).map(|t| -t).chain(positive.iter().copied()).collect();
-        let loss_w: Vec<Vec<f64>> =
-            torque_nm.iter().map(|&t| speed_radps.iter().map(|&w| losses.loss_w(t, w)).collect()).collect();
+        let envelope_model = model.motor_envelope().map_err(|e| e.to_string())?;
+        // A cell beyond the envelope holds the value at the envelope's torque at its speed
+        // (same sign): the model is certified under the envelope, never extrapolated past it.
+        let at = |t: f64, w: f64| {
+            let limit = envelope_model.torque_at(w, Interpolation::Linear);
+            t.clamp(-limit, limit)
+        };
+        let loss_w: Vec<Vec<f64>> = torque_nm
+            .iter()
+            .map(|&t| speed_radps.iter().map(|&w| losses.loss_w(at(t, w), w)).collect())
+            .collect();
         let efficiency = torque_nm
             .iter()
             .zip(&loss_w)
@@ -80,7 +91,7 @@ impl LookupTable {
                 speed_radps
                     .iter()
                     .zip(row)
-                    .map(|(&w, &l)| motor_efficiency_frac(t * w, l).unwrap_or(0.0))
+                    .map(|(&w, &l)| motor_efficiency_frac(at(t, w) * w, l).unwrap_or(0.0))
                     .collect()
             })
             .collect();
@@ -148,7 +159,12 @@ pub fn lut_csv_files(table: &LookupTable, header: &ExportHeader) -> Vec<(String,
     vec![
         (
             "loss_w.csv".into(),
-            matrix_csv(table, &table.loss_w, header, "Motor loss [W] of the fitted model."),
+            matrix_csv(
+                table,
+                &table.loss_w,
+                header,
+                "Motor loss [W] of the fitted model; a cell beyond the envelope holds the value at the envelope's torque at its speed.",
+            ),
         ),
         (
             "efficiency.csv".into(),
@@ -156,7 +172,7 @@ pub fn lut_csv_files(table: &LookupTable, header: &ExportHeader) -> Vec<(String,
                 table,
                 &table.efficiency,
                 header,
-                "Motor efficiency [fraction] of the fitted model; 0 where no power flows.",
+                "Motor efficiency [fraction] of the fitted model; 0 where no power flows; a cell beyond the envelope holds the value at the envelope's torque at its speed.",
             ),
         ),
         ("speed_breakpoints.csv".into(), speeds),
@@ -179,7 +195,7 @@ pub fn lut_xlsx(table: &LookupTable, header: &ExportHeader, path: &Path) -> Resu
     let about = workbook.add_worksheet();
     about.set_name("about").map_err(err)?;
     let mut lines = vec![
-        "Simulink 2-D Lookup Table of the fitted motor model: loss_w and efficiency, rows torque [N·m] (Breakpoints 1), columns speed [rad/s] (Breakpoints 2); envelope: a 1-D table to saturate the torque.".to_owned(),
+        "Simulink 2-D Lookup Table of the fitted motor model: loss_w and efficiency, rows torque [N·m] (Breakpoints 1), columns speed [rad/s] (Breakpoints 2); envelope: a 1-D table to saturate the torque. A cell beyond the envelope holds the value at the envelope's torque at its speed (the model is certified under the envelope only).".to_owned(),
     ];
     lines.extend(header.lines());
     for (r, line) in lines.iter().enumerate() {
