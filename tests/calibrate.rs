@@ -781,12 +781,9 @@ fn free_signed_models_carry_their_caveats() {
         let o = evld(dir.path(), &args);
         assert!(o.status.success(), "{}", common::stderr(&o));
         let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
-        fit["diagnostics"]["warnings"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|w| w.as_str().unwrap().to_owned())
-            .collect()
+        let warnings = fit["diagnostics"]["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap());
+        let caveats = fit["caveats"].as_array().unwrap().iter().map(|c| c["text"].as_str().unwrap());
+        warnings.chain(caveats).map(str::to_owned).collect()
     };
     let auto = warnings(&["--model", "auto"]);
     assert!(
@@ -797,8 +794,6 @@ fn free_signed_models_carry_their_caveats() {
     );
     assert!(auto.iter().any(|w| w.contains("its 95 % interval contains 0")), "{auto:?}");
     let thesis = warnings(&["--model", "thesis"]);
-    assert!(
-        !thesis.iter().any(|w| w.contains("free signs") || w.contains("interval contains 0")),
-        "{thesis:?}"
-    );
+    // Every fit states its uncertain coefficients; only a free-signed one the signs.
+    assert!(!thesis.iter().any(|w| w.contains("free signs")), "{thesis:?}");
 }

@@ -345,3 +345,18 @@ fn a_fit_of_motoring_points_is_mirrored_with_a_note_or_refused() {
     ]));
     common::assert_fails_with(&o, &["fitted on motoring points only", "--on-missing-quadrant mirror"]);
 }
+
+#[test]
+fn the_standin_fit_has_one_caveat_its_zero_windage_term() {
+    let temp = tempfile::tempdir().unwrap();
+    let out = temp.path().join("fit");
+    let o = run(&args(&["calibrate", "--no-report", "--out", &out.display().to_string()]));
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    let caveats = json["caveats"].as_array().unwrap();
+    assert_eq!(caveats.len(), 1, "{caveats:#?}");
+    assert_eq!(caveats[0]["kind"], "coefficient_uncertain");
+    assert!(caveats[0]["text"].as_str().unwrap().starts_with("k_w = "), "{caveats:#?}");
+    assert!(common::stderr(&o).contains("warning: k_w = "), "{}", common::stderr(&o));
+}

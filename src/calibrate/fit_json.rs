@@ -4,7 +4,7 @@
 use super::model::Searches;
 use super::run::CalibrationRun;
 use crate::cli::ModelFamilyArg;
-use evld_fit::{Calibration, CandidateScore, Quadrants, Regions, ShapeCertificate, Solver, Term};
+use evld_fit::{Calibration, CandidateScore, Caveat, Quadrants, Regions, ShapeCertificate, Solver, Term};
 use evld_io::units::radps_to_rpm;
 use evld_io::{FIT_SCHEMA_VERSION, FitModel};
 use serde::Serialize;
@@ -23,6 +23,8 @@ pub(crate) struct CycleCheckRecord {
     pub gear_ratio_of_vehicle: f64,
     /// Why the check was skipped, if it was.
     pub skipped: Option<String>,
+    /// The battery energy with the model over that with the map's own losses, minus 1.
+    pub energy_deviation_frac: Option<f64>,
 }
 
 /// The whole of fit.json.
@@ -44,6 +46,8 @@ pub(crate) struct FitJson<'a> {
     cycle_check: Option<&'a CycleCheckRecord>,
     basis_terms: &'a [Term],
     model_selection: Option<Vec<SelectionRow<'a>>>,
+    /// What a reader must know before trusting the fit, each with its number.
+    caveats: &'a [Caveat],
 }
 
 /// The map fitted.
@@ -228,6 +232,7 @@ impl<'a> FitJson<'a> {
             selection_folds: searches.folds,
             cycle_check,
             basis_terms: &fit.basis.terms,
+            caveats: &searches.fit_caveats,
             model_selection: searches.selection.as_ref().map(|(scores, chosen)| {
                 scores
                     .iter()

@@ -291,7 +291,7 @@ pub(crate) fn calibrate_one(
     for w in &run.warnings {
         eprintln!("warning: {w}");
     }
-    let (fit, searches) = fit_model(&run, args).map_err(|e| {
+    let (fit, mut searches) = fit_model(&run, args).map_err(|e| {
         // Point errors name the map index: give the file location instead.
         let at = match &e {
             evld_fit::FitError::NonFinite { map_index, .. } => {
@@ -302,7 +302,8 @@ pub(crate) fn calibrate_one(
         let at = at.unwrap_or_else(|| run.map_path.display().to_string());
         anyhow::Error::new(e).context(format!("calibrating {at}"))
     })?;
-    for c in &searches.caveats {
+    searches.fit_caveats = evld_fit::caveats(&fit, &run.loss_map, run.settings.shape_domain.as_ref());
+    for c in searches.caveats.iter().chain(searches.fit_caveats.iter().map(|c| &c.text)) {
         eprintln!("warning: {c}");
     }
     if !quiet {
@@ -318,7 +319,13 @@ pub(crate) fn calibrate_one(
         let (mut report, check) =
             report::build(&run, &fit, &sha, args.cycle.as_deref(), args.vehicle.as_deref())?;
         report.selection = selection_table(&searches);
+        if let Some(c) = check.energy_deviation_frac.and_then(|d| evld_fit::cycle_check_caveat(1.0 + d, 1.0))
+        {
+            eprintln!("warning: {}", c.text);
+            searches.fit_caveats.push(c);
+        }
         report.warnings.extend(searches.caveats.iter().cloned());
+        report.warnings.extend(searches.fit_caveats.iter().map(|c| c.text.clone()));
         Some((report, check))
     };
     let mut json =

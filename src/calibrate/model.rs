@@ -3,13 +3,11 @@
 
 use super::run::{CalibrationRun, family_of};
 use crate::cli::{CalibrateArgs, ModelFamilyArg, RegionsArg};
-use crate::text_table::format_coefficient;
 use anyhow::Result;
 use evld_fit::{
     Calibration, CandidateScore, FitSettings, Regions, SelectionSettings, calibrate, fit_base_speed,
     fit_iron_exponent, select,
 };
-use evld_io::units::radps_to_rpm;
 /// What the searches around the convex fit found.
 #[derive(Debug, Default)]
 pub(crate) struct Searches {
@@ -19,6 +17,8 @@ pub(crate) struct Searches {
     pub folds: Option<usize>,
     /// Caveats on the chosen model (free signs), one line each.
     pub caveats: Vec<String>,
+    /// The fit's own caveats ([`evld_fit::caveats`], and the cycle check's).
+    pub fit_caveats: Vec<evld_fit::Caveat>,
     /// `--fit-iron-exponent`: the exponent found.
     pub iron_exponent: Option<f64>,
     /// `--fit-base-speed`: the boundary found [rad/s].
@@ -93,26 +93,11 @@ pub(crate) fn fit_model(
     Ok((fit, searches))
 }
 
-/// Caveats on a model with free-signed coefficients (poly3, custom `~` terms): the best
-/// physically signed candidate of a selection, coefficients whose 95 % interval contains 0,
-/// and a shape the constraints could not certify under the envelope.
+/// Caveats of the model choice: a tie, and for a model with free-signed coefficients (poly3,
+/// custom `~` terms) the best physically signed candidate. The fit's own caveats are
+/// [`evld_fit::caveats`].
 pub(crate) fn model_caveats(fit: &Calibration, selection: Option<(&[CandidateScore], usize)>) -> Vec<String> {
     let mut caveats = Vec::new();
-    let shape = &fit.diagnostics.shape;
-    if !shape.holds {
-        let (t, w) = shape.min_loss_at;
-        caveats.push(format!(
-            "the fitted model is not {} under the envelope after {} cutting-plane rounds: lowest loss {:.1} W at {t:.1} N·m, {:.0} rpm; largest fall {:.1} W in |T|, {:.1} W in speed (check grid {} × {})",
-            shape.shape.name(),
-            shape.rounds,
-            shape.min_loss_w,
-            radps_to_rpm(w),
-            shape.max_fall_in_torque_w,
-            shape.max_fall_in_speed_w,
-            shape.check_grid[0],
-            shape.check_grid[1]
-        ));
-    }
     if let Some((scores, chosen_index)) = selection {
         let chosen = &scores[chosen_index];
         if chosen.tied {
@@ -154,21 +139,6 @@ pub(crate) fn model_caveats(fit: &Calibration, selection: Option<(&[CandidateSco
                 best.regions,
                 best.cv_efficiency_rmse_pct_points.unwrap_or(f64::NAN)
             ));
-        }
-    }
-    for region in &fit.regions {
-        for ((term, value), half) in fit.basis.terms.iter().zip(&region.coefficients).zip(&region.ci95) {
-            if let Some(h) = half
-                && value.abs() <= *h
-            {
-                caveats.push(format!(
-                    "region '{}': {} = {} ± {}: its 95 % interval contains 0",
-                    region.region.as_str(),
-                    term.name,
-                    format_coefficient(*value),
-                    format_coefficient(*h)
-                ));
-            }
         }
     }
     caveats

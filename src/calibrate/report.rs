@@ -41,6 +41,7 @@ pub(crate) fn cycle_check(
         gear_ratio: vehicle.params().gear_ratio,
         gear_ratio_of_vehicle: vehicle.params().gear_ratio,
         skipped: None,
+        energy_deviation_frac: None,
     };
     if !user_vehicle && let Some((adapted, note)) = super::run::geared_for(&vehicle, &cycle, &run.envelope)? {
         vehicle = adapted;
@@ -97,6 +98,7 @@ pub(crate) fn cycle_check(
         &["quantity", "map (interpolated)", "fitted model", "difference"],
     );
     if let Some(map_j) = checked.map_energy_j {
+        record.energy_deviation_frac = Some((model_j - map_j) / map_j);
         let diff = format!("{:+.3} %", (model_j - map_j) / map_j * 100.0);
         table.row(vec![
             "battery energy [Wh]".into(),

@@ -37,6 +37,7 @@
 
 mod basis;
 mod calibrate;
+pub mod caveats;
 mod cycle_check;
 mod delaunay;
 mod design;
@@ -61,6 +62,7 @@ pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedGrid, FittedPoint, Reduction, RegionFit, RegionKind,
     SolvePath, Solver, Weighting, calibrate,
 };
+pub use caveats::{Caveat, CaveatKind, caveats, cycle_check_caveat};
 pub use cycle_check::{
     CycleEnergyCheck, CycleRun, MAX_CHECK_DISTANCE_ERROR, MAX_CHECK_RMS_ERROR_MPS, cycle_energy_check,
 };

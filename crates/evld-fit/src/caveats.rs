@@ -1,0 +1,340 @@
+//! The fit's verdict: what a reader must know before trusting it, each with its number.
+//!
+//! [`caveats`] checks a calibration against its loss map: a poor fit (R² < 0.9 or an
+//! efficiency RMSE above 3 pp), a coefficient whose 95 % interval contains 0, a coefficient
+//! held at its bound, a region with fewer than 4 distinct speeds or torques, residuals with a
+//! structure (a runs test on their signs in speed-then-torque order, |z| > 3), a fitted peak
+//! efficiency more than 1 pp from the measured peak or placed outside the measured points,
+//! much of the envelope outside the measured points (over 25 % of its area), a quadrant
+//! mirrored from the other, and a shape the constraints could not certify.
+//! [`cycle_check_caveat`] adds the cycle check's energy beyond ±5 % of the map's.
+
+use crate::calibrate::Calibration;
+use crate::sem::{LossMap, Quadrants, efficiency_from_loss};
+use crate::shape::ShapeDomain;
+use evld_sim::Interpolation;
+use serde::Serialize;
+
+/// R² below this is a poor fit.
+pub const MIN_R_SQUARED: f64 = 0.9;
+/// An efficiency RMSE above this [percentage points] is a poor fit.
+pub const MAX_EFFICIENCY_RMSE_PCT_POINTS: f64 = 3.0;
+/// A region needs at least this many distinct speeds and torques.
+pub const MIN_DISTINCT: usize = 4;
+/// The runs test's |z| above this says the residuals are structured.
+pub const MAX_RUNS_Z: f64 = 3.0;
+/// The fitted peak efficiency may differ from the measured by this much [percentage points].
+pub const MAX_PEAK_GAP_PCT_POINTS: f64 = 1.0;
+/// A share of the envelope's area outside the measured points above this is extrapolated.
+pub const MAX_EXTRAPOLATED_SHARE: f64 = 0.25;
+/// The cycle check's energy may differ from the map's by this fraction.
+pub const MAX_CYCLE_DEVIATION: f64 = 0.05;
+
+/// What a caveat is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaveatKind {
+    /// R² or the efficiency RMSE says the model does not follow the map.
+    PoorFit,
+    /// The cycle's energy with the model differs from that with the map's own losses.
+    CycleCheck,
+    /// A coefficient's 95 % interval contains 0: the data cannot tell it from 0.
+    CoefficientUncertain,
+    /// A coefficient is held at its bound (0).
+    BoundActive,
+    /// A region has too few distinct speeds or torques to identify its terms well.
+    FewDistinct,
+    /// The residuals have a pattern the model misses.
+    StructuredResiduals,
+    /// The fitted peak efficiency is off the measured one, or outside the points.
+    PeakEfficiency,
+    /// Much of the envelope lies outside the measured points.
+    Extrapolated,
+    /// One quadrant is the mirror image of the other.
+    MirroredQuadrant,
+    /// The shape constraints could not certify the model.
+    ShapeNotCertified,
+}
+
+/// One caveat: its kind, the number behind it and a sentence saying it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Caveat {
+    /// What it is about.
+    pub kind: CaveatKind,
+    /// The number that triggered it (its unit in the text).
+    pub value: f64,
+    /// The sentence.
+    pub text: String,
+}
+
+impl Caveat {
+    fn new(kind: CaveatKind, value: f64, text: String) -> Self {
+        Self { kind, value, text }
+    }
+}
+
+/// The caveats of `fit` on `loss_map`, under `domain` (the envelope it will be used in).
+pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomain>) -> Vec<Caveat> {
+    let mut out = Vec::new();
+    let all = fit.regions.len() == 1;
+    for region in &fit.regions {
+        let name = region.region.as_str();
+        let at = if all { String::new() } else { format!("region '{name}': ") };
+        if region.r_squared < MIN_R_SQUARED
+            || region.efficiency_rmse_pct_points > MAX_EFFICIENCY_RMSE_PCT_POINTS
+        {
+            out.push(Caveat::new(
+                CaveatKind::PoorFit,
+                region.r_squared,
+                format!(
+                    "{at}a poor fit: R² {:.3} (below {MIN_R_SQUARED} is poor), efficiency RMSE {:.2} pp (above {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp is poor)",
+                    region.r_squared, region.efficiency_rmse_pct_points
+                ),
+            ));
+        }
+        for (j, term) in fit.basis.terms.iter().enumerate() {
+            let c = region.coefficients[j];
+            if region.at_bound[j] {
+                out.push(Caveat::new(
+                    CaveatKind::BoundActive,
+                    c,
+                    format!("{at}{} is held at its bound 0: the points pull it below 0", term.name),
+                ));
+            } else if let Some(h) = region.ci95[j]
+                && c.abs() <= h
+            {
+                out.push(Caveat::new(
+                    CaveatKind::CoefficientUncertain,
+                    h,
+                    format!("{at}{} = {c:.6e} ± {h:.6e}: its 95 % interval contains 0", term.name),
+                ));
+            }
+        }
+    }
+    few_distinct(fit, loss_map, &mut out);
+    runs_test(fit, loss_map, &mut out);
+    peak_efficiency(fit, loss_map, domain, &mut out);
+    if let Some(d) = domain {
+        extrapolated(loss_map, d, &mut out);
+    }
+    match fit.quadrants {
+        Quadrants::Both => {}
+        q => out.push(Caveat::new(
+            CaveatKind::MirroredQuadrant,
+            0.0,
+            format!(
+                "fitted on {} points only: the other quadrant is the mirror image (loss at −T = loss at T, ADVISOR's convention), not measured",
+                q.name()
+            ),
+        )),
+    }
+    let shape = &fit.diagnostics.shape;
+    if !shape.holds {
+        out.push(Caveat::new(
+            CaveatKind::ShapeNotCertified,
+            shape.min_loss_w,
+            format!(
+                "the model is not {} under the envelope: lowest loss {:.1} W, largest fall {:.1} W in |T| and {:.1} W in speed on the {} × {} check grid",
+                shape.shape.name(),
+                shape.min_loss_w,
+                shape.max_fall_in_torque_w,
+                shape.max_fall_in_speed_w,
+                shape.check_grid[0],
+                shape.check_grid[1]
+            ),
+        ));
+    }
+    out
+}
+
+/// The cycle check's caveat: the energy with the model `model_energy_j` differs from that with
+/// the map's own losses `map_energy_j` by more than ±5 %.
+pub fn cycle_check_caveat(model_energy_j: f64, map_energy_j: f64) -> Option<Caveat> {
+    let deviation = (model_energy_j - map_energy_j) / map_energy_j.abs();
+    (deviation.is_finite() && deviation.abs() > MAX_CYCLE_DEVIATION).then(|| {
+        Caveat::new(
+            CaveatKind::CycleCheck,
+            deviation,
+            format!(
+                "cycle check: the battery energy with the model is {:+.1} % of that with the map's own losses (beyond ±{:.0} %)",
+                100.0 * deviation,
+                100.0 * MAX_CYCLE_DEVIATION
+            ),
+        )
+    })
+}
+
+fn distinct(mut values: Vec<f64>) -> usize {
+    values.sort_by(f64::total_cmp);
+    values.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-12));
+    values.len()
+}
+
+fn few_distinct(fit: &Calibration, loss_map: &LossMap, out: &mut Vec<Caveat>) {
+    for region in &fit.regions {
+        let members: Vec<_> = loss_map
+            .points
+            .iter()
+            .filter(|p| fit.region_at(p.shaft_speed_radps).region == region.region)
+            .collect();
+        let speeds = distinct(members.iter().map(|p| p.shaft_speed_radps).collect());
+        let torques = distinct(members.iter().map(|p| p.torque_nm.abs()).collect());
+        if speeds < MIN_DISTINCT || torques < MIN_DISTINCT {
+            out.push(Caveat::new(
+                CaveatKind::FewDistinct,
+                speeds.min(torques) as f64,
+                format!(
+                    "region '{}': only {speeds} distinct speeds and {torques} distinct torques (fewer than {MIN_DISTINCT}): its speed or torque terms rest on too few lines",
+                    region.region.as_str()
+                ),
+            ));
+        }
+    }
+}
+
+/// Wald–Wolfowitz runs test on the residuals' signs, points ordered by speed, then torque.
+fn runs_test(fit: &Calibration, loss_map: &LossMap, out: &mut Vec<Caveat>) {
+    let mut points: Vec<_> = loss_map.points.iter().collect();
+    points.sort_by(|a, b| {
+        a.shaft_speed_radps.total_cmp(&b.shaft_speed_radps).then(a.torque_nm.total_cmp(&b.torque_nm))
+    });
+    let signs: Vec<bool> = points.iter().map(|p| fit.fitted_point(p).residual_w > 0.0).collect();
+    let n_pos = signs.iter().filter(|s| **s).count() as f64;
+    let n_neg = signs.len() as f64 - n_pos;
+    if n_pos < 2.0 || n_neg < 2.0 {
+        return;
+    }
+    let runs = 1 + signs.windows(2).filter(|w| w[0] != w[1]).count();
+    let n = n_pos + n_neg;
+    let mean = 2.0 * n_pos * n_neg / n + 1.0;
+    let variance = (mean - 1.0) * (mean - 2.0) / (n - 1.0);
+    if variance <= 0.0 {
+        return;
+    }
+    let z = (runs as f64 - mean) / variance.sqrt();
+    if z < -MAX_RUNS_Z {
+        out.push(Caveat::new(
+            CaveatKind::StructuredResiduals,
+            z,
+            format!(
+                "the residuals are structured: {runs} runs of one sign in speed-then-torque order where {mean:.0} are expected (runs test z = {z:.1}): the model misses a pattern of the map"
+            ),
+        ));
+    }
+}
+
+/// The fitted and measured peak efficiencies (motoring).
+fn peak_efficiency(
+    fit: &Calibration,
+    loss_map: &LossMap,
+    domain: Option<&ShapeDomain>,
+    out: &mut Vec<Caveat>,
+) {
+    let measured = loss_map
+        .points
+        .iter()
+        .filter(|p| p.torque_nm > 0.0)
+        .max_by(|a, b| a.efficiency_frac.total_cmp(&b.efficiency_frac));
+    let (Some(measured), Some(domain)) = (measured, domain) else { return };
+    let envelope = domain.envelope();
+    let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
+    let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+    for i in 1..=160 {
+        let w = top * f64::from(i) / 160.0;
+        let limit = envelope.torque_at(w, Interpolation::Linear);
+        for j in 1..=80 {
+            let t = peak * f64::from(j) / 80.0;
+            if t > limit {
+                break;
+            }
+            let eta = efficiency_from_loss(t * w, fit.loss_w(t, w));
+            if eta > best.0 {
+                best = (eta, t, w);
+            }
+        }
+    }
+    let gap_pp = 100.0 * (best.0 - measured.efficiency_frac);
+    let motoring = loss_map.points.iter().filter(|p| p.torque_nm > 0.0);
+    let (w_lo, w_hi, t_lo, t_hi) = motoring.fold(
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        |(a, b, c, d), p| {
+            (a.min(p.shaft_speed_radps), b.max(p.shaft_speed_radps), c.min(p.torque_nm), d.max(p.torque_nm))
+        },
+    );
+    let inside = best.2 >= w_lo && best.2 <= w_hi && best.1 >= t_lo && best.1 <= t_hi;
+    if gap_pp.abs() > MAX_PEAK_GAP_PCT_POINTS || !inside {
+        out.push(Caveat::new(
+            CaveatKind::PeakEfficiency,
+            gap_pp,
+            format!(
+                "the fitted peak efficiency {:.2} % at {:.1} N·m, {:.1} rad/s is {gap_pp:+.2} pp from the measured peak {:.2} %{}",
+                100.0 * best.0,
+                best.1,
+                best.2,
+                100.0 * measured.efficiency_frac,
+                if inside { "" } else { ", and lies outside the measured points" }
+            ),
+        ));
+    }
+}
+
+/// The share of the envelope's area (motoring, on a 160 × 80 grid) outside the box of the
+/// measured points at each speed line's torques.
+fn extrapolated(loss_map: &LossMap, domain: &ShapeDomain, out: &mut Vec<Caveat>) {
+    let motoring: Vec<_> = loss_map.points.iter().filter(|p| p.torque_nm > 0.0).collect();
+    if motoring.is_empty() {
+        return;
+    }
+    let w_lo = motoring.iter().map(|p| p.shaft_speed_radps).fold(f64::INFINITY, f64::min);
+    let w_hi = motoring.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max);
+    let t_lo = motoring.iter().map(|p| p.torque_nm).fold(f64::INFINITY, f64::min);
+    // The highest measured torque of each distinct speed, in speed order.
+    let mut lines: Vec<(f64, f64)> = Vec::new();
+    let mut sorted: Vec<(f64, f64)> = motoring.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)).collect();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (w, t) in sorted {
+        match lines.last_mut() {
+            Some(last) if (last.0 - w).abs() <= 1e-9 * w.max(1.0) => last.1 = last.1.max(t),
+            _ => lines.push((w, t)),
+        }
+    }
+    // Between two measured speeds, the lower of their highest torques bounds the points.
+    let t_hi_at = |w: f64| {
+        let i = lines.partition_point(|l| l.0 < w);
+        match (i.checked_sub(1).map(|k| lines[k]), lines.get(i)) {
+            (_, Some(&(wi, ti))) if (wi - w).abs() <= 1e-9 * w.max(1.0) => ti,
+            (Some((_, ta)), Some(&(_, tb))) => ta.min(tb),
+            _ => 0.0,
+        }
+    };
+    let envelope = domain.envelope();
+    let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
+    let (mut inside, mut outside) = (0_u32, 0_u32);
+    for i in 1..=160 {
+        let w = top * f64::from(i) / 160.0;
+        let limit = envelope.torque_at(w, Interpolation::Linear);
+        let t_hi = t_hi_at(w);
+        for j in 1..=80 {
+            let t = peak * f64::from(j) / 80.0;
+            if t > limit {
+                break;
+            }
+            if w >= w_lo && w <= w_hi && t >= t_lo && t <= t_hi {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+    }
+    let share = f64::from(outside) / f64::from((inside + outside).max(1));
+    if share > MAX_EXTRAPOLATED_SHARE {
+        out.push(Caveat::new(
+            CaveatKind::Extrapolated,
+            share,
+            format!(
+                "{:.0} % of the envelope's area lies outside the measured points (speeds {w_lo:.1}–{w_hi:.1} rad/s, torques from {t_lo:.1} N·m): the model is extrapolated there (certified physical, not measured)",
+                100.0 * share
+            ),
+        ));
+    }
+}

@@ -1,0 +1,102 @@
+//! The fit's caveats (issue 23): each is produced by the situation it names.
+
+use evld_fit::{
+    Candidate, CaveatKind, Family, FitSettings, LossMap, Quadrants, Regions, SelectionSettings, ShapeDomain,
+    calibrate, caveats, cycle_check_caveat, select,
+};
+use evld_sim::{EfficiencyMap, MapPoint, MotorEnvelope};
+
+/// `speeds` speed lines × 8 torques, both quadrants, of `loss`.
+fn map(speeds: &[f64], loss: impl Fn(f64, f64) -> f64) -> EfficiencyMap {
+    let mut points = Vec::new();
+    for sign in [1.0, -1.0] {
+        for &w in speeds {
+            for l in 1..=8 {
+                let t = sign * 10.0 * f64::from(l);
+                let (p, l) = ((t * w).abs(), loss(t.abs(), w));
+                let eta = if sign > 0.0 { p / (p + l) } else { (p - l) / p };
+                points.push(MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: eta });
+            }
+        }
+    }
+    EfficiencyMap::new(points).unwrap()
+}
+
+fn domain() -> ShapeDomain {
+    ShapeDomain::new(MotorEnvelope::new(vec![0.0, 1000.0], vec![80.0, 80.0]).unwrap(), true)
+}
+
+fn kinds(lm: &LossMap, settings: &FitSettings) -> Vec<CaveatKind> {
+    let fit = calibrate(lm, &Family::Thesis.basis(1.0, 80.0, 1000.0), settings).unwrap();
+    caveats(&fit, lm, Some(&domain())).into_iter().map(|c| c.kind).collect()
+}
+
+fn speeds(n: u32) -> Vec<f64> {
+    (1..=n).map(|i| 1000.0 * f64::from(i) / f64::from(n)).collect()
+}
+
+#[test]
+fn an_exact_map_has_no_caveat_but_the_zero_term() {
+    let lm = LossMap::from_map(&map(&speeds(10), |t, w| 300.0 + 0.35 * t * t + 1.5 * w), Quadrants::Both);
+    let settings = FitSettings { shape_domain: Some(domain()), ..FitSettings::default() };
+    let fit = calibrate(&lm, &Family::Thesis.basis(1.0, 80.0, 1000.0), &settings).unwrap();
+    let found = caveats(&fit, &lm, Some(&domain()));
+    // K_W is 0 in truth: held at its bound or uncertain, nothing else.
+    assert!(
+        found.iter().all(|c| matches!(c.kind, CaveatKind::BoundActive | CaveatKind::CoefficientUncertain)
+            && c.text.contains("k_w")),
+        "{found:#?}"
+    );
+}
+
+#[test]
+fn a_negative_pull_gives_an_active_bound() {
+    // A loss that falls with speed: K_I is pulled below 0 and held at 0.
+    let lm = LossMap::from_map(&map(&speeds(10), |t, w| 500.0 + 0.35 * t * t - 0.3 * w), Quadrants::Both);
+    assert!(kinds(&lm, &FitSettings::default()).contains(&CaveatKind::BoundActive));
+}
+
+#[test]
+fn a_model_that_misses_the_map_is_a_poor_fit_with_structured_residuals() {
+    // A sharp resonance in speed the thesis model cannot follow.
+    let lm = LossMap::from_map(
+        &map(&speeds(12), |t, w| 300.0 + 0.35 * t * t + 3000.0 * (-(w - 500.0).powi(2) / 5000.0).exp()),
+        Quadrants::Both,
+    );
+    let found = kinds(&lm, &FitSettings::default());
+    assert!(found.contains(&CaveatKind::PoorFit), "{found:?}");
+    assert!(found.contains(&CaveatKind::StructuredResiduals), "{found:?}");
+}
+
+#[test]
+fn a_region_with_three_speeds_says_so() {
+    let mut s = speeds(10);
+    s.retain(|&w| !(110.0..=250.0).contains(&w));
+    s.extend([150.0, 200.0]);
+    s.sort_by(f64::total_cmp);
+    let lm = LossMap::from_map(&map(&s, |t, w| 300.0 + 0.35 * t * t + 1.5 * w), Quadrants::Both);
+    let settings = FitSettings {
+        regions: Regions::Two { base_speed_radps: 250.0, continuity: true },
+        ..FitSettings::default()
+    };
+    assert!(kinds(&lm, &settings).contains(&CaveatKind::FewDistinct));
+}
+
+#[test]
+fn a_motoring_fit_is_mirrored_and_the_cycle_check_has_a_bound() {
+    let lm = LossMap::from_map(&map(&speeds(10), |t, w| 300.0 + 0.35 * t * t + 1.5 * w), Quadrants::Motoring);
+    assert!(kinds(&lm, &FitSettings::default()).contains(&CaveatKind::MirroredQuadrant));
+    assert!(cycle_check_caveat(1.229, 1.0).is_some_and(|c| c.kind == CaveatKind::CycleCheck));
+    assert!(cycle_check_caveat(1.04, 1.0).is_none());
+}
+
+#[test]
+fn two_identical_candidates_tie_and_the_tie_is_said() {
+    let lm = LossMap::from_map(&map(&speeds(10), |t, w| 300.0 + 0.35 * t * t + 1.5 * w), Quadrants::Both);
+    let candidate =
+        Candidate { basis: Family::Thesis.basis(1.0, 80.0, 1000.0), settings: FitSettings::default() };
+    let (scores, chosen, _) =
+        select(&lm, &[candidate.clone(), candidate], &SelectionSettings::default()).unwrap();
+    assert_eq!(chosen, 0);
+    assert!(scores.iter().all(|s| s.tied), "{scores:#?}");
+}
