@@ -201,8 +201,9 @@ pub struct CalibrateArgs {
     /// Region boundary [rpm] [default: P_max/T_max of the envelope].
     #[arg(long)]
     pub base_speed_rpm: Option<f64>,
-    /// Point weighting.
-    #[arg(long, value_enum, default_value = "uniform")]
+    /// Point weighting (efficiency: each point's efficiency error alike, to first order;
+    /// the default, chosen from the public maps' table in the README).
+    #[arg(long, value_enum, default_value = "efficiency")]
     pub weights: WeightsArg,
     /// Cycle of --weights cycle and of the report's cycle check [default: bundled WLTC class 3b].
     #[arg(long)]

@@ -434,9 +434,14 @@ fn every_public_real_map_calibrates_with_its_defaults() {
         for (key, value) in fit["regions"][0]["coefficients"].as_object().unwrap() {
             assert!(value.as_f64().is_some_and(f64::is_finite), "{map_s}: {key} = {value}");
         }
-        // R² is left to the fit-stage issue (filler above the envelope is fitted today).
+        // Without an envelope the filler above it is fitted; the loss R² of an
+        // efficiency-weighted fit can then fall below 0, and the fit says it is poor.
         let r2 = fit["regions"][0]["r_squared"].as_f64().unwrap();
-        assert!(r2 > 0.0 && r2 <= 1.0, "{map_s}: R² = {r2}");
+        assert!(r2.is_finite() && r2 <= 1.0, "{map_s}: R² = {r2}");
+        if r2 < 0.9 {
+            let caveats = fit["caveats"].as_array().unwrap();
+            assert!(caveats.iter().any(|c| c["kind"] == "poor_fit"), "{map_s}: R² = {r2} without a caveat");
+        }
     }
 }
 

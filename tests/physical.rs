@@ -177,6 +177,22 @@ fn simulating_with_every_public_auto_fit_stays_below_100_pct_and_its_exports_are
         ]));
         assert!(o.status.success(), "{map_s}: {}", common::stderr(&o));
         let fit = dir.join("fit.json");
+        // Auto's choice is no worse in efficiency than the best physically signed candidate.
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&fit).unwrap()).unwrap();
+        let rows = json["model_selection"].as_array().unwrap();
+        let eta = |r: &serde_json::Value| r["efficiency_rmse_pct_points"].as_f64();
+        let chosen = rows.iter().find(|r| r["chosen"] == true).unwrap();
+        let best_signed = rows
+            .iter()
+            .filter(|r| r["physically_signed"] == true && r["valid"] == true)
+            .filter_map(eta)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            eta(chosen).unwrap() <= best_signed * (1.0 + 1e-9),
+            "{map_s}: auto chose {} at {:?} pp, a signed family reaches {best_signed} pp",
+            chosen["model"],
+            eta(chosen)
+        );
         let car = geared_car(&fit, &dir);
         let sim = dir.join("sim");
         let o = run(&args(&[

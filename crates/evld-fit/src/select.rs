@@ -8,6 +8,9 @@ use crate::sem::{LossMap, efficiency_from_loss};
 use rayon::prelude::*;
 use serde::Serialize;
 
+/// Candidates whose score is within this fraction of the best are equally good (parsimony).
+pub const PARSIMONY_BAND: f64 = 0.01;
+
 /// How candidates are compared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SelectionSettings {
@@ -138,10 +141,11 @@ fn speed_groups(loss_map: &LossMap) -> Vec<Vec<usize>> {
 }
 
 /// Score every candidate and pick one: among the candidates whose fit meets its shape on the
-/// check grid, the lowest k-fold cross-validated efficiency RMSE; candidates equal to it within
-/// 1e-9 (relative) are tied, said so in [`CandidateScore::tied`], and the one with fewer
-/// parameters wins (then the name, then fewer regions). Returns the scores, the chosen index
-/// and its calibration on all points.
+/// check grid, the lowest k-fold cross-validated efficiency RMSE, where candidates within 1 %
+/// of it count as equally good and the one with fewer parameters wins (then the one listed
+/// first); candidates whose score equals the chosen one's to 1e-9 (relative) are ties, said so
+/// in [`CandidateScore::tied`], and resolved by fewer parameters, then the name, then fewer
+/// regions. Returns the scores, the chosen index and its calibration on all points.
 pub fn select(
     loss_map: &LossMap,
     candidates: &[Candidate],
@@ -232,11 +236,19 @@ pub fn select(
             ),
         });
     }
-    // Ties: equal scores to 1e-9 (relative), resolved by fewer parameters, then by name, then
-    // by fewer regions: the same choice on every run.
+    // Parsimony: candidates within 1 % of the best score are not told apart by the data; the
+    // one with fewer parameters wins, then the one listed first (the simpler family).
+    let chosen = (0..scores.len())
+        .filter(|&i| score_of(&scores[i]).is_some_and(|v| v <= best * (1.0 + PARSIMONY_BAND)))
+        .min_by(|&a, &b| scores[a].parameters.cmp(&scores[b].parameters).then(a.cmp(&b)))
+        .unwrap_or(0);
+    // Ties: scores equal to the chosen one's to 1e-9 (relative) are said to be ties; among
+    // them the choice is fewer parameters, then the name, then fewer regions.
+    let chosen_score = score_of(&scores[chosen]).unwrap_or(best);
     let tied: Vec<usize> = (0..scores.len())
         .filter(|&i| {
-            score_of(&scores[i]).is_some_and(|v| v <= best + 1e-9 * best.abs().max(f64::MIN_POSITIVE))
+            score_of(&scores[i])
+                .is_some_and(|v| (v - chosen_score).abs() <= 1e-9 * chosen_score.abs().max(f64::MIN_POSITIVE))
         })
         .collect();
     let chosen = tied
@@ -246,7 +258,7 @@ pub fn select(
             let (x, y) = (&scores[a], &scores[b]);
             x.parameters.cmp(&y.parameters).then(x.model.cmp(&y.model)).then(x.regions.cmp(&y.regions))
         })
-        .unwrap_or(0);
+        .unwrap_or(chosen);
     if tied.len() > 1 {
         for &i in &tied {
             scores[i].tied = true;

@@ -51,7 +51,7 @@ fn losses_near_f64_max_are_refused_not_fitted() {
     let e = calibrate(
         &LossMap::from_map(&map, Quadrants::Both),
         &LossBasis::thesis(1.0),
-        &FitSettings::default(),
+        &FitSettings { weighting: Weighting::Uniform, ..FitSettings::default() },
     )
     .unwrap_err();
     assert!(matches!(e, FitError::NonFinite { .. } | FitError::NonFiniteSolution(_)), "{e}");

@@ -123,7 +123,7 @@ fn one_percent_noise_recovers_within_one_percent() {
     let map = generate(thesis_loss, &[1.0, -1.0], None, || 0.01 * rng.sample());
     let loss_map = LossMap::from_map(&map, Quadrants::Both);
     let basis = LossBasis::thesis(1.0);
-    let fit = calibrate(&loss_map, &basis, &FitSettings::default()).unwrap();
+    let fit = calibrate(&loss_map, &basis, &uniform()).unwrap();
     let c = &fit.regions[0].coefficients;
     assert_relative_eq!(c[0], 300.0, max_relative = 0.01);
     assert_relative_eq!(c[1], 0.35, max_relative = 0.01);
@@ -134,7 +134,7 @@ fn one_percent_noise_recovers_within_one_percent() {
         let half = ci[j].unwrap();
         assert!((c[j] - truth).abs() <= half, "coefficient {j}: {} ± {half} misses {truth}", c[j]);
     }
-    assert_objectives_agree(&loss_map, &basis, &FitSettings::default());
+    assert_objectives_agree(&loss_map, &basis, &uniform());
     assert_objectives_agree(&loss_map, &basis, &two_regions(true));
 }
 
@@ -244,7 +244,7 @@ fn an_ill_conditioned_design_is_reduced_by_qr_and_still_recovered() {
     let map = generate(loss, &[1.0], None, || 0.0);
     let loss_map = LossMap::from_map(&map, Quadrants::Both);
     let basis = LossBasis::custom("1, T^2, w, w^1.25, w^1.5").unwrap();
-    let fit = calibrate(&loss_map, &basis, &FitSettings::default()).unwrap();
+    let fit = calibrate(&loss_map, &basis, &uniform()).unwrap();
     assert_eq!(fit.diagnostics.reduction, Reduction::Qr, "condition {}", fit.regions[0].condition_number);
     assert!(fit.regions[0].condition_number > 1e3);
     for (got, want) in fit.regions[0].coefficients.iter().zip(truth) {
@@ -361,4 +361,10 @@ proptest! {
             prop_assert!((a - b).abs() <= 1e-9 * b.abs() + 1e-15, "{a} vs {b}");
         }
     }
+}
+
+/// Uniform weights: the loss error in W, the premise of the noise and conditioning tests
+/// (the library's default weights each point's efficiency error).
+fn uniform() -> FitSettings {
+    FitSettings { weighting: Weighting::Uniform, ..FitSettings::default() }
 }

@@ -90,7 +90,7 @@ impl Default for FitSettings {
     fn default() -> Self {
         Self {
             regions: Regions::One,
-            weighting: Weighting::Uniform,
+            weighting: Weighting::Efficiency,
             shape: Shape::default(),
             shape_domain: None,
             solver: Solver::Auto,
