@@ -2,7 +2,9 @@
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use evld_io::export::{ExportHeader, LookupTable, LutGrid, fastsim, lut_csv_files, lut_xlsx, matlab, python};
+use evld_io::export::{
+    ExportHeader, LookupTable, LutGrid, fastsim, fastsim_by_use, lut_csv_files, lut_xlsx, matlab, python,
+};
 use evld_io::units::rpm_to_radps;
 use evld_io::{OutputSet, read_fit_file};
 use std::path::{Path, PathBuf};
@@ -25,6 +27,26 @@ pub struct ExportArgs {
     /// Torque step of the lookup table's breakpoints [N·m].
     #[arg(long, default_value_t = 5.0)]
     pub grid_step_nm: f64,
+    /// FASTSim: average each power fraction's efficiency over the operating points a
+    /// simulated car visits (`use`, default), or over the envelope's speeds (`envelope`).
+    #[arg(long, value_enum, default_value = "use")]
+    pub weighting: FastsimWeightingArg,
+    /// FASTSim `use`: the car simulated [default: the bundled thesis car, its gear ratio
+    /// lowered when the motor's top speed needs it, as calibrate's cycle check does].
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// FASTSim `use`: the cycle simulated [default: the bundled WLTC class 3b].
+    #[arg(long)]
+    pub cycle: Option<PathBuf>,
+}
+
+/// How the FASTSim curve is averaged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FastsimWeightingArg {
+    /// Over the operating points of a simulated car on a cycle, driving and regenerating.
+    Use,
+    /// Over the envelope's speeds, each alike.
+    Envelope,
 }
 
 /// Where the model goes.
@@ -92,8 +114,14 @@ pub fn run(args: &ExportArgs) -> Result<()> {
             }
         }
         ExportFormat::Fastsim => {
-            let motor = fastsim(&fit.model, &losses)
-                .map_err(|why| anyhow::anyhow!("{}: {why}", args.fit.display()))?;
+            let motor = match args.weighting {
+                FastsimWeightingArg::Envelope => fastsim(&fit.model, &losses),
+                FastsimWeightingArg::Use => {
+                    let (operating, run) = operating_points(args, &fit.model, &losses)?;
+                    fastsim_by_use(&fit.model, &losses, &operating, run)
+                }
+            }
+            .map_err(|why| anyhow::anyhow!("{}: {why}", args.fit.display()))?;
             set.add(&out, motor.yaml(&header).into_bytes());
         }
         ExportFormat::Json => {
@@ -106,4 +134,57 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         crate::say!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// One sample of a run: torque [N·m], shaft speed [rad/s], time weight [s].
+type OperatingPoint = (f64, f64, f64);
+
+/// The samples (torque [N·m], speed [rad/s], time weight [s]) of EV Model 1 driving the car
+/// of `--vehicle` (default: the thesis car, geared for this motor) over `--cycle` (default
+/// WLTC 3b) with the fitted motor, and what was run.
+fn operating_points(
+    args: &ExportArgs,
+    model: &evld_io::FitModel,
+    losses: &evld_fit::FittedLosses,
+) -> Result<(Vec<OperatingPoint>, String)> {
+    use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
+    let cycle_path = or_bundled(args.cycle.as_deref(), WLTC_3B);
+    let cycle =
+        evld_io::read_cycle(&cycle_path).context("reading the cycle of the FASTSim curve's weights")?;
+    let vehicle_path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
+    let mut vehicle =
+        evld_io::read_vehicle(&vehicle_path).context("reading the vehicle of the FASTSim curve's weights")?;
+    let envelope = model.motor_envelope().context("the fitted model's envelope")?;
+    let mut note = String::new();
+    if args.vehicle.is_none()
+        && let Some((adapted, why)) = crate::calibrate::geared_for(&vehicle, &cycle, &envelope)?
+    {
+        vehicle = adapted;
+        note = format!(" ({why})");
+    }
+    let motor = evld_sim::Motor {
+        envelope,
+        losses: evld_sim::MotorLosses::Function(std::sync::Arc::new(losses.clone())),
+    };
+    let trace = evld_sim::simulate(&vehicle, &motor, &cycle, &evld_sim::SimSettings::default())
+        .with_context(|| {
+            format!(
+                "simulating {} for the FASTSim curve's weights (--weighting envelope needs none)",
+                cycle_path.display()
+            )
+        })?;
+    let points = trace
+        .records()
+        .iter()
+        .zip(trace.step_durations_s())
+        .map(|(r, dt)| (r.torque_nm, r.shaft_speed_radps, dt))
+        .collect();
+    let run = format!(
+        "{} on {}, EV Model 1{note}",
+        vehicle.params().name,
+        cycle_path
+            .file_name()
+            .map_or_else(|| cycle_path.display().to_string(), |n| n.to_string_lossy().into_owned())
+    );
+    Ok((points, run))
 }

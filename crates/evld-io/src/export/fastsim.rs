@@ -15,6 +15,18 @@ pub const FASTSIM_POWER_FRACTIONS: [f64; 11] = [0.0, 0.02, 0.04, 0.06, 0.08, 0.1
 /// Speeds the envelope-weighted efficiency averages over.
 const SPEEDS: u32 = 200;
 
+/// How each power fraction's efficiency is averaged.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FastsimWeighting {
+    /// Over the envelope's speeds, each alike ([`fastsim`]).
+    Envelope,
+    /// Over the operating points a simulation visits ([`fastsim_by_use`]).
+    Use {
+        /// What was simulated, for the file's header (e.g. `thesis city car on wltc_class3b`).
+        run: String,
+    },
+}
+
 /// FASTSim's motor fields.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FastsimMotor {
@@ -24,6 +36,10 @@ pub struct FastsimMotor {
     pub mc_pwr_out_perc: Vec<f64>,
     /// Efficiency at each fraction.
     pub mc_eff_map: Vec<f64>,
+    /// How it was averaged.
+    pub weighting: FastsimWeighting,
+    /// Fractions whose bin no operating point reached (their envelope-weighted value).
+    pub unvisited: Vec<f64>,
 }
 
 /// The envelope-weighted efficiency of `losses` at each of FASTSim's power fractions f:
@@ -71,6 +87,86 @@ pub fn fastsim(model: &FitModel, losses: &FittedLosses) -> Result<FastsimMotor, 
         mc_max_kw: peak_w / 1000.0,
         mc_pwr_out_perc: FASTSIM_POWER_FRACTIONS.to_vec(),
         mc_eff_map,
+        weighting: FastsimWeighting::Envelope,
+        unvisited: Vec::new(),
+    })
+}
+
+/// The one efficiency η of a bin whose samples drive `driving_j` and regenerate `regen_j`
+/// [J of shaft work] with a loss of `loss_j` [J], such that FASTSim's books — driving loss
+/// E_d·(1/η − 1), regenerating loss E_r·(1 − η) — give the same loss: the root in (0, 1] of
+/// E_r·η² + (E_d − E_r + L)·η − E_d = 0. A bin only regenerated in, whose loss exceeds its
+/// braking work, has no such root: it takes E_r/(E_r + L).
+fn bin_efficiency(driving_j: f64, regen_j: f64, loss_j: f64) -> f64 {
+    if regen_j <= 0.0 {
+        return driving_j / (driving_j + loss_j);
+    }
+    if driving_j <= 0.0 {
+        let eta = 1.0 - loss_j / regen_j;
+        return if eta > 0.0 { eta } else { regen_j / (regen_j + loss_j) };
+    }
+    let b = driving_j - regen_j + loss_j;
+    (-b + (b * b + 4.0 * regen_j * driving_j).sqrt()) / (2.0 * regen_j)
+}
+
+/// The use-weighted curve: FASTSim runs one efficiency curve of output power at whatever
+/// speed the car turns, so each power fraction's efficiency is taken where a simulated car
+/// uses the motor. `operating` holds the run's samples (torque [N·m], speed [rad/s], time
+/// weight [s]); each sample with power falls in the bin of its nearest fraction of
+/// |P|/P_max, and a bin's efficiency is the one with which FASTSim books the bin's loss
+/// energy, driving and regenerating ([`bin_efficiency`]). A bin no sample reaches takes the
+/// envelope-weighted value ([`fastsim`]), and is listed.
+///
+/// # Errors
+/// As [`fastsim`].
+pub fn fastsim_by_use(
+    model: &FitModel,
+    losses: &FittedLosses,
+    operating: &[(f64, f64, f64)],
+    run: String,
+) -> Result<FastsimMotor, String> {
+    let envelope_curve = fastsim(model, losses)?;
+    let peak_w = envelope_curve.mc_max_kw * 1000.0;
+    let n = FASTSIM_POWER_FRACTIONS.len();
+    // Per bin: driving P·dt, regenerating |P|·dt, loss·dt.
+    let mut sums = vec![[0.0_f64; 3]; n];
+    for &(torque_nm, speed_radps, dt) in operating {
+        let power_w = torque_nm * speed_radps;
+        if power_w.abs() <= 0.0 || dt <= 0.0 {
+            continue;
+        }
+        let fraction = power_w.abs() / peak_w;
+        let bin = (0..n)
+            .min_by(|&a, &b| {
+                (FASTSIM_POWER_FRACTIONS[a] - fraction)
+                    .abs()
+                    .total_cmp(&(FASTSIM_POWER_FRACTIONS[b] - fraction).abs())
+            })
+            .unwrap_or(0);
+        let loss_w = losses.loss_w(torque_nm, speed_radps);
+        sums[bin][usize::from(power_w < 0.0)] += power_w.abs() * dt;
+        sums[bin][2] += loss_w * dt;
+    }
+    let mut unvisited = Vec::new();
+    let mc_eff_map: Vec<f64> = (0..n)
+        .map(|i| {
+            let [driving_j, regen_j, loss_j] = sums[i];
+            if driving_j + regen_j <= 0.0 {
+                unvisited.push(FASTSIM_POWER_FRACTIONS[i]);
+                return envelope_curve.mc_eff_map[i];
+            }
+            bin_efficiency(driving_j, regen_j, loss_j)
+        })
+        .collect();
+    if let Some(bad) = mc_eff_map.iter().find(|e| !(e.is_finite() && **e > 0.0 && **e <= 1.0)) {
+        return Err(format!("an efficiency of the use-weighted FASTSim curve is {bad}, not in (0, 1]"));
+    }
+    Ok(FastsimMotor {
+        mc_max_kw: envelope_curve.mc_max_kw,
+        mc_pwr_out_perc: FASTSIM_POWER_FRACTIONS.to_vec(),
+        mc_eff_map,
+        weighting: FastsimWeighting::Use { run },
+        unvisited,
     })
 }
 
@@ -78,11 +174,33 @@ impl FastsimMotor {
     /// The YAML fragment, with the header and the formula as comments.
     pub fn yaml(&self, header: &ExportHeader) -> String {
         let mut s = String::from(
-            "# FASTSim 2 (fastsim-core RustVehicle) electric machine fields, from the loss model fitted by evld.\n\
-             # mc_eff_map[i] is the envelope-weighted efficiency at output power mc_pwr_out_perc[i]·mc_max_kw:\n\
-             # P/(P + mean loss over the 200 speeds k·w_max/200 at which the envelope can give P); the first\n\
-             # (zero output) takes the value at 1 % of peak power. Paste into the vehicle file.\n",
+            "# FASTSim 2 (fastsim-core RustVehicle) electric machine fields, from the loss model fitted by evld.\n",
         );
+        match &self.weighting {
+            FastsimWeighting::Envelope => s.push_str(
+                "# mc_eff_map[i] is the envelope-weighted efficiency at output power mc_pwr_out_perc[i]·mc_max_kw:\n\
+                 # P/(P + mean loss over the 200 speeds k·w_max/200 and the envelope's own at which the envelope\n\
+                 # can give P); the first (zero output) takes the value at 1 % of peak power.\n",
+            ),
+            FastsimWeighting::Use { run } => {
+                let _ = writeln!(
+                    s,
+                    "# mc_eff_map[i] is the use-weighted efficiency at output power mc_pwr_out_perc[i]·mc_max_kw: the\n\
+                     # operating points evld's simulation of {run} visits, each in the bin of its nearest\n\
+                     # fraction of |P|/P_max, driving and regenerating: the efficiency with which FASTSim books\n\
+                     # (driving loss E_d·(1/eta - 1), regenerating loss E_r·(1 - eta)) give the bin's loss energy."
+                );
+                if !self.unvisited.is_empty() {
+                    let list: Vec<String> = self.unvisited.iter().map(|f| super::number(*f)).collect();
+                    let _ = writeln!(
+                        s,
+                        "# Fractions the run never reached take the envelope-weighted value: {}.",
+                        list.join(", ")
+                    );
+                }
+            }
+        }
+        s.push_str("# Paste into the vehicle file.\n");
         for line in header.lines() {
             let _ = writeln!(s, "# {line}");
         }
@@ -91,5 +209,25 @@ impl FastsimMotor {
         let _ = writeln!(s, "mc_pwr_out_perc: [{}]", list(&self.mc_pwr_out_perc));
         let _ = writeln!(s, "mc_eff_map: [{}]", list(&self.mc_eff_map));
         s
+    }
+}
+
+#[cfg(test)]
+mod use_weighting_tests {
+    use super::bin_efficiency;
+
+    #[test]
+    fn a_bins_efficiency_books_its_loss_as_fastsim_does() {
+        for (driving, regen, loss) in
+            [(1000.0, 0.0, 80.0), (0.0, 1000.0, 60.0), (700.0, 300.0, 90.0), (5.0, 900.0, 400.0)]
+        {
+            let eta: f64 = bin_efficiency(driving, regen, loss);
+            assert!(eta > 0.0 && eta <= 1.0, "{eta}");
+            let booked = driving * (1.0 / eta - 1.0) + regen * (1.0 - eta);
+            assert!((booked - loss).abs() < 1e-9 * loss, "{driving}, {regen}, {loss}: books {booked}");
+        }
+        // Only regenerated in, with more loss than braking work: no such η; P/(P + L).
+        let eta = bin_efficiency(0.0, 100.0, 300.0);
+        assert!((eta - 0.25).abs() < 1e-12);
     }
 }

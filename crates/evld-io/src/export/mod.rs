@@ -7,7 +7,7 @@ mod fastsim;
 mod lut;
 
 pub use code::{matlab, python};
-pub use fastsim::{FASTSIM_POWER_FRACTIONS, FastsimMotor, fastsim};
+pub use fastsim::{FASTSIM_POWER_FRACTIONS, FastsimMotor, FastsimWeighting, fastsim, fastsim_by_use};
 pub use lut::{LookupTable, LutGrid, lut_csv_files, lut_xlsx};
 
 use crate::fit_json::FitFile;
