@@ -1,7 +1,8 @@
-//! Every number physical (issue 23): on every public map, every family with one and two
-//! regions and `--model auto` gives a model whose loss is ≥ 0 on a 200 × 100 grid under its
-//! envelope in both quadrants; simulating with it never reports a motor efficiency of 100 %
-//! or more; every exported table holds loss ≥ 0 and 0 < η ≤ 1; the map's own losses are never
+//! Every number physical (issue 23): on every public map, with and without its envelope, every
+//! family with one and two regions and `--model auto` gives a model whose loss is ≥ 0 on a
+//! 200 × 100 grid under its envelope in both quadrants, and simulating with it (the motor's
+//! map and envelope, the thesis car geared for it, WLTC 3b) never reports a motor efficiency
+//! of 100 % or more; every exported table holds loss ≥ 0 and 0 < η ≤ 1; the map's own losses are never
 //! 0 W off its points and the time there is reported; a fit of one quadrant is mirrored into
 //! the other only with a note, or refused.
 
@@ -100,7 +101,7 @@ fn every_public_fit_is_physical_under_its_envelope_in_both_quadrants() {
                 }
                 a.extend(case.iter().map(|s| (*s).to_owned()));
                 a.extend(args(&["--no-report", "--out", &out.display().to_string()]));
-                jobs.push((a, out));
+                jobs.push((a, out, map.clone(), envelope.clone()));
             }
         }
     }
@@ -110,7 +111,7 @@ fn every_public_fit_is_physical_under_its_envelope_in_both_quadrants() {
     std::thread::scope(|scope| {
         for half in jobs.chunks(jobs.len().div_ceil(2)) {
             scope.spawn(move || {
-                for (a, out) in half {
+                for (a, out, map, envelope) in half {
                     let o = run(a);
                     let err = common::stderr(&o);
                     assert!(!err.contains("panicked"), "{}: {err}", a.join(" "));
@@ -131,12 +132,48 @@ fn every_public_fit_is_physical_under_its_envelope_in_both_quadrants() {
                             .unwrap()
                             .push(format!("{}: {loss} W at {t} N·m, {w} rad/s", a.join(" ")));
                     }
+                    // Simulated with the motor, the model never reaches 100 %.
+                    let fit = out.join("fit.json");
+                    let car = geared_car(&fit, out);
+                    let sim = out.join("sim");
+                    let mut s = args(&["simulate", "--motor", &map.display().to_string()]);
+                    if let Some(env) = envelope {
+                        s.extend(["--envelope".to_owned(), env.display().to_string()]);
+                    }
+                    s.extend(args(&[
+                        "--losses",
+                        &fit.display().to_string(),
+                        "--vehicle",
+                        &car.display().to_string(),
+                        "--no-report",
+                        "--out",
+                        &sim.display().to_string(),
+                    ]));
+                    let o = run(&s);
+                    if !o.status.success() {
+                        failures_ref.lock().unwrap().push(format!("{}: {}", s.join(" "), common::stderr(&o)));
+                        continue;
+                    }
+                    let summary: serde_json::Value =
+                        serde_json::from_str(&std::fs::read_to_string(sim.join("summary.json")).unwrap())
+                            .unwrap();
+                    let eta = summary_figure(&summary, "max_efficiency_pct");
+                    if !(eta > 0.0 && eta < 100.0) {
+                        failures_ref
+                            .lock()
+                            .unwrap()
+                            .push(format!("{}: max motor efficiency {eta} %", a.join(" ")));
+                    }
                 }
             });
         }
     });
     let failures = failures.into_inner().unwrap();
-    assert!(failures.is_empty(), "negative losses under the envelope:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "negative losses or efficiencies of 100 % or more:\n{}",
+        failures.join("\n")
+    );
     assert!(fitted.into_inner() > jobs.len() * 3 / 4, "too few fits succeeded");
 }
 
