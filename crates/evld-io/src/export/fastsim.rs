@@ -40,6 +40,9 @@ pub struct FastsimMotor {
     pub weighting: FastsimWeighting,
     /// Fractions whose bin no operating point reached (their envelope-weighted value).
     pub unvisited: Vec<f64>,
+    /// With use weighting, one curve per direction for FASTSim 3, which looks the efficiency
+    /// up at the signed power fraction: (driving, regenerating), each at every fraction.
+    pub by_direction: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// The envelope-weighted efficiency of `losses` at each of FASTSim's power fractions f:
@@ -89,6 +92,7 @@ pub fn fastsim(model: &FitModel, losses: &FittedLosses) -> Result<FastsimMotor, 
         mc_eff_map,
         weighting: FastsimWeighting::Envelope,
         unvisited: Vec::new(),
+        by_direction: None,
     })
 }
 
@@ -107,6 +111,21 @@ fn bin_efficiency(driving_j: f64, regen_j: f64, loss_j: f64) -> f64 {
     }
     let b = driving_j - regen_j + loss_j;
     (-b + (b * b + 4.0 * regen_j * driving_j).sqrt()) / (2.0 * regen_j)
+}
+
+/// The curve with |f|/η strictly increasing in |f|, as FASTSim 3 needs to invert it (the input
+/// power at an output): from full power down, an efficiency below η_{i+1}·f_i/f_{i+1} — a
+/// low-power bin where the loss is most of the power — is raised to just above it. Bins of
+/// little energy; the first (f = 0) is left as it is.
+fn invertible(mut curve: Vec<f64>) -> Vec<f64> {
+    let f = FASTSIM_POWER_FRACTIONS;
+    for i in (1..curve.len() - 1).rev() {
+        let floor = curve[i + 1] * f[i] / f[i + 1] * (1.0 + 1e-6);
+        if curve[i] <= floor {
+            curve[i] = floor.min(1.0);
+        }
+    }
+    curve
 }
 
 /// The use-weighted curve: FASTSim runs one efficiency curve of output power at whatever
@@ -128,8 +147,8 @@ pub fn fastsim_by_use(
     let envelope_curve = fastsim(model, losses)?;
     let peak_w = envelope_curve.mc_max_kw * 1000.0;
     let n = FASTSIM_POWER_FRACTIONS.len();
-    // Per bin: driving P·dt, regenerating |P|·dt, loss·dt.
-    let mut sums = vec![[0.0_f64; 3]; n];
+    // Per bin: driving P·dt, regenerating |P|·dt, loss·dt, driving loss·dt, regenerating loss·dt.
+    let mut sums = vec![[0.0_f64; 5]; n];
     for &(torque_nm, speed_radps, dt) in operating {
         let power_w = torque_nm * speed_radps;
         if power_w.abs() <= 0.0 || dt <= 0.0 {
@@ -144,13 +163,15 @@ pub fn fastsim_by_use(
             })
             .unwrap_or(0);
         let loss_w = losses.loss_w(torque_nm, speed_radps);
-        sums[bin][usize::from(power_w < 0.0)] += power_w.abs() * dt;
+        let regenerating = usize::from(power_w < 0.0);
+        sums[bin][regenerating] += power_w.abs() * dt;
         sums[bin][2] += loss_w * dt;
+        sums[bin][3 + regenerating] += loss_w * dt;
     }
     let mut unvisited = Vec::new();
     let mc_eff_map: Vec<f64> = (0..n)
         .map(|i| {
-            let [driving_j, regen_j, loss_j] = sums[i];
+            let [driving_j, regen_j, loss_j, _, _] = sums[i];
             if driving_j + regen_j <= 0.0 {
                 unvisited.push(FASTSIM_POWER_FRACTIONS[i]);
                 return envelope_curve.mc_eff_map[i];
@@ -158,8 +179,27 @@ pub fn fastsim_by_use(
             bin_efficiency(driving_j, regen_j, loss_j)
         })
         .collect();
-    if let Some(bad) = mc_eff_map.iter().find(|e| !(e.is_finite() && **e > 0.0 && **e <= 1.0)) {
-        return Err(format!("an efficiency of the use-weighted FASTSim curve is {bad}, not in (0, 1]"));
+    // One direction at a time: a bin the run does not use in that direction takes the
+    // combined value.
+    let direction = |d: usize| -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let (work, loss) = (sums[i][d], sums[i][3 + d]);
+                if work <= 0.0 {
+                    mc_eff_map[i]
+                } else if d == 0 {
+                    bin_efficiency(work, 0.0, loss)
+                } else {
+                    bin_efficiency(0.0, work, loss)
+                }
+            })
+            .collect()
+    };
+    let by_direction = (invertible(direction(0)), invertible(direction(1)));
+    for curve in [&mc_eff_map, &by_direction.0, &by_direction.1] {
+        if let Some(bad) = curve.iter().find(|e| !(e.is_finite() && **e > 0.0 && **e <= 1.0)) {
+            return Err(format!("an efficiency of the use-weighted FASTSim curve is {bad}, not in (0, 1]"));
+        }
     }
     Ok(FastsimMotor {
         mc_max_kw: envelope_curve.mc_max_kw,
@@ -167,6 +207,7 @@ pub fn fastsim_by_use(
         mc_eff_map,
         weighting: FastsimWeighting::Use { run },
         unvisited,
+        by_direction: Some(by_direction),
     })
 }
 
@@ -208,6 +249,24 @@ impl FastsimMotor {
         let _ = writeln!(s, "mc_max_kw: {}", super::number(self.mc_max_kw));
         let _ = writeln!(s, "mc_pwr_out_perc: [{}]", list(&self.mc_pwr_out_perc));
         let _ = writeln!(s, "mc_eff_map: [{}]", list(&self.mc_eff_map));
+        if let Some((driving, regenerating)) = &self.by_direction {
+            s.push_str(
+                "# FASTSim 3 (ElectricMachine.eff_interp_achieved) looks the efficiency up at the signed output-power\n\
+                 # fraction: the same run's curve per direction, regenerating at negative fractions, driving at positive;\n\
+                 # a low-power efficiency is raised where |f|/eta would not rise with |f| (FASTSim inverts the curve).\n",
+            );
+            let grid: Vec<f64> = self
+                .mc_pwr_out_perc
+                .iter()
+                .skip(1)
+                .rev()
+                .map(|f| -f)
+                .chain(self.mc_pwr_out_perc.iter().copied())
+                .collect();
+            let values: Vec<f64> = regenerating.iter().skip(1).rev().chain(driving.iter()).copied().collect();
+            let _ = writeln!(s, "fastsim3_pwr_out_frac: [{}]", list(&grid));
+            let _ = writeln!(s, "fastsim3_eff: [{}]", list(&values));
+        }
         s
     }
 }
