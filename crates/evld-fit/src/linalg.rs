@@ -323,12 +323,7 @@ pub fn equality_constrained_lstsq(
     let (null, svd) = if k == 0 {
         (Mat::from_fn(f, f, |i, j| if i == j { 1.0 } else { 0.0 }), None)
     } else {
-        let svd = e_f
-            .svd()
-            .map_err(|e| FitError::LinearAlgebra(format!("SVD of the constraints failed: {e:?}")))?;
-        let s = svd.S().column_vector();
-        let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0, f64::max);
-        let r_e = (0..s.nrows()).filter(|&i| s[i] > 1e-12 * smax.max(1e-300)).count();
+        let (svd, r_e) = constraint_svd(&e_f)?;
         let v = svd.V();
         (Mat::from_fn(f, f - r_e, |i, j| v[(i, r_e + j)]), Some((svd, r_e)))
     };
@@ -361,6 +356,17 @@ pub fn equality_constrained_lstsq(
     Ok((x, lambda))
 }
 
+/// The SVD of the active constraints E_F and their numerical rank (singular values above
+/// 1e-12 of the largest).
+fn constraint_svd(e_f: &Mat<f64>) -> Result<(faer::linalg::solvers::Svd<f64>, usize), FitError> {
+    let svd =
+        e_f.svd().map_err(|e| FitError::LinearAlgebra(format!("SVD of the constraints failed: {e:?}")))?;
+    let s = svd.S().column_vector();
+    let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0, f64::max);
+    let r_e = (0..s.nrows()).filter(|&i| s[i] > 1e-12 * smax.max(1e-300)).count();
+    Ok((svd, r_e))
+}
+
 /// min ‖R_F·x_F − z‖ over the coefficients `free` (the others 0) subject to E_F·x_F = rhs:
 /// x = x_p + N·y with x_p the minimum-norm solution of the constraints (by the SVD of E_F)
 /// and N its null space, y the least squares of R_F·N·y = z − R_F·x_p (Householder QR).
@@ -383,12 +389,8 @@ pub fn affine_constrained_lstsq(
         Mat::from_fn(f, f, |i, j| if i == j { 1.0 } else { 0.0 })
     } else {
         let e_f = Mat::from_fn(k, f, |i, j| e[(i, free[j])]);
-        let svd = e_f
-            .svd()
-            .map_err(|e| FitError::LinearAlgebra(format!("SVD of the constraints failed: {e:?}")))?;
+        let (svd, r_e) = constraint_svd(&e_f)?;
         let s = svd.S().column_vector();
-        let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0, f64::max);
-        let r_e = (0..s.nrows()).filter(|&i| s[i] > 1e-12 * smax.max(1e-300)).count();
         let (u, v) = (svd.U(), svd.V());
         for i in 0..r_e {
             let c = (0..k).map(|l| u[(l, i)] * rhs[l]).sum::<f64>() / s[i];
