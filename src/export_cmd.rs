@@ -157,7 +157,7 @@ fn operating_points(
     let envelope = model.motor_envelope().context("the fitted model's envelope")?;
     let mut note = String::new();
     if args.vehicle.is_none()
-        && let Some((adapted, why)) = crate::calibrate::geared_for(&vehicle, &cycle, &envelope)?
+        && let Some((adapted, why)) = crate::gearing::geared_for(&vehicle, &cycle, &envelope)?
     {
         vehicle = adapted;
         note = format!(" ({why})");

@@ -9,6 +9,7 @@ mod cli_settings;
 mod commit;
 mod data;
 mod export_cmd;
+mod gearing;
 mod simulate;
 mod standin_cmd;
 mod text_table;

@@ -6,7 +6,6 @@ mod model;
 mod outputs;
 mod report;
 mod run;
-pub(crate) use run::geared_for;
 
 use crate::cli::CalibrateArgs;
 use crate::data::STANDIN_MAP;

@@ -43,7 +43,9 @@ pub(crate) fn cycle_check(
         skipped: None,
         energy_deviation_frac: None,
     };
-    if !user_vehicle && let Some((adapted, note)) = super::run::geared_for(&vehicle, &cycle, &run.envelope)? {
+    if !user_vehicle
+        && let Some((adapted, note)) = crate::gearing::geared_for(&vehicle, &cycle, &run.envelope)?
+    {
         vehicle = adapted;
         let note = format!("cycle check: {note}");
         eprintln!("note: {note}");
