@@ -9,7 +9,7 @@
 //! mirrored from the other, and a shape the constraints could not certify.
 //! [`cycle_check_caveat`] adds the cycle check's energy beyond ±5 % of the map's.
 
-use crate::calibrate::Calibration;
+use crate::calibrate::{Calibration, distinct};
 use crate::sem::{LossMap, Quadrants, efficiency_from_loss};
 use crate::shape::ShapeDomain;
 use evld_sim::Interpolation;
@@ -162,12 +162,6 @@ pub fn cycle_check_caveat(model_energy_j: f64, map_energy_j: f64) -> Option<Cave
             ),
         )
     })
-}
-
-fn distinct(mut values: Vec<f64>) -> usize {
-    values.sort_by(f64::total_cmp);
-    values.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-12));
-    values.len()
 }
 
 fn few_distinct(fit: &Calibration, loss_map: &LossMap, out: &mut Vec<Caveat>) {

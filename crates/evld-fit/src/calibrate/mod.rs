@@ -15,6 +15,7 @@ pub use cross_check::cross_check_objectives;
 pub use grid::FittedGrid;
 pub use result::{Calibration, Diagnostics, FittedPoint, Reduction, RegionFit, SolvePath};
 pub use settings::{FitSettings, RegionKind, Solver, Weighting};
+pub(crate) use statistics::distinct;
 
 use crate::basis::LossBasis;
 use crate::error::FitError;
@@ -81,7 +82,7 @@ pub fn calibrate(
     // constraint grid (or, when it meets them all, on the check grid), add them, solve again.
     let mut active: Vec<Requirement> = Vec::new();
     let mut rounds = 1;
-    let (solution, path, problem) = loop {
+    let (solution, path, problem, checked) = loop {
         let problem = with_requirements(problem.clone(), &active, basis, settings.regions, &scale, margin_w);
         let certified = match settings.solver {
             Solver::Auto => certified_from(&problem, vec![false; n_regions_m])?,
@@ -96,14 +97,19 @@ pub fn calibrate(
         };
         let c: Vec<f64> = solution.x.iter().zip(&scale).map(|(x, d)| x * d).collect();
         let mut broken: Vec<Requirement> = grid.iter().filter(|r| fails(r, &c)).copied().collect();
+        // The check grid's verdict on this solution, kept for the certificate when it is final.
+        let mut checked = None;
         if broken.is_empty()
             && let Some(d) = &domain
         {
-            broken = shape::check(settings.shape, d, basis, settings.regions, &c, tolerance_w, margin_w).1;
+            let (measured, failing) =
+                shape::check(settings.shape, d, basis, settings.regions, &c, tolerance_w, margin_w);
+            broken.clone_from(&failing);
+            checked = Some((measured, failing));
         }
         broken.retain(|r| !active.contains(r));
         if broken.is_empty() || rounds == MAX_ROUNDS {
-            break (solution, path, problem);
+            break (solution, path, problem, checked);
         }
         active.extend(broken);
         rounds += 1;
@@ -183,15 +189,9 @@ pub fn calibrate(
     }
     let certificate = match &domain {
         Some(d) => {
-            let (measured, failing) = shape::check(
-                settings.shape,
-                d,
-                basis,
-                settings.regions,
-                &coefficients,
-                tolerance_w,
-                margin_w,
-            );
+            let (measured, failing) = checked.unwrap_or_else(|| {
+                shape::check(settings.shape, d, basis, settings.regions, &coefficients, tolerance_w, margin_w)
+            });
             let refined = |n: usize| (n - 1) * shape::CHECK_REFINEMENT + 1;
             ShapeCertificate {
                 shape: settings.shape,
