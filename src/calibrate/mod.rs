@@ -6,6 +6,7 @@ mod model;
 mod outputs;
 mod report;
 mod run;
+mod verdict;
 
 use crate::cli::CalibrateArgs;
 use crate::data::STANDIN_MAP;
@@ -324,8 +325,7 @@ pub(crate) fn calibrate_one(
             eprintln!("warning: {}", c.text);
             searches.fit_caveats.push(c);
         }
-        report.warnings.extend(searches.caveats.iter().cloned());
-        report.warnings.extend(searches.fit_caveats.iter().map(|c| c.text.clone()));
+        report.verdict = verdict::verdict(&run, &fit, &searches, &check);
         Some((report, check))
     };
     let mut json =

@@ -49,8 +49,29 @@ pub(crate) fn fit_model(
         let candidates =
             evld_fit::auto_candidates(&region_counts, run.iron_exponent, &run.envelope, &run.settings);
         let selection = SelectionSettings { folds: args.folds.unwrap_or(5), ..SelectionSettings::default() };
-        let (scores, chosen, fit) = select(&run.loss_map, &candidates, &selection)?;
-        searches.caveats = model_caveats(&fit, Some((&scores, chosen)));
+        let (scores, chosen, fit) = match select(&run.loss_map, &candidates, &selection) {
+            Ok(selected) => selected,
+            // As for one family below: the envelope's own boundary leaves a region no
+            // candidate can fit (a coarse map): the one-region candidates, said so.
+            Err(evld_fit::FitError::TooFewPoints { .. } | evld_fit::FitError::Unidentifiable { .. })
+                if region_counts == [two] && args.base_speed_rpm.is_none() =>
+            {
+                let one = evld_fit::auto_candidates(
+                    &[Regions::One],
+                    run.iron_exponent,
+                    &run.envelope,
+                    &run.settings,
+                );
+                let selected = select(&run.loss_map, &one, &selection)?;
+                searches.caveats.push(format!(
+                    "--regions 2 cannot be fitted on this map by any candidate ({}): chosen among one-region models",
+                    split_counts(run, two)
+                ));
+                selected
+            }
+            Err(e) => return Err(e),
+        };
+        searches.caveats.extend(model_caveats(&fit, Some((&scores, chosen))));
         searches.selection = Some((scores, chosen));
         searches.folds = Some(selection.folds);
         return Ok((fit, searches));
@@ -91,6 +112,29 @@ pub(crate) fn fit_model(
     };
     searches.caveats.extend(model_caveats(&fit, None));
     Ok((fit, searches))
+}
+
+/// How a two-region split divides the points: distinct speeds on each side.
+fn split_counts(run: &CalibrationRun, two: Regions) -> String {
+    let Regions::Two { base_speed_radps, .. } = two else { return String::new() };
+    let speeds = |below: bool| {
+        let mut s: Vec<f64> = run
+            .loss_map
+            .points
+            .iter()
+            .map(|p| p.shaft_speed_radps)
+            .filter(|&w| (w <= base_speed_radps) == below)
+            .collect();
+        s.sort_by(f64::total_cmp);
+        s.dedup();
+        s.len()
+    };
+    format!(
+        "the base speed {:.0} rpm leaves {} distinct speeds at or below it and {} above",
+        evld_io::units::radps_to_rpm(base_speed_radps),
+        speeds(true),
+        speeds(false)
+    )
 }
 
 /// Caveats of the model choice: a tie, and for a model with free-signed coefficients (poly3,

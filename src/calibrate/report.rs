@@ -275,9 +275,6 @@ pub(crate) fn build(
         .collect();
     let (check, record) = cycle_check(run, fit, cycle, vehicle)?;
     let (efficiency_field, loss_field) = fitted_fields(run, fit);
-    let skipped = record.skipped.clone();
-    let mut warnings = run.warnings.clone();
-    warnings.extend(skipped.map(|why| format!("the cycle check was skipped: {why}")));
     Ok((
         CalibrateReport {
             title: file_name(&run.map_path),
@@ -294,7 +291,7 @@ pub(crate) fn build(
             statistics,
             diagnostics,
             cycle_check: Some(check),
-            warnings,
+            verdict: evld_report::Verdict::default(),
             points,
             efficiency_field,
             loss_field,

@@ -28,6 +28,8 @@ pub(crate) struct SimInputs {
     pub thesis_setup: bool,
     /// Where the losses come from: `coefficients`, `fit.json` or `map`.
     pub losses_source: &'static str,
+    /// What the inputs' reading warned about (printed as it happened; the report repeats it).
+    pub warnings: Vec<String>,
 }
 
 impl SimInputs {
@@ -39,7 +41,8 @@ impl SimInputs {
         let cycle = read_cycle(&cycle_path).context("reading the driving cycle")?;
         let vehicle = read_vehicle(&vehicle_path).context("reading the vehicle")?;
         let (envelope, envelope_source) = load_envelope(&motor_path, args.envelope.as_deref())?;
-        let (losses, losses_source) = motor_losses(args, &motor_path)?;
+        let mut warnings = Vec::new();
+        let (losses, losses_source) = motor_losses(args, &motor_path, &mut warnings)?;
         let settings = SimSettings::from(args);
         let motor = Motor { envelope, losses };
         let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
@@ -62,6 +65,7 @@ impl SimInputs {
             gains,
             thesis_setup,
             losses_source,
+            warnings,
         })
     }
 
@@ -166,7 +170,11 @@ pub(crate) fn load_envelope(motor_path: &Path, envelope: Option<&Path>) -> Resul
 
 /// The losses `--losses` names (a fit.json, `map`, four coefficients), or by default the
 /// `--motor` map's own (the thesis's model without `--motor`), and which source that is.
-fn motor_losses(args: &SimulateArgs, motor_path: &Path) -> Result<(MotorLosses, &'static str)> {
+fn motor_losses(
+    args: &SimulateArgs,
+    motor_path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<(MotorLosses, &'static str)> {
     let spec = match (&args.losses, &args.motor) {
         (Some(spec), _) => spec.trim().to_owned(),
         (None, Some(_)) => "map".to_owned(),
@@ -195,9 +203,11 @@ fn motor_losses(args: &SimulateArgs, motor_path: &Path) -> Result<(MotorLosses, 
                     "--losses {spec}: the model was fitted on {fitted_on} points only and says nothing measured about {other}; refit with both quadrants, or give --on-missing-quadrant mirror to take the {other} loss at −T as the {fitted_on} loss at T"
                 );
             }
-            eprintln!(
-                "warning: --losses {spec} was fitted on {fitted_on} points only: the {other} losses are its mirror image (loss at −T = loss at T, ADVISOR's convention; --on-missing-quadrant error refuses)"
+            let warning = format!(
+                "--losses {spec} was fitted on {fitted_on} points only: the {other} losses are its mirror image (loss at −T = loss at T, ADVISOR's convention; --on-missing-quadrant error refuses)"
             );
+            eprintln!("warning: {warning}");
+            warnings.push(warning);
         }
         return Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"));
     }

@@ -3,6 +3,7 @@
 mod inputs;
 mod report;
 mod summary;
+mod verdict;
 
 pub(crate) use inputs::load_envelope;
 

@@ -123,7 +123,9 @@ pub(crate) fn report(
         .collect();
     lines.sort_by(|a, b| a.0.total_cmp(&b.0));
     lines.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+    let breakdown = EnergyBreakdown::of(trace);
     SimulateReport {
+        verdict: super::verdict::verdict(inputs, summary, &breakdown, check, coverage),
         trace: trace_table(check),
         title: format!(
             "EV Model {} on {}, {}",
@@ -145,7 +147,7 @@ pub(crate) fn report(
             .map(|(&w, &t)| (radps_to_rpm(w), t))
             .collect(),
         efficiency_field: efficiency_field(inputs),
-        energy: energy_budget(&EnergyBreakdown::of(trace)),
+        energy: energy_budget(&breakdown),
     }
 }
 

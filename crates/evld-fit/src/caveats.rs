@@ -71,6 +71,59 @@ impl Caveat {
     fn new(kind: CaveatKind, value: f64, text: String) -> Self {
         Self { kind, value, text }
     }
+
+    /// What a user can do about it, for `fit` (its region count and family change the advice:
+    /// `--regions 2` is not suggested to a two-region fit). `chosen_by_auto`: the family was
+    /// chosen by `--model auto`, which then is not suggested either.
+    pub fn action(&self, fit: &Calibration, chosen_by_auto: bool) -> String {
+        let one_region = fit.regions.len() == 1;
+        let richer = match (chosen_by_auto, one_region) {
+            (false, true) => "try `--model auto` (every family, cross-validated) or `--regions 2`",
+            (false, false) => "try `--model auto` (every family, cross-validated)",
+            (true, true) => "try `--regions 2`, or `--model custom --terms` with the missing term",
+            (true, false) => "`--model custom --terms` with the missing term, or more measured speeds",
+        };
+        match self.kind {
+            CaveatKind::PoorFit | CaveatKind::StructuredResiduals => richer.to_owned(),
+            CaveatKind::CycleCheck => {
+                "`--weights cycle` fits the points the cycle uses hardest; check the residual map where the cycle runs"
+                    .to_owned()
+            }
+            CaveatKind::CoefficientUncertain if chosen_by_auto => {
+                "the data cannot tell the term from 0: read it as small, not as measured; more measured speeds and torques pin it"
+                    .to_owned()
+            }
+            CaveatKind::CoefficientUncertain => {
+                "the data cannot tell the term from 0: a family without it may fit as well (compare with `--model auto`), or measure more speeds and torques"
+                    .to_owned()
+            }
+            CaveatKind::BoundActive => {
+                "the map shows no loss of that form: read the term as absent, or fit a family without it".to_owned()
+            }
+            CaveatKind::FewDistinct if one_region => {
+                "measure more speeds and torques, or fit a family with fewer terms".to_owned()
+            }
+            CaveatKind::FewDistinct => {
+                "fit one region (`--regions 1`), or measure more speeds and torques on that side of the base speed"
+                    .to_owned()
+            }
+            CaveatKind::PeakEfficiency => format!(
+                "compare the measured and fitted maps' peaks; {}",
+                if one_region { "`--regions 2` lets each region have its own" } else { "a richer family may place it" }
+            ),
+            CaveatKind::Extrapolated => {
+                "trust the model inside the measured points only (hatched in the report's maps), or measure the rest"
+                    .to_owned()
+            }
+            CaveatKind::MirroredQuadrant => {
+                "give generating points if the motor regenerates; braking energy is otherwise the motoring map's mirror"
+                    .to_owned()
+            }
+            CaveatKind::ShapeNotCertified => {
+                "use a physically signed family (`--model thesis`) or `--shape nonnegative`".to_owned()
+            }
+        }
+    }
 }
 
 /// The caveats of `fit` on `loss_map`, under `domain` (the envelope it will be used in).

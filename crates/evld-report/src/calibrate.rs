@@ -46,6 +46,8 @@ pub struct ModelGrid {
 pub struct CalibrateReport {
     /// Page title (the map's file name).
     pub title: String,
+    /// The answer the page opens with: the model, its coefficients, how good, the caveats.
+    pub verdict: crate::Verdict,
     /// What the figures' titles name: the map and the model (`pm25.csv, thesis, 2 regions`).
     pub subject: String,
     /// Inputs, versions and settings.
@@ -60,8 +62,6 @@ pub struct CalibrateReport {
     pub diagnostics: Table,
     /// Cycle check (map vs fitted model).
     pub cycle_check: Option<Table>,
-    /// Warnings about the input.
-    pub warnings: Vec<String>,
     /// The map points.
     pub points: Vec<FitPoint>,
     /// The fitted model's efficiency [%] on a fine regular grid over the envelope's

@@ -1,6 +1,7 @@
 //! Self-contained HTML pages: relative links to the PNGs beside them, no script, no network.
 
 use crate::table::Table;
+use crate::verdict::Verdict;
 use std::fmt::Write as _;
 
 /// Escape text for HTML.
@@ -22,16 +23,28 @@ pub fn escape(text: &str) -> String {
 /// The bundled font, for a page that has it beside it.
 const FONT_FACE: &str = "@font-face{font-family:'DejaVu Sans';src:url('DejaVuSans.ttf') format('truetype')}";
 
+/// The narrowest a figure is shown [px]: on a narrower screen it scrolls in its box. At this
+/// width the figures' smallest text (`style::MIN_FONT_SIZE_PX` of 1600 px) is 11 px.
+pub const FIGURE_MIN_WIDTH_PX: u32 = 680;
+
 const STYLE: &str = "body{font-family:'DejaVu Sans',sans-serif;margin:2em auto;max-width:1700px;color:#222;padding:0 1em;line-height:1.4}\
 h1{font-size:1.6em}h2{font-size:1.25em;margin-top:1.6em;border-bottom:1px solid #ccc}\
 .scroll{overflow-x:auto;max-width:100%}\
 table{border-collapse:collapse;margin:.6em 0 1.2em}caption{text-align:left;font-weight:bold;padding:.3em 0}\
 td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left}td.n{text-align:right;white-space:nowrap}td.w{overflow-wrap:anywhere}\
 th{background:#f2f2f2}figure{margin:1.2em 0}img{max-width:100%;height:auto;border:1px solid #ddd}\
-figcaption{color:#555;margin-top:.3em}.warn{color:#8a4b00}p,h1,h2,figcaption,dd{overflow-wrap:break-word}dt{font-weight:bold;float:left;clear:left;width:9em}dd{margin-left:10em}\
+figure.table{margin:.6em 0 1.2em}figure.table figcaption{font-weight:bold;color:#222;margin:0 0 .3em}figure.table table{margin:0}\
+.figbox{overflow-x:auto;max-width:100%}.figbox img{min-width:680px}\
+figcaption{color:#555;margin-top:.3em}.warn{color:#8a4b00}\
+.verdict{border:2px solid #0072b2;background:#f5f9fc;padding:.2em 1.2em .8em;margin:1em 0 1.6em}\
+.verdict h2{border:none;margin-top:.4em}.verdict h3{font-size:1.05em;margin:.8em 0 .2em}\
+.verdict .headline{font-size:1.15em;font-weight:bold;overflow-wrap:anywhere}.verdict table{background:#fff}\
+.verdict th[scope=row]{font-weight:normal;text-align:left}\
+ul.caveats{padding-left:1.2em;margin:.2em 0;overflow-wrap:anywhere}ul.caveats li{margin:.45em 0}ul.caveats .action{color:#333}\
+.ok{color:#1b6e3a}p,h1,h2,figcaption,dd{overflow-wrap:break-word}dt{font-weight:bold;float:left;clear:left;width:9em}dd{margin-left:10em}\
 @media print{@page{size:auto;margin:15mm}body{max-width:none;margin:0;padding:0}\
 figure,table,.scroll,dl{break-inside:avoid;page-break-inside:avoid}h2{break-after:avoid;page-break-after:avoid}\
-figcaption,caption{break-before:avoid}.scroll{overflow:visible}a[href$='.svg']{display:none}}";
+figure:not(.table) figcaption{break-before:avoid}.scroll,.figbox{overflow:visible}.figbox img{min-width:0}a[href$='.svg']{display:none}}";
 
 /// A cell that reads as a number (digits, signs, exponent, %, ±, /): it must not wrap.
 fn is_number_like(cell: &str) -> bool {
@@ -62,25 +75,51 @@ impl Page {
         let _ = writeln!(self.body, "<h2>{}</h2>", escape(text));
     }
 
-    /// A paragraph.
-    pub fn paragraph(&mut self, text: &str, class: Option<&str>) {
-        match class {
-            Some(c) => {
-                let _ = writeln!(self.body, "<p class=\"{c}\">{}</p>", escape(text));
+    /// The verdict, as the page's first section (`<section class="verdict">`).
+    pub fn verdict(&mut self, v: &Verdict) {
+        self.body.push_str("<section class=\"verdict\">\n<h2>Verdict</h2>\n");
+        let _ = writeln!(self.body, "<p class=\"headline\">{}</p>", escape(&v.headline));
+        if !v.facts.is_empty() {
+            self.body.push_str("<div class=\"scroll\"><table class=\"facts\">\n");
+            for (quantity, value) in &v.facts {
+                let class = if is_number_like(value) { " class=\"n\"" } else { "" };
+                let _ = writeln!(
+                    self.body,
+                    "<tr><th scope=\"row\">{}</th><td{class}>{}</td></tr>",
+                    escape(quantity),
+                    escape(value)
+                );
             }
-            None => {
-                let _ = writeln!(self.body, "<p>{}</p>", escape(text));
-            }
+            self.body.push_str("</table></div>\n");
         }
+        if let Some(t) = &v.table {
+            self.table(t);
+        }
+        if v.caveats.is_empty() {
+            self.body.push_str("<p class=\"ok\">No caveats: nothing found that limits this answer.</p>\n");
+        } else {
+            let _ = writeln!(self.body, "<h3>Caveats ({})</h3>\n<ul class=\"caveats\">", v.caveats.len());
+            for c in &v.caveats {
+                let _ = write!(self.body, "<li class=\"warn\"><span class=\"warn\">{}</span>", escape(&c.text));
+                if !c.action.is_empty() {
+                    let _ = write!(self.body, "<br><span class=\"action\">What to do: {}</span>", escape(&c.action));
+                }
+                self.body.push_str("</li>\n");
+            }
+            self.body.push_str("</ul>\n");
+        }
+        self.body.push_str("</section>\n");
     }
 
     /// A table.
     pub fn table(&mut self, t: &Table) {
-        // A wide table scrolls inside its box on a narrow screen.
-        let _ = writeln!(self.body, "<div class=\"scroll\"><table>");
+        // A wide table scrolls inside its box on a narrow screen; its caption stays outside
+        // that box, so that it wraps to the page's width instead of being cut.
+        self.body.push_str("<figure class=\"table\">");
         if !t.caption.is_empty() {
-            let _ = writeln!(self.body, "<caption>{}</caption>", escape(&t.caption));
+            let _ = write!(self.body, "<figcaption>{}</figcaption>", escape(&t.caption));
         }
+        let _ = writeln!(self.body, "<div class=\"scroll\"><table>");
         if !t.header.is_empty() {
             self.body.push_str("<tr>");
             for h in &t.header {
@@ -105,7 +144,7 @@ impl Page {
             }
             self.body.push_str("</tr>\n");
         }
-        let _ = writeln!(self.body, "</table></div>");
+        let _ = writeln!(self.body, "</table></div></figure>");
     }
 
     /// The abbreviations used on the page, each defined once.
@@ -122,7 +161,7 @@ impl Page {
     pub fn figure(&mut self, file: &str, svg: &str, caption: &str) {
         let _ = writeln!(
             self.body,
-            "<figure><img src=\"{f}\" alt=\"{c}\" width=\"1600\" height=\"1000\"><figcaption>{c} <a href=\"{s}\">(SVG)</a></figcaption></figure>",
+            "<figure><div class=\"figbox\"><img src=\"{f}\" alt=\"{c}\" width=\"1600\" height=\"1000\"></div><figcaption>{c} <a href=\"{s}\">(SVG)</a></figcaption></figure>",
             f = escape(file),
             s = escape(svg),
             c = escape(caption)
@@ -138,5 +177,17 @@ impl Page {
             b = self.body,
             v = env!("CARGO_PKG_VERSION")
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_style_holds_figures_to_their_minimum_width() {
+        assert!(STYLE.contains(&format!(".figbox img{{min-width:{FIGURE_MIN_WIDTH_PX}px}}")));
+        let smallest = crate::style::MIN_FONT_SIZE_PX * f64::from(FIGURE_MIN_WIDTH_PX) / 1600.0;
+        assert!(smallest >= 11.0, "{smallest} px");
     }
 }

@@ -33,14 +33,17 @@ mod simulate_data;
 mod simulate_extra;
 mod style;
 mod table;
+mod verdict;
 
 pub use calibrate::{CalibrateFigure, CalibrateReport, FitPoint, ModelGrid};
 pub use error::ReportError;
 pub use field::Field;
+pub use html::FIGURE_MIN_WIDTH_PX;
 pub use simulate::SimulateFigure;
 pub use simulate_data::{EnergyBudget, SimSeries, SimulateReport};
 pub use style::MIN_FONT_SIZE_PX;
 pub use table::Table;
+pub use verdict::{Caveat, Verdict};
 
 /// A report's files: (file name, bytes), `index.html` last.
 pub type ReportFiles = Vec<(String, Vec<u8>)>;
@@ -55,27 +58,27 @@ pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportE
     }
     push_font(&mut files);
     let mut page = html::Page::new(&format!("Loss-model calibration: {}", report.title));
-    page.table(&report.header);
-    page.table(&report.counts);
-    for w in &report.warnings {
-        page.paragraph(&format!("Warning: {w}"), Some("warn"));
-    }
-    if let Some(selection) = &report.selection {
-        page.heading("Model selection");
-        page.table(selection);
-    }
-    page.heading("Coefficients");
-    page.table(&report.coefficients);
-    page.table(&report.statistics);
-    page.table(&report.diagnostics);
-    if let Some(cycle) = &report.cycle_check {
-        page.heading("Cycle check");
-        page.table(cycle);
-    }
+    // The answer first, then the figures, then what went in and how it was solved.
+    page.verdict(&report.verdict);
     page.heading("Figures");
     for figure in CalibrateFigure::ALL {
         page.figure(figure.file_name(), &svg_name(figure.file_name()), &figure.caption(report));
     }
+    if let Some(cycle) = &report.cycle_check {
+        page.heading("Cycle check");
+        page.table(cycle);
+    }
+    page.heading("Coefficients and fit statistics");
+    page.table(&report.coefficients);
+    page.table(&report.statistics);
+    if let Some(selection) = &report.selection {
+        page.heading("Model selection");
+        page.table(selection);
+    }
+    page.heading("Inputs, settings and diagnostics");
+    page.table(&report.header);
+    page.table(&report.counts);
+    page.table(&report.diagnostics);
     page.glossary(CALIBRATE_TERMS);
     files.push(("index.html".to_owned(), page.finish().into_bytes()));
     Ok(files)
@@ -91,15 +94,17 @@ pub fn simulate_report(report: &SimulateReport) -> Result<ReportFiles, ReportErr
     }
     push_font(&mut files);
     let mut page = html::Page::new(&report.title);
-    page.table(&report.header);
-    page.heading("Summary");
-    page.table(&report.summary);
-    page.heading("Did the run drive the cycle?");
-    page.table(&report.trace);
+    page.verdict(&report.verdict);
     page.heading("Figures");
     for figure in SimulateFigure::ALL {
         page.figure(figure.file_name(), &svg_name(figure.file_name()), figure.caption());
     }
+    page.heading("Summary");
+    page.table(&report.summary);
+    page.heading("Did the run drive the cycle?");
+    page.table(&report.trace);
+    page.heading("Inputs and settings");
+    page.table(&report.header);
     page.glossary(SIMULATE_TERMS);
     files.push(("index.html".to_owned(), page.finish().into_bytes()));
     Ok(files)

@@ -50,6 +50,8 @@ pub struct SimSeries {
 pub struct SimulateReport {
     /// Page title.
     pub title: String,
+    /// The answer the page opens with: consumption, range, efficiency, the trace verdict.
+    pub verdict: crate::Verdict,
     /// Inputs and settings.
     pub header: Table,
     /// The summary (beside the thesis's Table 5 where it applies).

@@ -13,6 +13,17 @@ pub struct EnergyBreakdown {
     pub wheel_braking_j: f64,
     /// Net mechanical work at the motor shaft, Σ T·ω·Δt [J].
     pub shaft_work_j: f64,
+    /// Shaft work while motoring, Σ max(T·ω, 0)·Δt [J].
+    pub motoring_shaft_j: f64,
+    /// Shaft work while generating, Σ −min(T·ω, 0)·Δt (a magnitude) [J].
+    pub generating_shaft_j: f64,
+    /// The motor's loss while motoring (T·ω > 0) [J].
+    pub motoring_loss_j: f64,
+    /// The motor's loss while generating (T·ω < 0) [J].
+    pub generating_loss_j: f64,
+    /// The motor's loss while no mechanical power flows (T·ω = 0: standing, or coasting at
+    /// zero torque; the base loss runs on) [J].
+    pub idle_loss_j: f64,
     /// Base loss [J].
     pub base_loss_j: f64,
     /// Copper loss [J].
@@ -38,6 +49,15 @@ impl EnergyBreakdown {
             e.wheel_traction_j += wheel_w.max(0.0) * dt_s;
             e.wheel_braking_j -= wheel_w.min(0.0) * dt_s;
             e.shaft_work_j += r.mechanical_power_w * dt_s;
+            if r.mechanical_power_w > 0.0 {
+                e.motoring_shaft_j += r.mechanical_power_w * dt_s;
+                e.motoring_loss_j += r.losses.total_w * dt_s;
+            } else if r.mechanical_power_w < 0.0 {
+                e.generating_shaft_j -= r.mechanical_power_w * dt_s;
+                e.generating_loss_j += r.losses.total_w * dt_s;
+            } else {
+                e.idle_loss_j += r.losses.total_w * dt_s;
+            }
             e.base_loss_j += r.losses.base_w * dt_s;
             e.copper_loss_j += r.losses.copper_w * dt_s;
             e.iron_loss_j += r.losses.iron_w * dt_s;
@@ -52,6 +72,27 @@ impl EnergyBreakdown {
     /// The net battery energy, drawn − regenerated [J].
     pub fn battery_net_j(&self) -> f64 {
         self.battery_drawn_j - self.battery_regenerated_j
+    }
+
+    /// The transmission's loss: shaft work beyond the wheels' while driving, wheel work
+    /// beyond the shaft's while braking [J].
+    pub fn transmission_loss_j(&self) -> f64 {
+        (self.motoring_shaft_j - self.wheel_traction_j) + (self.wheel_braking_j - self.generating_shaft_j)
+    }
+
+    /// The motor's efficiency over the cycle while motoring: shaft work out over electrical
+    /// energy in, Σ T·ω / Σ (T·ω + P_loss) over the motoring steps (`None` without any).
+    pub fn motoring_efficiency_frac(&self) -> Option<f64> {
+        let input = self.motoring_shaft_j + self.motoring_loss_j;
+        (self.motoring_shaft_j > 0.0 && input > 0.0).then(|| self.motoring_shaft_j / input)
+    }
+
+    /// The motor's efficiency over the cycle while generating: electrical energy out over
+    /// shaft work in, Σ (|T·ω| − P_loss) / Σ |T·ω| over the generating steps (`None`
+    /// without any).
+    pub fn generating_efficiency_frac(&self) -> Option<f64> {
+        (self.generating_shaft_j > 0.0)
+            .then(|| (self.generating_shaft_j - self.generating_loss_j) / self.generating_shaft_j)
     }
 
     /// The motor's losses, all terms [J].

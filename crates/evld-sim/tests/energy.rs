@@ -62,6 +62,31 @@ fn wheel_work_is_kinetic_energy_plus_road_load_work_on_every_cycle_and_vehicle()
                         (e.wheel_traction_j - e.wheel_braking_j - wheel).abs() <= 1e-9 * scale,
                         "{context}"
                     );
+                    // Each direction's books: the shaft's two directions make its net, the
+                    // losses of both make the total, the transmission takes its share of each
+                    // (η_t while driving, 1/η_t while braking: a loss, never a gain), and the
+                    // cycle's efficiencies lie between those of its steps.
+                    assert!(
+                        (e.motoring_shaft_j - e.generating_shaft_j - e.shaft_work_j).abs() <= 1e-9 * scale,
+                        "{context}: {e:?}"
+                    );
+                    assert!(
+                        (e.motoring_loss_j + e.generating_loss_j + e.idle_loss_j - e.loss_j()).abs() <= 1e-9 * scale,
+                        "{context}: {e:?}"
+                    );
+                    assert!(e.transmission_loss_j() >= -1e-9 * scale, "{context}: {e:?}");
+                    let eta_t = vehicle.params().transmission_efficiency_frac;
+                    assert!(
+                        e.transmission_loss_j() <= (1.0 - eta_t) * (e.motoring_shaft_j + e.wheel_braking_j) + 1e-9 * scale,
+                        "{context}: {e:?}"
+                    );
+                    let (lo, hi) = trace
+                        .steps()
+                        .filter(|r| r.mechanical_power_w > 0.0)
+                        .filter_map(|r| r.efficiency_frac)
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+                    let eta = e.motoring_efficiency_frac().unwrap();
+                    assert!(eta >= lo - 1e-12 && eta <= hi + 1e-12, "{context}: {eta} outside {lo}..{hi}");
                     assert!(
                         (e.battery_net_j() - e.shaft_work_j - e.loss_j()).abs() <= 1e-9 * scale,
                         "{context}: battery {} J against shaft {} J + losses {} J",
