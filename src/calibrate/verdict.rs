@@ -7,10 +7,11 @@ use super::run::CalibrationRun;
 use evld_fit::{Calibration, CaveatKind, Term};
 use evld_io::units::radps_to_rpm;
 use evld_report::{Caveat, Table, Verdict};
+use evld_sim::exact::{is_nonzero, is_zero, same_bits};
 
 /// A value with 4 significant figures (SI), as the verdict states coefficients.
 pub(crate) fn sig4(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
+    if is_zero(v) || !v.is_finite() {
         return format!("{v}");
     }
     let a = v.abs();
@@ -25,18 +26,23 @@ pub(crate) fn sig4(v: f64) -> String {
 /// A coefficient's SI unit: W over its term's torque and speed powers (W alone for a
 /// normalised term, whose variables are ratios).
 pub(crate) fn coefficient_unit(term: &Term) -> String {
-    let normalised = term.torque_scale_nm != 1.0 || term.speed_scale_radps != 1.0;
-    let power = |e: f64| match e {
-        1.0 => String::new(),
-        2.0 => "²".to_owned(),
-        3.0 => "³".to_owned(),
-        e => format!("^{e}"),
+    let normalised = !(same_bits(term.torque_scale_nm, 1.0) && same_bits(term.speed_scale_radps, 1.0));
+    let power = |e: f64| {
+        if same_bits(e, 1.0) {
+            String::new()
+        } else if same_bits(e, 2.0) {
+            "²".to_owned()
+        } else if same_bits(e, 3.0) {
+            "³".to_owned()
+        } else {
+            format!("^{e}")
+        }
     };
     let mut denominator = Vec::new();
-    if term.torque_exponent != 0.0 && !normalised {
+    if is_nonzero(term.torque_exponent) && !normalised {
         denominator.push(format!("(N·m){}", power(term.torque_exponent)));
     }
-    if term.speed_exponent != 0.0 && !normalised {
+    if is_nonzero(term.speed_exponent) && !normalised {
         denominator.push(format!("(rad/s){}", power(term.speed_exponent)));
     }
     match denominator.len() {
@@ -74,13 +80,13 @@ pub(crate) fn verdict(
 ) -> Verdict {
     let auto = run.model == crate::cli::ModelFamilyArg::Auto;
     let regions = match fit.base_speed_radps() {
-        Some(wb) => format!(
-            "2 regions: constant torque up to {:.0} rpm, constant power above",
-            radps_to_rpm(wb)
-        ),
+        Some(wb) => {
+            format!("2 regions: constant torque up to {:.0} rpm, constant power above", radps_to_rpm(wb))
+        }
         None => "1 region".to_owned(),
     };
-    let worst = |f: fn(&evld_fit::RegionFit) -> f64| fit.regions.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let worst =
+        |f: fn(&evld_fit::RegionFit) -> f64| fit.regions.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
     let eta_rmse = worst(|r| r.efficiency_rmse_pct_points);
     let eta_max = worst(|r| r.efficiency_max_abs_error_pct_points);
     let cycle = match (check.energy_deviation_frac, &check.skipped) {
@@ -105,7 +111,11 @@ pub(crate) fn verdict(
         if fit.regions.len() == 1 {
             f(&fit.regions[0])
         } else {
-            fit.regions.iter().map(|r| format!("{} {}", r.region.as_str().replace('_', " "), f(r))).collect::<Vec<_>>().join("; ")
+            fit.regions
+                .iter()
+                .map(|r| format!("{} {}", r.region.as_str().replace('_', " "), f(r)))
+                .collect::<Vec<_>>()
+                .join("; ")
         }
     };
     let (speeds, torques) = point_ranges(run);
@@ -116,7 +126,9 @@ pub(crate) fn verdict(
         ("R²".to_owned(), per_region(&|r| format!("{:.6}", r.r_squared))),
         (
             "efficiency error RMSE / max [pp]".to_owned(),
-            per_region(&|r| format!("{:.3} / {:.3}", r.efficiency_rmse_pct_points, r.efficiency_max_abs_error_pct_points)),
+            per_region(&|r| {
+                format!("{:.3} / {:.3}", r.efficiency_rmse_pct_points, r.efficiency_max_abs_error_pct_points)
+            }),
         ),
         ("cycle check".to_owned(), format!("{cycle} ({}, {})", check.cycle, check.vehicle)),
         (
@@ -132,7 +144,8 @@ pub(crate) fn verdict(
     // A row per coefficient, a value and interval column pair per region.
     let mut header = vec!["coefficient".to_owned(), "unit".to_owned()];
     for r in &fit.regions {
-        let name = if fit.regions.len() == 1 { "value".to_owned() } else { r.region.as_str().replace('_', " ") };
+        let name =
+            if fit.regions.len() == 1 { "value".to_owned() } else { r.region.as_str().replace('_', " ") };
         header.extend([name, "± 95 %".to_owned()]);
     }
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
@@ -144,7 +157,11 @@ pub(crate) fn verdict(
         let mut row = vec![term.name.clone(), coefficient_unit(term)];
         for r in &fit.regions {
             row.push(sig4(r.coefficients[j]));
-            row.push(if r.at_bound[j] { "held at 0".to_owned() } else { r.ci95[j].map_or_else(|| "—".to_owned(), sig4) });
+            row.push(if r.at_bound[j] {
+                "held at 0".to_owned()
+            } else {
+                r.ci95[j].map_or_else(|| "—".to_owned(), sig4)
+            });
         }
         table.row(row);
     }
@@ -175,7 +192,11 @@ pub(crate) fn verdict(
                 uncertain.len(),
                 by_region
                     .iter()
-                    .map(|(r, names)| if r.is_empty() { names.join(", ") } else { format!("{r} {}", names.join(", ")) })
+                    .map(|(r, names)| if r.is_empty() {
+                        names.join(", ")
+                    } else {
+                        format!("{r} {}", names.join(", "))
+                    })
                     .collect::<Vec<_>>()
                     .join("; ")
             )
@@ -206,8 +227,9 @@ fn point_ranges(run: &CalibrationRun) -> (String, String) {
     let (w_lo, w_hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
         (a.min(p.shaft_speed_radps), b.max(p.shaft_speed_radps))
     });
-    let (t_lo, t_hi) =
-        points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.torque_nm.abs()), b.max(p.torque_nm.abs())));
+    let (t_lo, t_hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+        (a.min(p.torque_nm.abs()), b.max(p.torque_nm.abs()))
+    });
     (
         format!("{:.0}–{:.0} rpm", radps_to_rpm(w_lo), radps_to_rpm(w_hi)),
         format!("|T| {}–{} N·m", sig4(t_lo), sig4(t_hi)),
@@ -220,9 +242,9 @@ mod tests {
 
     #[test]
     fn four_significant_figures_and_units() {
-        assert_eq!(sig4(300.0163), "300.0");
-        assert_eq!(sig4(0.349997), "0.3500");
-        assert_eq!(sig4(1.499877), "1.500");
+        assert_eq!(sig4(300.016_3), "300.0");
+        assert_eq!(sig4(0.349_997), "0.3500");
+        assert_eq!(sig4(1.499_877), "1.500");
         assert_eq!(sig4(9.6e-11), "9.600e-11");
         assert_eq!(sig4(-1422.29), "-1422");
         assert_eq!(coefficient_unit(&Term::physical("k_t", 2.0, 0.0)), "W/(N·m)²");

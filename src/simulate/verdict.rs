@@ -62,16 +62,24 @@ pub(crate) fn verdict(
         (
             "trace".to_owned(),
             if misses.is_empty() {
-                format!("followed within the tolerances (largest speed error {:.2} m/s)", check.max_speed_error_mps)
+                format!(
+                    "followed within the tolerances (largest speed error {:.2} m/s)",
+                    check.max_speed_error_mps
+                )
             } else {
                 "missed (see the caveats)".to_owned()
             },
         ),
-        ("losses".to_owned(), format!("{} (source: {})", inputs.motor.losses.describe(), inputs.losses_source)),
+        (
+            "losses".to_owned(),
+            format!("{} (source: {})", inputs.motor.losses.describe(), inputs.losses_source),
+        ),
     ];
     let mut caveats: Vec<Caveat> = misses
         .into_iter()
-        .map(|m| Caveat::new(format!("the run misses the cycle's trace: {}", check.describe(m)), remedy(m, check)))
+        .map(|m| {
+            Caveat::new(format!("the run misses the cycle's trace: {}", check.describe(m)), remedy(m, check))
+        })
         .collect();
     caveats.extend(inputs.warnings.iter().map(|w| Caveat::new(w.clone(), "")));
     if let Some(t) = check.battery_empty_at_s {

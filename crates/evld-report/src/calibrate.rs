@@ -5,7 +5,9 @@ use crate::charts::{
     padded,
 };
 use crate::field::Field;
-use crate::iso_map::{Bands, IsoLayer, band_bar, envelope_torque, iso_panel, iso_plot, level_text};
+use crate::iso_map::{
+    Bands, IsoLayer, Mark, band_bar, end_text, envelope_torque, iso_panel, iso_plot, level_text,
+};
 use crate::style::{LIMIT, SERIES, Scale};
 use crate::table::Table;
 use plotters::coord::Shift;
@@ -135,14 +137,14 @@ impl CalibrateFigure {
                 format!("Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured); the diverging scale is centred at 0 and spans ±{} W, the largest error.", level_text(round_up(m)))
             }
             Self::Parity => "SEM loss against fitted loss; points on the diagonal are fitted exactly.".to_owned(),
-            Self::MeasuredEfficiencyMap => "The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots), each quadrant on its own, inside the envelope; blank where the map has no points. The colour bar's ends are the lowest and highest efficiency shown.".to_owned(),
+            Self::MeasuredEfficiencyMap => "The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots), each quadrant on its own, inside the envelope; blank beyond the points' hull (every point lies inside the drawn area); the ring marks the highest measured efficiency. The colour bar's ends are the map's lowest and highest efficiency, each band as tall as its range.".to_owned(),
             Self::EfficiencyMap => format!(
-                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the cross marks the peak. The colour bar's ends are the lowest and highest efficiency shown.",
+                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the cross marks the fitted peak, the ring the measured one; paler beyond the measured points' hull, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
                 if r.base_speed_rpm.is_some() { ", with the base speed between the regions" } else { "" }
             ),
             Self::EfficiencyErrorMap => {
-                let m = max_abs(efficiency_maps(r).difference.values.iter().copied());
-                format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map; the diverging bands are symmetric about 0 and span ±{} pp, the largest difference.", level_text(round_up(m)))
+                let (m, rms) = efficiency_errors(r);
+                format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map (so never beyond the points' own errors); the diverging bands are symmetric about 0 and end at ±{} pp, the largest error at a point (the fit statistics' maximum), each band about the RMSE of {rms:.2} pp wide.", end_text(m))
             }
             Self::ResidualHistogram => "Distribution of the loss errors, fitted − SEM; the counts are points.".to_owned(),
         }
@@ -191,13 +193,23 @@ fn plane_axes(r: &CalibrateReport, title: &str) -> Axes {
     let t_max =
         r.envelope.iter().map(|e| e.1).chain(r.points.iter().map(|p| p.torque_nm.abs())).fold(0.0, f64::max);
     let y_lo = if r.generating { -1.06 * t_max } else { 0.0 };
+    let (x, y) = ((0.0, 1.03 * x_max.max(1.0)), (y_lo, 1.06 * t_max.max(1.0)));
+    // The legend where it covers fewest points and the least of the envelope.
+    let mut crowd: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed_rpm, p.torque_nm)).collect();
+    crowd.extend(crate::charts::along(&r.envelope));
+    if r.generating {
+        crowd.extend(crate::charts::along(&r.envelope).into_iter().map(|(n, t)| (n, -t)));
+    }
+    if let Some(nb) = r.base_speed_rpm {
+        crowd.extend(crate::charts::along(&[(nb, y.0), (nb, y.1)]));
+    }
     Axes {
         title: title.to_owned(),
         x_label: "speed [rpm]".to_owned(),
         y_label: "torque [N·m]".to_owned(),
-        x: (0.0, 1.03 * x_max.max(1.0)),
-        y: (y_lo, 1.06 * t_max.max(1.0)),
-        legend: LegendAt::UpperRight,
+        x,
+        y,
+        legend: LegendAt::emptiest(crowd.into_iter(), x, y),
         y_counts: false,
     }
 }
@@ -276,6 +288,7 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     crate::charts::legend(&mut chart, &ov, axes.legend)?;
     let axes = plane_axes(r, "Fitted loss model");
     let ov = overlays(r, &axes);
+    let measured = efficiency_maps(r).measured.outlines;
     let layer = IsoLayer {
         field: &r.loss_field,
         bands: &bands,
@@ -283,8 +296,9 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
         envelope: &r.envelope,
         generating: r.generating,
         points: &[],
-        mark: None,
+        marks: Vec::new(),
         overlays: &ov,
+        measured: &measured,
     };
     iso_plot(&right, &axes, &layer)?;
     band_bar(&bar, &bands, "loss [W]")
@@ -294,6 +308,18 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
 fn inside_envelope(r: &CalibrateReport, n: f64, t: f64) -> bool {
     let n_top = r.envelope.last().map_or(f64::INFINITY, |e| e.0);
     n <= n_top * (1.0 + 1e-12) && t.abs() <= envelope_torque(&r.envelope, n) + 1e-9
+}
+
+/// The largest and the root-mean-square efficiency error at the points [pp].
+fn efficiency_errors(r: &CalibrateReport) -> (f64, f64) {
+    let errors: Vec<f64> = r
+        .points
+        .iter()
+        .map(|p| p.fitted_efficiency_pct - p.efficiency_pct)
+        .filter(|d| d.is_finite())
+        .collect();
+    let rms = (errors.iter().map(|d| d * d).sum::<f64>() / errors.len().max(1) as f64).sqrt();
+    (max_abs(errors.iter().copied()), rms)
 }
 
 /// The largest magnitude of finite values (0 when none).
@@ -370,13 +396,16 @@ fn efficiency_map<DB: DrawingBackend>(
 ) -> DrawResult {
     let maps = efficiency_maps(r);
     let map_points: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed_rpm, p.torque_nm)).collect();
-    let diverging;
+    let (diverging, own);
     let (title, field, bands, points, bar) = match figure {
         CalibrateFigure::MeasuredEfficiencyMap => {
-            ("Measured efficiency map", &maps.measured, &maps.bands, &map_points[..], "efficiency [%]")
+            let (lo, hi) = Scale::Sequential.range(r.points.iter().map(|p| p.efficiency_pct));
+            own = maps.bands.clipped(lo, hi);
+            ("Measured efficiency map", &maps.measured, &own, &map_points[..], "efficiency [%]")
         }
         CalibrateFigure::EfficiencyErrorMap => {
-            diverging = Bands::diverging(round_up(max_abs(maps.difference.values.iter().copied())));
+            let (largest, rms) = efficiency_errors(r);
+            diverging = Bands::diverging(largest, rms);
             (
                 "Efficiency error (fitted − measured)",
                 &maps.difference,
@@ -387,13 +416,37 @@ fn efficiency_map<DB: DrawingBackend>(
         }
         _ => ("Efficiency of the fitted model", &maps.fitted, &maps.bands, &[][..], "efficiency [%]"),
     };
-    let axes = plane_axes(r, &titled(title, r));
+    // The measured map is the map's alone: its title names no model.
+    let title = if figure == CalibrateFigure::MeasuredEfficiencyMap {
+        format!("{title} — {}", r.title)
+    } else {
+        titled(title, r)
+    };
+    let axes = plane_axes(r, &title);
     let ov = overlays(r, &axes);
-    let mark = match figure {
-        CalibrateFigure::EfficiencyMap => {
-            maps.peak.map(|(n, t, v)| ((n, t), format!("peak {v:.1} % at {n:.0} rpm, {t:.0} N·m")))
-        }
-        _ => None,
+    // The measured peak on both efficiency maps, the fitted one on the model's.
+    let measured_peak = r
+        .points
+        .iter()
+        .filter(|p| p.efficiency_pct.is_finite())
+        .max_by(|a, b| a.efficiency_pct.total_cmp(&b.efficiency_pct))
+        .map(|p| Mark {
+            at: (p.speed_rpm, p.torque_nm),
+            text: format!(
+                "measured peak {:.1} % at {:.0} rpm, {:.0} N·m",
+                p.efficiency_pct, p.speed_rpm, p.torque_nm
+            ),
+            measured: true,
+        });
+    let fitted_peak = maps.peak.map(|(n, t, v)| Mark {
+        at: (n, t),
+        text: format!("fitted peak {v:.1} % at {n:.0} rpm, {t:.0} N·m"),
+        measured: false,
+    });
+    let marks: Vec<Mark> = match figure {
+        CalibrateFigure::EfficiencyMap => fitted_peak.into_iter().chain(measured_peak).collect(),
+        CalibrateFigure::MeasuredEfficiencyMap => measured_peak.into_iter().collect(),
+        _ => Vec::new(),
     };
     let layer = IsoLayer {
         field,
@@ -402,22 +455,51 @@ fn efficiency_map<DB: DrawingBackend>(
         envelope: &r.envelope,
         generating: r.generating,
         points,
-        mark,
+        marks,
         overlays: &ov,
+        measured: if figure == CalibrateFigure::EfficiencyMap { &maps.measured.outlines } else { &[] },
     };
     if figure != CalibrateFigure::EfficiencyMap {
         return iso_panel(root, &axes, &layer, bar);
     }
-    let (_, h) = root.dim_in_pixel();
-    let strip = 42 * r.region_notes.len() as u32 + 12;
+    let (w, h) = root.dim_in_pixel();
+    let mut lines = note_lines(&r.region_notes, w);
+    // More than a few lines would squeeze the map: the verdict's table has them.
+    if lines.len() > 4 {
+        lines = vec![format!(
+            "{} coefficients per region: see the report's verdict table and fit.json",
+            r.region_notes.first().map_or(0, |n| n.matches(" = ").count())
+        )];
+    }
+    let strip = 42 * lines.len() as u32 + 12;
     let (plot, notes) = root.split_vertically(h.saturating_sub(strip));
     iso_panel(&plot, &axes, &layer, bar)?;
-    region_notes(&notes, r)
+    region_notes(&notes, &lines)
+}
+
+/// The region notes wrapped at their commas to the figure's width (a continuation indented).
+fn note_lines(notes: &[String], width_px: u32) -> Vec<String> {
+    let per_line = ((f64::from(width_px) - 160.0) / (0.5 * f64::from(crate::style::LABEL))).floor() as usize;
+    let mut lines = Vec::new();
+    for note in notes {
+        let mut line = String::new();
+        for (k, piece) in note.split(", ").enumerate() {
+            let addition = if k == 0 { piece.to_owned() } else { format!(", {piece}") };
+            if !line.is_empty() && line.chars().count() + addition.chars().count() > per_line {
+                lines.push(std::mem::take(&mut line) + ",");
+                line = format!("    {piece}");
+            } else {
+                line.push_str(&addition);
+            }
+        }
+        lines.push(line);
+    }
+    lines
 }
 
 /// Each region's coefficients, in a strip under the figure.
-fn region_notes<DB: DrawingBackend>(strip: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
-    for (note, y) in r.region_notes.iter().zip((4..).step_by(42)) {
+fn region_notes<DB: DrawingBackend>(strip: &DrawingArea<DB, Shift>, lines: &[String]) -> DrawResult {
+    for (note, y) in lines.iter().zip((4..).step_by(42)) {
         strip
             .draw(&Text::new(
                 note.clone(),

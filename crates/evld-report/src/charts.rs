@@ -3,6 +3,7 @@
 use crate::style::{AXIS, FAMILY, LABEL, LIMIT, SERIES, Scale, TITLE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Result of drawing: plotters' error rendered as text (the backend's error type differs).
 pub type DrawResult = Result<(), String>;
@@ -41,6 +42,8 @@ pub enum LegendAt {
     UpperLeft,
     /// Lower right.
     LowerRight,
+    /// Lower left.
+    LowerLeft,
 }
 
 impl LegendAt {
@@ -49,8 +52,40 @@ impl LegendAt {
             Self::UpperRight => SeriesLabelPosition::UpperRight,
             Self::UpperLeft => SeriesLabelPosition::UpperLeft,
             Self::LowerRight => SeriesLabelPosition::LowerRight,
+            Self::LowerLeft => SeriesLabelPosition::LowerLeft,
         }
     }
+
+    /// The corner of `x` × `y` holding the fewest of `points` (data, and lines sampled
+    /// along their length): where a legend covers the least (upper right on a tie).
+    pub fn emptiest(points: impl Iterator<Item = (f64, f64)>, x: (f64, f64), y: (f64, f64)) -> Self {
+        // A legend box: about 40 % of the width and 25 % of the height.
+        let corners = [Self::UpperRight, Self::UpperLeft, Self::LowerRight, Self::LowerLeft];
+        let mut counts = [0_usize; 4];
+        for (px, py) in points {
+            let (u, v) = ((px - x.0) / (x.1 - x.0), (py - y.0) / (y.1 - y.0));
+            let (left, right, low, high) = (u <= 0.42, u >= 0.58, v <= 0.27, v >= 0.73);
+            for (k, inside) in
+                [right && high, left && high, right && low, left && low].into_iter().enumerate()
+            {
+                counts[k] += usize::from(inside);
+            }
+        }
+        let best = (0..4).min_by_key(|&k| (counts[k], k)).unwrap_or(0);
+        corners[best]
+    }
+}
+
+/// A polyline's points and 20 more along each of its segments (a line counts where it runs).
+pub fn along(line: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = line.to_vec();
+    for w in line.windows(2) {
+        out.extend((1..20).map(|k| {
+            let f = f64::from(k) / 20.0;
+            (w[0].0 + f * (w[1].0 - w[0].0), w[0].1 + f * (w[1].1 - w[0].1))
+        }));
+    }
+    out
 }
 
 /// min..max of finite values with a 4 % margin (or ±0.5 around a single value).
@@ -196,10 +231,20 @@ pub(crate) fn cartesian<'a, DB: DrawingBackend + 'a>(
     axes: &Axes,
     y_label_px: u32,
 ) -> Result<Plane<'a, DB>, String> {
-    let (title, title_size) = fitted_title(&axes.title, area.dim_in_pixel().0);
+    let (width, _) = area.dim_in_pixel();
+    let (lines, title_size) = wrapped_title(&axes.title, width);
+    // The title's lines drawn centred above the chart, which starts below them.
+    let line_px = (f64::from(title_size) * 1.1).round() as i32;
+    let font = (FAMILY, title_size).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
+    for (k, line) in lines.iter().enumerate() {
+        let y = 10 + line_px * i32::try_from(k).unwrap_or(0);
+        area.draw(&Text::new(line.clone(), (i32::try_from(width / 2).unwrap_or(0), y), font.clone()))
+            .map_err(err)?;
+    }
+    let title_px = u32::try_from(10 + line_px * i32::try_from(lines.len()).unwrap_or(1) + 8).unwrap_or(60);
     let mut chart = ChartBuilder::on(area)
-        .caption(&title, (FAMILY, title_size))
         .margin(18)
+        .margin_top(title_px)
         .x_label_area_size(84)
         .y_label_area_size(y_label_px)
         .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
@@ -212,7 +257,8 @@ pub(crate) fn cartesian<'a, DB: DrawingBackend + 'a>(
         .configure_mesh()
         .x_desc(&axes.x_label)
         .y_desc(&axes.y_label)
-        .x_labels(8)
+        // As many x labels as fit the panel's width with room between them (no "1000012000").
+        .x_labels((width / 190).clamp(3, 8) as usize)
         // As many y labels as fit the panel's height without crowding.
         .y_labels((area.dim_in_pixel().1 / 90).clamp(3, 10) as usize)
         .x_label_formatter(&fx)
@@ -275,6 +321,46 @@ pub(crate) fn fitted_title(title: &str, width_px: u32) -> (String, u32) {
     let head: String = title.chars().take(keep).collect();
     let tail: String = title.chars().skip(title.chars().count() - keep).collect();
     (format!("{head}…{tail}"), size)
+}
+
+/// A title in at most two lines that fit `width_px`: one line at the house size, or the
+/// house size down to the tick labels' on one line, else two lines broken at " — " or a
+/// space, else two lines with the second shortened in the middle with "…".
+pub(crate) fn wrapped_title(title: &str, width_px: u32) -> (Vec<String>, u32) {
+    let (one, size) = fitted_title(title, width_px);
+    if one == title {
+        return (vec![one], size);
+    }
+    let room = f64::from(width_px) * 0.94;
+    let fits = |text: &str, size: u32| 0.5 * f64::from(size) * text.chars().count() as f64 <= room;
+    let chars: Vec<char> = title.chars().collect();
+    // The break nearest the middle: " — " first, else a space.
+    let breaks = |pattern: &str| -> Vec<usize> { title.match_indices(pattern).map(|(i, _)| i).collect() };
+    let mut candidates = breaks(" — ");
+    if candidates.is_empty() {
+        candidates = breaks(" ");
+    }
+    let middle = title.len() / 2;
+    candidates.sort_by_key(|&i| i.abs_diff(middle));
+    for size in [TITLE, u32::midpoint(TITLE, LABEL), LABEL] {
+        for &at in &candidates {
+            let (a, b) = (title[..at].trim_end(), title[at..].trim_start_matches([' ', '—']).trim_start());
+            if fits(a, size) && fits(b, size) {
+                return (vec![a.to_owned(), b.to_owned()], size);
+            }
+        }
+    }
+    // No break fits at the smallest size: the break nearest the middle, each line shortened
+    // in its middle as needed; without a break, the first line as much as fits.
+    if let Some(&at) = candidates.first() {
+        let (a, b) = (title[..at].trim_end(), title[at..].trim_start_matches([' ', '—']).trim_start());
+        return (vec![fitted_title(a, width_px).0, fitted_title(b, width_px).0], LABEL);
+    }
+    let per_line = (room / (0.5 * f64::from(LABEL))).floor() as usize;
+    let head: String = chars.iter().take(per_line).collect();
+    let rest: String = chars.iter().skip(per_line).collect();
+    let (tail, _) = fitted_title(&rest, width_px);
+    (vec![head, tail], LABEL)
 }
 
 /// A chart on f64 × f64 axes.
@@ -438,5 +524,23 @@ mod tests {
         assert_eq!(size, LABEL);
         assert!(text.contains('…') && text.starts_with("Efficiency") && text.ends_with("yyy.csv"), "{text}");
         assert!(f64::from(size) * 0.5 * text.chars().count() as f64 <= 1600.0 * 0.94);
+    }
+
+    #[test]
+    fn titles_too_long_for_a_line_wrap_onto_two_instead_of_being_cut() {
+        assert_eq!(wrapped_title("Power", 1600), (vec!["Power".to_owned()], TITLE));
+        let title = "Efficiency error (fitted − measured) — advisor_mc_ac59_grid.csv, poly3, 2 regions";
+        let (lines, size) = wrapped_title(title, 900);
+        assert_eq!(
+            lines,
+            vec!["Efficiency error (fitted − measured)", "advisor_mc_ac59_grid.csv, poly3, 2 regions"]
+        );
+        let (lines, _) = wrapped_title(title, 600);
+        assert!(lines[0].starts_with("Efficiency error"), "{lines:?}");
+        assert!(lines[1].starts_with("advisor_mc") && lines[1].contains('…'), "{lines:?}");
+        assert!((LABEL..=TITLE).contains(&size));
+        let (lines, _) = wrapped_title(&"z".repeat(400), 700);
+        assert_eq!(lines.len(), 2);
+        assert!(lines[1].contains('…'));
     }
 }

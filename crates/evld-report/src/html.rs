@@ -100,9 +100,14 @@ impl Page {
         } else {
             let _ = writeln!(self.body, "<h3>Caveats ({})</h3>\n<ul class=\"caveats\">", v.caveats.len());
             for c in &v.caveats {
-                let _ = write!(self.body, "<li class=\"warn\"><span class=\"warn\">{}</span>", escape(&c.text));
+                let _ =
+                    write!(self.body, "<li class=\"warn\"><span class=\"warn\">{}</span>", escape(&c.text));
                 if !c.action.is_empty() {
-                    let _ = write!(self.body, "<br><span class=\"action\">What to do: {}</span>", escape(&c.action));
+                    let _ = write!(
+                        self.body,
+                        "<br><span class=\"action\">What to do: {}</span>",
+                        escape(&c.action)
+                    );
                 }
                 self.body.push_str("</li>\n");
             }

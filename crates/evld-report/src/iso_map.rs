@@ -5,6 +5,8 @@
 
 use crate::charts::{Axes, DrawResult, Series, cartesian, err, legend};
 use crate::field::Field;
+pub use crate::mask::envelope_torque;
+use crate::mask::{mask_beyond_envelope, paint_outside};
 use crate::style::{FAMILY, LABEL, LIMIT, Scale, viridis};
 use contour::ContourBuilder;
 use plotters::coord::Shift;
@@ -63,16 +65,47 @@ impl Bands {
         Self { edges, colors }
     }
 
-    /// Bands symmetric about 0 from −`magnitude` to +`magnitude` at round steps, on the
-    /// diverging scale centred at 0 (for differences).
-    pub fn diverging(magnitude: f64) -> Self {
+    /// Bands symmetric about 0 from −`magnitude` to +`magnitude` (the largest difference:
+    /// the bar's ends are the data's) on the diverging scale centred at 0, for differences.
+    /// The step is about `typical` (an RMSE: a band a typical error) at 1, 2 or 5 × 10ⁿ, at
+    /// most a third of `magnitude` (six bands at least) and at least a twelfth (24 at most).
+    pub fn diverging(magnitude: f64, typical: f64) -> Self {
         let m = if magnitude.is_finite() && magnitude > 0.0 { magnitude } else { 1.0 };
-        let step = nice_step(m / 4.0);
+        let typical = if typical.is_finite() && typical > 0.0 { typical } else { m / 4.0 };
+        let mut step = nice_step_down(typical.clamp(m / 12.0, m / 3.0));
+        if 2.0 * m / step > 26.0 {
+            step = nice_step(m / 12.0);
+        }
         let mut edges = vec![-m];
         let top = (m / step - 1e-9).floor() as i64;
-        edges.extend((-top..=top).map(|k| k as f64 * step).filter(|v| v.abs() < m));
+        edges.extend((-top..=top).map(|k| k as f64 * step).filter(|v| v.abs() < m - 1e-9 * m));
         edges.push(m);
         let colors = edges.windows(2).map(|w| Scale::Diverging.color(0.5 * (w[0] + w[1]), -m, m)).collect();
+        Self { edges, colors }
+    }
+
+    /// The same bands (colours kept) restricted to `lo..hi`, a figure's own range within
+    /// the shared one: its bar then runs from its lowest to its highest value.
+    #[must_use]
+    pub fn clipped(&self, lo: f64, hi: f64) -> Self {
+        let last = self.edges.len() - 1;
+        let (lo, hi) = (lo.max(self.edges[0]), hi.min(self.edges[last]));
+        if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+            return self.clone();
+        }
+        let mut edges = vec![lo];
+        let mut colors = Vec::new();
+        for k in 0..self.colors.len() {
+            let (a, b) = (self.edges[k], self.edges[k + 1]);
+            if b <= lo || a >= hi {
+                continue;
+            }
+            if a > lo {
+                edges.push(a);
+            }
+            colors.push(self.colors[k]);
+        }
+        edges.push(hi);
         Self { edges, colors }
     }
 
@@ -110,6 +143,15 @@ pub fn nice_step(x: f64) -> f64 {
     }
     let p = 10f64.powf(x.log10().floor());
     [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * p).find(|&s| s >= x * (1.0 - 1e-12)).unwrap_or(10.0 * p)
+}
+
+/// 1, 2 or 5 × 10ⁿ at or below `x`.
+pub fn nice_step_down(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let p = 10f64.powf(x.log10().floor());
+    [10.0, 5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&s| s <= x * (1.0 + 1e-12)).unwrap_or(p)
 }
 
 /// A level as a label: as many decimals as it has (92, 92.5, 0.25).
@@ -154,9 +196,27 @@ pub struct IsoLayer<'a> {
     /// Points drawn light and small over the bands (the map's points).
     pub points: &'a [(f64, f64)],
     /// A marked point and its label (the peak).
-    pub mark: Option<((f64, f64), String)>,
+    pub marks: Vec<Mark>,
     /// Lines over the map (envelope, base speed), with their legend.
     pub overlays: &'a [Series],
+    /// The measured points' outlines (hulls) for a model's map: washed out beyond them,
+    /// where the model is extrapolated (empty: nothing washed).
+    pub measured: &'a [Vec<(f64, f64)>],
+}
+
+/// The wash over a model's map beyond the measured points: the colours show through, paler.
+pub const EXTRAPOLATED: RGBAColor = RGBAColor(255, 255, 255, 0.55);
+
+/// A marked point: the measured peak (a ring, its label below) or the fitted one (a cross,
+/// its label above).
+#[derive(Debug, Clone)]
+pub struct Mark {
+    /// Where (speed [rpm], torque [N·m]).
+    pub at: (f64, f64),
+    /// Its label.
+    pub text: String,
+    /// A measured point (ring) rather than a model's (cross).
+    pub measured: bool,
 }
 
 /// Contour lines' colour and the light points' colour.
@@ -203,8 +263,14 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
                 .draw_series(std::iter::once(PathElement::new(line.clone(), LINE.stroke_width(1))))
                 .map_err(err)?;
         }
-        mask_outside(&mut chart, axes, &layer.field.outlines)?;
-        mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
+        paint_outside(&mut chart, axes, &layer.field.outlines, WHITE.filled())?;
+        paint_outside(&mut chart, axes, layer.measured, EXTRAPOLATED.filled())?;
+        // A model is drawn up to the envelope; measured data (bounded by their hull) where
+        // they are, also a little above the envelope line (the points kept within its
+        // tolerance).
+        if layer.field.outlines.is_empty() {
+            mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
+        }
         if layer.labels {
             label_levels(&mut chart, &grid, layer, &level_lines)?;
         }
@@ -215,15 +281,32 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         .draw_series(layer.points.iter().map(|&p| Circle::new(p, 3, POINT.mix(0.55).filled())))
         .map_err(err)?;
     legend(&mut chart, layer.overlays, axes.legend)?;
-    if let Some((at, text)) = &layer.mark {
-        let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(HPos::Left, VPos::Bottom));
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at(*at)
-                    + Cross::new((0, 0), 9, LIMIT.stroke_width(4))
-                    + Text::new(text.clone(), (12, -10), font),
-            ))
-            .map_err(err)?;
+    for mark in &layer.marks {
+        // The label on the side with room: left of a point in the right 40 % of the plot.
+        let px = chart.backend_coord(&mark.at);
+        let plot_right = chart.plotting_area().get_pixel_range().0.end;
+        let width = (0.5 * f64::from(LABEL) * mark.text.chars().count() as f64) as i32 + 14;
+        let right_side = px.0 + width > plot_right;
+        let (h, dx) = if right_side { (HPos::Right, -14) } else { (HPos::Left, 14) };
+        let (v, dy) = if mark.measured { (VPos::Top, 10) } else { (VPos::Bottom, -10) };
+        let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(h, v));
+        let text = Text::new(mark.text.clone(), (dx, dy), font);
+        if mark.measured {
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at(mark.at)
+                        + Circle::new((0, 0), 11, WHITE.stroke_width(7))
+                        + Circle::new((0, 0), 11, LIMIT.stroke_width(3))
+                        + text,
+                ))
+                .map_err(err)?;
+        } else {
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at(mark.at) + Cross::new((0, 0), 9, LIMIT.stroke_width(4)) + text,
+                ))
+                .map_err(err)?;
+        }
     }
     Ok(chart)
 }
@@ -342,105 +425,6 @@ fn signed_area(ring: &[(f64, f64)]) -> f64 {
     ring.iter().zip(ring.iter().cycle().skip(1)).map(|(a, b)| a.0 * b.1 - b.0 * a.1).sum::<f64>() / 2.0
 }
 
-/// The envelope's torque at `speed_rpm` (linear, held flat beyond its ends).
-pub fn envelope_torque(envelope: &[(f64, f64)], speed_rpm: f64) -> f64 {
-    match envelope.iter().position(|e| e.0 >= speed_rpm) {
-        None => envelope.last().map_or(0.0, |e| e.1),
-        Some(0) => envelope[0].1,
-        Some(i) => {
-            let (a, b) = (envelope[i - 1], envelope[i]);
-            let f = if b.0 > a.0 { (speed_rpm - a.0) / (b.0 - a.0) } else { 1.0 };
-            a.1 + f * (b.1 - a.1)
-        }
-    }
-}
-
-/// White over everything beyond the envelope (above it, beyond its top speed and, with the
-/// generating quadrant, below its mirror image), so bands and lines end exactly on it.
-fn mask_beyond_envelope<DB: DrawingBackend>(
-    chart: &mut crate::charts::Plane<'_, DB>,
-    axes: &Axes,
-    envelope: &[(f64, f64)],
-    generating: bool,
-) -> DrawResult {
-    let Some(&(n_last, _)) = envelope.last() else { return Ok(()) };
-    let (x_lo, x_hi) = axes.x;
-    let (y_lo, y_hi) = axes.y;
-    let first_torque = envelope[0].1;
-    let mut quadrants = vec![1.0];
-    if generating {
-        quadrants.push(-1.0);
-    }
-    for sign in quadrants {
-        let edge = if sign > 0.0 { y_hi } else { y_lo };
-        let mut mask = vec![(x_lo, edge), (x_lo, sign * first_torque)];
-        mask.extend(envelope.iter().map(|&(n, t)| (n.max(x_lo), sign * t)));
-        mask.extend([(n_last, 0.0), (x_hi, 0.0), (x_hi, edge)]);
-        chart.draw_series(std::iter::once(Polygon::new(mask, WHITE.filled()))).map_err(err)?;
-    }
-    Ok(())
-}
-
-/// White outside the field's outlines (where it has no data), when it has any. Each
-/// outline is convex (a hull) and lies in one quadrant: that quadrant's half of the frame
-/// less the hull is four simple polygons — the strips left and right of the hull and the
-/// parts above its upper and below its lower chain.
-fn mask_outside<DB: DrawingBackend>(
-    chart: &mut crate::charts::Plane<'_, DB>,
-    axes: &Axes,
-    outlines: &[Vec<(f64, f64)>],
-) -> DrawResult {
-    if outlines.is_empty() {
-        return Ok(());
-    }
-    let (x_lo, x_hi) = axes.x;
-    let (y_lo, y_hi) = axes.y;
-    let mut halves = vec![(0.0_f64.max(y_lo), y_hi)];
-    if y_lo < 0.0 {
-        halves.push((y_lo, 0.0));
-    }
-    for (bottom, top) in halves {
-        let hull = outlines.iter().find(|o| {
-            o.len() >= 3
-                && o.iter()
-                    .all(|p| p.1 >= bottom - 1e-9 * (top - bottom) && p.1 <= top + 1e-9 * (top - bottom))
-        });
-        let mut pieces: Vec<Ring> = Vec::new();
-        match hull {
-            None => pieces.push(vec![(x_lo, bottom), (x_hi, bottom), (x_hi, top), (x_lo, top)]),
-            Some(hull) => {
-                let left = (0..hull.len()).min_by(|&a, &b| hull[a].0.total_cmp(&hull[b].0)).unwrap_or(0);
-                let right = (0..hull.len()).max_by(|&a, &b| hull[a].0.total_cmp(&hull[b].0)).unwrap_or(0);
-                let chain = |from: usize, to: usize| -> Ring {
-                    let mut c = vec![hull[from]];
-                    let mut i = from;
-                    while i != to {
-                        i = (i + 1) % hull.len();
-                        c.push(hull[i]);
-                    }
-                    c
-                };
-                let (one, other) = (chain(left, right), chain(right, left));
-                let mean_y = |c: &Ring| c.iter().map(|p| p.1).sum::<f64>() / c.len() as f64;
-                let (mut upper, mut lower) =
-                    if mean_y(&one) >= mean_y(&other) { (one, other) } else { (other, one) };
-                let (hx_lo, hx_hi) = (hull[left].0, hull[right].0);
-                pieces.push(vec![(x_lo, bottom), (hx_lo, bottom), (hx_lo, top), (x_lo, top)]);
-                pieces.push(vec![(hx_hi, bottom), (x_hi, bottom), (x_hi, top), (hx_hi, top)]);
-                upper.sort_by(|a, b| a.0.total_cmp(&b.0));
-                lower.sort_by(|a, b| a.0.total_cmp(&b.0));
-                upper.extend([(hx_hi, top), (hx_lo, top)]);
-                lower.extend([(hx_hi, bottom), (hx_lo, bottom)]);
-                pieces.extend([upper, lower]);
-            }
-        }
-        for piece in pieces {
-            chart.draw_series(std::iter::once(Polygon::new(piece, WHITE.filled()))).map_err(err)?;
-        }
-    }
-    Ok(())
-}
-
 /// Each level's value on its line, where the line runs well inside the envelope, away from
 /// the labels already placed.
 fn label_levels<DB: DrawingBackend>(
@@ -501,28 +485,39 @@ fn label_levels<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A vertical bar of the bands, equal height each, labelled at its edges (thinned so labels
-/// do not collide), the quantity written along it.
+/// A vertical bar of the bands, each as tall as its share of the value range (a 1 % band
+/// is a tenth of a 10 % one), labelled at its edges where labels do not collide (the ends,
+/// the data's extremes, always), the quantity written along it.
 pub fn band_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, bands: &Bands, label: &str) -> DrawResult {
     let (w, h) = area.dim_in_pixel();
     let (top, bottom) = (70.0, f64::from(h) - 100.0);
-    let band_px = (bottom - top) / bands.colors.len().max(1) as f64;
+    let (lo, hi) = (bands.edges[0], bands.edges[bands.edges.len() - 1]);
     let (x0, x1) = (12, 52);
-    let y_of = |k: usize| (bottom - k as f64 * band_px).round() as i32;
+    let y_of = |v: f64| {
+        let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.0 };
+        (bottom - t * (bottom - top)).round() as i32
+    };
     for (k, color) in bands.colors.iter().enumerate() {
-        area.draw(&Rectangle::new([(x0, y_of(k + 1)), (x1, y_of(k))], color.filled())).map_err(err)?;
+        let (a, b) = (y_of(bands.edges[k + 1]), y_of(bands.edges[k]));
+        area.draw(&Rectangle::new([(x0, a), (x1, b.max(a + 1))], color.filled())).map_err(err)?;
     }
-    area.draw(&Rectangle::new([(x0, y_of(bands.colors.len())), (x1, y_of(0))], LIMIT.stroke_width(1)))
-        .map_err(err)?;
-    let every = (32.0 / band_px).ceil().max(1.0) as usize;
+    area.draw(&Rectangle::new([(x0, y_of(hi)), (x1, y_of(lo))], LIMIT.stroke_width(1))).map_err(err)?;
     let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(HPos::Left, VPos::Center));
     let last = bands.edges.len() - 1;
-    for (k, &edge) in bands.edges.iter().enumerate() {
-        // The ends are the data's extremes: always labelled.
-        if k != 0 && k != last && (k % every != 0 || last - k < every) {
-            continue;
+    // The ends first, then each level far enough from every label placed.
+    let gap = i32::try_from(LABEL).unwrap_or(33);
+    let mut placed: Vec<i32> = vec![y_of(lo), y_of(hi)];
+    let mut labelled = vec![0, last];
+    for (k, &edge) in bands.edges.iter().enumerate().take(last).skip(1) {
+        let y = y_of(edge);
+        if placed.iter().all(|&p| (p - y).abs() >= gap) {
+            placed.push(y);
+            labelled.push(k);
         }
-        let y = y_of(k);
+    }
+    for k in labelled {
+        let edge = bands.edges[k];
+        let y = y_of(edge);
         area.draw(&Rectangle::new([(x1, y - 1), (x1 + 8, y + 1)], LIMIT.filled())).map_err(err)?;
         let text = if k == 0 || k == last { end_text(edge) } else { level_text(edge) };
         area.draw(&Text::new(text, (x1 + 12, y), font.clone())).map_err(err)?;
@@ -563,7 +558,20 @@ mod tests {
 
     #[test]
     fn diverging_bands_are_symmetric_about_zero() {
-        let b = Bands::diverging(0.0063);
+        // A figure's own range keeps the shared colours.
+        let shared = Bands::efficiency(5.19, 96.3);
+        let own = shared.clipped(56.0, 91.1);
+        assert_eq!((own.edges[0], own.edges[own.edges.len() - 1]), (56.0, 91.1));
+        assert_eq!(own.color_of(90.5), shared.color_of(90.5));
+        assert_eq!(own.color_of(57.0), shared.color_of(57.0));
+        assert_eq!(own.colors.len(), own.edges.len() - 1);
+        // Ends at the largest difference; six bands at least, about one RMSE each.
+        let b = Bands::diverging(8.97, 1.65);
+        assert_eq!((b.edges[0], b.edges[b.edges.len() - 1]), (-8.97, 8.97));
+        assert!(b.colors.len() >= 6 && b.edges.iter().any(|&e| (e - 1.0).abs() < 1e-12), "{:?}", b.edges);
+        assert!(Bands::diverging(0.5, 0.4).colors.len() >= 6);
+        assert!(Bands::diverging(8.0, 1e-6).colors.len() <= 26);
+        let b = Bands::diverging(0.0063, 0.002);
         assert!((b.edges[0] + 0.0063).abs() < 1e-15 && (b.edges[b.edges.len() - 1] - 0.0063).abs() < 1e-15);
         for (lo, hi) in b.edges.iter().zip(b.edges.iter().rev()) {
             assert!((lo + hi).abs() < 1e-15, "{:?}", b.edges);
@@ -577,12 +585,5 @@ mod tests {
         assert_eq!(end_text(5.19), "5.19");
         assert_eq!(end_text(96.31), "96.3");
         assert_eq!(end_text(1452.8), "1453");
-    }
-
-    #[test]
-    fn the_envelope_is_read_linearly_and_flat_beyond_its_ends() {
-        let env = [(0.0, 100.0), (1000.0, 100.0), (2000.0, 50.0)];
-        assert!((envelope_torque(&env, 1500.0) - 75.0).abs() < 1e-12);
-        assert!((envelope_torque(&env, 3000.0) - 50.0).abs() < 1e-12);
     }
 }

@@ -27,6 +27,7 @@ mod error;
 mod field;
 mod html;
 mod iso_map;
+mod mask;
 pub mod render;
 mod simulate;
 mod simulate_data;

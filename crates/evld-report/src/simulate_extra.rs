@@ -71,8 +71,9 @@ pub fn torque_speed_map<DB: DrawingBackend>(
         envelope: &r.envelope,
         generating: true,
         points: &[],
-        mark: None,
+        marks: Vec::new(),
         overlays: &[],
+        measured: &[],
     };
     let mut chart = iso_plot(&plot, axes, &layer)?;
     let dwell = dwell_cells(r, axes);

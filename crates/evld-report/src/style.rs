@@ -13,8 +13,12 @@ pub(crate) const FONT_LICENSE: &[u8] = include_bytes!("../fonts/LICENSE-DejaVu.t
 /// The licence's file name beside a report page.
 pub(crate) const FONT_LICENSE_FILE: &str = "LICENSE-DejaVu.txt";
 
-/// The family name figures use.
-pub const FAMILY: &str = "sans-serif";
+/// The family name figures use: the bundled font's own, so that an SVG names it (and its
+/// `@font-face`, [`SVG_FONT_FACE`], loads it from beside the SVG) and sets as the PNG does.
+pub const FAMILY: &str = "DejaVu Sans";
+
+/// Each SVG's style: the bundled font from the file beside it, for a reader without it.
+pub const SVG_FONT_FACE: &str = "<defs><style>@font-face{font-family:'DejaVu Sans';src:url('DejaVuSans.ttf') format('truetype')}</style></defs>";
 
 /// Figure size [px].
 pub const SIZE: (u32, u32) = (1600, 1000);

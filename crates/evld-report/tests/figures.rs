@@ -87,6 +87,7 @@ fn simulate_data() -> SimulateReport {
     };
     SimulateReport {
         title: "EV Model 1 on test".into(),
+        verdict: evld_report::Verdict::default(),
         header: Table::new("Inputs", &["item", "value"]),
         summary: Table::new("Summary", &["quantity", "evld"]),
         trace: Table::new("Trace", &["check", "value", "tolerance"]),
@@ -375,7 +376,15 @@ fn iso_efficiency_maps_label_their_levels_and_their_bars_cover_the_data() {
         );
         assert!(labels.len() >= 5, "{}: contour labels {labels:?}", figure.file_name());
         assert!(labels.iter().all(|l| l.fract().abs() < 1e-9 && *l > 0.0 && *l < 100.0), "{labels:?}");
-        // The bar's end labels are the data's extremes (as printed: 3 significant digits).
+        // The bar's end labels are the data's extremes (as printed: 3 significant digits):
+        // the measured map's its points', the model's its own with the points'.
+        let (lo, hi) = if figure == CalibrateFigure::MeasuredEfficiencyMap {
+            data.points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.efficiency_pct), b.max(p.efficiency_pct))
+            })
+        } else {
+            (lo, hi)
+        };
         let (bar_lo, bar_hi) =
             bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
         assert!(
@@ -391,7 +400,7 @@ fn iso_efficiency_maps_label_their_levels_and_their_bars_cover_the_data() {
         bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     assert!((bar_lo + bar_hi).abs() < 1e-12 && bar_hi >= 0.01, "difference bar {bar_lo}..{bar_hi}");
     assert!(
-        CalibrateFigure::EfficiencyErrorMap.caption(&data).contains("±0.01 pp"),
+        CalibrateFigure::EfficiencyErrorMap.caption(&data).contains("±0.0100 pp"),
         "{}",
         CalibrateFigure::EfficiencyErrorMap.caption(&data)
     );

@@ -71,13 +71,15 @@ fn wheel_work_is_kinetic_energy_plus_road_load_work_on_every_cycle_and_vehicle()
                         "{context}: {e:?}"
                     );
                     assert!(
-                        (e.motoring_loss_j + e.generating_loss_j + e.idle_loss_j - e.loss_j()).abs() <= 1e-9 * scale,
+                        (e.motoring_loss_j + e.generating_loss_j + e.idle_loss_j - e.loss_j()).abs()
+                            <= 1e-9 * scale,
                         "{context}: {e:?}"
                     );
                     assert!(e.transmission_loss_j() >= -1e-9 * scale, "{context}: {e:?}");
                     let eta_t = vehicle.params().transmission_efficiency_frac;
                     assert!(
-                        e.transmission_loss_j() <= (1.0 - eta_t) * (e.motoring_shaft_j + e.wheel_braking_j) + 1e-9 * scale,
+                        e.transmission_loss_j()
+                            <= (1.0 - eta_t) * (e.motoring_shaft_j + e.wheel_braking_j) + 1e-9 * scale,
                         "{context}: {e:?}"
                     );
                     let (lo, hi) = trace

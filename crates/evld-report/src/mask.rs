@@ -1,0 +1,158 @@
+//! Where a map is drawn: white beyond the motor's envelope and outside the data's hull,
+//! and a wash over a model's map where it is extrapolated beyond the measured points.
+
+use crate::charts::{Axes, DrawResult, err};
+use plotters::prelude::*;
+
+type Ring = Vec<(f64, f64)>;
+
+/// The envelope's torque at `speed_rpm` (linear, held flat beyond its ends).
+pub fn envelope_torque(envelope: &[(f64, f64)], speed_rpm: f64) -> f64 {
+    match envelope.iter().position(|e| e.0 >= speed_rpm) {
+        None => envelope.last().map_or(0.0, |e| e.1),
+        Some(0) => envelope[0].1,
+        Some(i) => {
+            let (a, b) = (envelope[i - 1], envelope[i]);
+            let f = if b.0 > a.0 { (speed_rpm - a.0) / (b.0 - a.0) } else { 1.0 };
+            a.1 + f * (b.1 - a.1)
+        }
+    }
+}
+
+/// White over everything beyond the envelope (above it, beyond its top speed and, with the
+/// generating quadrant, below its mirror image), so bands and lines end exactly on it.
+pub(crate) fn mask_beyond_envelope<DB: DrawingBackend>(
+    chart: &mut crate::charts::Plane<'_, DB>,
+    axes: &Axes,
+    envelope: &[(f64, f64)],
+    generating: bool,
+) -> DrawResult {
+    let Some(&(n_last, _)) = envelope.last() else { return Ok(()) };
+    let (x_lo, x_hi) = axes.x;
+    let (y_lo, y_hi) = axes.y;
+    let first_torque = envelope[0].1;
+    let mut quadrants = vec![1.0];
+    if generating {
+        quadrants.push(-1.0);
+    }
+    for sign in quadrants {
+        let edge = if sign > 0.0 { y_hi } else { y_lo };
+        let mut mask = vec![(x_lo, edge), (x_lo, sign * first_torque)];
+        mask.extend(envelope.iter().map(|&(n, t)| (n.max(x_lo), sign * t)));
+        mask.extend([(n_last, 0.0), (x_hi, 0.0), (x_hi, edge)]);
+        chart.draw_series(std::iter::once(Polygon::new(mask, WHITE.filled()))).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The parts of the frame outside `outlines` (where a field has no data), when there are
+/// any. Each outline is convex (a hull) and lies in one quadrant: that quadrant's half of
+/// the frame less the hull is four simple polygons — the strips left and right of the hull
+/// and the parts above its upper and below its lower chain.
+pub(crate) fn outside(axes: &Axes, outlines: &[Vec<(f64, f64)>]) -> Vec<Ring> {
+    let mut pieces: Vec<Ring> = Vec::new();
+    if outlines.is_empty() {
+        return pieces;
+    }
+    let (x_lo, x_hi) = axes.x;
+    let (y_lo, y_hi) = axes.y;
+    let mut halves = vec![(0.0_f64.max(y_lo), y_hi)];
+    if y_lo < 0.0 {
+        halves.push((y_lo, 0.0));
+    }
+    for (bottom, top) in halves {
+        let hull = outlines.iter().find(|o| {
+            o.len() >= 3
+                && o.iter()
+                    .all(|p| p.1 >= bottom - 1e-9 * (top - bottom) && p.1 <= top + 1e-9 * (top - bottom))
+        });
+        match hull {
+            None => pieces.push(vec![(x_lo, bottom), (x_hi, bottom), (x_hi, top), (x_lo, top)]),
+            Some(hull) => {
+                let (upper, lower) = (hull_chain(hull, true), hull_chain(hull, false));
+                let (hx_lo, hx_hi) = (upper[0].0, upper[upper.len() - 1].0);
+                pieces.push(vec![(x_lo, bottom), (hx_lo, bottom), (hx_lo, top), (x_lo, top)]);
+                pieces.push(vec![(hx_hi, bottom), (x_hi, bottom), (x_hi, top), (hx_hi, top)]);
+                let mut above = upper;
+                above.extend([(hx_hi, top), (hx_lo, top)]);
+                let mut below = lower;
+                below.extend([(hx_hi, bottom), (hx_lo, bottom)]);
+                pieces.extend([above, below]);
+            }
+        }
+    }
+    pieces
+}
+
+/// Paint `style` over everything outside `outlines`: white where a field has no data, a
+/// translucent wash where a model is extrapolated beyond the measured points.
+pub(crate) fn paint_outside<DB: DrawingBackend>(
+    chart: &mut crate::charts::Plane<'_, DB>,
+    axes: &Axes,
+    outlines: &[Vec<(f64, f64)>],
+    style: ShapeStyle,
+) -> DrawResult {
+    for piece in outside(axes, outlines) {
+        chart.draw_series(std::iter::once(Polygon::new(piece, style))).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The upper (`upper`) or lower chain of a convex polygon, left to right: at its leftmost
+/// and rightmost speed the highest (lowest) point only, so that a vertical side — a map's
+/// first or last speed line, measured at several torques — belongs to neither chain and the
+/// mask above (below) the chain never covers it.
+pub(crate) fn hull_chain(hull: &[(f64, f64)], upper: bool) -> Ring {
+    let sign = if upper { 1.0 } else { -1.0 };
+    let mut points: Vec<(f64, f64)> = hull.to_vec();
+    // By speed, then the chain's side first (the highest for the upper chain).
+    points.sort_by(|a, b| a.0.total_cmp(&b.0).then((sign * b.1).total_cmp(&(sign * a.1))));
+    let span = (points[points.len() - 1].0 - points[0].0).abs().max(1.0);
+    let same_x = |a: f64, b: f64| (a - b).abs() <= 1e-9 * span;
+    let (x_first, x_last) = (points[0].0, points[points.len() - 1].0);
+    // At each end only the extreme point on the chain's side.
+    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(points.len());
+    for p in points {
+        let at_end = same_x(p.0, x_first) || same_x(p.0, x_last);
+        if at_end && kept.last().is_some_and(|q: &(f64, f64)| same_x(q.0, p.0)) {
+            continue;
+        }
+        kept.push(p);
+    }
+    // Andrew's monotone chain: the upper chain turns clockwise, the lower anticlockwise.
+    let mut chain: Ring = Vec::with_capacity(kept.len());
+    for p in kept {
+        while chain.len() >= 2 {
+            let (o, a) = (chain[chain.len() - 2], chain[chain.len() - 1]);
+            let cross = (a.0 - o.0) * (p.1 - o.1) - (a.1 - o.1) * (p.0 - o.0);
+            if sign * cross >= 0.0 {
+                chain.pop();
+            } else {
+                break;
+            }
+        }
+        chain.push(p);
+    }
+    chain
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hull_with_vertical_sides_has_chains_that_keep_them() {
+        // A map's hull: speed lines at 500 and 7500 rpm measured from 25 to 175 N·m.
+        let hull =
+            [(500.0, 25.0), (7500.0, 25.0), (7500.0, 50.0), (3000.0, 175.0), (500.0, 175.0), (500.0, 100.0)];
+        assert_eq!(hull_chain(&hull, true), vec![(500.0, 175.0), (3000.0, 175.0), (7500.0, 50.0)]);
+        assert_eq!(hull_chain(&hull, false), vec![(500.0, 25.0), (7500.0, 25.0)]);
+    }
+
+    #[test]
+    fn the_envelope_is_read_linearly_and_flat_beyond_its_ends() {
+        let env = [(0.0, 100.0), (1000.0, 100.0), (2000.0, 50.0)];
+        assert!((envelope_torque(&env, 1500.0) - 75.0).abs() < 1e-12);
+        assert!((envelope_torque(&env, 3000.0) - 50.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,335 @@
+//! The reports as a reader sees them, read back from their HTML and SVG: the verdict first,
+//! every map point inside the drawn measured map, colour bars that end at the tables'
+//! numbers, tick labels that do not touch, and figure text of at least 11 px on a phone.
+
+mod common;
+
+use common::{data, evld, stderr, write};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The public maps with their envelopes.
+const PUBLIC: [&str; 6] = ["ac25", "ac59", "pm100_uqm", "pm25", "pm32", "prius_jpn"];
+
+/// An SVG element's attribute.
+fn attr<'a>(element: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!("{name}=\"");
+    let start =
+        if element.starts_with(&key) { key.len() } else { element.find(&format!(" {key}"))? + key.len() + 1 };
+    Some(&element[start..start + element[start..].find('"')?])
+}
+
+/// The SVG's elements of one kind, as their opening tags (and, for text, the content).
+fn elements<'a>(svg: &'a str, tag: &str) -> Vec<(&'a str, &'a str)> {
+    svg.split(&format!("<{tag} "))
+        .skip(1)
+        .map(|rest| {
+            let end = rest.find('>').unwrap_or(rest.len());
+            let content = rest[end + 1..].split('<').next().unwrap_or("");
+            (&rest[..end], content)
+        })
+        .collect()
+}
+
+fn number(element: &str, name: &str) -> f64 {
+    attr(element, name).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN)
+}
+
+/// Whether `p` lies inside `polygon` farther than `margin` px from its edges.
+fn deep_inside(p: (f64, f64), polygon: &[(f64, f64)], margin: f64) -> bool {
+    let mut inside = false;
+    let mut nearest = f64::INFINITY;
+    for (i, &a) in polygon.iter().enumerate() {
+        let b = polygon[(i + 1) % polygon.len()];
+        if (a.1 > p.1) != (b.1 > p.1) && p.0 < a.0 + (p.1 - a.1) * (b.0 - a.0) / (b.1 - a.1) {
+            inside = !inside;
+        }
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy).max(1e-12)).clamp(0.0, 1.0);
+        nearest = nearest.min((p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy));
+    }
+    inside && nearest > margin
+}
+
+/// Calibrate `map` (with `envelope`) into `out` with a report; panics with evld's stderr.
+fn calibrate(dir: &Path, map: &Path, envelope: Option<&Path>, extra: &[&str], out: &str) -> PathBuf {
+    let mut args = vec!["calibrate".to_owned(), map.display().to_string()];
+    if let Some(e) = envelope {
+        args.extend(["--envelope".to_owned(), e.display().to_string()]);
+    }
+    args.extend(extra.iter().map(|s| (*s).to_owned()));
+    args.extend(["--out".to_owned(), out.to_owned()]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = evld(dir, &args);
+    assert!(o.status.success(), "{}: {}", map.display(), stderr(&o));
+    dir.join(out)
+}
+
+/// A map of speed lines where the first and last speeds are measured at many torques and
+/// the middle at few: isolated columns, the hull's vertical sides.
+fn isolated_columns_map(dir: &Path) -> PathBuf {
+    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\n");
+    for (speed, torques) in [
+        (1000.0, vec![10.0, 20.0, 40.0, 60.0, 80.0, 100.0]),
+        (3000.0, vec![40.0, 60.0]),
+        (5000.0, vec![20.0, 30.0]),
+        (7000.0, vec![5.0, 10.0, 15.0, 20.0, 25.0, 30.0]),
+    ] {
+        for t in torques {
+            let w = speed * std::f64::consts::PI / 30.0;
+            let loss = 300.0 + 0.35 * t * t + 1.5 * w;
+            let _ = writeln!(text, "{speed},{t},{}", 100.0 * t * w / (t * w + loss));
+        }
+    }
+    PathBuf::from(write(dir, "isolated.csv", &text))
+}
+
+#[test]
+fn every_map_point_lies_inside_the_drawn_measured_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let public = data("data/motors/public");
+    let mut maps: Vec<(PathBuf, Option<PathBuf>)> = PUBLIC
+        .iter()
+        .map(|m| {
+            (
+                public.join(format!("advisor_mc_{m}_grid.csv")),
+                Some(public.join(format!("advisor_mc_{m}_envelope.csv"))),
+            )
+        })
+        .collect();
+    maps.push((isolated_columns_map(dir.path()), None));
+    std::thread::scope(|scope| {
+        for (k, (map, envelope)) in maps.iter().enumerate() {
+            let dir = dir.path();
+            scope.spawn(move || {
+                let out = calibrate(dir, map, envelope.as_deref(), &[], &format!("r{k}"));
+                let svg = std::fs::read_to_string(out.join("measured_efficiency_map.svg")).unwrap();
+                let masks: Vec<Vec<(f64, f64)>> = elements(&svg, "polygon")
+                    .into_iter()
+                    .filter(|(e, _)| attr(e, "fill") == Some("#FFFFFF") && attr(e, "opacity") == Some("1"))
+                    .map(|(e, _)| {
+                        attr(e, "points")
+                            .unwrap()
+                            .split_whitespace()
+                            .map(|xy| {
+                                let (x, y) = xy.split_once(',').unwrap();
+                                (x.parse().unwrap(), y.parse().unwrap())
+                            })
+                            .collect()
+                    })
+                    .collect();
+                let points: Vec<(f64, f64)> = elements(&svg, "circle")
+                    .into_iter()
+                    .filter(|(e, _)| attr(e, "fill") == Some("#5A5A5A"))
+                    .map(|(e, _)| (number(e, "cx"), number(e, "cy")))
+                    .collect();
+                assert!(
+                    points.len() >= 10 && !masks.is_empty(),
+                    "{}: {} points",
+                    map.display(),
+                    points.len()
+                );
+                for p in &points {
+                    assert!(
+                        !masks.iter().any(|m| deep_inside(*p, m, 1.5)),
+                        "{}: the map point at ({}, {}) px is under a mask",
+                        map.display(),
+                        p.0,
+                        p.1
+                    );
+                }
+                // The efficiency-error bar ends at the fit statistics' largest error.
+                let fit: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+                let largest = fit["regions"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|r| r["efficiency_max_abs_error_pct_points"].as_f64().unwrap())
+                    .fold(0.0, f64::max);
+                let svg = std::fs::read_to_string(out.join("efficiency_error_map.svg")).unwrap();
+                let bar: Vec<f64> = elements(&svg, "text")
+                    .into_iter()
+                    .filter(|(e, _)| number(e, "x") > 1400.0 && attr(e, "transform").is_none())
+                    .filter_map(|(_, t)| t.trim().parse::<f64>().ok())
+                    .collect();
+                let end = bar.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let digit = 10f64.powf(largest.log10().floor() - 2.0);
+                assert!(
+                    (end - largest).abs() <= (0.51 * digit).max(1e-9),
+                    "{}: the error bar ends at {end}, the table's largest error is {largest}",
+                    map.display()
+                );
+                assert!(bar.len() >= 7, "{}: six bands at least: {bar:?}", map.display());
+            });
+        }
+    });
+}
+
+/// Approximate advance of DejaVu Sans [em] (digits 0.636, most letters 0.55–0.65).
+fn text_width_px(text: &str, font_px: f64) -> f64 {
+    text.chars()
+        .map(|c| match c {
+            '.' | ',' | ':' | ' ' | 'i' | 'l' | '|' => 0.32,
+            '-' | '−' => 0.36,
+            _ => 0.636,
+        })
+        .sum::<f64>()
+        * font_px
+}
+
+/// No two tick labels of an axis overlap: the x axis's share a baseline, the y axis's an x.
+fn assert_ticks_apart(svg: &str, name: &str) {
+    let texts: Vec<(f64, f64, f64, &str, String)> = elements(svg, "text")
+        .into_iter()
+        .filter(|(e, _)| attr(e, "transform").is_none())
+        .map(|(e, t)| {
+            (
+                number(e, "x"),
+                number(e, "y"),
+                number(e, "font-size"),
+                attr(e, "text-anchor").unwrap_or("start"),
+                t.trim().to_owned(),
+            )
+        })
+        .filter(|t| !t.4.is_empty() && t.4.chars().all(|c| "0123456789.-−k".contains(c)))
+        .collect();
+    for (i, a) in texts.iter().enumerate() {
+        for b in &texts[i + 1..] {
+            let span = |t: &(f64, f64, f64, &str, String)| {
+                let w = text_width_px(&t.4, t.2);
+                match t.3 {
+                    "middle" => (t.0 - w / 2.0, t.0 + w / 2.0),
+                    "end" => (t.0 - w, t.0),
+                    _ => (t.0, t.0 + w),
+                }
+            };
+            if (a.1 - b.1).abs() < 0.5 && (a.2 - b.2).abs() < 0.01 {
+                let (sa, sb) = (span(a), span(b));
+                assert!(
+                    sa.1 <= sb.0 || sb.1 <= sa.0,
+                    "{name}: tick labels '{}' and '{}' overlap at y = {}",
+                    a.4,
+                    b.4,
+                    a.1
+                );
+            }
+            if a.3 == "end" && b.3 == "end" && (a.0 - b.0).abs() < 0.5 {
+                assert!(
+                    (a.1 - b.1).abs() >= 0.9 * a.2,
+                    "{name}: y tick labels '{}' and '{}' overlap",
+                    a.4,
+                    b.4
+                );
+            }
+        }
+    }
+}
+
+/// The page's figure minimum width and its SVGs' smallest text: at least 11 px on a phone.
+fn assert_readable_on_a_phone(out: &Path) {
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let rule = html.split(".figbox img{min-width:").nth(1).expect("figures keep a minimum width");
+    let min_width: f64 = rule[..rule.find("px").unwrap()].parse().unwrap();
+    assert!(html.contains("<div class=\"figbox\"><img"), "each figure in its scrolling box");
+    for entry in std::fs::read_dir(out).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "svg") {
+            let svg = std::fs::read_to_string(&path).unwrap();
+            assert!(
+                svg.contains("font-family:'DejaVu Sans';src:url('DejaVuSans.ttf')"),
+                "{}",
+                path.display()
+            );
+            assert!(!svg.contains("font-family=\"sans-serif\""), "{}", path.display());
+            for (e, t) in elements(&svg, "text") {
+                let px = number(e, "font-size") * min_width / 1600.0;
+                assert!(px >= 11.0, "{}: '{t}' is {px:.1} px at the page's {min_width} px", path.display());
+            }
+            assert_ticks_apart(&svg, &path.display().to_string());
+        }
+    }
+}
+
+/// The verdict section opens the page: before any other table or figure.
+fn verdict(html: &str) -> &str {
+    let start = html.find("<section class=\"verdict\">").expect("a verdict section");
+    let end = start + html[start..].find("</section>").unwrap();
+    let first_table = html.find("<table").unwrap();
+    let first_figure = html.find("<div class=\"figbox\">").unwrap();
+    assert!(start < first_table && end < first_figure, "the verdict comes first");
+    &html[start..end]
+}
+
+#[test]
+fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = evld(dir.path(), &["calibrate", "--out", "r"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("r");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let v = verdict(&html);
+    for needle in
+        ["Good fit", "thesis", "p_base_w", "k_t", "k_i", "k_w", "W/(N·m)²", "W/(rad/s)³", "300.0", "0.3500"]
+    {
+        assert!(v.contains(needle), "{needle} missing from the verdict:\n{v}");
+    }
+    assert!(v.contains("<h3>Caveats (1)</h3>"), "{v}");
+    assert!(v.contains("k_w = ") && v.contains("its 95 % interval contains 0"), "{v}");
+    assert_readable_on_a_phone(&out);
+}
+
+#[test]
+fn a_coefficient_held_at_its_bound_is_a_caveat_of_the_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    // Losses that fall with speed: the iron-loss coefficient is pulled below 0.
+    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\n");
+    for speed in [500.0, 1500.0, 2500.0, 3500.0, 4500.0] {
+        for t in [10.0, 30.0, 50.0, 70.0, 90.0] {
+            let w: f64 = speed * std::f64::consts::PI / 30.0;
+            let loss = 600.0 + 0.35 * t * t - 0.8 * w;
+            let _ = writeln!(text, "{speed},{t},{}", 100.0 * t * w / (t * w + loss));
+        }
+    }
+    let map = PathBuf::from(write(dir.path(), "falling.csv", &text));
+    let out = calibrate(dir.path(), &map, None, &["--shape", "none"], "r");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let v = verdict(&html);
+    assert!(v.contains("k_i is held at its bound 0"), "{v}");
+    assert!(v.contains("held at 0</td>"), "the table marks it: {v}");
+    assert!(v.contains("What to do: "), "{v}");
+}
+
+#[test]
+fn a_public_map_with_two_regions_reads_well_on_a_phone() {
+    let dir = tempfile::tempdir().unwrap();
+    let public = data("data/motors/public");
+    let out = calibrate(
+        dir.path(),
+        &public.join("advisor_mc_ac59_grid.csv"),
+        Some(&public.join("advisor_mc_ac59_envelope.csv")),
+        &["--model", "auto", "--regions", "2"],
+        "r",
+    );
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let v = verdict(&html);
+    assert!(v.contains("chosen by cross-validation") && v.contains("constant torque"), "{v}");
+    assert!(v.contains("<ul class=\"caveats\">"), "{v}");
+    assert_readable_on_a_phone(&out);
+}
+
+#[test]
+fn the_simulation_opens_with_consumption_range_efficiency_and_the_trace_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = evld(dir.path(), &["simulate", "--out", "s"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("s");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let v = verdict(&html);
+    for needle in
+        ["Wh/km", "range on a full battery", "motoring", "generating", "distance against the cycle", "losses"]
+    {
+        assert!(v.contains(needle), "{needle} missing from the verdict:\n{v}");
+    }
+    assert_readable_on_a_phone(&out);
+}
