@@ -20,9 +20,10 @@ ci:
 bench:
     cargo bench --workspace
 
-# Regenerate the README's figures (docs/*.png) from the bundled stand-in and the public pm25 map; copied from the report runs of tests/outputs.rs.
+# Regenerate the README's figures (docs/*.png) from the bundled stand-in and the public pm25 map; copied from the report runs of tests/outputs.rs; then the pm25 report's verdict box (headless Chromium).
 docs-figure:
     EVLD_RECORD_DOCS=1 cargo test --test outputs
+    tools/docs_verdict.sh
 
 # Fuzz every target for SECONDS each (needs cargo-fuzz; uses RUSTC_BOOTSTRAP=1 on stable).
 fuzz seconds="60":

@@ -112,7 +112,7 @@ impl Caveat {
                 if one_region { "`--regions 2` lets each region have its own" } else { "a richer family may place it" }
             ),
             CaveatKind::Extrapolated => {
-                "trust the model inside the measured points only (hatched in the report's maps), or measure the rest"
+                "trust the model inside the measured points only (paler beyond them in the report's fitted maps), or measure the rest"
                     .to_owned()
             }
             CaveatKind::MirroredQuadrant => {
