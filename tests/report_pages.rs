@@ -65,22 +65,27 @@ fn calibrate(dir: &Path, map: &Path, envelope: Option<&Path>, extra: &[&str], ou
     dir.join(out)
 }
 
+/// A map CSV of (speed [rpm], torque [N·m]) points with the efficiency of `loss_w(T, ω)`.
+fn map_csv(points: impl Iterator<Item = (f64, f64)>, loss_w: impl Fn(f64, f64) -> f64) -> String {
+    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\n");
+    for (speed, t) in points {
+        let w = speed * std::f64::consts::PI / 30.0;
+        let _ = writeln!(text, "{speed},{t},{}", 100.0 * t * w / (t * w + loss_w(t, w)));
+    }
+    text
+}
+
 /// A map of speed lines where the first and last speeds are measured at many torques and
 /// the middle at few: isolated columns, the hull's vertical sides.
 fn isolated_columns_map(dir: &Path) -> PathBuf {
-    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\n");
-    for (speed, torques) in [
+    let lines = [
         (1000.0, vec![10.0, 20.0, 40.0, 60.0, 80.0, 100.0]),
         (3000.0, vec![40.0, 60.0]),
         (5000.0, vec![20.0, 30.0]),
         (7000.0, vec![5.0, 10.0, 15.0, 20.0, 25.0, 30.0]),
-    ] {
-        for t in torques {
-            let w = speed * std::f64::consts::PI / 30.0;
-            let loss = 300.0 + 0.35 * t * t + 1.5 * w;
-            let _ = writeln!(text, "{speed},{t},{}", 100.0 * t * w / (t * w + loss));
-        }
-    }
+    ];
+    let points = lines.iter().flat_map(|(n, ts)| ts.iter().map(move |&t| (*n, t)));
+    let text = map_csv(points, |t, w| 300.0 + 0.35 * t * t + 1.5 * w);
     PathBuf::from(write(dir, "isolated.csv", &text))
 }
 
@@ -283,14 +288,10 @@ fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
 fn a_coefficient_held_at_its_bound_is_a_caveat_of_the_verdict() {
     let dir = tempfile::tempdir().unwrap();
     // Losses that fall with speed: the iron-loss coefficient is pulled below 0.
-    let mut text = String::from("speed_rpm,torque_nm,efficiency_pct\n");
-    for speed in [500.0, 1500.0, 2500.0, 3500.0, 4500.0] {
-        for t in [10.0, 30.0, 50.0, 70.0, 90.0] {
-            let w: f64 = speed * std::f64::consts::PI / 30.0;
-            let loss = 600.0 + 0.35 * t * t - 0.8 * w;
-            let _ = writeln!(text, "{speed},{t},{}", 100.0 * t * w / (t * w + loss));
-        }
-    }
+    let points = [500.0, 1500.0, 2500.0, 3500.0, 4500.0]
+        .into_iter()
+        .flat_map(|n| [10.0, 30.0, 50.0, 70.0, 90.0].into_iter().map(move |t| (n, t)));
+    let text = map_csv(points, |t, w| 600.0 + 0.35 * t * t - 0.8 * w);
     let map = PathBuf::from(write(dir.path(), "falling.csv", &text));
     let out = calibrate(dir.path(), &map, None, &["--shape", "none"], "r");
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();

@@ -118,16 +118,14 @@ pub(crate) fn fit_model(
 fn split_counts(run: &CalibrationRun, two: Regions) -> String {
     let Regions::Two { base_speed_radps, .. } = two else { return String::new() };
     let speeds = |below: bool| {
-        let mut s: Vec<f64> = run
-            .loss_map
-            .points
-            .iter()
-            .map(|p| p.shaft_speed_radps)
-            .filter(|&w| (w <= base_speed_radps) == below)
-            .collect();
-        s.sort_by(f64::total_cmp);
-        s.dedup();
-        s.len()
+        evld_fit::distinct(
+            run.loss_map
+                .points
+                .iter()
+                .map(|p| p.shaft_speed_radps)
+                .filter(|&w| (w <= base_speed_radps) == below)
+                .collect(),
+        )
     };
     format!(
         "the base speed {:.0} rpm leaves {} distinct speeds at or below it and {} above",

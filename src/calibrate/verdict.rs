@@ -173,18 +173,13 @@ pub(crate) fn verdict(
         let text = if uncertain.len() == 1 {
             first.text.clone()
         } else {
-            // "region 'constant_torque': k_w = … ± …: its 95 % interval contains 0" → the
-            // names, grouped by region.
+            // The names, grouped by region (the region's name only with two regions).
             let mut by_region: Vec<(String, Vec<String>)> = Vec::new();
-            for c in &uncertain {
-                let (region, rest) = match c.text.strip_prefix("region '").and_then(|t| t.split_once("': ")) {
-                    Some((region, rest)) => (region.replace('_', " "), rest),
-                    None => (String::new(), c.text.as_str()),
-                };
-                let name = rest.split(" = ").next().unwrap_or(rest).to_owned();
+            for (region, term) in uncertain.iter().filter_map(|c| c.coefficient.as_ref()) {
+                let region = if fit.regions.len() == 1 { String::new() } else { region.replace('_', " ") };
                 match by_region.iter_mut().find(|(r, _)| *r == region) {
-                    Some((_, names)) => names.push(name),
-                    None => by_region.push((region, vec![name])),
+                    Some((_, names)) => names.push(term.clone()),
+                    None => by_region.push((region, vec![term.clone()])),
                 }
             }
             format!(

@@ -65,11 +65,18 @@ pub struct Caveat {
     pub value: f64,
     /// The sentence.
     pub text: String,
+    /// The coefficient it is about, as (region, term name), for a coefficient's caveat.
+    #[serde(skip)]
+    pub coefficient: Option<(&'static str, String)>,
 }
 
 impl Caveat {
     fn new(kind: CaveatKind, value: f64, text: String) -> Self {
-        Self { kind, value, text }
+        Self { kind, value, text, coefficient: None }
+    }
+
+    fn about(self, region: &'static str, term: &str) -> Self {
+        Self { coefficient: Some((region, term.to_owned())), ..self }
     }
 
     /// What a user can do about it, for `fit` (its region count and family change the advice:
@@ -148,19 +155,25 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
         for (j, term) in fit.basis.terms.iter().enumerate() {
             let c = region.coefficients[j];
             if region.at_bound[j] {
-                out.push(Caveat::new(
-                    CaveatKind::BoundActive,
-                    c,
-                    format!("{at}{} is held at its bound 0: the points pull it below 0", term.name),
-                ));
+                out.push(
+                    Caveat::new(
+                        CaveatKind::BoundActive,
+                        c,
+                        format!("{at}{} is held at its bound 0: the points pull it below 0", term.name),
+                    )
+                    .about(name, &term.name),
+                );
             } else if let Some(h) = region.ci95[j]
                 && c.abs() <= h
             {
-                out.push(Caveat::new(
-                    CaveatKind::CoefficientUncertain,
-                    h,
-                    format!("{at}{} = {c:.6e} ± {h:.6e}: its 95 % interval contains 0", term.name),
-                ));
+                out.push(
+                    Caveat::new(
+                        CaveatKind::CoefficientUncertain,
+                        h,
+                        format!("{at}{} = {c:.6e} ± {h:.6e}: its 95 % interval contains 0", term.name),
+                    )
+                    .about(name, &term.name),
+                );
             }
         }
     }

@@ -60,7 +60,7 @@ pub use basis::{Family, LossBasis, Term};
 pub use calibrate::cross_check_objectives;
 pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedGrid, FittedPoint, Reduction, RegionFit, RegionKind,
-    SolvePath, Solver, Weighting, calibrate,
+    SolvePath, Solver, Weighting, calibrate, distinct,
 };
 pub use caveats::{Caveat, CaveatKind, caveats, cycle_check_caveat};
 pub use cycle_check::{

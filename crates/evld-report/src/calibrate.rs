@@ -288,7 +288,7 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     crate::charts::legend(&mut chart, &ov, axes.legend)?;
     let axes = plane_axes(r, "Fitted loss model");
     let ov = overlays(r, &axes);
-    let measured = efficiency_maps(r).measured.outlines;
+    let measured = measured_field(r).outlines;
     let layer = IsoLayer {
         field: &r.loss_field,
         bands: &bands,
@@ -347,11 +347,17 @@ struct EfficiencyMaps {
     peak: Option<(f64, f64, f64)>,
 }
 
+/// The measured efficiency interpolated over the points' triangulation, on the fitted
+/// field's grid; its outlines are the points' hulls.
+fn measured_field(r: &CalibrateReport) -> Field {
+    r.efficiency_field.triangulated(
+        &r.points.iter().map(|p| (p.speed_rpm, p.torque_nm, p.efficiency_pct)).collect::<Vec<_>>(),
+    )
+}
+
 fn efficiency_maps(r: &CalibrateReport) -> EfficiencyMaps {
     let f = &r.efficiency_field;
-    let measured = f.triangulated(
-        &r.points.iter().map(|p| (p.speed_rpm, p.torque_nm, p.efficiency_pct)).collect::<Vec<_>>(),
-    );
+    let measured = measured_field(r);
     let inside = |n: f64, t: f64| inside_envelope(r, n, t);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut peak: Option<(f64, f64, f64)> = None;

@@ -15,7 +15,7 @@ pub use cross_check::cross_check_objectives;
 pub use grid::FittedGrid;
 pub use result::{Calibration, Diagnostics, FittedPoint, Reduction, RegionFit, SolvePath};
 pub use settings::{FitSettings, RegionKind, Solver, Weighting};
-pub(crate) use statistics::distinct;
+pub use statistics::distinct;
 
 use crate::basis::LossBasis;
 use crate::error::FitError;

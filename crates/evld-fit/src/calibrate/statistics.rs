@@ -89,7 +89,8 @@ pub(crate) fn squarable(value: f64) -> bool {
     value.is_finite() && value.abs() < 1e150
 }
 
-pub(crate) fn distinct(mut values: Vec<f64>) -> usize {
+/// How many distinct values (equal within 1e-9 relative): distinct speeds or torques.
+pub fn distinct(mut values: Vec<f64>) -> usize {
     values.sort_by(f64::total_cmp);
     values.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-12));
     values.len()
