@@ -334,3 +334,38 @@ fn the_simulation_opens_with_consumption_range_efficiency_and_the_trace_verdict(
     }
     assert_readable_on_a_phone(&out);
 }
+
+#[test]
+fn a_maps_own_losses_are_shown_as_their_total_not_as_zero_copper_and_iron() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = data("data/motors/s3m3_standin_map.csv");
+    let o = evld(dir.path(), &["simulate", "--motor", &map.display().to_string(), "--out", "s"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let console = common::stdout(&o);
+    assert!(console.contains("max copper loss [W]               — (not split: total only)"), "{console}");
+    let out = dir.path().join("s");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("— (not split: total only)"), "the report's summary says so");
+    let losses = std::fs::read_to_string(out.join("losses_time.svg")).unwrap();
+    assert!(losses.contains("total loss") && !losses.contains("copper"), "one total line");
+}
+
+#[test]
+fn a_batch_summary_shows_each_maps_fit_and_caveats_in_a_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let isolated = isolated_columns_map(dir.path());
+    let pm25 = data("data/motors/public/advisor_mc_pm25_long.csv");
+    let o = evld(
+        dir.path(),
+        &["calibrate", &isolated.display().to_string(), &pm25.display().to_string(), "--out", "b"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("b");
+    let html = std::fs::read_to_string(out.join("summary.html")).unwrap();
+    assert!(html.contains("<div class=\"figbox\"><img src=\"summary.png\""), "{html}");
+    assert!(html.contains("<th>caveats</th>") && html.contains("/index.html"), "{html}");
+    let svg = std::fs::read_to_string(out.join("summary.svg")).unwrap();
+    assert!(svg.contains("isolated.csv") && svg.contains("advisor_mc_pm25_long.csv"), "both maps drawn");
+    assert!(svg.contains("caveat"), "the caveat counts are drawn");
+    assert!(out.join("DejaVuSans.ttf").exists(), "the font beside the page and its SVG");
+}

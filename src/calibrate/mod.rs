@@ -6,12 +6,11 @@ mod model;
 mod outputs;
 mod report;
 mod run;
+mod summary;
 mod verdict;
 
 use crate::cli::CalibrateArgs;
 use crate::data::STANDIN_MAP;
-use crate::text_table::TextTable;
-use crate::text_table::format_coefficient;
 use anyhow::{Context, Result, bail};
 use console::{print_fit, print_searches, selection_table};
 use evld_io::{OutputSet, grid_xlsx, sha256_hex};
@@ -19,13 +18,19 @@ use fit_json::FitJson;
 use model::fit_model;
 use outputs::{datasheets, loss_map_csv};
 use run::CalibrationRun;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use summary::write_summary;
 /// One region's headline figures: (region, coefficients by name, RMSE [W], R², efficiency
 /// RMSE [pp]).
 pub(crate) type RegionLine = (String, Vec<(String, f64)>, f64, f64, f64);
-/// A calibration's headline: (model, one line per region).
-pub(crate) type Headline = (String, Vec<RegionLine>);
+/// A calibration's headline: its model, a line per region, the map's highest measured
+/// efficiency [%] and the verdict's caveat count (when a report was drawn).
+pub(crate) struct Headline {
+    pub model: String,
+    pub regions: Vec<RegionLine>,
+    pub peak_efficiency_pct: f64,
+    pub caveats: Option<usize>,
+}
 
 /// One map's line in the multi-map summary.
 pub(crate) struct MapSummary {
@@ -167,110 +172,6 @@ pub(crate) fn run(args: &CalibrateArgs) -> Result<()> {
     write_summary(&base, &summaries)
 }
 
-/// The multi-map summary: a table on stdout, summary.csv and summary.html under `base`.
-pub(crate) fn write_summary(base: &Path, summaries: &[MapSummary]) -> Result<()> {
-    let mut table =
-        TextTable::new(&["map", "model", "region", "coefficients", "RMSE [W]", "R²", "η RMSE [pp]"]);
-    // One column per coefficient name of any map (first seen first), at 17 significant digits.
-    let mut names: Vec<&str> = Vec::new();
-    for (_, regions) in summaries.iter().filter_map(|s| s.outcome.as_ref().ok()) {
-        for (_, coefficients, ..) in regions {
-            for (n, _) in coefficients {
-                if !names.contains(&n.as_str()) {
-                    names.push(n);
-                }
-            }
-        }
-    }
-    let mut csv = format!(
-        "map,model,region,{}rmse_w,r_squared,efficiency_rmse_pct_points,error\n",
-        names.iter().flat_map(|n| [*n, ","]).collect::<String>()
-    );
-    let empty_coefficients = ",".repeat(names.len());
-    let mut html = evld_report::Table::new(
-        "Calibration of every map",
-        &["map", "model", "region", "coefficients", "RMSE [W]", "R²", "efficiency RMSE [pp]", "report"],
-    );
-    let mut failed = 0;
-    for s in summaries {
-        // The map's own name where it is unique, else its output folder's (a_map.csv, b_map.csv).
-        let file_name = s
-            .map
-            .file_name()
-            .map_or_else(|| s.map.display().to_string(), |n| n.to_string_lossy().into_owned());
-        let unique = summaries.iter().filter(|o| o.map.file_name() == s.map.file_name()).count() == 1;
-        let name = if unique { file_name } else { format!("{} ({})", s.map.display(), s.folder) };
-        match &s.outcome {
-            Ok((model, regions)) => {
-                for (region, coefficients, rmse, r2, eff) in regions {
-                    let text: Vec<String> =
-                        coefficients.iter().map(|(n, v)| format!("{n}={}", format_coefficient(*v))).collect();
-                    let mut columns = String::new();
-                    for n in &names {
-                        if let Some((_, v)) = coefficients.iter().find(|(m, _)| m == n) {
-                            let _ = write!(columns, "{v:.16e}");
-                        }
-                        columns.push(',');
-                    }
-                    let row = vec![
-                        name.clone(),
-                        model.clone(),
-                        region.clone(),
-                        text.join(" "),
-                        format!("{rmse:.3}"),
-                        format!("{r2:.6}"),
-                        format!("{eff:.4}"),
-                    ];
-                    let _ = writeln!(csv, "{name},{model},{region},{columns}{rmse},{r2},{eff},");
-                    let mut html_row = row.clone();
-                    html_row.push(format!("{}/index.html", s.folder));
-                    table.row(row);
-                    html.row(html_row);
-                }
-            }
-            Err(e) => {
-                failed += 1;
-                let first = e.lines().next().unwrap_or("").to_owned();
-                table.row(vec![
-                    name.clone(),
-                    "—".into(),
-                    "—".into(),
-                    format!("failed: {first}"),
-                    String::new(),
-                    String::new(),
-                    String::new(),
-                ]);
-                let _ = writeln!(
-                    csv,
-                    "{name},,,{empty_coefficients},,,\"{}\"",
-                    e.replace('"', "'").replace('\n', " ")
-                );
-                html.row(vec![
-                    name.clone(),
-                    "—".into(),
-                    "—".into(),
-                    format!("failed: {e}"),
-                    String::new(),
-                    String::new(),
-                    String::new(),
-                    String::new(),
-                ]);
-            }
-        }
-    }
-    crate::say!("{}", table.render().trim_end());
-    let mut out = OutputSet::new();
-    out.add(base.join("summary.csv"), csv.into_bytes());
-    out.add(base.join("summary.html"), evld_report::summary_page("Calibration summary", &html).into_bytes());
-    for p in crate::commit::commit(out)? {
-        crate::say!("wrote {}", p.display());
-    }
-    if failed > 0 {
-        bail!("{failed} of {} maps could not be calibrated (see the table)", summaries.len());
-    }
-    Ok(())
-}
-
 /// Calibrate one map into `out`; `quiet` leaves the console to the multi-map summary.
 pub(crate) fn calibrate_one(
     args: &CalibrateArgs,
@@ -313,6 +214,7 @@ pub(crate) fn calibrate_one(
     }
     let sha = hashing.join().map_err(|_| anyhow::anyhow!("hashing {} failed", run.map_path.display()))??;
     let mut out = OutputSet::new();
+    let mut caveats = None;
     // The report first: its cycle check is recorded in fit.json.
     let report = if args.no_report {
         None
@@ -326,6 +228,7 @@ pub(crate) fn calibrate_one(
             searches.fit_caveats.push(c);
         }
         report.verdict = verdict::verdict(&run, &fit, &searches, &check);
+        caveats = Some(report.verdict.caveats.len());
         Some((report, check))
     };
     let mut json =
@@ -362,5 +265,7 @@ pub(crate) fn calibrate_one(
             (r.region.as_str().to_owned(), c, r.rmse_w, r.r_squared, r.efficiency_rmse_pct_points)
         })
         .collect();
-    Ok((fit.basis.name.clone(), regions))
+    let peak_efficiency_pct =
+        100.0 * run.loss_map.points.iter().map(|p| p.efficiency_frac).fold(f64::NEG_INFINITY, f64::max);
+    Ok(Headline { model: fit.basis.name.clone(), regions, peak_efficiency_pct, caveats })
 }

@@ -264,6 +264,7 @@ pub(crate) fn build(
             fitted_loss_w: f.fitted_loss_w,
             efficiency_pct: frac_to_pct(p.efficiency_frac),
             fitted_efficiency_pct: frac_to_pct(f.fitted_efficiency_frac),
+            region: fit.regions.iter().position(|r| r.region == f.region).unwrap_or(0),
         })
         .collect();
     let envelope = run
@@ -299,6 +300,14 @@ pub(crate) fn build(
             generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
             base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
             region_notes,
+            region_labels: fit
+                .regions
+                .iter()
+                .map(|r| {
+                    let name = if fit.regions.len() == 1 { "map points" } else { r.region.as_str() };
+                    format!("{}: RMSE {:.1} W, R² {:.4}", name.replace('_', " "), r.rmse_w, r.r_squared)
+                })
+                .collect(),
             selection: None,
         },
         record,

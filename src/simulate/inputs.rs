@@ -30,6 +30,15 @@ pub(crate) struct SimInputs {
     pub losses_source: &'static str,
     /// What the inputs' reading warned about (printed as it happened; the report repeats it).
     pub warnings: Vec<String>,
+    /// The quadrant whose losses are the other's mirror image (a one-quadrant fit.json).
+    pub mirrored_quadrant: Option<&'static str>,
+}
+
+/// What reading the losses found beyond the losses themselves.
+#[derive(Default)]
+struct LossNotes {
+    warnings: Vec<String>,
+    mirrored_quadrant: Option<&'static str>,
 }
 
 impl SimInputs {
@@ -41,8 +50,8 @@ impl SimInputs {
         let cycle = read_cycle(&cycle_path).context("reading the driving cycle")?;
         let vehicle = read_vehicle(&vehicle_path).context("reading the vehicle")?;
         let (envelope, envelope_source) = load_envelope(&motor_path, args.envelope.as_deref())?;
-        let mut warnings = Vec::new();
-        let (losses, losses_source) = motor_losses(args, &motor_path, &mut warnings)?;
+        let mut notes = LossNotes::default();
+        let (losses, losses_source) = motor_losses(args, &motor_path, &mut notes)?;
         let settings = SimSettings::from(args);
         let motor = Motor { envelope, losses };
         let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
@@ -65,7 +74,8 @@ impl SimInputs {
             gains,
             thesis_setup,
             losses_source,
-            warnings,
+            warnings: notes.warnings,
+            mirrored_quadrant: notes.mirrored_quadrant,
         })
     }
 
@@ -173,7 +183,7 @@ pub(crate) fn load_envelope(motor_path: &Path, envelope: Option<&Path>) -> Resul
 fn motor_losses(
     args: &SimulateArgs,
     motor_path: &Path,
-    warnings: &mut Vec<String>,
+    notes: &mut LossNotes,
 ) -> Result<(MotorLosses, &'static str)> {
     let spec = match (&args.losses, &args.motor) {
         (Some(spec), _) => spec.trim().to_owned(),
@@ -207,7 +217,8 @@ fn motor_losses(
                 "--losses {spec} was fitted on {fitted_on} points only: the {other} losses are its mirror image (loss at −T = loss at T, ADVISOR's convention; --on-missing-quadrant error refuses)"
             );
             eprintln!("warning: {warning}");
-            warnings.push(warning);
+            notes.warnings.push(warning);
+            notes.mirrored_quadrant = Some(other);
         }
         return Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"));
     }

@@ -174,7 +174,7 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     if coverage.outside_s > 0.0 {
         crate::say!("{}", coverage_line(&coverage));
     }
-    print_table(&summary, inputs.settings.driver, inputs.thesis_setup);
+    print_table(&summary, inputs.settings.driver, inputs.thesis_setup, inputs.motor.losses.is_split());
     let check = TraceCheck::of(&trace, TraceTolerances::default());
     trace_verdict(&check, args.on_trace_miss)?;
     let map_energy = if args.efficiency_from == EfficiencySourceArg::Map {

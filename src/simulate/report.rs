@@ -83,7 +83,9 @@ pub(crate) fn report(
     }
     let title = if inputs.thesis_setup { "Summary beside the thesis's Table 5" } else { "Summary" };
     let mut table = Table::new(title, summary_columns(inputs.thesis_setup));
-    for row in table_5_rows(summary, inputs.settings.driver, inputs.thesis_setup) {
+    for row in
+        table_5_rows(summary, inputs.settings.driver, inputs.thesis_setup, inputs.motor.losses.is_split())
+    {
         table.row(row);
     }
     let steps: Vec<StepRecord> = trace.steps().collect();
@@ -126,6 +128,8 @@ pub(crate) fn report(
     let breakdown = EnergyBreakdown::of(trace);
     SimulateReport {
         verdict: super::verdict::verdict(inputs, summary, &breakdown, check, coverage),
+        losses_split: inputs.motor.losses.is_split(),
+        mirrored_quadrant: inputs.mirrored_quadrant.map(str::to_owned),
         trace: trace_table(check),
         title: format!(
             "EV Model {} on {}, {}",
@@ -177,6 +181,12 @@ fn energy_budget(e: &EnergyBreakdown) -> EnergyBudget {
         wheel_traction_wh: j_to_wh(e.wheel_traction_j),
         wheel_braking_wh: j_to_wh(e.wheel_braking_j),
         shaft_work_wh: j_to_wh(e.shaft_work_j),
+        motoring_shaft_wh: j_to_wh(e.motoring_shaft_j),
+        generating_shaft_wh: j_to_wh(e.generating_shaft_j),
+        transmission_loss_wh: j_to_wh(e.transmission_loss_j()),
+        motoring_loss_wh: j_to_wh(e.motoring_loss_j),
+        generating_loss_wh: j_to_wh(e.generating_loss_j),
+        idle_loss_wh: j_to_wh(e.idle_loss_j),
         base_loss_wh: j_to_wh(e.base_loss_j),
         copper_loss_wh: j_to_wh(e.copper_loss_j),
         iron_loss_wh: j_to_wh(e.iron_loss_j),

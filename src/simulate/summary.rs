@@ -75,9 +75,9 @@ pub(crate) fn summary_with_thesis(
 }
 
 /// Print the summary table, beside the thesis's Table 5 where the run is the thesis's setup.
-pub(crate) fn print_table(s: &Summary, driver: DriverModel, thesis_setup: bool) {
+pub(crate) fn print_table(s: &Summary, driver: DriverModel, thesis_setup: bool, split: bool) {
     let mut t = TextTable::new(summary_columns(thesis_setup));
-    for row in table_5_rows(s, driver, thesis_setup) {
+    for row in table_5_rows(s, driver, thesis_setup, split) {
         t.row(row);
     }
     if let Some(t0) = s.first_traction_limit_s {
@@ -96,15 +96,25 @@ pub(crate) fn summary_columns(thesis_setup: bool) -> &'static [&'static str] {
 }
 
 /// The summary, one row a quantity, beside the thesis's Table 5 where the run is the
-/// thesis's setup, and the limited steps: the console's table and the report's.
-pub(crate) fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool) -> Vec<Vec<String>> {
+/// thesis's setup, and the limited steps: the console's table and the report's. Without
+/// `split` losses (a map's or a fitted model's total) the copper, iron and windage rows
+/// show "—": those losses are not known apart.
+pub(crate) fn table_5_rows(
+    s: &Summary,
+    driver: DriverModel,
+    thesis_setup: bool,
+    split: bool,
+) -> Vec<Vec<String>> {
     let mut rows: Vec<Vec<String>> = summary_with_thesis(s, driver)
         .into_iter()
         .map(|(key, label, value, thesis)| {
             // A state of charge below 0 % is not a result: the battery ran empty (the
             // warning says when).
+            let unsplit = ["max_copper_loss_w", "max_iron_loss_w", "max_windage_loss_w"].contains(&key);
             let shown = if key == "final_soc_pct" && value < 0.0 {
                 "empty (below 0 %)".to_owned()
+            } else if unsplit && !split {
+                "— (not split: total only)".to_owned()
             } else {
                 format_value(value)
             };

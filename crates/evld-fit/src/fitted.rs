@@ -166,6 +166,10 @@ impl LossFunction for FittedLosses {
         b
     }
 
+    fn splits_terms(&self) -> bool {
+        true
+    }
+
     fn describe(&self) -> String {
         match self.measured {
             Quadrants::Both => self.label.clone(),

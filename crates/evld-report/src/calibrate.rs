@@ -1,13 +1,13 @@
 //! The calibrate report: the figures that replace the thesis's graphical fit.
 
+use crate::bands::{Bands, band_bar, end_text, level_text};
 use crate::charts::{
     Axes, BAR_PX, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, histogram, line_chart, map_panel,
     padded,
 };
 use crate::field::Field;
-use crate::iso_map::{
-    Bands, IsoLayer, Mark, band_bar, end_text, envelope_torque, iso_panel, iso_plot, level_text,
-};
+use crate::iso_map::{IsoLayer, Mark, iso_panel, iso_plot};
+use crate::mask::envelope_torque;
 use crate::style::{LIMIT, SERIES, Scale};
 use crate::table::Table;
 use plotters::coord::Shift;
@@ -28,6 +28,8 @@ pub struct FitPoint {
     pub efficiency_pct: f64,
     /// Fitted model's efficiency [%].
     pub fitted_efficiency_pct: f64,
+    /// The region it was fitted in: an index into [`CalibrateReport::region_labels`].
+    pub region: usize,
 }
 
 /// The fitted model on a grid inside the envelope, display units.
@@ -80,6 +82,9 @@ pub struct CalibrateReport {
     pub base_speed_rpm: Option<f64>,
     /// One line per region summarising its coefficients, for the figure legends.
     pub region_notes: Vec<String>,
+    /// Each region's name with its fit quality (`constant torque: RMSE 162 W, R² 0.9951`),
+    /// the parity plot's legend; empty: the points are one series.
+    pub region_labels: Vec<String>,
     /// Model-selection table, when the model was chosen automatically.
     pub selection: Option<Table>,
 }
@@ -136,10 +141,10 @@ impl CalibrateFigure {
                 let m = max_abs(r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w));
                 format!("Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured); the diverging scale is centred at 0 and spans ±{} W, the largest error.", level_text(round_up(m)))
             }
-            Self::Parity => "SEM loss against fitted loss; points on the diagonal are fitted exactly.".to_owned(),
+            Self::Parity => "SEM loss against fitted loss, coloured by region with each region's RMSE and R² in the legend; points on the diagonal are fitted exactly, the grey dashed lines are ±5 % of the SEM loss.".to_owned(),
             Self::MeasuredEfficiencyMap => "The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots), each quadrant on its own, inside the envelope; blank beyond the points' hull (every point lies inside the drawn area); the ring marks the highest measured efficiency. The colour bar's ends are the map's lowest and highest efficiency, each band as tall as its range.".to_owned(),
             Self::EfficiencyMap => format!(
-                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the cross marks the fitted peak, the ring the measured one; paler beyond the measured points' hull, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
+                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the measured map's iso-lines dashed over it at the same levels; the cross marks the fitted peak, the ring the measured one; paler beyond the measured points' hull, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
                 if r.base_speed_rpm.is_some() { ", with the base speed between the regions" } else { "" }
             ),
             Self::EfficiencyErrorMap => {
@@ -253,7 +258,7 @@ fn point_map<DB: DrawingBackend>(
     let ov = overlays(r, &axes);
     let layer = MapLayer {
         points: pts,
-        point_radius: 9,
+        point_radius: crate::charts::marker_radius(pts.len()),
         scale,
         range: scale.range(pts.iter().map(|p| p.2)),
         overlays: &ov,
@@ -277,12 +282,13 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     let axes = plane_axes(r, "SEM loss from the map");
     let ov = overlays(r, &axes);
     let mut chart = crate::charts::cartesian(&left, &axes, 125)?;
+    let radius = crate::charts::marker_radius(r.points.len());
     chart
         .draw_series(r.points.iter().map(|p| {
             let color = bands.color_of(p.sem_loss_w).unwrap_or(LIMIT);
             EmptyElement::at((p.speed_rpm, p.torque_nm))
-                + Circle::new((0, 0), 8, color.filled())
-                + Circle::new((0, 0), 8, RGBColor(60, 60, 60).stroke_width(1))
+                + Circle::new((0, 0), radius, color.filled())
+                + Circle::new((0, 0), radius, RGBColor(60, 60, 60).stroke_width(1))
         }))
         .map_err(err)?;
     crate::charts::legend(&mut chart, &ov, axes.legend)?;
@@ -299,6 +305,7 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
         marks: Vec::new(),
         overlays: &ov,
         measured: &measured,
+        dashed: None,
     };
     iso_plot(&right, &axes, &layer)?;
     band_bar(&bar, &bands, "loss [W]")
@@ -464,6 +471,7 @@ fn efficiency_map<DB: DrawingBackend>(
         marks,
         overlays: &ov,
         measured: if figure == CalibrateFigure::EfficiencyMap { &maps.measured.outlines } else { &[] },
+        dashed: (figure == CalibrateFigure::EfficiencyMap).then_some(&maps.measured),
     };
     if figure != CalibrateFigure::EfficiencyMap {
         return iso_panel(root, &axes, &layer, bar);
@@ -528,19 +536,35 @@ fn parity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateReport
         legend: LegendAt::UpperLeft,
         y_counts: false,
     };
-    let series = [
+    let band = |f: f64| vec![(lo, f * lo), (hi, f * hi)];
+    let mut series = vec![
         Series {
             label: "y = x".into(),
             points: vec![(lo, lo), (hi, hi)],
             color: LIMIT,
             style: SeriesStyle::Dashed,
         },
-        Series {
-            label: "map points".into(),
-            points: r.points.iter().map(|p| (p.sem_loss_w, p.fitted_loss_w)).collect(),
-            color: SERIES[0],
-            style: SeriesStyle::Points(6),
-        },
+        Series { label: "±5 %".into(), points: band(1.05), color: GREY, style: SeriesStyle::Dashed },
+        Series { label: String::new(), points: band(0.95), color: GREY, style: SeriesStyle::Dashed },
     ];
+    // A series per region, labelled with its RMSE and R².
+    let radius = crate::charts::marker_radius(r.points.len());
+    let regions = r.region_labels.len().max(1);
+    for k in 0..regions {
+        series.push(Series {
+            label: r.region_labels.get(k).cloned().unwrap_or_else(|| "map points".to_owned()),
+            points: r
+                .points
+                .iter()
+                .filter(|p| p.region == k || regions == 1)
+                .map(|p| (p.sem_loss_w, p.fitted_loss_w))
+                .collect(),
+            color: SERIES[k % SERIES.len()],
+            style: SeriesStyle::Points(radius),
+        });
+    }
     line_chart(root, &axes, &series)
 }
+
+/// The ±5 % lines' grey.
+const GREY: RGBColor = RGBColor(140, 140, 140);

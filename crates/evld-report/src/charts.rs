@@ -144,6 +144,13 @@ pub struct MapLayer<'a> {
     pub overlays: &'a [Series],
 }
 
+/// A marker's radius [px] for `count` points on a 1600 px figure: 9 px for about a hundred
+/// points, smaller as they crowd (∝ 1/√count), never below 3 px.
+pub fn marker_radius(count: usize) -> u32 {
+    let r = 9.0 * (115.0 / count.max(1) as f64).sqrt();
+    r.round().clamp(3.0, 9.0) as u32
+}
+
 /// Tick labels with as many decimals as the axis span needs (no "12000.0" pile-ups).
 pub fn tick_format(range: (f64, f64)) -> impl Fn(&f64) -> String {
     let span = (range.1 - range.0).abs();
@@ -231,6 +238,23 @@ pub(crate) fn cartesian<'a, DB: DrawingBackend + 'a>(
     axes: &Axes,
     y_label_px: u32,
 ) -> Result<Plane<'a, DB>, String> {
+    chart_on(area, axes, Some(y_label_px))
+}
+
+/// The house chart with no y axis labels or y grid (rows of bars, labelled in the plot).
+pub(crate) fn cartesian_without_y_labels<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    axes: &Axes,
+) -> Result<Plane<'a, DB>, String> {
+    chart_on(area, axes, None)
+}
+
+/// The house chart; `y_label_px`: the width of the y labels, `None` for none.
+fn chart_on<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    axes: &Axes,
+    y_label_px: Option<u32>,
+) -> Result<Plane<'a, DB>, String> {
     let (width, _) = area.dim_in_pixel();
     let (lines, title_size) = wrapped_title(&axes.title, width);
     // The title's lines drawn centred above the chart, which starts below them.
@@ -246,21 +270,23 @@ pub(crate) fn cartesian<'a, DB: DrawingBackend + 'a>(
         .margin(18)
         .margin_top(title_px)
         .x_label_area_size(84)
-        .y_label_area_size(y_label_px)
+        .y_label_area_size(y_label_px.unwrap_or(10))
         .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
         .map_err(err)?;
     let fx = tick_format(axes.x);
     let real_y = tick_format(axes.y);
     let counts = axes.y_counts;
     let fy = move |v: &f64| if counts { format!("{v:.0}") } else { real_y(v) };
-    chart
-        .configure_mesh()
-        .x_desc(&axes.x_label)
+    let mut mesh = chart.configure_mesh();
+    if y_label_px.is_none() {
+        mesh.disable_y_mesh().y_labels(0);
+    }
+    mesh.x_desc(&axes.x_label)
         .y_desc(&axes.y_label)
         // As many x labels as fit the panel's width with room between them (no "1000012000").
         .x_labels((width / 190).clamp(3, 8) as usize)
         // As many y labels as fit the panel's height without crowding.
-        .y_labels((area.dim_in_pixel().1 / 90).clamp(3, 10) as usize)
+        .y_labels(if y_label_px.is_some() { (area.dim_in_pixel().1 / 90).clamp(3, 10) as usize } else { 0 })
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
         .axis_desc_style((FAMILY, AXIS))
@@ -511,6 +537,14 @@ mod tests {
         assert_eq!((d[0], d[d.len() - 1]), (spiky[0], spiky[spiky.len() - 1]));
         assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "in order");
         assert_eq!(decimated(&points[..100], 1600), points[..100].to_vec());
+    }
+
+    #[test]
+    fn markers_shrink_as_points_crowd() {
+        assert_eq!(marker_radius(115), 9);
+        assert_eq!(marker_radius(10), 9);
+        assert_eq!(marker_radius(1069), 3);
+        assert!((4..=6).contains(&marker_radius(400)));
     }
 
     #[test]

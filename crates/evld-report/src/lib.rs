@@ -21,6 +21,7 @@
 #![deny(clippy::float_cmp)]
 #![forbid(unsafe_code)]
 
+mod bands;
 mod calibrate;
 mod charts;
 mod error;
@@ -33,6 +34,7 @@ mod simulate;
 mod simulate_data;
 mod simulate_extra;
 mod style;
+mod summary;
 mod table;
 mod verdict;
 
@@ -43,6 +45,7 @@ pub use html::FIGURE_MIN_WIDTH_PX;
 pub use simulate::SimulateFigure;
 pub use simulate_data::{EnergyBudget, SimSeries, SimulateReport};
 pub use style::MIN_FONT_SIZE_PX;
+pub use summary::{SummaryBar, summary_report};
 pub use table::Table;
 pub use verdict::{Caveat, Verdict};
 
@@ -154,10 +157,3 @@ const SIMULATE_TERMS: &[(&str, &str)] = &[
     ("Wh", "watt-hour, 3600 J"),
     ("—", "no value applies (e.g. a quantity the thesis's Table 5 does not give)"),
 ];
-
-/// A one-table page (the multi-map calibration summary).
-pub fn summary_page(title: &str, table: &Table) -> String {
-    let mut page = html::Page::without_font(title);
-    page.table(table);
-    page.finish()
-}

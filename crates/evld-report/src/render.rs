@@ -48,9 +48,9 @@ pub fn svg(
         draw(&root).map_err(|reason| ReportError::Draw { figure: name.to_owned(), reason })?;
         root.present().map_err(|e| ReportError::Draw { figure: name.to_owned(), reason: e.to_string() })?;
     }
-    // The font beside the SVG, declared right after its opening tag.
+    // The font beside the SVG and the line joins, declared right after its opening tag.
     if let Some(end) = text.find('>') {
-        text.insert_str(end + 1, &format!("\n{}", crate::style::SVG_FONT_FACE));
+        text.insert_str(end + 1, &format!("\n{}", crate::style::SVG_STYLE));
     }
     Ok(text)
 }

@@ -78,7 +78,7 @@ impl SimulateFigure {
                 "The battery's state of charge and the energy drawn from it since the start (negative: regenerated more than drawn)."
             }
             Self::Energy => {
-                "Where the cycle's energy went: the energy drawn from the battery is the net plus what braking returned; the net is the shaft work plus each loss term; the wheels' work while driving and braking below (sums over the trace, values in the legend)."
+                "Where the cycle's energy went (sums over the trace, values beside the bars): the battery's energy drawn is the net plus what braking returned; the net is the motor's net shaft work plus each loss term; the motor's losses by quadrant (motoring, generating, at no power); the shaft's work by direction; the transmission's loss (shaft work beyond the wheels' while driving, wheel work beyond the shaft's while braking); the wheels' work while driving and braking."
             }
             Self::Force => "Applied tractive force and what the motor can give at the current speed.",
             Self::TorqueSpeed => {
@@ -87,12 +87,16 @@ impl SimulateFigure {
             Self::PowerTime => {
                 "Battery power (motor power plus losses) drawn over the motor's mechanical power; below, their difference: the motor's losses."
             }
-            Self::PowerSpeed => "Operating points on the power–speed plane with the power limit line.",
+            Self::PowerSpeed => {
+                "Operating points on the power–speed plane with the power limit line (constant torque, then constant power: the thesis's idealisation) and the envelope's power T_max·ω, the limit the run used: a point above the limit line lies where the envelope is above its idealisation."
+            }
             Self::EfficiencyTime => {
                 "Motor efficiency against time where power flows; grey at 0 %: braking steps whose loss exceeds the braking power, so nothing reaches the battery."
             }
             Self::EfficiencyPoints => "Operating points coloured by motor efficiency.",
-            Self::LossesTime => "Copper and iron losses against time.",
+            Self::LossesTime => {
+                "Copper and iron losses against time, with their total; a map's own losses are not split into terms and show as their total alone."
+            }
             Self::LossPoints => "Operating points coloured by total motor loss.",
         }
     }
@@ -284,11 +288,17 @@ impl SimulateFigure {
             }
             Self::Energy => crate::simulate_extra::energy_chart(root, r),
             Self::PowerSpeed => {
-                let axes = Axes {
+                let mut axes = Axes {
                     title: titled("Operating points: power–speed", r),
                     x_label: "shaft speed [rpm]".into(),
                     y_label: "motor power [kW]".into(),
-                    x: padded(s.shaft_rpm.iter().copied().chain(r.power_limit.iter().map(|p| p.0))),
+                    x: padded(
+                        s.shaft_rpm
+                            .iter()
+                            .copied()
+                            .chain(r.power_limit.iter().map(|p| p.0))
+                            .chain(r.envelope.iter().map(|e| e.0)),
+                    ),
                     y: padded(
                         s.motor_power_kw
                             .iter()
@@ -299,10 +309,39 @@ impl SimulateFigure {
                     y_counts: false,
                 };
                 let mirrored: Vec<(f64, f64)> = r.power_limit.iter().map(|&(n, p)| (n, -p)).collect();
+                let mut crowd: Vec<(f64, f64)> =
+                    s.shaft_rpm.iter().copied().zip(s.motor_power_kw.iter().copied()).collect();
+                crowd.extend(crate::charts::along(&r.power_limit));
+                crowd.extend(crate::charts::along(&mirrored));
+                // Headroom above the data for the legend, which then covers none of it.
+                axes.y.1 += 0.3 * (axes.y.1 - axes.y.0);
+                axes.legend = LegendAt::emptiest(crowd.into_iter(), axes.x, axes.y);
+                // The envelope's power, T_max(n)·ω: the limit the run used (the limit line is
+                // its idealisation, constant torque then constant power, which the envelope
+                // can exceed).
+                let envelope_kw: Vec<(f64, f64)> = crate::charts::along(&r.envelope)
+                    .into_iter()
+                    .map(|(n, t)| (n, t * n * std::f64::consts::PI / 30.0 / 1000.0))
+                    .collect();
+                let mut envelope_kw = envelope_kw;
+                envelope_kw.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let envelope_below: Vec<(f64, f64)> = envelope_kw.iter().map(|&(n, p)| (n, -p)).collect();
                 line_chart(
                     root,
                     &axes,
                     &[
+                        Series {
+                            label: "envelope power (the limit used)".into(),
+                            points: envelope_kw,
+                            color: FLAG,
+                            style: SeriesStyle::Dashed,
+                        },
+                        Series {
+                            label: String::new(),
+                            points: envelope_below,
+                            color: FLAG,
+                            style: SeriesStyle::Dashed,
+                        },
                         Series {
                             label: "limit line".into(),
                             points: r.power_limit.clone(),
@@ -377,6 +416,12 @@ impl SimulateFigure {
                     .filter_map(|((&n, &tq), e)| e.map(|e| (n, tq, e)))
                     .collect();
                 operating_map(root, r, "Efficiency at the operating points", &pts, "efficiency [%]")
+            }
+            // Losses not split into terms (a map's, a fitted model's) are one line.
+            Self::LossesTime if !r.losses_split => {
+                let axes =
+                    time_axes(&titled("Motor loss (total; not split)", r), "loss [W]", &[&s.total_loss_w]);
+                line_chart(root, &axes, &[line("total loss", &s.total_loss_w, LIMIT, 2)])
             }
             Self::LossesTime => {
                 let axes = time_axes(

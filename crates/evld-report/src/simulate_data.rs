@@ -71,6 +71,11 @@ pub struct SimulateReport {
     pub efficiency_field: Field,
     /// Where the cycle's energy went.
     pub energy: EnergyBudget,
+    /// The losses come split into terms (copper, iron, windage); else the total only.
+    pub losses_split: bool,
+    /// The quadrant whose losses mirror the other's (`generating` for a motoring-only fit),
+    /// labelled on the operating-point maps.
+    pub mirrored_quadrant: Option<String>,
 }
 
 /// A run's energies over the cycle [Wh], as the library's breakdown gives them.
@@ -82,6 +87,18 @@ pub struct EnergyBudget {
     pub wheel_braking_wh: f64,
     /// Net mechanical work at the motor shaft [Wh].
     pub shaft_work_wh: f64,
+    /// Shaft work while motoring [Wh].
+    pub motoring_shaft_wh: f64,
+    /// Shaft work while generating (a magnitude) [Wh].
+    pub generating_shaft_wh: f64,
+    /// The transmission's loss, both directions [Wh].
+    pub transmission_loss_wh: f64,
+    /// The motor's loss while motoring [Wh].
+    pub motoring_loss_wh: f64,
+    /// The motor's loss while generating [Wh].
+    pub generating_loss_wh: f64,
+    /// The motor's loss with no mechanical power (standing, coasting) [Wh].
+    pub idle_loss_wh: f64,
     /// Base loss [Wh].
     pub base_loss_wh: f64,
     /// Copper loss [Wh].

@@ -2,8 +2,10 @@
 //! iso-efficiency map (ADVISOR style, sized by the time spent), and where the cycle's energy
 //! went (stacked bars).
 
-use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err, legend, padded};
-use crate::iso_map::{Bands, IsoLayer, band_bar, envelope_torque, iso_plot};
+use crate::bands::{Bands, band_bar};
+use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err, legend};
+use crate::iso_map::{IsoLayer, iso_plot};
+use crate::mask::envelope_torque;
 use crate::simulate_data::SimulateReport;
 use crate::style::{FAMILY, FLAG, LABEL, LIMIT, SERIES};
 use plotters::coord::Shift;
@@ -74,9 +76,10 @@ pub fn torque_speed_map<DB: DrawingBackend>(
         marks: Vec::new(),
         overlays: &[],
         measured: &[],
+        dashed: None,
     };
     let mut chart = iso_plot(&plot, axes, &layer)?;
-    let dwell = dwell_cells(r, axes);
+    let (dwell, standstill_s) = dwell_cells(r, axes);
     let most = dwell.iter().map(|d| d.2).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     chart
         .draw_series(dwell.iter().map(|&(n, t, seconds)| {
@@ -88,77 +91,126 @@ pub fn torque_speed_map<DB: DrawingBackend>(
         .map_err(err)?;
     let mut overlays = overlays.to_vec();
     overlays.push(Series {
-        label: format!("time spent (area ∝ s, largest {most:.0} s)"),
+        label: format!("time spent (area ∝ s, largest {most:.0} s; standstill {standstill_s:.0} s left out)"),
         points: Vec::new(),
         color: DWELL,
         style: SeriesStyle::Points(8),
     });
     legend(&mut chart, &overlays, LegendAt::UpperRight)?;
+    mirrored_label(&mut chart, r, axes)?;
     band_bar(&bar, &bands, "motor efficiency [%]")
+}
+
+/// A note in the mirrored quadrant, when its losses are the other's mirror image.
+pub(crate) fn mirrored_label<DB: DrawingBackend>(
+    chart: &mut crate::charts::Plane<'_, DB>,
+    r: &SimulateReport,
+    axes: &Axes,
+) -> DrawResult {
+    let Some(quadrant) = &r.mirrored_quadrant else { return Ok(()) };
+    let (x, y) = (axes.x.0 + 0.03 * (axes.x.1 - axes.x.0), axes.y.0 + 0.04 * (axes.y.1 - axes.y.0));
+    let (x, y) = if quadrant == "generating" { (x, y) } else { (x, axes.y.1 - 0.1 * (axes.y.1 - axes.y.0)) };
+    let font = (FAMILY, LABEL).into_font().color(&FLAG).pos(Pos::new(HPos::Left, VPos::Bottom));
+    chart
+        .draw_series(std::iter::once(Text::new(
+            format!("{quadrant}: mirrored from the other quadrant's fit, not measured"),
+            (x, y),
+            font,
+        )))
+        .map_err(err)?;
+    Ok(())
 }
 
 /// The time-spent dots' colour.
 const DWELL: RGBColor = RGBColor(80, 80, 80);
 
-/// (cell centre speed, cell centre torque, seconds spent) of the cells the run visits.
-fn dwell_cells(r: &SimulateReport, axes: &Axes) -> Vec<(f64, f64, f64)> {
+/// (cell centre speed, cell centre torque, seconds spent) of the cells the run visits with
+/// the shaft turning, and the seconds at standstill (left out: no efficiency there, and
+/// they would set the dots' scale).
+fn dwell_cells(r: &SimulateReport, axes: &Axes) -> (Vec<(f64, f64, f64)>, f64) {
     const NX: usize = 48;
     const NY: usize = 32;
     let s = &r.series;
     let (dx, dy) = ((axes.x.1 - axes.x.0) / NX as f64, (axes.y.1 - axes.y.0) / NY as f64);
     let mut seconds = vec![0.0; NX * NY];
+    let mut standstill_s = 0.0;
     for k in 0..s.time_s.len() {
         let dt = s.time_s.get(k + 1).map_or(0.0, |next| next - s.time_s[k]);
         let (n, t) = (s.shaft_rpm[k], s.torque_nm[k]);
         if !(n.is_finite() && t.is_finite()) || dt <= 0.0 {
             continue;
         }
+        if n.abs() < 1e-9 {
+            standstill_s += dt;
+            continue;
+        }
         let i = (((n - axes.x.0) / dx).floor().max(0.0) as usize).min(NX - 1);
         let j = (((t - axes.y.0) / dy).floor().max(0.0) as usize).min(NY - 1);
         seconds[j * NX + i] += dt;
     }
-    (0..NX * NY)
+    let cells = (0..NX * NY)
         .filter(|&k| seconds[k] > 0.0)
         .map(|k| {
             let (i, j) = (k % NX, k / NX);
             (axes.x.0 + (i as f64 + 0.5) * dx, axes.y.0 + (j as f64 + 0.5) * dy, seconds[k])
         })
-        .collect()
+        .collect();
+    (cells, standstill_s)
 }
 
 /// A bar's segment: (energy [Wh], colour, legend name).
 type Segment<'a> = (f64, RGBColor, &'a str);
 
-/// Where the cycle's energy went: the battery's (drawn = net + regenerated), the net
-/// split into shaft work and each loss term, and the wheel work, as stacked horizontal
-/// bars with their values in the legend.
+/// Where the cycle's energy went, as stacked horizontal bars (bottom to top): the wheels'
+/// work (net and braking), the shaft's by direction, the transmission's loss, the motor's
+/// shaft work and each loss term, its losses by quadrant, and the battery's energy (net and
+/// regenerated). The axis ends at the longest bar; the values are in the legend beside it.
 pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &SimulateReport) -> DrawResult {
     let e = &r.energy;
     let net = e.battery_drawn_wh - e.battery_regenerated_wh;
-    // (row, label, segments (value, colour, legend)); rows bottom to top.
-    let losses = [
+    let terms = [
         (e.base_loss_wh, SERIES[4], "base loss"),
         (e.copper_loss_wh, SERIES[1], "copper loss"),
         (e.iron_loss_wh, SERIES[2], "iron loss"),
         (e.windage_loss_wh, SERIES[3], "windage loss"),
-        (e.other_loss_wh, SERIES[5], "other loss"),
+        (e.other_loss_wh, SERIES[5], "loss (not split)"),
     ];
-    let mut motor = vec![(e.shaft_work_wh, SERIES[0], "shaft work (net)")];
-    motor.extend(losses.iter().copied().filter(|l| l.0.abs() > 1e-9));
+    let mut motor = vec![(e.shaft_work_wh, SERIES[0], "shaft work, net")];
+    motor.extend(terms.iter().copied().filter(|l| l.0.abs() > 1e-9));
     let rows: Vec<(String, Vec<Segment<'_>>)> = vec![
         (
-            format!(
-                "wheels: driving {:.1} Wh = net {:.1} Wh + braking {:.1} Wh",
-                e.wheel_traction_wh,
-                e.wheel_traction_wh - e.wheel_braking_wh,
-                e.wheel_braking_wh
-            ),
+            format!("wheels: driving {:.1} Wh, braking {:.1} Wh", e.wheel_traction_wh, e.wheel_braking_wh),
             vec![
                 (e.wheel_traction_wh - e.wheel_braking_wh, RGBColor(110, 110, 110), "wheel work, net"),
                 (e.wheel_braking_wh, RGBColor(200, 200, 200), "wheel work, braking"),
             ],
         ),
-        (format!("motor: shaft work + losses = {:.1} Wh", motor.iter().map(|m| m.0).sum::<f64>()), motor),
+        (
+            format!("transmission: loss {:.1} Wh", e.transmission_loss_wh),
+            vec![(e.transmission_loss_wh, RGBColor(150, 110, 60), "transmission loss")],
+        ),
+        (
+            format!(
+                "shaft: motoring {:.1} Wh, generating {:.1} Wh",
+                e.motoring_shaft_wh, e.generating_shaft_wh
+            ),
+            vec![
+                (e.motoring_shaft_wh, RGBColor(0, 70, 120), "shaft work, motoring"),
+                (e.generating_shaft_wh, RGBColor(150, 130, 190), "shaft work, generating"),
+            ],
+        ),
+        (
+            format!(
+                "losses by quadrant: motoring {:.1}, generating {:.1}, idle {:.1} Wh",
+                e.motoring_loss_wh, e.generating_loss_wh, e.idle_loss_wh
+            ),
+            vec![
+                (e.motoring_loss_wh, RGBColor(190, 80, 40), "loss while motoring"),
+                (e.generating_loss_wh, RGBColor(240, 170, 120), "loss while generating"),
+                (e.idle_loss_wh, RGBColor(170, 170, 120), "loss at no power (idle)"),
+            ],
+        ),
+        (format!("motor: net shaft work + losses = {:.1} Wh", motor.iter().map(|m| m.0).sum::<f64>()), motor),
         (
             format!(
                 "battery: drawn {:.1} Wh = net {net:.1} Wh + regenerated {:.1} Wh",
@@ -172,38 +224,21 @@ pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Simul
     ];
     let total =
         rows.iter().map(|(_, segs)| segs.iter().map(|s| s.0.max(0.0)).sum::<f64>()).fold(0.0, f64::max);
+    // The bars on the left, their legend (with the values) in a panel beside them.
+    let (w, _) = root.dim_in_pixel();
+    let (plot, side) = root.split_horizontally(w * 64 / 100);
     let axes = Axes {
         title: crate::simulate_data::titled("Energy over the cycle", r),
         x_label: "energy [Wh]".into(),
         y_label: String::new(),
-        // Room on the right for the legend.
-        x: (0.0, padded([0.0, total].into_iter()).1.max(1.0) * 1.7),
+        x: (0.0, 1.04 * total.max(1e-9)),
         y: (0.0, rows.len() as f64),
         legend: LegendAt::UpperRight,
         y_counts: false,
     };
-    let mut chart = ChartBuilder::on(root)
-        .caption(&axes.title, (FAMILY, crate::style::TITLE))
-        .margin(18)
-        .x_label_area_size(84)
-        .y_label_area_size(10)
-        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
-        .map_err(err)?;
-    let fx = crate::charts::tick_format(axes.x);
-    chart
-        .configure_mesh()
-        .disable_y_mesh()
-        .y_labels(0)
-        .x_desc(&axes.x_label)
-        .x_labels(8)
-        .x_label_formatter(&fx)
-        .axis_desc_style((FAMILY, crate::style::AXIS))
-        .label_style((FAMILY, LABEL))
-        .light_line_style(RGBColor(238, 238, 238))
-        .draw()
-        .map_err(err)?;
+    let mut chart = crate::charts::cartesian_without_y_labels(&plot, &axes)?;
     let label_font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(HPos::Left, VPos::Bottom));
-    let mut legend_entries: Vec<Series> = Vec::new();
+    let mut entries: Vec<(RGBColor, String)> = Vec::new();
     for (row, (label, segments)) in rows.iter().enumerate() {
         let y = row as f64;
         let mut x = 0.0;
@@ -211,23 +246,25 @@ pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Simul
             let width = value.max(0.0);
             chart
                 .draw_series(std::iter::once(Rectangle::new(
-                    [(x, y + 0.08), (x + width, y + 0.66)],
+                    [(x, y + 0.08), (x + width, y + 0.62)],
                     color.filled(),
                 )))
                 .map_err(err)?;
             x += width;
-            if !legend_entries.iter().any(|s| s.label.starts_with(name)) {
-                legend_entries.push(Series {
-                    label: format!("{name} {value:.1} Wh"),
-                    points: Vec::new(),
-                    color,
-                    style: SeriesStyle::Line(8),
-                });
+            if !entries.iter().any(|(_, l)| l.starts_with(name)) {
+                entries.push((color, format!("{name} {value:.1} Wh")));
             }
         }
         chart
-            .draw_series(std::iter::once(Text::new(label.clone(), (0.0, y + 0.9), label_font.clone())))
+            .draw_series(std::iter::once(Text::new(label.clone(), (0.0, y + 0.66), label_font.clone())))
             .map_err(err)?;
     }
-    legend(&mut chart, &legend_entries, LegendAt::UpperRight)
+    let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(HPos::Left, VPos::Center));
+    let step = i32::try_from(LABEL).unwrap_or(33) + 10;
+    for (k, (color, text)) in entries.iter().enumerate() {
+        let y = 110 + step * i32::try_from(k).unwrap_or(0);
+        side.draw(&Rectangle::new([(16, y - 10), (44, y + 10)], color.filled())).map_err(err)?;
+        side.draw(&Text::new(text.clone(), (54, y), font.clone())).map_err(err)?;
+    }
+    Ok(())
 }

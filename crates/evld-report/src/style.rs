@@ -14,11 +14,12 @@ pub(crate) const FONT_LICENSE: &[u8] = include_bytes!("../fonts/LICENSE-DejaVu.t
 pub(crate) const FONT_LICENSE_FILE: &str = "LICENSE-DejaVu.txt";
 
 /// The family name figures use: the bundled font's own, so that an SVG names it (and its
-/// `@font-face`, [`SVG_FONT_FACE`], loads it from beside the SVG) and sets as the PNG does.
+/// `@font-face`, [`SVG_STYLE`], loads it from beside the SVG) and sets as the PNG does.
 pub const FAMILY: &str = "DejaVu Sans";
 
-/// Each SVG's style: the bundled font from the file beside it, for a reader without it.
-pub const SVG_FONT_FACE: &str = "<defs><style>@font-face{font-family:'DejaVu Sans';src:url('DejaVuSans.ttf') format('truetype')}</style></defs>";
+/// Each SVG's style: the bundled font from the file beside it, for a reader without it, and
+/// round line joins (a sharp turn in a thick line ends at the point, not in a miter spike).
+pub const SVG_STYLE: &str = "<defs><style>@font-face{font-family:'DejaVu Sans';src:url('DejaVuSans.ttf') format('truetype')}polyline,path,line{stroke-linejoin:round;stroke-linecap:round}</style></defs>";
 
 /// Figure size [px].
 pub const SIZE: (u32, u32) = (1600, 1000);

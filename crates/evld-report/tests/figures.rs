@@ -27,6 +27,7 @@ fn calibrate_data() -> CalibrateReport {
                     fitted_loss_w: loss,
                     efficiency_pct: eta,
                     fitted_efficiency_pct: eta + 0.01 * f64::from(l % 2),
+                    region: usize::from(n > 3250.0),
                 });
             }
         }
@@ -57,6 +58,7 @@ fn calibrate_data() -> CalibrateReport {
         generating: true,
         base_speed_rpm: Some(3250.0),
         region_notes: vec!["constant torque: p_base_w = 300".into(), "constant power: p_base_w = 301".into()],
+        region_labels: vec!["constant torque: RMSE 0.8 W".into(), "constant power: RMSE 0.8 W".into()],
         ..CalibrateReport::default()
     }
 }
@@ -88,6 +90,8 @@ fn simulate_data() -> SimulateReport {
     SimulateReport {
         title: "EV Model 1 on test".into(),
         verdict: evld_report::Verdict::default(),
+        losses_split: true,
+        mirrored_quadrant: Some("generating".into()),
         header: Table::new("Inputs", &["item", "value"]),
         summary: Table::new("Summary", &["quantity", "evld"]),
         trace: Table::new("Trace", &["check", "value", "tolerance"]),
@@ -113,6 +117,12 @@ fn simulate_data() -> SimulateReport {
             wheel_traction_wh: 900.0,
             wheel_braking_wh: 200.0,
             shaft_work_wh: 720.0,
+            motoring_shaft_wh: 880.0,
+            generating_shaft_wh: 160.0,
+            transmission_loss_wh: 60.0,
+            motoring_loss_wh: 90.0,
+            generating_loss_wh: 20.0,
+            idle_loss_wh: 5.0,
             base_loss_wh: 30.0,
             copper_loss_wh: 25.0,
             iron_loss_wh: 60.0,
@@ -181,9 +191,10 @@ fn every_simulate_figure_renders() {
             SimulateFigure::Energy => &[
                 "copper loss 25.0 Wh",
                 "iron loss 60.0 Wh",
-                "shaft work (net) 720.0 Wh",
+                "shaft work, net 720.0 Wh",
                 "drawn 1000.0 Wh = net 835.0 Wh + regenerated 165.0 Wh",
-                "driving 900.0 Wh = net 700.0 Wh + braking 200.0 Wh",
+                "wheels: driving 900.0 Wh, braking 200.0 Wh",
+                "wheel work, net 700.0 Wh",
             ],
             SimulateFigure::TorqueSpeed => {
                 &["motor efficiency [%]", "time spent (area ∝ s", "motor at its limit"]
@@ -418,4 +429,44 @@ fn the_svg_checks_catch_a_line_out_of_its_frame_and_small_text() {
     assert!(std::panic::catch_unwind(|| assert_inside_frames("outside", &outside)).is_err());
     let small = r#"<svg><text x="1" y="1" font-size="20.97">5</text></svg>"#;
     assert!(std::panic::catch_unwind(|| assert_text_sizes("small", small)).is_err());
+}
+
+#[test]
+fn the_figures_say_what_the_data_are() {
+    let sim = simulate_data();
+    let svg = |figure: SimulateFigure, r: &SimulateReport| {
+        render::svg(figure.file_name(), |root| figure.draw(root, r)).unwrap()
+    };
+    // The energy books: the transmission's loss and each quadrant's energies.
+    let energy = svg(SimulateFigure::Energy, &sim);
+    for needle in
+        ["transmission loss 60.0 Wh", "shaft work, generating 160.0 Wh", "loss while motoring 90.0 Wh"]
+    {
+        assert!(energy.contains(needle), "{needle} missing from the energy figure");
+    }
+    // A mirrored quadrant is labelled, standstill is left out of the dwell dots.
+    let map = svg(SimulateFigure::TorqueSpeed, &sim);
+    assert!(map.contains("generating: mirrored from the other quadrant"), "no mirrored label");
+    assert!(map.contains("left out)"), "no standstill note");
+    // Losses that are not split show as their total only.
+    let split = svg(SimulateFigure::LossesTime, &sim);
+    assert!(split.contains("copper K_T·T²"));
+    let total = svg(SimulateFigure::LossesTime, &SimulateReport { losses_split: false, ..sim.clone() });
+    assert!(!total.contains("copper") && total.contains("total loss"), "unsplit losses as their total");
+    // The envelope's power is the limit the run used.
+    assert!(svg(SimulateFigure::PowerSpeed, &sim).contains("envelope power (the limit used)"));
+    // Parity: a series per region with its label, and the ±5 % band.
+    let data = calibrate_data();
+    let parity = render::svg("p", |root| CalibrateFigure::Parity.draw(root, &data)).unwrap();
+    for needle in ["constant torque: RMSE 0.8 W", "constant power: RMSE 0.8 W", "±5 %"] {
+        assert!(parity.contains(needle), "{needle} missing from the parity plot");
+    }
+    // The fitted map draws the measured map's iso-lines dashed, and marks both peaks.
+    let fitted = render::svg("e", |root| CalibrateFigure::EfficiencyMap.draw(root, &data)).unwrap();
+    // The contour lines are 1 px wide; the dashed measured lines' dashes 2 px.
+    let dashes = |svg: &str| svg.matches(r##"stroke="#323232" stroke-width="2""##).count();
+    assert!(fitted.contains("fitted peak") && fitted.contains("measured peak"));
+    let measured = render::svg("m", |root| CalibrateFigure::MeasuredEfficiencyMap.draw(root, &data)).unwrap();
+    assert!(measured.contains("measured peak") && !measured.contains("fitted peak"));
+    assert!(dashes(&fitted) >= 20 && dashes(&measured) == 0, "{} {}", dashes(&fitted), dashes(&measured));
 }

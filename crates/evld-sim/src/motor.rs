@@ -23,6 +23,11 @@ pub trait LossFunction: Debug + Send + Sync {
     fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown;
     /// What the losses are, for outputs (e.g. `fit.json: thesis, 2 regions`).
     fn describe(&self) -> String;
+    /// Whether [`LossFunction::breakdown`] splits the loss into the thesis's terms; a
+    /// function that gives its total only (all in `other_w`, e.g. a map's) says `false`.
+    fn splits_terms(&self) -> bool {
+        false
+    }
     /// Whether (torque [N·m], shaft speed [rad/s]) lies among the points the function was
     /// made from (a map's measured points); outside, its value comes from a stated rule. A
     /// model evaluated by its formula covers everywhere (the default).
@@ -44,6 +49,15 @@ pub enum MotorLosses {
 impl MotorLosses {
     /// The thesis's graphical fit.
     pub const THESIS: Self = Self::Model(LossModel::THESIS);
+
+    /// Whether the losses come split into base, copper, iron and windage terms (the thesis's
+    /// model, a fitted model); a map's give their total only (the records' `other_w`).
+    pub fn is_split(&self) -> bool {
+        match self {
+            Self::Model(_) => true,
+            Self::Function(f) => f.splits_terms(),
+        }
+    }
 
     /// Each loss term at (torque [N·m], shaft speed [rad/s]).
     #[inline]
