@@ -44,12 +44,15 @@ pub enum LegendAt {
     LowerRight,
     /// Lower left.
     LowerLeft,
+    /// The corner the series cover least ([`LegendAt::emptiest`] of their points).
+    Auto,
 }
 
 impl LegendAt {
     fn position(self) -> SeriesLabelPosition {
         match self {
-            Self::UpperRight => SeriesLabelPosition::UpperRight,
+            // Auto is resolved from the data before drawing; upper right if it was not.
+            Self::UpperRight | Self::Auto => SeriesLabelPosition::UpperRight,
             Self::UpperLeft => SeriesLabelPosition::UpperLeft,
             Self::LowerRight => SeriesLabelPosition::LowerRight,
             Self::LowerLeft => SeriesLabelPosition::LowerLeft,
@@ -218,6 +221,16 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
             }
         }
     }
+    let at = if at == LegendAt::Auto {
+        let (x, y) = (chart.x_range(), chart.y_range());
+        let points = series.iter().flat_map(|s| match s.style {
+            SeriesStyle::Points(_) => s.points.clone(),
+            SeriesStyle::Line(_) | SeriesStyle::Dashed => along(&decimated(&s.points, 400)),
+        });
+        LegendAt::emptiest(points, (x.start, x.end), (y.start, y.end))
+    } else {
+        at
+    };
     if series.iter().any(|s| !s.label.is_empty()) {
         chart
             .configure_series_labels()

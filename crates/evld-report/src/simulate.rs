@@ -106,14 +106,19 @@ impl SimulateFigure {
         root.fill(&WHITE).map_err(err)?;
         let s = &r.series;
         let t = &s.time_s;
-        let time_axes = |title: &str, y_label: &str, ys: &[&[f64]]| Axes {
-            title: title.to_owned(),
-            x_label: "time [s]".to_owned(),
-            y_label: y_label.to_owned(),
-            x: (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0)),
-            y: padded(ys.iter().flat_map(|v| v.iter().copied())),
-            legend: LegendAt::UpperLeft,
-            y_counts: false,
+        // A time series spans the width: headroom above it for the legend, which goes to
+        // the corner the lines cover least.
+        let time_axes = |title: &str, y_label: &str, ys: &[&[f64]]| {
+            let (lo, hi) = padded(ys.iter().flat_map(|v| v.iter().copied()));
+            Axes {
+                title: title.to_owned(),
+                x_label: "time [s]".to_owned(),
+                y_label: y_label.to_owned(),
+                x: (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0)),
+                y: (lo, hi + 0.22 * (hi - lo)),
+                legend: LegendAt::Auto,
+                y_counts: false,
+            }
         };
         let line = |label: &str, ys: &[f64], color: RGBColor, width: u32| Series {
             label: label.to_owned(),
@@ -153,18 +158,22 @@ impl SimulateFigure {
                 )?;
                 let band: Vec<f64> = vec![2.0; t.len()];
                 let minus_band: Vec<f64> = vec![-2.0; t.len()];
+                // A short panel: its title says what the lines are, no legend covers them.
+                let (lo, hi) = padded(
+                    [&s.speed_error_kmh[..], &band, &minus_band].iter().flat_map(|v| v.iter().copied()),
+                );
                 let error_axes = Axes {
-                    title: "Speed error".to_owned(),
-                    legend: LegendAt::LowerRight,
-                    ..time_axes("", "v_ref − v [km/h]", &[&s.speed_error_kmh, &band, &minus_band])
+                    title: "Speed error v_ref − v (green) and the ±2 km/h trace-miss band (black)".to_owned(),
+                    y: (lo, hi),
+                    ..time_axes("", "v_ref − v [km/h]", &[&s.speed_error_kmh])
                 };
                 line_chart(
                     &bottom,
                     &error_axes,
                     &[
-                        line("±2 km/h", &band, LIMIT, 1),
+                        line("", &band, LIMIT, 1),
                         line("", &minus_band, LIMIT, 1),
-                        line("v_ref − v", &s.speed_error_kmh, SERIES[2], 2),
+                        line("", &s.speed_error_kmh, SERIES[2], 2),
                     ],
                 )
             }
