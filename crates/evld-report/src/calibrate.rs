@@ -144,7 +144,7 @@ impl CalibrateFigure {
             Self::Parity => "SEM loss against fitted loss, coloured by region with each region's RMSE and R² in the legend; points on the diagonal are fitted exactly, the grey dashed lines are ±5 % of the SEM loss.".to_owned(),
             Self::MeasuredEfficiencyMap => "The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots), each quadrant on its own, inside the envelope; blank beyond the points' hull (every point lies inside the drawn area); the ring marks the highest measured efficiency. The colour bar's ends are the map's lowest and highest efficiency, each band as tall as its range.".to_owned(),
             Self::EfficiencyMap => format!(
-                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the measured map's iso-lines dashed over it at the same levels; the cross marks the fitted peak, the ring the measured one; paler beyond the measured points' hull, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
+                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the measured map's iso-lines dashed over it at the same levels; the cross marks the fitted peak, the ring the measured one (their speeds and torques in fit.json and the verdict's caveats); paler beyond the measured points' hull, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
                 if r.base_speed_rpm.is_some() { ", with the base speed between the regions" } else { "" }
             ),
             Self::EfficiencyErrorMap => {
@@ -437,24 +437,29 @@ fn efficiency_map<DB: DrawingBackend>(
     };
     let axes = plane_axes(r, &title);
     let ov = overlays(r, &axes);
-    // The measured peak on both efficiency maps, the fitted one on the model's.
-    let measured_peak = r
+    // The measured peak on both efficiency maps, the fitted one on the model's, each labelled
+    // on the side away from the other (where the two are, the caption and verdict say).
+    let measured_at = r
         .points
         .iter()
         .filter(|p| p.efficiency_pct.is_finite())
         .max_by(|a, b| a.efficiency_pct.total_cmp(&b.efficiency_pct))
-        .map(|p| Mark {
-            at: (p.speed_rpm, p.torque_nm),
-            text: format!(
-                "measured peak {:.1} % at {:.0} rpm, {:.0} N·m",
-                p.efficiency_pct, p.speed_rpm, p.torque_nm
-            ),
-            measured: true,
-        });
+        .map(|p| ((p.speed_rpm, p.torque_nm), p.efficiency_pct));
+    let fitted_right = match (maps.peak, measured_at) {
+        (Some((n, ..)), Some(((m, _), _))) => n >= m,
+        _ => true,
+    };
+    let measured_peak = measured_at.map(|(at, v)| Mark {
+        at,
+        text: format!("measured peak {v:.1} %"),
+        measured: true,
+        label_left: fitted_right && figure == CalibrateFigure::EfficiencyMap,
+    });
     let fitted_peak = maps.peak.map(|(n, t, v)| Mark {
         at: (n, t),
-        text: format!("fitted peak {v:.1} % at {n:.0} rpm, {t:.0} N·m"),
+        text: format!("fitted peak {v:.1} %"),
         measured: false,
+        label_left: !fitted_right,
     });
     let marks: Vec<Mark> = match figure {
         CalibrateFigure::EfficiencyMap => fitted_peak.into_iter().chain(measured_peak).collect(),

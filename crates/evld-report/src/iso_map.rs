@@ -53,6 +53,8 @@ pub struct Mark {
     pub text: String,
     /// A measured point (ring) rather than a model's (cross).
     pub measured: bool,
+    /// Label it on its left (away from another mark to its right), room permitting.
+    pub label_left: bool,
 }
 
 /// Contour lines' colour and the light points' colour.
@@ -131,11 +133,12 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
     legend(&mut chart, layer.overlays, axes.legend)?;
     for mark in &layer.marks {
         // The label on the side with room: left of a point in the right 40 % of the plot.
+        // The label on its preferred side, or the other where that has no room.
         let px = chart.backend_coord(&mark.at);
-        let plot_right = chart.plotting_area().get_pixel_range().0.end;
+        let plot = chart.plotting_area().get_pixel_range().0;
         let width = (0.5 * f64::from(LABEL) * mark.text.chars().count() as f64) as i32 + 14;
-        let right_side = px.0 + width > plot_right;
-        let (h, dx) = if right_side { (HPos::Right, -14) } else { (HPos::Left, 14) };
+        let left = if mark.label_left { px.0 - width >= plot.start } else { px.0 + width > plot.end };
+        let (h, dx) = if left { (HPos::Right, -14) } else { (HPos::Left, 14) };
         let (v, dy) = if mark.measured { (VPos::Top, 10) } else { (VPos::Bottom, -10) };
         let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(h, v));
         let text = Text::new(mark.text.clone(), (dx, dy), font);
