@@ -1,31 +1,28 @@
 //! `evld`: simulate an EV over a driving cycle and calibrate motor loss models.
 //!
-//! `main` is thin: parse, run, print the error chain, exit 2 on error.
+//! The command line over the `evld` library: parse (clap, in `args`), convert the arguments
+//! into the library's settings (`settings`), call the library, print. `main` prints the
+//! error chain and exits 2 on error.
 #![forbid(unsafe_code)]
 
+mod args;
 mod calibrate;
-mod cli;
-mod cli_settings;
+mod commands;
 mod commit;
-mod data;
-mod export_cmd;
-mod gearing;
+mod settings;
 mod simulate;
-mod standin_cmd;
 mod text_table;
-mod tune_cmd;
 
-use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
-    let result = match args.command {
-        cli::Command::Simulate(a) => simulate::run(&a),
-        cli::Command::Calibrate(a) => calibrate::run(&a),
-        cli::Command::Tune(a) => tune_cmd::run(&a),
-        cli::Command::Standin(a) => standin_cmd::run(&a),
-        cli::Command::Export(a) => export_cmd::run(&a),
+    let cli = args::parse();
+    let result = match cli.command {
+        args::Command::Simulate(a) => simulate::run(&a),
+        args::Command::Calibrate(a) => calibrate::run(&a),
+        args::Command::Tune(a) => commands::tune(&a),
+        args::Command::Standin(a) => commands::standin(&a),
+        args::Command::Export(a) => commands::export(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -35,6 +32,17 @@ fn main() -> ExitCode {
                 eprintln!("  caused by: {cause}");
             }
             ExitCode::from(2)
+        }
+    }
+}
+
+/// Print the library's warnings on stderr: `note: …` for information, `warning: …` else.
+fn print_warnings(warnings: &[evld::Warning]) {
+    for w in warnings {
+        if w.is_note() {
+            eprintln!("note: {w}");
+        } else {
+            eprintln!("warning: {w}");
         }
     }
 }

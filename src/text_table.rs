@@ -52,12 +52,3 @@ impl TextTable {
         out
     }
 }
-
-/// A coefficient for people: fixed notation in 1e-3..1e5, scientific outside.
-pub fn format_coefficient(v: f64) -> String {
-    if v.abs() >= 1e-3 && v.abs() < 1e5 || evld_sim::exact::is_zero(v) {
-        format!("{v:.6}")
-    } else {
-        format!("{v:.4e}")
-    }
-}

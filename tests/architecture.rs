@@ -18,7 +18,7 @@ const OVER_THE_LIMIT: &[(&str, usize)] = &[];
 fn crates() -> Vec<(PathBuf, &'static str)> {
     let root = common::root();
     let mut all = vec![(root.join("src"), "main.rs")];
-    for name in ["evld-sim", "evld-fit", "evld-io", "evld-report"] {
+    for name in ["evld", "evld-sim", "evld-fit", "evld-io", "evld-report"] {
         all.push((root.join("crates").join(name).join("src"), "lib.rs"));
     }
     all
@@ -243,4 +243,31 @@ fn no_file_is_over_its_size_limit() {
         }
     }
     assert!(over.is_empty(), "{}", over.join("\n"));
+}
+
+/// The CLI is thin: `src/` at most 1500 lines in all, and clap (its types, derives and
+/// attributes) nowhere but in the argument module `src/args/`, so that every decision a
+/// library user needs lives in the `evld` crate.
+#[test]
+fn the_cli_is_thin_and_clap_stays_in_its_argument_module() {
+    let src = common::root().join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let total: usize = files.iter().map(|f| std::fs::read_to_string(f).unwrap().lines().count()).sum();
+    assert!(total <= 1500, "src/ holds {total} lines, more than 1500: move the logic into crates/evld");
+    let args = src.join("args");
+    let mut outside = Vec::new();
+    for file in files.iter().filter(|f| !f.starts_with(&args)) {
+        let code = code_of(&std::fs::read_to_string(file).unwrap());
+        for needle in ["clap::", "#[arg(", "#[command(", "ValueEnum", "derive(Parser", "Subcommand"] {
+            if code.contains(needle) {
+                outside.push(format!("{}: {needle}", file.strip_prefix(&src).unwrap().display()));
+            }
+        }
+    }
+    assert!(files.iter().any(|f| f.starts_with(&args)), "no argument module src/args/");
+    assert!(outside.is_empty(), "clap outside src/args/:\n{}", outside.join("\n"));
+    // The test can fail: it finds clap in the argument module itself.
+    let args_code = code_of(&std::fs::read_to_string(args.join("mod.rs")).unwrap());
+    assert!(args_code.contains("clap::"));
 }

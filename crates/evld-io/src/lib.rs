@@ -35,8 +35,9 @@ pub use fit_json::{FitFile, parse_fit_json, read_fit_file, read_fit_json};
 pub use fit_model::{FIT_SCHEMA_VERSION, FitModel};
 pub use map_columns::{Duplicates, MapReadOptions};
 pub use motor::{
-    ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput, NO_LOAD_TORQUE_FRACTION,
-    PointSources, read_envelope, read_envelope_with, read_motor_map, read_motor_map_with,
+    ARRAYS_LABEL, ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput,
+    NO_LOAD_TORQUE_FRACTION, PointSources, motor_map_from_arrays, read_envelope, read_envelope_with,
+    read_motor_map, read_motor_map_with,
 };
 pub use output::{OutputSet, push_fixed, push_fixed_as_std, trace_csv};
 pub use table::normalize_header;
@@ -44,14 +45,19 @@ pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 
 /// SHA-256 of a file, hex.
 pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {
-    use sha2::{Digest, Sha256};
     let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
-    let digest = Sha256::digest(&bytes);
-    Ok(digest.iter().fold(String::with_capacity(64), |mut s, b| {
+    Ok(sha256_hex_of(&bytes))
+}
+
+/// The SHA-256 of `bytes`, lower-case hex.
+pub fn sha256_hex_of(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    let digest = Sha256::digest(bytes);
+    digest.iter().fold(String::with_capacity(64), |mut s, b| {
         use std::fmt::Write as _;
         let _ = write!(s, "{b:02x}");
         s
-    }))
+    })
 }
 
 /// A fitted model on a regular grid, as the thesis's `Motor_Efficiency_map` and

@@ -9,12 +9,13 @@ pub use envelope::{read_envelope, read_envelope_with};
 
 use crate::cells::{sheet_cells, sheet_names};
 use crate::error::{IoError, Location};
-use crate::map_columns::MapReadOptions;
+use crate::map_columns::{Duplicates, MapReadOptions};
 use crate::table::is_workbook;
+use crate::vocabulary::{Quantity, Unit};
 use assemble::assemble;
 use envelope::read_envelope_sheet;
 use evld_sim::{EfficiencyMap, MAX_MAP_POINTS, MotorEnvelope};
-use parts::{part_from_cells, part_from_csv};
+use parts::{PartLayout, RawPart, part_from_cells, part_from_csv};
 use std::path::{Path, PathBuf};
 
 /// Worksheet of the thesis layout with the motoring map.
@@ -182,4 +183,58 @@ pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<Moto
     let (points, sources, left_out) = assemble(path, &parts, options, &mut warnings, &mut notes)?;
     let map = EfficiencyMap::new(points).map_err(|e| IoError::Model { path: path.to_owned(), source: e })?;
     Ok(MotorMapInput { map, envelope, layout, sources, warnings, notes, left_out })
+}
+
+/// The label of in-memory map arrays in messages: their row *n* is the array's index *n* − 1.
+pub const ARRAYS_LABEL: &str = "the map arrays";
+
+/// A map from arrays in memory (speed [rpm], torque [N·m], efficiency as a fraction or in %),
+/// under the same rules as a file's: no-load points left out, unit mistakes refused,
+/// duplicates merged or refused by `duplicates`. Errors name the array and its row (index + 1).
+pub fn motor_map_from_arrays(
+    speed_rpm: &[f64],
+    torque_nm: &[f64],
+    efficiency: &[f64],
+    efficiency_in_pct: bool,
+    duplicates: Duplicates,
+) -> Result<MotorMapInput, IoError> {
+    let path = Path::new(ARRAYS_LABEL);
+    let n = speed_rpm.len();
+    if torque_nm.len() != n || efficiency.len() != n {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: format!(
+                "speed_rpm, torque_nm and efficiency must be as long as each other: {n}, {}, {}",
+                torque_nm.len(),
+                efficiency.len()
+            ),
+        });
+    }
+    if n > MAX_MAP_POINTS {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: format!("{n} points: at most {MAX_MAP_POINTS} are read"),
+        });
+    }
+    let value_name = if efficiency_in_pct { "efficiency_pct" } else { "efficiency" };
+    let part = RawPart {
+        path: path.to_owned(),
+        sheet: None,
+        speed: speed_rpm.to_vec(),
+        torque: torque_nm.to_vec(),
+        value: efficiency.to_vec(),
+        units: [Unit::Rpm, Unit::Nm, if efficiency_in_pct { Unit::Percent } else { Unit::Fraction }],
+        value_quantity: Quantity::Efficiency,
+        value_name: value_name.to_owned(),
+        percent_cells: 0,
+        cells: (0..n).map(|i| (u32::try_from(i + 1).unwrap_or(u32::MAX), 2)).collect(),
+        labels: vec!["speed_rpm".to_owned(), "torque_nm".to_owned(), value_name.to_owned()],
+        layout: PartLayout::Long { speed_column: 0 },
+        blank_cells: 0,
+    };
+    let options = MapReadOptions { duplicates, ..MapReadOptions::default() };
+    let (mut warnings, mut notes) = (Vec::new(), Vec::new());
+    let (points, sources, left_out) = assemble(path, &[part], &options, &mut warnings, &mut notes)?;
+    let map = EfficiencyMap::new(points).map_err(|e| IoError::Model { path: path.to_owned(), source: e })?;
+    Ok(MotorMapInput { map, envelope: None, layout: MapLayout::CsvLong, sources, warnings, notes, left_out })
 }

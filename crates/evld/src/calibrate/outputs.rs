@@ -1,7 +1,6 @@
 //! The calibration's files: fit.json, loss_map.csv, the datasheets and the fitted-model grid.
 
-use super::run::CalibrationRun;
-use crate::cli::CalibrateArgs;
+use super::inputs::CalibrationRun;
 use evld_fit::Calibration;
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{GridDatasheet, push_fixed};
@@ -165,12 +164,8 @@ pub(crate) fn model_on(
 }
 
 /// The thesis's two datasheets of the fitted model: (efficiency sheet, loss sheet).
-pub(crate) fn datasheets(
-    run: &CalibrationRun,
-    fit: &Calibration,
-    args: &CalibrateArgs,
-) -> (GridDatasheet, GridDatasheet) {
-    let g = datasheet_grid(run, fit, args.grid_step_rpm, args.grid_step_nm);
+pub(crate) fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, GridDatasheet) {
+    let g = datasheet_grid(run, fit, run.given.grid_step_rpm, run.given.grid_step_nm);
     (
         GridDatasheet {
             sheet: "Motor_Efficiency_map".into(),

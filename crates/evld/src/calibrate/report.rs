@@ -2,21 +2,20 @@
 //! calibration; the report crate only lays it out.
 
 use super::fit_json::CycleCheckRecord;
+use super::inputs::CalibrationRun;
 use super::outputs::fitted_fields;
-use super::run::CalibrationRun;
-use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
-use anyhow::{Context, Result};
+use super::settings::ModelChoice;
+use crate::bundled::{THESIS_CAR, WLTC_3B, or_bundled};
+use crate::error::{Context, Result};
+use crate::text::file_name;
+use crate::warning::{Warning, WarningKind};
 use evld_fit::{Calibration, CycleEnergyCheck, Quadrants, Reduction, Regions, SolvePath, cycle_energy_check};
 use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
 use evld_io::{read_cycle, read_vehicle};
 use evld_report::{CalibrateReport, FitPoint, Table};
 use std::path::Path;
 
-pub(crate) fn file_name(path: &Path) -> String {
-    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
-}
-
-use crate::text_table::format_coefficient as sig;
+use crate::text::format_coefficient as sig;
 
 /// Energy on the cycle with the map's own (interpolated) losses and with the fitted model
 /// ([`evld_fit::cycle_energy_check`]), as a table and fit.json's record.
@@ -25,6 +24,7 @@ pub(crate) fn cycle_check(
     fit: &Calibration,
     cycle: Option<&Path>,
     vehicle: Option<&Path>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<(Table, CycleCheckRecord)> {
     let cycle_path = or_bundled(cycle, WLTC_3B);
     let cycle = read_cycle(&cycle_path).context("reading the cycle for the report's cycle check")?;
@@ -48,7 +48,7 @@ pub(crate) fn cycle_check(
     {
         vehicle = adapted;
         let note = format!("cycle check: {note}");
-        eprintln!("note: {note}");
+        warnings.push(Warning::note(note.clone()));
         gear_note = Some(note);
         record.gear_ratio = vehicle.params().gear_ratio;
     }
@@ -62,7 +62,7 @@ pub(crate) fn cycle_check(
         CycleEnergyCheck::NotSimulated(e) => {
             // The fit stands on its own: a cycle this motor cannot drive skips the check only.
             let reason = format!("cycle check on {} skipped: {e}", file_name(&cycle_path));
-            eprintln!("warning: {reason}");
+            warnings.push(Warning::new(WarningKind::Caveat, reason.clone()));
             record.skipped = Some(e.to_string());
             return Ok((skipped_table(&reason), record));
         }
@@ -74,7 +74,7 @@ pub(crate) fn cycle_check(
                 r.distance_error_frac * 100.0,
                 j_to_wh(r.model_energy_j)
             );
-            eprintln!("warning: {reason}");
+            warnings.push(Warning::new(WarningKind::Caveat, reason.clone()));
             record.skipped = Some(reason.clone());
             return Ok((skipped_table(&reason), record));
         }
@@ -138,6 +138,7 @@ pub(crate) fn build(
     sha256: &str,
     cycle: Option<&Path>,
     vehicle: Option<&Path>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<(CalibrateReport, CycleCheckRecord)> {
     let mut header = Table::new("Input and settings", &["item", "value"]);
     let regions = match fit.regions_setting {
@@ -162,7 +163,7 @@ pub(crate) fn build(
         ),
         (
             "model",
-            if run.model == crate::cli::ModelFamilyArg::Auto {
+            if run.model == ModelChoice::Auto {
                 // What was asked for and what was used, when they differ.
                 format!(
                     "auto requested → {} chosen by cross-validation: P_loss = {}",
@@ -227,10 +228,10 @@ pub(crate) fn build(
         ],
     );
     let mut diagnostics = Table::new("Diagnostics", &["region", "rank", "condition number (scaled design)"]);
-    for row in super::console::coefficient_rows(fit) {
+    for row in super::tables::coefficient_rows(fit) {
         coefficients.row(row);
     }
-    for row in super::console::statistics_rows(fit) {
+    for row in super::tables::statistics_rows(fit) {
         statistics.row(row);
     }
     let mut region_notes = Vec::new();
@@ -274,7 +275,7 @@ pub(crate) fn build(
         .zip(run.envelope.max_torque_nm())
         .map(|(&w, &t)| (radps_to_rpm(w), t))
         .collect();
-    let (check, record) = cycle_check(run, fit, cycle, vehicle)?;
+    let (check, record) = cycle_check(run, fit, cycle, vehicle, warnings)?;
     let (efficiency_field, loss_field) = fitted_fields(run, fit);
     Ok((
         CalibrateReport {

@@ -1,9 +1,9 @@
 //! fit.json: the calibration's record, as a type (serialised through a `serde_json::Value`,
 //! so that its keys are sorted at every level).
 
+use super::inputs::CalibrationRun;
 use super::model::Searches;
-use super::run::CalibrationRun;
-use crate::cli::ModelFamilyArg;
+use super::settings::ModelChoice;
 use evld_fit::{Calibration, CandidateScore, Caveat, Quadrants, Regions, ShapeCertificate, Solver, Term};
 use evld_io::units::radps_to_rpm;
 use evld_io::{FIT_SCHEMA_VERSION, FitModel};
@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 /// What the cycle check ran on, for fit.json.
 #[derive(Debug, Clone, serde::Serialize)]
-pub(crate) struct CycleCheckRecord {
+pub struct CycleCheckRecord {
     /// The cycle's file name.
     pub cycle: String,
     /// The vehicle: the bundled thesis car, or the `--vehicle` file's name.
@@ -184,7 +184,7 @@ impl<'a> FitJson<'a> {
             model: FitModel::of(fit, &run.envelope, &run.loss_map.points),
             input: Input { path: run.map_path.display().to_string(), sha256 },
             settings: Settings {
-                model: if run.model == ModelFamilyArg::Auto {
+                model: if run.model == ModelChoice::Auto {
                     "auto".to_owned()
                 } else {
                     fit.basis.name.clone()
@@ -225,7 +225,7 @@ impl<'a> FitJson<'a> {
                 continuity_constraints: d.continuity_constraints,
                 continuity_max_gap_w: d.continuity_max_gap_w,
                 shape: &d.shape,
-                warnings: run.warnings.iter().chain(&searches.caveats).collect(),
+                warnings: run.warning_texts().chain(&searches.caveats).collect(),
                 fitted_iron_exponent: searches.iron_exponent,
                 fitted_base_speed_rpm: searches.base_speed_radps.map(radps_to_rpm),
             },

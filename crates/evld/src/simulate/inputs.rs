@@ -1,10 +1,12 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
-use crate::cli::{GainsArg, MissingQuadrantArg, SimulateArgs};
-use crate::data::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
-use anyhow::{Context, Result};
+use super::settings::{Gains, Losses, MissingQuadrant, SimulateSettings};
+use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
+use crate::error::{Context, Result, refuse};
+use crate::text::file_name;
+use crate::warning::{Warning, WarningKind};
 use evld_fit::InterpolatedLosses;
-use evld_io::{read_cycle, read_envelope, read_fit_json, read_motor_map, read_vehicle};
+use evld_io::{parse_fit_json, read_cycle, read_envelope, read_fit_json, read_motor_map, read_vehicle};
 use evld_sim::{
     DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, MotorLosses,
     SimSettings, TuneSettings, Vehicle, driver_gains, tune_pid,
@@ -13,14 +15,23 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Everything a simulation needs, loaded and validated.
-pub(crate) struct SimInputs {
+#[derive(Debug)]
+pub struct SimInputs {
+    /// The vehicle (with tuned gains when they were tuned).
     pub vehicle: Vehicle,
+    /// The motor: envelope and losses.
     pub motor: Motor,
+    /// The cycle.
     pub cycle: DriveCycle,
+    /// The simulation's settings.
     pub settings: SimSettings,
+    /// The cycle's file (or name, for one in memory).
     pub cycle_path: PathBuf,
+    /// The vehicle's file (or name).
     pub vehicle_path: PathBuf,
+    /// The motor map's file.
     pub motor_path: PathBuf,
+    /// Where the envelope came from, in words.
     pub envelope_source: String,
     /// The driver's gains and where they come from.
     pub gains: DriverGains,
@@ -28,8 +39,9 @@ pub(crate) struct SimInputs {
     pub thesis_setup: bool,
     /// Where the losses come from: `coefficients`, `fit.json` or `map`.
     pub losses_source: &'static str,
-    /// What the inputs' reading warned about (printed as it happened; the report repeats it).
-    pub warnings: Vec<String>,
+    /// What reading the inputs found, in order: notes and warnings (the report repeats the
+    /// warnings).
+    pub warnings: Vec<Warning>,
     /// The quadrant whose losses are the other's mirror image (a one-quadrant fit.json).
     pub mirrored_quadrant: Option<&'static str>,
 }
@@ -37,30 +49,41 @@ pub(crate) struct SimInputs {
 /// What reading the losses found beyond the losses themselves.
 #[derive(Default)]
 struct LossNotes {
-    warnings: Vec<String>,
+    warnings: Vec<Warning>,
     mirrored_quadrant: Option<&'static str>,
 }
 
 impl SimInputs {
-    /// Validate the parsed arguments into the simulation's inputs.
-    pub fn load(args: &SimulateArgs) -> Result<Self> {
-        let cycle_path = or_bundled(args.cycle.as_deref(), WLTC_3B);
-        let vehicle_path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
+    /// Read and validate the simulation's inputs.
+    pub fn load(args: &SimulateSettings) -> Result<Self> {
+        let (cycle_path, cycle) = if let Some(c) = &args.given_cycle {
+            (PathBuf::from(c.name()), c.clone())
+        } else {
+            let path = or_bundled(args.cycle.as_deref(), WLTC_3B);
+            let cycle = read_cycle(&path).context("reading the driving cycle")?;
+            (path, cycle)
+        };
+        let (vehicle_path, vehicle) = if let Some(v) = &args.given_vehicle {
+            (PathBuf::from(v.params().name.clone()), v.clone())
+        } else {
+            let path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
+            let vehicle = read_vehicle(&path).context("reading the vehicle")?;
+            (path, vehicle)
+        };
         let motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
-        let cycle = read_cycle(&cycle_path).context("reading the driving cycle")?;
-        let vehicle = read_vehicle(&vehicle_path).context("reading the vehicle")?;
-        let (envelope, envelope_source) = load_envelope(&motor_path, args.envelope.as_deref())?;
         let mut notes = LossNotes::default();
+        let (envelope, envelope_source) =
+            load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
         let (losses, losses_source) = motor_losses(args, &motor_path, &mut notes)?;
-        let settings = SimSettings::from(args);
+        let settings = args.sim();
         let motor = Motor { envelope, losses };
         let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
         let (vehicle, gains) = match args.gains {
-            GainsArg::Vehicle => {
+            Gains::Vehicle => {
                 let gains = driver_gains(&vehicle, &motor.envelope, settings.driver, settings.mode);
                 (vehicle, gains)
             }
-            GainsArg::Tune => tuned(&vehicle, &motor, &cycle, settings)?,
+            Gains::Tune => tuned(&vehicle, &motor, &cycle, settings, &mut notes.warnings)?,
         };
         Ok(Self {
             vehicle,
@@ -104,15 +127,16 @@ fn tuned(
     motor: &Motor,
     cycle: &DriveCycle,
     sim: SimSettings,
+    warnings: &mut Vec<Warning>,
 ) -> Result<(Vehicle, DriverGains)> {
     let start = driver_gains(vehicle, &motor.envelope, sim.driver, sim.mode);
     let settings = TuneSettings { sim, ..TuneSettings::default() };
     let result = tune_pid(vehicle, motor, std::slice::from_ref(cycle), &settings)
         .with_context(|| format!("--gains tune: tuning on {}", cycle.name()))?;
-    eprintln!(
-        "note: --gains tune: RMS speed error over unlimited steps {:.4} → {:.4} m/s ({} Nelder–Mead iterations)",
+    warnings.push(Warning::note(format!(
+        "--gains tune: RMS speed error over unlimited steps {:.4} → {:.4} m/s ({} Nelder–Mead iterations)",
         result.start_score.rms_error_mps, result.tuned_score.rms_error_mps, result.iterations
-    );
+    )));
     let vehicle = vehicle.with_gains(sim.driver, result.tuned).context("the tuned gains")?;
     Ok((vehicle, DriverGains { gains: result.tuned, source: GainSource::VehicleFile, ..start }))
 }
@@ -121,15 +145,15 @@ fn tuned(
 /// thesis's losses, WLTC 3b), where its Table 5 applies. Files given explicitly count when
 /// their content is the bundled one.
 fn is_thesis_setup(
-    args: &SimulateArgs,
+    args: &SimulateSettings,
     vehicle: &Vehicle,
     motor: &Motor,
     cycle: &DriveCycle,
 ) -> Result<bool> {
-    if motor.losses != MotorLosses::THESIS || args.gains == GainsArg::Tune {
+    if motor.losses != MotorLosses::THESIS || args.gains == Gains::Tune {
         return Ok(false);
     }
-    if args.vehicle.is_some() {
+    if args.vehicle.is_some() || args.given_vehicle.is_some() {
         let bundled = read_vehicle(&bundled(THESIS_CAR)).context("reading the bundled vehicle")?;
         let same = |a: &Vehicle, b: &Vehicle| {
             let (mut a, mut b) = (a.params().clone(), b.params().clone());
@@ -141,14 +165,14 @@ fn is_thesis_setup(
             return Ok(false);
         }
     }
-    if args.cycle.is_some() {
+    if args.cycle.is_some() || args.given_cycle.is_some() {
         let bundled = read_cycle(&bundled(WLTC_3B)).context("reading the bundled cycle")?;
         if bundled.time_s() != cycle.time_s() || bundled.speed_mps() != cycle.speed_mps() {
             return Ok(false);
         }
     }
     if args.motor.is_some() || args.envelope.is_some() {
-        let (standin, _) = load_envelope(&bundled(STANDIN_MAP), None)?;
+        let (standin, _) = load_envelope(&bundled(STANDIN_MAP), None, &mut Vec::new())?;
         if standin != motor.envelope {
             return Ok(false);
         }
@@ -157,22 +181,24 @@ fn is_thesis_setup(
 }
 
 /// The envelope: `--envelope`, else the motor file's own, else the upper hull of its map.
-pub(crate) fn load_envelope(motor_path: &Path, envelope: Option<&Path>) -> Result<(MotorEnvelope, String)> {
+pub fn load_envelope(
+    motor_path: &Path,
+    envelope: Option<&Path>,
+    warnings: &mut Vec<Warning>,
+) -> Result<(MotorEnvelope, String)> {
     if let Some(path) = envelope {
         let e = read_envelope(path).context("reading the torque envelope")?;
         return Ok((e, path.display().to_string()));
     }
     let map = read_motor_map(motor_path).context("reading the motor map")?;
-    for w in &map.warnings {
-        eprintln!("warning: {w}");
-    }
+    warnings.extend(map.warnings.iter().map(|w| Warning::new(WarningKind::Input, w.clone())));
     if let Some(e) = map.envelope {
         return Ok((e, format!("{} (sheet '{}')", motor_path.display(), evld_io::ENVELOPE_SHEET)));
     }
-    eprintln!(
-        "note: {} has no envelope; using the upper hull of its map points (give --envelope to set one)",
+    warnings.push(Warning::note(format!(
+        "{} has no envelope; using the upper hull of its map points (give --envelope to set one)",
         motor_path.display()
-    );
+    )));
     let e = MotorEnvelope::upper_hull(&map.map)
         .with_context(|| format!("{}: the map's points give no usable envelope", motor_path.display()))?;
     Ok((e, format!("upper hull of {}", motor_path.display())))
@@ -181,70 +207,58 @@ pub(crate) fn load_envelope(motor_path: &Path, envelope: Option<&Path>) -> Resul
 /// The losses `--losses` names (a fit.json, `map`, four coefficients), or by default the
 /// `--motor` map's own (the thesis's model without `--motor`), and which source that is.
 fn motor_losses(
-    args: &SimulateArgs,
+    args: &SimulateSettings,
     motor_path: &Path,
     notes: &mut LossNotes,
 ) -> Result<(MotorLosses, &'static str)> {
-    let spec = match (&args.losses, &args.motor) {
-        (Some(spec), _) => spec.trim().to_owned(),
-        (None, Some(_)) => "map".to_owned(),
-        (None, None) => return Ok((LossModel::THESIS.into(), "coefficients")),
+    let losses = match (&args.losses, &args.motor) {
+        (Losses::Default, Some(_)) => &Losses::Map,
+        (Losses::Default, None) => return Ok((LossModel::THESIS.into(), "coefficients")),
+        (given, _) => given,
     };
-    if spec == "map" {
-        let map = read_motor_map(motor_path).context("reading the motor map for its own losses")?;
-        let loss_map = evld_fit::LossMap::from_map(&map.map, evld_fit::Quadrants::Both);
-        let interpolator = evld_fit::LossInterpolator::new(&loss_map).with_context(|| {
-            format!("{}: too few map points to interpolate its losses (give --losses)", motor_path.display())
-        })?;
-        let label = format!("{} (map losses, interpolated)", file_name(motor_path));
-        return Ok((MotorLosses::Function(Arc::new(InterpolatedLosses::new(interpolator, label))), "map"));
-    }
-    let looks_like_file = spec.to_ascii_lowercase().ends_with(".json") || Path::new(&spec).is_file();
-    if looks_like_file {
-        let fitted = read_fit_json(Path::new(&spec)).context("reading the fitted loss model (--losses)")?;
-        let measured = fitted.measured();
-        if measured != evld_fit::Quadrants::Both {
-            let (fitted_on, other) = match measured {
-                evld_fit::Quadrants::Generating => ("generating", "motoring"),
-                _ => ("motoring", "generating"),
-            };
-            if args.on_missing_quadrant == MissingQuadrantArg::Error {
-                anyhow::bail!(
-                    "--losses {spec}: the model was fitted on {fitted_on} points only and says nothing measured about {other}; refit with both quadrants, or give --on-missing-quadrant mirror to take the {other} loss at −T as the {fitted_on} loss at T"
-                );
-            }
-            let warning = format!(
-                "--losses {spec} was fitted on {fitted_on} points only: the {other} losses are its mirror image (loss at −T = loss at T, ADVISOR's convention; --on-missing-quadrant error refuses)"
+    let (fitted, spec) = match losses {
+        Losses::Default | Losses::Map => {
+            let map = read_motor_map(motor_path).context("reading the motor map for its own losses")?;
+            let loss_map = evld_fit::LossMap::from_map(&map.map, evld_fit::Quadrants::Both);
+            let interpolator = evld_fit::LossInterpolator::new(&loss_map).with_context(|| {
+                format!(
+                    "{}: too few map points to interpolate its losses (give --losses)",
+                    motor_path.display()
+                )
+            })?;
+            let label = format!("{} (map losses, interpolated)", file_name(motor_path));
+            return Ok((
+                MotorLosses::Function(Arc::new(InterpolatedLosses::new(interpolator, label))),
+                "map",
+            ));
+        }
+        Losses::Coefficients(model) => return Ok(((*model).into(), "coefficients")),
+        Losses::FitFile(path) => (
+            read_fit_json(path).context("reading the fitted loss model (--losses)")?,
+            path.display().to_string(),
+        ),
+        Losses::FitJson { text, name } => {
+            (parse_fit_json(text, Path::new(name)).context("reading the fitted loss model")?, name.clone())
+        }
+    };
+    let measured = fitted.measured();
+    if measured != evld_fit::Quadrants::Both {
+        let (fitted_on, other) = match measured {
+            evld_fit::Quadrants::Generating => ("generating", "motoring"),
+            _ => ("motoring", "generating"),
+        };
+        if args.on_missing_quadrant == MissingQuadrant::Error {
+            refuse!(
+                "--losses {spec}: the model was fitted on {fitted_on} points only and says nothing measured about {other}; refit with both quadrants, or give --on-missing-quadrant mirror to take the {other} loss at −T as the {fitted_on} loss at T"
             );
-            eprintln!("warning: {warning}");
-            notes.warnings.push(warning);
-            notes.mirrored_quadrant = Some(other);
         }
-        return Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"));
+        notes.warnings.push(Warning::new(
+            WarningKind::Quadrant,
+            format!(
+                "--losses {spec} was fitted on {fitted_on} points only: the {other} losses are its mirror image (loss at −T = loss at T, ADVISOR's convention; --on-missing-quadrant error refuses)"
+            ),
+        ));
+        notes.mirrored_quadrant = Some(other);
     }
-    Ok((loss_model(&spec)?.into(), "coefficients"))
-}
-
-/// The thesis family from `P_BASE,K_T,K_I,K_W`.
-pub(crate) fn loss_model(spec: &str) -> Result<LossModel> {
-    let values: Vec<f64> =
-        spec.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| {
-            anyhow::anyhow!(
-                "--losses {spec}: give a fit.json file, `map`, or four numbers P_BASE,K_T,K_I,K_W"
-            )
-        })?;
-    let [p_base_w, k_t, k_i, k_w] = values[..] else {
-        anyhow::bail!("--losses {spec}: four numbers P_BASE,K_T,K_I,K_W (or a fit.json file, or `map`)");
-    };
-    for (name, v) in [("P_BASE", p_base_w), ("K_T", k_t), ("K_I", k_i), ("K_W", k_w)] {
-        if !(v.is_finite() && v >= 0.0) {
-            anyhow::bail!("--losses {name} = {v}: must be a finite number, 0 or above");
-        }
-    }
-    Ok(LossModel { p_base_w, k_t, k_i, k_w, iron_exponent: 1.0 })
-}
-
-/// A path's file name, for labels.
-fn file_name(path: &Path) -> String {
-    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+    Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"))
 }

@@ -1,7 +1,6 @@
 //! `evld export FIT.json --to FORMAT`: the fitted model in another tool's form.
 
-use anyhow::{Context, Result, bail};
-use clap::{Args, ValueEnum};
+use crate::error::{Context, Error, Result, refuse};
 use evld_io::export::{
     ExportHeader, LookupTable, LutGrid, fastsim, fastsim_by_use, lut_csv_files, lut_xlsx, matlab, python,
 };
@@ -9,48 +8,18 @@ use evld_io::units::rpm_to_radps;
 use evld_io::{OutputSet, read_fit_file};
 use std::path::{Path, PathBuf};
 
-/// `evld export`.
-#[derive(Debug, Args)]
-pub struct ExportArgs {
-    /// A fit.json written by `evld calibrate` (schema version 1 or later).
-    pub fit: PathBuf,
-    /// The output format.
-    #[arg(long, value_enum)]
-    pub to: ExportFormat,
-    /// Where to write [default: beside FIT.json: motor_loss.m, motor_loss.py, lut/,
-    /// motor_loss_lut.xlsx, fastsim_mc.yaml, model.json]; a folder for lut-csv.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Speed step of the lookup table's breakpoints [rpm].
-    #[arg(long, default_value_t = 100.0)]
-    pub grid_step_rpm: f64,
-    /// Torque step of the lookup table's breakpoints [N·m].
-    #[arg(long, default_value_t = 5.0)]
-    pub grid_step_nm: f64,
-    /// FASTSim: average each power fraction's efficiency over the operating points a
-    /// simulated car visits (`use`, default), or over the envelope's speeds (`envelope`).
-    #[arg(long, value_enum, default_value = "use")]
-    pub weighting: FastsimWeightingArg,
-    /// FASTSim `use`: the car simulated [default: the bundled thesis car, its gear ratio
-    /// lowered when the motor's top speed needs it, as calibrate's cycle check does].
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// FASTSim `use`: the cycle simulated [default: the bundled WLTC class 3b].
-    #[arg(long)]
-    pub cycle: Option<PathBuf>,
-}
-
 /// How the FASTSim curve is averaged.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FastsimWeightingArg {
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FastsimWeighting {
     /// Over the operating points of a simulated car on a cycle, driving and regenerating.
+    #[default]
     Use,
     /// Over the envelope's speeds, each alike.
     Envelope,
 }
 
 /// Where the model goes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ExportFormat {
     /// A MATLAB/GNU Octave function file `motor_loss(T_nm, w_radps)`.
     Matlab,
@@ -66,26 +35,69 @@ pub enum ExportFormat {
     Json,
 }
 
-pub fn run(args: &ExportArgs) -> Result<()> {
+impl ExportFormat {
+    /// The file (or folder) written beside fit.json when no output is given.
+    pub fn default_name(self) -> &'static str {
+        match self {
+            Self::Matlab => "motor_loss.m",
+            Self::Python => "motor_loss.py",
+            Self::LutCsv => "lut",
+            Self::LutXlsx => "motor_loss_lut.xlsx",
+            Self::Fastsim => "fastsim_mc.yaml",
+            Self::Json => "model.json",
+        }
+    }
+}
+
+/// Every decision of an export.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportSettings {
+    /// The fit.json written by `calibrate` (schema version 1 or later).
+    pub fit: PathBuf,
+    /// The output format.
+    pub to: ExportFormat,
+    /// Where to write; `None`: beside fit.json under [`ExportFormat::default_name`].
+    pub out: Option<PathBuf>,
+    /// Speed step of the lookup table's breakpoints [rpm].
+    pub grid_step_rpm: f64,
+    /// Torque step of the lookup table's breakpoints [N·m].
+    pub grid_step_nm: f64,
+    /// FASTSim: how its curve is averaged.
+    pub weighting: FastsimWeighting,
+    /// FASTSim `use`: the car simulated; `None`: the bundled thesis car, geared for the motor.
+    pub vehicle: Option<PathBuf>,
+    /// FASTSim `use`: the cycle simulated; `None`: WLTC class 3b.
+    pub cycle: Option<PathBuf>,
+}
+
+impl ExportSettings {
+    /// An export of `fit` to `to` with the CLI's defaults.
+    pub fn new(fit: impl Into<PathBuf>, to: ExportFormat) -> Self {
+        Self {
+            fit: fit.into(),
+            to,
+            out: None,
+            grid_step_rpm: 100.0,
+            grid_step_nm: 5.0,
+            weighting: FastsimWeighting::Use,
+            vehicle: None,
+            cycle: None,
+        }
+    }
+}
+
+/// The export's files (nothing is written until the set is committed).
+pub fn export(args: &ExportSettings) -> Result<OutputSet<'static>> {
     let fit = read_fit_file(&args.fit).context("reading the fitted model")?;
     let losses = fit.model.losses(args.fit.display().to_string()).context("the fitted model")?;
     let header = ExportHeader::of(&fit);
     let beside = |name: &str| args.fit.parent().unwrap_or_else(|| Path::new(".")).join(name);
-    let out = args.out.clone().unwrap_or_else(|| {
-        beside(match args.to {
-            ExportFormat::Matlab => "motor_loss.m",
-            ExportFormat::Python => "motor_loss.py",
-            ExportFormat::LutCsv => "lut",
-            ExportFormat::LutXlsx => "motor_loss_lut.xlsx",
-            ExportFormat::Fastsim => "fastsim_mc.yaml",
-            ExportFormat::Json => "model.json",
-        })
-    });
+    let out = args.out.clone().unwrap_or_else(|| beside(args.to.default_name()));
     let mut set = OutputSet::new();
     match args.to {
         ExportFormat::Matlab => {
             if out.file_stem().is_some_and(|s| s != "motor_loss") {
-                bail!(
+                refuse!(
                     "{}: a MATLAB function file must be named after its function: motor_loss.m",
                     out.display()
                 );
@@ -99,11 +111,10 @@ pub fn run(args: &ExportArgs) -> Result<()> {
                 torque_step_nm: args.grid_step_nm,
             };
             let table = LookupTable::new(&fit.model, &losses, grid).map_err(|why| {
-                anyhow::anyhow!(
+                Error::Invalid(format!(
                     "--grid-step-rpm {} / --grid-step-nm {}: {why}",
-                    args.grid_step_rpm,
-                    args.grid_step_nm
-                )
+                    args.grid_step_rpm, args.grid_step_nm
+                ))
             })?;
             if args.to == ExportFormat::LutCsv {
                 for (name, text) in lut_csv_files(&table, &header) {
@@ -115,13 +126,13 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         }
         ExportFormat::Fastsim => {
             let motor = match args.weighting {
-                FastsimWeightingArg::Envelope => fastsim(&fit.model, &losses),
-                FastsimWeightingArg::Use => {
+                FastsimWeighting::Envelope => fastsim(&fit.model, &losses),
+                FastsimWeighting::Use => {
                     let (operating, run) = operating_points(args, &fit.model, &losses)?;
                     fastsim_by_use(&fit.model, &losses, &operating, run)
                 }
             }
-            .map_err(|why| anyhow::anyhow!("{}: {why}", args.fit.display()))?;
+            .map_err(|why| Error::Invalid(format!("{}: {why}", args.fit.display())))?;
             set.add(&out, motor.yaml(&header).into_bytes());
         }
         ExportFormat::Json => {
@@ -130,10 +141,7 @@ pub fn run(args: &ExportArgs) -> Result<()> {
             set.add(&out, bytes);
         }
     }
-    for path in crate::commit::commit(set)? {
-        crate::say!("wrote {}", path.display());
-    }
-    Ok(())
+    Ok(set)
 }
 
 /// One sample of a run: torque [N·m], shaft speed [rad/s], time weight [s].
@@ -143,11 +151,11 @@ type OperatingPoint = (f64, f64, f64);
 /// of `--vehicle` (default: the thesis car, geared for this motor) over `--cycle` (default
 /// WLTC 3b) with the fitted motor, and what was run.
 fn operating_points(
-    args: &ExportArgs,
+    args: &ExportSettings,
     model: &evld_io::FitModel,
     losses: &evld_fit::FittedLosses,
 ) -> Result<(Vec<OperatingPoint>, String)> {
-    use crate::data::{THESIS_CAR, WLTC_3B, or_bundled};
+    use crate::bundled::{THESIS_CAR, WLTC_3B, or_bundled};
     let cycle_path = or_bundled(args.cycle.as_deref(), WLTC_3B);
     let cycle =
         evld_io::read_cycle(&cycle_path).context("reading the cycle of the FASTSim curve's weights")?;

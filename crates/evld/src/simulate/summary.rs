@@ -2,14 +2,13 @@
 //! summary.json.
 
 use super::inputs::SimInputs;
-use crate::text_table::TextTable;
 use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
 use evld_sim::{DriverModel, FeedForward, GainSource, Mode, Summary, TraceCheck, TraceMiss};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// The thesis's Table 5 figures that evld can be compared with, by summary key.
-pub(crate) fn thesis_table_5(driver: DriverModel) -> &'static [(&'static str, f64)] {
+pub fn thesis_table_5(driver: DriverModel) -> &'static [(&'static str, f64)] {
     match driver {
         DriverModel::Pedal => &[
             ("max_vehicle_speed_kmh", 117.1),
@@ -27,7 +26,7 @@ pub(crate) fn thesis_table_5(driver: DriverModel) -> &'static [(&'static str, f6
 }
 
 /// The summary in output units, keyed as summary.json.
-pub(crate) fn summary_rows(s: &Summary) -> Vec<(&'static str, &'static str, f64)> {
+pub fn summary_rows(s: &Summary) -> Vec<(&'static str, &'static str, f64)> {
     vec![
         ("max_vehicle_speed_kmh", "max vehicle speed [km/h]", mps_to_kmh(s.max_speed_mps)),
         ("max_pid_error_mps", "max PID error v_ref − v [m/s]", s.max_pid_error_mps),
@@ -49,7 +48,8 @@ pub(crate) fn summary_rows(s: &Summary) -> Vec<(&'static str, &'static str, f64)
     ]
 }
 
-pub(crate) fn format_value(v: f64) -> String {
+/// A summary figure for people: 1, 3 or 4 decimals by its size.
+pub fn format_value(v: f64) -> String {
     let a = v.abs();
     if a >= 1000.0 {
         format!("{v:.1}")
@@ -61,7 +61,7 @@ pub(crate) fn format_value(v: f64) -> String {
 }
 
 /// The summary rows with the thesis's value where Table 5 gives one.
-pub(crate) fn summary_with_thesis(
+pub fn summary_with_thesis(
     s: &Summary,
     driver: DriverModel,
 ) -> Vec<(&'static str, &'static str, f64, Option<f64>)> {
@@ -74,24 +74,8 @@ pub(crate) fn summary_with_thesis(
         .collect()
 }
 
-/// Print the summary table, beside the thesis's Table 5 where the run is the thesis's setup.
-pub(crate) fn print_table(s: &Summary, driver: DriverModel, thesis_setup: bool, split: bool) {
-    let mut t = TextTable::new(summary_columns(thesis_setup));
-    for row in table_5_rows(s, driver, thesis_setup, split) {
-        t.row(row);
-    }
-    if let Some(t0) = s.first_traction_limit_s {
-        let mut row = vec!["first traction limit [s]".into(), format!("{t0}")];
-        if thesis_setup {
-            row.extend([String::new(), String::new()]);
-        }
-        t.row(row);
-    }
-    crate::say!("{}", t.render().trim_end());
-}
-
 /// The columns of the summary table: with the thesis's Table 5 where it applies.
-pub(crate) fn summary_columns(thesis_setup: bool) -> &'static [&'static str] {
+pub fn summary_columns(thesis_setup: bool) -> &'static [&'static str] {
     if thesis_setup { &["quantity", "evld", "thesis Table 5", "difference"] } else { &["quantity", "evld"] }
 }
 
@@ -99,12 +83,7 @@ pub(crate) fn summary_columns(thesis_setup: bool) -> &'static [&'static str] {
 /// thesis's setup, and the limited steps: the console's table and the report's. Without
 /// `split` losses (a map's or a fitted model's total) the copper, iron and windage rows
 /// show "—": those losses are not known apart.
-pub(crate) fn table_5_rows(
-    s: &Summary,
-    driver: DriverModel,
-    thesis_setup: bool,
-    split: bool,
-) -> Vec<Vec<String>> {
+pub fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool, split: bool) -> Vec<Vec<String>> {
     let mut rows: Vec<Vec<String>> = summary_with_thesis(s, driver)
         .into_iter()
         .map(|(key, label, value, thesis)| {
@@ -140,7 +119,7 @@ pub(crate) fn table_5_rows(
 /// summary.json: the summary in output units (the console table's keys), the limit counts,
 /// and the run's settings.
 #[derive(Debug, Serialize)]
-pub(crate) struct SummaryJson<'a> {
+pub struct SummaryJson<'a> {
     evld_version: &'static str,
     #[serde(flatten)]
     figures: BTreeMap<&'static str, f64>,
@@ -228,7 +207,7 @@ enum Losses {
 
 impl<'a> SummaryJson<'a> {
     /// summary.json's content; `battery_energy_map_j` with `--efficiency-from map`.
-    pub(crate) fn new(
+    pub fn new(
         inputs: &'a SimInputs,
         s: &Summary,
         check: &TraceCheck,
@@ -301,7 +280,7 @@ impl<'a> SummaryJson<'a> {
     }
 
     /// The file's bytes: pretty-printed, keys sorted at every level, a final newline.
-    pub(crate) fn to_vec_pretty(&self) -> serde_json::Result<Vec<u8>> {
+    pub fn to_vec_pretty(&self) -> serde_json::Result<Vec<u8>> {
         let mut value = serde_json::to_value(self)?;
         // A battery that ran empty has no final state of charge to report (null), only the
         // time it ran empty (trace_check.battery_empty_at_s).

@@ -2,8 +2,9 @@
 //! check and every caveat with what to do about it — the page's first section.
 
 use super::fit_json::CycleCheckRecord;
+use super::inputs::CalibrationRun;
 use super::model::Searches;
-use super::run::CalibrationRun;
+use super::settings::ModelChoice;
 use evld_fit::{Calibration, CaveatKind, Term};
 use evld_io::units::radps_to_rpm;
 use evld_report::{Caveat, Table, Verdict};
@@ -78,7 +79,7 @@ pub(crate) fn verdict(
     searches: &Searches,
     check: &CycleCheckRecord,
 ) -> Verdict {
-    let auto = run.model == crate::cli::ModelFamilyArg::Auto;
+    let auto = run.model == ModelChoice::Auto;
     let regions = match fit.base_speed_radps() {
         Some(wb) => {
             format!("2 regions: constant torque up to {:.0} rpm, constant power above", radps_to_rpm(wb))
@@ -206,7 +207,7 @@ pub(crate) fn verdict(
             .map(|c| Caveat::new(c.text.clone(), c.action(fit, auto))),
     );
     caveats.extend(searches.caveats.iter().map(|c| Caveat::new(c.clone(), "")));
-    caveats.extend(run.warnings.iter().map(|w| Caveat::new(w.clone(), "")));
+    caveats.extend(run.warning_texts().map(|w| Caveat::new(w.clone(), "")));
     if let Some(why) = &check.skipped {
         caveats.push(Caveat::new(
             format!("the cycle check was skipped: {why}"),

@@ -1,16 +1,15 @@
 //! Fit the chosen model: one family, or `--model auto`'s selection, and the searches around
 //! the convex fit; the caveats on free-signed models.
 
-use super::run::{CalibrationRun, family_of};
-use crate::cli::{CalibrateArgs, ModelFamilyArg, RegionsArg};
-use anyhow::Result;
+use super::inputs::CalibrationRun;
+use super::settings::{ModelChoice, RegionCount};
 use evld_fit::{
     Calibration, CandidateScore, FitSettings, Regions, SelectionSettings, calibrate, fit_base_speed,
     fit_iron_exponent, select,
 };
 /// What the searches around the convex fit found.
 #[derive(Debug, Default)]
-pub(crate) struct Searches {
+pub struct Searches {
     /// `--model auto`: every candidate's scores and the chosen index.
     pub selection: Option<(Vec<CandidateScore>, usize)>,
     /// `--model auto`: the folds of its cross-validation.
@@ -26,24 +25,22 @@ pub(crate) struct Searches {
 }
 
 /// Fit the chosen model, running the selection or searches the arguments ask for.
-pub(crate) fn fit_model(
-    run: &CalibrationRun,
-    args: &CalibrateArgs,
-) -> Result<(Calibration, Searches), evld_fit::FitError> {
+pub(crate) fn fit_model(run: &CalibrationRun) -> Result<(Calibration, Searches), evld_fit::FitError> {
+    let args = &run.given;
     let mut searches = Searches::default();
-    if run.model == ModelFamilyArg::Auto {
+    if run.model == ModelChoice::Auto {
         let two = match run.settings.regions {
             Regions::Two { .. } => run.settings.regions,
             Regions::One => Regions::Two {
                 base_speed_radps: run.envelope.base_speed_radps(),
-                continuity: !args.no_continuity,
+                continuity: args.continuity.unwrap_or(true),
             },
         };
         // --regions, when given, limits the candidates to that many regions.
         let region_counts: Vec<Regions> = match args.regions {
-            Some(RegionsArg::One) => vec![Regions::One],
-            Some(RegionsArg::Two) if run.settings.regions == Regions::One => vec![Regions::One],
-            Some(RegionsArg::Two) => vec![two],
+            Some(RegionCount::One) => vec![Regions::One],
+            Some(RegionCount::Two) if run.settings.regions == Regions::One => vec![Regions::One],
+            Some(RegionCount::Two) => vec![two],
             None => vec![Regions::One, two],
         };
         let candidates =
@@ -77,7 +74,7 @@ pub(crate) fn fit_model(
         return Ok((fit, searches));
     }
     if args.fit_iron_exponent {
-        let family = family_of(run.model);
+        let family = run.model.family();
         let (i, fit) = fit_iron_exponent(&run.loss_map, family, &run.settings, (1.0, 2.0))?;
         searches.iron_exponent = Some(i);
         return Ok((fit, searches));

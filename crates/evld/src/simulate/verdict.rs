@@ -81,7 +81,7 @@ pub(crate) fn verdict(
             Caveat::new(format!("the run misses the cycle's trace: {}", check.describe(m)), remedy(m, check))
         })
         .collect();
-    caveats.extend(inputs.warnings.iter().map(|w| Caveat::new(w.clone(), "")));
+    caveats.extend(inputs.warnings.iter().filter(|w| !w.is_note()).map(|w| Caveat::new(w.text.clone(), "")));
     if let Some(t) = check.battery_empty_at_s {
         caveats.push(Caveat::new(
             format!("battery empty at t = {t:.0} s: the figures after it assume a battery that cannot be"),

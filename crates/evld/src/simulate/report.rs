@@ -2,6 +2,7 @@
 
 use super::inputs::SimInputs;
 use super::summary::{summary_columns, table_5_rows};
+use crate::text::file_name;
 use evld_io::units::radps_to_rpm;
 use evld_io::units::rpm_to_radps;
 use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
@@ -10,11 +11,6 @@ use evld_sim::{
     DriverModel, EnergyBreakdown, FeedForward, Mode, SimTrace, StepRecord, Summary, TraceCheck, TraceMiss,
     motor_efficiency_frac, thesis_efficiency_frac,
 };
-use std::path::Path;
-
-pub(crate) fn file_name(path: &Path) -> String {
-    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
-}
 
 /// The simulate report's content, in display units.
 pub(crate) fn report(

@@ -1,13 +1,13 @@
 //! The bundled car geared for a motor: the policy calibrate's cycle check, `--weights cycle`
 //! and the FASTSim export's use weighting share.
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use evld_io::units::radps_to_rpm;
 use evld_sim::MotorEnvelope;
 
 /// The bundled car with a gear ratio that lets `envelope`'s top speed cover the cycle's top
 /// speed with a 5 % margin, and a line saying so; `None` when its own ratio already does.
-pub(crate) fn geared_for(
+pub fn geared_for(
     vehicle: &evld_sim::Vehicle,
     cycle: &evld_sim::DriveCycle,
     envelope: &MotorEnvelope,

@@ -1,0 +1,158 @@
+//! `simulate`: EV Model 1 or 2 over a driving cycle, its summary, trace check and report,
+//! and the consumption on every bundled cycle.
+
+mod all_cycles;
+mod inputs;
+mod report;
+mod settings;
+pub mod summary;
+mod verdict;
+
+pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, all_cycles, consumption_csv};
+pub use inputs::{SimInputs, load_envelope};
+pub use settings::{
+    EfficiencySource, Gains, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy, loss_model,
+};
+
+use crate::error::{Context, Result, refuse};
+use crate::warning::{Warning, WarningKind};
+use evld_io::units::j_to_wh;
+use evld_io::{OutputSet, trace_csv};
+use evld_sim::{LossCoverage, SimTrace, Summary, TraceCheck, TraceTolerances, battery_energy_with};
+use std::path::Path;
+use summary::SummaryJson;
+
+/// A finished simulation: its inputs, trace, summary and checks.
+#[derive(Debug)]
+pub struct SimRun {
+    /// What was simulated.
+    pub inputs: SimInputs,
+    /// Every sample's record.
+    pub trace: SimTrace,
+    /// The run's figures (the thesis's Table 5 and more).
+    pub summary: Summary,
+    /// Whether the run followed the cycle.
+    pub check: TraceCheck,
+    /// Time the losses were taken outside the map's points.
+    pub coverage: LossCoverage,
+    /// With [`EfficiencySource::Map`]: the battery energy with the map's own losses [J].
+    pub map_energy_j: Option<f64>,
+    /// Warnings about the run, in order (the inputs' are in [`SimInputs::warnings`]).
+    pub warnings: Vec<Warning>,
+}
+
+/// Simulate with `settings`: read the inputs, run, check the trace (a miss is a warning, an
+/// error or nothing, by [`SimulateSettings::on_trace_miss`]).
+pub fn simulate(settings: &SimulateSettings) -> Result<SimRun> {
+    let run = SimRun::new(SimInputs::load(settings)?, settings)?;
+    run.enforce(settings.on_trace_miss)?;
+    Ok(run)
+}
+
+impl SimRun {
+    /// Run the simulation of `inputs` (the trace policy is not applied: [`SimRun::enforce`]).
+    pub fn new(inputs: SimInputs, settings: &SimulateSettings) -> Result<Self> {
+        let trace = evld_sim::simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
+            .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
+        let summary = Summary::of(&trace);
+        let check = TraceCheck::of(&trace, TraceTolerances::default());
+        let coverage = trace.loss_coverage(&inputs.motor.losses);
+        let mut warnings = Vec::new();
+        if let Some(t) = check.battery_empty_at_s {
+            warnings.push(Warning::new(
+                WarningKind::Trace,
+                format!(
+                    "battery empty at t = {t:.0} s: the state of charge falls below 0 % (the figures after it assume a battery that cannot be)"
+                ),
+            ));
+        }
+        if let Some(text) = trace_miss_text(&check)
+            && settings.on_trace_miss == TraceMissPolicy::Warn
+        {
+            warnings.push(Warning::new(WarningKind::Trace, text));
+        }
+        let map_energy_j = if settings.efficiency_from == EfficiencySource::Map {
+            let e = map_energy_j(map_losses(&inputs)?.as_ref(), &trace);
+            if e.is_none() {
+                warnings.push(Warning::new(
+                    WarningKind::Input,
+                    "the motor map is not laid out on speed lines: no map-based energy",
+                ));
+            }
+            e
+        } else {
+            None
+        };
+        Ok(Self { inputs, trace, summary, check, coverage, map_energy_j, warnings })
+    }
+
+    /// Apply the trace policy: with [`TraceMissPolicy::Error`], a run that misses its trace
+    /// is an error naming the tolerances broken.
+    pub fn enforce(&self, policy: TraceMissPolicy) -> Result<()> {
+        if policy == TraceMissPolicy::Error
+            && let Some(text) = trace_miss_text(&self.check)
+        {
+            refuse!("{text} (--on-trace-miss error; nothing written)");
+        }
+        Ok(())
+    }
+
+    /// summary.json's bytes.
+    pub fn summary_json(&self) -> Result<Vec<u8>> {
+        Ok(SummaryJson::new(&self.inputs, &self.summary, &self.check, self.map_energy_j, &self.coverage)
+            .to_vec_pretty()?)
+    }
+
+    /// trace.csv's bytes.
+    pub fn trace_csv(&self) -> Vec<u8> {
+        trace_csv(&self.trace)
+    }
+
+    /// The battery energy with the map's own losses [Wh], and per km, when computed.
+    pub fn map_energy_wh(&self) -> Option<(f64, f64)> {
+        self.map_energy_j.map(|j| (j_to_wh(j), j_to_wh(j) / (self.summary.distance_m / 1000.0)))
+    }
+
+    /// Every output file under `out`: trace.csv, summary.json and, with `report`, the report.
+    pub fn outputs(&self, out: &Path, report: bool) -> Result<OutputSet<'static>> {
+        let mut set = OutputSet::new();
+        set.add(out.join("trace.csv"), self.trace_csv());
+        set.add(out.join("summary.json"), self.summary_json()?);
+        if report {
+            let report =
+                report::report(&self.inputs, &self.trace, &self.summary, &self.check, &self.coverage);
+            for (name, bytes) in evld_report::simulate_report(&report).context("drawing the report")? {
+                set.add(out.join(name), bytes);
+            }
+        }
+        Ok(set)
+    }
+}
+
+/// "the run misses the cycle's trace: …" when it does.
+fn trace_miss_text(check: &TraceCheck) -> Option<String> {
+    let misses: Vec<String> = check.misses().into_iter().map(|m| check.describe(m)).collect();
+    (!misses.is_empty()).then(|| format!("the run misses the cycle's trace: {}", misses.join("; ")))
+}
+
+/// The motor map's own losses, interpolated; `None` when the map has too few points.
+pub fn map_losses(inputs: &SimInputs) -> Result<Option<evld_fit::LossInterpolator>> {
+    let map = evld_io::read_motor_map(&inputs.motor_path)
+        .context("reading the motor map for --efficiency-from map")?;
+    let loss_map = evld_fit::LossMap::from_map(&map.map, evld_fit::Quadrants::Both);
+    Ok(evld_fit::LossInterpolator::new(&loss_map))
+}
+
+/// Battery energy of `trace` with the map's own losses [J].
+pub fn map_energy_j(losses: Option<&evld_fit::LossInterpolator>, trace: &SimTrace) -> Option<f64> {
+    losses.map(|i| battery_energy_with(trace, |t, w| i.loss_w(t, w)))
+}
+
+/// The console's and the report's line on time spent outside the loss map's points.
+pub fn coverage_line(coverage: &LossCoverage) -> String {
+    format!(
+        "time outside the map's points: {:.0} s, {:.1} % of the time with torque (there the loss is held at the nearest measured torque or speed line, never 0 W)",
+        coverage.outside_s,
+        100.0 * coverage.outside_frac()
+    )
+}
