@@ -3,7 +3,7 @@
 
 use crate::error::IoError;
 use crate::units::{j_to_wh, mps_to_kmh, radps_to_rpm};
-use evld_sim::SimTrace;
+use evld_sim::{SimTrace, StepRecord};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -225,75 +225,145 @@ fn push_fixed_with(out: &mut String, value: f64, decimals: u32, ties: Ties) {
     out.push_str(std::str::from_utf8(&buf[i..]).unwrap_or_default());
 }
 
+/// trace.csv's columns, in order.
+pub const TRACE_COLUMNS: [&str; 34] = [
+    "time_s",
+    "reference_speed_mps",
+    "speed_mps",
+    "speed_kmh",
+    "speed_error_mps",
+    "proportional",
+    "integral",
+    "derivative",
+    "command",
+    "shaft_speed_radps",
+    "shaft_speed_rpm",
+    "road_load_n",
+    "traction_limit_n",
+    "braking_limit_n",
+    "demanded_force_n",
+    "applied_force_n",
+    "available_torque_nm",
+    "torque_nm",
+    "limit_flag",
+    "torque_limit_line_nm",
+    "power_limit_line_w",
+    "base_loss_w",
+    "copper_loss_w",
+    "iron_loss_w",
+    "windage_loss_w",
+    "total_loss_w",
+    "efficiency_frac",
+    "mechanical_power_w",
+    "battery_power_w",
+    "battery_current_a",
+    "soc_frac",
+    "battery_energy_wh",
+    "step_mean_speed_mps",
+    "other_loss_w",
+];
+
+/// How trace.csv prints a column: std's shortest form, an integer, or fixed decimals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TraceFormat {
+    /// std's `Display` (the time).
+    Shortest,
+    /// An integer (the limit flag).
+    Integer,
+    /// Fixed decimals.
+    Fixed(u32),
+}
+
+/// One sample's trace.csv values with their formats, in [`TRACE_COLUMNS`]' order;
+/// `battery_energy_j` is the energy drawn before the sample. A value without meaning (the
+/// efficiency at no power) is NaN, printed as an empty cell.
+fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 34] {
+    use TraceFormat::{Fixed, Integer, Shortest};
+    [
+        (s.time_s, Shortest),
+        (s.reference_speed_mps, Fixed(6)),
+        (s.speed_mps, Fixed(6)),
+        (mps_to_kmh(s.speed_mps), Fixed(4)),
+        (s.speed_error_mps, Fixed(6)),
+        (s.proportional, Fixed(6)),
+        (s.integral, Fixed(6)),
+        (s.derivative, Fixed(6)),
+        (s.command, Fixed(6)),
+        (s.shaft_speed_radps, Fixed(4)),
+        (radps_to_rpm(s.shaft_speed_radps), Fixed(2)),
+        (s.road_load_n, Fixed(4)),
+        (s.traction_limit_n, Fixed(4)),
+        (s.braking_limit_n, Fixed(4)),
+        (s.demanded_force_n, Fixed(4)),
+        (s.applied_force_n, Fixed(4)),
+        (s.available_torque_nm, Fixed(4)),
+        (s.torque_nm, Fixed(4)),
+        (f64::from(s.limit.flag()), Integer),
+        (s.torque_limit_line_nm, Fixed(4)),
+        (s.power_limit_line_w, Fixed(3)),
+        (s.losses.base_w, Fixed(3)),
+        (s.losses.copper_w, Fixed(3)),
+        (s.losses.iron_w, Fixed(3)),
+        (s.losses.windage_w, Fixed(3)),
+        (s.losses.total_w, Fixed(3)),
+        (s.efficiency_frac.unwrap_or(f64::NAN), Fixed(6)),
+        (s.mechanical_power_w, Fixed(3)),
+        (s.battery_power_w, Fixed(3)),
+        (s.battery_current_a, Fixed(4)),
+        (s.soc_frac, Fixed(8)),
+        (j_to_wh(battery_energy_j), Fixed(6)),
+        (s.step_mean_speed_mps, Fixed(6)),
+        (s.losses.other_w, Fixed(3)),
+    ]
+}
+
+/// Every sample's [`trace_row`], with the energy drawn before it.
+fn trace_rows(trace: &SimTrace) -> impl Iterator<Item = [(f64, TraceFormat); 34]> + '_ {
+    let mut energy_j = 0.0;
+    trace.steps().zip(trace.step_durations_s()).map(move |(s, dt)| {
+        let row = trace_row(&s, energy_j);
+        energy_j += s.battery_power_w * dt;
+        row
+    })
+}
+
+/// trace.csv's columns as full-precision numbers, in [`TRACE_COLUMNS`]' order (NaN where
+/// trace.csv has an empty cell): the same values the file prints rounded.
+pub fn trace_columns(trace: &SimTrace) -> Vec<(&'static str, Vec<f64>)> {
+    let mut columns: Vec<(&'static str, Vec<f64>)> =
+        TRACE_COLUMNS.iter().map(|&name| (name, Vec::with_capacity(trace.len()))).collect();
+    for row in trace_rows(trace) {
+        for ((_, values), (value, _)) in columns.iter_mut().zip(row) {
+            values.push(value);
+        }
+    }
+    columns
+}
+
 /// trace.csv: one row per sample, SI units in the header names (plus km/h and rpm columns for
 /// reading by eye).
 pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
     use std::fmt::Write as _;
     let mut out = String::with_capacity(trace.len() * 400);
-    out.push_str(
-        "time_s,reference_speed_mps,speed_mps,speed_kmh,speed_error_mps,proportional,integral,derivative,command,\
-shaft_speed_radps,shaft_speed_rpm,road_load_n,traction_limit_n,braking_limit_n,demanded_force_n,applied_force_n,\
-available_torque_nm,torque_nm,limit_flag,torque_limit_line_nm,power_limit_line_w,base_loss_w,copper_loss_w,\
-iron_loss_w,windage_loss_w,total_loss_w,efficiency_frac,mechanical_power_w,battery_power_w,battery_current_a,\
-soc_frac,battery_energy_wh,step_mean_speed_mps,other_loss_w\n",
-    );
-    let mut energy_j = 0.0;
-    let fixed = |out: &mut String, value: f64, decimals: u32| {
-        push_fixed_as_std(out, value, decimals);
-        out.push(',');
-    };
-    for (s, dt) in trace.steps().zip(trace.step_durations_s()) {
-        let _ = write!(out, "{},", s.time_s);
-        for (value, decimals) in [
-            (s.reference_speed_mps, 6),
-            (s.speed_mps, 6),
-            (mps_to_kmh(s.speed_mps), 4),
-            (s.speed_error_mps, 6),
-            (s.proportional, 6),
-            (s.integral, 6),
-            (s.derivative, 6),
-            (s.command, 6),
-            (s.shaft_speed_radps, 4),
-            (radps_to_rpm(s.shaft_speed_radps), 2),
-            (s.road_load_n, 4),
-            (s.traction_limit_n, 4),
-            (s.braking_limit_n, 4),
-            (s.demanded_force_n, 4),
-            (s.applied_force_n, 4),
-            (s.available_torque_nm, 4),
-            (s.torque_nm, 4),
-        ] {
-            fixed(&mut out, value, decimals);
+    out.push_str(&TRACE_COLUMNS.join(","));
+    out.push('\n');
+    for row in trace_rows(trace) {
+        for (i, (value, format)) in row.into_iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            match format {
+                TraceFormat::Shortest => {
+                    let _ = write!(out, "{value}");
+                }
+                TraceFormat::Integer => {
+                    let _ = write!(out, "{}", value as i64);
+                }
+                TraceFormat::Fixed(_) if value.is_nan() => {}
+                TraceFormat::Fixed(decimals) => push_fixed_as_std(&mut out, value, decimals),
+            }
         }
-        let _ = write!(out, "{},", s.limit.flag());
-        for (value, decimals) in [
-            (s.torque_limit_line_nm, 4),
-            (s.power_limit_line_w, 3),
-            (s.losses.base_w, 3),
-            (s.losses.copper_w, 3),
-            (s.losses.iron_w, 3),
-            (s.losses.windage_w, 3),
-            (s.losses.total_w, 3),
-        ] {
-            fixed(&mut out, value, decimals);
-        }
-        if let Some(efficiency_frac) = s.efficiency_frac {
-            push_fixed_as_std(&mut out, efficiency_frac, 6);
-        }
-        out.push(',');
-        for (value, decimals) in [
-            (s.mechanical_power_w, 3),
-            (s.battery_power_w, 3),
-            (s.battery_current_a, 4),
-            (s.soc_frac, 8),
-            (j_to_wh(energy_j), 6),
-            (s.step_mean_speed_mps, 6),
-        ] {
-            fixed(&mut out, value, decimals);
-        }
-        push_fixed_as_std(&mut out, s.losses.other_w, 3);
         out.push('\n');
-        energy_j += s.battery_power_w * dt;
     }
     out.into_bytes()
 }

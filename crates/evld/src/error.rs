@@ -41,6 +41,12 @@ pub enum Error {
 }
 
 impl Error {
+    /// This error as the cause of the step `context`.
+    #[must_use]
+    pub fn context_of(self, context: impl Display) -> Self {
+        Self::Context { context: context.to_string(), source: Box::new(self) }
+    }
+
     /// The whole chain on one line, outermost first: "step: cause: located cause".
     pub fn chain_text(&self) -> String {
         let mut text = self.to_string();

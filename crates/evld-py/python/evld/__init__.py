@@ -1,0 +1,347 @@
+"""evld: electric-vehicle longitudinal dynamics and motor loss-model calibration.
+
+The Python face of the evld library (the same code as the ``evld`` command line):
+
+>>> import evld
+>>> fit = evld.calibrate("data/motors/public/advisor_mc_pm25_long.csv",
+...                      envelope="data/motors/public/advisor_mc_pm25_envelope.csv")
+>>> fit.coefficients["all"]["p_base_w"]            # doctest: +SKIP
+>>> run = evld.simulate(losses=fit, motor="data/motors/public/advisor_mc_pm25_long.csv")
+>>> run.summary["consumption_wh_per_km"]  # doctest: +SKIP
+
+Keyword arguments are the CLI's flags (``regions=2`` is ``--regions 2``). Errors raise
+:class:`EvldError` (a ``ValueError``) whose message names the file, sheet, row and column;
+the library's warnings are issued through :mod:`warnings` as :class:`EvldWarning`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings as _warnings
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _native
+from ._native import EvldError
+
+__all__ = [
+    "Calibration",
+    "EvldError",
+    "EvldWarning",
+    "SimRun",
+    "calibrate",
+    "read_map",
+    "simulate",
+]
+
+__version__ = _native.__version__
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+class EvldWarning(UserWarning):
+    """A warning of the evld library: a fall-back taken, a setting ignored, a caveat."""
+
+
+def _warn(pairs: Sequence[Tuple[str, str]]) -> None:
+    for kind, text in pairs:
+        if kind != "note":
+            _warnings.warn(f"{text} [{kind}]", EvldWarning, stacklevel=3)
+
+
+def _float_array(values: Any, name: str) -> np.ndarray:
+    try:
+        array = np.ascontiguousarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise EvldError(f"{name}: not an array of numbers ({e})") from None
+    if array.ndim != 1:
+        raise EvldError(f"{name}: a one-dimensional array is needed, got shape {array.shape}")
+    return array
+
+
+def _column(data: Any, names: Sequence[str]) -> Optional[np.ndarray]:
+    for name in names:
+        try:
+            return _float_array(np.asarray(data[name]), name)
+        except (KeyError, IndexError):
+            continue
+    return None
+
+
+def _is_path(value: Any) -> bool:
+    return isinstance(value, (str, os.PathLike))
+
+
+def _options(**kwargs: Any) -> Dict[str, Any]:
+    return {k: (os.fspath(v) if isinstance(v, os.PathLike) else v) for k, v in kwargs.items() if v is not None}
+
+
+def read_map(
+    path: PathLike,
+    *,
+    sheet: Optional[str] = None,
+    columns: Optional[str] = None,
+    units: Optional[str] = None,
+    duplicates: str = "error",
+) -> Dict[str, Any]:
+    """Read a motor map file (CSV in any dialect, long or grid; xlsx, ods) as evld reads it.
+
+    Returns a dict: ``speed_rpm``, ``torque_nm``, ``efficiency`` (fraction) as NumPy arrays,
+    one entry per point kept (no-load points left out, exact repeats merged); ``notes`` and
+    ``warnings`` (what the reader detected or found suspicious); ``envelope`` (a dict of
+    ``speed_rpm`` and ``max_torque_nm``, or ``None``). The options are the CLI's
+    ``--sheet``, ``--columns``, ``--units`` and ``--duplicates``.
+    """
+    speed, torque, eta, notes, warns, envelope = _native.read_map(
+        os.fspath(path), sheet, columns, units, duplicates
+    )
+    return {
+        "speed_rpm": speed,
+        "torque_nm": torque,
+        "efficiency": eta,
+        "notes": list(notes),
+        "warnings": list(warns),
+        "envelope": None if envelope is None else {"speed_rpm": envelope[0], "max_torque_nm": envelope[1]},
+    }
+
+
+class Calibration:
+    """A fitted loss model: its coefficients, quality, caveats, and the model evaluated."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+        self._json = json.loads(native.fit_json)
+
+    @classmethod
+    def from_json(cls, path: PathLike) -> "Calibration":
+        """A calibration from a fit.json file written by ``evld calibrate`` or :meth:`to_json`."""
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+        return cls(_native.NativeCalibration.from_json(text, os.fspath(path)))
+
+    @property
+    def fit_json(self) -> Dict[str, Any]:
+        """The whole of fit.json, parsed."""
+        return self._json
+
+    @property
+    def model(self) -> str:
+        """The model's family (``thesis``, ``auckland``, …, ``custom``)."""
+        return self._json["model"]["family"]
+
+    @property
+    def coefficients(self) -> Dict[str, Dict[str, float]]:
+        """The coefficients, per region (``all``, or ``constant_torque`` and ``constant_power``)."""
+        return {r["name"]: dict(r["coefficients"]) for r in self._json["model"]["regions"]}
+
+    @property
+    def quality(self) -> Dict[str, Dict[str, float]]:
+        """Per region: ``rmse_w``, ``r_squared``, ``efficiency_rmse_pct_points`` and more."""
+        keys = (
+            "points",
+            "rmse_w",
+            "r_squared",
+            "max_abs_residual_w",
+            "efficiency_rmse_pct_points",
+            "efficiency_max_abs_error_pct_points",
+            "condition_number",
+        )
+        return {r["region"]: {k: r[k] for k in keys if k in r} for r in self._json.get("regions", [])}
+
+    @property
+    def caveats(self) -> list:
+        """The fit's caveats: dicts of ``kind``, ``value`` and ``text``."""
+        return list(self._json.get("caveats", []))
+
+    @property
+    def warnings(self) -> list:
+        """Every warning of the calibration, notes included: (kind, text) pairs."""
+        return list(self._native.warnings)
+
+    def _pair(self, torque_nm: Any, shaft_speed_radps: Any) -> Tuple[np.ndarray, np.ndarray, Tuple[int, ...]]:
+        t, w = np.broadcast_arrays(np.asarray(torque_nm, dtype=np.float64), np.asarray(shaft_speed_radps, dtype=np.float64))
+        return np.ascontiguousarray(t).ravel(), np.ascontiguousarray(w).ravel(), t.shape
+
+    def loss(self, torque_nm: Any, shaft_speed_radps: Any) -> np.ndarray:
+        """The model's loss [W] at torque [N·m] and shaft speed [rad/s] (broadcast like NumPy)."""
+        t, w, shape = self._pair(torque_nm, shaft_speed_radps)
+        return self._native.loss(t, w).reshape(shape)
+
+    def efficiency(self, torque_nm: Any, shaft_speed_radps: Any) -> np.ndarray:
+        """The model's efficiency [fraction]; NaN where no power flows (T·ω = 0)."""
+        t, w, shape = self._pair(torque_nm, shaft_speed_radps)
+        return self._native.efficiency(t, w).reshape(shape)
+
+    def to_json(self, path: PathLike) -> None:
+        """Write fit.json (as ``evld calibrate`` writes it) to ``path``."""
+        self._native.write_json(os.fspath(path))
+
+    def report(self, folder: PathLike) -> list:
+        """Write every output ``evld calibrate`` writes (fit.json, loss_map.csv, the datasheets,
+        index.html and its figures) under ``folder``; returns the paths written."""
+        return [str(p) for p in self._native.write_outputs(os.fspath(folder))]
+
+    def __repr__(self) -> str:
+        regions = ", ".join(
+            f"{name}: " + ", ".join(f"{k}={v:.6g}" for k, v in c.items()) for name, c in self.coefficients.items()
+        )
+        return f"<evld.Calibration {self.model} ({regions})>"
+
+
+def calibrate(
+    map: Union[PathLike, Mapping[str, Any]],
+    *,
+    envelope: Union[PathLike, Mapping[str, Any], None] = None,
+    model: str = "thesis",
+    regions: Optional[int] = None,
+    weights: str = "efficiency",
+    quadrants: Optional[str] = None,
+    report: bool = True,
+    **options: Any,
+) -> Calibration:
+    """Fit a loss model to a motor efficiency map, with every decision ``evld calibrate`` takes.
+
+    ``map``: a file path, or a dict/DataFrame-like of arrays ``speed_rpm``, ``torque_nm`` and
+    ``efficiency`` (a fraction; or ``efficiency_pct``). ``envelope``: a file path, or
+    ``speed_rpm`` and ``max_torque_nm`` arrays (the map's own, else its upper hull, by default).
+    ``model``: ``thesis``, ``auckland``, ``polito``, ``thesis+fw``, ``poly3``, ``custom``
+    (with ``terms=``) or ``auto``. ``regions``: 1 or 2. Other keywords are the CLI's flags:
+    ``base_speed_rpm``, ``continuity``, ``shape``, ``solver``, ``iron_exponent``,
+    ``fit_iron_exponent``, ``fit_base_speed``, ``folds``, ``terms``, ``cycle``, ``vehicle``,
+    ``sheet``, ``columns``, ``units``, ``duplicates``, ``envelope_tolerance_pct``,
+    ``keep_off_envelope``, ``grid_step_rpm``, ``grid_step_nm``. ``report=False`` skips the
+    report's content and its cycle check (:meth:`Calibration.report` then writes none).
+    """
+    settings = _options(model=model, regions=regions, weights=weights, quadrants=quadrants, report=report, **options)
+    path = arrays = envelope_path = envelope_arrays = None
+    if _is_path(map):
+        path = os.fspath(map)
+    else:
+        speed = _column(map, ["speed_rpm"])
+        torque = _column(map, ["torque_nm"])
+        eta = _column(map, ["efficiency"])
+        in_pct = False
+        if eta is None:
+            eta, in_pct = _column(map, ["efficiency_pct"]), True
+        if speed is None or torque is None or eta is None:
+            raise EvldError("map: give a file path, or arrays speed_rpm, torque_nm and efficiency (or efficiency_pct)")
+        arrays = (speed, torque, eta, in_pct)
+    if envelope is not None:
+        if _is_path(envelope):
+            envelope_path = os.fspath(envelope)
+        else:
+            speed = _column(envelope, ["speed_rpm"])
+            torque = _column(envelope, ["max_torque_nm"])
+            if speed is None or torque is None:
+                raise EvldError("envelope: give a file path, or arrays speed_rpm and max_torque_nm")
+            envelope_arrays = (speed, torque)
+    native = _native.calibrate(path, arrays, envelope_path, envelope_arrays, settings)
+    _warn(native.warnings)
+    return Calibration(native)
+
+
+class SimRun:
+    """A finished simulation: its summary (summary.json) and trace (trace.csv's columns)."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+        self.summary: Dict[str, Any] = json.loads(native.summary_json)
+        """summary.json, parsed: ``consumption_wh_per_km``, ``range_km``, the maxima, ``trace_check``, …"""
+        self.trace: Dict[str, np.ndarray] = dict(native.trace)
+        """trace.csv's columns at full precision, by trace.csv's names."""
+
+    @property
+    def warnings(self) -> list:
+        """Every warning of the run, notes included: (kind, text) pairs."""
+        return list(self._native.warnings)
+
+    def to_pandas(self) -> Any:
+        """The trace as a pandas DataFrame (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.trace)
+
+    def to_polars(self) -> Any:
+        """The trace as a polars DataFrame (polars must be installed)."""
+        import polars as pl
+
+        return pl.DataFrame(self.trace)
+
+    def write(self, folder: PathLike) -> list:
+        """Write trace.csv, summary.json and the report (unless ``report=False``) under ``folder``."""
+        return [str(p) for p in self._native.write_outputs(os.fspath(folder))]
+
+    def __repr__(self) -> str:
+        f = self.summary
+        return f"<evld.SimRun {f['distance_km']:.2f} km, {f['consumption_wh_per_km']:.1f} Wh/km>"
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return repr(float(value)) if isinstance(value, (float, np.floating)) else str(int(value))
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise EvldError(f"vehicle: a value of type {type(value).__name__} has no TOML form")
+
+
+def _toml(table: Mapping[str, Any], prefix: str = "") -> str:
+    lines, tables = [], []
+    for key, value in table.items():
+        if isinstance(value, Mapping):
+            tables.append((f"{prefix}{key}", value))
+        else:
+            lines.append(f"{json.dumps(str(key))} = {_toml_value(value)}")
+    text = "\n".join(lines) + ("\n" if lines else "")
+    for name, sub in tables:
+        text += f"\n[{name}]\n" + _toml(sub, f"{name}.")
+    return text
+
+
+def simulate(
+    *,
+    vehicle: Union[PathLike, Mapping[str, Any], None] = None,
+    cycle: Union[PathLike, Tuple[Any, Any], None] = None,
+    motor: Optional[PathLike] = None,
+    envelope: Optional[PathLike] = None,
+    losses: Union[Calibration, PathLike, Tuple[float, float, float, float], None] = None,
+    model: int = 1,
+    report: bool = True,
+    **options: Any,
+) -> SimRun:
+    """Simulate EV Model 1 (pedal) or 2 (force) over a driving cycle, as ``evld simulate``.
+
+    ``vehicle``: a vehicle file (TOML) or a dict of the same tables. ``cycle``: a cycle file,
+    or ``(time_s, speed_kmh)`` arrays. ``motor``/``envelope``: a motor map and its envelope.
+    ``losses``: a :class:`Calibration`, a fit.json path, ``"map"``, or (P_base, K_T, K_I, K_W).
+    Other keywords are the CLI's flags: ``thesis``, ``feed_forward``, ``gains``,
+    ``on_trace_miss``, ``on_missing_quadrant``, ``efficiency_from``.
+    """
+    settings = _options(model=model, report=report, motor=motor, envelope=envelope, **options)
+    cycle_arrays = vehicle_toml = fit_json = None
+    if cycle is not None:
+        if _is_path(cycle):
+            settings["cycle"] = os.fspath(cycle)
+        else:
+            try:
+                time_s, speed_kmh = cycle
+            except (TypeError, ValueError):
+                raise EvldError("cycle: give a file path, or (time_s, speed_kmh) arrays") from None
+            cycle_arrays = (_float_array(time_s, "time_s"), _float_array(speed_kmh, "speed_kmh"))
+    if vehicle is not None:
+        if _is_path(vehicle):
+            settings["vehicle"] = os.fspath(vehicle)
+        else:
+            vehicle_toml = _toml(vehicle)
+    if isinstance(losses, Calibration):
+        fit_json = losses._native.fit_json
+    elif losses is not None:
+        settings["losses"] = tuple(float(v) for v in losses) if isinstance(losses, (tuple, list)) else os.fspath(losses)
+    native = _native.simulate(settings, cycle_arrays, vehicle_toml, fit_json)
+    _warn(native.warnings)
+    return SimRun(native)

@@ -1,0 +1,104 @@
+"""Type stubs of the evld package (see __init__.py for the documentation)."""
+
+import os
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+PathLike = Union[str, os.PathLike[str]]
+ArrayLike = npt.ArrayLike
+
+__version__: str
+__all__: List[str]
+
+class EvldError(ValueError):
+    """An input or setting evld refuses; the message names the file, sheet, row and column."""
+
+class EvldWarning(UserWarning):
+    """A warning of the evld library: a fall-back taken, a setting ignored, a caveat."""
+
+def read_map(
+    path: PathLike,
+    *,
+    sheet: Optional[str] = ...,
+    columns: Optional[str] = ...,
+    units: Optional[str] = ...,
+    duplicates: str = ...,
+) -> Dict[str, Any]:
+    """Read a motor map file as evld reads it: speed_rpm, torque_nm, efficiency arrays, notes,
+    warnings, envelope."""
+
+class Calibration:
+    """A fitted loss model: its coefficients, quality, caveats, and the model evaluated."""
+
+    @classmethod
+    def from_json(cls, path: PathLike) -> Calibration:
+        """A calibration from a fit.json file."""
+    @property
+    def fit_json(self) -> Dict[str, Any]:
+        """The whole of fit.json, parsed."""
+    @property
+    def model(self) -> str:
+        """The model's family."""
+    @property
+    def coefficients(self) -> Dict[str, Dict[str, float]]:
+        """The coefficients, per region."""
+    @property
+    def quality(self) -> Dict[str, Dict[str, float]]:
+        """Per region: rmse_w, r_squared, efficiency_rmse_pct_points, …"""
+    @property
+    def caveats(self) -> List[Dict[str, Any]]:
+        """The fit's caveats: kind, value, text."""
+    @property
+    def warnings(self) -> List[Tuple[str, str]]:
+        """Every warning, notes included: (kind, text)."""
+    def loss(self, torque_nm: ArrayLike, shaft_speed_radps: ArrayLike) -> npt.NDArray[np.float64]:
+        """The model's loss [W] (broadcast like NumPy)."""
+    def efficiency(self, torque_nm: ArrayLike, shaft_speed_radps: ArrayLike) -> npt.NDArray[np.float64]:
+        """The model's efficiency [fraction]; NaN where no power flows."""
+    def to_json(self, path: PathLike) -> None:
+        """Write fit.json."""
+    def report(self, folder: PathLike) -> List[str]:
+        """Write every output of `evld calibrate` under folder."""
+
+def calibrate(
+    map: Union[PathLike, Mapping[str, Any]],
+    *,
+    envelope: Union[PathLike, Mapping[str, Any], None] = ...,
+    model: str = ...,
+    regions: Optional[int] = ...,
+    weights: str = ...,
+    quadrants: Optional[str] = ...,
+    report: bool = ...,
+    **options: Any,
+) -> Calibration:
+    """Fit a loss model to a motor efficiency map, as `evld calibrate`."""
+
+class SimRun:
+    """A finished simulation."""
+
+    summary: Dict[str, Any]
+    trace: Dict[str, npt.NDArray[np.float64]]
+    @property
+    def warnings(self) -> List[Tuple[str, str]]:
+        """Every warning, notes included: (kind, text)."""
+    def to_pandas(self) -> Any:
+        """The trace as a pandas DataFrame."""
+    def to_polars(self) -> Any:
+        """The trace as a polars DataFrame."""
+    def write(self, folder: PathLike) -> List[str]:
+        """Write trace.csv, summary.json and the report under folder."""
+
+def simulate(
+    *,
+    vehicle: Union[PathLike, Mapping[str, Any], None] = ...,
+    cycle: Union[PathLike, Tuple[ArrayLike, ArrayLike], None] = ...,
+    motor: Optional[PathLike] = ...,
+    envelope: Optional[PathLike] = ...,
+    losses: Union[Calibration, PathLike, Sequence[float], None] = ...,
+    model: int = ...,
+    report: bool = ...,
+    **options: Any,
+) -> SimRun:
+    """Simulate EV Model 1 or 2 over a driving cycle, as `evld simulate`."""

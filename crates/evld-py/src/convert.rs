@@ -1,0 +1,196 @@
+//! Python values to the library's settings and back: the keyword arguments of the Python
+//! API, by the names of the CLI's flags (`regions=2` is `--regions 2`).
+
+use crate::EvldError;
+use evld::calibrate::{CalibrateSettings, ModelChoice, RegionCount, Weights};
+use evld::simulate::{EfficiencySource, Gains, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+
+/// The library's error as `EvldError`, its whole chain in the message.
+pub fn evld_error(e: &evld::Error) -> PyErr {
+    EvldError::new_err(e.chain_text())
+}
+
+/// (kind, text) pairs for Python's `warnings`.
+pub fn warnings_of<'a>(warnings: impl Iterator<Item = &'a evld::Warning>) -> Vec<(String, String)> {
+    warnings
+        .map(|w| {
+            let kind = serde_json::to_value(w.kind)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_owned))
+                .unwrap_or_default();
+            (kind, w.text.clone())
+        })
+        .collect()
+}
+
+/// A refusal of a keyword's value, naming what is accepted.
+fn bad(key: &str, value: &str, accepted: &str) -> PyErr {
+    EvldError::new_err(format!("{key}={value:?}: one of {accepted}"))
+}
+
+/// `duplicates="error"|"mean"`.
+pub fn duplicates(value: &str) -> PyResult<evld::io::Duplicates> {
+    match value {
+        "error" => Ok(evld::io::Duplicates::Error),
+        "mean" => Ok(evld::io::Duplicates::Mean),
+        other => Err(bad("duplicates", other, "'error', 'mean'")),
+    }
+}
+
+fn quadrants(value: &str) -> PyResult<evld::fit::Quadrants> {
+    match value {
+        "both" => Ok(evld::fit::Quadrants::Both),
+        "motoring" => Ok(evld::fit::Quadrants::Motoring),
+        "generating" => Ok(evld::fit::Quadrants::Generating),
+        other => Err(bad("quadrants", other, "'both', 'motoring', 'generating'")),
+    }
+}
+
+/// An envelope from speeds [rpm] and torques [N·m].
+pub fn envelope_of(speed_rpm: &[f64], max_torque_nm: &[f64]) -> PyResult<evld::sim::MotorEnvelope> {
+    let radps = speed_rpm.iter().map(|&n| evld::io::units::rpm_to_radps(n)).collect();
+    evld::sim::MotorEnvelope::new(radps, max_torque_nm.to_vec())
+        .map_err(|e| evld_error(&evld::Error::from(e).context_of("the envelope arrays")))
+}
+
+/// The calibration's settings from the Python keywords (unknown ones are refused).
+pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSettings> {
+    let mut s = CalibrateSettings::default();
+    for (key, value) in options.iter() {
+        let key: String = key.extract()?;
+        let text = || value.extract::<String>();
+        match key.as_str() {
+            "envelope_tolerance_pct" => s.envelope_tolerance_pct = value.extract()?,
+            "keep_off_envelope" => s.keep_off_envelope = value.extract()?,
+            "grid_step_rpm" => s.grid_step_rpm = Some(value.extract()?),
+            "grid_step_nm" => s.grid_step_nm = Some(value.extract()?),
+            "sheet" => s.reader.sheet = Some(text()?),
+            "columns" => s.reader.columns = Some(text()?),
+            "units" => s.reader.units = Some(text()?),
+            "duplicates" => s.reader.duplicates = duplicates(&text()?)?,
+            "regions" => {
+                s.regions = Some(match value.extract::<u32>()? {
+                    1 => RegionCount::One,
+                    2 => RegionCount::Two,
+                    n => return Err(bad("regions", &n.to_string(), "1, 2")),
+                });
+            }
+            "continuity" => s.continuity = Some(value.extract()?),
+            "base_speed_rpm" => s.base_speed_rpm = Some(value.extract()?),
+            "weights" => {
+                s.weights = match text()?.as_str() {
+                    "uniform" => Weights::Uniform,
+                    "relative" => Weights::Relative,
+                    "efficiency" => Weights::Efficiency,
+                    "cycle" => Weights::Cycle,
+                    other => {
+                        return Err(bad("weights", other, "'uniform', 'relative', 'efficiency', 'cycle'"));
+                    }
+                };
+            }
+            "cycle" => s.cycle = Some(value.extract::<PathBuf>()?),
+            "vehicle" => s.vehicle = Some(value.extract::<PathBuf>()?),
+            "quadrants" => s.quadrants = Some(quadrants(&text()?)?),
+            "iron_exponent" => s.iron_exponent = value.extract()?,
+            "model" => s.model = ModelChoice::from_name(&text()?).map_err(|e| evld_error(&e))?,
+            "terms" => s.terms = Some(text()?),
+            "fit_iron_exponent" => s.fit_iron_exponent = value.extract()?,
+            "fit_base_speed" => s.fit_base_speed = value.extract()?,
+            "shape" => {
+                s.shape = match text()?.as_str() {
+                    "none" => evld::fit::Shape::None,
+                    "nonnegative" => evld::fit::Shape::Nonnegative,
+                    "monotone" => evld::fit::Shape::Monotone,
+                    other => return Err(bad("shape", other, "'none', 'nonnegative', 'monotone'")),
+                };
+            }
+            "solver" => {
+                s.solver = match text()?.as_str() {
+                    "auto" => evld::fit::Solver::Auto,
+                    "clarabel" => evld::fit::Solver::Clarabel,
+                    other => return Err(bad("solver", other, "'auto', 'clarabel'")),
+                };
+            }
+            "folds" => s.folds = Some(value.extract()?),
+            "report" => s.report = value.extract()?,
+            other => return Err(EvldError::new_err(format!("calibrate: unknown keyword {other:?}"))),
+        }
+    }
+    Ok(s)
+}
+
+/// The simulation's settings from the Python keywords (unknown ones are refused).
+pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettings> {
+    let mut s = SimulateSettings::default();
+    for (key, value) in options.iter() {
+        let key: String = key.extract()?;
+        let text = || value.extract::<String>();
+        match key.as_str() {
+            "model" => {
+                s.model = match value.extract::<u32>()? {
+                    1 => evld::sim::DriverModel::Pedal,
+                    2 => evld::sim::DriverModel::Force,
+                    n => return Err(bad("model", &n.to_string(), "1 (pedal), 2 (force)")),
+                };
+            }
+            "cycle" => s.cycle = Some(value.extract::<PathBuf>()?),
+            "vehicle" => s.vehicle = Some(value.extract::<PathBuf>()?),
+            "motor" => s.motor = Some(value.extract::<PathBuf>()?),
+            "envelope" => s.envelope = Some(value.extract::<PathBuf>()?),
+            "losses" => {
+                s.losses = if let Ok(c) = value.extract::<(f64, f64, f64, f64)>() {
+                    Losses::Coefficients(
+                        evld::simulate::loss_model(&format!("{},{},{},{}", c.0, c.1, c.2, c.3))
+                            .map_err(|e| evld_error(&e))?,
+                    )
+                } else {
+                    let spec = value.extract::<PathBuf>()?;
+                    Losses::parse(&spec.to_string_lossy()).map_err(|e| evld_error(&e))?
+                };
+            }
+            "on_missing_quadrant" => {
+                s.on_missing_quadrant = match text()?.as_str() {
+                    "mirror" => MissingQuadrant::Mirror,
+                    "error" => MissingQuadrant::Error,
+                    other => return Err(bad("on_missing_quadrant", other, "'mirror', 'error'")),
+                };
+            }
+            "thesis" => s.thesis = value.extract()?,
+            "feed_forward" => {
+                s.feed_forward = match text()?.as_str() {
+                    "road-load" => evld::sim::FeedForward::RoadLoad,
+                    "road-load-inertia" => evld::sim::FeedForward::RoadLoadAndInertia,
+                    other => return Err(bad("feed_forward", other, "'road-load', 'road-load-inertia'")),
+                };
+            }
+            "gains" => {
+                s.gains = match text()?.as_str() {
+                    "vehicle" => Gains::Vehicle,
+                    "tune" => Gains::Tune,
+                    other => return Err(bad("gains", other, "'vehicle', 'tune'")),
+                };
+            }
+            "on_trace_miss" => {
+                s.on_trace_miss = match text()?.as_str() {
+                    "warn" => TraceMissPolicy::Warn,
+                    "error" => TraceMissPolicy::Error,
+                    "ignore" => TraceMissPolicy::Ignore,
+                    other => return Err(bad("on_trace_miss", other, "'warn', 'error', 'ignore'")),
+                };
+            }
+            "efficiency_from" => {
+                s.efficiency_from = match text()?.as_str() {
+                    "model" => EfficiencySource::Model,
+                    "map" => EfficiencySource::Map,
+                    other => return Err(bad("efficiency_from", other, "'model', 'map'")),
+                };
+            }
+            "report" => s.report = value.extract()?,
+            other => return Err(EvldError::new_err(format!("simulate: unknown keyword {other:?}"))),
+        }
+    }
+    Ok(s)
+}

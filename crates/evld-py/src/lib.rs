@@ -1,0 +1,300 @@
+//! `evld._native`: the evld library for Python. The Python package `evld`
+//! (python/evld/__init__.py) wraps these functions into its public API; every decision is
+//! the library's, this module only converts Python values to its settings and its results to
+//! Python values (NumPy arrays in and out). The GIL is released around the library's work.
+
+#![allow(clippy::needless_pass_by_value, reason = "PyO3 functions take their arguments by value")]
+
+mod convert;
+
+use convert::{calibrate_settings, envelope_of, evld_error, simulate_settings, warnings_of};
+use evld::calibrate::{Calibrated, MapInput};
+use evld::fit::FittedLosses;
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::{Path, PathBuf};
+
+pyo3::create_exception!(
+    evld,
+    EvldError,
+    pyo3::exceptions::PyValueError,
+    "An input or setting evld refuses; the message names the file, sheet, row and column."
+);
+
+/// Write an output set (temporary files, then renamed: all or nothing) and list the files.
+fn commit(set: evld::io::OutputSet<'_>) -> PyResult<Vec<PathBuf>> {
+    set.commit_with(None).map_err(|e| evld_error(&evld::Error::from(e)))
+}
+
+/// A map file's points as arrays: `(speed_rpm, torque_nm, efficiency, notes, warnings,
+/// envelope)`, the envelope `(speed_rpm, max_torque_nm)` or `None`.
+#[pyfunction]
+#[pyo3(signature = (path, sheet=None, columns=None, units=None, duplicates="error"))]
+#[allow(clippy::type_complexity, reason = "a tuple the Python wrapper unpacks")]
+fn read_map<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    sheet: Option<String>,
+    columns: Option<String>,
+    units: Option<String>,
+    duplicates: &str,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Vec<String>,
+    Vec<String>,
+    Option<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)>,
+)> {
+    let reader = evld::calibrate::ReaderSettings {
+        sheet,
+        columns,
+        units,
+        duplicates: convert::duplicates(duplicates)?,
+    };
+    let options = reader.options().map_err(|e| evld_error(&e))?;
+    let map = py
+        .detach(|| evld::io::read_motor_map_with(&path, &options))
+        .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the motor map")))?;
+    let points = map.map.points();
+    let column = |f: fn(&evld::sim::MapPoint) -> f64| points.iter().map(f).collect::<Vec<f64>>();
+    let envelope = map.envelope.as_ref().map(|e| {
+        let rpm: Vec<f64> = e.shaft_speed_radps().iter().map(|&w| evld::io::units::radps_to_rpm(w)).collect();
+        (rpm.into_pyarray(py), e.max_torque_nm().to_vec().into_pyarray(py))
+    });
+    Ok((
+        column(|p| evld::io::units::radps_to_rpm(p.shaft_speed_radps)).into_pyarray(py),
+        column(|p| p.torque_nm).into_pyarray(py),
+        column(|p| p.efficiency_frac).into_pyarray(py),
+        map.notes.clone(),
+        map.warnings.clone(),
+        envelope,
+    ))
+}
+
+/// A calibration: its fit.json, the model it describes, and (when calibrated here) what
+/// its report needs.
+#[pyclass(module = "evld._native", frozen)]
+struct NativeCalibration {
+    fit_json: String,
+    losses: FittedLosses,
+    done: Option<Calibrated>,
+    warnings: Vec<(String, String)>,
+}
+
+#[pymethods]
+impl NativeCalibration {
+    /// fit.json's text.
+    #[getter]
+    fn fit_json(&self) -> &str {
+        &self.fit_json
+    }
+
+    /// The warnings: (kind, text) pairs, in order.
+    #[getter]
+    fn warnings(&self) -> Vec<(String, String)> {
+        self.warnings.clone()
+    }
+
+    /// The model's loss [W] at each (torque [N·m], shaft speed [rad/s]).
+    fn loss<'py>(
+        &self,
+        py: Python<'py>,
+        torque_nm: PyReadonlyArray1<'py, f64>,
+        shaft_speed_radps: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (t, w) = (torque_nm.as_slice()?, shaft_speed_radps.as_slice()?);
+        let out: Vec<f64> = py.detach(|| t.iter().zip(w).map(|(&t, &w)| self.losses.loss_w(t, w)).collect());
+        Ok(out.into_pyarray(py))
+    }
+
+    /// The model's efficiency [fraction] at each point (motoring P/(P + loss), generating
+    /// (|P| − loss)/|P| floored at 0; NaN where no power flows).
+    fn efficiency<'py>(
+        &self,
+        py: Python<'py>,
+        torque_nm: PyReadonlyArray1<'py, f64>,
+        shaft_speed_radps: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (t, w) = (torque_nm.as_slice()?, shaft_speed_radps.as_slice()?);
+        let out: Vec<f64> = py.detach(|| {
+            t.iter()
+                .zip(w)
+                .map(|(&t, &w)| {
+                    evld::sim::motor_efficiency_frac(t * w, self.losses.loss_w(t, w)).unwrap_or(f64::NAN)
+                })
+                .collect()
+        });
+        Ok(out.into_pyarray(py))
+    }
+
+    /// Write fit.json to `path` (a temporary file, then renamed).
+    fn write_json(&self, path: PathBuf) -> PyResult<()> {
+        let mut set = evld::io::OutputSet::new();
+        set.add(path, self.fit_json.clone().into_bytes());
+        commit(set).map(|_| ())
+    }
+
+    /// Write every output of the calibration (fit.json, loss_map.csv, the datasheets and the
+    /// HTML report) under `folder`; the files written.
+    fn write_outputs(&self, py: Python<'_>, folder: PathBuf) -> PyResult<Vec<PathBuf>> {
+        let Some(done) = &self.done else {
+            return Err(EvldError::new_err(
+                "this calibration was read from fit.json: its report needs the map; calibrate again to write one",
+            ));
+        };
+        py.detach(|| {
+            let set = done.outputs(&folder).map_err(|e| evld_error(&e))?;
+            commit(set)
+        })
+    }
+
+    /// A calibration from fit.json's text (`name` for messages).
+    #[staticmethod]
+    fn from_json(text: String, name: String) -> PyResult<Self> {
+        let losses = evld::io::parse_fit_json(&text, Path::new(&name))
+            .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the fitted model")))?;
+        Ok(Self { fit_json: text, losses, done: None, warnings: Vec::new() })
+    }
+}
+
+/// Map arrays: speed [rpm], torque [N·m], efficiency, whether the efficiency is in %.
+type MapArrays<'py> =
+    (PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, bool);
+
+/// Calibrate a map file (`path`) or arrays (`arrays`: speed [rpm], torque [N·m], efficiency,
+/// whether the efficiency is in %), with the settings of `options` (a dict).
+#[pyfunction]
+#[pyo3(signature = (path, arrays, envelope_path, envelope_arrays, options))]
+fn calibrate(
+    py: Python<'_>,
+    path: Option<PathBuf>,
+    arrays: Option<MapArrays<'_>>,
+    envelope_path: Option<PathBuf>,
+    envelope_arrays: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
+    options: &Bound<'_, PyDict>,
+) -> PyResult<NativeCalibration> {
+    let mut settings = calibrate_settings(options)?;
+    settings.envelope = envelope_path;
+    let envelope = match &envelope_arrays {
+        Some((rpm, torque)) => Some(envelope_of(rpm.as_slice()?, torque.as_slice()?)?),
+        None => None,
+    };
+    let input = match (path, arrays) {
+        (Some(path), None) => {
+            if envelope.is_some() {
+                return Err(EvldError::new_err(
+                    "envelope: with a map file, give the envelope as a file path (or none)",
+                ));
+            }
+            MapInput::file(path)
+        }
+        (None, Some((speed, torque, efficiency, in_pct))) => {
+            let mut map = evld::io::motor_map_from_arrays(
+                speed.as_slice()?,
+                torque.as_slice()?,
+                efficiency.as_slice()?,
+                in_pct,
+                settings.reader.duplicates,
+            )
+            .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the map arrays")))?;
+            map.envelope = envelope;
+            MapInput::Read { map: Box::new(map), name: evld::io::ARRAYS_LABEL.to_owned() }
+        }
+        _ => return Err(EvldError::new_err("map: give a file path or arrays, not both")),
+    };
+    let done = py.detach(|| evld::calibrate::calibrate(&input, &settings)).map_err(|e| evld_error(&e))?;
+    let fit_json = String::from_utf8(done.fit_json().map_err(|e| evld_error(&e))?)
+        .map_err(|e| EvldError::new_err(e.to_string()))?;
+    let losses = evld::io::parse_fit_json(&fit_json, Path::new("fit.json"))
+        .map_err(|e| evld_error(&evld::Error::from(e)))?;
+    let warnings = warnings_of(done.run.warnings.iter().chain(&done.warnings));
+    Ok(NativeCalibration { fit_json, losses, done: Some(done), warnings })
+}
+
+/// A finished simulation.
+#[pyclass(module = "evld._native", frozen)]
+struct NativeSimRun {
+    run: evld::simulate::SimRun,
+    report: bool,
+}
+
+#[pymethods]
+impl NativeSimRun {
+    /// summary.json's text.
+    #[getter]
+    fn summary_json(&self) -> PyResult<String> {
+        let bytes = self.run.summary_json().map_err(|e| evld_error(&e))?;
+        String::from_utf8(bytes).map_err(|e| EvldError::new_err(e.to_string()))
+    }
+
+    /// trace.csv's columns at full precision: a dict of NumPy arrays by column name.
+    #[getter]
+    fn trace<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        for (name, values) in evld::io::trace_columns(&self.run.trace) {
+            dict.set_item(name, values.into_pyarray(py))?;
+        }
+        Ok(dict)
+    }
+
+    /// The warnings: (kind, text) pairs, in order.
+    #[getter]
+    fn warnings(&self) -> Vec<(String, String)> {
+        warnings_of(self.run.inputs.warnings.iter().chain(&self.run.warnings))
+    }
+
+    /// Write trace.csv, summary.json and (unless turned off) the report under `folder`.
+    fn write_outputs(&self, py: Python<'_>, folder: PathBuf) -> PyResult<Vec<PathBuf>> {
+        py.detach(|| {
+            let set = self.run.outputs(&folder, self.report).map_err(|e| evld_error(&e))?;
+            commit(set)
+        })
+    }
+}
+
+/// Simulate with the settings of `options` (a dict); `cycle_arrays` (time [s], speed [km/h])
+/// and `vehicle_toml` (a vehicle file's text) stand in for files; `fit_json` is a
+/// calibration's fit.json text.
+#[pyfunction]
+#[pyo3(signature = (options, cycle_arrays=None, vehicle_toml=None, fit_json=None))]
+fn simulate(
+    py: Python<'_>,
+    options: &Bound<'_, PyDict>,
+    cycle_arrays: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
+    vehicle_toml: Option<String>,
+    fit_json: Option<String>,
+) -> PyResult<NativeSimRun> {
+    let mut settings = simulate_settings(options)?;
+    if let Some((time_s, speed_kmh)) = cycle_arrays {
+        let speed_mps = speed_kmh.as_slice()?.iter().map(|v| v / 3.6).collect();
+        let cycle = evld::sim::DriveCycle::new("the cycle arrays", time_s.as_slice()?.to_vec(), speed_mps)
+            .map_err(|e| evld_error(&evld::Error::from(e).context_of("the cycle arrays")))?;
+        settings.given_cycle = Some(cycle);
+    }
+    if let Some(text) = vehicle_toml {
+        let vehicle = evld::io::parse_vehicle(&text, Path::new("the vehicle dict"))
+            .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the vehicle")))?;
+        settings.given_vehicle = Some(vehicle);
+    }
+    if let Some(text) = fit_json {
+        settings.losses = evld::simulate::Losses::FitJson { text, name: "the calibration".to_owned() };
+    }
+    let report = settings.report;
+    let run = py.detach(|| evld::simulate::simulate(&settings)).map_err(|e| evld_error(&e))?;
+    Ok(NativeSimRun { run, report })
+}
+
+/// The module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("EvldError", m.py().get_type::<EvldError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(read_map, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_class::<NativeCalibration>()?;
+    m.add_class::<NativeSimRun>()?;
+    Ok(())
+}

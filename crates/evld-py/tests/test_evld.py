@@ -1,0 +1,198 @@
+"""The Python package against the CLI: the same library, so the same numbers.
+
+Run by .ci/run after `cargo test --workspace` (EVLD_BIN names the CLI it built); locally
+`pytest crates/evld-py/tests` after `maturin develop` (the CLI is then run by `cargo run`).
+"""
+
+import csv
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import evld
+
+try:
+    import tomllib
+except ImportError:  # Python < 3.11: the vehicle is given as its file
+    tomllib = None
+
+ROOT = Path(__file__).resolve().parents[3]
+PM25 = ROOT / "data/motors/public/advisor_mc_pm25_long.csv"
+PM25_ENVELOPE = ROOT / "data/motors/public/advisor_mc_pm25_envelope.csv"
+AC59 = ROOT / "data/motors/public/advisor_mc_ac59_grid.csv"
+AC59_ENVELOPE = ROOT / "data/motors/public/advisor_mc_ac59_envelope.csv"
+
+
+def cli(*args, cwd=ROOT):
+    """Run the evld CLI; its completed process (exit status checked by the caller)."""
+    binary = os.environ.get("EVLD_BIN")
+    command = [binary] if binary else ["cargo", "run", "-q", "--bin", "evld", "--"]
+    return subprocess.run(command + [str(a) for a in args], cwd=cwd, capture_output=True, text=True)
+
+
+def same_json(a, b, path="$", rel=1e-12):
+    """Every number of `a` within `rel` of `b`'s, every other value equal; the differences."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if a.keys() != b.keys():
+            return [f"{path}: keys {sorted(a.keys() ^ b.keys())} differ"]
+        return [d for k in a for d in same_json(a[k], b[k], f"{path}.{k}", rel)]
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{path}: {len(a)} items against {len(b)}"]
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in same_json(x, y, f"{path}[{i}]", rel)]
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        if a == b or abs(a - b) <= rel * max(abs(a), abs(b)):
+            return []
+        return [f"{path}: {a!r} against {b!r}"]
+    return [] if a == b else [f"{path}: {a!r} against {b!r}"]
+
+
+def test_the_calibration_of_a_public_map_is_the_clis_fit_json(tmp_path):
+    out = tmp_path / "cli"
+    done = cli("calibrate", PM25, "--envelope", PM25_ENVELOPE, "--regions", "2", "--out", out)
+    assert done.returncode == 0, done.stderr
+    expected = json.loads((out / "fit.json").read_text())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fit = evld.calibrate(PM25, envelope=PM25_ENVELOPE, regions=2)
+    assert same_json(fit.fit_json, expected) == []
+    # The CLI's warnings are the package's, through Python's warnings module.
+    texts = [str(w.message) for w in caught if issubclass(w.category, evld.EvldWarning)]
+    for line in done.stderr.splitlines():
+        if line.startswith("warning: "):
+            assert any(t.startswith(line[len("warning: "):]) for t in texts), (line, texts)
+    assert set(fit.coefficients) == {"constant_torque", "constant_power"}
+    assert fit.quality["constant_torque"]["rmse_w"] > 0
+    # Written by the package, read back by the CLI's reader: the same model.
+    fit.to_json(tmp_path / "fit.json")
+    again = evld.Calibration.from_json(tmp_path / "fit.json")
+    t, w = np.meshgrid(np.linspace(-60, 60, 7), np.linspace(10, 600, 5))
+    assert np.array_equal(again.loss(t, w), fit.loss(t, w))
+
+
+def test_loss_and_efficiency_are_the_models_over_numpy_arrays():
+    fit = evld.calibrate(ROOT / "data/motors/s3m3_standin.xlsx", report=False)
+    c = fit.coefficients["all"]
+    t = np.array([[10.0, -20.0], [40.0, 0.0]])
+    w = np.array([100.0, 300.0])
+    loss = fit.loss(t, w)
+    tt, ww = np.broadcast_arrays(t, w)
+    expected = c["p_base_w"] + c["k_t"] * tt**2 + c["k_i"] * ww + c["k_w"] * ww**3
+    assert loss.shape == (2, 2)
+    assert np.allclose(loss, expected, rtol=1e-13, atol=0)
+    eta = fit.efficiency(t, w)
+    p = tt * ww
+    assert math.isclose(eta[0, 0], p[0, 0] / (p[0, 0] + loss[0, 0]), rel_tol=1e-15)
+    assert math.isclose(eta[0, 1], (-p[0, 1] - loss[0, 1]) / -p[0, 1], rel_tol=1e-15)
+    assert math.isnan(eta[1, 1])
+    # The stand-in recovers the thesis's coefficients.
+    assert abs(c["p_base_w"] - 300) < 0.1 and abs(c["k_t"] - 0.35) < 1e-3 and abs(c["k_i"] - 1.5) < 1e-2
+
+
+def test_arrays_give_the_files_fit():
+    points = evld.read_map(PM25)
+    assert points["speed_rpm"].shape == points["efficiency"].shape == (85,)
+    assert isinstance(points["notes"], list) and points["envelope"] is None
+    envelope = np.loadtxt(PM25_ENVELOPE, delimiter=",", skiprows=1)
+    from_file = evld.calibrate(PM25, envelope=PM25_ENVELOPE, report=False)
+    from_arrays = evld.calibrate(
+        {k: points[k] for k in ("speed_rpm", "torque_nm", "efficiency")},
+        envelope={"speed_rpm": envelope[:, 0] * 30 / np.pi, "max_torque_nm": envelope[:, 1]},
+        report=False,
+    )
+    assert same_json(from_arrays.coefficients, from_file.coefficients, rel=1e-12) == []
+    assert from_arrays.fit_json["input"]["path"] == "the map arrays"
+
+
+def test_the_trace_is_trace_csv_at_its_printed_precision(tmp_path):
+    out = tmp_path / "sim"
+    done = cli("simulate", "--model", "2", "--out", out, "--no-report")
+    assert done.returncode == 0, done.stderr
+    with open(out / "trace.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, rows = rows[0], rows[1:]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", evld.EvldWarning)
+        run = evld.simulate(model=2, report=False)
+    assert list(run.trace) == header
+    expected_summary = json.loads((out / "summary.json").read_text())
+    assert same_json(run.summary, expected_summary) == []
+    for j, name in enumerate(header):
+        values = run.trace[name]
+        assert len(values) == len(rows), name
+        for i, row in enumerate(rows):
+            cell = row[j]
+            if cell == "":
+                assert math.isnan(values[i]), (name, i)
+                continue
+            decimals = len(cell.split(".")[1]) if "." in cell else 0
+            half_ulp = 0.5 * 10.0**-decimals if name != "time_s" else 0.0
+            assert abs(values[i] - float(cell)) <= half_ulp * (1 + 1e-9) + 1e-12, (name, i, values[i], cell)
+
+
+def test_a_bad_map_raises_evld_error_naming_the_file_and_row(tmp_path):
+    bad = tmp_path / "bad_map.csv"
+    bad.write_text("speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n2000,twenty,91\n3000,30,92\n")
+    with pytest.raises(evld.EvldError) as raised:
+        evld.calibrate(bad)
+    message = str(raised.value)
+    assert isinstance(raised.value, ValueError)
+    assert "bad_map.csv" in message and "row 3" in message, message
+    with pytest.raises(evld.EvldError, match=r"the map arrays.*row 2"):
+        evld.calibrate({"speed_rpm": [1000, 2000], "torque_nm": [10, 20], "efficiency": [0.9, 1.5]})
+    with pytest.raises(evld.EvldError, match="regions"):
+        evld.calibrate(PM25, regions=3)
+    with pytest.raises(evld.EvldError, match="unknown keyword"):
+        evld.calibrate(PM25, region=2)
+
+
+def test_simulate_takes_arrays_dicts_and_a_calibration(tmp_path):
+    fit = evld.calibrate(AC59, envelope=AC59_ENVELOPE, report=False)
+    fit.to_json(tmp_path / "fit.json")
+    udds = np.loadtxt(ROOT / "data/cycles/udds.csv", delimiter=",", skiprows=1, comments="#")
+    car = ROOT / "data/vehicles/thesis_city_car.toml"
+    with pytest.warns(evld.EvldWarning, match="mirror image"):
+        run = evld.simulate(
+            losses=fit,
+            motor=AC59,
+            envelope=AC59_ENVELOPE,
+            cycle=(udds[:, 0], udds[:, 1]),
+            vehicle=tomllib.loads(car.read_text()) if tomllib else car,
+            feed_forward="road-load-inertia",
+            report=False,
+        )
+    done = cli(
+        "simulate", "--losses", tmp_path / "fit.json", "--motor", AC59, "--envelope", AC59_ENVELOPE,
+        "--cycle", ROOT / "data/cycles/udds.csv", "--feed-forward", "road-load-inertia", "--no-report",
+        "--out", tmp_path / "sim",
+    )
+    assert done.returncode == 0, done.stderr
+    expected = json.loads((tmp_path / "sim" / "summary.json").read_text())
+    for key in ("consumption_wh_per_km", "battery_energy_wh", "max_total_loss_w", "distance_km"):
+        assert math.isclose(run.summary[key], expected[key], rel_tol=1e-12), key
+    files = run.write(tmp_path / "py")
+    assert {Path(f).name for f in files} == {"trace.csv", "summary.json"}
+    assert (tmp_path / "py" / "trace.csv").read_text().splitlines()[0].split(",") == list(run.trace)
+
+
+def test_the_readme_notebook_example_runs(tmp_path, monkeypatch):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## Python", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert len(code.strip().splitlines()) == 6, code
+    monkeypatch.chdir(ROOT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", evld.EvldWarning)
+        exec(compile(code, "README.md", "exec"), {})
