@@ -1,6 +1,6 @@
 //! `evld tune`, `evld export` and `evld standin`: the library's result, printed.
 
-use crate::args::{ExportArgs, StandinArgs, TuneArgs};
+use crate::args::{ExportArgs, ScaleArgs, StandinArgs, TuneArgs};
 use crate::text_table::TextTable;
 use anyhow::Result;
 use evld::io::OutputSet;
@@ -65,4 +65,40 @@ pub(crate) fn export(args: &ExportArgs) -> Result<()> {
 
 pub(crate) fn standin(args: &StandinArgs) -> Result<()> {
     write(evld::standin::standin_outputs(&args.out)?)
+}
+
+pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {
+    let targets = crate::settings::scale(args);
+    let scaled = evld::scale::scale(&args.fit, &targets)?;
+    let (s_t, s_w) = (scaled.torque_factor, scaled.speed_factor);
+    let source = evld::io::read_fit_file(&args.fit)?.model;
+    let (before, after) = (source.motor_envelope()?, scaled.model.motor_envelope()?);
+    crate::say!(
+        "{}: torque × {s_t:.6}, speed × {s_w:.6} (efficiency kept at corresponding points)",
+        args.fit.display()
+    );
+    let mut t = TextTable::new(&["", "source", "scaled"]);
+    for (label, f) in [
+        (
+            "peak torque [N·m]",
+            evld::sim::MotorEnvelope::peak_torque_nm as fn(&evld::sim::MotorEnvelope) -> f64,
+        ),
+        ("top speed [rpm]", |e| evld::io::units::radps_to_rpm(e.max_speed_radps())),
+        ("peak power [kW]", |e| e.max_power_w() / 1000.0),
+    ] {
+        t.row(vec![label.to_owned(), format!("{:.2}", f(&before)), format!("{:.2}", f(&after))]);
+    }
+    for (a, b) in source.regions.iter().zip(&scaled.model.regions) {
+        for (name, c) in &a.coefficients {
+            let scaled_c = b.coefficients.get(name).copied().unwrap_or(f64::NAN);
+            t.row(vec![
+                format!("{} {name}", a.name),
+                evld::text::format_coefficient(*c),
+                evld::text::format_coefficient(scaled_c),
+            ]);
+        }
+    }
+    crate::say!("{}", t.render().trim_end());
+    let out = args.out.clone().unwrap_or_else(|| evld::scale::default_out(&args.fit, s_t, s_w));
+    write(scaled.outputs(&out)?)
 }

@@ -23,6 +23,7 @@ fn main() -> ExitCode {
         args::Command::Tune(a) => commands::tune(&a),
         args::Command::Standin(a) => commands::standin(&a),
         args::Command::Export(a) => commands::export(&a),
+        args::Command::Scale(a) => commands::scale(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,7 +9,9 @@ use crate::args::{
 use evld::calibrate::{CalibrateSettings, ModelChoice, ReaderSettings, RegionCount, Weights};
 use evld::export::{ExportFormat, ExportSettings, FastsimWeighting};
 use evld::fit::Family;
-use evld::simulate::{EfficiencySource, Gains, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy};
+use evld::simulate::{
+    EfficiencySource, Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy,
+};
 
 fn driver(model: ModelArg) -> evld::sim::DriverModel {
     match model {
@@ -93,6 +95,7 @@ pub fn calibrate(args: &CalibrateArgs) -> CalibrateSettings {
         },
         folds: args.folds,
         report: !args.no_report,
+        map_winding_temp_c: args.map_winding_temp_c,
     }
 }
 
@@ -129,6 +132,8 @@ pub fn simulate(args: &SimulateArgs) -> evld::Result<SimulateSettings> {
             EfficiencySourceArg::Model => EfficiencySource::Model,
             EfficiencySourceArg::Map => EfficiencySource::Map,
         },
+        gear_ratio: args.gear_ratio.as_deref().map(GearRatio::parse).transpose()?,
+        winding_temp_c: args.winding_temp_c,
         report: !args.no_report,
     })
 }
@@ -167,5 +172,16 @@ pub fn export(args: &ExportArgs) -> ExportSettings {
         },
         vehicle: args.vehicle.clone(),
         cycle: args.cycle.clone(),
+    }
+}
+
+/// `evld scale`'s arguments as the library's targets.
+pub fn scale(args: &crate::args::ScaleArgs) -> evld::scale::ScaleTargets {
+    evld::scale::ScaleTargets {
+        torque_factor: args.torque_factor,
+        speed_factor: args.speed_factor,
+        peak_torque_nm: args.peak_torque_nm,
+        top_speed_rpm: args.top_speed_rpm,
+        peak_power_kw: args.peak_power_kw,
     }
 }

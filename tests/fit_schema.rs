@@ -39,7 +39,15 @@ fn every_fit_json_is_valid_against_its_schema() {
         }
     }
     runs.push(vec![standin.clone(), "--model".into(), "auto".into()]);
-    runs.push(vec![pm25, "--envelope".into(), pm25_envelope, "--regions".into(), "2".into()]);
+    runs.push(vec![
+        pm25,
+        "--envelope".into(),
+        pm25_envelope,
+        "--regions".into(),
+        "2".into(),
+        "--map-winding-temp-c".into(),
+        "25".into(),
+    ]);
     for (i, run) in runs.iter().enumerate() {
         let out = dir.path().join(format!("r{i}")).display().to_string();
         let mut args: Vec<&str> = vec!["calibrate"];
@@ -64,4 +72,16 @@ fn every_fit_json_is_valid_against_its_schema() {
             assert!(schemas.validate(&broken, index).is_err());
         }
     }
+    // `evld scale` writes a fit.json of the same schema, with its `scaled_from`.
+    let last = dir.path().join(format!("r{}", runs.len() - 1));
+    let scaled = dir.path().join("scaled");
+    let (fit, out) = (last.join("fit.json").display().to_string(), scaled.display().to_string());
+    let o = evld(dir.path(), &["scale", &fit, "--peak-power-kw", "40", "--out", &out]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let fit: Value = serde_json::from_slice(&std::fs::read(scaled.join("fit.json")).unwrap()).unwrap();
+    if let Err(e) = schemas.validate(&fit, index) {
+        panic!("the scaled fit.json is not valid against docs/fit.schema.json: {e}");
+    }
+    assert_eq!(fit["model"]["map_winding_temp_c"].as_f64(), Some(25.0));
+    assert!(fit["scaled_from"]["torque_factor"].as_f64().unwrap() > 1.0);
 }

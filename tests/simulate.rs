@@ -256,9 +256,11 @@ fn cycle_all_prints_a_consumption_table_for_every_bundled_cycle() {
     // The map's own losses and the loss model that generated it agree within 0.5 %.
     for line in csv.lines().skip(1) {
         let fields: Vec<&str> = line.split(',').collect();
-        // The last column names the trace-miss checks the run broke.
-        let (numbers, misses) = fields.split_at(fields.len() - 1);
-        assert!(["", "distance", "time_off", "distance;time_off"].contains(&misses[0]), "{line}");
+        // The next-to-last column names the trace-miss checks the run broke; the last, why a
+        // cycle was not run (empty: every cycle ran).
+        let (numbers, last) = fields.split_at(fields.len() - 2);
+        assert!(["", "distance", "time_off", "distance;time_off"].contains(&last[0]), "{line}");
+        assert_eq!(last[1], "", "{line}");
         let cells: Vec<f64> = numbers.iter().skip(1).map(|c| c.parse().unwrap()).collect();
         let (model, map) = (cells[2], cells[3]);
         assert!((model - map).abs() < 0.005 * model, "{line}");

@@ -37,6 +37,9 @@ pub enum Command {
     Standin(StandinArgs),
     /// Write a fitted model (fit.json) for MATLAB/Octave, Python, Simulink, FASTSim or JSON.
     Export(ExportArgs),
+    /// Scale a fitted motor (fit.json) to another torque, speed or power, keeping its
+    /// efficiency at corresponding points.
+    Scale(ScaleArgs),
 }
 
 /// `evld tune`.
@@ -259,6 +262,35 @@ pub struct CalibrateArgs {
     /// Skip the HTML/PNG report.
     #[arg(long)]
     pub no_report: bool,
+    /// The winding temperature the map was measured at [°C] (recorded in fit.json; `simulate
+    /// --winding-temp-c` scales the copper loss from it).
+    #[arg(long)]
+    pub map_winding_temp_c: Option<f64>,
+}
+
+/// `evld scale`.
+#[derive(Debug, Args)]
+pub struct ScaleArgs {
+    /// A fit.json written by `evld calibrate`.
+    pub fit: PathBuf,
+    /// Torque factor s_T: every torque × s_T.
+    #[arg(long)]
+    pub torque_factor: Option<f64>,
+    /// Speed factor s_ω: every speed × s_ω.
+    #[arg(long)]
+    pub speed_factor: Option<f64>,
+    /// The scaled envelope's peak torque [N·m] (sets the torque factor).
+    #[arg(long)]
+    pub peak_torque_nm: Option<f64>,
+    /// The scaled envelope's top speed [rpm] (sets the speed factor).
+    #[arg(long)]
+    pub top_speed_rpm: Option<f64>,
+    /// The scaled envelope's peak power [kW] (sets the factor not given; alone, the torque's).
+    #[arg(long)]
+    pub peak_power_kw: Option<f64>,
+    /// Output folder [default: beside FIT.json, scaled_t<s_T>_w<s_ω>/].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// `evld standin`.

@@ -80,6 +80,14 @@ pub struct SimulateArgs {
     /// outputs) or ignore.
     #[arg(long, value_enum, default_value = "warn")]
     pub on_trace_miss: TraceMissArg,
+    /// Gear ratio in place of the vehicle file's, or `auto`: the motor's top speed covers the
+    /// cycle's with a 5 % margin (the vehicle's own ratio when it already does).
+    #[arg(long, value_name = "auto|RATIO")]
+    pub gear_ratio: Option<String>,
+    /// Winding temperature [°C]: every copper (T²) term × the winding resistance ratio from
+    /// the temperature the fit's map was measured at (`calibrate --map-winding-temp-c`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub winding_temp_c: Option<f64>,
     /// Output folder for trace.csv, summary.json and the report.
     #[arg(long, default_value = "reports/simulate")]
     pub out: PathBuf,

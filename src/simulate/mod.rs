@@ -26,7 +26,17 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         inputs.cycle.duration_s()
     );
     crate::say!("{}", inputs.gains_line());
+    crate::say!("motor: {}; envelope: {}", inputs.motor_path.display(), inputs.envelope_source);
     crate::say!("losses: {} (source: {})", inputs.motor.losses.describe(), inputs.losses_source);
+    if let Some(w) = inputs.winding {
+        crate::say!(
+            "winding temperature {} °C, the map's {} °C: copper terms × {:.4} (α = {} 1/K)",
+            w.temp_c,
+            w.map_temp_c,
+            w.resistance_ratio,
+            w.alpha_per_k
+        );
+    }
     if run.coverage.outside_s > 0.0 {
         crate::say!("{}", coverage_line(&run.coverage));
     }
@@ -63,7 +73,18 @@ fn run_all(settings: &evld::simulate::SimulateSettings, out: &std::path::Path) -
         "trace",
     ]);
     let dash = |v: Option<f64>, decimals: usize| v.map_or_else(|| "—".into(), |v| format!("{v:.decimals$}"));
-    for r in &rows {
+    for (cycle, outcome) in &rows {
+        let r = match outcome {
+            Ok(r) => r,
+            Err(why) => {
+                let mut row = vec![cycle.clone()];
+                row.extend(std::iter::repeat_n(String::new(), 8));
+                row.push("not run".into());
+                table.row(row);
+                eprintln!("warning: {cycle} not run: {}", why.replace('\n', " "));
+                continue;
+            }
+        };
         table.row(vec![
             r.cycle.clone(),
             format!("{:.3}", r.distance_km),

@@ -34,8 +34,16 @@ pub struct FitFile {
 pub fn read_fit_file(path: &Path) -> Result<FitFile, IoError> {
     let text =
         std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    parse_fit_file(&text, path)
+}
+
+/// [`read_fit_file`] of the text `text`, which `path` names in errors.
+///
+/// # Errors
+/// As [`read_fit_file`], but for the opening.
+pub fn parse_fit_file(text: &str, path: &Path) -> Result<FitFile, IoError> {
     let format = |reason: String| IoError::Format { path: path.to_owned(), reason };
-    let root = parse_root(&text, path)?;
+    let root = parse_root(text, path)?;
     let schema_version = root.get("schema_version").and_then(Value::as_u64).unwrap_or(0);
     let Some(model) = root.get("model") else {
         return Err(format(format!(

@@ -38,6 +38,19 @@ pub struct FitModel {
     /// Where the model was certified physical (fit.json of evld before this field: none).
     #[serde(default)]
     pub certified: Option<ModelCertificate>,
+    /// The winding temperature the map was measured at [°C] (`calibrate
+    /// --map-winding-temp-c`), when recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map_winding_temp_c: Option<f64>,
+}
+
+/// Copper's resistance temperature coefficient at 20 °C [1/K].
+pub const COPPER_TEMP_COEFFICIENT_PER_K: f64 = 0.00393;
+
+/// The winding resistance at `winding_temp_c` over that at `map_temp_c`:
+/// (1 + α(θ − 20 °C)) / (1 + α(θ_map − 20 °C)).
+pub fn winding_resistance_ratio(winding_temp_c: f64, map_temp_c: f64, alpha_per_k: f64) -> f64 {
+    (1.0 + alpha_per_k * (winding_temp_c - 20.0)) / (1.0 + alpha_per_k * (map_temp_c - 20.0))
 }
 
 /// What the fit's shape constraints certified: the model's shape on a grid under the
@@ -212,6 +225,7 @@ impl FitModel {
                 min_loss_w: shape.min_loss_w.is_finite().then_some(shape.min_loss_w),
                 holds: shape.holds,
             }),
+            map_winding_temp_c: None,
         }
     }
 
@@ -251,6 +265,69 @@ impl FitModel {
             ))
         })?;
         Ok(FittedLosses::new(basis, regions, self.base_speed_radps, label)?.measured_in(measured))
+    }
+
+    /// The model of a motor scaled by `torque_factor` s_T and `speed_factor` s_ω, with the
+    /// efficiency kept at corresponding points: L'(T, ω) = s_T·s_ω·L(T/s_T, ω/s_ω). Each term
+    /// c·(T/T_s)^a·(ω/ω_s)^b keeps its normalisations and gets c·s_T^(1−a)·s_ω^(1−b); the
+    /// envelope, the boundary, the regions' speeds, the valid range and the certificate's
+    /// extent scale alike (the certified shape holds: the scaling is a change of variables
+    /// with positive factors).
+    #[must_use]
+    pub fn scaled(&self, torque_factor: f64, speed_factor: f64) -> Self {
+        let (s_t, s_w) = (torque_factor, speed_factor);
+        let mut model = self.clone();
+        for region in &mut model.regions {
+            for term in &self.terms {
+                if let Some(c) = region.coefficients.get_mut(&term.name) {
+                    *c *= s_t.powf(1.0 - term.torque_exponent) * s_w.powf(1.0 - term.speed_exponent);
+                }
+            }
+            region.speed_from_radps *= s_w;
+            region.speed_to_radps = region.speed_to_radps.map(|w| w * s_w);
+        }
+        model.base_speed_radps = self.base_speed_radps.map(|w| w * s_w);
+        model.envelope.speed_radps.iter_mut().for_each(|w| *w *= s_w);
+        model.envelope.max_torque_nm.iter_mut().for_each(|t| *t *= s_t);
+        model.valid_range.speed_radps = self.valid_range.speed_radps.map(|w| w * s_w);
+        model.valid_range.torque_nm = self.valid_range.torque_nm.map(|t| t * s_t);
+        if let Some(c) = &mut model.certified {
+            c.max_speed_radps *= s_w;
+            c.peak_torque_nm *= s_t;
+            c.min_loss_w = c.min_loss_w.map(|l| l * s_t * s_w);
+        }
+        model
+    }
+
+    /// The model at the winding temperature `winding_temp_c` [°C]: every copper term (torque
+    /// exponent 2: T², and the field-weakening (T·ω)²) × the winding resistance ratio from the
+    /// map's recorded temperature; the model and the ratio.
+    ///
+    /// # Errors
+    /// When the map's winding temperature is not recorded, or a temperature gives a resistance
+    /// at or below 0.
+    pub fn at_winding_temp(&self, winding_temp_c: f64, alpha_per_k: f64) -> Result<(Self, f64), String> {
+        let Some(map_temp_c) = self.map_winding_temp_c else {
+            return Err("the fit does not record the winding temperature its map was measured at: calibrate with --map-winding-temp-c θ_map (the datasheet's test temperature) to scale the copper loss".to_owned());
+        };
+        if !winding_temp_c.is_finite() {
+            return Err(format!("--winding-temp-c {winding_temp_c}: must be a finite temperature [°C]"));
+        }
+        let ratio = winding_resistance_ratio(winding_temp_c, map_temp_c, alpha_per_k);
+        if !(ratio.is_finite() && ratio > 0.0) {
+            return Err(format!(
+                "--winding-temp-c {winding_temp_c}: with the map at {map_temp_c} °C and α = {alpha_per_k} 1/K the resistance ratio is {ratio}, not above 0"
+            ));
+        }
+        let mut model = self.clone();
+        for region in &mut model.regions {
+            for term in self.terms.iter().filter(|t| (t.torque_exponent - 2.0).abs() < 1e-12) {
+                if let Some(c) = region.coefficients.get_mut(&term.name) {
+                    *c *= ratio;
+                }
+            }
+        }
+        Ok((model, ratio))
     }
 
     /// The envelope as the simulation's type.

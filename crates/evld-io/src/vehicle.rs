@@ -43,6 +43,8 @@ struct MotorSection {
     #[serde(default = "one")]
     count: u32,
     inertia_kgm2: f64,
+    /// The winding's α [1/K] (default copper's 0.00393).
+    copper_temp_coefficient_per_k: Option<f64>,
 }
 
 fn one() -> u32 {
@@ -65,6 +67,11 @@ struct RoadLoadSection {
     c0_n: Option<f64>,
     c1_n_per_mps: Option<f64>,
     c2_n_per_mps2: Option<f64>,
+    /// The certification road-load coefficients as published (EPA test-car lists):
+    /// F = A + B·v + C·v² in lbf, lbf/mph, lbf/mph².
+    a_lbf: Option<f64>,
+    b_lbf_per_mph: Option<f64>,
+    c_lbf_per_mph2: Option<f64>,
     rolling_f0: Option<f64>,
     rolling_f_ref: Option<f64>,
     rolling_ref_speed_kmh: Option<f64>,
@@ -101,11 +108,32 @@ struct BatterySection {
 }
 
 fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String> {
+    /// Newtons per pound-force (0.45359237 kg · 9.80665 m/s², exact).
+    const N_PER_LBF: f64 = 0.453_592_37 * 9.806_65;
+    /// Metres per second per mile per hour (1609.344 m / 3600 s, exact).
+    const MPS_PER_MPH: f64 = 1609.344 / 3600.0;
     let s = section;
     let coefficients = s.c0_n.is_some() || s.c1_n_per_mps.is_some() || s.c2_n_per_mps2.is_some();
+    let imperial = s.a_lbf.is_some() || s.b_lbf_per_mph.is_some() || s.c_lbf_per_mph2.is_some();
     let physics = [s.rolling_f0, s.rolling_f_ref, s.rolling_f2_s2pm2, s.drag_coefficient, s.frontal_area_m2]
         .iter()
         .any(Option::is_some);
+    if imperial {
+        if coefficients || physics {
+            return Err("[road_load] gives the coefficients in lbf (a_lbf, b_lbf_per_mph, c_lbf_per_mph2) and another description (c0_n…, or rolling_*, drag_coefficient…): give one".to_owned());
+        }
+        let need = |v: Option<f64>, name: &str| {
+            v.ok_or_else(|| {
+                format!("[road_load] {name} is missing (a_lbf, b_lbf_per_mph and c_lbf_per_mph2 go together)")
+            })
+        };
+        return Ok(RoadLoad {
+            c0_n: need(s.a_lbf, "a_lbf")? * N_PER_LBF,
+            c1_n_per_mps: need(s.b_lbf_per_mph, "b_lbf_per_mph")? * N_PER_LBF / MPS_PER_MPH,
+            c2_n_per_mps2: need(s.c_lbf_per_mph2, "c_lbf_per_mph2")? * N_PER_LBF
+                / (MPS_PER_MPH * MPS_PER_MPH),
+        });
+    }
     match (coefficients, physics) {
         (true, true) => Err("[road_load] gives both coast-down coefficients (c0_n, c1_n_per_mps, c2_n_per_mps2) and a physical description (rolling_*, drag_coefficient, ...): give one".to_owned()),
         (true, false) => Ok(RoadLoad {
@@ -169,6 +197,13 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         initial_soc_frac: pct_to_frac(b.initial_soc_pct),
     });
     let gains = |g: &GainsSection| PidGains { kp: g.kp, ki: g.ki, kd: g.kd };
+    if let Some(alpha) = file.motor.copper_temp_coefficient_per_k
+        && !(alpha.is_finite() && alpha >= 0.0)
+    {
+        return Err(parameter(format!(
+            "[motor] copper_temp_coefficient_per_k = {alpha} 1/K: must be a finite number, 0 or above (copper: 0.00393)"
+        )));
+    }
     let params = VehicleParams {
         name: file.name,
         mass_kg,
@@ -184,6 +219,7 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         pedal_gains: file.driver.pedal.as_ref().map(gains),
         force_gains: file.driver.force.as_ref().map(gains),
         battery,
+        copper_temp_coefficient_per_k: file.motor.copper_temp_coefficient_per_k,
     };
     Vehicle::new(params).map_err(|e| parameter(e.to_string()))
 }
@@ -193,6 +229,31 @@ pub fn read_vehicle(path: &Path) -> Result<Vehicle, IoError> {
     let text =
         std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
     parse_vehicle(&text, path)
+}
+
+#[cfg(test)]
+mod road_load_tests {
+    use super::*;
+
+    fn section(text: &str) -> Result<RoadLoad, String> {
+        let s: RoadLoadSection = toml::from_str(text).unwrap();
+        road_load(&s, 1500.0)
+    }
+
+    /// EPA units: F [lbf] = A + B·v [mph] + C·v² at 60 mph equals the SI form at 26.8224 m/s.
+    #[test]
+    fn coefficients_in_lbf_are_the_si_ones() {
+        let r = section("a_lbf = 30.0\nb_lbf_per_mph = 0.2\nc_lbf_per_mph2 = 0.018").unwrap();
+        let lbf = 30.0 + 0.2 * 60.0 + 0.018 * 3600.0;
+        let v = 60.0 * 1609.344 / 3600.0;
+        let newtons = r.c0_n + r.c1_n_per_mps * v + r.c2_n_per_mps2 * v * v;
+        assert!((newtons - lbf * 4.448_221_615_260_5).abs() < 1e-9, "{newtons}");
+        let both =
+            section("a_lbf = 30.0\nb_lbf_per_mph = 0.2\nc_lbf_per_mph2 = 0.018\nc0_n = 1.0").unwrap_err();
+        assert!(both.contains("give one"), "{both}");
+        let missing = section("a_lbf = 30.0\nc_lbf_per_mph2 = 0.018").unwrap_err();
+        assert!(missing.contains("b_lbf_per_mph is missing"), "{missing}");
+    }
 }
 
 #[cfg(test)]

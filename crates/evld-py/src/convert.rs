@@ -116,6 +116,7 @@ pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSett
             }
             "folds" => s.folds = Some(value.extract()?),
             "report" => s.report = value.extract()?,
+            "map_winding_temp_c" => s.map_winding_temp_c = Some(value.extract()?),
             other => return Err(EvldError::new_err(format!("calibrate: unknown keyword {other:?}"))),
         }
     }
@@ -187,6 +188,11 @@ pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettin
                     "map" => EfficiencySource::Map,
                     other => return Err(bad("efficiency_from", other, "'model', 'map'")),
                 };
+            }
+            "winding_temp_c" => s.winding_temp_c = Some(value.extract()?),
+            "gear_ratio" => {
+                let spec = if let Ok(r) = value.extract::<f64>() { r.to_string() } else { text()? };
+                s.gear_ratio = Some(evld::simulate::GearRatio::parse(&spec).map_err(|e| evld_error(&e))?);
             }
             "report" => s.report = value.extract()?,
             other => return Err(EvldError::new_err(format!("simulate: unknown keyword {other:?}"))),

@@ -33,6 +33,8 @@ pub enum GainSource {
     VehicleFile,
     /// The thesis's driver in vehicle-independent form, for this car and motor.
     Default,
+    /// Tuned on the cycle (Nelder–Mead) before the run.
+    Tuned,
 }
 
 /// The gains of one run and where they come from.

@@ -120,6 +120,10 @@ pub struct VehicleParams {
     pub force_gains: Option<PidGains>,
     /// Battery pack.
     pub battery: BatteryParams,
+    /// The winding's resistance temperature coefficient α [1/K] for `--winding-temp-c`;
+    /// `None`: copper's 0.00393.
+    #[serde(default)]
+    pub copper_temp_coefficient_per_k: Option<f64>,
 }
 
 /// A validated vehicle with its derived quantities.
@@ -285,6 +289,7 @@ pub fn thesis_city_car() -> VehicleParams {
         pedal_gains: None,
         force_gains: None,
         battery: BatteryParams::default(),
+        copper_temp_coefficient_per_k: None,
     }
 }
 

@@ -1,31 +1,53 @@
-//! The bundled car geared for a motor: the policy calibrate's cycle check, `--weights cycle`
-//! and the FASTSim export's use weighting share.
+//! A car geared for a motor: the rule calibrate's cycle check, `--weights cycle`, the FASTSim
+//! export's use weighting and `simulate --gear-ratio auto` share — the motor's top speed
+//! covers the cycle's top speed with a 5 % margin.
 
 use crate::error::{Context, Result};
 use evld_io::units::radps_to_rpm;
-use evld_sim::MotorEnvelope;
+use evld_sim::{MotorEnvelope, Vehicle};
 
-/// The bundled car with a gear ratio that lets `envelope`'s top speed cover the cycle's top
-/// speed with a 5 % margin, and a line saying so; `None` when its own ratio already does.
+/// The margin of the motor's top speed over the cycle's need.
+pub const SPEED_MARGIN: f64 = 1.05;
+
+/// The gear ratio at which `envelope`'s top speed covers `max_speed_mps` with the margin;
+/// `None` when the vehicle's own ratio already does (or the cycle stands still).
+pub fn ratio_for(vehicle: &Vehicle, max_speed_mps: f64, envelope: &MotorEnvelope) -> Option<f64> {
+    let needed_radps = SPEED_MARGIN * vehicle.tau_per_m() * max_speed_mps;
+    let top_radps = envelope.max_speed_radps();
+    (needed_radps > top_radps && max_speed_mps > 0.0)
+        .then(|| vehicle.params().gear_ratio * top_radps / needed_radps)
+}
+
+/// `vehicle` with the gear ratio `ratio`.
+pub fn with_gear_ratio(vehicle: &Vehicle, ratio: f64) -> Result<Vehicle> {
+    let mut params = vehicle.params().clone();
+    params.gear_ratio = ratio;
+    Vehicle::new(params).with_context(|| format!("the vehicle with gear ratio {ratio}"))
+}
+
+/// The car with a gear ratio that lets `envelope`'s top speed cover the cycle's top speed
+/// with a 5 % margin, and a line saying so; `None` when its own ratio already does.
 pub fn geared_for(
-    vehicle: &evld_sim::Vehicle,
+    vehicle: &Vehicle,
     cycle: &evld_sim::DriveCycle,
     envelope: &MotorEnvelope,
-) -> Result<Option<(evld_sim::Vehicle, String)>> {
-    let needed_radps = 1.05 * vehicle.tau_per_m() * cycle.max_speed_mps();
-    let top_radps = envelope.max_speed_radps();
-    if needed_radps <= top_radps || cycle.max_speed_mps() <= 0.0 {
-        return Ok(None);
-    }
-    let mut params = vehicle.params().clone();
-    let old_ratio = params.gear_ratio;
-    params.gear_ratio = old_ratio * top_radps / needed_radps;
+) -> Result<Option<(Vehicle, String)>> {
+    geared_for_speed(vehicle, cycle.max_speed_mps(), envelope)
+}
+
+/// [`geared_for`] a top speed [m/s] (several cycles' highest).
+pub fn geared_for_speed(
+    vehicle: &Vehicle,
+    max_speed_mps: f64,
+    envelope: &MotorEnvelope,
+) -> Result<Option<(Vehicle, String)>> {
+    let Some(ratio) = ratio_for(vehicle, max_speed_mps, envelope) else { return Ok(None) };
     let note = format!(
-        "gear ratio {old_ratio:.2} → {:.2} so that {:.0} rpm covers {:.1} km/h with a 5 % margin",
-        params.gear_ratio,
-        radps_to_rpm(top_radps),
-        cycle.max_speed_mps() * 3.6
+        "gear ratio {:.2} → {ratio:.2} so that {:.0} rpm covers {:.1} km/h with a 5 % margin",
+        vehicle.params().gear_ratio,
+        radps_to_rpm(envelope.max_speed_radps()),
+        max_speed_mps * 3.6
     );
-    let adapted = evld_sim::Vehicle::new(params).context("the bundled car with an adapted gear ratio")?;
+    let adapted = with_gear_ratio(vehicle, ratio).context("the car with an adapted gear ratio")?;
     Ok(Some((adapted, note)))
 }

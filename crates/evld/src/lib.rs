@@ -20,6 +20,7 @@ pub mod calibrate;
 mod error;
 pub mod export;
 pub mod gearing;
+pub mod scale;
 pub mod simulate;
 pub mod standin;
 pub mod text;

@@ -98,3 +98,39 @@ fn the_default_simulation_is_the_thesis_setup_and_a_given_cycle_is_the_file() {
     let e = Losses::parse("300,0.35").unwrap_err();
     assert!(e.to_string().contains("four numbers"), "{e}");
 }
+
+/// Scaling keeps the efficiency at corresponding points, to 1e-12, for every family (poly3's
+/// normalised terms and two regions among them); the copper terms alone follow the winding.
+#[test]
+fn a_scaled_model_keeps_the_efficiency_at_corresponding_points() {
+    let map = data("data/motors/public/advisor_mc_pm25_grid.csv");
+    let envelope = data("data/motors/public/advisor_mc_pm25_envelope.csv");
+    for (family, regions) in
+        [("thesis", RegionCount::Two), ("poly3", RegionCount::One), ("polito", RegionCount::Two)]
+    {
+        let settings = quiet()
+            .envelope(envelope.clone())
+            .regions(regions)
+            .model(ModelChoice::from_name(family).unwrap());
+        let done = calibrate(&MapInput::file(&map), &settings).unwrap();
+        let text = String::from_utf8(done.fit_json().unwrap()).unwrap();
+        let model = evld::io::parse_fit_file(&text, Path::new("fit.json")).unwrap().model;
+        let (s_t, s_w) = (1.3, 0.7);
+        let (a, b) = (model.losses("a").unwrap(), model.scaled(s_t, s_w).losses("b").unwrap());
+        let mut worst: f64 = 0.0;
+        for i in 1..=20 {
+            for j in -10..=10 {
+                let (t, w) = (f64::from(j) * 9.0, f64::from(i) * 30.0);
+                if j == 0 {
+                    continue;
+                }
+                let eta = |l: &evld::fit::FittedLosses, t: f64, w: f64| {
+                    evld::sim::motor_efficiency_frac(t * w, l.loss_w(t, w)).unwrap()
+                };
+                let (e, e_scaled) = (eta(&a, t, w), eta(&b, s_t * t, s_w * w));
+                worst = worst.max((e - e_scaled).abs());
+            }
+        }
+        assert!(worst <= 1e-12, "{family}: {worst:e}");
+    }
+}

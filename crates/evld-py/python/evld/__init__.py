@@ -211,7 +211,7 @@ def calibrate(
     ``base_speed_rpm``, ``continuity``, ``shape``, ``solver``, ``iron_exponent``,
     ``fit_iron_exponent``, ``fit_base_speed``, ``folds``, ``terms``, ``cycle``, ``vehicle``,
     ``sheet``, ``columns``, ``units``, ``duplicates``, ``envelope_tolerance_pct``,
-    ``keep_off_envelope``, ``grid_step_rpm``, ``grid_step_nm``. ``report=False`` skips the
+    ``keep_off_envelope``, ``grid_step_rpm``, ``grid_step_nm``, ``map_winding_temp_c``. ``report=False`` skips the
     report's content and its cycle check (:meth:`Calibration.report` then writes none).
     """
     settings = _options(model=model, regions=regions, weights=weights, quadrants=quadrants, report=report, **options)
@@ -320,7 +320,9 @@ def simulate(
     or ``(time_s, speed_kmh)`` arrays. ``motor``/``envelope``: a motor map and its envelope.
     ``losses``: a :class:`Calibration`, a fit.json path, ``"map"``, or (P_base, K_T, K_I, K_W).
     Other keywords are the CLI's flags: ``thesis``, ``feed_forward``, ``gains``,
-    ``on_trace_miss``, ``on_missing_quadrant``, ``efficiency_from``.
+    ``on_trace_miss``, ``on_missing_quadrant``, ``efficiency_from``, ``gear_ratio`` (``"auto"``
+    or a number), ``winding_temp_c``. With a :class:`Calibration` and no ``motor``, the
+    envelope is the one its fit.json records.
     """
     settings = _options(model=model, report=report, motor=motor, envelope=envelope, **options)
     cycle_arrays = vehicle_toml = fit_json = None

@@ -181,7 +181,10 @@ impl<'a> FitJson<'a> {
         Self {
             schema_version: FIT_SCHEMA_VERSION,
             evld_version: env!("CARGO_PKG_VERSION"),
-            model: FitModel::of(fit, &run.envelope, &run.loss_map.points),
+            model: FitModel {
+                map_winding_temp_c: run.given.map_winding_temp_c,
+                ..FitModel::of(fit, &run.envelope, &run.loss_map.points)
+            },
             input: Input { path: run.map_path.display().to_string(), sha256 },
             settings: Settings {
                 model: if run.model == ModelChoice::Auto {

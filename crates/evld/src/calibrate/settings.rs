@@ -161,6 +161,9 @@ pub struct CalibrateSettings {
     pub folds: Option<usize>,
     /// Build the report (and run its cycle check).
     pub report: bool,
+    /// The winding temperature the map was measured at [°C], recorded in fit.json for
+    /// `simulate --winding-temp-c`.
+    pub map_winding_temp_c: Option<f64>,
 }
 
 impl Default for CalibrateSettings {
@@ -188,6 +191,7 @@ impl Default for CalibrateSettings {
             solver: Solver::Auto,
             folds: None,
             report: true,
+            map_winding_temp_c: None,
         }
     }
 }
@@ -268,6 +272,11 @@ impl CalibrateSettings {
         }
         if self.fit_iron_exponent && self.fit_base_speed {
             refuse!("--fit-iron-exponent and --fit-base-speed search one parameter at a time: give one");
+        }
+        if let Some(t) = self.map_winding_temp_c
+            && !(t.is_finite() && t > -273.15)
+        {
+            refuse!("--map-winding-temp-c {t}: must be a finite temperature above −273.15 °C");
         }
         if let Some(k) = self.folds
             && k < 2

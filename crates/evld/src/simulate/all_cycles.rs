@@ -10,7 +10,7 @@ use evld_io::units::{frac_to_pct, j_to_wh};
 use evld_sim::{Summary, TraceCheck, TraceMiss, TraceTolerances};
 
 /// consumption.csv's columns.
-pub const CONSUMPTION_COLUMNS: [&str; 10] = [
+pub const CONSUMPTION_COLUMNS: [&str; 11] = [
     "cycle",
     "distance_km",
     "battery_energy_wh",
@@ -21,6 +21,7 @@ pub const CONSUMPTION_COLUMNS: [&str; 10] = [
     "final_soc_pct",
     "range_km",
     "trace_misses",
+    "not_run",
 ];
 
 /// One cycle's consumption.
@@ -48,9 +49,14 @@ pub struct Consumption {
     pub trace_misses: Vec<&'static str>,
 }
 
-/// Every bundled cycle with the vehicle and motor of `settings` (its cycle is ignored), and
-/// the pack's capacity [kWh].
-pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<Consumption>, f64)> {
+/// One bundled cycle's outcome: its consumption, or why it could not be run.
+pub type CycleOutcome = (String, std::result::Result<Consumption, String>);
+
+/// Every bundled cycle with the vehicle and motor of `settings` (its cycle is ignored;
+/// `--gear-ratio auto` gears the car for WLTC class 3b, the fastest), and the pack's
+/// capacity [kWh]. A cycle the motor cannot drive is listed with the reason; an error only
+/// when none could be run.
+pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<CycleOutcome>, f64)> {
     // Vehicle, motor and map losses are read once; only the cycle changes.
     let mut first = settings.clone();
     first.cycle = Some(bundled(BUNDLED_CYCLES[0]));
@@ -62,8 +68,15 @@ pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<Consump
     for relative in BUNDLED_CYCLES {
         inputs.cycle_path = bundled(relative);
         inputs.cycle = read_cycle(&inputs.cycle_path).context("reading the driving cycle")?;
-        let trace = evld_sim::simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
-            .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
+        let trace = match evld_sim::simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
+        {
+            Ok(trace) => trace,
+            Err(e) => {
+                let why = crate::Error::from(e).context_of(super::simulating(&inputs)).chain_text();
+                rows.push((inputs.cycle.name().to_owned(), Err(why)));
+                continue;
+            }
+        };
         let s = Summary::of(&trace);
         let trace_misses = TraceCheck::of(&trace, TraceTolerances::default())
             .misses()
@@ -81,29 +94,47 @@ pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<Consump
             .map(|(_, dt)| dt)
             // From +0 (an empty f64 sum is −0, printed "-0").
             .fold(0.0, |total, dt| total + dt);
-        rows.push(Consumption {
-            cycle: inputs.cycle.name().to_owned(),
-            distance_km,
-            battery_energy_wh: j_to_wh(s.battery_energy_j),
-            consumption_wh_per_km: j_to_wh(s.consumption_j_per_m) * 1000.0,
-            map_consumption_wh_per_km: map_energy_j(losses.as_ref(), &trace)
-                .map(|j| j_to_wh(j) / distance_km),
-            regenerated_energy_wh: j_to_wh(s.regenerated_energy_j),
-            time_at_limit_s,
-            final_soc_pct: frac_to_pct(s.final_soc_frac),
-            range_km: s.range_m.map(|r| r / 1000.0),
-            trace_misses,
-        });
+        rows.push((
+            inputs.cycle.name().to_owned(),
+            Ok(Consumption {
+                cycle: inputs.cycle.name().to_owned(),
+                distance_km,
+                battery_energy_wh: j_to_wh(s.battery_energy_j),
+                consumption_wh_per_km: j_to_wh(s.consumption_j_per_m) * 1000.0,
+                map_consumption_wh_per_km: map_energy_j(losses.as_ref(), &trace)
+                    .map(|j| j_to_wh(j) / distance_km),
+                regenerated_energy_wh: j_to_wh(s.regenerated_energy_j),
+                time_at_limit_s,
+                final_soc_pct: frac_to_pct(s.final_soc_frac),
+                range_km: s.range_m.map(|r| r / 1000.0),
+                trace_misses,
+            }),
+        ));
+    }
+    if rows.iter().all(|(_, r)| r.is_err()) {
+        let reasons: Vec<String> =
+            rows.iter().filter_map(|(c, r)| r.as_ref().err().map(|e| format!("{c}: {e}"))).collect();
+        crate::error::refuse!("no bundled cycle could be run:\n  {}", reasons.join("\n  "));
     }
     Ok((inputs, rows, capacity_kwh))
 }
 
 /// consumption.csv's bytes (the csv crate: names quoted where they need it).
-pub fn consumption_csv(rows: &[Consumption]) -> Result<Vec<u8>> {
+pub fn consumption_csv(rows: &[CycleOutcome]) -> Result<Vec<u8>> {
     let mut csv = csv::Writer::from_writer(Vec::new());
     csv.write_record(CONSUMPTION_COLUMNS).map_err(crate::error::csv_error)?;
     let opt = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.4}"));
-    for r in rows {
+    for (cycle, outcome) in rows {
+        let r = match outcome {
+            Ok(r) => r,
+            Err(why) => {
+                let mut record = vec![cycle.clone()];
+                record.extend(std::iter::repeat_n(String::new(), CONSUMPTION_COLUMNS.len() - 2));
+                record.push(why.replace('\n', " "));
+                csv.write_record(&record).map_err(crate::error::csv_error)?;
+                continue;
+            }
+        };
         csv.write_record([
             r.cycle.clone(),
             format!("{:.6}", r.distance_km),
@@ -115,6 +146,7 @@ pub fn consumption_csv(rows: &[Consumption]) -> Result<Vec<u8>> {
             format!("{:.4}", r.final_soc_pct),
             opt(r.range_km),
             r.trace_misses.join(";"),
+            String::new(),
         ])
         .map_err(crate::error::csv_error)?;
     }

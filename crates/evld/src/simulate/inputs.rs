@@ -1,12 +1,12 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
-use super::settings::{Gains, Losses, MissingQuadrant, SimulateSettings};
+use super::settings::{Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings};
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use crate::error::{Context, Result, refuse};
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::InterpolatedLosses;
-use evld_io::{parse_fit_json, read_cycle, read_envelope, read_fit_json, read_motor_map, read_vehicle};
+use evld_io::{parse_fit_json, read_cycle, read_envelope, read_motor_map, read_vehicle};
 use evld_sim::{
     DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, MotorLosses,
     SimSettings, TuneSettings, Vehicle, driver_gains, tune_pid,
@@ -44,6 +44,23 @@ pub struct SimInputs {
     pub warnings: Vec<Warning>,
     /// The quadrant whose losses are the other's mirror image (a one-quadrant fit.json).
     pub mirrored_quadrant: Option<&'static str>,
+    /// The winding temperature of the run and its map's [°C], and the copper terms' factor.
+    pub winding: Option<Winding>,
+    /// Whether the settings set the gear ratio (`--gear-ratio`).
+    pub gear_ratio_set: bool,
+}
+
+/// The winding temperature of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Winding {
+    /// The run's [°C].
+    pub temp_c: f64,
+    /// The map's, as fit.json records it [°C].
+    pub map_temp_c: f64,
+    /// The winding resistance ratio the copper terms are multiplied by.
+    pub resistance_ratio: f64,
+    /// α [1/K].
+    pub alpha_per_k: f64,
 }
 
 /// What reading the losses found beyond the losses themselves.
@@ -51,6 +68,7 @@ pub struct SimInputs {
 struct LossNotes {
     warnings: Vec<Warning>,
     mirrored_quadrant: Option<&'static str>,
+    winding: Option<Winding>,
 }
 
 impl SimInputs {
@@ -70,11 +88,50 @@ impl SimInputs {
             let vehicle = read_vehicle(&path).context("reading the vehicle")?;
             (path, vehicle)
         };
-        let motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
+        let mut motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
         let mut notes = LossNotes::default();
-        let (envelope, envelope_source) =
-            load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
-        let (losses, losses_source) = motor_losses(args, &motor_path, &mut notes)?;
+        let fit = fit_text(&args.losses)?;
+        let (envelope, envelope_source) = match (&fit, &args.motor, &args.envelope) {
+            // A fit.json records its motor's envelope: without --motor or --envelope, that one.
+            (Some((text, name)), None, None) if evld_io::parse_fit_file(text, name).is_ok() => {
+                let file = evld_io::parse_fit_file(text, name).context("reading the fitted loss model")?;
+                let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
+                motor_path = PathBuf::from(&file.input_path);
+                (envelope, format!("recorded in {} (fitted to {})", name.display(), file.input_path))
+            }
+            // A fit.json of before schema version 1 records no envelope (the losses' reader
+            // says what else is wrong with it): the stand-in's, said so.
+            (Some((_, name)), None, None) => {
+                notes.warnings.push(Warning::new(
+                    WarningKind::Fallback,
+                    format!(
+                        "{} records no envelope (written before fit.json schema version 1): the stand-in's is used; give --motor or --envelope",
+                        name.display()
+                    ),
+                ));
+                load_envelope(&motor_path, None, &mut notes.warnings)?
+            }
+            _ => load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?,
+        };
+        let alpha_per_k =
+            vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_io::COPPER_TEMP_COEFFICIENT_PER_K);
+        let (losses, losses_source) = motor_losses(args, fit.as_ref(), &motor_path, alpha_per_k, &mut notes)?;
+        let vehicle = match args.gear_ratio {
+            None => vehicle,
+            Some(GearRatio::Given(ratio)) => crate::gearing::with_gear_ratio(&vehicle, ratio)?,
+            Some(GearRatio::Auto) => {
+                if let Some((geared, note)) = crate::gearing::geared_for(&vehicle, &cycle, &envelope)? {
+                    notes.warnings.push(Warning::note(format!("--gear-ratio auto: {note}")));
+                    geared
+                } else {
+                    notes.warnings.push(Warning::note(format!(
+                        "--gear-ratio auto: the vehicle's own ratio {:.2} covers the cycle's top speed with a 5 % margin",
+                        vehicle.params().gear_ratio
+                    )));
+                    vehicle
+                }
+            }
+        };
         let settings = args.sim();
         let motor = Motor { envelope, losses };
         let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
@@ -99,6 +156,8 @@ impl SimInputs {
             losses_source,
             warnings: notes.warnings,
             mirrored_quadrant: notes.mirrored_quadrant,
+            winding: notes.winding,
+            gear_ratio_set: args.gear_ratio.is_some(),
         })
     }
 
@@ -109,6 +168,7 @@ impl SimInputs {
             GainSource::VehicleFile => "the vehicle file's gains",
             GainSource::Default if self.settings.mode == Mode::Thesis => "the printed thesis program's gains",
             GainSource::Default => "evld's default driver for this car and motor",
+            GainSource::Tuned => "gains tuned on this cycle (--gains tune)",
         };
         let unit = match self.settings.driver {
             DriverModel::Pedal => "%",
@@ -138,7 +198,7 @@ fn tuned(
         result.start_score.rms_error_mps, result.tuned_score.rms_error_mps, result.iterations
     )));
     let vehicle = vehicle.with_gains(sim.driver, result.tuned).context("the tuned gains")?;
-    Ok((vehicle, DriverGains { gains: result.tuned, source: GainSource::VehicleFile, ..start }))
+    Ok((vehicle, DriverGains { gains: result.tuned, source: GainSource::Tuned, ..start }))
 }
 
 /// Whether the run is the thesis's setup (the bundled car, the stand-in motor with the
@@ -208,9 +268,16 @@ pub fn load_envelope(
 /// `--motor` map's own (the thesis's model without `--motor`), and which source that is.
 fn motor_losses(
     args: &SimulateSettings,
+    fit: Option<&(String, PathBuf)>,
     motor_path: &Path,
+    alpha_per_k: f64,
     notes: &mut LossNotes,
 ) -> Result<(MotorLosses, &'static str)> {
+    if args.winding_temp_c.is_some() && fit.is_none() {
+        refuse!(
+            "--winding-temp-c needs a fitted model whose fit.json records its map's winding temperature: give --losses FIT.json from `calibrate --map-winding-temp-c θ_map`"
+        );
+    }
     let losses = match (&args.losses, &args.motor) {
         (Losses::Default, Some(_)) => &Losses::Map,
         (Losses::Default, None) => return Ok((LossModel::THESIS.into(), "coefficients")),
@@ -233,12 +300,34 @@ fn motor_losses(
             ));
         }
         Losses::Coefficients(model) => return Ok(((*model).into(), "coefficients")),
-        Losses::FitFile(path) => (
-            read_fit_json(path).context("reading the fitted loss model (--losses)")?,
-            path.display().to_string(),
-        ),
-        Losses::FitJson { text, name } => {
-            (parse_fit_json(text, Path::new(name)).context("reading the fitted loss model")?, name.clone())
+        Losses::FitFile(_) | Losses::FitJson { .. } => {
+            let Some((text, name)) = fit else { refuse!("the fitted loss model was not read") };
+            let context = if matches!(losses, Losses::FitFile(_)) {
+                "reading the fitted loss model (--losses)"
+            } else {
+                "reading the fitted loss model"
+            };
+            let fitted = match args.winding_temp_c {
+                None => parse_fit_json(text, name).context(context)?,
+                Some(temp_c) => {
+                    let file = evld_io::parse_fit_file(text, name).context(context)?;
+                    let (model, resistance_ratio) =
+                        file.model.at_winding_temp(temp_c, alpha_per_k).map_err(crate::Error::Invalid)?;
+                    let map_temp_c = file.model.map_winding_temp_c.unwrap_or(f64::NAN);
+                    notes.winding = Some(Winding { temp_c, map_temp_c, resistance_ratio, alpha_per_k });
+                    let label = format!(
+                        "{}: {}, {} region{}, copper terms at {temp_c} °C (× {resistance_ratio:.4} from the map's {map_temp_c} °C)",
+                        crate::text::file_name(name),
+                        model.family,
+                        model.regions.len(),
+                        if model.regions.len() == 1 { "" } else { "s" }
+                    );
+                    model
+                        .losses(label)
+                        .map_err(|e| crate::Error::Invalid(format!("{}: `model`: {e}", name.display())))?
+                }
+            };
+            (fitted, name.display().to_string())
         }
     };
     let measured = fitted.measured();
@@ -261,4 +350,18 @@ fn motor_losses(
         notes.mirrored_quadrant = Some(other);
     }
     Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"))
+}
+
+/// The text of the fit.json the losses name, and its name for messages.
+fn fit_text(losses: &Losses) -> Result<Option<(String, PathBuf)>> {
+    Ok(match losses {
+        Losses::FitFile(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|source| evld_io::IoError::Open { path: path.clone(), source })
+                .context("reading the fitted loss model (--losses)")?;
+            Some((text, path.clone()))
+        }
+        Losses::FitJson { text, name } => Some((text.clone(), PathBuf::from(name))),
+        _ => None,
+    })
 }

@@ -8,10 +8,11 @@ mod settings;
 pub mod summary;
 mod verdict;
 
-pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, all_cycles, consumption_csv};
+pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, CycleOutcome, all_cycles, consumption_csv};
 pub use inputs::{SimInputs, load_envelope};
 pub use settings::{
-    EfficiencySource, Gains, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy, loss_model,
+    EfficiencySource, Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy,
+    loss_model,
 };
 
 use crate::error::{Context, Result, refuse};
@@ -53,7 +54,7 @@ impl SimRun {
     /// Run the simulation of `inputs` (the trace policy is not applied: [`SimRun::enforce`]).
     pub fn new(inputs: SimInputs, settings: &SimulateSettings) -> Result<Self> {
         let trace = evld_sim::simulate(&inputs.vehicle, &inputs.motor, &inputs.cycle, &inputs.settings)
-            .with_context(|| format!("simulating {}", inputs.cycle_path.display()))?;
+            .with_context(|| simulating(&inputs))?;
         let summary = Summary::of(&trace);
         let check = TraceCheck::of(&trace, TraceTolerances::default());
         let coverage = trace.loss_coverage(&inputs.motor.losses);
@@ -127,6 +128,22 @@ impl SimRun {
         }
         Ok(set)
     }
+}
+
+/// The context of a failed run: the cycle, and the gear ratio that would let the motor's top
+/// speed cover it when it cannot.
+pub(crate) fn simulating(inputs: &SimInputs) -> String {
+    let cycle = inputs.cycle_path.display();
+    let top_mps = inputs.cycle.max_speed_mps();
+    if inputs.vehicle.tau_per_m() * top_mps > inputs.motor.envelope.max_speed_radps()
+        && let Some(ratio) = crate::gearing::ratio_for(&inputs.vehicle, top_mps, &inputs.motor.envelope)
+    {
+        return format!(
+            "simulating {cycle}: the motor's top speed cannot reach the cycle's; --gear-ratio auto gears the car to {ratio:.2} (5 % margin; the vehicle's is {:.2}), or give a motor with a higher top speed",
+            inputs.vehicle.params().gear_ratio
+        );
+    }
+    format!("simulating {cycle}")
 }
 
 /// "the run misses the cycle's trace: …" when it does.

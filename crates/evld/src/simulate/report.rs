@@ -77,6 +77,15 @@ pub(crate) fn report(
     ] {
         header.row(vec![k.to_owned(), v]);
     }
+    if let Some(w) = inputs.winding {
+        header.row(vec![
+            "winding temperature".to_owned(),
+            format!(
+                "{} °C; the map's {} °C: copper terms × {:.4}",
+                w.temp_c, w.map_temp_c, w.resistance_ratio
+            ),
+        ]);
+    }
     let title = if inputs.thesis_setup { "Summary beside the thesis's Table 5" } else { "Summary" };
     let mut table = Table::new(title, summary_columns(inputs.thesis_setup));
     for row in

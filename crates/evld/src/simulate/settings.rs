@@ -89,6 +89,30 @@ pub enum TraceMissPolicy {
     Ignore,
 }
 
+/// The gear ratio of the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GearRatio {
+    /// The one that lets the motor's top speed cover the cycle's with a 5 % margin (the
+    /// vehicle's own when it does).
+    Auto,
+    /// This ratio, in place of the vehicle file's.
+    Given(f64),
+}
+
+impl GearRatio {
+    /// The CLI's `--gear-ratio` value: `auto` or a number above 0.
+    pub fn parse(spec: &str) -> Result<Self> {
+        let spec = spec.trim();
+        if spec.eq_ignore_ascii_case("auto") {
+            return Ok(Self::Auto);
+        }
+        match spec.parse::<f64>() {
+            Ok(r) if r.is_finite() && r > 0.0 => Ok(Self::Given(r)),
+            _ => refuse!("--gear-ratio {spec}: `auto` or a finite ratio above 0"),
+        }
+    }
+}
+
 /// Where the energy with the map's own losses comes from, besides the loss model's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum EfficiencySource {
@@ -130,6 +154,10 @@ pub struct SimulateSettings {
     pub on_trace_miss: TraceMissPolicy,
     /// The energy with the map's own losses too.
     pub efficiency_from: EfficiencySource,
+    /// The gear ratio; `None`: the vehicle's.
+    pub gear_ratio: Option<GearRatio>,
+    /// The winding temperature [°C]: the fit's copper terms scaled from its map's.
+    pub winding_temp_c: Option<f64>,
     /// Build the report.
     pub report: bool,
 }
@@ -151,6 +179,8 @@ impl Default for SimulateSettings {
             gains: Gains::default(),
             on_trace_miss: TraceMissPolicy::default(),
             efficiency_from: EfficiencySource::default(),
+            gear_ratio: None,
+            winding_temp_c: None,
             report: true,
         }
     }

@@ -195,6 +195,12 @@ struct RunSettings<'a> {
     motor: String,
     envelope: &'a str,
     losses: Losses,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gear_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    winding_temp_c: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    map_winding_temp_c: Option<f64>,
 }
 
 /// The losses: the thesis family's coefficients, or the fitted model or map used.
@@ -241,6 +247,9 @@ impl<'a> SummaryJson<'a> {
                     }
                     None => Losses::Function { source: inputs.losses_source, description: l.describe() },
                 },
+                gear_ratio: inputs.gear_ratio_set.then(|| inputs.vehicle.params().gear_ratio),
+                winding_temp_c: inputs.winding.map(|w| w.temp_c),
+                map_winding_temp_c: inputs.winding.map(|w| w.map_temp_c),
             },
             battery_energy_map_wh: battery_energy_map_j.map(j_to_wh),
             trace_check: TraceCheckJson {
@@ -261,6 +270,7 @@ impl<'a> SummaryJson<'a> {
                 source: match inputs.gains.source {
                     GainSource::VehicleFile => "vehicle_file",
                     GainSource::Default => "default",
+                    GainSource::Tuned => "tuned",
                 },
                 kp: g.kp,
                 ki: g.ki,

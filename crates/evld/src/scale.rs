@@ -1,0 +1,127 @@
+//! `scale`: a fitted motor scaled to another torque, speed or power, as ADVISOR's
+//! `mc_trq_scale`/`mc_spd_scale` do, with the efficiency kept at corresponding points
+//! ([`evld_io::FitModel::scaled`]). The result is a fit.json like calibrate's: the scaled
+//! model, and `scaled_from` naming the source fit and the factors; its statistics stay the
+//! source fit's, against the source map.
+
+use crate::error::{Context, Error, Result, refuse};
+use evld_io::{FitModel, OutputSet};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// What to scale by: factors, or targets that set them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ScaleTargets {
+    /// s_T: torques × s_T.
+    pub torque_factor: Option<f64>,
+    /// s_ω: speeds × s_ω.
+    pub speed_factor: Option<f64>,
+    /// The envelope's peak torque after scaling [N·m] (sets s_T).
+    pub peak_torque_nm: Option<f64>,
+    /// The envelope's top speed after scaling [rpm] (sets s_ω).
+    pub top_speed_rpm: Option<f64>,
+    /// The envelope's peak power after scaling [kW] (sets s_T·s_ω: the factor not given
+    /// otherwise follows; alone, it scales the torque).
+    pub peak_power_kw: Option<f64>,
+}
+
+/// A scaled fit.
+#[derive(Debug, Clone)]
+pub struct Scaled {
+    /// The scaled model.
+    pub model: FitModel,
+    /// s_T.
+    pub torque_factor: f64,
+    /// s_ω.
+    pub speed_factor: f64,
+    /// The whole fit.json: the source's with the scaled model and `scaled_from`.
+    pub fit_json: Value,
+}
+
+/// The factors (s_T, s_ω) `targets` set for `model`.
+pub fn factors(model: &FitModel, targets: &ScaleTargets) -> Result<(f64, f64)> {
+    let envelope = model.motor_envelope().context("the fitted model's envelope")?;
+    let positive = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
+        match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => refuse!("{name} {x}: must be a finite number above 0"),
+            other => Ok(other),
+        }
+    };
+    let mut s_t = positive("--torque-factor", targets.torque_factor)?;
+    let mut s_w = positive("--speed-factor", targets.speed_factor)?;
+    if let Some(t) = positive("--peak-torque-nm", targets.peak_torque_nm)? {
+        if s_t.is_some() {
+            refuse!("--peak-torque-nm and --torque-factor both set the torque factor: give one");
+        }
+        s_t = Some(t / envelope.peak_torque_nm());
+    }
+    if let Some(n) = positive("--top-speed-rpm", targets.top_speed_rpm)? {
+        if s_w.is_some() {
+            refuse!("--top-speed-rpm and --speed-factor both set the speed factor: give one");
+        }
+        s_w = Some(evld_io::units::rpm_to_radps(n) / envelope.max_speed_radps());
+    }
+    if let Some(kw) = positive("--peak-power-kw", targets.peak_power_kw)? {
+        let ratio = kw * 1000.0 / envelope.max_power_w();
+        match (s_t, s_w) {
+            (Some(_), Some(_)) => {
+                refuse!("--peak-power-kw with both a torque and a speed factor: give at most one of them")
+            }
+            (Some(t), None) => s_w = Some(ratio / t),
+            (None, Some(w)) => s_t = Some(ratio / w),
+            (None, None) => s_t = Some(ratio),
+        }
+    }
+    if s_t.is_none() && s_w.is_none() {
+        refuse!(
+            "nothing to scale by: give --torque-factor, --speed-factor, --peak-torque-nm, --top-speed-rpm or --peak-power-kw"
+        );
+    }
+    Ok((s_t.unwrap_or(1.0), s_w.unwrap_or(1.0)))
+}
+
+/// Scale the fit.json at `fit` by `targets`.
+pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
+    let text = std::fs::read_to_string(fit)
+        .map_err(|source| evld_io::IoError::Open { path: fit.to_owned(), source })
+        .context("reading the fitted model")?;
+    let file = evld_io::parse_fit_file(&text, fit).context("reading the fitted model")?;
+    let (torque_factor, speed_factor) = factors(&file.model, targets)?;
+    let model = file.model.scaled(torque_factor, speed_factor);
+    model.losses("scaled").map_err(|e| Error::Invalid(format!("the scaled model: {e}")))?;
+    let mut json: Value = serde_json::from_str(&text)?;
+    json["model"] = serde_json::to_value(&model)?;
+    let base_radps = model.base_speed_radps;
+    json["base_speed_radps"] = serde_json::to_value(base_radps)?;
+    json["base_speed_rpm"] = serde_json::to_value(base_radps.map(evld_io::units::radps_to_rpm))?;
+    json["scaled_from"] = serde_json::json!({
+        "fit": fit.display().to_string(),
+        "sha256": evld_io::sha256_hex_of(text.as_bytes()),
+        "torque_factor": torque_factor,
+        "speed_factor": speed_factor,
+        "note": "the model of the source fit scaled as L'(T, w) = s_T*s_w*L(T/s_T, w/s_w); `regions`, `diagnostics` and `caveats` are the source fit's, against its map",
+    });
+    Ok(Scaled { model, torque_factor, speed_factor, fit_json: json })
+}
+
+impl Scaled {
+    /// fit.json's bytes (pretty, keys sorted, a final newline).
+    pub fn fit_json_bytes(&self) -> Result<Vec<u8>> {
+        let mut bytes = serde_json::to_vec_pretty(&self.fit_json)?;
+        bytes.push(b'\n');
+        Ok(bytes)
+    }
+
+    /// The outputs under `out`: the scaled fit.json.
+    pub fn outputs(&self, out: &Path) -> Result<OutputSet<'static>> {
+        let mut set = OutputSet::new();
+        set.add(out.join("fit.json"), self.fit_json_bytes()?);
+        Ok(set)
+    }
+}
+
+/// The default output folder: beside the source fit, `scaled_T<s_T>_W<s_ω>`.
+pub fn default_out(fit: &Path, torque_factor: f64, speed_factor: f64) -> PathBuf {
+    let parent = fit.parent().unwrap_or_else(|| Path::new("."));
+    parent.join(format!("scaled_t{torque_factor:.3}_w{speed_factor:.3}"))
+}

@@ -1,0 +1,235 @@
+//! Design work with a fitted motor, end to end: scale it, heat it, gear it for the car,
+//! and run the cycles it can.
+
+mod common;
+
+use common::{assert_fails_with, data, evld, stderr, stdout};
+use serde_json::Value;
+use std::path::Path;
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn arg(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Calibrate the stand-in into `dir/fit` (no report) and return its fit.json.
+fn standin_fit(dir: &Path, extra: &[&str]) -> std::path::PathBuf {
+    let out = dir.join("fit");
+    let mut args = vec!["calibrate", "--no-report", "--out"];
+    let out_text = arg(&out);
+    args.push(&out_text);
+    args.extend_from_slice(extra);
+    let o = evld(dir, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    out.join("fit.json")
+}
+
+/// `evld scale` transforms the thesis family by the closed form c·s_T^(1−a)·s_ω^(1−b), scales
+/// the envelope alike, and the scaled motor exports and simulates.
+#[test]
+fn a_scaled_motor_follows_the_closed_form_and_simulates() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = standin_fit(dir.path(), &[]);
+    let out = dir.path().join("scaled");
+    let o = evld(
+        dir.path(),
+        &["scale", &arg(&fit), "--torque-factor", "1.3", "--speed-factor", "0.8", "--out", &arg(&out)],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("torque × 1.300000, speed × 0.800000"), "{}", stdout(&o));
+    let (source, scaled) = (json(&fit), json(&out.join("fit.json")));
+    let (s_t, s_w): (f64, f64) = (1.3, 0.8);
+    let c = |v: &Value, name: &str| v["model"]["regions"][0]["coefficients"][name].as_f64().unwrap();
+    for (name, a, b) in [("p_base_w", 0.0, 0.0), ("k_t", 2.0, 0.0), ("k_i", 0.0, 1.0), ("k_w", 0.0, 3.0)] {
+        let expected = c(&source, name) * s_t.powf(1.0 - a) * s_w.powf(1.0 - b);
+        assert!((c(&scaled, name) - expected).abs() <= 1e-14 * expected.abs(), "{name}");
+    }
+    let peak = |v: &Value| v["model"]["envelope"]["max_torque_nm"][0].as_f64().unwrap();
+    let top = |v: &Value| {
+        v["model"]["envelope"]["speed_radps"].as_array().unwrap().last().unwrap().as_f64().unwrap()
+    };
+    assert!((peak(&scaled) - 1.3 * peak(&source)).abs() < 1e-9);
+    assert!((top(&scaled) - 0.8 * top(&source)).abs() < 1e-9);
+    assert_eq!(scaled["scaled_from"]["torque_factor"].as_f64(), Some(1.3));
+    assert!(scaled["scaled_from"]["fit"].as_str().unwrap().ends_with("fit.json"));
+    // Targets set the factors: the peak torque and the top speed asked for.
+    let o = evld(
+        dir.path(),
+        &[
+            "scale",
+            &arg(&fit),
+            "--peak-torque-nm",
+            "100",
+            "--top-speed-rpm",
+            "9000",
+            "--out",
+            &arg(&dir.path().join("t")),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = json(&dir.path().join("t/fit.json"));
+    assert!((peak(&t) - 100.0).abs() < 1e-9 && (top(&t) * 30.0 / std::f64::consts::PI - 9000.0).abs() < 1e-6);
+    // Exported and simulated.
+    let o = evld(dir.path(), &["export", &arg(&out.join("fit.json")), "--to", "matlab"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--losses",
+            &arg(&out.join("fit.json")),
+            "--gear-ratio",
+            "auto",
+            "--no-report",
+            "--out",
+            &arg(&dir.path().join("sim")),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("envelope: recorded in"), "{}", stdout(&o));
+    assert!(stderr(&o).contains("--gear-ratio auto: gear ratio 8.67 →"), "{}", stderr(&o));
+    // Refused: nothing to scale by, a factor given twice, a factor at or below 0.
+    for (args, needle) in [
+        (vec![], "nothing to scale by"),
+        (vec!["--torque-factor", "1.2", "--peak-torque-nm", "90"], "give one"),
+        (vec!["--speed-factor", "0"], "--speed-factor 0: must be a finite number above 0"),
+    ] {
+        let mut all = vec!["scale", fit.to_str().unwrap()];
+        all.extend(args);
+        assert_fails_with(&evld(dir.path(), &all), &[needle]);
+    }
+}
+
+/// The copper terms scale by (1 + α(θ − 20))/(1 + α(θ_map − 20)); without a recorded map
+/// temperature the flag is refused, saying what to give.
+#[test]
+fn the_winding_temperature_scales_the_copper_loss_by_the_resistance_ratio() {
+    let dir = tempfile::tempdir().unwrap();
+    let hot = dir.path().join("hot");
+    let fit = standin_fit(dir.path(), &["--map-winding-temp-c", "25"]);
+    assert_eq!(json(&fit)["model"]["map_winding_temp_c"].as_f64(), Some(25.0));
+    let o = evld(
+        dir.path(),
+        &["simulate", "--losses", &arg(&fit), "--winding-temp-c", "120", "--no-report", "--out", &arg(&hot)],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ratio = (1.0 + 0.00393 * 100.0) / (1.0 + 0.00393 * 5.0);
+    assert!(stdout(&o).contains(&format!("copper terms × {ratio:.4}")), "{}", stdout(&o));
+    let summary = json(&hot.join("summary.json"));
+    assert_eq!(summary["settings"]["winding_temp_c"].as_f64(), Some(120.0));
+    assert_eq!(summary["settings"]["map_winding_temp_c"].as_f64(), Some(25.0));
+    // At the map's own temperature nothing changes; hotter, the copper loss grows by the ratio.
+    let cold = dir.path().join("cold");
+    let o = evld(
+        dir.path(),
+        &["simulate", "--losses", &arg(&fit), "--winding-temp-c", "25", "--no-report", "--out", &arg(&cold)],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let copper = |d: &Path| json(&d.join("summary.json"))["max_copper_loss_w"].as_f64().unwrap();
+    assert!(copper(&hot) > 1.2 * copper(&cold), "{} {}", copper(&hot), copper(&cold));
+    let plain_dir = dir.path().join("plain");
+    std::fs::create_dir_all(&plain_dir).unwrap();
+    let plain = standin_fit(&plain_dir, &[]);
+    assert_fails_with(
+        &evld(
+            dir.path(),
+            &[
+                "simulate",
+                "--losses",
+                &arg(&plain),
+                "--winding-temp-c",
+                "90",
+                "--out",
+                &arg(&dir.path().join("x")),
+            ],
+        ),
+        &["--map-winding-temp-c"],
+    );
+    assert_fails_with(
+        &evld(dir.path(), &["simulate", "--winding-temp-c", "90", "--out", &arg(&dir.path().join("y"))]),
+        &["--winding-temp-c needs a fitted model"],
+    );
+}
+
+/// Every public map drives the bundled car with `--gear-ratio auto`; without it the refusal
+/// names the ratio and the flag; `--cycle all` runs the cycles a small motor can.
+#[test]
+fn the_car_is_geared_for_each_public_motor_and_cycle_all_runs_what_it_can() {
+    let dir = tempfile::tempdir().unwrap();
+    let public = data("data/motors/public");
+    for name in ["ac25", "ac59", "pm100_uqm", "pm25", "pm32", "prius_jpn"] {
+        let map = public.join(format!("advisor_mc_{name}_grid.csv"));
+        let envelope = public.join(format!("advisor_mc_{name}_envelope.csv"));
+        let o = evld(
+            dir.path(),
+            &[
+                "simulate",
+                "--motor",
+                &arg(&map),
+                "--envelope",
+                &arg(&envelope),
+                "--gear-ratio",
+                "auto",
+                "--no-report",
+                "--out",
+                &arg(&dir.path().join(name)),
+            ],
+        );
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let summary = json(&dir.path().join(name).join("summary.json"));
+        assert!(summary["settings"]["gear_ratio"].as_f64().unwrap() < 8.67, "{name}");
+    }
+    let (map, envelope) =
+        (public.join("advisor_mc_ac59_grid.csv"), public.join("advisor_mc_ac59_envelope.csv"));
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--motor",
+            &arg(&map),
+            "--envelope",
+            &arg(&envelope),
+            "--out",
+            &arg(&dir.path().join("r")),
+        ],
+    );
+    assert_fails_with(&o, &["--gear-ratio auto gears the car to 6.14"]);
+    let all = dir.path().join("all");
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--cycle",
+            "all",
+            "--motor",
+            &arg(&map),
+            "--envelope",
+            &arg(&envelope),
+            "--out",
+            &arg(&all),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(all.join("consumption.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    let ran: Vec<&str> = rows.iter().filter(|r| r[10].is_empty()).map(|r| &r[0]).collect();
+    let not_run: Vec<&str> = rows.iter().filter(|r| !r[10].is_empty()).map(|r| &r[0]).collect();
+    assert_eq!(ran, ["udds", "hwfet"], "{csv}");
+    assert_eq!(not_run.len(), 4, "{csv}");
+    assert!(stderr(&o).contains("wltc_class3b not run:"), "{}", stderr(&o));
+}
+
+/// Tuned gains say so in summary.json.
+#[test]
+fn tuned_gains_are_called_tuned() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t");
+    let o = evld(dir.path(), &["simulate", "--gains", "tune", "--no-report", "--out", &arg(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&out.join("summary.json"))["driver"]["source"].as_str(), Some("tuned"));
+    assert!(stdout(&o).contains("driver: gains tuned on this cycle"), "{}", stdout(&o));
+}
