@@ -1,6 +1,6 @@
 //! `evld tune`, `evld export` and `evld standin`: the library's result, printed.
 
-use crate::args::{ExportArgs, ScaleArgs, StandinArgs, TuneArgs};
+use crate::args::{ExportArgs, ScaleArgs, StandinArgs, SweepArgs, TuneArgs};
 use crate::text_table::TextTable;
 use anyhow::Result;
 use evld::io::OutputSet;
@@ -101,4 +101,45 @@ pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {
     crate::say!("{}", t.render().trim_end());
     let out = args.out.clone().unwrap_or_else(|| evld::scale::default_out(&args.fit, s_t, s_w));
     write(scaled.outputs(&out)?)
+}
+
+pub(crate) fn sweep(args: &SweepArgs) -> Result<()> {
+    let (base, axes) = crate::settings::sweep(args)?;
+    let total: usize = axes.iter().map(|a| a.values.len()).product();
+    let progress = indicatif::ProgressBar::new(total as u64).with_message("simulating");
+    let (inputs, points) = evld::sweep::sweep(&base, &axes, &|| progress.inc(1))?;
+    progress.finish_and_clear();
+    crate::print_warnings(&inputs.warnings);
+    let ran = points.iter().filter(|p| p.outcome.is_ok()).count();
+    crate::say!("{} points on {} ({ran} run)", points.len(), inputs.cycle.name());
+    let mut ranked: Vec<&evld::sweep::SweepPoint> = points.iter().filter(|p| p.outcome.is_ok()).collect();
+    let wh =
+        |p: &evld::sweep::SweepPoint| p.outcome.as_ref().map_or(f64::INFINITY, |r| r.consumption_wh_per_km);
+    ranked.sort_by(|a, b| wh(a).total_cmp(&wh(b)));
+    let mut header: Vec<&str> = axes.iter().map(|a| a.variable.name()).collect();
+    header.extend(["Wh/km", "trace"]);
+    let mut t = TextTable::new(&header);
+    for p in ranked.iter().take(5) {
+        let mut row: Vec<String> = p.values.iter().map(|v| format!("{v}")).collect();
+        let misses = p.outcome.as_ref().map(|r| r.trace_misses.join(", ")).unwrap_or_default();
+        row.extend([format!("{:.2}", wh(p)), if misses.is_empty() { "followed".into() } else { misses }]);
+        t.row(row);
+    }
+    crate::say!("the lowest consumptions:\n{}", t.render().trim_end());
+    if let Some((best, followed)) = evld::sweep::best(&points) {
+        crate::say!(
+            "best{}: {} at {:.2} Wh/km",
+            if followed { " (followed the cycle)" } else { " (no point followed the cycle)" },
+            evld::sweep::describe(&axes, &best.values),
+            wh(best)
+        );
+    }
+    let set = if args.no_report {
+        let mut set = OutputSet::new();
+        set.add(args.out.join("sweep.csv"), evld::sweep::sweep_csv(&axes, &points)?);
+        set
+    } else {
+        evld::sweep::sweep_outputs(&inputs, &axes, &points, &args.out)?
+    };
+    write(set)
 }

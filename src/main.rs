@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         args::Command::Standin(a) => commands::standin(&a),
         args::Command::Export(a) => commands::export(&a),
         args::Command::Scale(a) => commands::scale(&a),
+        args::Command::Sweep(a) => commands::sweep(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

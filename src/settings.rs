@@ -185,3 +185,34 @@ pub fn scale(args: &crate::args::ScaleArgs) -> evld::scale::ScaleTargets {
         peak_power_kw: args.peak_power_kw,
     }
 }
+
+/// `evld sweep`'s arguments as the library's base run and axes.
+pub fn sweep(args: &crate::args::SweepArgs) -> evld::Result<(SimulateSettings, Vec<evld::sweep::SweepAxis>)> {
+    use evld::sweep::{SweepAxis, SweepVariable, parse_range};
+    let base = SimulateSettings {
+        model: driver(args.model),
+        cycle: args.cycle.clone(),
+        vehicle: args.vehicle.clone(),
+        motor: args.motor.clone(),
+        envelope: args.envelope.clone(),
+        losses: args.losses.as_deref().map_or(Ok(Losses::Default), Losses::parse)?,
+        feed_forward: match args.feed_forward {
+            FeedForwardArg::RoadLoad => evld::sim::FeedForward::RoadLoad,
+            FeedForwardArg::RoadLoadInertia => evld::sim::FeedForward::RoadLoadAndInertia,
+        },
+        report: false,
+        ..SimulateSettings::default()
+    };
+    let mut axes = Vec::new();
+    for (flag, spec, variable) in [
+        ("--gear-ratio", &args.gear_ratio, SweepVariable::GearRatio),
+        ("--mass-kg", &args.mass_kg, SweepVariable::MassKg),
+        ("--torque-factor", &args.torque_factor, SweepVariable::TorqueFactor),
+        ("--speed-factor", &args.speed_factor, SweepVariable::SpeedFactor),
+    ] {
+        if let Some(spec) = spec {
+            axes.push(SweepAxis { variable, values: parse_range(flag, spec)? });
+        }
+    }
+    Ok((base, axes))
+}

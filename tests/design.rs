@@ -233,3 +233,81 @@ fn tuned_gains_are_called_tuned() {
     assert_eq!(json(&out.join("summary.json"))["driver"]["source"].as_str(), Some("tuned"));
     assert!(stdout(&o).contains("driver: gains tuned on this cycle"), "{}", stdout(&o));
 }
+
+/// The sweep's points are the single runs `simulate` makes with the same inputs, to 1e-12:
+/// a gear ratio (`--gear-ratio R`), a mass (the vehicle file with that mass) and a torque
+/// factor (`evld scale`, then `simulate --losses` the scaled fit).
+#[test]
+fn a_sweeps_points_equal_single_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = standin_fit(dir.path(), &[]);
+    let out = dir.path().join("sweep");
+    let o = evld(
+        dir.path(),
+        &[
+            "sweep",
+            "--losses",
+            &arg(&fit),
+            "--gear-ratio",
+            "7:8:1",
+            "--mass-kg",
+            "600:800:200",
+            "--torque-factor",
+            "1:1.2:0.2",
+            "--out",
+            &arg(&out),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("8 points on wltc_class3b (8 run)"), "{}", stdout(&o));
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let rows: Vec<Vec<f64>> =
+        reader.records().map(|r| r.unwrap().iter().take(4).map(|c| c.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 8);
+    assert!(out.join("index.html").exists() && out.join("sweep.png").exists());
+    let car = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    for (k, row) in [0, 3, 6].into_iter().map(|k| (k, &rows[k])) {
+        let (ratio, mass, factor, swept) = (row[0], row[1], row[2], row[3]);
+        let vehicle = dir.path().join(format!("car{k}.toml"));
+        std::fs::write(&vehicle, car.replace("vehicle_kg = 700.0", &format!("vehicle_kg = {mass:?}")))
+            .unwrap();
+        let scaled = dir.path().join(format!("scaled{k}"));
+        let o = evld(
+            dir.path(),
+            &["scale", &arg(&fit), "--torque-factor", &factor.to_string(), "--out", &arg(&scaled)],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let single = dir.path().join(format!("single{k}"));
+        let o = evld(
+            dir.path(),
+            &[
+                "simulate",
+                "--losses",
+                &arg(&scaled.join("fit.json")),
+                "--vehicle",
+                &arg(&vehicle),
+                "--gear-ratio",
+                &ratio.to_string(),
+                "--no-report",
+                "--out",
+                &arg(&single),
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let one = json(&single.join("summary.json"))["consumption_wh_per_km"].as_f64().unwrap();
+        assert!((one - swept).abs() <= 1e-12 * one, "point {k}: {swept} against {one}");
+    }
+    assert_fails_with(
+        &evld(dir.path(), &["sweep", "--out", &arg(&dir.path().join("n"))]),
+        &["nothing to sweep"],
+    );
+    assert_fails_with(
+        &evld(dir.path(), &["sweep", "--torque-factor", "1:2:0.5", "--out", &arg(&dir.path().join("m"))]),
+        &["give --losses FIT.json"],
+    );
+    assert_fails_with(
+        &evld(dir.path(), &["sweep", "--gear-ratio", "9:6:1", "--out", &arg(&dir.path().join("o"))]),
+        &["STOP at or above START"],
+    );
+}

@@ -40,6 +40,9 @@ pub enum Command {
     /// Scale a fitted motor (fit.json) to another torque, speed or power, keeping its
     /// efficiency at corresponding points.
     Scale(ScaleArgs),
+    /// Sweep design variables (gear ratio, mass, the motor's torque and speed factors) over
+    /// a cycle, every point a simulation, in parallel.
+    Sweep(SweepArgs),
 }
 
 /// `evld tune`.
@@ -291,6 +294,50 @@ pub struct ScaleArgs {
     /// Output folder [default: beside FIT.json, scaled_t<s_T>_w<s_ω>/].
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// `evld sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Gear ratios START:STOP:STEP (or one value).
+    #[arg(long)]
+    pub gear_ratio: Option<String>,
+    /// Vehicle masses without payload [kg], START:STOP:STEP (the road load follows).
+    #[arg(long)]
+    pub mass_kg: Option<String>,
+    /// Torque factors of the fitted motor (--losses FIT.json), START:STOP:STEP.
+    #[arg(long)]
+    pub torque_factor: Option<String>,
+    /// Speed factors of the fitted motor, START:STOP:STEP.
+    #[arg(long)]
+    pub speed_factor: Option<String>,
+    /// EV model: 1 (pedal) or 2 (force).
+    #[arg(long, value_enum, default_value = "1")]
+    pub model: ModelArg,
+    /// Driving cycle [default: bundled WLTC class 3b].
+    #[arg(long)]
+    pub cycle: Option<PathBuf>,
+    /// Vehicle file [default: bundled thesis city car].
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Motor map [default: the fit's envelope with --losses FIT.json, else the stand-in].
+    #[arg(long)]
+    pub motor: Option<PathBuf>,
+    /// Torque envelope, overriding the motor file's.
+    #[arg(long)]
+    pub envelope: Option<PathBuf>,
+    /// Motor losses as `simulate --losses`: FIT.json, `map`, or P_BASE,K_T,K_I,K_W.
+    #[arg(long, allow_hyphen_values = true)]
+    pub losses: Option<String>,
+    /// The driver's feed-forward.
+    #[arg(long, value_enum, default_value = "road-load")]
+    pub feed_forward: FeedForwardArg,
+    /// Output folder for sweep.csv and the report.
+    #[arg(long, default_value = "reports/sweep")]
+    pub out: PathBuf,
+    /// Skip the HTML/PNG report.
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// `evld standin`.

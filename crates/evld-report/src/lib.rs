@@ -35,6 +35,7 @@ mod simulate_data;
 mod simulate_extra;
 mod style;
 mod summary;
+mod sweep;
 mod table;
 mod verdict;
 
@@ -46,6 +47,7 @@ pub use simulate::SimulateFigure;
 pub use simulate_data::{EnergyBudget, SimSeries, SimulateReport};
 pub use style::MIN_FONT_SIZE_PX;
 pub use summary::{SummaryBar, summary_report};
+pub use sweep::{SweepReport, sweep_report};
 pub use table::Table;
 pub use verdict::{Caveat, Verdict};
 

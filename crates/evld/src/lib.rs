@@ -23,6 +23,7 @@ pub mod gearing;
 pub mod scale;
 pub mod simulate;
 pub mod standin;
+pub mod sweep;
 pub mod text;
 pub mod tune;
 mod warning;
