@@ -105,11 +105,15 @@ pub fn simulate(args: &SimulateArgs) -> evld::Result<SimulateSettings> {
         model: driver(args.model),
         cycle: args.cycle.clone(),
         given_cycle: None,
-        vehicle: args.vehicle.clone(),
+        vehicle: args.vehicle.first().cloned(),
         given_vehicle: None,
-        motor: args.motor.clone(),
+        motor: args.motor.first().cloned(),
         envelope: args.envelope.clone(),
-        losses: args.losses.as_deref().map_or(Ok(Losses::Default), Losses::parse)?,
+        // Several fit.json files (one per motor) are paired by the batch (simulate::batch).
+        losses: match args.losses.as_slice() {
+            [one] => Losses::parse(one)?,
+            _ => Losses::Default,
+        },
         on_missing_quadrant: match args.on_missing_quadrant {
             MissingQuadrantArg::Mirror => MissingQuadrant::Mirror,
             MissingQuadrantArg::Error => MissingQuadrant::Error,

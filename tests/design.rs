@@ -311,3 +311,75 @@ fn a_sweeps_points_equal_single_runs() {
         &["STOP at or above START"],
     );
 }
+
+/// Many motors and cars in one call: every public map in the bundled car geared for it, and
+/// one motor's fit.json matched to it by the map it was fitted to, in two cars.
+#[test]
+fn many_motors_and_cars_run_in_one_call_with_a_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("all");
+    let public = data("data/motors/public");
+    let o = evld(
+        dir.path(),
+        &["simulate", "--motor", &arg(&public), "--gear-ratio", "auto", "--no-report", "--out", &arg(&out)],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    for name in ["ac25", "ac59", "pm100_uqm", "pm25", "pm32", "prius_jpn"] {
+        let row = rows.iter().find(|r| r[0] == *format!("advisor_mc_{name}_grid.csv")).expect(name);
+        assert!(row[8].is_empty(), "{name}: {}", &row[8]);
+        let wh_km: f64 = row[3].parse().unwrap();
+        assert!((100.0..200.0).contains(&wh_km), "{name}: {wh_km}");
+        assert!(out.join(format!("advisor_mc_{name}_grid")).join("summary.json").exists(), "{name}");
+    }
+    assert!(out.join("summary.html").exists() && out.join("runs.png").exists());
+    // A fit per motor, by name; two cars.
+    let (map, envelope) =
+        (public.join("advisor_mc_ac59_grid.csv"), public.join("advisor_mc_ac59_envelope.csv"));
+    let fit = dir.path().join("ac59");
+    let o = evld(
+        dir.path(),
+        &["calibrate", &arg(&map), "--envelope", &arg(&envelope), "--no-report", "--out", &arg(&fit)],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let car = data("data/vehicles/thesis_city_car.toml");
+    let heavy = dir.path().join("heavy.toml");
+    std::fs::write(
+        &heavy,
+        std::fs::read_to_string(&car).unwrap().replace("vehicle_kg = 700.0", "vehicle_kg = 1100.0"),
+    )
+    .unwrap();
+    let pm25 = public.join("advisor_mc_pm25_grid.csv");
+    let two = dir.path().join("two");
+    let o = evld(
+        dir.path(),
+        &[
+            "simulate",
+            "--motor",
+            &arg(&map),
+            &arg(&pm25),
+            "--envelope",
+            &arg(&envelope),
+            "--vehicle",
+            &arg(&car),
+            &arg(&heavy),
+            "--losses",
+            &arg(&fit.join("fit.json")),
+            "--gear-ratio",
+            "auto",
+            "--no-report",
+            "--out",
+            &arg(&two),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = |folder: &str| json(&two.join(folder).join("summary.json"));
+    let ac59 = summary("advisor_mc_ac59_grid_thesis_city_car");
+    assert_eq!(ac59["settings"]["losses"]["source"].as_str(), Some("fit.json"), "{ac59}");
+    assert_eq!(summary("advisor_mc_pm25_grid_heavy")["settings"]["losses"]["source"].as_str(), Some("map"));
+    let light = ac59["consumption_wh_per_km"].as_f64().unwrap();
+    let heavier = summary("advisor_mc_ac59_grid_heavy")["consumption_wh_per_km"].as_f64().unwrap();
+    assert!(heavier > light, "{heavier} against {light}");
+}

@@ -47,20 +47,23 @@ pub struct SimulateArgs {
     /// itself (`map`); with --cycle all both are shown.
     #[arg(long, value_enum, default_value = "model")]
     pub efficiency_from: EfficiencySourceArg,
-    /// Vehicle file (TOML) [default: bundled thesis city car].
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// Motor map; its `mechanical behaviour` sheet gives the envelope [default: bundled stand-in].
-    #[arg(long)]
-    pub motor: Option<PathBuf>,
+    /// Vehicle files (TOML); several run every motor in each [default: bundled thesis city car].
+    #[arg(long, num_args = 1..)]
+    pub vehicle: Vec<PathBuf>,
+    /// Motor maps; its `mechanical behaviour` sheet gives the envelope; several, or folders
+    /// (envelopes paired as calibrate's), run in parallel with a summary [default: bundled
+    /// stand-in].
+    #[arg(long, num_args = 1..)]
+    pub motor: Vec<PathBuf>,
     /// Torque envelope (CSV speed_rpm,max_torque_nm, or a workbook's `mechanical behaviour` sheet).
     #[arg(long)]
     pub envelope: Option<PathBuf>,
     /// Motor losses: a calibration's fit.json (any family, one or two regions), `map` (the
     /// motor map's own, interpolated), or P_BASE,K_T,K_I,K_W (W, W/(N·m)², W/(rad/s), W/(rad/s)³)
-    /// [default: the --motor map's own; without --motor the thesis's 300,0.35,1.5,0].
-    #[arg(long, allow_hyphen_values = true, value_name = "FIT.json|map|P_BASE,K_T,K_I,K_W")]
-    pub losses: Option<String>,
+    /// [default: the --motor map's own; without --motor the thesis's 300,0.35,1.5,0]. With
+    /// several motors, one fit.json per motor (matched by the map it was fitted to).
+    #[arg(long, num_args = 1.., value_name = "FIT.json|map|P_BASE,K_T,K_I,K_W")]
+    pub losses: Vec<String>,
     /// A fit.json fitted on one quadrant's points: mirror it into the other (the generating
     /// loss at −T is the motoring loss at T, ADVISOR's convention), or refuse.
     #[arg(long, value_enum, default_value = "mirror")]

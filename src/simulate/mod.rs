@@ -10,8 +10,17 @@ use evld::simulate::{SimInputs, SimRun, all_cycles, consumption_csv, coverage_li
 
 pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     let settings = crate::settings::simulate(args)?;
+    let batch = args.motor.len() > 1 || args.vehicle.len() > 1 || args.motor.iter().any(|m| m.is_dir());
     if args.cycle.as_deref().is_some_and(|c| c.as_os_str() == "all") {
+        if batch {
+            anyhow::bail!("--cycle all runs one motor in one car: give one --motor and one --vehicle");
+        }
         return run_all(&settings, &args.out);
+    }
+    if batch {
+        return run_batch(args, &settings);
+    } else if args.losses.len() > 1 {
+        anyhow::bail!("--losses: several fit.json files pair with several motors; give one with one motor");
     }
     let inputs = SimInputs::load(&settings)?;
     crate::print_warnings(&inputs.warnings);
@@ -52,6 +61,62 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     }
     if let Some(index) = written.iter().find(|p| p.ends_with("index.html")) {
         crate::say!("report: {}", index.display());
+    }
+    Ok(())
+}
+
+/// Many motors and cars: each run into its own folder, the summary across them.
+fn run_batch(args: &SimulateArgs, settings: &evld::simulate::SimulateSettings) -> Result<()> {
+    let (motors, _) = evld::calibrate::expand_maps(&args.motor)?;
+    let fits: Vec<std::path::PathBuf> = if args.losses.len() > 1
+        || args.losses.first().is_some_and(|l| l.to_ascii_lowercase().ends_with(".json"))
+    {
+        args.losses.iter().map(std::path::PathBuf::from).collect()
+    } else {
+        Vec::new()
+    };
+    let base = if fits.is_empty() {
+        settings.clone()
+    } else {
+        evld::simulate::SimulateSettings { losses: evld::simulate::Losses::Default, ..settings.clone() }
+    };
+    let total = motors.len() * args.vehicle.len().max(1);
+    let progress = indicatif::ProgressBar::new(total as u64).with_message("simulating");
+    let runs = evld::simulate::simulate_batch(&base, &motors, &args.vehicle, &fits, &|| progress.inc(1))?;
+    progress.finish_and_clear();
+    let mut failed = 0;
+    for run in &runs {
+        match &run.outcome {
+            Ok(r) => {
+                crate::print_warnings(&r.inputs.warnings);
+                crate::print_warnings(&r.warnings);
+                crate::commit::commit(r.outputs(&args.out.join(&run.folder), settings.report)?)?;
+            }
+            Err(why) => {
+                failed += 1;
+                eprintln!("warning: {} not run: {}", run.motor.display(), why.replace('\n', " "));
+            }
+        }
+    }
+    let (rows, set) = evld::simulate::batch_summary(&args.out, &runs)?;
+    let mut table = TextTable::new(&[
+        "motor",
+        "vehicle",
+        "cycle",
+        "Wh/km",
+        "range [km]",
+        "motor η mot./gen. [%]",
+        "trace",
+    ]);
+    for row in rows {
+        table.row(row);
+    }
+    crate::say!("{}", table.render().trim_end());
+    for p in crate::commit::commit(set)? {
+        crate::say!("wrote {}", p.display());
+    }
+    if failed == runs.len() {
+        anyhow::bail!("none of the {} runs could be made (see the table)", runs.len());
     }
     Ok(())
 }

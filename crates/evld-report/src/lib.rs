@@ -46,7 +46,7 @@ pub use html::FIGURE_MIN_WIDTH_PX;
 pub use simulate::SimulateFigure;
 pub use simulate_data::{EnergyBudget, SimSeries, SimulateReport};
 pub use style::MIN_FONT_SIZE_PX;
-pub use summary::{SummaryBar, summary_report};
+pub use summary::{SummaryBar, runs_summary_report, summary_report};
 pub use sweep::{SweepReport, sweep_report};
 pub use table::Table;
 pub use verdict::{Caveat, Verdict};

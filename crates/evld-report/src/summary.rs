@@ -143,3 +143,51 @@ fn draw_panel<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// The figure of the many-runs summary.
+const RUNS_FIGURE: &str = "runs.png";
+
+/// The summary of many simulations (`summary.html`): a bar of each run's consumption [Wh/km]
+/// (`None`: it failed) and the table of every run.
+pub fn runs_summary_report(
+    title: &str,
+    table: &Table,
+    runs: &[(String, Option<f64>)],
+) -> Result<ReportFiles, ReportError> {
+    let bars: Vec<SummaryBar> =
+        runs.iter().map(|(name, _)| SummaryBar { name: name.clone(), ..SummaryBar::default() }).collect();
+    let panel = Panel {
+        title: format!("{title}: consumption"),
+        x_label: "consumption [Wh/km]",
+        values: runs.iter().map(|(_, v)| *v).collect(),
+        color: SERIES[0],
+        start: 0.0,
+        with_caveats: false,
+    };
+    let mut files = vec![
+        (RUNS_FIGURE.to_owned(), render::png(RUNS_FIGURE, |root| draw_runs(root, &bars, &panel))?),
+        (
+            svg_name(RUNS_FIGURE),
+            render::svg(RUNS_FIGURE, |root| draw_runs(root, &bars, &panel))?.into_bytes(),
+        ),
+    ];
+    push_font(&mut files);
+    let mut page = html::Page::new(title);
+    page.figure(
+        RUNS_FIGURE,
+        &svg_name(RUNS_FIGURE),
+        "Each run's battery consumption over its cycle (lower is better); a run that failed has no bar. Whether each followed the cycle's trace is in the table.",
+    );
+    page.table(table);
+    files.push(("summary.html".to_owned(), page.finish().into_bytes()));
+    Ok(files)
+}
+
+fn draw_runs<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    bars: &[SummaryBar],
+    panel: &Panel,
+) -> DrawResult {
+    root.fill(&WHITE).map_err(err)?;
+    draw_panel(root, bars, panel)
+}

@@ -2,6 +2,7 @@
 //! and the consumption on every bundled cycle.
 
 mod all_cycles;
+mod batch;
 mod inputs;
 mod report;
 mod settings;
@@ -9,6 +10,7 @@ pub mod summary;
 mod verdict;
 
 pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, CycleOutcome, all_cycles, consumption_csv};
+pub use batch::{BATCH_COLUMNS, BatchRun, batch_summary, simulate_batch};
 pub use inputs::{SimInputs, load_envelope};
 pub use settings::{
     EfficiencySource, Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy,

@@ -1,0 +1,219 @@
+//! Many motors × many cars: each pair simulated as a single `simulate` run (envelopes paired
+//! in folders as calibrate's batch; one fit.json per motor by the map it was fitted to), in
+//! parallel, and the summary across them (summary.csv, summary.html with its figure).
+
+use super::{SimInputs, SimRun, SimulateSettings};
+use crate::calibrate::MapFile;
+use crate::error::{Context, Error, Result, refuse};
+use crate::simulate::Losses;
+use crate::text::file_name;
+use evld_io::OutputSet;
+use std::path::{Path, PathBuf};
+
+/// One motor × vehicle run of a batch.
+#[derive(Debug)]
+pub struct BatchRun {
+    /// The motor map.
+    pub motor: PathBuf,
+    /// The vehicle file (`None`: the bundled car).
+    pub vehicle: Option<PathBuf>,
+    /// Its output folder's name under the batch's base.
+    pub folder: String,
+    /// The run, or why it failed.
+    pub outcome: std::result::Result<SimRun, String>,
+}
+
+/// The fit.json of `fits` fitted to `motor` (its recorded input's file name), if any.
+fn fit_for(motor: &Path, fits: &[(PathBuf, String)]) -> Option<PathBuf> {
+    let name = file_name(motor);
+    fits.iter().find(|(_, input)| file_name(Path::new(input)) == name).map(|(p, _)| p.clone())
+}
+
+/// Every motor × vehicle of `base` (its motor and vehicle ignored): `losses` a fit.json per
+/// motor (matched by the map it was fitted to; a motor without one uses its own map's
+/// losses), else `base.losses` for all.
+pub fn simulate_batch(
+    base: &SimulateSettings,
+    motors: &[MapFile],
+    vehicles: &[PathBuf],
+    fits: &[PathBuf],
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<BatchRun>> {
+    use rayon::prelude::*;
+    let fits: Vec<(PathBuf, String)> = fits
+        .iter()
+        .map(|p| Ok((p.clone(), evld_io::read_fit_file(p).context("reading --losses")?.input_path)))
+        .collect::<Result<_>>()?;
+    for (p, input) in &fits {
+        if !motors.iter().any(|m| file_name(&m.path) == file_name(Path::new(input))) {
+            refuse!("--losses {}: fitted to {input}, which is not among the motors given", p.display());
+        }
+    }
+    let vehicles: Vec<Option<PathBuf>> =
+        if vehicles.is_empty() { vec![None] } else { vehicles.iter().cloned().map(Some).collect() };
+    let motor_folders = crate::calibrate::distinct_folders(motors);
+    let vehicle_folders: Vec<String> = vehicles
+        .iter()
+        .map(|v| v.as_deref().map_or_else(|| "thesis_city_car".to_owned(), crate::calibrate::map_stem))
+        .collect();
+    let mut pairs = Vec::new();
+    for (m, motor) in motors.iter().enumerate() {
+        for (v, vehicle) in vehicles.iter().enumerate() {
+            let folder = if vehicles.len() > 1 {
+                format!("{}_{}", motor_folders[m], vehicle_folders[v])
+            } else {
+                motor_folders[m].clone()
+            };
+            pairs.push((motor, vehicle.clone(), folder));
+        }
+    }
+    Ok(pairs
+        .into_par_iter()
+        .map(|(motor, vehicle, folder)| {
+            let settings = SimulateSettings {
+                motor: Some(motor.path.clone()),
+                envelope: base.envelope.clone().or_else(|| motor.envelope.clone()),
+                vehicle: vehicle.clone(),
+                losses: match fit_for(&motor.path, &fits) {
+                    Some(fit) => Losses::FitFile(fit),
+                    None if fits.is_empty() => base.losses.clone(),
+                    None => Losses::Map,
+                },
+                ..base.clone()
+            };
+            let outcome = SimInputs::load(&settings)
+                .and_then(|inputs| SimRun::new(inputs, &settings))
+                .map_err(|e| e.chain_text());
+            progress();
+            BatchRun { motor: motor.path.clone(), vehicle, folder, outcome }
+        })
+        .collect())
+}
+
+/// The batch summary's columns.
+pub const BATCH_COLUMNS: [&str; 9] = [
+    "motor",
+    "vehicle",
+    "cycle",
+    "consumption_wh_per_km",
+    "range_km",
+    "motoring_efficiency_pct",
+    "generating_efficiency_pct",
+    "trace",
+    "error",
+];
+
+/// summary.csv and summary.html (with its figure) of a batch under `base_dir`, and the rows
+/// of the console's table (see [`BATCH_COLUMNS`]).
+pub fn batch_summary(base_dir: &Path, runs: &[BatchRun]) -> Result<(Vec<Vec<String>>, OutputSet<'static>)> {
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(BATCH_COLUMNS).map_err(crate::error::csv_error)?;
+    let mut table = evld_report::Table::new(
+        "Every motor and vehicle",
+        &[
+            "motor",
+            "vehicle",
+            "cycle",
+            "Wh/km",
+            "range [km]",
+            "motor efficiency motoring / generating [%]",
+            "trace",
+            "report",
+        ],
+    );
+    let mut rows = Vec::new();
+    let mut bars = Vec::new();
+    let pct = |x: Option<f64>| x.map_or_else(String::new, |f| format!("{:.2}", 100.0 * f));
+    for r in runs {
+        let motor = file_name(&r.motor);
+        let vehicle = r.vehicle.as_deref().map_or_else(|| "thesis city car (bundled)".to_owned(), file_name);
+        let name = format!("{motor} in {vehicle}");
+        match &r.outcome {
+            Ok(run) => {
+                let s = &run.summary;
+                let wh_km = evld_io::units::j_to_wh(s.consumption_j_per_m) * 1000.0;
+                let energy = evld_sim::EnergyBreakdown::of(&run.trace);
+                let misses: Vec<&str> = run
+                    .check
+                    .misses()
+                    .into_iter()
+                    .map(|m| match m {
+                        evld_sim::TraceMiss::Distance => "distance",
+                        evld_sim::TraceMiss::TimeOffTrace => "time_off",
+                    })
+                    .collect();
+                let trace = if misses.is_empty() {
+                    "followed".to_owned()
+                } else {
+                    format!("missed: {}", misses.join(", "))
+                };
+                let range = s.range_m.map(|m| m / 1000.0);
+                let (motoring, generating) =
+                    (energy.motoring_efficiency_frac(), energy.generating_efficiency_frac());
+                csv.write_record([
+                    motor.clone(),
+                    vehicle.clone(),
+                    run.inputs.cycle.name().to_owned(),
+                    wh_km.to_string(),
+                    range.map_or_else(String::new, |v| v.to_string()),
+                    pct(motoring),
+                    pct(generating),
+                    trace.clone(),
+                    String::new(),
+                ])
+                .map_err(crate::error::csv_error)?;
+                let row = vec![
+                    motor,
+                    vehicle,
+                    run.inputs.cycle.name().to_owned(),
+                    format!("{wh_km:.2}"),
+                    range.map_or_else(|| "—".to_owned(), |v| format!("{v:.1}")),
+                    format!("{} / {}", pct(motoring), pct(generating)),
+                    trace,
+                ];
+                let mut html_row = row.clone();
+                html_row.push(format!("{}/index.html", r.folder));
+                table.row(html_row);
+                rows.push(row);
+                bars.push((name, Some(wh_km)));
+            }
+            Err(why) => {
+                csv.write_record([
+                    motor.clone(),
+                    vehicle.clone(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                    why.replace('\n', " "),
+                ])
+                .map_err(crate::error::csv_error)?;
+                let first = why.lines().next().unwrap_or_default().to_owned();
+                let row = vec![
+                    motor,
+                    vehicle,
+                    "—".into(),
+                    "—".into(),
+                    String::new(),
+                    String::new(),
+                    format!("failed: {first}"),
+                ];
+                let mut html_row = row.clone();
+                html_row.push(String::new());
+                table.row(html_row);
+                rows.push(row);
+                bars.push((name, None));
+            }
+        }
+    }
+    let mut set = OutputSet::new();
+    set.add(base_dir.join("summary.csv"), csv.into_inner().map_err(|e| Error::Invalid(e.to_string()))?);
+    for (name, bytes) in evld_report::runs_summary_report("Simulation summary", &table, &bars)
+        .context("drawing the summary")?
+    {
+        set.add(base_dir.join(name), bytes);
+    }
+    Ok((rows, set))
+}
