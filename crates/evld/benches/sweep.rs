@@ -8,7 +8,8 @@ use evld::simulate::SimulateSettings;
 use evld::sweep::{SweepAxis, SweepVariable, sweep};
 
 fn sweep_10k(c: &mut Criterion) {
-    let ratios: Vec<f64> = (0..10_000).map(|i| 6.0 + 6.0 * f64::from(i) / 10_000.0).collect();
+    // 5 to 9.5: the stand-in (12 000 rpm) reaches WLTC 3b's top speed up to about 9.7.
+    let ratios: Vec<f64> = (0..10_000).map(|i| 5.0 + 4.5 * f64::from(i) / 10_000.0).collect();
     let axes = [SweepAxis { variable: SweepVariable::GearRatio, values: ratios }];
     let base = SimulateSettings { report: false, ..SimulateSettings::default() };
     let mut group = c.benchmark_group("sweep");
