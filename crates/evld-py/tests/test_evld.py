@@ -196,3 +196,22 @@ def test_the_readme_notebook_example_runs(tmp_path, monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", evld.EvldWarning)
         exec(compile(code, "README.md", "exec"), {})
+
+
+def test_design_settings_are_the_clis(tmp_path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", evld.EvldWarning)
+        fit = evld.calibrate(PM25, envelope=PM25_ENVELOPE, map_winding_temp_c=25, report=False)
+        fit.to_json(tmp_path / "fit.json")
+        run = evld.simulate(losses=fit, gear_ratio="auto", winding_temp_c=90, report=False)
+    done = cli(
+        "simulate", "--losses", tmp_path / "fit.json", "--gear-ratio", "auto", "--winding-temp-c", "90",
+        "--no-report", "--out", tmp_path / "sim",
+    )
+    assert done.returncode == 0, done.stderr
+    expected = json.loads((tmp_path / "sim" / "summary.json").read_text())
+    assert run.summary["settings"]["gear_ratio"] == expected["settings"]["gear_ratio"] < 8.67
+    assert run.summary["settings"]["map_winding_temp_c"] == 25
+    assert math.isclose(run.summary["consumption_wh_per_km"], expected["consumption_wh_per_km"], rel_tol=1e-12)
+    with pytest.raises(evld.EvldError, match="--map-winding-temp-c"):
+        evld.simulate(losses=evld.calibrate(PM25, envelope=PM25_ENVELOPE, report=False), winding_temp_c=90)
