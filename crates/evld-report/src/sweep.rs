@@ -1,7 +1,7 @@
 //! The design sweep's page: its verdict (the best point), consumption against the swept
 //! variable (one line per value of a second variable), and the table of every point.
 
-use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err, line_chart, padded};
+use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err, padded};
 use crate::error::ReportError;
 use crate::style::{FLAG, SERIES};
 use crate::table::Table;
@@ -81,5 +81,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &SweepReport) -> D
             style: SeriesStyle::Points(7),
         });
     }
-    line_chart(root, &axes, &series)
+    // Consumptions differ in the first decimals: tick labels like "139.20" need a wider
+    // y-label area than the house line chart's.
+    let mut chart = crate::charts::cartesian(root, &axes, 175)?;
+    crate::charts::legend(&mut chart, &series, axes.legend)
 }
