@@ -100,7 +100,7 @@ pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {
     }
     crate::say!("{}", t.render().trim_end());
     let out = args.out.clone().unwrap_or_else(|| evld::scale::default_out(&args.fit, s_t, s_w));
-    write(scaled.outputs(&out)?)
+    write(scaled.outputs(&out, !args.no_report)?)
 }
 
 pub(crate) fn sweep(args: &SweepArgs) -> Result<()> {

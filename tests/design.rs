@@ -55,6 +55,10 @@ fn a_scaled_motor_follows_the_closed_form_and_simulates() {
     assert!((top(&scaled) - 0.8 * top(&source)).abs() < 1e-9);
     assert_eq!(scaled["scaled_from"]["torque_factor"].as_f64(), Some(1.3));
     assert!(scaled["scaled_from"]["fit"].as_str().unwrap().ends_with("fit.json"));
+    // Its report: the verdict first, both motors' maps.
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("class=\"verdict\"") && html.contains("peak torque 80.9 → 105.1 N·m"), "{html}");
+    assert!(out.join("source_efficiency_map.png").exists() && out.join("scaled_efficiency_map.svg").exists());
     // Targets set the factors: the peak torque and the top speed asked for.
     let o = evld(
         dir.path(),

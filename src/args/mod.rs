@@ -294,6 +294,9 @@ pub struct ScaleArgs {
     /// Output folder [default: beside FIT.json, scaled_t<s_T>_w<s_ω>/].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Skip the HTML/PNG report.
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// `evld sweep`.

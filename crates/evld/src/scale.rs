@@ -28,6 +28,8 @@ pub struct ScaleTargets {
 /// A scaled fit.
 #[derive(Debug, Clone)]
 pub struct Scaled {
+    /// The source model.
+    pub source: FitModel,
     /// The scaled model.
     pub model: FitModel,
     /// s_T.
@@ -101,7 +103,7 @@ pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
         "speed_factor": speed_factor,
         "note": "the model of the source fit scaled as L'(T, w) = s_T*s_w*L(T/s_T, w/s_w); `regions`, `diagnostics` and `caveats` are the source fit's, against its map",
     });
-    Ok(Scaled { model, torque_factor, speed_factor, fit_json: json })
+    Ok(Scaled { source: file.model, model, torque_factor, speed_factor, fit_json: json })
 }
 
 impl Scaled {
@@ -112,11 +114,82 @@ impl Scaled {
         Ok(bytes)
     }
 
-    /// The outputs under `out`: the scaled fit.json.
-    pub fn outputs(&self, out: &Path) -> Result<OutputSet<'static>> {
+    /// The outputs under `out`: the scaled fit.json and, with `report`, the report
+    /// (index.html, the source's and the scaled motor's efficiency maps).
+    pub fn outputs(&self, out: &Path, report: bool) -> Result<OutputSet<'static>> {
         let mut set = OutputSet::new();
         set.add(out.join("fit.json"), self.fit_json_bytes()?);
+        if report {
+            for (name, bytes) in evld_report::scale_report(&self.report()?).context("drawing the report")? {
+                set.add(out.join(name), bytes);
+            }
+        }
         Ok(set)
+    }
+
+    /// The report's content.
+    pub fn report(&self) -> Result<evld_report::ScaleReport> {
+        use evld_io::units::radps_to_rpm;
+        use evld_report::{Caveat, MotorMap, Table, Verdict};
+        let map = |model: &FitModel, title: String| -> Result<MotorMap> {
+            let envelope = model.motor_envelope()?;
+            let losses = model.losses("model").map_err(|e| Error::Invalid(e.to_string()))?;
+            Ok(MotorMap {
+                title,
+                field: crate::text::efficiency_field(&envelope, evld_sim::motor_efficiency_frac, |t, w| {
+                    losses.loss_w(t, w)
+                }),
+                envelope: envelope
+                    .shaft_speed_radps()
+                    .iter()
+                    .zip(envelope.max_torque_nm())
+                    .map(|(&w, &t)| (radps_to_rpm(w), t))
+                    .collect(),
+            })
+        };
+        let (before, after) = (self.source.motor_envelope()?, self.model.motor_envelope()?);
+        let figures = |e: &evld_sim::MotorEnvelope| {
+            (e.peak_torque_nm(), radps_to_rpm(e.max_speed_radps()), e.max_power_w() / 1000.0)
+        };
+        let ((t0, n0, p0), (t1, n1, p1)) = (figures(&before), figures(&after));
+        let (s_t, s_w) = (self.torque_factor, self.speed_factor);
+        let headline = format!(
+            "Torque × {s_t:.4}, speed × {s_w:.4}: peak torque {t0:.1} → {t1:.1} N·m, top speed {n0:.0} → {n1:.0} rpm, peak power {p0:.1} → {p1:.1} kW, the efficiency kept at corresponding points."
+        );
+        let source = self.fit_json["scaled_from"]["fit"].as_str().unwrap_or_default().to_owned();
+        let facts = vec![
+            ("source fit".to_owned(), source),
+            ("family".to_owned(), format!("{}: P_loss = {}", self.model.family, self.model.formula)),
+            (
+                "scaling".to_owned(),
+                "L'(T, ω) = s_T·s_ω·L(T/s_T, ω/s_ω): each term c·T^a·ω^b gets c·s_T^(1−a)·s_ω^(1−b)"
+                    .to_owned(),
+            ),
+        ];
+        let caveats = vec![Caveat::new(
+            "a scaled motor is a projection of the measured one: its map was not measured, and fit.json's statistics are the source fit's against the source map",
+            "compare with the scaled motor's own datasheet or measurement when there is one",
+        )];
+        let mut table = Table::new("Coefficients (SI)", &["region", "coefficient", "source", "scaled"]);
+        for (a, b) in self.source.regions.iter().zip(&self.model.regions) {
+            for (name, c) in &a.coefficients {
+                table.row(vec![
+                    a.name.clone(),
+                    name.clone(),
+                    crate::text::format_coefficient(*c),
+                    crate::text::format_coefficient(b.coefficients.get(name).copied().unwrap_or(f64::NAN)),
+                ]);
+            }
+        }
+        Ok(evld_report::ScaleReport {
+            title: format!("Scaled motor: torque × {s_t:.4}, speed × {s_w:.4}"),
+            verdict: Verdict { headline, facts, table: None, caveats },
+            maps: [
+                map(&self.source, format!("Source motor ({t0:.0} N·m, {n0:.0} rpm)"))?,
+                map(&self.model, format!("Scaled motor ({t1:.0} N·m, {n1:.0} rpm)"))?,
+            ],
+            table,
+        })
     }
 }
 

@@ -4,7 +4,6 @@ use super::inputs::SimInputs;
 use super::summary::{summary_columns, table_5_rows};
 use crate::text::file_name;
 use evld_io::units::radps_to_rpm;
-use evld_io::units::rpm_to_radps;
 use evld_io::units::{frac_to_pct, j_to_wh, mps_to_kmh};
 use evld_report::{EnergyBudget, Field, SimSeries, SimulateReport, Table};
 use evld_sim::{
@@ -160,24 +159,15 @@ pub(crate) fn report(
     }
 }
 
-/// The motor's efficiency [%] with the run's losses and the mode's definition, on 201 speeds
-/// from 0 to the envelope's top by 301 torques from −peak to +peak (0 where no power flows).
+/// The motor's efficiency [%] with the run's losses and the mode's definition.
 fn efficiency_field(inputs: &SimInputs) -> Field {
-    let envelope = &inputs.motor.envelope;
-    let max_rpm = radps_to_rpm(envelope.max_speed_radps());
-    let peak_nm = envelope.peak_torque_nm();
-    let speeds_rpm: Vec<f64> = (0..=200).map(|i| max_rpm * f64::from(i) / 200.0).collect();
-    let torques_nm: Vec<f64> = (-150..=150).map(|j| peak_nm * f64::from(j) / 150.0).collect();
     let efficiency = match inputs.settings.mode {
         Mode::Physics => motor_efficiency_frac,
         Mode::Thesis => thesis_efficiency_frac,
     };
-    let values = torques_nm
-        .iter()
-        .flat_map(|&t| speeds_rpm.iter().map(move |&n| (t, rpm_to_radps(n))))
-        .map(|(t, w)| efficiency(t * w, inputs.motor.losses.total_w(t, w)).map_or(0.0, frac_to_pct))
-        .collect();
-    Field { speeds_rpm, torques_nm, values, outlines: Vec::new() }
+    crate::text::efficiency_field(&inputs.motor.envelope, efficiency, |t, w| {
+        inputs.motor.losses.total_w(t, w)
+    })
 }
 
 /// The library's energy breakdown in Wh.
