@@ -1,8 +1,11 @@
 //! The design sweep's page: its verdict (the best point), consumption against the swept
 //! variable (one line per value of a second variable), and the table of every point.
 
+use crate::bands::Bands;
 use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err, padded};
 use crate::error::ReportError;
+use crate::field::Field;
+use crate::iso_map::{IsoLayer, Mark, iso_panel};
 use crate::style::{FLAG, SERIES};
 use crate::table::Table;
 use crate::verdict::Verdict;
@@ -24,10 +27,15 @@ pub struct SweepReport {
     pub lines: Vec<(String, Vec<(f64, f64)>)>,
     /// The best point (x, Wh/km), marked.
     pub best: Option<(f64, f64)>,
+    /// The best point's second variable, for the two-variable map.
+    pub best_y: Option<f64>,
     /// The verdict: the best point and what the sweep covered.
     pub verdict: Verdict,
     /// Every point.
     pub table: Table,
+    /// With two variables: consumption [Wh/km] on their grid (the first along x, the second
+    /// along y; NaN where a point did not run) and the second variable's label.
+    pub map: Option<(Field, String)>,
 }
 
 /// index.html, the figure (PNG and SVG) and the font.
@@ -44,6 +52,19 @@ pub fn sweep_report(report: &SweepReport) -> Result<ReportFiles, ReportError> {
         &svg_name(FIGURE),
         "Consumption over the cycle against the swept variable (one line per value of the second variable, when there is one); the best point that followed the cycle is marked.",
     );
+    if let Some((field, y_label)) = &report.map {
+        let name = "sweep_map.png";
+        files.push((name.to_owned(), render::png(name, |root| draw_map(root, report, field, y_label))?));
+        files.push((
+            svg_name(name),
+            render::svg(name, |root| draw_map(root, report, field, y_label))?.into_bytes(),
+        ));
+        page.figure(
+            name,
+            &svg_name(name),
+            "Consumption over the two swept variables: iso-lines of Wh/km, the best point that followed the cycle marked; blank where a point could not be run.",
+        );
+    }
     page.table(&report.table);
     files.push(("index.html".to_owned(), page.finish().into_bytes()));
     Ok(files)
@@ -85,4 +106,59 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &SweepReport) -> D
     // y-label area than the house line chart's.
     let mut chart = crate::charts::cartesian(root, &axes, 175)?;
     crate::charts::legend(&mut chart, &series, axes.legend)
+}
+
+/// The iso-line map of consumption over two variables.
+fn draw_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    r: &SweepReport,
+    field: &Field,
+    y_label: &str,
+) -> DrawResult {
+    root.fill(&WHITE).map_err(err)?;
+    let (x0, x1) = (field.speeds_rpm[0], field.speeds_rpm[field.speeds_rpm.len() - 1]);
+    let (y0, y1) = (field.torques_nm[0], field.torques_nm[field.torques_nm.len() - 1]);
+    let (lo, hi) = field
+        .values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let bands = Bands::sequential(lo, hi.max(lo + 1e-9), 10);
+    let axes = Axes {
+        title: r.title.clone(),
+        x_label: r.x_label.clone(),
+        y_label: y_label.to_owned(),
+        x: (x0, x1),
+        y: (y0, y1),
+        legend: LegendAt::UpperRight,
+        y_counts: false,
+    };
+    // The "envelope" is the grid's top edge: nothing is masked.
+    let edge = [(x0, y1), (x1, y1)];
+    let marks = r
+        .best
+        .map(|(x, wh)| {
+            let y = r.best_y.unwrap_or(y0);
+            Mark {
+                at: (x, y),
+                text: format!("best {wh:.1} Wh/km"),
+                measured: false,
+                label_left: x > 0.5 * (x0 + x1),
+            }
+        })
+        .into_iter()
+        .collect();
+    let layer = IsoLayer {
+        field,
+        bands: &bands,
+        labels: true,
+        envelope: &edge,
+        generating: false,
+        points: &[],
+        marks,
+        overlays: &[],
+        measured: &[],
+        dashed: None,
+    };
+    iso_panel(root, &axes, &layer, "consumption [Wh/km]")
 }

@@ -379,13 +379,35 @@ pub fn sweep_outputs(
         }
         table.row(row);
     }
+    // Two variables with two values or more each: their consumption on a grid.
+    let map = match axes {
+        [a, b] if a.values.len() >= 2 && b.values.len() >= 2 => {
+            let (nx, ny) = (a.values.len(), b.values.len());
+            let values = (0..ny)
+                .flat_map(|j| (0..nx).map(move |i| (i, j)))
+                .map(|(i, j)| {
+                    points[i * ny + j].outcome.as_ref().map_or(f64::NAN, |r| r.consumption_wh_per_km)
+                })
+                .collect();
+            let field = evld_report::Field {
+                speeds_rpm: a.values.clone(),
+                torques_nm: b.values.clone(),
+                values,
+                outlines: Vec::new(),
+            };
+            Some((field, b.variable.name().replace('_', " ")))
+        }
+        _ => None,
+    };
     let report = SweepReport {
         title: format!("Design sweep on {}", inputs.cycle.name()),
         x_label: axes[0].variable.name().replace('_', " "),
         lines,
         best: best.and_then(|(p, _)| p.outcome.as_ref().ok().map(|r| (p.values[0], r.consumption_wh_per_km))),
+        best_y: best.and_then(|(p, _)| p.values.get(1).copied()),
         verdict: Verdict { headline, facts, table: None, caveats },
         table,
+        map,
     };
     for (name, bytes) in evld_report::sweep_report(&report).context("drawing the sweep's report")? {
         set.add(out.join(name), bytes);
