@@ -58,6 +58,17 @@ pub enum TraceMiss {
     TimeOffTrace,
 }
 
+impl TraceMiss {
+    /// Its short name in the CSV tables (consumption.csv, sweep.csv, summary.csv):
+    /// `distance`, `time_off`.
+    pub fn short_name(self) -> &'static str {
+        match self {
+            Self::Distance => "distance",
+            Self::TimeOffTrace => "time_off",
+        }
+    }
+}
+
 impl TraceCheck {
     /// The trace-miss figures of `trace` against `tolerances`. Each sample's time weight is
     /// its step to the next sample, as for the energies.

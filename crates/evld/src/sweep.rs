@@ -8,7 +8,7 @@
 use crate::bundled::{THESIS_CAR, or_bundled};
 use crate::error::{Context, Error, Result, refuse};
 use crate::simulate::{Losses, SimInputs, SimulateSettings};
-use evld_sim::{Motor, MotorLosses, Summary, TraceCheck, TraceMiss, TraceTolerances, Vehicle};
+use evld_sim::{Motor, MotorLosses, Summary, TraceCheck, TraceTolerances, Vehicle};
 use std::sync::Arc;
 
 /// A design variable.
@@ -194,10 +194,7 @@ pub fn sweep(
         let trace_misses = TraceCheck::of(&trace, TraceTolerances::default())
             .misses()
             .into_iter()
-            .map(|m| match m {
-                TraceMiss::Distance => "distance",
-                TraceMiss::TimeOffTrace => "time_off",
-            })
+            .map(evld_sim::TraceMiss::short_name)
             .collect();
         Ok(SweepResult {
             consumption_wh_per_km: evld_io::units::j_to_wh(s.consumption_j_per_m) * 1000.0,

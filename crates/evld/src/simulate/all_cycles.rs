@@ -7,7 +7,7 @@ use crate::bundled::{BUNDLED_CYCLES, bundled};
 use crate::error::{Context, Result};
 use evld_io::read_cycle;
 use evld_io::units::{frac_to_pct, j_to_wh};
-use evld_sim::{Summary, TraceCheck, TraceMiss, TraceTolerances};
+use evld_sim::{Summary, TraceCheck, TraceTolerances};
 
 /// consumption.csv's columns.
 pub const CONSUMPTION_COLUMNS: [&str; 11] = [
@@ -81,10 +81,7 @@ pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<CycleOu
         let trace_misses = TraceCheck::of(&trace, TraceTolerances::default())
             .misses()
             .into_iter()
-            .map(|m| match m {
-                TraceMiss::Distance => "distance",
-                TraceMiss::TimeOffTrace => "time_off",
-            })
+            .map(evld_sim::TraceMiss::short_name)
             .collect();
         let distance_km = s.distance_m / 1000.0;
         let time_at_limit_s = trace

@@ -133,15 +133,8 @@ pub fn batch_summary(base_dir: &Path, runs: &[BatchRun]) -> Result<(Vec<Vec<Stri
                 let s = &run.summary;
                 let wh_km = evld_io::units::j_to_wh(s.consumption_j_per_m) * 1000.0;
                 let energy = evld_sim::EnergyBreakdown::of(&run.trace);
-                let misses: Vec<&str> = run
-                    .check
-                    .misses()
-                    .into_iter()
-                    .map(|m| match m {
-                        evld_sim::TraceMiss::Distance => "distance",
-                        evld_sim::TraceMiss::TimeOffTrace => "time_off",
-                    })
-                    .collect();
+                let misses: Vec<&str> =
+                    run.check.misses().into_iter().map(evld_sim::TraceMiss::short_name).collect();
                 let trace = if misses.is_empty() {
                     "followed".to_owned()
                 } else {
