@@ -7,7 +7,7 @@
 
 use crate::bundled::{THESIS_CAR, or_bundled};
 use crate::error::{Context, Error, Result, refuse};
-use crate::simulate::{Losses, SimInputs, SimulateSettings};
+use crate::simulate::{SimInputs, SimulateSettings};
 use evld_sim::{Motor, MotorLosses, Summary, TraceCheck, TraceTolerances, Vehicle};
 use std::sync::Arc;
 
@@ -117,19 +117,13 @@ pub fn sweep(
     }
     let scales_motor =
         axes.iter().any(|a| matches!(a.variable, SweepVariable::TorqueFactor | SweepVariable::SpeedFactor));
-    let fit_text = match (&base.losses, scales_motor) {
-        (Losses::FitFile(path), true) => Some(
-            std::fs::read_to_string(path)
-                .map_err(|source| evld_io::IoError::Open { path: path.clone(), source })
-                .context("reading the fitted loss model (--losses)")?,
-        ),
-        (Losses::FitJson { text, .. }, true) => Some(text.clone()),
-        (_, true) => refuse!("--torque-factor/--speed-factor scale a fitted motor: give --losses FIT.json"),
-        _ => None,
-    };
-    let model = match &fit_text {
-        Some(text) => Some(evld_io::parse_fit_file(text, std::path::Path::new("fit.json"))?.model),
-        None => None,
+    let model = if scales_motor {
+        let Some((text, name)) = crate::simulate::fit_text(&base.losses)? else {
+            refuse!("--torque-factor/--speed-factor scale a fitted motor: give --losses FIT.json");
+        };
+        Some(evld_io::parse_fit_file(&text, &name)?.model)
+    } else {
+        None
     };
     let inputs = SimInputs::load(base)?;
     let vehicle_text = if axes.iter().any(|a| a.variable == SweepVariable::MassKg) {

@@ -91,17 +91,20 @@ impl SimInputs {
         let mut motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
         let mut notes = LossNotes::default();
         let fit = fit_text(&args.losses)?;
-        let (envelope, envelope_source) = match (&fit, &args.motor, &args.envelope) {
-            // A fit.json records its motor's envelope: without --motor or --envelope, that one.
-            (Some((text, name)), None, None) if evld_io::parse_fit_file(text, name).is_ok() => {
-                let file = evld_io::parse_fit_file(text, name).context("reading the fitted loss model")?;
+        // A fit.json records its motor's envelope: without --motor or --envelope, that one.
+        let recorded = match (&fit, &args.motor, &args.envelope) {
+            (Some((text, name)), None, None) => Some((evld_io::parse_fit_file(text, name), name)),
+            _ => None,
+        };
+        let (envelope, envelope_source) = match recorded {
+            Some((Ok(file), name)) => {
                 let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
                 motor_path = PathBuf::from(&file.input_path);
                 (envelope, format!("recorded in {} (fitted to {})", name.display(), file.input_path))
             }
             // A fit.json of before schema version 1 records no envelope (the losses' reader
             // says what else is wrong with it): the stand-in's, said so.
-            (Some((_, name)), None, None) => {
+            Some((Err(_), name)) => {
                 notes.warnings.push(Warning::new(
                     WarningKind::Fallback,
                     format!(
@@ -111,7 +114,7 @@ impl SimInputs {
                 ));
                 load_envelope(&motor_path, None, &mut notes.warnings)?
             }
-            _ => load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?,
+            None => load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?,
         };
         let alpha_per_k =
             vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_io::COPPER_TEMP_COEFFICIENT_PER_K);
@@ -353,7 +356,7 @@ fn motor_losses(
 }
 
 /// The text of the fit.json the losses name, and its name for messages.
-fn fit_text(losses: &Losses) -> Result<Option<(String, PathBuf)>> {
+pub(crate) fn fit_text(losses: &Losses) -> Result<Option<(String, PathBuf)>> {
     Ok(match losses {
         Losses::FitFile(path) => {
             let text = std::fs::read_to_string(path)

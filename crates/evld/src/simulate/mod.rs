@@ -11,6 +11,7 @@ mod verdict;
 
 pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, CycleOutcome, all_cycles, consumption_csv};
 pub use batch::{BATCH_COLUMNS, BatchRun, batch_summary, simulate_batch};
+pub(crate) use inputs::fit_text;
 pub use inputs::{SimInputs, load_envelope};
 pub use settings::{
     EfficiencySource, Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy,
