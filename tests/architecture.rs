@@ -271,3 +271,47 @@ fn the_cli_is_thin_and_clap_stays_in_its_argument_module() {
     let args_code = code_of(&std::fs::read_to_string(args.join("mod.rs")).unwrap());
     assert!(args_code.contains("clap::"));
 }
+
+/// docs/architecture.md names every module file, each in its crate's section (the section whose
+/// heading names the crate's folder): a new module without a line there fails.
+#[test]
+fn the_architecture_page_names_every_module() {
+    let root = common::root();
+    let page = std::fs::read_to_string(root.join("docs/architecture.md")).unwrap();
+    let section = |heading_mark: &str| -> String {
+        let start = page
+            .lines()
+            .position(|l| l.starts_with("## ") && l.contains(heading_mark))
+            .unwrap_or_else(|| panic!("docs/architecture.md has no section headed with {heading_mark}"));
+        page.lines().skip(start + 1).take_while(|l| !l.starts_with("## ")).collect::<Vec<_>>().join("\n")
+    };
+    let mut sources = crates();
+    sources.push((root.join("crates/evld-py/src"), "lib.rs"));
+    let mut missing = Vec::new();
+    for (src, _) in sources {
+        let folder = src.parent().unwrap().strip_prefix(&root).unwrap().to_string_lossy().replace('\\', "/");
+        let (mark, prefix) = match folder.as_str() {
+            "" => ("`src/`".to_owned(), String::new()),
+            "crates/evld-py" => ("`crates/evld-py`".to_owned(), "src/".to_owned()),
+            other => (format!("`{other}`"), String::new()),
+        };
+        let text = section(&mark);
+        let mut files = Vec::new();
+        rust_files(&src, &mut files);
+        for file in files {
+            let relative = file.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/");
+            let named = |part: &str| {
+                text.split(|c: char| c.is_whitespace() || c == '(' || c == ',').any(|w| w == part)
+            };
+            let path = format!("{prefix}{relative}");
+            let found = named(&path)
+                || relative
+                    .rsplit_once('/')
+                    .is_some_and(|(dir, name)| named(&format!("{dir}/")) && text.contains(name));
+            if !found {
+                missing.push(format!("{folder}/src/{relative}"));
+            }
+        }
+    }
+    assert!(missing.is_empty(), "docs/architecture.md does not name these modules:\n{}", missing.join("\n"));
+}

@@ -215,3 +215,28 @@ def test_design_settings_are_the_clis(tmp_path):
     assert math.isclose(run.summary["consumption_wh_per_km"], expected["consumption_wh_per_km"], rel_tol=1e-12)
     with pytest.raises(evld.EvldError, match="--map-winding-temp-c"):
         evld.simulate(losses=evld.calibrate(PM25, envelope=PM25_ENVELOPE, report=False), winding_temp_c=90)
+
+
+def python_blocks(page):
+    """The ```python blocks of a Markdown page, each with the line it starts on."""
+    blocks, lines, start = [], None, 0
+    for number, line in enumerate(page.read_text(encoding="utf-8").splitlines(), 1):
+        if lines is None and line.strip() == "```python":
+            lines, start = [], number + 1
+        elif lines is not None and line.strip().startswith("```"):
+            blocks.append((start, "\n".join(lines)))
+            lines = None
+        elif lines is not None:
+            lines.append(line)
+    return blocks
+
+
+def test_the_readme_python_example_runs(tmp_path, monkeypatch):
+    """The README's Python example runs as shown, from the clone's root."""
+    blocks = python_blocks(ROOT / "README.md")
+    assert blocks, "README.md shows no Python example"
+    monkeypatch.chdir(ROOT)
+    for start, code in blocks:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", evld.EvldWarning)
+            exec(compile(code, f"README.md:{start}", "exec"), {"__name__": "readme"})
