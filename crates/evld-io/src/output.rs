@@ -226,7 +226,7 @@ fn push_fixed_with(out: &mut String, value: f64, decimals: u32, ties: Ties) {
 }
 
 /// trace.csv's columns, in order.
-pub const TRACE_COLUMNS: [&str; 34] = [
+pub const TRACE_COLUMNS: [&str; 35] = [
     "time_s",
     "reference_speed_mps",
     "speed_mps",
@@ -261,6 +261,7 @@ pub const TRACE_COLUMNS: [&str; 34] = [
     "battery_energy_wh",
     "step_mean_speed_mps",
     "other_loss_w",
+    "feed_forward_n",
 ];
 
 /// How trace.csv prints a column: std's shortest form, an integer, or fixed decimals.
@@ -277,7 +278,7 @@ pub enum TraceFormat {
 /// One sample's trace.csv values with their formats, in [`TRACE_COLUMNS`]' order;
 /// `battery_energy_j` is the energy drawn before the sample. A value without meaning (the
 /// efficiency at no power) is NaN, printed as an empty cell.
-fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 34] {
+fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 35] {
     use TraceFormat::{Fixed, Integer, Shortest};
     [
         (s.time_s, Shortest),
@@ -314,11 +315,12 @@ fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 34] 
         (j_to_wh(battery_energy_j), Fixed(6)),
         (s.step_mean_speed_mps, Fixed(6)),
         (s.losses.other_w, Fixed(3)),
+        (s.feed_forward_n, Fixed(4)),
     ]
 }
 
 /// Every sample's [`trace_row`], with the energy drawn before it.
-fn trace_rows(trace: &SimTrace) -> impl Iterator<Item = [(f64, TraceFormat); 34]> + '_ {
+fn trace_rows(trace: &SimTrace) -> impl Iterator<Item = [(f64, TraceFormat); 35]> + '_ {
     let mut energy_j = 0.0;
     trace.steps().zip(trace.step_durations_s()).map(move |(s, dt)| {
         let row = trace_row(&s, energy_j);

@@ -32,16 +32,10 @@ pub fn battery_current(params: &BatteryParams, terminal_power_w: f64) -> Battery
 
 /// The state of charge at the start of each sample, from the charge each sample draws
 /// (I·Δt/Q, as a fraction of the capacity): SOC_{k+1} = SOC_k − I_k·Δt_k/Q, carried through
-/// the run.
-///
-/// The draws are summed four samples at a time: a run's samples in blocks of four from its
-/// first ([`Self::four`]: within a block, the start value − the partial sum of the block's
-/// draws so far; the running value takes one subtraction a block), so the rounding grows a
-/// quarter as fast as with one subtraction a sample; the 1–3 samples after the last whole
-/// block one at a time ([`Self::one`]).
+/// the run one subtraction a sample.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct StateOfCharge {
-    /// At the start of the next block [fraction].
+    /// At the start of the next sample [fraction].
     soc_frac: f64,
 }
 
@@ -51,20 +45,10 @@ impl StateOfCharge {
         Self { soc_frac: initial_soc_frac }
     }
 
-    /// The state of charge at the start of each of a block's four samples, which draw
-    /// `draws_frac`.
+    /// The state of charge at the start of a sample that draws `draw_frac`; the next
+    /// sample's starts `draw_frac` lower.
     #[inline]
-    pub(crate) fn four(&mut self, d: [f64; 4]) -> [f64; 4] {
-        let s = self.soc_frac;
-        let before = [d[0], d[0] + d[1], (d[0] + d[1]) + d[2]];
-        self.soc_frac -= before[2] + d[3];
-        [s, s - before[0], s - before[1], s - before[2]]
-    }
-
-    /// The state of charge at the start of one sample after the last whole block, which
-    /// draws `draw_frac`.
-    #[inline]
-    pub(crate) fn one(&mut self, draw_frac: f64) -> f64 {
+    pub(crate) fn next(&mut self, draw_frac: f64) -> f64 {
         let soc_frac = self.soc_frac;
         self.soc_frac -= draw_frac;
         soc_frac
@@ -89,36 +73,12 @@ mod tests {
         assert!(!battery_current(&b, 1.0e6).deliverable);
     }
 
-    /// The running state of charge is the block formula, bit for bit, for every run length
-    /// (whole blocks and the 1–3 samples after them): within a block of draws d₀…d₃ the
-    /// values are S, S − d₀, S − (d₀ + d₁), S − ((d₀ + d₁) + d₂), and the next block starts
-    /// at S − (((d₀ + d₁) + d₂) + d₃); after the last whole block, one subtraction a sample.
+    /// SOC_{k+1} = SOC_k − d_k, from the initial value.
     #[test]
-    fn state_of_charge_sums_the_draws_four_samples_at_a_time() {
-        let draws: Vec<f64> = (0..23).map(|k| 1e-5 * (f64::from(k) * 0.7).sin() + 3.1e-6).collect();
-        for len in 0..draws.len() {
-            let d = &draws[..len];
-            let mut expected = Vec::new();
-            let mut start = 0.9;
-            let whole = len - len % 4;
-            for b in d[..whole].chunks_exact(4) {
-                expected.extend([start, start - b[0], start - (b[0] + b[1]), start - ((b[0] + b[1]) + b[2])]);
-                start -= ((b[0] + b[1]) + b[2]) + b[3];
-            }
-            for x in &d[whole..] {
-                expected.push(start);
-                start -= x;
-            }
-            let mut soc = StateOfCharge::new(0.9);
-            let mut got = Vec::new();
-            for block in d.chunks(4) {
-                if let &[a, b, c, e] = block {
-                    got.extend(soc.four([a, b, c, e]).map(f64::to_bits));
-                } else {
-                    got.extend(block.iter().map(|&x| soc.one(x).to_bits()));
-                }
-            }
-            assert_eq!(got, expected.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "{len} samples");
-        }
+    fn state_of_charge_subtracts_each_draw() {
+        let mut soc = StateOfCharge::new(0.9);
+        assert_eq!(soc.next(0.1).to_bits(), 0.9_f64.to_bits());
+        assert_eq!(soc.next(0.2).to_bits(), (0.9_f64 - 0.1).to_bits());
+        assert_eq!(soc.next(0.0).to_bits(), ((0.9_f64 - 0.1) - 0.2).to_bits());
     }
 }

@@ -111,27 +111,6 @@ impl MotorEnvelope {
         })
     }
 
-    /// The same envelope for linear lookups, without the points inside flat runs (the same
-    /// torque, bit for bit, at both neighbours): on a flat segment the value is that torque
-    /// exactly, so every value of `torque_at(…, Interpolation::Linear)` is unchanged, bit for
-    /// bit, and a cursor crosses fewer segments (the constant-torque region of a typical
-    /// envelope becomes one). The nearest-point lookup needs every point.
-    pub(crate) fn without_flat_runs(&self) -> Self {
-        let keep: Vec<bool> =
-            (0..self.max_torque_nm.len()).map(|i| !inside_flat_run(&self.max_torque_nm, i)).collect();
-        let kept = |values: &[f64]| -> Vec<f64> {
-            values.iter().zip(&keep).filter(|&(_, &k)| k).map(|(&v, _)| v).collect()
-        };
-        let (shaft_speed_radps, max_torque_nm) = (kept(&self.shaft_speed_radps), kept(&self.max_torque_nm));
-        // The segments kept have the same ends, so the same slopes; a merged flat run's is 0.
-        let slope_nm_per_radps = shaft_speed_radps
-            .windows(2)
-            .zip(max_torque_nm.windows(2))
-            .map(|(w, t)| (t[1] - t[0]) / (w[1] - w[0]))
-            .collect();
-        Self { shaft_speed_radps, max_torque_nm, slope_nm_per_radps, ..self.clone() }
-    }
-
     /// The first speed the envelope was given at, when that was above 0 rad/s (below it the
     /// envelope holds its first torque).
     pub fn held_below_radps(&self) -> Option<f64> {
@@ -313,37 +292,6 @@ mod tests {
 
     fn envelope() -> MotorEnvelope {
         MotorEnvelope::new(vec![0.0, 100.0, 200.0, 400.0], vec![80.0, 80.0, 60.0, 30.0]).unwrap()
-    }
-
-    /// Without the points inside flat runs the linear envelope gives every value it gave,
-    /// bit for bit — at every point, between points and beyond the last — with fewer
-    /// segments: the stand-in's shape (flat, falling, a flat step, falling).
-    #[test]
-    fn flat_runs_leave_no_linear_value_changed() {
-        let w: Vec<f64> = (0..21).map(|i| f64::from(i) * 52.36).collect();
-        let t: Vec<f64> = (0..21)
-            .map(|i| match i {
-                0..=7 => 80.874,
-                8..=12 => 80.874 * 7.0 / f64::from(i),
-                13..=15 => 43.0,
-                _ => 43.0 * 15.0 / f64::from(i),
-            })
-            .collect();
-        let full = MotorEnvelope::new(w.clone(), t).unwrap();
-        let lean = full.without_flat_runs();
-        assert_eq!(lean.shaft_speed_radps().len(), 21 - 6 - 1, "{:?}", lean.shaft_speed_radps());
-        let (mut a, mut b) = (0, 0);
-        let mut speeds: Vec<f64> = (0..=2300).map(|k| f64::from(k) * 0.5).collect();
-        speeds.extend(&w);
-        speeds.extend([2000.0, 1.0, 700.0, 0.0]);
-        for x in speeds {
-            let (fa, fb) = (
-                full.torque_at_from(x, Interpolation::Linear, &mut a),
-                lean.torque_at_from(x, Interpolation::Linear, &mut b),
-            );
-            assert_eq!(fa.to_bits(), fb.to_bits(), "at {x} rad/s");
-        }
-        assert_eq!(full.max_power_w().to_bits(), lean.max_power_w().to_bits());
     }
 
     #[test]

@@ -40,25 +40,6 @@ impl PidGains {
     }
 }
 
-/// The parts of the command law that depend on the step alone: c = Kp + Ki·dt + Kd/dt and
-/// Kd/dt (constants of the loop when the cycle's step is).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct StepGain {
-    c: f64,
-    kd_per_dt: f64,
-}
-
-impl PidGains {
-    /// The step's part of the command law, for a step `dt_s` and its inverse.
-    #[inline]
-    pub(crate) fn step_gain(&self, dt_s: f64, inverse_dt_per_s: f64) -> StepGain {
-        StepGain {
-            c: self.kp + self.ki * dt_s + self.kd * inverse_dt_per_s,
-            kd_per_dt: self.kd * inverse_dt_per_s,
-        }
-    }
-}
-
 /// The three terms of one PID evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PidTerms {
@@ -68,6 +49,15 @@ pub struct PidTerms {
     pub integral: f64,
     /// Derivative term Kd·ė.
     pub derivative: f64,
+}
+
+impl PidTerms {
+    /// The controller's output u = P + I + D, summed in that order (the command before the
+    /// pedal's clamp: a trace's three columns add up to it exactly).
+    #[inline]
+    pub fn command(&self) -> f64 {
+        self.proportional + self.integral + self.derivative
+    }
 }
 
 /// State of the discrete PID: backward-difference derivative, rectangle-rule integral.
@@ -86,9 +76,9 @@ impl Pid {
         Self { gains, inverse_ki, error_integral: 0.0, previous_error: 0.0 }
     }
 
-    /// Advance by one sample: ∫e += e·dt, ė = (e − e_prev)/dt (0 when dt = 0).
-    /// `inverse_dt_per_s` is 1/dt (0 for the first sample), passed in so that the division
-    /// stays off the speed feedback path.
+    /// Advance by one sample: ∫e += e·dt, ė = (e − e_prev)/dt (0 when dt = 0), and the
+    /// three terms; the command is their sum ([`PidTerms::command`]). `inverse_dt_per_s` is
+    /// 1/dt (0 for the first sample), computed once while the cycle's step does not change.
     #[inline]
     pub fn update(&mut self, error: f64, dt_s: f64, inverse_dt_per_s: f64) -> PidTerms {
         self.error_integral += error * dt_s;
@@ -99,29 +89,6 @@ impl Pid {
             integral: self.gains.ki * self.error_integral,
             derivative: self.gains.kd * derivative,
         }
-    }
-
-    /// The command this sample will give, as u = c·e + K with c = Kp + Ki·dt + Kd/dt (the
-    /// step's part of the law, [`PidGains::step_gain`]) and K = Ki·∫e_prev − Kd·e_prev/dt:
-    /// both computable before the error is known, which takes the PID's arithmetic off the
-    /// simulation's speed feedback path. Equal to [`Self::update`]'s P + I + D up to rounding.
-    #[inline]
-    pub(crate) fn command_with(&self, error: f64, step: StepGain) -> f64 {
-        step.c * error + self.offset(step)
-    }
-
-    /// K = Ki·∫e_prev − Kd·e_prev/dt, the part of the command u = c·e + K that the state
-    /// gives.
-    #[inline]
-    fn offset(&self, step: StepGain) -> f64 {
-        self.gains.ki * self.error_integral - step.kd_per_dt * self.previous_error
-    }
-
-    /// [`Self::command_with`] with e = v_ref − v, re-associated as u = (c·v_ref + K) − c·v, so
-    /// that the speed enters through one multiply and one subtract. Equal up to rounding.
-    #[inline]
-    pub(crate) fn command_at(&self, reference_mps: f64, speed_mps: f64, step: StepGain) -> f64 {
-        (step.c * reference_mps + self.offset(step)) - step.c * speed_mps
     }
 
     /// Hold the controller (no wind-up) while recording the current error for the derivative.
@@ -167,17 +134,18 @@ mod tests {
         assert!(close(second.derivative, 8.0), "{second:?}");
     }
 
-    /// The folded forms give P + I + D of the same sample, before the state is advanced.
+    /// The command is P + I + D exactly, bit for bit.
     #[test]
-    fn the_folded_command_forms_equal_p_plus_i_plus_d() {
+    fn the_command_is_the_sum_of_the_three_terms() {
         let mut pid = Pid::new(GAINS);
         pid.update(1.0, 0.0, 0.0);
-        let step = GAINS.step_gain(0.5, 2.0);
-        // c = 20 + 4·0.5 + 2·2 = 26; K = Ki·0 − Kd·1/0.5 = −4: u(e = 3) = 74 = 60 + 6 + 8.
-        assert!(close(pid.command_with(3.0, step), 74.0));
-        assert!(close(pid.command_at(10.0, 7.0, step), 74.0));
         let terms = pid.update(3.0, 0.5, 2.0);
-        assert!(close(terms.proportional + terms.integral + terms.derivative, 74.0));
+        // 60 + 6 + 8.
+        assert!(close(terms.command(), 74.0));
+        assert_eq!(
+            terms.command().to_bits(),
+            (terms.proportional + terms.integral + terms.derivative).to_bits()
+        );
     }
 
     /// Back-calculation sets the integral so that the next P + I + D is the clamped command,

@@ -8,7 +8,7 @@ use crate::battery::battery_current;
 use crate::driver::driver_gains;
 use crate::envelope::{Interpolation, MotorEnvelope, inside_flat_run, segment_from};
 use crate::exact::is_nonzero;
-use crate::losses::LossBreakdown;
+use crate::losses::{LossBreakdown, motor_efficiency_frac, thesis_efficiency_frac};
 use crate::motor::Motor;
 use crate::motor::MotorLosses;
 use crate::pid::PidGains;
@@ -44,9 +44,6 @@ pub(crate) struct Powertrain<C: Choices> {
     force_lines: ForceEnvelope,
     /// The torque envelope, read at the (clamped) shaft speed for the nearest-point lookup.
     envelope: MotorEnvelope,
-    /// The envelope the limit lines read: for linear lookups without the points inside
-    /// flat runs ([`MotorEnvelope::without_flat_runs`], the same values).
-    limit_envelope: MotorEnvelope,
     tau_eta: f64,
     pub(crate) inverse_tau_eta: f64,
     /// Available torque to braking force: τ·η (dividing by η both ways) or τ/η.
@@ -86,10 +83,6 @@ impl<C: Choices> Powertrain<C> {
             gains: driver_gains(vehicle, envelope, settings.driver, settings.mode).gains,
             force_lines: ForceEnvelope::new(envelope, tau, tau_eta),
             envelope: envelope.clone(),
-            limit_envelope: match choices.envelope_interpolation {
-                Interpolation::Linear => envelope.without_flat_runs(),
-                Interpolation::Nearest => envelope.clone(),
-            },
             tau_eta,
             inverse_tau_eta: 1.0 / tau_eta,
             braking_tau,
@@ -136,11 +129,7 @@ impl<C: Choices> Powertrain<C> {
     /// The envelope's torque at `shaft_radps` with the mode's interpolation (0 beyond its
     /// top speed), searching from `segment` [N·m].
     pub(crate) fn envelope_torque_nm(&self, shaft_radps: f64, segment: &mut usize) -> f64 {
-        self.limit_envelope.torque_at_from(
-            shaft_radps.max(0.0),
-            self.choices().envelope_interpolation,
-            segment,
-        )
+        self.envelope.torque_at_from(shaft_radps.max(0.0), self.choices().envelope_interpolation, segment)
     }
 
     /// Newton's law over one step, before the v ≥ 0 clamp: v_k + (F − F_res)/m_tot·Δt [m/s].
@@ -240,30 +229,12 @@ impl<C: Choices> Powertrain<C> {
         }
     }
 
-    /// The motor state of every record of `block` ([`Self::motor_at`]), the loss model
-    /// resolved once for the block, not once a sample.
-    #[inline(always)]
-    pub(crate) fn motor_over(&self, block: &mut [StepRecord]) {
-        match &self.losses {
-            MotorLosses::Model(model) => {
-                for r in block {
-                    self.motor_at(r, |t, w| model.breakdown(t, w));
-                }
-            }
-            MotorLosses::Function(function) => {
-                for r in block {
-                    self.motor_at(r, |t, w| function.breakdown(t, w));
-                }
-            }
-        }
-    }
-
     /// A record's motor state, from its torque and shaft speed with the motor's losses
     /// `breakdown(T, ω)`: losses, mechanical power, efficiency and the battery's terminal
     /// power. Losses whenever the machine turns or carries torque (or, where the mode says so,
     /// wherever the motor's speed is above 0: the step's mean speed, or the sample's).
     #[inline(always)]
-    fn motor_at(&self, r: &mut StepRecord, breakdown: impl Fn(f64, f64) -> LossBreakdown) {
+    pub(crate) fn motor_at(&self, r: &mut StepRecord) {
         let (shaft_radps, torque_nm) = (r.shaft_speed_radps, r.torque_nm);
         let turning = if self.choices().losses_only_when_moving {
             let motor_speed_mps =
@@ -272,10 +243,14 @@ impl<C: Choices> Powertrain<C> {
         } else {
             shaft_radps > 0.0 || is_nonzero(torque_nm)
         };
-        let losses = if turning { breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
+        let losses =
+            if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
         let mechanical_power_w = torque_nm * shaft_radps;
-        r.efficiency_frac =
-            efficiency_frac(self.choices().thesis_generator_efficiency, mechanical_power_w, losses.total_w);
+        r.efficiency_frac = if self.choices().thesis_generator_efficiency {
+            thesis_efficiency_frac(mechanical_power_w, losses.total_w)
+        } else {
+            motor_efficiency_frac(mechanical_power_w, losses.total_w)
+        };
         r.mechanical_power_w = mechanical_power_w;
         r.battery_power_w = mechanical_power_w + losses.total_w;
         r.losses = losses;
@@ -287,22 +262,6 @@ impl<C: Choices> Powertrain<C> {
         let draw = battery_current(&self.battery, r.battery_power_w);
         r.battery_current_a = draw.current_a;
         r.battery_deliverable = draw.deliverable;
-    }
-}
-
-/// Motor efficiency with one division: evld's definition (see
-/// [`crate::motor_efficiency_frac`]) or the printed thesis's |P|/(|P| + P_loss)
-/// ([`crate::thesis_efficiency_frac`]); the same values as those functions, bit for bit.
-#[inline(always)]
-fn efficiency_frac(thesis_generator: bool, mechanical_power_w: f64, loss_w: f64) -> Option<f64> {
-    let p = mechanical_power_w.abs();
-    if p > 0.0 {
-        let generating = !thesis_generator && mechanical_power_w < 0.0;
-        let (numerator, denominator) = if generating { (p - loss_w, p) } else { (p, p + loss_w) };
-        let q = numerator / denominator;
-        Some(if generating { q.max(0.0) } else { q })
-    } else {
-        None
     }
 }
 
@@ -377,9 +336,6 @@ impl ForceEnvelope {
 /// segment's line, so that the next lookup at a nearby speed needs no search. After a
 /// physics-mode lookup the cursor holds the speed looked up (beyond the envelope's last
 /// point, on the zero line), so its line is the traction limit there.
-///
-/// The simulation loop also reads the line itself ([`TractionCursor::scaled_line`]) to
-/// compute the speed change of the usual sample without waiting for the traction limit.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TractionCursor {
     segment: usize,
@@ -394,14 +350,6 @@ impl TractionCursor {
     #[inline(always)]
     pub(crate) fn holds(&self, speed_mps: f64) -> bool {
         speed_mps >= self.low_mps && speed_mps <= self.high_mps
-    }
-
-    /// The cursor's segment line times `scale`, evaluated at `speed_mps`:
-    /// (slope·scale)·(v − v_low) + force·scale. The traction limit times `scale` up to
-    /// rounding, with the scaling off the path from the speed.
-    #[inline(always)]
-    pub(crate) fn scaled_line(&self, speed_mps: f64, scale: f64) -> f64 {
-        (self.slope_n_per_mps * scale) * (speed_mps - self.low_mps) + self.force_n * scale
     }
 
     /// A cursor at the first segment, with an empty cached segment (the first lookup searches).
@@ -419,7 +367,6 @@ impl TractionCursor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::losses::{motor_efficiency_frac, thesis_efficiency_frac};
 
     /// Beyond the last point the cursor holds the zero line; back inside, the segment's.
     #[test]
@@ -434,18 +381,6 @@ mod tests {
             let expected = envelope.torque_at(v * tau, Interpolation::Linear) * tau_eta;
             assert!((f - expected).abs() <= 1e-9 * expected.max(1.0), "{v}: {f} vs {expected}");
             assert!(cursor.holds(v), "{v}");
-            assert_eq!(cursor.scaled_line(v, 1.0).to_bits(), f.to_bits(), "{v}");
-        }
-    }
-
-    #[test]
-    fn one_division_efficiency_equals_both_definitions_bit_for_bit() {
-        for p in [-30_000.0, -700.0, -300.0, -1e-3, 0.0, 1e-3, 250.0, 45_000.0] {
-            for loss in [0.0, 10.0, 300.0, 2_500.0] {
-                let bits = |x: Option<f64>| x.map(f64::to_bits);
-                assert_eq!(bits(efficiency_frac(false, p, loss)), bits(motor_efficiency_frac(p, loss)));
-                assert_eq!(bits(efficiency_frac(true, p, loss)), bits(thesis_efficiency_frac(p, loss)));
-            }
         }
     }
 }

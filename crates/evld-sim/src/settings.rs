@@ -79,9 +79,6 @@ pub struct ModeChoices {
     pub thesis_generator_efficiency: bool,
     /// The road load's C_1 is ignored.
     pub ignore_c1: bool,
-    /// The usual sample's speed update is evaluated re-associated (same equation, different
-    /// rounding), instead of step for step as printed.
-    pub reassociated_usual_sample: bool,
     /// The motor's state of a step (shaft speed, losses, power, battery) is evaluated at the
     /// step's mean speed, distance/Δt, so that the wheel work F·v̄·Δt closes the energy books
     /// with the speed update exactly; otherwise at the speed at the start of the step
@@ -101,7 +98,6 @@ impl ModeChoices {
         losses_only_when_moving: false,
         thesis_generator_efficiency: false,
         ignore_c1: false,
-        reassociated_usual_sample: true,
         motor_at_step_mean: true,
     };
 
@@ -116,7 +112,6 @@ impl ModeChoices {
         losses_only_when_moving: true,
         thesis_generator_efficiency: true,
         ignore_c1: true,
-        reassociated_usual_sample: false,
         motor_at_step_mean: false,
     };
 }

@@ -1,6 +1,6 @@
-//! The thesis's EV Model 1 (pedal) and EV Model 2 (force) over a drive cycle: the sample
-//! step ([`crate::step`]) at every sample and, a block of samples at a time, their motor and
-//! battery state, state of charge, limit lines and energy books.
+//! The thesis's EV Model 1 (pedal) and EV Model 2 (force) over a drive cycle: at every
+//! sample the step ([`crate::step`]), then its motor and battery state, state of charge,
+//! limit lines and energy books.
 
 use crate::battery::StateOfCharge;
 use crate::cycle::DriveCycle;
@@ -22,8 +22,7 @@ use crate::vehicle::Vehicle;
 /// (plus m_tot·Δv_ref/Δt with [`crate::FeedForward::RoadLoadAndInertia`]);
 /// F is saturated to the achievable force and the step flagged; T follows from F through
 /// the transmission; v_{k+1} = max(0, v_k + (F − F_res(v_k))/m_tot·(t_{k+1} − t_k)), a
-/// speed at or below [`crate::STANDSTILL_SPEED_MPS`] counting as 0 in physics mode (in the
-/// usual physics sample the same update is evaluated re-associated: equal up to rounding).
+/// speed at or below [`crate::STANDSTILL_SPEED_MPS`] counting as 0 in physics mode.
 /// Then the loss model, efficiency, battery power and state of charge at every sample; the
 /// run's summary is [`crate::Summary::of`] the trace.
 ///
@@ -37,32 +36,18 @@ pub fn simulate(
     cycle: &DriveCycle,
     settings: &SimSettings,
 ) -> Result<SimTrace, SimError> {
-    simulate_with(vehicle, motor, cycle, *settings, false)
-}
-
-/// [`simulate`], compiled for the mode's choices; with every sample through the
-/// step-for-step arithmetic when `step_for_step` (for the test that compares it with the
-/// re-associated usual sample).
-fn simulate_with(
-    vehicle: &Vehicle,
-    motor: &Motor,
-    cycle: &DriveCycle,
-    settings: SimSettings,
-    step_for_step: bool,
-) -> Result<SimTrace, SimError> {
     match settings.mode {
-        Mode::Physics => simulate_in::<PhysicsChoices>(vehicle, motor, cycle, settings, step_for_step),
-        Mode::Thesis => simulate_in::<ThesisChoices>(vehicle, motor, cycle, settings, step_for_step),
+        Mode::Physics => simulate_in::<PhysicsChoices>(vehicle, motor, cycle, *settings),
+        Mode::Thesis => simulate_in::<ThesisChoices>(vehicle, motor, cycle, *settings),
     }
 }
 
-/// [`simulate_with`] in the mode whose choices are `C`.
+/// [`simulate`] compiled for the mode whose choices are `C`.
 fn simulate_in<C: Choices>(
     vehicle: &Vehicle,
     motor: &Motor,
     cycle: &DriveCycle,
     settings: SimSettings,
-    step_for_step: bool,
 ) -> Result<SimTrace, SimError> {
     let tau = vehicle.tau_per_m();
     let envelope = &motor.envelope;
@@ -81,7 +66,9 @@ fn simulate_in<C: Choices>(
     let n = time.len().min(reference.len());
     let mut records = Vec::with_capacity(n);
     let mut state = DriveState::new(&pt, reference.first().copied().unwrap_or(0.0));
-    let mut motor_pass = MotorPass::new(&pt);
+    let mut soc = StateOfCharge::new(pt.battery.initial_soc_frac);
+    let mut books = EnergyBooks::default();
+    let mut limit_segment = 0;
     let mut evaluated = 0;
     let mut step = None;
     for k in 0..n {
@@ -89,14 +76,26 @@ fn simulate_in<C: Choices>(
             time_s: time[k],
             reference_mps: reference[k],
             next_reference_mps: reference.get(k + 1).copied(),
-            step: Step::around(&pt, time, k, step),
+            step: Step::around(time, k, step),
         };
         step = Some(x.step);
-        let (record, next_speed_mps) = sample(&pt, &mut state, x, step_for_step);
-        records.push(record);
+        let (record, next_speed_mps) = sample(&pt, &mut state, x);
         state.speed_mps = next_speed_mps;
+        records.push(record);
         if records.len() - evaluated == MOTOR_BLOCK || k + 1 == n {
-            motor_pass.evaluate(&pt, &mut records[evaluated..], &time[evaluated..], n - evaluated);
+            for (j, r) in records[evaluated..].iter_mut().enumerate() {
+                let k = evaluated + j;
+                pt.motor_at(r);
+                pt.battery_at(r);
+                let dt_s = if k + 1 < n { time[k + 1] - time[k] } else { 0.0 };
+                r.soc_frac = soc.next(r.battery_current_a * dt_s * pt.inverse_charge_per_as);
+                if !pt.choices().limit_lines_from_cycle {
+                    let torque_nm = pt.envelope_torque_nm(r.shaft_speed_radps, &mut limit_segment);
+                    r.torque_limit_line_nm = torque_nm;
+                    r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
+                }
+                books.add(r, dt_s);
+            }
             evaluated = records.len();
         }
     }
@@ -104,77 +103,18 @@ fn simulate_in<C: Choices>(
         set_limit_lines_from_cycle(&mut records);
     }
     if pt.choices().motor_at_step_mean {
-        motor_pass.books.check(&pt, &records)?;
+        books.check(&pt, &records)?;
     }
     Ok(SimTrace::new(settings, *vehicle.battery(), records))
 }
 
-/// Samples whose motor is evaluated together, after their dynamics: the motor and battery
-/// state feed nothing back into the driver or the vehicle, and with a block's divisions and
-/// square roots independent of each other the processor overlaps them (one sample at a
-/// time, each waited for the next). 64 records are 16 KiB, in the L1 cache still.
+/// Samples whose motor is evaluated together, after their dynamics (the motor and battery
+/// state feed nothing back into the driver or the vehicle). Measured with
+/// `tools/ab_bench.sh 3 wltc3b` (interleaved runs, medians, 2-core EPYC, 2026-12-21): a block
+/// evaluated record by record took 76.6 µs a WLTC 3b run (Model 1), stage by stage (every
+/// motor, then every battery) 84.0 µs, so the stages were dropped; sample by sample, inside
+/// the dynamics' loop, one criterion run took 104 µs against the block's 73.5 µs.
 const MOTOR_BLOCK: usize = 64;
-
-/// What the run computes from each sample's dynamics: the motor and battery state
-/// ([`Powertrain::motor_over`]), the state of charge, the limit lines (physics: the envelope
-/// at the sample's shaft speed) and the energy books.
-struct MotorPass {
-    soc: StateOfCharge,
-    books: EnergyBooks,
-    limit_segment: usize,
-}
-
-impl MotorPass {
-    fn new<C: Choices>(pt: &Powertrain<C>) -> Self {
-        Self {
-            soc: StateOfCharge::new(pt.battery.initial_soc_frac),
-            books: EnergyBooks::default(),
-            limit_segment: 0,
-        }
-    }
-
-    /// Complete the records of a block of samples in run order, whose times are the first
-    /// of `time` (which goes on to the run's end: `samples_left` samples from the block's
-    /// first). Stage by stage — the motor of every record, then the battery's, then the state
-    /// of charge, limit lines and books — so that each stage's divisions and square roots
-    /// are independent of each other and the processor overlaps them.
-    #[inline]
-    fn evaluate<C: Choices>(
-        &mut self,
-        pt: &Powertrain<C>,
-        block: &mut [StepRecord],
-        time: &[f64],
-        samples_left: usize,
-    ) {
-        pt.motor_over(block);
-        for r in block.iter_mut() {
-            pt.battery_at(r);
-        }
-        // Blocks start at multiples of MOTOR_BLOCK, so these fours are the run's from its first
-        // sample, and a shorter one is the run's last 1–3 samples.
-        for (c, four) in block.chunks_mut(4).enumerate() {
-            let mut draws_frac = [0.0; 4];
-            for (i, r) in four.iter_mut().enumerate() {
-                let j = 4 * c + i;
-                let dt_s = if j + 1 < samples_left { time[j + 1] - time[j] } else { 0.0 };
-                draws_frac[i] = r.battery_current_a * dt_s * pt.inverse_charge_per_as;
-                if !pt.choices().limit_lines_from_cycle {
-                    let torque_nm = pt.envelope_torque_nm(r.shaft_speed_radps, &mut self.limit_segment);
-                    r.torque_limit_line_nm = torque_nm;
-                    r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
-                }
-                self.books.add(r, dt_s);
-            }
-            if let [a, b, c, d] = four {
-                [a.soc_frac, b.soc_frac, c.soc_frac, d.soc_frac] = self.soc.four(draws_frac);
-            } else {
-                for (r, &draw_frac) in four.iter_mut().zip(&draws_frac) {
-                    r.soc_frac = self.soc.one(draw_frac);
-                }
-            }
-        }
-    }
-}
 
 /// The wheel work Σ F·v̄·Δt and the road-load work Σ F_res·v̄·Δt of a run, summed sample by
 /// sample, and the scale of the work done (Σ of their magnitudes).
@@ -304,8 +244,8 @@ mod common;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::exact::is_zero;
     use crate::settings::{DriverModel, FeedForward, Mode};
-    use crate::summary::Summary;
     use crate::vehicle::thesis_city_car;
 
     /// The stand-in motor, the thesis car and four bundled cycles.
@@ -356,28 +296,47 @@ mod tests {
         }
     }
 
-    /// The re-associated speed update of the usual sample against the exact step on every
-    /// sample: the same trajectory to rounding, on every bundled cycle, both models, both
-    /// feed-forwards.
+    /// The driver's record adds up: the command is P + I + D exactly (before Model 1's pedal
+    /// clamp), and Model 2's demanded force is P + I + D + the feed-forward exactly, on every
+    /// bundled cycle, both feed-forwards, both modes.
     #[test]
-    fn the_usual_sample_path_follows_the_exact_step() {
+    fn the_pid_terms_and_the_feed_forward_add_up_to_the_command() {
         let (motor, vehicle, cycles) = fixtures();
         for cycle in &cycles {
             for feed_forward in [FeedForward::RoadLoad, FeedForward::RoadLoadAndInertia] {
-                for pedal in [true, false] {
-                    let driver = if pedal { DriverModel::Pedal } else { DriverModel::Force };
-                    let settings = SimSettings { driver, mode: Mode::Physics, feed_forward };
-                    let usual = simulate_with(&vehicle, &motor, cycle, settings, false).unwrap();
-                    let exact = simulate_with(&vehicle, &motor, cycle, settings, true).unwrap();
-                    let context = format!("{driver:?} {feed_forward:?}");
-                    let limits = |t: &SimTrace| t.limits().collect::<Vec<_>>();
-                    assert_eq!(limits(&usual), limits(&exact), "{context}");
-                    for (a, b) in usual.steps().zip(exact.steps()) {
-                        let (a, b) = (a.speed_mps, b.speed_mps);
-                        assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{context}: {a} vs {b}");
+                for mode in [Mode::Physics, Mode::Thesis] {
+                    for driver in [DriverModel::Pedal, DriverModel::Force] {
+                        let settings = SimSettings { driver, mode, feed_forward };
+                        let trace = simulate(&vehicle, &motor, cycle, &settings).unwrap();
+                        let mut driven = 0;
+                        for r in trace.steps() {
+                            let pid = r.proportional + r.integral + r.derivative;
+                            let held = is_zero(r.command) && is_zero(pid) && is_zero(r.demanded_force_n);
+                            if held {
+                                continue;
+                            }
+                            driven += 1;
+                            let context = format!("{driver:?} {mode:?} {feed_forward:?} at {} s", r.time_s);
+                            match driver {
+                                DriverModel::Force => {
+                                    assert_eq!(r.command.to_bits(), pid.to_bits(), "{context}");
+                                    let total = pid + r.feed_forward_n;
+                                    assert_eq!(total.to_bits(), r.demanded_force_n.to_bits(), "{context}");
+                                }
+                                DriverModel::Pedal if pid.abs() <= 100.0 => {
+                                    assert_eq!(r.command.to_bits(), pid.to_bits(), "{context}");
+                                }
+                                DriverModel::Pedal => {
+                                    assert_eq!(
+                                        r.command.to_bits(),
+                                        pid.clamp(-100.0, 100.0).to_bits(),
+                                        "{context}"
+                                    );
+                                }
+                            }
+                        }
+                        assert!(driven > trace.len() / 2, "{driver:?} {mode:?}: {driven} driven samples");
                     }
-                    let (a, b) = (Summary::of(&usual).battery_energy_j, Summary::of(&exact).battery_energy_j);
-                    assert!((a - b).abs() <= 1e-9 * a.abs(), "{context}: {a} vs {b}");
                 }
             }
         }

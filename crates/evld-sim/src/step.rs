@@ -8,7 +8,7 @@
 use crate::exact::same_bits;
 use crate::limit::Limit;
 use crate::losses::LossBreakdown;
-use crate::pid::{Pid, PidTerms, StepGain};
+use crate::pid::{Pid, PidTerms};
 use crate::powertrain::{Powertrain, STANDSTILL_SPEED_MPS, TractionCursor};
 use crate::settings::{Choices, THESIS_MAX_SPEED_MPS};
 use crate::trace::StepRecord;
@@ -21,33 +21,23 @@ pub(crate) struct Step {
     inverse_dt_back: f64,
     /// t_{k+1} − t_k (0 for the last sample).
     dt_s: f64,
-    /// The PID's c = Kp + Ki·dt + Kd/dt and Kd/dt over the step back.
-    pid: StepGain,
 }
 
 impl Step {
     /// The steps around sample `k` of a cycle whose times are `time`, given the steps
     /// around sample k − 1 (`previous`): where the step back is the previous sample's
-    /// (bit for bit, as on a cycle of one step) its inverse and PID gain are the previous
-    /// sample's, not computed again.
+    /// (bit for bit, as on a cycle of one step) its inverse is the previous sample's, not
+    /// computed again.
     #[inline(always)]
-    pub(crate) fn around<C: Choices>(
-        pt: &Powertrain<C>,
-        time: &[f64],
-        k: usize,
-        previous: Option<Self>,
-    ) -> Self {
+    pub(crate) fn around(time: &[f64], k: usize, previous: Option<Self>) -> Self {
         let dt_s = if k + 1 < time.len() { time[k + 1] - time[k] } else { 0.0 };
         if k == 0 {
-            return Self { dt_back_s: 0.0, inverse_dt_back: 0.0, dt_s, pid: pt.gains.step_gain(0.0, 0.0) };
+            return Self { dt_back_s: 0.0, inverse_dt_back: 0.0, dt_s };
         }
         let dt_back_s = time[k] - time[k - 1];
         match previous {
             Some(p) if same_bits(p.dt_back_s, dt_back_s) => Self { dt_s, ..p },
-            _ => {
-                let inverse_dt_back = 1.0 / dt_back_s;
-                Self { dt_back_s, inverse_dt_back, dt_s, pid: pt.gains.step_gain(dt_back_s, inverse_dt_back) }
-            }
+            _ => Self { dt_back_s, inverse_dt_back: 1.0 / dt_back_s, dt_s },
         }
     }
 }
@@ -85,15 +75,13 @@ struct Drive {
 }
 
 /// One sample's dynamics: its record (the motor and battery state, the state of charge and
-/// the limit lines filled in by the run, [`Powertrain::motor_over`]) and the next sample's
-/// speed. `step_for_step` sends a usual sample through the step-for-step
-/// arithmetic even where the mode re-associates it (for the test that compares the two).
+/// the limit lines filled in by the run, [`Powertrain::motor_at`]) and the next sample's
+/// speed.
 #[inline(always)]
 pub(crate) fn sample<C: Choices>(
     pt: &Powertrain<C>,
     state: &mut DriveState,
     x: SampleTimes,
-    step_for_step: bool,
 ) -> (StepRecord, f64) {
     let speed_mps = state.speed_mps;
     let speed_error_mps = x.reference_mps - speed_mps;
@@ -104,16 +92,8 @@ pub(crate) fn sample<C: Choices>(
     let inertia_force_n = pt.inertia_force_n(x.reference_mps, x.next_reference_mps, x.step.dt_s);
     let feed_forward_n = Powertrain::<C>::feed_forward_n(road_load_n, inertia_force_n);
     let at_rest = pt.at_rest(speed_mps, x.reference_mps, x.next_reference_mps);
-    let forces = Forces { traction_limit_n, braking_limit_n, road_load_n, feed_forward_n, inertia_force_n };
-    let usual = if pt.choices().reassociated_usual_sample && !step_for_step && !at_rest {
-        usual_sample(pt, state, x, &forces)
-    } else {
-        None
-    };
-    let (mut drive, mut update) = match usual {
-        Some(done) => done,
-        None => exact_sample(pt, state, x, &forces, at_rest),
-    };
+    let forces = Forces { traction_limit_n, braking_limit_n, road_load_n, feed_forward_n };
+    let (mut drive, mut update) = drive_and_update(pt, state, x, &forces, at_rest);
     let mut traction_limit_n = forces.traction_limit_n;
     if pt.choices().motor_at_step_mean && drive.limit == Limit::Traction && x.step.dt_s > 0.0 {
         (traction_limit_n, update) =
@@ -143,6 +123,7 @@ pub(crate) fn sample<C: Choices>(
         integral: drive.terms.integral,
         derivative: drive.terms.derivative,
         command: drive.command,
+        feed_forward_n: forces.feed_forward_n,
         shaft_speed_radps: motor_shaft_radps,
         road_load_n,
         traction_limit_n,
@@ -242,61 +223,13 @@ struct Forces {
     braking_limit_n: f64,
     road_load_n: f64,
     feed_forward_n: f64,
-    inertia_force_n: Option<f64>,
 }
 
-/// The usual sample (physics): the pedal inside ±100 %, the force inside the motor's reach
-/// and the vehicle moving on, or `None`. Then v_{k+1} = v_k + (F − F_res)/m_tot·Δt with
-/// F − F_res = (u/100)·F_scale + F_inertia (Model 1) or u + F_inertia (Model 2),
-/// re-associated so that the speed feedback path is the PID's multiply and subtract, one
-/// multiply, a select and an add, instead of about twelve operations: the same equation as
-/// [`exact_sample`], different rounding (`the_usual_sample_path_follows_the_exact_step`).
+/// The driver and the vehicle in one sample, as the equations read: standstill, the PID's
+/// command u = P + I + D, the pedal clamp with its back-calculation, the force saturation and
+/// its anti-windup, v_{k+1} = max(0, v_k + (F − F_res)/m_tot·Δt), and the mode's speed clamp.
 #[inline(always)]
-fn usual_sample<C: Choices>(
-    pt: &Powertrain<C>,
-    state: &mut DriveState,
-    x: SampleTimes,
-    f: &Forces,
-) -> Option<(Drive, SpeedUpdate)> {
-    let speed_mps = state.speed_mps;
-    let u = state.pid.command_at(x.reference_mps, speed_mps, x.step.pid);
-    let speed_gain = pt.inverse_mass_per_kg * x.step.dt_s;
-    let (demanded_force_n, du) = if pt.pedal {
-        // The pedal's speed change per percent, from the cursor's envelope line with
-        // 0.01·Δt/m_tot folded into its coefficients: v → line → u·gain, without the
-        // traction limit's own multiplies on the path. The sign of u picks traction or
-        // braking.
-        let pedal_gain = 0.01 * speed_gain;
-        let traction_gain = state.cursor.scaled_line(speed_mps, pedal_gain);
-        let braking_gain = state.cursor.scaled_line(speed_mps, pedal_gain * pt.braking_per_traction);
-        let du = u * if u >= 0.0 { traction_gain } else { braking_gain };
-        let scale_n = if u >= 0.0 { f.traction_limit_n } else { f.braking_limit_n };
-        (Powertrain::<C>::pedal_force_n(u, scale_n, f.feed_forward_n), du)
-    } else {
-        (u + f.feed_forward_n, u * speed_gain)
-    };
-    let next_speed_mps = match f.inertia_force_n {
-        Some(inertia_n) => (speed_mps + inertia_n * speed_gain) + du,
-        None => speed_mps + du,
-    };
-    let pedal_inside = !pt.pedal || (-100.0..=100.0).contains(&u);
-    let force_inside = demanded_force_n <= f.traction_limit_n && demanded_force_n >= -f.braking_limit_n;
-    if !(pedal_inside && force_inside && next_speed_mps > STANDSTILL_SPEED_MPS) {
-        return None;
-    }
-    let speed_error_mps = x.reference_mps - speed_mps;
-    let terms = state.pid.update(speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
-    Some((
-        Drive { terms, command: u, demanded_force_n, applied_force_n: demanded_force_n, limit: Limit::None },
-        SpeedUpdate { next_speed_mps, free_speed_mps: next_speed_mps },
-    ))
-}
-
-/// One sample as the equations read, step for step: standstill, the pedal clamp with its
-/// back-calculation, the force saturation and its anti-windup, v_{k+1} = max(0, v_k +
-/// (F − F_res)/m_tot·Δt), and the mode's speed clamp.
-#[inline(always)]
-fn exact_sample<C: Choices>(
+fn drive_and_update<C: Choices>(
     pt: &Powertrain<C>,
     state: &mut DriveState,
     x: SampleTimes,
@@ -310,8 +243,8 @@ fn exact_sample<C: Choices>(
         pid.hold(speed_error_mps);
         (PidTerms { proportional: 0.0, integral: 0.0, derivative: 0.0 }, 0.0, 0.0)
     } else {
-        let u = pid.command_with(speed_error_mps, x.step.pid);
         let terms = pid.update(speed_error_mps, x.step.dt_back_s, x.step.inverse_dt_back);
+        let u = terms.command();
         let command = if pt.pedal {
             let pedal = u.clamp(-100.0, 100.0);
             if !same_bits(pedal, u) {

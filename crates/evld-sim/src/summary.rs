@@ -1,8 +1,9 @@
 //! The thesis's Table 5 and consumption figures, as a pure function of a trace.
 
+use crate::energy_breakdown::EnergyBreakdown;
 use crate::exact::is_nonzero;
 use crate::limit::Limit;
-use crate::trace::SimTrace;
+use crate::trace::{SimTrace, StepRecord};
 use serde::Serialize;
 
 /// Maxima and totals of one run (SI units).
@@ -59,88 +60,54 @@ pub struct Summary {
 impl Summary {
     /// The maxima and totals of a run's records.
     ///
-    /// Maxima start at 0 (the PID error's at −∞); energies are rectangle-rule sums
-    /// Σ x_k·(t_{k+1} − t_k), the distance Σ v̄_k·(t_{k+1} − t_k) with each step's mean speed; the RMS error is over the
-    /// samples without a limit flag (0 when there are none). Every maximum and sum runs over
-    /// four interleaved lanes (sample k in lane k mod 4, lanes combined as
-    /// (l_0 + l_1) + (l_2 + l_3)): the order the simulation's results were first recorded
-    /// in, kept so that they stay the same numbers to the bit.
+    /// Maxima start at 0 (the PID error's at −∞); the energies are the run's
+    /// [`EnergyBreakdown`] (rectangle-rule sums Σ x_k·(t_{k+1} − t_k) in sample order), the
+    /// distance Σ v̄_k·(t_{k+1} − t_k) with each step's mean speed; the RMS error is over the
+    /// samples without a limit flag (0 when there are none).
     pub fn of(trace: &SimTrace) -> Self {
         let r = trace.records();
-        let n = r.len();
-        let mut max_speed = Lanes::new(0.0);
-        let mut max_error = Lanes::new(f64::NEG_INFINITY);
-        let mut max_efficiency = Lanes::new(0.0);
-        let mut max_force = Lanes::new(0.0);
-        let mut max_torque = Lanes::new(0.0);
-        let mut max_battery_power = Lanes::new(0.0);
-        let mut max_motor_power = Lanes::new(0.0);
-        let mut max_copper = Lanes::new(0.0);
-        let mut max_iron = Lanes::new(0.0);
-        let mut max_windage = Lanes::new(0.0);
-        let mut max_loss = Lanes::new(0.0);
-        let mut battery_energy = Lanes::new(0.0);
-        let mut negative_battery_energy = Lanes::new(0.0);
-        let mut loss_energy = Lanes::new(0.0);
-        let mut distance = Lanes::new(0.0);
-        let mut squared_error = Lanes::new(0.0);
+        let energy = EnergyBreakdown::of(trace);
+        let mut m = Maxima::default();
+        let (mut distance_m, mut squared_error, mut unlimited) = (0.0, 0.0, 0_usize);
         let (mut traction_limited_steps, mut braking_limited_steps) = (0, 0);
-        for (k, x) in r.iter().enumerate() {
-            let lane = k % LANES;
-            max_speed.raise(lane, x.speed_mps);
-            max_error.raise(lane, x.speed_error_mps);
-            max_efficiency.raise(lane, x.efficiency_frac.unwrap_or(0.0));
-            max_force.raise(lane, x.applied_force_n);
-            max_torque.raise(lane, x.torque_nm);
-            max_battery_power.raise(lane, x.battery_power_w);
-            max_motor_power.raise(lane, x.mechanical_power_w);
-            max_copper.raise(lane, x.losses.copper_w);
-            max_iron.raise(lane, x.losses.iron_w);
-            max_windage.raise(lane, x.losses.windage_w);
-            max_loss.raise(lane, x.losses.total_w);
-            let dt_s = match r.get(k + 1) {
-                Some(next) => next.time_s - x.time_s,
-                None => 0.0,
-            };
-            battery_energy.add(lane, x.battery_power_w * dt_s);
-            negative_battery_energy.add(lane, x.battery_power_w.min(0.0) * dt_s);
-            loss_energy.add(lane, x.losses.total_w * dt_s);
-            distance.add(lane, x.step_mean_speed_mps * dt_s);
+        for (x, dt_s) in r.iter().zip(trace.step_durations_s()) {
+            m.raise(x);
+            distance_m += x.step_mean_speed_mps * dt_s;
             match x.limit {
-                Limit::None => squared_error.add(lane, x.speed_error_mps * x.speed_error_mps),
+                Limit::None => {
+                    squared_error += x.speed_error_mps * x.speed_error_mps;
+                    unlimited += 1;
+                }
                 Limit::Traction => traction_limited_steps += 1,
                 Limit::Braking => braking_limited_steps += 1,
             }
         }
-        let limited_steps = traction_limited_steps + braking_limited_steps;
-        let unlimited = n - limited_steps;
-        let distance_m = distance.sum();
-        let battery_energy_j = battery_energy.sum();
+        let battery_energy_j = energy.battery_net_j();
         let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
         let capacity_j = trace.battery().capacity_j();
         Self {
-            max_speed_mps: max_speed.max(),
-            max_pid_error_mps: max_error.max(),
+            max_speed_mps: m.speed_mps,
+            max_pid_error_mps: if r.is_empty() { f64::NEG_INFINITY } else { m.pid_error_mps },
             rms_error_unlimited_mps: if unlimited > 0 {
-                (squared_error.sum() / unlimited as f64).sqrt()
+                (squared_error / unlimited as f64).sqrt()
             } else {
                 0.0
             },
-            max_efficiency_frac: max_efficiency.max(),
-            max_tractive_force_n: max_force.max(),
-            max_tractive_torque_nm: max_torque.max(),
-            max_battery_power_w: max_battery_power.max(),
-            max_motor_power_w: max_motor_power.max(),
-            max_copper_loss_w: max_copper.max(),
-            max_iron_loss_w: max_iron.max(),
-            max_windage_loss_w: max_windage.max(),
-            max_total_loss_w: max_loss.max(),
+            max_efficiency_frac: m.efficiency_frac,
+            max_tractive_force_n: m.tractive_force_n,
+            max_tractive_torque_nm: m.tractive_torque_nm,
+            max_battery_power_w: m.battery_power_w,
+            max_motor_power_w: m.motor_power_w,
+            max_copper_loss_w: m.copper_loss_w,
+            max_iron_loss_w: m.iron_loss_w,
+            max_windage_loss_w: m.windage_loss_w,
+            max_total_loss_w: m.total_loss_w,
             battery_energy_j,
-            regenerated_energy_j: -negative_battery_energy.sum(),
-            loss_energy_j: loss_energy.sum(),
+            regenerated_energy_j: energy.battery_regenerated_j,
+            loss_energy_j: energy.loss_j(),
             distance_m,
             consumption_j_per_m,
-            limited_steps,
+            limited_steps: traction_limited_steps + braking_limited_steps,
             traction_limited_steps,
             braking_limited_steps,
             first_traction_limit_s: r.iter().find(|x| x.limit == Limit::Traction).map(|x| x.time_s),
@@ -152,42 +119,44 @@ impl Summary {
     }
 }
 
-/// Lanes of the interleaved reductions.
-const LANES: usize = 4;
-
-/// One maximum or sum over [`LANES`] interleaved lanes (sample k in lane k mod 4).
-struct Lanes {
-    start: f64,
-    lanes: [f64; LANES],
+/// The running maxima of a run's records (each from 0; the PID error's from the first
+/// record's).
+#[derive(Default)]
+#[allow(clippy::struct_field_names, reason = "the suffix is the unit")]
+struct Maxima {
+    speed_mps: f64,
+    pid_error_mps: f64,
+    efficiency_frac: f64,
+    tractive_force_n: f64,
+    tractive_torque_nm: f64,
+    battery_power_w: f64,
+    motor_power_w: f64,
+    copper_loss_w: f64,
+    iron_loss_w: f64,
+    windage_loss_w: f64,
+    total_loss_w: f64,
+    seen: bool,
 }
 
-impl Lanes {
-    fn new(start: f64) -> Self {
-        Self { start, lanes: [start; LANES] }
-    }
-
-    /// A trace holds finite numbers: a plain comparison is the maximum.
-    #[inline]
-    fn raise(&mut self, lane: usize, x: f64) {
-        if x > self.lanes[lane] {
-            self.lanes[lane] = x;
+impl Maxima {
+    fn raise(&mut self, x: &StepRecord) {
+        let up = |m: &mut f64, v: f64| *m = m.max(v);
+        up(&mut self.speed_mps, x.speed_mps);
+        if self.seen {
+            up(&mut self.pid_error_mps, x.speed_error_mps);
+        } else {
+            self.pid_error_mps = x.speed_error_mps;
+            self.seen = true;
         }
-    }
-
-    #[inline]
-    fn add(&mut self, lane: usize, x: f64) {
-        self.lanes[lane] += x;
-    }
-
-    /// The lanes' maximum, from the start value.
-    fn max(&self) -> f64 {
-        self.lanes.iter().fold(self.start, |m, &x| if x > m { x } else { m })
-    }
-
-    /// The lanes' sum, as (l_0 + l_1) + (l_2 + l_3).
-    fn sum(&self) -> f64 {
-        let l = &self.lanes;
-        (l[0] + l[1]) + (l[2] + l[3])
+        up(&mut self.efficiency_frac, x.efficiency_frac.unwrap_or(0.0));
+        up(&mut self.tractive_force_n, x.applied_force_n);
+        up(&mut self.tractive_torque_nm, x.torque_nm);
+        up(&mut self.battery_power_w, x.battery_power_w);
+        up(&mut self.motor_power_w, x.mechanical_power_w);
+        up(&mut self.copper_loss_w, x.losses.copper_w);
+        up(&mut self.iron_loss_w, x.losses.iron_w);
+        up(&mut self.windage_loss_w, x.losses.windage_w);
+        up(&mut self.total_loss_w, x.losses.total_w);
     }
 }
 

@@ -27,13 +27,18 @@ pub struct StepRecord {
     pub integral: f64,
     /// Derivative term Kd·ė [command unit].
     pub derivative: f64,
-    /// Driver command: pedal [%] (Model 1) or force feedback [N] (Model 2).
+    /// Driver command: pedal [%] (Model 1) or force feedback [N] (Model 2). P + I + D exactly,
+    /// but for Model 1's clamp of the pedal to ±100 %.
     pub command: f64,
+    /// The driver's feed-forward [N]: the road load C_0 + C_1·v + C_2·v², plus m_tot·Δv_ref/Δt
+    /// with the inertial feed-forward. The demanded force is command + feed-forward (Model 2,
+    /// exactly) or command/100 · the limit in the pedal's direction + feed-forward (Model 1).
+    pub feed_forward_n: f64,
     /// Motor shaft speed [rad/s] that the motor's state (losses, power, efficiency, battery)
     /// is evaluated at: τ·v̄ at the step's mean speed in physics mode, τ·v_k at the sample's
     /// speed with `--thesis`.
     pub shaft_speed_radps: f64,
-    /// Road load F_res(v) [N]: both the driver's feed-forward and the resistance.
+    /// Road load F_res(v) [N], the resistance.
     pub road_load_n: f64,
     /// Largest tractive force the motor can give at this speed [N].
     pub traction_limit_n: f64,
