@@ -35,10 +35,36 @@ pub enum FitError {
         rule: &'static str,
     },
     /// The QP solver did not reach `Solved`.
-    #[error("the QP solver (clarabel) stopped with status {status} after {iterations} iterations")]
+    #[error("the QP solver (clarabel) stopped with status {status:?} after {iterations} iterations")]
     Solver {
-        /// Clarabel's status, e.g. "MaxIterations", "PrimalInfeasible".
-        status: String,
+        /// Clarabel's status (`MaxIterations`, `PrimalInfeasible`, …), as clarabel gives it.
+        status: clarabel::solver::SolverStatus,
+        /// Iterations run.
+        iterations: u32,
+    },
+    /// The QP solver solved, but a coefficient held ≥ 0 came out negative beyond its
+    /// tolerance.
+    #[error(
+        "the QP solver (clarabel) solved in {iterations} iterations, but coefficient {coefficient} = {value:e} violates its bound ≥ 0 beyond tolerance"
+    )]
+    BoundViolated {
+        /// The coefficient's index in the basis.
+        coefficient: usize,
+        /// Its value.
+        value: f64,
+        /// Iterations run.
+        iterations: u32,
+    },
+    /// A one-dimensional search (Brent's method, argmin) or the test-only Lawson–Hanson
+    /// solver found no answer.
+    #[error("{method} for {what}: {detail} (after {iterations} iterations)")]
+    Search {
+        /// The method ("Brent search", "Lawson–Hanson").
+        method: &'static str,
+        /// What it searched for.
+        what: &'static str,
+        /// Why it stopped.
+        detail: String,
         /// Iterations run.
         iterations: u32,
     },

@@ -29,12 +29,14 @@ fn brent(
     what: &'static str,
 ) -> Result<f64, FitError> {
     let solver = BrentOpt::new(range.0, range.1).set_tolerance(1e-10, 1e-12);
-    let result = Executor::new(Inner { fit }, solver)
-        .configure(|state| state.max_iters(200))
-        .run()
-        .map_err(|e| FitError::Solver { status: format!("Brent search for {what}: {e}"), iterations: 0 })?;
-    result.state().get_best_param().copied().ok_or_else(|| FitError::Solver {
-        status: format!("Brent search for {what} found no point"),
+    let result =
+        Executor::new(Inner { fit }, solver).configure(|state| state.max_iters(200)).run().map_err(|e| {
+            FitError::Search { method: "Brent search", what, detail: e.to_string(), iterations: 0 }
+        })?;
+    result.state().get_best_param().copied().ok_or_else(|| FitError::Search {
+        method: "Brent search",
+        what,
+        detail: "no point found".to_owned(),
         iterations: result.state().get_iter() as u32,
     })
 }

@@ -101,14 +101,14 @@ impl Default for FitSettings {
 impl FitSettings {
     /// Check the settings against a loss map.
     pub fn validate(&self, loss_map: &LossMap) -> Result<(), FitError> {
-        if let Regions::Two { base_speed_radps, .. } = self.regions {
-            if !(base_speed_radps.is_finite() && base_speed_radps > 0.0) {
-                return Err(FitError::BadSetting {
-                    name: "base_speed",
-                    value: base_speed_radps,
-                    rule: "must be a finite speed above 0",
-                });
-            }
+        if let Regions::Two { base_speed_radps, .. } = self.regions
+            && !(base_speed_radps.is_finite() && base_speed_radps > 0.0)
+        {
+            return Err(FitError::BadSetting {
+                name: "base_speed",
+                value: base_speed_radps,
+                rule: "must be a finite speed above 0",
+            });
         }
         if let Weighting::Cycle(w) = &self.weighting {
             if w.len() != loss_map.points.len() {

@@ -52,8 +52,11 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     loop {
         iterations += 1;
         if iterations > 30 * m as u32 + 30 {
-            return Err(FitError::Solver {
-                status: "Lawson–Hanson did not converge".to_owned(), iterations
+            return Err(FitError::Search {
+                method: "Lawson–Hanson",
+                what: "the bounded least squares",
+                detail: "did not converge".to_owned(),
+                iterations,
             });
         }
         let w = gradient(&x);

@@ -95,10 +95,7 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
     solver.solve();
     let solution = &solver.solution;
     if solution.status != SolverStatus::Solved {
-        return Err(FitError::Solver {
-            status: format!("{:?}", solution.status),
-            iterations: solution.iterations,
-        });
+        return Err(FitError::Solver { status: solution.status, iterations: solution.iterations });
     }
     let mut x: Vec<f64> = solution.x[..m].iter().map(|v| v * scale).collect();
     // An interior-point solution meets the bounds only to its tolerance: project values that
@@ -109,11 +106,9 @@ pub fn solve(problem: &ReducedProblem) -> Result<Solution, FitError> {
             if -x[j] <= 1e-6 * xmax {
                 x[j] = 0.0;
             } else {
-                return Err(FitError::Solver {
-                    status: format!(
-                        "Solved, but coefficient {j} = {:e} violates its bound ≥ 0 beyond tolerance",
-                        x[j]
-                    ),
+                return Err(FitError::BoundViolated {
+                    coefficient: j,
+                    value: x[j],
                     iterations: solution.iterations,
                 });
             }
