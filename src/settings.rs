@@ -44,6 +44,7 @@ fn model_choice(model: ModelFamilyArg) -> ModelChoice {
 pub fn calibrate(args: &CalibrateArgs) -> CalibrateSettings {
     CalibrateSettings {
         envelope: args.envelope.clone(),
+        envelope_sheet: args.envelope_sheet.clone(),
         envelope_tolerance_pct: args.envelope_tolerance,
         keep_off_envelope: args.keep_off_envelope,
         grid_step_rpm: args.grid_step_rpm,

@@ -168,6 +168,27 @@ fn bad_maps_exit_2_and_write_nothing() {
     assert_fails_with(&o, &["region 'constant_power': 0 usable points"]);
     let o = evld(d, &["calibrate", &map, "--regions", "2", "--base-speed-rpm=-5", "--out", &out_s]);
     assert_fails_with(&o, &["--base-speed-rpm -5"]);
+    // --envelope-sheet names a sheet of the --envelope workbook, which it needs.
+    let o = evld(d, &["calibrate", &map, "--envelope-sheet", "mechanical behaviour", "--out", &out_s]);
+    assert_fails_with(&o, &["--envelope-sheet", "--envelope"]);
+    let o = evld(d, &["calibrate", &map, "--envelope", &map, "--envelope-sheet", "torque", "--out", &out_s]);
+    assert_fails_with(&o, &["s3m3_standin.xlsx", "'torque'", "mechanical behaviour"]);
+    let o = evld(
+        d,
+        &[
+            "calibrate",
+            &map,
+            "--envelope",
+            &map,
+            "--envelope-sheet",
+            "Mechanical Behaviour",
+            "--no-report",
+            "--out",
+            &out_s,
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", common::stderr(&o));
+    std::fs::remove_dir_all(&out).unwrap();
     assert!(!out.exists());
 }
 

@@ -178,6 +178,9 @@ pub struct CalibrateArgs {
     /// Torque envelope (CSV speed_rpm,max_torque_nm or a workbook) [default: the map's own, else its upper hull].
     #[arg(long)]
     pub envelope: Option<PathBuf>,
+    /// Sheet of the --envelope workbook [default: `mechanical behaviour`, else its only sheet].
+    #[arg(long)]
+    pub envelope_sheet: Option<String>,
     /// Map points more than this many percent above the envelope at their speed are left out
     /// of the fit (filler cells of a grid).
     #[arg(long, default_value_t = 2.0)]

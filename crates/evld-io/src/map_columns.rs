@@ -70,6 +70,9 @@ impl MapReadOptions {
 pub(crate) struct Chosen {
     pub index: usize,
     pub unit: Unit,
+    /// An efficiency column whose header and `--units` give no unit: the unit is read from
+    /// its values ([`efficiency_unit_from_values`]); `unit` is a placeholder until then.
+    pub unit_from_values: bool,
 }
 
 /// Compare header names as a user would type them: case and runs of spaces aside.
@@ -91,8 +94,8 @@ pub(crate) fn choose_column(
             format!("--columns names '{name}' for the {quantity}, but no header cell is '{name}'")
         })?;
         let written = unit_of_named_column(quantity, &header[index])?;
-        let unit = resolve_unit(quantity, &header[index], written, options)?;
-        return Ok(Some(Chosen { index, unit }));
+        let (unit, unit_from_values) = resolve_unit(quantity, &header[index], written, options)?;
+        return Ok(Some(Chosen { index, unit, unit_from_values }));
     }
     for &q in std::iter::once(&quantity).chain(also) {
         let meanings: Vec<(usize, HeaderMeaning)> = header
@@ -120,8 +123,8 @@ pub(crate) fn choose_column(
                     }
                     _ => None,
                 };
-                let unit = resolve_unit(q, &header[*index], written, options)?;
-                return Ok(Some(Chosen { index: *index, unit }));
+                let (unit, unit_from_values) = resolve_unit(q, &header[*index], written, options)?;
+                return Ok(Some(Chosen { index: *index, unit, unit_from_values }));
             }
             several => {
                 let names: Vec<String> = several.iter().map(|(i, _)| format!("'{}'", header[*i])).collect();
@@ -138,22 +141,54 @@ pub(crate) fn choose_column(
     Ok(None)
 }
 
+/// The unit of a chosen column, and whether it is to be read from the values (an efficiency
+/// column without one: fractions and per cent cannot be confused once the values are seen).
 fn resolve_unit(
     quantity: Quantity,
     column: &str,
     written: Option<Unit>,
     options: &MapReadOptions,
-) -> Result<Unit, String> {
+) -> Result<(Unit, bool), String> {
     match (written, options.unit_given(quantity)) {
         (Some(w), Some(g)) if w != g => {
             Err(format!("--units says the {quantity} is in {g}, but its column '{column}' says {w}"))
         }
-        (Some(u), _) | (None, Some(u)) => Ok(u),
-        (None, None) => Err(format!(
-            "the {quantity} column '{column}' has no unit: write it as '{column} [unit]' ({}) or give --units {}=UNIT",
-            quantity.unit_spellings(),
-            quantity.name()
-        )),
+        (Some(u), _) | (None, Some(u)) => Ok((u, false)),
+        (None, None) if quantity == Quantity::Efficiency => Ok((Unit::Fraction, true)),
+        (None, None) => Err(no_unit_message(quantity, column)),
+    }
+}
+
+/// The error for a column whose header and `--units` give no unit.
+pub(crate) fn no_unit_message(quantity: Quantity, column: &str) -> String {
+    format!(
+        "the {quantity} column '{column}' has no unit: write it as '{column} [unit]' ({}) or give --units {}=UNIT",
+        quantity.unit_spellings(),
+        quantity.name()
+    )
+}
+
+/// The unit of an efficiency column without one, from its values (those of points with both
+/// speed and torque, as the no-load points may hold 0): fractions when every value lies in
+/// (0, 1], per cent when every value lies in (1, 100] and one exceeds 1.5; `None` otherwise
+/// (the column then needs its unit written).
+pub(crate) fn efficiency_unit_from_values(values: impl Iterator<Item = f64>) -> Option<(Unit, f64, f64)> {
+    let (mut low, mut high, mut any) = (f64::INFINITY, f64::NEG_INFINITY, false);
+    for v in values {
+        if !v.is_finite() {
+            return None;
+        }
+        (low, high, any) = (low.min(v), high.max(v), true);
+    }
+    if !any {
+        return None;
+    }
+    if low > 0.0 && high <= 1.0 {
+        Some((Unit::Fraction, low, high))
+    } else if low > 1.0 && high <= 100.0 && high > 1.5 {
+        Some((Unit::Percent, low, high))
+    } else {
+        None
     }
 }
 
@@ -165,14 +200,31 @@ pub(crate) struct LongChoice {
     /// Efficiency, or loss when the map gives no efficiency.
     pub value: Chosen,
     pub value_quantity: Quantity,
+    /// The torque column holds the mechanical power P (no torque column): T = P/ω.
+    pub torque_from_power: bool,
 }
 
 /// Choose a long map's columns; the error lists what is needed.
 pub(crate) fn choose_map_columns(header: &[String], options: &MapReadOptions) -> Result<LongChoice, String> {
+    let found = |q: Quantity| matches!(choose_column(header, q, &[], options), Ok(Some(_)));
+    if let Ok(Some(c)) = choose_column(header, Quantity::MaxTorque, &[], options)
+        && !found(Quantity::Efficiency)
+        && !found(Quantity::Loss)
+    {
+        return Err(format!(
+            "this looks like a torque envelope, not a map: it has the max torque column '{}' and no efficiency or loss column; give it with --envelope, and the map as MAP",
+            header[c.index]
+        ));
+    }
     let speed = choose_column(header, Quantity::Speed, &[], options)?
         .ok_or("no speed column: expected a header such as 'speed [rpm]', 'n [1/min]', 'speed_radps' (or choose one with --columns speed=NAME)")?;
-    let torque = choose_column(header, Quantity::Torque, &[], options)?
-        .ok_or("no torque column: expected a header such as 'torque [Nm]', 'M [Nm]', 'torque_nm' (or choose one with --columns torque=NAME)")?;
+    let (torque, torque_from_power) = match choose_column(header, Quantity::Torque, &[], options)? {
+        Some(c) => (c, false),
+        None => match choose_column(header, Quantity::Power, &[], options)? {
+            Some(c) => (c, true),
+            None => return Err("no torque column (nor a mechanical power column): expected a header such as 'torque [Nm]', 'M [Nm]', 'torque_nm' or 'power [kW]' (or choose one with --columns torque=NAME)".to_owned()),
+        },
+    };
     let (value, value_quantity) = match choose_column(header, Quantity::Efficiency, &[], options)? {
         Some(c) => (c, Quantity::Efficiency),
         None => match choose_column(header, Quantity::Loss, &[], options)? {
@@ -182,12 +234,35 @@ pub(crate) fn choose_map_columns(header: &[String], options: &MapReadOptions) ->
             }
         },
     };
-    Ok(LongChoice { speed, torque, value, value_quantity })
+    Ok(LongChoice { speed, torque, value, value_quantity, torque_from_power })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A bare efficiency header's unit is read from its values, and only where they cannot be
+    /// the other unit.
+    #[test]
+    fn a_bare_efficiency_unit_is_read_from_unambiguous_values() {
+        let unit = |v: &[f64]| efficiency_unit_from_values(v.iter().copied()).map(|(u, _, _)| u);
+        assert_eq!(unit(&[0.59, 0.96, 1.0]), Some(Unit::Fraction));
+        assert_eq!(unit(&[59.0, 96.0]), Some(Unit::Percent));
+        assert_eq!(unit(&[1.2, 1.4]), None, "1.2–1.4 % or a mistake: not guessed");
+        assert_eq!(unit(&[0.5, 90.0]), None, "fractions and per cent mixed");
+        assert_eq!(unit(&[0.0, 0.9]), None, "0 is no efficiency of a loaded point");
+        assert_eq!(unit(&[90.0, 101.0]), None);
+        assert_eq!(unit(&[]), None);
+        let h = header(&["speed [rpm]", "torque [Nm]", "efficiency"]);
+        let c = choose_map_columns(&h, &MapReadOptions::default()).unwrap();
+        assert!(c.value.unit_from_values);
+        let given = MapReadOptions {
+            units: vec![(Quantity::Efficiency, Unit::Percent)],
+            ..MapReadOptions::default()
+        };
+        let c = choose_map_columns(&h, &given).unwrap();
+        assert!(!c.value.unit_from_values && c.value.unit == Unit::Percent);
+    }
 
     fn header(cells: &[&str]) -> Vec<String> {
         cells.iter().map(|s| (*s).to_owned()).collect()

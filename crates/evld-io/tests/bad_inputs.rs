@@ -309,3 +309,51 @@ fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) {
     }
     z.finish().unwrap();
 }
+
+/// A map given as the envelope, or an envelope as the map, is named for what it looks like.
+#[test]
+fn a_map_passed_as_the_envelope_and_the_reverse_say_what_they_look_like() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write(
+        dir.path(),
+        "map.csv",
+        b"speed [rpm],torque [Nm],efficiency [%]\n500,10,80\n500,20,85\n1000,10,88\n",
+    );
+    let msg = message(read_envelope(&map));
+    assert_has(&msg, &["map.csv", "looks like a motor map", "'efficiency [%]'", "MAP argument"]);
+    let envelope = write(dir.path(), "env.csv", b"speed [rpm],max torque [Nm]\n0,100\n3000,100\n6000,50\n");
+    let msg = message(read_motor_map(&envelope));
+    assert_has(&msg, &["env.csv", "looks like a torque envelope", "'max torque [Nm]'", "--envelope"]);
+}
+
+/// `--envelope-sheet` picks the envelope's sheet of a workbook; a missing one lists the sheets,
+/// and a text file has none to pick.
+#[test]
+fn the_envelope_sheet_is_chosen_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("motor.xlsx");
+    let mut wb = Workbook::new();
+    let map = wb.add_worksheet();
+    map.set_name("Eff map 400V").unwrap();
+    map.write_string(0, 0, "speed [rpm]").unwrap();
+    let tmax = wb.add_worksheet();
+    tmax.set_name("Tmax").unwrap();
+    for (c, h) in ["speed [rpm]", "max torque [Nm]"].iter().enumerate() {
+        tmax.write_string(0, c as u16, *h).unwrap();
+    }
+    for (r, (n, t)) in [(0.0, 200.0), (3000.0, 200.0), (6000.0, 100.0)].iter().enumerate() {
+        tmax.write_number(r as u32 + 1, 0, *n).unwrap();
+        tmax.write_number(r as u32 + 1, 1, *t).unwrap();
+    }
+    wb.save(&p).unwrap();
+    let sheet = |name: &str| evld_io::MapReadOptions { sheet: Some(name.to_owned()), ..Default::default() };
+    let envelope = evld_io::read_envelope_with(&p, &sheet("tmax")).unwrap();
+    assert_eq!(envelope.max_torque_nm(), &[200.0, 200.0, 100.0]);
+    let msg = message(evld_io::read_envelope_with(&p, &sheet("T_max")));
+    assert_has(&msg, &["motor.xlsx", "T_max", "Eff map 400V", "Tmax"]);
+    let msg = message(read_envelope(&p));
+    assert_has(&msg, &["mechanical behaviour", "Tmax"]);
+    let csv = write(dir.path(), "env.csv", b"speed [rpm],max torque [Nm]\n0,100\n3000,100\n");
+    let msg = message(evld_io::read_envelope_with(&csv, &sheet("Tmax")));
+    assert_has(&msg, &["env.csv", "'Tmax'", "not a workbook"]);
+}

@@ -154,3 +154,60 @@ fn csv_rows_are_numbered_by_file_line_for_lf_crlf_and_cr_line_ends_and_blank_lin
         assert!(message.contains("row 4, column 3"), "grid {name}: {message}");
     }
 }
+
+/// A bare `efficiency` header (ADVISOR- and Motor-CAD-derived CSVs) is read by its values:
+/// fractions or per cent with a note, the no-unit error when they could be either; the
+/// no-load points' zeros do not decide it.
+#[test]
+fn a_bare_efficiency_header_is_read_by_its_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bare.csv");
+    let rows = "0,10,0\n1000,10,0.59\n1000,20,0.80\n2000,10,0.72\n2000,20,0.96\n3000,20,0.90\n";
+    std::fs::write(&p, format!("speed [rpm],torque [Nm],efficiency\n{rows}")).unwrap();
+    let fraction = read_motor_map(&p).unwrap();
+    assert_relative_eq!(fraction.map.points()[3].efficiency_frac, 0.96, max_relative = 1e-15);
+    let note = fraction.notes.iter().find(|n| n.contains("has no unit")).expect("a note");
+    assert!(note.contains("0.59–0.96 are read as fractions"), "{note}");
+    let percent_rows = rows.replace(",0.", ",");
+    std::fs::write(&p, format!("speed [rpm],torque [Nm],efficiency\n{percent_rows}")).unwrap();
+    let percent = read_motor_map(&p).unwrap();
+    assert_relative_eq!(percent.map.points()[3].efficiency_frac, 0.96, max_relative = 1e-15);
+    assert!(percent.notes.iter().any(|n| n.contains("59–96 are read as per cent")), "{:?}", percent.notes);
+    std::fs::write(&p, "speed [rpm],torque [Nm],efficiency\n1000,10,0.59\n2000,10,90\n").unwrap();
+    let e = read_motor_map(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("bare.csv")
+            && e.contains("'efficiency' has no unit")
+            && e.contains("--units efficiency=UNIT")
+            && e.contains("neither all fractions"),
+        "{e}"
+    );
+    // A unit given by --units or the header is taken as given.
+    std::fs::write(&p, format!("speed [rpm],torque [Nm],efficiency [-]\n{rows}")).unwrap();
+    assert!(read_motor_map(&p).unwrap().notes.iter().all(|n| !n.contains("has no unit")));
+}
+
+/// A map with mechanical power instead of torque is read with T = P/ω and a note, in both
+/// quadrants (negative power: generating).
+#[test]
+fn a_power_column_stands_in_for_the_torque() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("power.csv");
+    std::fs::write(
+        &p,
+        "speed [rpm],mechanical power [kW],efficiency [%]\n0,0,0\n1000,10,90\n3000,30,93\n3000,-30,92\n",
+    )
+    .unwrap();
+    let m = read_motor_map(&p).unwrap();
+    let w = |rpm: f64| rpm * std::f64::consts::PI / 30.0;
+    let points = m.map.points();
+    let motoring = points.iter().find(|q| (q.shaft_speed_radps - w(1000.0)).abs() < 1e-9).unwrap();
+    assert_relative_eq!(motoring.torque_nm, 10_000.0 / w(1000.0), max_relative = 1e-15);
+    let generating = points.iter().find(|q| q.torque_nm < 0.0).unwrap();
+    assert_relative_eq!(generating.torque_nm, -30_000.0 / w(3000.0), max_relative = 1e-15);
+    assert!(
+        m.notes.iter().any(|n| n.contains("'mechanical power [kW]'") && n.contains("T = P/ω")),
+        "{:?}",
+        m.notes
+    );
+}

@@ -64,6 +64,7 @@ pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSett
         let text = || value.extract::<String>();
         match key.as_str() {
             "envelope_tolerance_pct" => s.envelope_tolerance_pct = value.extract()?,
+            "envelope_sheet" => s.envelope_sheet = Some(value.extract()?),
             "keep_off_envelope" => s.keep_off_envelope = value.extract()?,
             "grid_step_rpm" => s.grid_step_rpm = Some(value.extract()?),
             "grid_step_nm" => s.grid_step_nm = Some(value.extract()?),

@@ -4,11 +4,55 @@
 use super::parts::{RawPart, Which};
 use super::{LeftOut, NO_LOAD_TORQUE_FRACTION, PointSources};
 use crate::error::{IoError, Location};
-use crate::map_columns::{Duplicates, MapReadOptions};
+use crate::map_columns::{Duplicates, MapReadOptions, efficiency_unit_from_values, no_unit_message};
 use crate::vocabulary::{Quantity, Unit};
 use evld_sim::MapPoint;
 use evld_sim::exact::{is_zero, same_bits};
 use std::path::Path;
+
+impl RawPart {
+    /// The torque of point `i` [N·m]: its torque column in SI, or the power column over the
+    /// shaft speed (T = P/ω; 0 at standstill, where the map's zero-speed rule leaves the
+    /// point out).
+    pub(crate) fn torque_nm(&self, i: usize) -> f64 {
+        let value_si = self.units[1].value_to_si(self.torque[i]);
+        if !self.torque_from_power {
+            return value_si;
+        }
+        let shaft_speed_radps = self.units[0].value_to_si(self.speed[i]);
+        if is_zero(value_si) || is_zero(shaft_speed_radps) { 0.0 } else { value_si / shaft_speed_radps }
+    }
+}
+
+/// The unit of an efficiency column written without one, from its values at the points with
+/// both speed and torque, with a note saying how they were read; the no-unit error when they
+/// could be either.
+fn efficiency_unit_of(part: &RawPart, notes: &mut Vec<String>) -> Result<Unit, IoError> {
+    let loaded = (0..part.value.len())
+        .filter(|&i| !is_zero(part.speed[i]) && !is_zero(part.torque[i]))
+        .map(|i| part.value[i]);
+    match efficiency_unit_from_values(loaded) {
+        Some((unit, low, high)) => {
+            let read_as = if unit == Unit::Percent { "per cent" } else { "fractions" };
+            notes.push(format!(
+                "{}: the efficiency column '{}' has no unit: its values {low}–{high} are read as {read_as} (write '{} [%]' or '{} [-]' to say so)",
+                part.where_(),
+                part.value_name,
+                part.value_name,
+                part.value_name
+            ));
+            Ok(unit)
+        }
+        None => Err(IoError::Format {
+            path: part.path.clone(),
+            reason: format!(
+                "{}{}; its values are neither all fractions in (0, 1] nor all per cent in (1, 100]",
+                part.sheet.as_ref().map(|s| format!("sheet '{s}': ")).unwrap_or_default(),
+                no_unit_message(Quantity::Efficiency, &part.value_name)
+            ),
+        }),
+    }
+}
 
 /// Apply the map's rules to every part: units to SI, efficiency from loss, no-load points
 /// left out, unit mistakes refused, duplicates merged.
@@ -28,8 +72,16 @@ pub(crate) fn assemble(
     };
     let peak_torque_nm = parts
         .iter()
-        .flat_map(|p| p.torque.iter().map(|&t| p.units[1].value_to_si(t).abs()))
+        .flat_map(|p| (0..p.torque.len()).map(move |i| p.torque_nm(i).abs()))
+        .filter(|t| t.is_finite())
         .fold(0.0, f64::max);
+    for part in parts.iter().filter(|p| p.torque_from_power) {
+        notes.push(format!(
+            "{}: no torque column: the torque is the mechanical power '{}' over the shaft speed, T = P/ω",
+            part.where_(),
+            part.torque_name
+        ));
+    }
     let has = |negative: bool| {
         parts.iter().any(|p| p.torque.iter().any(|&t| if negative { t < 0.0 } else { t > 0.0 }))
     };
@@ -37,8 +89,11 @@ pub(crate) fn assemble(
     for (k, part) in parts.iter().enumerate() {
         left_out.blank_cells += part.blank_cells;
         sources.parts.push((part.sheet.clone(), part.labels.clone()));
-        let [speed_unit, torque_unit, value_unit] = part.units;
+        let [speed_unit, _, mut value_unit] = part.units;
         let is_efficiency = part.value_quantity == Quantity::Efficiency;
+        if part.value_unit_from_values {
+            value_unit = efficiency_unit_of(part, notes)?;
+        }
         let unit_text = if value_unit == Unit::Fraction { String::new() } else { format!(" {value_unit}") };
         let mut max_value = f64::NEG_INFINITY;
         let mut max_speed = 0.0_f64;
@@ -50,7 +105,7 @@ pub(crate) fn assemble(
             max_speed = max_speed.max(n);
             max_value = max_value.max(v);
             let shaft_speed_radps = speed_unit.value_to_si(n);
-            let torque_nm = torque_unit.value_to_si(t);
+            let torque_nm = part.torque_nm(i);
             let exact_zero = is_zero(n) || is_zero(t);
             let no_load =
                 exact_zero || (both_quadrants && torque_nm.abs() < NO_LOAD_TORQUE_FRACTION * peak_torque_nm);

@@ -23,6 +23,21 @@ pub(crate) fn envelope_from(
     let choose = |q: Quantity, also: &[Quantity]| {
         choose_column(header, q, also, options).map_err(|r| header_error(path, sheet, header, r))
     };
+    // A map passed as the envelope: its efficiency (or loss) column says so before its
+    // speeds, which repeat, are refused as "not increasing".
+    for value in [Quantity::Efficiency, Quantity::Loss] {
+        if let Ok(Some(c)) = choose_column(header, value, &[], options) {
+            return Err(header_error(
+                path,
+                sheet,
+                header,
+                format!(
+                    "this looks like a motor map, not an envelope: it has the {value} column '{}'; pass it as the MAP argument (an envelope has a speed and a max torque column)",
+                    header[c.index]
+                ),
+            ));
+        }
+    }
     let speed = choose(Quantity::Speed, &[])?.ok_or_else(|| {
         header_error(
             path,
@@ -106,15 +121,18 @@ pub(crate) fn envelope_from_cells(
     envelope_from(&table.path, table.sheet.as_deref(), &header, &read, options)
 }
 
+/// A workbook's envelope: the sheet `options.sheet` names, else `mechanical behaviour`, else
+/// the workbook's only sheet.
 pub(crate) fn read_envelope_sheet(path: &Path, options: &MapReadOptions) -> Result<MotorEnvelope, IoError> {
     let names = sheet_names(path)?;
+    let wanted = options.sheet.as_deref().unwrap_or(ENVELOPE_SHEET);
     let sheet = names
         .iter()
-        .find(|n| n.trim().eq_ignore_ascii_case(ENVELOPE_SHEET))
-        .or(if let [only] = names.as_slice() { Some(only) } else { None })
+        .find(|n| n.trim().eq_ignore_ascii_case(wanted.trim()))
+        .or(if let ([only], None) = (names.as_slice(), &options.sheet) { Some(only) } else { None })
         .ok_or_else(|| IoError::MissingSheet {
             path: path.to_owned(),
-            sheet: ENVELOPE_SHEET.to_owned(),
+            sheet: wanted.to_owned(),
             available: names.clone(),
         })?;
     envelope_from_cells(&sheet_cells(path, sheet, MAX_MAP_POINTS)?, options)
@@ -127,11 +145,20 @@ pub fn read_envelope(path: &Path) -> Result<MotorEnvelope, IoError> {
     read_envelope_with(path, &MapReadOptions::default())
 }
 
-/// [`read_envelope`] with the options' units.
+/// [`read_envelope`] with the options' units, and from a workbook the sheet `options.sheet`
+/// names (`--envelope-sheet`; a CSV file has none, and naming one is an error).
 pub fn read_envelope_with(path: &Path, options: &MapReadOptions) -> Result<MotorEnvelope, IoError> {
-    let options = MapReadOptions { columns: Vec::new(), sheet: None, ..options.clone() };
+    let options = MapReadOptions { columns: Vec::new(), ..options.clone() };
     if is_workbook(path) {
         return read_envelope_sheet(path, &options);
+    }
+    if let Some(sheet) = &options.sheet {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: format!(
+                "the envelope sheet '{sheet}' was named, but this is a text file, not a workbook: it has no sheets"
+            ),
+        });
     }
     let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
     let decoded = decode(path, &bytes)?;

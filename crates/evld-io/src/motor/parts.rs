@@ -28,6 +28,12 @@ pub(crate) struct RawPart {
     pub(crate) value: Vec<f64>,
     /// Units of speed, torque and the value.
     pub(crate) units: [Unit; 3],
+    /// The value is an efficiency whose unit is read from the values (no unit written).
+    pub(crate) value_unit_from_values: bool,
+    /// `torque` holds the mechanical power P (in `units[1]`, W or kW): T = P/ω.
+    pub(crate) torque_from_power: bool,
+    /// The torque (or power) column's header.
+    pub(crate) torque_name: String,
     pub(crate) value_quantity: Quantity,
     pub(crate) value_name: String,
     pub(crate) percent_cells: usize,
@@ -123,6 +129,9 @@ pub(crate) fn long_part(
         torque,
         value,
         units: [choice.speed.unit, choice.torque.unit, choice.value.unit],
+        value_unit_from_values: choice.value.unit_from_values,
+        torque_from_power: choice.torque_from_power,
+        torque_name: header.get(choice.torque.index).cloned().unwrap_or_default(),
         value_quantity: choice.value_quantity,
         value_name: header.get(choice.value.index).cloned().unwrap_or_default(),
         percent_cells: percent_cells.get(2).copied().unwrap_or(0),
@@ -169,6 +178,9 @@ pub(crate) fn part_from_cells(
                 if corner.down.0 == Quantity::Torque { corner.down.1 } else { corner.across.1 },
                 corner.cells.1,
             ],
+            value_unit_from_values: false,
+            torque_from_power: false,
+            torque_name: String::new(),
             value_quantity: corner.cells.0,
             value_name: corner_text,
             percent_cells: grid.percent_cells,

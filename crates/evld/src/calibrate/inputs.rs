@@ -100,7 +100,11 @@ impl CalibrationRun {
         warnings.extend(map.warnings.iter().map(|w| Warning::new(WarningKind::Input, w.clone())));
         let (envelope, envelope_source) = if let Some(path) = args.envelope.as_deref().or(paired) {
             (
-                read_envelope_with(path, &read_options).context("reading the torque envelope")?,
+                read_envelope_with(
+                    path,
+                    &evld_io::MapReadOptions { sheet: args.envelope_sheet.clone(), ..read_options.clone() },
+                )
+                .context("reading the torque envelope")?,
                 path.display().to_string(),
             )
         } else if let Some(e) = &map.envelope {

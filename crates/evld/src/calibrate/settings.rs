@@ -118,6 +118,8 @@ pub struct CalibrateSettings {
     /// The torque envelope file; `None`: the map's own, else the paired file of a folder,
     /// else the upper hull of the map's points (with a warning).
     pub envelope: Option<PathBuf>,
+    /// The envelope workbook's sheet; `None`: `mechanical behaviour`, else its only sheet.
+    pub envelope_sheet: Option<String>,
     /// Points more than this many percent above the envelope at their speed are left out.
     pub envelope_tolerance_pct: f64,
     /// Fit the points above the envelope too.
@@ -170,6 +172,7 @@ impl Default for CalibrateSettings {
     fn default() -> Self {
         Self {
             envelope: None,
+            envelope_sheet: None,
             envelope_tolerance_pct: 2.0,
             keep_off_envelope: false,
             grid_step_rpm: None,
@@ -217,6 +220,8 @@ setters! {
     regions: RegionCount => regions = Some;
     /// Sets [`CalibrateSettings::envelope`].
     envelope: PathBuf => envelope = Some;
+    /// Sets [`CalibrateSettings::envelope_sheet`].
+    envelope_sheet: String => envelope_sheet = Some;
     /// Sets [`CalibrateSettings::weights`].
     weights: Weights => weights;
     /// Sets [`CalibrateSettings::quadrants`].
@@ -240,6 +245,11 @@ setters! {
 impl CalibrateSettings {
     /// Refuse settings that cannot be run, each naming its flag, before any file is read.
     pub fn validate(&self) -> Result<()> {
+        if self.envelope_sheet.is_some() && self.envelope.is_none() {
+            refuse!(
+                "--envelope-sheet names a sheet of the envelope workbook: give the workbook with --envelope"
+            );
+        }
         for (name, step) in [("--grid-step-rpm", self.grid_step_rpm), ("--grid-step-nm", self.grid_step_nm)] {
             if let Some(s) = step
                 && !(s.is_finite() && s > 0.0)
