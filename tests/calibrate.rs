@@ -823,3 +823,62 @@ fn free_signed_models_carry_their_caveats() {
     // Every fit states its uncertain coefficients; only a free-signed one the signs.
     assert!(!thesis.iter().any(|w| w.contains("free signs")), "{thesis:?}");
 }
+
+/// An envelope whose speeds (or torques) are off the map's by a unit's factor gets a warning
+/// naming the likely mix-up, before its filler count.
+#[test]
+fn a_unit_mix_between_map_and_envelope_is_named() {
+    use std::fmt::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let envelope = std::fs::read_to_string(data("data/motors/s3m3_standin_envelope.csv")).unwrap();
+    let mut lines = envelope.lines();
+    let header = lines.next().unwrap().to_owned();
+    let rows: Vec<(f64, f64)> = lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let mut cells = l.split(',').map(|c| c.trim().parse::<f64>().unwrap());
+            (cells.next().unwrap(), cells.next().unwrap())
+        })
+        .collect();
+    let scaled = |speed: f64, torque: f64| {
+        let mut text = format!("{header}\n");
+        for (n, t) in &rows {
+            writeln!(text, "{},{}", n * speed, t * torque).unwrap();
+        }
+        text
+    };
+    let map = data("data/motors/s3m3_standin_map.csv").display().to_string();
+    let radps = write(d, "env_radps.csv", &scaled(std::f64::consts::PI / 30.0, 1.0));
+    let o = evld(d, &["calibrate", &map, "--envelope", &radps, "--no-report", "--out", "o1"]);
+    let err = common::stderr(&o);
+    assert!(
+        err.contains("env_radps.csv's top speed")
+            && err.contains("1/9.55")
+            && err.contains("rad/s under an rpm header"),
+        "{err}"
+    );
+    let lbf_ft = write(d, "env_lbfft.csv", &scaled(1.0, 1.0 / 1.355_817_948_331_400_4));
+    let o = evld(d, &["calibrate", &map, "--envelope", &lbf_ft, "--no-report", "--out", "o2"]);
+    let err = common::stderr(&o);
+    assert!(
+        err.contains("stand about 1.356 × above its envelope")
+            && err.contains("env_lbfft.csv")
+            && err.contains("lbf·ft under an N·m header"),
+        "{err}"
+    );
+    // The bundled pair and every public map with its envelope (ADVISOR's grids fill the cells
+    // above the envelope, by a factor that grows with speed) have no such mix-up.
+    let mut pairs = vec![(map.clone(), data("data/motors/s3m3_standin_envelope.csv").display().to_string())];
+    for name in ["ac25", "ac59", "pm100_uqm", "pm25", "pm32", "prius_jpn"] {
+        pairs.push((
+            data(&format!("data/motors/public/advisor_mc_{name}_grid.csv")).display().to_string(),
+            data(&format!("data/motors/public/advisor_mc_{name}_envelope.csv")).display().to_string(),
+        ));
+    }
+    for (k, (map, envelope)) in pairs.iter().enumerate() {
+        let out = format!("o3_{k}");
+        let o = evld(d, &["calibrate", map, "--envelope", envelope, "--no-report", "--out", &out]);
+        assert!(!common::stderr(&o).contains("under an"), "{map}: {}", common::stderr(&o));
+    }
+}

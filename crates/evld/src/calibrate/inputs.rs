@@ -10,7 +10,7 @@ use evld_fit::{
 };
 use evld_io::units::{radps_to_rpm, rpm_to_radps};
 use evld_io::{MotorMapInput, read_cycle, read_envelope_with, read_motor_map_with, read_vehicle};
-use evld_sim::{LossModel, Motor, MotorEnvelope, SimSettings, simulate};
+use evld_sim::{EfficiencyMap, Interpolation, LossModel, Motor, MotorEnvelope, SimSettings, simulate};
 use std::path::{Path, PathBuf};
 
 /// The map to calibrate: a file, or points in memory.
@@ -99,14 +99,13 @@ impl CalibrationRun {
         let mut warnings: Vec<Warning> = map.notes.drain(..).map(Warning::note).collect();
         warnings.extend(map.warnings.iter().map(|w| Warning::new(WarningKind::Input, w.clone())));
         let (envelope, envelope_source) = if let Some(path) = args.envelope.as_deref().or(paired) {
-            (
-                read_envelope_with(
-                    path,
-                    &evld_io::MapReadOptions { sheet: args.envelope_sheet.clone(), ..read_options.clone() },
-                )
-                .context("reading the torque envelope")?,
-                path.display().to_string(),
+            let envelope = read_envelope_with(
+                path,
+                &evld_io::MapReadOptions { sheet: args.envelope_sheet.clone(), ..read_options.clone() },
             )
+            .context("reading the torque envelope")?;
+            warnings.extend(unit_mix_hints(&map.map, &envelope, &map_path, path));
+            (envelope, path.display().to_string())
         } else if let Some(e) = &map.envelope {
             let source = match input {
                 MapInput::File { .. } => {
@@ -321,4 +320,77 @@ pub(crate) fn leave_out_off_envelope(
         };
         warnings.push(Warning::new(WarningKind::LeftOut, text));
     }
+}
+
+/// A map and an envelope read from two files whose speeds or torques differ by a unit's factor
+/// (rpm against rad/s, 30/π ≈ 9.55; N·m against lbf·ft, 1.356): a warning naming the likely
+/// mix-up, before the points above the envelope are counted as filler.
+fn unit_mix_hints(
+    map: &EfficiencyMap,
+    envelope: &MotorEnvelope,
+    map_path: &Path,
+    envelope_path: &Path,
+) -> Vec<Warning> {
+    let map_top_radps = map.points().iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max);
+    let map_peak_nm = map.points().iter().map(|p| p.torque_nm.abs()).fold(0.0, f64::max);
+    let near = |ratio: f64, factor: f64| (ratio / factor - 1.0).abs() <= 0.1;
+    let mut hints = Vec::new();
+    let rpm_per_radps = 30.0 / std::f64::consts::PI;
+    if map_top_radps > 0.0 && envelope.max_speed_radps() > 0.0 {
+        let ratio = envelope.max_speed_radps() / map_top_radps;
+        let (which, of) = if near(ratio, 1.0 / rpm_per_radps) {
+            ("the envelope's", "1/9.55")
+        } else if near(ratio, rpm_per_radps) {
+            ("the map's", "9.55")
+        } else {
+            ("", "")
+        };
+        if !which.is_empty() {
+            hints.push(Warning::new(
+                WarningKind::Input,
+                format!(
+                    "{}'s top speed, {:.0} rpm as read, is about {of} × that of {}'s points, {:.0} rpm: is {which} speed in rad/s under an rpm header (or rpm under rad/s)? Write its unit in the header ([rpm] or [rad/s])",
+                    envelope_path.display(),
+                    radps_to_rpm(envelope.max_speed_radps()),
+                    map_path.display(),
+                    radps_to_rpm(map_top_radps)
+                ),
+            ));
+        }
+    }
+    // A torque unit mix-up lifts every speed line's top point by the same factor; filler cells
+    // above the envelope (ADVISOR's rectangular grids) lift them by a factor that grows with
+    // speed. So: the median over the map's speed lines of (top |T|)/(envelope there) within
+    // 4 % of 1.356, and no line above it by more than 10 %.
+    let lbf_ft_in_nm = 1.355_817_948_331_400_4;
+    let mut lines: Vec<(f64, f64)> = Vec::new();
+    for p in map.points().iter().filter(|p| p.shaft_speed_radps > 0.0) {
+        match lines.iter_mut().find(|(w, _)| (*w - p.shaft_speed_radps).abs() <= 1e-9 * w.max(1.0)) {
+            Some(line) => line.1 = line.1.max(p.torque_nm.abs()),
+            None => lines.push((p.shaft_speed_radps, p.torque_nm.abs())),
+        }
+    }
+    let mut ratios: Vec<f64> = lines
+        .iter()
+        .filter(|(w, _)| *w <= envelope.max_speed_radps())
+        .map(|&(w, top)| top / envelope.torque_at(w, Interpolation::Linear))
+        .filter(|r| r.is_finite())
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let lifted_alike = ratios.len() >= 3
+        && (ratios[ratios.len() / 2] / lbf_ft_in_nm - 1.0).abs() <= 0.04
+        && ratios.last().is_some_and(|&r| r <= 1.1 * lbf_ft_in_nm);
+    if lifted_alike {
+        hints.push(Warning::new(
+            WarningKind::Input,
+            format!(
+                "{}'s points stand about 1.356 × above its envelope {} at every speed (peak {:.1} N·m against {:.1} N·m): is one of them in lbf·ft under an N·m header? Write its unit in the header ([Nm] or [lbf·ft])",
+                map_path.display(),
+                envelope_path.display(),
+                map_peak_nm,
+                envelope.peak_torque_nm()
+            ),
+        ));
+    }
+    hints
 }
