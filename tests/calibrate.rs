@@ -168,6 +168,12 @@ fn bad_maps_exit_2_and_write_nothing() {
     assert_fails_with(&o, &["region 'constant_power': 0 usable points"]);
     let o = evld(d, &["calibrate", &map, "--regions", "2", "--base-speed-rpm=-5", "--out", &out_s]);
     assert_fails_with(&o, &["--base-speed-rpm -5"]);
+    // A workbook beyond --max-input-mb is refused before it is read.
+    let o = evld(d, &["calibrate", &map, "--max-input-mb", "0", "--no-report", "--out", &out_s]);
+    assert_fails_with(
+        &o,
+        &["s3m3_standin.xlsx", "the workbook inflates to", "--max-input-mb raises the limit"],
+    );
     // --envelope-sheet names a sheet of the --envelope workbook, which it needs.
     let o = evld(d, &["calibrate", &map, "--envelope-sheet", "mechanical behaviour", "--out", &out_s]);
     assert_fails_with(&o, &["--envelope-sheet", "--envelope"]);

@@ -22,6 +22,10 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// Largest size a workbook's parts may inflate to, in MB (10^6 bytes), before it is read
+    /// (a guard against zip bombs) [default: 1000].
+    #[arg(long, global = true)]
+    pub max_input_mb: Option<u64>,
 }
 
 /// The subcommands.

@@ -42,7 +42,7 @@ pub use motor::{
 pub use output::{
     OutputSet, TRACE_COLUMNS, TraceFormat, push_fixed, push_fixed_as_std, trace_columns, trace_csv,
 };
-pub use table::normalize_header;
+pub use table::{normalize_header, set_max_inflated_bytes};
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 
 /// SHA-256 of a file, hex.

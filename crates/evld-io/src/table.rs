@@ -3,6 +3,7 @@
 use crate::error::{IoError, Location, column_letters};
 use calamine::{Data, Reader, open_workbook_auto};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Normalise a header cell so that "Speed [km/h]", "speed_kmh" and "SPEED (km/h)" compare equal.
 ///
@@ -374,6 +375,60 @@ fn read_csv_rows(
     Ok(out)
 }
 
+/// The largest a zip-based workbook's parts may inflate to [bytes], summed: 1000 MB by
+/// default, far above any motor map (the 1 000 000-point map is 60 MB of text).
+static MAX_INFLATED_BYTES: AtomicU64 = AtomicU64::new(1_000_000_000);
+
+/// Set the limit on a workbook's inflated size ([`MAX_INFLATED_BYTES`]; `--max-input-mb`).
+pub fn set_max_inflated_bytes(bytes: u64) {
+    MAX_INFLATED_BYTES.store(bytes, Ordering::Relaxed);
+}
+
+/// Refuse a zip-based workbook (xlsx, xlsm, xlsb, ods) whose parts inflate beyond the limit,
+/// from the sizes its central directory declares, before anything is decompressed. A file
+/// that is not a zip archive (xls) passes to its reader.
+fn check_inflated_size(path: &Path) -> Result<(), IoError> {
+    let limit = MAX_INFLATED_BYTES.load(Ordering::Relaxed);
+    let file = std::fs::File::open(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let Ok(mut archive) = zip::ZipArchive::new(std::io::BufReader::new(file)) else { return Ok(()) };
+    let (mut total, mut largest) = (0_u64, (0_u64, String::new()));
+    for i in 0..archive.len() {
+        let Ok(part) = archive.by_index_raw(i) else { continue };
+        let name = part.name().map_or_else(|_| format!("part {i}"), std::borrow::Cow::into_owned);
+        total = total.saturating_add(part.size());
+        if part.size() > largest.0 {
+            largest = (part.size(), name.clone());
+        }
+        // Numbers compress about 5–20 to 1; a part that inflates 100-fold to over 50 MB holds
+        // the same bytes over and over (five million identical rows, one enormous cell).
+        let ratio = part.size() / part.compressed_size().max(1);
+        if part.size() > 50_000_000 && ratio > 100 {
+            return Err(IoError::Format {
+                path: path.to_owned(),
+                reason: format!(
+                    "its part {} inflates {ratio}-fold, from {:.1} MB to {:.0} MB: a zip bomb or a sheet of one row repeated, not a motor map",
+                    name,
+                    part.compressed_size() as f64 / 1e6,
+                    part.size() as f64 / 1e6
+                ),
+            });
+        }
+    }
+    if total > limit {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: format!(
+                "the workbook inflates to {:.1} MB ({} alone to {:.1} MB), beyond the {:.0} MB limit: a zip bomb, or a sheet far larger than a motor map; --max-input-mb raises the limit",
+                total as f64 / 1e6,
+                largest.1,
+                largest.0 as f64 / 1e6,
+                limit as f64 / 1e6
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Open a workbook, with errors that say what the file is not.
 pub(crate) fn open_workbook(
     path: &Path,
@@ -381,6 +436,7 @@ pub(crate) fn open_workbook(
     if let Err(source) = std::fs::metadata(path) {
         return Err(IoError::Open { path: path.to_owned(), source });
     }
+    check_inflated_size(path)?;
     open_workbook_auto(path).map_err(|e| IoError::Format {
         path: path.to_owned(),
         reason: format!("not a readable spreadsheet (xlsx, xlsm, xls, xlsb or ods): {e}"),

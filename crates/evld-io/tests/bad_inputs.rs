@@ -357,3 +357,25 @@ fn the_envelope_sheet_is_chosen_by_name() {
     let msg = message(evld_io::read_envelope_with(&csv, &sheet("Tmax")));
     assert_has(&msg, &["env.csv", "'Tmax'", "not a workbook"]);
 }
+
+/// A workbook whose sheet inflates a hundredfold to over 50 MB (one row repeated) is refused
+/// from its declared sizes before anything is decompressed, naming the part and the factor.
+#[test]
+fn a_zip_bomb_workbook_is_refused_before_it_is_read() {
+    use std::io::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bomb.xlsx");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&p).unwrap());
+    let options =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    zip.start_file("[Content_Types].xml", options).unwrap();
+    zip.write_all(b"<Types/>").unwrap();
+    zip.start_file("xl/worksheets/sheet1.xml", options).unwrap();
+    let row = "<row><c><v>1000</v></c><c><v>10</v></c><c><v>90</v></c></row>".repeat(1000);
+    for _ in 0..1000 {
+        zip.write_all(row.as_bytes()).unwrap();
+    }
+    zip.finish().unwrap();
+    let msg = message(read_motor_map(&p));
+    assert_has(&msg, &["bomb.xlsx", "xl/worksheets/sheet1.xml", "-fold", "zip bomb"]);
+}
