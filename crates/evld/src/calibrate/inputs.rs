@@ -363,17 +363,18 @@ fn unit_mix_hints(
     // speed. So: the median over the map's speed lines of (top |T|)/(envelope there) within
     // 4 % of 1.356, and no line above it by more than 10 %.
     let lbf_ft_in_nm = 1.355_817_948_331_400_4;
-    let mut lines: Vec<(f64, f64)> = Vec::new();
+    // A speed line's points share their speed to the bit (one cell, one conversion), so the
+    // lines are keyed by its bits: one lookup a point, not a scan of the lines found so far.
+    let mut lines: std::collections::BTreeMap<u64, f64> = std::collections::BTreeMap::new();
     for p in map.points().iter().filter(|p| p.shaft_speed_radps > 0.0) {
-        match lines.iter_mut().find(|(w, _)| (*w - p.shaft_speed_radps).abs() <= 1e-9 * w.max(1.0)) {
-            Some(line) => line.1 = line.1.max(p.torque_nm.abs()),
-            None => lines.push((p.shaft_speed_radps, p.torque_nm.abs())),
-        }
+        let top = lines.entry(p.shaft_speed_radps.to_bits()).or_insert(0.0);
+        *top = top.max(p.torque_nm.abs());
     }
     let mut ratios: Vec<f64> = lines
         .iter()
-        .filter(|(w, _)| *w <= envelope.max_speed_radps())
-        .map(|&(w, top)| top / envelope.torque_at(w, Interpolation::Linear))
+        .map(|(&bits, &top)| (f64::from_bits(bits), top))
+        .filter(|&(w, _)| w <= envelope.max_speed_radps())
+        .map(|(w, top)| top / envelope.torque_at(w, Interpolation::Linear))
         .filter(|r| r.is_finite())
         .collect();
     ratios.sort_by(f64::total_cmp);
