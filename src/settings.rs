@@ -3,8 +3,8 @@
 
 use crate::args::{
     CalibrateArgs, DuplicatesArg, EfficiencySourceArg, ExportArgs, ExportFormatArg, FastsimWeightingArg,
-    FeedForwardArg, GainsArg, MissingQuadrantArg, ModelArg, ModelFamilyArg, QuadrantsArg, RegionsArg,
-    ShapeArg, SimulateArgs, SolverArg, TraceMissArg, TuneArgs, WeightsArg,
+    FeedForwardArg, GainsArg, MapFormatArg, MissingQuadrantArg, ModelArg, ModelFamilyArg, QuadrantsArg,
+    RegionsArg, ShapeArg, SimulateArgs, SolverArg, TraceMissArg, TuneArgs, WeightsArg,
 };
 use evld::calibrate::{CalibrateSettings, ModelChoice, ReaderSettings, RegionCount, Weights};
 use evld::export::{ExportFormat, ExportSettings, FastsimWeighting};
@@ -56,6 +56,10 @@ pub fn calibrate(args: &CalibrateArgs) -> CalibrateSettings {
             duplicates: match args.duplicates {
                 DuplicatesArg::Error => evld::io::Duplicates::Error,
                 DuplicatesArg::Mean => evld::io::Duplicates::Mean,
+            },
+            format: match args.format {
+                MapFormatArg::Auto => evld::io::MapFormat::Auto,
+                MapFormatArg::Wpd => evld::io::MapFormat::Wpd,
             },
         },
         regions: args.regions.map(|r| match r {

@@ -98,6 +98,16 @@ pub enum DuplicatesArg {
     Mean,
 }
 
+/// A map file's layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MapFormatArg {
+    /// Detected: long, grid, or a WebPlotDigitizer export.
+    Auto,
+    /// WebPlotDigitizer "Export All Data" CSV: a row of dataset names (the levels), a row of
+    /// X,Y pairs, a column pair per contour.
+    Wpd,
+}
+
 /// Point weighting of the least squares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum WeightsArg {
@@ -212,6 +222,10 @@ pub struct CalibrateArgs {
     /// Repeated (speed, torque) points with different efficiencies: an error, or their mean.
     #[arg(long, value_enum, default_value = "error")]
     pub duplicates: DuplicatesArg,
+    /// The map's layout [default: detected]: `wpd` for WebPlotDigitizer's "Export All Data"
+    /// CSV of iso-efficiency contours (give its axis units with --units speed=…,torque=…).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub format: MapFormatArg,
     /// One loss model, or one per region (constant torque / constant power) [default: 1; with
     /// --model auto: both are candidates unless given].
     #[arg(long, value_enum)]

@@ -62,5 +62,21 @@ fn settings_need_a_positive_boundary_and_one_finite_weight_per_point() {
         "cycle weight",
     );
     weights[3] = f64::NAN;
-    bad(FitSettings { weighting: Weighting::Cycle(weights), ..FitSettings::default() }, "cycle weight");
+    bad(
+        FitSettings { weighting: Weighting::Cycle(weights.clone()), ..FitSettings::default() },
+        "cycle weight",
+    );
+    // Point weights are indexed by map point: too few, or one negative or NaN, is refused.
+    let map_points = map.points.iter().map(|p| p.map_index + 1).max().unwrap();
+    bad(
+        FitSettings { point_weights: Some(vec![1.0; map_points - 1]), ..FitSettings::default() },
+        "point weights",
+    );
+    let mut points = vec![1.0; map_points];
+    points[0] = f64::NAN;
+    bad(FitSettings { point_weights: Some(points.clone()), ..FitSettings::default() }, "point weight");
+    points[0] = -0.5;
+    bad(FitSettings { point_weights: Some(points.clone()), ..FitSettings::default() }, "point weight");
+    points[0] = 1.0;
+    FitSettings { point_weights: Some(points), ..FitSettings::default() }.validate(&map).unwrap();
 }

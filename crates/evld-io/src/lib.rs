@@ -33,7 +33,7 @@ pub use cycle::read_cycle;
 pub use error::{IoError, Location, column_letters};
 pub use fit_json::{FitFile, parse_fit_file, parse_fit_json, read_fit_file, read_fit_json};
 pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
-pub use map_columns::{Duplicates, MapReadOptions};
+pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
 pub use motor::{
     ARRAYS_LABEL, ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput,
     NO_LOAD_TORQUE_FRACTION, PointSources, motor_map_from_arrays, read_envelope, read_envelope_with,

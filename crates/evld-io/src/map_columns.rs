@@ -24,6 +24,18 @@ pub struct MapReadOptions {
     pub units: Vec<(Quantity, Unit)>,
     /// Repeated points with different efficiencies.
     pub duplicates: Duplicates,
+    /// The map's layout, when it is not to be detected.
+    pub format: MapFormat,
+}
+
+/// A map file's layout, as told by the user (`--format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MapFormat {
+    /// Detected from the file: long, grid, or a WebPlotDigitizer export.
+    #[default]
+    Auto,
+    /// A WebPlotDigitizer "Export All Data" CSV of iso-efficiency contours.
+    Wpd,
 }
 
 impl MapReadOptions {

@@ -40,6 +40,15 @@ pub fn duplicates(value: &str) -> PyResult<evld::io::Duplicates> {
     }
 }
 
+/// A map file's layout: detected, or a WebPlotDigitizer export.
+pub fn map_format(value: &str) -> PyResult<evld::io::MapFormat> {
+    match value {
+        "auto" => Ok(evld::io::MapFormat::Auto),
+        "wpd" => Ok(evld::io::MapFormat::Wpd),
+        other => Err(bad("format", other, "'auto', 'wpd'")),
+    }
+}
+
 fn quadrants(value: &str) -> PyResult<evld::fit::Quadrants> {
     match value {
         "both" => Ok(evld::fit::Quadrants::Both),
@@ -72,6 +81,7 @@ pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSett
             "columns" => s.reader.columns = Some(text()?),
             "units" => s.reader.units = Some(text()?),
             "duplicates" => s.reader.duplicates = duplicates(&text()?)?,
+            "format" => s.reader.format = map_format(&text()?)?,
             "regions" => {
                 s.regions = Some(match value.extract::<u32>()? {
                     1 => RegionCount::One,

@@ -28,9 +28,10 @@ fn commit(set: evld::io::OutputSet<'_>) -> PyResult<Vec<PathBuf>> {
 }
 
 /// A map file's points as arrays: `(speed_rpm, torque_nm, efficiency, notes, warnings,
-/// envelope)`, the envelope `(speed_rpm, max_torque_nm)` or `None`.
+/// envelope, weights)`, the envelope `(speed_rpm, max_torque_nm)` or `None`, the weights the
+/// points' own (a digitized map's contour lengths) or `None`.
 #[pyfunction]
-#[pyo3(signature = (path, sheet=None, columns=None, units=None, duplicates="error"))]
+#[pyo3(signature = (path, sheet=None, columns=None, units=None, duplicates="error", format="auto"))]
 #[allow(clippy::type_complexity, reason = "a tuple the Python wrapper unpacks")]
 fn read_map<'py>(
     py: Python<'py>,
@@ -39,6 +40,7 @@ fn read_map<'py>(
     columns: Option<String>,
     units: Option<String>,
     duplicates: &str,
+    format: &str,
 ) -> PyResult<(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -46,12 +48,14 @@ fn read_map<'py>(
     Vec<String>,
     Vec<String>,
     Option<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)>,
+    Option<Bound<'py, PyArray1<f64>>>,
 )> {
     let reader = evld::calibrate::ReaderSettings {
         sheet,
         columns,
         units,
         duplicates: convert::duplicates(duplicates)?,
+        format: convert::map_format(format)?,
     };
     let options = reader.options().map_err(|e| evld_error(&e))?;
     let map = py
@@ -70,6 +74,7 @@ fn read_map<'py>(
         map.notes.clone(),
         map.warnings.clone(),
         envelope,
+        map.point_weights.clone().map(|w| w.into_pyarray(py)),
     ))
 }
 

@@ -29,6 +29,7 @@ PM25 = ROOT / "data/motors/public/advisor_mc_pm25_long.csv"
 PM25_ENVELOPE = ROOT / "data/motors/public/advisor_mc_pm25_envelope.csv"
 AC59 = ROOT / "data/motors/public/advisor_mc_ac59_grid.csv"
 AC59_ENVELOPE = ROOT / "data/motors/public/advisor_mc_ac59_envelope.csv"
+PRIUS_WPD = ROOT / "data/motors/digitized/advisor_mc_prius_jpn_wpd_named.csv"
 
 
 def cli(*args, cwd=ROOT):
@@ -76,6 +77,23 @@ def test_the_calibration_of_a_public_map_is_the_clis_fit_json(tmp_path):
     again = evld.Calibration.from_json(tmp_path / "fit.json")
     t, w = np.meshgrid(np.linspace(-60, 60, 7), np.linspace(10, 600, 5))
     assert np.array_equal(again.loss(t, w), fit.loss(t, w))
+
+
+def test_a_digitized_export_reads_with_its_weights_and_calibrates_as_the_cli(tmp_path):
+    with pytest.raises(evld.EvldError, match=r"--units speed=rpm,torque=Nm"):
+        evld.read_map(PRIUS_WPD)
+    read = evld.read_map(PRIUS_WPD, units="speed=rpm,torque=Nm")
+    assert len(read["weights"]) == len(read["speed_rpm"]) == 146
+    assert abs(read["weights"].mean() - 1) < 1e-12 and read["weights"].min() > 0
+    assert read["envelope"]["max_torque_nm"].max() == pytest.approx(305.0)
+    assert any("WebPlotDigitizer export" in n for n in read["notes"])
+    out = tmp_path / "cli"
+    done = cli("calibrate", PRIUS_WPD, "--units", "speed=rpm,torque=Nm", "--no-report", "--out", out)
+    assert done.returncode == 0, done.stderr
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", evld.EvldWarning)
+        fit = evld.calibrate(PRIUS_WPD, units="speed=rpm,torque=Nm", report=False)
+    assert same_json(fit.fit_json, json.loads((out / "fit.json").read_text())) == []
 
 
 def test_loss_and_efficiency_are_the_models_over_numpy_arrays():
@@ -193,9 +211,20 @@ def test_the_readme_notebook_example_runs(tmp_path, monkeypatch):
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     assert len(code.strip().splitlines()) == 6, code
     monkeypatch.chdir(ROOT)
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", evld.EvldWarning)
         exec(compile(code, "README.md", "exec"), {})
+    # It plotted the fitted efficiency over its grid: filled bands, and a colour bar beside them.
+    figure = plt.gcf()
+    assert len(figure.axes) == 2, figure.axes
+    from matplotlib.contour import ContourSet
+
+    bands = [c for c in figure.axes[0].collections if isinstance(c, ContourSet)]
+    assert len(bands) == 1 and len(bands[0].levels) >= 8, bands
+    plt.close("all")
 
 
 def test_design_settings_are_the_clis(tmp_path):

@@ -87,6 +87,9 @@ pub struct CalibrateReport {
     pub region_labels: Vec<String>,
     /// Model-selection table, when the model was chosen automatically.
     pub selection: Option<Table>,
+    /// A digitized map's contours (speed [rpm], torque [N·m]), each in the order it was
+    /// digitized: drawn as lines on the measured map. Empty for a measured map.
+    pub contours: Vec<Vec<(f64, f64)>>,
 }
 
 /// The calibrate figures, each a PNG of the report.
@@ -142,7 +145,7 @@ impl CalibrateFigure {
                 format!("Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured); the diverging scale is centred at 0 and spans ±{} W, the largest error.", level_text(round_up(m)))
             }
             Self::Parity => "SEM loss against fitted loss, coloured by region with each region's RMSE and R² in the legend; points on the diagonal are fitted exactly, the grey dashed lines are ±5 % of the SEM loss.".to_owned(),
-            Self::MeasuredEfficiencyMap => "The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots), each quadrant on its own, inside the envelope; blank beyond the points' hull (every point lies inside the drawn area); the ring marks the highest measured efficiency. The colour bar's ends are the map's lowest and highest efficiency, each band as tall as its range.".to_owned(),
+            Self::MeasuredEfficiencyMap => format!("The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots{}), each quadrant on its own, inside the envelope; blank beyond the points' hull (every point lies inside the drawn area); the ring marks the highest measured efficiency. The colour bar's ends are the map's lowest and highest efficiency, each band as tall as its range.", if r.contours.is_empty() { "" } else { "; digitized from a figure: each contour drawn as the line its points were traced along" }),
             Self::EfficiencyMap => format!(
                 "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the measured map's iso-lines dashed over it at the same levels; the cross marks the fitted peak, the ring the measured one (their speeds and torques in fit.json and the verdict's caveats); paler beyond the measured points' hull, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
                 if r.base_speed_rpm.is_some() { ", with the base speed between the regions" } else { "" }
@@ -306,6 +309,7 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
         overlays: &ov,
         measured: &measured,
         dashed: None,
+        clip_data_to_envelope: !r.contours.is_empty(),
     };
     iso_plot(&right, &axes, &layer)?;
     band_bar(&bar, &bands, "loss [W]")
@@ -436,7 +440,16 @@ fn efficiency_map<DB: DrawingBackend>(
         titled(title, r)
     };
     let axes = plane_axes(r, &title);
-    let ov = overlays(r, &axes);
+    let mut ov = overlays(r, &axes);
+    if figure == CalibrateFigure::MeasuredEfficiencyMap {
+        // A digitized map's points lie on the lines the user traced: drawn as those lines.
+        ov.extend(r.contours.iter().enumerate().map(|(k, line)| Series {
+            label: if k == 0 { "digitized contour".into() } else { String::new() },
+            points: line.clone(),
+            color: SERIES[1],
+            style: SeriesStyle::Line(2),
+        }));
+    }
     // The measured peak on both efficiency maps, the fitted one on the model's, each labelled
     // on the side away from the other (where the two are, the caption and verdict say).
     let measured_at = r
@@ -477,6 +490,7 @@ fn efficiency_map<DB: DrawingBackend>(
         overlays: &ov,
         measured: if figure == CalibrateFigure::EfficiencyMap { &maps.measured.outlines } else { &[] },
         dashed: (figure == CalibrateFigure::EfficiencyMap).then_some(&maps.measured),
+        clip_data_to_envelope: !r.contours.is_empty(),
     };
     if figure != CalibrateFigure::EfficiencyMap {
         return iso_panel(root, &axes, &layer, bar);

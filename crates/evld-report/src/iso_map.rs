@@ -38,6 +38,9 @@ pub struct IsoLayer<'a> {
     /// Another field whose iso-lines are drawn dashed over the map at the same levels, where
     /// it has values (the measured map's over the model's).
     pub dashed: Option<&'a Field>,
+    /// Mask a measured field beyond the envelope too: a digitized map's hull bridges the
+    /// envelope's concave bend, where nothing was measured.
+    pub clip_data_to_envelope: bool,
 }
 
 /// The wash over a model's map beyond the measured points: the colours show through, paler.
@@ -106,7 +109,7 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         // A model is drawn up to the envelope; measured data (bounded by their hull) where
         // they are, also a little above the envelope line (the points kept within its
         // tolerance).
-        if layer.field.outlines.is_empty() {
+        if layer.field.outlines.is_empty() || layer.clip_data_to_envelope {
             mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
         }
         if let Some(other) = layer.dashed.filter(|f| f.is_drawable()) {

@@ -22,11 +22,12 @@ use std::fmt::Write as _;
 /// matrix (error ≈ κ²·ε ≤ 1e-10 relative); above it, by Householder QR (≈ κ·ε).
 pub(crate) const GRAM_MAX_CONDITION: f64 = 1e3;
 
-/// The weight of loss point `k`.
+/// The weight of loss point `k`: the weighting's, times the map point's own weight when the
+/// settings carry them ([`FitSettings::point_weights`]).
 #[inline]
-pub(crate) fn weight_of(weighting: &Weighting, k: usize, point: &LossPoint) -> f64 {
+pub(crate) fn weight_of(settings: &FitSettings, k: usize, point: &LossPoint) -> f64 {
     let loss_w = point.loss_w;
-    match weighting {
+    let scheme = match &settings.weighting {
         Weighting::Uniform => 1.0,
         Weighting::Relative => 1.0 / (loss_w * loss_w).max(f64::MIN_POSITIVE),
         Weighting::Efficiency => {
@@ -34,6 +35,10 @@ pub(crate) fn weight_of(weighting: &Weighting, k: usize, point: &LossPoint) -> f
             sensitivity * sensitivity
         }
         Weighting::Cycle(w) => w[k],
+    };
+    match &settings.point_weights {
+        Some(weights) => scheme * weights[point.map_index],
+        None => scheme,
     }
 }
 
@@ -82,7 +87,7 @@ pub(crate) fn stream_rows(
     let mut row = vec![0.0; basis.len()];
     for (k, pt) in loss_map.points.iter().enumerate() {
         let r = region_of(settings.regions, pt.shaft_speed_radps);
-        let w = weight_of(&settings.weighting, k, pt);
+        let w = weight_of(settings, k, pt);
         counts[r].0 += 1;
         if w > 0.0 {
             counts[r].1 += 1;
@@ -157,13 +162,13 @@ pub(crate) fn gram_part(
     let mut counts = vec![(0_usize, 0_usize); n_regions];
     let mut squarable_so_far = true;
     let mut max_abs_torque_nm = 0.0_f64;
-    let uniform = matches!(settings.weighting, Weighting::Uniform);
+    let uniform = matches!(settings.weighting, Weighting::Uniform) && settings.point_weights.is_none();
     let mut block = Block::default();
     let mut columns = vec![[0.0; BLOCK]; p];
     let mut rhs = [0.0; BLOCK];
     for (c, points) in loss_map.points[start..end].chunks(BLOCK).enumerate() {
         let first = start + c * BLOCK;
-        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt));
+        block.load(points, |i, pt| weight_of(settings, first + i, pt));
         if uniform {
             block.unweighted();
         } else {
@@ -268,7 +273,7 @@ pub(crate) fn residual_part(
     let mut columns = vec![[0.0; BLOCK]; p];
     for (c, points) in loss_map.points[start..end].chunks(BLOCK).enumerate() {
         let first = start + c * BLOCK;
-        block.load(points, |i, pt| weight_of(&settings.weighting, first + i, pt));
+        block.load(points, |i, pt| weight_of(settings, first + i, pt));
         block.unweighted();
         block.columns(basis, &mut columns);
         let fitted_by = |r: usize| {

@@ -20,7 +20,7 @@ fn objective_on_map(loss_map: &LossMap, basis: &LossBasis, settings: &FitSetting
             let r = region_of(settings.regions, pt.shaft_speed_radps);
             let residual =
                 pt.loss_w - basis.loss_w(&c[r * p..(r + 1) * p], pt.torque_nm, pt.shaft_speed_radps);
-            weight_of(&settings.weighting, k, pt) * residual * residual
+            weight_of(settings, k, pt) * residual * residual
         })
         .sum()
 }

@@ -224,7 +224,7 @@ pub fn calibrate(
     Ok(Calibration {
         basis: basis.clone(),
         regions_setting: settings.regions,
-        weighting: settings.weighting.name(),
+        weighting: settings.weighting_name(),
         regions,
         quadrants: loss_map.quadrants(),
         diagnostics: Diagnostics {

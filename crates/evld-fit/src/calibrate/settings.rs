@@ -71,6 +71,10 @@ pub struct FitSettings {
     pub shape_domain: Option<ShapeDomain>,
     /// How the QP is solved.
     pub solver: Solver,
+    /// A weight of each map point (indexed by [`crate::LossPoint::map_index`]) that multiplies
+    /// the weighting's: how much of the map a point stands for, e.g. the length of the
+    /// digitized contour around it (`evld_io`'s WebPlotDigitizer reader). `None`: 1 each.
+    pub point_weights: Option<Vec<f64>>,
 }
 
 /// How the calibration QP is solved.
@@ -94,11 +98,24 @@ impl Default for FitSettings {
             shape: Shape::default(),
             shape_domain: None,
             solver: Solver::Auto,
+            point_weights: None,
         }
     }
 }
 
 impl FitSettings {
+    /// The weighting's short name for reports, `× point weight` added when the map's points
+    /// carry their own.
+    pub fn weighting_name(&self) -> &'static str {
+        match (&self.weighting, self.point_weights.is_some()) {
+            (w, false) => w.name(),
+            (Weighting::Uniform, true) => "uniform × point weight",
+            (Weighting::Relative, true) => "relative × point weight",
+            (Weighting::Efficiency, true) => "efficiency × point weight",
+            (Weighting::Cycle(_), true) => "cycle × point weight",
+        }
+    }
+
     /// Check the settings against a loss map.
     pub fn validate(&self, loss_map: &LossMap) -> Result<(), FitError> {
         if let Regions::Two { base_speed_radps, .. } = self.regions
@@ -111,21 +128,40 @@ impl FitSettings {
             });
         }
         if let Weighting::Cycle(w) = &self.weighting {
-            if w.len() != loss_map.points.len() {
-                return Err(FitError::BadSetting {
-                    name: "cycle weights",
-                    value: w.len() as f64,
-                    rule: "need one weight per loss-map point",
-                });
-            }
-            if let Some(&bad) = w.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-                return Err(FitError::BadSetting {
-                    name: "cycle weight",
-                    value: bad,
-                    rule: "must be finite and ≥ 0",
-                });
-            }
+            check_weights(
+                w,
+                loss_map.points.len(),
+                ("cycle weights", "cycle weight"),
+                "need one weight per loss-map point",
+            )?;
+        }
+        if let Some(weights) = &self.point_weights {
+            let needed = loss_map.points.iter().map(|p| p.map_index + 1).max().unwrap_or(0);
+            check_weights(
+                weights,
+                needed,
+                ("point weights", "point weight"),
+                "need one weight per map point",
+            )?;
         }
         Ok(())
     }
+}
+
+/// One weight per point (`count` of them, or at least that many when indexed by map point:
+/// `rule` says which), each finite and ≥ 0; `names`: the setting and one of its values.
+fn check_weights(
+    weights: &[f64],
+    count: usize,
+    (setting, value): (&'static str, &'static str),
+    rule: &'static str,
+) -> Result<(), FitError> {
+    let indexed_by_map = rule.ends_with("per map point");
+    if (indexed_by_map && weights.len() < count) || (!indexed_by_map && weights.len() != count) {
+        return Err(FitError::BadSetting { name: setting, value: weights.len() as f64, rule });
+    }
+    if let Some(&bad) = weights.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        return Err(FitError::BadSetting { name: value, value: bad, rule: "must be finite and ≥ 0" });
+    }
+    Ok(())
 }

@@ -4,6 +4,7 @@
 mod assemble;
 mod envelope;
 mod parts;
+mod wpd;
 
 pub use envelope::{read_envelope, read_envelope_with};
 
@@ -15,7 +16,7 @@ use crate::vocabulary::{Quantity, Unit};
 use assemble::assemble;
 use envelope::read_envelope_sheet;
 use evld_sim::{EfficiencyMap, MAX_MAP_POINTS, MotorEnvelope};
-use parts::{PartLayout, RawPart, part_from_cells, part_from_csv};
+use parts::{PartLayout, RawPart, Shape, part_from_cells, part_from_csv};
 use std::path::{Path, PathBuf};
 
 /// Worksheet of the thesis layout with the motoring map.
@@ -42,6 +43,9 @@ pub enum MapLayout {
     WorkbookLong,
     /// A worksheet grid.
     WorkbookGrid,
+    /// Digitized iso-efficiency contours: WebPlotDigitizer's "Export All Data" CSV (a row of
+    /// dataset names, the levels; a row of X,Y pairs; a column pair per dataset).
+    DigitizedContours,
 }
 
 /// Points the reader left out, by reason.
@@ -78,6 +82,9 @@ pub struct MotorMapInput {
     pub notes: Vec<String>,
     /// Points left out, by reason.
     pub left_out: LeftOut,
+    /// How much of the map each point stands for (same order as the map), when that is not
+    /// one each: a digitized contour's points by the length of contour around them.
+    pub point_weights: Option<Vec<f64>>,
 }
 
 /// Where each map point came from, kept compact (8 bytes a point, the file and sheet names
@@ -129,6 +136,16 @@ pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<Moto
     let mut notes = Vec::new();
     let mut parts = Vec::new();
     let mut envelope = None;
+    let shape_layout = |shape: Shape, envelope: &mut Option<MotorEnvelope>, workbook: bool| match shape {
+        Shape::Digitized(digitized) => {
+            *envelope = digitized;
+            MapLayout::DigitizedContours
+        }
+        Shape::Grid if workbook => MapLayout::WorkbookGrid,
+        Shape::Grid => MapLayout::CsvGrid,
+        Shape::Long if workbook => MapLayout::WorkbookLong,
+        Shape::Long => MapLayout::CsvLong,
+    };
     let layout = if is_workbook(path) {
         let names = sheet_names(path)?;
         let find =
@@ -139,14 +156,17 @@ pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<Moto
                 sheet: wanted.clone(),
                 available: names.clone(),
             })?;
-            let (part, grid) = part_from_cells(&sheet_cells(path, &sheet, MAX_MAP_POINTS)?, options)?;
+            let (part, shape) =
+                part_from_cells(&sheet_cells(path, &sheet, MAX_MAP_POINTS)?, options, &mut notes)?;
             parts.push(part);
-            if grid { MapLayout::WorkbookGrid } else { MapLayout::WorkbookLong }
+            shape_layout(shape, &mut envelope, true)
         } else if let Some(map_sheet) = find(MAP_SHEET) {
-            parts.push(part_from_cells(&sheet_cells(path, &map_sheet, MAX_MAP_POINTS)?, options)?.0);
+            parts.push(
+                part_from_cells(&sheet_cells(path, &map_sheet, MAX_MAP_POINTS)?, options, &mut notes)?.0,
+            );
             if let Some(generating) = find(GENERATING_SHEET) {
                 let (mut part, _) =
-                    part_from_cells(&sheet_cells(path, &generating, MAX_MAP_POINTS)?, options)?;
+                    part_from_cells(&sheet_cells(path, &generating, MAX_MAP_POINTS)?, options, &mut notes)?;
                 if !part.torque.is_empty() && part.torque.iter().all(|&t| t > 0.0) {
                     part.torque.iter_mut().for_each(|t| *t = -*t);
                     notes.push(format!(
@@ -161,9 +181,10 @@ pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<Moto
             }
             MapLayout::ThesisWorkbook
         } else if let [only] = names.as_slice() {
-            let (part, grid) = part_from_cells(&sheet_cells(path, only, MAX_MAP_POINTS)?, options)?;
+            let (part, shape) =
+                part_from_cells(&sheet_cells(path, only, MAX_MAP_POINTS)?, options, &mut notes)?;
             parts.push(part);
-            if grid { MapLayout::WorkbookGrid } else { MapLayout::WorkbookLong }
+            shape_layout(shape, &mut envelope, true)
         } else {
             return Err(IoError::Format {
                 path: path.to_owned(),
@@ -175,14 +196,19 @@ pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<Moto
             });
         }
     } else {
-        let (part, grid) = part_from_csv(path, options, &mut notes)?;
+        let (part, shape) = part_from_csv(path, options, &mut notes)?;
         parts.push(part);
-        if grid { MapLayout::CsvGrid } else { MapLayout::CsvLong }
+        shape_layout(shape, &mut envelope, false)
     };
     let mut warnings = Vec::new();
     let (points, sources, left_out) = assemble(path, &parts, options, &mut warnings, &mut notes)?;
     let map = EfficiencyMap::new(points).map_err(|e| IoError::Model { path: path.to_owned(), source: e })?;
-    Ok(MotorMapInput { map, envelope, layout, sources, warnings, notes, left_out })
+    let mut input =
+        MotorMapInput { map, envelope, layout, sources, warnings, notes, left_out, point_weights: None };
+    if layout == MapLayout::DigitizedContours {
+        wpd::weigh(&mut input);
+    }
+    Ok(input)
 }
 
 /// The label of in-memory map arrays in messages: their row *n* is the array's index *n* − 1.
@@ -239,5 +265,14 @@ pub fn motor_map_from_arrays(
     let (mut warnings, mut notes) = (Vec::new(), Vec::new());
     let (points, sources, left_out) = assemble(path, &[part], &options, &mut warnings, &mut notes)?;
     let map = EfficiencyMap::new(points).map_err(|e| IoError::Model { path: path.to_owned(), source: e })?;
-    Ok(MotorMapInput { map, envelope: None, layout: MapLayout::CsvLong, sources, warnings, notes, left_out })
+    Ok(MotorMapInput {
+        map,
+        envelope: None,
+        layout: MapLayout::CsvLong,
+        sources,
+        warnings,
+        notes,
+        left_out,
+        point_weights: None,
+    })
 }

@@ -1,21 +1,31 @@
 //! One part of a map (a worksheet or a CSV file) read into raw cells, long or grid, with
 //! where each value came from.
 
+use super::wpd::{looks_like_wpd, read_wpd};
 use crate::cells::{Cell, CellTable, is_units_row, text_cells};
 use crate::dialect::{decode, prelude};
 use crate::error::{IoError, Location};
 use crate::grid::{looks_like_grid, parse_corner, read_grid};
 use crate::long_table::{ColumnSpec, LongColumns, Origin, PercentCells, read_cells, read_text};
-use crate::map_columns::{Chosen, LongChoice, MapReadOptions, choose_map_columns};
+use crate::map_columns::{Chosen, LongChoice, MapFormat, MapReadOptions, choose_map_columns};
 use crate::vocabulary::{Quantity, Unit};
-use evld_sim::MAX_MAP_POINTS;
+use evld_sim::{MAX_MAP_POINTS, MotorEnvelope};
 use std::path::{Path, PathBuf};
 
 /// How the cells of one part (sheet or file) were laid out, for locating each point's cells.
 #[derive(Debug, Clone)]
 pub(crate) enum PartLayout {
-    Long { speed_column: usize },
-    Grid { header_row: usize, axis_column: usize, speed_down: bool },
+    Long {
+        speed_column: usize,
+    },
+    /// Column pairs (a digitized export): each point's speed in its cell's column, its torque
+    /// right of it.
+    Pairs,
+    Grid {
+        header_row: usize,
+        axis_column: usize,
+        speed_down: bool,
+    },
 }
 
 /// The points of one part in their columns' units, before the map's rules are applied.
@@ -55,7 +65,8 @@ impl RawPart {
     pub(crate) fn location(&self, i: usize, which: Which) -> Location {
         let (row, value_column) = self.cells.get(i).map_or((0, 0), |&(r, c)| (r as usize, usize::from(c)));
         let (row, column) = match (&self.layout, which) {
-            (_, Which::Value) => (row, value_column),
+            // A digitized point's speed is its X cell, where its location is kept.
+            (_, Which::Value) | (PartLayout::Pairs, Which::Speed) => (row, value_column),
             (PartLayout::Long { speed_column, .. }, Which::Speed) => (row, *speed_column),
             (PartLayout::Grid { header_row, axis_column, speed_down }, which) => {
                 if matches!(which, Which::Speed) == *speed_down {
@@ -151,11 +162,52 @@ pub(crate) fn header_error(path: &Path, sheet: Option<&str>, header: &[String], 
     }
 }
 
-/// A map from a table of cells (a worksheet, or a text file in grid layout).
+/// How a part's cells were laid out.
+#[derive(Debug)]
+pub(crate) enum Shape {
+    /// One point per row.
+    Long,
+    /// One axis across, the other down.
+    Grid,
+    /// Digitized contours (WebPlotDigitizer), with the envelope dataset's envelope if any.
+    Digitized(Option<MotorEnvelope>),
+}
+
+/// The first two rows of a table with something in them.
+fn first_two_rows(table: &CellTable) -> Option<(&[Cell], &[Cell])> {
+    let mut filled = table.rows.iter().filter(|(_, c)| c.iter().any(|c| !c.is_empty()));
+    Some((filled.next()?.1.as_slice(), filled.next()?.1.as_slice()))
+}
+
+/// A map from a table of cells (a worksheet, or a text file in grid or digitized layout).
 pub(crate) fn part_from_cells(
     table: &CellTable,
     options: &MapReadOptions,
-) -> Result<(RawPart, bool), IoError> {
+    notes: &mut Vec<String>,
+) -> Result<(RawPart, Shape), IoError> {
+    let digitized = first_two_rows(table).is_some_and(|(names, axes)| looks_like_wpd(names, axes));
+    if digitized || options.format == MapFormat::Wpd {
+        let contours = read_wpd(table, options, notes)?;
+        let part = RawPart {
+            path: table.path.clone(),
+            sheet: table.sheet.clone(),
+            speed: contours.speed,
+            torque: contours.torque,
+            value: contours.level_frac,
+            units: [contours.units[0], contours.units[1], Unit::Fraction],
+            value_unit_from_values: false,
+            torque_from_power: false,
+            torque_name: "Y".to_owned(),
+            value_quantity: Quantity::Efficiency,
+            value_name: "the dataset's level".to_owned(),
+            percent_cells: 0,
+            cells: contours.cells,
+            labels: contours.labels,
+            layout: PartLayout::Pairs,
+            blank_cells: 0,
+        };
+        return Ok((part, Shape::Digitized(contours.envelope)));
+    }
     let header_index = table.header_index().ok_or_else(|| IoError::Format {
         path: table.path.clone(),
         reason: format!(
@@ -196,7 +248,7 @@ pub(crate) fn part_from_cells(
             torque: grid.torque,
             value: grid.value,
         };
-        return Ok((part, true));
+        return Ok((part, Shape::Grid));
     }
     let mut header: Vec<String> = header_cells.iter().map(Cell::label).collect();
     let mut data_from = header_index + 1;
@@ -216,7 +268,7 @@ pub(crate) fn part_from_cells(
         .map_err(|r| header_error(&table.path, table.sheet.as_deref(), &header, r))?;
     let columns =
         read_cells(table, data_from, &long_specs(&header, &choice), (MAX_MAP_POINTS, "map points"))?;
-    Ok((long_part(&table.path, table.sheet.clone(), header, choice, columns), false))
+    Ok((long_part(&table.path, table.sheet.clone(), header, choice, columns), Shape::Long))
 }
 
 /// A map from a CSV file.
@@ -224,7 +276,7 @@ pub(crate) fn part_from_csv(
     path: &Path,
     options: &MapReadOptions,
     notes: &mut Vec<String>,
-) -> Result<(RawPart, bool), IoError> {
+) -> Result<(RawPart, Shape), IoError> {
     let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
     let decoded = decode(path, &bytes)?;
     notes.extend(decoded.note);
@@ -240,9 +292,27 @@ pub(crate) fn part_from_csv(
             None => Cell::Text(h.clone()),
         })
         .collect();
-    if looks_like_grid(&header_cells) {
+    // WebPlotDigitizer's two header rows, read from the file's first two lines.
+    let mut lines = crate::dialect::lines_from(text, 0, 1).filter(|l| !l.text.trim().is_empty());
+    let mut first_cells = || {
+        lines.next().map(|l| {
+            crate::dialect::split_fields(l.text, pre.dialect.delimiter)
+                .iter()
+                .map(|f| match crate::dialect::parse_number(f, pre.dialect.decimal_comma) {
+                    Some(n) => n.into(),
+                    None if f.is_empty() => Cell::Empty,
+                    None => Cell::Text(f.to_string()),
+                })
+                .collect::<Vec<Cell>>()
+        })
+    };
+    let digitized = match (first_cells(), first_cells()) {
+        (Some(names), Some(axes)) => looks_like_wpd(&names, &axes),
+        _ => false,
+    };
+    if digitized || options.format == MapFormat::Wpd || looks_like_grid(&header_cells) {
         let table = text_cells(path, text, pre.dialect);
-        return part_from_cells(&table, options);
+        return part_from_cells(&table, options, notes);
     }
     let choice =
         choose_map_columns(&pre.header, options).map_err(|r| header_error(path, None, &pre.header, r))?;
@@ -255,5 +325,5 @@ pub(crate) fn part_from_csv(
         &long_specs(&pre.header, &choice),
         (MAX_MAP_POINTS, "map points"),
     )?;
-    Ok((long_part(path, None, pre.header, choice, columns), false))
+    Ok((long_part(path, None, pre.header, choice, columns), Shape::Long))
 }

@@ -85,17 +85,21 @@ def read_map(
     columns: Optional[str] = None,
     units: Optional[str] = None,
     duplicates: str = "error",
+    format: str = "auto",
 ) -> Dict[str, Any]:
-    """Read a motor map file (CSV in any dialect, long or grid; xlsx, ods) as evld reads it.
+    """Read a motor map file (CSV in any dialect, long or grid, or WebPlotDigitizer's export of
+    digitized iso-efficiency contours; xlsx, ods) as evld reads it.
 
     Returns a dict: ``speed_rpm``, ``torque_nm``, ``efficiency`` (fraction) as NumPy arrays,
     one entry per point kept (no-load points left out, exact repeats merged); ``notes`` and
     ``warnings`` (what the reader detected or found suspicious); ``envelope`` (a dict of
-    ``speed_rpm`` and ``max_torque_nm``, or ``None``). The options are the CLI's
-    ``--sheet``, ``--columns``, ``--units`` and ``--duplicates``.
+    ``speed_rpm`` and ``max_torque_nm``, or ``None``); ``weights`` (how much of the map each
+    point stands for — a digitized contour's length around it, mean 1 — or ``None``: one
+    each). The options are the CLI's ``--sheet``, ``--columns``, ``--units``, ``--duplicates``
+    and ``--format`` (``"auto"`` or ``"wpd"``).
     """
-    speed, torque, eta, notes, warns, envelope = _native.read_map(
-        os.fspath(path), sheet, columns, units, duplicates
+    speed, torque, eta, notes, warns, envelope, weights = _native.read_map(
+        os.fspath(path), sheet, columns, units, duplicates, format
     )
     return {
         "speed_rpm": speed,
@@ -104,6 +108,7 @@ def read_map(
         "notes": list(notes),
         "warnings": list(warns),
         "envelope": None if envelope is None else {"speed_rpm": envelope[0], "max_torque_nm": envelope[1]},
+        "weights": weights,
     }
 
 
@@ -210,7 +215,7 @@ def calibrate(
     (with ``terms=``) or ``auto``. ``regions``: 1 or 2. Other keywords are the CLI's flags:
     ``base_speed_rpm``, ``continuity``, ``shape``, ``solver``, ``iron_exponent``,
     ``fit_iron_exponent``, ``fit_base_speed``, ``folds``, ``terms``, ``cycle``, ``vehicle``,
-    ``sheet``, ``columns``, ``units``, ``duplicates``, ``envelope_tolerance_pct``,
+    ``sheet``, ``columns``, ``units``, ``duplicates``, ``format``, ``envelope_tolerance_pct``,
     ``keep_off_envelope``, ``grid_step_rpm``, ``grid_step_nm``, ``map_winding_temp_c``. ``report=False`` skips the
     report's content and its cycle check (:meth:`Calibration.report` then writes none).
     """

@@ -25,9 +25,10 @@ def read_map(
     columns: Optional[str] = ...,
     units: Optional[str] = ...,
     duplicates: str = ...,
+    format: str = ...,
 ) -> Dict[str, Any]:
     """Read a motor map file as evld reads it: speed_rpm, torque_nm, efficiency arrays, notes,
-    warnings, envelope."""
+    warnings, envelope, weights."""
 
 class Calibration:
     """A fitted loss model: its coefficients, quality, caveats, and the model evaluated."""

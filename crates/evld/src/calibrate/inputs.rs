@@ -108,6 +108,9 @@ impl CalibrationRun {
             (envelope, path.display().to_string())
         } else if let Some(e) = &map.envelope {
             let source = match input {
+                MapInput::File { .. } if map.layout == evld_io::MapLayout::DigitizedContours => {
+                    format!("{} (its envelope dataset)", map_path.display())
+                }
                 MapInput::File { .. } => {
                     format!("{} (sheet '{}')", map_path.display(), evld_io::ENVELOPE_SHEET)
                 }
@@ -250,6 +253,7 @@ impl CalibrationRun {
                 Weighting::Cycle(cycle_dwell_weights(&loss_map, &trace))
             }
         };
+        let point_weights = map.point_weights.clone();
         Ok(Self {
             map_path,
             map,
@@ -263,6 +267,7 @@ impl CalibrationRun {
                 shape: args.shape,
                 shape_domain,
                 solver: args.solver,
+                point_weights,
             },
             quadrants,
             iron_exponent: args.iron_exponent,

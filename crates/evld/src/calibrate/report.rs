@@ -294,6 +294,15 @@ pub(crate) fn build(
             diagnostics,
             cycle_check: Some(check),
             verdict: evld_report::Verdict::default(),
+            contours: run
+                .map
+                .digitized_contours()
+                .iter()
+                .map(|line| {
+                    let map = run.map.map.points();
+                    line.iter().map(|&i| (radps_to_rpm(map[i].shaft_speed_radps), map[i].torque_nm)).collect()
+                })
+                .collect(),
             points,
             efficiency_field,
             loss_field,

@@ -4,7 +4,7 @@
 
 use crate::error::{Result, refuse};
 use evld_fit::{Family, Quadrants, Shape, Solver};
-use evld_io::{Duplicates, MapReadOptions};
+use evld_io::{Duplicates, MapFormat, MapReadOptions};
 use std::path::PathBuf;
 
 /// The loss model to fit.
@@ -91,6 +91,8 @@ pub struct ReaderSettings {
     pub units: Option<String>,
     /// Repeated points with different efficiencies: an error, or their mean.
     pub duplicates: Duplicates,
+    /// The map's layout when it is not to be detected (`--format wpd`).
+    pub format: MapFormat,
 }
 
 impl ReaderSettings {
@@ -107,6 +109,7 @@ impl ReaderSettings {
                 None => Vec::new(),
             },
             duplicates: self.duplicates,
+            format: self.format,
         })
     }
 }
