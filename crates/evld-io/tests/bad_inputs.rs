@@ -324,6 +324,19 @@ fn a_map_passed_as_the_envelope_and_the_reverse_say_what_they_look_like() {
     let envelope = write(dir.path(), "env.csv", b"speed [rpm],max torque [Nm]\n0,100\n3000,100\n6000,50\n");
     let msg = message(read_motor_map(&envelope));
     assert_has(&msg, &["env.csv", "looks like a torque envelope", "'max torque [Nm]'", "--envelope"]);
+    // A grid map, by its corner cell (the short corner form by its efficiency header).
+    for (name, text, why) in [
+        (
+            "grid.csv",
+            &b"efficiency [%] | speed [rpm] \\ torque [Nm],10,20,40\n1000,80,85,88\n2000,82,88,90\n"[..],
+            "in grid layout, not an envelope: its first cell",
+        ),
+        ("short.csv", &b"efficiency [%],10,20,40\n1000,80,85,88\n2000,82,88,90\n"[..], "efficiency column"),
+    ] {
+        let grid = write(dir.path(), name, text);
+        let msg = message(read_envelope(&grid));
+        assert_has(&msg, &[name, "looks like a motor map", why, "MAP argument"]);
+    }
 }
 
 /// `--envelope-sheet` picks the envelope's sheet of a workbook; a missing one lists the sheets,

@@ -38,6 +38,20 @@ pub(crate) fn envelope_from(
             ));
         }
     }
+    // A grid map passed as the envelope: its corner cell declares the grid's three quantities.
+    if let Some(corner) = header.iter().find(|h| !h.trim().is_empty())
+        && crate::grid::parse_corner(corner, &options.units).is_ok()
+        && header.iter().filter(|h| !h.trim().is_empty()).count() > 2
+    {
+        return Err(header_error(
+            path,
+            sheet,
+            header,
+            format!(
+                "this looks like a motor map in grid layout, not an envelope: its first cell '{corner}' is a grid's corner; pass it as the MAP argument (an envelope has a speed and a max torque column)"
+            ),
+        ));
+    }
     let speed = choose(Quantity::Speed, &[])?.ok_or_else(|| {
         header_error(
             path,
