@@ -258,7 +258,14 @@ fn runs_test(fit: &Calibration, loss_map: &LossMap, out: &mut Vec<Caveat>) {
     points.sort_by(|a, b| {
         a.shaft_speed_radps.total_cmp(&b.shaft_speed_radps).then(a.torque_nm.total_cmp(&b.torque_nm))
     });
-    let signs: Vec<bool> = points.iter().map(|p| fit.fitted_point(p).residual_w > 0.0).collect();
+    let residuals: Vec<f64> = points.iter().map(|p| fit.fitted_point(p).residual_w).collect();
+    // A fit exact to rounding (a map made from the model) has residuals of rounding noise,
+    // whose signs follow the arithmetic, not the map: no pattern to report.
+    let largest_loss_w = points.iter().map(|p| p.loss_w.abs()).fold(0.0, f64::max);
+    if residuals.iter().all(|r| r.abs() <= 1e-9 * largest_loss_w) {
+        return;
+    }
+    let signs: Vec<bool> = residuals.iter().map(|r| *r > 0.0).collect();
     let n_pos = signs.iter().filter(|s| **s).count() as f64;
     let n_neg = signs.len() as f64 - n_pos;
     if n_pos < 2.0 || n_neg < 2.0 {

@@ -49,6 +49,25 @@ fn an_exact_map_has_no_caveat_but_the_zero_term() {
     );
 }
 
+/// A big map made from the model: its residuals are rounding noise, whose signs come in runs
+/// set by the arithmetic (z ≈ −590 on a million points before this rule): not a pattern.
+#[test]
+fn rounding_noise_is_not_a_structured_residual() {
+    let mut points = Vec::new();
+    for i in 1..=1500 {
+        let w = 100.0 + 0.6 * f64::from(i);
+        for l in 1..=8 {
+            let t = 10.0 * f64::from(l);
+            let (p, loss) = (t * w, 300.0 + 0.35 * t * t + 1.5 * w + 2e-6 * w * w * w);
+            points.push(MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: p / (p + loss) });
+        }
+    }
+    let lm = LossMap::from_map(&EfficiencyMap::new(points).unwrap(), Quadrants::Motoring);
+    let settings = FitSettings { shape_domain: Some(domain()), ..FitSettings::default() };
+    let found = kinds(&lm, &settings);
+    assert!(!found.contains(&CaveatKind::StructuredResiduals), "{found:?}");
+}
+
 #[test]
 fn a_negative_pull_gives_an_active_bound() {
     // A loss that falls with speed: K_I is pulled below 0 and held at 0.

@@ -67,9 +67,7 @@ pub fn standin_envelope() -> MotorEnvelope {
 
 fn efficiency_pct(loss: &LossModel, speed_rpm: f64, torque_nm: f64) -> f64 {
     let w = rpm_to_radps(speed_rpm);
-    let p = torque_nm.abs() * w;
-    let l = loss.total_w(torque_nm, w);
-    let eta = if torque_nm > 0.0 { p / (p + l) } else { (p - l) / p };
+    let eta = evld_sim::motor_efficiency_frac(torque_nm * w, loss.total_w(torque_nm, w)).unwrap_or(0.0);
     round_to(eta * 100.0, 0.01)
 }
 

@@ -274,7 +274,14 @@ fn duplicates_are_merged_refused_or_averaged() {
     let text = "speed_rpm,torque_nm,efficiency_pct\n2000,10,91\n1000,10,90\n2000,10,91\n1000,20,92\n";
     let m = read_motor_map(&write(d.path(), "repeat.csv", text.as_bytes())).unwrap();
     assert_eq!((m.map.len(), m.left_out.duplicates_merged), (3, 1));
-    assert!(m.notes.iter().any(|n| n.contains("merged 1 duplicate rows")), "{:?}", m.notes);
+    assert!(
+        m.notes
+            .iter()
+            .any(|n| n
+                .contains("merged 1 duplicate rows (exact repeats): 4 rows collapse to 3 distinct points")),
+        "{:?}",
+        m.notes
+    );
     let text = "speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n2000,10,91\n1000,10,92\n";
     let p = write(d.path(), "conflict.csv", text.as_bytes());
     let e = read_motor_map(&p).unwrap_err().to_string();

@@ -33,6 +33,12 @@ pub struct MotorEnvelope {
     held_below_radps: Option<f64>,
 }
 
+/// The slope of each segment of a piecewise-linear curve through (x, y): (y₁ − y₀)/(x₁ − x₀).
+/// The envelope's torque lines and the powertrain's force lines are both drawn with it.
+pub(crate) fn segment_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
+    x.windows(2).zip(y.windows(2)).map(|(x, y)| (y[1] - y[0]) / (x[1] - x[0])).collect()
+}
+
 impl MotorEnvelope {
     /// Validate and build the envelope.
     pub fn new(mut shaft_speed_radps: Vec<f64>, mut max_torque_nm: Vec<f64>) -> Result<Self, SimError> {
@@ -96,11 +102,7 @@ impl MotorEnvelope {
         }
         let max_power_w =
             shaft_speed_radps.iter().zip(&max_torque_nm).map(|(w, t)| w * t).fold(0.0, f64::max);
-        let slope_nm_per_radps = shaft_speed_radps
-            .windows(2)
-            .zip(max_torque_nm.windows(2))
-            .map(|(w, t)| (t[1] - t[0]) / (w[1] - w[0]))
-            .collect();
+        let slope_nm_per_radps = segment_slopes(&shaft_speed_radps, &max_torque_nm);
         Ok(Self {
             shaft_speed_radps,
             max_torque_nm,

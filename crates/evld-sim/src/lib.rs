@@ -78,7 +78,7 @@ pub use energy_breakdown::EnergyBreakdown;
 pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use error::SimError;
 pub use limit::Limit;
-pub use losses::{LossBreakdown, LossModel, motor_efficiency_frac, thesis_efficiency_frac};
+pub use losses::{LossBreakdown, LossModel, has_losses, motor_efficiency_frac, thesis_efficiency_frac};
 pub use motor::{LossFunction, Motor, MotorLosses};
 pub use pid::{Pid, PidGains, PidTerms};
 pub use powertrain::STANDSTILL_SPEED_MPS;

@@ -92,6 +92,13 @@ pub fn motor_efficiency_frac(mechanical_power_w: f64, loss_w: f64) -> Option<f64
     }
 }
 
+/// Whether a machine at `shaft_speed_radps` carrying `torque_nm` has losses: when it turns or
+/// carries torque (at standstill without torque it is off).
+#[inline]
+pub fn has_losses(shaft_speed_radps: f64, torque_nm: f64) -> bool {
+    shaft_speed_radps > 0.0 || crate::exact::is_nonzero(torque_nm)
+}
+
 /// The printed thesis program's efficiency: |P| / (|P| + P_loss) in both quadrants.
 #[inline]
 pub fn thesis_efficiency_frac(mechanical_power_w: f64, loss_w: f64) -> Option<f64> {

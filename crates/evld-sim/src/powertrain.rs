@@ -7,8 +7,7 @@
 use crate::battery::battery_current;
 use crate::driver::driver_gains;
 use crate::envelope::{Interpolation, MotorEnvelope, inside_flat_run, segment_from};
-use crate::exact::is_nonzero;
-use crate::losses::{LossBreakdown, motor_efficiency_frac, thesis_efficiency_frac};
+use crate::losses::{LossBreakdown, has_losses, motor_efficiency_frac, thesis_efficiency_frac};
 use crate::motor::Motor;
 use crate::motor::MotorLosses;
 use crate::pid::PidGains;
@@ -148,8 +147,7 @@ impl<C: Choices> Powertrain<C> {
     /// F_res = C_0 + (C_1 + C_2·v)·v [N].
     #[inline(always)]
     pub(crate) fn road_load_n(&self, speed_mps: f64) -> f64 {
-        let r = &self.road;
-        r.c0_n + (r.c1_n_per_mps + r.c2_n_per_mps2 * speed_mps) * speed_mps
+        self.road.force_n(speed_mps)
     }
 
     /// The inertial feed-forward m_tot·(v_ref,k+1 − v_ref,k)/Δt, when it applies: with
@@ -241,7 +239,7 @@ impl<C: Choices> Powertrain<C> {
                 if self.choices().motor_at_step_mean { r.step_mean_speed_mps } else { r.speed_mps };
             motor_speed_mps > 0.0
         } else {
-            shaft_radps > 0.0 || is_nonzero(torque_nm)
+            has_losses(shaft_radps, torque_nm)
         };
         let losses =
             if turning { self.losses.breakdown(torque_nm, shaft_radps) } else { LossBreakdown::default() };
@@ -290,11 +288,7 @@ impl ForceEnvelope {
                 force_n.push(f);
             }
         }
-        let slope_n_per_mps = speed_mps
-            .windows(2)
-            .zip(force_n.windows(2))
-            .map(|(v, f)| (f[1] - f[0]) / (v[1] - v[0]))
-            .collect();
+        let slope_n_per_mps = crate::envelope::segment_slopes(&speed_mps, &force_n);
         Self { speed_mps, force_n, slope_n_per_mps }
     }
 

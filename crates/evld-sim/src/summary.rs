@@ -1,8 +1,8 @@
 //! The thesis's Table 5 and consumption figures, as a pure function of a trace.
 
 use crate::energy_breakdown::EnergyBreakdown;
-use crate::exact::is_nonzero;
 use crate::limit::Limit;
+use crate::losses::has_losses;
 use crate::trace::{SimTrace, StepRecord};
 use serde::Serialize;
 
@@ -168,7 +168,7 @@ pub fn battery_energy_with(trace: &SimTrace, loss_w: impl Fn(f64, f64) -> f64) -
         .steps()
         .zip(trace.step_durations_s())
         .map(|(s, dt)| {
-            let turning = s.shaft_speed_radps > 0.0 || is_nonzero(s.torque_nm);
+            let turning = has_losses(s.shaft_speed_radps, s.torque_nm);
             let loss = if turning { loss_w(s.torque_nm, s.shaft_speed_radps) } else { 0.0 };
             (s.mechanical_power_w + loss) * dt
         })

@@ -142,13 +142,10 @@ pub(crate) fn assemble(
                     left_out.no_load += 1;
                     continue;
                 }
-                let mechanical_w = (torque_nm * shaft_speed_radps).abs();
-                // Inverse of SEM: P_loss = P_mech·(1/η − 1) motoring, |P_mech|·(1 − η) generating.
-                let frac = if torque_nm > 0.0 {
-                    mechanical_w / (mechanical_w + loss_w)
-                } else {
-                    1.0 - loss_w / mechanical_w
-                };
+                // Inverse of SEM: P_loss = P_mech·(1/η − 1) motoring, |P_mech|·(1 − η) generating;
+                // no efficiency at standstill.
+                let frac =
+                    evld_sim::motor_efficiency_frac(torque_nm * shaft_speed_radps, loss_w).unwrap_or(0.0);
                 if frac <= 0.0 {
                     left_out.loss_above_power += 1;
                     continue;
@@ -207,7 +204,13 @@ pub(crate) fn assemble(
         ),
         (
             left_out.duplicates_merged,
-            format!("merged {} duplicate rows (exact repeats)", left_out.duplicates_merged),
+            format!(
+                "merged {} duplicate rows (exact repeats): {} rows collapse to {} distinct point{}",
+                left_out.duplicates_merged,
+                points.len() + left_out.duplicates_merged,
+                points.len(),
+                if points.len() == 1 { "" } else { "s" }
+            ),
         ),
         (
             left_out.duplicates_averaged,
