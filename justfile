@@ -42,3 +42,11 @@ bench-large:
 bench-large-full:
     cargo run --release --example large_map -- target/map_1m_full.csv 1000 1000 full
     /usr/bin/time -f "%e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m_full.csv --regions 2 --no-report --out target/bench-large-full
+
+# evld against a numpy + scipy script (benches/scipy_fit.py) on a 1 000 000-point map with
+# 17-digit numbers and its envelope, two regions, interleaved 3 times: medians and the ratio.
+bench-vs-scipy:
+    cargo build --release
+    cargo run --release --example large_map -- target/map_1m_full.csv 1000 1000 full
+    test -x target/bench-venv/bin/python || (python3 -m venv target/bench-venv && target/bench-venv/bin/pip install --quiet numpy scipy)
+    python3 benches/vs_scipy.py target/release/evld target/bench-venv/bin/python target/map_1m_full.csv target/map_1m_full_envelope.csv 3

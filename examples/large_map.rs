@@ -1,7 +1,8 @@
 //! Write a large synthetic CSV motor map (thesis losses, 4-decimal efficiencies) for the
 //! large-input benchmarks: `cargo run --release --example large_map -- OUT.csv [SPEEDS] [LOADS] [full]`
 //! (default 1000 × 1000 = 1 000 000 points; `full`: every number with 17 significant digits,
-//! as numpy's `savetxt` writes them, about 55 MB).
+//! as numpy's `savetxt` writes them, about 55 MB). Its torque envelope is written beside it,
+//! `OUT_envelope.csv` (`speed_rpm,max_torque_nm`, 121 points).
 
 use std::io::Write;
 
@@ -28,5 +29,14 @@ fn main() -> std::io::Result<()> {
             }
         }
     }
-    f.flush()
+    f.flush()?;
+    let envelope = std::path::Path::new(out).with_extension("").display().to_string() + "_envelope.csv";
+    let mut e = std::io::BufWriter::new(std::fs::File::create(envelope)?);
+    writeln!(e, "speed_rpm,max_torque_nm")?;
+    for i in 0..=120 {
+        let n = 100.0 * f64::from(i);
+        let w = n * std::f64::consts::PI / 30.0;
+        writeln!(e, "{n},{:.6}", if i == 0 { 80.874 } else { 80.874_f64.min(27_273.0 / w) })?;
+    }
+    e.flush()
 }
