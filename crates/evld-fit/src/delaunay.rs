@@ -1,5 +1,5 @@
-//! Delaunay triangulation (Bowyer–Watson) and linear interpolation on it, for maps whose
-//! points are scattered rather than laid out on speed lines.
+//! Delaunay triangulation (the `delaunator` crate, as the report's maps use) and linear
+//! interpolation on it, for maps whose points are scattered rather than laid out on speed lines.
 
 /// A triangulated point set with a value at each vertex.
 #[derive(Debug, Clone, PartialEq)]
@@ -7,16 +7,6 @@ pub struct Triangulation {
     points: Vec<(f64, f64)>,
     values: Vec<f64>,
     triangles: Vec<[usize; 3]>,
-}
-
-fn circumcircle_contains(a: (f64, f64), b: (f64, f64), c: (f64, f64), p: (f64, f64)) -> bool {
-    // Sign of the in-circle determinant, for counter-clockwise (a, b, c).
-    let (ax, ay) = (a.0 - p.0, a.1 - p.1);
-    let (bx, by) = (b.0 - p.0, b.1 - p.1);
-    let (cx, cy) = (c.0 - p.0, c.1 - p.1);
-    let det = (ax * ax + ay * ay) * (bx * cy - cx * by) - (bx * bx + by * by) * (ax * cy - cx * ay)
-        + (cx * cx + cy * cy) * (ax * by - bx * ay);
-    det > 0.0
 }
 
 fn orient(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
@@ -31,47 +21,20 @@ impl Triangulation {
         if n < 3 {
             return None;
         }
-        // A super-triangle far around the points; its vertices are n, n+1, n+2.
-        let (mut lo_x, mut lo_y, mut hi_x, mut hi_y) =
-            (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for &(x, y) in &points {
-            lo_x = lo_x.min(x);
-            lo_y = lo_y.min(y);
-            hi_x = hi_x.max(x);
-            hi_y = hi_y.max(y);
-        }
-        let span = (hi_x - lo_x).max(hi_y - lo_y).max(1e-12);
-        let (mx, my) = (0.5 * (lo_x + hi_x), 0.5 * (lo_y + hi_y));
-        let mut all = points.clone();
-        all.push((mx - 20.0 * span, my - span));
-        all.push((mx, my + 20.0 * span));
-        all.push((mx + 20.0 * span, my - span));
-        let mut triangles: Vec<[usize; 3]> = vec![[n, n + 2, n + 1]];
-        if orient(all[n], all[n + 2], all[n + 1]) < 0.0 {
-            triangles[0] = [n, n + 1, n + 2];
-        }
-        for (i, &p) in points.iter().enumerate() {
-            let (bad, good): (Vec<[usize; 3]>, Vec<[usize; 3]>) = triangles
-                .into_iter()
-                .partition(|t| circumcircle_contains(all[t[0]], all[t[1]], all[t[2]], p));
-            // The cavity's boundary: edges of bad triangles not shared with another bad one.
-            let mut edges: Vec<(usize, usize)> = Vec::new();
-            for t in &bad {
-                for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                    if let Some(k) = edges.iter().position(|&(x, y)| (x, y) == (b, a) || (x, y) == (a, b)) {
-                        edges.swap_remove(k);
-                    } else {
-                        edges.push((a, b));
-                    }
-                }
-            }
-            triangles = good;
-            for (a, b) in edges {
-                let t = if orient(all[a], all[b], p) > 0.0 { [a, b, i] } else { [b, a, i] };
-                triangles.push(t);
-            }
-        }
-        triangles.retain(|t| t.iter().all(|&v| v < n));
+        let vertices: Vec<delaunator::Point> =
+            points.iter().map(|&(x, y)| delaunator::Point { x, y }).collect();
+        let mut triangles: Vec<[usize; 3]> = delaunator::triangulate(&vertices)
+            .triangles
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        // Slivers (three nearly collinear points) carry no area to interpolate over.
+        let (lo, hi) = points.iter().fold(
+            ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY)),
+            |(lo, hi), &(x, y)| ((lo.0.min(x), lo.1.min(y)), (hi.0.max(x), hi.1.max(y))),
+        );
+        let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-12);
+        let all = &points;
         triangles.retain(|t| orient(all[t[0]], all[t[1]], all[t[2]]).abs() > 1e-14 * span * span);
         if triangles.is_empty() {
             return None;
@@ -136,5 +99,21 @@ mod tests {
             assert!((t.value_at(p) - (2.0 + 3.0 * p.0 - p.1)).abs() < 1e-9, "{p:?}");
         }
         assert!(Triangulation::new(vec![(0.0, 0.0), (1.0, 1.0), (2.0, 2.0)], vec![1.0; 3]).is_none());
+    }
+
+    /// A lattice (every four neighbours on one circle, the degenerate case for Delaunay):
+    /// covered without holes, linear values reproduced, nothing outside the hull contained.
+    #[test]
+    fn a_lattice_is_covered_and_interpolated() {
+        let points: Vec<(f64, f64)> =
+            (0..10).flat_map(|i| (0..10).map(move |j| (f64::from(i), f64::from(j)))).collect();
+        let values = points.iter().map(|&(x, y)| 1.0 - 0.5 * x + 2.0 * y).collect();
+        let t = Triangulation::new(points, values).unwrap();
+        for k in 0..=90 {
+            let p = (0.1 * f64::from(k), 9.0 - 0.1 * f64::from(k));
+            assert!(t.contains(p), "{p:?}");
+            assert!((t.value_at(p) - (1.0 - 0.5 * p.0 + 2.0 * p.1)).abs() < 1e-9, "{p:?}");
+        }
+        assert!(!t.contains((9.5, 4.0)) && !t.contains((-0.1, 0.0)));
     }
 }
