@@ -42,6 +42,21 @@ fn bench(c: &mut Criterion) {
         b.iter(|| evld_io::read_motor_map(&semicolon).unwrap());
     });
     group.finish();
+    // The number parser alone, on the same kind of cells: fast-float2 (what the reader uses)
+    // against std's `str::parse` (the same Eisel–Lemire algorithm), 300 000 cells a sample.
+    let cells: Vec<String> = (0..300_000_u32)
+        .map(|i| {
+            let x = 1.0 + f64::from(i) * 0.012_345_678_9;
+            if i % 3 == 0 { format!("{x:.16e}") } else { format!("{:.4}", x * 7.0) }
+        })
+        .collect();
+    let mut group = c.benchmark_group("parse_f64");
+    group.sample_size(30);
+    group.bench_function("fast_float2", |b| {
+        b.iter(|| cells.iter().map(|c| fast_float2::parse::<f64, _>(c.as_bytes()).unwrap()).sum::<f64>());
+    });
+    group.bench_function("std", |b| b.iter(|| cells.iter().map(|c| c.parse::<f64>().unwrap()).sum::<f64>()));
+    group.finish();
 }
 
 criterion_group!(benches, bench);

@@ -39,9 +39,7 @@ pub use motor::{
     NO_LOAD_TORQUE_FRACTION, PointSources, motor_map_from_arrays, read_envelope, read_envelope_with,
     read_motor_map, read_motor_map_with,
 };
-pub use output::{
-    OutputSet, TRACE_COLUMNS, TraceFormat, push_fixed, push_fixed_as_std, trace_columns, trace_csv,
-};
+pub use output::{OutputSet, TRACE_COLUMNS, TraceFormat, push_fixed, trace_columns, trace_csv};
 pub use table::{normalize_header, set_max_inflated_bytes};
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 

@@ -118,35 +118,13 @@ const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
 6061626364656667686970717273747576777879\
 8081828384858687888990919293949596979899";
 
-/// Append `value` with `decimals` decimals, as `format!("{value:.decimals$}")` would, but by
-/// integer arithmetic: std's exact float formatting falls back to a slow big-number path for
-/// many values, which dominated writing million-row outputs. The differences: a value
-/// within a rounding error of a tie (…5 in the first dropped digit) rounds away from zero,
-/// where std rounds the exact binary value (half to even); a negative value that rounds to
-/// zero prints unsigned ("0.00", where std prints "-0.00"). [`push_fixed_as_std`] prints
-/// std's text exactly.
-pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
-    push_fixed_with(out, value, decimals, Ties::AwayFromZero);
-}
-
 /// Append `value` with `decimals` decimals, byte for byte as `format!("{value:.decimals$}")`
-/// prints it, by [`push_fixed`]'s integer arithmetic wherever the rounding is decided by the
-/// computed value (its scaled fraction farther than its rounding error from ½) and by std's
-/// exact path elsewhere; the sign as std prints it (also of a value that rounds to zero).
-pub fn push_fixed_as_std(out: &mut String, value: f64, decimals: u32) {
-    push_fixed_with(out, value, decimals, Ties::AsStd);
-}
-
-/// What a fixed-decimal text does at a tie and with a negative value that rounds to zero.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Ties {
-    /// Away from zero within a rounding error of a tie; zero unsigned.
-    AwayFromZero,
-    /// As std: the exact binary value decides (half to even); the sign always printed.
-    AsStd,
-}
-
-fn push_fixed_with(out: &mut String, value: f64, decimals: u32, ties: Ties) {
+/// prints it (the one fixed-decimal formatter of every output), by integer arithmetic wherever
+/// the rounding is decided by the computed value (its scaled fraction farther than its
+/// rounding error from ½), and by std's exact path elsewhere: std's exact formatting falls
+/// back to a slow big-number path for many values, which dominated writing million-row
+/// outputs. The sign as std prints it (also of a value that rounds to zero: `-0.00`).
+pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
     use std::fmt::Write as _;
     const POWERS: [f64; 16] =
         [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
@@ -159,8 +137,8 @@ fn push_fixed_with(out: &mut String, value: f64, decimals: u32, ties: Ties) {
         let _ = write!(out, "{value:.prec$}", prec = decimals as usize);
         return;
     }
-    // Round half away from zero without a libm call: |scaled| < 9e15 < 2^53, so the integer
-    // part truncates exactly and the fraction |scaled| − trunc is exact.
+    // Round without a libm call: |scaled| < 9e15 < 2^53, so the integer part truncates
+    // exactly and the fraction |scaled| − trunc is exact.
     let magnitude = scaled.abs();
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let truncated = magnitude as u64;
@@ -169,15 +147,12 @@ fn push_fixed_with(out: &mut String, value: f64, decimals: u32, ties: Ties) {
     // `scaled` is value·10^d rounded once (10^d is exact), so it is within half an ulp,
     // |scaled|·2⁻⁵³, of the exact product: a fraction farther than that from ½ rounds the
     // same way as the exact value. Closer, only the exact value can say.
-    if ties == Ties::AsStd && (fraction - 0.5).abs() <= magnitude * f64::EPSILON {
+    if (fraction - 0.5).abs() <= magnitude * f64::EPSILON {
         let _ = write!(out, "{value:.prec$}", prec = decimals as usize);
         return;
     }
     let mut m = truncated + u64::from(fraction >= 0.5);
-    let negative = match ties {
-        Ties::AwayFromZero => scaled < 0.0 && m > 0,
-        Ties::AsStd => value.is_sign_negative(),
-    };
+    let negative = value.is_sign_negative();
     // Digits from the right into one buffer, two at a time, then a single push: sign,
     // integer part, point, zero-padded fraction.
     let mut buf = [0_u8; 24];
@@ -362,7 +337,7 @@ pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
                     let _ = write!(out, "{}", value as i64);
                 }
                 TraceFormat::Fixed(_) if value.is_nan() => {}
-                TraceFormat::Fixed(decimals) => push_fixed_as_std(&mut out, value, decimals),
+                TraceFormat::Fixed(decimals) => push_fixed(&mut out, value, decimals),
             }
         }
         out.push('\n');
@@ -374,51 +349,7 @@ pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
 mod tests {
     use super::*;
 
-    /// std's fixed formatting, with "-0.0000" printed as "0.0000" as push_fixed does (std
-    /// rounds half to even on the exact binary value; both agree away from ties).
-    fn std_fixed(v: f64, d: u32) -> String {
-        let text = format!("{v:.prec$}", prec = d as usize);
-        if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
-            text.trim_start_matches('-').to_owned()
-        } else {
-            text
-        }
-    }
-
-    #[test]
-    fn fixed_formatting_matches_std() {
-        for v in [0.0, 1.5, -1.5, 123.456_789, -0.000_04, 2.5e-7, 1e10 / 3.0, -7.0, 0.1, 299.999_95, 80.874] {
-            for d in [0_u32, 2, 4] {
-                let mut s = String::new();
-                push_fixed(&mut s, v, d);
-                assert_eq!(s, std_fixed(v, d), "{v} with {d} decimals");
-            }
-        }
-        // Pseudo-random values of every magnitude, away from ties: the same text as std.
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        for _ in 0..20_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            let mantissa = (state >> 11) as f64 / (1_u64 << 53) as f64 - 0.5;
-            let v = mantissa * 10_f64.powi((state % 17) as i32 - 6);
-            for d in [0_u32, 1, 3, 4, 6] {
-                let scaled = v * 10_f64.powi(i32::try_from(d).unwrap());
-                if (scaled.abs().fract() - 0.5).abs() < 1e-6 {
-                    continue;
-                }
-                let mut s = String::new();
-                push_fixed(&mut s, v, d);
-                assert_eq!(s, std_fixed(v, d), "{v:e} with {d} decimals");
-            }
-        }
-        // Exact binary ties round away from zero (std rounds them to even).
-        let mut s = String::new();
-        push_fixed(&mut s, 0.125, 2);
-        assert_eq!(s, "0.13");
-    }
-
-    /// push_fixed_as_std prints std's text, byte for byte: on pseudo-random values of every
+    /// push_fixed prints std's text, byte for byte: on pseudo-random values of every
     /// magnitude and sign, on exact binary ties (0.125, 2.5, −0.375), on the doubles next to
     /// them, on zeros and negative values that round to zero, and beyond the fast path.
     #[test]
@@ -445,7 +376,7 @@ mod tests {
         for v in values {
             for d in [0_u32, 1, 2, 3, 4, 6, 8] {
                 let mut s = String::new();
-                push_fixed_as_std(&mut s, v, d);
+                push_fixed(&mut s, v, d);
                 assert_eq!(s, format!("{v:.prec$}", prec = d as usize), "{v:e} with {d} decimals");
             }
         }
