@@ -315,3 +315,35 @@ fn the_architecture_page_names_every_module() {
     }
     assert!(missing.is_empty(), "docs/architecture.md does not name these modules:\n{}", missing.join("\n"));
 }
+
+/// evld-io builds without the solver: only fit.json's model and the exports of a fitted model
+/// use evld-fit, those modules are behind the `fit-files` feature, and evld-fit is an optional
+/// dependency (`cargo tree -p evld-io --no-default-features` lists neither clarabel nor faer).
+#[test]
+fn reading_inputs_does_not_need_the_solver() {
+    let root = common::root();
+    let src = root.join("crates/evld-io/src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let gated = ["fit_json.rs", "fit_model.rs", "export/"];
+    let mut users = Vec::new();
+    for file in files {
+        let relative = file.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/");
+        if code_of(&std::fs::read_to_string(&file).unwrap()).contains("evld_fit")
+            && !gated.iter().any(|g| relative.starts_with(g))
+        {
+            users.push(relative);
+        }
+    }
+    assert!(users.is_empty(), "evld-io modules outside the fit-files feature use evld_fit: {users:?}");
+    let lib = std::fs::read_to_string(src.join("lib.rs")).unwrap();
+    for module in ["pub mod export;", "mod fit_json;", "pub mod fit_model;"] {
+        let at = lib.find(module).unwrap_or_else(|| panic!("lib.rs lacks {module}"));
+        assert!(lib[..at].trim_end().ends_with("#[cfg(feature = \"fit-files\")]"), "{module} is not gated");
+    }
+    let manifest = std::fs::read_to_string(root.join("crates/evld-io/Cargo.toml")).unwrap();
+    assert!(
+        manifest.contains("evld-fit = { workspace = true, optional = true }"),
+        "evld-fit is not optional"
+    );
+}

@@ -15,8 +15,11 @@ mod cells;
 mod cycle;
 mod dialect;
 mod error;
+#[cfg(feature = "fit-files")]
 pub mod export;
+#[cfg(feature = "fit-files")]
 mod fit_json;
+#[cfg(feature = "fit-files")]
 pub mod fit_model;
 mod grid;
 mod long_table;
@@ -31,7 +34,9 @@ pub mod vocabulary;
 
 pub use cycle::read_cycle;
 pub use error::{IoError, Location, column_letters};
+#[cfg(feature = "fit-files")]
 pub use fit_json::{FitFile, parse_fit_file, parse_fit_json, read_fit_file, read_fit_json};
+#[cfg(feature = "fit-files")]
 pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
 pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
 pub use motor::{
