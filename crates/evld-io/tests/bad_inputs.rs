@@ -391,4 +391,19 @@ fn a_zip_bomb_workbook_is_refused_before_it_is_read() {
     zip.finish().unwrap();
     let msg = message(read_motor_map(&p));
     assert_has(&msg, &["bomb.xlsx", "xl/worksheets/sheet1.xml", "-fold", "zip bomb"]);
+    // A sheet of one enormous cell (60 MB of one letter) the same way.
+    let p = dir.path().join("cell.xlsx");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&p).unwrap());
+    zip.start_file("[Content_Types].xml", options).unwrap();
+    zip.write_all(b"<Types/>").unwrap();
+    zip.start_file("xl/worksheets/sheet1.xml", options).unwrap();
+    zip.write_all(b"<sheetData><row><c t=\"inlineStr\"><is><t>").unwrap();
+    let letters = vec![b'A'; 1_000_000];
+    for _ in 0..60 {
+        zip.write_all(&letters).unwrap();
+    }
+    zip.write_all(b"</t></is></c></row></sheetData>").unwrap();
+    zip.finish().unwrap();
+    let msg = message(read_motor_map(&p));
+    assert_has(&msg, &["cell.xlsx", "xl/worksheets/sheet1.xml", "-fold", "zip bomb"]);
 }
