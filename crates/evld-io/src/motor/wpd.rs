@@ -257,14 +257,17 @@ pub(crate) fn read_wpd(
     let mut distinct = levels.clone();
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
+    let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let levels_text = if distinct.len() == 1 {
+        format!("level {} %", low * 100.0)
+    } else {
+        format!("{}, {}–{} %", plural(distinct.len(), "level", "levels"), low * 100.0, high * 100.0)
+    };
     notes.push(format!(
-        "{}: a WebPlotDigitizer export: {} contour points in {} datasets at {} levels, {}–{} % (X: speed [{}], Y: torque [{}]); each point weighted by the length of contour it stands for",
+        "{}: a WebPlotDigitizer export: {} in {} at {levels_text} (X: speed [{}], Y: torque [{}]); each point weighted by the length of contour it stands for",
         table.path.display(),
-        part.level_frac.len(),
-        levels.len(),
-        distinct.len(),
-        low * 100.0,
-        high * 100.0,
+        plural(part.level_frac.len(), "contour point", "contour points"),
+        plural(levels.len(), "dataset", "datasets"),
         speed_unit.symbol(),
         torque_unit.symbol(),
     ));
