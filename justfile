@@ -50,3 +50,11 @@ bench-vs-scipy:
     cargo run --release --example large_map -- target/map_1m_full.csv 1000 1000 full
     test -x target/bench-venv/bin/python || (python3 -m venv target/bench-venv && target/bench-venv/bin/pip install --quiet numpy scipy)
     python3 benches/vs_scipy.py target/release/evld target/bench-venv/bin/python target/map_1m_full.csv target/map_1m_full_envelope.csv 3
+
+# The million-point map as an xlsx workbook (19.5 MB): whole process, time and peak memory.
+bench-large-xlsx:
+    cargo build --release
+    test -x target/bench-venv/bin/python || python3 -m venv target/bench-venv
+    target/bench-venv/bin/pip install --quiet XlsxWriter
+    target/bench-venv/bin/python benches/large_xlsx.py target/map_1m.xlsx
+    /usr/bin/time -f "%e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m.xlsx --no-report --out target/bench-large-xlsx
