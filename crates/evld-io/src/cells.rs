@@ -150,76 +150,243 @@ pub(crate) fn sheet_names(path: &Path) -> Result<Vec<String>, IoError> {
     Ok(open_workbook(path)?.sheet_names())
 }
 
+/// A number format that shows a percentage: a `%` outside quotes and escapes (`0.00%`).
+fn is_percent_format(code: &str) -> bool {
+    let mut quoted = false;
+    let mut escaped = false;
+    code.chars().any(|c| {
+        let hit = c == '%' && !quoted && !escaped;
+        escaped = c == '\\' && !escaped;
+        if c == '"' {
+            quoted = !quoted;
+        }
+        hit
+    })
+}
+
+/// A worksheet value as a cell (`percent`: its number format shows a percentage).
+fn cell_of(data: &Data, percent: bool) -> Cell {
+    match data {
+        Data::Empty => Cell::Empty,
+        #[allow(clippy::cast_precision_loss, reason = "a cell's integer is a number like any other")]
+        Data::Int(x) => Cell::Number { value: *x as f64, percent },
+        Data::Float(x) => Cell::Number { value: *x, percent },
+        Data::String(s) => {
+            let s = s.trim();
+            if s.is_empty() {
+                Cell::Empty
+            } else {
+                match parse_number(s, false) {
+                    Some(n) => n.into(),
+                    None => Cell::Text(s.to_owned()),
+                }
+            }
+        }
+        Data::Error(e) => Cell::Other(format!("the formula error {e}")),
+        Data::Bool(b) => Cell::Other(format!("the logical value {b}")),
+        other => Cell::Other(format!("a date or duration ({other})")),
+    }
+}
+
+fn too_many_rows(path: &Path, sheet: &str, max_rows: usize) -> IoError {
+    IoError::Format {
+        path: path.to_owned(),
+        reason: format!("sheet '{sheet}' has more than the {max_rows} rows evld accepts"),
+    }
+}
+
+fn empty_sheet(path: &Path, sheet: &str) -> IoError {
+    IoError::Format {
+        path: path.to_owned(),
+        reason: format!("sheet '{sheet}' is empty: a header row and data are needed"),
+    }
+}
+
 /// Every cell of a worksheet, with percent-formatted numbers marked (xlsx and xlsm: calamine
-/// reads cell styles of those; other formats carry no format information here).
+/// reads cell styles of those; other formats carry no format information here). Rows run
+/// from the first used row to the last (blank ones included), each from column A to the
+/// last used column.
 pub(crate) fn sheet_cells(path: &Path, sheet: &str, max_rows: usize) -> Result<CellTable, IoError> {
     let mut workbook = open_workbook(path)?;
+    if let calamine::Sheets::Xlsx(xlsx) = &mut workbook {
+        return xlsx_cells(xlsx, path, sheet, max_rows);
+    }
+    range_cells(&mut workbook, path, sheet, max_rows)
+}
+
+/// A worksheet's cells through calamine's whole-sheet range (ods, xls, xlsb: no styles).
+fn range_cells(
+    workbook: &mut calamine::Sheets<std::io::BufReader<std::fs::File>>,
+    path: &Path,
+    sheet: &str,
+    max_rows: usize,
+) -> Result<CellTable, IoError> {
     let range = workbook.worksheet_range(sheet).map_err(|e| IoError::Format {
         path: path.to_owned(),
         reason: format!("sheet '{sheet}' cannot be read: {e}"),
     })?;
-    let styles = workbook.worksheet_style(sheet).ok();
     let Some((start_row, start_col)) = range.start() else {
-        return Err(IoError::Format {
-            path: path.to_owned(),
-            reason: format!("sheet '{sheet}' is empty: a header row and data are needed"),
-        });
+        return Err(empty_sheet(path, sheet));
     };
     let (height, _) = range.get_size();
     if height.saturating_sub(1) > max_rows {
-        return Err(IoError::Format {
-            path: path.to_owned(),
-            reason: format!("sheet '{sheet}' has {} rows, more than the {max_rows} evld accepts", height - 1),
-        });
+        return Err(too_many_rows(path, sheet, max_rows));
     }
-    let is_percent = |row: u32, col: u32| {
-        styles.as_ref().and_then(|s| s.get((row, col))).and_then(|s| s.number_format.as_ref()).is_some_and(
-            |f| {
-                // A '%' outside quotes and escapes: Excel's percentage formats ("0.00%").
-                let mut quoted = false;
-                let mut escaped = false;
-                f.format_code.chars().any(|c| {
-                    let hit = c == '%' && !quoted && !escaped;
-                    escaped = c == '\\' && !escaped;
-                    if c == '"' {
-                        quoted = !quoted;
-                    }
-                    hit
-                })
-            },
-        )
-    };
     let rows = range
         .rows()
         .enumerate()
         .map(|(r, row)| {
-            let file_row = start_row + r as u32;
             let mut cells = vec![Cell::Empty; start_col as usize];
-            cells.extend(row.iter().enumerate().map(|(c, data)| {
-                let file_col = start_col + c as u32;
-                let number = |value: f64| Cell::Number { value, percent: is_percent(file_row, file_col) };
-                match data {
-                    Data::Empty => Cell::Empty,
-                    Data::Float(x) => number(*x),
-                    Data::Int(x) => number(*x as f64),
-                    Data::String(s) => {
-                        let s = s.trim();
-                        if s.is_empty() {
-                            Cell::Empty
-                        } else {
-                            match parse_number(s, false) {
-                                Some(n) => n.into(),
-                                None => Cell::Text(s.to_owned()),
-                            }
-                        }
-                    }
-                    Data::Error(e) => Cell::Other(format!("the formula error {e}")),
-                    Data::Bool(b) => Cell::Other(format!("the logical value {b}")),
-                    other => Cell::Other(format!("a date or duration ({other})")),
-                }
-            }));
-            (file_row as usize + 1, cells)
+            cells.extend(row.iter().map(|data| cell_of(data, false)));
+            (start_row as usize + r + 1, cells)
         })
         .collect();
     Ok(CellTable { path: path.to_owned(), sheet: Some(sheet.to_owned()), rows })
+}
+
+/// An xlsx (xlsm) worksheet's cells in one streaming pass over its XML, each with its style:
+/// no whole-sheet range of values nor of styles is held beside the table (a million-row
+/// sheet's cells are read once, and too many rows stop the read as soon as they are seen).
+fn xlsx_cells(
+    xlsx: &mut calamine::Xlsx<std::io::BufReader<std::fs::File>>,
+    path: &Path,
+    sheet: &str,
+    max_rows: usize,
+) -> Result<CellTable, IoError> {
+    let unreadable = |e: calamine::XlsxError| IoError::Format {
+        path: path.to_owned(),
+        reason: format!("sheet '{sheet}' cannot be read: {e}"),
+    };
+    let mut reader = xlsx.worksheet_cells_reader(sheet).map_err(unreadable)?;
+    let percent_style: Vec<bool> = reader
+        .styles()
+        .iter()
+        .map(|s| s.number_format.as_ref().is_some_and(|f| is_percent_format(&f.format_code)))
+        .collect();
+    // (1-based file row, cells from column A), in the order the sheet lists them.
+    let mut rows: Vec<(usize, Vec<Cell>)> = Vec::new();
+    let mut width = 0;
+    while let Some((cell, style)) = reader.next_cell_with_style_id().map_err(unreadable)? {
+        let data = Data::from(cell.get_value().clone());
+        if matches!(data, Data::Empty) {
+            continue;
+        }
+        let (row, column) = cell.get_position();
+        let (row, column) = (row as usize + 1, column as usize);
+        if rows.last().is_none_or(|(r, _)| *r != row) {
+            if rows.first().is_some_and(|(first, _)| row.abs_diff(*first) > max_rows) {
+                return Err(too_many_rows(path, sheet, max_rows));
+            }
+            rows.push((row, Vec::with_capacity(width)));
+        }
+        let Some((_, cells)) = rows.last_mut() else { continue };
+        if cells.len() <= column {
+            cells.resize(column + 1, Cell::Empty);
+        }
+        cells[column] = cell_of(&data, percent_style.get(style).copied().unwrap_or(false));
+        width = width.max(column + 1);
+    }
+    drop(reader);
+    // Rows as a range holds them: in order, blank rows between used ones present, every row
+    // as wide as the widest. A sheet lists its rows in order, each once; one that does not
+    // (hand-written XML) is put in order and its repeated rows merged.
+    let in_order = rows.windows(2).all(|w| w[0].0 + 1 == w[1].0);
+    let mut table = if in_order { rows } else { ordered_rows(rows) };
+    let Some(&(first, _)) = table.first() else {
+        return Err(empty_sheet(path, sheet));
+    };
+    if table.len().saturating_sub(1) > max_rows
+        || table.last().is_some_and(|(last, _)| last - first > max_rows)
+    {
+        return Err(too_many_rows(path, sheet, max_rows));
+    }
+    for (_, cells) in &mut table {
+        cells.resize(width, Cell::Empty);
+    }
+    Ok(CellTable { path: path.to_owned(), sheet: Some(sheet.to_owned()), rows: table })
+}
+
+/// Rows sorted by their number, a row listed twice merged, and the blank rows between used
+/// ones inserted.
+fn ordered_rows(mut rows: Vec<(usize, Vec<Cell>)>) -> Vec<(usize, Vec<Cell>)> {
+    rows.sort_by_key(|(r, _)| *r);
+    let mut table: Vec<(usize, Vec<Cell>)> = Vec::with_capacity(rows.len());
+    for (row, cells) in rows {
+        match table.last_mut() {
+            Some((last, merged)) if *last == row => {
+                merged.resize(merged.len().max(cells.len()), Cell::Empty);
+                for (k, c) in cells.into_iter().enumerate() {
+                    if !c.is_empty() {
+                        merged[k] = c;
+                    }
+                }
+            }
+            _ => {
+                if let Some(&(last, _)) = table.last() {
+                    table.extend((last + 1..row).map(|blank| (blank, Vec::new())));
+                }
+                table.push((row, cells));
+            }
+        }
+    }
+    table
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The streaming xlsx read gives the whole-range read's table (values and layout; the
+    /// range read carries no percent formats), on workbooks with gaps, offsets and formats.
+    #[test]
+    fn the_streaming_xlsx_read_is_the_range_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let made = dir.path().join("gaps.xlsx");
+        let mut wb = rust_xlsxwriter::Workbook::new();
+        let ws = wb.add_worksheet().set_name("m").unwrap();
+        let pct = rust_xlsxwriter::Format::new().set_num_format("0.00%");
+        ws.write_string(2, 2, "speed [rpm]").unwrap();
+        ws.write_string(2, 3, "efficiency [%]").unwrap();
+        ws.write_number(3, 2, 1000.0).unwrap();
+        ws.write_number_with_format(3, 3, 0.9, &pct).unwrap();
+        ws.write_number(6, 4, 7.0).unwrap(); // a blank row between, a wider row
+        ws.write_string(7, 2, "  ").unwrap();
+        wb.save(&made).unwrap();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut files = vec![(made, "m".to_owned())];
+        files.push((root.join("data/motors/s3m3_standin.xlsx"), "map".into()));
+        files.push((root.join("data/motors/s3m3_standin.xlsx"), "mechanical behaviour".into()));
+        files.push((root.join("data/motors/public/advisor_mc_pm25_long.xlsx"), "Sheet1".into()));
+        let unformatted = |t: &CellTable| -> Vec<(usize, Vec<Cell>)> {
+            t.rows
+                .iter()
+                .map(|(r, cells)| {
+                    let plain = cells
+                        .iter()
+                        .map(|c| match c {
+                            Cell::Number { value, .. } => Cell::Number { value: *value, percent: false },
+                            other => other.clone(),
+                        })
+                        .collect();
+                    (*r, plain)
+                })
+                .collect()
+        };
+        for (path, sheet) in files {
+            let streamed = sheet_cells(&path, &sheet, 2_000_000).unwrap();
+            let mut workbook = open_workbook(&path).unwrap();
+            let ranged = range_cells(&mut workbook, &path, &sheet, 2_000_000).unwrap();
+            assert_eq!(unformatted(&streamed), unformatted(&ranged), "{} {sheet}", path.display());
+            if sheet == "m" {
+                assert_eq!(streamed.rows[1].1[3], Cell::Number { value: 0.9, percent: true });
+                assert_eq!(streamed.rows.iter().map(|(r, _)| *r).collect::<Vec<_>>(), vec![3, 4, 5, 6, 7, 8]);
+            }
+        }
+        // Too many rows stop the read; rows listed out of order are put in order and merged.
+        let too_many = sheet_cells(&root.join("data/motors/s3m3_standin.xlsx"), "map", 10).unwrap_err();
+        assert!(too_many.to_string().contains("more than the 10 rows"), "{too_many}");
+        let n = |v: f64| Cell::Number { value: v, percent: false };
+        let rows = ordered_rows(vec![(5, vec![n(1.0)]), (3, vec![n(2.0)]), (5, vec![Cell::Empty, n(3.0)])]);
+        assert_eq!(rows, vec![(3, vec![n(2.0)]), (4, vec![]), (5, vec![n(1.0), n(3.0)])]);
+    }
 }
