@@ -175,7 +175,7 @@ fn a_contour_counts_by_its_length_not_by_its_clicks() {
         assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-300), "{a} against {b}");
     }
     // Resampled: all contours at 10 points against all at 40; measured 3.139 against
-    // 3.141 pp (without the length weights: 3.302 against 3.453 pp).
+    // 3.141 pp (a scratch build without the length weights: 3.302 against 3.453 pp).
     let rmse_at = |name: &str, count: &dyn Fn(usize) -> usize| {
         let path = write(dir.path(), &format!("{name}.csv"), &export(&resampled(&sets, count)));
         pm25_grid_rmse_pp(&fit(dir.path(), &path, &["--units", UNITS], name))
@@ -184,8 +184,8 @@ fn a_contour_counts_by_its_length_not_by_its_clicks() {
     assert!((ten - forty).abs() <= 0.1, "{ten} pp at 10 points, {forty} pp at 40");
     // Mixed: every other contour at 10 and the rest at 40, then the other way round. The
     // resampled curves themselves differ here (10 points cut a curve's corners), so the bound
-    // is wider; measured 3.084 against 3.200 pp (without the length weights: 3.683 against
-    // 3.123 pp, 0.56 pp apart).
+    // is wider; measured 3.084 against 3.200 pp (a scratch build without the length weights:
+    // 3.683 against 3.123 pp, 0.56 pp apart).
     let (a, b) = (
         rmse_at("mixed_a", &|k| if k % 2 == 0 { 10 } else { 40 }),
         rmse_at("mixed_b", &|k| if k % 2 == 0 { 40 } else { 10 }),
