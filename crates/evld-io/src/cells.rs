@@ -1,7 +1,8 @@
 //! A table of cells as a worksheet or a small text file holds them, with each cell's row and
 //! column, for the readers that need every cell (grids, workbooks).
 
-use crate::dialect::{Dialect, WrittenNumber, lines_from, parse_number, split_fields};
+use crate::csv_records::{Part, for_each_record};
+use crate::dialect::{Dialect, WrittenNumber, parse_number};
 use crate::error::{IoError, Location, column_letters};
 use crate::table::open_workbook;
 use calamine::{Data, Reader};
@@ -121,28 +122,34 @@ pub(crate) fn is_units_row(cells: &[Cell]) -> bool {
         })
 }
 
-/// Every cell of a text table in its dialect.
-pub(crate) fn text_cells(path: &Path, text: &str, dialect: Dialect) -> CellTable {
-    let rows = lines_from(text, 0, 1)
-        .map(|line| {
-            let cells = split_fields(line.text, dialect.delimiter)
-                .iter()
-                .map(|f| {
-                    let f = f.trim_start_matches('\u{feff}').trim();
-                    if f.is_empty() {
-                        Cell::Empty
-                    } else {
-                        match parse_number(f, dialect.decimal_comma) {
-                            Some(n) => n.into(),
-                            None => Cell::Text(f.to_owned()),
-                        }
-                    }
-                })
-                .collect();
-            (line.number, cells)
-        })
-        .collect();
-    CellTable { path: path.to_owned(), sheet: None, rows }
+/// Every cell of a text table in its dialect (its records from [`crate::csv_records`]).
+pub(crate) fn text_cells(path: &Path, text: &str, dialect: Dialect) -> Result<CellTable, IoError> {
+    let mut rows = Vec::new();
+    for_each_record(path, Part::from(text.as_bytes(), 0, 1), dialect.delimiter, |line, record| {
+        let cells = record
+            .iter()
+            .map(|field| {
+                // The text is UTF-8 and fields end at ASCII bytes: each field is UTF-8.
+                let f = std::str::from_utf8(field).unwrap_or_default();
+                text_cell(f.trim_start_matches('\u{feff}').trim(), dialect.decimal_comma)
+            })
+            .collect();
+        rows.push((line, cells));
+        Ok(())
+    })?;
+    Ok(CellTable { path: path.to_owned(), sheet: None, rows })
+}
+
+/// A text field (trimmed) as a cell.
+pub(crate) fn text_cell(field: &str, decimal_comma: bool) -> Cell {
+    if field.is_empty() {
+        Cell::Empty
+    } else {
+        match parse_number(field, decimal_comma) {
+            Some(n) => n.into(),
+            None => Cell::Text(field.to_owned()),
+        }
+    }
 }
 
 /// The names of a workbook's sheets.

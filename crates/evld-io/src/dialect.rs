@@ -7,6 +7,7 @@
 //! the header and a row of units under it. All of that is detected here from the first lines,
 //! and said in a note when it is not plain UTF-8 comma-separated text.
 
+use crate::csv_records::fields_of_line;
 use crate::error::IoError;
 use crate::vocabulary::Unit;
 use std::borrow::Cow;
@@ -81,15 +82,11 @@ pub(crate) struct Line<'a> {
     pub text: &'a str,
 }
 
-/// The line-end byte: LF (or CRLF); a text without any LF ends lines in bare CR.
-pub(crate) fn line_end_of(text: &str) -> u8 {
-    if text.as_bytes().contains(&b'\n') { b'\n' } else { b'\r' }
-}
-
-/// The lines of `text` from byte `from`, numbered from `first_number`.
+/// The lines of `text` from byte `from`, numbered from `first_number` (for sniffing the
+/// dialect; records are read by [`crate::csv_records`]).
 pub(crate) fn lines_from(text: &str, from: usize, first_number: usize) -> impl Iterator<Item = Line<'_>> {
-    let end_byte = line_end_of(text);
     let bytes = text.as_bytes();
+    let end_byte = crate::csv_records::line_end_of(bytes);
     let mut at = from.min(bytes.len());
     let mut number = first_number;
     std::iter::from_fn(move || {
@@ -107,33 +104,6 @@ pub(crate) fn lines_from(text: &str, from: usize, first_number: usize) -> impl I
         number += 1;
         Some(line)
     })
-}
-
-/// Split one line into fields at `delimiter`, honouring `"` quotes (a doubled `""` is a quote).
-pub(crate) fn split_fields(line: &str, delimiter: u8) -> Vec<Cow<'_, str>> {
-    if !line.contains('"') {
-        return line.split(char::from(delimiter)).map(|f| Cow::Borrowed(f.trim())).collect();
-    }
-    let mut fields = Vec::new();
-    let mut current = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                current.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            c if !quoted && c == char::from(delimiter) => {
-                fields.push(Cow::Owned(current.trim().to_owned()));
-                current.clear();
-            }
-            c => current.push(c),
-        }
-    }
-    fields.push(Cow::Owned(current.trim().to_owned()));
-    fields
 }
 
 /// A number as a cell writes it: `93.2`, `93,2` (decimal comma), `87.76%`, `1e3`.
@@ -203,7 +173,7 @@ fn is_skippable(line: &str) -> bool {
     t.is_empty() || t.starts_with('#')
 }
 
-fn is_units_row(fields: &[Cow<'_, str>]) -> bool {
+fn is_units_row(fields: &[String]) -> bool {
     fields.iter().any(|f| !f.is_empty())
         && fields.iter().all(|f| {
             let f = f.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
@@ -224,7 +194,7 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
     // For each delimiter, the first line whose field count (≥ 2) the next lines share.
     let mut best: Option<(usize, usize, u8)> = None; // (field count, header index in content, delimiter)
     for delimiter in [b'\t', b';', b','] {
-        let counts: Vec<usize> = content.iter().map(|l| split_fields(l.text, delimiter).len()).collect();
+        let counts: Vec<usize> = content.iter().map(|l| fields_of_line(l.text, delimiter).len()).collect();
         let found = (0..counts.len()).find(|&i| {
             counts[i] >= 2 && counts[i + 1..].iter().take(AGREEING_LINES).all(|&c| c == counts[i])
         });
@@ -245,7 +215,7 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
         });
     };
     let header_line = content[header_index];
-    let mut header: Vec<String> = split_fields(header_line.text, delimiter)
+    let mut header: Vec<String> = fields_of_line(header_line.text, delimiter)
         .iter()
         .map(|f| f.trim_start_matches('\u{feff}').to_owned())
         .collect();
@@ -261,7 +231,7 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
     // A units row directly under the header.
     let mut data_index = header_index + 1;
     if let Some(next) = content.get(header_index + 1) {
-        let fields = split_fields(next.text, delimiter);
+        let fields = fields_of_line(next.text, delimiter);
         if is_units_row(&fields) {
             for (name, unit) in header.iter_mut().zip(&fields) {
                 let unit = unit.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
@@ -280,7 +250,7 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
     // Decimal comma: only where the delimiter is not a comma, and some number has one.
     let decimal_comma = delimiter != b','
         && content[data_index.min(content.len())..].iter().take(SAMPLE_LINES).any(|l| {
-            split_fields(l.text, delimiter).iter().any(|f| {
+            fields_of_line(l.text, delimiter).iter().any(|f| {
                 let f = f.trim().trim_end_matches('%');
                 f.contains(',') && !f.contains('.') && parse_number(f, true).is_some()
             })

@@ -123,6 +123,14 @@ pub enum IoError {
     },
 }
 
+/// The error for an input above a record limit: more than `max` `what` (e.g. "map points").
+pub(crate) fn too_many(path: &std::path::Path, max: usize, what: &str) -> IoError {
+    IoError::Format {
+        path: path.to_owned(),
+        reason: format!("more than {max} {what}: evld refuses inputs above this limit"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -219,7 +219,7 @@ pub(crate) fn read_grid(
                 ));
             };
             if out.value.len() >= max {
-                return Err(crate::long_table::too_many(&table.path, max, "map points"));
+                return Err(crate::error::too_many(&table.path, max, "map points"));
             }
             let (speed, torque) =
                 if corner.down.0 == Quantity::Speed { (down, *across_value) } else { (*across_value, down) };

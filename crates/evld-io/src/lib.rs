@@ -12,6 +12,7 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 mod cells;
+mod csv_records;
 mod cycle;
 mod dialect;
 mod error;

@@ -1,14 +1,15 @@
 //! Chosen numeric columns of a long table (one point a row), from text in any dialect or from a
 //! worksheet's cells, with each value's file row.
 //!
-//! Text is where a big map's reading time goes: a file above 4 MB without quotes is split at
-//! line ends into parts parsed in parallel, cells are split without allocating and numbers
-//! parsed by `fast-float2`; results and errors are those of a serial read (rows in file order,
-//! the first bad row of the file reported).
+//! Text is where a big map's reading time goes: its records come from [`crate::csv_records`]
+//! in parts read in parallel, and numbers are parsed by `fast-float2` from the fields' bytes;
+//! results and errors are those of a serial read (rows in file order, the first bad row of
+//! the file reported).
 
 use crate::cells::{Cell, CellTable};
-use crate::dialect::{Dialect, parse_number, split_fields};
-use crate::error::{IoError, Location};
+use crate::csv_records::{Part, for_each_record};
+use crate::dialect::{Dialect, parse_number};
+use crate::error::{IoError, Location, too_many};
 use std::path::Path;
 
 /// What a percentage cell (`87.76%`, or a percent-formatted worksheet cell) means in a column.
@@ -145,17 +146,8 @@ fn push(
     Ok(())
 }
 
-pub(crate) fn too_many(path: &Path, max: usize, what: &str) -> IoError {
-    IoError::Format {
-        path: path.to_owned(),
-        reason: format!("more than {max} {what}: evld refuses inputs above this limit"),
-    }
-}
-
-/// Files whose data exceed this many bytes are parsed in parallel parts.
-const PARALLEL_BYTES: usize = 4 << 20;
-
-/// Read `specs` from the data lines of `text` (from byte `data_start`, file line `data_line`).
+/// Read `specs` from the data lines of `text` (from byte `data_start`, file line `data_line`),
+/// its parts in parallel ([`crate::csv_records`]).
 pub(crate) fn read_text(
     origin: &Origin<'_>,
     text: &str,
@@ -164,33 +156,12 @@ pub(crate) fn read_text(
     specs: &[ColumnSpec],
     (max, what): (usize, &str),
 ) -> Result<LongColumns, IoError> {
-    let data = &text[data_start.min(text.len())..];
-    let line_end = crate::dialect::line_end_of(text);
-    let mut bounds = vec![0];
-    if data.len() > PARALLEL_BYTES && !data.as_bytes().contains(&b'"') {
-        let parts = rayon::current_num_threads().clamp(1, 8) * 2;
-        for k in 1..parts {
-            let from = (k * data.len() / parts).max(*bounds.last().unwrap_or(&0));
-            if let Some(offset) = memchr::memchr(line_end, &data.as_bytes()[from..]) {
-                bounds.push(from + offset + 1);
-            }
-        }
-    }
-    bounds.push(data.len());
-    bounds.dedup();
-    let mut first_lines = vec![data_line];
-    for w in bounds.windows(2).take(bounds.len().saturating_sub(2)) {
-        let count = memchr::memchr_iter(line_end, &data.as_bytes()[w[0]..w[1]]).count();
-        first_lines.push(first_lines.last().copied().unwrap_or(data_line) + count);
-    }
     let parts: Vec<Result<LongColumns, IoError>> = {
         use rayon::prelude::*;
-        bounds
-            .par_windows(2)
-            .zip(first_lines.par_iter())
-            .map(|(w, &line)| {
-                read_part(origin, &data[w[0]..w[1]], line, line_end, dialect, specs, (max, what))
-            })
+        Part::from(text.as_bytes(), data_start, data_line)
+            .cut()
+            .into_par_iter()
+            .map(|part| read_part(origin, part, dialect, specs, (max, what)))
             .collect()
     };
     let mut out = LongColumns::new(specs.len());
@@ -206,78 +177,37 @@ pub(crate) fn read_text(
 
 fn read_part(
     origin: &Origin<'_>,
-    data: &str,
-    first_line: usize,
-    line_end: u8,
+    part: Part<'_>,
     dialect: Dialect,
     specs: &[ColumnSpec],
     (max, what): (usize, &str),
 ) -> Result<LongColumns, IoError> {
     let mut out = LongColumns::new(specs.len());
-    let expected_rows = memchr::memchr_iter(line_end, data.as_bytes()).count() + 1;
-    let quoted = memchr::memchr(b'"', data.as_bytes()).is_some();
+    let expected_rows = crate::csv_records::count_byte(part.bytes, part.line_end) + 1;
     out.rows.reserve(expected_rows);
     for v in &mut out.values {
         v.reserve(expected_rows);
     }
-    let widest = specs.iter().map(|s| s.index).max().unwrap_or(0);
-    // Which spec (if any) reads each field up to the widest chosen one.
-    let mut spec_of_field = vec![usize::MAX; widest + 1];
-    for (k, s) in specs.iter().enumerate() {
-        spec_of_field[s.index] = k;
-    }
     let mut cells: Vec<Option<(f64, bool)>> = vec![None; specs.len()];
-    let bytes = data.as_bytes();
-    let mut at = 0;
-    let mut line = first_line;
-    while at < bytes.len() {
-        let stop = memchr::memchr(line_end, &bytes[at..]).map_or(bytes.len(), |i| at + i);
-        let mut end = stop;
-        if end > at && bytes[end - 1] == b'\r' {
-            end -= 1;
+    for_each_record(origin.path, part, dialect.delimiter, |line, record| {
+        for (k, spec) in specs.iter().enumerate() {
+            let field = record.get(spec.index).unwrap_or_default();
+            // The usual cell, a plain number: parsed from its bytes, nothing else looked at.
+            let number = match fast_float2::parse::<f64, _>(field) {
+                Ok(value) => Some((value, false)),
+                Err(_) => std::str::from_utf8(field)
+                    .ok()
+                    .and_then(|f| parse_number(f, dialect.decimal_comma))
+                    .map(|n| {
+                        if n.percent { (crate::units::pct_to_frac(n.value), true) } else { (n.value, false) }
+                    }),
+            };
+            let text = if number.is_some() { "" } else { std::str::from_utf8(field).unwrap_or("?") };
+            cells[k] = value_of(number, text, spec)
+                .map_err(|reason| origin.bad(line, &origin.label(spec.index), spec, reason))?;
         }
-        let text = &data[at..end];
-        at = stop + 1;
-        let this_line = line;
-        line += 1;
-        let trimmed = text.trim_start();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
-        cells.fill(None);
-        let mut read_cell = |field: usize, cell: &str| -> Result<(), IoError> {
-            if let Some(&k) = spec_of_field.get(field)
-                && k != usize::MAX
-            {
-                let number = parse_number(cell, dialect.decimal_comma).map(|n| {
-                    if n.percent { (crate::units::pct_to_frac(n.value), true) } else { (n.value, false) }
-                });
-                cells[k] = value_of(number, cell, &specs[k]).map_err(|reason| {
-                    origin.bad(this_line, &origin.label(specs[k].index), &specs[k], reason)
-                })?;
-            }
-            Ok(())
-        };
-        if quoted && text.contains('"') {
-            for (field, cell) in split_fields(text, dialect.delimiter).iter().enumerate().take(widest + 1) {
-                read_cell(field, cell)?;
-            }
-        } else {
-            // Fields end at the delimiter byte (ASCII, so every cut is at a char boundary).
-            let line_bytes = text.as_bytes();
-            let mut from = 0;
-            for field in 0..=widest {
-                let to = memchr::memchr(dialect.delimiter, &line_bytes[from..])
-                    .map_or(line_bytes.len(), |i| from + i);
-                read_cell(field, &text[from..to])?;
-                if to >= line_bytes.len() {
-                    break;
-                }
-                from = to + 1;
-            }
-        }
-        push(&mut out, &cells, this_line, origin, specs, max, what)?;
-    }
+        push(&mut out, &cells, line, origin, specs, max, what)
+    })?;
     Ok(out)
 }
 

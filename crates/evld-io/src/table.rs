@@ -1,6 +1,6 @@
 //! Reading numeric columns from CSV files and worksheets, with locations for every value.
 
-use crate::error::{IoError, Location, column_letters};
+use crate::error::{IoError, Location, column_letters, too_many};
 use calamine::{Data, Reader, open_workbook_auto};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -172,15 +172,11 @@ fn push_record(
     Ok(())
 }
 
-/// Files whose data rows exceed this many bytes are parsed in parallel parts.
-const PARALLEL_CSV_BYTES: usize = 4 << 20;
-
-/// Read the chosen numeric columns of a CSV file (header in the first row).
+/// Read the chosen numeric columns of a CSV file (header in its first record).
 ///
-/// A large file without quote characters is split at line ends into parts parsed in
-/// parallel (no quoted field can then span a line end); results and errors are those of a
-/// serial read: rows keep their file order and line numbers, and the first bad row in the
-/// file is the one reported.
+/// Its records come from [`crate::csv_records`], a large file's parts read in parallel;
+/// results and errors are those of a serial read: rows keep their file order and line
+/// numbers, and the first bad row in the file is the one reported.
 pub(crate) fn read_csv(
     path: &Path,
     choose: Chooser<'_>,
@@ -188,22 +184,13 @@ pub(crate) fn read_csv(
     what: &str,
 ) -> Result<Columns, IoError> {
     let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
-    let mut reader =
-        csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes.as_slice());
-    let csv_error = |e: csv::Error| IoError::Format {
-        path: path.to_owned(),
-        reason: format!("not a readable CSV file: {e}"),
-    };
-    let mut header_record = csv::StringRecord::new();
-    if !reader.read_record(&mut header_record).map_err(csv_error)? {
+    let Some((header, data)) = crate::csv_records::first_record(path, &bytes, b',')? else {
         return Err(IoError::Format {
             path: path.to_owned(),
             reason: "the file is empty: a header row is needed".to_owned(),
         });
-    }
-    let header = Header::new(
-        header_record.iter().map(|s| s.trim().trim_start_matches('\u{feff}').trim().to_owned()).collect(),
-    );
+    };
+    let header = Header::new(header);
     let indices = choose(&header).map_err(|reason| IoError::Header {
         path: path.to_owned(),
         sheet: None,
@@ -218,42 +205,11 @@ pub(crate) fn read_csv(
         indices,
         rows: Vec::new(),
     };
-    let mut start = usize::try_from(reader.position().byte()).unwrap_or(bytes.len()).min(bytes.len());
-    // After a CRLF header the reader stops between CR and LF: start after the LF.
-    if bytes.get(start) == Some(&b'\n') {
-        start += 1;
-    }
-    // The file line of the first data row: one past the header's line ends (bare CR line ends
-    // count when the file has no LF).
-    let line_end = line_end_of(&bytes);
-    let first_line = 1 + count_byte(&bytes[..start], line_end);
-    let data = &bytes[start..];
-    // Part boundaries: just after a line end near each equal share of the data.
-    let mut bounds = vec![0];
-    if data.len() > PARALLEL_CSV_BYTES && !data.contains(&b'"') {
-        let parts = rayon::current_num_threads().clamp(1, 8);
-        for k in 1..parts {
-            let from = (k * data.len() / parts).max(*bounds.last().unwrap_or(&0));
-            if let Some(offset) = data[from..].iter().position(|&b| b == b'\n') {
-                bounds.push(from + offset + 1);
-            }
-        }
-    }
-    bounds.push(data.len());
-    bounds.dedup();
-    let mut lines = vec![first_line];
-    for w in bounds.windows(2).take(bounds.len().saturating_sub(2)) {
-        let newlines = count_byte(&data[w[0]..w[1]], line_end);
-        lines.push(lines.last().copied().unwrap_or(first_line) + newlines);
-    }
     let parts: Vec<Result<Columns, IoError>> = {
         use rayon::prelude::*;
-        bounds
-            .par_windows(2)
-            .zip(lines.par_iter())
-            .map(|(w, &line)| {
-                read_csv_rows(&data[w[0]..w[1]], (line, line_end), template.clone(), max_records, what)
-            })
+        data.cut()
+            .into_par_iter()
+            .map(|part| read_csv_rows(part, template.clone(), max_records, what))
             .collect()
     };
     let mut out: Option<Columns> = None;
@@ -275,90 +231,19 @@ pub(crate) fn read_csv(
     Ok(out.unwrap_or(template))
 }
 
-/// How many times `byte` occurs in `data` (the compiler vectorises the plain count).
-#[allow(clippy::naive_bytecount)]
-fn count_byte(data: &[u8], byte: u8) -> usize {
-    data.iter().filter(|&&b| b == byte).count()
-}
-
-/// The line end of a CSV file: LF (or CRLF); a file without any LF ends lines in bare CR.
-pub(crate) fn line_end_of(bytes: &[u8]) -> u8 {
-    if bytes.contains(&b'\n') { b'\n' } else { b'\r' }
-}
-
-/// File line numbers of CSV records, counted from their byte positions.
-///
-/// The csv crate's own line numbers run one behind on CRLF files (it counts the LF of a
-/// CRLF when it reads the next record), so rows are numbered here by counting line ends up
-/// to each record's first byte (past any CR/LF the record position points at).
-pub(crate) struct LineCounter<'a> {
-    data: &'a [u8],
-    line_end: u8,
-    /// The file line at byte `counted_to` of `data`.
-    line: usize,
-    counted_to: usize,
-}
-
-impl<'a> LineCounter<'a> {
-    /// Lines of `data`, whose first byte is on file line `first_line`.
-    pub fn new(data: &'a [u8], first_line: usize, line_end: u8) -> Self {
-        Self { data, line_end, line: first_line, counted_to: 0 }
-    }
-
-    /// The file line of the record whose position is `byte` (records come in file order).
-    pub fn line_of(&mut self, byte: u64) -> usize {
-        let mut at = usize::try_from(byte).unwrap_or(usize::MAX).min(self.data.len());
-        while at < self.data.len() && (self.data[at] == b'\r' || self.data[at] == b'\n') {
-            at += 1;
-        }
-        if at > self.counted_to {
-            let end = self.line_end;
-            self.line += count_byte(&self.data[self.counted_to..at], end);
-            self.counted_to = at;
-        }
-        self.line
-    }
-}
-
-/// The error for an input above the record limit.
-fn too_many(path: &Path, max_records: usize, what: &str) -> IoError {
-    IoError::Format {
-        path: path.to_owned(),
-        reason: format!("more than {max_records} {what}: evld refuses inputs above this limit"),
-    }
-}
-
-/// Parse the data rows in `data` (whose first line is file line `first_line`, lines ending
-/// in `line_end`) into `out`.
+/// Parse the data records of `part` into `out`.
 fn read_csv_rows(
-    data: &[u8],
-    (first_line, line_end): (usize, u8),
+    part: crate::csv_records::Part<'_>,
     mut out: Columns,
     max_records: usize,
     what: &str,
 ) -> Result<Columns, IoError> {
-    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(data);
     let names: Vec<String> =
         out.indices.iter().map(|&i| out.header.written.get(i).cloned().unwrap_or_default()).collect();
-    // Data rows as bytes: numbers are ASCII, so only a cell that is not a number needs its
-    // text checked (and then for the error message).
-    let mut record = csv::ByteRecord::new();
     let mut cells: Vec<Result<Option<f64>, String>> = Vec::with_capacity(out.indices.len());
-    let mut lines = LineCounter::new(data, first_line, line_end);
-    loop {
-        match reader.read_byte_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                return Err(IoError::Format {
-                    path: out.path.clone(),
-                    reason: format!(
-                        "not a readable CSV file: {e} (in or after line {first_line} of the file)"
-                    ),
-                });
-            }
-        }
-        let row = lines.line_of(record.position().map_or(0, csv::Position::byte));
+    let path = out.path.clone();
+    crate::csv_records::for_each_record(&path, part, b',', |row, record| {
+        // Numbers are ASCII, so only a cell that is not a number needs its text checked.
         cells.clear();
         for (&i, name) in out.indices.iter().zip(&names) {
             let cell = match record.get(i) {
@@ -370,8 +255,8 @@ fn read_csv_rows(
             };
             cells.push(parse_cell(cell, name));
         }
-        push_record(&mut cells, row, &mut out, max_records, what)?;
-    }
+        push_record(&mut cells, row, &mut out, max_records, what)
+    })?;
     Ok(out)
 }
 

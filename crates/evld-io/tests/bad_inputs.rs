@@ -407,3 +407,37 @@ fn a_zip_bomb_workbook_is_refused_before_it_is_read() {
     let msg = message(read_motor_map(&p));
     assert_has(&msg, &["cell.xlsx", "xl/worksheets/sheet1.xml", "-fold", "zip bomb"]);
 }
+
+/// Cycles, maps and envelopes are split into fields by one reader with one rule: `#` comment
+/// lines (indented or not) and blank lines are skipped, quotes may hold the delimiter, and a
+/// bad cell is named at its file line in every kind of file.
+#[test]
+fn every_text_input_follows_one_csv_rule() {
+    let d = tempfile::tempdir().unwrap();
+    let cycle = write(
+        d.path(),
+        "cycle.csv",
+        b"# exported by a logger\ntime_s,speed_kmh\n  # a note\n0,0\n\n1,\"3.6\"\n2,x\n",
+    );
+    assert_has(
+        &message(read_cycle(&cycle)),
+        &["cycle.csv, row 7, column 2 (speed_kmh)", "\"x\" is not a number"],
+    );
+    let fixed = write(
+        d.path(),
+        "good.csv",
+        b"# exported by a logger\ntime_s,speed_kmh\n  # a note\n0,0\n\n1,\"3.6\"\n",
+    );
+    let c = read_cycle(&fixed).unwrap();
+    assert_eq!(c.time_s(), [0.0, 1.0]);
+    assert!((c.speed_mps()[1] - 1.0).abs() < 1e-12);
+    let map = write(
+        d.path(),
+        "map.csv",
+        b"speed_rpm,torque_nm,efficiency_pct\n  # a note\n1000,10,90\n\n\"2000\",10,91\n3000,x,92\n",
+    );
+    assert_has(&message(read_motor_map(&map)), &["map.csv, row 6, column 2 (torque_nm)"]);
+    let envelope =
+        write(d.path(), "env.csv", b"speed_rpm,max_torque_nm\n# corner\n0,80\n  # a note\n1000,80\n2000,y\n");
+    assert_has(&message(read_envelope(&envelope)), &["env.csv, row 6, column 2 (max_torque_nm)"]);
+}

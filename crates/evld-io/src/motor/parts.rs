@@ -2,7 +2,8 @@
 //! where each value came from.
 
 use super::wpd::{looks_like_wpd, read_wpd};
-use crate::cells::{Cell, CellTable, is_units_row, text_cells};
+use crate::cells::{Cell, CellTable, is_units_row, text_cell, text_cells};
+use crate::csv_records::first_records;
 use crate::dialect::{decode, prelude};
 use crate::error::{IoError, Location};
 use crate::grid::{looks_like_grid, parse_corner, read_grid};
@@ -283,35 +284,19 @@ pub(crate) fn part_from_csv(
     let text = decoded.text.as_ref();
     let pre = prelude(path, text)?;
     notes.extend(pre.notes.iter().cloned());
-    let header_cells: Vec<Cell> = pre
-        .header
-        .iter()
-        .map(|h| match crate::dialect::parse_number(h, pre.dialect.decimal_comma) {
-            Some(n) => n.into(),
-            None if h.is_empty() => Cell::Empty,
-            None => Cell::Text(h.clone()),
-        })
-        .collect();
-    // WebPlotDigitizer's two header rows, read from the file's first two lines.
-    let mut lines = crate::dialect::lines_from(text, 0, 1).filter(|l| !l.text.trim().is_empty());
-    let mut first_cells = || {
-        lines.next().map(|l| {
-            crate::dialect::split_fields(l.text, pre.dialect.delimiter)
-                .iter()
-                .map(|f| match crate::dialect::parse_number(f, pre.dialect.decimal_comma) {
-                    Some(n) => n.into(),
-                    None if f.is_empty() => Cell::Empty,
-                    None => Cell::Text(f.to_string()),
-                })
-                .collect::<Vec<Cell>>()
-        })
+    let header_cells: Vec<Cell> =
+        pre.header.iter().map(|h| text_cell(h, pre.dialect.decimal_comma)).collect();
+    // WebPlotDigitizer's two header rows: the file's first two records.
+    let first = first_records(path, text.as_bytes(), pre.dialect.delimiter, 2)?;
+    let cells_of = |record: &Vec<String>| -> Vec<Cell> {
+        record.iter().map(|f| text_cell(f, pre.dialect.decimal_comma)).collect()
     };
-    let digitized = match (first_cells(), first_cells()) {
-        (Some(names), Some(axes)) => looks_like_wpd(&names, &axes),
+    let digitized = match first.as_slice() {
+        [names, axes] => looks_like_wpd(&cells_of(names), &cells_of(axes)),
         _ => false,
     };
     if digitized || options.format == MapFormat::Wpd || looks_like_grid(&header_cells) {
-        let table = text_cells(path, text, pre.dialect);
+        let table = text_cells(path, text, pre.dialect)?;
         return part_from_cells(&table, options, notes);
     }
     let choice =

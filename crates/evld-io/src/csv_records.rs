@@ -1,0 +1,272 @@
+//! The one CSV tokenizer of evld: the records of a text table, read by the csv crate in the
+//! table's delimiter, each with the file line it starts on. Every text input — maps, grids,
+//! digitized contours, envelopes, cycles — is split into fields here.
+//!
+//! Rules, the same for every input: a line whose first non-blank character is `#` is a
+//! comment, and a blank line is no record; `"` quotes a field (a doubled `""` is a quote
+//! character inside it) and a quoted field may span line ends; LF, CRLF and bare CR end lines.
+//! Fields are given as written (untrimmed); readers trim what they read.
+//!
+//! A large text without quotes is cut at line ends into parts ([`Part::cut`]) that can be read in
+//! parallel: no record then spans two parts, and each part knows its first line's number.
+
+use crate::error::IoError;
+use std::path::Path;
+
+/// Texts above this many bytes are cut into parallel parts.
+const PARALLEL_BYTES: usize = 4 << 20;
+
+/// A run of whole lines of a text, and the 1-based file line it starts on.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Part<'a> {
+    pub bytes: &'a [u8],
+    pub first_line: usize,
+    /// The whole text's line-end byte ([`line_end_of`]).
+    pub line_end: u8,
+}
+
+/// The line-end byte of a text: LF (or CRLF); a text without any LF ends lines in bare CR.
+pub(crate) fn line_end_of(bytes: &[u8]) -> u8 {
+    if memchr::memchr(b'\n', bytes).is_some() { b'\n' } else { b'\r' }
+}
+
+/// How many times `byte` occurs in `data`.
+pub(crate) fn count_byte(data: &[u8], byte: u8) -> usize {
+    memchr::memchr_iter(byte, data).count()
+}
+
+impl<'a> Part<'a> {
+    /// The text `bytes` from byte `from` on, which is on file line `first_line`.
+    pub fn from(bytes: &'a [u8], from: usize, first_line: usize) -> Self {
+        Part { bytes: &bytes[from.min(bytes.len())..], first_line, line_end: line_end_of(bytes) }
+    }
+
+    /// The part whole, or — when it is large and holds no quote — cut into about two parts per
+    /// worker thread, each ending just after a line end.
+    pub fn cut(self) -> Vec<Part<'a>> {
+        let data = self.bytes;
+        let mut bounds = vec![0];
+        if data.len() > PARALLEL_BYTES && memchr::memchr(b'"', data).is_none() {
+            let count = rayon::current_num_threads().clamp(1, 8) * 2;
+            for k in 1..count {
+                let from = (k * data.len() / count).max(*bounds.last().unwrap_or(&0));
+                if let Some(offset) = memchr::memchr(self.line_end, &data[from..]) {
+                    bounds.push(from + offset + 1);
+                }
+            }
+        }
+        bounds.push(data.len());
+        bounds.dedup();
+        let mut line = self.first_line;
+        bounds
+            .windows(2)
+            .map(|w| {
+                let part = Part { bytes: &data[w[0]..w[1]], first_line: line, line_end: self.line_end };
+                line += count_byte(part.bytes, self.line_end);
+                part
+            })
+            .collect()
+    }
+}
+
+/// Call `each` with every record of `part` (comments and blank lines skipped) and the file
+/// line it starts on; stop at the first error `each` returns.
+pub(crate) fn for_each_record(
+    path: &Path,
+    part: Part<'_>,
+    delimiter: u8,
+    mut each: impl FnMut(usize, &csv::ByteRecord) -> Result<(), IoError>,
+) -> Result<(), IoError> {
+    let mut reader = reader(delimiter, part.bytes);
+    let mut lines = LineCounter::new(part);
+    let mut record = csv::ByteRecord::new();
+    loop {
+        match reader.read_byte_record(&mut record) {
+            Ok(false) => return Ok(()),
+            Ok(true) => {}
+            Err(e) => {
+                return Err(IoError::Format {
+                    path: path.to_owned(),
+                    reason: format!(
+                        "not a readable CSV file: {e} (in or after line {} of the file)",
+                        part.first_line
+                    ),
+                });
+            }
+        }
+        // An indented comment (`  # note`): the csv crate sees comments only at a line's start.
+        if record.get(0).is_some_and(|f| f.trim_ascii_start().starts_with(b"#")) {
+            continue;
+        }
+        let line = lines.line_of(record.position());
+        each(line, &record)?;
+    }
+}
+
+/// The first record of `bytes` (comments and blank lines before it skipped), its fields
+/// trimmed, and the part after it; `None` for a text without records.
+pub(crate) fn first_record<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+    delimiter: u8,
+) -> Result<Option<(Vec<String>, Part<'a>)>, IoError> {
+    let mut reader = reader(delimiter, bytes);
+    let mut record = csv::StringRecord::new();
+    let unreadable = |e: csv::Error| IoError::Format {
+        path: path.to_owned(),
+        reason: format!("not a readable CSV file: {e} (in its first record)"),
+    };
+    loop {
+        if !reader.read_record(&mut record).map_err(unreadable)? {
+            return Ok(None);
+        }
+        if !record.get(0).is_some_and(|f| f.trim_start().starts_with('#')) {
+            break;
+        }
+    }
+    let fields = record.iter().map(|f| f.trim().trim_start_matches('\u{feff}').trim().to_owned()).collect();
+    let mut start = usize::try_from(reader.position().byte()).unwrap_or(bytes.len()).min(bytes.len());
+    // After a CRLF line the reader stops between CR and LF: start after the LF.
+    if bytes.get(start) == Some(&b'\n') && start > 0 && bytes[start - 1] == b'\r' {
+        start += 1;
+    }
+    let line_end = line_end_of(bytes);
+    let first_line = 1 + count_byte(&bytes[..start], line_end);
+    Ok(Some((fields, Part { bytes: &bytes[start..], first_line, line_end })))
+}
+
+/// The first `count` records of `bytes` (comments and blank lines skipped), fields trimmed.
+pub(crate) fn first_records(
+    path: &Path,
+    bytes: &[u8],
+    delimiter: u8,
+    count: usize,
+) -> Result<Vec<Vec<String>>, IoError> {
+    let mut reader = reader(delimiter, bytes);
+    let mut record = csv::StringRecord::new();
+    let mut out = Vec::with_capacity(count);
+    while out.len() < count {
+        let more = reader.read_record(&mut record).map_err(|e| IoError::Format {
+            path: path.to_owned(),
+            reason: format!("not a readable CSV file: {e} (in its first {count} records)"),
+        })?;
+        if !more {
+            break;
+        }
+        if record.get(0).is_some_and(|f| f.trim_start().starts_with('#')) {
+            continue;
+        }
+        out.push(record.iter().map(|f| f.trim().trim_start_matches('\u{feff}').trim().to_owned()).collect());
+    }
+    Ok(out)
+}
+
+/// The fields of one line, each trimmed (for sniffing a table's first lines).
+pub(crate) fn fields_of_line(line: &str, delimiter: u8) -> Vec<String> {
+    let mut record = csv::StringRecord::new();
+    let mut reader = reader(delimiter, line.as_bytes());
+    // A line is one record; a quote left open swallows the rest of the line into its field.
+    match reader.read_record(&mut record) {
+        Ok(true) => record.iter().map(|f| f.trim().to_owned()).collect(),
+        _ => vec![line.trim().to_owned()],
+    }
+}
+
+fn reader(delimiter: u8, bytes: &[u8]) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .delimiter(delimiter)
+        .comment(Some(b'#'))
+        .from_reader(bytes)
+}
+
+/// File line numbers of records, counted from their byte positions.
+///
+/// The csv crate's own line numbers do not serve: they run one behind on CRLF files (it
+/// counts the LF of a CRLF when it reads the next record), leave out the blank lines it
+/// skips and stay at 1 with bare-CR line ends. So rows are numbered by counting line ends up
+/// to each record's first byte (past any CR/LF the record position points at).
+struct LineCounter<'a> {
+    data: &'a [u8],
+    line_end: u8,
+    /// The file line at byte `counted_to` of `data`.
+    line: usize,
+    counted_to: usize,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(part: Part<'a>) -> Self {
+        Self { data: part.bytes, line_end: part.line_end, line: part.first_line, counted_to: 0 }
+    }
+
+    /// The file line of the record at `position` (records come in file order).
+    fn line_of(&mut self, position: Option<&csv::Position>) -> usize {
+        let byte = position.map_or(0, csv::Position::byte);
+        let mut at = usize::try_from(byte).unwrap_or(usize::MAX).min(self.data.len());
+        while at < self.data.len() && (self.data[at] == b'\r' || self.data[at] == b'\n') {
+            at += 1;
+        }
+        if at > self.counted_to {
+            self.line += count_byte(&self.data[self.counted_to..at], self.line_end);
+            self.counted_to = at;
+        }
+        self.line
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn records(text: &str, delimiter: u8) -> Vec<(usize, Vec<String>)> {
+        let mut out = Vec::new();
+        for part in Part::from(text.as_bytes(), 0, 1).cut() {
+            for_each_record(Path::new("t.csv"), part, delimiter, |line, r| {
+                out.push((line, r.iter().map(|f| String::from_utf8_lossy(f).into_owned()).collect()));
+                Ok(())
+            })
+            .unwrap();
+        }
+        out
+    }
+
+    #[test]
+    fn comments_blank_lines_and_quotes_follow_one_rule_with_file_lines() {
+        let text = "a;b\n# note\n  # indented note\n\n1;\"x;y\"\n\"multi\nline\";2\r\n3;4\n";
+        let got = records(text, b';');
+        let want: Vec<(usize, Vec<String>)> = vec![
+            (1, vec!["a".into(), "b".into()]),
+            (5, vec!["1".into(), "x;y".into()]),
+            (6, vec!["multi\nline".into(), "2".into()]),
+            (8, vec!["3".into(), "4".into()]),
+        ];
+        assert_eq!(got, want);
+        // CRLF and bare-CR files number their lines alike.
+        assert_eq!(records("a,b\r\n\r\n1,2\r\n", b',')[1].0, 3);
+        assert_eq!(records("a,b\r\r1,2\r", b',')[1].0, 3);
+    }
+
+    #[test]
+    fn a_large_text_is_cut_at_line_ends_and_read_as_a_serial_read() {
+        use std::fmt::Write as _;
+        let mut text = String::from("speed,torque\n");
+        for i in 0..600_000 {
+            let _ = writeln!(text, "{i},{}", i % 7);
+        }
+        let cut = Part::from(text.as_bytes(), 0, 1).cut();
+        assert!(cut.len() > 1, "{} parts", cut.len());
+        assert!(cut.iter().all(|p| p.bytes.ends_with(b"\n")));
+        let got = records(&text, b',');
+        assert_eq!(got.len(), 600_001);
+        assert!(got.iter().enumerate().all(|(k, (line, _))| *line == k + 1));
+        assert_eq!(got[600_000].1, ["599999", "1"]);
+    }
+
+    #[test]
+    fn one_line_splits_into_trimmed_fields() {
+        assert_eq!(fields_of_line(" a ,\"b, c\" ,", b','), ["a", "b, c", ""]);
+        assert_eq!(fields_of_line("x\ty", b'\t'), ["x", "y"]);
+        assert_eq!(fields_of_line("\"say \"\"hi\"\"\";1", b';'), ["say \"hi\"", "1"]);
+    }
+}
