@@ -9,8 +9,8 @@
 //! mirrored from the other, and a shape the constraints could not certify.
 //! [`cycle_check_caveat`] adds the cycle check's energy beyond ±5 % of the map's.
 
-use crate::calibrate::{Calibration, distinct};
-use crate::sem::{LossMap, Quadrants, efficiency_from_loss};
+use crate::calibrate::{Calibration, distinct, distinct_up_to, within_rounding};
+use crate::sem::{LossMap, LossPoint, Quadrants, efficiency_from_loss};
 use crate::shape::ShapeDomain;
 use evld_sim::Interpolation;
 use serde::Serialize;
@@ -177,11 +177,14 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
             }
         }
     }
-    few_distinct(fit, loss_map, &mut out);
-    runs_test(fit, loss_map, &mut out);
+    // The points in speed-then-torque order, for the checks that walk them so.
+    let order =
+        evld_sim::speed_torque_order(loss_map.points.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)));
+    few_distinct(fit, loss_map, &order, &mut out);
+    runs_test(fit, loss_map, &order, &mut out);
     peak_efficiency(fit, loss_map, domain, &mut out);
     if let Some(d) = domain {
-        extrapolated(loss_map, d, &mut out);
+        extrapolated(loss_map, &order, d, &mut out);
     }
     match fit.quadrants {
         Quadrants::Both => {}
@@ -230,15 +233,25 @@ pub fn cycle_check_caveat(model_energy_j: f64, map_energy_j: f64) -> Option<Cave
     })
 }
 
-fn few_distinct(fit: &Calibration, loss_map: &LossMap, out: &mut Vec<Caveat>) {
+fn few_distinct(fit: &Calibration, loss_map: &LossMap, order: &[usize], out: &mut Vec<Caveat>) {
     for region in &fit.regions {
-        let members: Vec<_> = loss_map
-            .points
-            .iter()
-            .filter(|p| fit.region_at(p.shaft_speed_radps).region == region.region)
-            .collect();
-        let speeds = distinct(members.iter().map(|p| p.shaft_speed_radps).collect());
-        let torques = distinct(members.iter().map(|p| p.torque_nm.abs()).collect());
+        let member = |p: &&LossPoint| fit.region_at(p.shaft_speed_radps).region == region.region;
+        // Speeds walked in order; torques counted only as far as the check needs, then exactly
+        // for the caveat's text (the sort is paid only by a map that earns the caveat).
+        let mut speeds = 0;
+        let mut last: Option<f64> = None;
+        for p in order.iter().map(|&i| &loss_map.points[i]).filter(member) {
+            if last.is_none_or(|w| !within_rounding(w, p.shaft_speed_radps)) {
+                speeds += 1;
+                last = Some(p.shaft_speed_radps);
+            }
+        }
+        let magnitudes = || loss_map.points.iter().filter(member).map(|p| p.torque_nm.abs());
+        let mut torques = distinct_up_to(magnitudes(), MIN_DISTINCT);
+        if speeds < MIN_DISTINCT || torques < MIN_DISTINCT {
+            // The caveat says the exact counts.
+            torques = distinct(magnitudes().collect());
+        }
         if speeds < MIN_DISTINCT || torques < MIN_DISTINCT {
             out.push(Caveat::new(
                 CaveatKind::FewDistinct,
@@ -253,11 +266,8 @@ fn few_distinct(fit: &Calibration, loss_map: &LossMap, out: &mut Vec<Caveat>) {
 }
 
 /// Wald–Wolfowitz runs test on the residuals' signs, points ordered by speed, then torque.
-fn runs_test(fit: &Calibration, loss_map: &LossMap, out: &mut Vec<Caveat>) {
-    let mut points: Vec<_> = loss_map.points.iter().collect();
-    points.sort_by(|a, b| {
-        a.shaft_speed_radps.total_cmp(&b.shaft_speed_radps).then(a.torque_nm.total_cmp(&b.torque_nm))
-    });
+fn runs_test(fit: &Calibration, loss_map: &LossMap, order: &[usize], out: &mut Vec<Caveat>) {
+    let points: Vec<&LossPoint> = order.iter().map(|&i| &loss_map.points[i]).collect();
     let residuals: Vec<f64> = points.iter().map(|p| fit.fitted_point(p).residual_w).collect();
     // A fit exact to rounding (a map made from the model) has residuals of rounding noise,
     // whose signs follow the arithmetic, not the map: no pattern to report.
@@ -347,7 +357,7 @@ fn peak_efficiency(
 
 /// The share of the envelope's area (motoring, on a 160 × 80 grid) outside the box of the
 /// measured points at each speed line's torques.
-fn extrapolated(loss_map: &LossMap, domain: &ShapeDomain, out: &mut Vec<Caveat>) {
+fn extrapolated(loss_map: &LossMap, order: &[usize], domain: &ShapeDomain, out: &mut Vec<Caveat>) {
     let motoring: Vec<_> = loss_map.points.iter().filter(|p| p.torque_nm > 0.0).collect();
     if motoring.is_empty() {
         return;
@@ -357,9 +367,8 @@ fn extrapolated(loss_map: &LossMap, domain: &ShapeDomain, out: &mut Vec<Caveat>)
     let t_lo = motoring.iter().map(|p| p.torque_nm).fold(f64::INFINITY, f64::min);
     // The highest measured torque of each distinct speed, in speed order.
     let mut lines: Vec<(f64, f64)> = Vec::new();
-    let mut sorted: Vec<(f64, f64)> = motoring.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)).collect();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for (w, t) in sorted {
+    let sorted = order.iter().map(|&i| &loss_map.points[i]).filter(|p| p.torque_nm > 0.0);
+    for (w, t) in sorted.map(|p| (p.shaft_speed_radps, p.torque_nm)) {
         match lines.last_mut() {
             Some(last) if (last.0 - w).abs() <= 1e-9 * w.max(1.0) => last.1 = last.1.max(t),
             _ => lines.push((w, t)),

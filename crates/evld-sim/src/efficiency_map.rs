@@ -18,6 +18,25 @@ pub struct MapPoint {
     pub efficiency_frac: f64,
 }
 
+/// The order of points by speed, then torque (`f64::total_cmp`), points with equal keys in
+/// input order: indices into `speeds_and_torques`. Points that already come so (most maps are
+/// written speed line by speed line) are not sorted; others sort by integer keys, not by
+/// indices into the points.
+pub fn speed_torque_order(speeds_and_torques: impl Iterator<Item = (f64, f64)>) -> Vec<usize> {
+    use crate::exact::total_order_key;
+    let keys: Vec<(i64, i64, usize)> = speeds_and_torques
+        .enumerate()
+        .map(|(i, (w, t))| (total_order_key(w), total_order_key(t), i))
+        .collect();
+    if keys.is_sorted() {
+        return (0..keys.len()).collect();
+    }
+    let mut keys = keys;
+    // The index makes every key distinct: the unstable sort keeps equal points in input order.
+    keys.sort_unstable();
+    keys.into_iter().map(|(_, _, i)| i).collect()
+}
+
 /// A validated efficiency map.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EfficiencyMap {
@@ -73,15 +92,8 @@ impl EfficiencyMap {
                 ));
             }
         }
-        // Duplicates are adjacent in (speed, torque) order. Maps usually come sorted by speed
-        // line and torque: then no sort is needed (a million-point map saves ~35 ms).
-        let key_order = |a: &MapPoint, b: &MapPoint| {
-            a.shaft_speed_radps.total_cmp(&b.shaft_speed_radps).then(a.torque_nm.total_cmp(&b.torque_nm))
-        };
-        let mut order: Vec<usize> = (0..points.len()).collect();
-        if !points.windows(2).all(|w| key_order(&w[0], &w[1]).is_le()) {
-            order.sort_by(|&a, &b| key_order(&points[a], &points[b]).then(a.cmp(&b)));
-        }
+        // Duplicates are adjacent in (speed, torque) order.
+        let order = speed_torque_order(points.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)));
         for pair in order.windows(2) {
             let (a, b) = (points[pair[0]], points[pair[1]]);
             let same_point =

@@ -16,6 +16,7 @@ pub use grid::FittedGrid;
 pub use result::{Calibration, Diagnostics, FittedPoint, Reduction, RegionFit, SolvePath};
 pub use settings::{FitSettings, RegionKind, Solver, Weighting};
 pub use statistics::distinct;
+pub(crate) use statistics::{distinct_up_to, within_rounding};
 
 use crate::basis::LossBasis;
 use crate::error::FitError;

@@ -91,7 +91,28 @@ pub(crate) fn squarable(value: f64) -> bool {
 
 /// How many distinct values (equal within 1e-9 relative): distinct speeds or torques.
 pub fn distinct(mut values: Vec<f64>) -> usize {
-    values.sort_by(f64::total_cmp);
-    values.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-12));
+    values.sort_unstable_by(f64::total_cmp);
+    values.dedup_by(|a, b| within_rounding(*a, *b));
     values.len()
+}
+
+/// Two values one apart by no more than rounding (1e-9 relative): one value to [`distinct`].
+pub(crate) fn within_rounding(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-12)
+}
+
+/// How many distinct values `values` hold, counted only up to `limit`: one pass that keeps at
+/// most `limit` values, each farther than rounding from the others. Below `limit`, the same
+/// count as [`distinct`] except for chains of values each within rounding of the next.
+pub(crate) fn distinct_up_to(values: impl Iterator<Item = f64>, limit: usize) -> usize {
+    let mut kept: Vec<f64> = Vec::with_capacity(limit);
+    for v in values {
+        if kept.len() >= limit {
+            break;
+        }
+        if !kept.iter().any(|&k| within_rounding(k, v)) {
+            kept.push(v);
+        }
+    }
+    kept.len()
 }

@@ -244,8 +244,7 @@ pub(crate) fn merge_duplicates(
     if sorted {
         return Ok((points, sources));
     }
-    let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| order_of(&points[a], &points[b]).then(a.cmp(&b)));
+    let order = evld_sim::speed_torque_order(points.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)));
     // For each point: the first point of its group (same speed and torque), and the group's sum.
     let mut keep = vec![true; points.len()];
     let mut merged = points.clone();
