@@ -51,14 +51,22 @@ pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 
 /// SHA-256 of a file, hex.
 pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
-    Ok(sha256_hex_of(&bytes))
+    use sha2::{Digest, Sha256};
+    let open = |source| IoError::Open { path: path.to_owned(), source };
+    // Streamed: a big map is not held a second time while it is parsed.
+    let mut file = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path).map_err(open)?);
+    let mut hasher = Sha256::new();
+    std::io::copy(&mut file, &mut hasher).map_err(open)?;
+    Ok(hex(&hasher.finalize()))
 }
 
 /// The SHA-256 of `bytes`, lower-case hex.
 pub fn sha256_hex_of(bytes: &[u8]) -> String {
     use sha2::{Digest, Sha256};
-    let digest = Sha256::digest(bytes);
+    hex(&Sha256::digest(bytes))
+}
+
+fn hex(digest: &[u8]) -> String {
     digest.iter().fold(String::with_capacity(64), |mut s, b| {
         use std::fmt::Write as _;
         let _ = write!(s, "{b:02x}");

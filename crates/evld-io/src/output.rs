@@ -123,9 +123,10 @@ const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
 /// the rounding is decided by the computed value (its scaled fraction farther than its
 /// rounding error from ½), and by std's exact path elsewhere: std's exact formatting falls
 /// back to a slow big-number path for many values, which dominated writing million-row
-/// outputs. The sign as std prints it (also of a value that rounds to zero: `-0.00`).
-pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
-    use std::fmt::Write as _;
+/// outputs. The sign as std prints it (also of a value that rounds to zero: `-0.00`). Into
+/// bytes: outputs are assembled as bytes (a `String` sink costs a UTF-8 check a number).
+pub fn push_fixed(out: &mut Vec<u8>, value: f64, decimals: u32) {
+    use std::io::Write as _;
     const POWERS: [f64; 16] =
         [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
     let Some(&scale) = POWERS.get(decimals as usize) else {
@@ -197,7 +198,7 @@ pub fn push_fixed(out: &mut String, value: f64, decimals: u32) {
         i -= 1;
         buf[i] = b'-';
     }
-    out.push_str(std::str::from_utf8(&buf[i..]).unwrap_or_default());
+    out.extend_from_slice(&buf[i..]);
 }
 
 /// trace.csv's columns, in order.
@@ -320,14 +321,14 @@ pub fn trace_columns(trace: &SimTrace) -> Vec<(&'static str, Vec<f64>)> {
 /// trace.csv: one row per sample, SI units in the header names (plus km/h and rpm columns for
 /// reading by eye).
 pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
-    use std::fmt::Write as _;
-    let mut out = String::with_capacity(trace.len() * 400);
-    out.push_str(&TRACE_COLUMNS.join(","));
-    out.push('\n');
+    use std::io::Write as _;
+    let mut out: Vec<u8> = Vec::with_capacity(trace.len() * 400);
+    out.extend_from_slice(TRACE_COLUMNS.join(",").as_bytes());
+    out.push(b'\n');
     for row in trace_rows(trace) {
         for (i, (value, format)) in row.into_iter().enumerate() {
             if i > 0 {
-                out.push(',');
+                out.push(b',');
             }
             match format {
                 TraceFormat::Shortest => {
@@ -340,9 +341,9 @@ pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
                 TraceFormat::Fixed(decimals) => push_fixed(&mut out, value, decimals),
             }
         }
-        out.push('\n');
+        out.push(b'\n');
     }
-    out.into_bytes()
+    out
 }
 
 #[cfg(test)]
@@ -375,9 +376,9 @@ mod tests {
         }
         for v in values {
             for d in [0_u32, 1, 2, 3, 4, 6, 8] {
-                let mut s = String::new();
+                let mut s = Vec::new();
                 push_fixed(&mut s, v, d);
-                assert_eq!(s, format!("{v:.prec$}", prec = d as usize), "{v:e} with {d} decimals");
+                assert_eq!(s, format!("{v:.prec$}", prec = d as usize).as_bytes(), "{v:e} with {d} decimals");
             }
         }
     }

@@ -369,11 +369,25 @@ fn unit_mix_hints(
     // 4 % of 1.356, and no line above it by more than 10 %.
     let lbf_ft_in_nm = 1.355_817_948_331_400_4;
     // A speed line's points share their speed to the bit (one cell, one conversion), so the
-    // lines are keyed by its bits: one lookup a point, not a scan of the lines found so far.
+    // lines are keyed by its bits; a line's points usually follow one another, so a run of
+    // them is looked up once.
     let mut lines: std::collections::BTreeMap<u64, f64> = std::collections::BTreeMap::new();
+    let mut run: Option<(u64, f64)> = None;
     for p in map.points().iter().filter(|p| p.shaft_speed_radps > 0.0) {
-        let top = lines.entry(p.shaft_speed_radps.to_bits()).or_insert(0.0);
-        *top = top.max(p.torque_nm.abs());
+        let bits = p.shaft_speed_radps.to_bits();
+        match &mut run {
+            Some((line, top)) if *line == bits => *top = top.max(p.torque_nm.abs()),
+            _ => {
+                if let Some((line, top)) = run.replace((bits, p.torque_nm.abs())) {
+                    let kept = lines.entry(line).or_insert(0.0);
+                    *kept = kept.max(top);
+                }
+            }
+        }
+    }
+    if let Some((line, top)) = run {
+        let kept = lines.entry(line).or_insert(0.0);
+        *kept = kept.max(top);
     }
     let mut ratios: Vec<f64> = lines
         .iter()

@@ -15,7 +15,7 @@ pub(crate) fn loss_map_csv<'a>(
     /// Rows per formatted block (about 1 MB).
     const BLOCK_ROWS: usize = 16_384;
     let format_block = move |points: &[evld_fit::LossPoint]| {
-        let mut text = String::with_capacity(points.len() * 72);
+        let mut text: Vec<u8> = Vec::with_capacity(points.len() * 80);
         for p in points {
             let f = fit.fitted_point(p);
             for (i, v) in [radps_to_rpm(p.shaft_speed_radps), p.torque_nm, frac_to_pct(p.efficiency_frac)]
@@ -23,17 +23,17 @@ pub(crate) fn loss_map_csv<'a>(
                 .enumerate()
             {
                 if i > 0 {
-                    text.push(',');
+                    text.push(b',');
                 }
                 push_fixed(&mut text, v, 4);
             }
-            text.push(',');
-            text.push_str(f.region.as_str());
+            text.push(b',');
+            text.extend_from_slice(f.region.as_str().as_bytes());
             for v in [p.loss_w, f.fitted_loss_w, f.residual_w, frac_to_pct(f.fitted_efficiency_frac)] {
-                text.push(',');
+                text.push(b',');
                 push_fixed(&mut text, v, 4);
             }
-            text.push('\n');
+            text.push(b'\n');
         }
         text
     };
@@ -41,12 +41,12 @@ pub(crate) fn loss_map_csv<'a>(
         w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n")?;
         let points = &run.loss_map.points;
         if points.len() <= BLOCK_ROWS {
-            return w.write_all(format_block(points).as_bytes());
+            return w.write_all(&format_block(points));
         }
         std::thread::scope(|scope| {
             // Blocks are formatted in parallel a window at a time on a second thread while
             // this one writes; at most two windows wait, so memory stays a few MB.
-            let (sender, receiver) = std::sync::mpsc::sync_channel::<Vec<String>>(2);
+            let (sender, receiver) = std::sync::mpsc::sync_channel::<Vec<Vec<u8>>>(2);
             scope.spawn(move || {
                 use rayon::prelude::*;
                 let blocks: Vec<&[evld_fit::LossPoint]> = points.chunks(BLOCK_ROWS).collect();
@@ -59,7 +59,7 @@ pub(crate) fn loss_map_csv<'a>(
             });
             for texts in receiver {
                 for text in texts {
-                    w.write_all(text.as_bytes())?;
+                    w.write_all(&text)?;
                 }
             }
             Ok(())
