@@ -178,8 +178,9 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
         }
     }
     // The points in speed-then-torque order, for the checks that walk them so.
+    let points = &loss_map.points;
     let order =
-        evld_sim::speed_torque_order(loss_map.points.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)));
+        evld_sim::speed_torque_order(points.len(), |i| (points[i].shaft_speed_radps, points[i].torque_nm));
     few_distinct(fit, loss_map, &order, &mut out);
     runs_test(fit, loss_map, &order, &mut out);
     peak_efficiency(fit, loss_map, domain, &mut out);
@@ -267,21 +268,29 @@ fn few_distinct(fit: &Calibration, loss_map: &LossMap, order: &[usize], out: &mu
 
 /// Wald–Wolfowitz runs test on the residuals' signs, points ordered by speed, then torque.
 fn runs_test(fit: &Calibration, loss_map: &LossMap, order: &[usize], out: &mut Vec<Caveat>) {
-    let points: Vec<&LossPoint> = order.iter().map(|&i| &loss_map.points[i]).collect();
-    let residuals: Vec<f64> = points.iter().map(|p| fit.fitted_point(p).residual_w).collect();
+    // One pass in speed-then-torque order: the signs' runs and counts, the largest |residual|
+    // and |loss|.
+    let (mut runs, mut positive, mut previous) = (0_usize, 0_usize, None);
+    let (mut largest_residual_w, mut largest_loss_w) = (0.0_f64, 0.0_f64);
+    for p in order.iter().map(|&i| &loss_map.points[i]) {
+        let residual_w = p.loss_w - fit.loss_w(p.torque_nm, p.shaft_speed_radps);
+        let sign = residual_w > 0.0;
+        runs += usize::from(previous != Some(sign));
+        positive += usize::from(sign);
+        previous = Some(sign);
+        largest_residual_w = largest_residual_w.max(residual_w.abs());
+        largest_loss_w = largest_loss_w.max(p.loss_w.abs());
+    }
     // A fit exact to rounding (a map made from the model) has residuals of rounding noise,
     // whose signs follow the arithmetic, not the map: no pattern to report.
-    let largest_loss_w = points.iter().map(|p| p.loss_w.abs()).fold(0.0, f64::max);
-    if residuals.iter().all(|r| r.abs() <= 1e-9 * largest_loss_w) {
+    if largest_residual_w <= 1e-9 * largest_loss_w {
         return;
     }
-    let signs: Vec<bool> = residuals.iter().map(|r| *r > 0.0).collect();
-    let n_pos = signs.iter().filter(|s| **s).count() as f64;
-    let n_neg = signs.len() as f64 - n_pos;
+    let n_pos = positive as f64;
+    let n_neg = order.len() as f64 - n_pos;
     if n_pos < 2.0 || n_neg < 2.0 {
         return;
     }
-    let runs = 1 + signs.windows(2).filter(|w| w[0] != w[1]).count();
     let n = n_pos + n_neg;
     let mean = 2.0 * n_pos * n_neg / n + 1.0;
     let variance = (mean - 1.0) * (mean - 2.0) / (n - 1.0);

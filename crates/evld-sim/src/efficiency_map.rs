@@ -18,20 +18,21 @@ pub struct MapPoint {
     pub efficiency_frac: f64,
 }
 
-/// The order of points by speed, then torque (`f64::total_cmp`), points with equal keys in
-/// input order: indices into `speeds_and_torques`. Points that already come so (most maps are
+/// The order of `count` points by speed, then torque (`f64::total_cmp`), points with equal
+/// keys in input order: indices `i` of the points, whose speed and torque are
+/// `speed_and_torque(i)`. Points that already come so (most maps are
 /// written speed line by speed line) are not sorted; others sort by integer keys, not by
 /// indices into the points.
-pub fn speed_torque_order(speeds_and_torques: impl Iterator<Item = (f64, f64)>) -> Vec<usize> {
+pub fn speed_torque_order(count: usize, speed_and_torque: impl Fn(usize) -> (f64, f64)) -> Vec<usize> {
     use crate::exact::total_order_key;
-    let keys: Vec<(i64, i64, usize)> = speeds_and_torques
-        .enumerate()
-        .map(|(i, (w, t))| (total_order_key(w), total_order_key(t), i))
-        .collect();
-    if keys.is_sorted() {
-        return (0..keys.len()).collect();
+    let key = |i: usize| {
+        let (w, t) = speed_and_torque(i);
+        (total_order_key(w), total_order_key(t))
+    };
+    if (1..count).all(|i| key(i - 1) <= key(i)) {
+        return (0..count).collect();
     }
-    let mut keys = keys;
+    let mut keys: Vec<(i64, i64, usize)> = (0..count).map(|i| (key(i).0, key(i).1, i)).collect();
     // The index makes every key distinct: the unstable sort keeps equal points in input order.
     keys.sort_unstable();
     keys.into_iter().map(|(_, _, i)| i).collect()
@@ -93,7 +94,7 @@ impl EfficiencyMap {
             }
         }
         // Duplicates are adjacent in (speed, torque) order.
-        let order = speed_torque_order(points.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)));
+        let order = speed_torque_order(points.len(), |i| (points[i].shaft_speed_radps, points[i].torque_nm));
         for pair in order.windows(2) {
             let (a, b) = (points[pair[0]], points[pair[1]]);
             let same_point =
@@ -139,6 +140,16 @@ mod tests {
 
     fn p(w: f64, t: f64, e: f64) -> MapPoint {
         MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: e }
+    }
+
+    #[test]
+    fn points_are_ordered_by_speed_then_torque_with_ties_in_input_order() {
+        let keys = [(2.0, 1.0), (1.0, 5.0), (1.0, -5.0), (2.0, 1.0), (0.0, 3.0), (1.0, -5.0), (-0.0, 3.0)];
+        let order = speed_torque_order(keys.len(), |i| keys[i]);
+        assert_eq!(order, [6, 4, 2, 5, 1, 0, 3]);
+        let sorted = [(0.0, 1.0), (0.0, 2.0), (1.0, 1.0), (1.0, 1.0)];
+        assert_eq!(speed_torque_order(sorted.len(), |i| sorted[i]), [0, 1, 2, 3]);
+        assert!(speed_torque_order(0, |_| (0.0, 0.0)).is_empty());
     }
 
     #[test]

@@ -244,7 +244,8 @@ pub(crate) fn merge_duplicates(
     if sorted {
         return Ok((points, sources));
     }
-    let order = evld_sim::speed_torque_order(points.iter().map(|p| (p.shaft_speed_radps, p.torque_nm)));
+    let order =
+        evld_sim::speed_torque_order(points.len(), |i| (points[i].shaft_speed_radps, points[i].torque_nm));
     // For each point: the first point of its group (same speed and torque), and the group's sum.
     let mut keep = vec![true; points.len()];
     let mut merged = points.clone();
