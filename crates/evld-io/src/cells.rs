@@ -6,6 +6,7 @@ use crate::dialect::{Dialect, WrittenNumber, parse_number};
 use crate::error::{IoError, Location, column_letters};
 use crate::table::open_workbook;
 use calamine::{Data, Reader};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 /// One cell.
@@ -78,6 +79,11 @@ impl CellTable {
     /// An error at a cell.
     pub fn bad(&self, row: usize, column: usize, name: &str, reason: impl Into<String>) -> IoError {
         IoError::BadCell { location: self.location(row, column, name), reason: reason.into() }
+    }
+
+    /// Indices (into `rows`) of the rows with something in them, in order.
+    pub fn filled_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.rows.len()).filter(|&i| self.rows[i].1.iter().any(|c| !c.is_empty()))
     }
 
     /// Index (into `rows`) of the header: the first row with two or more labels, at least one
@@ -260,40 +266,14 @@ fn xlsx_cells(
     sheet: &str,
     max_rows: usize,
 ) -> Result<CellTable, IoError> {
-    let unreadable = |e: calamine::XlsxError| IoError::Format {
-        path: path.to_owned(),
-        reason: format!("sheet '{sheet}' cannot be read: {e}"),
-    };
-    let mut reader = xlsx.worksheet_cells_reader(sheet).map_err(unreadable)?;
-    let percent_style: Vec<bool> = reader
-        .styles()
-        .iter()
-        .map(|s| s.number_format.as_ref().is_some_and(|f| is_percent_format(&f.format_code)))
-        .collect();
     // (1-based file row, cells from column A), in the order the sheet lists them.
     let mut rows: Vec<(usize, Vec<Cell>)> = Vec::new();
     let mut width = 0;
-    while let Some((cell, style)) = reader.next_cell_with_style_id().map_err(unreadable)? {
-        let data = Data::from(cell.get_value().clone());
-        if matches!(data, Data::Empty) {
-            continue;
-        }
-        let (row, column) = cell.get_position();
-        let (row, column) = (row as usize + 1, column as usize);
-        if rows.last().is_none_or(|(r, _)| *r != row) {
-            if rows.first().is_some_and(|(first, _)| row.abs_diff(*first) > max_rows) {
-                return Err(too_many_rows(path, sheet, max_rows));
-            }
-            rows.push((row, Vec::with_capacity(width)));
-        }
-        let Some((_, cells)) = rows.last_mut() else { continue };
-        if cells.len() <= column {
-            cells.resize(column + 1, Cell::Empty);
-        }
-        cells[column] = cell_of(&data, percent_style.get(style).copied().unwrap_or(false));
-        width = width.max(column + 1);
-    }
-    drop(reader);
+    for_each_xlsx_row(xlsx, path, sheet, max_rows, |row, cells| {
+        width = width.max(cells.len());
+        rows.push((row, cells));
+        Ok(ControlFlow::Continue(()))
+    })?;
     // Rows as a range holds them: in order, blank rows between used ones present, every row
     // as wide as the widest. A sheet lists its rows in order, each once; one that does not
     // (hand-written XML) is put in order and its repeated rows merged.
@@ -311,6 +291,90 @@ fn xlsx_cells(
         cells.resize(width, Cell::Empty);
     }
     Ok(CellTable { path: path.to_owned(), sheet: Some(sheet.to_owned()), rows: table })
+}
+
+/// Call `each` with every row of an xlsx (xlsm) worksheet that holds a cell — its 1-based file
+/// row and its cells from column A, percent formats marked — in the order the sheet lists
+/// them, until it breaks; rows more than `max_rows` apart stop the read with an error.
+pub(crate) fn for_each_xlsx_row(
+    xlsx: &mut calamine::Xlsx<std::io::BufReader<std::fs::File>>,
+    path: &Path,
+    sheet: &str,
+    max_rows: usize,
+    mut each: impl FnMut(usize, Vec<Cell>) -> Result<ControlFlow<()>, IoError>,
+) -> Result<(), IoError> {
+    let unreadable = |e: calamine::XlsxError| IoError::Format {
+        path: path.to_owned(),
+        reason: format!("sheet '{sheet}' cannot be read: {e}"),
+    };
+    let mut reader = xlsx.worksheet_cells_reader(sheet).map_err(unreadable)?;
+    let percent_style: Vec<bool> = reader
+        .styles()
+        .iter()
+        .map(|s| s.number_format.as_ref().is_some_and(|f| is_percent_format(&f.format_code)))
+        .collect();
+    let mut first_row = None;
+    let mut current: Option<(usize, Vec<Cell>)> = None;
+    let mut width = 0;
+    while let Some((cell, style)) = reader.next_cell_with_style_id().map_err(unreadable)? {
+        let data = Data::from(cell.get_value().clone());
+        if matches!(data, Data::Empty) {
+            continue;
+        }
+        let (row, column) = cell.get_position();
+        let (row, column) = (row as usize + 1, column as usize);
+        if current.as_ref().is_none_or(|(r, _)| *r != row) {
+            if first_row.is_some_and(|first: usize| row.abs_diff(first) > max_rows) {
+                return Err(too_many_rows(path, sheet, max_rows));
+            }
+            first_row.get_or_insert(row);
+            if let Some((done, cells)) = current.replace((row, Vec::with_capacity(width))) {
+                width = width.max(cells.len());
+                if each(done, cells)?.is_break() {
+                    return Ok(());
+                }
+            }
+        }
+        let Some((_, cells)) = current.as_mut() else { continue };
+        if cells.len() <= column {
+            cells.resize(column + 1, Cell::Empty);
+        }
+        cells[column] = cell_of(&data, percent_style.get(style).copied().unwrap_or(false));
+    }
+    if let Some((row, cells)) = current {
+        let _ = each(row, cells)?;
+    }
+    Ok(())
+}
+
+/// The first `count` rows of a sheet that hold a cell, when the workbook is one evld streams
+/// (xlsx, xlsm): `None` for other formats, which are read whole.
+pub(crate) fn xlsx_head(path: &Path, sheet: &str, count: usize) -> Result<Option<CellTable>, IoError> {
+    let mut workbook = open_workbook(path)?;
+    let calamine::Sheets::Xlsx(xlsx) = &mut workbook else { return Ok(None) };
+    let mut rows = Vec::with_capacity(count);
+    for_each_xlsx_row(xlsx, path, sheet, usize::MAX, |row, cells| {
+        rows.push((row, cells));
+        Ok(if rows.len() >= count { ControlFlow::Break(()) } else { ControlFlow::Continue(()) })
+    })?;
+    Ok(Some(CellTable { path: path.to_owned(), sheet: Some(sheet.to_owned()), rows }))
+}
+
+/// Call `each` with every row of an xlsx (xlsm) worksheet ([`for_each_xlsx_row`]).
+pub(crate) fn stream_xlsx_rows(
+    path: &Path,
+    sheet: &str,
+    max_rows: usize,
+    each: impl FnMut(usize, Vec<Cell>) -> Result<ControlFlow<()>, IoError>,
+) -> Result<(), IoError> {
+    let mut workbook = open_workbook(path)?;
+    let calamine::Sheets::Xlsx(xlsx) = &mut workbook else {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: format!("sheet '{sheet}': only xlsx and xlsm sheets are streamed"),
+        });
+    };
+    for_each_xlsx_row(xlsx, path, sheet, max_rows, each)
 }
 
 /// Rows sorted by their number, a row listed twice merged, and the blank rows between used

@@ -216,13 +216,34 @@ pub(crate) fn read_cells(
     table: &CellTable,
     data_from: usize,
     specs: &[ColumnSpec],
-    (max, what): (usize, &str),
+    limit: (usize, &str),
 ) -> Result<LongColumns, IoError> {
     let origin = Origin { path: &table.path, sheet: table.sheet.as_deref() };
-    let mut out = LongColumns::new(specs.len());
-    let mut cells: Vec<Option<(f64, bool)>> = vec![None; specs.len()];
+    let mut reader = CellRows::new(origin, specs, limit);
     for (row, row_cells) in table.rows.iter().skip(data_from) {
-        for (k, spec) in specs.iter().enumerate() {
+        reader.read(*row, row_cells)?;
+    }
+    Ok(reader.out)
+}
+
+/// Records read from rows of cells one at a time (a table's, or a streamed sheet's).
+pub(crate) struct CellRows<'a> {
+    origin: Origin<'a>,
+    specs: &'a [ColumnSpec],
+    limit: (usize, &'a str),
+    cells: Vec<Option<(f64, bool)>>,
+    pub out: LongColumns,
+}
+
+impl<'a> CellRows<'a> {
+    pub fn new(origin: Origin<'a>, specs: &'a [ColumnSpec], limit: (usize, &'a str)) -> Self {
+        Self { origin, specs, limit, cells: vec![None; specs.len()], out: LongColumns::new(specs.len()) }
+    }
+
+    /// Read file row `row`'s cells.
+    pub fn read(&mut self, row: usize, row_cells: &[Cell]) -> Result<(), IoError> {
+        let origin = &self.origin;
+        for (k, spec) in self.specs.iter().enumerate() {
             let cell = row_cells.get(spec.index).unwrap_or(&Cell::Empty);
             let read = match cell {
                 Cell::Empty => Ok(None),
@@ -230,9 +251,10 @@ pub(crate) fn read_cells(
                 Cell::Text(t) => value_of(None, t, spec),
                 Cell::Other(what) => Err(format!("{}: the cell holds {what}, not a number", spec.name)),
             };
-            cells[k] = read.map_err(|reason| origin.bad(*row, &origin.label(spec.index), spec, reason))?;
+            self.cells[k] =
+                read.map_err(|reason| origin.bad(row, &origin.label(spec.index), spec, reason))?;
         }
-        push(&mut out, &cells, *row, &origin, specs, max, what)?;
+        let (max, what) = self.limit;
+        push(&mut self.out, &self.cells, row, origin, self.specs, max, what)
     }
-    Ok(out)
 }

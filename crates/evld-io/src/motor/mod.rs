@@ -8,7 +8,7 @@ mod wpd;
 
 pub use envelope::{read_envelope, read_envelope_with};
 
-use crate::cells::{sheet_cells, sheet_names};
+use crate::cells::sheet_names;
 use crate::error::{IoError, Location};
 use crate::map_columns::{Duplicates, MapReadOptions};
 use crate::table::is_workbook;
@@ -16,7 +16,7 @@ use crate::vocabulary::{Quantity, Unit};
 use assemble::assemble;
 use envelope::read_envelope_sheet;
 use evld_sim::{EfficiencyMap, MAX_MAP_POINTS, MotorEnvelope};
-use parts::{PartLayout, RawPart, Shape, part_from_cells, part_from_csv};
+use parts::{PartLayout, RawPart, Shape, part_from_csv, part_from_sheet};
 use std::path::{Path, PathBuf};
 
 /// Worksheet of the thesis layout with the motoring map.
@@ -156,17 +156,13 @@ pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<Moto
                 sheet: wanted.clone(),
                 available: names.clone(),
             })?;
-            let (part, shape) =
-                part_from_cells(&sheet_cells(path, &sheet, MAX_MAP_POINTS)?, options, &mut notes)?;
+            let (part, shape) = part_from_sheet(path, &sheet, options, &mut notes)?;
             parts.push(part);
             shape_layout(shape, &mut envelope, true)
         } else if let Some(map_sheet) = find(MAP_SHEET) {
-            parts.push(
-                part_from_cells(&sheet_cells(path, &map_sheet, MAX_MAP_POINTS)?, options, &mut notes)?.0,
-            );
+            parts.push(part_from_sheet(path, &map_sheet, options, &mut notes)?.0);
             if let Some(generating) = find(GENERATING_SHEET) {
-                let (mut part, _) =
-                    part_from_cells(&sheet_cells(path, &generating, MAX_MAP_POINTS)?, options, &mut notes)?;
+                let (mut part, _) = part_from_sheet(path, &generating, options, &mut notes)?;
                 if !part.torque.is_empty() && part.torque.iter().all(|&t| t > 0.0) {
                     part.torque.iter_mut().for_each(|t| *t = -*t);
                     notes.push(format!(
@@ -181,8 +177,7 @@ pub fn read_motor_map_with(path: &Path, options: &MapReadOptions) -> Result<Moto
             }
             MapLayout::ThesisWorkbook
         } else if let [only] = names.as_slice() {
-            let (part, shape) =
-                part_from_cells(&sheet_cells(path, only, MAX_MAP_POINTS)?, options, &mut notes)?;
+            let (part, shape) = part_from_sheet(path, only, options, &mut notes)?;
             parts.push(part);
             shape_layout(shape, &mut envelope, true)
         } else {

@@ -2,15 +2,18 @@
 //! where each value came from.
 
 use super::wpd::{looks_like_wpd, read_wpd};
-use crate::cells::{Cell, CellTable, is_units_row, text_cell, text_cells};
+use crate::cells::{
+    Cell, CellTable, is_units_row, sheet_cells, stream_xlsx_rows, text_cell, text_cells, xlsx_head,
+};
 use crate::csv_records::first_records;
 use crate::dialect::{decode, prelude};
 use crate::error::{IoError, Location};
 use crate::grid::{looks_like_grid, parse_corner, read_grid};
-use crate::long_table::{ColumnSpec, LongColumns, Origin, PercentCells, read_cells, read_text};
+use crate::long_table::{CellRows, ColumnSpec, LongColumns, Origin, PercentCells, read_cells, read_text};
 use crate::map_columns::{Chosen, LongChoice, MapFormat, MapReadOptions, choose_map_columns};
 use crate::vocabulary::{Quantity, Unit};
 use evld_sim::{MAX_MAP_POINTS, MotorEnvelope};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 /// How the cells of one part (sheet or file) were laid out, for locating each point's cells.
@@ -176,8 +179,8 @@ pub(crate) enum Shape {
 
 /// The first two rows of a table with something in them.
 fn first_two_rows(table: &CellTable) -> Option<(&[Cell], &[Cell])> {
-    let mut filled = table.rows.iter().filter(|(_, c)| c.iter().any(|c| !c.is_empty()));
-    Some((filled.next()?.1.as_slice(), filled.next()?.1.as_slice()))
+    let mut filled = table.filled_rows();
+    Some((table.rows[filled.next()?].1.as_slice(), table.rows[filled.next()?].1.as_slice()))
 }
 
 /// A map from a table of cells (a worksheet, or a text file in grid or digitized layout).
@@ -251,7 +254,18 @@ pub(crate) fn part_from_cells(
         };
         return Ok((part, Shape::Grid));
     }
-    let mut header: Vec<String> = header_cells.iter().map(Cell::label).collect();
+    let (header, data_from) = long_header(table, header_index);
+    let choice = choose_map_columns(&header, options)
+        .map_err(|r| header_error(&table.path, table.sheet.as_deref(), &header, r))?;
+    let columns =
+        read_cells(table, data_from, &long_specs(&header, &choice), (MAX_MAP_POINTS, "map points"))?;
+    Ok((long_part(&table.path, table.sheet.clone(), header, choice, columns), Shape::Long))
+}
+
+/// A long table's header (a units row under it appended as ` [unit]`) and the index of its
+/// first data row.
+fn long_header(table: &CellTable, header_index: usize) -> (Vec<String>, usize) {
+    let mut header: Vec<String> = table.rows[header_index].1.iter().map(Cell::label).collect();
     let mut data_from = header_index + 1;
     if let Some((_, next)) = table.rows.get(header_index + 1)
         && is_units_row(next)
@@ -265,11 +279,71 @@ pub(crate) fn part_from_cells(
         }
         data_from += 1;
     }
-    let choice = choose_map_columns(&header, options)
-        .map_err(|r| header_error(&table.path, table.sheet.as_deref(), &header, r))?;
-    let columns =
-        read_cells(table, data_from, &long_specs(&header, &choice), (MAX_MAP_POINTS, "map points"))?;
-    Ok((long_part(&table.path, table.sheet.clone(), header, choice, columns), Shape::Long))
+    (header, data_from)
+}
+
+/// How many of a sheet's first rows decide whether it is a long table to stream.
+const HEAD_ROWS: usize = 64;
+
+/// A map from a worksheet. A long table in an xlsx workbook is streamed: its layout and
+/// columns are read from the sheet's first rows, then its rows go one at a time into the
+/// chosen columns, so a million-row sheet is never held as cells. Any other sheet — a grid,
+/// digitized contours, a table whose header the first rows do not settle, rows listed out of
+/// order, an ods, xls or xlsb workbook — is read whole ([`part_from_cells`]), with the same
+/// results and errors.
+pub(crate) fn part_from_sheet(
+    path: &Path,
+    sheet: &str,
+    options: &MapReadOptions,
+    notes: &mut Vec<String>,
+) -> Result<(RawPart, Shape), IoError> {
+    if let Some(part) = streamed_long_part(path, sheet, options)? {
+        return Ok((part, Shape::Long));
+    }
+    part_from_cells(&sheet_cells(path, sheet, MAX_MAP_POINTS)?, options, notes)
+}
+
+/// The long table of an xlsx sheet, streamed; `None` when the sheet is not one to stream.
+fn streamed_long_part(
+    path: &Path,
+    sheet: &str,
+    options: &MapReadOptions,
+) -> Result<Option<RawPart>, IoError> {
+    let Some(head) = xlsx_head(path, sheet, HEAD_ROWS)? else { return Ok(None) };
+    if options.format == MapFormat::Wpd || first_two_rows(&head).is_some_and(|(n, a)| looks_like_wpd(n, a)) {
+        return Ok(None);
+    }
+    // The header must be settled by the head: a data row with a number under it there.
+    let Some(header_index) = head.header_index() else { return Ok(None) };
+    let (header, data_from) = long_header(&head, header_index);
+    let has_number = |cells: &[Cell]| cells.iter().any(|c| matches!(c, Cell::Number { .. }));
+    if looks_like_grid(&head.rows[header_index].1)
+        || !head.rows[data_from.min(head.rows.len())..].iter().any(|(_, c)| has_number(c))
+    {
+        return Ok(None);
+    }
+    let Ok(choice) = choose_map_columns(&header, options) else { return Ok(None) };
+    let specs = long_specs(&header, &choice);
+    let first_data_row = head.rows[data_from].0;
+    let origin = Origin { path, sheet: Some(sheet) };
+    let mut reader = CellRows::new(origin, &specs, (MAX_MAP_POINTS, "map points"));
+    let mut last_row = 0;
+    let mut in_order = true;
+    stream_xlsx_rows(path, sheet, MAX_MAP_POINTS, |row, cells| {
+        if row <= last_row {
+            in_order = false;
+            return Ok(ControlFlow::Break(()));
+        }
+        last_row = row;
+        if row >= first_data_row {
+            reader.read(row, &cells)?;
+        }
+        Ok(ControlFlow::Continue(()))
+    })?;
+    if !in_order {
+        return Ok(None);
+    }
+    Ok(Some(long_part(path, Some(sheet.to_owned()), header, choice, reader.out)))
 }
 
 /// A map from a CSV file.
@@ -311,4 +385,121 @@ pub(crate) fn part_from_csv(
         (MAX_MAP_POINTS, "map points"),
     )?;
     Ok((long_part(path, None, pre.header, choice, columns), Shape::Long))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A part with its header's trailing blank labels dropped (a sheet read whole pads every
+    /// row to the widest; a streamed header row ends at its last cell).
+    fn normalized(part: Result<(RawPart, Shape), IoError>) -> String {
+        match part {
+            Ok((mut part, shape)) => {
+                while part.labels.last().is_some_and(String::is_empty) {
+                    part.labels.pop();
+                }
+                format!("{part:?} {shape:?}")
+            }
+            Err(e) => e.to_string(),
+        }
+    }
+
+    fn whole(path: &Path, sheet: &str) -> String {
+        let table = sheet_cells(path, sheet, MAX_MAP_POINTS);
+        normalized(table.and_then(|t| part_from_cells(&t, &MapReadOptions::default(), &mut Vec::new())))
+    }
+
+    fn streamed(path: &Path, sheet: &str) -> String {
+        normalized(part_from_sheet(path, sheet, &MapReadOptions::default(), &mut Vec::new()))
+    }
+
+    /// A streamed long sheet gives the part, or the error, of the sheet read whole: with title
+    /// rows above the header, a units row, percent formats, blank rows and a wider row, a bad
+    /// cell; sheets it must not stream (a grid, a header the first rows do not settle) fall back.
+    #[test]
+    fn a_streamed_long_sheet_is_the_sheet_read_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("made.xlsx");
+        let mut wb = rust_xlsxwriter::Workbook::new();
+        let pct = rust_xlsxwriter::Format::new().set_num_format("0.0%");
+        let ws = wb.add_worksheet().set_name("long").unwrap();
+        ws.write_string(0, 0, "Motor map, bench 4").unwrap();
+        for (c, h) in ["speed", "torque", "efficiency"].iter().enumerate() {
+            ws.write_string(2, c as u16 + 1, *h).unwrap();
+        }
+        for (c, u) in ["rpm", "Nm", "%"].iter().enumerate() {
+            ws.write_string(3, c as u16 + 1, *u).unwrap();
+        }
+        for r in 0..200_u32 {
+            let row = 4 + r + r / 50; // a blank row every 50
+            ws.write_number(row, 1, 500.0 * f64::from(1 + r / 10)).unwrap();
+            ws.write_number(row, 2, 5.0 * f64::from(1 + r % 10)).unwrap();
+            ws.write_number_with_format(row, 3, 0.80 + 0.001 * f64::from(r % 97), &pct).unwrap();
+        }
+        ws.write_string(300, 5, "a note further right").unwrap();
+        let bad = wb.add_worksheet().set_name("bad").unwrap();
+        for (c, h) in ["speed_rpm", "torque_nm", "efficiency_pct"].iter().enumerate() {
+            bad.write_string(0, c as u16, *h).unwrap();
+        }
+        for r in 1..100_u32 {
+            bad.write_number(r, 0, f64::from(r) * 100.0).unwrap();
+            if r == 77 {
+                bad.write_string(r, 1, "ten").unwrap();
+            } else {
+                bad.write_number(r, 1, 10.0).unwrap();
+            }
+            bad.write_number(r, 2, 90.0).unwrap();
+        }
+        let late = wb.add_worksheet().set_name("late").unwrap();
+        for r in 0..HEAD_ROWS as u32 + 5 {
+            late.write_string(r, 0, format!("note {r}")).unwrap();
+        }
+        for (c, h) in ["speed_rpm", "torque_nm", "efficiency_pct"].iter().enumerate() {
+            late.write_string(HEAD_ROWS as u32 + 5, c as u16, *h).unwrap();
+        }
+        for r in 0..20_u32 {
+            late.write_number(HEAD_ROWS as u32 + 6 + r, 0, 1000.0 + 100.0 * f64::from(r)).unwrap();
+            late.write_number(HEAD_ROWS as u32 + 6 + r, 1, 10.0 + f64::from(r % 4)).unwrap();
+            late.write_number(HEAD_ROWS as u32 + 6 + r, 2, 90.0).unwrap();
+        }
+        let grid = wb.add_worksheet().set_name("grid").unwrap();
+        grid.write_string(0, 0, "efficiency [%] speed [rpm] \\ torque [Nm]").unwrap();
+        for c in 1..4_u16 {
+            grid.write_number(0, c, 10.0 * f64::from(c)).unwrap();
+        }
+        for r in 1..4_u32 {
+            grid.write_number(r, 0, 1000.0 * f64::from(r)).unwrap();
+            for c in 1..4_u16 {
+                grid.write_number(r, c, 85.0 + f64::from(c)).unwrap();
+            }
+        }
+        wb.save(&path).unwrap();
+        for sheet in ["long", "bad", "late", "grid"] {
+            assert_eq!(streamed(&path, sheet), whole(&path, sheet), "sheet {sheet}");
+        }
+        // The long sheets were streamed (not read whole by the fall-back), the others not.
+        let options = MapReadOptions::default();
+        assert!(streamed_long_part(&path, "long", &options).unwrap().is_some());
+        assert!(streamed_long_part(&path, "bad", &options).is_err());
+        assert!(
+            streamed(&path, "bad").contains("row 78, column B (torque_nm)"),
+            "{}",
+            streamed(&path, "bad")
+        );
+        assert!(streamed_long_part(&path, "late", &options).unwrap().is_none());
+        assert!(streamed_long_part(&path, "grid", &options).unwrap().is_none());
+        // The bundled workbooks.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        for file in ["data/motors/s3m3_standin.xlsx", "data/motors/public/advisor_mc_pm25_long.xlsx"] {
+            let path = root.join(file);
+            let mut streamed_sheets = 0;
+            for sheet in crate::cells::sheet_names(&path).unwrap() {
+                assert_eq!(streamed(&path, &sheet), whole(&path, &sheet), "{file} '{sheet}'");
+                streamed_sheets +=
+                    usize::from(streamed_long_part(&path, &sheet, &options).is_ok_and(|p| p.is_some()));
+            }
+            assert!(streamed_sheets > 0, "{file}");
+        }
+    }
 }

@@ -65,7 +65,7 @@ const ENVELOPE_NAMES: [&str; 9] = [
 ];
 
 /// The dataset a name stands for, or why it stands for none.
-fn dataset_of(name: &Cell, decimal_comma: bool) -> Result<Dataset, String> {
+fn dataset_of(name: &Cell) -> Result<Dataset, String> {
     let level = |value: f64, percent: bool| {
         let frac = if percent || value > 1.0 { value / 100.0 } else { value };
         if frac > 0.0 && frac < 1.0 {
@@ -120,8 +120,9 @@ fn dataset_of(name: &Cell, decimal_comma: bool) -> Result<Dataset, String> {
             .chars()
             .all(|c| c.is_ascii_alphanumeric())
             && after.chars().count() <= 4;
-    let parsed = crate::dialect::parse_number(number, decimal_comma)
-        .or_else(|| crate::dialect::parse_number(number, !decimal_comma));
+    // A level with a decimal point or a decimal comma (`90,5 %`): a name holds no list.
+    let parsed =
+        crate::dialect::parse_number(number, false).or_else(|| crate::dialect::parse_number(number, true));
     match parsed {
         Some(n) if !number.is_empty() && piece => level(n.value, percent),
         _ => Err(format!(
@@ -154,8 +155,7 @@ pub(crate) fn read_wpd(
     options: &MapReadOptions,
     notes: &mut Vec<String>,
 ) -> Result<Contours, IoError> {
-    let filled: Vec<usize> =
-        (0..table.rows.len()).filter(|&i| table.rows[i].1.iter().any(|c| !c.is_empty())).take(2).collect();
+    let filled: Vec<usize> = table.filled_rows().take(2).collect();
     let [names_at, axes_at] = filled[..] else {
         return Err(IoError::Format {
             path: table.path.clone(),
@@ -179,13 +179,11 @@ pub(crate) fn read_wpd(
             reason: "a WebPlotDigitizer export (a row of dataset names over a row of X,Y pairs) has no axis units: give them with --units speed=rpm,torque=Nm (X is the speed, Y the torque, in the digitized figure's units)".into(),
         });
     };
-    let decimal_comma = false;
     let mut datasets = Vec::new();
     for column in
         (0..axes.len()).filter(|&c| matches!(&axes[c], Cell::Text(t) if t.trim().eq_ignore_ascii_case("x")))
     {
-        let kind = dataset_of(&names[column], decimal_comma)
-            .map_err(|reason| table.bad(*names_row, column, "", reason))?;
+        let kind = dataset_of(&names[column]).map_err(|reason| table.bad(*names_row, column, "", reason))?;
         datasets.push((column, names[column].label(), kind));
     }
     let mut labels = vec![String::new(); axes.len()];
@@ -321,13 +319,8 @@ pub(crate) fn contour_length_weights(points: &[MapPoint], sources: &PointSources
             p.torque_nm / peak_torque.max(f64::MIN_POSITIVE),
         )
     };
-    let mut by_dataset: std::collections::BTreeMap<(u16, u16), Vec<usize>> =
-        std::collections::BTreeMap::new();
-    for (i, &(_, column, part)) in sources.entries.iter().enumerate().take(points.len()) {
-        by_dataset.entry((part, column)).or_default().push(i);
-    }
     let mut weights = vec![0.0; points.len()];
-    for members in by_dataset.values() {
+    for members in &datasets(sources, points.len()) {
         let xy: Vec<(f64, f64)> = members.iter().map(|&i| scaled(&points[i])).collect();
         for (a, &i) in members.iter().enumerate() {
             let p = xy[a];
@@ -375,13 +368,19 @@ impl MotorMapInput {
         if self.layout != super::MapLayout::DigitizedContours {
             return Vec::new();
         }
-        let mut by_dataset: std::collections::BTreeMap<(u16, u16), Vec<usize>> =
-            std::collections::BTreeMap::new();
-        for (i, &(_, column, part)) in self.sources.entries.iter().enumerate().take(self.map.points().len()) {
-            by_dataset.entry((part, column)).or_default().push(i);
-        }
-        by_dataset.into_values().collect()
+        datasets(&self.sources, self.map.points().len())
     }
+}
+
+/// The indices of the first `count` points grouped by the dataset (part and X column) each
+/// was read from, datasets in file order.
+fn datasets(sources: &PointSources, count: usize) -> Vec<Vec<usize>> {
+    let mut by_dataset: std::collections::BTreeMap<(u16, u16), Vec<usize>> =
+        std::collections::BTreeMap::new();
+    for (i, &(_, column, part)) in sources.entries.iter().enumerate().take(count) {
+        by_dataset.entry((part, column)).or_default().push(i);
+    }
+    by_dataset.into_values().collect()
 }
 
 /// The map's points weighted by their contours' lengths, when it was digitized.
@@ -398,7 +397,7 @@ mod tests {
             Some(n) => n.into(),
             None => Cell::Text(text.to_owned()),
         };
-        dataset_of(&cell, false)
+        dataset_of(&cell)
     }
 
     #[test]
