@@ -95,15 +95,12 @@ pub fn sem_loss_w(mechanical_power_w: f64, efficiency_frac: f64) -> f64 {
     }
 }
 
-/// Efficiency of a (power, loss) pair, the inverse of [`sem_loss_w`] [fraction].
+/// Efficiency of a (power, loss) pair, the inverse of [`sem_loss_w`] [fraction]: evld's one
+/// definition, [`evld_sim::motor_efficiency_frac`] (floored at 0 where a generating loss
+/// exceeds the braking power), NaN where no power flows.
 #[inline]
 pub fn efficiency_from_loss(mechanical_power_w: f64, loss_w: f64) -> f64 {
-    if mechanical_power_w > 0.0 {
-        mechanical_power_w / (mechanical_power_w + loss_w)
-    } else {
-        let p = -mechanical_power_w;
-        (p - loss_w) / p
-    }
+    evld_sim::motor_efficiency_frac(mechanical_power_w, loss_w).unwrap_or(f64::NAN)
 }
 
 impl LossMap {

@@ -21,8 +21,8 @@ pub struct FittedGrid {
 
 impl Calibration {
     /// Efficiency of the fitted loss at (T, ω) [fraction]: P/(P + loss) motoring,
-    /// (|P| − loss)/|P| generating (0 or below where the loss exceeds the braking power),
-    /// 0 where no mechanical power flows. Defined beyond the envelope too: a formula.
+    /// (|P| − loss)/|P| generating (0 where the loss exceeds the braking power), 0 where no
+    /// mechanical power flows. Defined beyond the envelope too: a formula.
     pub fn efficiency_frac(&self, torque_nm: f64, shaft_speed_radps: f64) -> f64 {
         let power_w = torque_nm * shaft_speed_radps;
         if power_w.abs() > 0.0 {

@@ -4,6 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::design::{BLOCK, Block, Column};
+use crate::sem::efficiency_from_loss;
 
 /// Running sums for one region's fit statistics.
 #[derive(Debug, Clone, Copy, Default)]
@@ -33,10 +34,7 @@ impl RegionAccumulator {
                 let m = mask[i];
                 let (p, f) = (block.mechanical_power_w[i], fitted[i]);
                 let r = block.loss_w[i] - f;
-                // efficiency_from_loss without the branch: P/(P + L) motoring, (P + L)/P generating.
-                let (numerator, denominator) = if p > 0.0 { (p, p + f) } else { (p + f, p) };
-                let efficiency = numerator / denominator;
-                let e = (efficiency - block.efficiency_frac[i]) * 100.0;
+                let e = (efficiency_from_loss(p, f) - block.efficiency_frac[i]) * 100.0;
                 // Selected, not multiplied: outside the mask e may be NaN (P = 0).
                 let (y, r, e) = if m > 0.0 { (block.loss_w[i] - self.shift, r, e) } else { (0.0, 0.0, 0.0) };
                 lanes[0][l] += m;
