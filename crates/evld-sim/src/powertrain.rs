@@ -131,10 +131,10 @@ impl<C: Choices> Powertrain<C> {
         self.envelope.torque_at_from(shaft_radps.max(0.0), self.choices().envelope_interpolation, segment)
     }
 
-    /// Newton's law over one step, before the v ≥ 0 clamp: v_k + (F − F_res)/m_tot·Δt [m/s].
+    /// Newton's law over one step, before the v ≥ 0 clamp ([`newton_speed_mps`]).
     #[inline(always)]
     pub(crate) fn free_speed_mps(&self, speed_mps: f64, force_n: f64, road_load_n: f64, dt_s: f64) -> f64 {
-        speed_mps + (force_n - road_load_n) * self.inverse_mass_per_kg * dt_s
+        newton_speed_mps(speed_mps, force_n, road_load_n, self.inverse_mass_per_kg, dt_s)
     }
 
     /// (available torque [N·m], braking limit [N]) for a traction limit.
@@ -356,6 +356,19 @@ impl TractionCursor {
             force_n: 0.0,
         }
     }
+}
+
+/// Newton's law over one explicit step, before the v ≥ 0 clamp: v_k + (F − F_res)/m_tot·Δt
+/// [m/s], with 1/m_tot given. The one speed update of the simulation and the coast-down.
+#[inline(always)]
+pub(crate) fn newton_speed_mps(
+    speed_mps: f64,
+    force_n: f64,
+    road_load_n: f64,
+    inverse_mass_per_kg: f64,
+    dt_s: f64,
+) -> f64 {
+    speed_mps + (force_n - road_load_n) * inverse_mass_per_kg * dt_s
 }
 
 #[cfg(test)]

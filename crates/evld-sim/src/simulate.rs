@@ -224,13 +224,16 @@ fn set_limit_lines_from_cycle(records: &mut [StepRecord]) {
 /// as [`simulate`]: returns the speed at every multiple of `dt_s` up to `duration_s` [m/s].
 pub fn coast_down(vehicle: &Vehicle, initial_speed_mps: f64, dt_s: f64, duration_s: f64) -> Vec<f64> {
     let road = vehicle.road_load();
-    let mass_kg = vehicle.equivalent_mass_kg();
+    let inverse_mass_per_kg = 1.0 / vehicle.equivalent_mass_kg();
     let steps = (duration_s / dt_s).round() as usize;
     let mut speed_mps = initial_speed_mps;
     let mut out = Vec::with_capacity(steps + 1);
     out.push(speed_mps);
     for _ in 0..steps {
-        speed_mps = (speed_mps - road.force_n(speed_mps) / mass_kg * dt_s).max(0.0);
+        let road_load_n = road.force_n(speed_mps);
+        speed_mps =
+            crate::powertrain::newton_speed_mps(speed_mps, 0.0, road_load_n, inverse_mass_per_kg, dt_s)
+                .max(0.0);
         out.push(speed_mps);
     }
     out
