@@ -103,38 +103,6 @@ pub(crate) fn for_each_record(
     }
 }
 
-/// The first record of `bytes` (comments and blank lines before it skipped), its fields
-/// trimmed, and the part after it; `None` for a text without records.
-pub(crate) fn first_record<'a>(
-    path: &Path,
-    bytes: &'a [u8],
-    delimiter: u8,
-) -> Result<Option<(Vec<String>, Part<'a>)>, IoError> {
-    let mut reader = reader(delimiter, bytes);
-    let mut record = csv::StringRecord::new();
-    let unreadable = |e: csv::Error| IoError::Format {
-        path: path.to_owned(),
-        reason: format!("not a readable CSV file: {e} (in its first record)"),
-    };
-    loop {
-        if !reader.read_record(&mut record).map_err(unreadable)? {
-            return Ok(None);
-        }
-        if !record.get(0).is_some_and(|f| f.trim_start().starts_with('#')) {
-            break;
-        }
-    }
-    let fields = record.iter().map(|f| f.trim().trim_start_matches('\u{feff}').trim().to_owned()).collect();
-    let mut start = usize::try_from(reader.position().byte()).unwrap_or(bytes.len()).min(bytes.len());
-    // After a CRLF line the reader stops between CR and LF: start after the LF.
-    if bytes.get(start) == Some(&b'\n') && start > 0 && bytes[start - 1] == b'\r' {
-        start += 1;
-    }
-    let line_end = line_end_of(bytes);
-    let first_line = 1 + count_byte(&bytes[..start], line_end);
-    Ok(Some((fields, Part { bytes: &bytes[start..], first_line, line_end })))
-}
-
 /// The first `count` records of `bytes` (comments and blank lines skipped), fields trimmed.
 pub(crate) fn first_records(
     path: &Path,

@@ -120,7 +120,7 @@ enum Raw<'a> {
     Other(String),
 }
 
-fn parse_cell(raw: Raw<'_>, quantity: &str) -> Result<Option<f64>, String> {
+fn parse_cell(raw: Raw<'_>, quantity: &str, decimal_comma: bool) -> Result<Option<f64>, String> {
     let value = match raw {
         Raw::Empty => return Ok(None),
         Raw::Number(x) => x,
@@ -129,7 +129,11 @@ fn parse_cell(raw: Raw<'_>, quantity: &str) -> Result<Option<f64>, String> {
             if t.is_empty() {
                 return Ok(None);
             }
-            t.parse::<f64>().map_err(|_| format!("{quantity} \"{t}\" is not a number"))?
+            match crate::dialect::parse_number(t, decimal_comma) {
+                Some(n) if !n.percent => n.value,
+                Some(_) => return Err(format!("{quantity} \"{t}\" is a percentage, not a {quantity}")),
+                None => return Err(format!("{quantity} \"{t}\" is not a number")),
+            }
         }
         Raw::Other(what) => return Err(format!("{quantity}: the cell holds {what}, not a number")),
     };
@@ -184,13 +188,12 @@ pub(crate) fn read_csv(
     what: &str,
 ) -> Result<Columns, IoError> {
     let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
-    let Some((header, data)) = crate::csv_records::first_record(path, &bytes, b',')? else {
-        return Err(IoError::Format {
-            path: path.to_owned(),
-            reason: "the file is empty: a header row is needed".to_owned(),
-        });
-    };
-    let header = Header::new(header);
+    // The dialect as for maps: encoding, delimiter, decimal comma, title lines, a units row.
+    let decoded = crate::dialect::decode(path, &bytes)?;
+    let text = decoded.text.as_ref();
+    let pre = crate::dialect::prelude(path, text)?;
+    let data = crate::csv_records::Part::from(text.as_bytes(), pre.data_start, pre.data_line);
+    let header = Header::new(pre.header);
     let indices = choose(&header).map_err(|reason| IoError::Header {
         path: path.to_owned(),
         sheet: None,
@@ -209,7 +212,7 @@ pub(crate) fn read_csv(
         use rayon::prelude::*;
         data.cut()
             .into_par_iter()
-            .map(|part| read_csv_rows(part, template.clone(), max_records, what))
+            .map(|part| read_csv_rows(part, pre.dialect, template.clone(), max_records, what))
             .collect()
     };
     let mut out: Option<Columns> = None;
@@ -234,6 +237,7 @@ pub(crate) fn read_csv(
 /// Parse the data records of `part` into `out`.
 fn read_csv_rows(
     part: crate::csv_records::Part<'_>,
+    dialect: crate::dialect::Dialect,
     mut out: Columns,
     max_records: usize,
     what: &str,
@@ -242,7 +246,7 @@ fn read_csv_rows(
         out.indices.iter().map(|&i| out.header.written.get(i).cloned().unwrap_or_default()).collect();
     let mut cells: Vec<Result<Option<f64>, String>> = Vec::with_capacity(out.indices.len());
     let path = out.path.clone();
-    crate::csv_records::for_each_record(&path, part, b',', |row, record| {
+    crate::csv_records::for_each_record(&path, part, dialect.delimiter, |row, record| {
         // Numbers are ASCII, so only a cell that is not a number needs its text checked.
         cells.clear();
         for (&i, name) in out.indices.iter().zip(&names) {
@@ -253,7 +257,7 @@ fn read_csv_rows(
                     Err(_) => Raw::Other("text that is not UTF-8".to_owned()),
                 },
             };
-            cells.push(parse_cell(cell, name));
+            cells.push(parse_cell(cell, name, dialect.decimal_comma));
         }
         push_record(&mut cells, row, &mut out, max_records, what)
     })?;
@@ -419,7 +423,7 @@ pub(crate) fn read_sheet(
                         Some(Data::Bool(b)) => Raw::Other(format!("the logical value {b}")),
                         Some(other) => Raw::Other(format!("a date or duration ({other})")),
                     };
-                    parse_cell(raw, quantity)
+                    parse_cell(raw, quantity, false)
                 })
                 .collect();
             push_record(&mut cells, file_row, &mut out, max_records, what)?;

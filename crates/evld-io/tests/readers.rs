@@ -211,3 +211,29 @@ fn a_power_column_stands_in_for_the_torque() {
         m.notes
     );
 }
+
+/// A cycle is read in the dialect a map is: Excel's `;` with decimal commas, a title line,
+/// Windows-1252 text, tabs, CRLF, comments; its rows named by file line; a percentage is no
+/// speed.
+#[test]
+fn a_cycle_is_read_in_any_dialect_as_a_map_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain.csv");
+    std::fs::write(&plain, "time_s,speed_kmh\n0,0\n1,3.6\n2,7.2\n").unwrap();
+    let want = evld_io::read_cycle(&plain).unwrap();
+    let italian = dir.path().join("italian.csv");
+    std::fs::write(&italian, b"Ciclo di prova: velocit\xe0\ntime [s];speed [km/h]\n0;0\n1;3,6\n2;7,2\n")
+        .unwrap();
+    let got = evld_io::read_cycle(&italian).unwrap();
+    assert_eq!(got.time_s(), want.time_s());
+    assert_eq!(got.speed_mps(), want.speed_mps());
+    let tabbed = dir.path().join("tabbed.csv");
+    std::fs::write(&tabbed, "# logger export\ntime [s]\tspeed [km/h]\r\n0\t0\r\n1\t3,6\r\n2\tfast\r\n")
+        .unwrap();
+    let message = evld_io::read_cycle(&tabbed).unwrap_err().to_string();
+    assert!(message.contains("row 5, column 2 (speed [km/h])"), "{message}");
+    let percent = dir.path().join("percent.csv");
+    std::fs::write(&percent, "time_s,speed_kmh\n0,0\n1,5%\n").unwrap();
+    let message = evld_io::read_cycle(&percent).unwrap_err().to_string();
+    assert!(message.contains("row 3") && message.contains("percentage"), "{message}");
+}
