@@ -120,10 +120,7 @@ pub(crate) fn is_units_row(cells: &[Cell]) -> bool {
     cells.iter().any(|c| !c.is_empty())
         && cells.iter().all(|c| match c {
             Cell::Empty => true,
-            Cell::Text(t) => {
-                let t = t.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
-                crate::vocabulary::Unit::parse(t).is_some()
-            }
+            Cell::Text(t) => crate::dialect::is_unit_label(t),
             _ => false,
         })
 }

@@ -174,11 +174,14 @@ fn is_skippable(line: &str) -> bool {
 }
 
 fn is_units_row(fields: &[String]) -> bool {
-    fields.iter().any(|f| !f.is_empty())
-        && fields.iter().all(|f| {
-            let f = f.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
-            f.is_empty() || Unit::parse(f).is_some()
-        })
+    fields.iter().any(|f| !f.is_empty()) && fields.iter().all(|f| f.trim().is_empty() || is_unit_label(f))
+}
+
+/// A units row's cell: a unit (`rpm`, `[Nm]`, `(%)`), not a number (`1` is a number, though
+/// it also names the unit of a fraction).
+pub(crate) fn is_unit_label(text: &str) -> bool {
+    let unit = text.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
+    parse_number(text, false).is_none() && Unit::parse(unit).is_some()
 }
 
 /// Find the dialect and the header of a text table.
@@ -214,6 +217,20 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
             reason: "no table found: no line and the lines after it split into the same number (2 or more) of fields at ',', ';' or tab".to_owned(),
         });
     };
+    // A quote opened and not closed makes every line after it one field: say where it is.
+    let unclosed = content
+        .iter()
+        .take(header_index + AGREEING_LINES + 1)
+        .find(|l| memchr::memchr_iter(b'"', l.text.as_bytes()).count() % 2 == 1);
+    if let Some(line) = unclosed {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: format!(
+                "line {} opens a quote (\") it does not close: a field that starts with \" ends with \" (write \"\" for a quote inside it)",
+                line.number
+            ),
+        });
+    }
     let header_line = content[header_index];
     let mut header: Vec<String> = fields_of_line(header_line.text, delimiter)
         .iter()

@@ -70,7 +70,7 @@ pub enum IoError {
         available: Vec<String>,
     },
     /// The header row lacks a required column, or names a unit evld does not know.
-    #[error("{}{}: {reason} (the header has: {})", path.display(), sheet.as_ref().map(|s| format!(", sheet '{s}'")).unwrap_or_default(), found.join(", "))]
+    #[error("{}{}: {reason} (the header has: {})", path.display(), sheet.as_ref().map(|s| format!(", sheet '{s}'")).unwrap_or_default(), listed(found))]
     Header {
         /// The file.
         path: PathBuf,
@@ -82,7 +82,7 @@ pub enum IoError {
         found: Vec<String>,
     },
     /// One cell holds something unusable.
-    #[error("{location}: {reason}")]
+    #[error("{location}: {}", shortened(reason))]
     BadCell {
         /// Where.
         location: Location,
@@ -128,6 +128,39 @@ pub(crate) fn too_many(path: &std::path::Path, max: usize, what: &str) -> IoErro
     IoError::Format {
         path: path.to_owned(),
         reason: format!("more than {max} {what}: evld refuses inputs above this limit"),
+    }
+}
+
+/// Why `text` in column `name` is not a number; a cell that runs over line ends is a quote
+/// left open, said so.
+pub(crate) fn not_a_number(name: &str, text: &str) -> String {
+    if text.contains(['\n', '\r']) {
+        let first_line = text.lines().next().unwrap_or_default();
+        format!(
+            "{name} \"{first_line}…\" runs over line ends: the quote (\") that opens this cell is not closed"
+        )
+    } else {
+        format!("{name} \"{text}\" is not a number")
+    }
+}
+
+/// A cell's message as said: whole, or its first 240 characters when a cell runs on (an
+/// unclosed quote swallows the rest of a file into one field).
+fn shortened(reason: &str) -> String {
+    const SHOWN: usize = 240;
+    match reason.char_indices().nth(SHOWN) {
+        None => reason.to_owned(),
+        Some((cut, _)) => format!("{}… ({} characters in all)", &reason[..cut], reason.chars().count()),
+    }
+}
+
+/// Header names for a message: all of them, or the first 24 and how many there are.
+fn listed(names: &[String]) -> String {
+    const SHOWN: usize = 24;
+    if names.len() <= SHOWN {
+        names.join(", ")
+    } else {
+        format!("{}, … ({} columns in all)", names[..SHOWN].join(", "), names.len())
     }
 }
 

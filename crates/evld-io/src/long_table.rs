@@ -94,7 +94,7 @@ fn value_of(
         return if text.trim().is_empty() {
             Ok(None)
         } else {
-            Err(format!("{} \"{}\" is not a number", spec.name, text.trim()))
+            Err(crate::error::not_a_number(&spec.name, text.trim()))
         };
     };
     if !value.is_finite() {

@@ -441,3 +441,38 @@ fn every_text_input_follows_one_csv_rule() {
         write(d.path(), "env.csv", b"speed_rpm,max_torque_nm\n# corner\n0,80\n  # a note\n1000,80\n2000,y\n");
     assert_has(&message(read_envelope(&envelope)), &["env.csv, row 6, column 2 (max_torque_nm)"]);
 }
+
+/// Hostile text: a quote left open near the header or deep in the data, a header of 200 000
+/// columns, a first data row of ones (not a units row, although `1` names a fraction's unit).
+#[test]
+fn open_quotes_huge_headers_and_rows_of_ones_are_said_plainly() {
+    use std::fmt::Write as _;
+    let d = tempfile::tempdir().unwrap();
+    let near = write(
+        d.path(),
+        "near.csv",
+        b"speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n2000,\"10,91\n3000,10,92\n",
+    );
+    assert_has(&message(read_motor_map(&near)), &["near.csv: line 3 opens a quote (\") it does not close"]);
+    let mut deep = String::from("speed_rpm,torque_nm,efficiency_pct\n");
+    for i in 0..100 {
+        let _ = writeln!(deep, "{},10,90", 1000 + i);
+    }
+    deep.push_str("2000,\"10,91\n");
+    for i in 0..1000 {
+        let _ = writeln!(deep, "{},10,90", 3000 + i);
+    }
+    let deep = write(d.path(), "deep.csv", deep.as_bytes());
+    let m = message(read_motor_map(&deep));
+    assert_has(
+        &m,
+        &["deep.csv, row 102, column 2 (torque_nm)", "\"10,91…\" runs over line ends", "is not closed"],
+    );
+    assert!(m.len() < 400, "{} characters: {m}", m.len());
+    let names: Vec<String> = (0..200_000).map(|i| format!("c{i}")).collect();
+    let ones = vec!["1"; 200_000].join(",");
+    let wide = write(d.path(), "wide.csv", format!("{}\n{ones}\n{ones}\n", names.join(",")).as_bytes());
+    let m = message(read_motor_map(&wide));
+    assert_has(&m, &["no speed column", "c0, c1, c2", "… (200000 columns in all)"]);
+    assert!(!m.contains("c0 [1]") && m.len() < 600, "{m}");
+}
