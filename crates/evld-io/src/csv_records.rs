@@ -129,14 +129,54 @@ pub(crate) fn first_records(
     Ok(out)
 }
 
-/// The fields of one line, each trimmed (for sniffing a table's first lines).
-pub(crate) fn fields_of_line(line: &str, delimiter: u8) -> Vec<String> {
-    let mut record = csv::StringRecord::new();
-    let mut reader = reader(delimiter, line.as_bytes());
-    // A line is one record; a quote left open swallows the rest of the line into its field.
-    match reader.read_record(&mut record) {
-        Ok(true) => record.iter().map(|f| f.trim().to_owned()).collect(),
-        _ => vec![line.trim().to_owned()],
+/// Splits single lines into trimmed fields (for sniffing a table's first lines), by the csv
+/// crate's own parser (`csv-core`), built once for all the lines it splits: building one
+/// per line cost a small map's whole read.
+pub(crate) struct LineSplitter {
+    reader: csv_core::Reader,
+    output: Vec<u8>,
+    ends: Vec<usize>,
+}
+
+impl LineSplitter {
+    pub fn new(delimiter: u8) -> Self {
+        Self {
+            reader: csv_core::ReaderBuilder::new().delimiter(delimiter).build(),
+            output: vec![0; 1024],
+            ends: vec![0; 64],
+        }
+    }
+
+    /// The fields of `line`; a quote left open takes the rest of the line into its field.
+    pub fn fields(&mut self, line: &str) -> Vec<String> {
+        use csv_core::ReadRecordResult as R;
+        self.reader.reset();
+        let (mut input, mut written, mut ended) = (line.as_bytes(), 0, 0);
+        loop {
+            let (result, read, out, end) =
+                self.reader.read_record(input, &mut self.output[written..], &mut self.ends[ended..]);
+            input = &input[read..];
+            written += out;
+            ended += end;
+            match result {
+                R::InputEmpty => {} // the next call, with no input, ends the record
+                R::OutputFull => self.output.resize(self.output.len() * 2, 0),
+                R::OutputEndsFull => self.ends.resize(self.ends.len() * 2, 0),
+                R::Record | R::End => break,
+            }
+        }
+        if ended == 0 {
+            return vec![String::new()]; // an empty line: one empty field
+        }
+        let mut start = 0;
+        self.ends[..ended]
+            .iter()
+            .map(|&end| {
+                let field = String::from_utf8_lossy(&self.output[start..end]).trim().to_owned();
+                start = end;
+                field
+            })
+            .collect()
     }
 }
 
@@ -233,8 +273,16 @@ mod tests {
 
     #[test]
     fn one_line_splits_into_trimmed_fields() {
-        assert_eq!(fields_of_line(" a ,\"b, c\" ,", b','), ["a", "b, c", ""]);
-        assert_eq!(fields_of_line("x\ty", b'\t'), ["x", "y"]);
-        assert_eq!(fields_of_line("\"say \"\"hi\"\"\";1", b';'), ["say \"hi\"", "1"]);
+        assert_eq!(LineSplitter::new(b',').fields(" a ,\"b, c\" ,"), ["a", "b, c", ""]);
+        assert_eq!(LineSplitter::new(b'\t').fields("x\ty"), ["x", "y"]);
+        assert_eq!(LineSplitter::new(b';').fields("\"say \"\"hi\"\"\";1"), ["say \"hi\"", "1"]);
+        assert_eq!(LineSplitter::new(b',').fields(""), [""]);
+        assert_eq!(LineSplitter::new(b',').fields("a,\"open"), ["a", "open"]);
+        let mut splitter = LineSplitter::new(b',');
+        let long = "x".repeat(5000);
+        let many = vec!["1"; 300].join(",");
+        assert_eq!(splitter.fields(&format!("{long},2")), [long.as_str(), "2"]);
+        assert_eq!(splitter.fields(&many).len(), 300);
+        assert_eq!(splitter.fields("a,b"), ["a", "b"]);
     }
 }

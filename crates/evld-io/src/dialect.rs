@@ -7,7 +7,7 @@
 //! the header and a row of units under it. All of that is detected here from the first lines,
 //! and said in a note when it is not plain UTF-8 comma-separated text.
 
-use crate::csv_records::fields_of_line;
+use crate::csv_records::LineSplitter;
 use crate::error::IoError;
 use crate::vocabulary::Unit;
 use std::borrow::Cow;
@@ -197,7 +197,8 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
     // For each delimiter, the first line whose field count (≥ 2) the next lines share.
     let mut best: Option<(usize, usize, u8)> = None; // (field count, header index in content, delimiter)
     for delimiter in [b'\t', b';', b','] {
-        let counts: Vec<usize> = content.iter().map(|l| fields_of_line(l.text, delimiter).len()).collect();
+        let mut splitter = LineSplitter::new(delimiter);
+        let counts: Vec<usize> = content.iter().map(|l| splitter.fields(l.text).len()).collect();
         let found = (0..counts.len()).find(|&i| {
             counts[i] >= 2 && counts[i + 1..].iter().take(AGREEING_LINES).all(|&c| c == counts[i])
         });
@@ -232,7 +233,9 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
         });
     }
     let header_line = content[header_index];
-    let mut header: Vec<String> = fields_of_line(header_line.text, delimiter)
+    let mut splitter = LineSplitter::new(delimiter);
+    let mut header: Vec<String> = splitter
+        .fields(header_line.text)
         .iter()
         .map(|f| f.trim_start_matches('\u{feff}').to_owned())
         .collect();
@@ -248,7 +251,7 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
     // A units row directly under the header.
     let mut data_index = header_index + 1;
     if let Some(next) = content.get(header_index + 1) {
-        let fields = fields_of_line(next.text, delimiter);
+        let fields = splitter.fields(next.text);
         if is_units_row(&fields) {
             for (name, unit) in header.iter_mut().zip(&fields) {
                 let unit = unit.trim().trim_start_matches(['[', '(']).trim_end_matches([']', ')']);
@@ -267,7 +270,7 @@ pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
     // Decimal comma: only where the delimiter is not a comma, and some number has one.
     let decimal_comma = delimiter != b','
         && content[data_index.min(content.len())..].iter().take(SAMPLE_LINES).any(|l| {
-            fields_of_line(l.text, delimiter).iter().any(|f| {
+            splitter.fields(l.text).iter().any(|f| {
                 let f = f.trim().trim_end_matches('%');
                 f.contains(',') && !f.contains('.') && parse_number(f, true).is_some()
             })
