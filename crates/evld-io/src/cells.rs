@@ -4,7 +4,7 @@
 use crate::csv_records::{Part, for_each_record};
 use crate::dialect::{Dialect, WrittenNumber, parse_number};
 use crate::error::{IoError, Location, column_letters};
-use crate::table::open_workbook;
+use crate::table::{open_workbook, unreadable_sheet};
 use calamine::{Data, Reader};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -231,10 +231,7 @@ fn range_cells(
     sheet: &str,
     max_rows: usize,
 ) -> Result<CellTable, IoError> {
-    let range = workbook.worksheet_range(sheet).map_err(|e| IoError::Format {
-        path: path.to_owned(),
-        reason: format!("sheet '{sheet}' cannot be read: {e}"),
-    })?;
+    let range = workbook.worksheet_range(sheet).map_err(|e| unreadable_sheet(path, sheet, &e))?;
     let Some((start_row, start_col)) = range.start() else {
         return Err(empty_sheet(path, sheet));
     };
@@ -300,10 +297,7 @@ pub(crate) fn for_each_xlsx_row(
     max_rows: usize,
     mut each: impl FnMut(usize, Vec<Cell>) -> Result<ControlFlow<()>, IoError>,
 ) -> Result<(), IoError> {
-    let unreadable = |e: calamine::XlsxError| IoError::Format {
-        path: path.to_owned(),
-        reason: format!("sheet '{sheet}' cannot be read: {e}"),
-    };
+    let unreadable = |e: calamine::XlsxError| unreadable_sheet(path, sheet, &e);
     let mut reader = xlsx.worksheet_cells_reader(sheet).map_err(unreadable)?;
     let percent_style: Vec<bool> = reader
         .styles()

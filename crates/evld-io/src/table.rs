@@ -318,6 +318,22 @@ fn check_inflated_size(path: &Path) -> Result<(), IoError> {
     Ok(())
 }
 
+/// A worksheet calamine could not read. A part that inflates past the size the workbook's
+/// zip directory declares for it (a forged size hiding a zip bomb from
+/// [`check_inflated_size`]) is stopped by the zip reader at that size; the message says so
+/// in words instead of as the zip crate's I/O error.
+pub(crate) fn unreadable_sheet(path: &Path, sheet: &str, error: &dyn std::fmt::Display) -> IoError {
+    let text = error.to_string();
+    let reason = if text.contains("larger than its declared uncompressed size") {
+        format!(
+            "sheet '{sheet}' cannot be read: it inflates beyond the size the workbook's zip directory declares for it (a forged or damaged workbook; reading stopped at the declared size)"
+        )
+    } else {
+        format!("sheet '{sheet}' cannot be read: {text}")
+    };
+    IoError::Format { path: path.to_owned(), reason }
+}
+
 /// Open a workbook, with errors that say what the file is not.
 pub(crate) fn open_workbook(
     path: &Path,
@@ -347,10 +363,7 @@ pub(crate) fn read_sheet(
     };
     let mut first_problem: Option<IoError> = None;
     for name in &candidates {
-        let range = workbook.worksheet_range(name).map_err(|e| IoError::Format {
-            path: path.to_owned(),
-            reason: format!("sheet '{name}' cannot be read: {e}"),
-        })?;
+        let range = workbook.worksheet_range(name).map_err(|e| unreadable_sheet(path, name, &e))?;
         let Some((start_row, start_col)) = range.start() else {
             first_problem.get_or_insert(IoError::Format {
                 path: path.to_owned(),

@@ -286,6 +286,45 @@ fn zip_bomb_and_encrypted_container_are_refused() {
     assert_has(&message(read_motor_map(&p)), &["locked.xlsx", "not a readable spreadsheet"]);
 }
 
+/// A workbook whose zip directory understates its sheet's size (so that the declared sizes
+/// pass the bomb check) is stopped by the zip reader at the declared size, and said so.
+#[test]
+fn a_workbook_that_understates_its_sheets_size_is_refused_in_words() {
+    let d = tempfile::tempdir().unwrap();
+    let good = map_workbook(d.path(), "good.xlsx", |_| {});
+    let forged = d.path().join("forged.xlsx");
+    write_zip(&forged, &zip_entries(&good));
+    let mut bytes = std::fs::read(&forged).unwrap();
+    // The uncompressed size of every worksheet entry, in its local header (signature
+    // PK\3\4, size at +22, name length at +26, name at +30) and its central directory
+    // record (PK\1\2, size at +24, name length at +28, name at +46), set to 100 bytes.
+    let mut patched = 0;
+    for (signature, size_at, name_length_at, name_at) in
+        [(b"PK\x03\x04", 22, 26, 30), (b"PK\x01\x02", 24, 28, 46)]
+    {
+        let starts: Vec<usize> =
+            bytes.windows(4).enumerate().filter(|(_, w)| w == signature).map(|(i, _)| i).collect();
+        for start in starts {
+            let length = usize::from(u16::from_le_bytes([
+                bytes[start + name_length_at],
+                bytes[start + name_length_at + 1],
+            ]));
+            let name = &bytes[start + name_at..start + name_at + length];
+            if name.starts_with(b"xl/worksheets/") {
+                bytes[start + size_at..start + size_at + 4].copy_from_slice(&100_u32.to_le_bytes());
+                patched += 1;
+            }
+        }
+    }
+    assert_eq!(patched, 2, "one worksheet, in its local header and in the central directory");
+    std::fs::write(&forged, &bytes).unwrap();
+    let msg = message(read_motor_map(&forged));
+    assert_has(
+        &msg,
+        &["forged.xlsx", "inflates beyond the size", "zip directory declares", "forged or damaged"],
+    );
+}
+
 fn zip_entries(path: &Path) -> Vec<(String, Vec<u8>)> {
     let mut z = zip::ZipArchive::new(std::fs::File::open(path).unwrap()).unwrap();
     (0..z.len())
