@@ -18,7 +18,7 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let cli = args::parse();
     if let Some(mb) = cli.max_input_mb {
-        evld::io::set_max_inflated_bytes(mb.saturating_mul(1_000_000));
+        evld::io::set_max_input_bytes(mb.saturating_mul(1_000_000));
     }
     let result = match cli.command {
         args::Command::Simulate(a) => simulate::run(&a),

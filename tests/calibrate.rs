@@ -174,6 +174,18 @@ fn bad_maps_exit_2_and_write_nothing() {
         &o,
         &["s3m3_standin.xlsx", "the workbook inflates to", "--max-input-mb raises the limit"],
     );
+    // So is a text file beyond it (text is read whole).
+    let csv = data("data/motors/s3m3_standin_map.csv").display().to_string();
+    let o = evld(d, &["calibrate", &csv, "--max-input-mb", "0", "--no-report", "--out", &out_s]);
+    assert_fails_with(
+        &o,
+        &[
+            "s3m3_standin_map.csv",
+            "the file is",
+            "beyond the 0 MB limit on an input",
+            "--max-input-mb raises",
+        ],
+    );
     // --envelope-sheet names a sheet of the --envelope workbook, which it needs.
     let o = evld(d, &["calibrate", &map, "--envelope-sheet", "mechanical behaviour", "--out", &out_s]);
     assert_fails_with(&o, &["--envelope-sheet", "--envelope"]);

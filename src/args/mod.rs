@@ -22,8 +22,8 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
-    /// Largest size a workbook's parts may inflate to, in MB (10^6 bytes), before it is read
-    /// (a guard against zip bombs) [default: 1000].
+    /// Largest input, in MB (10^6 bytes): a text file's size, or what a workbook's parts
+    /// inflate to, checked before it is read (a guard against zip bombs) [default: 1000].
     #[arg(long, global = true)]
     pub max_input_mb: Option<u64>,
 }

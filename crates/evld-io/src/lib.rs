@@ -46,7 +46,7 @@ pub use motor::{
     read_motor_map, read_motor_map_with,
 };
 pub use output::{OutputSet, TRACE_COLUMNS, TraceFormat, push_fixed, trace_columns, trace_csv};
-pub use table::{normalize_header, set_max_inflated_bytes};
+pub use table::{normalize_header, set_max_input_bytes};
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 
 /// SHA-256 of a file, hex.

@@ -187,7 +187,7 @@ pub(crate) fn read_csv(
     max_records: usize,
     what: &str,
 ) -> Result<Columns, IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let bytes = read_input_bytes(path)?;
     // The dialect as for maps: encoding, delimiter, decimal comma, title lines, a units row.
     let decoded = crate::dialect::decode(path, &bytes)?;
     let text = decoded.text.as_ref();
@@ -264,20 +264,40 @@ fn read_csv_rows(
     Ok(out)
 }
 
-/// The largest a zip-based workbook's parts may inflate to [bytes], summed: 1000 MB by
-/// default, far above any motor map (the 1 000 000-point map is 60 MB of text).
-static MAX_INFLATED_BYTES: AtomicU64 = AtomicU64::new(1_000_000_000);
+/// The largest an input may be [bytes]: a text file's size, or a zip-based workbook's parts
+/// inflated and summed. 1000 MB by default, far above any motor map (the 1 000 000-point map
+/// is 60 MB of text).
+static MAX_INPUT_BYTES: AtomicU64 = AtomicU64::new(1_000_000_000);
 
-/// Set the limit on a workbook's inflated size ([`MAX_INFLATED_BYTES`]; `--max-input-mb`).
-pub fn set_max_inflated_bytes(bytes: u64) {
-    MAX_INFLATED_BYTES.store(bytes, Ordering::Relaxed);
+/// Set the limit on an input's size ([`MAX_INPUT_BYTES`]; `--max-input-mb`).
+pub fn set_max_input_bytes(bytes: u64) {
+    MAX_INPUT_BYTES.store(bytes, Ordering::Relaxed);
+}
+
+/// A text input's bytes, refused before it is read when the file is larger than
+/// [`MAX_INPUT_BYTES`] (text is read whole: a 5 GB log would take 5 GB of memory).
+pub(crate) fn read_input_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    let open_error = |source| IoError::Open { path: path.to_owned(), source };
+    let size = std::fs::metadata(path).map_err(open_error)?.len();
+    let limit = MAX_INPUT_BYTES.load(Ordering::Relaxed);
+    if size > limit {
+        return Err(IoError::Format {
+            path: path.to_owned(),
+            reason: format!(
+                "the file is {:.1} MB, beyond the {:.0} MB limit on an input (a motor map of a million points is about 60 MB); --max-input-mb raises the limit",
+                size as f64 / 1e6,
+                limit as f64 / 1e6
+            ),
+        });
+    }
+    std::fs::read(path).map_err(open_error)
 }
 
 /// Refuse a zip-based workbook (xlsx, xlsm, xlsb, ods) whose parts inflate beyond the limit,
 /// from the sizes its central directory declares, before anything is decompressed. A file
 /// that is not a zip archive (xls) passes to its reader.
 fn check_inflated_size(path: &Path) -> Result<(), IoError> {
-    let limit = MAX_INFLATED_BYTES.load(Ordering::Relaxed);
+    let limit = MAX_INPUT_BYTES.load(Ordering::Relaxed);
     let file = std::fs::File::open(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
     let Ok(mut archive) = zip::ZipArchive::new(std::io::BufReader::new(file)) else { return Ok(()) };
     let (mut total, mut largest) = (0_u64, (0_u64, String::new()));

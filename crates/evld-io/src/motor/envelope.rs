@@ -174,7 +174,7 @@ pub fn read_envelope_with(path: &Path, options: &MapReadOptions) -> Result<Motor
             ),
         });
     }
-    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let bytes = crate::table::read_input_bytes(path)?;
     let decoded = decode(path, &bytes)?;
     let text = decoded.text.as_ref();
     let pre = prelude(path, text)?;

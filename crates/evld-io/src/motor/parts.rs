@@ -352,7 +352,7 @@ pub(crate) fn part_from_csv(
     options: &MapReadOptions,
     notes: &mut Vec<String>,
 ) -> Result<(RawPart, Shape), IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let bytes = crate::table::read_input_bytes(path)?;
     let decoded = decode(path, &bytes)?;
     notes.extend(decoded.note);
     let text = decoded.text.as_ref();
