@@ -131,6 +131,16 @@ pub(crate) fn too_many(path: &std::path::Path, max: usize, what: &str) -> IoErro
     }
 }
 
+/// A number as a message shows it: as Rust writes it (`12000`, `0.35`), or in scientific
+/// notation beyond 10^15 or below 10^-4 (`1e308`, not 309 digits).
+pub(crate) fn number_text(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Why `text` in column `name` is not a number; a cell that runs over line ends is a quote
 /// left open, said so.
 pub(crate) fn not_a_number(name: &str, text: &str) -> String {
@@ -167,6 +177,17 @@ fn listed(names: &[String]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(number_text(12000.0), "12000");
+        assert_eq!(number_text(0.35), "0.35");
+        assert_eq!(number_text(-2.5), "-2.5");
+        assert_eq!(number_text(0.0), "0");
+        assert_eq!(number_text(1e308), "1e308");
+        assert_eq!(number_text(-1.7e308), "-1.7e308");
+        assert_eq!(number_text(2.5e-7), "2.5e-7");
+    }
 
     #[test]
     fn column_letters_follow_spreadsheet_convention() {

@@ -124,7 +124,7 @@ pub(crate) fn read_grid(
         match cell {
             Cell::Empty => across.push(None),
             Cell::Number { value, percent: false } if value.is_finite() => {
-                labels[c] = format!("{quantity} {value} {unit}");
+                labels[c] = format!("{quantity} {} {unit}", crate::error::number_text(*value));
                 across.push(Some(*value));
             }
             other => {

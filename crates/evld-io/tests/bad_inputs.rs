@@ -325,6 +325,49 @@ fn a_workbook_that_understates_its_sheets_size_is_refused_in_words() {
     );
 }
 
+/// A number that is finite as written but overflows in SI (1e308 rpm is 1e308·π/30 rad/s) is
+/// refused at its cell, in scientific notation, for maps of every layout and envelopes.
+#[test]
+fn numbers_that_overflow_in_si_are_refused_at_their_cell() {
+    let d = tempfile::tempdir().unwrap();
+    let rows = "3000,10,90\n4000,10,91\n5000,20,92\n";
+    let cases: [(&str, String, &[&str]); 4] = [
+        (
+            "speed.csv",
+            format!("speed_rpm,torque_nm,efficiency_pct\n1e308,10,90\n{rows}"),
+            &["speed.csv, row 2, column 1 (speed_rpm)", "speed 1e308 rpm is out of range", "overflows"],
+        ),
+        (
+            "torque.csv",
+            format!("speed_rpm,torque_lbfft,efficiency_pct\n2000,1.7e308,90\n{rows}"),
+            &["torque.csv, row 2, column 2 (torque_lbfft)", "torque 1.7e308 lbf·ft is out of range"],
+        ),
+        (
+            "power.csv",
+            format!("speed_rpm,power_kw,efficiency_pct\n2000,1.7e306,90\n{rows}"),
+            &[
+                "power.csv, row 2, column 2 (power_kw)",
+                "power 1.7e306 kW at speed 2000 rpm",
+                "T = P/ω overflows",
+            ],
+        ),
+        (
+            "grid.csv",
+            "efficiency [%] | torque [Nm] \\ speed [rpm],1000,1e308\n10,90,91\n20,91,92\n".to_owned(),
+            &["grid.csv, row 1, column 3 (speed 1e308 rpm)", "speed 1e308 rpm is out of range"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let p = write(d.path(), name, text.as_bytes());
+        assert_has(&message(read_motor_map(&p)), needles);
+    }
+    let p = write(d.path(), "envelope.csv", b"speed [rpm],max torque [Nm]\n0,100\n3000,100\n1e308,50\n");
+    assert_has(
+        &message(read_envelope(&p)),
+        &["envelope.csv, row 4, column 1 (speed [rpm])", "speed 1e308 rpm is out of range", "overflows"],
+    );
+}
+
 fn zip_entries(path: &Path) -> Vec<(String, Vec<u8>)> {
     let mut z = zip::ZipArchive::new(std::fs::File::open(path).unwrap()).unwrap();
     (0..z.len())

@@ -3,7 +3,7 @@
 
 use super::parts::{RawPart, Which};
 use super::{LeftOut, NO_LOAD_TORQUE_FRACTION, PointSources};
-use crate::error::{IoError, Location};
+use crate::error::{IoError, Location, number_text};
 use crate::map_columns::{Duplicates, MapReadOptions, efficiency_unit_from_values, no_unit_message};
 use crate::vocabulary::{Quantity, Unit};
 use evld_sim::MapPoint;
@@ -100,12 +100,32 @@ pub(crate) fn assemble(
         for i in 0..part.value.len() {
             let (n, t, v) = (part.speed[i], part.torque[i], part.value[i]);
             if n < 0.0 {
-                return Err(part.bad(i, Which::Speed, format!("speed {n} is negative: give motor speed as a magnitude, and generating points as negative torque")));
+                return Err(part.bad(i, Which::Speed, format!("speed {} is negative: give motor speed as a magnitude, and generating points as negative torque", number_text(n))));
             }
             max_speed = max_speed.max(n);
             max_value = max_value.max(v);
             let shaft_speed_radps = speed_unit.value_to_si(n);
             let torque_nm = part.torque_nm(i);
+            if !shaft_speed_radps.is_finite() {
+                return Err(part.bad(i, Which::Speed, format!("speed {} {speed_unit} is out of range: it overflows when converted to rad/s (no motor turns that fast)", number_text(n))));
+            }
+            if !torque_nm.is_finite() {
+                let reason = if part.torque_from_power {
+                    format!(
+                        "power {} {} at speed {} {speed_unit} gives a torque out of range (T = P/ω overflows)",
+                        number_text(t),
+                        part.units[1],
+                        number_text(n)
+                    )
+                } else {
+                    format!(
+                        "torque {} {} is out of range: it overflows when converted to N·m",
+                        number_text(t),
+                        part.units[1]
+                    )
+                };
+                return Err(part.bad(i, Which::Torque, reason));
+            }
             let exact_zero = is_zero(n) || is_zero(t);
             let no_load =
                 exact_zero || (both_quadrants && torque_nm.abs() < NO_LOAD_TORQUE_FRACTION * peak_torque_nm);

@@ -4,7 +4,7 @@ use super::ENVELOPE_SHEET;
 use super::parts::header_error;
 use crate::cells::{Cell, CellTable, sheet_cells, sheet_names};
 use crate::dialect::{decode, prelude};
-use crate::error::{IoError, Location};
+use crate::error::{IoError, Location, number_text};
 use crate::long_table::{ColumnSpec, LongColumns, Origin, PercentCells, read_cells, read_text};
 use crate::map_columns::{MapReadOptions, choose_column};
 use crate::table::is_workbook;
@@ -86,7 +86,7 @@ pub(crate) fn envelope_from(
                     0,
                     format!(
                         "speed {} {}",
-                        columns.values[0].get(index).copied().unwrap_or(f64::NAN),
+                        number_text(columns.values[0].get(index).copied().unwrap_or(f64::NAN)),
                         speed.unit
                     ),
                 )
@@ -95,11 +95,16 @@ pub(crate) fn envelope_from(
                     1,
                     format!(
                         "max torque {} {}",
-                        columns.values[1].get(index).copied().unwrap_or(f64::NAN),
+                        number_text(columns.values[1].get(index).copied().unwrap_or(f64::NAN)),
                         torque.unit
                     ),
                 )
             };
+            let unit = if column == 0 { speed.unit } else { torque.unit };
+            let written_value = columns.values[column].get(index).copied().unwrap_or(f64::NAN);
+            let overflows = written_value.is_finite() && !unit.value_to_si(written_value).is_finite();
+            let rule =
+                if overflows { "is out of range: it overflows when converted to SI units" } else { rule };
             let spec = &specs[column];
             let letter = if sheet.is_some() {
                 crate::error::column_letters(spec.index)
@@ -113,7 +118,7 @@ pub(crate) fn envelope_from(
                     row: columns.rows.get(index).map_or(0, |&r| r as usize),
                     column: format!("{letter} ({})", spec.name),
                 },
-                reason: format!("{written}: {rule}"),
+                reason: if overflows { format!("{written} {rule}") } else { format!("{written}: {rule}") },
             }
         }
         other => IoError::Model { path: path.to_owned(), source: other },

@@ -253,7 +253,7 @@ pub fn motor_map_from_arrays(
         percent_cells: 0,
         cells: (0..n).map(|i| (u32::try_from(i + 1).unwrap_or(u32::MAX), 2)).collect(),
         labels: vec!["speed_rpm".to_owned(), "torque_nm".to_owned(), value_name.to_owned()],
-        layout: PartLayout::Long { speed_column: 0 },
+        layout: PartLayout::Long { speed_column: 0, torque_column: 1 },
         blank_cells: 0,
     };
     let options = MapReadOptions { duplicates, ..MapReadOptions::default() };

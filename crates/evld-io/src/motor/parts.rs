@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 pub(crate) enum PartLayout {
     Long {
         speed_column: usize,
+        torque_column: usize,
     },
     /// Column pairs (a digitized export): each point's speed in its cell's column, its torque
     /// right of it.
@@ -62,6 +63,7 @@ pub(crate) struct RawPart {
 #[derive(Clone, Copy)]
 pub(crate) enum Which {
     Speed,
+    Torque,
     Value,
 }
 
@@ -69,9 +71,14 @@ impl RawPart {
     pub(crate) fn location(&self, i: usize, which: Which) -> Location {
         let (row, value_column) = self.cells.get(i).map_or((0, 0), |&(r, c)| (r as usize, usize::from(c)));
         let (row, column) = match (&self.layout, which) {
-            // A digitized point's speed is its X cell, where its location is kept.
+            // A digitized point's speed is its X cell, where its location is kept; its torque
+            // the Y cell right of it.
             (_, Which::Value) | (PartLayout::Pairs, Which::Speed) => (row, value_column),
+            (PartLayout::Pairs, Which::Torque) => (row, value_column + 1),
             (PartLayout::Long { speed_column, .. }, Which::Speed) => (row, *speed_column),
+            (PartLayout::Long { torque_column, .. }, Which::Torque) => (row, *torque_column),
+            // A grid's speeds run down its axis column or along its header row, its torques
+            // the other way.
             (PartLayout::Grid { header_row, axis_column, speed_down }, which) => {
                 if matches!(which, Which::Speed) == *speed_down {
                     (row, *axis_column)
@@ -152,7 +159,7 @@ pub(crate) fn long_part(
         percent_cells: percent_cells.get(2).copied().unwrap_or(0),
         cells: rows.into_iter().map(|r| (r, value_column)).collect(),
         labels: header,
-        layout: PartLayout::Long { speed_column: choice.speed.index },
+        layout: PartLayout::Long { speed_column: choice.speed.index, torque_column: choice.torque.index },
         blank_cells: 0,
     }
 }
