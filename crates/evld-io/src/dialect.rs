@@ -115,12 +115,17 @@ pub(crate) struct WrittenNumber {
     pub percent: bool,
 }
 
-/// Read a cell as a number in the dialect, or `None` when it is not one. A cell with both a
-/// `.` and the decimal comma is not a number (a thousands separator evld does not guess at).
+/// Read a cell as a number in the dialect, or `None` when it is not one. Digits grouped in
+/// thousands are not numbers (a separator evld does not guess at): a cell with both a `.`
+/// and the decimal comma, and, in a decimal-comma file, `1.000` (German Excel's one
+/// thousand, which a plain parse would take for 1).
 pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<WrittenNumber> {
     // The usual cell, a plain number without spaces: one parse, nothing else looked at.
     if let Ok(value) = fast_float2::parse::<f64, _>(cell.as_bytes()) {
-        return Some(WrittenNumber { value, percent: false });
+        if !(decimal_comma && is_grouped(cell.trim())) {
+            return Some(WrittenNumber { value, percent: false });
+        }
+        return None;
     }
     let cell = cell.trim();
     let (body, percent) = match cell.strip_suffix('%') {
@@ -148,6 +153,48 @@ pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<WrittenNum
         fast_float2::parse::<f64, _>(bytes).ok()?
     };
     Some(WrittenNumber { value, percent })
+}
+
+/// Digits grouped in thousands by `.`, `,`, a space or a no-break space (`1.000`, `12,345.5`,
+/// `1 000`): a sign, one to three digits not starting with 0, then groups of a separator and
+/// exactly three digits, then anything (a decimal part).
+pub(crate) fn is_grouped(text: &str) -> bool {
+    let text = text.strip_prefix(['-', '+']).unwrap_or(text);
+    let lead = text.bytes().take_while(u8::is_ascii_digit).count();
+    if !(1..=3).contains(&lead) || text.starts_with('0') {
+        return false;
+    }
+    let mut rest = &text[lead..];
+    let mut groups = 0;
+    while let Some(separator) =
+        rest.chars().next().filter(|c| matches!(c, '.' | ',' | ' ' | '\u{a0}' | '\u{202f}'))
+    {
+        let after = &rest[separator.len_utf8()..];
+        let digits = after.bytes().take_while(u8::is_ascii_digit).count();
+        if digits != 3 {
+            break;
+        }
+        rest = &after[3..];
+        groups += 1;
+    }
+    groups > 0 && !rest.starts_with(|c: char| c.is_ascii_digit())
+}
+
+/// Why `text` in column `name` is not a number; a cell that runs over line ends is a quote
+/// left open, said so.
+pub(crate) fn not_a_number(name: &str, text: &str) -> String {
+    if text.contains(['\n', '\r']) {
+        let first_line = text.lines().next().unwrap_or_default();
+        format!(
+            "{name} \"{first_line}…\" runs over line ends: the quote (\") that opens this cell is not closed"
+        )
+    } else if is_grouped(text) {
+        format!(
+            "{name} \"{text}\" is not a number: its digits look grouped in thousands; write numbers without separators (1000, not 1.000, 1,000 or 1 000)"
+        )
+    } else {
+        format!("{name} \"{text}\" is not a number")
+    }
 }
 
 /// Where a text table's parts are.
@@ -337,6 +384,23 @@ mod tests {
         assert_eq!(parse_number("abc", false), None);
         assert_eq!(parse_number("", false), None);
         assert_eq!(parse_number("-1e3", false).map(|n| n.value), Some(-1000.0));
+        // Thousands grouped with a dot in a decimal-comma file are refused, not read as 1.
+        assert_eq!(parse_number("1.000", true), None);
+        assert_eq!(parse_number("12.500", true), None);
+        assert_eq!(parse_number("1.000", false).map(|n| n.value), Some(1.0));
+        assert_eq!(parse_number("0.950", true).map(|n| n.value), Some(0.95));
+        assert_eq!(parse_number("1.5", true).map(|n| n.value), Some(1.5));
+    }
+
+    #[test]
+    fn digits_grouped_in_thousands_are_recognised() {
+        for grouped in ["1.000", "12,345", "1 000", "-1.000.000", "1\u{a0}000,5", "123,456.7", "9\u{202f}999"]
+        {
+            assert!(is_grouped(grouped), "{grouped}");
+        }
+        for plain in ["1000", "1.5", "0.950", "1.0000", "1234.567", "10,5", "", "-", ".000", "1.00"] {
+            assert!(!is_grouped(plain), "{plain}");
+        }
     }
 
     #[test]

@@ -141,19 +141,6 @@ pub(crate) fn number_text(x: f64) -> String {
     }
 }
 
-/// Why `text` in column `name` is not a number; a cell that runs over line ends is a quote
-/// left open, said so.
-pub(crate) fn not_a_number(name: &str, text: &str) -> String {
-    if text.contains(['\n', '\r']) {
-        let first_line = text.lines().next().unwrap_or_default();
-        format!(
-            "{name} \"{first_line}…\" runs over line ends: the quote (\") that opens this cell is not closed"
-        )
-    } else {
-        format!("{name} \"{text}\" is not a number")
-    }
-}
-
 /// A cell's message as said: whole, or its first 240 characters when a cell runs on (an
 /// unclosed quote swallows the rest of a file into one field).
 fn shortened(reason: &str) -> String {

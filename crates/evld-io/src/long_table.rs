@@ -94,7 +94,7 @@ fn value_of(
         return if text.trim().is_empty() {
             Ok(None)
         } else {
-            Err(crate::error::not_a_number(&spec.name, text.trim()))
+            Err(crate::dialect::not_a_number(&spec.name, text.trim()))
         };
     };
     if !value.is_finite() {
@@ -192,10 +192,11 @@ fn read_part(
     for_each_record(origin.path, part, dialect.delimiter, |line, record| {
         for (k, spec) in specs.iter().enumerate() {
             let field = record.get(spec.index).unwrap_or_default();
-            // The usual cell, a plain number: parsed from its bytes, nothing else looked at.
+            // The usual cell, a plain number: parsed from its bytes, nothing else looked at
+            // (but for a `.` in a decimal-comma file: `1.000` there is one thousand, refused).
             let number = match fast_float2::parse::<f64, _>(field) {
-                Ok(value) => Some((value, false)),
-                Err(_) => std::str::from_utf8(field)
+                Ok(value) if !(dialect.decimal_comma && field.contains(&b'.')) => Some((value, false)),
+                _ => std::str::from_utf8(field)
                     .ok()
                     .and_then(|f| parse_number(f, dialect.decimal_comma))
                     .map(|n| {

@@ -132,7 +132,7 @@ fn parse_cell(raw: Raw<'_>, quantity: &str, decimal_comma: bool) -> Result<Optio
             match crate::dialect::parse_number(t, decimal_comma) {
                 Some(n) if !n.percent => n.value,
                 Some(_) => return Err(format!("{quantity} \"{t}\" is a percentage, not a {quantity}")),
-                None => return Err(crate::error::not_a_number(quantity, t)),
+                None => return Err(crate::dialect::not_a_number(quantity, t)),
             }
         }
         Raw::Other(what) => return Err(format!("{quantity}: the cell holds {what}, not a number")),

@@ -368,6 +368,47 @@ fn numbers_that_overflow_in_si_are_refused_at_their_cell() {
     );
 }
 
+/// Digits grouped in thousands are refused with the fix, in every dialect; in a decimal-comma
+/// file `1.000` is German Excel's one thousand, which a plain parse would take for 1.
+#[test]
+fn numbers_grouped_in_thousands_are_refused_with_the_fix() {
+    let d = tempfile::tempdir().unwrap();
+    let rows = |sep: &str, decimal: &str| -> String {
+        let mut text = String::new();
+        for (n, t) in [("3", "20"), ("4", "20"), ("5", "30")] {
+            text += &[n, "000", sep, t, sep, "92", decimal, "5\n"].concat();
+        }
+        text
+    };
+    let cases = [
+        (
+            "german.csv",
+            format!("speed [rpm];torque [Nm];efficiency [%]\n1.000;10,5;90,1\n{}", rows(";", ",")),
+        ),
+        (
+            "english.csv",
+            format!("speed [rpm],torque [Nm],efficiency [%]\n\"1,000\",10,90\n{}", rows(",", ".")),
+        ),
+        (
+            "french.csv",
+            format!("speed [rpm]\ttorque [Nm]\tefficiency [%]\n1 000\t10\t90\n{}", rows("\t", ",")),
+        ),
+    ];
+    for (name, text) in cases {
+        let p = write(d.path(), name, text.as_bytes());
+        let msg = message(read_motor_map(&p));
+        assert_has(
+            &msg,
+            &[
+                name,
+                "row 2, column 1 (speed [rpm])",
+                "grouped in thousands",
+                "write numbers without separators",
+            ],
+        );
+    }
+}
+
 fn zip_entries(path: &Path) -> Vec<(String, Vec<u8>)> {
     let mut z = zip::ZipArchive::new(std::fs::File::open(path).unwrap()).unwrap();
     (0..z.len())
