@@ -457,6 +457,7 @@ fn every_public_real_map_calibrates_with_its_defaults() {
     let variants: [&[&str]; 4] = [&[], &["--regions", "2"], &["--model", "auto"], &["--weights", "cycle"]];
     let runs =
         runs.flat_map(|(map, envelope)| variants.iter().map(move |v| (map.clone(), envelope.clone(), *v)));
+    let mut poor_fits = 0;
     for (k, (map, envelope, variant)) in runs.enumerate() {
         let out = dir.path().join(format!("{k}"));
         let (map_s, out_s) = (map.display().to_string(), out.display().to_string());
@@ -480,8 +481,20 @@ fn every_public_real_map_calibrates_with_its_defaults() {
         if r2 < 0.9 {
             let caveats = fit["caveats"].as_array().unwrap();
             assert!(caveats.iter().any(|c| c["kind"] == "poor_fit"), "{map_s}: R² = {r2} without a caveat");
+            // The console's warning says what to try next (the advice fits the run).
+            let err = common::stderr(&o);
+            let line = err.lines().find(|l| l.contains("a poor fit")).unwrap_or_default();
+            let advice = if variant == ["--model", "auto"] { "`--regions 2`" } else { "try `--model auto`" };
+            let advice = if variant == ["--regions", "2"] {
+                "try `--model auto` (every family, cross-validated)"
+            } else {
+                advice
+            };
+            assert!(line.starts_with("warning: ") && line.contains(advice), "{map_s} {variant:?}: {line:?}");
+            poor_fits += 1;
         }
     }
+    assert!(poor_fits > 0, "no public map gave a poor fit: the advice was not checked");
 }
 
 /// evld reads back its own datasheets: the fitted model on a grid gives the same model.

@@ -83,11 +83,20 @@ pub fn calibrate_with(
         Error::Context { context: format!("calibrating {at}"), source: Box::new(e.into()) }
     })?;
     searches.fit_caveats = evld_fit::caveats(&fit, &run.loss_map, run.settings.shape_domain.as_ref());
+    // A poor fit's warning says what to try next, as the report's verdict does.
+    let chosen_by_auto = run.model == ModelChoice::Auto;
+    let fit_warning = |c: &evld_fit::Caveat| match c.kind {
+        evld_fit::CaveatKind::PoorFit | evld_fit::CaveatKind::StructuredResiduals => {
+            format!("{}; {}", c.text, c.action(&fit, chosen_by_auto))
+        }
+        _ => c.text.clone(),
+    };
     let mut warnings: Vec<Warning> = searches
         .caveats
         .iter()
-        .chain(searches.fit_caveats.iter().map(|c| &c.text))
-        .map(|c| Warning::new(WarningKind::Caveat, c.clone()))
+        .cloned()
+        .chain(searches.fit_caveats.iter().map(fit_warning))
+        .map(|text| Warning::new(WarningKind::Caveat, text))
         .collect();
     let sha256 = match hashing {
         Some(h) => {
