@@ -122,10 +122,8 @@ pub(crate) struct WrittenNumber {
 pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<WrittenNumber> {
     // The usual cell, a plain number without spaces: one parse, nothing else looked at.
     if let Ok(value) = fast_float2::parse::<f64, _>(cell.as_bytes()) {
-        if !(decimal_comma && is_grouped(cell.trim())) {
-            return Some(WrittenNumber { value, percent: false });
-        }
-        return None;
+        let grouped = decimal_comma && is_grouped(cell.trim());
+        return (!grouped).then_some(WrittenNumber { value, percent: false });
     }
     let cell = cell.trim();
     let (body, percent) = match cell.strip_suffix('%') {
@@ -149,6 +147,8 @@ pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<WrittenNum
             }
         }
         fast_float2::parse::<f64, _>(&*copy).ok()?
+    } else if decimal_comma && is_grouped(body) {
+        return None;
     } else {
         fast_float2::parse::<f64, _>(bytes).ok()?
     };
@@ -390,6 +390,7 @@ mod tests {
         assert_eq!(parse_number("1.000", false).map(|n| n.value), Some(1.0));
         assert_eq!(parse_number("0.950", true).map(|n| n.value), Some(0.95));
         assert_eq!(parse_number("1.5", true).map(|n| n.value), Some(1.5));
+        assert_eq!(parse_number("1.000 %", true), None);
     }
 
     #[test]
