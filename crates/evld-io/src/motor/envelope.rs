@@ -81,30 +81,16 @@ pub(crate) fn envelope_from(
     let torques: Vec<f64> = columns.values[1].iter().map(|&t| torque.unit.value_to_si(t)).collect();
     MotorEnvelope::new(speeds, torques).map_err(|e| match e {
         SimError::BadSample { index, quantity, rule, .. } => {
-            let (column, written) = if quantity == "speed" {
-                (
-                    0,
-                    format!(
-                        "speed {} {}",
-                        number_text(columns.values[0].get(index).copied().unwrap_or(f64::NAN)),
-                        speed.unit
-                    ),
-                )
-            } else {
-                (
-                    1,
-                    format!(
-                        "max torque {} {}",
-                        number_text(columns.values[1].get(index).copied().unwrap_or(f64::NAN)),
-                        torque.unit
-                    ),
-                )
-            };
-            let unit = if column == 0 { speed.unit } else { torque.unit };
+            let (column, name, unit) =
+                if quantity == "speed" { (0, "speed", speed.unit) } else { (1, "max torque", torque.unit) };
             let written_value = columns.values[column].get(index).copied().unwrap_or(f64::NAN);
+            let written = format!("{name} {} {unit}", number_text(written_value));
             let overflows = written_value.is_finite() && !unit.value_to_si(written_value).is_finite();
-            let rule =
-                if overflows { "is out of range: it overflows when converted to SI units" } else { rule };
+            let reason = if overflows {
+                format!("{written} is out of range: it overflows when converted to SI units")
+            } else {
+                format!("{written}: {rule}")
+            };
             let spec = &specs[column];
             let letter = if sheet.is_some() {
                 crate::error::column_letters(spec.index)
@@ -118,7 +104,7 @@ pub(crate) fn envelope_from(
                     row: columns.rows.get(index).map_or(0, |&r| r as usize),
                     column: format!("{letter} ({})", spec.name),
                 },
-                reason: if overflows { format!("{written} {rule}") } else { format!("{written}: {rule}") },
+                reason,
             }
         }
         other => IoError::Model { path: path.to_owned(), source: other },
