@@ -70,6 +70,7 @@ pub(crate) fn standin(args: &StandinArgs) -> Result<()> {
 pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {
     let targets = crate::settings::scale(args);
     let scaled = evld::scale::scale(&args.fit, &targets)?;
+    crate::print_warnings(&scaled.notes);
     let (s_t, s_w) = (scaled.torque_factor, scaled.speed_factor);
     let source = evld::io::read_fit_file(&args.fit)?.model;
     let (before, after) = (source.motor_envelope()?, scaled.model.motor_envelope()?);

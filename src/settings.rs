@@ -123,6 +123,7 @@ pub fn simulate(args: &SimulateArgs) -> evld::Result<SimulateSettings> {
             MissingQuadrantArg::Mirror => MissingQuadrant::Mirror,
             MissingQuadrantArg::Error => MissingQuadrant::Error,
         },
+        mix_motor: args.mix_motor,
         thesis: args.thesis,
         feed_forward: match args.feed_forward {
             FeedForwardArg::RoadLoad => evld::sim::FeedForward::RoadLoad,

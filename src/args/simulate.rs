@@ -68,6 +68,10 @@ pub struct SimulateArgs {
     /// loss at −T is the motoring loss at T, ADVISOR's convention), or refuse.
     #[arg(long, value_enum, default_value = "mirror")]
     pub on_missing_quadrant: MissingQuadrantArg,
+    /// Run a fit.json with a --motor or --envelope it was not fitted to (or, for a scaled
+    /// motor, not scaled to), with a warning: by default that pair is refused.
+    #[arg(long)]
+    pub mix_motor: bool,
     /// Reproduce the printed thesis program exactly (see the README's table of differences).
     #[arg(long)]
     pub thesis: bool,

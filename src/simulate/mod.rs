@@ -35,7 +35,10 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         inputs.cycle.duration_s()
     );
     crate::say!("{}", inputs.gains_line());
-    crate::say!("motor: {}; envelope: {}", inputs.motor_path.display(), inputs.envelope_source);
+    crate::say!("{}", inputs.motor_line());
+    if let Some(fit) = &inputs.fit {
+        crate::say!("fit: {}", fit.line());
+    }
     crate::say!("losses: {} (source: {})", inputs.motor.losses.describe(), inputs.losses_source);
     if let Some(w) = inputs.winding {
         crate::say!(
@@ -47,7 +50,7 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         );
     }
     if run.coverage.outside_s > 0.0 {
-        crate::say!("{}", coverage_line(&run.coverage));
+        crate::say!("{}", coverage_line(&run.coverage, inputs.losses_source));
     }
     print_table(&run.summary, inputs.settings.driver, inputs.thesis_setup, inputs.motor.losses.is_split());
     crate::print_warnings(&run.warnings);
@@ -67,7 +70,6 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
 
 /// Many motors and cars: each run into its own folder, the summary across them.
 fn run_batch(args: &SimulateArgs, settings: &evld::simulate::SimulateSettings) -> Result<()> {
-    let (motors, _) = evld::calibrate::expand_maps(&args.motor)?;
     let fits: Vec<std::path::PathBuf> = if args.losses.len() > 1
         || args.losses.first().is_some_and(|l| l.to_ascii_lowercase().ends_with(".json"))
     {
@@ -75,12 +77,18 @@ fn run_batch(args: &SimulateArgs, settings: &evld::simulate::SimulateSettings) -
     } else {
         Vec::new()
     };
+    // Without --motor, each fit.json runs the motor it records; else every motor given.
+    let motors = if args.motor.is_empty() && !fits.is_empty() {
+        Vec::new()
+    } else {
+        evld::calibrate::expand_maps(&args.motor)?.0
+    };
     let base = if fits.is_empty() {
         settings.clone()
     } else {
         evld::simulate::SimulateSettings { losses: evld::simulate::Losses::Default, ..settings.clone() }
     };
-    let total = motors.len() * args.vehicle.len().max(1);
+    let total = motors.len().max(usize::from(motors.is_empty()) * fits.len()) * args.vehicle.len().max(1);
     let progress = indicatif::ProgressBar::new(total as u64).with_message("simulating");
     let runs = evld::simulate::simulate_batch(&base, &motors, &args.vehicle, &fits, &|| progress.inc(1))?;
     progress.finish_and_clear();

@@ -31,7 +31,7 @@ pub const MAX_EXTRAPOLATED_SHARE: f64 = 0.25;
 pub const MAX_CYCLE_DEVIATION: f64 = 0.05;
 
 /// What a caveat is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CaveatKind {
     /// R² or the efficiency RMSE says the model does not follow the map.
@@ -54,6 +54,63 @@ pub enum CaveatKind {
     MirroredQuadrant,
     /// The shape constraints could not certify the model.
     ShapeNotCertified,
+}
+
+/// How far a fit's caveats let a reader trust it: one rule, said by calibrate's verdict,
+/// recorded in fit.json (`standing`) and quoted wherever the fit is used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Standing {
+    /// No caveat that limits its use.
+    Good,
+    /// Usable, with caveats (a bound active, structured residuals, extrapolation, a mirrored
+    /// quadrant, a peak efficiency off, few distinct points).
+    Usable,
+    /// A poor fit, a shape not certified, or a cycle check off.
+    Poor,
+}
+
+impl Standing {
+    /// The standing of a fit with caveats of `kinds`.
+    pub fn of(kinds: impl IntoIterator<Item = CaveatKind>) -> Self {
+        use CaveatKind as K;
+        kinds.into_iter().fold(Self::Good, |standing, kind| {
+            let this = match kind {
+                K::PoorFit | K::ShapeNotCertified | K::CycleCheck => Self::Poor,
+                K::BoundActive
+                | K::FewDistinct
+                | K::StructuredResiduals
+                | K::PeakEfficiency
+                | K::Extrapolated
+                | K::MirroredQuadrant => Self::Usable,
+                K::CoefficientUncertain => Self::Good,
+            };
+            standing.max(this)
+        })
+    }
+
+    /// fit.json's word: `good`, `usable`, `poor`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Good => "good",
+            Self::Usable => "usable",
+            Self::Poor => "poor",
+        }
+    }
+
+    /// The standing by fit.json's word.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Good, Self::Usable, Self::Poor].into_iter().find(|s| s.name() == name)
+    }
+
+    /// The verdict's headline words.
+    pub fn headline(self) -> &'static str {
+        match self {
+            Self::Good => "Good fit",
+            Self::Usable => "Usable, with the caveats below",
+            Self::Poor => "Poor fit: check the caveats before using it",
+        }
+    }
 }
 
 /// One caveat: its kind, the number behind it and a sentence saying it.

@@ -6,7 +6,7 @@ use crate::calibrate::Calibration;
 use crate::interpolate::LossInterpolator;
 use crate::sem::LossMap;
 use evld_sim::{
-    DriveCycle, LossModel, Motor, MotorEnvelope, SimError, SimSettings, Summary, Vehicle,
+    DriveCycle, LossCoverage, LossModel, Motor, MotorEnvelope, SimError, SimSettings, Summary, Vehicle,
     battery_energy_with, simulate,
 };
 
@@ -44,6 +44,9 @@ pub struct CycleRun {
     /// Battery energy with the map's own losses, interpolated; `None` when the map has too
     /// few points to interpolate [J].
     pub map_energy_j: Option<f64>,
+    /// The time with torque and the fitted model's loss energy outside the points fitted
+    /// (their [`crate::PointCoverage`]); `None` when the map has too few points to tell.
+    pub outside_points: Option<LossCoverage>,
 }
 
 impl CycleRun {
@@ -79,6 +82,7 @@ pub fn cycle_energy_check(
         limited_steps: summary.limited_steps,
         model_energy_j,
         map_energy_j: None,
+        outside_points: None,
     };
     // A run whose battery gains energy over the cycle, or that does not follow the cycle (a
     // driver oscillating with this motor at the cycle's step), is never printed as a result.
@@ -87,7 +91,13 @@ pub fn cycle_energy_check(
     if model_energy_j.is_nan() || model_energy_j <= 0.0 || !follows {
         return CycleEnergyCheck::DoesNotFollow(run);
     }
-    run.map_energy_j =
-        LossInterpolator::new(loss_map).map(|interp| battery_energy_with(&trace, |t, w| interp.loss_w(t, w)));
+    if let Some(interp) = LossInterpolator::new(loss_map) {
+        run.map_energy_j = Some(battery_energy_with(&trace, |t, w| interp.loss_w(t, w)));
+        let coverage = interp.coverage();
+        run.outside_points = Some(trace.loss_coverage_with(
+            |t, w| coverage.covers(t, w),
+            |r| fit.loss_w(r.torque_nm, r.shaft_speed_radps),
+        ));
+    }
     CycleEnergyCheck::Done(run)
 }

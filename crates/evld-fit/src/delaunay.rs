@@ -42,7 +42,13 @@ impl Triangulation {
         Some(Self { points, values, triangles })
     }
 
+    /// The vertices.
+    pub(crate) fn points(&self) -> &[(f64, f64)] {
+        &self.points
+    }
+
     /// Whether `p` lies in one of the triangles (inside the points' hull).
+    #[cfg(test)]
     pub fn contains(&self, p: (f64, f64)) -> bool {
         self.triangles.iter().any(|t| {
             let (a, b, c) = (self.points[t[0]], self.points[t[1]], self.points[t[2]]);

@@ -4,6 +4,7 @@
 
 use crate::basis::LossBasis;
 use crate::calibrate::Calibration;
+use crate::coverage::PointCoverage;
 use crate::interpolate::LossInterpolator;
 use crate::sem::Quadrants;
 use evld_sim::exact::{is_nonzero, is_zero, same_bits};
@@ -19,6 +20,7 @@ pub struct FittedLosses {
     base_speed_radps: Option<f64>,
     label: String,
     measured: Quadrants,
+    coverage: Option<PointCoverage>,
 }
 
 /// Why a fitted model cannot be assembled.
@@ -81,7 +83,14 @@ impl FittedLosses {
                 ));
             }
         }
-        Ok(Self { basis, regions, base_speed_radps, label: label.into(), measured: Quadrants::Both })
+        Ok(Self {
+            basis,
+            regions,
+            base_speed_radps,
+            label: label.into(),
+            measured: Quadrants::Both,
+            coverage: None,
+        })
     }
 
     /// The same model fitted on the points of `measured` only: the other quadrant is its
@@ -96,6 +105,20 @@ impl FittedLosses {
     /// The quadrants the model's points covered.
     pub fn measured(&self) -> Quadrants {
         self.measured
+    }
+
+    /// The same model with the region its points covered: outside it,
+    /// [`LossFunction::covers`] says the model extrapolates (without one, a model covers
+    /// everywhere, as a formula given by hand does).
+    #[must_use]
+    pub fn with_coverage(mut self, coverage: Option<PointCoverage>) -> Self {
+        self.coverage = coverage;
+        self
+    }
+
+    /// The region the model's points covered, when known.
+    pub fn coverage(&self) -> Option<&PointCoverage> {
+        self.coverage.as_ref()
     }
 
     /// The torque at which the model is evaluated for `torque_nm`: itself in a measured
@@ -116,6 +139,7 @@ impl FittedLosses {
             base_speed_radps: calibration.base_speed_radps().filter(|_| calibration.regions.len() == 2),
             label: label.into(),
             measured: calibration.quadrants,
+            coverage: None,
         }
     }
 
@@ -147,8 +171,13 @@ impl FittedLosses {
 
 impl LossFunction for FittedLosses {
     /// Each term's share in the thesis's buckets by its exponents: T⁰ω⁰ base, Tᵃ copper, ωᵇ
-    /// iron (ω³ windage), mixed terms other.
+    /// iron (ω³ windage), mixed terms other; a free-signed family's total in other.
     fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown {
+        if !self.splits_terms() {
+            // A free-signed family's terms are not losses apart: the total only, as a map's.
+            let total_w = self.loss_w(torque_nm, shaft_speed_radps);
+            return LossBreakdown { other_w: total_w, total_w, ..LossBreakdown::default() };
+        }
         let mut b = LossBreakdown::default();
         let torque_nm = self.measured_torque_nm(torque_nm);
         for (term, c) in self.basis.terms.iter().zip(self.coefficients_at(shaft_speed_radps)) {
@@ -166,8 +195,14 @@ impl LossFunction for FittedLosses {
         b
     }
 
+    /// A physical family's terms (each held ≥ 0, in |T|) are its base, copper, iron and
+    /// windage losses; a free-signed family's (poly3, a custom basis) are not losses apart.
     fn splits_terms(&self) -> bool {
-        true
+        self.basis.terms.iter().all(|t| t.non_negative && !t.signed_torque)
+    }
+
+    fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+        self.coverage.as_ref().is_none_or(|c| c.covers(torque_nm, shaft_speed_radps))
     }
 
     fn describe(&self) -> String {
@@ -190,13 +225,14 @@ impl LossFunction for FittedLosses {
 #[derive(Debug, Clone)]
 pub struct InterpolatedLosses {
     interpolator: LossInterpolator,
+    coverage: PointCoverage,
     label: String,
 }
 
 impl InterpolatedLosses {
     /// The map's losses through `interpolator`; `label` names the map in outputs.
     pub fn new(interpolator: LossInterpolator, label: impl Into<String>) -> Self {
-        Self { interpolator, label: label.into() }
+        Self { coverage: interpolator.coverage(), interpolator, label: label.into() }
     }
 }
 
@@ -213,7 +249,7 @@ impl LossFunction for InterpolatedLosses {
     }
 
     fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
-        self.interpolator.covers(torque_nm, shaft_speed_radps)
+        self.coverage.covers(torque_nm, shaft_speed_radps)
     }
 }
 

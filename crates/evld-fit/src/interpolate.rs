@@ -1,5 +1,6 @@
 //! Loss looked up in the map itself (no model), for comparing "map" and "model" consumption.
 
+use crate::coverage::{PointCoverage, convex_hull};
 use crate::delaunay::Triangulation;
 use crate::sem::LossMap;
 
@@ -30,11 +31,6 @@ impl SpeedLine {
         let (t0, t1, l0, l1) = (t[i - 1], t[i], l[i - 1], l[i]);
         l0 + (l1 - l0) * (torque_abs_nm - t0) / (t1 - t0)
     }
-
-    /// Whether |T| lies within the line's measured torques.
-    fn covers(&self, torque_abs_nm: f64) -> bool {
-        torque_abs_nm >= self.torque_nm[0] && torque_abs_nm <= self.torque_nm[self.torque_nm.len() - 1]
-    }
 }
 
 /// Interpolates the SEM losses of a map. A map laid out on speed lines (a datasheet) is
@@ -44,7 +40,7 @@ impl SpeedLine {
 /// highest the last two points' slope (never falling). Scattered maps are triangulated
 /// (Delaunay, in speed and torque normalised by their ranges) and interpolated linearly,
 /// with the nearest point's value outside the hull. No rule gives 0 W where the map's losses
-/// are not 0; [`LossInterpolator::covers`] says where the map has points.
+/// are not 0; [`LossInterpolator::coverage`] says where the map has points.
 /// Motoring and generating quadrants are interpolated separately (a map without generating
 /// points serves both with |T|).
 #[derive(Debug, Clone, PartialEq)]
@@ -124,31 +120,25 @@ impl LossInterpolator {
         Some(Self::SpeedLines { quadrants })
     }
 
-    /// Whether (T, ω) lies among the map's measured points: between two speed lines and
-    /// within both lines' measured torques (or on a line), or inside the triangulation's hull,
-    /// in T's quadrant.
-    pub fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+    /// The region the map's measured points cover ([`PointCoverage`]): the speed lines'
+    /// measured torques, or the hull of the triangulated points, per quadrant.
+    pub fn coverage(&self) -> PointCoverage {
         match self {
             Self::SpeedLines { quadrants } => {
-                let generating = torque_nm < 0.0 && !quadrants[1].is_empty();
-                let lines = &quadrants[usize::from(generating)];
-                let t = torque_nm.abs();
-                let i = lines.partition_point(|l| l.speed_radps < shaft_speed_radps);
-                if i < lines.len()
-                    && (lines[i].speed_radps - shaft_speed_radps).abs() <= 1e-9 * shaft_speed_radps.max(1.0)
-                {
-                    return lines[i].covers(t);
-                }
-                i > 0 && i < lines.len() && lines[i - 1].covers(t) && lines[i].covers(t)
+                let lines = |q: &[SpeedLine]| -> Vec<[f64; 3]> {
+                    q.iter()
+                        .map(|l| [l.speed_radps, l.torque_nm[0], l.torque_nm[l.torque_nm.len() - 1]])
+                        .collect()
+                };
+                PointCoverage::SpeedLines { motoring: lines(&quadrants[0]), generating: lines(&quadrants[1]) }
             }
             Self::Scattered { quadrants, scale } => {
-                let tri = match (&quadrants[0], &quadrants[1]) {
-                    (_, Some(g)) if torque_nm < 0.0 => g,
-                    (Some(m), _) => m,
-                    (None, Some(g)) => g,
-                    (None, None) => return false,
+                let hull = |q: &Option<Triangulation>| -> Vec<[f64; 2]> {
+                    q.as_ref().map_or_else(Vec::new, |tri| {
+                        convex_hull(tri.points().iter().map(|&(x, y)| [x * scale.0, y * scale.1]).collect())
+                    })
                 };
-                tri.contains((shaft_speed_radps / scale.0, torque_nm.abs() / scale.1))
+                PointCoverage::Hull { motoring: hull(&quadrants[0]), generating: hull(&quadrants[1]) }
             }
         }
     }

@@ -38,6 +38,7 @@
 mod basis;
 mod calibrate;
 pub mod caveats;
+mod coverage;
 mod cycle_check;
 mod delaunay;
 mod design;
@@ -62,7 +63,8 @@ pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedGrid, FittedPoint, Reduction, RegionFit, RegionKind,
     SolvePath, Solver, Weighting, calibrate, distinct,
 };
-pub use caveats::{Caveat, CaveatKind, caveats, cycle_check_caveat};
+pub use caveats::{Caveat, CaveatKind, Standing, caveats, cycle_check_caveat};
+pub use coverage::PointCoverage;
 pub use cycle_check::{
     CycleEnergyCheck, CycleRun, MAX_CHECK_DISTANCE_ERROR, MAX_CHECK_RMS_ERROR_MPS, cycle_energy_check,
 };

@@ -5,8 +5,9 @@
 use crate::error::IoError;
 use crate::fit_model::{FIT_SCHEMA_VERSION, FitModel};
 use evld_fit::{FittedLosses, LossBasis, Term};
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A fit.json of schema version 1 or later: the model and what it was fitted from.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,10 +20,113 @@ pub struct FitFile {
     pub input_path: String,
     /// SHA-256 of the map's bytes.
     pub input_sha256: String,
+    /// SHA-256 of the map's points as read ([`crate::map_points_sha256`]), when recorded.
+    pub input_points_sha256: Option<String>,
     /// The fit's settings (fit.json's `settings` object).
     pub settings: Value,
     /// The model.
     pub model: FitModel,
+    /// For a motor `evld scale` made: what it was scaled from, and its own map and envelope.
+    pub scaled: Option<ScaledFrom>,
+    /// The fit's standing: `good`, `acceptable`, `poor` (fit.json's `standing`, from the
+    /// verdict), `None` when not recorded.
+    pub standing: Option<String>,
+    /// The caveats' kinds, in order (fit.json's `caveats`).
+    pub caveat_kinds: Vec<String>,
+}
+
+/// fit.json's `scaled_from`: the source fit, the factors, and the scaled motor's own files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScaledFrom {
+    /// The source fit.json, as given to `evld scale`.
+    pub fit: String,
+    /// SHA-256 of the source fit.json's bytes.
+    pub sha256: String,
+    /// s_T of this scaling.
+    pub torque_factor: f64,
+    /// s_ω of this scaling.
+    pub speed_factor: f64,
+    /// s_T from the measured map (`input`) to this motor (several scalings multiplied).
+    #[serde(default)]
+    pub map_torque_factor: Option<f64>,
+    /// s_ω from the measured map to this motor.
+    #[serde(default)]
+    pub map_speed_factor: Option<f64>,
+    /// The scaled map, beside fit.json (its file name), when the measured map could be read.
+    #[serde(default)]
+    pub map: Option<String>,
+    /// SHA-256 of the scaled map's bytes.
+    #[serde(default)]
+    pub map_sha256: Option<String>,
+    /// SHA-256 of the scaled map's points ([`crate::map_points_sha256`]).
+    #[serde(default)]
+    pub map_points_sha256: Option<String>,
+    /// The scaled envelope, beside fit.json (its file name).
+    #[serde(default)]
+    pub envelope: Option<String>,
+    /// What the scaling means.
+    #[serde(default)]
+    pub note: String,
+}
+
+impl ScaledFrom {
+    /// (s_T, s_ω) from the measured map to this motor.
+    pub fn map_factors(&self) -> (f64, f64) {
+        (
+            self.map_torque_factor.unwrap_or(self.torque_factor),
+            self.map_speed_factor.unwrap_or(self.speed_factor),
+        )
+    }
+}
+
+/// The map of a fitted motor: its file and the SHA-256 of its bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MotorMapFile {
+    /// The file (for a scaled motor, beside its fit.json).
+    pub path: PathBuf,
+    /// SHA-256 of its bytes, as fit.json records it.
+    pub sha256: String,
+    /// SHA-256 of its points as read ([`crate::map_points_sha256`]), when recorded.
+    pub points_sha256: Option<String>,
+}
+
+impl FitFile {
+    /// The map of this fit's motor, read from `fit_path`: the map fitted (`input`), or for a
+    /// scaled motor the scaled map beside fit.json; `None` for a scaled motor whose source
+    /// map could not be read when it was scaled.
+    pub fn motor_map(&self, fit_path: &Path) -> Option<MotorMapFile> {
+        match &self.scaled {
+            None => Some(MotorMapFile {
+                path: PathBuf::from(&self.input_path),
+                sha256: self.input_sha256.clone(),
+                points_sha256: self.input_points_sha256.clone(),
+            }),
+            Some(scaled) => {
+                let map = scaled.map.as_ref()?;
+                let dir = fit_path.parent().unwrap_or_else(|| Path::new(""));
+                Some(MotorMapFile {
+                    path: dir.join(map),
+                    sha256: scaled.map_sha256.clone().unwrap_or_default(),
+                    points_sha256: scaled.map_points_sha256.clone(),
+                })
+            }
+        }
+    }
+
+    /// The motor in words: the measured map's file name, and for a scaled motor its factors
+    /// (`advisor_mc_pm100_uqm_grid.csv × 0.6470 torque × 3.6400 speed`).
+    pub fn motor_name(&self) -> String {
+        let name = Path::new(&self.input_path)
+            .file_name()
+            .map_or_else(|| self.input_path.clone(), |n| n.to_string_lossy().into_owned());
+        match &self.scaled {
+            None => name,
+            Some(s) => {
+                let (t, w) = s.map_factors();
+                format!("{name} × {t:.4} torque × {w:.4} speed")
+            }
+        }
+    }
 }
 
 /// The fit.json at `path`, with its `model` (schema version 1 or later).
@@ -55,13 +159,42 @@ pub fn parse_fit_file(text: &str, path: &Path) -> Result<FitFile, IoError> {
     model.losses("").map_err(|e| format(format!("`model`: {e}")))?;
     let text_at =
         |pointer: &str| root.pointer(pointer).and_then(Value::as_str).unwrap_or_default().to_owned();
+    let scaled = match root.get("scaled_from") {
+        None | Some(Value::Null) => None,
+        Some(v) => Some(
+            serde_json::from_value::<ScaledFrom>(v.clone())
+                .map_err(|e| format(format!("`scaled_from`: {e}")))?,
+        ),
+    };
+    if let Some(s) = &scaled {
+        let (t, w) = s.map_factors();
+        if ![s.torque_factor, s.speed_factor, t, w].iter().all(|x| x.is_finite() && *x > 0.0) {
+            return Err(format("`scaled_from`: its factors must be finite numbers above 0".into()));
+        }
+        for name in [&s.map, &s.envelope].into_iter().flatten() {
+            if Path::new(name).components().count() != 1 || name.contains(['/', '\\']) || name == ".." {
+                return Err(format(format!(
+                    "`scaled_from`: `{name}` is not a file name beside fit.json (evld scale writes its files there)"
+                )));
+            }
+        }
+    }
+    let caveat_kinds = root
+        .get("caveats")
+        .and_then(Value::as_array)
+        .map(|v| v.iter().filter_map(|c| c.get("kind").and_then(Value::as_str).map(str::to_owned)).collect())
+        .unwrap_or_default();
     Ok(FitFile {
         schema_version: u32::try_from(schema_version).unwrap_or(u32::MAX),
         evld_version: text_at("/evld_version"),
         input_path: text_at("/input/path"),
         input_sha256: text_at("/input/sha256"),
+        input_points_sha256: root.pointer("/input/points_sha256").and_then(Value::as_str).map(str::to_owned),
         settings: root.get("settings").cloned().unwrap_or(Value::Null),
         model,
+        scaled,
+        standing: root.get("standing").and_then(Value::as_str).map(str::to_owned),
+        caveat_kinds,
     })
 }
 

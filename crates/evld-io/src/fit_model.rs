@@ -4,7 +4,10 @@
 //! that it can be evaluated outside evld (`evld export`, `simulate --losses FIT.json`).
 //! `docs/fit.schema.json` is its JSON Schema; the tests validate every fit.json against it.
 
-use evld_fit::{Calibration, FittedLosses, FittedLossesError, LossBasis, LossPoint, Quadrants, Term};
+use evld_fit::{
+    Calibration, FittedLosses, FittedLossesError, LossBasis, LossInterpolator, LossMap, LossPoint,
+    PointCoverage, Quadrants, Term,
+};
 use evld_sim::MotorEnvelope;
 use evld_sim::exact::is_zero;
 use serde::{Deserialize, Serialize};
@@ -32,6 +35,11 @@ pub struct FitModel {
     pub envelope: ModelEnvelope,
     /// The range of the points fitted: the model is valid inside it and under the envelope.
     pub valid_range: ValidRange,
+    /// The region the points fitted cover (their speed lines' torques, or their hull), per
+    /// quadrant: outside it the model extrapolates, and a run says for how long (fit.json of
+    /// evld before this field: none, the model is taken to cover everywhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage: Option<PointCoverage>,
     /// The quadrants of the points fitted (`both`, `motoring`, `generating`): a model of
     /// one quadrant's points says nothing measured about the other.
     pub quadrants: String,
@@ -214,6 +222,11 @@ impl FitModel {
                 speed_radps: range(&|p| p.shaft_speed_radps),
                 torque_nm: range(&|p| p.torque_nm),
             },
+            coverage: LossInterpolator::new(&LossMap {
+                points: points.to_vec(),
+                left_out: evld_fit::LeftOut::default(),
+            })
+            .map(|i| i.coverage()),
             quadrants: quadrants.to_owned(),
             certified: Some(ModelCertificate {
                 shape: shape.shape.name().to_owned(),
@@ -264,7 +277,18 @@ impl FitModel {
                 self.quadrants
             ))
         })?;
-        Ok(FittedLosses::new(basis, regions, self.base_speed_radps, label)?.measured_in(measured))
+        if let Some(c) = self.coverage.as_ref().filter(|c| !c.is_valid()) {
+            return Err(FittedLossesError::new(format!(
+                "`coverage` ({}) is not a region: its numbers must be finite and ≥ 0, its speed lines increasing with the lowest torque ≤ the highest",
+                match c {
+                    PointCoverage::SpeedLines { .. } => "speed_lines",
+                    PointCoverage::Hull { .. } => "hull",
+                }
+            )));
+        }
+        Ok(FittedLosses::new(basis, regions, self.base_speed_radps, label)?
+            .measured_in(measured)
+            .with_coverage(self.coverage.clone()))
     }
 
     /// The model of a motor scaled by `torque_factor` s_T and `speed_factor` s_ω, with the
@@ -291,6 +315,7 @@ impl FitModel {
         model.envelope.max_torque_nm.iter_mut().for_each(|t| *t *= s_t);
         model.valid_range.speed_radps = self.valid_range.speed_radps.map(|w| w * s_w);
         model.valid_range.torque_nm = self.valid_range.torque_nm.map(|t| t * s_t);
+        model.coverage = self.coverage.as_ref().map(|c| c.scaled(s_t, s_w));
         if let Some(c) = &mut model.certified {
             c.max_speed_radps *= s_w;
             c.peak_torque_nm *= s_t;

@@ -36,7 +36,9 @@ pub mod vocabulary;
 pub use cycle::read_cycle;
 pub use error::{IoError, Location, column_letters};
 #[cfg(feature = "fit-files")]
-pub use fit_json::{FitFile, parse_fit_file, parse_fit_json, read_fit_file, read_fit_json};
+pub use fit_json::{
+    FitFile, MotorMapFile, ScaledFrom, parse_fit_file, parse_fit_json, read_fit_file, read_fit_json,
+};
 #[cfg(feature = "fit-files")]
 pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
 pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
@@ -45,7 +47,10 @@ pub use motor::{
     NO_LOAD_TORQUE_FRACTION, PointSources, motor_map_from_arrays, read_envelope, read_envelope_with,
     read_motor_map, read_motor_map_with,
 };
-pub use output::{OutputSet, TRACE_COLUMNS, TraceFormat, push_fixed, trace_columns, trace_csv};
+pub use output::{
+    OutputSet, TRACE_COLUMNS, TraceFormat, efficiency_map_csv, envelope_csv, push_fixed, trace_columns,
+    trace_csv,
+};
 pub use table::{normalize_header, set_max_input_bytes};
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 
@@ -58,6 +63,19 @@ pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {
     let mut hasher = Sha256::new();
     std::io::copy(&mut file, &mut hasher).map_err(open)?;
     Ok(hex(&hasher.finalize()))
+}
+
+/// The SHA-256 of a map's points as read, in SI and in their order (each point's speed
+/// [rad/s], torque [N·m] and efficiency as little-endian f64 bits): the same table in another
+/// file format (an xlsx and its CSV) has the same fingerprint, where the files' bytes differ.
+pub fn map_points_sha256(map: &evld_sim::EfficiencyMap) -> String {
+    let mut bytes = Vec::with_capacity(24 * map.len());
+    for p in map.points() {
+        for x in [p.shaft_speed_radps, p.torque_nm, p.efficiency_frac] {
+            bytes.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    sha256_hex_of(&bytes)
 }
 
 /// The SHA-256 of `bytes`, lower-case hex.

@@ -346,6 +346,27 @@ pub fn trace_csv(trace: &SimTrace) -> Vec<u8> {
     out
 }
 
+/// An efficiency map as a long table in SI, every number at full precision (it reads back to
+/// the same bits): `speed_radps,torque_nm,efficiency_frac`, the points in their order.
+pub fn efficiency_map_csv(points: &[evld_sim::MapPoint]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(64 * points.len() + 40);
+    out.extend_from_slice(b"speed_radps,torque_nm,efficiency_frac\n");
+    for p in points {
+        let _ = writeln!(out, "{},{},{}", p.shaft_speed_radps, p.torque_nm, p.efficiency_frac);
+    }
+    out
+}
+
+/// A torque envelope in SI at full precision: `speed_radps,max_torque_nm`.
+pub fn envelope_csv(envelope: &evld_sim::MotorEnvelope) -> Vec<u8> {
+    let mut out = Vec::with_capacity(48 * envelope.shaft_speed_radps().len() + 32);
+    out.extend_from_slice(b"speed_radps,max_torque_nm\n");
+    for (w, t) in envelope.shaft_speed_radps().iter().zip(envelope.max_torque_nm()) {
+        let _ = writeln!(out, "{w},{t}");
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -171,6 +171,7 @@ pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettin
                 };
             }
             "thesis" => s.thesis = value.extract()?,
+            "mix_motor" => s.mix_motor = value.extract()?,
             "feed_forward" => {
                 s.feed_forward = match text()?.as_str() {
                     "road-load" => evld::sim::FeedForward::RoadLoad,

@@ -124,16 +124,31 @@ impl SimTrace {
         self.records.iter().map(|r| r.limit)
     }
 
-    /// How long the motor ran with torque, and how long of that outside the points its
-    /// `losses` were made from ([`crate::LossFunction::covers`]), by the samples' time
-    /// weights.
+    /// How long the motor ran with torque and the loss energy it spent there, and how much
+    /// of each outside the points its `losses` were made from
+    /// ([`crate::LossFunction::covers`]), by the samples' time weights and their booked
+    /// losses.
     pub fn loss_coverage(&self, losses: &crate::MotorLosses) -> LossCoverage {
-        let mut coverage = LossCoverage { with_torque_s: 0.0, outside_s: 0.0 };
+        self.loss_coverage_with(|t, w| losses.covers(t, w), |r| r.losses.total_w)
+    }
+
+    /// [`SimTrace::loss_coverage`] with `covers` saying where the points are and `loss_w`
+    /// the loss of a record [W] (a model other than the one the run booked, as the
+    /// calibration's cycle check evaluates).
+    pub fn loss_coverage_with(
+        &self,
+        covers: impl Fn(f64, f64) -> bool,
+        loss_w: impl Fn(&StepRecord) -> f64,
+    ) -> LossCoverage {
+        let mut coverage = LossCoverage::default();
         for (r, dt) in self.records.iter().zip(self.step_durations_s()) {
             if r.torque_nm.abs() > 0.0 {
+                let loss_j = loss_w(r) * dt;
                 coverage.with_torque_s += dt;
-                if !losses.covers(r.torque_nm, r.shaft_speed_radps) {
+                coverage.loss_j += loss_j;
+                if !covers(r.torque_nm, r.shaft_speed_radps) {
                     coverage.outside_s += dt;
+                    coverage.outside_loss_j += loss_j;
                 }
             }
         }
@@ -148,20 +163,40 @@ impl SimTrace {
     }
 }
 
-/// Where a run's losses came from: how long the motor ran with torque, and how long of that
-/// outside the points its losses were made from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Where a run's losses came from: how long the motor ran with torque and the loss energy
+/// of that time, and how much of each outside the points its losses were made from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LossCoverage {
     /// Time with torque [s].
     pub with_torque_s: f64,
     /// Of it, time outside the loss function's points [s].
     pub outside_s: f64,
+    /// Motor loss energy over the time with torque [J].
+    pub loss_j: f64,
+    /// Of it, the loss energy outside the points [J].
+    pub outside_loss_j: f64,
 }
 
 impl LossCoverage {
+    /// Above this share of a run's loss energy outside the points its losses were made from,
+    /// a run warns: its consumption rests more on the loss source's rule (an interpolator's
+    /// hold, a formula's extrapolation) than on measurements.
+    pub const WARNING_LOSS_FRAC: f64 = 0.25;
+
+    /// Whether the share of loss energy outside the points is above
+    /// [`LossCoverage::WARNING_LOSS_FRAC`].
+    pub fn warns(&self) -> bool {
+        self.outside_loss_frac() > Self::WARNING_LOSS_FRAC
+    }
+
     /// The share of the time with torque spent outside the points [fraction] (0 without
     /// torque).
     pub fn outside_frac(&self) -> f64 {
         if self.with_torque_s > 0.0 { self.outside_s / self.with_torque_s } else { 0.0 }
+    }
+
+    /// The share of the loss energy spent outside the points [fraction] (0 without loss).
+    pub fn outside_loss_frac(&self) -> f64 {
+        if self.loss_j > 0.0 { self.outside_loss_j / self.loss_j } else { 0.0 }
     }
 }

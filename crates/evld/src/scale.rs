@@ -25,7 +25,8 @@ pub struct ScaleTargets {
     pub peak_power_kw: Option<f64>,
 }
 
-/// A scaled fit.
+/// A scaled fit: one self-contained motor, its model, envelope and (where the source's map
+/// could be read) map, each scaled alike.
 #[derive(Debug, Clone)]
 pub struct Scaled {
     /// The source model.
@@ -38,7 +39,19 @@ pub struct Scaled {
     pub speed_factor: f64,
     /// The whole fit.json: the source's with the scaled model and `scaled_from`.
     pub fit_json: Value,
+    /// The scaled map (the source map's points at (s_T·T, s_ω·ω), each with its efficiency),
+    /// as `map.csv`'s bytes; `None` when the source map could not be read (said in `notes`).
+    pub map_csv: Option<Vec<u8>>,
+    /// The scaled envelope, as `envelope.csv`'s bytes.
+    pub envelope_csv: Vec<u8>,
+    /// What scaling found: the source map used, or why none.
+    pub notes: Vec<crate::warning::Warning>,
 }
+
+/// The scaled motor's map file, beside its fit.json.
+pub const SCALED_MAP_FILE: &str = "map.csv";
+/// The scaled motor's envelope file, beside its fit.json.
+pub const SCALED_ENVELOPE_FILE: &str = "envelope.csv";
 
 /// The factors (s_T, s_ω) `targets` set for `model`.
 pub fn factors(model: &FitModel, targets: &ScaleTargets) -> Result<(f64, f64)> {
@@ -66,8 +79,16 @@ pub fn factors(model: &FitModel, targets: &ScaleTargets) -> Result<(f64, f64)> {
     if let Some(kw) = positive("--peak-power-kw", targets.peak_power_kw)? {
         let ratio = kw * 1000.0 / envelope.max_power_w();
         match (s_t, s_w) {
-            (Some(_), Some(_)) => {
-                refuse!("--peak-power-kw with both a torque and a speed factor: give at most one of them")
+            (Some(t), Some(w)) => {
+                // Scaling keeps the envelope's shape: its peak power is s_T·s_ω times the
+                // source's, so a third target must agree with the other two.
+                let implied_kw = t * w * envelope.max_power_w() / 1000.0;
+                if (implied_kw - kw).abs() > 1e-6 * kw {
+                    refuse!(
+                        "--peak-power-kw {kw} with the torque and the speed it sets: torque × {t:.6} and speed × {w:.6} give a peak power of {implied_kw:.3} kW, not {kw} kW (scaling keeps the envelope's shape, its constant-power speed ratio {:.3} among it); give two of peak torque, top speed and peak power",
+                        envelope.max_speed_radps() / envelope.base_speed_radps()
+                    );
+                }
             }
             (Some(t), None) => s_w = Some(ratio / t),
             (None, Some(w)) => s_t = Some(ratio / w),
@@ -82,6 +103,27 @@ pub fn factors(model: &FitModel, targets: &ScaleTargets) -> Result<(f64, f64)> {
     Ok((s_t.unwrap_or(1.0), s_w.unwrap_or(1.0)))
 }
 
+/// The map of the motor `file` (read from `fit`), when it can be read as it was fitted: the
+/// file as recorded (relative to the working folder, else to fit.json's folder), its bytes
+/// those fit.json hashed; else a note saying why not.
+fn source_map(file: &evld_io::FitFile, fit: &Path) -> std::result::Result<evld_sim::EfficiencyMap, String> {
+    let Some(map) = file.motor_map(fit) else {
+        return Err(format!("{} records no map of its motor", fit.display()));
+    };
+    let beside = fit.parent().unwrap_or_else(|| Path::new("")).join(&map.path);
+    let path = if map.path.is_file() || map.path.is_absolute() { map.path.clone() } else { beside };
+    let bytes =
+        std::fs::read(&path).map_err(|e| format!("its map {} cannot be read ({e})", path.display()))?;
+    if evld_io::sha256_hex_of(&bytes) != map.sha256 {
+        return Err(format!(
+            "its map {} is not the file it was fitted to (its SHA-256 differs from the one fit.json records)",
+            path.display()
+        ));
+    }
+    let read = evld_io::read_motor_map(&path).map_err(|e| format!("its map {}: {e}", path.display()))?;
+    Ok(read.map)
+}
+
 /// Scale the fit.json at `fit` by `targets`.
 pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
     let text = std::fs::read_to_string(fit)
@@ -91,19 +133,63 @@ pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
     let (torque_factor, speed_factor) = factors(&file.model, targets)?;
     let model = file.model.scaled(torque_factor, speed_factor);
     model.losses("scaled").map_err(|e| Error::Invalid(format!("the scaled model: {e}")))?;
+    let envelope = model.motor_envelope().context("the scaled model's envelope")?;
+    let mut notes = Vec::new();
+    let map_csv = match source_map(&file, fit) {
+        Ok(map) => {
+            let points: Vec<evld_sim::MapPoint> = map
+                .points()
+                .iter()
+                .map(|p| evld_sim::MapPoint {
+                    shaft_speed_radps: p.shaft_speed_radps * speed_factor,
+                    torque_nm: p.torque_nm * torque_factor,
+                    efficiency_frac: p.efficiency_frac,
+                })
+                .collect();
+            let scaled = evld_sim::EfficiencyMap::new(points).context("the scaled map")?;
+            Some((evld_io::efficiency_map_csv(scaled.points()), evld_io::map_points_sha256(&scaled)))
+        }
+        Err(why) => {
+            notes.push(crate::warning::Warning::new(
+                crate::warning::WarningKind::Fallback,
+                format!(
+                    "no scaled map: {why}; the scaled motor has its model and envelope only (simulate --efficiency-from map and --cycle all's map column need a map)"
+                ),
+            ));
+            None
+        }
+    };
+    let envelope_csv = evld_io::envelope_csv(&envelope);
+    let (map_csv, map_points_sha256) = map_csv.unzip();
+    let (source_t, source_w) = file.scaled.as_ref().map_or((1.0, 1.0), evld_io::ScaledFrom::map_factors);
     let mut json: Value = serde_json::from_str(&text)?;
     json["model"] = serde_json::to_value(&model)?;
     let base_radps = model.base_speed_radps;
     json["base_speed_radps"] = serde_json::to_value(base_radps)?;
     json["base_speed_rpm"] = serde_json::to_value(base_radps.map(evld_io::units::radps_to_rpm))?;
-    json["scaled_from"] = serde_json::json!({
-        "fit": fit.display().to_string(),
-        "sha256": evld_io::sha256_hex_of(text.as_bytes()),
-        "torque_factor": torque_factor,
-        "speed_factor": speed_factor,
-        "note": "the model of the source fit scaled as L'(T, w) = s_T*s_w*L(T/s_T, w/s_w); `regions`, `diagnostics` and `caveats` are the source fit's, against its map",
-    });
-    Ok(Scaled { source: file.model, model, torque_factor, speed_factor, fit_json: json })
+    json["scaled_from"] = serde_json::to_value(evld_io::ScaledFrom {
+        fit: fit.display().to_string(),
+        sha256: evld_io::sha256_hex_of(text.as_bytes()),
+        torque_factor,
+        speed_factor,
+        map_torque_factor: Some(source_t * torque_factor),
+        map_speed_factor: Some(source_w * speed_factor),
+        map: map_csv.as_ref().map(|_| SCALED_MAP_FILE.to_owned()),
+        map_sha256: map_csv.as_deref().map(evld_io::sha256_hex_of),
+        map_points_sha256,
+        envelope: Some(SCALED_ENVELOPE_FILE.to_owned()),
+        note: "the model of the source fit scaled as L'(T, w) = s_T*s_w*L(T/s_T, w/s_w), its map's points moved to (s_T*T, s_w*w) with their efficiencies and its envelope alike; `input` is the measured map, `regions`, `diagnostics` and `caveats` are the source fit's, against it".to_owned(),
+    })?;
+    Ok(Scaled {
+        source: file.model,
+        model,
+        torque_factor,
+        speed_factor,
+        fit_json: json,
+        map_csv,
+        envelope_csv,
+        notes,
+    })
 }
 
 impl Scaled {
@@ -114,11 +200,16 @@ impl Scaled {
         Ok(bytes)
     }
 
-    /// The outputs under `out`: the scaled fit.json and, with `report`, the report
+    /// The outputs under `out`: the scaled fit.json, envelope.csv, map.csv (when the source
+    /// map was read) and, with `report`, the report
     /// (index.html, the source's and the scaled motor's efficiency maps).
     pub fn outputs(&self, out: &Path, report: bool) -> Result<OutputSet<'static>> {
         let mut set = OutputSet::new();
         set.add(out.join("fit.json"), self.fit_json_bytes()?);
+        set.add(out.join(SCALED_ENVELOPE_FILE), self.envelope_csv.clone());
+        if let Some(map) = &self.map_csv {
+            set.add(out.join(SCALED_MAP_FILE), map.clone());
+        }
         if report {
             for (name, bytes) in evld_report::scale_report(&self.report()?).context("drawing the report")? {
                 set.add(out.join(name), bytes);

@@ -340,12 +340,15 @@ pub fn sweep_outputs(
             "the best point is chosen among those that followed it",
         ));
     }
-    let facts = vec![
+    let mut facts = vec![
         ("cycle".to_owned(), inputs.cycle.name().to_owned()),
         ("vehicle".to_owned(), inputs.vehicle_path.display().to_string()),
-        ("motor".to_owned(), format!("{}; envelope {}", inputs.motor_path.display(), inputs.envelope_source)),
+        ("motor".to_owned(), inputs.motor_line().trim_start_matches("motor: ").to_owned()),
         ("points".to_owned(), format!("{} ({ran} run)", points.len())),
     ];
+    if let Some(fit) = &inputs.fit {
+        facts.insert(3, ("fit".to_owned(), fit.line()));
+    }
     let mut header: Vec<&str> = axes.iter().map(|a| a.variable.name()).collect();
     header.extend(["Wh/km", "range [km]", "limited steps", "trace"]);
     let shown = points.len().min(TABLE_ROWS);

@@ -26,6 +26,8 @@ pub enum WarningKind {
     Trace,
     /// A loss model used beyond what was measured: a mirrored quadrant.
     Quadrant,
+    /// Much of a run's loss energy spent outside the points its losses were made from.
+    Extrapolated,
 }
 
 /// One warning: its kind and its text, as the CLI prints it.

@@ -26,6 +26,10 @@ pub struct ExportHeader {
     pub input_sha256: String,
     /// The fit's settings, one `key = value` each.
     pub settings: Vec<(String, String)>,
+    /// A scaled motor's name with its factors (`pm100.csv × 1.3000 torque × 1.5000 speed`).
+    pub scaled_motor: Option<String>,
+    /// The fit's standing (`good`, `usable`, `poor`) and its caveats' kinds, when recorded.
+    pub standing: Option<(String, Vec<String>)>,
 }
 
 impl ExportHeader {
@@ -44,6 +48,8 @@ impl ExportHeader {
             input_path: fit.input_path.clone(),
             input_sha256: fit.input_sha256.clone(),
             settings,
+            scaled_motor: fit.scaled.as_ref().map(|_| fit.motor_name()),
+            standing: fit.standing.clone().map(|s| (s, fit.caveat_kinds.clone())),
         }
     }
 
@@ -53,6 +59,21 @@ impl ExportHeader {
             format!("Exported by evld {} from a fit made by evld {}.", self.evld_version, self.fitted_with),
             format!("Motor map: {} (SHA-256 {}).", self.input_path, self.input_sha256),
         ];
+        if let Some(motor) = &self.scaled_motor {
+            lines.push(format!(
+                "Scaled motor: {motor} (the model, envelope and map of the measured motor scaled, efficiency kept at corresponding points)."
+            ));
+        }
+        if let Some((standing, caveats)) = &self.standing {
+            lines.push(match caveats.len() {
+                0 => format!("Fit standing (evld calibrate's verdict): {standing}, no caveats."),
+                n => format!(
+                    "Fit standing (evld calibrate's verdict): {standing}, {n} caveat{}: {}.",
+                    if n == 1 { "" } else { "s" },
+                    caveats.join(", ")
+                ),
+            });
+        }
         lines.extend(self.settings.iter().map(|(k, v)| format!("Fit setting {k} = {v}")));
         lines
     }

@@ -25,6 +25,11 @@ pub struct CycleCheckRecord {
     pub skipped: Option<String>,
     /// The battery energy with the model over that with the map's own losses, minus 1.
     pub energy_deviation_frac: Option<f64>,
+    /// The share of the run's time with torque outside the points fitted [%].
+    pub outside_points_time_pct: Option<f64>,
+    /// The share of the fitted model's loss energy over that time spent outside the points
+    /// fitted [%].
+    pub outside_points_loss_energy_pct: Option<f64>,
 }
 
 /// The whole of fit.json.
@@ -48,6 +53,9 @@ pub(crate) struct FitJson<'a> {
     model_selection: Option<Vec<SelectionRow<'a>>>,
     /// What a reader must know before trusting the fit, each with its number.
     caveats: &'a [Caveat],
+    /// How far the caveats let a reader trust the fit (`good`, `usable`, `poor`): the
+    /// verdict's headline, quoted wherever the fit is used.
+    standing: &'static str,
 }
 
 /// The map fitted.
@@ -55,6 +63,9 @@ pub(crate) struct FitJson<'a> {
 struct Input<'a> {
     path: String,
     sha256: &'a str,
+    /// The map's points as read ([`evld_io::map_points_sha256`]): the same table in another
+    /// file is the same motor.
+    points_sha256: String,
 }
 
 /// What the calibration was asked to do.
@@ -185,7 +196,11 @@ impl<'a> FitJson<'a> {
                 map_winding_temp_c: run.given.map_winding_temp_c,
                 ..FitModel::of(fit, &run.envelope, &run.loss_map.points)
             },
-            input: Input { path: run.map_path.display().to_string(), sha256 },
+            input: Input {
+                path: run.map_path.display().to_string(),
+                sha256,
+                points_sha256: evld_io::map_points_sha256(&run.map.map),
+            },
             settings: Settings {
                 model: if run.model == ModelChoice::Auto {
                     "auto".to_owned()
@@ -236,6 +251,7 @@ impl<'a> FitJson<'a> {
             cycle_check,
             basis_terms: &fit.basis.terms,
             caveats: &searches.fit_caveats,
+            standing: evld_fit::Standing::of(searches.fit_caveats.iter().map(|c| c.kind)).name(),
             model_selection: searches.selection.as_ref().map(|(scores, chosen)| {
                 scores
                     .iter()

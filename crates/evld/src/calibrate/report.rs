@@ -42,6 +42,8 @@ pub(crate) fn cycle_check(
         gear_ratio_of_vehicle: vehicle.params().gear_ratio,
         skipped: None,
         energy_deviation_frac: None,
+        outside_points_time_pct: None,
+        outside_points_loss_energy_pct: None,
     };
     if !user_vehicle
         && let Some((adapted, note)) = crate::gearing::geared_for(&vehicle, &cycle, &run.envelope)?
@@ -125,6 +127,16 @@ pub(crate) fn cycle_check(
             "consumption [Wh/km]".into(),
             "—".into(),
             format!("{:.3}", j_to_wh(model_j) / km),
+            String::new(),
+        ]);
+    }
+    if let Some(c) = checked.outside_points {
+        record.outside_points_time_pct = Some(frac_to_pct(c.outside_frac()));
+        record.outside_points_loss_energy_pct = Some(frac_to_pct(c.outside_loss_frac()));
+        table.row(vec![
+            "outside the fitted points: time with torque / loss energy [%]".into(),
+            String::new(),
+            format!("{:.1} / {:.1}", frac_to_pct(c.outside_frac()), frac_to_pct(c.outside_loss_frac())),
             String::new(),
         ]);
     }

@@ -53,25 +53,6 @@ pub(crate) fn coefficient_unit(term: &Term) -> String {
     }
 }
 
-/// How far the caveats let a reader trust the fit.
-fn standing(caveats: &[evld_fit::Caveat]) -> &'static str {
-    let any = |kinds: &[CaveatKind]| caveats.iter().any(|c| kinds.contains(&c.kind));
-    if any(&[CaveatKind::PoorFit, CaveatKind::ShapeNotCertified, CaveatKind::CycleCheck]) {
-        "Poor fit: check the caveats before using it"
-    } else if any(&[
-        CaveatKind::BoundActive,
-        CaveatKind::FewDistinct,
-        CaveatKind::StructuredResiduals,
-        CaveatKind::PeakEfficiency,
-        CaveatKind::Extrapolated,
-        CaveatKind::MirroredQuadrant,
-    ]) {
-        "Usable, with the caveats below"
-    } else {
-        "Good fit"
-    }
-}
-
 /// The verdict of `fit` on `run`'s map.
 pub(crate) fn verdict(
     run: &CalibrationRun,
@@ -97,7 +78,7 @@ pub(crate) fn verdict(
     };
     let headline = format!(
         "{}. {}, {}{}: efficiency error {:.2} pp RMSE, {:.2} pp at worst; cycle check {}.",
-        standing(&searches.fit_caveats),
+        evld_fit::Standing::of(searches.fit_caveats.iter().map(|c| c.kind)).headline(),
         fit.basis.name,
         regions,
         if auto { ", chosen by cross-validation" } else { "" },

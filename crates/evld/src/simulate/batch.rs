@@ -40,17 +40,29 @@ pub fn simulate_batch(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<BatchRun>> {
     use rayon::prelude::*;
+    let vehicles: Vec<Option<PathBuf>> =
+        if vehicles.is_empty() { vec![None] } else { vehicles.iter().cloned().map(Some).collect() };
+    if motors.is_empty() && !fits.is_empty() {
+        return Ok(own_motors(base, fits, &vehicles, progress));
+    }
+    // Each fit.json pairs with the motor map it records (for a scaled motor, its scaled map).
     let fits: Vec<(PathBuf, String)> = fits
         .iter()
-        .map(|p| Ok((p.clone(), evld_io::read_fit_file(p).context("reading --losses")?.input_path)))
+        .map(|p| {
+            let file = evld_io::read_fit_file(p).context("reading --losses")?;
+            let map =
+                file.motor_map(p).map_or_else(|| file.input_path.clone(), |m| m.path.display().to_string());
+            Ok((p.clone(), map))
+        })
         .collect::<Result<_>>()?;
     for (p, input) in &fits {
         if !motors.iter().any(|m| file_name(&m.path) == file_name(Path::new(input))) {
-            refuse!("--losses {}: fitted to {input}, which is not among the motors given", p.display());
+            refuse!(
+                "--losses {}: its motor's map is {input}, which is not among the motors given (without --motor each fit.json runs the motor it records)",
+                p.display()
+            );
         }
     }
-    let vehicles: Vec<Option<PathBuf>> =
-        if vehicles.is_empty() { vec![None] } else { vehicles.iter().cloned().map(Some).collect() };
     let motor_folders = crate::calibrate::distinct_folders(motors);
     let vehicle_folders: Vec<String> = vehicles
         .iter()
@@ -90,6 +102,59 @@ pub fn simulate_batch(
         .collect())
 }
 
+/// Every fit.json's own motor (the envelope and map it records: a scaled motor's are its
+/// own) × every vehicle, when no motor is given.
+fn own_motors(
+    base: &SimulateSettings,
+    fits: &[PathBuf],
+    vehicles: &[Option<PathBuf>],
+    progress: &(dyn Fn() + Sync),
+) -> Vec<BatchRun> {
+    use rayon::prelude::*;
+    // A fit.json's folder names its motor (calibrate's and scale's outputs are folders).
+    let stems: Vec<String> = fits
+        .iter()
+        .map(|f| {
+            f.parent()
+                .and_then(Path::file_name)
+                .map_or_else(|| crate::calibrate::map_stem(f), |n| n.to_string_lossy().into_owned())
+        })
+        .collect();
+    let mut pairs = Vec::new();
+    for (f, fit) in fits.iter().enumerate() {
+        let stem = if stems.iter().filter(|s| **s == stems[f]).count() > 1 {
+            format!("{}_{f}", stems[f])
+        } else {
+            stems[f].clone()
+        };
+        for vehicle in vehicles {
+            let folder = match vehicle {
+                Some(v) if vehicles.len() > 1 => format!("{stem}_{}", crate::calibrate::map_stem(v)),
+                _ => stem.clone(),
+            };
+            pairs.push((fit.clone(), vehicle.clone(), folder));
+        }
+    }
+    pairs
+        .into_par_iter()
+        .map(|(fit, vehicle, folder)| {
+            let settings = SimulateSettings {
+                motor: None,
+                envelope: None,
+                vehicle: vehicle.clone(),
+                losses: Losses::FitFile(fit.clone()),
+                ..base.clone()
+            };
+            let outcome = SimInputs::load(&settings)
+                .and_then(|inputs| SimRun::new(inputs, &settings))
+                .map_err(|e| e.chain_text());
+            progress();
+            let motor = outcome.as_ref().map_or_else(|_| fit.clone(), |r| r.inputs.motor_path.clone());
+            BatchRun { motor, vehicle, folder, outcome }
+        })
+        .collect()
+}
+
 /// The batch summary's columns.
 pub const BATCH_COLUMNS: [&str; 9] = [
     "motor",
@@ -125,7 +190,8 @@ pub fn batch_summary(base_dir: &Path, runs: &[BatchRun]) -> Result<(Vec<Vec<Stri
     let mut bars = Vec::new();
     let pct = |x: Option<f64>| x.map_or_else(String::new, |f| format!("{:.2}", 100.0 * f));
     for r in runs {
-        let motor = file_name(&r.motor);
+        let motor =
+            r.outcome.as_ref().map_or_else(|_| file_name(&r.motor), |run| run.inputs.motor_name.clone());
         let vehicle = r.vehicle.as_deref().map_or_else(|| "thesis city car (bundled)".to_owned(), file_name);
         let name = format!("{motor} in {vehicle}");
         match &r.outcome {

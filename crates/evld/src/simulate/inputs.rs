@@ -48,6 +48,185 @@ pub struct SimInputs {
     pub winding: Option<Winding>,
     /// Whether the settings set the gear ratio (`--gear-ratio`).
     pub gear_ratio_set: bool,
+    /// The motor in words: its map's file name, and for a scaled motor its factors
+    /// (`advisor_mc_pm100_uqm_grid.csv × 0.6470 torque × 3.6400 speed`).
+    pub motor_name: String,
+    /// Whether [`SimInputs::motor_path`] is a map (a scaled motor whose source map could not
+    /// be read has none).
+    pub motor_has_map: bool,
+    /// The fitted model's family, regions and standing, when the losses are a fit.json.
+    pub fit: Option<FitStanding>,
+}
+
+/// What a fit.json says of itself: its family, regions, standing and caveats.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitStanding {
+    /// The family (`thesis`, `poly3`, …).
+    pub family: String,
+    /// One or two regions.
+    pub regions: usize,
+    /// The standing calibrate gave it (from its caveats where fit.json predates `standing`).
+    pub standing: evld_fit::Standing,
+    /// Its caveats' kinds, as fit.json names them.
+    pub caveats: Vec<String>,
+    /// A scaled motor's factors (s_T, s_ω) from the measured map.
+    pub scaled: Option<(f64, f64)>,
+}
+
+impl FitStanding {
+    /// One line: `poor (6 caveats: poor_fit, …), thesis, 1 region`.
+    pub fn line(&self) -> String {
+        let mut kinds: Vec<(&str, usize)> = Vec::new();
+        for kind in &self.caveats {
+            match kinds.iter_mut().find(|(k, _)| k == kind) {
+                Some((_, n)) => *n += 1,
+                None => kinds.push((kind, 1)),
+            }
+        }
+        let named: Vec<String> =
+            kinds.iter().map(|(k, n)| if *n == 1 { (*k).to_owned() } else { format!("{k} ×{n}") }).collect();
+        let caveats = match self.caveats.len() {
+            0 => "no caveats".to_owned(),
+            n => format!("{n} caveat{}: {}", if n == 1 { "" } else { "s" }, named.join(", ")),
+        };
+        format!(
+            "{} ({caveats}); {}, {} region{}",
+            self.standing.name(),
+            self.family,
+            self.regions,
+            if self.regions == 1 { "" } else { "s" }
+        )
+    }
+}
+
+/// The file name of a motor map (a bundled one by its name).
+fn motor_path_name(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The fit's standing from fit.json (`standing`, else its caveats' kinds), with a warning
+/// when it is poor: a run's consumption is no better than the model's fit.
+fn standing_of(file: &evld_io::FitFile, name: &Path, warnings: &mut Vec<Warning>) -> FitStanding {
+    let from_kinds = || {
+        evld_fit::Standing::of(file.caveat_kinds.iter().filter_map(|k| {
+            serde_json::from_value::<evld_fit::CaveatKind>(serde_json::Value::String(k.clone())).ok()
+        }))
+    };
+    let standing =
+        file.standing.as_deref().and_then(evld_fit::Standing::from_name).unwrap_or_else(from_kinds);
+    let fit = FitStanding {
+        family: file.model.family.clone(),
+        regions: file.model.regions.len(),
+        standing,
+        caveats: file.caveat_kinds.clone(),
+        scaled: file.scaled.as_ref().map(evld_io::ScaledFrom::map_factors),
+    };
+    if standing == evld_fit::Standing::Poor {
+        warnings.push(Warning::new(
+            WarningKind::Caveat,
+            format!(
+                "{}: calibrate's verdict on this fit is {}: the run's losses are no better than the fit; see its report's caveats",
+                name.display(),
+                fit.line()
+            ),
+        ));
+    }
+    fit
+}
+
+/// Whether `motor_path` and `envelope` are the motor `file` (read from `name`) was fitted to
+/// (or, scaled, scaled to): the map by the SHA-256 of its bytes against fit.json's, the
+/// envelope by its points against fit.json's `model.envelope`. A pair that is not is refused,
+/// or with `mix_motor` used with a warning.
+fn belongs(
+    args: &SimulateSettings,
+    file: &evld_io::FitFile,
+    name: &Path,
+    motor_path: &Path,
+    envelope: &MotorEnvelope,
+    warnings: &mut Vec<Warning>,
+) -> Result<()> {
+    let mut mismatches = Vec::new();
+    if args.motor.is_some() && !map_belongs(file, name, motor_path)? {
+        let sha = evld_io::sha256_hex(motor_path).context("reading the motor map")?;
+        let own = file.motor_map(name);
+        let theirs = match (&file.scaled, own) {
+            (Some(_), _) if sha == file.input_sha256 => format!(
+                "{} is the measured map the scaled motor {} was scaled from, not the scaled motor's",
+                motor_path.display(),
+                file.motor_name()
+            ),
+            (_, Some(m)) => format!(
+                "{} is not the map {} belongs to ({}, SHA-256 {}…)",
+                motor_path.display(),
+                name.display(),
+                m.path.display(),
+                &m.sha256.get(..12).unwrap_or(&m.sha256)
+            ),
+            (_, None) => {
+                format!("{} has no map of its motor {}", name.display(), file.motor_name())
+            }
+        };
+        mismatches.push(theirs);
+    }
+    if let Ok(recorded) = file.model.motor_envelope()
+        && !same_envelope(&recorded, envelope)
+    {
+        mismatches.push(format!(
+            "the envelope given ({:.1} N·m peak, {:.0} rpm top) is not the one {} records for its motor ({:.1} N·m, {:.0} rpm)",
+            envelope.peak_torque_nm(),
+            evld_io::units::radps_to_rpm(envelope.max_speed_radps()),
+            name.display(),
+            recorded.peak_torque_nm(),
+            evld_io::units::radps_to_rpm(recorded.max_speed_radps())
+        ));
+    }
+    if mismatches.is_empty() {
+        return Ok(());
+    }
+    let own = match file.motor_map(name) {
+        Some(m) if file.scaled.is_some() => {
+            format!(
+                "its own map and envelope are beside it ({} and {})",
+                m.path.display(),
+                crate::scale::SCALED_ENVELOPE_FILE
+            )
+        }
+        _ => "omit --motor and --envelope to run the motor it records".to_owned(),
+    };
+    let text = format!("--losses {}: {}", name.display(), mismatches.join("; "));
+    if !args.mix_motor {
+        refuse!(
+            "{text}: the losses of one motor with another's map or envelope are no motor; {own}, or give --mix-motor to run the pair anyway"
+        );
+    }
+    warnings.push(Warning::new(
+        WarningKind::Fallback,
+        format!("{text}: run anyway (--mix-motor): the losses of one motor with another's map or envelope describe no real motor"),
+    ));
+    Ok(())
+}
+
+/// Whether the map at `motor_path` is the one the fit `file` (read from `name`) records for
+/// its motor: by the SHA-256 of its bytes, else of its points as read.
+fn map_belongs(file: &evld_io::FitFile, name: &Path, motor_path: &Path) -> Result<bool> {
+    let Some(own) = file.motor_map(name) else { return Ok(false) };
+    if evld_io::sha256_hex(motor_path).context("reading the motor map")? == own.sha256 {
+        return Ok(true);
+    }
+    // The same points in another file (the xlsx's table as CSV) are the same motor.
+    let Some(points) = own.points_sha256 else { return Ok(false) };
+    let map = read_motor_map(motor_path).context("reading the motor map")?;
+    Ok(evld_io::map_points_sha256(&map.map) == points)
+}
+
+/// Two envelopes are the same motor's: the same speeds and torques within 1e-9 relative.
+fn same_envelope(a: &MotorEnvelope, b: &MotorEnvelope) -> bool {
+    let close = |x: &[f64], y: &[f64]| {
+        x.len() == y.len()
+            && x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-9 * p.abs().max(q.abs()).max(1.0))
+    };
+    close(a.shaft_speed_radps(), b.shaft_speed_radps()) && close(a.max_torque_nm(), b.max_torque_nm())
 }
 
 /// The winding temperature of a run.
@@ -91,20 +270,26 @@ impl SimInputs {
         let mut motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
         let mut notes = LossNotes::default();
         let fit = fit_text(&args.losses)?;
-        // A fit.json records its motor's envelope: without --motor or --envelope, that one.
-        let recorded = match (&fit, &args.motor, &args.envelope) {
-            (Some((text, name)), None, None) => Some((evld_io::parse_fit_file(text, name), name)),
-            _ => None,
-        };
-        let (envelope, envelope_source) = match recorded {
-            Some((Ok(file), name)) => {
+        let fit_file = fit.as_ref().map(|(text, name)| (evld_io::parse_fit_file(text, name), name));
+        let mut motor_name = None;
+        let mut motor_has_map = true;
+        let (envelope, envelope_source) = match (&fit_file, &args.motor, &args.envelope) {
+            // A fit.json records its motor's envelope (and its map): without --motor or
+            // --envelope, that motor.
+            (Some((Ok(file), name)), None, None) => {
                 let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
-                motor_path = PathBuf::from(&file.input_path);
-                (envelope, format!("recorded in {} (fitted to {})", name.display(), file.input_path))
+                if let Some(map) = file.motor_map(name) {
+                    motor_path = map.path;
+                } else {
+                    motor_path.clone_from(name);
+                    motor_has_map = false;
+                }
+                motor_name = Some(file.motor_name());
+                (envelope, format!("recorded in {}", name.display()))
             }
             // A fit.json of before schema version 1 records no envelope (the losses' reader
             // says what else is wrong with it): the stand-in's, said so.
-            Some((Err(_), name)) => {
+            (Some((Err(_), name)), None, None) => {
                 notes.warnings.push(Warning::new(
                     WarningKind::Fallback,
                     format!(
@@ -114,11 +299,27 @@ impl SimInputs {
                 ));
                 load_envelope(&motor_path, None, &mut notes.warnings)?
             }
-            None => load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?,
+            // --motor with a fit.json of that map, no --envelope: the envelope the fit records.
+            (Some((Ok(file), name)), Some(_), None) if map_belongs(file, name, &motor_path)? => {
+                let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
+                motor_name = Some(file.motor_name());
+                (envelope, format!("recorded in {}", name.display()))
+            }
+            (fitted, _, _) => {
+                let loaded = load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
+                if let Some((Ok(file), name)) = fitted {
+                    belongs(args, file, name, &motor_path, &loaded.0, &mut notes.warnings)?;
+                }
+                loaded
+            }
         };
         let alpha_per_k =
             vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_io::COPPER_TEMP_COEFFICIENT_PER_K);
         let (losses, losses_source) = motor_losses(args, fit.as_ref(), &motor_path, alpha_per_k, &mut notes)?;
+        let fit_standing = match &fit_file {
+            Some((Ok(file), name)) => Some(standing_of(file, name, &mut notes.warnings)),
+            _ => None,
+        };
         let vehicle = match args.gear_ratio {
             None => vehicle,
             Some(GearRatio::Given(ratio)) => crate::gearing::with_gear_ratio(&vehicle, ratio)?,
@@ -136,6 +337,7 @@ impl SimInputs {
             }
         };
         let settings = args.sim();
+        let motor_name = motor_name.unwrap_or_else(|| motor_path_name(&motor_path));
         let motor = Motor { envelope, losses };
         let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
         let (vehicle, gains) = match args.gains {
@@ -161,7 +363,23 @@ impl SimInputs {
             mirrored_quadrant: notes.mirrored_quadrant,
             winding: notes.winding,
             gear_ratio_set: args.gear_ratio.is_some(),
+            motor_name,
+            motor_has_map,
+            fit: fit_standing,
         })
+    }
+
+    /// One line naming the motor, its map and its envelope: `motor: MAP; envelope: …`, with
+    /// the motor's name first where it is not the map's file name (a scaled motor's factors).
+    pub fn motor_line(&self) -> String {
+        let path = self.motor_path.display();
+        if self.motor_name == motor_path_name(&self.motor_path) {
+            format!("motor: {path}; envelope: {}", self.envelope_source)
+        } else if self.motor_has_map {
+            format!("motor: {} (map {path}); envelope: {}", self.motor_name, self.envelope_source)
+        } else {
+            format!("motor: {} (no map); envelope: {}", self.motor_name, self.envelope_source)
+        }
     }
 
     /// One line saying which gains drive the run.

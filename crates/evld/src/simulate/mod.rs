@@ -62,6 +62,12 @@ impl SimRun {
         let check = TraceCheck::of(&trace, TraceTolerances::default());
         let coverage = trace.loss_coverage(&inputs.motor.losses);
         let mut warnings = Vec::new();
+        if coverage.warns() {
+            warnings.push(Warning::new(
+                WarningKind::Extrapolated,
+                extrapolated_text(&coverage, inputs.losses_source),
+            ));
+        }
         if let Some(t) = check.battery_empty_at_s {
             warnings.push(Warning::new(
                 WarningKind::Trace,
@@ -157,6 +163,13 @@ fn trace_miss_text(check: &TraceCheck) -> Option<String> {
 
 /// The motor map's own losses, interpolated; `None` when the map has too few points.
 pub fn map_losses(inputs: &SimInputs) -> Result<Option<evld_fit::LossInterpolator>> {
+    if !inputs.motor_has_map {
+        refuse!(
+            "the motor {} has no map ({} was scaled without one: its source map could not be read): no map-based energy; scale again where the source map is",
+            inputs.motor_name,
+            inputs.motor_path.display()
+        );
+    }
     let map = evld_io::read_motor_map(&inputs.motor_path)
         .context("reading the motor map for --efficiency-from map")?;
     let loss_map = evld_fit::LossMap::from_map(&map.map, evld_fit::Quadrants::Both);
@@ -168,11 +181,40 @@ pub fn map_energy_j(losses: Option<&evld_fit::LossInterpolator>, trace: &SimTrac
     losses.map(|i| battery_energy_with(trace, |t, w| i.loss_w(t, w)))
 }
 
-/// The console's and the report's line on time spent outside the loss map's points.
-pub fn coverage_line(coverage: &LossCoverage) -> String {
+/// What the loss source does outside its points, by [`SimInputs::losses_source`].
+fn outside_rule(losses_source: &str) -> &'static str {
+    if losses_source == "map" {
+        "there the loss is held at the nearest measured torque or speed line, never 0 W"
+    } else {
+        "there the fitted model extrapolates its formula"
+    }
+}
+
+/// Whose points the losses were made from, by [`SimInputs::losses_source`].
+fn points_of(losses_source: &str) -> &'static str {
+    if losses_source == "map" { "the map's points" } else { "the fitted points" }
+}
+
+/// The console's and the report's line on time and loss energy spent outside the points the
+/// losses were made from (`losses_source` as [`SimInputs::losses_source`]).
+pub fn coverage_line(coverage: &LossCoverage, losses_source: &str) -> String {
     format!(
-        "time outside the map's points: {:.0} s, {:.1} % of the time with torque (there the loss is held at the nearest measured torque or speed line, never 0 W)",
+        "time outside {}: {:.0} s, {:.1} % of the time with torque and {:.1} % of its loss energy ({})",
+        points_of(losses_source),
         coverage.outside_s,
-        100.0 * coverage.outside_frac()
+        100.0 * coverage.outside_frac(),
+        100.0 * coverage.outside_loss_frac(),
+        outside_rule(losses_source)
+    )
+}
+
+/// The warning of a run with more than [`LossCoverage::WARNING_LOSS_FRAC`] of its loss energy
+/// outside the points.
+fn extrapolated_text(coverage: &LossCoverage, losses_source: &str) -> String {
+    format!(
+        "{:.1} % of the run's motor loss energy is spent outside {} (above {:.0} %): the consumption rests on extrapolation there; a map measured over the torques and speeds this cycle uses is the remedy",
+        100.0 * coverage.outside_loss_frac(),
+        points_of(losses_source),
+        100.0 * LossCoverage::WARNING_LOSS_FRAC
     )
 }

@@ -59,14 +59,14 @@ pub(crate) fn report(
             ),
         ),
         ("vehicle", file_name(&inputs.vehicle_path)),
-        ("motor", file_name(&inputs.motor_path)),
+        ("motor", inputs.motor_line().trim_start_matches("motor: ").to_owned()),
         ("losses", format!("{} (source: {})", l.describe(), inputs.losses_source)),
         (
-            "losses outside the map's points",
+            "losses outside their points",
             if coverage.outside_s > 0.0 {
-                super::coverage_line(coverage)
-                    .trim_start_matches("time outside the map's points: ")
-                    .to_owned()
+                super::coverage_line(coverage, inputs.losses_source)
+                    .split_once(": ")
+                    .map_or_else(String::new, |(_, rest)| rest.to_owned())
             } else {
                 "none".to_owned()
             },
@@ -75,6 +75,9 @@ pub(crate) fn report(
         ("evld version", env!("CARGO_PKG_VERSION").to_owned()),
     ] {
         header.row(vec![k.to_owned(), v]);
+    }
+    if let Some(fit) = &inputs.fit {
+        header.row(vec!["fit (calibrate's verdict)".to_owned(), fit.line()]);
     }
     if let Some(w) = inputs.winding {
         header.row(vec![

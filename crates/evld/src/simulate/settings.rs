@@ -144,6 +144,9 @@ pub struct SimulateSettings {
     pub losses: Losses,
     /// A one-quadrant fit's other quadrant.
     pub on_missing_quadrant: MissingQuadrant,
+    /// Run a fit.json with a motor map or envelope it does not belong to (by the map's hash
+    /// and the envelope fit.json records), with a warning, instead of refusing.
+    pub mix_motor: bool,
     /// Reproduce the printed thesis program.
     pub thesis: bool,
     /// The driver's feed-forward.
@@ -174,6 +177,7 @@ impl Default for SimulateSettings {
             envelope: None,
             losses: Losses::default(),
             on_missing_quadrant: MissingQuadrant::default(),
+            mix_motor: false,
             thesis: false,
             feed_forward: FeedForward::default(),
             gains: Gains::default(),

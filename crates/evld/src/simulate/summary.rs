@@ -141,6 +141,39 @@ pub struct SummaryJson<'a> {
     /// Time with torque outside the points the losses were made from (a map's measured
     /// points; a formula covers everywhere).
     losses_outside_points: CoverageJson,
+    /// The motor: its map, its scaling, and the fit its losses come from.
+    motor: MotorJson,
+}
+
+/// summary.json's `motor`.
+#[derive(Debug, Serialize)]
+struct MotorJson {
+    /// The motor in words (the measured map's name, and a scaled motor's factors).
+    name: String,
+    /// Its map's file (for a scaled motor, the scaled map beside its fit.json).
+    source: String,
+    /// A scaled motor's factors from the measured map, else null.
+    scaled: Option<ScaledJson>,
+    /// The fit its losses come from, else null.
+    fit: Option<FitJson>,
+}
+
+/// summary.json's `motor.scaled`.
+#[derive(Debug, Serialize)]
+struct ScaledJson {
+    torque: f64,
+    speed: f64,
+}
+
+/// summary.json's `motor.fit`.
+#[derive(Debug, Serialize)]
+struct FitJson {
+    family: String,
+    regions: usize,
+    /// `good`, `usable` or `poor`, as calibrate judged it.
+    standing: &'static str,
+    /// Its caveats' kinds.
+    caveats: Vec<String>,
 }
 
 /// summary.json's `losses_outside_points`.
@@ -152,6 +185,13 @@ struct CoverageJson {
     share_pct: f64,
     /// Time with torque [s].
     with_torque_s: f64,
+    /// Motor loss energy outside the points [Wh].
+    loss_energy_wh: f64,
+    /// Its share of the loss energy over the time with torque [%].
+    loss_energy_share_pct: f64,
+    /// Whose points: `map` (the map's measured points), `fit` (the points fitted) or
+    /// `none` (coefficients given by hand cover everywhere).
+    points: &'static str,
 }
 
 /// The trace-miss figures in output units.
@@ -281,10 +321,32 @@ impl<'a> SummaryJson<'a> {
                 kd_normalised: n.kd,
             },
             thesis_setup: inputs.thesis_setup,
+            motor: MotorJson {
+                name: inputs.motor_name.clone(),
+                source: inputs.motor_path.display().to_string(),
+                scaled: inputs
+                    .fit
+                    .as_ref()
+                    .and_then(|f| f.scaled)
+                    .map(|(torque, speed)| ScaledJson { torque, speed }),
+                fit: inputs.fit.as_ref().map(|f| FitJson {
+                    family: f.family.clone(),
+                    regions: f.regions,
+                    standing: f.standing.name(),
+                    caveats: f.caveats.clone(),
+                }),
+            },
             losses_outside_points: CoverageJson {
                 time_s: coverage.outside_s,
                 share_pct: frac_to_pct(coverage.outside_frac()),
                 with_torque_s: coverage.with_torque_s,
+                loss_energy_wh: j_to_wh(coverage.outside_loss_j),
+                loss_energy_share_pct: frac_to_pct(coverage.outside_loss_frac()),
+                points: match inputs.losses_source {
+                    "map" => "map",
+                    "fit.json" => "fit",
+                    _ => "none",
+                },
             },
         }
     }

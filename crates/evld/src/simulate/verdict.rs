@@ -90,7 +90,7 @@ pub(crate) fn verdict(
     }
     if coverage.outside_s > 0.0 {
         caveats.push(Caveat::new(
-            super::coverage_line(coverage),
+            super::coverage_line(coverage, inputs.losses_source),
             "a map measured over the torques the cycle uses, or a fitted model (evld calibrate) whose report shows where it is extrapolated",
         ));
     }
