@@ -74,10 +74,18 @@ pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {
     let (s_t, s_w) = (scaled.torque_factor, scaled.speed_factor);
     let source = evld::io::read_fit_file(&args.fit)?.model;
     let (before, after) = (source.motor_envelope()?, scaled.model.motor_envelope()?);
-    crate::say!(
-        "{}: torque × {s_t:.6}, speed × {s_w:.6} (efficiency kept at corresponding points)",
-        args.fit.display()
-    );
+    match scaled.law.corner {
+        None => crate::say!(
+            "{}: torque × {s_t:.6}, speed × {s_w:.6} (efficiency kept at corresponding points)",
+            args.fit.display()
+        ),
+        Some(c) => crate::say!(
+            "{}: torque × {s_t:.6}, top speed × {s_w:.6}, base speed {:.1} → {:.1} rpm (efficiency kept at corresponding points of a speed axis warped piecewise linearly; the model refitted)",
+            args.fit.display(),
+            evld::io::units::radps_to_rpm(c.from_radps),
+            evld::io::units::radps_to_rpm(c.to_radps)
+        ),
+    }
     let mut t = TextTable::new(&["", "source", "scaled"]);
     for (label, f) in [
         (
@@ -86,6 +94,7 @@ pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {
         ),
         ("top speed [rpm]", |e| evld::io::units::radps_to_rpm(e.max_speed_radps())),
         ("peak power [kW]", |e| e.max_power_w() / 1000.0),
+        ("base speed [rpm]", |e| evld::io::units::radps_to_rpm(e.base_speed_radps())),
     ] {
         t.row(vec![label.to_owned(), format!("{:.2}", f(&before)), format!("{:.2}", f(&after))]);
     }

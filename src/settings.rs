@@ -193,6 +193,7 @@ pub fn scale(args: &crate::args::ScaleArgs) -> evld::scale::ScaleTargets {
         peak_torque_nm: args.peak_torque_nm,
         top_speed_rpm: args.top_speed_rpm,
         peak_power_kw: args.peak_power_kw,
+        base_speed_rpm: args.base_speed_rpm,
     }
 }
 

@@ -309,9 +309,15 @@ pub struct ScaleArgs {
     /// The scaled envelope's top speed [rpm] (sets the speed factor).
     #[arg(long)]
     pub top_speed_rpm: Option<f64>,
-    /// The scaled envelope's peak power [kW] (sets the factor not given; alone, the torque's).
+    /// The scaled envelope's peak power [kW] (sets the factor not given; alone, the torque's;
+    /// with both a torque and a top speed, it moves the base speed).
     #[arg(long)]
     pub peak_power_kw: Option<f64>,
+    /// The scaled motor's base speed [rpm]: the constant-torque/constant-power corner moves
+    /// there (the speed axis warped piecewise linearly, the model refitted on the source map's
+    /// warped points, its two regions split there).
+    #[arg(long)]
+    pub base_speed_rpm: Option<f64>,
     /// Output folder [default: beside FIT.json, scaled_t<s_T>_w<s_ω>/].
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -52,6 +52,9 @@ pub struct ScaledFrom {
     /// s_ω from the measured map to this motor.
     #[serde(default)]
     pub map_speed_factor: Option<f64>,
+    /// A moved corner: the source's base speed and the scaled motor's [rad/s].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corner_radps: Option<[f64; 2]>,
     /// The scaled map, beside fit.json (its file name), when the measured map could be read.
     #[serde(default)]
     pub map: Option<String>,
@@ -123,7 +126,15 @@ impl FitFile {
             None => name,
             Some(s) => {
                 let (t, w) = s.map_factors();
-                format!("{name} × {t:.4} torque × {w:.4} speed")
+                let rpm = crate::units::radps_to_rpm;
+                match s.corner_radps {
+                    None => format!("{name} × {t:.4} torque × {w:.4} speed"),
+                    Some([from, to]) => format!(
+                        "{name} × {t:.4} torque × {w:.4} top speed, base speed {:.0} → {:.0} rpm",
+                        rpm(from),
+                        rpm(to)
+                    ),
+                }
             }
         }
     }

@@ -6,6 +6,7 @@
 
 use crate::error::{Context, Error, Result, refuse};
 use evld_io::{FitModel, OutputSet};
+use evld_sim::MotorEnvelope;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -21,8 +22,89 @@ pub struct ScaleTargets {
     /// The envelope's top speed after scaling [rpm] (sets s_ω).
     pub top_speed_rpm: Option<f64>,
     /// The envelope's peak power after scaling [kW] (sets s_T·s_ω: the factor not given
-    /// otherwise follows; alone, it scales the torque).
+    /// otherwise follows; alone, it scales the torque; with both, it moves the corner).
     pub peak_power_kw: Option<f64>,
+    /// The base speed after scaling [rpm]: the constant-torque/constant-power corner moves
+    /// there, the speed axis warped piecewise linearly and the model refitted.
+    pub base_speed_rpm: Option<f64>,
+}
+
+/// How a motor is scaled, with the efficiency kept at corresponding points. Proportionally:
+/// torques × s_T, speeds × s_ω. With the constant-torque/constant-power corner moved from the
+/// source's base speed ω_b (P_max/T_max) to ω_b': speeds along g, piecewise linear (0 → 0,
+/// ω_b → ω_b', the top speed ω_max → s_ω·ω_max), and every point's mechanical power
+/// × s_P = s_T·ω_b'/ω_b, so its torque × s_P·ω/g(ω) (s_T up to the corner): peak torque
+/// s_T·T_max, peak power s_P·P_max = s_T·T_max·ω_b', top speed s_ω·ω_max, exactly; the
+/// losses × s_P at corresponding points. Without a move, g(ω) = s_ω·ω and the two agree.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaleLaw {
+    /// s_T: the torque factor up to the corner (everywhere, without a corner move).
+    pub torque_factor: f64,
+    /// s_ω: the top speed's factor (every speed's, without a corner move).
+    pub speed_factor: f64,
+    /// The corner moved, when it is.
+    pub corner: Option<Corner>,
+}
+
+/// A moved corner: the source's base speed and top speed, and the scaled motor's base speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Corner {
+    /// The source's base speed P_max/T_max [rad/s].
+    pub from_radps: f64,
+    /// The source's top speed [rad/s].
+    pub top_radps: f64,
+    /// The scaled motor's base speed [rad/s].
+    pub to_radps: f64,
+}
+
+impl ScaleLaw {
+    /// The scaled motor's speed g(ω) at the source's `shaft_speed_radps` [rad/s].
+    pub fn speed_radps(&self, shaft_speed_radps: f64) -> f64 {
+        let w = shaft_speed_radps;
+        match self.corner {
+            None => w * self.speed_factor,
+            Some(c) if w <= c.from_radps => w * c.to_radps / c.from_radps,
+            Some(c) => {
+                c.to_radps
+                    + (w - c.from_radps) * (self.speed_factor * c.top_radps - c.to_radps)
+                        / (c.top_radps - c.from_radps)
+            }
+        }
+    }
+
+    /// The torque factor at the source's `shaft_speed_radps`: s_T, or with a moved corner
+    /// s_P·ω/g(ω) above it.
+    pub fn torque_factor_at(&self, shaft_speed_radps: f64) -> f64 {
+        match self.corner {
+            Some(c) if shaft_speed_radps > c.from_radps => {
+                self.power_factor() * shaft_speed_radps / self.speed_radps(shaft_speed_radps)
+            }
+            _ => self.torque_factor,
+        }
+    }
+
+    /// s_P: every corresponding point's mechanical power (and loss) factor.
+    pub fn power_factor(&self) -> f64 {
+        match self.corner {
+            None => self.torque_factor * self.speed_factor,
+            Some(c) => self.torque_factor * c.to_radps / c.from_radps,
+        }
+    }
+
+    /// `envelope` scaled by this law.
+    ///
+    /// # Errors
+    /// When the scaled points are not an envelope.
+    pub fn envelope(&self, envelope: &MotorEnvelope) -> Result<MotorEnvelope> {
+        let speeds = envelope.shaft_speed_radps().iter().map(|&w| self.speed_radps(w)).collect();
+        let torques = envelope
+            .shaft_speed_radps()
+            .iter()
+            .zip(envelope.max_torque_nm())
+            .map(|(&w, &t)| t * self.torque_factor_at(w))
+            .collect();
+        MotorEnvelope::new(speeds, torques).context("the scaled envelope")
+    }
 }
 
 /// A scaled fit: one self-contained motor, its model, envelope and (where the source's map
@@ -33,9 +115,11 @@ pub struct Scaled {
     pub source: FitModel,
     /// The scaled model.
     pub model: FitModel,
+    /// The law: the factors and, when it moved, the corner.
+    pub law: ScaleLaw,
     /// s_T.
     pub torque_factor: f64,
-    /// s_ω.
+    /// s_ω (the top speed's, with a corner move).
     pub speed_factor: f64,
     /// The whole fit.json: the source's with the scaled model and `scaled_from`.
     pub fit_json: Value,
@@ -53,8 +137,12 @@ pub const SCALED_MAP_FILE: &str = "map.csv";
 /// The scaled motor's envelope file, beside its fit.json.
 pub const SCALED_ENVELOPE_FILE: &str = "envelope.csv";
 
-/// The factors (s_T, s_ω) `targets` set for `model`.
-pub fn factors(model: &FitModel, targets: &ScaleTargets) -> Result<(f64, f64)> {
+/// The law `targets` set for `model`'s envelope ([`ScaleLaw`]): the top speed from its target
+/// or factor; two of peak torque, peak power and base speed (peak power = peak torque × base
+/// speed), or one with the other factor's default 1. Peak torque and peak power alone scale
+/// proportionally (the corner moves with s_ω); with a top speed too, or a base speed, the
+/// corner moves. All four, or three that disagree, are refused.
+pub fn law(model: &FitModel, targets: &ScaleTargets) -> Result<ScaleLaw> {
     let envelope = model.motor_envelope().context("the fitted model's envelope")?;
     let positive = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
         match v {
@@ -76,37 +164,70 @@ pub fn factors(model: &FitModel, targets: &ScaleTargets) -> Result<(f64, f64)> {
         }
         s_w = Some(evld_io::units::rpm_to_radps(n) / envelope.max_speed_radps());
     }
-    if let Some(kw) = positive("--peak-power-kw", targets.peak_power_kw)? {
-        let ratio = kw * 1000.0 / envelope.max_power_w();
-        match (s_t, s_w) {
-            (Some(t), Some(w)) => {
-                // Scaling keeps the envelope's shape: its peak power is s_T·s_ω times the
-                // source's, so a third target must agree with the other two.
-                let implied_kw = t * w * envelope.max_power_w() / 1000.0;
-                if (implied_kw - kw).abs() > 1e-6 * kw {
-                    refuse!(
-                        "--peak-power-kw {kw} with the torque and the speed it sets: torque × {t:.6} and speed × {w:.6} give a peak power of {implied_kw:.3} kW, not {kw} kW (scaling keeps the envelope's shape, its constant-power speed ratio {:.3} among it); give two of peak torque, top speed and peak power",
-                        envelope.max_speed_radps() / envelope.base_speed_radps()
-                    );
-                }
+    let base_radps = positive("--base-speed-rpm", targets.base_speed_rpm)?.map(evld_io::units::rpm_to_radps);
+    let power_w = positive("--peak-power-kw", targets.peak_power_kw)?.map(|kw| kw * 1000.0);
+    let (peak_nm, peak_w) = (envelope.peak_torque_nm(), envelope.max_power_w());
+    let proportional = |t: f64, w: f64| ScaleLaw { torque_factor: t, speed_factor: w, corner: None };
+    // The corner's speed: peak power = peak torque × base speed, scaled or not.
+    let (t, w, corner_radps) = match (base_radps, power_w) {
+        (None, None) => {
+            if s_t.is_none() && s_w.is_none() {
+                refuse!(
+                    "nothing to scale by: give --torque-factor, --speed-factor, --peak-torque-nm, --top-speed-rpm, --peak-power-kw or --base-speed-rpm"
+                );
             }
-            (Some(t), None) => s_w = Some(ratio / t),
-            (None, Some(w)) => s_t = Some(ratio / w),
-            (None, None) => s_t = Some(ratio),
+            return Ok(proportional(s_t.unwrap_or(1.0), s_w.unwrap_or(1.0)));
         }
+        (None, Some(p)) => match (s_t, s_w) {
+            (Some(t), Some(w)) => (t, w, p / (t * peak_nm)),
+            (Some(t), None) => return Ok(proportional(t, p / peak_w / t)),
+            (None, Some(w)) => return Ok(proportional(p / peak_w / w, w)),
+            (None, None) => return Ok(proportional(p / peak_w, 1.0)),
+        },
+        (Some(b), None) => (s_t.unwrap_or(1.0), s_w.unwrap_or(1.0), b),
+        (Some(b), Some(p)) => {
+            let t = match s_t {
+                None => p / (peak_nm * b),
+                Some(t) if (t * peak_nm * b - p).abs() <= 1e-9 * p => t,
+                Some(t) => refuse!(
+                    "--peak-power-kw {} with the peak torque and the base speed given: peak power is peak torque × base speed, {:.3} kW here; give two of the three (and the top speed)",
+                    p / 1000.0,
+                    t * peak_nm * b / 1000.0
+                ),
+            };
+            (t, s_w.unwrap_or(1.0), b)
+        }
+    };
+    let (top_radps, base0_radps) = (envelope.max_speed_radps(), envelope.base_speed_radps());
+    if (corner_radps - w * base0_radps).abs() <= 1e-12 * corner_radps {
+        return Ok(proportional(t, w));
     }
-    if s_t.is_none() && s_w.is_none() {
+    if base0_radps >= top_radps * (1.0 - 1e-9) {
         refuse!(
-            "nothing to scale by: give --torque-factor, --speed-factor, --peak-torque-nm, --top-speed-rpm or --peak-power-kw"
+            "moving the base speed needs a constant-power region: this envelope's peak power is at its top speed ({:.0} rpm)",
+            evld_io::units::radps_to_rpm(top_radps)
         );
     }
-    Ok((s_t.unwrap_or(1.0), s_w.unwrap_or(1.0)))
+    let rpm = evld_io::units::radps_to_rpm;
+    if corner_radps >= w * top_radps {
+        refuse!(
+            "the base speed (peak power / peak torque) {:.0} rpm is at or above the top speed {:.0} rpm: the targets are no motor (a lower peak power, a higher peak torque or top speed)",
+            rpm(corner_radps),
+            rpm(w * top_radps)
+        );
+    }
+    let law = ScaleLaw {
+        torque_factor: t,
+        speed_factor: w,
+        corner: Some(Corner { from_radps: base0_radps, top_radps, to_radps: corner_radps }),
+    };
+    Ok(law)
 }
 
 /// The map of the motor `file` (read from `fit`), when it can be read as it was fitted: the
 /// file as recorded (relative to the working folder, else to fit.json's folder), its bytes
 /// those fit.json hashed; else a note saying why not.
-fn source_map(file: &evld_io::FitFile, fit: &Path) -> std::result::Result<evld_sim::EfficiencyMap, String> {
+fn source_map(file: &evld_io::FitFile, fit: &Path) -> std::result::Result<evld_io::MotorMapInput, String> {
     let Some(map) = file.motor_map(fit) else {
         return Err(format!("{} records no map of its motor", fit.display()));
     };
@@ -120,53 +241,138 @@ fn source_map(file: &evld_io::FitFile, fit: &Path) -> std::result::Result<evld_s
             path.display()
         ));
     }
-    let read = evld_io::read_motor_map(&path).map_err(|e| format!("its map {}: {e}", path.display()))?;
-    Ok(read.map)
+    evld_io::read_motor_map(&path).map_err(|e| format!("its map {}: {e}", path.display()))
 }
 
-/// Scale the fit.json at `fit` by `targets`.
+/// The source map's points moved by `law`, each with its efficiency.
+fn scaled_points(map: &evld_sim::EfficiencyMap, law: &ScaleLaw) -> Result<evld_sim::EfficiencyMap> {
+    let points = map
+        .points()
+        .iter()
+        .map(|p| evld_sim::MapPoint {
+            shaft_speed_radps: law.speed_radps(p.shaft_speed_radps),
+            torque_nm: p.torque_nm * law.torque_factor_at(p.shaft_speed_radps),
+            efficiency_frac: p.efficiency_frac,
+        })
+        .collect();
+    evld_sim::EfficiencyMap::new(points).context("the scaled map")
+}
+
+/// The calibration settings that refit `file`'s model as it was fitted (its family, regions,
+/// iron exponent, weights, quadrants, shape and solver), the two regions split at
+/// `base_radps`.
+fn refit_settings(file: &evld_io::FitFile, base_radps: f64) -> Result<crate::calibrate::CalibrateSettings> {
+    use crate::calibrate::{CalibrateSettings, ModelChoice, RegionCount, Weights};
+    let setting = |key: &str| file.settings.get(key).and_then(Value::as_str).unwrap_or_default().to_owned();
+    let model = ModelChoice::from_name(&file.model.family)
+        .ok()
+        .filter(|m| matches!(m, ModelChoice::Family(_)))
+        .ok_or_else(|| {
+            Error::Invalid(format!(
+                "moving the base speed refits the model: its family `{}` is not one evld ships (a custom basis is not refitted)",
+                file.model.family
+            ))
+        })?;
+    let two = file.model.regions.len() == 2;
+    let mut settings = CalibrateSettings {
+        model,
+        regions: Some(if two { RegionCount::Two } else { RegionCount::One }),
+        base_speed_rpm: two.then(|| evld_io::units::radps_to_rpm(base_radps)),
+        continuity: file.settings.get("continuity").and_then(Value::as_bool),
+        iron_exponent: file.settings.get("iron_exponent").and_then(Value::as_f64).unwrap_or(1.0),
+        weights: match setting("weights").as_str() {
+            "uniform" => Weights::Uniform,
+            "relative" => Weights::Relative,
+            _ => Weights::Efficiency,
+        },
+        quadrants: evld_fit::Quadrants::from_name(&setting("quadrants")),
+        ..CalibrateSettings::default().report(false)
+    };
+    if let Ok(shape) = serde_json::from_value(Value::String(setting("shape"))) {
+        settings.shape = shape;
+    }
+    if let Ok(solver) = serde_json::from_value(Value::String(setting("solver"))) {
+        settings.solver = solver;
+    }
+    Ok(settings)
+}
+
+/// Scale the fit.json at `fit` by `targets`. Without a corner move the model's coefficients
+/// are transformed exactly; with one the model is refitted (its family and regions, split at
+/// the new base speed) on the source map's points warped by the law, which needs that map.
 pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
     let text = std::fs::read_to_string(fit)
         .map_err(|source| evld_io::IoError::Open { path: fit.to_owned(), source })
         .context("reading the fitted model")?;
     let file = evld_io::parse_fit_file(&text, fit).context("reading the fitted model")?;
-    let (torque_factor, speed_factor) = factors(&file.model, targets)?;
-    let model = file.model.scaled(torque_factor, speed_factor);
-    model.losses("scaled").map_err(|e| Error::Invalid(format!("the scaled model: {e}")))?;
-    let envelope = model.motor_envelope().context("the scaled model's envelope")?;
+    let law = law(&file.model, targets)?;
+    let (torque_factor, speed_factor) = (law.torque_factor, law.speed_factor);
     let mut notes = Vec::new();
-    let map_csv = match source_map(&file, fit) {
-        Ok(map) => {
-            let points: Vec<evld_sim::MapPoint> = map
-                .points()
-                .iter()
-                .map(|p| evld_sim::MapPoint {
-                    shaft_speed_radps: p.shaft_speed_radps * speed_factor,
-                    torque_nm: p.torque_nm * torque_factor,
-                    efficiency_frac: p.efficiency_frac,
-                })
-                .collect();
-            let scaled = evld_sim::EfficiencyMap::new(points).context("the scaled map")?;
-            Some((evld_io::efficiency_map_csv(scaled.points()), evld_io::map_points_sha256(&scaled)))
+    let source_map = source_map(&file, fit);
+    let mut json: Value = serde_json::from_str(&text)?;
+    let (model, map_csv) = match law.corner {
+        None => {
+            let model = file.model.scaled(torque_factor, speed_factor);
+            let map = match source_map {
+                Ok(map) => Some(scaled_points(&map.map, &law)?),
+                Err(why) => {
+                    notes.push(crate::warning::Warning::new(
+                        crate::warning::WarningKind::Fallback,
+                        format!(
+                            "no scaled map: {why}; the scaled motor has its model and envelope only (simulate --efficiency-from map and --cycle all's map column need a map)"
+                        ),
+                    ));
+                    None
+                }
+            };
+            json["model"] = serde_json::to_value(&model)?;
+            (model, map)
         }
-        Err(why) => {
-            notes.push(crate::warning::Warning::new(
-                crate::warning::WarningKind::Fallback,
-                format!(
-                    "no scaled map: {why}; the scaled motor has its model and envelope only (simulate --efficiency-from map and --cycle all's map column need a map)"
-                ),
-            ));
-            None
+        Some(corner) => {
+            let mut map = source_map.map_err(|why| {
+                Error::Invalid(format!(
+                    "--base-speed-rpm refits the model on the source's map warped: {why}; calibrate again where the map is"
+                ))
+            })?;
+            let source_envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
+            map.map = scaled_points(&map.map, &law)?;
+            map.envelope = Some(law.envelope(&source_envelope)?);
+            map.point_weights = None;
+            let settings = refit_settings(&file, corner.to_radps)?;
+            let input = crate::calibrate::MapInput::Read {
+                map: Box::new(map.clone()),
+                name: "the scaled map".into(),
+            };
+            let refit =
+                crate::calibrate::calibrate(&input, &settings).context("refitting the scaled motor")?;
+            notes.extend(refit.warnings.iter().filter(|w| !w.is_note()).map(|w| {
+                crate::warning::Warning::new(w.kind, format!("the refitted scaled motor: {}", w.text))
+            }));
+            let mut refit_json: Value = serde_json::from_slice(&refit.fit_json()?)?;
+            // The measured map stays the input; the rest is the refit's, against the warped map.
+            refit_json["input"] = json["input"].clone();
+            json = refit_json;
+            let model: FitModel = serde_json::from_value(json["model"].clone())?;
+            (model, Some(map.map))
         }
     };
+    model.losses("scaled").map_err(|e| Error::Invalid(format!("the scaled model: {e}")))?;
+    let envelope = model.motor_envelope().context("the scaled model's envelope")?;
     let envelope_csv = evld_io::envelope_csv(&envelope);
-    let (map_csv, map_points_sha256) = map_csv.unzip();
+    let map_points_sha256 = map_csv.as_ref().map(evld_io::map_points_sha256);
+    let map_csv = map_csv.map(|m| evld_io::efficiency_map_csv(m.points()));
     let (source_t, source_w) = file.scaled.as_ref().map_or((1.0, 1.0), evld_io::ScaledFrom::map_factors);
-    let mut json: Value = serde_json::from_str(&text)?;
-    json["model"] = serde_json::to_value(&model)?;
     let base_radps = model.base_speed_radps;
     json["base_speed_radps"] = serde_json::to_value(base_radps)?;
     json["base_speed_rpm"] = serde_json::to_value(base_radps.map(evld_io::units::radps_to_rpm))?;
+    let note = match law.corner {
+        None => {
+            "the model of the source fit scaled as L'(T, w) = s_T*s_w*L(T/s_T, w/s_w), its map's points moved to (s_T*T, s_w*w) with their efficiencies and its envelope alike; `input` is the measured map, `regions`, `diagnostics` and `caveats` are the source fit's, against it"
+        }
+        Some(_) => {
+            "the source map's points moved to (s_T*T, g(w)) with their efficiencies, g piecewise linear (0 -> 0, the base speed corner_radps[0] -> corner_radps[1], the top speed w_max -> s_w*w_max), its envelope alike, and the model refitted on them (its family and regions, split at the new base speed); `input` is the measured map, `regions`, `diagnostics` and `caveats` are the refit's, against the scaled map"
+        }
+    };
     json["scaled_from"] = serde_json::to_value(evld_io::ScaledFrom {
         fit: fit.display().to_string(),
         sha256: evld_io::sha256_hex_of(text.as_bytes()),
@@ -174,15 +380,17 @@ pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
         speed_factor,
         map_torque_factor: Some(source_t * torque_factor),
         map_speed_factor: Some(source_w * speed_factor),
+        corner_radps: law.corner.map(|c| [c.from_radps, c.to_radps]),
         map: map_csv.as_ref().map(|_| SCALED_MAP_FILE.to_owned()),
         map_sha256: map_csv.as_deref().map(evld_io::sha256_hex_of),
         map_points_sha256,
         envelope: Some(SCALED_ENVELOPE_FILE.to_owned()),
-        note: "the model of the source fit scaled as L'(T, w) = s_T*s_w*L(T/s_T, w/s_w), its map's points moved to (s_T*T, s_w*w) with their efficiencies and its envelope alike; `input` is the measured map, `regions`, `diagnostics` and `caveats` are the source fit's, against it".to_owned(),
+        note: note.to_owned(),
     })?;
     Ok(Scaled {
         source: file.model,
         model,
+        law,
         torque_factor,
         speed_factor,
         fit_json: json,
@@ -244,8 +452,13 @@ impl Scaled {
         };
         let ((t0, n0, p0), (t1, n1, p1)) = (figures(&before), figures(&after));
         let (s_t, s_w) = (self.torque_factor, self.speed_factor);
+        let corner = self.law.corner.map(|c| {
+            format!(", base speed {:.0} → {:.0} rpm", radps_to_rpm(c.from_radps), radps_to_rpm(c.to_radps))
+        });
         let headline = format!(
-            "Torque × {s_t:.4}, speed × {s_w:.4}: peak torque {t0:.1} → {t1:.1} N·m, top speed {n0:.0} → {n1:.0} rpm, peak power {p0:.1} → {p1:.1} kW, the efficiency kept at corresponding points."
+            "Torque × {s_t:.4}, {}speed × {s_w:.4}: peak torque {t0:.1} → {t1:.1} N·m, top speed {n0:.0} → {n1:.0} rpm, peak power {p0:.1} → {p1:.1} kW{}, the efficiency kept at corresponding points.",
+            if corner.is_some() { "top " } else { "" },
+            corner.clone().unwrap_or_default()
         );
         let source = self.fit_json["scaled_from"]["fit"].as_str().unwrap_or_default().to_owned();
         let facts = vec![
@@ -253,12 +466,23 @@ impl Scaled {
             ("family".to_owned(), format!("{}: P_loss = {}", self.model.family, self.model.formula)),
             (
                 "scaling".to_owned(),
-                "L'(T, ω) = s_T·s_ω·L(T/s_T, ω/s_ω): each term c·T^a·ω^b gets c·s_T^(1−a)·s_ω^(1−b)"
-                    .to_owned(),
+                if self.law.corner.is_some() {
+                    format!(
+                        "speeds along g (piecewise linear: 0 → 0, base speed → the new one, top speed × s_ω), every point's power × s_P = {:.4}, its torque × s_P·ω/g(ω) (s_T up to the corner); the model refitted on the source map's points so moved",
+                        self.law.power_factor()
+                    )
+                } else {
+                    "L'(T, ω) = s_T·s_ω·L(T/s_T, ω/s_ω): each term c·T^a·ω^b gets c·s_T^(1−a)·s_ω^(1−b)"
+                        .to_owned()
+                },
             ),
         ];
         let caveats = vec![Caveat::new(
-            "a scaled motor is a projection of the measured one: its map was not measured, and fit.json's statistics are the source fit's against the source map",
+            if self.law.corner.is_some() {
+                "a scaled motor is a projection of the measured one: its map was not measured; fit.json's statistics are the refit's against the scaled map"
+            } else {
+                "a scaled motor is a projection of the measured one: its map was not measured, and fit.json's statistics are the source fit's against the source map"
+            },
             "compare with the scaled motor's own datasheet or measurement when there is one",
         )];
         let mut table = Table::new("Coefficients (SI)", &["region", "coefficient", "source", "scaled"]);
@@ -273,7 +497,7 @@ impl Scaled {
             }
         }
         Ok(evld_report::ScaleReport {
-            title: format!("Scaled motor: torque × {s_t:.4}, speed × {s_w:.4}"),
+            title: format!("Scaled motor: torque × {s_t:.4}, speed × {s_w:.4}{}", corner.unwrap_or_default()),
             verdict: Verdict { headline, facts, table: None, caveats },
             maps: [
                 map(&self.source, format!("Source motor ({t0:.0} N·m, {n0:.0} rpm)"))?,

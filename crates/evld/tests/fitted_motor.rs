@@ -252,28 +252,105 @@ fn a_batch_of_two_cars_runs_a_scaled_motor() {
     assert!(wh[1] > wh[0], "{wh:?}");
 }
 
-/// Peak torque and top speed give exactly those on the scaled envelope; a third target that
-/// disagrees with them is refused, one that agrees is taken.
+/// Peak torque, top speed and peak power give exactly those on the scaled envelope (the
+/// corner moves to peak power / peak torque); proportional targets keep the corner; targets
+/// that are no motor are refused.
 #[test]
-fn scale_targets_are_met_exactly_and_an_inconsistent_triple_is_refused() {
+fn scale_targets_are_met_exactly_and_inconsistent_ones_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let source = fit(
         dir.path(),
-        "pm25",
-        "data/motors/public/advisor_mc_pm25_grid.csv",
-        "data/motors/public/advisor_mc_pm25_envelope.csv",
+        "pm100",
+        "data/motors/public/advisor_mc_pm100_uqm_grid.csv",
+        "data/motors/public/advisor_mc_pm100_uqm_envelope.csv",
     );
-    let targets =
-        ScaleTargets { peak_torque_nm: Some(420.0), top_speed_rpm: Some(16000.0), ..ScaleTargets::default() };
+    let rpm = evld::io::units::radps_to_rpm;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    let targets = ScaleTargets {
+        peak_torque_nm: Some(420.0),
+        top_speed_rpm: Some(16000.0),
+        peak_power_kw: Some(239.0),
+        ..ScaleTargets::default()
+    };
     let s = scale(&source, &targets).unwrap();
     let e = s.model.motor_envelope().unwrap();
-    assert!((e.peak_torque_nm() - 420.0).abs() < 1e-9 * 420.0);
-    assert!((evld::io::units::radps_to_rpm(e.max_speed_radps()) - 16000.0).abs() < 1e-9 * 16000.0);
-    let kw = e.max_power_w() / 1000.0;
-    let agreeing = scale(&source, &ScaleTargets { peak_power_kw: Some(kw), ..targets }).unwrap();
-    assert!((agreeing.torque_factor - s.torque_factor).abs() < 1e-12);
-    let e = scale(&source, &ScaleTargets { peak_power_kw: Some(239.0), ..targets }).unwrap_err().to_string();
-    assert!(e.contains("not 239 kW") && e.contains("give two of"), "{e}");
+    assert!(close(e.peak_torque_nm(), 420.0), "{}", e.peak_torque_nm());
+    assert!(close(rpm(e.max_speed_radps()), 16000.0), "{}", rpm(e.max_speed_radps()));
+    assert!(close(e.max_power_w(), 239_000.0), "{}", e.max_power_w());
+    let corner = s.law.corner.unwrap();
+    assert!(close(corner.to_radps, 239_000.0 / 420.0));
+    assert!(s.model.coverage.is_some() && s.fit_json["scaled_from"]["corner_radps"].is_array());
+    // The scaled map keeps each point's efficiency; its power is s_P × the source point's.
+    let map = scale_map(&s);
+    let source_map =
+        evld::io::read_motor_map(&data("data/motors/public/advisor_mc_pm100_uqm_grid.csv")).unwrap().map;
+    let s_p = s.law.power_factor();
+    for (a, b) in source_map.points().iter().zip(map.points()) {
+        assert!(a.efficiency_frac.to_bits() == b.efficiency_frac.to_bits());
+        let (pa, pb) = (a.torque_nm * a.shaft_speed_radps, b.torque_nm * b.shaft_speed_radps);
+        assert!((pb - s_p * pa).abs() <= 1e-9 * (s_p * pa).abs().max(1.0), "{pa} {pb}");
+    }
+    // Two of torque and power keep the envelope's shape: the corner moves with s_ω.
+    let two = scale(&source, &ScaleTargets { top_speed_rpm: None, ..targets }).unwrap();
+    assert!(two.law.corner.is_none());
+    let e2 = two.model.motor_envelope().unwrap();
+    assert!(close(e2.peak_torque_nm(), 420.0) && close(e2.max_power_w(), 239_000.0));
+    // --base-speed-rpm moves the corner alone.
+    let moved =
+        scale(&source, &ScaleTargets { base_speed_rpm: Some(2500.0), ..ScaleTargets::default() }).unwrap();
+    let e3 = moved.model.motor_envelope().unwrap();
+    assert!(close(rpm(e3.base_speed_radps()), 2500.0), "{}", rpm(e3.base_speed_radps()));
+    let e0 = evld::io::read_fit_file(&source).unwrap().model.motor_envelope().unwrap();
+    assert!(
+        close(e3.peak_torque_nm(), e0.peak_torque_nm()) && close(e3.max_speed_radps(), e0.max_speed_radps())
+    );
+    for (bad, needle) in [
+        (
+            ScaleTargets { peak_power_kw: Some(900.0), top_speed_rpm: Some(4000.0), ..targets },
+            "at or above the top speed",
+        ),
+        (ScaleTargets { base_speed_rpm: Some(5000.0), ..targets }, "peak power is peak torque × base speed"),
+        (
+            ScaleTargets {
+                base_speed_rpm: Some(20000.0),
+                top_speed_rpm: None,
+                peak_power_kw: None,
+                ..targets
+            },
+            "at or above the top speed",
+        ),
+    ] {
+        let e = scale(&source, &bad).unwrap_err().to_string();
+        assert!(e.contains(needle), "{bad:?}: {e}");
+    }
+}
+
+/// The scaled motor's map as written.
+fn scale_map(s: &evld::scale::Scaled) -> evld::sim::EfficiencyMap {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("map.csv");
+    std::fs::write(&path, s.map_csv.as_ref().unwrap()).unwrap();
+    evld::io::read_motor_map(&path).unwrap().map
+}
+
+/// With two regions, the refit's regions split at the new base speed.
+#[test]
+fn a_moved_corner_moves_the_regions_boundary() {
+    let dir = tempfile::tempdir().unwrap();
+    let settings = CalibrateSettings::default()
+        .report(false)
+        .envelope(data("data/motors/public/advisor_mc_pm100_uqm_envelope.csv"))
+        .regions(evld::calibrate::RegionCount::Two);
+    let done =
+        calibrate(&MapInput::file(data("data/motors/public/advisor_mc_pm100_uqm_grid.csv")), &settings)
+            .unwrap();
+    let source = dir.path().join("fit.json");
+    std::fs::write(&source, done.fit_json().unwrap()).unwrap();
+    let s =
+        scale(&source, &ScaleTargets { base_speed_rpm: Some(2500.0), ..ScaleTargets::default() }).unwrap();
+    let base = s.model.base_speed_radps.unwrap();
+    assert!((evld::io::units::radps_to_rpm(base) - 2500.0).abs() < 1e-6, "{base}");
+    assert_eq!(s.model.regions.len(), 2);
 }
 
 /// A free-signed family's terms are not losses apart: the run books its total only.
