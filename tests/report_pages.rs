@@ -342,10 +342,14 @@ fn a_maps_own_losses_are_shown_as_their_total_not_as_zero_copper_and_iron() {
     let o = evld(dir.path(), &["simulate", "--motor", &map.display().to_string(), "--out", "s"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let console = common::stdout(&o);
-    assert!(console.contains("max copper loss [W]               — (not split: total only)"), "{console}");
+    assert!(console.contains("loss terms") && console.contains("total only: not split"), "{console}");
+    assert!(!console.contains("max copper loss") && !console.contains("max iron loss"), "{console}");
     let out = dir.path().join("s");
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
-    assert!(html.contains("— (not split: total only)"), "the report's summary says so");
+    assert!(html.contains("total only: not split"), "the report's summary says so");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["max_copper_loss_w"].is_null() && summary["max_total_loss_w"].as_f64().unwrap() > 0.0);
     let losses = std::fs::read_to_string(out.join("losses_time.svg")).unwrap();
     assert!(losses.contains("total loss") && !losses.contains("copper"), "one total line");
 }

@@ -145,3 +145,74 @@ fn the_default_loss_source_of_a_motor_is_its_map_and_bad_fit_files_are_refused()
     );
     assert!(common::stderr(&o).contains("--losses 1,2,3: four numbers"), "{}", common::stderr(&o));
 }
+
+/// The time and loss energy a run with a fit.json spends outside the fitted points, recounted
+/// from trace.csv against fit.json's `model.coverage` (motoring speed lines; a mirrored
+/// generating quadrant is outside), equal summary.json's to trace.csv's printed precision.
+#[test]
+fn time_outside_the_fitted_points_is_a_recount_of_trace_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = data("data/motors/public/advisor_mc_pm100_uqm_grid.csv").display().to_string();
+    let envelope = data("data/motors/public/advisor_mc_pm100_uqm_envelope.csv").display().to_string();
+    let o = evld(dir.path(), &["calibrate", &map, "--envelope", &envelope, "--no-report", "--out", "fit"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let cycle = data("data/cycles/hwfet.csv").display().to_string();
+    let args =
+        ["simulate", "--losses", "fit/fit.json", "--cycle", &cycle, "--gear-ratio", "auto", "--no-report"];
+    let o = evld(dir.path(), &[&args[..], &["--out", "sim"]].concat());
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let stderr = common::stderr(&o);
+    assert!(stderr.contains("of the run's motor loss energy is spent outside the fitted points"), "{stderr}");
+    let fit: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("fit/fit.json")).unwrap()).unwrap();
+    let lines: Vec<[f64; 3]> = fit["model"]["coverage"]["motoring"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| [0, 1, 2].map(|i| l[i].as_f64().unwrap()))
+        .collect();
+    let text = std::fs::read_to_string(dir.path().join("sim/trace.csv")).unwrap();
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (time, torque, speed, loss) =
+        (col("time_s"), col("torque_nm"), col("shaft_speed_radps"), col("total_loss_w"));
+    let records: Vec<[f64; 4]> = rows
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            [time, torque, speed, loss].map(|i| f[i].parse::<f64>().unwrap())
+        })
+        .collect();
+    let (mut outside_s, mut with_torque_s, mut outside_j, mut loss_j) = (0.0, 0.0, 0.0, 0.0);
+    for (k, r) in records.iter().enumerate() {
+        let dt = records.get(k + 1).map_or(0.0, |next| next[0] - r[0]);
+        let [_, t, w, l] = *r;
+        if t == 0.0 {
+            continue;
+        }
+        let within = |line: &[f64; 3]| t >= line[1] && t <= line[2];
+        let inside = t > 0.0
+            && (lines.iter().any(|line| (line[0] - w).abs() < 1e-3 && within(line))
+                || lines.windows(2).any(|p| p[0][0] < w && w < p[1][0] && within(&p[0]) && within(&p[1])));
+        with_torque_s += dt;
+        loss_j += l * dt;
+        if !inside {
+            outside_s += dt;
+            outside_j += l * dt;
+        }
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("sim/summary.json")).unwrap()).unwrap();
+    let c = &summary["losses_outside_points"];
+    let got = |k: &str| c[k].as_f64().unwrap();
+    // trace.csv prints torque and speed to 4 decimals: a sample on a boundary may flip.
+    assert!((got("time_s") - outside_s).abs() <= 1.0, "{} s against {outside_s} s", got("time_s"));
+    assert!((got("with_torque_s") - with_torque_s).abs() < 1e-9);
+    let share = 100.0 * outside_j / loss_j;
+    assert!(
+        (got("loss_energy_share_pct") - share).abs() < 0.2,
+        "{} % against {share} %",
+        got("loss_energy_share_pct")
+    );
+    assert!(got("loss_energy_share_pct") > 25.0);
+}

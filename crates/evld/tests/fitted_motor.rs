@@ -383,6 +383,11 @@ fn a_poly3_fit_books_its_total_loss_only() {
         false,
         r.inputs.motor.losses.is_split(),
     );
-    let copper = rows.iter().find(|row| row[0].starts_with("max copper loss")).unwrap();
-    assert!(copper[1].contains("not split"), "{copper:?}");
+    assert!(
+        rows.iter()
+            .all(|row| !row[0].contains("copper") && !row[0].contains("iron") && !row[0].contains("windage"))
+    );
+    assert!(rows.iter().any(|row| row[0] == "loss terms" && row[1].contains("not split")), "{rows:?}");
+    let summary: serde_json::Value = serde_json::from_slice(&r.summary_json().unwrap()).unwrap();
+    assert!(summary["max_copper_loss_w"].is_null() && summary["max_windage_loss_w"].is_null());
 }

@@ -79,21 +79,35 @@ pub fn summary_columns(thesis_setup: bool) -> &'static [&'static str] {
     if thesis_setup { &["quantity", "evld", "thesis Table 5", "difference"] } else { &["quantity", "evld"] }
 }
 
+/// The summary keys of the loss terms a split loss model has.
+const TERM_KEYS: [&str; 3] = ["max_copper_loss_w", "max_iron_loss_w", "max_windage_loss_w"];
+
+/// What the table and summary.json say of losses not split into terms.
+const NOT_SPLIT: &str = "total only: not split into base, copper, iron and windage (a map's own losses, or a free-signed family's)";
+
 /// The summary, one row a quantity, beside the thesis's Table 5 where the run is the
 /// thesis's setup, and the limited steps: the console's table and the report's. Without
-/// `split` losses (a map's or a fitted model's total) the copper, iron and windage rows
-/// show "—": those losses are not known apart.
+/// `split` losses (a map's, or a free-signed family's total) there are no copper, iron and
+/// windage rows, one "loss terms" row saying why: those losses are not known apart.
 pub fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool, split: bool) -> Vec<Vec<String>> {
     let mut rows: Vec<Vec<String>> = summary_with_thesis(s, driver)
         .into_iter()
-        .map(|(key, label, value, thesis)| {
+        .filter_map(|(key, label, value, thesis)| {
+            // Losses not split into terms (a map's, a free-signed family's) have no copper,
+            // iron or windage row: one row says why.
+            if !split && TERM_KEYS.contains(&key) {
+                return (key == TERM_KEYS[0]).then(|| {
+                    let mut row = vec!["loss terms".to_owned(), NOT_SPLIT.to_owned()];
+                    if thesis_setup {
+                        row.extend([String::new(), String::new()]);
+                    }
+                    row
+                });
+            }
             // A state of charge below 0 % is not a result: the battery ran empty (the
             // warning says when).
-            let unsplit = ["max_copper_loss_w", "max_iron_loss_w", "max_windage_loss_w"].contains(&key);
             let shown = if key == "final_soc_pct" && value < 0.0 {
                 "empty (below 0 %)".to_owned()
-            } else if unsplit && !split {
-                "— (not split: total only)".to_owned()
             } else {
                 format_value(value)
             };
@@ -102,7 +116,7 @@ pub fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool, split:
                 row.push(thesis.map(format_value).unwrap_or_default());
                 row.push(thesis.map(|r| format!("{:+.2} %", (value - r) / r * 100.0)).unwrap_or_default());
             }
-            row
+            Some(row)
         })
         .collect();
     let mut limited = vec![
@@ -143,6 +157,9 @@ pub struct SummaryJson<'a> {
     losses_outside_points: CoverageJson,
     /// The motor: its map, its scaling, and the fit its losses come from.
     motor: MotorJson,
+    /// Whether the losses come split into terms (else the term figures are null).
+    #[serde(skip)]
+    losses_split: bool,
 }
 
 /// summary.json's `motor`.
@@ -321,6 +338,7 @@ impl<'a> SummaryJson<'a> {
                 kd_normalised: n.kd,
             },
             thesis_setup: inputs.thesis_setup,
+            losses_split: l.is_split(),
             motor: MotorJson {
                 name: inputs.motor_name.clone(),
                 source: inputs.motor_path.display().to_string(),
@@ -358,6 +376,12 @@ impl<'a> SummaryJson<'a> {
         // time it ran empty (trace_check.battery_empty_at_s).
         if self.trace_check.battery_empty_at_s.is_some() {
             value["final_soc_pct"] = serde_json::Value::Null;
+        }
+        // Losses not split into terms have no copper, iron or windage figure.
+        if !self.losses_split {
+            for key in TERM_KEYS {
+                value[key] = serde_json::Value::Null;
+            }
         }
         let mut bytes = serde_json::to_vec_pretty(&value)?;
         bytes.push(b'\n');
