@@ -55,6 +55,9 @@ pub(crate) fn tune(args: &TuneArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("reports/tune").join(format!("driver_{}.toml", tuned.section())));
     let mut set = OutputSet::new();
+    for input in [&args.vehicle, &args.cycle, &args.motor, &args.envelope].into_iter().flatten() {
+        set.protect(input);
+    }
     set.add(&out, tuned.fragment().into_bytes());
     write(set)
 }
@@ -146,6 +149,9 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<()> {
     }
     let set = if args.no_report {
         let mut set = OutputSet::new();
+        for input in &inputs.input_files {
+            set.protect(input);
+        }
         set.add(args.out.join("sweep.csv"), evld::sweep::sweep_csv(&axes, &points)?);
         set
     } else {

@@ -17,6 +17,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = args::parse();
+    commit::remove_temporaries_on_signal();
     if let Some(mb) = cli.max_input_mb {
         evld::io::set_max_input_bytes(mb.saturating_mul(1_000_000));
     }

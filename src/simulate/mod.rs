@@ -181,6 +181,9 @@ fn run_all(settings: &evld::simulate::SimulateSettings, out: &std::path::Path) -
     );
     crate::say!("{}", table.render().trim_end());
     let mut set = OutputSet::new();
+    for input in &inputs.input_files {
+        set.protect(input);
+    }
     set.add(out.join("consumption.csv"), consumption_csv(&rows)?);
     for p in crate::commit::commit(set)? {
         crate::say!("wrote {}", p.display());

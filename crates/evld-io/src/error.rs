@@ -113,6 +113,15 @@ pub enum IoError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// An output would replace an input of the run, or is not a file evld may replace;
+    /// nothing was written.
+    #[error("{}: {reason}; nothing was written", path.display())]
+    Refused {
+        /// The output file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// The workbook writer failed.
     #[error("{}: cannot build the workbook: {reason}", path.display())]
     Workbook {

@@ -48,16 +48,17 @@ pub use motor::{
     read_motor_map, read_motor_map_with,
 };
 pub use output::{
-    OutputSet, TRACE_COLUMNS, TraceFormat, efficiency_map_csv, envelope_csv, push_fixed, trace_columns,
-    trace_csv,
+    OutputSet, TRACE_COLUMNS, TraceFormat, efficiency_map_csv, envelope_csv, push_fixed,
+    remove_staged_temporaries, trace_columns, trace_csv,
 };
-pub use table::{normalize_header, set_max_input_bytes};
+pub use table::{normalize_header, read_input_bytes, read_input_text, set_max_input_bytes};
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 
 /// SHA-256 of a file, hex.
 pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {
     use sha2::{Digest, Sha256};
     let open = |source| IoError::Open { path: path.to_owned(), source };
+    table::check_regular(path)?;
     // Streamed: a big map is not held a second time while it is parsed.
     let mut file = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path).map_err(open)?);
     let mut hasher = Sha256::new();

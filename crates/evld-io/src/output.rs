@@ -7,10 +7,56 @@ use evld_sim::{SimTrace, StepRecord};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// A set of files to write together.
+/// A set of files to write together, and the run's inputs, which none of them may replace.
 #[derive(Debug, Default)]
 pub struct OutputSet<'a> {
     files: Vec<(PathBuf, Content<'a>)>,
+    inputs: Vec<PathBuf>,
+}
+
+/// What a path names on disk, by following its links: (device, inode) on Unix, else its
+/// canonical path; `None` when nothing is there yet.
+fn identity(path: &Path) -> Option<(u64, u64, PathBuf)> {
+    let meta = std::fs::metadata(path).ok()?;
+    let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        Some((meta.dev(), meta.ino(), canonical))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = meta;
+        Some((0, 0, canonical))
+    }
+}
+
+/// What a non-regular file is, in words (`None` for a regular file).
+pub(crate) fn special_kind(meta: &std::fs::Metadata) -> Option<&'static str> {
+    let kind = meta.file_type();
+    if kind.is_file() {
+        return None;
+    }
+    if kind.is_dir() {
+        return Some("a folder");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_fifo() {
+            return Some("a FIFO (named pipe)");
+        }
+        if kind.is_char_device() {
+            return Some("a character device");
+        }
+        if kind.is_block_device() {
+            return Some("a block device");
+        }
+        if kind.is_socket() {
+            return Some("a socket");
+        }
+    }
+    Some("not a regular file")
 }
 
 /// A staged file's content: bytes, or a function that streams them (for outputs too large
@@ -58,20 +104,71 @@ impl<'a> OutputSet<'a> {
         self.files.iter().map(|(p, _)| p.as_path())
     }
 
+    /// Mark `path` an input of the run: committing refuses to replace it (the same file by
+    /// any name: a link, a relative path, a hard link).
+    pub fn protect(&mut self, path: impl Into<PathBuf>) {
+        self.inputs.push(path.into());
+    }
+
+    /// Refuse, before anything is written, an output that is an input of the run, or that
+    /// exists and is not a regular file (a folder, a device, a FIFO).
+    fn check_targets(&self) -> Result<(), IoError> {
+        let inputs: Vec<(&PathBuf, (u64, u64, PathBuf))> =
+            self.inputs.iter().filter_map(|p| identity(p).map(|id| (p, id))).collect();
+        for (path, _) in &self.files {
+            let refuse = |reason: String| Err(IoError::Refused { path: path.clone(), reason });
+            let Ok(meta) = std::fs::metadata(path) else { continue };
+            if let Some(kind) = special_kind(&meta) {
+                return refuse(format!("is {kind}, not a file evld may replace: give another --out"));
+            }
+            let Some(out) = identity(path) else { continue };
+            if let Some((input, _)) =
+                inputs.iter().find(|(_, id)| (cfg!(unix) && id.0 == out.0 && id.1 == out.1) || id.2 == out.2)
+            {
+                return refuse(format!(
+                    "is {} an input of this run: writing it would replace it; give another --out",
+                    if *input == path {
+                        "also".to_owned()
+                    } else {
+                        format!("the same file as {},", input.display())
+                    }
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Write every file: first all to temporary files in their target folders, then rename
-    /// each into place. If any write fails, no target is touched.
+    /// each into place. If any write fails, no target is touched; an output that is an input
+    /// of the run ([`Self::protect`]) or an existing non-regular file is refused first.
     ///
     /// `fail_after` injects a failure for tests: stop with an error after that many temporary
     /// files.
     pub fn commit_with(self, fail_after: Option<usize>) -> Result<Vec<PathBuf>, IoError> {
-        let mut staged = Vec::with_capacity(self.files.len());
-        for (i, (path, content)) in self.files.into_iter().enumerate() {
+        self.commit_with_hook(|i, path| {
             if fail_after == Some(i) {
                 return Err(IoError::Write {
-                    path,
+                    path: path.to_owned(),
                     source: std::io::Error::other("injected failure (test)"),
                 });
             }
+            Ok(())
+        })
+    }
+
+    /// [`Self::commit_with`] calling `before_file(i, target)` before the i-th file is staged
+    /// (an error stops the commit, nothing written): the CLI's tests inject a failure or a
+    /// pause there. Staged temporaries are listed for [`remove_staged_temporaries`] until
+    /// they are renamed or removed.
+    pub fn commit_with_hook(
+        self,
+        mut before_file: impl FnMut(usize, &Path) -> Result<(), IoError>,
+    ) -> Result<Vec<PathBuf>, IoError> {
+        self.check_targets()?;
+        let listed = StagedGuard::default();
+        let mut staged = Vec::with_capacity(self.files.len());
+        for (i, (path, content)) in self.files.into_iter().enumerate() {
+            before_file(i, &path)?;
             let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
             std::fs::create_dir_all(dir).map_err(|source| IoError::Write { path: path.clone(), source })?;
             let mut builder = tempfile::Builder::new();
@@ -85,6 +182,7 @@ impl<'a> OutputSet<'a> {
             }
             let mut tmp =
                 builder.tempfile_in(dir).map_err(|source| IoError::Write { path: path.clone(), source })?;
+            listed.list(tmp.path());
             let result = match content {
                 Content::Bytes(bytes) => tmp.write_all(&bytes),
                 Content::Stream(write) => {
@@ -109,6 +207,38 @@ impl<'a> OutputSet<'a> {
     pub fn commit(self) -> Result<Vec<PathBuf>, IoError> {
         self.commit_with(None)
     }
+}
+
+/// Temporary files staged by any commit of the process and not yet renamed or removed: what a
+/// signal handler removes before the process ends ([`remove_staged_temporaries`]).
+static STAGED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// One commit's entries in [`STAGED`], taken out when the commit ends (its temporaries are
+/// then renamed, or removed by their own drop).
+#[derive(Default)]
+struct StagedGuard {
+    paths: std::cell::RefCell<Vec<PathBuf>>,
+}
+
+impl StagedGuard {
+    fn list(&self, path: &Path) {
+        self.paths.borrow_mut().push(path.to_owned());
+        STAGED.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push(path.to_owned());
+    }
+}
+
+impl Drop for StagedGuard {
+    fn drop(&mut self) {
+        let mine = self.paths.borrow();
+        STAGED.lock().unwrap_or_else(std::sync::PoisonError::into_inner).retain(|p| !mine.contains(p));
+    }
+}
+
+/// Remove every temporary a commit has staged and not yet renamed (for a handler of SIGINT
+/// or SIGTERM, which ends the process before the commit can clean up); how many were removed.
+pub fn remove_staged_temporaries() -> usize {
+    let staged = std::mem::take(&mut *STAGED.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+    staged.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
 }
 
 /// The two-digit strings 00, 01, …, 99, for writing numbers two digits at a time.

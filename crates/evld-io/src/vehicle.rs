@@ -226,8 +226,7 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
 
 /// Read a vehicle file.
 pub fn read_vehicle(path: &Path) -> Result<Vehicle, IoError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let text = crate::table::read_input_text(path)?;
     parse_vehicle(&text, path)
 }
 
@@ -344,8 +343,7 @@ enum TermsList {
 /// Read a custom loss model from a TOML file: `terms = ["1", "T^2", "w", "T^2*w^2"]` (or one
 /// string `"1, T^2, w"`); returns the comma-separated list `--terms` takes.
 pub fn read_terms_toml(path: &Path) -> Result<String, IoError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
+    let text = crate::table::read_input_text(path)?;
     let file: TermsFile = toml::from_str(&text).map_err(|e| IoError::Parameter {
         path: path.to_owned(),
         reason: e.message().trim_end().to_owned(),

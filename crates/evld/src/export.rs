@@ -94,6 +94,10 @@ pub fn export(args: &ExportSettings) -> Result<OutputSet<'static>> {
     let beside = |name: &str| args.fit.parent().unwrap_or_else(|| Path::new(".")).join(name);
     let out = args.out.clone().unwrap_or_else(|| beside(args.to.default_name()));
     let mut set = OutputSet::new();
+    set.protect(&args.fit);
+    for input in [&args.cycle, &args.vehicle].into_iter().flatten() {
+        set.protect(input);
+    }
     match args.to {
         ExportFormat::Matlab => {
             if out.file_stem().is_some_and(|s| s != "motor_loss") {

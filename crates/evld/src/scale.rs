@@ -130,6 +130,8 @@ pub struct Scaled {
     pub envelope_csv: Vec<u8>,
     /// What scaling found: the source map used, or why none.
     pub notes: Vec<crate::warning::Warning>,
+    /// The files read: the source fit.json and its motor's map (no output replaces them).
+    pub inputs: Vec<PathBuf>,
 }
 
 /// The scaled motor's map file, beside its fit.json.
@@ -233,8 +235,7 @@ fn source_map(file: &evld_io::FitFile, fit: &Path) -> std::result::Result<evld_i
     };
     let beside = fit.parent().unwrap_or_else(|| Path::new("")).join(&map.path);
     let path = if map.path.is_file() || map.path.is_absolute() { map.path.clone() } else { beside };
-    let bytes =
-        std::fs::read(&path).map_err(|e| format!("its map {} cannot be read ({e})", path.display()))?;
+    let bytes = evld_io::read_input_bytes(&path).map_err(|e| format!("its map cannot be read ({e})"))?;
     if evld_io::sha256_hex_of(&bytes) != map.sha256 {
         return Err(format!(
             "its map {} is not the file it was fitted to (its SHA-256 differs from the one fit.json records)",
@@ -301,9 +302,7 @@ fn refit_settings(file: &evld_io::FitFile, base_radps: f64) -> Result<crate::cal
 /// are transformed exactly; with one the model is refitted (its family and regions, split at
 /// the new base speed) on the source map's points warped by the law, which needs that map.
 pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
-    let text = std::fs::read_to_string(fit)
-        .map_err(|source| evld_io::IoError::Open { path: fit.to_owned(), source })
-        .context("reading the fitted model")?;
+    let text = evld_io::read_input_text(fit).context("reading the fitted model")?;
     let file = evld_io::parse_fit_file(&text, fit).context("reading the fitted model")?;
     let law = law(&file.model, targets)?;
     let (torque_factor, speed_factor) = (law.torque_factor, law.speed_factor);
@@ -387,6 +386,8 @@ pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
         envelope: Some(SCALED_ENVELOPE_FILE.to_owned()),
         note: note.to_owned(),
     })?;
+    let mut inputs = vec![fit.to_owned()];
+    inputs.extend(file.motor_map(fit).map(|m| m.path));
     Ok(Scaled {
         source: file.model,
         model,
@@ -397,6 +398,7 @@ pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
         map_csv,
         envelope_csv,
         notes,
+        inputs,
     })
 }
 
@@ -413,6 +415,9 @@ impl Scaled {
     /// (index.html, the source's and the scaled motor's efficiency maps).
     pub fn outputs(&self, out: &Path, report: bool) -> Result<OutputSet<'static>> {
         let mut set = OutputSet::new();
+        for input in &self.inputs {
+            set.protect(input);
+        }
         set.add(out.join("fit.json"), self.fit_json_bytes()?);
         set.add(out.join(SCALED_ENVELOPE_FILE), self.envelope_csv.clone());
         if let Some(map) = &self.map_csv {

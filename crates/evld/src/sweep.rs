@@ -131,9 +131,7 @@ pub fn sweep(
             refuse!("--mass-kg sweeps a vehicle file: give --vehicle FILE");
         }
         let path = or_bundled(base.vehicle.as_deref(), THESIS_CAR);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|source| evld_io::IoError::Open { path: path.clone(), source })
-            .context("reading the vehicle")?;
+        let text = evld_io::read_input_text(&path).context("reading the vehicle")?;
         Some((text, path))
     } else {
         None
@@ -298,6 +296,9 @@ pub fn sweep_outputs(
 ) -> Result<evld_io::OutputSet<'static>> {
     use evld_report::{Caveat, SweepReport, Table, Verdict};
     let mut set = evld_io::OutputSet::new();
+    for input in &inputs.input_files {
+        set.protect(input);
+    }
     set.add(out.join("sweep.csv"), sweep_csv(axes, points)?);
     // One line per combination of the other variables, against the first.
     let mut lines: Vec<(String, Vec<(f64, f64)>)> = Vec::new();

@@ -154,6 +154,12 @@ impl Calibrated {
     /// the set is committed ([`OutputSet::commit_with`]).
     pub fn outputs(&self, out: &Path) -> Result<OutputSet<'_>> {
         let mut set = OutputSet::new();
+        // No output replaces what the run read.
+        set.protect(&self.run.map_path);
+        let given = &self.run.given;
+        for input in [&given.envelope, &given.cycle, &given.vehicle].into_iter().flatten() {
+            set.protect(input);
+        }
         set.add(out.join("fit.json"), self.fit_json()?);
         set.add_stream(out.join("loss_map.csv"), loss_map_csv(&self.run, &self.fit));
         let (efficiency, loss) = datasheets(&self.run, &self.fit);

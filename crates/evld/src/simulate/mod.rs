@@ -3,6 +3,7 @@
 
 mod all_cycles;
 mod batch;
+mod fit_motor;
 mod inputs;
 mod report;
 mod settings;
@@ -11,6 +12,7 @@ mod verdict;
 
 pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, CycleOutcome, all_cycles, consumption_csv};
 pub use batch::{BATCH_COLUMNS, BatchRun, batch_summary, simulate_batch};
+pub use fit_motor::FitStanding;
 pub(crate) use inputs::fit_text;
 pub use inputs::{SimInputs, load_envelope};
 pub use settings::{
@@ -126,6 +128,9 @@ impl SimRun {
     /// Every output file under `out`: trace.csv, summary.json and, with `report`, the report.
     pub fn outputs(&self, out: &Path, report: bool) -> Result<OutputSet<'static>> {
         let mut set = OutputSet::new();
+        for input in &self.inputs.input_files {
+            set.protect(input);
+        }
         set.add(out.join("trace.csv"), self.trace_csv());
         set.add(out.join("summary.json"), self.summary_json()?);
         if report {
@@ -169,6 +174,18 @@ pub fn map_losses(inputs: &SimInputs) -> Result<Option<evld_fit::LossInterpolato
             inputs.motor_name,
             inputs.motor_path.display()
         );
+    }
+    // A map a fit.json names is read only when it is the file the fit was made from: a
+    // fit.json is not trusted to name any file to read.
+    if let Some(expected) = &inputs.motor_sha256 {
+        let got = evld_io::sha256_hex(&inputs.motor_path)
+            .context("reading the motor map for --efficiency-from map")?;
+        if &got != expected {
+            refuse!(
+                "{}: not the map the fit.json was fitted to (its SHA-256 differs from the one the fit.json records): no map-based energy; give the map with --motor (and --mix-motor if it is another)",
+                inputs.motor_path.display()
+            );
+        }
     }
     let map = evld_io::read_motor_map(&inputs.motor_path)
         .context("reading the motor map for --efficiency-from map")?;

@@ -142,7 +142,7 @@ pub(crate) fn report(
             "EV Model {} on {}, {}",
             inputs.settings.driver.number(),
             inputs.cycle.name(),
-            file_name(&inputs.motor_path)
+            inputs.motor_name
         ),
         header,
         summary: table,

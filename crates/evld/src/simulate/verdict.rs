@@ -91,7 +91,11 @@ pub(crate) fn verdict(
     if coverage.outside_s > 0.0 {
         caveats.push(Caveat::new(
             super::coverage_line(coverage, inputs.losses_source),
-            "a map measured over the torques the cycle uses, or a fitted model (evld calibrate) whose report shows where it is extrapolated",
+            if inputs.losses_source == "map" {
+                "a map measured over the torques the cycle uses, or a fitted model (evld calibrate) whose report shows where it is extrapolated"
+            } else {
+                "a map measured over the torques and speeds the cycle uses, refitted; the fit's report shows where the model is extrapolated"
+            },
         ));
     }
     if summary.limited_steps > 0 {

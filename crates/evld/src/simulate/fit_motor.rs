@@ -1,0 +1,175 @@
+//! A fit.json and the motor it is used with: what it says of itself (family, regions,
+//! standing, caveats, scaling), and whether a `--motor` map or `--envelope` belongs to it.
+
+use super::settings::SimulateSettings;
+use crate::error::{Context, Result, refuse};
+use crate::warning::{Warning, WarningKind};
+use evld_io::read_motor_map;
+use evld_sim::MotorEnvelope;
+use std::path::Path;
+
+/// What a fit.json says of itself: its family, regions, standing and caveats.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitStanding {
+    /// The family (`thesis`, `poly3`, …).
+    pub family: String,
+    /// One or two regions.
+    pub regions: usize,
+    /// The standing calibrate gave it (from its caveats where fit.json predates `standing`).
+    pub standing: evld_fit::Standing,
+    /// Its caveats' kinds, as fit.json names them.
+    pub caveats: Vec<String>,
+    /// A scaled motor's factors (s_T, s_ω) from the measured map.
+    pub scaled: Option<(f64, f64)>,
+}
+
+impl FitStanding {
+    /// One line: `poor (6 caveats: poor_fit, …), thesis, 1 region`.
+    pub fn line(&self) -> String {
+        let mut kinds: Vec<(&str, usize)> = Vec::new();
+        for kind in &self.caveats {
+            match kinds.iter_mut().find(|(k, _)| k == kind) {
+                Some((_, n)) => *n += 1,
+                None => kinds.push((kind, 1)),
+            }
+        }
+        let named: Vec<String> =
+            kinds.iter().map(|(k, n)| if *n == 1 { (*k).to_owned() } else { format!("{k} ×{n}") }).collect();
+        let caveats = match self.caveats.len() {
+            0 => "no caveats".to_owned(),
+            n => format!("{n} caveat{}: {}", if n == 1 { "" } else { "s" }, named.join(", ")),
+        };
+        format!(
+            "{} ({caveats}); {}, {} region{}",
+            self.standing.name(),
+            self.family,
+            self.regions,
+            if self.regions == 1 { "" } else { "s" }
+        )
+    }
+}
+
+/// The fit's standing from fit.json (`standing`, else its caveats' kinds), with a warning
+/// when it is poor: a run's consumption is no better than the model's fit.
+pub(super) fn standing_of(file: &evld_io::FitFile, name: &Path, warnings: &mut Vec<Warning>) -> FitStanding {
+    let from_kinds = || {
+        evld_fit::Standing::of(file.caveat_kinds.iter().filter_map(|k| {
+            serde_json::from_value::<evld_fit::CaveatKind>(serde_json::Value::String(k.clone())).ok()
+        }))
+    };
+    let standing =
+        file.standing.as_deref().and_then(evld_fit::Standing::from_name).unwrap_or_else(from_kinds);
+    let fit = FitStanding {
+        family: file.model.family.clone(),
+        regions: file.model.regions.len(),
+        standing,
+        caveats: file.caveat_kinds.clone(),
+        scaled: file.scaled.as_ref().map(evld_io::ScaledFrom::map_factors),
+    };
+    if standing == evld_fit::Standing::Poor {
+        warnings.push(Warning::new(
+            WarningKind::Caveat,
+            format!(
+                "{}: calibrate's verdict on this fit is {}: the run's losses are no better than the fit; see its report's caveats",
+                name.display(),
+                fit.line()
+            ),
+        ));
+    }
+    fit
+}
+
+/// Whether `motor_path` and `envelope` are the motor `file` (read from `name`) was fitted to
+/// (or, scaled, scaled to): the map by the SHA-256 of its bytes against fit.json's, the
+/// envelope by its points against fit.json's `model.envelope`. A pair that is not is refused,
+/// or with `mix_motor` used with a warning.
+pub(super) fn belongs(
+    args: &SimulateSettings,
+    file: &evld_io::FitFile,
+    name: &Path,
+    motor_path: &Path,
+    envelope: &MotorEnvelope,
+    warnings: &mut Vec<Warning>,
+) -> Result<()> {
+    let mut mismatches = Vec::new();
+    if args.motor.is_some() && !map_belongs(file, name, motor_path)? {
+        let sha = evld_io::sha256_hex(motor_path).context("reading the motor map")?;
+        let own = file.motor_map(name);
+        let theirs = match (&file.scaled, own) {
+            (Some(_), _) if sha == file.input_sha256 => format!(
+                "{} is the measured map the scaled motor {} was scaled from, not the scaled motor's",
+                motor_path.display(),
+                file.motor_name()
+            ),
+            (_, Some(m)) => format!(
+                "{} is not the map {} belongs to ({}, SHA-256 {}…)",
+                motor_path.display(),
+                name.display(),
+                m.path.display(),
+                &m.sha256.get(..12).unwrap_or(&m.sha256)
+            ),
+            (_, None) => {
+                format!("{} has no map of its motor {}", name.display(), file.motor_name())
+            }
+        };
+        mismatches.push(theirs);
+    }
+    if let Ok(recorded) = file.model.motor_envelope()
+        && !same_envelope(&recorded, envelope)
+    {
+        mismatches.push(format!(
+            "the envelope given ({:.1} N·m peak, {:.0} rpm top) is not the one {} records for its motor ({:.1} N·m, {:.0} rpm)",
+            envelope.peak_torque_nm(),
+            evld_io::units::radps_to_rpm(envelope.max_speed_radps()),
+            name.display(),
+            recorded.peak_torque_nm(),
+            evld_io::units::radps_to_rpm(recorded.max_speed_radps())
+        ));
+    }
+    if mismatches.is_empty() {
+        return Ok(());
+    }
+    let own = match file.motor_map(name) {
+        Some(m) if file.scaled.is_some() => {
+            format!(
+                "its own map and envelope are beside it ({} and {})",
+                m.path.display(),
+                crate::scale::SCALED_ENVELOPE_FILE
+            )
+        }
+        _ => "omit --motor and --envelope to run the motor it records".to_owned(),
+    };
+    let text = format!("--losses {}: {}", name.display(), mismatches.join("; "));
+    if !args.mix_motor {
+        refuse!(
+            "{text}: the losses of one motor with another's map or envelope are no motor; {own}, or give --mix-motor to run the pair anyway"
+        );
+    }
+    warnings.push(Warning::new(
+        WarningKind::Fallback,
+        format!("{text}: run anyway (--mix-motor): the losses of one motor with another's map or envelope describe no real motor"),
+    ));
+    Ok(())
+}
+
+/// Whether the map at `motor_path` is the one the fit `file` (read from `name`) records for
+/// its motor: by the SHA-256 of its bytes, else of its points as read.
+pub(super) fn map_belongs(file: &evld_io::FitFile, name: &Path, motor_path: &Path) -> Result<bool> {
+    let Some(own) = file.motor_map(name) else { return Ok(false) };
+    if evld_io::sha256_hex(motor_path).context("reading the motor map")? == own.sha256 {
+        return Ok(true);
+    }
+    // The same points in another file (the xlsx's table as CSV) are the same motor.
+    let Some(points) = own.points_sha256 else { return Ok(false) };
+    let map = read_motor_map(motor_path).context("reading the motor map")?;
+    Ok(evld_io::map_points_sha256(&map.map) == points)
+}
+
+/// Two envelopes are the same motor's: the same speeds and torques within 1e-9 relative.
+fn same_envelope(a: &MotorEnvelope, b: &MotorEnvelope) -> bool {
+    let close = |x: &[f64], y: &[f64]| {
+        x.len() == y.len()
+            && x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-9 * p.abs().max(q.abs()).max(1.0))
+    };
+    close(a.shaft_speed_radps(), b.shaft_speed_radps()) && close(a.max_torque_nm(), b.max_torque_nm())
+}

@@ -1,0 +1,214 @@
+//! Nothing lost, nothing trusted: no command replaces one of its own inputs (by any name) or
+//! a device; special files are refused before they are opened; a map a fit.json names is
+//! read only when it is the file the fit was made from.
+
+mod common;
+
+use common::{assert_fails_with, data, evld};
+use std::path::Path;
+
+fn sha(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap()
+}
+
+/// `evld ARGS` in `dir` exits 2 naming `needles`, within 10 s, and leaves `kept` as it was.
+fn refused_and_kept(dir: &Path, args: &[&str], kept: &Path, needles: &[&str]) {
+    let before = sha(kept);
+    let start = std::time::Instant::now();
+    let o = evld(dir, args);
+    assert!(start.elapsed().as_secs() < 10, "{args:?} took {:?}", start.elapsed());
+    assert_fails_with(&o, needles);
+    assert!(sha(kept) == before, "{args:?} changed {}", kept.display());
+}
+
+#[test]
+fn no_command_replaces_its_own_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let map = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
+    let o = evld(d, &["calibrate", &map, "--no-report", "--out", "D"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let replaces = "is also an input of this run";
+    refused_and_kept(
+        d,
+        &["calibrate", "D/loss_map.csv", "--no-report", "--out", "D"],
+        &d.join("D/loss_map.csv"),
+        &["D/loss_map.csv", replaces, "nothing was written"],
+    );
+    refused_and_kept(
+        d,
+        &["export", "D/fit.json", "--to", "json", "--out", "D/fit.json"],
+        &d.join("D/fit.json"),
+        &[replaces],
+    );
+    refused_and_kept(
+        d,
+        &["scale", "D/fit.json", "--torque-factor", "1.2", "--out", "D"],
+        &d.join("D/fit.json"),
+        &[replaces],
+    );
+    let cycle = data("data/cycles/udds.csv").display().to_string();
+    let o = evld(d, &["simulate", "--cycle", &cycle, "--no-report", "--out", "S"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    refused_and_kept(
+        d,
+        &["simulate", "--cycle", "S/trace.csv", "--no-report", "--out", "S"],
+        &d.join("S/trace.csv"),
+        &[replaces],
+    );
+    std::fs::copy(data("data/vehicles/thesis_city_car.toml"), d.join("car.toml")).unwrap();
+    refused_and_kept(
+        d,
+        &["tune", "--vehicle", "car.toml", "--out", "car.toml"],
+        &d.join("car.toml"),
+        &[replaces],
+    );
+    // The same file by another name: a symbolic link, a hard link, a path through `..`.
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(d.join("D/fit.json"), d.join("link.json")).unwrap();
+        refused_and_kept(
+            d,
+            &["export", "link.json", "--to", "json", "--out", "D/fit.json"],
+            &d.join("D/fit.json"),
+            &["the same file as link.json"],
+        );
+        std::fs::hard_link(d.join("car.toml"), d.join("hard.toml")).unwrap();
+        refused_and_kept(
+            d,
+            &["tune", "--vehicle", "car.toml", "--out", "hard.toml"],
+            &d.join("car.toml"),
+            &["the same file as car.toml"],
+        );
+    }
+    refused_and_kept(
+        d,
+        &["export", "D/fit.json", "--to", "json", "--out", "S/../D/fit.json"],
+        &d.join("D/fit.json"),
+        &["the same file as D/fit.json"],
+    );
+    // A device is not an output.
+    #[cfg(unix)]
+    refused_and_kept(
+        d,
+        &["export", "D/fit.json", "--to", "json", "--out", "/dev/null"],
+        &d.join("D/fit.json"),
+        &["/dev/null: is a character device"],
+    );
+    // No temporary is left beside the outputs.
+    for folder in ["D", "S", "."] {
+        for entry in std::fs::read_dir(d.join(folder)).unwrap() {
+            let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+            assert!(!name.starts_with(".evld-"), "{folder}/{name} left behind");
+        }
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn special_files_are_refused_before_they_are_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fifo = d.join("map.csv");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let start = std::time::Instant::now();
+    assert_fails_with(
+        &evld(d, &["calibrate", "map.csv"]),
+        &["map.csv: is a FIFO (named pipe), not a file evld can read"],
+    );
+    assert_fails_with(&evld(d, &["simulate", "--cycle", "map.csv"]), &["is a FIFO"]);
+    assert_fails_with(&evld(d, &["simulate", "--vehicle", "map.csv"]), &["is a FIFO"]);
+    assert_fails_with(
+        &evld(d, &["--max-input-mb", "1", "calibrate", "/dev/zero"]),
+        &["/dev/zero: is a character device"],
+    );
+    assert_fails_with(
+        &evld(d, &["simulate", "--cycle", "/dev/urandom"]),
+        &["/dev/urandom: is a character device"],
+    );
+    assert_fails_with(
+        &evld(d, &["scale", "/dev/zero", "--torque-factor", "2"]),
+        &["/dev/zero: is a character device"],
+    );
+    assert!(start.elapsed().as_secs() < 10, "{:?}", start.elapsed());
+}
+
+/// A fit.json names its map; `--efficiency-from map` reads it only when its bytes are the
+/// ones the fit.json hashed: never /etc/passwd, never a device, and no line of either echoed.
+#[test]
+fn a_map_a_fit_json_names_is_read_only_when_it_is_the_fitted_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let map = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
+    let o = evld(d, &["calibrate", &map, "--no-report", "--out", "D"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let mut fit: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("D/fit.json")).unwrap()).unwrap();
+    let other = d.join("other.csv");
+    std::fs::write(&other, "speed_rpm,torque_nm,efficiency_pct\nroot:x:0:0:root:/root:/bin/bash,1,2\n")
+        .unwrap();
+    for (path, needle) in [
+        (other.display().to_string(), "not the map the fit.json was fitted to"),
+        ("/dev/zero".to_owned(), "/dev/zero: is a character device"),
+    ] {
+        fit["input"]["path"] = serde_json::Value::String(path);
+        std::fs::write(d.join("edited.json"), serde_json::to_vec(&fit).unwrap()).unwrap();
+        let args = [
+            "simulate",
+            "--losses",
+            "edited.json",
+            "--efficiency-from",
+            "map",
+            "--gear-ratio",
+            "auto",
+            "--no-report",
+            "--out",
+            "S",
+        ];
+        let text = assert_fails_with(&evld(d, &args), &[needle]);
+        assert!(!text.contains("root:x"), "{text}");
+    }
+}
+
+/// A run killed while it writes (SIGTERM, as a scheduler sends) leaves no temporary and its
+/// previous outputs as they were.
+#[cfg(unix)]
+#[test]
+fn a_killed_run_leaves_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let o = evld(d, &["simulate", "--no-report", "--out", "S"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let before = sha(&d.join("S/trace.csv"));
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_evld"))
+        .current_dir(common::root())
+        .args(["simulate", "--no-report", "--out"])
+        .arg(d.join("S"))
+        .env("EVLD_PAUSE_AFTER_FILES", "1")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let temporaries = || {
+        std::fs::read_dir(d.join("S"))
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with(".evld-"))
+            .count()
+    };
+    let start = std::time::Instant::now();
+    while temporaries() == 0 {
+        assert!(start.elapsed().as_secs() < 20, "no temporary was staged");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(
+        std::process::Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(temporaries(), 0, "a temporary was left");
+    assert!(sha(&d.join("S/trace.csv")) == before, "the previous trace.csv changed");
+}
