@@ -7,6 +7,9 @@ mod common;
 use common::{assert_fails_with, data, evld};
 use std::path::Path;
 
+/// An edit of a fit.json's JSON.
+type Edit = fn(&mut serde_json::Value);
+
 fn sha(path: &Path) -> Vec<u8> {
     std::fs::read(path).unwrap()
 }
@@ -211,4 +214,74 @@ fn a_killed_run_leaves_no_temporary() {
     assert_eq!(status.code(), Some(130), "{status:?}");
     assert_eq!(temporaries(), 0, "a temporary was left");
     assert!(sha(&d.join("S/trace.csv")) == before, "the previous trace.csv changed");
+}
+
+/// A hand-edited fit.json is validated like a map, by every command that reads one (here
+/// `export` and `simulate --losses`): each case exits 2 naming the key.
+#[test]
+fn a_hand_edited_fit_json_is_refused_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let o = evld(&common::root(), &["calibrate", "--no-report", "--out", &d.join("D").display().to_string()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let fit: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("D/fit.json")).unwrap()).unwrap();
+    let cases: [(&str, Edit, &str); 12] = [
+        (
+            "negative k_t",
+            |f| f["model"]["regions"][0]["coefficients"]["k_t"] = (-5.0).into(),
+            "`model.regions[0].coefficients.k_t` = -5",
+        ),
+        (
+            "negative p_base",
+            |f| f["model"]["regions"][0]["coefficients"]["p_base_w"] = (-1e6).into(),
+            "is held ≥ 0",
+        ),
+        (
+            "huge coefficient",
+            |f| f["model"]["regions"][0]["coefficients"]["k_i"] = 1e308.into(),
+            "not a motor's loss",
+        ),
+        (
+            "huge exponent",
+            |f| f["model"]["terms"][1]["torque_exponent"] = 1e308.into(),
+            "exponents lie in 0 to 8",
+        ),
+        (
+            "negative exponent",
+            |f| f["model"]["terms"][2]["speed_exponent"] = (-1.0).into(),
+            "`model.terms[2].speed_exponent` = -1",
+        ),
+        ("no terms", |f| f["model"]["terms"] = serde_json::json!([]), "a lossless motor"),
+        ("schema 2", |f| f["schema_version"] = 2.into(), "`schema_version` 2"),
+        ("schema as text", |f| f["schema_version"] = "1".into(), "`schema_version` \"1\""),
+        ("no schema", |f| drop(f.as_object_mut().unwrap().remove("schema_version")), "no `schema_version`"),
+        ("unknown family", |f| f["model"]["family"] = "magic".into(), "`model.family` `magic`"),
+        (
+            "family and terms disagree",
+            |f| f["model"]["family"] = "polito".into(),
+            "`model.family` `polito` has the terms",
+        ),
+        (
+            "copies disagree",
+            |f| f["regions"][0]["coefficients"]["k_t"] = 3.5.into(),
+            "the two copies of the fit disagree",
+        ),
+    ];
+    for (_what, edit, needle) in cases {
+        let mut edited = fit.clone();
+        edit(&mut edited);
+        std::fs::write(d.join("edited.json"), serde_json::to_vec_pretty(&edited).unwrap()).unwrap();
+        for args in [
+            &["export", "edited.json", "--to", "json", "--out", "model.json"][..],
+            &["simulate", "--losses", "edited.json", "--no-report", "--out", "S"][..],
+        ] {
+            let o = evld(d, args);
+            assert_fails_with(&o, &["edited.json", needle]);
+        }
+    }
+    assert!(!d.join("model.json").exists() && !d.join("S").exists(), "nothing was written");
+    // The fit as calibrate wrote it reads.
+    let o = evld(d, &["export", "D/fit.json", "--to", "json", "--out", "model.json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
 }

@@ -167,6 +167,7 @@ pub fn parse_fit_file(text: &str, path: &Path) -> Result<FitFile, IoError> {
     let model: FitModel =
         serde_json::from_value(model.clone()).map_err(|e| format(format!("`model`: {e}")))?;
     model.losses("").map_err(|e| format(format!("`model`: {e}")))?;
+    check_file(&root, &model, path)?;
     let text_at =
         |pointer: &str| root.pointer(pointer).and_then(Value::as_str).unwrap_or_default().to_owned();
     let scaled = match root.get("scaled_from") {
@@ -218,6 +219,42 @@ pub fn read_fit_json(path: &Path) -> Result<FittedLosses, IoError> {
     parse_fit_json(&text, path)
 }
 
+/// The checks of a fit.json with a `model` beyond the model's own: its schema version, and
+/// that the top-level `regions[].coefficients` (the statistics' copy) agree with the
+/// model's, for a calibration (a scaled fit.json keeps its source's statistics).
+fn check_file(root: &Value, model: &FitModel, path: &Path) -> Result<(), IoError> {
+    let format = |reason: String| IoError::Format { path: path.to_owned(), reason };
+    match root.get("schema_version") {
+        Some(v) if v.as_u64() == Some(u64::from(FIT_SCHEMA_VERSION)) => {}
+        Some(v) => {
+            return Err(format(format!(
+                "`schema_version` {v}: this evld reads fit.json of schema version {FIT_SCHEMA_VERSION} (the number), as `evld calibrate` writes it"
+            )));
+        }
+        None => {
+            return Err(format(format!(
+                "no `schema_version`: this evld reads fit.json of schema version {FIT_SCHEMA_VERSION}, as `evld calibrate` writes it"
+            )));
+        }
+    }
+    if root.get("scaled_from").is_some_and(|v| !v.is_null()) {
+        return Ok(());
+    }
+    let Some(copies) = root.get("regions").and_then(Value::as_array) else { return Ok(()) };
+    for (i, (copy, region)) in copies.iter().zip(&model.regions).enumerate() {
+        let Some(values) = copy.get("coefficients").and_then(Value::as_object) else { continue };
+        for (name, &c) in &region.coefficients {
+            let Some(other) = values.get(name).and_then(Value::as_f64) else { continue };
+            if (other - c).abs() > 1e-12 * c.abs().max(other.abs()) {
+                return Err(format(format!(
+                    "`regions[{i}].coefficients.{name}` = {other} but `model.regions[{i}].coefficients.{name}` = {c}: the two copies of the fit disagree (the model's is the one evaluated); calibrate again, or correct both"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn parse_root(text: &str, path: &Path) -> Result<Value, IoError> {
     serde_json::from_str(text).map_err(|e| IoError::Format {
         path: path.to_owned(),
@@ -242,7 +279,9 @@ pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> 
         let model: FitModel =
             serde_json::from_value(model.clone()).map_err(|e| format(format!("`model`: {e}")))?;
         let name = label(&model.family, model.regions.len());
-        return model.losses(name).map_err(|e| format(format!("`model`: {e}")));
+        let losses = model.losses(name).map_err(|e| format(format!("`model`: {e}")))?;
+        check_file(&root, &model, path)?;
+        return Ok(losses);
     }
     let terms: Vec<Term> = root
         .get("basis_terms")

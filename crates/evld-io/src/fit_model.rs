@@ -16,6 +16,13 @@ use std::collections::BTreeMap;
 /// The fit.json schema version this evld writes.
 pub const FIT_SCHEMA_VERSION: u32 = 1;
 
+/// The largest torque or speed exponent of a model's term.
+pub const MAX_EXPONENT: f64 = 8.0;
+
+/// A model's terms may not reach this loss at the envelope's corner [W] (a terawatt: no
+/// motor's; a coefficient of 1e308 is a typing error, not a fit).
+pub const MAX_LOSS_W: f64 = 1e12;
+
 /// The fitted model, as fit.json's `model`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -242,12 +249,88 @@ impl FitModel {
         }
     }
 
+    /// Check the model as a map is checked: terms (at least one, exponents in 0 to
+    /// [`MAX_EXPONENT`], scales above 0), a family evld knows with its terms (or `custom`),
+    /// each coefficient finite and within its sign bound (a term held ≥ 0 may not take more
+    /// than 1 mW off the loss at the envelope's corner), the loss at the envelope's corners
+    /// below [`MAX_LOSS_W`], and a valid envelope. Each error names the key.
+    ///
+    /// # Errors
+    /// The first rule broken, naming the key (`model.regions[0].coefficients.k_t`).
+    pub fn validate(&self) -> Result<(), FittedLossesError> {
+        let fail = |why: String| Err(FittedLossesError::new(why));
+        if self.terms.is_empty() {
+            return fail(
+                "`model.terms` is empty: a model without terms is no loss model (a lossless motor)".into(),
+            );
+        }
+        for (i, t) in self.terms.iter().enumerate() {
+            for (key, e) in [("torque_exponent", t.torque_exponent), ("speed_exponent", t.speed_exponent)] {
+                if !(0.0..=MAX_EXPONENT).contains(&e) {
+                    return fail(format!(
+                        "`model.terms[{i}].{key}` = {e} (term `{}`): exponents lie in 0 to {MAX_EXPONENT}",
+                        t.name
+                    ));
+                }
+            }
+        }
+        let known: Vec<&str> = evld_fit::Family::ALL.iter().map(|f| f.name()).collect();
+        if let Some(family) = evld_fit::Family::ALL.into_iter().find(|f| f.name() == self.family) {
+            let want: Vec<String> = family.basis(1.0, 1.0, 1.0).terms.into_iter().map(|t| t.name).collect();
+            let have: Vec<&str> = self.terms.iter().map(|t| t.name.as_str()).collect();
+            if have != want {
+                return fail(format!(
+                    "`model.family` `{}` has the terms {}, `model.terms` has {}",
+                    self.family,
+                    want.join(", "),
+                    have.join(", ")
+                ));
+            }
+        } else if self.family != "custom" {
+            return fail(format!("`model.family` `{}`: one of {}, custom", self.family, known.join(", ")));
+        }
+        let envelope =
+            self.motor_envelope().map_err(|e| FittedLossesError::new(format!("`model.envelope`: {e}")))?;
+        let (t_max, w_max) = (envelope.peak_torque_nm(), envelope.max_speed_radps());
+        let value = |t: &ModelTerm| {
+            let torque = if t.signed_torque { t_max } else { t_max.abs() };
+            (torque / t.torque_scale_nm).powf(t.torque_exponent)
+                * (w_max / t.speed_scale_radps).powf(t.speed_exponent)
+        };
+        for (r, region) in self.regions.iter().enumerate() {
+            let mut corner_w = 0.0;
+            for t in &self.terms {
+                let key = format!("`model.regions[{r}].coefficients.{}`", t.name);
+                let Some(&c) = region.coefficients.get(&t.name) else { continue };
+                if !c.is_finite() {
+                    return fail(format!("{key} = {c}: not a finite number"));
+                }
+                let contribution = c * value(t);
+                if t.non_negative && contribution < -1e-3 {
+                    return fail(format!(
+                        "{key} = {c}: the term is held ≥ 0 (`non_negative`), and this takes {:.3e} W off the loss at the envelope's corner; a fitted model never has it below 0",
+                        -contribution
+                    ));
+                }
+                corner_w += contribution.abs();
+            }
+            if !(corner_w.is_finite() && corner_w < MAX_LOSS_W) {
+                return fail(format!(
+                    "`model.regions[{r}].coefficients`: the terms reach {corner_w:.3e} W at the envelope's corner ({t_max} N·m, {w_max} rad/s), beyond {MAX_LOSS_W:e} W: not a motor's loss"
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The model as the loss function the simulation and the exports evaluate; `label`
     /// names it in outputs.
     ///
     /// # Errors
-    /// When a region lacks a term's coefficient, or the numbers are not a valid model.
+    /// When a region lacks a term's coefficient, or the numbers are not a valid model
+    /// ([`FitModel::validate`]).
     pub fn losses(&self, label: impl Into<String>) -> Result<FittedLosses, FittedLossesError> {
+        self.validate()?;
         let terms: Vec<Term> = self
             .terms
             .iter()
