@@ -285,3 +285,32 @@ fn a_hand_edited_fit_json_is_refused_naming_the_key() {
     let o = evld(d, &["export", "D/fit.json", "--to", "json", "--out", "model.json"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
 }
+
+/// Work that a flag makes unbounded is refused before anything is allocated, with the cap
+/// and the request in the message (each once took gigabytes and aborted).
+#[test]
+fn absurd_grids_and_sweeps_are_refused_before_they_are_built() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let root = common::root();
+    let out = d.join("C").display().to_string();
+    let start = std::time::Instant::now();
+    assert_fails_with(
+        &evld(&root, &["calibrate", "--grid-step-nm", "1e-9", "--no-report", "--out", &out]),
+        &["--grid-step-nm", "more than 1e6 cells"],
+    );
+    let o = evld(&root, &["calibrate", "--no-report", "--out", &out]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let fit = d.join("C/fit.json").display().to_string();
+    let lut = d.join("lut").display().to_string();
+    assert_fails_with(
+        &evld(&root, &["export", &fit, "--to", "lut-csv", "--grid-step-nm", "1e-9", "--out", &lut]),
+        &["over 10⁶ cells"],
+    );
+    assert_fails_with(
+        &evld(&root, &["sweep", "--gear-ratio", "1:100:0.001", "--mass-kg", "500:100000:1", "--out", &lut]),
+        &["99001 gear_ratio × 99501 mass_kg points", "more than 100000"],
+    );
+    assert!(start.elapsed().as_secs() < 10, "{:?}", start.elapsed());
+    assert!(!d.join("lut").exists());
+}

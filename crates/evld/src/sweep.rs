@@ -45,6 +45,9 @@ pub struct SweepAxis {
     pub values: Vec<f64>,
 }
 
+/// The most points a sweep runs (each a simulation), and the most values of one variable.
+pub const MAX_POINTS: usize = 100_000;
+
 /// The values `start:stop:step` names, `stop` included when the steps reach it (to 1e-9 of a
 /// step); a single number is one value.
 pub fn parse_range(flag: &str, spec: &str) -> Result<Vec<f64>> {
@@ -63,8 +66,8 @@ pub fn parse_range(flag: &str, spec: &str) -> Result<Vec<f64>> {
                 refuse!("{flag} {spec}: the step must be above 0 and STOP at or above START");
             }
             let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
-            if count > 100_000 {
-                refuse!("{flag} {spec}: {count} values, more than 100 000");
+            if count > MAX_POINTS {
+                refuse!("{flag} {spec}: {count} values, more than {MAX_POINTS}");
             }
             Ok((0..count).map(|i| start + step * i as f64).collect())
         }
@@ -137,7 +140,20 @@ pub fn sweep(
         None
     };
     // The product of the axes, the first varying slowest.
-    let total: usize = axes.iter().map(|a| a.values.len()).product();
+    // The product of the axes is the number of simulations: capped before anything is built.
+    let total = axes
+        .iter()
+        .try_fold(1_usize, |n, a| n.checked_mul(a.values.len()))
+        .filter(|&n| n <= MAX_POINTS)
+        .ok_or_else(|| {
+            let sizes: Vec<String> =
+                axes.iter().map(|a| format!("{} {}", a.values.len(), a.variable.name())).collect();
+            let product = axes.iter().map(|a| a.values.len() as f64).product::<f64>();
+            Error::Invalid(format!(
+                "the sweep is {} points ({product:.3e} simulations), more than {MAX_POINTS}: give coarser steps",
+                sizes.join(" × ")
+            ))
+        })?;
     let grid: Vec<Vec<f64>> = (0..total)
         .map(|mut k| {
             let mut values = vec![0.0; axes.len()];

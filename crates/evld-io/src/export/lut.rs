@@ -62,15 +62,18 @@ impl LookupTable {
         }
         let top_speed = model.envelope.speed_radps.iter().copied().fold(0.0, f64::max);
         let peak_torque = model.envelope.max_torque_nm.iter().copied().fold(0.0, f64::max);
-        let speed_radps = breakpoints(top_speed, grid.speed_step_radps);
-        let positive = breakpoints(peak_torque, grid.torque_step_nm);
-        if speed_radps.len().saturating_mul(2 * positive.len()) > 1_000_000 {
+        // The grid's size from the steps, before any breakpoint is built.
+        let (speeds, torques) = (
+            (top_speed / grid.speed_step_radps).ceil() + 1.0,
+            2.0 * (peak_torque / grid.torque_step_nm).ceil() + 1.0,
+        );
+        if speeds * torques > 1e6 {
             return Err(format!(
-                "{} speeds × {} torques is over 10⁶ cells: take larger steps",
-                speed_radps.len(),
-                2 * positive.len() - 1
+                "{speeds:.3e} speeds × {torques:.3e} torques is over 10⁶ cells: take larger steps"
             ));
         }
+        let speed_radps = breakpoints(top_speed, grid.speed_step_radps);
+        let positive = breakpoints(peak_torque, grid.torque_step_nm);
         let torque_nm: Vec<f64> =
             positive.iter().rev().skip(1).map(|t| -t).chain(positive.iter().copied()).collect();
         let envelope_model = model.motor_envelope().map_err(|e| e.to_string())?;

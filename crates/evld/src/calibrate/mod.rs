@@ -162,7 +162,7 @@ impl Calibrated {
         }
         set.add(out.join("fit.json"), self.fit_json()?);
         set.add_stream(out.join("loss_map.csv"), loss_map_csv(&self.run, &self.fit));
-        let (efficiency, loss) = datasheets(&self.run, &self.fit);
+        let (efficiency, loss) = datasheets(&self.run, &self.fit)?;
         let e_path = out.join("efficiency_map.xlsx");
         set.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);
         let l_path = out.join("loss_map.xlsx");

@@ -1,6 +1,7 @@
 //! The calibration's files: fit.json, loss_map.csv, the datasheets and the fitted-model grid.
 
 use super::inputs::CalibrationRun;
+use crate::error::{Error, Result};
 use evld_fit::Calibration;
 use evld_io::units::{frac_to_pct, radps_to_rpm, rpm_to_radps};
 use evld_io::{GridDatasheet, push_fixed};
@@ -123,7 +124,7 @@ pub(crate) fn datasheet_grid(
     fit: &Calibration,
     speed_step_rpm: Option<f64>,
     torque_step_nm: Option<f64>,
-) -> ModelGrid {
+) -> Result<ModelGrid> {
     let speeds = run.loss_map.points.iter().map(|p| radps_to_rpm(p.shaft_speed_radps));
     let lowest_rpm = speeds.clone().fold(f64::INFINITY, f64::min);
     let highest_rpm = speeds.fold(radps_to_rpm(run.envelope.max_speed_radps()), f64::max);
@@ -132,6 +133,12 @@ pub(crate) fn datasheet_grid(
     let peak =
         run.loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(run.envelope.peak_torque_nm(), f64::max);
     let torque_step = torque_step_nm.unwrap_or_else(|| nice_step(peak / 20.0));
+    let (speeds, torques) = grid_cells(lowest_rpm, highest_rpm, speed_step, peak, torque_step);
+    if speeds * torques > MAX_GRID_CELLS {
+        return Err(Error::Invalid(format!(
+            "the datasheet grid (--grid-step-rpm {speed_step}, --grid-step-nm {torque_step}) would be {speeds:.3e} speeds × {torques:.3e} torques, more than {MAX_GRID_CELLS:e} cells: give coarser steps"
+        )));
+    }
     let speeds_rpm: Vec<f64> =
         steps_covering(lowest_rpm, highest_rpm, speed_step).into_iter().filter(|&n| n > 0.0).collect();
     let positive: Vec<f64> =
@@ -140,7 +147,23 @@ pub(crate) fn datasheet_grid(
     let mut torques_nm: Vec<f64> =
         if generating { positive.iter().rev().map(|t| -t).collect() } else { Vec::new() };
     torques_nm.extend(&positive);
-    model_on(run, fit, speeds_rpm, torques_nm)
+    Ok(model_on(run, fit, speeds_rpm, torques_nm))
+}
+
+/// The most cells of the fitted model's datasheet grid (each axis also a spreadsheet's row or
+/// column count: 10⁶ keeps both within a workbook's limits).
+const MAX_GRID_CELLS: f64 = 1e6;
+
+/// The datasheet grid's speed and torque counts for these ranges and steps, before any is
+/// built (both quadrants' torques).
+fn grid_cells(
+    lowest_rpm: f64,
+    highest_rpm: f64,
+    speed_step: f64,
+    peak_nm: f64,
+    torque_step: f64,
+) -> (f64, f64) {
+    (((highest_rpm - lowest_rpm) / speed_step).ceil() + 2.0, 2.0 * (peak_nm / torque_step).ceil() + 1.0)
 }
 
 /// The fitted model on a grid of speeds [rpm] and torques [N·m], blank above the envelope.
@@ -164,9 +187,9 @@ pub(crate) fn model_on(
 }
 
 /// The thesis's two datasheets of the fitted model: (efficiency sheet, loss sheet).
-pub(crate) fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatasheet, GridDatasheet) {
-    let g = datasheet_grid(run, fit, run.given.grid_step_rpm, run.given.grid_step_nm);
-    (
+pub(crate) fn datasheets(run: &CalibrationRun, fit: &Calibration) -> Result<(GridDatasheet, GridDatasheet)> {
+    let g = datasheet_grid(run, fit, run.given.grid_step_rpm, run.given.grid_step_nm)?;
+    Ok((
         GridDatasheet {
             sheet: "Motor_Efficiency_map".into(),
             corner: "efficiency [%] | speed [rpm] \\ torque [Nm]".into(),
@@ -181,7 +204,7 @@ pub(crate) fn datasheets(run: &CalibrationRun, fit: &Calibration) -> (GridDatash
             torques_nm: g.torques_nm,
             cells: g.loss_w,
         },
-    )
+    ))
 }
 
 /// A round step (1, 2, 2.5 or 5 × 10^k) near `raw`.
