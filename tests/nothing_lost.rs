@@ -314,3 +314,50 @@ fn absurd_grids_and_sweeps_are_refused_before_they_are_built() {
     assert!(start.elapsed().as_secs() < 10, "{:?}", start.elapsed());
     assert!(!d.join("lut").exists());
 }
+
+/// Physical nonsense is not printed as a clean result: a car that does not move has no
+/// consumption (and is never a sweep's best), a battery that cannot give the power asked
+/// says so, a car without wheels or of 1e300 kg is refused naming the key.
+#[test]
+fn physical_nonsense_is_said_or_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let car = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    // A 900-tonne car on an 81 N·m motor: it does not move.
+    std::fs::write(d.join("stuck.toml"), car.replace("vehicle_kg = 700.0", "vehicle_kg = 900000.0")).unwrap();
+    let o = evld(d, &["simulate", "--vehicle", "stuck.toml", "--no-report", "--out", "S"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = format!("{}{}", common::stdout(&o), common::stderr(&o));
+    assert!(text.contains("it did not move, and has no consumption"), "{text}");
+    assert!(text.contains("— (the car did not move)"), "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("S/summary.json")).unwrap()).unwrap();
+    assert!(summary["consumption_wh_per_km"].is_null() && summary["range_km"].is_null(), "{summary}");
+    let o =
+        evld(d, &["sweep", "--vehicle", "stuck.toml", "--gear-ratio", "8:9:1", "--no-report", "--out", "W"]);
+    let text = format!("{}{}", common::stdout(&o), common::stderr(&o));
+    assert!(!text.contains("best"), "a car that did not move is no best: {text}");
+    // A 5 Ω pack of 350 V gives at most 6.1 kW.
+    std::fs::write(
+        d.join("weak.toml"),
+        car.replace("internal_resistance_ohm = 0.1", "internal_resistance_ohm = 5"),
+    )
+    .unwrap();
+    let o = evld(d, &["simulate", "--vehicle", "weak.toml", "--no-report", "--out", "S"]);
+    assert!(
+        common::stderr(&o).contains("the battery cannot deliver the power asked for")
+            && common::stderr(&o).contains("6.1 kW"),
+        "{}",
+        common::stderr(&o)
+    );
+    for (edit, key) in [
+        (("count = 4", "count = 0"), "wheels.count"),
+        (("vehicle_kg = 700.0", "vehicle_kg = 1e300"), "mass_kg"),
+    ] {
+        std::fs::write(d.join("bad.toml"), car.replacen(edit.0, edit.1, 1)).unwrap();
+        assert_fails_with(
+            &evld(d, &["simulate", "--vehicle", "bad.toml", "--no-report", "--out", "S"]),
+            &["bad.toml", key],
+        );
+    }
+}

@@ -52,7 +52,13 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
     if run.coverage.outside_s > 0.0 {
         crate::say!("{}", coverage_line(&run.coverage, inputs.losses_source));
     }
-    print_table(&run.summary, inputs.settings.driver, inputs.thesis_setup, inputs.motor.losses.is_split());
+    print_table(
+        &run.summary,
+        inputs.settings.driver,
+        inputs.thesis_setup,
+        inputs.motor.losses.is_split(),
+        run.check.moved(),
+    );
     crate::print_warnings(&run.warnings);
     run.enforce(settings.on_trace_miss)?;
     if let Some((wh, wh_per_km)) = run.map_energy_wh() {
@@ -192,9 +198,9 @@ fn run_all(settings: &evld::simulate::SimulateSettings, out: &std::path::Path) -
 }
 
 /// Print the summary table, beside the thesis's Table 5 where the run is the thesis's setup.
-fn print_table(s: &Summary, driver: DriverModel, thesis_setup: bool, split: bool) {
+fn print_table(s: &Summary, driver: DriverModel, thesis_setup: bool, split: bool, moved: bool) {
     let mut t = TextTable::new(summary_columns(thesis_setup));
-    for row in table_5_rows(s, driver, thesis_setup, split) {
+    for row in table_5_rows(s, driver, thesis_setup, split, moved) {
         t.row(row);
     }
     if let Some(t0) = s.first_traction_limit_s {

@@ -86,6 +86,6 @@ pub use settings::{DriverModel, FeedForward, Mode, ModeChoices, SimSettings, THE
 pub use simulate::{coast_down, simulate};
 pub use summary::{Summary, battery_energy_with};
 pub use trace::{LossCoverage, SimTrace, StepRecord};
-pub use trace_check::{TraceCheck, TraceMiss, TraceTolerances};
+pub use trace_check::{MIN_MOVED_FRAC, TraceCheck, TraceMiss, TraceTolerances};
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};
 pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};

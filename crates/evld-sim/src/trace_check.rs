@@ -46,7 +46,13 @@ pub struct TraceCheck {
     pub battery_empty_at_s: Option<f64>,
     /// Whether the driver's feed-forward was the road load alone (the lag the hint explains).
     pub road_load_feed_forward: bool,
+    /// Time the battery could not deliver the power asked of it (its V²/(4R) exceeded) [s].
+    pub undeliverable_s: f64,
 }
+
+/// A run that drove less than this fraction of its cycle's distance did not move the car: it
+/// has no consumption (energy over a distance near 0 is no figure).
+pub const MIN_MOVED_FRAC: f64 = 0.01;
 
 /// What went wrong with a run's trace, one item per tolerance broken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -77,7 +83,11 @@ impl TraceCheck {
         let (mut cycle_distance_m, mut distance_m, mut unlimited_time_s, mut time_off_trace_s) =
             (0.0, 0.0, 0.0, 0.0);
         let mut max_speed_error_mps: f64 = 0.0;
+        let mut undeliverable_s = 0.0;
         for (k, (x, dt_s)) in r.iter().zip(trace.step_durations_s()).enumerate() {
+            if !x.battery_deliverable {
+                undeliverable_s += dt_s;
+            }
             let next_reference_mps = r.get(k + 1).map_or(x.reference_speed_mps, |n| n.reference_speed_mps);
             cycle_distance_m += 0.5 * (x.reference_speed_mps + next_reference_mps) * dt_s;
             distance_m += x.step_mean_speed_mps * dt_s;
@@ -102,7 +112,26 @@ impl TraceCheck {
             time_off_trace_s,
             battery_empty_at_s: r.iter().find(|x| x.soc_frac < 0.0).map(|x| x.time_s),
             road_load_feed_forward: trace.settings().feed_forward == FeedForward::RoadLoad,
+            undeliverable_s,
         }
+    }
+
+    /// Whether the run moved the car: it drove at least [`MIN_MOVED_FRAC`] of the cycle's
+    /// distance (a car of absurd mass or road load, or a motor geared to nothing, does not).
+    pub fn moved(&self) -> bool {
+        self.distance_m >= MIN_MOVED_FRAC * self.cycle_distance_m && self.distance_m > 0.0
+    }
+
+    /// Why the run has no consumption, when it did not move the car.
+    pub fn not_moved_text(&self) -> Option<String> {
+        (!self.moved()).then(|| {
+            format!(
+                "the car drove {:.3} km of the cycle's {:.3} km (below {:.0} %): it did not move, and has no consumption",
+                self.distance_m / 1000.0,
+                self.cycle_distance_m / 1000.0,
+                100.0 * MIN_MOVED_FRAC
+            )
+        })
     }
 
     /// Share of the time outside limited steps spent off the trace [fraction].

@@ -150,6 +150,9 @@ fn non_negative(name: &'static str, value: f64, unit: &'static str) -> Result<()
     }
 }
 
+/// The heaviest vehicle evld takes [kg]: a thousand tonnes (1e300 kg is a typing error).
+pub const MAX_MASS_KG: f64 = 1e6;
+
 impl Vehicle {
     /// Validate the parameters and derive the equivalent mass and the speed ratio.
     ///
@@ -168,6 +171,22 @@ impl Vehicle {
                 value: eta,
                 unit: "(fraction)",
                 rule: "must lie in (0, 1]",
+            });
+        }
+        if params.mass_kg > MAX_MASS_KG {
+            return Err(SimError::BadParameter {
+                name: "mass_kg",
+                value: params.mass_kg,
+                unit: "kg",
+                rule: "must be at most 1e6 kg (a thousand tonnes: no road vehicle is heavier)",
+            });
+        }
+        if params.wheel_count == 0 {
+            return Err(SimError::BadParameter {
+                name: "wheels.count",
+                value: 0.0,
+                unit: "-",
+                rule: "must be at least 1 (the wheels carry the car and their inertia is booked)",
             });
         }
         if params.motor_count == 0 {

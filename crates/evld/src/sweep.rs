@@ -199,11 +199,11 @@ pub fn sweep(
         };
         let trace = evld_sim::simulate(&vehicle, &motor, &inputs.cycle, &inputs.settings)?;
         let s = Summary::of(&trace);
-        let trace_misses = TraceCheck::of(&trace, TraceTolerances::default())
-            .misses()
-            .into_iter()
-            .map(evld_sim::TraceMiss::short_name)
-            .collect();
+        let check = TraceCheck::of(&trace, TraceTolerances::default());
+        if let Some(why) = check.not_moved_text() {
+            return Err(Error::Invalid(why));
+        }
+        let trace_misses = check.misses().into_iter().map(evld_sim::TraceMiss::short_name).collect();
         Ok(SweepResult {
             consumption_wh_per_km: evld_io::units::j_to_wh(s.consumption_j_per_m) * 1000.0,
             battery_energy_wh: evld_io::units::j_to_wh(s.battery_energy_j),

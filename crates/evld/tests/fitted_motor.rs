@@ -382,6 +382,7 @@ fn a_poly3_fit_books_its_total_loss_only() {
         r.inputs.settings.driver,
         false,
         r.inputs.motor.losses.is_split(),
+        true,
     );
     assert!(
         rows.iter()

@@ -78,11 +78,12 @@ pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<CycleOu
             }
         };
         let s = Summary::of(&trace);
-        let trace_misses = TraceCheck::of(&trace, TraceTolerances::default())
-            .misses()
-            .into_iter()
-            .map(evld_sim::TraceMiss::short_name)
-            .collect();
+        let check = TraceCheck::of(&trace, TraceTolerances::default());
+        if let Some(why) = check.not_moved_text() {
+            rows.push((inputs.cycle.name().to_owned(), Err(why)));
+            continue;
+        }
+        let trace_misses = check.misses().into_iter().map(evld_sim::TraceMiss::short_name).collect();
         let distance_km = s.distance_m / 1000.0;
         let time_at_limit_s = trace
             .limits()

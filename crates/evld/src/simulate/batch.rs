@@ -93,9 +93,7 @@ pub fn simulate_batch(
                 },
                 ..base.clone()
             };
-            let outcome = SimInputs::load(&settings)
-                .and_then(|inputs| SimRun::new(inputs, &settings))
-                .map_err(|e| e.chain_text());
+            let outcome = run_moving(&settings);
             progress();
             BatchRun { motor: motor.path.clone(), vehicle, folder, outcome }
         })
@@ -145,14 +143,23 @@ fn own_motors(
                 losses: Losses::FitFile(fit.clone()),
                 ..base.clone()
             };
-            let outcome = SimInputs::load(&settings)
-                .and_then(|inputs| SimRun::new(inputs, &settings))
-                .map_err(|e| e.chain_text());
+            let outcome = run_moving(&settings);
             progress();
             let motor = outcome.as_ref().map_or_else(|_| fit.clone(), |r| r.inputs.motor_path.clone());
             BatchRun { motor, vehicle, folder, outcome }
         })
         .collect()
+}
+
+/// One batch run; a run that did not move the car is no result (it has no consumption).
+fn run_moving(settings: &SimulateSettings) -> std::result::Result<SimRun, String> {
+    let run = SimInputs::load(settings)
+        .and_then(|inputs| SimRun::new(inputs, settings))
+        .map_err(|e| e.chain_text())?;
+    match run.check.not_moved_text() {
+        Some(why) => Err(why),
+        None => Ok(run),
+    }
 }
 
 /// The batch summary's columns.

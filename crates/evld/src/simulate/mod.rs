@@ -78,6 +78,23 @@ impl SimRun {
                 ),
             ));
         }
+        if let Some(text) = check.not_moved_text() {
+            warnings.push(Warning::new(WarningKind::Trace, text));
+        }
+        if check.undeliverable_s > 0.0 {
+            let b = trace.battery();
+            warnings.push(Warning::new(
+                WarningKind::Trace,
+                format!(
+                    "the battery cannot deliver the power asked for {:.0} s ({:.1} % of the cycle): the most it gives is V²/(4R) = {:.1} kW ({} V, {} Ω); there the figures assume a battery that could",
+                    check.undeliverable_s,
+                    100.0 * check.undeliverable_s / inputs.cycle.duration_s().max(f64::MIN_POSITIVE),
+                    b.open_circuit_voltage_v.powi(2) / (4.0 * b.internal_resistance_ohm) / 1000.0,
+                    b.open_circuit_voltage_v,
+                    b.internal_resistance_ohm
+                ),
+            ));
+        }
         if let Some(text) = trace_miss_text(&check)
             && settings.on_trace_miss == TraceMissPolicy::Warn
         {

@@ -90,9 +90,13 @@ pub(crate) fn report(
     }
     let title = if inputs.thesis_setup { "Summary beside the thesis's Table 5" } else { "Summary" };
     let mut table = Table::new(title, summary_columns(inputs.thesis_setup));
-    for row in
-        table_5_rows(summary, inputs.settings.driver, inputs.thesis_setup, inputs.motor.losses.is_split())
-    {
+    for row in table_5_rows(
+        summary,
+        inputs.settings.driver,
+        inputs.thesis_setup,
+        inputs.motor.losses.is_split(),
+        check.moved(),
+    ) {
         table.row(row);
     }
     let steps: Vec<StepRecord> = trace.steps().collect();

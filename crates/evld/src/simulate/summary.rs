@@ -88,8 +88,15 @@ const NOT_SPLIT: &str = "total only: not split into base, copper, iron and winda
 /// The summary, one row a quantity, beside the thesis's Table 5 where the run is the
 /// thesis's setup, and the limited steps: the console's table and the report's. Without
 /// `split` losses (a map's, or a free-signed family's total) there are no copper, iron and
-/// windage rows, one "loss terms" row saying why: those losses are not known apart.
-pub fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool, split: bool) -> Vec<Vec<String>> {
+/// windage rows, one "loss terms" row saying why: those losses are not known apart. A run
+/// that did not `moved` the car has no consumption.
+pub fn table_5_rows(
+    s: &Summary,
+    driver: DriverModel,
+    thesis_setup: bool,
+    split: bool,
+    moved: bool,
+) -> Vec<Vec<String>> {
     let mut rows: Vec<Vec<String>> = summary_with_thesis(s, driver)
         .into_iter()
         .filter_map(|(key, label, value, thesis)| {
@@ -108,6 +115,8 @@ pub fn table_5_rows(s: &Summary, driver: DriverModel, thesis_setup: bool, split:
             // warning says when).
             let shown = if key == "final_soc_pct" && value < 0.0 {
                 "empty (below 0 %)".to_owned()
+            } else if key == "consumption_wh_per_km" && !moved {
+                "— (the car did not move)".to_owned()
             } else {
                 format_value(value)
             };
@@ -160,6 +169,12 @@ pub struct SummaryJson<'a> {
     /// Whether the losses come split into terms (else the term figures are null).
     #[serde(skip)]
     losses_split: bool,
+    /// Whether the run moved the car (else consumption and range are null).
+    #[serde(skip)]
+    moved: bool,
+    /// Why the run has no consumption, when it has none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    no_consumption: Option<String>,
 }
 
 /// summary.json's `motor`.
@@ -223,6 +238,8 @@ struct TraceCheckJson {
     unlimited_time_s: f64,
     misses: Vec<TraceMiss>,
     battery_empty_at_s: Option<f64>,
+    /// Time the battery could not deliver the power asked [s].
+    battery_undeliverable_s: f64,
     tolerance_distance_pct: f64,
     tolerance_speed_kmh: f64,
     tolerance_time_off_pct: f64,
@@ -319,6 +336,7 @@ impl<'a> SummaryJson<'a> {
                 unlimited_time_s: check.unlimited_time_s,
                 misses: check.misses(),
                 battery_empty_at_s: check.battery_empty_at_s,
+                battery_undeliverable_s: check.undeliverable_s,
                 tolerance_distance_pct: frac_to_pct(check.tolerances.distance_frac),
                 tolerance_speed_kmh: mps_to_kmh(check.tolerances.speed_mps),
                 tolerance_time_off_pct: frac_to_pct(check.tolerances.time_off_frac),
@@ -339,6 +357,8 @@ impl<'a> SummaryJson<'a> {
             },
             thesis_setup: inputs.thesis_setup,
             losses_split: l.is_split(),
+            moved: check.moved(),
+            no_consumption: check.not_moved_text(),
             motor: MotorJson {
                 name: inputs.motor_name.clone(),
                 source: inputs.motor_path.display().to_string(),
@@ -376,6 +396,11 @@ impl<'a> SummaryJson<'a> {
         // time it ran empty (trace_check.battery_empty_at_s).
         if self.trace_check.battery_empty_at_s.is_some() {
             value["final_soc_pct"] = serde_json::Value::Null;
+        }
+        // A run that did not move the car has no consumption, nor range.
+        if !self.moved {
+            value["consumption_wh_per_km"] = serde_json::Value::Null;
+            value["range_km"] = serde_json::Value::Null;
         }
         // Losses not split into terms have no copper, iron or windage figure.
         if !self.losses_split {
