@@ -33,9 +33,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error}");
+            eprintln!("error: {}", printable(&error.to_string()));
             for cause in error.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                eprintln!("  caused by: {}", printable(&cause.to_string()));
             }
             ExitCode::from(2)
         }
@@ -45,12 +45,32 @@ fn main() -> ExitCode {
 /// Print the library's warnings on stderr: `note: …` for information, `warning: …` else.
 fn print_warnings(warnings: &[evld::Warning]) {
     for w in warnings {
+        let text = printable(&w.text);
         if w.is_note() {
-            eprintln!("note: {w}");
+            eprintln!("note: {text}");
         } else {
-            eprintln!("warning: {w}");
+            eprintln!("warning: {text}");
         }
     }
+}
+
+/// `text` safe for a terminal: control characters (a file name's newline or escape
+/// sequence, a NUL) written as `\u{1b}`-style escapes, so that a message cannot break its
+/// line or drive the terminal; a message's own continuation lines (a line break followed by
+/// two spaces, as `no bundled cycle could be run:` lists its reasons) stay.
+fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 16);
+    for (i, c) in text.char_indices() {
+        if c == '\n' && text[i + 1..].starts_with("  ") || !c.is_control() {
+            out.push(c);
+        } else {
+            out.extend(c.escape_unicode());
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// Print a line to stdout; a closed pipe (`evld ... | head`) ends output quietly.

@@ -361,3 +361,18 @@ fn physical_nonsense_is_said_or_refused() {
         );
     }
 }
+
+/// A file name with a line break or an escape sequence is written escaped in a message: one
+/// line, nothing the terminal would act on.
+#[cfg(unix)]
+#[test]
+fn control_characters_in_messages_are_escaped() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = "evil\u{1b}[31mred\nname.csv";
+    std::fs::write(dir.path().join(name), "speed_rpm,torque_nm,efficiency_pct\n1000,10,abc\n").unwrap();
+    let err = assert_fails_with(
+        &evld(dir.path(), &["calibrate", name]),
+        &["evil\\u{1b}[31mred\\u{a}name.csv, row 2, column 3"],
+    );
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+}
