@@ -376,3 +376,18 @@ fn control_characters_in_messages_are_escaped() {
     );
     assert!(!err.contains('\u{1b}'), "{err:?}");
 }
+
+/// A flag that names a quantity twice is refused, not read first-wins.
+#[test]
+fn contradictory_flags_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
+    assert_fails_with(
+        &evld(dir.path(), &["calibrate", &map, "--units", "speed=rpm,speed=rad/s"]),
+        &["--units names the speed twice"],
+    );
+    assert_fails_with(
+        &evld(dir.path(), &["calibrate", &map, "--columns", "torque=a,torque=b"]),
+        &["--columns names the torque twice"],
+    );
+}

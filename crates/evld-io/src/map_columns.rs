@@ -52,7 +52,8 @@ impl MapReadOptions {
                 })?;
                 Ok((quantity, name.trim().trim_matches('"').trim().to_owned()))
             })
-            .collect()
+            .collect::<Result<Vec<_>, String>>()
+            .and_then(|given| once_each("--columns", given))
     }
 
     /// Parse `--units "speed=rpm,torque=Nm,efficiency=%"`.
@@ -69,12 +70,23 @@ impl MapReadOptions {
                 let unit = Unit::for_quantity(quantity, unit.trim()).map_err(|e| format!("--units: {e}"))?;
                 Ok((quantity, unit))
             })
-            .collect()
+            .collect::<Result<Vec<_>, String>>()
+            .and_then(|given| once_each("--units", given))
     }
 
     fn unit_given(&self, quantity: Quantity) -> Option<Unit> {
         self.units.iter().find(|(q, _)| *q == quantity).map(|&(_, u)| u)
     }
+}
+
+/// `given`, refused when it names a quantity twice (`speed=rpm,speed=rad/s`: which one?).
+fn once_each<T>(flag: &str, given: Vec<(Quantity, T)>) -> Result<Vec<(Quantity, T)>, String> {
+    for (i, (q, _)) in given.iter().enumerate() {
+        if given[..i].iter().any(|(p, _)| p == q) {
+            return Err(format!("{flag} names the {q} twice: give it once"));
+        }
+    }
+    Ok(given)
 }
 
 /// A chosen column: its 0-based index, its unit.
