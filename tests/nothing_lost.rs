@@ -391,3 +391,24 @@ fn contradictory_flags_are_refused() {
         &["--columns names the torque twice"],
     );
 }
+
+/// A coast-down coefficient in lbf is checked as written, and named so (a NaN `a_lbf` was
+/// reported as `c0_n`, the key it becomes).
+#[test]
+fn a_bad_lbf_coefficient_is_named_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let car = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    let start = car.find("[road_load]").unwrap();
+    let end = car[start..].find("\n\n").map_or(car.len(), |e| start + e);
+    let edited = format!(
+        "{}[road_load]\na_lbf = nan\nb_lbf_per_mph = 0.2\nc_lbf_per_mph2 = 0.02{}",
+        &car[..start],
+        &car[end..]
+    );
+    std::fs::write(dir.path().join("car.toml"), edited).unwrap();
+    let err = assert_fails_with(
+        &evld(dir.path(), &["simulate", "--vehicle", "car.toml"]),
+        &["a_lbf = NaN: must be a finite number"],
+    );
+    assert!(!err.contains("c0_n"), "{err}");
+}

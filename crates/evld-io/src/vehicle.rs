@@ -122,10 +122,15 @@ fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String
         if coefficients || physics {
             return Err("[road_load] gives the coefficients in lbf (a_lbf, b_lbf_per_mph, c_lbf_per_mph2) and another description (c0_n…, or rolling_*, drag_coefficient…): give one".to_owned());
         }
+        // Each named as written: the SI coefficients they become are not the user's keys.
         let need = |v: Option<f64>, name: &str| {
-            v.ok_or_else(|| {
+            let v = v.ok_or_else(|| {
                 format!("[road_load] {name} is missing (a_lbf, b_lbf_per_mph and c_lbf_per_mph2 go together)")
-            })
+            })?;
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("[road_load] {name} = {v}: must be a finite number, 0 or above"));
+            }
+            Ok(v)
         };
         return Ok(RoadLoad {
             c0_n: need(s.a_lbf, "a_lbf")? * N_PER_LBF,
