@@ -31,6 +31,24 @@ fn bad(key: &str, value: &str, accepted: &str) -> PyErr {
     EvldError::new_err(format!("{key}={value:?}: one of {accepted}"))
 }
 
+/// The keyword `key`'s bad `value` as an `EvldError` naming the keyword (not Python's bare
+/// `TypeError` or `OverflowError`), with the reason `error` gives.
+fn named(key: &str, value: &Bound<'_, PyAny>, error: PyErr) -> PyErr {
+    let given = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
+    let kind = value.get_type().name().map_or_else(|_| "?".to_owned(), |n| n.to_string());
+    EvldError::new_err(format!("{key}={given} ({kind}): {}", error.value(value.py())))
+}
+
+/// `value.extract()` of a keyword, its error naming the keyword ([`named`]).
+macro_rules! keyword {
+    ($key:expr, $value:expr) => {
+        $value.extract().map_err(|e| named($key, $value, PyErr::from(e)))
+    };
+    ($key:expr, $value:expr, $t:ty) => {
+        $value.extract::<$t>().map_err(|e| named($key, $value, PyErr::from(e)))
+    };
+}
+
 /// `duplicates="error"|"mean"`.
 pub fn duplicates(value: &str) -> PyResult<evld::io::Duplicates> {
     match value {
@@ -70,27 +88,27 @@ pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSett
     let mut s = CalibrateSettings::default();
     for (key, value) in options.iter() {
         let key: String = key.extract()?;
-        let text = || value.extract::<String>();
+        let text = || keyword!(&key, &value, String);
         match key.as_str() {
-            "envelope_tolerance_pct" => s.envelope_tolerance_pct = value.extract()?,
-            "envelope_sheet" => s.envelope_sheet = Some(value.extract()?),
-            "keep_off_envelope" => s.keep_off_envelope = value.extract()?,
-            "grid_step_rpm" => s.grid_step_rpm = Some(value.extract()?),
-            "grid_step_nm" => s.grid_step_nm = Some(value.extract()?),
+            "envelope_tolerance_pct" => s.envelope_tolerance_pct = keyword!(&key, &value)?,
+            "envelope_sheet" => s.envelope_sheet = Some(keyword!(&key, &value)?),
+            "keep_off_envelope" => s.keep_off_envelope = keyword!(&key, &value)?,
+            "grid_step_rpm" => s.grid_step_rpm = Some(keyword!(&key, &value)?),
+            "grid_step_nm" => s.grid_step_nm = Some(keyword!(&key, &value)?),
             "sheet" => s.reader.sheet = Some(text()?),
             "columns" => s.reader.columns = Some(text()?),
             "units" => s.reader.units = Some(text()?),
             "duplicates" => s.reader.duplicates = duplicates(&text()?)?,
             "format" => s.reader.format = map_format(&text()?)?,
             "regions" => {
-                s.regions = Some(match value.extract::<u32>()? {
+                s.regions = Some(match keyword!(&key, &value, u32)? {
                     1 => RegionCount::One,
                     2 => RegionCount::Two,
                     n => return Err(bad("regions", &n.to_string(), "1, 2")),
                 });
             }
-            "continuity" => s.continuity = Some(value.extract()?),
-            "base_speed_rpm" => s.base_speed_rpm = Some(value.extract()?),
+            "continuity" => s.continuity = Some(keyword!(&key, &value)?),
+            "base_speed_rpm" => s.base_speed_rpm = Some(keyword!(&key, &value)?),
             "weights" => {
                 s.weights = match text()?.as_str() {
                     "uniform" => Weights::Uniform,
@@ -102,14 +120,14 @@ pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSett
                     }
                 };
             }
-            "cycle" => s.cycle = Some(value.extract::<PathBuf>()?),
-            "vehicle" => s.vehicle = Some(value.extract::<PathBuf>()?),
+            "cycle" => s.cycle = Some(keyword!(&key, &value, PathBuf)?),
+            "vehicle" => s.vehicle = Some(keyword!(&key, &value, PathBuf)?),
             "quadrants" => s.quadrants = Some(quadrants(&text()?)?),
-            "iron_exponent" => s.iron_exponent = value.extract()?,
+            "iron_exponent" => s.iron_exponent = keyword!(&key, &value)?,
             "model" => s.model = ModelChoice::from_name(&text()?).map_err(|e| evld_error(&e))?,
             "terms" => s.terms = Some(text()?),
-            "fit_iron_exponent" => s.fit_iron_exponent = value.extract()?,
-            "fit_base_speed" => s.fit_base_speed = value.extract()?,
+            "fit_iron_exponent" => s.fit_iron_exponent = keyword!(&key, &value)?,
+            "fit_base_speed" => s.fit_base_speed = keyword!(&key, &value)?,
             "shape" => {
                 s.shape = match text()?.as_str() {
                     "none" => evld::fit::Shape::None,
@@ -125,9 +143,9 @@ pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSett
                     other => return Err(bad("solver", other, "'auto', 'clarabel'")),
                 };
             }
-            "folds" => s.folds = Some(value.extract()?),
-            "report" => s.report = value.extract()?,
-            "map_winding_temp_c" => s.map_winding_temp_c = Some(value.extract()?),
+            "folds" => s.folds = Some(keyword!(&key, &value)?),
+            "report" => s.report = keyword!(&key, &value)?,
+            "map_winding_temp_c" => s.map_winding_temp_c = Some(keyword!(&key, &value)?),
             other => return Err(EvldError::new_err(format!("calibrate: unknown keyword {other:?}"))),
         }
     }
@@ -139,19 +157,19 @@ pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettin
     let mut s = SimulateSettings::default();
     for (key, value) in options.iter() {
         let key: String = key.extract()?;
-        let text = || value.extract::<String>();
+        let text = || keyword!(&key, &value, String);
         match key.as_str() {
             "model" => {
-                s.model = match value.extract::<u32>()? {
+                s.model = match keyword!(&key, &value, u32)? {
                     1 => evld::sim::DriverModel::Pedal,
                     2 => evld::sim::DriverModel::Force,
                     n => return Err(bad("model", &n.to_string(), "1 (pedal), 2 (force)")),
                 };
             }
-            "cycle" => s.cycle = Some(value.extract::<PathBuf>()?),
-            "vehicle" => s.vehicle = Some(value.extract::<PathBuf>()?),
-            "motor" => s.motor = Some(value.extract::<PathBuf>()?),
-            "envelope" => s.envelope = Some(value.extract::<PathBuf>()?),
+            "cycle" => s.cycle = Some(keyword!(&key, &value, PathBuf)?),
+            "vehicle" => s.vehicle = Some(keyword!(&key, &value, PathBuf)?),
+            "motor" => s.motor = Some(keyword!(&key, &value, PathBuf)?),
+            "envelope" => s.envelope = Some(keyword!(&key, &value, PathBuf)?),
             "losses" => {
                 s.losses = if let Ok(c) = value.extract::<(f64, f64, f64, f64)>() {
                     Losses::Coefficients(
@@ -159,7 +177,7 @@ pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettin
                             .map_err(|e| evld_error(&e))?,
                     )
                 } else {
-                    let spec = value.extract::<PathBuf>()?;
+                    let spec = keyword!(&key, &value, PathBuf)?;
                     Losses::parse(&spec.to_string_lossy()).map_err(|e| evld_error(&e))?
                 };
             }
@@ -170,8 +188,8 @@ pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettin
                     other => return Err(bad("on_missing_quadrant", other, "'mirror', 'error'")),
                 };
             }
-            "thesis" => s.thesis = value.extract()?,
-            "mix_motor" => s.mix_motor = value.extract()?,
+            "thesis" => s.thesis = keyword!(&key, &value)?,
+            "mix_motor" => s.mix_motor = keyword!(&key, &value)?,
             "feed_forward" => {
                 s.feed_forward = match text()?.as_str() {
                     "road-load" => evld::sim::FeedForward::RoadLoad,
@@ -201,12 +219,12 @@ pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettin
                     other => return Err(bad("efficiency_from", other, "'model', 'map'")),
                 };
             }
-            "winding_temp_c" => s.winding_temp_c = Some(value.extract()?),
+            "winding_temp_c" => s.winding_temp_c = Some(keyword!(&key, &value)?),
             "gear_ratio" => {
                 let spec = if let Ok(r) = value.extract::<f64>() { r.to_string() } else { text()? };
                 s.gear_ratio = Some(evld::simulate::GearRatio::parse(&spec).map_err(|e| evld_error(&e))?);
             }
-            "report" => s.report = value.extract()?,
+            "report" => s.report = keyword!(&key, &value)?,
             other => return Err(EvldError::new_err(format!("simulate: unknown keyword {other:?}"))),
         }
     }

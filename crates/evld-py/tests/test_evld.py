@@ -269,3 +269,36 @@ def test_the_readme_python_example_runs(tmp_path, monkeypatch):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", evld.EvldWarning)
             exec(compile(code, f"README.md:{start}", "exec"), {"__name__": "readme"})
+
+
+def test_every_bad_argument_raises_evld_error_naming_it(tmp_path):
+    """Bad arguments are EvldError naming the parameter, never a bare TypeError, OverflowError,
+    UnicodeDecodeError or IsADirectoryError (a missing file is also a FileNotFoundError)."""
+    cases = [
+        (lambda: evld.calibrate(None), "map:"),
+        (lambda: evld.calibrate(PM25, regions="2"), "regions='2' (str)"),
+        (lambda: evld.calibrate(PM25, regions=-1), "regions=-1 (int)"),
+        (lambda: evld.Calibration.from_json(ROOT / "data/motors/public/advisor_mc_pm25_long.xlsx"), "not UTF-8 text"),
+        (lambda: evld.Calibration.from_json(tmp_path), "cannot read the file"),
+        (lambda: evld.simulate(model="one"), "model='one' (str)"),
+    ]
+    for call, needle in cases:
+        with pytest.raises(evld.EvldError) as raised:
+            call()
+        assert needle in str(raised.value), (needle, str(raised.value))
+    with pytest.raises(FileNotFoundError):
+        evld.Calibration.from_json(tmp_path / "missing.json")
+    with pytest.raises(evld.EvldError):
+        evld.Calibration.from_json(tmp_path / "missing.json")
+
+
+def test_a_vehicle_dict_key_cannot_inject_toml(tmp_path):
+    """A key of a vehicle dict is data: a key holding TOML syntax is quoted, never read as a table."""
+    vehicle = tomllib.loads((ROOT / "data/vehicles/thesis_city_car.toml").read_text()) if tomllib else None
+    if vehicle is None:
+        pytest.skip("tomllib needs Python 3.11")
+    vehicle['battery]\ncapacity_ah = 1.0\n[x'] = {"a": 1.0}
+    # Quoted, the key is one unknown table the vehicle reader refuses (never a 1 A·h battery).
+    with pytest.raises(evld.EvldError) as raised:
+        evld.simulate(vehicle=vehicle, report=False)
+    assert "unknown" in str(raised.value), str(raised.value)

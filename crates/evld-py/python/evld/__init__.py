@@ -26,9 +26,14 @@ import numpy as np
 from . import _native
 from ._native import EvldError
 
+
+class EvldFileNotFoundError(EvldError, FileNotFoundError):
+    """A file evld was given does not exist: both an :class:`EvldError` and a ``FileNotFoundError``."""
+
 __all__ = [
     "Calibration",
     "EvldError",
+    "EvldFileNotFoundError",
     "EvldWarning",
     "SimRun",
     "calibrate",
@@ -121,10 +126,26 @@ class Calibration:
 
     @classmethod
     def from_json(cls, path: PathLike) -> "Calibration":
-        """A calibration from a fit.json file written by ``evld calibrate`` or :meth:`to_json`."""
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-        return cls(_native.NativeCalibration.from_json(text, os.fspath(path)))
+        """A calibration from a fit.json file written by ``evld calibrate`` or :meth:`to_json`.
+
+        A missing file raises :class:`EvldFileNotFoundError` (both an ``EvldError`` and a
+        ``FileNotFoundError``); a folder, a workbook or any file that is not a fit.json raises
+        ``EvldError`` naming it."""
+        if not _is_path(path):
+            raise EvldError(f"path: a fit.json file's path, got {type(path).__name__}")
+        name = os.fspath(path)
+        try:
+            with open(name, "rb") as f:
+                raw = f.read()
+        except FileNotFoundError as e:
+            raise EvldFileNotFoundError(f"{name}: cannot read the file: no such file") from e
+        except OSError as e:
+            raise EvldError(f"{name}: cannot read the file: {e.strerror or e}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise EvldError(f"{name}: not UTF-8 text (byte {e.start}): expected a fit.json written by `evld calibrate`") from None
+        return cls(_native.NativeCalibration.from_json(text, name))
 
     @property
     def fit_json(self) -> Dict[str, Any]:
@@ -221,6 +242,8 @@ def calibrate(
     """
     settings = _options(model=model, regions=regions, weights=weights, quadrants=quadrants, report=report, **options)
     path = arrays = envelope_path = envelope_arrays = None
+    if map is None or not (_is_path(map) or isinstance(map, Mapping) or hasattr(map, "__getitem__")):
+        raise EvldError(f"map: give a file path, or arrays speed_rpm, torque_nm and efficiency; got {type(map).__name__}")
     if _is_path(map):
         path = os.fspath(map)
     else:
@@ -299,11 +322,12 @@ def _toml(table: Mapping[str, Any], prefix: str = "") -> str:
     lines, tables = [], []
     for key, value in table.items():
         if isinstance(value, Mapping):
-            tables.append((f"{prefix}{key}", value))
+            tables.append((f"{prefix}{json.dumps(str(key))}", value))
         else:
             lines.append(f"{json.dumps(str(key))} = {_toml_value(value)}")
     text = "\n".join(lines) + ("\n" if lines else "")
     for name, sub in tables:
+        # Each part of a table's name is quoted: a key is data, never TOML syntax.
         text += f"\n[{name}]\n" + _toml(sub, f"{name}.")
     return text
 

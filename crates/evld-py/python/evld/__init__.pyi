@@ -15,6 +15,9 @@ __all__: List[str]
 class EvldError(ValueError):
     """An input or setting evld refuses; the message names the file, sheet, row and column."""
 
+class EvldFileNotFoundError(EvldError, FileNotFoundError):
+    """A file evld was given does not exist: both an EvldError and a FileNotFoundError."""
+
 class EvldWarning(UserWarning):
     """A warning of the evld library: a fall-back taken, a setting ignored, a caveat."""
 
