@@ -412,3 +412,22 @@ fn a_bad_lbf_coefficient_is_named_as_written() {
     );
     assert!(!err.contains("c0_n"), "{err}");
 }
+
+/// A gap in a cycle is located: the driver's instability names the samples around it.
+#[test]
+fn a_gap_in_a_cycle_names_its_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: Vec<String> = (0..200)
+        .map(|t| {
+            format!("{},{}", if t < 100 { t } else { t + 3600 }, if (20..180).contains(&t) { 30 } else { 0 })
+        })
+        .collect();
+    let text = format!("time_s,speed_kmh\n{}\n", rows.join("\n"));
+    std::fs::write(dir.path().join("gap.csv"), text).unwrap();
+    assert_fails_with(
+        &evld(dir.path(), &["simulate", "--cycle", "gap.csv", "--no-report", "--out", "S"]),
+        &[
+            "Δt = 3601 s (first between the cycle's samples 100 and 101, counting from 1: t = 99 s → 3700 s: a gap in the cycle?",
+        ],
+    );
+}

@@ -149,6 +149,7 @@ pub fn check_loop_stability(
             return Err(SimError::UnstableDriver {
                 model: driver.number(),
                 dt_s,
+                place: String::new(),
                 kp_per_s: g * gains.kp,
                 ki_per_s2: g * gains.ki,
                 kd: g * gains.kd,

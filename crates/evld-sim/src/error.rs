@@ -68,13 +68,15 @@ pub enum SimError {
     Tuning(String),
     /// The driver's discrete PID loop is unstable at the cycle's step with this car.
     #[error(
-        "EV Model {model}'s driver is unstable at Δt = {dt_s} s with this car and motor: its loop gains are g·Kp = {kp_per_s:.3} 1/s, g·Ki = {ki_per_s2:.3} 1/s², g·Kd = {kd:.3} (g: acceleration per unit of command; the thesis's drivers have 0.471, 0.471, 0.047 (Model 1) and 0.892, 0.595, 0.030 (Model 2)). Lower the vehicle file's [driver] gains, leave them out for evld's default driver, or pass --gains tune"
+        "EV Model {model}'s driver is unstable at Δt = {dt_s} s{place} with this car and motor: its loop gains are g·Kp = {kp_per_s:.3} 1/s, g·Ki = {ki_per_s2:.3} 1/s², g·Kd = {kd:.3} (g: acceleration per unit of command; the thesis's drivers have 0.471, 0.471, 0.047 (Model 1) and 0.892, 0.595, 0.030 (Model 2)). Lower the vehicle file's [driver] gains, leave them out for evld's default driver, or pass --gains tune"
     )]
     UnstableDriver {
         /// EV model number (1 or 2).
         model: u8,
         /// The step where the loop is unstable [s].
         dt_s: f64,
+        /// Where the cycle first takes that step, in words (empty when not known).
+        place: String,
         /// g·Kp [1/s].
         kp_per_s: f64,
         /// g·Ki [1/s²].

@@ -193,7 +193,23 @@ fn check_driver<C: Choices>(
     }
     steps.sort_by(f64::total_cmp);
     steps.dedup_by(|a, b| same(*a, *b));
-    check_loop_stability(&pt.gains, g, steps, settings.driver)
+    check_loop_stability(&pt.gains, g, steps, settings.driver).map_err(|e| match e {
+        // Say where the cycle takes that step: a gap in a file is found by its samples.
+        SimError::UnstableDriver { model, dt_s, kp_per_s, ki_per_s2, kd, .. } => {
+            let t = cycle.time_s();
+            let k = t.windows(2).position(|w| same(w[1] - w[0], dt_s)).unwrap_or(0);
+            let place = format!(
+                " (first between the cycle's samples {} and {}, counting from 1: t = {} s → {} s{})",
+                k + 1,
+                k + 2,
+                t[k],
+                t[k + 1],
+                if dt_s > 10.0 { ": a gap in the cycle? sample it at most a few seconds apart" } else { "" }
+            );
+            SimError::UnstableDriver { model, dt_s, place, kp_per_s, ki_per_s2, kd }
+        }
+        other => other,
+    })
 }
 
 /// The limit lines the thesis draws, from the cycle's maxima: T_max = max T, P_max = max
