@@ -431,3 +431,17 @@ fn a_gap_in_a_cycle_names_its_samples() {
         ],
     );
 }
+
+/// A huge number in a message is written in exponent form, not its 301 digits.
+#[test]
+fn huge_numbers_in_messages_are_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let car = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    std::fs::write(dir.path().join("car.toml"), car.replace("vehicle_kg = 700.0", "vehicle_kg = 1e300"))
+        .unwrap();
+    let err = assert_fails_with(
+        &evld(dir.path(), &["simulate", "--vehicle", "car.toml"]),
+        &["`mass_kg` = 1e300 kg"],
+    );
+    assert!(!err.contains("0000000000000000000"), "{err}");
+}

@@ -141,14 +141,8 @@ pub(crate) fn too_many(path: &std::path::Path, max: usize, what: &str) -> IoErro
 }
 
 /// A number as a message shows it: as Rust writes it (`12000`, `0.35`), or in scientific
-/// notation beyond 10^15 or below 10^-4 (`1e308`, not 309 digits).
-pub(crate) fn number_text(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
+/// notation beyond 10^15 or below 10^-4 (`1e308`, not 309 digits): evld-sim's, one rule.
+pub(crate) use evld_sim::number_text;
 
 /// A cell's message as said: whole, or its first 240 characters when a cell runs on (an
 /// unclosed quote swallows the rest of a file into one field).

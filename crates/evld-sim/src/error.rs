@@ -8,7 +8,7 @@
 #[non_exhaustive]
 pub enum SimError {
     /// A scalar parameter is out of its physical range.
-    #[error("parameter `{name}` = {value} {unit}: {rule}")]
+    #[error("parameter `{name}` = {} {unit}: {rule}", number_text(*value))]
     BadParameter {
         /// Parameter name as it appears in the vehicle file.
         name: &'static str,
@@ -20,7 +20,7 @@ pub enum SimError {
         rule: &'static str,
     },
     /// One sample of a series (cycle, envelope or map) breaks a rule.
-    #[error("{series} sample {index} ({quantity} = {value} {unit}): {rule}")]
+    #[error("{series} sample {index} ({quantity} = {} {unit}): {rule}", number_text(*value))]
     BadSample {
         /// Which series: "driving cycle", "motor envelope", "efficiency map".
         series: &'static str,
@@ -110,4 +110,14 @@ pub enum SimError {
         /// Speed ratio τ = i_gear / r_wheel [1/m].
         tau_per_m: f64,
     },
+}
+
+/// A number for a message: as written for ordinary magnitudes, in exponent form beyond them
+/// (1e300, not 301 digits), never more than 17 significant digits.
+pub fn number_text(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }

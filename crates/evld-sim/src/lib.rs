@@ -76,7 +76,7 @@ pub use driver::{
 pub use efficiency_map::{EfficiencyMap, MAX_MAP_POINTS, MapPoint, speed_torque_order};
 pub use energy_breakdown::EnergyBreakdown;
 pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
-pub use error::SimError;
+pub use error::{SimError, number_text};
 pub use limit::Limit;
 pub use losses::{LossBreakdown, LossModel, has_losses, motor_efficiency_frac, thesis_efficiency_frac};
 pub use motor::{LossFunction, Motor, MotorLosses};
