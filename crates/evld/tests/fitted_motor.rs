@@ -24,6 +24,13 @@ fn fit(dir: &Path, name: &str, map: &str, envelope: &str) -> PathBuf {
     path
 }
 
+/// ADVISOR's public map `advisor_mc_{name}_grid.csv` calibrated with its envelope, into
+/// `dir/name/fit.json`.
+fn public_fit(dir: &Path, name: &str) -> PathBuf {
+    let map = format!("data/motors/public/advisor_mc_{name}_grid.csv");
+    fit(dir, name, &map, &format!("data/motors/public/advisor_mc_{name}_envelope.csv"))
+}
+
 /// Scale `fit` by `targets` into `out`; the scaled motor's files.
 fn scaled(fit: &Path, targets: &ScaleTargets, out: &Path) -> evld::scale::Scaled {
     let s = scale(fit, targets).unwrap();
@@ -35,12 +42,7 @@ fn scaled(fit: &Path, targets: &ScaleTargets, out: &Path) -> evld::scale::Scaled
 /// folder, the source fit.json and the scaled motor's folder.
 fn pm25_scaled() -> (tempfile::TempDir, PathBuf, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
-    let source = fit(
-        dir.path(),
-        "pm25",
-        "data/motors/public/advisor_mc_pm25_grid.csv",
-        "data/motors/public/advisor_mc_pm25_envelope.csv",
-    );
+    let source = public_fit(dir.path(), "pm25");
     let out = dir.path().join("scaled");
     scaled(
         &source,
@@ -60,12 +62,7 @@ fn run(settings: &SimulateSettings) -> evld::simulate::SimRun {
 #[test]
 fn a_scaled_motors_map_energy_is_the_source_map_scaled() {
     let dir = tempfile::tempdir().unwrap();
-    let source = fit(
-        dir.path(),
-        "pm25",
-        "data/motors/public/advisor_mc_pm25_grid.csv",
-        "data/motors/public/advisor_mc_pm25_envelope.csv",
-    );
+    let source = public_fit(dir.path(), "pm25");
     let (s_t, s_w) = (1.3, 1.5);
     let out = dir.path().join("pm25_scaled");
     let s = scaled(
@@ -157,12 +154,7 @@ fn a_fit_and_a_motor_that_do_not_belong_together_are_refused() {
 #[test]
 fn time_and_loss_energy_outside_the_fitted_points_are_counted() {
     let dir = tempfile::tempdir().unwrap();
-    let source = fit(
-        dir.path(),
-        "pm100",
-        "data/motors/public/advisor_mc_pm100_uqm_grid.csv",
-        "data/motors/public/advisor_mc_pm100_uqm_envelope.csv",
-    );
+    let source = public_fit(dir.path(), "pm100_uqm");
     let file = evld::io::read_fit_file(&source).unwrap();
     let coverage = file.model.coverage.clone().unwrap();
     let r = run(&SimulateSettings {
@@ -258,12 +250,7 @@ fn a_batch_of_two_cars_runs_a_scaled_motor() {
 #[test]
 fn scale_targets_are_met_exactly_and_inconsistent_ones_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let source = fit(
-        dir.path(),
-        "pm100",
-        "data/motors/public/advisor_mc_pm100_uqm_grid.csv",
-        "data/motors/public/advisor_mc_pm100_uqm_envelope.csv",
-    );
+    let source = public_fit(dir.path(), "pm100_uqm");
     let rpm = evld::io::units::radps_to_rpm;
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
     let targets = ScaleTargets {
