@@ -235,7 +235,7 @@ fn bad_exports_are_refused() {
     );
     let o = evld(dir.path(), &["export", &fit, "--to", "lut-csv", "--grid-step-nm", "0"]);
     assert!(
-        common::stderr(&o).contains("the torque step 0 must be a finite number above 0"),
+        common::stderr(&o).contains("--grid-step-nm 0: must be a finite number above 0"),
         "{}",
         common::stderr(&o)
     );

@@ -445,3 +445,50 @@ fn huge_numbers_in_messages_are_short() {
     );
     assert!(!err.contains("0000000000000000000"), "{err}");
 }
+
+/// Files that are not what their names say, and numbers no motor has, are refused saying so.
+#[test]
+fn inputs_that_are_not_what_they_say_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // An OpenDocument workbook saved under an .xlsx name (a zip with mimetype and content.xml).
+    let mut writer = zip_writer(std::fs::File::create(d.join("map.xlsx")).unwrap());
+    writer("mimetype", b"application/vnd.oasis.opendocument.spreadsheet");
+    writer("content.xml", b"<x/>");
+    drop(writer);
+    assert_fails_with(
+        &evld(d, &["calibrate", "map.xlsx"]),
+        &["map.xlsx: the file is an ODS workbook named .xlsx: rename it .ods"],
+    );
+    // UTF-32 text (its byte-order mark begins as UTF-16's).
+    let mut utf32 = vec![0xFF, 0xFE, 0, 0];
+    for c in "speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n".chars() {
+        utf32.extend_from_slice(&(c as u32).to_le_bytes());
+    }
+    std::fs::write(d.join("u32.csv"), utf32).unwrap();
+    assert_fails_with(&evld(d, &["calibrate", "u32.csv"]), &["it is UTF-32 text", "save it as UTF-8"]);
+    // An envelope to 1e14 rpm.
+    std::fs::write(d.join("env.csv"), "speed_rpm,max_torque_nm\n0,100\n1e14,50\n").unwrap();
+    let map = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
+    assert_fails_with(
+        &evld(d, &["calibrate", &map, "--envelope", "env.csv"]),
+        &["env.csv", "must be at most 104720 rad/s"],
+    );
+    // A motor scaled to nothing.
+    let o = evld(d, &["calibrate", &map, "--no-report", "--out", "C"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert_fails_with(
+        &evld(d, &["scale", "C/fit.json", "--peak-power-kw", "1e-300", "--no-report"]),
+        &["factors lie within 1/1000 and 1000"],
+    );
+}
+
+/// A minimal zip writer over the `zip` crate the readers use: `(name, bytes)` entries, stored.
+fn zip_writer(file: std::fs::File) -> impl FnMut(&str, &[u8]) {
+    use std::io::Write as _;
+    let mut zip = zip::ZipWriter::new(file);
+    move |name, body| {
+        zip.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        zip.write_all(body).unwrap();
+    }
+}

@@ -35,6 +35,11 @@ pub(crate) fn decode<'a>(path: &Path, bytes: &'a [u8]) -> Result<Decoded<'a>, Io
         path: path.to_owned(),
         reason: format!("not a text (CSV) file: {why}"),
     };
+    // UTF-32's byte-order marks begin as UTF-16's (FF FE 00 00): told apart first, and
+    // refused (no spreadsheet writes it; read as UTF-16 it would be NUL characters).
+    if bytes.starts_with(&[0xFF, 0xFE, 0, 0]) || bytes.starts_with(&[0, 0, 0xFE, 0xFF]) {
+        return Err(not_text("it is UTF-32 text (its byte-order mark says so): save it as UTF-8"));
+    }
     if let Some((encoding, bom)) = encoding_rs::Encoding::for_bom(bytes) {
         let body = &bytes[bom..];
         if encoding == encoding_rs::UTF_8 {

@@ -406,10 +406,33 @@ pub(crate) fn open_workbook(
     }
     check_regular(path)?;
     check_inflated_size(path)?;
-    open_workbook_auto(path).map_err(|e| IoError::Format {
-        path: path.to_owned(),
-        reason: format!("not a readable spreadsheet (xlsx, xlsm, xls, xlsb or ods): {e}"),
+    open_workbook_auto(path).map_err(|e| {
+        let named = path.extension().map(|x| x.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+        let reason = match workbook_kind(path) {
+            // A workbook of one kind under another's name (an .ods saved as .xlsx).
+            Some(kind) if kind != named => {
+                format!("the file is an {} workbook named .{named}: rename it .{kind}", kind.to_uppercase())
+            }
+            _ => format!("not a readable spreadsheet (xlsx, xlsm, xls, xlsb or ods): {e}"),
+        };
+        IoError::Format { path: path.to_owned(), reason }
     })
+}
+
+/// The kind of a zip-based workbook by its parts (`xlsx`, `xlsb`, `ods`), whatever its name.
+fn workbook_kind(path: &Path) -> Option<&'static str> {
+    let file = std::fs::File::open(path).ok()?;
+    let archive = zip::ZipArchive::new(std::io::BufReader::new(file)).ok()?;
+    let has = |name: &str| archive.file_names().any(|n| n.is_ok_and(|n| n == name));
+    if has("content.xml") && has("mimetype") {
+        Some("ods")
+    } else if has("xl/workbook.bin") {
+        Some("xlsb")
+    } else if has("xl/workbook.xml") {
+        Some("xlsx")
+    } else {
+        None
+    }
 }
 
 /// Read the chosen numeric columns of a worksheet (header in its first used row).

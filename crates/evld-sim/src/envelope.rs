@@ -39,6 +39,11 @@ pub(crate) fn segment_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
     x.windows(2).zip(y.windows(2)).map(|(x, y)| (y[1] - y[0]) / (x[1] - x[0])).collect()
 }
 
+/// The fastest envelope speed evld takes [rad/s]: 10⁶ rpm.
+pub const MAX_SPEED_RADPS: f64 = 1e6 * std::f64::consts::PI / 30.0;
+/// The largest envelope torque evld takes [N·m].
+pub const MAX_TORQUE_NM: f64 = 1e6;
+
 impl MotorEnvelope {
     /// Validate and build the envelope.
     pub fn new(mut shaft_speed_radps: Vec<f64>, mut max_torque_nm: Vec<f64>) -> Result<Self, SimError> {
@@ -66,6 +71,14 @@ impl MotorEnvelope {
             if !w.is_finite() || w < 0.0 {
                 return Err(bad("speed", w, "rad/s", "must be a finite number, 0 or above"));
             }
+            if w > MAX_SPEED_RADPS {
+                return Err(bad(
+                    "speed",
+                    w,
+                    "rad/s",
+                    "must be at most 104720 rad/s (1e6 rpm: no traction motor spins faster; are these rpm read as rad/s, or a typing error?)",
+                ));
+            }
             if w <= previous_speed {
                 return Err(bad(
                     "speed",
@@ -76,6 +89,14 @@ impl MotorEnvelope {
             }
             if !t.is_finite() || t < 0.0 {
                 return Err(bad("max torque", t, "N·m", "must be a finite number, 0 or above"));
+            }
+            if t > MAX_TORQUE_NM {
+                return Err(bad(
+                    "max torque",
+                    t,
+                    "N·m",
+                    "must be at most 1e6 N·m (no traction motor gives more)",
+                ));
             }
             previous_speed = w;
         }

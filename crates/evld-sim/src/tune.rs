@@ -185,5 +185,12 @@ pub fn tune_pid(
     // Never report a result worse than the start.
     let (tuned, tuned_score) =
         if tuned_score.cost <= start_score.cost { (tuned, tuned_score) } else { (start, start_score) };
+    // A cost that is not a number, or no iteration run, is no tuning: never written as tuned.
+    if !tuned_score.cost.is_finite() || iterations == 0 {
+        return Err(SimError::Tuning(format!(
+            "no gains were found: the tracking cost is {} after {iterations} Nelder–Mead iterations (a car or motor that cannot follow the cycle: check the vehicle file and the cycle)",
+            tuned_score.cost
+        )));
+    }
     Ok(TuneResult { start, start_score, tuned, tuned_score, iterations })
 }

@@ -114,12 +114,8 @@ pub fn export(args: &ExportSettings) -> Result<OutputSet<'static>> {
                 speed_step_radps: rpm_to_radps(args.grid_step_rpm),
                 torque_step_nm: args.grid_step_nm,
             };
-            let table = LookupTable::new(&fit.model, &losses, grid).map_err(|why| {
-                Error::Invalid(format!(
-                    "--grid-step-rpm {} / --grid-step-nm {}: {why}",
-                    args.grid_step_rpm, args.grid_step_nm
-                ))
-            })?;
+            let table = LookupTable::new(&fit.model, &losses, grid)
+                .map_err(|why| Error::Invalid(format!("{}: the lookup table: {why}", args.fit.display())))?;
             if args.to == ExportFormat::LutCsv {
                 for (name, text) in lut_csv_files(&table, &header) {
                     set.add(out.join(name), text.into_bytes());

@@ -144,7 +144,7 @@ pub const SCALED_ENVELOPE_FILE: &str = "envelope.csv";
 /// speed), or one with the other factor's default 1. Peak torque and peak power alone scale
 /// proportionally (the corner moves with s_ω); with a top speed too, or a base speed, the
 /// corner moves. All four, or three that disagree, are refused.
-pub fn law(model: &FitModel, targets: &ScaleTargets) -> Result<ScaleLaw> {
+fn law_of(model: &FitModel, targets: &ScaleTargets) -> Result<ScaleLaw> {
     let envelope = model.motor_envelope().context("the fitted model's envelope")?;
     let positive = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
         match v {
@@ -223,6 +223,28 @@ pub fn law(model: &FitModel, targets: &ScaleTargets) -> Result<ScaleLaw> {
         speed_factor: w,
         corner: Some(Corner { from_radps: base0_radps, top_radps, to_radps: corner_radps }),
     };
+    Ok(law)
+}
+
+/// The law `targets` set for `model` (`law_of`), refused when a factor lies beyond 1000× or
+/// 1/1000× (a motor scaled that far is another machine, and `--peak-power-kw 1e-300` a typing
+/// error).
+///
+/// # Errors
+/// A target that is not a finite number above 0, targets that disagree or are no motor, a
+/// factor beyond the range.
+pub fn law(model: &FitModel, targets: &ScaleTargets) -> Result<ScaleLaw> {
+    let law = law_of(model, targets)?;
+    for (name, factor) in
+        [("torque", law.torque_factor), ("speed", law.speed_factor), ("power", law.power_factor())]
+    {
+        if !(1e-3..=1e3).contains(&factor) {
+            refuse!(
+                "the targets scale the {name} by {}: factors lie within 1/1000 and 1000 (a motor scaled further is another machine, not this one scaled)",
+                evld_sim::number_text(factor)
+            );
+        }
+    }
     Ok(law)
 }
 

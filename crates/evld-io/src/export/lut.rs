@@ -55,9 +55,13 @@ impl LookupTable {
     /// # Errors
     /// When a step is not a finite number above 0 or the grid would exceed 10⁶ cells.
     pub fn new(model: &FitModel, losses: &FittedLosses, grid: LutGrid) -> Result<Self, String> {
-        for (name, step) in [("speed", grid.speed_step_radps), ("torque", grid.torque_step_nm)] {
+        let steps = [
+            ("--grid-step-rpm", grid.speed_step_radps, crate::units::radps_to_rpm(grid.speed_step_radps)),
+            ("--grid-step-nm", grid.torque_step_nm, grid.torque_step_nm),
+        ];
+        for (flag, step, written) in steps {
             if !(step.is_finite() && step > 0.0) {
-                return Err(format!("the {name} step {step} must be a finite number above 0"));
+                return Err(format!("{flag} {written}: must be a finite number above 0"));
             }
         }
         let top_speed = model.envelope.speed_radps.iter().copied().fold(0.0, f64::max);
@@ -69,7 +73,11 @@ impl LookupTable {
         );
         if speeds * torques > 1e6 {
             return Err(format!(
-                "{speeds:.3e} speeds × {torques:.3e} torques is over 10⁶ cells: take larger steps"
+                "the envelope runs to {} rpm and {} N·m: at steps of {} rpm and {} N·m that is {speeds:.3e} speeds × {torques:.3e} torques, over 10⁶ cells: take larger steps (--grid-step-rpm, --grid-step-nm)",
+                crate::error::number_text(crate::units::radps_to_rpm(top_speed)),
+                crate::error::number_text(peak_torque),
+                crate::error::number_text(crate::units::radps_to_rpm(grid.speed_step_radps)),
+                crate::error::number_text(grid.torque_step_nm)
             ));
         }
         let speed_radps = breakpoints(top_speed, grid.speed_step_radps);
