@@ -492,3 +492,30 @@ fn zip_writer(file: std::fs::File) -> impl FnMut(&str, &[u8]) {
         zip.write_all(body).unwrap();
     }
 }
+
+/// A cycle's samples are capped (5·10⁵), and a long cycle's report draws a stated subset.
+#[test]
+fn long_cycles_are_capped_and_their_reports_decimated() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cycle = |n: usize| {
+        let rows: Vec<String> =
+            (0..n).map(|i| format!("{i},{}", if i % 600 > 30 { 40 } else { 0 })).collect();
+        format!("time_s,speed_kmh\n{}\n", rows.join("\n"))
+    };
+    std::fs::write(d.join("huge.csv"), cycle(500_001)).unwrap();
+    assert_fails_with(
+        &evld(d, &["simulate", "--cycle", "huge.csv", "--no-report"]),
+        &["more than 500000 cycle samples"],
+    );
+    std::fs::write(d.join("long.csv"), cycle(45_000)).unwrap();
+    let o = evld(d, &["simulate", "--cycle", "long.csv", "--out", "S"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let html = std::fs::read_to_string(d.join("S/index.html")).unwrap();
+    assert!(
+        html.contains("drawn from") && html.contains("of the 45000 samples (one in every 3,"),
+        "the report says what it drew"
+    );
+    let trace = std::fs::read_to_string(d.join("S/trace.csv")).unwrap();
+    assert_eq!(trace.lines().count(), 45_001, "trace.csv keeps every sample");
+}

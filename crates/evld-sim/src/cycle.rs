@@ -4,8 +4,9 @@ use crate::error::SimError;
 use crate::exact::same_bits;
 use std::sync::Arc;
 
-/// Largest cycle accepted, in samples (a 10⁷-sample cycle is 116 days at 1 Hz).
-pub const MAX_CYCLE_SAMPLES: usize = 10_000_000;
+/// Largest cycle accepted, in samples: 5·10⁵ is 139 hours at 1 Hz, 14 hours at 10 Hz, and a
+/// run of it takes about 300 MB and writes a 150 MB trace.csv (10⁷ took 5.7 GB).
+pub const MAX_CYCLE_SAMPLES: usize = 500_000;
 
 /// A validated driving cycle: strictly increasing times, finite non-negative speeds.
 #[derive(Debug, Clone, PartialEq)]

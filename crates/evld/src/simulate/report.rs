@@ -11,6 +11,9 @@ use evld_sim::{
     motor_efficiency_frac, thesis_efficiency_frac,
 };
 
+/// The most samples the report's figures draw from (a WLTC run has 1801: all of them).
+const MAX_DRAWN_SAMPLES: usize = 20_000;
+
 /// The simulate report's content, in display units.
 pub(crate) fn report(
     inputs: &SimInputs,
@@ -99,7 +102,34 @@ pub(crate) fn report(
     ) {
         table.row(row);
     }
-    let steps: Vec<StepRecord> = trace.steps().collect();
+    let all: Vec<StepRecord> = trace.steps().collect();
+    // The energy drawn before each sample (trace.csv's battery_energy_wh), from every sample.
+    let energy_wh: Vec<f64> = all
+        .iter()
+        .zip(trace.step_durations_s())
+        .scan(0.0, |energy_j, (s, dt)| {
+            let before = *energy_j;
+            *energy_j += s.battery_power_w * dt;
+            Some(j_to_wh(before))
+        })
+        .collect();
+    // A long cycle is drawn from every k-th sample (and every limited one, and the last), at
+    // most about MAX_DRAWN_SAMPLES: the figures stay readable and their files small; said so.
+    let stride = all.len().div_ceil(MAX_DRAWN_SAMPLES).max(1);
+    let keep: Vec<usize> = (0..all.len())
+        .filter(|&i| i % stride == 0 || all[i].limit.flag() != 0 || i + 1 == all.len())
+        .collect();
+    if stride > 1 {
+        header.row(vec![
+            "figures".to_owned(),
+            format!(
+                "drawn from {} of the {} samples (one in every {stride}, every limited one and the last); trace.csv has them all",
+                keep.len(),
+                all.len()
+            ),
+        ]);
+    }
+    let steps: Vec<StepRecord> = keep.iter().map(|&i| all[i]).collect();
     let series = SimSeries {
         time_s: steps.iter().map(|s| s.time_s).collect(),
         reference_kmh: steps.iter().map(|s| mps_to_kmh(s.reference_speed_mps)).collect(),
@@ -118,16 +148,7 @@ pub(crate) fn report(
         total_loss_w: steps.iter().map(|s| s.losses.total_w).collect(),
         speed_error_kmh: steps.iter().map(|s| mps_to_kmh(s.speed_error_mps)).collect(),
         soc_pct: steps.iter().map(|s| frac_to_pct(s.soc_frac)).collect(),
-        // The energy drawn before each sample (trace.csv's battery_energy_wh).
-        battery_energy_wh: steps
-            .iter()
-            .zip(trace.step_durations_s())
-            .scan(0.0, |energy_j, (s, dt)| {
-                let before = *energy_j;
-                *energy_j += s.battery_power_w * dt;
-                Some(j_to_wh(before))
-            })
-            .collect(),
+        battery_energy_wh: keep.iter().map(|&i| energy_wh[i]).collect(),
     };
     // The limit lines as drawn: the trace's own (they are the thesis's in --thesis mode).
     let mut lines: Vec<(f64, f64, f64)> = steps
