@@ -519,3 +519,30 @@ fn long_cycles_are_capped_and_their_reports_decimated() {
     let trace = std::fs::read_to_string(d.join("S/trace.csv")).unwrap();
     assert_eq!(trace.lines().count(), 45_001, "trace.csv keeps every sample");
 }
+
+/// A quoted line break near the header (a wrapped Excel header, a note column) is RFC 4180 and
+/// reads; a quote that never closes is still named at its line.
+#[test]
+fn quoted_line_breaks_near_the_header_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rows = "1000,10,90\n1000,20,91\n2000,10,92\n2000,20,93\n3000,10,92\n3000,20,93\n";
+    std::fs::write(
+        d.join("wrapped.csv"),
+        format!("\"speed\n[rpm]\",torque [Nm],\"efficiency\n[%]\"\n{rows}"),
+    )
+    .unwrap();
+    let notes = "speed_rpm,torque_nm,efficiency_pct,note\n1000,10,90,\"first\nsecond\"\n1000,20,91,x\n2000,10,92,x\n2000,20,93,x\n3000,10,92,x\n3000,20,93,x\n";
+    std::fs::write(d.join("note.csv"), notes).unwrap();
+    for name in ["wrapped.csv", "note.csv"] {
+        let o = evld(d, &["calibrate", name, "--no-report", "--out", "C"]);
+        assert!(o.status.success(), "{name}: {}", common::stderr(&o));
+        assert!(
+            common::stdout(&o).contains(&format!("map: {name} (6 points; 6 used")),
+            "{}",
+            common::stdout(&o)
+        );
+    }
+    std::fs::write(d.join("open.csv"), format!("speed_rpm,torque_nm,efficiency_pct\n\"{rows}")).unwrap();
+    assert_fails_with(&evld(d, &["calibrate", "open.csv"]), &["line 2 opens a quote (\") it does not close"]);
+}

@@ -111,6 +111,43 @@ pub(crate) fn lines_from(text: &str, from: usize, first_number: usize) -> impl I
     })
 }
 
+/// The most physical lines one quoted field may span while the dialect is sniffed.
+const MAX_LINES_PER_RECORD: usize = 16;
+
+/// The first `count` records of `text` as the sniffer sees them: its lines, but a line whose
+/// quotes are left open joined with the next ones until they close (a quoted line break: a
+/// wrapped Excel header, a note column), at most [`MAX_LINES_PER_RECORD`]. A line whose quote
+/// does not close within that stays alone, for [`prelude`] to report it at its line.
+pub(crate) fn records_from(text: &str, count: usize) -> Vec<Line<'_>> {
+    let lines: Vec<Line<'_>> = lines_from(text, 0, 1).take(count * MAX_LINES_PER_RECORD).collect();
+    let odd = |l: &Line<'_>| memchr::memchr_iter(b'"', l.text.as_bytes()).count() % 2 == 1;
+    let mut records = Vec::with_capacity(count.min(lines.len()));
+    let mut i = 0;
+    while i < lines.len() && records.len() < count {
+        let first = &lines[i];
+        let mut open = odd(first);
+        let mut last = i;
+        while open && last + 1 < lines.len() && last + 1 - i < MAX_LINES_PER_RECORD {
+            last += 1;
+            open ^= odd(&lines[last]);
+        }
+        if open || last == i {
+            records.push(*first);
+            i += 1;
+        } else {
+            let end_line = &lines[last];
+            records.push(Line {
+                number: first.number,
+                start: first.start,
+                end: end_line.end,
+                text: &text[first.start..end_line.start + end_line.text.len()],
+            });
+            i = last + 1;
+        }
+    }
+    records
+}
+
 /// A number as a cell writes it: `93.2`, `93,2` (decimal comma), `87.76%`, `1e3`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct WrittenNumber {
@@ -238,7 +275,7 @@ pub(crate) fn is_unit_label(text: &str) -> bool {
 
 /// Find the dialect and the header of a text table.
 pub(crate) fn prelude(path: &Path, text: &str) -> Result<Prelude, IoError> {
-    let sample: Vec<Line<'_>> = lines_from(text, 0, 1).take(SAMPLE_LINES).collect();
+    let sample: Vec<Line<'_>> = records_from(text, SAMPLE_LINES);
     let content: Vec<&Line<'_>> = sample.iter().filter(|l| !is_skippable(l.text)).collect();
     if content.is_empty() {
         return Err(IoError::Format {
