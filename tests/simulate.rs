@@ -452,3 +452,47 @@ fn a_battery_that_runs_empty_is_a_warning_with_its_time() {
     assert!(s["final_soc_pct"].is_null(), "{s}");
     assert!(stdout(&o).contains("empty (below 0 %)"), "{}", stdout(&o));
 }
+
+/// Cycles as FASTSim and EPA write them read (`cycSecs,cycMps`, `time_seconds,
+/// speed_meters_per_second`, EPA's tab-separated `Test Time, secs` / `Target Speed, mph` under
+/// a title), the same drive as evld's own columns; two speed columns are refused, not read
+/// first-wins.
+#[test]
+fn fastsim_and_epa_cycles_read_and_two_speed_columns_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mps = [0.0, 2.0, 5.0, 8.0, 8.0, 4.0, 0.0, 0.0];
+    let body = |scale: f64, sep: &str| {
+        mps.iter().enumerate().map(|(t, v)| format!("{t}{sep}{}", v * scale)).collect::<Vec<_>>().join("\n")
+    };
+    let files = [
+        ("evld.csv", format!("time_s,speed_mps\n{}\n", body(1.0, ","))),
+        (
+            "fastsim2.csv",
+            format!("cycSecs,cycMps,cycGrade\n{}\n", body(1.0, ",").replace('\n', ",0\n") + ",0"),
+        ),
+        ("fastsim3.csv", format!("time_seconds,speed_meters_per_second\n{}\n", body(1.0, ","))),
+        (
+            "epa.txt.csv",
+            format!("EPA schedule\nTest Time, secs\tTarget Speed, mph\n{}\n", body(3600.0 / 1609.344, "\t")),
+        ),
+    ];
+    let mut distances = Vec::new();
+    for (name, text) in &files {
+        std::fs::write(d.join(name), text).unwrap();
+        let out = format!("out_{name}");
+        let o = evld(d, &["simulate", "--cycle", name, "--no-report", "--out", &out]);
+        assert!(o.status.success(), "{name}: {}", common::stderr(&o));
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join(&out).join("summary.json")).unwrap()).unwrap();
+        distances.push(s["trace_check"]["cycle_distance_km"].as_f64().unwrap());
+    }
+    for (d_km, (name, _)) in distances.iter().zip(&files) {
+        assert!((d_km - distances[0]).abs() < 1e-12, "{name}: {d_km} km against {} km", distances[0]);
+    }
+    write(d, "two.csv", "time_s,speed_kmh,speed_mps\n0,0,0\n1,5,1.4\n");
+    assert_fails_with(
+        &evld(d, &["simulate", "--cycle", "two.csv"]),
+        &["2 columns are the speed ('speed_kmh', 'speed_mps')"],
+    );
+}

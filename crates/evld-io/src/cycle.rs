@@ -13,29 +13,58 @@ enum SpeedUnit {
     Mph,
 }
 
+/// The time column's names (normalised, [`crate::normalize_header`]): evld's, FASTSim's
+/// (`time_seconds`, `cycSecs`) and EPA's (`Test Time, secs`).
+const TIME_NAMES: [&str; 7] =
+    ["time_s", "t_s", "time_seconds", "time_sec", "time_secs", "cycsecs", "test_time_secs"];
+
+/// The speed columns' names by unit: evld's, FASTSim's (`speed_meters_per_second`,
+/// `cycMps`) and EPA's (`Target Speed, mph`).
+const SPEED_NAMES: [(&str, SpeedUnit); 10] = [
+    ("speed_kmh", SpeedUnit::Kmh),
+    ("v_kmh", SpeedUnit::Kmh),
+    ("speed_mps", SpeedUnit::Mps),
+    ("v_mps", SpeedUnit::Mps),
+    ("speed_meters_per_second", SpeedUnit::Mps),
+    ("cycmps", SpeedUnit::Mps),
+    ("speed_mph", SpeedUnit::Mph),
+    ("v_mph", SpeedUnit::Mph),
+    ("target_speed_mph", SpeedUnit::Mph),
+    ("speed_miles_per_hour", SpeedUnit::Mph),
+];
+
 fn choose(header: &Header) -> Result<(Vec<usize>, SpeedUnit), String> {
-    let time = header.find(&["time_s", "t_s"]).ok_or_else(|| {
+    let time = header.find(&TIME_NAMES).ok_or_else(|| {
         if header.find(&["time", "t"]).is_some() {
             "the time column has no unit: name it time_s (seconds)".to_owned()
         } else {
-            "no time column: expected time_s".to_owned()
+            "no time column: expected time_s (or FASTSim's time_seconds, cycSecs)".to_owned()
         }
     })?;
-    let speed = header.find(&["speed_kmh", "speed_mps", "speed_mph", "v_kmh", "v_mps", "v_mph"]).ok_or_else(
-        || {
-            if header.find(&["speed", "v", "velocity"]).is_some() {
+    let names: Vec<&'static str> = SPEED_NAMES.iter().map(|(n, _)| *n).collect();
+    let speeds: Vec<usize> =
+        (0..header.normalized.len()).filter(|&i| names.contains(&header.normalized[i].as_str())).collect();
+    let speed = match speeds.as_slice() {
+        [] => {
+            return Err(if header.find(&["speed", "v", "velocity"]).is_some() {
                 "the speed column has no unit: name it speed_kmh, speed_mps or speed_mph".to_owned()
             } else {
-                "no speed column: expected speed_kmh, speed_mps or speed_mph".to_owned()
-            }
-        },
-    )?;
-    let unit = match speed.1 {
-        "speed_kmh" | "v_kmh" => SpeedUnit::Kmh,
-        "speed_mph" | "v_mph" => SpeedUnit::Mph,
-        _ => SpeedUnit::Mps,
+                "no speed column: expected speed_kmh, speed_mps or speed_mph (or FASTSim's speed_meters_per_second, cycMps)".to_owned()
+            });
+        }
+        [one] => *one,
+        several => {
+            let written: Vec<String> = several.iter().map(|&i| format!("'{}'", header.written[i])).collect();
+            return Err(format!(
+                "{} columns are the speed ({}): keep one (which one the cycle means cannot be told)",
+                several.len(),
+                written.join(", ")
+            ));
+        }
     };
-    Ok((vec![time.0, speed.0], unit))
+    let unit =
+        SPEED_NAMES.iter().find(|(n, _)| *n == header.normalized[speed]).map_or(SpeedUnit::Kmh, |(_, u)| *u);
+    Ok((vec![time.0, speed], unit))
 }
 
 /// Read a driving cycle. The speed unit comes from the header; values convert to m/s here.
