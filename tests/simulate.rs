@@ -455,8 +455,8 @@ fn a_battery_that_runs_empty_is_a_warning_with_its_time() {
 
 /// Cycles as FASTSim and EPA write them read (`cycSecs,cycMps`, `time_seconds,
 /// speed_meters_per_second`, EPA's tab-separated `Test Time, secs` / `Target Speed, mph` under
-/// a title), the same drive as evld's own columns; two speed columns are refused, not read
-/// first-wins.
+/// a title), the same drive as evld's own columns; two speed columns that disagree are
+/// refused, not read first-wins.
 #[test]
 fn fastsim_and_epa_cycles_read_and_two_speed_columns_are_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -483,6 +483,9 @@ fn fastsim_and_epa_cycles_read_and_two_speed_columns_are_refused() {
         let out = format!("out_{name}");
         let o = evld(d, &["simulate", "--cycle", name, "--no-report", "--out", &out]);
         assert!(o.status.success(), "{name}: {}", common::stderr(&o));
+        if *name == "fastsim2.csv" {
+            assert!(common::stderr(&o).contains("column 'cycGrade' not used"), "{}", common::stderr(&o));
+        }
         let s: serde_json::Value =
             serde_json::from_slice(&std::fs::read(d.join(&out).join("summary.json")).unwrap()).unwrap();
         distances.push(s["trace_check"]["cycle_distance_km"].as_f64().unwrap());
@@ -493,6 +496,12 @@ fn fastsim_and_epa_cycles_read_and_two_speed_columns_are_refused() {
     write(d, "two.csv", "time_s,speed_kmh,speed_mps\n0,0,0\n1,5,1.4\n");
     assert_fails_with(
         &evld(d, &["simulate", "--cycle", "two.csv"]),
-        &["2 columns are the speed ('speed_kmh', 'speed_mps')"],
+        &[
+            "two.csv, row 3, column 3 (speed_mps): the speed columns 'speed_kmh' and 'speed_mps' disagree here",
+        ],
     );
+    // Two that agree (trace.csv writes m/s and km/h) are one: a trace drives again.
+    write(d, "agree.csv", "time_s,speed_mps,speed_kmh\n0,0,0\n1,1.5,5.4\n2,3,10.8\n3,0,0\n");
+    let o = evld(d, &["simulate", "--cycle", "agree.csv", "--no-report", "--out", "A"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
 }

@@ -33,7 +33,9 @@ const SPEED_NAMES: [(&str, SpeedUnit); 10] = [
     ("speed_miles_per_hour", SpeedUnit::Mph),
 ];
 
-fn choose(header: &Header) -> Result<(Vec<usize>, SpeedUnit), String> {
+/// The time column and every speed column (several are compared once read), with the
+/// speeds' units.
+fn choose(header: &Header) -> Result<(Vec<usize>, Vec<SpeedUnit>), String> {
     let time = header.find(&TIME_NAMES).ok_or_else(|| {
         if header.find(&["time", "t"]).is_some() {
             "the time column has no unit: name it time_s (seconds)".to_owned()
@@ -44,52 +46,93 @@ fn choose(header: &Header) -> Result<(Vec<usize>, SpeedUnit), String> {
     let names: Vec<&'static str> = SPEED_NAMES.iter().map(|(n, _)| *n).collect();
     let speeds: Vec<usize> =
         (0..header.normalized.len()).filter(|&i| names.contains(&header.normalized[i].as_str())).collect();
-    let speed = match speeds.as_slice() {
-        [] => {
-            return Err(if header.find(&["speed", "v", "velocity"]).is_some() {
-                "the speed column has no unit: name it speed_kmh, speed_mps or speed_mph".to_owned()
-            } else {
-                "no speed column: expected speed_kmh, speed_mps or speed_mph (or FASTSim's speed_meters_per_second, cycMps)".to_owned()
-            });
-        }
-        [one] => *one,
-        several => {
-            let written: Vec<String> = several.iter().map(|&i| format!("'{}'", header.written[i])).collect();
-            return Err(format!(
-                "{} columns are the speed ({}): keep one (which one the cycle means cannot be told)",
-                several.len(),
-                written.join(", ")
-            ));
-        }
+    if speeds.is_empty() {
+        return Err(if header.find(&["speed", "v", "velocity"]).is_some() {
+            "the speed column has no unit: name it speed_kmh, speed_mps or speed_mph".to_owned()
+        } else {
+            "no speed column: expected speed_kmh, speed_mps or speed_mph (or FASTSim's speed_meters_per_second, cycMps)".to_owned()
+        });
+    }
+    let unit = |i: usize| {
+        SPEED_NAMES.iter().find(|(n, _)| *n == header.normalized[i]).map_or(SpeedUnit::Kmh, |(_, u)| *u)
     };
-    let unit =
-        SPEED_NAMES.iter().find(|(n, _)| *n == header.normalized[speed]).map_or(SpeedUnit::Kmh, |(_, u)| *u);
-    Ok((vec![time.0, speed], unit))
+    let units = speeds.iter().map(|&i| unit(i)).collect();
+    Ok((std::iter::once(time.0).chain(speeds).collect(), units))
 }
 
 /// Read a driving cycle. The speed unit comes from the header; values convert to m/s here.
 ///
 /// Errors name the file, sheet, row and column of the first bad value.
 pub fn read_cycle(path: &Path) -> Result<DriveCycle, IoError> {
-    let unit = std::cell::Cell::new(SpeedUnit::Kmh);
+    read_cycle_noted(path).map(|(cycle, _)| cycle)
+}
+
+/// [`read_cycle`], and a note naming the columns it does not use (a `grade` column: evld's
+/// cycles have no grade yet), when there are any.
+///
+/// # Errors
+/// As [`read_cycle`].
+pub fn read_cycle_noted(path: &Path) -> Result<(DriveCycle, Option<String>), IoError> {
+    let units = std::cell::RefCell::new(Vec::new());
     let chooser = |h: &Header| {
         choose(h).map(|(columns, u)| {
-            unit.set(u);
+            *units.borrow_mut() = u;
             columns
         })
     };
     let columns =
         read_columns(path, SheetChoice::FirstMatching, &chooser, MAX_CYCLE_SAMPLES, "cycle samples")?;
-    let convert: fn(f64) -> f64 = match unit.get() {
-        SpeedUnit::Kmh => kmh_to_mps,
-        SpeedUnit::Mps => |v| v,
-        SpeedUnit::Mph => mph_to_mps,
+    let convert = |unit: SpeedUnit| -> fn(f64) -> f64 {
+        match unit {
+            SpeedUnit::Kmh => kmh_to_mps,
+            SpeedUnit::Mps => |v| v,
+            SpeedUnit::Mph => mph_to_mps,
+        }
     };
-    let mut values = columns.values.clone();
-    let speed: Vec<f64> = values.pop().unwrap_or_default().into_iter().map(convert).collect();
-    let time = values.pop().unwrap_or_default();
+    let units = units.into_inner();
+    let speeds: Vec<Vec<f64>> = columns.values[1..]
+        .iter()
+        .zip(&units)
+        .map(|(v, &u)| v.iter().map(|&x| convert(u)(x)).collect())
+        .collect();
+    // Two speed columns (trace.csv writes m/s and km/h) are one when they agree to the
+    // precision of a printed km/h (0.01 km/h); else which one is meant cannot be told.
+    for (c, other) in speeds.iter().enumerate().skip(1) {
+        if let Some(r) = (0..other.len()).find(|&r| (other[r] - speeds[0][r]).abs() > 0.01 / 3.6) {
+            return Err(columns.bad(
+                r,
+                c + 1,
+                format!(
+                    "the speed columns '{}' and '{}' disagree here ({} and {} m/s): keep one",
+                    columns.header.written[columns.indices[1]],
+                    columns.header.written[columns.indices[c + 1]],
+                    speeds[0][r],
+                    other[r]
+                ),
+            ));
+        }
+    }
+    let time = columns.values[0].clone();
+    let speed = speeds.into_iter().next().unwrap_or_default();
     let name = path.file_stem().map_or_else(|| "cycle".to_owned(), |s| s.to_string_lossy().into_owned());
-    DriveCycle::new(name, time, speed).map_err(|e| locate(&columns, e))
+    let unused: Vec<String> = (0..columns.header.written.len())
+        .filter(|i| !columns.indices.contains(i) && !columns.header.written[*i].trim().is_empty())
+        .map(|i| format!("'{}'", columns.header.written[i]))
+        .collect();
+    let note = (!unused.is_empty()).then(|| {
+        let listed = if unused.len() > 8 {
+            format!("{}, … ({} in all)", unused[..8].join(", "), unused.len())
+        } else {
+            unused.join(", ")
+        };
+        format!(
+            "{}: column{} {listed} not used (evld reads a cycle's time and speed; a grade is not modelled yet)",
+            path.display(),
+            if unused.len() == 1 { "" } else { "s" },
+        )
+    });
+    let cycle = DriveCycle::new(name, time, speed).map_err(|e| locate(&columns, e))?;
+    Ok((cycle, note))
 }
 
 /// Turn a model error on sample k into a cell error at the sample's row.

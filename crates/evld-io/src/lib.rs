@@ -33,7 +33,7 @@ pub mod units;
 mod vehicle;
 pub mod vocabulary;
 
-pub use cycle::read_cycle;
+pub use cycle::{read_cycle, read_cycle_noted};
 pub use error::{IoError, Location, column_letters};
 #[cfg(feature = "fit-files")]
 pub use fit_json::{

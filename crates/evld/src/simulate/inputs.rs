@@ -94,11 +94,13 @@ struct LossNotes {
 impl SimInputs {
     /// Read and validate the simulation's inputs.
     pub fn load(args: &SimulateSettings) -> Result<Self> {
+        let mut cycle_note = None;
         let (cycle_path, cycle) = if let Some(c) = &args.given_cycle {
             (PathBuf::from(c.name()), c.clone())
         } else {
             let path = or_bundled(args.cycle.as_deref(), WLTC_3B);
-            let cycle = read_cycle(&path).context("reading the driving cycle")?;
+            let (cycle, note) = evld_io::read_cycle_noted(&path).context("reading the driving cycle")?;
+            cycle_note = note;
             (path, cycle)
         };
         let (vehicle_path, vehicle) = if let Some(v) = &args.given_vehicle {
@@ -110,6 +112,7 @@ impl SimInputs {
         };
         let mut motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
         let mut notes = LossNotes::default();
+        notes.warnings.extend(cycle_note.map(Warning::note));
         let fit = fit_text(&args.losses)?;
         let fit_file = fit.as_ref().map(|(text, name)| (evld_io::parse_fit_file(text, name), name));
         let mut motor_name = None;
