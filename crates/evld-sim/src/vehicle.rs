@@ -181,21 +181,17 @@ impl Vehicle {
                 rule: "must be at most 1e6 kg (a thousand tonnes: no road vehicle is heavier)",
             });
         }
-        if params.wheel_count == 0 {
-            return Err(SimError::BadParameter {
-                name: "wheels.count",
-                value: 0.0,
-                unit: "-",
-                rule: "must be at least 1 (the wheels carry the car and their inertia is booked)",
-            });
-        }
-        if params.motor_count == 0 {
-            return Err(SimError::BadParameter {
-                name: "motor_count",
-                value: 0.0,
-                unit: "-",
-                rule: "must be at least 1",
-            });
+        for (name, count, rule) in [
+            (
+                "wheels.count",
+                params.wheel_count,
+                "must be at least 1 (the wheels carry the car and their inertia is booked)",
+            ),
+            ("motor_count", params.motor_count, "must be at least 1"),
+        ] {
+            if count == 0 {
+                return Err(SimError::BadParameter { name, value: 0.0, unit: "-", rule });
+            }
         }
         non_negative("c0_n", params.road_load.c0_n, "N")?;
         non_negative("c1_n_per_mps", params.road_load.c1_n_per_mps, "N/(m/s)")?;

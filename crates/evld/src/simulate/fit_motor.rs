@@ -81,22 +81,23 @@ pub(super) fn standing_of(file: &evld_io::FitFile, name: &Path, warnings: &mut V
 
 /// Whether `motor_path` and `envelope` are the motor `file` (read from `name`) was fitted to
 /// (or, scaled, scaled to): the map by the SHA-256 of its bytes against fit.json's, the
-/// envelope by its points against fit.json's `model.envelope`. A pair that is not is refused,
+/// envelope by its points against fit.json's `model.envelope` (`map_match`: the `--motor`
+/// map's, when one was given). A pair that is not is refused,
 /// or with `mix_motor` used with a warning.
 pub(super) fn belongs(
     args: &SimulateSettings,
     file: &evld_io::FitFile,
     name: &Path,
     motor_path: &Path,
+    map_match: Option<&MapMatch>,
     envelope: &MotorEnvelope,
     warnings: &mut Vec<Warning>,
 ) -> Result<()> {
     let mut mismatches = Vec::new();
-    if args.motor.is_some() && !map_belongs(file, name, motor_path)? {
-        let sha = evld_io::sha256_hex(motor_path).context("reading the motor map")?;
+    if let Some(MapMatch { belongs: false, sha256: sha }) = map_match {
         let own = file.motor_map(name);
         let theirs = match (&file.scaled, own) {
-            (Some(_), _) if sha == file.input_sha256 => format!(
+            (Some(_), _) if *sha == file.input_sha256 => format!(
                 "{} is the measured map the scaled motor {} was scaled from, not the scaled motor's",
                 motor_path.display(),
                 file.motor_name()
@@ -152,17 +153,33 @@ pub(super) fn belongs(
     Ok(())
 }
 
+/// Whether a `--motor` map is the one a fit.json records for its motor, and its bytes'
+/// SHA-256 (the file is hashed once, and read for its points only when the bytes differ).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(super) struct MapMatch {
+    /// The same map: by the SHA-256 of its bytes, else of its points as read.
+    pub belongs: bool,
+    /// The SHA-256 of its bytes.
+    pub sha256: String,
+}
+
 /// Whether the map at `motor_path` is the one the fit `file` (read from `name`) records for
 /// its motor: by the SHA-256 of its bytes, else of its points as read.
-pub(super) fn map_belongs(file: &evld_io::FitFile, name: &Path, motor_path: &Path) -> Result<bool> {
-    let Some(own) = file.motor_map(name) else { return Ok(false) };
-    if evld_io::sha256_hex(motor_path).context("reading the motor map")? == own.sha256 {
-        return Ok(true);
+pub(super) fn map_match(file: &evld_io::FitFile, name: &Path, motor_path: &Path) -> Result<MapMatch> {
+    let sha256 = evld_io::sha256_hex(motor_path).context("reading the motor map")?;
+    let Some(own) = file.motor_map(name) else { return Ok(MapMatch { belongs: false, sha256 }) };
+    if sha256 == own.sha256 {
+        return Ok(MapMatch { belongs: true, sha256 });
     }
     // The same points in another file (the xlsx's table as CSV) are the same motor.
-    let Some(points) = own.points_sha256 else { return Ok(false) };
-    let map = read_motor_map(motor_path).context("reading the motor map")?;
-    Ok(evld_io::map_points_sha256(&map.map) == points)
+    let belongs = match own.points_sha256 {
+        Some(points) => {
+            let map = read_motor_map(motor_path).context("reading the motor map")?;
+            evld_io::map_points_sha256(&map.map) == points
+        }
+        None => false,
+    };
+    Ok(MapMatch { belongs, sha256 })
 }
 
 /// Two envelopes are the same motor's: the same speeds and torques within 1e-9 relative.

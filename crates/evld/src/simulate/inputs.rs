@@ -1,6 +1,6 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
-use super::fit_motor::{FitStanding, belongs, map_belongs, standing_of};
+use super::fit_motor::{FitStanding, belongs, map_match, standing_of};
 use super::settings::{Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings};
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use crate::error::{Context, Result, refuse};
@@ -118,6 +118,11 @@ impl SimInputs {
         let mut motor_name = None;
         let mut motor_has_map = true;
         let mut motor_sha256 = None;
+        // A --motor given with a fit.json: hashed (and read for its points) once.
+        let motor_match = match (&fit_file, &args.motor) {
+            (Some((Ok(file), name)), Some(_)) => Some(map_match(file, name, &motor_path)?),
+            _ => None,
+        };
         let (envelope, envelope_source) = match (&fit_file, &args.motor, &args.envelope) {
             // A fit.json records its motor's envelope (and its map): without --motor or
             // --envelope, that motor.
@@ -146,7 +151,7 @@ impl SimInputs {
                 load_envelope(&motor_path, None, &mut notes.warnings)?
             }
             // --motor with a fit.json of that map, no --envelope: the envelope the fit records.
-            (Some((Ok(file), name)), Some(_), None) if map_belongs(file, name, &motor_path)? => {
+            (Some((Ok(file), name)), Some(_), None) if motor_match.as_ref().is_some_and(|m| m.belongs) => {
                 let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
                 motor_name = Some(file.motor_name());
                 (envelope, format!("recorded in {}", name.display()))
@@ -154,7 +159,15 @@ impl SimInputs {
             (fitted, _, _) => {
                 let loaded = load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
                 if let Some((Ok(file), name)) = fitted {
-                    belongs(args, file, name, &motor_path, &loaded.0, &mut notes.warnings)?;
+                    belongs(
+                        args,
+                        file,
+                        name,
+                        &motor_path,
+                        motor_match.as_ref(),
+                        &loaded.0,
+                        &mut notes.warnings,
+                    )?;
                 }
                 loaded
             }
