@@ -15,6 +15,7 @@ mod cells;
 mod csv_records;
 mod cycle;
 mod dialect;
+mod epa_test_cars;
 mod error;
 #[cfg(feature = "fit-files")]
 pub mod export;
@@ -34,6 +35,7 @@ mod vehicle;
 pub mod vocabulary;
 
 pub use cycle::{read_cycle, read_cycle_noted};
+pub use epa_test_cars::{EpaCycle, TestCarList, TestCarRow, parse_test_car_list, read_test_car_list};
 pub use error::{IoError, Location, column_letters};
 #[cfg(feature = "fit-files")]
 pub use fit_json::{

@@ -25,6 +25,22 @@ pub fn kmh_to_mps(speed_kmh: f64) -> f64 {
     speed_kmh / KMH_PER_MPS
 }
 
+/// Kilograms per pound (exact, the international avoirdupois pound).
+pub const KG_PER_LB: f64 = 0.453_592_37;
+
+/// Newtons per pound-force (0.45359237 kg · 9.80665 m/s², exact).
+pub const N_PER_LBF: f64 = KG_PER_LB * 9.806_65;
+
+/// Joules per kilowatt-hour.
+pub const J_PER_KWH: f64 = 3.6e6;
+
+/// The overall gear ratio (motor turns per wheel turn) of an N/V ratio [motor rpm per mph]
+/// on wheels of radius `wheel_radius_m`: ω_motor/v = N/V·(2π/60)/(0.44704 m/s per mph), and
+/// the gear ratio is that times the wheel radius.
+pub fn gear_ratio_of_nv(nv_rpm_per_mph: f64, wheel_radius_m: f64) -> f64 {
+    nv_rpm_per_mph * (std::f64::consts::PI / 30.0) / MPS_PER_MPH * wheel_radius_m
+}
+
 /// Metres per second to kilometres per hour.
 pub fn mps_to_kmh(speed_mps: f64) -> f64 {
     speed_mps * KMH_PER_MPS

@@ -19,12 +19,44 @@ struct VehicleFile {
     driver: DriverSection,
     #[serde(default)]
     battery: Option<BatterySection>,
+    #[serde(default)]
+    accessories: Option<AccessorySection>,
+    #[serde(default)]
+    charger: Option<ChargerSection>,
+    #[serde(default)]
+    regeneration: Option<RegenerationSection>,
+}
+
+/// A constant accessory load.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AccessorySection {
+    power_w: f64,
+}
+
+/// The charger, AC at the wall to the battery.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChargerSection {
+    efficiency_pct: f64,
+}
+
+/// Regenerative braking's limits.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RegenerationSection {
+    max_power_kw: Option<f64>,
+    max_torque_nm: Option<f64>,
+    fade_zero_speed_kmh: Option<f64>,
+    fade_full_speed_kmh: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MassSection {
-    vehicle_kg: f64,
+    vehicle_kg: Option<f64>,
+    /// A certification sheet's equivalent test weight (EPA), in place of vehicle_kg.
+    test_weight_lb: Option<f64>,
     #[serde(default)]
     payload_kg: f64,
 }
@@ -54,7 +86,10 @@ fn one() -> u32 {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TransmissionSection {
-    gear_ratio: f64,
+    gear_ratio: Option<f64>,
+    /// Motor rpm per mph (EPA's N/V ratio), in place of gear_ratio: with the wheel radius it
+    /// gives the overall ratio.
+    nv_rpm_per_mph: Option<f64>,
     #[serde(default)]
     inertia_kgm2: f64,
     efficiency_pct: f64,
@@ -105,6 +140,10 @@ struct BatterySection {
     open_circuit_voltage_v: f64,
     internal_resistance_ohm: f64,
     initial_soc_pct: f64,
+    #[serde(default)]
+    usable_soc_min_pct: Option<f64>,
+    #[serde(default)]
+    usable_soc_max_pct: Option<f64>,
 }
 
 fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String> {
@@ -127,8 +166,13 @@ fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String
             let v = v.ok_or_else(|| {
                 format!("[road_load] {name} is missing (a_lbf, b_lbf_per_mph and c_lbf_per_mph2 go together)")
             })?;
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("[road_load] {name} = {v}: must be a finite number, 0 or above"));
+            // A target curve's B and C may be negative (a fitted coast-down); the road load
+            // is checked against each cycle's speeds. A is the force at rest.
+            if !(v.is_finite() && (v >= 0.0 || name != "a_lbf")) {
+                return Err(format!(
+                    "[road_load] {name} = {v}: must be a finite number{}",
+                    if name == "a_lbf" { ", 0 or above" } else { "" }
+                ));
             }
             Ok(v)
         };
@@ -169,6 +213,55 @@ fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String
     }
 }
 
+/// The accessories, charger, regeneration limits and usable window a file gives.
+fn equipment(file: &VehicleFile) -> Result<evld_sim::Equipment, String> {
+    let mut e = evld_sim::Equipment::default();
+    if let Some(a) = &file.accessories {
+        e.accessory_power_w = a.power_w;
+    }
+    if let Some(c) = &file.charger {
+        if !(c.efficiency_pct.is_finite() && c.efficiency_pct > 0.0 && c.efficiency_pct <= 100.0) {
+            return Err(format!("[charger] efficiency_pct = {}: must lie in (0, 100]", c.efficiency_pct));
+        }
+        e.charger_efficiency_frac = pct_to_frac(c.efficiency_pct);
+    }
+    if let Some(r) = &file.regeneration {
+        e.regeneration.max_power_w = r.max_power_kw.map(|kw| kw * 1000.0);
+        e.regeneration.max_torque_nm = r.max_torque_nm;
+        e.regeneration.fade = match (r.fade_zero_speed_kmh, r.fade_full_speed_kmh) {
+            (None, None) => None,
+            (Some(zero), Some(full)) => {
+                if !(zero.is_finite() && full.is_finite() && zero >= 0.0 && full > zero) {
+                    return Err(format!(
+                        "[regeneration] fade_zero_speed_kmh = {zero}, fade_full_speed_kmh = {full}: the fade needs 0 ≤ zero speed < full speed"
+                    ));
+                }
+                Some(evld_sim::RegenFade {
+                    zero_speed_mps: kmh_to_mps(zero),
+                    full_speed_mps: kmh_to_mps(full),
+                })
+            }
+            _ => {
+                return Err(
+                    "[regeneration] fade_zero_speed_kmh and fade_full_speed_kmh go together".to_owned()
+                );
+            }
+        };
+    }
+    if let Some(b) = &file.battery {
+        let min = b.usable_soc_min_pct.unwrap_or(0.0);
+        let max = b.usable_soc_max_pct.unwrap_or(100.0);
+        if !(min.is_finite() && max.is_finite() && min >= 0.0 && max <= 100.0 && max > min) {
+            return Err(format!(
+                "[battery] usable_soc_min_pct = {min}, usable_soc_max_pct = {max}: the window needs 0 ≤ min < max ≤ 100"
+            ));
+        }
+        e.usable_soc = evld_sim::SocWindow { min_frac: pct_to_frac(min), max_frac: pct_to_frac(max) };
+    }
+    e.validate().map_err(|e| e.to_string())?;
+    Ok(e)
+}
+
 /// Parse a vehicle file's text; `path` is for messages.
 pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
     let parameter = |reason: String| IoError::Parameter { path: path.to_owned(), reason };
@@ -181,21 +274,63 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         });
         parameter(format!("{}{}", at.unwrap_or_default(), e.message().trim_end()))
     })?;
-    if !(file.mass.vehicle_kg.is_finite() && file.mass.vehicle_kg > 0.0) {
-        return Err(parameter(format!(
-            "[mass] vehicle_kg = {} kg: must be a finite number above 0",
-            file.mass.vehicle_kg
-        )));
-    }
+    let vehicle_kg = match (file.mass.vehicle_kg, file.mass.test_weight_lb) {
+        (Some(kg), None) => {
+            if !(kg.is_finite() && kg > 0.0) {
+                return Err(parameter(format!(
+                    "[mass] vehicle_kg = {kg} kg: must be a finite number above 0"
+                )));
+            }
+            kg
+        }
+        (None, Some(lb)) => {
+            if !(lb.is_finite() && lb > 0.0) {
+                return Err(parameter(format!(
+                    "[mass] test_weight_lb = {lb} lb: must be a finite number above 0"
+                )));
+            }
+            lb * crate::units::KG_PER_LB
+        }
+        (Some(_), Some(_)) => {
+            return Err(parameter("[mass] gives vehicle_kg and test_weight_lb: give one".to_owned()));
+        }
+        (None, None) => {
+            return Err(parameter(
+                "[mass] needs vehicle_kg, or test_weight_lb (a certification sheet's equivalent test weight)"
+                    .to_owned(),
+            ));
+        }
+    };
     if !(file.mass.payload_kg.is_finite() && file.mass.payload_kg >= 0.0) {
         return Err(parameter(format!(
             "[mass] payload_kg = {} kg: must be a finite number, 0 or above",
             file.mass.payload_kg
         )));
     }
-    let mass_kg = file.mass.vehicle_kg + file.mass.payload_kg;
+    let mass_kg = vehicle_kg + file.mass.payload_kg;
+    let gear_ratio = match (file.transmission.gear_ratio, file.transmission.nv_rpm_per_mph) {
+        (Some(i), None) => i,
+        (None, Some(nv)) => {
+            if !(nv.is_finite() && nv > 0.0) {
+                return Err(parameter(format!(
+                    "[transmission] nv_rpm_per_mph = {nv} rpm/mph: must be a finite number above 0"
+                )));
+            }
+            crate::units::gear_ratio_of_nv(nv, file.wheels.radius_m)
+        }
+        (Some(_), Some(_)) => {
+            return Err(parameter("[transmission] gives gear_ratio and nv_rpm_per_mph: give one".to_owned()));
+        }
+        (None, None) => {
+            return Err(parameter(
+                "[transmission] needs gear_ratio, or nv_rpm_per_mph (motor rpm per mph, EPA's N/V ratio)"
+                    .to_owned(),
+            ));
+        }
+    };
+    let equipment = equipment(&file).map_err(parameter)?;
     let road_load = road_load(&file.road_load, mass_kg).map_err(parameter)?;
-    let battery = file.battery.map_or_else(BatteryParams::default, |b| BatteryParams {
+    let battery = file.battery.as_ref().map_or_else(BatteryParams::default, |b| BatteryParams {
         capacity_ah: b.capacity_ah,
         open_circuit_voltage_v: b.open_circuit_voltage_v,
         internal_resistance_ohm: b.internal_resistance_ohm,
@@ -218,13 +353,14 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         motor_count: file.motor.count,
         motor_inertia_kgm2: file.motor.inertia_kgm2,
         transmission_inertia_kgm2: file.transmission.inertia_kgm2,
-        gear_ratio: file.transmission.gear_ratio,
+        gear_ratio,
         transmission_efficiency_frac: pct_to_frac(file.transmission.efficiency_pct),
         road_load,
         pedal_gains: file.driver.pedal.as_ref().map(gains),
         force_gains: file.driver.force.as_ref().map(gains),
         battery,
         copper_temp_coefficient_per_k: file.motor.copper_temp_coefficient_per_k,
+        equipment,
     };
     Vehicle::new(params).map_err(|e| parameter(e.to_string()))
 }

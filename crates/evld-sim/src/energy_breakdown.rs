@@ -38,13 +38,24 @@ pub struct EnergyBreakdown {
     pub battery_drawn_j: f64,
     /// Energy returned to the battery, Σ −min(P_batt, 0)·Δt (a magnitude) [J].
     pub battery_regenerated_j: f64,
+    /// The accessory load's energy, P_acc·Σ Δt (inside the battery's terminal energy) [J].
+    pub accessory_j: f64,
+    /// Braking work the friction brakes took, Σ F_friction·v̄·Δt [J].
+    pub friction_brake_j: f64,
+    /// The battery's internal (resistive) loss, Σ R·I²·Δt [J].
+    pub battery_internal_loss_j: f64,
 }
 
 impl EnergyBreakdown {
     /// The breakdown of `trace`.
     pub fn of(trace: &SimTrace) -> Self {
         let mut e = Self::default();
+        let accessory_w = trace.equipment().accessory_power_w;
+        let resistance_ohm = trace.battery().internal_resistance_ohm;
         for (r, dt_s) in trace.records().iter().zip(trace.step_durations_s()) {
+            e.accessory_j += accessory_w * dt_s;
+            e.friction_brake_j += r.friction_brake_force_n * r.step_mean_speed_mps * dt_s;
+            e.battery_internal_loss_j += resistance_ohm * r.battery_current_a * r.battery_current_a * dt_s;
             let wheel_w = r.applied_force_n * r.step_mean_speed_mps;
             e.wheel_traction_j += wheel_w.max(0.0) * dt_s;
             e.wheel_braking_j -= wheel_w.min(0.0) * dt_s;
@@ -69,9 +80,15 @@ impl EnergyBreakdown {
         e
     }
 
-    /// The net battery energy, drawn − regenerated [J].
+    /// The net battery energy at its terminals, drawn − regenerated [J].
     pub fn battery_net_j(&self) -> f64 {
         self.battery_drawn_j - self.battery_regenerated_j
+    }
+
+    /// The net energy drawn from the cells: the terminal energy plus the battery's internal
+    /// loss, Σ V_oc·I·Δt [J].
+    pub fn cells_net_j(&self) -> f64 {
+        self.battery_net_j() + self.battery_internal_loss_j
     }
 
     /// The transmission's loss: shaft work beyond the wheels' while driving, wheel work

@@ -96,6 +96,25 @@ pub enum SimError {
         /// Σ F_res·v̄·Δt [J].
         road_load_work_j: f64,
     },
+    /// The road load is negative somewhere over the cycle's speeds (negative C_1 or C_2): the
+    /// road would push the car.
+    #[error(
+        "the road load C0 + C1·v + C2·v² = {c0_n} + ({c1_n_per_mps})·v + ({c2_n_per_mps2})·v² N is {force_n:.3} N at {speed_kmh:.1} km/h, inside the cycle's speeds (0 to {max_speed_kmh:.1} km/h): a road load must stay at or above 0 (check the signs of the linear and quadratic coefficients)"
+    )]
+    NegativeRoadLoad {
+        /// C_0 [N].
+        c0_n: f64,
+        /// C_1 [N/(m/s)].
+        c1_n_per_mps: f64,
+        /// C_2 [N/(m/s)²].
+        c2_n_per_mps2: f64,
+        /// The lowest road load [N].
+        force_n: f64,
+        /// Where it is [km/h].
+        speed_kmh: f64,
+        /// The cycle's top speed [km/h].
+        max_speed_kmh: f64,
+    },
     /// The motor cannot turn as fast as the cycle needs.
     #[error(
         "the motor envelope ends at {envelope_max_radps:.1} rad/s but the cycle needs {cycle_max_radps:.1} rad/s at its top speed {cycle_max_speed_mps:.2} m/s (gear ratio / wheel radius = {tau_per_m:.3} 1/m)"

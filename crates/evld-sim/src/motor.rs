@@ -116,6 +116,43 @@ impl From<LossModel> for MotorLosses {
     }
 }
 
+/// A motor's losses multiplied by a factor (a calibrated loss scale): every term, and the
+/// points it covers unchanged.
+#[derive(Debug, Clone)]
+pub struct ScaledLosses {
+    /// The losses scaled.
+    pub losses: MotorLosses,
+    /// The factor [-].
+    pub factor: f64,
+}
+
+impl LossFunction for ScaledLosses {
+    fn breakdown(&self, torque_nm: f64, shaft_speed_radps: f64) -> LossBreakdown {
+        let b = self.losses.breakdown(torque_nm, shaft_speed_radps);
+        let k = self.factor;
+        LossBreakdown {
+            base_w: b.base_w * k,
+            copper_w: b.copper_w * k,
+            iron_w: b.iron_w * k,
+            windage_w: b.windage_w * k,
+            other_w: b.other_w * k,
+            total_w: b.total_w * k,
+        }
+    }
+
+    fn describe(&self) -> String {
+        format!("{} × {}", self.losses.describe(), self.factor)
+    }
+
+    fn splits_terms(&self) -> bool {
+        self.losses.is_split()
+    }
+
+    fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+        self.losses.covers(torque_nm, shaft_speed_radps)
+    }
+}
+
 /// Two loss functions are the same when they are the same object.
 impl PartialEq for MotorLosses {
     fn eq(&self, other: &Self) -> bool {

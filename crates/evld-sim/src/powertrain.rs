@@ -7,6 +7,7 @@
 use crate::battery::battery_current;
 use crate::driver::driver_gains;
 use crate::envelope::{Interpolation, MotorEnvelope, inside_flat_run, segment_from};
+use crate::equipment::Regeneration;
 use crate::losses::{LossBreakdown, has_losses, motor_efficiency_frac, thesis_efficiency_frac};
 use crate::motor::Motor;
 use crate::motor::MotorLosses;
@@ -53,6 +54,12 @@ pub(crate) struct Powertrain<C: Choices> {
     losses: MotorLosses,
     pub(crate) battery: BatteryParams,
     pub(crate) inverse_charge_per_as: f64,
+    /// Regeneration's limits.
+    pub(crate) regeneration: Regeneration,
+    /// Whether any regeneration limit applies.
+    pub(crate) regeneration_limited: bool,
+    /// The accessory load at the battery's terminals [W].
+    accessory_power_w: f64,
 }
 
 impl<C: Choices> Powertrain<C> {
@@ -90,6 +97,9 @@ impl<C: Choices> Powertrain<C> {
             losses: motor.losses.clone(),
             battery,
             inverse_charge_per_as: 1.0 / (battery.capacity_ah * 3600.0),
+            regeneration: vehicle.equipment().regeneration,
+            regeneration_limited: vehicle.equipment().regeneration.limits(),
+            accessory_power_w: vehicle.equipment().accessory_power_w,
         }
     }
 
@@ -227,6 +237,16 @@ impl<C: Choices> Powertrain<C> {
         }
     }
 
+    /// The wheel force of a motor torque, the inverse of [`Self::torque_nm`] [N].
+    #[inline(always)]
+    pub(crate) fn wheel_force_n(&self, torque_nm: f64) -> f64 {
+        if self.choices().transmission_divides_both_ways || torque_nm >= 0.0 {
+            torque_nm * self.tau_eta
+        } else {
+            torque_nm / self.eta_over_tau
+        }
+    }
+
     /// A record's motor state, from its torque and shaft speed with the motor's losses
     /// `breakdown(T, ω)`: losses, mechanical power, efficiency and the battery's terminal
     /// power. Losses whenever the machine turns or carries torque (or, where the mode says so,
@@ -250,7 +270,7 @@ impl<C: Choices> Powertrain<C> {
             motor_efficiency_frac(mechanical_power_w, losses.total_w)
         };
         r.mechanical_power_w = mechanical_power_w;
-        r.battery_power_w = mechanical_power_w + losses.total_w;
+        r.battery_power_w = mechanical_power_w + losses.total_w + self.accessory_power_w;
         r.losses = losses;
     }
 

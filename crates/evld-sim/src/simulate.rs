@@ -60,6 +60,18 @@ fn simulate_in<C: Choices>(
             tau_per_m: tau,
         });
     }
+    let road = vehicle.road_load();
+    let (lowest_n, at_mps) = road.lowest_over(cycle.max_speed_mps());
+    if lowest_n < 0.0 {
+        return Err(SimError::NegativeRoadLoad {
+            c0_n: road.c0_n,
+            c1_n_per_mps: road.c1_n_per_mps,
+            c2_n_per_mps2: road.c2_n_per_mps2,
+            force_n: lowest_n,
+            speed_kmh: at_mps * 3.6,
+            max_speed_kmh: cycle.max_speed_mps() * 3.6,
+        });
+    }
     let pt = Powertrain::<C>::new(vehicle, motor, settings);
     check_driver(vehicle, motor, cycle, settings, &pt)?;
     let (time, reference) = (cycle.time_s(), cycle.speed_mps());
@@ -105,7 +117,7 @@ fn simulate_in<C: Choices>(
     if pt.choices().motor_at_step_mean {
         books.check(&pt, &records)?;
     }
-    Ok(SimTrace::new(settings, *vehicle.battery(), records))
+    Ok(SimTrace::new(settings, *vehicle.battery(), *vehicle.equipment(), records))
 }
 
 /// Samples whose motor is evaluated together, after their dynamics (the motor and battery

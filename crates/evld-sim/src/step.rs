@@ -107,12 +107,21 @@ pub(crate) fn sample<C: Choices>(
     let available_torque_nm = traction_limit_n * pt.inverse_tau_eta;
     let step_mean_speed_mps =
         update.step_mean_speed_mps(speed_mps, x.step.dt_s, pt.choices().motor_at_step_mean);
-    let torque_nm = pt.torque_nm(drive.applied_force_n);
+    let mut torque_nm = pt.torque_nm(drive.applied_force_n);
     let motor_shaft_radps = if pt.choices().motor_at_step_mean {
         pt.shaft_speed_radps(step_mean_speed_mps)
     } else {
         shaft_speed_radps
     };
+    // Regeneration's limits: the motor takes what it may of a braking torque, the friction
+    // brakes the rest of the wheel force.
+    let mut friction_brake_force_n = 0.0;
+    if pt.regeneration_limited && torque_nm < 0.0 {
+        let motor_torque_nm =
+            pt.regeneration.motor_torque_nm(torque_nm, motor_shaft_radps, step_mean_speed_mps);
+        friction_brake_force_n = pt.wheel_force_n(motor_torque_nm) - drive.applied_force_n;
+        torque_nm = motor_torque_nm;
+    }
     let record = StepRecord {
         time_s: x.time_s,
         reference_speed_mps: x.reference_mps,
@@ -139,6 +148,7 @@ pub(crate) fn sample<C: Choices>(
         efficiency_frac: None,
         mechanical_power_w: 0.0,
         battery_power_w: 0.0,
+        friction_brake_force_n,
         battery_current_a: 0.0,
         battery_deliverable: true,
         soc_frac: 0.0,

@@ -41,8 +41,23 @@ pub struct Summary {
     pub loss_energy_j: f64,
     /// Distance driven, Σ v̄·Δt with each step's mean speed [m].
     pub distance_m: f64,
-    /// Net battery energy per distance [J/m].
+    /// Net battery energy at the terminals per distance [J/m]: "consumption" in evld's
+    /// outputs, the motor's P_mech + P_loss plus the accessory load.
     pub consumption_j_per_m: f64,
+    /// Net energy drawn from the cells, the terminal energy plus the battery's internal
+    /// loss Σ R·I²·Δt [J].
+    pub cells_energy_j: f64,
+    /// The energy at the wall that recharges the cells' net draw, through the charger
+    /// (E_cells / η_charger) [J].
+    pub ac_energy_j: f64,
+    /// AC energy per distance [J/m] (0 without distance).
+    pub ac_consumption_j_per_m: f64,
+    /// The accessory load's energy [J].
+    pub accessory_energy_j: f64,
+    /// Braking work the friction brakes took beyond regeneration's limits [J].
+    pub friction_brake_energy_j: f64,
+    /// The battery's internal loss [J].
+    pub battery_internal_loss_j: f64,
     /// Samples with a limit flag.
     pub limited_steps: usize,
     /// Samples at the traction limit.
@@ -53,7 +68,8 @@ pub struct Summary {
     pub first_traction_limit_s: Option<f64>,
     /// State of charge after the last sample [fraction].
     pub final_soc_frac: f64,
-    /// Range on a full battery at this consumption [m]; `None` when the cycle charges it.
+    /// Range on the usable window of the pack (the whole pack by default) at this cycle's
+    /// energy drawn from the cells per distance [m]; `None` when the cycle charges it.
     pub range_m: Option<f64>,
 }
 
@@ -84,7 +100,12 @@ impl Summary {
         }
         let battery_energy_j = energy.battery_net_j();
         let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
-        let capacity_j = trace.battery().capacity_j();
+        let equipment = trace.equipment();
+        let usable_j = trace.battery().capacity_j() * equipment.usable_soc.width_frac();
+        let cells_energy_j = energy.cells_net_j();
+        let ac_energy_j = cells_energy_j / equipment.charger_efficiency_frac;
+        let per_m = |e: f64| if distance_m > 0.0 { e / distance_m } else { 0.0 };
+        let cells_j_per_m = per_m(cells_energy_j);
         Self {
             max_speed_mps: m.speed_mps,
             max_pid_error_mps: if r.is_empty() { f64::NEG_INFINITY } else { m.pid_error_mps },
@@ -107,6 +128,12 @@ impl Summary {
             loss_energy_j: energy.loss_j(),
             distance_m,
             consumption_j_per_m,
+            cells_energy_j,
+            ac_energy_j,
+            ac_consumption_j_per_m: per_m(ac_energy_j),
+            accessory_energy_j: energy.accessory_j,
+            friction_brake_energy_j: energy.friction_brake_j,
+            battery_internal_loss_j: energy.battery_internal_loss_j,
             limited_steps: traction_limited_steps + braking_limited_steps,
             traction_limited_steps,
             braking_limited_steps,
@@ -114,7 +141,7 @@ impl Summary {
             // Each sample records the state of charge at its start, and the last sample has
             // no duration: the final state of charge is the last sample's.
             final_soc_frac: r.last().map_or(trace.battery().initial_soc_frac, |x| x.soc_frac),
-            range_m: (consumption_j_per_m > 0.0).then(|| capacity_j / consumption_j_per_m),
+            range_m: (cells_j_per_m > 0.0).then(|| usable_j / cells_j_per_m),
         }
     }
 }
@@ -161,16 +188,17 @@ impl Maxima {
 }
 
 /// Battery energy of a trace re-evaluated with another loss function `loss_w(T, ω)` [J]:
-/// Σ (P_mech + P_loss)·Δt, with no loss where the machine neither turns nor carries torque.
+/// Σ (P_mech + P_loss + P_acc)·Δt, with no loss where the machine neither turns nor carries torque.
 /// The dynamics do not depend on the losses, so one trace serves any loss model.
 pub fn battery_energy_with(trace: &SimTrace, loss_w: impl Fn(f64, f64) -> f64) -> f64 {
+    let accessory_w = trace.equipment().accessory_power_w;
     trace
         .steps()
         .zip(trace.step_durations_s())
         .map(|(s, dt)| {
             let turning = has_losses(s.shaft_speed_radps, s.torque_nm);
             let loss = if turning { loss_w(s.torque_nm, s.shaft_speed_radps) } else { 0.0 };
-            (s.mechanical_power_w + loss) * dt
+            (s.mechanical_power_w + loss + accessory_w) * dt
         })
         .sum()
 }

@@ -1,5 +1,6 @@
 //! The per-sample records of a simulation run.
 
+use crate::equipment::Equipment;
 use crate::limit::Limit;
 use crate::losses::LossBreakdown;
 use crate::settings::SimSettings;
@@ -64,8 +65,11 @@ pub struct StepRecord {
     pub efficiency_frac: Option<f64>,
     /// Mechanical power T·ω [W].
     pub mechanical_power_w: f64,
-    /// Battery (electrical) power P_mech + P_loss [W].
+    /// Battery power at the terminals: the motor's P_mech + P_loss plus the accessory load [W].
     pub battery_power_w: f64,
+    /// Braking force the friction brakes take at the wheels, beyond what the motor
+    /// regenerates under its limits ([`crate::Regeneration`]) [N] (a magnitude, ≥ 0).
+    pub friction_brake_force_n: f64,
     /// Battery current [A].
     pub battery_current_a: f64,
     /// False when the battery could not deliver the power.
@@ -80,13 +84,24 @@ pub struct StepRecord {
 pub struct SimTrace {
     settings: SimSettings,
     battery: BatteryParams,
+    equipment: Equipment,
     records: Vec<StepRecord>,
 }
 
 impl SimTrace {
     /// Assemble a trace (the simulation's last step).
-    pub(crate) fn new(settings: SimSettings, battery: BatteryParams, records: Vec<StepRecord>) -> Self {
-        Self { settings, battery, records }
+    pub(crate) fn new(
+        settings: SimSettings,
+        battery: BatteryParams,
+        equipment: Equipment,
+        records: Vec<StepRecord>,
+    ) -> Self {
+        Self { settings, battery, equipment, records }
+    }
+
+    /// The car's accessories, regeneration limits, charger and usable window.
+    pub fn equipment(&self) -> &Equipment {
+        &self.equipment
     }
 
     /// The settings the trace was made with.

@@ -1,5 +1,6 @@
 //! Vehicle parameters, road load and the derived quantities of the longitudinal model.
 
+use crate::equipment::Equipment;
 use crate::error::SimError;
 use crate::pid::PidGains;
 use crate::settings::DriverModel;
@@ -29,6 +30,23 @@ impl RoadLoad {
             c2_n_per_mps2: p.rolling_f2_s2pm2 * weight_n
                 + 0.5 * p.air_density_kgpm3 * p.drag_coefficient * p.frontal_area_m2,
         }
+    }
+
+    /// The lowest road load over speeds 0 to `max_speed_mps`, and the speed where it is
+    /// ([N], [m/s]): at an end, or at the parabola's vertex −C_1/(2·C_2) when that lies
+    /// inside.
+    pub fn lowest_over(&self, max_speed_mps: f64) -> (f64, f64) {
+        let mut candidates = vec![0.0, max_speed_mps.max(0.0)];
+        if self.c2_n_per_mps2 > 0.0 {
+            let vertex = -self.c1_n_per_mps / (2.0 * self.c2_n_per_mps2);
+            if vertex > 0.0 && vertex < max_speed_mps {
+                candidates.push(vertex);
+            }
+        }
+        candidates
+            .into_iter()
+            .map(|v| (self.force_n(v), v))
+            .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a })
     }
 
     /// Resistance force at speed `speed_mps` [N].
@@ -124,6 +142,9 @@ pub struct VehicleParams {
     /// `None`: copper's 0.00393.
     #[serde(default)]
     pub copper_temp_coefficient_per_k: Option<f64>,
+    /// Accessories, regeneration limits, the charger and the usable state of charge.
+    #[serde(default)]
+    pub equipment: Equipment,
 }
 
 /// A validated vehicle with its derived quantities.
@@ -139,6 +160,14 @@ fn positive(name: &'static str, value: f64, unit: &'static str) -> Result<(), Si
         Ok(())
     } else {
         Err(SimError::BadParameter { name, value, unit, rule: "must be a finite number above 0" })
+    }
+}
+
+fn finite(name: &'static str, value: f64, unit: &'static str) -> Result<(), SimError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::BadParameter { name, value, unit, rule: "must be a finite number" })
     }
 }
 
@@ -194,8 +223,11 @@ impl Vehicle {
             }
         }
         non_negative("c0_n", params.road_load.c0_n, "N")?;
-        non_negative("c1_n_per_mps", params.road_load.c1_n_per_mps, "N/(m/s)")?;
-        non_negative("c2_n_per_mps2", params.road_load.c2_n_per_mps2, "N/(m/s)²")?;
+        // C_1 and C_2 may be negative (certification targets are fitted curves): the road
+        // load must stay at or above 0 over a cycle's speeds, checked against each cycle
+        // ([`RoadLoad::lowest_over`]).
+        finite("c1_n_per_mps", params.road_load.c1_n_per_mps, "N/(m/s)")?;
+        finite("c2_n_per_mps2", params.road_load.c2_n_per_mps2, "N/(m/s)²")?;
         for (name, gains) in [("pedal", &params.pedal_gains), ("force", &params.force_gains)] {
             if let Some(gains) = gains {
                 gains.validate(name)?;
@@ -213,6 +245,7 @@ impl Vehicle {
                 rule: "must lie in [0, 1]",
             });
         }
+        params.equipment.validate()?;
         let r = params.wheel_radius_m;
         let i = params.gear_ratio;
         let rotating_inertia_kgm2 = f64::from(params.wheel_count) * params.wheel_inertia_kgm2
@@ -271,6 +304,11 @@ impl Vehicle {
     pub fn battery(&self) -> &BatteryParams {
         &self.params.battery
     }
+
+    /// Accessories, regeneration limits, the charger and the usable state of charge.
+    pub fn equipment(&self) -> &Equipment {
+        &self.params.equipment
+    }
 }
 
 /// The thesis's city car (Table 3 and `veh_variables`), with the default battery and the
@@ -305,6 +343,7 @@ pub fn thesis_city_car() -> VehicleParams {
         force_gains: None,
         battery: BatteryParams::default(),
         copper_temp_coefficient_per_k: None,
+        equipment: Equipment::default(),
     }
 }
 

@@ -39,6 +39,11 @@ fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Recount {
     let braking = steps.iter().filter(|s| s.limit == Limit::Braking).count();
     // Defined as 0 (and no range) for a cycle that goes nowhere.
     let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
+    // The cells give the terminal energy plus R·I² (the range's energy); the charger's
+    // efficiency is 1 and no accessory runs in these cars.
+    let resistance_ohm = vehicle.battery().internal_resistance_ohm;
+    let cells_energy_j = battery_energy_j + sum(&|s| resistance_ohm * s.battery_current_a.powi(2));
+    let cells_j_per_m = if distance_m > 0.0 { cells_energy_j / distance_m } else { 0.0 };
     let summary = Summary {
         max_speed_mps: max(&|s| s.speed_mps, 0.0),
         max_pid_error_mps: max(&|s| s.speed_error_mps, f64::NEG_INFINITY),
@@ -62,12 +67,18 @@ fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Recount {
         loss_energy_j: sum(&|s| s.losses.total_w),
         distance_m,
         consumption_j_per_m,
+        cells_energy_j,
+        ac_energy_j: cells_energy_j,
+        ac_consumption_j_per_m: cells_j_per_m,
+        accessory_energy_j: 0.0,
+        friction_brake_energy_j: 0.0,
+        battery_internal_loss_j: cells_energy_j - battery_energy_j,
         limited_steps: traction + braking,
         traction_limited_steps: traction,
         braking_limited_steps: braking,
         first_traction_limit_s: steps.iter().find(|s| s.limit == Limit::Traction).map(|s| s.time_s),
         final_soc_frac: steps.last().map_or(0.0, |s| s.soc_frac),
-        range_m: (consumption_j_per_m > 0.0).then(|| vehicle.battery().capacity_j() / consumption_j_per_m),
+        range_m: (cells_j_per_m > 0.0).then(|| vehicle.battery().capacity_j() / cells_j_per_m),
     };
     Recount { summary, battery_energy_magnitude_j: sum(&|s| s.battery_power_w.abs()) }
 }
@@ -119,6 +130,8 @@ fn assert_agree(run: &Summary, recount: &Recount, vehicle: &Vehicle, context: &s
             count.rms_error_unlimited_mps,
         ),
         ("range as consumption", implied(run), implied(count), consumption_scale),
+        ("cells_energy_j", run.cells_energy_j, count.cells_energy_j, magnitude_j),
+        ("ac_energy_j", run.ac_energy_j, count.ac_energy_j, magnitude_j),
     ];
     for (name, a, b, scale) in close {
         assert!(
