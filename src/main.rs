@@ -7,6 +7,7 @@
 
 mod args;
 mod calibrate;
+mod certify;
 mod commands;
 mod commit;
 mod settings;
@@ -29,6 +30,7 @@ fn main() -> ExitCode {
         args::Command::Export(a) => commands::export(&a),
         args::Command::Scale(a) => commands::scale(&a),
         args::Command::Sweep(a) => commands::sweep(&a),
+        args::Command::Certify(a) => certify::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,9 +1,11 @@
 //! Command-line syntax (clap derive): the only module with clap types. `settings` converts
 //! the parsed arguments into the library's settings; nothing past it sees clap.
 
+mod certify;
 mod export;
 mod simulate;
 
+pub use certify::CertifyArgs;
 pub use export::{ExportArgs, ExportFormatArg, FastsimWeightingArg};
 pub use simulate::{EfficiencySourceArg, FeedForwardArg, GainsArg, ModelArg, SimulateArgs, TraceMissArg};
 
@@ -47,6 +49,10 @@ pub enum Command {
     /// Sweep design variables (gear ratio, mass, the motor's torque and speed factors) over
     /// a cycle, every point a simulation, in parallel.
     Sweep(SweepArgs),
+    /// EPA's procedure for battery-electric cars (SAE J1634, approximated): one car's UDDS and
+    /// Highway consumption, MPGe, label values and range, or a whole EPA test car list held
+    /// to its results.
+    Certify(CertifyArgs),
 }
 
 /// `evld tune`.

@@ -17,6 +17,7 @@
 
 pub mod bundled;
 pub mod calibrate;
+pub mod certify;
 mod error;
 pub mod export;
 pub mod gearing;
