@@ -494,3 +494,38 @@ pub fn read_terms_toml(path: &Path) -> Result<String, IoError> {
         TermsList::One(s) => s,
     })
 }
+
+#[cfg(test)]
+mod certification_tests {
+    use super::*;
+
+    const EXAMPLE: &str = include_str!("../../../data/vehicles/epa_test_car_example.toml");
+
+    /// A certification sheet's car: lb, N/V, negative-capable target coefficients and the
+    /// equipment sections, each as its key says.
+    #[test]
+    fn a_certification_sheets_keys_read_in_si() {
+        let v = parse_vehicle(EXAMPLE, Path::new("car.toml")).unwrap();
+        let p = v.params();
+        assert!((p.mass_kg - 4250.0 * 0.453_592_37).abs() < 1e-9);
+        // 115 rpm/mph on a 0.334 m wheel: ω/v = 115·(π/30)/0.44704 rad/s per m/s.
+        let tau = 115.0 * std::f64::consts::PI / 30.0 / 0.447_04;
+        assert!((v.tau_per_m() - tau).abs() < 1e-9 * tau);
+        let e = v.equipment();
+        assert!((e.accessory_power_w - 300.0).abs() < 1e-12);
+        assert!((e.charger_efficiency_frac - 0.88).abs() < 1e-12);
+        assert!(e.regeneration.max_power_w.is_some_and(|p| (p - 80_000.0).abs() < 1e-9));
+        assert!((e.usable_soc.width_frac() - 0.93).abs() < 1e-12);
+        let negative = EXAMPLE.replace("b_lbf_per_mph = 0.047", "b_lbf_per_mph = -0.2");
+        assert!(parse_vehicle(&negative, Path::new("car.toml")).unwrap().road_load().c1_n_per_mps < 0.0);
+        let both = EXAMPLE.replace("test_weight_lb = 4250.0", "test_weight_lb = 4250.0\nvehicle_kg = 1900.0");
+        let e = parse_vehicle(&both, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.contains("give one"), "{e}");
+        let fade = EXAMPLE.replace("fade_full_speed_kmh = 13.0", "fade_full_speed_kmh = 2.0");
+        let e = parse_vehicle(&fade, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.contains("[regeneration]") && e.contains("fade"), "{e}");
+        let charger = EXAMPLE.replace("efficiency_pct = 88.0", "efficiency_pct = 188.0");
+        let e = parse_vehicle(&charger, Path::new("car.toml")).unwrap_err().to_string();
+        assert!(e.contains("[charger] efficiency_pct = 188"), "{e}");
+    }
+}
