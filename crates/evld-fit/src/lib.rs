@@ -77,5 +77,6 @@ pub use regions::Regions;
 pub use select::{Candidate, CandidateScore, SelectionSettings, select};
 pub use sem::{LeftOut, LossMap, LossPoint, Quadrants, efficiency_from_loss, sem_loss_w};
 pub use shape::{Shape, ShapeCertificate, ShapeDomain};
+pub use solve::inequality_constrained_lstsq;
 pub use stats::student_t_975;
 pub use strategy::auto_candidates;

@@ -5,10 +5,9 @@
 //! A run's AC energy per distance is exactly (W_shaft + s·W_loss + P_acc·t)/η (the drive
 //! does not depend on the losses; the list's pack is ideal), so with x = (1/η, s/η, P_acc/η)
 //! the model is linear: y ≈ x₁·W_shaft + x₂·W_loss + x₃·t, and the bounds η ∈ [0.75, 1],
-//! s ∈ [0.25, 4], P_acc ∈ [0, 2000 W] are six linear inequalities in x. The minimum of
-//! Σ ((ŷ − y)/y)² under them is found exactly by trying every set of at most three active
-//! bounds (42 equality-constrained least squares) and keeping the best feasible one: the
-//! problem is convex, and its minimum is the unconstrained minimum on one face.
+//! s ∈ [0.25, 4], P_acc ∈ [0, 2000 W] are six linear inequalities in x. Σ ((ŷ − y)/y)² is
+//! minimised under them by the calibration's constrained least squares (clarabel, polished
+//! exactly on its active set).
 
 use crate::error::{Result, refuse};
 use serde::{Deserialize, Serialize};

@@ -5,118 +5,38 @@ use super::calibration::{ACCESSORY_RANGE_W, CHARGER_EFFICIENCY_RANGE, Calibratio
 use super::fleet::{CertifyRow, Features};
 use crate::error::{Result, refuse};
 
-/// The constraints G·x ≤ h of the bounds, in x = (1/η, s/η, P/η).
-fn constraints() -> Vec<([f64; 3], f64)> {
+/// The bounds as G·x ≥ h, in x = (1/η, s/η, P/η).
+fn constraints() -> Vec<(Vec<f64>, f64)> {
     let (eta_lo, eta_hi) = CHARGER_EFFICIENCY_RANGE;
     let (s_lo, s_hi) = LOSS_SCALE_RANGE;
     let (p_lo, p_hi) = ACCESSORY_RANGE_W;
     vec![
-        ([-1.0, 0.0, 0.0], -1.0 / eta_hi),
-        ([1.0, 0.0, 0.0], 1.0 / eta_lo),
-        ([s_lo, -1.0, 0.0], 0.0),
-        ([-s_hi, 1.0, 0.0], 0.0),
-        ([p_lo, 0.0, -1.0], 0.0),
-        ([-p_hi, 0.0, 1.0], 0.0),
+        (vec![1.0, 0.0, 0.0], 1.0 / eta_hi),
+        (vec![-1.0, 0.0, 0.0], -1.0 / eta_lo),
+        (vec![-s_lo, 1.0, 0.0], 0.0),
+        (vec![s_hi, -1.0, 0.0], 0.0),
+        (vec![-p_lo, 0.0, 1.0], 0.0),
+        (vec![p_hi, 0.0, -1.0], 0.0),
     ]
 }
 
-#[allow(clippy::needless_range_loop, reason = "elimination reads as its indices")]
-/// Solve a small dense system by Gaussian elimination with partial pivoting; `None` when
-/// singular.
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
-    let n = b.len();
-    for col in 0..n {
-        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[pivot][col].abs() < 1e-14 {
-            return None;
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for row in (0..n).rev() {
-        let s: f64 = (row + 1..n).map(|k| a[row][k] * x[k]).sum();
-        x[row] = (b[row] - s) / a[row][row];
-    }
-    Some(x)
-}
-
-#[allow(clippy::needless_range_loop, reason = "the KKT matrix is filled by its indices")]
-/// Fit the shared unknowns to `(features, y [Wh/km])` pairs.
+/// Fit the shared unknowns to `(features, y [Wh/km])` pairs: the relative residuals
+/// (x·f/y − 1) by the calibration's constrained least squares
+/// ([`evld_fit::inequality_constrained_lstsq`]).
 ///
 /// # Errors
-/// Fewer than three results to fit.
+/// Fewer than three results to fit, or results that cannot tell the unknowns apart.
 pub fn fit(samples: &[(Features, f64)]) -> Result<Calibration> {
     if samples.len() < 3 {
         refuse!("the calibration needs at least three unflagged results (has {})", samples.len());
     }
-    // Normal equations of the relative errors: rows f/y, targets 1.
-    let mut ata = [[0.0; 3]; 3];
-    let mut atb = [0.0; 3];
-    for (f, y) in samples {
-        let row = [f.shaft_wh_per_km / y, f.loss_wh_per_km / y, f.hours_per_km / y];
-        for i in 0..3 {
-            atb[i] += row[i];
-            for j in 0..3 {
-                ata[i][j] += row[i] * row[j];
-            }
-        }
-    }
-    let objective = |x: &[f64]| -> f64 {
-        samples
-            .iter()
-            .map(|(f, y)| {
-                let r =
-                    (x[0] * f.shaft_wh_per_km + x[1] * f.loss_wh_per_km + x[2] * f.hours_per_km) / y - 1.0;
-                r * r
-            })
-            .sum()
-    };
-    let g = constraints();
-    let mut best: Option<(f64, [f64; 3])> = None;
-    let m = g.len();
-    for mask in 0_u32..(1 << m) {
-        let active: Vec<usize> = (0..m).filter(|i| mask & (1 << i) != 0).collect();
-        if active.len() > 3 {
-            continue;
-        }
-        let n = 3 + active.len();
-        let mut a = vec![vec![0.0; n]; n];
-        let mut b = vec![0.0; n];
-        for i in 0..3 {
-            for j in 0..3 {
-                a[i][j] = ata[i][j];
-            }
-            b[i] = atb[i];
-        }
-        for (k, &c) in active.iter().enumerate() {
-            for j in 0..3 {
-                a[3 + k][j] = g[c].0[j];
-                a[j][3 + k] = g[c].0[j];
-            }
-            b[3 + k] = g[c].1;
-        }
-        let Some(sol) = solve(a, b) else { continue };
-        let x = [sol[0], sol[1], sol[2]];
-        let feasible = g.iter().all(|(gi, hi)| gi[0] * x[0] + gi[1] * x[1] + gi[2] * x[2] <= hi + 1e-9);
-        if feasible {
-            let value = objective(&x);
-            if best.is_none_or(|(v, _)| value < v) {
-                best = Some((value, x));
-            }
-        }
-    }
-    match best {
-        Some((_, x)) => Ok(Calibration::from_x(x)),
-        None => refuse!("the calibration found no values within its bounds (the results may be degenerate)"),
-    }
+    let rows: Vec<(Vec<f64>, f64)> = samples
+        .iter()
+        .map(|(f, y)| (vec![f.shaft_wh_per_km / y, f.loss_wh_per_km / y, f.hours_per_km / y], 1.0))
+        .collect();
+    let x = evld_fit::inequality_constrained_lstsq(&rows, &constraints())
+        .map_err(|e| crate::Error::from(e).context_of("fitting the shared calibration"))?;
+    Ok(Calibration::from_x([x[0], x[1], x[2]]))
 }
 
 /// The rows a calibration fits on: counted rows with their features and EPA's value.
