@@ -5,7 +5,7 @@ use crate::text_table::TextTable;
 use anyhow::{Result, bail};
 use evld::certify::list::{ListSettings, certify_list};
 use evld::certify::text::{CAR_HEADER, STATS_HEADER};
-use evld::certify::{certify, generic};
+use evld::certify::{certify, generic, procedure_cycles};
 use evld::io::OutputSet;
 use evld::simulate::{Losses, SimInputs, SimulateSettings};
 
@@ -32,27 +32,33 @@ pub(crate) fn run(args: &CertifyArgs) -> Result<()> {
         let Some(vehicle) = &args.vehicle else {
             bail!("evld certify needs EPA's test car list (LIST.csv) or one car (--vehicle CAR.toml)");
         };
-        let inputs = SimInputs::load(&SimulateSettings {
-            vehicle: Some(vehicle.clone()),
-            motor: args.motor.clone(),
-            envelope: args.envelope.clone(),
-            losses: args.losses.clone().map_or(Losses::Default, Losses::FitFile),
-            report: false,
-            ..SimulateSettings::default()
-        })?;
-        crate::print_warnings(&inputs.warnings);
-        let (motor, motor_text) = match args.rated_power_kw {
-            Some(kw) => {
-                (generic::generic_motor(kw * 1000.0, inputs.vehicle.tau_per_m())?, generic::describe(kw))
-            }
-            None => (inputs.motor.clone(), inputs.motor_line()),
+        // The generic motor needs only the car; a fit.json or map is read as `simulate` reads
+        // it (with the procedure's UDDS as its cycle: no bundled file is needed).
+        let (vehicle, motor, motor_text, inputs_read) = if let Some(kw) = args.rated_power_kw {
+            let vehicle = evld::io::read_vehicle(vehicle)?;
+            let motor = generic::generic_motor(kw * 1000.0, vehicle.tau_per_m())?;
+            (vehicle, motor, generic::describe(kw), vec![args.vehicle.clone().unwrap_or_default()])
+        } else {
+            let [(_, udds), _] = procedure_cycles()?;
+            let inputs = SimInputs::load(&SimulateSettings {
+                vehicle: Some(vehicle.clone()),
+                given_cycle: Some(udds),
+                motor: args.motor.clone(),
+                envelope: args.envelope.clone(),
+                losses: args.losses.clone().map_or(Losses::Default, Losses::FitFile),
+                report: false,
+                ..SimulateSettings::default()
+            })?;
+            crate::print_warnings(&inputs.warnings);
+            let text = inputs.motor_line();
+            (inputs.vehicle, inputs.motor, text, inputs.input_files)
         };
-        let done = certify(&inputs.vehicle, &motor)?;
-        for p in &inputs.input_files {
+        let done = certify(&vehicle, &motor)?;
+        for p in &inputs_read {
             set.protect(p);
         }
         set.add(args.out.join("certify.json"), done.json()?);
-        let mut lines = done.heading(&inputs.vehicle);
+        let mut lines = done.heading(&vehicle);
         lines.insert(1, format!("motor: {motor_text}"));
         lines.push(format!("range on the usable energy (label, combined): {:.0} km", done.range_km()));
         (lines, &CAR_HEADER, done.table_rows())

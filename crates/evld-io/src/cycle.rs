@@ -73,6 +73,27 @@ pub fn read_cycle(path: &Path) -> Result<DriveCycle, IoError> {
 /// # Errors
 /// As [`read_cycle`].
 pub fn read_cycle_noted(path: &Path) -> Result<(DriveCycle, Option<String>), IoError> {
+    cycle_from(path, |chooser| {
+        read_columns(path, SheetChoice::FirstMatching, chooser, MAX_CYCLE_SAMPLES, "cycle samples")
+    })
+}
+
+/// A cycle from a CSV text already in memory (a bundled cycle compiled into the program);
+/// `path` names it in messages and gives the cycle its name.
+///
+/// # Errors
+/// As [`read_cycle`].
+pub fn parse_cycle_csv(bytes: &[u8], path: &Path) -> Result<(DriveCycle, Option<String>), IoError> {
+    cycle_from(path, |chooser| {
+        crate::table::csv_columns(path, bytes, chooser, MAX_CYCLE_SAMPLES, "cycle samples")
+    })
+}
+
+/// The cycle of the columns `read` gives for the cycle's column chooser.
+fn cycle_from(
+    path: &Path,
+    read: impl FnOnce(crate::table::Chooser<'_>) -> Result<crate::table::Columns, IoError>,
+) -> Result<(DriveCycle, Option<String>), IoError> {
     let units = std::cell::RefCell::new(Vec::new());
     let chooser = |h: &Header| {
         choose(h).map(|(columns, u)| {
@@ -80,8 +101,7 @@ pub fn read_cycle_noted(path: &Path) -> Result<(DriveCycle, Option<String>), IoE
             columns
         })
     };
-    let columns =
-        read_columns(path, SheetChoice::FirstMatching, &chooser, MAX_CYCLE_SAMPLES, "cycle samples")?;
+    let columns = read(&chooser)?;
     let convert = |unit: SpeedUnit| -> fn(f64) -> f64 {
         match unit {
             SpeedUnit::Kmh => kmh_to_mps,

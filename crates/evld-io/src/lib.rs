@@ -34,7 +34,7 @@ pub mod units;
 mod vehicle;
 pub mod vocabulary;
 
-pub use cycle::{read_cycle, read_cycle_noted};
+pub use cycle::{parse_cycle_csv, read_cycle, read_cycle_noted};
 pub use epa_test_cars::{EpaCycle, TestCarList, TestCarRow, parse_test_car_list, read_test_car_list};
 pub use error::{IoError, Location, column_letters};
 #[cfg(feature = "fit-files")]

@@ -187,9 +187,20 @@ pub(crate) fn read_csv(
     max_records: usize,
     what: &str,
 ) -> Result<Columns, IoError> {
-    let bytes = read_input_bytes(path)?;
+    csv_columns(path, &read_input_bytes(path)?, choose, max_records, what)
+}
+
+/// [`read_csv`] of a text table's bytes already in memory (a file read, or data compiled in);
+/// `path` names it in messages.
+pub(crate) fn csv_columns(
+    path: &Path,
+    bytes: &[u8],
+    choose: Chooser<'_>,
+    max_records: usize,
+    what: &str,
+) -> Result<Columns, IoError> {
     // The dialect as for maps: encoding, delimiter, decimal comma, title lines, a units row.
-    let decoded = crate::dialect::decode(path, &bytes)?;
+    let decoded = crate::dialect::decode(path, bytes)?;
     let text = decoded.text.as_ref();
     let pre = crate::dialect::prelude(path, text)?;
     let data = crate::csv_records::Part::from(text.as_bytes(), pre.data_start, pre.data_line);

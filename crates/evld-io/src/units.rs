@@ -31,6 +31,9 @@ pub const KG_PER_LB: f64 = 0.453_592_37;
 /// Newtons per pound-force (0.45359237 kg · 9.80665 m/s², exact).
 pub const N_PER_LBF: f64 = KG_PER_LB * 9.806_65;
 
+/// Metres per mile (exact, the international mile).
+pub const M_PER_MILE: f64 = 1609.344;
+
 /// Joules per kilowatt-hour.
 pub const J_PER_KWH: f64 = 3.6e6;
 

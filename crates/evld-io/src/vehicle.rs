@@ -1,7 +1,7 @@
 //! Vehicle files (TOML). Unknown keys are errors, so a typo is never silently ignored.
 
 use crate::error::IoError;
-use crate::units::{kmh_to_mps, pct_to_frac};
+use crate::units::{MPS_PER_MPH, N_PER_LBF, kmh_to_mps, pct_to_frac};
 use evld_sim::{BatteryParams, PidGains, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams};
 use serde::Deserialize;
 use std::path::Path;
@@ -147,10 +147,6 @@ struct BatterySection {
 }
 
 fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String> {
-    /// Newtons per pound-force (0.45359237 kg · 9.80665 m/s², exact).
-    const N_PER_LBF: f64 = 0.453_592_37 * 9.806_65;
-    /// Metres per second per mile per hour (1609.344 m / 3600 s, exact).
-    const MPS_PER_MPH: f64 = 1609.344 / 3600.0;
     let s = section;
     let coefficients = s.c0_n.is_some() || s.c1_n_per_mps.is_some() || s.c2_n_per_mps2.is_some();
     let imperial = s.a_lbf.is_some() || s.b_lbf_per_mph.is_some() || s.c_lbf_per_mph2.is_some();

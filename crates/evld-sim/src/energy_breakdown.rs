@@ -40,6 +40,9 @@ pub struct EnergyBreakdown {
     pub battery_regenerated_j: f64,
     /// The accessory load's energy, P_acc·Σ Δt (inside the battery's terminal energy) [J].
     pub accessory_j: f64,
+    /// The road load's work, Σ F_res·v̄·Δt [J]: the least energy any drive of this car over
+    /// this trace needs (a lossless drive with full regeneration).
+    pub road_load_j: f64,
     /// Braking work the friction brakes took, Σ F_friction·v̄·Δt [J].
     pub friction_brake_j: f64,
     /// The battery's internal (resistive) loss, Σ R·I²·Δt [J].
@@ -54,6 +57,7 @@ impl EnergyBreakdown {
         let resistance_ohm = trace.battery().internal_resistance_ohm;
         for (r, dt_s) in trace.records().iter().zip(trace.step_durations_s()) {
             e.accessory_j += accessory_w * dt_s;
+            e.road_load_j += r.road_load_n * r.step_mean_speed_mps * dt_s;
             e.friction_brake_j += r.friction_brake_force_n * r.step_mean_speed_mps * dt_s;
             e.battery_internal_loss_j += resistance_ohm * r.battery_current_a * r.battery_current_a * dt_s;
             let wheel_w = r.applied_force_n * r.step_mean_speed_mps;

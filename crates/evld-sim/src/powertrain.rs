@@ -56,8 +56,6 @@ pub(crate) struct Powertrain<C: Choices> {
     pub(crate) inverse_charge_per_as: f64,
     /// Regeneration's limits.
     pub(crate) regeneration: Regeneration,
-    /// Whether any regeneration limit applies.
-    pub(crate) regeneration_limited: bool,
     /// The accessory load at the battery's terminals [W].
     accessory_power_w: f64,
 }
@@ -98,7 +96,6 @@ impl<C: Choices> Powertrain<C> {
             battery,
             inverse_charge_per_as: 1.0 / (battery.capacity_ah * 3600.0),
             regeneration: vehicle.equipment().regeneration,
-            regeneration_limited: vehicle.equipment().regeneration.limits(),
             accessory_power_w: vehicle.equipment().accessory_power_w,
         }
     }

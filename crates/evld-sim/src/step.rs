@@ -116,7 +116,7 @@ pub(crate) fn sample<C: Choices>(
     // Regeneration's limits: the motor takes what it may of a braking torque, the friction
     // brakes the rest of the wheel force.
     let mut friction_brake_force_n = 0.0;
-    if pt.regeneration_limited && torque_nm < 0.0 {
+    if torque_nm < 0.0 && pt.regeneration.limits() {
         let motor_torque_nm =
             pt.regeneration.motor_torque_nm(torque_nm, motor_shaft_radps, step_mean_speed_mps);
         friction_brake_force_n = pt.wheel_force_n(motor_torque_nm) - drive.applied_force_n;

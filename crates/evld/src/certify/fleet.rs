@@ -7,7 +7,7 @@
 use super::calibration::Calibration;
 use super::{CycleFigures, certify_on, generic, procedure_cycles, wh_per_km_of_mpge};
 use crate::error::Result;
-use evld_io::units::{KG_PER_LB, N_PER_LBF, gear_ratio_of_nv};
+use evld_io::units::{KG_PER_LB, M_PER_MILE, MPS_PER_MPH, N_PER_LBF, gear_ratio_of_nv};
 use evld_io::{EpaCycle, TestCarList, TestCarRow};
 use evld_sim::{
     BatteryParams, Equipment, Motor, MotorLosses, RegenFade, Regeneration, RoadLoad, ScaledLosses, Vehicle,
@@ -125,11 +125,10 @@ pub fn build_car(car: &TestCarRow, calibration: &Calibration) -> Result<BuiltCar
             STATED_RATED_HP
         }
     };
-    let mps_per_mph = M_PER_MILE_OVER_HOUR;
     let road_load = RoadLoad {
         c0_n: car.a_lbf * N_PER_LBF,
-        c1_n_per_mps: car.b_lbf_per_mph * N_PER_LBF / mps_per_mph,
-        c2_n_per_mps2: car.c_lbf_per_mph2 * N_PER_LBF / (mps_per_mph * mps_per_mph),
+        c1_n_per_mps: car.b_lbf_per_mph * N_PER_LBF / MPS_PER_MPH,
+        c2_n_per_mps2: car.c_lbf_per_mph2 * N_PER_LBF / (MPS_PER_MPH * MPS_PER_MPH),
     };
     let gear_ratio = gear_ratio_of_nv(nv, WHEEL_RADIUS_M);
     let params = VehicleParams {
@@ -179,9 +178,6 @@ pub fn build_car(car: &TestCarRow, calibration: &Calibration) -> Result<BuiltCar
     }
     Ok(BuiltCar { vehicle, motor, rated_power_w, notes })
 }
-
-/// Metres per second per mile per hour (exact).
-const M_PER_MILE_OVER_HOUR: f64 = super::M_PER_MILE / 3600.0;
 
 /// One configuration × cycle of the list, run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -351,7 +347,7 @@ pub fn run_list(list: &TestCarList, calibration: &Calibration) -> Result<Vec<Cer
                                 "{:.1} read as MPGe is {epa_wh_per_km_ac:.0} Wh/km of AC energy, of which the road load takes {:.0} %: no electric drive loses that much (read as kWh/100 mi it would be {:.1} Wh/km)",
                                 tests[0].1,
                                 100.0 * row.road_share_of_ac,
-                                tests[0].1 * 10.0 / super::M_PER_MILE * 1000.0
+                                tests[0].1 * 10.0 / M_PER_MILE * 1000.0
                             ),
                         );
                     }

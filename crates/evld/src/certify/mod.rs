@@ -18,6 +18,7 @@ pub mod text;
 
 use crate::error::{Context, Result};
 use evld_io::EpaCycle;
+use evld_io::units::{M_PER_MILE, MPS_PER_MPH};
 use evld_sim::{
     DriveCycle, DriverModel, EnergyBreakdown, FeedForward, Mode, Motor, SimSettings, SimTrace, Summary,
     TraceCheck, TraceTolerances, Vehicle, simulate,
@@ -33,11 +34,8 @@ pub const LABEL_ADJUSTMENT: f64 = 0.7;
 /// The city share of the combined value (by energy per distance).
 pub const CITY_SHARE: f64 = 0.55;
 
-/// Metres per mile (exact).
-pub const M_PER_MILE: f64 = 1609.344;
-
 /// The procedure's trace tolerance: ±2 mph [m/s].
-pub const TRACE_TOLERANCE_MPS: f64 = 2.0 * M_PER_MILE / 3600.0;
+pub const TRACE_TOLERANCE_MPS: f64 = 2.0 * MPS_PER_MPH;
 
 /// The driver the procedure runs: EV Model 2 with the road-load and inertial feed-forward,
 /// evld's physics (a certification driver reads the trace ahead).
@@ -49,17 +47,23 @@ pub fn procedure_settings() -> SimSettings {
     }
 }
 
+/// The procedure's UDDS and HWFET, compiled in (the bundled `data/cycles/` files), so that
+/// `certify` runs wherever the program is.
+const UDDS_CSV: &[u8] = include_bytes!("../../../../data/cycles/udds.csv");
+const HWFET_CSV: &[u8] = include_bytes!("../../../../data/cycles/hwfet.csv");
+
 /// The two cycles of the procedure, from evld's bundled data.
 ///
 /// # Errors
-/// When a bundled cycle cannot be read.
+/// Never for the bundled cycles (a test reads them).
 pub fn procedure_cycles() -> Result<[(EpaCycle, DriveCycle); 2]> {
-    let read = |name: &str| {
-        evld_io::read_cycle(&crate::bundled::bundled(&format!("data/cycles/{name}.csv")))
+    let read = |name: &str, bytes: &[u8]| {
+        evld_io::parse_cycle_csv(bytes, std::path::Path::new(&format!("{name}.csv")))
+            .map(|(cycle, _)| cycle)
             .map_err(crate::Error::from)
             .context(format!("reading the bundled cycle {name}"))
     };
-    Ok([(EpaCycle::Udds, read("udds")?), (EpaCycle::Highway, read("hwfet")?)])
+    Ok([(EpaCycle::Udds, read("udds", UDDS_CSV)?), (EpaCycle::Highway, read("hwfet", HWFET_CSV)?)])
 }
 
 /// One cycle of the procedure for one car.
@@ -93,19 +97,12 @@ impl CycleFigures {
         let energy = EnergyBreakdown::of(trace);
         let tolerances = TraceTolerances { speed_mps: TRACE_TOLERANCE_MPS, ..TraceTolerances::default() };
         let check = TraceCheck::of(trace, tolerances);
-        let steps: Vec<f64> = trace.step_durations_s().collect();
-        let road_load_j = trace
-            .records()
-            .iter()
-            .zip(&steps)
-            .map(|(r, dt)| r.road_load_n * r.step_mean_speed_mps * dt)
-            .sum();
         Self {
             distance_m: summary.distance_m,
-            duration_s: steps.iter().sum(),
+            duration_s: trace.step_durations_s().sum(),
             cells_j: summary.cells_energy_j,
             ac_j: summary.ac_energy_j,
-            road_load_j,
+            road_load_j: energy.road_load_j,
             shaft_j: energy.shaft_work_j,
             motor_loss_j: energy.loss_j(),
             max_speed_error_mps: check.max_speed_error_mps,

@@ -6,8 +6,8 @@ use super::{Certification, CycleFigures, mpge_of};
 use crate::error::Result;
 use evld_io::EpaCycle;
 
-/// kWh per 100 miles per Wh per km (100 · 1.609344 km / 1000 Wh).
-pub const KWH_100MI_PER_WH_KM: f64 = 0.160_934_4;
+/// kWh per 100 miles per Wh per km (100 mi in km over 1000 Wh per kWh).
+pub const KWH_100MI_PER_WH_KM: f64 = evld_io::units::M_PER_MILE / 10_000.0;
 
 /// The one-car table's header.
 pub const CAR_HEADER: [&str; 7] =
