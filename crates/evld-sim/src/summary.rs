@@ -98,13 +98,14 @@ impl Summary {
                 Limit::Braking => braking_limited_steps += 1,
             }
         }
+        // Energies per distance are 0 for a cycle that goes nowhere.
+        let per_m = |e: f64| if distance_m > 0.0 { e / distance_m } else { 0.0 };
         let battery_energy_j = energy.battery_net_j();
-        let consumption_j_per_m = if distance_m > 0.0 { battery_energy_j / distance_m } else { 0.0 };
+        let consumption_j_per_m = per_m(battery_energy_j);
         let equipment = trace.equipment();
         let usable_j = trace.battery().capacity_j() * equipment.usable_soc.width_frac();
         let cells_energy_j = energy.cells_net_j();
         let ac_energy_j = cells_energy_j / equipment.charger_efficiency_frac;
-        let per_m = |e: f64| if distance_m > 0.0 { e / distance_m } else { 0.0 };
         let cells_j_per_m = per_m(cells_energy_j);
         Self {
             max_speed_mps: m.speed_mps,
