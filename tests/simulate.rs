@@ -483,9 +483,8 @@ fn fastsim_and_epa_cycles_read_and_two_speed_columns_are_refused() {
         let out = format!("out_{name}");
         let o = evld(d, &["simulate", "--cycle", name, "--no-report", "--out", &out]);
         assert!(o.status.success(), "{name}: {}", common::stderr(&o));
-        if *name == "fastsim2.csv" {
-            assert!(common::stderr(&o).contains("column 'cycGrade' not used"), "{}", common::stderr(&o));
-        }
+        // FASTSim's grade column is read (a level road here: no note of columns not used).
+        assert!(!common::stderr(&o).contains("not used"), "{name}: {}", common::stderr(&o));
         let s: serde_json::Value =
             serde_json::from_slice(&std::fs::read(d.join(&out).join("summary.json")).unwrap()).unwrap();
         distances.push(s["trace_check"]["cycle_distance_km"].as_f64().unwrap());

@@ -1,4 +1,5 @@
-//! Driving-cycle readers: CSV `time_s,speed_kmh` (or `speed_mps`, `speed_mph`) and workbooks.
+//! Driving-cycle readers: CSV `time_s,speed_kmh` (or `speed_mps`, `speed_mph`), with an
+//! optional grade (`grade_pct`, or FASTSim's rise-over-run `grade`, `cycGrade`), and workbooks.
 
 use crate::error::IoError;
 use crate::table::{Columns, Header, SheetChoice, read_columns};
@@ -33,9 +34,34 @@ const SPEED_NAMES: [(&str, SpeedUnit); 10] = [
     ("speed_miles_per_hour", SpeedUnit::Mph),
 ];
 
-/// The time column and every speed column (several are compared once read), with the
-/// speeds' units.
-fn choose(header: &Header) -> Result<(Vec<usize>, Vec<SpeedUnit>), String> {
+/// The grade columns' names and their unit: a percent, or rise over run (FASTSim's `grade`,
+/// `cycGrade`).
+const GRADE_NAMES: [(&str, GradeUnit); 7] = [
+    ("grade_pct", GradeUnit::Percent),
+    ("grade_percent", GradeUnit::Percent),
+    ("road_grade_pct", GradeUnit::Percent),
+    ("grade", GradeUnit::RiseOverRun),
+    ("grade_frac", GradeUnit::RiseOverRun),
+    ("road_grade", GradeUnit::RiseOverRun),
+    ("cycgrade", GradeUnit::RiseOverRun),
+];
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum GradeUnit {
+    Percent,
+    RiseOverRun,
+}
+
+/// The columns a cycle is read from: the time, every speed column (several are compared once
+/// read) with their units, and the grade when there is one (last).
+struct CycleColumns {
+    indices: Vec<usize>,
+    speed_units: Vec<SpeedUnit>,
+    grade: Option<GradeUnit>,
+}
+
+/// The time column, every speed column and the grade column of a header.
+fn choose(header: &Header) -> Result<CycleColumns, String> {
     let time = header.find(&TIME_NAMES).ok_or_else(|| {
         if header.find(&["time", "t"]).is_some() {
             "the time column has no unit: name it time_s (seconds)".to_owned()
@@ -56,19 +82,32 @@ fn choose(header: &Header) -> Result<(Vec<usize>, Vec<SpeedUnit>), String> {
     let unit = |i: usize| {
         SPEED_NAMES.iter().find(|(n, _)| *n == header.normalized[i]).map_or(SpeedUnit::Kmh, |(_, u)| *u)
     };
-    let units = speeds.iter().map(|&i| unit(i)).collect();
-    Ok((std::iter::once(time.0).chain(speeds).collect(), units))
+    let speed_units = speeds.iter().map(|&i| unit(i)).collect();
+    let grades: Vec<(usize, GradeUnit)> = (0..header.normalized.len())
+        .filter_map(|i| GRADE_NAMES.iter().find(|(n, _)| *n == header.normalized[i]).map(|(_, u)| (i, *u)))
+        .collect();
+    if grades.len() > 1 {
+        let named: Vec<String> = grades.iter().map(|(i, _)| format!("'{}'", header.written[*i])).collect();
+        return Err(format!("{} grade columns ({}): keep one", grades.len(), named.join(", ")));
+    }
+    let mut indices: Vec<usize> = std::iter::once(time.0).chain(speeds).collect();
+    let grade = grades.first().map(|&(i, u)| {
+        indices.push(i);
+        u
+    });
+    Ok(CycleColumns { indices, speed_units, grade })
 }
 
-/// Read a driving cycle. The speed unit comes from the header; values convert to m/s here.
+/// Read a driving cycle. The speed unit comes from the header; values convert to m/s here,
+/// and a grade column to rise over run.
 ///
 /// Errors name the file, sheet, row and column of the first bad value.
 pub fn read_cycle(path: &Path) -> Result<DriveCycle, IoError> {
     read_cycle_noted(path).map(|(cycle, _)| cycle)
 }
 
-/// [`read_cycle`], and a note naming the columns it does not use (a `grade` column: evld's
-/// cycles have no grade yet), when there are any.
+/// [`read_cycle`], and a note naming the columns it does not use (an elevation, a road
+/// type), when there are any.
 ///
 /// # Errors
 /// As [`read_cycle`].
@@ -94,11 +133,12 @@ fn cycle_from(
     path: &Path,
     read: impl FnOnce(crate::table::Chooser<'_>) -> Result<crate::table::Columns, IoError>,
 ) -> Result<(DriveCycle, Option<String>), IoError> {
-    let units = std::cell::RefCell::new(Vec::new());
+    let chosen = std::cell::RefCell::new(None);
     let chooser = |h: &Header| {
-        choose(h).map(|(columns, u)| {
-            *units.borrow_mut() = u;
-            columns
+        choose(h).map(|c| {
+            let indices = c.indices.clone();
+            *chosen.borrow_mut() = Some(c);
+            indices
         })
     };
     let columns = read(&chooser)?;
@@ -109,8 +149,19 @@ fn cycle_from(
             SpeedUnit::Mph => mph_to_mps,
         }
     };
-    let units = units.into_inner();
-    let speeds: Vec<Vec<f64>> = columns.values[1..]
+    let Some(chosen) = chosen.into_inner() else {
+        return Err(IoError::Model {
+            path: path.to_path_buf(),
+            source: SimError::BadLength {
+                series: "driving cycle",
+                count: 0,
+                rule: "no columns were read".to_owned(),
+            },
+        });
+    };
+    let units = chosen.speed_units;
+    let speed_count = units.len();
+    let speeds: Vec<Vec<f64>> = columns.values[1..=speed_count]
         .iter()
         .zip(&units)
         .map(|(v, &u)| v.iter().map(|&x| convert(u)(x)).collect())
@@ -134,6 +185,10 @@ fn cycle_from(
     }
     let time = columns.values[0].clone();
     let speed = speeds.into_iter().next().unwrap_or_default();
+    let grade_frac = chosen.grade.map(|unit| {
+        let per_unit = if unit == GradeUnit::Percent { 0.01 } else { 1.0 };
+        columns.values[speed_count + 1].iter().map(|g| g * per_unit).collect::<Vec<f64>>()
+    });
     let name = path.file_stem().map_or_else(|| "cycle".to_owned(), |s| s.to_string_lossy().into_owned());
     let unused: Vec<String> = (0..columns.header.written.len())
         .filter(|i| !columns.indices.contains(i) && !columns.header.written[*i].trim().is_empty())
@@ -146,12 +201,27 @@ fn cycle_from(
             unused.join(", ")
         };
         format!(
-            "{}: column{} {listed} not used (evld reads a cycle's time and speed; a grade is not modelled yet)",
+            "{}: column{} {listed} not used (evld reads a cycle's time, speed and grade; an elevation is not read: give the grade)",
             path.display(),
             if unused.len() == 1 { "" } else { "s" },
         )
     });
-    let cycle = DriveCycle::new(name, time, speed).map_err(|e| locate(&columns, e))?;
+    let mut cycle = DriveCycle::new(name, time, speed).map_err(|e| locate(&columns, e))?;
+    if let Some(grade_frac) = grade_frac {
+        cycle = cycle.with_grade_frac(grade_frac).map_err(|e| match e {
+            SimError::BadSample { index, value, .. } => {
+                let column = speed_count + 1;
+                let written = columns.values[column][index];
+                let reading = if chosen.grade == Some(GradeUnit::Percent) {
+                    format!("grade {written} %")
+                } else {
+                    format!("grade {written}, read as rise over run (FASTSim's convention): {value} %; name the column grade_pct if it is in percent,")
+                };
+                columns.bad(index, column, format!("{reading} must be a finite number from -100 to 100 %"))
+            }
+            other => IoError::Model { path: columns.path.clone(), source: other },
+        })?;
+    }
     Ok((cycle, note))
 }
 
@@ -160,8 +230,7 @@ pub(crate) fn locate(columns: &Columns, error: SimError) -> IoError {
     match &error {
         SimError::BadSample { index, quantity, rule, .. } => {
             let column = match *quantity {
-                "speed" if columns.indices.len() == 2 => 1,
-                "torque" | "max torque" => 1,
+                "speed" | "torque" | "max torque" => 1,
                 "efficiency" => 2,
                 _ => 0,
             };
@@ -215,5 +284,36 @@ mod tests {
         assert!(e.contains("empty cell"), "{e}");
         let e = read_cycle(Path::new("/nonexistent/cycle.csv")).unwrap_err().to_string();
         assert!(e.contains("/nonexistent/cycle.csv: cannot read the file"), "{e}");
+    }
+
+    #[test]
+    fn reads_a_grade_in_percent_or_rise_over_run_and_locates_a_bad_one() {
+        let f = write("time_s,speed_kmh,grade [%]\n0,0,0\n1,36,5\n");
+        let c = read_cycle(f.path()).unwrap();
+        assert_eq!(c.grade_frac(), Some(&[0.0, 0.05][..]));
+        let f = write("cycSecs,cycMps,cycGrade\n0,0,0\n1,10,-0.02\n");
+        let c = read_cycle(f.path()).unwrap();
+        assert_eq!(c.grade_frac(), Some(&[0.0, -0.02][..]));
+        let f = write("time_seconds,speed_meters_per_second,grade\n0,0,0\n1,10,5\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(
+            e.contains("row 3, column 3 (grade)") && e.contains("rise over run") && e.contains("grade_pct"),
+            "{e}"
+        );
+        let f = write("time_s,speed_kmh,grade_pct\n0,0,0\n1,10,150\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("row 3, column 3 (grade_pct): grade 150 %"), "{e}");
+        let f = write("time_s,speed_kmh,grade_pct,grade\n0,0,0,0\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("2 grade columns ('grade_pct', 'grade'): keep one"), "{e}");
+        // A level road's zeros are no grade, and an elevation is named as not read.
+        let f = write("time_s,speed_kmh,grade_pct,elevation_m\n0,0,0,100\n1,36,0,101\n");
+        let (c, note) = read_cycle_noted(f.path()).unwrap();
+        assert!(c.grade_frac().is_none());
+        assert!(note.is_some_and(|n| n.contains("'elevation_m' not used")));
+        // A bad speed is located in the speed column with a grade beside it.
+        let f = write("time_s,speed_kmh,grade_pct\n0,0,0\n1,-3,0\n");
+        let e = read_cycle(f.path()).unwrap_err().to_string();
+        assert!(e.contains("row 3, column 2 (speed_kmh)"), "{e}");
     }
 }

@@ -332,7 +332,7 @@ pub fn push_fixed(out: &mut Vec<u8>, value: f64, decimals: u32) {
 }
 
 /// trace.csv's columns, in order.
-pub const TRACE_COLUMNS: [&str; 35] = [
+pub const TRACE_COLUMNS: [&str; 36] = [
     "time_s",
     "reference_speed_mps",
     "speed_mps",
@@ -368,6 +368,7 @@ pub const TRACE_COLUMNS: [&str; 35] = [
     "step_mean_speed_mps",
     "other_loss_w",
     "feed_forward_n",
+    "grade_force_n",
 ];
 
 /// How trace.csv prints a column: std's shortest form, an integer, or fixed decimals.
@@ -384,7 +385,7 @@ pub enum TraceFormat {
 /// One sample's trace.csv values with their formats, in [`TRACE_COLUMNS`]' order;
 /// `battery_energy_j` is the energy drawn before the sample. A value without meaning (the
 /// efficiency at no power) is NaN, printed as an empty cell.
-fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 35] {
+fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 36] {
     use TraceFormat::{Fixed, Integer, Shortest};
     [
         (s.time_s, Shortest),
@@ -422,11 +423,12 @@ fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 35] 
         (s.step_mean_speed_mps, Fixed(6)),
         (s.losses.other_w, Fixed(3)),
         (s.feed_forward_n, Fixed(4)),
+        (s.grade_force_n, Fixed(4)),
     ]
 }
 
 /// Every sample's [`trace_row`], with the energy drawn before it.
-fn trace_rows(trace: &SimTrace) -> impl Iterator<Item = [(f64, TraceFormat); 35]> + '_ {
+fn trace_rows(trace: &SimTrace) -> impl Iterator<Item = [(f64, TraceFormat); 36]> + '_ {
     let mut energy_j = 0.0;
     trace.steps().zip(trace.step_durations_s()).map(move |(s, dt)| {
         let row = trace_row(&s, energy_j);

@@ -20,7 +20,14 @@ pub struct DriveCycle {
     max_speed_mps: f64,
     /// The time step, when every step of the cycle is the same number [s].
     uniform_step_s: Option<f64>,
+    /// The road's grade at each sample, rise over run (0.05 is 5 %), held over the step
+    /// that starts there; `None` on a level road.
+    grade_frac: Option<Arc<[f64]>>,
 }
+
+/// Steepest grade a cycle may carry, rise over run: 100 % (45°) is beyond any public road
+/// (the steepest are about 35 %) and keeps sin θ = g/√(1 + g²) well defined.
+pub const MAX_GRADE_FRAC: f64 = 1.0;
 
 impl DriveCycle {
     /// Validate and build a cycle. Needs at least 2 samples.
@@ -84,7 +91,45 @@ impl DriveCycle {
             speed_mps: speed_mps.into(),
             max_speed_mps,
             uniform_step_s,
+            grade_frac: None,
         })
+    }
+
+    /// The cycle on a road of the given grade at each sample (rise over run, held over the
+    /// step that starts at the sample). A grade of 0 everywhere is a level road.
+    ///
+    /// # Errors
+    /// [`SimError::BadLength`] when there is not one grade per sample;
+    /// [`SimError::BadSample`] for a grade that is not finite or steeper than
+    /// [`MAX_GRADE_FRAC`].
+    pub fn with_grade_frac(mut self, grade_frac: Vec<f64>) -> Result<Self, SimError> {
+        const SERIES: &str = "driving cycle";
+        if grade_frac.len() != self.len() {
+            return Err(SimError::BadLength {
+                series: "road grade",
+                count: grade_frac.len(),
+                rule: format!("one per cycle sample is needed (the cycle has {})", self.len()),
+            });
+        }
+        for (index, &g) in grade_frac.iter().enumerate() {
+            if !g.is_finite() || g.abs() > MAX_GRADE_FRAC {
+                return Err(SimError::BadSample {
+                    series: SERIES,
+                    index,
+                    quantity: "grade",
+                    value: g * 100.0,
+                    unit: "%",
+                    rule: "must be a finite number from -100 to 100 % (rise over run)",
+                });
+            }
+        }
+        self.grade_frac = grade_frac.iter().any(|&g| g != 0.0).then(|| grade_frac.into());
+        Ok(self)
+    }
+
+    /// The road's grade at each sample, rise over run; `None` on a level road.
+    pub fn grade_frac(&self) -> Option<&[f64]> {
+        self.grade_frac.as_deref()
     }
 
     /// Name of the cycle (for reports), usually the file stem.

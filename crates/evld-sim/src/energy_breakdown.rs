@@ -40,9 +40,12 @@ pub struct EnergyBreakdown {
     pub battery_regenerated_j: f64,
     /// The accessory load's energy, P_acc·Σ Δt (inside the battery's terminal energy) [J].
     pub accessory_j: f64,
-    /// The road load's work, Σ F_res·v̄·Δt [J]: the least energy any drive of this car over
-    /// this trace needs (a lossless drive with full regeneration).
+    /// The road load's work, Σ F_res·v̄·Δt, the grade's included [J]: the least energy any
+    /// drive of this car over this trace needs (a lossless drive with full regeneration).
     pub road_load_j: f64,
+    /// The grade's part of the road load's work, Σ m·g·sin θ·v̄·Δt = m·g·Δh with Δh the
+    /// climb over the distance driven (negative for a net descent) [J].
+    pub grade_j: f64,
     /// Braking work the friction brakes took, Σ F_friction·v̄·Δt [J].
     pub friction_brake_j: f64,
     /// The battery's internal (resistive) loss, Σ R·I²·Δt [J].
@@ -58,6 +61,7 @@ impl EnergyBreakdown {
         for (r, dt_s) in trace.records().iter().zip(trace.step_durations_s()) {
             e.accessory_j += accessory_w * dt_s;
             e.road_load_j += r.road_load_n * r.step_mean_speed_mps * dt_s;
+            e.grade_j += r.grade_force_n * r.step_mean_speed_mps * dt_s;
             e.friction_brake_j += r.friction_brake_force_n * r.step_mean_speed_mps * dt_s;
             e.battery_internal_loss_j += resistance_ohm * r.battery_current_a * r.battery_current_a * dt_s;
             let wheel_w = r.applied_force_n * r.step_mean_speed_mps;

@@ -70,7 +70,7 @@ mod tune;
 mod vehicle;
 
 pub use battery::{BatteryDraw, battery_current};
-pub use cycle::{DriveCycle, MAX_CYCLE_SAMPLES};
+pub use cycle::{DriveCycle, MAX_CYCLE_SAMPLES, MAX_GRADE_FRAC};
 pub use driver::{
     DriverGains, GainSource, STANDIN_PEAK_TORQUE_NM, THESIS_FORCE_GAINS_PER_TAU, THESIS_PEDAL_GAINS,
     acceleration_per_command, check_loop_stability, driver_gains,

@@ -23,6 +23,9 @@ use std::marker::PhantomData;
 /// road-load feed-forward hold the car "rolling" against C_0 at standstill, motor losses on.
 pub const STANDSTILL_SPEED_MPS: f64 = 1e-9;
 
+/// Standard gravity g [m/s²] (ISO 80000-3).
+pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
+
 /// The constants of one run and the relations between a sample's quantities.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Powertrain<C: Choices> {
@@ -58,6 +61,8 @@ pub(crate) struct Powertrain<C: Choices> {
     pub(crate) regeneration: Regeneration,
     /// The accessory load at the battery's terminals [W].
     accessory_power_w: f64,
+    /// The car's weight m·g, the vehicle's mass without its rotating inertia [N].
+    weight_n: f64,
 }
 
 impl<C: Choices> Powertrain<C> {
@@ -97,6 +102,7 @@ impl<C: Choices> Powertrain<C> {
             inverse_charge_per_as: 1.0 / (battery.capacity_ah * 3600.0),
             regeneration: vehicle.equipment().regeneration,
             accessory_power_w: vehicle.equipment().accessory_power_w,
+            weight_n: vehicle.mass_kg() * STANDARD_GRAVITY_MPS2,
         }
     }
 
@@ -155,6 +161,14 @@ impl<C: Choices> Powertrain<C> {
     #[inline(always)]
     pub(crate) fn road_load_n(&self, speed_mps: f64) -> f64 {
         self.road.force_n(speed_mps)
+    }
+
+    /// The grade's force on the car, m·g·sin θ with tan θ the grade (rise over run) [N]:
+    /// positive uphill. The rolling resistance in C_0 is not scaled by cos θ (under 0.2 %
+    /// of it below a 6 % grade).
+    #[inline(always)]
+    pub(crate) fn grade_force_n(&self, grade_frac: f64) -> f64 {
+        self.weight_n * grade_frac / (1.0 + grade_frac * grade_frac).sqrt()
     }
 
     /// The inertial feed-forward m_tot·(v_ref,k+1 − v_ref,k)/Δt, when it applies: with

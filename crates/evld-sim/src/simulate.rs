@@ -83,12 +83,14 @@ fn simulate_in<C: Choices>(
     let mut limit_segment = 0;
     let mut evaluated = 0;
     let mut step = None;
+    let grade = cycle.grade_frac();
     for k in 0..n {
         let x = SampleTimes {
             time_s: time[k],
             reference_mps: reference[k],
             next_reference_mps: reference.get(k + 1).copied(),
             step: Step::around(time, k, step),
+            grade_force_n: grade.map_or(0.0, |g| pt.grade_force_n(g[k])),
         };
         step = Some(x.step);
         let (record, next_speed_mps) = sample(&pt, &mut state, x);

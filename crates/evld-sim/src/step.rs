@@ -63,6 +63,8 @@ pub(crate) struct SampleTimes {
     pub(crate) reference_mps: f64,
     pub(crate) next_reference_mps: Option<f64>,
     pub(crate) step: Step,
+    /// The grade's force over the step, m·g·sin θ (0 on a level road) [N].
+    pub(crate) grade_force_n: f64,
 }
 
 /// What the driver did in one sample.
@@ -88,7 +90,8 @@ pub(crate) fn sample<C: Choices>(
     let shaft_speed_radps = pt.shaft_speed_radps(speed_mps);
     let traction_limit_n = pt.traction_limit_n(speed_mps, shaft_speed_radps, &mut state.cursor);
     let (_, braking_limit_n) = pt.torque_and_braking_limit(traction_limit_n);
-    let road_load_n = pt.road_load_n(speed_mps);
+    // The road load the car drives against: the coast-down's, plus the grade's.
+    let road_load_n = pt.road_load_n(speed_mps) + x.grade_force_n;
     let inertia_force_n = pt.inertia_force_n(x.reference_mps, x.next_reference_mps, x.step.dt_s);
     let feed_forward_n = Powertrain::<C>::feed_forward_n(road_load_n, inertia_force_n);
     let at_rest = pt.at_rest(speed_mps, x.reference_mps, x.next_reference_mps);
@@ -135,6 +138,7 @@ pub(crate) fn sample<C: Choices>(
         feed_forward_n: forces.feed_forward_n,
         shaft_speed_radps: motor_shaft_radps,
         road_load_n,
+        grade_force_n: x.grade_force_n,
         traction_limit_n,
         braking_limit_n,
         demanded_force_n: drive.demanded_force_n,
@@ -288,7 +292,9 @@ fn drive_and_update<C: Choices>(
             }
         }
     }
-    let free_speed_mps = pt.free_speed_mps(speed_mps, applied_force_n, f.road_load_n, x.step.dt_s);
+    // A car at rest is held by its brakes: a grade that would roll it away does no work.
+    let free_speed_mps =
+        if at_rest { 0.0 } else { pt.free_speed_mps(speed_mps, applied_force_n, f.road_load_n, x.step.dt_s) };
     let mut next_speed_mps = free_speed_mps.max(0.0);
     // A speed below the standstill speed is the rounding of a stop.
     if at_rest || (pt.choices().hold_at_standstill && next_speed_mps <= STANDSTILL_SPEED_MPS) {

@@ -58,6 +58,9 @@ pub struct Summary {
     pub friction_brake_energy_j: f64,
     /// The battery's internal loss [J].
     pub battery_internal_loss_j: f64,
+    /// The work against the grade, m·g·Δh over the distance driven (0 on a level road,
+    /// negative for a net descent) [J].
+    pub grade_energy_j: f64,
     /// Samples with a limit flag.
     pub limited_steps: usize,
     /// Samples at the traction limit.
@@ -135,6 +138,7 @@ impl Summary {
             accessory_energy_j: energy.accessory_j,
             friction_brake_energy_j: energy.friction_brake_j,
             battery_internal_loss_j: energy.battery_internal_loss_j,
+            grade_energy_j: energy.grade_j,
             limited_steps: traction_limited_steps + braking_limited_steps,
             traction_limited_steps,
             braking_limited_steps,

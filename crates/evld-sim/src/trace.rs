@@ -39,8 +39,12 @@ pub struct StepRecord {
     /// is evaluated at: τ·v̄ at the step's mean speed in physics mode, τ·v_k at the sample's
     /// speed with `--thesis`.
     pub shaft_speed_radps: f64,
-    /// Road load F_res(v) [N], the resistance.
+    /// Road load F_res [N], the resistance: the coast-down's C_0 + C_1·v + C_2·v² plus the
+    /// grade's force.
     pub road_load_n: f64,
+    /// The grade's part of the road load, m·g·sin θ (negative downhill, 0 on a level road)
+    /// [N].
+    pub grade_force_n: f64,
     /// Largest tractive force the motor can give at this speed [N].
     pub traction_limit_n: f64,
     /// Largest braking force the motor can take at this speed [N] (magnitude).

@@ -73,6 +73,8 @@ fn recount(trace: &SimTrace, vehicle: &Vehicle) -> Recount {
         accessory_energy_j: 0.0,
         friction_brake_energy_j: 0.0,
         battery_internal_loss_j: cells_energy_j - battery_energy_j,
+        // These runs are on level roads.
+        grade_energy_j: 0.0,
         limited_steps: traction + braking,
         traction_limited_steps: traction,
         braking_limited_steps: braking,

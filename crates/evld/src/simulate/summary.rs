@@ -151,6 +151,8 @@ pub struct SummaryJson<'a> {
     braking_limited_steps: usize,
     first_traction_limit_s: Option<f64>,
     range_km: Option<f64>,
+    /// Where the battery's energy went, and the cells' and the wall's figures.
+    energy: EnergyJson,
     settings: RunSettings<'a>,
     /// `--efficiency-from map`: the battery energy with the map's own losses [Wh].
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -175,6 +177,43 @@ pub struct SummaryJson<'a> {
     /// Why the run has no consumption, when it has none.
     #[serde(skip_serializing_if = "Option::is_none")]
     no_consumption: Option<String>,
+}
+
+/// summary.json's `energy`: the books beside "consumption" (the net energy at the battery's
+/// terminals), each in Wh.
+#[derive(Debug, Serialize)]
+struct EnergyJson {
+    /// What `consumption_wh_per_km` is, in words.
+    consumption_is: &'static str,
+    /// Net energy drawn from the cells: the terminal energy plus the battery's internal loss.
+    cells_wh: f64,
+    /// The energy at the wall that recharges the cells' draw, through the charger.
+    ac_wh: f64,
+    /// AC energy per km (null where the run did not move the car).
+    ac_consumption_wh_per_km: Option<f64>,
+    /// The accessory load's energy (inside the terminal energy).
+    accessory_wh: f64,
+    /// Braking work the friction brakes took beyond regeneration's limits.
+    friction_brake_wh: f64,
+    /// The battery's internal (resistive) loss.
+    battery_internal_loss_wh: f64,
+    /// Work against the road's grade, m·g·Δh (0 on a level road).
+    grade_wh: f64,
+}
+
+impl EnergyJson {
+    fn of(s: &Summary, moved: bool) -> Self {
+        Self {
+            consumption_is: "the net battery energy at its terminals (motor input P_mech + P_loss, plus the accessory load) per km",
+            cells_wh: j_to_wh(s.cells_energy_j),
+            ac_wh: j_to_wh(s.ac_energy_j),
+            ac_consumption_wh_per_km: moved.then(|| j_to_wh(s.ac_consumption_j_per_m) * 1000.0),
+            accessory_wh: j_to_wh(s.accessory_energy_j),
+            friction_brake_wh: j_to_wh(s.friction_brake_energy_j),
+            battery_internal_loss_wh: j_to_wh(s.battery_internal_loss_j),
+            grade_wh: j_to_wh(s.grade_energy_j),
+        }
+    }
 }
 
 /// summary.json's `motor`.
@@ -304,6 +343,7 @@ impl<'a> SummaryJson<'a> {
             braking_limited_steps: s.braking_limited_steps,
             first_traction_limit_s: s.first_traction_limit_s,
             range_km: s.range_m.map(|r| r / 1000.0),
+            energy: EnergyJson::of(s, check.moved()),
             settings: RunSettings {
                 model: inputs.settings.driver.number(),
                 mode: match inputs.settings.mode {
