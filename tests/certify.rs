@@ -115,7 +115,8 @@ fn the_calibrations_books_are_the_runs() {
 
 /// The bundled defaults on the development list: for each cycle the median |error| ≤ 5 %, at
 /// least 80 % of the unflagged results within ±10 %, |bias| ≤ 2 %; kWh/100 mi under "MPG" is
-/// flagged, never counted; the leave-one-car-out errors are reported.
+/// flagged, never counted; the leave-one-car-out errors are reported; the variants' median
+/// |error| ≤ 3 %.
 #[test]
 fn the_development_list_meets_the_issues_figures() {
     let settings = ListSettings { calibrate: false, calibration: None, variants: true };
@@ -144,7 +145,12 @@ fn the_development_list_meets_the_issues_figures() {
     ] {
         assert!(header.split(',').any(|h| h == column), "{header}");
     }
-    assert!(done.rows.iter().any(|r| r.variant_error_pct.is_some()));
+    // --variants: the median |variant error| ≤ 3 % on each cycle.
+    let variants = done.variant_stats.as_ref().unwrap();
+    assert_eq!(variants.len(), 2);
+    for (cycle, s) in variants {
+        assert!(s.count >= 10 && s.median_abs_error_pct <= 3.0, "variants {cycle:?}: {s:?}");
+    }
     let calibrated =
         certify_list(&common::data(LIST), &ListSettings { calibrate: true, ..ListSettings::default() })
             .unwrap();

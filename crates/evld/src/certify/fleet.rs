@@ -222,7 +222,7 @@ pub struct CertifyRow {
     pub features: Features,
     /// Leave-one-car-out error [%], when calibrated.
     pub cv_error_pct: Option<f64>,
-    /// The configuration whose car's own loss scale predicted this one (`--variants`).
+    /// The configuration whose car's own drive factor predicted this one (`--variants`).
     pub variant_of: Option<String>,
     /// The error of that prediction [%].
     pub variant_error_pct: Option<f64>,

@@ -66,10 +66,15 @@ pub fn cross_validate(rows: &mut [CertifyRow]) -> Result<()> {
     Ok(())
 }
 
-/// For each test vehicle listed in several configurations: fit that car's own motor-loss
-/// scale (with the shared accessory load and charger of `shared`) on its first counted
-/// configuration, both cycles, and predict its other configurations; sets `variant_of` and
-/// `variant_error_pct`.
+/// For each test vehicle listed in several configurations: fit that car's own drive factor
+/// k on its first counted configuration, both cycles, and predict its other configurations as
+/// k times the shared prediction; sets `variant_of` and `variant_error_pct`.
+///
+/// The factor is the one unknown a car's own tests can give: everything between its wheels
+/// and the wall that the shared calibration does not know (its machine, inverter, gearbox,
+/// accessory load and charger), as the ratio of its measured to its predicted AC energy, by
+/// least squares on the relative residuals, Σ(p/y)/Σ(p/y)² over the first configuration's
+/// results (p predicted, y EPA's).
 pub fn predict_variants(rows: &mut [CertifyRow], shared: &Calibration) {
     let mut cars: Vec<String> = rows.iter().filter(|r| r.counts()).map(|r| r.vehicle_id.clone()).collect();
     cars.sort();
@@ -85,26 +90,20 @@ pub fn predict_variants(rows: &mut [CertifyRow], shared: &Calibration) {
             continue;
         }
         let first = keys[0].clone();
-        // The one-unknown least squares on relative errors: y/η' ... with x₂ = s/η alone.
         let (mut num, mut den) = (0.0, 0.0);
         for r in rows.iter().filter(|r| r.configuration_key() == first && r.counts()) {
-            let f = r.features;
-            let y = r.epa_wh_per_km_ac;
-            let eta = shared.charger_efficiency_frac;
-            let rest = (f.shaft_wh_per_km + shared.accessory_power_w * f.hours_per_km) / eta;
-            let b = f.loss_wh_per_km / eta;
-            num += b / y * (1.0 - rest / y);
-            den += (b / y) * (b / y);
+            let ratio = r.features.predict(shared) / r.epa_wh_per_km_ac;
+            num += ratio;
+            den += ratio * ratio;
         }
         if den <= 0.0 {
             continue;
         }
-        let scale = (num / den).clamp(LOSS_SCALE_RANGE.0, LOSS_SCALE_RANGE.1);
-        let own = Calibration { motor_loss_scale: scale, ..*shared };
+        let factor = num / den;
         for r in
             rows.iter_mut().filter(|r| r.vehicle_id == car && r.counts() && r.configuration_key() != first)
         {
-            let predicted = r.features.predict(&own);
+            let predicted = factor * r.features.predict(shared);
             r.variant_of = Some(first.clone());
             r.variant_error_pct = Some(100.0 * (predicted - r.epa_wh_per_km_ac) / r.epa_wh_per_km_ac);
         }
