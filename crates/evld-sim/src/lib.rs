@@ -67,6 +67,7 @@ mod summary;
 mod trace;
 mod trace_check;
 mod tune;
+mod two_machines;
 mod vehicle;
 
 pub use battery::{BatteryDraw, battery_current};
@@ -92,4 +93,5 @@ pub use summary::{Summary, battery_energy_with};
 pub use trace::{LossCoverage, SimTrace, StepRecord};
 pub use trace_check::{MIN_MOVED_FRAC, TraceCheck, TraceMiss, TraceTolerances};
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};
+pub use two_machines::{MIN_LOSS_GRID_INTERVALS, TorqueSplit, TwoMachines};
 pub use vehicle::{BatteryParams, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams, thesis_city_car};
