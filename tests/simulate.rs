@@ -3,6 +3,7 @@
 mod common;
 
 use common::{assert_fails_with, data, evld, stdout, write};
+use std::fmt::Write as _;
 use std::path::Path;
 
 #[test]
@@ -503,4 +504,67 @@ fn fastsim_and_epa_cycles_read_and_two_speed_columns_are_refused() {
     write(d, "agree.csv", "time_s,speed_mps,speed_kmh\n0,0,0\n1,1.5,5.4\n2,3,10.8\n3,0,0\n");
     let o = evld(d, &["simulate", "--cycle", "agree.csv", "--no-report", "--out", "A"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
+}
+
+/// A vehicle file's `[[motors]]`: two stand-in machines at 50/50 run as one machine of twice
+/// the torque (twice P_base and K_I, half K_T) given by flags; the least-loss split is named
+/// and uses no more energy; flags naming another motor are refused.
+#[test]
+fn a_vehicle_with_two_machines_runs_as_their_sum() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let car = std::fs::read_to_string(data("data/vehicles/thesis_city_car.toml")).unwrap();
+    let envelope = std::fs::read_to_string(data("data/motors/s3m3_standin_envelope.csv")).unwrap();
+    write(d, "envelope.csv", &envelope);
+    let doubled: Vec<String> = envelope
+        .lines()
+        .enumerate()
+        .map(|(k, line)| {
+            if k == 0 {
+                return line.to_owned();
+            }
+            let (rpm, nm) = line.split_once(',').unwrap();
+            format!("{rpm},{}", 2.0 * nm.trim().parse::<f64>().unwrap())
+        })
+        .collect();
+    write(d, "doubled.csv", &(doubled.join("\n") + "\n"));
+    let machines = |drive: &str| {
+        let mut text = car.replace("gear_ratio = 8.67\n", "");
+        for axle in ["front", "rear"] {
+            let _ = write!(
+                text,
+                "\n[[motors]]\naxle = \"{axle}\"\ngear_ratio = 8.67\ninertia_kgm2 = 0.00165\nenvelope = \"envelope.csv\"\nlosses = {{ p_base_w = 300, k_t = 0.35, k_i = 1.5, k_w = 0 }}\n"
+            );
+        }
+        text + drive
+    };
+    write(d, "half.toml", &machines("\n[drive]\nsplit = \"fixed\"\nfirst_share_pct = 50\n"));
+    write(d, "least.toml", &machines(""));
+    let run = |args: &[&str]| {
+        let o = evld(d, args);
+        assert!(o.status.success(), "{args:?}: {}", common::stderr(&o));
+        let out = args[args.iter().position(|a| *a == "--out").unwrap() + 1];
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join(out).join("summary.json")).unwrap()).unwrap();
+        (stdout(&o), s["battery_energy_wh"].as_f64().unwrap())
+    };
+    let (_, pair_wh) = run(&["simulate", "--vehicle", "half.toml", "--no-report", "--out", "half"]);
+    let (_, one_wh) = run(&[
+        "simulate",
+        "--envelope",
+        "doubled.csv",
+        "--losses",
+        "600,0.175,3,0",
+        "--no-report",
+        "--out",
+        "one",
+    ]);
+    assert!((pair_wh - one_wh).abs() <= 1e-9 * one_wh, "{pair_wh} Wh against {one_wh} Wh");
+    let (text, least_wh) = run(&["simulate", "--vehicle", "least.toml", "--no-report", "--out", "least"]);
+    assert!(text.contains("front (ratio 8.67") && text.contains("least-loss split"), "{text}");
+    assert!(least_wh <= pair_wh * (1.0 + 1e-12), "{least_wh} Wh against {pair_wh} Wh");
+    assert_fails_with(
+        &evld(d, &["simulate", "--vehicle", "least.toml", "--losses", "300,0.35,1.5,0"]),
+        &["least.toml: the vehicle gives its own machines ([[motors]]", "--losses would name another"],
+    );
 }

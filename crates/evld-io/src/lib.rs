@@ -25,6 +25,7 @@ mod fit_json;
 pub mod fit_model;
 mod grid;
 mod long_table;
+mod machines;
 mod map_columns;
 mod motor;
 mod output;
@@ -43,6 +44,7 @@ pub use fit_json::{
 };
 #[cfg(feature = "fit-files")]
 pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
+pub use machines::{DriveSpec, DrivenAxles, MachineSource, MachineSpec, parse_drive_spec, read_drive_spec};
 pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
 pub use motor::{
     ARRAYS_LABEL, ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput,

@@ -25,6 +25,11 @@ struct VehicleFile {
     charger: Option<ChargerSection>,
     #[serde(default)]
     regeneration: Option<RegenerationSection>,
+    /// One machine per axle ([`crate::machines`]).
+    #[serde(default)]
+    motors: Vec<crate::machines::MachineSection>,
+    #[serde(default)]
+    drive: Option<crate::machines::DriveSection>,
 }
 
 /// A constant accessory load.
@@ -304,7 +309,29 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         )));
     }
     let mass_kg = vehicle_kg + file.mass.payload_kg;
+    let machines = crate::machines::drive_spec(&file.motors, file.drive.as_ref(), path).map_err(parameter)?;
+    let (mut motor_count, mut motor_inertia_kgm2) = (file.motor.count, file.motor.inertia_kgm2);
     let gear_ratio = match (file.transmission.gear_ratio, file.transmission.nv_rpm_per_mph) {
+        (None, None) if machines.is_some() => {
+            // The machines' own ratios: the vehicle's is the first driven machine's, and the
+            // rotors' inertia is reflected to its shaft, J₁ + J₂·(i₂/i₁)².
+            let spec = machines.as_ref().map(|s| s.driven_machines()).unwrap_or_default();
+            let first_ratio = spec[0].gear_ratio;
+            let reflected_kgm2: f64 = spec
+                .iter()
+                .map(|m| {
+                    let rho = m.gear_ratio / first_ratio;
+                    m.inertia_kgm2.unwrap_or(file.motor.inertia_kgm2) * rho * rho
+                })
+                .sum();
+            (motor_count, motor_inertia_kgm2) = (1, reflected_kgm2);
+            first_ratio
+        }
+        (Some(_), _) | (_, Some(_)) if machines.is_some() => {
+            return Err(parameter(
+                "[transmission] gives gear_ratio or nv_rpm_per_mph, and [[motors]] gives each machine its own gear_ratio: give the machines' alone".to_owned(),
+            ));
+        }
         (Some(i), None) => i,
         (None, Some(nv)) => {
             if !(nv.is_finite() && nv > 0.0) {
@@ -346,8 +373,8 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         wheel_radius_m: file.wheels.radius_m,
         wheel_count: file.wheels.count,
         wheel_inertia_kgm2: file.wheels.inertia_kgm2,
-        motor_count: file.motor.count,
-        motor_inertia_kgm2: file.motor.inertia_kgm2,
+        motor_count,
+        motor_inertia_kgm2,
         transmission_inertia_kgm2: file.transmission.inertia_kgm2,
         gear_ratio,
         transmission_efficiency_frac: pct_to_frac(file.transmission.efficiency_pct),

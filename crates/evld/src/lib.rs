@@ -21,6 +21,7 @@ pub mod certify;
 mod error;
 pub mod export;
 pub mod gearing;
+pub mod machines;
 pub mod scale;
 pub mod simulate;
 pub mod standin;

@@ -63,6 +63,8 @@ pub struct SimInputs {
     /// Every file the run read (the cycle, vehicle, motor map, envelope, fit.json): no output
     /// may replace one.
     pub input_files: Vec<PathBuf>,
+    /// The vehicle file's own machines (`[[motors]]`), when the motor is theirs.
+    pub machines: Option<evld_io::DriveSpec>,
 }
 
 /// The file name of a motor map (a bundled one by its name).
@@ -110,75 +112,28 @@ impl SimInputs {
             let vehicle = read_vehicle(&path).context("reading the vehicle")?;
             (path, vehicle)
         };
-        let mut motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
-        let mut notes = LossNotes::default();
-        notes.warnings.extend(cycle_note.map(Warning::note));
-        let fit = fit_text(&args.losses)?;
-        let fit_file = fit.as_ref().map(|(text, name)| (evld_io::parse_fit_file(text, name), name));
-        let mut motor_name = None;
-        let mut motor_has_map = true;
-        let mut motor_sha256 = None;
-        // A --motor given with a fit.json: hashed (and read for its points) once.
-        let motor_match = match (&fit_file, &args.motor) {
-            (Some((Ok(file), name)), Some(_)) => Some(map_match(file, name, &motor_path)?),
-            _ => None,
+        let drive = match &args.given_vehicle {
+            Some(_) => None,
+            None => evld_io::read_drive_spec(&vehicle_path).context("reading the vehicle's machines")?,
         };
-        let (envelope, envelope_source) = match (&fit_file, &args.motor, &args.envelope) {
-            // A fit.json records its motor's envelope (and its map): without --motor or
-            // --envelope, that motor.
-            (Some((Ok(file), name)), None, None) => {
-                let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
-                if let Some(map) = file.motor_map(name) {
-                    motor_path = map.path;
-                    motor_sha256 = Some(map.sha256);
-                } else {
-                    motor_path.clone_from(name);
-                    motor_has_map = false;
-                }
-                motor_name = Some(file.motor_name());
-                (envelope, format!("recorded in {}", name.display()))
-            }
-            // A fit.json of before schema version 1 records no envelope (the losses' reader
-            // says what else is wrong with it): the stand-in's, said so.
-            (Some((Err(_), name)), None, None) => {
-                notes.warnings.push(Warning::new(
-                    WarningKind::Fallback,
-                    format!(
-                        "{} records no envelope (written before fit.json schema version 1): the stand-in's is used; give --motor or --envelope",
-                        name.display()
-                    ),
-                ));
-                load_envelope(&motor_path, None, &mut notes.warnings)?
-            }
-            // --motor with a fit.json of that map, no --envelope: the envelope the fit records.
-            (Some((Ok(file), name)), Some(_), None) if motor_match.as_ref().is_some_and(|m| m.belongs) => {
-                let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
-                motor_name = Some(file.motor_name());
-                (envelope, format!("recorded in {}", name.display()))
-            }
-            (fitted, _, _) => {
-                let loaded = load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
-                if let Some((Ok(file), name)) = fitted {
-                    belongs(
-                        args,
-                        file,
-                        name,
-                        &motor_path,
-                        motor_match.as_ref(),
-                        &loaded.0,
-                        &mut notes.warnings,
-                    )?;
-                }
-                loaded
-            }
+        let m = match &drive {
+            Some(spec) => machines_motor(args, spec, &vehicle_path)?,
+            None => single_motor(args, &vehicle)?,
         };
-        let alpha_per_k =
-            vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_io::COPPER_TEMP_COEFFICIENT_PER_K);
-        let (losses, losses_source) = motor_losses(args, fit.as_ref(), &motor_path, alpha_per_k, &mut notes)?;
-        let fit_standing = match &fit_file {
-            Some((Ok(file), name)) => Some(standing_of(file, name, &mut notes.warnings)),
-            _ => None,
-        };
+        let MotorInputs {
+            motor_path,
+            envelope,
+            envelope_source,
+            losses,
+            losses_source,
+            motor_name,
+            motor_has_map,
+            motor_sha256,
+            fit_standing,
+            files,
+            mut notes,
+        } = m;
+        notes.warnings.splice(0..0, cycle_note.map(Warning::note));
         let vehicle = match args.gear_ratio {
             None => vehicle,
             Some(GearRatio::Given(ratio)) => crate::gearing::with_gear_ratio(&vehicle, ratio)?,
@@ -197,16 +152,8 @@ impl SimInputs {
         };
         let settings = args.sim();
         let motor_name = motor_name.unwrap_or_else(|| motor_path_name(&motor_path));
-        let input_files = [
-            Some(cycle_path.clone()),
-            Some(vehicle_path.clone()),
-            Some(motor_path.clone()),
-            args.envelope.clone(),
-            fit.as_ref().map(|(_, name)| name.clone()),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
+        let input_files =
+            [cycle_path.clone(), vehicle_path.clone(), motor_path.clone()].into_iter().chain(files).collect();
         let motor = Motor { envelope, losses };
         let thesis_setup = is_thesis_setup(args, &vehicle, &motor, &cycle)?;
         let (vehicle, gains) = match args.gains {
@@ -237,6 +184,7 @@ impl SimInputs {
             motor_sha256,
             fit: fit_standing,
             input_files,
+            machines: drive,
         })
     }
 
@@ -271,6 +219,140 @@ impl SimInputs {
             g.kp, g.ki, g.kd, n.kp, n.ki, n.kd
         )
     }
+}
+
+/// The motor a run drives, from the command's flags or the vehicle's machines, and what
+/// reading it found.
+struct MotorInputs {
+    motor_path: PathBuf,
+    envelope: MotorEnvelope,
+    envelope_source: String,
+    losses: MotorLosses,
+    losses_source: &'static str,
+    motor_name: Option<String>,
+    motor_has_map: bool,
+    motor_sha256: Option<String>,
+    fit_standing: Option<FitStanding>,
+    /// Files read beyond the motor's path (an envelope, a fit.json).
+    files: Vec<PathBuf>,
+    notes: LossNotes,
+}
+
+/// The motor of the vehicle file's `[[motors]]`: the flags that name another are refused.
+fn machines_motor(
+    args: &SimulateSettings,
+    spec: &evld_io::DriveSpec,
+    vehicle_path: &Path,
+) -> Result<MotorInputs> {
+    let flags = [
+        (args.motor.is_some(), "--motor"),
+        (args.envelope.is_some(), "--envelope"),
+        (args.losses != Losses::Default, "--losses"),
+        (args.winding_temp_c.is_some(), "--winding-temp-c"),
+        (args.gear_ratio.is_some(), "--gear-ratio"),
+        (args.efficiency_from == super::settings::EfficiencySource::Map, "--efficiency-from map"),
+    ];
+    if let Some((_, flag)) = flags.iter().find(|(given, _)| *given) {
+        refuse!(
+            "{}: the vehicle gives its own machines ([[motors]], each with its losses, envelope and gear ratio): {flag} would name another; change the file's [[motors]] instead",
+            vehicle_path.display()
+        );
+    }
+    let vm = crate::machines::vehicle_motor(spec)?;
+    let any_fit = spec.machines.iter().any(|m| matches!(m.source, evld_io::MachineSource::Fit(_)));
+    let notes = LossNotes { warnings: vm.warnings, ..LossNotes::default() };
+    Ok(MotorInputs {
+        motor_path: vehicle_path.to_path_buf(),
+        envelope: vm.motor.envelope,
+        envelope_source: "the vehicle's [[motors]] (summed on the first's shaft)".to_owned(),
+        losses: vm.motor.losses,
+        losses_source: if any_fit { "fit.json" } else { "coefficients" },
+        motor_name: Some(vm.name),
+        motor_has_map: false,
+        motor_sha256: None,
+        fit_standing: None,
+        files: vm.files,
+        notes,
+    })
+}
+
+/// The motor the command's flags name (a map, an envelope, a fit.json, coefficients).
+fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInputs> {
+    let mut motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
+    let mut notes = LossNotes::default();
+    let fit = fit_text(&args.losses)?;
+    let fit_file = fit.as_ref().map(|(text, name)| (evld_io::parse_fit_file(text, name), name));
+    let mut motor_name = None;
+    let mut motor_has_map = true;
+    let mut motor_sha256 = None;
+    // A --motor given with a fit.json: hashed (and read for its points) once.
+    let motor_match = match (&fit_file, &args.motor) {
+        (Some((Ok(file), name)), Some(_)) => Some(map_match(file, name, &motor_path)?),
+        _ => None,
+    };
+    let (envelope, envelope_source) = match (&fit_file, &args.motor, &args.envelope) {
+        // A fit.json records its motor's envelope (and its map): without --motor or
+        // --envelope, that motor.
+        (Some((Ok(file), name)), None, None) => {
+            let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
+            if let Some(map) = file.motor_map(name) {
+                motor_path = map.path;
+                motor_sha256 = Some(map.sha256);
+            } else {
+                motor_path.clone_from(name);
+                motor_has_map = false;
+            }
+            motor_name = Some(file.motor_name());
+            (envelope, format!("recorded in {}", name.display()))
+        }
+        // A fit.json of before schema version 1 records no envelope (the losses' reader
+        // says what else is wrong with it): the stand-in's, said so.
+        (Some((Err(_), name)), None, None) => {
+            notes.warnings.push(Warning::new(
+                    WarningKind::Fallback,
+                    format!(
+                        "{} records no envelope (written before fit.json schema version 1): the stand-in's is used; give --motor or --envelope",
+                        name.display()
+                    ),
+                ));
+            load_envelope(&motor_path, None, &mut notes.warnings)?
+        }
+        // --motor with a fit.json of that map, no --envelope: the envelope the fit records.
+        (Some((Ok(file), name)), Some(_), None) if motor_match.as_ref().is_some_and(|m| m.belongs) => {
+            let envelope = file.model.motor_envelope().context("the fitted model's envelope")?;
+            motor_name = Some(file.motor_name());
+            (envelope, format!("recorded in {}", name.display()))
+        }
+        (fitted, _, _) => {
+            let loaded = load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
+            if let Some((Ok(file), name)) = fitted {
+                belongs(args, file, name, &motor_path, motor_match.as_ref(), &loaded.0, &mut notes.warnings)?;
+            }
+            loaded
+        }
+    };
+    let alpha_per_k =
+        vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_io::COPPER_TEMP_COEFFICIENT_PER_K);
+    let (losses, losses_source) = motor_losses(args, fit.as_ref(), &motor_path, alpha_per_k, &mut notes)?;
+    let fit_standing = match &fit_file {
+        Some((Ok(file), name)) => Some(standing_of(file, name, &mut notes.warnings)),
+        _ => None,
+    };
+    let files =
+        [args.envelope.clone(), fit.as_ref().map(|(_, name)| name.clone())].into_iter().flatten().collect();
+    Ok(MotorInputs {
+        motor_path,
+        envelope,
+        envelope_source,
+        losses,
+        losses_source,
+        motor_name,
+        motor_has_map,
+        motor_sha256,
+        fit_standing,
+        files,
+        notes,
+    })
 }
 
 /// The vehicle with gains tuned on `cycle` (`--gains tune`), and those gains.

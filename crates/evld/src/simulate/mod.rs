@@ -169,6 +169,11 @@ pub(crate) fn simulating(inputs: &SimInputs) -> String {
     if inputs.vehicle.tau_per_m() * top_mps > inputs.motor.envelope.max_speed_radps()
         && let Some(ratio) = crate::gearing::ratio_for(&inputs.vehicle, top_mps, &inputs.motor.envelope)
     {
+        if inputs.machines.is_some() {
+            return format!(
+                "simulating {cycle}: the machines' top speed cannot reach the cycle's (neither machine may overspeed); lower the [[motors]]' gear ratios (the first's to {ratio:.2}, 5 % margin, and the other's in proportion)"
+            );
+        }
         return format!(
             "simulating {cycle}: the motor's top speed cannot reach the cycle's; --gear-ratio auto gears the car to {ratio:.2} (5 % margin; the vehicle's is {:.2}), or give a motor with a higher top speed",
             inputs.vehicle.params().gear_ratio

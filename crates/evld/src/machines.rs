@@ -1,0 +1,95 @@
+//! The motor of a vehicle file's `[[motors]]`: each machine read from its fit.json (its model
+//! and the envelope it records) or from its envelope and coefficients; one machine alone, or
+//! two as one on the first's shaft ([`evld_sim::TwoMachines`]).
+
+use crate::error::{Context, Result, refuse};
+use crate::warning::{Warning, WarningKind};
+use evld_io::{DriveSpec, MachineSource, MachineSpec};
+use evld_sim::{Motor, MotorLosses, TorqueSplit, TwoMachines};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// A vehicle's own motor: what drives it, in words, and the files read.
+#[derive(Debug, Clone)]
+pub struct VehicleMotor {
+    /// The machine, or the two as one.
+    pub motor: Motor,
+    /// The machines in words: each one's axle, ratio and losses, and the split.
+    pub name: String,
+    /// The files read (fit.json, envelopes).
+    pub files: Vec<PathBuf>,
+    /// What the machines' files make of themselves (a one-quadrant fit mirrored).
+    pub warnings: Vec<Warning>,
+}
+
+/// One machine of the file.
+fn machine(spec: &MachineSpec, files: &mut Vec<PathBuf>, warnings: &mut Vec<Warning>) -> Result<Motor> {
+    let at = || format!("reading [[motors]] {} ", spec.axle);
+    match &spec.source {
+        MachineSource::Fit(path) => {
+            files.push(path.clone());
+            let text = evld_io::read_input_text(path).with_context(|| format!("{}(its fit)", at()))?;
+            let file = evld_io::parse_fit_file(&text, path).with_context(|| format!("{}(its fit)", at()))?;
+            let envelope = file
+                .model
+                .motor_envelope()
+                .with_context(|| format!("{}: the fitted model's envelope", at()))?;
+            let fitted =
+                evld_io::parse_fit_json(&text, path).with_context(|| format!("{}(its fit)", at()))?;
+            if fitted.measured() != evld_fit::Quadrants::Both {
+                warnings.push(Warning::new(
+                    WarningKind::Quadrant,
+                    format!(
+                        "[[motors]] {}: {} was fitted on one quadrant only: the other's losses are its mirror image (loss at −T = loss at T, ADVISOR's convention)",
+                        spec.axle,
+                        path.display()
+                    ),
+                ));
+            }
+            Ok(Motor { envelope, losses: MotorLosses::Function(Arc::new(fitted)) })
+        }
+        MachineSource::Coefficients { envelope, model } => {
+            files.push(envelope.clone());
+            let envelope =
+                evld_io::read_envelope(envelope).with_context(|| format!("{}(its envelope)", at()))?;
+            Ok(Motor { envelope, losses: (*model).into() })
+        }
+    }
+}
+
+/// The motor a vehicle file's machines make.
+///
+/// # Errors
+/// A machine's file that cannot be read, or two machines that make no envelope together.
+pub fn vehicle_motor(spec: &DriveSpec) -> Result<VehicleMotor> {
+    let mut files = Vec::new();
+    let mut warnings = Vec::new();
+    let driven = spec.driven_machines();
+    let describe = |m: &MachineSpec, motor: &Motor| {
+        format!("{} (ratio {}, {})", m.axle, m.gear_ratio, motor.losses.describe())
+    };
+    match driven.as_slice() {
+        [one] => {
+            let motor = machine(one, &mut files, &mut warnings)?;
+            let alone =
+                if spec.machines.len() == 2 { ", the other axle standing (a two-wheel dyno)" } else { "" };
+            let name = format!("{}{alone}", describe(one, &motor));
+            Ok(VehicleMotor { motor, name, files, warnings })
+        }
+        [first, second] => {
+            let a = machine(first, &mut files, &mut warnings)?;
+            let b = machine(second, &mut files, &mut warnings)?;
+            let split = match spec.split {
+                TorqueSplit::FixedShare { first_share_frac } => {
+                    format!("{:.0} % of the wheel force on the {}", first_share_frac * 100.0, first.axle)
+                }
+                TorqueSplit::MinimumLoss => "the least-loss split at each step".to_owned(),
+            };
+            let name = format!("{} and {}; {split}", describe(first, &a), describe(second, &b));
+            let pair = TwoMachines::new(a, first.gear_ratio, b, second.gear_ratio, spec.split)
+                .context("the two machines' summed envelope")?;
+            Ok(VehicleMotor { motor: pair.motor(), name, files, warnings })
+        }
+        _ => refuse!("a vehicle's [[motors]] drive one or two machines"),
+    }
+}
