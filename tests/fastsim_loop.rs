@@ -10,6 +10,12 @@
 //! (pm25) on UDDS, over the issue's 1 pp: the UDDS regeneration bound below is the measured gap,
 //! not the issue's figure.
 //!
+//! And FASTSim's own cars (issue 35): its 2022 Tesla Model 3 RWD and 2020 Bolt EV files, run by
+//! FASTSim 3.1 and by evld from their η(P) curves read as FASTSim reads them
+//! (`tools/fastsim_cars.py` writes each car as an evld vehicle with one `[[motors]]` curve
+//! machine), on UDDS and HWFET: the battery energy per km within 0.5 % (measured, this machine:
+//! −0.013 / +0.003 % for the Tesla, −0.003 / +0.012 % for the Bolt).
+//!
 //! Needs a Python with fastsim and numpy (`EVLD_PYTHON`; `.ci/run` installs it and sets
 //! `EVLD_REQUIRE_PYTHON=1`, under which a missing one fails).
 
@@ -132,6 +138,63 @@ fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
             assert!(
                 (f_wh - wh_per_km).abs() <= 0.05 * wh_per_km,
                 "{name} {cycle}: {f_wh} vs {wh_per_km} Wh/km"
+            );
+        }
+    }
+}
+
+#[test]
+fn fastsims_own_tesla_and_bolt_from_their_curves_give_fastsims_energy() {
+    let Some(python) = python() else {
+        assert!(
+            std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
+            "EVLD_REQUIRE_PYTHON is set but no Python with fastsim and numpy was found (EVLD_PYTHON)"
+        );
+        eprintln!("note: no Python with fastsim (set EVLD_PYTHON): nothing compared");
+        return;
+    };
+    let temp = tempfile::tempdir().unwrap();
+    let cycles = ["udds", "hwfet"];
+    let cycle_paths: Vec<String> =
+        cycles.iter().map(|c| common::data(&format!("data/cycles/{c}.csv")).display().to_string()).collect();
+    let o = Command::new(&python)
+        .arg(common::data("tools/fastsim_cars.py"))
+        .arg(temp.path())
+        .args(&cycle_paths)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "tools/fastsim_cars.py: {}", common::stderr(&o));
+    let fastsim: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for car in ["tesla_model_3", "bolt_ev"] {
+        for (cycle, cycle_path) in cycles.iter().zip(&cycle_paths) {
+            let out = temp.path().join(format!("{car}-{cycle}"));
+            let vehicle = temp.path().join(format!("{car}.toml"));
+            let (vehicle_s, out_s) = (vehicle.display().to_string(), out.display().to_string());
+            evld(&[
+                "simulate",
+                "--vehicle",
+                &vehicle_s,
+                "--cycle",
+                cycle_path,
+                "--model",
+                "2",
+                "--feed-forward",
+                "road-load-inertia",
+                "--no-report",
+                "--out",
+                &out_s,
+            ]);
+            let summary: Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+            let evld_wh = summary["consumption_wh_per_km"].as_f64().unwrap();
+            let fastsim_wh = fastsim[car][cycle]["battery_wh_per_km"].as_f64().unwrap();
+            let error_pct = 100.0 * (evld_wh - fastsim_wh) / fastsim_wh;
+            eprintln!(
+                "{car} {cycle}: FASTSim {fastsim_wh:.3} Wh/km, evld {evld_wh:.3} Wh/km ({error_pct:+.3} %)"
+            );
+            assert!(
+                error_pct.abs() <= 0.5,
+                "{car} {cycle}: FASTSim {fastsim_wh} Wh/km, evld {evld_wh} Wh/km"
             );
         }
     }

@@ -29,6 +29,7 @@ mod machines;
 mod map_columns;
 mod motor;
 mod output;
+mod power_curve;
 pub mod standin;
 mod table;
 pub mod units;
@@ -44,7 +45,9 @@ pub use fit_json::{
 };
 #[cfg(feature = "fit-files")]
 pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
-pub use machines::{DriveSpec, DrivenAxles, MachineSource, MachineSpec, parse_drive_spec, read_drive_spec};
+pub use machines::{
+    CurveEnvelope, DriveSpec, DrivenAxles, MachineSource, MachineSpec, parse_drive_spec, read_drive_spec,
+};
 pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
 pub use motor::{
     ARRAYS_LABEL, ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput,
@@ -55,6 +58,7 @@ pub use output::{
     OutputSet, TRACE_COLUMNS, TraceFormat, efficiency_map_csv, envelope_csv, push_fixed,
     remove_staged_temporaries, trace_columns, trace_csv,
 };
+pub use power_curve::{PowerCurveFile, read_power_curve};
 pub use table::{normalize_header, read_input_bytes, read_input_text, set_max_input_bytes};
 pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
 

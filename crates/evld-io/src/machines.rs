@@ -37,6 +37,17 @@ pub(crate) struct MachineSection {
     fit: Option<String>,
     envelope: Option<String>,
     losses: Option<CoefficientsSection>,
+    /// An efficiency-against-power curve file, with the machine's rated power.
+    power_curve: Option<String>,
+    rated_power_kw: Option<f64>,
+    /// `linear` (default) or `step-lower` (FASTSim's `Step: Lower`).
+    curve_interpolation: Option<String>,
+    /// `mirrored` (default: η at |P|) or `signed` (FASTSim 3's reading at the signed fraction).
+    curve_generating: Option<String>,
+    /// The envelope of a curve's machine without an envelope file: constant torque to
+    /// P_rated/T_peak, constant power above, to the top speed.
+    peak_torque_nm: Option<f64>,
+    top_speed_rpm: Option<f64>,
 }
 
 /// The thesis family's four coefficients.
@@ -63,12 +74,39 @@ pub(crate) struct DriveSection {
 pub enum MachineSource {
     /// A fit.json: its model, and the envelope it records.
     Fit(PathBuf),
+    /// An efficiency-against-power curve at a rated power, with its envelope.
+    PowerCurve {
+        /// The curve's file.
+        curve: PathBuf,
+        /// The rated power the curve's fractions are of [W].
+        rated_power_w: f64,
+        /// FASTSim's step to the lower point, else linear.
+        step_lower: bool,
+        /// Generating powers looked up at the signed fraction (FASTSim 3's reading), else at |P|.
+        signed: bool,
+        /// The envelope.
+        envelope: CurveEnvelope,
+    },
     /// An envelope file and the thesis family's coefficients.
     Coefficients {
         /// The envelope's file.
         envelope: PathBuf,
         /// The coefficients.
         model: LossModel,
+    },
+}
+
+/// A curve machine's envelope.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CurveEnvelope {
+    /// An envelope file.
+    File(PathBuf),
+    /// Constant torque to P_rated/T_peak, constant power above, to the top speed.
+    PeakTorque {
+        /// T_peak [N·m].
+        peak_torque_nm: f64,
+        /// The top speed [rad/s].
+        top_speed_radps: f64,
     },
 }
 
@@ -149,9 +187,20 @@ pub(crate) fn drive_spec(
         {
             return Err(format!("{at}: inertia_kgm2 = {j}: must be a finite number, 0 or above"));
         }
-        let source = match (&m.fit, &m.envelope, m.losses) {
-            (Some(fit), None, None) => MachineSource::Fit(dir.join(fit)),
-            (None, Some(envelope), Some(c)) => {
+        let curve_keys = m.rated_power_kw.is_some()
+            || m.curve_interpolation.is_some()
+            || m.curve_generating.is_some()
+            || m.peak_torque_nm.is_some()
+            || m.top_speed_rpm.is_some();
+        if m.power_curve.is_none() && curve_keys {
+            return Err(format!(
+                "{at}: rated_power_kw, curve_interpolation, curve_generating, peak_torque_nm and top_speed_rpm go with power_curve"
+            ));
+        }
+        let source = match (&m.fit, &m.envelope, m.losses, &m.power_curve) {
+            (None, envelope, None, Some(curve)) => curve_source(&at, m, dir, curve, envelope.as_deref())?,
+            (Some(fit), None, None, None) => MachineSource::Fit(dir.join(fit)),
+            (None, Some(envelope), Some(c), None) => {
                 for (name, v) in [("p_base_w", c.p_base_w), ("k_t", c.k_t), ("k_i", c.k_i), ("k_w", c.k_w)] {
                     if !(v.is_finite() && v >= 0.0) {
                         return Err(format!(
@@ -172,7 +221,7 @@ pub(crate) fn drive_spec(
             }
             _ => {
                 return Err(format!(
-                    "{at}: give fit = \"FIT.json\" (its model and envelope), or envelope = \"ENVELOPE.csv\" with losses = {{ p_base_w, k_t, k_i, k_w }}"
+                    "{at}: give fit = \"FIT.json\" (its model and envelope), or envelope = \"ENVELOPE.csv\" with losses = {{ p_base_w, k_t, k_i, k_w }}, or power_curve = \"CURVE.csv\" with rated_power_kw and an envelope (envelope = \"…\", or peak_torque_nm with top_speed_rpm)"
                 ));
             }
         };
@@ -207,6 +256,54 @@ pub(crate) fn drive_spec(
         }
     };
     Ok(Some(DriveSpec { machines, split, driven }))
+}
+
+/// A curve machine's source: its rated power, interpolation and envelope checked.
+fn curve_source(
+    at: &str,
+    m: &MachineSection,
+    dir: &Path,
+    curve: &str,
+    envelope: Option<&str>,
+) -> Result<MachineSource, String> {
+    let positive = |name: &str, v: Option<f64>| match v {
+        Some(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Some(v) => Err(format!("{at}: {name} = {v}: must be a finite number above 0")),
+        None => Err(format!("{at}: power_curve needs {name}")),
+    };
+    let rated_power_w = positive("rated_power_kw", m.rated_power_kw)? * 1000.0;
+    let step_lower = match m.curve_interpolation.as_deref() {
+        None | Some("linear") => false,
+        Some("step-lower") => true,
+        Some(other) => {
+            return Err(format!(
+                "{at}: curve_interpolation = \"{other}\": expected \"linear\" or \"step-lower\""
+            ));
+        }
+    };
+    let signed = match m.curve_generating.as_deref() {
+        None | Some("mirrored") => false,
+        Some("signed") => true,
+        Some(other) => {
+            return Err(format!("{at}: curve_generating = \"{other}\": expected \"mirrored\" or \"signed\""));
+        }
+    };
+    let envelope = match (envelope, m.peak_torque_nm.is_some() || m.top_speed_rpm.is_some()) {
+        (Some(file), false) => CurveEnvelope::File(dir.join(file)),
+        (None, true) => CurveEnvelope::PeakTorque {
+            peak_torque_nm: positive("peak_torque_nm", m.peak_torque_nm)?,
+            top_speed_radps: crate::units::rpm_to_radps(positive("top_speed_rpm", m.top_speed_rpm)?),
+        },
+        (Some(_), true) => {
+            return Err(format!("{at}: give envelope, or peak_torque_nm with top_speed_rpm: not both"));
+        }
+        (None, false) => {
+            return Err(format!(
+                "{at}: power_curve needs an envelope: envelope = \"…\", or peak_torque_nm with top_speed_rpm"
+            ));
+        }
+    };
+    Ok(MachineSource::PowerCurve { curve: dir.join(curve), rated_power_w, step_lower, signed, envelope })
 }
 
 /// The machines a vehicle file gives (`None` without `[[motors]]`).
@@ -286,6 +383,36 @@ mod tests {
         .unwrap();
         assert_eq!(dyno.driven_machines().len(), 1);
         assert_eq!(dyno.split, TorqueSplit::FixedShare { first_share_frac: 0.4 });
+    }
+
+    #[test]
+    fn a_curve_machine_needs_its_rated_power_and_an_envelope() {
+        let curve = "[[motors]]\ngear_ratio = 9.0\npower_curve = \"c.csv\"\n";
+        let s = spec(&format!(
+            "{curve}rated_power_kw = 150\ncurve_interpolation = \"step-lower\"\ncurve_generating = \"signed\"\npeak_torque_nm = 300\ntop_speed_rpm = 12000\n"
+        ))
+        .unwrap()
+        .unwrap();
+        match &s.machines[0].source {
+            MachineSource::PowerCurve { curve, rated_power_w, step_lower, signed, envelope } => {
+                assert_eq!(curve, Path::new("/cars/c.csv"));
+                assert!((rated_power_w - 150e3).abs() < 1e-9 && *step_lower && *signed);
+                assert!(matches!(envelope, CurveEnvelope::PeakTorque { peak_torque_nm, .. } if (*peak_torque_nm - 300.0).abs() < 1e-12));
+            }
+            other => panic!("{other:?}"),
+        }
+        for (extra, expected) in [
+            ("", "power_curve needs rated_power_kw"),
+            ("rated_power_kw = 150\n", "power_curve needs an envelope"),
+            ("rated_power_kw = 150\npeak_torque_nm = 300\n", "power_curve needs top_speed_rpm"),
+            ("rated_power_kw = 150\nenvelope = \"e.csv\"\ntop_speed_rpm = 1\n", "not both"),
+            ("rated_power_kw = 150\nenvelope = \"e.csv\"\ncurve_generating = \"up\"\n", "expected \"mirrored\" or \"signed\""),
+        ] {
+            let e = spec(&format!("{curve}{extra}")).unwrap_err();
+            assert!(e.contains(expected), "{extra}: {e}");
+        }
+        let e = spec("[[motors]]\ngear_ratio = 9.0\nfit = \"a.json\"\nrated_power_kw = 1\n").unwrap_err();
+        assert!(e.contains("go with power_curve"), "{e}");
     }
 
     /// The vehicle takes the first driven machine's ratio and the rotors' inertia reflected

@@ -85,7 +85,7 @@ pub use limit::Limit;
 pub use losses::{LossBreakdown, LossModel, has_losses, motor_efficiency_frac, thesis_efficiency_frac};
 pub use motor::{LossFunction, Motor, MotorLosses, ScaledLosses};
 pub use pid::{Pid, PidGains, PidTerms};
-pub use power_curve::{CurveInterpolation, PowerCurve};
+pub use power_curve::{CurveInterpolation, GeneratingLookup, PowerCurve};
 pub use powertrain::STANDSTILL_SPEED_MPS;
 pub use settings::{DriverModel, FeedForward, Mode, ModeChoices, SimSettings, THESIS_MAX_SPEED_MPS};
 pub use simulate::{coast_down, simulate};

@@ -17,6 +17,19 @@ pub enum CurveInterpolation {
     StepLower,
 }
 
+/// How a generating (negative) power is looked up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GeneratingLookup {
+    /// η at |P|/P_rated: one curve for both directions (evld's default for a curve from 0).
+    #[default]
+    Mirrored,
+    /// η at the signed fraction P/P_rated, clamped to the curve's ends: FASTSim 3's reading
+    /// of `eff_interp_achieved`. A curve from −1 to 1 gives each direction its own η; a
+    /// curve from 0 gives every generating power the η at 0 (FASTSim 3.1 regenerates its
+    /// 2020 Bolt EV at 87.36 % on every step of UDDS so).
+    Signed,
+}
+
 /// η(P/P_rated) and the rated power it is a fraction of.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PowerCurve {
@@ -24,12 +37,16 @@ pub struct PowerCurve {
     fractions: Vec<f64>,
     efficiencies: Vec<f64>,
     interpolation: CurveInterpolation,
+    generating: GeneratingLookup,
     name: String,
 }
 
 impl PowerCurve {
-    /// A curve of efficiencies at output-power fractions (ascending from 0, at least two
-    /// points, efficiencies in (0, 1]) of `rated_power_w`; `name` says where it came from.
+    /// A curve of efficiencies at output-power fractions (rising, at least two points, the
+    /// first at 0 or below, efficiencies in (0, 1]) of `rated_power_w`; `name` says where it
+    /// came from. A curve whose first fraction is below 0 is signed (each direction its own
+    /// η, [`GeneratingLookup::Signed`]); one from 0 is mirrored unless
+    /// [`PowerCurve::with_generating`] says otherwise.
     ///
     /// # Errors
     /// [`SimError::BadParameter`] naming the value out of range.
@@ -54,12 +71,12 @@ impl PowerCurve {
                 "a curve needs at least two points, each a power fraction with an efficiency",
             );
         }
-        if fractions[0].abs() > 0.0 {
+        if fractions[0].is_nan() || fractions[0] > 0.0 {
             return bad(
                 "curve.power_fraction",
                 fractions[0],
                 "-",
-                "the first point must be at power fraction 0",
+                "the first point must be at power fraction 0 (or below, for a signed curve)",
             );
         }
         for w in fractions.windows(2) {
@@ -72,7 +89,22 @@ impl PowerCurve {
                 return bad("curve.efficiency", eta, "(fraction)", "every efficiency must lie in (0, 1]");
             }
         }
-        Ok(Self { rated_power_w, fractions, efficiencies, interpolation, name: name.into() })
+        let generating =
+            if fractions[0] < 0.0 { GeneratingLookup::Signed } else { GeneratingLookup::Mirrored };
+        Ok(Self { rated_power_w, fractions, efficiencies, interpolation, generating, name: name.into() })
+    }
+
+    /// The same curve with generating powers looked up by `generating` (a signed curve stays
+    /// signed: it has no mirror).
+    #[must_use]
+    pub fn with_generating(&self, generating: GeneratingLookup) -> Self {
+        let generating = if self.fractions[0] < 0.0 { GeneratingLookup::Signed } else { generating };
+        Self { generating, ..self.clone() }
+    }
+
+    /// How generating powers are looked up.
+    pub fn generating(&self) -> GeneratingLookup {
+        self.generating
     }
 
     /// The rated power the fractions are of [W].
@@ -86,13 +118,20 @@ impl PowerCurve {
         Self { rated_power_w, ..self.clone() }
     }
 
-    /// η at output power `power_w` (either sign) [fraction].
+    /// η at output power `power_w` (either sign) [fraction]: at |P|/P_rated, or at the
+    /// signed fraction ([`GeneratingLookup`]), the end points held beyond the curve.
     pub fn efficiency_at(&self, power_w: f64) -> f64 {
-        let f = power_w.abs() / self.rated_power_w;
+        let f = match self.generating {
+            GeneratingLookup::Mirrored => power_w.abs() / self.rated_power_w,
+            GeneratingLookup::Signed => power_w / self.rated_power_w,
+        };
         let (x, y) = (&self.fractions, &self.efficiencies);
         let last = x.len() - 1;
         if f >= x[last] {
             return y[last];
+        }
+        if f <= x[0] {
+            return y[0];
         }
         let i = x.partition_point(|&xi| xi <= f).saturating_sub(1).min(last - 1);
         match self.interpolation {
@@ -119,7 +158,12 @@ impl LossFunction for PowerCurve {
     }
 
     fn covers(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
-        (torque_nm * shaft_speed_radps).abs() <= self.rated_power_w * self.fractions[self.fractions.len() - 1]
+        let p = torque_nm * shaft_speed_radps;
+        let top_w = self.rated_power_w * self.fractions[self.fractions.len() - 1];
+        match self.generating {
+            GeneratingLookup::Mirrored => p.abs() <= top_w,
+            GeneratingLookup::Signed => p <= top_w && p >= self.rated_power_w * self.fractions[0],
+        }
     }
 }
 
@@ -145,6 +189,27 @@ mod tests {
         assert!((s.efficiency_at(10_000.0) - 0.9).abs() < 1e-12);
         let b = c.breakdown(50.0, 100.0);
         assert!((b.total_w - c.loss_w(5000.0)).abs() < 1e-12 && b.copper_w.abs() < 1e-300);
+    }
+
+    /// FASTSim 3's signed reading: a curve from 0 regenerates at η(0) everywhere, a curve
+    /// from −1 gives the generating side its own η.
+    #[test]
+    fn a_signed_lookup_reads_generating_powers_below_zero() {
+        let c = curve(CurveInterpolation::Linear).with_generating(GeneratingLookup::Signed);
+        assert!((c.efficiency_at(-50_000.0) - 0.8).abs() < 1e-12);
+        assert!((c.loss_w(-50_000.0) - 50_000.0 * 0.2).abs() < 1e-9);
+        assert!((c.efficiency_at(5000.0) - 0.85).abs() < 1e-12);
+        let signed = PowerCurve::new(
+            "s",
+            100_000.0,
+            vec![-1.0, 0.0, 1.0],
+            vec![0.7, 0.8, 0.9],
+            CurveInterpolation::Linear,
+        )
+        .unwrap();
+        assert_eq!(signed.generating(), GeneratingLookup::Signed);
+        assert!((signed.efficiency_at(-50_000.0) - 0.75).abs() < 1e-12);
+        assert_eq!(signed.with_generating(GeneratingLookup::Mirrored).generating(), GeneratingLookup::Signed);
     }
 
     #[test]

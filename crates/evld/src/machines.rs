@@ -1,11 +1,14 @@
 //! The motor of a vehicle file's `[[motors]]`: each machine read from its fit.json (its model
-//! and the envelope it records) or from its envelope and coefficients; one machine alone, or
+//! and the envelope it records), its envelope and coefficients, or its efficiency-against-power
+//! curve; one machine alone, or
 //! two as one on the first's shaft ([`evld_sim::TwoMachines`]).
 
 use crate::error::{Context, Result, refuse};
 use crate::warning::{Warning, WarningKind};
-use evld_io::{DriveSpec, MachineSource, MachineSpec};
-use evld_sim::{Motor, MotorLosses, TorqueSplit, TwoMachines};
+use evld_io::{CurveEnvelope, DriveSpec, MachineSource, MachineSpec};
+use evld_sim::{
+    CurveInterpolation, GeneratingLookup, Motor, MotorLosses, PowerCurve, TorqueSplit, TwoMachines,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -47,6 +50,34 @@ fn machine(spec: &MachineSpec, files: &mut Vec<PathBuf>, warnings: &mut Vec<Warn
                 ));
             }
             Ok(Motor { envelope, losses: MotorLosses::Function(Arc::new(fitted)) })
+        }
+        MachineSource::PowerCurve { curve, rated_power_w, step_lower, signed, envelope } => {
+            files.push(curve.clone());
+            let read =
+                evld_io::read_power_curve(curve).with_context(|| format!("{}(its power curve)", at()))?;
+            let interpolation =
+                if *step_lower { CurveInterpolation::StepLower } else { CurveInterpolation::Linear };
+            let generating = if *signed { GeneratingLookup::Signed } else { GeneratingLookup::Mirrored };
+            let losses = PowerCurve::new(
+                crate::text::file_name(curve),
+                *rated_power_w,
+                read.power_fractions,
+                read.efficiencies,
+                interpolation,
+            )
+            .with_context(|| format!("{}(its power curve)", at()))?
+            .with_generating(generating);
+            let envelope = match envelope {
+                CurveEnvelope::File(path) => {
+                    files.push(path.clone());
+                    evld_io::read_envelope(path).with_context(|| format!("{}(its envelope)", at()))?
+                }
+                CurveEnvelope::PeakTorque { peak_torque_nm, top_speed_radps } => {
+                    crate::certify::generic::power_envelope(*rated_power_w, *peak_torque_nm, *top_speed_radps)
+                        .with_context(|| format!("{}(its envelope)", at()))?
+                }
+            };
+            Ok(Motor { envelope, losses: MotorLosses::Function(Arc::new(losses)) })
         }
         MachineSource::Coefficients { envelope, model } => {
             files.push(envelope.clone());

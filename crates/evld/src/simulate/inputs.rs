@@ -259,14 +259,25 @@ fn machines_motor(
         );
     }
     let vm = crate::machines::vehicle_motor(spec)?;
-    let any_fit = spec.machines.iter().any(|m| matches!(m.source, evld_io::MachineSource::Fit(_)));
+    let driven = spec.driven_machines();
+    let any = |f: fn(&evld_io::MachineSource) -> bool| driven.iter().any(|m| f(&m.source));
     let notes = LossNotes { warnings: vm.warnings, ..LossNotes::default() };
     Ok(MotorInputs {
         motor_path: vehicle_path.to_path_buf(),
         envelope: vm.motor.envelope,
-        envelope_source: "the vehicle's [[motors]] (summed on the first's shaft)".to_owned(),
+        envelope_source: if driven.len() == 1 {
+            "the vehicle's [[motors]]".to_owned()
+        } else {
+            "the vehicle's [[motors]], summed on the first's shaft".to_owned()
+        },
         losses: vm.motor.losses,
-        losses_source: if any_fit { "fit.json" } else { "coefficients" },
+        losses_source: if any(|s| matches!(s, evld_io::MachineSource::Fit(_))) {
+            "fit.json"
+        } else if any(|s| matches!(s, evld_io::MachineSource::PowerCurve { .. })) {
+            "power curve"
+        } else {
+            "coefficients"
+        },
         motor_name: Some(vm.name),
         motor_has_map: false,
         motor_sha256: None,

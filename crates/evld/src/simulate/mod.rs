@@ -222,16 +222,20 @@ pub fn map_energy_j(losses: Option<&evld_fit::LossInterpolator>, trace: &SimTrac
 
 /// What the loss source does outside its points, by [`SimInputs::losses_source`].
 fn outside_rule(losses_source: &str) -> &'static str {
-    if losses_source == "map" {
-        "there the loss is held at the nearest measured torque or speed line, never 0 W"
-    } else {
-        "there the fitted model extrapolates its formula"
+    match losses_source {
+        "map" => "there the loss is held at the nearest measured torque or speed line, never 0 W",
+        "power curve" => "there the curve's end point's efficiency is held",
+        _ => "there the fitted model extrapolates its formula",
     }
 }
 
 /// Whose points the losses were made from, by [`SimInputs::losses_source`].
 fn points_of(losses_source: &str) -> &'static str {
-    if losses_source == "map" { "the map's points" } else { "the fitted points" }
+    match losses_source {
+        "map" => "the map's points",
+        "power curve" => "the power curve's points",
+        _ => "the fitted points",
+    }
 }
 
 /// The console's and the report's line on time and loss energy spent outside the points the

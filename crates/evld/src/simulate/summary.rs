@@ -260,8 +260,9 @@ struct CoverageJson {
     loss_energy_wh: f64,
     /// Its share of the loss energy over the time with torque [%].
     loss_energy_share_pct: f64,
-    /// Whose points: `map` (the map's measured points), `fit` (the points fitted) or
-    /// `none` (coefficients given by hand cover everywhere).
+    /// Whose points: `map` (the map's measured points), `fit` (the points fitted), `curve`
+    /// (an efficiency-against-power curve's) or `none` (coefficients given by hand cover
+    /// everywhere).
     points: &'static str,
 }
 
@@ -423,6 +424,7 @@ impl<'a> SummaryJson<'a> {
                 points: match inputs.losses_source {
                     "map" => "map",
                     "fit.json" => "fit",
+                    "power curve" => "curve",
                     _ => "none",
                 },
             },
