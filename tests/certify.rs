@@ -159,8 +159,8 @@ fn the_development_list_meets_the_issues_figures() {
     assert!(cv.iter().any(|(c, _)| *c == EpaCycle::Highway));
 }
 
-/// The command writes certify.csv and certify.json; a list that is not EPA's is refused
-/// naming the column it lacks.
+/// The command writes certify.csv, certify.json and the report page (not with --no-report);
+/// a list that is not EPA's is refused naming the column it lacks.
 #[test]
 fn the_command_writes_its_files_and_names_a_wrong_list() {
     let temp = tempfile::tempdir().unwrap();
@@ -169,6 +169,13 @@ fn the_command_writes_its_files_and_names_a_wrong_list() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     assert!(common::stdout(&o).contains("median |e| %"), "{}", common::stdout(&o));
     assert!(out.join("certify.csv").is_file() && out.join("certify.json").is_file());
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("certify_parity.png") && page.contains("UDDS median |error| 4.50 %"), "{page}");
+    assert!(out.join("certify_parity.png").is_file() && out.join("certify_errors.svg").is_file());
+    let bare = temp.path().join("bare");
+    let o = common::evld(&common::root(), &["certify", LIST, "--no-report", "--out", bare.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(bare.join("certify.csv").is_file() && !bare.join("index.html").exists());
     let cycle = common::data("data/cycles/udds.csv");
     let o = common::evld(temp.path(), &["certify", cycle.to_str().unwrap()]);
     common::assert_fails_with(&o, &["udds.csv", "Represented Test Veh Make"]);

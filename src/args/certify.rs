@@ -37,6 +37,9 @@ pub struct CertifyArgs {
     /// scale): certify.csv's variant_of and variant_error_pct.
     #[arg(long, requires = "list")]
     pub variants: bool,
+    /// Skip the list's HTML/PNG report page.
+    #[arg(long)]
+    pub no_report: bool,
     /// Output folder [default: reports/certify].
     #[arg(long, default_value = "reports/certify")]
     pub out: PathBuf,

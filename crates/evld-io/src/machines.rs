@@ -397,7 +397,9 @@ mod tests {
             MachineSource::PowerCurve { curve, rated_power_w, step_lower, signed, envelope } => {
                 assert_eq!(curve, Path::new("/cars/c.csv"));
                 assert!((rated_power_w - 150e3).abs() < 1e-9 && *step_lower && *signed);
-                assert!(matches!(envelope, CurveEnvelope::PeakTorque { peak_torque_nm, .. } if (*peak_torque_nm - 300.0).abs() < 1e-12));
+                assert!(
+                    matches!(envelope, CurveEnvelope::PeakTorque { peak_torque_nm, .. } if (*peak_torque_nm - 300.0).abs() < 1e-12)
+                );
             }
             other => panic!("{other:?}"),
         }
@@ -406,7 +408,10 @@ mod tests {
             ("rated_power_kw = 150\n", "power_curve needs an envelope"),
             ("rated_power_kw = 150\npeak_torque_nm = 300\n", "power_curve needs top_speed_rpm"),
             ("rated_power_kw = 150\nenvelope = \"e.csv\"\ntop_speed_rpm = 1\n", "not both"),
-            ("rated_power_kw = 150\nenvelope = \"e.csv\"\ncurve_generating = \"up\"\n", "expected \"mirrored\" or \"signed\""),
+            (
+                "rated_power_kw = 150\nenvelope = \"e.csv\"\ncurve_generating = \"up\"\n",
+                "expected \"mirrored\" or \"signed\"",
+            ),
         ] {
             let e = spec(&format!("{curve}{extra}")).unwrap_err();
             assert!(e.contains(expected), "{extra}: {e}");

@@ -5,6 +5,7 @@
 
 #![allow(clippy::needless_pass_by_value, reason = "PyO3 functions take their arguments by value")]
 
+mod certify;
 mod convert;
 
 use convert::{calibrate_settings, envelope_of, evld_error, simulate_settings, warnings_of};
@@ -301,5 +302,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<NativeCalibration>()?;
     m.add_class::<NativeSimRun>()?;
+    m.add_function(wrap_pyfunction!(certify::certify_list_native, m)?)?;
+    m.add_function(wrap_pyfunction!(certify::certify_car_native, m)?)?;
+    m.add_class::<certify::NativeListCertification>()?;
+    m.add_class::<certify::NativeCarCertification>()?;
     Ok(())
 }

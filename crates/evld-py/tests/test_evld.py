@@ -302,3 +302,51 @@ def test_a_vehicle_dict_key_cannot_inject_toml(tmp_path):
     with pytest.raises(evld.EvldError) as raised:
         evld.simulate(vehicle=vehicle, report=False)
     assert "unknown" in str(raised.value), str(raised.value)
+
+
+EPA_LIST = ROOT / "data/vehicles/epa/22-tstcar-dev-electric.csv"
+
+
+def test_certify_a_list_gives_the_clis_certify_csv(tmp_path):
+    """evld.certify on EPA's list: the rows and statistics of the CLI's certify.csv, the files it writes."""
+    out = tmp_path / "cli"
+    done = cli("certify", EPA_LIST, "--variants", "--no-report", "--out", out)
+    assert done.returncode == 0, done.stderr
+    run = evld.certify(EPA_LIST, variants=True, report=False)
+    with open(out / "certify.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(run.rows["cycle"])
+    for i, row in enumerate(rows):
+        assert row["vehicle_id"] == run.rows["vehicle_id"][i] and row["cycle"] == run.rows["cycle"][i]
+        assert row["flag"] == run.rows["flag"][i]
+        for key in ("epa_wh_per_km_ac", "evld_wh_per_km_ac", "error_pct", "variant_error_pct"):
+            value = run.rows[key][i]
+            assert (row[key] == "" and math.isnan(value)) or abs(float(row[key]) - value) <= 0.006, (key, row, value)
+    udds = [s for s in run.stats if s["set"] == "evld − EPA" and s["cycle"] == "udds"][0]
+    assert udds["count"] >= 40 and udds["median_abs_error_pct"] <= 5.0
+    assert any(s["set"] == "variants" for s in run.stats)
+    assert run.calibration["source"].startswith("bundled")
+    written = run.write(tmp_path / "py")
+    assert sorted(Path(p).name for p in written) == ["certify.csv", "certify.json"]
+    assert (tmp_path / "py/certify.csv").read_bytes() == (out / "certify.csv").read_bytes()
+
+
+def test_certify_one_car_and_refusals(tmp_path):
+    """One car: the CLI's certify.json figures; wrong combinations and missing files are named."""
+    car = ROOT / "data/vehicles/epa_test_car_example.toml"
+    out = tmp_path / "cli"
+    done = cli("certify", "--vehicle", car, "--rated-power-kw", "190", "--out", out)
+    assert done.returncode == 0, done.stderr
+    cli_json = json.loads((out / "certify.json").read_text())
+    run = evld.certify(vehicle=car, rated_power_kw=190)
+    assert abs(run.cycles["ac_wh_per_km"][0] - cli_json["udds"]["ac_wh_per_km"]) <= 1e-9 * run.cycles["ac_wh_per_km"][0]
+    assert run.cycles["cycle"] == ["udds", "hwy"] and run.range_km > 0
+    assert "generic motor" in run.motor
+    with pytest.raises(evld.EvldError, match="one car"):
+        evld.certify()
+    with pytest.raises(evld.EvldError, match="a list's"):
+        evld.certify(vehicle=car, rated_power_kw=190, variants=True)
+    with pytest.raises(FileNotFoundError):
+        evld.certify(tmp_path / "missing.csv")
+    with pytest.raises(evld.EvldError, match="Represented Test Veh Make"):
+        evld.certify(ROOT / "data/cycles/udds.csv")

@@ -23,6 +23,7 @@
 
 mod bands;
 mod calibrate;
+mod certify;
 mod charts;
 mod error;
 mod field;
@@ -41,6 +42,7 @@ mod table;
 mod verdict;
 
 pub use calibrate::{CalibrateFigure, CalibrateReport, FitPoint, ModelGrid};
+pub use certify::{CertifyReport, CycleResults, certify_report};
 pub use error::ReportError;
 pub use field::Field;
 pub use html::FIGURE_MIN_WIDTH_PX;

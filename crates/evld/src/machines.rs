@@ -7,7 +7,8 @@ use crate::error::{Context, Result, refuse};
 use crate::warning::{Warning, WarningKind};
 use evld_io::{CurveEnvelope, DriveSpec, MachineSource, MachineSpec};
 use evld_sim::{
-    CurveInterpolation, GeneratingLookup, Motor, MotorLosses, PowerCurve, TorqueSplit, TwoMachines,
+    CurveInterpolation, GeneratingLookup, Motor, MotorEnvelope, MotorLosses, PowerCurve, TorqueSplit,
+    TwoMachines,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -73,7 +74,7 @@ fn machine(spec: &MachineSpec, files: &mut Vec<PathBuf>, warnings: &mut Vec<Warn
                     evld_io::read_envelope(path).with_context(|| format!("{}(its envelope)", at()))?
                 }
                 CurveEnvelope::PeakTorque { peak_torque_nm, top_speed_radps } => {
-                    crate::certify::generic::power_envelope(*rated_power_w, *peak_torque_nm, *top_speed_radps)
+                    power_envelope(*rated_power_w, *peak_torque_nm, *top_speed_radps)
                         .with_context(|| format!("{}(its envelope)", at()))?
                 }
             };
@@ -123,4 +124,33 @@ pub fn vehicle_motor(spec: &DriveSpec) -> Result<VehicleMotor> {
         }
         _ => refuse!("a vehicle's [[motors]] drive one or two machines"),
     }
+}
+
+/// The envelope of a machine known by its rated power, peak torque and top speed: T_peak up
+/// to the base speed P/T_peak, P/ω above it (8 points), to the top speed.
+///
+/// # Errors
+/// A base speed at or above the top speed, or values out of range.
+pub fn power_envelope(
+    rated_power_w: f64,
+    peak_torque_nm: f64,
+    top_speed_radps: f64,
+) -> Result<MotorEnvelope> {
+    let base_radps = rated_power_w / peak_torque_nm;
+    if base_radps.is_nan() || base_radps >= top_speed_radps {
+        refuse!(
+            "a rated power of {} kW at a peak torque of {peak_torque_nm} N·m has its base speed at {:.0} rpm, not below the top speed {:.0} rpm",
+            rated_power_w / 1000.0,
+            base_radps * 30.0 / std::f64::consts::PI,
+            top_speed_radps * 30.0 / std::f64::consts::PI
+        );
+    }
+    let mut speeds = vec![0.0, base_radps];
+    let mut torques = vec![peak_torque_nm, peak_torque_nm];
+    for k in 1..=8 {
+        let w = base_radps + (top_speed_radps - base_radps) * f64::from(k) / 8.0;
+        speeds.push(w);
+        torques.push(rated_power_w / w);
+    }
+    Ok(MotorEnvelope::new(speeds, torques)?)
 }

@@ -31,12 +31,15 @@ class EvldFileNotFoundError(EvldError, FileNotFoundError):
     """A file evld was given does not exist: both an :class:`EvldError` and a ``FileNotFoundError``."""
 
 __all__ = [
+    "CarCertification",
     "Calibration",
     "EvldError",
     "EvldFileNotFoundError",
     "EvldWarning",
+    "ListCertification",
     "SimRun",
     "calibrate",
+    "certify",
     "read_map",
     "simulate",
 ]
@@ -376,3 +379,146 @@ def simulate(
     native = _native.simulate(settings, cycle_arrays, vehicle_toml, fit_json)
     _warn(native.warnings)
     return SimRun(native)
+
+
+def _existing(path: PathLike, what: str) -> str:
+    """``path`` as a string; a missing file raises :class:`EvldFileNotFoundError`."""
+    text = os.fspath(path)
+    if not os.path.exists(text):
+        raise EvldFileNotFoundError(f"{text}: cannot read the {what}: no such file")
+    return text
+
+
+class ListCertification:
+    """EPA's test car list through the procedure (``evld certify LIST.csv``)."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+        self.rows: Dict[str, Any] = dict(native.rows)
+        """certify.csv's columns at full precision (numbers as NumPy arrays, NaN where none)."""
+        self.stats: list = [
+            dict(zip(("set", "cycle", "count", "median_abs_error_pct", "mean_abs_error_pct", "bias_pct",
+                      "within_5_pct", "within_10_pct"), row))
+            for row in native.stats
+        ]
+        """The statistics per set (``evld − EPA``, ``leave one car out``, ``variants``) and cycle."""
+        accessory_w, charger, loss_scale, source = native.calibration
+        self.calibration: Dict[str, Any] = {
+            "accessory_power_w": accessory_w,
+            "charger_efficiency_frac": charger,
+            "motor_loss_scale": loss_scale,
+            "source": source,
+        }
+        """The calibration the list ran with, and where it came from."""
+        self.unreadable: list = list(native.unreadable)
+        """The list's rows that could not be read, each with its cell."""
+
+    def to_pandas(self) -> Any:
+        """The rows as a pandas DataFrame (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows)
+
+    def stats_to_pandas(self) -> Any:
+        """The statistics as a pandas DataFrame (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.stats)
+
+    def write(self, folder: PathLike) -> list:
+        """Write certify.csv, certify.json and the report (unless ``report=False``) under ``folder``."""
+        return [str(p) for p in self._native.write_outputs(os.fspath(folder))]
+
+    def __repr__(self) -> str:
+        parts = [f"{s['cycle']} {s['median_abs_error_pct']:.2f} %" for s in self.stats if s["set"] == "evld − EPA"]
+        return f"<evld.ListCertification {len(self.rows['cycle'])} results, median |error| {', '.join(parts)}>"
+
+
+class CarCertification:
+    """One car through the procedure (``evld certify --vehicle CAR.toml``)."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+        self.cycles: Dict[str, np.ndarray] = {}
+        """Per cycle (``udds``, ``hwy``): DC and AC Wh/km, MPGe, label MPGe, km, time off trace."""
+        names = ("cycle", "dc_wh_per_km", "ac_wh_per_km", "mpge", "label_mpge", "distance_km", "time_off_trace_s")
+        rows = native.cycles
+        self.cycles["cycle"] = [r[0] for r in rows]
+        for i, name in enumerate(names[1:], start=1):
+            self.cycles[name] = np.array([r[i] for r in rows])
+        self.combined_label_wh_per_km: float = native.combined_label_wh_per_km
+        """The combined 55/45 label AC energy per km [Wh/km]."""
+        self.range_km: float = native.range_km
+        """Range on the usable energy at the combined label consumption [km]."""
+        self.motor: str = native.motor
+        """The motor in words."""
+
+    @property
+    def warnings(self) -> list:
+        """Every warning of the run: (kind, text) pairs."""
+        return list(self._native.warnings)
+
+    def to_pandas(self) -> Any:
+        """The cycles as a pandas DataFrame (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.cycles)
+
+    def write(self, folder: PathLike) -> list:
+        """Write certify.json under ``folder``."""
+        return [str(p) for p in self._native.write_outputs(os.fspath(folder))]
+
+    def __repr__(self) -> str:
+        return f"<evld.CarCertification combined label {self.combined_label_wh_per_km:.1f} Wh/km, range {self.range_km:.0f} km>"
+
+
+def certify(
+    test_car_list: Optional[PathLike] = None,
+    *,
+    vehicle: Optional[PathLike] = None,
+    rated_power_kw: Optional[float] = None,
+    losses: Optional[PathLike] = None,
+    motor: Optional[PathLike] = None,
+    envelope: Optional[PathLike] = None,
+    calibrate: bool = False,
+    calibration: Optional[PathLike] = None,
+    variants: bool = False,
+    report: bool = True,
+) -> Union[ListCertification, CarCertification]:
+    """EPA's procedure, as ``evld certify``: a test car list as EPA publishes it, or one car.
+
+    ``test_car_list``: EPA's list (``22-tstcar.csv``): every battery-electric UDDS/Highway
+    result run and compared; ``calibrate`` fits the shared unknowns and cross-validates,
+    ``calibration`` runs with a saved one, ``variants`` predicts each car's other
+    configurations. ``vehicle``: one car's vehicle file, with the generic motor at
+    ``rated_power_kw``, or ``losses`` (a fit.json) with ``motor``/``envelope``, or the file's
+    own ``[[motors]]``.
+    """
+    if (test_car_list is None) == (vehicle is None):
+        raise EvldError("certify: give EPA's test car list, or one car (vehicle=CAR.toml)")
+    if test_car_list is not None:
+        if any(v is not None for v in (rated_power_kw, losses, motor, envelope)):
+            raise EvldError("certify: rated_power_kw, losses, motor and envelope are one car's: give vehicle=")
+        native = _native.certify_list_native(
+            _existing(test_car_list, "test car list"),
+            calibrate,
+            None if calibration is None else _existing(calibration, "calibration"),
+            variants,
+            report,
+        )
+        for row in native.unreadable:
+            _warnings.warn(f"left out: {row}", EvldWarning, stacklevel=2)
+        return ListCertification(native)
+    if calibrate or calibration is not None or variants:
+        raise EvldError("certify: calibrate, calibration and variants are a list's: give the test car list")
+    path = lambda p, what: None if p is None else _existing(p, what)  # noqa: E731
+    native = _native.certify_car_native(
+        _existing(vehicle, "vehicle file"),
+        rated_power_kw,
+        path(losses, "fitted model"),
+        path(motor, "motor map"),
+        path(envelope, "envelope"),
+    )
+    _warn(native.warnings)
+    return CarCertification(native)
+

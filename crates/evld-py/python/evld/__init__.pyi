@@ -106,3 +106,38 @@ def simulate(
     **options: Any,
 ) -> SimRun:
     """Simulate EV Model 1 or 2 over a driving cycle, as `evld simulate`."""
+
+class ListCertification:
+    rows: Dict[str, Any]
+    stats: List[Dict[str, Any]]
+    calibration: Dict[str, Any]
+    unreadable: List[str]
+    def to_pandas(self) -> Any: ...
+    def stats_to_pandas(self) -> Any: ...
+    def write(self, folder: PathLike) -> List[str]: ...
+
+class CarCertification:
+    cycles: Dict[str, Any]
+    combined_label_wh_per_km: float
+    range_km: float
+    motor: str
+    @property
+    def warnings(self) -> List[Tuple[str, str]]: ...
+    def to_pandas(self) -> Any: ...
+    def write(self, folder: PathLike) -> List[str]: ...
+
+def certify(
+    test_car_list: Optional[PathLike] = ...,
+    *,
+    vehicle: Optional[PathLike] = ...,
+    rated_power_kw: Optional[float] = ...,
+    losses: Optional[PathLike] = ...,
+    motor: Optional[PathLike] = ...,
+    envelope: Optional[PathLike] = ...,
+    calibrate: bool = ...,
+    calibration: Optional[PathLike] = ...,
+    variants: bool = ...,
+    report: bool = ...,
+) -> Union[ListCertification, CarCertification]:
+    """EPA's procedure, as `evld certify`: a test car list, or one car."""
+

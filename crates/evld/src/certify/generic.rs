@@ -10,7 +10,7 @@
 //! the power factor). The envelope is a constant torque P_r/ω_b up to the base speed and
 //! constant power P_r above it, to a top speed at 180 km/h of the car (ω_b a third of it).
 
-use evld_sim::{CurveInterpolation, Motor, MotorEnvelope, MotorLosses, PowerCurve};
+use evld_sim::{CurveInterpolation, Motor, MotorLosses, PowerCurve};
 use std::sync::Arc;
 
 /// The bundled curve, `power_fraction,efficiency`.
@@ -64,37 +64,8 @@ pub fn generic_motor(rated_power_w: f64, tau_per_m: f64) -> crate::Result<Motor>
     let curve = power_curve(rated_power_w)?;
     let top_radps = TOP_SPEED_MPS * tau_per_m;
     let base_radps = top_radps / SPEED_RANGE;
-    let envelope = power_envelope(rated_power_w, rated_power_w / base_radps, top_radps)?;
+    let envelope = crate::machines::power_envelope(rated_power_w, rated_power_w / base_radps, top_radps)?;
     Ok(Motor { envelope, losses: MotorLosses::Function(Arc::new(curve)) })
-}
-
-/// The envelope of a machine known by its rated power, peak torque and top speed: T_peak up
-/// to the base speed P/T_peak, P/ω above it (8 points), to the top speed.
-///
-/// # Errors
-/// A base speed at or above the top speed, or values out of range.
-pub fn power_envelope(
-    rated_power_w: f64,
-    peak_torque_nm: f64,
-    top_speed_radps: f64,
-) -> crate::Result<MotorEnvelope> {
-    let base_radps = rated_power_w / peak_torque_nm;
-    if base_radps.is_nan() || base_radps >= top_speed_radps {
-        crate::error::refuse!(
-            "a rated power of {} kW at a peak torque of {peak_torque_nm} N·m has its base speed at {:.0} rpm, not below the top speed {:.0} rpm",
-            rated_power_w / 1000.0,
-            base_radps * 30.0 / std::f64::consts::PI,
-            top_speed_radps * 30.0 / std::f64::consts::PI
-        );
-    }
-    let mut speeds = vec![0.0, base_radps];
-    let mut torques = vec![peak_torque_nm, peak_torque_nm];
-    for k in 1..=8 {
-        let w = base_radps + (top_speed_radps - base_radps) * f64::from(k) / 8.0;
-        speeds.push(w);
-        torques.push(rated_power_w / w);
-    }
-    Ok(MotorEnvelope::new(speeds, torques)?)
 }
 
 #[cfg(test)]

@@ -181,3 +181,25 @@ impl ListCertification {
         Ok(serde_json::to_vec_pretty(&value)?)
     }
 }
+
+impl ListCertification {
+    /// The files a list run writes under `out`: certify.csv, certify.json and (with
+    /// `report`) the report page; the list itself is protected from being overwritten.
+    ///
+    /// # Errors
+    /// When a file or figure cannot be made.
+    pub fn outputs(&self, out: &Path, report: bool) -> Result<evld_io::OutputSet<'static>> {
+        let mut set = evld_io::OutputSet::new();
+        set.protect(&self.list);
+        set.add(out.join("certify.csv"), self.csv()?);
+        set.add(out.join("certify.json"), self.json()?);
+        if report {
+            let files = evld_report::certify_report(&self.report())
+                .map_err(|e| crate::Error::Invalid(format!("drawing the certify report: {e}")))?;
+            for (name, bytes) in files {
+                set.add(out.join(name), bytes);
+            }
+        }
+        Ok(set)
+    }
+}

@@ -10,9 +10,11 @@
 //! car of a list.
 
 pub mod calibration;
+pub mod car;
 pub mod fleet;
 pub mod generic;
 pub mod list;
+pub mod report;
 pub mod shared_fit;
 pub mod text;
 
