@@ -32,6 +32,7 @@ impl NativeListCertification {
         d.set_item("make", text(&|x| x.make.clone()))?;
         d.set_item("model", text(&|x| x.model.clone()))?;
         d.set_item("configuration", text(&|x| x.configuration.clone()))?;
+        d.set_item("drive_system", text(&|x| x.drive_system.clone()))?;
         d.set_item("cycle", text(&|x| x.cycle.code().to_owned()))?;
         d.set_item("epa_result", num(&|x| x.epa_result).into_pyarray(py))?;
         d.set_item("epa_unit", text(&|x| x.epa_unit.clone()))?;

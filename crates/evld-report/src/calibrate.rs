@@ -555,7 +555,7 @@ fn parity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateReport
         legend: LegendAt::UpperLeft,
         y_counts: false,
     };
-    let band = |f: f64| vec![(lo, f * lo), (hi, f * hi)];
+    let band = |f: f64| crate::charts::ratio_line(f, (lo, hi));
     let mut series = vec![
         Series {
             label: "y = x".into(),

@@ -40,6 +40,8 @@ pub struct CertifyReport {
     pub flagged: Vec<(f64, f64)>,
     /// The statistics, per cycle and set (in-sample, cross-validated, variants).
     pub stats: Table,
+    /// The statistics per drive system and cycle.
+    pub by_drive: Table,
     /// Every flagged result with its reason.
     pub flags: Table,
 }
@@ -70,6 +72,9 @@ pub fn certify_report(report: &CertifyReport) -> Result<ReportFiles, ReportError
     page.figure(PARITY, &svg_name(PARITY), &parity_caption);
     page.figure(ERRORS, &svg_name(ERRORS), "The counted results' errors (evld − EPA)/EPA per cycle.");
     page.table(&report.stats);
+    if !report.by_drive.rows.is_empty() {
+        page.table(&report.by_drive);
+    }
     if !report.flags.rows.is_empty() {
         page.table(&report.flags);
     }
@@ -89,13 +94,7 @@ fn draw_parity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CertifyRep
         legend: LegendAt::UpperLeft,
         y_counts: false,
     };
-    // The bands are lines through the origin, drawn across the whole frame: y = k·x between
-    // the x where they enter and leave the square [lo, hi]².
-    let band = |k: f64| {
-        let x0 = lo.max(lo / k);
-        let x1 = hi.min(hi / k);
-        vec![(x0, k * x0), (x1, k * x1)]
-    };
+    let band = |k: f64| crate::charts::ratio_line(k, (lo, hi));
     let mut series = vec![Series {
         label: "agreement".into(),
         points: band(1.0),
@@ -153,8 +152,27 @@ fn draw_errors<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CertifyRep
 mod tests {
     use super::*;
 
-    /// A band through the origin stays inside the frame and passes through both ends it
-    /// should (the parity plot's +5 % line is not drawn on y = x).
+    /// The ratio lines lie on y = k·x with both ends inside the frame (the parity plot's
+    /// +5 % line is not drawn along the frame's edge), for frames above and across 0.
+    #[test]
+    fn ratio_lines_are_y_equals_k_x_inside_the_frame() {
+        for frame in [(100.0, 220.0), (-5.0, 130.0)] {
+            for k in [1.05, 0.95, 1.10, 0.90] {
+                let line = crate::charts::ratio_line(k, frame);
+                for &(x, y) in &line {
+                    assert!((y - k * x).abs() <= 1e-12 * frame.1, "{k}: ({x}, {y})");
+                    let inside = |v: f64| v >= frame.0 - 1e-9 && v <= frame.1 + 1e-9;
+                    assert!(inside(x) && inside(y), "{k} {frame:?}: ({x}, {y})");
+                }
+                // The line spans the frame: one end on the frame's lower or left edge, the
+                // other on its upper or right edge.
+                let (a, b) = (line[0], line[1]);
+                assert!((a.0 - frame.0).abs() < 1e-9 || (a.1 - frame.0).abs() < 1e-9, "{k} {frame:?}: {a:?}");
+                assert!((b.0 - frame.1).abs() < 1e-9 || (b.1 - frame.1).abs() < 1e-9, "{k} {frame:?}: {b:?}");
+            }
+        }
+    }
+
     #[test]
     fn the_figures_draw_and_the_page_names_them() {
         let report = CertifyReport {
@@ -166,6 +184,7 @@ mod tests {
             }],
             flagged: vec![(120.0, 60.0)],
             stats: Table::new("statistics", &["cycle", "median |e| %"]),
+            by_drive: Table::new("per drive", &["drive"]),
             flags: Table::new("flagged", &["car", "why"]),
             ..CertifyReport::default()
         };

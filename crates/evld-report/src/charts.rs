@@ -483,6 +483,13 @@ pub fn colorbar<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A parity plot's ratio line y = k·x across the frame [lo, hi]², between where it enters and
+/// leaves it (drawn to (hi, k·hi), its end would be clamped onto the frame's edge).
+pub fn ratio_line(k: f64, (lo, hi): (f64, f64)) -> Vec<(f64, f64)> {
+    let (x0, x1) = (lo.max(lo / k), hi.min(hi / k));
+    vec![(x0, k * x0), (x1, k * x1)]
+}
+
 /// Lines and point clouds against shared axes.
 pub fn line_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,

@@ -190,6 +190,8 @@ pub struct CertifyRow {
     pub model: String,
     /// `Test Veh Configuration #`.
     pub configuration: String,
+    /// `Drive System Description` (the car is run with one machine whatever it says).
+    pub drive_system: String,
     /// The cycle.
     #[serde(serialize_with = "cycle_code")]
     pub cycle: EpaCycle,
@@ -294,6 +296,7 @@ pub fn run_list(list: &TestCarList, calibration: &Calibration) -> Result<Vec<Cer
                 make: car.make.clone(),
                 model: car.model.clone(),
                 configuration: car.configuration.clone(),
+                drive_system: car.drive.clone(),
                 cycle,
                 rows: tests.iter().map(|t| t.2).collect(),
                 epa_result,

@@ -96,11 +96,12 @@ pub fn certify_read_list(
 }
 
 /// The columns of `certify.csv`.
-pub const CSV_COLUMNS: [&str; 19] = [
+pub const CSV_COLUMNS: [&str; 20] = [
     "vehicle_id",
     "make",
     "model",
     "configuration",
+    "drive_system",
     "cycle",
     "list_rows",
     "epa_result",
@@ -135,6 +136,7 @@ impl ListCertification {
                 r.make.clone(),
                 r.model.clone(),
                 r.configuration.clone(),
+                r.drive_system.clone(),
                 r.cycle.code().to_owned(),
                 list_rows.join(" "),
                 num(r.epa_result, 2),
@@ -174,6 +176,7 @@ impl ListCertification {
             "stats": stats(&Some(self.stats.clone())),
             "cross_validated_stats": stats(&self.cv_stats),
             "variant_stats": stats(&self.variant_stats),
+            "stats_by_drive_system": self.stats_by_drive_system().into_iter().map(|(d, v)| (d, stats(&Some(v)))).collect::<std::collections::BTreeMap<_, _>>(),
             "other_rows": self.other_rows,
             "unreadable": self.unreadable,
             "rows": self.rows,
@@ -201,5 +204,25 @@ impl ListCertification {
             }
         }
         Ok(set)
+    }
+}
+
+impl ListCertification {
+    /// The statistics per drive system (`Drive System Description`) and cycle: every car runs
+    /// with one machine, and these show what that leaves.
+    pub fn stats_by_drive_system(&self) -> Vec<(String, Vec<(EpaCycle, CycleStats)>)> {
+        let mut drives: Vec<String> =
+            self.rows.iter().filter(|r| r.counts()).map(|r| r.drive_system.clone()).collect();
+        drives.sort();
+        drives.dedup();
+        drives
+            .into_iter()
+            .map(|d| {
+                let rows: Vec<CertifyRow> =
+                    self.rows.iter().filter(|r| r.drive_system == d).cloned().collect();
+                let stats = stats_by_cycle(&rows, |r| Some(r.error_pct));
+                (d, stats)
+            })
+            .collect()
     }
 }

@@ -104,6 +104,24 @@ impl ListCertification {
         let mut stats =
             Table::new("Errors (evld − EPA)/EPA of the counted results, per cycle", &STATS_HEADER);
         stats.rows = self.stats_rows();
+        let mut by_drive = Table::new(
+            "Errors per drive system (every car runs with one generic machine: docs/model.md)",
+            &["drive system", "cycle", "results", "median |e| %", "mean |e| %", "bias %", "±5 %", "±10 %"],
+        );
+        for (drive, stats) in self.stats_by_drive_system() {
+            for (cycle, s) in stats.iter().filter(|(_, s)| s.count > 0) {
+                by_drive.rows.push(vec![
+                    drive.clone(),
+                    cycle.code().to_owned(),
+                    s.count.to_string(),
+                    format!("{:.2}", s.median_abs_error_pct),
+                    format!("{:.2}", s.mean_abs_error_pct),
+                    format!("{:+.2}", s.bias_pct),
+                    format!("{:.0} %", s.within_5_pct),
+                    format!("{:.0} %", s.within_10_pct),
+                ]);
+            }
+        }
         let mut flags = Table::new(
             "Flagged results (not counted)",
             &["vehicle", "configuration", "cycle", "flag", "why"],
@@ -123,6 +141,7 @@ impl ListCertification {
             cycles,
             flagged: flagged_points,
             stats,
+            by_drive,
             flags,
         }
     }
