@@ -478,12 +478,20 @@ fn every_public_real_map_calibrates_with_its_defaults() {
         // efficiency-weighted fit can then fall below 0, and the fit says it is poor.
         let r2 = fit["regions"][0]["r_squared"].as_f64().unwrap();
         assert!(r2.is_finite() && r2 <= 1.0, "{map_s}: R² = {r2}");
+        let rmse_pp = fit["regions"][0]["efficiency_rmse_pct_points"].as_f64().unwrap();
         if r2 < 0.9 {
+            // A poor fit by its efficiency RMSE (or a loss R² below 0.5), else a low loss R²
+            // at a good efficiency RMSE: usable, said.
             let caveats = fit["caveats"].as_array().unwrap();
-            assert!(caveats.iter().any(|c| c["kind"] == "poor_fit"), "{map_s}: R² = {r2} without a caveat");
+            let kind = if rmse_pp > 3.0 || r2 < 0.5 { "poor_fit" } else { "low_loss_r_squared" };
+            assert!(
+                caveats.iter().any(|c| c["kind"] == kind),
+                "{map_s}: R² = {r2}, {rmse_pp} pp without a {kind} caveat"
+            );
             // The console's warning says what to try next (the advice fits the run).
             let err = common::stderr(&o);
-            let line = err.lines().find(|l| l.contains("a poor fit")).unwrap_or_default();
+            let needle = if kind == "poor_fit" { "a poor fit" } else { "loss R²" };
+            let line = err.lines().find(|l| l.contains(needle)).unwrap_or_default();
             let advice = if variant == ["--model", "auto"] { "`--regions 2`" } else { "try `--model auto`" };
             let advice = if variant == ["--regions", "2"] {
                 "try `--model auto` (every family, cross-validated)"

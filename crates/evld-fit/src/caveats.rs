@@ -1,7 +1,8 @@
 //! The fit's verdict: what a reader must know before trusting it, each with its number.
 //!
-//! [`caveats`] checks a calibration against its loss map: a poor fit (R² < 0.9 or an
-//! efficiency RMSE above 3 pp), a coefficient whose 95 % interval contains 0, a coefficient
+//! [`caveats`] checks a calibration against its loss map: a poor fit (an efficiency RMSE
+//! above 3 pp, or a loss R² below 0.5), a loss R² below 0.9 at a good efficiency RMSE (a few
+//! high-power points with large loss errors: usable), a coefficient whose 95 % interval contains 0, a coefficient
 //! held at its bound, a region with fewer than 4 distinct speeds or torques, residuals with a
 //! structure (a runs test on their signs in speed-then-torque order, |z| > 3), a fitted peak
 //! efficiency more than 1 pp from the measured peak or placed outside the measured points,
@@ -15,8 +16,11 @@ use crate::shape::ShapeDomain;
 use evld_sim::Interpolation;
 use serde::Serialize;
 
-/// R² below this is a poor fit.
+/// A loss R² below this is said (a caveat; usable when the efficiency RMSE is good).
 pub const MIN_R_SQUARED: f64 = 0.9;
+/// A loss R² below this is a poor fit whatever the efficiency RMSE (the model follows the
+/// losses little better than their mean).
+pub const MIN_R_SQUARED_POOR: f64 = 0.5;
 /// An efficiency RMSE above this [percentage points] is a poor fit.
 pub const MAX_EFFICIENCY_RMSE_PCT_POINTS: f64 = 3.0;
 /// A region needs at least this many distinct speeds and torques.
@@ -34,8 +38,11 @@ pub const MAX_CYCLE_DEVIATION: f64 = 0.05;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CaveatKind {
-    /// R² or the efficiency RMSE says the model does not follow the map.
+    /// The efficiency RMSE (or a loss R² below 0.5) says the model does not follow the map.
     PoorFit,
+    /// The loss R² is below 0.9 while the efficiency RMSE is good: large loss errors at a few
+    /// (high-power) points, where they are small efficiency errors.
+    LowLossRSquared,
     /// The cycle's energy with the model differs from that with the map's own losses.
     CycleCheck,
     /// A coefficient's 95 % interval contains 0: the data cannot tell it from 0.
@@ -64,7 +71,8 @@ pub enum Standing {
     /// No caveat that limits its use.
     Good,
     /// Usable, with caveats (a bound active, structured residuals, extrapolation, a mirrored
-    /// quadrant, a peak efficiency off, few distinct points).
+    /// quadrant, a peak efficiency off, few distinct points, a low loss R² at a good
+    /// efficiency RMSE).
     Usable,
     /// A poor fit, a shape not certified, or a cycle check off.
     Poor,
@@ -82,7 +90,8 @@ impl Standing {
                 | K::StructuredResiduals
                 | K::PeakEfficiency
                 | K::Extrapolated
-                | K::MirroredQuadrant => Self::Usable,
+                | K::MirroredQuadrant
+                | K::LowLossRSquared => Self::Usable,
                 K::CoefficientUncertain => Self::Good,
             };
             standing.max(this)
@@ -148,7 +157,7 @@ impl Caveat {
             (true, false) => "`--model custom --terms` with the missing term, or more measured speeds",
         };
         match self.kind {
-            CaveatKind::PoorFit | CaveatKind::StructuredResiduals => richer.to_owned(),
+            CaveatKind::PoorFit | CaveatKind::StructuredResiduals | CaveatKind::LowLossRSquared => richer.to_owned(),
             CaveatKind::CycleCheck => {
                 "`--weights cycle` fits the points the cycle uses hardest; check the residual map where the cycle runs"
                     .to_owned()
@@ -197,15 +206,24 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
     for region in &fit.regions {
         let name = region.region.as_str();
         let at = if all { String::new() } else { format!("region '{name}': ") };
-        if region.r_squared < MIN_R_SQUARED
-            || region.efficiency_rmse_pct_points > MAX_EFFICIENCY_RMSE_PCT_POINTS
-        {
-            out.push(Caveat::new(
-                CaveatKind::PoorFit,
-                region.r_squared,
+        let (r2, rmse_pp) = (region.r_squared, region.efficiency_rmse_pct_points);
+        if rmse_pp > MAX_EFFICIENCY_RMSE_PCT_POINTS || r2 < MIN_R_SQUARED_POOR {
+            let why = if rmse_pp > MAX_EFFICIENCY_RMSE_PCT_POINTS {
                 format!(
-                    "{at}a poor fit: R² {:.3} (below {MIN_R_SQUARED} is poor), efficiency RMSE {:.2} pp (above {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp is poor)",
-                    region.r_squared, region.efficiency_rmse_pct_points
+                    "efficiency RMSE {rmse_pp:.2} pp (above {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp is poor), loss R² {r2:.3}"
+                )
+            } else {
+                format!(
+                    "loss R² {r2:.3} (below {MIN_R_SQUARED_POOR} is poor), efficiency RMSE {rmse_pp:.2} pp"
+                )
+            };
+            out.push(Caveat::new(CaveatKind::PoorFit, r2, format!("{at}a poor fit: {why}")));
+        } else if r2 < MIN_R_SQUARED {
+            out.push(Caveat::new(
+                CaveatKind::LowLossRSquared,
+                r2,
+                format!(
+                    "{at}loss R² {r2:.3} is below {MIN_R_SQUARED} while the efficiency RMSE, {rmse_pp:.2} pp, is within the {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp of a poor fit: loss errors weigh on R² most where the losses are largest (high power), where the same watts are the least efficiency; the residual map shows where they are"
                 ),
             ));
         }

@@ -86,7 +86,9 @@ pub fn calibrate_with(
     // A poor fit's warning says what to try next, as the report's verdict does.
     let chosen_by_auto = run.model == ModelChoice::Auto;
     let fit_warning = |c: &evld_fit::Caveat| match c.kind {
-        evld_fit::CaveatKind::PoorFit | evld_fit::CaveatKind::StructuredResiduals => {
+        evld_fit::CaveatKind::PoorFit
+        | evld_fit::CaveatKind::StructuredResiduals
+        | evld_fit::CaveatKind::LowLossRSquared => {
             format!("{}; {}", c.text, c.action(&fit, chosen_by_auto))
         }
         _ => c.text.clone(),
