@@ -373,3 +373,32 @@ fn a_batch_summary_shows_each_maps_fit_and_caveats_in_a_figure() {
     assert!(svg.contains("caveat"), "the caveat counts are drawn");
     assert!(out.join("DejaVuSans.ttf").exists(), "the font beside the page and its SVG");
 }
+
+/// A motoring-only map fitted with both quadrants asked says it is a motoring fit, and the
+/// caveats quote speeds in rpm, as the report's axes are (issue 37).
+#[test]
+fn a_motoring_fit_says_so_and_its_caveats_speak_rpm() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = data("data/motors/public/advisor_mc_pm25_grid.csv");
+    let envelope = data("data/motors/public/advisor_mc_pm25_envelope.csv");
+    let out = dir.path().join("pm25");
+    let args = [
+        "calibrate",
+        map.to_str().unwrap(),
+        "--envelope",
+        envelope.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = evld(dir.path(), &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("quadrants</td><td>motoring (the map has no generating points)"), "{page}");
+    let fit: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
+    for c in fit["caveats"].as_array().unwrap() {
+        let text = c["text"].as_str().unwrap();
+        assert!(!text.contains("rad/s"), "{text}");
+    }
+    assert!(fit["caveats"].as_array().unwrap().iter().any(|c| c["text"].as_str().unwrap().contains(" rpm")));
+}

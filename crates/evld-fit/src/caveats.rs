@@ -31,6 +31,8 @@ pub const MAX_RUNS_Z: f64 = 3.0;
 pub const MAX_PEAK_GAP_PCT_POINTS: f64 = 1.0;
 /// A share of the envelope's area outside the measured points above this is extrapolated.
 pub const MAX_EXTRAPOLATED_SHARE: f64 = 0.25;
+/// rpm per rad/s, for the speeds the caveats quote (the reports' axes are in rpm).
+const RPM_PER_RADPS: f64 = 30.0 / std::f64::consts::PI;
 /// The cycle check's energy may differ from the map's by this fraction.
 pub const MAX_CYCLE_DEVIATION: f64 = 0.05;
 
@@ -428,10 +430,10 @@ fn peak_efficiency(
             CaveatKind::PeakEfficiency,
             gap_pp,
             format!(
-                "the fitted peak efficiency {:.2} % at {:.1} N·m, {:.1} rad/s is {gap_pp:+.2} pp from the measured peak {:.2} %{}",
+                "the fitted peak efficiency {:.2} % at {:.1} N·m, {:.0} rpm is {gap_pp:+.2} pp from the measured peak {:.2} %{}",
                 100.0 * best.0,
                 best.1,
-                best.2,
+                best.2 * RPM_PER_RADPS,
                 100.0 * measured.efficiency_frac,
                 if inside { "" } else { ", and lies outside the measured points" }
             ),
@@ -492,8 +494,10 @@ fn extrapolated(loss_map: &LossMap, order: &[usize], domain: &ShapeDomain, out: 
             CaveatKind::Extrapolated,
             share,
             format!(
-                "{:.0} % of the envelope's area lies outside the measured points (speeds {w_lo:.1}–{w_hi:.1} rad/s, torques from {t_lo:.1} N·m): the model is extrapolated there (certified physical, not measured)",
-                100.0 * share
+                "{:.0} % of the envelope's area lies outside the measured points (speeds {:.0}–{:.0} rpm, torques from {t_lo:.1} N·m): the model is extrapolated there (certified physical, not measured)",
+                100.0 * share,
+                w_lo * RPM_PER_RADPS,
+                w_hi * RPM_PER_RADPS,
             ),
         ));
     }

@@ -188,15 +188,7 @@ pub(crate) fn build(
         ),
         ("regions", regions),
         ("weights", fit.weighting.to_owned()),
-        (
-            "quadrants",
-            match run.quadrants {
-                Quadrants::Both => "both",
-                Quadrants::Motoring => "motoring",
-                Quadrants::Generating => "generating",
-            }
-            .to_owned(),
-        ),
+        ("quadrants", quadrants_fitted(run)),
         ("solver", solver_description(&fit.diagnostics)),
     ] {
         header.row(vec![k.to_owned(), v]);
@@ -349,5 +341,20 @@ pub(crate) fn solver_description(d: &evld_fit::Diagnostics) -> String {
         SolvePath::KktCertified => format!(
             "least-squares candidate certified optimal by the KKT conditions (clarabel not needed); {reduction}"
         ),
+    }
+}
+
+/// The quadrants as fitted: those asked for that the map's points have (a map of motoring
+/// points fitted with both asked is a motoring fit, said so).
+fn quadrants_fitted(run: &CalibrationRun) -> String {
+    let points = &run.loss_map.points;
+    let motoring = points.iter().any(|p| p.mechanical_power_w > 0.0);
+    let generating = points.iter().any(|p| p.mechanical_power_w < 0.0);
+    match (run.quadrants, motoring, generating) {
+        (Quadrants::Both, true, true) | (Quadrants::Both, false, false) => "both".to_owned(),
+        (Quadrants::Both, true, false) => "motoring (the map has no generating points)".to_owned(),
+        (Quadrants::Both, false, true) => "generating (the map has no motoring points)".to_owned(),
+        (Quadrants::Motoring, ..) => "motoring".to_owned(),
+        (Quadrants::Generating, ..) => "generating".to_owned(),
     }
 }
