@@ -50,7 +50,7 @@ def main(map_path, envelope_path, out_dir, only=None):
         table,
         fmt="%.4f",
         delimiter=",",
-        header="speed_rpm,torque_nm,efficiency_pct,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct",
+        header="speed_rpm,torque_nm,efficiency_pct,sem_loss_w,fitted_loss_w,fitted_minus_sem_w,fitted_efficiency_pct",
         comments="",
     )
 

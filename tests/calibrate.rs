@@ -92,7 +92,7 @@ fn outputs_are_written_and_reproducible() {
         .map(|f| std::fs::read(out.join(f)).unwrap())
         .collect();
     let csv = String::from_utf8(first[1].clone()).unwrap();
-    assert!(csv.starts_with("speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n"));
+    assert!(csv.starts_with("speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,fitted_minus_sem_w,fitted_efficiency_pct\n"));
     assert_eq!(csv.lines().count(), 246);
     let _ = calibrate(dir.path(), &["--regions", "2", "--no-continuity", "--weights", "relative"]);
     for (f, before) in ["fit.json", "loss_map.csv", "efficiency_map.xlsx", "loss_map.xlsx"].iter().zip(&first)

@@ -46,8 +46,9 @@ pub struct FittedPoint {
     pub region: RegionKind,
     /// Fitted loss [W].
     pub fitted_loss_w: f64,
-    /// SEM loss − fitted loss [W].
-    pub residual_w: f64,
+    /// The loss error, fitted − SEM [W]: one sign everywhere (files and figures), fitted −
+    /// measured.
+    pub fitted_minus_sem_w: f64,
     /// Efficiency of the fitted loss at the point's power [fraction].
     pub fitted_efficiency_frac: f64,
 }
@@ -181,7 +182,7 @@ impl Calibration {
         FittedPoint {
             region: region.region,
             fitted_loss_w,
-            residual_w: point.loss_w - fitted_loss_w,
+            fitted_minus_sem_w: fitted_loss_w - point.loss_w,
             fitted_efficiency_frac: efficiency_from_loss(point.mechanical_power_w, fitted_loss_w),
         }
     }

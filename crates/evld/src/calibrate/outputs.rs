@@ -30,7 +30,8 @@ pub(crate) fn loss_map_csv<'a>(
             }
             text.push(b',');
             text.extend_from_slice(f.region.as_str().as_bytes());
-            for v in [p.loss_w, f.fitted_loss_w, f.residual_w, frac_to_pct(f.fitted_efficiency_frac)] {
+            for v in [p.loss_w, f.fitted_loss_w, f.fitted_minus_sem_w, frac_to_pct(f.fitted_efficiency_frac)]
+            {
                 text.push(b',');
                 push_fixed(&mut text, v, 4);
             }
@@ -39,7 +40,7 @@ pub(crate) fn loss_map_csv<'a>(
         text
     };
     move |w| {
-        w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,residual_w,fitted_efficiency_pct\n")?;
+        w.write_all(b"speed_rpm,torque_nm,efficiency_pct,region,sem_loss_w,fitted_loss_w,fitted_minus_sem_w,fitted_efficiency_pct\n")?;
         let points = &run.loss_map.points;
         if points.len() <= BLOCK_ROWS {
             return w.write_all(&format_block(points));
