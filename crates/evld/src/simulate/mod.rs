@@ -128,8 +128,16 @@ impl SimRun {
 
     /// summary.json's bytes.
     pub fn summary_json(&self) -> Result<Vec<u8>> {
-        Ok(SummaryJson::new(&self.inputs, &self.summary, &self.check, self.map_energy_j, &self.coverage)
-            .to_vec_pretty()?)
+        let energy = evld_sim::EnergyBreakdown::of(&self.trace);
+        Ok(SummaryJson::new(
+            &self.inputs,
+            &self.summary,
+            &energy,
+            &self.check,
+            self.map_energy_j,
+            &self.coverage,
+        )
+        .to_vec_pretty()?)
     }
 
     /// trace.csv's bytes.

@@ -199,11 +199,18 @@ struct EnergyJson {
     battery_internal_loss_wh: f64,
     /// Work against the road's grade, m·g·Δh (0 on a level road).
     grade_wh: f64,
+    /// The motor's efficiency over the cycle while motoring, Σ T·ω / Σ (T·ω + P_loss) [%]
+    /// (the verdict's; null without motoring).
+    motor_motoring_efficiency_pct: Option<f64>,
+    /// The motor's efficiency over the cycle while generating [%] (null without braking).
+    motor_generating_efficiency_pct: Option<f64>,
 }
 
 impl EnergyJson {
-    fn of(s: &Summary, moved: bool) -> Self {
+    fn of(s: &Summary, energy: &evld_sim::EnergyBreakdown, moved: bool) -> Self {
         Self {
+            motor_motoring_efficiency_pct: energy.motoring_efficiency_frac().map(frac_to_pct),
+            motor_generating_efficiency_pct: energy.generating_efficiency_frac().map(frac_to_pct),
             consumption_is: "the net battery energy at its terminals (motor input P_mech + P_loss, plus the accessory load) per km",
             cells_wh: j_to_wh(s.cells_energy_j),
             ac_wh: j_to_wh(s.ac_energy_j),
@@ -330,6 +337,7 @@ impl<'a> SummaryJson<'a> {
     pub fn new(
         inputs: &'a SimInputs,
         s: &Summary,
+        energy: &evld_sim::EnergyBreakdown,
         check: &TraceCheck,
         battery_energy_map_j: Option<f64>,
         coverage: &evld_sim::LossCoverage,
@@ -344,7 +352,7 @@ impl<'a> SummaryJson<'a> {
             braking_limited_steps: s.braking_limited_steps,
             first_traction_limit_s: s.first_traction_limit_s,
             range_km: s.range_m.map(|r| r / 1000.0),
-            energy: EnergyJson::of(s, check.moved()),
+            energy: EnergyJson::of(s, energy, check.moved()),
             settings: RunSettings {
                 model: inputs.settings.driver.number(),
                 mode: match inputs.settings.mode {
