@@ -74,6 +74,19 @@ pub(crate) fn verdict(
             "losses".to_owned(),
             format!("{} (source: {})", inputs.motor.losses.describe(), inputs.losses_source),
         ),
+        (
+            "what consumption counts".to_owned(),
+            format!(
+                "the net energy at the battery's terminals: the motor's input plus the accessories' {:.1} Wh; beyond it the battery's internal loss {:.1} Wh (the cells give {:.1} Wh) and the charger (AC at the wall {:.1} Wh, {:.2} Wh/km); braking work the friction brakes took, not regenerated: {:.1} Wh; work against the grade: {:.1} Wh",
+                j_to_wh(summary.accessory_energy_j),
+                j_to_wh(summary.battery_internal_loss_j),
+                j_to_wh(summary.cells_energy_j),
+                j_to_wh(summary.ac_energy_j),
+                j_to_wh(summary.ac_consumption_j_per_m) * 1000.0,
+                j_to_wh(summary.friction_brake_energy_j),
+                j_to_wh(summary.grade_energy_j),
+            ),
+        ),
     ];
     let mut caveats: Vec<Caveat> = misses
         .into_iter()
