@@ -139,7 +139,7 @@ impl CalibrateFigure {
     /// Caption in the report (with the scales' ranges, which depend on the data).
     pub fn caption(self, r: &CalibrateReport) -> String {
         match self {
-            Self::LossMaps => "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left) and from the fitted model (right), on one colour scale (one bar); the figure's title names the map and the model.".to_owned(),
+            Self::LossMaps => "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left, titled with the map's file) and from the fitted model (right, titled with its family and regions), on one colour scale (one bar).".to_owned(),
             Self::ResidualMap => {
                 let m = max_abs(r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w));
                 format!("Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured); the diverging scale is centred at 0 and spans ±{} W, the largest error.", level_text(round_up(m)))
@@ -282,7 +282,11 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     });
     let (lo, hi) = Scale::Sequential.range(r.points.iter().map(|p| p.sem_loss_w).chain(fitted_inside));
     let bands = Bands::sequential(lo, hi, 10);
-    let axes = plane_axes(r, "SEM loss from the map");
+    // Each half names its side of the figure's subject: the map, and the model.
+    let (map_name, model_name) = r.subject.split_once(", ").unwrap_or((r.subject.as_str(), ""));
+    let side =
+        |what: &str, name: &str| if name.is_empty() { what.to_owned() } else { format!("{what}: {name}") };
+    let axes = plane_axes(r, &side("SEM loss", map_name));
     let ov = overlays(r, &axes);
     let mut chart = crate::charts::cartesian(&left, &axes, 125)?;
     let radius = crate::charts::marker_radius(r.points.len());
@@ -295,7 +299,7 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
         }))
         .map_err(err)?;
     crate::charts::legend(&mut chart, &ov, axes.legend)?;
-    let axes = plane_axes(r, "Fitted loss model");
+    let axes = plane_axes(r, &side("Fitted", model_name));
     let ov = overlays(r, &axes);
     let measured = measured_field(r).outlines;
     let layer = IsoLayer {
