@@ -402,3 +402,27 @@ fn a_motoring_fit_says_so_and_its_caveats_speak_rpm() {
     }
     assert!(fit["caveats"].as_array().unwrap().iter().any(|c| c["text"].as_str().unwrap().contains(" rpm")));
 }
+
+/// A simulation with a fitted model carries the fit's verdict into its own, and says what
+/// its consumption counts (issue 37).
+#[test]
+fn a_simulation_quotes_its_fits_verdict_and_what_consumption_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit_dir = dir.path().join("fit");
+    let o = evld(dir.path(), &["calibrate", "--no-report", "--out", fit_dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fit = fit_dir.join("fit.json");
+    let sim = dir.path().join("sim");
+    let o =
+        evld(dir.path(), &["simulate", "--losses", fit.to_str().unwrap(), "--out", sim.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(sim.join("index.html")).unwrap();
+    assert!(
+        page.contains("the fit the losses come from</th><td>calibrate&#39;s verdict: good (1 caveat: coefficient_uncertain); thesis, 1 region"),
+        "{page}"
+    );
+    assert!(
+        page.contains("what consumption counts</th><td>the net energy at the battery&#39;s terminals"),
+        "{page}"
+    );
+}

@@ -38,7 +38,7 @@ pub(crate) fn verdict(
         percent(energy.motoring_efficiency_frac()),
         percent(energy.generating_efficiency_frac()),
     );
-    let facts = vec![
+    let mut facts = vec![
         ("consumption [Wh/km]".to_owned(), format!("{consumption_wh_per_km:.2}")),
         ("battery energy, net [Wh]".to_owned(), format!("{:.1}", j_to_wh(summary.battery_energy_j))),
         ("range on a full battery".to_owned(), range),
@@ -74,6 +74,15 @@ pub(crate) fn verdict(
             "losses".to_owned(),
             format!("{} (source: {})", inputs.motor.losses.describe(), inputs.losses_source),
         ),
+    ];
+    if let Some(fit) = &inputs.fit {
+        // The fit's quality, carried forward: the run's losses are no better than it.
+        facts.push((
+            "the fit the losses come from".to_owned(),
+            format!("calibrate's verdict: {}", fit.line()),
+        ));
+    }
+    facts.push(
         (
             "what consumption counts".to_owned(),
             format!(
@@ -87,7 +96,7 @@ pub(crate) fn verdict(
                 j_to_wh(summary.grade_energy_j),
             ),
         ),
-    ];
+    );
     let mut caveats: Vec<Caveat> = misses
         .into_iter()
         .map(|m| {
