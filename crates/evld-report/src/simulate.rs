@@ -88,7 +88,7 @@ impl SimulateFigure {
                 "Battery power (motor power plus losses) drawn over the motor's mechanical power; below, their difference: the motor's losses."
             }
             Self::PowerSpeed => {
-                "Operating points on the power–speed plane with the power limit line (constant torque, then constant power: the thesis's idealisation) and the envelope's power T_max·ω, the limit the run used: a point above the limit line lies where the envelope is above its idealisation."
+                "Operating points on the power–speed plane with the envelope's power T_max·ω, the limit the run used, in both directions; with `--thesis`, also its limit line (constant torque, then constant power: the thesis's idealisation), which the envelope can exceed."
             }
             Self::EfficiencyTime => {
                 "Motor efficiency against time where power flows; grey at 0 %: braking steps whose loss exceeds the braking power, so nothing reaches the battery."
@@ -322,9 +322,33 @@ impl SimulateFigure {
                     s.shaft_rpm.iter().copied().zip(s.motor_power_kw.iter().copied()).collect();
                 crowd.extend(crate::charts::along(&r.power_limit));
                 crowd.extend(crate::charts::along(&mirrored));
-                // Headroom above the data for the legend, which then covers none of it.
-                axes.y.1 += 0.3 * (axes.y.1 - axes.y.0);
-                axes.legend = LegendAt::emptiest(crowd.into_iter(), axes.x, axes.y);
+                // A little headroom above the data for the legend (the axis still ends near the
+                // envelope's power).
+                axes.y.1 += 0.12 * (axes.y.1 - axes.y.0);
+                // The corner whose legend-sized box (a third of the width, a sixth of the height)
+                // covers the fewest drawn points and line samples.
+                let (x, y) = (axes.x, axes.y);
+                let covered = |at: LegendAt| {
+                    let (left, low) = match at {
+                        LegendAt::UpperLeft => (true, false),
+                        LegendAt::LowerRight => (false, true),
+                        LegendAt::LowerLeft => (true, true),
+                        _ => (false, false),
+                    };
+                    crowd
+                        .iter()
+                        .filter(|&&(px, py)| {
+                            let (u, v) = ((px - x.0) / (x.1 - x.0), (py - y.0) / (y.1 - y.0));
+                            (if left { u <= 0.34 } else { u >= 0.66 })
+                                && (if low { v <= 0.17 } else { v >= 0.83 })
+                        })
+                        .count()
+                };
+                axes.legend =
+                    [LegendAt::UpperRight, LegendAt::UpperLeft, LegendAt::LowerRight, LegendAt::LowerLeft]
+                        .into_iter()
+                        .min_by_key(|&at| covered(at))
+                        .unwrap_or(LegendAt::UpperRight);
                 // The envelope's power, T_max(n)·ω: the limit the run used (the limit line is
                 // its idealisation, constant torque then constant power, which the envelope
                 // can exceed).
@@ -335,47 +359,53 @@ impl SimulateFigure {
                 let mut envelope_kw = envelope_kw;
                 envelope_kw.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let envelope_below: Vec<(f64, f64)> = envelope_kw.iter().map(|&(n, p)| (n, -p)).collect();
-                line_chart(
-                    root,
-                    &axes,
-                    &[
-                        Series {
-                            label: "envelope power (the limit used)".into(),
-                            points: envelope_kw,
-                            color: FLAG,
-                            style: SeriesStyle::Dashed,
-                        },
-                        Series {
-                            label: String::new(),
-                            points: envelope_below,
-                            color: FLAG,
-                            style: SeriesStyle::Dashed,
-                        },
-                        Series {
-                            label: "limit line".into(),
-                            points: r.power_limit.clone(),
-                            color: LIMIT,
-                            style: SeriesStyle::Line(3),
-                        },
-                        Series {
-                            label: String::new(),
-                            points: mirrored,
-                            color: LIMIT,
-                            style: SeriesStyle::Line(3),
-                        },
-                        Series {
-                            label: "operating points".into(),
-                            points: s
-                                .shaft_rpm
-                                .iter()
-                                .copied()
-                                .zip(s.motor_power_kw.iter().copied())
-                                .collect(),
-                            color: SERIES[0],
-                            style: SeriesStyle::Points(4),
-                        },
-                    ],
-                )
+                // The limit line is drawn where it is not the envelope's power (`--thesis`'s
+                // idealisation); in physics mode it is that power, one limit with one entry.
+                let envelope_power_at = |n: f64| {
+                    crate::mask::envelope_torque(&r.envelope, n) * n * std::f64::consts::PI / 30.0 / 1000.0
+                };
+                let limit_is_envelope = r
+                    .power_limit
+                    .iter()
+                    .all(|&(n, p)| (p - envelope_power_at(n)).abs() <= 1e-6 * p.abs().max(1.0) || p == 0.0);
+                let limit_series = [
+                    Series {
+                        label: "limit line".into(),
+                        points: r.power_limit.clone(),
+                        color: LIMIT,
+                        style: SeriesStyle::Line(3),
+                    },
+                    Series {
+                        label: String::new(),
+                        points: mirrored,
+                        color: LIMIT,
+                        style: SeriesStyle::Line(3),
+                    },
+                ];
+                let mut series = vec![
+                    Series {
+                        label: "envelope power (the limit used)".into(),
+                        points: envelope_kw,
+                        color: FLAG,
+                        style: SeriesStyle::Dashed,
+                    },
+                    Series {
+                        label: String::new(),
+                        points: envelope_below,
+                        color: FLAG,
+                        style: SeriesStyle::Dashed,
+                    },
+                ];
+                if !limit_is_envelope {
+                    series.extend(limit_series);
+                }
+                series.push(Series {
+                    label: "operating points".into(),
+                    points: s.shaft_rpm.iter().copied().zip(s.motor_power_kw.iter().copied()).collect(),
+                    color: SERIES[0],
+                    style: SeriesStyle::Points(4),
+                });
+                line_chart(root, &axes, &series)
             }
             Self::EfficiencyTime => {
                 let pts: Vec<(f64, f64)> =

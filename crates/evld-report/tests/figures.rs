@@ -470,3 +470,22 @@ fn the_figures_say_what_the_data_are() {
     assert!(measured.contains("measured peak") && !measured.contains("fitted peak"));
     assert!(dashes(&fitted) >= 20 && dashes(&measured) == 0, "{} {}", dashes(&fitted), dashes(&measured));
 }
+
+/// The power–speed figure draws one limit once: where the limit line is the envelope's power
+/// (physics mode) it has no second legend entry; where it is the thesis's idealisation, both.
+#[test]
+fn the_power_speed_figure_names_one_limit_once() {
+    let svg = |figure: SimulateFigure, r: &SimulateReport| {
+        render::svg(figure.file_name(), |root| figure.draw(root, r)).unwrap()
+    };
+    let mut sim = simulate_data();
+    let envelope_kw = |n: f64| {
+        let t = if n <= 3000.0 { 80.0 } else { 80.0 - 40.0 * ((n - 3000.0) / 2000.0).min(1.0) };
+        t * n * std::f64::consts::PI / 30.0 / 1000.0
+    };
+    sim.power_limit = (0..=100).map(|i| f64::from(i) * 50.0).map(|n| (n, envelope_kw(n))).collect();
+    let physics = svg(SimulateFigure::PowerSpeed, &sim);
+    assert!(physics.contains("envelope power") && !physics.contains("limit line"), "physics");
+    let thesis = svg(SimulateFigure::PowerSpeed, &simulate_data());
+    assert!(thesis.contains("envelope power") && thesis.contains("limit line"), "thesis");
+}
