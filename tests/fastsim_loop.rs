@@ -34,6 +34,20 @@ fn python() -> Option<String> {
     ok.then_some(candidate)
 }
 
+/// The Python with fastsim, or `None` (said) where none is required; with
+/// `EVLD_REQUIRE_PYTHON` set (`.ci/run`), a missing one fails.
+fn required_python() -> Option<String> {
+    let found = python();
+    if found.is_none() {
+        assert!(
+            std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
+            "EVLD_REQUIRE_PYTHON is set but no Python with fastsim and numpy was found (EVLD_PYTHON)"
+        );
+        eprintln!("note: no Python with fastsim (set EVLD_PYTHON): nothing compared");
+    }
+    found
+}
+
 fn evld(args: &[&str]) {
     let o = common::evld(&common::root(), args);
     assert!(o.status.success(), "evld {}: {}", args.join(" "), common::stderr(&o));
@@ -67,12 +81,7 @@ fn evld_figures(dir: &Path) -> (f64, f64, f64) {
 
 #[test]
 fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
-    let Some(python) = python() else {
-        assert!(
-            std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
-            "EVLD_REQUIRE_PYTHON is set but no Python with fastsim and numpy was found (EVLD_PYTHON)"
-        );
-        eprintln!("note: no Python with fastsim (set EVLD_PYTHON): nothing compared");
+    let Some(python) = required_python() else {
         return;
     };
     let temp = tempfile::tempdir().unwrap();
@@ -145,12 +154,7 @@ fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
 
 #[test]
 fn fastsims_own_tesla_and_bolt_from_their_curves_give_fastsims_energy() {
-    let Some(python) = python() else {
-        assert!(
-            std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
-            "EVLD_REQUIRE_PYTHON is set but no Python with fastsim and numpy was found (EVLD_PYTHON)"
-        );
-        eprintln!("note: no Python with fastsim (set EVLD_PYTHON): nothing compared");
+    let Some(python) = required_python() else {
         return;
     };
     let temp = tempfile::tempdir().unwrap();

@@ -4,7 +4,7 @@
 
 use super::fleet::CycleStats;
 use super::list::ListCertification;
-use super::text::STATS_HEADER;
+use super::text::{STATS_HEADER, stats_cells};
 use evld_io::EpaCycle;
 use evld_report::{Caveat, CertifyReport, CycleResults, Table, Verdict};
 
@@ -104,23 +104,16 @@ impl ListCertification {
         let mut stats =
             Table::new("Errors (evld − EPA)/EPA of the counted results, per cycle", &STATS_HEADER);
         stats.rows = self.stats_rows();
+        let mut header = STATS_HEADER;
+        header[0] = "drive system";
         let mut by_drive = Table::new(
             "Errors per drive system (every car runs with one generic machine: docs/model.md)",
-            &["drive system", "cycle", "results", "median |e| %", "mean |e| %", "bias %", "±5 %", "±10 %"],
+            &header,
         );
         for (drive, stats) in self.stats_by_drive_system() {
-            for (cycle, s) in stats.iter().filter(|(_, s)| s.count > 0) {
-                by_drive.rows.push(vec![
-                    drive.clone(),
-                    cycle.code().to_owned(),
-                    s.count.to_string(),
-                    format!("{:.2}", s.median_abs_error_pct),
-                    format!("{:.2}", s.mean_abs_error_pct),
-                    format!("{:+.2}", s.bias_pct),
-                    format!("{:.0} %", s.within_5_pct),
-                    format!("{:.0} %", s.within_10_pct),
-                ]);
-            }
+            by_drive.rows.extend(
+                stats.iter().filter(|(_, s)| s.count > 0).map(|(cycle, s)| stats_cells(&drive, *cycle, s)),
+            );
         }
         let mut flags = Table::new(
             "Flagged results (not counted)",

@@ -95,6 +95,21 @@ impl Certification {
 pub const STATS_HEADER: [&str; 8] =
     ["errors", "cycle", "results", "median |e| %", "mean |e| %", "bias %", "±5 %", "±10 %"];
 
+/// One statistics row: its label (the set, or a drive system), the cycle, and the figures
+/// in [`STATS_HEADER`]'s order.
+pub fn stats_cells(label: &str, cycle: EpaCycle, s: &CycleStats) -> Vec<String> {
+    vec![
+        label.to_owned(),
+        cycle.code().to_owned(),
+        s.count.to_string(),
+        format!("{:.2}", s.median_abs_error_pct),
+        format!("{:.2}", s.mean_abs_error_pct),
+        format!("{:+.2}", s.bias_pct),
+        format!("{:.0} %", s.within_5_pct),
+        format!("{:.0} %", s.within_10_pct),
+    ]
+}
+
 impl ListCertification {
     /// The list's first lines: what was read and the calibration run with.
     pub fn heading(&self) -> Vec<String> {
@@ -123,18 +138,7 @@ impl ListCertification {
     pub fn stats_rows(&self) -> Vec<Vec<String>> {
         let mut rows = Vec::new();
         let mut add = |label: &str, stats: &[(EpaCycle, CycleStats)]| {
-            for (cycle, s) in stats {
-                rows.push(vec![
-                    label.to_owned(),
-                    cycle.code().to_owned(),
-                    s.count.to_string(),
-                    format!("{:.2}", s.median_abs_error_pct),
-                    format!("{:.2}", s.mean_abs_error_pct),
-                    format!("{:+.2}", s.bias_pct),
-                    format!("{:.0} %", s.within_5_pct),
-                    format!("{:.0} %", s.within_10_pct),
-                ]);
-            }
+            rows.extend(stats.iter().map(|(cycle, s)| stats_cells(label, *cycle, s)));
         };
         add("evld − EPA", &self.stats);
         if let Some(cv) = &self.cv_stats {
