@@ -225,7 +225,7 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
                 CaveatKind::LowLossRSquared,
                 r2,
                 format!(
-                    "{at}loss R² {r2:.3} is below {MIN_R_SQUARED} while the efficiency RMSE, {rmse_pp:.2} pp, is within the {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp of a poor fit: loss errors weigh on R² most where the losses are largest (high power), where the same watts are the least efficiency; the residual map shows where they are"
+                    "{at}loss R² {r2:.3} is below {MIN_R_SQUARED}, but the efficiency RMSE is {rmse_pp:.2} pp (poor is above {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp): R² weighs watts, and a watt of loss error costs the least efficiency at high power, where the losses are largest; the residual map shows where the errors are"
                 ),
             ));
         }

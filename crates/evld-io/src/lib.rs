@@ -45,9 +45,7 @@ pub use fit_json::{
 };
 #[cfg(feature = "fit-files")]
 pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
-pub use machines::{
-    CurveEnvelope, DriveSpec, DrivenAxles, MachineSource, MachineSpec, parse_drive_spec, read_drive_spec,
-};
+pub use machines::{CurveEnvelope, DriveSpec, DrivenAxles, MachineSource, MachineSpec};
 pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
 pub use motor::{
     ARRAYS_LABEL, ENVELOPE_SHEET, GENERATING_SHEET, LeftOut, MAP_SHEET, MapLayout, MotorMapInput,
@@ -60,7 +58,9 @@ pub use output::{
 };
 pub use power_curve::{PowerCurveFile, read_power_curve};
 pub use table::{normalize_header, read_input_bytes, read_input_text, set_max_input_bytes};
-pub use vehicle::{parse_vehicle, read_terms_toml, read_vehicle};
+pub use vehicle::{
+    parse_vehicle, parse_vehicle_and_machines, read_terms_toml, read_vehicle, read_vehicle_and_machines,
+};
 
 /// SHA-256 of a file, hex.
 pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {

@@ -21,7 +21,6 @@
 //!
 //! Paths are relative to the vehicle file.
 
-use crate::error::IoError;
 use evld_sim::{LossModel, TorqueSplit};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -306,38 +305,22 @@ fn curve_source(
     Ok(MachineSource::PowerCurve { curve: dir.join(curve), rated_power_w, step_lower, signed, envelope })
 }
 
-/// The machines a vehicle file gives (`None` without `[[motors]]`).
-///
-/// # Errors
-/// As [`crate::read_vehicle`] for the file; a `[[motors]]` or `[drive]` entry that is not
-/// what the keys say.
-pub fn read_drive_spec(path: &Path) -> Result<Option<DriveSpec>, IoError> {
-    let text = crate::table::read_input_text(path)?;
-    parse_drive_spec(&text, path)
-}
-
-/// [`read_drive_spec`] of a vehicle file's text.
-///
-/// # Errors
-/// As [`read_drive_spec`].
-pub fn parse_drive_spec(text: &str, path: &Path) -> Result<Option<DriveSpec>, IoError> {
-    #[derive(Deserialize)]
-    struct Machines {
-        #[serde(default)]
-        motors: Vec<MachineSection>,
-        drive: Option<DriveSection>,
-    }
-    let parameter = |reason: String| IoError::Parameter { path: path.to_owned(), reason };
-    let file: Machines = toml::from_str(text).map_err(|e| parameter(e.message().trim_end().to_owned()))?;
-    drive_spec(&file.motors, file.drive.as_ref(), path).map_err(parameter)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// The `[[motors]]` and `[drive]` of a file's text alone (the vehicle reader reads them
+    /// with the rest).
     fn spec(text: &str) -> Result<Option<DriveSpec>, String> {
-        parse_drive_spec(text, Path::new("/cars/awd.toml")).map_err(|e| e.to_string())
+        #[derive(serde::Deserialize)]
+        struct Machines {
+            #[serde(default)]
+            motors: Vec<MachineSection>,
+            drive: Option<DriveSection>,
+        }
+        let path = Path::new("/cars/awd.toml");
+        let file: Machines = toml::from_str(text).map_err(|e| e.to_string())?;
+        drive_spec(&file.motors, file.drive.as_ref(), path).map_err(|e| format!("{}: {e}", path.display()))
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Vehicle files (TOML). Unknown keys are errors, so a typo is never silently ignored.
 
 use crate::error::IoError;
+use crate::machines::DriveSpec;
 use crate::units::{MPS_PER_MPH, N_PER_LBF, kmh_to_mps, pct_to_frac};
 use evld_sim::{BatteryParams, PidGains, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams};
 use serde::Deserialize;
@@ -265,6 +266,15 @@ fn equipment(file: &VehicleFile) -> Result<evld_sim::Equipment, String> {
 
 /// Parse a vehicle file's text; `path` is for messages.
 pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
+    parse_vehicle_and_machines(text, path).map(|(vehicle, _)| vehicle)
+}
+
+/// [`parse_vehicle`], and the machines the file gives (`[[motors]]`, [`crate::machines`];
+/// `None` without them), their paths resolved against `path`.
+///
+/// # Errors
+/// As [`parse_vehicle`].
+pub fn parse_vehicle_and_machines(text: &str, path: &Path) -> Result<(Vehicle, Option<DriveSpec>), IoError> {
     let parameter = |reason: String| IoError::Parameter { path: path.to_owned(), reason };
     let file: VehicleFile = toml::from_str(text).map_err(|e| {
         let at = e.span().map(|span| {
@@ -385,13 +395,22 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
         copper_temp_coefficient_per_k: file.motor.copper_temp_coefficient_per_k,
         equipment,
     };
-    Vehicle::new(params).map_err(|e| parameter(e.to_string()))
+    let vehicle = Vehicle::new(params).map_err(|e| parameter(e.to_string()))?;
+    Ok((vehicle, machines))
 }
 
 /// Read a vehicle file.
 pub fn read_vehicle(path: &Path) -> Result<Vehicle, IoError> {
+    read_vehicle_and_machines(path).map(|(vehicle, _)| vehicle)
+}
+
+/// Read a vehicle file and the machines it gives ([`parse_vehicle_and_machines`]).
+///
+/// # Errors
+/// As [`read_vehicle`].
+pub fn read_vehicle_and_machines(path: &Path) -> Result<(Vehicle, Option<DriveSpec>), IoError> {
     let text = crate::table::read_input_text(path)?;
-    parse_vehicle(&text, path)
+    parse_vehicle_and_machines(&text, path)
 }
 
 #[cfg(test)]

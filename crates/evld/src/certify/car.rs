@@ -50,13 +50,13 @@ pub fn certify_car(settings: &CarSettings) -> Result<CarCertification> {
                 "a rated power names the generic motor: give it, or a motor (--losses, --motor, --envelope), not both"
             );
         }
-        if evld_io::read_drive_spec(&settings.vehicle)?.is_some() {
+        let (vehicle, machines) = evld_io::read_vehicle_and_machines(&settings.vehicle)?;
+        if machines.is_some() {
             refuse!(
                 "{}: the vehicle gives its own machines ([[motors]]): a rated power would name another",
                 settings.vehicle.display()
             );
         }
-        let vehicle = evld_io::read_vehicle(&settings.vehicle)?;
         let motor = generic::generic_motor(kw * 1000.0, vehicle.tau_per_m())?;
         (vehicle, motor, generic::describe(kw), vec![settings.vehicle.clone()], Vec::new())
     } else {

@@ -7,7 +7,9 @@ use crate::error::{Context, Result, refuse};
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::InterpolatedLosses;
-use evld_io::{parse_fit_json, read_cycle, read_envelope, read_motor_map, read_vehicle};
+use evld_io::{
+    parse_fit_json, read_cycle, read_envelope, read_motor_map, read_vehicle, read_vehicle_and_machines,
+};
 use evld_sim::{
     DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, MotorLosses,
     SimSettings, TuneSettings, Vehicle, driver_gains, tune_pid,
@@ -105,16 +107,12 @@ impl SimInputs {
             cycle_note = note;
             (path, cycle)
         };
-        let (vehicle_path, vehicle) = if let Some(v) = &args.given_vehicle {
-            (PathBuf::from(v.params().name.clone()), v.clone())
+        let (vehicle_path, vehicle, drive) = if let Some(v) = &args.given_vehicle {
+            (PathBuf::from(v.params().name.clone()), v.clone(), None)
         } else {
             let path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
-            let vehicle = read_vehicle(&path).context("reading the vehicle")?;
-            (path, vehicle)
-        };
-        let drive = match &args.given_vehicle {
-            Some(_) => None,
-            None => evld_io::read_drive_spec(&vehicle_path).context("reading the vehicle's machines")?,
+            let (vehicle, drive) = read_vehicle_and_machines(&path).context("reading the vehicle")?;
+            (path, vehicle, drive)
         };
         let m = match &drive {
             Some(spec) => machines_motor(args, spec, &vehicle_path)?,
