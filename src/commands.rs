@@ -1,6 +1,6 @@
 //! `evld tune`, `evld export` and `evld standin`: the library's result, printed.
 
-use crate::args::{ExportArgs, ScaleArgs, StandinArgs, SweepArgs, TuneArgs};
+use crate::args::{BundledArgs, ExportArgs, ScaleArgs, StandinArgs, SweepArgs, TuneArgs};
 use crate::text_table::TextTable;
 use anyhow::Result;
 use evld::io::OutputSet;
@@ -68,6 +68,19 @@ pub(crate) fn export(args: &ExportArgs) -> Result<()> {
 
 pub(crate) fn standin(args: &StandinArgs) -> Result<()> {
     write(evld::standin::standin_outputs(&args.out)?)
+}
+
+pub(crate) fn bundled(args: &BundledArgs) -> Result<()> {
+    if let Some(dir) = &args.extract {
+        return write(evld::bundled::extract_outputs(dir));
+    }
+    let mut t = TextTable::new(&["name", "bytes", "what"]);
+    for file in evld::io::source::BUNDLED_FILES {
+        t.row(vec![file.name.to_owned(), file.bytes.len().to_string(), file.what.to_owned()]);
+    }
+    crate::say!("{}", t.render().trim_end());
+    crate::say!("a bundled file is read wherever a file is, by its name: --cycle bundled:cycles/udds.csv");
+    Ok(())
 }
 
 pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {

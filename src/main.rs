@@ -27,6 +27,7 @@ fn main() -> ExitCode {
         args::Command::Calibrate(a) => calibrate::run(&a),
         args::Command::Tune(a) => commands::tune(&a),
         args::Command::Standin(a) => commands::standin(&a),
+        args::Command::Bundled(a) => commands::bundled(&a),
         args::Command::Export(a) => commands::export(&a),
         args::Command::Scale(a) => commands::scale(&a),
         args::Command::Sweep(a) => commands::sweep(&a),

@@ -41,6 +41,9 @@ pub enum Command {
     Tune(TuneArgs),
     /// Regenerate the bundled stand-in motor map (data/motors/s3m3_standin*).
     Standin(StandinArgs),
+    /// List the files bundled into evld (the default car, cycles and stand-in map, named
+    /// `bundled:…` wherever a file is read), or write them out for editing.
+    Bundled(BundledArgs),
     /// Write a fitted model (fit.json) for MATLAB/Octave, Python, Simulink, FASTSim or JSON.
     Export(ExportArgs),
     /// Scale a fitted motor (fit.json) to another torque, speed or power, keeping its
@@ -374,6 +377,14 @@ pub struct SweepArgs {
     /// Skip the HTML/PNG report.
     #[arg(long)]
     pub no_report: bool,
+}
+
+/// `evld bundled`.
+#[derive(Debug, Args)]
+pub struct BundledArgs {
+    /// Write every bundled file under this folder, by its path under the repository's data/.
+    #[arg(long, value_name = "DIR")]
+    pub extract: Option<PathBuf>,
 }
 
 /// `evld standin`.

@@ -226,7 +226,7 @@ pub(crate) fn sheet_cells(path: &Path, sheet: &str, max_rows: usize) -> Result<C
 
 /// A worksheet's cells through calamine's whole-sheet range (ods, xls, xlsb: no styles).
 fn range_cells(
-    workbook: &mut calamine::Sheets<std::io::BufReader<std::fs::File>>,
+    workbook: &mut crate::source::Workbook,
     path: &Path,
     sheet: &str,
     max_rows: usize,
@@ -255,7 +255,7 @@ fn range_cells(
 /// no whole-sheet range of values nor of styles is held beside the table (a million-row
 /// sheet's cells are read once, and too many rows stop the read as soon as they are seen).
 fn xlsx_cells(
-    xlsx: &mut calamine::Xlsx<std::io::BufReader<std::fs::File>>,
+    xlsx: &mut calamine::Xlsx<crate::source::InputReader>,
     path: &Path,
     sheet: &str,
     max_rows: usize,
@@ -291,7 +291,7 @@ fn xlsx_cells(
 /// row and its cells from column A, percent formats marked — in the order the sheet lists
 /// them, until it breaks; rows more than `max_rows` apart stop the read with an error.
 pub(crate) fn for_each_xlsx_row(
-    xlsx: &mut calamine::Xlsx<std::io::BufReader<std::fs::File>>,
+    xlsx: &mut calamine::Xlsx<crate::source::InputReader>,
     path: &Path,
     sheet: &str,
     max_rows: usize,

@@ -30,6 +30,7 @@ mod map_columns;
 mod motor;
 mod output;
 mod power_curve;
+pub mod source;
 pub mod standin;
 mod table;
 pub mod units;
@@ -67,6 +68,9 @@ pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {
     use sha2::{Digest, Sha256};
     let open = |source| IoError::Open { path: path.to_owned(), source };
     table::check_regular(path)?;
+    if let Some(held) = source::held_bytes(path)? {
+        return Ok(sha256_hex_of(held.as_slice()));
+    }
     // Streamed: a big map is not held a second time while it is parsed.
     let mut file = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path).map_err(open)?);
     let mut hasher = Sha256::new();

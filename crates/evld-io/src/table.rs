@@ -1,7 +1,9 @@
 //! Reading numeric columns from CSV files and worksheets, with locations for every value.
 
 use crate::error::{IoError, Location, column_letters, too_many};
-use calamine::{Data, Reader, open_workbook_auto};
+use calamine::{Data, Reader};
+
+use crate::source::{InputReader, Workbook, open_workbook_by_name};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -288,6 +290,9 @@ pub fn set_max_input_bytes(bytes: u64) {
 /// Refuse, before opening it, an input that is not a regular file: a FIFO would block the
 /// read forever, a device (`/dev/zero`, `/dev/urandom`) never ends, a folder is no table.
 pub(crate) fn check_regular(path: &Path) -> Result<(), IoError> {
+    if crate::source::held_bytes(path)?.is_some() {
+        return Ok(());
+    }
     let meta = std::fs::metadata(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
     match crate::output::special_kind(&meta) {
         None => Ok(()),
@@ -309,6 +314,9 @@ pub(crate) fn check_regular(path: &Path) -> Result<(), IoError> {
 pub fn read_input_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
     use std::io::Read as _;
     let open_error = |source| IoError::Open { path: path.to_owned(), source };
+    if let Some(held) = crate::source::held_bytes(path)? {
+        return Ok(held.as_slice().to_vec());
+    }
     check_regular(path)?;
     let limit = MAX_INPUT_BYTES.load(Ordering::Relaxed);
     let too_big = |size: u64| IoError::Format {
@@ -352,8 +360,7 @@ pub fn read_input_text(path: &Path) -> Result<String, IoError> {
 /// that is not a zip archive (xls) passes to its reader.
 fn check_inflated_size(path: &Path) -> Result<(), IoError> {
     let limit = MAX_INPUT_BYTES.load(Ordering::Relaxed);
-    let file = std::fs::File::open(path).map_err(|source| IoError::Open { path: path.to_owned(), source })?;
-    let Ok(mut archive) = zip::ZipArchive::new(std::io::BufReader::new(file)) else { return Ok(()) };
+    let Ok(mut archive) = zip::ZipArchive::new(InputReader::open(path)?) else { return Ok(()) };
     let (mut total, mut largest) = (0_u64, (0_u64, String::new()));
     for i in 0..archive.len() {
         let Ok(part) = archive.by_index_raw(i) else { continue };
@@ -409,15 +416,15 @@ pub(crate) fn unreadable_sheet(path: &Path, sheet: &str, error: &dyn std::fmt::D
 }
 
 /// Open a workbook, with errors that say what the file is not.
-pub(crate) fn open_workbook(
-    path: &Path,
-) -> Result<calamine::Sheets<std::io::BufReader<std::fs::File>>, IoError> {
-    if let Err(source) = std::fs::metadata(path) {
+pub(crate) fn open_workbook(path: &Path) -> Result<Workbook, IoError> {
+    if !crate::source::is_held(path)
+        && let Err(source) = std::fs::metadata(path)
+    {
         return Err(IoError::Open { path: path.to_owned(), source });
     }
     check_regular(path)?;
     check_inflated_size(path)?;
-    open_workbook_auto(path).map_err(|e| {
+    open_workbook_by_name(path)?.map_err(|e| {
         let named = path.extension().map(|x| x.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
         let reason = match workbook_kind(path) {
             // A workbook of one kind under another's name (an .ods saved as .xlsx).
@@ -432,8 +439,7 @@ pub(crate) fn open_workbook(
 
 /// The kind of a zip-based workbook by its parts (`xlsx`, `xlsb`, `ods`), whatever its name.
 fn workbook_kind(path: &Path) -> Option<&'static str> {
-    let file = std::fs::File::open(path).ok()?;
-    let archive = zip::ZipArchive::new(std::io::BufReader::new(file)).ok()?;
+    let archive = zip::ZipArchive::new(InputReader::open(path).ok()?).ok()?;
     let has = |name: &str| archive.file_names().any(|n| n.is_ok_and(|n| n == name));
     if has("content.xml") && has("mimetype") {
         Some("ods")

@@ -76,13 +76,6 @@ fn quadrants(value: &str) -> PyResult<evld::fit::Quadrants> {
     }
 }
 
-/// An envelope from speeds [rpm] and torques [N·m].
-pub fn envelope_of(speed_rpm: &[f64], max_torque_nm: &[f64]) -> PyResult<evld::sim::MotorEnvelope> {
-    let radps = speed_rpm.iter().map(|&n| evld::io::units::rpm_to_radps(n)).collect();
-    evld::sim::MotorEnvelope::new(radps, max_torque_nm.to_vec())
-        .map_err(|e| evld_error(&evld::Error::from(e).context_of("the envelope arrays")))
-}
-
 /// The calibration's settings from the Python keywords (unknown ones are refused).
 pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSettings> {
     let mut s = CalibrateSettings::default();

@@ -7,8 +7,9 @@
 
 mod certify;
 mod convert;
+mod table;
 
-use convert::{calibrate_settings, envelope_of, evld_error, simulate_settings, warnings_of};
+use convert::{calibrate_settings, evld_error, simulate_settings, warnings_of};
 use evld::calibrate::{Calibrated, MapInput};
 use evld::fit::FittedLosses;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
@@ -31,9 +32,19 @@ fn commit(set: evld::io::OutputSet<'_>) -> PyResult<Vec<PathBuf>> {
 /// A map file's points as arrays: `(speed_rpm, torque_nm, efficiency, notes, warnings,
 /// envelope, weights)`, the envelope `(speed_rpm, max_torque_nm)` or `None`, the weights the
 /// points' own (a digitized map's contour lengths) or `None`.
+/// The files bundled into evld: (name, what it is, bytes) each.
 #[pyfunction]
-#[pyo3(signature = (path, sheet=None, columns=None, units=None, duplicates="error", format="auto"))]
+fn bundled_files(py: Python<'_>) -> Vec<(&'static str, &'static str, Bound<'_, pyo3::types::PyBytes>)> {
+    evld::io::source::BUNDLED_FILES
+        .iter()
+        .map(|f| (f.name, f.what, pyo3::types::PyBytes::new(py, f.bytes)))
+        .collect()
+}
+
+#[pyfunction]
+#[pyo3(signature = (path, sheet=None, columns=None, units=None, duplicates="error", format="auto", table=None))]
 #[allow(clippy::type_complexity, reason = "a tuple the Python wrapper unpacks")]
+#[allow(clippy::too_many_arguments, reason = "the CLI's reader flags, one argument each")]
 fn read_map<'py>(
     py: Python<'py>,
     path: PathBuf,
@@ -42,6 +53,7 @@ fn read_map<'py>(
     units: Option<String>,
     duplicates: &str,
     format: &str,
+    table: Option<table::Table<'py>>,
 ) -> PyResult<(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -59,9 +71,12 @@ fn read_map<'py>(
         format: convert::map_format(format)?,
     };
     let options = reader.options().map_err(|e| evld_error(&e))?;
-    let map = py
-        .detach(|| evld::io::read_motor_map_with(&path, &options))
-        .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the motor map")))?;
+    let map = match &table {
+        Some(t) => table::map_from_table(py, &path.to_string_lossy(), t, &options)?,
+        None => py
+            .detach(|| evld::io::read_motor_map_with(&path, &options))
+            .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the motor map")))?,
+    };
     let points = map.map.points();
     let column = |f: fn(&evld::sim::MapPoint) -> f64| points.iter().map(f).collect::<Vec<f64>>();
     let envelope = map.envelope.as_ref().map(|e| {
@@ -165,29 +180,28 @@ impl NativeCalibration {
     }
 }
 
-/// Map arrays: speed [rpm], torque [N·m], efficiency, whether the efficiency is in %.
-type MapArrays<'py> =
-    (PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, bool);
-
-/// Calibrate a map file (`path`) or arrays (`arrays`: speed [rpm], torque [N·m], efficiency,
-/// whether the efficiency is in %), with the settings of `options` (a dict).
+/// Calibrate a map file (`path`) or a table (`table`: column names and columns, read as the
+/// CSV file it would be, named `table_name`), with the settings of `options` (a dict); the
+/// envelope likewise, a file or a table.
 #[pyfunction]
-#[pyo3(signature = (path, arrays, envelope_path, envelope_arrays, options))]
+#[pyo3(signature = (path, table, envelope_path, envelope_table, options, table_name="the map table"))]
 fn calibrate(
     py: Python<'_>,
     path: Option<PathBuf>,
-    arrays: Option<MapArrays<'_>>,
+    table: Option<table::Table<'_>>,
     envelope_path: Option<PathBuf>,
-    envelope_arrays: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
+    envelope_table: Option<table::Table<'_>>,
     options: &Bound<'_, PyDict>,
+    table_name: &str,
 ) -> PyResult<NativeCalibration> {
     let mut settings = calibrate_settings(options)?;
     settings.envelope = envelope_path;
-    let envelope = match &envelope_arrays {
-        Some((rpm, torque)) => Some(envelope_of(rpm.as_slice()?, torque.as_slice()?)?),
+    let read_options = settings.reader.options().map_err(|e| evld_error(&e))?;
+    let envelope = match &envelope_table {
+        Some(t) => Some(table::envelope_from_table(py, "the envelope table", t, &read_options)?),
         None => None,
     };
-    let input = match (path, arrays) {
+    let input = match (path, table) {
         (Some(path), None) => {
             if envelope.is_some() {
                 return Err(EvldError::new_err(
@@ -196,19 +210,14 @@ fn calibrate(
             }
             MapInput::file(path)
         }
-        (None, Some((speed, torque, efficiency, in_pct))) => {
-            let mut map = evld::io::motor_map_from_arrays(
-                speed.as_slice()?,
-                torque.as_slice()?,
-                efficiency.as_slice()?,
-                in_pct,
-                settings.reader.duplicates,
-            )
-            .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the map arrays")))?;
-            map.envelope = envelope;
-            MapInput::Read { map: Box::new(map), name: evld::io::ARRAYS_LABEL.to_owned() }
+        (None, Some(t)) => {
+            let mut map = table::map_from_table(py, table_name, &t, &read_options)?;
+            if envelope.is_some() {
+                map.envelope = envelope;
+            }
+            MapInput::Read { map: Box::new(map), name: table_name.to_owned() }
         }
-        _ => return Err(EvldError::new_err("map: give a file path or arrays, not both")),
+        _ => return Err(EvldError::new_err("map: give a file path or a table, not both")),
     };
     let done = py.detach(|| evld::calibrate::calibrate(&input, &settings)).map_err(|e| evld_error(&e))?;
     let fit_json = String::from_utf8(done.fit_json().map_err(|e| evld_error(&e))?)
@@ -298,6 +307,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("EvldError", m.py().get_type::<EvldError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(read_map, m)?)?;
+    m.add_function(wrap_pyfunction!(bundled_files, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<NativeCalibration>()?;

@@ -1,10 +1,15 @@
 """The Python package against the CLI: the same library, so the same numbers.
 
-Run by .ci/run after `cargo test --workspace` (EVLD_BIN names the CLI it built); locally
-`pytest crates/evld-py/tests` after `maturin develop` (the CLI is then run by `cargo run`).
+Run by .ci/run through tools/pytest-installed.sh: the wheel installed into a fresh venv, this
+folder copied to a temporary directory beside copies of the user inputs it reads (public maps,
+EPA's list: EVLD_TEST_ROOT), the clone out of reach, EVLD_BIN a copy of the CLI `cargo test`
+built. The bundled car, cycles and stand-in are read by their `bundled:` names, from the
+package itself. Locally `pytest crates/evld-py/tests` after `maturin develop` (the CLI is then
+run by `cargo run`).
 """
 
 import csv
+import io
 import json
 import math
 import os
@@ -24,7 +29,7 @@ try:
 except ImportError:  # Python < 3.11: the vehicle is given as its file
     tomllib = None
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(os.environ.get("EVLD_TEST_ROOT") or Path(__file__).resolve().parents[3])
 PM25 = ROOT / "data/motors/public/advisor_mc_pm25_long.csv"
 PM25_ENVELOPE = ROOT / "data/motors/public/advisor_mc_pm25_envelope.csv"
 AC59 = ROOT / "data/motors/public/advisor_mc_ac59_grid.csv"
@@ -97,7 +102,7 @@ def test_a_digitized_export_reads_with_its_weights_and_calibrates_as_the_cli(tmp
 
 
 def test_loss_and_efficiency_are_the_models_over_numpy_arrays():
-    fit = evld.calibrate(ROOT / "data/motors/s3m3_standin.xlsx", report=False)
+    fit = evld.calibrate("bundled:motors/s3m3_standin.xlsx", report=False)
     c = fit.coefficients["all"]
     t = np.array([[10.0, -20.0], [40.0, 0.0]])
     w = np.array([100.0, 300.0])
@@ -127,7 +132,7 @@ def test_arrays_give_the_files_fit():
         report=False,
     )
     assert same_json(from_arrays.coefficients, from_file.coefficients, rel=1e-12) == []
-    assert from_arrays.fit_json["input"]["path"] == "the map arrays"
+    assert from_arrays.fit_json["input"]["path"] == "the map table"
 
 
 def test_the_trace_is_trace_csv_at_its_printed_precision(tmp_path):
@@ -164,8 +169,8 @@ def test_a_bad_map_raises_evld_error_naming_the_file_and_row(tmp_path):
     message = str(raised.value)
     assert isinstance(raised.value, ValueError)
     assert "bad_map.csv" in message and "row 3" in message, message
-    with pytest.raises(evld.EvldError, match=r"the map arrays.*row 2"):
-        evld.calibrate({"speed_rpm": [1000, 2000], "torque_nm": [10, 20], "efficiency": [0.9, 1.5]})
+    with pytest.raises(evld.EvldError, match=r"the map table, row 3, column 3 \(efficiency_frac\)"):
+        evld.calibrate({"speed_rpm": [1000, 2000], "torque_nm": [10, 20], "efficiency_frac": [0.9, 1.5]})
     with pytest.raises(evld.EvldError, match="regions"):
         evld.calibrate(PM25, regions=3)
     with pytest.raises(evld.EvldError, match="unknown keyword"):
@@ -175,21 +180,23 @@ def test_a_bad_map_raises_evld_error_naming_the_file_and_row(tmp_path):
 def test_simulate_takes_arrays_dicts_and_a_calibration(tmp_path):
     fit = evld.calibrate(AC59, envelope=AC59_ENVELOPE, report=False)
     fit.to_json(tmp_path / "fit.json")
-    udds = np.loadtxt(ROOT / "data/cycles/udds.csv", delimiter=",", skiprows=1, comments="#")
-    car = ROOT / "data/vehicles/thesis_city_car.toml"
+    bundled = evld.bundled_files()
+    udds = np.loadtxt(io.BytesIO(bundled["bundled:cycles/udds.csv"]), delimiter=",", skiprows=1, comments="#")
+    car = "bundled:vehicles/thesis_city_car.toml"
+    car_text = bundled[car].decode()
     with pytest.warns(evld.EvldWarning, match="mirror image"):
         run = evld.simulate(
             losses=fit,
             motor=AC59,
             envelope=AC59_ENVELOPE,
             cycle=(udds[:, 0], udds[:, 1]),
-            vehicle=tomllib.loads(car.read_text()) if tomllib else car,
+            vehicle=tomllib.loads(car_text) if tomllib else car,
             feed_forward="road-load-inertia",
             report=False,
         )
     done = cli(
         "simulate", "--losses", tmp_path / "fit.json", "--motor", AC59, "--envelope", AC59_ENVELOPE,
-        "--cycle", ROOT / "data/cycles/udds.csv", "--feed-forward", "road-load-inertia", "--no-report",
+        "--cycle", "bundled:cycles/udds.csv", "--feed-forward", "road-load-inertia", "--no-report",
         "--out", tmp_path / "sim",
     )
     assert done.returncode == 0, done.stderr
@@ -275,7 +282,7 @@ def test_every_bad_argument_raises_evld_error_naming_it(tmp_path):
     """Bad arguments are EvldError naming the parameter, never a bare TypeError, OverflowError,
     UnicodeDecodeError or IsADirectoryError (a missing file is also a FileNotFoundError)."""
     cases = [
-        (lambda: evld.calibrate(None), "map:"),
+        (lambda: evld.calibrate(42), "map:"),
         (lambda: evld.calibrate(PM25, regions="2"), "regions='2' (str)"),
         (lambda: evld.calibrate(PM25, regions=-1), "regions=-1 (int)"),
         (lambda: evld.Calibration.from_json(ROOT / "data/motors/public/advisor_mc_pm25_long.xlsx"), "not UTF-8 text"),
@@ -294,7 +301,7 @@ def test_every_bad_argument_raises_evld_error_naming_it(tmp_path):
 
 def test_a_vehicle_dict_key_cannot_inject_toml(tmp_path):
     """A key of a vehicle dict is data: a key holding TOML syntax is quoted, never read as a table."""
-    vehicle = tomllib.loads((ROOT / "data/vehicles/thesis_city_car.toml").read_text()) if tomllib else None
+    vehicle = tomllib.loads(evld.bundled_files()["bundled:vehicles/thesis_city_car.toml"].decode()) if tomllib else None
     if vehicle is None:
         pytest.skip("tomllib needs Python 3.11")
     vehicle['battery]\ncapacity_ah = 1.0\n[x'] = {"a": 1.0}
@@ -333,7 +340,7 @@ def test_certify_a_list_gives_the_clis_certify_csv(tmp_path):
 
 def test_certify_one_car_and_refusals(tmp_path):
     """One car: the CLI's certify.json figures; wrong combinations and missing files are named."""
-    car = ROOT / "data/vehicles/epa_test_car_example.toml"
+    car = "bundled:vehicles/epa_test_car_example.toml"
     out = tmp_path / "cli"
     done = cli("certify", "--vehicle", car, "--rated-power-kw", "190", "--out", out)
     assert done.returncode == 0, done.stderr
@@ -349,4 +356,80 @@ def test_certify_one_car_and_refusals(tmp_path):
     with pytest.raises(FileNotFoundError):
         evld.certify(tmp_path / "missing.csv")
     with pytest.raises(evld.EvldError, match="Represented Test Veh Make"):
-        evld.certify(ROOT / "data/cycles/udds.csv")
+        evld.certify("bundled:cycles/udds.csv")
+
+
+def test_the_package_carries_its_bundled_data(tmp_path, monkeypatch):
+    """From an empty folder, the package calibrates its own stand-in (the CI check 300 / 0.35 /
+    1.5) and simulates its own car on its own cycles: nothing is looked up in a clone."""
+    monkeypatch.chdir(tmp_path)
+    if os.environ.get("EVLD_INSTALLED"):
+        assert ROOT not in Path(evld.__file__).resolve().parents, evld.__file__
+    fit = evld.calibrate(report=False)
+    c = fit.coefficients["all"]
+    assert abs(c["p_base_w"] - 300) < 0.5 and abs(c["k_t"] - 0.35) < 1e-3 and abs(c["k_i"] - 1.5) < 1e-2
+    assert fit.fit_json["input"]["path"] == "bundled:motors/s3m3_standin.xlsx"
+    run = evld.simulate(cycle="bundled:cycles/udds.csv", report=False)
+    assert run.summary["settings"]["cycle"] == "bundled:cycles/udds.csv" and run.summary["distance_km"] > 11.9
+    files = evld.bundled_files()
+    assert "bundled:cycles/wltc_class3b.csv" in files and files["bundled:motors/s3m3_standin.xlsx"][:2] == b"PK"
+    with pytest.raises(evld.EvldError, match="no file bundled into evld has this name"):
+        evld.simulate(cycle="bundled:cycles/artemis.csv", report=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def _pandas():
+    """pandas; required where the installed package is tested (CI), else the test is skipped."""
+    if os.environ.get("EVLD_INSTALLED"):
+        import pandas
+
+        return pandas
+    return pytest.importorskip("pandas")
+
+
+PUBLIC = sorted((ROOT / "data/motors/public").glob("advisor_mc_*_*.csv"))
+
+
+@pytest.mark.parametrize("map_file", [p for p in PUBLIC if not p.stem.endswith("_envelope")], ids=lambda p: p.stem)
+def test_a_dataframe_read_by_pandas_calibrates_to_the_clis_fit(map_file, tmp_path):
+    """Each public map as `pandas.read_csv` gives it (the file's own header, a grid's corner
+    cell and torque columns included) fits to the CLI's fit.json on the file to 1e-12."""
+    pd = _pandas()
+    envelope = map_file.with_name(map_file.stem.rsplit("_", 1)[0] + "_envelope.csv")
+    done = cli("calibrate", map_file, "--envelope", envelope, "--no-report", "--out", tmp_path)
+    assert done.returncode == 0, done.stderr
+    expected = json.loads((tmp_path / "fit.json").read_text())
+    frame = pd.read_csv(map_file)
+    fit = evld.calibrate(frame, envelope=pd.read_csv(envelope), report=False)
+    assert fit.fit_json["input"]["path"] == "the map table"
+    for key in ("model", "regions", "caveats"):
+        assert same_json(fit.fit_json[key], expected[key]) == [], key
+
+
+def test_an_n_by_3_array_with_units_and_a_units_row_dataframe_are_read_as_files_are(tmp_path):
+    pd = _pandas()
+    done = cli("calibrate", PM25, "--envelope", PM25_ENVELOPE, "--no-report", "--out", tmp_path)
+    expected = json.loads((tmp_path / "fit.json").read_text())
+    array = np.loadtxt(PM25, delimiter=",", skiprows=1)
+    # --units applies to the envelope too (as in the CLI): without one, both use the upper hull.
+    hull = evld.calibrate(PM25, report=False).fit_json["model"]
+    fit = evld.calibrate(array, units="speed=rpm,torque=Nm", report=False)
+    assert same_json(fit.fit_json["model"], hull) == []
+    fit = evld.calibrate(tuple(array.T), units="speed=rpm,torque=Nm", report=False)
+    assert same_json(fit.fit_json["model"], hull) == []
+    with pytest.raises(evld.EvldError, match="has no unit"):
+        evld.calibrate(array, report=False)
+    # A dyno export's header and units row, as pandas reads it (every column text).
+    dyno = tmp_path / "dyno.csv"
+    rows = [["n", "M", "eta"], ["1/min", "Nm", "%"]] + [[repr(float(v)) for v in r] for r in array]
+    dyno.write_text("\n".join(",".join(r) for r in rows) + "\n")
+    fit = evld.calibrate(pd.read_csv(dyno), envelope=PM25_ENVELOPE, report=False)
+    assert same_json(fit.fit_json["model"], expected["model"]) == []
+    points = evld.read_map(pd.read_csv(dyno))
+    assert points["speed_rpm"].shape == (85,)
+    with pytest.raises(evld.EvldError, match=r"the map table, row 4, column 2 \(M \[Nm\]\): M \[Nm\] \"twenty\" is not a number"):
+        bad = pd.read_csv(dyno)
+        bad.iloc[2, 1] = "twenty"
+        evld.calibrate(bad, envelope=PM25_ENVELOPE, report=False)
+    with pytest.raises(evld.EvldError, match="map: give a file path, a DataFrame"):
+        evld.calibrate(np.zeros((4, 5)))

@@ -1,37 +1,54 @@
-//! The bundled data (data/ of the repository), found relative to the working directory (a
-//! clone's root) or, failing that, in the source tree this crate was built from.
+//! The bundled data: the default car, cycles and stand-in map, compiled into the program
+//! ([`evld_io::source`]) and named `bundled:…` wherever they are read, so that an installed
+//! binary or wheel needs no clone. A file the user gives always wins.
 
 use std::path::{Path, PathBuf};
 
 /// Bundled WLTC class 3b.
-pub const WLTC_3B: &str = "data/cycles/wltc_class3b.csv";
+pub const WLTC_3B: &str = "bundled:cycles/wltc_class3b.csv";
 /// Bundled vehicle.
-pub const THESIS_CAR: &str = "data/vehicles/thesis_city_car.toml";
+pub const THESIS_CAR: &str = "bundled:vehicles/thesis_city_car.toml";
 /// Bundled stand-in motor map.
-pub const STANDIN_MAP: &str = "data/motors/s3m3_standin.xlsx";
+pub const STANDIN_MAP: &str = "bundled:motors/s3m3_standin.xlsx";
 
 /// The bundled cycles, for `--cycle all`.
 pub const BUNDLED_CYCLES: [&str; 6] = [
-    "data/cycles/wltc_class3b.csv",
-    "data/cycles/wltc_class3a.csv",
-    "data/cycles/nedc.csv",
-    "data/cycles/udds.csv",
-    "data/cycles/hwfet.csv",
-    "data/cycles/us06.csv",
+    "bundled:cycles/wltc_class3b.csv",
+    "bundled:cycles/wltc_class3a.csv",
+    "bundled:cycles/nedc.csv",
+    "bundled:cycles/udds.csv",
+    "bundled:cycles/hwfet.csv",
+    "bundled:cycles/us06.csv",
 ];
 
-/// The path of a bundled file: as given if it exists from here, else under the source tree.
-pub fn bundled(relative: &str) -> PathBuf {
-    let here = Path::new(relative);
-    if here.exists() { here.to_owned() } else { source_tree().join(relative) }
-}
-
-/// The repository this crate was built from (two levels above its manifest).
-pub fn source_tree() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+/// The path that names a bundled file to the readers.
+pub fn bundled(name: &str) -> PathBuf {
+    PathBuf::from(name)
 }
 
 /// `given`, or the bundled default.
-pub fn or_bundled(given: Option<&Path>, relative: &str) -> PathBuf {
-    given.map_or_else(|| bundled(relative), Path::to_owned)
+pub fn or_bundled(given: Option<&Path>, name: &str) -> PathBuf {
+    given.map_or_else(|| bundled(name), Path::to_owned)
+}
+
+/// Every bundled file under `dir`, by its path under the repository's `data/` (nothing is
+/// written until the set is committed).
+pub fn extract_outputs(dir: &Path) -> evld_io::OutputSet<'static> {
+    let mut set = evld_io::OutputSet::new();
+    for file in evld_io::source::BUNDLED_FILES {
+        set.add(dir.join(file.relative_path()), file.bytes.to_vec());
+    }
+    set
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_default_names_a_bundled_file() {
+        for name in [WLTC_3B, THESIS_CAR, STANDIN_MAP].iter().chain(&BUNDLED_CYCLES) {
+            assert!(evld_io::source::bundled_file(&bundled(name)).is_some(), "{name}");
+        }
+    }
 }

@@ -17,6 +17,7 @@ the library's warnings are issued through :mod:`warnings` as :class:`EvldWarning
 from __future__ import annotations
 
 import json
+import math
 import os
 import warnings as _warnings
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
@@ -31,6 +32,7 @@ class EvldFileNotFoundError(EvldError, FileNotFoundError):
     """A file evld was given does not exist: both an :class:`EvldError` and a ``FileNotFoundError``."""
 
 __all__ = [
+    "BUNDLED_PREFIX",
     "CarCertification",
     "Calibration",
     "EvldError",
@@ -38,6 +40,7 @@ __all__ = [
     "EvldWarning",
     "ListCertification",
     "SimRun",
+    "bundled_files",
     "calibrate",
     "certify",
     "read_map",
@@ -69,17 +72,51 @@ def _float_array(values: Any, name: str) -> np.ndarray:
     return array
 
 
-def _column(data: Any, names: Sequence[str]) -> Optional[np.ndarray]:
-    for name in names:
-        try:
-            return _float_array(np.asarray(data[name]), name)
-        except (KeyError, IndexError):
-            continue
-    return None
-
-
 def _is_path(value: Any) -> bool:
     return isinstance(value, (str, os.PathLike))
+
+
+#: The names an N×3 array's (or a 3-tuple's) columns get: bare, so the speed's and torque's
+#: units come from ``units=`` and the efficiency's from its values, as in a file with this header.
+UNNAMED_COLUMNS = ("speed", "torque", "efficiency")
+
+
+def _table(data: Any, name: str, unnamed: Sequence[str] = UNNAMED_COLUMNS) -> Tuple[list, list]:
+    """A table a notebook holds, as its column names and columns (float64 arrays, or lists of
+    text cells) for the library to read as the CSV file it would be saved as: a pandas or
+    polars DataFrame, a dict of arrays, an N×k array or a tuple of k arrays (columns named
+    ``unnamed``)."""
+    if hasattr(data, "columns") and not isinstance(data, np.ndarray):  # pandas, polars
+        names = [str(c) for c in data.columns]
+        columns = [data[c] for c in data.columns]
+    elif isinstance(data, Mapping):
+        names = [str(k) for k in data.keys()]
+        columns = list(data.values())
+    else:
+        try:
+            array = data if isinstance(data, (tuple, list)) else np.asarray(data)
+        except Exception:  # noqa: BLE001 - any object numpy cannot read is refused below
+            array = None
+        if isinstance(array, np.ndarray) and array.ndim == 2 and array.shape[1] == len(unnamed):
+            columns = list(array.T)
+        elif isinstance(array, (tuple, list)) and len(array) == len(unnamed):
+            columns = list(array)
+        else:
+            raise EvldError(
+                f"{name}: give a file path, a DataFrame, a dict of arrays, an N×{len(unnamed)} array "
+                f"or {len(unnamed)} arrays ({', '.join(unnamed)}); got {type(data).__name__}"
+            )
+        names = list(unnamed)
+    cells = []
+    for column_name, column in zip(names, columns):
+        values = column.to_numpy() if hasattr(column, "to_numpy") else np.asarray(column)
+        if values.ndim != 1:
+            raise EvldError(f"{name}: column '{column_name}' is not one-dimensional (shape {values.shape})")
+        if values.dtype.kind in "biuf":
+            cells.append(np.ascontiguousarray(values, dtype=np.float64))
+        else:
+            cells.append([None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v) for v in values.tolist()])
+    return names, cells
 
 
 def _options(**kwargs: Any) -> Dict[str, Any]:
@@ -106,8 +143,12 @@ def read_map(
     each). The options are the CLI's ``--sheet``, ``--columns``, ``--units``, ``--duplicates``
     and ``--format`` (``"auto"`` or ``"wpd"``).
     """
+    if _is_path(path):
+        name, table = os.fspath(path), None
+    else:
+        name, table = "the map table", _table(path, "path")
     speed, torque, eta, notes, warns, envelope, weights = _native.read_map(
-        os.fspath(path), sheet, columns, units, duplicates, format
+        name, sheet, columns, units, duplicates, format, table
     )
     return {
         "speed_rpm": speed,
@@ -220,7 +261,7 @@ class Calibration:
 
 
 def calibrate(
-    map: Union[PathLike, Mapping[str, Any]],
+    map: Union[PathLike, Mapping[str, Any], None] = None,
     *,
     envelope: Union[PathLike, Mapping[str, Any], None] = None,
     model: str = "thesis",
@@ -232,9 +273,16 @@ def calibrate(
 ) -> Calibration:
     """Fit a loss model to a motor efficiency map, with every decision ``evld calibrate`` takes.
 
-    ``map``: a file path, or a dict/DataFrame-like of arrays ``speed_rpm``, ``torque_nm`` and
-    ``efficiency`` (a fraction; or ``efficiency_pct``). ``envelope``: a file path, or
-    ``speed_rpm`` and ``max_torque_nm`` arrays (the map's own, else its upper hull, by default).
+    ``map``: a file path (``None``: the bundled stand-in, ``bundled:motors/s3m3_standin.xlsx``),
+    or a table as a notebook holds it: a pandas or polars DataFrame, a dict of arrays, an N×3
+    array or three arrays (speed, torque, efficiency). A table is read as the CSV file it would
+    be saved as: its column names meet the same vocabulary as a file's header (``Speed [rpm]``,
+    ``eta [%]``, ``efficiency_frac``, ``n [1/min]``…), a units row under them is read, ``columns=``
+    and ``units=`` choose and declare as for a file, the efficiency's unit is inferred from its
+    values, and errors name its row (the names are row 1, as in the file pandas read) and
+    column. An N×3 array's columns are bare ``speed``, ``torque``, ``efficiency``: give
+    ``units="speed=rpm,torque=Nm"``. ``envelope``: a file path, or a table of a speed and a max
+    torque column (an N×2 array: give their units); the map's own, else its upper hull, by default.
     ``model``: ``thesis``, ``auckland``, ``polito``, ``thesis+fw``, ``poly3``, ``custom``
     (with ``terms=``) or ``auto``. ``regions``: 1 or 2. Other keywords are the CLI's flags:
     ``base_speed_rpm``, ``continuity``, ``shape``, ``solver``, ``iron_exponent``,
@@ -244,31 +292,19 @@ def calibrate(
     report's content and its cycle check (:meth:`Calibration.report` then writes none).
     """
     settings = _options(model=model, regions=regions, weights=weights, quadrants=quadrants, report=report, **options)
-    path = arrays = envelope_path = envelope_arrays = None
-    if map is None or not (_is_path(map) or isinstance(map, Mapping) or hasattr(map, "__getitem__")):
-        raise EvldError(f"map: give a file path, or arrays speed_rpm, torque_nm and efficiency; got {type(map).__name__}")
+    path = table = envelope_path = envelope_table = None
+    if map is None:
+        map = BUNDLED_PREFIX + "motors/s3m3_standin.xlsx"
     if _is_path(map):
         path = os.fspath(map)
     else:
-        speed = _column(map, ["speed_rpm"])
-        torque = _column(map, ["torque_nm"])
-        eta = _column(map, ["efficiency"])
-        in_pct = False
-        if eta is None:
-            eta, in_pct = _column(map, ["efficiency_pct"]), True
-        if speed is None or torque is None or eta is None:
-            raise EvldError("map: give a file path, or arrays speed_rpm, torque_nm and efficiency (or efficiency_pct)")
-        arrays = (speed, torque, eta, in_pct)
+        table = _table(map, "map")
     if envelope is not None:
         if _is_path(envelope):
             envelope_path = os.fspath(envelope)
         else:
-            speed = _column(envelope, ["speed_rpm"])
-            torque = _column(envelope, ["max_torque_nm"])
-            if speed is None or torque is None:
-                raise EvldError("envelope: give a file path, or arrays speed_rpm and max_torque_nm")
-            envelope_arrays = (speed, torque)
-    native = _native.calibrate(path, arrays, envelope_path, envelope_arrays, settings)
+            envelope_table = _table(envelope, "envelope", ("speed", "max_torque"))
+    native = _native.calibrate(path, table, envelope_path, envelope_table, settings)
     _warn(native.warnings)
     return Calibration(native)
 
@@ -381,10 +417,22 @@ def simulate(
     return SimRun(native)
 
 
+BUNDLED_PREFIX = "bundled:"
+
+
+def bundled_files() -> Dict[str, bytes]:
+    """The files bundled into evld (the default car, cycles and stand-in map, EPA's test car
+    list), by name: ``{"bundled:cycles/udds.csv": b"...", ...}``. Every function that takes a
+    file takes these names too (``evld.simulate(cycle="bundled:cycles/udds.csv")``); the
+    bytes suit ``pandas.read_csv(io.BytesIO(...))``. ``evld bundled --extract DIR`` writes
+    them out."""
+    return {name: data for name, _what, data in _native.bundled_files()}
+
+
 def _existing(path: PathLike, what: str) -> str:
     """``path`` as a string; a missing file raises :class:`EvldFileNotFoundError`."""
     text = os.fspath(path)
-    if not os.path.exists(text):
+    if not text.startswith(BUNDLED_PREFIX) and not os.path.exists(text):
         raise EvldFileNotFoundError(f"{text}: cannot read the {what}: no such file")
     return text
 

@@ -21,6 +21,10 @@ class EvldFileNotFoundError(EvldError, FileNotFoundError):
 class EvldWarning(UserWarning):
     """A warning of the evld library: a fall-back taken, a setting ignored, a caveat."""
 
+BUNDLED_PREFIX: str
+
+def bundled_files() -> Dict[str, bytes]: ...
+
 def read_map(
     path: PathLike,
     *,
@@ -67,7 +71,7 @@ class Calibration:
         """Write every output of `evld calibrate` under folder."""
 
 def calibrate(
-    map: Union[PathLike, Mapping[str, Any]],
+    map: Union[PathLike, Mapping[str, Any], None] = ...,
     *,
     envelope: Union[PathLike, Mapping[str, Any], None] = ...,
     model: str = ...,

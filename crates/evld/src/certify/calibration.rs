@@ -33,7 +33,7 @@ pub const LOSS_SCALE_RANGE: (f64, f64) = (0.25, 4.0);
 pub const ACCESSORY_RANGE_W: (f64, f64) = (0.0, 2000.0);
 
 /// The bundled defaults (fitted to EPA's 2022 list without the five held-out makes).
-const BUNDLED: &str = include_str!("../../../../data/certify/calibration.toml");
+pub const BUNDLED_CALIBRATION: &str = "bundled:certify/calibration.toml";
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -54,7 +54,8 @@ impl Calibration {
     /// # Errors
     /// Never for the bundled file (a test reads it).
     pub fn bundled() -> Result<Self> {
-        Self::parse(BUNDLED, Path::new("data/certify/calibration.toml"))
+        let path = crate::bundled::bundled(BUNDLED_CALIBRATION);
+        Self::parse(&evld_io::read_input_text(&path)?, &path)
     }
 
     /// Read a calibration saved by `--save-calibration`.

@@ -14,7 +14,7 @@ use evld_sim::{CurveInterpolation, Motor, MotorLosses, PowerCurve};
 use std::sync::Arc;
 
 /// The bundled curve, `power_fraction,efficiency`.
-const CURVE_CSV: &str = include_str!("../../../../data/motors/generic/fastsim_bolt_ev_power_curve.csv");
+const CURVE_CSV: &str = "bundled:motors/generic/fastsim_bolt_ev_power_curve.csv";
 
 /// The vehicle speed the generic motor's top speed is set at [m/s] (180 km/h).
 pub const TOP_SPEED_MPS: f64 = 50.0;
@@ -29,7 +29,8 @@ pub const SPEED_RANGE: f64 = 3.0;
 pub fn power_curve(rated_power_w: f64) -> crate::Result<PowerCurve> {
     let mut fractions = Vec::new();
     let mut efficiencies = Vec::new();
-    for line in CURVE_CSV.lines().skip(1).filter(|l| !l.trim().is_empty()) {
+    let text = evld_io::read_input_text(&crate::bundled::bundled(CURVE_CSV))?;
+    for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
         let mut cells = line.split(',').map(|c| c.trim().parse::<f64>());
         match (cells.next(), cells.next()) {
             (Some(Ok(f)), Some(Ok(e))) => {

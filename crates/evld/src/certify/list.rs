@@ -65,7 +65,7 @@ pub fn certify_read_list(
 ) -> Result<ListCertification> {
     let (start, source) = match &settings.calibration {
         Some(p) => (Calibration::read(p)?, p.display().to_string()),
-        None => (Calibration::bundled()?, "bundled (data/certify/calibration.toml)".to_owned()),
+        None => (Calibration::bundled()?, super::calibration::BUNDLED_CALIBRATION.to_owned()),
     };
     let mut rows = run_list(list, &start)?;
     let (calibration, calibration_source, cv_stats) = if settings.calibrate {

@@ -49,23 +49,19 @@ pub fn procedure_settings() -> SimSettings {
     }
 }
 
-/// The procedure's UDDS and HWFET, compiled in (the bundled `data/cycles/` files), so that
-/// `certify` runs wherever the program is.
-const UDDS_CSV: &[u8] = include_bytes!("../../../../data/cycles/udds.csv");
-const HWFET_CSV: &[u8] = include_bytes!("../../../../data/cycles/hwfet.csv");
-
 /// The two cycles of the procedure, from evld's bundled data.
 ///
 /// # Errors
 /// Never for the bundled cycles (a test reads them).
 pub fn procedure_cycles() -> Result<[(EpaCycle, DriveCycle); 2]> {
-    let read = |name: &str, bytes: &[u8]| {
-        evld_io::parse_cycle_csv(bytes, std::path::Path::new(&format!("{name}.csv")))
-            .map(|(cycle, _)| cycle)
-            .map_err(crate::Error::from)
-            .context(format!("reading the bundled cycle {name}"))
+    // Compiled in (evld_io::source), so that `certify` runs wherever the program is.
+    let read = |name: &str| {
+        evld_io::read_cycle(&crate::bundled::bundled(name)).context(format!("reading the cycle {name}"))
     };
-    Ok([(EpaCycle::Udds, read("udds", UDDS_CSV)?), (EpaCycle::Highway, read("hwfet", HWFET_CSV)?)])
+    Ok([
+        (EpaCycle::Udds, read("bundled:cycles/udds.csv")?),
+        (EpaCycle::Highway, read("bundled:cycles/hwfet.csv")?),
+    ])
 }
 
 /// One cycle of the procedure for one car.
