@@ -100,8 +100,53 @@ fn read_map<'py>(
 struct NativeCalibration {
     fit_json: String,
     losses: FittedLosses,
+    /// The envelope the model was fitted under (fit.json's `model.envelope`).
+    envelope: evld::sim::MotorEnvelope,
     done: Option<Calibrated>,
     warnings: Vec<(String, String)>,
+}
+
+impl NativeCalibration {
+    /// A calibration of fit.json's text (`name` for messages).
+    fn new(
+        fit_json: String,
+        name: &str,
+        done: Option<Calibrated>,
+        warnings: Vec<(String, String)>,
+    ) -> PyResult<Self> {
+        let path = Path::new(name);
+        let fail = |e: evld::Error| evld_error(&e.context_of("reading the fitted model"));
+        let losses = evld::io::parse_fit_json(&fit_json, path).map_err(|e| fail(e.into()))?;
+        let model = evld::io::parse_fit_file(&fit_json, path).map_err(|e| fail(e.into()))?.model;
+        let envelope = model.motor_envelope().map_err(|e| fail(e.into()))?;
+        Ok(Self { fit_json, losses, envelope, done, warnings })
+    }
+
+    /// `f` of each (torque, speed) point with the machine turned forwards (a point at −ω is the
+    /// same machine turning backwards: (T, −ω) is (−T, ω)); NaN outside the envelope unless
+    /// `extrapolate`.
+    fn each<'py>(
+        &self,
+        py: Python<'py>,
+        torque_nm: &PyReadonlyArray1<'py, f64>,
+        shaft_speed_radps: &PyReadonlyArray1<'py, f64>,
+        extrapolate: bool,
+        f: impl Fn(f64, f64) -> f64 + Sync,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (t, w) = (torque_nm.as_slice()?, shaft_speed_radps.as_slice()?);
+        let out: Vec<f64> = py.detach(|| {
+            t.iter()
+                .zip(w)
+                .map(|(&t, &w)| {
+                    if !extrapolate && !self.envelope.contains(t, w) {
+                        return f64::NAN;
+                    }
+                    if w < 0.0 { f(-t, -w) } else { f(t, w) }
+                })
+                .collect()
+        });
+        Ok(out.into_pyarray(py))
+    }
 }
 
 #[pymethods]
@@ -118,36 +163,50 @@ impl NativeCalibration {
         self.warnings.clone()
     }
 
-    /// The model's loss [W] at each (torque [N·m], shaft speed [rad/s]).
+    /// The model's loss [W] at each (torque [N·m], shaft speed [rad/s]); NaN outside the
+    /// envelope unless `extrapolate`.
     fn loss<'py>(
         &self,
         py: Python<'py>,
         torque_nm: PyReadonlyArray1<'py, f64>,
         shaft_speed_radps: PyReadonlyArray1<'py, f64>,
+        extrapolate: bool,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (t, w) = (torque_nm.as_slice()?, shaft_speed_radps.as_slice()?);
-        let out: Vec<f64> = py.detach(|| t.iter().zip(w).map(|(&t, &w)| self.losses.loss_w(t, w)).collect());
-        Ok(out.into_pyarray(py))
+        self.each(py, &torque_nm, &shaft_speed_radps, extrapolate, |t, w| self.losses.loss_w(t, w))
     }
 
     /// The model's efficiency [fraction] at each point (motoring P/(P + loss), generating
-    /// (|P| − loss)/|P| floored at 0; NaN where no power flows).
+    /// (|P| − loss)/|P| floored at 0; NaN where no power flows, and outside the envelope
+    /// unless `extrapolate`).
     fn efficiency<'py>(
         &self,
         py: Python<'py>,
         torque_nm: PyReadonlyArray1<'py, f64>,
         shaft_speed_radps: PyReadonlyArray1<'py, f64>,
+        extrapolate: bool,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.each(py, &torque_nm, &shaft_speed_radps, extrapolate, |t, w| {
+            evld::sim::motor_efficiency_frac(t * w, self.losses.loss_w(t, w)).unwrap_or(f64::NAN)
+        })
+    }
+
+    /// Whether each point lies under the envelope (either direction, either quadrant).
+    fn inside<'py>(
+        &self,
+        py: Python<'py>,
+        torque_nm: PyReadonlyArray1<'py, f64>,
+        shaft_speed_radps: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Vec<bool>> {
         let (t, w) = (torque_nm.as_slice()?, shaft_speed_radps.as_slice()?);
-        let out: Vec<f64> = py.detach(|| {
-            t.iter()
-                .zip(w)
-                .map(|(&t, &w)| {
-                    evld::sim::motor_efficiency_frac(t * w, self.losses.loss_w(t, w)).unwrap_or(f64::NAN)
-                })
-                .collect()
-        });
-        Ok(out.into_pyarray(py))
+        Ok(py.detach(|| t.iter().zip(w).map(|(&t, &w)| self.envelope.contains(t, w)).collect()))
+    }
+
+    /// The envelope: (speed [rpm], max torque [N·m]).
+    #[getter]
+    fn envelope<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let rpm: Vec<f64> =
+            self.envelope.shaft_speed_radps().iter().map(|&w| evld::io::units::radps_to_rpm(w)).collect();
+        (rpm.into_pyarray(py), self.envelope.max_torque_nm().to_vec().into_pyarray(py))
     }
 
     /// Write fit.json to `path` (a temporary file, then renamed).
@@ -174,9 +233,7 @@ impl NativeCalibration {
     /// A calibration from fit.json's text (`name` for messages).
     #[staticmethod]
     fn from_json(text: String, name: String) -> PyResult<Self> {
-        let losses = evld::io::parse_fit_json(&text, Path::new(&name))
-            .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the fitted model")))?;
-        Ok(Self { fit_json: text, losses, done: None, warnings: Vec::new() })
+        Self::new(text, &name, None, Vec::new())
     }
 }
 
@@ -222,10 +279,8 @@ fn calibrate(
     let done = py.detach(|| evld::calibrate::calibrate(&input, &settings)).map_err(|e| evld_error(&e))?;
     let fit_json = String::from_utf8(done.fit_json().map_err(|e| evld_error(&e))?)
         .map_err(|e| EvldError::new_err(e.to_string()))?;
-    let losses = evld::io::parse_fit_json(&fit_json, Path::new("fit.json"))
-        .map_err(|e| evld_error(&evld::Error::from(e)))?;
     let warnings = warnings_of(done.run.warnings.iter().chain(&done.warnings));
-    Ok(NativeCalibration { fit_json, losses, done: Some(done), warnings })
+    NativeCalibration::new(fit_json, "fit.json", Some(done), warnings)
 }
 
 /// A finished simulation.

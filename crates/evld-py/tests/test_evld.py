@@ -81,7 +81,7 @@ def test_the_calibration_of_a_public_map_is_the_clis_fit_json(tmp_path):
     fit.to_json(tmp_path / "fit.json")
     again = evld.Calibration.from_json(tmp_path / "fit.json")
     t, w = np.meshgrid(np.linspace(-60, 60, 7), np.linspace(10, 600, 5))
-    assert np.array_equal(again.loss(t, w), fit.loss(t, w))
+    assert np.array_equal(again.loss(t, w), fit.loss(t, w), equal_nan=True)
 
 
 def test_a_digitized_export_reads_with_its_weights_and_calibrates_as_the_cli(tmp_path):
@@ -433,3 +433,31 @@ def test_an_n_by_3_array_with_units_and_a_units_row_dataframe_are_read_as_files_
         evld.calibrate(bad, envelope=PM25_ENVELOPE, report=False)
     with pytest.raises(evld.EvldError, match="map: give a file path, a DataFrame"):
         evld.calibrate(np.zeros((4, 5)))
+
+
+def test_the_model_is_evaluated_only_where_it_was_fitted():
+    """fit.loss/efficiency: a negative speed is the machine turning backwards, NaN above the
+    envelope by default (extrapolate=True evaluates the formula, "error" raises), the envelope
+    and the inside mask are the fit's."""
+    fit = evld.calibrate(AC59, envelope=AC59_ENVELOPE, report=False)
+    envelope = np.loadtxt(AC59_ENVELOPE, delimiter=",", skiprows=1)
+    assert np.allclose(fit.envelope["speed_rpm"] * np.pi / 30, envelope[:, 0], rtol=1e-12)
+    assert np.allclose(fit.envelope["max_torque_nm"], envelope[:, 1], rtol=1e-12)
+    t = np.array([20.0, 100.0, 150.0])
+    w = np.array([100.0, 200.0, 300.0])
+    assert np.array_equal(fit.loss(t, -w), fit.loss(t, w)), "motoring-only fit: the mirror image"
+    assert np.array_equal(fit.loss(-t, -w), fit.loss(t, w)), "motoring backwards is motoring"
+    assert (fit.loss(0.0, -w) > 0).all()
+    top = envelope[-1, 0]
+    above = fit.efficiency(300.0, top * 0.9)
+    assert math.isnan(above) and not fit.inside(300.0, top * 0.9)
+    assert 0 < fit.efficiency(300.0, top * 0.9, extrapolate=True) < 1
+    assert math.isnan(fit.loss(1.0, top * 1.01)) and fit.inside(0.0, top) and fit.inside(42.0, envelope[-2, 0])
+    with pytest.raises(evld.EvldError, match="1 of 2 points lie outside the envelope"):
+        fit.loss([10.0, 300.0], top * 0.9, extrapolate="error")
+    with pytest.raises(evld.EvldError, match="extrapolate"):
+        fit.loss(1.0, 1.0, extrapolate="yes")
+    # The README's contour plot: the mask is the envelope.
+    ww, tt = np.meshgrid(np.linspace(30, 830, 50), np.linspace(2, 190, 40))
+    eta = fit.efficiency(tt, ww)
+    assert np.array_equal(np.isnan(eta), ~fit.inside(tt, ww))

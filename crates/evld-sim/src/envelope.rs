@@ -15,6 +15,11 @@ pub enum Interpolation {
     Nearest,
 }
 
+/// How far beyond the envelope a point still counts as on it ([`MotorEnvelope::contains`]),
+/// as a fraction of the peak torque (torque) and of the top speed (speed): rounding, never a
+/// margin.
+pub const ENVELOPE_TOLERANCE_FRAC: f64 = 1e-9;
+
 /// A validated maximum-torque envelope: strictly increasing speeds, torques ≥ 0 of any shape
 /// (real envelopes rise at low speed and wobble where they were measured). An envelope that
 /// starts above 0 rad/s holds its first torque down to standstill (a point at 0 rad/s is
@@ -206,6 +211,19 @@ impl MotorEnvelope {
         self.shaft_speed_radps[self.shaft_speed_radps.len() - 1]
     }
 
+    /// Whether the operating point lies under the envelope, in either direction of turning
+    /// and either quadrant: |T| ≤ T_max(|ω|) and |ω| ≤ the top speed, each within
+    /// [`ENVELOPE_TOLERANCE_FRAC`] (of the peak torque, of the top speed) so that a point on
+    /// the line is inside. NaN is outside.
+    pub fn contains(&self, torque_nm: f64, shaft_speed_radps: f64) -> bool {
+        let w = shaft_speed_radps.abs();
+        if w.is_nan() || torque_nm.is_nan() || w > self.max_speed_radps() * (1.0 + ENVELOPE_TOLERANCE_FRAC) {
+            return false;
+        }
+        let limit = self.torque_at(w.min(self.max_speed_radps()), Interpolation::Linear);
+        torque_nm.abs() <= limit + ENVELOPE_TOLERANCE_FRAC * self.peak_torque_nm
+    }
+
     /// Maximum torque at `shaft_speed_radps` [N·m]: 0 above the envelope's last speed.
     pub fn torque_at(&self, shaft_speed_radps: f64, interpolation: Interpolation) -> f64 {
         // Start the cursor at the right segment by bisection: O(log n) for a lone lookup.
@@ -312,6 +330,17 @@ pub(crate) fn segment_from(xs: &[f64], x: f64, segment: &mut usize) -> Option<us
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn contains_is_under_the_line_in_every_quadrant_and_on_it() {
+        let e = MotorEnvelope::new(vec![0.0, 100.0, 200.0], vec![100.0, 100.0, 50.0]).unwrap();
+        assert!(e.contains(100.0, 50.0) && e.contains(100.0 + 5e-8, 50.0), "on the line");
+        assert!(!e.contains(100.0 + 1e-6, 50.0));
+        assert!(e.contains(-75.0, -150.0) && e.contains(75.0, -150.0) && !e.contains(-80.0, 150.0));
+        assert!(e.contains(50.0, 200.0), "the top speed's point");
+        assert!(!e.contains(1.0, 200.001) && !e.contains(f64::NAN, 1.0) && !e.contains(1.0, f64::NAN));
+        assert!(e.contains(0.0, 0.0));
+    }
 
     fn envelope() -> MotorEnvelope {
         MotorEnvelope::new(vec![0.0, 100.0, 200.0, 400.0], vec![80.0, 80.0, 60.0, 30.0]).unwrap()

@@ -234,15 +234,46 @@ class Calibration:
         t, w = np.broadcast_arrays(np.asarray(torque_nm, dtype=np.float64), np.asarray(shaft_speed_radps, dtype=np.float64))
         return np.ascontiguousarray(t).ravel(), np.ascontiguousarray(w).ravel(), t.shape
 
-    def loss(self, torque_nm: Any, shaft_speed_radps: Any) -> np.ndarray:
-        """The model's loss [W] at torque [N·m] and shaft speed [rad/s] (broadcast like NumPy)."""
+    def _evaluate(self, f: Any, torque_nm: Any, shaft_speed_radps: Any, extrapolate: Union[bool, str]) -> np.ndarray:
+        if extrapolate not in (False, True, "error"):
+            raise EvldError(f'extrapolate: False (NaN outside the envelope), True or "error"; got {extrapolate!r}')
         t, w, shape = self._pair(torque_nm, shaft_speed_radps)
-        return self._native.loss(t, w).reshape(shape)
+        if extrapolate == "error":
+            outside = ~np.asarray(self._native.inside(t, w), dtype=bool)
+            if outside.any():
+                i = int(np.argmax(outside))
+                raise EvldError(
+                    f"{int(outside.sum())} of {outside.size} points lie outside the envelope the model was fitted under, "
+                    f"the first at T = {t[i]:.6g} N·m, ω = {w[i]:.6g} rad/s ({w[i] * 30 / math.pi:.6g} rpm): "
+                    "the model is not evaluated there (extrapolate=True evaluates its formula anyway)"
+                )
+        return f(t, w, extrapolate is True).reshape(shape)
 
-    def efficiency(self, torque_nm: Any, shaft_speed_radps: Any) -> np.ndarray:
-        """The model's efficiency [fraction]; NaN where no power flows (T·ω = 0)."""
+    def loss(self, torque_nm: Any, shaft_speed_radps: Any, *, extrapolate: Union[bool, str] = False) -> np.ndarray:
+        """The model's loss [W] at torque [N·m] and shaft speed [rad/s] (broadcast like NumPy).
+
+        A negative speed is the machine turning backwards: (T, −ω) is evaluated as (−T, ω),
+        so a model fitted on motoring only (mirrored) gives ``loss(T, −ω) == loss(T, ω)``.
+        Outside the envelope the model was fitted under (:attr:`envelope`) the result is NaN;
+        ``extrapolate=True`` evaluates the formula anyway, ``extrapolate="error"`` raises."""
+        return self._evaluate(self._native.loss, torque_nm, shaft_speed_radps, extrapolate)
+
+    def efficiency(self, torque_nm: Any, shaft_speed_radps: Any, *, extrapolate: Union[bool, str] = False) -> np.ndarray:
+        """The model's efficiency [fraction]; NaN where no power flows (T·ω = 0) and, unless
+        ``extrapolate``, outside the envelope (as :meth:`loss`)."""
+        return self._evaluate(self._native.efficiency, torque_nm, shaft_speed_radps, extrapolate)
+
+    def inside(self, torque_nm: Any, shaft_speed_radps: Any) -> np.ndarray:
+        """Whether each point lies under the envelope (|T| ≤ T_max(|ω|), |ω| ≤ the top speed):
+        a boolean array, broadcast like NumPy; a mask for a contour plot."""
         t, w, shape = self._pair(torque_nm, shaft_speed_radps)
-        return self._native.efficiency(t, w).reshape(shape)
+        return np.asarray(self._native.inside(t, w), dtype=bool).reshape(shape)
+
+    @property
+    def envelope(self) -> Dict[str, np.ndarray]:
+        """The torque envelope the model was fitted under: ``speed_rpm`` and ``max_torque_nm``."""
+        speed, torque = self._native.envelope
+        return {"speed_rpm": speed, "max_torque_nm": torque}
 
     def to_json(self, path: PathLike) -> None:
         """Write fit.json (as ``evld calibrate`` writes it) to ``path``."""

@@ -61,10 +61,19 @@ class Calibration:
     @property
     def warnings(self) -> List[Tuple[str, str]]:
         """Every warning, notes included: (kind, text)."""
-    def loss(self, torque_nm: ArrayLike, shaft_speed_radps: ArrayLike) -> npt.NDArray[np.float64]:
-        """The model's loss [W] (broadcast like NumPy)."""
-    def efficiency(self, torque_nm: ArrayLike, shaft_speed_radps: ArrayLike) -> npt.NDArray[np.float64]:
-        """The model's efficiency [fraction]; NaN where no power flows."""
+    def loss(
+        self, torque_nm: ArrayLike, shaft_speed_radps: ArrayLike, *, extrapolate: Union[bool, str] = ...
+    ) -> npt.NDArray[np.float64]:
+        """The model's loss [W] (broadcast like NumPy); (T, −ω) is (−T, ω); NaN outside the envelope."""
+    def efficiency(
+        self, torque_nm: ArrayLike, shaft_speed_radps: ArrayLike, *, extrapolate: Union[bool, str] = ...
+    ) -> npt.NDArray[np.float64]:
+        """The model's efficiency [fraction]; NaN where no power flows and outside the envelope."""
+    def inside(self, torque_nm: ArrayLike, shaft_speed_radps: ArrayLike) -> npt.NDArray[np.bool_]:
+        """Whether each point lies under the envelope."""
+    @property
+    def envelope(self) -> Dict[str, npt.NDArray[np.float64]]:
+        """The envelope the model was fitted under: speed_rpm, max_torque_nm."""
     def to_json(self, path: PathLike) -> None:
         """Write fit.json."""
     def report(self, folder: PathLike) -> List[str]:
