@@ -36,9 +36,16 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {}", printable(&error.to_string()));
+            let mut said = error.to_string();
+            eprintln!("error: {}", printable(&said));
             for cause in error.chain().skip(1) {
-                eprintln!("  caused by: {}", printable(&cause.to_string()));
+                // A cause the message above already ends with (an I/O error's reason) is not
+                // said twice.
+                let text = cause.to_string();
+                if !said.ends_with(&text) {
+                    eprintln!("  caused by: {}", printable(&text));
+                }
+                said = text;
             }
             ExitCode::from(2)
         }

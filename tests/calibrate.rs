@@ -921,3 +921,15 @@ fn a_unit_mix_between_map_and_envelope_is_named() {
         assert!(!common::stderr(&o).contains("under an"), "{map}: {}", common::stderr(&o));
     }
 }
+
+/// A missing map is said once: the operating system's reason is in the located message, and
+/// the chain does not repeat it as a cause of its own.
+#[test]
+fn a_missing_map_is_said_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = evld(dir.path(), &["calibrate", "missing.csv", "--no-report"]);
+    assert!(!o.status.success());
+    let text = common::stderr(&o);
+    assert!(text.contains("missing.csv: cannot read the file: No such file"), "{text}");
+    assert_eq!(text.matches("No such file").count(), 1, "{text}");
+}

@@ -8,9 +8,44 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
-/// The library's error as `EvldError`, its whole chain in the message.
+/// The library's error as `EvldError`, its whole chain in the message; a file that does not
+/// exist as `evld.EvldFileNotFoundError` (an `EvldError` and a `FileNotFoundError`).
 pub fn evld_error(e: &evld::Error) -> PyErr {
-    EvldError::new_err(e.chain_text())
+    let text = e.chain_text();
+    if is_missing_file(e) {
+        let class = Python::attach(|py| {
+            py.import("evld")
+                .and_then(|m| m.getattr("EvldFileNotFoundError"))
+                .and_then(|c| c.cast_into::<pyo3::types::PyType>().map_err(PyErr::from))
+                .map(pyo3::Bound::unbind)
+        });
+        if let Ok(class) = class {
+            return Python::attach(|py| PyErr::from_type(class.into_bound(py), text));
+        }
+    }
+    EvldError::new_err(text)
+}
+
+/// Whether the error's chain holds a file that does not exist.
+fn is_missing_file(e: &evld::Error) -> bool {
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cause {
+        // `evld::Error::Io` is transparent (its `source()` skips the IoError it holds), and a
+        // step's cause is a boxed `evld::Error`.
+        let error =
+            c.downcast_ref::<evld::Error>().or_else(|| c.downcast_ref::<Box<evld::Error>>().map(|b| &**b));
+        let io = c.downcast_ref::<evld::io::IoError>().or(match error {
+            Some(evld::Error::Io(io)) => Some(io),
+            _ => None,
+        });
+        if let Some(evld::io::IoError::Open { source, .. }) = io
+            && source.kind() == std::io::ErrorKind::NotFound
+        {
+            return true;
+        }
+        cause = c.source();
+    }
+    false
 }
 
 /// (kind, text) pairs for Python's `warnings`.

@@ -461,3 +461,19 @@ def test_the_model_is_evaluated_only_where_it_was_fitted():
     ww, tt = np.meshgrid(np.linspace(30, 830, 50), np.linspace(2, 190, 40))
     eta = fit.efficiency(tt, ww)
     assert np.array_equal(np.isnan(eta), ~fit.inside(tt, ww))
+
+
+def test_a_missing_file_is_a_file_not_found_error_said_once(tmp_path):
+    missing = tmp_path / "missing.csv"
+    for call in (
+        lambda: evld.calibrate(missing, report=False),
+        lambda: evld.read_map(missing),
+        lambda: evld.simulate(cycle=missing, report=False),
+        lambda: evld.calibrate(envelope=missing, report=False),
+    ):
+        with pytest.raises(FileNotFoundError) as raised:
+            call()
+        assert isinstance(raised.value, evld.EvldError)
+        message = str(raised.value)
+        assert "missing.csv: cannot read the file" in message, message
+        assert message.count("No such file") == 1, message
