@@ -27,24 +27,12 @@ pub const SPEED_RANGE: f64 = 3.0;
 /// # Errors
 /// Never for the bundled curve; a rated power out of range is refused.
 pub fn power_curve(rated_power_w: f64) -> crate::Result<PowerCurve> {
-    let mut fractions = Vec::new();
-    let mut efficiencies = Vec::new();
-    let text = evld_io::read_input_text(&crate::bundled::bundled(CURVE_CSV))?;
-    for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
-        let mut cells = line.split(',').map(|c| c.trim().parse::<f64>());
-        match (cells.next(), cells.next()) {
-            (Some(Ok(f)), Some(Ok(e))) => {
-                fractions.push(f);
-                efficiencies.push(e);
-            }
-            _ => crate::error::refuse!("the bundled motor curve has an unreadable line '{line}'"),
-        }
-    }
+    let curve = evld_io::read_power_curve(&crate::bundled::bundled(CURVE_CSV))?;
     Ok(PowerCurve::new(
         "FASTSim 3.1's 2020 Chevrolet Bolt EV curve",
         rated_power_w,
-        fractions,
-        efficiencies,
+        curve.power_fractions,
+        curve.efficiencies,
         CurveInterpolation::Linear,
     )?)
 }
