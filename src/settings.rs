@@ -171,6 +171,7 @@ pub fn export(args: &ExportArgs) -> ExportSettings {
             ExportFormatArg::LutCsv => ExportFormat::LutCsv,
             ExportFormatArg::LutXlsx => ExportFormat::LutXlsx,
             ExportFormatArg::Fastsim => ExportFormat::Fastsim,
+            ExportFormatArg::Fastsim3 => ExportFormat::Fastsim3,
             ExportFormatArg::Json => ExportFormat::Json,
         },
         out: args.out.clone(),
@@ -182,6 +183,7 @@ pub fn export(args: &ExportArgs) -> ExportSettings {
         },
         vehicle: args.vehicle.clone(),
         cycle: args.cycle.clone(),
+        base_vehicle: args.base_vehicle.clone(),
     }
 }
 

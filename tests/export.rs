@@ -241,3 +241,67 @@ fn bad_exports_are_refused() {
     );
     assert!(!out.join("lut").exists());
 }
+
+#[test]
+fn a_fastsim3_vehicle_is_the_base_file_with_the_fitted_machine() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = calibrate(dir.path(), "fit", &[]);
+    let fit = out.join("fit.json").display().to_string();
+    let o = evld(dir.path(), &["export", &fit, "--to", "fastsim3", "--weighting", "envelope"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let written = std::fs::read_to_string(out.join("fastsim3_vehicle.yaml")).unwrap();
+    let zoe = std::fs::read_to_string(data("data/fastsim/2022_Renault_Zoe_ZE50_R135.yaml")).unwrap();
+    // Every line of the base outside the machine's three keys is kept, in order.
+    let body: Vec<&str> = written.lines().filter(|l| !l.starts_with('#')).collect();
+    let (start, end) = (
+        body.iter().position(|l| l.trim() == "em:").unwrap(),
+        body.iter().position(|l| l.trim() == "transmission:").unwrap(),
+    );
+    let zoe_lines: Vec<&str> = zoe.lines().collect();
+    let (zoe_start, zoe_end) = (
+        zoe_lines.iter().position(|l| l.trim() == "em:").unwrap(),
+        zoe_lines.iter().position(|l| l.trim() == "transmission:").unwrap(),
+    );
+    assert_eq!(body[..start], zoe_lines[..zoe_start]);
+    assert_eq!(body[end..], zoe_lines[zoe_end..]);
+    // The peak power is the envelope's largest T·ω (the stand-in's, data/motors/s3m3_standin_envelope.csv).
+    let peak = body[start..end].iter().find_map(|l| l.strip_prefix("      pwr_out_max_watts: ")).unwrap();
+    let envelope = std::fs::read_to_string(data("data/motors/s3m3_standin_envelope.csv")).unwrap();
+    let peak_w = envelope
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            v[0] * std::f64::consts::PI / 30.0 * v[1]
+        })
+        .fold(0.0, f64::max);
+    assert!((peak.parse::<f64>().unwrap() - peak_w).abs() <= 1e-9 * peak_w, "{peak} against {peak_w}");
+    // A user's base vehicle; one that is not battery-electric is refused by name.
+    let conv = common::write(dir.path(), "conv.yaml", &zoe.replace("  BEV:", "  Conv:"));
+    let o = evld(
+        dir.path(),
+        &[
+            "export",
+            &fit,
+            "--to",
+            "fastsim3",
+            "--weighting",
+            "envelope",
+            "--base-vehicle",
+            &conv,
+            "--out",
+            "x.yaml",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("conv.yaml: its powertrain is Conv, not BEV"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert!(!dir.path().join("x.yaml").exists());
+    let fastsim2 = evld(dir.path(), &["export", &fit, "--to", "fastsim", "--weighting", "envelope"]);
+    assert!(fastsim2.status.success());
+    let first = std::fs::read_to_string(out.join("fastsim_mc.yaml")).unwrap();
+    assert!(first.starts_with("# FASTSim 2 (fastsim-core RustVehicle)"), "{first}");
+}

@@ -79,14 +79,11 @@ fn evld_figures(dir: &Path) -> (f64, f64, f64) {
     (drive_mech / drive_elec, regen_elec / regen_mech, summary["consumption_wh_per_km"].as_f64().unwrap())
 }
 
-#[test]
-fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
-    let Some(python) = required_python() else {
-        return;
-    };
-    let temp = tempfile::tempdir().unwrap();
-    let t = |name: &str| temp.path().join(name).display().to_string();
-    let car = temp.path().join("car.toml");
+/// The stand-in and PM25 calibrated under `dir`, each with the simulate flags of its motor and
+/// its car: (name, motor flags, vehicle file).
+fn two_motors(dir: &Path) -> Vec<(String, Vec<String>, String)> {
+    let t = |name: &str| dir.join(name).display().to_string();
+    let car = dir.join("car.toml");
     let text = std::fs::read_to_string(common::data("data/vehicles/thesis_city_car.toml")).unwrap();
     // pm25's 6000 rpm covers WLTC 3b's 131.3 km/h with a 5 % margin at this ratio.
     std::fs::write(&car, text.replace("gear_ratio = 8.67", "gear_ratio = 4.6046")).unwrap();
@@ -95,12 +92,27 @@ fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
     evld(&["calibrate", "--no-report", "--out", &t("standin")]);
     evld(&["calibrate", &pm25, "--envelope", &pm25_env, "--no-report", "--out", &t("pm25")]);
     let bundled_car = common::data("data/vehicles/thesis_city_car.toml").display().to_string();
-    let car_s = car.display().to_string();
-    let motors: [(&str, Vec<&str>, &str); 2] = [
-        ("standin", vec![], &bundled_car),
-        ("pm25", vec!["--motor", &pm25, "--envelope", &pm25_env], &car_s),
-    ];
+    vec![
+        ("standin".into(), vec![], bundled_car),
+        (
+            "pm25".into(),
+            vec!["--motor".into(), pm25, "--envelope".into(), pm25_env],
+            car.display().to_string(),
+        ),
+    ]
+}
+
+#[test]
+fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
+    let Some(python) = required_python() else {
+        return;
+    };
+    let temp = tempfile::tempdir().unwrap();
+    let t = |name: &str| temp.path().join(name).display().to_string();
+    let motors = two_motors(temp.path());
     for (name, motor_args, vehicle) in &motors {
+        let (motor_args, vehicle): (Vec<&str>, &str) =
+            (motor_args.iter().map(String::as_str).collect(), vehicle);
         for cycle in ["wltc_class3b", "udds"] {
             let cycle_path = common::data(&format!("data/cycles/{cycle}.csv")).display().to_string();
             let fit = t(&format!("{name}/fit.json"));
@@ -149,6 +161,59 @@ fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
                 "{name} {cycle}: {f_wh} vs {wh_per_km} Wh/km"
             );
         }
+    }
+}
+
+/// FASTSim's figures for `yaml` (a curve or a whole vehicle file) on `cycle`.
+fn fastsim_figures(python: &str, yaml: &str, cycle: &str) -> Value {
+    let o =
+        Command::new(python).arg(common::data("tools/fastsim_loop.py")).args([yaml, cycle]).output().unwrap();
+    assert!(o.status.success(), "{yaml} {cycle}: {}", common::stderr(&o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn a_fastsim3_vehicle_file_loads_in_fastsim_and_drives_as_evld() {
+    let Some(python) = required_python() else {
+        return;
+    };
+    let temp = tempfile::tempdir().unwrap();
+    let t = |name: &str| temp.path().join(name).display().to_string();
+    let motors = two_motors(temp.path());
+    let cycle_path = common::data("data/cycles/wltc_class3b.csv").display().to_string();
+    for (name, motor_args, vehicle) in &motors {
+        let (motor_args, vehicle): (Vec<&str>, &str) =
+            (motor_args.iter().map(String::as_str).collect(), vehicle);
+        let fit = t(&format!("{name}/fit.json"));
+        let sim = t(&format!("{name}-sim"));
+        let mut args = vec!["simulate", "--losses", &fit, "--vehicle", vehicle, "--cycle", &cycle_path];
+        args.extend(motor_args.iter().copied());
+        args.extend(["--no-report", "--out", &sim]);
+        evld(&args);
+        let common_args = ["--vehicle", vehicle, "--cycle", &cycle_path];
+        let (curve, whole) = (t(&format!("{name}-mc.yaml")), t(&format!("{name}-vehicle.yaml")));
+        evld(&[&["export", &fit, "--to", "fastsim", "--out", &curve][..], &common_args].concat());
+        evld(&[&["export", &fit, "--to", "fastsim3", "--out", &whole][..], &common_args].concat());
+        let text = std::fs::read_to_string(&whole).unwrap();
+        assert!(text.contains("name: 2022 Renault Zoe ZE50 R135"), "{text}");
+        // FASTSim reads the file by itself (Vehicle.from_file), and drives it as the curve.
+        let (by_file, by_curve) =
+            (fastsim_figures(&python, &whole, &cycle_path), fastsim_figures(&python, &curve, &cycle_path));
+        for key in ["motoring_efficiency", "regenerating_efficiency", "battery_wh_per_km"] {
+            let (a, b) = (by_file[key].as_f64().unwrap(), by_curve[key].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-9 * b.abs(), "{name} {key}: the file {a}, the curve {b}");
+        }
+        let (motoring, _, wh_per_km) = evld_figures(Path::new(&sim));
+        let f_motoring = by_file["motoring_efficiency"].as_f64().unwrap();
+        let f_wh = by_file["battery_wh_per_km"].as_f64().unwrap();
+        eprintln!(
+            "{name} wltc_class3b, FASTSim 3 vehicle file: motoring {:.2} / {:.2} %, {f_wh:.2} / {wh_per_km:.2} Wh/km ({:+.2} %) (FASTSim / evld)",
+            100.0 * f_motoring,
+            100.0 * motoring,
+            100.0 * (f_wh / wh_per_km - 1.0)
+        );
+        assert!(100.0 * (f_motoring - motoring).abs() <= 1.0, "{name}: motoring {f_motoring} vs {motoring}");
+        assert!((f_wh - wh_per_km).abs() <= 0.02 * wh_per_km, "{name}: {f_wh} vs {wh_per_km} Wh/km");
     }
 }
 

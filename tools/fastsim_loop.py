@@ -3,7 +3,9 @@
 
     python tools/fastsim_loop.py FASTSIM_YAML CYCLE_CSV
 
-FASTSIM_YAML is `evld export FIT.json --to fastsim` (mc_max_kw, mc_pwr_out_perc, mc_eff_map);
+FASTSIM_YAML is `evld export FIT.json --to fastsim` (mc_max_kw, mc_pwr_out_perc, mc_eff_map),
+or `--to fastsim3` (a whole FASTSim 3 vehicle file, loaded by `fastsim.Vehicle.from_file` with
+its electric machine as written, the rest of the car then set as below);
 CYCLE_CSV a cycle as evld reads it (time_s, speed_kmh). The vehicle is FASTSim's bundled
 2022 Renault Zoe BEV with the thesis car's numbers put in (data/vehicles/thesis_city_car.toml):
 mass 1000 kg, wheel radius 0.2806 m, four wheels of 0.707 kg m², drag coefficient 0.41 on
@@ -38,21 +40,31 @@ def read_curve(path):
     return fields["mc_max_kw"], signed, list(reversed(eff[1:])) + list(eff)
 
 
+def is_vehicle_file(path):
+    """Whether the YAML is a whole FASTSim 3 vehicle (a top-level `pt_type`), not a curve."""
+    return any(line.startswith("pt_type:") for line in open(path))
+
+
 def main(curve_path, cycle_path):
-    max_kw, signed, signed_eff = read_curve(curve_path)
-    veh = fsim.Vehicle.from_resource("2022_Renault_Zoe_ZE50_R135.yaml").to_dict()
-    bev = veh["pt_type"]["BEV"]
-    em = bev["em"]
-    # FASTSim 3 looks the efficiency up at the signed output-power fraction: the export's curve
-    # per direction (regenerating below 0), or its one curve mirrored.
-    em["eff_interp_achieved"]["data"]["grid"] = [signed]
-    em["eff_interp_achieved"]["data"]["values"] = signed_eff
-    # The efficiency at the largest input (the machine's limits): the driving side, mirrored.
-    driving = [e for f, e in zip(signed, signed_eff) if f >= 0.0]
-    mirrored = list(reversed(driving[1:])) + driving
-    em["eff_interp_at_max_input"]["data"]["grid"] = [[f / e for f, e in zip(signed, mirrored)]]
-    em["eff_interp_at_max_input"]["data"]["values"] = mirrored
-    em["pwr_out_max_watts"] = max_kw * 1000.0
+    if is_vehicle_file(curve_path):
+        # The machine as the file states it, read by FASTSim's own reader.
+        veh = fsim.Vehicle.from_file(curve_path).to_dict()
+        bev = veh["pt_type"]["BEV"]
+    else:
+        max_kw, signed, signed_eff = read_curve(curve_path)
+        veh = fsim.Vehicle.from_resource("2022_Renault_Zoe_ZE50_R135.yaml").to_dict()
+        bev = veh["pt_type"]["BEV"]
+        em = bev["em"]
+        # FASTSim 3 looks the efficiency up at the signed output-power fraction: the export's
+        # curve per direction (regenerating below 0), or its one curve mirrored.
+        em["eff_interp_achieved"]["data"]["grid"] = [signed]
+        em["eff_interp_achieved"]["data"]["values"] = signed_eff
+        # The efficiency at the largest input (the machine's limits): the driving side, mirrored.
+        driving = [e for f, e in zip(signed, signed_eff) if f >= 0.0]
+        mirrored = list(reversed(driving[1:])) + driving
+        em["eff_interp_at_max_input"]["data"]["grid"] = [[f / e for f, e in zip(signed, mirrored)]]
+        em["eff_interp_at_max_input"]["data"]["values"] = mirrored
+        em["pwr_out_max_watts"] = max_kw * 1000.0
     bev["transmission"]["eff_interp"] = 0.98
     bev["res"]["eff_interp"] = {"Constant": 1.0}
     ch = veh["chassis"]

@@ -11,8 +11,8 @@ pub struct ExportArgs {
     /// The output format.
     #[arg(long, value_enum)]
     pub to: ExportFormatArg,
-    /// Where to write [default: beside FIT.json: motor_loss.m, motor_loss.py, lut/,
-    /// motor_loss_lut.xlsx, fastsim_mc.yaml, model.json]; a folder for lut-csv.
+    /// Where to write [default: beside FIT.json: motor_loss.m, motor_loss.py, lut/, motor_loss_lut.xlsx,
+    /// fastsim_mc.yaml, fastsim3_vehicle.yaml, model.json]; a folder for lut-csv.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Speed step of the lookup table's breakpoints [rpm].
@@ -32,6 +32,10 @@ pub struct ExportArgs {
     /// FASTSim `use`: the cycle simulated [default: the bundled WLTC class 3b].
     #[arg(long)]
     pub cycle: Option<PathBuf>,
+    /// FASTSim 3: the battery-electric vehicle file the machine goes in [default: FASTSim's
+    /// 2022 Renault Zoe, bundled].
+    #[arg(long)]
+    pub base_vehicle: Option<PathBuf>,
 }
 
 /// How the FASTSim curve is averaged.
@@ -56,6 +60,8 @@ pub enum ExportFormatArg {
     LutXlsx,
     /// FASTSim 2's electric machine fields (mc_max_kw, mc_pwr_out_perc, mc_eff_map), YAML.
     Fastsim,
+    /// A whole FASTSim 3 vehicle file with the fitted electric machine (`fastsim.Vehicle.from_file`).
+    Fastsim3,
     /// The model alone: fit.json's `model` object.
     Json,
 }

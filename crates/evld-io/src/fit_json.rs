@@ -93,7 +93,29 @@ pub struct MotorMapFile {
     pub points_sha256: Option<String>,
 }
 
+/// The name a fit.json's losses carry in messages: `fit.json: thesis, 1 region`.
+fn losses_label(path: &Path, family: &str, regions: usize) -> String {
+    let file_name =
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    format!("{file_name}: {family}, {regions} region{}", if regions == 1 { "" } else { "s" })
+}
+
+/// `model`'s losses, named after the fit.json at `path` ([`losses_label`]).
+fn model_losses(model: &FitModel, path: &Path) -> Result<FittedLosses, IoError> {
+    let name = losses_label(path, &model.family, model.regions.len());
+    model.losses(name).map_err(|e| IoError::Format { path: path.to_owned(), reason: format!("`model`: {e}") })
+}
+
 impl FitFile {
+    /// The model's losses, as [`parse_fit_json`] gives them for the fit.json at `path` (its
+    /// name in messages).
+    ///
+    /// # Errors
+    /// When the model states no loss model ([`FitModel::losses`]).
+    pub fn losses(&self, path: &Path) -> Result<FittedLosses, IoError> {
+        model_losses(&self.model, path)
+    }
+
     /// The map of this fit's motor, read from `fit_path`: the map fitted (`input`), or for a
     /// scaled motor the scaled map beside fit.json; `None` for a scaled motor whose source
     /// map could not be read when it was scaled.
@@ -270,16 +292,10 @@ fn parse_root(text: &str, path: &Path) -> Result<Value, IoError> {
 pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> {
     let format = |reason: String| IoError::Format { path: path.to_owned(), reason };
     let root = parse_root(text, path)?;
-    let file_name =
-        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let label = |family: &str, regions: usize| {
-        format!("{file_name}: {family}, {regions} region{}", if regions == 1 { "" } else { "s" })
-    };
     if let Some(model) = root.get("model") {
         let model: FitModel =
             serde_json::from_value(model.clone()).map_err(|e| format(format!("`model`: {e}")))?;
-        let name = label(&model.family, model.regions.len());
-        let losses = model.losses(name).map_err(|e| format(format!("`model`: {e}")))?;
+        let losses = model_losses(&model, path)?;
         check_file(&root, &model, path)?;
         return Ok(losses);
     }
@@ -314,7 +330,7 @@ pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> 
         // fit.json before it carried the base speed in rad/s.
         (None, _) => root.get("base_speed_rpm").and_then(Value::as_f64).map(crate::units::rpm_to_radps),
     };
-    let name = label(&family, regions.len());
+    let name = losses_label(path, &family, regions.len());
     let basis = LossBasis { name: family, terms };
     FittedLosses::new(basis, coefficients, base_speed_radps, name).map_err(|e| format(e.to_string()))
 }

@@ -69,6 +69,11 @@ pub const BUNDLED_FILES: &[BundledFile] = &[
     ),
     bundle!("motors/generic/SOURCES.md", "where the generic curve comes from"),
     bundle!("certify/calibration.toml", "certify's bundled calibration (drive factor, AC/DC)"),
+    bundle!(
+        "fastsim/2022_Renault_Zoe_ZE50_R135.yaml",
+        "FASTSim 3.1's 2022 Renault Zoe (export --to fastsim3's base vehicle)"
+    ),
+    bundle!("fastsim/SOURCES.md", "where the FASTSim vehicle comes from, its licence"),
 ];
 
 /// The bundled file `path` names, if it names one.

@@ -94,7 +94,7 @@ impl NativeListCertification {
     /// The list's rows that could not be read, each with its cell.
     #[getter]
     fn unreadable(&self) -> Vec<String> {
-        self.done.unreadable.clone()
+        self.done.unreadable.iter().map(|t| crate::convert::python_text(t)).collect()
     }
 
     /// Write certify.csv, certify.json and (unless turned off) the report under `folder`.

@@ -8,10 +8,140 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
-/// The library's error as `EvldError`, its whole chain in the message; a file that does not
-/// exist as `evld.EvldFileNotFoundError` (an `EvldError` and a `FileNotFoundError`).
+/// The CLI's switches (flags without a value) and the Python keyword each is.
+const SWITCHES: [(&str, &str); 9] = [
+    ("no-report", "report=False"),
+    ("no-continuity", "continuity=False"),
+    ("thesis", "thesis=True"),
+    ("keep-off-envelope", "keep_off_envelope=True"),
+    ("fit-base-speed", "fit_base_speed=True"),
+    ("fit-iron-exponent", "fit_iron_exponent=True"),
+    ("mix-motor", "mix_motor=True"),
+    ("calibrate", "calibrate=True"),
+    ("variants", "variants=True"),
+];
+
+/// CLI flags whose Python keyword is not the flag's name with underscores.
+const RENAMED: [(&str, &str); 1] = [("envelope-tolerance", "envelope_tolerance_pct")];
+
+/// The words that are a flag's value when they follow it (`--model auto`); any other word
+/// after a flag is the sentence's (`--torque-factor scales …`).
+const VALUE_WORDS: [&str; 42] = [
+    "all",
+    "auckland",
+    "auto",
+    "both",
+    "clarabel",
+    "custom",
+    "cycle",
+    "efficiency",
+    "envelope",
+    "error",
+    "fastsim",
+    "force",
+    "generating",
+    "ignore",
+    "json",
+    "lut-csv",
+    "lut-xlsx",
+    "map",
+    "matlab",
+    "mean",
+    "mirror",
+    "model",
+    "monotone",
+    "motoring",
+    "none",
+    "nonnegative",
+    "pedal",
+    "polito",
+    "poly3",
+    "python",
+    "relative",
+    "road-load",
+    "road-load-inertia",
+    "thesis",
+    "thesis+fw",
+    "tune",
+    "uniform",
+    "use",
+    "vehicle",
+    "warn",
+    "wpd",
+    "fastsim3",
+];
+
+/// A library message in the Python API's words: the library names a setting by its CLI flag,
+/// the Python API by its keyword. `--name VALUE` is `name=VALUE`, a flag alone `name=`, a
+/// switch `name=True` (`--no-report` is `report=False`).
+pub fn python_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find("--") {
+        let before = rest[..i].chars().next_back();
+        let after = &rest[i + 2..];
+        let name_len = after
+            .find(|c: char| !(c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-'))
+            .unwrap_or(after.len());
+        let name = after[..name_len].trim_end_matches('-');
+        let is_flag = !before.is_some_and(|c| c.is_alphanumeric() || c == '-' || c == '_')
+            && name.starts_with(|c: char| c.is_ascii_lowercase());
+        out.push_str(&rest[..i]);
+        if !is_flag {
+            out.push_str("--");
+            rest = after;
+            continue;
+        }
+        rest = &after[name.len()..];
+        if let Some((_, keyword)) = SWITCHES.iter().find(|(flag, _)| *flag == name) {
+            out.push_str(keyword);
+            continue;
+        }
+        let keyword = RENAMED
+            .iter()
+            .find(|(flag, _)| *flag == name)
+            .map_or_else(|| name.replace('-', "_"), |(_, k)| (*k).to_owned());
+        out.push_str(&keyword);
+        out.push('=');
+        // A value after the flag joins it: `--losses FIT.json` is `losses=FIT.json`.
+        if let Some(next) = rest.strip_prefix(' ') {
+            let token = next.split(char::is_whitespace).next().unwrap_or("");
+            let word = token.trim_end_matches(|c: char| ",.;:)`'\"".contains(c));
+            let value_like = word.parse::<f64>().is_ok()
+                || is_placeholder(word)
+                || (word.contains(['=', ':', '.', '/', ',', '{']) && !word.starts_with(['(', '`']))
+                || VALUE_WORDS.contains(&word);
+            if !word.is_empty() && value_like {
+                out.push_str(&python_value(word));
+                rest = &next[word.len()..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Whether a flag's value is a placeholder for the user's (`FIT.json`, `θ_map`, `UNIT`).
+fn is_placeholder(value: &str) -> bool {
+    value.as_bytes().windows(2).any(|w| w[0].is_ascii_uppercase() && w[1].is_ascii_uppercase())
+        || value.starts_with(|c: char| c.is_alphabetic() && !c.is_ascii())
+}
+
+/// A flag's value as Python writes it: a number or a placeholder (`FIT.json`, `θ_map`,
+/// `START:STOP:STEP`) as it is, other text quoted (`model="auto"`).
+fn python_value(value: &str) -> String {
+    if value.parse::<f64>().is_ok() || is_placeholder(value) || value.starts_with(['"', '\'', '{']) {
+        value.to_owned()
+    } else {
+        format!("\"{value}\"")
+    }
+}
+
+/// The library's error as `EvldError`, its whole chain in the message (in the Python API's
+/// words, [`python_text`]); a file that does not exist as `evld.EvldFileNotFoundError` (an
+/// `EvldError` and a `FileNotFoundError`).
 pub fn evld_error(e: &evld::Error) -> PyErr {
-    let text = e.chain_text();
+    let text = python_text(&e.chain_text());
     if is_missing_file(e) {
         let class = Python::attach(|py| {
             py.import("evld")
@@ -56,7 +186,7 @@ pub fn warnings_of<'a>(warnings: impl Iterator<Item = &'a evld::Warning>) -> Vec
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_owned))
                 .unwrap_or_default();
-            (kind, w.text.clone())
+            (kind, python_text(&w.text))
         })
         .collect()
 }

@@ -8,6 +8,7 @@
 mod certify;
 mod convert;
 mod table;
+mod workflows;
 
 use convert::{calibrate_settings, evld_error, simulate_settings, warnings_of};
 use evld::calibrate::{Calibrated, MapInput};
@@ -25,13 +26,10 @@ pyo3::create_exception!(
 );
 
 /// Write an output set (temporary files, then renamed: all or nothing) and list the files.
-fn commit(set: evld::io::OutputSet<'_>) -> PyResult<Vec<PathBuf>> {
+pub(crate) fn commit(set: evld::io::OutputSet<'_>) -> PyResult<Vec<PathBuf>> {
     set.commit_with(None).map_err(|e| evld_error(&evld::Error::from(e)))
 }
 
-/// A map file's points as arrays: `(speed_rpm, torque_nm, efficiency, notes, warnings,
-/// envelope, weights)`, the envelope `(speed_rpm, max_torque_nm)` or `None`, the weights the
-/// points' own (a digitized map's contour lengths) or `None`.
 /// The files bundled into evld: (name, what it is, bytes) each.
 #[pyfunction]
 fn bundled_files(py: Python<'_>) -> Vec<(&'static str, &'static str, Bound<'_, pyo3::types::PyBytes>)> {
@@ -41,6 +39,9 @@ fn bundled_files(py: Python<'_>) -> Vec<(&'static str, &'static str, Bound<'_, p
         .collect()
 }
 
+/// A map file's points as arrays: `(speed_rpm, torque_nm, efficiency, notes, warnings,
+/// envelope, weights)`, the envelope `(speed_rpm, max_torque_nm)` or `None`, the weights the
+/// points' own (a digitized map's contour lengths) or `None`.
 #[pyfunction]
 #[pyo3(signature = (path, sheet=None, columns=None, units=None, duplicates="error", format="auto", table=None))]
 #[allow(clippy::type_complexity, reason = "a tuple the Python wrapper unpacks")]
@@ -94,11 +95,17 @@ fn read_map<'py>(
     ))
 }
 
-/// A calibration: its fit.json, the model it describes, and (when calibrated here) what
-/// its report needs.
+/// What a calibration made in Python is called in messages and in what reads it.
+const CALIBRATION_NAME: &str = "the calibration";
+
+/// A calibration: its fit.json (the text, and read once), the model it describes, and (when
+/// calibrated here) what its report needs.
 #[pyclass(module = "evld._native", frozen)]
 struct NativeCalibration {
     fit_json: String,
+    /// Its name in messages: the fit.json's path, or [`CALIBRATION_NAME`].
+    name: String,
+    file: evld::io::FitFile,
     losses: FittedLosses,
     /// The envelope the model was fitted under (fit.json's `model.envelope`).
     envelope: evld::sim::MotorEnvelope,
@@ -116,10 +123,15 @@ impl NativeCalibration {
     ) -> PyResult<Self> {
         let path = Path::new(name);
         let fail = |e: evld::Error| evld_error(&e.context_of("reading the fitted model"));
-        let losses = evld::io::parse_fit_json(&fit_json, path).map_err(|e| fail(e.into()))?;
-        let model = evld::io::parse_fit_file(&fit_json, path).map_err(|e| fail(e.into()))?.model;
-        let envelope = model.motor_envelope().map_err(|e| fail(e.into()))?;
-        Ok(Self { fit_json, losses, envelope, done, warnings })
+        let file = evld::io::parse_fit_file(&fit_json, path).map_err(|e| fail(e.into()))?;
+        let losses = file.losses(path).map_err(|e| fail(e.into()))?;
+        let envelope = file.model.motor_envelope().map_err(|e| fail(e.into()))?;
+        Ok(Self { fit_json, name: name.to_owned(), file, losses, envelope, done, warnings })
+    }
+
+    /// The simulation's losses: this fit, read.
+    fn losses_setting(&self) -> evld::simulate::Losses {
+        evld::simulate::Losses::Fitted { file: Box::new(self.file.clone()), name: self.name.clone() }
     }
 
     /// `f` of each (torque, speed) point with the machine turned forwards (a point at −ω is the
@@ -277,10 +289,52 @@ fn calibrate(
         _ => return Err(EvldError::new_err("map: give a file path or a table, not both")),
     };
     let done = py.detach(|| evld::calibrate::calibrate(&input, &settings)).map_err(|e| evld_error(&e))?;
-    let fit_json = String::from_utf8(done.fit_json().map_err(|e| evld_error(&e))?)
-        .map_err(|e| EvldError::new_err(e.to_string()))?;
-    let warnings = warnings_of(done.run.warnings.iter().chain(&done.warnings));
-    NativeCalibration::new(fit_json, "fit.json", Some(done), warnings)
+    NativeCalibration::of(done)
+}
+
+impl NativeCalibration {
+    /// A calibration made here.
+    fn of(done: Calibrated) -> PyResult<Self> {
+        let fit_json = String::from_utf8(done.fit_json().map_err(|e| evld_error(&e))?)
+            .map_err(|e| EvldError::new_err(e.to_string()))?;
+        let warnings = warnings_of(done.run.warnings.iter().chain(&done.warnings));
+        Self::new(fit_json, CALIBRATION_NAME, Some(done), warnings)
+    }
+}
+
+/// One map of a batch: its path, and its calibration or the error's message.
+type MapOutcome = (PathBuf, Option<NativeCalibration>, Option<String>);
+
+/// Calibrate several map files (`given`: files and folders, expanded as `evld calibrate`
+/// does, each map with its paired envelope unless `envelope_path` is given), in parallel:
+/// per map its path and its calibration, or the error's message.
+#[pyfunction]
+#[pyo3(signature = (given, envelope_path, options))]
+fn calibrate_many(
+    py: Python<'_>,
+    given: Vec<PathBuf>,
+    envelope_path: Option<PathBuf>,
+    options: &Bound<'_, PyDict>,
+) -> PyResult<Vec<MapOutcome>> {
+    use rayon::prelude::*;
+    let mut settings = calibrate_settings(options)?;
+    settings.envelope = envelope_path;
+    let (maps, _) = evld::calibrate::expand_maps(&given).map_err(|e| evld_error(&e))?;
+    let done: Vec<evld::Result<Calibrated>> = py.detach(|| {
+        maps.par_iter()
+            .map(|m| {
+                let input = MapInput::File { path: m.path.clone(), paired_envelope: m.envelope.clone() };
+                evld::calibrate::calibrate(&input, &settings)
+            })
+            .collect()
+    });
+    maps.into_iter()
+        .zip(done)
+        .map(|(m, d)| match d {
+            Ok(done) => Ok((m.path, Some(NativeCalibration::of(done)?), None)),
+            Err(e) => Ok((m.path, None, Some(convert::python_text(&e.chain_text())))),
+        })
+        .collect()
 }
 
 /// A finished simulation.
@@ -325,16 +379,16 @@ impl NativeSimRun {
 }
 
 /// Simulate with the settings of `options` (a dict); `cycle_arrays` (time [s], speed [km/h])
-/// and `vehicle_toml` (a vehicle file's text) stand in for files; `fit_json` is a
-/// calibration's fit.json text.
+/// and `vehicle_toml` (a vehicle file's text) stand in for files; `calibration` is the
+/// losses.
 #[pyfunction]
-#[pyo3(signature = (options, cycle_arrays=None, vehicle_toml=None, fit_json=None))]
+#[pyo3(signature = (options, cycle_arrays=None, vehicle_toml=None, calibration=None))]
 fn simulate(
     py: Python<'_>,
     options: &Bound<'_, PyDict>,
     cycle_arrays: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
     vehicle_toml: Option<String>,
-    fit_json: Option<String>,
+    calibration: Option<PyRef<'_, NativeCalibration>>,
 ) -> PyResult<NativeSimRun> {
     let mut settings = simulate_settings(options)?;
     if let Some((time_s, speed_kmh)) = cycle_arrays {
@@ -348,8 +402,8 @@ fn simulate(
             .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the vehicle")))?;
         settings.given_vehicle = Some(vehicle);
     }
-    if let Some(text) = fit_json {
-        settings.losses = evld::simulate::Losses::FitJson { text, name: "the calibration".to_owned() };
+    if let Some(calibration) = calibration {
+        settings.losses = calibration.losses_setting();
     }
     let report = settings.report;
     let run = py.detach(|| evld::simulate::simulate(&settings)).map_err(|e| evld_error(&e))?;
@@ -364,8 +418,19 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_map, m)?)?;
     m.add_function(wrap_pyfunction!(bundled_files, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate_many, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<NativeCalibration>()?;
+    m.add_function(wrap_pyfunction!(workflows::export, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::scale, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::scale_default_out, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::parse_range, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::python_text, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::write_file, m)?)?;
+    m.add_class::<workflows::NativeScaled>()?;
+    m.add_class::<workflows::NativeSweep>()?;
     m.add_class::<NativeSimRun>()?;
     m.add_function(wrap_pyfunction!(certify::certify_list_native, m)?)?;
     m.add_function(wrap_pyfunction!(certify::certify_car_native, m)?)?;

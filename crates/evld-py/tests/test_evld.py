@@ -74,7 +74,9 @@ def test_the_calibration_of_a_public_map_is_the_clis_fit_json(tmp_path):
     texts = [str(w.message) for w in caught if issubclass(w.category, evld.EvldWarning)]
     for line in done.stderr.splitlines():
         if line.startswith("warning: "):
-            assert any(t.startswith(line[len("warning: "):]) for t in texts), (line, texts)
+            # In the package's words: keywords where the CLI names flags.
+            said = evld._native.python_text(line[len("warning: "):])
+            assert any(t.startswith(said) for t in texts), (said, texts)
     assert set(fit.coefficients) == {"constant_torque", "constant_power"}
     assert fit.quality["constant_torque"]["rmse_w"] > 0
     # Written by the package, read back by the CLI's reader: the same model.
@@ -85,7 +87,7 @@ def test_the_calibration_of_a_public_map_is_the_clis_fit_json(tmp_path):
 
 
 def test_a_digitized_export_reads_with_its_weights_and_calibrates_as_the_cli(tmp_path):
-    with pytest.raises(evld.EvldError, match=r"--units speed=rpm,torque=Nm"):
+    with pytest.raises(evld.EvldError, match=r'units="speed=rpm,torque=Nm"'):
         evld.read_map(PRIUS_WPD)
     read = evld.read_map(PRIUS_WPD, units="speed=rpm,torque=Nm")
     assert len(read["weights"]) == len(read["speed_rpm"]) == 146
@@ -249,7 +251,7 @@ def test_design_settings_are_the_clis(tmp_path):
     assert run.summary["settings"]["gear_ratio"] == expected["settings"]["gear_ratio"] < 8.67
     assert run.summary["settings"]["map_winding_temp_c"] == 25
     assert math.isclose(run.summary["consumption_wh_per_km"], expected["consumption_wh_per_km"], rel_tol=1e-12)
-    with pytest.raises(evld.EvldError, match="--map-winding-temp-c"):
+    with pytest.raises(evld.EvldError, match="calibrate with map_winding_temp_c=θ_map"):
         evld.simulate(losses=evld.calibrate(PM25, envelope=PM25_ENVELOPE, report=False), winding_temp_c=90)
 
 

@@ -10,6 +10,8 @@ pub const WLTC_3B: &str = "bundled:cycles/wltc_class3b.csv";
 pub const THESIS_CAR: &str = "bundled:vehicles/thesis_city_car.toml";
 /// Bundled stand-in motor map.
 pub const STANDIN_MAP: &str = "bundled:motors/s3m3_standin.xlsx";
+/// FASTSim 3.1's 2022 Renault Zoe, the base of `export --to fastsim3`.
+pub const FASTSIM3_BASE_VEHICLE: &str = "bundled:fastsim/2022_Renault_Zoe_ZE50_R135.yaml";
 
 /// The bundled cycles, for `--cycle all`.
 pub const BUNDLED_CYCLES: [&str; 6] = [
@@ -47,7 +49,7 @@ mod tests {
 
     #[test]
     fn every_default_names_a_bundled_file() {
-        for name in [WLTC_3B, THESIS_CAR, STANDIN_MAP].iter().chain(&BUNDLED_CYCLES) {
+        for name in [WLTC_3B, THESIS_CAR, STANDIN_MAP, FASTSIM3_BASE_VEHICLE].iter().chain(&BUNDLED_CYCLES) {
             assert!(evld_io::source::bundled_file(&bundled(name)).is_some(), "{name}");
         }
     }

@@ -5,7 +5,7 @@ use evld_io::export::{
     ExportHeader, LookupTable, LutGrid, fastsim, fastsim_by_use, lut_csv_files, lut_xlsx, matlab, python,
 };
 use evld_io::units::rpm_to_radps;
-use evld_io::{OutputSet, read_fit_file};
+use evld_io::{FitFile, OutputSet, read_fit_file};
 use std::path::{Path, PathBuf};
 
 /// How the FASTSim curve is averaged.
@@ -31,6 +31,9 @@ pub enum ExportFormat {
     LutXlsx,
     /// FASTSim 2's electric machine fields (mc_max_kw, mc_pwr_out_perc, mc_eff_map), YAML.
     Fastsim,
+    /// A whole FASTSim 3 vehicle file (a base battery-electric vehicle, FASTSim's 2022 Renault
+    /// Zoe by default) with the fitted electric machine.
+    Fastsim3,
     /// The model alone: fit.json's `model` object.
     Json,
 }
@@ -44,6 +47,7 @@ impl ExportFormat {
             Self::LutCsv => "lut",
             Self::LutXlsx => "motor_loss_lut.xlsx",
             Self::Fastsim => "fastsim_mc.yaml",
+            Self::Fastsim3 => "fastsim3_vehicle.yaml",
             Self::Json => "model.json",
         }
     }
@@ -68,6 +72,9 @@ pub struct ExportSettings {
     pub vehicle: Option<PathBuf>,
     /// FASTSim `use`: the cycle simulated; `None`: WLTC class 3b.
     pub cycle: Option<PathBuf>,
+    /// FASTSim 3: the vehicle file the machine goes in; `None`: FASTSim's 2022 Renault Zoe
+    /// ([`crate::bundled::FASTSIM3_BASE_VEHICLE`]).
+    pub base_vehicle: Option<PathBuf>,
 }
 
 impl ExportSettings {
@@ -82,6 +89,7 @@ impl ExportSettings {
             weighting: FastsimWeighting::Use,
             vehicle: None,
             cycle: None,
+            base_vehicle: None,
         }
     }
 }
@@ -89,8 +97,13 @@ impl ExportSettings {
 /// The export's files (nothing is written until the set is committed).
 pub fn export(args: &ExportSettings) -> Result<OutputSet<'static>> {
     let fit = read_fit_file(&args.fit).context("reading the fitted model")?;
+    export_fit(&fit, args)
+}
+
+/// [`export`] of a fit.json already read (`args.fit` names it in messages and headers).
+pub fn export_fit(fit: &FitFile, args: &ExportSettings) -> Result<OutputSet<'static>> {
     let losses = fit.model.losses(args.fit.display().to_string()).context("the fitted model")?;
-    let header = ExportHeader::of(&fit);
+    let header = ExportHeader::of(fit);
     let beside = |name: &str| args.fit.parent().unwrap_or_else(|| Path::new(".")).join(name);
     let out = args.out.clone().unwrap_or_else(|| beside(args.to.default_name()));
     let mut set = OutputSet::new();
@@ -124,7 +137,7 @@ pub fn export(args: &ExportSettings) -> Result<OutputSet<'static>> {
                 set.add(&out, lut_xlsx(&table, &header, &out)?);
             }
         }
-        ExportFormat::Fastsim => {
+        ExportFormat::Fastsim | ExportFormat::Fastsim3 => {
             let motor = match args.weighting {
                 FastsimWeighting::Envelope => fastsim(&fit.model, &losses),
                 FastsimWeighting::Use => {
@@ -133,7 +146,25 @@ pub fn export(args: &ExportSettings) -> Result<OutputSet<'static>> {
                 }
             }
             .map_err(|why| Error::Invalid(format!("{}: {why}", args.fit.display())))?;
-            set.add(&out, motor.yaml(&header).into_bytes());
+            if args.to == ExportFormat::Fastsim {
+                set.add(&out, motor.yaml(&header).into_bytes());
+            } else {
+                let base_path = crate::bundled::or_bundled(
+                    args.base_vehicle.as_deref(),
+                    crate::bundled::FASTSIM3_BASE_VEHICLE,
+                );
+                set.protect(&base_path);
+                let base =
+                    evld_io::read_input_text(&base_path).context("reading the FASTSim 3 base vehicle")?;
+                let vehicle = evld_io::export::fastsim3_vehicle(
+                    &base,
+                    &base_path.display().to_string(),
+                    &motor,
+                    &header,
+                )
+                .map_err(Error::Invalid)?;
+                set.add(&out, vehicle.into_bytes());
+            }
         }
         ExportFormat::Json => {
             let mut bytes = serde_json::to_vec_pretty(&serde_json::to_value(&fit.model)?)?;

@@ -325,12 +325,18 @@ fn refit_settings(file: &evld_io::FitFile, base_radps: f64) -> Result<crate::cal
 /// the new base speed) on the source map's points warped by the law, which needs that map.
 pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
     let text = evld_io::read_input_text(fit).context("reading the fitted model")?;
-    let file = evld_io::parse_fit_file(&text, fit).context("reading the fitted model")?;
+    scale_text(&text, fit, targets)
+}
+
+/// [`scale`] of a fit.json's text, which `fit` names (its source map is found from it as
+/// from the file).
+pub fn scale_text(text: &str, fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
+    let file = evld_io::parse_fit_file(text, fit).context("reading the fitted model")?;
     let law = law(&file.model, targets)?;
     let (torque_factor, speed_factor) = (law.torque_factor, law.speed_factor);
     let mut notes = Vec::new();
     let source_map = source_map(&file, fit);
-    let mut json: Value = serde_json::from_str(&text)?;
+    let mut json: Value = serde_json::from_str(text)?;
     let (model, map_csv) = match law.corner {
         None => {
             let model = file.model.scaled(torque_factor, speed_factor);

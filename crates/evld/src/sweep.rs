@@ -121,10 +121,10 @@ pub fn sweep(
     let scales_motor =
         axes.iter().any(|a| matches!(a.variable, SweepVariable::TorqueFactor | SweepVariable::SpeedFactor));
     let model = if scales_motor {
-        let Some((text, name)) = crate::simulate::fit_text(&base.losses)? else {
+        let Some(read) = crate::simulate::fit_read(&base.losses)? else {
             refuse!("--torque-factor/--speed-factor scale a fitted motor: give --losses FIT.json");
         };
-        Some(evld_io::parse_fit_file(&text, &name)?.model)
+        Some(read.file?.model)
     } else {
         None
     };

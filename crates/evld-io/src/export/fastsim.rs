@@ -212,10 +212,25 @@ pub fn fastsim_by_use(
 }
 
 impl FastsimMotor {
+    /// The curve at the signed output-power fractions −1…1 as FASTSim 3 looks it up: with use
+    /// weighting one curve per direction (regenerating below 0), else the one curve mirrored.
+    pub fn signed_curve(&self) -> (Vec<f64>, Vec<f64>) {
+        let fractions = &self.mc_pwr_out_perc;
+        let grid: Vec<f64> =
+            fractions.iter().skip(1).rev().map(|f| -f).chain(fractions.iter().copied()).collect();
+        let (driving, regenerating) = match &self.by_direction {
+            Some((d, r)) => (d, r),
+            None => (&self.mc_eff_map, &self.mc_eff_map),
+        };
+        let values = regenerating.iter().skip(1).rev().chain(driving.iter()).copied().collect();
+        (grid, values)
+    }
+
     /// The YAML fragment, with the header and the formula as comments.
     pub fn yaml(&self, header: &ExportHeader) -> String {
         let mut s = String::from(
-            "# FASTSim 2 (fastsim-core RustVehicle) electric machine fields, from the loss model fitted by evld.\n",
+            "# FASTSim 2 (fastsim-core RustVehicle) electric machine fields, from the loss model fitted by evld\n\
+             # (FASTSim 3 reads other fields: `evld export --to fastsim3` writes a whole FASTSim 3 vehicle file).\n",
         );
         match &self.weighting {
             FastsimWeighting::Envelope => s.push_str(
@@ -249,21 +264,13 @@ impl FastsimMotor {
         let _ = writeln!(s, "mc_max_kw: {}", super::number(self.mc_max_kw));
         let _ = writeln!(s, "mc_pwr_out_perc: [{}]", list(&self.mc_pwr_out_perc));
         let _ = writeln!(s, "mc_eff_map: [{}]", list(&self.mc_eff_map));
-        if let Some((driving, regenerating)) = &self.by_direction {
+        if self.by_direction.is_some() {
             s.push_str(
                 "# FASTSim 3 (ElectricMachine.eff_interp_achieved) looks the efficiency up at the signed output-power\n\
                  # fraction: the same run's curve per direction, regenerating at negative fractions, driving at positive;\n\
                  # a low-power efficiency is raised where |f|/eta would not rise with |f| (FASTSim inverts the curve).\n",
             );
-            let grid: Vec<f64> = self
-                .mc_pwr_out_perc
-                .iter()
-                .skip(1)
-                .rev()
-                .map(|f| -f)
-                .chain(self.mc_pwr_out_perc.iter().copied())
-                .collect();
-            let values: Vec<f64> = regenerating.iter().skip(1).rev().chain(driving.iter()).copied().collect();
+            let (grid, values) = self.signed_curve();
             let _ = writeln!(s, "fastsim3_pwr_out_frac: [{}]", list(&grid));
             let _ = writeln!(s, "fastsim3_eff: [{}]", list(&values));
         }

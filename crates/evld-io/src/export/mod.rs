@@ -4,10 +4,12 @@
 
 mod code;
 mod fastsim;
+mod fastsim3;
 mod lut;
 
 pub use code::{matlab, python};
 pub use fastsim::{FASTSIM_POWER_FRACTIONS, FastsimMotor, FastsimWeighting, fastsim, fastsim_by_use};
+pub use fastsim3::fastsim3_vehicle;
 pub use lut::{LookupTable, LutGrid, lut_csv_files, lut_xlsx};
 
 use crate::fit_json::FitFile;

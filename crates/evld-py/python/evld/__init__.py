@@ -39,12 +39,19 @@ __all__ = [
     "EvldFileNotFoundError",
     "EvldWarning",
     "ListCertification",
+    "Scaled",
     "SimRun",
+    "Sweep",
+    "Tuned",
     "bundled_files",
     "calibrate",
     "certify",
+    "export",
     "read_map",
+    "scale",
     "simulate",
+    "sweep",
+    "tune",
 ]
 
 __version__ = _native.__version__
@@ -167,6 +174,7 @@ class Calibration:
     def __init__(self, native: Any) -> None:
         self._native = native
         self._json = json.loads(native.fit_json)
+        self._path: Optional[str] = None
 
     @classmethod
     def from_json(cls, path: PathLike) -> "Calibration":
@@ -189,7 +197,9 @@ class Calibration:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as e:
             raise EvldError(f"{name}: not UTF-8 text (byte {e.start}): expected a fit.json written by `evld calibrate`") from None
-        return cls(_native.NativeCalibration.from_json(text, name))
+        calibration = cls(_native.NativeCalibration.from_json(text, name))
+        calibration._path = name
+        return calibration
 
     @property
     def fit_json(self) -> Dict[str, Any]:
@@ -300,9 +310,16 @@ def calibrate(
     weights: str = "efficiency",
     quadrants: Optional[str] = None,
     report: bool = True,
+    on_error: str = "raise",
     **options: Any,
-) -> Calibration:
+) -> Any:
     """Fit a loss model to a motor efficiency map, with every decision ``evld calibrate`` takes.
+
+    Several maps (a list of paths, or a folder of maps: ``evld calibrate`` with several maps)
+    are calibrated in parallel, each with its paired envelope (``NAME_envelope.csv`` beside
+    it) unless ``envelope`` is given; the result is a list of :class:`Calibration` in the
+    maps' order. ``on_error="raise"`` raises the first map's error that failed (naming it);
+    ``"skip"`` warns and leaves ``None`` in its place.
 
     ``map``: a file path (``None``: the bundled stand-in, ``bundled:motors/s3m3_standin.xlsx``),
     or a table as a notebook holds it: a pandas or polars DataFrame, a dict of arrays, an N×3
@@ -323,6 +340,8 @@ def calibrate(
     report's content and its cycle check (:meth:`Calibration.report` then writes none).
     """
     settings = _options(model=model, regions=regions, weights=weights, quadrants=quadrants, report=report, **options)
+    if _is_batch(map):
+        return _calibrate_many(map, envelope, settings, on_error)
     path = table = envelope_path = envelope_table = None
     if map is None:
         map = BUNDLED_PREFIX + "motors/s3m3_standin.xlsx"
@@ -338,6 +357,35 @@ def calibrate(
     native = _native.calibrate(path, table, envelope_path, envelope_table, settings)
     _warn(native.warnings)
     return Calibration(native)
+
+
+def _is_batch(map: Any) -> bool:
+    """Whether ``map`` names several maps: a list of paths, or a folder."""
+    if isinstance(map, (list, tuple)):
+        return len(map) > 0 and all(_is_path(m) for m in map)
+    return _is_path(map) and os.path.isdir(os.fspath(map))
+
+
+def _calibrate_many(maps: Any, envelope: Any, settings: Dict[str, Any], on_error: str) -> list:
+    if on_error not in ("raise", "skip"):
+        raise EvldError(f"on_error={on_error!r}: one of 'raise', 'skip'")
+    if envelope is not None and not _is_path(envelope):
+        raise EvldError("envelope: with several maps, give the envelope as a file path (or none: each map's paired one)")
+    given = [os.fspath(m) for m in maps] if isinstance(maps, (list, tuple)) else [os.fspath(maps)]
+    for m in given:
+        _existing(m, "motor map")
+    results = _native.calibrate_many(given, None if envelope is None else _existing(envelope, "envelope"), settings)
+    out = []
+    for path, native, error in results:
+        if native is None:
+            if on_error == "raise":
+                raise EvldError(f"{path}: {error}" if str(path) not in error else error)
+            _warnings.warn(f"{path}: not calibrated: {error}", EvldWarning, stacklevel=3)
+            out.append(None)
+        else:
+            _warn(native.warnings)
+            out.append(Calibration(native))
+    return out
 
 
 class SimRun:
@@ -424,7 +472,7 @@ def simulate(
     envelope is the one its fit.json records.
     """
     settings = _options(model=model, report=report, motor=motor, envelope=envelope, **options)
-    cycle_arrays = vehicle_toml = fit_json = None
+    cycle_arrays = vehicle_toml = calibration = None
     if cycle is not None:
         if _is_path(cycle):
             settings["cycle"] = os.fspath(cycle)
@@ -439,13 +487,19 @@ def simulate(
             settings["vehicle"] = os.fspath(vehicle)
         else:
             vehicle_toml = _toml(vehicle)
-    if isinstance(losses, Calibration):
-        fit_json = losses._native.fit_json
-    elif losses is not None:
-        settings["losses"] = tuple(float(v) for v in losses) if isinstance(losses, (tuple, list)) else os.fspath(losses)
-    native = _native.simulate(settings, cycle_arrays, vehicle_toml, fit_json)
+    calibration = _losses(losses, settings)
+    native = _native.simulate(settings, cycle_arrays, vehicle_toml, calibration)
     _warn(native.warnings)
     return SimRun(native)
+
+
+def _losses(losses: Any, settings: Dict[str, Any]) -> Any:
+    """``losses`` into ``settings``; a :class:`Calibration`'s native model, returned."""
+    if isinstance(losses, Calibration):
+        return losses._native
+    if losses is not None:
+        settings["losses"] = tuple(float(v) for v in losses) if isinstance(losses, (tuple, list)) else os.fspath(losses)
+    return None
 
 
 BUNDLED_PREFIX = "bundled:"
@@ -600,4 +654,255 @@ def certify(
     )
     _warn(native.warnings)
     return CarCertification(native)
+
+
+
+def _fit_source(fit: Any, what: str) -> Tuple[Optional[str], Any]:
+    """A fit argument as (fit.json path, None) or (None, a Calibration's native model)."""
+    if isinstance(fit, Calibration):
+        return None, fit._native
+    if _is_path(fit):
+        return _existing(fit, "fitted model"), None
+    raise EvldError(f"{what}: give a fit.json path or a Calibration, got {type(fit).__name__}")
+
+
+def export(
+    fit: Union[Calibration, PathLike],
+    to: str,
+    *,
+    out: Optional[PathLike] = None,
+    grid_step_rpm: float = 100.0,
+    grid_step_nm: float = 5.0,
+    weighting: str = "use",
+    vehicle: Optional[PathLike] = None,
+    cycle: Optional[PathLike] = None,
+    base_vehicle: Optional[PathLike] = None,
+) -> list:
+    """Write the fitted model in another tool's form, as ``evld export FIT.json --to TO``.
+
+    ``fit``: a fit.json path or a :class:`Calibration`. ``to``: ``matlab`` (``motor_loss.m``),
+    ``python`` (``motor_loss.py``), ``lut-csv`` (a folder), ``lut-xlsx``, ``fastsim``
+    (FASTSim 2's electric machine fields), ``fastsim3`` (a whole FASTSim 3 vehicle file:
+    ``base_vehicle``, FASTSim's 2022 Renault Zoe by default, with the fitted machine) or
+    ``json`` (the model alone). ``out``: the file (or
+    folder) written; by default beside the fit.json, as the CLI (a Calibration made in Python
+    has none: give ``out``). ``grid_step_rpm``/``grid_step_nm``: the lookup table's steps;
+    ``weighting``, ``vehicle``, ``cycle``: how FASTSim's curve is averaged (``use``: over a
+    simulated car's operating points; ``envelope``: over the envelope's speeds). Returns the
+    paths written (all of them or none)."""
+    path, native = _fit_source(fit, "fit")
+    written = _native.export(
+        path,
+        native,
+        to,
+        None if out is None else os.fspath(out),
+        float(grid_step_rpm),
+        float(grid_step_nm),
+        weighting,
+        None if vehicle is None else _existing(vehicle, "vehicle file"),
+        None if cycle is None else _existing(cycle, "cycle"),
+        None if base_vehicle is None else _existing(base_vehicle, "FASTSim 3 base vehicle"),
+    )
+    return [str(p) for p in written]
+
+
+class Scaled:
+    """A fitted motor scaled to another torque, speed or power (``evld scale``)."""
+
+    def __init__(self, native: Any, source: Optional[str]) -> None:
+        self._native = native
+        self._source = source
+        self.calibration: Calibration = Calibration(native.calibration())
+        """The scaled motor: its model, envelope and fit.json (``loss``, ``efficiency``, ``simulate(losses=)``)."""
+        self.torque_factor, self.speed_factor = native.factors
+        """s_T (up to the corner) and s_ω (the top speed's)."""
+        self.power_factor: float = native.power_factor
+        """s_P: the mechanical power's and losses' factor at corresponding points."""
+        self.corner_radps: Optional[Tuple[float, float]] = native.corner_radps
+        """(source, scaled) base speed [rad/s] when the corner moved, else ``None``."""
+
+    @property
+    def warnings(self) -> list:
+        """What scaling found: (kind, text) pairs."""
+        return list(self._native.warnings)
+
+    def write(self, folder: Optional[PathLike] = None, *, report: bool = True) -> list:
+        """Write fit.json, envelope.csv, map.csv (when the source map was read) and the report
+        under ``folder`` (by default where ``evld scale`` writes: beside the source fit.json,
+        named by the factors); returns the paths written."""
+        if folder is None:
+            if self._source is None:
+                raise EvldError("folder: a Calibration made in Python has no fit.json to write beside: give folder=")
+            folder = _native.scale_default_out(self._source, self.torque_factor, self.speed_factor)
+        return [str(p) for p in self._native.write_outputs(os.fspath(folder), report)]
+
+    def __repr__(self) -> str:
+        return f"<evld.Scaled s_T={self.torque_factor:.4g}, s_w={self.speed_factor:.4g}, s_P={self.power_factor:.4g}>"
+
+
+def scale(
+    fit: Union[Calibration, PathLike],
+    *,
+    torque_factor: Optional[float] = None,
+    speed_factor: Optional[float] = None,
+    peak_torque_nm: Optional[float] = None,
+    top_speed_rpm: Optional[float] = None,
+    peak_power_kw: Optional[float] = None,
+    base_speed_rpm: Optional[float] = None,
+) -> Scaled:
+    """Scale a fitted motor as ADVISOR's ``mc_trq_scale``/``mc_spd_scale`` do, as ``evld scale``:
+    by factors, or to a peak torque, top speed, peak power or base speed (the corner moved and
+    the model refitted on the source map's points warped). ``fit``: a fit.json path or a
+    :class:`Calibration`. Nothing is written until :meth:`Scaled.write`."""
+    path, native = _fit_source(fit, "fit")
+    number = lambda v: None if v is None else float(v)  # noqa: E731
+    result = _native.scale(
+        path,
+        native,
+        number(torque_factor),
+        number(speed_factor),
+        number(peak_torque_nm),
+        number(top_speed_rpm),
+        number(peak_power_kw),
+        number(base_speed_rpm),
+    )
+    _warn(result.warnings)
+    return Scaled(result, path if native is None else fit._path)
+
+
+_GAIN_FIELDS = ("kp", "ki", "kd", "rms_error_mps", "command_variation_per_step", "limited_steps", "cost")
+
+
+class Tuned:
+    """PID gains tuned by Nelder–Mead (``evld tune``)."""
+
+    def __init__(self, start: tuple, tuned: tuple, iterations: int, fragment: str, warnings: list) -> None:
+        self.start: Dict[str, float] = dict(zip(_GAIN_FIELDS, start))
+        """The vehicle file's gains and their score (``kp``, ``ki``, ``kd``, ``rms_error_mps``, …)."""
+        self.tuned: Dict[str, float] = dict(zip(_GAIN_FIELDS, tuned))
+        """The tuned gains and their score."""
+        self.iterations: int = iterations
+        """Nelder–Mead iterations run."""
+        self.fragment: str = fragment
+        """The vehicle file's ``[driver.pedal]``/``[driver.force]`` section with the tuned gains (TOML)."""
+        self.warnings: list = warnings
+        """What reading the inputs found: (kind, text) pairs."""
+
+    def write(self, path: PathLike) -> list:
+        """Write :attr:`fragment` to ``path`` (a temporary file, then renamed)."""
+        return [str(p) for p in _native.write_file(os.fspath(path), self.fragment.encode("utf-8"))]
+
+    def __repr__(self) -> str:
+        t = self.tuned
+        return f"<evld.Tuned kp={t['kp']:.4g} ki={t['ki']:.4g} kd={t['kd']:.4g}, RMS {t['rms_error_mps']:.4f} m/s>"
+
+
+def tune(
+    *,
+    model: int = 1,
+    cycle: Optional[PathLike] = None,
+    vehicle: Optional[PathLike] = None,
+    motor: Optional[PathLike] = None,
+    envelope: Optional[PathLike] = None,
+    oscillation_weight: float = 1.0,
+    thesis: bool = False,
+) -> Tuned:
+    """Tune the driver's PID gains on a cycle, as ``evld tune``: Nelder–Mead on the RMS speed
+    error plus ``oscillation_weight`` × the command's variation. ``model``: 1 (pedal) or 2
+    (force); the cycle, vehicle and motor default to the bundled ones."""
+    path = lambda p, what: None if p is None else _existing(p, what)  # noqa: E731
+    start, tuned, iterations, fragment, warnings = _native.tune(
+        int(model),
+        path(cycle, "cycle"),
+        path(vehicle, "vehicle file"),
+        path(motor, "motor map"),
+        path(envelope, "envelope"),
+        float(oscillation_weight),
+        bool(thesis),
+    )
+    _warn(warnings)
+    return Tuned(start, tuned, iterations, fragment, warnings)
+
+
+class Sweep:
+    """A design sweep (``evld sweep``): one simulation per point of the variables' product."""
+
+    def __init__(self, native: Any, report: bool) -> None:
+        self._native = native
+        self._report = report
+        self.columns: Dict[str, Any] = dict(native.columns)
+        """sweep.csv's columns: the variables', then ``consumption_wh_per_km``,
+        ``battery_energy_wh``, ``distance_km``, ``range_km``, ``limited_steps`` (NaN where a
+        point did not run), ``trace_misses`` and ``not_run`` (text)."""
+        best = native.best
+        self.best: Optional[Dict[str, Any]] = None
+        """The point of lowest consumption among those that followed the cycle (else among all
+        that ran), as a row of :attr:`columns` with ``followed``; ``None`` when none ran."""
+        if best is not None:
+            index, followed = best
+            self.best = {k: (v[index]) for k, v in self.columns.items()}
+            self.best["followed"] = followed
+
+    @property
+    def warnings(self) -> list:
+        """The base run's warnings: (kind, text) pairs."""
+        return list(self._native.warnings)
+
+    def to_pandas(self) -> Any:
+        """The points as a pandas DataFrame (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns)
+
+    def write(self, folder: PathLike) -> list:
+        """Write sweep.csv and (unless ``report=False``) the report under ``folder``."""
+        return [str(p) for p in self._native.write_outputs(os.fspath(folder), self._report)]
+
+    def __repr__(self) -> str:
+        n = len(self.columns["consumption_wh_per_km"])
+        return f"<evld.Sweep {n} points>"
+
+
+def sweep(
+    *,
+    gear_ratio: Any = None,
+    mass_kg: Any = None,
+    torque_factor: Any = None,
+    speed_factor: Any = None,
+    vehicle: Optional[PathLike] = None,
+    cycle: Optional[PathLike] = None,
+    motor: Optional[PathLike] = None,
+    envelope: Optional[PathLike] = None,
+    losses: Union[Calibration, PathLike, Tuple[float, float, float, float], None] = None,
+    model: int = 1,
+    feed_forward: str = "road-load",
+    report: bool = True,
+) -> Sweep:
+    """Sweep design variables over a cycle, as ``evld sweep``: each variable a sequence of
+    values or ``"START:STOP:STEP"``; their product is run, each point the simulation
+    :func:`simulate` would run (the vehicle's mass changed with its road load, the gear ratio
+    set, the fitted motor scaled). ``torque_factor``/``speed_factor`` need ``losses`` (a
+    fit.json or a :class:`Calibration`)."""
+    axes = []
+    for name, values in (
+        ("gear_ratio", gear_ratio),
+        ("mass_kg", mass_kg),
+        ("torque_factor", torque_factor),
+        ("speed_factor", speed_factor),
+    ):
+        if values is None:
+            continue
+        if isinstance(values, str):
+            axes.append((name, _native.parse_range(name, values)))
+        else:
+            axes.append((name, [float(v) for v in _float_array(np.atleast_1d(values), name)]))
+    settings = _options(
+        model=model, motor=motor, envelope=envelope, feed_forward=feed_forward, report=False,
+        vehicle=None if vehicle is None else _existing(vehicle, "vehicle file"),
+        cycle=None if cycle is None else _existing(cycle, "cycle"),
+    )
+    calibration = _losses(losses, settings)
+    native = _native.sweep(settings, axes, calibration)
+    _warn(native.warnings)
+    return Sweep(native, report)
 

@@ -1,7 +1,7 @@
 """Type stubs of the evld package (see __init__.py for the documentation)."""
 
 import os
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -79,18 +79,35 @@ class Calibration:
     def report(self, folder: PathLike) -> List[str]:
         """Write every output of `evld calibrate` under folder."""
 
+@overload
 def calibrate(
-    map: Union[PathLike, Mapping[str, Any], None] = ...,
+    map: Sequence[PathLike],
     *,
-    envelope: Union[PathLike, Mapping[str, Any], None] = ...,
+    envelope: Optional[PathLike] = ...,
     model: str = ...,
     regions: Optional[int] = ...,
     weights: str = ...,
     quadrants: Optional[str] = ...,
     report: bool = ...,
+    on_error: str = ...,
     **options: Any,
-) -> Calibration:
-    """Fit a loss model to a motor efficiency map, as `evld calibrate`."""
+) -> List[Optional[Calibration]]:
+    """Fit a loss model to each of several maps (or a folder's), in parallel, as `evld calibrate A B`."""
+@overload
+def calibrate(
+    map: Union[PathLike, Mapping[str, Any], ArrayLike, None] = ...,
+    *,
+    envelope: Union[PathLike, Mapping[str, Any], ArrayLike, None] = ...,
+    model: str = ...,
+    regions: Optional[int] = ...,
+    weights: str = ...,
+    quadrants: Optional[str] = ...,
+    report: bool = ...,
+    on_error: str = ...,
+    **options: Any,
+) -> Any:
+    """Fit a loss model to a motor efficiency map (a file or a table), as `evld calibrate`: a
+    Calibration (a folder of maps: a list of them)."""
 
 class SimRun:
     """A finished simulation."""
@@ -154,3 +171,93 @@ def certify(
 ) -> Union[ListCertification, CarCertification]:
     """EPA's procedure, as `evld certify`: a test car list, or one car."""
 
+
+def export(
+    fit: Union[Calibration, PathLike],
+    to: str,
+    *,
+    out: Optional[PathLike] = ...,
+    grid_step_rpm: float = ...,
+    grid_step_nm: float = ...,
+    weighting: str = ...,
+    vehicle: Optional[PathLike] = ...,
+    cycle: Optional[PathLike] = ...,
+    base_vehicle: Optional[PathLike] = ...,
+) -> List[str]:
+    """Write the fitted model in another tool's form, as `evld export`; the paths written."""
+
+class Scaled:
+    """A fitted motor scaled (`evld scale`)."""
+
+    calibration: Calibration
+    torque_factor: float
+    speed_factor: float
+    power_factor: float
+    corner_radps: Optional[Tuple[float, float]]
+    @property
+    def warnings(self) -> List[Tuple[str, str]]: ...
+    def write(self, folder: Optional[PathLike] = ..., *, report: bool = ...) -> List[str]:
+        """Write fit.json, envelope.csv, map.csv and the report under folder."""
+
+def scale(
+    fit: Union[Calibration, PathLike],
+    *,
+    torque_factor: Optional[float] = ...,
+    speed_factor: Optional[float] = ...,
+    peak_torque_nm: Optional[float] = ...,
+    top_speed_rpm: Optional[float] = ...,
+    peak_power_kw: Optional[float] = ...,
+    base_speed_rpm: Optional[float] = ...,
+) -> Scaled:
+    """Scale a fitted motor to another torque, speed or power, as `evld scale`."""
+
+class Tuned:
+    """PID gains tuned by Nelder–Mead (`evld tune`)."""
+
+    start: Dict[str, float]
+    tuned: Dict[str, float]
+    iterations: int
+    fragment: str
+    warnings: List[Tuple[str, str]]
+    def write(self, path: PathLike) -> List[str]:
+        """Write the vehicle-file fragment."""
+
+def tune(
+    *,
+    model: int = ...,
+    cycle: Optional[PathLike] = ...,
+    vehicle: Optional[PathLike] = ...,
+    motor: Optional[PathLike] = ...,
+    envelope: Optional[PathLike] = ...,
+    oscillation_weight: float = ...,
+    thesis: bool = ...,
+) -> Tuned:
+    """Tune the driver's PID gains, as `evld tune`."""
+
+class Sweep:
+    """A design sweep (`evld sweep`)."""
+
+    columns: Dict[str, Any]
+    best: Optional[Dict[str, Any]]
+    @property
+    def warnings(self) -> List[Tuple[str, str]]: ...
+    def to_pandas(self) -> Any: ...
+    def write(self, folder: PathLike) -> List[str]:
+        """Write sweep.csv and the report under folder."""
+
+def sweep(
+    *,
+    gear_ratio: Union[str, ArrayLike, None] = ...,
+    mass_kg: Union[str, ArrayLike, None] = ...,
+    torque_factor: Union[str, ArrayLike, None] = ...,
+    speed_factor: Union[str, ArrayLike, None] = ...,
+    vehicle: Optional[PathLike] = ...,
+    cycle: Optional[PathLike] = ...,
+    motor: Optional[PathLike] = ...,
+    envelope: Optional[PathLike] = ...,
+    losses: Union[Calibration, PathLike, Sequence[float], None] = ...,
+    model: int = ...,
+    feed_forward: str = ...,
+    report: bool = ...,
+) -> Sweep:
+    """Sweep design variables over a cycle, as `evld sweep`."""

@@ -289,8 +289,8 @@ fn machines_motor(
 fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInputs> {
     let mut motor_path = or_bundled(args.motor.as_deref(), STANDIN_MAP);
     let mut notes = LossNotes::default();
-    let fit = fit_text(&args.losses)?;
-    let fit_file = fit.as_ref().map(|(text, name)| (evld_io::parse_fit_file(text, name), name));
+    let fit = fit_read(&args.losses)?;
+    let fit_file = fit.as_ref().map(|f| (f.file.as_ref(), &f.name));
     let mut motor_name = None;
     let mut motor_has_map = true;
     let mut motor_sha256 = None;
@@ -347,8 +347,7 @@ fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInput
         Some((Ok(file), name)) => Some(standing_of(file, name, &mut notes.warnings)),
         _ => None,
     };
-    let files =
-        [args.envelope.clone(), fit.as_ref().map(|(_, name)| name.clone())].into_iter().flatten().collect();
+    let files = [args.envelope.clone(), fit.as_ref().map(|f| f.name.clone())].into_iter().flatten().collect();
     Ok(MotorInputs {
         motor_path,
         envelope,
@@ -451,7 +450,7 @@ pub fn load_envelope(
 /// `--motor` map's own (the thesis's model without `--motor`), and which source that is.
 fn motor_losses(
     args: &SimulateSettings,
-    fit: Option<&(String, PathBuf)>,
+    fit: Option<&FitRead>,
     motor_path: &Path,
     alpha_per_k: f64,
     notes: &mut LossNotes,
@@ -483,17 +482,18 @@ fn motor_losses(
             ));
         }
         Losses::Coefficients(model) => return Ok(((*model).into(), "coefficients")),
-        Losses::FitFile(_) | Losses::FitJson { .. } => {
-            let Some((text, name)) = fit else { refuse!("the fitted loss model was not read") };
+        Losses::FitFile(_) | Losses::Fitted { .. } => {
+            let Some(read) = fit else { refuse!("the fitted loss model was not read") };
+            let name = &read.name;
             let context = if matches!(losses, Losses::FitFile(_)) {
                 "reading the fitted loss model (--losses)"
             } else {
                 "reading the fitted loss model"
             };
             let fitted = match args.winding_temp_c {
-                None => parse_fit_json(text, name).context(context)?,
+                None => read.losses().context(context)?,
                 Some(temp_c) => {
-                    let file = evld_io::parse_fit_file(text, name).context(context)?;
+                    let file = read.fit_file().context(context)?;
                     let (model, resistance_ratio) =
                         file.model.at_winding_temp(temp_c, alpha_per_k).map_err(crate::Error::Invalid)?;
                     let map_temp_c = file.model.map_winding_temp_c.unwrap_or(f64::NAN);
@@ -535,14 +535,54 @@ fn motor_losses(
     Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"))
 }
 
-/// The text of the fit.json the losses name, and its name for messages.
-pub(crate) fn fit_text(losses: &Losses) -> Result<Option<(String, PathBuf)>> {
+/// The fit.json the losses name: read, and parsed once.
+pub(crate) struct FitRead {
+    /// Its name in messages: the path given, or the calibration's name.
+    pub name: PathBuf,
+    /// The fit (schema version 1 or later), or why it is not one.
+    pub file: std::result::Result<evld_io::FitFile, evld_io::IoError>,
+    /// Its text, when read from a file: a fit.json before schema version 1 is read for its
+    /// losses alone.
+    text: Option<String>,
+}
+
+impl FitRead {
+    /// The fitted losses (of the model, or of an early file's top-level terms).
+    fn losses(&self) -> std::result::Result<evld_fit::FittedLosses, evld_io::IoError> {
+        match (&self.file, &self.text) {
+            (Ok(file), _) => file.losses(&self.name),
+            (Err(_), Some(text)) => parse_fit_json(text, &self.name),
+            (Err(e), None) => Err(self.error_of(e)),
+        }
+    }
+
+    /// The fit (schema version 1 or later), or why it is not one.
+    fn fit_file(&self) -> std::result::Result<&evld_io::FitFile, evld_io::IoError> {
+        self.file.as_ref().map_err(|e| self.error_of(e))
+    }
+
+    /// `e` again (an I/O error is not `Clone`): a format error as it is, another in words.
+    fn error_of(&self, e: &evld_io::IoError) -> evld_io::IoError {
+        match e {
+            evld_io::IoError::Format { path, reason } => {
+                evld_io::IoError::Format { path: path.clone(), reason: reason.clone() }
+            }
+            other => evld_io::IoError::Format { path: self.name.clone(), reason: other.to_string() },
+        }
+    }
+}
+
+/// The fit.json the losses name, read once; `None` when they name none.
+pub(crate) fn fit_read(losses: &Losses) -> Result<Option<FitRead>> {
     Ok(match losses {
         Losses::FitFile(path) => {
             let text = evld_io::read_input_text(path).context("reading the fitted loss model (--losses)")?;
-            Some((text, path.clone()))
+            let file = evld_io::parse_fit_file(&text, path);
+            Some(FitRead { name: path.clone(), file, text: Some(text) })
         }
-        Losses::FitJson { text, name } => Some((text.clone(), PathBuf::from(name))),
+        Losses::Fitted { file, name } => {
+            Some(FitRead { name: PathBuf::from(name), file: Ok((**file).clone()), text: None })
+        }
         _ => None,
     })
 }

@@ -17,12 +17,12 @@ pub enum Losses {
     Coefficients(LossModel),
     /// A calibration's fit.json file.
     FitFile(PathBuf),
-    /// A calibration's fit.json text (e.g. from [`crate::calibrate::Calibrated::fit_json`]),
-    /// with a name for messages.
-    FitJson {
-        /// The JSON text.
-        text: String,
-        /// What to call it ("the calibration").
+    /// A calibration's fit.json, already read (e.g. a [`crate::calibrate::Calibrated`]'s,
+    /// parsed once), with a name for messages.
+    Fitted {
+        /// The fit.json.
+        file: Box<evld_io::FitFile>,
+        /// What to call it in messages ("the calibration").
         name: String,
     },
 }
