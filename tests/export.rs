@@ -240,6 +240,18 @@ fn bad_exports_are_refused() {
         common::stderr(&o)
     );
     assert!(!out.join("lut").exists());
+    // A grid wider than an xlsx sheet is refused, not wrapped onto its first columns.
+    let o = evld(
+        dir.path(),
+        &["export", &fit, "--to", "lut-xlsx", "--grid-step-rpm", "0.5", "--grid-step-nm", "100"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("columns, more than an xlsx sheet holds (16384)"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert!(!out.join("motor_loss_lut.xlsx").exists());
 }
 
 #[test]

@@ -69,6 +69,20 @@ impl<'a> Part<'a> {
     }
 }
 
+/// The most fields a record may hold: an xlsx sheet's 16 384 columns (so that a column index
+/// always fits the `u16` a location or a workbook cell takes).
+pub const MAX_COLUMNS: usize = 16_384;
+
+/// A record of `fields` fields on `line`, wider than [`MAX_COLUMNS`].
+fn too_wide(path: &Path, line: usize, fields: usize) -> IoError {
+    IoError::Format {
+        path: path.to_owned(),
+        reason: format!(
+            "line {line} has {fields} fields, more than the {MAX_COLUMNS} columns evld reads (an xlsx sheet's limit): is the delimiter right?"
+        ),
+    }
+}
+
 /// Call `each` with every record of `part` (comments and blank lines skipped) and the file
 /// line it starts on; stop at the first error `each` returns.
 pub(crate) fn for_each_record(
@@ -99,6 +113,9 @@ pub(crate) fn for_each_record(
             continue;
         }
         let line = lines.line_of(record.position());
+        if record.len() > MAX_COLUMNS {
+            return Err(too_wide(path, line, record.len()));
+        }
         each(line, &record)?;
     }
 }
@@ -123,6 +140,10 @@ pub(crate) fn first_records(
         }
         if record.get(0).is_some_and(|f| f.trim_start().starts_with('#')) {
             continue;
+        }
+        if record.len() > MAX_COLUMNS {
+            let line = record.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+            return Err(too_wide(path, line, record.len()));
         }
         out.push(record.iter().map(|f| f.trim().trim_start_matches('\u{feff}').trim().to_owned()).collect());
     }
@@ -226,6 +247,23 @@ impl<'a> LineCounter<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_record_wider_than_a_sheet_is_refused_with_its_line() {
+        let wide = format!("a,b\n1,2\n{}\n", vec!["1"; MAX_COLUMNS + 1].join(","));
+        let e =
+            for_each_record(Path::new("wide.csv"), Part::from(wide.as_bytes(), 0, 1), b',', |_, _| Ok(()))
+                .unwrap_err()
+                .to_string();
+        assert!(e.contains("wide.csv: line 3 has 16385 fields, more than the 16384 columns"), "{e}");
+        let e = first_records(Path::new("wide.csv"), wide.as_bytes(), b',', 5).unwrap_err().to_string();
+        assert!(e.contains("line 3 has 16385 fields"), "{e}");
+        let fits = format!("{}\n", vec!["1"; MAX_COLUMNS].join(","));
+        assert!(
+            for_each_record(Path::new("w.csv"), Part::from(fits.as_bytes(), 0, 1), b',', |_, _| Ok(()))
+                .is_ok()
+        );
+    }
 
     fn records(text: &str, delimiter: u8) -> Vec<(usize, Vec<String>)> {
         let mut out = Vec::new();

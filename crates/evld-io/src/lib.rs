@@ -121,6 +121,22 @@ pub struct GridDatasheet {
     pub cells: Vec<Vec<Option<f64>>>,
 }
 
+/// Sheet column `c` (0-based) of a workbook evld writes to `path`, refused past an xlsx
+/// sheet's last column (16 384 columns) rather than wrapped.
+pub(crate) fn xlsx_column(path: &std::path::Path, c: usize) -> Result<u16, IoError> {
+    match u16::try_from(c) {
+        Ok(column) if c < csv_records::MAX_COLUMNS => Ok(column),
+        _ => Err(IoError::Workbook {
+            path: path.to_owned(),
+            reason: format!(
+                "{} columns, more than an xlsx sheet holds ({}): take larger grid steps",
+                c + 1,
+                csv_records::MAX_COLUMNS
+            ),
+        }),
+    }
+}
+
 /// A workbook whose properties carry a fixed date, so that the same content gives the same
 /// bytes.
 pub(crate) fn reproducible_workbook() -> Result<rust_xlsxwriter::Workbook, rust_xlsxwriter::XlsxError> {
@@ -144,14 +160,14 @@ pub fn grid_xlsx(path: &std::path::Path, sheets: &[GridDatasheet]) -> Result<Vec
         sheet.set_name(&grid.sheet).map_err(err)?;
         sheet.write_string_with_format(0, 0, &grid.corner, &bold).map_err(err)?;
         for (c, t) in grid.torques_nm.iter().enumerate() {
-            sheet.write_number_with_format(0, c as u16 + 1, *t, &bold).map_err(err)?;
+            sheet.write_number_with_format(0, xlsx_column(path, c + 1)?, *t, &bold).map_err(err)?;
         }
         for (r, (speed, row)) in grid.speeds_rpm.iter().zip(&grid.cells).enumerate() {
             let xr = r as u32 + 1;
             sheet.write_number_with_format(xr, 0, *speed, &bold).map_err(err)?;
             for (c, cell) in row.iter().enumerate() {
                 if let Some(v) = cell {
-                    sheet.write_number(xr, c as u16 + 1, *v).map_err(err)?;
+                    sheet.write_number(xr, xlsx_column(path, c + 1)?, *v).map_err(err)?;
                 }
             }
         }

@@ -217,19 +217,19 @@ pub fn lut_xlsx(table: &LookupTable, header: &ExportHeader, path: &Path) -> Resu
         sheet.set_name(name).map_err(err)?;
         sheet.write_string_with_format(0, 0, "torque_nm\\speed_radps", &bold).map_err(err)?;
         for (c, w) in table.speed_radps.iter().enumerate() {
-            sheet.write_number_with_format(0, c as u16 + 1, *w, &bold).map_err(err)?;
+            sheet.write_number_with_format(0, crate::xlsx_column(path, c + 1)?, *w, &bold).map_err(err)?;
         }
         for (r, (t, row)) in table.torque_nm.iter().zip(cells.iter()).enumerate() {
             sheet.write_number_with_format(r as u32 + 1, 0, *t, &bold).map_err(err)?;
             for (c, v) in row.iter().enumerate() {
-                sheet.write_number(r as u32 + 1, c as u16 + 1, *v).map_err(err)?;
+                sheet.write_number(r as u32 + 1, crate::xlsx_column(path, c + 1)?, *v).map_err(err)?;
             }
         }
     }
     let sheet = workbook.add_worksheet();
     sheet.set_name("breakpoints").map_err(err)?;
     for (c, h) in ["speed_radps", "speed_rpm", "torque_nm"].iter().enumerate() {
-        sheet.write_string_with_format(0, c as u16, *h, &bold).map_err(err)?;
+        sheet.write_string_with_format(0, crate::xlsx_column(path, c)?, *h, &bold).map_err(err)?;
     }
     for (r, w) in table.speed_radps.iter().enumerate() {
         sheet.write_number(r as u32 + 1, 0, *w).map_err(err)?;
@@ -241,7 +241,7 @@ pub fn lut_xlsx(table: &LookupTable, header: &ExportHeader, path: &Path) -> Resu
     let sheet = workbook.add_worksheet();
     sheet.set_name("envelope").map_err(err)?;
     for (c, h) in ["speed_radps", "speed_rpm", "max_torque_nm"].iter().enumerate() {
-        sheet.write_string_with_format(0, c as u16, *h, &bold).map_err(err)?;
+        sheet.write_string_with_format(0, crate::xlsx_column(path, c)?, *h, &bold).map_err(err)?;
     }
     for (r, (w, t)) in table.envelope.iter().enumerate() {
         sheet.write_number(r as u32 + 1, 0, *w).map_err(err)?;
