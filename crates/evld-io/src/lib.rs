@@ -58,9 +58,10 @@ pub use output::{
     remove_staged_temporaries, trace_columns, trace_csv,
 };
 pub use power_curve::{PowerCurveFile, read_power_curve};
-pub use table::{normalize_header, read_input_bytes, read_input_text, set_max_input_bytes};
+pub use table::{max_input_bytes, normalize_header, read_input_bytes, read_input_text, set_max_input_bytes};
 pub use vehicle::{
-    parse_vehicle, parse_vehicle_and_machines, read_terms_toml, read_vehicle, read_vehicle_and_machines,
+    VehicleSpec, parse_vehicle, parse_vehicle_and_machines, read_terms_toml, read_vehicle,
+    read_vehicle_and_machines,
 };
 
 /// SHA-256 of a file, hex.

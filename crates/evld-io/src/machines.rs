@@ -26,7 +26,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// One `[[motors]]` entry as written.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct MachineSection {
     axle: Option<String>,
@@ -50,7 +50,7 @@ pub(crate) struct MachineSection {
 }
 
 /// The thesis family's four coefficients.
-#[derive(Debug, Clone, Copy, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CoefficientsSection {
     p_base_w: f64,
@@ -60,7 +60,7 @@ struct CoefficientsSection {
 }
 
 /// `[drive]` as written.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct DriveSection {
     split: Option<String>,

@@ -282,9 +282,15 @@ fn read_csv_rows(
 /// is 60 MB of text).
 static MAX_INPUT_BYTES: AtomicU64 = AtomicU64::new(1_000_000_000);
 
-/// Set the limit on an input's size ([`MAX_INPUT_BYTES`]; `--max-input-mb`).
+/// Set the limit on an input's size ([`MAX_INPUT_BYTES`]; `--max-input-mb`), for every reader
+/// of the process (those running in parallel too).
 pub fn set_max_input_bytes(bytes: u64) {
     MAX_INPUT_BYTES.store(bytes, Ordering::Relaxed);
+}
+
+/// The limit on an input's size [bytes] ([`set_max_input_bytes`]).
+pub fn max_input_bytes() -> u64 {
+    MAX_INPUT_BYTES.load(Ordering::Relaxed)
 }
 
 /// Refuse, before opening it, an input that is not a regular file: a FIFO would block the

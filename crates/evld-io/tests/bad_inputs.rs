@@ -592,10 +592,17 @@ fn open_quotes_huge_headers_and_rows_of_ones_are_said_plainly() {
         &["deep.csv, row 102, column 2 (torque_nm)", "\"10,91…\" runs over line ends", "is not closed"],
     );
     assert!(m.len() < 400, "{} characters: {m}", m.len());
-    let names: Vec<String> = (0..200_000).map(|i| format!("c{i}")).collect();
-    let ones = vec!["1"; 200_000].join(",");
+    let names: Vec<String> = (0..5_000).map(|i| format!("c{i}")).collect();
+    let ones = vec!["1"; 5_000].join(",");
     let wide = write(d.path(), "wide.csv", format!("{}\n{ones}\n{ones}\n", names.join(",")).as_bytes());
     let m = message(read_motor_map(&wide));
-    assert_has(&m, &["no speed column", "c0, c1, c2", "… (200000 columns in all)"]);
+    assert_has(&m, &["no speed column", "c0, c1, c2", "… (5000 columns in all)"]);
     assert!(!m.contains("c0 [1]") && m.len() < 600, "{m}");
+    // Wider than a sheet: refused at the line, before any header is read.
+    let names: Vec<String> = (0..200_000).map(|i| format!("c{i}")).collect();
+    let ones = vec!["1"; 200_000].join(",");
+    let wider = write(d.path(), "wider.csv", format!("{}\n{ones}\n{ones}\n", names.join(",")).as_bytes());
+    let m = message(read_motor_map(&wider));
+    assert_has(&m, &["wider.csv: line 1 has 200000 fields, more than the 16384 columns evld reads"]);
+    assert!(m.len() < 600, "{m}");
 }

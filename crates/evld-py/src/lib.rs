@@ -8,6 +8,7 @@
 mod certify;
 mod convert;
 mod table;
+mod vehicle;
 mod workflows;
 
 use convert::{calibrate_settings, evld_error, simulate_settings, warnings_of};
@@ -379,15 +380,15 @@ impl NativeSimRun {
 }
 
 /// Simulate with the settings of `options` (a dict); `cycle_arrays` (time [s], speed [km/h])
-/// and `vehicle_toml` (a vehicle file's text) stand in for files; `calibration` is the
+/// and `vehicle` (a vehicle file's tables, as a dict) stand in for files; `calibration` is the
 /// losses.
 #[pyfunction]
-#[pyo3(signature = (options, cycle_arrays=None, vehicle_toml=None, calibration=None))]
+#[pyo3(signature = (options, cycle_arrays=None, vehicle=None, calibration=None))]
 fn simulate(
     py: Python<'_>,
     options: &Bound<'_, PyDict>,
     cycle_arrays: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
-    vehicle_toml: Option<String>,
+    vehicle: Option<Bound<'_, PyDict>>,
     calibration: Option<PyRef<'_, NativeCalibration>>,
 ) -> PyResult<NativeSimRun> {
     let mut settings = simulate_settings(options)?;
@@ -397,10 +398,8 @@ fn simulate(
             .map_err(|e| evld_error(&evld::Error::from(e).context_of("the cycle arrays")))?;
         settings.given_cycle = Some(cycle);
     }
-    if let Some(text) = vehicle_toml {
-        let vehicle = evld::io::parse_vehicle(&text, Path::new("the vehicle dict"))
-            .map_err(|e| evld_error(&evld::Error::from(e).context_of("reading the vehicle")))?;
-        settings.given_vehicle = Some(vehicle);
+    if let Some(dict) = vehicle {
+        settings.given_vehicle = Some(vehicle::spec_of(&dict)?);
     }
     if let Some(calibration) = calibration {
         settings.losses = calibration.losses_setting();
@@ -428,6 +427,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workflows::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::parse_range, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::python_text, m)?)?;
+    m.add_function(wrap_pyfunction!(workflows::max_input_mb, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::write_file, m)?)?;
     m.add_class::<workflows::NativeScaled>()?;
     m.add_class::<workflows::NativeSweep>()?;

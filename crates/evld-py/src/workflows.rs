@@ -287,16 +287,21 @@ impl NativeSweep {
 }
 
 /// Sweep the variables `axes` ((name, values) pairs, in order: their product) around the
-/// simulation `options` describes, as `evld sweep`; `calibration` stands for `losses`.
+/// simulation `options` describes, as `evld sweep`; `calibration` stands for `losses`, and
+/// `vehicle` (a dict of the vehicle file's tables) for the file.
 #[pyfunction]
-#[pyo3(signature = (options, axes, calibration=None))]
+#[pyo3(signature = (options, axes, calibration=None, vehicle=None))]
 pub fn sweep(
     py: Python<'_>,
     options: &Bound<'_, PyDict>,
     axes: Vec<(String, Vec<f64>)>,
     calibration: Option<PyRef<'_, NativeCalibration>>,
+    vehicle: Option<Bound<'_, PyDict>>,
 ) -> PyResult<NativeSweep> {
     let mut base = simulate_settings(options)?;
+    if let Some(dict) = vehicle {
+        base.given_vehicle = Some(crate::vehicle::spec_of(&dict)?);
+    }
     if let Some(c) = calibration {
         base.losses = c.losses_setting();
     }
@@ -345,4 +350,18 @@ pub fn write_file(path: PathBuf, bytes: Vec<u8>) -> PyResult<Vec<PathBuf>> {
 #[pyfunction]
 pub fn python_text(text: &str) -> String {
     crate::convert::python_text(text)
+}
+
+/// The limit on every input's size [MB] (`None`: leave it), as the CLI's `--max-input-mb`; the
+/// limit in force.
+#[pyfunction]
+#[pyo3(signature = (mb=None))]
+pub fn max_input_mb(mb: Option<u64>) -> PyResult<u64> {
+    if let Some(mb) = mb {
+        if mb == 0 {
+            return Err(EvldError::new_err("max_input_mb=0: must be 1 or more"));
+        }
+        evld::io::set_max_input_bytes(mb.saturating_mul(1_000_000));
+    }
+    Ok(evld::io::max_input_bytes() / 1_000_000)
 }

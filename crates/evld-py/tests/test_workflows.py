@@ -239,3 +239,56 @@ def test_errors_name_the_keyword_not_the_flag(pm25_fit):
     assert "losses=FIT.json" in str(caught.value) and "--" not in str(caught.value)
     with pytest.raises(evld.EvldError, match=r"gains=\"tune\" does not combine with a sweep"):
         evld._native.sweep({"gains": "tune"}, [("mass_kg", [1000.0])])
+
+
+def bundled_car():
+    tomllib = pytest.importorskip("tomllib")
+    return tomllib.loads(evld.bundled_files()["bundled:vehicles/thesis_city_car.toml"].decode())
+
+
+def test_a_vehicle_dict_is_read_as_its_file_without_text():
+    car = bundled_car()
+    # NumPy values in the dict are numbers as in the file.
+    car["mass"]["vehicle_kg"] = np.float64(car["mass"]["vehicle_kg"])
+    car["wheels"]["count"] = np.int64(car["wheels"]["count"])
+    by_dict = evld.simulate(vehicle=car, report=False)
+    by_file = evld.simulate(vehicle="bundled:vehicles/thesis_city_car.toml", report=False)
+    assert by_dict.summary["consumption_wh_per_km"] == by_file.summary["consumption_wh_per_km"]
+    car["mass"]["vehicle_kg"] = object()
+    with pytest.raises(evld.EvldError, match=r"vehicle: `mass.vehicle_kg` = <object object"):
+        evld.simulate(vehicle=car, report=False)
+    car["mass"]["vehicle_kg"] = "heavy"
+    with pytest.raises(evld.EvldError, match="the vehicle dict"):
+        evld.simulate(vehicle=car, report=False)
+    with pytest.raises(evld.EvldError, match="vehicle: give a vehicle file's path or a dict"):
+        evld.simulate(vehicle=3, report=False)
+
+
+def test_a_mass_sweep_builds_the_vehicle_again_from_its_description(tmp_path):
+    car = bundled_car()
+    by_dict = evld.sweep(mass_kg=[900, 1100], vehicle=car, report=False)
+    by_file = evld.sweep(mass_kg=[900, 1100], report=False)
+    assert list(by_dict.columns["consumption_wh_per_km"]) == list(by_file.columns["consumption_wh_per_km"])
+    # One point is the simulation of the file with that mass.
+    car["mass"]["vehicle_kg"] = 1100.0
+    run = evld.simulate(vehicle=car, report=False)
+    assert by_file.columns["consumption_wh_per_km"][1] == run.summary["consumption_wh_per_km"]
+    # A certification sheet's car gives its test weight; the sweep's mass takes its place.
+    epa = evld.bundled_files()["bundled:vehicles/epa_test_car_example.toml"]
+    (tmp_path / "epa.toml").write_bytes(epa)
+    swept = evld.sweep(mass_kg=[1500, 1700], vehicle=tmp_path / "epa.toml", report=False)
+    assert np.all(np.isfinite(swept.columns["consumption_wh_per_km"])), swept.columns["not_run"]
+
+
+def test_the_input_limit_is_the_clis(tmp_path):
+    assert evld.max_input_mb() == 1000
+    big = tmp_path / "big.csv"
+    big.write_text("speed_rpm,torque_nm,efficiency\n" + "1000,10,0.9\n" * 200_000)
+    try:
+        assert evld.max_input_mb(1) == 1
+        with pytest.raises(evld.EvldError, match="big.csv"):
+            evld.calibrate(big, report=False)
+    finally:
+        evld.max_input_mb(1000)
+    with pytest.raises(evld.EvldError, match="max_input_mb=0"):
+        evld.max_input_mb(0)

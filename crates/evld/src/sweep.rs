@@ -8,7 +8,7 @@
 use crate::bundled::{THESIS_CAR, or_bundled};
 use crate::error::{Context, Error, Result, refuse};
 use crate::simulate::{SimInputs, SimulateSettings};
-use evld_sim::{Motor, MotorLosses, Summary, TraceCheck, TraceTolerances, Vehicle};
+use evld_sim::{Motor, MotorLosses, Summary, TraceCheck, TraceTolerances};
 use std::sync::Arc;
 
 /// A design variable.
@@ -129,13 +129,15 @@ pub fn sweep(
         None
     };
     let inputs = SimInputs::load(base)?;
-    let vehicle_text = if axes.iter().any(|a| a.variable == SweepVariable::MassKg) {
-        if base.given_vehicle.is_some() {
-            refuse!("--mass-kg sweeps a vehicle file: give --vehicle FILE");
+    // The vehicle as its file describes it: each mass builds it again, its road load
+    // following the mass as the file's description says.
+    let vehicle_spec = if axes.iter().any(|a| a.variable == SweepVariable::MassKg) {
+        if let Some(spec) = &base.given_vehicle {
+            Some(spec.clone())
+        } else {
+            let path = or_bundled(base.vehicle.as_deref(), THESIS_CAR);
+            Some(evld_io::VehicleSpec::read(&path).context("reading the vehicle")?)
         }
-        let path = or_bundled(base.vehicle.as_deref(), THESIS_CAR);
-        let text = evld_io::read_input_text(&path).context("reading the vehicle")?;
-        Some((text, path))
     } else {
         None
     };
@@ -172,9 +174,9 @@ pub fn sweep(
             match axis.variable {
                 SweepVariable::GearRatio => ratio = Some(v),
                 SweepVariable::MassKg => {
-                    let (text, path) =
-                        vehicle_text.as_ref().ok_or_else(|| Error::Invalid("no vehicle file".into()))?;
-                    vehicle = vehicle_with_mass(text, path, v)?;
+                    let spec =
+                        vehicle_spec.as_ref().ok_or_else(|| Error::Invalid("no vehicle file".into()))?;
+                    vehicle = spec.with_vehicle_kg(v).vehicle()?;
                 }
                 SweepVariable::TorqueFactor => s_t = v,
                 SweepVariable::SpeedFactor => s_w = v,
@@ -222,17 +224,6 @@ pub fn sweep(
         })
         .collect();
     Ok((inputs, points))
-}
-
-/// The vehicle file's text with `[mass] vehicle_kg` set, read as a vehicle.
-fn vehicle_with_mass(text: &str, path: &std::path::Path, mass_kg: f64) -> Result<Vehicle> {
-    let mut table: toml::Table =
-        text.parse().map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))?;
-    let Some(toml::Value::Table(mass)) = table.get_mut("mass") else {
-        refuse!("{}: no [mass] table", path.display());
-    };
-    mass.insert("vehicle_kg".into(), toml::Value::Float(mass_kg));
-    Ok(evld_io::parse_vehicle(&table.to_string(), path)?)
 }
 
 /// An envelope with its speeds × s_ω and torques × s_T.

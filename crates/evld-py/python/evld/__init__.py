@@ -47,6 +47,7 @@ __all__ = [
     "calibrate",
     "certify",
     "export",
+    "max_input_mb",
     "read_map",
     "scale",
     "simulate",
@@ -424,30 +425,15 @@ class SimRun:
         return f"<evld.SimRun {f['distance_km']:.2f} km, {f['consumption_wh_per_km']:.1f} Wh/km>"
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float, np.integer, np.floating)):
-        return repr(float(value)) if isinstance(value, (float, np.floating)) else str(int(value))
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise EvldError(f"vehicle: a value of type {type(value).__name__} has no TOML form")
+def _vehicle_tables(vehicle: Any) -> Dict[str, Any]:
+    if not isinstance(vehicle, Mapping):
+        raise EvldError(f"vehicle: give a vehicle file's path or a dict of its tables, got {type(vehicle).__name__}")
+    return _plain(vehicle)
 
 
-def _toml(table: Mapping[str, Any], prefix: str = "") -> str:
-    lines, tables = [], []
-    for key, value in table.items():
-        if isinstance(value, Mapping):
-            tables.append((f"{prefix}{json.dumps(str(key))}", value))
-        else:
-            lines.append(f"{json.dumps(str(key))} = {_toml_value(value)}")
-    text = "\n".join(lines) + ("\n" if lines else "")
-    for name, sub in tables:
-        # Each part of a table's name is quoted: a key is data, never TOML syntax.
-        text += f"\n[{name}]\n" + _toml(sub, f"{name}.")
-    return text
+def _plain(table: Mapping[str, Any]) -> Dict[str, Any]:
+    """A vehicle's tables as plain dicts (any Mapping), for the library to read as the file's."""
+    return {k: (_plain(v) if isinstance(v, Mapping) else v) for k, v in table.items()}
 
 
 def simulate(
@@ -472,7 +458,7 @@ def simulate(
     envelope is the one its fit.json records.
     """
     settings = _options(model=model, report=report, motor=motor, envelope=envelope, **options)
-    cycle_arrays = vehicle_toml = calibration = None
+    cycle_arrays = vehicle_tables = calibration = None
     if cycle is not None:
         if _is_path(cycle):
             settings["cycle"] = os.fspath(cycle)
@@ -486,9 +472,9 @@ def simulate(
         if _is_path(vehicle):
             settings["vehicle"] = os.fspath(vehicle)
         else:
-            vehicle_toml = _toml(vehicle)
+            vehicle_tables = _vehicle_tables(vehicle)
     calibration = _losses(losses, settings)
-    native = _native.simulate(settings, cycle_arrays, vehicle_toml, calibration)
+    native = _native.simulate(settings, cycle_arrays, vehicle_tables, calibration)
     _warn(native.warnings)
     return SimRun(native)
 
@@ -503,6 +489,15 @@ def _losses(losses: Any, settings: Dict[str, Any]) -> Any:
 
 
 BUNDLED_PREFIX = "bundled:"
+
+
+def max_input_mb(mb: Optional[int] = None) -> int:
+    """The limit on the size of every input evld reads [MB], as the CLI's ``--max-input-mb``
+    (1000 MB by default): ``max_input_mb(50)`` sets it for the whole process (every reader,
+    those running in parallel too); returns the limit in force."""
+    if mb is not None and (isinstance(mb, bool) or not isinstance(mb, (int, np.integer)) or mb < 1):
+        raise EvldError(f"max_input_mb={mb!r}: a whole number of MB, 1 or more")
+    return _native.max_input_mb(None if mb is None else int(mb))
 
 
 def bundled_files() -> Dict[str, bytes]:
@@ -869,7 +864,7 @@ def sweep(
     mass_kg: Any = None,
     torque_factor: Any = None,
     speed_factor: Any = None,
-    vehicle: Optional[PathLike] = None,
+    vehicle: Union[PathLike, Mapping[str, Any], None] = None,
     cycle: Optional[PathLike] = None,
     motor: Optional[PathLike] = None,
     envelope: Optional[PathLike] = None,
@@ -882,7 +877,8 @@ def sweep(
     values or ``"START:STOP:STEP"``; their product is run, each point the simulation
     :func:`simulate` would run (the vehicle's mass changed with its road load, the gear ratio
     set, the fitted motor scaled). ``torque_factor``/``speed_factor`` need ``losses`` (a
-    fit.json or a :class:`Calibration`)."""
+    fit.json or a :class:`Calibration`). ``vehicle``: a vehicle file, or a dict of its tables
+    (as :func:`simulate` takes it)."""
     axes = []
     for name, values in (
         ("gear_ratio", gear_ratio),
@@ -898,11 +894,12 @@ def sweep(
             axes.append((name, [float(v) for v in _float_array(np.atleast_1d(values), name)]))
     settings = _options(
         model=model, motor=motor, envelope=envelope, feed_forward=feed_forward, report=False,
-        vehicle=None if vehicle is None else _existing(vehicle, "vehicle file"),
+        vehicle=_existing(vehicle, "vehicle file") if _is_path(vehicle) else None,
         cycle=None if cycle is None else _existing(cycle, "cycle"),
     )
+    tables = None if vehicle is None or _is_path(vehicle) else _vehicle_tables(vehicle)
     calibration = _losses(losses, settings)
-    native = _native.sweep(settings, axes, calibration)
+    native = _native.sweep(settings, axes, calibration, tables)
     _warn(native.warnings)
     return Sweep(native, report)
 

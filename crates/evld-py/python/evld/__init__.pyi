@@ -24,6 +24,8 @@ class EvldWarning(UserWarning):
 BUNDLED_PREFIX: str
 
 def bundled_files() -> Dict[str, bytes]: ...
+def max_input_mb(mb: Optional[int] = ...) -> int:
+    """The limit on every input's size [MB], as --max-input-mb; sets it when given."""
 
 def read_map(
     path: PathLike,
@@ -251,7 +253,7 @@ def sweep(
     mass_kg: Union[str, ArrayLike, None] = ...,
     torque_factor: Union[str, ArrayLike, None] = ...,
     speed_factor: Union[str, ArrayLike, None] = ...,
-    vehicle: Optional[PathLike] = ...,
+    vehicle: Union[PathLike, Mapping[str, Any], None] = ...,
     cycle: Optional[PathLike] = ...,
     motor: Optional[PathLike] = ...,
     envelope: Optional[PathLike] = ...,

@@ -107,8 +107,9 @@ impl SimInputs {
             cycle_note = note;
             (path, cycle)
         };
-        let (vehicle_path, vehicle, drive) = if let Some(v) = &args.given_vehicle {
-            (PathBuf::from(v.params().name.clone()), v.clone(), None)
+        let (vehicle_path, vehicle, drive) = if let Some(spec) = &args.given_vehicle {
+            let (vehicle, drive) = spec.vehicle_and_machines().context("reading the vehicle")?;
+            (spec.path().to_owned(), vehicle, drive)
         } else {
             let path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
             let (vehicle, drive) = read_vehicle_and_machines(&path).context("reading the vehicle")?;

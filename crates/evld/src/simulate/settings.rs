@@ -2,7 +2,7 @@
 //! options: EV Model 1, the bundled car, stand-in motor and WLTC class 3b, the thesis's losses.
 
 use crate::error::{Result, refuse};
-use evld_sim::{DriveCycle, DriverModel, FeedForward, LossModel, Vehicle};
+use evld_sim::{DriveCycle, DriverModel, FeedForward, LossModel};
 use std::path::PathBuf;
 
 /// Where the motor's losses come from.
@@ -135,7 +135,7 @@ pub struct SimulateSettings {
     /// The vehicle file; `None`: the thesis city car (bundled).
     pub vehicle: Option<PathBuf>,
     /// A vehicle in memory, in place of [`SimulateSettings::vehicle`].
-    pub given_vehicle: Option<Vehicle>,
+    pub given_vehicle: Option<evld_io::VehicleSpec>,
     /// The motor map; `None`: the bundled stand-in.
     pub motor: Option<PathBuf>,
     /// The torque envelope, overriding the motor file's.

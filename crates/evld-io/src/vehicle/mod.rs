@@ -2,12 +2,15 @@
 
 use crate::error::IoError;
 use crate::machines::DriveSpec;
-use crate::units::{MPS_PER_MPH, N_PER_LBF, kmh_to_mps, pct_to_frac};
-use evld_sim::{BatteryParams, PidGains, RoadLoad, RoadLoadPhysics, Vehicle, VehicleParams};
+use crate::units::{kmh_to_mps, pct_to_frac};
+use evld_sim::{BatteryParams, PidGains, Vehicle, VehicleParams};
 use serde::Deserialize;
 use std::path::Path;
 
-#[derive(Debug, Deserialize)]
+mod road_load;
+use road_load::{RoadLoadSection, road_load};
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct VehicleFile {
     name: String,
@@ -34,21 +37,21 @@ struct VehicleFile {
 }
 
 /// A constant accessory load.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct AccessorySection {
     power_w: f64,
 }
 
 /// The charger, AC at the wall to the battery.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ChargerSection {
     efficiency_pct: f64,
 }
 
 /// Regenerative braking's limits.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RegenerationSection {
     max_power_kw: Option<f64>,
@@ -57,7 +60,7 @@ struct RegenerationSection {
     fade_full_speed_kmh: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MassSection {
     vehicle_kg: Option<f64>,
@@ -67,7 +70,7 @@ struct MassSection {
     payload_kg: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct WheelSection {
     count: u32,
@@ -75,7 +78,7 @@ struct WheelSection {
     inertia_kgm2: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MotorSection {
     #[serde(default = "one")]
@@ -89,7 +92,7 @@ fn one() -> u32 {
     1
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TransmissionSection {
     gear_ratio: Option<f64>,
@@ -101,37 +104,15 @@ struct TransmissionSection {
     efficiency_pct: f64,
 }
 
-/// Either coast-down coefficients, or the thesis's physical description.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RoadLoadSection {
-    c0_n: Option<f64>,
-    c1_n_per_mps: Option<f64>,
-    c2_n_per_mps2: Option<f64>,
-    /// The certification road-load coefficients as published (EPA test-car lists):
-    /// F = A + B·v + C·v² in lbf, lbf/mph, lbf/mph².
-    a_lbf: Option<f64>,
-    b_lbf_per_mph: Option<f64>,
-    c_lbf_per_mph2: Option<f64>,
-    rolling_f0: Option<f64>,
-    rolling_f_ref: Option<f64>,
-    rolling_ref_speed_kmh: Option<f64>,
-    rolling_f2_s2pm2: Option<f64>,
-    drag_coefficient: Option<f64>,
-    frontal_area_m2: Option<f64>,
-    air_density_kgpm3: Option<f64>,
-    gravity_mps2: Option<f64>,
-}
-
 /// Optional: a model without gains gets evld's default driver for the car and motor.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DriverSection {
     pedal: Option<GainsSection>,
     force: Option<GainsSection>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GainsSection {
     kp: f64,
@@ -139,7 +120,7 @@ struct GainsSection {
     kd: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct BatterySection {
     capacity_ah: f64,
@@ -150,69 +131,6 @@ struct BatterySection {
     usable_soc_min_pct: Option<f64>,
     #[serde(default)]
     usable_soc_max_pct: Option<f64>,
-}
-
-fn road_load(section: &RoadLoadSection, mass_kg: f64) -> Result<RoadLoad, String> {
-    let s = section;
-    let coefficients = s.c0_n.is_some() || s.c1_n_per_mps.is_some() || s.c2_n_per_mps2.is_some();
-    let imperial = s.a_lbf.is_some() || s.b_lbf_per_mph.is_some() || s.c_lbf_per_mph2.is_some();
-    let physics = [s.rolling_f0, s.rolling_f_ref, s.rolling_f2_s2pm2, s.drag_coefficient, s.frontal_area_m2]
-        .iter()
-        .any(Option::is_some);
-    if imperial {
-        if coefficients || physics {
-            return Err("[road_load] gives the coefficients in lbf (a_lbf, b_lbf_per_mph, c_lbf_per_mph2) and another description (c0_n…, or rolling_*, drag_coefficient…): give one".to_owned());
-        }
-        // Each named as written: the SI coefficients they become are not the user's keys.
-        let need = |v: Option<f64>, name: &str| {
-            let v = v.ok_or_else(|| {
-                format!("[road_load] {name} is missing (a_lbf, b_lbf_per_mph and c_lbf_per_mph2 go together)")
-            })?;
-            // A target curve's B and C may be negative (a fitted coast-down); the road load
-            // is checked against each cycle's speeds. A is the force at rest.
-            if !(v.is_finite() && (v >= 0.0 || name != "a_lbf")) {
-                return Err(format!(
-                    "[road_load] {name} = {v}: must be a finite number{}",
-                    if name == "a_lbf" { ", 0 or above" } else { "" }
-                ));
-            }
-            Ok(v)
-        };
-        return Ok(RoadLoad {
-            c0_n: need(s.a_lbf, "a_lbf")? * N_PER_LBF,
-            c1_n_per_mps: need(s.b_lbf_per_mph, "b_lbf_per_mph")? * N_PER_LBF / MPS_PER_MPH,
-            c2_n_per_mps2: need(s.c_lbf_per_mph2, "c_lbf_per_mph2")? * N_PER_LBF
-                / (MPS_PER_MPH * MPS_PER_MPH),
-        });
-    }
-    match (coefficients, physics) {
-        (true, true) => Err("[road_load] gives both coast-down coefficients (c0_n, c1_n_per_mps, c2_n_per_mps2) and a physical description (rolling_*, drag_coefficient, ...): give one".to_owned()),
-        (true, false) => Ok(RoadLoad {
-            c0_n: s.c0_n.ok_or("[road_load] c0_n is missing")?,
-            c1_n_per_mps: s.c1_n_per_mps.unwrap_or(0.0),
-            c2_n_per_mps2: s.c2_n_per_mps2.ok_or("[road_load] c2_n_per_mps2 is missing")?,
-        }),
-        (false, _) => {
-            let need = |v: Option<f64>, name: &str| v.ok_or_else(|| format!("[road_load] {name} is missing"));
-            let rolling_f2_s2pm2 = s.rolling_f2_s2pm2.unwrap_or(0.0);
-            let rolling_f0 = match (s.rolling_f0, s.rolling_f_ref, s.rolling_ref_speed_kmh) {
-                (Some(f0), None, None) => f0,
-                (None, Some(f), Some(v_kmh)) => f - rolling_f2_s2pm2 * kmh_to_mps(v_kmh).powi(2),
-                _ => {
-                    return Err("[road_load] give rolling_f0, or rolling_f_ref with rolling_ref_speed_kmh (f0 = f_ref − f2·v_ref²), or c0_n/c2_n_per_mps2".to_owned());
-                }
-            };
-            let physics = RoadLoadPhysics {
-                rolling_f0,
-                rolling_f2_s2pm2,
-                drag_coefficient: need(s.drag_coefficient, "drag_coefficient")?,
-                frontal_area_m2: need(s.frontal_area_m2, "frontal_area_m2")?,
-                air_density_kgpm3: s.air_density_kgpm3.unwrap_or(1.184),
-                gravity_mps2: s.gravity_mps2.unwrap_or(9.81),
-            };
-            Ok(RoadLoad::from_physics(&physics, mass_kg))
-        }
-    }
 }
 
 /// The accessories, charger, regeneration limits and usable window a file gives.
@@ -275,16 +193,97 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<Vehicle, IoError> {
 /// # Errors
 /// As [`parse_vehicle`].
 pub fn parse_vehicle_and_machines(text: &str, path: &Path) -> Result<(Vehicle, Option<DriveSpec>), IoError> {
+    VehicleSpec::parse(text, path)?.vehicle_and_machines()
+}
+
+/// A vehicle file as read: its sections as written (the mass, the road load's physical
+/// description, the machines), from which the vehicle is built, and built again with another
+/// mass (its road load following the mass, as the file's description says) without writing
+/// or parsing any text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleSpec {
+    file: VehicleFile,
+    /// The file (or the name of the table) for messages; relative machine paths resolve
+    /// against its folder.
+    path: std::path::PathBuf,
+}
+
+impl VehicleSpec {
+    /// A vehicle file's text; `path` is for messages.
+    ///
+    /// # Errors
+    /// A TOML syntax error or an unknown, missing or mistyped key, with its line and column.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, IoError> {
+        let file: VehicleFile = toml::from_str(text).map_err(|e| {
+            let at = e.span().map(|span| {
+                let before = text.get(..span.start).unwrap_or(text);
+                let line = before.matches('\n').count() + 1;
+                let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+                format!("line {line}, column {column}: ")
+            });
+            IoError::Parameter {
+                path: path.to_owned(),
+                reason: format!("{}{}", at.unwrap_or_default(), e.message().trim_end()),
+            }
+        })?;
+        Ok(Self { file, path: path.to_owned() })
+    }
+
+    /// The same tables held in memory (e.g. a Python dict), named `name` in messages.
+    ///
+    /// # Errors
+    /// An unknown, missing or mistyped key, named.
+    pub fn from_table(table: toml::Table, name: &Path) -> Result<Self, IoError> {
+        let file = VehicleFile::deserialize(toml::Value::Table(table)).map_err(|e| IoError::Parameter {
+            path: name.to_owned(),
+            reason: e.message().trim_end().to_owned(),
+        })?;
+        Ok(Self { file, path: name.to_owned() })
+    }
+
+    /// Read a vehicle file.
+    ///
+    /// # Errors
+    /// As [`read_vehicle`].
+    pub fn read(path: &Path) -> Result<Self, IoError> {
+        Self::parse(&crate::table::read_input_text(path)?, path)
+    }
+
+    /// The file (or the table's name) it was read from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The same vehicle with `[mass] vehicle_kg` (the mass without payload) set to
+    /// `vehicle_kg` in place of the file's vehicle_kg or test weight.
+    #[must_use]
+    pub fn with_vehicle_kg(&self, vehicle_kg: f64) -> Self {
+        let mut spec = self.clone();
+        spec.file.mass.vehicle_kg = Some(vehicle_kg);
+        spec.file.mass.test_weight_lb = None;
+        spec
+    }
+
+    /// The vehicle.
+    ///
+    /// # Errors
+    /// As [`parse_vehicle`].
+    pub fn vehicle(&self) -> Result<Vehicle, IoError> {
+        self.vehicle_and_machines().map(|(vehicle, _)| vehicle)
+    }
+
+    /// The vehicle, and the machines the file gives ([`parse_vehicle_and_machines`]).
+    ///
+    /// # Errors
+    /// A value out of its range, or sections that contradict each other.
+    pub fn vehicle_and_machines(&self) -> Result<(Vehicle, Option<DriveSpec>), IoError> {
+        build(&self.file, &self.path)
+    }
+}
+
+/// The vehicle `file` describes (`path` for messages and the machines' relative paths).
+fn build(file: &VehicleFile, path: &Path) -> Result<(Vehicle, Option<DriveSpec>), IoError> {
     let parameter = |reason: String| IoError::Parameter { path: path.to_owned(), reason };
-    let file: VehicleFile = toml::from_str(text).map_err(|e| {
-        let at = e.span().map(|span| {
-            let before = text.get(..span.start).unwrap_or(text);
-            let line = before.matches('\n').count() + 1;
-            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-            format!("line {line}, column {column}: ")
-        });
-        parameter(format!("{}{}", at.unwrap_or_default(), e.message().trim_end()))
-    })?;
     let vehicle_kg = match (file.mass.vehicle_kg, file.mass.test_weight_lb) {
         (Some(kg), None) => {
             if !(kg.is_finite() && kg > 0.0) {
@@ -361,7 +360,7 @@ pub fn parse_vehicle_and_machines(text: &str, path: &Path) -> Result<(Vehicle, O
             ));
         }
     };
-    let equipment = equipment(&file).map_err(parameter)?;
+    let equipment = equipment(file).map_err(parameter)?;
     let road_load = road_load(&file.road_load, mass_kg).map_err(parameter)?;
     let battery = file.battery.as_ref().map_or_else(BatteryParams::default, |b| BatteryParams {
         capacity_ah: b.capacity_ah,
@@ -378,7 +377,7 @@ pub fn parse_vehicle_and_machines(text: &str, path: &Path) -> Result<(Vehicle, O
         )));
     }
     let params = VehicleParams {
-        name: file.name,
+        name: file.name.clone(),
         mass_kg,
         wheel_radius_m: file.wheels.radius_m,
         wheel_count: file.wheels.count,
@@ -409,33 +408,7 @@ pub fn read_vehicle(path: &Path) -> Result<Vehicle, IoError> {
 /// # Errors
 /// As [`read_vehicle`].
 pub fn read_vehicle_and_machines(path: &Path) -> Result<(Vehicle, Option<DriveSpec>), IoError> {
-    let text = crate::table::read_input_text(path)?;
-    parse_vehicle_and_machines(&text, path)
-}
-
-#[cfg(test)]
-mod road_load_tests {
-    use super::*;
-
-    fn section(text: &str) -> Result<RoadLoad, String> {
-        let s: RoadLoadSection = toml::from_str(text).unwrap();
-        road_load(&s, 1500.0)
-    }
-
-    /// EPA units: F [lbf] = A + B·v [mph] + C·v² at 60 mph equals the SI form at 26.8224 m/s.
-    #[test]
-    fn coefficients_in_lbf_are_the_si_ones() {
-        let r = section("a_lbf = 30.0\nb_lbf_per_mph = 0.2\nc_lbf_per_mph2 = 0.018").unwrap();
-        let lbf = 30.0 + 0.2 * 60.0 + 0.018 * 3600.0;
-        let v = 60.0 * 1609.344 / 3600.0;
-        let newtons = r.c0_n + r.c1_n_per_mps * v + r.c2_n_per_mps2 * v * v;
-        assert!((newtons - lbf * 4.448_221_615_260_5).abs() < 1e-9, "{newtons}");
-        let both =
-            section("a_lbf = 30.0\nb_lbf_per_mph = 0.2\nc_lbf_per_mph2 = 0.018\nc0_n = 1.0").unwrap_err();
-        assert!(both.contains("give one"), "{both}");
-        let missing = section("a_lbf = 30.0\nc_lbf_per_mph2 = 0.018").unwrap_err();
-        assert!(missing.contains("b_lbf_per_mph is missing"), "{missing}");
-    }
+    VehicleSpec::read(path)?.vehicle_and_machines()
 }
 
 #[cfg(test)]
@@ -444,7 +417,7 @@ mod tests {
     use approx::assert_relative_eq;
     use evld_sim::thesis_city_car;
 
-    const BUNDLED: &str = include_str!("../../../data/vehicles/thesis_city_car.toml");
+    const BUNDLED: &str = include_str!("../../../../data/vehicles/thesis_city_car.toml");
 
     #[test]
     fn bundled_file_is_the_thesis_car() {
@@ -509,14 +482,14 @@ mod tests {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TermsFile {
     /// The terms, as `--terms` writes them: a list, or one comma-separated string.
     terms: TermsList,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(untagged)]
 enum TermsList {
     List(Vec<String>),
@@ -541,7 +514,7 @@ pub fn read_terms_toml(path: &Path) -> Result<String, IoError> {
 mod certification_tests {
     use super::*;
 
-    const EXAMPLE: &str = include_str!("../../../data/vehicles/epa_test_car_example.toml");
+    const EXAMPLE: &str = include_str!("../../../../data/vehicles/epa_test_car_example.toml");
 
     /// A certification sheet's car: lb, N/V, negative-capable target coefficients and the
     /// equipment sections, each as its key says.
