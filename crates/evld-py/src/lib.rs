@@ -383,15 +383,30 @@ impl NativeSimRun {
 /// and `vehicle` (a vehicle file's tables, as a dict) stand in for files; `calibration` is the
 /// losses.
 #[pyfunction]
-#[pyo3(signature = (options, cycle_arrays=None, vehicle=None, calibration=None))]
+#[pyo3(signature = (options, cycle_arrays=None, vehicle=None, calibration=None, motor_table=None, envelope_table=None))]
+#[allow(clippy::too_many_arguments, reason = "each input a file or its in-memory form")]
 fn simulate(
     py: Python<'_>,
     options: &Bound<'_, PyDict>,
     cycle_arrays: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
     vehicle: Option<Bound<'_, PyDict>>,
     calibration: Option<PyRef<'_, NativeCalibration>>,
+    motor_table: Option<table::Table<'_>>,
+    envelope_table: Option<table::Table<'_>>,
 ) -> PyResult<NativeSimRun> {
     let mut settings = simulate_settings(options)?;
+    // Tables are read as the CSV files they would be, by these names, through the readers.
+    let mut held = Vec::new();
+    if let Some(t) = &motor_table {
+        let (name, bytes) = table::held_table("the motor table", t, "reading the motor map")?;
+        settings.motor = Some(name.clone());
+        held.push((name, bytes));
+    }
+    if let Some(t) = &envelope_table {
+        let (name, bytes) = table::held_table("the envelope table", t, "reading the torque envelope")?;
+        settings.envelope = Some(name.clone());
+        held.push((name, bytes));
+    }
     if let Some((time_s, speed_kmh)) = cycle_arrays {
         let speed_mps = speed_kmh.as_slice()?.iter().map(|v| v / 3.6).collect();
         let cycle = evld::sim::DriveCycle::new("the cycle arrays", time_s.as_slice()?.to_vec(), speed_mps)
@@ -405,7 +420,9 @@ fn simulate(
         settings.losses = calibration.losses_setting();
     }
     let report = settings.report;
-    let run = py.detach(|| evld::simulate::simulate(&settings)).map_err(|e| evld_error(&e))?;
+    let run = py
+        .detach(|| table::with_held(&held, || evld::simulate::simulate(&settings)))
+        .map_err(|e| evld_error(&e))?;
     Ok(NativeSimRun { run, report })
 }
 

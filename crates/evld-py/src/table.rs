@@ -35,6 +35,18 @@ fn read_table<T>(
 where
     T: Send,
 {
+    let held = [held_table(name, table, what)?];
+    let fail = |e: evld::io::IoError| evld_error(&evld::Error::from(e).context_of(what));
+    py.detach(|| with_held(&held, || read(&held[0].0))).map_err(fail)
+}
+
+/// `table`'s bytes as the CSV file it would be saved as, named `name` ([`with_held`] reads
+/// them by that name).
+pub fn held_table(
+    name: &str,
+    table: &Table<'_>,
+    what: &str,
+) -> PyResult<(std::path::PathBuf, std::sync::Arc<[u8]>)> {
     let path = Path::new(name);
     let (names, columns) = table;
     let columns: Vec<MemoryColumn<'_>> = columns
@@ -44,9 +56,17 @@ where
             Column::Text(t) => Ok(MemoryColumn::Text(t)),
         })
         .collect::<Result<_, _>>()?;
-    let fail = |e: evld::io::IoError| evld_error(&evld::Error::from(e).context_of(what));
-    let bytes = memory_table_csv(path, names, &columns).map_err(fail)?;
-    py.detach(|| with_input_bytes(path, bytes, || read(path))).map_err(fail)
+    let bytes = memory_table_csv(path, names, &columns)
+        .map_err(|e| evld_error(&evld::Error::from(e).context_of(what)))?;
+    Ok((path.to_owned(), bytes))
+}
+
+/// Run `f` with every one of `held` read by its name ([`with_input_bytes`]).
+pub fn with_held<R>(held: &[(std::path::PathBuf, std::sync::Arc<[u8]>)], f: impl FnOnce() -> R) -> R {
+    match held.split_first() {
+        None => f(),
+        Some(((name, bytes), rest)) => with_input_bytes(name, bytes.clone(), || with_held(rest, f)),
+    }
 }
 
 /// A motor map from a table, read as a file of that table would be.

@@ -292,3 +292,15 @@ def test_the_input_limit_is_the_clis(tmp_path):
         evld.max_input_mb(1000)
     with pytest.raises(evld.EvldError, match="max_input_mb=0"):
         evld.max_input_mb(0)
+
+
+def test_a_motor_table_simulates_as_its_file():
+    pd = pytest.importorskip("pandas")
+    frame, envelope = pd.read_csv(PM25), pd.read_csv(PM25_ENVELOPE)
+    for losses in ("map", None):
+        by_table = evld.simulate(motor=frame, envelope=envelope, losses=losses, gear_ratio="auto", report=False)
+        by_file = evld.simulate(motor=PM25, envelope=PM25_ENVELOPE, losses=losses, gear_ratio="auto", report=False)
+        assert by_table.summary["consumption_wh_per_km"] == by_file.summary["consumption_wh_per_km"], losses
+    # The table's name is what messages say.
+    with pytest.raises(evld.EvldError, match="the motor table"):
+        evld.simulate(motor={"speed_rpm": [1000.0], "torque_nm": [10.0], "efficiency": [2.0]}, report=False)

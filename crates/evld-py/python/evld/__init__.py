@@ -440,8 +440,8 @@ def simulate(
     *,
     vehicle: Union[PathLike, Mapping[str, Any], None] = None,
     cycle: Union[PathLike, Tuple[Any, Any], None] = None,
-    motor: Optional[PathLike] = None,
-    envelope: Optional[PathLike] = None,
+    motor: Union[PathLike, Mapping[str, Any], Any, None] = None,
+    envelope: Union[PathLike, Mapping[str, Any], Any, None] = None,
     losses: Union[Calibration, PathLike, Tuple[float, float, float, float], None] = None,
     model: int = 1,
     report: bool = True,
@@ -450,14 +450,24 @@ def simulate(
     """Simulate EV Model 1 (pedal) or 2 (force) over a driving cycle, as ``evld simulate``.
 
     ``vehicle``: a vehicle file (TOML) or a dict of the same tables. ``cycle``: a cycle file,
-    or ``(time_s, speed_kmh)`` arrays. ``motor``/``envelope``: a motor map and its envelope.
+    or ``(time_s, speed_kmh)`` arrays. ``motor``/``envelope``: a motor map and its envelope,
+    each a file or a table as :func:`calibrate` takes it (a DataFrame, a dict of arrays: its
+    column names say the units, as a file's header would).
     ``losses``: a :class:`Calibration`, a fit.json path, ``"map"``, or (P_base, K_T, K_I, K_W).
     Other keywords are the CLI's flags: ``thesis``, ``feed_forward``, ``gains``,
     ``on_trace_miss``, ``on_missing_quadrant``, ``efficiency_from``, ``gear_ratio`` (``"auto"``
     or a number), ``winding_temp_c``. With a :class:`Calibration` and no ``motor``, the
     envelope is the one its fit.json records.
     """
-    settings = _options(model=model, report=report, motor=motor, envelope=envelope, **options)
+    motor_table = None if motor is None or _is_path(motor) else _table(motor, "motor")
+    envelope_table = None if envelope is None or _is_path(envelope) else _table(envelope, "envelope", ("speed", "max_torque"))
+    settings = _options(
+        model=model,
+        report=report,
+        motor=motor if _is_path(motor) else None,
+        envelope=envelope if _is_path(envelope) else None,
+        **options,
+    )
     cycle_arrays = vehicle_tables = calibration = None
     if cycle is not None:
         if _is_path(cycle):
@@ -474,7 +484,7 @@ def simulate(
         else:
             vehicle_tables = _vehicle_tables(vehicle)
     calibration = _losses(losses, settings)
-    native = _native.simulate(settings, cycle_arrays, vehicle_tables, calibration)
+    native = _native.simulate(settings, cycle_arrays, vehicle_tables, calibration, motor_table, envelope_table)
     _warn(native.warnings)
     return SimRun(native)
 
