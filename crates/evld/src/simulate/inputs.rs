@@ -1,15 +1,14 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
 use super::fit_motor::{FitStanding, belongs, map_match, standing_of};
+use super::motor_map::MapOnce;
 use super::settings::{Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings};
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use crate::error::{Context, Result, refuse};
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::InterpolatedLosses;
-use evld_io::{
-    parse_fit_json, read_cycle, read_envelope, read_motor_map, read_vehicle, read_vehicle_and_machines,
-};
+use evld_io::{parse_fit_json, read_cycle, read_envelope, read_vehicle, read_vehicle_and_machines};
 use evld_sim::{
     DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, MotorLosses,
     SimSettings, TuneSettings, Vehicle, driver_gains, tune_pid,
@@ -292,6 +291,7 @@ fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInput
     let mut notes = LossNotes::default();
     let fit = fit_read(&args.losses)?;
     let fit_file = fit.as_ref().map(|f| (f.file.as_ref(), &f.name));
+    let maps = MapOnce::default();
     let mut motor_name = None;
     let mut motor_has_map = true;
     let mut motor_sha256 = None;
@@ -325,7 +325,7 @@ fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInput
                         name.display()
                     ),
                 ));
-            load_envelope(&motor_path, None, &mut notes.warnings)?
+            envelope_of(&maps, &motor_path, None, &mut notes.warnings)?
         }
         // --motor with a fit.json of that map, no --envelope: the envelope the fit records.
         (Some((Ok(file), name)), Some(_), None) if motor_match.as_ref().is_some_and(|m| m.belongs) => {
@@ -334,7 +334,7 @@ fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInput
             (envelope, format!("recorded in {}", name.display()))
         }
         (fitted, _, _) => {
-            let loaded = load_envelope(&motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
+            let loaded = envelope_of(&maps, &motor_path, args.envelope.as_deref(), &mut notes.warnings)?;
             if let Some((Ok(file), name)) = fitted {
                 belongs(args, file, name, &motor_path, motor_match.as_ref(), &loaded.0, &mut notes.warnings)?;
             }
@@ -343,7 +343,8 @@ fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInput
     };
     let alpha_per_k =
         vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_io::COPPER_TEMP_COEFFICIENT_PER_K);
-    let (losses, losses_source) = motor_losses(args, fit.as_ref(), &motor_path, alpha_per_k, &mut notes)?;
+    let (losses, losses_source) =
+        motor_losses(args, fit.as_ref(), &motor_path, &maps, alpha_per_k, &mut notes)?;
     let fit_standing = match &fit_file {
         Some((Ok(file), name)) => Some(standing_of(file, name, &mut notes.warnings)),
         _ => None,
@@ -423,20 +424,30 @@ fn is_thesis_setup(
     Ok(true)
 }
 
+/// An envelope and where it came from, or why there is none.
+type Envelope = Result<(MotorEnvelope, String)>;
+
 /// The envelope: `--envelope`, else the motor file's own, else the upper hull of its map.
-pub fn load_envelope(
-    motor_path: &Path,
+pub fn load_envelope(motor_path: &Path, envelope: Option<&Path>, warnings: &mut Vec<Warning>) -> Envelope {
+    envelope_of(&MapOnce::default(), motor_path, envelope, warnings)
+}
+
+/// [`load_envelope`], the map read through `maps`.
+fn envelope_of(
+    maps: &MapOnce,
+    motor: &Path,
     envelope: Option<&Path>,
     warnings: &mut Vec<Warning>,
-) -> Result<(MotorEnvelope, String)> {
+) -> Envelope {
+    let motor_path = motor;
     if let Some(path) = envelope {
         let e = read_envelope(path).context("reading the torque envelope")?;
         return Ok((e, path.display().to_string()));
     }
-    let map = read_motor_map(motor_path).context("reading the motor map")?;
+    let map = maps.get(motor_path, "reading the motor map")?;
     warnings.extend(map.warnings.iter().map(|w| Warning::new(WarningKind::Input, w.clone())));
-    if let Some(e) = map.envelope {
-        return Ok((e, format!("{} (sheet '{}')", motor_path.display(), evld_io::ENVELOPE_SHEET)));
+    if let Some(e) = &map.envelope {
+        return Ok((e.clone(), format!("{} (sheet '{}')", motor_path.display(), evld_io::ENVELOPE_SHEET)));
     }
     warnings.push(Warning::note(format!(
         "{} has no envelope; using the upper hull of its map points (give --envelope to set one)",
@@ -453,6 +464,7 @@ fn motor_losses(
     args: &SimulateSettings,
     fit: Option<&FitRead>,
     motor_path: &Path,
+    maps: &MapOnce,
     alpha_per_k: f64,
     notes: &mut LossNotes,
 ) -> Result<(MotorLosses, &'static str)> {
@@ -468,7 +480,7 @@ fn motor_losses(
     };
     let (fitted, spec) = match losses {
         Losses::Default | Losses::Map => {
-            let map = read_motor_map(motor_path).context("reading the motor map for its own losses")?;
+            let map = maps.get(motor_path, "reading the motor map for its own losses")?;
             let loss_map = evld_fit::LossMap::from_map(&map.map, evld_fit::Quadrants::Both);
             let interpolator = evld_fit::LossInterpolator::new(&loss_map).with_context(|| {
                 format!(
@@ -542,8 +554,7 @@ pub(crate) struct FitRead {
     pub name: PathBuf,
     /// The fit (schema version 1 or later), or why it is not one.
     pub file: std::result::Result<evld_io::FitFile, evld_io::IoError>,
-    /// Its text, when read from a file: a fit.json before schema version 1 is read for its
-    /// losses alone.
+    /// Its text, when read from a file (a fit.json before schema version 1 gives losses alone).
     text: Option<String>,
 }
 

@@ -5,6 +5,7 @@ mod all_cycles;
 mod batch;
 mod fit_motor;
 mod inputs;
+mod motor_map;
 mod report;
 mod settings;
 pub mod summary;
