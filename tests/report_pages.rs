@@ -109,6 +109,8 @@ fn every_map_point_lies_inside_the_drawn_measured_map() {
             scope.spawn(move || {
                 let out = calibrate(dir, map, envelope.as_deref(), &[], &format!("r{k}"));
                 let svg = std::fs::read_to_string(out.join("measured_efficiency_map.svg")).unwrap();
+                // The masks where the field has no data (the envelope's is #FFFFFE: a point
+                // kept within the envelope's tolerance lies above it, the field ends at it).
                 let masks: Vec<Vec<(f64, f64)>> = elements(&svg, "polygon")
                     .into_iter()
                     .filter(|(e, _)| attr(e, "fill") == Some("#FFFFFF") && attr(e, "opacity") == Some("1"))

@@ -313,7 +313,6 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
         overlays: &ov,
         measured: &measured,
         dashed: None,
-        clip_data_to_envelope: !r.contours.is_empty(),
     };
     iso_plot(&right, &axes, &layer)?;
     band_bar(&bar, &bands, "loss [W]")
@@ -494,7 +493,6 @@ fn efficiency_map<DB: DrawingBackend>(
         overlays: &ov,
         measured: if figure == CalibrateFigure::EfficiencyMap { &maps.measured.outlines } else { &[] },
         dashed: (figure == CalibrateFigure::EfficiencyMap).then_some(&maps.measured),
-        clip_data_to_envelope: !r.contours.is_empty(),
     };
     if figure != CalibrateFigure::EfficiencyMap {
         return iso_panel(root, &axes, &layer, bar);

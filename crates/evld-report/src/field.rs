@@ -12,9 +12,132 @@ pub struct Field {
     pub torques_nm: Vec<f64>,
     /// Values, torque-major (a row per torque); NaN where there is none.
     pub values: Vec<f64>,
-    /// Where the values are known, as closed polygons (speed [rpm], torque [N·m]): the
-    /// hull of each quadrant's points for a triangulated map; empty means everywhere.
-    pub outlines: Vec<Vec<(f64, f64)>>,
+    /// Where the values are known, one region per quadrant for a triangulated map ([`Outline`]);
+    /// empty means everywhere.
+    pub outlines: Vec<Outline>,
+}
+
+/// A region of the torque–speed plane bounded above and below by chains running left to
+/// right (speed [rpm], torque [N·m]): where a map's points cover the plane. For a map measured
+/// on speed lines the chains join each line's highest and lowest torque (nothing between two
+/// lines is taken beyond what both measured); for scattered points (a digitized map's
+/// contours, a logger's samples) they are the points' hull.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Outline {
+    /// The upper boundary, left to right.
+    pub upper: Vec<(f64, f64)>,
+    /// The lower boundary, left to right.
+    pub lower: Vec<(f64, f64)>,
+}
+
+impl Outline {
+    /// The region of a convex polygon `hull`: its upper and lower chains.
+    pub fn of_hull(hull: &[(f64, f64)]) -> Self {
+        Self { upper: hull_chain(hull, true), lower: hull_chain(hull, false) }
+    }
+
+    /// The region a map measured on speed lines covers: between its lines, under the chain
+    /// of each line's highest torque and over the chain of each line's lowest; `None` unless
+    /// 90 % of the points lie on speed lines of two points or more, two such lines at least
+    /// (speeds within 1e-9 of the top speed being one line).
+    pub fn of_speed_lines(points: &[(f64, f64)]) -> Option<Self> {
+        let mut sorted: Vec<(f64, f64)> = points.to_vec();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let top = sorted.iter().map(|p| p.0.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        // (speed, lowest torque, highest torque, points) of each line.
+        let mut lines: Vec<(f64, f64, f64, usize)> = Vec::new();
+        for &(n, t) in &sorted {
+            match lines.last_mut() {
+                Some(line) if (n - line.0).abs() <= 1e-9 * top => {
+                    line.1 = line.1.min(t);
+                    line.2 = line.2.max(t);
+                    line.3 += 1;
+                }
+                _ => lines.push((n, t, t, 1)),
+            }
+        }
+        // A line of one point (a top speed measured once) pinches the region to it.
+        let on_lines: usize = lines.iter().filter(|l| l.3 >= 2).map(|l| l.3).sum();
+        if lines.iter().filter(|l| l.3 >= 2).count() < 2 || (on_lines as f64) < 0.9 * sorted.len() as f64 {
+            return None;
+        }
+        Some(Self {
+            upper: lines.iter().map(|l| (l.0, l.2)).collect(),
+            lower: lines.iter().map(|l| (l.0, l.1)).collect(),
+        })
+    }
+
+    /// The torque of `chain` at `speed_rpm` (linear between its points), `None` beyond its ends.
+    fn at(chain: &[(f64, f64)], speed_rpm: f64) -> Option<f64> {
+        let (first, last) = (chain.first()?, chain.last()?);
+        if speed_rpm < first.0 || speed_rpm > last.0 {
+            return None;
+        }
+        let i = chain.partition_point(|p| p.0 < speed_rpm);
+        if i == 0 {
+            return Some(chain[0].1);
+        }
+        let (a, b) = (chain[i - 1], chain[i.min(chain.len() - 1)]);
+        let f = if b.0 > a.0 { (speed_rpm - a.0) / (b.0 - a.0) } else { 1.0 };
+        Some(a.1 + f * (b.1 - a.1))
+    }
+
+    /// Whether (`speed_rpm`, `torque_nm`) lies in the region (its boundary included, to
+    /// 1e-9 of the region's torque span).
+    pub fn contains(&self, speed_rpm: f64, torque_nm: f64) -> bool {
+        let (Some(hi), Some(lo)) = (Self::at(&self.upper, speed_rpm), Self::at(&self.lower, speed_rpm))
+        else {
+            return false;
+        };
+        let slack = 1e-9 * (hi - lo).abs().max(hi.abs()).max(f64::MIN_POSITIVE);
+        torque_nm <= hi + slack && torque_nm >= lo - slack
+    }
+
+    /// Every point of both chains.
+    pub fn points(&self) -> impl Iterator<Item = &(f64, f64)> {
+        self.upper.iter().chain(&self.lower)
+    }
+}
+
+/// The upper (`upper`) or lower chain of a convex polygon, left to right: at its leftmost
+/// and rightmost speed the highest (lowest) point only, so that a vertical side — a map's
+/// first or last speed line, measured at several torques — belongs to neither chain and the
+/// mask above (below) the chain never covers it.
+pub(crate) fn hull_chain(hull: &[(f64, f64)], upper: bool) -> Vec<(f64, f64)> {
+    let sign = if upper { 1.0 } else { -1.0 };
+    let mut points: Vec<(f64, f64)> = hull.to_vec();
+    if points.is_empty() {
+        return points;
+    }
+    // By speed, then the chain's side first (the highest for the upper chain).
+    points.sort_by(|a, b| a.0.total_cmp(&b.0).then((sign * b.1).total_cmp(&(sign * a.1))));
+    let span = (points[points.len() - 1].0 - points[0].0).abs().max(1.0);
+    let same_x = |a: f64, b: f64| (a - b).abs() <= 1e-9 * span;
+    let (x_first, x_last) = (points[0].0, points[points.len() - 1].0);
+    // At each end only the extreme point on the chain's side.
+    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(points.len());
+    for p in points {
+        let at_end = same_x(p.0, x_first) || same_x(p.0, x_last);
+        if at_end && kept.last().is_some_and(|q: &(f64, f64)| same_x(q.0, p.0)) {
+            continue;
+        }
+        kept.push(p);
+    }
+    // Andrew's monotone chain: the upper chain turns clockwise, the lower anticlockwise.
+    let mut chain: Vec<(f64, f64)> = Vec::with_capacity(kept.len());
+    for p in kept {
+        while chain.len() >= 2 {
+            let (o, a) = (chain[chain.len() - 2], chain[chain.len() - 1]);
+            let cross = (a.0 - o.0) * (p.1 - o.1) - (a.1 - o.1) * (p.0 - o.0);
+            if sign * cross >= 0.0 {
+                chain.pop();
+            } else {
+                break;
+            }
+        }
+        chain.push(p);
+    }
+    chain
 }
 
 impl Field {
@@ -93,7 +216,8 @@ impl Field {
     /// Scattered points `(speed [rpm], torque [N·m], value)` interpolated linearly on this
     /// field's grid over a Delaunay triangulation of each quadrant's points (the plane scaled
     /// to the points' extent first, so that rpm and N·m weigh alike). Grid points outside the
-    /// points' hull, and at zero torque, have no value.
+    /// region the points cover ([`Outline`]: between a speed-line map's lines, else the
+    /// points' hull), and at zero torque, have no value.
     #[must_use]
     pub fn triangulated(&self, points: &[(f64, f64, f64)]) -> Self {
         let mut out = self.with_values(|_, _| f64::NAN);
@@ -105,9 +229,20 @@ impl Field {
                 .filter(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite())
                 .filter(|p| if motoring { p.1 > 0.0 } else { p.1 < 0.0 })
                 .collect();
-            if let Some(hull) = interpolate_quadrant(&quadrant, &mut out) {
-                out.outlines.push(hull);
+            let Some(hull) = interpolate_quadrant(&quadrant, &mut out) else { continue };
+            let xy: Vec<(f64, f64)> = quadrant.iter().map(|p| (p.0, p.1)).collect();
+            let outline = Outline::of_speed_lines(&xy).unwrap_or_else(|| Outline::of_hull(&hull));
+            // Nothing beyond what the points cover: a hull's chord between two speed lines
+            // bridges what neither measured.
+            let nx = out.speeds_rpm.len();
+            let positive = motoring;
+            for k in 0..out.values.len() {
+                let (n, t) = (out.speeds_rpm[k % nx], out.torques_nm[k / nx]);
+                if (t > 0.0) == positive && t != 0.0 && !outline.contains(n, t) {
+                    out.values[k] = f64::NAN;
+                }
             }
+            out.outlines.push(outline);
         }
         out
     }
@@ -167,6 +302,49 @@ fn interpolate_quadrant(points: &[(f64, f64, f64)], field: &mut Field) -> Option
 mod tests {
     use super::*;
 
+    #[test]
+    fn a_hull_with_vertical_sides_has_chains_that_keep_them() {
+        // A map's hull: speed lines at 500 and 7500 rpm measured from 25 to 175 N·m.
+        let hull =
+            [(500.0, 25.0), (7500.0, 25.0), (7500.0, 50.0), (3000.0, 175.0), (500.0, 175.0), (500.0, 100.0)];
+        assert_eq!(hull_chain(&hull, true), vec![(500.0, 175.0), (3000.0, 175.0), (7500.0, 50.0)]);
+        assert_eq!(hull_chain(&hull, false), vec![(500.0, 25.0), (7500.0, 25.0)]);
+    }
+
+    #[test]
+    fn a_speed_line_map_covers_only_between_its_lines() {
+        // Field weakening: 200 N·m to 3000 rpm, then 200·3000/n; lines every 1000 rpm.
+        let envelope = |n: f64| if n <= 3000.0 { 200.0 } else { 200.0 * 3000.0 / n };
+        let mut points = Vec::new();
+        for k in 1..=9 {
+            let n = 1000.0 * f64::from(k);
+            for j in 1..=5 {
+                points.push((n, envelope(n) * f64::from(j) / 5.0));
+            }
+        }
+        let outline = Outline::of_speed_lines(&points).unwrap();
+        // The hull's chord from (3000, 200) to (9000, 66.7) passes over (6000, 133.3); the
+        // lines' chain follows the envelope's points: 100 N·m there.
+        assert!(!outline.contains(6000.0, 120.0));
+        assert!(outline.contains(6000.0, 99.0));
+        assert!(!outline.contains(500.0, 50.0) && !outline.contains(9500.0, 20.0));
+        assert!(Outline::of_hull(&points).contains(6000.0, 120.0), "the hull bridges the bend");
+        // Scattered points (each its own speed) are no speed-line map.
+        let scattered: Vec<(f64, f64)> =
+            (0..50).map(|i| (100.0 + 37.0 * f64::from(i), 10.0 + f64::from(i % 7))).collect();
+        assert!(Outline::of_speed_lines(&scattered).is_none());
+        // A triangulated field has no value above the chain.
+        let grid = Field {
+            speeds_rpm: (0..=100).map(|i| f64::from(i) * 100.0).collect(),
+            torques_nm: (0..=50).map(|j| f64::from(j) * 5.0).collect(),
+            values: vec![0.0; 101 * 51],
+            outlines: Vec::new(),
+        };
+        let field = grid.triangulated(&points.iter().map(|&(n, t)| (n, t, 90.0)).collect::<Vec<_>>());
+        assert!(field.at(60, 24).is_nan(), "(6000, 120) lies above the lines' chain");
+        assert!((field.at(60, 19) - 90.0).abs() < 1e-9, "(6000, 95) is covered");
+    }
+
     fn grid() -> Field {
         Field {
             speeds_rpm: (0..=10).map(|i| f64::from(i) * 100.0).collect(),
@@ -207,7 +385,7 @@ mod tests {
         assert!(field.at(10, 10).is_nan());
         assert!((field.at(0, 6) - 1.0).abs() < 1e-12);
         assert_eq!(field.outlines.len(), 1);
-        assert_eq!(field.outlines[0].len(), 3);
+        assert_eq!(field.outlines[0].points().count(), 4, "{:?}", field.outlines[0]);
         let full = field.extended();
         assert!(full.iter().all(|v| (v - 1.0).abs() < 1e-12), "grown from the data: {full:?}");
     }

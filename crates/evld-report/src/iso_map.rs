@@ -32,15 +32,12 @@ pub struct IsoLayer<'a> {
     pub marks: Vec<Mark>,
     /// Lines over the map (envelope, base speed), with their legend.
     pub overlays: &'a [Series],
-    /// The measured points' outlines (hulls) for a model's map: washed out beyond them,
+    /// The region the measured points cover, for a model's map: washed out beyond it,
     /// where the model is extrapolated (empty: nothing washed).
-    pub measured: &'a [Vec<(f64, f64)>],
+    pub measured: &'a [crate::field::Outline],
     /// Another field whose iso-lines are drawn dashed over the map at the same levels, where
     /// it has values (the measured map's over the model's).
     pub dashed: Option<&'a Field>,
-    /// Mask a measured field beyond the envelope too: a digitized map's hull bridges the
-    /// envelope's concave bend, where nothing was measured.
-    pub clip_data_to_envelope: bool,
 }
 
 /// The wash over a model's map beyond the measured points: the colours show through, paler.
@@ -106,12 +103,10 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         }
         paint_outside(&mut chart, axes, &layer.field.outlines, WHITE.filled())?;
         paint_outside(&mut chart, axes, layer.measured, EXTRAPOLATED.filled())?;
-        // A model is drawn up to the envelope; measured data (bounded by their hull) where
-        // they are, also a little above the envelope line (the points kept within its
-        // tolerance).
-        if layer.field.outlines.is_empty() || layer.clip_data_to_envelope {
-            mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
-        }
+        // Every field ends at the envelope: a model is certified under it, and measured
+        // data bounded by the region they cover never paint above it (where a hull's chord
+        // bridges the constant-power bend, nothing was measured).
+        mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
         if let Some(other) = layer.dashed.filter(|f| f.is_drawable()) {
             let other_grid = ContourGrid::new(other, &layer.bands.edges);
             for &level in layer.bands.levels() {
@@ -357,4 +352,88 @@ fn label_levels<DB: DrawingBackend>(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::charts::LegendAt;
+    use crate::field::Field;
+
+    /// A field-weakening machine: 200 N·m to 3000 rpm, then 600 kN·m·rpm/n, to 9000 rpm.
+    fn envelope_nm(n: f64) -> f64 {
+        if n <= 3000.0 { 200.0 } else { 200.0 * 3000.0 / n }
+    }
+
+    #[test]
+    fn a_measured_map_paints_nothing_above_the_envelope() {
+        crate::style::ensure_font();
+        let envelope: Vec<(f64, f64)> =
+            (0..=18).map(|k| f64::from(k) * 500.0).map(|n| (n, envelope_nm(n))).collect();
+        // Speed lines every 1000 rpm, five torques each up to the envelope.
+        let mut points = Vec::new();
+        for k in 1..=9 {
+            let n = 1000.0 * f64::from(k);
+            for j in 1..=5 {
+                let t = envelope_nm(n) * f64::from(j) / 5.0;
+                points.push((n, t, 85.0 + 0.001 * n + 0.02 * t));
+            }
+        }
+        let grid = Field {
+            speeds_rpm: (0..=190).map(|i| f64::from(i) * 50.0).collect(),
+            torques_nm: (0..=110).map(|j| f64::from(j) * 2.0).collect(),
+            values: vec![0.0; 191 * 111],
+            outlines: Vec::new(),
+        };
+        let measured = grid.triangulated(&points);
+        let bands = Bands::efficiency(85.0, 98.0);
+        let axes = Axes {
+            title: "measured".into(),
+            x_label: "speed [rpm]".into(),
+            y_label: "torque [N·m]".into(),
+            x: (0.0, 9500.0),
+            y: (0.0, 220.0),
+            legend: LegendAt::UpperRight,
+            y_counts: false,
+        };
+        let layer = IsoLayer {
+            field: &measured,
+            bands: &bands,
+            labels: false,
+            envelope: &envelope,
+            generating: false,
+            points: &[],
+            marks: Vec::new(),
+            overlays: &[],
+            measured: &[],
+            dashed: None,
+        };
+        let (w, h) = (900_u32, 600_u32);
+        let mut rgb = vec![255_u8; (w * h * 3) as usize];
+        let mut probes = Vec::new();
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            let chart = iso_plot(&root, &axes, &layer).unwrap();
+            // Above the envelope in the bend, under the chord of the points' hull from
+            // (3000, 200) to (9000, 66.7), and under it, in the data.
+            for n in [4500.0, 5500.0, 6500.0, 7500.0, 8500.0] {
+                let chord = 200.0 + (n - 3000.0) * (66.67 - 200.0) / 6000.0;
+                let above = 0.5 * (envelope_nm(n) + chord);
+                probes.push((chart.backend_coord(&(n, above)), true, n, above));
+                probes.push((
+                    chart.backend_coord(&(n, 0.7 * envelope_nm(n))),
+                    false,
+                    n,
+                    0.7 * envelope_nm(n),
+                ));
+            }
+            root.present().unwrap();
+        }
+        for ((x, y), blank, n, t) in probes {
+            let k = 3 * (y as usize * w as usize + x as usize);
+            let pixel = (rgb[k], rgb[k + 1], rgb[k + 2]);
+            let white = pixel == (255, 255, 255) || pixel == (255, 255, 254);
+            assert_eq!(white, blank, "({n} rpm, {t:.1} N·m) at ({x}, {y}) px is {pixel:?}");
+        }
+    }
 }

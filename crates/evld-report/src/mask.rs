@@ -2,6 +2,7 @@
 //! and a wash over a model's map where it is extrapolated beyond the measured points.
 
 use crate::charts::{Axes, DrawResult, err};
+use crate::field::Outline;
 use plotters::prelude::*;
 
 type Ring = Vec<(f64, f64)>;
@@ -18,6 +19,10 @@ pub fn envelope_torque(envelope: &[(f64, f64)], speed_rpm: f64) -> f64 {
         }
     }
 }
+
+/// The colour of the mask beyond the envelope: white to the eye, one unit off pure white so
+/// that a reader of the SVG (a test) tells it from the masks where a field has no data.
+pub const ENVELOPE_MASK: RGBColor = RGBColor(255, 255, 254);
 
 /// White over everything beyond the envelope (above it, beyond its top speed and, with the
 /// generating quadrant, below its mirror image), so bands and lines end exactly on it.
@@ -40,16 +45,16 @@ pub(crate) fn mask_beyond_envelope<DB: DrawingBackend>(
         let mut mask = vec![(x_lo, edge), (x_lo, sign * first_torque)];
         mask.extend(envelope.iter().map(|&(n, t)| (n.max(x_lo), sign * t)));
         mask.extend([(n_last, 0.0), (x_hi, 0.0), (x_hi, edge)]);
-        chart.draw_series(std::iter::once(Polygon::new(mask, WHITE.filled()))).map_err(err)?;
+        chart.draw_series(std::iter::once(Polygon::new(mask, ENVELOPE_MASK.filled()))).map_err(err)?;
     }
     Ok(())
 }
 
 /// The parts of the frame outside `outlines` (where a field has no data), when there are
-/// any. Each outline is convex (a hull) and lies in one quadrant: that quadrant's half of
-/// the frame less the hull is four simple polygons — the strips left and right of the hull
-/// and the parts above its upper and below its lower chain.
-pub(crate) fn outside(axes: &Axes, outlines: &[Vec<(f64, f64)>]) -> Vec<Ring> {
+/// any. Each outline lies in one quadrant: that quadrant's half of the frame less the outline
+/// is four simple polygons — the strips left and right of it and the parts above its upper
+/// and below its lower chain.
+pub(crate) fn outside(axes: &Axes, outlines: &[Outline]) -> Vec<Ring> {
     let mut pieces: Vec<Ring> = Vec::new();
     if outlines.is_empty() {
         return pieces;
@@ -61,15 +66,16 @@ pub(crate) fn outside(axes: &Axes, outlines: &[Vec<(f64, f64)>]) -> Vec<Ring> {
         halves.push((y_lo, 0.0));
     }
     for (bottom, top) in halves {
-        let hull = outlines.iter().find(|o| {
-            o.len() >= 3
-                && o.iter()
+        let outline = outlines.iter().find(|o| {
+            !o.upper.is_empty()
+                && !o.lower.is_empty()
+                && o.points()
                     .all(|p| p.1 >= bottom - 1e-9 * (top - bottom) && p.1 <= top + 1e-9 * (top - bottom))
         });
-        match hull {
+        match outline {
             None => pieces.push(vec![(x_lo, bottom), (x_hi, bottom), (x_hi, top), (x_lo, top)]),
-            Some(hull) => {
-                let (upper, lower) = (hull_chain(hull, true), hull_chain(hull, false));
+            Some(outline) => {
+                let (upper, lower) = (outline.upper.clone(), outline.lower.clone());
                 let (hx_lo, hx_hi) = (upper[0].0, upper[upper.len() - 1].0);
                 pieces.push(vec![(x_lo, bottom), (hx_lo, bottom), (hx_lo, top), (x_lo, top)]);
                 pieces.push(vec![(hx_hi, bottom), (x_hi, bottom), (x_hi, top), (hx_hi, top)]);
@@ -89,7 +95,7 @@ pub(crate) fn outside(axes: &Axes, outlines: &[Vec<(f64, f64)>]) -> Vec<Ring> {
 pub(crate) fn paint_outside<DB: DrawingBackend>(
     chart: &mut crate::charts::Plane<'_, DB>,
     axes: &Axes,
-    outlines: &[Vec<(f64, f64)>],
+    outlines: &[Outline],
     style: ShapeStyle,
 ) -> DrawResult {
     for piece in outside(axes, outlines) {
@@ -98,56 +104,9 @@ pub(crate) fn paint_outside<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The upper (`upper`) or lower chain of a convex polygon, left to right: at its leftmost
-/// and rightmost speed the highest (lowest) point only, so that a vertical side — a map's
-/// first or last speed line, measured at several torques — belongs to neither chain and the
-/// mask above (below) the chain never covers it.
-pub(crate) fn hull_chain(hull: &[(f64, f64)], upper: bool) -> Ring {
-    let sign = if upper { 1.0 } else { -1.0 };
-    let mut points: Vec<(f64, f64)> = hull.to_vec();
-    // By speed, then the chain's side first (the highest for the upper chain).
-    points.sort_by(|a, b| a.0.total_cmp(&b.0).then((sign * b.1).total_cmp(&(sign * a.1))));
-    let span = (points[points.len() - 1].0 - points[0].0).abs().max(1.0);
-    let same_x = |a: f64, b: f64| (a - b).abs() <= 1e-9 * span;
-    let (x_first, x_last) = (points[0].0, points[points.len() - 1].0);
-    // At each end only the extreme point on the chain's side.
-    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(points.len());
-    for p in points {
-        let at_end = same_x(p.0, x_first) || same_x(p.0, x_last);
-        if at_end && kept.last().is_some_and(|q: &(f64, f64)| same_x(q.0, p.0)) {
-            continue;
-        }
-        kept.push(p);
-    }
-    // Andrew's monotone chain: the upper chain turns clockwise, the lower anticlockwise.
-    let mut chain: Ring = Vec::with_capacity(kept.len());
-    for p in kept {
-        while chain.len() >= 2 {
-            let (o, a) = (chain[chain.len() - 2], chain[chain.len() - 1]);
-            let cross = (a.0 - o.0) * (p.1 - o.1) - (a.1 - o.1) * (p.0 - o.0);
-            if sign * cross >= 0.0 {
-                chain.pop();
-            } else {
-                break;
-            }
-        }
-        chain.push(p);
-    }
-    chain
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_hull_with_vertical_sides_has_chains_that_keep_them() {
-        // A map's hull: speed lines at 500 and 7500 rpm measured from 25 to 175 N·m.
-        let hull =
-            [(500.0, 25.0), (7500.0, 25.0), (7500.0, 50.0), (3000.0, 175.0), (500.0, 175.0), (500.0, 100.0)];
-        assert_eq!(hull_chain(&hull, true), vec![(500.0, 175.0), (3000.0, 175.0), (7500.0, 50.0)]);
-        assert_eq!(hull_chain(&hull, false), vec![(500.0, 25.0), (7500.0, 25.0)]);
-    }
 
     #[test]
     fn the_envelope_is_read_linearly_and_flat_beyond_its_ends() {

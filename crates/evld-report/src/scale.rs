@@ -103,7 +103,6 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &MotorMap, bands
         overlays: &[],
         measured: &[],
         dashed: None,
-        clip_data_to_envelope: false,
     };
     iso_panel(root, &axes, &layer, "efficiency [%]")
 }

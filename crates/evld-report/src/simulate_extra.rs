@@ -77,7 +77,6 @@ pub fn torque_speed_map<DB: DrawingBackend>(
         overlays: &[],
         measured: &[],
         dashed: None,
-        clip_data_to_envelope: false,
     };
     let mut chart = iso_plot(&plot, axes, &layer)?;
     let (dwell, standstill_s) = dwell_cells(r, axes);

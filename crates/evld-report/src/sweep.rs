@@ -159,7 +159,6 @@ fn draw_map<DB: DrawingBackend>(
         overlays: &[],
         measured: &[],
         dashed: None,
-        clip_data_to_envelope: false,
     };
     iso_panel(root, &axes, &layer, "consumption [Wh/km]")
 }
