@@ -318,6 +318,23 @@ fn a_public_map_with_two_regions_reads_well_on_a_phone() {
     let v = verdict(&html);
     assert!(v.contains("chosen by cross-validation") && v.contains("constant torque"), "{v}");
     assert!(v.contains("<ul class=\"caveats\">"), "{v}");
+    // The headline's efficiency error is the whole map's: both regions' points pooled, as
+    // loss_map.csv gives them (each region's is in the table).
+    let csv = std::fs::read_to_string(out.join("loss_map.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (measured, fitted) = (col("efficiency_pct"), col("fitted_efficiency_pct"));
+    let errors: Vec<f64> = lines
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            c[fitted] - c[measured]
+        })
+        .collect();
+    let rmse = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    let largest = errors.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
+    let said = format!("efficiency error {rmse:.2} pp RMSE, {largest:.2} pp at worst");
+    assert!(v.contains(&said), "{said} in {v}");
     assert_readable_on_a_phone(&out);
 }
 

@@ -152,6 +152,16 @@ pub struct Calibration {
 }
 
 impl Calibration {
+    /// The efficiency error over every point, the regions pooled: (RMSE, largest magnitude)
+    /// [pp] — the regions' own figures weighted by their points, as one fit of the map.
+    pub fn pooled_efficiency_error_pct_points(&self) -> (f64, f64) {
+        let n: usize = self.regions.iter().map(|r| r.points).sum();
+        let sq: f64 =
+            self.regions.iter().map(|r| r.efficiency_rmse_pct_points.powi(2) * r.points as f64).sum();
+        let max = self.regions.iter().map(|r| r.efficiency_max_abs_error_pct_points).fold(0.0, f64::max);
+        ((sq / n.max(1) as f64).sqrt(), max)
+    }
+
     /// Base speed when fitted with two regions [rad/s].
     pub fn base_speed_radps(&self) -> Option<f64> {
         match self.regions_setting {

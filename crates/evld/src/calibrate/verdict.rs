@@ -67,10 +67,8 @@ pub(crate) fn verdict(
         }
         None => "1 region".to_owned(),
     };
-    let worst =
-        |f: fn(&evld_fit::RegionFit) -> f64| fit.regions.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
-    let eta_rmse = worst(|r| r.efficiency_rmse_pct_points);
-    let eta_max = worst(|r| r.efficiency_max_abs_error_pct_points);
+    // The headline is the whole map's: two regions' errors pooled (each region's in the table).
+    let (eta_rmse, eta_max) = fit.pooled_efficiency_error_pct_points();
     let cycle = match (check.energy_deviation_frac, &check.skipped) {
         (Some(d), _) => format!("{:+.2} % battery energy against the map's own losses", 100.0 * d),
         (None, Some(_)) => "skipped (see the caveats)".to_owned(),
