@@ -262,7 +262,7 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
     runs_test(fit, loss_map, &order, &mut out);
     peak_efficiency(fit, loss_map, domain, &mut out);
     if let Some(d) = domain {
-        extrapolated(loss_map, &order, d, &mut out);
+        extrapolated(loss_map, d, &mut out);
     }
     match fit.quadrants {
         Quadrants::Both => {}
@@ -441,9 +441,10 @@ fn peak_efficiency(
     }
 }
 
-/// The share of the envelope's area (motoring, on a 160 × 80 grid) outside the box of the
-/// measured points at each speed line's torques.
-fn extrapolated(loss_map: &LossMap, order: &[usize], domain: &ShapeDomain, out: &mut Vec<Caveat>) {
+/// The share of the envelope's area (motoring, on a 160 × 80 grid of cell centres) outside the region the
+/// measured points cover ([`crate::PointCoverage::of_map`]: between a speed-line map's lines,
+/// else the points' hull) — the region the report's maps shade and the simulation counts.
+fn extrapolated(loss_map: &LossMap, domain: &ShapeDomain, out: &mut Vec<Caveat>) {
     let motoring: Vec<_> = loss_map.points.iter().filter(|p| p.torque_nm > 0.0).collect();
     if motoring.is_empty() {
         return;
@@ -451,37 +452,20 @@ fn extrapolated(loss_map: &LossMap, order: &[usize], domain: &ShapeDomain, out: 
     let w_lo = motoring.iter().map(|p| p.shaft_speed_radps).fold(f64::INFINITY, f64::min);
     let w_hi = motoring.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max);
     let t_lo = motoring.iter().map(|p| p.torque_nm).fold(f64::INFINITY, f64::min);
-    // The highest measured torque of each distinct speed, in speed order.
-    let mut lines: Vec<(f64, f64)> = Vec::new();
-    let sorted = order.iter().map(|&i| &loss_map.points[i]).filter(|p| p.torque_nm > 0.0);
-    for (w, t) in sorted.map(|p| (p.shaft_speed_radps, p.torque_nm)) {
-        match lines.last_mut() {
-            Some(last) if (last.0 - w).abs() <= 1e-9 * w.max(1.0) => last.1 = last.1.max(t),
-            _ => lines.push((w, t)),
-        }
-    }
-    // Between two measured speeds, the lower of their highest torques bounds the points.
-    let t_hi_at = |w: f64| {
-        let i = lines.partition_point(|l| l.0 < w);
-        match (i.checked_sub(1).map(|k| lines[k]), lines.get(i)) {
-            (_, Some(&(wi, ti))) if (wi - w).abs() <= 1e-9 * w.max(1.0) => ti,
-            (Some((_, ta)), Some(&(_, tb))) => ta.min(tb),
-            _ => 0.0,
-        }
-    };
+    let coverage = crate::PointCoverage::of_map(loss_map);
     let envelope = domain.envelope();
     let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
     let (mut inside, mut outside) = (0_u32, 0_u32);
+    // The midpoint rule: each cell of the 160 × 80 grid counted at its centre.
     for i in 1..=160 {
-        let w = top * f64::from(i) / 160.0;
+        let w = top * (f64::from(i) - 0.5) / 160.0;
         let limit = envelope.torque_at(w, Interpolation::Linear);
-        let t_hi = t_hi_at(w);
         for j in 1..=80 {
-            let t = peak * f64::from(j) / 80.0;
+            let t = peak * (f64::from(j) - 0.5) / 80.0;
             if t > limit {
                 break;
             }
-            if w >= w_lo && w <= w_hi && t >= t_lo && t <= t_hi {
+            if coverage.covers(t, w) {
                 inside += 1;
             } else {
                 outside += 1;

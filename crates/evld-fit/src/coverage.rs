@@ -30,7 +30,7 @@ pub enum PointCoverage {
 }
 
 /// Two speeds on the same line: within 1e-9 relative (at least 1e-9 rad/s).
-fn same_speed(a_radps: f64, b_radps: f64) -> bool {
+pub(crate) fn same_speed(a_radps: f64, b_radps: f64) -> bool {
     (a_radps - b_radps).abs() <= 1e-9 * a_radps.abs().max(b_radps.abs()).max(1.0)
 }
 
@@ -60,7 +60,120 @@ pub(crate) fn convex_hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     hull
 }
 
+/// A quadrant's region as its upper and its lower boundary, left to right (ω [rad/s], |T| [N·m]).
+pub type Boundaries = (Vec<[f64; 2]>, Vec<[f64; 2]>);
+
+/// Whether points grouped into speed lines are a map measured on speed lines: two motoring
+/// lines at least, and 80 % of all the points on lines of two distinct torques or more.
+/// `lines` holds, per quadrant (motoring, generating), each line's count of distinct torques.
+pub(crate) fn is_speed_line_layout(motoring: &[usize], generating: &[usize]) -> bool {
+    let all = || motoring.iter().chain(generating);
+    let total: usize = all().sum();
+    let on_lines: usize = all().filter(|&&n| n >= 2).sum();
+    motoring.len() >= 2 && (on_lines as f64) >= 0.8 * total as f64
+}
+
 impl PointCoverage {
+    /// The region a loss map's points cover, as its interpolator reads them
+    /// ([`crate::LossInterpolator::new`]): the speed lines where the points lie on them
+    /// ([`is_speed_line_layout`]), else each quadrant's hull.
+    pub fn of_map(loss_map: &crate::LossMap) -> Self {
+        let quadrant = |generating: bool| -> Vec<(f64, f64)> {
+            let mut points: Vec<(f64, f64)> = loss_map
+                .points
+                .iter()
+                .filter(|p| (p.torque_nm < 0.0) == generating)
+                .map(|p| (p.shaft_speed_radps, p.torque_nm.abs()))
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            points
+        };
+        let (motoring, generating) = (quadrant(false), quadrant(true));
+        // Each line's count of distinct torques (the interpolator merges repeats within 1e-12).
+        let counts = |points: &[(f64, f64)]| {
+            let mut counts: Vec<(f64, f64, usize)> = Vec::new();
+            for &(w, t) in points {
+                match counts.last_mut() {
+                    Some(line) if same_speed(line.0, w) => {
+                        if (line.1 - t).abs() > 1e-12 {
+                            line.2 += 1;
+                        }
+                        line.1 = t;
+                    }
+                    _ => counts.push((w, t, 1)),
+                }
+            }
+            counts.into_iter().map(|c| c.2).collect::<Vec<usize>>()
+        };
+        if is_speed_line_layout(&counts(&motoring), &counts(&generating)) {
+            Self::speed_lines(&motoring, &generating)
+        } else {
+            Self::hull(&motoring, &generating)
+        }
+    }
+
+    /// Each quadrant's region as its upper and lower boundary, left to right, in
+    /// (ω [rad/s], |T| [N·m]): (motoring, generating), a quadrant without points empty. For
+    /// speed lines the boundaries step at each line, between two lines at the lower of their
+    /// highest torques and the higher of their lowest ([`PointCoverage::covers`]); for a hull
+    /// its upper and lower chains.
+    pub fn boundaries(&self) -> [Boundaries; 2] {
+        match self {
+            Self::SpeedLines { motoring, generating } => {
+                let chains = |lines: &[[f64; 3]]| {
+                    let (mut upper, mut lower) = (Vec::new(), Vec::new());
+                    for (k, l) in lines.iter().enumerate() {
+                        if k > 0 {
+                            let p = lines[k - 1];
+                            let (top, bottom) = (p[2].min(l[2]), p[1].max(l[1]));
+                            upper.extend([[p[0], top], [l[0], top]]);
+                            lower.extend([[p[0], bottom], [l[0], bottom]]);
+                        }
+                        upper.push([l[0], l[2]]);
+                        lower.push([l[0], l[1]]);
+                    }
+                    // Between two lines whose torques do not overlap, nothing is covered.
+                    (upper, lower)
+                };
+                [chains(motoring), chains(generating)]
+            }
+            Self::Hull { motoring, generating } => {
+                let chains = |hull: &[[f64; 2]]| {
+                    if hull.len() < 3 {
+                        return (Vec::new(), Vec::new());
+                    }
+                    let n = hull.len();
+                    // Counter-clockwise from the leftmost (lowest) point: the lower chain runs
+                    // to the rightmost, the upper one back.
+                    let key = |p: &[f64; 2]| (p[0], p[1]);
+                    let left = (0..n)
+                        .min_by(|&a, &b| {
+                            key(&hull[a]).partial_cmp(&key(&hull[b])).unwrap_or(std::cmp::Ordering::Equal)
+                        })
+                        .unwrap_or(0);
+                    let right = (0..n)
+                        .max_by(|&a, &b| {
+                            key(&hull[a]).partial_cmp(&key(&hull[b])).unwrap_or(std::cmp::Ordering::Equal)
+                        })
+                        .unwrap_or(0);
+                    let walk = |from: usize, to: usize| {
+                        let mut chain = vec![hull[from]];
+                        let mut k = from;
+                        while k != to {
+                            k = (k + 1) % n;
+                            chain.push(hull[k]);
+                        }
+                        chain
+                    };
+                    let lower = walk(left, right);
+                    let mut upper = walk(right, left);
+                    upper.reverse();
+                    (upper, lower)
+                };
+                [chains(motoring), chains(generating)]
+            }
+        }
+    }
     /// Speed lines from `(speed [rad/s], |T| [N·m])` points of each quadrant, grouped by
     /// [`same_speed`].
     pub fn speed_lines(motoring: &[(f64, f64)], generating: &[(f64, f64)]) -> Self {

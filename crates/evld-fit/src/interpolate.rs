@@ -100,7 +100,7 @@ impl LossInterpolator {
             pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
             for (w, t, l) in pts {
                 match lines.last_mut() {
-                    Some(line) if (line.speed_radps - w).abs() <= 1e-9 * w.max(1.0) => {
+                    Some(line) if crate::coverage::same_speed(line.speed_radps, w) => {
                         if line.torque_nm.last().is_some_and(|&last| (last - t).abs() <= 1e-12) {
                             continue;
                         }
@@ -111,10 +111,8 @@ impl LossInterpolator {
                 }
             }
         }
-        let total: usize = quadrants.iter().flatten().map(|l| l.torque_nm.len()).sum();
-        let on_lines: usize =
-            quadrants.iter().flatten().filter(|l| l.torque_nm.len() >= 2).map(|l| l.torque_nm.len()).sum();
-        if quadrants[0].len() < 2 || (on_lines as f64) < 0.8 * total as f64 {
+        let counts = |q: &[SpeedLine]| q.iter().map(|l| l.torque_nm.len()).collect::<Vec<usize>>();
+        if !crate::coverage::is_speed_line_layout(&counts(&quadrants[0]), &counts(&quadrants[1])) {
             return None;
         }
         Some(Self::SpeedLines { quadrants })

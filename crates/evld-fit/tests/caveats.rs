@@ -119,3 +119,37 @@ fn two_identical_candidates_tie_and_the_tie_is_said() {
     assert_eq!(chosen, 0);
     assert!(scores.iter().all(|s| s.tied), "{scores:#?}");
 }
+
+/// The extrapolated share is the envelope's area outside the region the points cover, for
+/// scattered points (a digitized map's contours, each point its own speed) as for speed lines.
+#[test]
+fn the_extrapolated_share_is_the_area_outside_the_covered_region() {
+    let loss = |t: f64, w: f64| 300.0 + 0.35 * t * t + 1.5 * w;
+    // Scattered points filling the rectangle 200–800 rad/s × 20–60 N·m, its corners among
+    // them: each its own speed (a pseudo-random walk), no two on a line.
+    let mut points = Vec::new();
+    let mut push = |w: f64, t: f64| {
+        let (p, l) = (t * w, loss(t, w));
+        points.push(MapPoint { shaft_speed_radps: w, torque_nm: t, efficiency_frac: p / (p + l) });
+    };
+    for (w, t) in [(200.0, 20.0), (800.0, 20.0), (800.0, 60.0), (200.0, 60.0)] {
+        push(w, t);
+    }
+    for k in 0..300 {
+        // The golden-ratio sequence: torques spread evenly, no two speeds alike.
+        let x = (f64::from(k) * 0.618_033_988_749_895).fract();
+        let w = 200.5 + 599.0 * (f64::from(k) + 0.5) / 300.0;
+        push(w, 20.0 + 40.0 * x);
+    }
+    let lm = LossMap::from_map(&EfficiencyMap::new(points).unwrap(), Quadrants::Motoring);
+    let settings = FitSettings { shape_domain: Some(domain()), ..FitSettings::default() };
+    let fit = calibrate(&lm, &Family::Thesis.basis(1.0, 80.0, 1000.0), &settings).unwrap();
+    let found = caveats(&fit, &lm, Some(&domain()));
+    let share = found
+        .iter()
+        .find(|c| c.kind == CaveatKind::Extrapolated)
+        .map_or_else(|| panic!("no extrapolation caveat: {found:#?}"), |c| c.value);
+    // The envelope is 1000 rad/s × 80 N·m; the points' hull 600 × 40 of it: 70 % outside.
+    let exact = 1.0 - (600.0 * 40.0) / (1000.0 * 80.0);
+    assert!((share - exact).abs() <= 0.01, "{share} against {exact}");
+}

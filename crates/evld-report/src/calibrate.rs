@@ -90,6 +90,10 @@ pub struct CalibrateReport {
     /// A digitized map's contours (speed [rpm], torque [N·m]), each in the order it was
     /// digitized: drawn as lines on the measured map. Empty for a measured map.
     pub contours: Vec<Vec<(f64, f64)>>,
+    /// The region the map's points cover, one outline per quadrant (speed [rpm], torque
+    /// [N·m], generating below 0), as the library states it: the measured and error maps
+    /// end there, the fitted map is washed beyond it; empty: each quadrant's hull.
+    pub coverage: Vec<crate::field::Outline>,
 }
 
 /// The calibrate figures, each a PNG of the report.
@@ -364,8 +368,9 @@ struct EfficiencyMaps {
 /// The measured efficiency interpolated over the points' triangulation, on the fitted
 /// field's grid; its outlines are the points' hulls.
 fn measured_field(r: &CalibrateReport) -> Field {
-    r.efficiency_field.triangulated(
+    r.efficiency_field.triangulated_within(
         &r.points.iter().map(|p| (p.speed_rpm, p.torque_nm, p.efficiency_pct)).collect::<Vec<_>>(),
+        &r.coverage,
     )
 }
 
@@ -379,11 +384,12 @@ fn efficiency_maps(r: &CalibrateReport) -> EfficiencyMaps {
     // The fit's error is known exactly at the points: interpolated between them like the
     // measured map (the fitted field minus the interpolated map would show the
     // interpolation's error, several pp where efficiency bends near zero torque).
-    let mut difference = f.triangulated(
+    let mut difference = f.triangulated_within(
         &r.points
             .iter()
             .map(|p| (p.speed_rpm, p.torque_nm, p.fitted_efficiency_pct - p.efficiency_pct))
             .collect::<Vec<_>>(),
+        &r.coverage,
     );
     for (k, &v) in f.values.iter().enumerate() {
         let (n, t) = (f.speeds_rpm[k % nx], f.torques_nm[k / nx]);

@@ -36,48 +36,27 @@ impl Outline {
         Self { upper: hull_chain(hull, true), lower: hull_chain(hull, false) }
     }
 
-    /// The region a map measured on speed lines covers: between its lines, under the chain
-    /// of each line's highest torque and over the chain of each line's lowest; `None` unless
-    /// 90 % of the points lie on speed lines of two points or more, two such lines at least
-    /// (speeds within 1e-9 of the top speed being one line).
-    pub fn of_speed_lines(points: &[(f64, f64)]) -> Option<Self> {
-        let mut sorted: Vec<(f64, f64)> = points.to_vec();
-        sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-        let top = sorted.iter().map(|p| p.0.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        // (speed, lowest torque, highest torque, points) of each line.
-        let mut lines: Vec<(f64, f64, f64, usize)> = Vec::new();
-        for &(n, t) in &sorted {
-            match lines.last_mut() {
-                Some(line) if (n - line.0).abs() <= 1e-9 * top => {
-                    line.1 = line.1.min(t);
-                    line.2 = line.2.max(t);
-                    line.3 += 1;
-                }
-                _ => lines.push((n, t, t, 1)),
-            }
-        }
-        // A line of one point (a top speed measured once) pinches the region to it.
-        let on_lines: usize = lines.iter().filter(|l| l.3 >= 2).map(|l| l.3).sum();
-        if lines.iter().filter(|l| l.3 >= 2).count() < 2 || (on_lines as f64) < 0.9 * sorted.len() as f64 {
-            return None;
-        }
-        Some(Self {
-            upper: lines.iter().map(|l| (l.0, l.2)).collect(),
-            lower: lines.iter().map(|l| (l.0, l.1)).collect(),
-        })
-    }
-
-    /// The torque of `chain` at `speed_rpm` (linear between its points), `None` beyond its ends.
-    fn at(chain: &[(f64, f64)], speed_rpm: f64) -> Option<f64> {
+    /// The torque of `chain` at `speed_rpm` (linear between its points; where the chain
+    /// steps at that speed, its highest point for the upper chain, `upper`, else its lowest),
+    /// `None` beyond its ends.
+    fn at(chain: &[(f64, f64)], speed_rpm: f64, upper: bool) -> Option<f64> {
         let (first, last) = (chain.first()?, chain.last()?);
         if speed_rpm < first.0 || speed_rpm > last.0 {
             return None;
         }
         let i = chain.partition_point(|p| p.0 < speed_rpm);
-        if i == 0 {
-            return Some(chain[0].1);
+        // The chain's points at this very speed (`partition_point` found the first: none
+        // below it, so not above is equal).
+        let at_speed = chain[i..].iter().take_while(|p| p.0 <= speed_rpm).map(|p| p.1);
+        let extreme = if upper {
+            at_speed.fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            at_speed.fold(f64::INFINITY, f64::min)
+        };
+        if extreme.is_finite() {
+            return Some(extreme);
         }
-        let (a, b) = (chain[i - 1], chain[i.min(chain.len() - 1)]);
+        let (a, b) = (chain[i - 1], chain[i]);
         let f = if b.0 > a.0 { (speed_rpm - a.0) / (b.0 - a.0) } else { 1.0 };
         Some(a.1 + f * (b.1 - a.1))
     }
@@ -85,7 +64,8 @@ impl Outline {
     /// Whether (`speed_rpm`, `torque_nm`) lies in the region (its boundary included, to
     /// 1e-9 of the region's torque span).
     pub fn contains(&self, speed_rpm: f64, torque_nm: f64) -> bool {
-        let (Some(hi), Some(lo)) = (Self::at(&self.upper, speed_rpm), Self::at(&self.lower, speed_rpm))
+        let (Some(hi), Some(lo)) =
+            (Self::at(&self.upper, speed_rpm, true), Self::at(&self.lower, speed_rpm, false))
         else {
             return false;
         };
@@ -216,10 +196,18 @@ impl Field {
     /// Scattered points `(speed [rpm], torque [N·m], value)` interpolated linearly on this
     /// field's grid over a Delaunay triangulation of each quadrant's points (the plane scaled
     /// to the points' extent first, so that rpm and N·m weigh alike). Grid points outside the
-    /// region the points cover ([`Outline`]: between a speed-line map's lines, else the
-    /// points' hull), and at zero torque, have no value.
+    /// points' hull, and at zero torque, have no value.
     #[must_use]
     pub fn triangulated(&self, points: &[(f64, f64, f64)]) -> Self {
+        self.triangulated_within(points, &[])
+    }
+
+    /// [`Field::triangulated`] within `coverage`: the region each quadrant's points cover as
+    /// the library states it (a speed-line map's lines, the points' hull; `evld_fit`'s
+    /// `PointCoverage`), each outline lying in one quadrant; a quadrant without one is
+    /// bounded by its points' hull.
+    #[must_use]
+    pub fn triangulated_within(&self, points: &[(f64, f64, f64)], coverage: &[Outline]) -> Self {
         let mut out = self.with_values(|_, _| f64::NAN);
         out.outlines.clear();
         for motoring in [true, false] {
@@ -230,8 +218,14 @@ impl Field {
                 .filter(|p| if motoring { p.1 > 0.0 } else { p.1 < 0.0 })
                 .collect();
             let Some(hull) = interpolate_quadrant(&quadrant, &mut out) else { continue };
-            let xy: Vec<(f64, f64)> = quadrant.iter().map(|p| (p.0, p.1)).collect();
-            let outline = Outline::of_speed_lines(&xy).unwrap_or_else(|| Outline::of_hull(&hull));
+            let in_quadrant =
+                |o: &&Outline| o.points().all(|p| if motoring { p.1 >= 0.0 } else { p.1 <= 0.0 });
+            let outline = coverage
+                .iter()
+                .filter(|o| !o.upper.is_empty())
+                .find(in_quadrant)
+                .cloned()
+                .unwrap_or_else(|| Outline::of_hull(&hull));
             // Nothing beyond what the points cover: a hull's chord between two speed lines
             // bridges what neither measured.
             let nx = out.speeds_rpm.len();
@@ -311,40 +305,6 @@ mod tests {
         assert_eq!(hull_chain(&hull, false), vec![(500.0, 25.0), (7500.0, 25.0)]);
     }
 
-    #[test]
-    fn a_speed_line_map_covers_only_between_its_lines() {
-        // Field weakening: 200 N·m to 3000 rpm, then 200·3000/n; lines every 1000 rpm.
-        let envelope = |n: f64| if n <= 3000.0 { 200.0 } else { 200.0 * 3000.0 / n };
-        let mut points = Vec::new();
-        for k in 1..=9 {
-            let n = 1000.0 * f64::from(k);
-            for j in 1..=5 {
-                points.push((n, envelope(n) * f64::from(j) / 5.0));
-            }
-        }
-        let outline = Outline::of_speed_lines(&points).unwrap();
-        // The hull's chord from (3000, 200) to (9000, 66.7) passes over (6000, 133.3); the
-        // lines' chain follows the envelope's points: 100 N·m there.
-        assert!(!outline.contains(6000.0, 120.0));
-        assert!(outline.contains(6000.0, 99.0));
-        assert!(!outline.contains(500.0, 50.0) && !outline.contains(9500.0, 20.0));
-        assert!(Outline::of_hull(&points).contains(6000.0, 120.0), "the hull bridges the bend");
-        // Scattered points (each its own speed) are no speed-line map.
-        let scattered: Vec<(f64, f64)> =
-            (0..50).map(|i| (100.0 + 37.0 * f64::from(i), 10.0 + f64::from(i % 7))).collect();
-        assert!(Outline::of_speed_lines(&scattered).is_none());
-        // A triangulated field has no value above the chain.
-        let grid = Field {
-            speeds_rpm: (0..=100).map(|i| f64::from(i) * 100.0).collect(),
-            torques_nm: (0..=50).map(|j| f64::from(j) * 5.0).collect(),
-            values: vec![0.0; 101 * 51],
-            outlines: Vec::new(),
-        };
-        let field = grid.triangulated(&points.iter().map(|&(n, t)| (n, t, 90.0)).collect::<Vec<_>>());
-        assert!(field.at(60, 24).is_nan(), "(6000, 120) lies above the lines' chain");
-        assert!((field.at(60, 19) - 90.0).abs() < 1e-9, "(6000, 95) is covered");
-    }
-
     fn grid() -> Field {
         Field {
             speeds_rpm: (0..=10).map(|i| f64::from(i) * 100.0).collect(),
@@ -352,6 +312,48 @@ mod tests {
             values: vec![0.0; 121],
             outlines: Vec::new(),
         }
+    }
+
+    #[test]
+    fn a_field_ends_where_its_coverage_does() {
+        // Field weakening: 200 N·m to 3000 rpm, then 200·3000/n; lines every 1000 rpm, their
+        // covered region stepping between them (the library's rule).
+        let envelope = |n: f64| if n <= 3000.0 { 200.0 } else { 200.0 * 3000.0 / n };
+        let mut points = Vec::new();
+        let (mut upper, mut lower) = (Vec::new(), Vec::new());
+        for k in 1..=9 {
+            let n = 1000.0 * f64::from(k);
+            for j in 1..=5 {
+                points.push((n, envelope(n) * f64::from(j) / 5.0, 90.0));
+            }
+            if k > 1 {
+                let before = 1000.0 * f64::from(k - 1);
+                let top = envelope(before).min(envelope(n));
+                let bottom = (envelope(before) / 5.0).max(envelope(n) / 5.0);
+                upper.extend([(before, top), (n, top)]);
+                lower.extend([(before, bottom), (n, bottom)]);
+            }
+            upper.push((n, envelope(n)));
+            lower.push((n, envelope(n) / 5.0));
+        }
+        let outline = Outline { upper, lower };
+        // Between 5000 and 6000 rpm: up to the lower line's top, 100 N·m; at 6000 its own.
+        assert!(!outline.contains(5500.0, 110.0) && outline.contains(5500.0, 99.0));
+        assert!(outline.contains(6000.0, 100.0) && outline.contains(5000.0, 120.0));
+        assert!(!outline.contains(500.0, 50.0) && !outline.contains(9500.0, 20.0));
+        assert!(
+            Outline::of_hull(&points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>()).contains(5500.0, 110.0)
+        );
+        let grid = Field {
+            speeds_rpm: (0..=100).map(|i| f64::from(i) * 100.0).collect(),
+            torques_nm: (0..=50).map(|j| f64::from(j) * 5.0).collect(),
+            values: vec![0.0; 101 * 51],
+            outlines: Vec::new(),
+        };
+        let field = grid.triangulated_within(&points, &[outline]);
+        assert!(field.at(55, 22).is_nan(), "(5500, 110) lies above the covered region");
+        assert!((field.at(55, 19) - 90.0).abs() < 1e-9, "(5500, 95) is covered");
+        assert!((grid.triangulated(&points).at(55, 22) - 90.0).abs() < 1e-9, "the hull bridges the bend");
     }
 
     #[test]

@@ -44,7 +44,7 @@ mod verdict;
 pub use calibrate::{CalibrateFigure, CalibrateReport, FitPoint, ModelGrid};
 pub use certify::{CertifyReport, CycleResults, certify_report};
 pub use error::ReportError;
-pub use field::Field;
+pub use field::{Field, Outline};
 pub use html::FIGURE_MIN_WIDTH_PX;
 pub use scale::{MotorMap, ScaleReport, scale_report};
 pub use simulate::SimulateFigure;

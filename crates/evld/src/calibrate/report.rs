@@ -307,6 +307,7 @@ pub(crate) fn build(
                     line.iter().map(|&i| (radps_to_rpm(map[i].shaft_speed_radps), map[i].torque_nm)).collect()
                 })
                 .collect(),
+            coverage: coverage_outlines(&evld_fit::PointCoverage::of_map(&run.loss_map)),
             points,
             efficiency_field,
             loss_field,
@@ -357,4 +358,24 @@ fn quadrants_fitted(run: &CalibrationRun) -> String {
         (Quadrants::Motoring, ..) => "motoring".to_owned(),
         (Quadrants::Generating, ..) => "generating".to_owned(),
     }
+}
+
+/// The region the points cover ([`evld_fit::PointCoverage`]) as the report's outlines: speed
+/// in rpm, the generating quadrant's torques below 0.
+fn coverage_outlines(coverage: &evld_fit::PointCoverage) -> Vec<evld_report::Outline> {
+    let [motoring, generating] = coverage.boundaries();
+    let chain = |c: &[[f64; 2]], sign: f64| c.iter().map(|p| (radps_to_rpm(p[0]), sign * p[1])).collect();
+    let mut outlines = Vec::new();
+    if !motoring.0.is_empty() {
+        outlines
+            .push(evld_report::Outline { upper: chain(&motoring.0, 1.0), lower: chain(&motoring.1, 1.0) });
+    }
+    if !generating.0.is_empty() {
+        // |T| mirrored: the highest |T| is the lowest torque.
+        outlines.push(evld_report::Outline {
+            upper: chain(&generating.1, -1.0),
+            lower: chain(&generating.0, -1.0),
+        });
+    }
+    outlines
 }
