@@ -283,6 +283,29 @@ fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
     }
     assert!(v.contains("<h3>Caveats (1)</h3>"), "{v}");
     assert!(v.contains("k_w = ") && v.contains("its 95 % interval contains 0"), "{v}");
+    // The efficiency-by-area table: the stand-in's map is its model, so where measured the
+    // fitted and the measured map hold the same share at every level (to 1 pp: the map's
+    // interpolation between its points).
+    let areas = &html[html.find("Efficiency by area:").expect("the area table")..];
+    let areas = &areas[..areas.find("</table>").unwrap()];
+    let rows: Vec<Vec<f64>> = areas
+        .split("<tr>")
+        .skip(2)
+        .filter(|row| row.contains("<td"))
+        .map(|row| {
+            row.split("<td")
+                .skip(1)
+                .filter_map(|c| c.split_once('>').and_then(|(_, x)| x.split('<').next()))
+                .filter_map(|x| x.trim().trim_end_matches(" %").parse().ok())
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 4, "{areas}");
+    for row in &rows {
+        assert!((row[2] - row[3]).abs() <= 1.0, "{row:?} in {areas}");
+        assert!(row[1] > 0.0 || row[0] >= 93.0, "{row:?}");
+    }
+    assert!(rows.windows(2).all(|w| w[0][1] >= w[1][1]), "shares fall as the level rises: {rows:?}");
     assert_readable_on_a_phone(&out);
 }
 

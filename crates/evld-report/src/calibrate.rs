@@ -87,6 +87,8 @@ pub struct CalibrateReport {
     pub region_labels: Vec<String>,
     /// Model-selection table, when the model was chosen automatically.
     pub selection: Option<Table>,
+    /// The share of the envelope's area at or above round efficiencies, fitted and measured.
+    pub efficiency_areas: Option<Table>,
     /// A digitized map's contours (speed [rpm], torque [N·m]), each in the order it was
     /// digitized: drawn as lines on the measured map. Empty for a measured map.
     pub contours: Vec<Vec<(f64, f64)>>,

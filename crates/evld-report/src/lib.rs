@@ -78,6 +78,10 @@ pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportE
         page.heading("Cycle check");
         page.table(cycle);
     }
+    if let Some(areas) = &report.efficiency_areas {
+        page.heading("Efficiency by area");
+        page.table(areas);
+    }
     page.heading("Coefficients and fit statistics");
     page.table(&report.coefficients);
     page.table(&report.statistics);

@@ -324,6 +324,7 @@ pub(crate) fn build(
                 })
                 .collect(),
             selection: None,
+            efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
         },
         record,
     ))

@@ -92,3 +92,67 @@ pub fn selection_table(searches: &Searches) -> Option<evld_report::Table> {
     }
     Some(t)
 }
+
+/// The efficiencies the area table counts at or above [%].
+const AREA_LEVELS_PCT: [f64; 4] = [80.0, 90.0, 93.0, 95.0];
+
+/// The share of the envelope's area (motoring) at or above each of [`AREA_LEVELS_PCT`], as a
+/// motor designer reads a map: the fitted model over the whole envelope and over the region
+/// the measured points cover, and the measured map (interpolated) over that region, each on
+/// the 160 × 80 cell centres under the envelope; `None` without motoring points.
+pub fn efficiency_area_table(
+    fit: &Calibration,
+    envelope: &evld_sim::MotorEnvelope,
+    loss_map: &evld_fit::LossMap,
+) -> Option<evld_report::Table> {
+    let interpolator = evld_fit::LossInterpolator::new(loss_map)?;
+    let coverage = evld_fit::PointCoverage::of_map(loss_map);
+    let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
+    let efficiency = |t: f64, w: f64, loss_w: f64| {
+        evld_sim::motor_efficiency_frac(t * w, loss_w).map_or(f64::NAN, |e| 100.0 * e)
+    };
+    // (fitted, covered, fitted where covered, measured where covered) per cell.
+    let mut cells: Vec<(f64, bool, f64)> = Vec::new();
+    for i in 1..=160 {
+        let w = top * (f64::from(i) - 0.5) / 160.0;
+        let limit = envelope.torque_at(w, evld_sim::Interpolation::Linear);
+        for j in 1..=80 {
+            let t = peak * (f64::from(j) - 0.5) / 80.0;
+            if t > limit {
+                break;
+            }
+            let covered = coverage.covers(t, w);
+            let measured = if covered { efficiency(t, w, interpolator.loss_w(t, w)) } else { f64::NAN };
+            cells.push((efficiency(t, w, fit.loss_w(t, w)), covered, measured));
+        }
+    }
+    let covered: Vec<&(f64, bool, f64)> = cells.iter().filter(|c| c.1).collect();
+    if cells.is_empty() || covered.is_empty() {
+        return None;
+    }
+    let share = |n: usize, of: usize| format!("{:.1}", 100.0 * n as f64 / of as f64);
+    let mut t = evld_report::Table::new(
+        format!(
+            "Efficiency by area: the share of the envelope's motoring area at or above each efficiency (160 × 80 cells; the measured points cover {} % of it)",
+            share(covered.len(), cells.len())
+        ),
+        &[
+            "efficiency at or above",
+            "fitted, whole envelope [%]",
+            "fitted, where measured [%]",
+            "measured map, where measured [%]",
+        ],
+    );
+    for level in AREA_LEVELS_PCT {
+        let fitted_all = cells.iter().filter(|c| c.0 >= level).count();
+        let fitted_covered = covered.iter().filter(|c| c.0 >= level).count();
+        let measured = covered.iter().filter(|c| c.2 >= level).count();
+        t.row(vec![
+            format!("{level:.0} %"),
+            share(fitted_all, cells.len()),
+            share(fitted_covered, covered.len()),
+            share(measured, covered.len()),
+        ]);
+    }
+    Some(t)
+}
