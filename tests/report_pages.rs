@@ -306,6 +306,15 @@ fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
         assert!(row[1] > 0.0 || row[0] >= 93.0, "{row:?}");
     }
     assert!(rows.windows(2).all(|w| w[0][1] >= w[1][1]), "shares fall as the level rises: {rows:?}");
+    // The line cuts: five of the stand-in's speed lines, each named in the legend.
+    let cuts = std::fs::read_to_string(out.join("line_cuts.svg")).unwrap();
+    let speeds: Vec<String> = elements(&cuts, "text")
+        .into_iter()
+        .map(|(_, t)| t.trim().to_owned())
+        .filter(|t| t.ends_with(" rpm"))
+        .collect();
+    assert_eq!(speeds, ["500 rpm", "3000 rpm", "6000 rpm", "9000 rpm", "12000 rpm"], "{speeds:?}");
+    assert!(html.contains("line_cuts.png"), "the figure is on the page");
     assert_readable_on_a_phone(&out);
 }
 

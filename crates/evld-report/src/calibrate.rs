@@ -2,8 +2,7 @@
 
 use crate::bands::{Bands, band_bar, end_text, level_text};
 use crate::charts::{
-    Axes, BAR_PX, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, histogram, line_chart, map_panel,
-    padded,
+    Axes, BAR_PX, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, histogram, map_panel,
 };
 use crate::field::Field;
 use crate::iso_map::{IsoLayer, Mark, iso_panel, iso_plot};
@@ -96,6 +95,8 @@ pub struct CalibrateReport {
     /// [N·m], generating below 0), as the library states it: the measured and error maps
     /// end there, the fitted map is washed beyond it; empty: each quadrant's hull.
     pub coverage: Vec<crate::field::Outline>,
+    /// Efficiency against torque at a few measured speeds ([`LineCut`]), motoring.
+    pub line_cuts: Vec<crate::calibrate_charts::LineCut>,
 }
 
 /// The calibrate figures, each a PNG of the report.
@@ -113,19 +114,22 @@ pub enum CalibrateFigure {
     EfficiencyMap,
     /// Fitted − measured efficiency over the plane, in percentage points.
     EfficiencyErrorMap,
+    /// Efficiency against torque at a few measured speeds: points and the fitted curve.
+    LineCuts,
     /// Distribution of residuals.
     ResidualHistogram,
 }
 
 impl CalibrateFigure {
     /// All figures, in report order.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::LossMaps,
         Self::ResidualMap,
         Self::Parity,
         Self::MeasuredEfficiencyMap,
         Self::EfficiencyMap,
         Self::EfficiencyErrorMap,
+        Self::LineCuts,
         Self::ResidualHistogram,
     ];
 
@@ -138,6 +142,7 @@ impl CalibrateFigure {
             Self::MeasuredEfficiencyMap => "measured_efficiency_map.png",
             Self::EfficiencyMap => "efficiency_map.png",
             Self::EfficiencyErrorMap => "efficiency_error_map.png",
+            Self::LineCuts => "line_cuts.png",
             Self::ResidualHistogram => "residual_histogram.png",
         }
     }
@@ -160,6 +165,7 @@ impl CalibrateFigure {
                 let (m, rms) = efficiency_errors(r);
                 format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map (so never beyond the points' own errors); the diverging bands are symmetric about 0 and end at ±{} pp, the largest error at a point (the fit statistics' maximum), each band about the RMSE of {rms:.2} pp wide.", end_text(m))
             }
+            Self::LineCuts => crate::calibrate_charts::LINE_CUTS_CAPTION.to_owned(),
             Self::ResidualHistogram => "Distribution of the loss errors, fitted − SEM; the counts are points.".to_owned(),
         }
     }
@@ -184,7 +190,16 @@ impl CalibrateFigure {
                     "fitted − SEM loss [W]",
                 )
             }
-            Self::Parity => parity(root, r),
+            Self::Parity => {
+                let points: Vec<(f64, f64, usize)> =
+                    r.points.iter().map(|p| (p.sem_loss_w, p.fitted_loss_w, p.region)).collect();
+                let title = titled("Parity: SEM against fitted loss", r);
+                crate::calibrate_charts::parity(root, title, &points, &r.region_labels)
+            }
+            Self::LineCuts => {
+                let title = titled("Line cuts: efficiency against torque", r);
+                crate::calibrate_charts::line_cuts(root, title, &r.line_cuts)
+            }
             Self::MeasuredEfficiencyMap | Self::EfficiencyMap | Self::EfficiencyErrorMap => {
                 efficiency_map(root, r, self)
             }
@@ -553,47 +568,3 @@ fn region_notes<DB: DrawingBackend>(strip: &DrawingArea<DB, Shift>, lines: &[Str
     }
     Ok(())
 }
-
-fn parity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
-    let (lo, hi) = padded(r.points.iter().flat_map(|p| [p.sem_loss_w, p.fitted_loss_w]));
-    let axes = Axes {
-        title: titled("Parity: SEM against fitted loss", r),
-        x_label: "SEM loss from the map [W]".into(),
-        y_label: "fitted loss [W]".into(),
-        x: (lo, hi),
-        y: (lo, hi),
-        legend: LegendAt::UpperLeft,
-        y_counts: false,
-    };
-    let band = |f: f64| crate::charts::ratio_line(f, (lo, hi));
-    let mut series = vec![
-        Series {
-            label: "y = x".into(),
-            points: vec![(lo, lo), (hi, hi)],
-            color: LIMIT,
-            style: SeriesStyle::Dashed,
-        },
-        Series { label: "±5 %".into(), points: band(1.05), color: GREY, style: SeriesStyle::Dashed },
-        Series { label: String::new(), points: band(0.95), color: GREY, style: SeriesStyle::Dashed },
-    ];
-    // A series per region, labelled with its RMSE and R².
-    let radius = crate::charts::marker_radius(r.points.len());
-    let regions = r.region_labels.len().max(1);
-    for k in 0..regions {
-        series.push(Series {
-            label: r.region_labels.get(k).cloned().unwrap_or_else(|| "map points".to_owned()),
-            points: r
-                .points
-                .iter()
-                .filter(|p| p.region == k || regions == 1)
-                .map(|p| (p.sem_loss_w, p.fitted_loss_w))
-                .collect(),
-            color: SERIES[k % SERIES.len()],
-            style: SeriesStyle::Points(radius),
-        });
-    }
-    line_chart(root, &axes, &series)
-}
-
-/// The ±5 % lines' grey.
-const GREY: RGBColor = RGBColor(140, 140, 140);

@@ -23,6 +23,7 @@
 
 mod bands;
 mod calibrate;
+mod calibrate_charts;
 mod certify;
 mod charts;
 mod error;
@@ -42,6 +43,7 @@ mod table;
 mod verdict;
 
 pub use calibrate::{CalibrateFigure, CalibrateReport, FitPoint, ModelGrid};
+pub use calibrate_charts::LineCut;
 pub use certify::{CertifyReport, CycleResults, certify_report};
 pub use error::ReportError;
 pub use field::{Field, Outline};

@@ -34,6 +34,9 @@ pub const LABEL: u32 = 33;
 /// The smallest `font-size` a figure's SVG may carry [px] (tests hold every text to it).
 pub const MIN_FONT_SIZE_PX: f64 = 26.0;
 
+/// Reference lines of secondary weight (the parity plot's ±5 % lines).
+pub const GREY: RGBColor = RGBColor(140, 140, 140);
+
 /// Series colours (a colour-blind-safe cycle).
 pub const SERIES: [RGBColor; 6] = [
     RGBColor(0, 114, 178),

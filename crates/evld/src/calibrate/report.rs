@@ -325,6 +325,7 @@ pub(crate) fn build(
                 .collect(),
             selection: None,
             efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
+            line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
         },
         record,
     ))
@@ -379,4 +380,73 @@ fn coverage_outlines(coverage: &evld_fit::PointCoverage) -> Vec<evld_report::Out
         });
     }
     outlines
+}
+
+/// The speeds a line-cuts figure shows at most.
+const LINE_CUTS: usize = 5;
+
+/// Efficiency against torque at up to [`LINE_CUTS`] speeds spread over the map (motoring): a
+/// speed-line map's own lines (of three points or more), else bands of ±2 % of the top speed
+/// around evenly spread speeds; each with the fitted model along it, from the lowest torque
+/// measured there to the envelope.
+fn line_cuts(
+    fit: &Calibration,
+    envelope: &evld_sim::MotorEnvelope,
+    loss_map: &evld_fit::LossMap,
+) -> Vec<evld_report::LineCut> {
+    let points: Vec<(f64, f64, f64)> = loss_map
+        .points
+        .iter()
+        .filter(|p| p.torque_nm > 0.0)
+        .map(|p| (p.shaft_speed_radps, p.torque_nm, frac_to_pct(p.efficiency_frac)))
+        .collect();
+    let Some(top) = points.iter().map(|p| p.0).reduce(f64::max) else { return Vec::new() };
+    // (speed [rad/s], the points there) of each cut.
+    let chosen: Vec<(f64, Vec<(f64, f64)>)> =
+        if matches!(evld_fit::PointCoverage::of_map(loss_map), evld_fit::PointCoverage::SpeedLines { .. }) {
+            let mut sorted = points.clone();
+            sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            let mut lines: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
+            for (w, t, e) in sorted {
+                match lines.last_mut() {
+                    Some(line) if (line.0 - w).abs() <= 1e-9 * top => line.1.push((t, e)),
+                    _ => lines.push((w, vec![(t, e)])),
+                }
+            }
+            lines.retain(|l| l.1.len() >= 3);
+            // Evenly spread over the lines, the first and the last among them.
+            let (n, m) = (lines.len(), LINE_CUTS.min(lines.len()));
+            let step = if m > 1 { (n - 1) as f64 / (m - 1) as f64 } else { 0.0 };
+            let mut picks: Vec<usize> = (0..m).map(|k| (k as f64 * step).round() as usize).collect();
+            picks.dedup();
+            picks.into_iter().map(|i| lines[i].clone()).collect()
+        } else {
+            [0.15, 0.3, 0.5, 0.7, 0.85]
+                .iter()
+                .map(|f| {
+                    let w = f * top;
+                    let mut near: Vec<(f64, f64)> =
+                        points.iter().filter(|p| (p.0 - w).abs() <= 0.02 * top).map(|p| (p.1, p.2)).collect();
+                    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    (w, near)
+                })
+                .filter(|c| c.1.len() >= 3)
+                .collect()
+        };
+    chosen
+        .into_iter()
+        .map(|(w, measured)| {
+            // From the lowest torque measured there to the envelope (below it the model is
+            // extrapolated, and its fall to 0 at no torque would squeeze the scale).
+            let limit = envelope.torque_at(w, evld_sim::Interpolation::Linear);
+            let lowest = measured.iter().map(|p| p.0).fold(limit, f64::min);
+            let fitted = (0..=60)
+                .map(|k| lowest + (limit - lowest) * f64::from(k) / 60.0)
+                .filter_map(|t| {
+                    evld_sim::motor_efficiency_frac(t * w, fit.loss_w(t, w)).map(|e| (t, frac_to_pct(e)))
+                })
+                .collect();
+            evld_report::LineCut { speed_rpm: radps_to_rpm(w), measured, fitted }
+        })
+        .collect()
 }
