@@ -315,6 +315,29 @@ fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
         .collect();
     assert_eq!(speeds, ["500 rpm", "3000 rpm", "6000 rpm", "9000 rpm", "12000 rpm"], "{speeds:?}");
     assert!(html.contains("line_cuts.png"), "the figure is on the page");
+    // The loss separation: the thesis model's four terms, their shares of the loss adding up.
+    let terms = std::fs::read_to_string(out.join("loss_terms.svg")).unwrap();
+    let shares: Vec<(String, f64)> = elements(&terms, "text")
+        .into_iter()
+        .map(|(_, t)| t.trim().to_owned())
+        .filter_map(|t| {
+            let (name, share) = t.rsplit_once(": ")?;
+            Some((name.to_owned(), share.strip_suffix(" %")?.parse().ok()?))
+        })
+        .collect();
+    let names: Vec<&str> = shares.iter().map(|s| s.0.as_str()).collect();
+    assert_eq!(
+        names,
+        ["base (p_base_w)", "copper (k_t·T²)", "iron (k_i·ω)", "windage (k_w·ω³)"],
+        "{shares:?}"
+    );
+    let total: f64 = shares.iter().map(|s| s.1).sum();
+    assert!((total - 100.0).abs() <= 2.0, "the rounded shares add to {total}: {shares:?}");
+    // A model of free-signed terms (poly3) has no such separation: no figure.
+    let o = evld(dir.path(), &["calibrate", "--model", "poly3", "--out", "p"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!dir.path().join("p/loss_terms.png").exists());
+    assert!(!std::fs::read_to_string(dir.path().join("p/index.html")).unwrap().contains("loss_terms.png"));
     assert_readable_on_a_phone(&out);
 }
 

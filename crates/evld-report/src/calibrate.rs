@@ -97,6 +97,8 @@ pub struct CalibrateReport {
     pub coverage: Vec<crate::field::Outline>,
     /// Efficiency against torque at a few measured speeds ([`LineCut`]), motoring.
     pub line_cuts: Vec<crate::calibrate_charts::LineCut>,
+    /// Each term's share of the loss, for a physical model (empty: no such figure).
+    pub loss_terms: Vec<crate::loss_terms::LossTermMap>,
 }
 
 /// The calibrate figures, each a PNG of the report.
@@ -116,13 +118,15 @@ pub enum CalibrateFigure {
     EfficiencyErrorMap,
     /// Efficiency against torque at a few measured speeds: points and the fitted curve.
     LineCuts,
+    /// Each term's share of the fitted model's loss (physical families only).
+    LossTerms,
     /// Distribution of residuals.
     ResidualHistogram,
 }
 
 impl CalibrateFigure {
     /// All figures, in report order.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::LossMaps,
         Self::ResidualMap,
         Self::Parity,
@@ -130,8 +134,15 @@ impl CalibrateFigure {
         Self::EfficiencyMap,
         Self::EfficiencyErrorMap,
         Self::LineCuts,
+        Self::LossTerms,
         Self::ResidualHistogram,
     ];
+
+    /// Whether the figure has something to show for `r` (the loss separation needs a
+    /// physical model's terms).
+    pub fn applies(self, r: &CalibrateReport) -> bool {
+        self != Self::LossTerms || !r.loss_terms.is_empty()
+    }
 
     /// File name of the figure.
     pub fn file_name(self) -> &'static str {
@@ -143,6 +154,7 @@ impl CalibrateFigure {
             Self::EfficiencyMap => "efficiency_map.png",
             Self::EfficiencyErrorMap => "efficiency_error_map.png",
             Self::LineCuts => "line_cuts.png",
+            Self::LossTerms => "loss_terms.png",
             Self::ResidualHistogram => "residual_histogram.png",
         }
     }
@@ -166,6 +178,7 @@ impl CalibrateFigure {
                 format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map (so never beyond the points' own errors); the diverging bands are symmetric about 0 and end at ±{} pp, the largest error at a point (the fit statistics' maximum), each band about the RMSE of {rms:.2} pp wide.", end_text(m))
             }
             Self::LineCuts => crate::calibrate_charts::LINE_CUTS_CAPTION.to_owned(),
+            Self::LossTerms => crate::loss_terms::LOSS_TERMS_CAPTION.to_owned(),
             Self::ResidualHistogram => "Distribution of the loss errors, fitted − SEM; the counts are points.".to_owned(),
         }
     }
@@ -199,6 +212,10 @@ impl CalibrateFigure {
             Self::LineCuts => {
                 let title = titled("Line cuts: efficiency against torque", r);
                 crate::calibrate_charts::line_cuts(root, title, &r.line_cuts)
+            }
+            Self::LossTerms => {
+                let title = titled("Loss separation", r);
+                crate::loss_terms::loss_terms(root, &title, &r.loss_terms, &r.envelope)
             }
             Self::MeasuredEfficiencyMap | Self::EfficiencyMap | Self::EfficiencyErrorMap => {
                 efficiency_map(root, r, self)

@@ -30,6 +30,7 @@ mod error;
 mod field;
 mod html;
 mod iso_map;
+mod loss_terms;
 mod mask;
 pub mod render;
 mod scale;
@@ -48,6 +49,7 @@ pub use certify::{CertifyReport, CycleResults, certify_report};
 pub use error::ReportError;
 pub use field::{Field, Outline};
 pub use html::FIGURE_MIN_WIDTH_PX;
+pub use loss_terms::LossTermMap;
 pub use scale::{MotorMap, ScaleReport, scale_report};
 pub use simulate::SimulateFigure;
 pub use simulate_data::{EnergyBudget, SimSeries, SimulateReport};
@@ -63,7 +65,9 @@ pub type ReportFiles = Vec<(String, Vec<u8>)>;
 /// The calibrate report: `index.html` and one PNG per [`CalibrateFigure`].
 pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportError> {
     let mut files = Vec::with_capacity(2 * CalibrateFigure::ALL.len() + 3);
-    for figure in CalibrateFigure::ALL {
+    let figures: Vec<CalibrateFigure> =
+        CalibrateFigure::ALL.into_iter().filter(|f| f.applies(report)).collect();
+    for &figure in &figures {
         let name = figure.file_name();
         files.push((name.to_owned(), render::png(name, |root| figure.draw(root, report))?));
         files.push((svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()));
@@ -73,7 +77,7 @@ pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportE
     // The answer first, then the figures, then what went in and how it was solved.
     page.verdict(&report.verdict);
     page.heading("Figures");
-    for figure in CalibrateFigure::ALL {
+    for figure in figures {
         page.figure(figure.file_name(), &svg_name(figure.file_name()), &figure.caption(report));
     }
     if let Some(cycle) = &report.cycle_check {

@@ -46,7 +46,47 @@ fn calibrate_data() -> CalibrateReport {
         let p = (t * w).abs();
         if p > 0.0 { (100.0 * p / (p + 300.0 + 0.35 * t * t + 1.5 * w)).max(0.0) } else { 0.0 }
     });
+    // Line cuts at three speeds, and the thesis model's four terms over the motoring plane.
+    let line_cuts = [2000.0, 6000.0, 10000.0]
+        .iter()
+        .map(|&n| {
+            let w = n * std::f64::consts::PI / 30.0;
+            let eta = |t: f64| 100.0 * t * w / (t * w + 300.0 + 0.35 * t * t + 1.5 * w);
+            let limit = 80.0_f64.min(260_000.0 / n);
+            evld_report::LineCut {
+                speed_rpm: n,
+                measured: (1..=10).map(|l| limit * f64::from(l) / 10.0).map(|t| (t, eta(t) + 0.2)).collect(),
+                fitted: (1..=40).map(|l| limit * f64::from(l) / 40.0).map(|t| (t, eta(t))).collect(),
+            }
+        })
+        .collect();
+    let motoring: Vec<f64> = (0..=80).map(f64::from).collect();
+    let term = |label: &str, share: f64, part: &dyn Fn(f64, f64) -> f64| evld_report::LossTermMap {
+        label: label.into(),
+        share_of_loss_pct: share,
+        share_pct: Field {
+            values: motoring
+                .iter()
+                .flat_map(|&t| speeds_rpm.iter().map(move |&n| (n, t)))
+                .map(|(n, t)| {
+                    let w = n * std::f64::consts::PI / 30.0;
+                    100.0 * part(t, w) / (300.0 + 0.35 * t * t + 1.5 * w)
+                })
+                .collect(),
+            speeds_rpm: speeds_rpm.clone(),
+            torques_nm: motoring.clone(),
+            outlines: Vec::new(),
+        },
+    };
+    let loss_terms = vec![
+        term("base (p_base_w)", 30.0, &|_, _| 300.0),
+        term("copper (k_t·T²)", 30.0, &|t, _| 0.35 * t * t),
+        term("iron (k_i·ω)", 40.0, &|_, w| 1.5 * w),
+        term("windage (k_w·ω³)", 0.0, &|_, _| 0.0),
+    ];
     CalibrateReport {
+        line_cuts,
+        loss_terms,
         subject: "test map, thesis, 1 region".into(),
         title: "test_map.xlsx".into(),
         header: Table::new("Input", &["item", "value"]),
@@ -171,6 +211,13 @@ fn every_calibrate_figure_renders() {
             CalibrateFigure::EfficiencyMap => {
                 &["speed [rpm]", "torque [N·m]", "efficiency [%]", "base speed 3250 rpm"]
             }
+            CalibrateFigure::LineCuts => &["torque [N·m]", "efficiency [%]", "2000 rpm", "10000 rpm"],
+            CalibrateFigure::LossTerms => &[
+                "speed [rpm]",
+                "copper (k_t·T²): 30 %",
+                "share of the loss [%]",
+                "Loss separation — test map",
+            ],
             _ => &["speed [rpm]", "torque [N·m]"],
         };
         for label in labels {

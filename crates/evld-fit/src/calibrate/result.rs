@@ -179,6 +179,18 @@ impl Calibration {
         &self.regions[index.min(self.regions.len() - 1)]
     }
 
+    /// Each term's part of the fitted loss at (T, ω) [W], in the basis's order (they sum
+    /// to [`Calibration::loss_w`]).
+    pub fn term_losses_w(&self, torque_nm: f64, shaft_speed_radps: f64) -> Vec<f64> {
+        let coefficients = &self.region_at(shaft_speed_radps).coefficients;
+        self.basis
+            .terms
+            .iter()
+            .zip(coefficients)
+            .map(|(t, c)| c * t.value(torque_nm, shaft_speed_radps))
+            .collect()
+    }
+
     /// Fitted loss at (T, ω) [W].
     pub fn loss_w(&self, torque_nm: f64, shaft_speed_radps: f64) -> f64 {
         self.basis.loss_w(&self.region_at(shaft_speed_radps).coefficients, torque_nm, shaft_speed_radps)

@@ -5,6 +5,7 @@
 mod batch;
 mod fit_json;
 mod inputs;
+mod loss_terms;
 mod model;
 mod outputs;
 mod report;

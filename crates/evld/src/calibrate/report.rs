@@ -326,6 +326,7 @@ pub(crate) fn build(
             selection: None,
             efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
             line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
+            loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope),
         },
         record,
     ))
