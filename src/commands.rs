@@ -160,15 +160,5 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<()> {
             wh(best)
         );
     }
-    let set = if args.no_report {
-        let mut set = OutputSet::new();
-        for input in &inputs.input_files {
-            set.protect(input);
-        }
-        set.add(args.out.join("sweep.csv"), evld::sweep::sweep_csv(&axes, &points)?);
-        set
-    } else {
-        evld::sweep::sweep_outputs(&inputs, &axes, &points, &args.out)?
-    };
-    write(set)
+    write(evld::sweep::sweep_outputs(&inputs, &axes, &points, &args.out, !args.no_report)?)
 }

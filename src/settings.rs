@@ -49,6 +49,7 @@ pub fn calibrate(args: &CalibrateArgs) -> CalibrateSettings {
         keep_off_envelope: args.keep_off_envelope,
         grid_step_rpm: args.grid_step_rpm,
         grid_step_nm: args.grid_step_nm,
+        efficiency_range_pct: args.efficiency_range,
         reader: ReaderSettings {
             sheet: args.sheet.clone(),
             columns: args.columns.clone(),

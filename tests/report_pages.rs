@@ -500,3 +500,27 @@ fn a_simulation_quotes_its_fits_verdict_and_what_consumption_counts() {
         "{page}"
     );
 }
+
+#[test]
+fn the_efficiency_maps_take_a_fixed_colour_scale() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = evld(dir.path(), &["calibrate", "--efficiency-range", "85:95", "--out", "r"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("r");
+    for figure in ["efficiency_map.svg", "measured_efficiency_map.svg"] {
+        let svg = std::fs::read_to_string(out.join(figure)).unwrap();
+        // The colour bar's labels (right of the plots) run from 85 to 95 exactly.
+        let bar: Vec<f64> = elements(&svg, "text")
+            .into_iter()
+            .filter(|(e, _)| number(e, "x") > 1400.0 && attr(e, "transform").is_none())
+            .filter_map(|(_, t)| t.trim().parse::<f64>().ok())
+            .collect();
+        let (lo, hi) = bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        assert_eq!((lo, hi), (85.0, 95.0), "{figure}: {bar:?}");
+    }
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("The colour scale is fixed at 85–95 %"), "the caption says so");
+    let o = evld(dir.path(), &["calibrate", "--efficiency-range", "95:85", "--no-report", "--out", "bad"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`95:85` is no efficiency range: give LO:HI in percent"), "{}", stderr(&o));
+}

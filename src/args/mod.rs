@@ -215,6 +215,9 @@ pub struct CalibrateArgs {
     /// Torque step of the datasheets [N·m] [default: a round step near 1/20 of the peak].
     #[arg(long)]
     pub grid_step_nm: Option<f64>,
+    /// The efficiency maps' colour scale, LO:HI [%] (e.g. 85:97) [default: the data's range].
+    #[arg(long, value_name = "LO:HI", value_parser = evld::calibrate::parse_efficiency_range)]
+    pub efficiency_range: Option<(f64, f64)>,
     /// Fit the points above the envelope too.
     #[arg(long)]
     pub keep_off_envelope: bool,

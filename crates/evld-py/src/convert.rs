@@ -304,6 +304,16 @@ pub fn calibrate_settings(options: &Bound<'_, PyDict>) -> PyResult<CalibrateSett
             "folds" => s.folds = Some(keyword!(&key, &value)?),
             "report" => s.report = keyword!(&key, &value)?,
             "map_winding_temp_c" => s.map_winding_temp_c = Some(keyword!(&key, &value)?),
+            "efficiency_range" => {
+                let range = match value.extract::<(f64, f64)>() {
+                    Ok((lo, hi)) => format!("{lo}:{hi}"),
+                    Err(_) => text()?,
+                };
+                s.efficiency_range_pct = Some(
+                    evld::calibrate::parse_efficiency_range(&range)
+                        .map_err(|e| EvldError::new_err(format!("efficiency_range={range:?}: {e}")))?,
+                );
+            }
             other => return Err(EvldError::new_err(format!("calibrate: unknown keyword {other:?}"))),
         }
     }

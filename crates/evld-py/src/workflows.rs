@@ -269,18 +269,8 @@ impl NativeSweep {
     /// Write sweep.csv and (unless turned off) the report under `folder`; the files written.
     fn write_outputs(&self, py: Python<'_>, folder: PathBuf, report: bool) -> PyResult<Vec<PathBuf>> {
         py.detach(|| {
-            let set = if report {
-                evld::sweep::sweep_outputs(&self.inputs, &self.axes, &self.points, &folder)
-                    .map_err(|e| evld_error(&e))?
-            } else {
-                let mut set = evld::io::OutputSet::new();
-                for input in &self.inputs.input_files {
-                    set.protect(input);
-                }
-                let csv = evld::sweep::sweep_csv(&self.axes, &self.points).map_err(|e| evld_error(&e))?;
-                set.add(folder.join("sweep.csv"), csv);
-                set
-            };
+            let set = evld::sweep::sweep_outputs(&self.inputs, &self.axes, &self.points, &folder, report)
+                .map_err(|e| evld_error(&e))?;
             commit(set)
         })
     }

@@ -304,3 +304,12 @@ def test_a_motor_table_simulates_as_its_file():
     # The table's name is what messages say.
     with pytest.raises(evld.EvldError, match="the motor table"):
         evld.simulate(motor={"speed_rpm": [1000.0], "torque_nm": [10.0], "efficiency": [2.0]}, report=False)
+
+
+def test_the_efficiency_range_is_the_clis(tmp_path):
+    fit = evld.calibrate(efficiency_range=(85, 95))
+    written = fit.report(tmp_path / "r")
+    assert any(p.endswith("efficiency_map.png") for p in written)
+    assert "The colour scale is fixed at 85–95 %" in (tmp_path / "r" / "index.html").read_text()
+    with pytest.raises(evld.EvldError, match='efficiency_range="95:85": `95:85` is no efficiency range'):
+        evld.calibrate(efficiency_range="95:85", report=False)

@@ -294,12 +294,13 @@ pub fn describe(axes: &[SweepAxis], values: &[f64]) -> String {
 /// The rows of the report's table shown at most (sweep.csv has every point).
 const TABLE_ROWS: usize = 200;
 
-/// sweep.csv and the report (index.html, sweep.png/svg) under `out`.
+/// sweep.csv and (with `report`) the report (index.html, sweep.png/svg) under `out`.
 pub fn sweep_outputs(
     inputs: &SimInputs,
     axes: &[SweepAxis],
     points: &[SweepPoint],
     out: &std::path::Path,
+    report: bool,
 ) -> Result<evld_io::OutputSet<'static>> {
     use evld_report::{Caveat, SweepReport, Table, Verdict};
     let mut set = evld_io::OutputSet::new();
@@ -307,6 +308,9 @@ pub fn sweep_outputs(
         set.protect(input);
     }
     set.add(out.join("sweep.csv"), sweep_csv(axes, points)?);
+    if !report {
+        return Ok(set);
+    }
     // One line per combination of the other variables, against the first.
     let mut lines: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for p in points {

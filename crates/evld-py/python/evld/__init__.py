@@ -337,7 +337,8 @@ def calibrate(
     ``base_speed_rpm``, ``continuity``, ``shape``, ``solver``, ``iron_exponent``,
     ``fit_iron_exponent``, ``fit_base_speed``, ``folds``, ``terms``, ``cycle``, ``vehicle``,
     ``sheet``, ``columns``, ``units``, ``duplicates``, ``format``, ``envelope_tolerance_pct``,
-    ``keep_off_envelope``, ``grid_step_rpm``, ``grid_step_nm``, ``map_winding_temp_c``. ``report=False`` skips the
+    ``keep_off_envelope``, ``grid_step_rpm``, ``grid_step_nm``, ``map_winding_temp_c``,
+    ``efficiency_range`` (the efficiency maps' colour scale: ``(85, 97)`` or ``"85:97"``). ``report=False`` skips the
     report's content and its cycle check (:meth:`Calibration.report` then writes none).
     """
     settings = _options(model=model, regions=regions, weights=weights, quadrants=quadrants, report=report, **options)

@@ -20,7 +20,9 @@ pub use batch::{
 pub use fit_json::CycleCheckRecord;
 pub use inputs::{CalibrationRun, MapInput};
 pub use model::Searches;
-pub use settings::{CalibrateSettings, ModelChoice, ReaderSettings, RegionCount, Weights};
+pub use settings::{
+    CalibrateSettings, ModelChoice, ReaderSettings, RegionCount, Weights, parse_efficiency_range,
+};
 
 use crate::error::{Context, Error, Result};
 use crate::warning::{Warning, WarningKind};
@@ -61,6 +63,10 @@ pub fn calibrate_with(
     settings: &CalibrateSettings,
     loaded: impl FnOnce(&CalibrationRun),
 ) -> Result<Calibrated> {
+    if let Some((lo, hi)) = settings.efficiency_range_pct {
+        settings::parse_efficiency_range(&format!("{lo}:{hi}"))
+            .context("the efficiency maps' colour scale")?;
+    }
     // The input's SHA-256 (for fit.json and the report) is computed while the map is read
     // and fitted.
     let hashing = match input {
@@ -118,6 +124,7 @@ pub fn calibrate_with(
             &mut warnings,
         )?;
         report.selection = tables::selection_table(&searches);
+        report.efficiency_range_pct = settings.efficiency_range_pct;
         if let Some(c) = check.energy_deviation_frac.and_then(|d| evld_fit::cycle_check_caveat(1.0 + d, 1.0))
         {
             warnings.push(Warning::new(WarningKind::Caveat, c.text.clone()));

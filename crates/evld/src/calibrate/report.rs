@@ -327,6 +327,7 @@ pub(crate) fn build(
             efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
             line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
             loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope),
+            efficiency_range_pct: None,
         },
         record,
     ))

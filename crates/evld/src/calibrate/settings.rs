@@ -169,6 +169,9 @@ pub struct CalibrateSettings {
     /// The winding temperature the map was measured at [°C], recorded in fit.json for
     /// `simulate --winding-temp-c`.
     pub map_winding_temp_c: Option<f64>,
+    /// The efficiency maps' colour scale [%] (low, high); `None`: the data's range. Values
+    /// beyond it take its end colours.
+    pub efficiency_range_pct: Option<(f64, f64)>,
 }
 
 impl Default for CalibrateSettings {
@@ -198,6 +201,7 @@ impl Default for CalibrateSettings {
             folds: None,
             report: true,
             map_winding_temp_c: None,
+            efficiency_range_pct: None,
         }
     }
 }
@@ -303,5 +307,23 @@ impl CalibrateSettings {
             refuse!("--base-speed-rpm {rpm}: must be a finite speed above 0");
         }
         Ok(())
+    }
+}
+
+/// The efficiency maps' colour scale from `LO:HI` [%] (`--efficiency-range 85:97`).
+///
+/// # Errors
+/// When it is not two numbers with 0 ≤ LO < HI ≤ 100.
+pub fn parse_efficiency_range(spec: &str) -> crate::Result<(f64, f64)> {
+    let parts: Vec<Option<f64>> = spec.split(':').map(|x| x.trim().parse::<f64>().ok()).collect();
+    match parts[..] {
+        [Some(lo), Some(hi)]
+            if lo.is_finite() && hi.is_finite() && (0.0..hi).contains(&lo) && hi <= 100.0 =>
+        {
+            Ok((lo, hi))
+        }
+        _ => Err(crate::Error::Invalid(format!(
+            "`{spec}` is no efficiency range: give LO:HI in percent, 0 ≤ LO < HI ≤ 100 (e.g. 85:97)"
+        ))),
     }
 }

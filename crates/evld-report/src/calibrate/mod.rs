@@ -1,6 +1,8 @@
 //! The calibrate report: the figures that replace the thesis's graphical fit.
 
-use crate::bands::{Bands, band_bar, end_text, level_text};
+mod captions;
+
+use crate::bands::{Bands, band_bar};
 use crate::charts::{
     Axes, BAR_PX, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, histogram, map_panel,
 };
@@ -99,6 +101,9 @@ pub struct CalibrateReport {
     pub line_cuts: Vec<crate::calibrate_charts::LineCut>,
     /// Each term's share of the loss, for a physical model (empty: no such figure).
     pub loss_terms: Vec<crate::loss_terms::LossTermMap>,
+    /// The efficiency maps' colour scale [%], when the user fixed it (values beyond it take
+    /// its end colours); `None`: the data's range.
+    pub efficiency_range_pct: Option<(f64, f64)>,
 }
 
 /// The calibrate figures, each a PNG of the report.
@@ -161,26 +166,13 @@ impl CalibrateFigure {
 
     /// Caption in the report (with the scales' ranges, which depend on the data).
     pub fn caption(self, r: &CalibrateReport) -> String {
-        match self {
-            Self::LossMaps => "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left, titled with the map's file) and from the fitted model (right, titled with its family and regions), on one colour scale (one bar).".to_owned(),
-            Self::ResidualMap => {
-                let m = max_abs(r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w));
-                format!("Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured); the diverging scale is centred at 0 and spans ±{} W, the largest error.", level_text(round_up(m)))
-            }
-            Self::Parity => "SEM loss against fitted loss, coloured by region with each region's RMSE and R² in the legend; points on the diagonal are fitted exactly, the grey dashed lines are ±5 % of the SEM loss.".to_owned(),
-            Self::MeasuredEfficiencyMap => format!("The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots{}), each quadrant on its own, inside the envelope; blank beyond the points' hull (every point lies inside the drawn area); the ring marks the highest measured efficiency. The colour bar's ends are the map's lowest and highest efficiency, each band as tall as its range.", if r.contours.is_empty() { "" } else { "; digitized from a figure: each contour drawn as the line its points were traced along" }),
-            Self::EfficiencyMap => format!(
-                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the measured map's iso-lines dashed over it at the same levels; the cross marks the fitted peak, the ring the measured one (their speeds and torques in fit.json and the verdict's caveats); paler beyond the measured points' hull, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
-                if r.base_speed_rpm.is_some() { ", with the base speed between the regions" } else { "" }
+        let fixed = match (self, r.efficiency_range_pct) {
+            (Self::MeasuredEfficiencyMap | Self::EfficiencyMap, Some((lo, hi))) => format!(
+                " The colour scale is fixed at {lo}–{hi} % (efficiency range): values beyond it take its end colours."
             ),
-            Self::EfficiencyErrorMap => {
-                let (m, rms) = efficiency_errors(r);
-                format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map (so never beyond the points' own errors); the diverging bands are symmetric about 0 and end at ±{} pp, the largest error at a point (the fit statistics' maximum), each band about the RMSE of {rms:.2} pp wide.", end_text(m))
-            }
-            Self::LineCuts => crate::calibrate_charts::LINE_CUTS_CAPTION.to_owned(),
-            Self::LossTerms => crate::loss_terms::LOSS_TERMS_CAPTION.to_owned(),
-            Self::ResidualHistogram => "Distribution of the loss errors, fitted − SEM; the counts are points.".to_owned(),
-        }
+            _ => String::new(),
+        };
+        self.own_caption(r) + &fixed
     }
 
     /// Draw on any backend.
@@ -446,7 +438,17 @@ fn efficiency_maps(r: &CalibrateReport) -> EfficiencyMaps {
     if !lo.is_finite() {
         (lo, hi) = (0.0, 100.0);
     }
-    EfficiencyMaps { fitted: f.clone(), measured, difference, bands: Bands::efficiency(lo, hi), peak }
+    // A scale the user fixed: the fields held to it, so values beyond take its end colours.
+    let (mut fitted, mut measured) = (f.clone(), measured);
+    if let Some((a, b)) = r.efficiency_range_pct {
+        (lo, hi) = (a, b);
+        for v in fitted.values.iter_mut().chain(measured.values.iter_mut()) {
+            if v.is_finite() {
+                *v = v.clamp(a, b);
+            }
+        }
+    }
+    EfficiencyMaps { fitted, measured, difference, bands: Bands::efficiency(lo, hi), peak }
 }
 
 fn efficiency_map<DB: DrawingBackend>(
@@ -459,8 +461,12 @@ fn efficiency_map<DB: DrawingBackend>(
     let (diverging, own);
     let (title, field, bands, points, bar) = match figure {
         CalibrateFigure::MeasuredEfficiencyMap => {
-            let (lo, hi) = Scale::Sequential.range(r.points.iter().map(|p| p.efficiency_pct));
-            own = maps.bands.clipped(lo, hi);
+            own = if r.efficiency_range_pct.is_some() {
+                maps.bands.clone()
+            } else {
+                let (lo, hi) = Scale::Sequential.range(r.points.iter().map(|p| p.efficiency_pct));
+                maps.bands.clipped(lo, hi)
+            };
             ("Measured efficiency map", &maps.measured, &own, &map_points[..], "efficiency [%]")
         }
         CalibrateFigure::EfficiencyErrorMap => {

@@ -1,0 +1,31 @@
+//! The calibrate figures' captions: what each shows, with the scales' ranges, which
+//! depend on the data.
+
+use super::{CalibrateFigure, CalibrateReport, efficiency_errors, max_abs, round_up};
+use crate::bands::{end_text, level_text};
+
+impl CalibrateFigure {
+    /// The caption without the note of a fixed colour scale.
+    pub(super) fn own_caption(self, r: &CalibrateReport) -> String {
+        match self {
+            Self::LossMaps => "The two loss maps the thesis matched by eye: from the efficiency map (SEM, left, titled with the map's file) and from the fitted model (right, titled with its family and regions), on one colour scale (one bar).".to_owned(),
+            Self::ResidualMap => {
+                let m = max_abs(r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w));
+                format!("Loss error at each map point: fitted − SEM loss (one sign everywhere: fitted − measured); the diverging scale is centred at 0 and spans ±{} W, the largest error.", level_text(round_up(m)))
+            }
+            Self::Parity => "SEM loss against fitted loss, coloured by region with each region's RMSE and R² in the legend; points on the diagonal are fitted exactly, the grey dashed lines are ±5 % of the SEM loss.".to_owned(),
+            Self::MeasuredEfficiencyMap => format!("The measured efficiency map: iso-efficiency bands interpolated linearly over a Delaunay triangulation of the map's points (grey dots{}), each quadrant on its own, inside the envelope; blank beyond the region the points cover (a speed-line map: each line's torques and, between two lines, those both measured; scattered points: their hull), where nothing was measured (every point lies inside the drawn area); the ring marks the highest measured efficiency. The colour bar's ends are the map's lowest and highest efficiency, each band as tall as its range.", if r.contours.is_empty() { "" } else { "; digitized from a figure: each contour drawn as the line its points were traced along" }),
+            Self::EfficiencyMap => format!(
+                "The fitted model's iso-efficiency map on the same bands as the measured map, masked to the envelope{}; the measured map's iso-lines dashed over it at the same levels; the cross marks the fitted peak, the ring the measured one (their speeds and torques in fit.json and the verdict's caveats); paler beyond the region the measured points cover, where the model is extrapolated. The colour bar's ends are the lowest and highest efficiency shown.",
+                if r.base_speed_rpm.is_some() { ", with the base speed between the regions" } else { "" }
+            ),
+            Self::EfficiencyErrorMap => {
+                let (m, rms) = efficiency_errors(r);
+                format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map (so never beyond the points' own errors); the diverging bands are symmetric about 0 and end at ±{} pp, the largest error at a point (the fit statistics' maximum), each band about the RMSE of {rms:.2} pp wide.", end_text(m))
+            }
+            Self::LineCuts => crate::calibrate_charts::LINE_CUTS_CAPTION.to_owned(),
+            Self::LossTerms => crate::loss_terms::LOSS_TERMS_CAPTION.to_owned(),
+            Self::ResidualHistogram => "Distribution of the loss errors, fitted − SEM; the counts are points.".to_owned(),
+        }
+    }
+}
