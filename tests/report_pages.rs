@@ -136,6 +136,10 @@ fn every_map_point_lies_inside_the_drawn_measured_map() {
                     map.display(),
                     points.len()
                 );
+                for figure in ["efficiency_map.svg", "measured_efficiency_map.svg"] {
+                    let text = std::fs::read_to_string(out.join(figure)).unwrap();
+                    assert_peak_labels_clear(&text, &format!("{} {figure}", map.display()));
+                }
                 for p in &points {
                     assert!(
                         !masks.iter().any(|m| deep_inside(*p, m, 1.5)),
@@ -183,6 +187,43 @@ fn text_width_px(text: &str, font_px: f64) -> f64 {
         })
         .sum::<f64>()
         * font_px
+}
+
+/// A text's box in the SVG (left, top, right, bottom) [px], from its anchor, its baseline
+/// shift and the advance estimate.
+fn text_box(e: &str, text: &str) -> (f64, f64, f64, f64) {
+    let (x, y, size) = (number(e, "x"), number(e, "y"), number(e, "font-size"));
+    let w = text_width_px(text, size);
+    let (x0, x1) = match attr(e, "text-anchor") {
+        Some("middle") => (x - w / 2.0, x + w / 2.0),
+        Some("end") => (x - w, x),
+        _ => (x, x + w),
+    };
+    let (y0, y1) = match attr(e, "dy") {
+        Some("0.76em") => (y, y + size),
+        Some("-0.5ex") => (y - size, y),
+        _ => (y - size / 2.0, y + size / 2.0),
+    };
+    (x0, y0, x1, y1)
+}
+
+/// No peak mark's label overlaps another text of the map (a contour label, the other peak's).
+fn assert_peak_labels_clear(svg: &str, name: &str) {
+    let texts: Vec<(String, (f64, f64, f64, f64))> = elements(svg, "text")
+        .into_iter()
+        .filter(|(e, _)| attr(e, "transform").is_none())
+        .map(|(e, t)| (t.trim().to_owned(), text_box(e, t.trim())))
+        .filter(|(t, _)| !t.is_empty())
+        .collect();
+    for (i, (a, ba)) in texts.iter().enumerate() {
+        if !a.contains("peak") {
+            continue;
+        }
+        for (j, (b, bb)) in texts.iter().enumerate() {
+            let apart = ba.2 <= bb.0 || bb.2 <= ba.0 || ba.3 <= bb.1 || bb.3 <= ba.1;
+            assert!(i == j || apart, "{name}: '{a}' {ba:?} overlaps '{b}' {bb:?}");
+        }
+    }
 }
 
 /// No two tick labels of an axis overlap: the x axis's share a baseline, the y axis's an x.

@@ -120,7 +120,10 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
             }
         }
         if layer.labels {
-            label_levels(&mut chart, &grid, layer, &level_lines)?;
+            // The contour labels keep clear of the marks and their labels, placed first.
+            let avoid: Vec<PxBox> =
+                place_marks(&chart, &layer.marks).iter().flat_map(|m| [m.label, m.symbol]).collect();
+            label_levels(&mut chart, &grid, layer, &level_lines, &avoid)?;
         }
     } else {
         mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
@@ -129,21 +132,20 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         .draw_series(layer.points.iter().map(|&p| Circle::new(p, 3, POINT.mix(0.55).filled())))
         .map_err(err)?;
     legend(&mut chart, layer.overlays, axes.legend)?;
-    for mark in &layer.marks {
-        // The label on the side with room: left of a point in the right 40 % of the plot.
-        // The label on its preferred side, or the other where that has no room.
+    for (mark, at) in layer.marks.iter().zip(place_marks(&chart, &layer.marks)) {
+        let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(at.h, at.v));
+        // A pale backing, as the contour labels have, so the text reads over lines and bands.
         let px = chart.backend_coord(&mark.at);
-        let plot = chart.plotting_area().get_pixel_range().0;
-        let width = (0.5 * f64::from(LABEL) * mark.text.chars().count() as f64) as i32 + 14;
-        let left = if mark.label_left { px.0 - width >= plot.start } else { px.0 + width > plot.end };
-        let (h, dx) = if left { (HPos::Right, -14) } else { (HPos::Left, 14) };
-        let (v, dy) = if mark.measured { (VPos::Top, 10) } else { (VPos::Bottom, -10) };
-        let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(h, v));
-        let text = Text::new(mark.text.clone(), (dx, dy), font);
+        let backing = Rectangle::new(
+            [(at.label.0 - px.0 - 4, at.label.1 - px.1), (at.label.2 - px.0 + 4, at.label.3 - px.1)],
+            WHITE.mix(0.75).filled(),
+        );
+        let text = Text::new(mark.text.clone(), (at.dx, at.dy), font);
         if mark.measured {
             chart
                 .draw_series(std::iter::once(
                     EmptyElement::at(mark.at)
+                        + backing
                         + Circle::new((0, 0), 11, WHITE.stroke_width(7))
                         + Circle::new((0, 0), 11, LIMIT.stroke_width(3))
                         + text,
@@ -152,12 +154,75 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         } else {
             chart
                 .draw_series(std::iter::once(
-                    EmptyElement::at(mark.at) + Cross::new((0, 0), 9, LIMIT.stroke_width(4)) + text,
+                    EmptyElement::at(mark.at) + backing + Cross::new((0, 0), 9, LIMIT.stroke_width(4)) + text,
                 ))
                 .map_err(err)?;
         }
     }
     Ok(chart)
+}
+
+/// A box in pixels: (left, top, right, bottom).
+type PxBox = (i32, i32, i32, i32);
+
+/// Whether two boxes overlap, or come within `margin` px of each other.
+fn overlaps(a: PxBox, b: PxBox, margin: i32) -> bool {
+    a.0 < b.2 + margin && b.0 < a.2 + margin && a.1 < b.3 + margin && b.1 < a.3 + margin
+}
+
+/// Where a mark's label goes: its anchor and offset, its box and its symbol's.
+#[derive(Clone, Copy)]
+struct MarkPlacement {
+    h: HPos,
+    dx: i32,
+    v: VPos,
+    dy: i32,
+    label: PxBox,
+    symbol: PxBox,
+}
+
+/// Each mark's label placed, in order: on its preferred side (left or right as it asks and
+/// the plot allows; below a measured mark, above a fitted one), else the first of the other
+/// three corners whose box stays in the plot and clear of the marks placed before it (two
+/// peaks close together never write over each other).
+fn place_marks<DB: DrawingBackend>(
+    chart: &crate::charts::Plane<'_, DB>,
+    marks: &[Mark],
+) -> Vec<MarkPlacement> {
+    let plot = chart.plotting_area().get_pixel_range();
+    let mut placed: Vec<MarkPlacement> = Vec::new();
+    for mark in marks {
+        let px = chart.backend_coord(&mark.at);
+        let width = (0.52 * f64::from(LABEL) * mark.text.chars().count() as f64).round() as i32;
+        let height = (1.2 * f64::from(LABEL)).round() as i32;
+        let left_first =
+            if mark.label_left { px.0 - width - 14 >= plot.0.start } else { px.0 + width + 14 > plot.0.end };
+        let symbol = (px.0 - 14, px.1 - 14, px.0 + 14, px.1 + 14);
+        let at = |left: bool, below: bool| {
+            let (h, dx) = if left { (HPos::Right, -14) } else { (HPos::Left, 14) };
+            let (v, dy) = if below { (VPos::Top, 10) } else { (VPos::Bottom, -10) };
+            let x0 = if left { px.0 + dx - width } else { px.0 + dx };
+            let y0 = if below { px.1 + dy } else { px.1 + dy - height };
+            MarkPlacement { h, dx, v, dy, label: (x0, y0, x0 + width, y0 + height), symbol }
+        };
+        let below_first = mark.measured;
+        let candidates = [
+            at(left_first, below_first),
+            at(left_first, !below_first),
+            at(!left_first, below_first),
+            at(!left_first, !below_first),
+        ];
+        let fits = |c: &MarkPlacement| {
+            c.label.0 >= plot.0.start
+                && c.label.2 <= plot.0.end
+                && c.label.1 >= plot.1.start
+                && c.label.3 <= plot.1.end
+                && placed.iter().all(|p| !overlaps(c.label, p.label, 4) && !overlaps(c.label, p.symbol, 2))
+                && placed.iter().all(|p| !overlaps(p.label, c.symbol, 2))
+        };
+        placed.push(candidates.iter().copied().find(fits).unwrap_or(candidates[0]));
+    }
+    placed
 }
 
 /// The field prepared for marching squares: no-value points below every band, the grid
@@ -301,6 +366,7 @@ fn label_levels<DB: DrawingBackend>(
     grid: &ContourGrid,
     layer: &IsoLayer<'_>,
     level_lines: &[Vec<Ring>],
+    avoid: &[PxBox],
 ) -> DrawResult {
     let (x_lo, x_hi, _, _) = grid.rect;
     let t_peak = layer.envelope.iter().map(|e| e.1).fold(0.0, f64::max);
@@ -332,7 +398,11 @@ fn label_levels<DB: DrawingBackend>(
             order.sort_by_key(|&i| i.abs_diff(middle));
             for i in order {
                 let px = chart.backend_coord(&candidates[i]);
-                if placed.iter().all(|q| (q.0 - px.0).pow(2) + (q.1 - px.1).pow(2) >= 80 * 80) {
+                let half_w = (10.0 * level_text(level).chars().count() as f64).round() as i32 + 8;
+                let label = (px.0 - half_w, px.1 - 18, px.0 + half_w, px.1 + 18);
+                if placed.iter().all(|q| (q.0 - px.0).pow(2) + (q.1 - px.1).pow(2) >= 80 * 80)
+                    && avoid.iter().all(|&b| !overlaps(label, b, 4))
+                {
                     chosen = Some((candidates[i], px));
                     break 'lines;
                 }
