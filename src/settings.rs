@@ -146,6 +146,7 @@ pub fn simulate(args: &SimulateArgs) -> evld::Result<SimulateSettings> {
         gear_ratio: args.gear_ratio.as_deref().map(GearRatio::parse).transpose()?,
         winding_temp_c: args.winding_temp_c,
         report: !args.no_report,
+        strict: args.strict,
     })
 }
 

@@ -350,6 +350,28 @@ fn physical_nonsense_is_said_or_refused() {
         "{}",
         common::stderr(&o)
     );
+    // --strict refuses the run (exit 2, nothing written), and each --cycle all row that had it.
+    let o = evld(d, &["simulate", "--vehicle", "weak.toml", "--strict", "--no-report", "--out", "strict"]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("the battery cannot deliver")
+            && common::stderr(&o).contains("(--strict; nothing written)"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert!(!d.join("strict").exists());
+    let o = evld(
+        d,
+        &["simulate", "--vehicle", "weak.toml", "--cycle", "all", "--strict", "--no-report", "--out", "all"],
+    );
+    // Every bundled cycle asks more than 6.1 kW somewhere: none has figures, each says why.
+    assert_eq!(o.status.code(), Some(2));
+    let text = common::stderr(&o);
+    assert!(
+        text.contains("wltc_class3b: the battery cannot deliver the power asked for")
+            && text.contains("s (--strict)"),
+        "{text}"
+    );
     for (edit, key) in [
         (("count = 4", "count = 0"), "wheels.count"),
         (("vehicle_kg = 700.0", "vehicle_kg = 1e300"), "mass_kg"),

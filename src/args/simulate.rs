@@ -35,6 +35,7 @@ pub enum EfficiencySourceArg {
 
 /// `evld simulate`.
 #[derive(Debug, Clone, Args)]
+#[allow(clippy::struct_excessive_bools, reason = "each bool is one command-line flag")]
 pub struct SimulateArgs {
     /// EV model: 1 (pedal) or 2 (force).
     #[arg(long, value_enum, default_value = "1")]
@@ -95,6 +96,10 @@ pub struct SimulateArgs {
     /// the temperature the fit's map was measured at (`calibrate --map-winding-temp-c`).
     #[arg(long, allow_hyphen_values = true)]
     pub winding_temp_c: Option<f64>,
+    /// Refuse a run that finds something physically impossible (a battery that cannot deliver
+    /// the power asked, one run empty, a car that did not move) instead of warning: exit 2.
+    #[arg(long)]
+    pub strict: bool,
     /// Output folder for trace.csv, summary.json and the report.
     #[arg(long, default_value = "reports/simulate")]
     pub out: PathBuf,

@@ -60,7 +60,7 @@ pub(crate) fn run(args: &SimulateArgs) -> Result<()> {
         run.check.moved(),
     );
     crate::print_warnings(&run.warnings);
-    run.enforce(settings.on_trace_miss)?;
+    run.enforce(&settings)?;
     if let Some((wh, wh_per_km)) = run.map_energy_wh() {
         crate::say!("with the motor map's own losses: battery energy {wh:.1} Wh, {wh_per_km:.2} Wh/km");
     }

@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use std::path::PathBuf;
 
 /// The CLI's switches (flags without a value) and the Python keyword each is.
-const SWITCHES: [(&str, &str); 9] = [
+const SWITCHES: [(&str, &str); 10] = [
     ("no-report", "report=False"),
     ("no-continuity", "continuity=False"),
     ("thesis", "thesis=True"),
@@ -19,6 +19,7 @@ const SWITCHES: [(&str, &str); 9] = [
     ("mix-motor", "mix_motor=True"),
     ("calibrate", "calibrate=True"),
     ("variants", "variants=True"),
+    ("strict", "strict=True"),
 ];
 
 /// CLI flags whose Python keyword is not the flag's name with underscores.
@@ -393,6 +394,7 @@ pub fn simulate_settings(options: &Bound<'_, PyDict>) -> PyResult<SimulateSettin
                 s.gear_ratio = Some(evld::simulate::GearRatio::parse(&spec).map_err(|e| evld_error(&e))?);
             }
             "report" => s.report = keyword!(&key, &value)?,
+            "strict" => s.strict = keyword!(&key, &value)?,
             other => return Err(EvldError::new_err(format!("simulate: unknown keyword {other:?}"))),
         }
     }

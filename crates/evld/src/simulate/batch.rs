@@ -151,10 +151,12 @@ fn own_motors(
         .collect()
 }
 
-/// One batch run; a run that did not move the car is no result (it has no consumption).
+/// One batch run; a run that did not move the car is no result (it has no consumption), nor
+/// one the trace policy or `--strict` refuses.
 fn run_moving(settings: &SimulateSettings) -> std::result::Result<SimRun, String> {
     let run = SimInputs::load(settings)
         .and_then(|inputs| SimRun::new(inputs, settings))
+        .and_then(|run| run.enforce(settings).map(|()| run))
         .map_err(|e| e.chain_text())?;
     match run.check.not_moved_text() {
         Some(why) => Err(why),

@@ -46,13 +46,17 @@ pub struct SimRun {
     pub map_energy_j: Option<f64>,
     /// Warnings about the run, in order (the inputs' are in [`SimInputs::warnings`]).
     pub warnings: Vec<Warning>,
+    /// What the run found physically impossible, in words: a battery that cannot deliver
+    /// the power asked, a battery run empty, a car that did not move (warnings, or with
+    /// [`SimulateSettings::strict`] the run's refusal).
+    pub impossible: Vec<String>,
 }
 
 /// Simulate with `settings`: read the inputs, run, check the trace (a miss is a warning, an
 /// error or nothing, by [`SimulateSettings::on_trace_miss`]).
 pub fn simulate(settings: &SimulateSettings) -> Result<SimRun> {
     let run = SimRun::new(SimInputs::load(settings)?, settings)?;
-    run.enforce(settings.on_trace_miss)?;
+    run.enforce(settings)?;
     Ok(run)
 }
 
@@ -71,21 +75,18 @@ impl SimRun {
                 extrapolated_text(&coverage, inputs.losses_source),
             ));
         }
+        let mut impossible = Vec::new();
         if let Some(t) = check.battery_empty_at_s {
-            warnings.push(Warning::new(
-                WarningKind::Trace,
-                format!(
-                    "battery empty at t = {t:.0} s: the state of charge falls below 0 % (the figures after it assume a battery that cannot be)"
-                ),
+            impossible.push(format!(
+                "battery empty at t = {t:.0} s: the state of charge falls below 0 % (the figures after it assume a battery that cannot be)"
             ));
         }
         if let Some(text) = check.not_moved_text() {
-            warnings.push(Warning::new(WarningKind::Trace, text));
+            impossible.push(text);
         }
         if check.undeliverable_s > 0.0 {
             let b = trace.battery();
-            warnings.push(Warning::new(
-                WarningKind::Trace,
+            impossible.push(
                 format!(
                     "the battery cannot deliver the power asked for {:.0} s ({:.1} % of the cycle): the most it gives is V²/(4R) = {:.1} kW ({} V, {} Ω); there the figures assume a battery that could",
                     check.undeliverable_s,
@@ -94,8 +95,9 @@ impl SimRun {
                     b.open_circuit_voltage_v,
                     b.internal_resistance_ohm
                 ),
-            ));
+            );
         }
+        warnings.extend(impossible.iter().map(|text| Warning::new(WarningKind::Trace, text.clone())));
         if let Some(text) = trace_miss_text(&check)
             && settings.on_trace_miss == TraceMissPolicy::Warn
         {
@@ -113,16 +115,20 @@ impl SimRun {
         } else {
             None
         };
-        Ok(Self { inputs, trace, summary, check, coverage, map_energy_j, warnings })
+        Ok(Self { inputs, trace, summary, check, coverage, map_energy_j, warnings, impossible })
     }
 
-    /// Apply the trace policy: with [`TraceMissPolicy::Error`], a run that misses its trace
-    /// is an error naming the tolerances broken.
-    pub fn enforce(&self, policy: TraceMissPolicy) -> Result<()> {
-        if policy == TraceMissPolicy::Error
+    /// Apply the trace policy and strictness: with [`TraceMissPolicy::Error`], a run that
+    /// misses its trace is an error naming the tolerances broken; with
+    /// [`SimulateSettings::strict`], a run that found something physically impossible.
+    pub fn enforce(&self, settings: &SimulateSettings) -> Result<()> {
+        if settings.on_trace_miss == TraceMissPolicy::Error
             && let Some(text) = trace_miss_text(&self.check)
         {
             refuse!("{text} (--on-trace-miss error; nothing written)");
+        }
+        if settings.strict && !self.impossible.is_empty() {
+            refuse!("{} (--strict; nothing written)", self.impossible.join("; "));
         }
         Ok(())
     }

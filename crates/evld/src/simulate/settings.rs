@@ -125,6 +125,7 @@ pub enum EfficiencySource {
 
 /// Every decision of a simulation.
 #[derive(Debug, Clone)]
+#[allow(clippy::struct_excessive_bools, reason = "each bool is one documented switch")]
 pub struct SimulateSettings {
     /// EV Model 1 (pedal) or 2 (force).
     pub model: DriverModel,
@@ -163,6 +164,9 @@ pub struct SimulateSettings {
     pub winding_temp_c: Option<f64>,
     /// Build the report.
     pub report: bool,
+    /// Refuse a run that found something physically impossible (a battery that cannot
+    /// deliver the power asked, one run empty, a car that did not move) instead of warning.
+    pub strict: bool,
 }
 
 impl Default for SimulateSettings {
@@ -186,6 +190,7 @@ impl Default for SimulateSettings {
             gear_ratio: None,
             winding_temp_c: None,
             report: true,
+            strict: false,
         }
     }
 }
