@@ -356,6 +356,11 @@ fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
         .collect();
     assert_eq!(speeds, ["500 rpm", "3000 rpm", "6000 rpm", "9000 rpm", "12000 rpm"], "{speeds:?}");
     assert!(html.contains("line_cuts.png"), "the figure is on the page");
+    // Iso-power lines on the efficiency maps: the stand-in's 27.3 kW peak in steps of 10 kW.
+    for figure in ["efficiency_map.svg", "measured_efficiency_map.svg"] {
+        let svg = std::fs::read_to_string(out.join(figure)).unwrap();
+        assert!(svg.contains("iso-power, every 10 kW"), "{figure}");
+    }
     // The loss separation: the thesis model's four terms, their shares of the loss adding up.
     let terms = std::fs::read_to_string(out.join("loss_terms.svg")).unwrap();
     let shares: Vec<(String, f64)> = elements(&terms, "text")

@@ -131,3 +131,47 @@ pub(crate) fn line_cuts<DB: DrawingBackend>(
     }
     line_chart(root, &axes, &series)
 }
+
+/// Iso-power lines T = P/ω under `envelope` (speed [rpm], max torque [N·m]) at round powers
+/// (a round step near a fifth of the envelope's peak power), one legend entry for all, in
+/// the generating quadrant too when `generating`.
+pub(crate) fn iso_power_lines(envelope: &[(f64, f64)], generating: bool) -> Vec<Series> {
+    let rpm_to_radps = std::f64::consts::PI / 30.0;
+    let peak_w = envelope.iter().map(|&(n, t)| n * rpm_to_radps * t).fold(0.0, f64::max);
+    let top = envelope.last().map_or(0.0, |e| e.0);
+    if !(peak_w > 0.0 && top > 0.0) {
+        return Vec::new();
+    }
+    // 1, 2, 2.5 or 5 × 10^k, near a fifth of the peak.
+    let rough = peak_w / 5.0;
+    let decade = 10f64.powf(rough.log10().floor());
+    let step =
+        [1.0, 2.0, 2.5, 5.0, 10.0].into_iter().map(|m| m * decade).find(|s| *s >= rough).unwrap_or(rough);
+    let kw = |w: f64| {
+        let k = w / 1000.0;
+        if (k - k.round()).abs() < 1e-9 { format!("{k:.0}") } else { format!("{k}") }
+    };
+    let mut out = Vec::new();
+    let mut level = step;
+    while level < 0.98 * peak_w {
+        let line: Vec<(f64, f64)> = (1..=200)
+            .map(|i| top * f64::from(i) / 200.0)
+            .map(|n| (n, level / (n * rpm_to_radps)))
+            .filter(|&(n, t)| t <= crate::mask::envelope_torque(envelope, n))
+            .collect();
+        for sign in if generating { [1.0, -1.0].as_slice() } else { [1.0].as_slice() } {
+            out.push(Series {
+                label: if out.is_empty() {
+                    format!("iso-power, every {} kW", kw(step))
+                } else {
+                    String::new()
+                },
+                points: line.iter().map(|&(n, t)| (n, sign * t)).collect(),
+                color: GREY,
+                style: SeriesStyle::Line(1),
+            });
+        }
+        level += step;
+    }
+    out
+}

@@ -4,7 +4,7 @@
 //! bands that covers the data shown.
 
 use crate::bands::{Bands, band_bar, level_text};
-use crate::charts::{Axes, DrawResult, Series, cartesian, err, legend};
+use crate::charts::{Axes, DrawResult, LegendAt, Series, cartesian, err, legend};
 use crate::field::Field;
 use crate::mask::{envelope_torque, mask_beyond_envelope, paint_outside};
 use crate::style::{FAMILY, LABEL, LIMIT};
@@ -121,8 +121,9 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         }
         if layer.labels {
             // The contour labels keep clear of the marks and their labels, placed first.
-            let avoid: Vec<PxBox> =
-                place_marks(&chart, &layer.marks).iter().flat_map(|m| [m.label, m.symbol]).collect();
+            let mut avoid: Vec<PxBox> =
+                place_marks(&chart, layer, axes).iter().flat_map(|m| [m.label, m.symbol]).collect();
+            avoid.extend(legend_box(&chart.plotting_area().get_pixel_range(), layer.overlays, axes.legend));
             label_levels(&mut chart, &grid, layer, &level_lines, &avoid)?;
         }
     } else {
@@ -132,12 +133,19 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         .draw_series(layer.points.iter().map(|&p| Circle::new(p, 3, POINT.mix(0.55).filled())))
         .map_err(err)?;
     legend(&mut chart, layer.overlays, axes.legend)?;
-    for (mark, at) in layer.marks.iter().zip(place_marks(&chart, &layer.marks)) {
+    for (mark, at) in layer.marks.iter().zip(place_marks(&chart, layer, axes)) {
         let font = (FAMILY, LABEL).into_font().color(&LIMIT).pos(Pos::new(at.h, at.v));
         // A pale backing, as the contour labels have, so the text reads over lines and bands.
         let px = chart.backend_coord(&mark.at);
+        // The backing as wide as the text looks (0.52 em a character), from its anchored side.
+        let visual = (at.label.2 - at.label.0) * 52 / 60;
+        let (x0, x1) = if matches!(at.h, HPos::Right) {
+            (at.label.2 - visual, at.label.2)
+        } else {
+            (at.label.0, at.label.0 + visual)
+        };
         let backing = Rectangle::new(
-            [(at.label.0 - px.0 - 4, at.label.1 - px.1), (at.label.2 - px.0 + 4, at.label.3 - px.1)],
+            [(x0 - px.0 - 4, at.label.1 - px.1), (x1 - px.0 + 4, at.label.3 - px.1)],
             WHITE.mix(0.75).filled(),
         );
         let text = Text::new(mark.text.clone(), (at.dx, at.dy), font);
@@ -183,46 +191,80 @@ struct MarkPlacement {
 
 /// Each mark's label placed, in order: on its preferred side (left or right as it asks and
 /// the plot allows; below a measured mark, above a fitted one), else the first of the other
-/// three corners whose box stays in the plot and clear of the marks placed before it (two
-/// peaks close together never write over each other).
+/// three corners, then the same a label's height or two further out, whose box stays in the
+/// plot and clear of the legend and of the marks placed before it (two peaks close together
+/// never write over each other).
 fn place_marks<DB: DrawingBackend>(
     chart: &crate::charts::Plane<'_, DB>,
-    marks: &[Mark],
+    layer: &IsoLayer<'_>,
+    axes: &Axes,
 ) -> Vec<MarkPlacement> {
     let plot = chart.plotting_area().get_pixel_range();
+    let legend = legend_box(&plot, layer.overlays, axes.legend);
     let mut placed: Vec<MarkPlacement> = Vec::new();
-    for mark in marks {
+    for mark in &layer.marks {
         let px = chart.backend_coord(&mark.at);
-        let width = (0.52 * f64::from(LABEL) * mark.text.chars().count() as f64).round() as i32;
+        // A generous advance (DejaVu's digits are 0.636 em) so that near misses count as hits.
+        let width = (0.6 * f64::from(LABEL) * mark.text.chars().count() as f64).round() as i32;
         let height = (1.2 * f64::from(LABEL)).round() as i32;
         let left_first =
             if mark.label_left { px.0 - width - 14 >= plot.0.start } else { px.0 + width + 14 > plot.0.end };
         let symbol = (px.0 - 14, px.1 - 14, px.0 + 14, px.1 + 14);
-        let at = |left: bool, below: bool| {
+        // `row` 0 beside the mark, 1 and 2 a label's height further away.
+        let at = |left: bool, below: bool, row: i32| {
             let (h, dx) = if left { (HPos::Right, -14) } else { (HPos::Left, 14) };
-            let (v, dy) = if below { (VPos::Top, 10) } else { (VPos::Bottom, -10) };
+            let shift = 10 + row * (height + 4);
+            let (v, dy) = if below { (VPos::Top, shift) } else { (VPos::Bottom, -shift) };
             let x0 = if left { px.0 + dx - width } else { px.0 + dx };
             let y0 = if below { px.1 + dy } else { px.1 + dy - height };
             MarkPlacement { h, dx, v, dy, label: (x0, y0, x0 + width, y0 + height), symbol }
         };
         let below_first = mark.measured;
-        let candidates = [
-            at(left_first, below_first),
-            at(left_first, !below_first),
-            at(!left_first, below_first),
-            at(!left_first, !below_first),
-        ];
+        let candidates: Vec<MarkPlacement> = (0..3)
+            .flat_map(|row| {
+                [
+                    at(left_first, below_first, row),
+                    at(left_first, !below_first, row),
+                    at(!left_first, below_first, row),
+                    at(!left_first, !below_first, row),
+                ]
+            })
+            .collect();
         let fits = |c: &MarkPlacement| {
             c.label.0 >= plot.0.start
                 && c.label.2 <= plot.0.end
                 && c.label.1 >= plot.1.start
                 && c.label.3 <= plot.1.end
                 && placed.iter().all(|p| !overlaps(c.label, p.label, 4) && !overlaps(c.label, p.symbol, 2))
+                && legend.is_none_or(|l| !overlaps(c.label, l, 4))
                 && placed.iter().all(|p| !overlaps(p.label, c.symbol, 2))
         };
         placed.push(candidates.iter().copied().find(fits).unwrap_or(candidates[0]));
     }
     placed
+}
+
+/// Where the legend of `overlays` sits in `plot` at `at` [px], estimated as plotters lays
+/// it out (an entry a labelled series: its sample, then its text); `None` without one.
+fn legend_box(
+    plot: &(std::ops::Range<i32>, std::ops::Range<i32>),
+    overlays: &[Series],
+    at: LegendAt,
+) -> Option<PxBox> {
+    let labels: Vec<&str> = overlays.iter().map(|s| s.label.as_str()).filter(|l| !l.is_empty()).collect();
+    let longest = labels.iter().map(|l| l.chars().count()).max()?;
+    let width = 50 + (0.55 * f64::from(LABEL) * longest as f64).round() as i32;
+    let height =
+        12 + i32::try_from(labels.len()).unwrap_or(i32::MAX / 64) * (f64::from(LABEL) * 1.35).round() as i32;
+    let (left, top) = match at {
+        LegendAt::UpperLeft => (true, true),
+        LegendAt::LowerLeft => (true, false),
+        LegendAt::LowerRight => (false, false),
+        _ => (false, true),
+    };
+    let x0 = if left { plot.0.start + 5 } else { plot.0.end - 5 - width };
+    let y0 = if top { plot.1.start + 5 } else { plot.1.end - 5 - height };
+    Some((x0, y0, x0 + width, y0 + height))
 }
 
 /// The field prepared for marching squares: no-value points below every band, the grid

@@ -490,6 +490,9 @@ fn efficiency_map<DB: DrawingBackend>(
     };
     let axes = plane_axes(r, &title);
     let mut ov = overlays(r, &axes);
+    if figure != CalibrateFigure::EfficiencyErrorMap {
+        ov.extend(crate::calibrate_charts::iso_power_lines(&r.envelope, r.generating));
+    }
     if figure == CalibrateFigure::MeasuredEfficiencyMap {
         // A digitized map's points lie on the lines the user traced: drawn as those lines.
         ov.extend(r.contours.iter().enumerate().map(|(k, line)| Series {
