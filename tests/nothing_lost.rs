@@ -369,7 +369,7 @@ fn physical_nonsense_is_said_or_refused() {
     let text = common::stderr(&o);
     assert!(
         text.contains("wltc_class3b: the battery cannot deliver the power asked for")
-            && text.contains("s (--strict)"),
+            && text.contains("6.1 kW (350 V, 5 Ω); there the figures assume a battery that could (--strict)"),
         "{text}"
     );
     for (edit, key) in [

@@ -83,17 +83,10 @@ pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<CycleOu
             rows.push((inputs.cycle.name().to_owned(), Err(why)));
             continue;
         }
-        // With --strict a battery that could not deliver, or ran empty, gives no figures.
-        let impossible = match (check.battery_empty_at_s, check.undeliverable_s > 0.0) {
-            (Some(t), _) => Some(format!("battery empty at t = {t:.0} s (--strict)")),
-            (None, true) => Some(format!(
-                "the battery cannot deliver the power asked for {:.0} s (--strict)",
-                check.undeliverable_s
-            )),
-            (None, false) => None,
-        };
+        // With --strict a run that found something impossible gives no figures.
+        let impossible = super::impossible_texts(&trace, &check, inputs.cycle.duration_s()).first().cloned();
         if let Some(why) = impossible.filter(|_| settings.strict) {
-            rows.push((inputs.cycle.name().to_owned(), Err(why)));
+            rows.push((inputs.cycle.name().to_owned(), Err(format!("{why} (--strict)"))));
             continue;
         }
         let trace_misses = check.misses().into_iter().map(evld_sim::TraceMiss::short_name).collect();

@@ -75,28 +75,7 @@ impl SimRun {
                 extrapolated_text(&coverage, inputs.losses_source),
             ));
         }
-        let mut impossible = Vec::new();
-        if let Some(t) = check.battery_empty_at_s {
-            impossible.push(format!(
-                "battery empty at t = {t:.0} s: the state of charge falls below 0 % (the figures after it assume a battery that cannot be)"
-            ));
-        }
-        if let Some(text) = check.not_moved_text() {
-            impossible.push(text);
-        }
-        if check.undeliverable_s > 0.0 {
-            let b = trace.battery();
-            impossible.push(
-                format!(
-                    "the battery cannot deliver the power asked for {:.0} s ({:.1} % of the cycle): the most it gives is V²/(4R) = {:.1} kW ({} V, {} Ω); there the figures assume a battery that could",
-                    check.undeliverable_s,
-                    100.0 * check.undeliverable_s / inputs.cycle.duration_s().max(f64::MIN_POSITIVE),
-                    b.open_circuit_voltage_v.powi(2) / (4.0 * b.internal_resistance_ohm) / 1000.0,
-                    b.open_circuit_voltage_v,
-                    b.internal_resistance_ohm
-                ),
-            );
-        }
+        let impossible = impossible_texts(&trace, &check, inputs.cycle.duration_s());
         warnings.extend(impossible.iter().map(|text| Warning::new(WarningKind::Trace, text.clone())));
         if let Some(text) = trace_miss_text(&check)
             && settings.on_trace_miss == TraceMissPolicy::Warn
@@ -195,6 +174,34 @@ pub(crate) fn simulating(inputs: &SimInputs) -> String {
         );
     }
     format!("simulating {cycle}")
+}
+
+/// What a run found physically impossible, in words ([`SimRun::impossible`]): a battery run
+/// empty, a car that did not move, a battery that cannot deliver the power asked.
+pub(crate) fn impossible_texts(trace: &SimTrace, check: &TraceCheck, duration_s: f64) -> Vec<String> {
+    let mut impossible = Vec::new();
+    if let Some(t) = check.battery_empty_at_s {
+        impossible.push(format!(
+        "battery empty at t = {t:.0} s: the state of charge falls below 0 % (the figures after it assume a battery that cannot be)"
+        ));
+    }
+    if let Some(text) = check.not_moved_text() {
+        impossible.push(text);
+    }
+    if check.undeliverable_s > 0.0 {
+        let b = trace.battery();
+        impossible.push(
+        format!(
+            "the battery cannot deliver the power asked for {:.0} s ({:.1} % of the cycle): the most it gives is V²/(4R) = {:.1} kW ({} V, {} Ω); there the figures assume a battery that could",
+            check.undeliverable_s,
+            100.0 * check.undeliverable_s / duration_s.max(f64::MIN_POSITIVE),
+            b.open_circuit_voltage_v.powi(2) / (4.0 * b.internal_resistance_ohm) / 1000.0,
+            b.open_circuit_voltage_v,
+            b.internal_resistance_ohm
+        ),
+        );
+    }
+    impossible
 }
 
 /// "the run misses the cycle's trace: …" when it does.
