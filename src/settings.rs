@@ -172,6 +172,7 @@ pub fn export(args: &ExportArgs) -> ExportSettings {
             ExportFormatArg::Python => ExportFormat::Python,
             ExportFormatArg::LutCsv => ExportFormat::LutCsv,
             ExportFormatArg::LutXlsx => ExportFormat::LutXlsx,
+            ExportFormatArg::Mat => ExportFormat::Mat,
             ExportFormatArg::Fastsim => ExportFormat::Fastsim,
             ExportFormatArg::Fastsim3 => ExportFormat::Fastsim3,
             ExportFormatArg::Json => ExportFormat::Json,

@@ -2,7 +2,8 @@
 //! read back outside evld's code path and compared with fit.json's model at every map point
 //! (1e-9 relative): the MATLAB and Python sources by parsing their numbers and evaluating
 //! them here (and by python3 and GNU Octave themselves where they are installed), the lookup
-//! table by reading it back at its breakpoints.
+//! table by reading it back at its breakpoints, the MAT-file by loading it in scipy and GNU
+//! Octave and comparing each table with the MATLAB and lookup-table exports'.
 
 mod common;
 
@@ -71,16 +72,21 @@ fn calibrate(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
     out
 }
 
-#[test]
-fn every_export_reproduces_the_fitted_losses() {
-    let dir = tempfile::tempdir().unwrap();
+/// The stand-in fitted with two regions and PM25 with poly3, without reports.
+fn two_fits(dir: &Path) -> [PathBuf; 2] {
     let standin = data("data/motors/s3m3_standin.xlsx").display().to_string();
     let pm25 = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
     let pm25_envelope = data("data/motors/public/advisor_mc_pm25_envelope.csv").display().to_string();
-    let fits = [
-        calibrate(dir.path(), "standin", &[&standin, "--regions", "2"]),
-        calibrate(dir.path(), "pm25", &[&pm25, "--envelope", &pm25_envelope, "--model", "poly3"]),
-    ];
+    [
+        calibrate(dir, "standin", &[&standin, "--regions", "2"]),
+        calibrate(dir, "pm25", &[&pm25, "--envelope", &pm25_envelope, "--model", "poly3"]),
+    ]
+}
+
+#[test]
+fn every_export_reproduces_the_fitted_losses() {
+    let dir = tempfile::tempdir().unwrap();
+    let fits = two_fits(dir.path());
     let runs = |program: &str| {
         std::process::Command::new(program).arg("--version").output().is_ok_and(|o| o.status.success())
     };
@@ -316,4 +322,119 @@ fn a_fastsim3_vehicle_is_the_base_file_with_the_fitted_machine() {
     assert!(fastsim2.status.success());
     let first = std::fs::read_to_string(out.join("fastsim_mc.yaml")).unwrap();
     assert!(first.starts_with("# FASTSim 2 (fastsim-core RustVehicle)"), "{first}");
+}
+
+/// A MAT-file's variables as a loader printed them: `matrix NAME ROWS COLS v…` (column-major),
+/// `cell NAME a,b,…`, `text NAME`.
+fn loaded_variables(printed: &str) -> std::collections::BTreeMap<String, (Vec<usize>, Vec<f64>, String)> {
+    printed
+        .lines()
+        .filter_map(|line| {
+            let mut words = line.split_whitespace();
+            let (kind, name) = (words.next()?, words.next()?.to_owned());
+            Some(match kind {
+                "matrix" => {
+                    let rest: Vec<&str> = words.collect();
+                    let dims = rest[..2].iter().map(|d| d.parse().unwrap()).collect();
+                    let values = rest[2..].iter().map(|v| v.parse::<f64>().unwrap()).collect();
+                    (name, (dims, values, String::new()))
+                }
+                "cell" => (name, (Vec::new(), Vec::new(), words.collect::<Vec<_>>().join(" "))),
+                _ => (name, (Vec::new(), Vec::new(), "text".to_owned())),
+            })
+        })
+        .collect()
+}
+
+/// The rows of a lookup-table CSV (comments dropped), every field a number (`torque\speed`
+/// header cell as NaN).
+fn csv_numbers(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect())
+        .collect()
+}
+
+#[test]
+fn the_mat_file_holds_the_matlab_and_lookup_table_exports_tables() {
+    let python = std::env::var("EVLD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let has = |program: &str, args: &[&str]| {
+        std::process::Command::new(program).args(args).output().is_ok_and(|o| o.status.success())
+    };
+    let scipy = has(&python, &["-c", "import scipy.io"]);
+    let octave = has("octave", &["--version"]);
+    assert!(
+        scipy || std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
+        "EVLD_REQUIRE_PYTHON is set but {python} has no scipy"
+    );
+    if !scipy && !octave {
+        eprintln!("note: neither scipy (EVLD_PYTHON) nor GNU Octave found: the MAT-file was not loaded");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let fits = two_fits(dir.path());
+    let by_scipy = "import sys, scipy.io\nm = scipy.io.loadmat(sys.argv[1])\nfor k in sorted(k for k in m if not k.startswith('__')):\n    v = m[k]\n    if v.dtype.kind == 'U':\n        print('text', k)\n    elif v.dtype == object:\n        print('cell', k, ','.join(str(x[0]) for x in v.ravel()))\n    else:\n        print('matrix', k, v.shape[0], v.shape[1], ' '.join(repr(float(x)) for x in v.ravel(order='F')))\n";
+    let by_octave = "for n = who'; v = eval(n{1}); if iscell(v) printf('cell %s %s\\n', n{1}, strjoin(v, ',')); elseif ischar(v) printf('text %s\\n', n{1}); else printf('matrix %s %d %d', n{1}, rows(v), columns(v)); printf(' %.17g', v(:)); printf('\\n'); end; end";
+    for out in &fits {
+        let fit_s = out.join("fit.json").display().to_string();
+        for format in ["mat", "matlab", "lut-csv"] {
+            let o = evld(dir.path(), &["export", &fit_s, "--to", format]);
+            assert!(o.status.success(), "{format}: {}", common::stderr(&o));
+        }
+        let mat = out.join("motor_loss.mat").display().to_string();
+        let m = std::fs::read_to_string(out.join("motor_loss.m")).unwrap();
+        let terms = rows_after(&m, "terms = [", "];");
+        let coefficients = rows_after(&m, "coefficients = [", "];");
+        let base: f64 =
+            m.split("base_speed_radps = ").nth(1).unwrap().split(';').next().unwrap().parse().unwrap();
+        let loss = csv_numbers(&out.join("lut/loss_w.csv"));
+        let efficiency = csv_numbers(&out.join("lut/efficiency.csv"));
+        let envelope = csv_numbers(&out.join("lut/envelope.csv"));
+        let inner = |table: &[Vec<f64>]| table[1..].iter().map(|r| r[1..].to_vec()).collect::<Vec<_>>();
+        let column = |table: &[Vec<f64>], j: usize| table[1..].iter().map(|r| vec![r[j]]).collect::<Vec<_>>();
+        let expected: Vec<(&str, Vec<Vec<f64>>)> = vec![
+            ("terms", terms),
+            ("coefficients", coefficients),
+            ("base_speed_radps", vec![vec![base]]),
+            ("lut_speed_radps", vec![loss[0][1..].to_vec()]),
+            ("lut_torque_nm", column(&loss, 0)),
+            ("lut_loss_w", inner(&loss)),
+            ("lut_efficiency", inner(&efficiency)),
+            ("envelope_speed_radps", column(&envelope, 0)),
+            ("envelope_torque_nm", column(&envelope, 2)),
+        ];
+        let octave_script = format!("load('{mat}'); {by_octave}");
+        let loaders = [
+            (scipy, python.as_str(), vec!["-c", by_scipy, &mat]),
+            (octave, "octave", vec!["--no-gui", "--quiet", "--eval", &octave_script]),
+        ];
+        for (_, program, args) in loaders.iter().filter(|l| l.0) {
+            let o = std::process::Command::new(program).args(args).output().unwrap();
+            assert!(o.status.success(), "{program}: {}", String::from_utf8_lossy(&o.stderr));
+            let loaded = loaded_variables(&String::from_utf8_lossy(&o.stdout));
+            for (name, rows) in &expected {
+                let (dims, values, _) = &loaded[*name];
+                assert_eq!(dims, &[rows.len(), rows[0].len()], "{program}: {name}'s size");
+                let column_major = (0..rows[0].len()).flat_map(|j| rows.iter().map(move |r| r[j]));
+                for (a, b) in values.iter().zip(column_major) {
+                    let same = (a.is_nan() && b.is_nan())
+                        || a.to_bits() == b.to_bits()
+                        || (a - b).abs() <= 1e-12 * b.abs();
+                    assert!(same, "{program}: {name}: {a} against {b}");
+                }
+            }
+            let names = fits_term_names(&out.join("fit.json"));
+            assert_eq!(loaded["term_names"].2, names, "{program}");
+            assert_eq!(loaded["about"].2, "text", "{program}");
+            assert!(!loaded["region_names"].2.is_empty(), "{program}");
+        }
+    }
+}
+
+/// The fit's term names, comma-separated, in fit.json's order.
+fn fits_term_names(fit_json: &Path) -> String {
+    let fit = evld_io::read_fit_file(fit_json).unwrap();
+    fit.model.terms.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(",")
 }

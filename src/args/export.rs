@@ -12,7 +12,7 @@ pub struct ExportArgs {
     #[arg(long, value_enum)]
     pub to: ExportFormatArg,
     /// Where to write [default: beside FIT.json: motor_loss.m, motor_loss.py, lut/, motor_loss_lut.xlsx,
-    /// fastsim_mc.yaml, fastsim3_vehicle.yaml, model.json]; a folder for lut-csv.
+    /// motor_loss.mat, fastsim_mc.yaml, fastsim3_vehicle.yaml, model.json]; a folder for lut-csv.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Speed step of the lookup table's breakpoints [rpm].
@@ -21,19 +21,16 @@ pub struct ExportArgs {
     /// Torque step of the lookup table's breakpoints [N·m].
     #[arg(long, default_value_t = 5.0)]
     pub grid_step_nm: f64,
-    /// FASTSim: average each power fraction's efficiency over the operating points a
-    /// simulated car visits (`use`, default), or over the envelope's speeds (`envelope`).
+    /// FASTSim: each power fraction's efficiency averaged where a car runs (use) or over the envelope.
     #[arg(long, value_enum, default_value = "use")]
     pub weighting: FastsimWeightingArg,
-    /// FASTSim `use`: the car simulated [default: the bundled thesis car, its gear ratio
-    /// lowered when the motor's top speed needs it, as calibrate's cycle check does].
+    /// FASTSim `use`: the car simulated [default: the thesis car, geared as calibrate's cycle check].
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// FASTSim `use`: the cycle simulated [default: the bundled WLTC class 3b].
     #[arg(long)]
     pub cycle: Option<PathBuf>,
-    /// FASTSim 3: the battery-electric vehicle file the machine goes in [default: FASTSim's
-    /// 2022 Renault Zoe, bundled].
+    /// FASTSim 3: the battery-electric vehicle the machine goes in [default: FASTSim's Zoe, bundled].
     #[arg(long)]
     pub base_vehicle: Option<PathBuf>,
 }
@@ -58,6 +55,8 @@ pub enum ExportFormatArg {
     LutCsv,
     /// The same lookup table as one xlsx workbook.
     LutXlsx,
+    /// A MAT-file (level 5): the MATLAB export's tables and the lookup table, for `load`.
+    Mat,
     /// FASTSim 2's electric machine fields (mc_max_kw, mc_pwr_out_perc, mc_eff_map), YAML.
     Fastsim,
     /// A whole FASTSim 3 vehicle file with the fitted electric machine (`fastsim.Vehicle.from_file`).

@@ -27,7 +27,7 @@ const RENAMED: [(&str, &str); 1] = [("envelope-tolerance", "envelope_tolerance_p
 
 /// The words that are a flag's value when they follow it (`--model auto`); any other word
 /// after a flag is the sentence's (`--torque-factor scales …`).
-const VALUE_WORDS: [&str; 42] = [
+const VALUE_WORDS: [&str; 43] = [
     "all",
     "auckland",
     "auto",
@@ -46,6 +46,7 @@ const VALUE_WORDS: [&str; 42] = [
     "lut-csv",
     "lut-xlsx",
     "map",
+    "mat",
     "matlab",
     "mean",
     "mirror",

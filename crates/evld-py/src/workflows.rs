@@ -28,12 +28,13 @@ fn export_format(value: &str) -> PyResult<ExportFormat> {
         "python" => ExportFormat::Python,
         "lut-csv" => ExportFormat::LutCsv,
         "lut-xlsx" => ExportFormat::LutXlsx,
+        "mat" => ExportFormat::Mat,
         "fastsim" => ExportFormat::Fastsim,
         "fastsim3" => ExportFormat::Fastsim3,
         "json" => ExportFormat::Json,
         other => {
             return Err(EvldError::new_err(format!(
-                "to={other:?}: one of 'matlab', 'python', 'lut-csv', 'lut-xlsx', 'fastsim', 'fastsim3', 'json'"
+                "to={other:?}: one of 'matlab', 'python', 'lut-csv', 'lut-xlsx', 'mat', 'fastsim', 'fastsim3', 'json'"
             )));
         }
     })

@@ -34,6 +34,7 @@ def files_of(folder):
         ("json", "model.json", []),
         ("lut-csv", "lut", ["--grid-step-rpm", "500", "--grid-step-nm", "10"]),
         ("lut-xlsx", "motor_loss_lut.xlsx", ["--grid-step-rpm", "500", "--grid-step-nm", "10"]),
+        ("mat", "motor_loss.mat", ["--grid-step-rpm", "500", "--grid-step-nm", "10"]),
         ("fastsim", "fastsim_mc.yaml", ["--weighting", "envelope"]),
         ("fastsim", "fastsim_mc.yaml", []),
         ("fastsim3", "fastsim3_vehicle.yaml", ["--weighting", "envelope"]),

@@ -2,7 +2,7 @@
 
 use crate::error::{Context, Error, Result, refuse};
 use evld_io::export::{
-    ExportHeader, LookupTable, LutGrid, fastsim, fastsim_by_use, lut_csv_files, lut_xlsx, matlab, python,
+    ExportHeader, LookupTable, LutGrid, fastsim, fastsim_by_use, lut_csv_files, lut_xlsx, mat, matlab, python,
 };
 use evld_io::units::rpm_to_radps;
 use evld_io::{FitFile, OutputSet, read_fit_file};
@@ -29,6 +29,8 @@ pub enum ExportFormat {
     LutCsv,
     /// The same lookup table as one xlsx workbook.
     LutXlsx,
+    /// A MAT-file (level 5) with the MATLAB export's tables and the lookup table.
+    Mat,
     /// FASTSim 2's electric machine fields (mc_max_kw, mc_pwr_out_perc, mc_eff_map), YAML.
     Fastsim,
     /// A whole FASTSim 3 vehicle file (a base battery-electric vehicle, FASTSim's 2022 Renault
@@ -46,6 +48,7 @@ impl ExportFormat {
             Self::Python => "motor_loss.py",
             Self::LutCsv => "lut",
             Self::LutXlsx => "motor_loss_lut.xlsx",
+            Self::Mat => "motor_loss.mat",
             Self::Fastsim => "fastsim_mc.yaml",
             Self::Fastsim3 => "fastsim3_vehicle.yaml",
             Self::Json => "model.json",
@@ -122,7 +125,7 @@ pub fn export_fit(fit: &FitFile, args: &ExportSettings) -> Result<OutputSet<'sta
             set.add(&out, matlab(&fit.model, &header).into_bytes());
         }
         ExportFormat::Python => set.add(&out, python(&fit.model, &header).into_bytes()),
-        ExportFormat::LutCsv | ExportFormat::LutXlsx => {
+        ExportFormat::LutCsv | ExportFormat::LutXlsx | ExportFormat::Mat => {
             let grid = LutGrid {
                 speed_step_radps: rpm_to_radps(args.grid_step_rpm),
                 torque_step_nm: args.grid_step_nm,
@@ -133,6 +136,8 @@ pub fn export_fit(fit: &FitFile, args: &ExportSettings) -> Result<OutputSet<'sta
                 for (name, text) in lut_csv_files(&table, &header) {
                     set.add(out.join(name), text.into_bytes());
                 }
+            } else if args.to == ExportFormat::Mat {
+                set.add(&out, mat(&fit.model, &table, &header));
             } else {
                 set.add(&out, lut_xlsx(&table, &header, &out)?);
             }

@@ -6,52 +6,75 @@ use super::{ExportHeader, number};
 use crate::fit_model::FitModel;
 use std::fmt::Write as _;
 
+/// The model's tables as numbers, as every code and MAT-file export states them.
+pub(crate) struct ModelTables {
+    /// One row per term: torque exponent, speed exponent, torque scale [N·m], speed scale
+    /// [rad/s], torque used (1: T, 0: |T|, −1: −|T|).
+    pub terms: Vec<[f64; 5]>,
+    pub names: Vec<String>,
+    /// One row per region, in term order.
+    pub coefficients: Vec<Vec<f64>>,
+    /// The base speed [rad/s], `None` for one region.
+    pub base_speed_radps: Option<f64>,
+    pub region_names: Vec<String>,
+}
+
+impl ModelTables {
+    pub(crate) fn of(model: &FitModel) -> Self {
+        Self {
+            terms: model
+                .terms
+                .iter()
+                .map(|t| {
+                    // 1: T; 0: |T|; −1: −|T|. A model fitted on one quadrant's points is its
+                    // mirror image in the other (as `simulate` evaluates it).
+                    let used = match (t.signed_torque, model.quadrants.as_str()) {
+                        (false, _) | (true, "motoring") => 0.0,
+                        (true, "generating") => -1.0,
+                        (true, _) => 1.0,
+                    };
+                    [t.torque_exponent, t.speed_exponent, t.torque_scale_nm, t.speed_scale_radps, used]
+                })
+                .collect(),
+            names: model.terms.iter().map(|t| t.name.clone()).collect(),
+            coefficients: model
+                .regions
+                .iter()
+                .map(|r| {
+                    model
+                        .terms
+                        .iter()
+                        .map(|t| r.coefficients.get(&t.name).copied().unwrap_or(f64::NAN))
+                        .collect()
+                })
+                .collect(),
+            base_speed_radps: model.base_speed_radps,
+            region_names: model.regions.iter().map(|r| r.name.clone()).collect(),
+        }
+    }
+}
+
 /// The term table and coefficient rows as the generated code states them.
 struct Tables {
-    /// One row per term: torque exponent, speed exponent, torque scale, speed scale, signed.
     terms: Vec<[String; 5]>,
     names: Vec<String>,
-    /// One row per region, in term order.
     coefficients: Vec<Vec<String>>,
-    /// The base speed [rad/s], or `Inf` / `None`.
     base_speed: Option<String>,
 }
 
 fn tables(model: &FitModel) -> Tables {
+    let t = ModelTables::of(model);
     Tables {
-        terms: model
+        terms: t
             .terms
             .iter()
-            .map(|t| {
-                [
-                    number(t.torque_exponent),
-                    number(t.speed_exponent),
-                    number(t.torque_scale_nm),
-                    number(t.speed_scale_radps),
-                    // 1: T; 0: |T|; −1: −|T|. A model fitted on one quadrant's points is its
-                    // mirror image in the other (as `simulate` evaluates it).
-                    match (t.signed_torque, model.quadrants.as_str()) {
-                        (false, _) | (true, "motoring") => "0",
-                        (true, "generating") => "-1",
-                        (true, _) => "1",
-                    }
-                    .to_owned(),
-                ]
+            .map(|row| {
+                [number(row[0]), number(row[1]), number(row[2]), number(row[3]), format!("{}", row[4] as i8)]
             })
             .collect(),
-        names: model.terms.iter().map(|t| t.name.clone()).collect(),
-        coefficients: model
-            .regions
-            .iter()
-            .map(|r| {
-                model
-                    .terms
-                    .iter()
-                    .map(|t| number(r.coefficients.get(&t.name).copied().unwrap_or(f64::NAN)))
-                    .collect()
-            })
-            .collect(),
-        base_speed: model.base_speed_radps.map(number),
+        names: t.names,
+        coefficients: t.coefficients.iter().map(|row| row.iter().map(|&x| number(x)).collect()).collect(),
+        base_speed: t.base_speed_radps.map(number),
     }
 }
 

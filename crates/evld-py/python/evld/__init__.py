@@ -687,7 +687,8 @@ def export(
     """Write the fitted model in another tool's form, as ``evld export FIT.json --to TO``.
 
     ``fit``: a fit.json path or a :class:`Calibration`. ``to``: ``matlab`` (``motor_loss.m``),
-    ``python`` (``motor_loss.py``), ``lut-csv`` (a folder), ``lut-xlsx``, ``fastsim``
+    ``python`` (``motor_loss.py``), ``lut-csv`` (a folder), ``lut-xlsx``, ``mat``
+    (``motor_loss.mat``: the MATLAB tables and the lookup table), ``fastsim``
     (FASTSim 2's electric machine fields), ``fastsim3`` (a whole FASTSim 3 vehicle file:
     ``base_vehicle``, FASTSim's 2022 Renault Zoe by default, with the fitted machine) or
     ``json`` (the model alone). ``out``: the file (or
