@@ -475,23 +475,37 @@ fn every_public_real_map_calibrates_with_its_defaults() {
             assert!(value.as_f64().is_some_and(f64::is_finite), "{map_s}: {key} = {value}");
         }
         // Without an envelope the filler above it is fitted; the loss R² of an
-        // efficiency-weighted fit can then fall below 0, and the fit says it is poor.
+        // efficiency-weighted fit can then fall below 0 (a diagnostic, said).
         let r2 = fit["regions"][0]["r_squared"].as_f64().unwrap();
         assert!(r2.is_finite() && r2 <= 1.0, "{map_s}: R² = {r2}");
-        let rmse_pp = fit["regions"][0]["efficiency_rmse_pct_points"].as_f64().unwrap();
-        if r2 < 0.9 {
-            // A poor fit by its efficiency RMSE (or a loss R² below 0.5), else a low loss R²
-            // at a good efficiency RMSE: usable, said.
-            let caveats = fit["caveats"].as_array().unwrap();
-            let kind = if rmse_pp > 3.0 || r2 < 0.5 { "poor_fit" } else { "low_loss_r_squared" };
-            assert!(
-                caveats.iter().any(|c| c["kind"] == kind),
-                "{map_s}: R² = {r2}, {rmse_pp} pp without a {kind} caveat"
-            );
+        // The standing's rule (issue 37): the efficiency error over every point, the regions
+        // pooled — poor above 3 pp RMSE or 15 pp at worst — and each region's loss R² below
+        // 0.9 said as a diagnostic.
+        let regions = fit["regions"].as_array().unwrap();
+        let number = |r: &Value, key: &str| r[key].as_f64().unwrap();
+        let points: f64 = regions.iter().map(|r| number(r, "points")).sum();
+        let rmse_pp = (regions
+            .iter()
+            .map(|r| number(r, "efficiency_rmse_pct_points").powi(2) * number(r, "points"))
+            .sum::<f64>()
+            / points)
+            .sqrt();
+        let max_pp =
+            regions.iter().map(|r| number(r, "efficiency_max_abs_error_pct_points")).fold(0.0, f64::max);
+        let caveats = fit["caveats"].as_array().unwrap();
+        let count = |kind: &str| caveats.iter().filter(|c| c["kind"] == kind).count();
+        let poor = rmse_pp > 3.0 || max_pp > 15.0;
+        assert_eq!(
+            count("poor_fit"),
+            usize::from(poor),
+            "{map_s} {variant:?}: {rmse_pp} pp, {max_pp} pp at worst"
+        );
+        let low = regions.iter().filter(|r| number(r, "r_squared") < 0.9).count();
+        assert_eq!(count("low_loss_r_squared"), low, "{map_s} {variant:?}: R² below 0.9 in {low} regions");
+        if poor {
             // The console's warning says what to try next (the advice fits the run).
             let err = common::stderr(&o);
-            let needle = if kind == "poor_fit" { "a poor fit" } else { "loss R²" };
-            let line = err.lines().find(|l| l.contains(needle)).unwrap_or_default();
+            let line = err.lines().find(|l| l.contains("a poor fit")).unwrap_or_default();
             let advice = if variant == ["--model", "auto"] { "`--regions 2`" } else { "try `--model auto`" };
             let advice = if variant == ["--regions", "2"] {
                 "try `--model auto` (every family, cross-validated)"
@@ -499,6 +513,7 @@ fn every_public_real_map_calibrates_with_its_defaults() {
                 advice
             };
             assert!(line.starts_with("warning: ") && line.contains(advice), "{map_s} {variant:?}: {line:?}");
+            assert_eq!(fit["standing"], "poor", "{map_s} {variant:?}");
             poor_fits += 1;
         }
     }

@@ -138,6 +138,19 @@ fn both_digitized_exports_calibrate_with_a_full_report() {
         assert!(svg.matches("<polyline fill=\"none\" opacity=\"1\" stroke=\"#D55E00\"").count() >= contours);
         let html = std::fs::read_to_string(out.join("index.html")).unwrap();
         assert!(html.contains("each contour drawn as the line its points were traced along"));
+        // The extrapolation caveat names the lowest contour and where the envelope came from.
+        let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
+        let caveat = fit["caveats"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["kind"] == "extrapolated")
+            .unwrap_or_else(|| panic!("{file}: no extrapolation caveat"));
+        let text = caveat["text"].as_str().unwrap();
+        assert!(text.contains("no point below its lowest contour, 70 %"), "{text}");
+        let source =
+            if envelope == "upper hull of" { "the envelope is inferred" } else { "the envelope is given" };
+        assert!(text.contains(source), "{text}");
     }
 }
 

@@ -1,8 +1,9 @@
 //! The fit's verdict: what a reader must know before trusting it, each with its number.
 //!
-//! [`caveats`] checks a calibration against its loss map: a poor fit (an efficiency RMSE
-//! above 3 pp, or a loss R² below 0.5), a loss R² below 0.9 at a good efficiency RMSE (a few
-//! high-power points with large loss errors: usable), a coefficient whose 95 % interval contains 0, a coefficient
+//! [`caveats`] checks a calibration against its loss map: a poor fit (over every point, the
+//! regions pooled, an efficiency RMSE above 3 pp or an efficiency error above 15 pp at worst:
+//! the standing rests on the efficiency error and the cycle check), a loss R² below 0.9 (a
+//! diagnostic, with where the loss errors are largest), a coefficient whose 95 % interval contains 0, a coefficient
 //! held at its bound, a region with fewer than 4 distinct speeds or torques, residuals with a
 //! structure (a runs test on their signs in speed-then-torque order, |z| > 3), a fitted peak
 //! efficiency more than 1 pp from the measured peak or placed outside the measured points,
@@ -16,13 +17,13 @@ use crate::shape::ShapeDomain;
 use evld_sim::Interpolation;
 use serde::Serialize;
 
-/// A loss R² below this is said (a caveat; usable when the efficiency RMSE is good).
+/// A loss R² below this is said, with where the loss errors are largest (a diagnostic: the
+/// standing rests on the efficiency error).
 pub const MIN_R_SQUARED: f64 = 0.9;
-/// A loss R² below this is a poor fit whatever the efficiency RMSE (the model follows the
-/// losses little better than their mean).
-pub const MIN_R_SQUARED_POOR: f64 = 0.5;
-/// An efficiency RMSE above this [percentage points] is a poor fit.
+/// An efficiency RMSE over every point above this [percentage points] is a poor fit.
 pub const MAX_EFFICIENCY_RMSE_PCT_POINTS: f64 = 3.0;
+/// An efficiency error above this at any point [percentage points] is a poor fit.
+pub const MAX_EFFICIENCY_ERROR_PCT_POINTS: f64 = 15.0;
 /// A region needs at least this many distinct speeds and torques.
 pub const MIN_DISTINCT: usize = 4;
 /// The runs test's |z| above this says the residuals are structured.
@@ -40,10 +41,11 @@ pub const MAX_CYCLE_DEVIATION: f64 = 0.05;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CaveatKind {
-    /// The efficiency RMSE (or a loss R² below 0.5) says the model does not follow the map.
+    /// The efficiency error over every point (RMSE or worst) says the model does not follow
+    /// the map.
     PoorFit,
-    /// The loss R² is below 0.9 while the efficiency RMSE is good: large loss errors at a few
-    /// (high-power) points, where they are small efficiency errors.
+    /// The loss R² is below 0.9: large loss errors at a few (high-power) points, where they
+    /// are small efficiency errors. A diagnostic, not a limit on the fit's use.
     LowLossRSquared,
     /// The cycle's energy with the model differs from that with the map's own losses.
     CycleCheck,
@@ -92,9 +94,8 @@ impl Standing {
                 | K::StructuredResiduals
                 | K::PeakEfficiency
                 | K::Extrapolated
-                | K::MirroredQuadrant
-                | K::LowLossRSquared => Self::Usable,
-                K::CoefficientUncertain => Self::Good,
+                | K::MirroredQuadrant => Self::Usable,
+                K::CoefficientUncertain | K::LowLossRSquared => Self::Good,
             };
             standing.max(this)
         })
@@ -204,28 +205,22 @@ impl Caveat {
 /// The caveats of `fit` on `loss_map`, under `domain` (the envelope it will be used in).
 pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomain>) -> Vec<Caveat> {
     let mut out = Vec::new();
+    if let Some(poor) = poor_fit(fit) {
+        out.push(poor);
+    }
     let all = fit.regions.len() == 1;
     for region in &fit.regions {
         let name = region.region.as_str();
         let at = if all { String::new() } else { format!("region '{name}': ") };
-        let (r2, rmse_pp) = (region.r_squared, region.efficiency_rmse_pct_points);
-        if rmse_pp > MAX_EFFICIENCY_RMSE_PCT_POINTS || r2 < MIN_R_SQUARED_POOR {
-            let why = if rmse_pp > MAX_EFFICIENCY_RMSE_PCT_POINTS {
-                format!(
-                    "efficiency RMSE {rmse_pp:.2} pp (above {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp is poor), loss R² {r2:.3}"
-                )
-            } else {
-                format!(
-                    "loss R² {r2:.3} (below {MIN_R_SQUARED_POOR} is poor), efficiency RMSE {rmse_pp:.2} pp"
-                )
-            };
-            out.push(Caveat::new(CaveatKind::PoorFit, r2, format!("{at}a poor fit: {why}")));
-        } else if r2 < MIN_R_SQUARED {
+        let r2 = region.r_squared;
+        if r2 < MIN_R_SQUARED {
+            let place =
+                largest_loss_errors(fit, region, loss_map).map(|p| format!("; {p}")).unwrap_or_default();
             out.push(Caveat::new(
                 CaveatKind::LowLossRSquared,
                 r2,
                 format!(
-                    "{at}loss R² {r2:.3} is below {MIN_R_SQUARED}, but the efficiency RMSE is {rmse_pp:.2} pp (poor is above {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp): R² weighs watts, and a watt of loss error costs the least efficiency at high power, where the losses are largest; the residual map shows where the errors are"
+                    "{at}loss R² {r2:.3} is below {MIN_R_SQUARED} (a diagnostic: the standing rests on the efficiency error){place}. R² weighs watts, and a watt of loss error costs the least efficiency at high power, where the losses are largest"
                 ),
             ));
         }
@@ -292,6 +287,78 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
         ));
     }
     out
+}
+
+/// A poor fit: over every point, the regions pooled, the efficiency RMSE above
+/// [`MAX_EFFICIENCY_RMSE_PCT_POINTS`] or the worst error above
+/// [`MAX_EFFICIENCY_ERROR_PCT_POINTS`]; the caveat says only the tests that fired.
+fn poor_fit(fit: &Calibration) -> Option<Caveat> {
+    let (rmse_pp, max_pp) = fit.pooled_efficiency_error_pct_points();
+    let points: usize = fit.regions.iter().map(|r| r.points).sum();
+    let mut fired = Vec::new();
+    if rmse_pp > MAX_EFFICIENCY_RMSE_PCT_POINTS {
+        fired.push(format!(
+            "efficiency RMSE {rmse_pp:.2} pp over its {points} points (above {MAX_EFFICIENCY_RMSE_PCT_POINTS} pp is poor)"
+        ));
+    }
+    if max_pp > MAX_EFFICIENCY_ERROR_PCT_POINTS {
+        fired.push(format!(
+            "an efficiency error of {max_pp:.2} pp at worst (above {MAX_EFFICIENCY_ERROR_PCT_POINTS} pp is poor)"
+        ));
+    }
+    (!fired.is_empty())
+        .then(|| Caveat::new(CaveatKind::PoorFit, rmse_pp, format!("a poor fit: {}", fired.join(", and "))))
+}
+
+/// A loss in W below 1 kW, else in kW.
+fn watts(w: f64) -> String {
+    if w.abs() < 1000.0 { format!("{w:.0} W") } else { format!("{:.2} kW", w / 1000.0) }
+}
+
+/// Where `region`'s loss errors (fitted − measured) are largest: the speeds and torques of
+/// its points whose error is at least half the largest, and which way they err.
+fn largest_loss_errors(fit: &Calibration, region: &crate::RegionFit, loss_map: &LossMap) -> Option<String> {
+    let errors: Vec<(&LossPoint, f64)> = loss_map
+        .points
+        .iter()
+        .filter(|p| std::ptr::eq(fit.region_at(p.shaft_speed_radps), region))
+        .map(|p| (p, fit.loss_w(p.torque_nm, p.shaft_speed_radps) - p.loss_w))
+        .collect();
+    let largest = errors.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+    if largest.is_nan() || largest <= 0.0 {
+        return None;
+    }
+    // Each way of erring among the points that err by half the largest or more, with where.
+    let ways: Vec<String> = [("under", -1.0), ("over", 1.0)]
+        .iter()
+        .filter_map(|&(way, sign)| {
+            let large: Vec<&(&LossPoint, f64)> =
+                errors.iter().filter(|e| sign * e.1 >= 0.5 * largest).collect();
+            let worst = large.iter().map(|e| sign * e.1).fold(f64::NEG_INFINITY, f64::max);
+            let range = |f: &dyn Fn(&LossPoint) -> f64, unit: &str| {
+                let (lo, hi) = large
+                    .iter()
+                    .map(|e| f(e.0))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+                if hi - lo < 0.5 { format!("{lo:.0} {unit}") } else { format!("{lo:.0}–{hi:.0} {unit}") }
+            };
+            (!large.is_empty()).then(|| {
+                format!(
+                    "{way}-predicted by up to {} at {}, {} ({} point{})",
+                    watts(worst),
+                    range(&|p| p.shaft_speed_radps * RPM_PER_RADPS, "rpm"),
+                    range(&|p| p.torque_nm.abs(), "N·m"),
+                    large.len(),
+                    if large.len() == 1 { "" } else { "s" }
+                )
+            })
+        })
+        .collect();
+    Some(format!(
+        "losses {} of its {} points, those that err by half the largest or more",
+        ways.join(" and "),
+        errors.len()
+    ))
 }
 
 /// The cycle check's caveat: the energy with the model `model_energy_j` differs from that with

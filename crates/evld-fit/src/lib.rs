@@ -63,7 +63,10 @@ pub use calibrate::{
     Calibration, Diagnostics, FitSettings, FittedGrid, FittedPoint, Reduction, RegionFit, RegionKind,
     SolvePath, Solver, Weighting, calibrate, distinct,
 };
-pub use caveats::{Caveat, CaveatKind, Standing, caveats, cycle_check_caveat};
+pub use caveats::{
+    Caveat, CaveatKind, MAX_CYCLE_DEVIATION, MAX_EFFICIENCY_ERROR_PCT_POINTS, MAX_EFFICIENCY_RMSE_PCT_POINTS,
+    Standing, caveats, cycle_check_caveat,
+};
 pub use coverage::PointCoverage;
 pub use cycle_check::{
     CycleEnergyCheck, CycleRun, MAX_CHECK_DISTANCE_ERROR, MAX_CHECK_RMS_ERROR_MPS, cycle_energy_check,

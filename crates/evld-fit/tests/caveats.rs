@@ -153,3 +153,64 @@ fn the_extrapolated_share_is_the_area_outside_the_covered_region() {
     let exact = 1.0 - (600.0 * 40.0) / (1000.0 * 80.0);
     assert!((share - exact).abs() <= 0.01, "{share} against {exact}");
 }
+
+/// Issue 37: the standing rests on the efficiency error, pooled over the regions. A map whose
+/// loss errors are large only at high power (a low loss R²) but small in efficiency is not a
+/// poor fit; the diagnostic says where the loss errors are.
+#[test]
+fn a_low_loss_r_squared_at_a_small_efficiency_error_is_a_diagnostic_not_a_poor_fit() {
+    // Small losses that ripple with speed (±80 W every 200 rad/s) beside a weak copper term:
+    // the thesis model misses the ripple, which is most of the losses' variance (a low R²),
+    // but 80 W is little efficiency at 5–80 kW.
+    let speeds: Vec<f64> = (0..=10).map(|i| 500.0 + 50.0 * f64::from(i)).collect();
+    let ripple = |w: f64| 80.0 * (2.0 * std::f64::consts::PI * w / 200.0).cos();
+    let lm = LossMap::from_map(&map(&speeds, |t, w| 200.0 + 0.02 * t * t + ripple(w)), Quadrants::Both);
+    let settings = FitSettings { shape_domain: Some(domain()), ..FitSettings::default() };
+    let fit = calibrate(&lm, &Family::Thesis.basis(1.0, 80.0, 1000.0), &settings).unwrap();
+    let (rmse_pp, max_pp) = fit.pooled_efficiency_error_pct_points();
+    let r2 = fit.regions[0].r_squared;
+    // Below 0.5: a poor fit by the rule before issue 37.
+    assert!(r2 < 0.5 && rmse_pp < 1.0 && max_pp < 15.0, "R² {r2}, {rmse_pp} pp, {max_pp} pp at worst");
+    let found = caveats(&fit, &lm, Some(&domain()));
+    assert!(found.iter().all(|c| c.kind != CaveatKind::PoorFit), "{found:#?}");
+    let low = found.iter().find(|c| c.kind == CaveatKind::LowLossRSquared).expect("no R² diagnostic");
+    // Where: the speeds and torques of the largest errors, and which way they err.
+    assert!(low.text.contains("predicted by up to") && low.text.contains(" rpm, "), "{}", low.text);
+    assert!(evld_fit::Standing::of(found.iter().map(|c| c.kind)) != evld_fit::Standing::Poor);
+}
+
+#[test]
+fn a_poor_fit_says_only_the_tests_that_fired() {
+    let lm = LossMap::from_map(
+        &map(&speeds(12), |t, w| 300.0 + 0.35 * t * t + 3000.0 * (-(w - 500.0).powi(2) / 5000.0).exp()),
+        Quadrants::Both,
+    );
+    let fit = calibrate(&lm, &Family::Thesis.basis(1.0, 80.0, 1000.0), &FitSettings::default()).unwrap();
+    let (rmse_pp, max_pp) = fit.pooled_efficiency_error_pct_points();
+    let found = caveats(&fit, &lm, Some(&domain()));
+    let poor = found.iter().find(|c| c.kind == CaveatKind::PoorFit).expect("not poor");
+    assert_eq!(poor.text.contains("RMSE"), rmse_pp > 3.0, "{}: {rmse_pp} pp", poor.text);
+    assert_eq!(poor.text.contains("at worst"), max_pp > 15.0, "{}: {max_pp} pp", poor.text);
+    assert!(!poor.text.contains("R²"), "{}", poor.text);
+    assert_eq!(evld_fit::Standing::of(found.iter().map(|c| c.kind)), evld_fit::Standing::Poor);
+}
+
+#[test]
+fn two_points_far_off_make_a_poor_fit_by_the_worst_error_alone() {
+    // The thesis model exactly, but for two low-torque points measured 20 pp lower: a small
+    // RMSE over the map's points, an error the model cannot explain at those two.
+    let exact = map(&speeds(10), |t, w| 300.0 + 0.35 * t * t + 1.5 * w);
+    let mut points = exact.points().to_vec();
+    for p in
+        points.iter_mut().filter(|p| (p.torque_nm - 10.0).abs() < 1e-9 && p.shaft_speed_radps > 900.0).take(2)
+    {
+        p.efficiency_frac -= 0.2;
+    }
+    let lm = LossMap::from_map(&EfficiencyMap::new(points).unwrap(), Quadrants::Both);
+    let fit = calibrate(&lm, &Family::Thesis.basis(1.0, 80.0, 1000.0), &FitSettings::default()).unwrap();
+    let (rmse_pp, max_pp) = fit.pooled_efficiency_error_pct_points();
+    assert!(rmse_pp < 3.0 && max_pp > 15.0, "{rmse_pp} pp, {max_pp} pp at worst");
+    let found = caveats(&fit, &lm, Some(&domain()));
+    let poor = found.iter().find(|c| c.kind == CaveatKind::PoorFit).expect("not poor");
+    assert!(poor.text.contains("at worst") && !poor.text.contains("RMSE"), "{}", poor.text);
+}

@@ -414,3 +414,34 @@ fn unit_mix_hints(
     }
     hints
 }
+
+/// What a digitized contour map cannot say, added to the extrapolation caveat (or as one):
+/// nothing below its lowest contour level, and an envelope the file gave or one inferred
+/// from the contour points' upper hull, which runs under the true limit between contours.
+pub(super) fn digitized_limits(run: &CalibrationRun, caveats: &mut Vec<evld_fit::Caveat>) {
+    if run.map.layout != evld_io::MapLayout::DigitizedContours {
+        return;
+    }
+    let lowest = run.loss_map.points.iter().map(|p| p.efficiency_frac).fold(f64::INFINITY, f64::min);
+    if !lowest.is_finite() {
+        return;
+    }
+    let envelope = if run.envelope_source.contains("upper hull") {
+        "the envelope is inferred (the upper hull of the contour points, under the true limit between them: give --envelope)".to_owned()
+    } else {
+        format!("the envelope is given: {}", run.envelope_source)
+    };
+    let text = format!(
+        "a digitized contour map: no point below its lowest contour, {} %, so the model is extrapolated where the efficiency is lower (low torque, low speed); {envelope}",
+        (1000.0 * lowest).round() / 10.0
+    );
+    match caveats.iter_mut().find(|c| c.kind == evld_fit::CaveatKind::Extrapolated) {
+        Some(c) => c.text = format!("{}; {text}", c.text),
+        None => caveats.push(evld_fit::Caveat {
+            kind: evld_fit::CaveatKind::Extrapolated,
+            value: lowest,
+            text,
+            coefficient: None,
+        }),
+    }
+}

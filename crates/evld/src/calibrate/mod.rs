@@ -90,6 +90,7 @@ pub fn calibrate_with(
         Error::Context { context: format!("calibrating {at}"), source: Box::new(e.into()) }
     })?;
     searches.fit_caveats = evld_fit::caveats(&fit, &run.loss_map, run.settings.shape_domain.as_ref());
+    inputs::digitized_limits(&run, &mut searches.fit_caveats);
     // A poor fit's warning says what to try next, as the report's verdict does.
     let chosen_by_auto = run.model == ModelChoice::Auto;
     let fit_warning = |c: &evld_fit::Caveat| match c.kind {

@@ -102,13 +102,23 @@ pub(crate) fn verdict(
     let facts = vec![
         ("model".to_owned(), format!("{}: P_loss = {}", fit.basis.name, fit.basis.formula())),
         ("regions".to_owned(), regions.clone()),
-        ("loss RMSE [W]".to_owned(), per_region(&|r| format!("{:.4}", r.rmse_w))),
-        ("R²".to_owned(), per_region(&|r| format!("{:.6}", r.r_squared))),
+        // The standing's figures first; the loss figures are diagnostics (issue 37).
         (
             "efficiency error RMSE / max [pp]".to_owned(),
             per_region(&|r| {
                 format!("{:.3} / {:.3}", r.efficiency_rmse_pct_points, r.efficiency_max_abs_error_pct_points)
             }),
+        ),
+        ("loss RMSE [W] (diagnostic)".to_owned(), per_region(&|r| format!("{:.4}", r.rmse_w))),
+        ("loss R² (diagnostic)".to_owned(), per_region(&|r| format!("{:.6}", r.r_squared))),
+        (
+            "standing rule".to_owned(),
+            format!(
+                "poor when the efficiency error over every point is above {} pp RMSE or {} pp at worst, or the cycle check beyond ±{} %; usable with a caveat below that limits use",
+                evld_fit::MAX_EFFICIENCY_RMSE_PCT_POINTS,
+                evld_fit::MAX_EFFICIENCY_ERROR_PCT_POINTS,
+                100.0 * evld_fit::MAX_CYCLE_DEVIATION
+            ),
         ),
         ("cycle check".to_owned(), format!("{cycle} ({}, {})", check.cycle, check.vehicle)),
         (
