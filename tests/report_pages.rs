@@ -89,6 +89,115 @@ fn isolated_columns_map(dir: &Path) -> PathBuf {
     PathBuf::from(write(dir, "isolated.csv", &text))
 }
 
+/// A field-weakening machine's map and envelope: 200 N·m to 3000 rpm, then constant power to
+/// 9000 rpm, speed lines every 1000 rpm at five torques up to the envelope — the points'
+/// hull bridges the constant-power bend above the envelope.
+fn field_weakening_map(dir: &Path) -> (PathBuf, PathBuf) {
+    let limit = |n: f64| if n <= 3000.0 { 200.0 } else { 200.0 * 3000.0 / n };
+    let points = (1..=9).flat_map(|k| (1..=5).map(move |j| (1000.0 * f64::from(k), f64::from(j) / 5.0)));
+    let text = map_csv(points.map(|(n, f)| (n, f * limit(n))), |t, w| 400.0 + 0.05 * t * t + 1.2 * w);
+    let mut envelope = String::from("speed_rpm,max_torque_nm\n");
+    for k in 0..=18 {
+        let n = 500.0 * f64::from(k);
+        let _ = writeln!(envelope, "{n},{}", limit(n));
+    }
+    (PathBuf::from(write(dir, "fw.csv", &text)), PathBuf::from(write(dir, "fw_envelope.csv", &envelope)))
+}
+
+/// An envelope quadrant's chain [px], the torque axis's row [px], and whether it is the upper.
+type EnvelopeChain = (Vec<(f64, f64)>, f64, bool);
+
+/// The envelope in pixels, from the mask drawn beyond it (`#FFFFFE`): for each quadrant
+/// drawn, the chain of its vertices between the frame's corners, and the torque axis's
+/// row, with whether the quadrant is the upper (motoring) one.
+fn envelope_chains(svg: &str) -> Vec<EnvelopeChain> {
+    elements(svg, "polygon")
+        .into_iter()
+        .filter(|(e, _)| attr(e, "fill") == Some("#FFFFFE"))
+        .map(|(e, _)| {
+            let ring = points_of(e);
+            // (x_lo, edge), (x_lo, T0), envelope…, (n_last, 0), (x_hi, 0), (x_hi, edge).
+            let chain = ring[2..ring.len() - 3].to_vec();
+            let axis_y = ring[ring.len() - 3].1;
+            (chain, axis_y, ring[0].1 < axis_y)
+        })
+        .collect()
+}
+
+/// The distance from `p` to the polyline `chain` [px].
+fn distance_to(chain: &[(f64, f64)], p: (f64, f64)) -> f64 {
+    chain
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let length2 = dx * dx + dy * dy;
+            let s = if length2 > 0.0 {
+                (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / length2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p.0 - a.0 - s * dx).hypot(p.1 - a.1 - s * dy)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A polygon's or polyline's points [px].
+fn points_of(element: &str) -> Vec<(f64, f64)> {
+    attr(element, "points")
+        .unwrap()
+        .split_whitespace()
+        .map(|xy| {
+            let (x, y) = xy.split_once(',').unwrap();
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect()
+}
+
+/// No vertex of a filled field polygon (any fill but the masks' whites) lies beyond the
+/// envelope by more than 1.5 px: above it (below its mirror image, generating) or beyond its
+/// top speed.
+fn assert_fields_under_envelope(svg: &str, name: &str) {
+    let chains = envelope_chains(svg);
+    assert!(!chains.is_empty(), "{name}: no envelope mask");
+    let mut checked = 0;
+    for (e, _) in elements(svg, "polygon") {
+        let fill = attr(e, "fill").unwrap_or_default();
+        if fill == "#FFFFFF" || fill == "#FFFFFE" || attr(e, "opacity") != Some("1") {
+            continue;
+        }
+        for (x, y) in points_of(e) {
+            for (chain, axis_y, upper) in &chains {
+                if (*upper && y > *axis_y + 1.5) || (!*upper && y < *axis_y - 1.5) {
+                    continue;
+                }
+                let last = chain[chain.len() - 1].0;
+                assert!(
+                    x <= last + 1.5,
+                    "{name}: a {fill} vertex at ({x}, {y}) px beyond the top speed ({last} px)"
+                );
+                let at = chain.iter().position(|p| p.0 >= x).unwrap_or(chain.len() - 1);
+                let edge = if at == 0 {
+                    chain[0].1
+                } else {
+                    let (a, b) = (chain[at - 1], chain[at]);
+                    if b.0 > a.0 { a.1 + (x - a.0) / (b.0 - a.0) * (b.1 - a.1) } else { b.1 }
+                };
+                // Beyond it, the distance to the drawn envelope (on a steep segment a pixel's
+                // rounding in x is many in y).
+                let beyond = if *upper { edge - y } else { y - edge };
+                let distance = if beyond > 0.0 { distance_to(chain, (x, y)) } else { 0.0 };
+                assert!(
+                    distance <= 1.5,
+                    "{name}: a {fill} vertex at ({x}, {y}) px lies {distance:.1} px beyond the envelope"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100, "{name}: {checked} vertices checked");
+}
+
 #[test]
 fn every_map_point_lies_inside_the_drawn_measured_map() {
     let dir = tempfile::tempdir().unwrap();
@@ -103,27 +212,33 @@ fn every_map_point_lies_inside_the_drawn_measured_map() {
         })
         .collect();
     maps.push((isolated_columns_map(dir.path()), None));
+    let (fw, fw_envelope) = field_weakening_map(dir.path());
+    maps.push((fw, Some(fw_envelope)));
+    let digitized = data("data/motors/digitized");
+    maps.push((digitized.join("advisor_mc_pm25_wpd.csv"), None));
+    maps.push((digitized.join("advisor_mc_prius_jpn_wpd_named.csv"), None));
     std::thread::scope(|scope| {
         for (k, (map, envelope)) in maps.iter().enumerate() {
             let dir = dir.path();
             scope.spawn(move || {
-                let out = calibrate(dir, map, envelope.as_deref(), &[], &format!("r{k}"));
+                let units: &[&str] = if map.to_string_lossy().contains("_wpd") {
+                    &["--units", "speed=rpm,torque=Nm"]
+                } else {
+                    &[]
+                };
+                let out = calibrate(dir, map, envelope.as_deref(), units, &format!("r{k}"));
+                // Every measured and error field ends at the envelope (issue 37).
+                for figure in ["measured_efficiency_map.svg", "efficiency_error_map.svg"] {
+                    let text = std::fs::read_to_string(out.join(figure)).unwrap();
+                    assert_fields_under_envelope(&text, &format!("{} {figure}", map.display()));
+                }
                 let svg = std::fs::read_to_string(out.join("measured_efficiency_map.svg")).unwrap();
                 // The masks where the field has no data (the envelope's is #FFFFFE: a point
                 // kept within the envelope's tolerance lies above it, the field ends at it).
                 let masks: Vec<Vec<(f64, f64)>> = elements(&svg, "polygon")
                     .into_iter()
                     .filter(|(e, _)| attr(e, "fill") == Some("#FFFFFF") && attr(e, "opacity") == Some("1"))
-                    .map(|(e, _)| {
-                        attr(e, "points")
-                            .unwrap()
-                            .split_whitespace()
-                            .map(|xy| {
-                                let (x, y) = xy.split_once(',').unwrap();
-                                (x.parse().unwrap(), y.parse().unwrap())
-                            })
-                            .collect()
-                    })
+                    .map(|(e, _)| points_of(e))
                     .collect();
                 let points: Vec<(f64, f64)> = elements(&svg, "circle")
                     .into_iter()
@@ -361,24 +476,44 @@ fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
         let svg = std::fs::read_to_string(out.join(figure)).unwrap();
         assert!(svg.contains("iso-power, every 10 kW"), "{figure}");
     }
-    // The loss separation: the thesis model's four terms, their shares of the loss adding up.
+    // The loss separation: the thesis model's four terms, their shares of the loss over the
+    // envelope and of the loss energy on the cycle check each adding up. A panel's title is
+    // `name — A % · cycle B % (C Wh)`, on one line or broken at the dash.
     let terms = std::fs::read_to_string(out.join("loss_terms.svg")).unwrap();
-    let shares: Vec<(String, f64)> = elements(&terms, "text")
-        .into_iter()
-        .map(|(_, t)| t.trim().to_owned())
+    let texts: Vec<String> = elements(&terms, "text").into_iter().map(|(_, t)| t.trim().to_owned()).collect();
+    let mut titles = Vec::new();
+    for (i, t) in texts.iter().enumerate() {
+        if t.contains(" — ") && t.contains("· cycle") {
+            titles.push(t.clone());
+        } else if t.contains("· cycle") && !t.contains(" — ") && i > 0 {
+            titles.push(format!("{} — {t}", texts[i - 1]));
+        }
+    }
+    let shares: Vec<(String, f64, f64, f64)> = titles
+        .iter()
         .filter_map(|t| {
-            let (name, share) = t.rsplit_once(": ")?;
-            Some((name.to_owned(), share.strip_suffix(" %")?.parse().ok()?))
+            let (name, rest) = t.split_once(" — ")?;
+            let (area, rest) = rest.split_once(" % · cycle ")?;
+            let (cycle, rest) = rest.split_once(" % (")?;
+            let wh = rest.strip_suffix(" Wh)")?;
+            Some((name.to_owned(), area.parse().ok()?, cycle.parse().ok()?, wh.parse().ok()?))
         })
         .collect();
     let names: Vec<&str> = shares.iter().map(|s| s.0.as_str()).collect();
     assert_eq!(
         names,
         ["base (p_base_w)", "copper (k_t·T²)", "iron (k_i·ω)", "windage (k_w·ω³)"],
-        "{shares:?}"
+        "{titles:?}"
     );
-    let total: f64 = shares.iter().map(|s| s.1).sum();
-    assert!((total - 100.0).abs() <= 2.0, "the rounded shares add to {total}: {shares:?}");
+    let area: f64 = shares.iter().map(|s| s.1).sum();
+    let cycle: f64 = shares.iter().map(|s| s.2).sum();
+    assert!((area - 100.0).abs() <= 2.0, "the rounded shares add to {area}: {shares:?}");
+    assert!((cycle - 100.0).abs() <= 2.0, "the rounded cycle shares add to {cycle}: {shares:?}");
+    // Each term's energy is its share of the total (to the rounding of both).
+    let energy: f64 = shares.iter().map(|s| s.3).sum();
+    for s in &shares {
+        assert!((100.0 * s.3 / energy - s.2).abs() <= 1.5, "{s:?} of {energy} Wh");
+    }
     // A model of free-signed terms (poly3) has no such separation: no figure.
     let o = evld(dir.path(), &["calibrate", "--model", "poly3", "--out", "p"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -569,4 +704,64 @@ fn the_efficiency_maps_take_a_fixed_colour_scale() {
     let o = evld(dir.path(), &["calibrate", "--efficiency-range", "95:85", "--no-report", "--out", "bad"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`95:85` is no efficiency range: give LO:HI in percent"), "{}", stderr(&o));
+}
+
+/// Issue 37: on simulate's torque–speed map the legend covers no limit point and the fewest
+/// time-spent dots of any corner, and no contour label sits on a dot.
+#[test]
+fn the_operating_points_map_keeps_its_legend_and_labels_off_the_dots() {
+    let dir = tempfile::tempdir().unwrap();
+    let pm25 = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();
+    let pm25_envelope = data("data/motors/public/advisor_mc_pm25_envelope.csv").display().to_string();
+    let runs: [&[&str]; 2] = [
+        &["simulate", "--out", "a"],
+        &["simulate", "--motor", &pm25, "--envelope", &pm25_envelope, "--gear-ratio", "auto", "--out", "b"],
+    ];
+    for args in runs {
+        let o = evld(dir.path(), args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let out = dir.path().join(args[args.len() - 1]);
+        let svg = std::fs::read_to_string(out.join("torque_speed.svg")).unwrap();
+        let circles = |fill: &str| -> Vec<(f64, f64, f64)> {
+            elements(&svg, "circle")
+                .into_iter()
+                .filter(|(e, _)| attr(e, "fill") == Some(fill))
+                .map(|(e, _)| (number(e, "cx"), number(e, "cy"), number(e, "r")))
+                .collect()
+        };
+        let (dots, flagged) = (circles("#505050"), circles("#C81E1E"));
+        assert!(dots.len() > 50, "{args:?}: {} dots", dots.len());
+        let rects: Vec<(f64, f64, f64, f64)> = elements(&svg, "rect")
+            .into_iter()
+            .map(|(e, _)| {
+                let (x, y) = (number(e, "x"), number(e, "y"));
+                (x, y, x + number(e, "width"), y + number(e, "height"))
+            })
+            .collect();
+        let legend = elements(&svg, "rect")
+            .into_iter()
+            .position(|(e, _)| attr(e, "stroke") == Some("#282828") && attr(e, "fill") == Some("none"))
+            .map(|k| rects[k])
+            .expect("no legend box");
+        let inside = |b: (f64, f64, f64, f64), p: &(f64, f64, f64)| {
+            p.0 >= b.0 && p.0 <= b.2 && p.1 >= b.1 && p.1 <= b.3
+        };
+        // The legend's entries are drawn inside its box: a dot and a limit point of its own.
+        let limit_points = flagged.iter().filter(|p| inside(legend, p)).count();
+        assert!(limit_points <= 1, "{args:?}: the legend covers {limit_points} limit points");
+        // The contour labels' pale backings (36 px high) clear of every dot.
+        let labels: Vec<(f64, f64, f64, f64)> = elements(&svg, "rect")
+            .into_iter()
+            .zip(&rects)
+            .filter(|((e, _), _)| attr(e, "height") == Some("36") && attr(e, "opacity") == Some("0.85"))
+            .map(|(_, r)| *r)
+            .collect();
+        assert!(!labels.is_empty(), "{args:?}: no contour label");
+        for b in &labels {
+            for d in &dots {
+                let (dx, dy) = ((b.0 - d.0).max(d.0 - b.2).max(0.0), (b.1 - d.1).max(d.1 - b.3).max(0.0));
+                assert!(dx.hypot(dy) >= d.2, "{args:?}: the label at {b:?} sits on the dot at {d:?}");
+            }
+        }
+    }
 }

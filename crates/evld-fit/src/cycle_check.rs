@@ -29,7 +29,7 @@ pub enum CycleEnergyCheck {
 }
 
 /// The simulated run's figures (EV Model 1, physics, the thesis's losses for the dynamics).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CycleRun {
     /// Distance driven [m].
     pub distance_m: f64,
@@ -47,6 +47,9 @@ pub struct CycleRun {
     /// The time with torque and the fitted model's loss energy outside the points fitted
     /// (their [`crate::PointCoverage`]); `None` when the map has too few points to tell.
     pub outside_points: Option<LossCoverage>,
+    /// Each term's part of the fitted model's loss energy over the run [J], in the basis's
+    /// order (they sum to the model's loss energy).
+    pub term_loss_energy_j: Vec<f64>,
 }
 
 impl CycleRun {
@@ -74,6 +77,12 @@ pub fn cycle_energy_check(
     };
     let summary = Summary::of(&trace);
     let model_energy_j = battery_energy_with(&trace, |t, w| fit.loss_w(t, w));
+    // Each term's energy through the one integrator: the battery energy with that term's
+    // loss alone, less that with none (the sum is linear in the loss).
+    let lossless_j = battery_energy_with(&trace, |_, _| 0.0);
+    let term_loss_energy_j = (0..fit.basis.terms.len())
+        .map(|k| battery_energy_with(&trace, |t, w| fit.term_losses_w(t, w)[k]) - lossless_j)
+        .collect();
     let distance_error_frac = (summary.distance_m - cycle.distance_m()).abs() / cycle.distance_m().max(1.0);
     let mut run = CycleRun {
         distance_m: summary.distance_m,
@@ -83,6 +92,7 @@ pub fn cycle_energy_check(
         model_energy_j,
         map_energy_j: None,
         outside_points: None,
+        term_loss_energy_j,
     };
     // A run whose battery gains energy over the cycle, or that does not follow the cycle (a
     // driver oscillating with this motor at the cycle's step), is never printed as a result.

@@ -38,6 +38,10 @@ pub struct IsoLayer<'a> {
     /// Another field whose iso-lines are drawn dashed over the map at the same levels, where
     /// it has values (the measured map's over the model's).
     pub dashed: Option<&'a Field>,
+    /// Dots over the map (centre [rpm, N·m], radius [px]; a simulation's time spent), under
+    /// the overlays: the contour labels keep clear of them, and a legend at
+    /// [`LegendAt::Auto`] goes in the corner covering the fewest of them.
+    pub dots: &'a [((f64, f64), i32)],
 }
 
 /// The wash over a model's map beyond the measured points: the colours show through, paler.
@@ -82,11 +86,16 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
     layer: &IsoLayer<'_>,
 ) -> Result<crate::charts::Plane<'a, DB>, String> {
     let mut chart = cartesian(area, axes, 125)?;
+    let axes = &Axes { legend: legend_corner(&chart, layer, axes.legend), ..axes.clone() };
     if layer.field.is_drawable() {
         let grid = ContourGrid::new(layer.field, &layer.bands.edges);
         for (outer, k, outlines) in grid.bands(&layer.bands.edges)? {
             let color = layer.bands.colors[k];
-            chart.draw_series(std::iter::once(Polygon::new(outer, color.filled()))).map_err(err)?;
+            // Each band ends at the envelope: no filled vertex beyond it.
+            let pieces = crate::clip::under_envelope(&outer, layer.envelope, layer.generating);
+            chart
+                .draw_series(pieces.into_iter().map(|piece| Polygon::new(piece, color.filled())))
+                .map_err(err)?;
             // The band's own colour along its edges (not the grid's border) hides
             // anti-aliasing seams.
             chart
@@ -124,11 +133,22 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
             let mut avoid: Vec<PxBox> =
                 place_marks(&chart, layer, axes).iter().flat_map(|m| [m.label, m.symbol]).collect();
             avoid.extend(legend_box(&chart.plotting_area().get_pixel_range(), layer.overlays, axes.legend));
+            avoid.extend(layer.dots.iter().map(|&(at, r)| {
+                let px = chart.backend_coord(&at);
+                (px.0 - r, px.1 - r, px.0 + r, px.1 + r)
+            }));
             label_levels(&mut chart, &grid, layer, &level_lines, &avoid)?;
         }
     } else {
         mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
     }
+    chart
+        .draw_series(layer.dots.iter().map(|&(at, radius)| {
+            EmptyElement::at(at)
+                + Circle::new((0, 0), radius, DOT.filled())
+                + Circle::new((0, 0), radius, WHITE.stroke_width(1))
+        }))
+        .map_err(err)?;
     chart
         .draw_series(layer.points.iter().map(|&p| Circle::new(p, 3, POINT.mix(0.55).filled())))
         .map_err(err)?;
@@ -168,6 +188,45 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         }
     }
     Ok(chart)
+}
+
+/// The dots' colour (a simulation's time spent).
+pub(crate) const DOT: RGBColor = RGBColor(80, 80, 80);
+
+/// `at`, or for [`LegendAt::Auto`] the corner whose legend box (as [`legend_box`] lays it
+/// out) covers the fewest drawn things: dots, points, and the overlays' points and lines
+/// (sampled along them); upper right on a tie.
+fn legend_corner<DB: DrawingBackend>(
+    chart: &crate::charts::Plane<'_, DB>,
+    layer: &IsoLayer<'_>,
+    at: LegendAt,
+) -> LegendAt {
+    if at != LegendAt::Auto {
+        return at;
+    }
+    let plot = chart.plotting_area().get_pixel_range();
+    let drawn: Vec<(i32, i32)> = layer
+        .dots
+        .iter()
+        .map(|d| d.0)
+        .chain(layer.points.iter().copied())
+        .chain(layer.overlays.iter().flat_map(|s| match s.style {
+            crate::charts::SeriesStyle::Points(_) => s.points.clone(),
+            _ => crate::charts::along(&s.points),
+        }))
+        .map(|p| chart.backend_coord(&p))
+        .collect();
+    let corners = [LegendAt::UpperRight, LegendAt::UpperLeft, LegendAt::LowerRight, LegendAt::LowerLeft];
+    let covered = |corner: LegendAt| {
+        legend_box(&plot, layer.overlays, corner).map_or(0, |b| {
+            drawn.iter().filter(|p| p.0 >= b.0 && p.0 <= b.2 && p.1 >= b.1 && p.1 <= b.3).count()
+        })
+    };
+    corners
+        .into_iter()
+        .enumerate()
+        .min_by_key(|&(k, c)| (covered(c), k))
+        .map_or(LegendAt::UpperRight, |(_, c)| c)
 }
 
 /// A box in pixels: (left, top, right, bottom).
@@ -519,6 +578,7 @@ mod tests {
             overlays: &[],
             measured: &[],
             dashed: None,
+            dots: &[],
         };
         let (w, h) = (900_u32, 600_u32);
         let mut rgb = vec![255_u8; (w * h * 3) as usize];

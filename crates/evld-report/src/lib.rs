@@ -26,6 +26,7 @@ mod calibrate;
 mod calibrate_charts;
 mod certify;
 mod charts;
+mod clip;
 mod error;
 mod field;
 mod html;

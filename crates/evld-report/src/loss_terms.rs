@@ -18,12 +18,15 @@ pub struct LossTermMap {
     /// Its share of the model's loss over the envelope's area [%] (the sum of its loss over
     /// the grid under the envelope over the sum of the total).
     pub share_of_loss_pct: f64,
+    /// Its share of the fitted loss energy on the cycle check [%] and that energy [Wh];
+    /// `None` when the check did not run.
+    pub cycle_share: Option<(f64, f64)>,
     /// Its share of the total loss at each grid point [%] (NaN where no loss).
     pub share_pct: Field,
 }
 
 /// The figure's caption.
-pub const LOSS_TERMS_CAPTION: &str = "Loss separation of the fitted model: each term's share of the total loss at each operating point (one colour scale, 0–100 %), under the envelope, with its share of the loss summed over the envelope's area in its title (base: p_base_w; copper: T²; iron: ω^i or ω²; eddy current: ω^1.5; windage: ω³; field weakening: T²ω²). A physical model separates the copper (T²), iron (ω^i) and windage (ω³) losses a map only measures together; the shares are the model's, so they are as trustworthy as its caveats say.";
+pub const LOSS_TERMS_CAPTION: &str = "Loss separation of the fitted model: each term's share of the total loss at each operating point (one colour scale, 0–100 %), under the envelope, with its share of the loss summed over the envelope's area in its title (after the dash), then its share of the fitted model's loss energy on the cycle check and that energy (`cycle 38 % (112 Wh)`: where this car drives the motor, not the whole plane) (base: p_base_w; copper: T²; iron: ω^i or ω²; eddy current: ω^1.5; windage: ω³; field weakening: T²ω²). A physical model separates the copper (T²), iron (ω^i) and windage (ω³) losses a map only measures together; the shares are the model's, so they are as trustworthy as its caveats say.";
 
 /// The panels of `terms` (two or three a row), each titled with its label and share, under
 /// `envelope` (speed [rpm], max torque [N·m]), titled `title` above them all.
@@ -55,7 +58,15 @@ pub(crate) fn loss_terms<DB: DrawingBackend>(
     }];
     for (term, panel) in terms.iter().zip(&panels) {
         let axes = Axes {
-            title: format!("{}: {:.0} %", term.label, term.share_of_loss_pct),
+            title: match term.cycle_share {
+                Some((pct, wh)) => {
+                    format!(
+                        "{} — {:.0} % · cycle {:.0} % ({wh:.0} Wh)",
+                        term.label, term.share_of_loss_pct, pct
+                    )
+                }
+                None => format!("{}: {:.0} %", term.label, term.share_of_loss_pct),
+            },
             x_label: "speed [rpm]".into(),
             y_label: "torque [N·m]".into(),
             x: (0.0, 1.03 * x_max),
@@ -74,6 +85,7 @@ pub(crate) fn loss_terms<DB: DrawingBackend>(
             overlays: &overlays,
             measured: &[],
             dashed: None,
+            dots: &[],
         };
         iso_plot(panel, &axes, &layer)?;
     }

@@ -103,6 +103,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &MotorMap, bands
         overlays: &[],
         measured: &[],
         dashed: None,
+        dots: &[],
     };
     iso_panel(root, &axes, &layer, "efficiency [%]")
 }

@@ -3,7 +3,7 @@
 //! went (stacked bars).
 
 use crate::bands::{Bands, band_bar};
-use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err, legend};
+use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err};
 use crate::iso_map::{IsoLayer, iso_plot};
 use crate::mask::envelope_torque;
 use crate::simulate_data::SimulateReport;
@@ -66,6 +66,21 @@ pub fn torque_speed_map<DB: DrawingBackend>(
             style: SeriesStyle::Points(5),
         },
     ];
+    let (dwell, standstill_s) = dwell_cells(r, axes);
+    let most = dwell.iter().map(|d| d.2).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let dots: Vec<((f64, f64), i32)> = dwell
+        .iter()
+        .map(|&(n, t, seconds)| ((n, t), (3.0 + 15.0 * (seconds / most).sqrt()).round() as i32))
+        .collect();
+    let mut overlays = overlays.to_vec();
+    overlays.push(Series {
+        label: format!("time spent (area ∝ s, largest {most:.0} s; standstill {standstill_s:.0} s left out)"),
+        points: Vec::new(),
+        color: DWELL,
+        style: SeriesStyle::Points(8),
+    });
+    // The legend goes in the corner covering the fewest dots, limit points and lines; the
+    // contour labels keep clear of the dots.
     let layer = IsoLayer {
         field,
         bands: &bands,
@@ -74,29 +89,12 @@ pub fn torque_speed_map<DB: DrawingBackend>(
         generating: true,
         points: &[],
         marks: Vec::new(),
-        overlays: &[],
+        overlays: &overlays,
         measured: &[],
         dashed: None,
+        dots: &dots,
     };
-    let mut chart = iso_plot(&plot, axes, &layer)?;
-    let (dwell, standstill_s) = dwell_cells(r, axes);
-    let most = dwell.iter().map(|d| d.2).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-    chart
-        .draw_series(dwell.iter().map(|&(n, t, seconds)| {
-            let radius = (3.0 + 15.0 * (seconds / most).sqrt()).round() as i32;
-            EmptyElement::at((n, t))
-                + Circle::new((0, 0), radius, DWELL.filled())
-                + Circle::new((0, 0), radius, WHITE.stroke_width(1))
-        }))
-        .map_err(err)?;
-    let mut overlays = overlays.to_vec();
-    overlays.push(Series {
-        label: format!("time spent (area ∝ s, largest {most:.0} s; standstill {standstill_s:.0} s left out)"),
-        points: Vec::new(),
-        color: DWELL,
-        style: SeriesStyle::Points(8),
-    });
-    legend(&mut chart, &overlays, LegendAt::UpperRight)?;
+    let mut chart = iso_plot(&plot, &Axes { legend: LegendAt::Auto, ..axes.clone() }, &layer)?;
     mirrored_label(&mut chart, r, axes)?;
     band_bar(&bar, &bands, "motor efficiency [%]")
 }
@@ -122,7 +120,7 @@ pub(crate) fn mirrored_label<DB: DrawingBackend>(
 }
 
 /// The time-spent dots' colour.
-const DWELL: RGBColor = RGBColor(80, 80, 80);
+const DWELL: RGBColor = crate::iso_map::DOT;
 
 /// (cell centre speed, cell centre torque, seconds spent) of the cells the run visits with
 /// the shaft turning, and the seconds at standstill (left out: no efficiency there, and

@@ -159,6 +159,7 @@ fn draw_map<DB: DrawingBackend>(
         overlays: &[],
         measured: &[],
         dashed: None,
+        dots: &[],
     };
     iso_panel(root, &axes, &layer, "consumption [Wh/km]")
 }

@@ -64,6 +64,7 @@ fn calibrate_data() -> CalibrateReport {
     let term = |label: &str, share: f64, part: &dyn Fn(f64, f64) -> f64| evld_report::LossTermMap {
         label: label.into(),
         share_of_loss_pct: share,
+        cycle_share: Some((share, 10.0 * share)),
         share_pct: Field {
             values: motoring
                 .iter()
@@ -214,7 +215,8 @@ fn every_calibrate_figure_renders() {
             CalibrateFigure::LineCuts => &["torque [N·m]", "efficiency [%]", "2000 rpm", "10000 rpm"],
             CalibrateFigure::LossTerms => &[
                 "speed [rpm]",
-                "copper (k_t·T²): 30 %",
+                "copper (k_t·T²)",
+                "30 % · cycle 30 % (300 Wh)",
                 "share of the loss [%]",
                 "Loss separation — test map",
             ],

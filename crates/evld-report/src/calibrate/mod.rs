@@ -343,6 +343,7 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
         overlays: &ov,
         measured: &measured,
         dashed: None,
+        dots: &[],
     };
     iso_plot(&right, &axes, &layer)?;
     band_bar(&bar, &bands, "loss [W]")
@@ -542,6 +543,7 @@ fn efficiency_map<DB: DrawingBackend>(
         overlays: &ov,
         measured: if figure == CalibrateFigure::EfficiencyMap { &maps.measured.outlines } else { &[] },
         dashed: (figure == CalibrateFigure::EfficiencyMap).then_some(&maps.measured),
+        dots: &[],
     };
     if figure != CalibrateFigure::EfficiencyMap {
         return iso_panel(root, &axes, &layer, bar);

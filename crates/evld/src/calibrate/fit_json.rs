@@ -30,6 +30,10 @@ pub struct CycleCheckRecord {
     /// The share of the fitted model's loss energy over that time spent outside the points
     /// fitted [%].
     pub outside_points_loss_energy_pct: Option<f64>,
+    /// Each term's part of the fitted model's loss energy on the cycle [J], in the basis's
+    /// order (the report's loss separation; not in fit.json).
+    #[serde(skip)]
+    pub term_loss_energy_j: Vec<f64>,
 }
 
 /// The whole of fit.json.

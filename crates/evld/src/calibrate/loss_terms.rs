@@ -40,9 +40,14 @@ fn label(term: &Term) -> String {
 
 /// Each term's share of the loss [%] on a 120 × 90 grid of the motoring plane (NaN above the
 /// envelope and where the model gives no loss), with its share summed over the envelope's
-/// area; empty unless every term is physical (non-negative) and there are at most
-/// [`MAX_TERMS`].
-pub(crate) fn loss_term_maps(fit: &Calibration, envelope: &MotorEnvelope) -> Vec<evld_report::LossTermMap> {
+/// area and its share of the loss energy on the cycle check (`cycle_energy_j`, one per term,
+/// empty when the check did not run); empty unless every term is physical (non-negative)
+/// and there are at most [`MAX_TERMS`].
+pub(crate) fn loss_term_maps(
+    fit: &Calibration,
+    envelope: &MotorEnvelope,
+    cycle_energy_j: &[f64],
+) -> Vec<evld_report::LossTermMap> {
     let terms = &fit.basis.terms;
     if terms.is_empty() || terms.len() > MAX_TERMS || !terms.iter().all(|t| t.non_negative) {
         return Vec::new();
@@ -71,13 +76,20 @@ pub(crate) fn loss_term_maps(fit: &Calibration, envelope: &MotorEnvelope) -> Vec
             }
         }
     }
+    let cycle_total_j: f64 = cycle_energy_j.iter().sum();
+    let cycle_share = |k: usize| {
+        (cycle_energy_j.len() == terms.len() && cycle_total_j > 0.0)
+            .then(|| (100.0 * cycle_energy_j[k] / cycle_total_j, evld_io::units::j_to_wh(cycle_energy_j[k])))
+    };
     terms
         .iter()
         .zip(shares)
         .zip(sums)
-        .map(|((term, values), sum)| evld_report::LossTermMap {
+        .enumerate()
+        .map(|(k, ((term, values), sum))| evld_report::LossTermMap {
             label: label(term),
             share_of_loss_pct: if total_sum > 0.0 { 100.0 * sum / total_sum } else { f64::NAN },
+            cycle_share: cycle_share(k),
             share_pct: evld_report::Field {
                 speeds_rpm: speeds_rpm.clone(),
                 torques_nm: torques_nm.clone(),

@@ -44,6 +44,7 @@ pub(crate) fn cycle_check(
         energy_deviation_frac: None,
         outside_points_time_pct: None,
         outside_points_loss_energy_pct: None,
+        term_loss_energy_j: Vec::new(),
     };
     if !user_vehicle
         && let Some((adapted, note)) = crate::gearing::geared_for(&vehicle, &cycle, &run.envelope)?
@@ -81,6 +82,7 @@ pub(crate) fn cycle_check(
             return Ok((skipped_table(&reason), record));
         }
     };
+    record.term_loss_energy_j.clone_from(&checked.term_loss_energy_j);
     let km = checked.distance_m / 1000.0;
     let model_j = checked.model_energy_j;
     let shortfall = checked.falls_short().then(|| {
@@ -326,7 +328,7 @@ pub(crate) fn build(
             selection: None,
             efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
             line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
-            loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope),
+            loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope, &record.term_loss_energy_j),
             efficiency_range_pct: None,
         },
         record,
