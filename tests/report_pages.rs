@@ -95,7 +95,10 @@ fn isolated_columns_map(dir: &Path) -> PathBuf {
 fn field_weakening_map(dir: &Path) -> (PathBuf, PathBuf) {
     let limit = |n: f64| if n <= 3000.0 { 200.0 } else { 200.0 * 3000.0 / n };
     let points = (1..=9).flat_map(|k| (1..=5).map(move |j| (1000.0 * f64::from(k), f64::from(j) / 5.0)));
-    let text = map_csv(points.map(|(n, f)| (n, f * limit(n))), |t, w| 400.0 + 0.05 * t * t + 1.2 * w);
+    // A loss the thesis model does not hold exactly (a T·ω term): a real error map.
+    let text = map_csv(points.map(|(n, f)| (n, f * limit(n))), |t, w| {
+        400.0 + 0.05 * t * t + 1.2 * w + 0.004 * t * w
+    });
     let mut envelope = String::from("speed_rpm,max_torque_nm\n");
     for k in 0..=18 {
         let n = 500.0 * f64::from(k);
@@ -227,6 +230,7 @@ fn every_map_point_lies_inside_the_drawn_measured_map() {
                     &[]
                 };
                 let out = calibrate(dir, map, envelope.as_deref(), units, &format!("r{k}"));
+                assert_no_text_overlaps(&out);
                 // Every measured and error field ends at the envelope (issue 37).
                 for figure in ["measured_efficiency_map.svg", "efficiency_error_map.svg"] {
                     let text = std::fs::read_to_string(out.join(figure)).unwrap();
@@ -274,11 +278,7 @@ fn every_map_point_lies_inside_the_drawn_measured_map() {
                     .map(|r| r["efficiency_max_abs_error_pct_points"].as_f64().unwrap())
                     .fold(0.0, f64::max);
                 let svg = std::fs::read_to_string(out.join("efficiency_error_map.svg")).unwrap();
-                let bar: Vec<f64> = elements(&svg, "text")
-                    .into_iter()
-                    .filter(|(e, _)| number(e, "x") > 1400.0 && attr(e, "transform").is_none())
-                    .filter_map(|(_, t)| t.trim().parse::<f64>().ok())
-                    .collect();
+                let bar = colour_bar_labels(&svg);
                 let end = bar.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 let digit = 10f64.powf(largest.log10().floor() - 2.0);
                 assert!(
@@ -322,14 +322,55 @@ fn text_box(e: &str, text: &str) -> (f64, f64, f64, f64) {
     (x0, y0, x1, y1)
 }
 
-/// No peak mark's label overlaps another text of the map (a contour label, the other peak's).
-fn assert_peak_labels_clear(svg: &str, name: &str) {
-    let texts: Vec<(String, (f64, f64, f64, f64))> = elements(svg, "text")
+/// Every unrotated, non-empty text of an SVG with its box ([`text_box`]).
+fn texts_of(svg: &str) -> Vec<(String, (f64, f64, f64, f64))> {
+    elements(svg, "text")
         .into_iter()
         .filter(|(e, _)| attr(e, "transform").is_none())
         .map(|(e, t)| (t.trim().to_owned(), text_box(e, t.trim())))
         .filter(|(t, _)| !t.is_empty())
+        .collect()
+}
+
+/// A colour bar's labels: the numbers written left-anchored in the figure's rightmost column
+/// of such texts (the bar is as wide as its labels need).
+fn colour_bar_labels(svg: &str) -> Vec<f64> {
+    let labels: Vec<(f64, f64)> = elements(svg, "text")
+        .into_iter()
+        .filter(|(e, _)| attr(e, "transform").is_none() && attr(e, "text-anchor") == Some("start"))
+        .filter_map(|(e, t)| Some((number(e, "x"), t.trim().parse::<f64>().ok()?)))
         .collect();
+    let column = labels.iter().map(|l| l.0).fold(f64::NEG_INFINITY, f64::max);
+    labels.iter().filter(|l| (l.0 - column).abs() < 0.5).map(|l| l.1).collect()
+}
+
+/// No two texts of any figure in `out` overlap (their boxes estimated as [`text_box`] does,
+/// 1 px of slack; texts along a rotated axis are left out): labels, peak marks, legends,
+/// ticks, titles (issue 37).
+fn assert_no_text_overlaps(out: &Path) {
+    let mut figures = 0;
+    for entry in std::fs::read_dir(out).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "svg") {
+            continue;
+        }
+        figures += 1;
+        let svg = std::fs::read_to_string(&path).unwrap();
+        let texts = texts_of(&svg);
+        for (i, (a, ba)) in texts.iter().enumerate() {
+            for (b, bb) in &texts[i + 1..] {
+                let apart =
+                    ba.2 - 1.0 <= bb.0 || bb.2 - 1.0 <= ba.0 || ba.3 - 1.0 <= bb.1 || bb.3 - 1.0 <= ba.1;
+                assert!(apart, "{}: '{a}' {ba:?} overlaps '{b}' {bb:?}", path.display());
+            }
+        }
+    }
+    assert!(figures >= 5, "{}: {figures} figures", out.display());
+}
+
+/// No peak mark's label overlaps another text of the map (a contour label, the other peak's).
+fn assert_peak_labels_clear(svg: &str, name: &str) {
+    let texts = texts_of(svg);
     for (i, (a, ba)) in texts.iter().enumerate() {
         if !a.contains("peak") {
             continue;
@@ -430,6 +471,7 @@ fn the_stand_in_opens_with_its_verdict_and_only_k_ws_interval_as_caveat() {
     let o = evld(dir.path(), &["calibrate", "--out", "r"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("r");
+    assert_no_text_overlaps(&out);
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     let v = verdict(&html);
     for needle in
@@ -691,11 +733,7 @@ fn the_efficiency_maps_take_a_fixed_colour_scale() {
     for figure in ["efficiency_map.svg", "measured_efficiency_map.svg"] {
         let svg = std::fs::read_to_string(out.join(figure)).unwrap();
         // The colour bar's labels (right of the plots) run from 85 to 95 exactly.
-        let bar: Vec<f64> = elements(&svg, "text")
-            .into_iter()
-            .filter(|(e, _)| number(e, "x") > 1400.0 && attr(e, "transform").is_none())
-            .filter_map(|(_, t)| t.trim().parse::<f64>().ok())
-            .collect();
+        let bar = colour_bar_labels(&svg);
         let (lo, hi) = bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
         assert_eq!((lo, hi), (85.0, 95.0), "{figure}: {bar:?}");
     }
@@ -721,6 +759,7 @@ fn the_operating_points_map_keeps_its_legend_and_labels_off_the_dots() {
         let o = evld(dir.path(), args);
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         let out = dir.path().join(args[args.len() - 1]);
+        assert_no_text_overlaps(&out);
         let svg = std::fs::read_to_string(out.join("torque_speed.svg")).unwrap();
         let circles = |fill: &str| -> Vec<(f64, f64, f64)> {
             elements(&svg, "circle")

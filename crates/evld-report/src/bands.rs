@@ -175,6 +175,22 @@ pub fn end_text(v: f64) -> String {
     if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { "0".to_owned() } else { text }
 }
 
+/// The width of `bands`' colour bar [px]: [`crate::charts::BAR_PX`], or more when its
+/// widest label (an end's three significant digits, `-0.00563`) would run into the quantity
+/// written along the bar.
+pub fn bar_px(bands: &Bands) -> u32 {
+    let (lo, hi) = (bands.edges[0], bands.edges[bands.edges.len() - 1]);
+    let texts = [end_text(lo), end_text(hi)].into_iter().chain(bands.levels().iter().map(|&v| level_text(v)));
+    // DejaVu Sans: digits and the minus 0.636 em, the point 0.32 em.
+    let widest = texts
+        .map(|t| t.chars().map(|c| if c == '.' { 0.32 } else { 0.636 }).sum::<f64>())
+        .fold(0.0, f64::max)
+        * f64::from(LABEL);
+    // Ticks to x = 64, the label, a gap, the rotated quantity (one line), the margin.
+    let needed = (64.0 + widest + 10.0 + f64::from(LABEL) + 8.0).ceil() as u32;
+    needed.max(crate::charts::BAR_PX)
+}
+
 /// A vertical bar of the bands, each as tall as its share of the value range (a 1 % band
 /// is a tenth of a 10 % one), labelled at its edges where labels do not collide (the ends,
 /// the data's extremes, always), the quantity written along it.

@@ -3,63 +3,20 @@
 //! by the `contour` crate), masked exactly to the motor's envelope, with a colour bar of the
 //! bands that covers the data shown.
 
-use crate::bands::{Bands, band_bar, level_text};
-use crate::charts::{Axes, DrawResult, LegendAt, Series, cartesian, err, legend};
+use crate::bands::{band_bar, level_text};
+use crate::charts::{Axes, DrawResult, cartesian, err, legend};
 use crate::field::Field;
+pub use crate::iso_layer::{IsoLayer, Mark};
 use crate::mask::{envelope_torque, mask_beyond_envelope, paint_outside};
+use crate::placement::{PxBox, legend_box, legend_corner, overlaps, place_marks};
 use crate::style::{FAMILY, LABEL, LIMIT};
 use contour::ContourBuilder;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-/// What an iso-line map shows.
-#[derive(Debug, Clone)]
-pub struct IsoLayer<'a> {
-    /// The field (NaN: no value, left blank).
-    pub field: &'a Field,
-    /// Its bands.
-    pub bands: &'a Bands,
-    /// Label the contour lines with their level.
-    pub labels: bool,
-    /// The envelope (speed [rpm], max torque [N·m]): nothing is drawn beyond it.
-    pub envelope: &'a [(f64, f64)],
-    /// Mask the generating quadrant by the mirrored envelope too.
-    pub generating: bool,
-    /// Points drawn light and small over the bands (the map's points).
-    pub points: &'a [(f64, f64)],
-    /// A marked point and its label (the peak).
-    pub marks: Vec<Mark>,
-    /// Lines over the map (envelope, base speed), with their legend.
-    pub overlays: &'a [Series],
-    /// The region the measured points cover, for a model's map: washed out beyond it,
-    /// where the model is extrapolated (empty: nothing washed).
-    pub measured: &'a [crate::field::Outline],
-    /// Another field whose iso-lines are drawn dashed over the map at the same levels, where
-    /// it has values (the measured map's over the model's).
-    pub dashed: Option<&'a Field>,
-    /// Dots over the map (centre [rpm, N·m], radius [px]; a simulation's time spent), under
-    /// the overlays: the contour labels keep clear of them, and a legend at
-    /// [`LegendAt::Auto`] goes in the corner covering the fewest of them.
-    pub dots: &'a [((f64, f64), i32)],
-}
-
 /// The wash over a model's map beyond the measured points: the colours show through, paler.
 pub const EXTRAPOLATED: RGBAColor = RGBAColor(255, 255, 255, 0.55);
-
-/// A marked point: the measured peak (a ring, its label below) or the fitted one (a cross,
-/// its label above).
-#[derive(Debug, Clone)]
-pub struct Mark {
-    /// Where (speed [rpm], torque [N·m]).
-    pub at: (f64, f64),
-    /// Its label.
-    pub text: String,
-    /// A measured point (ring) rather than a model's (cross).
-    pub measured: bool,
-    /// Label it on its left (away from another mark to its right), room permitting.
-    pub label_left: bool,
-}
 
 /// Contour lines' colour and the light points' colour.
 const LINE: RGBColor = RGBColor(50, 50, 50);
@@ -73,7 +30,7 @@ pub fn iso_panel<DB: DrawingBackend>(
     bar_label: &str,
 ) -> DrawResult {
     let (w, _) = area.dim_in_pixel();
-    let (plot, bar) = area.split_horizontally(w.saturating_sub(crate::charts::BAR_PX));
+    let (plot, bar) = area.split_horizontally(w.saturating_sub(crate::bands::bar_px(layer.bands)));
     iso_plot(&plot, axes, layer)?;
     band_bar(&bar, layer.bands, bar_label)
 }
@@ -192,139 +149,6 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
 
 /// The dots' colour (a simulation's time spent).
 pub(crate) const DOT: RGBColor = RGBColor(80, 80, 80);
-
-/// `at`, or for [`LegendAt::Auto`] the corner whose legend box (as [`legend_box`] lays it
-/// out) covers the fewest drawn things: dots, points, and the overlays' points and lines
-/// (sampled along them); upper right on a tie.
-fn legend_corner<DB: DrawingBackend>(
-    chart: &crate::charts::Plane<'_, DB>,
-    layer: &IsoLayer<'_>,
-    at: LegendAt,
-) -> LegendAt {
-    if at != LegendAt::Auto {
-        return at;
-    }
-    let plot = chart.plotting_area().get_pixel_range();
-    let drawn: Vec<(i32, i32)> = layer
-        .dots
-        .iter()
-        .map(|d| d.0)
-        .chain(layer.points.iter().copied())
-        .chain(layer.overlays.iter().flat_map(|s| match s.style {
-            crate::charts::SeriesStyle::Points(_) => s.points.clone(),
-            _ => crate::charts::along(&s.points),
-        }))
-        .map(|p| chart.backend_coord(&p))
-        .collect();
-    let corners = [LegendAt::UpperRight, LegendAt::UpperLeft, LegendAt::LowerRight, LegendAt::LowerLeft];
-    let covered = |corner: LegendAt| {
-        legend_box(&plot, layer.overlays, corner).map_or(0, |b| {
-            drawn.iter().filter(|p| p.0 >= b.0 && p.0 <= b.2 && p.1 >= b.1 && p.1 <= b.3).count()
-        })
-    };
-    corners
-        .into_iter()
-        .enumerate()
-        .min_by_key(|&(k, c)| (covered(c), k))
-        .map_or(LegendAt::UpperRight, |(_, c)| c)
-}
-
-/// A box in pixels: (left, top, right, bottom).
-type PxBox = (i32, i32, i32, i32);
-
-/// Whether two boxes overlap, or come within `margin` px of each other.
-fn overlaps(a: PxBox, b: PxBox, margin: i32) -> bool {
-    a.0 < b.2 + margin && b.0 < a.2 + margin && a.1 < b.3 + margin && b.1 < a.3 + margin
-}
-
-/// Where a mark's label goes: its anchor and offset, its box and its symbol's.
-#[derive(Clone, Copy)]
-struct MarkPlacement {
-    h: HPos,
-    dx: i32,
-    v: VPos,
-    dy: i32,
-    label: PxBox,
-    symbol: PxBox,
-}
-
-/// Each mark's label placed, in order: on its preferred side (left or right as it asks and
-/// the plot allows; below a measured mark, above a fitted one), else the first of the other
-/// three corners, then the same a label's height or two further out, whose box stays in the
-/// plot and clear of the legend and of the marks placed before it (two peaks close together
-/// never write over each other).
-fn place_marks<DB: DrawingBackend>(
-    chart: &crate::charts::Plane<'_, DB>,
-    layer: &IsoLayer<'_>,
-    axes: &Axes,
-) -> Vec<MarkPlacement> {
-    let plot = chart.plotting_area().get_pixel_range();
-    let legend = legend_box(&plot, layer.overlays, axes.legend);
-    let mut placed: Vec<MarkPlacement> = Vec::new();
-    for mark in &layer.marks {
-        let px = chart.backend_coord(&mark.at);
-        // A generous advance (DejaVu's digits are 0.636 em) so that near misses count as hits.
-        let width = (0.6 * f64::from(LABEL) * mark.text.chars().count() as f64).round() as i32;
-        let height = (1.2 * f64::from(LABEL)).round() as i32;
-        let left_first =
-            if mark.label_left { px.0 - width - 14 >= plot.0.start } else { px.0 + width + 14 > plot.0.end };
-        let symbol = (px.0 - 14, px.1 - 14, px.0 + 14, px.1 + 14);
-        // `row` 0 beside the mark, 1 and 2 a label's height further away.
-        let at = |left: bool, below: bool, row: i32| {
-            let (h, dx) = if left { (HPos::Right, -14) } else { (HPos::Left, 14) };
-            let shift = 10 + row * (height + 4);
-            let (v, dy) = if below { (VPos::Top, shift) } else { (VPos::Bottom, -shift) };
-            let x0 = if left { px.0 + dx - width } else { px.0 + dx };
-            let y0 = if below { px.1 + dy } else { px.1 + dy - height };
-            MarkPlacement { h, dx, v, dy, label: (x0, y0, x0 + width, y0 + height), symbol }
-        };
-        let below_first = mark.measured;
-        let candidates: Vec<MarkPlacement> = (0..3)
-            .flat_map(|row| {
-                [
-                    at(left_first, below_first, row),
-                    at(left_first, !below_first, row),
-                    at(!left_first, below_first, row),
-                    at(!left_first, !below_first, row),
-                ]
-            })
-            .collect();
-        let fits = |c: &MarkPlacement| {
-            c.label.0 >= plot.0.start
-                && c.label.2 <= plot.0.end
-                && c.label.1 >= plot.1.start
-                && c.label.3 <= plot.1.end
-                && placed.iter().all(|p| !overlaps(c.label, p.label, 4) && !overlaps(c.label, p.symbol, 2))
-                && legend.is_none_or(|l| !overlaps(c.label, l, 4))
-                && placed.iter().all(|p| !overlaps(p.label, c.symbol, 2))
-        };
-        placed.push(candidates.iter().copied().find(fits).unwrap_or(candidates[0]));
-    }
-    placed
-}
-
-/// Where the legend of `overlays` sits in `plot` at `at` [px], estimated as plotters lays
-/// it out (an entry a labelled series: its sample, then its text); `None` without one.
-fn legend_box(
-    plot: &(std::ops::Range<i32>, std::ops::Range<i32>),
-    overlays: &[Series],
-    at: LegendAt,
-) -> Option<PxBox> {
-    let labels: Vec<&str> = overlays.iter().map(|s| s.label.as_str()).filter(|l| !l.is_empty()).collect();
-    let longest = labels.iter().map(|l| l.chars().count()).max()?;
-    let width = 50 + (0.55 * f64::from(LABEL) * longest as f64).round() as i32;
-    let height =
-        12 + i32::try_from(labels.len()).unwrap_or(i32::MAX / 64) * (f64::from(LABEL) * 1.35).round() as i32;
-    let (left, top) = match at {
-        LegendAt::UpperLeft => (true, true),
-        LegendAt::LowerLeft => (true, false),
-        LegendAt::LowerRight => (false, false),
-        _ => (false, true),
-    };
-    let x0 = if left { plot.0.start + 5 } else { plot.0.end - 5 - width };
-    let y0 = if top { plot.1.start + 5 } else { plot.1.end - 5 - height };
-    Some((x0, y0, x0 + width, y0 + height))
-}
 
 /// The field prepared for marching squares: no-value points below every band, the grid
 /// placed so that each value sits on its point.
@@ -480,7 +304,9 @@ fn label_levels<DB: DrawingBackend>(
                 && t * sign > 0.06 * t_peak
         }
     };
-    let mut placed: Vec<(i32, i32)> = Vec::new();
+    // The labels placed: their centres, 80 px apart at least, and their backings, never
+    // overlapping (a wide label, `-0.004`, is wider than 80 px).
+    let mut placed: Vec<((i32, i32), PxBox)> = Vec::new();
     let font = (FAMILY, LABEL).into_font().color(&LINE).pos(Pos::new(HPos::Center, VPos::Center));
     let quadrants: &[f64] = if layer.generating { &[1.0, -1.0] } else { &[1.0] };
     let levels = layer.bands.levels();
@@ -501,16 +327,17 @@ fn label_levels<DB: DrawingBackend>(
                 let px = chart.backend_coord(&candidates[i]);
                 let half_w = (10.0 * level_text(level).chars().count() as f64).round() as i32 + 8;
                 let label = (px.0 - half_w, px.1 - 18, px.0 + half_w, px.1 + 18);
-                if placed.iter().all(|q| (q.0 - px.0).pow(2) + (q.1 - px.1).pow(2) >= 80 * 80)
-                    && avoid.iter().all(|&b| !overlaps(label, b, 4))
+                if placed.iter().all(|(q, b)| {
+                    (q.0 - px.0).pow(2) + (q.1 - px.1).pow(2) >= 80 * 80 && !overlaps(label, *b, 4)
+                }) && avoid.iter().all(|&b| !overlaps(label, b, 4))
                 {
-                    chosen = Some((candidates[i], px));
+                    chosen = Some((candidates[i], px, label));
                     break 'lines;
                 }
             }
         }
-        if let Some((at, px)) = chosen {
-            placed.push(px);
+        if let Some((at, px, label)) = chosen {
+            placed.push((px, label));
             let text = level_text(level);
             let half_w = (10.0 * text.chars().count() as f64).round() as i32 + 8;
             chart
@@ -528,6 +355,7 @@ fn label_levels<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bands::Bands;
     use crate::charts::LegendAt;
     use crate::field::Field;
 

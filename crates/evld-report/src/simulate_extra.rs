@@ -33,7 +33,7 @@ pub fn torque_speed_map<DB: DrawingBackend>(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (_, &v)| (a.min(v), b.max(v)));
     let bands = Bands::efficiency(lo, hi);
     let (w, _) = root.dim_in_pixel();
-    let (plot, bar) = root.split_horizontally(w.saturating_sub(crate::charts::BAR_PX));
+    let (plot, bar) = root.split_horizontally(w.saturating_sub(crate::bands::bar_px(&bands)));
     let limit = |sign: f64| Series {
         label: if sign > 0.0 { "limit line".into() } else { String::new() },
         points: r.torque_limit.iter().map(|&(n, t)| (n, sign * t)).collect(),
