@@ -105,6 +105,10 @@ fn every_export_reproduces_the_fitted_losses() {
         let m = std::fs::read_to_string(out.join("motor_loss.m")).unwrap();
         assert!(m.starts_with("function [loss_w, efficiency] = motor_loss(T_nm, w_radps)"));
         assert!(m.contains("SHA-256 ") && m.contains("Exported by evld "));
+        // PM25's map is motoring only: the header says what was fitted, not only what was asked.
+        if out.ends_with("pm25") {
+            assert!(m.contains("Fit setting quadrants = both (fitted: motoring)"), "{m}");
+        }
         let p = std::fs::read_to_string(out.join("motor_loss.py")).unwrap();
         for (text, terms_at, coefficients_at, base_at, end) in [
             (&m, "terms = [", "coefficients = [", "base_speed_radps = ", "];"),

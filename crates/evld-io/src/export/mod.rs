@@ -42,7 +42,17 @@ impl ExportHeader {
         let settings = match &fit.settings {
             Value::Object(map) => map
                 .iter()
-                .map(|(k, v)| (k.clone(), v.as_str().map_or_else(|| v.to_string(), str::to_owned)))
+                .map(|(k, v)| {
+                    let v = v.as_str().map_or_else(|| v.to_string(), str::to_owned);
+                    // The quadrants asked for, and those the map's points had (a motoring
+                    // map fitted with `both` is a motoring fit).
+                    match k.as_str() {
+                        "quadrants" if v != fit.model.quadrants => {
+                            (k.clone(), format!("{v} (fitted: {})", fit.model.quadrants))
+                        }
+                        _ => (k.clone(), v),
+                    }
+                })
                 .collect(),
             _ => Vec::new(),
         };
