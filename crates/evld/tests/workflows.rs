@@ -134,3 +134,29 @@ fn a_scaled_model_keeps_the_efficiency_at_corresponding_points() {
         assert!(worst <= 1e-12, "{family}: {worst:e}");
     }
 }
+
+/// Issue 38: the report changes no number — fit.json and the warnings are the same with and
+/// without it (the cycle check runs in `calibrate` either way).
+#[test]
+fn a_report_changes_nothing_in_fit_json_or_the_warnings() {
+    let pm25 = data("data/motors/public/advisor_mc_pm25_grid.csv");
+    let envelope = data("data/motors/public/advisor_mc_pm25_envelope.csv");
+    let runs = [
+        (MapInput::file(data("data/motors/s3m3_standin.xlsx")), CalibrateSettings::default()),
+        (
+            MapInput::file(&pm25),
+            CalibrateSettings { envelope: Some(envelope), ..CalibrateSettings::default() },
+        ),
+    ];
+    for (input, settings) in runs {
+        let with = calibrate(&input, &settings.clone().report(true)).unwrap();
+        let without = calibrate(&input, &settings.report(false)).unwrap();
+        assert!(with.report.is_some() && without.report.is_none());
+        let json: serde_json::Value = serde_json::from_slice(&without.fit_json().unwrap()).unwrap();
+        assert!(json["cycle_check"]["energy_deviation_frac"].is_number(), "{}", json["cycle_check"]);
+        assert!(with.fit_json().unwrap() == without.fit_json().unwrap(), "fit.json differs");
+        let texts =
+            |c: &evld::calibrate::Calibrated| c.warnings.iter().map(|w| w.text.clone()).collect::<Vec<_>>();
+        assert_eq!(texts(&with), texts(&without));
+    }
+}

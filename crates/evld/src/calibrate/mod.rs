@@ -44,8 +44,11 @@ pub struct Calibrated {
     pub searches: Searches,
     /// The input's SHA-256 (of the file, or of the points' bits in memory).
     pub sha256: String,
-    /// The report's content and its cycle check, unless the settings turned the report off.
-    pub report: Option<(CalibrateReport, CycleCheckRecord)>,
+    /// The cycle check (the reference drive with the fitted model and with the map's losses),
+    /// run with or without a report.
+    pub cycle_check: CycleCheckRecord,
+    /// The report's content, unless the settings turned the report off.
+    pub report: Option<CalibrateReport>,
     /// The warnings after loading, in order: the model's and the fit's caveats, the cycle
     /// check's notes and caveat (the run's own are in [`CalibrationRun::warnings`]).
     pub warnings: Vec<Warning>,
@@ -114,29 +117,28 @@ pub fn calibrate_with(
         }
         None => points_sha256(&run),
     };
-    // The report first: its cycle check is recorded in fit.json.
+    // The cycle check, with or without a report: fit.json and the warnings are the same.
+    let (check_table, check) = report::cycle_check(
+        &run,
+        &fit,
+        settings.cycle.as_deref(),
+        settings.vehicle.as_deref(),
+        &mut warnings,
+    )?;
+    if let Some(c) = check.energy_deviation_frac.and_then(|d| evld_fit::cycle_check_caveat(1.0 + d, 1.0)) {
+        warnings.push(Warning::new(WarningKind::Caveat, c.text.clone()));
+        searches.fit_caveats.push(c);
+    }
     let report = if settings.report {
-        let (mut report, check) = report::build(
-            &run,
-            &fit,
-            &sha256,
-            settings.cycle.as_deref(),
-            settings.vehicle.as_deref(),
-            &mut warnings,
-        )?;
+        let mut report = report::build(&run, &fit, &sha256, check_table, &check);
         report.selection = tables::selection_table(&searches);
         report.efficiency_range_pct = settings.efficiency_range_pct;
-        if let Some(c) = check.energy_deviation_frac.and_then(|d| evld_fit::cycle_check_caveat(1.0 + d, 1.0))
-        {
-            warnings.push(Warning::new(WarningKind::Caveat, c.text.clone()));
-            searches.fit_caveats.push(c);
-        }
         report.verdict = verdict::verdict(&run, &fit, &searches, &check);
-        Some((report, check))
+        Some(report)
     } else {
         None
     };
-    Ok(Calibrated { run, fit, searches, sha256, report, warnings })
+    Ok(Calibrated { run, fit, searches, sha256, cycle_check: check, report, warnings })
 }
 
 /// The SHA-256 of points given in memory: their speed, torque and efficiency bits, in order.
@@ -153,9 +155,9 @@ fn points_sha256(run: &CalibrationRun) -> String {
 impl Calibrated {
     /// fit.json's bytes (pretty JSON, a final newline).
     pub fn fit_json(&self) -> Result<Vec<u8>> {
-        let check = self.report.as_ref().map(|(_, c)| c);
         let mut json =
-            FitJson::new(&self.run, &self.fit, &self.sha256, &self.searches, check).to_vec_pretty()?;
+            FitJson::new(&self.run, &self.fit, &self.sha256, &self.searches, Some(&self.cycle_check))
+                .to_vec_pretty()?;
         json.push(b'\n');
         Ok(json)
     }
@@ -178,7 +180,7 @@ impl Calibrated {
         set.add(&e_path, grid_xlsx(&e_path, &[efficiency])?);
         let l_path = out.join("loss_map.xlsx");
         set.add(&l_path, grid_xlsx(&l_path, &[loss])?);
-        if let Some((report, _)) = &self.report {
+        if let Some(report) = &self.report {
             for (name, bytes) in evld_report::calibrate_report(report).context("drawing the report")? {
                 set.add(out.join(name), bytes);
             }
@@ -205,7 +207,7 @@ impl Calibrated {
             model: self.fit.basis.name.clone(),
             regions,
             peak_efficiency_pct,
-            caveats: self.report.as_ref().map(|(r, _)| r.verdict.caveats.len()),
+            caveats: self.report.as_ref().map(|r| r.verdict.caveats.len()),
         }
     }
 }

@@ -150,10 +150,9 @@ pub(crate) fn build(
     run: &CalibrationRun,
     fit: &Calibration,
     sha256: &str,
-    cycle: Option<&Path>,
-    vehicle: Option<&Path>,
-    warnings: &mut Vec<Warning>,
-) -> Result<(CalibrateReport, CycleCheckRecord)> {
+    check: Table,
+    record: &CycleCheckRecord,
+) -> CalibrateReport {
     let mut header = Table::new("Input and settings", &["item", "value"]);
     let regions = match fit.regions_setting {
         Regions::One => "1".to_owned(),
@@ -281,58 +280,54 @@ pub(crate) fn build(
         .zip(run.envelope.max_torque_nm())
         .map(|(&w, &t)| (radps_to_rpm(w), t))
         .collect();
-    let (check, record) = cycle_check(run, fit, cycle, vehicle, warnings)?;
     let (efficiency_field, loss_field) = fitted_fields(run, fit);
-    Ok((
-        CalibrateReport {
-            title: file_name(&run.map_path),
-            subject: format!(
-                "{}, {}, {} region{}",
-                file_name(&run.map_path),
-                fit.basis.name,
-                fit.regions.len(),
-                if fit.regions.len() == 1 { "" } else { "s" }
-            ),
-            header,
-            counts,
-            coefficients,
-            statistics,
-            diagnostics,
-            cycle_check: Some(check),
-            verdict: evld_report::Verdict::default(),
-            contours: run
-                .map
-                .digitized_contours()
-                .iter()
-                .map(|line| {
-                    let map = run.map.map.points();
-                    line.iter().map(|&i| (radps_to_rpm(map[i].shaft_speed_radps), map[i].torque_nm)).collect()
-                })
-                .collect(),
-            coverage: coverage_outlines(&evld_fit::PointCoverage::of_map(&run.loss_map)),
-            points,
-            efficiency_field,
-            loss_field,
-            envelope,
-            generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
-            base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
-            region_notes,
-            region_labels: fit
-                .regions
-                .iter()
-                .map(|r| {
-                    let name = if fit.regions.len() == 1 { "map points" } else { r.region.as_str() };
-                    format!("{}: RMSE {:.1} W, R² {:.4}", name.replace('_', " "), r.rmse_w, r.r_squared)
-                })
-                .collect(),
-            selection: None,
-            efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
-            line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
-            loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope, &record.term_loss_energy_j),
-            efficiency_range_pct: None,
-        },
-        record,
-    ))
+    CalibrateReport {
+        title: file_name(&run.map_path),
+        subject: format!(
+            "{}, {}, {} region{}",
+            file_name(&run.map_path),
+            fit.basis.name,
+            fit.regions.len(),
+            if fit.regions.len() == 1 { "" } else { "s" }
+        ),
+        header,
+        counts,
+        coefficients,
+        statistics,
+        diagnostics,
+        cycle_check: Some(check),
+        verdict: evld_report::Verdict::default(),
+        contours: run
+            .map
+            .digitized_contours()
+            .iter()
+            .map(|line| {
+                let map = run.map.map.points();
+                line.iter().map(|&i| (radps_to_rpm(map[i].shaft_speed_radps), map[i].torque_nm)).collect()
+            })
+            .collect(),
+        coverage: coverage_outlines(&evld_fit::PointCoverage::of_map(&run.loss_map)),
+        points,
+        efficiency_field,
+        loss_field,
+        envelope,
+        generating: run.loss_map.points.iter().any(|p| p.torque_nm < 0.0),
+        base_speed_rpm: fit.base_speed_radps().map(radps_to_rpm),
+        region_notes,
+        region_labels: fit
+            .regions
+            .iter()
+            .map(|r| {
+                let name = if fit.regions.len() == 1 { "map points" } else { r.region.as_str() };
+                format!("{}: RMSE {:.1} W, R² {:.4}", name.replace('_', " "), r.rmse_w, r.r_squared)
+            })
+            .collect(),
+        selection: None,
+        efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
+        line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
+        loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope, &record.term_loss_energy_j),
+        efficiency_range_pct: None,
+    }
 }
 
 /// One line on how the QP was solved and the design reduced.
