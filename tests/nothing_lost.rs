@@ -4,6 +4,8 @@
 
 mod common;
 
+use std::fmt::Write as _;
+
 use common::{assert_fails_with, data, evld};
 use std::path::Path;
 
@@ -489,6 +491,29 @@ fn inputs_that_are_not_what_they_say_are_named() {
     }
     std::fs::write(d.join("u32.csv"), utf32).unwrap();
     assert_fails_with(&evld(d, &["calibrate", "u32.csv"]), &["it is UTF-32 text", "save it as UTF-8"]);
+    // A CSV saved under a workbook's name.
+    std::fs::write(d.join("text.xlsx"), "speed_rpm,torque_nm,efficiency_pct\n1000,10,90\n").unwrap();
+    assert_fails_with(
+        &evld(d, &["calibrate", "text.xlsx"]),
+        &["text.xlsx: the file is text, not a workbook", "name it .csv"],
+    );
+    // Fractions mixed into a percent column (0.9 beside 90), located at the first.
+    let mut mixed = String::from("speed_rpm,torque_nm,efficiency_pct\n");
+    for (k, (n, t)) in (1..=5).flat_map(|i| (1..=5).map(move |j| (1000 * i, 10 * j))).enumerate() {
+        let _ = writeln!(mixed, "{n},{t},{}", if k % 2 == 1 { "0.9" } else { "90" });
+    }
+    std::fs::write(d.join("mixed.csv"), mixed).unwrap();
+    assert_fails_with(
+        &evld(d, &["calibrate", "mixed.csv", "--no-report"]),
+        &["mixed.csv, row 3, column 3", "efficiency 0.9 %", "fractions mixed with percent"],
+    );
+    // A JSON file that is no fit.json: the same words from every command that reads one.
+    std::fs::write(d.join("other.json"), "{\"schema_version\": 1}").unwrap();
+    let commands: [&[&str]; 2] =
+        [&["simulate", "--losses", "other.json", "--no-report"], &["export", "other.json", "--to", "matlab"]];
+    for args in commands {
+        assert_fails_with(&evld(d, args), &["other.json: no `model` (nor the `basis_terms`"]);
+    }
     // An envelope to 1e14 rpm.
     std::fs::write(d.join("env.csv"), "speed_rpm,max_torque_nm\n0,100\n1e14,50\n").unwrap();
     let map = data("data/motors/public/advisor_mc_pm25_grid.csv").display().to_string();

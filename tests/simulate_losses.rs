@@ -131,7 +131,11 @@ fn the_default_loss_source_of_a_motor_is_its_map_and_bad_fit_files_are_refused()
         ],
     );
     assert_eq!(o.status.code(), Some(2));
-    assert!(common::stderr(&o).contains("bad.json: no `basis_terms`"), "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("bad.json: no `model` (nor the `basis_terms`"),
+        "{}",
+        common::stderr(&o)
+    );
     let o = evld(
         dir.path(),
         &[

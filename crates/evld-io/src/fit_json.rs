@@ -182,9 +182,13 @@ pub fn parse_fit_file(text: &str, path: &Path) -> Result<FitFile, IoError> {
     let root = parse_root(text, path)?;
     let schema_version = root.get("schema_version").and_then(Value::as_u64).unwrap_or(0);
     let Some(model) = root.get("model") else {
-        return Err(format(format!(
-            "no `model` (schema version {schema_version}; fit.json files carry it from version {FIT_SCHEMA_VERSION}): calibrate again with this evld"
-        )));
+        return Err(format(if schema_version == 0 && root.get("basis_terms").is_some() {
+            format!(
+                "no `model`: written before schema version {FIT_SCHEMA_VERSION}, which carries the model stated completely: calibrate again with this evld"
+            )
+        } else {
+            NOT_A_FIT.to_owned()
+        }));
     };
     let model: FitModel =
         serde_json::from_value(model.clone()).map_err(|e| format(format!("`model`: {e}")))?;
@@ -277,6 +281,9 @@ fn check_file(root: &Value, model: &FitModel, path: &Path) -> Result<(), IoError
     Ok(())
 }
 
+/// What a JSON file without a model (nor the terms of files before schema version 1) is.
+const NOT_A_FIT: &str = "no `model` (nor the `basis_terms` of files before schema version 1): not a fit.json written by `evld calibrate`";
+
 fn parse_root(text: &str, path: &Path) -> Result<Value, IoError> {
     serde_json::from_str(text).map_err(|e| IoError::Format {
         path: path.to_owned(),
@@ -302,7 +309,7 @@ pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> 
     let terms: Vec<Term> = root
         .get("basis_terms")
         .cloned()
-        .ok_or_else(|| format("no `basis_terms`: not a fit.json written by `evld calibrate`".into()))
+        .ok_or_else(|| format(NOT_A_FIT.into()))
         .and_then(|v| serde_json::from_value(v).map_err(|e| format(format!("`basis_terms`: {e}"))))?;
     let family =
         root.pointer("/settings/chosen_model").and_then(Value::as_str).unwrap_or("fitted").to_owned();
@@ -370,6 +377,6 @@ mod tests {
             parse_fit_json(&text.replace("\"k_i\": 1.5", "\"k_j\": 1.5"), Path::new("fit.json")).unwrap_err();
         assert!(e.to_string().contains("`regions[1].coefficients` has no number for the term `k_i`"), "{e}");
         let e = parse_fit_json("[1, 2]", Path::new("x.json")).unwrap_err();
-        assert!(e.to_string().starts_with("x.json: no `basis_terms`"), "{e}");
+        assert!(e.to_string().starts_with("x.json: no `model` (nor the `basis_terms`"), "{e}");
     }
 }

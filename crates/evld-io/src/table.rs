@@ -437,10 +437,31 @@ pub(crate) fn open_workbook(path: &Path) -> Result<Workbook, IoError> {
             Some(kind) if kind != named => {
                 format!("the file is an {} workbook named .{named}: rename it .{kind}", kind.to_uppercase())
             }
+            // A text file (a CSV saved under a workbook's name): say so.
+            _ if looks_like_text(path) => format!(
+                "the file is text, not a workbook (no zip or OLE container): if it is a table of values, name it .csv (it was read as .{named})"
+            ),
             _ => format!("not a readable spreadsheet (xlsx, xlsm, xls, xlsb or ods): {e}"),
         };
         IoError::Format { path: path.to_owned(), reason }
     })
+}
+
+/// Whether the file's first 4 KiB are UTF-8 text without NUL bytes (a workbook is a zip or an
+/// OLE container: binary from its first bytes).
+fn looks_like_text(path: &Path) -> bool {
+    use std::io::Read as _;
+    let mut head = Vec::with_capacity(4096);
+    let Ok(reader) = InputReader::open(path) else { return false };
+    if reader.take(4096).read_to_end(&mut head).is_err() || head.is_empty() {
+        return false;
+    }
+    // The last character may be cut by the 4 KiB limit.
+    let valid = match std::str::from_utf8(&head) {
+        Ok(_) => true,
+        Err(e) => e.error_len().is_none(),
+    };
+    valid && !head.contains(&0)
 }
 
 /// The kind of a zip-based workbook by its parts (`xlsx`, `xlsb`, `ods`), whatever its name.

@@ -191,6 +191,9 @@ pub(crate) fn assemble(
                 ),
             });
         }
+        if is_efficiency && value_unit == Unit::Percent {
+            mixed_fractions(part)?;
+        }
         if speed_unit == Unit::Rpm && max_speed > 0.0 && max_speed < 2000.0 {
             warnings.push(format!(
                 "{}: the highest speed is {max_speed} rpm, low for a traction motor: are these rad/s? (write the speed's unit as [rad/s])",
@@ -329,4 +332,34 @@ pub(crate) fn merge_duplicates(
     let (points, entries): (Vec<MapPoint>, Vec<(u32, u16, u16)>) =
         merged.into_iter().zip(entries).zip(&keep).filter(|(_, k)| **k).map(|(pe, _)| pe).unzip();
     Ok((points, PointSources { path, parts, entries }))
+}
+
+/// A percent column with many cells at most 1 whose hundredfold lies among the others (0.9
+/// beside 90): fractions and percent mixed, refused at the first such cell. A few low cells
+/// (a no-load row written as 0.5 %) are not enough: a tenth of the cells and three at least.
+fn mixed_fractions(part: &RawPart) -> Result<(), IoError> {
+    let small: Vec<usize> =
+        (0..part.value.len()).filter(|&i| part.value[i] > 0.0 && part.value[i] <= 1.0).collect();
+    let large: Vec<f64> = part.value.iter().copied().filter(|&v| v > 1.5).collect();
+    if small.len() < 3 || small.len() * 10 < part.value.len() || large.len() < 3 {
+        return Ok(());
+    }
+    let (lo, hi) = large.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let mut scaled: Vec<f64> = small.iter().map(|&i| 100.0 * part.value[i]).collect();
+    scaled.sort_by(f64::total_cmp);
+    let median = scaled[scaled.len() / 2];
+    if median < lo || median > hi {
+        return Ok(());
+    }
+    Err(part.bad(
+        small[0],
+        Which::Value,
+        format!(
+            "efficiency {} %, and {} more of the {} cells at most 1, beside cells of {} %: fractions mixed with percent? write every cell in one unit",
+            number_text(part.value[small[0]]),
+            small.len() - 1,
+            part.value.len(),
+            if same_bits(lo, hi) { number_text(lo) } else { format!("{}–{}", number_text(lo), number_text(hi)) }
+        ),
+    ))
 }
