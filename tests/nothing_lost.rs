@@ -468,6 +468,19 @@ fn huge_numbers_in_messages_are_short() {
         &["`mass_kg` = 1e300 kg"],
     );
     assert!(!err.contains("0000000000000000000"), "{err}");
+    // A 400-digit cell reads as infinity: said as its first digits and what they are, not as
+    // `inf` (a word the cell does not hold) nor as all 400 digits.
+    let huge = format!("1{}", "1".repeat(399));
+    let map = format!("speed_rpm,torque_nm,efficiency_pct\n{huge},10,90\n2000,20,90\n3000,30,91\n");
+    std::fs::write(dir.path().join("huge.csv"), map).unwrap();
+    let err = assert_fails_with(
+        &evld(dir.path(), &["calibrate", "huge.csv", "--no-report"]),
+        &[
+            "huge.csv, row 2, column 1",
+            "11111111111111111… (383 more characters) is beyond the largest number",
+        ],
+    );
+    assert!(!err.contains(&huge) && !err.contains(" inf "), "{err}");
 }
 
 /// Files that are not what their names say, and numbers no motor has, are refused saying so.

@@ -224,6 +224,25 @@ pub(crate) fn is_grouped(text: &str) -> bool {
 
 /// Why `text` in column `name` is not a number; a cell that runs over line ends is a quote
 /// left open, said so.
+/// What a cell whose text `text` reads as the non-finite `value` is: `NaN` or `inf` as
+/// written, or a number beyond a double's range (a 400-digit number reads as inf: its
+/// first digits shown, not `inf`).
+pub(crate) fn not_finite(name: &str, value: f64, text: &str) -> String {
+    let t = text.trim();
+    if t.is_empty() && value.is_infinite() {
+        // The cell's text is gone (a parsed cell): either is possible.
+        return format!("{name} is infinite (inf, or a number beyond a double's range, about 1.8e308)");
+    }
+    let written = t.trim_start_matches(['+', '-']).to_ascii_lowercase();
+    if value.is_nan() || written.starts_with("inf") {
+        return format!("{name} {value} is not a finite number");
+    }
+    let shown: String = t.chars().take(17).collect();
+    let more = t.chars().count().saturating_sub(17);
+    let shown = if more > 0 { format!("{shown}… ({more} more characters)") } else { shown };
+    format!("{name} {shown} is beyond the largest number a double holds (about 1.8e308)")
+}
+
 pub(crate) fn not_a_number(name: &str, text: &str) -> String {
     if text.contains(['\n', '\r']) {
         let first_line = text.lines().next().unwrap_or_default();

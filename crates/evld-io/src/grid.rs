@@ -190,7 +190,7 @@ pub(crate) fn read_grid(
                         *row,
                         c,
                         &name,
-                        format!("{} {value} is not a finite number", corner.cells.0),
+                        crate::dialect::not_finite(&corner.cells.0.to_string(), *value, ""),
                     ));
                 }
                 Cell::Text(t) => {

@@ -98,7 +98,8 @@ fn value_of(
         };
     };
     if !value.is_finite() {
-        return Err(format!("{} {value} is not a finite number", spec.name));
+        let written = if text.is_empty() { value.to_string() } else { text.to_owned() };
+        return Err(crate::dialect::not_finite(&spec.name, value, &written));
     }
     if !percent {
         return Ok(Some((value, false)));
@@ -203,7 +204,12 @@ fn read_part(
                         if n.percent { (crate::units::pct_to_frac(n.value), true) } else { (n.value, false) }
                     }),
             };
-            let text = if number.is_some() { "" } else { std::str::from_utf8(field).unwrap_or("?") };
+            // The cell's text for a message: one that is no number, or beyond a double's range.
+            let text = if number.is_some_and(|n| n.0.is_finite()) {
+                ""
+            } else {
+                std::str::from_utf8(field).unwrap_or("?")
+            };
             cells[k] = value_of(number, text, spec)
                 .map_err(|reason| origin.bad(line, &origin.label(spec.index), spec, reason))?;
         }

@@ -132,6 +132,9 @@ fn parse_cell(raw: Raw<'_>, quantity: &str, decimal_comma: bool) -> Result<Optio
                 return Ok(None);
             }
             match crate::dialect::parse_number(t, decimal_comma) {
+                Some(n) if !n.value.is_finite() => {
+                    return Err(crate::dialect::not_finite(quantity, n.value, t));
+                }
                 Some(n) if !n.percent => n.value,
                 Some(_) => return Err(format!("{quantity} \"{t}\" is a percentage, not a {quantity}")),
                 None => return Err(crate::dialect::not_a_number(quantity, t)),
@@ -142,7 +145,7 @@ fn parse_cell(raw: Raw<'_>, quantity: &str, decimal_comma: bool) -> Result<Optio
     if value.is_finite() {
         Ok(Some(value))
     } else {
-        Err(format!("{quantity} {value} is not a finite number"))
+        Err(crate::dialect::not_finite(quantity, value, &value.to_string()))
     }
 }
 
