@@ -175,3 +175,74 @@ pub(crate) fn iso_power_lines(envelope: &[(f64, f64)], generating: bool) -> Vec<
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ±5 % lines as drawn: the ends of each, read from the SVG's pixels back into the
+    /// plot's data, lie on y = 1.05·x and y = 0.95·x within 1 px, and inside the frame
+    /// (issue 37: drawn to (hi, 1.05·hi), the +5 % line's end was clamped onto the frame's
+    /// corner, on y = x: 20 px off here). The SVG writes whole pixels (plotters floors).
+    #[test]
+    fn the_five_percent_lines_end_on_their_ratios_in_the_svg() {
+        crate::style::ensure_font();
+        let points: Vec<(f64, f64, usize)> = (1..=40)
+            .map(|i| (50.0 * f64::from(i), 50.0 * f64::from(i) * (1.0 + 0.001 * f64::from(i % 7)), 0))
+            .collect();
+        let (w, h) = (1600, 1000);
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+            parity(&root, "parity".into(), &points, &[]).unwrap();
+            root.present().unwrap();
+        }
+        // The same frame on a second backend: the plotting area's pixels.
+        let (lo, hi) = padded(points.iter().flat_map(|p| [p.0, p.1]));
+        let axes = Axes {
+            title: "parity".into(),
+            x_label: "SEM loss from the map [W]".into(),
+            y_label: "fitted loss [W]".into(),
+            x: (lo, hi),
+            y: (lo, hi),
+            legend: LegendAt::UpperLeft,
+            y_counts: false,
+        };
+        let mut other = String::new();
+        let root = SVGBackend::with_string(&mut other, (w, h)).into_drawing_area();
+        let chart = crate::charts::cartesian(&root, &axes, 130).unwrap();
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        let (x0, x1) = (f64::from(xs.start), f64::from(xs.end - 1));
+        let (y_bottom, y_top) = (f64::from(ys.end - 1), f64::from(ys.start));
+        // Pixels back to data, and data's y to pixels (plotters maps linearly, then floors).
+        let data_x = |px: f64| lo + (px - x0) / (x1 - x0) * (hi - lo);
+        let px_y = |y: f64| y_bottom + (y - lo) / (hi - lo) * (y_top - y_bottom);
+        let mut ends: Vec<Vec<(f64, f64)>> = vec![Vec::new(), Vec::new()];
+        for element in
+            svg.split('<').filter(|e| e.starts_with("polyline") && e.contains("stroke=\"#8C8C8C\""))
+        {
+            let list = element.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
+            for xy in list.split_whitespace() {
+                let (x, y) = xy.split_once(',').unwrap();
+                let p: (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+                // Above the diagonal (smaller y in pixels than y = x there): the +5 % line.
+                let upper = p.1 < px_y(data_x(p.0));
+                ends[usize::from(!upper)].push(p);
+            }
+        }
+        for (line, k) in ends.iter().zip([1.05, 0.95]) {
+            assert!(line.len() > 10, "{k}: {} dash points", line.len());
+            let first = line.iter().copied().fold((f64::INFINITY, 0.0), |a, p| if p.0 < a.0 { p } else { a });
+            let last =
+                line.iter().copied().fold((f64::NEG_INFINITY, 0.0), |a, p| if p.0 > a.0 { p } else { a });
+            for p in [first, last] {
+                let off = (p.1 - px_y(k * data_x(p.0))).abs();
+                assert!(off <= 1.0, "y = {k}·x: its end at {p:?} px is {off:.2} px off the line");
+                assert!(
+                    p.0 >= x0 - 0.5 && p.0 <= x1 + 0.5 && p.1 >= y_top - 0.5 && p.1 <= y_bottom + 0.5,
+                    "{p:?}"
+                );
+            }
+        }
+    }
+}
