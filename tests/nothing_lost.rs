@@ -606,3 +606,30 @@ fn quoted_line_breaks_near_the_header_read() {
     std::fs::write(d.join("open.csv"), format!("speed_rpm,torque_nm,efficiency_pct\n\"{rows}")).unwrap();
     assert_fails_with(&evld(d, &["calibrate", "open.csv"]), &["line 2 opens a quote (\") it does not close"]);
 }
+
+/// Every input column evld does not use is named: a map's beside its speed, torque and
+/// efficiency, as a cycle's are (issue 40).
+#[test]
+fn a_maps_unused_columns_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut map = String::from("speed [rpm],torque [Nm],efficiency [%],T_oil [°C],U_DC [V]\n");
+    for n in (1..=6).map(|i| 1000 * i) {
+        for t in (1..=6).map(|j| 20 * j) {
+            let w = f64::from(n) * std::f64::consts::PI / 30.0;
+            let p = f64::from(t) * w;
+            let _ = writeln!(
+                map,
+                "{n},{t},{},80,350",
+                100.0 * p / (p + 300.0 + 0.35 * f64::from(t * t) + 1.5 * w)
+            );
+        }
+    }
+    std::fs::write(dir.path().join("dyno.csv"), map).unwrap();
+    let o = evld(dir.path(), &["calibrate", "dyno.csv", "--no-report", "--out", "o"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("note: dyno.csv: columns 'T_oil [°C]', 'U_DC [V]' not used"),
+        "{}",
+        common::stderr(&o)
+    );
+}

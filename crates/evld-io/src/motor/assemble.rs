@@ -194,6 +194,9 @@ pub(crate) fn assemble(
         if is_efficiency && value_unit == Unit::Percent {
             mixed_fractions(part)?;
         }
+        if let Some(note) = unused_columns(part) {
+            notes.push(note);
+        }
         if speed_unit == Unit::Rpm && max_speed > 0.0 && max_speed < 2000.0 {
             warnings.push(format!(
                 "{}: the highest speed is {max_speed} rpm, low for a traction motor: are these rad/s? (write the speed's unit as [rad/s])",
@@ -361,5 +364,35 @@ fn mixed_fractions(part: &RawPart) -> Result<(), IoError> {
             part.value.len(),
             if same_bits(lo, hi) { number_text(lo) } else { format!("{}–{}", number_text(lo), number_text(hi)) }
         ),
+    ))
+}
+
+/// A note naming a long table's columns the map does not use (a dyno export's oil
+/// temperature or DC voltage beside its speed, torque and efficiency), so none is dropped
+/// unsaid.
+fn unused_columns(part: &RawPart) -> Option<String> {
+    let super::parts::PartLayout::Long { speed_column, torque_column } = part.layout else { return None };
+    let value_column = part.cells.first().map(|c| usize::from(c.1));
+    let unused: Vec<String> = part
+        .labels
+        .iter()
+        .enumerate()
+        .filter(|&(i, l)| {
+            i != speed_column && i != torque_column && Some(i) != value_column && !l.trim().is_empty()
+        })
+        .map(|(_, l)| format!("'{}'", l.trim()))
+        .collect();
+    if unused.is_empty() {
+        return None;
+    }
+    let listed = if unused.len() > 8 {
+        format!("{}, … ({} in all)", unused[..8].join(", "), unused.len())
+    } else {
+        unused.join(", ")
+    };
+    Some(format!(
+        "{}: column{} {listed} not used (a map's speed, torque and efficiency or loss are read)",
+        part.where_(),
+        if unused.len() == 1 { "" } else { "s" }
     ))
 }
