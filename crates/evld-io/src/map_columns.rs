@@ -234,6 +234,7 @@ pub(crate) fn choose_map_columns(header: &[String], options: &MapReadOptions) ->
     if let Ok(Some(c)) = choose_column(header, Quantity::MaxTorque, &[], options)
         && !found(Quantity::Efficiency)
         && !found(Quantity::Loss)
+        && !found(Quantity::ElectricalPower)
     {
         return Err(format!(
             "this looks like a torque envelope, not a map: it has the max torque column '{}' and no efficiency or loss column; give it with --envelope, and the map as MAP",
@@ -253,9 +254,12 @@ pub(crate) fn choose_map_columns(header: &[String], options: &MapReadOptions) ->
         Some(c) => (c, Quantity::Efficiency),
         None => match choose_column(header, Quantity::Loss, &[], options)? {
             Some(c) => (c, Quantity::Loss),
-            None => {
-                return Err("no efficiency column (nor a loss column): expected a header such as 'efficiency [%]', 'eta [-]', 'Eff (%)' or 'loss [W]' (or choose one with --columns efficiency=NAME)".to_owned());
-            }
+            None => match choose_column(header, Quantity::ElectricalPower, &[], options)? {
+                Some(c) => (c, Quantity::ElectricalPower),
+                None => {
+                    return Err("no efficiency column (nor a loss or electrical power column): expected a header such as 'efficiency [%]', 'eta [-]', 'Eff (%)', 'loss [W]' or 'electrical power [kW]' (or choose one with --columns efficiency=NAME)".to_owned());
+                }
+            },
         },
     };
     Ok(LongChoice { speed, torque, value, value_quantity, torque_from_power })

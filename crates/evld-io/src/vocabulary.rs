@@ -22,6 +22,9 @@ pub enum Quantity {
     Power,
     /// Power loss P_elec − P_mech (motoring), |P_mech| − |P_elec| (generating).
     Loss,
+    /// Electrical (input) power P_elec, instead of an efficiency or a loss: the loss is
+    /// |P_elec| − |P_mech| motoring, |P_mech| − |P_elec| generating (either sign convention).
+    ElectricalPower,
     /// The envelope's maximum torque at a speed.
     MaxTorque,
     /// The envelope's maximum power at a speed.
@@ -30,12 +33,13 @@ pub enum Quantity {
 
 impl Quantity {
     /// Every quantity, in the order messages list them.
-    pub const ALL: [Quantity; 7] = [
+    pub const ALL: [Quantity; 8] = [
         Quantity::Speed,
         Quantity::Torque,
         Quantity::Efficiency,
         Quantity::Power,
         Quantity::Loss,
+        Quantity::ElectricalPower,
         Quantity::MaxTorque,
         Quantity::MaxPower,
     ];
@@ -48,6 +52,7 @@ impl Quantity {
             Quantity::Efficiency => "efficiency",
             Quantity::Power => "power",
             Quantity::Loss => "loss",
+            Quantity::ElectricalPower => "electrical_power",
             Quantity::MaxTorque => "max_torque",
             Quantity::MaxPower => "max_power",
         }
@@ -62,10 +67,12 @@ impl Quantity {
     /// The units this quantity may be given in.
     pub fn units(self) -> &'static [Unit] {
         match self {
-            Quantity::Speed => &[Unit::Rpm, Unit::Radps],
+            Quantity::Speed => &[Unit::Rpm, Unit::Krpm, Unit::Radps],
             Quantity::Torque | Quantity::MaxTorque => &[Unit::Nm, Unit::KNm, Unit::LbfFt, Unit::LbfIn],
             Quantity::Efficiency => &[Unit::Percent, Unit::Fraction],
-            Quantity::Power | Quantity::Loss | Quantity::MaxPower => &[Unit::W, Unit::KW],
+            Quantity::Power | Quantity::Loss | Quantity::ElectricalPower | Quantity::MaxPower => {
+                &[Unit::W, Unit::KW]
+            }
         }
     }
 
@@ -105,9 +112,32 @@ impl Quantity {
                 "drive efficiency",
                 "wirkungsgrad",
             ],
-            Quantity::Power => {
-                &["power", "p", "mechanical power", "shaft power", "p mech", "pmech", "output power"]
-            }
+            Quantity::Power => &[
+                "power",
+                "p",
+                "mechanical power",
+                "shaft power",
+                "p mech",
+                "pmech",
+                "output power",
+                "p out",
+                "pout",
+            ],
+            Quantity::ElectricalPower => &[
+                "electrical power",
+                "electric power",
+                "input power",
+                "p in",
+                "pin",
+                "p el",
+                "pel",
+                "p elec",
+                "pelec",
+                "p dc",
+                "pdc",
+                "dc power",
+                "inverter input power",
+            ],
             Quantity::Loss => &[
                 "loss",
                 "losses",
@@ -152,6 +182,8 @@ impl fmt::Display for Quantity {
 pub enum Unit {
     /// Revolutions per minute.
     Rpm,
+    /// Thousands of revolutions per minute.
+    Krpm,
     /// Radians per second.
     Radps,
     /// Newton metre.
@@ -180,6 +212,7 @@ impl Unit {
     pub fn to_si(self) -> f64 {
         match self {
             Unit::Rpm => std::f64::consts::PI / 30.0,
+            Unit::Krpm => 1000.0 * std::f64::consts::PI / 30.0,
             Unit::Radps | Unit::Nm | Unit::Fraction | Unit::W => 1.0,
             Unit::KNm | Unit::KW => 1000.0,
             Unit::LbfFt => NM_PER_LBF_FT,
@@ -193,6 +226,7 @@ impl Unit {
     pub fn value_to_si(self, value: f64) -> f64 {
         match self {
             Unit::Rpm => crate::units::rpm_to_radps(value),
+            Unit::Krpm => crate::units::rpm_to_radps(1000.0 * value),
             Unit::Percent => crate::units::pct_to_frac(value),
             Unit::Radps | Unit::Nm | Unit::Fraction | Unit::W => value,
             Unit::KNm | Unit::KW | Unit::LbfFt | Unit::LbfIn => value * self.to_si(),
@@ -203,6 +237,7 @@ impl Unit {
     pub fn symbol(self) -> &'static str {
         match self {
             Unit::Rpm => "rpm",
+            Unit::Krpm => "krpm",
             Unit::Radps => "rad/s",
             Unit::Nm => "N·m",
             Unit::KNm => "kN·m",
@@ -219,6 +254,7 @@ impl Unit {
     fn spellings(self) -> &'static str {
         match self {
             Unit::Rpm => "rpm, 1/min, min^-1, r/min, rev/min, U/min",
+            Unit::Krpm => "krpm, 1000 rpm, 1000/min",
             Unit::Radps => "rad/s, radps",
             Unit::Nm => "Nm, N·m, N m, N-m, N.m",
             Unit::KNm => "kNm, kN·m",
@@ -245,6 +281,7 @@ impl Unit {
             "rpm" | "1/min" | "min1" | "min⁻¹" | "r/min" | "rev/min" | "u/min" | "upm" | "revmin" => {
                 Unit::Rpm
             }
+            "krpm" | "1000rpm" | "1000/min" | "krev/min" => Unit::Krpm,
             "rad/s" | "radps" | "rad/sec" | "rads1" | "rads⁻¹" => Unit::Radps,
             "nm" | "newtonmeter" | "newtonmetre" | "newtonmeters" | "newtonmetres" => Unit::Nm,
             "knm" => Unit::KNm,
@@ -397,13 +434,15 @@ pub fn unit_of_named_column(quantity: Quantity, cell: &str) -> Result<Option<Uni
 mod tests {
     use super::*;
     use HeaderMeaning::Known;
-    use Quantity::{Efficiency, Loss, MaxPower, MaxTorque, Power, Speed, Torque};
-    use Unit::{Fraction, KNm, KW, LbfFt, LbfIn, Nm, Percent, Radps, Rpm, W};
+    use Quantity::{Efficiency, ElectricalPower, Loss, MaxPower, MaxTorque, Power, Speed, Torque};
+    use Unit::{Fraction, KNm, KW, Krpm, LbfFt, LbfIn, Nm, Percent, Radps, Rpm, W};
 
     #[test]
     fn the_vocabulary_reads_real_header_spellings() {
         let table: &[(&str, Quantity, Unit)] = &[
             ("speed_rpm", Speed, Rpm),
+            ("speed [krpm]", Speed, Krpm),
+            ("n [1000 rpm]", Speed, Krpm),
             ("speed [rpm]", Speed, Rpm),
             ("Speed (rpm)", Speed, Rpm),
             ("SPEED [RPM]", Speed, Rpm),
@@ -452,6 +491,11 @@ mod tests {
             ("eta_pct", Efficiency, Percent),
             ("motor efficiency [percent]", Efficiency, Percent),
             ("power [kW]", Power, KW),
+            ("P_out [W]", Power, W),
+            ("electrical power [kW]", ElectricalPower, KW),
+            ("P_in [W]", ElectricalPower, W),
+            ("P_elec (kW)", ElectricalPower, KW),
+            ("DC power [W]", ElectricalPower, W),
             ("mechanical power [W]", Power, W),
             ("loss [W]", Loss, W),
             ("Power loss (kW)", Loss, KW),

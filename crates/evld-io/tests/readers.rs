@@ -237,3 +237,51 @@ fn a_cycle_is_read_in_any_dialect_as_a_map_is() {
     let message = evld_io::read_cycle(&percent).unwrap_err().to_string();
     assert!(message.contains("row 3") && message.contains("percentage"), "{message}");
 }
+
+/// A dyno table of speed, torque and electrical power (no efficiency) reads as the
+/// efficiency map it implies, generating rows with P_elec signed or as a magnitude alike;
+/// one whose electrical power is below the shaft's, motoring, is refused at its cell.
+#[test]
+fn electrical_power_reads_as_the_efficiency_it_implies() {
+    let dir = tempfile::tempdir().unwrap();
+    let loss = |t: f64, w: f64| 300.0 + 0.35 * t * t + 1.5 * w;
+    let (mut by_power, mut by_efficiency, mut magnitudes) = (String::new(), String::new(), String::new());
+    by_power.push_str("speed [krpm],torque [Nm],P_elec [kW]\n");
+    magnitudes.push_str("speed [krpm],torque [Nm],P_elec [kW]\n");
+    by_efficiency.push_str("speed [rpm],torque [Nm],efficiency [-]\n");
+    for n in (1..=6).map(|i| 1000.0 * f64::from(i)) {
+        for t in [-60.0, -30.0, 30.0, 60.0, 90.0] {
+            let w = n * std::f64::consts::PI / 30.0;
+            let p = t * w;
+            // Signed: the motor takes P + loss motoring, gives back |P| − loss generating.
+            let p_elec = p + loss(t, w);
+            let eta = if t > 0.0 { p / p_elec } else { p_elec / p };
+            let _ = writeln!(by_power, "{},{t},{}", n / 1000.0, p_elec / 1000.0);
+            let _ = writeln!(magnitudes, "{},{t},{}", n / 1000.0, p_elec.abs() / 1000.0);
+            let _ = writeln!(by_efficiency, "{n},{t},{eta}");
+        }
+    }
+    let write = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let reference = read_motor_map(&write("eta.csv", &by_efficiency)).unwrap();
+    for text in [&by_power, &magnitudes] {
+        let read = read_motor_map(&write("p.csv", text)).unwrap();
+        assert!(
+            read.notes
+                .iter()
+                .any(|n| n.contains("the efficiency is the mechanical over the electrical power"))
+        );
+        assert_eq!(read.map.len(), reference.map.len());
+        for (a, b) in read.map.points().iter().zip(reference.map.points()) {
+            assert_relative_eq!(a.shaft_speed_radps, b.shaft_speed_radps, max_relative = 1e-12);
+            assert_relative_eq!(a.efficiency_frac, b.efficiency_frac, max_relative = 1e-9);
+        }
+    }
+    // 1 W in for 3.1 kW out at 1000 rpm, 30 N·m.
+    let swapped = format!("{by_power}1,30,0.001\n");
+    let e = read_motor_map(&write("bad.csv", &swapped)).unwrap_err().to_string();
+    assert!(e.contains("is below the mechanical power T·ω") && e.contains("column 3"), "{e}");
+}

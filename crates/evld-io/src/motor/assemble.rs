@@ -154,7 +154,24 @@ pub(crate) fn assemble(
                 }
                 frac
             } else {
-                let loss_w = value_unit.value_to_si(v);
+                let loss_w = if part.value_quantity == Quantity::ElectricalPower {
+                    // The loss from the electrical power: |P_elec| − |P_mech| motoring,
+                    // |P_mech| − |P_elec| generating, whichever sign the file gives P_elec.
+                    let mechanical_w = torque_nm * shaft_speed_radps;
+                    let electrical_w = value_unit.value_to_si(v);
+                    let loss_w = torque_nm.signum() * (electrical_w.abs() - mechanical_w.abs());
+                    if loss_w < 0.0 && !no_load {
+                        let (what, than) =
+                            if torque_nm > 0.0 { ("below", "motoring") } else { ("above", "generating") };
+                        return Err(part.bad(i, Which::Value, format!(
+                            "electrical power {v}{unit_text} is {what} the mechanical power T·ω = {} W {than}: a motor cannot give more than it takes (input and output columns swapped, or a unit off?)",
+                            number_text(mechanical_w.abs())
+                        )));
+                    }
+                    loss_w
+                } else {
+                    value_unit.value_to_si(v)
+                };
                 if loss_w.is_nan() || loss_w < 0.0 {
                     return Err(part.bad(i, Which::Value, format!("loss {v}{unit_text} is negative: a loss map holds P_elec − P_mech motoring and |P_mech| − |P_elec| generating, both ≥ 0")));
                 }
@@ -196,6 +213,13 @@ pub(crate) fn assemble(
         }
         if let Some(note) = unused_columns(part) {
             notes.push(note);
+        }
+        if part.value_quantity == Quantity::ElectricalPower {
+            notes.push(format!(
+                "{}: the efficiency is the mechanical over the electrical power '{}' (T·ω/P_elec motoring, P_elec/(T·ω) generating, P_elec of either sign there)",
+                part.where_(),
+                part.value_name
+            ));
         }
         if speed_unit == Unit::Rpm && max_speed > 0.0 && max_speed < 2000.0 {
             warnings.push(format!(
