@@ -4,7 +4,7 @@
 use crate::csv_records::{Part, for_each_record};
 use crate::dialect::{Dialect, WrittenNumber, parse_number};
 use crate::error::{IoError, Location, column_letters};
-use crate::table::{open_workbook, unreadable_sheet};
+use crate::workbook::{open_workbook, unreadable_sheet};
 use calamine::{Data, Reader};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};

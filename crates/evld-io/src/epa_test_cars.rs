@@ -102,7 +102,7 @@ const COLUMNS: [&str; 16] = [
 /// [`IoError::Open`] when unreadable, [`IoError::Header`] naming the missing EPA column,
 /// [`IoError::Format`] for a file that is not CSV text.
 pub fn read_test_car_list(path: &Path) -> Result<TestCarList, IoError> {
-    let text = crate::table::read_input_text(path)?;
+    let text = crate::input::read_input_text(path)?;
     parse_test_car_list(&text, path)
 }
 

@@ -169,7 +169,7 @@ impl FitFile {
 /// is not a fit.json evld wrote, has no `model` (written before schema version 1: calibrate
 /// again), or its model is not valid.
 pub fn read_fit_file(path: &Path) -> Result<FitFile, IoError> {
-    let text = crate::table::read_input_text(path)?;
+    let text = crate::input::read_input_text(path)?;
     parse_fit_file(&text, path)
 }
 
@@ -241,7 +241,7 @@ pub fn parse_fit_file(text: &str, path: &Path) -> Result<FitFile, IoError> {
 /// [`IoError::Open`] when the file cannot be read, [`IoError::Format`] naming the key when
 /// it is not a fit.json evld wrote (or one of its numbers is not finite).
 pub fn read_fit_json(path: &Path) -> Result<FittedLosses, IoError> {
-    let text = crate::table::read_input_text(path)?;
+    let text = crate::input::read_input_text(path)?;
     parse_fit_json(&text, path)
 }
 

@@ -24,6 +24,7 @@ mod fit_json;
 #[cfg(feature = "fit-files")]
 pub mod fit_model;
 mod grid;
+mod input;
 mod long_table;
 mod machines;
 mod map_columns;
@@ -36,6 +37,7 @@ mod table;
 pub mod units;
 mod vehicle;
 pub mod vocabulary;
+mod workbook;
 
 pub use cycle::{parse_cycle_csv, read_cycle, read_cycle_noted};
 pub use epa_test_cars::{EpaCycle, TestCarList, TestCarRow, parse_test_car_list, read_test_car_list};
@@ -46,6 +48,7 @@ pub use fit_json::{
 };
 #[cfg(feature = "fit-files")]
 pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
+pub use input::{max_input_bytes, read_input_bytes, read_input_text, set_max_input_bytes};
 pub use machines::{CurveEnvelope, DriveSpec, DrivenAxles, MachineSource, MachineSpec};
 pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
 pub use motor::{
@@ -58,7 +61,7 @@ pub use output::{
     remove_staged_temporaries, trace_columns, trace_csv,
 };
 pub use power_curve::{PowerCurveFile, read_power_curve};
-pub use table::{max_input_bytes, normalize_header, read_input_bytes, read_input_text, set_max_input_bytes};
+pub use table::normalize_header;
 pub use vehicle::{
     VehicleSpec, parse_vehicle, parse_vehicle_and_machines, read_terms_toml, read_vehicle,
     read_vehicle_and_machines,
@@ -68,7 +71,7 @@ pub use vehicle::{
 pub fn sha256_hex(path: &std::path::Path) -> Result<String, IoError> {
     use sha2::{Digest, Sha256};
     let open = |source| IoError::Open { path: path.to_owned(), source };
-    table::check_regular(path)?;
+    input::check_regular(path)?;
     if let Some(held) = source::held_bytes(path)? {
         return Ok(sha256_hex_of(held.as_slice()));
     }

@@ -165,7 +165,7 @@ pub fn read_envelope_with(path: &Path, options: &MapReadOptions) -> Result<Motor
             ),
         });
     }
-    let bytes = crate::table::read_input_bytes(path)?;
+    let bytes = crate::input::read_input_bytes(path)?;
     let decoded = decode(path, &bytes)?;
     let text = decoded.text.as_ref();
     let pre = prelude(path, text)?;

@@ -359,7 +359,7 @@ pub(crate) fn part_from_csv(
     options: &MapReadOptions,
     notes: &mut Vec<String>,
 ) -> Result<(RawPart, Shape), IoError> {
-    let bytes = crate::table::read_input_bytes(path)?;
+    let bytes = crate::input::read_input_bytes(path)?;
     let decoded = decode(path, &bytes)?;
     notes.extend(decoded.note);
     let text = decoded.text.as_ref();

@@ -246,7 +246,7 @@ impl VehicleSpec {
     /// # Errors
     /// As [`read_vehicle`].
     pub fn read(path: &Path) -> Result<Self, IoError> {
-        Self::parse(&crate::table::read_input_text(path)?, path)
+        Self::parse(&crate::input::read_input_text(path)?, path)
     }
 
     /// The file (or the table's name) it was read from.
@@ -499,7 +499,7 @@ enum TermsList {
 /// Read a custom loss model from a TOML file: `terms = ["1", "T^2", "w", "T^2*w^2"]` (or one
 /// string `"1, T^2, w"`); returns the comma-separated list `--terms` takes.
 pub fn read_terms_toml(path: &Path) -> Result<String, IoError> {
-    let text = crate::table::read_input_text(path)?;
+    let text = crate::input::read_input_text(path)?;
     let file: TermsFile = toml::from_str(&text).map_err(|e| IoError::Parameter {
         path: path.to_owned(),
         reason: e.message().trim_end().to_owned(),
