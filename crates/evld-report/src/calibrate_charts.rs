@@ -31,15 +31,7 @@ pub(crate) fn parity<DB: DrawingBackend>(
     region_labels: &[String],
 ) -> DrawResult {
     let (lo, hi) = padded(points.iter().flat_map(|p| [p.0, p.1]));
-    let axes = Axes {
-        title,
-        x_label: "SEM loss from the map [W]".into(),
-        y_label: "fitted loss [W]".into(),
-        x: (lo, hi),
-        y: (lo, hi),
-        legend: LegendAt::UpperLeft,
-        y_counts: false,
-    };
+    let axes = parity_axes(title, (lo, hi));
     let band = |f: f64| crate::charts::ratio_line(f, (lo, hi));
     let mut series = vec![
         Series {
@@ -63,6 +55,19 @@ pub(crate) fn parity<DB: DrawingBackend>(
         });
     }
     line_chart(root, &axes, &series)
+}
+
+/// The parity plot's frame: SEM against fitted loss, both over `range` [W].
+fn parity_axes(title: String, range: (f64, f64)) -> Axes {
+    Axes {
+        title,
+        x_label: "SEM loss from the map [W]".into(),
+        y_label: "fitted loss [W]".into(),
+        x: range,
+        y: range,
+        legend: LegendAt::UpperLeft,
+        y_counts: false,
+    }
 }
 
 /// The line cuts `cuts`: each speed's points and fitted curve, one colour a speed, titled
@@ -199,15 +204,7 @@ mod tests {
         }
         // The same frame on a second backend: the plotting area's pixels.
         let (lo, hi) = padded(points.iter().flat_map(|p| [p.0, p.1]));
-        let axes = Axes {
-            title: "parity".into(),
-            x_label: "SEM loss from the map [W]".into(),
-            y_label: "fitted loss [W]".into(),
-            x: (lo, hi),
-            y: (lo, hi),
-            legend: LegendAt::UpperLeft,
-            y_counts: false,
-        };
+        let axes = parity_axes("parity".into(), (lo, hi));
         let mut other = String::new();
         let root = SVGBackend::with_string(&mut other, (w, h)).into_drawing_area();
         let chart = crate::charts::cartesian(&root, &axes, 130).unwrap();

@@ -12,8 +12,9 @@ type Ring = Vec<(f64, f64)>;
 /// vertex counts as beyond it (the drawing's rounding, far below a pixel).
 const TOLERANCE: f64 = 1e-9;
 
-/// `ring` clipped to `|T| ≤ T_max(n)` (`T ≥ 0` alone without `generating`), `n` up to the
-/// envelope's top speed and the envelope's first torque held below its first speed.
+/// `ring` clipped to `|T| ≤ T_max(n)` (`T ≤ T_max(n)` alone without `generating`, as the
+/// mask beyond the envelope covers the upper side only), `n` up to the envelope's top speed
+/// and the envelope's first torque held below its first speed.
 /// `envelope`: (speed [rpm], max torque [N·m]) by increasing speed.
 pub(crate) fn under_envelope(ring: &[(f64, f64)], envelope: &[(f64, f64)], generating: bool) -> Vec<Ring> {
     if envelope.is_empty() || ring.len() < 3 {
@@ -25,7 +26,7 @@ pub(crate) fn under_envelope(ring: &[(f64, f64)], envelope: &[(f64, f64)], gener
     let inside = |&(n, t): &(f64, f64)| {
         n <= top + TOLERANCE * top.abs().max(1.0)
             && t <= limit(n) + scale
-            && (t >= -scale || (generating && t >= -limit(n) - scale))
+            && (!generating || t >= -limit(n) - scale)
     };
     if ring.iter().all(inside) {
         return vec![ring.to_vec()];
@@ -46,8 +47,9 @@ pub(crate) fn under_envelope(ring: &[(f64, f64)], envelope: &[(f64, f64)], gener
         piece = half_plane(&piece, |p| p.0 - a.0);
         piece = half_plane(&piece, |p| b.0 - p.0);
         piece = half_plane(&piece, |p| line(p.0) - p.1);
-        piece =
-            if generating { half_plane(&piece, |p| p.1 + line(p.0)) } else { half_plane(&piece, |p| p.1) };
+        if generating {
+            piece = half_plane(&piece, |p| p.1 + line(p.0));
+        }
         if piece.len() >= 3 {
             pieces.push(piece);
         }
@@ -104,8 +106,16 @@ mod tests {
         for p in pieces.iter().flatten() {
             assert!(p.0 <= 2000.0 + 1e-9, "{p:?} beyond the top speed");
             assert!(p.1 <= crate::mask::envelope_torque(&ENVELOPE, p.0) + 1e-9, "{p:?} above the envelope");
-            assert!(p.1 >= -1e-9, "{p:?} below the axis");
+            assert!(p.1 >= -1e-9, "{p:?} below the frame");
         }
+    }
+
+    #[test]
+    fn without_the_generating_quadrant_the_lower_half_is_kept_as_the_mask_keeps_it() {
+        let frame = vec![(0.0, -50.0), (2500.0, -50.0), (2500.0, 120.0), (0.0, 120.0)];
+        let total: f64 = under_envelope(&frame, &ENVELOPE, false).iter().map(|p| area(p)).sum();
+        // Under the envelope down to −50 N·m, to the top speed.
+        assert!((total - (175_000.0 + 2000.0 * 50.0)).abs() < 1e-6, "{total}");
     }
 
     #[test]
