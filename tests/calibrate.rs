@@ -155,7 +155,10 @@ fn bad_maps_exit_2_and_write_nothing() {
         ),
         (write(d, "nounit.csv", "speed,torque,efficiency\n1000,10,90\n"), vec!["no unit"]),
         (write(d, "empty.csv", ""), vec!["empty"]),
-        (write(d, "fake.xlsx", "this is not a zip"), vec!["fake.xlsx", "not a readable spreadsheet"]),
+        (
+            write(d, "fake.xlsx", "this is not a zip"),
+            vec!["fake.xlsx", "the file is text, not a workbook", "name it .csv"],
+        ),
     ];
     for (map, needles) in cases {
         let o = evld(d, &["calibrate", &map, "--out", &out_s, "--no-report"]);

@@ -231,7 +231,11 @@ fn bad_exports_are_refused() {
     let old = common::write(dir.path(), "old.json", "{\"basis_terms\": [], \"regions\": []}");
     let o = evld(dir.path(), &["export", &old, "--to", "matlab"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(common::stderr(&o).contains("old.json: no `model` (schema version 0"), "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("old.json: no `model`: written before schema version 1"),
+        "{}",
+        common::stderr(&o)
+    );
     let out = calibrate(dir.path(), "fit", &[]);
     let fit = out.join("fit.json").display().to_string();
     let o = evld(
