@@ -280,6 +280,13 @@ fn electrical_power_reads_as_the_efficiency_it_implies() {
             assert_relative_eq!(a.efficiency_frac, b.efficiency_frac, max_relative = 1e-9);
         }
     }
+    // A row at no load drawing 300 W while braking by a hair (−0.01 N·m), and a braking row
+    // that draws 9 kW, more than the 7.9 kW it brakes (so the signed case): read, the first
+    // left out at no load, the second as a loss above the power it brakes, never refused.
+    let braking = format!("{by_power}2.5,-0.01,0.3\n2.5,-30,9\n");
+    let read = read_motor_map(&write("braking.csv", &braking)).unwrap();
+    assert_eq!(read.map.len(), reference.map.len(), "{:?}", read.left_out);
+    assert_eq!((read.left_out.no_load, read.left_out.loss_above_power), (1, 1), "{:?}", read.left_out);
     // 1 W in for 3.1 kW out at 1000 rpm, 30 N·m.
     let swapped = format!("{by_power}1,30,0.001\n");
     let e = read_motor_map(&write("bad.csv", &swapped)).unwrap_err().to_string();

@@ -155,20 +155,32 @@ pub(crate) fn assemble(
                 frac
             } else {
                 let loss_w = if part.value_quantity == Quantity::ElectricalPower {
-                    // The loss from the electrical power: |P_elec| − |P_mech| motoring,
-                    // |P_mech| − |P_elec| generating, whichever sign the file gives P_elec.
+                    // The loss from the electrical power, P_elec − P_mech with both signed
+                    // (generating: both below 0). A generating row whose P_elec is a magnitude
+                    // (≥ 0 and at most |P_mech|) gives |P_mech| − |P_elec|; one that draws
+                    // more than that while braking is the signed case, and is left out below
+                    // as a loss above the power.
                     let mechanical_w = torque_nm * shaft_speed_radps;
                     let electrical_w = value_unit.value_to_si(v);
-                    let loss_w = torque_nm.signum() * (electrical_w.abs() - mechanical_w.abs());
-                    if loss_w < 0.0 && !no_load {
+                    let loss_w =
+                        if torque_nm < 0.0 && electrical_w >= 0.0 && electrical_w <= mechanical_w.abs() {
+                            mechanical_w.abs() - electrical_w
+                        } else {
+                            electrical_w - mechanical_w
+                        };
+                    if no_load {
+                        // Left out below whatever it reads: a no-load row's power is not checked.
+                        loss_w.abs()
+                    } else if loss_w < 0.0 {
                         let (what, than) =
                             if torque_nm > 0.0 { ("below", "motoring") } else { ("above", "generating") };
                         return Err(part.bad(i, Which::Value, format!(
                             "electrical power {v}{unit_text} is {what} the mechanical power T·ω = {} W {than}: a motor cannot give more than it takes (input and output columns swapped, or a unit off?)",
                             number_text(mechanical_w.abs())
                         )));
+                    } else {
+                        loss_w
                     }
-                    loss_w
                 } else {
                     value_unit.value_to_si(v)
                 };
