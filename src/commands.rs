@@ -88,7 +88,7 @@ pub(crate) fn scale(args: &ScaleArgs) -> Result<()> {
     let scaled = evld::scale::scale(&args.fit, &targets)?;
     crate::print_warnings(&scaled.notes);
     let (s_t, s_w) = (scaled.torque_factor, scaled.speed_factor);
-    let source = evld::io::read_fit_file(&args.fit)?.model;
+    let source = evld::fit_file::read_fit_file(&args.fit)?.model;
     let (before, after) = (source.motor_envelope()?, scaled.model.motor_envelope()?);
     match scaled.law.corner {
         None => crate::say!(

@@ -316,34 +316,86 @@ fn the_architecture_page_names_every_module() {
     assert!(missing.is_empty(), "docs/architecture.md does not name these modules:\n{}", missing.join("\n"));
 }
 
-/// evld-io builds without the solver: only fit.json's model and the exports of a fitted model
-/// use evld-fit, those modules are behind the `fit-files` feature, and evld-fit is an optional
-/// dependency (`cargo tree -p evld-io --no-default-features` lists neither clarabel nor faer).
-#[test]
-fn reading_inputs_does_not_need_the_solver() {
-    let root = common::root();
-    let src = root.join("crates/evld-io/src");
-    let mut files = Vec::new();
-    rust_files(&src, &mut files);
-    let gated = ["fit_json.rs", "fit_model.rs", "export/"];
-    let mut users = Vec::new();
-    for file in files {
-        let relative = file.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/");
-        if code_of(&std::fs::read_to_string(&file).unwrap()).contains("evld_fit")
-            && !gated.iter().any(|g| relative.starts_with(g))
-        {
-            users.push(relative);
+/// The packages `package` needs to build (not its dev-dependencies), from Cargo.lock: the
+/// closure of its `dependencies` lists, each name as Cargo.lock spells it (`thiserror 2.0.21`
+/// where two versions are locked).
+fn locked_closure(lock: &str, package: &str) -> BTreeSet<String> {
+    let mut deps: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for block in lock.split("[[package]]").skip(1) {
+        let field = |key: &str| {
+            block.lines().find_map(|l| l.strip_prefix(key)).map(|v| v.trim().trim_matches('"').to_owned())
+        };
+        let (Some(name), Some(version)) = (field("name = "), field("version = ")) else { continue };
+        let listed: Vec<String> = block
+            .split_once("dependencies = [")
+            .map_or("", |(_, rest)| rest.split(']').next().unwrap_or(""))
+            .split(',')
+            .map(|d| d.trim().trim_matches('"').to_owned())
+            .filter(|d| !d.is_empty())
+            .collect();
+        deps.entry(name.clone()).or_default().extend(listed.iter().cloned());
+        deps.insert(format!("{name} {version}"), listed);
+    }
+    // Cargo.lock lists a package's dev-dependencies with the others: a workspace member's are
+    // taken off by its manifest (registry packages' dev-dependencies are never locked).
+    let dev_only = |member: &str| -> BTreeSet<String> {
+        let Ok(manifest) =
+            std::fs::read_to_string(common::root().join(format!("crates/{member}/Cargo.toml")))
+        else {
+            return BTreeSet::new();
+        };
+        let names = |section: &str| -> BTreeSet<String> {
+            manifest
+                .split(section)
+                .nth(1)
+                .map_or("", |part| part.split("\n[").next().unwrap_or(""))
+                .lines()
+                .filter_map(|l| {
+                    l.split(['.', ' ', '=']).next().filter(|n| !n.is_empty() && !n.starts_with('#'))
+                })
+                .map(str::to_owned)
+                .collect()
+        };
+        names("[dev-dependencies]").difference(&names("[dependencies]")).cloned().collect()
+    };
+    let needs = |member: &str| -> Vec<String> {
+        let dev = dev_only(member);
+        deps.get(member).into_iter().flatten().filter(|d| !dev.contains(d.as_str())).cloned().collect()
+    };
+    let mut seen = BTreeSet::new();
+    let mut todo = needs(package);
+    while let Some(d) = todo.pop() {
+        if seen.insert(d.clone()) {
+            todo.extend(needs(&d));
         }
     }
-    assert!(users.is_empty(), "evld-io modules outside the fit-files feature use evld_fit: {users:?}");
-    let lib = std::fs::read_to_string(src.join("lib.rs")).unwrap();
-    for module in ["pub mod export;", "mod fit_json;", "pub mod fit_model;"] {
-        let at = lib.find(module).unwrap_or_else(|| panic!("lib.rs lacks {module}"));
-        assert!(lib[..at].trim_end().ends_with("#[cfg(feature = \"fit-files\")]"), "{module} is not gated");
+    seen.into_iter().map(|d| d.split(' ').next().unwrap_or_default().to_owned()).collect()
+}
+
+#[test]
+fn the_lock_closure_sees_the_solver_under_evld_fit() {
+    let lock = std::fs::read_to_string(common::root().join("Cargo.lock")).unwrap();
+    let fit = locked_closure(&lock, "evld-fit");
+    assert!(fit.contains("clarabel") && fit.contains("faer") && !fit.contains("criterion"), "{fit:?}");
+}
+
+/// evld-io is the edge: it reads and writes bytes and depends on no solver. Neither evld-fit
+/// nor clarabel nor faer is among the packages it builds with (Cargo.lock's closure, as
+/// `cargo tree -p evld-io -e normal` lists them), and no evld-io source names evld_fit: the
+/// fitted model's types live in evld-fit, fit.json's reader and the exports in evld.
+#[test]
+fn the_edge_crate_does_not_need_the_solver() {
+    let root = common::root();
+    let lock = std::fs::read_to_string(root.join("Cargo.lock")).unwrap();
+    let closure = locked_closure(&lock, "evld-io");
+    for solver in ["evld-fit", "clarabel", "faer"] {
+        assert!(!closure.contains(solver), "evld-io builds with {solver}: {closure:?}");
     }
+    let mut files = Vec::new();
+    rust_files(&root.join("crates/evld-io/src"), &mut files);
+    let users: Vec<_> =
+        files.iter().filter(|f| code_of(&std::fs::read_to_string(f).unwrap()).contains("evld_fit")).collect();
+    assert!(users.is_empty(), "evld-io sources use evld_fit: {users:?}");
     let manifest = std::fs::read_to_string(root.join("crates/evld-io/Cargo.toml")).unwrap();
-    assert!(
-        manifest.contains("evld-fit = { workspace = true, optional = true }"),
-        "evld-fit is not optional"
-    );
+    assert!(!manifest.contains("[features]"), "evld-io has features again: one build, no solver");
 }

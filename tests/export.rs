@@ -93,7 +93,7 @@ fn every_export_reproduces_the_fitted_losses() {
     let (python, octave) = (runs("python3"), runs("octave"));
     for out in &fits {
         let fit_json = out.join("fit.json");
-        let fitted: FittedLosses = evld_io::read_fit_json(&fit_json).unwrap();
+        let fitted: FittedLosses = evld::fit_file::read_fit_json(&fit_json).unwrap();
         let points = map_points(out);
         assert!(points.len() > 50, "{}", points.len());
         let fit_s = fit_json.display().to_string();
@@ -173,7 +173,8 @@ fn every_export_reproduces_the_fitted_losses() {
         let mut lines = loss_csv.lines().filter(|l| !l.starts_with('#'));
         let speeds: Vec<f64> = lines.next().unwrap().split(',').skip(1).map(|x| x.parse().unwrap()).collect();
         let mut rows = 0;
-        let envelope_model = evld_io::read_fit_file(&fit_json).unwrap().model.motor_envelope().unwrap();
+        let envelope_model =
+            evld::fit_file::read_fit_file(&fit_json).unwrap().model.motor_envelope().unwrap();
         for line in lines {
             let cells: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
             for (w, v) in speeds.iter().zip(&cells[1..]) {
@@ -443,6 +444,6 @@ fn the_mat_file_holds_the_matlab_and_lookup_table_exports_tables() {
 
 /// The fit's term names, comma-separated, in fit.json's order.
 fn fits_term_names(fit_json: &Path) -> String {
-    let fit = evld_io::read_fit_file(fit_json).unwrap();
+    let fit = evld::fit_file::read_fit_file(fit_json).unwrap();
     fit.model.terms.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(",")
 }

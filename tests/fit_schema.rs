@@ -60,7 +60,8 @@ fn every_fit_json_is_valid_against_its_schema() {
             panic!("{run:?}: fit.json is not valid against docs/fit.schema.json: {e}");
         }
         assert_eq!(fit["schema_version"], 1);
-        let model = evld_io::read_fit_file(std::path::Path::new(&format!("{out}/fit.json"))).unwrap().model;
+        let model =
+            evld::fit_file::read_fit_file(std::path::Path::new(&format!("{out}/fit.json"))).unwrap().model;
         assert_eq!(model.regions.len(), if run.contains(&"2".to_owned()) { 2 } else { model.regions.len() });
         if i == 0 {
             // A file without its model, or with a term lacking its unit, is not valid.

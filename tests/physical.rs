@@ -50,7 +50,7 @@ fn args(list: &[&str]) -> Vec<String> {
 /// Lowest loss of `fit_json`'s model on a `speeds` × `torques` grid under its envelope,
 /// both quadrants: (loss [W], torque [N·m], speed [rad/s]).
 fn lowest_loss(fit_json: &Path, speeds: usize, torques: usize) -> (f64, f64, f64) {
-    let file = evld_io::read_fit_file(fit_json).unwrap();
+    let file = evld::fit_file::read_fit_file(fit_json).unwrap();
     let losses = file.model.losses("test").unwrap();
     let envelope = file.model.motor_envelope().unwrap();
     let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
@@ -180,7 +180,7 @@ fn every_public_fit_is_physical_under_its_envelope_in_both_quadrants() {
 /// A copy of the thesis car with a gear ratio that lets the motor of `fit_json` cover WLTC
 /// 3b's top speed (131.3 km/h) with a 5 % margin.
 fn geared_car(fit_json: &Path, dir: &Path) -> PathBuf {
-    let file = evld_io::read_fit_file(fit_json).unwrap();
+    let file = evld::fit_file::read_fit_file(fit_json).unwrap();
     let top = file.model.motor_envelope().unwrap().max_speed_radps();
     let ratio = (top * 0.2806 / (1.05 * 36.47)).min(8.67);
     let car = std::fs::read_to_string(common::data("data/vehicles/thesis_city_car.toml")).unwrap();
@@ -278,7 +278,7 @@ fn simulating_with_every_public_auto_fit_stays_below_100_pct_and_its_exports_are
         for (t, w, loss) in cells("loss_w.csv") {
             assert!(loss >= 0.0, "{map_s}: loss_w.csv holds {loss} W at {t} N·m, {w} rad/s");
         }
-        let envelope = evld_io::read_fit_file(&fit).unwrap().model.motor_envelope().unwrap();
+        let envelope = evld::fit_file::read_fit_file(&fit).unwrap().model.motor_envelope().unwrap();
         for (t, w, eta) in cells("efficiency.csv") {
             // Power flows where the torque, held at the envelope beyond it, is above 0.
             if t > 0.0 && w > 0.0 && envelope.torque_at(w, Interpolation::Linear) > 0.0 {

@@ -45,7 +45,7 @@ fn every_fitted_family_and_region_count_is_simulated_as_fitted() {
             );
             assert!(o.status.success(), "{model} {regions}: {}", common::stderr(&o));
             let fit_json = out.join("fit.json");
-            let fitted = evld_io::read_fit_json(&fit_json).unwrap();
+            let fitted = evld::fit_file::read_fit_json(&fit_json).unwrap();
             assert_eq!(fitted.base_speed_radps().is_some(), regions == "2", "{model} {regions}");
             let rows = fitted_rows(&out.join("loss_map.csv"));
             assert!(rows.len() > 100);

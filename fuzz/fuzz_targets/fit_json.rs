@@ -6,7 +6,7 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let path = std::path::Path::new("fuzz.json");
-    if let Ok(file) = evld_io::parse_fit_file(text, path) {
+    if let Ok(file) = evld::fit_file::parse_fit_file(text, path) {
         let losses = file.model.losses("fuzz").expect("a model parse_fit_file accepts evaluates");
         let envelope = file.model.motor_envelope().expect("and has an envelope");
         let (t, w) = (envelope.peak_torque_nm(), envelope.max_speed_radps());
@@ -15,5 +15,5 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     // The reader simulate uses (older files too) never panics either.
-    let _ = evld_io::parse_fit_json(text, path);
+    let _ = evld::fit_file::parse_fit_json(text, path);
 });

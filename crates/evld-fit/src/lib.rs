@@ -45,6 +45,7 @@ mod design;
 mod dwell;
 mod error;
 mod exponent;
+pub mod fit_model;
 mod fitted;
 mod interpolate;
 mod linalg;
@@ -74,6 +75,7 @@ pub use cycle_check::{
 pub use dwell::cycle_dwell_weights;
 pub use error::FitError;
 pub use exponent::{fit_base_speed, fit_iron_exponent};
+pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
 pub use fitted::{FittedLosses, FittedLossesError, InterpolatedLosses};
 pub use interpolate::LossInterpolator;
 pub use regions::Regions;

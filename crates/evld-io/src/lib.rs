@@ -17,12 +17,6 @@ mod cycle;
 mod dialect;
 mod epa_test_cars;
 mod error;
-#[cfg(feature = "fit-files")]
-pub mod export;
-#[cfg(feature = "fit-files")]
-mod fit_json;
-#[cfg(feature = "fit-files")]
-pub mod fit_model;
 mod grid;
 mod input;
 mod long_table;
@@ -31,6 +25,7 @@ mod map_columns;
 mod motor;
 mod output;
 mod power_curve;
+mod sheets;
 pub mod source;
 pub mod standin;
 mod table;
@@ -42,12 +37,6 @@ mod workbook;
 pub use cycle::{parse_cycle_csv, read_cycle, read_cycle_noted};
 pub use epa_test_cars::{EpaCycle, TestCarList, TestCarRow, parse_test_car_list, read_test_car_list};
 pub use error::{IoError, Location, column_letters};
-#[cfg(feature = "fit-files")]
-pub use fit_json::{
-    FitFile, MotorMapFile, ScaledFrom, parse_fit_file, parse_fit_json, read_fit_file, read_fit_json,
-};
-#[cfg(feature = "fit-files")]
-pub use fit_model::{COPPER_TEMP_COEFFICIENT_PER_K, FIT_SCHEMA_VERSION, FitModel, winding_resistance_ratio};
 pub use input::{max_input_bytes, read_input_bytes, read_input_text, set_max_input_bytes};
 pub use machines::{CurveEnvelope, DriveSpec, DrivenAxles, MachineSource, MachineSpec};
 pub use map_columns::{Duplicates, MapFormat, MapReadOptions};
@@ -61,6 +50,7 @@ pub use output::{
     remove_staged_temporaries, trace_columns, trace_csv,
 };
 pub use power_curve::{PowerCurveFile, read_power_curve};
+pub use sheets::{GridDatasheet, Sheet, SheetCell, grid_xlsx, sheets_xlsx};
 pub use table::normalize_header;
 pub use vehicle::{
     VehicleSpec, parse_vehicle, parse_vehicle_and_machines, read_terms_toml, read_vehicle,
@@ -107,74 +97,4 @@ fn hex(digest: &[u8]) -> String {
         let _ = write!(s, "{b:02x}");
         s
     })
-}
-
-/// A fitted model on a regular grid, as the thesis's `Motor_Efficiency_map` and
-/// `Power_loss_map` datasheets: speeds down the first column, torques across the first row.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GridDatasheet {
-    /// Sheet name.
-    pub sheet: String,
-    /// Top-left cell, saying what the cells are (e.g. "efficiency [%]").
-    pub corner: String,
-    /// Row speeds [rpm].
-    pub speeds_rpm: Vec<f64>,
-    /// Column torques [N·m].
-    pub torques_nm: Vec<f64>,
-    /// `cells[row][column]`; `None` outside the envelope.
-    pub cells: Vec<Vec<Option<f64>>>,
-}
-
-/// Sheet column `c` (0-based) of a workbook evld writes to `path`, refused past an xlsx
-/// sheet's last column (16 384 columns) rather than wrapped.
-pub(crate) fn xlsx_column(path: &std::path::Path, c: usize) -> Result<u16, IoError> {
-    match u16::try_from(c) {
-        Ok(column) if c < csv_records::MAX_COLUMNS => Ok(column),
-        _ => Err(IoError::Workbook {
-            path: path.to_owned(),
-            reason: format!(
-                "{} columns, more than an xlsx sheet holds ({}): take larger grid steps",
-                c + 1,
-                csv_records::MAX_COLUMNS
-            ),
-        }),
-    }
-}
-
-/// A workbook whose properties carry a fixed date, so that the same content gives the same
-/// bytes.
-pub(crate) fn reproducible_workbook() -> Result<rust_xlsxwriter::Workbook, rust_xlsxwriter::XlsxError> {
-    use rust_xlsxwriter::{DocProperties, ExcelDateTime, Workbook};
-    let mut workbook = Workbook::new();
-    let created = ExcelDateTime::from_ymd(2019, 10, 1)?;
-    workbook
-        .set_properties(&DocProperties::new().set_creation_datetime(&created).set_comment("written by evld"));
-    Ok(workbook)
-}
-
-/// Serialise grid datasheets as one workbook (one sheet each); `path` is for messages.
-pub fn grid_xlsx(path: &std::path::Path, sheets: &[GridDatasheet]) -> Result<Vec<u8>, IoError> {
-    use rust_xlsxwriter::Format;
-    let err =
-        |e: rust_xlsxwriter::XlsxError| IoError::Workbook { path: path.to_owned(), reason: e.to_string() };
-    let mut workbook = reproducible_workbook().map_err(err)?;
-    let bold = Format::new().set_bold();
-    for grid in sheets {
-        let sheet = workbook.add_worksheet();
-        sheet.set_name(&grid.sheet).map_err(err)?;
-        sheet.write_string_with_format(0, 0, &grid.corner, &bold).map_err(err)?;
-        for (c, t) in grid.torques_nm.iter().enumerate() {
-            sheet.write_number_with_format(0, xlsx_column(path, c + 1)?, *t, &bold).map_err(err)?;
-        }
-        for (r, (speed, row)) in grid.speeds_rpm.iter().zip(&grid.cells).enumerate() {
-            let xr = r as u32 + 1;
-            sheet.write_number_with_format(xr, 0, *speed, &bold).map_err(err)?;
-            for (c, cell) in row.iter().enumerate() {
-                if let Some(v) = cell {
-                    sheet.write_number(xr, xlsx_column(path, c + 1)?, *v).map_err(err)?;
-                }
-            }
-        }
-    }
-    workbook.save_to_buffer().map_err(err)
 }

@@ -106,7 +106,7 @@ struct NativeCalibration {
     fit_json: String,
     /// Its name in messages: the fit.json's path, or [`CALIBRATION_NAME`].
     name: String,
-    file: evld::io::FitFile,
+    file: evld::fit_file::FitFile,
     losses: FittedLosses,
     /// The envelope the model was fitted under (fit.json's `model.envelope`).
     envelope: evld::sim::MotorEnvelope,
@@ -124,7 +124,7 @@ impl NativeCalibration {
     ) -> PyResult<Self> {
         let path = Path::new(name);
         let fail = |e: evld::Error| evld_error(&e.context_of("reading the fitted model"));
-        let file = evld::io::parse_fit_file(&fit_json, path).map_err(|e| fail(e.into()))?;
+        let file = evld::fit_file::parse_fit_file(&fit_json, path).map_err(|e| fail(e.into()))?;
         let losses = file.losses(path).map_err(|e| fail(e.into()))?;
         let envelope = file.model.motor_envelope().map_err(|e| fail(e.into()))?;
         Ok(Self { fit_json, name: name.to_owned(), file, losses, envelope, done, warnings })

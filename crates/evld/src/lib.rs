@@ -20,6 +20,7 @@ pub mod calibrate;
 pub mod certify;
 mod error;
 pub mod export;
+pub mod fit_file;
 pub mod gearing;
 pub mod machines;
 pub mod scale;

@@ -33,13 +33,14 @@ fn machine(spec: &MachineSpec, files: &mut Vec<PathBuf>, warnings: &mut Vec<Warn
         MachineSource::Fit(path) => {
             files.push(path.clone());
             let text = evld_io::read_input_text(path).with_context(|| format!("{}(its fit)", at()))?;
-            let file = evld_io::parse_fit_file(&text, path).with_context(|| format!("{}(its fit)", at()))?;
+            let file =
+                crate::fit_file::parse_fit_file(&text, path).with_context(|| format!("{}(its fit)", at()))?;
             let envelope = file
                 .model
                 .motor_envelope()
                 .with_context(|| format!("{}: the fitted model's envelope", at()))?;
             let fitted =
-                evld_io::parse_fit_json(&text, path).with_context(|| format!("{}(its fit)", at()))?;
+                crate::fit_file::parse_fit_json(&text, path).with_context(|| format!("{}(its fit)", at()))?;
             if fitted.measured() != evld_fit::Quadrants::Both {
                 warnings.push(Warning::new(
                     WarningKind::Quadrant,

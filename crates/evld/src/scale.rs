@@ -1,11 +1,12 @@
 //! `scale`: a fitted motor scaled to another torque, speed or power, as ADVISOR's
 //! `mc_trq_scale`/`mc_spd_scale` do, with the efficiency kept at corresponding points
-//! ([`evld_io::FitModel::scaled`]). The result is a fit.json like calibrate's: the scaled
+//! ([`evld_fit::FitModel::scaled`]). The result is a fit.json like calibrate's: the scaled
 //! model, and `scaled_from` naming the source fit and the factors; its statistics stay the
 //! source fit's, against the source map.
 
 use crate::error::{Context, Error, Result, refuse};
-use evld_io::{FitModel, OutputSet};
+use evld_fit::FitModel;
+use evld_io::OutputSet;
 use evld_sim::MotorEnvelope;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -251,7 +252,10 @@ pub fn law(model: &FitModel, targets: &ScaleTargets) -> Result<ScaleLaw> {
 /// The map of the motor `file` (read from `fit`), when it can be read as it was fitted: the
 /// file as recorded (relative to the working folder, else to fit.json's folder), its bytes
 /// those fit.json hashed; else a note saying why not.
-fn source_map(file: &evld_io::FitFile, fit: &Path) -> std::result::Result<evld_io::MotorMapInput, String> {
+fn source_map(
+    file: &crate::fit_file::FitFile,
+    fit: &Path,
+) -> std::result::Result<evld_io::MotorMapInput, String> {
     let Some(map) = file.motor_map(fit) else {
         return Err(format!("{} records no map of its motor", fit.display()));
     };
@@ -284,7 +288,10 @@ fn scaled_points(map: &evld_sim::EfficiencyMap, law: &ScaleLaw) -> Result<evld_s
 /// The calibration settings that refit `file`'s model as it was fitted (its family, regions,
 /// iron exponent, weights, quadrants, shape and solver), the two regions split at
 /// `base_radps`.
-fn refit_settings(file: &evld_io::FitFile, base_radps: f64) -> Result<crate::calibrate::CalibrateSettings> {
+fn refit_settings(
+    file: &crate::fit_file::FitFile,
+    base_radps: f64,
+) -> Result<crate::calibrate::CalibrateSettings> {
     use crate::calibrate::{CalibrateSettings, ModelChoice, RegionCount, Weights};
     let setting = |key: &str| file.settings.get(key).and_then(Value::as_str).unwrap_or_default().to_owned();
     let model = ModelChoice::from_name(&file.model.family)
@@ -331,7 +338,7 @@ pub fn scale(fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
 /// [`scale`] of a fit.json's text, which `fit` names (its source map is found from it as
 /// from the file).
 pub fn scale_text(text: &str, fit: &Path, targets: &ScaleTargets) -> Result<Scaled> {
-    let file = evld_io::parse_fit_file(text, fit).context("reading the fitted model")?;
+    let file = crate::fit_file::parse_fit_file(text, fit).context("reading the fitted model")?;
     let law = law(&file.model, targets)?;
     let (torque_factor, speed_factor) = (law.torque_factor, law.speed_factor);
     let mut notes = Vec::new();
@@ -388,7 +395,8 @@ pub fn scale_text(text: &str, fit: &Path, targets: &ScaleTargets) -> Result<Scal
     let envelope_csv = evld_io::envelope_csv(&envelope);
     let map_points_sha256 = map_csv.as_ref().map(evld_io::map_points_sha256);
     let map_csv = map_csv.map(|m| evld_io::efficiency_map_csv(m.points()));
-    let (source_t, source_w) = file.scaled.as_ref().map_or((1.0, 1.0), evld_io::ScaledFrom::map_factors);
+    let (source_t, source_w) =
+        file.scaled.as_ref().map_or((1.0, 1.0), crate::fit_file::ScaledFrom::map_factors);
     let base_radps = model.base_speed_radps;
     json["base_speed_radps"] = serde_json::to_value(base_radps)?;
     json["base_speed_rpm"] = serde_json::to_value(base_radps.map(evld_io::units::radps_to_rpm))?;
@@ -400,7 +408,7 @@ pub fn scale_text(text: &str, fit: &Path, targets: &ScaleTargets) -> Result<Scal
             "the source map's points moved to (s_T*T, g(w)) with their efficiencies, g piecewise linear (0 -> 0, the base speed corner_radps[0] -> corner_radps[1], the top speed w_max -> s_w*w_max), its envelope alike, and the model refitted on them (its family and regions, split at the new base speed); `input` is the measured map, `regions`, `diagnostics` and `caveats` are the refit's, against the scaled map"
         }
     };
-    json["scaled_from"] = serde_json::to_value(evld_io::ScaledFrom {
+    json["scaled_from"] = serde_json::to_value(crate::fit_file::ScaledFrom {
         fit: fit.display().to_string(),
         sha256: evld_io::sha256_hex_of(text.as_bytes()),
         torque_factor,

@@ -155,7 +155,7 @@ fn a_fit_and_a_motor_that_do_not_belong_together_are_refused() {
 fn time_and_loss_energy_outside_the_fitted_points_are_counted() {
     let dir = tempfile::tempdir().unwrap();
     let source = public_fit(dir.path(), "pm100_uqm");
-    let file = evld::io::read_fit_file(&source).unwrap();
+    let file = evld::fit_file::read_fit_file(&source).unwrap();
     let coverage = file.model.coverage.clone().unwrap();
     let r = run(&SimulateSettings {
         losses: Losses::FitFile(source),
@@ -287,7 +287,7 @@ fn scale_targets_are_met_exactly_and_inconsistent_ones_are_refused() {
         scale(&source, &ScaleTargets { base_speed_rpm: Some(2500.0), ..ScaleTargets::default() }).unwrap();
     let e3 = moved.model.motor_envelope().unwrap();
     assert!(close(rpm(e3.base_speed_radps()), 2500.0), "{}", rpm(e3.base_speed_radps()));
-    let e0 = evld::io::read_fit_file(&source).unwrap().model.motor_envelope().unwrap();
+    let e0 = evld::fit_file::read_fit_file(&source).unwrap().model.motor_envelope().unwrap();
     assert!(
         close(e3.peak_torque_nm(), e0.peak_torque_nm()) && close(e3.max_speed_radps(), e0.max_speed_radps())
     );

@@ -114,7 +114,7 @@ fn a_scaled_model_keeps_the_efficiency_at_corresponding_points() {
             .model(ModelChoice::from_name(family).unwrap());
         let done = calibrate(&MapInput::file(&map), &settings).unwrap();
         let text = String::from_utf8(done.fit_json().unwrap()).unwrap();
-        let model = evld::io::parse_fit_file(&text, Path::new("fit.json")).unwrap().model;
+        let model = evld::fit_file::parse_fit_file(&text, Path::new("fit.json")).unwrap().model;
         let (s_t, s_w) = (1.3, 0.7);
         let (a, b) = (model.losses("a").unwrap(), model.scaled(s_t, s_w).losses("b").unwrap());
         let mut worst: f64 = 0.0;

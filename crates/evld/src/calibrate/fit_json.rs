@@ -5,8 +5,8 @@ use super::inputs::CalibrationRun;
 use super::model::Searches;
 use super::settings::ModelChoice;
 use evld_fit::{Calibration, CandidateScore, Caveat, Quadrants, Regions, ShapeCertificate, Solver, Term};
+use evld_fit::{FIT_SCHEMA_VERSION, FitModel};
 use evld_io::units::radps_to_rpm;
-use evld_io::{FIT_SCHEMA_VERSION, FitModel};
 use serde::Serialize;
 use std::collections::BTreeMap;
 

@@ -49,7 +49,7 @@ pub fn simulate_batch(
     let fits: Vec<(PathBuf, String)> = fits
         .iter()
         .map(|p| {
-            let file = evld_io::read_fit_file(p).context("reading --losses")?;
+            let file = crate::fit_file::read_fit_file(p).context("reading --losses")?;
             let map =
                 file.motor_map(p).map_or_else(|| file.input_path.clone(), |m| m.path.display().to_string());
             Ok((p.clone(), map))

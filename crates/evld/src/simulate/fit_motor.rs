@@ -1,12 +1,14 @@
-//! A fit.json and the motor it is used with: what it says of itself (family, regions,
-//! standing, caveats, scaling), and whether a `--motor` map or `--envelope` belongs to it.
+//! A fit.json and the motor it is used with: the file read once, what it says of itself
+//! (family, regions, standing, caveats, scaling), and whether a `--motor` map or `--envelope`
+//! belongs to it.
 
-use super::settings::SimulateSettings;
+use super::settings::{Losses, SimulateSettings};
 use crate::error::{Context, Result, refuse};
+use crate::fit_file::{FitFile, parse_fit_file, parse_fit_json};
 use crate::warning::{Warning, WarningKind};
 use evld_io::read_motor_map;
 use evld_sim::MotorEnvelope;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// What a fit.json says of itself: its family, regions, standing and caveats.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,7 +53,7 @@ impl FitStanding {
 
 /// The fit's standing from fit.json (`standing`, else its caveats' kinds), with a warning
 /// when it is poor: a run's consumption is no better than the model's fit.
-pub(super) fn standing_of(file: &evld_io::FitFile, name: &Path, warnings: &mut Vec<Warning>) -> FitStanding {
+pub(super) fn standing_of(file: &FitFile, name: &Path, warnings: &mut Vec<Warning>) -> FitStanding {
     let from_kinds = || {
         evld_fit::Standing::of(file.caveat_kinds.iter().filter_map(|k| {
             serde_json::from_value::<evld_fit::CaveatKind>(serde_json::Value::String(k.clone())).ok()
@@ -64,7 +66,7 @@ pub(super) fn standing_of(file: &evld_io::FitFile, name: &Path, warnings: &mut V
         regions: file.model.regions.len(),
         standing,
         caveats: file.caveat_kinds.clone(),
-        scaled: file.scaled.as_ref().map(evld_io::ScaledFrom::map_factors),
+        scaled: file.scaled.as_ref().map(crate::fit_file::ScaledFrom::map_factors),
     };
     if standing == evld_fit::Standing::Poor {
         warnings.push(Warning::new(
@@ -86,7 +88,7 @@ pub(super) fn standing_of(file: &evld_io::FitFile, name: &Path, warnings: &mut V
 /// or with `mix_motor` used with a warning.
 pub(super) fn belongs(
     args: &SimulateSettings,
-    file: &evld_io::FitFile,
+    file: &FitFile,
     name: &Path,
     motor_path: &Path,
     map_match: Option<&MapMatch>,
@@ -165,7 +167,7 @@ pub(super) struct MapMatch {
 
 /// Whether the map at `motor_path` is the one the fit `file` (read from `name`) records for
 /// its motor: by the SHA-256 of its bytes, else of its points as read.
-pub(super) fn map_match(file: &evld_io::FitFile, name: &Path, motor_path: &Path) -> Result<MapMatch> {
+pub(super) fn map_match(file: &FitFile, name: &Path, motor_path: &Path) -> Result<MapMatch> {
     let sha256 = evld_io::sha256_hex(motor_path).context("reading the motor map")?;
     let Some(own) = file.motor_map(name) else { return Ok(MapMatch { belongs: false, sha256 }) };
     if sha256 == own.sha256 {
@@ -189,4 +191,55 @@ fn same_envelope(a: &MotorEnvelope, b: &MotorEnvelope) -> bool {
             && x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-9 * p.abs().max(q.abs()).max(1.0))
     };
     close(a.shaft_speed_radps(), b.shaft_speed_radps()) && close(a.max_torque_nm(), b.max_torque_nm())
+}
+
+/// The fit.json the losses name: read, and parsed once.
+pub(crate) struct FitRead {
+    /// Its name in messages: the path given, or the calibration's name.
+    pub name: PathBuf,
+    /// The fit (schema version 1 or later), or why it is not one.
+    pub file: std::result::Result<FitFile, evld_io::IoError>,
+    /// Its text, when read from a file (a fit.json before schema version 1 gives losses alone).
+    text: Option<String>,
+}
+
+impl FitRead {
+    /// The fitted losses (of the model, or of an early file's top-level terms).
+    pub(super) fn losses(&self) -> std::result::Result<evld_fit::FittedLosses, evld_io::IoError> {
+        match (&self.file, &self.text) {
+            (Ok(file), _) => file.losses(&self.name),
+            (Err(_), Some(text)) => parse_fit_json(text, &self.name),
+            (Err(e), None) => Err(self.error_of(e)),
+        }
+    }
+
+    /// The fit (schema version 1 or later), or why it is not one.
+    pub(super) fn fit_file(&self) -> std::result::Result<&FitFile, evld_io::IoError> {
+        self.file.as_ref().map_err(|e| self.error_of(e))
+    }
+
+    /// `e` again (an I/O error is not `Clone`): a format error as it is, another in words.
+    fn error_of(&self, e: &evld_io::IoError) -> evld_io::IoError {
+        match e {
+            evld_io::IoError::Format { path, reason } => {
+                evld_io::IoError::Format { path: path.clone(), reason: reason.clone() }
+            }
+            other => evld_io::IoError::Format { path: self.name.clone(), reason: other.to_string() },
+        }
+    }
+}
+
+/// The fit.json the losses name, read once; `None` when they name none.
+pub(crate) fn fit_read(losses: &Losses) -> Result<Option<FitRead>> {
+    Ok(match losses {
+        Losses::FitFile(path) => {
+            let text = evld_io::read_input_text(path).context("reading the fitted loss model (--losses)")?;
+            let file = parse_fit_file(&text, path);
+            Some(FitRead { name: path.clone(), file, text: Some(text) })
+        }
+        Losses::Fitted { file, name } => {
+            Some(FitRead { name: PathBuf::from(name), file: Ok((**file).clone()), text: None })
+        }
+        _ => None,
+    })
 }

@@ -1,6 +1,6 @@
 //! What `simulate` reads: the vehicle, the motor's envelope and loss model, the cycle.
 
-use super::fit_motor::{FitStanding, belongs, map_match, standing_of};
+use super::fit_motor::{FitRead, FitStanding, belongs, fit_read, map_match, standing_of};
 use super::motor_map::MapOnce;
 use super::settings::{Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings};
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
@@ -8,7 +8,7 @@ use crate::error::{Context, Result, refuse};
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::InterpolatedLosses;
-use evld_io::{parse_fit_json, read_cycle, read_envelope, read_vehicle, read_vehicle_and_machines};
+use evld_io::{read_cycle, read_envelope, read_vehicle, read_vehicle_and_machines};
 use evld_sim::{
     DriveCycle, DriverGains, DriverModel, GainSource, LossModel, Mode, Motor, MotorEnvelope, MotorLosses,
     SimSettings, TuneSettings, Vehicle, driver_gains, tune_pid,
@@ -342,7 +342,7 @@ fn single_motor(args: &SimulateSettings, vehicle: &Vehicle) -> Result<MotorInput
         }
     };
     let alpha_per_k =
-        vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_io::COPPER_TEMP_COEFFICIENT_PER_K);
+        vehicle.params().copper_temp_coefficient_per_k.unwrap_or(evld_fit::COPPER_TEMP_COEFFICIENT_PER_K);
     let (losses, losses_source) =
         motor_losses(args, fit.as_ref(), &motor_path, &maps, alpha_per_k, &mut notes)?;
     let fit_standing = match &fit_file {
@@ -546,55 +546,4 @@ fn motor_losses(
         notes.mirrored_quadrant = Some(other);
     }
     Ok((MotorLosses::Function(Arc::new(fitted)), "fit.json"))
-}
-
-/// The fit.json the losses name: read, and parsed once.
-pub(crate) struct FitRead {
-    /// Its name in messages: the path given, or the calibration's name.
-    pub name: PathBuf,
-    /// The fit (schema version 1 or later), or why it is not one.
-    pub file: std::result::Result<evld_io::FitFile, evld_io::IoError>,
-    /// Its text, when read from a file (a fit.json before schema version 1 gives losses alone).
-    text: Option<String>,
-}
-
-impl FitRead {
-    /// The fitted losses (of the model, or of an early file's top-level terms).
-    fn losses(&self) -> std::result::Result<evld_fit::FittedLosses, evld_io::IoError> {
-        match (&self.file, &self.text) {
-            (Ok(file), _) => file.losses(&self.name),
-            (Err(_), Some(text)) => parse_fit_json(text, &self.name),
-            (Err(e), None) => Err(self.error_of(e)),
-        }
-    }
-
-    /// The fit (schema version 1 or later), or why it is not one.
-    fn fit_file(&self) -> std::result::Result<&evld_io::FitFile, evld_io::IoError> {
-        self.file.as_ref().map_err(|e| self.error_of(e))
-    }
-
-    /// `e` again (an I/O error is not `Clone`): a format error as it is, another in words.
-    fn error_of(&self, e: &evld_io::IoError) -> evld_io::IoError {
-        match e {
-            evld_io::IoError::Format { path, reason } => {
-                evld_io::IoError::Format { path: path.clone(), reason: reason.clone() }
-            }
-            other => evld_io::IoError::Format { path: self.name.clone(), reason: other.to_string() },
-        }
-    }
-}
-
-/// The fit.json the losses name, read once; `None` when they name none.
-pub(crate) fn fit_read(losses: &Losses) -> Result<Option<FitRead>> {
-    Ok(match losses {
-        Losses::FitFile(path) => {
-            let text = evld_io::read_input_text(path).context("reading the fitted loss model (--losses)")?;
-            let file = evld_io::parse_fit_file(&text, path);
-            Some(FitRead { name: path.clone(), file, text: Some(text) })
-        }
-        Losses::Fitted { file, name } => {
-            Some(FitRead { name: PathBuf::from(name), file: Ok((**file).clone()), text: None })
-        }
-        _ => None,
-    })
 }

@@ -14,7 +14,7 @@ mod verdict;
 pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, CycleOutcome, all_cycles, consumption_csv};
 pub use batch::{BATCH_COLUMNS, BatchRun, batch_summary, simulate_batch};
 pub use fit_motor::FitStanding;
-pub(crate) use inputs::fit_read;
+pub(crate) use fit_motor::fit_read;
 pub use inputs::{SimInputs, load_envelope};
 pub use settings::{
     EfficiencySource, Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings, TraceMissPolicy,

@@ -21,7 +21,7 @@ pub enum Losses {
     /// parsed once), with a name for messages.
     Fitted {
         /// The fit.json.
-        file: Box<evld_io::FitFile>,
+        file: Box<crate::fit_file::FitFile>,
         /// What to call it in messages ("the calibration").
         name: String,
     },

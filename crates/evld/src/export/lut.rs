@@ -4,10 +4,10 @@
 //! as CSV files or one xlsx workbook.
 
 use super::ExportHeader;
-use crate::error::IoError;
-use crate::fit_model::FitModel;
-use crate::units::radps_to_rpm;
+use evld_fit::FitModel;
 use evld_fit::FittedLosses;
+use evld_io::units::radps_to_rpm;
+use evld_io::{IoError, Sheet, SheetCell, sheets_xlsx};
 use evld_sim::{Interpolation, motor_efficiency_frac};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -56,7 +56,7 @@ impl LookupTable {
     /// When a step is not a finite number above 0 or the grid would exceed 10⁶ cells.
     pub fn new(model: &FitModel, losses: &FittedLosses, grid: LutGrid) -> Result<Self, String> {
         let steps = [
-            ("--grid-step-rpm", grid.speed_step_radps, crate::units::radps_to_rpm(grid.speed_step_radps)),
+            ("--grid-step-rpm", grid.speed_step_radps, evld_io::units::radps_to_rpm(grid.speed_step_radps)),
             ("--grid-step-nm", grid.torque_step_nm, grid.torque_step_nm),
         ];
         for (flag, step, written) in steps {
@@ -74,10 +74,10 @@ impl LookupTable {
         if speeds * torques > 1e6 {
             return Err(format!(
                 "the envelope runs to {} rpm and {} N·m: at steps of {} rpm and {} N·m that is {speeds:.3e} speeds × {torques:.3e} torques, over 10⁶ cells: take larger steps (--grid-step-rpm, --grid-step-nm)",
-                crate::error::number_text(crate::units::radps_to_rpm(top_speed)),
-                crate::error::number_text(peak_torque),
-                crate::error::number_text(crate::units::radps_to_rpm(grid.speed_step_radps)),
-                crate::error::number_text(grid.torque_step_nm)
+                evld_sim::number_text(evld_io::units::radps_to_rpm(top_speed)),
+                evld_sim::number_text(peak_torque),
+                evld_sim::number_text(evld_io::units::radps_to_rpm(grid.speed_step_radps)),
+                evld_sim::number_text(grid.torque_step_nm)
             ));
         }
         let speed_radps = breakpoints(top_speed, grid.speed_step_radps);
@@ -198,55 +198,50 @@ pub fn lut_csv_files(table: &LookupTable, header: &ExportHeader) -> Vec<(String,
 /// # Errors
 /// [`IoError::Workbook`] when the workbook cannot be built.
 pub fn lut_xlsx(table: &LookupTable, header: &ExportHeader, path: &Path) -> Result<Vec<u8>, IoError> {
-    use rust_xlsxwriter::Format;
-    let err =
-        |e: rust_xlsxwriter::XlsxError| IoError::Workbook { path: path.to_owned(), reason: e.to_string() };
-    let mut workbook = crate::reproducible_workbook().map_err(err)?;
-    let bold = Format::new().set_bold();
-    let about = workbook.add_worksheet();
-    about.set_name("about").map_err(err)?;
+    let mut about = Sheet::new("about");
     let mut lines = vec![
         "Simulink 2-D Lookup Table of the fitted motor model: loss_w and efficiency, rows torque [N·m] (Breakpoints 1), columns speed [rad/s] (Breakpoints 2); envelope: a 1-D table to saturate the torque. A cell beyond the envelope holds the value at the envelope's torque at its speed (the model is certified under the envelope only).".to_owned(),
     ];
     lines.extend(header.lines());
-    for (r, line) in lines.iter().enumerate() {
-        about.write_string(r as u32, 0, line).map_err(err)?;
+    for (r, line) in lines.into_iter().enumerate() {
+        about.set(r, 0, SheetCell::Text(line));
     }
+    let mut sheets = vec![about];
     for (name, cells) in [("loss_w", &table.loss_w), ("efficiency", &table.efficiency)] {
-        let sheet = workbook.add_worksheet();
-        sheet.set_name(name).map_err(err)?;
-        sheet.write_string_with_format(0, 0, "torque_nm\\speed_radps", &bold).map_err(err)?;
+        let mut sheet = Sheet::new(name);
+        sheet.set(0, 0, SheetCell::HeadingText("torque_nm\\speed_radps".into()));
         for (c, w) in table.speed_radps.iter().enumerate() {
-            sheet.write_number_with_format(0, crate::xlsx_column(path, c + 1)?, *w, &bold).map_err(err)?;
+            sheet.set(0, c + 1, SheetCell::HeadingNumber(*w));
         }
         for (r, (t, row)) in table.torque_nm.iter().zip(cells.iter()).enumerate() {
-            sheet.write_number_with_format(r as u32 + 1, 0, *t, &bold).map_err(err)?;
+            sheet.set(r + 1, 0, SheetCell::HeadingNumber(*t));
             for (c, v) in row.iter().enumerate() {
-                sheet.write_number(r as u32 + 1, crate::xlsx_column(path, c + 1)?, *v).map_err(err)?;
+                sheet.set(r + 1, c + 1, SheetCell::Number(*v));
             }
         }
+        sheets.push(sheet);
     }
-    let sheet = workbook.add_worksheet();
-    sheet.set_name("breakpoints").map_err(err)?;
-    for (c, h) in ["speed_radps", "speed_rpm", "torque_nm"].iter().enumerate() {
-        sheet.write_string_with_format(0, crate::xlsx_column(path, c)?, *h, &bold).map_err(err)?;
-    }
+    let headings = |sheet: &mut Sheet, names: [&str; 3]| {
+        for (c, h) in names.into_iter().enumerate() {
+            sheet.set(0, c, SheetCell::HeadingText(h.into()));
+        }
+    };
+    let mut breakpoints = Sheet::new("breakpoints");
+    headings(&mut breakpoints, ["speed_radps", "speed_rpm", "torque_nm"]);
     for (r, w) in table.speed_radps.iter().enumerate() {
-        sheet.write_number(r as u32 + 1, 0, *w).map_err(err)?;
-        sheet.write_number(r as u32 + 1, 1, radps_to_rpm(*w)).map_err(err)?;
+        breakpoints.set(r + 1, 0, SheetCell::Number(*w));
+        breakpoints.set(r + 1, 1, SheetCell::Number(radps_to_rpm(*w)));
     }
     for (r, t) in table.torque_nm.iter().enumerate() {
-        sheet.write_number(r as u32 + 1, 2, *t).map_err(err)?;
+        breakpoints.set(r + 1, 2, SheetCell::Number(*t));
     }
-    let sheet = workbook.add_worksheet();
-    sheet.set_name("envelope").map_err(err)?;
-    for (c, h) in ["speed_radps", "speed_rpm", "max_torque_nm"].iter().enumerate() {
-        sheet.write_string_with_format(0, crate::xlsx_column(path, c)?, *h, &bold).map_err(err)?;
-    }
+    let mut envelope = Sheet::new("envelope");
+    headings(&mut envelope, ["speed_radps", "speed_rpm", "max_torque_nm"]);
     for (r, (w, t)) in table.envelope.iter().enumerate() {
-        sheet.write_number(r as u32 + 1, 0, *w).map_err(err)?;
-        sheet.write_number(r as u32 + 1, 1, radps_to_rpm(*w)).map_err(err)?;
-        sheet.write_number(r as u32 + 1, 2, *t).map_err(err)?;
+        envelope.set(r + 1, 0, SheetCell::Number(*w));
+        envelope.set(r + 1, 1, SheetCell::Number(radps_to_rpm(*w)));
+        envelope.set(r + 1, 2, SheetCell::Number(*t));
     }
-    workbook.save_to_buffer().map_err(err)
+    sheets.extend([breakpoints, envelope]);
+    sheets_xlsx(path, &sheets)
 }

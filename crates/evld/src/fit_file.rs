@@ -2,9 +2,9 @@
 //! --losses FIT.json`): its basis terms with their exponents and normalisations, each
 //! region's coefficients by term name, and the base speed between two regions.
 
-use crate::error::IoError;
-use crate::fit_model::{FIT_SCHEMA_VERSION, FitModel};
+use evld_fit::{FIT_SCHEMA_VERSION, FitModel};
 use evld_fit::{FittedLosses, LossBasis, Term};
+use evld_io::IoError;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -20,7 +20,7 @@ pub struct FitFile {
     pub input_path: String,
     /// SHA-256 of the map's bytes.
     pub input_sha256: String,
-    /// SHA-256 of the map's points as read ([`crate::map_points_sha256`]), when recorded.
+    /// SHA-256 of the map's points as read ([`evld_io::map_points_sha256`]), when recorded.
     pub input_points_sha256: Option<String>,
     /// The fit's settings (fit.json's `settings` object).
     pub settings: Value,
@@ -61,7 +61,7 @@ pub struct ScaledFrom {
     /// SHA-256 of the scaled map's bytes.
     #[serde(default)]
     pub map_sha256: Option<String>,
-    /// SHA-256 of the scaled map's points ([`crate::map_points_sha256`]).
+    /// SHA-256 of the scaled map's points ([`evld_io::map_points_sha256`]).
     #[serde(default)]
     pub map_points_sha256: Option<String>,
     /// The scaled envelope, beside fit.json (its file name).
@@ -89,7 +89,7 @@ pub struct MotorMapFile {
     pub path: PathBuf,
     /// SHA-256 of its bytes, as fit.json records it.
     pub sha256: String,
-    /// SHA-256 of its points as read ([`crate::map_points_sha256`]), when recorded.
+    /// SHA-256 of its points as read ([`evld_io::map_points_sha256`]), when recorded.
     pub points_sha256: Option<String>,
 }
 
@@ -148,7 +148,7 @@ impl FitFile {
             None => name,
             Some(s) => {
                 let (t, w) = s.map_factors();
-                let rpm = crate::units::radps_to_rpm;
+                let rpm = evld_io::units::radps_to_rpm;
                 match s.corner_radps {
                     None => format!("{name} × {t:.4} torque × {w:.4} speed"),
                     Some([from, to]) => format!(
@@ -169,7 +169,7 @@ impl FitFile {
 /// is not a fit.json evld wrote, has no `model` (written before schema version 1: calibrate
 /// again), or its model is not valid.
 pub fn read_fit_file(path: &Path) -> Result<FitFile, IoError> {
-    let text = crate::input::read_input_text(path)?;
+    let text = evld_io::read_input_text(path)?;
     parse_fit_file(&text, path)
 }
 
@@ -241,7 +241,7 @@ pub fn parse_fit_file(text: &str, path: &Path) -> Result<FitFile, IoError> {
 /// [`IoError::Open`] when the file cannot be read, [`IoError::Format`] naming the key when
 /// it is not a fit.json evld wrote (or one of its numbers is not finite).
 pub fn read_fit_json(path: &Path) -> Result<FittedLosses, IoError> {
-    let text = crate::input::read_input_text(path)?;
+    let text = evld_io::read_input_text(path)?;
     parse_fit_json(&text, path)
 }
 
@@ -335,7 +335,7 @@ pub fn parse_fit_json(text: &str, path: &Path) -> Result<FittedLosses, IoError> 
         (_, 1) => None,
         (Some(w), _) => Some(w),
         // fit.json before it carried the base speed in rad/s.
-        (None, _) => root.get("base_speed_rpm").and_then(Value::as_f64).map(crate::units::rpm_to_radps),
+        (None, _) => root.get("base_speed_rpm").and_then(Value::as_f64).map(evld_io::units::rpm_to_radps),
     };
     let name = losses_label(path, &family, regions.len());
     let basis = LossBasis { name: family, terms };

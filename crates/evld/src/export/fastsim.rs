@@ -4,7 +4,7 @@
 //! name) and `mc_eff_map` (efficiency at each), written as a YAML fragment of a vehicle file.
 
 use super::ExportHeader;
-use crate::fit_model::FitModel;
+use evld_fit::FitModel;
 use evld_fit::FittedLosses;
 use evld_sim::Interpolation;
 use std::fmt::Write as _;
@@ -17,7 +17,7 @@ const SPEEDS: u32 = 200;
 
 /// How each power fraction's efficiency is averaged.
 #[derive(Debug, Clone, PartialEq)]
-pub enum FastsimWeighting {
+pub enum FastsimAveraging {
     /// Over the envelope's speeds, each alike ([`fastsim`]).
     Envelope,
     /// Over the operating points a simulation visits ([`fastsim_by_use`]).
@@ -37,7 +37,7 @@ pub struct FastsimMotor {
     /// Efficiency at each fraction.
     pub mc_eff_map: Vec<f64>,
     /// How it was averaged.
-    pub weighting: FastsimWeighting,
+    pub weighting: FastsimAveraging,
     /// Fractions whose bin no operating point reached (their envelope-weighted value).
     pub unvisited: Vec<f64>,
     /// With use weighting, one curve per direction for FASTSim 3, which looks the efficiency
@@ -90,7 +90,7 @@ pub fn fastsim(model: &FitModel, losses: &FittedLosses) -> Result<FastsimMotor, 
         mc_max_kw: peak_w / 1000.0,
         mc_pwr_out_perc: FASTSIM_POWER_FRACTIONS.to_vec(),
         mc_eff_map,
-        weighting: FastsimWeighting::Envelope,
+        weighting: FastsimAveraging::Envelope,
         unvisited: Vec::new(),
         by_direction: None,
     })
@@ -205,7 +205,7 @@ pub fn fastsim_by_use(
         mc_max_kw: envelope_curve.mc_max_kw,
         mc_pwr_out_perc: FASTSIM_POWER_FRACTIONS.to_vec(),
         mc_eff_map,
-        weighting: FastsimWeighting::Use { run },
+        weighting: FastsimAveraging::Use { run },
         unvisited,
         by_direction: Some(by_direction),
     })
@@ -233,12 +233,12 @@ impl FastsimMotor {
              # (FASTSim 3 reads other fields: `evld export --to fastsim3` writes a whole FASTSim 3 vehicle file).\n",
         );
         match &self.weighting {
-            FastsimWeighting::Envelope => s.push_str(
+            FastsimAveraging::Envelope => s.push_str(
                 "# mc_eff_map[i] is the envelope-weighted efficiency at output power mc_pwr_out_perc[i]·mc_max_kw:\n\
                  # P/(P + mean loss over the 200 speeds k·w_max/200 and the envelope's own at which the envelope\n\
                  # can give P); the first (zero output) takes the value at 1 % of peak power.\n",
             ),
-            FastsimWeighting::Use { run } => {
+            FastsimAveraging::Use { run } => {
                 let _ = writeln!(
                     s,
                     "# mc_eff_map[i] is the use-weighted efficiency at output power mc_pwr_out_perc[i]·mc_max_kw: the\n\

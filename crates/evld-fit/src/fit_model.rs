@@ -4,7 +4,7 @@
 //! that it can be evaluated outside evld (`evld export`, `simulate --losses FIT.json`).
 //! `docs/fit.schema.json` is its JSON Schema; the tests validate every fit.json against it.
 
-use evld_fit::{
+use crate::{
     Calibration, FittedLosses, FittedLossesError, LossBasis, LossInterpolator, LossMap, LossPoint,
     PointCoverage, Quadrants, Term,
 };
@@ -231,7 +231,7 @@ impl FitModel {
             },
             coverage: LossInterpolator::new(&LossMap {
                 points: points.to_vec(),
-                left_out: evld_fit::LeftOut::default(),
+                left_out: crate::LeftOut::default(),
             })
             .map(|i| i.coverage()),
             quadrants: quadrants.to_owned(),
@@ -274,8 +274,8 @@ impl FitModel {
                 }
             }
         }
-        let known: Vec<&str> = evld_fit::Family::ALL.iter().map(|f| f.name()).collect();
-        if let Some(family) = evld_fit::Family::ALL.into_iter().find(|f| f.name() == self.family) {
+        let known: Vec<&str> = crate::Family::ALL.iter().map(|f| f.name()).collect();
+        if let Some(family) = crate::Family::ALL.into_iter().find(|f| f.name() == self.family) {
             let want: Vec<String> = family.basis(1.0, 1.0, 1.0).terms.into_iter().map(|t| t.name).collect();
             let have: Vec<&str> = self.terms.iter().map(|t| t.name.as_str()).collect();
             if have != want {

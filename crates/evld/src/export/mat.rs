@@ -6,7 +6,7 @@
 
 use super::code::ModelTables;
 use super::{ExportHeader, LookupTable};
-use crate::fit_model::FitModel;
+use evld_fit::FitModel;
 
 /// Data types and array classes of the MAT-file format (MathWorks, "MAT-File Format", level 5).
 const MI_INT8: u32 = 1;

@@ -148,14 +148,14 @@ fn child(lines: &[&str], within: std::ops::Range<usize>, key: &str) -> Option<st
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::FastsimWeighting;
+    use crate::export::FastsimAveraging;
 
     fn motor() -> FastsimMotor {
         FastsimMotor {
             mc_max_kw: 57.5,
             mc_pwr_out_perc: crate::export::FASTSIM_POWER_FRACTIONS.to_vec(),
             mc_eff_map: vec![0.8, 0.82, 0.85, 0.87, 0.88, 0.89, 0.91, 0.92, 0.92, 0.91, 0.9],
-            weighting: FastsimWeighting::Envelope,
+            weighting: FastsimAveraging::Envelope,
             unvisited: Vec::new(),
             by_direction: None,
         }

@@ -3,7 +3,7 @@
 //! with every number printed to round-trip exactly (17 significant digits at most).
 
 use super::{ExportHeader, number};
-use crate::fit_model::FitModel;
+use evld_fit::FitModel;
 use std::fmt::Write as _;
 
 /// The model's tables as numbers, as every code and MAT-file export states them.

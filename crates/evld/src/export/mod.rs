@@ -1,11 +1,27 @@
-//! `evld export FIT.json --to FORMAT`: the fitted model in another tool's form.
+//! `evld export FIT.json --to FORMAT`: the fitted model where engineers use it next —
+//! MATLAB/Octave, Python, a Simulink 2-D lookup table (CSV or xlsx), a MAT-file, FASTSim's
+//! motor efficiency map or vehicle, or the model alone as JSON. Every output names the source
+//! map's SHA-256, evld's version and the fit ([`ExportHeader`]).
 
 use crate::error::{Context, Error, Result, refuse};
-use evld_io::export::{
-    ExportHeader, LookupTable, LutGrid, fastsim, fastsim_by_use, lut_csv_files, lut_xlsx, mat, matlab, python,
-};
+mod code;
+mod fastsim;
+mod fastsim3;
+mod header;
+mod lut;
+mod mat;
+
+pub use code::{matlab, python};
+pub use fastsim::{FASTSIM_POWER_FRACTIONS, FastsimAveraging, FastsimMotor, fastsim, fastsim_by_use};
+pub use fastsim3::fastsim3_vehicle;
+pub use header::ExportHeader;
+use header::number;
+pub use lut::{LookupTable, LutGrid, lut_csv_files, lut_xlsx};
+pub use mat::mat;
+
+use crate::fit_file::{FitFile, read_fit_file};
+use evld_io::OutputSet;
 use evld_io::units::rpm_to_radps;
-use evld_io::{FitFile, OutputSet, read_fit_file};
 use std::path::{Path, PathBuf};
 
 /// How the FASTSim curve is averaged.
@@ -161,13 +177,8 @@ pub fn export_fit(fit: &FitFile, args: &ExportSettings) -> Result<OutputSet<'sta
                 set.protect(&base_path);
                 let base =
                     evld_io::read_input_text(&base_path).context("reading the FASTSim 3 base vehicle")?;
-                let vehicle = evld_io::export::fastsim3_vehicle(
-                    &base,
-                    &base_path.display().to_string(),
-                    &motor,
-                    &header,
-                )
-                .map_err(Error::Invalid)?;
+                let vehicle = fastsim3_vehicle(&base, &base_path.display().to_string(), &motor, &header)
+                    .map_err(Error::Invalid)?;
                 set.add(&out, vehicle.into_bytes());
             }
         }
@@ -188,7 +199,7 @@ type OperatingPoint = (f64, f64, f64);
 /// WLTC 3b) with the fitted motor, and what was run.
 fn operating_points(
     args: &ExportSettings,
-    model: &evld_io::FitModel,
+    model: &evld_fit::FitModel,
     losses: &evld_fit::FittedLosses,
 ) -> Result<(Vec<OperatingPoint>, String)> {
     use crate::bundled::{THESIS_CAR, WLTC_3B, or_bundled};

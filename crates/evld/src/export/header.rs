@@ -1,20 +1,7 @@
-//! `evld export`: the fitted model where engineers use it next — MATLAB/Octave, Python, a
-//! Simulink 2-D lookup table (CSV or xlsx), a MAT-file, FASTSim's motor efficiency map, or the model
-//! alone as JSON. Every output names the source map's SHA-256, evld's version and the fit.
+//! What every export says about where it comes from: the source map's SHA-256, evld's
+//! version and the fit (its settings, standing and caveats).
 
-mod code;
-mod fastsim;
-mod fastsim3;
-mod lut;
-mod mat;
-
-pub use code::{matlab, python};
-pub use fastsim::{FASTSIM_POWER_FRACTIONS, FastsimMotor, FastsimWeighting, fastsim, fastsim_by_use};
-pub use fastsim3::fastsim3_vehicle;
-pub use lut::{LookupTable, LutGrid, lut_csv_files, lut_xlsx};
-pub use mat::mat;
-
-use crate::fit_json::FitFile;
+use crate::fit_file::FitFile;
 use serde_json::Value;
 
 /// What every export says about where it comes from.
