@@ -399,3 +399,118 @@ fn the_edge_crate_does_not_need_the_solver() {
     let manifest = std::fs::read_to_string(root.join("crates/evld-io/Cargo.toml")).unwrap();
     assert!(!manifest.contains("[features]"), "evld-io has features again: one build, no solver");
 }
+
+/// A file's code without its `mod tests`, its comments and its string literals' contents.
+fn code_without_tests_and_strings(text: &str) -> String {
+    let code = text.find("#[cfg(test)]\nmod ").map_or(text, |i| &text[..i]);
+    let code: String = code
+        .lines()
+        .map(|l| l.split_once("//").map_or(l, |(before, _)| before))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let (mut out, mut in_string, mut escaped) = (String::with_capacity(code.len()), false, false);
+    for c in code.chars() {
+        match (in_string, escaped, c) {
+            (true, false, '\\') => escaped = true,
+            (true, true, _) => escaped = false,
+            (true, false, '"') => {
+                in_string = false;
+                out.push('"');
+            }
+            (true, ..) => {}
+            (false, _, '"') => {
+                in_string = true;
+                out.push('"');
+            }
+            (false, ..) => out.push(c),
+        }
+    }
+    out
+}
+
+/// The numbers written in `code` (digits, `_`, `.`, an exponent), each starting where no
+/// identifier or field access (`e.0`) goes on.
+fn number_literals(code: &str) -> Vec<f64> {
+    let chars: Vec<char> = code.chars().collect();
+    let mut numbers = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        let starts = chars[i].is_ascii_digit()
+            && (i == 0 || !(chars[i - 1].is_alphanumeric() || chars[i - 1] == '_' || chars[i - 1] == '.'));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let mut j = i;
+        while j < chars.len()
+            && (chars[j].is_ascii_digit()
+                || chars[j] == '_'
+                || (chars[j] == '.' && chars.get(j + 1).is_some_and(char::is_ascii_digit))
+                || ((chars[j] == 'e' || chars[j] == 'E')
+                    && chars.get(j + 1).is_some_and(|c| c.is_ascii_digit() || *c == '-' || *c == '+'))
+                || ((chars[j] == '-' || chars[j] == '+') && matches!(chars[j - 1], 'e' | 'E')))
+        {
+            j += 1;
+        }
+        let text: String = chars[i..j].iter().filter(|c| **c != '_').collect();
+        if let Ok(x) = text.parse::<f64>() {
+            numbers.push(x);
+        }
+        i = j;
+    }
+    numbers
+}
+
+#[test]
+fn the_literal_finder_sees_factors_and_not_fields_or_texts() {
+    let code = code_without_tests_and_strings(
+        "let a = v / 3.6; // 3.6\nlet b = e.0 + x1.5 * 1_609.344;\nlet c = \"3.6 km/h\";\nlet d = 3.6e6;\n#[cfg(test)]\nmod tests { 3600.0 }",
+    );
+    assert_eq!(number_literals(&code), vec![3.6, 1609.344, 3.6e6]);
+}
+
+/// Every unit factor is named once, in evld-sim's `units.rs`: no crate's code (tests aside)
+/// writes 3.6, 3600, 3.6e6, 1609.344, 0.44704, 0.45359237, 0.3048, 1.3558… (N·m per lbf·ft)
+/// or 4.4482… (N per lbf) again, nor π/30 or 30/π (rpm and rad/s).
+#[test]
+fn unit_factors_are_written_only_in_units_rs() {
+    let factors = [
+        3.6,
+        3600.0,
+        3.6e6,
+        1609.344,
+        0.447_04,
+        0.453_592_37,
+        0.3048,
+        1.355_817_948_331_400_4,
+        4.448_221_615_260_5,
+    ];
+    let root = common::root();
+    let mut folders: Vec<PathBuf> = crates().into_iter().map(|(src, _)| src).collect();
+    folders.push(root.join("crates/evld-py/src"));
+    let mut found = Vec::new();
+    for folder in folders {
+        let mut files = Vec::new();
+        rust_files(&folder, &mut files);
+        for file in files.into_iter().filter(|f| !f.ends_with("crates/evld-sim/src/units.rs")) {
+            let code = code_without_tests_and_strings(&std::fs::read_to_string(&file).unwrap());
+            let relative = file.strip_prefix(&root).unwrap().display().to_string();
+            for x in number_literals(&code) {
+                if factors.iter().any(|f| (x - f).abs() <= 1e-12 * f) {
+                    found.push(format!("{relative}: {x}"));
+                }
+            }
+            let bare: String = code.chars().filter(|c| !c.is_whitespace()).collect();
+            for pattern in ["PI/30", "30.0/PI", "30.0/std::f64::consts::PI", "30./PI"] {
+                if bare.contains(pattern) {
+                    found.push(format!("{relative}: {pattern}"));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "unit factors outside evld-sim's units.rs (name them there):\n{}",
+        found.join("\n")
+    );
+}

@@ -15,6 +15,7 @@ use crate::calibrate::{Calibration, distinct, distinct_up_to, within_rounding};
 use crate::sem::{LossMap, LossPoint, Quadrants, efficiency_from_loss};
 use crate::shape::ShapeDomain;
 use evld_sim::Interpolation;
+use evld_sim::units::radps_to_rpm;
 use serde::Serialize;
 
 /// A loss R² below this is said, with where the loss errors are largest (a diagnostic: the
@@ -33,7 +34,6 @@ pub const MAX_PEAK_GAP_PCT_POINTS: f64 = 1.0;
 /// A share of the envelope's area outside the measured points above this is extrapolated.
 pub const MAX_EXTRAPOLATED_SHARE: f64 = 0.25;
 /// rpm per rad/s, for the speeds the caveats quote (the reports' axes are in rpm).
-const RPM_PER_RADPS: f64 = 30.0 / std::f64::consts::PI;
 /// The cycle check's energy may differ from the map's by this fraction.
 pub const MAX_CYCLE_DEVIATION: f64 = 0.05;
 
@@ -346,7 +346,7 @@ fn largest_loss_errors(fit: &Calibration, region: &crate::RegionFit, loss_map: &
                 format!(
                     "{way}-predicted by up to {} at {}, {} ({} point{})",
                     watts(worst),
-                    range(&|p| p.shaft_speed_radps * RPM_PER_RADPS, "rpm"),
+                    range(&|p| radps_to_rpm(p.shaft_speed_radps), "rpm"),
                     range(&|p| p.torque_nm.abs(), "N·m"),
                     large.len(),
                     if large.len() == 1 { "" } else { "s" }
@@ -500,7 +500,7 @@ fn peak_efficiency(
                 "the fitted peak efficiency {:.2} % at {:.1} N·m, {:.0} rpm is {gap_pp:+.2} pp from the measured peak {:.2} %{}",
                 100.0 * best.0,
                 best.1,
-                best.2 * RPM_PER_RADPS,
+                radps_to_rpm(best.2),
                 100.0 * measured.efficiency_frac,
                 if inside { "" } else { ", and lies outside the measured points" }
             ),
@@ -547,8 +547,8 @@ fn extrapolated(loss_map: &LossMap, domain: &ShapeDomain, out: &mut Vec<Caveat>)
             format!(
                 "{:.0} % of the envelope's area lies outside the measured points (speeds {:.0}–{:.0} rpm, torques from {t_lo:.1} N·m): the model is extrapolated there (certified physical, not measured)",
                 100.0 * share,
-                w_lo * RPM_PER_RADPS,
-                w_hi * RPM_PER_RADPS,
+                radps_to_rpm(w_lo),
+                radps_to_rpm(w_hi),
             ),
         ));
     }

@@ -169,7 +169,9 @@ fn cycle_from(
     // Two speed columns (trace.csv writes m/s and km/h) are one when they agree to the
     // precision of a printed km/h (0.01 km/h); else which one is meant cannot be told.
     for (c, other) in speeds.iter().enumerate().skip(1) {
-        if let Some(r) = (0..other.len()).find(|&r| (other[r] - speeds[0][r]).abs() > 0.01 / 3.6) {
+        if let Some(r) =
+            (0..other.len()).find(|&r| (other[r] - speeds[0][r]).abs() > crate::units::kmh_to_mps(0.01))
+        {
             return Err(columns.bad(
                 r,
                 c + 1,

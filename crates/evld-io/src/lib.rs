@@ -29,7 +29,8 @@ mod sheets;
 pub mod source;
 pub mod standin;
 mod table;
-pub mod units;
+/// The unit conversions (evld-sim's: the one home of every factor).
+pub use evld_sim::units;
 mod vehicle;
 pub mod vocabulary;
 mod workbook;

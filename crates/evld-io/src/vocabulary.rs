@@ -204,15 +204,14 @@ pub enum Unit {
     KW,
 }
 
-/// Newton metres per pound-force foot: 0.45359237 kg · 9.80665 m/s² · 0.3048 m (exact).
-const NM_PER_LBF_FT: f64 = 0.453_592_37 * 9.806_65 * 0.3048;
+use crate::units::{NM_PER_LBF_FT, RADPS_PER_RPM};
 
 impl Unit {
     /// The factor that takes a value in this unit to SI (rad/s, N·m, fraction, W).
     pub fn to_si(self) -> f64 {
         match self {
-            Unit::Rpm => std::f64::consts::PI / 30.0,
-            Unit::Krpm => 1000.0 * std::f64::consts::PI / 30.0,
+            Unit::Rpm => RADPS_PER_RPM,
+            Unit::Krpm => 1000.0 * RADPS_PER_RPM,
             Unit::Radps | Unit::Nm | Unit::Fraction | Unit::W => 1.0,
             Unit::KNm | Unit::KW => 1000.0,
             Unit::LbfFt => NM_PER_LBF_FT,

@@ -408,7 +408,7 @@ fn simulate(
         held.push((name, bytes));
     }
     if let Some((time_s, speed_kmh)) = cycle_arrays {
-        let speed_mps = speed_kmh.as_slice()?.iter().map(|v| v / 3.6).collect();
+        let speed_mps = speed_kmh.as_slice()?.iter().map(|&v| evld::sim::units::kmh_to_mps(v)).collect();
         let cycle = evld::sim::DriveCycle::new("the cycle arrays", time_s.as_slice()?.to_vec(), speed_mps)
             .map_err(|e| evld_error(&evld::Error::from(e).context_of("the cycle arrays")))?;
         settings.given_cycle = Some(cycle);

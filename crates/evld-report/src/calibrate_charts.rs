@@ -4,6 +4,7 @@
 
 use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, line_chart, padded};
 use crate::style::{GREY, LIMIT, SERIES};
+use evld_sim::units::rpm_to_radps;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -141,8 +142,7 @@ pub(crate) fn line_cuts<DB: DrawingBackend>(
 /// (a round step near a fifth of the envelope's peak power), one legend entry for all, in
 /// the generating quadrant too when `generating`.
 pub(crate) fn iso_power_lines(envelope: &[(f64, f64)], generating: bool) -> Vec<Series> {
-    let rpm_to_radps = std::f64::consts::PI / 30.0;
-    let peak_w = envelope.iter().map(|&(n, t)| n * rpm_to_radps * t).fold(0.0, f64::max);
+    let peak_w = envelope.iter().map(|&(n, t)| rpm_to_radps(n) * t).fold(0.0, f64::max);
     let top = envelope.last().map_or(0.0, |e| e.0);
     if !(peak_w > 0.0 && top > 0.0) {
         return Vec::new();
@@ -161,7 +161,7 @@ pub(crate) fn iso_power_lines(envelope: &[(f64, f64)], generating: bool) -> Vec<
     while level < 0.98 * peak_w {
         let line: Vec<(f64, f64)> = (1..=200)
             .map(|i| top * f64::from(i) / 200.0)
-            .map(|n| (n, level / (n * rpm_to_radps)))
+            .map(|n| (n, level / rpm_to_radps(n)))
             .filter(|&(n, t)| t <= crate::mask::envelope_torque(envelope, n))
             .collect();
         for sign in if generating { [1.0, -1.0].as_slice() } else { [1.0].as_slice() } {

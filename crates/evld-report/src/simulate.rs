@@ -5,6 +5,7 @@ use crate::charts::{
 };
 use crate::simulate_data::{SimulateReport, titled};
 use crate::style::{FLAG, LIMIT, SERIES, Scale};
+use evld_sim::units::shaft_power_kw;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -354,16 +355,15 @@ impl SimulateFigure {
                 // can exceed).
                 let envelope_kw: Vec<(f64, f64)> = crate::charts::along(&r.envelope)
                     .into_iter()
-                    .map(|(n, t)| (n, t * n * std::f64::consts::PI / 30.0 / 1000.0))
+                    .map(|(n, t)| (n, shaft_power_kw(t, n)))
                     .collect();
                 let mut envelope_kw = envelope_kw;
                 envelope_kw.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let envelope_below: Vec<(f64, f64)> = envelope_kw.iter().map(|&(n, p)| (n, -p)).collect();
                 // The limit line is drawn where it is not the envelope's power (`--thesis`'s
                 // idealisation); in physics mode it is that power, one limit with one entry.
-                let envelope_power_at = |n: f64| {
-                    crate::mask::envelope_torque(&r.envelope, n) * n * std::f64::consts::PI / 30.0 / 1000.0
-                };
+                let envelope_power_at =
+                    |n: f64| shaft_power_kw(crate::mask::envelope_torque(&r.envelope, n), n);
                 let limit_is_envelope = r
                     .power_limit
                     .iter()

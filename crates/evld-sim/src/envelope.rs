@@ -45,7 +45,7 @@ pub(crate) fn segment_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
 }
 
 /// The fastest envelope speed evld takes [rad/s]: 10⁶ rpm.
-pub const MAX_SPEED_RADPS: f64 = 1e6 * std::f64::consts::PI / 30.0;
+pub const MAX_SPEED_RADPS: f64 = 1e6 * crate::units::RADPS_PER_RPM;
 /// The largest envelope torque evld takes [N·m].
 pub const MAX_TORQUE_NM: f64 = 1e6;
 
@@ -224,6 +224,35 @@ impl MotorEnvelope {
         torque_nm.abs() <= limit + ENVELOPE_TOLERANCE_FRAC * self.peak_torque_nm
     }
 
+    /// The nodes of the grid `speeds_radps` × `torques_nm` that lie under the envelope
+    /// ([`Self::contains`]), as (ω [rad/s], T [N·m]), speed by speed and each speed's torques
+    /// in their order: the one walk over a grid under the envelope (the midpoint rule of an
+    /// area, a search for the best point, a shape's nodes).
+    pub fn grid_under<'a>(
+        &'a self,
+        speeds_radps: &'a [f64],
+        torques_nm: &'a [f64],
+    ) -> impl Iterator<Item = (f64, f64)> + 'a {
+        speeds_radps
+            .iter()
+            .flat_map(move |&w| torques_nm.iter().map(move |&t| (w, t)))
+            .filter(|&(w, t)| self.contains(t, w))
+    }
+
+    /// The midpoints of a `speeds` × `torques` grid of cells over the motoring quadrant (0 to
+    /// the top speed, 0 to the peak torque) that lie under the envelope, as (ω, T): each cell
+    /// of the area under the envelope once, at its centre.
+    pub fn cell_centres_under(&self, speeds: u32, torques: u32) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let (top, peak) = (self.max_speed_radps(), self.peak_torque_nm);
+        let centre = |i: u32, n: u32, span: f64| span * (f64::from(i) + 0.5) / f64::from(n);
+        let speeds_radps: Vec<f64> = (0..speeds).map(|i| centre(i, speeds, top)).collect();
+        let torques_nm: Vec<f64> = (0..torques).map(|j| centre(j, torques, peak)).collect();
+        (0..speeds_radps.len()).flat_map(move |i| {
+            let w = speeds_radps[i];
+            torques_nm.clone().into_iter().map(move |t| (w, t)).filter(move |&(w, t)| self.contains(t, w))
+        })
+    }
+
     /// Maximum torque at `shaft_speed_radps` [N·m]: 0 above the envelope's last speed.
     pub fn torque_at(&self, shaft_speed_radps: f64, interpolation: Interpolation) -> f64 {
         // Start the cursor at the right segment by bisection: O(log n) for a lone lookup.
@@ -340,6 +369,23 @@ mod tests {
         assert!(e.contains(50.0, 200.0), "the top speed's point");
         assert!(!e.contains(1.0, 200.001) && !e.contains(f64::NAN, 1.0) && !e.contains(1.0, f64::NAN));
         assert!(e.contains(0.0, 0.0));
+    }
+
+    #[test]
+    fn the_grid_under_the_envelope_is_the_nodes_it_contains() {
+        let e = MotorEnvelope::new(vec![0.0, 100.0, 200.0], vec![100.0, 100.0, 50.0]).unwrap();
+        let nodes: Vec<(f64, f64)> = e.grid_under(&[0.0, 150.0, 250.0], &[-80.0, 50.0, 75.0, 90.0]).collect();
+        assert_eq!(
+            nodes,
+            vec![(0.0, -80.0), (0.0, 50.0), (0.0, 75.0), (0.0, 90.0), (150.0, 50.0), (150.0, 75.0)]
+        );
+        // 10 × 10 cells over 200 rad/s × 100 N·m: all of the first five speed columns, then
+        // those whose centre is under the falling line.
+        let cells: Vec<(f64, f64)> = e.cell_centres_under(10, 10).collect();
+        assert_eq!(cells.len(), 50 + 10 + 9 + 8 + 7 + 6);
+        assert!(cells.iter().all(|&(w, t)| t <= e.torque_at(w, Interpolation::Linear)));
+        assert_relative_eq!(cells[0].0, 10.0);
+        assert_relative_eq!(cells[0].1, 5.0);
     }
 
     fn envelope() -> MotorEnvelope {

@@ -68,6 +68,7 @@ mod trace;
 mod trace_check;
 mod tune;
 mod two_machines;
+pub mod units;
 mod vehicle;
 
 pub use battery::{BatteryDraw, battery_current};

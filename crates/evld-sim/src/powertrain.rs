@@ -23,8 +23,7 @@ use std::marker::PhantomData;
 /// road-load feed-forward hold the car "rolling" against C_0 at standstill, motor losses on.
 pub const STANDSTILL_SPEED_MPS: f64 = 1e-9;
 
-/// Standard gravity g [m/s²] (ISO 80000-3).
-pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
+pub use crate::units::STANDARD_GRAVITY_MPS2;
 
 /// The constants of one run and the relations between a sample's quantities.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,7 +98,7 @@ impl<C: Choices> Powertrain<C> {
             eta_over_tau: eta / tau,
             losses: motor.losses.clone(),
             battery,
-            inverse_charge_per_as: 1.0 / (battery.capacity_ah * 3600.0),
+            inverse_charge_per_as: 1.0 / (battery.capacity_ah * crate::units::C_PER_AH),
             regeneration: vehicle.equipment().regeneration,
             accessory_power_w: vehicle.equipment().accessory_power_w,
             weight_n: vehicle.mass_kg() * STANDARD_GRAVITY_MPS2,

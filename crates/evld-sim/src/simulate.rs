@@ -68,8 +68,8 @@ fn simulate_in<C: Choices>(
             c1_n_per_mps: road.c1_n_per_mps,
             c2_n_per_mps2: road.c2_n_per_mps2,
             force_n: lowest_n,
-            speed_kmh: at_mps * 3.6,
-            max_speed_kmh: cycle.max_speed_mps() * 3.6,
+            speed_kmh: crate::units::mps_to_kmh(at_mps),
+            max_speed_kmh: crate::units::mps_to_kmh(cycle.max_speed_mps()),
         });
     }
     let pt = Powertrain::<C>::new(vehicle, motor, settings);
@@ -311,7 +311,7 @@ mod tests {
     #[test]
     fn the_limit_lines_follow_the_envelope() {
         let (_, vehicle, cycles) = fixtures();
-        let rpm = std::f64::consts::PI / 30.0;
+        let rpm = crate::units::RADPS_PER_RPM;
         let envelope = crate::envelope::MotorEnvelope::new(
             [0.0, 750.0, 3000.0, 3100.0, 6000.0, 12_000.0].iter().map(|n| n * rpm).collect(),
             vec![70.0, 82.0, 80.0, 80.5, 40.0, 19.0],

@@ -21,7 +21,7 @@ pub struct TraceTolerances {
 
 impl Default for TraceTolerances {
     fn default() -> Self {
-        Self { distance_frac: 0.01, speed_mps: 2.0 / 3.6, time_off_frac: 0.05 }
+        Self { distance_frac: 0.01, speed_mps: crate::units::kmh_to_mps(2.0), time_off_frac: 0.05 }
     }
 }
 
@@ -164,7 +164,7 @@ impl TraceCheck {
             ),
             TraceMiss::TimeOffTrace => format!(
                 "more than {:.1} km/h off the reference for {:.0} s, {:.1} % of the {:.0} s outside the motor's limits (tolerance {:.1} %); largest speed error {:.2} m/s{}",
-                t.speed_mps * 3.6,
+                crate::units::mps_to_kmh(t.speed_mps),
                 self.time_off_trace_s,
                 100.0 * self.time_off_trace_frac(),
                 self.unlimited_time_s,

@@ -89,7 +89,7 @@ pub struct BatteryParams {
 impl BatteryParams {
     /// Energy the pack holds between 100 % and 0 % state of charge at its open-circuit voltage [J].
     pub fn capacity_j(&self) -> f64 {
-        self.capacity_ah * 3600.0 * self.open_circuit_voltage_v
+        self.capacity_ah * crate::units::C_PER_AH * self.open_circuit_voltage_v
     }
 }
 
@@ -319,7 +319,7 @@ pub fn thesis_city_car() -> VehicleParams {
     let mass_kg = 700.0 + 300.0;
     let rolling_f2_s2pm2 = 6.5e-6;
     let physics = RoadLoadPhysics {
-        rolling_f0: 0.018 - rolling_f2_s2pm2 * (80.0_f64 / 3.6).powi(2),
+        rolling_f0: 0.018 - rolling_f2_s2pm2 * crate::units::kmh_to_mps(80.0).powi(2),
         rolling_f2_s2pm2,
         drag_coefficient: 0.41,
         frontal_area_m2: 1.7,

@@ -46,7 +46,7 @@ pub fn geared_for_speed(
         "gear ratio {:.2} → {ratio:.2} so that {:.0} rpm covers {:.1} km/h with a 5 % margin",
         vehicle.params().gear_ratio,
         radps_to_rpm(envelope.max_speed_radps()),
-        max_speed_mps * 3.6
+        evld_sim::units::mps_to_kmh(max_speed_mps)
     );
     let adapted = with_gear_ratio(vehicle, ratio).context("the car with an adapted gear ratio")?;
     Ok(Some((adapted, note)))

@@ -142,8 +142,8 @@ pub fn power_envelope(
         refuse!(
             "a rated power of {} kW at a peak torque of {peak_torque_nm} N·m has its base speed at {:.0} rpm, not below the top speed {:.0} rpm",
             rated_power_w / 1000.0,
-            base_radps * 30.0 / std::f64::consts::PI,
-            top_speed_radps * 30.0 / std::f64::consts::PI
+            evld_sim::units::radps_to_rpm(base_radps),
+            evld_sim::units::radps_to_rpm(top_speed_radps)
         );
     }
     let mut speeds = vec![0.0, base_radps];

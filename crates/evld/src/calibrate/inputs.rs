@@ -340,7 +340,7 @@ fn unit_mix_hints(
     let map_peak_nm = map.points().iter().map(|p| p.torque_nm.abs()).fold(0.0, f64::max);
     let near = |ratio: f64, factor: f64| (ratio / factor - 1.0).abs() <= 0.1;
     let mut hints = Vec::new();
-    let rpm_per_radps = 30.0 / std::f64::consts::PI;
+    let rpm_per_radps = radps_to_rpm(1.0);
     if map_top_radps > 0.0 && envelope.max_speed_radps() > 0.0 {
         let ratio = envelope.max_speed_radps() / map_top_radps;
         let (which, of) = if near(ratio, 1.0 / rpm_per_radps) {
@@ -367,7 +367,7 @@ fn unit_mix_hints(
     // above the envelope (ADVISOR's rectangular grids) lift them by a factor that grows with
     // speed. So: the median over the map's speed lines of (top |T|)/(envelope there) within
     // 4 % of 1.356, and no line above it by more than 10 %.
-    let lbf_ft_in_nm = 1.355_817_948_331_400_4;
+    let lbf_ft_in_nm = evld_sim::units::NM_PER_LBF_FT;
     // A speed line's points share their speed to the bit (one cell, one conversion), so the
     // lines are keyed by its bits; a line's points usually follow one another, so a run of
     // them is looked up once.

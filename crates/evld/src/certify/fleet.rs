@@ -159,8 +159,8 @@ pub fn build_car(car: &TestCarRow, calibration: &Calibration) -> Result<BuiltCar
             charger_efficiency_frac: calibration.charger_efficiency_frac,
             regeneration: Regeneration {
                 fade: Some(RegenFade {
-                    zero_speed_mps: REGEN_FADE_KMH.0 / 3.6,
-                    full_speed_mps: REGEN_FADE_KMH.1 / 3.6,
+                    zero_speed_mps: evld_sim::units::kmh_to_mps(REGEN_FADE_KMH.0),
+                    full_speed_mps: evld_sim::units::kmh_to_mps(REGEN_FADE_KMH.1),
                 }),
                 ..Regeneration::default()
             },
@@ -250,9 +250,9 @@ impl Features {
     fn of(f: &CycleFigures) -> Self {
         let km = f.distance_m / 1000.0;
         Self {
-            shaft_wh_per_km: f.shaft_j / 3600.0 / km,
-            loss_wh_per_km: f.motor_loss_j / 3600.0 / km,
-            hours_per_km: f.duration_s / 3600.0 / km,
+            shaft_wh_per_km: evld_sim::units::j_to_wh(f.shaft_j) / km,
+            loss_wh_per_km: evld_sim::units::j_to_wh(f.motor_loss_j) / km,
+            hours_per_km: evld_sim::units::s_to_h(f.duration_s) / km,
         }
     }
 
@@ -331,7 +331,8 @@ pub fn run_list(list: &TestCarList, calibration: &Calibration) -> Result<Vec<Cer
                     row.error_pct = 100.0 * (row.evld_wh_per_km_ac - epa_wh_per_km_ac) / epa_wh_per_km_ac;
                     row.features = Features::of(plain);
                     row.rated_power_kw = b.rated_power_w / 1000.0;
-                    let road_wh_per_km = figures.road_load_j / 3.6 / figures.distance_m;
+                    let road_wh_per_km =
+                        evld_sim::units::j_per_m_to_wh_per_km(figures.road_load_j / figures.distance_m);
                     row.road_share_of_ac = road_wh_per_km / epa_wh_per_km_ac;
                     for (code, reason) in &b.notes.flags {
                         row.flag(code, reason.clone());
@@ -360,7 +361,7 @@ pub fn run_list(list: &TestCarList, calibration: &Calibration) -> Result<Vec<Cer
                             format!(
                                 "the car left the ±2 mph trace for {:.0} s (largest miss {:.1} km/h): its {:.0} kW cannot follow the cycle",
                                 figures.time_off_trace_s,
-                                figures.max_speed_error_mps * 3.6,
+                                evld_sim::units::mps_to_kmh(figures.max_speed_error_mps),
                                 row.rated_power_kw
                             ),
                         );

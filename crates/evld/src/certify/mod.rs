@@ -110,12 +110,12 @@ impl CycleFigures {
 
     /// AC energy per distance [Wh/km].
     pub fn ac_wh_per_km(&self) -> f64 {
-        self.ac_j / 3.6 / self.distance_m
+        evld_sim::units::j_per_m_to_wh_per_km(self.ac_j / self.distance_m)
     }
 
     /// DC energy (from the cells) per distance [Wh/km].
     pub fn dc_wh_per_km(&self) -> f64 {
-        self.cells_j / 3.6 / self.distance_m
+        evld_sim::units::j_per_m_to_wh_per_km(self.cells_j / self.distance_m)
     }
 }
 
@@ -156,7 +156,7 @@ impl Certification {
     /// Range on the usable energy at the combined adjusted DC consumption [km].
     pub fn range_km(&self) -> f64 {
         let dc = CITY_SHARE * self.udds.dc_wh_per_km() + (1.0 - CITY_SHARE) * self.hwy.dc_wh_per_km();
-        self.usable_energy_j / 3600.0 / (dc / LABEL_ADJUSTMENT)
+        evld_sim::units::j_to_wh(self.usable_energy_j) / (dc / LABEL_ADJUSTMENT)
     }
 }
 

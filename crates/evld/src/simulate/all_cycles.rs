@@ -63,7 +63,7 @@ pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<CycleOu
     first.given_cycle = None;
     let mut inputs = SimInputs::load(&first)?;
     let losses = map_losses(&inputs)?;
-    let capacity_kwh = inputs.vehicle.battery().capacity_j() / 3.6e6;
+    let capacity_kwh = evld_sim::units::j_to_kwh(inputs.vehicle.battery().capacity_j());
     let mut rows = Vec::new();
     for relative in BUNDLED_CYCLES {
         inputs.cycle_path = bundled(relative);

@@ -241,7 +241,10 @@ fn trace_table(c: &TraceCheck) -> Table {
         verdict(TraceMiss::Distance).into(),
     ]);
     table.row(vec![
-        format!("time more than {:.1} km/h off, outside limits [s]", t.speed_mps * 3.6),
+        format!(
+            "time more than {:.1} km/h off, outside limits [s]",
+            evld_sim::units::mps_to_kmh(t.speed_mps)
+        ),
         format!(
             "{:.0} of {:.0} ({:.1} %)",
             c.time_off_trace_s,
