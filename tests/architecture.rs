@@ -514,3 +514,95 @@ fn unit_factors_are_written_only_in_units_rs() {
         found.join("\n")
     );
 }
+
+/// Where a comparison against the envelope's torque is not "under the envelope" (each with
+/// why): the file and the line's code, trimmed.
+const ENVELOPE_COMPARISONS_ALLOWED: &[(&str, &str, &str)] = &[
+    (
+        "crates/evld-fit/src/shape.rs",
+        ".filter(|&t| t <= limit * (1.0 - 1e-12))",
+        "a shape's nodes strictly below the line, the line's own node added after them",
+    ),
+    (
+        "crates/evld-report/src/simulate.rs",
+        ".all(|&(n, p)| (p - envelope_power_at(n)).abs() <= 1e-6 * p.abs().max(1.0) || p == 0.0);",
+        "whether the run's power limit line is the envelope's power: an equality within rounding, not a region",
+    ),
+];
+
+/// The code lines of `code` that compare a torque with the envelope's (`torque_at(` on the
+/// line with a comparison, or a `let` bound to one compared on a later line).
+fn envelope_comparisons(code: &str) -> Vec<String> {
+    let compares = |line: &str| [" <= ", " >= ", " < ", " > "].iter().any(|op| line.contains(op));
+    let mut bound: Vec<String> = Vec::new();
+    let mut found = Vec::new();
+    for line in code.lines() {
+        let trimmed = line.trim();
+        if let Some(rest) = trimmed.strip_prefix("let ")
+            && trimmed.contains("torque_at(")
+        {
+            let name: String = rest
+                .trim_start_matches("mut ")
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            if !name.is_empty() {
+                bound.push(name);
+            }
+            if compares(trimmed.split_once('=').map_or("", |(_, e)| e)) {
+                found.push(trimmed.to_owned());
+            }
+            continue;
+        }
+        let names_bound = bound.iter().any(|name| {
+            trimmed.match_indices(name.as_str()).any(|(i, _)| {
+                let before = trimmed[..i].chars().next_back();
+                let after = trimmed[i + name.len()..].chars().next();
+                !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.')
+                    && !after.is_some_and(|c| c.is_alphanumeric() || c == '_')
+            })
+        });
+        if compares(trimmed) && (trimmed.contains("torque_at(") || names_bound) {
+            found.push(trimmed.to_owned());
+        }
+    }
+    found
+}
+
+#[test]
+fn the_comparison_finder_sees_a_second_envelope_predicate() {
+    let code = "let limit = envelope.torque_at(w, Interpolation::Linear);\nif t.abs() > limit + 1e-9 {\nlet x = limited > 2;\nif torque <= e.torque_at(w, I) * (1.0 + 1e-12) {\nlet lowest = fold(limit, f64::min);";
+    assert_eq!(
+        envelope_comparisons(code),
+        vec!["if t.abs() > limit + 1e-9 {", "if torque <= e.torque_at(w, I) * (1.0 + 1e-12) {"]
+    );
+}
+
+/// "Under the envelope" is written once, `MotorEnvelope::contains` (one tolerance,
+/// `ENVELOPE_TOLERANCE_FRAC`): no crate's code (tests aside) compares a torque with the
+/// envelope's torque itself, but for the uses listed in `ENVELOPE_COMPARISONS_ALLOWED`.
+#[test]
+fn under_the_envelope_is_written_once() {
+    let root = common::root();
+    let mut folders: Vec<PathBuf> = crates().into_iter().map(|(src, _)| src).collect();
+    folders.push(root.join("crates/evld-py/src"));
+    let mut found = Vec::new();
+    for folder in folders {
+        let mut files = Vec::new();
+        rust_files(&folder, &mut files);
+        for file in files.into_iter().filter(|f| !f.ends_with("crates/evld-sim/src/envelope.rs")) {
+            let relative = file.strip_prefix(&root).unwrap().display().to_string();
+            let code = code_without_tests_and_strings(&std::fs::read_to_string(&file).unwrap());
+            for line in envelope_comparisons(&code) {
+                if !ENVELOPE_COMPARISONS_ALLOWED.iter().any(|(f, l, _)| *f == relative && *l == line) {
+                    found.push(format!("{relative}: {line}"));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "a second envelope predicate (use MotorEnvelope::contains):\n{}",
+        found.join("\n")
+    );
+}

@@ -14,7 +14,6 @@
 use crate::calibrate::{Calibration, distinct, distinct_up_to, within_rounding};
 use crate::sem::{LossMap, LossPoint, Quadrants, efficiency_from_loss};
 use crate::shape::ShapeDomain;
-use evld_sim::Interpolation;
 use evld_sim::units::radps_to_rpm;
 use serde::Serialize;
 
@@ -468,19 +467,13 @@ fn peak_efficiency(
     let (Some(measured), Some(domain)) = (measured, domain) else { return };
     let envelope = domain.envelope();
     let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
+    let speeds: Vec<f64> = (1..=160).map(|i| top * f64::from(i) / 160.0).collect();
+    let torques: Vec<f64> = (1..=80).map(|j| peak * f64::from(j) / 80.0).collect();
     let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
-    for i in 1..=160 {
-        let w = top * f64::from(i) / 160.0;
-        let limit = envelope.torque_at(w, Interpolation::Linear);
-        for j in 1..=80 {
-            let t = peak * f64::from(j) / 80.0;
-            if t > limit {
-                break;
-            }
-            let eta = efficiency_from_loss(t * w, fit.loss_w(t, w));
-            if eta > best.0 {
-                best = (eta, t, w);
-            }
+    for (w, t) in envelope.grid_under(&speeds, &torques) {
+        let eta = efficiency_from_loss(t * w, fit.loss_w(t, w));
+        if eta > best.0 {
+            best = (eta, t, w);
         }
     }
     let gap_pp = 100.0 * (best.0 - measured.efficiency_frac);
@@ -521,22 +514,13 @@ fn extrapolated(loss_map: &LossMap, domain: &ShapeDomain, out: &mut Vec<Caveat>)
     let t_lo = motoring.iter().map(|p| p.torque_nm).fold(f64::INFINITY, f64::min);
     let coverage = crate::PointCoverage::of_map(loss_map);
     let envelope = domain.envelope();
-    let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
     let (mut inside, mut outside) = (0_u32, 0_u32);
     // The midpoint rule: each cell of the 160 × 80 grid counted at its centre.
-    for i in 1..=160 {
-        let w = top * (f64::from(i) - 0.5) / 160.0;
-        let limit = envelope.torque_at(w, Interpolation::Linear);
-        for j in 1..=80 {
-            let t = peak * (f64::from(j) - 0.5) / 80.0;
-            if t > limit {
-                break;
-            }
-            if coverage.covers(t, w) {
-                inside += 1;
-            } else {
-                outside += 1;
-            }
+    for (w, t) in envelope.cell_centres_under(160, 80) {
+        if coverage.covers(t, w) {
+            inside += 1;
+        } else {
+            outside += 1;
         }
     }
     let share = f64::from(outside) / f64::from((inside + outside).max(1));

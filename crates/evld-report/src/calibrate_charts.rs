@@ -142,6 +142,7 @@ pub(crate) fn line_cuts<DB: DrawingBackend>(
 /// (a round step near a fifth of the envelope's peak power), one legend entry for all, in
 /// the generating quadrant too when `generating`.
 pub(crate) fn iso_power_lines(envelope: &[(f64, f64)], generating: bool) -> Vec<Series> {
+    let drawn = crate::envelope::DrawnEnvelope::new(envelope);
     let peak_w = envelope.iter().map(|&(n, t)| rpm_to_radps(n) * t).fold(0.0, f64::max);
     let top = envelope.last().map_or(0.0, |e| e.0);
     if !(peak_w > 0.0 && top > 0.0) {
@@ -162,7 +163,7 @@ pub(crate) fn iso_power_lines(envelope: &[(f64, f64)], generating: bool) -> Vec<
         let line: Vec<(f64, f64)> = (1..=200)
             .map(|i| top * f64::from(i) / 200.0)
             .map(|n| (n, level / rpm_to_radps(n)))
-            .filter(|&(n, t)| t <= crate::mask::envelope_torque(envelope, n))
+            .filter(|&(n, t)| drawn.contains(n, t))
             .collect();
         for sign in if generating { [1.0, -1.0].as_slice() } else { [1.0].as_slice() } {
             out.push(Series {

@@ -8,10 +8,6 @@
 
 type Ring = Vec<(f64, f64)>;
 
-/// The envelope's speeds [rpm] it may overshoot by, relative to its top speed, before a
-/// vertex counts as beyond it (the drawing's rounding, far below a pixel).
-const TOLERANCE: f64 = 1e-9;
-
 /// `ring` clipped to `|T| ≤ T_max(n)` (`T ≤ T_max(n)` alone without `generating`, as the
 /// mask beyond the envelope covers the upper side only), `n` up to the envelope's top speed
 /// and the envelope's first torque held below its first speed.
@@ -20,14 +16,9 @@ pub(crate) fn under_envelope(ring: &[(f64, f64)], envelope: &[(f64, f64)], gener
     if envelope.is_empty() || ring.len() < 3 {
         return vec![ring.to_vec()];
     }
-    let scale = envelope.iter().map(|e| e.1.abs()).fold(0.0, f64::max).max(1.0) * TOLERANCE;
-    let top = envelope[envelope.len() - 1].0;
-    let limit = |n: f64| crate::mask::envelope_torque(envelope, n);
-    let inside = |&(n, t): &(f64, f64)| {
-        n <= top + TOLERANCE * top.abs().max(1.0)
-            && t <= limit(n) + scale
-            && (!generating || t >= -limit(n) - scale)
-    };
+    // Without the generating quadrant, any torque below the axis counts as inside.
+    let drawn = crate::envelope::DrawnEnvelope::new(envelope);
+    let inside = |&(n, t): &(f64, f64)| drawn.contains(n, if generating { t } else { t.max(0.0) });
     if ring.iter().all(inside) {
         return vec![ring.to_vec()];
     }
@@ -103,9 +94,10 @@ mod tests {
         let total: f64 = pieces.iter().map(|p| area(p)).sum();
         // 1000 × 100 flat, then a trapezoid 1000 × (100 + 50) / 2.
         assert!((total - 175_000.0).abs() < 1e-6, "{total}");
+        let drawn = crate::envelope::DrawnEnvelope::new(&ENVELOPE);
         for p in pieces.iter().flatten() {
             assert!(p.0 <= 2000.0 + 1e-9, "{p:?} beyond the top speed");
-            assert!(p.1 <= crate::mask::envelope_torque(&ENVELOPE, p.0) + 1e-9, "{p:?} above the envelope");
+            assert!(drawn.contains(p.0, p.1.max(0.0)), "{p:?} above the envelope");
             assert!(p.1 >= -1e-9, "{p:?} below the frame");
         }
     }

@@ -7,7 +7,7 @@ use crate::bands::{band_bar, level_text};
 use crate::charts::{Axes, DrawResult, cartesian, err, legend};
 use crate::field::Field;
 pub use crate::iso_layer::{IsoLayer, Mark};
-use crate::mask::{envelope_torque, mask_beyond_envelope, paint_outside};
+use crate::mask::{mask_beyond_envelope, paint_outside};
 use crate::placement::{PxBox, legend_box, legend_corner, overlaps, place_marks};
 use crate::style::{FAMILY, LABEL, LIMIT};
 use contour::ContourBuilder;
@@ -295,12 +295,15 @@ fn label_levels<DB: DrawingBackend>(
 ) -> DrawResult {
     let (x_lo, x_hi, _, _) = grid.rect;
     let t_peak = layer.envelope.iter().map(|e| e.1).fold(0.0, f64::max);
+    let drawn = crate::envelope::DrawnEnvelope::new(layer.envelope);
+    // A label's point: away from the frame's sides, 6 % of the peak torque under the envelope
+    // and above the axis.
     let inside = |sign: f64| {
+        let drawn = &drawn;
         move |&(n, t): &(f64, f64)| {
-            let limit = envelope_torque(layer.envelope, n);
             n > x_lo + 0.04 * (x_hi - x_lo)
                 && n < x_hi - 0.04 * (x_hi - x_lo)
-                && t.abs() < limit - 0.06 * t_peak
+                && drawn.contains(n, t.abs() + 0.06 * t_peak)
                 && t * sign > 0.06 * t_peak
         }
     };

@@ -27,6 +27,7 @@ mod calibrate_charts;
 mod certify;
 mod charts;
 mod clip;
+mod envelope;
 mod error;
 mod field;
 mod html;

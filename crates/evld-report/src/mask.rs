@@ -7,19 +7,6 @@ use plotters::prelude::*;
 
 type Ring = Vec<(f64, f64)>;
 
-/// The envelope's torque at `speed_rpm` (linear, held flat beyond its ends).
-pub fn envelope_torque(envelope: &[(f64, f64)], speed_rpm: f64) -> f64 {
-    match envelope.iter().position(|e| e.0 >= speed_rpm) {
-        None => envelope.last().map_or(0.0, |e| e.1),
-        Some(0) => envelope[0].1,
-        Some(i) => {
-            let (a, b) = (envelope[i - 1], envelope[i]);
-            let f = if b.0 > a.0 { (speed_rpm - a.0) / (b.0 - a.0) } else { 1.0 };
-            a.1 + f * (b.1 - a.1)
-        }
-    }
-}
-
 /// The colour of the mask beyond the envelope: white to the eye, one unit off pure white so
 /// that a reader of the SVG (a test) tells it from the masks where a field has no data.
 pub const ENVELOPE_MASK: RGBColor = RGBColor(255, 255, 254);
@@ -102,16 +89,4 @@ pub(crate) fn paint_outside<DB: DrawingBackend>(
         chart.draw_series(std::iter::once(Polygon::new(piece, style))).map_err(err)?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_envelope_is_read_linearly_and_flat_beyond_its_ends() {
-        let env = [(0.0, 100.0), (1000.0, 100.0), (2000.0, 50.0)];
-        assert!((envelope_torque(&env, 1500.0) - 75.0).abs() < 1e-12);
-        assert!((envelope_torque(&env, 3000.0) - 50.0).abs() < 1e-12);
-    }
 }

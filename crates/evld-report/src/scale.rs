@@ -4,10 +4,10 @@
 
 use crate::bands::Bands;
 use crate::charts::{Axes, DrawResult, LegendAt, err};
+use crate::envelope::DrawnEnvelope;
 use crate::error::ReportError;
 use crate::field::Field;
 use crate::iso_map::{IsoLayer, iso_panel};
-use crate::mask::envelope_torque;
 use crate::table::Table;
 use crate::verdict::Verdict;
 use crate::{ReportFiles, html, push_font, render, svg_name};
@@ -71,11 +71,10 @@ pub fn scale_report(report: &ScaleReport) -> Result<ReportFiles, ReportError> {
 fn inside(map: &MotorMap) -> impl Iterator<Item = f64> + '_ {
     let f = &map.field;
     let nx = f.speeds_rpm.len().max(1);
-    let top = map.envelope.last().map_or(0.0, |e| e.0);
+    let drawn = DrawnEnvelope::new(&map.envelope);
     f.values.iter().enumerate().filter_map(move |(k, &v)| {
         let (n, t) = (f.speeds_rpm[k % nx], f.torques_nm[k / nx]);
-        (v.is_finite() && v > 0.0 && n <= top && t.abs() <= envelope_torque(&map.envelope, n) + 1e-9)
-            .then_some(v)
+        (v.is_finite() && v > 0.0 && drawn.contains(n, t)).then_some(v)
     })
 }
 

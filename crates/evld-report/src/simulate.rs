@@ -362,8 +362,8 @@ impl SimulateFigure {
                 let envelope_below: Vec<(f64, f64)> = envelope_kw.iter().map(|&(n, p)| (n, -p)).collect();
                 // The limit line is drawn where it is not the envelope's power (`--thesis`'s
                 // idealisation); in physics mode it is that power, one limit with one entry.
-                let envelope_power_at =
-                    |n: f64| shaft_power_kw(crate::mask::envelope_torque(&r.envelope, n), n);
+                let drawn = crate::envelope::DrawnEnvelope::new(&r.envelope);
+                let envelope_power_at = |n: f64| shaft_power_kw(drawn.torque_at(n), n);
                 let limit_is_envelope = r
                     .power_limit
                     .iter()

@@ -4,8 +4,8 @@
 
 use crate::bands::{Bands, band_bar};
 use crate::charts::{Axes, DrawResult, LegendAt, Series, SeriesStyle, err};
+use crate::envelope::DrawnEnvelope;
 use crate::iso_map::{IsoLayer, iso_plot};
-use crate::mask::envelope_torque;
 use crate::simulate_data::SimulateReport;
 use crate::style::{FAMILY, FLAG, LABEL, LIMIT, SERIES};
 use plotters::coord::Shift;
@@ -23,8 +23,8 @@ pub fn torque_speed_map<DB: DrawingBackend>(
     let s = &r.series;
     let field = &r.efficiency_field;
     let nx = field.speeds_rpm.len().max(1);
-    let n_top = r.envelope.last().map_or(0.0, |e| e.0);
-    let inside = |n: f64, t: f64| n <= n_top && t.abs() <= envelope_torque(&r.envelope, n) + 1e-9;
+    let drawn = DrawnEnvelope::new(&r.envelope);
+    let inside = |n: f64, t: f64| drawn.contains(n, t);
     let (lo, hi) = field
         .values
         .iter()

@@ -2,7 +2,7 @@
 
 use super::result::Calibration;
 use crate::sem::efficiency_from_loss;
-use evld_sim::{Interpolation, MotorEnvelope};
+use evld_sim::MotorEnvelope;
 
 /// The fitted model on a speed × torque grid: loss and efficiency at every node inside the
 /// envelope (`None` above it), `[speed][torque]`.
@@ -32,8 +32,8 @@ impl Calibration {
         }
     }
 
-    /// The fitted model at every (speed, torque) of the grid whose |T| is within the
-    /// envelope's torque at that speed (linear between its points, 1e-9 N·m of slack).
+    /// The fitted model at every (speed, torque) of the grid under the envelope
+    /// ([`MotorEnvelope::contains`]); `None` elsewhere.
     pub fn grid(
         &self,
         envelope: &MotorEnvelope,
@@ -43,11 +43,10 @@ impl Calibration {
         let mut loss_w = Vec::with_capacity(shaft_speed_radps.len());
         let mut efficiency_frac = Vec::with_capacity(shaft_speed_radps.len());
         for &w in &shaft_speed_radps {
-            let limit = envelope.torque_at(w, Interpolation::Linear);
             let (mut l_row, mut e_row) =
                 (Vec::with_capacity(torque_nm.len()), Vec::with_capacity(torque_nm.len()));
             for &t in &torque_nm {
-                if t.abs() > limit + 1e-9 {
+                if !envelope.contains(t, w) {
                     l_row.push(None);
                     e_row.push(None);
                     continue;

@@ -6,9 +6,9 @@ use crate::bands::{Bands, band_bar};
 use crate::charts::{
     Axes, BAR_PX, DrawResult, LegendAt, MapLayer, Series, SeriesStyle, err, histogram, map_panel,
 };
+use crate::envelope::DrawnEnvelope;
 use crate::field::Field;
 use crate::iso_map::{IsoLayer, Mark, iso_panel, iso_plot};
-use crate::mask::envelope_torque;
 use crate::style::{LIMIT, SERIES, Scale};
 use crate::table::Table;
 use plotters::coord::Shift;
@@ -306,9 +306,10 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     // One scale: the SEM losses and the fitted model's inside the envelope.
     let f = &r.loss_field;
     let nx = f.speeds_rpm.len().max(1);
+    let drawn = DrawnEnvelope::new(&r.envelope);
     let fitted_inside = f.values.iter().enumerate().filter_map(|(k, &v)| {
         let (n, t) = (f.speeds_rpm[k % nx], f.torques_nm[k / nx]);
-        inside_envelope(r, n, t).then_some(v)
+        drawn.contains(n, t).then_some(v)
     });
     let (lo, hi) = Scale::Sequential.range(r.points.iter().map(|p| p.sem_loss_w).chain(fitted_inside));
     let bands = Bands::sequential(lo, hi, 10);
@@ -347,12 +348,6 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     };
     iso_plot(&right, &axes, &layer)?;
     band_bar(&bar, &bands, "loss [W]")
-}
-
-/// Whether (n [rpm], T [N·m]) lies within the envelope.
-fn inside_envelope(r: &CalibrateReport, n: f64, t: f64) -> bool {
-    let n_top = r.envelope.last().map_or(f64::INFINITY, |e| e.0);
-    n <= n_top * (1.0 + 1e-12) && t.abs() <= envelope_torque(&r.envelope, n) + 1e-9
 }
 
 /// The largest and the root-mean-square efficiency error at the points [pp].
@@ -404,7 +399,8 @@ fn measured_field(r: &CalibrateReport) -> Field {
 fn efficiency_maps(r: &CalibrateReport) -> EfficiencyMaps {
     let f = &r.efficiency_field;
     let measured = measured_field(r);
-    let inside = |n: f64, t: f64| inside_envelope(r, n, t);
+    let drawn = DrawnEnvelope::new(&r.envelope);
+    let inside = |n: f64, t: f64| drawn.contains(n, t);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut peak: Option<(f64, f64, f64)> = None;
     let nx = f.speeds_rpm.len();

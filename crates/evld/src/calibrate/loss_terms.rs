@@ -4,7 +4,7 @@
 
 use evld_fit::{Calibration, Term};
 use evld_io::units::{radps_to_rpm, rpm_to_radps};
-use evld_sim::{Interpolation, MotorEnvelope};
+use evld_sim::MotorEnvelope;
 
 /// The most terms a separation shows (the physical families have four or five).
 const MAX_TERMS: usize = 6;
@@ -60,9 +60,7 @@ pub(crate) fn loss_term_maps(
     for &t in &torques_nm {
         for &n in &speeds_rpm {
             let w = rpm_to_radps(n);
-            let inside = t > 0.0
-                && w <= envelope.max_speed_radps()
-                && t <= envelope.torque_at(w, Interpolation::Linear);
+            let inside = t > 0.0 && envelope.contains(t, w);
             let parts = fit.term_losses_w(t, w);
             let total: f64 = parts.iter().sum();
             for (k, part) in parts.iter().enumerate() {

@@ -107,24 +107,15 @@ pub fn efficiency_area_table(
 ) -> Option<evld_report::Table> {
     let interpolator = evld_fit::LossInterpolator::new(loss_map)?;
     let coverage = evld_fit::PointCoverage::of_map(loss_map);
-    let (top, peak) = (envelope.max_speed_radps(), envelope.peak_torque_nm());
     let efficiency = |t: f64, w: f64, loss_w: f64| {
         evld_sim::motor_efficiency_frac(t * w, loss_w).map_or(f64::NAN, |e| 100.0 * e)
     };
     // (fitted, covered, fitted where covered, measured where covered) per cell.
     let mut cells: Vec<(f64, bool, f64)> = Vec::new();
-    for i in 1..=160 {
-        let w = top * (f64::from(i) - 0.5) / 160.0;
-        let limit = envelope.torque_at(w, evld_sim::Interpolation::Linear);
-        for j in 1..=80 {
-            let t = peak * (f64::from(j) - 0.5) / 80.0;
-            if t > limit {
-                break;
-            }
-            let covered = coverage.covers(t, w);
-            let measured = if covered { efficiency(t, w, interpolator.loss_w(t, w)) } else { f64::NAN };
-            cells.push((efficiency(t, w, fit.loss_w(t, w)), covered, measured));
-        }
+    for (w, t) in envelope.cell_centres_under(160, 80) {
+        let covered = coverage.covers(t, w);
+        let measured = if covered { efficiency(t, w, interpolator.loss_w(t, w)) } else { f64::NAN };
+        cells.push((efficiency(t, w, fit.loss_w(t, w)), covered, measured));
     }
     let covered: Vec<&(f64, bool, f64)> = cells.iter().filter(|c| c.1).collect();
     if cells.is_empty() || covered.is_empty() {

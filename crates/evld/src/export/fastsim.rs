@@ -6,7 +6,6 @@
 use super::ExportHeader;
 use evld_fit::FitModel;
 use evld_fit::FittedLosses;
-use evld_sim::Interpolation;
 use std::fmt::Write as _;
 
 /// FASTSim's own breakpoints of `mc_pwr_out_perc`.
@@ -74,7 +73,7 @@ pub fn fastsim(model: &FitModel, losses: &FittedLosses) -> Result<FastsimMotor, 
         let (mut sum, mut n) = (0.0, 0_u32);
         for &w in &speeds {
             let torque = power_w / w;
-            if torque <= envelope.torque_at(w, Interpolation::Linear) * (1.0 + 1e-12) {
+            if envelope.contains(torque, w) {
                 sum += losses.loss_w(torque, w);
                 n += 1;
             }
