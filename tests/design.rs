@@ -188,6 +188,7 @@ fn the_car_is_geared_for_each_public_motor_and_cycle_all_runs_what_it_can() {
     }
     let (map, envelope) =
         (public.join("advisor_mc_ac59_grid.csv"), public.join("advisor_mc_ac59_envelope.csv"));
+    // The bundled car is geared for the motor (the reference drive's policy), with a note.
     let o = evld(
         dir.path(),
         &[
@@ -196,35 +197,55 @@ fn the_car_is_geared_for_each_public_motor_and_cycle_all_runs_what_it_can() {
             &arg(&map),
             "--envelope",
             &arg(&envelope),
+            "--no-report",
             "--out",
             &arg(&dir.path().join("r")),
         ],
     );
-    assert_fails_with(&o, &["--gear-ratio auto gears the car to 6.14"]);
-    let all = dir.path().join("all");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("note: the bundled car: gear ratio 8.67 → 6.14"), "{}", stderr(&o));
+    let geared = json(&dir.path().join("r").join("summary.json"))["settings"]["gear_ratio"].as_f64().unwrap();
+    assert!((geared - 6.14).abs() < 0.005, "{geared}");
+    // A car given is driven as given: the same car from its file cannot reach the top speed.
+    let car = data("data/vehicles/thesis_city_car.toml");
     let o = evld(
         dir.path(),
         &[
             "simulate",
-            "--cycle",
-            "all",
             "--motor",
             &arg(&map),
             "--envelope",
             &arg(&envelope),
+            "--vehicle",
+            &arg(&car),
             "--out",
-            &arg(&all),
+            &arg(&dir.path().join("r2")),
         ],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let csv = std::fs::read_to_string(all.join("consumption.csv")).unwrap();
-    let mut reader = csv::Reader::from_reader(csv.as_bytes());
-    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
-    let ran: Vec<&str> = rows.iter().filter(|r| r[10].is_empty()).map(|r| &r[0]).collect();
-    let not_run: Vec<&str> = rows.iter().filter(|r| !r[10].is_empty()).map(|r| &r[0]).collect();
-    assert_eq!(ran, ["udds", "hwfet"], "{csv}");
-    assert_eq!(not_run.len(), 4, "{csv}");
-    assert!(stderr(&o).contains("wltc_class3b not run:"), "{}", stderr(&o));
+    assert_fails_with(&o, &["--gear-ratio auto gears the car to 6.14"]);
+    let cycles_run = |out: &Path, vehicle: Option<&Path>| {
+        let mut args =
+            vec!["simulate".to_owned(), "--cycle".into(), "all".into(), "--motor".into(), arg(&map)];
+        args.extend(["--envelope".into(), arg(&envelope), "--out".into(), arg(out)]);
+        if let Some(v) = vehicle {
+            args.extend(["--vehicle".into(), arg(v)]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = evld(dir.path(), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let csv = std::fs::read_to_string(out.join("consumption.csv")).unwrap();
+        let mut reader = csv::Reader::from_reader(csv.as_bytes());
+        let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+        let ran: Vec<String> = rows.iter().filter(|r| r[10].is_empty()).map(|r| r[0].to_owned()).collect();
+        (ran, rows.len(), stderr(&o))
+    };
+    // Geared for WLTC class 3b, the fastest, the bundled car runs every cycle.
+    let (ran, rows, _) = cycles_run(&dir.path().join("all"), None);
+    assert_eq!((ran.len(), rows), (6, 6), "{ran:?}");
+    // The car as given runs what it can, and says why the others were not run.
+    let (ran, rows, err) = cycles_run(&dir.path().join("all2"), Some(&car));
+    assert_eq!((ran, rows), (vec!["udds".to_owned(), "hwfet".to_owned()], 6));
+    assert!(err.contains("wltc_class3b not run:"), "{err}");
 }
 
 /// Tuned gains say so in summary.json.

@@ -111,7 +111,13 @@ fn bad_inputs_exit_2_with_location_and_write_nothing() {
             vec!["inf.csv, row 3", "finite"],
         ),
         (
-            vec!["--cycle".into(), write(d, "fast.csv", "time_s,speed_kmh\n0,0\n100,200\n")],
+            // A car given is driven as given (the bundled one would be geared for the motor).
+            vec![
+                "--cycle".into(),
+                write(d, "fast.csv", "time_s,speed_kmh\n0,0\n100,200\n"),
+                "--vehicle".into(),
+                common::data("data/vehicles/thesis_city_car.toml").display().to_string(),
+            ],
             vec!["envelope ends at", "cycle needs"],
         ),
         (

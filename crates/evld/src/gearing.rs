@@ -1,5 +1,6 @@
-//! A car geared for a motor: the rule calibrate's cycle check, `--weights cycle`, the FASTSim
-//! export's use weighting and `simulate --gear-ratio auto` share — the motor's top speed
+//! A car geared for a motor: the rule of the reference drive (`reference_drive.rs`: the
+//! bundled car in calibrate's cycle check, `--weights cycle`, the FASTSim export's use
+//! weighting, tune and simulate) and of `simulate --gear-ratio auto` — the motor's top speed
 //! covers the cycle's top speed with a 5 % margin.
 
 use crate::error::{Context, Result};

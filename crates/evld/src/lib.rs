@@ -23,6 +23,7 @@ pub mod export;
 pub mod fit_file;
 pub mod gearing;
 pub mod machines;
+pub mod reference_drive;
 pub mod scale;
 pub mod simulate;
 pub mod standin;

@@ -128,7 +128,16 @@ pub fn sweep(
     } else {
         None
     };
-    let inputs = SimInputs::load(base)?;
+    // A gear-ratio axis sets each point's ratio: the car is not geared for the motor first.
+    let first_ratio =
+        axes.iter().find(|a| a.variable == SweepVariable::GearRatio).and_then(|a| a.values.first());
+    let inputs = match first_ratio {
+        Some(&ratio) if base.gear_ratio.is_none() => SimInputs::load(&SimulateSettings {
+            gear_ratio: Some(crate::simulate::GearRatio::Given(ratio)),
+            ..base.clone()
+        })?,
+        _ => SimInputs::load(base)?,
+    };
     // The vehicle as its file describes it: each mass builds it again, its road load
     // following the mass as the file's description says.
     let vehicle_spec = if axes.iter().any(|a| a.variable == SweepVariable::MassKg) {

@@ -3,7 +3,9 @@
 
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use crate::error::{Context, Result, refuse};
+use crate::reference_drive::ReferenceDrive;
 use crate::simulate::load_envelope;
+use crate::text::file_name;
 use crate::warning::Warning;
 use evld_io::{read_cycle, read_vehicle};
 use evld_sim::{DriveCycle, DriverModel, LossModel, Motor, TuneResult, TuneSettings, tune_pid};
@@ -70,6 +72,13 @@ pub fn tune(request: &TuneRequest) -> Result<Tuned> {
         request.envelope.as_deref(),
         &mut warnings,
     )?;
+    // The reference drive's gearing: the bundled car geared for this motor where it must be.
+    let drive =
+        ReferenceDrive::of(cycle_path, cycle, vehicle, request.vehicle.as_deref().map(file_name), &envelope)?;
+    if let Some(note) = &drive.gear_note {
+        warnings.push(Warning::note(format!("tune: the bundled car's {note}: the gains suit that ratio")));
+    }
+    let ReferenceDrive { cycle_path, cycle, vehicle, .. } = drive;
     let motor = Motor { envelope, losses: LossModel::THESIS.into() };
     let sim = evld_sim::SimSettings {
         driver: request.model,

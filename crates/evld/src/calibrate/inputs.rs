@@ -2,15 +2,15 @@
 //! out, the fit's settings.
 
 use super::settings::{CalibrateSettings, ModelChoice, RegionCount, Weights};
-use crate::bundled::{THESIS_CAR, WLTC_3B, or_bundled};
 use crate::error::{Context, Result, refuse};
+use crate::reference_drive::ReferenceDrive;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::{
     FitSettings, LossBasis, LossMap, Quadrants, Regions, ShapeDomain, Weighting, cycle_dwell_weights,
 };
 use evld_io::units::{radps_to_rpm, rpm_to_radps};
-use evld_io::{MotorMapInput, read_cycle, read_envelope_with, read_motor_map_with, read_vehicle};
-use evld_sim::{EfficiencyMap, Interpolation, LossModel, Motor, MotorEnvelope, SimSettings, simulate};
+use evld_io::{MotorMapInput, read_envelope_with, read_motor_map_with};
+use evld_sim::{EfficiencyMap, Interpolation, LossModel, Motor, MotorEnvelope, SimSettings};
 use std::path::{Path, PathBuf};
 
 /// The map to calibrate: a file, or points in memory.
@@ -233,23 +233,21 @@ impl CalibrationRun {
             Weights::Relative => Weighting::Relative,
             Weights::Efficiency => Weighting::Efficiency,
             Weights::Cycle => {
-                let path = or_bundled(args.cycle.as_deref(), WLTC_3B);
-                let cycle = read_cycle(&path).context("reading the driving cycle for --weights cycle")?;
-                let vehicle_path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
-                let mut vehicle =
-                    read_vehicle(&vehicle_path).context("reading the vehicle for --weights cycle")?;
-                if args.vehicle.is_none()
-                    && let Some((adapted, note)) = crate::gearing::geared_for(&vehicle, &cycle, &envelope)?
-                {
-                    vehicle = adapted;
+                let purpose = "--weights cycle";
+                let drive = ReferenceDrive::resolve(
+                    args.cycle.as_deref(),
+                    args.vehicle.as_deref(),
+                    &envelope,
+                    purpose,
+                )?;
+                if let Some(note) = &drive.gear_note {
                     let at = warnings.iter().take_while(|w| w.is_note()).count();
-                    warnings.insert(at, Warning::note(format!("--weights cycle: {note}")));
+                    warnings.insert(at, Warning::note(format!("{purpose}: {note}")));
                 }
                 // The operating points do not depend on the loss model, only on the envelope.
                 let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS.into() };
-                let trace = simulate(&vehicle, &motor, &cycle, &SimSettings::default())
-                    .with_context(|| format!("simulating {} for --weights cycle", path.display()))?;
-                cycle_path = Some(path);
+                let trace = drive.simulate(&motor, &SimSettings::default(), purpose)?;
+                cycle_path = Some(drive.cycle_path);
                 Weighting::Cycle(cycle_dwell_weights(&loss_map, &trace))
             }
         };

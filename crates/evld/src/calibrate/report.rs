@@ -5,13 +5,12 @@ use super::fit_json::CycleCheckRecord;
 use super::inputs::CalibrationRun;
 use super::outputs::fitted_fields;
 use super::settings::ModelChoice;
-use crate::bundled::{THESIS_CAR, WLTC_3B, or_bundled};
-use crate::error::{Context, Result};
+use crate::error::Result;
+use crate::reference_drive::ReferenceDrive;
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::{Calibration, CycleEnergyCheck, Quadrants, Reduction, Regions, SolvePath, cycle_energy_check};
 use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
-use evld_io::{read_cycle, read_vehicle};
 use evld_report::{CalibrateReport, FitPoint, Table};
 use std::path::Path;
 
@@ -26,45 +25,35 @@ pub(crate) fn cycle_check(
     vehicle: Option<&Path>,
     warnings: &mut Vec<Warning>,
 ) -> Result<(Table, CycleCheckRecord)> {
-    let cycle_path = or_bundled(cycle, WLTC_3B);
-    let cycle = read_cycle(&cycle_path).context("reading the cycle for the report's cycle check")?;
-    let user_vehicle = vehicle.is_some();
-    let vehicle_name = vehicle.map_or_else(|| "thesis city car (bundled)".to_owned(), file_name);
-    let mut vehicle = read_vehicle(&or_bundled(vehicle, THESIS_CAR))
-        .context("reading the vehicle for the report's cycle check")?;
-    // The bundled car gets a gear ratio that lets this motor reach the cycle's top speed with
-    // a 5 % margin, when its own ratio cannot; a user's car is used as it is.
-    let mut gear_note = None;
+    // The bundled car geared for this motor where its own ratio cannot reach the cycle's top
+    // speed with a 5 % margin; a user's car as it is (the reference drive's policy).
+    let drive = ReferenceDrive::resolve(cycle, vehicle, &run.envelope, "the report's cycle check")?;
+    let (cycle_path, cycle, vehicle) = (&drive.cycle_path, &drive.cycle, &drive.vehicle);
+    let gear_note = drive.gear_note.as_ref().map(|note| format!("cycle check: {note}"));
+    if let Some(note) = &gear_note {
+        warnings.push(Warning::note(note.clone()));
+    }
     let mut record = CycleCheckRecord {
-        cycle: file_name(&cycle_path),
-        vehicle: vehicle_name,
+        cycle: drive.cycle_name(),
+        vehicle: drive.vehicle_name.clone(),
         gear_ratio: vehicle.params().gear_ratio,
-        gear_ratio_of_vehicle: vehicle.params().gear_ratio,
+        gear_ratio_of_vehicle: drive.gear_ratio_of_vehicle,
         skipped: None,
         energy_deviation_frac: None,
         outside_points_time_pct: None,
         outside_points_loss_energy_pct: None,
         term_loss_energy_j: Vec::new(),
     };
-    if !user_vehicle
-        && let Some((adapted, note)) = crate::gearing::geared_for(&vehicle, &cycle, &run.envelope)?
-    {
-        vehicle = adapted;
-        let note = format!("cycle check: {note}");
-        warnings.push(Warning::note(note.clone()));
-        gear_note = Some(note);
-        record.gear_ratio = vehicle.params().gear_ratio;
-    }
     let skipped_table = |reason: &str| {
-        let mut table = Table::new(format!("Cycle check: {} (skipped)", file_name(&cycle_path)), &["why"]);
+        let mut table = Table::new(format!("Cycle check: {} (skipped)", file_name(cycle_path)), &["why"]);
         table.row(vec![reason.to_owned()]);
         table
     };
-    let checked = match cycle_energy_check(&vehicle, &run.envelope, &cycle, fit, &run.loss_map) {
+    let checked = match cycle_energy_check(vehicle, &run.envelope, cycle, fit, &run.loss_map) {
         CycleEnergyCheck::Done(checked) => checked,
         CycleEnergyCheck::NotSimulated(e) => {
             // The fit stands on its own: a cycle this motor cannot drive skips the check only.
-            let reason = format!("cycle check on {} skipped: {e}", file_name(&cycle_path));
+            let reason = format!("cycle check on {} skipped: {e}", file_name(cycle_path));
             warnings.push(Warning::new(WarningKind::Caveat, reason.clone()));
             record.skipped = Some(e.to_string());
             return Ok((skipped_table(&reason), record));
@@ -72,7 +61,7 @@ pub(crate) fn cycle_check(
         CycleEnergyCheck::DoesNotFollow(r) => {
             let reason = format!(
                 "cycle check on {} skipped: the simulated run does not follow the cycle (RMS speed error {:.2} m/s where the motor is not at a limit, distance off by {:.1} %, battery energy {:.1} Wh): the thesis car's driver does not suit this motor; give --vehicle with gains for it (evld tune)",
-                file_name(&cycle_path),
+                file_name(cycle_path),
                 r.rms_error_unlimited_mps,
                 r.distance_error_frac * 100.0,
                 j_to_wh(r.model_energy_j)
@@ -95,7 +84,7 @@ pub(crate) fn cycle_check(
     let mut table = Table::new(
         format!(
             "Cycle check: {} with EV Model 1 ({:.3} km, {}{}), battery energy with the map's losses and with the fitted model",
-            file_name(&cycle_path),
+            file_name(cycle_path),
             km,
             vehicle.params().name,
             gear_note.map(|n| format!("; {}", n.trim_start_matches("cycle check: "))).unwrap_or_default()

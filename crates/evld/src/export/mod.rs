@@ -202,44 +202,30 @@ fn operating_points(
     model: &evld_fit::FitModel,
     losses: &evld_fit::FittedLosses,
 ) -> Result<(Vec<OperatingPoint>, String)> {
-    use crate::bundled::{THESIS_CAR, WLTC_3B, or_bundled};
-    let cycle_path = or_bundled(args.cycle.as_deref(), WLTC_3B);
-    let cycle =
-        evld_io::read_cycle(&cycle_path).context("reading the cycle of the FASTSim curve's weights")?;
-    let vehicle_path = or_bundled(args.vehicle.as_deref(), THESIS_CAR);
-    let mut vehicle =
-        evld_io::read_vehicle(&vehicle_path).context("reading the vehicle of the FASTSim curve's weights")?;
     let envelope = model.motor_envelope().context("the fitted model's envelope")?;
-    let mut note = String::new();
-    if args.vehicle.is_none()
-        && let Some((adapted, why)) = crate::gearing::geared_for(&vehicle, &cycle, &envelope)?
-    {
-        vehicle = adapted;
-        note = format!(" ({why})");
-    }
+    let purpose = "the FASTSim curve's weights";
+    let drive = crate::reference_drive::ReferenceDrive::resolve(
+        args.cycle.as_deref(),
+        args.vehicle.as_deref(),
+        &envelope,
+        purpose,
+    )?;
+    let note = drive.gear_note.as_ref().map(|why| format!(" ({why})")).unwrap_or_default();
     let motor = evld_sim::Motor {
         envelope,
         losses: evld_sim::MotorLosses::Function(std::sync::Arc::new(losses.clone())),
     };
-    let trace = evld_sim::simulate(&vehicle, &motor, &cycle, &evld_sim::SimSettings::default())
-        .with_context(|| {
-            format!(
-                "simulating {} for the FASTSim curve's weights (--weighting envelope needs none)",
-                cycle_path.display()
-            )
-        })?;
+    let trace = drive.simulate(
+        &motor,
+        &evld_sim::SimSettings::default(),
+        &format!("{purpose} (--weighting envelope needs none)"),
+    )?;
     let points = trace
         .records()
         .iter()
         .zip(trace.step_durations_s())
         .map(|(r, dt)| (r.torque_nm, r.shaft_speed_radps, dt))
         .collect();
-    let run = format!(
-        "{} on {}, EV Model 1{note}",
-        vehicle.params().name,
-        cycle_path
-            .file_name()
-            .map_or_else(|| cycle_path.display().to_string(), |n| n.to_string_lossy().into_owned())
-    );
+    let run = format!("{} on {}, EV Model 1{note}", drive.vehicle.params().name, drive.cycle_name());
     Ok((points, run))
 }

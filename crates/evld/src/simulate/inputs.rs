@@ -5,6 +5,7 @@ use super::motor_map::MapOnce;
 use super::settings::{Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings};
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use crate::error::{Context, Result, refuse};
+use crate::reference_drive::ReferenceDrive;
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::InterpolatedLosses;
@@ -48,7 +49,8 @@ pub struct SimInputs {
     pub mirrored_quadrant: Option<&'static str>,
     /// The winding temperature of the run and its map's [°C], and the copper terms' factor.
     pub winding: Option<Winding>,
-    /// Whether the settings set the gear ratio (`--gear-ratio`).
+    /// Whether the gear ratio is not the vehicle file's: set (`--gear-ratio`), or the bundled car geared
+    /// for the motor (the reference drive); summary.json then records it.
     pub gear_ratio_set: bool,
     /// The motor in words: its map's file name, and for a scaled motor its factors
     /// (`advisor_mc_pm100_uqm_grid.csv × 0.6470 torque × 3.6400 speed`).
@@ -132,7 +134,21 @@ impl SimInputs {
             mut notes,
         } = m;
         notes.warnings.splice(0..0, cycle_note.map(Warning::note));
+        let bundled_car = args.vehicle.is_none() && args.given_vehicle.is_none() && drive.is_none();
+        let mut gear_ratio_set = args.gear_ratio.is_some();
         let vehicle = match args.gear_ratio {
+            // The reference drive's policy: the bundled car geared for the motor where it must be.
+            None if bundled_car => {
+                let reference =
+                    ReferenceDrive::of(cycle_path.clone(), cycle.clone(), vehicle, None, &envelope)?;
+                if let Some(note) = &reference.gear_note {
+                    gear_ratio_set = true;
+                    notes.warnings.push(Warning::note(format!(
+                        "the bundled car: {note} (--gear-ratio R drives another ratio, --vehicle another car)"
+                    )));
+                }
+                reference.vehicle
+            }
             None => vehicle,
             Some(GearRatio::Given(ratio)) => crate::gearing::with_gear_ratio(&vehicle, ratio)?,
             Some(GearRatio::Auto) => {
@@ -176,7 +192,7 @@ impl SimInputs {
             warnings: notes.warnings,
             mirrored_quadrant: notes.mirrored_quadrant,
             winding: notes.winding,
-            gear_ratio_set: args.gear_ratio.is_some(),
+            gear_ratio_set,
             motor_name,
             motor_has_map,
             motor_sha256,
