@@ -606,3 +606,36 @@ fn under_the_envelope_is_written_once() {
         found.join("\n")
     );
 }
+
+/// "The same speed" is written once, `evld_sim::same_speed_line` (its tolerance
+/// `SPEED_LINE_TOLERANCE_FRAC`): no other code compares two speeds within a tolerance — a
+/// line with `.abs()`, a comparison, a tolerance factor (`1e-9 *`, `1e-12 *`) and a speed
+/// (`speed`, `radps`, `w.max`, `_w`).
+#[test]
+fn the_same_speed_is_written_once() {
+    let root = common::root();
+    let mut folders: Vec<PathBuf> = crates().into_iter().map(|(src, _)| src).collect();
+    folders.push(root.join("crates/evld-py/src"));
+    let mut found = Vec::new();
+    for folder in folders {
+        let mut files = Vec::new();
+        rust_files(&folder, &mut files);
+        for file in files.into_iter().filter(|f| !f.ends_with("crates/evld-sim/src/efficiency_map.rs")) {
+            let relative = file.strip_prefix(&root).unwrap().display().to_string();
+            let code = code_without_tests_and_strings(&std::fs::read_to_string(&file).unwrap());
+            for line in code.lines().map(str::trim) {
+                let tolerance = line.contains("1e-9 *") || line.contains("1e-12 *");
+                let compares = line.contains(".abs() <") || line.contains(".abs() >");
+                let speed = ["speed", "radps", "w.max(", "_w"].iter().any(|s| line.contains(s));
+                if tolerance && compares && speed {
+                    found.push(format!("{relative}: {line}"));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "a second same-speed test (use evld_sim::same_speed_line):\n{}",
+        found.join("\n")
+    );
+}

@@ -4,6 +4,7 @@
 //! formula's extrapolation). fit.json records it (`model.coverage`) so that a run with a
 //! fitted model counts its time and loss energy outside the points as a run with the map does.
 
+use evld_sim::same_speed_line as same_speed;
 use serde::{Deserialize, Serialize};
 
 /// The points' region, per quadrant (motoring T ≥ 0, generating T < 0), in |T| and ω. A
@@ -27,11 +28,6 @@ pub enum PointCoverage {
         /// Generating hull.
         generating: Vec<[f64; 2]>,
     },
-}
-
-/// Two speeds on the same line: within 1e-9 relative (at least 1e-9 rad/s).
-pub(crate) fn same_speed(a_radps: f64, b_radps: f64) -> bool {
-    (a_radps - b_radps).abs() <= 1e-9 * a_radps.abs().max(b_radps.abs()).max(1.0)
 }
 
 fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {

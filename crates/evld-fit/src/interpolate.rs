@@ -100,7 +100,7 @@ impl LossInterpolator {
             pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
             for (w, t, l) in pts {
                 match lines.last_mut() {
-                    Some(line) if crate::coverage::same_speed(line.speed_radps, w) => {
+                    Some(line) if evld_sim::same_speed_line(line.speed_radps, w) => {
                         if line.torque_nm.last().is_some_and(|&last| (last - t).abs() <= 1e-12) {
                             continue;
                         }

@@ -133,7 +133,7 @@ fn speed_groups(loss_map: &LossMap) -> Vec<Vec<usize>> {
     for i in idx {
         let w = loss_map.points[i].shaft_speed_radps;
         match groups.last_mut() {
-            Some(g) if (loss_map.points[g[0]].shaft_speed_radps - w).abs() <= 1e-9 * w.max(1.0) => g.push(i),
+            Some(g) if evld_sim::same_speed_line(loss_map.points[g[0]].shaft_speed_radps, w) => g.push(i),
             _ => groups.push(vec![i]),
         }
     }

@@ -18,6 +18,18 @@ pub struct MapPoint {
     pub efficiency_frac: f64,
 }
 
+/// How far apart two shaft speeds may lie and still be one speed line of a map: relative to
+/// the larger (and at least 1e-9 rad/s apart) — rounding, as one cell converted twice, never
+/// a measured difference.
+pub const SPEED_LINE_TOLERANCE_FRAC: f64 = 1e-9;
+
+/// Whether two shaft speeds [rad/s] lie on one speed line ([`SPEED_LINE_TOLERANCE_FRAC`]):
+/// the one test of "the same speed" for maps, envelopes, coverage, interpolation and the
+/// cross-validation's speed groups.
+pub fn same_speed_line(a_radps: f64, b_radps: f64) -> bool {
+    (a_radps - b_radps).abs() <= SPEED_LINE_TOLERANCE_FRAC * a_radps.abs().max(b_radps.abs()).max(1.0)
+}
+
 /// The order of `count` points by speed, then torque (`f64::total_cmp`), points with equal
 /// keys in input order: indices `i` of the points, whose speed and torque are
 /// `speed_and_torque(i)`. Points that already come so (most maps are

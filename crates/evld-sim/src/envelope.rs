@@ -160,7 +160,7 @@ impl MotorEnvelope {
         let mut torques: Vec<f64> = Vec::new();
         for (w, t) in motoring {
             match speeds.last() {
-                Some(&last) if (w - last).abs() <= 1e-9 * w.max(1.0) => {
+                Some(&last) if crate::same_speed_line(last, w) => {
                     if let Some(tl) = torques.last_mut() {
                         *tl = tl.max(t);
                     }

@@ -77,7 +77,9 @@ pub use driver::{
     DriverGains, GainSource, STANDIN_PEAK_TORQUE_NM, THESIS_FORCE_GAINS_PER_TAU, THESIS_PEDAL_GAINS,
     acceleration_per_command, check_loop_stability, driver_gains,
 };
-pub use efficiency_map::{EfficiencyMap, MAX_MAP_POINTS, MapPoint, speed_torque_order};
+pub use efficiency_map::{
+    EfficiencyMap, MAX_MAP_POINTS, MapPoint, SPEED_LINE_TOLERANCE_FRAC, same_speed_line, speed_torque_order,
+};
 pub use energy_breakdown::EnergyBreakdown;
 pub use envelope::{Interpolation, LimitLines, MotorEnvelope};
 pub use equipment::{Equipment, RegenFade, Regeneration, SocWindow};

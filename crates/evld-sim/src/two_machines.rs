@@ -261,7 +261,7 @@ fn summed_envelope(
         .chain(std::iter::once(top_radps))
         .collect();
     speeds.sort_by(f64::total_cmp);
-    speeds.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1.0));
+    speeds.dedup_by(|a, b| crate::same_speed_line(*a, *b));
     let torques = speeds
         .iter()
         .map(|&w| {

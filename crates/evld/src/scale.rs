@@ -202,7 +202,7 @@ fn law_of(model: &FitModel, targets: &ScaleTargets) -> Result<ScaleLaw> {
         }
     };
     let (top_radps, base0_radps) = (envelope.max_speed_radps(), envelope.base_speed_radps());
-    if (corner_radps - w * base0_radps).abs() <= 1e-12 * corner_radps {
+    if evld_sim::same_speed_line(corner_radps, w * base0_radps) {
         return Ok(proportional(t, w));
     }
     if base0_radps >= top_radps * (1.0 - 1e-9) {
