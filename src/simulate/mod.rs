@@ -164,21 +164,18 @@ fn run_all(settings: &evld::simulate::SimulateSettings, out: &std::path::Path) -
                 continue;
             }
         };
+        let f = &r.figures;
         table.row(vec![
             r.cycle.clone(),
-            format!("{:.3}", r.distance_km),
-            format!("{:.1}", r.battery_energy_wh),
-            format!("{:.2}", r.consumption_wh_per_km),
+            format!("{:.3}", f.distance_km),
+            format!("{:.1}", f.battery_energy_wh),
+            format!("{:.2}", f.consumption_wh_per_km),
             dash(r.map_consumption_wh_per_km, 2),
-            format!("{:.1}", r.regenerated_energy_wh),
-            format!("{:.0}", r.time_at_limit_s),
-            format!("{:.2}", r.final_soc_pct),
-            dash(r.range_km, 1),
-            if r.trace_misses.is_empty() {
-                "followed".into()
-            } else {
-                format!("missed: {}", r.trace_misses.join(", ").replace('_', " "))
-            },
+            format!("{:.1}", f.regenerated_energy_wh),
+            format!("{:.0}", f.time_at_limit_s),
+            format!("{:.2}", f.final_soc_pct),
+            dash(f.range_km, 1),
+            f.trace_text().replace('_', " "),
         ]);
     }
     crate::say!(

@@ -7,7 +7,7 @@
 
 use crate::bundled::{THESIS_CAR, or_bundled};
 use crate::error::{Context, Error, Result, refuse};
-use crate::simulate::{SimInputs, SimulateSettings};
+use crate::simulate::{RunFigures, SimInputs, SimulateSettings};
 use evld_sim::{Motor, MotorLosses, Summary, TraceCheck, TraceTolerances};
 use std::sync::Arc;
 
@@ -75,22 +75,8 @@ pub fn parse_range(flag: &str, spec: &str) -> Result<Vec<f64>> {
     }
 }
 
-/// One point's figures.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepResult {
-    /// Consumption [Wh/km].
-    pub consumption_wh_per_km: f64,
-    /// Battery energy [Wh].
-    pub battery_energy_wh: f64,
-    /// Distance [km].
-    pub distance_km: f64,
-    /// Range [km], when the pack is known.
-    pub range_km: Option<f64>,
-    /// Steps at the motor's limit.
-    pub limited_steps: usize,
-    /// The trace's misses (`distance`, `time_off`).
-    pub trace_misses: Vec<&'static str>,
-}
+/// One point's figures (a run's, [`RunFigures`]).
+pub type SweepResult = RunFigures;
 
 /// One point of the sweep: the variables' values (in the axes' order) and its outcome.
 #[derive(Debug, Clone, PartialEq)]
@@ -214,15 +200,7 @@ pub fn sweep(
         if let Some(why) = check.not_moved_text() {
             return Err(Error::Invalid(why));
         }
-        let trace_misses = check.misses().into_iter().map(evld_sim::TraceMiss::short_name).collect();
-        Ok(SweepResult {
-            consumption_wh_per_km: evld_io::units::j_to_wh(s.consumption_j_per_m) * 1000.0,
-            battery_energy_wh: evld_io::units::j_to_wh(s.battery_energy_j),
-            distance_km: s.distance_m / 1000.0,
-            range_km: s.range_m.map(|r| r / 1000.0),
-            limited_steps: s.limited_steps,
-            trace_misses,
-        })
+        Ok(RunFigures::of(&trace, &s, &check))
     };
     let points = grid
         .into_par_iter()

@@ -1,12 +1,13 @@
 //! `--cycle all`: every bundled cycle with one vehicle and motor, a consumption row each.
 
+use super::figures::RunFigures;
 use super::inputs::SimInputs;
 use super::settings::SimulateSettings;
 use super::{map_energy_j, map_losses};
 use crate::bundled::{BUNDLED_CYCLES, bundled};
 use crate::error::{Context, Result};
 use evld_io::read_cycle;
-use evld_io::units::{frac_to_pct, j_to_wh};
+use evld_io::units::j_to_wh;
 use evld_sim::{Summary, TraceCheck, TraceTolerances};
 
 /// consumption.csv's columns.
@@ -29,24 +30,10 @@ pub const CONSUMPTION_COLUMNS: [&str; 11] = [
 pub struct Consumption {
     /// The cycle's name.
     pub cycle: String,
-    /// Distance driven [km].
-    pub distance_km: f64,
-    /// Battery energy [Wh].
-    pub battery_energy_wh: f64,
-    /// With the loss model [Wh/km].
-    pub consumption_wh_per_km: f64,
+    /// The run's figures.
+    pub figures: RunFigures,
     /// With the map's own losses [Wh/km], where the map allows it.
     pub map_consumption_wh_per_km: Option<f64>,
-    /// Regenerated [Wh].
-    pub regenerated_energy_wh: f64,
-    /// Time at the motor's limit [s].
-    pub time_at_limit_s: f64,
-    /// Final state of charge [%].
-    pub final_soc_pct: f64,
-    /// Range on this cycle [km], when the battery's capacity is known.
-    pub range_km: Option<f64>,
-    /// The trace's misses (`distance`, `time_off`).
-    pub trace_misses: Vec<&'static str>,
 }
 
 /// One bundled cycle's outcome: its consumption, or why it could not be run.
@@ -89,30 +76,12 @@ pub fn all_cycles(settings: &SimulateSettings) -> Result<(SimInputs, Vec<CycleOu
             rows.push((inputs.cycle.name().to_owned(), Err(format!("{why} (--strict)"))));
             continue;
         }
-        let trace_misses = check.misses().into_iter().map(evld_sim::TraceMiss::short_name).collect();
-        let distance_km = s.distance_m / 1000.0;
-        let time_at_limit_s = trace
-            .limits()
-            .zip(trace.step_durations_s())
-            .filter(|(limit, _)| limit.flag() != 0)
-            .map(|(_, dt)| dt)
-            // From +0 (an empty f64 sum is −0, printed "-0").
-            .fold(0.0, |total, dt| total + dt);
+        let figures = RunFigures::of(&trace, &s, &check);
+        let map_consumption_wh_per_km =
+            map_energy_j(losses.as_ref(), &trace).map(|j| j_to_wh(j) / figures.distance_km);
         rows.push((
             inputs.cycle.name().to_owned(),
-            Ok(Consumption {
-                cycle: inputs.cycle.name().to_owned(),
-                distance_km,
-                battery_energy_wh: j_to_wh(s.battery_energy_j),
-                consumption_wh_per_km: j_to_wh(s.consumption_j_per_m) * 1000.0,
-                map_consumption_wh_per_km: map_energy_j(losses.as_ref(), &trace)
-                    .map(|j| j_to_wh(j) / distance_km),
-                regenerated_energy_wh: j_to_wh(s.regenerated_energy_j),
-                time_at_limit_s,
-                final_soc_pct: frac_to_pct(s.final_soc_frac),
-                range_km: s.range_m.map(|r| r / 1000.0),
-                trace_misses,
-            }),
+            Ok(Consumption { cycle: inputs.cycle.name().to_owned(), figures, map_consumption_wh_per_km }),
         ));
     }
     if rows.iter().all(|(_, r)| r.is_err()) {
@@ -139,17 +108,18 @@ pub fn consumption_csv(rows: &[CycleOutcome]) -> Result<Vec<u8>> {
                 continue;
             }
         };
+        let f = &r.figures;
         csv.write_record([
             r.cycle.clone(),
-            format!("{:.6}", r.distance_km),
-            format!("{:.4}", r.battery_energy_wh),
-            format!("{:.4}", r.consumption_wh_per_km),
+            format!("{:.6}", f.distance_km),
+            format!("{:.4}", f.battery_energy_wh),
+            format!("{:.4}", f.consumption_wh_per_km),
             opt(r.map_consumption_wh_per_km),
-            format!("{:.4}", r.regenerated_energy_wh),
-            r.time_at_limit_s.to_string(),
-            format!("{:.4}", r.final_soc_pct),
-            opt(r.range_km),
-            r.trace_misses.join(";"),
+            format!("{:.4}", f.regenerated_energy_wh),
+            f.time_at_limit_s.to_string(),
+            format!("{:.4}", f.final_soc_pct),
+            opt(f.range_km),
+            f.trace_misses.join(";"),
             String::new(),
         ])
         .map_err(crate::error::csv_error)?;

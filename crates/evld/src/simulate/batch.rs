@@ -201,21 +201,16 @@ pub fn batch_summary(base_dir: &Path, runs: &[BatchRun]) -> Result<(Vec<Vec<Stri
     for r in runs {
         let motor =
             r.outcome.as_ref().map_or_else(|_| file_name(&r.motor), |run| run.inputs.motor_name.clone());
-        let vehicle = r.vehicle.as_deref().map_or_else(|| "thesis city car (bundled)".to_owned(), file_name);
+        let vehicle = r
+            .vehicle
+            .as_deref()
+            .map_or_else(|| crate::reference_drive::BUNDLED_CAR_NAME.to_owned(), file_name);
         let name = format!("{motor} in {vehicle}");
         match &r.outcome {
             Ok(run) => {
-                let s = &run.summary;
-                let wh_km = evld_io::units::j_to_wh(s.consumption_j_per_m) * 1000.0;
+                let (wh_km, range) = (run.figures.consumption_wh_per_km, run.figures.range_km);
                 let energy = evld_sim::EnergyBreakdown::of(&run.trace);
-                let misses: Vec<&str> =
-                    run.check.misses().into_iter().map(evld_sim::TraceMiss::short_name).collect();
-                let trace = if misses.is_empty() {
-                    "followed".to_owned()
-                } else {
-                    format!("missed: {}", misses.join(", "))
-                };
-                let range = s.range_m.map(|m| m / 1000.0);
+                let trace = run.figures.trace_text();
                 let (motoring, generating) =
                     (energy.motoring_efficiency_frac(), energy.generating_efficiency_frac());
                 csv.write_record([

@@ -3,6 +3,7 @@
 
 mod all_cycles;
 mod batch;
+mod figures;
 mod fit_motor;
 mod inputs;
 mod motor_map;
@@ -13,6 +14,7 @@ mod verdict;
 
 pub use all_cycles::{CONSUMPTION_COLUMNS, Consumption, CycleOutcome, all_cycles, consumption_csv};
 pub use batch::{BATCH_COLUMNS, BatchRun, batch_summary, simulate_batch};
+pub use figures::RunFigures;
 pub use fit_motor::FitStanding;
 pub(crate) use fit_motor::fit_read;
 pub use inputs::{SimInputs, load_envelope};
@@ -40,6 +42,8 @@ pub struct SimRun {
     pub summary: Summary,
     /// Whether the run followed the cycle.
     pub check: TraceCheck,
+    /// The summary and the check in output units (Wh/km, km, the trace's misses).
+    pub figures: RunFigures,
     /// Time the losses were taken outside the map's points.
     pub coverage: LossCoverage,
     /// With [`EfficiencySource::Map`]: the battery energy with the map's own losses [J].
@@ -67,6 +71,7 @@ impl SimRun {
             .with_context(|| simulating(&inputs))?;
         let summary = Summary::of(&trace);
         let check = TraceCheck::of(&trace, TraceTolerances::default());
+        let figures = RunFigures::of(&trace, &summary, &check);
         let coverage = trace.loss_coverage(&inputs.motor.losses);
         let mut warnings = Vec::new();
         if coverage.warns() {
@@ -94,7 +99,7 @@ impl SimRun {
         } else {
             None
         };
-        Ok(Self { inputs, trace, summary, check, coverage, map_energy_j, warnings, impossible })
+        Ok(Self { inputs, trace, summary, check, figures, coverage, map_energy_j, warnings, impossible })
     }
 
     /// Apply the trace policy and strictness: with [`TraceMissPolicy::Error`], a run that
@@ -145,8 +150,14 @@ impl SimRun {
         set.add(out.join("trace.csv"), self.trace_csv());
         set.add(out.join("summary.json"), self.summary_json()?);
         if report {
-            let report =
-                report::report(&self.inputs, &self.trace, &self.summary, &self.check, &self.coverage);
+            let report = report::report(
+                &self.inputs,
+                &self.trace,
+                &self.summary,
+                &self.check,
+                &self.figures,
+                &self.coverage,
+            );
             for (name, bytes) in evld_report::simulate_report(&report).context("drawing the report")? {
                 set.add(out.join(name), bytes);
             }

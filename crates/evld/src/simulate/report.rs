@@ -20,6 +20,7 @@ pub(crate) fn report(
     trace: &SimTrace,
     summary: &Summary,
     check: &TraceCheck,
+    figures: &super::RunFigures,
     coverage: &evld_sim::LossCoverage,
 ) -> SimulateReport {
     let mut header = Table::new("Inputs and settings", &["item", "value"]);
@@ -159,7 +160,7 @@ pub(crate) fn report(
     lines.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
     let breakdown = EnergyBreakdown::of(trace);
     SimulateReport {
-        verdict: super::verdict::verdict(inputs, summary, &breakdown, check, coverage),
+        verdict: super::verdict::verdict(inputs, summary, figures, &breakdown, check, coverage),
         losses_split: inputs.motor.losses.is_split(),
         mirrored_quadrant: inputs.mirrored_quadrant.map(str::to_owned),
         trace: trace_table(check),

@@ -27,6 +27,7 @@ pub fn thesis_table_5(driver: DriverModel) -> &'static [(&'static str, f64)] {
 
 /// The summary in output units, keyed as summary.json.
 pub fn summary_rows(s: &Summary) -> Vec<(&'static str, &'static str, f64)> {
+    let u = super::figures::SummaryUnits::of(s);
     vec![
         ("max_vehicle_speed_kmh", "max vehicle speed [km/h]", mps_to_kmh(s.max_speed_mps)),
         ("max_pid_error_mps", "max PID error v_ref − v [m/s]", s.max_pid_error_mps),
@@ -40,11 +41,11 @@ pub fn summary_rows(s: &Summary) -> Vec<(&'static str, &'static str, f64)> {
         ("max_iron_loss_w", "max iron loss [W]", s.max_iron_loss_w),
         ("max_windage_loss_w", "max windage loss [W]", s.max_windage_loss_w),
         ("max_total_loss_w", "max total loss [W]", s.max_total_loss_w),
-        ("battery_energy_wh", "battery energy [Wh]", j_to_wh(s.battery_energy_j)),
-        ("regenerated_energy_wh", "regenerated energy [Wh]", j_to_wh(s.regenerated_energy_j)),
-        ("distance_km", "distance [km]", s.distance_m / 1000.0),
-        ("consumption_wh_per_km", "consumption [Wh/km]", j_to_wh(s.consumption_j_per_m) * 1000.0),
-        ("final_soc_pct", "final state of charge [%]", frac_to_pct(s.final_soc_frac)),
+        ("battery_energy_wh", "battery energy [Wh]", u.battery_energy_wh),
+        ("regenerated_energy_wh", "regenerated energy [Wh]", u.regenerated_energy_wh),
+        ("distance_km", "distance [km]", u.distance_km),
+        ("consumption_wh_per_km", "consumption [Wh/km]", u.consumption_wh_per_km),
+        ("final_soc_pct", "final state of charge [%]", u.final_soc_pct),
     ]
 }
 
@@ -351,7 +352,7 @@ impl<'a> SummaryJson<'a> {
             traction_limited_steps: s.traction_limited_steps,
             braking_limited_steps: s.braking_limited_steps,
             first_traction_limit_s: s.first_traction_limit_s,
-            range_km: s.range_m.map(|r| r / 1000.0),
+            range_km: super::figures::SummaryUnits::of(s).range_km,
             energy: EnergyJson::of(s, energy, check.moved()),
             settings: RunSettings {
                 model: inputs.settings.driver.number(),

@@ -23,15 +23,15 @@ fn remedy(miss: TraceMiss, check: &TraceCheck) -> &'static str {
 pub(crate) fn verdict(
     inputs: &SimInputs,
     summary: &Summary,
+    figures: &super::RunFigures,
     energy: &EnergyBreakdown,
     check: &TraceCheck,
     coverage: &LossCoverage,
 ) -> Verdict {
-    let km = summary.distance_m / 1000.0;
-    let consumption_wh_per_km = j_to_wh(summary.consumption_j_per_m) * 1000.0;
+    let (km, consumption_wh_per_km) = (figures.distance_km, figures.consumption_wh_per_km);
     let misses = check.misses();
     let percent = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |f| format!("{:.1} %", frac_to_pct(f)));
-    let range = summary.range_m.map_or_else(|| "—".to_owned(), |m| format!("{:.0} km", m / 1000.0));
+    let range = figures.range_km.map_or_else(|| "—".to_owned(), |r| format!("{r:.0} km"));
     let headline = format!(
         "{}: {consumption_wh_per_km:.1} Wh/km over {km:.2} km, range {range}; the motor's efficiency over the cycle {} motoring, {} generating.",
         if misses.is_empty() { "Drove the cycle" } else { "Missed the cycle's trace" },
