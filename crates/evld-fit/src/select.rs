@@ -84,8 +84,15 @@ fn subset(loss_map: &LossMap, settings: &FitSettings, keep: &[bool]) -> (LossMap
 
 /// Cross-validated RMS prediction errors over the held-out points of `groups` (each group is
 /// held out once): of the loss [W] and of the efficiency [percentage points]. `None` if any
-/// training fit fails.
-fn cross_validate(loss_map: &LossMap, candidate: &Candidate, groups: &[Vec<usize>]) -> Option<(f64, f64)> {
+/// training fit fails. Each training fit starts from `warm`, the whole map's active shape
+/// requirements, when the candidate's shape domain is fixed (the folds' is then the map's).
+fn cross_validate(
+    loss_map: &LossMap,
+    candidate: &Candidate,
+    groups: &[Vec<usize>],
+    warm: &[crate::shape::Requirement],
+) -> Option<(f64, f64)> {
+    let warm = if candidate.settings.shape_domain.is_some() { warm } else { &[] };
     let n = loss_map.points.len();
     let (mut sse, mut efficiency_sse, mut count) = (0.0, 0.0, 0_usize);
     for group in groups {
@@ -94,7 +101,7 @@ fn cross_validate(loss_map: &LossMap, candidate: &Candidate, groups: &[Vec<usize
             keep[i] = false;
         }
         let (train, settings) = subset(loss_map, &candidate.settings, &keep);
-        let fit = calibrate(&train, &candidate.basis, &settings).ok()?;
+        let fit = crate::calibrate::calibrate_from(&train, &candidate.basis, &settings, warm).ok()?;
         for &i in group {
             let p = &loss_map.points[i];
             let fitted = fit.loss_w(p.torque_nm, p.shaft_speed_radps);
@@ -123,8 +130,36 @@ fn k_folds(n: usize, folds: usize, seed: u64) -> Vec<Vec<usize>> {
     (0..folds).map(|f| order.iter().copied().skip(f).step_by(folds).collect()).collect()
 }
 
-/// Points grouped by speed (one group per distinct speed).
+/// The most groups leave-one-speed-out holds out: a map with more speed lines (a scattered
+/// map or log, every point its own speed) holds out bands of neighbouring speed lines, each
+/// about as many points, so that the diagnostic costs at most this many fits a candidate.
+pub const MAX_SPEED_GROUPS: usize = 24;
+
+/// Points grouped by speed: one group per speed line, or with more than
+/// [`MAX_SPEED_GROUPS`] lines that many bands of neighbouring lines (a line never split).
 fn speed_groups(loss_map: &LossMap) -> Vec<Vec<usize>> {
+    let lines = speed_lines(loss_map);
+    if lines.len() <= MAX_SPEED_GROUPS {
+        return lines;
+    }
+    let n = loss_map.points.len();
+    let mut bands: Vec<Vec<usize>> = Vec::with_capacity(MAX_SPEED_GROUPS);
+    let mut taken = 0;
+    for line in lines {
+        // Band b (of `open` = b + 1) takes lines until the points before it reach its share,
+        // (b + 1)·n / MAX_SPEED_GROUPS.
+        let (before, open) = (taken, bands.len());
+        taken += line.len();
+        match bands.last_mut() {
+            Some(band) if before * MAX_SPEED_GROUPS < open * n => band.extend(line),
+            _ => bands.push(line),
+        }
+    }
+    bands
+}
+
+/// Points grouped by speed line (one group per distinct speed), by increasing speed.
+fn speed_lines(loss_map: &LossMap) -> Vec<Vec<usize>> {
     let mut idx: Vec<usize> = (0..loss_map.points.len()).collect();
     idx.sort_by(|&a, &b| {
         loss_map.points[a].shaft_speed_radps.total_cmp(&loss_map.points[b].shaft_speed_radps)
@@ -173,7 +208,8 @@ pub fn select(
                         .iter()
                         .map(|r| r.efficiency_rmse_pct_points.powi(2) * r.points as f64)
                         .sum();
-                    let cv = cross_validate(loss_map, c, &folds);
+                    let warm = &fit.diagnostics.active_requirements;
+                    let cv = cross_validate(loss_map, c, &folds, warm);
                     let shape = &fit.diagnostics.shape;
                     let score = CandidateScore {
                         model: c.basis.name.clone(),
@@ -187,7 +223,7 @@ pub fn select(
                         min_loss_w: shape.min_loss_w.is_finite().then_some(shape.min_loss_w),
                         valid: shape.holds,
                         tied: false,
-                        loso_rmse_w: cross_validate(loss_map, c, &speeds).map(|v| v.0),
+                        loso_rmse_w: cross_validate(loss_map, c, &speeds, warm).map(|v| v.0),
                         aic: Some(ll + 2.0 * k as f64),
                         bic: Some(ll + k as f64 * nf.ln()),
                         error: None,
@@ -282,5 +318,51 @@ mod tests {
         assert_eq!(all, (0..23).collect::<Vec<_>>());
         assert_eq!(f, k_folds(23, 5, 42));
         assert_ne!(f, k_folds(23, 5, 43));
+    }
+
+    fn map_of(speeds: &[f64]) -> LossMap {
+        let points = speeds
+            .iter()
+            .enumerate()
+            .map(|(k, &w)| crate::LossPoint {
+                map_index: k,
+                shaft_speed_radps: w,
+                torque_nm: 10.0,
+                efficiency_frac: 0.9,
+                mechanical_power_w: 10.0 * w,
+                loss_w: 100.0,
+            })
+            .collect();
+        LossMap { points, left_out: crate::LeftOut::default() }
+    }
+
+    #[test]
+    fn speed_lines_are_held_out_whole_and_many_in_at_most_the_cap_of_bands() {
+        // 10 speed lines of 3 points each: one group a line.
+        let grid: Vec<f64> = (0..30).map(|k| f64::from(k % 10 + 1) * 50.0).collect();
+        let groups = speed_groups(&map_of(&grid));
+        assert_eq!(groups.len(), 10);
+        assert!(
+            groups
+                .iter()
+                .all(|g| g.len() == 3 && g.iter().all(|&i| grid[i].to_bits() == grid[g[0]].to_bits()))
+        );
+        // 300 points, each its own speed (a scattered map): 24 bands of 12–13 neighbours.
+        let scattered: Vec<f64> = (0..300).map(|k| 1.0 + f64::from((k * 7919) % 300)).collect();
+        let bands = speed_groups(&map_of(&scattered));
+        assert_eq!(bands.len(), MAX_SPEED_GROUPS);
+        assert!(
+            bands.iter().all(|b| (12..=13).contains(&b.len())),
+            "{:?}",
+            bands.iter().map(Vec::len).collect::<Vec<_>>()
+        );
+        let mut all: Vec<usize> = bands.iter().flatten().copied().collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..300).collect::<Vec<_>>());
+        for pair in bands.windows(2) {
+            let top = pair[0].iter().map(|&i| scattered[i]).fold(f64::MIN, f64::max);
+            let bottom = pair[1].iter().map(|&i| scattered[i]).fold(f64::MAX, f64::min);
+            assert!(top < bottom, "bands are contiguous in speed");
+        }
     }
 }

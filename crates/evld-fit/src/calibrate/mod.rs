@@ -44,6 +44,19 @@ pub fn calibrate(
     basis: &LossBasis,
     settings: &FitSettings,
 ) -> Result<Calibration, FitError> {
+    calibrate_from(loss_map, basis, settings, &[])
+}
+
+/// [`calibrate`], the cutting-plane loop starting from the requirements `warm` (those of a
+/// fit of more points under the same settings and shape domain: the fit of a fold starts from
+/// the whole map's). The solution is the same to the solver's tolerance: the loop still adds
+/// every requirement the solution breaks, and one the solution meets binds nothing.
+pub(crate) fn calibrate_from(
+    loss_map: &LossMap,
+    basis: &LossBasis,
+    settings: &FitSettings,
+    warm: &[Requirement],
+) -> Result<Calibration, FitError> {
     settings.validate(loss_map)?;
     let p = basis.len();
     let Assembled {
@@ -81,7 +94,7 @@ pub fn calibrate(
     };
     // The cutting-plane loop: solve, find the requirements the solution breaks on the
     // constraint grid (or, when it meets them all, on the check grid), add them, solve again.
-    let mut active: Vec<Requirement> = Vec::new();
+    let mut active: Vec<Requirement> = warm.to_vec();
     let mut rounds = 1;
     let (solution, path, problem, checked) = loop {
         let problem = with_requirements(problem.clone(), &active, basis, settings.regions, &scale, margin_w);
@@ -235,6 +248,7 @@ pub fn calibrate(
             continuity_constraints: k,
             continuity_max_gap_w,
             shape: certificate,
+            active_requirements: active,
         },
     })
 }

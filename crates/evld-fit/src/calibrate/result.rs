@@ -131,6 +131,11 @@ pub struct Diagnostics {
     pub continuity_max_gap_w: Option<f64>,
     /// What the shape constraints certified ([`crate::shape`]).
     pub shape: ShapeCertificate,
+    /// The shape requirements the cutting-plane loop made constraints, in the order added:
+    /// a fit of a subset of the points under the same domain starts from them
+    /// ([`crate::select`]'s folds), which changes its solution only to the solver's tolerance.
+    #[serde(skip)]
+    pub(crate) active_requirements: Vec<crate::shape::Requirement>,
 }
 
 /// A calibrated loss model.
