@@ -5,7 +5,7 @@ mod common;
 
 use common::{assert_fails_with, data, evld, write};
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn calibrate(dir: &Path, extra: &[&str]) -> Value {
     let out = dir.join("out");
@@ -460,19 +460,44 @@ fn every_public_real_map_calibrates_with_its_defaults() {
     let variants: [&[&str]; 4] = [&[], &["--regions", "2"], &["--model", "auto"], &["--weights", "cycle"]];
     let runs =
         runs.flat_map(|(map, envelope)| variants.iter().map(move |v| (map.clone(), envelope.clone(), *v)));
-    let mut poor_fits = 0;
-    for (k, (map, envelope, variant)) in runs.enumerate() {
-        let out = dir.path().join(format!("{k}"));
-        let (map_s, out_s) = (map.display().to_string(), out.display().to_string());
-        let mut args = vec!["calibrate".to_owned(), map_s.clone(), "--out".to_owned(), out_s];
-        args.extend(variant.iter().map(|a| (*a).to_owned()));
-        if let Some(e) = &envelope {
-            args.extend(["--envelope".to_owned(), e.display().to_string()]);
+    // The report only with the defaults (the other variants check fit.json and the console);
+    // the runs on every core, the checks after, in order.
+    let runs: Vec<(PathBuf, Option<PathBuf>, &[&str])> = runs.collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let outputs = std::sync::Mutex::new(Vec::new());
+    let workers = std::thread::available_parallelism().map_or(2, usize::from);
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some((map, envelope, variant)) = runs.get(k) else { break };
+                    let out = dir.path().join(format!("{k}"));
+                    let mut args = vec!["calibrate".to_owned(), map.display().to_string()];
+                    args.extend(["--out".to_owned(), out.display().to_string()]);
+                    args.extend(variant.iter().map(|a| (*a).to_owned()));
+                    if !variant.is_empty() {
+                        args.push("--no-report".to_owned());
+                    }
+                    if let Some(e) = envelope {
+                        args.extend(["--envelope".to_owned(), e.display().to_string()]);
+                    }
+                    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+                    let o = evld(dir.path(), &args);
+                    outputs.lock().unwrap().push((k, o));
+                }
+            });
         }
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let o = evld(dir.path(), &args);
+    });
+    let mut outputs = outputs.into_inner().unwrap();
+    outputs.sort_by_key(|(k, _)| *k);
+    let mut poor_fits = 0;
+    for ((map, _, variant), (k, o)) in runs.iter().zip(outputs) {
+        let variant = *variant;
+        let out = dir.path().join(format!("{k}"));
+        let map_s = map.display().to_string();
         assert!(o.status.success(), "{map_s} {variant:?}: {}", common::stderr(&o));
-        assert!(out.join("index.html").exists(), "{map_s}: no report");
+        assert_eq!(out.join("index.html").exists(), variant.is_empty(), "{map_s} {variant:?}: the report");
         let fit: Value = serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
         for (key, value) in fit["regions"][0]["coefficients"].as_object().unwrap() {
             assert!(value.as_f64().is_some_and(f64::is_finite), "{map_s}: {key} = {value}");
