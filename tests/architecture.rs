@@ -428,6 +428,24 @@ fn code_without_tests_and_strings(text: &str) -> String {
     out
 }
 
+/// Every library's and the binary's code files but `home` (the concept's own file), as
+/// (path from the repository's root, code without its tests, comments and strings' contents).
+fn code_files_but(home: &str) -> Vec<(String, String)> {
+    let root = common::root();
+    let mut folders: Vec<PathBuf> = crates().into_iter().map(|(src, _)| src).collect();
+    folders.push(root.join("crates/evld-py/src"));
+    let mut out = Vec::new();
+    for folder in folders {
+        let mut files = Vec::new();
+        rust_files(&folder, &mut files);
+        for file in files.into_iter().filter(|f| !f.ends_with(home)) {
+            let relative = file.strip_prefix(&root).unwrap().display().to_string();
+            out.push((relative, code_without_tests_and_strings(&std::fs::read_to_string(&file).unwrap())));
+        }
+    }
+    out
+}
+
 /// The numbers written in `code` (digits, `_`, `.`, an exponent), each starting where no
 /// identifier or field access (`e.0`) goes on.
 fn number_literals(code: &str) -> Vec<f64> {
@@ -485,26 +503,17 @@ fn unit_factors_are_written_only_in_units_rs() {
         1.355_817_948_331_400_4,
         4.448_221_615_260_5,
     ];
-    let root = common::root();
-    let mut folders: Vec<PathBuf> = crates().into_iter().map(|(src, _)| src).collect();
-    folders.push(root.join("crates/evld-py/src"));
     let mut found = Vec::new();
-    for folder in folders {
-        let mut files = Vec::new();
-        rust_files(&folder, &mut files);
-        for file in files.into_iter().filter(|f| !f.ends_with("crates/evld-sim/src/units.rs")) {
-            let code = code_without_tests_and_strings(&std::fs::read_to_string(&file).unwrap());
-            let relative = file.strip_prefix(&root).unwrap().display().to_string();
-            for x in number_literals(&code) {
-                if factors.iter().any(|f| (x - f).abs() <= 1e-12 * f) {
-                    found.push(format!("{relative}: {x}"));
-                }
+    for (relative, code) in code_files_but("crates/evld-sim/src/units.rs") {
+        for x in number_literals(&code) {
+            if factors.iter().any(|f| (x - f).abs() <= 1e-12 * f) {
+                found.push(format!("{relative}: {x}"));
             }
-            let bare: String = code.chars().filter(|c| !c.is_whitespace()).collect();
-            for pattern in ["PI/30", "30.0/PI", "30.0/std::f64::consts::PI", "30./PI"] {
-                if bare.contains(pattern) {
-                    found.push(format!("{relative}: {pattern}"));
-                }
+        }
+        let bare: String = code.chars().filter(|c| !c.is_whitespace()).collect();
+        for pattern in ["PI/30", "30.0/PI", "30.0/std::f64::consts::PI", "30./PI"] {
+            if bare.contains(pattern) {
+                found.push(format!("{relative}: {pattern}"));
             }
         }
     }
@@ -583,20 +592,11 @@ fn the_comparison_finder_sees_a_second_envelope_predicate() {
 /// envelope's torque itself, but for the uses listed in `ENVELOPE_COMPARISONS_ALLOWED`.
 #[test]
 fn under_the_envelope_is_written_once() {
-    let root = common::root();
-    let mut folders: Vec<PathBuf> = crates().into_iter().map(|(src, _)| src).collect();
-    folders.push(root.join("crates/evld-py/src"));
     let mut found = Vec::new();
-    for folder in folders {
-        let mut files = Vec::new();
-        rust_files(&folder, &mut files);
-        for file in files.into_iter().filter(|f| !f.ends_with("crates/evld-sim/src/envelope.rs")) {
-            let relative = file.strip_prefix(&root).unwrap().display().to_string();
-            let code = code_without_tests_and_strings(&std::fs::read_to_string(&file).unwrap());
-            for line in envelope_comparisons(&code) {
-                if !ENVELOPE_COMPARISONS_ALLOWED.iter().any(|(f, l, _)| *f == relative && *l == line) {
-                    found.push(format!("{relative}: {line}"));
-                }
+    for (relative, code) in code_files_but("crates/evld-sim/src/envelope.rs") {
+        for line in envelope_comparisons(&code) {
+            if !ENVELOPE_COMPARISONS_ALLOWED.iter().any(|(f, l, _)| *f == relative && *l == line) {
+                found.push(format!("{relative}: {line}"));
             }
         }
     }
@@ -613,23 +613,14 @@ fn under_the_envelope_is_written_once() {
 /// (`speed`, `radps`, `w.max`, `_w`).
 #[test]
 fn the_same_speed_is_written_once() {
-    let root = common::root();
-    let mut folders: Vec<PathBuf> = crates().into_iter().map(|(src, _)| src).collect();
-    folders.push(root.join("crates/evld-py/src"));
     let mut found = Vec::new();
-    for folder in folders {
-        let mut files = Vec::new();
-        rust_files(&folder, &mut files);
-        for file in files.into_iter().filter(|f| !f.ends_with("crates/evld-sim/src/efficiency_map.rs")) {
-            let relative = file.strip_prefix(&root).unwrap().display().to_string();
-            let code = code_without_tests_and_strings(&std::fs::read_to_string(&file).unwrap());
-            for line in code.lines().map(str::trim) {
-                let tolerance = line.contains("1e-9 *") || line.contains("1e-12 *");
-                let compares = line.contains(".abs() <") || line.contains(".abs() >");
-                let speed = ["speed", "radps", "w.max(", "_w"].iter().any(|s| line.contains(s));
-                if tolerance && compares && speed {
-                    found.push(format!("{relative}: {line}"));
-                }
+    for (relative, code) in code_files_but("crates/evld-sim/src/efficiency_map.rs") {
+        for line in code.lines().map(str::trim) {
+            let tolerance = line.contains("1e-9 *") || line.contains("1e-12 *");
+            let compares = line.contains(".abs() <") || line.contains(".abs() >");
+            let speed = ["speed", "radps", "w.max(", "_w"].iter().any(|s| line.contains(s));
+            if tolerance && compares && speed {
+                found.push(format!("{relative}: {line}"));
             }
         }
     }
