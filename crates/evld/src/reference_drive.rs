@@ -34,6 +34,23 @@ pub struct ReferenceDrive {
     pub gear_note: Option<String>,
 }
 
+/// The gearing policy alone, for a bundled car already read: `vehicle` geared for `envelope`
+/// when its own ratio cannot reach `cycle`'s top speed with the 5 % margin, with the line
+/// saying so; as it is otherwise.
+///
+/// # Errors
+/// When the geared car is not a car.
+pub fn gear_bundled_car(
+    vehicle: Vehicle,
+    cycle: &DriveCycle,
+    envelope: &MotorEnvelope,
+) -> Result<(Vehicle, Option<String>)> {
+    Ok(match crate::gearing::geared_for(&vehicle, cycle, envelope)? {
+        Some((geared, note)) => (geared, Some(note)),
+        None => (vehicle, None),
+    })
+}
+
 impl ReferenceDrive {
     /// The drive of `cycle` and `vehicle` (the bundled ones when `None`) for a motor of
     /// `envelope`; `purpose` says in errors what it is for (`--weights cycle`).
@@ -68,10 +85,8 @@ impl ReferenceDrive {
     ) -> Result<Self> {
         let gear_ratio_of_vehicle = vehicle.params().gear_ratio;
         let user_vehicle = vehicle_name.is_some();
-        let (vehicle, gear_note) = match crate::gearing::geared_for(&vehicle, &cycle, envelope)? {
-            Some((geared, note)) if !user_vehicle => (geared, Some(note)),
-            _ => (vehicle, None),
-        };
+        let (vehicle, gear_note) =
+            if user_vehicle { (vehicle, None) } else { gear_bundled_car(vehicle, &cycle, envelope)? };
         Ok(Self {
             cycle_path,
             cycle,

@@ -3,9 +3,8 @@
 
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, or_bundled};
 use crate::error::{Context, Result, refuse};
-use crate::reference_drive::ReferenceDrive;
+use crate::reference_drive::gear_bundled_car;
 use crate::simulate::load_envelope;
-use crate::text::file_name;
 use crate::warning::Warning;
 use evld_io::{read_cycle, read_vehicle};
 use evld_sim::{DriveCycle, DriverModel, LossModel, Motor, TuneResult, TuneSettings, tune_pid};
@@ -73,12 +72,14 @@ pub fn tune(request: &TuneRequest) -> Result<Tuned> {
         &mut warnings,
     )?;
     // The reference drive's gearing: the bundled car geared for this motor where it must be.
-    let drive =
-        ReferenceDrive::of(cycle_path, cycle, vehicle, request.vehicle.as_deref().map(file_name), &envelope)?;
-    if let Some(note) = &drive.gear_note {
+    let (vehicle, note) = if request.vehicle.is_none() {
+        gear_bundled_car(vehicle, &cycle, &envelope)?
+    } else {
+        (vehicle, None)
+    };
+    if let Some(note) = note {
         warnings.push(Warning::note(format!("tune: the bundled car's {note}: the gains suit that ratio")));
     }
-    let ReferenceDrive { cycle_path, cycle, vehicle, .. } = drive;
     let motor = Motor { envelope, losses: LossModel::THESIS.into() };
     let sim = evld_sim::SimSettings {
         driver: request.model,

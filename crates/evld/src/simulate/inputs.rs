@@ -5,7 +5,7 @@ use super::motor_map::MapOnce;
 use super::settings::{Gains, GearRatio, Losses, MissingQuadrant, SimulateSettings};
 use crate::bundled::{STANDIN_MAP, THESIS_CAR, WLTC_3B, bundled, or_bundled};
 use crate::error::{Context, Result, refuse};
-use crate::reference_drive::ReferenceDrive;
+use crate::reference_drive::gear_bundled_car;
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
 use evld_fit::InterpolatedLosses;
@@ -139,15 +139,14 @@ impl SimInputs {
         let vehicle = match args.gear_ratio {
             // The reference drive's policy: the bundled car geared for the motor where it must be.
             None if bundled_car => {
-                let reference =
-                    ReferenceDrive::of(cycle_path.clone(), cycle.clone(), vehicle, None, &envelope)?;
-                if let Some(note) = &reference.gear_note {
+                let (geared, note) = gear_bundled_car(vehicle, &cycle, &envelope)?;
+                if let Some(note) = note {
                     gear_ratio_set = true;
                     notes.warnings.push(Warning::note(format!(
                         "the bundled car: {note} (--gear-ratio R drives another ratio, --vehicle another car)"
                     )));
                 }
-                reference.vehicle
+                geared
             }
             None => vehicle,
             Some(GearRatio::Given(ratio)) => crate::gearing::with_gear_ratio(&vehicle, ratio)?,
