@@ -43,13 +43,15 @@ bench-large-full:
     cargo run --release --example large_map -- target/map_1m_full.csv 1000 1000 full
     /usr/bin/time -f "%e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m_full.csv --regions 2 --no-report --out target/bench-large-full
 
-# evld against a numpy + scipy script (benches/scipy_fit.py) on a 1 000 000-point map with
-# 17-digit numbers and its envelope, two regions, interleaved 3 times: medians and the ratio.
+# evld against a numpy + scipy script (benches/scipy_fit.py) on two 1 000 000-point maps with
+# 17-digit numbers and their envelope, two regions: a 1000 × 1000 grid and a scattered dyno
+# log (every point its own speed), interleaved 3 times: medians and the ratios.
 bench-vs-scipy:
     cargo build --release
     cargo run --release --example large_map -- target/map_1m_full.csv 1000 1000 full
+    cargo run --release --example large_map -- target/map_1m_scattered.csv 1000 1000 scattered
     test -x target/bench-venv/bin/python || (python3 -m venv target/bench-venv && target/bench-venv/bin/pip install --quiet numpy scipy)
-    python3 benches/vs_scipy.py target/release/evld target/bench-venv/bin/python target/map_1m_full.csv target/map_1m_full_envelope.csv 3
+    python3 benches/vs_scipy.py target/release/evld target/bench-venv/bin/python 3 grid=target/map_1m_full.csv:target/map_1m_full_envelope.csv scattered=target/map_1m_scattered.csv:target/map_1m_scattered_envelope.csv
 
 # The million-point map as an xlsx workbook (19.5 MB): whole process, time and peak memory.
 bench-large-xlsx:

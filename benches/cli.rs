@@ -64,17 +64,26 @@ fn bench(c: &mut Criterion) {
     let tune = out.join("tune.toml").display().to_string();
     group.bench_function("tune_model1_wltc3b", |b| b.iter(|| run(&["tune", "--out", &tune])));
     group.finish();
-    // The whole million-point path (read → fit → loss_map.csv written), on the map
-    // `just bench-vs-scipy` (or `cargo run --release --example large_map -- target/map_1m_full.csv
-    // 1000 1000 full`) writes: 17-digit numbers, its envelope, two regions.
+    // The whole million-point path (read → fit → loss_map.csv written), on the maps
+    // `just bench-vs-scipy` writes (or `cargo run --release --example large_map --
+    // target/map_1m_full.csv 1000 1000 full`, and `… target/map_1m_scattered.csv 1000 1000
+    // scattered`): 17-digit numbers, their envelope, two regions; a grid and a scattered log.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let (big, envelope) = (root.join("target/map_1m_full.csv"), root.join("target/map_1m_full_envelope.csv"));
-    if big.exists() && envelope.exists() {
+    let mut group = c.benchmark_group("million");
+    group.sample_size(10);
+    for (layout, file) in [("grid", "map_1m_full"), ("scattered", "map_1m_scattered")] {
+        let (big, envelope) =
+            (root.join(format!("target/{file}.csv")), root.join(format!("target/{file}_envelope.csv")));
+        if !(big.exists() && envelope.exists()) {
+            eprintln!(
+                "million: {layout} skipped, {} is not there (see `just bench-vs-scipy`)",
+                big.display()
+            );
+            continue;
+        }
         let (big, envelope) = (big.display().to_string(), envelope.display().to_string());
-        let out = out.join("million").display().to_string();
-        let mut group = c.benchmark_group("million");
-        group.sample_size(10);
-        group.bench_function("calibrate_1m_points_envelope_two_regions_no_report", |b| {
+        let out = out.join(file).display().to_string();
+        group.bench_function(format!("calibrate_1m_points_{layout}_envelope_two_regions_no_report"), |b| {
             b.iter(|| {
                 run(&[
                     "calibrate",
@@ -89,10 +98,8 @@ fn bench(c: &mut Criterion) {
                 ]);
             });
         });
-        group.finish();
-    } else {
-        eprintln!("million: skipped, {} is not there (see `just bench-vs-scipy`)", big.display());
     }
+    group.finish();
 }
 
 criterion_group!(benches, bench);

@@ -630,3 +630,26 @@ fn the_same_speed_is_written_once() {
         found.join("\n")
     );
 }
+
+/// The Delaunay triangulation of scattered points is built in one place
+/// (`evld_sim::Triangulation`): the loss interpolator and the report's maps share it, and no
+/// crate calls delaunator or names it as a dependency elsewhere.
+#[test]
+fn delaunator_is_called_once() {
+    let home = "crates/evld-sim/src/triangulation.rs";
+    let found: Vec<String> = code_files_but(home)
+        .into_iter()
+        .filter(|(_, code)| code.contains("delaunator"))
+        .map(|(relative, _)| relative)
+        .collect();
+    assert!(found.is_empty(), "delaunator outside {home} (use evld_sim::Triangulation): {found:?}");
+    let root = common::root();
+    let manifests: Vec<String> = crates()
+        .into_iter()
+        .map(|(src, _)| src.parent().unwrap().join("Cargo.toml"))
+        .filter(|m| !m.ends_with("crates/evld-sim/Cargo.toml"))
+        .filter(|m| std::fs::read_to_string(m).unwrap().contains("delaunator.workspace"))
+        .map(|m| m.strip_prefix(&root).unwrap_or(&m).display().to_string())
+        .collect();
+    assert!(manifests.is_empty(), "delaunator as a dependency outside evld-sim: {manifests:?}");
+}

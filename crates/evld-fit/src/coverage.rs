@@ -35,8 +35,11 @@ fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// The convex hull of `points` (Andrew's monotone chain), counter-clockwise, without
-/// collinear vertices; fewer than 3 distinct points give those points.
+/// collinear vertices; fewer than 3 distinct points give those points. Points well inside
+/// the octagon of the extreme points are dropped before the sort (Akl–Toussaint): a million
+/// scattered points sort as a few thousand.
 pub(crate) fn convex_hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    drop_interior(&mut points);
     points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     points.dedup();
     if points.len() < 3 {
@@ -54,6 +57,45 @@ pub(crate) fn convex_hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
         hull.pop();
     }
     hull
+}
+
+/// A number of a point, to find the points where it is extreme.
+type PointKey = fn(&[f64; 2]) -> f64;
+
+/// Drop the points inside the polygon of the extreme points in x, y, x + y and x − y, by a
+/// margin (1e-9 of the points' span, squared) far beyond the rounding of the hull's own tests.
+fn drop_interior(points: &mut Vec<[f64; 2]>) {
+    if points.len() < 64 {
+        return;
+    }
+    let extreme = |key: PointKey, lowest: bool| {
+        let by = |a: &&[f64; 2], b: &&[f64; 2]| key(a).total_cmp(&key(b));
+        if lowest { points.iter().min_by(by) } else { points.iter().max_by(by) }.copied()
+    };
+    // Counter-clockwise: lowest y, lowest x − y … around the compass.
+    let keys: [(PointKey, bool); 8] = [
+        (|p| p[1], true),
+        (|p| p[0] - p[1], false),
+        (|p| p[0], false),
+        (|p| p[0] + p[1], false),
+        (|p| p[1], false),
+        (|p| p[0] - p[1], true),
+        (|p| p[0], true),
+        (|p| p[0] + p[1], true),
+    ];
+    let mut polygon: Vec<[f64; 2]> = keys.iter().filter_map(|&(key, lowest)| extreme(key, lowest)).collect();
+    polygon.dedup();
+    while polygon.len() > 1 && polygon.first() == polygon.last() {
+        polygon.pop();
+    }
+    if polygon.len() < 3 || polygon.iter().any(|p| !p[0].is_finite() || !p[1].is_finite()) {
+        return;
+    }
+    let span = polygon.iter().fold(0.0_f64, |m, p| m.max(p[0].abs()).max(p[1].abs())).max(f64::MIN_POSITIVE);
+    let margin = 1e-9 * span * span;
+    let edges: Vec<([f64; 2], [f64; 2])> =
+        polygon.iter().zip(polygon.iter().cycle().skip(1)).map(|(&a, &b)| (a, b)).collect();
+    points.retain(|&p| edges.iter().any(|&(a, b)| cross(a, b, p) <= margin));
 }
 
 /// A quadrant's region as its upper and its lower boundary, left to right (ω [rad/s], |T| [N·m]).
@@ -269,6 +311,56 @@ impl PointCoverage {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The hull with the interior dropped first is the hull of every point, on random
+    /// points, points under a field-weakening envelope, and a lattice.
+    #[test]
+    fn dropping_the_interior_keeps_the_hull() {
+        let full = |mut points: Vec<[f64; 2]>| {
+            points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+            points
+        };
+        let mut state = 3_u64;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let random: Vec<[f64; 2]> = (0..5000).map(|_| [next(), next()]).collect();
+        let under: Vec<[f64; 2]> = (0..5000)
+            .map(|_| {
+                let w = 1000.0 * next();
+                [w, 200.0_f64.min(60_000.0 / w.max(1.0)) * next()]
+            })
+            .collect();
+        let lattice: Vec<[f64; 2]> =
+            (0..40).flat_map(|i| (0..40).map(move |j| [f64::from(i), f64::from(j)])).collect();
+        for points in [random, under, lattice] {
+            let mut kept = points.clone();
+            drop_interior(&mut kept);
+            assert!(kept.len() < points.len() / 2, "{} of {} kept", kept.len(), points.len());
+            // The monotone chain on the sorted points, all of them and the kept ones.
+            let chain = |p: Vec<[f64; 2]>| {
+                let mut p = full(p);
+                p.dedup();
+                let mut hull: Vec<[f64; 2]> = Vec::new();
+                for pass in [&p[..], &p.iter().rev().copied().collect::<Vec<_>>()[..]] {
+                    let start = hull.len();
+                    for &q in pass {
+                        while hull.len() >= start + 2
+                            && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+                        {
+                            hull.pop();
+                        }
+                        hull.push(q);
+                    }
+                    hull.pop();
+                }
+                hull
+            };
+            assert_eq!(chain(kept), chain(points.clone()));
+            assert_eq!(convex_hull(points.clone()), chain(points));
+        }
+    }
 
     #[test]
     fn speed_lines_cover_within_and_between_adjacent_lines() {

@@ -4,7 +4,6 @@
 
 use crate::calibrate::Calibration;
 use crate::interpolate::LossInterpolator;
-use crate::sem::LossMap;
 use evld_sim::{
     DriveCycle, LossCoverage, LossModel, Motor, MotorEnvelope, SimError, SimSettings, Summary, Vehicle,
     battery_energy_with, simulate,
@@ -61,14 +60,15 @@ impl CycleRun {
 }
 
 /// Drive `cycle` with `vehicle` and `envelope` (EV Model 1, physics mode; the dynamics do not
-/// depend on the losses) and evaluate the battery energy with `fit`'s losses and with
-/// `loss_map`'s own.
+/// depend on the losses) and evaluate the battery energy with `fit`'s losses and with the
+/// measured map's own (`map`: its interpolation, built once by the caller; `None` when the
+/// map cannot be interpolated).
 pub fn cycle_energy_check(
     vehicle: &Vehicle,
     envelope: &MotorEnvelope,
     cycle: &DriveCycle,
     fit: &Calibration,
-    loss_map: &LossMap,
+    map: Option<&LossInterpolator>,
 ) -> CycleEnergyCheck {
     let motor = Motor { envelope: envelope.clone(), losses: LossModel::THESIS.into() };
     let trace = match simulate(vehicle, &motor, cycle, &SimSettings::default()) {
@@ -101,7 +101,7 @@ pub fn cycle_energy_check(
     if model_energy_j.is_nan() || model_energy_j <= 0.0 || !follows {
         return CycleEnergyCheck::DoesNotFollow(run);
     }
-    if let Some(interp) = LossInterpolator::new(loss_map) {
+    if let Some(interp) = map {
         run.map_energy_j = Some(battery_energy_with(&trace, |t, w| interp.loss_w(t, w)));
         let coverage = interp.coverage();
         run.outside_points = Some(trace.loss_coverage_with(

@@ -5,8 +5,8 @@
 //! `docs/fit.schema.json` is its JSON Schema; the tests validate every fit.json against it.
 
 use crate::{
-    Calibration, FittedLosses, FittedLossesError, LossBasis, LossInterpolator, LossMap, LossPoint,
-    PointCoverage, Quadrants, Term,
+    Calibration, FittedLosses, FittedLossesError, LossBasis, LossInterpolator, LossPoint, PointCoverage,
+    Quadrants, Term,
 };
 use evld_sim::MotorEnvelope;
 use evld_sim::exact::is_zero;
@@ -174,8 +174,14 @@ fn coefficient_unit(term: &Term) -> String {
 }
 
 impl FitModel {
-    /// The model of `fit`, fitted on `points` inside `envelope`.
-    pub fn of(fit: &Calibration, envelope: &MotorEnvelope, points: &[LossPoint]) -> Self {
+    /// The model of `fit`, fitted on `points` inside `envelope`; `map` is those points
+    /// interpolated (its coverage is recorded; `None` when they cannot be).
+    pub fn of(
+        fit: &Calibration,
+        envelope: &MotorEnvelope,
+        points: &[LossPoint],
+        map: Option<&LossInterpolator>,
+    ) -> Self {
         let quadrants = fit.quadrants.name();
         let shape = &fit.diagnostics.shape;
         let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
@@ -229,11 +235,7 @@ impl FitModel {
                 speed_radps: range(&|p| p.shaft_speed_radps),
                 torque_nm: range(&|p| p.torque_nm),
             },
-            coverage: LossInterpolator::new(&LossMap {
-                points: points.to_vec(),
-                left_out: crate::LeftOut::default(),
-            })
-            .map(|i| i.coverage()),
+            coverage: map.map(LossInterpolator::coverage),
             quadrants: quadrants.to_owned(),
             certified: Some(ModelCertificate {
                 shape: shape.shape.name().to_owned(),

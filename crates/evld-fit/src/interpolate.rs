@@ -1,8 +1,8 @@
 //! Loss looked up in the map itself (no model), for comparing "map" and "model" consumption.
 
 use crate::coverage::{PointCoverage, convex_hull};
-use crate::delaunay::Triangulation;
 use crate::sem::LossMap;
+use evld_sim::Triangulation;
 
 /// One speed line of a datasheet map: the SEM losses at increasing |torque|.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,7 +53,7 @@ pub enum LossInterpolator {
     /// On a Delaunay triangulation.
     Scattered {
         /// Motoring, generating (`None` when the quadrant has too few points).
-        quadrants: [Option<Triangulation>; 2],
+        quadrants: Box<[Option<Triangulation>; 2]>,
         /// Normalisation (speed [rad/s], |torque| [N·m]).
         scale: (f64, f64),
     },
@@ -64,58 +64,63 @@ impl LossInterpolator {
     /// speed with another point, else by triangulation. `None` when neither works (fewer
     /// than 3 points, or all on one line).
     pub fn new(loss_map: &LossMap) -> Option<Self> {
-        Self::on_speed_lines(loss_map).or_else(|| Self::scattered(loss_map))
+        let quadrants = [false, true].map(|generating| sorted_quadrant(loss_map, generating));
+        let counts = |q: &[(f64, f64, f64)]| {
+            let mut counts = Vec::new();
+            group_speed_lines(q, |first, _| match counts.last_mut() {
+                Some(count) if !first => *count += 1,
+                _ => counts.push(1),
+            });
+            counts
+        };
+        if crate::coverage::is_speed_line_layout(&counts(&quadrants[0]), &counts(&quadrants[1])) {
+            Some(Self::on_speed_lines(quadrants))
+        } else {
+            Self::triangulated(loss_map, quadrants)
+        }
     }
 
     /// The triangulated interpolator, whatever the layout.
     pub fn scattered(loss_map: &LossMap) -> Option<Self> {
+        Self::triangulated(loss_map, [false, true].map(|generating| sorted_quadrant(loss_map, generating)))
+    }
+
+    /// Each quadrant's points (ω, |T|, loss) sorted by speed, then |T|.
+    fn triangulated(loss_map: &LossMap, quadrants: [Vec<(f64, f64, f64)>; 2]) -> Option<Self> {
         let w_max = loss_map.points.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max).max(1e-12);
         let t_max = loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(0.0, f64::max).max(1e-12);
-        let build = |generating: bool| {
-            let mut pts: Vec<(f64, f64, f64)> = loss_map
-                .points
-                .iter()
-                .filter(|p| (p.torque_nm < 0.0) == generating)
-                .map(|p| (p.shaft_speed_radps / w_max, p.torque_nm.abs() / t_max, p.loss_w))
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let build = |points: Vec<(f64, f64, f64)>| {
+            let mut pts: Vec<(f64, f64, f64)> =
+                points.into_iter().map(|(w, t, l)| (w / w_max, t / t_max, l)).collect();
+            // Scaling keeps the order but for a tie it can make: sort again only then.
+            let order =
+                |a: &(f64, f64, f64), b: &(f64, f64, f64)| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1));
+            if !pts.is_sorted_by(|a, b| order(a, b).is_le()) {
+                pts.sort_by(order);
+            }
             pts.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12);
             let (xy, v): (Vec<(f64, f64)>, Vec<f64>) = pts.into_iter().map(|(x, y, l)| ((x, y), l)).unzip();
-            Triangulation::new(xy, v)
+            Triangulation::new(&xy, &v)
         };
-        let quadrants = [build(false), build(true)];
+        let [motoring, generating] = quadrants;
+        let quadrants = Box::new([build(motoring), build(generating)]);
         quadrants[0].as_ref()?;
         Some(Self::Scattered { quadrants, scale: (w_max, t_max) })
     }
 
-    fn on_speed_lines(loss_map: &LossMap) -> Option<Self> {
-        let mut quadrants: [Vec<SpeedLine>; 2] = [Vec::new(), Vec::new()];
-        for (q, lines) in quadrants.iter_mut().enumerate() {
-            let mut pts: Vec<(f64, f64, f64)> = loss_map
-                .points
-                .iter()
-                .filter(|p| (p.torque_nm < 0.0) == (q == 1))
-                .map(|p| (p.shaft_speed_radps, p.torque_nm.abs(), p.loss_w))
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-            for (w, t, l) in pts {
-                match lines.last_mut() {
-                    Some(line) if evld_sim::same_speed_line(line.speed_radps, w) => {
-                        if line.torque_nm.last().is_some_and(|&last| (last - t).abs() <= 1e-12) {
-                            continue;
-                        }
-                        line.torque_nm.push(t);
-                        line.loss_w.push(l);
-                    }
-                    _ => lines.push(SpeedLine { speed_radps: w, torque_nm: vec![t], loss_w: vec![l] }),
+    fn on_speed_lines(sorted: [Vec<(f64, f64, f64)>; 2]) -> Self {
+        let quadrants = sorted.map(|q| {
+            let mut lines: Vec<SpeedLine> = Vec::new();
+            group_speed_lines(&q, |first, &(w, t, l)| match lines.last_mut() {
+                Some(line) if !first => {
+                    line.torque_nm.push(t);
+                    line.loss_w.push(l);
                 }
-            }
-        }
-        let counts = |q: &[SpeedLine]| q.iter().map(|l| l.torque_nm.len()).collect::<Vec<usize>>();
-        if !crate::coverage::is_speed_line_layout(&counts(&quadrants[0]), &counts(&quadrants[1])) {
-            return None;
-        }
-        Some(Self::SpeedLines { quadrants })
+                _ => lines.push(SpeedLine { speed_radps: w, torque_nm: vec![t], loss_w: vec![l] }),
+            });
+            lines
+        });
+        Self::SpeedLines { quadrants }
     }
 
     /// The region the map's measured points cover ([`PointCoverage`]): the speed lines'
@@ -168,6 +173,39 @@ impl LossInterpolator {
         let (a, b) = (&lines[i - 1], &lines[i]);
         let f = (shaft_speed_radps - a.speed_radps) / (b.speed_radps - a.speed_radps);
         a.loss_at(t) * (1.0 - f) + b.loss_at(t) * f
+    }
+}
+
+/// One quadrant's points (ω, |T|, loss), sorted by speed, then |T|.
+fn sorted_quadrant(loss_map: &LossMap, generating: bool) -> Vec<(f64, f64, f64)> {
+    let mut pts: Vec<(f64, f64, f64)> = loss_map
+        .points
+        .iter()
+        .filter(|p| (p.torque_nm < 0.0) == generating)
+        .map(|p| (p.shaft_speed_radps, p.torque_nm.abs(), p.loss_w))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    pts
+}
+
+/// Walk sorted points as speed lines ([`evld_sim::same_speed_line`] with the line's first
+/// speed): `visit(true, p)` at each line's first point, `visit(false, p)` at each further
+/// distinct torque (a torque within 1e-12 N·m of the line's last is a repeat, skipped).
+fn group_speed_lines(sorted: &[(f64, f64, f64)], mut visit: impl FnMut(bool, &(f64, f64, f64))) {
+    let mut current: Option<(f64, f64)> = None;
+    for p in sorted {
+        match &mut current {
+            Some((speed, last)) if evld_sim::same_speed_line(*speed, p.0) => {
+                if (*last - p.1).abs() > 1e-12 {
+                    *last = p.1;
+                    visit(false, p);
+                }
+            }
+            _ => {
+                current = Some((p.0, p.1));
+                visit(true, p);
+            }
+        }
     }
 }
 

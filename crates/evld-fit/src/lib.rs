@@ -40,7 +40,6 @@ mod calibrate;
 pub mod caveats;
 mod coverage;
 mod cycle_check;
-mod delaunay;
 mod design;
 mod dwell;
 mod error;

@@ -242,54 +242,33 @@ impl Field {
     }
 }
 
-/// Linear interpolation of `points` over their Delaunay triangles onto `field`'s grid points
+/// Linear interpolation of `points` over their Delaunay triangles ([`evld_sim::Triangulation`],
+/// the plane scaled by the points' largest |speed| and |torque|) onto `field`'s grid points
 /// of the same torque sign; returns the points' hull.
 fn interpolate_quadrant(points: &[(f64, f64, f64)], field: &mut Field) -> Option<Vec<(f64, f64)>> {
-    if points.len() < 3 {
-        return None;
-    }
     let x_scale = points.iter().map(|p| p.0.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let y_scale = points.iter().map(|p| p.1.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-    let scaled: Vec<delaunator::Point> =
-        points.iter().map(|p| delaunator::Point { x: p.0 / x_scale, y: p.1 / y_scale }).collect();
-    let triangulation = delaunator::triangulate(&scaled);
+    let mut scaled: Vec<(f64, f64, f64)> =
+        points.iter().map(|p| (p.0 / x_scale, p.1 / y_scale, p.2)).collect();
+    // The triangulation takes distinct points: the first of each repeated one.
+    scaled.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    scaled.dedup_by(|a, b| a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits());
+    let (xy, values): (Vec<(f64, f64)>, Vec<f64>) = scaled.into_iter().map(|(x, y, v)| ((x, y), v)).unzip();
+    let triangulation = evld_sim::Triangulation::new(&xy, &values)?;
     let nx = field.speeds_rpm.len();
-    let (x0, dx) = (field.speeds_rpm[0], field.speeds_rpm[1] - field.speeds_rpm[0]);
-    let (y0, dy) = (field.torques_nm[0], field.torques_nm[1] - field.torques_nm[0]);
     let positive = points[0].1 > 0.0;
-    for t in triangulation.triangles.chunks_exact(3) {
-        let [a, b, c] = [points[t[0]], points[t[1]], points[t[2]]];
-        let det = (b.1 - c.1) * (a.0 - c.0) + (c.0 - b.0) * (a.1 - c.1);
-        if det.abs() <= f64::EPSILON * (x_scale * y_scale) {
-            continue; // a sliver: its neighbours cover the same place
+    for (j, &y) in field.torques_nm.iter().enumerate() {
+        if (positive && y <= 0.0) || (!positive && y >= 0.0) {
+            continue;
         }
-        let index_range = |lo: f64, hi: f64, origin: f64, step: f64, n: usize| {
-            let first = ((lo - origin) / step).ceil().max(0.0) as usize;
-            let last = (((hi - origin) / step).floor().max(-1.0) + 1.0) as usize;
-            first..last.min(n)
-        };
-        let xs = index_range(a.0.min(b.0).min(c.0), a.0.max(b.0).max(c.0), x0, dx, nx);
-        let ys = index_range(a.1.min(b.1).min(c.1), a.1.max(b.1).max(c.1), y0, dy, field.torques_nm.len());
-        for j in ys {
-            let y = field.torques_nm[j];
-            let same_quadrant = if positive { y > 0.0 } else { y < 0.0 };
-            if !same_quadrant {
-                continue;
-            }
-            for i in xs.clone() {
-                let x = field.speeds_rpm[i];
-                let wa = ((b.1 - c.1) * (x - c.0) + (c.0 - b.0) * (y - c.1)) / det;
-                let wb = ((c.1 - a.1) * (x - c.0) + (a.0 - c.0) * (y - c.1)) / det;
-                let wc = 1.0 - wa - wb;
-                let tolerance = -1e-12;
-                if wa >= tolerance && wb >= tolerance && wc >= tolerance {
-                    field.values[j * nx + i] = wa * a.2 + wb * b.2 + wc * c.2;
-                }
+        for (i, &x) in field.speeds_rpm.iter().enumerate() {
+            if let Some(value) = triangulation.interpolate((x / x_scale, y / y_scale)) {
+                field.values[j * nx + i] = value;
             }
         }
     }
-    (triangulation.hull.len() >= 3)
-        .then(|| triangulation.hull.iter().map(|&k| (points[k].0, points[k].1)).collect())
+    let hull = triangulation.hull();
+    (hull.len() >= 3).then(|| hull.iter().map(|&(x, y)| (x * x_scale, y * y_scale)).collect())
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use super::inputs::CalibrationRun;
 use super::model::Searches;
 use super::settings::ModelChoice;
 use evld_fit::{Calibration, CandidateScore, Caveat, Quadrants, Regions, ShapeCertificate, Solver, Term};
-use evld_fit::{FIT_SCHEMA_VERSION, FitModel};
+use evld_fit::{FIT_SCHEMA_VERSION, FitModel, LossInterpolator};
 use evld_io::units::radps_to_rpm;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -159,6 +159,7 @@ impl<'a> FitJson<'a> {
         sha256: &'a str,
         searches: &'a Searches,
         cycle_check: Option<&'a CycleCheckRecord>,
+        map: Option<&LossInterpolator>,
     ) -> Self {
         let names: Vec<&str> = fit.basis.terms.iter().map(|t| t.name.as_str()).collect();
         let keyed = |values: &[f64]| names.iter().copied().zip(values.iter().copied()).collect();
@@ -198,7 +199,7 @@ impl<'a> FitJson<'a> {
             evld_version: env!("CARGO_PKG_VERSION"),
             model: FitModel {
                 map_winding_temp_c: run.given.map_winding_temp_c,
-                ..FitModel::of(fit, &run.envelope, &run.loss_map.points)
+                ..FitModel::of(fit, &run.envelope, &run.loss_map.points, map)
             },
             input: Input {
                 path: run.map_path.display().to_string(),

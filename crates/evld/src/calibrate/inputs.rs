@@ -367,29 +367,27 @@ fn unit_mix_hints(
     // 4 % of 1.356, and no line above it by more than 10 %.
     let lbf_ft_in_nm = evld_sim::units::NM_PER_LBF_FT;
     // A speed line's points share their speed to the bit (one cell, one conversion), so the
-    // lines are keyed by its bits; a line's points usually follow one another, so a run of
-    // them is looked up once.
-    let mut lines: std::collections::BTreeMap<u64, f64> = std::collections::BTreeMap::new();
-    let mut run: Option<(u64, f64)> = None;
+    // lines are keyed by its bits (positive speeds order as their bits do); a line's points
+    // usually follow one another, so a run of them is one entry before the sort.
+    let mut runs: Vec<(u64, f64)> = Vec::new();
     for p in map.points().iter().filter(|p| p.shaft_speed_radps > 0.0) {
         let bits = p.shaft_speed_radps.to_bits();
-        match &mut run {
+        match runs.last_mut() {
             Some((line, top)) if *line == bits => *top = top.max(p.torque_nm.abs()),
-            _ => {
-                if let Some((line, top)) = run.replace((bits, p.torque_nm.abs())) {
-                    let kept = lines.entry(line).or_insert(0.0);
-                    *kept = kept.max(top);
-                }
-            }
+            _ => runs.push((bits, p.torque_nm.abs())),
         }
     }
-    if let Some((line, top)) = run {
-        let kept = lines.entry(line).or_insert(0.0);
-        *kept = kept.max(top);
+    runs.sort_unstable_by_key(|r| r.0);
+    let mut lines: Vec<(u64, f64)> = Vec::with_capacity(runs.len());
+    for (bits, top) in runs {
+        match lines.last_mut() {
+            Some((line, kept)) if *line == bits => *kept = kept.max(top),
+            _ => lines.push((bits, top)),
+        }
     }
     let mut ratios: Vec<f64> = lines
         .iter()
-        .map(|(&bits, &top)| (f64::from_bits(bits), top))
+        .map(|&(bits, top)| (f64::from_bits(bits), top))
         .filter(|&(w, _)| w <= envelope.max_speed_radps())
         .map(|(w, top)| top / envelope.torque_at(w, Interpolation::Linear))
         .filter(|r| r.is_finite())

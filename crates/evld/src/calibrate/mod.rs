@@ -47,6 +47,10 @@ pub struct Calibrated {
     /// The cycle check (the reference drive with the fitted model and with the map's losses),
     /// run with or without a report.
     pub cycle_check: CycleCheckRecord,
+    /// The loss map interpolated (no model), built once, beside the fit: the cycle check's
+    /// map consumption, fit.json's recorded coverage and the efficiency-area table read it.
+    /// `None` when the points cannot be interpolated (fewer than 3, or all on one line).
+    pub map_interpolation: Option<evld_fit::LossInterpolator>,
     /// The report's content, unless the settings turned the report off.
     pub report: Option<CalibrateReport>,
     /// The warnings after loading, in order: the model's and the fit's caveats, the cycle
@@ -81,7 +85,17 @@ pub fn calibrate_with(
     };
     let run = CalibrationRun::load(input, settings)?;
     loaded(&run);
-    let (fit, mut searches) = fit_model(&run).map_err(|e| {
+    // The map's own interpolation (a million scattered points triangulate in about a second)
+    // is built on the other core while the model is fitted and its caveats found.
+    let (map_interpolation, fitted) = rayon::join(
+        || evld_fit::LossInterpolator::new(&run.loss_map),
+        || {
+            let (fit, mut searches) = fit_model(&run)?;
+            searches.fit_caveats = evld_fit::caveats(&fit, &run.loss_map, run.settings.shape_domain.as_ref());
+            Ok::<_, evld_fit::FitError>((fit, searches))
+        },
+    );
+    let (fit, mut searches) = fitted.map_err(|e| {
         // Point errors name the map index: give the file location instead.
         let at = match &e {
             evld_fit::FitError::NonFinite { map_index, .. } => {
@@ -92,7 +106,6 @@ pub fn calibrate_with(
         let at = at.unwrap_or_else(|| run.map_path.display().to_string());
         Error::Context { context: format!("calibrating {at}"), source: Box::new(e.into()) }
     })?;
-    searches.fit_caveats = evld_fit::caveats(&fit, &run.loss_map, run.settings.shape_domain.as_ref());
     inputs::digitized_limits(&run, &mut searches.fit_caveats);
     // A poor fit's warning says what to try next, as the report's verdict does.
     let chosen_by_auto = run.model == ModelChoice::Auto;
@@ -121,6 +134,7 @@ pub fn calibrate_with(
     let (check_table, check) = report::cycle_check(
         &run,
         &fit,
+        map_interpolation.as_ref(),
         settings.cycle.as_deref(),
         settings.vehicle.as_deref(),
         &mut warnings,
@@ -130,7 +144,7 @@ pub fn calibrate_with(
         searches.fit_caveats.push(c);
     }
     let report = if settings.report {
-        let mut report = report::build(&run, &fit, &sha256, check_table, &check);
+        let mut report = report::build(&run, &fit, map_interpolation.as_ref(), &sha256, check_table, &check);
         report.selection = tables::selection_table(&searches);
         report.efficiency_range_pct = settings.efficiency_range_pct;
         report.verdict = verdict::verdict(&run, &fit, &searches, &check);
@@ -138,7 +152,7 @@ pub fn calibrate_with(
     } else {
         None
     };
-    Ok(Calibrated { run, fit, searches, sha256, cycle_check: check, report, warnings })
+    Ok(Calibrated { run, fit, searches, sha256, cycle_check: check, map_interpolation, report, warnings })
 }
 
 /// The SHA-256 of points given in memory: their speed, torque and efficiency bits, in order.
@@ -155,9 +169,15 @@ fn points_sha256(run: &CalibrationRun) -> String {
 impl Calibrated {
     /// fit.json's bytes (pretty JSON, a final newline).
     pub fn fit_json(&self) -> Result<Vec<u8>> {
-        let mut json =
-            FitJson::new(&self.run, &self.fit, &self.sha256, &self.searches, Some(&self.cycle_check))
-                .to_vec_pretty()?;
+        let mut json = FitJson::new(
+            &self.run,
+            &self.fit,
+            &self.sha256,
+            &self.searches,
+            Some(&self.cycle_check),
+            self.map_interpolation.as_ref(),
+        )
+        .to_vec_pretty()?;
         json.push(b'\n');
         Ok(json)
     }

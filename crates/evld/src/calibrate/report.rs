@@ -9,7 +9,10 @@ use crate::error::Result;
 use crate::reference_drive::ReferenceDrive;
 use crate::text::file_name;
 use crate::warning::{Warning, WarningKind};
-use evld_fit::{Calibration, CycleEnergyCheck, Quadrants, Reduction, Regions, SolvePath, cycle_energy_check};
+use evld_fit::{
+    Calibration, CycleEnergyCheck, LossInterpolator, Quadrants, Reduction, Regions, SolvePath,
+    cycle_energy_check,
+};
 use evld_io::units::{frac_to_pct, j_to_wh, radps_to_rpm};
 use evld_report::{CalibrateReport, FitPoint, Table};
 use std::path::Path;
@@ -21,6 +24,7 @@ use crate::text::format_coefficient as sig;
 pub(crate) fn cycle_check(
     run: &CalibrationRun,
     fit: &Calibration,
+    map: Option<&LossInterpolator>,
     cycle: Option<&Path>,
     vehicle: Option<&Path>,
     warnings: &mut Vec<Warning>,
@@ -49,7 +53,7 @@ pub(crate) fn cycle_check(
         table.row(vec![reason.to_owned()]);
         table
     };
-    let checked = match cycle_energy_check(vehicle, &run.envelope, cycle, fit, &run.loss_map) {
+    let checked = match cycle_energy_check(vehicle, &run.envelope, cycle, fit, map) {
         CycleEnergyCheck::Done(checked) => checked,
         CycleEnergyCheck::NotSimulated(e) => {
             // The fit stands on its own: a cycle this motor cannot drive skips the check only.
@@ -138,6 +142,7 @@ pub(crate) fn cycle_check(
 pub(crate) fn build(
     run: &CalibrationRun,
     fit: &Calibration,
+    map: Option<&LossInterpolator>,
     sha256: &str,
     check: Table,
     record: &CycleCheckRecord,
@@ -312,7 +317,7 @@ pub(crate) fn build(
             })
             .collect(),
         selection: None,
-        efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map),
+        efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map, map),
         line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
         loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope, &record.term_loss_energy_j),
         efficiency_range_pct: None,

@@ -104,8 +104,9 @@ pub fn efficiency_area_table(
     fit: &Calibration,
     envelope: &evld_sim::MotorEnvelope,
     loss_map: &evld_fit::LossMap,
+    map: Option<&evld_fit::LossInterpolator>,
 ) -> Option<evld_report::Table> {
-    let interpolator = evld_fit::LossInterpolator::new(loss_map)?;
+    let interpolator = map?;
     let coverage = evld_fit::PointCoverage::of_map(loss_map);
     let efficiency = |t: f64, w: f64, loss_w: f64| {
         evld_sim::motor_efficiency_frac(t * w, loss_w).map_or(f64::NAN, |e| 100.0 * e)
