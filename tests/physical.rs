@@ -108,10 +108,15 @@ fn every_public_fit_is_physical_under_its_envelope_in_both_quadrants() {
     let failures = std::sync::Mutex::new(Vec::new());
     let fitted = std::sync::atomic::AtomicUsize::new(0);
     let (failures_ref, fitted_ref) = (&failures, &fitted);
+    // Both cores take the next job as they finish one (the auto fits take longest).
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let (next_ref, jobs_ref) = (&next, &jobs);
     std::thread::scope(|scope| {
-        for half in jobs.chunks(jobs.len().div_ceil(2)) {
+        for _ in 0..2 {
             scope.spawn(move || {
-                for (a, out, map, envelope) in half {
+                while let Some((a, out, map, envelope)) =
+                    jobs_ref.get(next_ref.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+                {
                     let o = run(a);
                     let err = common::stderr(&o);
                     assert!(!err.contains("panicked"), "{}: {err}", a.join(" "));

@@ -69,14 +69,15 @@ pub type ReportFiles = Vec<(String, Vec<u8>)>;
 
 /// The calibrate report: `index.html` and one PNG per [`CalibrateFigure`].
 pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportError> {
-    let mut files = Vec::with_capacity(2 * CalibrateFigure::ALL.len() + 3);
     let figures: Vec<CalibrateFigure> =
         CalibrateFigure::ALL.into_iter().filter(|f| f.applies(report)).collect();
-    for &figure in &figures {
+    let mut files = render::each_figure(&figures, |&figure| {
         let name = figure.file_name();
-        files.push((name.to_owned(), render::png(name, |root| figure.draw(root, report))?));
-        files.push((svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()));
-    }
+        Ok([
+            (name.to_owned(), render::png(name, |root| figure.draw(root, report))?),
+            (svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()),
+        ])
+    })?;
     push_font(&mut files);
     let mut page = html::Page::new(&format!("Loss-model calibration: {}", report.title));
     // The answer first, then the figures, then what went in and how it was solved.
@@ -111,12 +112,13 @@ pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportE
 
 /// The simulate report: `index.html` and one PNG per [`SimulateFigure`].
 pub fn simulate_report(report: &SimulateReport) -> Result<ReportFiles, ReportError> {
-    let mut files = Vec::with_capacity(2 * SimulateFigure::ALL.len() + 3);
-    for figure in SimulateFigure::ALL {
+    let mut files = render::each_figure(&SimulateFigure::ALL, |&figure| {
         let name = figure.file_name();
-        files.push((name.to_owned(), render::png(name, |root| figure.draw(root, report))?));
-        files.push((svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()));
-    }
+        Ok([
+            (name.to_owned(), render::png(name, |root| figure.draw(root, report))?),
+            (svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()),
+        ])
+    })?;
     push_font(&mut files);
     let mut page = html::Page::new(&report.title);
     page.verdict(&report.verdict);

@@ -6,6 +6,18 @@ use crate::style::{SIZE, ensure_font};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+/// Each of `figures` drawn by `draw` (its PNG and its SVG copy), the figures on every core
+/// (each is drawn alone: nothing is shared but the report read), in `figures`' order.
+pub(crate) fn each_figure<F: Sync + Send>(
+    figures: &[F],
+    draw: impl Fn(&F) -> Result<[(String, Vec<u8>); 2], ReportError> + Sync + Send,
+) -> Result<Vec<(String, Vec<u8>)>, ReportError> {
+    use rayon::prelude::*;
+    ensure_font();
+    let drawn: Vec<[(String, Vec<u8>); 2]> = figures.par_iter().map(draw).collect::<Result<_, _>>()?;
+    Ok(drawn.into_iter().flatten().collect())
+}
+
 /// Render with `draw` into an RGB buffer and encode it as PNG.
 ///
 /// The encoder writes no timestamps or other metadata, so the same figure gives the same bytes.
