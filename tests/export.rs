@@ -367,21 +367,17 @@ fn csv_numbers(path: &Path) -> Vec<Vec<f64>> {
 }
 
 #[test]
+#[cfg_attr(not(evld_python), ignore = "reads the MAT-file back with scipy: set EVLD_PYTHON")]
 fn the_mat_file_holds_the_matlab_and_lookup_table_exports_tables() {
-    let python = std::env::var("EVLD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let has = |program: &str, args: &[&str]| {
-        std::process::Command::new(program).args(args).output().is_ok_and(|o| o.status.success())
-    };
-    let scipy = has(&python, &["-c", "import scipy.io"]);
-    let octave = has("octave", &["--version"]);
-    assert!(
-        scipy || std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
-        "EVLD_REQUIRE_PYTHON is set but {python} has no scipy"
-    );
-    if !scipy && !octave {
-        eprintln!("note: neither scipy (EVLD_PYTHON) nor GNU Octave found: the MAT-file was not loaded");
-        return;
-    }
+    let python = std::env::var("EVLD_PYTHON").expect("EVLD_PYTHON names the Python (build.rs)");
+    let scipy = std::process::Command::new(&python)
+        .args(["-c", "import scipy.io"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(scipy, "EVLD_PYTHON={python} cannot import scipy.io");
+    // GNU Octave reads it too where it is installed.
+    let octave =
+        std::process::Command::new("octave").arg("--version").output().is_ok_and(|o| o.status.success());
     let dir = tempfile::tempdir().unwrap();
     let fits = two_fits(dir.path());
     let by_scipy = "import sys, scipy.io\nm = scipy.io.loadmat(sys.argv[1])\nfor k in sorted(k for k in m if not k.startswith('__')):\n    v = m[k]\n    if v.dtype.kind == 'U':\n        print('text', k)\n    elif v.dtype == object:\n        print('cell', k, ','.join(str(x[0]) for x in v.ravel()))\n    else:\n        print('matrix', k, v.shape[0], v.shape[1], ' '.join(repr(float(x)) for x in v.ravel(order='F')))\n";

@@ -16,8 +16,9 @@
 //! machine), on UDDS and HWFET: the battery energy per km within 0.5 % (measured, this machine:
 //! −0.013 / +0.003 % for the Tesla, −0.003 / +0.012 % for the Bolt).
 //!
-//! Needs a Python with fastsim and numpy (`EVLD_PYTHON`; `.ci/run` installs it and sets
-//! `EVLD_REQUIRE_PYTHON=1`, under which a missing one fails).
+//! Needs a Python with fastsim and numpy (`EVLD_PYTHON`; `.ci/run` installs it). Without
+//! `EVLD_PYTHON` the tests are ignored, and `cargo test` lists them so with the reason
+//! (build.rs); with it, a Python without those packages fails them.
 
 mod common;
 
@@ -25,27 +26,15 @@ use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 
-fn python() -> Option<String> {
-    let candidate = std::env::var("EVLD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let ok = Command::new(&candidate)
+/// `EVLD_PYTHON`, which must have fastsim and numpy.
+fn required_python() -> String {
+    let python = std::env::var("EVLD_PYTHON").expect("EVLD_PYTHON names the Python (build.rs)");
+    let ok = Command::new(&python)
         .args(["-c", "import numpy, fastsim"])
         .output()
         .is_ok_and(|o| o.status.success());
-    ok.then_some(candidate)
-}
-
-/// The Python with fastsim, or `None` (said) where none is required; with
-/// `EVLD_REQUIRE_PYTHON` set (`.ci/run`), a missing one fails.
-fn required_python() -> Option<String> {
-    let found = python();
-    if found.is_none() {
-        assert!(
-            std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
-            "EVLD_REQUIRE_PYTHON is set but no Python with fastsim and numpy was found (EVLD_PYTHON)"
-        );
-        eprintln!("note: no Python with fastsim (set EVLD_PYTHON): nothing compared");
-    }
-    found
+    assert!(ok, "EVLD_PYTHON={python} cannot import fastsim and numpy");
+    python
 }
 
 fn evld(args: &[&str]) {
@@ -103,10 +92,9 @@ fn two_motors(dir: &Path) -> Vec<(String, Vec<String>, String)> {
 }
 
 #[test]
+#[cfg_attr(not(evld_python), ignore = "needs a Python with fastsim and numpy: set EVLD_PYTHON")]
 fn fastsim_driving_evlds_curve_gives_evlds_efficiencies_and_energy() {
-    let Some(python) = required_python() else {
-        return;
-    };
+    let python = required_python();
     let temp = tempfile::tempdir().unwrap();
     let t = |name: &str| temp.path().join(name).display().to_string();
     let motors = two_motors(temp.path());
@@ -173,10 +161,9 @@ fn fastsim_figures(python: &str, yaml: &str, cycle: &str) -> Value {
 }
 
 #[test]
+#[cfg_attr(not(evld_python), ignore = "needs a Python with fastsim and numpy: set EVLD_PYTHON")]
 fn a_fastsim3_vehicle_file_loads_in_fastsim_and_drives_as_evld() {
-    let Some(python) = required_python() else {
-        return;
-    };
+    let python = required_python();
     let temp = tempfile::tempdir().unwrap();
     let t = |name: &str| temp.path().join(name).display().to_string();
     let motors = two_motors(temp.path());
@@ -218,10 +205,9 @@ fn a_fastsim3_vehicle_file_loads_in_fastsim_and_drives_as_evld() {
 }
 
 #[test]
+#[cfg_attr(not(evld_python), ignore = "needs a Python with fastsim and numpy: set EVLD_PYTHON")]
 fn fastsims_own_tesla_and_bolt_from_their_curves_give_fastsims_energy() {
-    let Some(python) = required_python() else {
-        return;
-    };
+    let python = required_python();
     let temp = tempfile::tempdir().unwrap();
     let cycles = ["udds", "hwfet"];
     let cycle_paths: Vec<String> =

@@ -8,9 +8,8 @@
 //! - `--model auto` is within 1.15× of that cubic's efficiency RMSE.
 //!
 //! It needs a Python with numpy, scipy and clarabel: `EVLD_PYTHON` names it (`.ci/run` makes
-//! one in a venv and sets `EVLD_REQUIRE_PYTHON=1`, under which a missing Python fails the test).
-//! Without either, the test says on stderr that it compared nothing, and fails if
-//! `EVLD_REQUIRE_PYTHON` is set.
+//! one in a venv). Without `EVLD_PYTHON` the test is ignored, and `cargo test` lists it so
+//! with the reason (build.rs); with it, a Python without those packages fails the test.
 
 mod common;
 
@@ -18,13 +17,15 @@ use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 
-fn python() -> Option<String> {
-    let candidate = std::env::var("EVLD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let ok = Command::new(&candidate)
+/// `EVLD_PYTHON`, which must have numpy, scipy and clarabel.
+fn python() -> String {
+    let python = std::env::var("EVLD_PYTHON").expect("EVLD_PYTHON names the Python (build.rs)");
+    let ok = Command::new(&python)
         .args(["-c", "import numpy, scipy, clarabel"])
         .output()
         .is_ok_and(|o| o.status.success());
-    ok.then_some(candidate)
+    assert!(ok, "EVLD_PYTHON={python} cannot import numpy, scipy and clarabel");
+    python
 }
 
 fn json(path: &Path) -> Value {
@@ -43,15 +44,9 @@ fn efficiency_rmse(fit: &Value) -> f64 {
 }
 
 #[test]
+#[cfg_attr(not(evld_python), ignore = "needs a Python with numpy, scipy and clarabel: set EVLD_PYTHON")]
 fn the_constrained_cubic_is_the_independent_optimum_and_auto_is_within_15_pct_of_it() {
-    let Some(python) = python() else {
-        assert!(
-            std::env::var_os("EVLD_REQUIRE_PYTHON").is_none(),
-            "EVLD_REQUIRE_PYTHON is set but no Python with numpy, scipy and clarabel was found (EVLD_PYTHON)"
-        );
-        eprintln!("note: no Python with numpy, scipy and clarabel (set EVLD_PYTHON): nothing compared");
-        return;
-    };
+    let python = python();
     let temp = tempfile::tempdir().unwrap();
     let public = common::data("data/motors/public");
     let mut compared = 0;
