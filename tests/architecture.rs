@@ -653,3 +653,33 @@ fn delaunator_is_called_once() {
         .collect();
     assert!(manifests.is_empty(), "delaunator as a dependency outside evld-sim: {manifests:?}");
 }
+
+/// A run's energies, distances and times are summed by one integrator
+/// (`evld_sim::integral`, `SimTrace::integral` and `running_integral`, in trace.rs): no
+/// other code zips the records with their step durations, except where a step's duration is
+/// a weight rather than a sum (each allowed with its reason).
+#[test]
+fn a_run_is_integrated_once() {
+    const ALLOWED: [(&str, &str); 2] = [
+        (
+            "crates/evld-fit/src/dwell.rs",
+            "each step's time given to the map point nearest it (--weights cycle)",
+        ),
+        (
+            "crates/evld/src/export/mod.rs",
+            "each step's (T, ω) with its time, the FASTSim use weighting's points",
+        ),
+    ];
+    let found: Vec<String> = code_files_but("crates/evld-sim/src/trace.rs")
+        .into_iter()
+        .filter(|(relative, code)| {
+            code.contains("step_durations_s()") && !ALLOWED.iter().any(|(file, _)| relative == file)
+        })
+        .map(|(relative, _)| relative)
+        .collect();
+    assert!(found.is_empty(), "a second integrator of a run (use SimTrace::integral): {found:?}");
+    for (file, why) in ALLOWED {
+        let code = std::fs::read_to_string(common::root().join(file)).unwrap();
+        assert!(code.contains("step_durations_s()"), "{file} is allowed ({why}) but no longer needs to be");
+    }
+}

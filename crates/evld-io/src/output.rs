@@ -429,12 +429,8 @@ fn trace_row(s: &StepRecord, battery_energy_j: f64) -> [(f64, TraceFormat); 36] 
 
 /// Every sample's [`trace_row`], with the energy drawn before it.
 fn trace_rows(trace: &SimTrace) -> impl Iterator<Item = [(f64, TraceFormat); 36]> + '_ {
-    let mut energy_j = 0.0;
-    trace.steps().zip(trace.step_durations_s()).map(move |(s, dt)| {
-        let row = trace_row(&s, energy_j);
-        energy_j += s.battery_power_w * dt;
-        row
-    })
+    let energy_before_j = trace.running_integral(|s| s.battery_power_w);
+    trace.records().iter().zip(energy_before_j).map(|(s, energy_j)| trace_row(s, energy_j))
 }
 
 /// trace.csv's columns as full-precision numbers, in [`TRACE_COLUMNS`]' order (NaN where

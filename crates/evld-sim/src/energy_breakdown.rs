@@ -1,7 +1,7 @@
 //! Where a run's energy went over the cycle: the battery's, the motor shaft's and each loss
 //! term's, as sums of the trace's records.
 
-use crate::trace::SimTrace;
+use crate::trace::{SimTrace, StepRecord};
 
 /// A run's energies [J], each Σ x_k·(t_{k+1} − t_k) over the trace's records (the
 /// summary's rectangle rule).
@@ -52,40 +52,89 @@ pub struct EnergyBreakdown {
     pub battery_internal_loss_j: f64,
 }
 
+/// A shaft power that is neither motoring (> 0) nor generating (< 0): 0, or NaN.
+fn neither_motoring_nor_generating(power_w: f64) -> bool {
+    !matches!(power_w.partial_cmp(&0.0), Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Less))
+}
+
 impl EnergyBreakdown {
     /// The breakdown of `trace`.
     pub fn of(trace: &SimTrace) -> Self {
-        let mut e = Self::default();
         let accessory_w = trace.equipment().accessory_power_w;
         let resistance_ohm = trace.battery().internal_resistance_ohm;
-        for (r, dt_s) in trace.records().iter().zip(trace.step_durations_s()) {
-            e.accessory_j += accessory_w * dt_s;
-            e.road_load_j += r.road_load_n * r.step_mean_speed_mps * dt_s;
-            e.grade_j += r.grade_force_n * r.step_mean_speed_mps * dt_s;
-            e.friction_brake_j += r.friction_brake_force_n * r.step_mean_speed_mps * dt_s;
-            e.battery_internal_loss_j += resistance_ohm * r.battery_current_a * r.battery_current_a * dt_s;
-            let wheel_w = r.applied_force_n * r.step_mean_speed_mps;
-            e.wheel_traction_j += wheel_w.max(0.0) * dt_s;
-            e.wheel_braking_j -= wheel_w.min(0.0) * dt_s;
-            e.shaft_work_j += r.mechanical_power_w * dt_s;
-            if r.mechanical_power_w > 0.0 {
-                e.motoring_shaft_j += r.mechanical_power_w * dt_s;
-                e.motoring_loss_j += r.losses.total_w * dt_s;
-            } else if r.mechanical_power_w < 0.0 {
-                e.generating_shaft_j -= r.mechanical_power_w * dt_s;
-                e.generating_loss_j += r.losses.total_w * dt_s;
-            } else {
-                e.idle_loss_j += r.losses.total_w * dt_s;
-            }
-            e.base_loss_j += r.losses.base_w * dt_s;
-            e.copper_loss_j += r.losses.copper_w * dt_s;
-            e.iron_loss_j += r.losses.iron_w * dt_s;
-            e.windage_loss_j += r.losses.windage_w * dt_s;
-            e.other_loss_j += r.losses.other_w * dt_s;
-            e.battery_drawn_j += r.battery_power_w.max(0.0) * dt_s;
-            e.battery_regenerated_j -= r.battery_power_w.min(0.0) * dt_s;
+        // Every term through the run's one integrator, in one pass (SimTrace::integrals).
+        let when = |on: bool, w: f64| if on { w } else { 0.0 };
+        let [
+            accessory_j,
+            road_load_j,
+            grade_j,
+            friction_brake_j,
+            battery_internal_loss_j,
+            wheel_traction_j,
+            wheel_braking_j,
+            shaft_work_j,
+            motoring_shaft_j,
+            motoring_loss_j,
+            generating_shaft_j,
+            generating_loss_j,
+            idle_loss_j,
+            base_loss_j,
+            copper_loss_j,
+            iron_loss_j,
+            windage_loss_j,
+            other_loss_j,
+            battery_drawn_j,
+            battery_regenerated_j,
+        ] = trace.integrals(|r: &StepRecord| {
+            let (v, p) = (r.step_mean_speed_mps, r.mechanical_power_w);
+            let wheel_w = r.applied_force_n * v;
+            let (motoring, generating) = (p > 0.0, p < 0.0);
+            [
+                accessory_w,
+                r.road_load_n * v,
+                r.grade_force_n * v,
+                r.friction_brake_force_n * v,
+                resistance_ohm * r.battery_current_a * r.battery_current_a,
+                wheel_w.max(0.0),
+                wheel_w.min(0.0),
+                p,
+                when(motoring, p),
+                when(motoring, r.losses.total_w),
+                when(generating, p),
+                when(generating, r.losses.total_w),
+                when(neither_motoring_nor_generating(p), r.losses.total_w),
+                r.losses.base_w,
+                r.losses.copper_w,
+                r.losses.iron_w,
+                r.losses.windage_w,
+                r.losses.other_w,
+                r.battery_power_w.max(0.0),
+                r.battery_power_w.min(0.0),
+            ]
+        });
+        // The braking, generating and regenerated terms are magnitudes (0 − x: never −0).
+        Self {
+            accessory_j,
+            road_load_j,
+            grade_j,
+            friction_brake_j,
+            battery_internal_loss_j,
+            wheel_traction_j,
+            wheel_braking_j: 0.0 - wheel_braking_j,
+            shaft_work_j,
+            motoring_shaft_j,
+            motoring_loss_j,
+            generating_shaft_j: 0.0 - generating_shaft_j,
+            generating_loss_j,
+            idle_loss_j,
+            base_loss_j,
+            copper_loss_j,
+            iron_loss_j,
+            windage_loss_j,
+            other_loss_j,
+            battery_drawn_j,
+            battery_regenerated_j: 0.0 - battery_regenerated_j,
         }
-        e
     }
 
     /// The net battery energy at its terminals, drawn − regenerated [J].

@@ -94,7 +94,7 @@ pub use powertrain::STANDSTILL_SPEED_MPS;
 pub use settings::{DriverModel, FeedForward, Mode, ModeChoices, SimSettings, THESIS_MAX_SPEED_MPS};
 pub use simulate::{coast_down, simulate};
 pub use summary::{Summary, battery_energy_with};
-pub use trace::{LossCoverage, SimTrace, StepRecord};
+pub use trace::{LossCoverage, SimTrace, StepRecord, integral, integrals, running_integral};
 pub use trace_check::{MIN_MOVED_FRAC, TraceCheck, TraceMiss, TraceTolerances};
 pub use triangulation::Triangulation;
 pub use tune::{TrackingScore, TuneResult, TuneSettings, tracking_score, tune_pid};

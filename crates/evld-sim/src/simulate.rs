@@ -79,7 +79,6 @@ fn simulate_in<C: Choices>(
     let mut records = Vec::with_capacity(n);
     let mut state = DriveState::new(&pt, reference.first().copied().unwrap_or(0.0));
     let mut soc = StateOfCharge::new(pt.battery.initial_soc_frac);
-    let mut books = EnergyBooks::default();
     let mut limit_segment = 0;
     let mut evaluated = 0;
     let mut step = None;
@@ -108,7 +107,6 @@ fn simulate_in<C: Choices>(
                     r.torque_limit_line_nm = torque_nm;
                     r.power_limit_line_w = torque_nm * r.shaft_speed_radps.max(0.0);
                 }
-                books.add(r, dt_s);
             }
             evaluated = records.len();
         }
@@ -117,7 +115,7 @@ fn simulate_in<C: Choices>(
         set_limit_lines_from_cycle(&mut records);
     }
     if pt.choices().motor_at_step_mean {
-        books.check(&pt, &records)?;
+        EnergyBooks::of(&records).check(&pt, &records)?;
     }
     Ok(SimTrace::new(settings, *vehicle.battery(), *vehicle.equipment(), records))
 }
@@ -141,14 +139,14 @@ struct EnergyBooks {
 }
 
 impl EnergyBooks {
-    /// One sample's record, over its step `dt_s` (0 for the last).
-    #[inline]
-    fn add(&mut self, r: &StepRecord, dt_s: f64) {
-        let wheel = r.applied_force_n * r.step_mean_speed_mps * dt_s;
-        let road = r.road_load_n * r.step_mean_speed_mps * dt_s;
-        self.wheel_work_j += wheel;
-        self.road_load_work_j += road;
-        self.work_scale_j += wheel.abs() + road.abs();
+    /// The books of a run's records, through the run's one integrator.
+    fn of(records: &[StepRecord]) -> Self {
+        let [wheel_work_j, road_load_work_j, work_scale_j] = crate::trace::integrals(records, |r| {
+            let (wheel_w, road_w) =
+                (r.applied_force_n * r.step_mean_speed_mps, r.road_load_n * r.step_mean_speed_mps);
+            [wheel_w, road_w, wheel_w.abs() + road_w.abs()]
+        });
+        Self { wheel_work_j, road_load_work_j, work_scale_j }
     }
 
     /// Physics: the wheel work is the change of kinetic energy plus the road-load work (to
@@ -170,16 +168,6 @@ impl EnergyBooks {
                 road_load_work_j: self.road_load_work_j,
             })
         }
-    }
-
-    /// The books of a whole run's records.
-    #[cfg(test)]
-    fn of(records: &[StepRecord]) -> Self {
-        let mut books = Self::default();
-        for (k, r) in records.iter().enumerate() {
-            books.add(r, records.get(k + 1).map_or(0.0, |next| next.time_s - r.time_s));
-        }
-        books
     }
 }
 

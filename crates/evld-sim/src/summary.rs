@@ -87,11 +87,11 @@ impl Summary {
         let r = trace.records();
         let energy = EnergyBreakdown::of(trace);
         let mut m = Maxima::default();
-        let (mut distance_m, mut squared_error, mut unlimited) = (0.0, 0.0, 0_usize);
+        let distance_m = trace.integral(|x| x.step_mean_speed_mps);
+        let (mut squared_error, mut unlimited) = (0.0, 0_usize);
         let (mut traction_limited_steps, mut braking_limited_steps) = (0, 0);
-        for (x, dt_s) in r.iter().zip(trace.step_durations_s()) {
+        for x in r {
             m.raise(x);
-            distance_m += x.step_mean_speed_mps * dt_s;
             match x.limit {
                 Limit::None => {
                     squared_error += x.speed_error_mps * x.speed_error_mps;
@@ -197,13 +197,9 @@ impl Maxima {
 /// The dynamics do not depend on the losses, so one trace serves any loss model.
 pub fn battery_energy_with(trace: &SimTrace, loss_w: impl Fn(f64, f64) -> f64) -> f64 {
     let accessory_w = trace.equipment().accessory_power_w;
-    trace
-        .steps()
-        .zip(trace.step_durations_s())
-        .map(|(s, dt)| {
-            let turning = has_losses(s.shaft_speed_radps, s.torque_nm);
-            let loss = if turning { loss_w(s.torque_nm, s.shaft_speed_radps) } else { 0.0 };
-            (s.mechanical_power_w + loss + accessory_w) * dt
-        })
-        .sum()
+    trace.integral(|s| {
+        let turning = has_losses(s.shaft_speed_radps, s.torque_nm);
+        let loss = if turning { loss_w(s.torque_nm, s.shaft_speed_radps) } else { 0.0 };
+        s.mechanical_power_w + loss + accessory_w
+    })
 }

@@ -176,10 +176,77 @@ impl SimTrace {
 
     /// Time weight of each sample for rectangle-rule energy sums: t_{k+1} − t_k, 0 for the last.
     pub fn step_durations_s(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
-        let r = &self.records;
-        let n = r.len();
-        (0..n).map(move |k| if k + 1 < n { r[k + 1].time_s - r[k].time_s } else { 0.0 })
+        step_durations_s(&self.records)
     }
+
+    /// [`integral`] over this run's records.
+    pub fn integral(&self, f: impl FnMut(&StepRecord) -> f64) -> f64 {
+        integral(&self.records, f)
+    }
+
+    /// [`integrals`] over this run's records.
+    pub fn integrals<const N: usize>(&self, f: impl FnMut(&StepRecord) -> [f64; N]) -> [f64; N] {
+        integrals(&self.records, f)
+    }
+
+    /// [`running_integral`] over this run's records.
+    pub fn running_integral<'a>(
+        &'a self,
+        f: impl FnMut(&StepRecord) -> f64 + 'a,
+    ) -> impl Iterator<Item = f64> + 'a {
+        running_integral(&self.records, f)
+    }
+
+    /// The distance of the reference trace over the run [m]: the trapezoid of the reference
+    /// speeds between samples (the cycle's own distance, which the car's is compared with).
+    pub fn reference_distance_m(&self) -> f64 {
+        let r = &self.records;
+        step_durations_s(r).enumerate().fold(0.0, |sum, (k, dt_s)| {
+            let next_mps = r.get(k + 1).map_or(r[k].reference_speed_mps, |n| n.reference_speed_mps);
+            sum + 0.5 * (r[k].reference_speed_mps + next_mps) * dt_s
+        })
+    }
+}
+
+/// Each record's step to the next, t_{k+1} − t_k, 0 for the last [s].
+fn step_durations_s(r: &[StepRecord]) -> impl ExactSizeIterator<Item = f64> + '_ {
+    let n = r.len();
+    (0..n).map(move |k| if k + 1 < n { r[k + 1].time_s - r[k].time_s } else { 0.0 })
+}
+
+/// The one integrator of a run's quantities over time: Σ f(record_k)·Δt_k, with Δt_k the
+/// step to the next sample and 0 for the last (each sample's value held over its step, as the
+/// simulation steps), summed in sample order from +0. Every energy, distance and time of a
+/// run is this sum: the energy breakdown, the summary, the trace check, the physics check's
+/// books, a trace re-evaluated with other losses, trace.csv's running energy.
+pub fn integral(records: &[StepRecord], mut f: impl FnMut(&StepRecord) -> f64) -> f64 {
+    integrals(records, |r| [f(r)])[0]
+}
+
+/// [`integral`] of N quantities in one pass over the records (each summed as alone).
+pub fn integrals<const N: usize>(
+    records: &[StepRecord],
+    mut f: impl FnMut(&StepRecord) -> [f64; N],
+) -> [f64; N] {
+    let mut sums = [0.0; N];
+    for (r, dt_s) in records.iter().zip(step_durations_s(records)) {
+        for (sum, value) in sums.iter_mut().zip(f(r)) {
+            *sum += value * dt_s;
+        }
+    }
+    sums
+}
+
+/// [`integral`] up to each sample: 0 at the first, then the sum over the samples before it.
+pub fn running_integral<'a>(
+    records: &'a [StepRecord],
+    mut f: impl FnMut(&StepRecord) -> f64 + 'a,
+) -> impl Iterator<Item = f64> + 'a {
+    records.iter().zip(step_durations_s(records)).scan(0.0, move |sum, (r, dt_s)| {
+        let before = *sum;
+        *sum += f(r) * dt_s;
+        Some(before)
+    })
 }
 
 /// Where a run's losses came from: how long the motor ran with torque and the loss energy

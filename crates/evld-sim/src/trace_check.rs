@@ -4,7 +4,7 @@
 
 use crate::limit::Limit;
 use crate::settings::FeedForward;
-use crate::trace::SimTrace;
+use crate::trace::{SimTrace, StepRecord};
 use serde::Serialize;
 
 /// When a run counts as missing its trace.
@@ -79,27 +79,19 @@ impl TraceCheck {
     /// The trace-miss figures of `trace` against `tolerances`. Each sample's time weight is
     /// its step to the next sample, as for the energies.
     pub fn of(trace: &SimTrace, tolerances: TraceTolerances) -> Self {
-        let r = trace.records();
-        let (mut cycle_distance_m, mut distance_m, mut unlimited_time_s, mut time_off_trace_s) =
-            (0.0, 0.0, 0.0, 0.0);
-        let mut max_speed_error_mps: f64 = 0.0;
-        let mut undeliverable_s = 0.0;
-        for (k, (x, dt_s)) in r.iter().zip(trace.step_durations_s()).enumerate() {
-            if !x.battery_deliverable {
-                undeliverable_s += dt_s;
-            }
-            let next_reference_mps = r.get(k + 1).map_or(x.reference_speed_mps, |n| n.reference_speed_mps);
-            cycle_distance_m += 0.5 * (x.reference_speed_mps + next_reference_mps) * dt_s;
-            distance_m += x.step_mean_speed_mps * dt_s;
-            let error = x.speed_error_mps.abs();
-            max_speed_error_mps = max_speed_error_mps.max(error);
-            if x.limit == Limit::None {
-                unlimited_time_s += dt_s;
-                if error > tolerances.speed_mps {
-                    time_off_trace_s += dt_s;
-                }
-            }
-        }
+        let cycle_distance_m = trace.reference_distance_m();
+        let time_if = |on: bool| if on { 1.0 } else { 0.0 };
+        let [distance_m, undeliverable_s, unlimited_time_s, time_off_trace_s] =
+            trace.integrals(|x: &StepRecord| {
+                let unlimited = x.limit == Limit::None;
+                [
+                    x.step_mean_speed_mps,
+                    time_if(!x.battery_deliverable),
+                    time_if(unlimited),
+                    time_if(unlimited && x.speed_error_mps.abs() > tolerances.speed_mps),
+                ]
+            });
+        let max_speed_error_mps = trace.records().iter().fold(0.0_f64, |m, x| m.max(x.speed_error_mps.abs()));
         let distance_error_frac =
             if cycle_distance_m > 0.0 { (distance_m - cycle_distance_m) / cycle_distance_m } else { 0.0 };
         Self {
@@ -110,7 +102,7 @@ impl TraceCheck {
             max_speed_error_mps,
             unlimited_time_s,
             time_off_trace_s,
-            battery_empty_at_s: r.iter().find(|x| x.soc_frac < 0.0).map(|x| x.time_s),
+            battery_empty_at_s: trace.records().iter().find(|x| x.soc_frac < 0.0).map(|x| x.time_s),
             road_load_feed_forward: trace.settings().feed_forward == FeedForward::RoadLoad,
             undeliverable_s,
         }

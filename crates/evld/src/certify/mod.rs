@@ -97,7 +97,7 @@ impl CycleFigures {
         let check = TraceCheck::of(trace, tolerances);
         Self {
             distance_m: summary.distance_m,
-            duration_s: trace.step_durations_s().sum(),
+            duration_s: trace.integral(|_| 1.0),
             cells_j: summary.cells_energy_j,
             ac_j: summary.ac_energy_j,
             road_load_j: energy.road_load_j,

@@ -58,13 +58,7 @@ impl SummaryUnits {
 impl RunFigures {
     /// The figures of `trace`, whose summary and check are `summary` and `check`.
     pub fn of(trace: &SimTrace, summary: &Summary, check: &TraceCheck) -> Self {
-        let time_at_limit_s = trace
-            .limits()
-            .zip(trace.step_durations_s())
-            .filter(|(limit, _)| limit.flag() != 0)
-            .map(|(_, dt)| dt)
-            // From +0 (an empty f64 sum is −0, printed "-0").
-            .fold(0.0, |total, dt| total + dt);
+        let time_at_limit_s = trace.integral(|r| if r.limit.flag() == 0 { 0.0 } else { 1.0 });
         let u = SummaryUnits::of(summary);
         Self {
             consumption_wh_per_km: u.consumption_wh_per_km,

@@ -105,15 +105,7 @@ pub(crate) fn report(
     }
     let all: Vec<StepRecord> = trace.steps().collect();
     // The energy drawn before each sample (trace.csv's battery_energy_wh), from every sample.
-    let energy_wh: Vec<f64> = all
-        .iter()
-        .zip(trace.step_durations_s())
-        .scan(0.0, |energy_j, (s, dt)| {
-            let before = *energy_j;
-            *energy_j += s.battery_power_w * dt;
-            Some(j_to_wh(before))
-        })
-        .collect();
+    let energy_wh: Vec<f64> = trace.running_integral(|s| s.battery_power_w).map(j_to_wh).collect();
     // A long cycle is drawn from every k-th sample (and every limited one, and the last), at
     // most about MAX_DRAWN_SAMPLES: the figures stay readable and their files small; said so.
     let stride = all.len().div_ceil(MAX_DRAWN_SAMPLES).max(1);
