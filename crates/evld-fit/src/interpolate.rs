@@ -85,7 +85,9 @@ impl LossInterpolator {
         Self::triangulated(loss_map, [false, true].map(|generating| sorted_quadrant(loss_map, generating)))
     }
 
-    /// Each quadrant's points (ω, |T|, loss) sorted by speed, then |T|.
+    /// The triangulated interpolator of `quadrants`: each quadrant's points (ω, |T|, loss),
+    /// sorted by speed, then |T| ([`sorted_quadrant`]), normalised by the map's largest
+    /// speed and |torque|.
     fn triangulated(loss_map: &LossMap, quadrants: [Vec<(f64, f64, f64)>; 2]) -> Option<Self> {
         let w_max = loss_map.points.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max).max(1e-12);
         let t_max = loss_map.points.iter().map(|p| p.torque_nm.abs()).fold(0.0, f64::max).max(1e-12);
