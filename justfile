@@ -53,6 +53,14 @@ bench-vs-scipy:
     test -x target/bench-venv/bin/python || (python3 -m venv target/bench-venv && target/bench-venv/bin/pip install --quiet numpy scipy)
     python3 benches/vs_scipy.py target/release/evld target/bench-venv/bin/python 3 grid=target/map_1m_full.csv:target/map_1m_full_envelope.csv scattered=target/map_1m_scattered.csv:target/map_1m_scattered_envelope.csv
 
+# A million-point map's calibration with its report (every figure, PNG and SVG), whole
+# process, time and peak memory: the grid and the scattered log, three runs each.
+bench-large-report:
+    cargo build --release
+    cargo run --release --example large_map -- target/map_1m_full.csv 1000 1000 full
+    cargo run --release --example large_map -- target/map_1m_scattered.csv 1000 1000 scattered
+    for k in 1 2 3; do for map in full scattered; do /usr/bin/time -f "$map: %e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m_$map.csv --envelope target/map_1m_${map}_envelope.csv --regions 2 --out target/bench-report-$map > /dev/null; du -sh target/bench-report-$map; done; done
+
 # The million-point map as an xlsx workbook (19.5 MB): whole process, time and peak memory.
 bench-large-xlsx:
     cargo build --release

@@ -280,9 +280,11 @@ fn every_map_point_lies_inside_the_drawn_measured_map() {
                 let svg = std::fs::read_to_string(out.join("efficiency_error_map.svg")).unwrap();
                 let bar = colour_bar_labels(&svg);
                 let end = bar.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let digit = 10f64.powf(largest.log10().floor() - 2.0);
+                // A fit exact to rounding is drawn on ±0.0001 pp, the scale's least end.
+                let shown = largest.max(1e-4);
+                let digit = 10f64.powf(shown.log10().floor() - 2.0);
                 assert!(
-                    (end - largest).abs() <= (0.51 * digit).max(1e-9),
+                    (end - shown).abs() <= (0.51 * digit).max(1e-9),
                     "{}: the error bar ends at {end}, the table's largest error is {largest}",
                     map.display()
                 );

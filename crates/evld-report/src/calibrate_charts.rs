@@ -46,6 +46,9 @@ pub(crate) fn parity<DB: DrawingBackend>(
     ];
     // A series per region, labelled with its RMSE and R².
     let radius = crate::charts::marker_radius(points.len());
+    // The points farthest from the diagonal are the ones a dense plot must not hide.
+    let points =
+        crate::thin::thinned(points, |p| (p.0, p.1), (axes.x, axes.y), radius, |_, p| (p.1 - p.0).abs());
     let regions = region_labels.len().max(1);
     for k in 0..regions {
         series.push(Series {
@@ -122,7 +125,13 @@ pub(crate) fn line_cuts<DB: DrawingBackend>(
         });
         series.push(Series {
             label: String::new(),
-            points: cut.measured.clone(),
+            points: crate::thin::thinned(
+                &cut.measured,
+                |&p| p,
+                (axes.x, axes.y),
+                radius + 1,
+                |k, _| k as f64,
+            ),
             color,
             style: SeriesStyle::Points(radius + 1),
         });

@@ -167,7 +167,13 @@ pub fn tick_format(range: (f64, f64)) -> impl Fn(&f64) -> String {
     } else {
         4
     };
+    // A span too small for 4 decimals (a fit exact to rounding: errors of 1e-10 W) in
+    // scientific notation, so that the ticks differ.
+    let scientific = span > 0.0 && span < 5e-3;
     move |v: &f64| {
+        if scientific {
+            return if v.abs() <= 1e-6 * span { "0".to_owned() } else { format!("{v:.1e}") };
+        }
         let text = format!("{v:.decimals$}");
         // Avoid "-0".
         if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
@@ -377,8 +383,19 @@ fn map_plot<DB: DrawingBackend>(
 ) -> DrawResult {
     let mut chart = cartesian(area, axes, 125)?;
     let (lo, hi) = layer.range;
+    // A diverging scale shows errors: the largest of each cell is drawn.
+    let drawn = crate::thin::thinned(
+        layer.points,
+        |p| (p.0, p.1),
+        (axes.x, axes.y),
+        layer.point_radius,
+        |k, p| match layer.scale {
+            Scale::Diverging => p.2.abs(),
+            Scale::Sequential => k as f64,
+        },
+    );
     chart
-        .draw_series(layer.points.iter().map(|&(x, y, v)| {
+        .draw_series(drawn.iter().map(|&(x, y, v)| {
             EmptyElement::at((x, y))
                 + Circle::new((0, 0), layer.point_radius, layer.scale.color(v, lo, hi).filled())
                 + Circle::new((0, 0), layer.point_radius, RGBColor(60, 60, 60).stroke_width(1))
@@ -404,7 +421,22 @@ pub fn colorbar<DB: DrawingBackend>(
         .set_label_area_size(LabelAreaPosition::Right, 130)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
-    let fy = tick_format(range);
+    // A range too small for 4 decimals (a fit exact to rounding) is labelled in a power of
+    // ten, given with the quantity: `1.5` beside `loss [×1e-11 W]`, not `1.5e-11`, which
+    // would run into the label.
+    let span = (hi - lo).abs();
+    let (power, label) = if span > 0.0 && span < 5e-3 {
+        let e = lo.abs().max(hi.abs()).log10().floor();
+        let label = match label.rsplit_once(" [") {
+            Some((quantity, unit)) => format!("{quantity} [×1e{e} {unit}"),
+            None => format!("{label} [×1e{e}]"),
+        };
+        (10f64.powf(e), label)
+    } else {
+        (1.0, label.to_owned())
+    };
+    let scaled = tick_format((lo / power, hi / power));
+    let fy = |v: &f64| scaled(&(v / power));
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -511,5 +543,13 @@ mod tests {
         assert_eq!(marker_radius(10), 9);
         assert_eq!(marker_radius(1069), 3);
         assert!((4..=6).contains(&marker_radius(400)));
+    }
+
+    #[test]
+    fn ticks_of_a_tiny_span_differ() {
+        let f = tick_format((-3e-10, 3e-10));
+        assert_eq!([f(&-2e-10), f(&0.0), f(&1.5e-10)], ["-2.0e-10", "0", "1.5e-10"]);
+        assert_eq!(tick_format((0.0, 100.0))(&50.0), "50");
+        assert_eq!(tick_format((0.0, 0.01))(&0.005), "0.0050");
     }
 }

@@ -208,63 +208,125 @@ impl Field {
     /// bounded by its points' hull.
     #[must_use]
     pub fn triangulated_within(&self, points: &[(f64, f64, f64)], coverage: &[Outline]) -> Self {
-        let mut out = self.with_values(|_, _| f64::NAN);
-        out.outlines.clear();
+        let (xy, values): (Vec<(f64, f64)>, Vec<f64>) = points.iter().map(|&(x, y, v)| ((x, y), v)).unzip();
+        self.triangulated_each(&xy, &[&values], coverage).pop().unwrap_or_default()
+    }
+
+    /// [`Field::triangulated_within`] for several value sets over the same points
+    /// (`values[s][k]` at `points[k]`), one field each: the sets whose values are finite at
+    /// the same points share one triangulation per quadrant (a million points triangulate
+    /// in about a second), and each field is what its own triangulation would give, bit for
+    /// bit.
+    #[must_use]
+    pub fn triangulated_each(
+        &self,
+        points: &[(f64, f64)],
+        values: &[&[f64]],
+        coverage: &[Outline],
+    ) -> Vec<Self> {
+        let blank = || Self { outlines: Vec::new(), ..self.with_values(|_, _| f64::NAN) };
+        let mut out: Vec<Self> = values.iter().map(|_| blank()).collect();
         for motoring in [true, false] {
-            let quadrant: Vec<(f64, f64, f64)> = points
-                .iter()
-                .copied()
-                .filter(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite())
-                .filter(|p| if motoring { p.1 > 0.0 } else { p.1 < 0.0 })
-                .collect();
-            let Some(hull) = interpolate_quadrant(&quadrant, &mut out) else { continue };
-            let in_quadrant =
-                |o: &&Outline| o.points().all(|p| if motoring { p.1 >= 0.0 } else { p.1 <= 0.0 });
-            let outline = coverage
-                .iter()
-                .filter(|o| !o.upper.is_empty())
-                .find(in_quadrant)
-                .cloned()
-                .unwrap_or_else(|| Outline::of_hull(&hull));
-            // Nothing beyond what the points cover: a hull's chord between two speed lines
-            // bridges what neither measured.
-            let nx = out.speeds_rpm.len();
-            let positive = motoring;
-            for k in 0..out.values.len() {
-                let (n, t) = (out.speeds_rpm[k % nx], out.torques_nm[k / nx]);
-                if (t > 0.0) == positive && t != 0.0 && !outline.contains(n, t) {
-                    out.values[k] = f64::NAN;
+            // (the points a set takes in this quadrant, the sets that take exactly those).
+            let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+            for (set, v) in values.iter().enumerate() {
+                let taken: Vec<usize> = (0..points.len().min(v.len()))
+                    .filter(|&k| {
+                        let (x, y) = points[k];
+                        x.is_finite()
+                            && y.is_finite()
+                            && v[k].is_finite()
+                            && if motoring { y > 0.0 } else { y < 0.0 }
+                    })
+                    .collect();
+                match groups.iter_mut().find(|g| g.0 == taken) {
+                    Some(group) => group.1.push(set),
+                    None => groups.push((taken, vec![set])),
                 }
             }
-            out.outlines.push(outline);
+            for (taken, sets) in groups {
+                if taken.is_empty() {
+                    continue;
+                }
+                let Some(hull) = interpolate_quadrant(points, &taken, values, &sets, &mut out, motoring)
+                else {
+                    continue;
+                };
+                let in_quadrant =
+                    |o: &&Outline| o.points().all(|p| if motoring { p.1 >= 0.0 } else { p.1 <= 0.0 });
+                let outline = coverage
+                    .iter()
+                    .filter(|o| !o.upper.is_empty())
+                    .find(in_quadrant)
+                    .cloned()
+                    .unwrap_or_else(|| Outline::of_hull(&hull));
+                // Nothing beyond what the points cover: a hull's chord between two speed lines
+                // bridges what neither measured.
+                let nx = self.speeds_rpm.len();
+                let outside: Vec<usize> = (0..self.values.len())
+                    .filter(|&k| {
+                        let (n, t) = (self.speeds_rpm[k % nx], self.torques_nm[k / nx]);
+                        (t > 0.0) == motoring && t != 0.0 && !outline.contains(n, t)
+                    })
+                    .collect();
+                for &set in &sets {
+                    for &k in &outside {
+                        out[set].values[k] = f64::NAN;
+                    }
+                    out[set].outlines.push(outline.clone());
+                }
+            }
         }
         out
     }
 }
 
-/// Linear interpolation of `points` over their Delaunay triangles ([`evld_sim::Triangulation`],
-/// the plane scaled by the points' largest |speed| and |torque|) onto `field`'s grid points
-/// of the same torque sign; returns the points' hull.
-fn interpolate_quadrant(points: &[(f64, f64, f64)], field: &mut Field) -> Option<Vec<(f64, f64)>> {
-    let x_scale = points.iter().map(|p| p.0.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-    let y_scale = points.iter().map(|p| p.1.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-    let mut scaled: Vec<(f64, f64, f64)> =
-        points.iter().map(|p| (p.0 / x_scale, p.1 / y_scale, p.2)).collect();
+/// Linear interpolation of the value sets `sets` of `values` at the points `taken` (all in one
+/// quadrant, `motoring` or not) over their Delaunay triangles ([`evld_sim::Triangulation`],
+/// the plane scaled by the points' largest |speed| and |torque|) onto the grid points of
+/// `fields[set]` of the same torque sign; returns the points' hull.
+fn interpolate_quadrant(
+    points: &[(f64, f64)],
+    taken: &[usize],
+    values: &[&[f64]],
+    sets: &[usize],
+    fields: &mut [Field],
+    motoring: bool,
+) -> Option<Vec<(f64, f64)>> {
+    let x_scale = taken.iter().map(|&k| points[k].0.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let y_scale = taken.iter().map(|&k| points[k].1.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let scaled = |k: usize| (points[k].0 / x_scale, points[k].1 / y_scale);
     // The triangulation takes distinct points: the first of each repeated one.
-    scaled.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    scaled.dedup_by(|a, b| a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits());
-    let (xy, values): (Vec<(f64, f64)>, Vec<f64>) = scaled.into_iter().map(|(x, y, v)| ((x, y), v)).unzip();
-    let triangulation = evld_sim::Triangulation::new(&xy, &values)?;
-    let nx = field.speeds_rpm.len();
-    let positive = points[0].1 > 0.0;
-    for (j, &y) in field.torques_nm.iter().enumerate() {
-        if (positive && y <= 0.0) || (!positive && y >= 0.0) {
+    let mut order: Vec<usize> = taken.to_vec();
+    order.sort_by(|&a, &b| {
+        let (a, b) = (scaled(a), scaled(b));
+        a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1))
+    });
+    order.dedup_by(|a, b| {
+        let (a, b) = (scaled(*a), scaled(*b));
+        a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
+    });
+    let xy: Vec<(f64, f64)> = order.iter().map(|&k| scaled(k)).collect();
+    let first: Vec<f64> = order.iter().map(|&k| values[sets[0]][k]).collect();
+    let triangulation = evld_sim::Triangulation::new(&xy, &first)?;
+    drop((xy, first));
+    let (speeds, torques) = (&fields[sets[0]].speeds_rpm, &fields[sets[0]].torques_nm);
+    let nx = speeds.len();
+    let mut found: Vec<(usize, [usize; 3], [f64; 3])> = Vec::new();
+    for (j, &y) in torques.iter().enumerate() {
+        if (motoring && y <= 0.0) || (!motoring && y >= 0.0) {
             continue;
         }
-        for (i, &x) in field.speeds_rpm.iter().enumerate() {
-            if let Some(value) = triangulation.interpolate((x / x_scale, y / y_scale)) {
-                field.values[j * nx + i] = value;
+        for (i, &x) in speeds.iter().enumerate() {
+            if let Some((v, w)) = triangulation.barycentric((x / x_scale, y / y_scale)) {
+                found.push((j * nx + i, v.map(|v| order[v]), w));
             }
+        }
+    }
+    for &set in sets {
+        let v = values[set];
+        for &(k, t, w) in &found {
+            fields[set].values[k] = w[0] * v[t[0]] + w[1] * v[t[1]] + w[2] * v[t[2]];
         }
     }
     let hull = triangulation.hull();

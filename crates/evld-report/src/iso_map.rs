@@ -85,6 +85,8 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
                 }
             }
         }
+        // The points under the contour labels, which stay readable over them.
+        draw_points(&mut chart, axes, layer.points)?;
         if layer.labels {
             // The contour labels keep clear of the marks and their labels, placed first.
             let mut avoid: Vec<PxBox> =
@@ -98,6 +100,7 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
         }
     } else {
         mask_beyond_envelope(&mut chart, axes, layer.envelope, layer.generating)?;
+        draw_points(&mut chart, axes, layer.points)?;
     }
     chart
         .draw_series(layer.dots.iter().map(|&(at, radius)| {
@@ -105,9 +108,6 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
                 + Circle::new((0, 0), radius, DOT.filled())
                 + Circle::new((0, 0), radius, WHITE.stroke_width(1))
         }))
-        .map_err(err)?;
-    chart
-        .draw_series(layer.points.iter().map(|&p| Circle::new(p, 3, POINT.mix(0.55).filled())))
         .map_err(err)?;
     legend(&mut chart, layer.overlays, axes.legend)?;
     for (mark, at) in layer.marks.iter().zip(place_marks(&chart, layer, axes)) {
@@ -278,6 +278,18 @@ impl ContourGrid {
         }
         out
     }
+}
+
+/// The map's points as grey dots; dense points as a sprinkle (one a 12 px cell,
+/// [`crate::thin::thinned`]), which shows where they are without greying the bands under them.
+fn draw_points<DB: DrawingBackend>(
+    chart: &mut crate::charts::Plane<'_, DB>,
+    axes: &Axes,
+    points: &[(f64, f64)],
+) -> DrawResult {
+    let drawn = crate::thin::thinned(points, |&p| p, (axes.x, axes.y), 6, |k, _| k as f64);
+    chart.draw_series(drawn.into_iter().map(|p| Circle::new(p, 3, POINT.mix(0.55).filled()))).map_err(err)?;
+    Ok(())
 }
 
 fn signed_area(ring: &[(f64, f64)]) -> f64 {

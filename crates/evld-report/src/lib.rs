@@ -45,6 +45,7 @@ mod style;
 mod summary;
 mod sweep;
 mod table;
+mod thin;
 mod titles;
 mod verdict;
 
@@ -71,11 +72,12 @@ pub type ReportFiles = Vec<(String, Vec<u8>)>;
 pub fn calibrate_report(report: &CalibrateReport) -> Result<ReportFiles, ReportError> {
     let figures: Vec<CalibrateFigure> =
         CalibrateFigure::ALL.into_iter().filter(|f| f.applies(report)).collect();
+    let maps = calibrate::EfficiencyMaps::of(report);
     let mut files = render::each_figure(&figures, |&figure| {
         let name = figure.file_name();
         Ok([
-            (name.to_owned(), render::png(name, |root| figure.draw(root, report))?),
-            (svg_name(name), render::svg(name, |root| figure.draw(root, report))?.into_bytes()),
+            (name.to_owned(), render::png(name, |root| figure.draw_with(root, report, &maps))?),
+            (svg_name(name), render::svg(name, |root| figure.draw_with(root, report, &maps))?.into_bytes()),
         ])
     })?;
     push_font(&mut files);

@@ -538,3 +538,38 @@ fn the_power_speed_figure_names_one_limit_once() {
     let thesis = svg(SimulateFigure::PowerSpeed, &simulate_data());
     assert!(thesis.contains("envelope power") && thesis.contains("limit line"), "thesis");
 }
+
+/// A map far denser than a figure's pixels (a logger's 30 000 samples in one corner of the
+/// plane): each figure draws a marker a cell, not one a point, and its caption says so; the
+/// report is still whole.
+#[test]
+fn a_dense_map_is_drawn_thinned_and_says_so() {
+    let mut data = calibrate_data();
+    let template = data.points[0];
+    let mut state = 17_u64;
+    let mut next = move || {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    data.points = (0..30_000)
+        .map(|_| FitPoint {
+            speed_rpm: 1000.0 + 1000.0 * next(),
+            torque_nm: 20.0 + 20.0 * next(),
+            ..template
+        })
+        .collect();
+    let files = calibrate_report(&data).unwrap();
+    let svg = |name: &str| {
+        let bytes = &files.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name} written")).1;
+        String::from_utf8(bytes.clone()).unwrap()
+    };
+    // 1000 rpm × 20 N·m is about 120 × 190 px of the frame: some 600 cells of 6 px.
+    for name in ["residual_map.svg", "loss_maps.svg", "measured_efficiency_map.svg"] {
+        let circles = svg(name).matches("<circle").count();
+        assert!(circles < 5_000, "{name}: {circles} circles for 30 000 points");
+    }
+    let page = svg("index.html");
+    assert!(page.contains(
+        "30000 points are drawn as one marker per marker-sized cell (the largest |error| of each)"
+    ));
+}

@@ -9,6 +9,8 @@
 pub struct Triangulation {
     points: Vec<(f64, f64)>,
     values: Vec<f64>,
+    /// Each vertex's index among the points given to [`Triangulation::new`].
+    source: Vec<u32>,
     triangles: Vec<[u32; 3]>,
     hull: Vec<u32>,
     buckets: Buckets,
@@ -39,7 +41,7 @@ impl Triangulation {
         let order = hilbert_order(points, lo, hi);
         let points: Vec<(f64, f64)> = order.iter().map(|&k| points[k as usize]).collect();
         let values: Vec<f64> = order.iter().map(|&k| values[k as usize]).collect();
-        drop(order);
+        let source = order;
         let vertices: Vec<delaunator::Point> =
             points.iter().map(|&(x, y)| delaunator::Point { x, y }).collect();
         let delaunay = delaunator::triangulate(&vertices);
@@ -61,7 +63,7 @@ impl Triangulation {
         let buckets = Buckets::of_triangles(&points, &triangles, lo, hi);
         let mut tree: Vec<u32> = (0..index(n)).collect();
         build_tree(&points, &mut tree, 0);
-        Some(Self { points, values, triangles, hull, buckets, tree })
+        Some(Self { points, values, source, triangles, hull, buckets, tree })
     }
 
     /// The vertices.
@@ -81,6 +83,22 @@ impl Triangulation {
     /// hull, or a NaN).
     #[must_use]
     pub fn interpolate(&self, p: (f64, f64)) -> Option<f64> {
+        let (t, w) = self.locate(p)?;
+        Some(w[0] * self.values[t[0]] + w[1] * self.values[t[1]] + w[2] * self.values[t[2]])
+    }
+
+    /// The triangle holding `p` as [`Triangulation::interpolate`] finds it: its vertices, as
+    /// indices into the points given to [`Triangulation::new`], and their barycentric weights
+    /// (summing to 1). One triangulation then interpolates any number of value sets over the
+    /// same points: Σ wᵢ·vᵢ is what `interpolate` gives for the values it was built with.
+    #[must_use]
+    pub fn barycentric(&self, p: (f64, f64)) -> Option<([usize; 3], [f64; 3])> {
+        let (t, w) = self.locate(p)?;
+        Some((t.map(|v| self.source[v] as usize), w))
+    }
+
+    /// The first triangle of `p`'s bucket holding it: its vertices (own order) and weights.
+    fn locate(&self, p: (f64, f64)) -> Option<([usize; 3], [f64; 3])> {
         let (i, j) = self.buckets.cell(p);
         self.buckets.items(i, j).iter().find_map(|&k| {
             let t = self.triangles[k as usize].map(|v| v as usize);
@@ -90,7 +108,7 @@ impl Triangulation {
             let wb = orient(c, a, p) / area;
             let wc = 1.0 - wa - wb;
             (wa >= -BARYCENTRIC_TOLERANCE && wb >= -BARYCENTRIC_TOLERANCE && wc >= -BARYCENTRIC_TOLERANCE)
-                .then(|| wa * self.values[t[0]] + wb * self.values[t[1]] + wc * self.values[t[2]])
+                .then_some((t, [wa, wb, wc]))
         })
     }
 
@@ -388,6 +406,30 @@ mod tests {
                 assert_eq!(t.value_at(v).to_bits(), scanned(&t, v).to_bits(), "layout {n} at vertex {v:?}");
             }
             assert!(t.interpolate((f64::NAN, 0.5)).is_none());
+        }
+    }
+
+    /// Another value set over the same points, through the weights: what a triangulation
+    /// built with those values gives, bit for bit; and the indices are the caller's.
+    #[test]
+    fn barycentric_weights_carry_any_values_over_the_same_triangles() {
+        let mut next = uniform(5);
+        let points: Vec<(f64, f64)> = (0..400).map(|_| (next(), next())).collect();
+        let first: Vec<f64> = points.iter().map(|&(x, y)| x - y).collect();
+        let second: Vec<f64> = points.iter().map(|&(x, y)| (5.0 * x).cos() * y).collect();
+        let t = Triangulation::new(&points, &first).unwrap();
+        let own = Triangulation::new(&points, &second).unwrap();
+        for _ in 0..2000 {
+            let p = (1.2 * next() - 0.1, 1.2 * next() - 0.1);
+            let through = t
+                .barycentric(p)
+                .map(|(v, w)| w[0] * second[v[0]] + w[1] * second[v[1]] + w[2] * second[v[2]]);
+            assert_eq!(through.map(f64::to_bits), own.interpolate(p).map(f64::to_bits), "at {p:?}");
+        }
+        for (k, &p) in points.iter().enumerate() {
+            let (v, w) = t.barycentric(p).unwrap();
+            let at_vertex = v.iter().zip(w).find(|(_, w)| (*w - 1.0).abs() < 1e-12).map(|(v, _)| *v);
+            assert_eq!(at_vertex, Some(k), "the vertex given as point {k} is its own index");
         }
     }
 }

@@ -1,7 +1,9 @@
 //! The calibrate figures' captions: what each shows, with the scales' ranges, which
 //! depend on the data.
 
-use super::{CalibrateFigure, CalibrateReport, efficiency_errors, max_abs, round_up};
+use super::{
+    CalibrateFigure, CalibrateReport, EFFICIENCY_ERROR_SCALE_MIN_PP, efficiency_errors, max_abs, round_up,
+};
 use crate::bands::{end_text, level_text};
 
 impl CalibrateFigure {
@@ -21,7 +23,12 @@ impl CalibrateFigure {
             ),
             Self::EfficiencyErrorMap => {
                 let (m, rms) = efficiency_errors(r);
-                format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map (so never beyond the points' own errors); the diverging bands are symmetric about 0 and end at ±{} pp, the largest error at a point (the fit statistics' maximum), each band about the RMSE of {rms:.2} pp wide.", end_text(m))
+                let ends = if m < EFFICIENCY_ERROR_SCALE_MIN_PP {
+                    format!("end at ±{} pp, beyond every error at a point (the largest is {m:.1e} pp: the fit is exact for any purpose)", end_text(EFFICIENCY_ERROR_SCALE_MIN_PP))
+                } else {
+                    format!("end at ±{} pp, the largest error at a point (the fit statistics' maximum), each band about the RMSE of {rms:.2} pp wide", end_text(m))
+                };
+                format!("Efficiency error: fitted − measured efficiency in percentage points (pp; one sign everywhere: fitted − measured) at the map's points (grey dots), interpolated over their triangulation like the measured map (so never beyond the points' own errors); the diverging bands are symmetric about 0 and {ends}.")
             }
             Self::LineCuts => crate::calibrate_charts::LINE_CUTS_CAPTION.to_owned(),
             Self::LossTerms => crate::loss_terms::LOSS_TERMS_CAPTION.to_owned(),

@@ -1,6 +1,9 @@
 //! The calibrate report: the figures that replace the thesis's graphical fit.
 
 mod captions;
+mod efficiency_maps;
+
+pub(crate) use efficiency_maps::EfficiencyMaps;
 
 use crate::bands::{Bands, band_bar};
 use crate::charts::{
@@ -172,14 +175,43 @@ impl CalibrateFigure {
             ),
             _ => String::new(),
         };
-        self.own_caption(r) + &fixed
+        self.own_caption(r) + &fixed + &self.thinned_note(r)
+    }
+
+    /// For a map of more points than a figure draws one for one
+    /// ([`crate::thin::MARKERS_DRAWN_ALL`]), what the figure's markers are.
+    fn thinned_note(self, r: &CalibrateReport) -> String {
+        let dense = |n: usize| n > crate::thin::MARKERS_DRAWN_ALL;
+        let kept = match self {
+            Self::LineCuts if r.line_cuts.iter().any(|c| dense(c.measured.len())) => "the last of each",
+            _ if !dense(r.points.len()) => return String::new(),
+            Self::ResidualMap => "the largest |error| of each",
+            Self::Parity => "the farthest from the diagonal in each",
+            Self::LossMaps | Self::MeasuredEfficiencyMap | Self::EfficiencyErrorMap => "the last of each",
+            _ => return String::new(),
+        };
+        format!(
+            " The map's {} points are drawn as one marker per marker-sized cell ({kept}): the figure shows what all of them show at its resolution; loss_map.csv holds every point.",
+            r.points.len()
+        )
     }
 
     /// Draw on any backend.
     pub fn draw<DB: DrawingBackend>(self, root: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
+        self.draw_with(root, r, &EfficiencyMaps::of(r))
+    }
+
+    /// [`CalibrateFigure::draw`] with the report's efficiency maps computed once for all its
+    /// figures ([`EfficiencyMaps::of`]).
+    pub(crate) fn draw_with<DB: DrawingBackend>(
+        self,
+        root: &DrawingArea<DB, Shift>,
+        r: &CalibrateReport,
+        maps: &EfficiencyMaps,
+    ) -> DrawResult {
         root.fill(&WHITE).map_err(err)?;
         match self {
-            Self::LossMaps => loss_maps(root, r),
+            Self::LossMaps => loss_maps(root, r, &maps.measured.outlines),
             Self::ResidualMap => {
                 let pts: Vec<(f64, f64, f64)> = r
                     .points
@@ -210,7 +242,7 @@ impl CalibrateFigure {
                 crate::loss_terms::loss_terms(root, &title, &r.loss_terms, &r.envelope)
             }
             Self::MeasuredEfficiencyMap | Self::EfficiencyMap | Self::EfficiencyErrorMap => {
-                efficiency_map(root, r, self)
+                efficiency_map(root, r, maps, self)
             }
             Self::ResidualHistogram => {
                 let res: Vec<f64> = r.points.iter().map(|p| p.fitted_loss_w - p.sem_loss_w).collect();
@@ -299,7 +331,11 @@ fn point_map<DB: DrawingBackend>(
     map_panel(root, &axes, &layer, bar)
 }
 
-fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateReport) -> DrawResult {
+fn loss_maps<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    r: &CalibrateReport,
+    measured: &[crate::field::Outline],
+) -> DrawResult {
     let (w, _) = root.dim_in_pixel();
     let (maps, bar) = root.split_horizontally(w.saturating_sub(BAR_PX));
     let (left, right) = maps.split_horizontally(maps.dim_in_pixel().0 / 2);
@@ -321,8 +357,15 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     let ov = overlays(r, &axes);
     let mut chart = crate::charts::cartesian(&left, &axes, 125)?;
     let radius = crate::charts::marker_radius(r.points.len());
+    let drawn = crate::thin::thinned(
+        &r.points,
+        |p| (p.speed_rpm, p.torque_nm),
+        (axes.x, axes.y),
+        radius,
+        |k, _| k as f64,
+    );
     chart
-        .draw_series(r.points.iter().map(|p| {
+        .draw_series(drawn.iter().map(|p| {
             let color = bands.color_of(p.sem_loss_w).unwrap_or(LIMIT);
             EmptyElement::at((p.speed_rpm, p.torque_nm))
                 + Circle::new((0, 0), radius, color.filled())
@@ -332,7 +375,6 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
     crate::charts::legend(&mut chart, &ov, axes.legend)?;
     let axes = plane_axes(r, &side("Fitted", model_name));
     let ov = overlays(r, &axes);
-    let measured = measured_field(r).outlines;
     let layer = IsoLayer {
         field: &r.loss_field,
         bands: &bands,
@@ -342,7 +384,7 @@ fn loss_maps<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &CalibrateRep
         points: &[],
         marks: Vec::new(),
         overlays: &ov,
-        measured: &measured,
+        measured,
         dashed: None,
         dots: &[],
     };
@@ -362,6 +404,11 @@ fn efficiency_errors(r: &CalibrateReport) -> (f64, f64) {
     (max_abs(errors.iter().copied()), rms)
 }
 
+/// The smallest end of the efficiency-error scale [pp]: a fit exact to rounding (errors of
+/// 1e-13 pp, a map made from the model itself) is drawn on ±0.0001 pp, white, not on bands
+/// labelled in the 15th decimal.
+pub(crate) const EFFICIENCY_ERROR_SCALE_MIN_PP: f64 = 1e-4;
+
 /// The largest magnitude of finite values (0 when none).
 fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
     values.filter(|v| v.is_finite()).fold(0.0, |m, v| m.max(v.abs()))
@@ -377,83 +424,12 @@ fn round_up(x: f64) -> f64 {
     (x / p - 1e-9).ceil() * p
 }
 
-/// The three efficiency maps' data: the fitted and the measured field on one grid, their
-/// difference, the shared bands and the fitted model's peak inside the envelope.
-struct EfficiencyMaps {
-    fitted: Field,
-    measured: Field,
-    difference: Field,
-    bands: Bands,
-    peak: Option<(f64, f64, f64)>,
-}
-
-/// The measured efficiency interpolated over the points' triangulation, on the fitted
-/// field's grid; its outlines are the points' hulls.
-fn measured_field(r: &CalibrateReport) -> Field {
-    r.efficiency_field.triangulated_within(
-        &r.points.iter().map(|p| (p.speed_rpm, p.torque_nm, p.efficiency_pct)).collect::<Vec<_>>(),
-        &r.coverage,
-    )
-}
-
-fn efficiency_maps(r: &CalibrateReport) -> EfficiencyMaps {
-    let f = &r.efficiency_field;
-    let measured = measured_field(r);
-    let drawn = DrawnEnvelope::new(&r.envelope);
-    let inside = |n: f64, t: f64| drawn.contains(n, t);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut peak: Option<(f64, f64, f64)> = None;
-    let nx = f.speeds_rpm.len();
-    // The fit's error is known exactly at the points: interpolated between them like the
-    // measured map (the fitted field minus the interpolated map would show the
-    // interpolation's error, several pp where efficiency bends near zero torque).
-    let mut difference = f.triangulated_within(
-        &r.points
-            .iter()
-            .map(|p| (p.speed_rpm, p.torque_nm, p.fitted_efficiency_pct - p.efficiency_pct))
-            .collect::<Vec<_>>(),
-        &r.coverage,
-    );
-    for (k, &v) in f.values.iter().enumerate() {
-        let (n, t) = (f.speeds_rpm[k % nx], f.torques_nm[k / nx]);
-        if !inside(n, t) {
-            difference.values[k] = f64::NAN;
-            continue;
-        }
-        if v.is_finite() {
-            lo = lo.min(v);
-            hi = hi.max(v);
-            if peak.is_none_or(|p| v > p.2) {
-                peak = Some((n, t, v));
-            }
-        }
-    }
-    for p in r.points.iter().map(|p| p.efficiency_pct).filter(|v| v.is_finite()) {
-        lo = lo.min(p);
-        hi = hi.max(p);
-    }
-    if !lo.is_finite() {
-        (lo, hi) = (0.0, 100.0);
-    }
-    // A scale the user fixed: the fields held to it, so values beyond take its end colours.
-    let (mut fitted, mut measured) = (f.clone(), measured);
-    if let Some((a, b)) = r.efficiency_range_pct {
-        (lo, hi) = (a, b);
-        for v in fitted.values.iter_mut().chain(measured.values.iter_mut()) {
-            if v.is_finite() {
-                *v = v.clamp(a, b);
-            }
-        }
-    }
-    EfficiencyMaps { fitted, measured, difference, bands: Bands::efficiency(lo, hi), peak }
-}
-
 fn efficiency_map<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     r: &CalibrateReport,
+    maps: &EfficiencyMaps,
     figure: CalibrateFigure,
 ) -> DrawResult {
-    let maps = efficiency_maps(r);
     let map_points: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed_rpm, p.torque_nm)).collect();
     let (diverging, own);
     let (title, field, bands, points, bar) = match figure {
@@ -468,7 +444,7 @@ fn efficiency_map<DB: DrawingBackend>(
         }
         CalibrateFigure::EfficiencyErrorMap => {
             let (largest, rms) = efficiency_errors(r);
-            diverging = Bands::diverging(largest, rms);
+            diverging = Bands::diverging(largest.max(EFFICIENCY_ERROR_SCALE_MIN_PP), rms);
             (
                 "Efficiency error (fitted − measured)",
                 &maps.difference,
