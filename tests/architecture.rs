@@ -610,7 +610,7 @@ fn under_the_envelope_is_written_once() {
 /// "The same speed" is written once, `evld_sim::same_speed_line` (its tolerance
 /// `SPEED_LINE_TOLERANCE_FRAC`): no other code compares two speeds within a tolerance — a
 /// line with `.abs()`, a comparison, a tolerance factor (`1e-9 *`, `1e-12 *`) and a speed
-/// (`speed`, `radps`, `w.max`, `_w`).
+/// (`speed`, `radps`, `rpm`, `w.max`, `_w`, or a difference with `w`).
 #[test]
 fn the_same_speed_is_written_once() {
     let mut found = Vec::new();
@@ -618,7 +618,8 @@ fn the_same_speed_is_written_once() {
         for line in code.lines().map(str::trim) {
             let tolerance = line.contains("1e-9 *") || line.contains("1e-12 *");
             let compares = line.contains(".abs() <") || line.contains(".abs() >");
-            let speed = ["speed", "radps", "w.max(", "_w"].iter().any(|s| line.contains(s));
+            let speed =
+                ["speed", "radps", "rpm", "w.max(", "_w", " - w)", "(w - "].iter().any(|s| line.contains(s));
             if tolerance && compares && speed {
                 found.push(format!("{relative}: {line}"));
             }

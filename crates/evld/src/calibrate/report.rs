@@ -402,7 +402,7 @@ fn line_cuts(
             let mut lines: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
             for (w, t, e) in sorted {
                 match lines.last_mut() {
-                    Some(line) if (line.0 - w).abs() <= 1e-9 * top => line.1.push((t, e)),
+                    Some(line) if evld_sim::same_speed_line(line.0, w) => line.1.push((t, e)),
                     _ => lines.push((w, vec![(t, e)])),
                 }
             }
