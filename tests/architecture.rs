@@ -655,6 +655,23 @@ fn delaunator_is_called_once() {
     assert!(manifests.is_empty(), "delaunator as a dependency outside evld-sim: {manifests:?}");
 }
 
+/// The region a calibration's points cover is computed once per calibration
+/// (`calibrate_with`, beside the fit, kept as `Calibrated::coverage`): the caveats, the
+/// report's masks, its efficiency-area table and its line cuts read that one value, so no
+/// other code outside evld-fit computes `PointCoverage::of_map`.
+#[test]
+fn the_points_coverage_is_computed_once() {
+    let home = "crates/evld/src/calibrate/mod.rs";
+    let found: Vec<String> = code_files_but(home)
+        .into_iter()
+        .filter(|(relative, code)| {
+            !relative.starts_with("crates/evld-fit/") && code.contains("PointCoverage::of_map(")
+        })
+        .map(|(relative, _)| relative)
+        .collect();
+    assert!(found.is_empty(), "PointCoverage::of_map outside {home} (use Calibrated::coverage): {found:?}");
+}
+
 /// A run's energies, distances and times are summed by one integrator
 /// (`evld_sim::integral`, `SimTrace::integral` and `running_integral`, in trace.rs): no
 /// other code zips the records with their step durations, except where a step's duration is

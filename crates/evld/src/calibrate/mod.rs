@@ -51,6 +51,10 @@ pub struct Calibrated {
     /// map consumption, fit.json's recorded coverage and the efficiency-area table read it.
     /// `None` when the points cannot be interpolated (fewer than 3, or all on one line).
     pub map_interpolation: Option<evld_fit::LossInterpolator>,
+    /// The region the measured points cover ([`evld_fit::PointCoverage::of_map`]), computed
+    /// once: the extrapolation caveat, the report's masks, its efficiency-area table and its
+    /// line cuts' layout read it.
+    pub coverage: evld_fit::PointCoverage,
     /// The report's content, unless the settings turned the report off.
     pub report: Option<CalibrateReport>,
     /// The warnings after loading, in order: the model's and the fit's caveats, the cycle
@@ -91,11 +95,13 @@ pub fn calibrate_with(
         || evld_fit::LossInterpolator::new(&run.loss_map),
         || {
             let (fit, mut searches) = fit_model(&run)?;
-            searches.fit_caveats = evld_fit::caveats(&fit, &run.loss_map, run.settings.shape_domain.as_ref());
-            Ok::<_, evld_fit::FitError>((fit, searches))
+            let coverage = evld_fit::PointCoverage::of_map(&run.loss_map);
+            let domain = run.settings.shape_domain.as_ref();
+            searches.fit_caveats = evld_fit::caveats_within(&fit, &run.loss_map, &coverage, domain);
+            Ok::<_, evld_fit::FitError>((fit, searches, coverage))
         },
     );
-    let (fit, mut searches) = fitted.map_err(|e| {
+    let (fit, mut searches, coverage) = fitted.map_err(|e| {
         // Point errors name the map index: give the file location instead.
         let at = match &e {
             evld_fit::FitError::NonFinite { map_index, .. } => {
@@ -144,7 +150,8 @@ pub fn calibrate_with(
         searches.fit_caveats.push(c);
     }
     let report = if settings.report {
-        let mut report = report::build(&run, &fit, map_interpolation.as_ref(), &sha256, check_table, &check);
+        let mut report =
+            report::build(&run, &fit, map_interpolation.as_ref(), &coverage, &sha256, check_table, &check);
         report.selection = tables::selection_table(&searches);
         report.efficiency_range_pct = settings.efficiency_range_pct;
         report.verdict = verdict::verdict(&run, &fit, &searches, &check);
@@ -152,7 +159,17 @@ pub fn calibrate_with(
     } else {
         None
     };
-    Ok(Calibrated { run, fit, searches, sha256, cycle_check: check, map_interpolation, report, warnings })
+    Ok(Calibrated {
+        run,
+        fit,
+        searches,
+        sha256,
+        cycle_check: check,
+        map_interpolation,
+        coverage,
+        report,
+        warnings,
+    })
 }
 
 /// The SHA-256 of points given in memory: their speed, torque and efficiency bits, in order.

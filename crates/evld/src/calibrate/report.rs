@@ -143,6 +143,7 @@ pub(crate) fn build(
     run: &CalibrationRun,
     fit: &Calibration,
     map: Option<&LossInterpolator>,
+    coverage: &evld_fit::PointCoverage,
     sha256: &str,
     check: Table,
     record: &CycleCheckRecord,
@@ -300,7 +301,7 @@ pub(crate) fn build(
                 line.iter().map(|&i| (radps_to_rpm(map[i].shaft_speed_radps), map[i].torque_nm)).collect()
             })
             .collect(),
-        coverage: coverage_outlines(&evld_fit::PointCoverage::of_map(&run.loss_map)),
+        coverage: coverage_outlines(coverage),
         points,
         efficiency_field,
         loss_field,
@@ -317,8 +318,8 @@ pub(crate) fn build(
             })
             .collect(),
         selection: None,
-        efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &run.loss_map, map),
-        line_cuts: line_cuts(fit, &run.envelope, &run.loss_map),
+        efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, coverage, map),
+        line_cuts: line_cuts(fit, &run.envelope, &run.loss_map, coverage),
         loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope, &record.term_loss_energy_j),
         efficiency_range_pct: None,
     }
@@ -386,6 +387,7 @@ fn line_cuts(
     fit: &Calibration,
     envelope: &evld_sim::MotorEnvelope,
     loss_map: &evld_fit::LossMap,
+    coverage: &evld_fit::PointCoverage,
 ) -> Vec<evld_report::LineCut> {
     let points: Vec<(f64, f64, f64)> = loss_map
         .points
@@ -396,7 +398,7 @@ fn line_cuts(
     let Some(top) = points.iter().map(|p| p.0).reduce(f64::max) else { return Vec::new() };
     // (speed [rad/s], the points there) of each cut.
     let chosen: Vec<(f64, Vec<(f64, f64)>)> =
-        if matches!(evld_fit::PointCoverage::of_map(loss_map), evld_fit::PointCoverage::SpeedLines { .. }) {
+        if matches!(coverage, evld_fit::PointCoverage::SpeedLines { .. }) {
             let mut sorted = points.clone();
             sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
             let mut lines: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();

@@ -103,11 +103,10 @@ const AREA_LEVELS_PCT: [f64; 4] = [80.0, 90.0, 93.0, 95.0];
 pub fn efficiency_area_table(
     fit: &Calibration,
     envelope: &evld_sim::MotorEnvelope,
-    loss_map: &evld_fit::LossMap,
+    coverage: &evld_fit::PointCoverage,
     map: Option<&evld_fit::LossInterpolator>,
 ) -> Option<evld_report::Table> {
     let interpolator = map?;
-    let coverage = evld_fit::PointCoverage::of_map(loss_map);
     let efficiency = |t: f64, w: f64, loss_w: f64| {
         evld_sim::motor_efficiency_frac(t * w, loss_w).map_or(f64::NAN, |e| 100.0 * e)
     };
