@@ -91,17 +91,19 @@ pub fn calibrate_with(
     loaded(&run);
     // The map's own interpolation (a million scattered points triangulate in about a second)
     // is built on the other core while the model is fitted and its caveats found.
+    // The region the points cover, before the fit's and the interpolation's copies of the
+    // points come and go: a small value kept to the end, it then pins none of their memory.
+    let coverage = evld_fit::PointCoverage::of_map(&run.loss_map);
     let (map_interpolation, fitted) = rayon::join(
         || evld_fit::LossInterpolator::new(&run.loss_map),
         || {
             let (fit, mut searches) = fit_model(&run)?;
-            let coverage = evld_fit::PointCoverage::of_map(&run.loss_map);
             let domain = run.settings.shape_domain.as_ref();
             searches.fit_caveats = evld_fit::caveats_within(&fit, &run.loss_map, &coverage, domain);
-            Ok::<_, evld_fit::FitError>((fit, searches, coverage))
+            Ok::<_, evld_fit::FitError>((fit, searches))
         },
     );
-    let (fit, mut searches, coverage) = fitted.map_err(|e| {
+    let (fit, mut searches) = fitted.map_err(|e| {
         // Point errors name the map index: give the file location instead.
         let at = match &e {
             evld_fit::FitError::NonFinite { map_index, .. } => {
