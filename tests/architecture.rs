@@ -655,13 +655,12 @@ fn delaunator_is_called_once() {
     assert!(manifests.is_empty(), "delaunator as a dependency outside evld-sim: {manifests:?}");
 }
 
-/// The region a calibration's points cover is computed once per calibration
-/// (`calibrate_with`, beside the fit, kept as `Calibrated::coverage`): the caveats, the
-/// report's masks, its efficiency-area table and its line cuts read that one value, so no
-/// other code outside evld-fit computes `PointCoverage::of_map`.
+/// The region a calibration's points cover (`PointCoverage::of_map`) is computed by the
+/// caveats, with the fit, and once more by the report for its masks, its efficiency-area table
+/// and its line cuts; no other code computes it.
 #[test]
-fn the_points_coverage_is_computed_once() {
-    let home = "crates/evld/src/calibrate/mod.rs";
+fn the_points_coverage_is_computed_in_two_places() {
+    let home = "crates/evld/src/calibrate/report.rs";
     let found: Vec<String> = code_files_but(home)
         .into_iter()
         .filter(|(relative, code)| {
@@ -669,7 +668,9 @@ fn the_points_coverage_is_computed_once() {
         })
         .map(|(relative, _)| relative)
         .collect();
-    assert!(found.is_empty(), "PointCoverage::of_map outside {home} (use Calibrated::coverage): {found:?}");
+    assert!(found.is_empty(), "PointCoverage::of_map outside evld-fit and {home}: {found:?}");
+    let report = std::fs::read_to_string(common::root().join(home)).unwrap();
+    assert_eq!(report.matches("PointCoverage::of_map(").count(), 1, "{home} computes the coverage once");
 }
 
 /// A run's energies, distances and times are summed by one integrator

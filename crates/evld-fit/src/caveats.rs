@@ -203,18 +203,6 @@ impl Caveat {
 
 /// The caveats of `fit` on `loss_map`, under `domain` (the envelope it will be used in).
 pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomain>) -> Vec<Caveat> {
-    caveats_within(fit, loss_map, &crate::PointCoverage::of_map(loss_map), domain)
-}
-
-/// [`caveats`] with the region the points cover computed once by the caller
-/// ([`crate::PointCoverage::of_map`] of `loss_map`), who also shades the report's maps and
-/// counts the efficiency areas with it.
-pub fn caveats_within(
-    fit: &Calibration,
-    loss_map: &LossMap,
-    coverage: &crate::PointCoverage,
-    domain: Option<&ShapeDomain>,
-) -> Vec<Caveat> {
     let mut out = Vec::new();
     if let Some(poor) = poor_fit(fit) {
         out.push(poor);
@@ -268,7 +256,7 @@ pub fn caveats_within(
     runs_test(fit, loss_map, &order, &mut out);
     peak_efficiency(fit, loss_map, domain, &mut out);
     if let Some(d) = domain {
-        extrapolated(loss_map, coverage, d, &mut out);
+        extrapolated(loss_map, d, &mut out);
     }
     match fit.quadrants {
         Quadrants::Both => {}
@@ -516,12 +504,7 @@ fn peak_efficiency(
 /// The share of the envelope's area (motoring, on a 160 × 80 grid of cell centres) outside the region the
 /// measured points cover ([`crate::PointCoverage::of_map`]: between a speed-line map's lines,
 /// else the points' hull) — the region the report's maps shade and the simulation counts.
-fn extrapolated(
-    loss_map: &LossMap,
-    coverage: &crate::PointCoverage,
-    domain: &ShapeDomain,
-    out: &mut Vec<Caveat>,
-) {
+fn extrapolated(loss_map: &LossMap, domain: &ShapeDomain, out: &mut Vec<Caveat>) {
     let motoring: Vec<_> = loss_map.points.iter().filter(|p| p.torque_nm > 0.0).collect();
     if motoring.is_empty() {
         return;
@@ -529,6 +512,7 @@ fn extrapolated(
     let w_lo = motoring.iter().map(|p| p.shaft_speed_radps).fold(f64::INFINITY, f64::min);
     let w_hi = motoring.iter().map(|p| p.shaft_speed_radps).fold(0.0, f64::max);
     let t_lo = motoring.iter().map(|p| p.torque_nm).fold(f64::INFINITY, f64::min);
+    let coverage = crate::PointCoverage::of_map(loss_map);
     let envelope = domain.envelope();
     let (mut inside, mut outside) = (0_u32, 0_u32);
     // The midpoint rule: each cell of the 160 × 80 grid counted at its centre.

@@ -65,7 +65,7 @@ pub use calibrate::{
 };
 pub use caveats::{
     Caveat, CaveatKind, MAX_CYCLE_DEVIATION, MAX_EFFICIENCY_ERROR_PCT_POINTS, MAX_EFFICIENCY_RMSE_PCT_POINTS,
-    Standing, caveats, caveats_within, cycle_check_caveat,
+    Standing, caveats, cycle_check_caveat,
 };
 pub use coverage::PointCoverage;
 pub use cycle_check::{

@@ -51,10 +51,6 @@ pub struct Calibrated {
     /// map consumption, fit.json's recorded coverage and the efficiency-area table read it.
     /// `None` when the points cannot be interpolated (fewer than 3, or all on one line).
     pub map_interpolation: Option<evld_fit::LossInterpolator>,
-    /// The region the measured points cover ([`evld_fit::PointCoverage::of_map`]), computed
-    /// once: the extrapolation caveat, the report's masks, its efficiency-area table and its
-    /// line cuts' layout read it.
-    pub coverage: evld_fit::PointCoverage,
     /// The report's content, unless the settings turned the report off.
     pub report: Option<CalibrateReport>,
     /// The warnings after loading, in order: the model's and the fit's caveats, the cycle
@@ -91,15 +87,11 @@ pub fn calibrate_with(
     loaded(&run);
     // The map's own interpolation (a million scattered points triangulate in about a second)
     // is built on the other core while the model is fitted and its caveats found.
-    // The region the points cover, before the fit's and the interpolation's copies of the
-    // points come and go: a small value kept to the end, it then pins none of their memory.
-    let coverage = evld_fit::PointCoverage::of_map(&run.loss_map);
     let (map_interpolation, fitted) = rayon::join(
         || evld_fit::LossInterpolator::new(&run.loss_map),
         || {
             let (fit, mut searches) = fit_model(&run)?;
-            let domain = run.settings.shape_domain.as_ref();
-            searches.fit_caveats = evld_fit::caveats_within(&fit, &run.loss_map, &coverage, domain);
+            searches.fit_caveats = evld_fit::caveats(&fit, &run.loss_map, run.settings.shape_domain.as_ref());
             Ok::<_, evld_fit::FitError>((fit, searches))
         },
     );
@@ -152,8 +144,7 @@ pub fn calibrate_with(
         searches.fit_caveats.push(c);
     }
     let report = if settings.report {
-        let mut report =
-            report::build(&run, &fit, map_interpolation.as_ref(), &coverage, &sha256, check_table, &check);
+        let mut report = report::build(&run, &fit, map_interpolation.as_ref(), &sha256, check_table, &check);
         report.selection = tables::selection_table(&searches);
         report.efficiency_range_pct = settings.efficiency_range_pct;
         report.verdict = verdict::verdict(&run, &fit, &searches, &check);
@@ -161,17 +152,7 @@ pub fn calibrate_with(
     } else {
         None
     };
-    Ok(Calibrated {
-        run,
-        fit,
-        searches,
-        sha256,
-        cycle_check: check,
-        map_interpolation,
-        coverage,
-        report,
-        warnings,
-    })
+    Ok(Calibrated { run, fit, searches, sha256, cycle_check: check, map_interpolation, report, warnings })
 }
 
 /// The SHA-256 of points given in memory: their speed, torque and efficiency bits, in order.

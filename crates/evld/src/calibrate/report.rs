@@ -143,11 +143,14 @@ pub(crate) fn build(
     run: &CalibrationRun,
     fit: &Calibration,
     map: Option<&LossInterpolator>,
-    coverage: &evld_fit::PointCoverage,
     sha256: &str,
     check: Table,
     record: &CycleCheckRecord,
 ) -> CalibrateReport {
+    // The region the points cover, once for the report's masks, its efficiency-area table
+    // and its line cuts (the caveats found the same with the fit; a report-less run computes
+    // it only there).
+    let coverage = evld_fit::PointCoverage::of_map(&run.loss_map);
     let mut header = Table::new("Input and settings", &["item", "value"]);
     let regions = match fit.regions_setting {
         Regions::One => "1".to_owned(),
@@ -301,7 +304,7 @@ pub(crate) fn build(
                 line.iter().map(|&i| (radps_to_rpm(map[i].shaft_speed_radps), map[i].torque_nm)).collect()
             })
             .collect(),
-        coverage: coverage_outlines(coverage),
+        coverage: coverage_outlines(&coverage),
         points,
         efficiency_field,
         loss_field,
@@ -318,8 +321,8 @@ pub(crate) fn build(
             })
             .collect(),
         selection: None,
-        efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, coverage, map),
-        line_cuts: line_cuts(fit, &run.envelope, &run.loss_map, coverage),
+        efficiency_areas: super::tables::efficiency_area_table(fit, &run.envelope, &coverage, map),
+        line_cuts: line_cuts(fit, &run.envelope, &run.loss_map, &coverage),
         loss_terms: super::loss_terms::loss_term_maps(fit, &run.envelope, &record.term_loss_energy_j),
         efficiency_range_pct: None,
     }
