@@ -280,8 +280,8 @@ fn every_map_point_lies_inside_the_drawn_measured_map() {
                 let svg = std::fs::read_to_string(out.join("efficiency_error_map.svg")).unwrap();
                 let bar = colour_bar_labels(&svg);
                 let end = bar.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                // A fit exact to rounding is drawn on ±0.0001 pp, the scale's least end.
-                let shown = largest.max(1e-4);
+                // A fit exact to rounding is drawn on ±0.002 pp, the scale's least end.
+                let shown = largest.max(0.002);
                 let digit = 10f64.powf(shown.log10().floor() - 2.0);
                 assert!(
                     (end - shown).abs() <= (0.51 * digit).max(1e-9),

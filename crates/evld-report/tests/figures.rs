@@ -573,3 +573,23 @@ fn a_dense_map_is_drawn_thinned_and_says_so() {
         "30000 points are drawn as one marker per marker-sized cell (the largest |error| of each)"
     ));
 }
+
+/// A fit exact to rounding (a map made from the model itself: errors of 1e-13 pp either
+/// way): its error map is drawn on the scale's least end, ±0.002 pp, with no band labelled
+/// in the 13th decimal, and its caption says why.
+#[test]
+fn an_exact_fit_has_a_readable_error_map() {
+    let mut data = calibrate_data();
+    for (k, p) in data.points.iter_mut().enumerate() {
+        p.fitted_efficiency_pct = p.efficiency_pct + if k % 2 == 0 { 1e-13 } else { -1e-13 };
+    }
+    let figure = CalibrateFigure::EfficiencyErrorMap;
+    let svg = render::svg(figure.file_name(), |root| figure.draw(root, &data)).unwrap();
+    assert!(svg.contains("-0.00200") && svg.contains("0.00200"), "the bar ends at ±0.002 pp");
+    assert!(!svg.contains("0.0000000"), "no label in the 7th decimal or beyond");
+    let caption = figure.caption(&data);
+    assert!(
+        caption.contains("end at ±0.00200 pp, beyond every error at a point (the largest is 9.9e-14 pp: the fit is exact for any purpose)"),
+        "{caption}"
+    );
+}

@@ -70,6 +70,14 @@ impl EfficiencyMaps {
                 }
             }
         }
+        // Errors a millionth of the scale's end are rounding (an exact fit's 1e-13 pp): shown
+        // as 0, they trace no contour of their signs.
+        let end = super::efficiency_errors(r).0.max(super::EFFICIENCY_ERROR_SCALE_MIN_PP);
+        for v in &mut difference.values {
+            if v.abs() <= 1e-6 * end {
+                *v = 0.0;
+            }
+        }
         Self { fitted, measured, difference, bands: Bands::efficiency(lo, hi), peak }
     }
 }

@@ -405,9 +405,9 @@ fn efficiency_errors(r: &CalibrateReport) -> (f64, f64) {
 }
 
 /// The smallest end of the efficiency-error scale [pp]: a fit exact to rounding (errors of
-/// 1e-13 pp, a map made from the model itself) is drawn on ±0.0001 pp, white, not on bands
-/// labelled in the 15th decimal.
-pub(crate) const EFFICIENCY_ERROR_SCALE_MIN_PP: f64 = 1e-4;
+/// 1e-13 pp, a map made from the model itself) is drawn on ±0.002 pp, white, not on bands
+/// labelled in the 15th decimal (0.002 pp gives bands of 0.0001 pp, the labels' last decimal).
+pub(crate) const EFFICIENCY_ERROR_SCALE_MIN_PP: f64 = 0.002;
 
 /// The largest magnitude of finite values (0 when none).
 fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
