@@ -203,7 +203,13 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
                 .draw_series(DashedLineSeries::new(s.points.iter().copied(), 12, 8, color.stroke_width(3)))
                 .map_err(err)?,
             SeriesStyle::Points(r) => {
-                chart.draw_series(s.points.iter().map(|&p| Circle::new(p, r, color.filled()))).map_err(err)?
+                // Dense points (a long run's points at a limit) one a marker-sized cell.
+                let (x, y) = (chart.x_range(), chart.y_range());
+                let ranges = ((x.start, x.end), (y.start, y.end));
+                let drawn = crate::thin::thinned(&s.points, |&p| p, ranges, r, |k, _| k as f64);
+                chart
+                    .draw_series(drawn.into_iter().map(|p| Circle::new(p, r, color.filled())))
+                    .map_err(err)?
             }
         };
         if !s.label.is_empty() {

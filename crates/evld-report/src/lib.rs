@@ -126,7 +126,7 @@ pub fn simulate_report(report: &SimulateReport) -> Result<ReportFiles, ReportErr
     page.verdict(&report.verdict);
     page.heading("Figures");
     for figure in SimulateFigure::ALL {
-        page.figure(figure.file_name(), &svg_name(figure.file_name()), figure.caption());
+        page.figure(figure.file_name(), &svg_name(figure.file_name()), &figure.caption_for(report));
     }
     page.heading("Summary");
     page.table(&report.summary);

@@ -69,7 +69,30 @@ impl SimulateFigure {
         }
     }
 
-    /// Caption.
+    /// The caption for `r`: [`SimulateFigure::caption`], and for a run of more steps than a figure draws one for
+    /// one ([`crate::thin::MARKERS_DRAWN_ALL`]), what its step markers are.
+    pub fn caption_for(self, r: &crate::SimulateReport) -> String {
+        let marked = matches!(
+            self,
+            Self::Speed
+                | Self::TorqueSpeed
+                | Self::PowerSpeed
+                | Self::EfficiencyTime
+                | Self::EfficiencyPoints
+                | Self::LossPoints
+        );
+        let steps = r.series.time_s.len();
+        if marked && steps > crate::thin::MARKERS_DRAWN_ALL {
+            format!(
+                "{} The run's {steps} steps are drawn as one marker per marker-sized cell (the last of each): the figure shows what all of them show at its resolution; trace.csv holds every step.",
+                self.caption()
+            )
+        } else {
+            self.caption().to_owned()
+        }
+    }
+
+    /// Caption: what the figure shows.
     pub fn caption(self) -> &'static str {
         match self {
             Self::Speed => {

@@ -105,7 +105,11 @@ fn calibrate_data() -> CalibrateReport {
 }
 
 fn simulate_data() -> SimulateReport {
-    let n = 600;
+    simulate_data_of(600)
+}
+
+/// A run of `n` one-second steps.
+fn simulate_data_of(n: u32) -> SimulateReport {
     let t: Vec<f64> = (0..n).map(f64::from).collect();
     let v: Vec<f64> = t.iter().map(|x| 60.0 * (x / 100.0).sin().abs()).collect();
     let s = SimSeries {
@@ -591,5 +595,27 @@ fn an_exact_fit_has_a_readable_error_map() {
     assert!(
         caption.contains("end at ±0.00200 pp, beyond every error at a point (the largest is 9.9e-14 pp: the fit is exact for any purpose)"),
         "{caption}"
+    );
+}
+
+/// A run of more steps than a figure draws one for one (30 000, a logged drive): its point
+/// figures draw a marker a cell and say so; a cycle's run (600 steps) draws every step.
+#[test]
+fn a_long_run_is_drawn_thinned_and_says_so() {
+    let long = simulate_data_of(30_000);
+    for figure in [SimulateFigure::EfficiencyPoints, SimulateFigure::LossPoints] {
+        let svg = render::svg(figure.file_name(), |root| figure.draw(root, &long)).unwrap();
+        let circles = svg.matches("<circle").count();
+        assert!(circles < 30_000, "{}: {circles} circles for 30 000 steps", figure.file_name());
+        assert!(
+            figure
+                .caption_for(&long)
+                .contains("The run's 30000 steps are drawn as one marker per marker-sized cell")
+        );
+    }
+    let short = simulate_data();
+    assert_eq!(
+        SimulateFigure::EfficiencyPoints.caption_for(&short),
+        SimulateFigure::EfficiencyPoints.caption()
     );
 }
