@@ -61,6 +61,13 @@ bench-large-report:
     cargo run --release --example large_map -- target/map_1m_scattered.csv 1000 1000 scattered
     for k in 1 2 3; do for map in full scattered; do /usr/bin/time -f "$map: %e s elapsed, %M KB peak resident" target/release/evld calibrate target/map_1m_$map.csv --envelope target/map_1m_${map}_envelope.csv --regions 2 --out target/bench-report-$map > /dev/null; du -sh target/bench-report-$map; done; done
 
+# A long logged drive (US06 × 50 at 10 Hz: 299 951 steps) simulated with its report, whole
+# process, time and peak memory, three runs.
+bench-long-run:
+    cargo build --release
+    python3 benches/long_cycle.py data/cycles/us06.csv 50 10 target/us06_x50_10hz.csv
+    for k in 1 2 3; do /usr/bin/time -f "%e s elapsed, %M KB peak resident" target/release/evld simulate --cycle target/us06_x50_10hz.csv --out target/bench-long-run > /dev/null; du -sh target/bench-long-run; done
+
 # The million-point map as an xlsx workbook (19.5 MB): whole process, time and peak memory.
 bench-large-xlsx:
     cargo build --release
