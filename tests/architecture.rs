@@ -655,6 +655,27 @@ fn delaunator_is_called_once() {
     assert!(manifests.is_empty(), "delaunator as a dependency outside evld-sim: {manifests:?}");
 }
 
+/// The points' convex hull (the coverage of scattered points) is built in one place,
+/// `evld_fit`'s coverage; the report draws and masks with the region the library gives it
+/// and has no hull of its own. (`MotorEnvelope::upper_hull` is the envelope's running
+/// maximum, not a convex hull.)
+#[test]
+fn a_convex_hull_is_built_once() {
+    let home = "crates/evld-fit/src/coverage.rs";
+    let found: Vec<String> = code_files_but(home)
+        .into_iter()
+        .filter(|(_, code)| {
+            code.match_indices("fn ").any(|(at, _)| {
+                let name: String =
+                    code[at + 3..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+                name.contains("hull") && name != "upper_hull"
+            })
+        })
+        .map(|(relative, _)| relative)
+        .collect();
+    assert!(found.is_empty(), "a hull built outside {home} (use evld_fit::PointCoverage): {found:?}");
+}
+
 /// The region a calibration's points cover (`PointCoverage::of_map`) is computed by the
 /// caveats, with the fit, and once more by the report for its masks, its efficiency-area table
 /// and its line cuts; no other code computes it.

@@ -31,11 +31,6 @@ pub struct Outline {
 }
 
 impl Outline {
-    /// The region of a convex polygon `hull`: its upper and lower chains.
-    pub fn of_hull(hull: &[(f64, f64)]) -> Self {
-        Self { upper: hull_chain(hull, true), lower: hull_chain(hull, false) }
-    }
-
     /// The torque of `chain` at `speed_rpm` (linear between its points; where the chain
     /// steps at that speed, its highest point for the upper chain, `upper`, else its lowest),
     /// `None` beyond its ends.
@@ -77,47 +72,6 @@ impl Outline {
     pub fn points(&self) -> impl Iterator<Item = &(f64, f64)> {
         self.upper.iter().chain(&self.lower)
     }
-}
-
-/// The upper (`upper`) or lower chain of a convex polygon, left to right: at its leftmost
-/// and rightmost speed the highest (lowest) point only, so that a vertical side — a map's
-/// first or last speed line, measured at several torques — belongs to neither chain and the
-/// mask above (below) the chain never covers it.
-pub(crate) fn hull_chain(hull: &[(f64, f64)], upper: bool) -> Vec<(f64, f64)> {
-    let sign = if upper { 1.0 } else { -1.0 };
-    let mut points: Vec<(f64, f64)> = hull.to_vec();
-    if points.is_empty() {
-        return points;
-    }
-    // By speed, then the chain's side first (the highest for the upper chain).
-    points.sort_by(|a, b| a.0.total_cmp(&b.0).then((sign * b.1).total_cmp(&(sign * a.1))));
-    let span = (points[points.len() - 1].0 - points[0].0).abs().max(1.0);
-    let same_x = |a: f64, b: f64| (a - b).abs() <= 1e-9 * span;
-    let (x_first, x_last) = (points[0].0, points[points.len() - 1].0);
-    // At each end only the extreme point on the chain's side.
-    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(points.len());
-    for p in points {
-        let at_end = same_x(p.0, x_first) || same_x(p.0, x_last);
-        if at_end && kept.last().is_some_and(|q: &(f64, f64)| same_x(q.0, p.0)) {
-            continue;
-        }
-        kept.push(p);
-    }
-    // Andrew's monotone chain: the upper chain turns clockwise, the lower anticlockwise.
-    let mut chain: Vec<(f64, f64)> = Vec::with_capacity(kept.len());
-    for p in kept {
-        while chain.len() >= 2 {
-            let (o, a) = (chain[chain.len() - 2], chain[chain.len() - 1]);
-            let cross = (a.0 - o.0) * (p.1 - o.1) - (a.1 - o.1) * (p.0 - o.0);
-            if sign * cross >= 0.0 {
-                chain.pop();
-            } else {
-                break;
-            }
-        }
-        chain.push(p);
-    }
-    chain
 }
 
 impl Field {
@@ -193,30 +147,16 @@ impl Field {
         values
     }
 
-    /// Scattered points `(speed [rpm], torque [N·m], value)` interpolated linearly on this
-    /// field's grid over a Delaunay triangulation of each quadrant's points (the plane scaled
-    /// to the points' extent first, so that rpm and N·m weigh alike). Grid points outside the
-    /// points' hull, and at zero torque, have no value.
-    #[must_use]
-    pub fn triangulated(&self, points: &[(f64, f64, f64)]) -> Self {
-        self.triangulated_within(points, &[])
-    }
-
-    /// [`Field::triangulated`] within `coverage`: the region each quadrant's points cover as
-    /// the library states it (a speed-line map's lines, the points' hull; `evld_fit`'s
-    /// `PointCoverage`), each outline lying in one quadrant; a quadrant without one is
-    /// bounded by its points' hull.
-    #[must_use]
-    pub fn triangulated_within(&self, points: &[(f64, f64, f64)], coverage: &[Outline]) -> Self {
-        let (xy, values): (Vec<(f64, f64)>, Vec<f64>) = points.iter().map(|&(x, y, v)| ((x, y), v)).unzip();
-        self.triangulated_each(&xy, &[&values], coverage).pop().unwrap_or_default()
-    }
-
-    /// [`Field::triangulated_within`] for several value sets over the same points
-    /// (`values[s][k]` at `points[k]`), one field each: the sets whose values are finite at
-    /// the same points share one triangulation per quadrant (a million points triangulate
-    /// in about a second), and each field is what its own triangulation would give, bit for
-    /// bit.
+    /// Scattered points (`points[k]`: speed [rpm], torque [N·m]) with several value sets
+    /// (`values[s][k]` at `points[k]`) interpolated linearly on this field's grid, one field
+    /// each, over a Delaunay triangulation of each quadrant's points (the plane scaled to the
+    /// points' extent first, so that rpm and N·m weigh alike), within `coverage`: the region
+    /// each quadrant's points cover as the library states it (a speed-line map's lines, the
+    /// points' hull: `evld_fit`'s `PointCoverage`), each outline lying in one quadrant. Grid
+    /// points outside it, at zero torque, or in a quadrant without an outline have no value.
+    /// The sets whose values are finite at the same points share one triangulation per
+    /// quadrant (a million points triangulate in about a second), and each field is what its
+    /// own triangulation would give, bit for bit.
     #[must_use]
     pub fn triangulated_each(
         &self,
@@ -227,6 +167,11 @@ impl Field {
         let blank = || Self { outlines: Vec::new(), ..self.with_values(|_, _| f64::NAN) };
         let mut out: Vec<Self> = values.iter().map(|_| blank()).collect();
         for motoring in [true, false] {
+            let in_quadrant =
+                |o: &&Outline| o.points().all(|p| if motoring { p.1 >= 0.0 } else { p.1 <= 0.0 });
+            let Some(outline) = coverage.iter().filter(|o| !o.upper.is_empty()).find(in_quadrant) else {
+                continue;
+            };
             // (the points a set takes in this quadrant, the sets that take exactly those).
             let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
             for (set, v) in values.iter().enumerate() {
@@ -245,35 +190,11 @@ impl Field {
                 }
             }
             for (taken, sets) in groups {
-                if taken.is_empty() {
-                    continue;
-                }
-                let Some(hull) = interpolate_quadrant(points, &taken, values, &sets, &mut out, motoring)
-                else {
-                    continue;
-                };
-                let in_quadrant =
-                    |o: &&Outline| o.points().all(|p| if motoring { p.1 >= 0.0 } else { p.1 <= 0.0 });
-                let outline = coverage
-                    .iter()
-                    .filter(|o| !o.upper.is_empty())
-                    .find(in_quadrant)
-                    .cloned()
-                    .unwrap_or_else(|| Outline::of_hull(&hull));
-                // Nothing beyond what the points cover: a hull's chord between two speed lines
-                // bridges what neither measured.
-                let nx = self.speeds_rpm.len();
-                let outside: Vec<usize> = (0..self.values.len())
-                    .filter(|&k| {
-                        let (n, t) = (self.speeds_rpm[k % nx], self.torques_nm[k / nx]);
-                        (t > 0.0) == motoring && t != 0.0 && !outline.contains(n, t)
-                    })
-                    .collect();
-                for &set in &sets {
-                    for &k in &outside {
-                        out[set].values[k] = f64::NAN;
+                if !taken.is_empty() && interpolate_quadrant(points, &taken, values, &sets, &mut out, outline)
+                {
+                    for &set in &sets {
+                        out[set].outlines.push(outline.clone());
                     }
-                    out[set].outlines.push(outline.clone());
                 }
             }
         }
@@ -281,18 +202,20 @@ impl Field {
     }
 }
 
-/// Linear interpolation of the value sets `sets` of `values` at the points `taken` (all in one
-/// quadrant, `motoring` or not) over their Delaunay triangles ([`evld_sim::Triangulation`],
-/// the plane scaled by the points' largest |speed| and |torque|) onto the grid points of
-/// `fields[set]` of the same torque sign; returns the points' hull.
+/// Linear interpolation of the value sets `sets` of `values` at the points `taken` (all in
+/// the quadrant of `outline`) over their Delaunay triangles ([`evld_sim::Triangulation`], the
+/// plane scaled by the points' largest |speed| and |torque|) onto the grid points of
+/// `fields[set]` inside `outline` (nothing beyond what the points cover: a hull's chord
+/// between two speed lines bridges what neither measured); false when the points do not
+/// triangulate.
 fn interpolate_quadrant(
     points: &[(f64, f64)],
     taken: &[usize],
     values: &[&[f64]],
     sets: &[usize],
     fields: &mut [Field],
-    motoring: bool,
-) -> Option<Vec<(f64, f64)>> {
+    outline: &Outline,
+) -> bool {
     let x_scale = taken.iter().map(|&k| points[k].0.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let y_scale = taken.iter().map(|&k| points[k].1.abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let scaled = |k: usize| (points[k].0 / x_scale, points[k].1 / y_scale);
@@ -308,8 +231,9 @@ fn interpolate_quadrant(
     });
     let xy: Vec<(f64, f64)> = order.iter().map(|&k| scaled(k)).collect();
     let first: Vec<f64> = order.iter().map(|&k| values[sets[0]][k]).collect();
-    let triangulation = evld_sim::Triangulation::new(&xy, &first)?;
+    let Some(triangulation) = evld_sim::Triangulation::new(&xy, &first) else { return false };
     drop((xy, first));
+    let motoring = points[taken[0]].1 > 0.0;
     let (speeds, torques) = (&fields[sets[0]].speeds_rpm, &fields[sets[0]].torques_nm);
     let nx = speeds.len();
     let mut found: Vec<(usize, [usize; 3], [f64; 3])> = Vec::new();
@@ -318,6 +242,9 @@ fn interpolate_quadrant(
             continue;
         }
         for (i, &x) in speeds.iter().enumerate() {
+            if !outline.contains(x, y) {
+                continue;
+            }
             if let Some((v, w)) = triangulation.barycentric((x / x_scale, y / y_scale)) {
                 found.push((j * nx + i, v.map(|v| order[v]), w));
             }
@@ -329,21 +256,25 @@ fn interpolate_quadrant(
             fields[set].values[k] = w[0] * v[t[0]] + w[1] * v[t[1]] + w[2] * v[t[2]];
         }
     }
-    let hull = triangulation.hull();
-    (hull.len() >= 3).then(|| hull.iter().map(|&(x, y)| (x * x_scale, y * y_scale)).collect())
+    true
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_hull_with_vertical_sides_has_chains_that_keep_them() {
-        // A map's hull: speed lines at 500 and 7500 rpm measured from 25 to 175 N·m.
-        let hull =
-            [(500.0, 25.0), (7500.0, 25.0), (7500.0, 50.0), (3000.0, 175.0), (500.0, 175.0), (500.0, 100.0)];
-        assert_eq!(hull_chain(&hull, true), vec![(500.0, 175.0), (3000.0, 175.0), (7500.0, 50.0)]);
-        assert_eq!(hull_chain(&hull, false), vec![(500.0, 25.0), (7500.0, 25.0)]);
+    /// `points` (speed, torque, value) interpolated on `grid` within `coverage`.
+    fn triangulated(grid: &Field, points: &[(f64, f64, f64)], coverage: &[Outline]) -> Field {
+        let (xy, values): (Vec<(f64, f64)>, Vec<f64>) = points.iter().map(|&(x, y, v)| ((x, y), v)).unzip();
+        grid.triangulated_each(&xy, &[&values], coverage).pop().unwrap()
+    }
+
+    /// The rectangle from `speeds` and `torques` (low, high), as an outline.
+    fn rectangle(speeds: (f64, f64), torques: (f64, f64)) -> Outline {
+        Outline {
+            upper: vec![(speeds.0, torques.1), (speeds.1, torques.1)],
+            lower: vec![(speeds.0, torques.0), (speeds.1, torques.0)],
+        }
     }
 
     fn grid() -> Field {
@@ -382,19 +313,20 @@ mod tests {
         assert!(!outline.contains(5500.0, 110.0) && outline.contains(5500.0, 99.0));
         assert!(outline.contains(6000.0, 100.0) && outline.contains(5000.0, 120.0));
         assert!(!outline.contains(500.0, 50.0) && !outline.contains(9500.0, 20.0));
-        assert!(
-            Outline::of_hull(&points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>()).contains(5500.0, 110.0)
-        );
         let grid = Field {
             speeds_rpm: (0..=100).map(|i| f64::from(i) * 100.0).collect(),
             torques_nm: (0..=50).map(|j| f64::from(j) * 5.0).collect(),
             values: vec![0.0; 101 * 51],
             outlines: Vec::new(),
         };
-        let field = grid.triangulated_within(&points, &[outline]);
+        let field = triangulated(&grid, &points, &[outline]);
         assert!(field.at(55, 22).is_nan(), "(5500, 110) lies above the covered region");
         assert!((field.at(55, 19) - 90.0).abs() < 1e-9, "(5500, 95) is covered");
-        assert!((grid.triangulated(&points).at(55, 22) - 90.0).abs() < 1e-9, "the hull bridges the bend");
+        let uncovered = triangulated(&grid, &points, &[]);
+        assert!(
+            uncovered.values.iter().all(|v| v.is_nan()) && uncovered.outlines.is_empty(),
+            "nothing covered"
+        );
     }
 
     #[test]
@@ -406,7 +338,8 @@ mod tests {
                 pts.push((n, t, plane(n, t)));
             }
         }
-        let field = grid().triangulated(&pts);
+        let coverage = [rectangle((0.0, 1000.0), (10.0, 50.0)), rectangle((0.0, 1000.0), (-50.0, -10.0))];
+        let field = triangulated(&grid(), &pts, &coverage);
         for j in 0..11 {
             for i in 0..11 {
                 let (n, t) = (field.speeds_rpm[i], field.torques_nm[j]);
@@ -421,11 +354,14 @@ mod tests {
     }
 
     #[test]
-    fn points_outside_the_hull_have_no_value() {
+    fn points_outside_the_coverage_have_no_value() {
         let pts = [(0.0, 10.0, 1.0), (500.0, 10.0, 1.0), (0.0, 30.0, 1.0)];
-        let field = grid().triangulated(&pts);
-        // (1000, 50) lies outside the triangle.
+        let triangle =
+            Outline { upper: vec![(0.0, 30.0), (500.0, 10.0)], lower: vec![(0.0, 10.0), (500.0, 10.0)] };
+        let field = triangulated(&grid(), &pts, &[triangle]);
+        // (1000, 50) lies outside the triangle, and no generating outline is given.
         assert!(field.at(10, 10).is_nan());
+        assert!(field.values[..5 * 11].iter().all(|v| v.is_nan()));
         assert!((field.at(0, 6) - 1.0).abs() < 1e-12);
         assert_eq!(field.outlines.len(), 1);
         assert_eq!(field.outlines[0].points().count(), 4, "{:?}", field.outlines[0]);

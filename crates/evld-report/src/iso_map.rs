@@ -399,7 +399,13 @@ mod tests {
             values: vec![0.0; 191 * 111],
             outlines: Vec::new(),
         };
-        let measured = grid.triangulated(&points);
+        // Covered up to the hull's chord from (3000, 200) to (9000, 66.7), above the envelope.
+        let hull = crate::field::Outline {
+            upper: vec![(1000.0, 200.0), (3000.0, 200.0), (9000.0, envelope_nm(9000.0))],
+            lower: vec![(1000.0, 40.0), (3000.0, 40.0), (9000.0, envelope_nm(9000.0) / 5.0)],
+        };
+        let (xy, values): (Vec<(f64, f64)>, Vec<f64>) = points.iter().map(|&(x, y, v)| ((x, y), v)).unzip();
+        let measured = grid.triangulated_each(&xy, &[&values], &[hull]).remove(0);
         let bands = Bands::efficiency(85.0, 98.0);
         let axes = Axes {
             title: "measured".into(),

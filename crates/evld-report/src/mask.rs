@@ -1,4 +1,4 @@
-//! Where a map is drawn: white beyond the motor's envelope and outside the data's hull,
+//! Where a map is drawn: white beyond the motor's envelope and outside the points' coverage,
 //! and a wash over a model's map where it is extrapolated beyond the measured points.
 
 use crate::charts::{Axes, DrawResult, err};

@@ -2,7 +2,7 @@
 //! and is not blank.
 
 use evld_report::{
-    CalibrateFigure, CalibrateReport, EnergyBudget, Field, FitPoint, SimSeries, SimulateFigure,
+    CalibrateFigure, CalibrateReport, EnergyBudget, Field, FitPoint, Outline, SimSeries, SimulateFigure,
     SimulateReport, Table, calibrate_report, render, simulate_report,
 };
 
@@ -85,7 +85,28 @@ fn calibrate_data() -> CalibrateReport {
         term("iron (k_i·ω)", 40.0, &|_, w| 1.5 * w),
         term("windage (k_w·ω³)", 0.0, &|_, _| 0.0),
     ];
+    // What the speed lines cover (evld_fit's rule): each line from its lowest to its highest
+    // torque, between two lines within both.
+    let (mut upper, mut lower) = (Vec::new(), Vec::new());
+    for i in 1..=12 {
+        let (n, top) = (f64::from(i) * 1000.0, 80.0_f64.min(260_000.0 / (f64::from(i) * 1000.0)));
+        if i > 1 {
+            let before = f64::from(i - 1) * 1000.0;
+            let top_before = 80.0_f64.min(260_000.0 / before);
+            let (step_up, step_down) = (top.min(top_before), top.max(top_before) / 10.0);
+            upper.extend([(before, step_up), (n, step_up)]);
+            lower.extend([(before, step_down), (n, step_down)]);
+        }
+        upper.push((n, top));
+        lower.push((n, top / 10.0));
+    }
+    let mirrored = |c: &[(f64, f64)]| c.iter().map(|&(n, t)| (n, -t)).collect();
+    let coverage = vec![
+        Outline { upper: upper.clone(), lower: lower.clone() },
+        Outline { upper: mirrored(&lower), lower: mirrored(&upper) },
+    ];
     CalibrateReport {
+        coverage,
         line_cuts,
         loss_terms,
         subject: "test map, thesis, 1 region".into(),

@@ -12,7 +12,6 @@ pub struct Triangulation {
     /// Each vertex's index among the points given to [`Triangulation::new`].
     source: Vec<u32>,
     triangles: Vec<[u32; 3]>,
-    hull: Vec<u32>,
     buckets: Buckets,
     /// The vertices' indices as an implicit k-d tree (median split, x first).
     tree: Vec<u32>,
@@ -58,24 +57,17 @@ impl Triangulation {
         if triangles.is_empty() {
             return None;
         }
-        let hull = delaunay.hull.iter().map(|&k| index(k)).collect();
         drop(delaunay);
         let buckets = Buckets::of_triangles(&points, &triangles, lo, hi);
         let mut tree: Vec<u32> = (0..index(n)).collect();
         build_tree(&points, &mut tree, 0);
-        Some(Self { points, values, source, triangles, hull, buckets, tree })
+        Some(Self { points, values, source, triangles, buckets, tree })
     }
 
     /// The vertices.
     #[must_use]
     pub fn points(&self) -> &[(f64, f64)] {
         &self.points
-    }
-
-    /// The convex hull's vertices, counter-clockwise.
-    #[must_use]
-    pub fn hull(&self) -> Vec<(f64, f64)> {
-        self.hull.iter().map(|&k| self.points[k as usize]).collect()
     }
 
     /// Linear interpolation inside the triangle holding `p` (the first found where two share
@@ -377,7 +369,6 @@ mod tests {
             assert!((t.value_at(p) - (1.0 - 0.5 * p.0 + 2.0 * p.1)).abs() < 1e-9, "{p:?}");
         }
         assert!(!t.contains((9.5, 4.0)) && !t.contains((-0.1, 0.0)));
-        assert_eq!(t.hull().len(), 4 * 9, "every lattice point on the boundary");
     }
 
     /// The index finds what a scan of every triangle finds, bit for bit, inside and outside

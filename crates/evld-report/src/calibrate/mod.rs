@@ -98,7 +98,8 @@ pub struct CalibrateReport {
     pub contours: Vec<Vec<(f64, f64)>>,
     /// The region the map's points cover, one outline per quadrant (speed [rpm], torque
     /// [N·m], generating below 0), as the library states it: the measured and error maps
-    /// end there, the fitted map is washed beyond it; empty: each quadrant's hull.
+    /// end there, the fitted map is washed beyond it; a quadrant without one has no measured
+    /// or error map.
     pub coverage: Vec<crate::field::Outline>,
     /// Efficiency against torque at a few measured speeds ([`LineCut`]), motoring.
     pub line_cuts: Vec<crate::calibrate_charts::LineCut>,
