@@ -248,12 +248,16 @@ pub fn caveats(fit: &Calibration, loss_map: &LossMap, domain: Option<&ShapeDomai
             }
         }
     }
-    // The points in speed-then-torque order, for the checks that walk them so.
-    let points = &loss_map.points;
-    let order =
-        evld_sim::speed_torque_order(points.len(), |i| (points[i].shaft_speed_radps, points[i].torque_nm));
-    few_distinct(fit, loss_map, &order, &mut out);
-    runs_test(fit, loss_map, &order, &mut out);
+    {
+        // The points in speed-then-torque order, for the checks that walk them so (freed
+        // before the coverage is built: a million points' order is 8 MB).
+        let points = &loss_map.points;
+        let order = evld_sim::speed_torque_order(points.len(), |i| {
+            (points[i].shaft_speed_radps, points[i].torque_nm)
+        });
+        few_distinct(fit, loss_map, &order, &mut out);
+        runs_test(fit, loss_map, &order, &mut out);
+    }
     peak_efficiency(fit, loss_map, domain, &mut out);
     if let Some(d) = domain {
         extrapolated(loss_map, d, &mut out);

@@ -123,7 +123,8 @@ impl PointCoverage {
                 .filter(|p| (p.torque_nm < 0.0) == generating)
                 .map(|p| (p.shaft_speed_radps, p.torque_nm.abs()))
                 .collect();
-            points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            // Unstable: points equal under both keys are the same bits, and no scratch copy.
+            points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
             points
         };
         let (motoring, generating) = (quadrant(false), quadrant(true));
@@ -216,10 +217,18 @@ impl PointCoverage {
     /// [`same_speed`].
     pub fn speed_lines(motoring: &[(f64, f64)], generating: &[(f64, f64)]) -> Self {
         let lines = |points: &[(f64, f64)]| {
-            let mut sorted = points.to_vec();
-            sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+            // A copy sorted by speed only when the points are not (a map's, sorted by
+            // `of_map`, are: a million points not copied).
+            let sorted: std::borrow::Cow<'_, [(f64, f64)]> =
+                if points.is_sorted_by(|a, b| a.0.total_cmp(&b.0).is_le()) {
+                    points.into()
+                } else {
+                    let mut copy = points.to_vec();
+                    copy.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    copy.into()
+                };
             let mut lines: Vec<[f64; 3]> = Vec::new();
-            for (w, t) in sorted {
+            for &(w, t) in sorted.iter() {
                 match lines.last_mut() {
                     Some(line) if same_speed(line[0], w) => {
                         line[1] = line[1].min(t);
