@@ -68,18 +68,14 @@ fn every_bundled_cycle_runs() {
 }
 
 #[test]
-fn standin_generator_reproduces_the_committed_files_byte_for_byte() {
+/// The command writes the stand-in's three files (their bytes: crates/evld/tests/workflows.rs).
+fn standin_writes_its_three_files() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().display().to_string();
     let o = evld(dir.path(), &["standin", "--out", &out]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     for name in ["s3m3_standin.xlsx", "s3m3_standin_map.csv", "s3m3_standin_envelope.csv"] {
-        let fresh = std::fs::read(dir.path().join(name)).unwrap();
-        let committed = std::fs::read(data(&format!("data/motors/{name}"))).unwrap();
-        assert!(
-            fresh == committed,
-            "{name} differs from the committed file: run `cargo run --release -- standin`"
-        );
+        assert!(dir.path().join(name).is_file(), "{name}");
     }
 }
 

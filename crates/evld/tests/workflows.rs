@@ -160,3 +160,36 @@ fn a_report_changes_nothing_in_fit_json_or_the_warnings() {
         assert_eq!(texts(&with), texts(&without));
     }
 }
+
+/// `standin`: the three stand-in files, regenerated, are the committed ones byte for byte
+/// (nothing is written before the set is committed).
+#[test]
+fn the_stand_in_is_regenerated_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = evld::standin::standin_outputs(dir.path()).unwrap();
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing written before the commit");
+    let written = set.commit().unwrap();
+    assert_eq!(written.len(), 3);
+    for name in ["s3m3_standin.xlsx", "s3m3_standin_map.csv", "s3m3_standin_envelope.csv"] {
+        let fresh = std::fs::read(dir.path().join(name)).unwrap();
+        let committed = std::fs::read(data(&format!("data/motors/{name}"))).unwrap();
+        assert!(
+            fresh == committed,
+            "{name} differs from the committed file: run `cargo run --release -- standin`"
+        );
+    }
+}
+
+/// `bundled --extract`: every bundled file under its path in the repository's `data/`, with
+/// that file's bytes.
+#[test]
+fn the_bundled_files_extract_to_their_data_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let written = evld::bundled::extract_outputs(dir.path()).commit().unwrap();
+    assert_eq!(written.len(), evld::io::source::BUNDLED_FILES.len());
+    for file in evld::io::source::BUNDLED_FILES {
+        let path = file.relative_path();
+        let extracted = std::fs::read(dir.path().join(path)).unwrap();
+        assert!(extracted == std::fs::read(data(&format!("data/{path}"))).unwrap(), "{path}");
+    }
+}
