@@ -181,11 +181,8 @@ pub fn end_text(v: f64) -> String {
 pub fn bar_px(bands: &Bands) -> u32 {
     let (lo, hi) = (bands.edges[0], bands.edges[bands.edges.len() - 1]);
     let texts = [end_text(lo), end_text(hi)].into_iter().chain(bands.levels().iter().map(|&v| level_text(v)));
-    // DejaVu Sans: digits and the minus 0.636 em, the point 0.32 em.
-    let widest = texts
-        .map(|t| t.chars().map(|c| if c == '.' { 0.32 } else { 0.636 }).sum::<f64>())
-        .fold(0.0, f64::max)
-        * f64::from(LABEL);
+    // Each em taken as the label's line height (1.24 em): room to spare.
+    let widest = texts.map(|t| crate::style::number_width_px(&t, LABEL) * 1.24).fold(0.0, f64::max);
     // Ticks to x = 64, the label, a gap, the rotated quantity (one line), the margin.
     let needed = (64.0 + widest + 10.0 + f64::from(LABEL) + 8.0).ceil() as u32;
     needed.max(crate::charts::BAR_PX)

@@ -292,6 +292,19 @@ fn chart_on<'a, DB: DrawingBackend + 'a>(
             .map_err(err)?;
     }
     let title_px = u32::try_from(10 + line_px * i32::try_from(lines.len()).unwrap_or(1) + 8).unwrap_or(60);
+    let fx = tick_format(axes.x);
+    let real_y = tick_format(axes.y);
+    let counts = axes.y_counts;
+    let fy = move |v: &f64| if counts { format!("{v:.0}") } else { real_y(v) };
+    // Wide enough that the longest tick label (a count of 350000, at the axis's ends) stays
+    // clear of the axis's description beside it.
+    let y_label_px = y_label_px.map(|px| {
+        let widest = [axes.y.0, axes.y.1]
+            .iter()
+            .map(|v| crate::style::number_width_px(&fy(v), LABEL))
+            .fold(0.0, f64::max);
+        px.max((widest + f64::from(AXIS) + 8.0).ceil() as u32)
+    });
     let mut chart = ChartBuilder::on(area)
         .margin(18)
         .margin_top(title_px)
@@ -299,10 +312,6 @@ fn chart_on<'a, DB: DrawingBackend + 'a>(
         .y_label_area_size(y_label_px.unwrap_or(10))
         .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
         .map_err(err)?;
-    let fx = tick_format(axes.x);
-    let real_y = tick_format(axes.y);
-    let counts = axes.y_counts;
-    let fy = move |v: &f64| if counts { format!("{v:.0}") } else { real_y(v) };
     let mut mesh = chart.configure_mesh();
     if y_label_px.is_none() {
         mesh.disable_y_mesh().y_labels(0);
@@ -557,5 +566,46 @@ mod tests {
         assert_eq!([f(&-2e-10), f(&0.0), f(&1.5e-10)], ["-2.0e-10", "0", "1.5e-10"]);
         assert_eq!(tick_format((0.0, 100.0))(&50.0), "50");
         assert_eq!(tick_format((0.0, 0.01))(&0.005), "0.0050");
+    }
+
+    /// A count of 350 000 points (a million-point map's loss errors): the y tick labels end
+    /// clear of the rotated axis description beside them (at 130 px they ran into it).
+    #[test]
+    fn wide_tick_labels_keep_clear_of_the_axis_description() {
+        crate::style::ensure_font();
+        let values: Vec<f64> =
+            (0..400_000).map(|i| if i % 9 == 0 { -1.0 } else { f64::from(i % 3) }).collect();
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, crate::style::SIZE).into_drawing_area();
+            histogram(&root, "counts", "value", &values, 10).unwrap();
+            root.present().unwrap();
+        }
+        // (text, x, font-size) of every text element.
+        let texts: Vec<(String, f64, f64)> = svg
+            .split("<text")
+            .skip(1)
+            .map(|t| {
+                let attr = |name: &str| {
+                    let at = t.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+                    t[at..at + t[at..].find('"').unwrap()].parse::<f64>().unwrap()
+                };
+                let body = &t[t.find('>').unwrap() + 1..t.find("</text>").unwrap()];
+                (body.trim().to_owned(), attr("x"), attr("font-size"))
+            })
+            .collect();
+        let (_, desc_x, desc_size) = texts.iter().find(|t| t.0 == "points").unwrap().clone();
+        let ticks: Vec<&(String, f64, f64)> =
+            texts.iter().filter(|t| t.0.len() == 6 && t.0.parse::<u32>().is_ok()).collect();
+        assert!(!ticks.is_empty(), "{texts:?}");
+        for (text, x, size) in ticks {
+            // Right-aligned at x; DejaVu Sans' digits 0.636 em. The rotated description spans
+            // its x to one font size beyond.
+            let left = x - 0.636 * size * text.len() as f64;
+            assert!(
+                left > desc_x + desc_size,
+                "{text} from {left} px runs into the description at {desc_x} + {desc_size} px"
+            );
+        }
     }
 }

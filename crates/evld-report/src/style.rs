@@ -31,6 +31,13 @@ pub const AXIS: u32 = 37;
 /// height; the em (the SVG's `font-size`) is this / 1.24 = 26.6 px: 8 pt when the 1600 px
 /// figure is pasted 16 cm wide.
 pub const LABEL: u32 = 33;
+/// The width [px] of a number's text at `size` (plotters' size, the line height; the em is
+/// size / 1.24) by DejaVu Sans' advances: digits, the minus and the rest 0.636 em, the point
+/// 0.32 em.
+pub fn number_width_px(text: &str, size: u32) -> f64 {
+    let ems: f64 = text.chars().map(|c| if c == '.' { 0.32 } else { 0.636 }).sum();
+    ems * f64::from(size) / 1.24
+}
 /// The smallest `font-size` a figure's SVG may carry [px] (tests hold every text to it).
 pub const MIN_FONT_SIZE_PX: f64 = 26.0;
 
