@@ -196,9 +196,16 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
     for s in series {
         let color = s.color;
         let anno = match s.style {
-            SeriesStyle::Line(width) => chart
-                .draw_series(LineSeries::new(decimated(&s.points, DRAWN_COLUMNS), color.stroke_width(width)))
-                .map_err(err)?,
+            SeriesStyle::Line(width) => {
+                // Cut where plotters' wide-line corners would spike (a zigzag's turns).
+                let drawn = crate::polyline::decimated(&s.points, crate::polyline::DRAWN_COLUMNS);
+                let pixels: Vec<(i32, i32)> = drawn.iter().map(|p| chart.backend_coord(p)).collect();
+                let runs = crate::polyline::unspiked_runs(&pixels, width);
+                let style = color.stroke_width(width);
+                chart
+                    .draw_series(runs.into_iter().map(|r| PathElement::new(drawn[r].to_vec(), style)))
+                    .map_err(err)?
+            }
             SeriesStyle::Dashed => chart
                 .draw_series(DashedLineSeries::new(s.points.iter().copied(), 12, 8, color.stroke_width(3)))
                 .map_err(err)?,
@@ -238,7 +245,7 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
         let (x, y) = (chart.x_range(), chart.y_range());
         let points = series.iter().flat_map(|s| match s.style {
             SeriesStyle::Points(_) => s.points.clone(),
-            SeriesStyle::Line(_) | SeriesStyle::Dashed => along(&decimated(&s.points, 400)),
+            SeriesStyle::Line(_) | SeriesStyle::Dashed => along(&crate::polyline::decimated(&s.points, 400)),
         });
         LegendAt::emptiest(points, (x.start, x.end), (y.start, y.end))
     } else {
@@ -330,41 +337,6 @@ fn chart_on<'a, DB: DrawingBackend + 'a>(
         .draw()
         .map_err(err)?;
     Ok(chart)
-}
-
-/// Columns a long line is reduced to for drawing (about one a pixel of a 1600 px figure).
-const DRAWN_COLUMNS: usize = 1600;
-
-/// A line of many points reduced for drawing only: in each of `columns` equal slices of its
-/// x range, the first, lowest, highest and last point in their order, so that every peak and
-/// trough stays (a line of at most 4·`columns` points is drawn as it is).
-pub(crate) fn decimated(points: &[(f64, f64)], columns: usize) -> Vec<(f64, f64)> {
-    if points.len() <= 4 * columns {
-        return points.to_vec();
-    }
-    let (x0, x1) =
-        points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let width = (x1 - x0) / columns as f64;
-    let column = |x: f64| if width > 0.0 { (((x - x0) / width) as usize).min(columns - 1) } else { 0 };
-    let mut out = Vec::with_capacity(4 * columns);
-    let mut start = 0;
-    while start < points.len() {
-        let c = column(points[start].0);
-        let mut end = start + 1;
-        while end < points.len() && column(points[end].0) == c {
-            end += 1;
-        }
-        let slice = &points[start..end];
-        let (lo, hi) = (0..slice.len()).fold((0, 0), |(lo, hi), i| {
-            (if slice[i].1 < slice[lo].1 { i } else { lo }, if slice[i].1 > slice[hi].1 { i } else { hi })
-        });
-        let mut keep = vec![0, lo, hi, slice.len() - 1];
-        keep.sort_unstable();
-        keep.dedup();
-        out.extend(keep.into_iter().map(|i| slice[i]));
-        start = end;
-    }
-    out
 }
 
 /// A chart on f64 × f64 axes.
@@ -537,20 +509,6 @@ pub fn histogram<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn decimation_keeps_every_peak_and_both_ends() {
-        let points: Vec<(f64, f64)> = (0..100_000).map(|i| (f64::from(i), f64::from(i % 97))).collect();
-        let mut spiky = points.clone();
-        spiky[54_321].1 = 1e6;
-        spiky[12_345].1 = -1e6;
-        let d = decimated(&spiky, 1600);
-        assert!(d.len() <= 4 * 1600, "{}", d.len());
-        assert!(d.contains(&(54_321.0, 1e6)) && d.contains(&(12_345.0, -1e6)));
-        assert_eq!((d[0], d[d.len() - 1]), (spiky[0], spiky[spiky.len() - 1]));
-        assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "in order");
-        assert_eq!(decimated(&points[..100], 1600), points[..100].to_vec());
-    }
 
     #[test]
     fn markers_shrink_as_points_crowd() {

@@ -36,6 +36,7 @@ mod iso_map;
 mod loss_terms;
 mod mask;
 mod placement;
+mod polyline;
 pub mod render;
 mod scale;
 mod simulate;
