@@ -8,6 +8,7 @@ use crate::envelope::DrawnEnvelope;
 use crate::iso_map::{IsoLayer, iso_plot};
 use crate::simulate_data::SimulateReport;
 use crate::style::{FAMILY, FLAG, LABEL, LIMIT, SERIES};
+use evld_sim::units::{J_PER_KWH, J_PER_WH};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -159,64 +160,95 @@ fn dwell_cells(r: &SimulateReport, axes: &Axes) -> (Vec<(f64, f64, f64)>, f64) {
 /// A bar's segment: (energy [Wh], colour, legend name).
 type Segment<'a> = (f64, RGBColor, &'a str);
 
+/// The longest bar's energy [Wh] from which the bars are in kWh: a long run's six-digit Wh
+/// (121122.6) ran out of the bars' panel into the legend.
+const KWH_FROM_WH: f64 = 10_000.0;
+
 /// Where the cycle's energy went, as stacked horizontal bars (bottom to top): the wheels'
 /// work (net and braking), the shaft's by direction, the transmission's loss, the motor's
-/// shaft work and each loss term, its losses by quadrant, and the battery's energy (net and
-/// regenerated). The axis ends at the longest bar; the values are in the legend beside it.
+/// shaft work and each loss term, its losses by quadrant (motoring, generating, idle), and the battery's energy (net and
+/// regenerated). The axis ends at the longest bar; the values are in the legend beside it,
+/// in Wh to 0.1, or in kWh to 0.01 once a bar reaches [`KWH_FROM_WH`]; each bar's label
+/// writes its unit once, at the end, to stay within the bars' panel.
 pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &SimulateReport) -> DrawResult {
     let e = &r.energy;
+    let longest_wh = [
+        (e.wheel_traction_wh - e.wheel_braking_wh).max(0.0) + e.wheel_braking_wh,
+        e.motoring_shaft_wh + e.generating_shaft_wh,
+        e.motoring_loss_wh + e.generating_loss_wh + e.idle_loss_wh,
+        e.battery_drawn_wh,
+        e.shaft_work_wh
+            + e.base_loss_wh
+            + e.copper_loss_wh
+            + e.iron_loss_wh
+            + e.windage_loss_wh
+            + e.other_loss_wh,
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    let (unit, wh_per_unit, decimals) =
+        if longest_wh >= KWH_FROM_WH { ("kWh", J_PER_KWH / J_PER_WH, 2) } else { ("Wh", 1.0, 1) };
+    // An energy [Wh] in the chart's unit, and as written.
+    let v = |wh: f64| wh / wh_per_unit;
+    let q = |wh: f64| format!("{:.*}", decimals, v(wh));
     let net = e.battery_drawn_wh - e.battery_regenerated_wh;
     let terms = [
-        (e.base_loss_wh, SERIES[4], "base loss"),
-        (e.copper_loss_wh, SERIES[1], "copper loss"),
-        (e.iron_loss_wh, SERIES[2], "iron loss"),
-        (e.windage_loss_wh, SERIES[3], "windage loss"),
-        (e.other_loss_wh, SERIES[5], "loss (not split)"),
+        (v(e.base_loss_wh), SERIES[4], "base loss"),
+        (v(e.copper_loss_wh), SERIES[1], "copper loss"),
+        (v(e.iron_loss_wh), SERIES[2], "iron loss"),
+        (v(e.windage_loss_wh), SERIES[3], "windage loss"),
+        (v(e.other_loss_wh), SERIES[5], "loss (not split)"),
     ];
-    let mut motor = vec![(e.shaft_work_wh, SERIES[0], "shaft work, net")];
-    motor.extend(terms.iter().copied().filter(|l| l.0.abs() > 1e-9));
+    let mut motor = vec![(v(e.shaft_work_wh), SERIES[0], "shaft work, net")];
+    motor.extend(terms.iter().copied().filter(|l| l.0.abs() > 1e-9 / wh_per_unit));
+    let motor_total = q(motor.iter().map(|m| m.0).sum::<f64>() * wh_per_unit);
     let rows: Vec<(String, Vec<Segment<'_>>)> = vec![
         (
-            format!("wheels: driving {:.1} Wh, braking {:.1} Wh", e.wheel_traction_wh, e.wheel_braking_wh),
+            format!("wheels: driving {}, braking {} {unit}", q(e.wheel_traction_wh), q(e.wheel_braking_wh)),
             vec![
-                (e.wheel_traction_wh - e.wheel_braking_wh, RGBColor(110, 110, 110), "wheel work, net"),
-                (e.wheel_braking_wh, RGBColor(200, 200, 200), "wheel work, braking"),
+                (v(e.wheel_traction_wh - e.wheel_braking_wh), RGBColor(110, 110, 110), "wheel work, net"),
+                (v(e.wheel_braking_wh), RGBColor(200, 200, 200), "wheel work, braking"),
             ],
         ),
         (
-            format!("transmission: loss {:.1} Wh", e.transmission_loss_wh),
-            vec![(e.transmission_loss_wh, RGBColor(150, 110, 60), "transmission loss")],
+            format!("transmission: loss {} {unit}", q(e.transmission_loss_wh)),
+            vec![(v(e.transmission_loss_wh), RGBColor(150, 110, 60), "transmission loss")],
         ),
         (
             format!(
-                "shaft: motoring {:.1} Wh, generating {:.1} Wh",
-                e.motoring_shaft_wh, e.generating_shaft_wh
+                "shaft: motoring {}, generating {} {unit}",
+                q(e.motoring_shaft_wh),
+                q(e.generating_shaft_wh)
             ),
             vec![
-                (e.motoring_shaft_wh, RGBColor(0, 70, 120), "shaft work, motoring"),
-                (e.generating_shaft_wh, RGBColor(150, 130, 190), "shaft work, generating"),
+                (v(e.motoring_shaft_wh), RGBColor(0, 70, 120), "shaft work, motoring"),
+                (v(e.generating_shaft_wh), RGBColor(150, 130, 190), "shaft work, generating"),
             ],
         ),
         (
             format!(
-                "losses by quadrant: motoring {:.1}, generating {:.1}, idle {:.1} Wh",
-                e.motoring_loss_wh, e.generating_loss_wh, e.idle_loss_wh
+                "losses: motoring {}, generating {}, idle {} {unit}",
+                q(e.motoring_loss_wh),
+                q(e.generating_loss_wh),
+                q(e.idle_loss_wh)
             ),
             vec![
-                (e.motoring_loss_wh, RGBColor(190, 80, 40), "loss while motoring"),
-                (e.generating_loss_wh, RGBColor(240, 170, 120), "loss while generating"),
-                (e.idle_loss_wh, RGBColor(170, 170, 120), "loss at no power (idle)"),
+                (v(e.motoring_loss_wh), RGBColor(190, 80, 40), "loss while motoring"),
+                (v(e.generating_loss_wh), RGBColor(240, 170, 120), "loss while generating"),
+                (v(e.idle_loss_wh), RGBColor(170, 170, 120), "loss at no power (idle)"),
             ],
         ),
-        (format!("motor: net shaft work + losses = {:.1} Wh", motor.iter().map(|m| m.0).sum::<f64>()), motor),
+        (format!("motor: net shaft work + losses = {motor_total} {unit}"), motor),
         (
             format!(
-                "battery: drawn {:.1} Wh = net {net:.1} Wh + regenerated {:.1} Wh",
-                e.battery_drawn_wh, e.battery_regenerated_wh
+                "battery: drawn {} = net {} + regenerated {} {unit}",
+                q(e.battery_drawn_wh),
+                q(net),
+                q(e.battery_regenerated_wh)
             ),
             vec![
-                (net, RGBColor(40, 40, 40), "battery, net"),
-                (e.battery_regenerated_wh, RGBColor(150, 210, 190), "regenerated"),
+                (v(net), RGBColor(40, 40, 40), "battery, net"),
+                (v(e.battery_regenerated_wh), RGBColor(150, 210, 190), "regenerated"),
             ],
         ),
     ];
@@ -227,7 +259,7 @@ pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Simul
     let (plot, side) = root.split_horizontally(w * 64 / 100);
     let axes = Axes {
         title: crate::simulate_data::titled("Energy over the cycle", r),
-        x_label: "energy [Wh]".into(),
+        x_label: format!("energy [{unit}]"),
         y_label: String::new(),
         x: (0.0, 1.04 * total.max(1e-9)),
         y: (0.0, rows.len() as f64),
@@ -250,7 +282,7 @@ pub fn energy_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Simul
                 .map_err(err)?;
             x += width;
             if !entries.iter().any(|(_, l)| l.starts_with(name)) {
-                entries.push((color, format!("{name} {value:.1} Wh")));
+                entries.push((color, format!("{name} {value:.decimals$} {unit}")));
             }
         }
         chart

@@ -266,8 +266,8 @@ fn every_simulate_figure_renders() {
                 "copper loss 25.0 Wh",
                 "iron loss 60.0 Wh",
                 "shaft work, net 720.0 Wh",
-                "drawn 1000.0 Wh = net 835.0 Wh + regenerated 165.0 Wh",
-                "wheels: driving 900.0 Wh, braking 200.0 Wh",
+                "drawn 1000.0 = net 835.0 + regenerated 165.0 Wh",
+                "wheels: driving 900.0, braking 200.0 Wh",
                 "wheel work, net 700.0 Wh",
             ],
             SimulateFigure::TorqueSpeed => {
@@ -277,6 +277,67 @@ fn every_simulate_figure_renders() {
         };
         for text in texts {
             assert!(svg.contains(text), "{}: SVG lacks {text:?}", figure.file_name());
+        }
+    }
+}
+
+/// Each energy bar's label ends inside the bars' panel (the left 64 % of the figure), clear
+/// of the legend beside it, at the longest numbers either unit writes: 9999.9 Wh just below
+/// kWh, a 640 km run's 121.12 kWh, and four-digit kWh (ten times that run). A 640 km run's
+/// `battery: drawn 121122.6 Wh = net 105390.3 Wh + regenerated 15732.3 Wh` ran into the
+/// legend, and at 9999.9 Wh the losses' label ended at 1048 px.
+#[test]
+fn the_energy_labels_end_within_their_panel() {
+    use plotters::style::IntoFont;
+    for drawn_wh in [9_999.9, 121_122.6, 1_211_226.0] {
+        let mut data = simulate_data();
+        let e = &mut data.energy;
+        let k = drawn_wh / e.battery_drawn_wh;
+        for value in [
+            &mut e.wheel_traction_wh,
+            &mut e.wheel_braking_wh,
+            &mut e.shaft_work_wh,
+            &mut e.motoring_shaft_wh,
+            &mut e.generating_shaft_wh,
+            &mut e.transmission_loss_wh,
+            &mut e.motoring_loss_wh,
+            &mut e.generating_loss_wh,
+            &mut e.idle_loss_wh,
+            &mut e.base_loss_wh,
+            &mut e.copper_loss_wh,
+            &mut e.iron_loss_wh,
+            &mut e.windage_loss_wh,
+            &mut e.other_loss_wh,
+            &mut e.battery_drawn_wh,
+            &mut e.battery_regenerated_wh,
+        ] {
+            // Every digit a 9: the widest numbers the magnitude writes.
+            *value = (*value * k).max(1.0);
+            let digits = value.log10().floor() as i32 + 1;
+            *value = 10f64.powi(digits) - 0.01;
+        }
+        let svg = render::svg("energy.svg", |root| SimulateFigure::Energy.draw(root, &data)).unwrap();
+        let labels: Vec<(f64, String)> = svg
+            .split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let body = t[t.find('>')? + 1..t.find("</text>")?].trim().to_owned();
+                let at = t.find(" x=\"")? + 4;
+                let x = t[at..at + t[at..].find('"')?].parse::<f64>().ok()?;
+                let prefixes = ["wheels:", "transmission:", "shaft:", "losses:", "motor:", "battery:"];
+                prefixes.iter().any(|p| body.starts_with(p)).then_some((x, body))
+            })
+            .collect();
+        assert_eq!(labels.len(), 6, "{drawn_wh} Wh: {labels:?}");
+        let panel_px = 1600.0 * 0.64;
+        for (x, label) in labels {
+            let text = label.replace("&amp;", "&");
+            let (width, _) = ("DejaVu Sans", 33.0).into_font().box_size(&text).unwrap();
+            assert!(
+                x + f64::from(width) <= panel_px,
+                "{drawn_wh} Wh: {text:?} ends at {} px, beyond the panel's {panel_px} px",
+                x + f64::from(width)
+            );
         }
     }
 }
