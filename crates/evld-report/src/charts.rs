@@ -199,12 +199,9 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
             SeriesStyle::Line(width) => {
                 // Cut where plotters' wide-line corners would spike (a zigzag's turns).
                 let drawn = crate::polyline::decimated(&s.points, crate::polyline::DRAWN_COLUMNS);
-                let pixels: Vec<(i32, i32)> = drawn.iter().map(|p| chart.backend_coord(p)).collect();
-                let runs = crate::polyline::unspiked_runs(&pixels, width);
+                let paths = crate::polyline::unspiked_paths(&drawn, width, |p| chart.backend_coord(p));
                 let style = color.stroke_width(width);
-                chart
-                    .draw_series(runs.into_iter().map(|r| PathElement::new(drawn[r].to_vec(), style)))
-                    .map_err(err)?
+                chart.draw_series(paths.into_iter().map(|path| PathElement::new(path, style))).map_err(err)?
             }
             SeriesStyle::Dashed => chart
                 .draw_series(DashedLineSeries::new(s.points.iter().copied(), 12, 8, color.stroke_width(3)))

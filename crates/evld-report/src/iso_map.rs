@@ -55,8 +55,12 @@ pub fn iso_plot<'a, DB: DrawingBackend>(
                 .map_err(err)?;
             // The band's own colour along its edges (not the grid's border) hides
             // anti-aliasing seams.
+            let paths: Vec<_> = outlines
+                .iter()
+                .flat_map(|ring| crate::polyline::unspiked_paths(ring, 2, |p| chart.backend_coord(p)))
+                .collect();
             chart
-                .draw_series(outlines.into_iter().map(|ring| PathElement::new(ring, color.stroke_width(2))))
+                .draw_series(paths.into_iter().map(|path| PathElement::new(path, color.stroke_width(2))))
                 .map_err(err)?;
         }
         // Each level's lines, traced once for drawing and labelling.

@@ -50,6 +50,18 @@ pub(crate) fn decimated(points: &[(f64, f64)], columns: usize) -> Vec<(f64, f64)
 /// vertex, that is where sin(θ/2) < 1/4; cos θ = 1 − 2·(1/4)² = 0.875 (θ ≈ 29°).
 const COS_SHARPEST_KEPT: f64 = 0.875;
 
+/// The paths a line through `points`, `width_px` wide, is drawn in: one, or several cut at
+/// its sharp turns ([`unspiked_runs`] of its vertices as `pixel` maps them, a chart's
+/// `backend_coord`).
+pub(crate) fn unspiked_paths(
+    points: &[(f64, f64)],
+    width_px: u32,
+    pixel: impl Fn(&(f64, f64)) -> (i32, i32),
+) -> Vec<Vec<(f64, f64)>> {
+    let pixels: Vec<(i32, i32)> = points.iter().map(pixel).collect();
+    unspiked_runs(&pixels, width_px).into_iter().map(|r| points[r].to_vec()).collect()
+}
+
 /// The runs (index ranges into `pixels`, neighbours sharing their cut vertex) a thick line
 /// through `pixels` (its vertices as drawn, in the backend's pixels) is drawn in, cut at
 /// each turn sharper than [`COS_SHARPEST_KEPT`]'s. Repeated pixels are passed over, as
