@@ -446,6 +446,16 @@ fn code_files_but(home: &str) -> Vec<(String, String)> {
     out
 }
 
+/// The names of the code files outside `home` whose code (without tests and strings) `holds`
+/// of (name, code).
+fn code_files_where(home: &str, holds: impl Fn(&str, &str) -> bool) -> Vec<String> {
+    code_files_but(home)
+        .into_iter()
+        .filter(|(relative, code)| holds(relative, code))
+        .map(|(relative, _)| relative)
+        .collect()
+}
+
 /// The numbers written in `code` (digits, `_`, `.`, an exponent), each starting where no
 /// identifier or field access (`e.0`) goes on.
 fn number_literals(code: &str) -> Vec<f64> {
@@ -638,11 +648,7 @@ fn the_same_speed_is_written_once() {
 #[test]
 fn delaunator_is_called_once() {
     let home = "crates/evld-sim/src/triangulation.rs";
-    let found: Vec<String> = code_files_but(home)
-        .into_iter()
-        .filter(|(_, code)| code.contains("delaunator"))
-        .map(|(relative, _)| relative)
-        .collect();
+    let found: Vec<String> = code_files_where(home, |_, code| code.contains("delaunator"));
     assert!(found.is_empty(), "delaunator outside {home} (use evld_sim::Triangulation): {found:?}");
     let root = common::root();
     let manifests: Vec<String> = crates()
@@ -662,17 +668,13 @@ fn delaunator_is_called_once() {
 #[test]
 fn a_convex_hull_is_built_once() {
     let home = "crates/evld-fit/src/coverage.rs";
-    let found: Vec<String> = code_files_but(home)
-        .into_iter()
-        .filter(|(_, code)| {
-            code.match_indices("fn ").any(|(at, _)| {
-                let name: String =
-                    code[at + 3..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
-                name.contains("hull") && name != "upper_hull"
-            })
+    let found: Vec<String> = code_files_where(home, |_, code| {
+        code.match_indices("fn ").any(|(at, _)| {
+            let name: String =
+                code[at + 3..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            name.contains("hull") && name != "upper_hull"
         })
-        .map(|(relative, _)| relative)
-        .collect();
+    });
     assert!(found.is_empty(), "a hull built outside {home} (use evld_fit::PointCoverage): {found:?}");
 }
 
@@ -682,13 +684,9 @@ fn a_convex_hull_is_built_once() {
 #[test]
 fn the_points_coverage_is_computed_in_two_places() {
     let home = "crates/evld/src/calibrate/report.rs";
-    let found: Vec<String> = code_files_but(home)
-        .into_iter()
-        .filter(|(relative, code)| {
-            !relative.starts_with("crates/evld-fit/") && code.contains("PointCoverage::of_map(")
-        })
-        .map(|(relative, _)| relative)
-        .collect();
+    let found: Vec<String> = code_files_where(home, |relative, code| {
+        !relative.starts_with("crates/evld-fit/") && code.contains("PointCoverage::of_map(")
+    });
     assert!(found.is_empty(), "PointCoverage::of_map outside evld-fit and {home}: {found:?}");
     let report = std::fs::read_to_string(common::root().join(home)).unwrap();
     assert_eq!(report.matches("PointCoverage::of_map(").count(), 1, "{home} computes the coverage once");
@@ -710,13 +708,9 @@ fn a_run_is_integrated_once() {
             "each step's (T, ω) with its time, the FASTSim use weighting's points",
         ),
     ];
-    let found: Vec<String> = code_files_but("crates/evld-sim/src/trace.rs")
-        .into_iter()
-        .filter(|(relative, code)| {
-            code.contains("step_durations_s()") && !ALLOWED.iter().any(|(file, _)| relative == file)
-        })
-        .map(|(relative, _)| relative)
-        .collect();
+    let found: Vec<String> = code_files_where("crates/evld-sim/src/trace.rs", |relative, code| {
+        code.contains("step_durations_s()") && !ALLOWED.iter().any(|(file, _)| relative == *file)
+    });
     assert!(found.is_empty(), "a second integrator of a run (use SimTrace::integral): {found:?}");
     for (file, why) in ALLOWED {
         let code = std::fs::read_to_string(common::root().join(file)).unwrap();
